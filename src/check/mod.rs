@@ -1,0 +1,3 @@
+//! Checking: name resolution, units, lints; never fails, collects every diagnostic.
+
+pub mod model;

@@ -1,0 +1,243 @@
+//! The checked model: what `check` hands to `compile`. Names are resolved, templates are
+//! instantiated, units are normalised to SI and gone, every id is valid.
+//!
+//! A model exists only for sources without errors; it is a faithful description of the
+//! controller, not yet an evaluation order (that is `compile`'s job).
+
+use crate::math::Real;
+
+/// Index of a concept in [`GraphModel::concepts`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct ConceptId(pub u32);
+
+/// Index of a behaviour instance in [`GraphModel::instances`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct InstanceId(pub u32);
+
+/// Byte range in a source file, kept so that `fcmsim plan` and runtime errors can point back.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct Origin {
+    /// Index into the loaded file list of the check session.
+    pub file: u32,
+    pub start: u32,
+    pub end: u32,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum UpdateRule {
+    FeedForward,
+    Kosko { epsilon: Real, iterations: u32 },
+    ModifiedKosko { epsilon: Real, iterations: u32 },
+    Rescaled { epsilon: Real, iterations: u32 },
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Activation {
+    Linear,
+    Sigmoid(Real),
+    Tanh(Real),
+    Bivalent,
+    Trivalent,
+    Threshold(Real),
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Combine {
+    Sum,
+    Max,
+    Min,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Side {
+    Left,
+    Right,
+}
+
+/// Sensor devices with a numeric value.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SensorDevice {
+    Proximity(u8),
+    Ground(u8),
+    OnTarget,
+    OnGateway,
+}
+
+/// Sensor devices that deliver a stream (consumed only by knowledge concepts).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StreamDevice {
+    Camera,
+    Messages,
+    Odometry,
+}
+
+/// A value that is either fixed or read from a concept (durations, random bounds).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Operand {
+    Const(Real),
+    Concept(ConceptId),
+}
+
+/// How often a random concept draws a new value.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Resample {
+    EveryTick,
+    /// Every this many seconds (rounded to whole ticks, at least one).
+    Every(Real),
+}
+
+/// What a knowledge concept exchanges with neighbours.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Exchange {
+    /// No messages.
+    None,
+    /// Section 6: learned target-room objects are sent and relayed.
+    Learned,
+    /// Section 7: (estimated room, confidence) is sent; higher confidence wins; belief reset
+    /// on crossing a gateway.
+    Estimate,
+}
+
+/// The Room Confidence node (an HMM forward filter).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HmmNode {
+    /// Section 6 learning: label objects seen in the target room after finding the target.
+    pub learn: bool,
+    pub exchange: Exchange,
+    pub sightings: ConceptId,
+    pub on_target: Option<ConceptId>,
+    pub on_gateway: Option<ConceptId>,
+    pub messages: Option<ConceptId>,
+    pub radio: Option<ConceptId>,
+}
+
+/// Outputs of a knowledge concept, reached as `room.in_target` and so on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum KnowledgeOutput {
+    /// 1 when the estimated state is the target state.
+    InTarget,
+    /// Probability of the estimated state.
+    Confidence,
+    /// Index of the estimated state.
+    State,
+    /// 1 when the robot holds knowledge (prior, learned or received).
+    Knows,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum ConceptKind {
+    Sensor(SensorDevice),
+    Stream(StreamDevice),
+    Wheel(Side),
+    Broadcast,
+    /// Ordinary concept: value from its incoming edges.
+    Intermediate,
+    Timer {
+        phases: Vec<(String, Operand)>,
+    },
+    /// 1 while `timer` is in phase `phase`.
+    TimerPhase {
+        timer: ConceptId,
+        phase: u32,
+    },
+    Random {
+        lo: Operand,
+        hi: Operand,
+        resample: Resample,
+    },
+    Latch {
+        set: ConceptId,
+        reset: Option<ConceptId>,
+    },
+    Counter {
+        input: ConceptId,
+        reset: Option<ConceptId>,
+    },
+    Knowledge(HmmNode),
+    KnowledgeOut {
+        node: ConceptId,
+        output: KnowledgeOutput,
+    },
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Concept {
+    /// Qualified name: `left_front`, `avoid.x`, `pace.turn`.
+    pub name: String,
+    pub kind: ConceptKind,
+    /// Value range (SI units); values are clamped to it.
+    pub range: (Real, Real),
+    pub activation: Activation,
+    pub combine: Combine,
+    /// Constant term (ungated; gated biases of instances are edges from [`GraphModel::one`]).
+    pub bias: Real,
+    /// The behaviour instance that declared the concept, if any.
+    pub owner: Option<InstanceId>,
+    pub origin: Origin,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Edge {
+    pub from: ConceptId,
+    pub to: ConceptId,
+    pub weight: Real,
+    /// Reads `from`'s value of the previous tick.
+    pub delayed: bool,
+    /// The instance whose body wrote the edge. Edges into actuators with an owner are gated by
+    /// selection; edges with no owner always drive.
+    pub owner: Option<InstanceId>,
+    pub origin: Origin,
+}
+
+/// A behaviour instance (`use T(...) as name`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Instance {
+    pub name: String,
+    pub template: String,
+    /// The instance this one was instantiated inside (templates may `use` templates).
+    pub parent: Option<InstanceId>,
+    pub origin: Origin,
+}
+
+/// A behaviour expression, as written in `behaviour x = ...` and `select { ... }`.
+#[derive(Clone, Debug, PartialEq)]
+pub enum BehaviourExpr {
+    Instance(InstanceId),
+    /// `a + b + ...`: all enabled together.
+    Sum(Vec<BehaviourExpr>),
+    /// Priority order, first highest.
+    Select(Vec<SelectEntry>),
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct SelectEntry {
+    pub behaviour: BehaviourExpr,
+    pub when: Condition,
+    /// Name shown in traces (`escape`, `detailed_search`).
+    pub label: String,
+    pub origin: Origin,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Condition {
+    Always,
+    /// Holds when the concept's value is above 0.5 (or not, when `negate`).
+    When {
+        concept: ConceptId,
+        negate: bool,
+    },
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct GraphModel {
+    pub name: String,
+    pub update: UpdateRule,
+    pub concepts: Vec<Concept>,
+    pub edges: Vec<Edge>,
+    pub instances: Vec<Instance>,
+    /// The graph's top-level `select` blocks (usually one).
+    pub drivers: Vec<BehaviourExpr>,
+    /// A constant-1 concept: a gated bias `bias x : b` inside an instance becomes the edge
+    /// `one -> x : b` owned by that instance.
+    pub one: ConceptId,
+}

@@ -1,0 +1,1 @@
+//! Compiling: a checked model to a flat evaluation plan, and the plan evaluator.

@@ -1,0 +1,1 @@
+//! Experiments: RON specs, the batch runner and trial results.

@@ -1,0 +1,3 @@
+//! Semantic knowledge: the HMM forward filter, learning and sharing.
+
+pub mod spec;

@@ -1,0 +1,1 @@
+//! Reports: markdown tables and SVG plots from results.

@@ -1,0 +1,1 @@
+//! Statistics: rank tests, effect sizes, t-tests, correlations, sampling.

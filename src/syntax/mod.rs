@@ -1,0 +1,1 @@
+//! Parsing: source text to an AST with spans (pest).

@@ -3,6 +3,7 @@
 //!
 //! (Architecture doc: bird's-eye view, code map, invariants — written as the modules land.)
 
+pub mod diag;
 pub mod math;
 pub mod rng;
 

@@ -1,0 +1,110 @@
+//! Range-and-bearing message formats of the knowledge exchange (sections 6 and 7).
+//!
+//! Two payloads, told apart by their first byte:
+//!
+//! - **Learned objects** (`exchange learned`): `b'L'`, then a bitset, least significant bit
+//!   first: bit `i % 8` of byte `1 + i / 8` is set when observation column `i` is learned
+//!   (`B(Target, i) = learned`). Trailing zero bytes are not sent, so the study's 16 objects
+//!   take at most 3 bytes. At most [`MAX_LEARNED_OBJECTS`] (= 8 x 15 = 120) columns fit;
+//!   columns beyond that are silently not sent (receivers can still learn them by labelling
+//!   themselves); [`encode_learned`] reports how many were dropped.
+//! - **Room estimate** (`exchange estimate`): `b'E'`, the estimated state as `u16`
+//!   little-endian, the confidence as `f32` little-endian bits: 7 bytes.
+//!
+//! Anything else (another tag, a wrong length, a confidence outside `[0, 1]` or NaN) decodes
+//! to `None` and is ignored by receivers.
+
+use crate::sim::frame::{MAX_PAYLOAD, Payload};
+
+/// First byte of a learned-objects message.
+pub const TAG_LEARNED: u8 = b'L';
+/// First byte of a room-estimate message.
+pub const TAG_ESTIMATE: u8 = b'E';
+/// Largest number of observation columns a learned-objects message can carry.
+pub const MAX_LEARNED_OBJECTS: usize = (MAX_PAYLOAD - 1) * 8;
+
+/// A set of learned observation columns as carried by a message (a copy, no allocation).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LearnedSet {
+    bits: [u8; MAX_PAYLOAD - 1],
+    len: u8,
+}
+
+impl LearnedSet {
+    /// Whether column `observation` is in the set.
+    pub fn contains(&self, observation: usize) -> bool {
+        observation / 8 < self.len as usize && self.bits[observation / 8] & (1 << (observation % 8)) != 0
+    }
+    /// The columns in the set, ascending.
+    pub fn iter(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..self.len as usize * 8).filter(|&o| self.contains(o))
+    }
+    /// Whether the set is empty.
+    pub fn is_empty(&self) -> bool {
+        self.bits[..self.len as usize].iter().all(|&b| b == 0)
+    }
+}
+
+/// A decoded knowledge message.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Message {
+    Learned(LearnedSet),
+    Estimate { state: u16, confidence: f32 },
+}
+
+/// Encodes the learned columns yielded by `learned` (any order, duplicates allowed). Returns
+/// the payload and the number of columns that did not fit (index >= [`MAX_LEARNED_OBJECTS`]).
+pub fn encode_learned(learned: impl IntoIterator<Item = usize>) -> (Payload, usize) {
+    let mut bytes = [0u8; MAX_PAYLOAD];
+    bytes[0] = TAG_LEARNED;
+    let mut used = 1;
+    let mut dropped = 0;
+    for o in learned {
+        if o >= MAX_LEARNED_OBJECTS {
+            dropped += 1;
+            continue;
+        }
+        bytes[1 + o / 8] |= 1 << (o % 8);
+        used = used.max(2 + o / 8);
+    }
+    (
+        Payload {
+            len: used as u8,
+            bytes,
+        },
+        dropped,
+    )
+}
+
+/// Encodes a room estimate.
+pub fn encode_estimate(state: u16, confidence: f32) -> Payload {
+    let mut bytes = [0u8; MAX_PAYLOAD];
+    bytes[0] = TAG_ESTIMATE;
+    bytes[1..3].copy_from_slice(&state.to_le_bytes());
+    bytes[3..7].copy_from_slice(&confidence.to_le_bytes());
+    Payload { len: 7, bytes }
+}
+
+/// Decodes a payload; `None` for anything that is not a well-formed knowledge message.
+pub fn decode(payload: &Payload) -> Option<Message> {
+    let data = payload.bytes.get(..payload.len as usize)?;
+    match *data.first()? {
+        TAG_LEARNED => {
+            let mut bits = [0u8; MAX_PAYLOAD - 1];
+            let rest = &data[1..];
+            bits[..rest.len()].copy_from_slice(rest);
+            Some(Message::Learned(LearnedSet {
+                bits,
+                len: rest.len() as u8,
+            }))
+        }
+        TAG_ESTIMATE if data.len() == 7 => {
+            let state = u16::from_le_bytes([data[1], data[2]]);
+            let confidence = f32::from_le_bytes([data[3], data[4], data[5], data[6]]);
+            (0.0..=1.0)
+                .contains(&confidence)
+                .then_some(Message::Estimate { state, confidence })
+        }
+        _ => None,
+    }
+}

@@ -1,0 +1,384 @@
+//! Per-robot knowledge for a whole swarm: beliefs, learning and exchange in flat buffers.
+//!
+//! One [`SwarmKnowledge`] serves one knowledge concept of one trial. The plan evaluator calls
+//! [`SwarmKnowledge::step`] once per robot per tick, in robot order; nothing allocates after
+//! [`SwarmKnowledge::new`].
+//!
+//! Order of events inside one robot's step (all from this tick's inputs):
+//!
+//! 1. **Gateway** (rising edge of `on_gateway`): ends labelling (section 6); with
+//!    `exchange estimate` resets the belief to uniform (section 7).
+//! 2. **Finding the target** (the first tick ever that `on_target` holds, learning models
+//!    with `learn` only): the robot labels its room Target, knows from now on, its belief
+//!    becomes certain of the target state, and every object *in view right now* is labelled.
+//! 3. **Inbox**: learned-object messages are merged (union); estimate messages are adopted
+//!    when the best one beats the robot's own confidence.
+//! 4. **Recognitions**: every object that *came into view* this tick (see below) is labelled
+//!    when labelling, then filtered: `P(x) ∝ B(x, o) Σ_x' A(x', x) P(x')`, one update per
+//!    object, in the order the camera reports them.
+//! 5. **Outputs**: estimate by the tie rule of [`crate::knowledge::hmm::estimate`]; the message
+//!    to broadcast.
+//!
+//! NOTE: "recognised" means *came into view*: a blob class counts once on the tick it
+//! appears in the sightings after being absent the previous tick. The camera reports blob
+//! classes (colours), and two cylinders of the same class in view together count once;
+//! a class that leaves the view and comes back is recognised again. Filtering every tick an
+//! object stays in view would make the belief depend on how long a robot dwells near it,
+//! which the study's one-update-per-recognition model does not intend.
+
+use crate::check::model::Exchange;
+use crate::knowledge::hmm::{Hmm, estimate};
+use crate::knowledge::message::{self, MAX_LEARNED_OBJECTS, Message};
+use crate::rng::Rng;
+use crate::sim::frame::{Payload, Received, Sighting};
+
+/// How a knowledge concept behaves, from the graph's `hmm(MODE)` node.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct KnowledgeConfig {
+    /// Section 6 labelling after finding the target (needs a learning model).
+    pub learn: bool,
+    pub exchange: Exchange,
+}
+
+/// One robot's inputs for one tick.
+#[derive(Clone, Copy, Debug)]
+pub struct KnowledgeInputs<'a> {
+    pub sightings: &'a [Sighting],
+    pub inbox: &'a [Received],
+    pub on_target: bool,
+    pub on_gateway: bool,
+}
+
+/// One robot's outputs for one tick.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct KnowledgeOutputs {
+    /// The robot knows and its estimated state is the target state.
+    pub in_target: bool,
+    /// Belief in the estimated state (0 without a model).
+    pub confidence: f32,
+    /// Index of the estimated state (`u16::MAX` without a model).
+    pub state: u16,
+    /// The robot holds knowledge: always for prior knowledge, from finding the target or
+    /// receiving learned objects for a learning model, never without a model.
+    pub knows: bool,
+    /// Message to send this tick.
+    pub broadcast: Option<Payload>,
+}
+
+impl KnowledgeOutputs {
+    /// The outputs of a robot without any model.
+    pub const NONE: KnowledgeOutputs = KnowledgeOutputs {
+        in_target: false,
+        confidence: 0.0,
+        state: u16::MAX,
+        knows: false,
+        broadcast: None,
+    };
+}
+
+/// All robots' knowledge state.
+#[derive(Clone, Debug)]
+pub struct SwarmKnowledge {
+    config: KnowledgeConfig,
+    hmm: Option<Hmm>,
+    /// `obs_of_blob[blob.0]`: emission column of a blob class, `None` for blobs the knowledge
+    /// does not mention (ignored).
+    obs_of_blob: Vec<Option<u16>>,
+    robots: usize,
+    states: usize,
+    /// `belief[r * states + x]`.
+    belief: Vec<f64>,
+    estimate: Vec<u16>,
+    blob_words: usize,
+    /// `seen[r * blob_words ..]`: bitset of blob classes in view on the robot's last step.
+    seen: Vec<u64>,
+    /// Scratch: blob classes in view this step.
+    seen_now: Vec<u64>,
+    scratch: Vec<f64>,
+    obs_words: usize,
+    /// `learned[r * obs_words ..]`: bitset of columns with `B(Target, o) = learned`.
+    learned: Vec<u64>,
+    knows: Vec<bool>,
+    labelling: Vec<bool>,
+    found: Vec<bool>,
+    was_on_gateway: Vec<bool>,
+}
+
+fn bit(words: &[u64], i: usize) -> bool {
+    words[i / 64] & (1 << (i % 64)) != 0
+}
+
+fn set_bit(words: &mut [u64], i: usize) {
+    words[i / 64] |= 1 << (i % 64);
+}
+
+impl SwarmKnowledge {
+    /// Knowledge for `robots` robots. `hmm: None` (or a model with no states) gives robots
+    /// without knowledge. Every robot starts at the model's initial belief, its estimate the
+    /// first state of highest initial belief.
+    pub fn new(
+        config: KnowledgeConfig,
+        hmm: Option<Hmm>,
+        obs_of_blob: Vec<Option<u16>>,
+        robots: usize,
+    ) -> Self {
+        let hmm = hmm.filter(|h| h.states() > 0);
+        let states = hmm.as_ref().map_or(0, Hmm::states);
+        let observations = hmm.as_ref().map_or(0, Hmm::observations);
+        let mut belief = Vec::with_capacity(robots * states);
+        let mut first = 0u16;
+        if let Some(h) = &hmm {
+            let init = h.initial();
+            for (i, &b) in init.iter().enumerate() {
+                if b > init[first as usize] {
+                    first = i as u16;
+                }
+            }
+            for _ in 0..robots {
+                belief.extend_from_slice(init);
+            }
+        }
+        let blob_words = obs_of_blob.len().div_ceil(64);
+        let obs_words = observations.div_ceil(64);
+        let prior = hmm.as_ref().is_some_and(|h| h.learning().is_none());
+        SwarmKnowledge {
+            config,
+            hmm,
+            obs_of_blob,
+            robots,
+            states,
+            belief,
+            estimate: vec![if states > 0 { first } else { u16::MAX }; robots],
+            blob_words,
+            seen: vec![0; robots * blob_words],
+            seen_now: vec![0; blob_words],
+            scratch: vec![0.0; states],
+            obs_words,
+            learned: vec![0; robots * obs_words],
+            knows: vec![prior; robots],
+            labelling: vec![false; robots],
+            found: vec![false; robots],
+            was_on_gateway: vec![false; robots],
+        }
+    }
+
+    /// Number of robots.
+    pub fn robots(&self) -> usize {
+        self.robots
+    }
+    /// The model, if any.
+    pub fn hmm(&self) -> Option<&Hmm> {
+        self.hmm.as_ref()
+    }
+    /// Robot `robot`'s belief over states (empty without a model or for an unknown robot).
+    pub fn belief(&self, robot: usize) -> &[f64] {
+        if robot < self.robots {
+            &self.belief[robot * self.states..(robot + 1) * self.states]
+        } else {
+            &[]
+        }
+    }
+    /// Robot `robot`'s emission entry `B(state, observation)` (0 when out of range).
+    pub fn emission(&self, robot: usize, state: usize, observation: usize) -> f64 {
+        match &self.hmm {
+            Some(h) if robot < self.robots && state < self.states && observation < h.observations() => {
+                match h.learning() {
+                    Some(l)
+                        if state == h.target()
+                            && bit(self.learned_of(robot), observation) =>
+                    {
+                        l.learned
+                    }
+                    _ => h.emission(state, observation),
+                }
+            }
+            _ => 0.0,
+        }
+    }
+    /// Whether robot `robot` is labelling (found the target and has not crossed a gateway).
+    pub fn labelling(&self, robot: usize) -> bool {
+        self.labelling.get(robot).copied().unwrap_or(false)
+    }
+    /// The observation columns robot `robot` has learned, ascending.
+    pub fn learned(&self, robot: usize) -> impl Iterator<Item = usize> + '_ {
+        let observations = if robot < self.robots {
+            self.hmm.as_ref().map_or(0, Hmm::observations)
+        } else {
+            0
+        };
+        (0..observations).filter(move |&o| bit(self.learned_of(robot), o))
+    }
+
+    fn learned_of(&self, robot: usize) -> &[u64] {
+        &self.learned[robot * self.obs_words..(robot + 1) * self.obs_words]
+    }
+
+    /// Overwrites robot `robot`'s belief (normalised; uniform if `belief` sums to 0 or is not
+    /// finite; ignored when the length does not match). For experiments that start robots
+    /// elsewhere than the model's initial state, and for tests.
+    pub fn set_belief(&mut self, robot: usize, belief: &[f64]) {
+        if robot < self.robots && belief.len() == self.states {
+            let b = &mut self.belief[robot * self.states..(robot + 1) * self.states];
+            for (d, &s) in b.iter_mut().zip(belief) {
+                *d = if s.is_finite() && s > 0.0 { s } else { 0.0 };
+            }
+            crate::knowledge::hmm::normalise_or_uniform(b);
+        }
+    }
+
+    /// Steps robot `robot` by one tick. An unknown robot index gives [`KnowledgeOutputs::NONE`].
+    pub fn step(&mut self, robot: usize, input: &KnowledgeInputs, rng: &mut Rng) -> KnowledgeOutputs {
+        if robot >= self.robots {
+            return KnowledgeOutputs::NONE;
+        }
+        // Track what is in view even without a model, so the bookkeeping is uniform.
+        self.seen_now.fill(0);
+        for s in input.sightings {
+            let b = s.blob.0 as usize;
+            if b < self.obs_of_blob.len() {
+                set_bit(&mut self.seen_now, b);
+            }
+        }
+        let gateway_edge = input.on_gateway && !self.was_on_gateway[robot];
+        self.was_on_gateway[robot] = input.on_gateway;
+        let Some(hmm) = &self.hmm else {
+            self.remember_seen(robot);
+            return KnowledgeOutputs::NONE;
+        };
+        let n = self.states;
+        let ow = self.obs_words;
+        let learning = hmm.learning().map(|l| (l.initial, l.learned));
+        let target = hmm.target();
+        let learns = self.config.learn && learning.is_some();
+        let shares_learned = self.config.exchange == Exchange::Learned && learning.is_some();
+        let belief = &mut self.belief[robot * n..(robot + 1) * n];
+        let learned = &mut self.learned[robot * ow..(robot + 1) * ow];
+        let seen = &mut self.seen[robot * self.blob_words..(robot + 1) * self.blob_words];
+
+        // 1. Gateway.
+        if gateway_edge {
+            self.labelling[robot] = false;
+            if self.config.exchange == Exchange::Estimate {
+                belief.fill(1.0 / n as f64);
+            }
+        }
+
+        // 2. Finding the target.
+        if learns && input.on_target && !self.found[robot] {
+            self.found[robot] = true;
+            self.labelling[robot] = true;
+            self.knows[robot] = true;
+            // NOTE: standing on the target is certain evidence of being in the target room.
+            belief.fill(0.0);
+            belief[target] = 1.0;
+            for s in input.sightings {
+                if let Some(o) = column(&self.obs_of_blob, s, hmm.observations()) {
+                    set_bit(learned, o);
+                }
+            }
+        }
+
+        // 3. Inbox.
+        let mut best: Option<(u16, f32)> = None;
+        for m in input.inbox {
+            match message::decode(&m.payload) {
+                Some(Message::Learned(set)) if shares_learned => {
+                    let mut any = false;
+                    for o in set.iter().take_while(|&o| o < hmm.observations()) {
+                        set_bit(learned, o);
+                        any = true;
+                    }
+                    if any {
+                        self.knows[robot] = true;
+                    }
+                }
+                Some(Message::Estimate { state, confidence })
+                    if self.config.exchange == Exchange::Estimate && (state as usize) < n =>
+                {
+                    // The first of equally confident messages wins (inbox order).
+                    if best.is_none_or(|(_, c)| confidence > c) {
+                        best = Some((state, confidence));
+                    }
+                }
+                _ => {}
+            }
+        }
+        if let Some((state, confidence)) = best {
+            let own = belief.iter().copied().fold(0.0, f64::max);
+            if f64::from(confidence) > own {
+                adopt(belief, state as usize, f64::from(confidence));
+            }
+        }
+
+        // 4. Recognitions. `seen` is last tick's view; a class is marked in it once handled,
+        // so a second cylinder of the same class this tick is not a second recognition.
+        for s in input.sightings {
+            let b = s.blob.0 as usize;
+            if b >= self.obs_of_blob.len() || bit(seen, b) {
+                continue;
+            }
+            set_bit(seen, b);
+            let Some(o) = column(&self.obs_of_blob, s, hmm.observations()) else {
+                continue;
+            };
+            if self.labelling[robot] {
+                set_bit(learned, o);
+            }
+            let learned_now: &[u64] = learned;
+            hmm.update_with(belief, &mut self.scratch, |x| match learning {
+                Some((_, value)) if x == target && bit(learned_now, o) => value.max(0.0),
+                _ => hmm.emission(x, o),
+            });
+        }
+
+        // 5. Outputs.
+        let (state, confidence) = estimate(belief, self.estimate[robot] as usize, rng);
+        self.estimate[robot] = state as u16;
+        let knows = self.knows[robot];
+        let broadcast = match self.config.exchange {
+            Exchange::Learned if shares_learned && knows && learned.iter().any(|&w| w != 0) => {
+                let observations = hmm.observations().min(MAX_LEARNED_OBJECTS);
+                let (payload, _dropped) =
+                    message::encode_learned((0..observations).filter(|&o| bit(learned, o)));
+                Some(payload)
+            }
+            Exchange::Estimate if knows => Some(message::encode_estimate(state as u16, confidence as f32)),
+            _ => None,
+        };
+        self.remember_seen(robot);
+        KnowledgeOutputs {
+            in_target: knows && state == target,
+            confidence: confidence as f32,
+            state: state as u16,
+            knows,
+            broadcast,
+        }
+    }
+
+    fn remember_seen(&mut self, robot: usize) {
+        let w = self.blob_words;
+        self.seen[robot * w..(robot + 1) * w].copy_from_slice(&self.seen_now);
+    }
+}
+
+/// The emission column of a sighting, if the knowledge mentions its blob.
+fn column(obs_of_blob: &[Option<u16>], s: &Sighting, observations: usize) -> Option<usize> {
+    obs_of_blob
+        .get(s.blob.0 as usize)
+        .copied()
+        .flatten()
+        .map(usize::from)
+        .filter(|&o| o < observations)
+}
+
+/// Section 7 adoption: `confidence` on `state`, the rest spread equally over the others.
+fn adopt(belief: &mut [f64], state: usize, confidence: f64) {
+    let n = belief.len();
+    if n == 1 {
+        belief[0] = 1.0;
+        return;
+    }
+    let rest = (1.0 - confidence) / (n - 1) as f64;
+    belief.fill(rest);
+    belief[state] = confidence;
+}

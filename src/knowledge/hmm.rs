@@ -140,7 +140,12 @@ impl Hmm {
     /// observation is treated as uninformative and the belief becomes the normalised
     /// *prediction*; if even the prediction sums to 0 (a transition table with zero columns
     /// where the belief sits), the belief becomes uniform.
-    pub fn update_with(&self, belief: &mut [f64], scratch: &mut [f64], emit: impl Fn(usize) -> f64) {
+    pub fn update_with(
+        &self,
+        belief: &mut [f64],
+        scratch: &mut [f64],
+        emit: impl Fn(usize) -> f64,
+    ) {
         let n = self.states;
         debug_assert!(belief.len() == n && scratch.len() == n);
         for (to, p) in scratch.iter_mut().enumerate() {

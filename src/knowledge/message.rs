@@ -33,7 +33,8 @@ pub struct LearnedSet {
 impl LearnedSet {
     /// Whether column `observation` is in the set.
     pub fn contains(&self, observation: usize) -> bool {
-        observation / 8 < self.len as usize && self.bits[observation / 8] & (1 << (observation % 8)) != 0
+        observation / 8 < self.len as usize
+            && self.bits[observation / 8] & (1 << (observation % 8)) != 0
     }
     /// The columns in the set, ascending.
     pub fn iter(&self) -> impl Iterator<Item = usize> + '_ {

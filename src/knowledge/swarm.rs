@@ -181,12 +181,11 @@ impl SwarmKnowledge {
     /// Robot `robot`'s emission entry `B(state, observation)` (0 when out of range).
     pub fn emission(&self, robot: usize, state: usize, observation: usize) -> f64 {
         match &self.hmm {
-            Some(h) if robot < self.robots && state < self.states && observation < h.observations() => {
+            Some(h)
+                if robot < self.robots && state < self.states && observation < h.observations() =>
+            {
                 match h.learning() {
-                    Some(l)
-                        if state == h.target()
-                            && bit(self.learned_of(robot), observation) =>
-                    {
+                    Some(l) if state == h.target() && bit(self.learned_of(robot), observation) => {
                         l.learned
                     }
                     _ => h.emission(state, observation),
@@ -227,7 +226,12 @@ impl SwarmKnowledge {
     }
 
     /// Steps robot `robot` by one tick. An unknown robot index gives [`KnowledgeOutputs::NONE`].
-    pub fn step(&mut self, robot: usize, input: &KnowledgeInputs, rng: &mut Rng) -> KnowledgeOutputs {
+    pub fn step(
+        &mut self,
+        robot: usize,
+        input: &KnowledgeInputs,
+        rng: &mut Rng,
+    ) -> KnowledgeOutputs {
         if robot >= self.robots {
             return KnowledgeOutputs::NONE;
         }
@@ -292,13 +296,13 @@ impl SwarmKnowledge {
                         self.knows[robot] = true;
                     }
                 }
+                // The first of equally confident messages wins (inbox order).
                 Some(Message::Estimate { state, confidence })
-                    if self.config.exchange == Exchange::Estimate && (state as usize) < n =>
+                    if self.config.exchange == Exchange::Estimate
+                        && (state as usize) < n
+                        && best.is_none_or(|(_, c)| confidence > c) =>
                 {
-                    // The first of equally confident messages wins (inbox order).
-                    if best.is_none_or(|(_, c)| confidence > c) {
-                        best = Some((state, confidence));
-                    }
+                    best = Some((state, confidence));
                 }
                 _ => {}
             }
@@ -342,7 +346,9 @@ impl SwarmKnowledge {
                     message::encode_learned((0..observations).filter(|&o| bit(learned, o)));
                 Some(payload)
             }
-            Exchange::Estimate if knows => Some(message::encode_estimate(state as u16, confidence as f32)),
+            Exchange::Estimate if knows => {
+                Some(message::encode_estimate(state as u16, confidence as f32))
+            }
             _ => None,
         };
         self.remember_seen(robot);

@@ -24,7 +24,13 @@ fn check_pairs(x: &[f64], y: &[f64], allow_infinite: bool) -> Result<(), StatsEr
     if x.len() < 3 {
         return Err(StatsError::TooFew { needed: 3 });
     }
-    let bad = |v: &f64| if allow_infinite { v.is_nan() } else { !v.is_finite() };
+    let bad = |v: &f64| {
+        if allow_infinite {
+            v.is_nan()
+        } else {
+            !v.is_finite()
+        }
+    };
     if x.iter().chain(y).any(bad) {
         return Err(StatsError::NonFinite);
     }

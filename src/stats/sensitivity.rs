@@ -110,7 +110,11 @@ pub fn prcc(design: &Design, response: &[f64]) -> Result<Vec<Prcc>, StatsError> 
     if n != response.len() || design.points.iter().any(|p| p.len() != k) {
         return Err(StatsError::LengthMismatch);
     }
-    if response.iter().chain(design.points.iter().flatten()).any(|v| v.is_nan()) {
+    if response
+        .iter()
+        .chain(design.points.iter().flatten())
+        .any(|v| v.is_nan())
+    {
         return Err(StatsError::NonFinite);
     }
     if n < k + 2 {

@@ -114,6 +114,87 @@ fn mann_whitney_exact_at_25_by_30() {
     );
 }
 
+const MID_A: [f64; 40] = [
+    0.00123, 0.29875, -0.27414, -0.89059, -0.45467, -0.99165, 0.06014, 1.34022, -0.49221, -0.62047,
+    0.48984, 0.35689, 0.10541, -0.93047, -0.02925, 0.6953, -1.34421, -0.45762, -1.90122, -1.28954,
+    -1.84174, -0.23509, -1.26745, 0.27126, 0.15675, -0.18693, -2.51676, -0.53869, -0.0485, 0.11331,
+    -1.53014, -0.47775, -0.97852, -0.80884, 1.0609, -0.80753, -0.03252, 0.88439, -0.5836, -0.1117,
+];
+const MID_B: [f64; 45] = [
+    0.51046, 0.46378, -0.82506, 0.47614, 1.75882, -1.14714, 1.25938, 0.51935, -0.24147, 2.40042,
+    1.16226, -0.79929, 0.47452, 0.97669, 0.21122, 1.08291, 0.33348, 1.06725, 1.83852, -0.27566,
+    0.60314, -0.06331, 0.52727, -0.78719, -0.1793, 0.2038, 1.29876, 1.54522, -0.92353, -0.39464,
+    1.0469, -1.59242, -0.06317, 0.30271, 1.65701, 1.0894, 0.07279, 0.03142, 0.1498, 1.92353,
+    -0.02802, 0.09632, 0.75259, 0.27923, 0.20272,
+];
+
+#[test]
+fn mann_whitney_beyond_the_exact_default() {
+    // MID_A = np.round(rng.normal(0, 1, 40), 5), MID_B = np.round(rng.normal(0.4, 1, 45), 5),
+    // rng = np.random.default_rng(7); no ties. scipy.stats.mannwhitneyu(MID_A, MID_B,
+    // alternative=alt, method=m): U=434.0;
+    // exact: two-sided 2.5254244129864435e-05, less 1.2627122064932218e-05,
+    // greater 0.9999879052213733;
+    // asymptotic: two-sided 4.158380902807799e-05, less 2.0791904514038994e-05,
+    // greater 0.9999799847440316.
+    let (e, s, auto) = (MwMethod::Exact, MwMethod::Asymptotic, MwMethod::Auto);
+    mwu(
+        &MID_A,
+        &MID_B,
+        Alternative::TwoSided,
+        e,
+        434.0,
+        2.5254244129864435e-05,
+        e,
+    );
+    mwu(
+        &MID_A,
+        &MID_B,
+        Alternative::Less,
+        e,
+        434.0,
+        1.2627122064932218e-05,
+        e,
+    );
+    mwu(
+        &MID_A,
+        &MID_B,
+        Alternative::Greater,
+        e,
+        434.0,
+        0.9999879052213733,
+        e,
+    );
+    // Auto: over EXACT_MAX, so the approximation.
+    mwu(
+        &MID_A,
+        &MID_B,
+        Alternative::TwoSided,
+        auto,
+        434.0,
+        4.158380902807799e-05,
+        s,
+    );
+    mwu(
+        &MID_A,
+        &MID_B,
+        Alternative::Less,
+        s,
+        434.0,
+        2.0791904514038994e-05,
+        s,
+    );
+    mwu(
+        &MID_A,
+        &MID_B,
+        Alternative::Greater,
+        s,
+        434.0,
+        0.9999799847440316,
+        s,
+    );
+}
+
 #[test]
 fn mann_whitney_asymptotic_with_ties() {
     // scipy.stats.mannwhitneyu(A, B, alternative=alt, method="asymptotic") (continuity
@@ -469,7 +550,9 @@ fn prcc_matches_numpy() {
     //   ex = R[:, j] - others @ lstsq(others, R[:, j])[0]; ey likewise for ry
     //   r = corrcoef(ex, ey)[0, 1]; df = n - 2 - (k - 1); p = 2 * stats.t.sf(|t|, df)
     // gives (0.9688243131126703, 3.980167751695262e-06), (-0.30929452555591574,
-    // 0.38451174012598954), (0.7391483160698297, 0.014578855529209605).
+    // 0.38451174012598954), (0.7391483160698297, 0.014578855529209605); Spartan's normal
+    // tail 2 * stats.norm.sf(|t|) gives 1.947990224584565e-28, 0.3576123076547969,
+    // 0.0019097065595444125.
     let points = [
         [0.12, 3.4, 10.0],
         [0.55, 1.2, 14.0],
@@ -491,14 +574,27 @@ fn prcc_matches_numpy() {
     };
     let out = prcc(&design, &y).unwrap();
     let expected = [
-        (0.9688243131126703, 3.980167751695262e-06),
-        (-0.30929452555591574, 0.38451174012598954),
-        (0.7391483160698297, 0.014578855529209605),
+        (
+            0.9688243131126703,
+            3.980167751695262e-06,
+            1.947990224584565e-28,
+        ),
+        (
+            -0.30929452555591574,
+            0.38451174012598954,
+            0.3576123076547969,
+        ),
+        (
+            0.7391483160698297,
+            0.014578855529209605,
+            0.0019097065595444125,
+        ),
     ];
-    for (row, (r, p)) in out.iter().zip(expected) {
+    for (row, (r, p, p_spartan)) in out.iter().zip(expected) {
         let v = row.result.unwrap();
         close(v.coefficient, r, 1e-9);
         close(v.p, p, 1e-6);
+        close(v.p_spartan, p_spartan, 1e-6);
     }
     assert_eq!(out[1].parameter, "b");
 }

@@ -44,6 +44,15 @@ pub const VARGHA_DELANEY_2000: Thresholds = Thresholds {
     large: 0.71,
 };
 
+/// The thresholds of Spartan's aleatory-analysis tutorial scripts (0.56 / 0.66 / 0.73), for
+/// comparison with analyses made with Spartan's defaults; not the study's preset.
+pub const SPARTAN_TUTORIAL: Thresholds = Thresholds {
+    name: "Spartan tutorial",
+    small: 0.56,
+    medium: 0.66,
+    large: 0.73,
+};
+
 impl Thresholds {
     /// The class of `a`: by `max(a, 1 - a)`, `>= large` large, `>= medium` medium,
     /// `>= small` small, otherwise negligible (a value on a threshold belongs to the larger

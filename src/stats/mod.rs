@@ -27,7 +27,9 @@ pub mod ttest;
 
 pub use correlation::{Correlation, pearson, spearman};
 pub use describe::{mean, median, quantile, variance};
-pub use effect::{ATest, Magnitude, Thresholds, VARGHA_DELANEY_2000, a12, a12_with};
+pub use effect::{
+    ATest, Magnitude, SPARTAN_TUTORIAL, Thresholds, VARGHA_DELANEY_2000, a12, a12_with,
+};
 pub use rank::{Alternative, MannWhitney, MwMethod, mann_whitney_u, mann_whitney_u_with};
 pub use ttest::{TTest, student_t_test, welch_t_test};
 

@@ -3,6 +3,7 @@
 
 use nalgebra::{DMatrix, DVector};
 use rand::RngExt;
+use statrs::distribution::{ContinuousCDF, Normal};
 
 use super::StatsError;
 use super::correlation::{r_p_value, raw_pearson};
@@ -90,6 +91,10 @@ pub struct PrccValue {
     /// Two-sided p-value from `t = r sqrt(df / (1 - r²))`, `df = n - 2 - (k - 1)` for `k`
     /// parameters (a partial correlation controlling for `k - 1` variables).
     pub p: f64,
+    /// The p-value Spartan reports: its `pcor.test` (after S. Kim) takes the same statistic
+    /// `t` but the standard normal tail, `2 P(Z >= |t|)`, which is smaller than the t tail for
+    /// few design points. Kept to compare with Spartan's published tables.
+    pub p_spartan: f64,
 }
 
 /// Partial rank correlation coefficients of `response` (one value per design point, e.g. the
@@ -143,6 +148,7 @@ pub fn prcc(design: &Design, response: &[f64]) -> Result<Vec<Prcc>, StatsError> 
             .map(|c| PrccValue {
                 coefficient: c.r,
                 p: r_p_value(c.r, df),
+                p_spartan: normal_p_value(c.r, df),
             });
         out.push(Prcc {
             parameter: design.names[j].clone(),
@@ -150,6 +156,15 @@ pub fn prcc(design: &Design, response: &[f64]) -> Result<Vec<Prcc>, StatsError> 
         });
     }
     Ok(out)
+}
+
+/// `2 P(Z >= |r sqrt(df / (1 - r²))|)`, 0 when `|r| = 1`.
+fn normal_p_value(r: f64, df: f64) -> f64 {
+    if r.abs() >= 1.0 {
+        return 0.0;
+    }
+    let t = r * (df / (1.0 - r * r)).sqrt();
+    (2.0 * Normal::standard().sf(t.abs())).clamp(0.0, 1.0)
 }
 
 /// `y - X β` for the least-squares `β`.

@@ -13,6 +13,32 @@ use fcmsim::sim::frame::{Payload, Received, RobotId, Sighting};
 use fcmsim::sim::spec::BlobId;
 use nalgebra::DMatrix;
 use rand::RngExt;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+/// Counts allocations made by the current thread, to check that `step` allocates nothing.
+struct Counting;
+
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(Cell::get)
+}
 
 const A: [f64; 16] = [
     0.70, 0.15, 0.01, 0.15, //
@@ -492,4 +518,32 @@ fn estimate_sharing_resets_the_belief_on_a_gateway() {
     let mut k = swarm(&one_to_one(), Exchange::None, false, 1);
     step(&mut k, 0, &[], &[], false, true);
     assert_close(k.belief(0), &[1.0, 0.0, 0.0, 0.0], 0.0);
+}
+
+#[test]
+fn step_allocates_nothing() {
+    for (spec, exchange) in [
+        (learning_spec(16), Exchange::Learned),
+        (one_to_one(), Exchange::Estimate),
+    ] {
+        let mut k = swarm(&spec, exchange, true, 4);
+        let mut r = rng();
+        let sightings = [sight(0), sight(1), sight(2)];
+        let (learned, _) = message::encode_learned([1, 5, 9]);
+        let inbox = [msg(1, learned), msg(2, message::encode_estimate(2, 0.9))];
+        let before = allocations();
+        for tick in 0..1000usize {
+            for robot in 0..4 {
+                let n = (tick + robot) % 4;
+                let input = KnowledgeInputs {
+                    sightings: &sightings[..n.min(3)],
+                    inbox: &inbox[..n % 3],
+                    on_target: tick % 97 == 3,
+                    on_gateway: tick % 50 < 2,
+                };
+                k.step(robot, &input, &mut r);
+            }
+        }
+        assert_eq!(allocations(), before, "{exchange:?}");
+    }
 }

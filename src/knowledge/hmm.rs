@@ -33,9 +33,9 @@ impl Hmm {
     /// `observations` is the number of emission columns the trial needs (the objects of the
     /// world the knowledge is bound to; normally `spec.observations.len()`).
     ///
-    /// - `Emission::Table`: entries are copied as written. Columns the table lacks (when
-    ///   `observations` exceeds its width) are *neutral*: 1 in every state, so recognising
-    ///   such an object is a pure prediction step.
+    /// - `Emission::Table`: entries are copied as written; columns beyond `observations` are
+    ///   dropped. Columns the table lacks (when `observations` exceeds its width) are
+    ///   *neutral*: 1 in every state, so recognising such an object is a pure prediction step.
     /// - `Emission::Uniform { lo, hi }`: every entry drawn uniformly in `[lo, hi)` from `rng`,
     ///   row-major (state by state); an empty or invalid interval gives the constant `lo`.
     /// - A learning spec (`learning: Some(..)`) ignores the emission and starts every entry at

@@ -33,6 +33,11 @@ use crate::rng::Rng;
 use crate::sim::frame::{Payload, Received, Sighting};
 
 /// How a knowledge concept behaves, from the graph's `hmm(MODE)` node.
+///
+/// `learn` and `exchange: Learned` need a learning model (`KnowledgeSpec::learning`); with a
+/// prior-knowledge model they are ignored (no labelling, learned-object messages neither
+/// sent nor read). `exchange: Estimate` works with either model; with a learning model only
+/// robots that know broadcast their estimate.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct KnowledgeConfig {
     /// Section 6 labelling after finding the target (needs a learning model).

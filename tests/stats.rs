@@ -13,9 +13,9 @@ use fcmsim::stats::sensitivity::{
     Design, ParameterRange, Perturbation, aleatory, latin_hypercube, prcc, robustness,
 };
 use fcmsim::stats::{
-    Alternative, Magnitude, MwMethod, StatsError, VARGHA_DELANEY_2000, a12, mann_whitney_u,
-    mann_whitney_u_with, mean, median, pearson, quantile, spearman, student_t_test, variance,
-    welch_t_test,
+    Alternative, Magnitude, MwMethod, StatsError, VARGHA_DELANEY_2000, a12, box_stats,
+    mann_whitney_u, mann_whitney_u_with, mean, median, pearson, quantile, spearman, student_t_test,
+    variance, welch_t_test,
 };
 
 #[track_caller]
@@ -703,4 +703,27 @@ fn aleatory_recommends_the_smallest_stable_size() {
         aleatory(&[], &[5], 20, &t, &mut derive(1, &[0])),
         Err(StatsError::Empty)
     );
+}
+
+#[test]
+fn box_stats_follow_tukey() {
+    // numpy.quantile(x, [0.25, 0.5, 0.75]) = 3.15, 3.95, 5.0; fences 3.15 - 1.5 * 1.85 =
+    // 0.375 and 5.0 + 1.5 * 1.85 = 7.775 (by hand): whiskers 2.7 and 6.1, outliers 0.2, 45.
+    let x = [3.1, 2.7, 45.0, 4.4, 3.9, 5.2, 0.2, 4.0, 3.3, 6.1];
+    let b = box_stats(&x).unwrap();
+    close(b.q1, 3.15, 1e-12);
+    close(b.median, 3.95, 1e-12);
+    close(b.q3, 5.0, 1e-12);
+    assert_eq!((b.min, b.max, b.n), (0.2, 45.0, 10));
+    assert_eq!((b.whisker_lo, b.whisker_hi), (2.7, 6.1));
+    assert_eq!(b.outliers, [0.2, 45.0]);
+    // A constant sample: everything collapses, no outliers.
+    let c = box_stats(&[2.0; 5]).unwrap();
+    assert_eq!(
+        (c.q1, c.q3, c.whisker_lo, c.whisker_hi),
+        (2.0, 2.0, 2.0, 2.0)
+    );
+    assert!(c.outliers.is_empty());
+    assert_eq!(box_stats(&[]), Err(StatsError::Empty));
+    assert_eq!(box_stats(&[1.0, f64::INFINITY]), Err(StatsError::NonFinite));
 }

@@ -74,3 +74,58 @@ pub(crate) fn quantile_sorted(sorted: &[f64], p: f64) -> f64 {
 pub fn median(x: &[f64]) -> Result<f64, StatsError> {
     quantile(x, 0.5)
 }
+
+/// The numbers a box plot draws (Tukey's convention, as R `boxplot` and matplotlib), with
+/// quartiles by [`quantile`] (type 7; R's `boxplot` uses hinges, which can differ slightly
+/// for small samples).
+#[derive(Clone, Debug, PartialEq)]
+pub struct BoxStats {
+    pub n: usize,
+    pub min: f64,
+    pub q1: f64,
+    pub median: f64,
+    pub q3: f64,
+    pub max: f64,
+    /// Smallest value at or above `q1 - 1.5 IQR`.
+    pub whisker_lo: f64,
+    /// Largest value at or below `q3 + 1.5 IQR`.
+    pub whisker_hi: f64,
+    /// Values outside the whiskers, ascending.
+    pub outliers: Vec<f64>,
+}
+
+/// [`BoxStats`] of `x`. Errors: empty, or a non-finite value (a log-scale plot of censored
+/// times must drop or cap them first).
+pub fn box_stats(x: &[f64]) -> Result<BoxStats, StatsError> {
+    finite(x)?;
+    let mut sorted = x.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let q1 = quantile_sorted(&sorted, 0.25);
+    let q3 = quantile_sorted(&sorted, 0.75);
+    let iqr = q3 - q1;
+    let (lo_fence, hi_fence) = (q1 - 1.5 * iqr, q3 + 1.5 * iqr);
+    let inside = || {
+        sorted
+            .iter()
+            .copied()
+            .filter(|&v| v >= lo_fence && v <= hi_fence)
+    };
+    // The quartiles lie inside the fences, so `inside` is never empty.
+    let whisker_lo = inside().next().unwrap_or(q1);
+    let whisker_hi = inside().next_back().unwrap_or(q3);
+    Ok(BoxStats {
+        n: sorted.len(),
+        min: sorted[0],
+        q1,
+        median: quantile_sorted(&sorted, 0.5),
+        q3,
+        max: sorted[sorted.len() - 1],
+        whisker_lo,
+        whisker_hi,
+        outliers: sorted
+            .iter()
+            .copied()
+            .filter(|&v| v < lo_fence || v > hi_fence)
+            .collect(),
+    })
+}

@@ -5,7 +5,8 @@
 //! the R package Spartan for the A-test, Latin-hypercube, PRCC, robustness and aleatory
 //! analyses.
 //!
-//! - [`describe`]: mean, variance, median, quantiles (R type 7 / numpy `linear`).
+//! - [`describe`]: mean, variance, median, quantiles (R type 7 / numpy `linear`), box-plot
+//!   numbers.
 //! - [`rank`]: average ranks, Mann-Whitney U (exact or normal approximation).
 //! - [`effect`]: Vargha-Delaney A12 and its magnitude class.
 //! - [`ttest`]: Student and Welch two-sample t-tests.
@@ -26,7 +27,7 @@ pub mod sensitivity;
 pub mod ttest;
 
 pub use correlation::{Correlation, pearson, spearman};
-pub use describe::{mean, median, quantile, variance};
+pub use describe::{BoxStats, box_stats, mean, median, quantile, variance};
 pub use effect::{
     ATest, Magnitude, SPARTAN_TUTORIAL, Thresholds, VARGHA_DELANEY_2000, a12, a12_with,
 };

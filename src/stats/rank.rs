@@ -56,8 +56,8 @@ impl Alternative {
 /// How the p-value of a Mann-Whitney test was (or is to be) obtained.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum MwMethod {
-    /// Exact: [`mann_whitney_u`] picks it when there are no ties and both samples have at most
-    /// [`EXACT_MAX`] values.
+    /// Exact when there are no ties and both samples have at most [`EXACT_MAX`] values,
+    /// asymptotic otherwise (what [`mann_whitney_u`] uses).
     Auto,
     /// The exact null distribution of U (no ties).
     Exact,

@@ -334,3 +334,13 @@ mod tests {
         assert_eq!(json["column"], 14);
     }
 }
+
+/// The candidate closest to `name` (Jaro-Winkler similarity at least 0.8), for did-you-mean help.
+pub fn suggest<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+    candidates
+        .into_iter()
+        .map(|c| (strsim::jaro_winkler(name, c), c))
+        .filter(|(score, c)| *score >= 0.8 && *c != name)
+        .max_by(|a, b| a.0.total_cmp(&b.0).then_with(|| b.1.cmp(a.1)))
+        .map(|(_, c)| c)
+}

@@ -1,7 +1,62 @@
 //! fcmsim: a declarative language and interpreter for Fuzzy Cognitive Map behaviour graphs,
-//! with a built-in 2D e-puck swarm simulator.
+//! with a built-in 2D e-puck swarm simulator and an experiment runner.
 //!
-//! (Architecture doc: bird's-eye view, code map, invariants — written as the modules land.)
+//! # Bird's-eye view
+//!
+//! fcmsim has the shape of a small compiler feeding a deterministic simulator:
+//!
+//! ```text
+//!  .fcm / .world text ──syntax──▶ AST (spans) ──check──▶ models + diagnostics
+//!                                                        │
+//!        GraphModel ──compile──▶ Plan ──▶ PlanController ─┤ (implements sim::Controller)
+//!        WorldSpec ─────────────────────▶ sim::World ─────┤
+//!        KnowledgeSpec ──────────────────▶ knowledge::Hmm ┘
+//!                                                        ▼
+//!  experiments/*.ron ──experiment──▶ trials (rayon) ──▶ trials.csv ──stats/report──▶ report.md, *.svg
+//! ```
+//!
+//! A researcher writes controllers (`graphs/*.fcm`), arenas, object layouts and knowledge tables
+//! (`worlds/*.world`) in one language (reference: `grammar/README.md`), and experiments in RON
+//! (`experiments/*.ron`). `fcmsim check` lints them, `fcmsim sim` runs one trial, `fcmsim run`
+//! runs hundreds and writes statistics and plots.
+//!
+//! # Code map
+//!
+//! - [`diag`]: source files, spans, diagnostics; rendering (miette) and JSON. Every stage
+//!   reports through it.
+//! - [`syntax`]: the pest grammar (`grammar/fcm.pest`) to an AST whose nodes carry spans, and the
+//!   canonical formatter. No pest type leaves this module.
+//! - [`check`]: loads imports, resolves names, instantiates templates, checks units, runs every
+//!   lint, and lowers what is clean to the models later stages consume
+//!   ([`check::model::GraphModel`], [`sim::spec::WorldSpec`], [`knowledge::spec::KnowledgeSpec`]).
+//! - [`compile`]: a `GraphModel` to a flat evaluation [`compile`] plan (concepts and edges in flat
+//!   arrays indexed by newtype ids, a gate program for selection links) and the evaluator that
+//!   steps it for a whole swarm at once.
+//! - [`knowledge`]: the HMM Room Confidence node: forward filter, learning, message exchange.
+//! - [`sim`]: the world, e-puck kinematics, sensors (proximity, ground, camera,
+//!   range-and-bearing, odometry), collisions, metrics, spatial index.
+//! - [`experiment`]: RON experiment files lowered to validated experiments, the batch runner
+//!   (jobs, shards, resume), trial results and their CSV.
+//! - [`stats`]: Mann-Whitney U, Vargha-Delaney A, t-tests, correlations, Latin hypercube,
+//!   robustness and aleatory analyses.
+//! - [`report`]: summaries, markdown reports and SVG plots.
+//! - [`cli`]: the `fcmsim` command line.
+//! - [`math`], [`rng`]: the scalar/vector types and the seedable generators.
+//!
+//! # Invariants
+//!
+//! - Only [`cli`] touches files, prints, or picks exit codes. Every other module is a pure
+//!   function of its inputs; `sim` has no IO and no serde.
+//! - `syntax` knows nothing of names or units; `check` knows nothing of evaluation order;
+//!   `compile` never sees source text; `sim` knows nothing of the language.
+//! - `check` never fails: it returns every diagnostic it finds; later stages only receive models
+//!   of sources without errors.
+//! - Bad input never panics: it becomes a [`diag::Diagnostic`] with file, line and span.
+//! - Determinism: every random number comes from [`rng::Rng`] streams derived from (experiment
+//!   seed, condition name, trial index, stream id). Results do not depend on thread count, shard
+//!   split or machine load. `thread_rng` and `StdRng` are never used.
+//! - The per-tick, per-robot loops allocate nothing: buffers live in the simulation and the
+//!   plan state and are reused.
 
 pub mod diag;
 pub mod math;

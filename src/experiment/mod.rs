@@ -1,1 +1,5 @@
 //! Experiments: RON specs, the batch runner and trial results.
+
+pub mod results;
+pub mod runner;
+pub mod spec;

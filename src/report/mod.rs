@@ -1,1 +1,237 @@
-//! Reports: markdown tables and SVG plots from results.
+//! Reports: the summary of a run, its markdown tables and SVG plots, all computed from trial
+//! results alone (so `fcmsim report DIR` rebuilds them from `trials.csv`).
+
+pub mod markdown;
+pub mod plots;
+pub mod summary;
+
+use crate::experiment::results::TrialResult;
+use crate::experiment::spec::{Experiment, Plot, Rank};
+use summary::{by_condition, rank_pairs, rank_sample};
+
+pub use plots::PlotError;
+pub use summary::{Summary, summarise};
+
+/// Everything a run writes besides `trials.csv`: file names and contents.
+#[derive(Debug, Clone)]
+pub struct Report {
+    pub summary: Summary,
+    /// `summary.json` text.
+    pub summary_json: String,
+    /// `report.md` text.
+    pub markdown: String,
+    /// (file name, title, SVG text) of every plot.
+    pub plots: Vec<(String, String, String)>,
+}
+
+/// Builds the summary, the markdown report and every plot the experiment asks for.
+pub fn build(experiment: &Experiment, trials: &[TrialResult]) -> Result<Report, PlotError> {
+    let summary = summarise(experiment, trials);
+    let plots = draw_plots(experiment, trials, &summary)?;
+    let listed: Vec<(String, String)> = plots
+        .iter()
+        .map(|(f, t, _)| (f.clone(), t.clone()))
+        .collect();
+    let markdown = markdown::render(&summary, &listed);
+    // NOTE: serialising plain structs of numbers and strings cannot fail.
+    let summary_json = serde_json::to_string_pretty(&summary).unwrap_or_default() + "\n";
+    Ok(Report {
+        summary,
+        summary_json,
+        markdown,
+        plots,
+    })
+}
+
+fn slug(s: &str) -> String {
+    let mut out: String = s
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() {
+                c.to_ascii_lowercase()
+            } else {
+                '-'
+            }
+        })
+        .collect();
+    while out.contains("--") {
+        out = out.replace("--", "-");
+    }
+    out.trim_matches('-').to_string()
+}
+
+fn draw_plots(
+    experiment: &Experiment,
+    trials: &[TrialResult],
+    summary: &Summary,
+) -> Result<Vec<(String, String, String)>, PlotError> {
+    let groups = by_condition(trials);
+    let empty = Vec::new();
+    let of = |i: usize| {
+        groups
+            .get(experiment.conditions[i].name.as_str())
+            .unwrap_or(&empty)
+    };
+    let mut out = Vec::new();
+    for (n, plot) in experiment.plots.iter().enumerate() {
+        let (title, svg) = match plot {
+            Plot::BoxPlot {
+                title,
+                conditions,
+                measure,
+                rank,
+                log,
+            } => {
+                let data: Vec<(String, Vec<f64>)> = conditions
+                    .iter()
+                    .map(|&i| {
+                        let c = &experiment.conditions[i];
+                        (c.name.clone(), rank_sample(of(i), c, *measure, *rank).0)
+                    })
+                    .collect();
+                let y = summary::label(*measure);
+                (
+                    title.clone(),
+                    plots::box_plot(title, &log_label(y, *log), &data, *log)?,
+                )
+            }
+            Plot::RankBoxPlot {
+                title,
+                conditions,
+                measure,
+                log,
+            } => {
+                let mut data = Vec::new();
+                for &i in conditions {
+                    let c = &experiment.conditions[i];
+                    for rank in [Rank::First, Rank::Middle, Rank::Last] {
+                        let label = format!("{} {}", c.name, rank.label());
+                        data.push((label, rank_sample(of(i), c, *measure, rank).0));
+                    }
+                }
+                let y = summary::label(*measure);
+                (
+                    title.clone(),
+                    plots::box_plot(title, &log_label(y, *log), &data, *log)?,
+                )
+            }
+            Plot::Scatter {
+                title,
+                conditions,
+                x,
+                y,
+            } => {
+                let series: Vec<(String, Vec<(f64, f64)>)> = conditions
+                    .iter()
+                    .map(|&i| {
+                        let c = &experiment.conditions[i];
+                        let pts = (1..=c.robots)
+                            .flat_map(|k| rank_pairs(of(i), c, *x, *y, Rank::Nth(k)))
+                            .collect();
+                        (c.name.clone(), pts)
+                    })
+                    .collect();
+                (
+                    title.clone(),
+                    plots::scatter(title, summary::label(*x), summary::label(*y), &series)?,
+                )
+            }
+            Plot::RankLines {
+                title,
+                comparisons,
+                correlations,
+            } => {
+                let mut series = Vec::new();
+                let mut y_label = String::new();
+                for &ci in comparisons {
+                    let cmp = &experiment.comparisons[ci];
+                    let (a, b) = (
+                        &experiment.conditions[cmp.a].name,
+                        &experiment.conditions[cmp.b].name,
+                    );
+                    let pts: Vec<(f64, f64)> = summary
+                        .comparisons
+                        .iter()
+                        .filter(|r| &r.a == a && &r.b == b)
+                        .filter_map(|r| Some((r.rank.parse::<f64>().ok()?, r.mean_difference?)))
+                        .collect();
+                    series.push((format!("mean {a} - {b} (s)"), pts));
+                    y_label = "difference of mean search time (s)".into();
+                }
+                for &ri in correlations {
+                    let cor = &experiment.correlations[ri];
+                    let name = &experiment.conditions[cor.condition].name;
+                    let pts: Vec<(f64, f64)> = summary
+                        .correlations
+                        .iter()
+                        .filter(|r| &r.condition == name)
+                        .filter_map(|r| Some((r.rank.parse::<f64>().ok()?, r.r?)))
+                        .collect();
+                    series.push((format!("r {name}"), pts));
+                    if y_label.is_empty() {
+                        y_label = "Pearson r".into();
+                    } else {
+                        y_label = "value".into();
+                    }
+                }
+                (
+                    title.clone(),
+                    plots::line_plot(
+                        title,
+                        "rank (k-th robot to find the target)",
+                        &y_label,
+                        &series,
+                    )?,
+                )
+            }
+        };
+        out.push((format!("{:02}-{}.svg", n + 1, slug(&title)), title, svg));
+    }
+    // Response against parameter, for every sweep.
+    for sw in &summary.sweeps {
+        if sw.kind == "aleatory" {
+            let pts: Vec<(f64, f64)> = sw
+                .aleatory
+                .iter()
+                .filter_map(|(n, a)| Some((*n as f64, (*a)?)))
+                .collect();
+            let title = format!("aleatory analysis: {}", sw.name);
+            let svg = plots::line_plot(
+                &title,
+                "trials per sample",
+                "max A12 between subsamples",
+                &[("max A12".into(), pts)],
+            )?;
+            out.push((format!("sweep-{}.svg", slug(&sw.name)), title, svg));
+            continue;
+        }
+        for (pi, param) in sw.parameters.iter().enumerate() {
+            let pts: Vec<(f64, f64)> = sw
+                .points
+                .iter()
+                .filter_map(|p| Some((*p.values.get(pi)?, p.median?)))
+                .collect();
+            let title = format!("{}: median response against {param}", sw.name);
+            let svg = plots::scatter(
+                &title,
+                param,
+                "median search time (s)",
+                &[(sw.name.clone(), pts)],
+            )?;
+            out.push((
+                format!("sweep-{}-{}.svg", slug(&sw.name), slug(param)),
+                title,
+                svg,
+            ));
+        }
+    }
+    Ok(out)
+}
+
+fn log_label(y: &str, log: bool) -> String {
+    if log {
+        format!("{y}, log scale")
+    } else {
+        y.to_string()
+    }
+}

@@ -1,0 +1,1162 @@
+//! Experiment files: the serde schema of `experiments/*.ron` and its lowering into a validated
+//! [`Experiment`] (ripgrep's low-args -> high-args pattern).
+//!
+//! Parsing never panics; every problem becomes a [`Diagnostic`] pointing into the RON text.
+//! Serde gives no spans for valid values, so validation errors locate the offending key or
+//! string in the source text (the first match after the enclosing condition's name, when
+//! there is one).
+
+use std::collections::{BTreeMap, BTreeSet};
+
+use serde::Deserialize;
+
+use crate::diag::{Diagnostic, FileId, Span};
+
+// ---------------------------------------------------------------------------------------------
+// The file schema (what users write). Unknown fields are rejected.
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, rename = "Experiment")]
+struct ExperimentFile {
+    name: String,
+    #[serde(default)]
+    description: String,
+    seed: u64,
+    trials: u32,
+    /// Trial time cap, seconds.
+    max_time: f64,
+    stop: StopFile,
+    /// Source files (`.fcm`, `.world`), relative to the experiment file.
+    sources: Vec<String>,
+    #[serde(default)]
+    defaults: ConditionFile,
+    conditions: Vec<ConditionFile>,
+    #[serde(default)]
+    comparisons: Vec<ComparisonFile>,
+    #[serde(default)]
+    correlations: Vec<CorrelationFile>,
+    #[serde(default)]
+    plots: Vec<PlotFile>,
+    #[serde(default)]
+    sweeps: Vec<SweepFile>,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[serde(deny_unknown_fields)]
+enum StopFile {
+    FirstFound,
+    AllFound,
+    Aggregated(u32),
+}
+
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ConditionFile {
+    #[serde(default)]
+    name: Option<String>,
+    #[serde(default)]
+    graph: Option<String>,
+    #[serde(default)]
+    world: Option<String>,
+    #[serde(default)]
+    layout: Option<String>,
+    /// `Inherit` (the default) takes the value from `defaults`.
+    #[serde(default)]
+    knowledge: KnowledgeFile,
+    #[serde(default)]
+    robots: Option<u32>,
+    #[serde(default)]
+    start: Option<String>,
+    #[serde(default)]
+    stop: Option<StopFile>,
+    #[serde(default)]
+    max_time: Option<f64>,
+    #[serde(default)]
+    overrides: BTreeMap<String, f64>,
+}
+
+#[derive(Debug, Clone, Default, Deserialize, PartialEq, Eq)]
+#[serde(deny_unknown_fields)]
+enum KnowledgeFile {
+    #[default]
+    #[serde(skip)]
+    Inherit,
+    None,
+    Prior(String),
+    Randomised(String),
+    Learned(String),
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq, PartialOrd, Ord)]
+#[serde(deny_unknown_fields)]
+pub enum Measure {
+    SearchTime,
+    LearningTime,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq, PartialOrd, Ord)]
+#[serde(deny_unknown_fields)]
+pub enum RankSel {
+    First,
+    Middle,
+    Last,
+    Every,
+    Rank(u32),
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq, PartialOrd, Ord)]
+#[serde(deny_unknown_fields)]
+pub enum Alternative {
+    /// a's values tend to be smaller than b's.
+    Less,
+    /// a's values tend to be larger than b's.
+    Greater,
+    TwoSided,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq, PartialOrd, Ord)]
+#[serde(deny_unknown_fields)]
+pub enum TestKind {
+    MannWhitney,
+    ATest,
+    TTest,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ComparisonFile {
+    a: String,
+    b: String,
+    #[serde(default = "default_measure")]
+    measure: Measure,
+    #[serde(default = "default_ranks")]
+    ranks: Vec<RankSel>,
+    /// Compare every rank of `a` against this one rank of `b` (e.g. the last robot of a swarm
+    /// against a single robot); by default `b` uses the same rank as `a`.
+    #[serde(default)]
+    b_rank: Option<RankSel>,
+    #[serde(default = "default_alternative")]
+    alternative: Alternative,
+    #[serde(default = "default_tests")]
+    tests: Vec<TestKind>,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[serde(deny_unknown_fields)]
+pub enum CorrelationKind {
+    Pearson,
+    Spearman,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CorrelationFile {
+    condition: String,
+    #[serde(default = "default_x")]
+    x: Measure,
+    #[serde(default = "default_measure")]
+    y: Measure,
+    #[serde(default = "default_every")]
+    ranks: Vec<RankSel>,
+    #[serde(default = "default_pearson")]
+    method: CorrelationKind,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+enum PlotFile {
+    /// Box plot of one measure at one rank, one box per condition.
+    BoxPlot {
+        #[serde(default)]
+        title: Option<String>,
+        conditions: Vec<String>,
+        #[serde(default = "default_measure")]
+        measure: Measure,
+        #[serde(default = "default_first")]
+        rank: RankSel,
+        #[serde(default = "default_true")]
+        log: bool,
+    },
+    /// Box plots of one condition's measure at every rank.
+    RankBoxPlot {
+        #[serde(default)]
+        title: Option<String>,
+        conditions: Vec<String>,
+        #[serde(default = "default_measure")]
+        measure: Measure,
+        #[serde(default = "default_true")]
+        log: bool,
+    },
+    /// Learning time against search time, every robot of the conditions.
+    Scatter {
+        #[serde(default)]
+        title: Option<String>,
+        conditions: Vec<String>,
+        #[serde(default = "default_x")]
+        x: Measure,
+        #[serde(default = "default_measure")]
+        y: Measure,
+    },
+    /// Per rank: the Pearson r of a correlation, or the difference of means of a comparison.
+    RankLines {
+        #[serde(default)]
+        title: Option<String>,
+        comparisons: Vec<usize>,
+        #[serde(default)]
+        correlations: Vec<usize>,
+    },
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+enum SweepFile {
+    /// Latin-hypercube sample of parameters around a base condition; partial rank correlation
+    /// of the median response with each parameter.
+    Lhs {
+        name: String,
+        base: String,
+        samples: u32,
+        parameters: BTreeMap<String, (f64, f64)>,
+        #[serde(default = "default_measure")]
+        measure: Measure,
+        #[serde(default = "default_first")]
+        rank: RankSel,
+    },
+    /// One-at-a-time robustness: each value of a parameter against the base condition (A-test).
+    Robustness {
+        name: String,
+        base: String,
+        parameter: String,
+        values: Vec<f64>,
+        #[serde(default = "default_measure")]
+        measure: Measure,
+        #[serde(default = "default_first")]
+        rank: RankSel,
+    },
+    /// Aleatory analysis: how many trials make the median stable (A-test between subsample medians).
+    Aleatory {
+        name: String,
+        condition: String,
+        sizes: Vec<u32>,
+        #[serde(default = "default_subsamples")]
+        subsamples: u32,
+        #[serde(default = "default_measure")]
+        measure: Measure,
+        #[serde(default = "default_first")]
+        rank: RankSel,
+    },
+}
+
+fn default_measure() -> Measure {
+    Measure::SearchTime
+}
+fn default_x() -> Measure {
+    Measure::LearningTime
+}
+fn default_ranks() -> Vec<RankSel> {
+    vec![RankSel::First, RankSel::Middle, RankSel::Last]
+}
+fn default_every() -> Vec<RankSel> {
+    vec![RankSel::Every]
+}
+fn default_first() -> RankSel {
+    RankSel::First
+}
+fn default_alternative() -> Alternative {
+    Alternative::TwoSided
+}
+fn default_tests() -> Vec<TestKind> {
+    vec![TestKind::MannWhitney, TestKind::ATest, TestKind::TTest]
+}
+fn default_pearson() -> CorrelationKind {
+    CorrelationKind::Pearson
+}
+fn default_true() -> bool {
+    true
+}
+fn default_subsamples() -> u32 {
+    20
+}
+
+// ---------------------------------------------------------------------------------------------
+// The validated experiment (what the runner and the report use).
+
+/// When a trial ends (besides the time cap).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stop {
+    /// The first robot finds the target.
+    FirstFound,
+    /// Every robot has found the target.
+    AllFound,
+    /// At least k robots are on the target at once.
+    Aggregated(u32),
+}
+
+/// The knowledge a condition runs with.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum KnowledgeChoice {
+    None,
+    /// A prior table by name.
+    Prior(String),
+    /// A table with generated (`uniform`) entries, drawn per trial.
+    Randomised(String),
+    /// The learning model by name.
+    Learned(String),
+}
+
+impl KnowledgeChoice {
+    /// The table name, if any.
+    pub fn table(&self) -> Option<&str> {
+        match self {
+            KnowledgeChoice::None => None,
+            KnowledgeChoice::Prior(n)
+            | KnowledgeChoice::Randomised(n)
+            | KnowledgeChoice::Learned(n) => Some(n),
+        }
+    }
+}
+
+/// One experimental condition, fully specified.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Condition {
+    pub name: String,
+    pub graph: String,
+    pub world: String,
+    pub layout: Option<String>,
+    pub knowledge: KnowledgeChoice,
+    pub robots: u32,
+    /// Room to start in instead of the world's start region.
+    pub start: Option<String>,
+    pub stop: Stop,
+    /// Time cap in ticks.
+    pub max_ticks: u64,
+    /// Parameter overrides by path, SI units. Paths starting with `sim.` address simulator
+    /// parameters; the others address constants and template parameters of the sources.
+    pub overrides: BTreeMap<String, f64>,
+    /// Span of the condition's name in the experiment file (for diagnostics).
+    pub span: Span,
+}
+
+/// Which robots of a trial a comparison looks at, once a condition's swarm size is known.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Rank {
+    First,
+    Middle,
+    Last,
+    /// 1-based rank.
+    Nth(u32),
+}
+
+impl Rank {
+    /// The 1-based rank in a swarm of `robots`.
+    pub fn index(self, robots: u32) -> u32 {
+        match self {
+            Rank::First => 1,
+            Rank::Middle => robots.div_ceil(2).max(1),
+            Rank::Last => robots,
+            Rank::Nth(k) => k,
+        }
+    }
+    pub fn label(self) -> String {
+        match self {
+            Rank::First => "first".into(),
+            Rank::Middle => "middle".into(),
+            Rank::Last => "last".into(),
+            Rank::Nth(k) => k.to_string(),
+        }
+    }
+}
+
+/// Expands rank selectors for swarms of sizes `na` and `nb` (ranks beyond the smaller swarm are dropped).
+fn expand_ranks(sel: &[RankSel], na: u32, nb: u32) -> Vec<Rank> {
+    let mut out = BTreeSet::new();
+    for s in sel {
+        match *s {
+            RankSel::First => {
+                out.insert(Rank::First);
+            }
+            RankSel::Middle => {
+                out.insert(Rank::Middle);
+            }
+            RankSel::Last => {
+                out.insert(Rank::Last);
+            }
+            RankSel::Rank(k) => {
+                out.insert(Rank::Nth(k));
+            }
+            RankSel::Every => {
+                for k in 1..=na.min(nb) {
+                    out.insert(Rank::Nth(k));
+                }
+            }
+        }
+    }
+    out.into_iter().collect()
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Comparison {
+    pub a: usize,
+    pub b: usize,
+    pub measure: Measure,
+    pub ranks: Vec<Rank>,
+    /// The fixed rank of `b`, when it differs from `a`'s.
+    pub b_rank: Option<Rank>,
+    pub alternative: Alternative,
+    pub tests: Vec<TestKind>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Correlation {
+    pub condition: usize,
+    pub x: Measure,
+    pub y: Measure,
+    pub ranks: Vec<Rank>,
+    pub method: CorrelationKind,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum Plot {
+    BoxPlot {
+        title: String,
+        conditions: Vec<usize>,
+        measure: Measure,
+        rank: Rank,
+        log: bool,
+    },
+    RankBoxPlot {
+        title: String,
+        conditions: Vec<usize>,
+        measure: Measure,
+        log: bool,
+    },
+    Scatter {
+        title: String,
+        conditions: Vec<usize>,
+        x: Measure,
+        y: Measure,
+    },
+    RankLines {
+        title: String,
+        comparisons: Vec<usize>,
+        correlations: Vec<usize>,
+    },
+}
+
+/// A sweep's analysis over the conditions it generated.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Sweep {
+    Lhs {
+        name: String,
+        base: usize,
+        parameters: Vec<(String, f64, f64)>,
+        /// Generated conditions, with the sampled value of each parameter (same order).
+        points: Vec<(usize, Vec<f64>)>,
+        measure: Measure,
+        rank: Rank,
+    },
+    Robustness {
+        name: String,
+        base: usize,
+        parameter: String,
+        /// Generated conditions, one per value.
+        points: Vec<(usize, f64)>,
+        measure: Measure,
+        rank: Rank,
+    },
+    Aleatory {
+        name: String,
+        condition: usize,
+        sizes: Vec<u32>,
+        subsamples: u32,
+        measure: Measure,
+        rank: Rank,
+    },
+}
+
+/// A validated experiment.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Experiment {
+    pub name: String,
+    pub description: String,
+    pub seed: u64,
+    pub trials: u32,
+    pub sources: Vec<String>,
+    pub conditions: Vec<Condition>,
+    pub comparisons: Vec<Comparison>,
+    pub correlations: Vec<Correlation>,
+    pub plots: Vec<Plot>,
+    pub sweeps: Vec<Sweep>,
+}
+
+impl Experiment {
+    /// The index of the condition with this name.
+    pub fn condition(&self, name: &str) -> Option<usize> {
+        self.conditions.iter().position(|c| c.name == name)
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Lowering.
+
+/// Parses and validates an experiment file. Returns every diagnostic found; an experiment
+/// only when there is no error.
+pub fn parse_experiment(file: FileId, src: &str) -> (Option<Experiment>, Vec<Diagnostic>) {
+    let options =
+        ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
+    let raw: ExperimentFile = match options.from_str(src) {
+        Ok(raw) => raw,
+        Err(e) => return (None, vec![ron_error(file, src, &e)]),
+    };
+    let mut lower = Lower {
+        file,
+        src,
+        diags: Vec::new(),
+    };
+    let exp = lower.experiment(raw);
+    let has_error = lower.diags.iter().any(Diagnostic::is_error);
+    (if has_error { None } else { Some(exp) }, lower.diags)
+}
+
+fn ron_error(file: FileId, src: &str, e: &ron::error::SpannedError) -> Diagnostic {
+    let start = offset_of(src, e.span.start.line, e.span.start.col);
+    let mut end = offset_of(src, e.span.end.line, e.span.end.col);
+    if end <= start {
+        end = (start + 1).min(src.len()).max(start);
+    }
+    let message = e.code.to_string();
+    let mut d = Diagnostic::error(
+        "experiment-syntax",
+        Span::new(file, start, end),
+        lowercase_first(&message),
+    )
+    .with_label("here");
+    if let ron::error::Error::NoSuchStructField { expected, .. } = &e.code {
+        d = d.with_help(format!("expected one of: {}", expected.join(", ")));
+    }
+    d
+}
+
+fn lowercase_first(s: &str) -> String {
+    let s = s.trim_end_matches('.');
+    let mut c = s.chars();
+    match c.next() {
+        Some(f) => f.to_lowercase().collect::<String>() + c.as_str(),
+        None => String::new(),
+    }
+}
+
+/// Byte offset of a 1-based (line, column) position; columns count characters.
+fn offset_of(src: &str, line: usize, col: usize) -> usize {
+    let mut offset = 0;
+    for (i, l) in src.split_inclusive('\n').enumerate() {
+        if i + 1 == line {
+            let chars = col.saturating_sub(1);
+            return offset + l.char_indices().nth(chars).map_or(l.len(), |(b, _)| b);
+        }
+        offset += l.len();
+    }
+    src.len()
+}
+
+struct Lower<'a> {
+    file: FileId,
+    src: &'a str,
+    diags: Vec<Diagnostic>,
+}
+
+impl Lower<'_> {
+    /// The span of the first occurrence of `needle` at or after `from`, or of the whole first line.
+    fn find(&self, needle: &str, from: usize) -> Span {
+        let from = from.min(self.src.len());
+        match self.src[from..]
+            .find(needle)
+            .or_else(|| self.src.find(needle))
+        {
+            Some(i) => {
+                let i = if self.src[from..].contains(needle) {
+                    from + i
+                } else {
+                    i
+                };
+                Span::new(self.file, i, i + needle.len())
+            }
+            None => Span::new(self.file, 0, self.src.find('\n').unwrap_or(self.src.len())),
+        }
+    }
+    fn quoted(&self, value: &str, from: usize) -> Span {
+        self.find(&format!("\"{value}\""), from)
+    }
+    fn error(&mut self, span: Span, message: String, help: Option<String>) {
+        let mut d = Diagnostic::error("experiment-invalid", span, message);
+        if let Some(h) = help {
+            d = d.with_help(h);
+        }
+        self.diags.push(d);
+    }
+
+    fn condition_ref(&mut self, names: &[String], name: &str, from: usize) -> Option<usize> {
+        match names.iter().position(|n| n == name) {
+            Some(i) => Some(i),
+            None => {
+                let span = self.quoted(name, from);
+                let help = crate::diag::suggest(name, names.iter().map(String::as_str))
+                    .map(|s| format!("did you mean `{s}`?"));
+                self.error(span, format!("unknown condition `{name}`"), help);
+                None
+            }
+        }
+    }
+
+    fn experiment(&mut self, raw: ExperimentFile) -> Experiment {
+        if raw.trials == 0 {
+            let span = self.find("trials", 0);
+            self.error(
+                span,
+                "an experiment needs at least one trial per condition".into(),
+                Some("set `trials: 200`, as the study does".into()),
+            );
+        }
+        if !(raw.max_time.is_finite() && raw.max_time > 0.0) {
+            let span = self.find("max_time", 0);
+            self.error(
+                span,
+                format!(
+                    "time cap must be a positive number of seconds, not {}",
+                    raw.max_time
+                ),
+                None,
+            );
+        }
+        if raw.sources.is_empty() {
+            let span = self.find("sources", 0);
+            self.error(
+                span,
+                "no source files: list the graphs and worlds this experiment uses".into(),
+                None,
+            );
+        }
+        let stop = lower_stop(raw.stop);
+        let max_ticks = (raw.max_time * crate::math::TICKS_PER_SECOND as f64)
+            .round()
+            .max(0.0) as u64;
+
+        let mut conditions: Vec<Condition> = Vec::new();
+        for c in &raw.conditions {
+            if let Some(cond) = self.condition(c, &raw.defaults, stop, max_ticks, &conditions) {
+                conditions.push(cond);
+            }
+        }
+        if raw.conditions.is_empty() {
+            let span = self.find("conditions", 0);
+            self.error(
+                span,
+                "an experiment needs at least one condition".into(),
+                None,
+            );
+        }
+
+        // Sweeps add generated conditions, so they come before references are resolved.
+        let mut sweeps = Vec::new();
+        for s in &raw.sweeps {
+            if let Some(sw) = self.sweep(s, &mut conditions, raw.seed) {
+                sweeps.push(sw);
+            }
+        }
+        let names: Vec<String> = conditions.iter().map(|c| c.name.clone()).collect();
+
+        let comp_at = self.src.find("comparisons").unwrap_or(0);
+        let mut comparisons = Vec::new();
+        for c in &raw.comparisons {
+            let a = self.condition_ref(&names, &c.a, comp_at);
+            let b = self.condition_ref(&names, &c.b, comp_at);
+            if let (Some(a), Some(b)) = (a, b) {
+                if c.tests.is_empty() {
+                    let span = self.quoted(&c.a, comp_at);
+                    self.error(
+                        span,
+                        "a comparison needs at least one test".into(),
+                        Some("add `tests: [MannWhitney, ATest, TTest]`".into()),
+                    );
+                }
+                let b_rank = c.b_rank.map(single_rank);
+                let nb = if b_rank.is_some() {
+                    conditions[a].robots
+                } else {
+                    conditions[b].robots
+                };
+                let ranks = expand_ranks(&c.ranks, conditions[a].robots, nb);
+                self.check_ranks(
+                    &ranks,
+                    &conditions[a],
+                    &conditions[if b_rank.is_some() { a } else { b }],
+                    &c.a,
+                    comp_at,
+                );
+                if let Some(r) = b_rank {
+                    self.check_ranks(&[r], &conditions[b], &conditions[b], &c.b, comp_at);
+                }
+                comparisons.push(Comparison {
+                    a,
+                    b,
+                    measure: c.measure,
+                    ranks,
+                    b_rank,
+                    alternative: c.alternative,
+                    tests: c.tests.clone(),
+                });
+            }
+        }
+        let corr_at = self.src.find("correlations").unwrap_or(0);
+        let mut correlations = Vec::new();
+        for c in &raw.correlations {
+            if let Some(i) = self.condition_ref(&names, &c.condition, corr_at) {
+                let n = conditions[i].robots;
+                let ranks = expand_ranks(&c.ranks, n, n);
+                self.check_ranks(
+                    &ranks,
+                    &conditions[i],
+                    &conditions[i],
+                    &c.condition,
+                    corr_at,
+                );
+                correlations.push(Correlation {
+                    condition: i,
+                    x: c.x,
+                    y: c.y,
+                    ranks,
+                    method: c.method,
+                });
+            }
+        }
+        let plot_at = self.src.find("plots").unwrap_or(0);
+        let mut plots = Vec::new();
+        for p in &raw.plots {
+            let refs = |this: &mut Self, list: &[String]| -> Vec<usize> {
+                list.iter()
+                    .filter_map(|n| this.condition_ref(&names, n, plot_at))
+                    .collect()
+            };
+            let plot = match p {
+                PlotFile::BoxPlot {
+                    title,
+                    conditions: cs,
+                    measure,
+                    rank,
+                    log,
+                } => {
+                    let idx = refs(self, cs);
+                    let rank = single_rank(*rank);
+                    Plot::BoxPlot {
+                        title: title.clone().unwrap_or_else(|| {
+                            format!("{} ({} robot)", measure_label(*measure), rank.label())
+                        }),
+                        conditions: idx,
+                        measure: *measure,
+                        rank,
+                        log: *log,
+                    }
+                }
+                PlotFile::RankBoxPlot {
+                    title,
+                    conditions: cs,
+                    measure,
+                    log,
+                } => Plot::RankBoxPlot {
+                    title: title
+                        .clone()
+                        .unwrap_or_else(|| format!("{} by rank", measure_label(*measure))),
+                    conditions: refs(self, cs),
+                    measure: *measure,
+                    log: *log,
+                },
+                PlotFile::Scatter {
+                    title,
+                    conditions: cs,
+                    x,
+                    y,
+                } => Plot::Scatter {
+                    title: title.clone().unwrap_or_else(|| {
+                        format!("{} against {}", measure_label(*y), measure_label(*x))
+                    }),
+                    conditions: refs(self, cs),
+                    x: *x,
+                    y: *y,
+                },
+                PlotFile::RankLines {
+                    title,
+                    comparisons: cs,
+                    correlations: rs,
+                } => {
+                    for &i in cs {
+                        if i >= comparisons.len() {
+                            let span = self.find("RankLines", plot_at);
+                            self.error(
+                                span,
+                                format!(
+                                    "comparison {i} does not exist (there are {})",
+                                    comparisons.len()
+                                ),
+                                Some("comparisons are numbered from 0 in the order written".into()),
+                            );
+                        }
+                    }
+                    for &i in rs {
+                        if i >= correlations.len() {
+                            let span = self.find("RankLines", plot_at);
+                            self.error(
+                                span,
+                                format!(
+                                    "correlation {i} does not exist (there are {})",
+                                    correlations.len()
+                                ),
+                                Some(
+                                    "correlations are numbered from 0 in the order written".into(),
+                                ),
+                            );
+                        }
+                    }
+                    Plot::RankLines {
+                        title: title.clone().unwrap_or_else(|| "by rank".into()),
+                        comparisons: cs.clone(),
+                        correlations: rs.clone(),
+                    }
+                }
+            };
+            plots.push(plot);
+        }
+
+        Experiment {
+            name: raw.name,
+            description: raw.description,
+            seed: raw.seed,
+            trials: raw.trials,
+            sources: raw.sources,
+            conditions,
+            comparisons,
+            correlations,
+            plots,
+            sweeps,
+        }
+    }
+
+    fn check_ranks(
+        &mut self,
+        ranks: &[Rank],
+        a: &Condition,
+        b: &Condition,
+        name: &str,
+        from: usize,
+    ) {
+        for r in ranks {
+            if let Rank::Nth(k) = r
+                && (*k == 0 || *k > a.robots.min(b.robots))
+            {
+                let span = self.quoted(name, from);
+                self.error(
+                    span,
+                    format!(
+                        "rank {k} does not exist in a swarm of {}",
+                        a.robots.min(b.robots)
+                    ),
+                    Some("ranks count from 1 to the swarm size".into()),
+                );
+            }
+        }
+    }
+
+    fn condition(
+        &mut self,
+        c: &ConditionFile,
+        d: &ConditionFile,
+        stop: Stop,
+        max_ticks: u64,
+        seen: &[Condition],
+    ) -> Option<Condition> {
+        let Some(name) = c.name.clone() else {
+            let span = self.find("conditions", 0);
+            self.error(
+                span,
+                "a condition has no name".into(),
+                Some("add `name: \"...\"`".into()),
+            );
+            return None;
+        };
+        let at = self.quoted(&name, 0);
+        if seen.iter().any(|s| s.name == name) {
+            self.error(
+                at,
+                format!("condition `{name}` is defined twice"),
+                Some("give each condition a unique name".into()),
+            );
+        }
+        let pick = |a: &Option<String>, b: &Option<String>| a.clone().or_else(|| b.clone());
+        let missing = |this: &mut Self, what: &str| {
+            this.error(
+                at,
+                format!("condition `{name}` has no {what}"),
+                Some(format!("set `{what}` in the condition or in `defaults`")),
+            );
+        };
+        let graph = pick(&c.graph, &d.graph);
+        let world = pick(&c.world, &d.world);
+        let knowledge = [&c.knowledge, &d.knowledge]
+            .into_iter()
+            .find(|k| **k != KnowledgeFile::Inherit)
+            .cloned();
+        let robots = c.robots.or(d.robots);
+        if graph.is_none() {
+            missing(self, "graph");
+        }
+        if world.is_none() {
+            missing(self, "world");
+        }
+        if knowledge.is_none() {
+            missing(self, "knowledge");
+        }
+        if robots.is_none() {
+            missing(self, "robots");
+        }
+        if robots == Some(0) {
+            let from = at.start as usize;
+            let span = self.find("robots", from);
+            self.error(
+                span,
+                format!("condition `{name}` has a swarm of 0 robots"),
+                Some("a swarm needs at least one robot".into()),
+            );
+        }
+        let max_ticks = match c.max_time.or(d.max_time) {
+            Some(t) if !(t.is_finite() && t > 0.0) => {
+                let span = self.find("max_time", at.start as usize);
+                self.error(
+                    span,
+                    format!("time cap must be a positive number of seconds, not {t}"),
+                    None,
+                );
+                max_ticks
+            }
+            Some(t) => (t * crate::math::TICKS_PER_SECOND as f64).round() as u64,
+            None => max_ticks,
+        };
+        let mut overrides = d.overrides.clone();
+        overrides.extend(c.overrides.iter().map(|(k, v)| (k.clone(), *v)));
+        for (k, v) in &overrides {
+            if !v.is_finite() {
+                let span = self.quoted(k, at.start as usize);
+                self.error(span, format!("override `{k}` is not a finite number"), None);
+            }
+        }
+        Some(Condition {
+            name,
+            graph: graph?,
+            world: world?,
+            layout: pick(&c.layout, &d.layout),
+            knowledge: match knowledge? {
+                KnowledgeFile::Inherit | KnowledgeFile::None => KnowledgeChoice::None,
+                KnowledgeFile::Prior(n) => KnowledgeChoice::Prior(n),
+                KnowledgeFile::Randomised(n) => KnowledgeChoice::Randomised(n),
+                KnowledgeFile::Learned(n) => KnowledgeChoice::Learned(n),
+            },
+            robots: robots?,
+            start: pick(&c.start, &d.start),
+            stop: c.stop.or(d.stop).map(lower_stop).unwrap_or(stop),
+            max_ticks,
+            overrides,
+            span: at,
+        })
+    }
+
+    fn base(&mut self, conditions: &[Condition], name: &str) -> Option<usize> {
+        let names: Vec<String> = conditions.iter().map(|c| c.name.clone()).collect();
+        let at = self.src.find("sweeps").unwrap_or(0);
+        self.condition_ref(&names, name, at)
+    }
+
+    fn sweep(
+        &mut self,
+        s: &SweepFile,
+        conditions: &mut Vec<Condition>,
+        seed: u64,
+    ) -> Option<Sweep> {
+        match s {
+            SweepFile::Lhs {
+                name,
+                base,
+                samples,
+                parameters,
+                measure,
+                rank,
+            } => {
+                let b = self.base(conditions, base)?;
+                if *samples == 0 || parameters.is_empty() {
+                    let span = self.quoted(name, 0);
+                    self.error(
+                        span,
+                        format!("sweep `{name}` needs at least one sample and one parameter"),
+                        None,
+                    );
+                    return None;
+                }
+                let params: Vec<(String, f64, f64)> = parameters
+                    .iter()
+                    .map(|(k, &(lo, hi))| (k.clone(), lo, hi))
+                    .collect();
+                for (k, lo, hi) in &params {
+                    if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+                        let span = self.quoted(k, 0);
+                        self.error(
+                            span,
+                            format!("range of `{k}` must be finite with low <= high"),
+                            None,
+                        );
+                        return None;
+                    }
+                }
+                let ranges: Vec<crate::stats::sensitivity::ParameterRange> = params
+                    .iter()
+                    .map(|(name, lo, hi)| crate::stats::sensitivity::ParameterRange {
+                        name: name.clone(),
+                        lo: *lo,
+                        hi: *hi,
+                    })
+                    .collect();
+                let mut rng = crate::rng::derive(seed, &[fnv(name), 0x004c_4853]);
+                let design = match crate::stats::sensitivity::latin_hypercube(
+                    &ranges,
+                    *samples as usize,
+                    &mut rng,
+                ) {
+                    Ok(d) => d,
+                    Err(e) => {
+                        let span = self.quoted(name, 0);
+                        self.error(span, format!("cannot sample sweep `{name}`: {e}"), None);
+                        return None;
+                    }
+                };
+                let mut points = Vec::new();
+                for (i, values) in design.points.into_iter().enumerate() {
+                    let mut c = conditions[b].clone();
+                    c.name = format!("{name}/{i}");
+                    for ((k, _, _), v) in params.iter().zip(&values) {
+                        apply_parameter(&mut c, k, *v);
+                    }
+                    conditions.push(c);
+                    points.push((conditions.len() - 1, values));
+                }
+                Some(Sweep::Lhs {
+                    name: name.clone(),
+                    base: b,
+                    parameters: params,
+                    points,
+                    measure: *measure,
+                    rank: single_rank(*rank),
+                })
+            }
+            SweepFile::Robustness {
+                name,
+                base,
+                parameter,
+                values,
+                measure,
+                rank,
+            } => {
+                let b = self.base(conditions, base)?;
+                if values.is_empty() {
+                    let span = self.quoted(name, 0);
+                    self.error(span, format!("sweep `{name}` has no values"), None);
+                    return None;
+                }
+                let mut points = Vec::new();
+                for v in values {
+                    let mut c = conditions[b].clone();
+                    c.name = format!("{name}/{parameter}={v}");
+                    apply_parameter(&mut c, parameter, *v);
+                    conditions.push(c);
+                    points.push((conditions.len() - 1, *v));
+                }
+                Some(Sweep::Robustness {
+                    name: name.clone(),
+                    base: b,
+                    parameter: parameter.clone(),
+                    points,
+                    measure: *measure,
+                    rank: single_rank(*rank),
+                })
+            }
+            SweepFile::Aleatory {
+                name,
+                condition,
+                sizes,
+                subsamples,
+                measure,
+                rank,
+            } => {
+                let c = self.base(conditions, condition)?;
+                if sizes.is_empty() || sizes.contains(&0) || *subsamples < 2 {
+                    let span = self.quoted(name, 0);
+                    self.error(
+                        span,
+                        format!(
+                            "sweep `{name}` needs positive sample sizes and at least 2 subsamples"
+                        ),
+                        None,
+                    );
+                    return None;
+                }
+                Some(Sweep::Aleatory {
+                    name: name.clone(),
+                    condition: c,
+                    sizes: sizes.clone(),
+                    subsamples: *subsamples,
+                    measure: *measure,
+                    rank: single_rank(*rank),
+                })
+            }
+        }
+    }
+}
+
+/// Sets a swept parameter on a condition: `robots` is the swarm size, anything else an override.
+fn apply_parameter(c: &mut Condition, path: &str, value: f64) {
+    if path == "robots" {
+        c.robots = value.round().max(1.0) as u32;
+    } else {
+        c.overrides.insert(path.to_string(), value);
+    }
+}
+
+fn single_rank(r: RankSel) -> Rank {
+    match r {
+        RankSel::First | RankSel::Every => Rank::First,
+        RankSel::Middle => Rank::Middle,
+        RankSel::Last => Rank::Last,
+        RankSel::Rank(k) => Rank::Nth(k),
+    }
+}
+
+fn lower_stop(s: StopFile) -> Stop {
+    match s {
+        StopFile::FirstFound => Stop::FirstFound,
+        StopFile::AllFound => Stop::AllFound,
+        StopFile::Aggregated(k) => Stop::Aggregated(k),
+    }
+}
+
+/// Human name of a measure, with its unit.
+pub fn measure_label(m: Measure) -> &'static str {
+    match m {
+        Measure::SearchTime => "search time (s)",
+        Measure::LearningTime => "learning time (s)",
+    }
+}
+
+/// FNV-1a of a string: the stable id of a condition name in seed derivation.
+pub fn fnv(s: &str) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in s.bytes() {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    h
+}

@@ -1,0 +1,196 @@
+//! The markdown report (`report.md`): every condition, comparison, correlation and sweep of a
+//! summary as tables, with the effect-size preset and the censoring rule spelled out.
+
+use std::fmt::Write;
+
+use crate::report::summary::Summary;
+
+fn num(x: Option<f64>) -> String {
+    match x {
+        None => "–".into(),
+        Some(v) if v != 0.0 && v.abs() < 1e-3 => format!("{v:.2e}"),
+        Some(v) if v.abs() >= 1e4 => format!("{v:.0}"),
+        Some(v) => format!("{v:.3}"),
+    }
+}
+
+fn secs(x: Option<f64>) -> String {
+    match x {
+        None => "–".into(),
+        Some(v) => format!("{v:.1}"),
+    }
+}
+
+fn p(x: Option<f64>) -> String {
+    match x {
+        None => "–".into(),
+        Some(v) if v < 1e-4 => format!("{v:.1e}"),
+        Some(v) => format!("{v:.4}"),
+    }
+}
+
+/// Renders the report. `plots` lists the SVG files written beside it (relative names).
+pub fn render(summary: &Summary, plots: &[(String, String)]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "# {}\n", summary.experiment);
+    if !summary.description.is_empty() {
+        let _ = writeln!(s, "{}\n", summary.description.trim());
+    }
+    let _ = writeln!(
+        s,
+        "Seed {}. Times in seconds. Effect size: {}.",
+        summary.seed, summary.effect_size_preset
+    );
+    let _ = writeln!(
+        s,
+        "Censoring: a robot that never found the target (or never learned) counts at the time cap; \
+         censored counts are given beside each figure.\n"
+    );
+
+    let _ = writeln!(s, "## Conditions\n");
+    let _ = writeln!(
+        s,
+        "| condition | robots | trials | censored trials | robots not finding | median search | median first | median last | median learning | cap |"
+    );
+    let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    for c in &summary.conditions {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            c.name,
+            c.robots,
+            c.trials,
+            c.censored,
+            c.robots_censored,
+            secs(c.median_search_time),
+            secs(c.median_first),
+            secs(c.median_last),
+            if c.robots_never_learned == c.trials * c.robots as usize {
+                "–".into()
+            } else {
+                secs(c.median_learning_time)
+            },
+            secs(Some(c.time_cap)),
+        );
+    }
+
+    if !summary.comparisons.is_empty() {
+        let _ = writeln!(s, "\n## Comparisons\n");
+        let _ = writeln!(
+            s,
+            "Mann-Whitney U (alternative as named: `less` means a's times tend to be shorter than b's), \
+             Vargha-Delaney A12 (probability that a value of a exceeds one of b), Welch t-test \
+             (two-sided) with difference of means (a - b).\n"
+        );
+        let _ = writeln!(
+            s,
+            "| a | b | measure | rank | n a/b | censored a/b | median a | median b | U | p (alternative) | A12 | magnitude | t | p (t) | mean a - b |"
+        );
+        let _ = writeln!(
+            s,
+            "|---|---|---|---|---|---|---:|---:|---:|---:|---:|---|---:|---:|---:|"
+        );
+        for c in &summary.comparisons {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {}/{} | {}/{} | {} | {} | {} | {} ({}) | {} | {} | {} | {} | {} |",
+                c.a,
+                c.b,
+                c.measure,
+                c.rank,
+                c.n_a,
+                c.n_b,
+                c.censored_a,
+                c.censored_b,
+                secs(c.median_a),
+                secs(c.median_b),
+                num(c.u),
+                p(c.p_value),
+                c.alternative,
+                num(c.a12),
+                c.magnitude.unwrap_or("–"),
+                num(c.t),
+                p(c.t_p_value),
+                secs(c.mean_difference),
+            );
+        }
+    }
+
+    if !summary.correlations.is_empty() {
+        let _ = writeln!(s, "\n## Correlations\n");
+        let _ = writeln!(s, "| condition | x | y | rank | method | n | r | p |");
+        let _ = writeln!(s, "|---|---|---|---|---|---:|---:|---:|");
+        for c in &summary.correlations {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {} | {} | {} | {} |",
+                c.condition,
+                c.x,
+                c.y,
+                c.rank,
+                c.method,
+                c.n,
+                num(c.r),
+                p(c.p_value)
+            );
+        }
+    }
+
+    for sw in &summary.sweeps {
+        let _ = writeln!(s, "\n## Sweep `{}` ({})\n", sw.name, sw.kind);
+        match sw.kind {
+            "aleatory" => {
+                let _ = writeln!(s, "| trials per sample | max A12 between subsamples |");
+                let _ = writeln!(s, "|---:|---:|");
+                for (n, a) in &sw.aleatory {
+                    let _ = writeln!(s, "| {n} | {} |", num(*a));
+                }
+                let _ = writeln!(
+                    s,
+                    "\nSmallest sample size with max A12 below the small-effect threshold: {}.",
+                    sw.recommended_trials
+                        .map_or("none of those tried".into(), |n| n.to_string())
+                );
+            }
+            _ => {
+                let head = sw.parameters.join(" | ");
+                let _ = writeln!(
+                    s,
+                    "| condition | {head} | median | A12 vs base | magnitude |"
+                );
+                let _ = writeln!(
+                    s,
+                    "|---|{}---:|---:|---|",
+                    "---:|".repeat(sw.parameters.len())
+                );
+                for pt in &sw.points {
+                    let vals: Vec<String> = pt.values.iter().map(|v| num(Some(*v))).collect();
+                    let _ = writeln!(
+                        s,
+                        "| {} | {} | {} | {} | {} |",
+                        pt.condition,
+                        vals.join(" | "),
+                        secs(pt.median),
+                        num(pt.a12),
+                        pt.magnitude.unwrap_or("–")
+                    );
+                }
+                if !sw.prcc.is_empty() {
+                    let _ = writeln!(s, "\n| parameter | PRCC with median response | p |");
+                    let _ = writeln!(s, "|---|---:|---:|");
+                    for (name, c, pv) in &sw.prcc {
+                        let _ = writeln!(s, "| {name} | {} | {} |", num(*c), p(*pv));
+                    }
+                }
+            }
+        }
+    }
+
+    if !plots.is_empty() {
+        let _ = writeln!(s, "\n## Plots\n");
+        for (file, title) in plots {
+            let _ = writeln!(s, "![{title}]({file})\n");
+        }
+    }
+    s
+}

@@ -1160,3 +1160,111 @@ pub fn fnv(s: &str) -> u64 {
     }
     h
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const GOOD: &str = r#"Experiment(
+    name: "demo",
+    seed: 7,
+    trials: 4,
+    max_time: 300,
+    stop: AllFound,
+    sources: ["../graphs/semantic_search.fcm", "../worlds/four_rooms.world"],
+    defaults: (graph: "semantic_search", world: "four_rooms", layout: "one_to_one", robots: 1),
+    conditions: [
+        (name: "prior", knowledge: Prior("prior")),
+        (name: "none", knowledge: None, overrides: {"avoid.w": -0.4}),
+    ],
+    comparisons: [(a: "prior", b: "none", alternative: Less)],
+)"#;
+
+    #[track_caller]
+    fn messages(src: &str) -> Vec<(&'static str, String)> {
+        let (_, diags) = parse_experiment(FileId(0), src);
+        diags.into_iter().map(|d| (d.code, d.message)).collect()
+    }
+
+    #[test]
+    fn good_file_lowers() {
+        let (exp, diags) = parse_experiment(FileId(0), GOOD);
+        assert!(diags.is_empty(), "{diags:?}");
+        let exp = exp.unwrap();
+        assert_eq!(exp.conditions.len(), 2);
+        assert_eq!(exp.conditions[1].knowledge, KnowledgeChoice::None);
+        assert_eq!(
+            exp.conditions[0].knowledge,
+            KnowledgeChoice::Prior("prior".into())
+        );
+        assert_eq!(exp.conditions[1].overrides["avoid.w"], -0.4);
+        assert_eq!(exp.conditions[0].max_ticks, 3000);
+        assert_eq!(
+            exp.comparisons[0].ranks,
+            vec![Rank::First, Rank::Middle, Rank::Last]
+        );
+    }
+
+    #[test]
+    fn bad_inputs_are_diagnostics() {
+        let zero = GOOD.replace("trials: 4", "trials: 0");
+        assert!(
+            messages(&zero)
+                .iter()
+                .any(|(_, m)| m.contains("at least one trial"))
+        );
+        let swarm0 = GOOD.replace("robots: 1", "robots: 0");
+        assert!(
+            messages(&swarm0)
+                .iter()
+                .any(|(_, m)| m.contains("swarm of 0"))
+        );
+        let unknown = GOOD.replace("b: \"none\"", "b: \"nonee\"");
+        let c = messages(&unknown);
+        assert!(
+            c.iter().any(|(_, m)| m == "unknown condition `nonee`"),
+            "{c:?}"
+        );
+        let field = GOOD.replace("seed: 7", "seed: 7, colour: 3");
+        assert_eq!(messages(&field)[0].0, "experiment-syntax");
+        let ty = GOOD.replace("trials: 4", "trials: \"four\"");
+        assert_eq!(messages(&ty)[0].0, "experiment-syntax");
+    }
+
+    #[test]
+    fn diagnostics_point_at_the_problem() {
+        let unknown = GOOD.replace("b: \"none\"", "b: \"nonee\"");
+        let (_, diags) = parse_experiment(FileId(0), &unknown);
+        let span = diags[0].primary.span;
+        assert_eq!(
+            &unknown[span.start as usize..span.end as usize],
+            "\"nonee\""
+        );
+        assert_eq!(diags[0].help.as_deref(), Some("did you mean `none`?"));
+    }
+
+    #[test]
+    fn sweeps_expand_into_conditions() {
+        let src = GOOD.replace(
+            "comparisons:",
+            r#"sweeps: [
+        Lhs(name: "lhs", base: "prior", samples: 5, parameters: {"avoid.w": (-0.8, -0.2), "robots": (1, 10)}),
+        Robustness(name: "oat", base: "prior", parameter: "avoid.w", values: [-0.3, -0.7]),
+    ],
+    comparisons:"#,
+        );
+        let (exp, diags) = parse_experiment(FileId(0), &src);
+        assert!(diags.is_empty(), "{diags:?}");
+        let exp = exp.unwrap();
+        assert_eq!(exp.conditions.len(), 2 + 5 + 2);
+        assert_eq!(exp.conditions[2].name, "lhs/0");
+        assert_eq!(exp.conditions[8].overrides["avoid.w"], -0.7);
+        let Sweep::Lhs { points, .. } = &exp.sweeps[0] else {
+            panic!("not an lhs sweep")
+        };
+        for (ci, values) in points {
+            assert!((-0.8..=-0.2).contains(&values[0]));
+            assert_eq!(exp.conditions[*ci].robots, values[1].round() as u32);
+        }
+    }
+}

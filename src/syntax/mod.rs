@@ -1,1 +1,16 @@
-//! Parsing: source text to an AST with spans (pest).
+//! Parsing: source text to an AST with spans (pest), and the canonical formatter.
+//!
+//! `parse(file, src)` turns one file into an [`ast::File`] or one `syntax-error`
+//! [`Diagnostic`]; nothing here resolves names or checks units (that is `check`).
+
+pub mod ast;
+mod parser;
+
+use crate::diag::{Diagnostic, FileId};
+
+/// Parses one source file into its syntax tree. Never panics; the first syntax error is
+/// returned as a diagnostic with code `syntax-error`.
+#[allow(clippy::result_large_err)] // one diagnostic per file, built once
+pub fn parse(file: FileId, src: &str) -> Result<ast::File, Diagnostic> {
+    parser::parse(file, src)
+}

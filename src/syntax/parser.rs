@@ -1,0 +1,1434 @@
+//! The pest parser and the lowering of its parse tree into [`ast`] nodes with spans.
+//!
+//! NOTE: no pest type leaves this module. Syntax errors become one [`Diagnostic`] with code
+//! `syntax-error`, whose message names what was expected in words (through the exhaustive
+//! [`describe`] table), never as grammar rule names.
+
+// NOTE: a file yields at most one syntax error, built once on the way out; boxing the
+// diagnostic in every `Result` would buy nothing.
+#![allow(clippy::result_large_err)]
+
+use pest::Parser as _;
+use pest::error::{ErrorVariant, InputLocation};
+use pest::iterators::Pair;
+
+use super::ast::*;
+use crate::diag::{Diagnostic, FileId, Span};
+
+#[derive(pest_derive::Parser)]
+#[grammar = "grammar/fcm.pest"]
+struct FcmParser;
+
+/// Deepest bracket nesting accepted. Real files nest three or four levels; the guard keeps
+/// pest's and the lowering's recursion far from the stack limit on hostile input.
+const MAX_NESTING: usize = 48;
+
+/// Parses one source file.
+pub fn parse(file: FileId, src: &str) -> Result<File, Diagnostic> {
+    check_nesting(file, src)?;
+    let mut pairs = FcmParser::parse(Rule::file, src).map_err(|e| syntax_error(file, src, e))?;
+    let root = pairs
+        .next()
+        .ok_or_else(|| internal(Span::new(file, 0, 0)))?;
+    Lower { file }.file(root)
+}
+
+fn internal(span: Span) -> Diagnostic {
+    Diagnostic::error(
+        "syntax-error",
+        span,
+        "the parser met a tree it did not expect",
+    )
+    .with_label("here")
+    .with_help("this is a bug in fcmsim; please report it with this file")
+}
+
+/// Rejects input nested deeper than [`MAX_NESTING`] before pest sees it.
+fn check_nesting(file: FileId, src: &str) -> Result<(), Diagnostic> {
+    let mut depth = 0usize;
+    let mut in_comment = false;
+    let mut in_string = false;
+    for (i, c) in src.char_indices() {
+        match c {
+            '\n' | '\r' => {
+                in_comment = false;
+                in_string = false;
+            }
+            _ if in_comment => {}
+            '"' => in_string = !in_string,
+            _ if in_string => {}
+            '#' => in_comment = true,
+            '(' | '[' | '{' => {
+                depth += 1;
+                if depth > MAX_NESTING {
+                    return Err(Diagnostic::error(
+                        "syntax-error",
+                        Span::new(file, i, i + 1),
+                        format!("brackets nested more than {MAX_NESTING} deep"),
+                    )
+                    .with_label("too deep here")
+                    .with_help("split the expression into named behaviours"));
+                }
+            }
+            ')' | ']' | '}' => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------------
+// Syntax errors
+
+/// How a grammar rule reads in an error message.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    /// A keyword that starts a statement; many of them collapse to "a statement".
+    StmtKeyword,
+    /// Any other token or construct.
+    Other,
+    /// Never worth listing (comments may go anywhere a line ends).
+    Hidden,
+    /// Listed only when nothing else is expected (an optional unit after a number).
+    Weak,
+}
+
+/// Every rule of the grammar in words.
+fn describe(rule: Rule) -> (&'static str, Kind) {
+    use Kind::*;
+    match rule {
+        Rule::EOI => ("end of file", Other),
+        Rule::WHITESPACE => ("a space", Hidden),
+        Rule::ident_char => ("a letter, digit or `_`", Other),
+        Rule::bterm => ("a behaviour", Other),
+        Rule::knowledge_kw => ("a knowledge statement", Other),
+        Rule::nl => ("end of line", Other),
+        Rule::comment | Rule::comment_line => ("a comment", Hidden),
+        Rule::ident => ("a name", Other),
+        Rule::path => ("a name", Other),
+        Rule::number => ("a number", Other),
+        Rule::int => ("a whole number", Other),
+        Rule::unit => (
+            "a unit (`m`, `cm`, `mm`, `s`, `ms`, `m/s`, `deg`, `rad`)",
+            Weak,
+        ),
+        Rule::quantity => ("a number", Other),
+        Rule::string => ("a quoted file name", Other),
+        Rule::arrow => ("`->`", Other),
+        Rule::larrow => ("`<-`", Other),
+        Rule::colon => ("`:`", Other),
+        Rule::eq => ("`=`", Other),
+        Rule::comma => ("`,`", Other),
+        Rule::semi => ("`;`", Other),
+        Rule::pipe => ("`|`", Other),
+        Rule::plus => ("`+`", Other),
+        Rule::minus => ("`-`", Other),
+        Rule::lparen => ("`(`", Other),
+        Rule::rparen => ("`)`", Other),
+        Rule::lbrack => ("`[`", Other),
+        Rule::rbrack => ("`]`", Other),
+        Rule::lbrace => ("`{`", Other),
+        Rule::rbrace => ("`}`", Other),
+        Rule::kw_import => ("`import`", StmtKeyword),
+        Rule::kw_const => ("`const`", StmtKeyword),
+        Rule::kw_behaviour => ("`behaviour`", StmtKeyword),
+        Rule::kw_graph => ("`graph`", StmtKeyword),
+        Rule::kw_world => ("`world`", StmtKeyword),
+        Rule::kw_layout => ("`layout`", StmtKeyword),
+        Rule::kw_knowledge => ("`knowledge`", StmtKeyword),
+        Rule::kw_for => ("`for`", Other),
+        Rule::kw_update => ("`update`", StmtKeyword),
+        Rule::kw_in => ("`in`", Other),
+        Rule::kw_out => ("`out`", StmtKeyword),
+        Rule::kw_sensor => ("`sensor`", StmtKeyword),
+        Rule::kw_actuator => ("`actuator`", StmtKeyword),
+        Rule::kw_concept => ("`concept`", StmtKeyword),
+        Rule::kw_timer => ("`timer`", StmtKeyword),
+        Rule::kw_random => ("`random`", StmtKeyword),
+        Rule::kw_per => ("`per`", Other),
+        Rule::kw_tick => ("`tick`", Other),
+        Rule::kw_latch => ("`latch`", StmtKeyword),
+        Rule::kw_counter => ("`counter`", StmtKeyword),
+        Rule::kw_bias => ("`bias`", StmtKeyword),
+        Rule::kw_use => ("`use`", StmtKeyword),
+        Rule::kw_as => ("`as`", Other),
+        Rule::kw_select => ("`select`", StmtKeyword),
+        Rule::kw_when => ("`when`", Other),
+        Rule::kw_not => ("`not`", Other),
+        Rule::kw_otherwise => ("`otherwise`", Other),
+        Rule::kw_delayed => ("`delayed`", Other),
+        Rule::kw_arena => ("`arena`", StmtKeyword),
+        Rule::kw_x => ("`x`", Other),
+        Rule::kw_walls => ("`walls`", StmtKeyword),
+        Rule::kw_room => ("`room`", StmtKeyword),
+        Rule::kw_at => ("`at`", Other),
+        Rule::kw_size => ("`size`", Other),
+        Rule::kw_gateway => ("`gateway`", StmtKeyword),
+        Rule::kw_width => ("`width`", Other),
+        Rule::kw_floor => ("`floor`", Other),
+        Rule::kw_box => ("`box`", StmtKeyword),
+        Rule::kw_target => ("`target`", StmtKeyword),
+        Rule::kw_radius => ("`radius`", Other),
+        Rule::kw_colour => ("`colour`", Other),
+        Rule::kw_start => ("`start`", StmtKeyword),
+        Rule::kw_anywhere => ("`anywhere`", Other),
+        Rule::kw_objects => ("`objects`", StmtKeyword),
+        Rule::kw_clearance => ("`clearance`", Other),
+        Rule::kw_landmarks => ("`landmarks`", StmtKeyword),
+        Rule::kw_of => ("`of`", Other),
+        Rule::kw_learning => ("`learning`", StmtKeyword),
+        Rule::kw_states => ("`states`", StmtKeyword),
+        Rule::kw_initial => ("`initial`", StmtKeyword),
+        Rule::kw_transition => ("`transition`", StmtKeyword),
+        Rule::kw_emission => ("`emission`", StmtKeyword),
+        Rule::kw_learned => ("`learned`", StmtKeyword),
+        Rule::expr => ("a value", Other),
+        Rule::neg => ("a negated name", Other),
+        Rule::call | Rule::call_p => ("a name", Other),
+        Rule::args => ("`(`", Other),
+        Rule::arg | Rule::named_arg => ("an argument", Other),
+        Rule::point => ("a point `(x, y)`", Other),
+        Rule::size => ("a size `w x h`", Other),
+        Rule::file | Rule::item_line | Rule::item => ("an item", Other),
+        Rule::import
+        | Rule::const_decl
+        | Rule::behaviour_def
+        | Rule::graph_def
+        | Rule::world_def
+        | Rule::layout_def
+        | Rule::knowledge_def => ("an item", Other),
+        Rule::params => ("`(`", Other),
+        Rule::param => ("a parameter", Other),
+        Rule::graph_block | Rule::world_block | Rule::layout_block | Rule::knowledge_block => {
+            ("`{`", Other)
+        }
+        Rule::graph_line
+        | Rule::graph_stmt
+        | Rule::update_stmt
+        | Rule::ports_stmt
+        | Rule::sensor_stmt
+        | Rule::actuator_stmt
+        | Rule::concept_stmt
+        | Rule::timer_stmt
+        | Rule::random_stmt
+        | Rule::latch_stmt
+        | Rule::counter_stmt
+        | Rule::hmm_stmt
+        | Rule::bias_stmt
+        | Rule::use_stmt
+        | Rule::composite_stmt
+        | Rule::edge_stmt => ("a statement", Other),
+        Rule::range => ("`in`", Other),
+        Rule::activation => ("`|`", Other),
+        Rule::per => ("`per`", Other),
+        Rule::hmm_inputs => ("`<-`", Other),
+        Rule::hmm_radio => ("`->`", Other),
+        Rule::bexpr | Rule::bparen => ("a behaviour", Other),
+        Rule::select_block => ("`select`", Other),
+        Rule::select_inline | Rule::select_multi | Rule::select_line | Rule::select_entry => {
+            ("a selection entry", Other)
+        }
+        Rule::condition => ("`when` or `otherwise`", Other),
+        Rule::world_line
+        | Rule::world_stmt
+        | Rule::arena_stmt
+        | Rule::walls_stmt
+        | Rule::room_stmt
+        | Rule::gateway_stmt
+        | Rule::box_stmt
+        | Rule::target_stmt
+        | Rule::start_stmt => ("a world statement", Other),
+        Rule::room_pair => ("a room pair `R1 - R2`", Other),
+        Rule::gateway_width => ("`width`", Other),
+        Rule::gateway_floor => ("`floor`", Other),
+        Rule::target_radius | Rule::objects_radius => ("`radius`", Other),
+        Rule::target_colour => ("`colour`", Other),
+        Rule::place => ("`in` or `at`", Other),
+        Rule::layout_line
+        | Rule::layout_stmt
+        | Rule::objects_stmt
+        | Rule::landmarks_stmt
+        | Rule::place_stmt
+        | Rule::rooms_stmt => ("a layout statement", Other),
+        Rule::objects_clearance => ("`clearance`", Other),
+        Rule::random_content | Rule::counts | Rule::object_count => ("a count of objects", Other),
+        Rule::knowledge_grid_line
+        | Rule::knowledge_line
+        | Rule::knowledge_stmt
+        | Rule::learning_stmt
+        | Rule::states_stmt
+        | Rule::initial_stmt
+        | Rule::ktarget_stmt
+        | Rule::transition_stmt
+        | Rule::emission_grid_stmt
+        | Rule::emission_stmt
+        | Rule::learned_stmt => ("a knowledge statement", Other),
+        Rule::grid => ("end of line", Other),
+        Rule::grid_header => ("a line of column labels", Other),
+        Rule::grid_row => ("a table row (a label, then numbers)", Other),
+        Rule::grid_label => ("a table label", Other),
+    }
+}
+
+/// "a", "a or b", "a, b or c"
+fn words(list: &[&str]) -> String {
+    match list {
+        [] => String::new(),
+        [one] => (*one).to_string(),
+        [init @ .., last] => format!("{} or {}", init.join(", "), last),
+    }
+}
+
+/// What the input holds at a byte offset, for "unexpected ..." labels.
+fn found_at(src: &str, pos: usize) -> String {
+    let rest = src.get(pos..).unwrap_or("");
+    let Some(c) = rest.chars().next() else {
+        return "end of file".to_string();
+    };
+    if c == '\n' || c == '\r' {
+        return "end of line".to_string();
+    }
+    let is_word = |c: char| c.is_ascii_alphanumeric() || c == '_' || c == '.';
+    let token: String = if is_word(c) {
+        rest.chars().take_while(|&c| is_word(c)).take(24).collect()
+    } else if c.is_control() {
+        return format!("character {:?}", c);
+    } else {
+        c.to_string()
+    };
+    format!("`{token}`")
+}
+
+fn syntax_error(file: FileId, src: &str, e: pest::error::Error<Rule>) -> Diagnostic {
+    let pos = match e.location {
+        InputLocation::Pos(p) => p,
+        InputLocation::Span((s, _)) => s,
+    };
+    let found = found_at(src, pos);
+    // One character wide, or empty at the end of the file; never splits a UTF-8 character.
+    let end = src
+        .get(pos..)
+        .and_then(|r| r.chars().next())
+        .map_or(pos, |c| pos + c.len_utf8());
+    let span = Span::new(file, pos, end);
+    let (positives, negatives) = match e.variant {
+        ErrorVariant::ParsingError {
+            positives,
+            negatives,
+        } => (positives, negatives),
+        ErrorVariant::CustomError { message } => {
+            return Diagnostic::error("syntax-error", span, message).with_label("here");
+        }
+    };
+    let described: Vec<(&str, Kind)> = positives.iter().map(|&r| describe(r)).collect();
+    let keywords = described
+        .iter()
+        .filter(|(_, k)| *k == Kind::StmtKeyword)
+        .count();
+    let starts_statement = keywords > 3;
+    let strong = described
+        .iter()
+        .filter(|(_, k)| matches!(k, Kind::StmtKeyword | Kind::Other))
+        .count();
+    let mut list: Vec<&str> = Vec::new();
+    for (text, kind) in &described {
+        let text = match kind {
+            Kind::Hidden => continue,
+            Kind::Weak if strong > 0 => continue,
+            Kind::StmtKeyword if starts_statement => "a statement",
+            _ => text,
+        };
+        if !list.contains(&text) {
+            list.push(text);
+        }
+    }
+    // The only negative lookahead that can end a parse guards table lines against the
+    // knowledge keywords, so a keyword there means a table is missing its lines.
+    let table_missing = negatives
+        .iter()
+        .any(|&r| describe(r).1 == Kind::StmtKeyword);
+    if table_missing {
+        list.retain(|t| *t != "end of line");
+        list.insert(0, "a line of column labels");
+    }
+    // At the start of a line a blank line is always allowed, and saying so does not help.
+    if starts_statement || list.iter().any(|t| t.ends_with("statement")) {
+        list.retain(|t| *t != "end of line");
+    }
+    let message = if !list.is_empty() {
+        format!("expected {}, found {}", words(&list), found)
+    } else if let Some(&r) = negatives.first() {
+        format!("unexpected {}", describe(r).0)
+    } else {
+        format!("unexpected {found}")
+    };
+    let mut d =
+        Diagnostic::error("syntax-error", span, message).with_label(format!("unexpected {found}"));
+    let before = src.get(..pos).unwrap_or("").trim_end_matches([' ', '\t']);
+    let line_start = before.rfind(['\n', '\r']).map_or(0, |i| i + 1);
+    let first_word_only = {
+        let line = &before[line_start..];
+        let line = line.trim_start();
+        !line.is_empty() && line.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+    };
+    if before.ends_with('{') && list.contains(&"end of line") {
+        d = d.with_help("an opening `{` ends its line; write the block's statements on the lines below it, and the closing `}` on a line of its own");
+    } else if first_word_only && list == ["`->`"] {
+        d = d.with_help("a line that starts with a name is an edge `a -> b : weight`; other statements start with a keyword such as `sensor`, `concept` or `use`");
+    } else if found == "end of file" && list.contains(&"`}`") {
+        d = d.with_help("a block opened with `{` needs a closing `}` on a line of its own");
+    } else if list.contains(&"end of line") {
+        d = d.with_help(
+            "each statement ends at the end of its line; separate statements on one line with `;`",
+        );
+    } else if list.contains(&"a line of column labels") {
+        d = d.with_help(
+            "a table starts on the line after its keyword with the column labels, then one row per line: a label and its numbers",
+        );
+    }
+    d
+}
+
+// ---------------------------------------------------------------------------------------------
+// Lowering
+
+type R<T> = Result<T, Diagnostic>;
+
+struct Lower {
+    file: FileId,
+}
+
+/// Punctuation and keyword tokens carry no data once the tree is built.
+fn is_token(rule: Rule) -> bool {
+    matches!(
+        rule,
+        Rule::arrow
+            | Rule::larrow
+            | Rule::colon
+            | Rule::eq
+            | Rule::comma
+            | Rule::semi
+            | Rule::pipe
+            | Rule::plus
+            | Rule::minus
+            | Rule::lparen
+            | Rule::rparen
+            | Rule::lbrack
+            | Rule::rbrack
+            | Rule::lbrace
+            | Rule::rbrace
+            | Rule::nl
+            | Rule::EOI
+    ) || format!("{rule:?}").starts_with("kw_")
+}
+
+/// The children of a pair that carry data, in order.
+struct Kids<'a> {
+    items: std::vec::IntoIter<Pair<'a, Rule>>,
+    span: Span,
+}
+
+impl<'a> Kids<'a> {
+    fn next(&mut self) -> R<Pair<'a, Rule>> {
+        self.items.next().ok_or_else(|| internal(self.span))
+    }
+    fn peek_rule(&self) -> Option<Rule> {
+        self.items.as_slice().first().map(|p| p.as_rule())
+    }
+    /// The next child if it has this rule.
+    fn opt(&mut self, rule: Rule) -> Option<Pair<'a, Rule>> {
+        if self.peek_rule() == Some(rule) {
+            self.items.next()
+        } else {
+            None
+        }
+    }
+    fn rest(self) -> Vec<Pair<'a, Rule>> {
+        self.items.collect()
+    }
+}
+
+/// Does `pair` have a direct child with this rule (a keyword, usually)?
+fn has(pair: &Pair<'_, Rule>, rule: Rule) -> bool {
+    pair.clone().into_inner().any(|p| p.as_rule() == rule)
+}
+
+impl Lower {
+    fn span(&self, pair: &Pair<'_, Rule>) -> Span {
+        let s = pair.as_span();
+        Span::new(self.file, s.start(), s.end())
+    }
+
+    /// The span of a line's content: without its trailing comment and newline.
+    fn content_span(&self, pair: &Pair<'_, Rule>) -> Span {
+        let whole = self.span(pair);
+        let end = pair
+            .clone()
+            .into_inner()
+            .filter(|p| !matches!(p.as_rule(), Rule::comment | Rule::nl))
+            .map(|p| p.as_span().end())
+            .max()
+            .unwrap_or(whole.end as usize);
+        Span::new(self.file, whole.start as usize, end)
+    }
+
+    fn kids<'a>(&self, pair: Pair<'a, Rule>) -> Kids<'a> {
+        let span = self.span(&pair);
+        let items: Vec<_> = pair
+            .into_inner()
+            .filter(|p| !is_token(p.as_rule()))
+            .collect();
+        Kids {
+            items: items.into_iter(),
+            span,
+        }
+    }
+
+    fn expect(&self, pair: Pair<'_, Rule>, rule: Rule) -> R<()> {
+        if pair.as_rule() == rule {
+            Ok(())
+        } else {
+            Err(internal(self.span(&pair)))
+        }
+    }
+
+    // ----------------------------------------------------------------- trivia and blocks
+
+    fn comment(&self, pair: &Pair<'_, Rule>, blank_before: bool) -> Comment {
+        let text = pair.as_str();
+        let text = text.strip_prefix('#').unwrap_or(text).trim_end();
+        Comment {
+            text: text.to_string(),
+            blank_before,
+            span: self.span(pair),
+        }
+    }
+
+    /// Lowers a sequence of lines (blank lines, comment lines and statement lines) into
+    /// statements with trivia, and the comments left after the last statement.
+    ///
+    /// NOTE: blank lines are normalised here so that parse(format(x)) == parse(x) modulo
+    /// spans: never one before the first line of the sequence (nor, by the grammar's shape,
+    /// before the closing `}`), and at most one anywhere.
+    fn lines<'a, K>(
+        &self,
+        children: impl Iterator<Item = Pair<'a, Rule>>,
+        stmt: &mut dyn FnMut(&Self, Pair<'a, Rule>) -> R<K>,
+    ) -> R<(Vec<Stmt<K>>, Vec<Comment>)> {
+        let mut stmts: Vec<Stmt<K>> = Vec::new();
+        let mut pending: Vec<Comment> = Vec::new();
+        let mut blank = false;
+        let mut seen = false;
+        for line in children {
+            match line.as_rule() {
+                Rule::nl => {
+                    if seen {
+                        blank = true;
+                    }
+                }
+                Rule::comment_line => {
+                    let c = line
+                        .clone()
+                        .into_inner()
+                        .find(|p| p.as_rule() == Rule::comment)
+                        .ok_or_else(|| internal(self.span(&line)))?;
+                    pending.push(self.comment(&c, blank));
+                    blank = false;
+                    seen = true;
+                }
+                Rule::EOI | Rule::rbrace | Rule::lbrace => {}
+                Rule::grid_header | Rule::grid_row => {
+                    // A table line is its own statement; its comment trails it.
+                    let trailing = line
+                        .clone()
+                        .into_inner()
+                        .find(|p| p.as_rule() == Rule::comment)
+                        .map(|c| self.comment(&c, false));
+                    let span = self.content_span(&line);
+                    let kind = stmt(self, line)?;
+                    let trivia = Trivia {
+                        leading: std::mem::take(&mut pending),
+                        blank_before: blank,
+                        trailing,
+                    };
+                    stmts.push(Stmt { kind, span, trivia });
+                    blank = false;
+                    seen = true;
+                }
+                _ => {
+                    let mut first = true;
+                    for part in line.into_inner() {
+                        match part.as_rule() {
+                            Rule::semi | Rule::nl | Rule::EOI => {}
+                            Rule::comment => {
+                                let c = self.comment(&part, false);
+                                if let Some(last) = stmts.last_mut() {
+                                    last.trivia.trailing = Some(c);
+                                }
+                            }
+                            _ => {
+                                let span = self.span(&part);
+                                let kind = stmt(self, part)?;
+                                let trivia = Trivia {
+                                    leading: if first {
+                                        std::mem::take(&mut pending)
+                                    } else {
+                                        Vec::new()
+                                    },
+                                    blank_before: first && blank,
+                                    trailing: None,
+                                };
+                                stmts.push(Stmt { kind, span, trivia });
+                                first = false;
+                            }
+                        }
+                    }
+                    blank = false;
+                    seen = true;
+                }
+            }
+        }
+        Ok((stmts, pending))
+    }
+
+    /// Lowers a `{ ... }` block pair.
+    fn block<'a, K>(
+        &self,
+        pair: Pair<'a, Rule>,
+        stmt: &mut dyn FnMut(&Self, Pair<'a, Rule>) -> R<K>,
+    ) -> R<Block<K>> {
+        let span = self.span(&pair);
+        let mut inner = pair.into_inner().peekable();
+        let mut open_comment = None;
+        // `{`, then an optional comment, then the newline ending the line.
+        while let Some(p) = inner.peek() {
+            match p.as_rule() {
+                Rule::lbrace => {
+                    inner.next();
+                }
+                Rule::comment => {
+                    open_comment = Some(self.comment(p, false));
+                    inner.next();
+                }
+                Rule::nl => {
+                    inner.next();
+                    break;
+                }
+                _ => break,
+            }
+        }
+        let (stmts, dangling) = self.lines(inner, stmt)?;
+        Ok(Block {
+            stmts,
+            open_comment,
+            dangling,
+            span,
+        })
+    }
+
+    // ----------------------------------------------------------------- file and items
+
+    fn file(&self, pair: Pair<'_, Rule>) -> R<File> {
+        let span = self.span(&pair);
+        let (mut items, dangling) = self.lines(pair.into_inner(), &mut |l: &Self, p| l.item(p))?;
+        // NOTE: a block item (behaviour, graph, world, layout, knowledge) is always separated
+        // from its neighbours by a blank line, as the formatter writes it; consecutive
+        // one-line items (imports, constants) keep their grouping.
+        for i in 1..items.len() {
+            if is_block_item(&items[i - 1].kind) || is_block_item(&items[i].kind) {
+                let t = &mut items[i].trivia;
+                match t.leading.first_mut() {
+                    Some(c) => c.blank_before = true,
+                    None => t.blank_before = true,
+                }
+            }
+        }
+        Ok(File {
+            file: self.file,
+            items,
+            dangling,
+            span,
+        })
+    }
+
+    fn item(&self, pair: Pair<'_, Rule>) -> R<ItemKind> {
+        let mut k = self.kids(pair);
+        let p = k.next()?;
+        Ok(match p.as_rule() {
+            Rule::import => {
+                let s = self.kids(p).next()?;
+                let text = s.as_str();
+                ItemKind::Import(StrLit {
+                    value: text[1..text.len() - 1].to_string(),
+                    span: self.span(&s),
+                })
+            }
+            Rule::const_decl => ItemKind::Const(self.const_decl(p)?),
+            Rule::behaviour_def => {
+                let parens = has(&p, Rule::params);
+                let mut k = self.kids(p);
+                let name = self.ident(k.next()?)?;
+                let params = match k.opt(Rule::params) {
+                    Some(ps) => self
+                        .kids(ps)
+                        .rest()
+                        .into_iter()
+                        .map(|p| self.param(p))
+                        .collect::<R<_>>()?,
+                    None => Vec::new(),
+                };
+                let body = self.graph_block(k.next()?)?;
+                ItemKind::Behaviour(BehaviourDef {
+                    name,
+                    params,
+                    parens,
+                    body,
+                })
+            }
+            Rule::graph_def => {
+                let mut k = self.kids(p);
+                let name = self.ident(k.next()?)?;
+                let body = self.graph_block(k.next()?)?;
+                ItemKind::Graph(GraphDef { name, body })
+            }
+            Rule::world_def => {
+                let mut k = self.kids(p);
+                let name = self.ident(k.next()?)?;
+                let body = self.block(k.next()?, &mut |l: &Self, p| l.world_stmt(p))?;
+                ItemKind::World(WorldDef { name, body })
+            }
+            Rule::layout_def => {
+                let mut k = self.kids(p);
+                let name = self.ident(k.next()?)?;
+                let world = self.ident(k.next()?)?;
+                let body = self.block(k.next()?, &mut |l: &Self, p| l.layout_stmt(p))?;
+                ItemKind::Layout(LayoutDef { name, world, body })
+            }
+            Rule::knowledge_def => {
+                let mut k = self.kids(p);
+                let name = self.ident(k.next()?)?;
+                let world = match k.opt(Rule::ident) {
+                    Some(w) => Some(self.ident(w)?),
+                    None => None,
+                };
+                let body = self.block(k.next()?, &mut |l: &Self, p| l.knowledge_stmt(p))?;
+                ItemKind::Knowledge(KnowledgeDef { name, world, body })
+            }
+            _ => return Err(internal(self.span(&p))),
+        })
+    }
+
+    fn param(&self, pair: Pair<'_, Rule>) -> R<Param> {
+        let span = self.span(&pair);
+        let mut k = self.kids(pair);
+        let name = self.ident(k.next()?)?;
+        let default = match k.opt(Rule::expr) {
+            Some(e) => Some(self.expr(e)?),
+            None => None,
+        };
+        Ok(Param {
+            name,
+            default,
+            span,
+        })
+    }
+
+    fn const_decl(&self, pair: Pair<'_, Rule>) -> R<ConstDecl> {
+        let mut k = self.kids(pair);
+        Ok(ConstDecl {
+            name: self.ident(k.next()?)?,
+            value: self.expr(k.next()?)?,
+        })
+    }
+
+    // ----------------------------------------------------------------- leaves
+
+    fn ident(&self, pair: Pair<'_, Rule>) -> R<Ident> {
+        let span = self.span(&pair);
+        self.expect(pair.clone(), Rule::ident)?;
+        Ok(Ident {
+            name: pair.as_str().to_string(),
+            span,
+        })
+    }
+
+    fn path(&self, pair: Pair<'_, Rule>) -> R<Path> {
+        let span = self.span(&pair);
+        self.expect(pair.clone(), Rule::path)?;
+        let segments = pair
+            .into_inner()
+            .map(|p| self.ident(p))
+            .collect::<R<Vec<_>>>()?;
+        if segments.is_empty() {
+            return Err(internal(span));
+        }
+        Ok(Path { segments, span })
+    }
+
+    fn quantity(&self, pair: Pair<'_, Rule>) -> R<Quantity> {
+        let span = self.span(&pair);
+        self.expect(pair.clone(), Rule::quantity)?;
+        let mut k = self.kids(pair);
+        let n = k.next()?;
+        let text = n.as_str().to_string();
+        let value: f64 = text.parse().map_err(|_| internal(span))?;
+        let unit = match k.opt(Rule::unit) {
+            Some(u) => Some(match u.as_str() {
+                "m" => Unit::M,
+                "cm" => Unit::Cm,
+                "mm" => Unit::Mm,
+                "s" => Unit::S,
+                "ms" => Unit::Ms,
+                "m/s" => Unit::MPerS,
+                "deg" => Unit::Deg,
+                "rad" => Unit::Rad,
+                _ => return Err(internal(self.span(&u))),
+            }),
+            None => None,
+        };
+        if !value.is_finite() {
+            return Err(Diagnostic::error(
+                "syntax-error",
+                span,
+                format!("number `{text}` is too large"),
+            )
+            .with_label("too large"));
+        }
+        Ok(Quantity {
+            value,
+            text,
+            unit,
+            span,
+        })
+    }
+
+    fn count(&self, pair: Pair<'_, Rule>) -> R<Count> {
+        let span = self.span(&pair);
+        self.expect(pair.clone(), Rule::int)?;
+        let value = pair.as_str().parse::<u32>().map_err(|_| {
+            Diagnostic::error(
+                "syntax-error",
+                span,
+                format!("count `{}` is too large", pair.as_str()),
+            )
+            .with_label("too large")
+        })?;
+        Ok(Count { value, span })
+    }
+
+    fn expr(&self, pair: Pair<'_, Rule>) -> R<Expr> {
+        let span = self.span(&pair);
+        self.expect(pair.clone(), Rule::expr)?;
+        let p = self.kids(pair).next()?;
+        let kind = match p.as_rule() {
+            Rule::quantity => ExprKind::Quantity(self.quantity(p)?),
+            Rule::path => ExprKind::Path(self.path(p)?),
+            Rule::neg => ExprKind::Neg(self.path(self.kids(p).next()?)?),
+            _ => return Err(internal(self.span(&p))),
+        };
+        Ok(Expr { kind, span })
+    }
+
+    fn call(&self, pair: Pair<'_, Rule>) -> R<Call> {
+        let span = self.span(&pair);
+        let mut k = self.kids(pair);
+        let name = self.ident(k.next()?)?;
+        let (args, parens) = match k.opt(Rule::args) {
+            Some(a) => (self.args(a)?, true),
+            None => (Vec::new(), false),
+        };
+        Ok(Call {
+            name,
+            args,
+            parens,
+            span,
+        })
+    }
+
+    fn args(&self, pair: Pair<'_, Rule>) -> R<Vec<Arg>> {
+        self.kids(pair)
+            .rest()
+            .into_iter()
+            .map(|a| {
+                let span = self.span(&a);
+                let p = self.kids(a).next()?;
+                match p.as_rule() {
+                    Rule::named_arg => {
+                        let mut k = self.kids(p);
+                        Ok(Arg {
+                            name: Some(self.ident(k.next()?)?),
+                            value: self.expr(k.next()?)?,
+                            span,
+                        })
+                    }
+                    _ => Ok(Arg {
+                        name: None,
+                        value: self.expr(p)?,
+                        span,
+                    }),
+                }
+            })
+            .collect()
+    }
+
+    fn idents(&self, pairs: Vec<Pair<'_, Rule>>) -> R<Vec<Ident>> {
+        pairs.into_iter().map(|p| self.ident(p)).collect()
+    }
+
+    fn point(&self, pair: Pair<'_, Rule>) -> R<Point> {
+        let span = self.span(&pair);
+        let mut k = self.kids(pair);
+        Ok(Point {
+            x: self.expr(k.next()?)?,
+            y: self.expr(k.next()?)?,
+            span,
+        })
+    }
+
+    fn size(&self, pair: Pair<'_, Rule>) -> R<Size> {
+        let span = self.span(&pair);
+        let mut k = self.kids(pair);
+        Ok(Size {
+            w: self.expr(k.next()?)?,
+            h: self.expr(k.next()?)?,
+            span,
+        })
+    }
+
+    fn opt_expr(&self, k: &mut Kids<'_>, rule: Rule) -> R<Option<Expr>> {
+        match k.opt(rule) {
+            Some(p) => Ok(Some(self.expr(self.kids(p).next()?)?)),
+            None => Ok(None),
+        }
+    }
+
+    // ----------------------------------------------------------------- graph bodies
+
+    fn graph_block(&self, pair: Pair<'_, Rule>) -> R<Block<GraphStmtKind>> {
+        self.block(pair, &mut |l: &Self, p| l.graph_stmt(p))
+    }
+
+    fn graph_stmt(&self, pair: Pair<'_, Rule>) -> R<GraphStmtKind> {
+        let p = self.kids(pair).next()?;
+        let rule = p.as_rule();
+        Ok(match rule {
+            Rule::update_stmt => GraphStmtKind::Update(self.call(self.kids(p).next()?)?),
+            Rule::ports_stmt => {
+                let dir = if has(&p, Rule::kw_in) {
+                    PortDir::In
+                } else {
+                    PortDir::Out
+                };
+                GraphStmtKind::Ports(dir, self.idents(self.kids(p).rest())?)
+            }
+            Rule::sensor_stmt | Rule::actuator_stmt => {
+                let mut k = self.kids(p);
+                let name = self.ident(k.next()?)?;
+                let device = self.call(k.next()?)?;
+                if rule == Rule::sensor_stmt {
+                    GraphStmtKind::Sensor { name, device }
+                } else {
+                    GraphStmtKind::Actuator { name, device }
+                }
+            }
+            Rule::concept_stmt => {
+                let mut k = self.kids(p);
+                let name = self.ident(k.next()?)?;
+                let combine = match k.opt(Rule::call) {
+                    Some(c) => Some(self.call(c)?),
+                    None => None,
+                };
+                let range = match k.opt(Rule::range) {
+                    Some(r) => {
+                        let span = self.span(&r);
+                        let mut rk = self.kids(r);
+                        Some(Range {
+                            lo: self.expr(rk.next()?)?,
+                            hi: self.expr(rk.next()?)?,
+                            span,
+                        })
+                    }
+                    None => None,
+                };
+                let activation = match k.opt(Rule::activation) {
+                    Some(a) => Some(self.call(self.kids(a).next()?)?),
+                    None => None,
+                };
+                GraphStmtKind::Concept(ConceptDecl {
+                    name,
+                    combine,
+                    range,
+                    activation,
+                })
+            }
+            Rule::const_decl => GraphStmtKind::Const(self.const_decl(p)?),
+            Rule::timer_stmt | Rule::latch_stmt | Rule::counter_stmt => {
+                let mut k = self.kids(p);
+                let name = self.ident(k.next()?)?;
+                let call = self.call(k.next()?)?;
+                match rule {
+                    Rule::timer_stmt => GraphStmtKind::Timer { name, call },
+                    Rule::latch_stmt => GraphStmtKind::Latch { name, call },
+                    _ => GraphStmtKind::Counter { name, call },
+                }
+            }
+            Rule::random_stmt => {
+                let mut k = self.kids(p);
+                let name = self.ident(k.next()?)?;
+                let call = self.call(k.next()?)?;
+                let per = match k.opt(Rule::per) {
+                    Some(per) => {
+                        let span = self.span(&per);
+                        match self.kids(per).opt(Rule::expr) {
+                            Some(e) => Some(Resample::Every(self.expr(e)?)),
+                            None => Some(Resample::Tick(span)),
+                        }
+                    }
+                    None => None,
+                };
+                GraphStmtKind::Random { name, call, per }
+            }
+            Rule::hmm_stmt => {
+                let mut k = self.kids(p);
+                let name = self.ident(k.next()?)?;
+                let call = self.call(k.next()?)?;
+                let inputs = match k.opt(Rule::hmm_inputs) {
+                    Some(i) => self
+                        .kids(i)
+                        .rest()
+                        .into_iter()
+                        .map(|p| self.path(p))
+                        .collect::<R<_>>()?,
+                    None => Vec::new(),
+                };
+                let radio = match k.opt(Rule::hmm_radio) {
+                    Some(r) => Some(self.path(self.kids(r).next()?)?),
+                    None => None,
+                };
+                GraphStmtKind::Knowledge(KnowledgeNode {
+                    name,
+                    call,
+                    inputs,
+                    radio,
+                })
+            }
+            Rule::bias_stmt => {
+                let mut k = self.kids(p);
+                GraphStmtKind::Bias {
+                    target: self.path(k.next()?)?,
+                    value: self.expr(k.next()?)?,
+                }
+            }
+            Rule::use_stmt => {
+                let mut k = self.kids(p);
+                let template = self.ident(k.next()?)?;
+                let (args, parens) = match k.opt(Rule::args) {
+                    Some(a) => (self.args(a)?, true),
+                    None => (Vec::new(), false),
+                };
+                let alias = match k.opt(Rule::ident) {
+                    Some(a) => Some(self.ident(a)?),
+                    None => None,
+                };
+                GraphStmtKind::Use(UseDecl {
+                    template,
+                    args,
+                    parens,
+                    alias,
+                })
+            }
+            Rule::composite_stmt => {
+                let mut k = self.kids(p);
+                GraphStmtKind::Composite {
+                    name: self.ident(k.next()?)?,
+                    expr: self.bexpr(k.next()?)?,
+                }
+            }
+            Rule::select_block => GraphStmtKind::Select(self.select(p)?),
+            Rule::edge_stmt => {
+                let delayed = has(&p, Rule::kw_delayed);
+                let mut k = self.kids(p);
+                GraphStmtKind::Edge(Edge {
+                    from: self.path(k.next()?)?,
+                    to: self.path(k.next()?)?,
+                    weight: self.expr(k.next()?)?,
+                    delayed,
+                })
+            }
+            _ => return Err(internal(self.span(&p))),
+        })
+    }
+
+    fn bexpr(&self, pair: Pair<'_, Rule>) -> R<BExpr> {
+        let span = self.span(&pair);
+        self.expect(pair.clone(), Rule::bexpr)?;
+        let mut terms = self
+            .kids(pair)
+            .rest()
+            .into_iter()
+            .map(|t| self.bterm(t))
+            .collect::<R<Vec<_>>>()?;
+        match terms.len() {
+            0 => Err(internal(span)),
+            1 => Ok(terms.remove(0)),
+            _ => Ok(BExpr {
+                kind: BExprKind::Sum(terms),
+                span,
+            }),
+        }
+    }
+
+    fn bterm(&self, pair: Pair<'_, Rule>) -> R<BExpr> {
+        let span = self.span(&pair);
+        let kind = match pair.as_rule() {
+            Rule::path => BExprKind::Name(self.path(pair)?),
+            Rule::select_block => BExprKind::Select(self.select(pair)?),
+            Rule::bparen => BExprKind::Paren(Box::new(self.bexpr(self.kids(pair).next()?)?)),
+            _ => return Err(internal(span)),
+        };
+        Ok(BExpr { kind, span })
+    }
+
+    fn select(&self, pair: Pair<'_, Rule>) -> R<SelectBlock> {
+        let span = self.span(&pair);
+        let body = self.kids(pair).next()?;
+        let one_line = body.as_rule() == Rule::select_inline;
+        let mut entry = |l: &Self, p: Pair<'_, Rule>| l.select_entry(p);
+        let entries = if one_line {
+            let bspan = self.span(&body);
+            let mut stmts = Vec::new();
+            for p in self.kids(body).rest() {
+                let sspan = self.span(&p);
+                stmts.push(Stmt {
+                    kind: entry(self, p)?,
+                    span: sspan,
+                    trivia: Trivia::default(),
+                });
+            }
+            Block {
+                stmts,
+                open_comment: None,
+                dangling: Vec::new(),
+                span: bspan,
+            }
+        } else {
+            self.block(body, &mut entry)?
+        };
+        Ok(SelectBlock {
+            entries,
+            one_line,
+            span,
+        })
+    }
+
+    fn select_entry(&self, pair: Pair<'_, Rule>) -> R<SelectEntry> {
+        let mut k = self.kids(pair);
+        let behaviour = self.bexpr(k.next()?)?;
+        let c = k.next()?;
+        let cspan = self.span(&c);
+        let condition = if has(&c, Rule::kw_otherwise) {
+            Condition::Otherwise(cspan)
+        } else {
+            let negated = has(&c, Rule::kw_not);
+            Condition::When {
+                negated,
+                path: self.path(self.kids(c).next()?)?,
+            }
+        };
+        Ok(SelectEntry {
+            behaviour,
+            condition,
+        })
+    }
+
+    // ----------------------------------------------------------------- worlds
+
+    fn world_stmt(&self, pair: Pair<'_, Rule>) -> R<WorldStmtKind> {
+        let p = self.kids(pair).next()?;
+        Ok(match p.as_rule() {
+            Rule::arena_stmt => WorldStmtKind::Arena(self.size(self.kids(p).next()?)?),
+            Rule::walls_stmt => WorldStmtKind::Walls(self.expr(self.kids(p).next()?)?),
+            Rule::room_stmt => {
+                let mut k = self.kids(p);
+                WorldStmtKind::Room {
+                    name: self.ident(k.next()?)?,
+                    at: self.point(k.next()?)?,
+                    size: self.size(k.next()?)?,
+                }
+            }
+            Rule::gateway_stmt => {
+                let mut k = self.kids(p);
+                let mut pairs = Vec::new();
+                while let Some(rp) = k.opt(Rule::room_pair) {
+                    let span = self.span(&rp);
+                    let mut rk = self.kids(rp);
+                    pairs.push(RoomPair {
+                        a: self.ident(rk.next()?)?,
+                        b: self.ident(rk.next()?)?,
+                        span,
+                    });
+                }
+                let width = self.opt_expr(&mut k, Rule::gateway_width)?;
+                let floor = match k.opt(Rule::gateway_floor) {
+                    Some(f) => Some(self.ident(self.kids(f).next()?)?),
+                    None => None,
+                };
+                WorldStmtKind::Gateway(GatewayDecl {
+                    pairs,
+                    width,
+                    floor,
+                })
+            }
+            Rule::box_stmt => {
+                let mut k = self.kids(p);
+                let name = match k.opt(Rule::ident) {
+                    Some(n) => Some(self.ident(n)?),
+                    None => None,
+                };
+                WorldStmtKind::Box {
+                    name,
+                    at: self.point(k.next()?)?,
+                    size: self.size(k.next()?)?,
+                }
+            }
+            Rule::target_stmt => {
+                let mut k = self.kids(p);
+                let place = self.place(k.next()?)?;
+                let radius = self.opt_expr(&mut k, Rule::target_radius)?;
+                let colour = match k.opt(Rule::target_colour) {
+                    Some(c) => Some(self.ident(self.kids(c).next()?)?),
+                    None => None,
+                };
+                WorldStmtKind::Target(TargetDecl {
+                    place,
+                    radius,
+                    colour,
+                })
+            }
+            Rule::start_stmt => {
+                let anywhere = p
+                    .clone()
+                    .into_inner()
+                    .find(|c| c.as_rule() == Rule::kw_anywhere);
+                if let Some(a) = anywhere {
+                    WorldStmtKind::Start(StartRegion::Anywhere(self.span(&a)))
+                } else {
+                    let mut k = self.kids(p);
+                    let first = k.next()?;
+                    match first.as_rule() {
+                        Rule::ident => {
+                            WorldStmtKind::Start(StartRegion::InRoom(self.ident(first)?))
+                        }
+                        Rule::point => {
+                            let at = self.point(first)?;
+                            let size = match k.opt(Rule::size) {
+                                Some(s) => Some(self.size(s)?),
+                                None => None,
+                            };
+                            WorldStmtKind::Start(StartRegion::At { at, size })
+                        }
+                        _ => return Err(internal(self.span(&first))),
+                    }
+                }
+            }
+            _ => return Err(internal(self.span(&p))),
+        })
+    }
+
+    fn place(&self, pair: Pair<'_, Rule>) -> R<Place> {
+        let p = self.kids(pair).next()?;
+        match p.as_rule() {
+            Rule::ident => Ok(Place::InRoom(self.ident(p)?)),
+            Rule::point => Ok(Place::At(self.point(p)?)),
+            _ => Err(internal(self.span(&p))),
+        }
+    }
+
+    // ----------------------------------------------------------------- layouts
+
+    fn layout_stmt(&self, pair: Pair<'_, Rule>) -> R<LayoutStmtKind> {
+        let p = self.kids(pair).next()?;
+        Ok(match p.as_rule() {
+            Rule::objects_stmt => {
+                let mut k = self.kids(p);
+                LayoutStmtKind::Objects {
+                    radius: self.opt_expr(&mut k, Rule::objects_radius)?,
+                    clearance: self.opt_expr(&mut k, Rule::objects_clearance)?,
+                }
+            }
+            Rule::landmarks_stmt => {
+                let mut k = self.kids(p);
+                LayoutStmtKind::Landmarks {
+                    count: self.count(k.next()?)?,
+                    at: self.point(k.next()?)?,
+                    size: self.size(k.next()?)?,
+                    radius: match k.opt(Rule::expr) {
+                        Some(e) => Some(self.expr(e)?),
+                        None => None,
+                    },
+                }
+            }
+            Rule::place_stmt => {
+                let mut k = self.kids(p);
+                LayoutStmtKind::PlaceObject {
+                    object: self.ident(k.next()?)?,
+                    at: self.point(k.next()?)?,
+                }
+            }
+            Rule::rooms_stmt => {
+                let mut k = self.kids(p);
+                let mut rooms = Vec::new();
+                while let Some(r) = k.opt(Rule::ident) {
+                    rooms.push(self.ident(r)?);
+                }
+                let c = k.next()?;
+                let content = match c.as_rule() {
+                    Rule::random_content => {
+                        let mut ck = self.kids(c);
+                        let count = self.count(ck.next()?)?;
+                        RoomContent::Random {
+                            count,
+                            of: self.idents(ck.rest())?,
+                        }
+                    }
+                    Rule::counts => RoomContent::Counts(
+                        self.kids(c)
+                            .rest()
+                            .into_iter()
+                            .map(|oc| {
+                                let span = self.span(&oc);
+                                let mut ok = self.kids(oc);
+                                Ok(ObjectCount {
+                                    count: self.count(ok.next()?)?,
+                                    object: self.ident(ok.next()?)?,
+                                    span,
+                                })
+                            })
+                            .collect::<R<_>>()?,
+                    ),
+                    _ => return Err(internal(self.span(&c))),
+                };
+                LayoutStmtKind::Rooms { rooms, content }
+            }
+            _ => return Err(internal(self.span(&p))),
+        })
+    }
+
+    // ----------------------------------------------------------------- knowledge
+
+    fn knowledge_stmt(&self, pair: Pair<'_, Rule>) -> R<KnowledgeStmtKind> {
+        // A grid line holds its statement directly; a plain line wraps it in knowledge_stmt.
+        let p = if pair.as_rule() == Rule::knowledge_stmt {
+            self.kids(pair).next()?
+        } else {
+            pair
+        };
+        Ok(match p.as_rule() {
+            Rule::learning_stmt => KnowledgeStmtKind::Learning(self.span(&p)),
+            Rule::states_stmt => KnowledgeStmtKind::States(self.idents(self.kids(p).rest())?),
+            Rule::initial_stmt => KnowledgeStmtKind::Initial(self.ident(self.kids(p).next()?)?),
+            Rule::ktarget_stmt => KnowledgeStmtKind::Target(self.ident(self.kids(p).next()?)?),
+            Rule::transition_stmt => {
+                KnowledgeStmtKind::Transition(self.grid(self.kids(p).next()?)?)
+            }
+            Rule::emission_grid_stmt => {
+                KnowledgeStmtKind::Emission(Emission::Grid(self.grid(self.kids(p).next()?)?))
+            }
+            Rule::emission_stmt => {
+                let v = self.kids(p).next()?;
+                KnowledgeStmtKind::Emission(match v.as_rule() {
+                    Rule::call_p => Emission::Call(self.call(v)?),
+                    _ => Emission::Value(self.expr(v)?),
+                })
+            }
+            Rule::learned_stmt => KnowledgeStmtKind::Learned(self.expr(self.kids(p).next()?)?),
+            _ => return Err(internal(self.span(&p))),
+        })
+    }
+
+    fn grid(&self, pair: Pair<'_, Rule>) -> R<Grid> {
+        let span = self.span(&pair);
+        let mut inner = pair.into_inner().peekable();
+        let mut open_comment = None;
+        if let Some(p) = inner.peek()
+            && p.as_rule() == Rule::comment
+        {
+            open_comment = Some(self.comment(p, false));
+            inner.next();
+        }
+        // The newline ending the keyword's line.
+        if inner.peek().map(|p| p.as_rule()) == Some(Rule::nl) {
+            inner.next();
+        }
+        let (mut lines, _) = self.lines(inner, &mut |l: &Self, p| {
+            let span = l.span(&p);
+            let items: Vec<_> = l
+                .kids(p.clone())
+                .rest()
+                .into_iter()
+                .filter(|q| q.as_rule() != Rule::comment)
+                .collect();
+            let mut k = Kids {
+                items: items.into_iter(),
+                span,
+            };
+            match p.as_rule() {
+                Rule::grid_header => {
+                    let first = l.ident(l.kids(k.next()?).next()?)?;
+                    let mut labels = vec![first];
+                    labels.extend(l.idents(k.rest())?);
+                    Ok(GridLine::Header(labels))
+                }
+                Rule::grid_row => {
+                    let label = l.ident(l.kids(k.next()?).next()?)?;
+                    let values = k
+                        .rest()
+                        .into_iter()
+                        .filter(|q| q.as_rule() == Rule::quantity)
+                        .map(|q| l.quantity(q))
+                        .collect::<R<_>>()?;
+                    Ok(GridLine::Row(GridRow { label, values }))
+                }
+                _ => Err(internal(l.span(&p))),
+            }
+        })?;
+        if lines.is_empty() {
+            return Err(internal(span));
+        }
+        let first = lines.remove(0);
+        let columns = match first.kind {
+            GridLine::Header(h) => Stmt {
+                kind: h,
+                span: first.span,
+                trivia: first.trivia,
+            },
+            GridLine::Row(_) => return Err(internal(first.span)),
+        };
+        let rows = lines
+            .into_iter()
+            .map(|s| match s.kind {
+                GridLine::Row(r) => Ok(Stmt {
+                    kind: r,
+                    span: s.span,
+                    trivia: s.trivia,
+                }),
+                GridLine::Header(_) => Err(internal(s.span)),
+            })
+            .collect::<R<_>>()?;
+        Ok(Grid {
+            open_comment,
+            columns,
+            rows,
+            span,
+        })
+    }
+}
+
+fn is_block_item(kind: &ItemKind) -> bool {
+    !matches!(kind, ItemKind::Import(_) | ItemKind::Const(_))
+}
+
+enum GridLine {
+    Header(Vec<Ident>),
+    Row(GridRow),
+}

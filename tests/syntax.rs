@@ -1,35 +1,245 @@
-//! Syntax tests: parsing every construct, round trips through the formatter, error rendering.
+//! Syntax tests: every fixture and shipped file round-trips through the formatter, the
+//! formatter is idempotent, syntax errors render in words, and no input makes parse or format
+//! panic.
 
-use fcmsim::diag::FileId;
+use std::path::Path;
+
+use fcmsim::diag::{FileId, RenderOptions, SourceMap, render};
 use fcmsim::syntax::{self, ast};
+use proptest::prelude::*;
 
 #[track_caller]
-fn parse_ok(src: &str) -> ast::File {
+fn parse_ok(name: &str, src: &str) -> ast::File {
     match syntax::parse(FileId(0), src) {
         Ok(f) => f,
-        Err(d) => panic!("unexpected syntax error: {d:?}"),
+        Err(d) => {
+            let mut sources = SourceMap::new();
+            sources.add(name, src);
+            panic!(
+                "{}",
+                render(
+                    &d,
+                    &sources,
+                    RenderOptions {
+                        width: 80,
+                        color: false
+                    }
+                )
+            );
+        }
+    }
+}
+
+/// The tree's structure with every span erased, for comparing trees parsed from different
+/// texts.
+fn shape(file: &ast::File) -> String {
+    let debug = format!("{file:?}");
+    let mut out = String::with_capacity(debug.len());
+    let mut rest = debug.as_str();
+    while let Some(i) = rest.find("Span { file: ") {
+        out.push_str(&rest[..i]);
+        out.push_str("Span");
+        let after = &rest[i..];
+        let close = after.find('}').expect("span debug closes");
+        rest = &after[close + 1..];
+    }
+    out.push_str(rest);
+    out
+}
+
+/// Parse, format, parse again: same tree; format again: same text.
+#[track_caller]
+fn round_trip(name: &str, src: &str) -> String {
+    let tree = parse_ok(name, src);
+    let formatted = syntax::format(&tree, src);
+    let reparsed = parse_ok(&format!("{name} (formatted)"), &formatted);
+    assert_eq!(
+        shape(&tree),
+        shape(&reparsed),
+        "{name}: the formatted text parses to a different tree:\n{formatted}"
+    );
+    let again = syntax::format(&reparsed, &formatted);
+    assert_eq!(formatted, again, "{name}: formatting is not idempotent");
+    formatted
+}
+
+#[test]
+fn fixtures_round_trip_and_format() {
+    insta::glob!("fixtures/syntax", "*.fcm", |path| {
+        let src = std::fs::read_to_string(path).unwrap();
+        let formatted = round_trip(&path.display().to_string(), &src);
+        insta::assert_snapshot!(formatted);
+    });
+}
+
+#[test]
+fn shipped_graphs_round_trip() {
+    insta::glob!("../graphs", "*.fcm", |path| {
+        let src = std::fs::read_to_string(path).unwrap();
+        round_trip(&path.display().to_string(), &src);
+    });
+}
+
+#[test]
+fn shipped_worlds_round_trip() {
+    insta::glob!("../worlds", "*.world", |path| {
+        let src = std::fs::read_to_string(path).unwrap();
+        round_trip(&path.display().to_string(), &src);
+    });
+}
+
+/// The shipped files are kept in canonical form, so `fcmsim fmt --check` passes on them.
+#[test]
+fn shipped_files_are_formatted() {
+    for dir in ["graphs", "worlds"] {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join(dir);
+        let mut entries: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .collect();
+        entries.sort();
+        for path in entries {
+            let src = std::fs::read_to_string(&path).unwrap();
+            let tree = parse_ok(&path.display().to_string(), &src);
+            assert_eq!(
+                syntax::format(&tree, &src),
+                src,
+                "{} is not in canonical form",
+                path.display()
+            );
+        }
     }
 }
 
 #[test]
-fn parses_every_construct() {
-    let src = include_str!("fixtures/syntax/all_constructs.fcm");
-    let f = parse_ok(src);
-    assert_eq!(f.items.len(), 11);
-    println!("{f:#?}");
+fn syntax_errors_render_in_words() {
+    insta::glob!("fixtures/syntax/errors", "*.fcm", |path| {
+        let src = std::fs::read_to_string(path).unwrap();
+        let name = format!("errors/{}", path.file_name().unwrap().to_string_lossy());
+        let mut sources = SourceMap::new();
+        let id = sources.add(name, src.clone());
+        let d = syntax::parse(id, &src).expect_err("an error fixture parsed");
+        assert_eq!(d.code, "syntax-error");
+        let text = render(
+            &d,
+            &sources,
+            RenderOptions {
+                width: 80,
+                color: false,
+            },
+        );
+        assert!(
+            !text.contains("_stmt") && !text.contains("kw_") && !text.contains("Rule"),
+            "a rule name leaked into the message:\n{text}"
+        );
+        insta::assert_snapshot!(text);
+    });
 }
 
 #[test]
-fn errors_are_in_words() {
-    use fcmsim::diag::{RenderOptions, SourceMap, render};
-    for entry in std::fs::read_dir("tests/fixtures/syntax/errors").unwrap() {
-        let path = entry.unwrap().path();
-        let src = std::fs::read_to_string(&path).unwrap();
-        let mut sources = SourceMap::new();
-        let id = sources.add(path.display().to_string(), src.clone());
-        let d = syntax::parse(id, &src).expect_err("error fixture parsed");
-        assert_eq!(d.code, "syntax-error");
-        let text = render(&d, &sources, RenderOptions { width: 80, color: false });
-        assert!(!text.contains("_stmt") && !text.contains("kw_"), "{text}");
+fn deep_nesting_is_an_error_not_a_crash() {
+    let src = format!(
+        "graph g {{\n    behaviour b = {}walk{}\n}}\n",
+        "(".repeat(10_000),
+        ")".repeat(10_000)
+    );
+    let d = syntax::parse(FileId(0), &src).expect_err("deep nesting parsed");
+    assert_eq!(d.code, "syntax-error");
+    assert!(d.message.contains("nested"), "{}", d.message);
+    // Moderate nesting is fine.
+    let src = format!(
+        "graph g {{\n    behaviour b = {}walk + avoid{}\n}}\n",
+        "(".repeat(20),
+        ")".repeat(20)
+    );
+    round_trip("moderate nesting", &src);
+}
+
+#[test]
+fn numbers_are_printed_as_written() {
+    let src = "const a = 0.70\nconst b = 1e-3\nconst c = -0.50 m/s\nconst d = 1E+2 deg\n";
+    assert_eq!(round_trip("numbers", src), src);
+}
+
+#[test]
+fn empty_and_comment_only_files() {
+    assert_eq!(round_trip("empty", ""), "");
+    assert_eq!(round_trip("blank", "\n\n\n"), "");
+    assert_eq!(round_trip("comments", "# a\n\n\n# b"), "# a\n\n# b\n");
+}
+
+#[test]
+fn windows_line_endings_parse() {
+    let src = "graph g {\r\n    a -> b : 1  # c\r\n}\r\n";
+    assert_eq!(
+        round_trip("crlf", src),
+        "graph g {\n    a -> b : 1  # c\n}\n"
+    );
+}
+
+fn shipped_sources() -> Vec<String> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut out = Vec::new();
+    for dir in ["graphs", "worlds", "tests/fixtures/syntax"] {
+        if let Ok(entries) = std::fs::read_dir(root.join(dir)) {
+            let mut paths: Vec<_> = entries.map(|e| e.unwrap().path()).collect();
+            paths.sort();
+            for p in paths {
+                if p.is_file() {
+                    out.push(std::fs::read_to_string(p).unwrap());
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Parse, and format whatever parses; neither may panic. What parses must round-trip.
+fn never_panics(src: &str) {
+    if let Ok(tree) = syntax::parse(FileId(0), src) {
+        let formatted = syntax::format(&tree, src);
+        let reparsed = syntax::parse(FileId(0), &formatted)
+            .unwrap_or_else(|d| panic!("formatted output does not parse: {d:?}\n{formatted}"));
+        assert_eq!(shape(&tree), shape(&reparsed), "{formatted}");
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 512, ..ProptestConfig::default() })]
+
+    #[test]
+    fn arbitrary_strings_never_panic(src in "\\PC{0,200}") {
+        never_panics(&src);
+    }
+
+    #[test]
+    fn language_like_strings_never_panic(
+        src in "([a-z_]{1,6}|[0-9.]{1,4}|->|<-|[ {}()\\[\\],:;=|+#.\"-]|\n| m/s| s){0,60}"
+    ) {
+        never_panics(&src);
+    }
+
+    #[test]
+    fn mutated_shipped_files_never_panic(
+        which in 0usize..64,
+        edits in prop::collection::vec((0usize..100_000, any::<u8>(), 0u8..3), 1..8),
+    ) {
+        let sources = shipped_sources();
+        prop_assume!(!sources.is_empty());
+        let mut bytes = sources[which % sources.len()].clone().into_bytes();
+        for (pos, byte, op) in edits {
+            if bytes.is_empty() {
+                bytes.push(byte);
+                continue;
+            }
+            let pos = pos % bytes.len();
+            match op {
+                0 => bytes[pos] = byte,
+                1 => bytes.insert(pos, byte),
+                _ => { bytes.remove(pos); }
+            }
+        }
+        let src = String::from_utf8_lossy(&bytes);
+        never_panics(&src);
     }
 }

@@ -4,6 +4,7 @@
 //! [`Diagnostic`]; nothing here resolves names or checks units (that is `check`).
 
 pub mod ast;
+mod format;
 mod parser;
 
 use crate::diag::{Diagnostic, FileId};
@@ -13,4 +14,11 @@ use crate::diag::{Diagnostic, FileId};
 #[allow(clippy::result_large_err)] // one diagnostic per file, built once
 pub fn parse(file: FileId, src: &str) -> Result<ast::File, Diagnostic> {
     parser::parse(file, src)
+}
+
+/// Formats a syntax tree in the canonical layout (see `format.rs`). `src` is the text the
+/// tree was parsed from. The output parses back to the same tree (modulo spans), and
+/// formatting it again changes nothing.
+pub fn format(file: &ast::File, src: &str) -> String {
+    format::format(file, src)
 }

@@ -1092,9 +1092,11 @@ impl Lower {
     fn select(&self, pair: Pair<'_, Rule>) -> R<SelectBlock> {
         let span = self.span(&pair);
         let body = self.kids(pair).next()?;
-        let one_line = body.as_rule() == Rule::select_inline;
+        // NOTE: an inline select that holds a multi-line one is printed on several lines, so
+        // it counts as multi-line here too, or formatting would change the tree.
+        let one_line = body.as_rule() == Rule::select_inline && !body.as_str().contains('\n');
         let mut entry = |l: &Self, p: Pair<'_, Rule>| l.select_entry(p);
-        let entries = if one_line {
+        let entries = if body.as_rule() == Rule::select_inline {
             let bspan = self.span(&body);
             let mut stmts = Vec::new();
             for p in self.kids(body).rest() {

@@ -243,3 +243,30 @@ proptest! {
         never_panics(&src);
     }
 }
+
+/// Every complete example in grammar/README.md parses (the reference cannot drift from the
+/// grammar). Fragments (the item overview, graph statement lists, error output) are skipped.
+#[test]
+fn readme_examples_parse() {
+    let readme =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("grammar/README.md"))
+            .unwrap();
+    let mut parsed = 0;
+    for block in readme.split("```").skip(1).step_by(2) {
+        let block = block.strip_prefix('\n').unwrap_or(block);
+        let first = block.trim_start();
+        let first_line = first.lines().next().unwrap_or("");
+        let complete = ["world ", "layout ", "knowledge "]
+            .iter()
+            .any(|k| first.starts_with(k))
+            && first_line.ends_with('{');
+        if complete {
+            round_trip("README example", block);
+            parsed += 1;
+        } else if first.starts_with("behaviour detailed_search") {
+            round_trip("README example", &format!("graph g {{\n{block}}}\n"));
+            parsed += 1;
+        }
+    }
+    assert!(parsed >= 5, "only {parsed} README examples found");
+}

@@ -3,8 +3,7 @@
 //! NOTE: the tree keeps everything the formatter needs to reproduce a file: every comment
 //! (leading, trailing, dangling at the end of a block), blank lines between statements (as a
 //! flag, at most one), and the literal text of every number. Nothing here knows about pest.
-//! Spans are byte ranges into the file the tree was parsed from; [`File::strip_spans`] zeroes
-//! them so two trees can be compared for structure alone.
+//! Spans are byte ranges into the file the tree was parsed from.
 
 use crate::diag::{FileId, Span};
 

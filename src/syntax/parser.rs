@@ -228,7 +228,7 @@ fn describe(rule: Rule) -> (&'static str, Kind) {
         Rule::select_inline | Rule::select_multi | Rule::select_line | Rule::select_entry => {
             ("a selection entry", Other)
         }
-        Rule::condition => ("`when` or `otherwise`", Other),
+        Rule::condition => ("a condition (`when ...` or `otherwise`)", Other),
         Rule::world_line
         | Rule::world_stmt
         | Rule::arena_stmt
@@ -362,31 +362,49 @@ fn syntax_error(file: FileId, src: &str, e: pest::error::Error<Rule>) -> Diagnos
     } else {
         format!("unexpected {found}")
     };
-    let mut d =
+    let d =
         Diagnostic::error("syntax-error", span, message).with_label(format!("unexpected {found}"));
+    match help(src, pos, &found, &list) {
+        Some(h) => d.with_help(h),
+        None => d,
+    }
+}
+
+/// A hint for the commonest mistakes, from the text around the error and what was expected.
+fn help(src: &str, pos: usize, found: &str, list: &[&str]) -> Option<&'static str> {
     let before = src.get(..pos).unwrap_or("").trim_end_matches([' ', '\t']);
     let line_start = before.rfind(['\n', '\r']).map_or(0, |i| i + 1);
-    let first_word_only = {
-        let line = &before[line_start..];
-        let line = line.trim_start();
-        !line.is_empty() && line.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
-    };
-    if before.ends_with('{') && list.contains(&"end of line") {
-        d = d.with_help("an opening `{` ends its line; write the block's statements on the lines below it, and the closing `}` on a line of its own");
+    let line = before[line_start..].trim_start();
+    let is_word = |c: char| c.is_ascii_alphanumeric() || c == '_';
+    let first_word_only = !line.is_empty() && line.chars().all(is_word);
+    let after_number = before
+        .rsplit([' ', '\t'])
+        .next()
+        .is_some_and(|w| !w.is_empty() && w.parse::<f64>().is_ok());
+    let found_word =
+        found.starts_with('`') && found[1..].starts_with(|c: char| c.is_ascii_alphabetic());
+    let expects_line_end = list.contains(&"end of line");
+    Some(if before.ends_with('{') && expects_line_end {
+        "an opening `{` ends its line; write the block's statements on the lines below it, and the closing `}` on a line of its own"
     } else if first_word_only && list == ["`->`"] {
-        d = d.with_help("a line that starts with a name is an edge `a -> b : weight`; other statements start with a keyword such as `sensor`, `concept` or `use`");
+        "a line that starts with a name is an edge `a -> b : weight`; other statements start with a keyword such as `sensor`, `concept` or `use`"
     } else if found == "end of file" && list.contains(&"`}`") {
-        d = d.with_help("a block opened with `{` needs a closing `}` on a line of its own");
-    } else if list.contains(&"end of line") {
-        d = d.with_help(
-            "each statement ends at the end of its line; separate statements on one line with `;`",
-        );
+        "a block opened with `{` needs a closing `}` on a line of its own"
+    } else if found == "`}`" && list.contains(&"an item") {
+        "this `}` closes no block"
     } else if list.contains(&"a line of column labels") {
-        d = d.with_help(
-            "a table starts on the line after its keyword with the column labels, then one row per line: a label and its numbers",
-        );
-    }
-    d
+        "a table starts on the line after its keyword with the column labels, then one row per line: a label and its numbers"
+    } else if expects_line_end && list.contains(&"a number") {
+        "a table row is a label followed by numbers only"
+    } else if expects_line_end && after_number && found_word {
+        "the units are `m`, `cm`, `mm`, `s`, `ms`, `m/s`, `deg` and `rad`"
+    } else if expects_line_end && line.starts_with("concept ") {
+        "a concept's optional parts come in this order: `= combine(...)`, `in [lo, hi]`, `| activation`"
+    } else if expects_line_end {
+        "each statement ends at the end of its line; separate statements on one line with `;`"
+    } else {
+        return None;
+    })
 }
 
 // ---------------------------------------------------------------------------------------------

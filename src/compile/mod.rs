@@ -1,1 +1,10 @@
 //! Compiling: a checked model to a flat evaluation plan, and the plan evaluator.
+
+pub mod display;
+pub mod dot;
+pub mod eval;
+pub mod hmm_slot;
+pub mod plan;
+
+pub use eval::{PlanController, SwarmState};
+pub use plan::{CompileError, Plan, compile};

@@ -1,0 +1,1 @@
+//! Readable text of a plan.

@@ -1,1 +1,282 @@
-//! Readable text of a plan.
+//! Readable, stable text of a compiled plan (what `fcmsim plan` prints).
+
+use std::fmt::Write;
+
+use crate::check::model::{
+    Activation, Combine, ConceptKind, Exchange, KnowledgeOutput, SensorDevice, Side, StreamDevice,
+    UpdateRule,
+};
+use crate::compile::plan::{ActuatorKind, GateOp, NodeId, Plan, PlanOperand};
+use crate::math::Real;
+
+fn update(u: UpdateRule) -> String {
+    match u {
+        UpdateRule::FeedForward => "feedforward".into(),
+        UpdateRule::Kosko {
+            epsilon,
+            iterations,
+        } => format!("kosko(epsilon = {epsilon}, iterations = {iterations})"),
+        UpdateRule::ModifiedKosko {
+            epsilon,
+            iterations,
+        } => format!("modified_kosko(epsilon = {epsilon}, iterations = {iterations})"),
+        UpdateRule::Rescaled {
+            epsilon,
+            iterations,
+        } => format!("rescaled(epsilon = {epsilon}, iterations = {iterations})"),
+    }
+}
+
+/// The activation as written in the language.
+pub fn activation(a: Activation) -> String {
+    match a {
+        Activation::Linear => "linear".into(),
+        Activation::Sigmoid(l) => format!("sigmoid({l})"),
+        Activation::Tanh(l) => format!("tanh({l})"),
+        Activation::Bivalent => "bivalent".into(),
+        Activation::Trivalent => "trivalent".into(),
+        Activation::Threshold(t) => format!("threshold({t})"),
+    }
+}
+
+fn combine(c: Combine) -> &'static str {
+    match c {
+        Combine::Sum => "sum",
+        Combine::Max => "max",
+        Combine::Min => "min",
+    }
+}
+
+/// The kind of a model concept as written in the language (`proximity(0)`, `timer`, ...).
+pub fn kind(k: &ConceptKind) -> String {
+    match k {
+        ConceptKind::Sensor(SensorDevice::Proximity(i)) => format!("sensor proximity({i})"),
+        ConceptKind::Sensor(SensorDevice::Ground(i)) => format!("sensor ground({i})"),
+        ConceptKind::Sensor(SensorDevice::OnTarget) => "sensor on_target".into(),
+        ConceptKind::Sensor(SensorDevice::OnGateway) => "sensor on_gateway".into(),
+        ConceptKind::Stream(StreamDevice::Camera) => "sensor camera".into(),
+        ConceptKind::Stream(StreamDevice::Messages) => "sensor messages".into(),
+        ConceptKind::Stream(StreamDevice::Odometry) => "sensor odometry".into(),
+        ConceptKind::Wheel(Side::Left) => "actuator wheel(left)".into(),
+        ConceptKind::Wheel(Side::Right) => "actuator wheel(right)".into(),
+        ConceptKind::Broadcast => "actuator broadcast".into(),
+        ConceptKind::Intermediate => "concept".into(),
+        ConceptKind::Timer { .. } => "timer".into(),
+        ConceptKind::TimerPhase { .. } => "timer phase".into(),
+        ConceptKind::Random { .. } => "random".into(),
+        ConceptKind::Latch { .. } => "latch".into(),
+        ConceptKind::Counter { .. } => "counter".into(),
+        ConceptKind::Knowledge(_) => "knowledge".into(),
+        ConceptKind::KnowledgeOut { output, .. } => format!(
+            "knowledge output {}",
+            match output {
+                KnowledgeOutput::InTarget => "in_target",
+                KnowledgeOutput::Confidence => "confidence",
+                KnowledgeOutput::State => "state",
+                KnowledgeOutput::Knows => "knows",
+            }
+        ),
+    }
+}
+
+fn operand(plan: &Plan, o: PlanOperand) -> String {
+    match o {
+        PlanOperand::Const(v) => format!("{v}"),
+        PlanOperand::Node(n) => plan.name(n).to_string(),
+    }
+}
+
+fn seconds(plan: &Plan, o: PlanOperand) -> String {
+    match o {
+        PlanOperand::Const(v) => format!("{v} s"),
+        PlanOperand::Node(n) => format!("{} s", plan.name(n)),
+    }
+}
+
+fn name_or(plan: &Plan, n: Option<NodeId>) -> String {
+    n.map_or("-".into(), |n| plan.name(n).to_string())
+}
+
+/// Renders `plan`: evaluation order with every node and its incoming edges, the gates and
+/// the gate program, and the stateful slots.
+pub fn render_plan(plan: &Plan) -> String {
+    let mut s = String::new();
+    let w = &mut s;
+    let _ = writeln!(w, "plan {} (update {})", plan.name, update(plan.update));
+    let _ = writeln!(
+        w,
+        "{} nodes, {} edges, {} gates, {} gate ops",
+        plan.len(),
+        plan.edges.len(),
+        plan.gates.len(),
+        plan.program.len()
+    );
+    let feedforward = matches!(plan.update, UpdateRule::FeedForward);
+    let _ = writeln!(
+        w,
+        "\nnodes ({}):",
+        if feedforward {
+            "evaluation order"
+        } else {
+            "updated together each round"
+        }
+    );
+    let width = plan.info.iter().map(|i| i.name.len()).max().unwrap_or(0);
+    for (i, (node, info)) in plan.nodes.iter().zip(&plan.info).enumerate() {
+        if feedforward && i as u32 == plan.gate_at {
+            let _ = writeln!(w, "  -- gate program runs here --");
+        }
+        let mut line = format!("  #{i:<3} {:<width$}  {}", info.name, kind(&info.model_kind));
+        if node.kind.is_computed() {
+            let _ = write!(
+                line,
+                "  {} {}  bias {}",
+                combine(node.combine),
+                activation(node.activation),
+                node.bias
+            );
+        }
+        let _ = write!(line, "  in [{}, {}]", node.lo, node.hi);
+        if let Some(o) = info.owner {
+            let _ = write!(line, "  (in {})", plan.instances[o.0 as usize]);
+        }
+        let _ = writeln!(w, "{line}");
+        for e in plan.incoming(NodeId(i as u32)) {
+            let mut line = format!("        <- {} * {}", plan.name(e.from), e.weight);
+            if e.delayed {
+                line.push_str("  delayed");
+            }
+            if e.gate.0 != u16::MAX {
+                let g = plan.gates[e.gate.0 as usize];
+                let _ = write!(line, "  gated g{} ({})", e.gate.0, plan.instances[g.instance.0 as usize]);
+            }
+            let _ = writeln!(w, "{line}");
+        }
+    }
+    if feedforward && plan.gate_at as usize == plan.len() {
+        let _ = writeln!(w, "  -- gate program runs here --");
+    }
+
+    let _ = writeln!(w, "\nactuators:");
+    for (i, a) in plan.actuators.iter().enumerate() {
+        let k = match a.kind {
+            ActuatorKind::Wheel(Side::Left) => "wheel(left)",
+            ActuatorKind::Wheel(Side::Right) => "wheel(right)",
+            ActuatorKind::Broadcast => "broadcast",
+        };
+        let _ = writeln!(w, "  a{i} {} = {k}", plan.name(a.node));
+    }
+    let _ = writeln!(w, "\ngates:");
+    for (i, g) in plan.gates.iter().enumerate() {
+        let _ = writeln!(
+            w,
+            "  g{i} {} -> {}",
+            plan.instances[g.instance.0 as usize],
+            plan.name(plan.actuators[g.actuator.0 as usize].node)
+        );
+    }
+    let _ = writeln!(w, "\nbehaviours (top-level entries, as traced):");
+    for (i, b) in plan.behaviours.iter().enumerate() {
+        let _ = writeln!(w, "  b{i} {b}");
+    }
+    let _ = writeln!(w, "\ngate program:");
+    for (pc, op) in plan.program.iter().enumerate() {
+        let text = match *op {
+            GateOp::Begin(a) => format!(
+                "begin {}",
+                plan.name(plan.actuators[a.0 as usize].node)
+            ),
+            GateOp::JumpUnless {
+                node,
+                negate,
+                target,
+            } => format!(
+                "unless {}{} goto {target}",
+                if negate { "not " } else { "" },
+                plan.name(node)
+            ),
+            GateOp::Jump(t) => format!("goto {t}"),
+            GateOp::Enable(g) => format!("enable g{}", g.0),
+            GateOp::Winner {
+                actuator,
+                behaviour,
+            } => format!(
+                "winner {} = b{} {}",
+                plan.name(plan.actuators[actuator.0 as usize].node),
+                behaviour.0,
+                plan.behaviours[behaviour.0 as usize]
+            ),
+        };
+        let _ = writeln!(w, "  {pc:>3}  {text}");
+    }
+
+    let any_slot = !(plan.timers.is_empty()
+        && plan.randoms.is_empty()
+        && plan.latches.is_empty()
+        && plan.counters.is_empty()
+        && plan.knowledge.is_empty());
+    if any_slot {
+        let _ = writeln!(w, "\nslots:");
+    }
+    for t in &plan.timers {
+        let phases: Vec<String> = t
+            .phases
+            .iter()
+            .map(|(p, d)| format!("{p} = {}", seconds(plan, *d)))
+            .collect();
+        let _ = writeln!(w, "  timer {}: alternate({})", plan.name(t.node), phases.join(", "));
+    }
+    for r in &plan.randoms {
+        let _ = writeln!(
+            w,
+            "  random {}: uniform({}, {}) every {} tick{}",
+            plan.name(r.node),
+            operand(plan, r.lo),
+            operand(plan, r.hi),
+            r.period,
+            if r.period == 1 { "" } else { "s" }
+        );
+    }
+    for l in &plan.latches {
+        let _ = writeln!(
+            w,
+            "  latch {}: set {}, reset {}",
+            plan.name(l.node),
+            plan.name(l.set),
+            name_or(plan, l.reset)
+        );
+    }
+    for c in &plan.counters {
+        let _ = writeln!(
+            w,
+            "  counter {}: count {}, reset {}",
+            plan.name(c.node),
+            plan.name(c.input),
+            name_or(plan, c.reset)
+        );
+    }
+    for k in &plan.knowledge {
+        let ex = match k.exchange {
+            Exchange::None => "none",
+            Exchange::Learned => "learned",
+            Exchange::Estimate => "estimate",
+        };
+        let _ = writeln!(
+            w,
+            "  knowledge {}: learn {}, exchange {ex}, sightings {}, on_target {}, on_gateway {}, messages {}, radio {}",
+            plan.name(k.node),
+            k.learn,
+            plan.name(k.sightings),
+            name_or(plan, k.on_target),
+            name_or(plan, k.on_gateway),
+            name_or(plan, k.messages),
+            name_or(plan, k.radio)
+        );
+    }
+    s
+}
+
+/// Formats a weight or value the way [`render_plan`] does.
+pub fn number(v: Real) -> String {
+    format!("{v}")
+}

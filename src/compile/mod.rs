@@ -1,5 +1,6 @@
 //! Compiling: a checked model to a flat evaluation plan, and the plan evaluator.
 
+pub mod builder;
 pub mod display;
 pub mod dot;
 pub mod eval;

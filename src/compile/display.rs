@@ -126,7 +126,12 @@ pub fn render_plan(plan: &Plan) -> String {
         if feedforward && i as u32 == plan.gate_at {
             let _ = writeln!(w, "  -- gate program runs here --");
         }
-        let mut line = format!("  #{i:<3} {:<width$}  {}", info.name, kind(&info.model_kind));
+        let k = if node.kind == crate::compile::plan::NodeKind::One {
+            "constant 1".to_string()
+        } else {
+            kind(&info.model_kind)
+        };
+        let mut line = format!("  #{i:<3} {:<width$}  {k}", info.name);
         if node.kind.is_computed() {
             let _ = write!(
                 line,

@@ -153,7 +153,11 @@ pub fn to_dot(model: &GraphModel) -> String {
     let _ = writeln!(d.out, "digraph {} {{", quote(&model.name));
     let _ = writeln!(d.out, "  rankdir=LR; compound=true; newrank=true;");
     let _ = writeln!(d.out, "  node [fontname=\"Helvetica\"]; edge [fontname=\"Helvetica\"];");
-    let used_one = model.edges.iter().any(|e| e.from == model.one);
+    // Gated biases (edges from `one` owned by an instance) are drawn from their instance.
+    let gated_bias = |e: &crate::check::model::Edge| {
+        e.from == model.one && e.owner.is_some_and(|o| (o.0 as usize) < model.instances.len())
+    };
+    let used_one = model.edges.iter().any(|e| e.from == model.one && !gated_bias(e));
     for (c, concept) in model.concepts.iter().enumerate() {
         let top = concept.owner.is_none_or(|o| o.0 as usize >= model.instances.len());
         if c == model.one.0 as usize {
@@ -171,6 +175,17 @@ pub fn to_dot(model: &GraphModel) -> String {
         }
     }
     for e in &model.edges {
+        if gated_bias(e) {
+            let o = e.owner.map_or(0, |o| o.0);
+            let _ = writeln!(
+                d.out,
+                "  i{o} -> c{} [label={}, ltail=cluster_{o}{}];",
+                e.to.0,
+                quote(&format!("bias {}", number(e.weight))),
+                if e.weight < 0.0 { ", color=red, fontcolor=red" } else { "" }
+            );
+            continue;
+        }
         let mut attrs = vec![format!("label={}", quote(&number(e.weight)))];
         if e.weight < 0.0 {
             attrs.push("color=red, fontcolor=red".into());

@@ -9,7 +9,7 @@
 use crate::check::model::{Activation, Combine, KnowledgeOutput, StreamDevice, UpdateRule};
 use crate::compile::hmm_slot::{KnowledgeBinding, KnowledgeInputs, KnowledgeRuntime, KnowledgeValues};
 use crate::compile::plan::{
-    ActuatorId, ActuatorKind, GateOp, NodeId, NodeKind, Plan, PlanEdge, PlanNode, PlanOperand,
+    ActuatorId, ActuatorKind, NodeId, NodeKind, Plan, PlanEdge, PlanOperand, run_gate_program,
 };
 use crate::math::Real;
 use crate::rng::Rng;
@@ -93,7 +93,15 @@ pub struct PlanController {
     rng: Rng,
     knowledge: KnowledgeRuntime,
     /// Per-robot scratch: which gates are open, and which top-level entry won each actuator.
-    gate_on: Vec<bool>,
+    /// `gate_on[g]` is 1 when gate `g` is open, 0 when closed; the extra last entry is
+    /// always 1 and stands for ungated edges ([`crate::compile::plan::GateId::NONE`]).
+    gate_on: Vec<Real>,
+    /// Nodes whose value is read from the frame (sensors, streams), with their kinds.
+    sources: Vec<(usize, NodeKind, Real, Real)>,
+    /// Feedforward: the other nodes in evaluation order; the gate program runs before
+    /// `steps[gate_step]`.
+    steps: Vec<usize>,
+    gate_step: usize,
     winner: Vec<u16>,
     /// Per-robot scratch for the iterative rules: the next round's values.
     next: Vec<Real>,
@@ -124,8 +132,36 @@ impl PlanController {
             .map(|k| k.radio.is_none_or(|r| plan.incoming(r).is_empty()))
             .collect();
         let knowledge = KnowledgeRuntime::new(&plan, knowledge, robots);
+        let sources = plan
+            .nodes
+            .iter()
+            .enumerate()
+            .filter(|(_, n)| n.kind.is_source())
+            .map(|(i, n)| (i, n.kind, n.lo, n.hi))
+            .collect();
+        let steps: Vec<usize> = (0..plan.len())
+            .filter(|&i| !plan.nodes[i].kind.is_source() && plan.nodes[i].kind != NodeKind::One)
+            .collect();
+        let gate_step = steps.iter().filter(|&&i| i < plan.gate_at as usize).count();
+        let mut state = state;
+        // The constant node is written once, in both buffers, and never recomputed.
+        for (i, node) in plan.nodes.iter().enumerate() {
+            if node.kind == NodeKind::One {
+                for r in 0..robots {
+                    state.values[r * plan.len() + i] = 1.0;
+                    state.prev[r * plan.len() + i] = 1.0;
+                }
+            }
+        }
         PlanController {
-            gate_on: vec![false; plan.gates.len()],
+            gate_on: {
+                let mut g = vec![0.0; plan.gates.len() + 1];
+                g[plan.gates.len()] = 1.0;
+                g
+            },
+            sources,
+            steps,
+            gate_step,
             winner: vec![u16::MAX; plan.actuators.len()],
             next: vec![0.0; plan.len()],
             plan,
@@ -185,6 +221,9 @@ impl Controller for PlanController {
                 knowledge: &mut self.knowledge,
                 rng: &mut self.rng,
                 gate_on: &mut self.gate_on,
+                sources: &self.sources,
+                steps: &self.steps,
+                gate_step: self.gate_step,
                 winner: &mut self.winner,
             };
             match self.plan.update {
@@ -250,11 +289,14 @@ struct Robot<'a> {
     kvals: &'a mut [KnowledgeValues],
     knowledge: &'a mut KnowledgeRuntime,
     rng: &'a mut Rng,
-    gate_on: &'a mut [bool],
+    gate_on: &'a mut [Real],
+    sources: &'a [(usize, NodeKind, Real, Real)],
+    steps: &'a [usize],
+    gate_step: usize,
     winner: &'a mut [u16],
 }
 
-#[inline]
+#[inline(always)]
 fn activate(a: Activation, x: Real) -> Real {
     match a {
         Activation::Linear => x,
@@ -277,19 +319,26 @@ fn activate(a: Activation, x: Real) -> Real {
 /// Clamps to `[lo, hi]`; NaN becomes `lo`.
 #[inline]
 fn clamp(x: Real, lo: Real, hi: Real) -> Real {
-    x.max(lo).min(hi)
+    // Written with comparisons (not `max`/`min`) so that it compiles to maxss/minss; a NaN
+    // fails the first comparison and becomes `lo`.
+    let x = if x > lo { x } else { lo };
+    if x < hi { x } else { hi }
 }
 
 /// `combine` over the enabled incoming edges of `edges`, each term `w * g(src)` where `g` is
 /// the identity, or `2v - 1` when `RESCALE`. No enabled edge gives 0.
-#[inline]
+#[inline(always)]
 fn combine<const RESCALE: bool>(
     combine: Combine,
     edges: &[PlanEdge],
     cur: &[Real],
     prev: &[Real],
-    gate_on: &[bool],
+    gate_on: &[Real],
 ) -> Real {
+    // NOTE: ungated edges (gate NONE = u16::MAX) index the last mask entry, which is 1: the
+    // sum needs no branch per edge, which matters because selections differ between robots.
+    let last = gate_on.len() - 1;
+    let mask = |e: &PlanEdge| gate_on[(e.gate.0 as usize).min(last)];
     let term = |e: &PlanEdge| {
         let v = if e.delayed {
             prev[e.from.0 as usize]
@@ -299,18 +348,17 @@ fn combine<const RESCALE: bool>(
         let v = if RESCALE { 2.0 * v - 1.0 } else { v };
         e.weight * v
     };
-    let open = |e: &&PlanEdge| e.gate.0 == u16::MAX || gate_on[e.gate.0 as usize];
     match combine {
-        Combine::Sum => edges.iter().filter(open).map(term).sum(),
+        Combine::Sum => edges.iter().map(|e| term(e) * mask(e)).sum(),
         Combine::Max => edges
             .iter()
-            .filter(open)
+            .filter(|e| mask(e) != 0.0)
             .map(term)
             .reduce(Real::max)
             .unwrap_or(0.0),
         Combine::Min => edges
             .iter()
-            .filter(open)
+            .filter(|e| mask(e) != 0.0)
             .map(term)
             .reduce(Real::min)
             .unwrap_or(0.0),
@@ -325,32 +373,8 @@ fn operand(o: PlanOperand, vals: &[Real]) -> Real {
 }
 
 impl Robot<'_> {
-    /// Value of a node whose value does not come from edges or slots: sensors, streams, one.
-    #[inline]
-    fn source(&self, kind: NodeKind, node: &PlanNode) -> Option<Real> {
-        let f = self.frame;
-        let r = self.r;
-        let v = match kind {
-            NodeKind::Proximity(i) => {
-                clamp(f.proximity[r * PROXIMITY_COUNT + i as usize], node.lo, node.hi)
-            }
-            NodeKind::Ground(i) => clamp(f.ground[r * GROUND_COUNT + i as usize], node.lo, node.hi),
-            NodeKind::OnTarget => f.on_target[r] as u8 as Real,
-            NodeKind::OnGateway => f.on_gateway[r] as u8 as Real,
-            NodeKind::Stream(StreamDevice::Camera) => {
-                (f.sighting_offsets[r + 1] - f.sighting_offsets[r]) as Real
-            }
-            NodeKind::Stream(StreamDevice::Messages) => {
-                (f.inbox_offsets[r + 1] - f.inbox_offsets[r]) as Real
-            }
-            NodeKind::Stream(StreamDevice::Odometry) => 0.0,
-            NodeKind::One => 1.0,
-            _ => return None,
-        };
-        Some(v)
-    }
-
     /// Advances a stateful node's slot by one tick, reading its inputs from `vals`.
+    #[inline(never)]
     fn update_slot(&mut self, kind: NodeKind) {
         let (r, robots) = (self.r, self.robots);
         match kind {
@@ -432,7 +456,7 @@ impl Robot<'_> {
     }
 
     /// Value of a stateful or derived node from its slot (after the slot's update).
-    #[inline]
+    #[inline(always)]
     fn slot_value(&self, kind: NodeKind) -> Option<Real> {
         let (r, robots) = (self.r, self.robots);
         let v = match kind {
@@ -464,41 +488,33 @@ impl Robot<'_> {
         Some(v)
     }
 
-    /// Runs the gate program on `vals`.
+    /// Runs the gate program on `vals`: a table lookup when tabulated.
+    #[inline(always)]
     fn gates(&mut self, vals: &[Real]) {
-        self.gate_on.fill(false);
-        self.winner.fill(u16::MAX);
-        let prog = &self.plan.program;
-        let mut pc = 0usize;
-        while let Some(op) = prog.get(pc) {
-            match *op {
-                GateOp::Begin(_) => {}
-                GateOp::JumpUnless {
-                    node,
-                    negate,
-                    target,
-                } => {
-                    if (vals[node.0 as usize] > 0.5) == negate {
-                        pc = target as usize;
-                        continue;
-                    }
-                }
-                GateOp::Jump(t) => {
-                    pc = t as usize;
-                    continue;
-                }
-                GateOp::Enable(g) => self.gate_on[g.0 as usize] = true,
-                GateOp::Winner {
-                    actuator,
-                    behaviour,
-                } => self.winner[actuator.0 as usize] = behaviour.0,
+        if let Some(t) = &self.plan.gate_table {
+            let mut k = 0usize;
+            for (bit, c) in t.conditions.iter().enumerate() {
+                k |= ((vals[c.0 as usize] > 0.5) as usize) << bit;
             }
-            pc += 1;
+            self.gate_on
+                .copy_from_slice(&t.gates[k * t.stride..(k + 1) * t.stride]);
+            self.winner
+                .copy_from_slice(&t.winners[k * t.actuators..(k + 1) * t.actuators]);
+            return;
         }
+        let last = self.gate_on.len() - 1;
+        self.gate_on[..last].fill(0.0);
+        self.winner.fill(u16::MAX);
+        run_gate_program(
+            &self.plan.program,
+            |n| vals[n.0 as usize] > 0.5,
+            self.gate_on,
+            self.winner,
+        );
     }
 
     /// Evaluates node `i` once in feedforward order.
-    #[inline]
+    #[inline(always)]
     fn ff_node(&mut self, i: usize) {
         let node = self.plan.nodes[i];
         let v = match node.kind {
@@ -507,26 +523,49 @@ impl Robot<'_> {
                 let x = combine::<false>(node.combine, edges, self.vals, self.prev, self.gate_on);
                 clamp(activate(node.activation, x + node.bias), node.lo, node.hi)
             }
-            kind => match self.source(kind, &node) {
-                Some(v) => v,
-                None => {
+            kind => {
+                if kind.is_stateful() {
                     self.update_slot(kind);
-                    self.slot_value(kind).unwrap_or(0.0)
                 }
-            },
+                self.slot_value(kind).unwrap_or(0.0)
+            }
         };
         self.vals[i] = v;
     }
 
+    /// Reads this tick's sensors and streams.
+    #[inline(always)]
+    fn read_sources(&mut self) {
+        for &(i, kind, lo, hi) in self.sources {
+            let f = self.frame;
+            let r = self.r;
+            self.vals[i] = match kind {
+                NodeKind::Proximity(k) => clamp(f.proximity[r * PROXIMITY_COUNT + k as usize], lo, hi),
+                NodeKind::Ground(k) => clamp(f.ground[r * GROUND_COUNT + k as usize], lo, hi),
+                NodeKind::OnTarget => f.on_target[r] as u8 as Real,
+                NodeKind::OnGateway => f.on_gateway[r] as u8 as Real,
+                NodeKind::Stream(StreamDevice::Camera) => {
+                    (f.sighting_offsets[r + 1] - f.sighting_offsets[r]) as Real
+                }
+                NodeKind::Stream(StreamDevice::Messages) => {
+                    (f.inbox_offsets[r + 1] - f.inbox_offsets[r]) as Real
+                }
+                _ => 0.0,
+            };
+        }
+    }
+
     /// Feedforward: every node once in topological order, gates once all conditions are known.
     fn feedforward(&mut self) {
-        let n = self.plan.len();
-        let gate_at = (self.plan.gate_at as usize).min(n);
-        for i in 0..gate_at {
+        // Sources depend on nothing: they come first whatever the order says.
+        self.read_sources();
+        let steps = self.steps;
+        let split = self.gate_step.min(steps.len());
+        for &i in &steps[..split] {
             self.ff_node(i);
         }
         self.run_gates_on_vals();
-        for i in gate_at..n {
+        for &i in &steps[split..] {
             self.ff_node(i);
         }
     }
@@ -543,12 +582,7 @@ impl Robot<'_> {
     fn iterate<const MODE: u8>(&mut self, epsilon: Real, iterations: u32, next: &mut [Real]) {
         let n = self.plan.len();
         // Sensors hold this tick's readings.
-        for i in 0..n {
-            let node = self.plan.nodes[i];
-            if let Some(v) = self.source(node.kind, &node) {
-                self.vals[i] = v;
-            }
-        }
+        self.read_sources();
         // Stateful concepts step once, from the previous tick's values (and fresh sensors).
         for i in 0..n {
             let kind = self.plan.nodes[i].kind;

@@ -112,6 +112,17 @@ impl NodeKind {
     pub fn is_computed(self) -> bool {
         matches!(self, NodeKind::Computed)
     }
+    /// Whether the node's value is read from the sensor frame.
+    pub fn is_source(self) -> bool {
+        matches!(
+            self,
+            NodeKind::Proximity(_)
+                | NodeKind::Ground(_)
+                | NodeKind::OnTarget
+                | NodeKind::OnGateway
+                | NodeKind::Stream(_)
+        )
+    }
     /// Whether the node holds a stateful slot updated once per tick.
     pub fn is_stateful(self) -> bool {
         matches!(
@@ -251,6 +262,105 @@ pub enum GateOp {
     },
 }
 
+/// Runs a gate program: `holds(node)` says whether a condition concept is above 0.5;
+/// `gate_on[g]` becomes 1 for every enabled gate (others 0, the slice may be longer),
+/// `winner[a]` the top-level entry that won actuator `a` (or `u16::MAX`).
+#[inline]
+pub fn run_gate_program(
+    program: &[GateOp],
+    mut holds: impl FnMut(NodeId) -> bool,
+    gate_on: &mut [Real],
+    winner: &mut [u16],
+) {
+    let mut pc = 0usize;
+    while let Some(op) = program.get(pc) {
+        match *op {
+            GateOp::Begin(_) => {}
+            GateOp::JumpUnless {
+                node,
+                negate,
+                target,
+            } => {
+                if holds(node) == negate {
+                    pc = target as usize;
+                    continue;
+                }
+            }
+            GateOp::Jump(t) => {
+                pc = t as usize;
+                continue;
+            }
+            GateOp::Enable(g) => gate_on[g.0 as usize] = 1.0,
+            GateOp::Winner {
+                actuator,
+                behaviour,
+            } => winner[actuator.0 as usize] = behaviour.0,
+        }
+        pc += 1;
+    }
+}
+
+/// The gate program evaluated ahead of time for every combination of its conditions.
+///
+/// NOTE: selection depends only on which condition concepts are above 0.5, so with `c`
+/// distinct conditions there are `2^c` outcomes. Tabulating them makes the per-robot gate
+/// step a handful of comparisons and one row lookup, with no data-dependent branch.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GateTable {
+    /// Condition concepts; bit `i` of a row index is `conditions[i] > 0.5`.
+    pub conditions: Vec<NodeId>,
+    /// Row `k` is `gates[k * stride .. (k + 1) * stride]`: 1 or 0 per gate, then a final 1
+    /// for ungated edges (see [`GateId::NONE`]).
+    pub gates: Vec<Real>,
+    pub stride: usize,
+    /// Row `k` is `winners[k * actuators .. (k + 1) * actuators]`.
+    pub winners: Vec<u16>,
+    pub actuators: usize,
+}
+
+impl GateTable {
+    /// Largest number of distinct conditions tabulated (a table of 2^10 rows).
+    pub const MAX_CONDITIONS: usize = 10;
+
+    fn build(program: &[GateOp], gates: usize, actuators: usize) -> Option<GateTable> {
+        let mut conditions: Vec<NodeId> = Vec::new();
+        for op in program {
+            if let GateOp::JumpUnless { node, .. } = op
+                && !conditions.contains(node)
+            {
+                conditions.push(*node);
+            }
+        }
+        if conditions.len() > Self::MAX_CONDITIONS {
+            return None;
+        }
+        let rows = 1usize << conditions.len();
+        let stride = gates + 1;
+        let mut table = GateTable {
+            gates: vec![0.0; rows * stride],
+            winners: vec![u16::MAX; rows * actuators],
+            conditions,
+            stride,
+            actuators,
+        };
+        for k in 0..rows {
+            let row = &mut table.gates[k * stride..(k + 1) * stride];
+            row[gates] = 1.0;
+            let conds = &table.conditions;
+            run_gate_program(
+                program,
+                |node| {
+                    let bit = conds.iter().position(|&c| c == node).unwrap_or(0);
+                    k >> bit & 1 == 1
+                },
+                row,
+                &mut table.winners[k * actuators..(k + 1) * actuators],
+            );
+        }
+        Some(table)
+    }
+}
+
 /// A compiled controller.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Plan {
@@ -268,6 +378,8 @@ pub struct Plan {
     pub actuators: Vec<Actuator>,
     pub gates: Vec<Gate>,
     pub program: Vec<GateOp>,
+    /// The gate program tabulated over its conditions, when there are few enough.
+    pub gate_table: Option<GateTable>,
     /// Labels of the top-level selection entries, in order.
     pub behaviours: Vec<String>,
     /// Instance names, by [`InstanceId`].
@@ -738,6 +850,7 @@ pub fn compile(model: &GraphModel) -> Result<Plan, CompileError> {
         behaviours,
         ..
     } = builder;
+    let gate_table = GateTable::build(&program, gates.len(), actuators.len());
 
     let wheel = |side| {
         actuators
@@ -758,6 +871,7 @@ pub fn compile(model: &GraphModel) -> Result<Plan, CompileError> {
         actuators,
         gates,
         program,
+        gate_table,
         behaviours,
         instances: model.instances.iter().map(|i| i.name.clone()).collect(),
         timers,

@@ -1,0 +1,743 @@
+//! One simulated trial: sense, control, move, resolve contacts, deliver messages; per tick.
+//!
+//! Pipeline of [`Sim::step`] (tick `k`):
+//! 1. re-bin robots in the uniform grid;
+//! 2. sense every robot (proximity rays, ground, camera, messages broadcast at tick `k - 1`,
+//!    odometry) into the shared [`SensorFrame`]; update search-time and room metrics;
+//! 3. call the controller once for the swarm;
+//! 4. clamp wheel commands, integrate true motion (scaled geometry) and odometry (nominal
+//!    geometry);
+//! 5. resolve contacts by position projection;
+//! 6. keep this tick's broadcasts for delivery at tick `k + 1`.
+
+use parry2d::query::{PointQuery, Ray, RayCast, details::ray_toi_with_ball};
+use rand::RngExt;
+
+use crate::math::{Real, Vec2};
+use crate::rng::Rng;
+use crate::sim::frame::{
+    ActuatorFrame, Controller, GROUND_COUNT, Odometry, PROXIMITY_COUNT, Payload, Received,
+    RobotId, SensorFrame, Sighting,
+};
+use crate::sim::grid::{CELL, GridDims, RobotGrid};
+use crate::sim::metrics::RobotMetrics;
+use crate::sim::params::{GROUND_SENSORS, PROXIMITY_ANGLES_DEG, SimParams, proximity_response};
+use crate::sim::spec::{PaintKind, RoomId};
+use crate::sim::world::{Pose, World};
+
+/// When [`Sim::run`] ends a trial (besides the tick cap).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StopRule {
+    /// As soon as one robot has found the target.
+    FirstFound,
+    /// When every robot has found the target at least once.
+    AllFound,
+    /// When at least `k` robots have a ground sensor on the target in the same tick.
+    Aggregated(u32),
+}
+
+/// How a trial ended.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrialOutcome {
+    /// Ticks simulated.
+    pub ticks: u64,
+    /// Whether the stop rule was met (false: the tick cap was hit, the trial is censored).
+    pub completed: bool,
+    pub metrics: Vec<RobotMetrics>,
+    pub ticks_per_second: u32,
+}
+
+impl TrialOutcome {
+    /// Trial duration, s.
+    pub fn seconds(&self) -> f64 {
+        self.ticks as f64 / self.ticks_per_second as f64
+    }
+}
+
+/// One trace row: a robot's state at the start of a tick and what it commanded.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TraceRow {
+    pub tick: u64,
+    pub robot: RobotId,
+    /// Position, m, and heading, rad, when sensing.
+    pub x: Real,
+    pub y: Real,
+    pub heading: Real,
+    /// Commanded wheel speeds after clamping, m/s.
+    pub left: Real,
+    pub right: Real,
+    pub behaviour: u16,
+    pub estimate: u16,
+}
+
+/// Upper bound on obstacles of one kind considered by one robot's proximity rays; more
+/// than this many within 8.5 cm cannot occur with non-overlapping bodies of the e-puck's size.
+const NEAR_CAP: usize = 24;
+/// Centre inside a box or a cylinder at exactly its centre: push direction used.
+const FALLBACK_NORMAL: Vec2 = Vec2::new(1.0, 0.0);
+
+/// A running trial.
+pub struct Sim {
+    world: World,
+    params: SimParams,
+    noise: Rng,
+    tick: u64,
+    n: usize,
+    pos: Vec<Vec2>,
+    heading: Vec<Real>,
+    prev_pos: Vec<Vec2>,
+    odo: Vec<Odometry>,
+    /// True wheel diameter factors (left, right) and wheelbase factor per robot.
+    k_left: Vec<Real>,
+    k_right: Vec<Real>,
+    k_base: Vec<Real>,
+    outbox: Vec<Option<Payload>>,
+    sensors: SensorFrame,
+    act: ActuatorFrame,
+    grid: RobotGrid,
+    pairs: Vec<(u32, u32)>,
+    metrics: Vec<RobotMetrics>,
+    was_gateway: Vec<bool>,
+    last_room: Vec<Option<RoomId>>,
+    sensor_dirs: [Vec2; PROXIMITY_COUNT],
+}
+
+#[inline]
+fn rotate(v: Vec2, c: Real, s: Real) -> Vec2 {
+    Vec2::new(v.x * c - v.y * s, v.x * s + v.y * c)
+}
+
+#[inline]
+fn wrap_angle(a: Real) -> Real {
+    use std::f32::consts::{PI, TAU};
+    if (-PI..PI).contains(&a) {
+        a
+    } else {
+        a - TAU * ((a + PI) / TAU).floor()
+    }
+}
+
+/// Advances a differential-drive pose by one tick along the exact arc.
+///
+/// NOTE: the displacement is the arc's chord, `v dt sinc(w dt / 2)` along the mid heading;
+/// sinc is a Taylor polynomial (error below 1e-8 relative for |w dt| < 1), so the step costs
+/// one `sin_cos`.
+#[inline]
+fn integrate(p: Vec2, th: Real, vl: Real, vr: Real, base: Real, dt: Real) -> (Vec2, Real) {
+    let v = 0.5 * (vl + vr);
+    let w = (vr - vl) / base;
+    let half = 0.5 * w * dt;
+    let x2 = half * half;
+    let sinc = 1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0));
+    let (s, c) = (th + half).sin_cos();
+    let chord = v * dt * sinc;
+    (
+        Vec2::new(p.x + chord * c, p.y + chord * s),
+        wrap_angle(th + 2.0 * half),
+    )
+}
+
+impl Sim {
+    /// A trial over `world` (its start poses give the swarm size), drawing sensor noise and
+    /// per-robot odometry factors from `noise` (the trial's noise stream).
+    pub fn new(mut world: World, params: SimParams, mut noise: Rng) -> Sim {
+        let needed = params
+            .camera_range
+            .max(params.rab_range)
+            .max(params.robot_radius + params.proximity_range)
+            + 0.05;
+        if world.index.margin < needed {
+            world.reindex_for(&params);
+        }
+        let n = world.starts.len();
+        let mut k_left = vec![1.0; n];
+        let mut k_right = vec![1.0; n];
+        let mut k_base = vec![1.0; n];
+        let e = params.odometry_error;
+        if e > 0.0 {
+            for r in 0..n {
+                k_left[r] = 1.0 + e * (2.0 * noise.random::<Real>() - 1.0);
+                k_right[r] = 1.0 + e * (2.0 * noise.random::<Real>() - 1.0);
+                k_base[r] = 1.0 + e * (2.0 * noise.random::<Real>() - 1.0);
+            }
+        }
+        let range = params.camera_range.max(params.rab_range);
+        let dims = GridDims::new(Vec2::ZERO, world.size, CELL.max(range));
+        let sensor_dirs = PROXIMITY_ANGLES_DEG.map(|a| {
+            let (s, c) = a.to_radians().sin_cos();
+            Vec2::new(c, s)
+        });
+        let sensors = SensorFrame {
+            robots: n,
+            tick: 0,
+            proximity: vec![0.0; n * PROXIMITY_COUNT],
+            ground: vec![1.0; n * GROUND_COUNT],
+            on_target: vec![false; n],
+            on_gateway: vec![false; n],
+            sighting_offsets: vec![0; n + 1],
+            sightings: Vec::with_capacity(n * 8),
+            inbox_offsets: vec![0; n + 1],
+            inbox: Vec::with_capacity(n * 8),
+            odometry: vec![Odometry::default(); n],
+        };
+        Sim {
+            pos: world.starts.iter().map(|s| s.pos).collect(),
+            heading: world.starts.iter().map(|s| s.heading).collect(),
+            prev_pos: vec![Vec2::ZERO; n],
+            odo: vec![Odometry::default(); n],
+            k_left,
+            k_right,
+            k_base,
+            outbox: vec![None; n],
+            sensors,
+            act: ActuatorFrame::new(n),
+            grid: RobotGrid::new(dims, n),
+            pairs: Vec::with_capacity(n * 4),
+            metrics: vec![RobotMetrics::new(params.ticks_per_second); n],
+            was_gateway: vec![false; n],
+            last_room: vec![None; n],
+            sensor_dirs,
+            world,
+            params,
+            noise,
+            tick: 0,
+            n,
+        }
+    }
+
+    /// Number of robots.
+    pub fn robots(&self) -> usize {
+        self.n
+    }
+    /// Ticks simulated so far (the tick the next step will be).
+    pub fn tick(&self) -> u64 {
+        self.tick
+    }
+    /// The world.
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+    /// The parameters.
+    pub fn params(&self) -> &SimParams {
+        &self.params
+    }
+    /// Robot `r`'s true pose.
+    pub fn pose(&self, r: usize) -> Pose {
+        Pose {
+            pos: self.pos[r],
+            heading: self.heading[r],
+        }
+    }
+    /// True positions, m.
+    pub fn positions(&self) -> &[Vec2] {
+        &self.pos
+    }
+    /// True headings, rad in [-pi, pi).
+    pub fn headings(&self) -> &[Real] {
+        &self.heading
+    }
+    /// Robot `r`'s dead-reckoned pose, in the robot's start frame (origin at its start
+    /// position, x along its start heading).
+    pub fn odometry(&self, r: usize) -> Odometry {
+        self.odo[r]
+    }
+    /// Robot `r`'s true (left, right, wheelbase) factors.
+    pub fn odometry_factors(&self, r: usize) -> (Real, Real, Real) {
+        (self.k_left[r], self.k_right[r], self.k_base[r])
+    }
+    /// The frame sensed on the last step.
+    pub fn sensors(&self) -> &SensorFrame {
+        &self.sensors
+    }
+    /// The commands of the last step.
+    pub fn actuators(&self) -> &ActuatorFrame {
+        &self.act
+    }
+    /// Metrics so far.
+    pub fn metrics(&self) -> &[RobotMetrics] {
+        &self.metrics
+    }
+    /// Places robot `r` (tests and scene set-up); odometry is not touched.
+    pub fn set_pose(&mut self, r: usize, pose: Pose) {
+        self.pos[r] = pose.pos;
+        self.heading[r] = wrap_angle(pose.heading);
+    }
+
+    /// Heap bytes held by the trial's per-robot buffers (excluding the world).
+    pub fn heap_bytes(&self) -> usize {
+        let s = &self.sensors;
+        let a = &self.act;
+        let v = |cap: usize, sz: usize| cap * sz;
+        let metrics: usize = self
+            .metrics
+            .iter()
+            .map(|m| m.rooms.capacity() * size_of::<(u64, RoomId)>())
+            .sum();
+        v(self.pos.capacity(), 8)
+            + v(self.heading.capacity(), 4)
+            + v(self.prev_pos.capacity(), 8)
+            + v(self.odo.capacity(), size_of::<Odometry>())
+            + v(self.k_left.capacity() * 3, 4)
+            + v(self.outbox.capacity(), size_of::<Option<Payload>>())
+            + v(s.proximity.capacity() + s.ground.capacity(), 4)
+            + s.on_target.capacity()
+            + s.on_gateway.capacity()
+            + v(s.sighting_offsets.capacity() + s.inbox_offsets.capacity(), 4)
+            + v(s.sightings.capacity(), size_of::<Sighting>())
+            + v(s.inbox.capacity(), size_of::<Received>())
+            + v(s.odometry.capacity(), size_of::<Odometry>())
+            + v(a.left.capacity() + a.right.capacity(), 4)
+            + v(a.broadcast.capacity(), size_of::<Option<Payload>>())
+            + a.knows.capacity()
+            + v(a.behaviour.capacity() + a.estimate.capacity(), 2)
+            + self.grid.heap_bytes()
+            + v(self.pairs.capacity(), 8)
+            + v(self.metrics.capacity(), size_of::<RobotMetrics>())
+            + metrics
+            + self.was_gateway.capacity()
+            + v(self.last_room.capacity(), size_of::<Option<RoomId>>())
+    }
+
+    /// Simulates one tick with controller `c`.
+    pub fn step<C: Controller>(&mut self, c: &mut C) {
+        self.step_impl::<C, _, false>(c, &mut |_: &TraceRow| {});
+    }
+
+    /// Simulates one tick and reports one [`TraceRow`] per robot to `sink` (robot order).
+    pub fn step_traced<C: Controller>(&mut self, c: &mut C, sink: &mut impl FnMut(&TraceRow)) {
+        self.step_impl::<C, _, true>(c, sink);
+    }
+
+    /// Steps until `stop` holds or `max_ticks` ticks have been simulated in total.
+    pub fn run<C: Controller>(&mut self, c: &mut C, stop: StopRule, max_ticks: u64) -> TrialOutcome {
+        let mut completed = false;
+        while self.tick < max_ticks {
+            self.step(c);
+            if self.stop_met(stop) {
+                completed = true;
+                break;
+            }
+        }
+        self.outcome(completed)
+    }
+
+    /// The outcome so far.
+    pub fn outcome(&self, completed: bool) -> TrialOutcome {
+        TrialOutcome {
+            ticks: self.tick,
+            completed,
+            metrics: self.metrics.clone(),
+            ticks_per_second: self.params.ticks_per_second,
+        }
+    }
+
+    /// Whether `stop` holds after the last step.
+    pub fn stop_met(&self, stop: StopRule) -> bool {
+        match stop {
+            StopRule::FirstFound => self.metrics.iter().any(|m| m.search_tick.is_some()),
+            StopRule::AllFound => self.metrics.iter().all(|m| m.search_tick.is_some()),
+            StopRule::Aggregated(k) => {
+                self.sensors.on_target.iter().filter(|&&b| b).count() >= k as usize
+            }
+        }
+    }
+
+    fn step_impl<C: Controller, S: FnMut(&TraceRow), const TRACE: bool>(
+        &mut self,
+        c: &mut C,
+        sink: &mut S,
+    ) {
+        self.grid.rebuild(&self.pos);
+        self.sense();
+        c.step(&self.sensors, &mut self.act);
+        let tick = self.tick;
+        let max = self.params.max_wheel_speed;
+        let dt = self.params.tick_seconds();
+        let base = self.params.wheel_distance;
+        for r in 0..self.n {
+            let clamp = |v: Real| if v.is_finite() { v.clamp(-max, max) } else { 0.0 };
+            let vl = clamp(self.act.left[r]);
+            let vr = clamp(self.act.right[r]);
+            if self.act.knows[r] && self.metrics[r].learn_tick.is_none() {
+                self.metrics[r].learn_tick = Some(tick);
+            }
+            if TRACE {
+                sink(&TraceRow {
+                    tick,
+                    robot: RobotId(r as u32),
+                    x: self.pos[r].x,
+                    y: self.pos[r].y,
+                    heading: self.heading[r],
+                    left: vl,
+                    right: vr,
+                    behaviour: self.act.behaviour[r],
+                    estimate: self.act.estimate[r],
+                });
+            }
+            // NOTE: the true motion uses the robot's scaled geometry (wheel diameters and
+            // wheelbase times their factors); dead reckoning integrates the same commands
+            // with the nominal geometry. Encoders count commanded wheel turns, so contacts
+            // (wheel slip) also make odometry drift.
+            self.prev_pos[r] = self.pos[r];
+            let (p, th) = integrate(
+                self.pos[r],
+                self.heading[r],
+                vl * self.k_left[r],
+                vr * self.k_right[r],
+                base * self.k_base[r],
+                dt,
+            );
+            self.pos[r] = p;
+            self.heading[r] = th;
+            let o = self.odo[r];
+            let (q, oth) = integrate(Vec2::new(o.x, o.y), o.heading, vl, vr, base, dt);
+            self.odo[r] = Odometry {
+                x: q.x,
+                y: q.y,
+                heading: oth,
+            };
+            self.outbox[r] = self.act.broadcast[r];
+        }
+        self.resolve_contacts();
+        for r in 0..self.n {
+            self.metrics[r].distance += (self.pos[r] - self.prev_pos[r]).length() as f64;
+        }
+        self.tick += 1;
+    }
+
+    /// Fills the sensor frame for every robot and updates the sensed metrics.
+    fn sense(&mut self) {
+        let Sim {
+            world,
+            params,
+            noise,
+            tick,
+            n,
+            pos,
+            heading,
+            odo,
+            outbox,
+            sensors,
+            grid,
+            pairs,
+            metrics,
+            was_gateway,
+            last_room,
+            sensor_dirs,
+            ..
+        } = self;
+        let tick = *tick;
+        let radius = params.robot_radius;
+        let reach = radius + params.proximity_range;
+        let robot_reach = reach + radius;
+        let cam2 = params.camera_range * params.camera_range;
+        let rab2 = params.rab_range * params.rab_range;
+        let max_step = params.max_wheel_speed * (1.0 + params.odometry_error) * params.tick_seconds();
+        // Pairs farther apart than this at the start of a tick cannot touch by its end.
+        let contact = 2.0 * radius + 4.0 * max_step + 0.02;
+        let contact2 = contact * contact;
+        let prox_noise = params.proximity_noise;
+        let index = &world.index;
+        sensors.tick = tick;
+        sensors.sightings.clear();
+        sensors.inbox.clear();
+        pairs.clear();
+        for r in 0..*n {
+            let p = pos[r];
+            let (s, c) = heading[r].sin_cos();
+            let cell = index.dims.index(p);
+            let cell_walls = index.walls.get(cell);
+            let cell_cyls = index.cylinders.get(cell);
+
+            // Neighbours: messages, proximity candidates, contact pairs.
+            let mut near_r = [0u32; NEAR_CAP];
+            let mut n_near_r = 0;
+            let inbox_start = sensors.inbox.len();
+            grid.for_near(p, |j| {
+                if j == r {
+                    return;
+                }
+                let d = pos[j] - p;
+                let d2 = d.length_squared();
+                if d2 < rab2
+                    && let Some(payload) = outbox[j]
+                {
+                    let seg = Ray::new(p, d);
+                    let blocked = cell_walls
+                        .iter()
+                        .any(|&w| world.walls[w as usize].intersects_local_ray(&seg, 1.0));
+                    if !blocked {
+                        let local = rotate(d, c, -s);
+                        sensors.inbox.push(Received {
+                            sender: RobotId(j as u32),
+                            range: d2.sqrt(),
+                            bearing: local.y.atan2(local.x),
+                            payload,
+                        });
+                    }
+                }
+                if d2 < robot_reach * robot_reach && n_near_r < NEAR_CAP {
+                    near_r[n_near_r] = j as u32;
+                    n_near_r += 1;
+                }
+                if j > r && d2 < contact2 {
+                    pairs.push((r as u32, j as u32));
+                }
+            });
+            // Deterministic order: by sender; then loss and noise drawn in that order.
+            let inbox = &mut sensors.inbox[inbox_start..];
+            inbox.sort_unstable_by_key(|m| m.sender);
+            if params.rab_drop > 0.0 || params.rab_range_noise > 0.0 || params.rab_bearing_noise > 0.0
+            {
+                let mut keep = inbox_start;
+                for i in inbox_start..sensors.inbox.len() {
+                    if params.rab_drop > 0.0 && noise.random_bool(params.rab_drop.min(1.0)) {
+                        continue;
+                    }
+                    let mut m = sensors.inbox[i];
+                    if params.rab_range_noise > 0.0 {
+                        let u = 2.0 * noise.random::<Real>() - 1.0;
+                        m.range = (m.range + params.rab_range_noise * u).max(0.0);
+                    }
+                    if params.rab_bearing_noise > 0.0 {
+                        let u = 2.0 * noise.random::<Real>() - 1.0;
+                        m.bearing = wrap_angle(m.bearing + params.rab_bearing_noise * u);
+                    }
+                    sensors.inbox[keep] = m;
+                    keep += 1;
+                }
+                sensors.inbox.truncate(keep);
+            }
+            sensors.inbox_offsets[r + 1] = sensors.inbox.len() as u32;
+
+            // Proximity: cull obstacles by distance, then cast the 8 rays from the centre.
+            let mut near_w = [0u32; NEAR_CAP];
+            let mut n_near_w = 0;
+            for &w in cell_walls {
+                if n_near_w < NEAR_CAP
+                    && world.walls[w as usize].distance_to_local_point(p, true) <= reach
+                {
+                    near_w[n_near_w] = w;
+                    n_near_w += 1;
+                }
+            }
+            let mut near_c = [0u32; NEAR_CAP];
+            let mut n_near_c = 0;
+            for &k in cell_cyls {
+                let cy = &world.cylinders[k as usize];
+                let lim = reach + cy.radius;
+                if n_near_c < NEAR_CAP && (cy.center - p).length_squared() <= lim * lim {
+                    near_c[n_near_c] = k;
+                    n_near_c += 1;
+                }
+            }
+            let prox = &mut sensors.proximity[r * PROXIMITY_COUNT..(r + 1) * PROXIMITY_COUNT];
+            if n_near_w + n_near_c + n_near_r == 0 {
+                prox.fill(0.0);
+            } else {
+                for (i, out) in prox.iter_mut().enumerate() {
+                    let ray = Ray::new(p, rotate(sensor_dirs[i], c, s));
+                    let mut toi = reach;
+                    for &w in &near_w[..n_near_w] {
+                        if let Some(t) = world.walls[w as usize].cast_local_ray(&ray, toi, true) {
+                            toi = t;
+                        }
+                    }
+                    for &k in &near_c[..n_near_c] {
+                        let cy = &world.cylinders[k as usize];
+                        if let (_, Some(t)) = ray_toi_with_ball(cy.center, cy.radius, &ray, true) {
+                            toi = toi.min(t);
+                        }
+                    }
+                    for &j in &near_r[..n_near_r] {
+                        if let (_, Some(t)) = ray_toi_with_ball(pos[j as usize], radius, &ray, true) {
+                            toi = toi.min(t);
+                        }
+                    }
+                    *out = if toi >= reach {
+                        0.0
+                    } else {
+                        proximity_response(toi - radius, params.proximity_range)
+                    };
+                }
+            }
+            if prox_noise > 0.0 {
+                for out in prox.iter_mut() {
+                    let u = 2.0 * noise.random::<Real>() - 1.0;
+                    *out = (*out + prox_noise * u).clamp(0.0, 1.0);
+                }
+            }
+
+            // Ground.
+            let mut on_target = false;
+            let mut on_gateway = false;
+            for (g, off) in GROUND_SENSORS.iter().enumerate() {
+                let q = p + rotate(Vec2::new(off[0], off[1]), c, s);
+                let grey = match world.paint_at(q) {
+                    Some(i) => {
+                        let paint = &world.paint[i];
+                        on_target |= paint.kind == PaintKind::Target;
+                        on_gateway |= paint.kind == PaintKind::Gateway;
+                        paint.grey
+                    }
+                    None => 1.0,
+                };
+                sensors.ground[r * GROUND_COUNT + g] = grey;
+            }
+            sensors.on_target[r] = on_target;
+            sensors.on_gateway[r] = on_gateway;
+
+            // Camera. NOTE: walls occlude; cylinders and robots do not (blobs sit on top of
+            // the cylinders, above other bodies, as seen by the e-puck's upward camera).
+            for &k in cell_cyls {
+                let cy = &world.cylinders[k as usize];
+                let d = cy.center - p;
+                let d2 = d.length_squared();
+                if d2 > cam2 {
+                    continue;
+                }
+                let seg = Ray::new(p, d);
+                let blocked = cell_walls
+                    .iter()
+                    .any(|&w| world.walls[w as usize].intersects_local_ray(&seg, 1.0));
+                if !blocked {
+                    let local = rotate(d, c, -s);
+                    sensors.sightings.push(Sighting {
+                        blob: cy.blob,
+                        bearing: local.y.atan2(local.x),
+                        distance: d2.sqrt(),
+                    });
+                }
+            }
+            sensors.sighting_offsets[r + 1] = sensors.sightings.len() as u32;
+            sensors.odometry[r] = odo[r];
+
+            // Metrics seen from the sensors.
+            let m = &mut metrics[r];
+            if on_target && m.search_tick.is_none() {
+                m.search_tick = Some(tick);
+            }
+            if on_gateway && !was_gateway[r] && tick > 0 {
+                m.gateway_crossings += 1;
+            }
+            was_gateway[r] = on_gateway;
+            let room = match last_room[r] {
+                Some(id) if world.rooms[id.0 as usize].rect.contains(p) => Some(id),
+                _ => world.room_at(p),
+            };
+            if let Some(id) = room
+                && last_room[r] != Some(id)
+            {
+                m.rooms.push((tick, id));
+                last_room[r] = Some(id);
+            }
+        }
+    }
+
+    /// Separates overlapping bodies by position projection.
+    ///
+    /// NOTE: each of `contact_iterations` rounds first splits every overlapping robot pair
+    /// symmetrically along the centre line (Gauss-Seidel, pairs in a fixed order), then
+    /// projects every robot out of walls and cylinders. Static obstacles go last, so after
+    /// the step no robot overlaps a wall or cylinder (up to float rounding, about 1e-6 m)
+    /// unless two static bodies leave it less room than its diameter; robot-robot overlap
+    /// left over in dense crowds is bounded by a few millimetres (see the property test).
+    fn resolve_contacts(&mut self) {
+        let r0 = self.params.robot_radius;
+        let two_r2 = (2.0 * r0) * (2.0 * r0);
+        for _ in 0..self.params.contact_iterations.max(1) {
+            for &(i, j) in &self.pairs {
+                let (i, j) = (i as usize, j as usize);
+                let d = self.pos[j] - self.pos[i];
+                let d2 = d.length_squared();
+                if d2 < two_r2 {
+                    let dist = d2.sqrt();
+                    let nrm = if dist > 1e-9 { d / dist } else { FALLBACK_NORMAL };
+                    let push = 0.5 * (2.0 * r0 - dist);
+                    self.pos[i] -= nrm * push;
+                    self.pos[j] += nrm * push;
+                }
+            }
+            for r in 0..self.n {
+                self.pos[r] = project_out_static(&self.world, self.pos[r], r0);
+            }
+        }
+    }
+}
+
+/// Moves a disc of radius `r` centred at `p` out of every wall and cylinder near it.
+fn project_out_static(world: &World, mut p: Vec2, r: Real) -> Vec2 {
+    if !p.is_finite() {
+        return p;
+    }
+    let cell = world.index.dims.index(p);
+    for &w in world.index.walls.get(cell) {
+        let b = &world.walls[w as usize];
+        let q = p.clamp(b.mins, b.maxs);
+        let d = p - q;
+        let d2 = d.length_squared();
+        if d2 >= r * r {
+            continue;
+        }
+        if d2 > 0.0 {
+            p = q + d * (r / d2.sqrt());
+        } else {
+            // Centre inside the box: leave through the nearest face.
+            let faces = [p.x - b.mins.x, b.maxs.x - p.x, p.y - b.mins.y, b.maxs.y - p.y];
+            let mut best = 0;
+            for (k, f) in faces.iter().enumerate() {
+                if *f < faces[best] {
+                    best = k;
+                }
+            }
+            match best {
+                0 => p.x = b.mins.x - r,
+                1 => p.x = b.maxs.x + r,
+                2 => p.y = b.mins.y - r,
+                _ => p.y = b.maxs.y + r,
+            }
+        }
+    }
+    for &k in world.index.cylinders.get(cell) {
+        let cy = &world.cylinders[k as usize];
+        let d = p - cy.center;
+        let lim = cy.radius + r;
+        let d2 = d.length_squared();
+        if d2 < lim * lim {
+            let dist = d2.sqrt();
+            let nrm = if dist > 1e-9 { d / dist } else { FALLBACK_NORMAL };
+            p = cy.center + nrm * lim;
+        }
+    }
+    p
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn integrate_matches_arc() {
+        // Pure rotation in place.
+        let (p, th) = integrate(Vec2::ZERO, 0.0, -0.1, 0.1, 0.053, 0.1);
+        assert!(p.length() < 1e-7);
+        assert!((th - 0.2 / 0.053 * 0.1).abs() < 1e-6);
+        // Arc: radius R = v / w.
+        let (vl, vr, b) = (0.1, 0.2, 0.053);
+        let v = 0.15;
+        let w = 0.1 / b;
+        let (p, _) = integrate(Vec2::ZERO, 0.0, vl, vr, b, 0.1);
+        let ex = v / w * (w * 0.1).sin();
+        let ey = v / w * (1.0 - (w * 0.1).cos());
+        assert!((p.x - ex).abs() < 1e-6 && (p.y - ey).abs() < 1e-6, "{p:?} vs {ex},{ey}");
+    }
+
+    #[test]
+    fn wrap_angle_range() {
+        for a in [-10.0, -3.2, 0.0, 3.2, 10.0, 100.0] {
+            let w = wrap_angle(a);
+            assert!((-std::f32::consts::PI..std::f32::consts::PI).contains(&w), "{a} -> {w}");
+            assert!(((a - w) / std::f32::consts::TAU).fract().abs() < 1e-4);
+        }
+    }
+}

@@ -1,0 +1,224 @@
+//! Uniform grids: static geometry binned once per world, robots re-binned every tick.
+//!
+//! NOTE: both grids use square cells of [`CELL`] m. Static items are binned into every cell
+//! whose rectangle, grown by a query margin, overlaps the item, so one cell lookup by a
+//! robot's centre yields every wall and cylinder within that margin; no deduplication is
+//! needed. Robots are counting-sorted into cells, so a neighbour query reads the 3 x 3 cells
+//! around a robot, which covers every robot within one cell size.
+
+use crate::math::{Real, Vec2};
+use crate::sim::spec::Rect;
+
+/// Cell size of both grids, m. At least the largest sensing range of the default e-puck
+/// (camera and range-and-bearing, 0.5 m), so that a 3 x 3 block of robot cells covers it.
+pub const CELL: Real = 0.5;
+
+/// Shape of a grid over the arena; positions outside are clamped to the border cells.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GridDims {
+    pub origin: Vec2,
+    pub cell: Real,
+    pub nx: u32,
+    pub ny: u32,
+}
+
+impl GridDims {
+    /// A grid covering `[origin, origin + size]` with cells of `cell` m.
+    pub fn new(origin: Vec2, size: Vec2, cell: Real) -> GridDims {
+        let nx = ((size.x / cell).ceil() as u32).clamp(1, 1 << 14);
+        let ny = ((size.y / cell).ceil() as u32).clamp(1, 1 << 14);
+        GridDims {
+            origin,
+            cell,
+            nx,
+            ny,
+        }
+    }
+    /// Number of cells.
+    pub fn len(&self) -> usize {
+        self.nx as usize * self.ny as usize
+    }
+    /// Whether the grid has no cells (never: at least 1 x 1).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// Column and row of `p`, clamped into the grid.
+    #[inline]
+    pub fn coords(&self, p: Vec2) -> (u32, u32) {
+        let q = (p - self.origin) / self.cell;
+        // `as` saturates NaN to 0, so a broken position cannot index out of bounds.
+        let cx = (q.x.max(0.0) as u32).min(self.nx - 1);
+        let cy = (q.y.max(0.0) as u32).min(self.ny - 1);
+        (cx, cy)
+    }
+    /// Cell index of `p`.
+    #[inline]
+    pub fn index(&self, p: Vec2) -> usize {
+        let (cx, cy) = self.coords(p);
+        cy as usize * self.nx as usize + cx as usize
+    }
+    /// Inclusive cell ranges overlapping the rectangle `[min, max]`.
+    fn range(&self, min: Vec2, max: Vec2) -> (u32, u32, u32, u32) {
+        let (x0, y0) = self.coords(min);
+        let (x1, y1) = self.coords(max);
+        (x0, y0, x1, y1)
+    }
+}
+
+/// Compressed lists of item indices per cell.
+#[derive(Clone, Debug, Default)]
+pub struct CellLists {
+    pub offsets: Vec<u32>,
+    pub items: Vec<u32>,
+}
+
+impl CellLists {
+    /// Bins item `i` (bounds `bounds[i]`, grown by `margin`) into every overlapping cell.
+    pub fn build(dims: &GridDims, bounds: &[Rect], margin: Real) -> CellLists {
+        let mut counts = vec![0u32; dims.len() + 1];
+        let grown = |r: &Rect| (r.min - Vec2::splat(margin), r.max + Vec2::splat(margin));
+        for r in bounds {
+            let (lo, hi) = grown(r);
+            let (x0, y0, x1, y1) = dims.range(lo, hi);
+            for cy in y0..=y1 {
+                for cx in x0..=x1 {
+                    counts[cy as usize * dims.nx as usize + cx as usize + 1] += 1;
+                }
+            }
+        }
+        for i in 1..counts.len() {
+            counts[i] += counts[i - 1];
+        }
+        let mut items = vec![0u32; counts[dims.len()] as usize];
+        let mut fill = counts.clone();
+        for (i, r) in bounds.iter().enumerate() {
+            let (lo, hi) = grown(r);
+            let (x0, y0, x1, y1) = dims.range(lo, hi);
+            for cy in y0..=y1 {
+                for cx in x0..=x1 {
+                    let c = cy as usize * dims.nx as usize + cx as usize;
+                    items[fill[c] as usize] = i as u32;
+                    fill[c] += 1;
+                }
+            }
+        }
+        CellLists {
+            offsets: counts,
+            items,
+        }
+    }
+    /// Items binned in cell `c`, in ascending index order.
+    #[inline]
+    pub fn get(&self, c: usize) -> &[u32] {
+        &self.items[self.offsets[c] as usize..self.offsets[c + 1] as usize]
+    }
+    /// Heap bytes held.
+    pub fn heap_bytes(&self) -> usize {
+        (self.offsets.capacity() + self.items.capacity()) * 4
+    }
+}
+
+/// Robots sorted by cell, rebuilt every tick into the same buffers.
+#[derive(Clone, Debug)]
+pub struct RobotGrid {
+    pub dims: GridDims,
+    /// `start[c]..start[c + 1]` indexes `order` for cell `c`.
+    pub start: Vec<u32>,
+    /// Robot indices sorted by cell, ascending robot index inside a cell.
+    pub order: Vec<u32>,
+    cell_of: Vec<u32>,
+}
+
+impl RobotGrid {
+    /// An empty grid for `robots` robots.
+    pub fn new(dims: GridDims, robots: usize) -> RobotGrid {
+        RobotGrid {
+            dims,
+            start: vec![0; dims.len() + 1],
+            order: vec![0; robots],
+            cell_of: vec![0; robots],
+        }
+    }
+    /// Re-bins every robot (counting sort; allocation-free).
+    pub fn rebuild(&mut self, pos: &[Vec2]) {
+        self.start.fill(0);
+        for (r, p) in pos.iter().enumerate() {
+            let c = self.dims.index(*p);
+            self.cell_of[r] = c as u32;
+            self.start[c + 1] += 1;
+        }
+        for i in 1..self.start.len() {
+            self.start[i] += self.start[i - 1];
+        }
+        // Fill from the back so that each cell ends up in ascending robot order while
+        // `start[c]` is restored to the beginning of cell `c`.
+        for r in (0..pos.len()).rev() {
+            let c = self.cell_of[r] as usize + 1;
+            self.start[c] -= 1;
+            self.order[self.start[c] as usize] = r as u32;
+        }
+        // After the backward fill, start[c + 1] holds the beginning of cell c; shift down.
+        self.start.copy_within(1.., 0);
+        let n = self.start.len();
+        self.start[n - 1] = pos.len() as u32;
+    }
+    /// Calls `f(j)` for every robot in the 3 x 3 cells around `p`.
+    #[inline]
+    pub fn for_near(&self, p: Vec2, mut f: impl FnMut(usize)) {
+        let (cx, cy) = self.dims.coords(p);
+        let x0 = cx.saturating_sub(1);
+        let x1 = (cx + 1).min(self.dims.nx - 1);
+        let y0 = cy.saturating_sub(1);
+        let y1 = (cy + 1).min(self.dims.ny - 1);
+        let nx = self.dims.nx as usize;
+        for y in y0..=y1 {
+            let row = y as usize * nx;
+            let a = self.start[row + x0 as usize] as usize;
+            let b = self.start[row + x1 as usize + 1] as usize;
+            for &j in &self.order[a..b] {
+                f(j as usize);
+            }
+        }
+    }
+    /// Heap bytes held.
+    pub fn heap_bytes(&self) -> usize {
+        (self.start.capacity() + self.order.capacity() + self.cell_of.capacity()) * 4
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn robot_grid_finds_neighbours_in_order() {
+        let dims = GridDims::new(Vec2::ZERO, Vec2::new(3.0, 3.0), CELL);
+        let mut g = RobotGrid::new(dims, 4);
+        let pos = [
+            Vec2::new(0.1, 0.1),
+            Vec2::new(2.9, 2.9),
+            Vec2::new(0.6, 0.2),
+            Vec2::new(0.2, 0.3),
+        ];
+        g.rebuild(&pos);
+        let mut seen = Vec::new();
+        g.for_near(Vec2::new(0.1, 0.1), |j| seen.push(j));
+        seen.sort();
+        assert_eq!(seen, vec![0, 2, 3]);
+        let mut far = Vec::new();
+        g.for_near(Vec2::new(2.9, 2.9), |j| far.push(j));
+        assert_eq!(far, vec![1]);
+    }
+
+    #[test]
+    fn cell_lists_bin_with_margin() {
+        let dims = GridDims::new(Vec2::ZERO, Vec2::new(2.0, 2.0), CELL);
+        let walls = [Rect {
+            min: Vec2::new(0.0, 0.0),
+            max: Vec2::new(0.1, 0.1),
+        }];
+        let l = CellLists::build(&dims, &walls, 0.5);
+        assert_eq!(l.get(dims.index(Vec2::new(0.55, 0.55))), &[0]);
+        assert!(l.get(dims.index(Vec2::new(1.6, 1.6))).is_empty());
+    }
+}

@@ -1,0 +1,103 @@
+//! Physical and sensor parameters of the simulated e-puck, with the reference study's defaults.
+
+use crate::math::{Real, TICKS_PER_SECOND};
+
+/// E-puck body radius, m.
+pub const EPUCK_RADIUS: Real = 0.035;
+/// E-puck wheel distance (axle length), m.
+pub const EPUCK_WHEEL_DISTANCE: Real = 0.053;
+/// E-puck full wheel speed, m/s.
+pub const EPUCK_MAX_WHEEL_SPEED: Real = 0.2;
+/// Proximity sensor angles ps0..ps7 in the robot frame, degrees, counter-clockwise.
+pub const PROXIMITY_ANGLES_DEG: [Real; 8] = [17.0, 50.0, 90.0, 150.0, -150.0, -90.0, -50.0, -17.0];
+/// Ground sensor positions in the robot frame (x forward, y left), m.
+pub const GROUND_SENSORS: [[Real; 2]; 3] = [[0.03, -0.009], [0.03, 0.0], [0.03, 0.009]];
+
+/// Parameters of one simulated trial. `Default` gives the reference study's e-puck.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SimParams {
+    /// Body radius, m. Default 0.035.
+    pub robot_radius: Real,
+    /// Nominal wheel distance, m. Default 0.053.
+    pub wheel_distance: Real,
+    /// Largest wheel speed magnitude, m/s; commands are clamped to +-this. Default 0.2.
+    pub max_wheel_speed: Real,
+    /// Simulation ticks per second, 1/s. Default 10.
+    pub ticks_per_second: u32,
+    /// Proximity range beyond the body surface, m: readings are 0 farther away. Default 0.05.
+    pub proximity_range: Real,
+    /// Half-width of the uniform noise added to every proximity reading (then clamped to
+    /// [0, 1]), reading units. Default 0 (off).
+    pub proximity_noise: Real,
+    /// Camera range, m, centre of the robot to centre of the cylinder. Default 0.5.
+    pub camera_range: Real,
+    /// Range-and-bearing range, m, centre to centre. Default 0.5.
+    pub rab_range: Real,
+    /// Probability that one message is lost on one link, 0..1. Default 0 (off).
+    pub rab_drop: f64,
+    /// Half-width of the uniform noise on received range, m. Default 0 (off).
+    pub rab_range_noise: Real,
+    /// Half-width of the uniform noise on received bearing, rad. Default 0 (off).
+    pub rab_bearing_noise: Real,
+    /// Systematic odometry error e: each robot's left and right wheel diameter factors and
+    /// wheelbase factor are drawn uniformly in [1 - e, 1 + e], dimensionless. Default 0 (off).
+    pub odometry_error: Real,
+    /// Iterations of contact projection per tick. Default 4.
+    pub contact_iterations: u32,
+}
+
+impl Default for SimParams {
+    fn default() -> SimParams {
+        SimParams {
+            robot_radius: EPUCK_RADIUS,
+            wheel_distance: EPUCK_WHEEL_DISTANCE,
+            max_wheel_speed: EPUCK_MAX_WHEEL_SPEED,
+            ticks_per_second: TICKS_PER_SECOND,
+            proximity_range: 0.05,
+            proximity_noise: 0.0,
+            camera_range: 0.5,
+            rab_range: 0.5,
+            rab_drop: 0.0,
+            rab_range_noise: 0.0,
+            rab_bearing_noise: 0.0,
+            odometry_error: 0.0,
+            contact_iterations: 4,
+        }
+    }
+}
+
+impl SimParams {
+    /// Duration of one tick, s.
+    pub fn tick_seconds(&self) -> Real {
+        1.0 / self.ticks_per_second as Real
+    }
+    /// Converts ticks to seconds.
+    pub fn seconds(&self, ticks: u64) -> f64 {
+        ticks as f64 / self.ticks_per_second as f64
+    }
+}
+
+/// The study's IR response: reading for a free distance `d` (m) between the body surface and
+/// the obstacle along the ray, `298.701 d^2 - 36.8961 d + 1.08212` clamped to [0, 1], and 0
+/// beyond `range` (0.05 m by default).
+#[inline]
+pub fn proximity_response(d: Real, range: Real) -> Real {
+    if d > range {
+        return 0.0;
+    }
+    let d = d.max(0.0);
+    (298.701 * d * d - 36.8961 * d + 1.08212).clamp(0.0, 1.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn response_curve_endpoints() {
+        assert_eq!(proximity_response(0.0, 0.05), 1.0);
+        assert_eq!(proximity_response(0.06, 0.05), 0.0);
+        let r = proximity_response(0.01, 0.05);
+        assert!((r - (0.0298701 - 0.368961 + 1.08212)).abs() < 1e-5, "{r}");
+    }
+}

@@ -73,6 +73,10 @@ pub struct TraceRow {
 /// Upper bound on obstacles of one kind considered by one robot's proximity rays; more
 /// than this many within 8.5 cm cannot occur with non-overlapping bodies of the e-puck's size.
 const NEAR_CAP: usize = 24;
+/// Robot-robot overlap at which contact resolution stops iterating, m.
+const CONTACT_SLOP: Real = 1e-5;
+/// Share of a pair's separation taken by a robot pressed against a wall or cylinder.
+const PINNED_SHARE: Real = 0.2;
 /// Centre inside a box or a cylinder at exactly its centre: push direction used.
 const FALLBACK_NORMAL: Vec2 = Vec2::new(1.0, 0.0);
 
@@ -98,6 +102,10 @@ pub struct Sim {
     pairs: Vec<(u32, u32)>,
     metrics: Vec<RobotMetrics>,
     was_gateway: Vec<bool>,
+    /// Robots pressed against static geometry this tick (contact resolution).
+    pinned: Vec<bool>,
+    /// Robots to re-project out of static geometry in the current contact round.
+    moved: Vec<bool>,
     last_room: Vec<Option<RoomId>>,
     sensor_dirs: [Vec2; PROXIMITY_COUNT],
 }
@@ -195,6 +203,8 @@ impl Sim {
             pairs: Vec::with_capacity(n * 4),
             metrics: vec![RobotMetrics::new(params.ticks_per_second); n],
             was_gateway: vec![false; n],
+            pinned: vec![false; n],
+            moved: vec![true; n],
             last_room: vec![None; n],
             sensor_dirs,
             world,
@@ -294,7 +304,7 @@ impl Sim {
             + v(self.pairs.capacity(), 8)
             + v(self.metrics.capacity(), size_of::<RobotMetrics>())
             + metrics
-            + self.was_gateway.capacity()
+            + self.was_gateway.capacity() * 3
             + v(self.last_room.capacity(), size_of::<Option<RoomId>>())
     }
 
@@ -636,16 +646,24 @@ impl Sim {
 
     /// Separates overlapping bodies by position projection.
     ///
-    /// NOTE: each of `contact_iterations` rounds first splits every overlapping robot pair
-    /// symmetrically along the centre line (Gauss-Seidel, pairs in a fixed order), then
-    /// projects every robot out of walls and cylinders. Static obstacles go last, so after
+    /// NOTE: each round (until nothing overlaps by more than `CONTACT_SLOP` and no robot
+    /// touched static geometry, at most `contact_iterations` rounds) first separates every overlapping robot
+    /// pair along the centre line (Gauss-Seidel, pairs in a fixed order; split evenly, or
+    /// mostly on the free robot when the other has been pushed by a wall or cylinder this
+    /// tick), then projects every robot out of walls and cylinders. Static obstacles go last, so after
     /// the step no robot overlaps a wall or cylinder (up to float rounding, about 1e-6 m)
-    /// unless two static bodies leave it less room than its diameter; robot-robot overlap
-    /// left over in dense crowds is bounded by a few millimetres (see the property test).
+    /// unless two static bodies leave it less room than its diameter. Robot-robot overlap is
+    /// removed up to `CONTACT_SLOP` except in jams that need more rounds than the cap (see
+    /// the property test for the bound measured under random driving).
     fn resolve_contacts(&mut self) {
         let r0 = self.params.robot_radius;
         let two_r2 = (2.0 * r0) * (2.0 * r0);
+        self.pinned.fill(false);
+        // Every robot is projected out of static geometry once; later rounds only revisit
+        // the robots a pair separation moved.
+        self.moved.fill(true);
         for _ in 0..self.params.contact_iterations.max(1) {
+            let mut worst: Real = 0.0;
             for &(i, j) in &self.pairs {
                 let (i, j) = (i as usize, j as usize);
                 let d = self.pos[j] - self.pos[i];
@@ -653,13 +671,37 @@ impl Sim {
                 if d2 < two_r2 {
                     let dist = d2.sqrt();
                     let nrm = if dist > 1e-9 { d / dist } else { FALLBACK_NORMAL };
-                    let push = 0.5 * (2.0 * r0 - dist);
-                    self.pos[i] -= nrm * push;
-                    self.pos[j] += nrm * push;
+                    let push = 2.0 * r0 - dist;
+                    worst = worst.max(push);
+                    // A robot pressed against static geometry yields less (it acts as a
+                    // heavier body), so crowds flow away from walls; it still yields a
+                    // little, so a robot wedged between two pinned ones can get free.
+                    let share_i = match (self.pinned[i], self.pinned[j]) {
+                        (true, false) => PINNED_SHARE,
+                        (false, true) => 1.0 - PINNED_SHARE,
+                        _ => 0.5,
+                    };
+                    self.pos[i] -= nrm * (push * share_i);
+                    self.pos[j] += nrm * (push * (1.0 - share_i));
+                    self.moved[i] = true;
+                    self.moved[j] = true;
                 }
             }
+            let mut pushed = false;
             for r in 0..self.n {
-                self.pos[r] = project_out_static(&self.world, self.pos[r], r0);
+                if !self.moved[r] {
+                    continue;
+                }
+                self.moved[r] = false;
+                let p = project_out_static(&self.world, self.pos[r], r0);
+                if p != self.pos[r] {
+                    self.pinned[r] = true;
+                    self.pos[r] = p;
+                    pushed = true;
+                }
+            }
+            if worst <= CONTACT_SLOP && !pushed {
+                break;
             }
         }
     }

@@ -42,7 +42,8 @@ pub struct SimParams {
     /// Systematic odometry error e: each robot's left and right wheel diameter factors and
     /// wheelbase factor are drawn uniformly in [1 - e, 1 + e], dimensionless. Default 0 (off).
     pub odometry_error: Real,
-    /// Iterations of contact projection per tick. Default 4.
+    /// Most rounds of contact projection per tick (rounds stop early once nothing
+    /// overlaps). Default 32.
     pub contact_iterations: u32,
 }
 
@@ -61,7 +62,7 @@ impl Default for SimParams {
             rab_range_noise: 0.0,
             rab_bearing_noise: 0.0,
             odometry_error: 0.0,
-            contact_iterations: 4,
+            contact_iterations: 32,
         }
     }
 }

@@ -1,0 +1,89 @@
+//! Determinism: a fixed 600 s, 20-robot four-room trial matches a stored digest, and two
+//! runs match bit for bit.
+
+use fcmsim::sim::controllers::Braitenberg;
+use fcmsim::sim::spec::{RoomId, TargetPlace};
+use fcmsim::sim::testing::{four_rooms_spec, trial};
+use fcmsim::sim::{SimParams, StopRule, TrialOutcome};
+
+/// FNV-1a, 64 bit.
+struct Fnv(u64);
+
+impl Fnv {
+    fn bytes(&mut self, b: &[u8]) {
+        for &x in b {
+            self.0 ^= x as u64;
+            self.0 = self.0.wrapping_mul(0x100_0000_01b3);
+        }
+    }
+    fn u64(&mut self, x: u64) {
+        self.bytes(&x.to_le_bytes());
+    }
+}
+
+/// Runs the fixed trial; returns the digest of final poses, odometry and metrics.
+fn run_fixed() -> (u64, TrialOutcome) {
+    let spec = four_rooms_spec();
+    // The spec as the test documents it: 10 x 10 m, four rooms, 1 m black gateways, 16
+    // objects, red target in R3, start in R1.
+    assert_eq!(spec.size.x, 10.0);
+    assert_eq!(spec.rooms.len(), 4);
+    assert_eq!(spec.paint.len(), 4);
+    assert_eq!(spec.placements.iter().map(|p| p.count).sum::<u32>(), 16);
+    let t = spec.target.expect("target");
+    assert_eq!(t.rgb, [255, 0, 0]);
+    assert_eq!(t.place, TargetPlace::Within(spec.rooms[2].rect));
+    assert_eq!(spec.start, spec.rooms[0].rect);
+    let params = SimParams {
+        proximity_noise: 0.02,
+        rab_drop: 0.1,
+        odometry_error: 0.02,
+        ..SimParams::default()
+    };
+    let mut sim = trial(&spec, 20, params, 2024).expect("placement");
+    let mut c = Braitenberg {
+        chatter: true,
+        ..Braitenberg::default()
+    };
+    // A cap of 600 s; the rule (every robot found) is unlikely to end it earlier.
+    let out = sim.run(&mut c, StopRule::AllFound, 6000);
+    let mut h = Fnv(0xcbf2_9ce4_8422_2325);
+    h.u64(out.ticks);
+    h.u64(out.completed as u64);
+    for r in 0..sim.robots() {
+        let p = sim.pose(r);
+        h.u64(p.pos.x.to_bits() as u64);
+        h.u64(p.pos.y.to_bits() as u64);
+        h.u64(p.heading.to_bits() as u64);
+        let o = sim.odometry(r);
+        h.u64(o.x.to_bits() as u64 ^ ((o.y.to_bits() as u64) << 32));
+        let m = &out.metrics[r];
+        h.u64(m.search_tick.unwrap_or(u64::MAX));
+        h.u64(m.learn_tick.unwrap_or(u64::MAX));
+        h.u64(m.gateway_crossings as u64);
+        h.u64(m.distance.to_bits());
+        for &(tick, RoomId(room)) in &m.rooms {
+            h.u64(tick);
+            h.u64(room as u64);
+        }
+    }
+    (h.0, out)
+}
+
+#[test]
+fn four_rooms_600s_matches_stored_digest() {
+    let (a, out) = run_fixed();
+    let (b, out2) = run_fixed();
+    assert_eq!(a, b, "two runs differ");
+    assert_eq!(out, out2);
+    // The swarm moved and explored: sanity on the metrics the digest covers.
+    assert!(out.metrics.iter().all(|m| m.distance > 1.0));
+    assert!(out.metrics.iter().any(|m| m.gateway_crossings > 0));
+    assert!(out.metrics.iter().any(|m| m.rooms.len() > 1));
+    let found = out.metrics.iter().filter(|m| m.search_tick.is_some()).count();
+    eprintln!("digest {a:#018x}; ticks {}; found {found}/20", out.ticks);
+    assert_eq!(a, STORED_DIGEST, "digest changed: simulation results differ from the stored run");
+}
+
+/// Digest of `run_fixed` on x86-64 Linux (f32 libm sin/cos/atan2); update deliberately.
+const STORED_DIGEST: u64 = 0x655e_430e_1ab7_fb6d;

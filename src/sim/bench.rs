@@ -22,6 +22,8 @@ pub struct BenchFigures {
     pub bytes_per_robot: f64,
     /// Heap bytes of the static world (walls, cylinders, paint, grid lists).
     pub world_bytes: usize,
+    /// Mean contact-resolution rounds per tick.
+    pub contact_rounds_per_tick: f64,
 }
 
 /// Runs `robots` robots with the chattering [`Braitenberg`] controller (every sensor and the
@@ -56,5 +58,6 @@ pub fn bench_run(
         ns_per_robot_tick: elapsed * 1e9 / rt.max(1.0),
         bytes_per_robot: sim.heap_bytes() as f64 / robots.max(1) as f64,
         world_bytes: sim.world().heap_bytes(),
+        contact_rounds_per_tick: sim.contact_rounds() as f64 / ticks.max(1) as f64,
     })
 }

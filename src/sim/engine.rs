@@ -108,6 +108,7 @@ pub struct Sim {
     moved: Vec<bool>,
     last_room: Vec<Option<RoomId>>,
     sensor_dirs: [Vec2; PROXIMITY_COUNT],
+    contact_rounds: u64,
 }
 
 #[inline]
@@ -169,8 +170,14 @@ impl Sim {
                 k_base[r] = 1.0 + e * (2.0 * noise.random::<Real>() - 1.0);
             }
         }
-        let range = params.camera_range.max(params.rab_range);
-        let dims = GridDims::new(Vec2::ZERO, world.size, CELL.max(range));
+        // NOTE: the robot grid is cleared and prefix-summed every tick, an O(cells) cost;
+        // about 8 cells per robot keeps that cost flat per robot for small swarms in large
+        // arenas, while cells never smaller than the largest sensing range keep every
+        // neighbour within the 3 x 3 block around a robot.
+        let range = CELL.max(params.camera_range).max(params.rab_range);
+        let area = world.size.x.max(range) * world.size.y.max(range);
+        let cell = range.max((area / (8.0 * n.max(1) as Real)).sqrt());
+        let dims = GridDims::new(Vec2::ZERO, world.size, cell);
         let sensor_dirs = PROXIMITY_ANGLES_DEG.map(|a| {
             let (s, c) = a.to_radians().sin_cos();
             Vec2::new(c, s)
@@ -212,6 +219,7 @@ impl Sim {
             noise,
             tick: 0,
             n,
+            contact_rounds: 0,
         }
     }
 
@@ -266,6 +274,10 @@ impl Sim {
     /// Metrics so far.
     pub fn metrics(&self) -> &[RobotMetrics] {
         &self.metrics
+    }
+    /// Contact-resolution rounds run so far, summed over ticks (a cost diagnostic).
+    pub fn contact_rounds(&self) -> u64 {
+        self.contact_rounds
     }
     /// Places robot `r` (tests and scene set-up); odometry is not touched.
     pub fn set_pose(&mut self, r: usize, pose: Pose) {
@@ -472,11 +484,7 @@ impl Sim {
                 if d2 < rab2
                     && let Some(payload) = outbox[j]
                 {
-                    let seg = Ray::new(p, d);
-                    let blocked = cell_walls
-                        .iter()
-                        .any(|&w| world.walls[w as usize].intersects_local_ray(&seg, 1.0));
-                    if !blocked {
+                    if !blocked(world, cell_walls, p, d) {
                         let local = rotate(d, c, -s);
                         sensors.inbox.push(Received {
                             sender: RobotId(j as u32),
@@ -606,11 +614,7 @@ impl Sim {
                 if d2 > cam2 {
                     continue;
                 }
-                let seg = Ray::new(p, d);
-                let blocked = cell_walls
-                    .iter()
-                    .any(|&w| world.walls[w as usize].intersects_local_ray(&seg, 1.0));
-                if !blocked {
+                if !blocked(world, cell_walls, p, d) {
                     let local = rotate(d, c, -s);
                     sensors.sightings.push(Sighting {
                         blob: cy.blob,
@@ -663,6 +667,7 @@ impl Sim {
         // the robots a pair separation moved.
         self.moved.fill(true);
         for _ in 0..self.params.contact_iterations.max(1) {
+            self.contact_rounds += 1;
             let mut worst: Real = 0.0;
             for &(i, j) in &self.pairs {
                 let (i, j) = (i as usize, j as usize);
@@ -705,6 +710,23 @@ impl Sim {
             }
         }
     }
+}
+
+/// Whether a wall among `walls` cuts the segment from `p` to `p + d` (line of sight).
+#[inline]
+fn blocked(world: &World, walls: &[u32], p: Vec2, d: Vec2) -> bool {
+    let q = p + d;
+    let (lo, hi) = (p.min(q), p.max(q));
+    let seg = Ray::new(p, d);
+    walls.iter().any(|&w| {
+        let b = &world.walls[w as usize];
+        // Cheap box-overlap rejection before the exact ray test.
+        b.mins.x <= hi.x
+            && b.mins.y <= hi.y
+            && b.maxs.x >= lo.x
+            && b.maxs.y >= lo.y
+            && b.intersects_local_ray(&seg, 1.0)
+    })
 }
 
 /// Moves a disc of radius `r` centred at `p` out of every wall and cylinder near it.

@@ -1,0 +1,111 @@
+//! The lint registry: every diagnostic code `check` can emit, with its documentation.
+//!
+//! Each lint is declared once with [`declare_lint!`]; its doc comment (`What it does / Why is
+//! this bad? / Example`) is captured as text, so `fcmsim lints` prints exactly what rustdoc
+//! shows. The lints are grouped by the part of the language they look at.
+
+use crate::diag::{Diagnostic, Severity, Span};
+
+pub mod graph;
+pub mod knowledge;
+pub mod names;
+pub mod units;
+pub mod world;
+
+/// A diagnostic code with its default severity and documentation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LintDoc {
+    /// The stable code: `unknown-name`, `weight-range`, ...
+    pub code: &'static str,
+    /// The severity the lint reports at by default (a few lints escalate, see their docs).
+    pub severity: Severity,
+    /// The doc comment, as markdown.
+    pub doc: &'static str,
+}
+
+impl LintDoc {
+    /// A diagnostic of this lint at its default severity.
+    pub fn at(&'static self, span: Span, message: impl Into<String>) -> Diagnostic {
+        Diagnostic::new(self.code, self.severity, span, message)
+    }
+    /// A diagnostic of this lint at an explicit severity.
+    pub fn with_severity(
+        &'static self,
+        severity: Severity,
+        span: Span,
+        message: impl Into<String>,
+    ) -> Diagnostic {
+        Diagnostic::new(self.code, severity, span, message)
+    }
+}
+
+/// Declares a lint: `declare_lint! { /// docs ... pub NAME, "code", Error }`.
+macro_rules! declare_lint {
+    ($(#[doc = $doc:literal])* $vis:vis $name:ident, $code:literal, $severity:ident) => {
+        $(#[doc = $doc])*
+        $vis static $name: $crate::check::lints::LintDoc = $crate::check::lints::LintDoc {
+            code: $code,
+            severity: $crate::diag::Severity::$severity,
+            doc: concat!($($doc, "\n"),*),
+        };
+    };
+}
+pub(crate) use declare_lint;
+
+/// Every lint, in the order `fcmsim lints` prints them.
+pub fn lint_docs() -> Vec<LintDoc> {
+    let all: &[&LintDoc] = &[
+        &names::SYNTAX_ERROR,
+        &names::IMPORT_NOT_FOUND,
+        &names::IMPORT_CYCLE,
+        &names::UNUSED_IMPORT,
+        &names::UNKNOWN_NAME,
+        &names::DUPLICATE_DEFINITION,
+        &names::WRONG_KIND,
+        &names::BAD_VALUE,
+        &names::MISSING_ARGUMENT,
+        &names::UNKNOWN_OVERRIDE,
+        &units::UNIT_MISMATCH,
+        &graph::WEIGHT_RANGE,
+        &graph::UNREACHABLE_CONCEPT,
+        &graph::UNDRIVEN_ACTUATOR,
+        &graph::UNUSED_SENSOR,
+        &graph::FEEDFORWARD_CYCLE,
+        &graph::SAME_PRIORITY,
+        &graph::SHADOWED_BEHAVIOUR,
+        &knowledge::PROBABILITY_ROW_SUM,
+        &knowledge::BAD_PROBABILITY,
+        &knowledge::MATRIX_DIMENSION,
+        &knowledge::UNKNOWN_OBSERVATION,
+        &knowledge::BAD_TARGET,
+        &world::OVERLAPPING_ROOMS,
+        &world::GATEWAY_NOT_ADJACENT,
+        &world::OBJECT_OUTSIDE_ROOM,
+        &world::OVERCROWDED,
+    ];
+    all.iter().map(|l| **l).collect()
+}
+
+/// The documentation of one code, if it exists.
+pub fn lint_doc(code: &str) -> Option<LintDoc> {
+    lint_docs().into_iter().find(|l| l.code == code)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_lint_has_a_unique_code_and_three_doc_sections() {
+        let docs = lint_docs();
+        let mut codes: Vec<_> = docs.iter().map(|d| d.code).collect();
+        codes.sort_unstable();
+        codes.dedup();
+        assert_eq!(codes.len(), docs.len(), "duplicate lint code");
+        for d in &docs {
+            for section in ["What it does", "Why is this bad?", "Example"] {
+                assert!(d.doc.contains(section), "{} lacks `{section}`", d.code);
+            }
+        }
+    }
+}

@@ -1,0 +1,881 @@
+//! Worlds and layouts: resolved geometry, its lints, and lowering to [`sim::spec::WorldSpec`].
+//!
+//! Defaults (all lengths in metres):
+//! - wall thickness 0.05 m (`walls`);
+//! - arena boundary walls lie *inside* the arena (`[0, t]` along each side), so the floor is
+//!   exactly `arena` wide; room edges on the boundary add nothing;
+//! - every other room edge becomes a wall of thickness `t` centred on the edge, extended by
+//!   `t / 2` at both ends so corners close; edges shared by two rooms become one wall;
+//! - a gateway cuts a gap of its `width` centred on the shared part of the two rooms' edge;
+//!   its floor is painted black (grey 0.0, [`PaintKind::Gateway`]) over the gap, across the
+//!   wall thickness plus [`GATEWAY_PAINT_MARGIN`] on each side so a ground sensor crossing it
+//!   sees black for a few ticks;
+//! - the target is red (grey 0.299), radius 0.1 m; `target in R` lets its centre be anywhere in
+//!   R shrunk by half a wall, the radius and [`TARGET_CLEARANCE`];
+//! - `start in R` is R shrunk by half a wall; without `start`, robots start in the first room
+//!   (the study's entrance room R1), or anywhere in the arena when there are no rooms;
+//! - layout objects: radius 0.1 m, clearance 0.05 m; `R: n O` places n cylinders of class O
+//!   uniformly in R shrunk by half a wall (the simulator keeps the clearance);
+//! - blob colours come from [`PALETTE`] in order of first appearance (objects first, then
+//!   landmarks `L1..Ln`), cycling after 16; the camera reports blob ids, so colours only
+//!   matter for drawing.
+
+use crate::diag::{Diagnostic, Severity, Span};
+use crate::math::{Real, Vec2};
+use crate::sim::spec::{
+    BlobId, BlobSpec, CylinderSpec, Paint, PaintKind, PaintShape, Placement, Rect, RoomSpec,
+    TargetPlace, TargetSpec, WorldSpec,
+};
+
+use super::lints::{names, world as lint};
+
+/// Default wall thickness (m).
+pub const DEFAULT_WALL: Real = 0.05;
+/// Default gateway width (m), the study leaves it open.
+pub const DEFAULT_GATEWAY_WIDTH: Real = 1.0;
+/// Gateway paint reaches this far beyond each face of the wall (m).
+pub const GATEWAY_PAINT_MARGIN: Real = 0.1;
+/// Default target radius (m).
+pub const DEFAULT_TARGET_RADIUS: Real = 0.1;
+/// Distance kept between the target disk and the walls of its room (m).
+pub const TARGET_CLEARANCE: Real = 0.05;
+/// Default object cylinder radius (m).
+pub const DEFAULT_OBJECT_RADIUS: Real = 0.1;
+/// Default clearance between objects and walls, gateways, target and each other (m).
+pub const DEFAULT_OBJECT_CLEARANCE: Real = 0.05;
+/// e-puck body radius (m), for the start-region capacity estimate.
+pub const ROBOT_RADIUS: Real = 0.035;
+
+/// Tolerance for comparing coordinates (m).
+const EPS: Real = 1e-4;
+
+/// Display colours of blobs, distinct at a glance (sRGB).
+pub const PALETTE: [[u8; 3]; 16] = [
+    [230, 25, 75],
+    [60, 180, 75],
+    [0, 130, 200],
+    [255, 225, 25],
+    [245, 130, 48],
+    [145, 30, 180],
+    [70, 240, 240],
+    [240, 50, 230],
+    [210, 245, 60],
+    [250, 190, 212],
+    [0, 128, 128],
+    [220, 190, 255],
+    [170, 110, 40],
+    [128, 0, 0],
+    [170, 255, 195],
+    [0, 0, 128],
+];
+
+/// Named colours for paint and targets.
+pub const COLOURS: [(&str, [u8; 3]); 10] = [
+    ("red", [255, 0, 0]),
+    ("green", [0, 255, 0]),
+    ("blue", [0, 0, 255]),
+    ("black", [0, 0, 0]),
+    ("white", [255, 255, 255]),
+    ("grey", [128, 128, 128]),
+    ("gray", [128, 128, 128]),
+    ("yellow", [255, 255, 0]),
+    ("cyan", [0, 255, 255]),
+    ("magenta", [255, 0, 255]),
+];
+
+/// sRGB of a colour name.
+pub fn colour(name: &str) -> Option<[u8; 3]> {
+    COLOURS.iter().find(|(n, _)| *n == name).map(|(_, c)| *c)
+}
+
+/// Grey level a ground sensor reads: (0.299 R + 0.587 G + 0.114 B) / 255.
+pub fn grey(rgb: [u8; 3]) -> Real {
+    (0.299 * rgb[0] as Real + 0.587 * rgb[1] as Real + 0.114 * rgb[2] as Real) / 255.0
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct RoomIr {
+    pub name: String,
+    pub rect: Rect,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct GatewayIr {
+    /// Indices into [`WorldIr::rooms`].
+    pub a: usize,
+    pub b: usize,
+    pub width: Real,
+    pub rgb: [u8; 3],
+    pub span: Span,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Where {
+    /// Index into [`WorldIr::rooms`].
+    Room(usize),
+    At(Vec2),
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct TargetIr {
+    pub place: Where,
+    pub radius: Real,
+    pub rgb: [u8; 3],
+    pub span: Span,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StartIr {
+    Default,
+    Room(usize),
+    Rect(Rect, Span),
+}
+
+/// A world with names resolved and quantities in metres.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WorldIr {
+    pub name: String,
+    pub span: Span,
+    pub size: Vec2,
+    pub wall: Real,
+    pub rooms: Vec<RoomIr>,
+    pub gateways: Vec<GatewayIr>,
+    pub boxes: Vec<(Rect, Span)>,
+    pub target: Option<TargetIr>,
+    pub start: StartIr,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct CountIr {
+    pub room: usize,
+    pub object: String,
+    pub count: u32,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct FixedIr {
+    pub object: String,
+    pub at: Vec2,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct LandmarksIr {
+    pub count: u32,
+    pub region: Rect,
+    pub span: Span,
+}
+
+/// A layout with names resolved against its world.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LayoutIr {
+    pub name: String,
+    pub span: Span,
+    pub radius: Real,
+    pub clearance: Real,
+    pub counts: Vec<CountIr>,
+    pub fixed: Vec<FixedIr>,
+    pub landmarks: Option<LandmarksIr>,
+}
+
+impl LayoutIr {
+    /// Object class names in order of first appearance (counts first, then fixed objects).
+    pub fn objects(&self) -> Vec<&str> {
+        let mut out: Vec<&str> = Vec::new();
+        let names = self
+            .counts
+            .iter()
+            .map(|c| c.object.as_str())
+            .chain(self.fixed.iter().map(|f| f.object.as_str()));
+        for n in names {
+            if !out.contains(&n) {
+                out.push(n);
+            }
+        }
+        out
+    }
+}
+
+fn shrink(r: Rect, by: Real) -> Rect {
+    let by = by.min(r.size().x / 2.0).min(r.size().y / 2.0).max(0.0);
+    Rect {
+        min: r.min + Vec2::new(by, by),
+        max: r.max - Vec2::new(by, by),
+    }
+}
+
+fn inside(outer: Rect, inner: Rect) -> bool {
+    inner.min.x >= outer.min.x - EPS
+        && inner.min.y >= outer.min.y - EPS
+        && inner.max.x <= outer.max.x + EPS
+        && inner.max.y <= outer.max.y + EPS
+}
+
+fn overlap_area(a: Rect, b: Rect) -> Real {
+    let w = a.max.x.min(b.max.x) - a.min.x.max(b.min.x);
+    let h = a.max.y.min(b.max.y) - a.min.y.max(b.min.y);
+    if w > EPS && h > EPS { w * h } else { 0.0 }
+}
+
+fn fmt_len(x: Real) -> String {
+    format!("{} m", (x * 1000.0).round() / 1000.0)
+}
+
+/// A straight line of the floor plan: `vertical` at `x = at`, or horizontal at `y = at`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SharedEdge {
+    pub vertical: bool,
+    pub at: Real,
+    /// Extent along the line.
+    pub from: Real,
+    pub to: Real,
+}
+
+/// The part of their boundaries two rooms share, if it has positive length.
+pub fn shared_edge(a: Rect, b: Rect) -> Option<SharedEdge> {
+    let vertical = [(a.max.x, b.min.x), (b.max.x, a.min.x)]
+        .into_iter()
+        .find(|(p, q)| (p - q).abs() < EPS)
+        .map(|(p, _)| (true, p, a.min.y.max(b.min.y), a.max.y.min(b.max.y)));
+    let horizontal = [(a.max.y, b.min.y), (b.max.y, a.min.y)]
+        .into_iter()
+        .find(|(p, q)| (p - q).abs() < EPS)
+        .map(|(p, _)| (false, p, a.min.x.max(b.min.x), a.max.x.min(b.max.x)));
+    vertical
+        .into_iter()
+        .chain(horizontal)
+        .find(|&(_, _, from, to)| to - from > EPS)
+        .map(|(vertical, at, from, to)| SharedEdge {
+            vertical,
+            at,
+            from,
+            to,
+        })
+}
+
+/// Geometry lints of a world.
+pub fn lint_world(w: &WorldIr, out: &mut Vec<Diagnostic>) {
+    let arena = Rect::from_corner_size(Vec2::ZERO, w.size);
+    for room in &w.rooms {
+        if room.rect.size().x <= 0.0 || room.rect.size().y <= 0.0 {
+            out.push(
+                names::BAD_VALUE
+                    .at(room.span, format!("room `{}` has no area", room.name))
+                    .with_label("width and height must be positive"),
+            );
+        } else if !inside(arena, room.rect) {
+            out.push(
+                lint::OVERLAPPING_ROOMS
+                    .at(
+                        room.span,
+                        format!("room `{}` reaches outside the arena", room.name),
+                    )
+                    .with_label(format!(
+                        "the arena is {} x {}",
+                        fmt_len(w.size.x),
+                        fmt_len(w.size.y)
+                    )),
+            );
+        }
+    }
+    for (i, a) in w.rooms.iter().enumerate() {
+        for b in &w.rooms[i + 1..] {
+            let area = overlap_area(a.rect, b.rect);
+            if area > 0.0 {
+                out.push(
+                    lint::OVERLAPPING_ROOMS
+                        .at(
+                            b.span,
+                            format!("rooms `{}` and `{}` overlap", a.name, b.name),
+                        )
+                        .with_label(format!("overlaps `{}` by {} m²", a.name, round3(area)))
+                        .with_secondary(a.span, format!("`{}` is here", a.name))
+                        .with_help("rooms may share edges but not floor"),
+                );
+            }
+        }
+    }
+    for (rect, span) in &w.boxes {
+        if !inside(arena, *rect) {
+            out.push(
+                lint::OVERLAPPING_ROOMS
+                    .at(*span, "box reaches outside the arena")
+                    .with_label("outside the arena"),
+            );
+        }
+    }
+    for g in &w.gateways {
+        let (a, b) = (&w.rooms[g.a], &w.rooms[g.b]);
+        if g.width <= 0.0 {
+            out.push(
+                names::BAD_VALUE
+                    .at(g.span, "gateway width must be positive")
+                    .with_label(fmt_len(g.width)),
+            );
+            continue;
+        }
+        match shared_edge(a.rect, b.rect) {
+            None => out.push(
+                lint::GATEWAY_NOT_ADJACENT
+                    .at(
+                        g.span,
+                        format!("rooms `{}` and `{}` share no wall", a.name, b.name),
+                    )
+                    .with_label("no wall to cut this gateway into")
+                    .with_secondary(a.span, format!("`{}`", a.name))
+                    .with_secondary(b.span, format!("`{}`", b.name)),
+            ),
+            Some(e) if e.to - e.from + EPS < g.width => out.push(
+                lint::GATEWAY_NOT_ADJACENT
+                    .at(
+                        g.span,
+                        format!(
+                            "shared wall of `{}` and `{}` is shorter than the gateway",
+                            a.name, b.name
+                        ),
+                    )
+                    .with_label(format!(
+                        "the wall is {}, the gateway {}",
+                        fmt_len(e.to - e.from),
+                        fmt_len(g.width)
+                    )),
+            ),
+            Some(_) => {}
+        }
+    }
+    if let Some(t) = &w.target {
+        if let Where::At(p) = t.place {
+            let disk = Rect {
+                min: p - Vec2::splat(t.radius),
+                max: p + Vec2::splat(t.radius),
+            };
+            if !inside(arena, disk) {
+                out.push(
+                    lint::OBJECT_OUTSIDE_ROOM
+                        .at(t.span, "target is outside the arena")
+                        .with_label("outside the arena"),
+                );
+            }
+        }
+        if t.radius <= 0.0 {
+            out.push(
+                names::BAD_VALUE
+                    .at(t.span, "target radius must be positive")
+                    .with_label(fmt_len(t.radius)),
+            );
+        }
+    }
+    if let StartIr::Rect(r, span) = w.start {
+        if !inside(arena, r) {
+            out.push(
+                lint::OBJECT_OUTSIDE_ROOM
+                    .at(span, "start region reaches outside the arena")
+                    .with_label("outside the arena"),
+            );
+        }
+    }
+}
+
+fn round3(x: Real) -> Real {
+    (x * 1000.0).round() / 1000.0
+}
+
+/// Square of floor one object needs in the area estimate (m²).
+fn footprint(radius: Real, clearance: Real) -> Real {
+    let side = 2.0 * (radius + clearance);
+    side * side
+}
+
+/// How many robots fit in a start region, estimated by area (each e-puck needs a square of
+/// side 2 (radius + 1 cm)). The experiment compares its robot count against this.
+pub fn robot_capacity(region: Rect) -> u32 {
+    let usable = shrink(region, ROBOT_RADIUS);
+    let area = usable.size().x.max(0.0) * usable.size().y.max(0.0);
+    (area / footprint(ROBOT_RADIUS, 0.01)).floor() as u32
+}
+
+/// Placement lints of a layout in its world.
+pub fn lint_layout(w: &WorldIr, l: &LayoutIr, out: &mut Vec<Diagnostic>) {
+    let arena = Rect::from_corner_size(Vec2::ZERO, w.size);
+    if l.radius <= 0.0 {
+        out.push(
+            names::BAD_VALUE
+                .at(l.span, "object radius must be positive")
+                .with_label(fmt_len(l.radius)),
+        );
+        return;
+    }
+    if l.clearance < 0.0 {
+        out.push(
+            names::BAD_VALUE
+                .at(l.span, "object clearance must not be negative")
+                .with_label(fmt_len(l.clearance)),
+        );
+    }
+    let need = footprint(l.radius, l.clearance.max(0.0));
+    for (ri, room) in w.rooms.iter().enumerate() {
+        let in_room: Vec<&CountIr> = l.counts.iter().filter(|c| c.room == ri).collect();
+        let n: u32 = in_room.iter().map(|c| c.count).sum();
+        if n == 0 {
+            continue;
+        }
+        let usable = shrink(room.rect, w.wall / 2.0 + l.clearance.max(0.0));
+        let area = usable.size().x * usable.size().y;
+        let fits = (area / need).floor() as u32;
+        if n > fits {
+            let last = in_room[in_room.len() - 1];
+            out.push(
+                lint::OVERCROWDED
+                    .at(
+                        last.span,
+                        format!("{n} objects do not fit in room `{}`", room.name),
+                    )
+                    .with_label(format!("about {fits} fit by area"))
+                    .with_help("use fewer or smaller objects, or a smaller clearance"),
+            );
+        }
+    }
+    for f in &l.fixed {
+        let p = f.at;
+        let disk = Rect {
+            min: p - Vec2::splat(l.radius),
+            max: p + Vec2::splat(l.radius),
+        };
+        if !inside(arena, disk) {
+            out.push(
+                lint::OBJECT_OUTSIDE_ROOM
+                    .at(
+                        f.span,
+                        format!("object `{}` is outside the arena", f.object),
+                    )
+                    .with_label(format!(
+                        "the arena is {} x {}",
+                        fmt_len(w.size.x),
+                        fmt_len(w.size.y)
+                    )),
+            );
+        } else if !w.rooms.is_empty() && !w.rooms.iter().any(|r| inside(r.rect, disk)) {
+            out.push(
+                lint::OBJECT_OUTSIDE_ROOM
+                    .with_severity(
+                        Severity::Warning,
+                        f.span,
+                        format!("object `{}` is in no room", f.object),
+                    )
+                    .with_label("not inside any room")
+                    .with_help("an object outside every room is evidence for none"),
+            );
+        }
+    }
+    if let Some(lm) = &l.landmarks {
+        if !inside(arena, lm.region) {
+            out.push(
+                lint::OBJECT_OUTSIDE_ROOM
+                    .at(lm.span, "landmark region reaches outside the arena")
+                    .with_label("outside the arena"),
+            );
+        } else {
+            let usable = shrink(lm.region, l.clearance.max(0.0));
+            let fits = (usable.size().x * usable.size().y / need).floor() as u32;
+            if lm.count > fits {
+                out.push(
+                    lint::OVERCROWDED
+                        .at(
+                            lm.span,
+                            format!("{} landmarks do not fit in their region", lm.count),
+                        )
+                        .with_label(format!("about {fits} fit by area")),
+                );
+            }
+        }
+    }
+}
+
+/// Merges overlapping intervals (sorted by start).
+fn union(mut iv: Vec<(Real, Real)>) -> Vec<(Real, Real)> {
+    iv.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut out: Vec<(Real, Real)> = Vec::new();
+    for (a, b) in iv {
+        match out.last_mut() {
+            Some(last) if a <= last.1 + EPS => last.1 = last.1.max(b),
+            _ => out.push((a, b)),
+        }
+    }
+    out
+}
+
+/// Removes `(a, b)` from every interval.
+fn cut(iv: Vec<(Real, Real)>, a: Real, b: Real) -> Vec<(Real, Real)> {
+    let mut out = Vec::new();
+    for (x, y) in iv {
+        if b <= x || a >= y {
+            out.push((x, y));
+            continue;
+        }
+        if a > x + EPS {
+            out.push((x, a));
+        }
+        if b < y - EPS {
+            out.push((b, y));
+        }
+    }
+    out
+}
+
+/// One line of walls: all room edges on `x = at` (vertical) or `y = at`.
+struct Line {
+    vertical: bool,
+    at: Real,
+    spans: Vec<(Real, Real)>,
+}
+
+fn line_index(lines: &mut Vec<Line>, vertical: bool, at: Real) -> usize {
+    if let Some(i) = lines
+        .iter()
+        .position(|l| l.vertical == vertical && (l.at - at).abs() < EPS)
+    {
+        return i;
+    }
+    lines.push(Line {
+        vertical,
+        at,
+        spans: Vec::new(),
+    });
+    lines.len() - 1
+}
+
+/// Walls and gateway paint derived from the rooms (the arena boundary not included).
+fn room_walls(w: &WorldIr) -> (Vec<Rect>, Vec<Paint>) {
+    let t = w.wall;
+    let half = t / 2.0;
+    let mut lines: Vec<Line> = Vec::new();
+    for room in &w.rooms {
+        let r = room.rect;
+        let edges = [
+            (true, r.min.x, r.min.y, r.max.y, w.size.x),
+            (true, r.max.x, r.min.y, r.max.y, w.size.x),
+            (false, r.min.y, r.min.x, r.max.x, w.size.y),
+            (false, r.max.y, r.min.x, r.max.x, w.size.y),
+        ];
+        for (vertical, at, from, to, limit) in edges {
+            // Edges on the arena boundary are covered by the boundary walls.
+            if at.abs() < EPS || (at - limit).abs() < EPS {
+                continue;
+            }
+            let along = if vertical { w.size.y } else { w.size.x };
+            let i = line_index(&mut lines, vertical, at);
+            lines[i]
+                .spans
+                .push(((from - half).max(0.0), (to + half).min(along)));
+        }
+    }
+    for l in &mut lines {
+        l.spans = union(std::mem::take(&mut l.spans));
+    }
+    let mut paint = Vec::new();
+    for g in &w.gateways {
+        let Some(e) = shared_edge(w.rooms[g.a].rect, w.rooms[g.b].rect) else {
+            continue;
+        };
+        let centre = (e.from + e.to) / 2.0;
+        let (a, b) = (centre - g.width / 2.0, centre + g.width / 2.0);
+        if let Some(l) = lines
+            .iter_mut()
+            .find(|l| l.vertical == e.vertical && (l.at - e.at).abs() < EPS)
+        {
+            l.spans = cut(std::mem::take(&mut l.spans), a, b);
+        }
+        let across = (
+            e.at - half - GATEWAY_PAINT_MARGIN,
+            e.at + half + GATEWAY_PAINT_MARGIN,
+        );
+        let rect = if e.vertical {
+            Rect {
+                min: Vec2::new(across.0, a),
+                max: Vec2::new(across.1, b),
+            }
+        } else {
+            Rect {
+                min: Vec2::new(a, across.0),
+                max: Vec2::new(b, across.1),
+            }
+        };
+        paint.push(Paint {
+            shape: PaintShape::Rect(rect),
+            grey: grey(g.rgb),
+            rgb: g.rgb,
+            kind: PaintKind::Gateway,
+        });
+    }
+    let mut walls = Vec::new();
+    for l in &lines {
+        for &(a, b) in &l.spans {
+            walls.push(if l.vertical {
+                Rect {
+                    min: Vec2::new(l.at - half, a),
+                    max: Vec2::new(l.at + half, b),
+                }
+            } else {
+                Rect {
+                    min: Vec2::new(a, l.at - half),
+                    max: Vec2::new(b, l.at + half),
+                }
+            });
+        }
+    }
+    (walls, paint)
+}
+
+/// Lowers a (lint-clean) world and one of its layouts to what the simulator builds.
+pub fn lower(w: &WorldIr, layout: Option<&LayoutIr>) -> WorldSpec {
+    let (sx, sy, t) = (w.size.x, w.size.y, w.wall);
+    let mut walls = vec![
+        Rect::from_corner_size(Vec2::new(0.0, 0.0), Vec2::new(sx, t)),
+        Rect::from_corner_size(Vec2::new(0.0, sy - t), Vec2::new(sx, t)),
+        Rect::from_corner_size(Vec2::new(0.0, 0.0), Vec2::new(t, sy)),
+        Rect::from_corner_size(Vec2::new(sx - t, 0.0), Vec2::new(t, sy)),
+    ];
+    let (inner, paint) = room_walls(w);
+    walls.extend(inner);
+    walls.extend(w.boxes.iter().map(|(r, _)| *r));
+    let room_floor = |i: usize| shrink(w.rooms[i].rect, t / 2.0);
+    let target = w.target.as_ref().map(|tg| TargetSpec {
+        place: match tg.place {
+            Where::At(p) => TargetPlace::At(p),
+            Where::Room(i) => TargetPlace::Within(shrink(
+                w.rooms[i].rect,
+                t / 2.0 + tg.radius + TARGET_CLEARANCE,
+            )),
+        },
+        radius: tg.radius,
+        grey: grey(tg.rgb),
+        rgb: tg.rgb,
+    });
+    let start = match w.start {
+        StartIr::Room(i) => room_floor(i),
+        StartIr::Rect(r, _) => r,
+        StartIr::Default if !w.rooms.is_empty() => room_floor(0),
+        StartIr::Default => shrink(Rect::from_corner_size(Vec2::ZERO, w.size), t),
+    };
+    let mut blobs: Vec<BlobSpec> = Vec::new();
+    let mut placements = Vec::new();
+    let mut cylinders = Vec::new();
+    if let Some(l) = layout {
+        for name in l.objects() {
+            blobs.push(BlobSpec {
+                name: name.to_string(),
+                rgb: PALETTE[blobs.len() % PALETTE.len()],
+                landmark: false,
+            });
+        }
+        let blob = |name: &str, blobs: &[BlobSpec]| {
+            BlobId(blobs.iter().position(|b| b.name == name).unwrap_or(0) as u16)
+        };
+        for c in &l.counts {
+            placements.push(Placement {
+                blob: blob(&c.object, &blobs),
+                count: c.count,
+                region: room_floor(c.room),
+                radius: l.radius,
+                clearance: l.clearance,
+            });
+        }
+        for f in &l.fixed {
+            cylinders.push(CylinderSpec {
+                center: f.at,
+                radius: l.radius,
+                blob: blob(&f.object, &blobs),
+            });
+        }
+        if let Some(lm) = &l.landmarks {
+            for k in 1..=lm.count {
+                let id = BlobId(blobs.len() as u16);
+                blobs.push(BlobSpec {
+                    name: format!("L{k}"),
+                    rgb: PALETTE[blobs.len() % PALETTE.len()],
+                    landmark: true,
+                });
+                placements.push(Placement {
+                    blob: id,
+                    count: 1,
+                    region: lm.region,
+                    radius: l.radius,
+                    clearance: l.clearance,
+                });
+            }
+        }
+    }
+    WorldSpec {
+        name: w.name.clone(),
+        size: w.size,
+        walls,
+        rooms: w
+            .rooms
+            .iter()
+            .map(|r| RoomSpec {
+                name: r.name.clone(),
+                rect: r.rect,
+            })
+            .collect(),
+        blobs,
+        paint,
+        cylinders,
+        placements,
+        target,
+        start,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::diag::FileId;
+
+    fn sp() -> Span {
+        Span::new(FileId(0), 0, 1)
+    }
+
+    fn four_rooms() -> WorldIr {
+        let room = |name: &str, x: Real, y: Real| RoomIr {
+            name: name.into(),
+            rect: Rect::from_corner_size(Vec2::new(x, y), Vec2::new(5.0, 5.0)),
+            span: sp(),
+        };
+        let gw = |a, b| GatewayIr {
+            a,
+            b,
+            width: 1.0,
+            rgb: [0, 0, 0],
+            span: sp(),
+        };
+        WorldIr {
+            name: "four_rooms".into(),
+            span: sp(),
+            size: Vec2::new(10.0, 10.0),
+            wall: 0.05,
+            rooms: vec![
+                room("R1", 0.0, 5.0),
+                room("R2", 5.0, 5.0),
+                room("R3", 5.0, 0.0),
+                room("R4", 0.0, 0.0),
+            ],
+            gateways: vec![gw(0, 1), gw(1, 2), gw(2, 3), gw(3, 0)],
+            boxes: vec![],
+            target: Some(TargetIr {
+                place: Where::Room(2),
+                radius: 0.1,
+                rgb: [255, 0, 0],
+                span: sp(),
+            }),
+            start: StartIr::Room(0),
+        }
+    }
+
+    #[test]
+    fn four_rooms_walls_are_deduplicated_and_cut() {
+        let w = four_rooms();
+        let mut diags = Vec::new();
+        lint_world(&w, &mut diags);
+        assert!(diags.is_empty(), "{diags:?}");
+        let spec = lower(&w, None);
+        // 4 boundary walls; the two interior lines x = 5 and y = 5, each cut by two gateways
+        // into three pieces.
+        assert_eq!(spec.walls.len(), 4 + 3 + 3, "{:?}", spec.walls);
+        let vertical: Vec<_> = spec.walls[4..]
+            .iter()
+            .filter(|r| (r.min.x - 4.975).abs() < 1e-4)
+            .collect();
+        assert_eq!(vertical.len(), 3);
+        // The gap between R2 (top) and R3 (bottom) is centred at x = 7.5 on y = 5.
+        let paint = spec
+            .paint
+            .iter()
+            .find_map(|p| match p.shape {
+                PaintShape::Rect(r) if r.min.x > 6.0 && r.min.y > 4.0 => Some(r),
+                _ => None,
+            })
+            .unwrap();
+        assert!((paint.min.x - 7.0).abs() < 1e-4 && (paint.max.x - 8.0).abs() < 1e-4);
+        assert!((paint.min.y - (5.0 - 0.025 - 0.1)).abs() < 1e-4);
+        assert_eq!(spec.paint.len(), 4);
+        assert!(
+            spec.paint
+                .iter()
+                .all(|p| p.kind == PaintKind::Gateway && p.grey == 0.0)
+        );
+        let t = spec.target.unwrap();
+        assert!((t.grey - 0.299).abs() < 1e-3);
+        match t.place {
+            TargetPlace::Within(r) => assert!((r.min.x - (5.0 + 0.025 + 0.15)).abs() < 1e-4),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn geometry_lints_fire() {
+        let mut w = four_rooms();
+        w.rooms[1].rect.min.x = 4.0;
+        w.gateways.push(GatewayIr {
+            a: 0,
+            b: 2,
+            width: 1.0,
+            rgb: [0, 0, 0],
+            span: sp(),
+        });
+        let mut d = Vec::new();
+        lint_world(&w, &mut d);
+        let codes: Vec<_> = d.iter().map(|d| d.code).collect();
+        assert!(codes.contains(&"overlapping-rooms"), "{codes:?}");
+        assert!(codes.contains(&"gateway-not-adjacent"), "{codes:?}");
+    }
+
+    #[test]
+    fn layouts_are_placed_and_crowding_is_estimated() {
+        let w = four_rooms();
+        let layout = LayoutIr {
+            name: "l".into(),
+            span: sp(),
+            radius: 0.1,
+            clearance: 0.05,
+            counts: vec![CountIr {
+                room: 0,
+                object: "O1".into(),
+                count: 4,
+                span: sp(),
+            }],
+            fixed: vec![FixedIr {
+                object: "O9".into(),
+                at: Vec2::new(2.0, 3.0),
+                span: sp(),
+            }],
+            landmarks: Some(LandmarksIr {
+                count: 3,
+                region: Rect::from_corner_size(Vec2::new(3.0, 3.0), Vec2::new(4.0, 4.0)),
+                span: sp(),
+            }),
+        };
+        let mut d = Vec::new();
+        lint_layout(&w, &layout, &mut d);
+        assert!(d.is_empty(), "{d:?}");
+        let spec = lower(&w, Some(&layout));
+        let names: Vec<_> = spec.blobs.iter().map(|b| b.name.as_str()).collect();
+        assert_eq!(names, ["O1", "O9", "L1", "L2", "L3"]);
+        assert_eq!(spec.placements.len(), 4);
+        assert_eq!(spec.cylinders[0].blob, BlobId(1));
+        let crowded = LayoutIr {
+            counts: vec![CountIr {
+                room: 0,
+                object: "O1".into(),
+                count: 2000,
+                span: sp(),
+            }],
+            ..layout
+        };
+        let mut d = Vec::new();
+        lint_layout(&w, &crowded, &mut d);
+        assert_eq!(d.len(), 1);
+        assert_eq!(d[0].code, "overcrowded");
+    }
+}

@@ -3,6 +3,7 @@
 pub mod knowledge;
 pub mod lints;
 pub mod model;
+pub mod resolve;
 pub mod suggest;
 pub mod units;
 pub mod world;

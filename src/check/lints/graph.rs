@@ -119,3 +119,609 @@ declare_lint! {
     /// ```
     pub SHADOWED_BEHAVIOUR, "shadowed-behaviour", Warning
 }
+
+use std::collections::BTreeSet;
+
+use crate::check::model::{
+    BehaviourExpr, ConceptId, ConceptKind, Condition, GraphModel, InstanceId, Operand, UpdateRule,
+};
+use crate::diag::{Diagnostic, FileId, Span};
+
+/// The span an [`Origin`](crate::check::model::Origin) points at.
+pub fn span_of(o: crate::check::model::Origin) -> Span {
+    Span {
+        file: FileId(o.file),
+        start: o.start,
+        end: o.end,
+    }
+}
+
+fn is_actuator(kind: &ConceptKind) -> bool {
+    matches!(kind, ConceptKind::Wheel(_) | ConceptKind::Broadcast)
+}
+
+/// Instances a behaviour expression enables (directly or through composites and selects).
+pub fn instances_of(e: &BehaviourExpr, out: &mut BTreeSet<InstanceId>) {
+    match e {
+        BehaviourExpr::Instance(i) => {
+            out.insert(*i);
+        }
+        BehaviourExpr::Sum(parts) => parts.iter().for_each(|p| instances_of(p, out)),
+        BehaviourExpr::Select(entries) => {
+            entries.iter().for_each(|s| instances_of(&s.behaviour, out))
+        }
+    }
+}
+
+/// Actuators an instance's own edges reach.
+pub fn instance_drives(m: &GraphModel, i: InstanceId) -> BTreeSet<ConceptId> {
+    m.edges
+        .iter()
+        .filter(|e| e.owner == Some(i) && is_actuator(&m.concepts[e.to.0 as usize].kind))
+        .map(|e| e.to)
+        .collect()
+}
+
+/// Actuators a behaviour expression drives.
+pub fn expr_drives(m: &GraphModel, e: &BehaviourExpr) -> BTreeSet<ConceptId> {
+    let mut inst = BTreeSet::new();
+    instances_of(e, &mut inst);
+    inst.into_iter()
+        .flat_map(|i| instance_drives(m, i))
+        .collect()
+}
+
+/// Concepts a concept's kind reads (operands, inputs), besides its edges.
+fn kind_inputs(kind: &ConceptKind, out: &mut Vec<ConceptId>) {
+    let op = |o: &Operand, out: &mut Vec<ConceptId>| {
+        if let Operand::Concept(c) = o {
+            out.push(*c);
+        }
+    };
+    match kind {
+        ConceptKind::Timer { phases } => phases.iter().for_each(|(_, d)| op(d, out)),
+        ConceptKind::TimerPhase { timer, .. } => out.push(*timer),
+        ConceptKind::Random { lo, hi, .. } => {
+            op(lo, out);
+            op(hi, out);
+        }
+        ConceptKind::Latch { set, reset } => {
+            out.push(*set);
+            out.extend(*reset);
+        }
+        ConceptKind::Counter { input, reset } => {
+            out.push(*input);
+            out.extend(*reset);
+        }
+        ConceptKind::Knowledge(h) => {
+            out.push(h.sightings);
+            out.extend(h.on_target);
+            out.extend(h.on_gateway);
+            out.extend(h.messages);
+        }
+        ConceptKind::KnowledgeOut { node, .. } => out.push(*node),
+        _ => {}
+    }
+}
+
+fn conditions(e: &BehaviourExpr, out: &mut Vec<ConceptId>) {
+    match e {
+        BehaviourExpr::Instance(_) => {}
+        BehaviourExpr::Sum(parts) => parts.iter().for_each(|p| conditions(p, out)),
+        BehaviourExpr::Select(entries) => {
+            for s in entries {
+                if let Condition::When { concept, .. } = s.when {
+                    out.push(concept);
+                }
+                conditions(&s.behaviour, out);
+            }
+        }
+    }
+}
+
+/// Whether a condition is always true: `otherwise`, or a constant concept above 0.5.
+fn always(m: &GraphModel, c: &Condition) -> bool {
+    match *c {
+        Condition::Always => true,
+        Condition::When { concept, negate } => {
+            let k = &m.concepts[concept.0 as usize];
+            let constant = matches!(k.kind, ConceptKind::Intermediate)
+                && !m.edges.iter().any(|e| e.to == concept);
+            if !constant && concept != m.one {
+                return false;
+            }
+            let v = if concept == m.one {
+                1.0
+            } else {
+                crate::check::resolve::activate(k.activation, k.bias).clamp(k.range.0, k.range.1)
+            };
+            (v > 0.5) != negate
+        }
+    }
+}
+
+/// Runs every graph lint that looks at the built model.
+pub fn lint_model(m: &GraphModel, out: &mut Vec<Diagnostic>) {
+    let n = m.concepts.len();
+    let mut selected = BTreeSet::new();
+    for d in &m.drivers {
+        instances_of(d, &mut selected);
+    }
+    // An instance is selected when it, or an ancestor, appears in a driver.
+    let is_selected = |mut i: InstanceId| loop {
+        if selected.contains(&i) {
+            return true;
+        }
+        match m.instances[i.0 as usize].parent {
+            Some(p) => i = p,
+            None => return false,
+        }
+    };
+    let live_edge = |e: &crate::check::model::Edge| e.owner.is_none_or(is_selected);
+
+    // Who reads each concept.
+    let mut read = vec![false; n];
+    let mut preds: Vec<Vec<ConceptId>> = vec![Vec::new(); n];
+    for e in &m.edges {
+        read[e.from.0 as usize] = true;
+        if live_edge(e) {
+            preds[e.to.0 as usize].push(e.from);
+        }
+    }
+    let mut conds = Vec::new();
+    m.drivers.iter().for_each(|d| conditions(d, &mut conds));
+    let mut inputs = Vec::new();
+    for (i, c) in m.concepts.iter().enumerate() {
+        inputs.clear();
+        kind_inputs(&c.kind, &mut inputs);
+        for &x in &inputs {
+            read[x.0 as usize] = true;
+            preds[i].push(x);
+        }
+    }
+    for &c in &conds {
+        read[c.0 as usize] = true;
+    }
+
+    // unused-sensor
+    for (i, c) in m.concepts.iter().enumerate() {
+        if matches!(c.kind, ConceptKind::Sensor(_) | ConceptKind::Stream(_)) && !read[i] {
+            out.push(
+                UNUSED_SENSOR
+                    .at(
+                        span_of(c.origin),
+                        format!("sensor `{}` is never read", c.name),
+                    )
+                    .with_label("no edge or input reads this")
+                    .with_help("connect it or remove it"),
+            );
+        }
+    }
+
+    // Backward reachability from actuators, conditions and radios.
+    let mut useful = vec![false; n];
+    let mut stack: Vec<ConceptId> = Vec::new();
+    for (i, c) in m.concepts.iter().enumerate() {
+        let radio = matches!(&c.kind, ConceptKind::Knowledge(h) if h.radio.is_some());
+        if is_actuator(&c.kind) || radio {
+            stack.push(ConceptId(i as u32));
+        }
+    }
+    stack.extend(conds.iter().copied());
+    while let Some(c) = stack.pop() {
+        if std::mem::replace(&mut useful[c.0 as usize], true) {
+            continue;
+        }
+        stack.extend(preds[c.0 as usize].iter().copied());
+    }
+    let mut reported_instances = BTreeSet::new();
+    for (i, c) in m.concepts.iter().enumerate() {
+        if useful[i] || ConceptId(i as u32) == m.one {
+            continue;
+        }
+        if let Some(owner) = c.owner {
+            if !is_selected(owner) {
+                if reported_instances.insert(owner) {
+                    let inst = &m.instances[owner.0 as usize];
+                    out.push(
+                        UNREACHABLE_CONCEPT
+                            .at(
+                                span_of(inst.origin),
+                                format!("behaviour `{}` is never selected", inst.name),
+                            )
+                            .with_label("no select enables this instance")
+                            .with_help(
+                                "add it to a `select` block or a composite that one selects",
+                            ),
+                    );
+                }
+                continue;
+            }
+        }
+        let kind_ok = matches!(
+            c.kind,
+            ConceptKind::Intermediate
+                | ConceptKind::Timer { .. }
+                | ConceptKind::Random { .. }
+                | ConceptKind::Latch { .. }
+                | ConceptKind::Counter { .. }
+                | ConceptKind::Knowledge(_)
+        );
+        if kind_ok {
+            out.push(
+                UNREACHABLE_CONCEPT
+                    .at(
+                        span_of(c.origin),
+                        format!("concept `{}` reaches no actuator", c.name),
+                    )
+                    .with_label("nothing that drives a wheel reads this"),
+            );
+        }
+    }
+    // Instances that are never selected but own only edges (no concepts) still deserve a word.
+    for (i, inst) in m.instances.iter().enumerate() {
+        let id = InstanceId(i as u32);
+        if !is_selected(id)
+            && !reported_instances.contains(&id)
+            && !instance_drives(m, id).is_empty()
+        {
+            out.push(
+                UNREACHABLE_CONCEPT
+                    .at(
+                        span_of(inst.origin),
+                        format!("behaviour `{}` is never selected", inst.name),
+                    )
+                    .with_label("no select enables this instance")
+                    .with_help("add it to a `select` block or a composite that one selects"),
+            );
+        }
+    }
+
+    // undriven-actuator
+    for (i, c) in m.concepts.iter().enumerate() {
+        let id = ConceptId(i as u32);
+        let driven = match c.kind {
+            ConceptKind::Wheel(_) => {
+                c.bias != 0.0 || m.edges.iter().any(|e| e.to == id && live_edge(e))
+            }
+            ConceptKind::Broadcast => {
+                m.edges.iter().any(|e| e.to == id && live_edge(e))
+                    || m.concepts.iter().any(
+                        |k| matches!(&k.kind, ConceptKind::Knowledge(h) if h.radio == Some(id)),
+                    )
+            }
+            _ => continue,
+        };
+        if !driven {
+            out.push(
+                UNDRIVEN_ACTUATOR
+                    .at(
+                        span_of(c.origin),
+                        format!("actuator `{}` is never driven", c.name),
+                    )
+                    .with_label("no edge, bias or selected behaviour reaches this"),
+            );
+        }
+    }
+
+    // feedforward-cycle
+    if m.update == UpdateRule::FeedForward {
+        for cycle in cycles(m) {
+            let names: Vec<&str> = cycle
+                .iter()
+                .chain(cycle.first())
+                .map(|c| m.concepts[c.0 as usize].name.as_str())
+                .collect();
+            let closing = m
+                .edges
+                .iter()
+                .find(|e| !e.delayed && e.from == cycle[cycle.len() - 1] && e.to == cycle[0]);
+            let span = closing.map_or(span_of(m.concepts[cycle[0].0 as usize].origin), |e| {
+                span_of(e.origin)
+            });
+            out.push(
+                FEEDFORWARD_CYCLE
+                    .at(
+                        span,
+                        format!("cycle {} without a delayed edge", names.join(" -> ")),
+                    )
+                    .with_label("this edge closes the cycle")
+                    .with_help(
+                        "mark one edge of the cycle `delayed`, or use an iterative update rule",
+                    ),
+            );
+        }
+    }
+
+    // same-priority
+    for (i, c) in m.concepts.iter().enumerate() {
+        if !is_actuator(&c.kind) {
+            continue;
+        }
+        let id = ConceptId(i as u32);
+        let mut levels: Vec<Span> = Vec::new();
+        let direct = m.edges.iter().find(|e| e.to == id && e.owner.is_none());
+        if let Some(e) = direct {
+            levels.push(span_of(e.origin));
+        } else if c.bias != 0.0 {
+            levels.push(span_of(c.origin));
+        }
+        for d in &m.drivers {
+            if expr_drives(m, d).contains(&id) {
+                let span = match d {
+                    BehaviourExpr::Select(entries) if !entries.is_empty() => {
+                        span_of(entries[0].origin)
+                    }
+                    _ => span_of(c.origin),
+                };
+                levels.push(span);
+            }
+        }
+        if levels.len() >= 2 {
+            let mut d = SAME_PRIORITY
+                .at(
+                    levels[1],
+                    format!("`{}` is driven at the same priority twice", c.name),
+                )
+                .with_label("this also drives it")
+                .with_secondary(levels[0], "first driver")
+                .with_help("put both in one `select`, or combine them with `+`");
+            for s in &levels[2..] {
+                d = d.with_secondary(*s, "another driver");
+            }
+            out.push(d);
+        }
+    }
+
+    // shadowed-behaviour
+    for d in &m.drivers {
+        shadowed(m, d, out);
+    }
+}
+
+fn shadowed(m: &GraphModel, e: &BehaviourExpr, out: &mut Vec<Diagnostic>) {
+    match e {
+        BehaviourExpr::Instance(_) => {}
+        BehaviourExpr::Sum(parts) => parts.iter().for_each(|p| shadowed(m, p, out)),
+        BehaviourExpr::Select(entries) => {
+            for (i, s) in entries.iter().enumerate() {
+                shadowed(m, &s.behaviour, out);
+                let drives = expr_drives(m, &s.behaviour);
+                if drives.is_empty() {
+                    continue;
+                }
+                let earlier = entries[..i].iter().find(|p| {
+                    always(m, &p.when) && drives.is_subset(&expr_drives(m, &p.behaviour))
+                });
+                if let Some(p) = earlier {
+                    out.push(
+                        SHADOWED_BEHAVIOUR
+                            .at(
+                                span_of(s.origin),
+                                format!("`{}` can never be selected", s.label),
+                            )
+                            .with_label("never enabled")
+                            .with_secondary(
+                                span_of(p.origin),
+                                format!("`{}` is always enabled first", p.label),
+                            )
+                            .with_help("move this entry above the always-enabled one"),
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// The cycles of non-delayed edges, one per strongly connected component (Tarjan), each as
+/// a concept path in edge order.
+fn cycles(m: &GraphModel) -> Vec<Vec<ConceptId>> {
+    let n = m.concepts.len();
+    let mut succ: Vec<Vec<u32>> = vec![Vec::new(); n];
+    for e in &m.edges {
+        if !e.delayed {
+            succ[e.from.0 as usize].push(e.to.0);
+        }
+    }
+    // Iterative Tarjan.
+    let mut index = vec![u32::MAX; n];
+    let mut low = vec![0u32; n];
+    let mut on_stack = vec![false; n];
+    let mut stack: Vec<u32> = Vec::new();
+    let mut next = 0u32;
+    let mut comps: Vec<Vec<u32>> = Vec::new();
+    for root in 0..n as u32 {
+        if index[root as usize] != u32::MAX {
+            continue;
+        }
+        let mut work: Vec<(u32, usize)> = vec![(root, 0)];
+        while let Some(&mut (v, ref mut k)) = work.last_mut() {
+            let vu = v as usize;
+            if *k == 0 && index[vu] == u32::MAX {
+                index[vu] = next;
+                low[vu] = next;
+                next += 1;
+                stack.push(v);
+                on_stack[vu] = true;
+            }
+            if *k < succ[vu].len() {
+                let w = succ[vu][*k];
+                *k += 1;
+                if index[w as usize] == u32::MAX {
+                    work.push((w, 0));
+                } else if on_stack[w as usize] {
+                    low[vu] = low[vu].min(index[w as usize]);
+                }
+            } else {
+                work.pop();
+                if let Some(&(p, _)) = work.last() {
+                    low[p as usize] = low[p as usize].min(low[vu]);
+                }
+                if low[vu] == index[vu] {
+                    let mut comp = Vec::new();
+                    while let Some(w) = stack.pop() {
+                        on_stack[w as usize] = false;
+                        comp.push(w);
+                        if w == v {
+                            break;
+                        }
+                    }
+                    let self_loop = comp.len() == 1 && succ[vu].contains(&v);
+                    if comp.len() > 1 || self_loop {
+                        comps.push(comp);
+                    }
+                }
+            }
+        }
+    }
+    // A concrete cycle inside each component: walk from its smallest member until a repeat.
+    let mut out = Vec::new();
+    for comp in comps {
+        let start = *comp.iter().min().unwrap_or(&0);
+        let mut path = vec![start];
+        let mut v = start;
+        loop {
+            let Some(&w) = succ[v as usize].iter().find(|w| comp.contains(w)) else {
+                break;
+            };
+            if let Some(pos) = path.iter().position(|&p| p == w) {
+                path.drain(..pos);
+                break;
+            }
+            path.push(w);
+            v = w;
+        }
+        out.push(path.into_iter().map(ConceptId).collect());
+    }
+    out.sort();
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::check::model::*;
+
+    fn concept(name: &str, kind: ConceptKind, owner: Option<u32>) -> Concept {
+        Concept {
+            name: name.into(),
+            kind,
+            range: (-1.0, 1.0),
+            activation: Activation::Linear,
+            combine: Combine::Sum,
+            bias: 0.0,
+            owner: owner.map(InstanceId),
+            origin: Origin::default(),
+        }
+    }
+
+    fn edge(from: u32, to: u32, owner: Option<u32>, delayed: bool) -> Edge {
+        Edge {
+            from: ConceptId(from),
+            to: ConceptId(to),
+            weight: 0.5,
+            delayed,
+            owner: owner.map(InstanceId),
+            origin: Origin::default(),
+        }
+    }
+
+    fn entry(i: u32, when: Condition) -> SelectEntry {
+        SelectEntry {
+            behaviour: BehaviourExpr::Instance(InstanceId(i)),
+            when,
+            label: format!("i{i}"),
+            origin: Origin::default(),
+        }
+    }
+
+    fn model() -> GraphModel {
+        GraphModel {
+            name: "g".into(),
+            update: UpdateRule::FeedForward,
+            concepts: vec![
+                concept("one", ConceptKind::Intermediate, None),
+                concept("ps0", ConceptKind::Sensor(SensorDevice::Proximity(0)), None),
+                concept("ps1", ConceptKind::Sensor(SensorDevice::Proximity(1)), None),
+                concept("left", ConceptKind::Wheel(Side::Left), None),
+                concept("right", ConceptKind::Wheel(Side::Right), None),
+                concept("a", ConceptKind::Intermediate, None),
+                concept("b", ConceptKind::Intermediate, None),
+                concept("idle", ConceptKind::Intermediate, None),
+            ],
+            edges: vec![
+                edge(1, 5, None, false),
+                edge(5, 6, None, false),
+                edge(6, 5, None, false),
+                edge(6, 3, Some(0), false),
+                edge(0, 3, Some(1), false),
+            ],
+            instances: vec![
+                Instance {
+                    name: "x".into(),
+                    template: "t".into(),
+                    parent: None,
+                    origin: Origin::default(),
+                },
+                Instance {
+                    name: "y".into(),
+                    template: "t".into(),
+                    parent: None,
+                    origin: Origin::default(),
+                },
+            ],
+            drivers: vec![BehaviourExpr::Select(vec![
+                entry(0, Condition::Always),
+                entry(
+                    1,
+                    Condition::When {
+                        concept: ConceptId(1),
+                        negate: false,
+                    },
+                ),
+            ])],
+            one: ConceptId(0),
+        }
+    }
+
+    fn codes(m: &GraphModel) -> Vec<(&'static str, String)> {
+        let mut out = Vec::new();
+        lint_model(m, &mut out);
+        out.into_iter().map(|d| (d.code, d.message)).collect()
+    }
+
+    #[test]
+    fn model_lints_fire() {
+        let got = codes(&model());
+        let want = [
+            ("unused-sensor", "sensor `ps1` is never read"),
+            ("unreachable-concept", "concept `idle` reaches no actuator"),
+            ("undriven-actuator", "actuator `right` is never driven"),
+            (
+                "feedforward-cycle",
+                "cycle a -> b -> a without a delayed edge",
+            ),
+            ("shadowed-behaviour", "`i1` can never be selected"),
+        ];
+        for (code, msg) in want {
+            assert!(
+                got.iter().any(|(c, m)| *c == code && m == msg),
+                "{code}: {msg} not in {got:?}"
+            );
+        }
+        assert_eq!(got.len(), want.len(), "{got:?}");
+    }
+
+    #[test]
+    fn delayed_edge_breaks_the_cycle_and_direct_bias_competes_with_select() {
+        let mut m = model();
+        m.edges[2].delayed = true;
+        m.concepts[3].bias = 0.1;
+        let got = codes(&m);
+        assert!(
+            !got.iter().any(|(c, _)| *c == "feedforward-cycle"),
+            "{got:?}"
+        );
+        assert!(got.iter().any(|(c, _)| *c == "same-priority"), "{got:?}");
+    }
+}

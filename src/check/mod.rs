@@ -4,6 +4,8 @@ pub mod knowledge;
 pub mod lints;
 pub mod model;
 pub mod resolve;
+pub mod scope;
+pub mod session;
 pub mod suggest;
 pub mod units;
 pub mod world;

@@ -42,7 +42,7 @@ impl Dim {
     };
 
     /// The dimension of a product.
-    pub fn mul(self, other: Dim) -> Dim {
+    pub fn times(self, other: Dim) -> Dim {
         Dim {
             length: self.length + other.length,
             time: self.time + other.time,
@@ -50,7 +50,7 @@ impl Dim {
         }
     }
     /// The dimension of a quotient.
-    pub fn div(self, other: Dim) -> Dim {
+    pub fn per(self, other: Dim) -> Dim {
         Dim {
             length: self.length - other.length,
             time: self.time - other.time,
@@ -208,12 +208,12 @@ mod tests {
 
     #[test]
     fn dimension_algebra_and_display() {
-        assert_eq!(Dim::NONE.mul(Dim::SPEED), Dim::SPEED);
-        assert_eq!(Dim::LENGTH.div(Dim::TIME), Dim::SPEED);
+        assert_eq!(Dim::NONE.times(Dim::SPEED), Dim::SPEED);
+        assert_eq!(Dim::LENGTH.per(Dim::TIME), Dim::SPEED);
         assert_eq!(Dim::SPEED.to_string(), "m/s");
         assert_eq!(Dim::NONE.to_string(), "dimensionless");
-        assert_eq!(Dim::TIME.div(Dim::LENGTH).to_string(), "s/m");
-        assert_eq!(Dim::LENGTH.mul(Dim::LENGTH).to_string(), "m^2");
+        assert_eq!(Dim::TIME.per(Dim::LENGTH).to_string(), "s/m");
+        assert_eq!(Dim::LENGTH.times(Dim::LENGTH).to_string(), "m^2");
     }
 
     #[test]

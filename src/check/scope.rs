@@ -1,0 +1,275 @@
+//! Shared resolution context: item lookup along imports, constants, overrides, expression
+//! evaluation and the bookkeeping behind `unused-import` and `unknown-override`.
+
+use std::cell::RefCell;
+use std::collections::{BTreeMap, BTreeSet};
+
+use crate::diag::{Diagnostic, FileId, Span};
+use crate::syntax::ast;
+
+use super::lints::{names, units as unit_lints};
+use super::session::Program;
+use super::suggest;
+use super::units::{Dim, Quantity};
+
+/// Values that replace constants and instance parameters during resolution, keyed by path:
+/// a constant's name (`turn_time`, top-level or local to the graph), or an instance
+/// parameter or template-local constant qualified by the instance path (`avoid.w`,
+/// `outer.inner.speed`). Values are in SI with their dimension.
+pub type Overrides = BTreeMap<String, Quantity>;
+
+/// The dimension of a written unit.
+pub fn dim_of(unit: Option<ast::Unit>) -> Dim {
+    match unit.map(ast::Unit::dimension) {
+        None => Dim::NONE,
+        Some(ast::Dimension::Length) => Dim::LENGTH,
+        Some(ast::Dimension::Time) => Dim::TIME,
+        Some(ast::Dimension::Speed) => Dim::SPEED,
+        Some(ast::Dimension::Angle) => Dim::ANGLE,
+    }
+}
+
+/// A written quantity in SI.
+pub fn quantity(q: &ast::Quantity) -> Quantity {
+    Quantity::new(q.base_value(), dim_of(q.unit))
+}
+
+/// The dotted text of a path.
+pub fn path_text(p: &ast::Path) -> String {
+    let segs: Vec<&str> = p.segments.iter().map(|s| s.name.as_str()).collect();
+    segs.join(".")
+}
+
+/// Which top-level items a lookup wants.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ItemKind {
+    Const,
+    Behaviour,
+    Graph,
+    World,
+    Layout,
+    Knowledge,
+}
+
+impl ItemKind {
+    pub fn of(item: &ast::ItemKind) -> Option<(ItemKind, &ast::Ident)> {
+        Some(match item {
+            ast::ItemKind::Import(_) => return None,
+            ast::ItemKind::Const(c) => (ItemKind::Const, &c.name),
+            ast::ItemKind::Behaviour(b) => (ItemKind::Behaviour, &b.name),
+            ast::ItemKind::Graph(g) => (ItemKind::Graph, &g.name),
+            ast::ItemKind::World(w) => (ItemKind::World, &w.name),
+            ast::ItemKind::Layout(l) => (ItemKind::Layout, &l.name),
+            ast::ItemKind::Knowledge(k) => (ItemKind::Knowledge, &k.name),
+        })
+    }
+    pub fn noun(self) -> &'static str {
+        match self {
+            ItemKind::Const => "constant",
+            ItemKind::Behaviour => "behaviour template",
+            ItemKind::Graph => "graph",
+            ItemKind::World => "world",
+            ItemKind::Layout => "layout",
+            ItemKind::Knowledge => "knowledge table",
+        }
+    }
+}
+
+/// The resolution context of one check or one model request.
+pub struct Ctx<'p> {
+    pub prog: &'p Program,
+    pub overrides: &'p Overrides,
+    pub used_overrides: RefCell<BTreeSet<String>>,
+    /// `(user, provider)`: `user` resolved a name to an item of `provider`.
+    pub uses: RefCell<BTreeSet<(FileId, FileId)>>,
+    pub diags: RefCell<Vec<Diagnostic>>,
+    /// Guards constant evaluation against `const a = b` / `const b = a`.
+    evaluating: RefCell<Vec<(FileId, String)>>,
+}
+
+impl<'p> Ctx<'p> {
+    pub fn new(prog: &'p Program, overrides: &'p Overrides) -> Ctx<'p> {
+        Ctx {
+            prog,
+            overrides,
+            used_overrides: RefCell::default(),
+            uses: RefCell::default(),
+            diags: RefCell::default(),
+            evaluating: RefCell::default(),
+        }
+    }
+
+    pub fn emit(&self, d: Diagnostic) {
+        self.diags.borrow_mut().push(d);
+    }
+
+    /// The item `name` of `kind` visible from `from`: its own file first, then imports.
+    pub fn lookup(&self, from: FileId, kind: ItemKind, name: &str) -> Option<(FileId, &'p ast::Item)> {
+        for f in self.prog.visible(from) {
+            for item in self.prog.items(f) {
+                if let Some((k, id)) = ItemKind::of(&item.kind) {
+                    if k == kind && id.name == name {
+                        self.uses.borrow_mut().insert((from, f));
+                        return Some((f, item));
+                    }
+                }
+            }
+        }
+        None
+    }
+
+    /// Names of the items of `kind` visible from `from`, for did-you-mean.
+    pub fn visible_names(&self, from: FileId, kind: ItemKind) -> Vec<&'p str> {
+        let mut out = Vec::new();
+        for f in self.prog.visible(from) {
+            for item in self.prog.items(f) {
+                if let Some((k, id)) = ItemKind::of(&item.kind) {
+                    if k == kind {
+                        out.push(id.name.as_str());
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// An `unknown-name` diagnostic with a did-you-mean over `candidates`.
+    pub fn unknown<'a>(
+        &self,
+        span: Span,
+        what: &str,
+        name: &str,
+        candidates: impl IntoIterator<Item = &'a str>,
+    ) {
+        let mut d = names::UNKNOWN_NAME
+            .at(span, format!("unknown {what} `{name}`"))
+            .with_label(format!("no {what} of this name"));
+        d.help = suggest::help_for(name, candidates);
+        self.emit(d);
+    }
+
+    /// Takes the override for `path`, if any, checking its dimension against `dim`.
+    pub fn override_for(&self, path: &str, dim: Dim, span: Span) -> Option<Quantity> {
+        let q = *self.overrides.get(path)?;
+        self.used_overrides.borrow_mut().insert(path.to_string());
+        if q.dim != dim {
+            self.emit(
+                names::UNKNOWN_OVERRIDE
+                    .at(span, format!("override `{path}` is in {}, expected {}", q.dim, dim))
+                    .with_label("the overridden value"),
+            );
+            return None;
+        }
+        Some(q)
+    }
+
+    /// The value of the top-level constant `name` visible from `from`.
+    pub fn top_const(&self, from: FileId, name: &str, span: Span) -> Option<Quantity> {
+        let (file, item) = self.lookup(from, ItemKind::Const, name)?;
+        let ast::ItemKind::Const(c) = &item.kind else {
+            return None;
+        };
+        let key = (file, name.to_string());
+        if self.evaluating.borrow().contains(&key) {
+            self.emit(
+                names::BAD_VALUE
+                    .at(c.name.span, format!("constant `{name}` is defined in terms of itself"))
+                    .with_label("circular definition"),
+            );
+            return None;
+        }
+        self.evaluating.borrow_mut().push(key);
+        let v = self.eval(&c.value, file, &|_| None);
+        self.evaluating.borrow_mut().pop();
+        let v = v?;
+        Some(self.override_for(name, v.dim, span).unwrap_or(v))
+    }
+
+    /// Evaluates a constant expression: a quantity, or a (negated) name that `local` knows
+    /// (parameters, local constants) or that is a top-level constant visible from `file`.
+    pub fn eval(
+        &self,
+        e: &ast::Expr,
+        file: FileId,
+        local: &dyn Fn(&ast::Path) -> Option<LocalValue>,
+    ) -> Option<Quantity> {
+        let (path, neg) = match &e.kind {
+            ast::ExprKind::Quantity(q) => return Some(quantity(q)),
+            ast::ExprKind::Path(p) => (p, false),
+            ast::ExprKind::Neg(p) => (p, true),
+        };
+        let v = match local(path) {
+            Some(LocalValue::Value(v)) => Some(v),
+            Some(LocalValue::Concept) => {
+                self.emit(
+                    names::WRONG_KIND
+                        .at(path.span, format!("`{}` is a concept, not a constant", path_text(path)))
+                        .with_label("a constant value is needed here"),
+                );
+                return None;
+            }
+            None if path.segments.len() == 1 => {
+                let name = &path.segments[0].name;
+                match self.top_const(file, name, path.span) {
+                    Some(v) => Some(v),
+                    None if self.lookup(file, ItemKind::Const, name).is_some() => return None,
+                    None => {
+                        self.unknown(
+                            path.span,
+                            "constant",
+                            name,
+                            self.visible_names(file, ItemKind::Const),
+                        );
+                        return None;
+                    }
+                }
+            }
+            None => {
+                self.unknown(path.span, "constant", &path_text(path), []);
+                return None;
+            }
+        }?;
+        Some(if neg { Quantity::new(-v.value, v.dim) } else { v })
+    }
+
+    /// Evaluates `e` and checks it has dimension `dim`.
+    pub fn eval_dim(
+        &self,
+        e: &ast::Expr,
+        file: FileId,
+        local: &dyn Fn(&ast::Path) -> Option<LocalValue>,
+        dim: Dim,
+        what: &str,
+    ) -> Option<f64> {
+        let q = self.eval(e, file, local)?;
+        if q.dim != dim {
+            self.emit(unit_mismatch(e.span, what, dim, q.dim));
+            return None;
+        }
+        Some(q.value)
+    }
+}
+
+/// What a local name means in an expression.
+pub enum LocalValue {
+    Value(Quantity),
+    Concept,
+}
+
+/// A `unit-mismatch` diagnostic.
+pub fn unit_mismatch(span: Span, what: &str, want: Dim, got: Dim) -> Diagnostic {
+    let hint = match want {
+        Dim::LENGTH => Some("write it in m, cm or mm"),
+        Dim::TIME => Some("write it in s or ms"),
+        Dim::SPEED => Some("write it in m/s"),
+        Dim::ANGLE => Some("write it in deg or rad"),
+        _ => None,
+    };
+    let d = unit_lints::UNIT_MISMATCH
+        .at(span, format!("{what} must be {want}, found {got}"))
+        .with_label(format!("this is {got}"));
+    match hint {
+        Some(h) => d.with_help(h),
+        None => d,
+    }
+}

@@ -1,0 +1,269 @@
+//! Loading: files through a caller-given [`Loader`], imports resolved relative to the
+//! importing file, each file parsed once, import cycles and missing files diagnosed.
+//!
+//! NOTE: nothing here touches the file system; the CLI passes a closure that does.
+
+use std::collections::BTreeSet;
+use std::io;
+use std::path::{Component, Path, PathBuf};
+
+use crate::diag::{Diagnostic, FileId, SourceMap, Span};
+use crate::syntax::ast;
+
+use super::lints::names;
+
+/// Reads a source file for the checker.
+pub trait Loader {
+    fn read(&mut self, path: &Path) -> io::Result<String>;
+}
+
+impl<F: FnMut(&Path) -> io::Result<String>> Loader for F {
+    fn read(&mut self, path: &Path) -> io::Result<String> {
+        self(path)
+    }
+}
+
+/// One `import` of a file.
+#[derive(Clone, Debug)]
+pub struct Import {
+    /// The imported file, when it could be loaded.
+    pub target: Option<FileId>,
+    pub span: Span,
+}
+
+/// A loaded file: its path, its tree (none after a syntax error) and its imports.
+#[derive(Clone, Debug)]
+pub struct Loaded {
+    pub path: PathBuf,
+    pub ast: Option<ast::File>,
+    pub imports: Vec<Import>,
+}
+
+/// Every file of a check session, indexed by [`FileId`] (the same ids as the source map).
+#[derive(Clone, Debug, Default)]
+pub struct Program {
+    pub sources: SourceMap,
+    pub files: Vec<Loaded>,
+    /// Files given by the caller, in order.
+    pub roots: Vec<FileId>,
+}
+
+/// Lexically normalises a path: drops `.`, folds `dir/..`; keeps a relative path relative.
+pub fn normalise(path: &Path) -> PathBuf {
+    let mut out: Vec<Component> = Vec::new();
+    for c in path.components() {
+        match c {
+            Component::CurDir => {}
+            Component::ParentDir => match out.last() {
+                Some(Component::Normal(_)) => {
+                    out.pop();
+                }
+                Some(Component::RootDir | Component::Prefix(_)) => {}
+                _ => out.push(c),
+            },
+            _ => out.push(c),
+        }
+    }
+    out.iter().collect()
+}
+
+/// The path `import "target"` in `importer` names.
+pub fn resolve_import(importer: &Path, target: &str) -> PathBuf {
+    let dir = importer.parent().unwrap_or(Path::new(""));
+    normalise(&dir.join(target))
+}
+
+fn display(path: &Path) -> String {
+    path.to_string_lossy().replace('\\', "/")
+}
+
+impl Program {
+    /// Loads `roots` and everything they import, once each.
+    pub fn load(roots: &[PathBuf], loader: &mut dyn Loader, diags: &mut Vec<Diagnostic>) -> Program {
+        let mut prog = Program::default();
+        for root in roots {
+            let path = normalise(root);
+            if let Some(id) = prog.find(&path) {
+                prog.roots.push(id);
+                continue;
+            }
+            match loader.read(&path) {
+                Ok(text) => {
+                    let id = prog.add(path, text, loader, diags);
+                    prog.roots.push(id);
+                }
+                Err(e) => {
+                    // A root that cannot be read has no span to point at; report it on an
+                    // empty stand-in file so the diagnostic still renders.
+                    let id = prog.sources.add(display(&path), "");
+                    prog.files.push(Loaded {
+                        path: path.clone(),
+                        ast: None,
+                        imports: Vec::new(),
+                    });
+                    diags.push(
+                        names::IMPORT_NOT_FOUND
+                            .at(Span::new(id, 0, 0), format!("cannot read `{}`: {e}", display(&path))),
+                    );
+                }
+            }
+        }
+        prog.diagnose_cycles(diags);
+        prog
+    }
+
+    fn find(&self, path: &Path) -> Option<FileId> {
+        self.files
+            .iter()
+            .position(|f| f.path == path)
+            .map(|i| FileId(i as u32))
+    }
+
+    fn add(
+        &mut self,
+        path: PathBuf,
+        text: String,
+        loader: &mut dyn Loader,
+        diags: &mut Vec<Diagnostic>,
+    ) -> FileId {
+        let id = self.sources.add(display(&path), text.clone());
+        self.files.push(Loaded {
+            path: path.clone(),
+            ast: None,
+            imports: Vec::new(),
+        });
+        let ast = match crate::syntax::parse(id, &text) {
+            Ok(ast) => Some(ast),
+            Err(mut d) => {
+                // NOTE: the parser's diagnostic passes through unchanged except for its code,
+                // which is always the registry's `syntax-error`.
+                d.code = names::SYNTAX_ERROR.code;
+                diags.push(d);
+                None
+            }
+        };
+        let mut imports = Vec::new();
+        let wanted: Vec<(String, Span)> = ast
+            .iter()
+            .flat_map(|a| &a.items)
+            .filter_map(|i| match &i.kind {
+                ast::ItemKind::Import(s) => Some((s.value.clone(), s.span)),
+                _ => None,
+            })
+            .collect();
+        self.files[id.0 as usize].ast = ast;
+        for (target, span) in wanted {
+            let p = resolve_import(&path, &target);
+            let target = match self.find(&p) {
+                Some(t) => Some(t),
+                None => match loader.read(&p) {
+                    Ok(text) => Some(self.add(p, text, loader, diags)),
+                    Err(e) => {
+                        diags.push(
+                            names::IMPORT_NOT_FOUND
+                                .at(span, format!("cannot read `{}`", display(&p)))
+                                .with_label(e.to_string())
+                                .with_help("import paths are relative to the importing file"),
+                        );
+                        None
+                    }
+                },
+            };
+            imports.push(Import { target, span });
+        }
+        self.files[id.0 as usize].imports = imports;
+        id
+    }
+
+    /// One diagnostic per import that closes a cycle, found by depth-first search in load order.
+    fn diagnose_cycles(&self, diags: &mut Vec<Diagnostic>) {
+        let n = self.files.len();
+        let mut state = vec![0u8; n]; // 0 new, 1 on stack, 2 done
+        let mut stack: Vec<usize> = Vec::new();
+        for root in 0..n {
+            if state[root] == 0 {
+                self.dfs(root, &mut state, &mut stack, diags);
+            }
+        }
+    }
+
+    fn dfs(&self, v: usize, state: &mut [u8], stack: &mut Vec<usize>, diags: &mut Vec<Diagnostic>) {
+        state[v] = 1;
+        stack.push(v);
+        for imp in &self.files[v].imports {
+            let Some(t) = imp.target else { continue };
+            let t = t.0 as usize;
+            match state[t] {
+                0 => self.dfs(t, state, stack, diags),
+                1 => {
+                    let from = stack.iter().position(|&s| s == t).unwrap_or(0);
+                    let names: Vec<String> = stack[from..]
+                        .iter()
+                        .chain(std::iter::once(&t))
+                        .map(|&i| display(&self.files[i].path))
+                        .collect();
+                    diags.push(
+                        names::IMPORT_CYCLE
+                            .at(imp.span, format!("import cycle {}", names.join(" -> ")))
+                            .with_label("this import closes the cycle")
+                            .with_help("move the shared items into a file both can import"),
+                    );
+                }
+                _ => {}
+            }
+        }
+        stack.pop();
+        state[v] = 2;
+    }
+
+    /// Files whose items `file` sees: itself first, then its imports, transitively, in
+    /// breadth-first order.
+    pub fn visible(&self, file: FileId) -> Vec<FileId> {
+        let mut out = vec![file];
+        let mut i = 0;
+        while i < out.len() {
+            let f = out[i];
+            for imp in &self.files[f.0 as usize].imports {
+                if let Some(t) = imp.target {
+                    if !out.contains(&t) {
+                        out.push(t);
+                    }
+                }
+            }
+            i += 1;
+        }
+        out
+    }
+
+    /// Files reachable through one import (its target and what that imports).
+    pub fn through(&self, target: FileId) -> BTreeSet<FileId> {
+        self.visible(target).into_iter().collect()
+    }
+
+    /// Items of a file (none after a syntax error).
+    pub fn items(&self, file: FileId) -> &[ast::Item] {
+        self.files[file.0 as usize]
+            .ast
+            .as_ref()
+            .map_or(&[], |a| a.items.as_slice())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paths_resolve_relative_to_the_importer() {
+        assert_eq!(
+            resolve_import(Path::new("graphs/main.fcm"), "behaviours.fcm"),
+            PathBuf::from("graphs/behaviours.fcm")
+        );
+        assert_eq!(
+            resolve_import(Path::new("graphs/main.fcm"), "../worlds/w.world"),
+            PathBuf::from("worlds/w.world")
+        );
+        assert_eq!(normalise(Path::new("./a/./b/../c")), PathBuf::from("a/c"));
+        assert_eq!(normalise(Path::new("../x")), PathBuf::from("../x"));
+    }
+}

@@ -29,7 +29,14 @@ fn errors_are_in_words() {
         let id = sources.add(path.display().to_string(), src.clone());
         let d = syntax::parse(id, &src).expect_err("error fixture parsed");
         assert_eq!(d.code, "syntax-error");
-        let text = render(&d, &sources, RenderOptions { width: 80, color: false });
+        let text = render(
+            &d,
+            &sources,
+            RenderOptions {
+                width: 80,
+                color: false,
+            },
+        );
         assert!(!text.contains("_stmt") && !text.contains("kw_"), "{text}");
     }
 }

@@ -50,7 +50,16 @@ pub struct MatrixIr {
 #[derive(Clone, Debug, PartialEq)]
 pub enum EmissionIr {
     Table(MatrixIr),
-    Uniform { lo: f64, hi: f64, span: Span },
+    /// `emission 0.1`: every entry, over the world's objects.
+    Constant {
+        value: f64,
+        span: Span,
+    },
+    Uniform {
+        lo: f64,
+        hi: f64,
+        span: Span,
+    },
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -68,6 +77,8 @@ pub struct KnowledgeIr {
     /// `for WORLD`: the world's rooms (resolved by the caller) and the objects of all its
     /// layouts; `None` for a learning model.
     pub world: Option<WorldFacts>,
+    /// `states A, B`: explicit state names and order.
+    pub states: Option<Vec<(String, Span)>>,
     pub initial: Option<(String, Span)>,
     pub target: Option<(String, Span)>,
     pub transition: Option<MatrixIr>,
@@ -265,8 +276,20 @@ fn to_matrix(m: &MatrixIr, rows: &[String], cols: &[String]) -> DMatrix<f64> {
 /// Checks a knowledge item and, when it has no errors, lowers it.
 pub fn check_knowledge(k: &KnowledgeIr, out: &mut Vec<Diagnostic>) -> Option<KnowledgeSpec> {
     let before = out.iter().filter(|d| d.is_error()).count();
-    let states: Vec<String> = match (&k.world, &k.learning) {
-        (Some(w), _) => match &k.transition {
+    if let Some(given) = &k.states {
+        for (i, (n, span)) in given.iter().enumerate() {
+            if given[..i].iter().any(|(m, _)| m == n) {
+                out.push(
+                    names::DUPLICATE_DEFINITION
+                        .at(*span, format!("state `{n}` is listed twice"))
+                        .with_label("repeated state"),
+                );
+            }
+        }
+    }
+    let states: Vec<String> = match (&k.states, &k.world) {
+        (Some(given), _) => given.iter().map(|(n, _)| n.clone()).collect(),
+        (None, Some(w)) => match &k.transition {
             Some(t) => {
                 let cols: Vec<String> = t.columns.iter().map(|(c, _)| c.clone()).collect();
                 if cols.iter().all(|c| w.rooms.contains(c)) {
@@ -277,9 +300,13 @@ pub fn check_knowledge(k: &KnowledgeIr, out: &mut Vec<Diagnostic>) -> Option<Kno
             }
             None => w.rooms.clone(),
         },
-        (None, _) => LEARNING_STATES.iter().map(|s| s.to_string()).collect(),
+        (None, None) => LEARNING_STATES.iter().map(|s| s.to_string()).collect(),
     };
-    let rooms = k.world.as_ref().map(|w| w.rooms.clone());
+    // Transition columns are checked against the world's rooms unless states are explicit.
+    let rooms = match &k.states {
+        Some(_) => Some(states.clone()),
+        None => k.world.as_ref().map(|w| w.rooms.clone()),
+    };
     let transition = match &k.transition {
         Some(t) => {
             let shape_ok = check_shape(t, "transition", &states, rooms.as_deref(), out);
@@ -300,7 +327,9 @@ pub fn check_knowledge(k: &KnowledgeIr, out: &mut Vec<Diagnostic>) -> Option<Kno
             }
             to_matrix(t, &states, &states)
         }
-        None if k.world.is_none() => DMatrix::from_fn(2, 2, |i, j| LEARNING_TRANSITION[i][j]),
+        None if k.world.is_none() && states.len() == 2 => {
+            DMatrix::from_fn(2, 2, |i, j| LEARNING_TRANSITION[i][j])
+        }
         None => {
             out.push(
                 lint::MATRIX_DIMENSION
@@ -349,6 +378,25 @@ pub fn check_knowledge(k: &KnowledgeIr, out: &mut Vec<Diagnostic>) -> Option<Kno
                 }
             }
             (cols, Emission::Table(m))
+        }
+        Some(EmissionIr::Constant { value, span }) => {
+            if !value.is_finite() || *value <= 0.0 {
+                out.push(
+                    lint::BAD_PROBABILITY
+                        .at(*span, format!("emission {} must be above 0", fmt3(*value)))
+                        .with_label("every object would empty the belief"),
+                );
+            } else if *value > 1.0 {
+                out.push(lint::BAD_PROBABILITY.with_severity(
+                    Severity::Warning,
+                    *span,
+                    format!("emission likelihood {} is above 1", fmt3(*value)),
+                ));
+            }
+            (
+                objects.clone(),
+                Emission::Table(DMatrix::from_element(states.len(), objects.len(), *value)),
+            )
         }
         Some(EmissionIr::Uniform { lo, hi, span }) => {
             if !(lo.is_finite() && hi.is_finite()) || *lo < 0.0 || lo >= hi {
@@ -415,7 +463,7 @@ pub fn check_knowledge(k: &KnowledgeIr, out: &mut Vec<Diagnostic>) -> Option<Kno
     };
     let initial = find(&k.initial, "initial", out);
     let target = find(&k.target, "target", out);
-    // The learning model's defaults: start believing Non-Target, target state Target.
+    // NOTE: a learning model without `target` targets its first state (`Target`).
     let default_target = if k.world.is_none() { Some(0) } else { None };
     let target = match target.or(default_target) {
         Some(t) => t,
@@ -481,6 +529,7 @@ mod tests {
         KnowledgeIr {
             name: "prior".into(),
             span: sp(),
+            states: None,
             world: Some(WorldFacts {
                 name: "four_rooms".into(),
                 rooms: ["R1", "R2", "R3", "R4"].map(String::from).to_vec(),
@@ -591,4 +640,29 @@ mod tests {
         assert_eq!(sums[0].1.as_deref(), Some("normalised: 0.692  0.308  0  0"));
         assert_eq!(sums[1].0, Severity::Error);
     }
+}
+
+/// A learning model bound to the world it runs in: its observations become the world's
+/// object classes (not landmarks), every emission entry the learning model's initial value.
+/// Tables with observations already are returned unchanged.
+pub fn bind_to_world(spec: &KnowledgeSpec, world: &crate::sim::spec::WorldSpec) -> KnowledgeSpec {
+    let mut out = spec.clone();
+    let Some(l) = &spec.learning else {
+        return out;
+    };
+    if !spec.observations.is_empty() {
+        return out;
+    }
+    out.observations = world
+        .blobs
+        .iter()
+        .filter(|b| !b.landmark)
+        .map(|b| b.name.clone())
+        .collect();
+    out.emission = Emission::Table(DMatrix::from_element(
+        spec.states.len(),
+        out.observations.len(),
+        l.initial,
+    ));
+    out
 }

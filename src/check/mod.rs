@@ -1,5 +1,15 @@
 //! Checking: name resolution, units, lints; never fails, collects every diagnostic.
+//!
+//! [`check`] loads the given files and their imports through a [`Loader`], resolves every
+//! graph, world, layout and knowledge table, and returns a [`Checked`] holding all
+//! diagnostics (sorted by file and position). Models for the later stages come from
+//! [`Checked::graph`], [`Checked::world`] and [`Checked::knowledge`], which resolve again
+//! with [`Overrides`] so experiment sweeps need no copied files.
+//!
+//! Templates are checked where they are instantiated; a template no graph uses is parsed but
+//! not resolved.
 
+pub mod items;
 pub mod knowledge;
 pub mod lints;
 pub mod model;
@@ -10,4 +20,365 @@ pub mod suggest;
 pub mod units;
 pub mod world;
 
-pub use lints::{LintDoc, lint_docs};
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+use crate::diag::{Diagnostic, FileId, SourceMap};
+use crate::knowledge::spec::KnowledgeSpec;
+use crate::syntax::ast;
+
+pub use lints::{LintDoc, lint_doc, lint_docs};
+pub use model::GraphModel;
+pub use scope::Overrides;
+pub use session::{Loader, Program};
+pub use units::{Dim, Quantity};
+pub use world::WorldModel;
+
+use scope::{Ctx, ItemKind};
+
+/// The result of checking a set of files.
+#[derive(Debug)]
+pub struct Checked {
+    pub program: Program,
+    /// Every diagnostic, sorted by file, position and code.
+    pub diagnostics: Vec<Diagnostic>,
+}
+
+/// Loads `roots` (and their imports) through `loader` and checks everything in them.
+pub fn check(roots: &[PathBuf], loader: &mut dyn Loader) -> Checked {
+    let mut diags = Vec::new();
+    let program = Program::load(roots, loader, &mut diags);
+    let none = Overrides::new();
+    let cx = Ctx::new(&program, &none);
+    duplicates(&program, &cx);
+    for (file, item) in all_items(&program) {
+        match &item.kind {
+            ast::ItemKind::Const(c) => {
+                cx.top_const(file, &c.name.name, c.name.span);
+            }
+            ast::ItemKind::Graph(g) => {
+                let errors = cx.diags.borrow().iter().filter(|d| d.is_error()).count();
+                let m = resolve::build(&cx, file, g);
+                let clean = cx.diags.borrow().iter().filter(|d| d.is_error()).count() == errors;
+                // Model lints on a model with resolution errors would mostly repeat them.
+                if clean {
+                    let mut out = Vec::new();
+                    lints::graph::lint_model(&m, &mut out);
+                    cx.diags.borrow_mut().extend(out);
+                }
+            }
+            ast::ItemKind::World(def) => {
+                if let Some(w) = items::world(&cx, file, def) {
+                    let mut out = Vec::new();
+                    world::lint_world(&w, &mut out);
+                    cx.diags.borrow_mut().extend(out);
+                }
+            }
+            ast::ItemKind::Layout(def) => {
+                if let Some(w) = world_of(&cx, file, &def.world) {
+                    let l = items::layout(&cx, file, def, &w);
+                    let mut out = Vec::new();
+                    world::lint_layout(&w, &l, &mut out);
+                    cx.diags.borrow_mut().extend(out);
+                }
+            }
+            ast::ItemKind::Knowledge(def) => {
+                let facts = match &def.world {
+                    Some(w) => match items::world_facts(&cx, file, w) {
+                        Some((f, _)) => Some(f),
+                        None => continue,
+                    },
+                    None => None,
+                };
+                let k = items::knowledge(&cx, file, def, facts);
+                let mut out = Vec::new();
+                knowledge::check_knowledge(&k, &mut out);
+                cx.diags.borrow_mut().extend(out);
+            }
+            ast::ItemKind::Behaviour(_) | ast::ItemKind::Import(_) => {}
+        }
+    }
+    unused_imports(&program, &cx);
+    diags.extend(cx.diags.into_inner());
+    Checked {
+        program,
+        diagnostics: sorted(diags),
+    }
+}
+
+/// Sorts by file and position and drops exact repeats (a template instantiated twice
+/// reports its own mistakes once).
+fn sorted(mut diags: Vec<Diagnostic>) -> Vec<Diagnostic> {
+    diags.sort_by(|a, b| {
+        let key = |d: &Diagnostic| {
+            (
+                d.primary.span.file,
+                d.primary.span.start,
+                d.primary.span.end,
+                d.code,
+            )
+        };
+        key(a).cmp(&key(b)).then_with(|| a.message.cmp(&b.message))
+    });
+    diags.dedup();
+    diags
+}
+
+fn all_items(prog: &Program) -> Vec<(FileId, &ast::Item)> {
+    prog.sources
+        .files()
+        .flat_map(|(f, _)| prog.items(f).iter().map(move |i| (f, i)))
+        .collect()
+}
+
+/// `duplicate-definition` for top-level items of one kind with one name, across all files.
+fn duplicates(prog: &Program, cx: &Ctx<'_>) {
+    let mut seen: BTreeMap<(u8, &str), &ast::Ident> = BTreeMap::new();
+    for (_, item) in all_items(prog) {
+        let Some((kind, id)) = ItemKind::of(&item.kind) else {
+            continue;
+        };
+        let key = (kind as u8, id.name.as_str());
+        match seen.get(&key) {
+            Some(first) => cx.emit(
+                lints::names::DUPLICATE_DEFINITION
+                    .at(
+                        id.span,
+                        format!("{} `{}` is defined twice", kind.noun(), id.name),
+                    )
+                    .with_label("second definition")
+                    .with_secondary(first.span, "first definition")
+                    .with_help("rename one of them"),
+            ),
+            None => {
+                seen.insert(key, id);
+            }
+        }
+    }
+}
+
+fn unused_imports(prog: &Program, cx: &Ctx<'_>) {
+    let uses = cx.uses.borrow();
+    for (f, _) in prog.sources.files() {
+        for imp in &prog.files[f.0 as usize].imports {
+            let Some(t) = imp.target else { continue };
+            let through = prog.through(t);
+            let used = uses
+                .iter()
+                .any(|&(user, provider)| user == f && provider != f && through.contains(&provider));
+            if !used {
+                cx.emit(
+                    lints::names::UNUSED_IMPORT
+                        .at(
+                            imp.span,
+                            format!("nothing from `{}` is used", prog.sources.get(t).name),
+                        )
+                        .with_label("unused import")
+                        .with_help("remove the import"),
+                );
+            }
+        }
+    }
+}
+
+fn world_of(cx: &Ctx<'_>, from: FileId, name: &ast::Ident) -> Option<world::WorldIr> {
+    let Some((wfile, item)) = cx.lookup(from, ItemKind::World, &name.name) else {
+        cx.unknown(
+            name.span,
+            "world",
+            &name.name,
+            cx.visible_names(from, ItemKind::World),
+        );
+        return None;
+    };
+    let ast::ItemKind::World(def) = &item.kind else {
+        return None;
+    };
+    items::world(cx, wfile, def)
+}
+
+impl Checked {
+    pub fn sources(&self) -> &SourceMap {
+        &self.program.sources
+    }
+
+    pub fn has_errors(&self) -> bool {
+        self.diagnostics.iter().any(Diagnostic::is_error)
+    }
+
+    /// The first item of `kind` named `name` in load order.
+    fn find(&self, kind: ItemKind, name: &str) -> Option<(FileId, &ast::Item)> {
+        all_items(&self.program).into_iter().find(|(_, i)| {
+            ItemKind::of(&i.kind).is_some_and(|(k, id)| k == kind && id.name == name)
+        })
+    }
+
+    fn names(&self, kind: ItemKind) -> Vec<&str> {
+        all_items(&self.program)
+            .into_iter()
+            .filter_map(|(_, i)| {
+                ItemKind::of(&i.kind)
+                    .filter(|(k, _)| *k == kind)
+                    .map(|(_, id)| id.name.as_str())
+            })
+            .collect()
+    }
+
+    /// Names of the graphs, in load order.
+    pub fn graphs(&self) -> Vec<&str> {
+        self.names(ItemKind::Graph)
+    }
+    /// Names of the worlds, in load order.
+    pub fn worlds(&self) -> Vec<&str> {
+        self.names(ItemKind::World)
+    }
+    /// Names of the layouts for `world`, in load order.
+    pub fn layouts(&self, world: &str) -> Vec<&str> {
+        all_items(&self.program)
+            .into_iter()
+            .filter_map(|(_, i)| match &i.kind {
+                ast::ItemKind::Layout(l) if l.world.name == world => Some(l.name.name.as_str()),
+                _ => None,
+            })
+            .collect()
+    }
+    /// Names of the knowledge tables, in load order.
+    pub fn knowledge_tables(&self) -> Vec<&str> {
+        self.names(ItemKind::Knowledge)
+    }
+
+    fn missing(&self, kind: ItemKind, name: &str) -> Vec<Diagnostic> {
+        // A request for an item that does not exist has no source span; point at the start of
+        // the first root file.
+        let file = self.program.roots.first().copied().unwrap_or_default();
+        let mut d = lints::names::UNKNOWN_NAME.at(
+            crate::diag::Span::new(file, 0, 0),
+            format!("no {} named `{name}`", kind.noun()),
+        );
+        d.help = suggest::help_for(name, self.names(kind));
+        vec![d]
+    }
+
+    /// Errors of a resolution, plus `unknown-override` for overrides it never used.
+    fn finish<T>(
+        &self,
+        cx: Ctx<'_>,
+        value: Option<T>,
+        at: crate::diag::Span,
+    ) -> Result<T, Vec<Diagnostic>> {
+        for path in cx.overrides.keys() {
+            if !cx.used_overrides.borrow().contains(path) {
+                cx.emit(
+                    lints::names::UNKNOWN_OVERRIDE
+                        .at(at, format!("override `{path}` matches nothing"))
+                        .with_label("overrides apply to this item"),
+                );
+            }
+        }
+        let errors: Vec<Diagnostic> = cx
+            .diags
+            .into_inner()
+            .into_iter()
+            .filter(Diagnostic::is_error)
+            .collect();
+        match value {
+            Some(v) if errors.is_empty() => Ok(v),
+            _ => Err(sorted(errors)),
+        }
+    }
+
+    /// The model of graph `name`, with `overrides` applied. Every override must name a
+    /// constant the graph uses or a parameter of one of its instances.
+    pub fn graph(&self, name: &str, overrides: &Overrides) -> Result<GraphModel, Vec<Diagnostic>> {
+        let Some((file, item)) = self.find(ItemKind::Graph, name) else {
+            return Err(self.missing(ItemKind::Graph, name));
+        };
+        let ast::ItemKind::Graph(g) = &item.kind else {
+            unreachable!("find returned a graph")
+        };
+        let cx = Ctx::new(&self.program, overrides);
+        let m = resolve::build(&cx, file, g);
+        self.finish(cx, Some(m), g.name.span)
+    }
+
+    /// The world `world` with objects from `layout` (none for an empty world), with
+    /// `overrides` applied to the constants they use.
+    pub fn world(
+        &self,
+        world: &str,
+        layout: Option<&str>,
+        overrides: &Overrides,
+    ) -> Result<WorldModel, Vec<Diagnostic>> {
+        let Some((file, item)) = self.find(ItemKind::World, world) else {
+            return Err(self.missing(ItemKind::World, world));
+        };
+        let ast::ItemKind::World(def) = &item.kind else {
+            unreachable!("find returned a world")
+        };
+        let cx = Ctx::new(&self.program, overrides);
+        let Some(w) = items::world(&cx, file, def) else {
+            return self.finish(cx, None, def.name.span);
+        };
+        let mut out = Vec::new();
+        world::lint_world(&w, &mut out);
+        let layout_ir = match layout {
+            None => None,
+            Some(lname) => {
+                let found = all_items(&self.program)
+                    .into_iter()
+                    .find_map(|(f, i)| match &i.kind {
+                        ast::ItemKind::Layout(l)
+                            if l.name.name == lname && l.world.name == world =>
+                        {
+                            Some((f, l))
+                        }
+                        _ => None,
+                    });
+                let Some((lfile, l)) = found else {
+                    let mut d = lints::names::UNKNOWN_NAME
+                        .at(
+                            def.name.span,
+                            format!("world `{world}` has no layout `{lname}`"),
+                        )
+                        .with_label("layouts name their world with `for`");
+                    d.help = suggest::help_for(lname, self.layouts(world));
+                    return Err(vec![d]);
+                };
+                let l = items::layout(&cx, lfile, l, &w);
+                world::lint_layout(&w, &l, &mut out);
+                Some(l)
+            }
+        };
+        cx.diags.borrow_mut().extend(out);
+        let model = world::lower(&w, layout_ir.as_ref());
+        self.finish(cx, Some(model), def.name.span)
+    }
+
+    /// The knowledge table `name`. For a learning model (no `for WORLD`), observations are
+    /// empty; bind it with [`knowledge::bind_to_world`].
+    pub fn knowledge(
+        &self,
+        name: &str,
+        overrides: &Overrides,
+    ) -> Result<KnowledgeSpec, Vec<Diagnostic>> {
+        let Some((file, item)) = self.find(ItemKind::Knowledge, name) else {
+            return Err(self.missing(ItemKind::Knowledge, name));
+        };
+        let ast::ItemKind::Knowledge(def) = &item.kind else {
+            unreachable!("find returned knowledge")
+        };
+        let cx = Ctx::new(&self.program, overrides);
+        let facts = match &def.world {
+            Some(w) => match items::world_facts(&cx, file, w) {
+                Some((f, _)) => Some(f),
+                None => return self.finish(cx, None, def.name.span),
+            },
+            None => None,
+        };
+        let k = items::knowledge(&cx, file, def, facts);
+        let mut out = Vec::new();
+        let spec = knowledge::check_knowledge(&k, &mut out);
+        cx.diags.borrow_mut().extend(out);
+        self.finish(cx, spec, def.name.span)
+    }
+}

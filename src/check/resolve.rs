@@ -72,7 +72,14 @@ pub const DEFAULT_ITERATIONS: u32 = 20;
 /// Templates may use templates this deep.
 const MAX_DEPTH: usize = 16;
 
-const IMPLICIT_DEVICES: [&str; 6] = ["on_target", "on_gateway", "camera", "messages", "odometry", "broadcast"];
+const IMPLICIT_DEVICES: [&str; 6] = [
+    "on_target",
+    "on_gateway",
+    "camera",
+    "messages",
+    "odometry",
+    "broadcast",
+];
 
 fn origin(s: Span) -> Origin {
     Origin {
@@ -143,7 +150,14 @@ pub fn build(cx: &Ctx<'_>, file: FileId, graph: &ast::GraphDef) -> GraphModel {
         expect_dim: Vec::new(),
         expect_same: Vec::new(),
     };
-    b.one = b.add_concept("1", ConceptKind::Intermediate, (1.0, 1.0), Dim::NONE, None, graph.name.span);
+    b.one = b.add_concept(
+        "1",
+        ConceptKind::Intermediate,
+        (1.0, 1.0),
+        Dim::NONE,
+        None,
+        graph.name.span,
+    );
     b.concepts[0].bias = 1.0;
     b.body(0, &graph.body.stmts, 0, true);
     b.finish(graph.name.name.clone())
@@ -192,7 +206,14 @@ impl<'c, 'p> Builder<'c, 'p> {
         true
     }
 
-    fn declare(&mut self, s: usize, name: &ast::Ident, kind: ConceptKind, range: (Real, Real), dim: Dim) -> Option<ConceptId> {
+    fn declare(
+        &mut self,
+        s: usize,
+        name: &ast::Ident,
+        kind: ConceptKind,
+        range: (Real, Real),
+        dim: Dim,
+    ) -> Option<ConceptId> {
         if !self.define(s, name) {
             return None;
         }
@@ -269,7 +290,9 @@ impl<'c, 'p> Builder<'c, 'p> {
             .with_label("not declared in this graph");
         d.help = super::suggest::help_for(&full, candidates.iter().map(String::as_str));
         if d.help.is_none() && self.scopes[s].owner.is_some() {
-            d.help = Some(format!("a template reads the using graph's concepts through ports: `in {full}` or `out {full}`"));
+            d.help = Some(format!(
+                "a template reads the using graph's concepts through ports: `in {full}` or `out {full}`"
+            ));
         }
         self.cx.emit(d);
         None
@@ -291,7 +314,9 @@ impl<'c, 'p> Builder<'c, 'p> {
             let v = match &arg.value.kind {
                 ast::ExprKind::Quantity(q) if q.unit.is_none() => q.value,
                 _ => {
-                    self.cx.emit(names::BAD_VALUE.at(arg.span, "sensor index must be a plain integer"));
+                    self.cx.emit(
+                        names::BAD_VALUE.at(arg.span, "sensor index must be a plain integer"),
+                    );
                     return None;
                 }
             };
@@ -307,21 +332,35 @@ impl<'c, 'p> Builder<'c, 'p> {
         };
         let unit = (0.0, 1.0);
         Some(match name {
-            "proximity" => (ConceptKind::Sensor(SensorDevice::Proximity(index(7)?)), unit, Dim::NONE),
-            "ground" => (ConceptKind::Sensor(SensorDevice::Ground(index(2)?)), unit, Dim::NONE),
+            "proximity" => (
+                ConceptKind::Sensor(SensorDevice::Proximity(index(7)?)),
+                unit,
+                Dim::NONE,
+            ),
+            "ground" => (
+                ConceptKind::Sensor(SensorDevice::Ground(index(2)?)),
+                unit,
+                Dim::NONE,
+            ),
             "on_target" => (ConceptKind::Sensor(SensorDevice::OnTarget), unit, Dim::NONE),
-            "on_gateway" => (ConceptKind::Sensor(SensorDevice::OnGateway), unit, Dim::NONE),
+            "on_gateway" => (
+                ConceptKind::Sensor(SensorDevice::OnGateway),
+                unit,
+                Dim::NONE,
+            ),
             "camera" => (ConceptKind::Stream(StreamDevice::Camera), unit, Dim::NONE),
             "messages" => (ConceptKind::Stream(StreamDevice::Messages), unit, Dim::NONE),
             "odometry" => (ConceptKind::Stream(StreamDevice::Odometry), unit, Dim::NONE),
             "broadcast" => (ConceptKind::Broadcast, unit, Dim::NONE),
             "wheel" => {
                 let side = call.args.first().and_then(|a| match &a.value.kind {
-                    ast::ExprKind::Path(p) if p.segments.len() == 1 => match p.segments[0].name.as_str() {
-                        "left" => Some(Side::Left),
-                        "right" => Some(Side::Right),
-                        _ => None,
-                    },
+                    ast::ExprKind::Path(p) if p.segments.len() == 1 => {
+                        match p.segments[0].name.as_str() {
+                            "left" => Some(Side::Left),
+                            "right" => Some(Side::Right),
+                            _ => None,
+                        }
+                    }
                     _ => None,
                 });
                 let Some(side) = side.filter(|_| call.args.len() == 1) else {
@@ -332,10 +371,24 @@ impl<'c, 'p> Builder<'c, 'p> {
                     );
                     return None;
                 };
-                (ConceptKind::Wheel(side), (-WHEEL_SPEED, WHEEL_SPEED), Dim::SPEED)
+                (
+                    ConceptKind::Wheel(side),
+                    (-WHEEL_SPEED, WHEEL_SPEED),
+                    Dim::SPEED,
+                )
             }
             _ => {
-                let known = ["proximity", "ground", "on_target", "on_gateway", "camera", "messages", "odometry", "wheel", "broadcast"];
+                let known = [
+                    "proximity",
+                    "ground",
+                    "on_target",
+                    "on_gateway",
+                    "camera",
+                    "messages",
+                    "odometry",
+                    "wheel",
+                    "broadcast",
+                ];
                 self.cx.unknown(call.name.span, "device", name, known);
                 return None;
             }
@@ -375,14 +428,29 @@ impl<'c, 'p> Builder<'c, 'p> {
                     }
                 }
                 K::Sensor { name, device } | K::Actuator { name, device } => {
-                    let Some((kind, range, dim)) = self.device(device) else { continue };
-                    let is_actuator = matches!(kind, ConceptKind::Wheel(_) | ConceptKind::Broadcast);
+                    let Some((kind, range, dim)) = self.device(device) else {
+                        continue;
+                    };
+                    let is_actuator =
+                        matches!(kind, ConceptKind::Wheel(_) | ConceptKind::Broadcast);
                     let wanted_actuator = matches!(st.kind, K::Actuator { .. });
                     if is_actuator != wanted_actuator {
-                        let (what, other) = if wanted_actuator { ("actuator", "sensor") } else { ("sensor", "actuator") };
+                        let (what, other) = if wanted_actuator {
+                            ("actuator", "sensor")
+                        } else {
+                            ("sensor", "actuator")
+                        };
                         self.cx.emit(
                             names::WRONG_KIND
-                                .at(device.span, format!("`{}` is a{} {other}, not a{} {what}", device.name.name, if other == "actuator" { "n" } else { "" }, if what == "actuator" { "n" } else { "" }))
+                                .at(
+                                    device.span,
+                                    format!(
+                                        "`{}` is a{} {other}, not a{} {what}",
+                                        device.name.name,
+                                        if other == "actuator" { "n" } else { "" },
+                                        if what == "actuator" { "n" } else { "" }
+                                    ),
+                                )
                                 .with_label(format!("declared as {what}")),
                         );
                         continue;
@@ -390,7 +458,13 @@ impl<'c, 'p> Builder<'c, 'p> {
                     self.declare(s, name, kind, range, dim);
                 }
                 K::Concept(c) => {
-                    self.declare(s, &c.name, ConceptKind::Intermediate, (-1.0, 1.0), Dim::NONE);
+                    self.declare(
+                        s,
+                        &c.name,
+                        ConceptKind::Intermediate,
+                        (-1.0, 1.0),
+                        Dim::NONE,
+                    );
                     // The dimension is inferred later unless the range gives it.
                     if let Some(&id) = self.scopes[s].concepts.get(&c.name.name) {
                         self.dims[id.0 as usize] = None;
@@ -398,32 +472,94 @@ impl<'c, 'p> Builder<'c, 'p> {
                 }
                 K::Timer { name, call } => {
                     let n = call.args.len().max(1);
-                    let Some(id) = self.declare(s, name, ConceptKind::Timer { phases: Vec::new() }, (0.0, (n - 1) as Real), Dim::NONE) else { continue };
+                    let Some(id) = self.declare(
+                        s,
+                        name,
+                        ConceptKind::Timer { phases: Vec::new() },
+                        (0.0, (n - 1) as Real),
+                        Dim::NONE,
+                    ) else {
+                        continue;
+                    };
                     for (i, a) in call.args.iter().enumerate() {
                         let Some(phase) = &a.name else { continue };
                         let full = format!("{}.{}", name.name, phase.name);
                         let qualified = format!("{}{}", self.scopes[s].prefix, full);
                         let owner = self.scopes[s].owner;
-                        let pid = self.add_concept(&qualified, ConceptKind::TimerPhase { timer: id, phase: i as u32 }, (0.0, 1.0), Dim::NONE, owner, phase.span);
+                        let pid = self.add_concept(
+                            &qualified,
+                            ConceptKind::TimerPhase {
+                                timer: id,
+                                phase: i as u32,
+                            },
+                            (0.0, 1.0),
+                            Dim::NONE,
+                            owner,
+                            phase.span,
+                        );
                         self.scopes[s].concepts.insert(full, pid);
                     }
                 }
                 K::Random { name, .. } => {
-                    self.declare(s, name, ConceptKind::Random { lo: Operand::Const(0.0), hi: Operand::Const(1.0), resample: Resample::EveryTick }, (Real::NEG_INFINITY, Real::INFINITY), Dim::NONE);
+                    self.declare(
+                        s,
+                        name,
+                        ConceptKind::Random {
+                            lo: Operand::Const(0.0),
+                            hi: Operand::Const(1.0),
+                            resample: Resample::EveryTick,
+                        },
+                        (Real::NEG_INFINITY, Real::INFINITY),
+                        Dim::NONE,
+                    );
                     if let Some(&id) = self.scopes[s].concepts.get(&name.name) {
                         self.dims[id.0 as usize] = None;
                     }
                 }
                 // Stateful concepts get their operands in pass 2; until then they point at `one`.
                 K::Latch { name, .. } => {
-                    self.declare(s, name, ConceptKind::Latch { set: self.one, reset: None }, (0.0, 1.0), Dim::NONE);
+                    self.declare(
+                        s,
+                        name,
+                        ConceptKind::Latch {
+                            set: self.one,
+                            reset: None,
+                        },
+                        (0.0, 1.0),
+                        Dim::NONE,
+                    );
                 }
                 K::Counter { name, .. } => {
-                    self.declare(s, name, ConceptKind::Counter { input: self.one, reset: None }, (0.0, Real::INFINITY), Dim::NONE);
+                    self.declare(
+                        s,
+                        name,
+                        ConceptKind::Counter {
+                            input: self.one,
+                            reset: None,
+                        },
+                        (0.0, Real::INFINITY),
+                        Dim::NONE,
+                    );
                 }
                 K::Knowledge(k) => {
-                    let placeholder = HmmNode { learn: false, exchange: Exchange::None, sightings: self.one, on_target: None, on_gateway: None, messages: None, radio: None };
-                    let Some(id) = self.declare(s, &k.name, ConceptKind::Knowledge(placeholder), (0.0, 1.0), Dim::NONE) else { continue };
+                    let placeholder = HmmNode {
+                        learn: false,
+                        exchange: Exchange::None,
+                        sightings: self.one,
+                        on_target: None,
+                        on_gateway: None,
+                        messages: None,
+                        radio: None,
+                    };
+                    let Some(id) = self.declare(
+                        s,
+                        &k.name,
+                        ConceptKind::Knowledge(placeholder),
+                        (0.0, 1.0),
+                        Dim::NONE,
+                    ) else {
+                        continue;
+                    };
                     for (out, field, hi) in [
                         (KnowledgeOutput::InTarget, "in_target", 1.0),
                         (KnowledgeOutput::Confidence, "confidence", 1.0),
@@ -433,7 +569,17 @@ impl<'c, 'p> Builder<'c, 'p> {
                         let full = format!("{}.{field}", k.name.name);
                         let qualified = format!("{}{}", self.scopes[s].prefix, full);
                         let owner = self.scopes[s].owner;
-                        let oid = self.add_concept(&qualified, ConceptKind::KnowledgeOut { node: id, output: out }, (0.0, hi), Dim::NONE, owner, k.name.span);
+                        let oid = self.add_concept(
+                            &qualified,
+                            ConceptKind::KnowledgeOut {
+                                node: id,
+                                output: out,
+                            },
+                            (0.0, hi),
+                            Dim::NONE,
+                            owner,
+                            k.name.span,
+                        );
                         self.scopes[s].concepts.insert(full, oid);
                     }
                 }
@@ -467,22 +613,49 @@ impl<'c, 'p> Builder<'c, 'p> {
                 K::Counter { name, call } => self.latch(s, name, call, true),
                 K::Knowledge(k) => self.hmm(s, k),
                 K::Edge(e) => {
-                    let (Some(from), Some(to)) = (self.concept(s, &e.from), self.concept(s, &e.to)) else { continue };
+                    let (Some(from), Some(to)) = (self.concept(s, &e.from), self.concept(s, &e.to))
+                    else {
+                        continue;
+                    };
                     if !self.check_edge_ends(from, to, e.from.span, e.to.span) {
                         continue;
                     }
-                    let Some(w) = self.eval(s, &e.weight) else { continue };
+                    let Some(w) = self.eval(s, &e.weight) else {
+                        continue;
+                    };
                     let owner = self.scopes[s].owner;
-                    self.pending.push(Pending { from, to, weight: w, delayed: e.delayed, owner, bias: false, span: st.span, weight_span: e.weight.span });
+                    self.pending.push(Pending {
+                        from,
+                        to,
+                        weight: w,
+                        delayed: e.delayed,
+                        owner,
+                        bias: false,
+                        span: st.span,
+                        weight_span: e.weight.span,
+                    });
                 }
                 K::Bias { target, value } => {
-                    let Some(to) = self.concept(s, target) else { continue };
+                    let Some(to) = self.concept(s, target) else {
+                        continue;
+                    };
                     if !self.check_edge_ends(self.one, to, st.span, target.span) {
                         continue;
                     }
-                    let Some(w) = self.eval(s, value) else { continue };
+                    let Some(w) = self.eval(s, value) else {
+                        continue;
+                    };
                     let owner = self.scopes[s].owner;
-                    self.pending.push(Pending { from: self.one, to, weight: w, delayed: false, owner, bias: true, span: st.span, weight_span: value.span });
+                    self.pending.push(Pending {
+                        from: self.one,
+                        to,
+                        weight: w,
+                        delayed: false,
+                        owner,
+                        bias: true,
+                        span: st.span,
+                        weight_span: value.span,
+                    });
                 }
                 K::Select(block) => {
                     if let Some(e) = self.select(s, block, 0) {
@@ -503,41 +676,72 @@ impl<'c, 'p> Builder<'c, 'p> {
         let mut iterations = DEFAULT_ITERATIONS;
         for a in &call.args {
             let Some(n) = &a.name else {
-                self.cx.emit(names::BAD_VALUE.at(a.span, "update arguments are named: `epsilon = 0.001`, `iterations = 20`"));
+                self.cx.emit(names::BAD_VALUE.at(
+                    a.span,
+                    "update arguments are named: `epsilon = 0.001`, `iterations = 20`",
+                ));
                 return None;
             };
             let v = self.eval(s, &a.value)?;
             if !v.dim.is_none() {
-                self.cx.emit(unit_mismatch(a.value.span, &n.name, Dim::NONE, v.dim));
+                self.cx
+                    .emit(unit_mismatch(a.value.span, &n.name, Dim::NONE, v.dim));
                 return None;
             }
             match n.name.as_str() {
                 "epsilon" if v.value > 0.0 => epsilon = v.value as Real,
-                "iterations" if v.value >= 1.0 && v.value.fract() == 0.0 => iterations = v.value as u32,
+                "iterations" if v.value >= 1.0 && v.value.fract() == 0.0 => {
+                    iterations = v.value as u32
+                }
                 "epsilon" | "iterations" => {
-                    self.cx.emit(names::BAD_VALUE.at(a.value.span, format!("`{}` must be positive", n.name)).with_label("iterations are a whole number, epsilon above 0"));
+                    self.cx.emit(
+                        names::BAD_VALUE
+                            .at(a.value.span, format!("`{}` must be positive", n.name))
+                            .with_label("iterations are a whole number, epsilon above 0"),
+                    );
                     return None;
                 }
                 other => {
-                    self.cx.unknown(n.span, "update parameter", other, ["epsilon", "iterations"]);
+                    self.cx
+                        .unknown(n.span, "update parameter", other, ["epsilon", "iterations"]);
                     return None;
                 }
             }
         }
         Some(match call.name.name.as_str() {
             "feedforward" => UpdateRule::FeedForward,
-            "kosko" => UpdateRule::Kosko { epsilon, iterations },
-            "modified_kosko" => UpdateRule::ModifiedKosko { epsilon, iterations },
-            "rescaled" => UpdateRule::Rescaled { epsilon, iterations },
+            "kosko" => UpdateRule::Kosko {
+                epsilon,
+                iterations,
+            },
+            "modified_kosko" => UpdateRule::ModifiedKosko {
+                epsilon,
+                iterations,
+            },
+            "rescaled" => UpdateRule::Rescaled {
+                epsilon,
+                iterations,
+            },
             other => {
-                self.cx.unknown(call.name.span, "update rule", other, ["feedforward", "kosko", "modified_kosko", "rescaled"]);
+                self.cx.unknown(
+                    call.name.span,
+                    "update rule",
+                    other,
+                    ["feedforward", "kosko", "modified_kosko", "rescaled"],
+                );
                 return None;
             }
         })
     }
 
     /// Edges go out of anything numeric but actuators and into ordinary concepts and actuators.
-    fn check_edge_ends(&self, from: ConceptId, to: ConceptId, from_span: Span, to_span: Span) -> bool {
+    fn check_edge_ends(
+        &self,
+        from: ConceptId,
+        to: ConceptId,
+        from_span: Span,
+        to_span: Span,
+    ) -> bool {
         let f = &self.concepts[from.0 as usize];
         let t = &self.concepts[to.0 as usize];
         let mut ok = true;
@@ -561,8 +765,10 @@ impl<'c, 'p> Builder<'c, 'p> {
             }
             _ => {}
         }
-        let into_ok = matches!(t.kind, ConceptKind::Intermediate | ConceptKind::Wheel(_) | ConceptKind::Broadcast)
-            && to != self.one;
+        let into_ok = matches!(
+            t.kind,
+            ConceptKind::Intermediate | ConceptKind::Wheel(_) | ConceptKind::Broadcast
+        ) && to != self.one;
         if !into_ok {
             let what = match t.kind {
                 ConceptKind::Sensor(_) | ConceptKind::Stream(_) => "sensor",
@@ -584,16 +790,27 @@ impl<'c, 'p> Builder<'c, 'p> {
         if depth >= MAX_DEPTH {
             self.cx.emit(
                 names::BAD_VALUE
-                    .at(span, format!("templates nest deeper than {MAX_DEPTH} levels"))
+                    .at(
+                        span,
+                        format!("templates nest deeper than {MAX_DEPTH} levels"),
+                    )
                     .with_label("does a template use itself?"),
             );
             return;
         }
-        let Some((tfile, item)) = self.cx.lookup(file, ItemKind::Behaviour, &u.template.name) else {
-            self.cx.unknown(u.template.span, "behaviour template", &u.template.name, self.cx.visible_names(file, ItemKind::Behaviour));
+        let Some((tfile, item)) = self.cx.lookup(file, ItemKind::Behaviour, &u.template.name)
+        else {
+            self.cx.unknown(
+                u.template.span,
+                "behaviour template",
+                &u.template.name,
+                self.cx.visible_names(file, ItemKind::Behaviour),
+            );
             return;
         };
-        let ast::ItemKind::Behaviour(t) = &item.kind else { return };
+        let ast::ItemKind::Behaviour(t) = &item.kind else {
+            return;
+        };
         if !self.define(s, alias) {
             return;
         }
@@ -622,7 +839,12 @@ impl<'c, 'p> Builder<'c, 'p> {
             match &a.name {
                 Some(n) => {
                     if !t.params.iter().any(|p| p.name.name == n.name) {
-                        self.cx.unknown(n.span, &format!("parameter of `{}`", t.name.name), &n.name, t.params.iter().map(|p| p.name.name.as_str()));
+                        self.cx.unknown(
+                            n.span,
+                            &format!("parameter of `{}`", t.name.name),
+                            &n.name,
+                            t.params.iter().map(|p| p.name.name.as_str()),
+                        );
                         continue;
                     }
                     given.insert(&n.name, a);
@@ -632,7 +854,14 @@ impl<'c, 'p> Builder<'c, 'p> {
                         Some(p) => {
                             given.insert(&p.name.name, a);
                         }
-                        None => self.cx.emit(names::BAD_VALUE.at(a.span, format!("`{}` takes {} arguments", t.name.name, t.params.len())).with_label("one too many")),
+                        None => self.cx.emit(
+                            names::BAD_VALUE
+                                .at(
+                                    a.span,
+                                    format!("`{}` takes {} arguments", t.name.name, t.params.len()),
+                                )
+                                .with_label("one too many"),
+                        ),
                     }
                     positional += 1;
                 }
@@ -640,7 +869,10 @@ impl<'c, 'p> Builder<'c, 'p> {
         }
         for p in &t.params {
             if self.scopes[is].consts.contains_key(&p.name.name) {
-                self.cx.emit(names::DUPLICATE_DEFINITION.at(p.name.span, format!("parameter `{}` is declared twice", p.name.name)));
+                self.cx.emit(names::DUPLICATE_DEFINITION.at(
+                    p.name.span,
+                    format!("parameter `{}` is declared twice", p.name.name),
+                ));
                 continue;
             }
             let v = match (given.get(p.name.name.as_str()), &p.default) {
@@ -649,7 +881,10 @@ impl<'c, 'p> Builder<'c, 'p> {
                 (None, None) => {
                     self.cx.emit(
                         names::MISSING_ARGUMENT
-                            .at(span, format!("`{}` needs a value for `{}`", t.name.name, p.name.name))
+                            .at(
+                                span,
+                                format!("`{}` needs a value for `{}`", t.name.name, p.name.name),
+                            )
                             .with_label(format!("add `{} = ...`", p.name.name))
                             .with_secondary(p.span, "declared without a default"),
                     );
@@ -660,23 +895,41 @@ impl<'c, 'p> Builder<'c, 'p> {
             let key = format!("{prefix}{}", p.name.name);
             let v = self.cx.override_for(&key, v.dim, span).unwrap_or(v);
             self.scopes[is].consts.insert(p.name.name.clone(), v);
-            self.scopes[is].defined.insert(p.name.name.clone(), p.name.span);
+            self.scopes[is]
+                .defined
+                .insert(p.name.name.clone(), p.name.span);
         }
         // Ports bind by name to the using scope.
         for st in &t.body.stmts {
             if let ast::GraphStmtKind::Ports(_, names_) = &st.kind {
                 for n in names_ {
-                    let path = ast::Path { segments: vec![n.clone()], span: n.span };
+                    let path = ast::Path {
+                        segments: vec![n.clone()],
+                        span: n.span,
+                    };
                     let bound = self.scopes[s].concepts.get(&n.name).copied();
                     let Some(c) = bound.or_else(|| {
-                        IMPLICIT_DEVICES.contains(&n.name.as_str()).then(|| self.concept(s, &path)).flatten()
+                        IMPLICIT_DEVICES
+                            .contains(&n.name.as_str())
+                            .then(|| self.concept(s, &path))
+                            .flatten()
                     }) else {
-                        let candidates: Vec<String> = self.scopes[s].concepts.keys().cloned().collect();
+                        let candidates: Vec<String> =
+                            self.scopes[s].concepts.keys().cloned().collect();
                         let mut d = names::UNKNOWN_NAME
-                            .at(span, format!("`{}` needs a concept `{}` to bind its port", t.name.name, n.name))
+                            .at(
+                                span,
+                                format!(
+                                    "`{}` needs a concept `{}` to bind its port",
+                                    t.name.name, n.name
+                                ),
+                            )
                             .with_label(format!("no concept `{}` here", n.name))
                             .with_secondary(n.span, "port declared here");
-                        d.help = super::suggest::help_for(&n.name, candidates.iter().map(String::as_str));
+                        d.help = super::suggest::help_for(
+                            &n.name,
+                            candidates.iter().map(String::as_str),
+                        );
                         self.cx.emit(d);
                         continue;
                     };
@@ -690,13 +943,24 @@ impl<'c, 'p> Builder<'c, 'p> {
     }
 
     fn concept_details(&mut self, s: usize, c: &'p ast::ConceptDecl) {
-        let Some(&id) = self.scopes[s].concepts.get(&c.name.name) else { return };
+        let Some(&id) = self.scopes[s].concepts.get(&c.name.name) else {
+            return;
+        };
         if let Some(r) = &c.range {
             if let (Some(lo), Some(hi)) = (self.eval(s, &r.lo), self.eval(s, &r.hi)) {
                 if lo.dim != hi.dim {
-                    self.cx.emit(unit_mismatch(r.hi.span, "the range's upper bound", lo.dim, hi.dim));
+                    self.cx.emit(unit_mismatch(
+                        r.hi.span,
+                        "the range's upper bound",
+                        lo.dim,
+                        hi.dim,
+                    ));
                 } else if lo.value >= hi.value {
-                    self.cx.emit(names::BAD_VALUE.at(r.span, "empty range").with_label("the lower bound must be below the upper"));
+                    self.cx.emit(
+                        names::BAD_VALUE
+                            .at(r.span, "empty range")
+                            .with_label("the lower bound must be below the upper"),
+                    );
                 } else {
                     self.concepts[id.0 as usize].range = (lo.value as Real, hi.value as Real);
                     self.dims[id.0 as usize] = Some(lo.dim);
@@ -714,7 +978,12 @@ impl<'c, 'p> Builder<'c, 'p> {
                 "max" => Combine::Max,
                 "min" => Combine::Min,
                 other => {
-                    self.cx.unknown(call.name.span, "combine function", other, ["sum", "max", "min"]);
+                    self.cx.unknown(
+                        call.name.span,
+                        "combine function",
+                        other,
+                        ["sum", "max", "min"],
+                    );
                     return;
                 }
             };
@@ -724,16 +993,31 @@ impl<'c, 'p> Builder<'c, 'p> {
                     ast::ExprKind::Path(p) if a.name.is_none() => (p, 1.0),
                     ast::ExprKind::Neg(p) if a.name.is_none() => (p, -1.0),
                     _ => {
-                        self.cx.emit(names::BAD_VALUE.at(a.span, format!("`{}` combines concepts", call.name.name)).with_label("expected a concept name"));
+                        self.cx.emit(
+                            names::BAD_VALUE
+                                .at(a.span, format!("`{}` combines concepts", call.name.name))
+                                .with_label("expected a concept name"),
+                        );
                         continue;
                     }
                 };
-                let Some(from) = self.concept(s, p) else { continue };
+                let Some(from) = self.concept(s, p) else {
+                    continue;
+                };
                 if !self.check_edge_ends(from, id, p.span, c.name.span) {
                     continue;
                 }
                 let owner = self.scopes[s].owner;
-                self.pending.push(Pending { from, to: id, weight: Quantity::plain(sign), delayed: false, owner, bias: false, span: a.span, weight_span: a.span });
+                self.pending.push(Pending {
+                    from,
+                    to: id,
+                    weight: Quantity::plain(sign),
+                    delayed: false,
+                    owner,
+                    bias: false,
+                    span: a.span,
+                    weight_span: a.span,
+                });
             }
         }
     }
@@ -745,13 +1029,21 @@ impl<'c, 'p> Builder<'c, 'p> {
                 [a] => {
                     let v = self.eval(s, &a.value)?;
                     if !v.dim.is_none() {
-                        self.cx.emit(unit_mismatch(a.value.span, "an activation parameter", Dim::NONE, v.dim));
+                        self.cx.emit(unit_mismatch(
+                            a.value.span,
+                            "an activation parameter",
+                            Dim::NONE,
+                            v.dim,
+                        ));
                         return None;
                     }
                     Some(v.value as Real)
                 }
                 _ => {
-                    self.cx.emit(names::BAD_VALUE.at(call.span, format!("`{}` takes one argument", call.name.name)));
+                    self.cx.emit(names::BAD_VALUE.at(
+                        call.span,
+                        format!("`{}` takes one argument", call.name.name),
+                    ));
                     None
                 }
             }
@@ -764,7 +1056,19 @@ impl<'c, 'p> Builder<'c, 'p> {
             "trivalent" => Activation::Trivalent,
             "threshold" => Activation::Threshold(arg(0.5)?),
             other => {
-                self.cx.unknown(call.name.span, "activation", other, ["linear", "sigmoid", "tanh", "bivalent", "trivalent", "threshold"]);
+                self.cx.unknown(
+                    call.name.span,
+                    "activation",
+                    other,
+                    [
+                        "linear",
+                        "sigmoid",
+                        "tanh",
+                        "bivalent",
+                        "trivalent",
+                        "threshold",
+                    ],
+                );
                 return None;
             }
         })
@@ -772,7 +1076,12 @@ impl<'c, 'p> Builder<'c, 'p> {
 
     /// An operand: a constant of dimension `dim` or a concept (whose dimension is checked
     /// after inference).
-    fn operand(&mut self, s: usize, e: &ast::Expr, what: &str) -> Option<(Operand, Option<Dim>, Span)> {
+    fn operand(
+        &mut self,
+        s: usize,
+        e: &ast::Expr,
+        what: &str,
+    ) -> Option<(Operand, Option<Dim>, Span)> {
         let concept_path = match &e.kind {
             ast::ExprKind::Path(p) if self.concept_in_scope(s, p) => Some(p),
             _ => None,
@@ -780,8 +1089,15 @@ impl<'c, 'p> Builder<'c, 'p> {
         if let Some(p) = concept_path {
             let c = self.concept(s, p)?;
             let k = &self.concepts[c.0 as usize].kind;
-            if matches!(k, ConceptKind::Stream(_) | ConceptKind::Wheel(_) | ConceptKind::Broadcast) {
-                self.cx.emit(names::WRONG_KIND.at(p.span, format!("{what} cannot read `{}`", path_text(p))).with_label("not a readable number"));
+            if matches!(
+                k,
+                ConceptKind::Stream(_) | ConceptKind::Wheel(_) | ConceptKind::Broadcast
+            ) {
+                self.cx.emit(
+                    names::WRONG_KIND
+                        .at(p.span, format!("{what} cannot read `{}`", path_text(p)))
+                        .with_label("not a readable number"),
+                );
                 return None;
             }
             return Some((Operand::Concept(c), None, e.span));
@@ -797,7 +1113,10 @@ impl<'c, 'p> Builder<'c, 'p> {
         }
         if p.segments.len() > 1 {
             if let Some(&inst) = self.scopes[s].instances.get(&p.segments[0].name) {
-                let rest = ast::Path { segments: p.segments[1..].to_vec(), span: p.span };
+                let rest = ast::Path {
+                    segments: p.segments[1..].to_vec(),
+                    span: p.span,
+                };
                 return self.concept_in_scope(inst.0 as usize + 1, &rest);
             }
         }
@@ -805,34 +1124,56 @@ impl<'c, 'p> Builder<'c, 'p> {
     }
 
     fn timer(&mut self, s: usize, name: &ast::Ident, call: &'p ast::Call) {
-        let Some(&id) = self.scopes[s].concepts.get(&name.name) else { return };
+        let Some(&id) = self.scopes[s].concepts.get(&name.name) else {
+            return;
+        };
         if call.name.name != "alternate" {
-            self.cx.unknown(call.name.span, "timer function", &call.name.name, ["alternate"]);
+            self.cx.unknown(
+                call.name.span,
+                "timer function",
+                &call.name.name,
+                ["alternate"],
+            );
             return;
         }
         if call.args.is_empty() {
-            self.cx.emit(names::MISSING_ARGUMENT.at(call.span, "a timer needs at least one phase").with_label("write `alternate(walk = 4 s, turn = 1 s)`"));
+            self.cx.emit(
+                names::MISSING_ARGUMENT
+                    .at(call.span, "a timer needs at least one phase")
+                    .with_label("write `alternate(walk = 4 s, turn = 1 s)`"),
+            );
             return;
         }
         let mut phases = Vec::new();
         for a in &call.args {
             let Some(n) = &a.name else {
-                self.cx.emit(names::BAD_VALUE.at(a.span, "timer phases are named").with_label("write `phase = 4 s`"));
+                self.cx.emit(
+                    names::BAD_VALUE
+                        .at(a.span, "timer phases are named")
+                        .with_label("write `phase = 4 s`"),
+                );
                 continue;
             };
-            let Some((op, dim, span)) = self.operand(s, &a.value, "a timer") else { continue };
+            let Some((op, dim, span)) = self.operand(s, &a.value, "a timer") else {
+                continue;
+            };
             match (op, dim) {
                 (Operand::Const(v), Some(d)) => {
                     if d != Dim::TIME {
-                        self.cx.emit(unit_mismatch(span, "a phase duration", Dim::TIME, d));
+                        self.cx
+                            .emit(unit_mismatch(span, "a phase duration", Dim::TIME, d));
                         continue;
                     }
                     if v <= 0.0 {
-                        self.cx.emit(names::BAD_VALUE.at(span, "a phase duration must be positive"));
+                        self.cx
+                            .emit(names::BAD_VALUE.at(span, "a phase duration must be positive"));
                         continue;
                     }
                 }
-                (Operand::Concept(c), _) => self.expect_dim.push((c, Dim::TIME, span, "a phase duration")),
+                (Operand::Concept(c), _) => {
+                    self.expect_dim
+                        .push((c, Dim::TIME, span, "a phase duration"))
+                }
                 _ => {}
             }
             phases.push((n.name.clone(), op));
@@ -842,23 +1183,50 @@ impl<'c, 'p> Builder<'c, 'p> {
         }
     }
 
-    fn random(&mut self, s: usize, name: &ast::Ident, call: &'p ast::Call, per: Option<&'p ast::Resample>) {
-        let Some(&id) = self.scopes[s].concepts.get(&name.name) else { return };
+    fn random(
+        &mut self,
+        s: usize,
+        name: &ast::Ident,
+        call: &'p ast::Call,
+        per: Option<&'p ast::Resample>,
+    ) {
+        let Some(&id) = self.scopes[s].concepts.get(&name.name) else {
+            return;
+        };
         if call.name.name != "uniform" {
-            self.cx.unknown(call.name.span, "distribution", &call.name.name, ["uniform"]);
+            self.cx
+                .unknown(call.name.span, "distribution", &call.name.name, ["uniform"]);
             return;
         }
         let [lo, hi] = call.args.as_slice() else {
-            self.cx.emit(names::MISSING_ARGUMENT.at(call.span, "`uniform` takes two bounds").with_label("write `uniform(lo, hi)`"));
+            self.cx.emit(
+                names::MISSING_ARGUMENT
+                    .at(call.span, "`uniform` takes two bounds")
+                    .with_label("write `uniform(lo, hi)`"),
+            );
             return;
         };
-        let (Some(lo), Some(hi)) = (self.operand(s, &lo.value, "a random bound"), self.operand(s, &hi.value, "a random bound")) else { return };
+        let (Some(lo), Some(hi)) = (
+            self.operand(s, &lo.value, "a random bound"),
+            self.operand(s, &hi.value, "a random bound"),
+        ) else {
+            return;
+        };
         let resample = match per {
             None | Some(ast::Resample::Tick(_)) => Resample::EveryTick,
             Some(ast::Resample::Every(e)) => {
-                let Some(v) = self.cx.eval_dim(e, self.scopes[s].file, &|p| self.local_value(s, p), Dim::TIME, "a resampling period") else { return };
+                let Some(v) = self.cx.eval_dim(
+                    e,
+                    self.scopes[s].file,
+                    &|p| self.local_value(s, p),
+                    Dim::TIME,
+                    "a resampling period",
+                ) else {
+                    return;
+                };
                 if v <= 0.0 {
-                    self.cx.emit(names::BAD_VALUE.at(e.span, "a resampling period must be positive"));
+                    self.cx
+                        .emit(names::BAD_VALUE.at(e.span, "a resampling period must be positive"));
                     return;
                 }
                 Resample::Every(v as Real)
@@ -879,20 +1247,35 @@ impl<'c, 'p> Builder<'c, 'p> {
         }
         if let (Operand::Const(a), Operand::Const(b)) = (lo.0, hi.0) {
             if a > b {
-                self.cx.emit(names::BAD_VALUE.at(call.span, "the lower bound is above the upper").with_label("write `uniform(lo, hi)` with lo <= hi"));
+                self.cx.emit(
+                    names::BAD_VALUE
+                        .at(call.span, "the lower bound is above the upper")
+                        .with_label("write `uniform(lo, hi)` with lo <= hi"),
+                );
                 return;
             }
             self.concepts[id.0 as usize].range = (a, b);
         }
-        self.concepts[id.0 as usize].kind = ConceptKind::Random { lo: lo.0, hi: hi.0, resample };
+        self.concepts[id.0 as usize].kind = ConceptKind::Random {
+            lo: lo.0,
+            hi: hi.0,
+            resample,
+        };
     }
 
     /// `latch(set = a, reset = b)` or `count(a, reset = b)`.
     fn latch(&mut self, s: usize, name: &ast::Ident, call: &'p ast::Call, counter: bool) {
-        let Some(&id) = self.scopes[s].concepts.get(&name.name) else { return };
-        let (fname, first) = if counter { ("count", "input") } else { ("latch", "set") };
+        let Some(&id) = self.scopes[s].concepts.get(&name.name) else {
+            return;
+        };
+        let (fname, first) = if counter {
+            ("count", "input")
+        } else {
+            ("latch", "set")
+        };
         if call.name.name != fname {
-            self.cx.unknown(call.name.span, "function", &call.name.name, [fname]);
+            self.cx
+                .unknown(call.name.span, "function", &call.name.name, [fname]);
             return;
         }
         let mut main = None;
@@ -903,30 +1286,49 @@ impl<'c, 'p> Builder<'c, 'p> {
                 Some(n) if n == first => &mut main,
                 None if i == 0 => &mut main,
                 Some(n) => {
-                    self.cx.unknown(a.span, &format!("argument of `{fname}`"), n, [first, "reset"]);
+                    self.cx.unknown(
+                        a.span,
+                        &format!("argument of `{fname}`"),
+                        n,
+                        [first, "reset"],
+                    );
                     continue;
                 }
                 None => {
-                    self.cx.emit(names::BAD_VALUE.at(a.span, format!("name this argument: `reset = {}`", "...")));
+                    self.cx.emit(
+                        names::BAD_VALUE
+                            .at(a.span, format!("name this argument: `reset = {}`", "...")),
+                    );
                     continue;
                 }
             };
             let p = match &a.value.kind {
                 ast::ExprKind::Path(p) => p,
                 _ => {
-                    self.cx.emit(names::BAD_VALUE.at(a.value.span, "expected a concept name"));
+                    self.cx
+                        .emit(names::BAD_VALUE.at(a.value.span, "expected a concept name"));
                     continue;
                 }
             };
-            let Some(c) = self.concept(s, p) else { continue };
-            if matches!(self.concepts[c.0 as usize].kind, ConceptKind::Stream(_) | ConceptKind::Wheel(_) | ConceptKind::Broadcast) {
-                self.cx.emit(names::WRONG_KIND.at(p.span, format!("`{fname}` cannot read `{}`", path_text(p))).with_label("not a readable number"));
+            let Some(c) = self.concept(s, p) else {
+                continue;
+            };
+            if matches!(
+                self.concepts[c.0 as usize].kind,
+                ConceptKind::Stream(_) | ConceptKind::Wheel(_) | ConceptKind::Broadcast
+            ) {
+                self.cx.emit(
+                    names::WRONG_KIND
+                        .at(p.span, format!("`{fname}` cannot read `{}`", path_text(p)))
+                        .with_label("not a readable number"),
+                );
                 continue;
             }
             *slot = Some(c);
         }
         let Some(main) = main else {
-            self.cx.emit(names::MISSING_ARGUMENT.at(call.span, format!("`{fname}` needs `{first}`")));
+            self.cx
+                .emit(names::MISSING_ARGUMENT.at(call.span, format!("`{fname}` needs `{first}`")));
             return;
         };
         self.concepts[id.0 as usize].kind = if counter {
@@ -937,9 +1339,16 @@ impl<'c, 'p> Builder<'c, 'p> {
     }
 
     fn hmm(&mut self, s: usize, k: &'p ast::KnowledgeNode) {
-        let Some(&id) = self.scopes[s].concepts.get(&k.name.name) else { return };
+        let Some(&id) = self.scopes[s].concepts.get(&k.name.name) else {
+            return;
+        };
         if k.call.name.name != "hmm" {
-            self.cx.unknown(k.call.name.span, "knowledge function", &k.call.name.name, ["hmm"]);
+            self.cx.unknown(
+                k.call.name.span,
+                "knowledge function",
+                &k.call.name.name,
+                ["hmm"],
+            );
             return;
         }
         let mut learn = false;
@@ -948,7 +1357,9 @@ impl<'c, 'p> Builder<'c, 'p> {
             let word = match &a.value.kind {
                 ast::ExprKind::Path(p) if p.segments.len() == 1 => p.segments[0].name.as_str(),
                 _ => {
-                    self.cx.emit(names::BAD_VALUE.at(a.span, "expected `prior`, `learn` or `share = ...`"));
+                    self.cx.emit(
+                        names::BAD_VALUE.at(a.span, "expected `prior`, `learn` or `share = ...`"),
+                    );
                     return;
                 }
             };
@@ -959,11 +1370,17 @@ impl<'c, 'p> Builder<'c, 'p> {
                 (Some("share"), "learned") => share = Some(Exchange::Learned),
                 (Some("share"), "estimate") => share = Some(Exchange::Estimate),
                 (Some("share"), w) => {
-                    self.cx.unknown(a.value.span, "sharing mode", w, ["none", "learned", "estimate"]);
+                    self.cx.unknown(
+                        a.value.span,
+                        "sharing mode",
+                        w,
+                        ["none", "learned", "estimate"],
+                    );
                     return;
                 }
                 (None | Some("mode"), w) => {
-                    self.cx.unknown(a.value.span, "knowledge mode", w, ["prior", "learn"]);
+                    self.cx
+                        .unknown(a.value.span, "knowledge mode", w, ["prior", "learn"]);
                     return;
                 }
                 (Some(n), _) => {
@@ -972,7 +1389,15 @@ impl<'c, 'p> Builder<'c, 'p> {
                 }
             }
         }
-        let mut node = HmmNode { learn, exchange: Exchange::None, sightings: self.one, on_target: None, on_gateway: None, messages: None, radio: None };
+        let mut node = HmmNode {
+            learn,
+            exchange: Exchange::None,
+            sightings: self.one,
+            on_target: None,
+            on_gateway: None,
+            messages: None,
+            radio: None,
+        };
         let mut sightings = None;
         for p in &k.inputs {
             let Some(c) = self.concept(s, p) else { return };
@@ -984,14 +1409,21 @@ impl<'c, 'p> Builder<'c, 'p> {
                 _ => {
                     self.cx.emit(
                         names::WRONG_KIND
-                            .at(p.span, format!("`{}` cannot feed a knowledge concept", path_text(p)))
+                            .at(
+                                p.span,
+                                format!("`{}` cannot feed a knowledge concept", path_text(p)),
+                            )
                             .with_label("inputs are a camera, messages, on_target or on_gateway"),
                     );
                     return;
                 }
             };
             if slot.is_some() {
-                self.cx.emit(names::DUPLICATE_DEFINITION.at(p.span, "this device is already an input").with_label("second input of the same device"));
+                self.cx.emit(
+                    names::DUPLICATE_DEFINITION
+                        .at(p.span, "this device is already an input")
+                        .with_label("second input of the same device"),
+                );
                 return;
             }
             *slot = Some(c);
@@ -1001,7 +1433,10 @@ impl<'c, 'p> Builder<'c, 'p> {
             if self.concepts[c.0 as usize].kind != ConceptKind::Broadcast {
                 self.cx.emit(
                     names::WRONG_KIND
-                        .at(r.span, format!("`{}` is not a broadcast actuator", path_text(r)))
+                        .at(
+                            r.span,
+                            format!("`{}` is not a broadcast actuator", path_text(r)),
+                        )
                         .with_label("`->` sends through a radio")
                         .with_help("declare `actuator radio = broadcast`"),
                 );
@@ -1015,7 +1450,11 @@ impl<'c, 'p> Builder<'c, 'p> {
             (true, false) => Exchange::Estimate,
         });
         let Some(sightings) = sightings else {
-            self.cx.emit(names::MISSING_ARGUMENT.at(k.call.span, "a knowledge concept needs a camera input").with_label("add `<- sightings` (a `camera` sensor)"));
+            self.cx.emit(
+                names::MISSING_ARGUMENT
+                    .at(k.call.span, "a knowledge concept needs a camera input")
+                    .with_label("add `<- sightings` (a `camera` sensor)"),
+            );
             return;
         };
         node.sightings = sightings;
@@ -1032,43 +1471,81 @@ impl<'c, 'p> Builder<'c, 'p> {
         if !need.is_empty() {
             self.cx.emit(
                 names::MISSING_ARGUMENT
-                    .at(k.name.span, format!("knowledge `{}` needs inputs {}", k.name.name, need.join(", ")))
+                    .at(
+                        k.name.span,
+                        format!(
+                            "knowledge `{}` needs inputs {}",
+                            k.name.name,
+                            need.join(", ")
+                        ),
+                    )
                     .with_label("learning and sharing read these devices")
-                    .with_help(format!("add them after `<-`: `<- sightings, {}`", need.join(", "))),
+                    .with_help(format!(
+                        "add them after `<-`: `<- sightings, {}`",
+                        need.join(", ")
+                    )),
             );
             return;
         }
         if node.exchange != Exchange::None && node.radio.is_none() {
-            self.cx.emit(names::MISSING_ARGUMENT.at(k.name.span, "sharing needs a radio").with_label("add `-> radio` (a `broadcast` actuator)"));
+            self.cx.emit(
+                names::MISSING_ARGUMENT
+                    .at(k.name.span, "sharing needs a radio")
+                    .with_label("add `-> radio` (a `broadcast` actuator)"),
+            );
             return;
         }
         self.concepts[id.0 as usize].kind = ConceptKind::Knowledge(node);
     }
 
-    fn select(&mut self, s: usize, block: &'p ast::SelectBlock, depth: usize) -> Option<BehaviourExpr> {
+    fn select(
+        &mut self,
+        s: usize,
+        block: &'p ast::SelectBlock,
+        depth: usize,
+    ) -> Option<BehaviourExpr> {
         let mut entries = Vec::new();
         for st in &block.entries.stmts {
             let e = &st.kind;
-            let Some(behaviour) = self.bexpr(s, &e.behaviour, depth + 1) else { continue };
+            let Some(behaviour) = self.bexpr(s, &e.behaviour, depth + 1) else {
+                continue;
+            };
             let when = match &e.condition {
                 ast::Condition::Otherwise(_) => Condition::Always,
                 ast::Condition::When { negated, path } => {
-                    let Some(c) = self.concept(s, path) else { continue };
+                    let Some(c) = self.concept(s, path) else {
+                        continue;
+                    };
                     if matches!(self.concepts[c.0 as usize].kind, ConceptKind::Stream(_)) {
-                        self.cx.emit(names::WRONG_KIND.at(path.span, format!("`{}` is a stream, not a condition", path_text(path))));
+                        self.cx.emit(names::WRONG_KIND.at(
+                            path.span,
+                            format!("`{}` is a stream, not a condition", path_text(path)),
+                        ));
                         continue;
                     }
-                    Condition::When { concept: c, negate: *negated }
+                    Condition::When {
+                        concept: c,
+                        negate: *negated,
+                    }
                 }
             };
-            entries.push(SelectEntry { behaviour, when, label: label(&e.behaviour), origin: origin(st.span) });
+            entries.push(SelectEntry {
+                behaviour,
+                when,
+                label: label(&e.behaviour),
+                origin: origin(st.span),
+            });
         }
         Some(BehaviourExpr::Select(entries))
     }
 
     fn bexpr(&mut self, s: usize, e: &'p ast::BExpr, depth: usize) -> Option<BehaviourExpr> {
         if depth > 4 * MAX_DEPTH {
-            self.cx.emit(names::BAD_VALUE.at(e.span, "behaviour defined in terms of itself").with_label("circular composite"));
+            self.cx.emit(
+                names::BAD_VALUE
+                    .at(e.span, "behaviour defined in terms of itself")
+                    .with_label("circular composite"),
+            );
             return None;
         }
         match &e.kind {
@@ -1093,7 +1570,10 @@ impl<'c, 'p> Builder<'c, 'p> {
                         return Some(self.expand(inst));
                     }
                     let rest = ast::BExpr {
-                        kind: ast::BExprKind::Name(ast::Path { segments: p.segments[1..].to_vec(), span: p.span }),
+                        kind: ast::BExprKind::Name(ast::Path {
+                            segments: p.segments[1..].to_vec(),
+                            span: p.span,
+                        }),
                         span: e.span,
                     };
                     // NOTE: a synthesised sub-expression is resolved on the spot; it never
@@ -1103,14 +1583,22 @@ impl<'c, 'p> Builder<'c, 'p> {
                 if self.scopes[s].concepts.contains_key(&path_text(p)) {
                     self.cx.emit(
                         names::WRONG_KIND
-                            .at(p.span, format!("`{}` is a concept, not a behaviour", path_text(p)))
+                            .at(
+                                p.span,
+                                format!("`{}` is a concept, not a behaviour", path_text(p)),
+                            )
                             .with_label("a `use ... as` instance or a composite is needed here")
                             .with_help("a concept can be a condition: `behaviour when concept`"),
                     );
                     return None;
                 }
                 let scope = &self.scopes[s];
-                let candidates: Vec<&str> = scope.composites.keys().chain(scope.instances.keys()).map(String::as_str).collect();
+                let candidates: Vec<&str> = scope
+                    .composites
+                    .keys()
+                    .chain(scope.instances.keys())
+                    .map(String::as_str)
+                    .collect();
                 let mut d = names::UNKNOWN_NAME
                     .at(p.span, format!("unknown behaviour `{}`", path_text(p)))
                     .with_label("no instance or composite of this name");
@@ -1123,7 +1611,9 @@ impl<'c, 'p> Builder<'c, 'p> {
 
     /// Like [`Self::bexpr`] for a name path built on the fly (`inst.member`).
     fn bexpr_owned(&mut self, s: usize, e: &ast::BExpr, depth: usize) -> Option<BehaviourExpr> {
-        let ast::BExprKind::Name(p) = &e.kind else { return None };
+        let ast::BExprKind::Name(p) = &e.kind else {
+            return None;
+        };
         let first = &p.segments[0].name;
         if p.segments.len() == 1 {
             if let Some(&c) = self.scopes[s].composites.get(first) {
@@ -1135,7 +1625,10 @@ impl<'c, 'p> Builder<'c, 'p> {
                 return Some(self.expand(inst));
             }
             let rest = ast::BExpr {
-                kind: ast::BExprKind::Name(ast::Path { segments: p.segments[1..].to_vec(), span: p.span }),
+                kind: ast::BExprKind::Name(ast::Path {
+                    segments: p.segments[1..].to_vec(),
+                    span: p.span,
+                }),
                 span: e.span,
             };
             return self.bexpr_owned(inst.0 as usize + 1, &rest, depth + 1);
@@ -1201,10 +1694,20 @@ impl<'c, 'p> Builder<'c, 'p> {
             if got != td {
                 let want_w = td.per(fd);
                 let target = &self.concepts[p.to.0 as usize].name;
-                let what = if p.bias { format!("bias of `{target}`") } else { format!("weight into `{target}`") };
+                let what = if p.bias {
+                    format!("bias of `{target}`")
+                } else {
+                    format!("weight into `{target}`")
+                };
                 let mut d = unit_mismatch(p.weight_span, &what, want_w, p.weight.dim);
                 if !p.bias {
-                    d = d.with_secondary(p.span, format!("`{}` is {fd}, `{target}` is {td}", self.concepts[p.from.0 as usize].name));
+                    d = d.with_secondary(
+                        p.span,
+                        format!(
+                            "`{}` is {fd}, `{target}` is {td}",
+                            self.concepts[p.from.0 as usize].name
+                        ),
+                    );
                 }
                 self.cx.emit(d);
                 continue;
@@ -1212,19 +1715,40 @@ impl<'c, 'p> Builder<'c, 'p> {
             if p.weight.dim.is_none() && !p.bias && p.weight.value.abs() > 1.0 {
                 self.cx.emit(
                     graph_lints::WEIGHT_RANGE
-                        .at(p.weight_span, format!("weight {} is outside [-1, 1]", p.weight.value))
+                        .at(
+                            p.weight_span,
+                            format!("weight {} is outside [-1, 1]", p.weight.value),
+                        )
                         .with_label("FCM weights are causal strengths")
                         .with_help("use a bias, a unit, or scale this map's weights into [-1, 1]"),
                 );
             }
-            let to_actuator = matches!(self.concepts[p.to.0 as usize].kind, ConceptKind::Wheel(_) | ConceptKind::Broadcast);
+            let to_actuator = matches!(
+                self.concepts[p.to.0 as usize].kind,
+                ConceptKind::Wheel(_) | ConceptKind::Broadcast
+            );
             if p.bias && !(p.owner.is_some() && to_actuator) {
                 self.concepts[p.to.0 as usize].bias += p.weight.value as Real;
                 continue;
             }
-            edges.push(Edge { from: p.from, to: p.to, weight: p.weight.value as Real, delayed: p.delayed, owner: p.owner, origin: origin(p.span) });
+            edges.push(Edge {
+                from: p.from,
+                to: p.to,
+                weight: p.weight.value as Real,
+                delayed: p.delayed,
+                owner: p.owner,
+                origin: origin(p.span),
+            });
         }
-        GraphModel { name, update: self.update, concepts: self.concepts, edges, instances: self.instances, drivers: self.drivers, one: self.one }
+        GraphModel {
+            name,
+            update: self.update,
+            concepts: self.concepts,
+            edges,
+            instances: self.instances,
+            drivers: self.drivers,
+            one: self.one,
+        }
     }
 }
 

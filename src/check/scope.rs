@@ -104,7 +104,12 @@ impl<'p> Ctx<'p> {
     }
 
     /// The item `name` of `kind` visible from `from`: its own file first, then imports.
-    pub fn lookup(&self, from: FileId, kind: ItemKind, name: &str) -> Option<(FileId, &'p ast::Item)> {
+    pub fn lookup(
+        &self,
+        from: FileId,
+        kind: ItemKind,
+        name: &str,
+    ) -> Option<(FileId, &'p ast::Item)> {
         for f in self.prog.visible(from) {
             for item in self.prog.items(f) {
                 if let Some((k, id)) = ItemKind::of(&item.kind) {
@@ -155,7 +160,10 @@ impl<'p> Ctx<'p> {
         if q.dim != dim {
             self.emit(
                 names::UNKNOWN_OVERRIDE
-                    .at(span, format!("override `{path}` is in {}, expected {}", q.dim, dim))
+                    .at(
+                        span,
+                        format!("override `{path}` is in {}, expected {}", q.dim, dim),
+                    )
                     .with_label("the overridden value"),
             );
             return None;
@@ -173,7 +181,10 @@ impl<'p> Ctx<'p> {
         if self.evaluating.borrow().contains(&key) {
             self.emit(
                 names::BAD_VALUE
-                    .at(c.name.span, format!("constant `{name}` is defined in terms of itself"))
+                    .at(
+                        c.name.span,
+                        format!("constant `{name}` is defined in terms of itself"),
+                    )
                     .with_label("circular definition"),
             );
             return None;
@@ -203,7 +214,10 @@ impl<'p> Ctx<'p> {
             Some(LocalValue::Concept) => {
                 self.emit(
                     names::WRONG_KIND
-                        .at(path.span, format!("`{}` is a concept, not a constant", path_text(path)))
+                        .at(
+                            path.span,
+                            format!("`{}` is a concept, not a constant", path_text(path)),
+                        )
                         .with_label("a constant value is needed here"),
                 );
                 return None;
@@ -229,7 +243,11 @@ impl<'p> Ctx<'p> {
                 return None;
             }
         }?;
-        Some(if neg { Quantity::new(-v.value, v.dim) } else { v })
+        Some(if neg {
+            Quantity::new(-v.value, v.dim)
+        } else {
+            v
+        })
     }
 
     /// Evaluates `e` and checks it has dimension `dim`.

@@ -79,7 +79,11 @@ fn display(path: &Path) -> String {
 
 impl Program {
     /// Loads `roots` and everything they import, once each.
-    pub fn load(roots: &[PathBuf], loader: &mut dyn Loader, diags: &mut Vec<Diagnostic>) -> Program {
+    pub fn load(
+        roots: &[PathBuf],
+        loader: &mut dyn Loader,
+        diags: &mut Vec<Diagnostic>,
+    ) -> Program {
         let mut prog = Program::default();
         for root in roots {
             let path = normalise(root);
@@ -101,10 +105,10 @@ impl Program {
                         ast: None,
                         imports: Vec::new(),
                     });
-                    diags.push(
-                        names::IMPORT_NOT_FOUND
-                            .at(Span::new(id, 0, 0), format!("cannot read `{}`: {e}", display(&path))),
-                    );
+                    diags.push(names::IMPORT_NOT_FOUND.at(
+                        Span::new(id, 0, 0),
+                        format!("cannot read `{}`: {e}", display(&path)),
+                    ));
                 }
             }
         }

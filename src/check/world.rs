@@ -128,6 +128,8 @@ pub struct TargetIr {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum StartIr {
     Default,
+    /// `start anywhere`: the whole arena inside the boundary walls.
+    Anywhere,
     Room(usize),
     Rect(Rect, Span),
 }
@@ -165,6 +167,16 @@ pub struct FixedIr {
 pub struct LandmarksIr {
     pub count: u32,
     pub region: Rect,
+    pub radius: Real,
+    pub span: Span,
+}
+
+/// `R: n random of A, B, ...`: n objects in room R, each of a class drawn per trial.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RandomIr {
+    pub room: usize,
+    pub count: u32,
+    pub of: Vec<String>,
     pub span: Span,
 }
 
@@ -177,6 +189,7 @@ pub struct LayoutIr {
     pub clearance: Real,
     pub counts: Vec<CountIr>,
     pub fixed: Vec<FixedIr>,
+    pub random: Vec<RandomIr>,
     pub landmarks: Option<LandmarksIr>,
 }
 
@@ -188,7 +201,12 @@ impl LayoutIr {
             .counts
             .iter()
             .map(|c| c.object.as_str())
-            .chain(self.fixed.iter().map(|f| f.object.as_str()));
+            .chain(self.fixed.iter().map(|f| f.object.as_str()))
+            .chain(
+                self.random
+                    .iter()
+                    .flat_map(|r| r.of.iter().map(String::as_str)),
+            );
         for n in names {
             if !out.contains(&n) {
                 out.push(n);
@@ -417,7 +435,9 @@ pub fn lint_layout(w: &WorldIr, l: &LayoutIr, out: &mut Vec<Diagnostic>) {
     let need = footprint(l.radius, l.clearance.max(0.0));
     for (ri, room) in w.rooms.iter().enumerate() {
         let in_room: Vec<&CountIr> = l.counts.iter().filter(|c| c.room == ri).collect();
-        let n: u32 = in_room.iter().map(|c| c.count).sum();
+        let random: Vec<&RandomIr> = l.random.iter().filter(|r| r.room == ri).collect();
+        let n: u32 = in_room.iter().map(|c| c.count).sum::<u32>()
+            + random.iter().map(|r| r.count).sum::<u32>();
         if n == 0 {
             continue;
         }
@@ -425,11 +445,15 @@ pub fn lint_layout(w: &WorldIr, l: &LayoutIr, out: &mut Vec<Diagnostic>) {
         let area = usable.size().x * usable.size().y;
         let fits = (area / need).floor() as u32;
         if n > fits {
-            let last = in_room[in_room.len() - 1];
+            let last = in_room
+                .last()
+                .map(|c| c.span)
+                .or(random.last().map(|r| r.span))
+                .unwrap_or(l.span);
             out.push(
                 lint::OVERCROWDED
                     .at(
-                        last.span,
+                        last,
                         format!("{n} objects do not fit in room `{}`", room.name),
                     )
                     .with_label(format!("about {fits} fit by area"))
@@ -478,6 +502,7 @@ pub fn lint_layout(w: &WorldIr, l: &LayoutIr, out: &mut Vec<Diagnostic>) {
             );
         } else {
             let usable = shrink(lm.region, l.clearance.max(0.0));
+            let need = footprint(lm.radius, l.clearance.max(0.0));
             let fits = (usable.size().x * usable.size().y / need).floor() as u32;
             if lm.count > fits {
                 out.push(
@@ -628,8 +653,55 @@ fn room_walls(w: &WorldIr) -> (Vec<Rect>, Vec<Paint>) {
     (walls, paint)
 }
 
+/// Objects whose class is drawn per trial: `count` cylinders in `region`, each of a class
+/// chosen uniformly from `choices`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RandomPlacement {
+    pub choices: Vec<BlobId>,
+    pub count: u32,
+    pub region: Rect,
+    pub radius: Real,
+    pub clearance: Real,
+}
+
+/// A lowered world and layout: the fixed [`WorldSpec`] plus placements whose object class is
+/// drawn per trial (`R: 4 random of O1, O2`), which the simulator's spec cannot express.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WorldModel {
+    pub spec: WorldSpec,
+    pub random: Vec<RandomPlacement>,
+}
+
+impl WorldModel {
+    /// The world of one trial: each random object's class drawn from `rng` (use the trial's
+    /// world stream) in declaration order, then added to the placements. Without random
+    /// placements this is the spec unchanged and `rng` is not touched.
+    pub fn for_trial(&self, rng: &mut crate::rng::Rng) -> WorldSpec {
+        use rand::RngExt;
+        let mut spec = self.spec.clone();
+        for r in &self.random {
+            let mut counts = vec![0u32; r.choices.len()];
+            for _ in 0..r.count {
+                counts[rng.random_range(0..r.choices.len())] += 1;
+            }
+            for (blob, count) in r.choices.iter().zip(counts) {
+                if count > 0 {
+                    spec.placements.push(Placement {
+                        blob: *blob,
+                        count,
+                        region: r.region,
+                        radius: r.radius,
+                        clearance: r.clearance,
+                    });
+                }
+            }
+        }
+        spec
+    }
+}
+
 /// Lowers a (lint-clean) world and one of its layouts to what the simulator builds.
-pub fn lower(w: &WorldIr, layout: Option<&LayoutIr>) -> WorldSpec {
+pub fn lower(w: &WorldIr, layout: Option<&LayoutIr>) -> WorldModel {
     let (sx, sy, t) = (w.size.x, w.size.y, w.wall);
     let mut walls = vec![
         Rect::from_corner_size(Vec2::new(0.0, 0.0), Vec2::new(sx, t)),
@@ -657,11 +729,14 @@ pub fn lower(w: &WorldIr, layout: Option<&LayoutIr>) -> WorldSpec {
         StartIr::Room(i) => room_floor(i),
         StartIr::Rect(r, _) => r,
         StartIr::Default if !w.rooms.is_empty() => room_floor(0),
-        StartIr::Default => shrink(Rect::from_corner_size(Vec2::ZERO, w.size), t),
+        StartIr::Default | StartIr::Anywhere => {
+            shrink(Rect::from_corner_size(Vec2::ZERO, w.size), t)
+        }
     };
     let mut blobs: Vec<BlobSpec> = Vec::new();
     let mut placements = Vec::new();
     let mut cylinders = Vec::new();
+    let mut random = Vec::new();
     if let Some(l) = layout {
         for name in l.objects() {
             blobs.push(BlobSpec {
@@ -678,6 +753,15 @@ pub fn lower(w: &WorldIr, layout: Option<&LayoutIr>) -> WorldSpec {
                 blob: blob(&c.object, &blobs),
                 count: c.count,
                 region: room_floor(c.room),
+                radius: l.radius,
+                clearance: l.clearance,
+            });
+        }
+        for r in &l.random {
+            random.push(RandomPlacement {
+                choices: r.of.iter().map(|o| blob(o, &blobs)).collect(),
+                count: r.count,
+                region: room_floor(r.room),
                 radius: l.radius,
                 clearance: l.clearance,
             });
@@ -701,13 +785,13 @@ pub fn lower(w: &WorldIr, layout: Option<&LayoutIr>) -> WorldSpec {
                     blob: id,
                     count: 1,
                     region: lm.region,
-                    radius: l.radius,
+                    radius: lm.radius,
                     clearance: l.clearance,
                 });
             }
         }
     }
-    WorldSpec {
+    let spec = WorldSpec {
         name: w.name.clone(),
         size: w.size,
         walls,
@@ -725,7 +809,8 @@ pub fn lower(w: &WorldIr, layout: Option<&LayoutIr>) -> WorldSpec {
         placements,
         target,
         start,
-    }
+    };
+    WorldModel { spec, random }
 }
 
 #[cfg(test)]
@@ -779,7 +864,7 @@ mod tests {
         let mut diags = Vec::new();
         lint_world(&w, &mut diags);
         assert!(diags.is_empty(), "{diags:?}");
-        let spec = lower(&w, None);
+        let spec = lower(&w, None).spec;
         // 4 boundary walls; the two interior lines x = 5 and y = 5, each cut by two gateways
         // into three pieces.
         assert_eq!(spec.walls.len(), 4 + 3 + 3, "{:?}", spec.walls);
@@ -853,13 +938,15 @@ mod tests {
             landmarks: Some(LandmarksIr {
                 count: 3,
                 region: Rect::from_corner_size(Vec2::new(3.0, 3.0), Vec2::new(4.0, 4.0)),
+                radius: 0.1,
                 span: sp(),
             }),
+            random: vec![],
         };
         let mut d = Vec::new();
         lint_layout(&w, &layout, &mut d);
         assert!(d.is_empty(), "{d:?}");
-        let spec = lower(&w, Some(&layout));
+        let spec = lower(&w, Some(&layout)).spec;
         let names: Vec<_> = spec.blobs.iter().map(|b| b.name.as_str()).collect();
         assert_eq!(names, ["O1", "O9", "L1", "L2", "L3"]);
         assert_eq!(spec.placements.len(), 4);

@@ -1,0 +1,604 @@
+//! From the AST of worlds, layouts and knowledge items to the resolved forms in
+//! [`super::world`] and [`super::knowledge`]: names resolved, quantities evaluated in SI.
+
+use crate::diag::{FileId, Span};
+use crate::math::{Real, Vec2};
+use crate::sim::spec::Rect;
+use crate::syntax::ast;
+
+use super::knowledge::{Cell, EmissionIr, KnowledgeIr, LearningIr, MatrixIr, RowIr, WorldFacts};
+use super::lints::names;
+use super::scope::{Ctx, ItemKind};
+use super::units::Dim;
+use super::world::{
+    self as w, CountIr, FixedIr, GatewayIr, LandmarksIr, LayoutIr, RandomIr, RoomIr, StartIr,
+    TargetIr, Where, WorldIr,
+};
+
+fn len(cx: &Ctx<'_>, file: FileId, e: &ast::Expr, what: &str) -> Option<Real> {
+    cx.eval_dim(e, file, &|_| None, Dim::LENGTH, what)
+        .map(|v| v as Real)
+}
+
+fn point(cx: &Ctx<'_>, file: FileId, p: &ast::Point) -> Option<Vec2> {
+    Some(Vec2::new(
+        len(cx, file, &p.x, "a coordinate")?,
+        len(cx, file, &p.y, "a coordinate")?,
+    ))
+}
+
+fn size(cx: &Ctx<'_>, file: FileId, s: &ast::Size) -> Option<Vec2> {
+    let v = Vec2::new(
+        len(cx, file, &s.w, "a width")?,
+        len(cx, file, &s.h, "a height")?,
+    );
+    if v.x <= 0.0 || v.y <= 0.0 {
+        cx.emit(
+            names::BAD_VALUE
+                .at(s.span, "sizes must be positive")
+                .with_label("width and height above 0"),
+        );
+        return None;
+    }
+    Some(v)
+}
+
+fn colour(cx: &Ctx<'_>, c: &ast::Ident) -> Option<[u8; 3]> {
+    let rgb = w::colour(&c.name);
+    if rgb.is_none() {
+        cx.unknown(
+            c.span,
+            "colour",
+            &c.name,
+            w::COLOURS.iter().map(|(n, _)| *n),
+        );
+    }
+    rgb
+}
+
+fn room_index(cx: &Ctx<'_>, rooms: &[RoomIr], id: &ast::Ident) -> Option<usize> {
+    let i = rooms.iter().position(|r| r.name == id.name);
+    if i.is_none() {
+        cx.unknown(
+            id.span,
+            "room",
+            &id.name,
+            rooms.iter().map(|r| r.name.as_str()),
+        );
+    }
+    i
+}
+
+/// Resolves a world. `None` only when the world is unusable (no arena and no rooms).
+pub fn world(cx: &Ctx<'_>, file: FileId, def: &ast::WorldDef) -> Option<WorldIr> {
+    use ast::WorldStmtKind as K;
+    let mut arena: Option<(Vec2, Span)> = None;
+    let mut wall = None;
+    let mut rooms: Vec<RoomIr> = Vec::new();
+    let mut boxes = Vec::new();
+    let mut target: Option<TargetIr> = None;
+    let mut start = StartIr::Default;
+    let mut seen: Vec<(&'static str, Span)> = Vec::new();
+    let mut once = |what: &'static str, span: Span| {
+        if let Some((_, prev)) = seen.iter().find(|(w, _)| *w == what) {
+            cx.emit(
+                names::DUPLICATE_DEFINITION
+                    .at(span, format!("a world has one `{what}`"))
+                    .with_label("second one")
+                    .with_secondary(*prev, "first one"),
+            );
+            return false;
+        }
+        seen.push((what, span));
+        true
+    };
+    for st in &def.body.stmts {
+        match &st.kind {
+            K::Arena(s) => {
+                if once("arena", st.span) {
+                    arena = size(cx, file, s).map(|v| (v, st.span));
+                }
+            }
+            K::Walls(e) => {
+                if once("walls", st.span) {
+                    wall = len(cx, file, e, "the wall thickness");
+                    if wall.is_some_and(|t| t <= 0.0) {
+                        cx.emit(names::BAD_VALUE.at(e.span, "the wall thickness must be positive"));
+                        wall = None;
+                    }
+                }
+            }
+            K::Room { name, at, size: s } => {
+                if let Some(prev) = rooms.iter().find(|r| r.name == name.name) {
+                    cx.emit(
+                        names::DUPLICATE_DEFINITION
+                            .at(name.span, format!("room `{}` is defined twice", name.name))
+                            .with_label("second definition")
+                            .with_secondary(prev.span, "first definition"),
+                    );
+                    continue;
+                }
+                if let (Some(p), Some(s)) = (point(cx, file, at), size(cx, file, s)) {
+                    rooms.push(RoomIr {
+                        name: name.name.clone(),
+                        rect: Rect::from_corner_size(p, s),
+                        span: name.span,
+                    });
+                }
+            }
+            K::Box { at, size: s, .. } => {
+                if let (Some(p), Some(s)) = (point(cx, file, at), size(cx, file, s)) {
+                    boxes.push((Rect::from_corner_size(p, s), st.span));
+                }
+            }
+            _ => {}
+        }
+    }
+    let mut gateways = Vec::new();
+    for st in &def.body.stmts {
+        match &st.kind {
+            K::Gateway(g) => {
+                let width = match &g.width {
+                    Some(e) => match len(cx, file, e, "a gateway width") {
+                        Some(v) => v,
+                        None => continue,
+                    },
+                    None => w::DEFAULT_GATEWAY_WIDTH,
+                };
+                let rgb = match &g.floor {
+                    Some(c) => match colour(cx, c) {
+                        Some(c) => c,
+                        None => continue,
+                    },
+                    None => [0, 0, 0],
+                };
+                for pair in &g.pairs {
+                    let (Some(a), Some(b)) = (
+                        room_index(cx, &rooms, &pair.a),
+                        room_index(cx, &rooms, &pair.b),
+                    ) else {
+                        continue;
+                    };
+                    if a == b {
+                        cx.emit(
+                            super::lints::world::GATEWAY_NOT_ADJACENT
+                                .at(pair.span, "a gateway joins two different rooms")
+                                .with_label("the same room twice"),
+                        );
+                        continue;
+                    }
+                    gateways.push(GatewayIr {
+                        a,
+                        b,
+                        width,
+                        rgb,
+                        span: pair.span,
+                    });
+                }
+            }
+            K::Target(t) => {
+                if !once("target", st.span) {
+                    continue;
+                }
+                let place = match &t.place {
+                    ast::Place::InRoom(r) => match room_index(cx, &rooms, r) {
+                        Some(i) => Where::Room(i),
+                        None => continue,
+                    },
+                    ast::Place::At(p) => match point(cx, file, p) {
+                        Some(p) => Where::At(p),
+                        None => continue,
+                    },
+                };
+                let radius = match &t.radius {
+                    Some(e) => match len(cx, file, e, "the target radius") {
+                        Some(v) => v,
+                        None => continue,
+                    },
+                    None => w::DEFAULT_TARGET_RADIUS,
+                };
+                let rgb = match &t.colour {
+                    Some(c) => match colour(cx, c) {
+                        Some(c) => c,
+                        None => continue,
+                    },
+                    None => [255, 0, 0],
+                };
+                target = Some(TargetIr {
+                    place,
+                    radius,
+                    rgb,
+                    span: st.span,
+                });
+            }
+            K::Start(s) => {
+                if !once("start", st.span) {
+                    continue;
+                }
+                start = match s {
+                    ast::StartRegion::InRoom(r) => match room_index(cx, &rooms, r) {
+                        Some(i) => StartIr::Room(i),
+                        None => continue,
+                    },
+                    ast::StartRegion::At { at, size: sz } => {
+                        let Some(p) = point(cx, file, at) else {
+                            continue;
+                        };
+                        let s = match sz {
+                            Some(sz) => match size(cx, file, sz) {
+                                Some(s) => s,
+                                None => continue,
+                            },
+                            None => Vec2::ZERO,
+                        };
+                        StartIr::Rect(Rect::from_corner_size(p, s), st.span)
+                    }
+                    ast::StartRegion::Anywhere(_) => StartIr::Anywhere,
+                };
+            }
+            _ => {}
+        }
+    }
+    // NOTE: without `arena`, the arena is the bounding box of the rooms from the origin.
+    let size = match arena {
+        Some((s, _)) => s,
+        None if !rooms.is_empty() => rooms.iter().fold(Vec2::ZERO, |acc, r| {
+            Vec2::new(acc.x.max(r.rect.max.x), acc.y.max(r.rect.max.y))
+        }),
+        None => {
+            cx.emit(
+                names::MISSING_ARGUMENT
+                    .at(
+                        def.name.span,
+                        format!("world `{}` has no arena", def.name.name),
+                    )
+                    .with_label("add `arena W x H`"),
+            );
+            return None;
+        }
+    };
+    Some(WorldIr {
+        name: def.name.name.clone(),
+        span: def.name.span,
+        size,
+        wall: wall.unwrap_or(w::DEFAULT_WALL),
+        rooms,
+        gateways,
+        boxes,
+        target,
+        start,
+    })
+}
+
+/// Resolves a layout against its (resolved) world.
+pub fn layout(cx: &Ctx<'_>, file: FileId, def: &ast::LayoutDef, world: &WorldIr) -> LayoutIr {
+    use ast::LayoutStmtKind as K;
+    let mut out = LayoutIr {
+        name: def.name.name.clone(),
+        span: def.name.span,
+        radius: w::DEFAULT_OBJECT_RADIUS,
+        clearance: w::DEFAULT_OBJECT_CLEARANCE,
+        counts: Vec::new(),
+        fixed: Vec::new(),
+        random: Vec::new(),
+        landmarks: None,
+    };
+    for st in &def.body.stmts {
+        if let K::Objects { radius, clearance } = &st.kind {
+            if let Some(v) = radius
+                .as_ref()
+                .and_then(|e| len(cx, file, e, "the object radius"))
+            {
+                out.radius = v;
+            }
+            if let Some(v) = clearance
+                .as_ref()
+                .and_then(|e| len(cx, file, e, "the clearance"))
+            {
+                out.clearance = v;
+            }
+        }
+    }
+    for st in &def.body.stmts {
+        match &st.kind {
+            K::Rooms { rooms, content } => {
+                for r in rooms {
+                    let Some(room) = room_index(cx, &world.rooms, r) else {
+                        continue;
+                    };
+                    match content {
+                        ast::RoomContent::Counts(counts) => {
+                            for c in counts {
+                                out.counts.push(CountIr {
+                                    room,
+                                    object: c.object.name.clone(),
+                                    count: c.count.value,
+                                    span: c.span,
+                                });
+                            }
+                        }
+                        ast::RoomContent::Random { count, of } => {
+                            out.random.push(RandomIr {
+                                room,
+                                count: count.value,
+                                of: of.iter().map(|o| o.name.clone()).collect(),
+                                span: st.span,
+                            });
+                        }
+                    }
+                }
+            }
+            K::PlaceObject { object, at } => {
+                if let Some(p) = point(cx, file, at) {
+                    out.fixed.push(FixedIr {
+                        object: object.name.clone(),
+                        at: p,
+                        span: st.span,
+                    });
+                }
+            }
+            K::Landmarks {
+                count,
+                at,
+                size: s,
+                radius,
+            } => {
+                if out.landmarks.is_some() {
+                    cx.emit(
+                        names::DUPLICATE_DEFINITION
+                            .at(st.span, "a layout has one `landmarks` line"),
+                    );
+                    continue;
+                }
+                let r = match radius {
+                    Some(e) => match len(cx, file, e, "the landmark radius") {
+                        Some(v) => v,
+                        None => continue,
+                    },
+                    None => out.radius,
+                };
+                if let (Some(p), Some(s)) = (point(cx, file, at), size(cx, file, s)) {
+                    out.landmarks = Some(LandmarksIr {
+                        count: count.value,
+                        region: Rect::from_corner_size(p, s),
+                        radius: r,
+                        span: st.span,
+                    });
+                }
+            }
+            K::Objects { .. } => {}
+        }
+    }
+    // Landmark names must not collide with object names.
+    if let Some(lm) = &out.landmarks {
+        for o in out.objects() {
+            let clash = o
+                .strip_prefix('L')
+                .and_then(|n| n.parse::<u32>().ok())
+                .is_some_and(|k| k >= 1 && k <= lm.count);
+            if clash {
+                cx.emit(
+                    names::DUPLICATE_DEFINITION
+                        .at(lm.span, format!("landmark `{o}` has the name of an object"))
+                        .with_label(format!("landmarks are L1..L{}", lm.count))
+                        .with_help("rename the object"),
+                );
+            }
+        }
+    }
+    out
+}
+
+fn matrix(g: &ast::Grid) -> MatrixIr {
+    MatrixIr {
+        columns: g
+            .columns
+            .kind
+            .iter()
+            .map(|c| (c.name.clone(), c.span))
+            .collect(),
+        rows: g
+            .rows
+            .iter()
+            .map(|r| RowIr {
+                label: r.kind.label.name.clone(),
+                label_span: r.kind.label.span,
+                cells: r
+                    .kind
+                    .values
+                    .iter()
+                    .map(|q| Cell {
+                        value: q.base_value(),
+                        span: q.span,
+                    })
+                    .collect(),
+                span: r.span,
+            })
+            .collect(),
+        span: g.span,
+    }
+}
+
+/// Resolves a knowledge item. `world` is the resolved world of `for WORLD` with the objects
+/// of all its layouts.
+pub fn knowledge(
+    cx: &Ctx<'_>,
+    file: FileId,
+    def: &ast::KnowledgeDef,
+    world: Option<WorldFacts>,
+) -> KnowledgeIr {
+    use ast::KnowledgeStmtKind as K;
+    let mut out = KnowledgeIr {
+        name: def.name.name.clone(),
+        span: def.name.span,
+        world,
+        states: None,
+        initial: None,
+        target: None,
+        transition: None,
+        emission: None,
+        learning: None,
+    };
+    let mut learning = false;
+    let mut learned = None;
+    let mut learned_span = def.name.span;
+    let mut value_emission: Option<f64> = None;
+    for st in &def.body.stmts {
+        let dup = |what: &str| {
+            cx.emit(
+                names::DUPLICATE_DEFINITION
+                    .at(st.span, format!("a knowledge table has one `{what}`"))
+                    .with_label("second one"),
+            );
+        };
+        match &st.kind {
+            K::Learning(_) => learning = true,
+            K::States(s) => {
+                if out.states.is_some() {
+                    dup("states");
+                }
+                out.states = Some(s.iter().map(|i| (i.name.clone(), i.span)).collect());
+            }
+            K::Initial(i) => {
+                if out.initial.is_some() {
+                    dup("initial");
+                }
+                out.initial = Some((i.name.clone(), i.span));
+            }
+            K::Target(i) => {
+                if out.target.is_some() {
+                    dup("target");
+                }
+                out.target = Some((i.name.clone(), i.span));
+            }
+            K::Transition(g) => {
+                if out.transition.is_some() {
+                    dup("transition");
+                }
+                out.transition = Some(matrix(g));
+            }
+            K::Emission(e) => {
+                if out.emission.is_some() || value_emission.is_some() {
+                    dup("emission");
+                }
+                match e {
+                    ast::Emission::Grid(g) => out.emission = Some(EmissionIr::Table(matrix(g))),
+                    ast::Emission::Call(c) => {
+                        let ok = c.name.name == "uniform" && c.args.len() == 2;
+                        if !ok {
+                            cx.emit(names::BAD_VALUE.at(c.span, "expected `uniform(lo, hi)`"));
+                            continue;
+                        }
+                        let lo = cx.eval_dim(
+                            &c.args[0].value,
+                            file,
+                            &|_| None,
+                            Dim::NONE,
+                            "a probability",
+                        );
+                        let hi = cx.eval_dim(
+                            &c.args[1].value,
+                            file,
+                            &|_| None,
+                            Dim::NONE,
+                            "a probability",
+                        );
+                        if let (Some(lo), Some(hi)) = (lo, hi) {
+                            out.emission = Some(EmissionIr::Uniform {
+                                lo,
+                                hi,
+                                span: c.span,
+                            });
+                        }
+                    }
+                    ast::Emission::Value(e) => {
+                        value_emission =
+                            cx.eval_dim(e, file, &|_| None, Dim::NONE, "a probability");
+                        learned_span = e.span;
+                    }
+                }
+            }
+            K::Learned(e) => {
+                learned = cx.eval_dim(e, file, &|_| None, Dim::NONE, "a probability");
+                learned_span = e.span;
+            }
+        }
+    }
+    if learning || learned.is_some() {
+        out.learning = Some(LearningIr {
+            initial: value_emission.unwrap_or(super::knowledge::DEFAULT_LEARNING_INITIAL),
+            learned: learned.unwrap_or(super::knowledge::DEFAULT_LEARNING_LEARNED),
+            span: learned_span,
+        });
+    } else if let Some(v) = value_emission {
+        out.emission = Some(EmissionIr::Constant {
+            value: v,
+            span: learned_span,
+        });
+    }
+    out
+}
+
+/// The rooms of a world and the objects of every layout for it, for a knowledge table.
+pub fn world_facts(cx: &Ctx<'_>, from: FileId, name: &ast::Ident) -> Option<(WorldFacts, FileId)> {
+    let Some((wfile, item)) = cx.lookup(from, ItemKind::World, &name.name) else {
+        cx.unknown(
+            name.span,
+            "world",
+            &name.name,
+            cx.visible_names(from, ItemKind::World),
+        );
+        return None;
+    };
+    let ast::ItemKind::World(def) = &item.kind else {
+        return None;
+    };
+    let rooms: Vec<String> = def
+        .body
+        .stmts
+        .iter()
+        .filter_map(|s| match &s.kind {
+            ast::WorldStmtKind::Room { name, .. } => Some(name.name.clone()),
+            _ => None,
+        })
+        .collect();
+    // Objects: every layout for this world in any loaded file.
+    let mut objects: Vec<String> = Vec::new();
+    for (f, _) in cx.prog.sources.files() {
+        for item in cx.prog.items(f) {
+            let ast::ItemKind::Layout(l) = &item.kind else {
+                continue;
+            };
+            if l.world.name != name.name {
+                continue;
+            }
+            for st in &l.body.stmts {
+                let names_: Vec<&str> = match &st.kind {
+                    ast::LayoutStmtKind::Rooms {
+                        content: ast::RoomContent::Counts(c),
+                        ..
+                    } => c.iter().map(|c| c.object.name.as_str()).collect(),
+                    ast::LayoutStmtKind::Rooms {
+                        content: ast::RoomContent::Random { of, .. },
+                        ..
+                    } => of.iter().map(|o| o.name.as_str()).collect(),
+                    ast::LayoutStmtKind::PlaceObject { object, .. } => vec![object.name.as_str()],
+                    _ => Vec::new(),
+                };
+                for n in names_ {
+                    if !objects.iter().any(|o| o == n) {
+                        objects.push(n.to_string());
+                    }
+                }
+            }
+        }
+    }
+    Some((
+        WorldFacts {
+            name: name.name.clone(),
+            rooms,
+            objects,
+        },
+        wfile,
+    ))
+}

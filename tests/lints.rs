@@ -1,41 +1,224 @@
 //! Lint fixtures (one per code, snapshotted rendered and as JSON) and clean-model shapes.
+//!
+//! Each `tests/fixtures/lints/<code>.{fcm,world}` must produce a diagnostic with its own
+//! code. Lines `# override: PATH = QUANTITY` apply overrides when every graph of the fixture
+//! is requested, so `unknown-override` has a fixture too.
 
 use std::path::{Path, PathBuf};
 
 use fcmsim::check::model::{BehaviourExpr, ConceptKind, Condition, GraphModel};
 use fcmsim::check::{self, Checked, Overrides, Quantity};
-use fcmsim::diag::{self, RenderOptions};
+use fcmsim::diag::{self, Diagnostic, RenderOptions};
 
-fn load(paths: &[&Path]) -> Checked {
-    let roots: Vec<PathBuf> = paths.iter().map(|p| p.to_path_buf()).collect();
+fn load(paths: &[PathBuf]) -> Checked {
     let mut read = |p: &Path| std::fs::read_to_string(p);
-    check::check(&roots, &mut read)
+    check::check(paths, &mut read)
 }
 
-fn rendered(c: &Checked) -> String {
+fn render_all(c: &Checked, diags: &[Diagnostic]) -> String {
     let opts = RenderOptions {
         width: 80,
         color: false,
     };
-    c.diagnostics
+    diags
         .iter()
         .map(|d| diag::render(d, c.sources(), opts))
         .collect::<Vec<_>>()
         .join("\n")
 }
 
-/// Fixture paths relative to the crate root, so rendered file names are stable.
-fn fixture(name: &str) -> PathBuf {
-    PathBuf::from("tests/fixtures").join(name)
+/// The fixture's diagnostics: the check's, then those of requesting each graph with the
+/// fixture's overrides (if it has any).
+#[track_caller]
+fn diagnostics_of(path: &Path) -> (Checked, Vec<Diagnostic>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut overrides = Overrides::new();
+    for line in text.lines() {
+        if let Some(rest) = line.strip_prefix("# override:") {
+            let (k, v) = rest
+                .split_once('=')
+                .expect("override line is `path = quantity`");
+            overrides.insert(k.trim().to_string(), Quantity::parse(v).unwrap());
+        }
+    }
+    let c = load(&[path.to_path_buf()]);
+    let mut diags = c.diagnostics.clone();
+    if !overrides.is_empty() {
+        for g in c.graphs() {
+            if let Err(e) = c.graph(g, &overrides) {
+                diags.extend(e);
+            }
+        }
+    }
+    (c, diags)
 }
 
 #[test]
-fn debug_clean() {
+fn lint_fixtures() {
+    insta::glob!("fixtures/lints/*.*", |abs| {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let path = abs.strip_prefix(root).unwrap_or(abs);
+        let code = path.file_stem().unwrap().to_str().unwrap();
+        let (c, diags) = diagnostics_of(path);
+        assert!(
+            diags.iter().any(|d| d.code == code),
+            "{} does not produce `{code}`:\n{}",
+            path.display(),
+            render_all(&c, &diags)
+        );
+        assert!(
+            check::lint_doc(code).is_some(),
+            "`{code}` is not in the lint registry"
+        );
+        insta::assert_snapshot!("rendered", render_all(&c, &diags));
+        let json: Vec<_> = diags
+            .iter()
+            .map(|d| diag::to_json(d, c.sources()))
+            .collect();
+        insta::assert_json_snapshot!("json", json);
+    });
+}
+
+#[test]
+fn every_lint_has_a_fixture() {
+    let dir = Path::new("tests/fixtures/lints");
+    for doc in check::lint_docs() {
+        let found = ["fcm", "world"]
+            .iter()
+            .any(|ext| dir.join(format!("{}.{ext}", doc.code)).exists());
+        assert!(found, "no fixture for `{}`", doc.code);
+    }
+}
+
+fn clean() -> Checked {
     let c = load(&[
-        &fixture("clean/search.fcm"),
-        &fixture("clean/four_rooms.world"),
+        PathBuf::from("tests/fixtures/clean/search.fcm"),
+        PathBuf::from("tests/fixtures/clean/four_rooms.world"),
     ]);
-    eprintln!("{}", rendered(&c));
+    assert!(
+        c.diagnostics.is_empty(),
+        "{}",
+        render_all(&c, &c.diagnostics)
+    );
+    c
+}
+
+fn names(m: &GraphModel) -> Vec<&str> {
+    m.concepts.iter().map(|c| c.name.as_str()).collect()
+}
+
+fn id(m: &GraphModel, name: &str) -> u32 {
+    m.concepts
+        .iter()
+        .position(|c| c.name == name)
+        .unwrap_or_else(|| panic!("no concept {name}")) as u32
+}
+
+#[test]
+fn clean_graph_resolves_to_the_expected_model() {
+    let c = clean();
     let m = c.graph("semantic_search", &Overrides::new()).unwrap();
-    eprintln!("{:#?}", m.drivers);
+    let n = names(&m);
+    for want in [
+        "ps0",
+        "left_front",
+        "cornered",
+        "room",
+        "room.in_target",
+        "pace",
+        "pace.turn",
+        "turn.spin_left",
+        "turn.spin_right",
+    ] {
+        assert!(n.contains(&want), "{want} not in {n:?}");
+    }
+    let inst: Vec<_> = m.instances.iter().map(|i| i.name.as_str()).collect();
+    assert_eq!(inst, ["avoid", "walk", "turn", "escape"]);
+    // Biases of `walk` are gated edges from the constant 1, owned by `walk`.
+    let lw = id(&m, "left_wheel");
+    let walk_bias: Vec<_> = m
+        .edges
+        .iter()
+        .filter(|e| e.from == m.one && e.to.0 == lw && e.owner.map(|o| o.0) == Some(1))
+        .collect();
+    assert_eq!(walk_bias.len(), 1);
+    assert!((walk_bias[0].weight - 0.2).abs() < 1e-6);
+    // Obstacle avoidance: left_front -> right_wheel : -0.5 m/s, owned by avoid.
+    let e = m
+        .edges
+        .iter()
+        .find(|e| e.from.0 == id(&m, "left_front") && e.to.0 == id(&m, "right_wheel"))
+        .unwrap();
+    assert_eq!((e.weight, e.owner.map(|o| o.0)), (-0.5, Some(0)));
+    // The wheels' default range.
+    assert_eq!(m.concepts[lw as usize].range, (-0.2, 0.2));
+    assert!(matches!(
+        m.concepts[lw as usize].kind,
+        ConceptKind::Wheel(_)
+    ));
+    // One top-level select: escape, detailed_search = select{turn, walk} + avoid, go.
+    let [BehaviourExpr::Select(top)] = m.drivers.as_slice() else {
+        panic!("{:?}", m.drivers)
+    };
+    let labels: Vec<_> = top.iter().map(|e| e.label.as_str()).collect();
+    assert_eq!(labels, ["escape", "detailed_search", "go_to_next_room"]);
+    assert_eq!(
+        top[0].when,
+        Condition::When {
+            concept: fcmsim::check::model::ConceptId(id(&m, "cornered")),
+            negate: false
+        }
+    );
+    assert_eq!(top[2].when, Condition::Always);
+    let BehaviourExpr::Sum(parts) = &top[1].behaviour else {
+        panic!()
+    };
+    assert!(matches!(&parts[0], BehaviourExpr::Select(inner) if inner.len() == 2));
+    // Timer durations in seconds, from a constant.
+    let ConceptKind::Timer { phases } = &m.concepts[id(&m, "pace") as usize].kind else {
+        panic!()
+    };
+    assert_eq!(phases.len(), 2);
+    assert_eq!(phases[1].0, "turn");
+}
+
+#[test]
+fn overrides_change_parameters_and_constants() {
+    let c = clean();
+    let mut o = Overrides::new();
+    o.insert("avoid.w".into(), Quantity::parse("-0.3 m/s").unwrap());
+    o.insert("turn_time".into(), Quantity::parse("2 s").unwrap());
+    let m = c.graph("semantic_search", &o).unwrap();
+    let e = m
+        .edges
+        .iter()
+        .find(|e| e.from.0 == id(&m, "left_front") && e.to.0 == id(&m, "right_wheel"))
+        .unwrap();
+    assert!((e.weight + 0.3).abs() < 1e-6);
+    let ConceptKind::Timer { phases } = &m.concepts[id(&m, "pace") as usize].kind else {
+        panic!()
+    };
+    assert_eq!(phases[1].1, fcmsim::check::model::Operand::Const(2.0));
+    let mut bad = Overrides::new();
+    bad.insert("avoid.speed".into(), Quantity::parse("1").unwrap());
+    let err = c.graph("semantic_search", &bad).unwrap_err();
+    assert_eq!(err[0].code, "unknown-override");
+}
+
+#[test]
+fn clean_world_lowers_with_knowledge() {
+    let c = clean();
+    let w = c
+        .world("four_rooms", Some("one_to_one"), &Overrides::new())
+        .unwrap();
+    assert_eq!(w.spec.rooms.len(), 4);
+    assert_eq!(w.spec.blobs.len(), 4);
+    assert_eq!(w.spec.placements.len(), 4);
+    assert_eq!(w.spec.paint.len(), 4);
+    assert!(w.spec.target.is_some());
+    let k = c.knowledge("prior", &Overrides::new()).unwrap();
+    assert_eq!(k.states, ["R1", "R2", "R3", "R4"]);
+    assert_eq!(k.target, 2);
+    assert_eq!(k.observations, ["O1", "O2", "O3", "O4"]);
+    assert!(c.graph("nope", &Overrides::new()).is_err());
 }

@@ -231,6 +231,13 @@ impl<'c, 'p> Builder<'c, 'p> {
             if let Some(v) = scope.consts.get(n) {
                 return Some(LocalValue::Value(*v));
             }
+            if scope.defined.contains_key(n)
+                && !scope.concepts.contains_key(n)
+                && !scope.instances.contains_key(n)
+                && !scope.composites.contains_key(n)
+            {
+                return Some(LocalValue::Invalid);
+            }
             if scope.concepts.contains_key(n) {
                 return Some(LocalValue::Concept);
             }
@@ -891,6 +898,9 @@ impl<'c, 'p> Builder<'c, 'p> {
                     None
                 }
             };
+            self.scopes[is]
+                .defined
+                .insert(p.name.name.clone(), p.name.span);
             let Some(v) = v else { continue };
             let key = format!("{prefix}{}", p.name.name);
             let v = self.cx.override_for(&key, v.dim, span).unwrap_or(v);

@@ -211,6 +211,7 @@ impl<'p> Ctx<'p> {
         };
         let v = match local(path) {
             Some(LocalValue::Value(v)) => Some(v),
+            Some(LocalValue::Invalid) => return None,
             Some(LocalValue::Concept) => {
                 self.emit(
                     names::WRONG_KIND
@@ -272,6 +273,8 @@ impl<'p> Ctx<'p> {
 pub enum LocalValue {
     Value(Quantity),
     Concept,
+    /// A name whose value failed to resolve (already diagnosed): stay quiet.
+    Invalid,
 }
 
 /// A `unit-mismatch` diagnostic.

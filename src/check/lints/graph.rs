@@ -440,11 +440,15 @@ pub fn lint_model(m: &GraphModel, out: &mut Vec<Diagnostic>) {
         }
         let id = ConceptId(i as u32);
         let mut levels: Vec<Span> = Vec::new();
+        let mut first = "first driver";
         let direct = m.edges.iter().find(|e| e.to == id && e.owner.is_none());
         if let Some(e) = direct {
             levels.push(span_of(e.origin));
+            first = "driven directly by the graph body";
         } else if c.bias != 0.0 {
+            // The model keeps the bias on the concept, so point at the actuator.
             levels.push(span_of(c.origin));
+            first = "has a bias in the graph body";
         }
         for d in &m.drivers {
             if expr_drives(m, d).contains(&id) {
@@ -464,7 +468,7 @@ pub fn lint_model(m: &GraphModel, out: &mut Vec<Diagnostic>) {
                     format!("`{}` is driven at the same priority twice", c.name),
                 )
                 .with_label("this also drives it")
-                .with_secondary(levels[0], "first driver")
+                .with_secondary(levels[0], first)
                 .with_help("put both in one `select`, or combine them with `+`");
             for s in &levels[2..] {
                 d = d.with_secondary(*s, "another driver");

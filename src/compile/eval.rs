@@ -7,7 +7,9 @@
 //! order, so a trial is a pure function of its seed.
 
 use crate::check::model::{Activation, Combine, KnowledgeOutput, StreamDevice, UpdateRule};
-use crate::compile::hmm_slot::{KnowledgeBinding, KnowledgeInputs, KnowledgeRuntime, KnowledgeValues};
+use crate::compile::hmm_slot::{
+    KnowledgeBinding, KnowledgeInputs, KnowledgeRuntime, KnowledgeValues,
+};
 use crate::compile::plan::{
     ActuatorId, ActuatorKind, NodeId, NodeKind, Plan, PlanEdge, PlanOperand, run_gate_program,
 };
@@ -248,7 +250,11 @@ impl Controller for PlanController {
             // that won the right wheel, else none.
             let pick = |a: Option<ActuatorId>| a.map_or(u16::MAX, |a| self.winner[a.0 as usize]);
             let b = pick(self.left_act);
-            out.behaviour[r] = if b != u16::MAX { b } else { pick(self.right_act) };
+            out.behaviour[r] = if b != u16::MAX {
+                b
+            } else {
+                pick(self.right_act)
+            };
             let mut knows = false;
             let mut estimate = u16::MAX;
             let mut broadcast = None;
@@ -540,7 +546,9 @@ impl Robot<'_> {
             let f = self.frame;
             let r = self.r;
             self.vals[i] = match kind {
-                NodeKind::Proximity(k) => clamp(f.proximity[r * PROXIMITY_COUNT + k as usize], lo, hi),
+                NodeKind::Proximity(k) => {
+                    clamp(f.proximity[r * PROXIMITY_COUNT + k as usize], lo, hi)
+                }
                 NodeKind::Ground(k) => clamp(f.ground[r * GROUND_COUNT + k as usize], lo, hi),
                 NodeKind::OnTarget => f.on_target[r] as u8 as Real,
                 NodeKind::OnGateway => f.on_gateway[r] as u8 as Real,

@@ -3,3 +3,4 @@
 pub mod results;
 pub mod runner;
 pub mod spec;
+pub mod trial;

@@ -72,7 +72,25 @@ struct ConditionFile {
     #[serde(default)]
     max_time: Option<f64>,
     #[serde(default)]
-    overrides: BTreeMap<String, f64>,
+    overrides: BTreeMap<String, OverrideFile>,
+}
+
+/// An override value: a plain number (dimensionless, or SI for `sim.` paths) or a quantity
+/// with its unit as text (`"-0.4 m/s"`).
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(untagged)]
+enum OverrideFile {
+    Number(f64),
+    Text(String),
+}
+
+impl OverrideFile {
+    fn text(&self) -> String {
+        match self {
+            OverrideFile::Number(v) => format!("{v}"),
+            OverrideFile::Text(t) => t.trim().to_string(),
+        }
+    }
 }
 
 #[derive(Debug, Clone, Default, Deserialize, PartialEq, Eq)]
@@ -217,6 +235,9 @@ enum SweepFile {
         base: String,
         samples: u32,
         parameters: BTreeMap<String, (f64, f64)>,
+        /// Unit of each parameter's values (`"m"`, `"m/s"`); dimensionless when absent.
+        #[serde(default)]
+        units: BTreeMap<String, String>,
         #[serde(default = "default_measure")]
         measure: Measure,
         #[serde(default = "default_first")]
@@ -228,6 +249,9 @@ enum SweepFile {
         base: String,
         parameter: String,
         values: Vec<f64>,
+        /// Unit of the values (`"m"`, `"m/s"`); dimensionless when absent.
+        #[serde(default)]
+        unit: Option<String>,
         #[serde(default = "default_measure")]
         measure: Measure,
         #[serde(default = "default_first")]
@@ -332,7 +356,7 @@ pub struct Condition {
     pub max_ticks: u64,
     /// Parameter overrides by path, SI units. Paths starting with `sim.` address simulator
     /// parameters; the others address constants and template parameters of the sources.
-    pub overrides: BTreeMap<String, f64>,
+    pub overrides: BTreeMap<String, String>,
     /// Span of the condition's name in the experiment file (for diagnostics).
     pub span: Span,
 }
@@ -939,10 +963,16 @@ impl Lower<'_> {
             Some(t) => (t * crate::math::TICKS_PER_SECOND as f64).round() as u64,
             None => max_ticks,
         };
-        let mut overrides = d.overrides.clone();
-        overrides.extend(c.overrides.iter().map(|(k, v)| (k.clone(), *v)));
-        for (k, v) in &overrides {
-            if !v.is_finite() {
+        let mut overrides: BTreeMap<String, String> = d
+            .overrides
+            .iter()
+            .map(|(k, v)| (k.clone(), v.text()))
+            .collect();
+        overrides.extend(c.overrides.iter().map(|(k, v)| (k.clone(), v.text())));
+        for (k, v) in c.overrides.iter().chain(&d.overrides) {
+            if let OverrideFile::Number(x) = v
+                && !x.is_finite()
+            {
                 let span = self.quoted(k, at.start as usize);
                 self.error(span, format!("override `{k}` is not a finite number"), None);
             }
@@ -985,6 +1015,7 @@ impl Lower<'_> {
                 base,
                 samples,
                 parameters,
+                units,
                 measure,
                 rank,
             } => {
@@ -1039,7 +1070,7 @@ impl Lower<'_> {
                     let mut c = conditions[b].clone();
                     c.name = format!("{name}/{i}");
                     for ((k, _, _), v) in params.iter().zip(&values) {
-                        apply_parameter(&mut c, k, *v);
+                        apply_parameter(&mut c, k, *v, units.get(k).map(String::as_str));
                     }
                     conditions.push(c);
                     points.push((conditions.len() - 1, values));
@@ -1058,6 +1089,7 @@ impl Lower<'_> {
                 base,
                 parameter,
                 values,
+                unit,
                 measure,
                 rank,
             } => {
@@ -1071,7 +1103,7 @@ impl Lower<'_> {
                 for v in values {
                     let mut c = conditions[b].clone();
                     c.name = format!("{name}/{parameter}={v}");
-                    apply_parameter(&mut c, parameter, *v);
+                    apply_parameter(&mut c, parameter, *v, unit.as_deref());
                     conditions.push(c);
                     points.push((conditions.len() - 1, *v));
                 }
@@ -1118,11 +1150,15 @@ impl Lower<'_> {
 }
 
 /// Sets a swept parameter on a condition: `robots` is the swarm size, anything else an override.
-fn apply_parameter(c: &mut Condition, path: &str, value: f64) {
+fn apply_parameter(c: &mut Condition, path: &str, value: f64, unit: Option<&str>) {
     if path == "robots" {
         c.robots = value.round().max(1.0) as u32;
     } else {
-        c.overrides.insert(path.to_string(), value);
+        let text = match unit {
+            Some(u) => format!("{value} {u}"),
+            None => format!("{value}"),
+        };
+        c.overrides.insert(path.to_string(), text);
     }
 }
 
@@ -1175,7 +1211,7 @@ mod tests {
     defaults: (graph: "semantic_search", world: "four_rooms", layout: "one_to_one", robots: 1),
     conditions: [
         (name: "prior", knowledge: Prior("prior")),
-        (name: "none", knowledge: None, overrides: {"avoid.w": -0.4}),
+        (name: "none", knowledge: None, overrides: {"avoid.w": "-0.4 m/s"}),
     ],
     comparisons: [(a: "prior", b: "none", alternative: Less)],
 )"#;
@@ -1197,7 +1233,7 @@ mod tests {
             exp.conditions[0].knowledge,
             KnowledgeChoice::Prior("prior".into())
         );
-        assert_eq!(exp.conditions[1].overrides["avoid.w"], -0.4);
+        assert_eq!(exp.conditions[1].overrides["avoid.w"], "-0.4 m/s");
         assert_eq!(exp.conditions[0].max_ticks, 3000);
         assert_eq!(
             exp.comparisons[0].ranks,
@@ -1249,7 +1285,7 @@ mod tests {
             "comparisons:",
             r#"sweeps: [
         Lhs(name: "lhs", base: "prior", samples: 5, parameters: {"avoid.w": (-0.8, -0.2), "robots": (1, 10)}),
-        Robustness(name: "oat", base: "prior", parameter: "avoid.w", values: [-0.3, -0.7]),
+        Robustness(name: "oat", base: "prior", parameter: "avoid.w", values: [-0.3, -0.7], unit: "m/s"),
     ],
     comparisons:"#,
         );
@@ -1258,7 +1294,7 @@ mod tests {
         let exp = exp.unwrap();
         assert_eq!(exp.conditions.len(), 2 + 5 + 2);
         assert_eq!(exp.conditions[2].name, "lhs/0");
-        assert_eq!(exp.conditions[8].overrides["avoid.w"], -0.7);
+        assert_eq!(exp.conditions[8].overrides["avoid.w"], "-0.7 m/s");
         let Sweep::Lhs { points, .. } = &exp.sweeps[0] else {
             panic!("not an lhs sweep")
         };

@@ -1,0 +1,297 @@
+//! One trial end to end: a condition is prepared once (graph checked and compiled, world and
+//! knowledge resolved, overrides applied), then each trial builds its world, knowledge and
+//! controller from its own seed and runs the simulator.
+//!
+//! `fcmsim run`, `fcmsim sim` and `fcmsim bench` all go through [`Prepared`], so a single
+//! trial from the command line is exactly a trial of an experiment.
+
+use std::collections::BTreeMap;
+
+use crate::check::{Checked, Overrides, Quantity};
+use crate::compile::{KnowledgeBinding, Plan, PlanController};
+use crate::diag::{Diagnostic, Span};
+use crate::experiment::results::{RobotResult, TrialResult};
+use crate::experiment::spec::{Condition, KnowledgeChoice, Stop};
+use crate::knowledge::Hmm;
+use crate::knowledge::spec::KnowledgeSpec;
+use crate::rng::{self, stream};
+use crate::sim::{PlacementError, Sim, SimParams, StopRule, TraceRow, TrialOutcome, World};
+
+/// A condition ready to run: everything that does not depend on the trial's seed.
+#[derive(Debug, Clone)]
+pub struct Prepared {
+    pub name: String,
+    pub plan: Plan,
+    pub world: crate::check::WorldModel,
+    /// The knowledge table, bound to the world's objects.
+    pub knowledge: Option<KnowledgeSpec>,
+    pub params: SimParams,
+    pub robots: usize,
+    pub stop: StopRule,
+    pub max_ticks: u64,
+}
+
+/// Why a trial could not run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum TrialError {
+    #[error("trial {trial} of `{condition}`: {source}")]
+    Placement {
+        condition: String,
+        trial: u32,
+        #[source]
+        source: PlacementError,
+    },
+}
+
+/// The simulator parameters an override path `sim.NAME` can set, with their meaning.
+pub const SIM_PARAMETERS: &[(&str, &str)] = &[
+    ("sim.proximity_range", "proximity range beyond the body surface, m"),
+    ("sim.proximity_noise", "half-width of uniform proximity noise, reading units"),
+    ("sim.camera_range", "camera range, m"),
+    ("sim.rab_range", "range-and-bearing range, m"),
+    ("sim.rab_drop", "probability that a message is lost on one link"),
+    ("sim.rab_range_noise", "half-width of uniform range noise, m"),
+    ("sim.rab_bearing_noise", "half-width of uniform bearing noise, rad"),
+    ("sim.odometry_error", "systematic odometry error factor e (factors in [1-e, 1+e])"),
+    ("sim.max_wheel_speed", "largest wheel speed, m/s"),
+];
+
+/// Sets simulator parameter `name` (without the `sim.` prefix) to `value` (SI units).
+pub fn set_sim_parameter(params: &mut SimParams, name: &str, value: f64) -> Result<(), String> {
+    let v = value as f32;
+    let nonneg = |x: f64| {
+        if x.is_finite() && x >= 0.0 { Ok(()) } else { Err(format!("`sim.{name}` must be a finite number >= 0, not {x}")) }
+    };
+    nonneg(value)?;
+    match name {
+        "proximity_range" => params.proximity_range = v,
+        "proximity_noise" => params.proximity_noise = v,
+        "camera_range" => params.camera_range = v,
+        "rab_range" => params.rab_range = v,
+        "rab_drop" if value <= 1.0 => params.rab_drop = value,
+        "rab_drop" => return Err(format!("`sim.rab_drop` is a probability, not {value}")),
+        "rab_range_noise" => params.rab_range_noise = v,
+        "rab_bearing_noise" => params.rab_bearing_noise = v,
+        "odometry_error" if value < 1.0 => params.odometry_error = v,
+        "odometry_error" => return Err(format!("`sim.odometry_error` must be below 1, not {value}")),
+        "max_wheel_speed" if value > 0.0 => params.max_wheel_speed = v,
+        "max_wheel_speed" => return Err("`sim.max_wheel_speed` must be positive".into()),
+        _ => {
+            let names = SIM_PARAMETERS.iter().map(|(n, _)| &n[4..]);
+            let help = crate::diag::suggest(name, names).map(|s| format!(" (did you mean `sim.{s}`?)")).unwrap_or_default();
+            return Err(format!("unknown simulator parameter `sim.{name}`{help}"));
+        }
+    }
+    Ok(())
+}
+
+/// Converts a condition's stop rule.
+pub fn stop_rule(stop: Stop) -> StopRule {
+    match stop {
+        Stop::FirstFound => StopRule::FirstFound,
+        Stop::AllFound => StopRule::AllFound,
+        Stop::Aggregated(k) => StopRule::Aggregated(k),
+    }
+}
+
+/// Prepares `condition` against the checked sources. `at` is where problems are reported
+/// when they have no span of their own (the condition's name in the experiment file).
+pub fn prepare(checked: &Checked, condition: &Condition, at: Span) -> Result<Prepared, Vec<Diagnostic>> {
+    let mut errors = Vec::new();
+    let mut overrides = Overrides::new();
+    let mut params = SimParams::default();
+    for (path, text) in &condition.overrides {
+        match Quantity::parse(text) {
+            Err(e) => errors.push(
+                Diagnostic::error("bad-override", at, format!("override `{path}` = `{text}`: {e}"))
+                    .with_help("write a number, optionally with a unit: \"-0.4 m/s\", \"2 m\", \"0.5\""),
+            ),
+            Ok(q) => {
+                if let Some(name) = path.strip_prefix("sim.") {
+                    if let Err(e) = set_sim_parameter(&mut params, name, q.value) {
+                        errors.push(Diagnostic::error("bad-override", at, e));
+                    }
+                } else {
+                    overrides.insert(path.clone(), q);
+                }
+            }
+        }
+    }
+    // NOTE: an override applies to whichever item uses it (graph constants and instance
+    // parameters, or world constants); an override none of them uses is an error.
+    let (graph_overrides, world_overrides) = split_overrides(checked, condition, &overrides);
+    let model = checked.graph(&condition.graph, &graph_overrides);
+    let world = checked.world(&condition.world, condition.layout.as_deref(), &world_overrides);
+    let (model, mut world) = match (model, world) {
+        (Ok(m), Ok(w)) => (m, w),
+        (m, w) => {
+            errors.extend(m.err().unwrap_or_default());
+            errors.extend(w.err().unwrap_or_default());
+            return Err(relocate(errors, at));
+        }
+    };
+    if let Some(room) = &condition.start {
+        match world.spec.rooms.iter().find(|r| &r.name == room) {
+            Some(r) => world.spec.start = r.rect,
+            None => {
+                let names = world.spec.rooms.iter().map(|r| r.name.as_str());
+                let mut d = Diagnostic::error("unknown-name", at, format!("world `{}` has no room `{room}` to start in", condition.world));
+                if let Some(s) = crate::diag::suggest(room, names) {
+                    d = d.with_help(format!("did you mean `{s}`?"));
+                }
+                errors.push(d);
+            }
+        }
+    }
+    let knowledge = match condition.knowledge.table() {
+        None => None,
+        Some(name) => match checked.knowledge(name, &Overrides::new()) {
+            Ok(k) => {
+                let kind_ok = match &condition.knowledge {
+                    KnowledgeChoice::Learned(_) => k.learning.is_some(),
+                    KnowledgeChoice::Randomised(_) => {
+                        matches!(k.emission, crate::knowledge::spec::Emission::Uniform { .. })
+                    }
+                    _ => k.learning.is_none(),
+                };
+                if !kind_ok {
+                    let what = match &condition.knowledge {
+                        KnowledgeChoice::Learned(_) => "a learning model (with `learning`)",
+                        KnowledgeChoice::Randomised(_) => "a randomised table (`emission uniform(lo, hi)`)",
+                        _ => "a prior table (not a learning model)",
+                    };
+                    errors.push(
+                        Diagnostic::error("wrong-kind", at, format!("knowledge `{name}` is not {what}"))
+                            .with_help("use Prior(..) for tables, Randomised(..) for uniform emissions, Learned(..) for learning models"),
+                    );
+                }
+                Some(crate::check::knowledge::bind_to_world(&k, &world.spec))
+            }
+            Err(e) => {
+                errors.extend(e);
+                None
+            }
+        },
+    };
+    let plan = match crate::compile::compile(&model) {
+        Ok(p) => Some(p),
+        Err(e) => {
+            errors.push(Diagnostic::error("compile-error", at, format!("graph `{}` does not compile: {e}", condition.graph)));
+            None
+        }
+    };
+    let plan = match plan {
+        Some(plan) if errors.is_empty() => plan,
+        _ => return Err(relocate(errors, at)),
+    };
+    Ok(Prepared {
+        name: condition.name.clone(),
+        plan,
+        world,
+        knowledge,
+        params,
+        robots: condition.robots as usize,
+        stop: stop_rule(condition.stop),
+        max_ticks: condition.max_ticks,
+    })
+}
+
+/// Splits overrides between the graph and the world: a path goes to the world when it names
+/// one of the world's top-level constants, to the graph otherwise.
+fn split_overrides(checked: &Checked, condition: &Condition, all: &Overrides) -> (Overrides, Overrides) {
+    let mut graph = Overrides::new();
+    let mut world = Overrides::new();
+    for (path, q) in all {
+        // A world accepts the override only if it uses it; try it alone.
+        let mut probe = Overrides::new();
+        probe.insert(path.clone(), *q);
+        let used_by_world = !path.contains('.')
+            && checked.world(&condition.world, condition.layout.as_deref(), &probe).is_ok();
+        if used_by_world {
+            world.insert(path.clone(), *q);
+        } else {
+            graph.insert(path.clone(), *q);
+        }
+    }
+    (graph, world)
+}
+
+/// Diagnostics produced without a span of their own (empty span at offset 0 of some file) are
+/// moved to the condition that asked for them.
+fn relocate(diags: Vec<Diagnostic>, at: Span) -> Vec<Diagnostic> {
+    diags
+        .into_iter()
+        .map(|mut d| {
+            if d.primary.span.is_empty() && d.primary.span.start == 0 {
+                d.primary.span = at;
+            }
+            d
+        })
+        .collect()
+}
+
+impl Prepared {
+    /// Builds the trial's world and controller from `seed` (stream derivation in [`crate::rng`]).
+    pub fn start(&self, seed: u64) -> Result<(Sim, PlanController), PlacementError> {
+        let mut world_rng = rng::derive(seed, &[stream::WORLD]);
+        let spec = self.world.for_trial(&mut world_rng);
+        let world = World::build(&spec, self.robots, &mut world_rng)?;
+        let binding = match &self.knowledge {
+            None => KnowledgeBinding::none(),
+            Some(k) => {
+                let mut krng = rng::derive(seed, &[stream::KNOWLEDGE]);
+                let hmm = Hmm::from_spec(k, k.observations.len(), &mut krng);
+                let index: BTreeMap<&str, u16> =
+                    k.observations.iter().enumerate().map(|(i, o)| (o.as_str(), i as u16)).collect();
+                let obs_of_blob = spec.blobs.iter().map(|b| index.get(b.name.as_str()).copied()).collect();
+                KnowledgeBinding::new(hmm, obs_of_blob)
+            }
+        };
+        let controller = PlanController::new(self.plan.clone(), binding, self.robots, rng::derive(seed, &[stream::CONTROLLER]));
+        let sim = Sim::new(world, self.params.clone(), rng::derive(seed, &[stream::NOISE]));
+        Ok((sim, controller))
+    }
+
+    /// Runs one trial to its stop rule or time cap.
+    pub fn run(&self, trial: u32, seed: u64) -> Result<TrialResult, TrialError> {
+        let (mut sim, mut controller) = self.start(seed).map_err(|source| TrialError::Placement {
+            condition: self.name.clone(),
+            trial,
+            source,
+        })?;
+        let outcome = sim.run(&mut controller, self.stop, self.max_ticks);
+        Ok(self.result(trial, seed, &outcome))
+    }
+
+    /// Runs one trial, handing every robot's state of every tick to `sink`.
+    pub fn run_traced(&self, seed: u64, sink: &mut impl FnMut(&TraceRow)) -> Result<TrialOutcome, PlacementError> {
+        let (mut sim, mut controller) = self.start(seed)?;
+        while sim.tick() < self.max_ticks && !sim.stop_met(self.stop) {
+            sim.step_traced(&mut controller, sink);
+        }
+        Ok(sim.outcome(sim.stop_met(self.stop)))
+    }
+
+    /// The trial's results from the simulator's outcome.
+    pub fn result(&self, trial: u32, seed: u64, outcome: &TrialOutcome) -> TrialResult {
+        TrialResult {
+            condition: self.name.clone(),
+            trial,
+            seed,
+            ticks: outcome.ticks,
+            censored: !outcome.completed,
+            robots: outcome
+                .metrics
+                .iter()
+                .enumerate()
+                .map(|(i, m)| RobotResult {
+                    robot: i as u32,
+                    search_ticks: m.search_tick,
+                    learning_ticks: m.learn_tick,
+                    crossings: m.gateway_crossings,
+                    distance: m.distance,
+                })
+                .collect(),
+        }
+    }
+}

@@ -596,3 +596,49 @@ pub struct GridRow {
     pub label: Ident,
     pub values: Vec<Quantity>,
 }
+
+// ---------------------------------------------------------------------------------------------
+// Display, for messages: the canonical source text of small nodes.
+
+impl std::fmt::Display for Ident {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.name)
+    }
+}
+
+impl std::fmt::Display for Path {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        for (i, s) in self.segments.iter().enumerate() {
+            if i > 0 {
+                f.write_str(".")?;
+            }
+            f.write_str(&s.name)?;
+        }
+        Ok(())
+    }
+}
+
+impl std::fmt::Display for Unit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl std::fmt::Display for Quantity {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.unit {
+            Some(u) => write!(f, "{} {}", self.text, u),
+            None => f.write_str(&self.text),
+        }
+    }
+}
+
+impl std::fmt::Display for Expr {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match &self.kind {
+            ExprKind::Quantity(q) => q.fmt(f),
+            ExprKind::Path(p) => p.fmt(f),
+            ExprKind::Neg(p) => write!(f, "-{p}"),
+        }
+    }
+}

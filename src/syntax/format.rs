@@ -173,23 +173,15 @@ fn block<K>(b: &Block<K>, ind: usize, f: &dyn Fn(&K, usize) -> String) -> String
 // Leaves
 
 fn path(p: &Path) -> String {
-    let names: Vec<&str> = p.segments.iter().map(|s| s.name.as_str()).collect();
-    names.join(".")
+    p.to_string()
 }
 
 fn quantity(q: &Quantity) -> String {
-    match q.unit {
-        Some(u) => format!("{} {}", q.text, u.as_str()),
-        None => q.text.clone(),
-    }
+    q.to_string()
 }
 
 fn expr(e: &Expr) -> String {
-    match &e.kind {
-        ExprKind::Quantity(q) => quantity(q),
-        ExprKind::Path(p) => path(p),
-        ExprKind::Neg(p) => format!("-{}", path(p)),
-    }
+    e.to_string()
 }
 
 fn args(args: &[Arg]) -> String {

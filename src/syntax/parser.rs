@@ -437,7 +437,66 @@ fn is_token(rule: Rule) -> bool {
             | Rule::rbrace
             | Rule::nl
             | Rule::EOI
-    ) || format!("{rule:?}").starts_with("kw_")
+    ) || is_keyword(rule)
+}
+
+fn is_keyword(rule: Rule) -> bool {
+    matches!(
+        rule,
+        Rule::kw_import
+            | Rule::kw_const
+            | Rule::kw_behaviour
+            | Rule::kw_graph
+            | Rule::kw_world
+            | Rule::kw_layout
+            | Rule::kw_knowledge
+            | Rule::kw_for
+            | Rule::kw_update
+            | Rule::kw_in
+            | Rule::kw_out
+            | Rule::kw_sensor
+            | Rule::kw_actuator
+            | Rule::kw_concept
+            | Rule::kw_timer
+            | Rule::kw_random
+            | Rule::kw_per
+            | Rule::kw_tick
+            | Rule::kw_latch
+            | Rule::kw_counter
+            | Rule::kw_bias
+            | Rule::kw_use
+            | Rule::kw_as
+            | Rule::kw_select
+            | Rule::kw_when
+            | Rule::kw_not
+            | Rule::kw_otherwise
+            | Rule::kw_delayed
+            | Rule::kw_arena
+            | Rule::kw_x
+            | Rule::kw_walls
+            | Rule::kw_room
+            | Rule::kw_at
+            | Rule::kw_size
+            | Rule::kw_gateway
+            | Rule::kw_width
+            | Rule::kw_floor
+            | Rule::kw_box
+            | Rule::kw_target
+            | Rule::kw_radius
+            | Rule::kw_colour
+            | Rule::kw_start
+            | Rule::kw_anywhere
+            | Rule::kw_objects
+            | Rule::kw_clearance
+            | Rule::kw_landmarks
+            | Rule::kw_of
+            | Rule::kw_learning
+            | Rule::kw_states
+            | Rule::kw_initial
+            | Rule::kw_transition
+            | Rule::kw_emission
+            | Rule::kw_learned
+    )
 }
 
 /// The children of a pair that carry data, in order.
@@ -1451,4 +1510,55 @@ fn is_block_item(kind: &ItemKind) -> bool {
 enum GridLine {
     Header(Vec<Ident>),
     Row(GridRow),
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_keyword_rule_is_a_token() {
+        for &rule in Rule::all_rules() {
+            let name = format!("{rule:?}");
+            assert_eq!(name.starts_with("kw_"), is_keyword(rule), "{name}");
+        }
+    }
+
+    #[test]
+    fn error_words_never_name_rules() {
+        for &rule in Rule::all_rules() {
+            let (text, _) = describe(rule);
+            // A rule name would show as an identifier with an underscore outside backticks.
+            let outside: String = text.split('`').step_by(2).collect();
+            assert!(!outside.contains('_'), "{rule:?} reads {text:?}");
+            assert!(!text.is_empty(), "{rule:?}");
+        }
+    }
+
+    #[track_caller]
+    fn message(src: &str) -> String {
+        parse(FileId(0), src).expect_err("parsed").message
+    }
+
+    #[test]
+    fn missing_pieces_are_named() {
+        assert_eq!(
+            message("graph g {\n    a -> b\n}\n"),
+            "expected `:`, found end of line"
+        );
+        assert_eq!(
+            message("graph g {\n    a b : 1\n}\n"),
+            "expected `->`, found `b`"
+        );
+        assert_eq!(
+            message("world w {\n    room R1 at (0 m, 0 m)\n}\n"),
+            "expected `size`, found end of line"
+        );
+    }
+
+    #[test]
+    fn huge_numbers_are_errors() {
+        assert!(message("const a = 1e999\n").contains("too large"));
+        assert!(message("layout l for w {\n    R1: 99999999999 O1\n}\n").contains("too large"));
+    }
 }

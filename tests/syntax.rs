@@ -146,13 +146,19 @@ fn deep_nesting_is_an_error_not_a_crash() {
     let d = syntax::parse(FileId(0), &src).expect_err("deep nesting parsed");
     assert_eq!(d.code, "syntax-error");
     assert!(d.message.contains("nested"), "{}", d.message);
-    // Moderate nesting is fine.
+    // Nesting up to the limit is fine: parentheses, and selects inside selects.
     let src = format!(
         "graph g {{\n    behaviour b = {}walk + avoid{}\n}}\n",
-        "(".repeat(20),
-        ")".repeat(20)
+        "(".repeat(47),
+        ")".repeat(47)
     );
-    round_trip("moderate nesting", &src);
+    round_trip("parentheses at the limit", &src);
+    let src = format!(
+        "graph g {{\n    behaviour b = {}walk otherwise{}\n}}\n",
+        "select { ".repeat(47),
+        " } otherwise".repeat(46) + " }"
+    );
+    round_trip("selects at the limit", &src);
 }
 
 #[test]
@@ -272,4 +278,22 @@ fn readme_examples_parse() {
         }
     }
     assert!(parsed >= 5, "only {parsed} README examples found");
+}
+
+#[test]
+fn byte_order_mark_is_ignored() {
+    assert_eq!(round_trip("bom", "\u{feff}const a = 1\n"), "const a = 1\n");
+}
+
+/// Keywords are reserved only where the grammar expects them.
+#[test]
+fn keywords_serve_as_names_elsewhere() {
+    let src = "graph g {\n    concept target\n    random -> target : 1\n    in -> select : 0.5\n    use random_turn as random\n}\n";
+    let tree = parse_ok("keywords", src);
+    let ast::ItemKind::Graph(g) = &tree.items[0].kind else {
+        panic!("not a graph")
+    };
+    assert!(matches!(g.body.stmts[1].kind, ast::GraphStmtKind::Edge(_)));
+    assert!(matches!(g.body.stmts[2].kind, ast::GraphStmtKind::Edge(_)));
+    assert_eq!(round_trip("keywords", src), src);
 }

@@ -1,4 +1,4 @@
-//! The pest parser and the lowering of its parse tree into [`ast`] nodes with spans.
+//! The pest parser and the lowering of its parse tree into `ast` nodes with spans.
 //!
 //! NOTE: no pest type leaves this module. Syntax errors become one [`Diagnostic`] with code
 //! `syntax-error`, whose message names what was expected in words (through the exhaustive

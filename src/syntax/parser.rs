@@ -390,6 +390,8 @@ fn help(src: &str, pos: usize, found: &str, list: &[&str]) -> Option<&'static st
         "a line that starts with a name is an edge `a -> b : weight`; other statements start with a keyword such as `sensor`, `concept` or `use`"
     } else if found == "end of file" && list.contains(&"`}`") {
         "a block opened with `{` needs a closing `}` on a line of its own"
+    } else if found == "`:`" && list.contains(&"`=`") {
+        "named arguments and defaults are written `name = value`"
     } else if found == "`}`" && list.contains(&"an item") {
         "this `}` closes no block"
     } else if list.contains(&"a line of column labels") {

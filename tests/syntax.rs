@@ -297,3 +297,113 @@ fn keywords_serve_as_names_elsewhere() {
     assert!(matches!(g.body.stmts[2].kind, ast::GraphStmtKind::Edge(_)));
     assert_eq!(round_trip("keywords", src), src);
 }
+
+/// The tree of the all-constructs fixture has the expected shape: item names, comments where
+/// they were written, tables with their labels and numbers as written.
+#[test]
+fn all_constructs_tree() {
+    let src = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/syntax/all_constructs.fcm"),
+    )
+    .unwrap();
+    let tree = parse_ok("all_constructs", &src);
+    let names: Vec<&str> = tree
+        .items
+        .iter()
+        .map(|i| i.kind.name().map_or("<import>", |n| n.name.as_str()))
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "<import>",
+            "turn_time",
+            "tiny",
+            "obstacle_avoidance",
+            "pivot",
+            "everything",
+            "four_rooms",
+            "one_to_one",
+            "prior",
+            "randomised",
+            "learned"
+        ]
+    );
+    assert_eq!(
+        tree.items[0].trivia.leading[0].text,
+        " Every construct of the language, once."
+    );
+    assert_eq!(
+        tree.items[1].trivia.trailing.as_ref().unwrap().text,
+        " trailing"
+    );
+    assert_eq!(tree.dangling[0].text, " the end");
+
+    let ast::ItemKind::Graph(g) = &tree.items[5].kind else {
+        panic!("item 5 is not a graph")
+    };
+    let ast::GraphStmtKind::Select(sel) = &g.body.stmts.last().unwrap().kind else {
+        panic!("the graph does not end with a select")
+    };
+    assert_eq!(sel.entries.stmts.len(), 4);
+    assert!(!sel.one_line);
+    assert!(sel.entries.stmts[2].trivia.blank_before);
+    assert!(matches!(
+        sel.entries.stmts[2].kind.condition,
+        ast::Condition::When { negated: true, .. }
+    ));
+
+    let ast::ItemKind::Knowledge(k) = &tree.items[8].kind else {
+        panic!("item 8 is not knowledge")
+    };
+    assert_eq!(k.world.as_ref().unwrap().name, "four_rooms");
+    let ast::KnowledgeStmtKind::Transition(t) = &k.body.stmts[2].kind else {
+        panic!("third knowledge statement is not a transition")
+    };
+    let labels: Vec<&str> = t.columns.kind.iter().map(|c| c.name.as_str()).collect();
+    assert_eq!(labels, ["R1", "R2", "R3", "R4"]);
+    assert_eq!(t.rows.len(), 2);
+    let texts: Vec<&str> = t.rows[0]
+        .kind
+        .values
+        .iter()
+        .map(|q| q.text.as_str())
+        .collect();
+    assert_eq!(texts, ["0.70", "0.15", "0.01", "0.15"]);
+    assert_eq!(t.rows[1].trivia.leading[0].text, " a comment inside");
+    assert_eq!(
+        t.rows[1].trivia.trailing.as_ref().unwrap().text,
+        " trailing row"
+    );
+    assert_eq!(
+        t.open_comment.as_ref().unwrap().text,
+        " rows from, columns to"
+    );
+}
+
+/// Spans point at the text they stand for.
+#[test]
+fn spans_cover_their_text() {
+    let src = "graph g {\n    left_front -> right_wheel : -0.5 m/s delayed\n}\n";
+    let tree = parse_ok("spans", src);
+    let ast::ItemKind::Graph(g) = &tree.items[0].kind else {
+        panic!("not a graph")
+    };
+    let text = |s: fcmsim::diag::Span| &src[s.start as usize..s.end as usize];
+    let stmt = &g.body.stmts[0];
+    assert_eq!(
+        text(stmt.span),
+        "left_front -> right_wheel : -0.5 m/s delayed"
+    );
+    let ast::GraphStmtKind::Edge(e) = &stmt.kind else {
+        panic!("not an edge")
+    };
+    assert_eq!(text(e.from.span), "left_front");
+    assert_eq!(text(e.to.segments[0].span), "right_wheel");
+    assert_eq!(text(e.weight.span), "-0.5 m/s");
+    let ast::ExprKind::Quantity(q) = &e.weight.kind else {
+        panic!("not a quantity")
+    };
+    assert_eq!(q.value, -0.5);
+    assert_eq!(q.unit, Some(ast::Unit::MPerS));
+    assert!(e.delayed);
+}

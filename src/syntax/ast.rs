@@ -219,6 +219,21 @@ pub enum ItemKind {
     Knowledge(KnowledgeDef),
 }
 
+impl ItemKind {
+    /// The name the item defines; `None` for an import.
+    pub fn name(&self) -> Option<&Ident> {
+        match self {
+            ItemKind::Import(_) => None,
+            ItemKind::Const(c) => Some(&c.name),
+            ItemKind::Behaviour(b) => Some(&b.name),
+            ItemKind::Graph(g) => Some(&g.name),
+            ItemKind::World(w) => Some(&w.name),
+            ItemKind::Layout(l) => Some(&l.name),
+            ItemKind::Knowledge(k) => Some(&k.name),
+        }
+    }
+}
+
 /// `const NAME = EXPR`, as an item or a graph statement.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ConstDecl {

@@ -88,7 +88,7 @@ fn shipped_worlds_round_trip() {
     });
 }
 
-/// The shipped files are kept in canonical form, so `fcmsim fmt --check` passes on them.
+/// The shipped files are kept in canonical form: formatting them changes nothing.
 #[test]
 fn shipped_files_are_formatted() {
     for dir in ["graphs", "worlds"] {

@@ -57,3 +57,79 @@ fn semantic_search_40_robots(bencher: Bencher) {
         .counter(ItemsCount::new(ROBOTS))
         .bench_local(|| ctl.step(black_box(&sensors), black_box(&mut out)));
 }
+
+/// The reactive part alone (sensors, max/min, two wheels with gated edges, one select),
+/// to separate the cost of the stateful concepts.
+#[divan::bench]
+fn reactive_40_robots(bencher: Bencher) {
+    use fcmsim::check::model::{
+        Activation, BehaviourExpr, Combine, SensorDevice, Side, UpdateRule,
+    };
+    use fcmsim::compile::builder::{ModelBuilder, inst, otherwise, when};
+    let mut b = ModelBuilder::new("reactive", UpdateRule::FeedForward);
+    let ps: Vec<_> = [0u8, 1, 6, 7]
+        .iter()
+        .map(|&i| b.sensor(&format!("ps{i}"), SensorDevice::Proximity(i)))
+        .collect();
+    let lw = b.wheel("left_wheel", Side::Left);
+    let rw = b.wheel("right_wheel", Side::Right);
+    let lf = b.concept_with("left_front", Activation::Linear, Combine::Max);
+    b.edge(ps[0], lf, 1.0);
+    b.edge(ps[1], lf, 1.0);
+    let rf = b.concept_with("right_front", Activation::Linear, Combine::Max);
+    b.edge(ps[2], rf, 1.0);
+    b.edge(ps[3], rf, 1.0);
+    let cornered = b.concept_with("cornered", Activation::Threshold(0.3), Combine::Min);
+    b.edge(lf, cornered, 1.0);
+    b.edge(rf, cornered, 1.0);
+    let avoid = b.instance("avoid", "obstacle_avoidance", None);
+    b.owned_edge(avoid, lf, rw, -0.5);
+    b.owned_edge(avoid, rf, lw, -0.5);
+    b.owned_bias(avoid, lw, 0.2);
+    b.owned_bias(avoid, rw, 0.2);
+    let escape = b.instance("escape", "collision_avoidance", None);
+    b.owned_bias(escape, lw, 0.0);
+    b.owned_bias(escape, rw, 0.2);
+    b.driver(BehaviourExpr::Select(vec![
+        when("escape", inst(escape), cornered, false),
+        otherwise("avoid", inst(avoid)),
+    ]));
+    let plan = compile(&b.build()).expect("compiles");
+    let mut ctl = PlanController::new(
+        plan,
+        KnowledgeBinding::none(),
+        ROBOTS,
+        rng::derive(1, &[0, 0, rng::stream::CONTROLLER]),
+    );
+    let sensors = frame(ROBOTS);
+    let mut out = ActuatorFrame::new(ROBOTS);
+    bencher
+        .counter(ItemsCount::new(ROBOTS))
+        .bench_local(|| ctl.step(black_box(&sensors), black_box(&mut out)));
+}
+
+/// The reactive controller written by hand in Rust, for scale: what the machine does for the
+/// same arithmetic without any interpretation.
+#[divan::bench]
+fn reactive_hand_written_40_robots(bencher: Bencher) {
+    let sensors = frame(ROBOTS);
+    let mut out = ActuatorFrame::new(ROBOTS);
+    bencher.counter(ItemsCount::new(ROBOTS)).bench_local(|| {
+        let s = black_box(&sensors);
+        for r in 0..ROBOTS {
+            let p = s.proximity(r);
+            let lf = p[0].max(p[1]).clamp(-1.0, 1.0);
+            let rf = p[6].max(p[7]).clamp(-1.0, 1.0);
+            let cornered = lf.min(rf) >= 0.3;
+            let (l, rr) = if cornered {
+                (0.0, 0.2)
+            } else {
+                (0.2 - 0.5 * rf, 0.2 - 0.5 * lf)
+            };
+            out.left[r] = l.clamp(-0.2, 0.2);
+            out.right[r] = rr.clamp(-0.2, 0.2);
+            out.behaviour[r] = cornered as u16;
+        }
+        black_box(&mut out);
+    });
+}

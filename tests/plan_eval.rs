@@ -684,13 +684,14 @@ fn random_resamples_every_period() {
 }
 
 #[test]
-fn random_draws_in_robot_order_then_evaluation_order() {
+fn random_draws_per_concept_in_robot_order() {
+    // Feedforward: concepts in evaluation order (`r` then `s`), each for robots 0, 1.
     let model = random_model(Resample::EveryTick);
     let v = random_values(&model, 2, 1, "r");
     let s = random_values(&model, 2, 1, "s");
     let mut g = controller_rng();
     let mut draw = || g.random::<Real>();
-    let (r0, s0, r1, s1) = (draw(), draw(), draw(), draw());
+    let (r0, r1, s0, s1) = (draw(), draw(), draw(), draw());
     assert_close(v[0][0], -0.2 + 0.4 * r0);
     assert_close(s[0][0], s0);
     assert_close(v[0][1], -0.2 + 0.4 * r1);

@@ -1,15 +1,20 @@
 //! The plan evaluator: one value buffer for the whole swarm and a [`Controller`] that steps
 //! every robot once per tick.
 //!
-//! NOTE: per tick and robot the evaluator walks the plan's flat arrays with `match` on small
-//! `Copy` enums; it allocates nothing and calls nothing through a vtable. Randomness comes only
-//! from the generator handed to [`PlanController::new`], drawn robot by robot in evaluation
-//! order, so a trial is a pure function of its seed.
+//! NOTE: per tick the evaluator walks the plan's flat arrays with `match` on small `Copy`
+//! enums; it allocates nothing and calls nothing through a vtable. Feedforward plans run
+//! node-major (each node for every robot before the next node): robots are independent within
+//! a tick, so the inner loop has one branch pattern and no dependency chain. Iterative rules
+//! run robot by robot (each robot converges on its own). Randomness comes only from the
+//! generator handed to [`PlanController::new`]: random concepts in evaluation order, each
+//! drawing for the robots in robot order (iterative rules: robot by robot), so a trial is a
+//! pure function of its seed.
 
 use crate::check::model::{Activation, Combine, KnowledgeOutput, StreamDevice, UpdateRule};
 use crate::compile::hmm_slot::{KnowledgeBinding, KnowledgeInputs, KnowledgeRuntime, KnowledgeValues};
 use crate::compile::plan::{
-    ActuatorId, ActuatorKind, NodeId, NodeKind, Plan, PlanEdge, PlanOperand, run_gate_program,
+    ActuatorId, ActuatorKind, NodeId, NodeKind, Plan, PlanEdge, PlanNode, PlanOperand,
+    run_gate_program, seconds_to_ticks,
 };
 use crate::math::Real;
 use crate::rng::Rng;
@@ -92,23 +97,25 @@ pub struct PlanController {
     state: SwarmState,
     rng: Rng,
     knowledge: KnowledgeRuntime,
-    /// Per-robot scratch: which gates are open, and which top-level entry won each actuator.
-    /// `gate_on[g]` is 1 when gate `g` is open, 0 when closed; the extra last entry is
-    /// always 1 and stands for ungated edges ([`crate::compile::plan::GateId::NONE`]).
+    /// Scratch used when the gate program is not tabulated: robot `r`'s region of `gate_on`
+    /// (`gates + 1` entries, 1 = open; the last entry is always 1 and stands for ungated
+    /// edges, [`crate::compile::plan::GateId::NONE`]) and of `winner` (one per actuator).
     gate_on: Vec<Real>,
-    /// Nodes whose value is read from the frame (sensors, streams), with their kinds.
+    winner: Vec<u16>,
+    /// Per robot: the gate table row chosen this tick (`usize::MAX`: see the scratch).
+    rows: Vec<usize>,
+    /// Scratch for the iterative rules: the next round's values of one robot.
+    next: Vec<Real>,
+    /// Nodes whose value is read from the frame (sensors, streams): index, kind, range.
     sources: Vec<(usize, NodeKind, Real, Real)>,
-    /// Feedforward: the other nodes in evaluation order; the gate program runs before
-    /// `steps[gate_step]`.
+    /// Feedforward: the other nodes (minus the constant) in evaluation order; the gate
+    /// program runs before `steps[gate_step]`.
     steps: Vec<usize>,
     gate_step: usize,
-    winner: Vec<u16>,
-    /// Per-robot scratch for the iterative rules: the next round's values.
-    next: Vec<Real>,
     /// Actuator indices of the wheels, for the trace rule.
     left_act: Option<ActuatorId>,
     right_act: Option<ActuatorId>,
-    /// Broadcast actuators with no incoming edge are always open.
+    /// Per knowledge node: its broadcast actuator has no incoming edge, so it is always open.
     radio_open_always: Vec<bool>,
 }
 
@@ -116,7 +123,17 @@ impl PlanController {
     /// A controller for `robots` robots. `knowledge` binds the plan's knowledge nodes to
     /// their HMM; `rng` is the trial's controller stream.
     pub fn new(plan: Plan, knowledge: KnowledgeBinding, robots: usize, rng: Rng) -> PlanController {
-        let state = SwarmState::new(&plan, robots);
+        let n = plan.len();
+        let mut state = SwarmState::new(&plan, robots);
+        // The constant node is written once, in both buffers, and never recomputed.
+        for (i, node) in plan.nodes.iter().enumerate() {
+            if node.kind == NodeKind::One {
+                for r in 0..robots {
+                    state.values[r * n + i] = 1.0;
+                    state.prev[r * n + i] = 1.0;
+                }
+            }
+        }
         let act = |kind| {
             plan.actuators
                 .iter()
@@ -131,7 +148,6 @@ impl PlanController {
             .iter()
             .map(|k| k.radio.is_none_or(|r| plan.incoming(r).is_empty()))
             .collect();
-        let knowledge = KnowledgeRuntime::new(&plan, knowledge, robots);
         let sources = plan
             .nodes
             .iter()
@@ -139,38 +155,31 @@ impl PlanController {
             .filter(|(_, n)| n.kind.is_source())
             .map(|(i, n)| (i, n.kind, n.lo, n.hi))
             .collect();
-        let steps: Vec<usize> = (0..plan.len())
+        let steps: Vec<usize> = (0..n)
             .filter(|&i| !plan.nodes[i].kind.is_source() && plan.nodes[i].kind != NodeKind::One)
             .collect();
         let gate_step = steps.iter().filter(|&&i| i < plan.gate_at as usize).count();
-        let mut state = state;
-        // The constant node is written once, in both buffers, and never recomputed.
-        for (i, node) in plan.nodes.iter().enumerate() {
-            if node.kind == NodeKind::One {
-                for r in 0..robots {
-                    state.values[r * plan.len() + i] = 1.0;
-                    state.prev[r * plan.len() + i] = 1.0;
-                }
-            }
+        let stride = plan.gates.len() + 1;
+        let mut gate_on = vec![0.0; stride * robots];
+        for r in 0..robots {
+            gate_on[r * stride + stride - 1] = 1.0;
         }
+        let knowledge = KnowledgeRuntime::new(&plan, knowledge, robots);
         PlanController {
-            gate_on: {
-                let mut g = vec![0.0; plan.gates.len() + 1];
-                g[plan.gates.len()] = 1.0;
-                g
-            },
+            gate_on,
+            winner: vec![u16::MAX; plan.actuators.len() * robots],
+            rows: vec![usize::MAX; robots],
+            next: vec![0.0; n],
             sources,
             steps,
             gate_step,
-            winner: vec![u16::MAX; plan.actuators.len()],
-            next: vec![0.0; plan.len()],
+            left_act,
+            right_act,
+            radio_open_always,
             plan,
             state,
             rng,
             knowledge,
-            left_act,
-            right_act,
-            radio_open_always,
         }
     }
 
@@ -185,103 +194,11 @@ impl PlanController {
     }
 }
 
-impl Controller for PlanController {
-    fn step(&mut self, sensors: &SensorFrame, out: &mut ActuatorFrame) {
-        let robots = self.state.robots;
-        let n = self.state.n;
-        std::mem::swap(&mut self.state.values, &mut self.state.prev);
-        let iterative = !matches!(self.plan.update, UpdateRule::FeedForward);
-        if iterative {
-            // Iterative rules start every tick from the previous tick's values.
-            self.state.values.copy_from_slice(&self.state.prev);
-        }
-        let SwarmState {
-            values,
-            prev,
-            timers,
-            randoms,
-            latches,
-            counters,
-            knowledge,
-            ..
-        } = &mut self.state;
-        for r in 0..robots {
-            let mut robot = Robot {
-                plan: &self.plan,
-                r,
-                robots,
-                frame: sensors,
-                vals: &mut values[r * n..(r + 1) * n],
-                prev: &prev[r * n..(r + 1) * n],
-                timers,
-                randoms,
-                latches,
-                counters,
-                kvals: knowledge,
-                knowledge: &mut self.knowledge,
-                rng: &mut self.rng,
-                gate_on: &mut self.gate_on,
-                sources: &self.sources,
-                steps: &self.steps,
-                gate_step: self.gate_step,
-                winner: &mut self.winner,
-            };
-            match self.plan.update {
-                UpdateRule::FeedForward => robot.feedforward(),
-                UpdateRule::Kosko {
-                    epsilon,
-                    iterations,
-                } => robot.iterate::<0>(epsilon, iterations, &mut self.next),
-                UpdateRule::ModifiedKosko {
-                    epsilon,
-                    iterations,
-                } => robot.iterate::<1>(epsilon, iterations, &mut self.next),
-                UpdateRule::Rescaled {
-                    epsilon,
-                    iterations,
-                } => robot.iterate::<2>(epsilon, iterations, &mut self.next),
-            }
-            let vals = &values[r * n..(r + 1) * n];
-            out.left[r] = self.plan.left.map_or(0.0, |w| vals[w.0 as usize]);
-            out.right[r] = self.plan.right.map_or(0.0, |w| vals[w.0 as usize]);
-            // NOTE: the trace rule: the top-level entry that won the left wheel, else the one
-            // that won the right wheel, else none.
-            let pick = |a: Option<ActuatorId>| a.map_or(u16::MAX, |a| self.winner[a.0 as usize]);
-            let b = pick(self.left_act);
-            out.behaviour[r] = if b != u16::MAX { b } else { pick(self.right_act) };
-            let mut knows = false;
-            let mut estimate = u16::MAX;
-            let mut broadcast = None;
-            for (k, slot) in self.plan.knowledge.iter().enumerate() {
-                let kv = &knowledge[k * robots + r];
-                knows |= kv.knows;
-                if estimate == u16::MAX {
-                    estimate = kv.state;
-                }
-                if broadcast.is_none() && slot.radio.is_some() {
-                    let open = self.radio_open_always[k]
-                        || slot.radio.is_some_and(|x| vals[x.0 as usize] > 0.5);
-                    if open {
-                        broadcast = kv.broadcast;
-                    }
-                }
-            }
-            out.knows[r] = knows;
-            out.estimate[r] = estimate;
-            out.broadcast[r] = broadcast;
-        }
-        self.state.tick += 1;
-    }
-}
-
-/// One robot's view of the swarm state during a step.
-struct Robot<'a> {
+/// The stateful slots of the swarm, borrowed for one tick.
+struct Slots<'a> {
     plan: &'a Plan,
-    r: usize,
     robots: usize,
     frame: &'a SensorFrame,
-    vals: &'a mut [Real],
-    prev: &'a [Real],
     timers: &'a mut [TimerState],
     randoms: &'a mut [RandomState],
     latches: &'a mut [bool],
@@ -289,113 +206,29 @@ struct Robot<'a> {
     kvals: &'a mut [KnowledgeValues],
     knowledge: &'a mut KnowledgeRuntime,
     rng: &'a mut Rng,
-    gate_on: &'a mut [Real],
-    sources: &'a [(usize, NodeKind, Real, Real)],
-    steps: &'a [usize],
-    gate_step: usize,
-    winner: &'a mut [u16],
 }
 
-#[inline(always)]
-fn activate(a: Activation, x: Real) -> Real {
-    match a {
-        Activation::Linear => x,
-        Activation::Sigmoid(l) => 1.0 / (1.0 + (-l * x).exp()),
-        Activation::Tanh(l) => (l * x).tanh(),
-        Activation::Bivalent => (x > 0.0) as u8 as Real,
-        Activation::Trivalent => {
-            if x > 0.0 {
-                1.0
-            } else if x < 0.0 {
-                -1.0
-            } else {
-                0.0
-            }
-        }
-        Activation::Threshold(t) => (x >= t) as u8 as Real,
-    }
-}
-
-/// Clamps to `[lo, hi]`; NaN becomes `lo`.
-#[inline]
-fn clamp(x: Real, lo: Real, hi: Real) -> Real {
-    // Written with comparisons (not `max`/`min`) so that it compiles to maxss/minss; a NaN
-    // fails the first comparison and becomes `lo`.
-    let x = if x > lo { x } else { lo };
-    if x < hi { x } else { hi }
-}
-
-/// `combine` over the enabled incoming edges of `edges`, each term `w * g(src)` where `g` is
-/// the identity, or `2v - 1` when `RESCALE`. No enabled edge gives 0.
-#[inline(always)]
-fn combine<const RESCALE: bool>(
-    combine: Combine,
-    edges: &[PlanEdge],
-    cur: &[Real],
-    prev: &[Real],
-    gate_on: &[Real],
-) -> Real {
-    // NOTE: ungated edges (gate NONE = u16::MAX) index the last mask entry, which is 1: the
-    // sum needs no branch per edge, which matters because selections differ between robots.
-    let last = gate_on.len() - 1;
-    let mask = |e: &PlanEdge| gate_on[(e.gate.0 as usize).min(last)];
-    let term = |e: &PlanEdge| {
-        let v = if e.delayed {
-            prev[e.from.0 as usize]
-        } else {
-            cur[e.from.0 as usize]
-        };
-        let v = if RESCALE { 2.0 * v - 1.0 } else { v };
-        e.weight * v
-    };
-    match combine {
-        Combine::Sum => edges.iter().map(|e| term(e) * mask(e)).sum(),
-        Combine::Max => edges
-            .iter()
-            .filter(|e| mask(e) != 0.0)
-            .map(term)
-            .reduce(Real::max)
-            .unwrap_or(0.0),
-        Combine::Min => edges
-            .iter()
-            .filter(|e| mask(e) != 0.0)
-            .map(term)
-            .reduce(Real::min)
-            .unwrap_or(0.0),
-    }
-}
-
-fn operand(o: PlanOperand, vals: &[Real]) -> Real {
-    match o {
-        PlanOperand::Const(v) => v,
-        PlanOperand::Node(n) => vals[n.0 as usize],
-    }
-}
-
-impl Robot<'_> {
-    /// Advances a stateful node's slot by one tick, reading its inputs from `vals`.
-    #[inline(never)]
-    fn update_slot(&mut self, kind: NodeKind) {
-        let (r, robots) = (self.r, self.robots);
+impl Slots<'_> {
+    /// Advances robot `r`'s slot of a stateful node by one tick, reading its inputs from
+    /// `vals` (robot `r`'s values).
+    #[inline(always)]
+    fn update(&mut self, kind: NodeKind, r: usize, vals: &[Real]) {
+        let robots = self.robots;
         match kind {
             NodeKind::Timer(s) => {
                 let spec = &self.plan.timers[s.0 as usize];
                 let st = &mut self.timers[s.0 as usize * robots + r];
-                let duration = |phase: u32, vals: &[Real]| {
-                    crate::compile::plan::seconds_to_ticks(operand(
-                        spec.phases[phase as usize].1,
-                        vals,
-                    ))
-                };
+                let duration =
+                    |phase: u32| seconds_to_ticks(operand(spec.phases[phase as usize].1, vals));
                 if st.remaining == 0 {
                     // First tick: the first phase starts.
                     st.phase = 0;
-                    st.remaining = duration(0, self.vals);
+                    st.remaining = duration(0);
                 } else {
                     st.remaining -= 1;
                     if st.remaining == 0 {
                         st.phase = (st.phase + 1) % spec.phases.len() as u32;
-                        st.remaining = duration(st.phase, self.vals);
+                        st.remaining = duration(st.phase);
                     }
                 }
             }
@@ -403,8 +236,8 @@ impl Robot<'_> {
                 let spec = self.plan.randoms[s.0 as usize];
                 let st = &mut self.randoms[s.0 as usize * robots + r];
                 if st.remaining == 0 {
-                    let lo = operand(spec.lo, self.vals);
-                    let hi = operand(spec.hi, self.vals);
+                    let lo = operand(spec.lo, vals);
+                    let hi = operand(spec.hi, vals);
                     let u: Real = self.rng.random();
                     st.value = lo + (hi - lo) * u;
                     st.remaining = spec.period;
@@ -414,18 +247,18 @@ impl Robot<'_> {
             NodeKind::Latch(s) => {
                 let spec = self.plan.latches[s.0 as usize];
                 let st = &mut self.latches[s.0 as usize * robots + r];
-                if self.vals[spec.set.0 as usize] > 0.5 {
+                if vals[spec.set.0 as usize] > 0.5 {
                     *st = true;
-                } else if spec.reset.is_some_and(|x| self.vals[x.0 as usize] > 0.5) {
+                } else if spec.reset.is_some_and(|x| vals[x.0 as usize] > 0.5) {
                     *st = false;
                 }
             }
             NodeKind::Counter(s) => {
                 let spec = self.plan.counters[s.0 as usize];
                 let st = &mut self.counters[s.0 as usize * robots + r];
-                let high = self.vals[spec.input.0 as usize] > 0.5;
+                let high = vals[spec.input.0 as usize] > 0.5;
                 // NOTE: a reset wins over a rising edge on the same tick (the edge is consumed).
-                if spec.reset.is_some_and(|x| self.vals[x.0 as usize] > 0.5) {
+                if spec.reset.is_some_and(|x| vals[x.0 as usize] > 0.5) {
                     st.count = 0;
                 } else if high && !st.high {
                     st.count = st.count.saturating_add(1);
@@ -434,19 +267,21 @@ impl Robot<'_> {
             }
             NodeKind::Knowledge(s) => {
                 let spec = &self.plan.knowledge[s.0 as usize];
+                let frame = self.frame;
+                // An unbound flag falls back to the raw sensor.
                 let flag = |n: Option<NodeId>, raw: &[bool]| match n {
-                    Some(n) => self.vals[n.0 as usize] > 0.5,
+                    Some(n) => vals[n.0 as usize] > 0.5,
                     None => raw[r],
                 };
                 let inputs = KnowledgeInputs {
-                    sightings: self.frame.sightings(r),
+                    sightings: frame.sightings(r),
                     inbox: if spec.messages.is_some() {
-                        self.frame.inbox(r)
+                        frame.inbox(r)
                     } else {
                         &[]
                     },
-                    on_target: flag(spec.on_target, &self.frame.on_target),
-                    on_gateway: flag(spec.on_gateway, &self.frame.on_gateway),
+                    on_target: flag(spec.on_target, &frame.on_target),
+                    on_gateway: flag(spec.on_gateway, &frame.on_gateway),
                 };
                 self.kvals[s.0 as usize * robots + r] =
                     self.knowledge.step(s.0 as usize, r, &inputs, self.rng);
@@ -455,10 +290,11 @@ impl Robot<'_> {
         }
     }
 
-    /// Value of a stateful or derived node from its slot (after the slot's update).
+    /// Robot `r`'s value of a stateful or derived node (after the slot's update); `None`
+    /// for other nodes.
     #[inline(always)]
-    fn slot_value(&self, kind: NodeKind) -> Option<Real> {
-        let (r, robots) = (self.r, self.robots);
+    fn value(&self, kind: NodeKind, r: usize) -> Option<Real> {
+        let robots = self.robots;
         let v = match kind {
             NodeKind::Timer(s) => self.timers[s.0 as usize * robots + r].phase as Real,
             NodeKind::TimerPhase { timer, phase } => {
@@ -487,142 +323,393 @@ impl Robot<'_> {
         };
         Some(v)
     }
+}
 
-    /// Runs the gate program on `vals`: a table lookup when tabulated.
-    #[inline(always)]
-    fn gates(&mut self, vals: &[Real]) {
-        if let Some(t) = &self.plan.gate_table {
-            let mut k = 0usize;
-            for (bit, c) in t.conditions.iter().enumerate() {
-                k |= ((vals[c.0 as usize] > 0.5) as usize) << bit;
+#[inline(always)]
+fn activate(a: Activation, x: Real) -> Real {
+    match a {
+        Activation::Linear => x,
+        Activation::Sigmoid(l) => 1.0 / (1.0 + (-l * x).exp()),
+        Activation::Tanh(l) => (l * x).tanh(),
+        Activation::Bivalent => (x > 0.0) as u8 as Real,
+        Activation::Trivalent => {
+            if x > 0.0 {
+                1.0
+            } else if x < 0.0 {
+                -1.0
+            } else {
+                0.0
             }
-            self.gate_on
-                .copy_from_slice(&t.gates[k * t.stride..(k + 1) * t.stride]);
-            self.winner
-                .copy_from_slice(&t.winners[k * t.actuators..(k + 1) * t.actuators]);
-            return;
         }
-        let last = self.gate_on.len() - 1;
-        self.gate_on[..last].fill(0.0);
-        self.winner.fill(u16::MAX);
-        run_gate_program(
-            &self.plan.program,
-            |n| vals[n.0 as usize] > 0.5,
-            self.gate_on,
-            self.winner,
-        );
+        Activation::Threshold(t) => (x >= t) as u8 as Real,
     }
+}
 
-    /// Evaluates node `i` once in feedforward order.
-    #[inline(always)]
-    fn ff_node(&mut self, i: usize) {
-        let node = self.plan.nodes[i];
-        let v = match node.kind {
-            NodeKind::Computed => {
-                let edges = &self.plan.edges[node.edge_start as usize..node.edge_end as usize];
-                let x = combine::<false>(node.combine, edges, self.vals, self.prev, self.gate_on);
-                clamp(activate(node.activation, x + node.bias), node.lo, node.hi)
-            }
-            kind => {
-                if kind.is_stateful() {
-                    self.update_slot(kind);
-                }
-                self.slot_value(kind).unwrap_or(0.0)
-            }
+/// Clamps to `[lo, hi]`; NaN becomes `lo`.
+#[inline(always)]
+fn clamp(x: Real, lo: Real, hi: Real) -> Real {
+    // Written with comparisons (not `max`/`min`) so that it compiles to maxss/minss; a NaN
+    // fails the first comparison and becomes `lo`.
+    let x = if x > lo { x } else { lo };
+    if x < hi { x } else { hi }
+}
+
+/// `combine` over the enabled incoming edges of `edges`, each term `w * g(src)` where `g` is
+/// the identity, or `2v - 1` when `RESCALE`. No enabled edge gives 0. `GATED` and `DELAYED`
+/// say whether any edge of the node is gated or delayed (the common node has neither).
+#[inline(always)]
+fn combine_with<const RESCALE: bool, const GATED: bool, const DELAYED: bool>(
+    combine: Combine,
+    edges: &[PlanEdge],
+    cur: &[Real],
+    prev: &[Real],
+    gate_on: &[Real],
+) -> Real {
+    // NOTE: ungated edges (gate NONE = u16::MAX) index the last mask entry, which is 1: the
+    // sum needs no branch per edge, which matters because selections differ between robots.
+    let last = gate_on.len().wrapping_sub(1);
+    let mask = |e: &PlanEdge| {
+        if GATED {
+            gate_on[(e.gate.0 as usize).min(last)]
+        } else {
+            1.0
+        }
+    };
+    let term = |e: &PlanEdge| {
+        let v = if DELAYED && e.delayed {
+            prev[e.from.0 as usize]
+        } else {
+            cur[e.from.0 as usize]
         };
-        self.vals[i] = v;
+        let v = if RESCALE { 2.0 * v - 1.0 } else { v };
+        e.weight * v
+    };
+    match combine {
+        Combine::Sum => {
+            let mut acc = 0.0;
+            for e in edges {
+                acc += term(e) * mask(e);
+            }
+            acc
+        }
+        Combine::Max => {
+            let mut acc = Real::NEG_INFINITY;
+            let mut any = false;
+            for e in edges {
+                if !GATED || mask(e) != 0.0 {
+                    acc = acc.max(term(e));
+                    any = true;
+                }
+            }
+            if any { acc } else { 0.0 }
+        }
+        Combine::Min => {
+            let mut acc = Real::INFINITY;
+            let mut any = false;
+            for e in edges {
+                if !GATED || mask(e) != 0.0 {
+                    acc = acc.min(term(e));
+                    any = true;
+                }
+            }
+            if any { acc } else { 0.0 }
+        }
     }
+}
 
-    /// Reads this tick's sensors and streams.
-    #[inline(always)]
-    fn read_sources(&mut self) {
-        for &(i, kind, lo, hi) in self.sources {
-            let f = self.frame;
-            let r = self.r;
-            self.vals[i] = match kind {
-                NodeKind::Proximity(k) => clamp(f.proximity[r * PROXIMITY_COUNT + k as usize], lo, hi),
-                NodeKind::Ground(k) => clamp(f.ground[r * GROUND_COUNT + k as usize], lo, hi),
-                NodeKind::OnTarget => f.on_target[r] as u8 as Real,
-                NodeKind::OnGateway => f.on_gateway[r] as u8 as Real,
-                NodeKind::Stream(StreamDevice::Camera) => {
-                    (f.sighting_offsets[r + 1] - f.sighting_offsets[r]) as Real
-                }
-                NodeKind::Stream(StreamDevice::Messages) => {
-                    (f.inbox_offsets[r + 1] - f.inbox_offsets[r]) as Real
-                }
-                _ => 0.0,
+/// [`combine_with`] for `node`, picking the specialisation from its flags.
+#[inline(always)]
+fn combine<const RESCALE: bool>(
+    node: &PlanNode,
+    edges: &[PlanEdge],
+    cur: &[Real],
+    prev: &[Real],
+    gate_on: &[Real],
+) -> Real {
+    let c = node.combine;
+    match (node.gated, node.delayed) {
+        (false, false) => combine_with::<RESCALE, false, false>(c, edges, cur, prev, gate_on),
+        (true, false) => combine_with::<RESCALE, true, false>(c, edges, cur, prev, gate_on),
+        (false, true) => combine_with::<RESCALE, false, true>(c, edges, cur, prev, gate_on),
+        (true, true) => combine_with::<RESCALE, true, true>(c, edges, cur, prev, gate_on),
+    }
+}
+
+fn operand(o: PlanOperand, vals: &[Real]) -> Real {
+    match o {
+        PlanOperand::Const(v) => v,
+        PlanOperand::Node(n) => vals[n.0 as usize],
+    }
+}
+
+/// Writes robot `r`'s sensor and stream readings into `vals`.
+#[inline(always)]
+fn read_sources(sources: &[(usize, NodeKind, Real, Real)], f: &SensorFrame, r: usize, vals: &mut [Real]) {
+    for &(i, kind, lo, hi) in sources {
+        vals[i] = match kind {
+            NodeKind::Proximity(k) => clamp(f.proximity[r * PROXIMITY_COUNT + k as usize], lo, hi),
+            NodeKind::Ground(k) => clamp(f.ground[r * GROUND_COUNT + k as usize], lo, hi),
+            NodeKind::OnTarget => f.on_target[r] as u8 as Real,
+            NodeKind::OnGateway => f.on_gateway[r] as u8 as Real,
+            NodeKind::Stream(StreamDevice::Camera) => {
+                (f.sighting_offsets[r + 1] - f.sighting_offsets[r]) as Real
+            }
+            NodeKind::Stream(StreamDevice::Messages) => {
+                (f.inbox_offsets[r + 1] - f.inbox_offsets[r]) as Real
+            }
+            _ => 0.0,
+        };
+    }
+}
+
+/// Runs the gate selection on one robot's `vals`: returns the gate table row, or
+/// `usize::MAX` after running the program into `gate_on` and `winner`.
+#[inline(always)]
+fn select_gates(plan: &Plan, vals: &[Real], gate_on: &mut [Real], winner: &mut [u16]) -> usize {
+    if let Some(t) = &plan.gate_table {
+        let mut k = 0usize;
+        for (bit, c) in t.conditions.iter().enumerate() {
+            k |= ((vals[c.0 as usize] > 0.5) as usize) << bit;
+        }
+        return k;
+    }
+    let last = gate_on.len() - 1;
+    gate_on[..last].fill(0.0);
+    winner.fill(u16::MAX);
+    run_gate_program(&plan.program, |n| vals[n.0 as usize] > 0.5, gate_on, winner);
+    usize::MAX
+}
+
+/// The gate mask for `row` (a table row, or the scratch when `usize::MAX`).
+#[inline(always)]
+fn gate_mask<'a>(plan: &'a Plan, row: usize, scratch: &'a [Real]) -> &'a [Real] {
+    match &plan.gate_table {
+        Some(t) if row != usize::MAX => &t.gates[row * t.stride..(row + 1) * t.stride],
+        _ => scratch,
+    }
+}
+
+/// One robot's tick under an iterative rule; `MODE` 0 Kosko, 1 modified Kosko, 2 rescaled.
+/// Returns the gate row of the last round.
+#[allow(clippy::too_many_arguments)]
+fn iterate<const MODE: u8>(
+    plan: &Plan,
+    sources: &[(usize, NodeKind, Real, Real)],
+    slots: &mut Slots<'_>,
+    r: usize,
+    vals: &mut [Real],
+    prev: &[Real],
+    gate_on: &mut [Real],
+    winner: &mut [u16],
+    next: &mut [Real],
+    epsilon: Real,
+    iterations: u32,
+) -> usize {
+    let n = plan.len();
+    // Sensors hold this tick's readings.
+    read_sources(sources, slots.frame, r, vals);
+    // Stateful concepts step once, from the previous tick's values (and fresh sensors);
+    // their outputs are written only after every slot has stepped.
+    for node in &plan.nodes {
+        if node.kind.is_stateful() {
+            slots.update(node.kind, r, vals);
+        }
+    }
+    for (i, node) in plan.nodes.iter().enumerate() {
+        if let Some(v) = slots.value(node.kind, r) {
+            vals[i] = v;
+        }
+    }
+    let mut row = usize::MAX;
+    // NOTE: at least one round, even if a model says `iterations = 0`.
+    for _ in 0..iterations.max(1) {
+        row = select_gates(plan, vals, gate_on, winner);
+        let mask = gate_mask(plan, row, gate_on);
+        let mut delta: Real = 0.0;
+        for i in 0..n {
+            let node = &plan.nodes[i];
+            let old = vals[i];
+            next[i] = if node.kind.is_computed() {
+                let edges = &plan.edges[node.edge_start as usize..node.edge_end as usize];
+                let x = if MODE == 2 {
+                    combine::<true>(node, edges, vals, prev, mask) + (2.0 * old - 1.0)
+                } else {
+                    let own = if MODE == 1 { old } else { 0.0 };
+                    combine::<false>(node, edges, vals, prev, mask) + own
+                };
+                let v = clamp(activate(node.activation, x + node.bias), node.lo, node.hi);
+                delta = delta.max((v - old).abs());
+                v
+            } else {
+                old
             };
         }
-    }
-
-    /// Feedforward: every node once in topological order, gates once all conditions are known.
-    fn feedforward(&mut self) {
-        // Sources depend on nothing: they come first whatever the order says.
-        self.read_sources();
-        let steps = self.steps;
-        let split = self.gate_step.min(steps.len());
-        for &i in &steps[..split] {
-            self.ff_node(i);
-        }
-        self.run_gates_on_vals();
-        for &i in &steps[split..] {
-            self.ff_node(i);
+        vals.copy_from_slice(next);
+        if delta <= epsilon {
+            break;
         }
     }
+    row
+}
 
-    /// Runs the gate program on the robot's current values.
-    fn run_gates_on_vals(&mut self) {
-        // The program only reads values; moving the slice out sidesteps the double borrow.
-        let vals = std::mem::take(&mut self.vals);
-        self.gates(vals);
-        self.vals = vals;
-    }
-
-    /// Iterative rules: `MODE` 0 Kosko, 1 modified Kosko, 2 rescaled.
-    fn iterate<const MODE: u8>(&mut self, epsilon: Real, iterations: u32, next: &mut [Real]) {
-        let n = self.plan.len();
-        // Sensors hold this tick's readings.
-        self.read_sources();
-        // Stateful concepts step once, from the previous tick's values (and fresh sensors).
-        for i in 0..n {
-            let kind = self.plan.nodes[i].kind;
-            if kind.is_stateful() {
-                self.update_slot(kind);
+impl Controller for PlanController {
+    fn step(&mut self, sensors: &SensorFrame, out: &mut ActuatorFrame) {
+        let robots = self.state.robots;
+        let n = self.state.n;
+        std::mem::swap(&mut self.state.values, &mut self.state.prev);
+        let iterative = !matches!(self.plan.update, UpdateRule::FeedForward);
+        if iterative {
+            // Iterative rules start every tick from the previous tick's values.
+            self.state.values.copy_from_slice(&self.state.prev);
+        }
+        let SwarmState {
+            values,
+            prev,
+            timers,
+            randoms,
+            latches,
+            counters,
+            knowledge,
+            ..
+        } = &mut self.state;
+        let plan = &self.plan;
+        let stride = plan.gates.len() + 1;
+        let na = plan.actuators.len();
+        let rows = &mut self.rows;
+        let mut slots = Slots {
+            plan,
+            robots,
+            frame: sensors,
+            timers,
+            randoms,
+            latches,
+            counters,
+            kvals: knowledge,
+            knowledge: &mut self.knowledge,
+            rng: &mut self.rng,
+        };
+        let (eps, iters) = match plan.update {
+            UpdateRule::FeedForward => (0.0, 0),
+            UpdateRule::Kosko {
+                epsilon,
+                iterations,
             }
-        }
-        for i in 0..n {
-            if let Some(v) = self.slot_value(self.plan.nodes[i].kind) {
-                self.vals[i] = v;
+            | UpdateRule::ModifiedKosko {
+                epsilon,
+                iterations,
             }
+            | UpdateRule::Rescaled {
+                epsilon,
+                iterations,
+            } => (epsilon, iterations),
+        };
+        macro_rules! each_robot_iterate {
+            ($mode:literal) => {
+                for r in 0..robots {
+                    rows[r] = iterate::<$mode>(
+                        plan,
+                        &self.sources,
+                        &mut slots,
+                        r,
+                        &mut values[r * n..(r + 1) * n],
+                        &prev[r * n..(r + 1) * n],
+                        &mut self.gate_on[r * stride..(r + 1) * stride],
+                        &mut self.winner[r * na..(r + 1) * na],
+                        &mut self.next,
+                        eps,
+                        iters,
+                    );
+                }
+            };
         }
-        // NOTE: at least one round, even if a model says `iterations = 0`.
-        for _ in 0..iterations.max(1) {
-            self.run_gates_on_vals();
-            let mut delta: Real = 0.0;
-            for i in 0..n {
-                let node = self.plan.nodes[i];
-                let old = self.vals[i];
-                next[i] = if node.kind.is_computed() {
-                    let edges = &self.plan.edges[node.edge_start as usize..node.edge_end as usize];
-                    let x = if MODE == 2 {
-                        combine::<true>(node.combine, edges, self.vals, self.prev, self.gate_on)
-                            + (2.0 * old - 1.0)
-                    } else {
-                        let own = if MODE == 1 { old } else { 0.0 };
-                        combine::<false>(node.combine, edges, self.vals, self.prev, self.gate_on)
-                            + own
+        match plan.update {
+            UpdateRule::FeedForward => {
+                for r in 0..robots {
+                    read_sources(&self.sources, sensors, r, &mut values[r * n..(r + 1) * n]);
+                }
+                let split = self.gate_step.min(self.steps.len());
+                for k in 0..=self.steps.len() {
+                    if k == split {
+                        for (r, row) in rows.iter_mut().enumerate() {
+                            *row = select_gates(
+                                plan,
+                                &values[r * n..(r + 1) * n],
+                                &mut self.gate_on[r * stride..(r + 1) * stride],
+                                &mut self.winner[r * na..(r + 1) * na],
+                            );
+                        }
+                    }
+                    let Some(&i) = self.steps.get(k) else {
+                        break;
                     };
-                    let v = clamp(activate(node.activation, x + node.bias), node.lo, node.hi);
-                    delta = delta.max((v - old).abs());
-                    v
-                } else {
-                    old
-                };
+                    let node = &plan.nodes[i];
+                    if node.kind.is_computed() {
+                        let edges = &plan.edges[node.edge_start as usize..node.edge_end as usize];
+                        for (r, &row) in rows.iter().enumerate() {
+                            let base = r * n;
+                            let mask =
+                                gate_mask(plan, row, &self.gate_on[r * stride..(r + 1) * stride]);
+                            let x = combine::<false>(
+                                node,
+                                edges,
+                                &values[base..base + n],
+                                &prev[base..base + n],
+                                mask,
+                            );
+                            values[base + i] =
+                                clamp(activate(node.activation, x + node.bias), node.lo, node.hi);
+                        }
+                    } else {
+                        let stateful = node.kind.is_stateful();
+                        for r in 0..robots {
+                            let vals = &mut values[r * n..(r + 1) * n];
+                            if stateful {
+                                slots.update(node.kind, r, vals);
+                            }
+                            vals[i] = slots.value(node.kind, r).unwrap_or(0.0);
+                        }
+                    }
+                }
             }
-            self.vals.copy_from_slice(next);
-            if delta <= epsilon {
-                break;
-            }
+            UpdateRule::Kosko { .. } => each_robot_iterate!(0),
+            UpdateRule::ModifiedKosko { .. } => each_robot_iterate!(1),
+            UpdateRule::Rescaled { .. } => each_robot_iterate!(2),
         }
+        for r in 0..robots {
+            let vals = &values[r * n..(r + 1) * n];
+            out.left[r] = plan.left.map_or(0.0, |w| vals[w.0 as usize]);
+            out.right[r] = plan.right.map_or(0.0, |w| vals[w.0 as usize]);
+            // NOTE: the trace rule: the top-level entry that won the left wheel, else the one
+            // that won the right wheel, else none.
+            let row = rows[r];
+            let winners: &[u16] = match &plan.gate_table {
+                Some(t) if row != usize::MAX => &t.winners[row * t.actuators..(row + 1) * t.actuators],
+                _ => &self.winner[r * na..(r + 1) * na],
+            };
+            let pick = |a: Option<ActuatorId>| a.map_or(u16::MAX, |a| winners[a.0 as usize]);
+            let b = pick(self.left_act);
+            out.behaviour[r] = if b != u16::MAX { b } else { pick(self.right_act) };
+            let mut knows = false;
+            let mut estimate = u16::MAX;
+            let mut broadcast = None;
+            for (k, slot) in plan.knowledge.iter().enumerate() {
+                let kv = &slots.kvals[k * robots + r];
+                knows |= kv.knows;
+                if estimate == u16::MAX {
+                    estimate = kv.state;
+                }
+                if broadcast.is_none() && slot.radio.is_some() {
+                    let open = self.radio_open_always[k]
+                        || slot.radio.is_some_and(|x| vals[x.0 as usize] > 0.5);
+                    if open {
+                        broadcast = kv.broadcast;
+                    }
+                }
+            }
+            out.knows[r] = knows;
+            out.estimate[r] = estimate;
+            out.broadcast[r] = broadcast;
+        }
+        self.state.tick += 1;
     }
 }

@@ -149,6 +149,10 @@ pub struct PlanNode {
     /// Incoming edges: `edges[edge_start..edge_end]`.
     pub edge_start: u32,
     pub edge_end: u32,
+    /// Some incoming edge is gated by selection.
+    pub gated: bool,
+    /// Some incoming edge is delayed.
+    pub delayed: bool,
 }
 
 /// Cold per-node data for display and tracing.
@@ -827,6 +831,10 @@ pub fn compile(model: &GraphModel) -> Result<Plan, CompileError> {
             hi,
             edge_start,
             edge_end: edges.len() as u32,
+            gated: edges[edge_start as usize..]
+                .iter()
+                .any(|e: &PlanEdge| e.gate != GateId::NONE),
+            delayed: edges[edge_start as usize..].iter().any(|e: &PlanEdge| e.delayed),
         });
         info.push(NodeInfo {
             name: concept.name.clone(),

@@ -46,7 +46,8 @@ fn four_rooms_40(b: Bencher) {
     let mut sim = sim_for(false, 40);
     let mut c = chatter();
     sim.step(&mut c);
-    b.counter(ItemsCount::new(40usize)).bench_local(|| sim.step(&mut c));
+    b.counter(ItemsCount::new(40usize))
+        .bench_local(|| sim.step(&mut c));
 }
 
 /// One tick of N robots in the 32 x 32 m office world.

@@ -80,9 +80,16 @@ fn four_rooms_600s_matches_stored_digest() {
     assert!(out.metrics.iter().all(|m| m.distance > 1.0));
     assert!(out.metrics.iter().any(|m| m.gateway_crossings > 0));
     assert!(out.metrics.iter().any(|m| m.rooms.len() > 1));
-    let found = out.metrics.iter().filter(|m| m.search_tick.is_some()).count();
+    let found = out
+        .metrics
+        .iter()
+        .filter(|m| m.search_tick.is_some())
+        .count();
     eprintln!("digest {a:#018x}; ticks {}; found {found}/20", out.ticks);
-    assert_eq!(a, STORED_DIGEST, "digest changed: simulation results differ from the stored run");
+    assert_eq!(
+        a, STORED_DIGEST,
+        "digest changed: simulation results differ from the stored run"
+    );
 }
 
 /// Digest of `run_fixed` on x86-64 Linux (f32 libm sin/cos/atan2); update deliberately.

@@ -28,7 +28,9 @@ fn run_ticks(sim: &mut Sim, c: &mut impl Controller, ticks: u64) {
 
 #[test]
 fn straight_drive_distance() {
-    let mut sim = Scene::new(4.0, 4.0).robot(1.0, 2.0, 0.0).sim(SimParams::default());
+    let mut sim = Scene::new(4.0, 4.0)
+        .robot(1.0, 2.0, 0.0)
+        .sim(SimParams::default());
     let mut c = Scripted::uniform(1, 0.1, 0.1);
     run_ticks(&mut sim, &mut c, 50);
     let p = sim.pose(0);
@@ -40,14 +42,21 @@ fn straight_drive_distance() {
 
 #[test]
 fn wheel_difference_turn_rate() {
-    let mut sim = Scene::new(4.0, 4.0).robot(2.0, 2.0, 0.0).sim(SimParams::default());
+    let mut sim = Scene::new(4.0, 4.0)
+        .robot(2.0, 2.0, 0.0)
+        .sim(SimParams::default());
     let mut c = Scripted::uniform(1, -0.05, 0.05);
     run_ticks(&mut sim, &mut c, 10);
     let omega = 0.1 / 0.053;
     assert_close(sim.pose(0).heading, omega * 1.0, 1e-5, "heading after 1 s");
-    assert!(sim.pose(0).pos.distance(v(2.0, 2.0)) < 1e-6, "turning in place");
+    assert!(
+        sim.pose(0).pos.distance(v(2.0, 2.0)) < 1e-6,
+        "turning in place"
+    );
     // Commands beyond full speed are clamped to 0.2 m/s.
-    let mut sim = Scene::new(4.0, 4.0).robot(1.0, 2.0, 0.0).sim(SimParams::default());
+    let mut sim = Scene::new(4.0, 4.0)
+        .robot(1.0, 2.0, 0.0)
+        .sim(SimParams::default());
     let mut c = Scripted::uniform(1, 5.0, 5.0);
     run_ticks(&mut sim, &mut c, 10);
     assert_close(sim.pose(0).pos.x, 1.2, 1e-5, "clamped speed");
@@ -64,7 +73,12 @@ fn proximity_follows_response_curve() {
             .sim(SimParams::default());
         sim.step(&mut Scripted::uniform(1, 0.0, 0.0));
         let p = sim.sensors().proximity(0);
-        assert_close(p[2], proximity_response(d, 0.05), 2e-4, &format!("ps2 at {d} m"));
+        assert_close(
+            p[2],
+            proximity_response(d, 0.05),
+            2e-4,
+            &format!("ps2 at {d} m"),
+        );
         assert_eq!(p[5], 0.0, "ps5 sees nothing");
         if d == 0.0 {
             assert_close(p[2], 1.0, 1e-6, "touching");
@@ -87,7 +101,12 @@ fn proximity_follows_response_curve() {
         .robot(1.0, 1.0 - 2.0 * EPUCK_RADIUS - 0.02, 0.0)
         .sim(SimParams::default());
     sim.step(&mut Scripted::uniform(2, 0.0, 0.0));
-    assert_close(sim.sensors().proximity(0)[5], proximity_response(0.02, 0.05), 2e-4, "robot");
+    assert_close(
+        sim.sensors().proximity(0)[5],
+        proximity_response(0.02, 0.05),
+        2e-4,
+        "robot",
+    );
 }
 
 #[test]
@@ -122,10 +141,23 @@ fn camera_sees_objects_but_not_through_walls() {
     let s = seen(base.clone().robot(1.0, 1.0, FRAC_PI_2));
     assert_eq!(s.len(), 1);
     assert_close(s[0].distance, 0.3, 1e-5, "distance");
-    assert_close(s[0].bearing, -FRAC_PI_2, 1e-5, "bearing (object to the right)");
-    let s = seen(base.clone().wall(v(1.1, 0.5), v(1.15, 1.5)).robot(1.0, 1.0, 0.0));
+    assert_close(
+        s[0].bearing,
+        -FRAC_PI_2,
+        1e-5,
+        "bearing (object to the right)",
+    );
+    let s = seen(
+        base.clone()
+            .wall(v(1.1, 0.5), v(1.15, 1.5))
+            .robot(1.0, 1.0, 0.0),
+    );
     assert!(s.is_empty(), "object behind a wall: {s:?}");
-    let s = seen(Scene::new(3.0, 3.0).cylinder(v(1.51, 1.0), 0.1).robot(1.0, 1.0, 0.0));
+    let s = seen(
+        Scene::new(3.0, 3.0)
+            .cylinder(v(1.51, 1.0), 0.1)
+            .robot(1.0, 1.0, 0.0),
+    );
     assert!(s.is_empty(), "beyond 0.5 m");
     // Cylinders do not occlude each other.
     let s = seen(base.cylinder(v(1.45, 1.0), 0.05).robot(1.0, 1.0, 0.0));
@@ -155,7 +187,13 @@ fn heard(scene: Scene, send_at: Vec<u64>, ticks: u64) -> Vec<(u64, RobotId, Real
         sim.step(&mut c);
         let s = sim.sensors();
         for m in s.inbox(1) {
-            out.push((s.tick, m.sender, m.range, m.bearing, m.payload.as_slice().to_vec()));
+            out.push((
+                s.tick,
+                m.sender,
+                m.range,
+                m.bearing,
+                m.payload.as_slice().to_vec(),
+            ));
         }
     }
     out
@@ -163,7 +201,11 @@ fn heard(scene: Scene, send_at: Vec<u64>, ticks: u64) -> Vec<(u64, RobotId, Real
 
 #[test]
 fn radio_range_latency_and_walls() {
-    let pair = |dx: Real| Scene::new(3.0, 3.0).robot(1.0, 1.0, 0.0).robot(1.0 + dx, 1.0, 0.0);
+    let pair = |dx: Real| {
+        Scene::new(3.0, 3.0)
+            .robot(1.0, 1.0, 0.0)
+            .robot(1.0 + dx, 1.0, 0.0)
+    };
     let h = heard(pair(0.49), vec![3], 8);
     assert_eq!(h.len(), 1, "{h:?}");
     let (tick, sender, range, bearing, payload) = &h[0];
@@ -172,7 +214,10 @@ fn radio_range_latency_and_walls() {
     assert_close(*range, 0.49, 1e-5, "range");
     assert_close(bearing.abs(), PI, 1e-5, "sender behind");
     assert_eq!(payload, &vec![7, 8]);
-    assert!(heard(pair(0.51), vec![3], 8).is_empty(), "0.51 m is out of range");
+    assert!(
+        heard(pair(0.51), vec![3], 8).is_empty(),
+        "0.51 m is out of range"
+    );
     let walled = pair(0.4).wall(v(1.2, 0.5), v(1.25, 1.5));
     assert!(heard(walled, vec![3], 8).is_empty(), "a wall blocks");
     // Drop probability 1 loses everything.
@@ -218,7 +263,9 @@ fn ground_reads_black_red_white() {
     assert_eq!(sim.metrics()[1].search_tick, Some(0));
     assert_eq!(sim.metrics()[0].search_tick, None);
     // A robot half over the edge: the side sensor facing the paint reads black only.
-    let mut sim = scene.robot(1.1 - 0.03 + 0.0, 1.1 - 0.0045, 0.0).sim(SimParams::default());
+    let mut sim = scene
+        .robot(1.1 - 0.03 + 0.0, 1.1 - 0.0045, 0.0)
+        .sim(SimParams::default());
     sim.step(&mut Scripted::uniform(1, 0.0, 0.0));
     assert_eq!(sim.sensors().ground(0), &[0.0, 0.0, 1.0]);
 }
@@ -276,10 +323,17 @@ fn robots_stop_at_walls_and_each_other() {
         .sim(SimParams::default());
     let mut c = Scripted::uniform(3, 0.2, 0.2);
     run_ticks(&mut sim, &mut c, 60);
-    assert!(sim.pose(0).pos.x <= 1.5 - EPUCK_RADIUS + 1e-5, "{:?}", sim.pose(0));
+    assert!(
+        sim.pose(0).pos.x <= 1.5 - EPUCK_RADIUS + 1e-5,
+        "{:?}",
+        sim.pose(0)
+    );
     assert!(sim.pose(0).pos.x > 1.5 - EPUCK_RADIUS - 1e-3);
     let gap = sim.pose(1).pos.distance(sim.pose(2).pos);
-    assert!(gap >= 2.0 * EPUCK_RADIUS - 1e-4, "head-on robots overlap: {gap}");
+    assert!(
+        gap >= 2.0 * EPUCK_RADIUS - 1e-4,
+        "head-on robots overlap: {gap}"
+    );
 }
 
 fn to_start_frame(sim: &Sim, start: fcmsim::sim::Pose, r: usize) -> (Vec2, Real) {
@@ -301,7 +355,10 @@ fn odometry_exact_without_error() {
     run_ticks(&mut sim, &mut c, 200);
     let (local, th) = to_start_frame(&sim, start, 0);
     let o = sim.odometry(0);
-    assert!(Vec2::new(o.x, o.y).distance(local) < 1e-4, "{o:?} vs {local:?}");
+    assert!(
+        Vec2::new(o.x, o.y).distance(local) < 1e-4,
+        "{o:?} vs {local:?}"
+    );
     let dth = ((o.heading - th + PI).rem_euclid(2.0 * PI) - PI).abs();
     assert!(dth < 1e-4, "heading {} vs {th}", o.heading);
 }
@@ -325,7 +382,11 @@ fn odometry_drifts_as_predicted_with_systematic_error() {
     };
     let scene = Scene::new(10.0, 10.0).robot(5.0, 5.0, 0.0);
     let start = scene.world().starts[0];
-    let mut sim = Sim::new(scene.world(), params, rng::derive(42, &[rng::stream::NOISE]));
+    let mut sim = Sim::new(
+        scene.world(),
+        params,
+        rng::derive(42, &[rng::stream::NOISE]),
+    );
     let (kl, kr, kb) = sim.odometry_factors(0);
     assert!((kl, kr, kb) != (1.0, 1.0, 1.0));
     for k in [kl, kr, kb] {
@@ -336,7 +397,12 @@ fn odometry_drifts_as_predicted_with_systematic_error() {
     run_ticks(&mut sim, &mut c, 300);
     let t = 30.0;
     let b = 0.053;
-    let (tx, ty, tth) = arc(vl as f64 * kl as f64, vr as f64 * kr as f64, b * kb as f64, t);
+    let (tx, ty, tth) = arc(
+        vl as f64 * kl as f64,
+        vr as f64 * kr as f64,
+        b * kb as f64,
+        t,
+    );
     let (ox, oy, oth) = arc(vl as f64, vr as f64, b, t);
     let (local, _) = to_start_frame(&sim, start, 0);
     assert!(
@@ -348,7 +414,10 @@ fn odometry_drifts_as_predicted_with_systematic_error() {
     let drift = ((tx - ox).powi(2) + (ty - oy).powi(2)).sqrt();
     let seen = Vec2::new(o.x, o.y).distance(local) as f64;
     assert!(drift > 0.01, "factors make a visible drift: {drift}");
-    assert!((seen - drift).abs() < 3e-3, "drift {seen} vs predicted {drift}");
+    assert!(
+        (seen - drift).abs() < 3e-3,
+        "drift {seen} vs predicted {drift}"
+    );
     let _ = (tth, oth);
 }
 
@@ -408,5 +477,68 @@ fn placement_error_says_what_did_not_fit() {
     let mut spec = four_rooms_spec();
     spec.placements[0].count = 2000;
     let err = World::build(&spec, 1, &mut wrng).unwrap_err();
-    assert!(matches!(err, PlacementError::Objects { ref blob, requested: 2000, .. } if blob == "O1"));
+    assert!(
+        matches!(err, PlacementError::Objects { ref blob, requested: 2000, .. } if blob == "O1")
+    );
+}
+
+#[test]
+fn run_stops_by_rule_and_reports_censoring() {
+    use fcmsim::sim::StopRule;
+    // Robot 0 drives onto the target 0.3 m ahead, robot 1 drives away from it.
+    let scene = Scene::new(4.0, 4.0)
+        .target(v(1.5, 1.0), 0.1)
+        .robot(1.0, 1.0, 0.0)
+        .robot(1.0, 3.0, PI);
+    let mut c = Scripted::uniform(2, 0.1, 0.1);
+    let mut sim = scene.sim(SimParams::default());
+    let out = sim.run(&mut c, StopRule::FirstFound, 1000);
+    assert!(out.completed);
+    // Ground sensors are 3 cm ahead; the disk edge is at 1.4 m: 0.37 m at 0.01 m per tick.
+    assert_eq!(out.metrics[0].search_tick, Some(out.ticks - 1));
+    assert!(
+        (36..=38).contains(&out.metrics[0].search_tick.unwrap()),
+        "{out:?}"
+    );
+    assert_eq!(
+        out.metrics[0].search_seconds(),
+        Some(out.metrics[0].search_tick.unwrap() as f64 / 10.0)
+    );
+    assert_eq!(out.metrics[1].search_tick, None);
+    let mut sim = scene.sim(SimParams::default());
+    let out = sim.run(&mut c, StopRule::AllFound, 200);
+    assert!(
+        !out.completed,
+        "robot 1 never finds it: censored at the cap"
+    );
+    assert_eq!(out.ticks, 200);
+    assert_eq!(out.seconds(), 20.0);
+    let mut sim = scene.sim(SimParams::default());
+    let mut stop = Scripted::uniform(2, 0.1, 0.1);
+    let out = sim.run(&mut stop, StopRule::Aggregated(1), 1000);
+    assert!(out.completed && out.ticks < 50);
+    let mut sim = scene.sim(SimParams::default());
+    assert!(!sim.run(&mut stop, StopRule::Aggregated(2), 300).completed);
+}
+
+#[test]
+fn trace_rows_report_pose_and_commands() {
+    let mut sim = Scene::new(4.0, 4.0)
+        .robot(1.0, 1.0, 0.5)
+        .robot(2.0, 2.0, -0.5)
+        .sim(SimParams::default());
+    let mut c = Scripted::uniform(2, 0.05, 9.0);
+    let mut rows = Vec::new();
+    sim.step_traced(&mut c, &mut |r| rows.push(*r));
+    sim.step_traced(&mut c, &mut |r| rows.push(*r));
+    assert_eq!(rows.len(), 4);
+    assert_eq!((rows[0].tick, rows[0].robot), (0, RobotId(0)));
+    assert_eq!((rows[3].tick, rows[3].robot), (1, RobotId(1)));
+    assert_eq!((rows[1].x, rows[1].y, rows[1].heading), (2.0, 2.0, -0.5));
+    assert_eq!(
+        (rows[0].left, rows[0].right),
+        (0.05, 0.2),
+        "clamped command"
+    );
+    assert!(rows[2].x != 1.0, "second tick shows the moved pose");
 }

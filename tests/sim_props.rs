@@ -34,7 +34,10 @@ fn check(sim: &Sim, tick: u64) {
     let w = sim.world();
     let pos = sim.positions();
     for (i, p) in pos.iter().enumerate() {
-        assert!(p.is_finite() && sim.headings()[i].is_finite(), "non-finite at tick {tick}");
+        assert!(
+            p.is_finite() && sim.headings()[i].is_finite(),
+            "non-finite at tick {tick}"
+        );
         let o = sim.odometry(i);
         assert!(o.x.is_finite() && o.y.is_finite() && o.heading.is_finite());
         for b in &w.walls {
@@ -48,7 +51,10 @@ fn check(sim: &Sim, tick: u64) {
         }
         for c in &w.cylinders {
             let d = c.center.distance(*p);
-            assert!(d >= EPUCK_RADIUS + c.radius - STATIC_TOL, "robot {i} in cylinder at {tick}");
+            assert!(
+                d >= EPUCK_RADIUS + c.radius - STATIC_TOL,
+                "robot {i} in cylinder at {tick}"
+            );
         }
         for (j, q) in pos.iter().enumerate().skip(i + 1) {
             let d = p.distance(*q);

@@ -16,8 +16,8 @@ use rand::RngExt;
 use crate::math::{Real, Vec2};
 use crate::rng::Rng;
 use crate::sim::frame::{
-    ActuatorFrame, Controller, GROUND_COUNT, Odometry, PROXIMITY_COUNT, Payload, Received,
-    RobotId, SensorFrame, Sighting,
+    ActuatorFrame, Controller, GROUND_COUNT, Odometry, PROXIMITY_COUNT, Payload, Received, RobotId,
+    SensorFrame, Sighting,
 };
 use crate::sim::grid::{CELL, GridDims, RobotGrid};
 use crate::sim::metrics::RobotMetrics;
@@ -304,7 +304,10 @@ impl Sim {
             + v(s.proximity.capacity() + s.ground.capacity(), 4)
             + s.on_target.capacity()
             + s.on_gateway.capacity()
-            + v(s.sighting_offsets.capacity() + s.inbox_offsets.capacity(), 4)
+            + v(
+                s.sighting_offsets.capacity() + s.inbox_offsets.capacity(),
+                4,
+            )
             + v(s.sightings.capacity(), size_of::<Sighting>())
             + v(s.inbox.capacity(), size_of::<Received>())
             + v(s.odometry.capacity(), size_of::<Odometry>())
@@ -331,7 +334,12 @@ impl Sim {
     }
 
     /// Steps until `stop` holds or `max_ticks` ticks have been simulated in total.
-    pub fn run<C: Controller>(&mut self, c: &mut C, stop: StopRule, max_ticks: u64) -> TrialOutcome {
+    pub fn run<C: Controller>(
+        &mut self,
+        c: &mut C,
+        stop: StopRule,
+        max_ticks: u64,
+    ) -> TrialOutcome {
         let mut completed = false;
         while self.tick < max_ticks {
             self.step(c);
@@ -377,7 +385,13 @@ impl Sim {
         let dt = self.params.tick_seconds();
         let base = self.params.wheel_distance;
         for r in 0..self.n {
-            let clamp = |v: Real| if v.is_finite() { v.clamp(-max, max) } else { 0.0 };
+            let clamp = |v: Real| {
+                if v.is_finite() {
+                    v.clamp(-max, max)
+                } else {
+                    0.0
+                }
+            };
             let vl = clamp(self.act.left[r]);
             let vr = clamp(self.act.right[r]);
             if self.act.knows[r] && self.metrics[r].learn_tick.is_none() {
@@ -454,7 +468,8 @@ impl Sim {
         let robot_reach = reach + radius;
         let cam2 = params.camera_range * params.camera_range;
         let rab2 = params.rab_range * params.rab_range;
-        let max_step = params.max_wheel_speed * (1.0 + params.odometry_error) * params.tick_seconds();
+        let max_step =
+            params.max_wheel_speed * (1.0 + params.odometry_error) * params.tick_seconds();
         // Pairs farther apart than this at the start of a tick cannot touch by its end.
         let contact = 2.0 * radius + 4.0 * max_step + 0.02;
         let contact2 = contact * contact;
@@ -483,16 +498,15 @@ impl Sim {
                 let d2 = d.length_squared();
                 if d2 < rab2
                     && let Some(payload) = outbox[j]
+                    && !blocked(world, cell_walls, p, d)
                 {
-                    if !blocked(world, cell_walls, p, d) {
-                        let local = rotate(d, c, -s);
-                        sensors.inbox.push(Received {
-                            sender: RobotId(j as u32),
-                            range: d2.sqrt(),
-                            bearing: local.y.atan2(local.x),
-                            payload,
-                        });
-                    }
+                    let local = rotate(d, c, -s);
+                    sensors.inbox.push(Received {
+                        sender: RobotId(j as u32),
+                        range: d2.sqrt(),
+                        bearing: local.y.atan2(local.x),
+                        payload,
+                    });
                 }
                 if d2 < robot_reach * robot_reach && n_near_r < NEAR_CAP {
                     near_r[n_near_r] = j as u32;
@@ -505,7 +519,9 @@ impl Sim {
             // Deterministic order: by sender; then loss and noise drawn in that order.
             let inbox = &mut sensors.inbox[inbox_start..];
             inbox.sort_unstable_by_key(|m| m.sender);
-            if params.rab_drop > 0.0 || params.rab_range_noise > 0.0 || params.rab_bearing_noise > 0.0
+            if params.rab_drop > 0.0
+                || params.rab_range_noise > 0.0
+                || params.rab_bearing_noise > 0.0
             {
                 let mut keep = inbox_start;
                 for i in inbox_start..sensors.inbox.len() {
@@ -568,7 +584,8 @@ impl Sim {
                         }
                     }
                     for &j in &near_r[..n_near_r] {
-                        if let (_, Some(t)) = ray_toi_with_ball(pos[j as usize], radius, &ray, true) {
+                        if let (_, Some(t)) = ray_toi_with_ball(pos[j as usize], radius, &ray, true)
+                        {
                             toi = toi.min(t);
                         }
                     }
@@ -675,7 +692,11 @@ impl Sim {
                 let d2 = d.length_squared();
                 if d2 < two_r2 {
                     let dist = d2.sqrt();
-                    let nrm = if dist > 1e-9 { d / dist } else { FALLBACK_NORMAL };
+                    let nrm = if dist > 1e-9 {
+                        d / dist
+                    } else {
+                        FALLBACK_NORMAL
+                    };
                     let push = 2.0 * r0 - dist;
                     worst = worst.max(push);
                     // A robot pressed against static geometry yields less (it acts as a
@@ -747,7 +768,12 @@ fn project_out_static(world: &World, mut p: Vec2, r: Real) -> Vec2 {
             p = q + d * (r / d2.sqrt());
         } else {
             // Centre inside the box: leave through the nearest face.
-            let faces = [p.x - b.mins.x, b.maxs.x - p.x, p.y - b.mins.y, b.maxs.y - p.y];
+            let faces = [
+                p.x - b.mins.x,
+                b.maxs.x - p.x,
+                p.y - b.mins.y,
+                b.maxs.y - p.y,
+            ];
             let mut best = 0;
             for (k, f) in faces.iter().enumerate() {
                 if *f < faces[best] {
@@ -769,7 +795,11 @@ fn project_out_static(world: &World, mut p: Vec2, r: Real) -> Vec2 {
         let d2 = d.length_squared();
         if d2 < lim * lim {
             let dist = d2.sqrt();
-            let nrm = if dist > 1e-9 { d / dist } else { FALLBACK_NORMAL };
+            let nrm = if dist > 1e-9 {
+                d / dist
+            } else {
+                FALLBACK_NORMAL
+            };
             p = cy.center + nrm * lim;
         }
     }
@@ -793,14 +823,20 @@ mod tests {
         let (p, _) = integrate(Vec2::ZERO, 0.0, vl, vr, b, 0.1);
         let ex = v / w * (w * 0.1).sin();
         let ey = v / w * (1.0 - (w * 0.1).cos());
-        assert!((p.x - ex).abs() < 1e-6 && (p.y - ey).abs() < 1e-6, "{p:?} vs {ex},{ey}");
+        assert!(
+            (p.x - ex).abs() < 1e-6 && (p.y - ey).abs() < 1e-6,
+            "{p:?} vs {ex},{ey}"
+        );
     }
 
     #[test]
     fn wrap_angle_range() {
         for a in [-10.0, -3.2, 0.0, 3.2, 10.0, 100.0] {
             let w = wrap_angle(a);
-            assert!((-std::f32::consts::PI..std::f32::consts::PI).contains(&w), "{a} -> {w}");
+            assert!(
+                (-std::f32::consts::PI..std::f32::consts::PI).contains(&w),
+                "{a} -> {w}"
+            );
             assert!(((a - w) / std::f32::consts::TAU).fract().abs() < 1e-4);
         }
     }

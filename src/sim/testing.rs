@@ -309,5 +309,9 @@ pub fn trial(
 ) -> Result<Sim, crate::sim::world::PlacementError> {
     let mut world_rng: Rng = rng::derive(seed, &[rng::stream::WORLD]);
     let world = World::build_with(spec, robots, &params, &mut world_rng)?;
-    Ok(Sim::new(world, params, rng::derive(seed, &[rng::stream::NOISE])))
+    Ok(Sim::new(
+        world,
+        params,
+        rng::derive(seed, &[rng::stream::NOISE]),
+    ))
 }

@@ -9,8 +9,7 @@ use crate::rng::Rng;
 use crate::sim::grid::{CELL, CellLists, GridDims};
 use crate::sim::params::SimParams;
 use crate::sim::spec::{
-    BlobId, BlobSpec, Paint, PaintKind, PaintShape, Rect, RoomId, RoomSpec, TargetPlace,
-    WorldSpec,
+    BlobId, BlobSpec, Paint, PaintKind, PaintShape, Rect, RoomId, RoomSpec, TargetPlace, WorldSpec,
 };
 
 /// Attempts per placed item before [`World::build`] gives up.
@@ -357,10 +356,7 @@ impl World {
                 .cylinders
                 .iter()
                 .all(|o| (o.center - c).length() >= o.radius + gap)
-            && self
-                .starts
-                .iter()
-                .all(|s| (s.pos - c).length() >= r + gap)
+            && self.starts.iter().all(|s| (s.pos - c).length() >= r + gap)
     }
 
     /// Bins walls, cylinders and paint into the static grid. Margin: the largest distance a
@@ -437,7 +433,11 @@ impl World {
     }
 
     /// Assembles a world from explicit parts (used by [`crate::sim::testing::Scene`]).
-    pub(crate) fn assemble(spec: &WorldSpec, target: Option<TargetDisk>, starts: Vec<Pose>) -> World {
+    pub(crate) fn assemble(
+        spec: &WorldSpec,
+        target: Option<TargetDisk>,
+        starts: Vec<Pose>,
+    ) -> World {
         let mut w = World::static_part(spec, &SimParams::default());
         if let (Some(t), Some(ts)) = (target, &spec.target) {
             w.target = Some(t);

@@ -481,3 +481,64 @@ fn placement_error_says_what_did_not_fit() {
         matches!(err, PlacementError::Objects { ref blob, requested: 2000, .. } if blob == "O1")
     );
 }
+
+#[test]
+fn run_stops_by_rule_and_reports_censoring() {
+    use fcmsim::sim::StopRule;
+    // Robot 0 drives onto the target 0.3 m ahead, robot 1 drives away from it.
+    let scene = Scene::new(4.0, 4.0)
+        .target(v(1.5, 1.0), 0.1)
+        .robot(1.0, 1.0, 0.0)
+        .robot(1.0, 3.0, PI);
+    let mut c = Scripted::uniform(2, 0.1, 0.1);
+    let mut sim = scene.sim(SimParams::default());
+    let out = sim.run(&mut c, StopRule::FirstFound, 1000);
+    assert!(out.completed);
+    // Ground sensors are 3 cm ahead; the disk edge is at 1.4 m: 0.37 m at 0.01 m per tick.
+    assert_eq!(out.metrics[0].search_tick, Some(out.ticks - 1));
+    assert!(
+        (36..=38).contains(&out.metrics[0].search_tick.unwrap()),
+        "{out:?}"
+    );
+    assert_eq!(
+        out.metrics[0].search_seconds(),
+        Some(out.metrics[0].search_tick.unwrap() as f64 / 10.0)
+    );
+    assert_eq!(out.metrics[1].search_tick, None);
+    let mut sim = scene.sim(SimParams::default());
+    let out = sim.run(&mut c, StopRule::AllFound, 200);
+    assert!(
+        !out.completed,
+        "robot 1 never finds it: censored at the cap"
+    );
+    assert_eq!(out.ticks, 200);
+    assert_eq!(out.seconds(), 20.0);
+    let mut sim = scene.sim(SimParams::default());
+    let mut stop = Scripted::uniform(2, 0.1, 0.1);
+    let out = sim.run(&mut stop, StopRule::Aggregated(1), 1000);
+    assert!(out.completed && out.ticks < 50);
+    let mut sim = scene.sim(SimParams::default());
+    assert!(!sim.run(&mut stop, StopRule::Aggregated(2), 300).completed);
+}
+
+#[test]
+fn trace_rows_report_pose_and_commands() {
+    let mut sim = Scene::new(4.0, 4.0)
+        .robot(1.0, 1.0, 0.5)
+        .robot(2.0, 2.0, -0.5)
+        .sim(SimParams::default());
+    let mut c = Scripted::uniform(2, 0.05, 9.0);
+    let mut rows = Vec::new();
+    sim.step_traced(&mut c, &mut |r| rows.push(*r));
+    sim.step_traced(&mut c, &mut |r| rows.push(*r));
+    assert_eq!(rows.len(), 4);
+    assert_eq!((rows[0].tick, rows[0].robot), (0, RobotId(0)));
+    assert_eq!((rows[3].tick, rows[3].robot), (1, RobotId(1)));
+    assert_eq!((rows[1].x, rows[1].y, rows[1].heading), (2.0, 2.0, -0.5));
+    assert_eq!(
+        (rows[0].left, rows[0].right),
+        (0.05, 0.2),
+        "clamped command"
+    );
+    assert!(rows[2].x != 1.0, "second tick shows the moved pose");
+}

@@ -498,16 +498,15 @@ impl Sim {
                 let d2 = d.length_squared();
                 if d2 < rab2
                     && let Some(payload) = outbox[j]
+                    && !blocked(world, cell_walls, p, d)
                 {
-                    if !blocked(world, cell_walls, p, d) {
-                        let local = rotate(d, c, -s);
-                        sensors.inbox.push(Received {
-                            sender: RobotId(j as u32),
-                            range: d2.sqrt(),
-                            bearing: local.y.atan2(local.x),
-                            payload,
-                        });
-                    }
+                    let local = rotate(d, c, -s);
+                    sensors.inbox.push(Received {
+                        sender: RobotId(j as u32),
+                        range: d2.sqrt(),
+                        bearing: local.y.atan2(local.x),
+                        payload,
+                    });
                 }
                 if d2 < robot_reach * robot_reach && n_near_r < NEAR_CAP {
                     near_r[n_near_r] = j as u32;

@@ -222,3 +222,107 @@ fn clean_world_lowers_with_knowledge() {
     assert_eq!(k.observations, ["O1", "O2", "O3", "O4"]);
     assert!(c.graph("nope", &Overrides::new()).is_err());
 }
+
+/// Every `.fcm` and `.world` file under `dir`, sorted.
+fn shipped(dir: &str) -> Vec<PathBuf> {
+    let mut out: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map(|rd| rd.filter_map(|e| e.ok().map(|e| e.path())).collect())
+        .unwrap_or_default();
+    out.retain(|p| {
+        matches!(
+            p.extension().and_then(|e| e.to_str()),
+            Some("fcm" | "world")
+        )
+    });
+    out.sort();
+    out
+}
+
+#[test]
+fn shipped_files_have_no_diagnostics() {
+    let mut files = shipped("graphs");
+    files.extend(shipped("worlds"));
+    assert!(!files.is_empty(), "no shipped files found");
+    let c = load(&files);
+    assert!(
+        c.diagnostics.is_empty(),
+        "{}",
+        render_all(&c, &c.diagnostics)
+    );
+    for g in c.graphs() {
+        c.graph(g, &Overrides::new())
+            .unwrap_or_else(|e| panic!("{g}: {}", render_all(&c, &e)));
+    }
+    for w in c.worlds() {
+        for l in c.layouts(w) {
+            c.world(w, Some(l), &Overrides::new())
+                .unwrap_or_else(|e| panic!("{w}/{l}: {}", render_all(&c, &e)));
+        }
+    }
+    for k in c.knowledge_tables() {
+        c.knowledge(k, &Overrides::new())
+            .unwrap_or_else(|e| panic!("{k}: {}", render_all(&c, &e)));
+    }
+}
+
+#[test]
+fn learning_graph_and_mixed_world_resolve() {
+    let c = load(&[
+        PathBuf::from("tests/fixtures/clean/learning.fcm"),
+        PathBuf::from("tests/fixtures/clean/mixed.world"),
+    ]);
+    assert!(
+        c.diagnostics.is_empty(),
+        "{}",
+        render_all(&c, &c.diagnostics)
+    );
+    let m = c.graph("learner", &Overrides::new()).unwrap();
+    assert!(matches!(
+        m.update,
+        fcmsim::check::model::UpdateRule::Kosko { iterations: 10, .. }
+    ));
+    let ConceptKind::Knowledge(h) = &m.concepts[id(&m, "room") as usize].kind else {
+        panic!()
+    };
+    assert!(h.learn);
+    assert_eq!(h.exchange, fcmsim::check::model::Exchange::Learned);
+    assert_eq!(h.radio.map(|r| r.0), Some(id(&m, "radio")));
+    assert_eq!(h.messages.map(|r| r.0), Some(id(&m, "inbox")));
+    let jitter = &m.concepts[id(&m, "jitter") as usize];
+    assert_eq!(jitter.range, (-0.05, 0.05));
+    assert!(matches!(
+        jitter.kind,
+        ConceptKind::Random { resample: fcmsim::check::model::Resample::Every(t), .. } if t == 2.0
+    ));
+    assert!(m.edges.iter().any(|e| e.delayed));
+    assert_eq!(
+        m.concepts[id(&m, "drive") as usize].activation,
+        fcmsim::check::model::Activation::Sigmoid(5.0)
+    );
+
+    let k = c.knowledge("learned", &Overrides::new()).unwrap();
+    assert_eq!(k.states, ["Target", "NonTarget"]);
+    assert_eq!((k.target, k.initial.clone()), (0, vec![0.0, 1.0]));
+    assert!(k.learning.is_some());
+    let w = c
+        .world("four_rooms_mixed", Some("mixed"), &Overrides::new())
+        .unwrap();
+    // O1, O5, O6, O2, O3, O4, O9 then L1..L4.
+    let blobs: Vec<_> = w.spec.blobs.iter().map(|b| b.name.as_str()).collect();
+    assert_eq!(
+        blobs,
+        [
+            "O1", "O5", "O6", "O2", "O3", "O4", "O9", "L1", "L2", "L3", "L4"
+        ]
+    );
+    assert_eq!(w.random.len(), 4);
+    let bound = fcmsim::check::knowledge::bind_to_world(&k, &w.spec);
+    assert_eq!(bound.observations.len(), 7);
+    let mut rng = fcmsim::rng::derive(7, &[1]);
+    let trial = w.for_trial(&mut rng);
+    let drawn: u32 = trial.placements.iter().map(|p| p.count).sum();
+    let fixed: u32 = w.spec.placements.iter().map(|p| p.count).sum();
+    assert_eq!(drawn - fixed, 16);
+    let r = c.knowledge("randomised", &Overrides::new()).unwrap();
+    assert_eq!(r.observations.len(), 7);
+}

@@ -282,6 +282,7 @@ pub fn layout(cx: &Ctx<'_>, file: FileId, def: &ast::LayoutDef, world: &WorldIr)
         fixed: Vec::new(),
         random: Vec::new(),
         landmarks: None,
+        classes: Vec::new(),
     };
     for st in &def.body.stmts {
         if let K::Objects { radius, clearance } = &st.kind {
@@ -367,6 +368,25 @@ pub fn layout(cx: &Ctx<'_>, file: FileId, def: &ast::LayoutDef, world: &WorldIr)
                 }
             }
             K::Objects { .. } => {}
+        }
+    }
+    for st in &def.body.stmts {
+        let names_: Vec<&ast::Ident> = match &st.kind {
+            K::Rooms {
+                content: ast::RoomContent::Counts(c),
+                ..
+            } => c.iter().map(|c| &c.object).collect(),
+            K::Rooms {
+                content: ast::RoomContent::Random { of, .. },
+                ..
+            } => of.iter().collect(),
+            K::PlaceObject { object, .. } => vec![object],
+            _ => Vec::new(),
+        };
+        for n in names_ {
+            if !out.classes.contains(&n.name) {
+                out.classes.push(n.name.clone());
+            }
         }
     }
     // Landmark names must not collide with object names.

@@ -191,22 +191,26 @@ pub struct LayoutIr {
     pub fixed: Vec<FixedIr>,
     pub random: Vec<RandomIr>,
     pub landmarks: Option<LandmarksIr>,
+    /// Object classes in order of first appearance in the source.
+    pub classes: Vec<String>,
 }
 
 impl LayoutIr {
-    /// Object class names in order of first appearance (counts first, then fixed objects).
+    /// Object class names in order of first appearance: [`LayoutIr::classes`], then any
+    /// class only the placements name.
     pub fn objects(&self) -> Vec<&str> {
         let mut out: Vec<&str> = Vec::new();
-        let names = self
-            .counts
-            .iter()
-            .map(|c| c.object.as_str())
-            .chain(self.fixed.iter().map(|f| f.object.as_str()))
-            .chain(
-                self.random
-                    .iter()
-                    .flat_map(|r| r.of.iter().map(String::as_str)),
-            );
+        let names = self.classes.iter().map(String::as_str).chain(
+            self.counts
+                .iter()
+                .map(|c| c.object.as_str())
+                .chain(self.fixed.iter().map(|f| f.object.as_str()))
+                .chain(
+                    self.random
+                        .iter()
+                        .flat_map(|r| r.of.iter().map(String::as_str)),
+                ),
+        );
         for n in names {
             if !out.contains(&n) {
                 out.push(n);
@@ -942,6 +946,7 @@ mod tests {
                 span: sp(),
             }),
             random: vec![],
+            classes: vec![],
         };
         let mut d = Vec::new();
         lint_layout(&w, &layout, &mut d);

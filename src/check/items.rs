@@ -94,18 +94,14 @@ pub fn world(cx: &Ctx<'_>, file: FileId, def: &ast::WorldDef) -> Option<WorldIr>
     };
     for st in &def.body.stmts {
         match &st.kind {
-            K::Arena(s) => {
-                if once("arena", st.span) {
-                    arena = size(cx, file, s).map(|v| (v, st.span));
-                }
+            K::Arena(s) if once("arena", st.span) => {
+                arena = size(cx, file, s).map(|v| (v, st.span));
             }
-            K::Walls(e) => {
-                if once("walls", st.span) {
-                    wall = len(cx, file, e, "the wall thickness");
-                    if wall.is_some_and(|t| t <= 0.0) {
-                        cx.emit(names::BAD_VALUE.at(e.span, "the wall thickness must be positive"));
-                        wall = None;
-                    }
+            K::Walls(e) if once("walls", st.span) => {
+                wall = len(cx, file, e, "the wall thickness");
+                if wall.is_some_and(|t| t <= 0.0) {
+                    cx.emit(names::BAD_VALUE.at(e.span, "the wall thickness must be positive"));
+                    wall = None;
                 }
             }
             K::Room { name, at, size: s } => {

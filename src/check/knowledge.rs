@@ -500,6 +500,31 @@ pub fn check_knowledge(k: &KnowledgeIr, out: &mut Vec<Diagnostic>) -> Option<Kno
     })
 }
 
+/// A learning model bound to the world it runs in: its observations become the world's
+/// object classes (not landmarks), every emission entry the learning model's initial value.
+/// Tables with observations already are returned unchanged.
+pub fn bind_to_world(spec: &KnowledgeSpec, world: &crate::sim::spec::WorldSpec) -> KnowledgeSpec {
+    let mut out = spec.clone();
+    let Some(l) = &spec.learning else {
+        return out;
+    };
+    if !spec.observations.is_empty() {
+        return out;
+    }
+    out.observations = world
+        .blobs
+        .iter()
+        .filter(|b| !b.landmark)
+        .map(|b| b.name.clone())
+        .collect();
+    out.emission = Emission::Table(DMatrix::from_element(
+        spec.states.len(),
+        out.observations.len(),
+        l.initial,
+    ));
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -640,29 +665,4 @@ mod tests {
         assert_eq!(sums[0].1.as_deref(), Some("normalised: 0.692  0.308  0  0"));
         assert_eq!(sums[1].0, Severity::Error);
     }
-}
-
-/// A learning model bound to the world it runs in: its observations become the world's
-/// object classes (not landmarks), every emission entry the learning model's initial value.
-/// Tables with observations already are returned unchanged.
-pub fn bind_to_world(spec: &KnowledgeSpec, world: &crate::sim::spec::WorldSpec) -> KnowledgeSpec {
-    let mut out = spec.clone();
-    let Some(l) = &spec.learning else {
-        return out;
-    };
-    if !spec.observations.is_empty() {
-        return out;
-    }
-    out.observations = world
-        .blobs
-        .iter()
-        .filter(|b| !b.landmark)
-        .map(|b| b.name.clone())
-        .collect();
-    out.emission = Emission::Table(DMatrix::from_element(
-        spec.states.len(),
-        out.observations.len(),
-        l.initial,
-    ));
-    out
 }

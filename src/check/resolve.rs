@@ -590,10 +590,8 @@ impl<'c, 'p> Builder<'c, 'p> {
                         self.scopes[s].concepts.insert(full, oid);
                     }
                 }
-                K::Composite { name, expr } => {
-                    if self.define(s, name) {
-                        self.scopes[s].composites.insert(name.name.clone(), expr);
-                    }
+                K::Composite { name, expr } if self.define(s, name) => {
+                    self.scopes[s].composites.insert(name.name.clone(), expr);
                 }
                 K::Use(u) => uses.push((u, st.span)),
                 K::Ports(..) if is_graph => {

@@ -584,10 +584,7 @@ fn cycles(m: &GraphModel) -> Vec<Vec<ConceptId>> {
         let start = *comp.iter().min().unwrap_or(&0);
         let mut path = vec![start];
         let mut v = start;
-        loop {
-            let Some(&w) = succ[v as usize].iter().find(|w| comp.contains(w)) else {
-                break;
-            };
+        while let Some(&w) = succ[v as usize].iter().find(|w| comp.contains(w)) {
             if let Some(pos) = path.iter().position(|&p| p == w) {
                 path.drain(..pos);
                 break;

@@ -129,6 +129,8 @@ struct Builder<'c, 'p> {
     expect_dim: Vec<(ConceptId, Dim, Span, &'static str)>,
     /// `(operand, random)`: a random bound read from a concept shares the random's unit.
     expect_same: Vec<(ConceptId, ConceptId, Span)>,
+    /// Templates being instantiated, outermost first (a template may not use itself).
+    active: Vec<String>,
 }
 
 /// Builds the model of `graph` (defined in `file`). Diagnostics go to the context; the model
@@ -149,6 +151,7 @@ pub fn build(cx: &Ctx<'_>, file: FileId, graph: &ast::GraphDef) -> GraphModel {
         one: ConceptId(0),
         expect_dim: Vec::new(),
         expect_same: Vec::new(),
+        active: Vec::new(),
     };
     b.one = b.add_concept(
         "1",
@@ -263,6 +266,9 @@ impl<'c, 'p> Builder<'c, 'p> {
         let full = path_text(p);
         if let Some(&id) = self.scopes[s].concepts.get(&full) {
             return Some(id);
+        }
+        if self.is_broken(s, &full) {
+            return None;
         }
         if p.segments.len() > 1 {
             if let Some(&inst) = self.scopes[s].instances.get(&p.segments[0].name) {
@@ -436,6 +442,8 @@ impl<'c, 'p> Builder<'c, 'p> {
                 }
                 K::Sensor { name, device } | K::Actuator { name, device } => {
                     let Some((kind, range, dim)) = self.device(device) else {
+                        // Reserve the name so its uses do not each report it again.
+                        self.define(s, name);
                         continue;
                     };
                     let is_actuator =
@@ -816,6 +824,16 @@ impl<'c, 'p> Builder<'c, 'p> {
         let ast::ItemKind::Behaviour(t) = &item.kind else {
             return;
         };
+        if self.active.contains(&t.name.name) {
+            let chain = [self.active.as_slice(), std::slice::from_ref(&t.name.name)].concat();
+            self.cx.emit(
+                names::BAD_VALUE
+                    .at(span, format!("template `{}` uses itself", t.name.name))
+                    .with_label(chain.join(" -> "))
+                    .with_help("a template cannot contain an instance of itself"),
+            );
+            return;
+        }
         if !self.define(s, alias) {
             return;
         }
@@ -915,6 +933,9 @@ impl<'c, 'p> Builder<'c, 'p> {
                         segments: vec![n.clone()],
                         span: n.span,
                     };
+                    if self.is_broken(s, &n.name) {
+                        continue;
+                    }
                     let bound = self.scopes[s].concepts.get(&n.name).copied();
                     let Some(c) = bound.or_else(|| {
                         IMPLICIT_DEVICES
@@ -947,7 +968,9 @@ impl<'c, 'p> Builder<'c, 'p> {
                 }
             }
         }
+        self.active.push(t.name.name.clone());
         self.body(is, &t.body.stmts, depth + 1, false);
+        self.active.pop();
     }
 
     fn concept_details(&mut self, s: usize, c: &'p ast::ConceptDecl) {
@@ -1112,6 +1135,16 @@ impl<'c, 'p> Builder<'c, 'p> {
         }
         let q = self.eval(s, e)?;
         Some((Operand::Const(q.value as Real), Some(q.dim), e.span))
+    }
+
+    /// A name that was declared but failed to resolve (already diagnosed).
+    fn is_broken(&self, s: usize, name: &str) -> bool {
+        let scope = &self.scopes[s];
+        scope.defined.contains_key(name)
+            && !scope.concepts.contains_key(name)
+            && !scope.instances.contains_key(name)
+            && !scope.composites.contains_key(name)
+            && !scope.consts.contains_key(name)
     }
 
     fn concept_in_scope(&self, s: usize, p: &ast::Path) -> bool {

@@ -440,14 +440,14 @@ pub fn lint_layout(w: &WorldIr, l: &LayoutIr, out: &mut Vec<Diagnostic>) {
     for (ri, room) in w.rooms.iter().enumerate() {
         let in_room: Vec<&CountIr> = l.counts.iter().filter(|c| c.room == ri).collect();
         let random: Vec<&RandomIr> = l.random.iter().filter(|r| r.room == ri).collect();
-        let n: u32 = in_room.iter().map(|c| c.count).sum::<u32>()
-            + random.iter().map(|r| r.count).sum::<u32>();
+        let n: u64 = in_room.iter().map(|c| c.count as u64).sum::<u64>()
+            + random.iter().map(|r| r.count as u64).sum::<u64>();
         if n == 0 {
             continue;
         }
         let usable = shrink(room.rect, w.wall / 2.0 + l.clearance.max(0.0));
         let area = usable.size().x * usable.size().y;
-        let fits = (area / need).floor() as u32;
+        let fits = (area / need).floor() as u64;
         if n > fits {
             let last = in_room
                 .last()
@@ -683,7 +683,7 @@ impl WorldModel {
     pub fn for_trial(&self, rng: &mut crate::rng::Rng) -> WorldSpec {
         use rand::RngExt;
         let mut spec = self.spec.clone();
-        for r in &self.random {
+        for r in self.random.iter().filter(|r| !r.choices.is_empty()) {
             let mut counts = vec![0u32; r.choices.len()];
             for _ in 0..r.count {
                 counts[rng.random_range(0..r.choices.len())] += 1;

@@ -1206,8 +1206,11 @@ impl<'c, 'p> Builder<'c, 'p> {
                         continue;
                     }
                     if v <= 0.0 {
-                        self.cx
-                            .emit(names::BAD_VALUE.at(span, "a phase duration must be positive"));
+                        self.cx.emit(
+                            names::BAD_VALUE
+                                .at(span, "a phase duration must be positive")
+                                .with_label("a phase lasts at least one tick"),
+                        );
                         continue;
                     }
                 }

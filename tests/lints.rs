@@ -326,3 +326,19 @@ fn learning_graph_and_mixed_world_resolve() {
     let r = c.knowledge("randomised", &Overrides::new()).unwrap();
     assert_eq!(r.observations.len(), 7);
 }
+
+#[test]
+fn a_template_library_alone_is_clean() {
+    let c = load(&[PathBuf::from("graphs/behaviours.fcm")]);
+    assert!(
+        c.diagnostics.is_empty(),
+        "{}",
+        render_all(&c, &c.diagnostics)
+    );
+    let c = load(&[PathBuf::from("tests/fixtures/clean/behaviours.fcm")]);
+    assert!(
+        c.diagnostics.is_empty(),
+        "{}",
+        render_all(&c, &c.diagnostics)
+    );
+}

@@ -8,7 +8,7 @@ use crate::syntax::ast;
 
 use super::knowledge::{Cell, EmissionIr, KnowledgeIr, LearningIr, MatrixIr, RowIr, WorldFacts};
 use super::lints::names;
-use super::scope::{Ctx, ItemKind};
+use super::scope::{Ctx, ItemKind, NoLocals};
 use super::units::Dim;
 use super::world::{
     self as w, CountIr, FixedIr, GatewayIr, LandmarksIr, LayoutIr, RandomIr, RoomIr, StartIr,
@@ -16,7 +16,7 @@ use super::world::{
 };
 
 fn len(cx: &Ctx<'_>, file: FileId, e: &ast::Expr, what: &str) -> Option<Real> {
-    cx.eval_dim(e, file, &|_| None, Dim::LENGTH, what)
+    cx.eval_dim(e, file, &NoLocals, Dim::LENGTH, what)
         .map(|v| v as Real)
 }
 
@@ -508,14 +508,14 @@ pub fn knowledge(
                         let lo = cx.eval_dim(
                             &c.args[0].value,
                             file,
-                            &|_| None,
+                            &NoLocals,
                             Dim::NONE,
                             "a probability",
                         );
                         let hi = cx.eval_dim(
                             &c.args[1].value,
                             file,
-                            &|_| None,
+                            &NoLocals,
                             Dim::NONE,
                             "a probability",
                         );
@@ -529,13 +529,13 @@ pub fn knowledge(
                     }
                     ast::Emission::Value(e) => {
                         value_emission =
-                            cx.eval_dim(e, file, &|_| None, Dim::NONE, "a probability");
+                            cx.eval_dim(e, file, &NoLocals, Dim::NONE, "a probability");
                         learned_span = e.span;
                     }
                 }
             }
             K::Learned(e) => {
-                learned = cx.eval_dim(e, file, &|_| None, Dim::NONE, "a probability");
+                learned = cx.eval_dim(e, file, &NoLocals, Dim::NONE, "a probability");
                 learned_span = e.span;
             }
         }

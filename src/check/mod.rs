@@ -98,6 +98,19 @@ pub fn check(roots: &[PathBuf], loader: &mut dyn Loader) -> Checked {
             ast::ItemKind::Behaviour(_) | ast::ItemKind::Import(_) => {}
         }
     }
+    // Templates no graph instantiated are checked on their own, so a library file of
+    // behaviours reports its mistakes even before a graph uses it.
+    for (file, item) in all_items(&program) {
+        if let ast::ItemKind::Behaviour(def) = &item.kind {
+            let used = cx
+                .instantiated
+                .borrow()
+                .contains(&(file, def.name.name.clone()));
+            if !used {
+                resolve::check_template(&cx, file, def);
+            }
+        }
+    }
     unused_imports(&program, &cx);
     diags.extend(cx.diags.into_inner());
     Checked {

@@ -28,7 +28,7 @@ use crate::math::Real;
 use crate::syntax::ast;
 
 use super::lints::{graph as graph_lints, names};
-use super::scope::{Ctx, ItemKind, LocalValue, path_text, unit_mismatch};
+use super::scope::{Ctx, ItemKind, LocalValue, Locals, NoLocals, path_text, unit_mismatch};
 use super::units::{Dim, Quantity};
 
 /// The value of an activation at `x` (before clamping to the range).
@@ -131,6 +131,8 @@ struct Builder<'c, 'p> {
     expect_same: Vec<(ConceptId, ConceptId, Span)>,
     /// Templates being instantiated, outermost first (a template may not use itself).
     active: Vec<String>,
+    /// Checking a template on its own: parameters without defaults are left unset quietly.
+    lenient: bool,
 }
 
 /// Builds the model of `graph` (defined in `file`). Diagnostics go to the context; the model
@@ -152,6 +154,7 @@ pub fn build(cx: &Ctx<'_>, file: FileId, graph: &ast::GraphDef) -> GraphModel {
         expect_dim: Vec::new(),
         expect_same: Vec::new(),
         active: Vec::new(),
+        lenient: false,
     };
     b.one = b.add_concept(
         "1",
@@ -164,6 +167,86 @@ pub fn build(cx: &Ctx<'_>, file: FileId, graph: &ast::GraphDef) -> GraphModel {
     b.concepts[0].bias = 1.0;
     b.body(0, &graph.body.stmts, 0, true);
     b.finish(graph.name.name.clone())
+}
+
+/// A builder scope seen from a constant expression.
+struct ScopeLocals<'a, 'c, 'p> {
+    b: &'a Builder<'c, 'p>,
+    s: usize,
+}
+
+impl Locals for ScopeLocals<'_, '_, '_> {
+    fn lookup(&self, path: &ast::Path) -> Option<LocalValue> {
+        self.b.local_value(self.s, path)
+    }
+    fn names(&self) -> Vec<String> {
+        self.b.scopes[self.s].consts.keys().cloned().collect()
+    }
+}
+
+/// Checks a template no graph uses, as if a graph with one concept per port used it with
+/// its defaults. Only resolution diagnostics are reported (no model lints).
+pub fn check_template(cx: &Ctx<'_>, file: FileId, def: &ast::BehaviourDef) {
+    let mut b = Builder {
+        cx,
+        concepts: Vec::new(),
+        dims: Vec::new(),
+        pending: Vec::new(),
+        instances: Vec::new(),
+        scopes: vec![Scope {
+            file,
+            ..Scope::default()
+        }],
+        update: UpdateRule::FeedForward,
+        drivers: Vec::new(),
+        one: ConceptId(0),
+        expect_dim: Vec::new(),
+        expect_same: Vec::new(),
+        active: Vec::new(),
+        lenient: true,
+    };
+    b.one = b.add_concept(
+        "1",
+        ConceptKind::Intermediate,
+        (1.0, 1.0),
+        Dim::NONE,
+        None,
+        def.name.span,
+    );
+    for st in &def.body.stmts {
+        let ast::GraphStmtKind::Ports(dir, ports) = &st.kind else {
+            continue;
+        };
+        for n in ports {
+            if b.scopes[0].concepts.contains_key(&n.name) {
+                continue;
+            }
+            let range = (Real::NEG_INFINITY, Real::INFINITY);
+            let id = b.add_concept(
+                &n.name,
+                ConceptKind::Intermediate,
+                range,
+                Dim::NONE,
+                None,
+                n.span,
+            );
+            // NOTE: `in` ports are read as dimensionless (they are sensors or concepts over
+            // sensors in every use so far); `out` ports take the unit of what the template
+            // writes into them.
+            if *dir == ast::PortDir::Out {
+                b.dims[id.0 as usize] = None;
+            }
+            b.scopes[0].concepts.insert(n.name.clone(), id);
+        }
+    }
+    let u = ast::UseDecl {
+        template: def.name.clone(),
+        args: Vec::new(),
+        parens: false,
+        alias: None,
+    };
+    b.instantiate(0, &u, def.name.span, 0);
+    b.finish(def.name.name.clone());
 }
 
 impl<'c, 'p> Builder<'c, 'p> {
@@ -258,7 +341,7 @@ impl<'c, 'p> Builder<'c, 'p> {
 
     fn eval(&self, s: usize, e: &ast::Expr) -> Option<Quantity> {
         let file = self.scopes[s].file;
-        self.cx.eval(e, file, &|p| self.local_value(s, p))
+        self.cx.eval(e, file, &ScopeLocals { b: self, s })
     }
 
     /// Resolves a concept path in scope `s`.
@@ -797,7 +880,7 @@ impl<'c, 'p> Builder<'c, 'p> {
         ok
     }
 
-    fn instantiate(&mut self, s: usize, u: &'p ast::UseDecl, span: Span, depth: usize) {
+    fn instantiate(&mut self, s: usize, u: &ast::UseDecl, span: Span, depth: usize) {
         let file = self.scopes[s].file;
         let alias = u.alias.as_ref().unwrap_or(&u.template);
         if depth >= MAX_DEPTH {
@@ -824,6 +907,10 @@ impl<'c, 'p> Builder<'c, 'p> {
         let ast::ItemKind::Behaviour(t) = &item.kind else {
             return;
         };
+        self.cx
+            .instantiated
+            .borrow_mut()
+            .insert((tfile, t.name.name.clone()));
         if self.active.contains(&t.name.name) {
             let chain = [self.active.as_slice(), std::slice::from_ref(&t.name.name)].concat();
             self.cx.emit(
@@ -900,7 +987,8 @@ impl<'c, 'p> Builder<'c, 'p> {
             }
             let v = match (given.get(p.name.name.as_str()), &p.default) {
                 (Some(a), _) => self.eval(s, &a.value),
-                (None, Some(d)) => self.cx.eval(d, tfile, &|_| None),
+                (None, Some(d)) => self.cx.eval(d, tfile, &NoLocals),
+                (None, None) if self.lenient => None,
                 (None, None) => {
                     self.cx.emit(
                         names::MISSING_ARGUMENT
@@ -1262,7 +1350,7 @@ impl<'c, 'p> Builder<'c, 'p> {
                 let Some(v) = self.cx.eval_dim(
                     e,
                     self.scopes[s].file,
-                    &|p| self.local_value(s, p),
+                    &ScopeLocals { b: self, s },
                     Dim::TIME,
                     "a resampling period",
                 ) else {

@@ -83,6 +83,8 @@ pub struct Ctx<'p> {
     /// `(user, provider)`: `user` resolved a name to an item of `provider`.
     pub uses: RefCell<BTreeSet<(FileId, FileId)>>,
     pub diags: RefCell<Vec<Diagnostic>>,
+    /// Templates instantiated so far, by defining file and name.
+    pub instantiated: RefCell<BTreeSet<(FileId, String)>>,
     /// Guards constant evaluation against `const a = b` / `const b = a`.
     evaluating: RefCell<Vec<(FileId, String)>>,
 }
@@ -95,6 +97,7 @@ impl<'p> Ctx<'p> {
             used_overrides: RefCell::default(),
             uses: RefCell::default(),
             diags: RefCell::default(),
+            instantiated: RefCell::default(),
             evaluating: RefCell::default(),
         }
     }
@@ -190,7 +193,7 @@ impl<'p> Ctx<'p> {
             return None;
         }
         self.evaluating.borrow_mut().push(key);
-        let v = self.eval(&c.value, file, &|_| None);
+        let v = self.eval(&c.value, file, &NoLocals);
         self.evaluating.borrow_mut().pop();
         let v = v?;
         Some(self.override_for(name, v.dim, span).unwrap_or(v))
@@ -198,18 +201,13 @@ impl<'p> Ctx<'p> {
 
     /// Evaluates a constant expression: a quantity, or a (negated) name that `local` knows
     /// (parameters, local constants) or that is a top-level constant visible from `file`.
-    pub fn eval(
-        &self,
-        e: &ast::Expr,
-        file: FileId,
-        local: &dyn Fn(&ast::Path) -> Option<LocalValue>,
-    ) -> Option<Quantity> {
+    pub fn eval(&self, e: &ast::Expr, file: FileId, local: &dyn Locals) -> Option<Quantity> {
         let (path, neg) = match &e.kind {
             ast::ExprKind::Quantity(q) => return Some(quantity(q)),
             ast::ExprKind::Path(p) => (p, false),
             ast::ExprKind::Neg(p) => (p, true),
         };
-        let v = match local(path) {
+        let v = match local.lookup(path) {
             Some(LocalValue::Value(v)) => Some(v),
             Some(LocalValue::Invalid) => return None,
             Some(LocalValue::Concept) => {
@@ -229,11 +227,17 @@ impl<'p> Ctx<'p> {
                     Some(v) => Some(v),
                     None if self.lookup(file, ItemKind::Const, name).is_some() => return None,
                     None => {
+                        let mut candidates = local.names();
+                        candidates.extend(
+                            self.visible_names(file, ItemKind::Const)
+                                .into_iter()
+                                .map(String::from),
+                        );
                         self.unknown(
                             path.span,
                             "constant",
                             name,
-                            self.visible_names(file, ItemKind::Const),
+                            candidates.iter().map(String::as_str),
                         );
                         return None;
                     }
@@ -256,7 +260,7 @@ impl<'p> Ctx<'p> {
         &self,
         e: &ast::Expr,
         file: FileId,
-        local: &dyn Fn(&ast::Path) -> Option<LocalValue>,
+        local: &dyn Locals,
         dim: Dim,
         what: &str,
     ) -> Option<f64> {
@@ -266,6 +270,24 @@ impl<'p> Ctx<'p> {
             return None;
         }
         Some(q.value)
+    }
+}
+
+/// The local names of an expression's scope (parameters, local constants, concepts).
+pub trait Locals {
+    fn lookup(&self, path: &ast::Path) -> Option<LocalValue>;
+    /// Names to suggest when a name is unknown.
+    fn names(&self) -> Vec<String> {
+        Vec::new()
+    }
+}
+
+/// No local names: top-level constants only.
+pub struct NoLocals;
+
+impl Locals for NoLocals {
+    fn lookup(&self, _: &ast::Path) -> Option<LocalValue> {
+        None
     }
 }
 

@@ -342,3 +342,16 @@ fn a_template_library_alone_is_clean() {
         render_all(&c, &c.diagnostics)
     );
 }
+
+#[test]
+fn parameters_list_the_sweepable_paths() {
+    let c = clean();
+    let p = c.parameters("semantic_search");
+    let keys: Vec<_> = p.keys().map(String::as_str).collect();
+    assert_eq!(keys, ["avoid.w", "turn.max", "turn_time", "walk.speed"]);
+    assert_eq!(p["turn_time"], Quantity::parse("1 s").unwrap());
+    let mut typo = Overrides::new();
+    typo.insert("avoid.ww".into(), Quantity::parse("-0.3 m/s").unwrap());
+    let err = c.graph("semantic_search", &typo).unwrap_err();
+    assert_eq!(err[0].help.as_deref(), Some("did you mean `avoid.w`?"));
+}

@@ -281,11 +281,12 @@ impl Checked {
     ) -> Result<T, Vec<Diagnostic>> {
         for path in cx.overrides.keys() {
             if !cx.used_overrides.borrow().contains(path) {
-                cx.emit(
-                    lints::names::UNKNOWN_OVERRIDE
-                        .at(at, format!("override `{path}` matches nothing"))
-                        .with_label("overrides apply to this item"),
-                );
+                let known: Vec<String> = cx.parameters.borrow().keys().cloned().collect();
+                let mut d = lints::names::UNKNOWN_OVERRIDE
+                    .at(at, format!("override `{path}` matches nothing"))
+                    .with_label("overrides apply to this item");
+                d.help = suggest::help_for(path, known.iter().map(String::as_str));
+                cx.emit(d);
             }
         }
         let errors: Vec<Diagnostic> = cx
@@ -312,6 +313,22 @@ impl Checked {
         let cx = Ctx::new(&self.program, overrides);
         let m = resolve::build(&cx, file, g);
         self.finish(cx, Some(m), g.name.span)
+    }
+
+    /// The paths an override may name for graph `name` (constants it uses, parameters and
+    /// template-local constants of its instances), with their values as written. Empty when
+    /// the graph does not exist.
+    pub fn parameters(&self, name: &str) -> BTreeMap<String, Quantity> {
+        let Some((file, item)) = self.find(ItemKind::Graph, name) else {
+            return BTreeMap::new();
+        };
+        let ast::ItemKind::Graph(g) = &item.kind else {
+            return BTreeMap::new();
+        };
+        let none = Overrides::new();
+        let cx = Ctx::new(&self.program, &none);
+        resolve::build(&cx, file, g);
+        cx.parameters.into_inner()
     }
 
     /// The world `world` with objects from `layout` (none for an empty world), with

@@ -501,7 +501,7 @@ impl<'c, 'p> Builder<'c, 'p> {
                 }
                 let key = format!("{}{}", self.scopes[s].prefix, c.name.name);
                 if let Some(v) = self.eval(s, &c.value) {
-                    let v = self.cx.override_for(&key, v.dim, c.name.span).unwrap_or(v);
+                    let v = self.cx.override_for(&key, v, c.name.span).unwrap_or(v);
                     self.scopes[s].consts.insert(c.name.name.clone(), v);
                 }
             }
@@ -1007,7 +1007,7 @@ impl<'c, 'p> Builder<'c, 'p> {
                 .insert(p.name.name.clone(), p.name.span);
             let Some(v) = v else { continue };
             let key = format!("{prefix}{}", p.name.name);
-            let v = self.cx.override_for(&key, v.dim, span).unwrap_or(v);
+            let v = self.cx.override_for(&key, v, span).unwrap_or(v);
             self.scopes[is].consts.insert(p.name.name.clone(), v);
             self.scopes[is]
                 .defined

@@ -83,6 +83,8 @@ pub struct Ctx<'p> {
     /// `(user, provider)`: `user` resolved a name to an item of `provider`.
     pub uses: RefCell<BTreeSet<(FileId, FileId)>>,
     pub diags: RefCell<Vec<Diagnostic>>,
+    /// Every overridable path met so far, with its value before overrides.
+    pub parameters: RefCell<BTreeMap<String, Quantity>>,
     /// Templates instantiated so far, by defining file and name.
     pub instantiated: RefCell<BTreeSet<(FileId, String)>>,
     /// Guards constant evaluation against `const a = b` / `const b = a`.
@@ -98,6 +100,7 @@ impl<'p> Ctx<'p> {
             uses: RefCell::default(),
             diags: RefCell::default(),
             instantiated: RefCell::default(),
+            parameters: RefCell::default(),
             evaluating: RefCell::default(),
         }
     }
@@ -157,7 +160,12 @@ impl<'p> Ctx<'p> {
     }
 
     /// Takes the override for `path`, if any, checking its dimension against `dim`.
-    pub fn override_for(&self, path: &str, dim: Dim, span: Span) -> Option<Quantity> {
+    pub fn override_for(&self, path: &str, value: Quantity, span: Span) -> Option<Quantity> {
+        let dim = value.dim;
+        self.parameters
+            .borrow_mut()
+            .entry(path.to_string())
+            .or_insert(value);
         let q = *self.overrides.get(path)?;
         self.used_overrides.borrow_mut().insert(path.to_string());
         if q.dim != dim {
@@ -196,7 +204,7 @@ impl<'p> Ctx<'p> {
         let v = self.eval(&c.value, file, &NoLocals);
         self.evaluating.borrow_mut().pop();
         let v = v?;
-        Some(self.override_for(name, v.dim, span).unwrap_or(v))
+        Some(self.override_for(name, v, span).unwrap_or(v))
     }
 
     /// Evaluates a constant expression: a quantity, or a (negated) name that `local` knows

@@ -8,7 +8,7 @@ use crate::syntax::ast;
 
 use super::knowledge::{Cell, EmissionIr, KnowledgeIr, LearningIr, MatrixIr, RowIr, WorldFacts};
 use super::lints::names;
-use super::scope::{Ctx, ItemKind};
+use super::scope::{Ctx, ItemKind, NoLocals};
 use super::units::Dim;
 use super::world::{
     self as w, CountIr, FixedIr, GatewayIr, LandmarksIr, LayoutIr, RandomIr, RoomIr, StartIr,
@@ -16,7 +16,7 @@ use super::world::{
 };
 
 fn len(cx: &Ctx<'_>, file: FileId, e: &ast::Expr, what: &str) -> Option<Real> {
-    cx.eval_dim(e, file, &|_| None, Dim::LENGTH, what)
+    cx.eval_dim(e, file, &NoLocals, Dim::LENGTH, what)
         .map(|v| v as Real)
 }
 
@@ -94,18 +94,14 @@ pub fn world(cx: &Ctx<'_>, file: FileId, def: &ast::WorldDef) -> Option<WorldIr>
     };
     for st in &def.body.stmts {
         match &st.kind {
-            K::Arena(s) => {
-                if once("arena", st.span) {
-                    arena = size(cx, file, s).map(|v| (v, st.span));
-                }
+            K::Arena(s) if once("arena", st.span) => {
+                arena = size(cx, file, s).map(|v| (v, st.span));
             }
-            K::Walls(e) => {
-                if once("walls", st.span) {
-                    wall = len(cx, file, e, "the wall thickness");
-                    if wall.is_some_and(|t| t <= 0.0) {
-                        cx.emit(names::BAD_VALUE.at(e.span, "the wall thickness must be positive"));
-                        wall = None;
-                    }
+            K::Walls(e) if once("walls", st.span) => {
+                wall = len(cx, file, e, "the wall thickness");
+                if wall.is_some_and(|t| t <= 0.0) {
+                    cx.emit(names::BAD_VALUE.at(e.span, "the wall thickness must be positive"));
+                    wall = None;
                 }
             }
             K::Room { name, at, size: s } => {
@@ -282,6 +278,7 @@ pub fn layout(cx: &Ctx<'_>, file: FileId, def: &ast::LayoutDef, world: &WorldIr)
         fixed: Vec::new(),
         random: Vec::new(),
         landmarks: None,
+        classes: Vec::new(),
     };
     for st in &def.body.stmts {
         if let K::Objects { radius, clearance } = &st.kind {
@@ -367,6 +364,25 @@ pub fn layout(cx: &Ctx<'_>, file: FileId, def: &ast::LayoutDef, world: &WorldIr)
                 }
             }
             K::Objects { .. } => {}
+        }
+    }
+    for st in &def.body.stmts {
+        let names_: Vec<&ast::Ident> = match &st.kind {
+            K::Rooms {
+                content: ast::RoomContent::Counts(c),
+                ..
+            } => c.iter().map(|c| &c.object).collect(),
+            K::Rooms {
+                content: ast::RoomContent::Random { of, .. },
+                ..
+            } => of.iter().collect(),
+            K::PlaceObject { object, .. } => vec![object],
+            _ => Vec::new(),
+        };
+        for n in names_ {
+            if !out.classes.contains(&n.name) {
+                out.classes.push(n.name.clone());
+            }
         }
     }
     // Landmark names must not collide with object names.
@@ -492,14 +508,14 @@ pub fn knowledge(
                         let lo = cx.eval_dim(
                             &c.args[0].value,
                             file,
-                            &|_| None,
+                            &NoLocals,
                             Dim::NONE,
                             "a probability",
                         );
                         let hi = cx.eval_dim(
                             &c.args[1].value,
                             file,
-                            &|_| None,
+                            &NoLocals,
                             Dim::NONE,
                             "a probability",
                         );
@@ -513,13 +529,13 @@ pub fn knowledge(
                     }
                     ast::Emission::Value(e) => {
                         value_emission =
-                            cx.eval_dim(e, file, &|_| None, Dim::NONE, "a probability");
+                            cx.eval_dim(e, file, &NoLocals, Dim::NONE, "a probability");
                         learned_span = e.span;
                     }
                 }
             }
             K::Learned(e) => {
-                learned = cx.eval_dim(e, file, &|_| None, Dim::NONE, "a probability");
+                learned = cx.eval_dim(e, file, &NoLocals, Dim::NONE, "a probability");
                 learned_span = e.span;
             }
         }

@@ -28,7 +28,7 @@ use crate::math::Real;
 use crate::syntax::ast;
 
 use super::lints::{graph as graph_lints, names};
-use super::scope::{Ctx, ItemKind, LocalValue, path_text, unit_mismatch};
+use super::scope::{Ctx, ItemKind, LocalValue, Locals, NoLocals, path_text, unit_mismatch};
 use super::units::{Dim, Quantity};
 
 /// The value of an activation at `x` (before clamping to the range).
@@ -129,6 +129,10 @@ struct Builder<'c, 'p> {
     expect_dim: Vec<(ConceptId, Dim, Span, &'static str)>,
     /// `(operand, random)`: a random bound read from a concept shares the random's unit.
     expect_same: Vec<(ConceptId, ConceptId, Span)>,
+    /// Templates being instantiated, outermost first (a template may not use itself).
+    active: Vec<String>,
+    /// Checking a template on its own: parameters without defaults are left unset quietly.
+    lenient: bool,
 }
 
 /// Builds the model of `graph` (defined in `file`). Diagnostics go to the context; the model
@@ -149,6 +153,8 @@ pub fn build(cx: &Ctx<'_>, file: FileId, graph: &ast::GraphDef) -> GraphModel {
         one: ConceptId(0),
         expect_dim: Vec::new(),
         expect_same: Vec::new(),
+        active: Vec::new(),
+        lenient: false,
     };
     b.one = b.add_concept(
         "1",
@@ -161,6 +167,86 @@ pub fn build(cx: &Ctx<'_>, file: FileId, graph: &ast::GraphDef) -> GraphModel {
     b.concepts[0].bias = 1.0;
     b.body(0, &graph.body.stmts, 0, true);
     b.finish(graph.name.name.clone())
+}
+
+/// A builder scope seen from a constant expression.
+struct ScopeLocals<'a, 'c, 'p> {
+    b: &'a Builder<'c, 'p>,
+    s: usize,
+}
+
+impl Locals for ScopeLocals<'_, '_, '_> {
+    fn lookup(&self, path: &ast::Path) -> Option<LocalValue> {
+        self.b.local_value(self.s, path)
+    }
+    fn names(&self) -> Vec<String> {
+        self.b.scopes[self.s].consts.keys().cloned().collect()
+    }
+}
+
+/// Checks a template no graph uses, as if a graph with one concept per port used it with
+/// its defaults. Only resolution diagnostics are reported (no model lints).
+pub fn check_template(cx: &Ctx<'_>, file: FileId, def: &ast::BehaviourDef) {
+    let mut b = Builder {
+        cx,
+        concepts: Vec::new(),
+        dims: Vec::new(),
+        pending: Vec::new(),
+        instances: Vec::new(),
+        scopes: vec![Scope {
+            file,
+            ..Scope::default()
+        }],
+        update: UpdateRule::FeedForward,
+        drivers: Vec::new(),
+        one: ConceptId(0),
+        expect_dim: Vec::new(),
+        expect_same: Vec::new(),
+        active: Vec::new(),
+        lenient: true,
+    };
+    b.one = b.add_concept(
+        "1",
+        ConceptKind::Intermediate,
+        (1.0, 1.0),
+        Dim::NONE,
+        None,
+        def.name.span,
+    );
+    for st in &def.body.stmts {
+        let ast::GraphStmtKind::Ports(dir, ports) = &st.kind else {
+            continue;
+        };
+        for n in ports {
+            if b.scopes[0].concepts.contains_key(&n.name) {
+                continue;
+            }
+            let range = (Real::NEG_INFINITY, Real::INFINITY);
+            let id = b.add_concept(
+                &n.name,
+                ConceptKind::Intermediate,
+                range,
+                Dim::NONE,
+                None,
+                n.span,
+            );
+            // NOTE: `in` ports are read as dimensionless (they are sensors or concepts over
+            // sensors in every use so far); `out` ports take the unit of what the template
+            // writes into them.
+            if *dir == ast::PortDir::Out {
+                b.dims[id.0 as usize] = None;
+            }
+            b.scopes[0].concepts.insert(n.name.clone(), id);
+        }
+    }
+    let u = ast::UseDecl {
+        template: def.name.clone(),
+        args: Vec::new(),
+        parens: false,
+        alias: None,
+    };
+    b.instantiate(0, &u, def.name.span, 0);
+    b.finish(def.name.name.clone());
 }
 
 impl<'c, 'p> Builder<'c, 'p> {
@@ -255,7 +341,7 @@ impl<'c, 'p> Builder<'c, 'p> {
 
     fn eval(&self, s: usize, e: &ast::Expr) -> Option<Quantity> {
         let file = self.scopes[s].file;
-        self.cx.eval(e, file, &|p| self.local_value(s, p))
+        self.cx.eval(e, file, &ScopeLocals { b: self, s })
     }
 
     /// Resolves a concept path in scope `s`.
@@ -263,6 +349,9 @@ impl<'c, 'p> Builder<'c, 'p> {
         let full = path_text(p);
         if let Some(&id) = self.scopes[s].concepts.get(&full) {
             return Some(id);
+        }
+        if self.is_broken(s, &full) {
+            return None;
         }
         if p.segments.len() > 1 {
             if let Some(&inst) = self.scopes[s].instances.get(&p.segments[0].name) {
@@ -412,7 +501,7 @@ impl<'c, 'p> Builder<'c, 'p> {
                 }
                 let key = format!("{}{}", self.scopes[s].prefix, c.name.name);
                 if let Some(v) = self.eval(s, &c.value) {
-                    let v = self.cx.override_for(&key, v.dim, c.name.span).unwrap_or(v);
+                    let v = self.cx.override_for(&key, v, c.name.span).unwrap_or(v);
                     self.scopes[s].consts.insert(c.name.name.clone(), v);
                 }
             }
@@ -436,6 +525,8 @@ impl<'c, 'p> Builder<'c, 'p> {
                 }
                 K::Sensor { name, device } | K::Actuator { name, device } => {
                     let Some((kind, range, dim)) = self.device(device) else {
+                        // Reserve the name so its uses do not each report it again.
+                        self.define(s, name);
                         continue;
                     };
                     let is_actuator =
@@ -590,10 +681,8 @@ impl<'c, 'p> Builder<'c, 'p> {
                         self.scopes[s].concepts.insert(full, oid);
                     }
                 }
-                K::Composite { name, expr } => {
-                    if self.define(s, name) {
-                        self.scopes[s].composites.insert(name.name.clone(), expr);
-                    }
+                K::Composite { name, expr } if self.define(s, name) => {
+                    self.scopes[s].composites.insert(name.name.clone(), expr);
                 }
                 K::Use(u) => uses.push((u, st.span)),
                 K::Ports(..) if is_graph => {
@@ -791,7 +880,7 @@ impl<'c, 'p> Builder<'c, 'p> {
         ok
     }
 
-    fn instantiate(&mut self, s: usize, u: &'p ast::UseDecl, span: Span, depth: usize) {
+    fn instantiate(&mut self, s: usize, u: &ast::UseDecl, span: Span, depth: usize) {
         let file = self.scopes[s].file;
         let alias = u.alias.as_ref().unwrap_or(&u.template);
         if depth >= MAX_DEPTH {
@@ -818,6 +907,20 @@ impl<'c, 'p> Builder<'c, 'p> {
         let ast::ItemKind::Behaviour(t) = &item.kind else {
             return;
         };
+        self.cx
+            .instantiated
+            .borrow_mut()
+            .insert((tfile, t.name.name.clone()));
+        if self.active.contains(&t.name.name) {
+            let chain = [self.active.as_slice(), std::slice::from_ref(&t.name.name)].concat();
+            self.cx.emit(
+                names::BAD_VALUE
+                    .at(span, format!("template `{}` uses itself", t.name.name))
+                    .with_label(chain.join(" -> "))
+                    .with_help("a template cannot contain an instance of itself"),
+            );
+            return;
+        }
         if !self.define(s, alias) {
             return;
         }
@@ -884,7 +987,8 @@ impl<'c, 'p> Builder<'c, 'p> {
             }
             let v = match (given.get(p.name.name.as_str()), &p.default) {
                 (Some(a), _) => self.eval(s, &a.value),
-                (None, Some(d)) => self.cx.eval(d, tfile, &|_| None),
+                (None, Some(d)) => self.cx.eval(d, tfile, &NoLocals),
+                (None, None) if self.lenient => None,
                 (None, None) => {
                     self.cx.emit(
                         names::MISSING_ARGUMENT
@@ -903,7 +1007,7 @@ impl<'c, 'p> Builder<'c, 'p> {
                 .insert(p.name.name.clone(), p.name.span);
             let Some(v) = v else { continue };
             let key = format!("{prefix}{}", p.name.name);
-            let v = self.cx.override_for(&key, v.dim, span).unwrap_or(v);
+            let v = self.cx.override_for(&key, v, span).unwrap_or(v);
             self.scopes[is].consts.insert(p.name.name.clone(), v);
             self.scopes[is]
                 .defined
@@ -917,6 +1021,9 @@ impl<'c, 'p> Builder<'c, 'p> {
                         segments: vec![n.clone()],
                         span: n.span,
                     };
+                    if self.is_broken(s, &n.name) {
+                        continue;
+                    }
                     let bound = self.scopes[s].concepts.get(&n.name).copied();
                     let Some(c) = bound.or_else(|| {
                         IMPLICIT_DEVICES
@@ -949,7 +1056,9 @@ impl<'c, 'p> Builder<'c, 'p> {
                 }
             }
         }
+        self.active.push(t.name.name.clone());
         self.body(is, &t.body.stmts, depth + 1, false);
+        self.active.pop();
     }
 
     fn concept_details(&mut self, s: usize, c: &'p ast::ConceptDecl) {
@@ -1116,6 +1225,16 @@ impl<'c, 'p> Builder<'c, 'p> {
         Some((Operand::Const(q.value as Real), Some(q.dim), e.span))
     }
 
+    /// A name that was declared but failed to resolve (already diagnosed).
+    fn is_broken(&self, s: usize, name: &str) -> bool {
+        let scope = &self.scopes[s];
+        scope.defined.contains_key(name)
+            && !scope.concepts.contains_key(name)
+            && !scope.instances.contains_key(name)
+            && !scope.composites.contains_key(name)
+            && !scope.consts.contains_key(name)
+    }
+
     fn concept_in_scope(&self, s: usize, p: &ast::Path) -> bool {
         let full = path_text(p);
         if self.scopes[s].concepts.contains_key(&full) {
@@ -1175,8 +1294,11 @@ impl<'c, 'p> Builder<'c, 'p> {
                         continue;
                     }
                     if v <= 0.0 {
-                        self.cx
-                            .emit(names::BAD_VALUE.at(span, "a phase duration must be positive"));
+                        self.cx.emit(
+                            names::BAD_VALUE
+                                .at(span, "a phase duration must be positive")
+                                .with_label("a phase lasts at least one tick"),
+                        );
                         continue;
                     }
                 }
@@ -1228,7 +1350,7 @@ impl<'c, 'p> Builder<'c, 'p> {
                 let Some(v) = self.cx.eval_dim(
                     e,
                     self.scopes[s].file,
-                    &|p| self.local_value(s, p),
+                    &ScopeLocals { b: self, s },
                     Dim::TIME,
                     "a resampling period",
                 ) else {

@@ -191,22 +191,26 @@ pub struct LayoutIr {
     pub fixed: Vec<FixedIr>,
     pub random: Vec<RandomIr>,
     pub landmarks: Option<LandmarksIr>,
+    /// Object classes in order of first appearance in the source.
+    pub classes: Vec<String>,
 }
 
 impl LayoutIr {
-    /// Object class names in order of first appearance (counts first, then fixed objects).
+    /// Object class names in order of first appearance: [`LayoutIr::classes`], then any
+    /// class only the placements name.
     pub fn objects(&self) -> Vec<&str> {
         let mut out: Vec<&str> = Vec::new();
-        let names = self
-            .counts
-            .iter()
-            .map(|c| c.object.as_str())
-            .chain(self.fixed.iter().map(|f| f.object.as_str()))
-            .chain(
-                self.random
-                    .iter()
-                    .flat_map(|r| r.of.iter().map(String::as_str)),
-            );
+        let names = self.classes.iter().map(String::as_str).chain(
+            self.counts
+                .iter()
+                .map(|c| c.object.as_str())
+                .chain(self.fixed.iter().map(|f| f.object.as_str()))
+                .chain(
+                    self.random
+                        .iter()
+                        .flat_map(|r| r.of.iter().map(String::as_str)),
+                ),
+        );
         for n in names {
             if !out.contains(&n) {
                 out.push(n);
@@ -436,14 +440,14 @@ pub fn lint_layout(w: &WorldIr, l: &LayoutIr, out: &mut Vec<Diagnostic>) {
     for (ri, room) in w.rooms.iter().enumerate() {
         let in_room: Vec<&CountIr> = l.counts.iter().filter(|c| c.room == ri).collect();
         let random: Vec<&RandomIr> = l.random.iter().filter(|r| r.room == ri).collect();
-        let n: u32 = in_room.iter().map(|c| c.count).sum::<u32>()
-            + random.iter().map(|r| r.count).sum::<u32>();
+        let n: u64 = in_room.iter().map(|c| c.count as u64).sum::<u64>()
+            + random.iter().map(|r| r.count as u64).sum::<u64>();
         if n == 0 {
             continue;
         }
         let usable = shrink(room.rect, w.wall / 2.0 + l.clearance.max(0.0));
         let area = usable.size().x * usable.size().y;
-        let fits = (area / need).floor() as u32;
+        let fits = (area / need).floor() as u64;
         if n > fits {
             let last = in_room
                 .last()
@@ -679,7 +683,7 @@ impl WorldModel {
     pub fn for_trial(&self, rng: &mut crate::rng::Rng) -> WorldSpec {
         use rand::RngExt;
         let mut spec = self.spec.clone();
-        for r in &self.random {
+        for r in self.random.iter().filter(|r| !r.choices.is_empty()) {
             let mut counts = vec![0u32; r.choices.len()];
             for _ in 0..r.count {
                 counts[rng.random_range(0..r.choices.len())] += 1;
@@ -942,6 +946,7 @@ mod tests {
                 span: sp(),
             }),
             random: vec![],
+            classes: vec![],
         };
         let mut d = Vec::new();
         lint_layout(&w, &layout, &mut d);

@@ -1,6 +1,114 @@
 //! The command line: the only module that touches files, prints, or picks exit codes.
+//!
+//! One struct per subcommand with a `run` method (cargo / nickel style). Exit codes: 0 ok,
+//! 1 diagnostics with errors (or a failed check), 2 usage or IO errors.
+
+mod bench;
+mod files;
+mod lang;
+mod run;
+mod sim;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand, ValueEnum};
+
+/// Exit code: success.
+pub const OK: u8 = 0;
+/// Exit code: diagnostics with errors, a failed `--check`.
+pub const FAILED: u8 = 1;
+/// Exit code: usage or IO error.
+pub const USAGE: u8 = 2;
+
+/// fcmsim: Fuzzy Cognitive Map behaviour graphs for e-puck swarms.
+#[derive(Debug, Parser)]
+#[command(name = "fcmsim", version, about, long_about = None, max_term_width = 100)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+/// Output format of diagnostics and figures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
+pub enum Format {
+    #[default]
+    Human,
+    Json,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Check graphs, worlds and experiments; report every diagnostic.
+    Check(lang::CheckArgs),
+    /// Format sources canonically (or check that they are).
+    Fmt(lang::FmtArgs),
+    /// List every lint with its code and documentation.
+    Lints(lang::LintsArgs),
+    /// Print a graph's compiled evaluation plan.
+    Plan(lang::PlanArgs),
+    /// Print a graph as Graphviz DOT.
+    Graph(lang::GraphArgs),
+    /// Run one trial and print each robot's results.
+    Sim(sim::SimArgs),
+    /// Draw a world (and a trace's robot paths) as SVG.
+    Render(sim::RenderArgs),
+    /// Measure simulation speed on the four-room world with the study's controller.
+    Bench(bench::BenchArgs),
+    /// Run an experiment: every trial of every condition, then the report.
+    Run(run::RunArgs),
+    /// Rebuild report and plots of a run directory from its trials.csv.
+    Report(run::ReportArgs),
+    /// Merge shard outputs into one run directory.
+    Merge(run::MergeArgs),
+}
+
+/// A failure that ends a command: printed on stderr, exit code attached.
+#[derive(Debug)]
+pub struct Failure {
+    pub code: u8,
+    pub message: String,
+}
+
+impl Failure {
+    pub fn usage(message: impl Into<String>) -> Failure {
+        Failure { code: USAGE, message: message.into() }
+    }
+    pub fn failed(message: impl Into<String>) -> Failure {
+        Failure { code: FAILED, message: message.into() }
+    }
+}
+
+/// What a command returns: an exit code, or a failure to print.
+pub type CmdResult = Result<u8, Failure>;
 
 /// Runs the command line and returns the process exit code.
-pub fn main() -> std::process::ExitCode {
-    std::process::ExitCode::SUCCESS
+pub fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            let code = if e.use_stderr() { USAGE } else { OK };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    let result = match cli.command {
+        Command::Check(a) => a.run(),
+        Command::Fmt(a) => a.run(),
+        Command::Lints(a) => a.run(),
+        Command::Plan(a) => a.run(),
+        Command::Graph(a) => a.run(),
+        Command::Sim(a) => a.run(),
+        Command::Render(a) => a.run(),
+        Command::Bench(a) => a.run(),
+        Command::Run(a) => a.run(),
+        Command::Report(a) => a.run(),
+        Command::Merge(a) => a.run(),
+    };
+    match result {
+        Ok(code) => ExitCode::from(code),
+        Err(f) => {
+            eprintln!("error: {}", f.message);
+            ExitCode::from(f.code)
+        }
+    }
 }

@@ -8,7 +8,8 @@
 use std::collections::BTreeMap;
 
 use crate::check::{Checked, Overrides, Quantity};
-use crate::compile::{KnowledgeBinding, Plan, PlanController};
+use crate::compile::hmm_slot::KnowledgeBinding;
+use crate::compile::{Plan, PlanController};
 use crate::diag::{Diagnostic, Span};
 use crate::experiment::results::{RobotResult, TrialResult};
 use crate::experiment::spec::{Condition, KnowledgeChoice, Stop};
@@ -235,7 +236,7 @@ impl Prepared {
     pub fn start(&self, seed: u64) -> Result<(Sim, PlanController), PlacementError> {
         let mut world_rng = rng::derive(seed, &[stream::WORLD]);
         let spec = self.world.for_trial(&mut world_rng);
-        let world = World::build(&spec, self.robots, &mut world_rng)?;
+        let world = World::build_with(&spec, self.robots, &self.params, &mut world_rng)?;
         let binding = match &self.knowledge {
             None => KnowledgeBinding::none(),
             Some(k) => {
@@ -244,7 +245,7 @@ impl Prepared {
                 let index: BTreeMap<&str, u16> =
                     k.observations.iter().enumerate().map(|(i, o)| (o.as_str(), i as u16)).collect();
                 let obs_of_blob = spec.blobs.iter().map(|b| index.get(b.name.as_str()).copied()).collect();
-                KnowledgeBinding::new(hmm, obs_of_blob)
+                KnowledgeBinding::new(Some(hmm), obs_of_blob)
             }
         };
         let controller = PlanController::new(self.plan.clone(), binding, self.robots, rng::derive(seed, &[stream::CONTROLLER]));

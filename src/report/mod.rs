@@ -3,6 +3,7 @@
 
 pub mod markdown;
 pub mod plots;
+pub mod render;
 pub mod summary;
 
 use crate::experiment::results::TrialResult;

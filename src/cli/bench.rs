@@ -1,0 +1,130 @@
+//! `fcmsim bench`: simulation speed of the full pipeline (the study's semantic-search graph,
+//! compiled, with the HMM node and the full sensor suite) in the four-room world.
+//!
+//! The sources are built into the binary, so the command works from any folder.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use clap::{Args, ValueEnum};
+
+use crate::check;
+use crate::cli::files;
+use crate::cli::{CmdResult, Failure, Format, OK};
+use crate::diag::Span;
+use crate::experiment::spec::{Condition, KnowledgeChoice, Stop};
+use crate::experiment::trial;
+
+const SOURCES: &[(&str, &str)] = &[
+    ("graphs/semantic_search.fcm", include_str!("../../graphs/semantic_search.fcm")),
+    ("graphs/behaviours.fcm", include_str!("../../graphs/behaviours.fcm")),
+    ("worlds/four_rooms.world", include_str!("../../worlds/four_rooms.world")),
+];
+
+/// Which arena to measure in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Arena {
+    /// The study's four rooms (10 x 10 m), one-to-one layout, prior knowledge.
+    FourRooms,
+    /// A 32 x 32 m office of 4 x 4 rooms (8 m each, 4 objects per room), no knowledge table.
+    Office,
+}
+
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    /// Swarm size.
+    #[arg(long, default_value_t = 40)]
+    robots: u32,
+    /// Simulated seconds.
+    #[arg(long, default_value_t = 60)]
+    seconds: u32,
+    /// Arena.
+    #[arg(long, value_enum, default_value_t = Arena::FourRooms)]
+    arena: Arena,
+    /// Seed of the placement.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Output format (json keys: robots, ticks, wall_s, robot_ticks_per_s, ns_per_robot_tick).
+    #[arg(long, value_enum, default_value_t)]
+    format: Format,
+}
+
+impl BenchArgs {
+    pub fn run(self) -> CmdResult {
+        if self.robots == 0 || self.seconds == 0 {
+            return Err(Failure::usage("--robots and --seconds must be at least 1"));
+        }
+        let mut loader = |p: &Path| {
+            let name = files::display(p);
+            SOURCES
+                .iter()
+                .find(|(n, _)| *n == name)
+                .map(|(_, t)| t.to_string())
+                .ok_or_else(|| std::io::Error::new(std::io::ErrorKind::NotFound, name))
+        };
+        let roots = [PathBuf::from("graphs/semantic_search.fcm"), PathBuf::from("worlds/four_rooms.world")];
+        let checked = check::check(&roots, &mut loader);
+        if checked.has_errors() {
+            files::print_diagnostics(&checked.diagnostics, checked.sources(), Format::Human, false);
+            return Err(Failure::failed("the built-in benchmark sources have errors"));
+        }
+        let ticks = self.seconds as u64 * crate::math::TICKS_PER_SECOND as u64;
+        let condition = Condition {
+            name: "bench".into(),
+            graph: "semantic_search".into(),
+            world: "four_rooms".into(),
+            layout: Some("one_to_one".into()),
+            knowledge: KnowledgeChoice::Prior("one_to_one".into()),
+            robots: self.robots,
+            start: None,
+            stop: Stop::AllFound,
+            max_ticks: ticks,
+            overrides: Default::default(),
+            span: Span::default(),
+        };
+        let mut prepared = trial::prepare(&checked, &condition, Span::default()).map_err(|d| {
+            files::print_diagnostics(&d, checked.sources(), Format::Human, false);
+            Failure::failed("the benchmark cannot be set up")
+        })?;
+        let world_name = match self.arena {
+            Arena::FourRooms => "four_rooms (10 x 10 m)".to_string(),
+            Arena::Office => {
+                prepared.world = check::WorldModel { spec: crate::sim::testing::office_grid(4, 4, 8.0, 4), random: Vec::new() };
+                prepared.knowledge = None;
+                "office (32 x 32 m, 16 rooms)".to_string()
+            }
+        };
+        let (mut sim, mut controller) = prepared.start(self.seed).map_err(|e| Failure::failed(e.to_string()))?;
+        // One warm-up tick grows the variable-length buffers before timing.
+        sim.step(&mut controller);
+        let t0 = Instant::now();
+        for _ in 1..ticks {
+            sim.step(&mut controller);
+        }
+        let wall = t0.elapsed().as_secs_f64();
+        let robot_ticks = (ticks - 1) * self.robots as u64;
+        let per_s = robot_ticks as f64 / wall.max(1e-12);
+        let ns = wall * 1e9 / robot_ticks.max(1) as f64;
+        match self.format {
+            Format::Json => println!(
+                "{}",
+                serde_json::json!({
+                    "world": world_name, "robots": self.robots, "ticks": ticks, "wall_s": wall,
+                    "robot_ticks_per_s": per_s, "ns_per_robot_tick": ns,
+                    "sim_bytes_per_robot": sim.heap_bytes() as f64 / self.robots as f64,
+                })
+            ),
+            Format::Human => {
+                println!("world               {world_name}");
+                println!("controller          semantic_search (compiled), full sensor suite");
+                println!("robots              {}", self.robots);
+                println!("ticks               {ticks}");
+                println!("wall time           {wall:.3} s");
+                println!("robot-ticks per s   {:.3} million", per_s / 1e6);
+                println!("ns per robot-tick   {ns:.1}");
+                println!("sim memory / robot  {:.0} bytes", sim.heap_bytes() as f64 / self.robots as f64);
+            }
+        }
+        Ok(OK)
+    }
+}

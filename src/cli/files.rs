@@ -1,0 +1,123 @@
+//! File access for the commands: collecting sources from paths, reading, atomic writes, and
+//! printing diagnostics.
+
+use std::fs;
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+
+use crate::cli::{Failure, Format};
+use crate::diag::{self, Diagnostic, RenderOptions, Severity, SourceMap};
+
+/// The kind of a source file, by extension.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// `.fcm` or `.world`: the fcmsim language.
+    Language,
+    /// `.ron`: an experiment.
+    Experiment,
+}
+
+pub fn kind_of(path: &Path) -> Option<Kind> {
+    match path.extension().and_then(|e| e.to_str()) {
+        Some("fcm") | Some("world") => Some(Kind::Language),
+        Some("ron") => Some(Kind::Experiment),
+        _ => None,
+    }
+}
+
+/// Expands files and folders into source files (folders recursively, sorted, by extension).
+/// A path that does not exist is a usage error.
+pub fn collect(paths: &[PathBuf]) -> Result<Vec<PathBuf>, Failure> {
+    let mut out = Vec::new();
+    for p in paths {
+        if p.is_dir() {
+            walk(p, &mut out).map_err(|e| Failure::usage(format!("cannot read folder {}: {e}", p.display())))?;
+        } else if p.is_file() {
+            out.push(p.clone());
+        } else {
+            return Err(Failure::usage(format!("{}: no such file or folder", p.display())));
+        }
+    }
+    out.sort();
+    out.dedup();
+    Ok(out)
+}
+
+fn walk(dir: &Path, out: &mut Vec<PathBuf>) -> std::io::Result<()> {
+    let mut entries: Vec<PathBuf> = fs::read_dir(dir)?.map(|e| e.map(|e| e.path())).collect::<Result<_, _>>()?;
+    entries.sort();
+    for p in entries {
+        if p.is_dir() {
+            // Run outputs and snapshots are not sources.
+            let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
+            if name.starts_with('.') || name == "results" || name == "target" {
+                continue;
+            }
+            walk(&p, out)?;
+        } else if kind_of(&p).is_some() {
+            out.push(p);
+        }
+    }
+    Ok(())
+}
+
+/// The display name of a path: as given, with `/` separators.
+pub fn display(path: &Path) -> String {
+    let s = path.to_string_lossy().replace('\\', "/");
+    s.strip_prefix("./").map(str::to_string).unwrap_or(s)
+}
+
+pub fn read(path: &Path) -> Result<String, Failure> {
+    fs::read_to_string(path).map_err(|e| Failure::usage(format!("cannot read {}: {e}", display(path))))
+}
+
+/// Writes a file atomically (temporary file, then rename), creating parent folders.
+pub fn write(path: &Path, text: &str) -> Result<(), Failure> {
+    let io = |e: std::io::Error| Failure::usage(format!("cannot write {}: {e}", display(path)));
+    if let Some(parent) = path.parent()
+        && !parent.as_os_str().is_empty()
+    {
+        fs::create_dir_all(parent).map_err(io)?;
+    }
+    let tmp = path.with_extension("tmp~");
+    fs::write(&tmp, text).map_err(io)?;
+    fs::rename(&tmp, path).map_err(io)
+}
+
+/// Whether stderr is a terminal (for colours and progress bars).
+pub fn stderr_is_terminal() -> bool {
+    std::io::stderr().is_terminal()
+}
+
+/// Counts of printed diagnostics.
+#[derive(Debug, Default, Clone, Copy)]
+pub struct Counts {
+    pub errors: usize,
+    pub warnings: usize,
+}
+
+/// Prints diagnostics (human on stderr, JSON lines on stdout); `deny_warnings` counts
+/// warnings as errors (and prints them as errors).
+pub fn print_diagnostics(diags: &[Diagnostic], sources: &SourceMap, format: Format, deny_warnings: bool) -> Counts {
+    let mut counts = Counts::default();
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    let color = stderr_is_terminal() && std::env::var_os("NO_COLOR").is_none();
+    for d in diags {
+        let mut d = d.clone();
+        if deny_warnings && d.severity == Severity::Warning {
+            d.severity = Severity::Error;
+        }
+        match d.severity {
+            Severity::Error => counts.errors += 1,
+            Severity::Warning => counts.warnings += 1,
+        }
+        match format {
+            Format::Human => eprint!("{}", diag::render(&d, sources, RenderOptions { width: 100, color })),
+            Format::Json => {
+                let _ = writeln!(out, "{}", diag::to_json(&d, sources));
+            }
+        }
+    }
+    counts
+}

@@ -48,6 +48,66 @@ fn controller(knowledge: bool) -> PlanController {
     )
 }
 
+/// The study's four-room prior (section 5), for the knowledge node.
+fn four_rooms() -> fcmsim::knowledge::Hmm {
+    use fcmsim::knowledge::spec::{Emission, KnowledgeSpec};
+    use nalgebra::DMatrix;
+    let spec = KnowledgeSpec {
+        name: "prior".into(),
+        states: ["R1", "R2", "R3", "R4"].map(String::from).to_vec(),
+        observations: ["O1", "O2", "O3", "O4"].map(String::from).to_vec(),
+        transition: DMatrix::from_row_slice(
+            4,
+            4,
+            &[
+                0.70, 0.15, 0.01, 0.15, 0.15, 0.70, 0.15, 0.01, 0.01, 0.15, 0.70, 0.15, 0.15, 0.01,
+                0.15, 0.70,
+            ],
+        ),
+        emission: Emission::Table(DMatrix::from_fn(
+            4,
+            4,
+            |s, o| if s == o { 0.7 } else { 0.1 },
+        )),
+        initial: vec![1.0, 0.0, 0.0, 0.0],
+        target: 2,
+        learning: None,
+    };
+    fcmsim::knowledge::Hmm::from_spec(&spec, 4, &mut rng::derive(3, &[rng::stream::KNOWLEDGE]))
+}
+
+/// With the Room Confidence node: every robot sees one object, a different one on
+/// alternate ticks, so the filter updates every tick for every robot.
+#[divan::bench]
+fn semantic_search_knowledge_40_robots(bencher: Bencher) {
+    use fcmsim::sim::frame::Sighting;
+    use fcmsim::sim::spec::BlobId;
+    let plan = compile(&semantic_search(true)).expect("compiles");
+    let mut ctl = PlanController::new(
+        plan,
+        KnowledgeBinding::new(Some(four_rooms()), (0..4).map(Some).collect()),
+        ROBOTS,
+        rng::derive(1, &[0, 0, rng::stream::CONTROLLER]),
+    );
+    let mut frames = [frame(ROBOTS), frame(ROBOTS)];
+    for (k, f) in frames.iter_mut().enumerate() {
+        f.sightings = (0..ROBOTS)
+            .map(|r| Sighting {
+                blob: BlobId(((r + k) % 4) as u16),
+                bearing: 0.0,
+                distance: 0.2,
+            })
+            .collect();
+        f.sighting_offsets = (0..=ROBOTS as u32).collect();
+    }
+    let mut out = ActuatorFrame::new(ROBOTS);
+    let mut tick = 0usize;
+    bencher.counter(ItemsCount::new(ROBOTS)).bench_local(|| {
+        tick += 1;
+        ctl.step(black_box(&frames[tick % 2]), black_box(&mut out))
+    });
+}
+
 #[divan::bench]
 fn semantic_search_40_robots(bencher: Bencher) {
     let mut ctl = controller(false);

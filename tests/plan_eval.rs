@@ -61,7 +61,11 @@ impl Run {
     }
     #[track_caller]
     fn value(&self, robot: usize, name: &str) -> Real {
-        let node = self.ctl.plan().find(name).unwrap_or_else(|| panic!("no node `{name}`"));
+        let node = self
+            .ctl
+            .plan()
+            .find(name)
+            .unwrap_or_else(|| panic!("no node `{name}`"));
         self.ctl.state().value(robot, node)
     }
 }
@@ -154,7 +158,12 @@ fn assert_combine(combine: Combine, readings: &[(Real, Real)], bias: Real, want:
 
 #[test]
 fn combine_sum_max_min() {
-    assert_combine(Combine::Sum, &[(0.2, 1.0), (0.7, 0.5)], 0.1, 0.2 + 0.35 + 0.1);
+    assert_combine(
+        Combine::Sum,
+        &[(0.2, 1.0), (0.7, 0.5)],
+        0.1,
+        0.2 + 0.35 + 0.1,
+    );
     assert_combine(Combine::Max, &[(0.2, 1.0), (0.7, 1.0)], 0.0, 0.7);
     assert_combine(Combine::Min, &[(0.2, 1.0), (0.7, 1.0)], 0.0, 0.2);
     // Max over weighted terms: max(-0.5 * 0.2, -0.5 * 0.7) = -0.1, plus bias 0.05.
@@ -253,8 +262,16 @@ fn condition_fed_by_its_own_actuator_is_a_cycle_through_select() {
     b.edge(lw, fast, 10.0);
     let walk = b.instance("walk", "straight_walk", None);
     b.owned_bias(walk, lw, 0.2);
-    b.driver(BehaviourExpr::Select(vec![when("walk", inst(walk), fast, true)]));
-    assert_cycle(&b.build(), &["left_wheel", "fast", "<select>", "left_wheel"]);
+    b.driver(BehaviourExpr::Select(vec![when(
+        "walk",
+        inst(walk),
+        fast,
+        true,
+    )]));
+    assert_cycle(
+        &b.build(),
+        &["left_wheel", "fast", "<select>", "left_wheel"],
+    );
 }
 
 #[test]
@@ -421,7 +438,12 @@ fn iterative_rules_hold_sensors_and_gate_each_round() {
     let lw = b.wheel("left_wheel", Side::Left);
     let fast = b.instance("fast", "t", None);
     b.owned_bias(fast, lw, 0.15);
-    b.driver(BehaviourExpr::Select(vec![when("fast", inst(fast), ps0, false)]));
+    b.driver(BehaviourExpr::Select(vec![when(
+        "fast",
+        inst(fast),
+        ps0,
+        false,
+    )]));
     let model = b.build();
     let mut run = Run::new(&model, 1);
     run.prox(0, 0, 0.9);
@@ -577,7 +599,10 @@ fn assert_search_turn() -> Run {
         run.step();
     }
     assert_close(run.value(0, "pace.turn"), 1.0);
-    assert_eq!(run.ctl.plan().behaviours[run.out.behaviour[0] as usize], "detailed_search");
+    assert_eq!(
+        run.ctl.plan().behaviours[run.out.behaviour[0] as usize],
+        "detailed_search"
+    );
     run
 }
 
@@ -606,7 +631,10 @@ fn assert_phases(model: &GraphModel, readings: &[(usize, Real)], want: &str) {
 #[test]
 fn timer_alternates_with_exact_tick_counts() {
     let mut b = ModelBuilder::new("timer", UpdateRule::FeedForward);
-    b.timer("t", &[("a", Operand::Const(0.3)), ("b", Operand::Const(0.2))]);
+    b.timer(
+        "t",
+        &[("a", Operand::Const(0.3)), ("b", Operand::Const(0.2))],
+    );
     assert_phases(&b.build(), &[], "aaabbaaabbaaa");
 }
 
@@ -614,7 +642,10 @@ fn timer_alternates_with_exact_tick_counts() {
 fn timer_reads_a_concept_duration_when_the_phase_starts() {
     let mut b = ModelBuilder::new("timer", UpdateRule::FeedForward);
     let ps0 = b.sensor("ps0", SensorDevice::Proximity(0));
-    b.timer("t", &[("a", Operand::Concept(ps0)), ("b", Operand::Const(0.1))]);
+    b.timer(
+        "t",
+        &[("a", Operand::Concept(ps0)), ("b", Operand::Const(0.1))],
+    );
     // ps0 = 0.4 s at tick 0: phase a lasts 4 ticks even though ps0 drops to 0.2 at tick 2;
     // the next phase a starts at tick 5 and lasts 2 ticks.
     assert_phases(&b.build(), &[(0, 0.4), (2, 0.2)], "aaaabaabaab");
@@ -625,7 +656,11 @@ fn timer_durations_round_to_ticks_and_last_at_least_one() {
     let mut b = ModelBuilder::new("timer", UpdateRule::FeedForward);
     b.timer(
         "t",
-        &[("a", Operand::Const(0.0)), ("b", Operand::Const(0.26)), ("c", Operand::Const(0.14))],
+        &[
+            ("a", Operand::Const(0.0)),
+            ("b", Operand::Const(0.26)),
+            ("c", Operand::Const(0.14)),
+        ],
     );
     assert_phases(&b.build(), &[], "abbbcabbbc");
 }
@@ -635,7 +670,12 @@ fn timer_durations_round_to_ticks_and_last_at_least_one() {
 fn random_model(resample: Resample) -> GraphModel {
     let mut b = ModelBuilder::new("random", UpdateRule::FeedForward);
     let r = b.random("r", Operand::Const(-0.2), Operand::Const(0.2), resample);
-    let s = b.random("s", Operand::Const(0.0), Operand::Const(1.0), Resample::EveryTick);
+    let s = b.random(
+        "s",
+        Operand::Const(0.0),
+        Operand::Const(1.0),
+        Resample::EveryTick,
+    );
     let lw = b.wheel("left_wheel", Side::Left);
     b.edge(r, lw, 1.0);
     let _ = s;
@@ -662,14 +702,18 @@ fn assert_random(resample: Resample, period: usize) {
             assert!((-0.2..0.2).contains(&x), "tick {t}: {x} out of [-0.2, 0.2)");
         }
         let same_period = t % period != 0;
-        for r in 0..3 {
-            if t > 0 {
-                assert_eq!(v[t][r] == v[t - 1][r], same_period, "tick {t} robot {r}");
+        if t > 0 {
+            for (r, (now, before)) in tick.iter().zip(&v[t - 1]).enumerate() {
+                assert_eq!(now == before, same_period, "tick {t} robot {r}");
             }
         }
     }
     assert_ne!(v[0][0], v[0][1], "robots draw different values");
-    assert_eq!(v, random_values(&model, 3, 4 * period, "r"), "same seed, same values");
+    assert_eq!(
+        v,
+        random_values(&model, 3, 4 * period, "r"),
+        "same seed, same values"
+    );
 }
 
 #[test]

@@ -80,7 +80,12 @@ impl ModelBuilder {
     }
 
     /// An ordinary concept with activation and combine.
-    pub fn concept_with(&mut self, name: &str, activation: Activation, combine: Combine) -> ConceptId {
+    pub fn concept_with(
+        &mut self,
+        name: &str,
+        activation: Activation,
+        combine: Combine,
+    ) -> ConceptId {
         let c = self.concept(name);
         let m = self.concept_mut(c);
         m.activation = activation;
@@ -114,7 +119,13 @@ impl ModelBuilder {
         (t, outs)
     }
 
-    pub fn random(&mut self, name: &str, lo: Operand, hi: Operand, resample: Resample) -> ConceptId {
+    pub fn random(
+        &mut self,
+        name: &str,
+        lo: Operand,
+        hi: Operand,
+        resample: Resample,
+    ) -> ConceptId {
         self.add(name, ConceptKind::Random { lo, hi, resample }, (-1.0, 1.0))
     }
 
@@ -185,7 +196,12 @@ impl ModelBuilder {
     }
 
     /// A behaviour instance.
-    pub fn instance(&mut self, name: &str, template: &str, parent: Option<InstanceId>) -> InstanceId {
+    pub fn instance(
+        &mut self,
+        name: &str,
+        template: &str,
+        parent: Option<InstanceId>,
+    ) -> InstanceId {
         self.model.instances.push(Instance {
             name: name.into(),
             template: template.into(),
@@ -206,7 +222,12 @@ impl ModelBuilder {
 }
 
 /// A select entry `label when concept` (or `when not concept`).
-pub fn when(label: &str, behaviour: BehaviourExpr, concept: ConceptId, negate: bool) -> SelectEntry {
+pub fn when(
+    label: &str,
+    behaviour: BehaviourExpr,
+    concept: ConceptId,
+    negate: bool,
+) -> SelectEntry {
     SelectEntry {
         behaviour,
         when: Condition::When { concept, negate },

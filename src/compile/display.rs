@@ -153,7 +153,11 @@ pub fn render_plan(plan: &Plan) -> String {
             }
             if e.gate.0 != u16::MAX {
                 let g = plan.gates[e.gate.0 as usize];
-                let _ = write!(line, "  gated g{} ({})", e.gate.0, plan.instances[g.instance.0 as usize]);
+                let _ = write!(
+                    line,
+                    "  gated g{} ({})",
+                    e.gate.0, plan.instances[g.instance.0 as usize]
+                );
             }
             let _ = writeln!(w, "{line}");
         }
@@ -187,10 +191,7 @@ pub fn render_plan(plan: &Plan) -> String {
     let _ = writeln!(w, "\ngate program:");
     for (pc, op) in plan.program.iter().enumerate() {
         let text = match *op {
-            GateOp::Begin(a) => format!(
-                "begin {}",
-                plan.name(plan.actuators[a.0 as usize].node)
-            ),
+            GateOp::Begin(a) => format!("begin {}", plan.name(plan.actuators[a.0 as usize].node)),
             GateOp::JumpUnless {
                 node,
                 negate,
@@ -229,7 +230,12 @@ pub fn render_plan(plan: &Plan) -> String {
             .iter()
             .map(|(p, d)| format!("{p} = {}", seconds(plan, *d)))
             .collect();
-        let _ = writeln!(w, "  timer {}: alternate({})", plan.name(t.node), phases.join(", "));
+        let _ = writeln!(
+            w,
+            "  timer {}: alternate({})",
+            plan.name(t.node),
+            phases.join(", ")
+        );
     }
     for r in &plan.randoms {
         let _ = writeln!(

@@ -152,14 +152,24 @@ pub fn to_dot(model: &GraphModel) -> String {
     };
     let _ = writeln!(d.out, "digraph {} {{", quote(&model.name));
     let _ = writeln!(d.out, "  rankdir=LR; compound=true; newrank=true;");
-    let _ = writeln!(d.out, "  node [fontname=\"Helvetica\"]; edge [fontname=\"Helvetica\"];");
+    let _ = writeln!(
+        d.out,
+        "  node [fontname=\"Helvetica\"]; edge [fontname=\"Helvetica\"];"
+    );
     // Gated biases (edges from `one` owned by an instance) are drawn from their instance.
     let gated_bias = |e: &crate::check::model::Edge| {
-        e.from == model.one && e.owner.is_some_and(|o| (o.0 as usize) < model.instances.len())
+        e.from == model.one
+            && e.owner
+                .is_some_and(|o| (o.0 as usize) < model.instances.len())
     };
-    let used_one = model.edges.iter().any(|e| e.from == model.one && !gated_bias(e));
+    let used_one = model
+        .edges
+        .iter()
+        .any(|e| e.from == model.one && !gated_bias(e));
     for (c, concept) in model.concepts.iter().enumerate() {
-        let top = concept.owner.is_none_or(|o| o.0 as usize >= model.instances.len());
+        let top = concept
+            .owner
+            .is_none_or(|o| o.0 as usize >= model.instances.len());
         if c == model.one.0 as usize {
             if used_one {
                 let _ = writeln!(d.out, "  c{c} [label=\"1\", shape=circle, width=0.3];");
@@ -169,7 +179,9 @@ pub fn to_dot(model: &GraphModel) -> String {
         }
     }
     for (i, inst) in model.instances.iter().enumerate() {
-        let root = inst.parent.is_none_or(|p| p.0 as usize >= model.instances.len());
+        let root = inst
+            .parent
+            .is_none_or(|p| p.0 as usize >= model.instances.len());
         if root {
             d.cluster(i, 0);
         }
@@ -182,7 +194,11 @@ pub fn to_dot(model: &GraphModel) -> String {
                 "  i{o} -> c{} [label={}, ltail=cluster_{o}{}];",
                 e.to.0,
                 quote(&format!("bias {}", number(e.weight))),
-                if e.weight < 0.0 { ", color=red, fontcolor=red" } else { "" }
+                if e.weight < 0.0 {
+                    ", color=red, fontcolor=red"
+                } else {
+                    ""
+                }
             );
             continue;
         }
@@ -193,7 +209,13 @@ pub fn to_dot(model: &GraphModel) -> String {
         if e.delayed {
             attrs.push("style=dashed".into());
         }
-        let _ = writeln!(d.out, "  c{} -> c{} [{}];", e.from.0, e.to.0, attrs.join(", "));
+        let _ = writeln!(
+            d.out,
+            "  c{} -> c{} [{}];",
+            e.from.0,
+            e.to.0,
+            attrs.join(", ")
+        );
     }
     // Stateful inputs: thin grey arrows.
     for (c, concept) in model.concepts.iter().enumerate() {

@@ -11,7 +11,9 @@
 //! pure function of its seed.
 
 use crate::check::model::{Activation, Combine, KnowledgeOutput, StreamDevice, UpdateRule};
-use crate::compile::hmm_slot::{KnowledgeBinding, KnowledgeInputs, KnowledgeRuntime, KnowledgeValues};
+use crate::compile::hmm_slot::{
+    KnowledgeBinding, KnowledgeInputs, KnowledgeRuntime, KnowledgeValues,
+};
 use crate::compile::plan::{
     ActuatorId, ActuatorKind, NodeId, NodeKind, Plan, PlanEdge, PlanNode, PlanOperand,
     run_gate_program, seconds_to_ticks,
@@ -80,7 +82,7 @@ impl SwarmState {
             randoms: vec![RandomState::default(); plan.randoms.len() * robots],
             latches: vec![false; plan.latches.len() * robots],
             counters: vec![CounterState::default(); plan.counters.len() * robots],
-            knowledge: vec![KnowledgeValues::default(); plan.knowledge.len() * robots],
+            knowledge: vec![KnowledgeValues::NONE; plan.knowledge.len() * robots],
             tick: 0,
         }
     }
@@ -191,6 +193,11 @@ impl PlanController {
     /// The swarm's state after the last step.
     pub fn state(&self) -> &SwarmState {
         &self.state
+    }
+
+    /// The knowledge nodes' live state.
+    pub fn knowledge(&self) -> &KnowledgeRuntime {
+        &self.knowledge
     }
 }
 
@@ -444,7 +451,12 @@ fn operand(o: PlanOperand, vals: &[Real]) -> Real {
 
 /// Writes robot `r`'s sensor and stream readings into `vals`.
 #[inline(always)]
-fn read_sources(sources: &[(usize, NodeKind, Real, Real)], f: &SensorFrame, r: usize, vals: &mut [Real]) {
+fn read_sources(
+    sources: &[(usize, NodeKind, Real, Real)],
+    f: &SensorFrame,
+    r: usize,
+    vals: &mut [Real],
+) {
     for &(i, kind, lo, hi) in sources {
         vals[i] = match kind {
             NodeKind::Proximity(k) => clamp(f.proximity[r * PROXIMITY_COUNT + k as usize], lo, hi),
@@ -683,12 +695,18 @@ impl Controller for PlanController {
             // that won the right wheel, else none.
             let row = rows[r];
             let winners: &[u16] = match &plan.gate_table {
-                Some(t) if row != usize::MAX => &t.winners[row * t.actuators..(row + 1) * t.actuators],
+                Some(t) if row != usize::MAX => {
+                    &t.winners[row * t.actuators..(row + 1) * t.actuators]
+                }
                 _ => &self.winner[r * na..(r + 1) * na],
             };
             let pick = |a: Option<ActuatorId>| a.map_or(u16::MAX, |a| winners[a.0 as usize]);
             let b = pick(self.left_act);
-            out.behaviour[r] = if b != u16::MAX { b } else { pick(self.right_act) };
+            out.behaviour[r] = if b != u16::MAX {
+                b
+            } else {
+                pick(self.right_act)
+            };
             let mut knows = false;
             let mut estimate = u16::MAX;
             let mut broadcast = None;

@@ -1,76 +1,86 @@
-//! The boundary between the plan evaluator and the knowledge (HMM) module: one slot per
-//! knowledge node, stepped once per robot per tick.
+//! The boundary between the plan evaluator and the knowledge module: one
+//! [`SwarmKnowledge`] per knowledge node, stepped once per robot per tick.
 
 use crate::compile::plan::Plan;
-use crate::math::Real;
+use crate::knowledge::{Hmm, KnowledgeConfig, KnowledgeOutputs, SwarmKnowledge};
 use crate::rng::Rng;
-use crate::sim::frame::{Payload, Received, Sighting};
 
-/// What a knowledge node reads this tick.
-#[derive(Clone, Copy, Debug)]
-pub struct KnowledgeInputs<'a> {
-    pub sightings: &'a [Sighting],
-    pub inbox: &'a [Received],
-    pub on_target: bool,
-    pub on_gateway: bool,
-}
+pub use crate::knowledge::KnowledgeInputs;
 
-/// What a knowledge node reports this tick.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct KnowledgeValues {
-    pub in_target: bool,
-    pub confidence: Real,
-    /// Index of the estimated state, `u16::MAX` when none.
-    pub state: u16,
-    pub knows: bool,
-    pub broadcast: Option<Payload>,
-}
+/// What a knowledge node reports for one robot and tick (the knowledge module's outputs).
+pub type KnowledgeValues = KnowledgeOutputs;
 
-impl Default for KnowledgeValues {
-    fn default() -> KnowledgeValues {
-        KnowledgeValues {
-            in_target: false,
-            confidence: 0.0,
-            state: u16::MAX,
-            knows: false,
-            broadcast: None,
-        }
-    }
-}
-
-/// How the caller binds the plan's knowledge nodes.
+/// How the caller binds the plan's knowledge nodes: the trial's model and the emission
+/// column of every blob class of the world.
+///
+/// NOTE: one binding serves every knowledge node of the plan (a graph has one Room
+/// Confidence node in practice); each node still keeps its own per-robot state and its own
+/// `learn`/`exchange` configuration.
 #[derive(Clone, Debug, Default)]
-pub struct KnowledgeBinding {}
+pub struct KnowledgeBinding {
+    /// The trial's model; `None` gives robots without knowledge.
+    pub hmm: Option<Hmm>,
+    /// `obs_of_blob[blob.0]`: emission column of a blob class, `None` for blobs the model
+    /// does not mention.
+    pub obs_of_blob: Vec<Option<u16>>,
+}
 
 impl KnowledgeBinding {
-    /// No knowledge bound: knowledge nodes report no estimate.
+    /// No model: knowledge nodes report no estimate and no knowledge.
     pub fn none() -> KnowledgeBinding {
-        KnowledgeBinding {}
+        KnowledgeBinding::default()
+    }
+
+    /// A model and its blob-to-observation map.
+    pub fn new(hmm: Option<Hmm>, obs_of_blob: Vec<Option<u16>>) -> KnowledgeBinding {
+        KnowledgeBinding { hmm, obs_of_blob }
     }
 }
 
 /// The live knowledge of every knowledge node for the swarm.
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub struct KnowledgeRuntime {
-    nodes: usize,
+    nodes: Vec<SwarmKnowledge>,
 }
 
 impl KnowledgeRuntime {
-    pub fn new(plan: &Plan, _binding: KnowledgeBinding, _robots: usize) -> KnowledgeRuntime {
-        KnowledgeRuntime {
-            nodes: plan.knowledge.len(),
-        }
+    /// One [`SwarmKnowledge`] per knowledge slot of `plan`, in slot order.
+    pub fn new(plan: &Plan, binding: KnowledgeBinding, robots: usize) -> KnowledgeRuntime {
+        let nodes = plan
+            .knowledge
+            .iter()
+            .map(|k| {
+                SwarmKnowledge::new(
+                    KnowledgeConfig {
+                        learn: k.learn,
+                        exchange: k.exchange,
+                    },
+                    binding.hmm.clone(),
+                    binding.obs_of_blob.clone(),
+                    robots,
+                )
+            })
+            .collect();
+        KnowledgeRuntime { nodes }
     }
 
     /// Steps knowledge node `slot` for `robot`.
+    #[inline]
     pub fn step(
         &mut self,
         slot: usize,
-        _robot: usize,
-        _inputs: &KnowledgeInputs<'_>,
-        _rng: &mut Rng,
+        robot: usize,
+        inputs: &KnowledgeInputs<'_>,
+        rng: &mut Rng,
     ) -> KnowledgeValues {
-        debug_assert!(slot < self.nodes);
-        KnowledgeValues::default()
+        match self.nodes.get_mut(slot) {
+            Some(k) => k.step(robot, inputs, rng),
+            None => KnowledgeOutputs::NONE,
+        }
+    }
+
+    /// The knowledge of slot `slot`, for inspection (beliefs, learned objects).
+    pub fn node(&self, slot: usize) -> Option<&SwarmKnowledge> {
+        self.nodes.get(slot)
     }
 }

@@ -56,11 +56,7 @@ pub enum CompileError {
         concepts: Vec<String>,
     },
     #[error("{what} refers to {id}, but the model has only {len}")]
-    BadId {
-        what: String,
-        id: u32,
-        len: usize,
-    },
+    BadId { what: String, id: u32, len: usize },
     #[error("concept `{concept}` binds {device}, which does not exist")]
     BadDevice { concept: String, device: String },
     #[error("actuators `{first}` and `{second}` both bind {device}")]
@@ -98,13 +94,19 @@ pub enum NodeKind {
     /// A timer; its value is the index of its current phase.
     Timer(SlotId),
     /// 1 while the timer is in `phase`.
-    TimerPhase { timer: SlotId, phase: u32 },
+    TimerPhase {
+        timer: SlotId,
+        phase: u32,
+    },
     Random(SlotId),
     Latch(SlotId),
     Counter(SlotId),
     /// A knowledge (HMM) node; its value is its confidence.
     Knowledge(SlotId),
-    KnowledgeOut { node: SlotId, output: KnowledgeOutput },
+    KnowledgeOut {
+        node: SlotId,
+        output: KnowledgeOutput,
+    },
 }
 
 impl NodeKind {
@@ -558,7 +560,12 @@ fn validate(model: &GraphModel) -> Result<(), CompileError> {
     Ok(())
 }
 
-fn kind_check(model: &GraphModel, id: ConceptId, ok: bool, expected: &str) -> Result<(), CompileError> {
+fn kind_check(
+    model: &GraphModel,
+    id: ConceptId,
+    ok: bool,
+    expected: &str,
+) -> Result<(), CompileError> {
     if ok {
         Ok(())
     } else {
@@ -589,7 +596,10 @@ pub fn compile(model: &GraphModel) -> Result<Plan, CompileError> {
                 kind_check(model, *timer, ok, "timer with that phase")?;
             }
             ConceptKind::KnowledgeOut { node, .. } => {
-                let ok = matches!(model.concepts[node.0 as usize].kind, ConceptKind::Knowledge(_));
+                let ok = matches!(
+                    model.concepts[node.0 as usize].kind,
+                    ConceptKind::Knowledge(_)
+                );
                 kind_check(model, *node, ok, "knowledge concept")?;
             }
             ConceptKind::Knowledge(h) => {
@@ -666,7 +676,10 @@ pub fn compile(model: &GraphModel) -> Result<Plan, CompileError> {
             concept_at.push(ConceptId(c));
         }
     }
-    let gate_at = order[..gate_pos].iter().filter(|&&c| (c as usize) < n).count() as u32;
+    let gate_at = order[..gate_pos]
+        .iter()
+        .filter(|&&c| (c as usize) < n)
+        .count() as u32;
     let nd = |c: ConceptId| node_of[c.0 as usize];
     let op = |o: &Operand| match *o {
         Operand::Const(v) => PlanOperand::Const(v),
@@ -834,7 +847,9 @@ pub fn compile(model: &GraphModel) -> Result<Plan, CompileError> {
             gated: edges[edge_start as usize..]
                 .iter()
                 .any(|e: &PlanEdge| e.gate != GateId::NONE),
-            delayed: edges[edge_start as usize..].iter().any(|e: &PlanEdge| e.delayed),
+            delayed: edges[edge_start as usize..]
+                .iter()
+                .any(|e: &PlanEdge| e.delayed),
         });
         info.push(NodeInfo {
             name: concept.name.clone(),
@@ -985,11 +1000,20 @@ fn topo_order(
             None => break,
         }
     }
-    let from = if seen[cur] != usize::MAX { seen[cur] } else { 0 };
+    let from = if seen[cur] != usize::MAX {
+        seen[cur]
+    } else {
+        0
+    };
     let mut cycle: Vec<usize> = path[from..].to_vec();
     cycle.reverse(); // predecessors were walked; show edge direction
     // Rotate so that the smallest id comes first (stable messages).
-    if let Some(min_pos) = cycle.iter().enumerate().min_by_key(|(_, c)| **c).map(|(i, _)| i) {
+    if let Some(min_pos) = cycle
+        .iter()
+        .enumerate()
+        .min_by_key(|(_, c)| **c)
+        .map(|(i, _)| i)
+    {
         cycle.rotate_left(min_pos);
     }
     if let Some(&first) = cycle.first() {

@@ -1,0 +1,207 @@
+//! The knowledge concept inside a plan: the Room Confidence node drives selection, traces
+//! and broadcasts through the evaluator.
+
+use fcmsim::check::model::{ConceptKind, Exchange, SensorDevice};
+use fcmsim::compile::builder::semantic_search;
+use fcmsim::compile::hmm_slot::KnowledgeBinding;
+use fcmsim::compile::{PlanController, compile};
+use fcmsim::knowledge::Hmm;
+use fcmsim::knowledge::spec::{Emission, KnowledgeSpec};
+use fcmsim::math::Real;
+use fcmsim::rng;
+use fcmsim::sim::frame::{
+    ActuatorFrame, Controller, Odometry, PROXIMITY_COUNT, Payload, Received, RobotId, SensorFrame,
+    Sighting,
+};
+use fcmsim::sim::spec::BlobId;
+use nalgebra::DMatrix;
+
+/// The study's four-room prior: A as in section 5, specific objects O1..O4, target R3.
+fn four_rooms() -> Hmm {
+    let spec = KnowledgeSpec {
+        name: "prior".into(),
+        states: ["R1", "R2", "R3", "R4"].map(String::from).to_vec(),
+        observations: ["O1", "O2", "O3", "O4"].map(String::from).to_vec(),
+        transition: DMatrix::from_row_slice(
+            4,
+            4,
+            &[
+                0.70, 0.15, 0.01, 0.15, //
+                0.15, 0.70, 0.15, 0.01, //
+                0.01, 0.15, 0.70, 0.15, //
+                0.15, 0.01, 0.15, 0.70,
+            ],
+        ),
+        emission: Emission::Table(DMatrix::from_fn(
+            4,
+            4,
+            |s, o| if s == o { 0.7 } else { 0.1 },
+        )),
+        initial: vec![1.0, 0.0, 0.0, 0.0],
+        target: 2,
+        learning: None,
+    };
+    Hmm::from_spec(&spec, 4, &mut rng::derive(3, &[rng::stream::KNOWLEDGE]))
+}
+
+fn frame(robots: usize) -> SensorFrame {
+    SensorFrame {
+        robots,
+        tick: 0,
+        proximity: vec![0.0; robots * PROXIMITY_COUNT],
+        ground: vec![1.0; robots * 3],
+        on_target: vec![false; robots],
+        on_gateway: vec![false; robots],
+        sighting_offsets: vec![0; robots + 1],
+        sightings: Vec::new(),
+        inbox_offsets: vec![0; robots + 1],
+        inbox: Vec::new(),
+        odometry: vec![Odometry::default(); robots],
+    }
+}
+
+/// Robot 0 sees blob `blob` (or nothing); robot 1 never sees anything.
+fn sees(f: &mut SensorFrame, blob: Option<u16>) {
+    f.sightings.clear();
+    if let Some(b) = blob {
+        f.sightings.push(Sighting {
+            blob: BlobId(b),
+            bearing: 0.0,
+            distance: 0.2,
+        });
+    }
+    let n = f.sightings.len() as u32;
+    f.sighting_offsets = vec![0, n, n];
+}
+
+fn controller(model: &fcmsim::check::model::GraphModel) -> PlanController {
+    let plan = compile(model).expect("compiles");
+    let obs: Vec<Option<u16>> = (0..4).map(Some).collect();
+    PlanController::new(
+        plan,
+        KnowledgeBinding::new(Some(four_rooms()), obs),
+        2,
+        rng::derive(5, &[rng::stream::CONTROLLER]),
+    )
+}
+
+#[track_caller]
+fn value(ctl: &PlanController, robot: usize, name: &str) -> Real {
+    let node = ctl.plan().find(name).expect("node exists");
+    ctl.state().value(robot, node)
+}
+
+#[track_caller]
+fn assert_room(
+    ctl: &PlanController,
+    out: &ActuatorFrame,
+    robot: usize,
+    state: u16,
+    behaviour: &str,
+) {
+    assert_eq!(out.estimate[robot], state, "estimated state");
+    assert!(out.knows[robot], "prior knowledge is held from the start");
+    assert_eq!(value(ctl, robot, "room.state"), state as Real);
+    assert_eq!(
+        value(ctl, robot, "room.in_target"),
+        (state == 2) as u8 as Real
+    );
+    assert_eq!(
+        ctl.plan().behaviours[out.behaviour[robot] as usize],
+        behaviour,
+        "selected behaviour"
+    );
+}
+
+#[test]
+fn room_confidence_selects_detailed_search_in_the_target_room() {
+    let model = semantic_search(true);
+    let mut ctl = controller(&model);
+    let mut f = frame(2);
+    let mut out = ActuatorFrame::new(2);
+    sees(&mut f, None);
+    ctl.step(&f, &mut out);
+    assert_room(&ctl, &out, 0, 0, "go_to_next_room");
+    assert_eq!(value(&ctl, 0, "room.confidence"), 1.0);
+    // O3 comes into view every other tick: each appearance is one recognition.
+    for t in 0..40 {
+        sees(&mut f, if t % 2 == 0 { Some(2) } else { None });
+        ctl.step(&f, &mut out);
+    }
+    assert_room(&ctl, &out, 0, 2, "detailed_search");
+    assert_room(&ctl, &out, 1, 0, "go_to_next_room");
+    // The node's confidence is the knowledge module's belief in the estimate.
+    let belief = ctl.knowledge().node(0).expect("one node").belief(0)[2];
+    assert!((value(&ctl, 0, "room.confidence") - belief as Real).abs() < 1e-6);
+    // Tick 40 is the first tick of the turn phase: random turn (+ avoid, nothing in front).
+    assert_eq!(out.left[0], value(&ctl, 0, "turn.spin_left"));
+    assert_eq!(out.right[0], value(&ctl, 0, "turn.spin_right"));
+    // Robot 1 goes to the next room: walk + avoid.
+    assert_eq!((out.left[1], out.right[1]), (0.2, 0.2));
+}
+
+#[test]
+fn unbound_knowledge_reports_nothing() {
+    let plan = compile(&semantic_search(true)).expect("compiles");
+    let mut ctl = PlanController::new(plan, KnowledgeBinding::none(), 1, rng::derive(5, &[3]));
+    let f = frame(1);
+    let mut out = ActuatorFrame::new(1);
+    ctl.step(&f, &mut out);
+    assert!(!out.knows[0]);
+    assert_eq!(out.estimate[0], u16::MAX);
+    assert_eq!(value(&ctl, 0, "room.in_target"), 0.0);
+}
+
+#[test]
+fn estimate_exchange_broadcasts_through_the_radio() {
+    // Add a broadcast actuator as the node's radio, with estimate exchange.
+    let mut model = semantic_search(true);
+    model.concepts.push(fcmsim::check::model::Concept {
+        name: "radio".into(),
+        kind: ConceptKind::Broadcast,
+        range: (0.0, 1.0),
+        activation: fcmsim::check::model::Activation::Linear,
+        combine: fcmsim::check::model::Combine::Sum,
+        bias: 0.0,
+        owner: None,
+        origin: Default::default(),
+    });
+    let radio = fcmsim::check::model::ConceptId(model.concepts.len() as u32 - 1);
+    let messages = fcmsim::check::model::ConceptId(model.concepts.len() as u32);
+    model.concepts.push(fcmsim::check::model::Concept {
+        name: "messages".into(),
+        kind: ConceptKind::Stream(fcmsim::check::model::StreamDevice::Messages),
+        range: (0.0, 1.0),
+        activation: fcmsim::check::model::Activation::Linear,
+        combine: fcmsim::check::model::Combine::Sum,
+        bias: 0.0,
+        owner: None,
+        origin: Default::default(),
+    });
+    for c in &mut model.concepts {
+        if let ConceptKind::Knowledge(h) = &mut c.kind {
+            h.exchange = Exchange::Estimate;
+            h.radio = Some(radio);
+            h.messages = Some(messages);
+        }
+    }
+    let _ = SensorDevice::OnTarget;
+    let mut ctl = controller(&model);
+    let mut f = frame(2);
+    let mut out = ActuatorFrame::new(2);
+    sees(&mut f, None);
+    ctl.step(&f, &mut out);
+    let sent: Payload = out.broadcast[0].expect("robot 0 broadcasts its estimate");
+    assert!(out.broadcast[1].is_some());
+    // Robot 1 hears robot 0's message next tick: the inbox reaches the node.
+    f.inbox = vec![Received {
+        sender: RobotId(0),
+        range: 0.2,
+        bearing: 0.0,
+        payload: sent,
+    }];
+    f.inbox_offsets = vec![0, 0, 1];
+    ctl.step(&f, &mut out);
+    assert_eq!(value(&ctl, 1, "messages"), 1.0);
+    assert_eq!(out.estimate[1], 0);
+}

@@ -702,9 +702,9 @@ fn assert_random(resample: Resample, period: usize) {
             assert!((-0.2..0.2).contains(&x), "tick {t}: {x} out of [-0.2, 0.2)");
         }
         let same_period = t % period != 0;
-        for r in 0..3 {
-            if t > 0 {
-                assert_eq!(v[t][r] == v[t - 1][r], same_period, "tick {t} robot {r}");
+        if t > 0 {
+            for (r, (now, before)) in tick.iter().zip(&v[t - 1]).enumerate() {
+                assert_eq!(now == before, same_period, "tick {t} robot {r}");
             }
         }
     }

@@ -847,7 +847,9 @@ pub fn compile(model: &GraphModel) -> Result<Plan, CompileError> {
             gated: edges[edge_start as usize..]
                 .iter()
                 .any(|e: &PlanEdge| e.gate != GateId::NONE),
-            delayed: edges[edge_start as usize..].iter().any(|e: &PlanEdge| e.delayed),
+            delayed: edges[edge_start as usize..]
+                .iter()
+                .any(|e: &PlanEdge| e.delayed),
         });
         info.push(NodeInfo {
             name: concept.name.clone(),

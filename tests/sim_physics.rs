@@ -542,3 +542,47 @@ fn trace_rows_report_pose_and_commands() {
     );
     assert!(rows[2].x != 1.0, "second tick shows the moved pose");
 }
+
+#[test]
+fn radio_noise_stays_within_bounds() {
+    let mut sim = Scene::new(3.0, 3.0)
+        .robot(1.0, 1.0, 0.0)
+        .robot(1.3, 1.0, 0.0)
+        .sim(SimParams {
+            rab_range_noise: 0.01,
+            rab_bearing_noise: 0.1,
+            ..SimParams::default()
+        });
+    let mut c = SendAt((0..40).collect());
+    let mut ranges = Vec::new();
+    for _ in 0..40 {
+        sim.step(&mut c);
+        for m in sim.sensors().inbox(1) {
+            assert!((m.range - 0.3).abs() <= 0.01 + 1e-6, "{}", m.range);
+            assert!(PI - m.bearing.abs() <= 0.1 + 1e-5, "{}", m.bearing);
+            ranges.push(m.range);
+        }
+    }
+    assert_eq!(ranges.len(), 39);
+    assert!(
+        ranges.iter().any(|r| (r - 0.3).abs() > 1e-4),
+        "noise is applied"
+    );
+}
+
+#[test]
+fn thousand_robots_in_the_office_world() {
+    use fcmsim::sim::controllers::Braitenberg;
+    use fcmsim::sim::testing::{office_grid, trial};
+    let spec = office_grid(4, 4, 8.0, 4);
+    assert_eq!((spec.size.x, spec.size.y), (32.0, 32.0));
+    let mut sim = trial(&spec, 1000, SimParams::default(), 5).expect("1000 robots fit");
+    let mut c = Braitenberg::default();
+    run_ticks(&mut sim, &mut c, 20);
+    let pos = sim.positions();
+    assert!(
+        pos.iter()
+            .all(|p| p.x > 0.0 && p.x < 32.0 && p.y > 0.0 && p.y < 32.0)
+    );
+    assert_eq!(sim.world().cylinders.len(), 64);
+}

@@ -162,7 +162,8 @@ impl Sim {
         let mut k_left = vec![1.0; n];
         let mut k_right = vec![1.0; n];
         let mut k_base = vec![1.0; n];
-        let e = params.odometry_error;
+        // Factors stay positive: e is capped at 0.9.
+        let e = params.odometry_error.min(0.9);
         if e > 0.0 {
             for r in 0..n {
                 k_left[r] = 1.0 + e * (2.0 * noise.random::<Real>() - 1.0);

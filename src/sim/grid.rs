@@ -1,16 +1,17 @@
 //! Uniform grids: static geometry binned once per world, robots re-binned every tick.
 //!
-//! NOTE: both grids use square cells of [`CELL`] m. Static items are binned into every cell
-//! whose rectangle, grown by a query margin, overlaps the item, so one cell lookup by a
-//! robot's centre yields every wall and cylinder within that margin; no deduplication is
-//! needed. Robots are counting-sorted into cells, so a neighbour query reads the 3 x 3 cells
-//! around a robot, which covers every robot within one cell size.
+//! NOTE: static items are binned (cells of [`CELL`] m) into every cell whose rectangle, grown
+//! by a query margin, overlaps the item, so one cell lookup by a robot's centre yields every
+//! wall and cylinder within that margin; no deduplication is needed. Robots are
+//! counting-sorted into cells at least as large as the largest sensing range (the simulator
+//! picks the size), so a neighbour query reads the 3 x 3 cells around a robot, which covers
+//! every robot within one cell size.
 
 use crate::math::{Real, Vec2};
 use crate::sim::spec::Rect;
 
-/// Cell size of both grids, m. At least the largest sensing range of the default e-puck
-/// (camera and range-and-bearing, 0.5 m), so that a 3 x 3 block of robot cells covers it.
+/// Cell size of the static grid and smallest robot-grid cell, m: the largest sensing range
+/// of the default e-puck (camera and range-and-bearing, 0.5 m).
 pub const CELL: Real = 0.5;
 
 /// Shape of a grid over the arena; positions outside are clamped to the border cells.

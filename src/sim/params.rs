@@ -29,9 +29,11 @@ pub struct SimParams {
     /// Half-width of the uniform noise added to every proximity reading (then clamped to
     /// [0, 1]), reading units. Default 0 (off).
     pub proximity_noise: Real,
-    /// Camera range, m, centre of the robot to centre of the cylinder. Default 0.5.
+    /// Camera range, m, centre of the robot to centre of the cylinder; walls occlude, other
+    /// cylinders and robots do not. Default 0.5.
     pub camera_range: Real,
-    /// Range-and-bearing range, m, centre to centre. Default 0.5.
+    /// Range-and-bearing range, m, centre to centre; links are blocked by walls only (not by
+    /// cylinders or robots). Default 0.5.
     pub rab_range: Real,
     /// Probability that one message is lost on one link, 0..1. Default 0 (off).
     pub rab_drop: f64,
@@ -40,7 +42,8 @@ pub struct SimParams {
     /// Half-width of the uniform noise on received bearing, rad. Default 0 (off).
     pub rab_bearing_noise: Real,
     /// Systematic odometry error e: each robot's left and right wheel diameter factors and
-    /// wheelbase factor are drawn uniformly in [1 - e, 1 + e], dimensionless. Default 0 (off).
+    /// wheelbase factor are drawn uniformly in [1 - e, 1 + e] (e capped at 0.9), dimensionless.
+    /// Default 0 (off).
     pub odometry_error: Real,
     /// Most rounds of contact projection per tick (rounds stop early once nothing
     /// overlaps). Default 32.

@@ -170,7 +170,7 @@ impl World {
         params: &SimParams,
         rng: &mut Rng,
     ) -> Result<World, PlacementError> {
-        let mut world = World::static_part(spec, params);
+        let mut world = World::static_part(spec);
         world.place_target(spec, rng)?;
         for pl in &spec.placements {
             let mut placed = 0;
@@ -223,12 +223,12 @@ impl World {
                 attempts: PLACEMENT_ATTEMPTS,
             });
         }
-        world.reindex();
+        world.reindex_for(params);
         Ok(world)
     }
 
     /// The spec's static part (walls, fixed cylinders, paint, rooms), no target, no robots.
-    fn static_part(spec: &WorldSpec, _params: &SimParams) -> World {
+    fn static_part(spec: &WorldSpec) -> World {
         let mut walls: Vec<Aabb> = spec.walls.iter().map(rect_aabb).collect();
         // NOTE: the arena is always closed by four boxes just outside [0, size], whatever
         // the spec's walls say, so a spec without boundary walls cannot lose robots.
@@ -438,7 +438,7 @@ impl World {
         target: Option<TargetDisk>,
         starts: Vec<Pose>,
     ) -> World {
-        let mut w = World::static_part(spec, &SimParams::default());
+        let mut w = World::static_part(spec);
         if let (Some(t), Some(ts)) = (target, &spec.target) {
             w.target = Some(t);
             w.paint.push(Paint {

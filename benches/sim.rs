@@ -12,11 +12,12 @@ use fcmsim::sim::{Sim, SimParams};
 
 fn print(f: &BenchFigures) {
     println!(
-        "{:<14} {:>5} robots {:>6} ticks  {:>7.1} ns/robot-tick  {:>6.2} M robot-ticks/s  {:>6.0} B/robot  world {} B  {:.1} contact rounds/tick",
+        "{:<14} {:>5} robots {:>6} ticks  {:>7.1} ns/robot-tick (best block {:>6.1})  {:>6.2} M robot-ticks/s  {:>6.0} B/robot  world {} B  {:.1} contact rounds/tick",
         f.world,
         f.robots,
         f.ticks,
         f.ns_per_robot_tick,
+        f.best_block_ns_per_robot_tick,
         f.robot_ticks_per_second / 1e6,
         f.bytes_per_robot,
         f.world_bytes,

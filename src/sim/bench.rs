@@ -8,6 +8,9 @@ use crate::sim::spec::WorldSpec;
 use crate::sim::testing::trial;
 use crate::sim::world::PlacementError;
 
+/// Ticks per timed block for the best-block figure.
+pub const BLOCK_TICKS: u64 = 10;
+
 /// Figures of one benchmark run.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BenchFigures {
@@ -18,6 +21,9 @@ pub struct BenchFigures {
     pub elapsed: f64,
     pub robot_ticks_per_second: f64,
     pub ns_per_robot_tick: f64,
+    /// The same, over the fastest block of [`BLOCK_TICKS`] ticks (robust to preemption on
+    /// a loaded machine), ns.
+    pub best_block_ns_per_robot_tick: f64,
     /// Heap bytes of the trial's per-robot buffers divided by the robot count.
     pub bytes_per_robot: f64,
     /// Heap bytes of the static world (walls, cylinders, paint, grid lists).
@@ -44,8 +50,16 @@ pub fn bench_run(
     // One warm-up tick grows the variable-length buffers before timing.
     sim.step(&mut c);
     let t0 = Instant::now();
-    for _ in 1..ticks {
-        sim.step(&mut c);
+    let mut best = f64::INFINITY;
+    let mut done = 1;
+    while done < ticks {
+        let block = BLOCK_TICKS.min(ticks - done);
+        let b0 = Instant::now();
+        for _ in 0..block {
+            sim.step(&mut c);
+        }
+        best = best.min(b0.elapsed().as_secs_f64() * 1e9 / (block * robots.max(1) as u64) as f64);
+        done += block;
     }
     let elapsed = t0.elapsed().as_secs_f64();
     let rt = (ticks.saturating_sub(1) * robots as u64) as f64;
@@ -56,6 +70,7 @@ pub fn bench_run(
         elapsed,
         robot_ticks_per_second: rt / elapsed.max(1e-12),
         ns_per_robot_tick: elapsed * 1e9 / rt.max(1.0),
+        best_block_ns_per_robot_tick: best,
         bytes_per_robot: sim.heap_bytes() as f64 / robots.max(1) as f64,
         world_bytes: sim.world().heap_bytes(),
         contact_rounds_per_tick: sim.contact_rounds() as f64 / ticks.max(1) as f64,

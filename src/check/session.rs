@@ -244,11 +244,12 @@ impl Program {
         self.visible(target).into_iter().collect()
     }
 
-    /// Items of a file (none after a syntax error).
+    /// Items of a file (none after a syntax error, none for a file the checker did not load,
+    /// such as an experiment file added to the source map for rendering).
     pub fn items(&self, file: FileId) -> &[ast::Item] {
-        self.files[file.0 as usize]
-            .ast
-            .as_ref()
+        self.files
+            .get(file.0 as usize)
+            .and_then(|f| f.ast.as_ref())
             .map_or(&[], |a| a.items.as_slice())
     }
 }

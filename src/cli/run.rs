@@ -32,11 +32,6 @@ pub struct ExperimentLoad {
     pub text: String,
 }
 
-impl ExperimentLoad {
-    pub fn has_errors(&self) -> bool {
-        self.diagnostics.iter().any(Diagnostic::is_error)
-    }
-}
 
 /// Loads an experiment: its sources (paths relative to the experiment file) are checked, the
 /// experiment file is validated, and every condition is prepared (graph compiled, world and

@@ -219,6 +219,7 @@ enum PlotFile {
     RankLines {
         #[serde(default)]
         title: Option<String>,
+        #[serde(default)]
         comparisons: Vec<usize>,
         #[serde(default)]
         correlations: Vec<usize>,

@@ -219,6 +219,21 @@ pub enum ItemKind {
     Knowledge(KnowledgeDef),
 }
 
+impl ItemKind {
+    /// The name the item defines; `None` for an import.
+    pub fn name(&self) -> Option<&Ident> {
+        match self {
+            ItemKind::Import(_) => None,
+            ItemKind::Const(c) => Some(&c.name),
+            ItemKind::Behaviour(b) => Some(&b.name),
+            ItemKind::Graph(g) => Some(&g.name),
+            ItemKind::World(w) => Some(&w.name),
+            ItemKind::Layout(l) => Some(&l.name),
+            ItemKind::Knowledge(k) => Some(&k.name),
+        }
+    }
+}
+
 /// `const NAME = EXPR`, as an item or a graph statement.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ConstDecl {
@@ -595,4 +610,50 @@ pub struct Grid {
 pub struct GridRow {
     pub label: Ident,
     pub values: Vec<Quantity>,
+}
+
+// ---------------------------------------------------------------------------------------------
+// Display, for messages: the canonical source text of small nodes.
+
+impl std::fmt::Display for Ident {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.name)
+    }
+}
+
+impl std::fmt::Display for Path {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        for (i, s) in self.segments.iter().enumerate() {
+            if i > 0 {
+                f.write_str(".")?;
+            }
+            f.write_str(&s.name)?;
+        }
+        Ok(())
+    }
+}
+
+impl std::fmt::Display for Unit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl std::fmt::Display for Quantity {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.unit {
+            Some(u) => write!(f, "{} {}", self.text, u),
+            None => f.write_str(&self.text),
+        }
+    }
+}
+
+impl std::fmt::Display for Expr {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match &self.kind {
+            ExprKind::Quantity(q) => q.fmt(f),
+            ExprKind::Path(p) => p.fmt(f),
+            ExprKind::Neg(p) => write!(f, "-{p}"),
+        }
+    }
 }

@@ -1,6 +1,6 @@
 //! The lint registry: every diagnostic code `check` can emit, with its documentation.
 //!
-//! Each lint is declared once with [`declare_lint!`]; its doc comment (`What it does / Why is
+//! Each lint is declared once with `declare_lint!`; its doc comment (`What it does / Why is
 //! this bad? / Example`) is captured as text, so `fcmsim lints` prints exactly what rustdoc
 //! shows. The lints are grouped by the part of the language they look at.
 

@@ -1,4 +1,4 @@
-//! Worlds and layouts: resolved geometry, its lints, and lowering to [`WorldSpec`](crate::sim::spec::WorldSpec).
+//! Worlds and layouts: resolved geometry, its lints, and lowering to [`WorldSpec`].
 //!
 //! Defaults (all lengths in metres):
 //! - wall thickness 0.05 m (`walls`);

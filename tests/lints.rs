@@ -355,3 +355,93 @@ fn parameters_list_the_sweepable_paths() {
     let err = c.graph("semantic_search", &typo).unwrap_err();
     assert_eq!(err[0].help.as_deref(), Some("did you mean `avoid.w`?"));
 }
+
+mod robustness {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// Lines of every fixture and shipped file: shuffled, dropped and repeated lines make
+    /// plausible broken programs.
+    fn corpus() -> Vec<String> {
+        let mut files = shipped("graphs");
+        files.extend(shipped("worlds"));
+        files.extend(shipped("tests/fixtures/lints"));
+        files.extend(shipped("tests/fixtures/clean"));
+        files
+            .iter()
+            .flat_map(|f| {
+                std::fs::read_to_string(f)
+                    .unwrap_or_default()
+                    .lines()
+                    .map(String::from)
+                    .collect::<Vec<_>>()
+            })
+            .filter(|l| !l.trim_start().starts_with("import"))
+            .collect()
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+        #[test]
+        fn check_never_panics_on_recombined_sources(picks in proptest::collection::vec(any::<prop::sample::Index>(), 1..80)) {
+            let lines = corpus();
+            let text: String = picks.iter().map(|i| format!("{}\n", lines[i.index(lines.len())])).collect();
+            let mut read = |_: &Path| Ok(text.clone());
+            let c = check::check(&[PathBuf::from("fuzz.fcm")], &mut read);
+            for g in c.graphs() {
+                let _ = c.graph(g, &Overrides::new());
+                let _ = c.parameters(g);
+            }
+            for w in c.worlds() {
+                let _ = c.world(w, None, &Overrides::new());
+                for l in c.layouts(w) {
+                    let _ = c.world(w, Some(l), &Overrides::new());
+                }
+            }
+            for k in c.knowledge_tables() {
+                let _ = c.knowledge(k, &Overrides::new());
+            }
+            // Diagnostics come sorted by file and position.
+            let keys: Vec<_> = c.diagnostics.iter().map(|d| (d.primary.span.file, d.primary.span.start)).collect();
+            let mut sorted = keys.clone();
+            sorted.sort();
+            prop_assert_eq!(keys, sorted);
+        }
+
+        #[test]
+        fn check_never_panics_on_mutated_files(
+            file in any::<prop::sample::Index>(),
+            drop in any::<prop::sample::Index>(),
+            copy in any::<prop::sample::Index>(),
+            to in any::<prop::sample::Index>(),
+        ) {
+            let mut files = shipped("worlds");
+            files.extend(shipped("tests/fixtures/clean"));
+            files.extend(shipped("tests/fixtures/lints"));
+            let f = &files[file.index(files.len())];
+            let mut lines: Vec<String> = std::fs::read_to_string(f).unwrap().lines().map(String::from).collect();
+            lines.remove(drop.index(lines.len()));
+            let dup = lines[copy.index(lines.len())].clone();
+            lines.insert(to.index(lines.len() + 1), dup);
+            let text = lines.join("\n") + "\n";
+            let name = f.clone();
+            let mut read = |p: &Path| if p == name { Ok(text.clone()) } else { std::fs::read_to_string(p) };
+            let c = check::check(std::slice::from_ref(f), &mut read);
+            for g in c.graphs() {
+                let _ = c.graph(g, &Overrides::new());
+            }
+            for w in c.worlds() {
+                for l in c.layouts(w) {
+                    let _ = c.world(w, Some(l), &Overrides::new());
+                }
+            }
+            for k in c.knowledge_tables() {
+                let _ = c.knowledge(k, &Overrides::new());
+            }
+            let opts = RenderOptions { width: 80, color: false };
+            for d in &c.diagnostics {
+                let _ = diag::render(d, c.sources(), opts);
+            }
+        }
+    }
+}

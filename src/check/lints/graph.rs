@@ -433,7 +433,8 @@ pub fn lint_model(m: &GraphModel, out: &mut Vec<Diagnostic>) {
         }
     }
 
-    // same-priority
+    // same-priority: actuators with the same competing drivers are reported together.
+    let mut groups: Vec<(Vec<Span>, &'static str, Vec<&str>)> = Vec::new();
     for (i, c) in m.concepts.iter().enumerate() {
         if !is_actuator(&c.kind) {
             continue;
@@ -461,20 +462,29 @@ pub fn lint_model(m: &GraphModel, out: &mut Vec<Diagnostic>) {
                 levels.push(span);
             }
         }
-        if levels.len() >= 2 {
-            let mut d = SAME_PRIORITY
-                .at(
-                    levels[1],
-                    format!("`{}` is driven at the same priority twice", c.name),
-                )
-                .with_label("this also drives it")
-                .with_secondary(levels[0], first)
-                .with_help("put both in one `select`, or combine them with `+`");
-            for s in &levels[2..] {
-                d = d.with_secondary(*s, "another driver");
-            }
-            out.push(d);
+        if levels.len() < 2 {
+            continue;
         }
+        match groups.iter_mut().find(|g| g.0 == levels && g.1 == first) {
+            Some(g) => g.2.push(&c.name),
+            None => groups.push((levels, first, vec![&c.name])),
+        }
+    }
+    for (levels, first, actuators) in groups {
+        let names: Vec<String> = actuators.iter().map(|a| format!("`{a}`")).collect();
+        let verb = if names.len() == 1 { "is" } else { "are" };
+        let mut d = SAME_PRIORITY
+            .at(
+                levels[1],
+                format!("{} {verb} driven at the same priority twice", names.join(", ")),
+            )
+            .with_label("this also drives it")
+            .with_secondary(levels[0], first)
+            .with_help("put both in one `select`, or combine them with `+`");
+        for s in &levels[2..] {
+            d = d.with_secondary(*s, "another driver");
+        }
+        out.push(d);
     }
 
     // shadowed-behaviour

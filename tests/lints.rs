@@ -445,3 +445,54 @@ mod robustness {
         }
     }
 }
+
+#[test]
+fn a_template_with_its_own_select_travels_with_its_instance() {
+    let c = load(&[PathBuf::from("tests/fixtures/clean/nested.fcm")]);
+    assert!(
+        c.diagnostics.is_empty(),
+        "{}",
+        render_all(&c, &c.diagnostics)
+    );
+    let m = c.graph("nested", &Overrides::new()).unwrap();
+    let inst: Vec<_> = m
+        .instances
+        .iter()
+        .map(|i| (i.name.as_str(), i.parent.map(|p| p.0)))
+        .collect();
+    assert_eq!(
+        inst,
+        [
+            ("roam", None),
+            ("roam.walk", Some(0)),
+            ("roam.turn", Some(0)),
+            ("escape", None)
+        ]
+    );
+    let [BehaviourExpr::Select(top)] = m.drivers.as_slice() else {
+        panic!("{:?}", m.drivers)
+    };
+    let BehaviourExpr::Sum(parts) = &top[1].behaviour else {
+        panic!("{:?}", top[1].behaviour)
+    };
+    assert_eq!(
+        parts[0],
+        BehaviourExpr::Instance(fcmsim::check::model::InstanceId(0))
+    );
+    let BehaviourExpr::Select(inner) = &parts[1] else {
+        panic!()
+    };
+    let labels: Vec<_> = inner.iter().map(|e| e.label.as_str()).collect();
+    assert_eq!(labels, ["turn", "walk"]);
+    assert_eq!(
+        inner[0].when,
+        Condition::When {
+            concept: fcmsim::check::model::ConceptId(id(&m, "roam.pace.turn")),
+            negate: false
+        }
+    );
+    let ConceptKind::Timer { phases } = &m.concepts[id(&m, "roam.pace") as usize].kind else {
+        panic!()
+    };
+    assert_eq!(phases[1].1, fcmsim::check::model::Operand::Const(2.0));
+}

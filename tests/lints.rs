@@ -220,6 +220,8 @@ fn clean_world_lowers_with_knowledge() {
     assert_eq!(k.states, ["R1", "R2", "R3", "R4"]);
     assert_eq!(k.target, 2);
     assert_eq!(k.observations, ["O1", "O2", "O3", "O4"]);
+    let cols = fcmsim::check::knowledge::observation_columns(&k, &w.spec);
+    assert_eq!(cols, [Some(0), Some(1), Some(2), Some(3)]);
     assert!(c.graph("nope", &Overrides::new()).is_err());
 }
 

@@ -525,6 +525,20 @@ pub fn bind_to_world(spec: &KnowledgeSpec, world: &crate::sim::spec::WorldSpec) 
     out
 }
 
+/// For each blob of `world` (by [`BlobId`](crate::sim::spec::BlobId) index), the emission
+/// column of `spec` it is evidence for; `None` for blobs the table does not mention
+/// (landmarks, objects without a column), which the filter ignores.
+pub fn observation_columns(
+    spec: &KnowledgeSpec,
+    world: &crate::sim::spec::WorldSpec,
+) -> Vec<Option<usize>> {
+    world
+        .blobs
+        .iter()
+        .map(|b| spec.observations.iter().position(|o| *o == b.name))
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

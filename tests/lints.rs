@@ -498,3 +498,27 @@ fn a_template_with_its_own_select_travels_with_its_instance() {
     };
     assert_eq!(phases[1].1, fcmsim::check::model::Operand::Const(2.0));
 }
+
+#[test]
+fn world_constants_are_overridable() {
+    let c = load(&[PathBuf::from("tests/fixtures/clean/swept.world")]);
+    assert!(
+        c.diagnostics.is_empty(),
+        "{}",
+        render_all(&c, &c.diagnostics)
+    );
+    let p = c.world_parameters("corridor", None);
+    assert_eq!(p.keys().collect::<Vec<_>>(), ["gateway_width"]);
+    let mut o = Overrides::new();
+    o.insert("gateway_width".into(), Quantity::parse("2 m").unwrap());
+    let w = c.world("corridor", None, &o).unwrap();
+    let fcmsim::sim::spec::PaintShape::Rect(r) = w.spec.paint[0].shape else {
+        panic!()
+    };
+    assert!((r.size().y - 2.0).abs() < 1e-5, "{r:?}");
+    o.insert("gateway_width".into(), Quantity::parse("2 s").unwrap());
+    assert_eq!(
+        c.world("corridor", None, &o).unwrap_err()[0].code,
+        "unknown-override"
+    );
+}

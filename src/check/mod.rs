@@ -331,6 +331,39 @@ impl Checked {
         cx.parameters.into_inner()
     }
 
+    /// The paths an override may name for `world` with `layout`: the top-level constants
+    /// they use, with their values as written. Empty when the world does not exist.
+    pub fn world_parameters(
+        &self,
+        world: &str,
+        layout: Option<&str>,
+    ) -> BTreeMap<String, Quantity> {
+        let Some((file, item)) = self.find(ItemKind::World, world) else {
+            return BTreeMap::new();
+        };
+        let ast::ItemKind::World(def) = &item.kind else {
+            return BTreeMap::new();
+        };
+        let none = Overrides::new();
+        let cx = Ctx::new(&self.program, &none);
+        if let Some(w) = items::world(&cx, file, def) {
+            let found = all_items(&self.program)
+                .into_iter()
+                .find_map(|(f, i)| match &i.kind {
+                    ast::ItemKind::Layout(l)
+                        if Some(l.name.name.as_str()) == layout && l.world.name == world =>
+                    {
+                        Some((f, l))
+                    }
+                    _ => None,
+                });
+            if let Some((lfile, l)) = found {
+                items::layout(&cx, lfile, l, &w);
+            }
+        }
+        cx.parameters.into_inner()
+    }
+
     /// The world `world` with objects from `layout` (none for an empty world), with
     /// `overrides` applied to the constants they use.
     pub fn world(

@@ -476,7 +476,10 @@ pub fn lint_model(m: &GraphModel, out: &mut Vec<Diagnostic>) {
         let mut d = SAME_PRIORITY
             .at(
                 levels[1],
-                format!("{} {verb} driven at the same priority twice", names.join(", ")),
+                format!(
+                    "{} {verb} driven at the same priority twice",
+                    names.join(", ")
+                ),
             )
             .with_label("this also drives it")
             .with_secondary(levels[0], first)

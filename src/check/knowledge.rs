@@ -352,7 +352,8 @@ pub fn check_knowledge(k: &KnowledgeIr, out: &mut Vec<Diagnostic>) -> Option<Kno
             let cols: Vec<String> = e.columns.iter().map(|(c, _)| c.clone()).collect();
             check_shape(e, "emission", &states, None, out);
             check_entries(e, false, out);
-            if let Some(w) = &k.world {
+            // NOTE: with no layout of the world loaded there is nothing to compare against.
+            if let Some(w) = k.world.as_ref().filter(|w| !w.objects.is_empty()) {
                 for (c, span) in &e.columns {
                     if !w.objects.contains(c) {
                         let mut d = lint::UNKNOWN_OBSERVATION

@@ -77,7 +77,8 @@ declare_lint! {
 
 declare_lint! {
     /// ## What it does
-    /// Reports an emission column for an object that no layout of the world contains.
+    /// Reports an emission column for an object that no layout of the world contains (when
+    /// at least one layout of the world is loaded).
     ///
     /// ## Why is this bad?
     /// The robot never sees the object, so the column has no effect; usually the name is

@@ -27,7 +27,7 @@ use crate::diag::{Diagnostic, FileId, SourceMap};
 use crate::knowledge::spec::KnowledgeSpec;
 use crate::syntax::ast;
 
-pub use lints::{LintDoc, lint_doc, lint_docs};
+pub use lints::{Lint, LintDoc, lint_doc, lint_docs};
 pub use model::GraphModel;
 pub use scope::Overrides;
 pub use session::{Loader, Program};

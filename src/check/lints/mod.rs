@@ -12,18 +12,37 @@ pub mod names;
 pub mod units;
 pub mod world;
 
-/// A diagnostic code with its default severity and documentation.
+/// A diagnostic code with its default severity and documentation, as declared.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct LintDoc {
+pub struct Lint {
     /// The stable code: `unknown-name`, `weight-range`, ...
     pub code: &'static str,
     /// The severity the lint reports at by default (a few lints escalate, see their docs).
     pub severity: Severity,
-    /// The doc comment, as markdown.
-    pub doc: &'static str,
+    /// The doc comment's lines, as rustdoc passes them (each with its leading space).
+    pub raw_doc: &'static str,
 }
 
-impl LintDoc {
+/// One entry of the `fcmsim lints` listing.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct LintDoc {
+    pub code: &'static str,
+    pub severity: Severity,
+    /// The doc comment as markdown (`What it does / Why is this bad? / Example`).
+    pub doc: String,
+}
+
+impl Lint {
+    /// The documentation as markdown: the doc comment with the one space after `///` removed.
+    pub fn doc(&self) -> String {
+        let lines: Vec<&str> = self
+            .raw_doc
+            .lines()
+            .map(|l| l.strip_prefix(' ').unwrap_or(l))
+            .collect();
+        lines.join("\n").trim().to_string()
+    }
+
     /// A diagnostic of this lint at its default severity.
     pub fn at(&'static self, span: Span, message: impl Into<String>) -> Diagnostic {
         Diagnostic::new(self.code, self.severity, span, message)
@@ -43,10 +62,10 @@ impl LintDoc {
 macro_rules! declare_lint {
     ($(#[doc = $doc:literal])* $vis:vis $name:ident, $code:literal, $severity:ident) => {
         $(#[doc = $doc])*
-        $vis static $name: $crate::check::lints::LintDoc = $crate::check::lints::LintDoc {
+        $vis static $name: $crate::check::lints::Lint = $crate::check::lints::Lint {
             code: $code,
             severity: $crate::diag::Severity::$severity,
-            doc: concat!($($doc, "\n"),*),
+            raw_doc: concat!($($doc, "\n"),*),
         };
     };
 }
@@ -54,7 +73,7 @@ pub(crate) use declare_lint;
 
 /// Every lint, in the order `fcmsim lints` prints them.
 pub fn lint_docs() -> Vec<LintDoc> {
-    let all: &[&LintDoc] = &[
+    let all: &[&Lint] = &[
         &names::SYNTAX_ERROR,
         &names::IMPORT_NOT_FOUND,
         &names::IMPORT_CYCLE,
@@ -83,7 +102,13 @@ pub fn lint_docs() -> Vec<LintDoc> {
         &world::OBJECT_OUTSIDE_ROOM,
         &world::OVERCROWDED,
     ];
-    all.iter().map(|l| **l).collect()
+    all.iter()
+        .map(|l| LintDoc {
+            code: l.code,
+            severity: l.severity,
+            doc: l.doc(),
+        })
+        .collect()
 }
 
 /// The documentation of one code, if it exists.
@@ -106,6 +131,7 @@ mod tests {
             for section in ["What it does", "Why is this bad?", "Example"] {
                 assert!(d.doc.contains(section), "{} lacks `{section}`", d.code);
             }
+            assert!(d.doc.starts_with("## What it does"), "{}", d.doc);
         }
     }
 }

@@ -10,8 +10,9 @@
 //!   its floor is painted black (grey 0.0, [`PaintKind::Gateway`]) over the gap, across the
 //!   wall thickness plus [`GATEWAY_PAINT_MARGIN`] on each side so a ground sensor crossing it
 //!   sees black for a few ticks;
-//! - the target is red (grey 0.299), radius 0.1 m; `target in R` lets its centre be anywhere in
-//!   R shrunk by half a wall, the radius and [`TARGET_CLEARANCE`];
+//! - the target is red (grey 0.299), radius 0.1 m; `target in R` gives the simulator R
+//!   shrunk by half a wall and [`TARGET_CLEARANCE`] as the region the disk must lie in (the
+//!   simulator keeps the centre a radius inside it);
 //! - `start in R` is R shrunk by half a wall; without `start`, robots start in the first room
 //!   (the study's entrance room R1), or anywhere in the arena when there are no rooms;
 //! - layout objects: radius 0.1 m, clearance 0.05 m; `R: n O` places n cylinders of class O
@@ -720,10 +721,11 @@ pub fn lower(w: &WorldIr, layout: Option<&LayoutIr>) -> WorldModel {
     let target = w.target.as_ref().map(|tg| TargetSpec {
         place: match tg.place {
             Where::At(p) => TargetPlace::At(p),
-            Where::Room(i) => TargetPlace::Within(shrink(
-                w.rooms[i].rect,
-                t / 2.0 + tg.radius + TARGET_CLEARANCE,
-            )),
+            // NOTE: the simulator keeps the centre `radius` inside the region, so the region
+            // is the room's floor less the clearance, not less the radius too.
+            Where::Room(i) => {
+                TargetPlace::Within(shrink(w.rooms[i].rect, t / 2.0 + TARGET_CLEARANCE))
+            }
         },
         radius: tg.radius,
         grey: grey(tg.rgb),
@@ -897,7 +899,7 @@ mod tests {
         let t = spec.target.unwrap();
         assert!((t.grey - 0.299).abs() < 1e-3);
         match t.place {
-            TargetPlace::Within(r) => assert!((r.min.x - (5.0 + 0.025 + 0.15)).abs() < 1e-4),
+            TargetPlace::Within(r) => assert!((r.min.x - (5.0 + 0.025 + 0.05)).abs() < 1e-4),
             other => panic!("{other:?}"),
         }
     }

@@ -220,6 +220,8 @@ fn clean_world_lowers_with_knowledge() {
     assert_eq!(k.states, ["R1", "R2", "R3", "R4"]);
     assert_eq!(k.target, 2);
     assert_eq!(k.observations, ["O1", "O2", "O3", "O4"]);
+    let cols = fcmsim::check::knowledge::observation_columns(&k, &w.spec);
+    assert_eq!(cols, [Some(0), Some(1), Some(2), Some(3)]);
     assert!(c.graph("nope", &Overrides::new()).is_err());
 }
 
@@ -354,4 +356,169 @@ fn parameters_list_the_sweepable_paths() {
     typo.insert("avoid.ww".into(), Quantity::parse("-0.3 m/s").unwrap());
     let err = c.graph("semantic_search", &typo).unwrap_err();
     assert_eq!(err[0].help.as_deref(), Some("did you mean `avoid.w`?"));
+}
+
+mod robustness {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// Lines of every fixture and shipped file: shuffled, dropped and repeated lines make
+    /// plausible broken programs.
+    fn corpus() -> Vec<String> {
+        let mut files = shipped("graphs");
+        files.extend(shipped("worlds"));
+        files.extend(shipped("tests/fixtures/lints"));
+        files.extend(shipped("tests/fixtures/clean"));
+        files
+            .iter()
+            .flat_map(|f| {
+                std::fs::read_to_string(f)
+                    .unwrap_or_default()
+                    .lines()
+                    .map(String::from)
+                    .collect::<Vec<_>>()
+            })
+            .filter(|l| !l.trim_start().starts_with("import"))
+            .collect()
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+        #[test]
+        fn check_never_panics_on_recombined_sources(picks in proptest::collection::vec(any::<prop::sample::Index>(), 1..80)) {
+            let lines = corpus();
+            let text: String = picks.iter().map(|i| format!("{}\n", lines[i.index(lines.len())])).collect();
+            let mut read = |_: &Path| Ok(text.clone());
+            let c = check::check(&[PathBuf::from("fuzz.fcm")], &mut read);
+            for g in c.graphs() {
+                let _ = c.graph(g, &Overrides::new());
+                let _ = c.parameters(g);
+            }
+            for w in c.worlds() {
+                let _ = c.world(w, None, &Overrides::new());
+                for l in c.layouts(w) {
+                    let _ = c.world(w, Some(l), &Overrides::new());
+                }
+            }
+            for k in c.knowledge_tables() {
+                let _ = c.knowledge(k, &Overrides::new());
+            }
+            // Diagnostics come sorted by file and position.
+            let keys: Vec<_> = c.diagnostics.iter().map(|d| (d.primary.span.file, d.primary.span.start)).collect();
+            let mut sorted = keys.clone();
+            sorted.sort();
+            prop_assert_eq!(keys, sorted);
+        }
+
+        #[test]
+        fn check_never_panics_on_mutated_files(
+            file in any::<prop::sample::Index>(),
+            drop in any::<prop::sample::Index>(),
+            copy in any::<prop::sample::Index>(),
+            to in any::<prop::sample::Index>(),
+        ) {
+            let mut files = shipped("worlds");
+            files.extend(shipped("tests/fixtures/clean"));
+            files.extend(shipped("tests/fixtures/lints"));
+            let f = &files[file.index(files.len())];
+            let mut lines: Vec<String> = std::fs::read_to_string(f).unwrap().lines().map(String::from).collect();
+            lines.remove(drop.index(lines.len()));
+            let dup = lines[copy.index(lines.len())].clone();
+            lines.insert(to.index(lines.len() + 1), dup);
+            let text = lines.join("\n") + "\n";
+            let name = f.clone();
+            let mut read = |p: &Path| if p == name { Ok(text.clone()) } else { std::fs::read_to_string(p) };
+            let c = check::check(std::slice::from_ref(f), &mut read);
+            for g in c.graphs() {
+                let _ = c.graph(g, &Overrides::new());
+            }
+            for w in c.worlds() {
+                for l in c.layouts(w) {
+                    let _ = c.world(w, Some(l), &Overrides::new());
+                }
+            }
+            for k in c.knowledge_tables() {
+                let _ = c.knowledge(k, &Overrides::new());
+            }
+            let opts = RenderOptions { width: 80, color: false };
+            for d in &c.diagnostics {
+                let _ = diag::render(d, c.sources(), opts);
+            }
+        }
+    }
+}
+
+#[test]
+fn a_template_with_its_own_select_travels_with_its_instance() {
+    let c = load(&[PathBuf::from("tests/fixtures/clean/nested.fcm")]);
+    assert!(
+        c.diagnostics.is_empty(),
+        "{}",
+        render_all(&c, &c.diagnostics)
+    );
+    let m = c.graph("nested", &Overrides::new()).unwrap();
+    let inst: Vec<_> = m
+        .instances
+        .iter()
+        .map(|i| (i.name.as_str(), i.parent.map(|p| p.0)))
+        .collect();
+    assert_eq!(
+        inst,
+        [
+            ("roam", None),
+            ("roam.walk", Some(0)),
+            ("roam.turn", Some(0)),
+            ("escape", None)
+        ]
+    );
+    let [BehaviourExpr::Select(top)] = m.drivers.as_slice() else {
+        panic!("{:?}", m.drivers)
+    };
+    let BehaviourExpr::Sum(parts) = &top[1].behaviour else {
+        panic!("{:?}", top[1].behaviour)
+    };
+    assert_eq!(
+        parts[0],
+        BehaviourExpr::Instance(fcmsim::check::model::InstanceId(0))
+    );
+    let BehaviourExpr::Select(inner) = &parts[1] else {
+        panic!()
+    };
+    let labels: Vec<_> = inner.iter().map(|e| e.label.as_str()).collect();
+    assert_eq!(labels, ["turn", "walk"]);
+    assert_eq!(
+        inner[0].when,
+        Condition::When {
+            concept: fcmsim::check::model::ConceptId(id(&m, "roam.pace.turn")),
+            negate: false
+        }
+    );
+    let ConceptKind::Timer { phases } = &m.concepts[id(&m, "roam.pace") as usize].kind else {
+        panic!()
+    };
+    assert_eq!(phases[1].1, fcmsim::check::model::Operand::Const(2.0));
+}
+
+#[test]
+fn world_constants_are_overridable() {
+    let c = load(&[PathBuf::from("tests/fixtures/clean/swept.world")]);
+    assert!(
+        c.diagnostics.is_empty(),
+        "{}",
+        render_all(&c, &c.diagnostics)
+    );
+    let p = c.world_parameters("corridor", None);
+    assert_eq!(p.keys().collect::<Vec<_>>(), ["gateway_width"]);
+    let mut o = Overrides::new();
+    o.insert("gateway_width".into(), Quantity::parse("2 m").unwrap());
+    let w = c.world("corridor", None, &o).unwrap();
+    let fcmsim::sim::spec::PaintShape::Rect(r) = w.spec.paint[0].shape else {
+        panic!()
+    };
+    assert!((r.size().y - 2.0).abs() < 1e-5, "{r:?}");
+    o.insert("gateway_width".into(), Quantity::parse("2 s").unwrap());
+    assert_eq!(
+        c.world("corridor", None, &o).unwrap_err()[0].code,
+        "unknown-override"
+    );
 }

@@ -352,7 +352,8 @@ pub fn check_knowledge(k: &KnowledgeIr, out: &mut Vec<Diagnostic>) -> Option<Kno
             let cols: Vec<String> = e.columns.iter().map(|(c, _)| c.clone()).collect();
             check_shape(e, "emission", &states, None, out);
             check_entries(e, false, out);
-            if let Some(w) = &k.world {
+            // NOTE: with no layout of the world loaded there is nothing to compare against.
+            if let Some(w) = k.world.as_ref().filter(|w| !w.objects.is_empty()) {
                 for (c, span) in &e.columns {
                     if !w.objects.contains(c) {
                         let mut d = lint::UNKNOWN_OBSERVATION
@@ -523,6 +524,20 @@ pub fn bind_to_world(spec: &KnowledgeSpec, world: &crate::sim::spec::WorldSpec) 
         l.initial,
     ));
     out
+}
+
+/// For each blob of `world` (by [`BlobId`](crate::sim::spec::BlobId) index), the emission
+/// column of `spec` it is evidence for; `None` for blobs the table does not mention
+/// (landmarks, objects without a column), which the filter ignores.
+pub fn observation_columns(
+    spec: &KnowledgeSpec,
+    world: &crate::sim::spec::WorldSpec,
+) -> Vec<Option<usize>> {
+    world
+        .blobs
+        .iter()
+        .map(|b| spec.observations.iter().position(|o| *o == b.name))
+        .collect()
 }
 
 #[cfg(test)]

@@ -27,7 +27,7 @@ use crate::diag::{Diagnostic, FileId, SourceMap};
 use crate::knowledge::spec::KnowledgeSpec;
 use crate::syntax::ast;
 
-pub use lints::{LintDoc, lint_doc, lint_docs};
+pub use lints::{Lint, LintDoc, lint_doc, lint_docs};
 pub use model::GraphModel;
 pub use scope::Overrides;
 pub use session::{Loader, Program};
@@ -328,6 +328,39 @@ impl Checked {
         let none = Overrides::new();
         let cx = Ctx::new(&self.program, &none);
         resolve::build(&cx, file, g);
+        cx.parameters.into_inner()
+    }
+
+    /// The paths an override may name for `world` with `layout`: the top-level constants
+    /// they use, with their values as written. Empty when the world does not exist.
+    pub fn world_parameters(
+        &self,
+        world: &str,
+        layout: Option<&str>,
+    ) -> BTreeMap<String, Quantity> {
+        let Some((file, item)) = self.find(ItemKind::World, world) else {
+            return BTreeMap::new();
+        };
+        let ast::ItemKind::World(def) = &item.kind else {
+            return BTreeMap::new();
+        };
+        let none = Overrides::new();
+        let cx = Ctx::new(&self.program, &none);
+        if let Some(w) = items::world(&cx, file, def) {
+            let found = all_items(&self.program)
+                .into_iter()
+                .find_map(|(f, i)| match &i.kind {
+                    ast::ItemKind::Layout(l)
+                        if Some(l.name.name.as_str()) == layout && l.world.name == world =>
+                    {
+                        Some((f, l))
+                    }
+                    _ => None,
+                });
+            if let Some((lfile, l)) = found {
+                items::layout(&cx, lfile, l, &w);
+            }
+        }
         cx.parameters.into_inner()
     }
 

@@ -657,24 +657,35 @@ impl Controller for PlanController {
                     let node = &plan.nodes[i];
                     if node.kind.is_computed() {
                         let edges = &plan.edges[node.edge_start as usize..node.edge_end as usize];
-                        for (r, &row) in rows.iter().enumerate() {
-                            let base = r * n;
-                            let mask =
-                                gate_mask(plan, row, &self.gate_on[r * stride..(r + 1) * stride]);
-                            let x = combine::<false>(
-                                node,
-                                edges,
-                                &values[base..base + n],
-                                &prev[base..base + n],
-                                mask,
-                            );
-                            values[base + i] =
+                        let eval = |cur: &mut [Real], old: &[Real], mask: &[Real]| {
+                            let x = combine::<false>(node, edges, cur, old, mask);
+                            cur[i] =
                                 clamp(activate(node.activation, x + node.bias), node.lo, node.hi);
+                        };
+                        let robots_iter = values.chunks_exact_mut(n).zip(prev.chunks_exact(n));
+                        match &plan.gate_table {
+                            Some(t) if node.gated => {
+                                for ((cur, old), &row) in robots_iter.zip(rows.iter()) {
+                                    eval(cur, old, &t.gates[row * t.stride..(row + 1) * t.stride]);
+                                }
+                            }
+                            Some(_) => {
+                                // Ungated nodes never read the mask.
+                                for (cur, old) in robots_iter {
+                                    eval(cur, old, &[]);
+                                }
+                            }
+                            None => {
+                                for ((cur, old), mask) in
+                                    robots_iter.zip(self.gate_on.chunks_exact(stride))
+                                {
+                                    eval(cur, old, mask);
+                                }
+                            }
                         }
                     } else {
                         let stateful = node.kind.is_stateful();
-                        for r in 0..robots {
-                            let vals = &mut values[r * n..(r + 1) * n];
+                        for (r, vals) in values.chunks_exact_mut(n).enumerate() {
                             if stateful {
                                 slots.update(node.kind, r, vals);
                             }

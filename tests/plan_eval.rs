@@ -823,3 +823,36 @@ fn stateful_concepts_in_kosko_read_the_previous_tick() {
     run.step();
     assert_close(run.value(0, "late"), 1.0);
 }
+
+/// A select over `count` entries `e_k when c_k`, each driving the left wheel at `0.01 * k`;
+/// only condition `on` holds.
+fn select_chain(count: usize, on: usize) -> GraphModel {
+    let mut b = ModelBuilder::new("chain", UpdateRule::FeedForward);
+    let lw = b.wheel("left_wheel", Side::Left);
+    let mut entries = Vec::new();
+    for k in 0..count {
+        let c = b.concept(&format!("c{k}"));
+        b.concept_mut(c).bias = if k == on { 1.0 } else { 0.0 };
+        let i = b.instance(&format!("e{k}"), "t", None);
+        b.owned_bias(i, lw, 0.01 * k as Real);
+        entries.push(when(&format!("e{k}"), inst(i), c, false));
+    }
+    b.driver(BehaviourExpr::Select(entries));
+    b.build()
+}
+
+#[track_caller]
+fn assert_chain(count: usize, on: usize, tabulated: bool) {
+    let model = select_chain(count, on);
+    let plan = compile(&model).expect("compiles");
+    assert_eq!(plan.gate_table.is_some(), tabulated, "gate table");
+    assert_selection(&model, 0.0, 0.01 * on as Real, 0.0, on as u16);
+}
+
+#[test]
+fn gate_program_runs_when_too_many_conditions_to_tabulate() {
+    assert_chain(3, 2, true);
+    assert_chain(10, 7, true);
+    assert_chain(11, 9, false);
+    assert_chain(12, 0, false);
+}

@@ -216,6 +216,30 @@ pub fn render_plan(plan: &Plan) -> String {
         let _ = writeln!(w, "  {pc:>3}  {text}");
     }
 
+    match &plan.gate_table {
+        Some(t) => {
+            let conds: Vec<&str> = t.conditions.iter().map(|&c| plan.name(c)).collect();
+            let _ = writeln!(
+                w,
+                "  (tabulated over {} condition{}: {}; {} rows)",
+                conds.len(),
+                if conds.len() == 1 { "" } else { "s" },
+                if conds.is_empty() {
+                    "-".to_string()
+                } else {
+                    conds.join(", ")
+                },
+                1usize << conds.len()
+            );
+        }
+        None => {
+            let _ = writeln!(
+                w,
+                "  (interpreted per robot: too many conditions to tabulate)"
+            );
+        }
+    }
+
     let any_slot = !(plan.timers.is_empty()
         && plan.randoms.is_empty()
         && plan.latches.is_empty()

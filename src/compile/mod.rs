@@ -1,4 +1,35 @@
 //! Compiling: a checked model to a flat evaluation plan, and the plan evaluator.
+//!
+//! - [`plan`]: [`compile`] lowers a [`crate::check::model::GraphModel`] to a [`Plan`]: nodes
+//!   in evaluation order (topological for feedforward; a cycle without a delayed edge is a
+//!   [`CompileError::FeedForwardCycle`]), incoming edges in CSR form, stateful slots, and the
+//!   selection semantics flattened to a gate program (tabulated over its conditions when
+//!   there are at most ten).
+//! - [`eval`]: [`PlanController`], the [`crate::sim::frame::Controller`] that evaluates a plan
+//!   for a whole swarm from one buffer ([`SwarmState`]).
+//! - [`hmm_slot`]: how knowledge nodes reach [`crate::knowledge::SwarmKnowledge`].
+//! - [`display`] and [`dot`]: `fcmsim plan` text and Graphviz output.
+//! - [`builder`]: building models by hand (tests, benchmarks).
+//!
+//! Choices the language reference leaves open, made here:
+//! - An entry *drives* an actuator when some instance in it (or inside one of its
+//!   instances, through `parent`) owns an edge into that actuator; this is static, so an
+//!   entry whose nested select currently enables nothing for an actuator still takes it.
+//!   Enabling an instance enables the instances instantiated inside it.
+//! - `ActuatorFrame::behaviour` is the index (into [`Plan::behaviours`]) of the top-level
+//!   select entry that won the left wheel, else the one that won the right wheel, else
+//!   `u16::MAX`. With several top-level selects, entries are numbered across them in order.
+//! - Values of stateful concepts are defined by their kind, not clamped or activated: timer
+//!   = index of the current phase, phase = 0/1, random = the draw, latch = 0/1, counter = the
+//!   count, knowledge node = its confidence. Streams read as the number of items this tick.
+//! - Timers: phase durations are rounded to whole ticks, at least one tick.
+//! - Counters: a reset wins over a rising edge on the same tick (the edge is consumed).
+//! - Knowledge: `on_target`/`on_gateway` not bound to a concept fall back to the raw
+//!   sensors; without a `messages` input the node gets an empty inbox. Its payload leaves
+//!   through its `radio` broadcast actuator: always, when that actuator has no incoming edge,
+//!   else on ticks its value is above 0.5. `knows` is any knowledge node's; `estimate` is the
+//!   first node's state.
+//! - Iterative rules run at least one round per tick even with `iterations = 0`.
 
 pub mod builder;
 pub mod display;
@@ -8,4 +39,5 @@ pub mod hmm_slot;
 pub mod plan;
 
 pub use eval::{PlanController, SwarmState};
+pub use hmm_slot::KnowledgeBinding;
 pub use plan::{CompileError, Plan, compile};

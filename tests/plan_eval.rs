@@ -856,3 +856,30 @@ fn gate_program_runs_when_too_many_conditions_to_tabulate() {
     assert_chain(11, 9, false);
     assert_chain(12, 0, false);
 }
+
+/// Wheel commands of the semantic search model over `ticks` ticks for 5 robots, all found.
+fn wheel_trace(seed: u64, ticks: usize) -> Vec<(Real, Real, u16)> {
+    let plan = compile(&semantic_search(false)).expect("compiles");
+    let mut ctl = PlanController::new(
+        plan,
+        KnowledgeBinding::none(),
+        5,
+        rng::derive(seed, &[rng::stream::CONTROLLER]),
+    );
+    let mut sensors = frame(5);
+    sensors.on_target.fill(true);
+    let mut out = ActuatorFrame::new(5);
+    let mut trace = Vec::new();
+    for _ in 0..ticks {
+        ctl.step(&sensors, &mut out);
+        trace.extend((0..5).map(|r| (out.left[r], out.right[r], out.behaviour[r])));
+    }
+    trace
+}
+
+#[test]
+fn same_seed_same_trace_other_seed_other_trace() {
+    let a = wheel_trace(11, 120);
+    assert_eq!(a, wheel_trace(11, 120));
+    assert_ne!(a, wheel_trace(12, 120));
+}

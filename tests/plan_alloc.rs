@@ -1,0 +1,124 @@
+//! The evaluator's hot loop allocates nothing: a counting global allocator watches
+//! `Controller::step` for every update rule, with and without knowledge.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use fcmsim::check::model::UpdateRule;
+use fcmsim::compile::builder::semantic_search;
+use fcmsim::compile::hmm_slot::KnowledgeBinding;
+use fcmsim::compile::{PlanController, compile};
+use fcmsim::knowledge::Hmm;
+use fcmsim::knowledge::spec::{Emission, KnowledgeSpec};
+use fcmsim::rng;
+use fcmsim::sim::frame::Sighting;
+use fcmsim::sim::frame::{ActuatorFrame, Controller, Odometry, PROXIMITY_COUNT, SensorFrame};
+use fcmsim::sim::spec::BlobId;
+use nalgebra::DMatrix;
+
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: forwarded unchanged to the system allocator.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: forwarded unchanged to the system allocator.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn frame(robots: usize) -> SensorFrame {
+    let mut proximity = vec![0.0; robots * PROXIMITY_COUNT];
+    for (i, p) in proximity.iter_mut().enumerate() {
+        *p = ((i * 37) % 101) as f32 / 100.0 * 0.6;
+    }
+    SensorFrame {
+        robots,
+        tick: 0,
+        proximity,
+        ground: vec![1.0; robots * 3],
+        on_target: (0..robots).map(|r| r % 3 == 0).collect(),
+        on_gateway: vec![false; robots],
+        sighting_offsets: vec![0; robots + 1],
+        sightings: Vec::new(),
+        inbox_offsets: vec![0; robots + 1],
+        inbox: Vec::new(),
+        odometry: vec![Odometry::default(); robots],
+    }
+}
+
+/// A four-room prior (section 5 of the study).
+fn prior() -> Hmm {
+    let spec = KnowledgeSpec {
+        name: "prior".into(),
+        states: ["R1", "R2", "R3", "R4"].map(String::from).to_vec(),
+        observations: ["O1", "O2", "O3", "O4"].map(String::from).to_vec(),
+        transition: DMatrix::from_fn(4, 4, |a, b| if a == b { 0.7 } else { 0.1 }),
+        emission: Emission::Table(DMatrix::from_fn(
+            4,
+            4,
+            |s, o| if s == o { 0.7 } else { 0.1 },
+        )),
+        initial: vec![1.0, 0.0, 0.0, 0.0],
+        target: 2,
+        learning: None,
+    };
+    Hmm::from_spec(&spec, 4, &mut rng::derive(3, &[rng::stream::KNOWLEDGE]))
+}
+
+#[track_caller]
+fn assert_no_allocation(update: UpdateRule) {
+    let mut model = semantic_search(true);
+    model.update = update;
+    let plan = compile(&model).expect("compiles");
+    let binding = KnowledgeBinding::new(Some(prior()), (0..4).map(Some).collect());
+    let mut ctl = PlanController::new(plan, binding, 12, rng::derive(1, &[3]));
+    let mut sensors = frame(12);
+    sensors.sightings = (0..12)
+        .map(|r| Sighting {
+            blob: BlobId((r % 4) as u16),
+            bearing: 0.0,
+            distance: 0.2,
+        })
+        .collect();
+    sensors.sighting_offsets = (0..=12).collect();
+    let mut out = ActuatorFrame::new(12);
+    ctl.step(&sensors, &mut out);
+    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    for _ in 0..100 {
+        ctl.step(&sensors, &mut out);
+    }
+    assert_eq!(
+        ALLOCATIONS.load(Ordering::Relaxed) - before,
+        0,
+        "{update:?}"
+    );
+}
+
+#[test]
+fn step_allocates_nothing() {
+    // One test function: the counter is global, parallel tests would disturb each other.
+    assert_no_allocation(UpdateRule::FeedForward);
+    for (e, i) in [(0.001, 20), (0.0, 3)] {
+        assert_no_allocation(UpdateRule::Kosko {
+            epsilon: e,
+            iterations: i,
+        });
+        assert_no_allocation(UpdateRule::ModifiedKosko {
+            epsilon: e,
+            iterations: i,
+        });
+        assert_no_allocation(UpdateRule::Rescaled {
+            epsilon: e,
+            iterations: i,
+        });
+    }
+}

@@ -474,6 +474,49 @@ fn read_sources(
     }
 }
 
+/// Writes every robot's sensor and stream readings into `values` (robot-major), source by
+/// source.
+#[inline(always)]
+fn read_sources_swarm(
+    sources: &[(usize, NodeKind, Real, Real)],
+    f: &SensorFrame,
+    n: usize,
+    values: &mut [Real],
+) {
+    for &(i, kind, lo, hi) in sources {
+        match kind {
+            NodeKind::Proximity(k) => {
+                for (vals, p) in values
+                    .chunks_exact_mut(n)
+                    .zip(f.proximity.chunks_exact(PROXIMITY_COUNT))
+                {
+                    vals[i] = clamp(p[k as usize], lo, hi);
+                }
+            }
+            NodeKind::Ground(k) => {
+                for (vals, g) in values.chunks_exact_mut(n).zip(f.ground.chunks_exact(GROUND_COUNT)) {
+                    vals[i] = clamp(g[k as usize], lo, hi);
+                }
+            }
+            NodeKind::OnTarget => {
+                for (vals, &b) in values.chunks_exact_mut(n).zip(&f.on_target) {
+                    vals[i] = b as u8 as Real;
+                }
+            }
+            NodeKind::OnGateway => {
+                for (vals, &b) in values.chunks_exact_mut(n).zip(&f.on_gateway) {
+                    vals[i] = b as u8 as Real;
+                }
+            }
+            _ => {
+                for (r, vals) in values.chunks_exact_mut(n).enumerate() {
+                    read_sources(&[(i, kind, lo, hi)], f, r, vals);
+                }
+            }
+        }
+    }
+}
+
 /// Runs the gate selection on one robot's `vals`: returns the gate table row, or
 /// `usize::MAX` after running the program into `gate_on` and `winner`.
 #[inline(always)]
@@ -636,9 +679,7 @@ impl Controller for PlanController {
         }
         match plan.update {
             UpdateRule::FeedForward => {
-                for r in 0..robots {
-                    read_sources(&self.sources, sensors, r, &mut values[r * n..(r + 1) * n]);
-                }
+                read_sources_swarm(&self.sources, sensors, n, values);
                 let split = self.gate_step.min(self.steps.len());
                 for k in 0..=self.steps.len() {
                     if k == split {
@@ -698,46 +739,60 @@ impl Controller for PlanController {
             UpdateRule::ModifiedKosko { .. } => each_robot_iterate!(1),
             UpdateRule::Rescaled { .. } => each_robot_iterate!(2),
         }
-        for r in 0..robots {
-            let vals = &values[r * n..(r + 1) * n];
-            out.left[r] = plan.left.map_or(0.0, |w| vals[w.0 as usize]);
-            out.right[r] = plan.right.map_or(0.0, |w| vals[w.0 as usize]);
-            // NOTE: the trace rule: the top-level entry that won the left wheel, else the one
-            // that won the right wheel, else none.
-            let row = rows[r];
-            let winners: &[u16] = match &plan.gate_table {
-                Some(t) if row != usize::MAX => {
-                    &t.winners[row * t.actuators..(row + 1) * t.actuators]
-                }
-                _ => &self.winner[r * na..(r + 1) * na],
-            };
-            let pick = |a: Option<ActuatorId>| a.map_or(u16::MAX, |a| winners[a.0 as usize]);
-            let b = pick(self.left_act);
-            out.behaviour[r] = if b != u16::MAX {
-                b
-            } else {
-                pick(self.right_act)
-            };
-            let mut knows = false;
-            let mut estimate = u16::MAX;
-            let mut broadcast = None;
-            for (k, slot) in plan.knowledge.iter().enumerate() {
-                let kv = &slots.kvals[k * robots + r];
-                knows |= kv.knows;
-                if estimate == u16::MAX {
-                    estimate = kv.state;
-                }
-                if broadcast.is_none() && slot.radio.is_some() {
-                    let open = self.radio_open_always[k]
-                        || slot.radio.is_some_and(|x| vals[x.0 as usize] > 0.5);
-                    if open {
-                        broadcast = kv.broadcast;
+        // Outputs, column by column.
+        for (col, wheel) in [(&mut out.left, plan.left), (&mut out.right, plan.right)] {
+            match wheel {
+                Some(w) => {
+                    for (o, vals) in col.iter_mut().zip(values.chunks_exact(n)) {
+                        *o = vals[w.0 as usize];
                     }
                 }
+                None => col.fill(0.0),
             }
-            out.knows[r] = knows;
-            out.estimate[r] = estimate;
-            out.broadcast[r] = broadcast;
+        }
+        // NOTE: the trace rule: the top-level entry that won the left wheel, else the one
+        // that won the right wheel, else none.
+        let (left_act, right_act) = (self.left_act, self.right_act);
+        let pick = |winners: &[u16]| {
+            let get = |a: Option<ActuatorId>| a.map_or(u16::MAX, |a| winners[a.0 as usize]);
+            let b = get(left_act);
+            if b != u16::MAX { b } else { get(right_act) }
+        };
+        for (r, (o, &row)) in out.behaviour.iter_mut().zip(rows.iter()).enumerate() {
+            *o = match &plan.gate_table {
+                Some(t) if row != usize::MAX => {
+                    pick(&t.winners[row * t.actuators..(row + 1) * t.actuators])
+                }
+                _ => pick(&self.winner[r * na..(r + 1) * na]),
+            };
+        }
+        if plan.knowledge.is_empty() {
+            out.knows.fill(false);
+            out.estimate.fill(u16::MAX);
+            out.broadcast.fill(None);
+        } else {
+            for (r, vals) in values.chunks_exact(n).enumerate() {
+                let mut knows = false;
+                let mut estimate = u16::MAX;
+                let mut broadcast = None;
+                for (k, slot) in plan.knowledge.iter().enumerate() {
+                    let kv = &slots.kvals[k * robots + r];
+                    knows |= kv.knows;
+                    if estimate == u16::MAX {
+                        estimate = kv.state;
+                    }
+                    if broadcast.is_none() && slot.radio.is_some() {
+                        let open = self.radio_open_always[k]
+                            || slot.radio.is_some_and(|x| vals[x.0 as usize] > 0.5);
+                        if open {
+                            broadcast = kv.broadcast;
+                        }
+                    }
+                }
+                out.knows[r] = knows;
+                out.estimate[r] = estimate;
+                out.broadcast[r] = broadcast;
+            }
         }
         self.state.tick += 1;
     }

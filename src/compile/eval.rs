@@ -297,6 +297,47 @@ impl Slots<'_> {
         }
     }
 
+    /// Feedforward: steps node `i` (stateful or derived) for every robot, in robot order,
+    /// and writes its values into `values` (robot-major, `n` per robot).
+    #[inline(always)]
+    fn eval_node(&mut self, i: usize, kind: NodeKind, n: usize, values: &mut [Real]) {
+        let robots = self.robots;
+        match kind {
+            // The two most common kinds get their own loops (one branch per node, not per
+            // robot); they behave exactly as `update` + `value`.
+            NodeKind::TimerPhase { timer, phase } => {
+                let st = &self.timers[timer.0 as usize * robots..(timer.0 as usize + 1) * robots];
+                for (vals, t) in values.chunks_exact_mut(n).zip(st) {
+                    vals[i] = (t.phase == phase) as u8 as Real;
+                }
+            }
+            NodeKind::Random(s) => {
+                let spec = self.plan.randoms[s.0 as usize];
+                let st = &mut self.randoms[s.0 as usize * robots..(s.0 as usize + 1) * robots];
+                for (vals, st) in values.chunks_exact_mut(n).zip(st) {
+                    if st.remaining == 0 {
+                        let lo = operand(spec.lo, vals);
+                        let hi = operand(spec.hi, vals);
+                        let u: Real = self.rng.random();
+                        st.value = lo + (hi - lo) * u;
+                        st.remaining = spec.period;
+                    }
+                    st.remaining -= 1;
+                    vals[i] = st.value;
+                }
+            }
+            _ => {
+                let stateful = kind.is_stateful();
+                for (r, vals) in values.chunks_exact_mut(n).enumerate() {
+                    if stateful {
+                        self.update(kind, r, vals);
+                    }
+                    vals[i] = self.value(kind, r).unwrap_or(0.0);
+                }
+            }
+        }
+    }
+
     /// Robot `r`'s value of a stateful or derived node (after the slot's update); `None`
     /// for other nodes.
     #[inline(always)]
@@ -725,13 +766,7 @@ impl Controller for PlanController {
                             }
                         }
                     } else {
-                        let stateful = node.kind.is_stateful();
-                        for (r, vals) in values.chunks_exact_mut(n).enumerate() {
-                            if stateful {
-                                slots.update(node.kind, r, vals);
-                            }
-                            vals[i] = slots.value(node.kind, r).unwrap_or(0.0);
-                        }
+                        slots.eval_node(i, node.kind, n, values);
                     }
                 }
             }

@@ -724,13 +724,23 @@ impl Controller for PlanController {
                 let split = self.gate_step.min(self.steps.len());
                 for k in 0..=self.steps.len() {
                     if k == split {
-                        for (r, row) in rows.iter_mut().enumerate() {
-                            *row = select_gates(
-                                plan,
-                                &values[r * n..(r + 1) * n],
-                                &mut self.gate_on[r * stride..(r + 1) * stride],
-                                &mut self.winner[r * na..(r + 1) * na],
-                            );
+                        if let Some(t) = &plan.gate_table {
+                            // The same row index as `select_gates`, condition by condition.
+                            rows.fill(0);
+                            for (bit, c) in t.conditions.iter().enumerate() {
+                                for (row, vals) in rows.iter_mut().zip(values.chunks_exact(n)) {
+                                    *row |= ((vals[c.0 as usize] > 0.5) as usize) << bit;
+                                }
+                            }
+                        } else {
+                            for (r, row) in rows.iter_mut().enumerate() {
+                                *row = select_gates(
+                                    plan,
+                                    &values[r * n..(r + 1) * n],
+                                    &mut self.gate_on[r * stride..(r + 1) * stride],
+                                    &mut self.winner[r * na..(r + 1) * na],
+                                );
+                            }
                         }
                     }
                     let Some(&i) = self.steps.get(k) else {

@@ -445,7 +445,9 @@ fn combine_with<const RESCALE: bool, const GATED: bool, const DELAYED: bool>(
             let mut any = false;
             for e in edges {
                 if !GATED || mask(e) != 0.0 {
-                    acc = acc.max(term(e));
+                    // A comparison, not `max`: maxss without NaN fix-ups.
+                    let t = term(e);
+                    acc = if t > acc { t } else { acc };
                     any = true;
                 }
             }
@@ -456,7 +458,8 @@ fn combine_with<const RESCALE: bool, const GATED: bool, const DELAYED: bool>(
             let mut any = false;
             for e in edges {
                 if !GATED || mask(e) != 0.0 {
-                    acc = acc.min(term(e));
+                    let t = term(e);
+                    acc = if t < acc { t } else { acc };
                     any = true;
                 }
             }
@@ -535,7 +538,10 @@ fn read_sources_swarm(
                 }
             }
             NodeKind::Ground(k) => {
-                for (vals, g) in values.chunks_exact_mut(n).zip(f.ground.chunks_exact(GROUND_COUNT)) {
+                for (vals, g) in values
+                    .chunks_exact_mut(n)
+                    .zip(f.ground.chunks_exact(GROUND_COUNT))
+                {
                     vals[i] = clamp(g[k as usize], lo, hi);
                 }
             }
@@ -749,31 +755,54 @@ impl Controller for PlanController {
                     let node = &plan.nodes[i];
                     if node.kind.is_computed() {
                         let edges = &plan.edges[node.edge_start as usize..node.edge_end as usize];
-                        let eval = |cur: &mut [Real], old: &[Real], mask: &[Real]| {
-                            let x = combine::<false>(node, edges, cur, old, mask);
-                            cur[i] =
-                                clamp(activate(node.activation, x + node.bias), node.lo, node.hi);
-                        };
-                        let robots_iter = values.chunks_exact_mut(n).zip(prev.chunks_exact(n));
-                        match &plan.gate_table {
-                            Some(t) if node.gated => {
-                                for ((cur, old), &row) in robots_iter.zip(rows.iter()) {
-                                    eval(cur, old, &t.gates[row * t.stride..(row + 1) * t.stride]);
+                        // One monomorphic loop per (gated, delayed, combine) shape, so the
+                        // per-robot body has no dispatch left.
+                        macro_rules! robots_loop {
+                            ($g:literal, $d:literal) => {{
+                                let robots_iter =
+                                    values.chunks_exact_mut(n).zip(prev.chunks_exact(n));
+                                let eval = |cur: &mut [Real], old: &[Real], mask: &[Real]| {
+                                    let x = combine_with::<false, $g, $d>(
+                                        node.combine,
+                                        edges,
+                                        cur,
+                                        old,
+                                        mask,
+                                    );
+                                    cur[i] = clamp(
+                                        activate(node.activation, x + node.bias),
+                                        node.lo,
+                                        node.hi,
+                                    );
+                                };
+                                match &plan.gate_table {
+                                    Some(t) if $g => {
+                                        for ((cur, old), &row) in robots_iter.zip(rows.iter()) {
+                                            let m = &t.gates[row * t.stride..(row + 1) * t.stride];
+                                            eval(cur, old, m);
+                                        }
+                                    }
+                                    // Ungated nodes never read the mask.
+                                    _ if !$g => {
+                                        for (cur, old) in robots_iter {
+                                            eval(cur, old, &[]);
+                                        }
+                                    }
+                                    _ => {
+                                        for ((cur, old), mask) in
+                                            robots_iter.zip(self.gate_on.chunks_exact(stride))
+                                        {
+                                            eval(cur, old, mask);
+                                        }
+                                    }
                                 }
-                            }
-                            Some(_) => {
-                                // Ungated nodes never read the mask.
-                                for (cur, old) in robots_iter {
-                                    eval(cur, old, &[]);
-                                }
-                            }
-                            None => {
-                                for ((cur, old), mask) in
-                                    robots_iter.zip(self.gate_on.chunks_exact(stride))
-                                {
-                                    eval(cur, old, mask);
-                                }
-                            }
+                            }};
+                        }
+                        match (node.gated, node.delayed) {
+                            (false, false) => robots_loop!(false, false),
+                            (true, false) => robots_loop!(true, false),
+                            (false, true) => robots_loop!(false, true),
+                            (true, true) => robots_loop!(true, true),
                         }
                     } else {
                         slots.eval_node(i, node.kind, n, values);

@@ -123,7 +123,8 @@ pub struct PlanController {
 
 impl PlanController {
     /// A controller for `robots` robots. `knowledge` binds the plan's knowledge nodes to
-    /// their HMM; `rng` is the trial's controller stream.
+    /// their HMM; `rng` is the trial's controller stream. Every frame later passed to
+    /// [`Controller::step`] must be sized for `robots` robots (as the simulator's are).
     pub fn new(plan: Plan, knowledge: KnowledgeBinding, robots: usize, rng: Rng) -> PlanController {
         let n = plan.len();
         let mut state = SwarmState::new(&plan, robots);
@@ -657,6 +658,8 @@ fn iterate<const MODE: u8>(
 impl Controller for PlanController {
     fn step(&mut self, sensors: &SensorFrame, out: &mut ActuatorFrame) {
         let robots = self.state.robots;
+        debug_assert_eq!(sensors.on_target.len(), robots, "sensor frame size");
+        debug_assert_eq!(out.left.len(), robots, "actuator frame size");
         let n = self.state.n;
         std::mem::swap(&mut self.state.values, &mut self.state.prev);
         let iterative = !matches!(self.plan.update, UpdateRule::FeedForward);

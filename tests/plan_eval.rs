@@ -533,18 +533,31 @@ fn unselected_instance_drives_nothing_but_still_evaluates() {
 }
 
 #[test]
-fn nested_instance_follows_its_parent() {
-    // `outer` uses `inner`; selecting `outer` enables `inner`'s edges too.
-    let mut b = ModelBuilder::new("nested", UpdateRule::FeedForward);
-    let lw = b.wheel("left_wheel", Side::Left);
-    let outer = b.instance("outer", "o", None);
-    let inner = b.instance("outer.inner", "i", Some(outer));
-    b.owned_bias(inner, lw, 0.12);
-    b.driver(BehaviourExpr::Select(vec![otherwise("outer", inst(outer))]));
-    let mut run = Run::new(&b.build(), 1);
-    run.step();
-    assert_close(run.out.left[0], 0.12);
-    assert_eq!(run.out.behaviour[0], 0);
+fn inner_instance_drives_only_through_its_template_select() {
+    // `outer` uses `inner`; the checker expands a selected `outer` to
+    // `outer + select { inner otherwise }` when the template has its own select.
+    let build = |expanded: bool| {
+        let mut b = ModelBuilder::new("nested", UpdateRule::FeedForward);
+        let lw = b.wheel("left_wheel", Side::Left);
+        let rw = b.wheel("right_wheel", Side::Right);
+        let outer = b.instance("outer", "o", None);
+        b.owned_bias(outer, rw, 0.05);
+        let inner = b.instance("outer.inner", "i", Some(outer));
+        b.owned_bias(inner, lw, 0.12);
+        let expr = if expanded {
+            BehaviourExpr::Sum(vec![
+                inst(outer),
+                BehaviourExpr::Select(vec![otherwise("inner", inst(inner))]),
+            ])
+        } else {
+            inst(outer)
+        };
+        b.driver(BehaviourExpr::Select(vec![otherwise("outer", expr)]));
+        b.build()
+    };
+    assert_selection(&build(true), 0.0, 0.12, 0.05, 0);
+    // Not selected by any select: the inner instance drives nothing.
+    assert_selection(&build(false), 0.0, 0.0, 0.05, 0);
 }
 
 /// Semantic search without knowledge: wheels of robot 0 after `ticks` ticks, given the

@@ -12,10 +12,11 @@
 //! - [`builder`]: building models by hand (tests, benchmarks).
 //!
 //! Choices the language reference leaves open, made here:
-//! - An entry *drives* an actuator when some instance in it (or inside one of its
-//!   instances, through `parent`) owns an edge into that actuator; this is static, so an
-//!   entry whose nested select currently enables nothing for an actuator still takes it.
-//!   Enabling an instance enables the instances instantiated inside it.
+//! - An entry *drives* an actuator when some instance named in its expression owns an edge
+//!   into that actuator; this is static, so an entry whose nested select currently enables
+//!   nothing for an actuator still takes it. Enabling an instance enables its own edges
+//!   only: instances used inside a template drive through the template's selects, which the
+//!   checker appends to the instance's expression (`x + select {...}`).
 //! - `ActuatorFrame::behaviour` is the index (into [`Plan::behaviours`]) of the top-level
 //!   select entry that won the left wheel, else the one that won the right wheel, else
 //!   `u16::MAX`. With several top-level selects, entries are numbered across them in order.

@@ -1079,27 +1079,15 @@ impl GateBuilder<'_> {
         Ok(())
     }
 
-    /// Whether `inst` or one of its descendants owns a gate into `act`.
+    /// Whether `inst` itself owns a gate into `act`.
+    ///
+    /// NOTE: instances used inside a template are not enabled by enabling the outer
+    /// instance: the checker expands a selected instance `x` to `x + select {...}` with the
+    /// template's own selects, which is the only way an inner instance drives.
     fn instance_drives(&self, inst: InstanceId, act: ActuatorId) -> bool {
         self.gates
             .iter()
-            .any(|g| g.actuator == act && self.descends(g.instance, inst))
-    }
-
-    /// Whether `inst` is `ancestor` or lies inside it.
-    fn descends(&self, mut inst: InstanceId, ancestor: InstanceId) -> bool {
-        // Parent chains are bounded by the instance count, also when a malformed model
-        // has a parent cycle.
-        for _ in 0..=self.model.instances.len() {
-            if inst == ancestor {
-                return true;
-            }
-            match self.model.instances[inst.0 as usize].parent {
-                Some(p) => inst = p,
-                None => return false,
-            }
-        }
-        false
+            .any(|g| g.actuator == act && g.instance == inst)
     }
 
     fn drives(&self, e: &BehaviourExpr, act: ActuatorId) -> bool {
@@ -1116,7 +1104,7 @@ impl GateBuilder<'_> {
         match e {
             BehaviourExpr::Instance(i) => {
                 for (g, gate) in self.gates.iter().enumerate() {
-                    if gate.actuator == act && self.descends(gate.instance, *i) {
+                    if gate.actuator == act && gate.instance == *i {
                         self.program.push(GateOp::Enable(GateId(g as u16)));
                     }
                 }

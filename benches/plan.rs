@@ -193,3 +193,26 @@ fn reactive_hand_written_40_robots(bencher: Bencher) {
         black_box(&mut out);
     });
 }
+
+/// The same plan under `kosko(epsilon = 0.001, iterations = 20)`: robot by robot, rounds
+/// until the values settle (the reactive part settles in a few rounds).
+#[divan::bench]
+fn semantic_search_kosko_40_robots(bencher: Bencher) {
+    let mut model = semantic_search(false);
+    model.update = fcmsim::check::model::UpdateRule::Kosko {
+        epsilon: 0.001,
+        iterations: 20,
+    };
+    let plan = compile(&model).expect("compiles");
+    let mut ctl = PlanController::new(
+        plan,
+        KnowledgeBinding::none(),
+        ROBOTS,
+        rng::derive(1, &[0, 0, rng::stream::CONTROLLER]),
+    );
+    let sensors = frame(ROBOTS);
+    let mut out = ActuatorFrame::new(ROBOTS);
+    bencher
+        .counter(ItemsCount::new(ROBOTS))
+        .bench_local(|| ctl.step(black_box(&sensors), black_box(&mut out)));
+}

@@ -533,18 +533,31 @@ fn unselected_instance_drives_nothing_but_still_evaluates() {
 }
 
 #[test]
-fn nested_instance_follows_its_parent() {
-    // `outer` uses `inner`; selecting `outer` enables `inner`'s edges too.
-    let mut b = ModelBuilder::new("nested", UpdateRule::FeedForward);
-    let lw = b.wheel("left_wheel", Side::Left);
-    let outer = b.instance("outer", "o", None);
-    let inner = b.instance("outer.inner", "i", Some(outer));
-    b.owned_bias(inner, lw, 0.12);
-    b.driver(BehaviourExpr::Select(vec![otherwise("outer", inst(outer))]));
-    let mut run = Run::new(&b.build(), 1);
-    run.step();
-    assert_close(run.out.left[0], 0.12);
-    assert_eq!(run.out.behaviour[0], 0);
+fn inner_instance_drives_only_through_its_template_select() {
+    // `outer` uses `inner`; the checker expands a selected `outer` to
+    // `outer + select { inner otherwise }` when the template has its own select.
+    let build = |expanded: bool| {
+        let mut b = ModelBuilder::new("nested", UpdateRule::FeedForward);
+        let lw = b.wheel("left_wheel", Side::Left);
+        let rw = b.wheel("right_wheel", Side::Right);
+        let outer = b.instance("outer", "o", None);
+        b.owned_bias(outer, rw, 0.05);
+        let inner = b.instance("outer.inner", "i", Some(outer));
+        b.owned_bias(inner, lw, 0.12);
+        let expr = if expanded {
+            BehaviourExpr::Sum(vec![
+                inst(outer),
+                BehaviourExpr::Select(vec![otherwise("inner", inst(inner))]),
+            ])
+        } else {
+            inst(outer)
+        };
+        b.driver(BehaviourExpr::Select(vec![otherwise("outer", expr)]));
+        b.build()
+    };
+    assert_selection(&build(true), 0.0, 0.12, 0.05, 0);
+    // Not selected by any select: the inner instance drives nothing.
+    assert_selection(&build(false), 0.0, 0.0, 0.05, 0);
 }
 
 /// Semantic search without knowledge: wheels of robot 0 after `ticks` ticks, given the
@@ -822,4 +835,64 @@ fn stateful_concepts_in_kosko_read_the_previous_tick() {
     assert_close(run.value(0, "late"), 0.0); // `near` was 0 last tick
     run.step();
     assert_close(run.value(0, "late"), 1.0);
+}
+
+/// A select over `count` entries `e_k when c_k`, each driving the left wheel at `0.01 * k`;
+/// only condition `on` holds.
+fn select_chain(count: usize, on: usize) -> GraphModel {
+    let mut b = ModelBuilder::new("chain", UpdateRule::FeedForward);
+    let lw = b.wheel("left_wheel", Side::Left);
+    let mut entries = Vec::new();
+    for k in 0..count {
+        let c = b.concept(&format!("c{k}"));
+        b.concept_mut(c).bias = if k == on { 1.0 } else { 0.0 };
+        let i = b.instance(&format!("e{k}"), "t", None);
+        b.owned_bias(i, lw, 0.01 * k as Real);
+        entries.push(when(&format!("e{k}"), inst(i), c, false));
+    }
+    b.driver(BehaviourExpr::Select(entries));
+    b.build()
+}
+
+#[track_caller]
+fn assert_chain(count: usize, on: usize, tabulated: bool) {
+    let model = select_chain(count, on);
+    let plan = compile(&model).expect("compiles");
+    assert_eq!(plan.gate_table.is_some(), tabulated, "gate table");
+    assert_selection(&model, 0.0, 0.01 * on as Real, 0.0, on as u16);
+}
+
+#[test]
+fn gate_program_runs_when_too_many_conditions_to_tabulate() {
+    assert_chain(3, 2, true);
+    assert_chain(10, 7, true);
+    assert_chain(11, 9, false);
+    assert_chain(12, 0, false);
+}
+
+/// Wheel commands of the semantic search model over `ticks` ticks for 5 robots, all found.
+fn wheel_trace(seed: u64, ticks: usize) -> Vec<(Real, Real, u16)> {
+    let plan = compile(&semantic_search(false)).expect("compiles");
+    let mut ctl = PlanController::new(
+        plan,
+        KnowledgeBinding::none(),
+        5,
+        rng::derive(seed, &[rng::stream::CONTROLLER]),
+    );
+    let mut sensors = frame(5);
+    sensors.on_target.fill(true);
+    let mut out = ActuatorFrame::new(5);
+    let mut trace = Vec::new();
+    for _ in 0..ticks {
+        ctl.step(&sensors, &mut out);
+        trace.extend((0..5).map(|r| (out.left[r], out.right[r], out.behaviour[r])));
+    }
+    trace
+}
+
+#[test]
+fn same_seed_same_trace_other_seed_other_trace() {
+    let a = wheel_trace(11, 120);
+    assert_eq!(a, wheel_trace(11, 120));
+    assert_ne!(a, wheel_trace(12, 120));
 }

@@ -123,7 +123,8 @@ pub struct PlanController {
 
 impl PlanController {
     /// A controller for `robots` robots. `knowledge` binds the plan's knowledge nodes to
-    /// their HMM; `rng` is the trial's controller stream.
+    /// their HMM; `rng` is the trial's controller stream. Every frame later passed to
+    /// [`Controller::step`] must be sized for `robots` robots (as the simulator's are).
     pub fn new(plan: Plan, knowledge: KnowledgeBinding, robots: usize, rng: Rng) -> PlanController {
         let n = plan.len();
         let mut state = SwarmState::new(&plan, robots);
@@ -297,6 +298,47 @@ impl Slots<'_> {
         }
     }
 
+    /// Feedforward: steps node `i` (stateful or derived) for every robot, in robot order,
+    /// and writes its values into `values` (robot-major, `n` per robot).
+    #[inline(always)]
+    fn eval_node(&mut self, i: usize, kind: NodeKind, n: usize, values: &mut [Real]) {
+        let robots = self.robots;
+        match kind {
+            // The two most common kinds get their own loops (one branch per node, not per
+            // robot); they behave exactly as `update` + `value`.
+            NodeKind::TimerPhase { timer, phase } => {
+                let st = &self.timers[timer.0 as usize * robots..(timer.0 as usize + 1) * robots];
+                for (vals, t) in values.chunks_exact_mut(n).zip(st) {
+                    vals[i] = (t.phase == phase) as u8 as Real;
+                }
+            }
+            NodeKind::Random(s) => {
+                let spec = self.plan.randoms[s.0 as usize];
+                let st = &mut self.randoms[s.0 as usize * robots..(s.0 as usize + 1) * robots];
+                for (vals, st) in values.chunks_exact_mut(n).zip(st) {
+                    if st.remaining == 0 {
+                        let lo = operand(spec.lo, vals);
+                        let hi = operand(spec.hi, vals);
+                        let u: Real = self.rng.random();
+                        st.value = lo + (hi - lo) * u;
+                        st.remaining = spec.period;
+                    }
+                    st.remaining -= 1;
+                    vals[i] = st.value;
+                }
+            }
+            _ => {
+                let stateful = kind.is_stateful();
+                for (r, vals) in values.chunks_exact_mut(n).enumerate() {
+                    if stateful {
+                        self.update(kind, r, vals);
+                    }
+                    vals[i] = self.value(kind, r).unwrap_or(0.0);
+                }
+            }
+        }
+    }
+
     /// Robot `r`'s value of a stateful or derived node (after the slot's update); `None`
     /// for other nodes.
     #[inline(always)]
@@ -404,7 +446,9 @@ fn combine_with<const RESCALE: bool, const GATED: bool, const DELAYED: bool>(
             let mut any = false;
             for e in edges {
                 if !GATED || mask(e) != 0.0 {
-                    acc = acc.max(term(e));
+                    // A comparison, not `max`: maxss without NaN fix-ups.
+                    let t = term(e);
+                    acc = if t > acc { t } else { acc };
                     any = true;
                 }
             }
@@ -415,7 +459,8 @@ fn combine_with<const RESCALE: bool, const GATED: bool, const DELAYED: bool>(
             let mut any = false;
             for e in edges {
                 if !GATED || mask(e) != 0.0 {
-                    acc = acc.min(term(e));
+                    let t = term(e);
+                    acc = if t < acc { t } else { acc };
                     any = true;
                 }
             }
@@ -471,6 +516,52 @@ fn read_sources(
             }
             _ => 0.0,
         };
+    }
+}
+
+/// Writes every robot's sensor and stream readings into `values` (robot-major), source by
+/// source.
+#[inline(always)]
+fn read_sources_swarm(
+    sources: &[(usize, NodeKind, Real, Real)],
+    f: &SensorFrame,
+    n: usize,
+    values: &mut [Real],
+) {
+    for &(i, kind, lo, hi) in sources {
+        match kind {
+            NodeKind::Proximity(k) => {
+                for (vals, p) in values
+                    .chunks_exact_mut(n)
+                    .zip(f.proximity.chunks_exact(PROXIMITY_COUNT))
+                {
+                    vals[i] = clamp(p[k as usize], lo, hi);
+                }
+            }
+            NodeKind::Ground(k) => {
+                for (vals, g) in values
+                    .chunks_exact_mut(n)
+                    .zip(f.ground.chunks_exact(GROUND_COUNT))
+                {
+                    vals[i] = clamp(g[k as usize], lo, hi);
+                }
+            }
+            NodeKind::OnTarget => {
+                for (vals, &b) in values.chunks_exact_mut(n).zip(&f.on_target) {
+                    vals[i] = b as u8 as Real;
+                }
+            }
+            NodeKind::OnGateway => {
+                for (vals, &b) in values.chunks_exact_mut(n).zip(&f.on_gateway) {
+                    vals[i] = b as u8 as Real;
+                }
+            }
+            _ => {
+                for (r, vals) in values.chunks_exact_mut(n).enumerate() {
+                    read_sources(&[(i, kind, lo, hi)], f, r, vals);
+                }
+            }
+        }
     }
 }
 
@@ -567,6 +658,8 @@ fn iterate<const MODE: u8>(
 impl Controller for PlanController {
     fn step(&mut self, sensors: &SensorFrame, out: &mut ActuatorFrame) {
         let robots = self.state.robots;
+        debug_assert_eq!(sensors.on_target.len(), robots, "sensor frame size");
+        debug_assert_eq!(out.left.len(), robots, "actuator frame size");
         let n = self.state.n;
         std::mem::swap(&mut self.state.values, &mut self.state.prev);
         let iterative = !matches!(self.plan.update, UpdateRule::FeedForward);
@@ -636,19 +729,27 @@ impl Controller for PlanController {
         }
         match plan.update {
             UpdateRule::FeedForward => {
-                for r in 0..robots {
-                    read_sources(&self.sources, sensors, r, &mut values[r * n..(r + 1) * n]);
-                }
+                read_sources_swarm(&self.sources, sensors, n, values);
                 let split = self.gate_step.min(self.steps.len());
                 for k in 0..=self.steps.len() {
                     if k == split {
-                        for (r, row) in rows.iter_mut().enumerate() {
-                            *row = select_gates(
-                                plan,
-                                &values[r * n..(r + 1) * n],
-                                &mut self.gate_on[r * stride..(r + 1) * stride],
-                                &mut self.winner[r * na..(r + 1) * na],
-                            );
+                        if let Some(t) = &plan.gate_table {
+                            // The same row index as `select_gates`, condition by condition.
+                            rows.fill(0);
+                            for (bit, c) in t.conditions.iter().enumerate() {
+                                for (row, vals) in rows.iter_mut().zip(values.chunks_exact(n)) {
+                                    *row |= ((vals[c.0 as usize] > 0.5) as usize) << bit;
+                                }
+                            }
+                        } else {
+                            for (r, row) in rows.iter_mut().enumerate() {
+                                *row = select_gates(
+                                    plan,
+                                    &values[r * n..(r + 1) * n],
+                                    &mut self.gate_on[r * stride..(r + 1) * stride],
+                                    &mut self.winner[r * na..(r + 1) * na],
+                                );
+                            }
                         }
                     }
                     let Some(&i) = self.steps.get(k) else {
@@ -657,29 +758,57 @@ impl Controller for PlanController {
                     let node = &plan.nodes[i];
                     if node.kind.is_computed() {
                         let edges = &plan.edges[node.edge_start as usize..node.edge_end as usize];
-                        for (r, &row) in rows.iter().enumerate() {
-                            let base = r * n;
-                            let mask =
-                                gate_mask(plan, row, &self.gate_on[r * stride..(r + 1) * stride]);
-                            let x = combine::<false>(
-                                node,
-                                edges,
-                                &values[base..base + n],
-                                &prev[base..base + n],
-                                mask,
-                            );
-                            values[base + i] =
-                                clamp(activate(node.activation, x + node.bias), node.lo, node.hi);
+                        // One monomorphic loop per (gated, delayed, combine) shape, so the
+                        // per-robot body has no dispatch left.
+                        macro_rules! robots_loop {
+                            ($g:literal, $d:literal) => {{
+                                let robots_iter =
+                                    values.chunks_exact_mut(n).zip(prev.chunks_exact(n));
+                                let eval = |cur: &mut [Real], old: &[Real], mask: &[Real]| {
+                                    let x = combine_with::<false, $g, $d>(
+                                        node.combine,
+                                        edges,
+                                        cur,
+                                        old,
+                                        mask,
+                                    );
+                                    cur[i] = clamp(
+                                        activate(node.activation, x + node.bias),
+                                        node.lo,
+                                        node.hi,
+                                    );
+                                };
+                                match &plan.gate_table {
+                                    Some(t) if $g => {
+                                        for ((cur, old), &row) in robots_iter.zip(rows.iter()) {
+                                            let m = &t.gates[row * t.stride..(row + 1) * t.stride];
+                                            eval(cur, old, m);
+                                        }
+                                    }
+                                    // Ungated nodes never read the mask.
+                                    _ if !$g => {
+                                        for (cur, old) in robots_iter {
+                                            eval(cur, old, &[]);
+                                        }
+                                    }
+                                    _ => {
+                                        for ((cur, old), mask) in
+                                            robots_iter.zip(self.gate_on.chunks_exact(stride))
+                                        {
+                                            eval(cur, old, mask);
+                                        }
+                                    }
+                                }
+                            }};
+                        }
+                        match (node.gated, node.delayed) {
+                            (false, false) => robots_loop!(false, false),
+                            (true, false) => robots_loop!(true, false),
+                            (false, true) => robots_loop!(false, true),
+                            (true, true) => robots_loop!(true, true),
                         }
                     } else {
-                        let stateful = node.kind.is_stateful();
-                        for r in 0..robots {
-                            let vals = &mut values[r * n..(r + 1) * n];
-                            if stateful {
-                                slots.update(node.kind, r, vals);
-                            }
-                            vals[i] = slots.value(node.kind, r).unwrap_or(0.0);
-                        }
+                        slots.eval_node(i, node.kind, n, values);
                     }
                 }
             }
@@ -687,46 +816,60 @@ impl Controller for PlanController {
             UpdateRule::ModifiedKosko { .. } => each_robot_iterate!(1),
             UpdateRule::Rescaled { .. } => each_robot_iterate!(2),
         }
-        for r in 0..robots {
-            let vals = &values[r * n..(r + 1) * n];
-            out.left[r] = plan.left.map_or(0.0, |w| vals[w.0 as usize]);
-            out.right[r] = plan.right.map_or(0.0, |w| vals[w.0 as usize]);
-            // NOTE: the trace rule: the top-level entry that won the left wheel, else the one
-            // that won the right wheel, else none.
-            let row = rows[r];
-            let winners: &[u16] = match &plan.gate_table {
-                Some(t) if row != usize::MAX => {
-                    &t.winners[row * t.actuators..(row + 1) * t.actuators]
-                }
-                _ => &self.winner[r * na..(r + 1) * na],
-            };
-            let pick = |a: Option<ActuatorId>| a.map_or(u16::MAX, |a| winners[a.0 as usize]);
-            let b = pick(self.left_act);
-            out.behaviour[r] = if b != u16::MAX {
-                b
-            } else {
-                pick(self.right_act)
-            };
-            let mut knows = false;
-            let mut estimate = u16::MAX;
-            let mut broadcast = None;
-            for (k, slot) in plan.knowledge.iter().enumerate() {
-                let kv = &slots.kvals[k * robots + r];
-                knows |= kv.knows;
-                if estimate == u16::MAX {
-                    estimate = kv.state;
-                }
-                if broadcast.is_none() && slot.radio.is_some() {
-                    let open = self.radio_open_always[k]
-                        || slot.radio.is_some_and(|x| vals[x.0 as usize] > 0.5);
-                    if open {
-                        broadcast = kv.broadcast;
+        // Outputs, column by column.
+        for (col, wheel) in [(&mut out.left, plan.left), (&mut out.right, plan.right)] {
+            match wheel {
+                Some(w) => {
+                    for (o, vals) in col.iter_mut().zip(values.chunks_exact(n)) {
+                        *o = vals[w.0 as usize];
                     }
                 }
+                None => col.fill(0.0),
             }
-            out.knows[r] = knows;
-            out.estimate[r] = estimate;
-            out.broadcast[r] = broadcast;
+        }
+        // NOTE: the trace rule: the top-level entry that won the left wheel, else the one
+        // that won the right wheel, else none.
+        let (left_act, right_act) = (self.left_act, self.right_act);
+        let pick = |winners: &[u16]| {
+            let get = |a: Option<ActuatorId>| a.map_or(u16::MAX, |a| winners[a.0 as usize]);
+            let b = get(left_act);
+            if b != u16::MAX { b } else { get(right_act) }
+        };
+        for (r, (o, &row)) in out.behaviour.iter_mut().zip(rows.iter()).enumerate() {
+            *o = match &plan.gate_table {
+                Some(t) if row != usize::MAX => {
+                    pick(&t.winners[row * t.actuators..(row + 1) * t.actuators])
+                }
+                _ => pick(&self.winner[r * na..(r + 1) * na]),
+            };
+        }
+        if plan.knowledge.is_empty() {
+            out.knows.fill(false);
+            out.estimate.fill(u16::MAX);
+            out.broadcast.fill(None);
+        } else {
+            for (r, vals) in values.chunks_exact(n).enumerate() {
+                let mut knows = false;
+                let mut estimate = u16::MAX;
+                let mut broadcast = None;
+                for (k, slot) in plan.knowledge.iter().enumerate() {
+                    let kv = &slots.kvals[k * robots + r];
+                    knows |= kv.knows;
+                    if estimate == u16::MAX {
+                        estimate = kv.state;
+                    }
+                    if broadcast.is_none() && slot.radio.is_some() {
+                        let open = self.radio_open_always[k]
+                            || slot.radio.is_some_and(|x| vals[x.0 as usize] > 0.5);
+                        if open {
+                            broadcast = kv.broadcast;
+                        }
+                    }
+                }
+                out.knows[r] = knows;
+                out.estimate[r] = estimate;
+                out.broadcast[r] = broadcast;
+            }
         }
         self.state.tick += 1;
     }

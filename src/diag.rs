@@ -311,6 +311,16 @@ pub fn to_json(diag: &Diagnostic, sources: &SourceMap) -> serde_json::Value {
     })
 }
 
+/// The candidate closest to `name` (Jaro-Winkler similarity at least 0.8), for did-you-mean help.
+pub fn suggest<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+    candidates
+        .into_iter()
+        .map(|c| (strsim::jaro_winkler(name, c), c))
+        .filter(|(score, c)| *score >= 0.8 && *c != name)
+        .max_by(|a, b| a.0.total_cmp(&b.0).then_with(|| b.1.cmp(a.1)))
+        .map(|(_, c)| c)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -333,14 +343,4 @@ mod tests {
         assert_eq!(json["line"], 2);
         assert_eq!(json["column"], 14);
     }
-}
-
-/// The candidate closest to `name` (Jaro-Winkler similarity at least 0.8), for did-you-mean help.
-pub fn suggest<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
-    candidates
-        .into_iter()
-        .map(|c| (strsim::jaro_winkler(name, c), c))
-        .filter(|(score, c)| *score >= 0.8 && *c != name)
-        .max_by(|a, b| a.0.total_cmp(&b.0).then_with(|| b.1.cmp(a.1)))
-        .map(|(_, c)| c)
 }

@@ -16,9 +16,18 @@ use crate::experiment::spec::{Condition, KnowledgeChoice, Stop};
 use crate::experiment::trial;
 
 const SOURCES: &[(&str, &str)] = &[
-    ("graphs/semantic_search.fcm", include_str!("../../graphs/semantic_search.fcm")),
-    ("graphs/behaviours.fcm", include_str!("../../graphs/behaviours.fcm")),
-    ("worlds/four_rooms.world", include_str!("../../worlds/four_rooms.world")),
+    (
+        "graphs/semantic_search.fcm",
+        include_str!("../../graphs/semantic_search.fcm"),
+    ),
+    (
+        "graphs/behaviours.fcm",
+        include_str!("../../graphs/behaviours.fcm"),
+    ),
+    (
+        "worlds/four_rooms.world",
+        include_str!("../../worlds/four_rooms.world"),
+    ),
 ];
 
 /// Which arena to measure in.
@@ -62,11 +71,21 @@ impl BenchArgs {
                 .map(|(_, t)| t.to_string())
                 .ok_or_else(|| std::io::Error::new(std::io::ErrorKind::NotFound, name))
         };
-        let roots = [PathBuf::from("graphs/semantic_search.fcm"), PathBuf::from("worlds/four_rooms.world")];
+        let roots = [
+            PathBuf::from("graphs/semantic_search.fcm"),
+            PathBuf::from("worlds/four_rooms.world"),
+        ];
         let checked = check::check(&roots, &mut loader);
         if checked.has_errors() {
-            files::print_diagnostics(&checked.diagnostics, checked.sources(), Format::Human, false);
-            return Err(Failure::failed("the built-in benchmark sources have errors"));
+            files::print_diagnostics(
+                &checked.diagnostics,
+                checked.sources(),
+                Format::Human,
+                false,
+            );
+            return Err(Failure::failed(
+                "the built-in benchmark sources have errors",
+            ));
         }
         let ticks = self.seconds as u64 * crate::math::TICKS_PER_SECOND as u64;
         let condition = Condition {
@@ -89,12 +108,17 @@ impl BenchArgs {
         let world_name = match self.arena {
             Arena::FourRooms => "four_rooms (10 x 10 m)".to_string(),
             Arena::Office => {
-                prepared.world = check::WorldModel { spec: crate::sim::testing::office_grid(4, 4, 8.0, 4), random: Vec::new() };
+                prepared.world = check::WorldModel {
+                    spec: crate::sim::testing::office_grid(4, 4, 8.0, 4),
+                    random: Vec::new(),
+                };
                 prepared.knowledge = None;
                 "office (32 x 32 m, 16 rooms)".to_string()
             }
         };
-        let (mut sim, mut controller) = prepared.start(self.seed).map_err(|e| Failure::failed(e.to_string()))?;
+        let (mut sim, mut controller) = prepared
+            .start(self.seed)
+            .map_err(|e| Failure::failed(e.to_string()))?;
         // One warm-up tick grows the variable-length buffers before timing.
         sim.step(&mut controller);
         let t0 = Instant::now();
@@ -122,7 +146,10 @@ impl BenchArgs {
                 println!("wall time           {wall:.3} s");
                 println!("robot-ticks per s   {:.3} million", per_s / 1e6);
                 println!("ns per robot-tick   {ns:.1}");
-                println!("sim memory / robot  {:.0} bytes", sim.heap_bytes() as f64 / self.robots as f64);
+                println!(
+                    "sim memory / robot  {:.0} bytes",
+                    sim.heap_bytes() as f64 / self.robots as f64
+                );
             }
         }
         Ok(OK)

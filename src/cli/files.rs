@@ -31,11 +31,15 @@ pub fn collect(paths: &[PathBuf]) -> Result<Vec<PathBuf>, Failure> {
     let mut out = Vec::new();
     for p in paths {
         if p.is_dir() {
-            walk(p, &mut out).map_err(|e| Failure::usage(format!("cannot read folder {}: {e}", p.display())))?;
+            walk(p, &mut out)
+                .map_err(|e| Failure::usage(format!("cannot read folder {}: {e}", p.display())))?;
         } else if p.is_file() {
             out.push(p.clone());
         } else {
-            return Err(Failure::usage(format!("{}: no such file or folder", p.display())));
+            return Err(Failure::usage(format!(
+                "{}: no such file or folder",
+                p.display()
+            )));
         }
     }
     out.sort();
@@ -44,7 +48,9 @@ pub fn collect(paths: &[PathBuf]) -> Result<Vec<PathBuf>, Failure> {
 }
 
 fn walk(dir: &Path, out: &mut Vec<PathBuf>) -> std::io::Result<()> {
-    let mut entries: Vec<PathBuf> = fs::read_dir(dir)?.map(|e| e.map(|e| e.path())).collect::<Result<_, _>>()?;
+    let mut entries: Vec<PathBuf> = fs::read_dir(dir)?
+        .map(|e| e.map(|e| e.path()))
+        .collect::<Result<_, _>>()?;
     entries.sort();
     for p in entries {
         if p.is_dir() {
@@ -68,7 +74,8 @@ pub fn display(path: &Path) -> String {
 }
 
 pub fn read(path: &Path) -> Result<String, Failure> {
-    fs::read_to_string(path).map_err(|e| Failure::usage(format!("cannot read {}: {e}", display(path))))
+    fs::read_to_string(path)
+        .map_err(|e| Failure::usage(format!("cannot read {}: {e}", display(path))))
 }
 
 /// Writes a file atomically (temporary file, then rename), creating parent folders.
@@ -98,7 +105,12 @@ pub struct Counts {
 
 /// Prints diagnostics (human on stderr, JSON lines on stdout); `deny_warnings` counts
 /// warnings as errors (and prints them as errors).
-pub fn print_diagnostics(diags: &[Diagnostic], sources: &SourceMap, format: Format, deny_warnings: bool) -> Counts {
+pub fn print_diagnostics(
+    diags: &[Diagnostic],
+    sources: &SourceMap,
+    format: Format,
+    deny_warnings: bool,
+) -> Counts {
     let mut counts = Counts::default();
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
@@ -113,7 +125,10 @@ pub fn print_diagnostics(diags: &[Diagnostic], sources: &SourceMap, format: Form
             Severity::Warning => counts.warnings += 1,
         }
         match format {
-            Format::Human => eprint!("{}", diag::render(&d, sources, RenderOptions { width: 100, color })),
+            Format::Human => eprint!(
+                "{}",
+                diag::render(&d, sources, RenderOptions { width: 100, color })
+            ),
             Format::Json => {
                 let _ = writeln!(out, "{}", diag::to_json(&d, sources));
             }

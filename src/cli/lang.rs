@@ -4,9 +4,9 @@ use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
 
-use crate::check::{self, Checked};
+use crate::check;
 use crate::cli::files::{self, Kind};
-use crate::cli::{CmdResult, FAILED, Failure, Format, OK, USAGE};
+use crate::cli::{CmdResult, FAILED, Failure, Format, OK};
 use crate::diag::{Diagnostic, SourceMap};
 
 /// What `--deny` can promote to errors.
@@ -34,7 +34,11 @@ pub fn disk_loader() -> impl FnMut(&Path) -> std::io::Result<String> {
 
 /// The default paths of `check` and `fmt`: whichever of graphs, worlds, experiments exist.
 fn default_paths() -> Vec<PathBuf> {
-    ["graphs", "worlds", "experiments"].iter().map(PathBuf::from).filter(|p| p.is_dir()).collect()
+    ["graphs", "worlds", "experiments"]
+        .iter()
+        .map(PathBuf::from)
+        .filter(|p| p.is_dir())
+        .collect()
 }
 
 /// Diagnostics with the source map they point into.
@@ -47,12 +51,26 @@ pub struct Report {
 /// a source file reported once are not repeated for the experiments that use it.
 pub fn check_all(paths: &[PathBuf]) -> Result<Vec<Report>, Failure> {
     let all = files::collect(paths)?;
-    let language: Vec<PathBuf> = all.iter().filter(|p| files::kind_of(p) == Some(Kind::Language)).cloned().collect();
-    let experiments: Vec<PathBuf> = all.iter().filter(|p| files::kind_of(p) == Some(Kind::Experiment)).cloned().collect();
+    let language: Vec<PathBuf> = all
+        .iter()
+        .filter(|p| files::kind_of(p) == Some(Kind::Language))
+        .cloned()
+        .collect();
+    let experiments: Vec<PathBuf> = all
+        .iter()
+        .filter(|p| files::kind_of(p) == Some(Kind::Experiment))
+        .cloned()
+        .collect();
     let mut reports = Vec::new();
     let mut seen = std::collections::BTreeSet::new();
     let key = |d: &Diagnostic, s: &SourceMap| {
-        (s.get(d.primary.span.file).name.clone(), d.primary.span.start, d.primary.span.end, d.code, d.message.clone())
+        (
+            s.get(d.primary.span.file).name.clone(),
+            d.primary.span.start,
+            d.primary.span.end,
+            d.code,
+            d.message.clone(),
+        )
     };
     if !language.is_empty() {
         let mut loader = disk_loader();
@@ -60,21 +78,37 @@ pub fn check_all(paths: &[PathBuf]) -> Result<Vec<Report>, Failure> {
         for d in &checked.diagnostics {
             seen.insert(key(d, checked.sources()));
         }
-        reports.push(Report { diagnostics: checked.diagnostics.clone(), sources: checked.program.sources });
+        reports.push(Report {
+            diagnostics: checked.diagnostics.clone(),
+            sources: checked.program.sources,
+        });
     }
     for path in experiments {
         let load = crate::cli::run::load_experiment(&path)?;
-        let diagnostics = load.diagnostics.into_iter().filter(|d| seen.insert(key(d, &load.sources))).collect();
-        reports.push(Report { sources: load.sources, diagnostics });
+        let diagnostics = load
+            .diagnostics
+            .into_iter()
+            .filter(|d| seen.insert(key(d, &load.sources)))
+            .collect();
+        reports.push(Report {
+            sources: load.sources,
+            diagnostics,
+        });
     }
     Ok(reports)
 }
 
 impl CheckArgs {
     pub fn run(self) -> CmdResult {
-        let paths = if self.paths.is_empty() { default_paths() } else { self.paths };
+        let paths = if self.paths.is_empty() {
+            default_paths()
+        } else {
+            self.paths
+        };
         if paths.is_empty() {
-            return Err(Failure::usage("nothing to check: give files or folders, or run where graphs/, worlds/ or experiments/ are"));
+            return Err(Failure::usage(
+                "nothing to check: give files or folders, or run where graphs/, worlds/ or experiments/ are",
+            ));
         }
         let reports = check_all(&paths)?;
         let deny = self.deny.contains(&Deny::Warnings);
@@ -112,12 +146,19 @@ pub struct FmtArgs {
 
 impl FmtArgs {
     pub fn run(self) -> CmdResult {
-        let paths = if self.paths.is_empty() { default_paths() } else { self.paths };
+        let paths = if self.paths.is_empty() {
+            default_paths()
+        } else {
+            self.paths
+        };
         let all = files::collect(&paths)?;
         let mut sources = SourceMap::new();
         let mut unformatted = Vec::new();
         let mut broken = 0;
-        for path in all.iter().filter(|p| files::kind_of(p) == Some(Kind::Language)) {
+        for path in all
+            .iter()
+            .filter(|p| files::kind_of(p) == Some(Kind::Language))
+        {
             let text = files::read(path)?;
             let file = sources.add(files::display(path), text.as_str());
             match crate::syntax::parse(file, &text) {
@@ -161,7 +202,10 @@ impl LintsArgs {
         match self.format {
             Format::Json => {
                 for l in docs {
-                    println!("{}", serde_json::json!({"code": l.code, "severity": l.severity.to_string(), "doc": l.doc.trim()}));
+                    println!(
+                        "{}",
+                        serde_json::json!({"code": l.code, "severity": l.severity.to_string(), "doc": l.doc.trim()})
+                    );
                 }
             }
             Format::Human => {
@@ -174,47 +218,61 @@ impl LintsArgs {
     }
 }
 
-/// Loads one file (and its imports) and resolves the graph to show.
-fn one_graph(file: &Path, graph: Option<&str>) -> Result<(Checked, crate::check::GraphModel), (Checked, Option<Vec<Diagnostic>>, String)> {
-    let mut loader = disk_loader();
-    let checked = check::check(&[file.to_path_buf()], &mut loader);
-    let own = checked.program.roots.first().copied();
-    let graphs: Vec<String> = checked
-        .graphs()
-        .into_iter()
-        .map(String::from)
-        .filter(|g| own.is_some_and(|f| checked.program.items(f).iter().any(|i| matches!(&i.kind, crate::syntax::ast::ItemKind::Graph(d) if d.name.name == *g))))
-        .collect();
-    let name = match graph {
-        Some(g) => g.to_string(),
-        None => match graphs.as_slice() {
-            [one] => one.clone(),
-            [] => return Err((checked, None, format!("{} defines no graph", files::display(file)))),
-            many => return Err((checked, None, format!("{} defines several graphs ({}): choose one with --graph", files::display(file), many.join(", ")))),
-        },
-    };
-    match checked.graph(&name, &Default::default()) {
-        Ok(m) => Ok((checked, m)),
-        Err(d) => Err((checked, Some(d), format!("graph `{name}` has errors"))),
-    }
-}
-
+/// Loads one file (and its imports), prints its diagnostics, and resolves the graph to show:
+/// `graph`, or the only graph the file defines.
 fn graph_or_fail(file: &Path, graph: Option<&str>) -> Result<crate::check::GraphModel, Failure> {
     if !file.is_file() {
         return Err(Failure::usage(format!("{}: no such file", file.display())));
     }
-    match one_graph(file, graph) {
-        Ok((checked, m)) => {
-            files::print_diagnostics(&checked.diagnostics, checked.sources(), Format::Human, false);
-            Ok(m)
+    let mut loader = disk_loader();
+    let checked = check::check(&[file.to_path_buf()], &mut loader);
+    let counts = files::print_diagnostics(
+        &checked.diagnostics,
+        checked.sources(),
+        Format::Human,
+        false,
+    );
+    let own = checked.program.roots.first().copied();
+    let graphs: Vec<String> = own
+        .map(|f| {
+            checked
+                .program
+                .items(f)
+                .iter()
+                .filter_map(|i| match &i.kind {
+                    crate::syntax::ast::ItemKind::Graph(d) => Some(d.name.name.clone()),
+                    _ => None,
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    let name = match (graph, graphs.as_slice()) {
+        (Some(g), _) => g.to_string(),
+        (None, [one]) => one.clone(),
+        (None, []) => {
+            return Err(Failure::usage(format!(
+                "{} defines no graph",
+                files::display(file)
+            )));
         }
-        Err((checked, diags, message)) => {
-            let mut all = checked.diagnostics.clone();
-            all.extend(diags.unwrap_or_default().into_iter().filter(|d| !checked.diagnostics.contains(d)));
-            files::print_diagnostics(&all, checked.sources(), Format::Human, false);
-            Err(Failure { code: if all.iter().any(Diagnostic::is_error) || message.contains("errors") { FAILED } else { USAGE }, message })
+        (None, many) => {
+            return Err(Failure::usage(format!(
+                "{} defines several graphs ({}): choose one with --graph",
+                files::display(file),
+                many.join(", ")
+            )));
         }
+    };
+    if counts.errors > 0 {
+        return Err(Failure::failed(format!(
+            "{} has errors",
+            files::display(file)
+        )));
     }
+    checked.graph(&name, &Default::default()).map_err(|d| {
+        files::print_diagnostics(&d, checked.sources(), Format::Human, false);
+        Failure::failed(format!("graph `{name}` has errors"))
+    })
 }
 
 #[derive(Debug, Args)]
@@ -229,7 +287,9 @@ pub struct PlanArgs {
 impl PlanArgs {
     pub fn run(self) -> CmdResult {
         let model = graph_or_fail(&self.file, self.graph.as_deref())?;
-        let plan = crate::compile::compile(&model).map_err(|e| Failure::failed(format!("graph `{}` does not compile: {e}", model.name)))?;
+        let plan = crate::compile::compile(&model).map_err(|e| {
+            Failure::failed(format!("graph `{}` does not compile: {e}", model.name))
+        })?;
         print!("{}", crate::compile::display::render_plan(&plan));
         Ok(OK)
     }

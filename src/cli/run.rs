@@ -32,7 +32,6 @@ pub struct ExperimentLoad {
     pub text: String,
 }
 
-
 /// Loads an experiment: its sources (paths relative to the experiment file) are checked, the
 /// experiment file is validated, and every condition is prepared (graph compiled, world and
 /// knowledge resolved, overrides applied). Every problem becomes a diagnostic.
@@ -43,20 +42,39 @@ pub fn load_experiment(path: &Path) -> Result<ExperimentLoad, Failure> {
     let f0 = scratch.add(files::display(path), text.as_str());
     let (exp, mut diags) = parse_experiment(f0, &text);
     let Some(exp) = exp else {
-        return Ok(ExperimentLoad { sources: scratch, diagnostics: diags, experiment: None, prepared: Vec::new(), text });
+        return Ok(ExperimentLoad {
+            sources: scratch,
+            diagnostics: diags,
+            experiment: None,
+            prepared: Vec::new(),
+            text,
+        });
     };
     let dir = path.parent().unwrap_or(Path::new(""));
-    let roots: Vec<PathBuf> = exp.sources.iter().map(|s| check::session::normalise(&dir.join(s))).collect();
+    let roots: Vec<PathBuf> = exp
+        .sources
+        .iter()
+        .map(|s| check::session::normalise(&dir.join(s)))
+        .collect();
     let mut loader = crate::cli::lang::disk_loader();
     let mut checked = check::check(&roots, &mut loader);
     // The experiment file joins the checked sources' map, so that every diagnostic renders
     // from one map; re-run validation there so its spans carry the right file id.
-    let file: FileId = checked.program.sources.add(files::display(path), text.as_str());
+    let file: FileId = checked
+        .program
+        .sources
+        .add(files::display(path), text.as_str());
     let (exp, exp_diags) = parse_experiment(file, &text);
     diags = checked.diagnostics.clone();
     diags.extend(exp_diags);
     let Some(exp) = exp else {
-        return Ok(ExperimentLoad { sources: checked.program.sources, diagnostics: diags, experiment: None, prepared: Vec::new(), text });
+        return Ok(ExperimentLoad {
+            sources: checked.program.sources,
+            diagnostics: diags,
+            experiment: None,
+            prepared: Vec::new(),
+            text,
+        });
     };
     let mut prepared = Vec::new();
     if !checked.has_errors() {
@@ -74,7 +92,13 @@ pub fn load_experiment(path: &Path) -> Result<ExperimentLoad, Failure> {
         }
     }
     checked.diagnostics.clear();
-    Ok(ExperimentLoad { sources: checked.program.sources, diagnostics: diags, experiment: Some(exp), prepared, text })
+    Ok(ExperimentLoad {
+        sources: checked.program.sources,
+        diagnostics: diags,
+        experiment: Some(exp),
+        prepared,
+        text,
+    })
 }
 
 #[derive(Debug, Args)]
@@ -118,7 +142,10 @@ fn apply_run_info(exp: &mut Experiment, info: &RunInfo) {
 }
 
 fn condition_sizes(exp: &Experiment) -> BTreeMap<String, u32> {
-    exp.conditions.iter().map(|c| (c.name.clone(), c.robots)).collect()
+    exp.conditions
+        .iter()
+        .map(|c| (c.name.clone(), c.robots))
+        .collect()
 }
 
 fn order(exp: &Experiment) -> Vec<String> {
@@ -126,7 +153,10 @@ fn order(exp: &Experiment) -> Vec<String> {
 }
 
 /// Reads the finished trials of `dir/trials.csv` (none if absent).
-fn read_trials(dir: &Path, exp: &Experiment) -> Result<BTreeMap<(String, u32), TrialResult>, Failure> {
+fn read_trials(
+    dir: &Path,
+    exp: &Experiment,
+) -> Result<BTreeMap<(String, u32), TrialResult>, Failure> {
     let path = dir.join("trials.csv");
     if !path.exists() {
         return Ok(BTreeMap::new());
@@ -140,8 +170,15 @@ fn read_trials(dir: &Path, exp: &Experiment) -> Result<BTreeMap<(String, u32), T
 }
 
 /// Writes the canonical trials.csv, summary.json, report.md and plots of `trials`.
-fn finish(dir: &Path, exp: &Experiment, trials: &BTreeMap<(String, u32), TrialResult>) -> Result<(), Failure> {
-    files::write(&dir.join("trials.csv"), &results::canonical_csv(&order(exp), trials.values()))?;
+fn finish(
+    dir: &Path,
+    exp: &Experiment,
+    trials: &BTreeMap<(String, u32), TrialResult>,
+) -> Result<(), Failure> {
+    files::write(
+        &dir.join("trials.csv"),
+        &results::canonical_csv(&order(exp), trials.values()),
+    )?;
     let all: Vec<TrialResult> = trials.values().cloned().collect();
     let report = crate::report::build(exp, &all).map_err(|e| Failure::failed(e.to_string()))?;
     files::write(&dir.join("summary.json"), &report.summary_json)?;
@@ -154,24 +191,38 @@ fn finish(dir: &Path, exp: &Experiment, trials: &BTreeMap<(String, u32), TrialRe
 
 impl RunArgs {
     pub fn run(self) -> CmdResult {
-        let shard = self.shard.as_deref().map(Shard::parse).transpose().map_err(Failure::usage)?;
+        let shard = self
+            .shard
+            .as_deref()
+            .map(Shard::parse)
+            .transpose()
+            .map_err(Failure::usage)?;
         if self.trials == Some(0) {
             return Err(Failure::usage("--trials must be at least 1"));
         }
         let load = load_experiment(&self.experiment)?;
-        let counts = files::print_diagnostics(&load.diagnostics, &load.sources, Format::Human, false);
+        let counts =
+            files::print_diagnostics(&load.diagnostics, &load.sources, Format::Human, false);
         if counts.errors > 0 {
-            eprintln!("{}: {} error(s); nothing was run", files::display(&self.experiment), counts.errors);
+            eprintln!(
+                "{}: {} error(s); nothing was run",
+                files::display(&self.experiment),
+                counts.errors
+            );
             return Ok(FAILED);
         }
-        let Some(mut exp) = load.experiment else { return Ok(FAILED) };
+        let Some(mut exp) = load.experiment else {
+            return Ok(FAILED);
+        };
         let info = RunInfo {
             seed: self.seed.unwrap_or(exp.seed),
             trials: self.trials.unwrap_or(exp.trials),
             shard: self.shard.clone(),
         };
         apply_run_info(&mut exp, &info);
-        let dir = self.out.unwrap_or_else(|| PathBuf::from("out").join(&exp.name));
+        let dir = self
+            .out
+            .unwrap_or_else(|| PathBuf::from("out").join(&exp.name));
 
         // Never overwrite finished trials: a second run into the same folder must resume.
         let stored = dir.join("run.json");
@@ -199,19 +250,23 @@ impl RunArgs {
             }
         }
         files::write(&dir.join("experiment.ron"), &load.text)?;
-        files::write(&stored, &(serde_json::to_string_pretty(&info).unwrap_or_default() + "\n"))?;
+        files::write(
+            &stored,
+            &(serde_json::to_string_pretty(&info).unwrap_or_default() + "\n"),
+        )?;
 
         let done = read_trials(&dir, &exp)?;
         let done_keys: BTreeSet<(String, u32)> = done.keys().cloned().collect();
         let jobs = runner::plan_jobs(&exp, shard, &done_keys);
-        let threads = self.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+        let threads = self
+            .jobs
+            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
 
         // Rewrite the file canonically (drops torn rows of an interrupted run), then append.
         files::write(&csv, &results::canonical_csv(&order(&exp), done.values()))?;
-        let file = OpenOptions::new()
-            .append(true)
-            .open(&csv)
-            .map_err(|e| Failure::usage(format!("cannot append to {}: {e}", files::display(&csv))))?;
+        let file = OpenOptions::new().append(true).open(&csv).map_err(|e| {
+            Failure::usage(format!("cannot append to {}: {e}", files::display(&csv)))
+        })?;
         let sink = Mutex::new(file);
         let errors: Mutex<Vec<String>> = Mutex::new(Vec::new());
         let progress = Progress::new(jobs.len(), self.quiet, &exp.name, done.len());
@@ -234,10 +289,16 @@ impl RunArgs {
                         // leaves whole trials (and at most one torn last line, dropped on resume).
                         let mut f = sink.lock().unwrap_or_else(|e| e.into_inner());
                         if let Err(e) = f.write_all(rows.as_bytes()).and_then(|_| f.flush()) {
-                            errors.lock().unwrap_or_else(|e| e.into_inner()).push(format!("cannot write trials.csv: {e}"));
+                            errors
+                                .lock()
+                                .unwrap_or_else(|e| e.into_inner())
+                                .push(format!("cannot write trials.csv: {e}"));
                         }
                     }
-                    Err(e) => errors.lock().unwrap_or_else(|e| e.into_inner()).push(e.to_string()),
+                    Err(e) => errors
+                        .lock()
+                        .unwrap_or_else(|e| e.into_inner())
+                        .push(e.to_string()),
                 }
                 progress.tick();
             },
@@ -279,9 +340,11 @@ impl Progress {
     fn new(total: usize, quiet: bool, name: &str, already: usize) -> Progress {
         let bar = (!quiet && files::stderr_is_terminal()).then(|| {
             let bar = indicatif::ProgressBar::new(total as u64);
-            let style = indicatif::ProgressStyle::with_template("{prefix} [{bar:40}] {pos}/{len} trials, {elapsed} elapsed, ETA {eta}")
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
-                .progress_chars("=> ");
+            let style = indicatif::ProgressStyle::with_template(
+                "{prefix} [{bar:40}] {pos}/{len} trials, {elapsed} elapsed, ETA {eta}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+            .progress_chars("=> ");
             bar.set_style(style);
             bar.set_prefix(name.to_string());
             bar
@@ -289,7 +352,13 @@ impl Progress {
         if !quiet && bar.is_none() {
             eprintln!("{name}: {total} trials to run ({already} already done)");
         }
-        Progress { bar, total, done: Default::default(), quiet, name: name.to_string() }
+        Progress {
+            bar,
+            total,
+            done: Default::default(),
+            quiet,
+            name: name.to_string(),
+        }
     }
     fn tick(&self) {
         let n = self.done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
@@ -320,7 +389,10 @@ fn stored_experiment(dir: &Path) -> Result<(Experiment, String, RunInfo), Failur
     let (exp, diags) = parse_experiment(file, &text);
     let Some(mut exp) = exp else {
         files::print_diagnostics(&diags, &sources, Format::Human, false);
-        return Err(Failure::failed(format!("{} is not a valid experiment", files::display(&path))));
+        return Err(Failure::failed(format!(
+            "{} is not a valid experiment",
+            files::display(&path)
+        )));
     };
     let info_path = dir.join("run.json");
     let info: RunInfo = serde_json::from_str(&files::read(&info_path)?)
@@ -340,7 +412,12 @@ impl ReportArgs {
         let (exp, _, _) = stored_experiment(&self.dir)?;
         let trials = read_trials(&self.dir, &exp)?;
         finish(&self.dir, &exp, &trials)?;
-        eprintln!("{}: report of {} trials -> {}", exp.name, trials.len(), files::display(&self.dir.join("report.md")));
+        eprintln!(
+            "{}: report of {} trials -> {}",
+            exp.name,
+            trials.len(),
+            files::display(&self.dir.join("report.md"))
+        );
         Ok(OK)
     }
 }
@@ -378,10 +455,15 @@ impl MergeArgs {
                 first = Some((exp, text, info));
             }
         }
-        let Some((exp, text, mut info)) = first else { return Err(Failure::usage("nothing to merge")) };
+        let Some((exp, text, mut info)) = first else {
+            return Err(Failure::usage("nothing to merge"));
+        };
         info.shard = None;
         files::write(&self.out.join("experiment.ron"), &text)?;
-        files::write(&self.out.join("run.json"), &(serde_json::to_string_pretty(&info).unwrap_or_default() + "\n"))?;
+        files::write(
+            &self.out.join("run.json"),
+            &(serde_json::to_string_pretty(&info).unwrap_or_default() + "\n"),
+        )?;
         finish(&self.out, &exp, &merged)?;
         let expected = exp.conditions.len() * exp.trials as usize;
         eprintln!(

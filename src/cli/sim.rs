@@ -74,27 +74,54 @@ fn load(paths: &[PathBuf]) -> Result<Checked, Failure> {
     }
     let mut loader = crate::cli::lang::disk_loader();
     let checked = check::check(paths, &mut loader);
-    let counts = files::print_diagnostics(&checked.diagnostics, checked.sources(), Format::Human, false);
+    let counts = files::print_diagnostics(
+        &checked.diagnostics,
+        checked.sources(),
+        Format::Human,
+        false,
+    );
     if counts.errors > 0 {
-        return Err(Failure::failed(format!("{} error(s) in the sources", counts.errors)));
+        return Err(Failure::failed(format!(
+            "{} error(s) in the sources",
+            counts.errors
+        )));
     }
     Ok(checked)
 }
 
 /// Names of the items of `kind` defined in the root file `path` (not in its imports).
-fn own_items(checked: &Checked, path: &Path, pick: impl Fn(&crate::syntax::ast::ItemKind) -> Option<String>) -> Vec<String> {
+fn own_items(
+    checked: &Checked,
+    path: &Path,
+    pick: impl Fn(&crate::syntax::ast::ItemKind) -> Option<String>,
+) -> Vec<String> {
     let name = files::display(&check::session::normalise(path));
-    let Some(file) = checked.sources().find(&name) else { return Vec::new() };
-    checked.program.items(file).iter().filter_map(|i| pick(&i.kind)).collect()
+    let Some(file) = checked.sources().find(&name) else {
+        return Vec::new();
+    };
+    checked
+        .program
+        .items(file)
+        .iter()
+        .filter_map(|i| pick(&i.kind))
+        .collect()
 }
 
-fn choose(what: &str, given: Option<String>, found: Vec<String>, file: &Path) -> Result<String, Failure> {
+fn choose(
+    what: &str,
+    given: Option<String>,
+    found: Vec<String>,
+    file: &Path,
+) -> Result<String, Failure> {
     if let Some(g) = given {
         return Ok(g);
     }
     match found.as_slice() {
         [one] => Ok(one.clone()),
-        [] => Err(Failure::usage(format!("{} defines no {what}", files::display(file)))),
+        [] => Err(Failure::usage(format!(
+            "{} defines no {what}",
+            files::display(file)
+        ))),
         many => Err(Failure::usage(format!(
             "{} defines several {what}s ({}): choose one with --{what}",
             files::display(file),
@@ -120,22 +147,28 @@ fn condition(
         return Err(Failure::usage("--robots must be at least 1"));
     }
     if !(max_time.is_finite() && max_time > 0.0) {
-        return Err(Failure::usage("--max-time must be a positive number of seconds"));
+        return Err(Failure::usage(
+            "--max-time must be a positive number of seconds",
+        ));
     }
     let layout = layout.or_else(|| checked.layouts(world).first().map(|s| s.to_string()));
     let knowledge = match knowledge {
         None => KnowledgeChoice::None,
         Some(name) => match checked.knowledge(name, &Default::default()) {
             Ok(k) if k.learning.is_some() => KnowledgeChoice::Learned(name.into()),
-            Ok(k) if matches!(k.emission, Emission::Uniform { .. }) => KnowledgeChoice::Randomised(name.into()),
+            Ok(k) if matches!(k.emission, Emission::Uniform { .. }) => {
+                KnowledgeChoice::Randomised(name.into())
+            }
             _ => KnowledgeChoice::Prior(name.into()),
         },
     };
     let mut map = BTreeMap::new();
     for o in overrides {
-        let (k, v) = o
-            .split_once('=')
-            .ok_or_else(|| Failure::usage(format!("--set `{o}`: expected PATH=VALUE, e.g. avoid.w=-0.4 m/s")))?;
+        let (k, v) = o.split_once('=').ok_or_else(|| {
+            Failure::usage(format!(
+                "--set `{o}`: expected PATH=VALUE, e.g. avoid.w=-0.4 m/s"
+            ))
+        })?;
         map.insert(k.trim().to_string(), v.trim().to_string());
     }
     Ok(Condition {
@@ -154,7 +187,16 @@ fn condition(
 }
 
 fn prepare(checked: &Checked, c: &Condition) -> Result<trial::Prepared, Failure> {
-    trial::prepare(checked, c, Span::new(checked.program.roots.first().copied().unwrap_or_default(), 0, 0)).map_err(|d| {
+    trial::prepare(
+        checked,
+        c,
+        Span::new(
+            checked.program.roots.first().copied().unwrap_or_default(),
+            0,
+            0,
+        ),
+    )
+    .map_err(|d| {
         files::print_diagnostics(&d, checked.sources(), Format::Human, false);
         Failure::failed("the trial cannot be set up")
     })
@@ -163,38 +205,79 @@ fn prepare(checked: &Checked, c: &Condition) -> Result<trial::Prepared, Failure>
 impl SimArgs {
     pub fn run(self) -> CmdResult {
         let checked = load(&[self.graph.clone(), self.world.clone()])?;
-        let graph = choose("graph", self.graph_name, own_items(&checked, &self.graph, graph_name), &self.graph)?;
-        let world = choose("world", self.world_name, own_items(&checked, &self.world, world_name), &self.world)?;
+        let graph = choose(
+            "graph",
+            self.graph_name,
+            own_items(&checked, &self.graph, graph_name),
+            &self.graph,
+        )?;
+        let world = choose(
+            "world",
+            self.world_name,
+            own_items(&checked, &self.world, world_name),
+            &self.world,
+        )?;
         let stop = match self.stop {
             StopArg::First => Stop::FirstFound,
             StopArg::All => Stop::AllFound,
         };
-        let cond = condition(&checked, &graph, &world, self.layout, self.knowledge.as_deref(), self.robots, stop, self.max_time, &self.overrides)?;
+        let cond = condition(
+            &checked,
+            &graph,
+            &world,
+            self.layout,
+            self.knowledge.as_deref(),
+            self.robots,
+            stop,
+            self.max_time,
+            &self.overrides,
+        )?;
         let prepared = prepare(&checked, &cond)?;
         let outcome = match &self.trace {
             None => {
-                let (mut sim, mut c) = prepared.start(self.seed).map_err(|e| Failure::failed(e.to_string()))?;
+                let (mut sim, mut c) = prepared
+                    .start(self.seed)
+                    .map_err(|e| Failure::failed(e.to_string()))?;
                 sim.run(&mut c, prepared.stop, prepared.max_ticks)
             }
             Some(path) => {
-                let file = std::fs::File::create(path).map_err(|e| Failure::usage(format!("cannot create {}: {e}", path.display())))?;
+                let file = std::fs::File::create(path).map_err(|e| {
+                    Failure::usage(format!("cannot create {}: {e}", path.display()))
+                })?;
                 let mut w = std::io::BufWriter::new(file);
                 let mut io_error = None;
                 let _ = writeln!(w, "tick,robot,x,y,heading,left,right,behaviour,estimate");
                 let outcome = prepared
                     .run_traced(self.seed, &mut |r: &crate::sim::TraceRow| {
-                        let opt = |v: u16| if v == u16::MAX { String::new() } else { v.to_string() };
+                        let opt = |v: u16| {
+                            if v == u16::MAX {
+                                String::new()
+                            } else {
+                                v.to_string()
+                            }
+                        };
                         if let Err(e) = writeln!(
                             w,
                             "{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{},{}",
-                            r.tick, r.robot.0, r.x, r.y, r.heading, r.left, r.right, opt(r.behaviour), opt(r.estimate)
+                            r.tick,
+                            r.robot.0,
+                            r.x,
+                            r.y,
+                            r.heading,
+                            r.left,
+                            r.right,
+                            opt(r.behaviour),
+                            opt(r.estimate)
                         ) {
                             io_error.get_or_insert(e);
                         }
                     })
                     .map_err(|e| Failure::failed(e.to_string()))?;
                 if let Some(e) = io_error.or_else(|| w.flush().err()) {
-                    return Err(Failure::usage(format!("cannot write {}: {e}", path.display())));
+                    return Err(Failure::usage(format!(
+                        "cannot write {}: {e}",
+                        path.display()
+                    )));
                 }
                 outcome
             }
@@ -224,17 +307,31 @@ impl SimArgs {
             Format::Human => {
                 println!(
                     "{graph} in {world}{}, {} robot{}, seed {}: {} after {} s",
-                    cond.layout.as_deref().map(|l| format!(" ({l})")).unwrap_or_default(),
+                    cond.layout
+                        .as_deref()
+                        .map(|l| format!(" ({l})"))
+                        .unwrap_or_default(),
                     result.robots.len(),
                     if result.robots.len() == 1 { "" } else { "s" },
                     self.seed,
-                    if result.censored { "time cap reached" } else { "stop rule met" },
+                    if result.censored {
+                        "time cap reached"
+                    } else {
+                        "stop rule met"
+                    },
                     ticks_text(result.ticks)
                 );
                 println!("robot  search time (s)  learning time (s)  crossings  distance (m)");
                 for r in &result.robots {
                     let t = |v: Option<u64>| v.map(ticks_text).unwrap_or_else(|| "-".into());
-                    println!("{:>5}  {:>15}  {:>17}  {:>9}  {:>12.2}", r.robot, t(r.search_ticks), t(r.learning_ticks), r.crossings, r.distance);
+                    println!(
+                        "{:>5}  {:>15}  {:>17}  {:>9}  {:>12.2}",
+                        r.robot,
+                        t(r.search_ticks),
+                        t(r.learning_ticks),
+                        r.crossings,
+                        r.distance
+                    );
                 }
                 if let Some(p) = &self.trace {
                     eprintln!("trace written to {}", files::display(p));
@@ -289,7 +386,13 @@ fn read_trace(path: &Path) -> Result<(Vec<crate::report::render::Path>, u32), Fa
     let mut paths: Vec<crate::report::render::Path> = Vec::new();
     for (i, line) in text.lines().enumerate().skip(1) {
         let f: Vec<&str> = line.split(',').collect();
-        let bad = || Failure::usage(format!("{}:{}: not a trace row (tick,robot,x,y,...)", files::display(path), i + 1));
+        let bad = || {
+            Failure::usage(format!(
+                "{}:{}: not a trace row (tick,robot,x,y,...)",
+                files::display(path),
+                i + 1
+            ))
+        };
         if f.len() < 4 {
             return Err(bad());
         }
@@ -311,21 +414,38 @@ fn read_trace(path: &Path) -> Result<(Vec<crate::report::render::Path>, u32), Fa
 impl RenderArgs {
     pub fn run(self) -> CmdResult {
         let checked = load(std::slice::from_ref(&self.world))?;
-        let world = choose("world", self.world_name, own_items(&checked, &self.world, world_name), &self.world)?;
-        let layout = self.layout.or_else(|| checked.layouts(&world).first().map(|s| s.to_string()));
-        let model = checked.world(&world, layout.as_deref(), &Default::default()).map_err(|d| {
-            files::print_diagnostics(&d, checked.sources(), Format::Human, false);
-            Failure::failed(format!("world `{world}` has errors"))
-        })?;
+        let world = choose(
+            "world",
+            self.world_name,
+            own_items(&checked, &self.world, world_name),
+            &self.world,
+        )?;
+        let layout = self
+            .layout
+            .or_else(|| checked.layouts(&world).first().map(|s| s.to_string()));
+        let model = checked
+            .world(&world, layout.as_deref(), &Default::default())
+            .map_err(|d| {
+                files::print_diagnostics(&d, checked.sources(), Format::Human, false);
+                Failure::failed(format!("world `{world}` has errors"))
+            })?;
         let (paths, traced) = match &self.trace {
             Some(p) => read_trace(p)?,
             None => (Vec::new(), 0),
         };
-        let robots = if traced > 0 { traced as usize } else { self.robots as usize };
+        let robots = if traced > 0 {
+            traced as usize
+        } else {
+            self.robots as usize
+        };
         let mut rng = crate::rng::derive(self.seed, &[crate::rng::stream::WORLD]);
         let spec = model.for_trial(&mut rng);
-        let placed = crate::sim::World::build(&spec, robots, &mut rng).map_err(|e| Failure::failed(e.to_string()))?;
-        files::write(&self.output, &crate::report::render::world_svg(&placed, &paths))?;
+        let placed = crate::sim::World::build(&spec, robots, &mut rng)
+            .map_err(|e| Failure::failed(e.to_string()))?;
+        files::write(
+            &self.output,
+            &crate::report::render::world_svg(&placed, &paths),
+        )?;
         eprintln!("wrote {}", files::display(&self.output));
         Ok(OK)
     }

@@ -46,14 +46,32 @@ pub enum TrialError {
 
 /// The simulator parameters an override path `sim.NAME` can set, with their meaning.
 pub const SIM_PARAMETERS: &[(&str, &str)] = &[
-    ("sim.proximity_range", "proximity range beyond the body surface, m"),
-    ("sim.proximity_noise", "half-width of uniform proximity noise, reading units"),
+    (
+        "sim.proximity_range",
+        "proximity range beyond the body surface, m",
+    ),
+    (
+        "sim.proximity_noise",
+        "half-width of uniform proximity noise, reading units",
+    ),
     ("sim.camera_range", "camera range, m"),
     ("sim.rab_range", "range-and-bearing range, m"),
-    ("sim.rab_drop", "probability that a message is lost on one link"),
-    ("sim.rab_range_noise", "half-width of uniform range noise, m"),
-    ("sim.rab_bearing_noise", "half-width of uniform bearing noise, rad"),
-    ("sim.odometry_error", "systematic odometry error factor e (factors in [1-e, 1+e])"),
+    (
+        "sim.rab_drop",
+        "probability that a message is lost on one link",
+    ),
+    (
+        "sim.rab_range_noise",
+        "half-width of uniform range noise, m",
+    ),
+    (
+        "sim.rab_bearing_noise",
+        "half-width of uniform bearing noise, rad",
+    ),
+    (
+        "sim.odometry_error",
+        "systematic odometry error factor e (factors in [1-e, 1+e])",
+    ),
     ("sim.max_wheel_speed", "largest wheel speed, m/s"),
 ];
 
@@ -61,7 +79,13 @@ pub const SIM_PARAMETERS: &[(&str, &str)] = &[
 pub fn set_sim_parameter(params: &mut SimParams, name: &str, value: f64) -> Result<(), String> {
     let v = value as f32;
     let nonneg = |x: f64| {
-        if x.is_finite() && x >= 0.0 { Ok(()) } else { Err(format!("`sim.{name}` must be a finite number >= 0, not {x}")) }
+        if x.is_finite() && x >= 0.0 {
+            Ok(())
+        } else {
+            Err(format!(
+                "`sim.{name}` must be a finite number >= 0, not {x}"
+            ))
+        }
     };
     nonneg(value)?;
     match name {
@@ -74,12 +98,16 @@ pub fn set_sim_parameter(params: &mut SimParams, name: &str, value: f64) -> Resu
         "rab_range_noise" => params.rab_range_noise = v,
         "rab_bearing_noise" => params.rab_bearing_noise = v,
         "odometry_error" if value < 1.0 => params.odometry_error = v,
-        "odometry_error" => return Err(format!("`sim.odometry_error` must be below 1, not {value}")),
+        "odometry_error" => {
+            return Err(format!("`sim.odometry_error` must be below 1, not {value}"));
+        }
         "max_wheel_speed" if value > 0.0 => params.max_wheel_speed = v,
         "max_wheel_speed" => return Err("`sim.max_wheel_speed` must be positive".into()),
         _ => {
             let names = SIM_PARAMETERS.iter().map(|(n, _)| &n[4..]);
-            let help = crate::diag::suggest(name, names).map(|s| format!(" (did you mean `sim.{s}`?)")).unwrap_or_default();
+            let help = crate::diag::suggest(name, names)
+                .map(|s| format!(" (did you mean `sim.{s}`?)"))
+                .unwrap_or_default();
             return Err(format!("unknown simulator parameter `sim.{name}`{help}"));
         }
     }
@@ -97,15 +125,25 @@ pub fn stop_rule(stop: Stop) -> StopRule {
 
 /// Prepares `condition` against the checked sources. `at` is where problems are reported
 /// when they have no span of their own (the condition's name in the experiment file).
-pub fn prepare(checked: &Checked, condition: &Condition, at: Span) -> Result<Prepared, Vec<Diagnostic>> {
+pub fn prepare(
+    checked: &Checked,
+    condition: &Condition,
+    at: Span,
+) -> Result<Prepared, Vec<Diagnostic>> {
     let mut errors = Vec::new();
     let mut overrides = Overrides::new();
     let mut params = SimParams::default();
     for (path, text) in &condition.overrides {
         match Quantity::parse(text) {
             Err(e) => errors.push(
-                Diagnostic::error("bad-override", at, format!("override `{path}` = `{text}`: {e}"))
-                    .with_help("write a number, optionally with a unit: \"-0.4 m/s\", \"2 m\", \"0.5\""),
+                Diagnostic::error(
+                    "bad-override",
+                    at,
+                    format!("override `{path}` = `{text}`: {e}"),
+                )
+                .with_help(
+                    "write a number, optionally with a unit: \"-0.4 m/s\", \"2 m\", \"0.5\"",
+                ),
             ),
             Ok(q) => {
                 if let Some(name) = path.strip_prefix("sim.") {
@@ -122,7 +160,11 @@ pub fn prepare(checked: &Checked, condition: &Condition, at: Span) -> Result<Pre
     // parameters, or world constants); an override none of them uses is an error.
     let (graph_overrides, world_overrides) = split_overrides(checked, condition, &overrides);
     let model = checked.graph(&condition.graph, &graph_overrides);
-    let world = checked.world(&condition.world, condition.layout.as_deref(), &world_overrides);
+    let world = checked.world(
+        &condition.world,
+        condition.layout.as_deref(),
+        &world_overrides,
+    );
     let (model, mut world) = match (model, world) {
         (Ok(m), Ok(w)) => (m, w),
         (m, w) => {
@@ -136,7 +178,14 @@ pub fn prepare(checked: &Checked, condition: &Condition, at: Span) -> Result<Pre
             Some(r) => world.spec.start = r.rect,
             None => {
                 let names = world.spec.rooms.iter().map(|r| r.name.as_str());
-                let mut d = Diagnostic::error("unknown-name", at, format!("world `{}` has no room `{room}` to start in", condition.world));
+                let mut d = Diagnostic::error(
+                    "unknown-name",
+                    at,
+                    format!(
+                        "world `{}` has no room `{room}` to start in",
+                        condition.world
+                    ),
+                );
                 if let Some(s) = crate::diag::suggest(room, names) {
                     d = d.with_help(format!("did you mean `{s}`?"));
                 }
@@ -158,7 +207,9 @@ pub fn prepare(checked: &Checked, condition: &Condition, at: Span) -> Result<Pre
                 if !kind_ok {
                     let what = match &condition.knowledge {
                         KnowledgeChoice::Learned(_) => "a learning model (with `learning`)",
-                        KnowledgeChoice::Randomised(_) => "a randomised table (`emission uniform(lo, hi)`)",
+                        KnowledgeChoice::Randomised(_) => {
+                            "a randomised table (`emission uniform(lo, hi)`)"
+                        }
                         _ => "a prior table (not a learning model)",
                     };
                     errors.push(
@@ -177,7 +228,11 @@ pub fn prepare(checked: &Checked, condition: &Condition, at: Span) -> Result<Pre
     let plan = match crate::compile::compile(&model) {
         Ok(p) => Some(p),
         Err(e) => {
-            errors.push(Diagnostic::error("compile-error", at, format!("graph `{}` does not compile: {e}", condition.graph)));
+            errors.push(Diagnostic::error(
+                "compile-error",
+                at,
+                format!("graph `{}` does not compile: {e}", condition.graph),
+            ));
             None
         }
     };
@@ -199,7 +254,11 @@ pub fn prepare(checked: &Checked, condition: &Condition, at: Span) -> Result<Pre
 
 /// Splits overrides between the graph and the world: a path goes to the world when it names
 /// one of the world's top-level constants, to the graph otherwise.
-fn split_overrides(checked: &Checked, condition: &Condition, all: &Overrides) -> (Overrides, Overrides) {
+fn split_overrides(
+    checked: &Checked,
+    condition: &Condition,
+    all: &Overrides,
+) -> (Overrides, Overrides) {
     let mut graph = Overrides::new();
     let mut world = Overrides::new();
     for (path, q) in all {
@@ -207,7 +266,9 @@ fn split_overrides(checked: &Checked, condition: &Condition, all: &Overrides) ->
         let mut probe = Overrides::new();
         probe.insert(path.clone(), *q);
         let used_by_world = !path.contains('.')
-            && checked.world(&condition.world, condition.layout.as_deref(), &probe).is_ok();
+            && checked
+                .world(&condition.world, condition.layout.as_deref(), &probe)
+                .is_ok();
         if used_by_world {
             world.insert(path.clone(), *q);
         } else {
@@ -242,30 +303,52 @@ impl Prepared {
             Some(k) => {
                 let mut krng = rng::derive(seed, &[stream::KNOWLEDGE]);
                 let hmm = Hmm::from_spec(k, k.observations.len(), &mut krng);
-                let index: BTreeMap<&str, u16> =
-                    k.observations.iter().enumerate().map(|(i, o)| (o.as_str(), i as u16)).collect();
-                let obs_of_blob = spec.blobs.iter().map(|b| index.get(b.name.as_str()).copied()).collect();
+                let index: BTreeMap<&str, u16> = k
+                    .observations
+                    .iter()
+                    .enumerate()
+                    .map(|(i, o)| (o.as_str(), i as u16))
+                    .collect();
+                let obs_of_blob = spec
+                    .blobs
+                    .iter()
+                    .map(|b| index.get(b.name.as_str()).copied())
+                    .collect();
                 KnowledgeBinding::new(Some(hmm), obs_of_blob)
             }
         };
-        let controller = PlanController::new(self.plan.clone(), binding, self.robots, rng::derive(seed, &[stream::CONTROLLER]));
-        let sim = Sim::new(world, self.params.clone(), rng::derive(seed, &[stream::NOISE]));
+        let controller = PlanController::new(
+            self.plan.clone(),
+            binding,
+            self.robots,
+            rng::derive(seed, &[stream::CONTROLLER]),
+        );
+        let sim = Sim::new(
+            world,
+            self.params.clone(),
+            rng::derive(seed, &[stream::NOISE]),
+        );
         Ok((sim, controller))
     }
 
     /// Runs one trial to its stop rule or time cap.
     pub fn run(&self, trial: u32, seed: u64) -> Result<TrialResult, TrialError> {
-        let (mut sim, mut controller) = self.start(seed).map_err(|source| TrialError::Placement {
-            condition: self.name.clone(),
-            trial,
-            source,
-        })?;
+        let (mut sim, mut controller) =
+            self.start(seed).map_err(|source| TrialError::Placement {
+                condition: self.name.clone(),
+                trial,
+                source,
+            })?;
         let outcome = sim.run(&mut controller, self.stop, self.max_ticks);
         Ok(self.result(trial, seed, &outcome))
     }
 
     /// Runs one trial, handing every robot's state of every tick to `sink`.
-    pub fn run_traced(&self, seed: u64, sink: &mut impl FnMut(&TraceRow)) -> Result<TrialOutcome, PlacementError> {
+    pub fn run_traced(
+        &self,
+        seed: u64,
+        sink: &mut impl FnMut(&TraceRow),
+    ) -> Result<TrialOutcome, PlacementError> {
         let (mut sim, mut controller) = self.start(seed)?;
         while sim.tick() < self.max_ticks && !sim.stop_met(self.stop) {
             sim.step_traced(&mut controller, sink);

@@ -47,16 +47,27 @@ pub fn world_svg(world: &World, paths: &[Path]) -> String {
         r#"<g transform="translate({MARGIN},{:.1}) scale({SCALE},-{SCALE})">"#,
         24.0 + MARGIN + h * SCALE
     );
-    let _ = writeln!(s, r##"<rect x="0" y="0" width="{w}" height="{h}" fill="#ffffff" stroke="#999" stroke-width="0.01"/>"##);
+    let _ = writeln!(
+        s,
+        r##"<rect x="0" y="0" width="{w}" height="{h}" fill="#ffffff" stroke="#999" stroke-width="0.01"/>"##
+    );
     for p in &world.paint {
         let fill = rgb(p.rgb);
         match p.shape {
             PaintShape::Rect(r) => {
                 let z = r.size();
-                let _ = writeln!(s, r#"<rect x="{}" y="{}" width="{}" height="{}" fill="{fill}"/>"#, r.min.x, r.min.y, z.x, z.y);
+                let _ = writeln!(
+                    s,
+                    r#"<rect x="{}" y="{}" width="{}" height="{}" fill="{fill}"/>"#,
+                    r.min.x, r.min.y, z.x, z.y
+                );
             }
             PaintShape::Disk { center, radius } => {
-                let _ = writeln!(s, r#"<circle cx="{}" cy="{}" r="{radius}" fill="{fill}"/>"#, center.x, center.y);
+                let _ = writeln!(
+                    s,
+                    r#"<circle cx="{}" cy="{}" r="{radius}" fill="{fill}"/>"#,
+                    center.x, center.y
+                );
             }
         }
     }
@@ -66,11 +77,19 @@ pub fn world_svg(world: &World, paths: &[Path]) -> String {
         let (x0, y0) = (min.x.max(-0.05), min.y.max(-0.05));
         let (x1, y1) = (max.x.min(w + 0.05), max.y.min(h + 0.05));
         if x1 > x0 && y1 > y0 {
-            let _ = writeln!(s, r##"<rect x="{x0}" y="{y0}" width="{}" height="{}" fill="#444"/>"##, x1 - x0, y1 - y0);
+            let _ = writeln!(
+                s,
+                r##"<rect x="{x0}" y="{y0}" width="{}" height="{}" fill="#444"/>"##,
+                x1 - x0,
+                y1 - y0
+            );
         }
     }
     for c in &world.cylinders {
-        let colour = world.blobs.get(c.blob.0 as usize).map_or([128, 128, 128], |b| b.rgb);
+        let colour = world
+            .blobs
+            .get(c.blob.0 as usize)
+            .map_or([128, 128, 128], |b| b.rgb);
         let _ = writeln!(
             s,
             r##"<circle cx="{}" cy="{}" r="{}" fill="{}" stroke="#222" stroke-width="0.01"/>"##,
@@ -89,26 +108,41 @@ pub fn world_svg(world: &World, paths: &[Path]) -> String {
         for (k, (x, y)) in path.iter().enumerate() {
             let _ = write!(d, "{}{x:.3},{y:.3} ", if k == 0 { "M" } else { "L" });
         }
-        let _ = writeln!(s, r#"<path d="{d}" fill="none" stroke="hsl({hue},70%,45%)" stroke-width="0.02" stroke-opacity="0.8"/>"#);
+        let _ = writeln!(
+            s,
+            r#"<path d="{d}" fill="none" stroke="hsl({hue},70%,45%)" stroke-width="0.02" stroke-opacity="0.8"/>"#
+        );
     }
     for (i, p) in world.starts.iter().enumerate() {
         let end = paths.get(i).and_then(|p| p.last()).copied();
         let (x, y) = end.unwrap_or((p.pos.x, p.pos.y));
-        let _ = writeln!(s, r##"<circle cx="{x}" cy="{y}" r="0.035" fill="#1f77b4" stroke="black" stroke-width="0.005"/>"##);
+        let _ = writeln!(
+            s,
+            r##"<circle cx="{x}" cy="{y}" r="0.035" fill="#1f77b4" stroke="black" stroke-width="0.005"/>"##
+        );
     }
     let _ = writeln!(s, "</g>");
     // Room labels, in screen coordinates so the text is upright.
     for r in &world.rooms {
         let c = (r.rect.min + r.rect.max) * 0.5;
-        let (x, y) = (MARGIN + c.x * SCALE, 24.0 + MARGIN + (h - r.rect.max.y) * SCALE + 18.0);
-        let _ = writeln!(s, r##"<text x="{x:.1}" y="{y:.1}" font-size="14" text-anchor="middle" fill="#555">{}</text>"##, escape(&r.name));
+        let (x, y) = (
+            MARGIN + c.x * SCALE,
+            24.0 + MARGIN + (h - r.rect.max.y) * SCALE + 18.0,
+        );
+        let _ = writeln!(
+            s,
+            r##"<text x="{x:.1}" y="{y:.1}" font-size="14" text-anchor="middle" fill="#555">{}</text>"##,
+            escape(&r.name)
+        );
     }
     let _ = writeln!(s, "</svg>");
     s
 }
 
 fn escape(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
 }
 
 #[cfg(test)]

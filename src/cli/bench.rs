@@ -44,8 +44,8 @@ pub struct BenchArgs {
     /// Swarm size.
     #[arg(long, default_value_t = 40)]
     robots: u32,
-    /// Simulated seconds.
-    #[arg(long, default_value_t = 60)]
+    /// Simulated seconds (the first tick, which grows buffers, is not timed).
+    #[arg(long, default_value_t = 600)]
     seconds: u32,
     /// Arena.
     #[arg(long, value_enum, default_value_t = Arena::FourRooms)]

@@ -61,27 +61,35 @@ fn bounds(values: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
     }
 }
 
-/// Box plots, one box per group (median, quartiles, whiskers at 1.5 IQR), on a log y axis
-/// when `log` (non-positive values are then left out of the scale).
+/// Box plots, one box per group, on a log y axis when `log` (non-positive values are then
+/// left out).
+///
+/// NOTE: Tukey boxes from [`crate::stats::box_stats`] (quartiles of type 7, whiskers at the
+/// most extreme value within 1.5 IQR, the rest drawn as outliers), so the plot shows the same
+/// numbers as the report's tables.
 pub fn box_plot(
     title: &str,
     y_label: &str,
     groups: &[(String, Vec<f64>)],
     log: bool,
 ) -> Result<String, PlotError> {
+    let e = err(title);
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| err(title)(e.to_string()))?;
+        root.fill(&WHITE).map_err(|x| e(x.to_string()))?;
         let (lo, hi) = bounds(groups.iter().flat_map(|(_, v)| finite(v)), log);
         let n = groups.len().max(1);
         let labels: Vec<String> = groups.iter().map(|(n, _)| n.clone()).collect();
-        let x_fmt = |x: &SegmentValue<usize>| match x {
-            SegmentValue::CenterOf(i) | SegmentValue::Exact(i) => {
-                labels.get(*i).cloned().unwrap_or_default()
+        let x_fmt = |x: &f64| {
+            let k = x.round();
+            if (x - k).abs() < 1e-6 && k >= 0.0 {
+                labels.get(k as usize).cloned().unwrap_or_default()
+            } else {
+                String::new()
             }
-            SegmentValue::Last => String::new(),
         };
+        let x_range = -0.5..n as f64 - 0.5;
         macro_rules! draw {
             ($y:expr) => {{
                 let mut chart = ChartBuilder::on(&root)
@@ -89,34 +97,65 @@ pub fn box_plot(
                     .margin(16)
                     .x_label_area_size(60)
                     .y_label_area_size(70)
-                    .build_cartesian_2d((0..n - 1).into_segmented(), $y)
-                    .map_err(|e| err(title)(e.to_string()))?;
+                    .build_cartesian_2d(x_range.clone(), $y)
+                    .map_err(|x| e(x.to_string()))?;
                 chart
                     .configure_mesh()
                     .x_desc("condition")
                     .y_desc(y_label)
+                    .x_labels(n)
                     .x_label_formatter(&x_fmt)
                     .disable_x_mesh()
                     .draw()
-                    .map_err(|e| err(title)(e.to_string()))?;
+                    .map_err(|x| e(x.to_string()))?;
                 for (i, (name, values)) in groups.iter().enumerate() {
                     let vals: Vec<f64> = finite(values).filter(|v| !log || *v > 0.0).collect();
-                    if vals.is_empty() {
+                    let Ok(b) = crate::stats::box_stats(&vals) else {
                         continue;
-                    }
-                    let q = Quartiles::new(&vals);
+                    };
                     let c = colour(i);
+                    let x = i as f64;
+                    let (w, cap) = (0.2, 0.08);
+                    let line = |p: Vec<(f64, f64)>| PathElement::new(p, c.stroke_width(2));
+                    let shapes = vec![
+                        line(vec![(x, b.whisker_lo), (x, b.q1)]),
+                        line(vec![(x, b.q3), (x, b.whisker_hi)]),
+                        line(vec![(x - cap, b.whisker_lo), (x + cap, b.whisker_lo)]),
+                        line(vec![(x - cap, b.whisker_hi), (x + cap, b.whisker_hi)]),
+                        line(vec![
+                            (x - w, b.q1),
+                            (x + w, b.q1),
+                            (x + w, b.q3),
+                            (x - w, b.q3),
+                            (x - w, b.q1),
+                        ]),
+                        PathElement::new(
+                            vec![(x - w, b.median), (x + w, b.median)],
+                            c.stroke_width(4),
+                        ),
+                    ];
                     chart
-                        .draw_series(std::iter::once(
-                            Boxplot::new_vertical(SegmentValue::CenterOf(i), &q)
-                                .width(40)
-                                .style(c.stroke_width(2)),
+                        .draw_series(std::iter::once(Rectangle::new(
+                            [(x - w, b.q1), (x + w, b.q3)],
+                            c.mix(0.15).filled(),
+                        )))
+                        .map_err(|x| e(x.to_string()))?
+                        .label(format!(
+                            "{name} (n = {}, median {:.1})",
+                            vals.len(),
+                            b.median
                         ))
-                        .map_err(|e| err(title)(e.to_string()))?
-                        .label(format!("{name} (n = {})", vals.len()))
                         .legend(move |(x, y)| {
                             Rectangle::new([(x, y - 5), (x + 12, y + 5)], c.filled())
                         });
+                    chart.draw_series(shapes).map_err(|x| e(x.to_string()))?;
+                    chart
+                        .draw_series(
+                            b.outliers
+                                .iter()
+                                .map(|&o| Circle::new((x, o), 2, c.stroke_width(1))),
+                        )
+                        .map_err(|x| e(x.to_string()))?;
                 }
                 chart
                     .configure_series_labels()
@@ -124,15 +163,15 @@ pub fn box_plot(
                     .border_style(BLACK)
                     .position(SeriesLabelPosition::UpperRight)
                     .draw()
-                    .map_err(|e| err(title)(e.to_string()))?;
+                    .map_err(|x| e(x.to_string()))?;
             }};
         }
         if log {
-            draw!((lo as f32..hi as f32).log_scale());
+            draw!((lo..hi).log_scale());
         } else {
-            draw!(lo as f32..hi as f32);
+            draw!(lo..hi);
         }
-        root.present().map_err(|e| err(title)(e.to_string()))?;
+        root.present().map_err(|x| e(x.to_string()))?;
     }
     Ok(svg)
 }

@@ -274,8 +274,8 @@ mod tests {
         assert!(svg.starts_with("<svg"), "{}", &svg[..50]);
         for needle in [
             "search time (s)",
-            "prior (n = 4)",
-            "none (n = 3)",
+            "prior (n = 4,",
+            "none (n = 3,",
             "condition",
         ] {
             assert!(svg.contains(needle), "missing {needle}");

@@ -293,7 +293,7 @@ impl SimArgs {
                             "robot": r.robot,
                             "search_time": r.search_ticks.map(crate::experiment::results::ticks_seconds),
                             "learning_time": r.learning_ticks.map(crate::experiment::results::ticks_seconds),
-                            "crossings": r.crossings,
+                            "room_changes": r.room_changes,
                             "distance": r.distance,
                         })
                     })
@@ -321,15 +321,15 @@ impl SimArgs {
                     },
                     ticks_text(result.ticks)
                 );
-                println!("robot  search time (s)  learning time (s)  crossings  distance (m)");
+                println!("robot  search time (s)  learning time (s)  room changes  distance (m)");
                 for r in &result.robots {
                     let t = |v: Option<u64>| v.map(ticks_text).unwrap_or_else(|| "-".into());
                     println!(
-                        "{:>5}  {:>15}  {:>17}  {:>9}  {:>12.2}",
+                        "{:>5}  {:>15}  {:>17}  {:>12}  {:>12.2}",
                         r.robot,
                         t(r.search_ticks),
                         t(r.learning_ticks),
-                        r.crossings,
+                        r.room_changes,
                         r.distance
                     );
                 }

@@ -17,7 +17,9 @@ pub struct RobotResult {
     pub search_ticks: Option<u64>,
     /// Tick the robot first held knowledge; `None` if never.
     pub learning_ticks: Option<u64>,
-    pub crossings: u32,
+    /// Times the robot entered another room (changes of its ground-truth room; a robot that
+    /// steps onto gateway paint and back does not count).
+    pub room_changes: u32,
     /// Metres travelled.
     pub distance: f64,
 }
@@ -36,7 +38,7 @@ pub struct TrialResult {
 }
 
 /// The CSV header line (without newline).
-pub const HEADER: &str = "condition,trial,seed,robot,rank,search_time,learning_time,found,trial_censored,trial_time,crossings,distance";
+pub const HEADER: &str = "condition,trial,seed,robot,rank,search_time,learning_time,found,trial_censored,trial_time,room_changes,distance";
 
 /// Ticks as seconds, exactly (`123` -> `12.3`).
 pub fn ticks_text(t: u64) -> String {
@@ -87,7 +89,7 @@ impl TrialResult {
                 r.search_ticks.is_some() as u8,
                 self.censored as u8,
                 ticks_text(self.ticks),
-                r.crossings,
+                r.room_changes,
                 r.distance,
             ));
         }
@@ -162,7 +164,7 @@ pub fn parse_csv(
             robot: num(f[3], "robot")? as u32,
             search_ticks: parse_ticks(f[5], line)?,
             learning_ticks: parse_ticks(f[6], line)?,
-            crossings: num(f[10], "crossing count")? as u32,
+            room_changes: num(f[10], "room change count")? as u32,
             distance: f[11].parse().map_err(|_| CsvError::Bad {
                 line,
                 message: format!("`{}` is not a distance", f[11]),
@@ -241,14 +243,14 @@ mod tests {
                     robot: 0,
                     search_ticks: Some(1234),
                     learning_ticks: None,
-                    crossings: 2,
+                    room_changes: 2,
                     distance: 12.5,
                 },
                 RobotResult {
                     robot: 1,
                     search_ticks: Some(77),
                     learning_ticks: Some(50),
-                    crossings: 0,
+                    room_changes: 0,
                     distance: 1.0,
                 },
             ],

@@ -372,7 +372,7 @@ impl Prepared {
                     robot: i as u32,
                     search_ticks: m.search_tick,
                     learning_ticks: m.learn_tick,
-                    crossings: m.gateway_crossings,
+                    room_changes: m.rooms.len().saturating_sub(1) as u32,
                     distance: m.distance,
                 })
                 .collect(),

@@ -1,0 +1,80 @@
+//! Front-end cost: parse and check every shipped source file (`graphs/`, `worlds/`), and
+//! resolve every graph, world and knowledge table in them. Goal: under 50 ms in all.
+//!
+//! Run with `cargo bench --bench check`. Files are read once, before timing; the loader hands
+//! out the in-memory text, so the figure is the language front end, not the disk.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use divan::{Bencher, black_box};
+use fcmsim::check;
+
+fn main() {
+    divan::main();
+}
+
+fn shipped() -> BTreeMap<PathBuf, String> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut files = BTreeMap::new();
+    for dir in ["graphs", "worlds"] {
+        let mut entries: Vec<PathBuf> = std::fs::read_dir(root.join(dir))
+            .expect("shipped folder")
+            .map(|e| e.expect("entry").path())
+            .collect();
+        entries.sort();
+        for p in entries {
+            let rel = PathBuf::from(dir).join(p.file_name().expect("file name"));
+            files.insert(rel, std::fs::read_to_string(&p).expect("shipped file"));
+        }
+    }
+    files
+}
+
+/// Parse and check every shipped file (imports resolved through the in-memory loader).
+#[divan::bench]
+fn parse_and_check_all(bencher: Bencher) {
+    let files = shipped();
+    let roots: Vec<PathBuf> = files.keys().cloned().collect();
+    bencher.bench_local(|| {
+        let mut loader = |p: &Path| {
+            files
+                .get(&check::session::normalise(p))
+                .cloned()
+                .ok_or_else(|| std::io::Error::new(std::io::ErrorKind::NotFound, "missing"))
+        };
+        let checked = check::check(black_box(&roots), &mut loader);
+        assert!(!checked.has_errors());
+        checked.diagnostics.len()
+    });
+}
+
+/// The above, plus resolving every graph, world (with each layout) and knowledge table.
+#[divan::bench]
+fn check_and_resolve_everything(bencher: Bencher) {
+    let files = shipped();
+    let roots: Vec<PathBuf> = files.keys().cloned().collect();
+    bencher.bench_local(|| {
+        let mut loader = |p: &Path| {
+            files
+                .get(&check::session::normalise(p))
+                .cloned()
+                .ok_or_else(|| std::io::Error::new(std::io::ErrorKind::NotFound, "missing"))
+        };
+        let checked = check::check(black_box(&roots), &mut loader);
+        let none = check::Overrides::new();
+        let mut n = 0;
+        for g in checked.graphs() {
+            n += checked.graph(g, &none).map(|m| m.concepts.len()).unwrap_or(0);
+        }
+        for w in checked.worlds() {
+            for l in checked.layouts(w) {
+                n += checked.world(w, Some(l), &none).map(|m| m.spec.placements.len()).unwrap_or(0);
+            }
+        }
+        for k in checked.knowledge_tables() {
+            n += checked.knowledge(k, &none).map(|k| k.states.len()).unwrap_or(0);
+        }
+        n
+    });
+}

@@ -200,6 +200,12 @@ impl PlanController {
     pub fn knowledge(&self) -> &KnowledgeRuntime {
         &self.knowledge
     }
+
+    /// The knowledge nodes' live state, mutable: to put a robot's belief in a given state
+    /// (experiments that start robots elsewhere, tests).
+    pub fn knowledge_mut(&mut self) -> &mut KnowledgeRuntime {
+        &mut self.knowledge
+    }
 }
 
 /// The stateful slots of the swarm, borrowed for one tick.

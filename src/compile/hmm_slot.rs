@@ -83,4 +83,9 @@ impl KnowledgeRuntime {
     pub fn node(&self, slot: usize) -> Option<&SwarmKnowledge> {
         self.nodes.get(slot)
     }
+
+    /// The knowledge of slot `slot`, mutable (see [`SwarmKnowledge::set_belief`]).
+    pub fn node_mut(&mut self, slot: usize) -> Option<&mut SwarmKnowledge> {
+        self.nodes.get_mut(slot)
+    }
 }

@@ -1,0 +1,514 @@
+//! Behaviour tests of the reference study: the shipped graphs and worlds, checked, compiled and
+//! run in the simulator.
+
+use std::path::{Path, PathBuf};
+
+use fcmsim::check::{self, Checked};
+use fcmsim::compile::PlanController;
+use fcmsim::diag::{FileId, RenderOptions, Span, render};
+use fcmsim::experiment::spec::{Condition, KnowledgeChoice, Stop};
+use fcmsim::experiment::trial::{self, Prepared};
+use fcmsim::math::{Real, Vec2};
+use fcmsim::sim::Sim;
+
+const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+
+/// The experiments' IR noise (`sim.proximity_noise` in every `experiments/*.ron`).
+const IR_NOISE: &str = "0.05";
+
+/// Checks `files` (paths relative to the crate root) from disk; panics with the rendered
+/// diagnostics if any is an error.
+#[track_caller]
+fn checked(files: &[&str]) -> Checked {
+    let roots: Vec<PathBuf> = files.iter().map(|f| Path::new(ROOT).join(f)).collect();
+    let mut loader = |p: &Path| std::fs::read_to_string(p);
+    let checked = check::check(&roots, &mut loader);
+    if checked.has_errors() {
+        let text: Vec<String> = checked
+            .diagnostics
+            .iter()
+            .map(|d| render(d, checked.sources(), RenderOptions::default()))
+            .collect();
+        panic!("{files:?} do not check:\n{}", text.join("\n"));
+    }
+    checked
+}
+
+/// A condition of the study, as an experiment file would give it.
+struct Cond<'a> {
+    graph: &'a str,
+    layout: Option<&'a str>,
+    knowledge: KnowledgeChoice,
+    robots: u32,
+    start: Option<&'a str>,
+    noise: &'a str,
+    overrides: Vec<(&'a str, &'a str)>,
+}
+
+impl<'a> Cond<'a> {
+    fn new(graph: &'a str, knowledge: KnowledgeChoice) -> Cond<'a> {
+        Cond {
+            graph,
+            layout: Some("one_to_one"),
+            knowledge,
+            robots: 1,
+            start: None,
+            noise: IR_NOISE,
+            overrides: Vec::new(),
+        }
+    }
+}
+
+/// Prepares `cond` in the four-room world against `checked`.
+#[track_caller]
+fn prepare(checked: &Checked, cond: &Cond) -> Prepared {
+    let span = Span::new(FileId(0), 0, 0);
+    let condition = Condition {
+        name: format!("{}-test", cond.graph),
+        graph: cond.graph.into(),
+        world: "four_rooms".into(),
+        layout: cond.layout.map(String::from),
+        knowledge: cond.knowledge.clone(),
+        robots: cond.robots,
+        start: cond.start.map(String::from),
+        stop: Stop::AllFound,
+        max_ticks: 30_000,
+        overrides: std::iter::once(("sim.proximity_noise", cond.noise))
+            .chain(cond.overrides.iter().copied())
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect(),
+        span,
+    };
+    match trial::prepare(checked, &condition, span) {
+        Ok(p) => p,
+        Err(e) => {
+            let text: Vec<String> = e
+                .iter()
+                .map(|d| render(d, checked.sources(), RenderOptions::default()))
+                .collect();
+            panic!("condition does not prepare:\n{}", text.join("\n"));
+        }
+    }
+}
+
+#[track_caller]
+fn start(p: &Prepared, seed: u64) -> (Sim, PlanController) {
+    p.start(seed)
+        .unwrap_or_else(|e| panic!("seed {seed}: placement failed: {e}"))
+}
+
+/// Distance from `p` to the nearest wall box of the world, m (0 inside a box).
+fn wall_distance(sim: &Sim, p: Vec2) -> Real {
+    sim.world()
+        .walls
+        .iter()
+        .map(|b| {
+            let q = Vec2::new(p.x.clamp(b.mins.x, b.maxs.x), p.y.clamp(b.mins.y, b.maxs.y));
+            (p - q).length()
+        })
+        .fold(Real::INFINITY, Real::min)
+}
+
+// -------------------------------------------------------------------------------------------
+// 1. Obstacle avoidance keeps the robot off the walls.
+
+/// Wall contact of one drive.
+#[derive(Debug)]
+struct Contact {
+    /// Deepest overlap of the body with a wall box, m (0: none).
+    worst_overlap: Real,
+    /// Ticks whose centre was closer than radius + 1 mm to a wall.
+    ticks: u64,
+    /// Longest run of consecutive such ticks.
+    longest: u64,
+    total: u64,
+}
+
+fn drive_contact(p: &Prepared, seed: u64, ticks: u64) -> Contact {
+    let (mut sim, mut c) = start(p, seed);
+    let radius = sim.params().robot_radius;
+    let mut out = Contact {
+        worst_overlap: 0.0,
+        ticks: 0,
+        longest: 0,
+        total: ticks,
+    };
+    let mut run = 0;
+    for _ in 0..ticks {
+        sim.step(&mut c);
+        let d = wall_distance(&sim, sim.positions()[0]);
+        out.worst_overlap = out.worst_overlap.max(radius - d);
+        if d < radius + 0.001 {
+            out.ticks += 1;
+            run += 1;
+            out.longest = out.longest.max(run);
+        } else {
+            run = 0;
+        }
+    }
+    out
+}
+
+/// Asserts that in every seed the robot never overlaps a wall by more than 0.1 mm, is in
+/// contact (centre closer than radius + 1 mm) in at most `max_fraction` of the ticks, and
+/// never for longer than `max_stretch` seconds in a row.
+#[track_caller]
+fn assert_off_the_walls(
+    p: &Prepared,
+    seeds: &[u64],
+    ticks: u64,
+    max_fraction: f64,
+    max_stretch: f64,
+) {
+    for &seed in seeds {
+        let c = drive_contact(p, seed, ticks);
+        let fraction = c.ticks as f64 / c.total as f64;
+        let stretch = c.longest as f64 / 10.0;
+        assert!(
+            c.worst_overlap <= 1e-4,
+            "seed {seed}: body overlaps a wall by {} m",
+            c.worst_overlap
+        );
+        assert!(
+            fraction <= max_fraction && stretch <= max_stretch,
+            "seed {seed}: in contact with a wall {:.2}% of {ticks} ticks (bound {:.2}%), \
+             longest {stretch} s (bound {max_stretch} s)",
+            100.0 * fraction,
+            100.0 * max_fraction
+        );
+    }
+}
+
+/// The no-knowledge robot (go to the next room + collision avoidance) drives 10 minutes in the
+/// four-room world of experiment 1 without pressing against a wall.
+///
+/// Measured (seeds 1..=6, 6000 ticks): 3 to 8 ticks of contact (at most 0.13%), longest
+/// 0.4 s. The bounds, 1% of the ticks and 3 s in a row, leave room for tuning and still fail
+/// a robot without avoidance (`avoid.w = 0`: contact 57 to 60% of the ticks, stretches of
+/// 65 to 70 s), which the test checks too, so the measure itself can fail.
+#[test]
+fn obstacle_avoidance_keeps_off_the_walls() {
+    let checked = checked(&["graphs/semantic_search.fcm", "worlds/four_rooms.world"]);
+    let p = prepare(&checked, &Cond::new("no_knowledge", KnowledgeChoice::None));
+    assert_off_the_walls(&p, &[1, 2, 3, 4], 6000, 0.01, 3.0);
+
+    // The control: the same robot with its avoidance weight at 0 must fail the measure.
+    let mut cond = Cond::new("no_knowledge", KnowledgeChoice::None);
+    cond.overrides = vec![("avoid.w", "0 m/s")];
+    let blind = prepare(&checked, &cond);
+    let c = drive_contact(&blind, 1, 6000);
+    assert!(
+        c.ticks as f64 / c.total as f64 > 0.2 && c.longest > 300,
+        "without avoidance the robot should press against walls: {c:?}"
+    );
+}
+
+// -------------------------------------------------------------------------------------------
+// 2. Going to the next room leaves the entrance room.
+
+/// Tick at which the robot first stands in a room other than its start room (`None`: not
+/// before `cap`).
+fn leave_time(p: &Prepared, seed: u64, cap: u64) -> Option<u64> {
+    let (mut sim, mut c) = start(p, seed);
+    let first = sim.world().room_at(sim.positions()[0]);
+    while sim.tick() < cap {
+        sim.step(&mut c);
+        if let Some(&(t, r)) = sim.metrics()[0].rooms.last()
+            && Some(r) != first
+        {
+            return Some(t);
+        }
+    }
+    None
+}
+
+/// Asserts that of `seeds`, at least `share` leave R1 within `within` s, the median within
+/// `median` s, and every one within `cap` s.
+#[track_caller]
+fn assert_leaves_r1(
+    p: &Prepared,
+    seeds: std::ops::Range<u64>,
+    share: f64,
+    within: f64,
+    median: f64,
+    cap: f64,
+) {
+    let mut times: Vec<f64> = Vec::new();
+    for seed in seeds.clone() {
+        let (sim, _) = start(p, seed);
+        let r1 = sim.world().rooms.iter().position(|r| r.name == "R1");
+        let room = sim
+            .world()
+            .room_at(sim.positions()[0])
+            .map(|r| r.0 as usize);
+        assert_eq!(room, r1, "seed {seed}: the robot does not start in R1");
+        match leave_time(p, seed, (cap * 10.0) as u64) {
+            Some(t) => times.push(t as f64 / 10.0),
+            None => panic!("seed {seed}: still in R1 after {cap} s"),
+        }
+    }
+    times.sort_by(f64::total_cmp);
+    let n = times.len();
+    let inside = times.iter().filter(|&&t| t <= within).count();
+    let med = times[n / 2];
+    assert!(
+        inside as f64 >= share * n as f64 && med <= median,
+        "{inside} of {n} seeds left R1 within {within} s (bound {:.0}%), median {med} s \
+         (bound {median} s); times {times:?}",
+        100.0 * share
+    );
+}
+
+/// A go-to-next-room robot leaves the entrance room, with the experiments' IR noise.
+///
+/// NOTE: the noise (+-0.05 on every reading, `sim.proximity_noise` in every experiment) is the
+/// only source of randomness of a robot that walks straight and turns away from walls; it
+/// makes the heading wander a little every tick. Without it the motion is deterministic
+/// billiards: measured over 400 seeds, 179 robots stay in R1 for all of 3000 s (near-periodic
+/// orbits); with it every one leaves. Measured with the noise, 400 seeds: median 184 s,
+/// 90% within 642 s, 95% within 863 s, slowest 2064 s; seeds 0..100: median 207 s, 95%
+/// within 863 s, slowest 1542 s. Bounds: 95% within 900 s, median within 300 s, all within
+/// 3000 s (the experiments' cap).
+#[test]
+fn go_to_next_room_leaves_the_entrance_room() {
+    let checked = checked(&["graphs/semantic_search.fcm", "worlds/four_rooms.world"]);
+    let p = prepare(&checked, &Cond::new("no_knowledge", KnowledgeChoice::None));
+    assert_leaves_r1(&p, 0..100, 0.95, 900.0, 300.0, 3000.0);
+}
+
+// -------------------------------------------------------------------------------------------
+// Constructed scenes: robots put at chosen poses and beliefs in the shipped world.
+
+/// Knowledge slot of the study's graphs (each has one Room Confidence node).
+const ROOM: usize = 0;
+
+/// Index of top-level behaviour `name` in the plan (what traces record).
+#[track_caller]
+fn behaviour(p: &Prepared, name: &str) -> u16 {
+    p.plan
+        .behaviours
+        .iter()
+        .position(|b| b == name)
+        .unwrap_or_else(|| panic!("no behaviour `{name}` in {:?}", p.plan.behaviours)) as u16
+}
+
+/// Index of state (room) `name` of the condition's knowledge.
+#[track_caller]
+fn state(p: &Prepared, name: &str) -> usize {
+    let k = p.knowledge.as_ref().expect("the condition has knowledge");
+    k.states
+        .iter()
+        .position(|s| s == name)
+        .unwrap_or_else(|| panic!("no state `{name}` in {:?}", k.states))
+}
+
+/// Index of observation (object class) `name` of the condition's knowledge.
+#[track_caller]
+fn observation(p: &Prepared, name: &str) -> usize {
+    let k = p.knowledge.as_ref().expect("the condition has knowledge");
+    k.observations
+        .iter()
+        .position(|s| s == name)
+        .unwrap_or_else(|| panic!("no observation `{name}` in {:?}", k.observations))
+}
+
+/// Puts robot `r` at `(x, y)` facing `heading` (rad).
+fn place(sim: &mut Sim, r: usize, x: Real, y: Real, heading: Real) {
+    sim.set_pose(
+        r,
+        fcmsim::sim::Pose {
+            pos: Vec2::new(x, y),
+            heading,
+        },
+    );
+}
+
+/// Sets robot `r`'s belief (the knowledge node's accessor).
+#[track_caller]
+fn set_belief(c: &mut PlanController, r: usize, belief: &[f64]) {
+    c.knowledge_mut()
+        .node_mut(ROOM)
+        .expect("the graph has a knowledge node")
+        .set_belief(r, belief);
+}
+
+fn belief(c: &PlanController, r: usize) -> Vec<f64> {
+    c.knowledge()
+        .node(ROOM)
+        .expect("knowledge node")
+        .belief(r)
+        .to_vec()
+}
+
+/// Steps once and returns robot 0's trace row.
+fn step_row(sim: &mut Sim, c: &mut PlanController) -> fcmsim::sim::TraceRow {
+    let mut row = None;
+    sim.step_traced(c, &mut |t| {
+        if t.robot.0 == 0 {
+            row = Some(*t);
+        }
+    });
+    row.expect("robot 0 has a trace row")
+}
+
+// -------------------------------------------------------------------------------------------
+// 3. One-to-one knowledge, in the simulator.
+
+/// One robot of `p` (semantic_search, one-to-one knowledge, noiseless IR) starts at
+/// `(x, y, heading)` believing `believed` with certainty and drives itself until the camera
+/// first reports an object. Asserts: until then its estimate stays `believed` and behaviour
+/// `before` drives; on that tick it stands in room `inside`, its belief is exactly one forward
+/// update of the previous one with the seen object, its estimate (actuator frame and trace
+/// row) is `estimate` and behaviour `after` drives; the estimate holds while the object stays
+/// in view (one update per recognition).
+#[track_caller]
+#[allow(clippy::too_many_arguments)]
+fn assert_sighting(
+    p: &Prepared,
+    (x, y, heading): (Real, Real, Real),
+    believed: &str,
+    inside: &str,
+    seen: &str,
+    estimate: &str,
+    before: &str,
+    after: &str,
+) {
+    let (mut sim, mut c) = start(p, 1);
+    place(&mut sim, 0, x, y, heading);
+    let mut certain = vec![0.0; 4];
+    certain[state(p, believed)] = 1.0;
+    set_belief(&mut c, 0, &certain);
+    let (believed_i, estimate_i) = (state(p, believed) as u16, state(p, estimate) as u16);
+    let (before_b, after_b) = (behaviour(p, before), behaviour(p, after));
+    let hmm = c.knowledge().node(ROOM).unwrap().hmm().unwrap().clone();
+    for tick in 0..150 {
+        let prior = belief(&c, 0);
+        let row = step_row(&mut sim, &mut c);
+        let sightings = sim.sensors().sightings(0);
+        if sightings.is_empty() {
+            assert_eq!(
+                (row.estimate, row.behaviour),
+                (believed_i, before_b),
+                "tick {tick}: before any sighting the estimate is {believed} and {before} drives"
+            );
+            continue;
+        }
+        let names: Vec<&str> = sightings
+            .iter()
+            .map(|s| sim.world().blobs[s.blob.0 as usize].name.as_str())
+            .collect();
+        assert_eq!(names, [seen], "tick {tick}: the camera sees {names:?}");
+        let room = sim.metrics()[0]
+            .room_at_tick(tick)
+            .map(|r| sim.world().rooms[r.0 as usize].name.clone());
+        assert_eq!(
+            room.as_deref(),
+            Some(inside),
+            "tick {tick}: first sighting from {room:?}"
+        );
+        let mut expected = prior.clone();
+        let mut scratch = vec![0.0; 4];
+        hmm.update(&mut expected, &mut scratch, observation(p, seen));
+        let now = belief(&c, 0);
+        for (a, b) in now.iter().zip(&expected) {
+            assert!(
+                (a - b).abs() < 1e-12,
+                "tick {tick}: belief {now:?}, one update gives {expected:?}"
+            );
+        }
+        assert_eq!(
+            sim.actuators().estimate[0],
+            estimate_i,
+            "tick {tick}: actuator estimate, belief {now:?}"
+        );
+        assert_eq!(
+            (row.estimate, row.behaviour),
+            (estimate_i, after_b),
+            "tick {tick}: after seeing {seen} (belief {now:?}) the estimate is {estimate} and {after} drives"
+        );
+        // Still in view: no second update.
+        for later in tick + 1..tick + 4 {
+            let row = step_row(&mut sim, &mut c);
+            assert!(
+                !sim.sensors().sightings(0).is_empty(),
+                "tick {later}: {seen} left the view"
+            );
+            assert_eq!(
+                belief(&c, 0),
+                now,
+                "tick {later}: an object in view counts once"
+            );
+            assert_eq!(
+                (row.estimate, row.behaviour),
+                (estimate_i, after_b),
+                "tick {later}"
+            );
+        }
+        return;
+    }
+    panic!(
+        "the robot never saw an object; it ended at {:?}",
+        sim.pose(0)
+    );
+}
+
+/// With the one-to-one prior, one object of an adjacent room moves the estimate there in one
+/// update (A(j, i) = 0.15, B(i, Oi) = 0.7 against 0.7 * 0.1 for staying), and with it the
+/// selection between detailed search (in the target room R3) and going to the next room; one
+/// object of the diagonal room does not (A = 0.01).
+///
+/// The scenes (tests/fixtures/study/scenes.world) put single objects just past two gateways;
+/// the robot drives itself through the gateway. NOTE: IR noise is off here: the scenes test
+/// the knowledge path, and the noise's heading wander would make the fixed geometry (pass a
+/// 1 m gateway, see an object 0.4 m to the side) succeed or fail by chance.
+#[test]
+fn one_to_one_estimates_follow_the_rooms() {
+    let checked = checked(&[
+        "graphs/semantic_search.fcm",
+        "worlds/four_rooms.world",
+        "tests/fixtures/study/scenes.world",
+    ]);
+    let mut cond = Cond::new(
+        "semantic_search",
+        KnowledgeChoice::Prior("one_to_one".into()),
+    );
+    cond.layout = Some("crossings");
+    cond.noise = "0";
+    let p = prepare(&checked, &cond);
+    let north = std::f32::consts::FRAC_PI_2;
+    // Believing the target room R3, in R3 below the R2-R3 gateway: detailed search until the O2
+    // past the gateway, then R2 and going to the next room.
+    assert_sighting(
+        &p,
+        (7.5, 4.7, north),
+        "R3",
+        "R2",
+        "O2",
+        "R2",
+        "detailed_search",
+        "go_to_next_room",
+    );
+    // Believing R4, in R4 west of the R3-R4 gateway: into R3, the O3 there makes it R3 and
+    // starts the detailed search.
+    assert_sighting(
+        &p,
+        (4.3, 2.5, 0.0),
+        "R4",
+        "R3",
+        "O3",
+        "R3",
+        "go_to_next_room",
+        "detailed_search",
+    );
+    // Believing R1 on the same path: O3 is the diagonal room's object; one sighting leaves R1.
+    assert_sighting(
+        &p,
+        (4.3, 2.5, 0.0),
+        "R1",
+        "R3",
+        "O3",
+        "R1",
+        "go_to_next_room",
+        "go_to_next_room",
+    );
+}

@@ -512,3 +512,318 @@ fn one_to_one_estimates_follow_the_rooms() {
         "go_to_next_room",
     );
 }
+
+// -------------------------------------------------------------------------------------------
+// 4. Learning and relaying (learning_search).
+
+/// The learned columns of robot `r`.
+fn learned(c: &PlanController, r: usize) -> Vec<usize> {
+    c.knowledge()
+        .node(ROOM)
+        .expect("knowledge node")
+        .learned(r)
+        .collect()
+}
+
+/// Robot A finds the target with an O3 in view and later sees an O4; B (within
+/// range-and-bearing range of A) and C (within range of B only) go to the next room. Asserts
+/// for every tick: A's entries are 0.7 exactly for the objects it learned (0.1 for the rest
+/// and for NonTarget); B holds A's entries of the previous tick whenever it hears A (one tick
+/// after they were sent); C never hears A, and holds B's entries of the previous tick.
+#[track_caller]
+fn assert_relay(p: &Prepared) {
+    let (mut sim, mut c) = start(p, 1);
+    let (a, b, cc) = (0, 1, 2);
+    let east = 0.0;
+    place(&mut sim, a, 7.45, 2.5, east); // ground sensors 3 cm ahead: on the target
+    place(&mut sim, b, 7.2, 2.7, east); // 0.32 m from A
+    place(&mut sim, cc, 6.9, 2.9, east); // 0.36 m from B, 0.68 m from A
+    let target = state(p, "Target");
+    let non_target = state(p, "NonTarget");
+    let (o3, o4) = (observation(p, "O3"), observation(p, "O4"));
+    let objects = p.knowledge.as_ref().unwrap().observations.len();
+    let rab = sim.params().rab_range;
+    let mut prev: Vec<Vec<usize>> = vec![Vec::new(); 3];
+    let mut first: [Option<u64>; 3] = [None; 3];
+    let mut o4_first: [Option<u64>; 3] = [None; 3];
+    let mut seen_by_a: Vec<usize> = Vec::new();
+    for tick in 0..35 {
+        sim.step(&mut c);
+        let pos = sim.positions();
+        assert!(
+            (pos[cc] - pos[a]).length() > rab
+                && (pos[b] - pos[a]).length() < rab
+                && (pos[cc] - pos[b]).length() < rab,
+            "tick {tick}: the robots drifted out of the relay geometry: {pos:?}"
+        );
+        for s in sim.sensors().sightings(a) {
+            let name = &sim.world().blobs[s.blob.0 as usize].name;
+            seen_by_a.push(observation(p, name));
+        }
+        let node = c.knowledge().node(ROOM).unwrap();
+        let now: Vec<Vec<usize>> = (0..3).map(|r| learned(&c, r)).collect();
+        // A: learned only what it saw since finding the target; 0.7 for exactly those.
+        for o in 0..objects {
+            let e = node.emission(a, target, o);
+            let want = if now[a].contains(&o) { 0.7 } else { 0.1 };
+            assert!(
+                (e - want).abs() < 1e-12,
+                "tick {tick}: A's B(Target, {o}) = {e}, want {want}"
+            );
+            assert!(
+                (node.emission(a, non_target, o) - 0.1).abs() < 1e-12,
+                "tick {tick}"
+            );
+            if now[a].contains(&o) {
+                assert!(
+                    seen_by_a.contains(&o),
+                    "tick {tick}: A learned {o} without seeing it"
+                );
+            }
+        }
+        // B and C: the relay.
+        let heard = |r: usize, from: usize| {
+            sim.sensors()
+                .inbox(r)
+                .iter()
+                .any(|m| m.sender.0 as usize == from)
+        };
+        assert!(!heard(cc, a), "tick {tick}: C hears A directly");
+        if heard(b, a) {
+            assert_eq!(
+                now[b], prev[a],
+                "tick {tick}: B holds what A sent last tick"
+            );
+        }
+        if heard(cc, b) {
+            assert_eq!(
+                now[cc], prev[b],
+                "tick {tick}: C holds what B sent last tick"
+            );
+        }
+        for r in 0..3 {
+            if first[r].is_none() && !now[r].is_empty() {
+                first[r] = Some(tick);
+            }
+            if o4_first[r].is_none() && now[r].contains(&o4) {
+                o4_first[r] = Some(tick);
+            }
+            if r != a {
+                for o in &now[r] {
+                    assert!(
+                        (node.emission(r, target, *o) - 0.7).abs() < 1e-12,
+                        "tick {tick}: robot {r}"
+                    );
+                }
+            }
+        }
+        prev = now;
+    }
+    let m = sim.metrics();
+    assert_eq!(
+        m[a].search_tick,
+        Some(0),
+        "A finds the target on the first tick"
+    );
+    assert_eq!(
+        first,
+        [Some(0), Some(1), Some(2)],
+        "A learns O3 at once, B and C a tick apart each"
+    );
+    assert_eq!(
+        prev[a],
+        vec![o3.min(o4), o3.max(o4)],
+        "A learned the O3 and, later, the O4"
+    );
+    let t = o4_first[a].expect("A saw the O4");
+    assert!(t > 0, "the O4 is out of view when A finds the target");
+    assert_eq!(
+        o4_first,
+        [Some(t), Some(t + 1), Some(t + 2)],
+        "the O4 is relayed a tick per hop"
+    );
+    assert_eq!(
+        m.iter().map(|m| m.learn_tick).collect::<Vec<_>>(),
+        [Some(0), Some(1), Some(2)],
+        "learning times"
+    );
+    assert!(
+        m[b].search_tick.is_none() && m[cc].search_tick.is_none(),
+        "only A was on the target"
+    );
+}
+
+/// Section 6 in the simulator: learning on finding the target, sharing, relaying.
+///
+/// The target is put at (7.5 m, 2.5 m) in R3 and the objects of the `near_target` scene next
+/// to it; IR noise is off (see the one-to-one test).
+#[test]
+fn learned_objects_are_relayed_hop_by_hop() {
+    let checked = checked(&[
+        "graphs/learning_search.fcm",
+        "worlds/four_rooms.world",
+        "worlds/learning.world",
+        "tests/fixtures/study/scenes.world",
+    ]);
+    let mut cond = Cond::new(
+        "learning_search",
+        KnowledgeChoice::Learned("learned".into()),
+    );
+    cond.layout = Some("near_target");
+    cond.robots = 3;
+    cond.start = Some("R3");
+    cond.noise = "0";
+    let mut p = prepare(&checked, &cond);
+    let target = p
+        .world
+        .spec
+        .target
+        .as_mut()
+        .expect("four_rooms has a target");
+    target.place = fcmsim::sim::spec::TargetPlace::At(Vec2::new(7.5, 2.5));
+    assert_relay(&p);
+}
+
+// -------------------------------------------------------------------------------------------
+// 5. Room-estimate sharing (room_sharing).
+
+/// One robot of `p` certain of R1 drives east from (4.3, 7.5) through the R1-R2 gateway
+/// (no objects in the world). Asserts: its belief stays certain until the tick its ground
+/// sensors first reach the gateway paint; on that tick it is uniform, the estimate stays R1
+/// (ties keep the previous estimate) and the broadcast says (R1, 0.25); on later ticks on the
+/// paint it stays uniform.
+#[track_caller]
+fn assert_gateway_reset(p: &Prepared) {
+    use fcmsim::knowledge::message::{Message, decode};
+    let (mut sim, mut c) = start(p, 1);
+    place(&mut sim, 0, 4.3, 7.5, 0.0);
+    let r1 = state(p, "R1");
+    let mut certain = vec![0.0; 4];
+    certain[r1] = 1.0;
+    for tick in 0..100 {
+        sim.step(&mut c);
+        if !sim.sensors().on_gateway[0] {
+            assert_eq!(belief(&c, 0), certain, "tick {tick}: before the gateway");
+            continue;
+        }
+        assert_eq!(
+            belief(&c, 0),
+            [0.25; 4],
+            "tick {tick}: on the gateway paint"
+        );
+        assert_eq!(
+            sim.actuators().estimate[0],
+            r1 as u16,
+            "tick {tick}: ties keep the estimate"
+        );
+        let sent = sim.actuators().broadcast[0].as_ref().map(decode);
+        assert_eq!(
+            sent,
+            Some(Some(Message::Estimate {
+                state: r1 as u16,
+                confidence: 0.25
+            })),
+            "tick {tick}: the broadcast after the reset"
+        );
+        for later in tick + 1..tick + 5 {
+            sim.step(&mut c);
+            assert!(
+                sim.sensors().on_gateway[0],
+                "tick {later}: still on the paint"
+            );
+            assert_eq!(
+                belief(&c, 0),
+                [0.25; 4],
+                "tick {later}: one reset, no updates"
+            );
+        }
+        return;
+    }
+    panic!(
+        "the robot never reached the gateway; it ended at {:?}",
+        sim.pose(0)
+    );
+}
+
+/// Two robots of `p` side by side in R1, driving north: X is 0.85 sure of R3, Y 0.4 sure of
+/// R1. Returns Y's (belief, estimate, behaviour) and X's belief after each of the first two
+/// ticks.
+type Shared = Vec<(Vec<f64>, u16, u16, Vec<f64>)>;
+fn share_scene(p: &Prepared) -> Shared {
+    let (mut sim, mut c) = start(p, 1);
+    let (x, y) = (0, 1);
+    let north = std::f32::consts::FRAC_PI_2;
+    place(&mut sim, x, 2.0, 7.0, north);
+    place(&mut sim, y, 2.3, 7.0, north);
+    let mut bx = vec![0.05; 4];
+    bx[state(p, "R3")] = 0.85;
+    let mut by = vec![0.2; 4];
+    by[state(p, "R1")] = 0.4;
+    set_belief(&mut c, x, &bx);
+    set_belief(&mut c, y, &by);
+    (0..2)
+        .map(|_| {
+            sim.step(&mut c);
+            let a = sim.actuators();
+            (belief(&c, y), a.estimate[y], a.behaviour[y], belief(&c, x))
+        })
+        .collect()
+}
+
+#[track_caller]
+fn assert_close(got: &[f64], want: &[f64], what: &str) {
+    assert!(
+        got.len() == want.len() && got.iter().zip(want).all(|(a, b)| (a - b).abs() < 1e-6),
+        "{what}: {got:?}, want {want:?}"
+    );
+}
+
+/// Section 7 in the simulator: a gateway resets the belief; a robot adopts a more confident
+/// estimate it hears (and not a less confident one), which switches it to detailed search when
+/// the estimate is the target room. The same scene with semantic_search (no sharing) is the
+/// control: nothing is adopted. IR noise is off (see the one-to-one test).
+#[test]
+fn room_sharing_resets_and_adopts() {
+    let checked = checked(&[
+        "graphs/semantic_search.fcm",
+        "graphs/room_sharing.fcm",
+        "worlds/four_rooms.world",
+    ]);
+    let cond = |graph, robots| {
+        let mut c = Cond::new(graph, KnowledgeChoice::Prior("one_to_one".into()));
+        c.layout = None;
+        c.noise = "0";
+        c.robots = robots;
+        c
+    };
+    let sharing = prepare(&checked, &cond("room_sharing", 1));
+    assert_gateway_reset(&sharing);
+
+    let sharing = prepare(&checked, &cond("room_sharing", 2));
+    let (r1, r3) = (state(&sharing, "R1"), state(&sharing, "R3"));
+    let mut bx = vec![0.05; 4];
+    bx[r3] = 0.85;
+    let mut by = vec![0.2; 4];
+    by[r1] = 0.4;
+    let ticks = share_scene(&sharing);
+    // Tick 0: nothing was sent before; Y goes to the next room believing R1.
+    assert_close(&ticks[0].0, &by, "Y after tick 0");
+    assert_eq!(
+        (ticks[0].1, ticks[0].2),
+        (r1 as u16, behaviour(&sharing, "go_to_next_room")),
+        "Y on tick 0"
+    );
+    // Tick 1: Y heard X's (R3, 0.85) and adopted it; X heard (R1, 0.4) and kept its own.
+    assert_close(&ticks[1].0, &bx, "Y after hearing X");
+    assert_eq!(
+        (ticks[1].1, ticks[1].2),
+        (r3 as u16, behaviour(&sharing, "detailed_search")),
+        "Y believes the target room and searches it"
+    );
+    assert_close(&ticks[1].3, &bx, "X after hearing Y");
+
+    let control = prepare(&checked, &cond("semantic_search", 2));
+    let ticks = share_scene(&control);
+    assert_close(&ticks[1].0, &by, "without sharing, Y keeps its belief");
+    assert_eq!(ticks[1].1, r1 as u16, "without sharing, Y keeps R1");
+}

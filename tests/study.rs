@@ -827,3 +827,144 @@ fn room_sharing_resets_and_adopts() {
     assert_close(&ticks[1].0, &by, "without sharing, Y keeps its belief");
     assert_eq!(ticks[1].1, r1 as u16, "without sharing, Y keeps R1");
 }
+
+// -------------------------------------------------------------------------------------------
+// 6. Determinism across the pipeline.
+
+/// The conditions of a shipped experiment, loaded as `fcmsim run` loads them: the experiment
+/// validated, its sources (relative to the experiment file) checked from disk, every condition
+/// prepared. Returns the experiment's root seed too.
+#[track_caller]
+fn experiment(file: &str) -> (u64, Vec<Prepared>) {
+    let path = Path::new(ROOT).join(file);
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{file}: {e}"));
+    let (exp, diags) = fcmsim::experiment::spec::parse_experiment(FileId(0), &text);
+    let exp = exp.unwrap_or_else(|| panic!("{file} does not validate: {diags:?}"));
+    let dir = path.parent().expect("experiments/ is a folder");
+    let sources: Vec<String> = exp
+        .sources
+        .iter()
+        .map(|s| {
+            let p = check::session::normalise(&dir.join(s));
+            p.strip_prefix(ROOT)
+                .expect("sources inside the crate")
+                .display()
+                .to_string()
+        })
+        .collect();
+    let sources: Vec<&str> = sources.iter().map(String::as_str).collect();
+    let checked = checked(&sources);
+    let prepared = exp
+        .conditions
+        .iter()
+        .map(|c| {
+            trial::prepare(&checked, c, c.span)
+                .unwrap_or_else(|e| panic!("{file}: condition `{}`: {e:?}", c.name))
+        })
+        .collect();
+    (exp.seed, prepared)
+}
+
+#[track_caller]
+fn condition_of<'a>(prepared: &'a [Prepared], name: &str) -> &'a Prepared {
+    prepared
+        .iter()
+        .find(|p| p.name == name)
+        .unwrap_or_else(|| panic!("no condition `{name}`"))
+}
+
+fn traced(p: &Prepared, seed: u64) -> (Vec<fcmsim::sim::TraceRow>, fcmsim::sim::TrialOutcome) {
+    let mut rows = Vec::new();
+    let outcome = p
+        .run_traced(seed, &mut |r| rows.push(*r))
+        .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+    (rows, outcome)
+}
+
+/// Asserts that trials `trials` of `condition` in `file` are pure functions of their seeds:
+/// run twice (two loads of the experiment) they give identical traces, tick by tick and robot
+/// by robot; run in ascending order, in descending order and on two threads they give identical
+/// results; and the trials differ from each other (the comparison is not vacuous). `cap`
+/// shortens the condition's time cap (ticks), to keep the test quick.
+#[track_caller]
+fn assert_deterministic(
+    file: &str,
+    condition: &str,
+    trials: std::ops::Range<u32>,
+    cap: Option<u64>,
+) {
+    use fcmsim::experiment::runner::{Job, run_parallel, trial_seed};
+    let (seed, first) = experiment(file);
+    let (seed2, second) = experiment(file);
+    assert_eq!(seed, seed2);
+    let (mut p, mut q) = (
+        condition_of(&first, condition).clone(),
+        condition_of(&second, condition).clone(),
+    );
+    if let Some(cap) = cap {
+        p.max_ticks = cap;
+        q.max_ticks = cap;
+    }
+    let (p, q) = (&p, &q);
+    let seed_of = |k: u32| trial_seed(seed, condition, k);
+
+    let k = trials.start;
+    let (rows_p, out_p) = traced(p, seed_of(k));
+    let (rows_q, out_q) = traced(q, seed_of(k));
+    assert_eq!(rows_p.len(), rows_q.len(), "trial {k}: trace lengths");
+    if let Some(i) = (0..rows_p.len()).find(|&i| rows_p[i] != rows_q[i]) {
+        panic!(
+            "trial {k}: traces differ first at row {i}: {:?} vs {:?}",
+            rows_p[i], rows_q[i]
+        );
+    }
+    assert_eq!(out_p, out_q, "trial {k}: outcomes");
+
+    let run = |p: &Prepared, k: u32| p.run(k, seed_of(k)).unwrap_or_else(|e| panic!("{e}"));
+    let ascending: Vec<_> = trials.clone().map(|k| run(p, k)).collect();
+    let mut descending: Vec<_> = trials.clone().rev().map(|k| run(q, k)).collect();
+    descending.reverse();
+    assert_eq!(
+        ascending, descending,
+        "results depend on the trials run before"
+    );
+    let jobs: Vec<Job> = trials
+        .clone()
+        .map(|trial| Job {
+            condition: 0,
+            trial,
+        })
+        .collect();
+    let parallel = std::sync::Mutex::new(Vec::new());
+    run_parallel(
+        &jobs,
+        2,
+        |j| run(p, j.trial),
+        |_, r| parallel.lock().unwrap().push(r),
+    )
+    .expect("a thread pool");
+    let mut parallel = parallel.into_inner().unwrap();
+    parallel.sort_by_key(|r| r.trial);
+    assert_eq!(ascending, parallel, "results depend on threads");
+    assert_eq!(
+        ascending[0].ticks, out_p.ticks,
+        "a traced trial and a plain one are the same trial"
+    );
+    assert!(
+        ascending.windows(2).any(|w| w[0].robots != w[1].robots),
+        "every trial gave the same result: {ascending:?}"
+    );
+}
+
+/// Experiment 1's prior condition (one robot, knowledge) and experiment 5's sharing condition
+/// (ten robots exchanging estimates), as shipped.
+#[test]
+fn shipped_conditions_are_deterministic() {
+    assert_deterministic("experiments/e1-prior-knowledge.ron", "prior", 0..4, None);
+    assert_deterministic(
+        "experiments/e5-room-sharing.ron",
+        "sharing",
+        0..2,
+        Some(3000),
+    );
+}

@@ -1,5 +1,14 @@
 //! Behaviour tests of the reference study: the shipped graphs and worlds, checked, compiled and
 //! run in the simulator.
+//!
+//! Every source is read from disk (`graphs/`, `worlds/`, `experiments/`, plus the small scenes
+//! of `tests/fixtures/study/`), so these tests test what ships. Each property is asserted by a
+//! `#[track_caller]` helper: (1) obstacle avoidance keeps the robot off the walls; (2) going to
+//! the next room leaves the entrance room; (3) one-to-one estimates follow the rooms and switch
+//! the behaviour; (4) learned objects are held at 0.7 and relayed one tick per hop; (5) room
+//! sharing resets at gateways and adopts more confident estimates; (6) shipped conditions are
+//! pure functions of their seeds. Drives of the whole world use the experiments' IR noise;
+//! constructed scenes turn it off (see [`one_to_one_estimates_follow_the_rooms`]).
 
 use std::path::{Path, PathBuf};
 

@@ -65,15 +65,24 @@ fn check_and_resolve_everything(bencher: Bencher) {
         let none = check::Overrides::new();
         let mut n = 0;
         for g in checked.graphs() {
-            n += checked.graph(g, &none).map(|m| m.concepts.len()).unwrap_or(0);
+            n += checked
+                .graph(g, &none)
+                .map(|m| m.concepts.len())
+                .unwrap_or(0);
         }
         for w in checked.worlds() {
             for l in checked.layouts(w) {
-                n += checked.world(w, Some(l), &none).map(|m| m.spec.placements.len()).unwrap_or(0);
+                n += checked
+                    .world(w, Some(l), &none)
+                    .map(|m| m.spec.placements.len())
+                    .unwrap_or(0);
             }
         }
         for k in checked.knowledge_tables() {
-            n += checked.knowledge(k, &none).map(|k| k.states.len()).unwrap_or(0);
+            n += checked
+                .knowledge(k, &none)
+                .map(|k| k.states.len())
+                .unwrap_or(0);
         }
         n
     });

@@ -483,6 +483,10 @@ fn one_to_one_estimates_follow_the_rooms() {
     );
     cond.layout = Some("crossings");
     cond.noise = "0";
+    // The first scene walks out of the room the robot believes is the target room, which the
+    // shipped detailed search refuses (it backs off the gateway floor, see
+    // `detailed_search_stays_in_the_target_room`); this test is about the knowledge path.
+    cond.overrides.push(("stay_in_target", "0"));
     let p = prepare(&checked, &cond);
     let north = std::f32::consts::FRAC_PI_2;
     // Believing the target room R3, in R3 below the R2-R3 gateway: detailed search until the O2
@@ -975,5 +979,43 @@ fn shipped_conditions_are_deterministic() {
         "sharing",
         0..2,
         Some(3000),
+    );
+}
+
+/// A robot that believes it is in the target room backs off the gateway floor instead of
+/// walking out (the shipped `stay_in_target` choice); with `stay_in_target = 0` the same robot
+/// in the same scene walks through. Both halves must hold, so the test cannot pass vacuously.
+#[test]
+fn detailed_search_stays_in_the_target_room() {
+    let checked = checked(&["graphs/semantic_search.fcm", "worlds/four_rooms.world"]);
+    let north = std::f32::consts::FRAC_PI_2;
+    let mut left_r3 = Vec::new();
+    for stay in ["1", "0"] {
+        let mut cond = Cond::new(
+            "semantic_search",
+            KnowledgeChoice::Prior("one_to_one".into()),
+        );
+        cond.layout = None;
+        cond.noise = "0";
+        cond.overrides.push(("stay_in_target", stay));
+        let p = prepare(&checked, &cond);
+        let (mut sim, mut c) = start(&p, 1);
+        // In R3, 0.6 m below the R2-R3 gateway, heading straight at it, believing R3.
+        place(&mut sim, 0, 7.5, 4.4, north);
+        let mut certain = vec![0.0; 4];
+        certain[state(&p, "R3")] = 1.0;
+        set_belief(&mut c, 0, &certain);
+        let mut left = false;
+        // 6 s: the timer's walk phase (10 s) lasts the whole scene, so only the back-off can turn it.
+        for _ in 0..60 {
+            step_row(&mut sim, &mut c);
+            left |= sim.pose(0).pos.y > 5.2;
+        }
+        left_r3.push(left);
+    }
+    assert_eq!(
+        left_r3,
+        [false, true],
+        "stay_in_target = 1 keeps the robot in R3; 0 lets it walk into R2"
     );
 }

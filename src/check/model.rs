@@ -124,6 +124,53 @@ pub enum KnowledgeOutput {
     Knows,
 }
 
+/// Which description wins when a near and a far one conflict (landmark method).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Dominate {
+    Near,
+    Far,
+}
+
+/// The semantic landmark labelling node (study section 8, item 7), `landmarks(...)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LandmarkNode {
+    /// Labelling distance, m.
+    pub threshold: Real,
+    /// Abandon a description beyond this distance from where it was got, m.
+    pub belief: Real,
+    pub dominate: Dominate,
+    /// Remember landmarks; `false` is the random-walk baseline.
+    pub record: bool,
+    /// Hop-count of a robot on the target.
+    pub hops: u8,
+    /// Step lengths (s) by description: near, far, unclear.
+    pub near_step: Real,
+    pub far_step: Real,
+    pub unclear_step: Real,
+    pub sightings: ConceptId,
+    pub odometry: ConceptId,
+    pub on_target: Option<ConceptId>,
+    pub messages: Option<ConceptId>,
+    pub radio: Option<ConceptId>,
+    /// Rising edge: choose a new heading.
+    pub turn: Option<ConceptId>,
+}
+
+/// Outputs of a landmark node, reached as `marks.step` and so on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LandmarkOutput {
+    /// Step length by the robot's description, s.
+    Step,
+    /// Chosen heading minus odometry heading, rad, in (-pi, pi].
+    Error,
+    /// 1 when the robot holds labels or a description.
+    Knows,
+    /// 1 while the robot's description is near.
+    Near,
+    /// 1 while the robot's description is far.
+    Far,
+}
+
 #[derive(Clone, Debug, PartialEq)]
 pub enum ConceptKind {
     Sensor(SensorDevice),
@@ -157,6 +204,11 @@ pub enum ConceptKind {
     KnowledgeOut {
         node: ConceptId,
         output: KnowledgeOutput,
+    },
+    Landmarks(LandmarkNode),
+    LandmarkOut {
+        node: ConceptId,
+        output: LandmarkOutput,
     },
 }
 

@@ -31,6 +31,9 @@ use super::lints::{graph as graph_lints, names};
 use super::scope::{Ctx, ItemKind, LocalValue, Locals, NoLocals, path_text, unit_mismatch};
 use super::units::{Dim, Quantity};
 
+/// Default hop-count of a robot on the target (`landmarks(hops = N)`).
+pub const LANDMARK_HOPS: u8 = 5;
+
 /// The value of an activation at `x` (before clamping to the range).
 pub fn activate(a: Activation, x: Real) -> Real {
     match a {
@@ -639,6 +642,9 @@ impl<'c, 'p> Builder<'c, 'p> {
                         Dim::NONE,
                     );
                 }
+                K::Knowledge(k) if k.call.name.name == "landmarks" => {
+                    self.declare_landmarks(s, k);
+                }
                 K::Knowledge(k) => {
                     let placeholder = HmmNode {
                         learn: false,
@@ -707,6 +713,7 @@ impl<'c, 'p> Builder<'c, 'p> {
                 K::Random { name, call, per } => self.random(s, name, call, per.as_ref()),
                 K::Latch { name, call } => self.latch(s, name, call, false),
                 K::Counter { name, call } => self.latch(s, name, call, true),
+                K::Knowledge(k) if k.call.name.name == "landmarks" => self.landmarks(s, k),
                 K::Knowledge(k) => self.hmm(s, k),
                 K::Edge(e) => {
                     let (Some(from), Some(to)) = (self.concept(s, &e.from), self.concept(s, &e.to))
@@ -1479,7 +1486,7 @@ impl<'c, 'p> Builder<'c, 'p> {
                 k.call.name.span,
                 "knowledge function",
                 &k.call.name.name,
-                ["hmm"],
+                ["hmm", "landmarks"],
             );
             return;
         }
@@ -1628,6 +1635,272 @@ impl<'c, 'p> Builder<'c, 'p> {
             return;
         }
         self.concepts[id.0 as usize].kind = ConceptKind::Knowledge(node);
+    }
+
+    /// Pass 1 of `knowledge x = landmarks(...)`: the node (a placeholder until pass 2) and its
+    /// outputs `step` (s), `error` (rad, dimensionless), `knows`, `near`, `far`.
+    fn declare_landmarks(&mut self, s: usize, k: &'p ast::KnowledgeNode) {
+        let placeholder = LandmarkNode {
+            threshold: 2.0,
+            belief: 2.0,
+            dominate: Dominate::Near,
+            record: true,
+            hops: LANDMARK_HOPS,
+            near_step: 2.0,
+            far_step: 8.0,
+            unclear_step: 4.0,
+            sightings: self.one,
+            odometry: self.one,
+            on_target: None,
+            messages: None,
+            radio: None,
+            turn: None,
+        };
+        let Some(id) = self.declare(
+            s,
+            &k.name,
+            ConceptKind::Landmarks(placeholder),
+            (0.0, Real::INFINITY),
+            Dim::TIME,
+        ) else {
+            return;
+        };
+        let pi = std::f32::consts::PI;
+        for (out, field, range, dim) in [
+            (LandmarkOutput::Step, "step", (0.0, Real::INFINITY), Dim::TIME),
+            (LandmarkOutput::Error, "error", (-pi, pi), Dim::NONE),
+            (LandmarkOutput::Knows, "knows", (0.0, 1.0), Dim::NONE),
+            (LandmarkOutput::Near, "near", (0.0, 1.0), Dim::NONE),
+            (LandmarkOutput::Far, "far", (0.0, 1.0), Dim::NONE),
+        ] {
+            let full = format!("{}.{field}", k.name.name);
+            let qualified = format!("{}{}", self.scopes[s].prefix, full);
+            let owner = self.scopes[s].owner;
+            let oid = self.add_concept(
+                &qualified,
+                ConceptKind::LandmarkOut {
+                    node: id,
+                    output: out,
+                },
+                range,
+                dim,
+                owner,
+                k.name.span,
+            );
+            self.scopes[s].concepts.insert(full, oid);
+        }
+    }
+
+    /// A quantity argument of `landmarks(...)` of dimension `dim`, positive.
+    fn landmark_quantity(&mut self, s: usize, a: &'p ast::Arg, dim: Dim, what: &str) -> Option<Real> {
+        let q = self.eval(s, &a.value)?;
+        if q.dim != dim {
+            self.cx.emit(
+                super::lints::units::UNIT_MISMATCH
+                    .at(a.value.span, format!("{what} must be in {dim}, not {}", q.dim))
+                    .with_label("wrong unit"),
+            );
+            return None;
+        }
+        if !(q.value > 0.0 && q.value.is_finite()) {
+            self.cx.emit(
+                names::BAD_VALUE
+                    .at(a.value.span, format!("{what} must be positive"))
+                    .with_label("not above 0"),
+            );
+            return None;
+        }
+        Some(q.value as Real)
+    }
+
+    /// Pass 2 of `knowledge x = landmarks(threshold = D, belief = D, dominate = near | far,
+    /// record = true | false | NUMBER, hops = N, near = T, far = T, unclear = T, turn = PATH)
+    /// <- INPUTS [-> radio]`.
+    fn landmarks(&mut self, s: usize, k: &'p ast::KnowledgeNode) {
+        let Some(&id) = self.scopes[s].concepts.get(&k.name.name) else {
+            return;
+        };
+        let ConceptKind::Landmarks(mut node) = self.concepts[id.0 as usize].kind.clone() else {
+            return;
+        };
+        const ARGS: [&str; 9] = [
+            "threshold", "belief", "dominate", "record", "hops", "near", "far", "unclear", "turn",
+        ];
+        let mut ok = true;
+        for a in &k.call.args {
+            let Some(name) = a.name.as_ref() else {
+                self.cx.emit(
+                    names::BAD_VALUE
+                        .at(a.span, "arguments of `landmarks` are named")
+                        .with_label("name this argument")
+                        .with_help("e.g. `landmarks(threshold = 2 m, belief = 2 m)`"),
+                );
+                ok = false;
+                continue;
+            };
+            let word = match &a.value.kind {
+                ast::ExprKind::Path(p) if p.segments.len() == 1 => Some(p.segments[0].name.as_str()),
+                _ => None,
+            };
+            match name.name.as_str() {
+                "threshold" => match self.landmark_quantity(s, a, Dim::LENGTH, "the threshold") {
+                    Some(v) => node.threshold = v,
+                    None => ok = false,
+                },
+                "belief" => match self.landmark_quantity(s, a, Dim::LENGTH, "the belief threshold") {
+                    Some(v) => node.belief = v,
+                    None => ok = false,
+                },
+                "near" | "far" | "unclear" => {
+                    match self.landmark_quantity(s, a, Dim::TIME, "a step length") {
+                        Some(v) if name.name == "near" => node.near_step = v,
+                        Some(v) if name.name == "far" => node.far_step = v,
+                        Some(v) => node.unclear_step = v,
+                        None => ok = false,
+                    }
+                }
+                "dominate" => match word {
+                    Some("near") => node.dominate = Dominate::Near,
+                    Some("far") => node.dominate = Dominate::Far,
+                    Some(w) => {
+                        self.cx.unknown(a.value.span, "dominance", w, ["near", "far"]);
+                        ok = false;
+                    }
+                    None => {
+                        self.cx.emit(
+                            names::BAD_VALUE
+                                .at(a.value.span, "expected `near` or `far`")
+                                .with_label("which description wins a conflict"),
+                        );
+                        ok = false;
+                    }
+                },
+                "record" => match word {
+                    Some("true") => node.record = true,
+                    Some("false") => node.record = false,
+                    _ => match self.eval(s, &a.value) {
+                        Some(q) if q.dim.is_none() => node.record = q.value != 0.0,
+                        Some(_) => {
+                            self.cx.emit(
+                                super::lints::units::UNIT_MISMATCH
+                                    .at(a.value.span, "`record` is a flag: `true`, `false`, 1 or 0")
+                                    .with_label("has a unit"),
+                            );
+                            ok = false;
+                        }
+                        None => ok = false,
+                    },
+                },
+                "hops" => match self.eval(s, &a.value) {
+                    Some(q) if q.dim.is_none() && q.value >= 1.0 && q.value <= 200.0 && q.value.fract() == 0.0 => {
+                        node.hops = q.value as u8;
+                    }
+                    Some(_) => {
+                        self.cx.emit(
+                            names::BAD_VALUE
+                                .at(a.value.span, "`hops` is a whole number from 1 to 200")
+                                .with_label("not a hop-count"),
+                        );
+                        ok = false;
+                    }
+                    None => ok = false,
+                },
+                "turn" => match &a.value.kind {
+                    ast::ExprKind::Path(p) => match self.concept(s, p) {
+                        Some(c) => node.turn = Some(c),
+                        None => ok = false,
+                    },
+                    _ => {
+                        self.cx.emit(
+                            names::BAD_VALUE
+                                .at(a.value.span, "`turn` names a concept")
+                                .with_label("a new heading is chosen when it rises above 0.5")
+                                .with_help("e.g. `turn = pace.turn`"),
+                        );
+                        ok = false;
+                    }
+                },
+                n => {
+                    self.cx.unknown(name.span, "argument of `landmarks`", n, ARGS);
+                    ok = false;
+                }
+            }
+        }
+        let mut sightings = None;
+        let mut odometry = None;
+        for p in &k.inputs {
+            let Some(c) = self.concept(s, p) else { return };
+            let slot = match self.concepts[c.0 as usize].kind {
+                ConceptKind::Stream(StreamDevice::Camera) => &mut sightings,
+                ConceptKind::Stream(StreamDevice::Odometry) => &mut odometry,
+                ConceptKind::Stream(StreamDevice::Messages) => &mut node.messages,
+                ConceptKind::Sensor(SensorDevice::OnTarget) => &mut node.on_target,
+                _ => {
+                    self.cx.emit(
+                        names::WRONG_KIND
+                            .at(
+                                p.span,
+                                format!("`{}` cannot feed a landmark concept", path_text(p)),
+                            )
+                            .with_label("inputs are a camera, odometry, messages or on_target"),
+                    );
+                    return;
+                }
+            };
+            if slot.is_some() {
+                self.cx.emit(
+                    names::DUPLICATE_DEFINITION
+                        .at(p.span, "this device is already an input")
+                        .with_label("second input of the same device"),
+                );
+                return;
+            }
+            *slot = Some(c);
+        }
+        if let Some(r) = &k.radio {
+            let Some(c) = self.concept(s, r) else { return };
+            if self.concepts[c.0 as usize].kind != ConceptKind::Broadcast {
+                self.cx.emit(
+                    names::WRONG_KIND
+                        .at(
+                            r.span,
+                            format!("`{}` is not a broadcast actuator", path_text(r)),
+                        )
+                        .with_label("`->` sends through a radio")
+                        .with_help("declare `actuator radio = broadcast`"),
+                );
+                return;
+            }
+            node.radio = Some(c);
+        }
+        let mut need = Vec::new();
+        if sightings.is_none() {
+            need.push("a camera");
+        }
+        if odometry.is_none() {
+            need.push("odometry");
+        }
+        if node.radio.is_some() && node.messages.is_none() {
+            need.push("messages");
+        }
+        if !need.is_empty() {
+            self.cx.emit(
+                names::MISSING_ARGUMENT
+                    .at(
+                        k.name.span,
+                        format!("landmarks `{}` needs inputs {}", k.name.name, need.join(", ")),
+                    )
+                    .with_label("the method reads these devices")
+                    .with_help("e.g. `<- sightings, inbox, odometry, found -> radio`"),
+            );
+            return;
+        }
+        if !ok {
+            return;
+        }
+        node.sightings = sightings.unwrap_or(self.one);
+        node.odometry = odometry.unwrap_or(self.one);
+        self.concepts[id.0 as usize].kind = ConceptKind::Landmarks(node);
     }
 
     fn select(

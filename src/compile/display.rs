@@ -3,7 +3,7 @@
 use std::fmt::Write;
 
 use crate::check::model::{
-    Activation, Combine, ConceptKind, Exchange, KnowledgeOutput, SensorDevice, Side, StreamDevice,
+    Activation, Combine, ConceptKind, Dominate, Exchange, KnowledgeOutput, LandmarkOutput, SensorDevice, Side, StreamDevice,
     UpdateRule,
 };
 use crate::compile::plan::{ActuatorKind, GateOp, NodeId, Plan, PlanOperand};
@@ -74,6 +74,17 @@ pub fn kind(k: &ConceptKind) -> String {
                 KnowledgeOutput::Confidence => "confidence",
                 KnowledgeOutput::State => "state",
                 KnowledgeOutput::Knows => "knows",
+            }
+        ),
+        ConceptKind::Landmarks(_) => "knowledge landmarks".into(),
+        ConceptKind::LandmarkOut { output, .. } => format!(
+            "landmark output {}",
+            match output {
+                LandmarkOutput::Step => "step",
+                LandmarkOutput::Error => "error",
+                LandmarkOutput::Knows => "knows",
+                LandmarkOutput::Near => "near",
+                LandmarkOutput::Far => "far",
             }
         ),
     }
@@ -244,7 +255,8 @@ pub fn render_plan(plan: &Plan) -> String {
         && plan.randoms.is_empty()
         && plan.latches.is_empty()
         && plan.counters.is_empty()
-        && plan.knowledge.is_empty());
+        && plan.knowledge.is_empty()
+        && plan.landmarks.is_empty());
     if any_slot {
         let _ = writeln!(w, "\nslots:");
     }
@@ -306,6 +318,31 @@ pub fn render_plan(plan: &Plan) -> String {
             name_or(plan, k.on_gateway),
             name_or(plan, k.messages),
             name_or(plan, k.radio)
+        );
+    }
+    for m in &plan.landmarks {
+        let c = &m.config;
+        let _ = writeln!(
+            w,
+            "  landmarks {}: threshold {} m, belief {} m, dominate {}, record {}, hops {}, steps {}/{}/{} s, sightings {}, odometry {}, on_target {}, messages {}, radio {}, turn {}",
+            plan.name(m.node),
+            number(c.threshold),
+            number(c.belief),
+            match c.dominate {
+                Dominate::Near => "near",
+                Dominate::Far => "far",
+            },
+            c.record,
+            c.hops,
+            number(c.near_step),
+            number(c.far_step),
+            number(c.unclear_step),
+            plan.name(m.sightings),
+            plan.name(m.odometry),
+            name_or(plan, m.on_target),
+            name_or(plan, m.messages),
+            name_or(plan, m.radio),
+            name_or(plan, m.turn)
         );
     }
     s

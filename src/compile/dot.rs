@@ -29,8 +29,11 @@ fn shape(k: &ConceptKind) -> &'static str {
         | ConceptKind::Random { .. }
         | ConceptKind::Latch { .. }
         | ConceptKind::Counter { .. }
-        | ConceptKind::Knowledge(_) => "component",
-        ConceptKind::TimerPhase { .. } | ConceptKind::KnowledgeOut { .. } => "note",
+        | ConceptKind::Knowledge(_)
+        | ConceptKind::Landmarks(_) => "component",
+        ConceptKind::TimerPhase { .. }
+        | ConceptKind::KnowledgeOut { .. }
+        | ConceptKind::LandmarkOut { .. } => "note",
         ConceptKind::Intermediate => "ellipse",
     }
 }
@@ -233,14 +236,24 @@ pub fn to_dot(model: &GraphModel) -> String {
                 .chain(h.on_gateway.map(|x| x.0))
                 .chain(h.messages.map(|x| x.0))
                 .collect(),
+            ConceptKind::LandmarkOut { node, .. } => vec![node.0],
+            ConceptKind::Landmarks(m) => [m.sightings.0, m.odometry.0]
+                .into_iter()
+                .chain(m.on_target.map(|x| x.0))
+                .chain(m.messages.map(|x| x.0))
+                .chain(m.turn.map(|x| x.0))
+                .collect(),
             _ => Vec::new(),
         };
         for i in inputs {
             let _ = writeln!(d.out, "  c{i} -> c{c} [color=gray50, arrowsize=0.6];");
         }
-        if let ConceptKind::Knowledge(h) = &concept.kind
-            && let Some(r) = h.radio
-        {
+        let radio = match &concept.kind {
+            ConceptKind::Knowledge(h) => h.radio,
+            ConceptKind::Landmarks(m) => m.radio,
+            _ => None,
+        };
+        if let Some(r) = radio {
             let _ = writeln!(d.out, "  c{c} -> c{} [color=gray50, style=dashed];", r.0);
         }
     }

@@ -10,14 +10,18 @@
 //! drawing for the robots in robot order (iterative rules: robot by robot), so a trial is a
 //! pure function of its seed.
 
-use crate::check::model::{Activation, Combine, KnowledgeOutput, StreamDevice, UpdateRule};
+use crate::check::model::{
+    Activation, Combine, KnowledgeOutput, LandmarkOutput, StreamDevice, UpdateRule,
+};
 use crate::compile::hmm_slot::{
     KnowledgeBinding, KnowledgeInputs, KnowledgeRuntime, KnowledgeValues,
 };
+use crate::compile::landmark_slot::LandmarkRuntime;
 use crate::compile::plan::{
     ActuatorId, ActuatorKind, NodeId, NodeKind, Plan, PlanEdge, PlanNode, PlanOperand,
     run_gate_program, seconds_to_ticks,
 };
+use crate::knowledge::landmarks::{LandmarkInputs, LandmarkOutputs, Mark};
 use crate::math::Real;
 use crate::rng::Rng;
 use crate::sim::frame::{ActuatorFrame, Controller, GROUND_COUNT, PROXIMITY_COUNT, SensorFrame};
@@ -65,6 +69,7 @@ pub struct SwarmState {
     pub latches: Vec<bool>,
     pub counters: Vec<CounterState>,
     pub knowledge: Vec<KnowledgeValues>,
+    pub landmarks: Vec<LandmarkOutputs>,
     /// Ticks stepped so far.
     pub tick: u64,
 }
@@ -83,6 +88,7 @@ impl SwarmState {
             latches: vec![false; plan.latches.len() * robots],
             counters: vec![CounterState::default(); plan.counters.len() * robots],
             knowledge: vec![KnowledgeValues::NONE; plan.knowledge.len() * robots],
+            landmarks: vec![LandmarkOutputs::NONE; plan.landmarks.len() * robots],
             tick: 0,
         }
     }
@@ -99,6 +105,7 @@ pub struct PlanController {
     state: SwarmState,
     rng: Rng,
     knowledge: KnowledgeRuntime,
+    landmarks: LandmarkRuntime,
     /// Scratch used when the gate program is not tabulated: robot `r`'s region of `gate_on`
     /// (`gates + 1` entries, 1 = open; the last entry is always 1 and stands for ungated
     /// edges, [`crate::compile::plan::GateId::NONE`]) and of `winner` (one per actuator).
@@ -119,6 +126,8 @@ pub struct PlanController {
     right_act: Option<ActuatorId>,
     /// Per knowledge node: its broadcast actuator has no incoming edge, so it is always open.
     radio_open_always: Vec<bool>,
+    /// The same per landmark node.
+    landmark_radio_open_always: Vec<bool>,
 }
 
 impl PlanController {
@@ -151,6 +160,11 @@ impl PlanController {
             .iter()
             .map(|k| k.radio.is_none_or(|r| plan.incoming(r).is_empty()))
             .collect();
+        let landmark_radio_open_always = plan
+            .landmarks
+            .iter()
+            .map(|k| k.radio.is_none_or(|r| plan.incoming(r).is_empty()))
+            .collect();
         let sources = plan
             .nodes
             .iter()
@@ -168,6 +182,8 @@ impl PlanController {
             gate_on[r * stride + stride - 1] = 1.0;
         }
         let knowledge = KnowledgeRuntime::new(&plan, knowledge, robots);
+        // Without a world's blob list no blob is a landmark; see `set_landmarks`.
+        let landmarks = LandmarkRuntime::new(&plan, &[], robots);
         PlanController {
             gate_on,
             winner: vec![u16::MAX; plan.actuators.len() * robots],
@@ -179,6 +195,8 @@ impl PlanController {
             left_act,
             right_act,
             radio_open_always,
+            landmark_radio_open_always,
+            landmarks,
             plan,
             state,
             rng,
@@ -194,6 +212,18 @@ impl PlanController {
     /// The swarm's state after the last step.
     pub fn state(&self) -> &SwarmState {
         &self.state
+    }
+
+    /// Binds the plan's landmark nodes to the world's landmarks (`landmark_of_blob[blob.0]`,
+    /// see [`crate::compile::landmark_slot::landmark_of_blob`]), resetting their state. Call
+    /// before the first step.
+    pub fn set_landmarks(&mut self, landmark_of_blob: &[Option<u16>]) {
+        self.landmarks = LandmarkRuntime::new(&self.plan, landmark_of_blob, self.state.robots);
+    }
+
+    /// The landmark nodes' live state.
+    pub fn landmarks(&self) -> &LandmarkRuntime {
+        &self.landmarks
     }
 
     /// The knowledge nodes' live state.
@@ -213,6 +243,8 @@ struct Slots<'a> {
     counters: &'a mut [CounterState],
     kvals: &'a mut [KnowledgeValues],
     knowledge: &'a mut KnowledgeRuntime,
+    lvals: &'a mut [LandmarkOutputs],
+    landmarks: &'a mut LandmarkRuntime,
     rng: &'a mut Rng,
 }
 
@@ -294,6 +326,26 @@ impl Slots<'_> {
                 self.kvals[s.0 as usize * robots + r] =
                     self.knowledge.step(s.0 as usize, r, &inputs, self.rng);
             }
+            NodeKind::Landmarks(s) => {
+                let spec = &self.plan.landmarks[s.0 as usize];
+                let frame = self.frame;
+                let inputs = LandmarkInputs {
+                    sightings: frame.sightings(r),
+                    inbox: if spec.messages.is_some() {
+                        frame.inbox(r)
+                    } else {
+                        &[]
+                    },
+                    odometry: frame.odometry.get(r).copied().unwrap_or_default(),
+                    on_target: match spec.on_target {
+                        Some(n) => vals[n.0 as usize] > 0.5,
+                        None => frame.on_target[r],
+                    },
+                    turn: spec.turn.is_some_and(|n| vals[n.0 as usize] > 0.5),
+                };
+                self.lvals[s.0 as usize * robots + r] =
+                    self.landmarks.step(s.0 as usize, r, &inputs, self.rng);
+            }
             _ => {}
         }
     }
@@ -366,6 +418,17 @@ impl Slots<'_> {
                         }
                     }
                     KnowledgeOutput::Knows => k.knows as u8 as Real,
+                }
+            }
+            NodeKind::Landmarks(s) => self.lvals[s.0 as usize * robots + r].step,
+            NodeKind::LandmarkOut { node, output } => {
+                let m = &self.lvals[node.0 as usize * robots + r];
+                match output {
+                    LandmarkOutput::Step => m.step,
+                    LandmarkOutput::Error => m.error,
+                    LandmarkOutput::Knows => m.knows as u8 as Real,
+                    LandmarkOutput::Near => (m.mark == Mark::Near) as u8 as Real,
+                    LandmarkOutput::Far => (m.mark == Mark::Far) as u8 as Real,
                 }
             }
             _ => return None,
@@ -675,6 +738,7 @@ impl Controller for PlanController {
             latches,
             counters,
             knowledge,
+            landmarks,
             ..
         } = &mut self.state;
         let plan = &self.plan;
@@ -691,6 +755,8 @@ impl Controller for PlanController {
             counters,
             kvals: knowledge,
             knowledge: &mut self.knowledge,
+            lvals: landmarks,
+            landmarks: &mut self.landmarks,
             rng: &mut self.rng,
         };
         let (eps, iters) = match plan.update {
@@ -843,7 +909,7 @@ impl Controller for PlanController {
                 _ => pick(&self.winner[r * na..(r + 1) * na]),
             };
         }
-        if plan.knowledge.is_empty() {
+        if plan.knowledge.is_empty() && plan.landmarks.is_empty() {
             out.knows.fill(false);
             out.estimate.fill(u16::MAX);
             out.broadcast.fill(None);
@@ -863,6 +929,17 @@ impl Controller for PlanController {
                             || slot.radio.is_some_and(|x| vals[x.0 as usize] > 0.5);
                         if open {
                             broadcast = kv.broadcast;
+                        }
+                    }
+                }
+                for (k, slot) in plan.landmarks.iter().enumerate() {
+                    let lv = &slots.lvals[k * robots + r];
+                    knows |= lv.knows;
+                    if broadcast.is_none() && slot.radio.is_some() {
+                        let open = self.landmark_radio_open_always[k]
+                            || slot.radio.is_some_and(|x| vals[x.0 as usize] > 0.5);
+                        if open {
+                            broadcast = lv.broadcast;
                         }
                     }
                 }

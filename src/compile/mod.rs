@@ -8,6 +8,8 @@
 //! - [`eval`]: [`PlanController`], the [`crate::sim::frame::Controller`] that evaluates a plan
 //!   for a whole swarm from one buffer ([`SwarmState`]).
 //! - [`hmm_slot`]: how knowledge nodes reach [`crate::knowledge::SwarmKnowledge`].
+//! - [`landmark_slot`]: how landmark nodes reach
+//!   [`crate::knowledge::landmarks::SwarmLandmarks`].
 //! - [`display`] and [`dot`]: `fcmsim plan` text and Graphviz output.
 //! - [`builder`]: building models by hand (tests, benchmarks).
 //!
@@ -37,6 +39,7 @@ pub mod display;
 pub mod dot;
 pub mod eval;
 pub mod hmm_slot;
+pub mod landmark_slot;
 pub mod plan;
 
 pub use eval::{PlanController, SwarmState};

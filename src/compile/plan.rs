@@ -10,8 +10,9 @@ use std::collections::BinaryHeap;
 
 use crate::check::model::{
     Activation, BehaviourExpr, Combine, ConceptId, ConceptKind, Condition, Exchange, GraphModel,
-    InstanceId, KnowledgeOutput, Operand, Resample, SensorDevice, Side, StreamDevice, UpdateRule,
+    InstanceId, KnowledgeOutput, LandmarkOutput, Operand, Resample, SensorDevice, Side, StreamDevice, UpdateRule,
 };
+use crate::knowledge::landmarks::LandmarkConfig;
 use crate::math::{Real, TICK_SECONDS};
 use crate::sim::frame::{GROUND_COUNT, PROXIMITY_COUNT};
 
@@ -107,6 +108,12 @@ pub enum NodeKind {
         node: SlotId,
         output: KnowledgeOutput,
     },
+    /// A landmark node (section 8, item 7); its value is its step length.
+    Landmarks(SlotId),
+    LandmarkOut {
+        node: SlotId,
+        output: LandmarkOutput,
+    },
 }
 
 impl NodeKind {
@@ -134,6 +141,7 @@ impl NodeKind {
                 | NodeKind::Latch(_)
                 | NodeKind::Counter(_)
                 | NodeKind::Knowledge(_)
+                | NodeKind::Landmarks(_)
         )
     }
 }
@@ -226,6 +234,20 @@ pub struct KnowledgeSlot {
     pub messages: Option<NodeId>,
     /// The broadcast actuator the node's messages leave through.
     pub radio: Option<NodeId>,
+}
+
+/// A landmark node's configuration and inputs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LandmarkSlot {
+    pub node: NodeId,
+    pub config: LandmarkConfig,
+    pub sightings: NodeId,
+    pub odometry: NodeId,
+    pub on_target: Option<NodeId>,
+    pub messages: Option<NodeId>,
+    /// The broadcast actuator the node's messages leave through.
+    pub radio: Option<NodeId>,
+    pub turn: Option<NodeId>,
 }
 
 /// What an actuator drives.
@@ -395,6 +417,7 @@ pub struct Plan {
     pub latches: Vec<LatchSlot>,
     pub counters: Vec<CounterSlot>,
     pub knowledge: Vec<KnowledgeSlot>,
+    pub landmarks: Vec<LandmarkSlot>,
     /// The left and right wheels, if bound.
     pub left: Option<NodeId>,
     pub right: Option<NodeId>,
@@ -488,6 +511,14 @@ fn kind_deps(kind: &ConceptKind, out: &mut Vec<ConceptId>) {
             out.extend(h.messages.iter().copied());
         }
         ConceptKind::KnowledgeOut { node, .. } => out.push(*node),
+        ConceptKind::Landmarks(m) => {
+            out.push(m.sightings);
+            out.push(m.odometry);
+            out.extend(m.on_target.iter().copied());
+            out.extend(m.messages.iter().copied());
+            out.extend(m.turn.iter().copied());
+        }
+        ConceptKind::LandmarkOut { node, .. } => out.push(*node),
         _ => {}
     }
 }
@@ -502,6 +533,9 @@ fn validate(model: &GraphModel) -> Result<(), CompileError> {
         kind_deps(&c.kind, &mut deps);
         if let ConceptKind::Knowledge(h) = &c.kind {
             deps.extend(h.radio.iter().copied());
+        }
+        if let ConceptKind::Landmarks(m) = &c.kind {
+            deps.extend(m.radio.iter().copied());
         }
         for d in &deps {
             check_id(|| format!("concept `{}`", c.name), d.0, n)?;
@@ -604,6 +638,19 @@ pub fn compile(model: &GraphModel) -> Result<Plan, CompileError> {
             }
             ConceptKind::Knowledge(h) => {
                 if let Some(r) = h.radio {
+                    let ok = matches!(model.concepts[r.0 as usize].kind, ConceptKind::Broadcast);
+                    kind_check(model, r, ok, "broadcast actuator")?;
+                }
+            }
+            ConceptKind::LandmarkOut { node, .. } => {
+                let ok = matches!(
+                    model.concepts[node.0 as usize].kind,
+                    ConceptKind::Landmarks(_)
+                );
+                kind_check(model, *node, ok, "landmark concept")?;
+            }
+            ConceptKind::Landmarks(m) => {
+                if let Some(r) = m.radio {
                     let ok = matches!(model.concepts[r.0 as usize].kind, ConceptKind::Broadcast);
                     kind_check(model, r, ok, "broadcast actuator")?;
                 }
@@ -735,6 +782,8 @@ pub fn compile(model: &GraphModel) -> Result<Plan, CompileError> {
     let mut knowledge = Vec::new();
     let mut timer_slot = vec![SlotId(u32::MAX); n];
     let mut knowledge_slot = vec![SlotId(u32::MAX); n];
+    let mut landmarks = Vec::new();
+    let mut landmark_slot = vec![SlotId(u32::MAX); n];
     // Slots are numbered in evaluation order so that random draws follow it.
     for (pos, &c) in concept_at.iter().enumerate() {
         let node = NodeId(pos as u32);
@@ -757,6 +806,29 @@ pub fn compile(model: &GraphModel) -> Result<Plan, CompileError> {
                     on_gateway: h.on_gateway.map(nd),
                     messages: h.messages.map(nd),
                     radio: h.radio.map(nd),
+                });
+            }
+            ConceptKind::Landmarks(m) => {
+                landmark_slot[c.0 as usize] = SlotId(landmarks.len() as u32);
+                landmarks.push(LandmarkSlot {
+                    node,
+                    config: LandmarkConfig {
+                        threshold: m.threshold,
+                        belief: m.belief,
+                        dominate: m.dominate,
+                        record: m.record,
+                        hops: m.hops,
+                        near_step: m.near_step,
+                        far_step: m.far_step,
+                        unclear_step: m.unclear_step,
+                        share: m.radio.is_some(),
+                    },
+                    sightings: nd(m.sightings),
+                    odometry: nd(m.odometry),
+                    on_target: m.on_target.map(nd),
+                    messages: m.messages.map(nd),
+                    radio: m.radio.map(nd),
+                    turn: m.turn.map(nd),
                 });
             }
             _ => {}
@@ -816,6 +888,11 @@ pub fn compile(model: &GraphModel) -> Result<Plan, CompileError> {
                 ConceptKind::Knowledge(_) => NodeKind::Knowledge(knowledge_slot[c.0 as usize]),
                 ConceptKind::KnowledgeOut { node: k, output } => NodeKind::KnowledgeOut {
                     node: knowledge_slot[k.0 as usize],
+                    output: *output,
+                },
+                ConceptKind::Landmarks(_) => NodeKind::Landmarks(landmark_slot[c.0 as usize]),
+                ConceptKind::LandmarkOut { node: k, output } => NodeKind::LandmarkOut {
+                    node: landmark_slot[k.0 as usize],
                     output: *output,
                 },
             }
@@ -902,6 +979,7 @@ pub fn compile(model: &GraphModel) -> Result<Plan, CompileError> {
         latches,
         counters,
         knowledge,
+        landmarks,
     })
 }
 

@@ -9,6 +9,7 @@ use std::collections::BTreeMap;
 
 use crate::check::{Checked, Overrides, Quantity};
 use crate::compile::hmm_slot::KnowledgeBinding;
+use crate::compile::landmark_slot;
 use crate::compile::{Plan, PlanController};
 use crate::diag::{Diagnostic, Span};
 use crate::experiment::results::{RobotResult, TrialResult};
@@ -317,12 +318,15 @@ impl Prepared {
                 KnowledgeBinding::new(Some(hmm), obs_of_blob)
             }
         };
-        let controller = PlanController::new(
+        let mut controller = PlanController::new(
             self.plan.clone(),
             binding,
             self.robots,
             rng::derive(seed, &[stream::CONTROLLER]),
         );
+        if !self.plan.landmarks.is_empty() {
+            controller.set_landmarks(&landmark_slot::landmark_of_blob(&spec.blobs));
+        }
         let sim = Sim::new(
             world,
             self.params.clone(),

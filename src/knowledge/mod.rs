@@ -4,9 +4,11 @@
 //! - [`hmm`]: the tables as the filter uses them, the normalised forward update, the
 //!   estimate and tie rule (section 5 of the study).
 //! - [`message`]: the byte formats of learned-object and room-estimate messages.
+//! - [`landmarks`]: semantic landmark labelling (section 8, item 7).
 //! - [`swarm`]: every robot's belief, learning (section 6) and exchange (sections 6 and 7).
 
 pub mod hmm;
+pub mod landmarks;
 pub mod message;
 pub mod spec;
 pub mod swarm;

@@ -200,6 +200,14 @@ fn kind_inputs(kind: &ConceptKind, out: &mut Vec<ConceptId>) {
             out.extend(h.messages);
         }
         ConceptKind::KnowledgeOut { node, .. } => out.push(*node),
+        ConceptKind::Landmarks(m) => {
+            out.push(m.sightings);
+            out.push(m.odometry);
+            out.extend(m.on_target);
+            out.extend(m.messages);
+            out.extend(m.turn);
+        }
+        ConceptKind::LandmarkOut { node, .. } => out.push(*node),
         _ => {}
     }
 }
@@ -302,7 +310,8 @@ pub fn lint_model(m: &GraphModel, out: &mut Vec<Diagnostic>) {
     let mut useful = vec![false; n];
     let mut stack: Vec<ConceptId> = Vec::new();
     for (i, c) in m.concepts.iter().enumerate() {
-        let radio = matches!(&c.kind, ConceptKind::Knowledge(h) if h.radio.is_some());
+        let radio = matches!(&c.kind, ConceptKind::Knowledge(h) if h.radio.is_some())
+            || matches!(&c.kind, ConceptKind::Landmarks(m) if m.radio.is_some());
         if is_actuator(&c.kind) || radio {
             stack.push(ConceptId(i as u32));
         }
@@ -346,6 +355,7 @@ pub fn lint_model(m: &GraphModel, out: &mut Vec<Diagnostic>) {
                 | ConceptKind::Latch { .. }
                 | ConceptKind::Counter { .. }
                 | ConceptKind::Knowledge(_)
+                | ConceptKind::Landmarks(_)
         );
         if kind_ok {
             out.push(
@@ -388,6 +398,9 @@ pub fn lint_model(m: &GraphModel, out: &mut Vec<Diagnostic>) {
                 m.edges.iter().any(|e| e.to == id && live_edge(e))
                     || m.concepts.iter().any(
                         |k| matches!(&k.kind, ConceptKind::Knowledge(h) if h.radio == Some(id)),
+                    )
+                    || m.concepts.iter().any(
+                        |k| matches!(&k.kind, ConceptKind::Landmarks(l) if l.radio == Some(id)),
                     )
             }
             _ => continue,

@@ -277,7 +277,7 @@ pub fn layout(cx: &Ctx<'_>, file: FileId, def: &ast::LayoutDef, world: &WorldIr)
         counts: Vec::new(),
         fixed: Vec::new(),
         random: Vec::new(),
-        landmarks: None,
+        landmarks: Vec::new(),
         classes: Vec::new(),
     };
     for st in &def.body.stmts {
@@ -340,13 +340,6 @@ pub fn layout(cx: &Ctx<'_>, file: FileId, def: &ast::LayoutDef, world: &WorldIr)
                 size: s,
                 radius,
             } => {
-                if out.landmarks.is_some() {
-                    cx.emit(
-                        names::DUPLICATE_DEFINITION
-                            .at(st.span, "a layout has one `landmarks` line"),
-                    );
-                    continue;
-                }
                 let r = match radius {
                     Some(e) => match len(cx, file, e, "the landmark radius") {
                         Some(v) => v,
@@ -355,7 +348,7 @@ pub fn layout(cx: &Ctx<'_>, file: FileId, def: &ast::LayoutDef, world: &WorldIr)
                     None => out.radius,
                 };
                 if let (Some(p), Some(s)) = (point(cx, file, at), size(cx, file, s)) {
-                    out.landmarks = Some(LandmarksIr {
+                    out.landmarks.push(LandmarksIr {
                         count: count.value,
                         region: Rect::from_corner_size(p, s),
                         radius: r,
@@ -386,17 +379,18 @@ pub fn layout(cx: &Ctx<'_>, file: FileId, def: &ast::LayoutDef, world: &WorldIr)
         }
     }
     // Landmark names must not collide with object names.
-    if let Some(lm) = &out.landmarks {
+    let total: u32 = out.landmarks.iter().map(|l| l.count).sum();
+    if let Some(lm) = out.landmarks.first() {
         for o in out.objects() {
             let clash = o
                 .strip_prefix('L')
                 .and_then(|n| n.parse::<u32>().ok())
-                .is_some_and(|k| k >= 1 && k <= lm.count);
+                .is_some_and(|k| k >= 1 && k <= total);
             if clash {
                 cx.emit(
                     names::DUPLICATE_DEFINITION
                         .at(lm.span, format!("landmark `{o}` has the name of an object"))
-                        .with_label(format!("landmarks are L1..L{}", lm.count))
+                        .with_label(format!("landmarks are L1..L{total}"))
                         .with_help("rename the object"),
                 );
             }

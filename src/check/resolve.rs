@@ -1667,7 +1667,12 @@ impl<'c, 'p> Builder<'c, 'p> {
         };
         let pi = std::f32::consts::PI;
         for (out, field, range, dim) in [
-            (LandmarkOutput::Step, "step", (0.0, Real::INFINITY), Dim::TIME),
+            (
+                LandmarkOutput::Step,
+                "step",
+                (0.0, Real::INFINITY),
+                Dim::TIME,
+            ),
             (LandmarkOutput::Error, "error", (-pi, pi), Dim::NONE),
             (LandmarkOutput::Knows, "knows", (0.0, 1.0), Dim::NONE),
             (LandmarkOutput::Near, "near", (0.0, 1.0), Dim::NONE),
@@ -1692,12 +1697,21 @@ impl<'c, 'p> Builder<'c, 'p> {
     }
 
     /// A quantity argument of `landmarks(...)` of dimension `dim`, positive.
-    fn landmark_quantity(&mut self, s: usize, a: &'p ast::Arg, dim: Dim, what: &str) -> Option<Real> {
+    fn landmark_quantity(
+        &mut self,
+        s: usize,
+        a: &'p ast::Arg,
+        dim: Dim,
+        what: &str,
+    ) -> Option<Real> {
         let q = self.eval(s, &a.value)?;
         if q.dim != dim {
             self.cx.emit(
                 super::lints::units::UNIT_MISMATCH
-                    .at(a.value.span, format!("{what} must be in {dim}, not {}", q.dim))
+                    .at(
+                        a.value.span,
+                        format!("{what} must be in {dim}, not {}", q.dim),
+                    )
                     .with_label("wrong unit"),
             );
             return None;
@@ -1724,7 +1738,15 @@ impl<'c, 'p> Builder<'c, 'p> {
             return;
         };
         const ARGS: [&str; 9] = [
-            "threshold", "belief", "dominate", "record", "hops", "near", "far", "unclear", "turn",
+            "threshold",
+            "belief",
+            "dominate",
+            "record",
+            "hops",
+            "near",
+            "far",
+            "unclear",
+            "turn",
         ];
         let mut ok = true;
         for a in &k.call.args {
@@ -1739,7 +1761,9 @@ impl<'c, 'p> Builder<'c, 'p> {
                 continue;
             };
             let word = match &a.value.kind {
-                ast::ExprKind::Path(p) if p.segments.len() == 1 => Some(p.segments[0].name.as_str()),
+                ast::ExprKind::Path(p) if p.segments.len() == 1 => {
+                    Some(p.segments[0].name.as_str())
+                }
                 _ => None,
             };
             match name.name.as_str() {
@@ -1747,7 +1771,8 @@ impl<'c, 'p> Builder<'c, 'p> {
                     Some(v) => node.threshold = v,
                     None => ok = false,
                 },
-                "belief" => match self.landmark_quantity(s, a, Dim::LENGTH, "the belief threshold") {
+                "belief" => match self.landmark_quantity(s, a, Dim::LENGTH, "the belief threshold")
+                {
                     Some(v) => node.belief = v,
                     None => ok = false,
                 },
@@ -1762,18 +1787,25 @@ impl<'c, 'p> Builder<'c, 'p> {
                 "dominate" => match word {
                     Some("near") => node.dominate = Dominate::Near,
                     Some("far") => node.dominate = Dominate::Far,
-                    Some(w) => {
-                        self.cx.unknown(a.value.span, "dominance", w, ["near", "far"]);
-                        ok = false;
-                    }
-                    None => {
-                        self.cx.emit(
-                            names::BAD_VALUE
-                                .at(a.value.span, "expected `near` or `far`")
-                                .with_label("which description wins a conflict"),
-                        );
-                        ok = false;
-                    }
+                    // A flag (1 near, 0 far), so that an experiment can override a constant.
+                    _ => match self.eval(s, &a.value) {
+                        Some(q) if q.dim.is_none() && (q.value == 0.0 || q.value == 1.0) => {
+                            node.dominate = if q.value == 1.0 {
+                                Dominate::Near
+                            } else {
+                                Dominate::Far
+                            };
+                        }
+                        Some(_) => {
+                            self.cx.emit(
+                                names::BAD_VALUE
+                                    .at(a.value.span, "expected `near`, `far`, 1 (near) or 0 (far)")
+                                    .with_label("which description wins a conflict"),
+                            );
+                            ok = false;
+                        }
+                        None => ok = false,
+                    },
                 },
                 "record" => match word {
                     Some("true") => node.record = true,
@@ -1792,7 +1824,12 @@ impl<'c, 'p> Builder<'c, 'p> {
                     },
                 },
                 "hops" => match self.eval(s, &a.value) {
-                    Some(q) if q.dim.is_none() && q.value >= 1.0 && q.value <= 200.0 && q.value.fract() == 0.0 => {
+                    Some(q)
+                        if q.dim.is_none()
+                            && q.value >= 1.0
+                            && q.value <= 200.0
+                            && q.value.fract() == 0.0 =>
+                    {
                         node.hops = q.value as u8;
                     }
                     Some(_) => {
@@ -1821,7 +1858,8 @@ impl<'c, 'p> Builder<'c, 'p> {
                     }
                 },
                 n => {
-                    self.cx.unknown(name.span, "argument of `landmarks`", n, ARGS);
+                    self.cx
+                        .unknown(name.span, "argument of `landmarks`", n, ARGS);
                     ok = false;
                 }
             }
@@ -1888,7 +1926,11 @@ impl<'c, 'p> Builder<'c, 'p> {
                 names::MISSING_ARGUMENT
                     .at(
                         k.name.span,
-                        format!("landmarks `{}` needs inputs {}", k.name.name, need.join(", ")),
+                        format!(
+                            "landmarks `{}` needs inputs {}",
+                            k.name.name,
+                            need.join(", ")
+                        ),
                     )
                     .with_label("the method reads these devices")
                     .with_help("e.g. `<- sightings, inbox, odometry, found -> radio`"),

@@ -191,7 +191,8 @@ pub struct LayoutIr {
     pub counts: Vec<CountIr>,
     pub fixed: Vec<FixedIr>,
     pub random: Vec<RandomIr>,
-    pub landmarks: Option<LandmarksIr>,
+    /// `landmarks` lines in order; their landmarks are numbered on across lines (`L1`..).
+    pub landmarks: Vec<LandmarksIr>,
     /// Object classes in order of first appearance in the source.
     pub classes: Vec<String>,
 }
@@ -498,7 +499,7 @@ pub fn lint_layout(w: &WorldIr, l: &LayoutIr, out: &mut Vec<Diagnostic>) {
             );
         }
     }
-    if let Some(lm) = &l.landmarks {
+    for lm in &l.landmarks {
         if !inside(arena, lm.region) {
             out.push(
                 lint::OBJECT_OUTSIDE_ROOM
@@ -779,8 +780,11 @@ pub fn lower(w: &WorldIr, layout: Option<&LayoutIr>) -> WorldModel {
                 blob: blob(&f.object, &blobs),
             });
         }
-        if let Some(lm) = &l.landmarks {
-            for k in 1..=lm.count {
+        let mut next = 0;
+        for lm in &l.landmarks {
+            for _ in 0..lm.count {
+                next += 1;
+                let k = next;
                 let id = BlobId(blobs.len() as u16);
                 blobs.push(BlobSpec {
                     name: format!("L{k}"),
@@ -941,12 +945,12 @@ mod tests {
                 at: Vec2::new(2.0, 3.0),
                 span: sp(),
             }],
-            landmarks: Some(LandmarksIr {
+            landmarks: vec![LandmarksIr {
                 count: 3,
                 region: Rect::from_corner_size(Vec2::new(3.0, 3.0), Vec2::new(4.0, 4.0)),
                 radius: 0.1,
                 span: sp(),
-            }),
+            }],
             random: vec![],
             classes: vec![],
         };

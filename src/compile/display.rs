@@ -3,8 +3,8 @@
 use std::fmt::Write;
 
 use crate::check::model::{
-    Activation, Combine, ConceptKind, Dominate, Exchange, KnowledgeOutput, LandmarkOutput, SensorDevice, Side, StreamDevice,
-    UpdateRule,
+    Activation, Combine, ConceptKind, Dominate, Exchange, KnowledgeOutput, LandmarkOutput,
+    SensorDevice, Side, StreamDevice, UpdateRule,
 };
 use crate::compile::plan::{ActuatorKind, GateOp, NodeId, Plan, PlanOperand};
 use crate::math::Real;

@@ -10,7 +10,8 @@ use std::collections::BinaryHeap;
 
 use crate::check::model::{
     Activation, BehaviourExpr, Combine, ConceptId, ConceptKind, Condition, Exchange, GraphModel,
-    InstanceId, KnowledgeOutput, LandmarkOutput, Operand, Resample, SensorDevice, Side, StreamDevice, UpdateRule,
+    InstanceId, KnowledgeOutput, LandmarkOutput, Operand, Resample, SensorDevice, Side,
+    StreamDevice, UpdateRule,
 };
 use crate::knowledge::landmarks::LandmarkConfig;
 use crate::math::{Real, TICK_SECONDS};

@@ -326,7 +326,12 @@ impl SwarmLandmarks {
     }
 
     /// Steps robot `r` by one tick.
-    pub fn step(&mut self, r: usize, inputs: &LandmarkInputs<'_>, rng: &mut Rng) -> LandmarkOutputs {
+    pub fn step(
+        &mut self,
+        r: usize,
+        inputs: &LandmarkInputs<'_>,
+        rng: &mut Rng,
+    ) -> LandmarkOutputs {
         let c = self.config;
         let o = inputs.odometry;
         let at = (o.x, o.y);
@@ -336,7 +341,8 @@ impl SwarmLandmarks {
             for s in inputs.sightings {
                 if let Some(l) = self.landmark(s) {
                     let a = o.heading + s.bearing;
-                    self.memory[base + l] = Some((o.x + s.distance * a.cos(), o.y + s.distance * a.sin()));
+                    self.memory[base + l] =
+                        Some((o.x + s.distance * a.cos(), o.y + s.distance * a.sin()));
                 }
             }
         }
@@ -345,7 +351,11 @@ impl SwarmLandmarks {
             for l in 0..self.landmarks {
                 if let Some((x, y)) = self.memory[base + l] {
                     let d = ((x - o.x).powi(2) + (y - o.y).powi(2)).sqrt();
-                    self.labels[base + l] = if d < c.threshold { Mark::Near } else { Mark::Far };
+                    self.labels[base + l] = if d < c.threshold {
+                        Mark::Near
+                    } else {
+                        Mark::Far
+                    };
                     self.has_labels[r] = true;
                 }
             }
@@ -394,7 +404,9 @@ impl SwarmLandmarks {
         let mut best: Option<(u8, Mark, Real)> = None;
         if c.record {
             for m in inputs.inbox {
-                let Some(msg) = decode(&m.payload) else { continue };
+                let Some(msg) = decode(&m.payload) else {
+                    continue;
+                };
                 for l in 0..self.landmarks.min(MAX_SHARED_LANDMARKS) {
                     let theirs = msg.label(l);
                     let mine = &mut self.labels[base + l];

@@ -17,6 +17,12 @@
 //! `on_target` and `on_gateway`; sharing needs `messages` and a `broadcast` radio; estimate
 //! sharing needs `on_gateway` (the belief resets on crossing).
 //!
+//! `knowledge x = landmarks(threshold = D, belief = D, dominate = near | far | FLAG, record =
+//! BOOL | FLAG, hops = N, near = T, far = T, unclear = T, turn = PATH) <- INPUTS [-> radio]`:
+//! defaults 2 m, 2 m, near, true, [`LANDMARK_HOPS`], 2 s, 8 s, 4 s, no turn; inputs bind by
+//! device: camera and odometry (required), `messages` (required with a radio), `on_target`.
+//! Outputs `step` (s), `error` (rad, dimensionless, `[-pi, pi]`), `knows`, `near`, `far`.
+//!
 //! A template's own `select` blocks travel with its instances: selecting instance `x` enables
 //! `x` and the template's selects, so the model's expression for `x` is `x + select {...}`.
 

@@ -32,6 +32,12 @@
 //!   through its `radio` broadcast actuator: always, when that actuator has no incoming edge,
 //!   else on ticks its value is above 0.5. `knows` is any knowledge node's; `estimate` is the
 //!   first node's state.
+//! - Landmark nodes (`landmarks(...)`): a bound `on_target` reads its concept, an unbound one
+//!   the raw sensor; the turn input reads its concept (never, when unbound); odometry and
+//!   sightings come from the frame. The payload leaves through the node's radio under the
+//!   same rule as a knowledge node's (a knowledge node's payload goes first); `knows` is
+//!   any knowledge or landmark node's. Blobs are landmarks only after
+//!   [`PlanController::set_landmarks`] (the experiment runner binds the world's).
 //! - Iterative rules run at least one round per tick even with `iterations = 0`.
 
 pub mod builder;

@@ -20,8 +20,9 @@
 //! 4. **Descriptions**: a robot on the target describes itself *near* with hop-count `hops`.
 //!    Otherwise candidates are, in this order: labelled landmarks in view (near or far, the
 //!    dominant one when both are in view; hop-count `hops - 1`), then each received
-//!    description (hop-count one less than sent; one sent with 0 is not relayed; one sent by a
-//!    robot on the target overrides everything and arrives as *near* with `hops - 1`). A
+//!    description (hop-count one less than sent; one sent with 0 is not relayed). One sent by
+//!    a robot on the target overrides everything and arrives as *near* with `hops - 1`; while
+//!    one is in the inbox, no other received description is considered. A
 //!    candidate replaces the robot's description when its hop-count is higher, or equal with
 //!    the dominant description against the other one; an equal-count candidate with the same
 //!    description refreshes where the description was got. Received labels are merged: an
@@ -387,7 +388,7 @@ impl SwarmLandmarks {
                 }
             }
         }
-        if inputs.on_target {
+        if inputs.on_target && c.record {
             self.mark[r] = Mark::Near;
             self.hop[r] = c.hops;
             self.origin[r] = at;
@@ -403,6 +404,12 @@ impl SwarmLandmarks {
         // The neighbour of highest hop-count this tick: its mark and bearing.
         let mut best: Option<(u8, Mark, Real)> = None;
         if c.record {
+            // NOTE: a robot on the target overrides all, whatever order the messages came in:
+            // with one in the inbox no other description is considered this tick.
+            let target_heard = inputs
+                .inbox
+                .iter()
+                .any(|m| decode(&m.payload).is_some_and(|msg| msg.on_target));
             for m in inputs.inbox {
                 let Some(msg) = decode(&m.payload) else {
                     continue;
@@ -432,7 +439,7 @@ impl SwarmLandmarks {
                 }
                 if msg.on_target {
                     self.offer(r, Mark::Near, c.hops.saturating_sub(1), true, at);
-                } else if msg.hop > 0 {
+                } else if msg.hop > 0 && !target_heard {
                     self.offer(r, msg.mark, msg.hop - 1, false, at);
                 }
             }

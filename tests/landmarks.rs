@@ -1,0 +1,727 @@
+//! The semantic landmark labelling method: odometry-frame landmark memory in the simulator,
+//! labelling, hop-counted relays, the target override, abandoning, the heading rule, and the
+//! controller through checker, compiler and simulator.
+
+use std::path::{Path, PathBuf};
+
+use fcmsim::check::model::{ConceptKind, Dominate};
+use fcmsim::check::{self, Overrides};
+use fcmsim::compile::landmark_slot::landmark_of_blob;
+use fcmsim::compile::{KnowledgeBinding, PlanController, compile};
+use fcmsim::knowledge::landmarks::{
+    LandmarkConfig, LandmarkInputs, LandmarkOutputs, MAX_SHARED_LANDMARKS, Mark, SwarmLandmarks,
+    decode, encode, wrap,
+};
+use fcmsim::math::{Real, Vec2};
+use fcmsim::rng::{self, Rng};
+use fcmsim::sim::controllers::Scripted;
+use fcmsim::sim::frame::{MAX_PAYLOAD, Odometry, Payload, Received, RobotId, Sighting};
+use fcmsim::sim::spec::BlobId;
+use fcmsim::sim::testing::Scene;
+use fcmsim::sim::{Sim, SimParams, StopRule};
+
+const HOPS: u8 = 5;
+
+fn config() -> LandmarkConfig {
+    LandmarkConfig {
+        threshold: 2.0,
+        belief: 2.0,
+        dominate: Dominate::Near,
+        record: true,
+        hops: HOPS,
+        near_step: 2.0,
+        far_step: 8.0,
+        unclear_step: 4.0,
+        share: true,
+    }
+}
+
+/// Blob `i` is landmark `i`.
+fn swarm(config: LandmarkConfig, robots: usize, landmarks: u16) -> SwarmLandmarks {
+    SwarmLandmarks::new(config, (0..landmarks).map(Some).collect(), robots)
+}
+
+fn pose(x: Real, y: Real, heading: Real) -> Odometry {
+    Odometry { x, y, heading }
+}
+
+fn sighting(blob: u16, bearing: Real, distance: Real) -> Sighting {
+    Sighting {
+        blob: BlobId(blob),
+        bearing,
+        distance,
+    }
+}
+
+fn from(sender: u32, bearing: Real, payload: Payload) -> Received {
+    Received {
+        sender: RobotId(sender),
+        range: 0.3,
+        bearing,
+        payload,
+    }
+}
+
+#[derive(Default)]
+struct Step<'a> {
+    sightings: &'a [Sighting],
+    inbox: &'a [Received],
+    at: Odometry,
+    on_target: bool,
+    turn: bool,
+}
+
+fn step(m: &mut SwarmLandmarks, r: usize, s: Step<'_>, rng: &mut Rng) -> LandmarkOutputs {
+    let inputs = LandmarkInputs {
+        sightings: s.sightings,
+        inbox: s.inbox,
+        odometry: s.at,
+        on_target: s.on_target,
+        turn: s.turn,
+    };
+    m.step(r, &inputs, rng)
+}
+
+fn rng() -> Rng {
+    rng::derive(7, &[rng::stream::CONTROLLER])
+}
+
+// ---------------------------------------------------------------------------------------------
+// Odometry: the remembered landmark position is the robot's dead reckoning, never the truth.
+
+/// Closed-form pose after `t` s of constant wheel speeds on wheelbase `base`.
+fn arc(vl: f64, vr: f64, base: f64, t: f64) -> (f64, f64, f64) {
+    let v = (vl + vr) / 2.0;
+    let w = (vr - vl) / base;
+    if w.abs() < 1e-12 {
+        return (v * t, 0.0, 0.0);
+    }
+    let th = w * t;
+    (v / w * th.sin(), v / w * (1.0 - th.cos()), th)
+}
+
+const START: (Real, Real) = (3.5, 5.0);
+const LANDMARK: (Real, Real) = (4.0, 5.2);
+const SPEED: Real = 0.1;
+
+/// Drives one robot straight (both wheels at [`SPEED`]) from [`START`], heading +x, for 10 s
+/// past a landmark cylinder, feeding the simulator's frames to a landmark node. Returns the
+/// remembered position (odometry frame) and the tick of the last sighting.
+fn drive_past_landmark(sim: &mut Sim) -> ((Real, Real), u64) {
+    let mut marks = swarm(config(), 1, 1);
+    let mut c = Scripted::uniform(1, SPEED, SPEED);
+    let mut r = rng();
+    let mut last = None;
+    for k in 0..100u64 {
+        sim.step(&mut c);
+        let f = sim.sensors();
+        let inputs = LandmarkInputs {
+            sightings: f.sightings(0),
+            inbox: f.inbox(0),
+            odometry: f.odometry[0],
+            on_target: false,
+            turn: false,
+        };
+        marks.step(0, &inputs, &mut r);
+        if !f.sightings(0).is_empty() {
+            last = Some(k);
+        }
+    }
+    let last = last.expect("the landmark came into view");
+    (marks.remembered(0, 0).expect("remembered"), last)
+}
+
+fn landmark_scene() -> Scene {
+    Scene::new(10.0, 10.0)
+        .cylinder(Vec2::new(LANDMARK.0, LANDMARK.1), 0.05)
+        .robot(START.0, START.1, 0.0)
+}
+
+#[test]
+fn remembered_position_matches_truth_without_odometry_error() {
+    let mut sim = landmark_scene().sim(SimParams::default());
+    let (m, last) = drive_past_landmark(&mut sim);
+    // The landmark stays in view until the robot is 0.5 m from it, well past it.
+    assert!(last > 50, "last sighting at tick {last}");
+    let truth = (LANDMARK.0 - START.0, LANDMARK.1 - START.1);
+    let err = ((m.0 - truth.0).powi(2) + (m.1 - truth.1).powi(2)).sqrt();
+    // Tolerance: exact odometry and camera, f32 arithmetic over 100 ticks.
+    assert!(
+        err < 1e-3,
+        "remembered {m:?} vs truth {truth:?} (error {err} m)"
+    );
+}
+
+#[test]
+fn remembered_position_drifts_as_the_odometry_factors_predict() {
+    let params = SimParams {
+        odometry_error: 0.01,
+        ..SimParams::default()
+    };
+    let mut sim = Sim::new(
+        landmark_scene().world(),
+        params,
+        rng::derive(42, &[rng::stream::NOISE]),
+    );
+    let (kl, kr, kb) = sim.odometry_factors(0);
+    assert!((kl, kr, kb) != (1.0, 1.0, 1.0));
+    let (m, last) = drive_past_landmark(&mut sim);
+    // The frame of tick `last` was sensed after `last` ticks of motion.
+    let t = last as f64 * 0.1;
+    let b = 0.053;
+    let v = SPEED as f64;
+    let (tx, ty, tth) = arc(v * kl as f64, v * kr as f64, b * kb as f64, t);
+    let (ox, oy, oth) = arc(v, v, b, t);
+    // The camera sees the landmark from the true pose; the node places it from the odometry.
+    let (lx, ly) = (
+        (LANDMARK.0 - START.0) as f64 - tx,
+        (LANDMARK.1 - START.1) as f64 - ty,
+    );
+    let rot = oth - tth;
+    let px = ox + rot.cos() * lx - rot.sin() * ly;
+    let py = oy + rot.sin() * lx + rot.cos() * ly;
+    let err = ((m.0 as f64 - px).powi(2) + (m.1 as f64 - py).powi(2)).sqrt();
+    assert!(err < 3e-3, "remembered {m:?} vs predicted ({px}, {py})");
+    let truth = ((LANDMARK.0 - START.0) as f64, (LANDMARK.1 - START.1) as f64);
+    let drift = ((px - truth.0).powi(2) + (py - truth.1).powi(2)).sqrt();
+    assert!(drift > 0.005, "the factors make a visible drift: {drift} m");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Labelling, relays, override, abandoning.
+
+#[test]
+fn first_finder_labels_near_and_far_by_the_threshold() {
+    let mut m = swarm(config(), 1, 2);
+    let mut r = rng();
+    // At the odometry origin, heading +y: landmark 0 1.5 m ahead, landmark 1 2.5 m to the left.
+    let seen = [
+        sighting(0, 0.0, 1.5),
+        sighting(1, std::f32::consts::FRAC_PI_2, 2.5),
+    ];
+    let out = step(
+        &mut m,
+        0,
+        Step {
+            sightings: &seen,
+            at: pose(0.0, 0.0, std::f32::consts::FRAC_PI_2),
+            ..Step::default()
+        },
+        &mut r,
+    );
+    assert!(!out.knows);
+    let (x, y) = m.remembered(0, 0).unwrap();
+    assert!(x.abs() < 1e-5 && (y - 1.5).abs() < 1e-5, "({x}, {y})");
+    let (x, y) = m.remembered(0, 1).unwrap();
+    assert!((x + 2.5).abs() < 1e-5 && y.abs() < 1e-5, "({x}, {y})");
+    // On the target at the origin, nothing in view: the remembered positions decide.
+    let out = step(
+        &mut m,
+        0,
+        Step {
+            on_target: true,
+            ..Step::default()
+        },
+        &mut r,
+    );
+    assert_eq!(m.label(0, 0), Mark::Near);
+    assert_eq!(m.label(0, 1), Mark::Far);
+    assert!(out.knows);
+    assert_eq!((out.mark, out.hop), (Mark::Near, HOPS));
+    assert_eq!(out.step, 2.0);
+}
+
+#[test]
+fn labels_need_recording() {
+    let mut m = swarm(
+        LandmarkConfig {
+            record: false,
+            ..config()
+        },
+        1,
+        1,
+    );
+    let mut r = rng();
+    let seen = [sighting(0, 0.0, 1.0)];
+    step(
+        &mut m,
+        0,
+        Step {
+            sightings: &seen,
+            ..Step::default()
+        },
+        &mut r,
+    );
+    let out = step(
+        &mut m,
+        0,
+        Step {
+            on_target: true,
+            ..Step::default()
+        },
+        &mut r,
+    );
+    assert_eq!(m.remembered(0, 0), None);
+    assert_eq!(m.label(0, 0), Mark::None);
+    assert_eq!(out.broadcast, None, "the baseline sends nothing");
+    assert!(!out.knows);
+    assert_eq!(out.step, 4.0);
+}
+
+#[test]
+fn hop_count_drops_by_one_per_relay_over_three_robots() {
+    // Robot 0 is on the target; 1 hears 0, 2 hears 1, 3 hears 2.
+    let mut m = swarm(config(), 4, 1);
+    let mut r = rng();
+    let mut out = step(
+        &mut m,
+        0,
+        Step {
+            on_target: true,
+            ..Step::default()
+        },
+        &mut r,
+    );
+    assert_eq!((out.mark, out.hop), (Mark::Near, HOPS));
+    let mut hops = vec![out.hop];
+    for robot in 1..4 {
+        let heard = [from(robot as u32 - 1, 0.0, out.broadcast.expect("sends"))];
+        out = step(
+            &mut m,
+            robot,
+            Step {
+                inbox: &heard,
+                ..Step::default()
+            },
+            &mut r,
+        );
+        assert_eq!(out.mark, Mark::Near);
+        assert!(out.knows);
+        hops.push(out.hop);
+    }
+    assert_eq!(hops, vec![HOPS, HOPS - 1, HOPS - 2, HOPS - 3]);
+    // The relayed hop-count travels in the payload.
+    let msg = decode(&out.broadcast.unwrap()).unwrap();
+    assert_eq!(
+        (msg.mark, msg.hop, msg.on_target),
+        (Mark::Near, HOPS - 3, false)
+    );
+}
+
+#[test]
+fn higher_hop_count_wins_and_a_robot_on_the_target_overrides_it() {
+    let mut m = swarm(config(), 1, 1);
+    let mut r = rng();
+    let far9 = encode(Mark::Far, false, 9, &[]);
+    let near3 = encode(Mark::Near, false, 3, &[]);
+    // Far with 9 beats near with 3, in either order.
+    for inbox in [
+        [from(1, 0.0, far9), from(2, 0.0, near3)],
+        [from(2, 0.0, near3), from(1, 0.0, far9)],
+    ] {
+        let mut fresh = swarm(config(), 1, 1);
+        let out = step(
+            &mut fresh,
+            0,
+            Step {
+                inbox: &inbox,
+                ..Step::default()
+            },
+            &mut r,
+        );
+        assert_eq!((out.mark, out.hop), (Mark::Far, 8));
+        assert_eq!(out.step, 8.0);
+    }
+    // The robot holds far with 8; a robot on the target (sending fewer hops) overrides it,
+    // even next to a higher-count message.
+    let out = step(
+        &mut m,
+        0,
+        Step {
+            inbox: &[from(1, 0.0, far9)],
+            ..Step::default()
+        },
+        &mut r,
+    );
+    assert_eq!((out.mark, out.hop), (Mark::Far, 8));
+    let target = encode(Mark::Near, true, HOPS, &[]);
+    let out = step(
+        &mut m,
+        0,
+        Step {
+            inbox: &[from(2, 0.0, target), from(1, 0.0, far9)],
+            ..Step::default()
+        },
+        &mut r,
+    );
+    assert_eq!((out.mark, out.hop), (Mark::Near, HOPS - 1));
+    // A description sent with hop-count 0 is not relayed.
+    let mut fresh = swarm(config(), 1, 1);
+    let out = step(
+        &mut fresh,
+        0,
+        Step {
+            inbox: &[from(1, 0.0, encode(Mark::Near, false, 0, &[]))],
+            ..Step::default()
+        },
+        &mut r,
+    );
+    assert_eq!(out.mark, Mark::None);
+}
+
+#[test]
+fn dominance_settles_equal_hop_counts() {
+    let near = encode(Mark::Near, false, 4, &[]);
+    let far = encode(Mark::Far, false, 4, &[]);
+    for (dominate, want) in [(Dominate::Near, Mark::Near), (Dominate::Far, Mark::Far)] {
+        for inbox in [
+            [from(1, 0.0, near), from(2, 0.0, far)],
+            [from(2, 0.0, far), from(1, 0.0, near)],
+        ] {
+            let mut m = swarm(
+                LandmarkConfig {
+                    dominate,
+                    ..config()
+                },
+                1,
+                1,
+            );
+            let out = step(
+                &mut m,
+                0,
+                Step {
+                    inbox: &inbox,
+                    ..Step::default()
+                },
+                &mut rng(),
+            );
+            assert_eq!(out.mark, want, "{dominate:?}");
+        }
+    }
+}
+
+#[test]
+fn description_is_dropped_after_moving_farther_than_the_belief_threshold() {
+    let mut m = swarm(config(), 1, 1);
+    let mut r = rng();
+    let heard = [from(1, 0.0, encode(Mark::Near, false, 4, &[]))];
+    let out = step(
+        &mut m,
+        0,
+        Step {
+            inbox: &heard,
+            at: pose(1.0, 1.0, 0.0),
+            ..Step::default()
+        },
+        &mut r,
+    );
+    assert_eq!(out.mark, Mark::Near);
+    // 1.9 m from where it was got: kept.
+    let out = step(
+        &mut m,
+        0,
+        Step {
+            at: pose(2.9, 1.0, 0.0),
+            ..Step::default()
+        },
+        &mut r,
+    );
+    assert_eq!(out.mark, Mark::Near);
+    // 2.1 m: dropped.
+    let out = step(
+        &mut m,
+        0,
+        Step {
+            at: pose(1.0, 3.1, 0.0),
+            ..Step::default()
+        },
+        &mut r,
+    );
+    assert_eq!((out.mark, out.knows, out.step), (Mark::None, false, 4.0));
+    assert_eq!(out.broadcast, None);
+}
+
+#[test]
+fn labels_spread_and_labelled_landmarks_in_view_describe_the_robot() {
+    let mut m = swarm(config(), 1, 3);
+    let mut r = rng();
+    let labels = [Mark::Near, Mark::None, Mark::Far];
+    let heard = [from(1, 0.0, encode(Mark::None, false, 0, &labels))];
+    let out = step(
+        &mut m,
+        0,
+        Step {
+            inbox: &heard,
+            ..Step::default()
+        },
+        &mut r,
+    );
+    assert!(out.knows);
+    assert_eq!(out.mark, Mark::None);
+    assert_eq!([m.label(0, 0), m.label(0, 1), m.label(0, 2)], labels);
+    // A far landmark in view: far, one hop below the target.
+    let out = step(
+        &mut m,
+        0,
+        Step {
+            sightings: &[sighting(2, 0.3, 0.4)],
+            ..Step::default()
+        },
+        &mut r,
+    );
+    assert_eq!((out.mark, out.hop), (Mark::Far, HOPS - 1));
+    // Near and far in view at once: the dominant (near) wins at the same hop-count.
+    let out = step(
+        &mut m,
+        0,
+        Step {
+            sightings: &[sighting(2, 0.3, 0.4), sighting(0, -0.3, 0.45)],
+            ..Step::default()
+        },
+        &mut r,
+    );
+    assert_eq!((out.mark, out.hop), (Mark::Near, HOPS - 1));
+}
+
+// ---------------------------------------------------------------------------------------------
+// The heading rule and the message format.
+
+#[test]
+fn heading_rule_turns_toward_near_and_away_from_far() {
+    let cases: [(Mark, Option<Mark>, Real, Real); 4] = [
+        // (landmark label, neighbour description, error lower bound, upper bound)
+        (Mark::Near, None, 0.0, 1.0),
+        (Mark::Far, None, -1.0, 0.0),
+        (Mark::None, Some(Mark::Near), 0.5, 1.0),
+        (Mark::None, Some(Mark::Far), -1.0, -0.5),
+    ];
+    for (label, neighbour, lo, hi) in cases {
+        let mut r = rng();
+        for trial in 0..50 {
+            let mut m = swarm(config(), 1, 1);
+            if label != Mark::None {
+                step(
+                    &mut m,
+                    0,
+                    Step {
+                        inbox: &[from(9, 0.0, encode(Mark::None, false, 0, &[label]))],
+                        ..Step::default()
+                    },
+                    &mut r,
+                );
+            }
+            let seen = [sighting(0, 1.0, 0.4)];
+            let heard = neighbour.map(|d| [from(1, 0.5, encode(d, false, 2, &[]))]);
+            let out = step(
+                &mut m,
+                0,
+                Step {
+                    sightings: if label != Mark::None { &seen } else { &[] },
+                    inbox: heard.as_ref().map_or(&[], |h| h.as_slice()),
+                    at: pose(0.0, 0.0, 3.0),
+                    turn: true,
+                    ..Step::default()
+                },
+                &mut r,
+            );
+            assert!(
+                (lo..=hi).contains(&out.error),
+                "{label:?}/{neighbour:?} trial {trial}: error {}",
+                out.error
+            );
+        }
+    }
+}
+
+#[test]
+fn without_information_a_turn_is_a_uniform_random_turn_on_rising_edges_only() {
+    let mut m = swarm(config(), 1, 0);
+    let mut r = rng();
+    let mut errors = Vec::new();
+    for k in 0..400 {
+        // The turn input is high on every other pair of ticks: rising edges every 4 ticks.
+        let turn = k % 4 < 2;
+        let out = step(
+            &mut m,
+            0,
+            Step {
+                at: pose(0.0, 0.0, 0.5),
+                turn,
+                ..Step::default()
+            },
+            &mut r,
+        );
+        if k % 4 == 0 {
+            errors.push(out.error);
+        } else if k % 4 == 1 {
+            assert_eq!(out.error, *errors.last().unwrap(), "no new draw while high");
+        }
+    }
+    let lo = errors.iter().cloned().fold(Real::INFINITY, Real::min);
+    let hi = errors.iter().cloned().fold(Real::NEG_INFINITY, Real::max);
+    assert!(lo < -2.5 && hi > 2.5, "spread [{lo}, {hi}]");
+    let mean: Real = errors.iter().sum::<Real>() / errors.len() as Real;
+    assert!(mean.abs() < 0.5, "mean {mean}");
+}
+
+#[test]
+fn messages_fit_the_payload_and_round_trip() {
+    let labels: Vec<Mark> = (0..MAX_SHARED_LANDMARKS + 8)
+        .map(|i| match i % 3 {
+            0 => Mark::Near,
+            1 => Mark::Far,
+            _ => Mark::None,
+        })
+        .collect();
+    let p = encode(Mark::Far, true, 7, &labels);
+    assert!(p.len as usize <= MAX_PAYLOAD);
+    let msg = decode(&p).unwrap();
+    assert_eq!((msg.mark, msg.on_target, msg.hop), (Mark::Far, true, 7));
+    for (l, &want) in labels.iter().enumerate() {
+        let got = msg.label(l);
+        if l < MAX_SHARED_LANDMARKS {
+            assert_eq!(got, want, "landmark {l}");
+        } else {
+            assert_eq!(got, Mark::None, "landmark {l} is beyond the payload");
+        }
+    }
+    // Empty labels: header only; other tags are not landmark messages.
+    assert_eq!(encode(Mark::Near, false, 1, &[]).len, 3);
+    assert!(decode(&Payload::from_slice(b"E1234567").unwrap()).is_none());
+    assert!(decode(&Payload::from_slice(b"M").unwrap()).is_none());
+    assert!((wrap(3.0 * std::f32::consts::PI) - std::f32::consts::PI).abs() < 1e-5);
+    assert!((wrap(-std::f32::consts::PI) - std::f32::consts::PI).abs() < 1e-5);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Through the pipeline: the shipped controller and worlds.
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn load(paths: &[PathBuf]) -> check::Checked {
+    let mut read = |p: &Path| std::fs::read_to_string(p);
+    check::check(paths, &mut read)
+}
+
+#[test]
+fn shipped_controller_checks_compiles_and_aggregates() {
+    let c = load(&[
+        root().join("graphs/landmarks.fcm"),
+        root().join("worlds/landmarks.world"),
+    ]);
+    assert!(!c.has_errors());
+    let model = c.graph("landmarks", &Overrides::new()).expect("graph");
+    let node = model
+        .concepts
+        .iter()
+        .find_map(|k| match &k.kind {
+            ConceptKind::Landmarks(n) => Some(*n),
+            _ => None,
+        })
+        .expect("a landmark node");
+    assert_eq!((node.threshold, node.belief), (2.0, 2.0));
+    assert!(node.record && node.turn.is_some() && node.radio.is_some());
+    let plan = compile(&model).expect("compiles");
+    assert_eq!(plan.landmarks.len(), 1);
+
+    let world = c.world("open_10", Some("centre_4"), &Overrides::new());
+    let spec = world.expect("world").spec;
+    assert_eq!(spec.blobs.iter().filter(|b| b.landmark).count(), 16);
+    let map = landmark_of_blob(&spec.blobs);
+    assert_eq!(map.iter().flatten().count(), 16);
+    let robots = 20;
+    let mut sim = fcmsim::sim::testing::trial(&spec, robots, SimParams::default(), 5).unwrap();
+    let mut ctl = PlanController::new(
+        plan,
+        KnowledgeBinding::none(),
+        robots,
+        rng::derive(5, &[rng::stream::CONTROLLER]),
+    );
+    ctl.set_landmarks(&map);
+    let mut ticks = 0;
+    while !sim.stop_met(StopRule::Aggregated(5)) && ticks < 30_000 {
+        sim.step(&mut ctl);
+        ticks += 1;
+    }
+    assert!(
+        sim.stop_met(StopRule::Aggregated(5)),
+        "five robots on the target"
+    );
+    let node = ctl.landmarks().node(0).unwrap();
+    let labelled = (0..robots)
+        .filter(|&r| (0..16).any(|l| node.label(r, l) != Mark::None))
+        .count();
+    assert!(labelled > 0, "labels were made and spread");
+}
+
+#[test]
+fn baseline_flag_and_dominance_flag_override() {
+    let c = load(&[root().join("graphs/landmarks.fcm")]);
+    let mut o = Overrides::new();
+    o.insert("record".into(), check::Quantity::plain(0.0));
+    o.insert("near_wins".into(), check::Quantity::plain(0.0));
+    o.insert("threshold".into(), check::Quantity::parse("1.5 m").unwrap());
+    let model = c.graph("landmarks", &o).expect("graph");
+    let node = model
+        .concepts
+        .iter()
+        .find_map(|k| match &k.kind {
+            ConceptKind::Landmarks(n) => Some(*n),
+            _ => None,
+        })
+        .unwrap();
+    assert!(!node.record);
+    assert_eq!(node.dominate, Dominate::Far);
+    assert_eq!(node.threshold, 1.5);
+}
+
+#[test]
+fn landmark_node_diagnostics() {
+    let dir = std::env::temp_dir().join(format!("fcmsim-landmarks-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cases = [
+        ("knowledge m = landmarks() <- cam", "needs inputs"),
+        (
+            "knowledge m = landmarks(threshold = 2 s) <- cam, pose",
+            "must be in",
+        ),
+        (
+            "knowledge m = landmarks(dominate = middle) <- cam, pose",
+            "middle",
+        ),
+        (
+            "knowledge m = landmarks(colour = 1) <- cam, pose",
+            "unknown argument",
+        ),
+        (
+            "knowledge m = landmarks() <- cam, pose -> radio",
+            "messages",
+        ),
+        ("knowledge m = landmarks(hops = 0) <- cam, pose", "hop"),
+    ];
+    for (i, (line, want)) in cases.iter().enumerate() {
+        let p = dir.join(format!("case{i}.fcm"));
+        let text = format!(
+            "graph g {{\n    sensor cam = camera\n    sensor pose = odometry\n    actuator radio = broadcast\n    actuator left_wheel = wheel(left)\n    {line}\n    marks_unused -> left_wheel : 1 m/s\n}}\n"
+        )
+        .replace("marks_unused", "m.knows");
+        std::fs::write(&p, text).unwrap();
+        let c = load(std::slice::from_ref(&p));
+        let diags: Vec<String> = match c.graph("g", &Overrides::new()) {
+            Ok(_) => c.diagnostics.iter().map(|d| d.message.clone()).collect(),
+            Err(d) => c
+                .diagnostics
+                .iter()
+                .chain(&d)
+                .map(|d| d.message.clone())
+                .collect(),
+        };
+        assert!(
+            diags.iter().any(|m| m.contains(want)),
+            "{line}: wanted `{want}` in {diags:?}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

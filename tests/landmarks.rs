@@ -725,3 +725,34 @@ fn landmark_node_diagnostics() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn trials_are_a_pure_function_of_the_seed() {
+    let c = load(&[
+        root().join("graphs/landmarks.fcm"),
+        root().join("worlds/landmarks.world"),
+    ]);
+    let plan = compile(&c.graph("landmarks", &Overrides::new()).unwrap()).unwrap();
+    let spec = c
+        .world("open_7", Some("centre_4_7"), &Overrides::new())
+        .unwrap()
+        .spec;
+    let run = || {
+        let mut sim = fcmsim::sim::testing::trial(&spec, 10, SimParams::default(), 9).unwrap();
+        let mut ctl = PlanController::new(
+            plan.clone(),
+            KnowledgeBinding::none(),
+            10,
+            rng::derive(9, &[rng::stream::CONTROLLER]),
+        );
+        ctl.set_landmarks(&landmark_of_blob(&spec.blobs));
+        for _ in 0..3000 {
+            sim.step(&mut ctl);
+        }
+        let node = ctl.landmarks().node(0).unwrap();
+        (0..10)
+            .map(|r| (sim.pose(r).pos, node.description(r)))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(run(), run());
+}

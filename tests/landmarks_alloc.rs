@@ -1,0 +1,79 @@
+//! The landmark controller allocates nothing per tick: a counting global allocator watches
+//! whole simulator steps of the shipped `graphs/landmarks.fcm` in its arena, with labels and
+//! messages flowing.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use fcmsim::check::{self, Overrides};
+use fcmsim::compile::landmark_slot::landmark_of_blob;
+use fcmsim::compile::{KnowledgeBinding, PlanController, compile};
+use fcmsim::rng;
+use fcmsim::sim::SimParams;
+use fcmsim::sim::testing::trial;
+
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: forwarded unchanged to the system allocator.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: forwarded unchanged to the system allocator.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn landmark_controller_steps_allocate_nothing() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let mut read = |p: &Path| std::fs::read_to_string(p);
+    let c = check::check(
+        &[
+            root.join("graphs/landmarks.fcm"),
+            root.join("worlds/landmarks.world"),
+        ],
+        &mut read,
+    );
+    let plan = compile(&c.graph("landmarks", &Overrides::new()).unwrap()).unwrap();
+    let spec = c
+        .world("open_7", Some("centre_4_7"), &Overrides::new())
+        .unwrap()
+        .spec;
+    let robots = 30;
+    let params = SimParams {
+        odometry_error: 0.05,
+        ..SimParams::default()
+    };
+    let mut sim = trial(&spec, robots, params, 11).unwrap();
+    let mut ctl = PlanController::new(
+        plan,
+        KnowledgeBinding::none(),
+        robots,
+        rng::derive(11, &[rng::stream::CONTROLLER]),
+    );
+    ctl.set_landmarks(&landmark_of_blob(&spec.blobs));
+    // Warm up until someone knows something, so that messages are flowing.
+    let mut ticks = 0;
+    while !sim.actuators().knows.iter().any(|&k| k) && ticks < 50_000 {
+        sim.step(&mut ctl);
+        ticks += 1;
+    }
+    assert!(sim.actuators().knows.iter().any(|&k| k), "labels were made");
+    for _ in 0..20 {
+        sim.step(&mut ctl);
+    }
+    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    for _ in 0..1000 {
+        sim.step(&mut ctl);
+    }
+    assert_eq!(ALLOCATIONS.load(Ordering::Relaxed) - before, 0);
+}

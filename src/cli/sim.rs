@@ -22,6 +22,8 @@ pub enum StopArg {
     First,
     /// When every robot has found it.
     All,
+    /// When at least `--aggregate` robots are on the target at once (the landmark method).
+    Aggregated,
 }
 
 #[derive(Debug, Args)]
@@ -54,6 +56,9 @@ pub struct SimArgs {
     /// Stop rule.
     #[arg(long, value_enum, default_value_t = StopArg::All)]
     stop: StopArg,
+    /// Robots that must be on the target at once for `--stop aggregated`.
+    #[arg(long, default_value_t = 5)]
+    aggregate: u32,
     /// Write one row per robot per tick (pose, wheels, behaviour, estimate) to this CSV file.
     #[arg(long)]
     trace: Option<PathBuf>,
@@ -220,6 +225,7 @@ impl SimArgs {
         let stop = match self.stop {
             StopArg::First => Stop::FirstFound,
             StopArg::All => Stop::AllFound,
+            StopArg::Aggregated => Stop::Aggregated(self.aggregate),
         };
         let cond = condition(
             &checked,

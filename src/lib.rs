@@ -29,10 +29,14 @@
 //! - [`check`]: loads imports, resolves names, instantiates templates, checks units, runs every
 //!   lint, and lowers what is clean to the models later stages consume
 //!   ([`check::model::GraphModel`], [`sim::spec::WorldSpec`], [`knowledge::spec::KnowledgeSpec`]).
-//! - [`compile`]: a `GraphModel` to a flat evaluation [`compile`] plan (concepts and edges in flat
-//!   arrays indexed by newtype ids, a gate program for selection links) and the evaluator that
-//!   steps it for a whole swarm at once.
-//! - [`knowledge`]: the HMM Room Confidence node: forward filter, learning, message exchange.
+//! - [`compile`]: a `GraphModel` to a flat evaluation plan (nodes in evaluation order, incoming
+//!   edges in CSR form, all indexed by newtype ids; a gate program, tabulated, for selection
+//!   links; slots for stateful concepts) and the evaluator, [`compile::PlanController`], that
+//!   steps it for a whole swarm at once (one value buffer, node-major for feedforward plans).
+//! - [`knowledge`]: the per-robot logic of the built-in knowledge concepts, in flat swarm
+//!   buffers: the HMM Room Confidence node (forward filter, learning, learned-object relay,
+//!   room-estimate sharing) and the landmark labelling node of the study's earlier method
+//!   (odometry-based landmark memory, near/far labels, hop-count descriptions, heading rule).
 //! - [`sim`]: the world, e-puck kinematics, sensors (proximity, ground, camera,
 //!   range-and-bearing, odometry), collisions, metrics, spatial index.
 //! - [`experiment`]: RON experiment files lowered to validated experiments, the batch runner
@@ -56,7 +60,12 @@
 //!   seed, condition name, trial index, stream id). Results do not depend on thread count, shard
 //!   split or machine load. `thread_rng` and `StdRng` are never used.
 //! - The per-tick, per-robot loops allocate nothing: buffers live in the simulation and the
-//!   plan state and are reused.
+//!   plan state and are reused (counting-allocator tests pin this for `sim`, `compile` and
+//!   `knowledge`).
+//! - Every trial goes through [`experiment::trial::Prepared`]: `fcmsim sim`, `fcmsim bench` and
+//!   `fcmsim run` cannot disagree about what a condition means.
+//! - `trials.csv` is the single source of truth of a run: summaries, reports and plots are
+//!   rebuilt from it alone.
 
 pub mod diag;
 pub mod math;

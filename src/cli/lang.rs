@@ -210,7 +210,14 @@ impl LintsArgs {
             }
             Format::Human => {
                 for l in docs {
-                    println!("## {} ({})\n\n{}\n", l.code, l.severity, l.doc.trim());
+                    // The docs' own sections (`## What it does`, ...) sit one level below the lint.
+                    let doc: Vec<String> = l
+                        .doc
+                        .trim()
+                        .lines()
+                        .map(|line| if line.starts_with("## ") { format!("#{line}") } else { line.to_string() })
+                        .collect();
+                    println!("## {} ({})\n\n{}\n", l.code, l.severity, doc.join("\n"));
                 }
             }
         }

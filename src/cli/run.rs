@@ -56,6 +56,40 @@ pub fn load_experiment(path: &Path) -> Result<ExperimentLoad, Failure> {
         .iter()
         .map(|s| check::session::normalise(&dir.join(s)))
         .collect();
+    // A source that does not exist is reported at its entry in `sources`, not as an empty
+    // file of its own, so the message says which line of the experiment to fix.
+    let missing: Vec<Diagnostic> = exp
+        .sources
+        .iter()
+        .zip(&roots)
+        .filter(|(_, root)| !root.is_file())
+        .map(|(s, root)| {
+            let needle = format!("\"{s}\"");
+            let start = text.find(&needle).unwrap_or(0);
+            let end = if start == 0 && !text.starts_with(&needle) {
+                text.find('\n').unwrap_or(text.len())
+            } else {
+                start + needle.len()
+            };
+            Diagnostic::error(
+                "import-not-found",
+                crate::diag::Span::new(f0, start, end),
+                format!("source `{}` does not exist", files::display(root)),
+            )
+            .with_label("no such file")
+            .with_help("source paths are relative to the experiment file")
+        })
+        .collect();
+    if !missing.is_empty() {
+        diags.extend(missing);
+        return Ok(ExperimentLoad {
+            sources: scratch,
+            diagnostics: diags,
+            experiment: None,
+            prepared: Vec::new(),
+            text,
+        });
+    }
     let mut loader = crate::cli::lang::disk_loader();
     let mut checked = check::check(&roots, &mut loader);
     // The experiment file joins the checked sources' map, so that every diagnostic renders

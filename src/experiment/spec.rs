@@ -609,6 +609,36 @@ impl Lower<'_> {
             None => Span::new(self.file, 0, self.src.find('\n').unwrap_or(self.src.len())),
         }
     }
+    /// The offset of the first field `name:` at or after `from`, outside `//` comments
+    /// (so a comment mentioning `trials` does not take the diagnostic).
+    fn key_at(&self, name: &str, from: usize) -> Option<usize> {
+        let src = self.src;
+        let mut at = from.min(src.len());
+        while let Some(i) = src[at..].find(name) {
+            let i = at + i;
+            at = i + name.len();
+            let before = src[..i].chars().next_back();
+            if before.is_some_and(|c| c.is_alphanumeric() || c == '_') {
+                continue;
+            }
+            if !src[at..].trim_start().starts_with(':') {
+                continue;
+            }
+            let line_start = src[..i].rfind('\n').map_or(0, |n| n + 1);
+            if src[line_start..i].contains("//") {
+                continue;
+            }
+            return Some(i);
+        }
+        None
+    }
+    /// The span of the field `name:` at or after `from` (anywhere, failing that).
+    fn key(&self, name: &str, from: usize) -> Span {
+        match self.key_at(name, from).or_else(|| self.key_at(name, 0)) {
+            Some(i) => Span::new(self.file, i, i + name.len()),
+            None => self.find(name, from),
+        }
+    }
     fn quoted(&self, value: &str, from: usize) -> Span {
         self.find(&format!("\"{value}\""), from)
     }
@@ -635,7 +665,7 @@ impl Lower<'_> {
 
     fn experiment(&mut self, raw: ExperimentFile) -> Experiment {
         if raw.trials == 0 {
-            let span = self.find("trials", 0);
+            let span = self.key("trials", 0);
             self.error(
                 span,
                 "an experiment needs at least one trial per condition".into(),
@@ -643,7 +673,7 @@ impl Lower<'_> {
             );
         }
         if !(raw.max_time.is_finite() && raw.max_time > 0.0) {
-            let span = self.find("max_time", 0);
+            let span = self.key("max_time", 0);
             self.error(
                 span,
                 format!(
@@ -654,7 +684,7 @@ impl Lower<'_> {
             );
         }
         if raw.sources.is_empty() {
-            let span = self.find("sources", 0);
+            let span = self.key("sources", 0);
             self.error(
                 span,
                 "no source files: list the graphs and worlds this experiment uses".into(),
@@ -673,7 +703,7 @@ impl Lower<'_> {
             }
         }
         if raw.conditions.is_empty() {
-            let span = self.find("conditions", 0);
+            let span = self.key("conditions", 0);
             self.error(
                 span,
                 "an experiment needs at least one condition".into(),
@@ -690,7 +720,7 @@ impl Lower<'_> {
         }
         let names: Vec<String> = conditions.iter().map(|c| c.name.clone()).collect();
 
-        let comp_at = self.src.find("comparisons").unwrap_or(0);
+        let comp_at = self.key_at("comparisons", 0).unwrap_or(0);
         let mut comparisons = Vec::new();
         for c in &raw.comparisons {
             let a = self.condition_ref(&names, &c.a, comp_at);
@@ -732,7 +762,7 @@ impl Lower<'_> {
                 });
             }
         }
-        let corr_at = self.src.find("correlations").unwrap_or(0);
+        let corr_at = self.key_at("correlations", 0).unwrap_or(0);
         let mut correlations = Vec::new();
         for c in &raw.correlations {
             if let Some(i) = self.condition_ref(&names, &c.condition, corr_at) {
@@ -754,7 +784,7 @@ impl Lower<'_> {
                 });
             }
         }
-        let plot_at = self.src.find("plots").unwrap_or(0);
+        let plot_at = self.key_at("plots", 0).unwrap_or(0);
         let mut plots = Vec::new();
         for p in &raw.plots {
             let refs = |this: &mut Self, list: &[String]| -> Vec<usize> {
@@ -899,7 +929,7 @@ impl Lower<'_> {
         seen: &[Condition],
     ) -> Option<Condition> {
         let Some(name) = c.name.clone() else {
-            let span = self.find("conditions", 0);
+            let span = self.key("conditions", 0);
             self.error(
                 span,
                 "a condition has no name".into(),
@@ -944,7 +974,7 @@ impl Lower<'_> {
         }
         if robots == Some(0) {
             let from = at.start as usize;
-            let span = self.find("robots", from);
+            let span = self.key("robots", from);
             self.error(
                 span,
                 format!("condition `{name}` has a swarm of 0 robots"),
@@ -953,7 +983,7 @@ impl Lower<'_> {
         }
         let max_ticks = match c.max_time.or(d.max_time) {
             Some(t) if !(t.is_finite() && t > 0.0) => {
-                let span = self.find("max_time", at.start as usize);
+                let span = self.key("max_time", at.start as usize);
                 self.error(
                     span,
                     format!("time cap must be a positive number of seconds, not {t}"),
@@ -1000,7 +1030,7 @@ impl Lower<'_> {
 
     fn base(&mut self, conditions: &[Condition], name: &str) -> Option<usize> {
         let names: Vec<String> = conditions.iter().map(|c| c.name.clone()).collect();
-        let at = self.src.find("sweeps").unwrap_or(0);
+        let at = self.key_at("sweeps", 0).unwrap_or(0);
         self.condition_ref(&names, name, at)
     }
 

@@ -1,0 +1,338 @@
+//! The command line end to end: each test runs the `fcmsim` binary and snapshots its exit
+//! status, stdout and stderr together (jj style), with temporary paths made path-independent.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// The repository root: the shipped `graphs/`, `worlds/` and `experiments/` live here.
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A fresh, empty scratch folder for one test.
+fn scratch(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("cli-{name}"));
+    if dir.exists() {
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn fcmsim_output(cwd: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_fcmsim"))
+        .args(args)
+        .current_dir(cwd)
+        .env("NO_COLOR", "1")
+        .env_remove("CLICOLOR_FORCE")
+        .output()
+        .expect("the fcmsim binary runs")
+}
+
+/// Exit status, stdout and stderr as one text; `tmp` (if any) is written `[TMP]`.
+fn describe(out: &Output, tmp: Option<&Path>) -> String {
+    let clean = |bytes: &[u8]| {
+        let text = String::from_utf8_lossy(bytes).into_owned();
+        match tmp {
+            Some(t) => text.replace(&t.display().to_string(), "[TMP]"),
+            None => text,
+        }
+    };
+    let status = match out.status.code() {
+        Some(c) => c.to_string(),
+        None => "killed by a signal".to_string(),
+    };
+    format!(
+        "status: {status}\n----- stdout -----\n{}----- stderr -----\n{}",
+        clean(&out.stdout),
+        clean(&out.stderr)
+    )
+}
+
+/// Runs `fcmsim ARGS` in `cwd` and describes the outcome.
+fn fcmsim(cwd: &Path, args: &[&str]) -> (i32, String) {
+    let out = fcmsim_output(cwd, args);
+    (out.status.code().unwrap_or(-1), describe(&out, None))
+}
+
+// ---------------------------------------------------------------------------------------------
+// check
+
+#[test]
+fn check_bad_folder_renders_every_diagnostic() {
+    let (code, text) = fcmsim(root(), &["check", "tests/fixtures/cli/bad"]);
+    assert_eq!(code, 1, "{text}");
+    // One diagnostic from each bad file.
+    for file in ["errors.fcm", "warning.fcm", "bad.world"] {
+        assert!(text.contains(&format!("tests/fixtures/cli/bad/{file}:")), "{text}");
+    }
+    insta::assert_snapshot!("check_bad_folder", text);
+}
+
+#[test]
+fn check_json_is_one_object_per_line() {
+    let (code, text) = fcmsim(root(), &["check", "--format", "json", "tests/fixtures/cli/bad"]);
+    assert_eq!(code, 1, "{text}");
+    let out = fcmsim_output(root(), &["check", "--format", "json", "tests/fixtures/cli/bad"]);
+    let stdout = String::from_utf8(out.stdout).unwrap();
+    let mut lines = 0;
+    for line in stdout.lines() {
+        let v: serde_json::Value = serde_json::from_str(line).expect("each line is JSON");
+        let o = v.as_object().expect("each line is an object");
+        for key in ["code", "severity", "message", "file"] {
+            assert!(o[key].is_string(), "{key} in {line}");
+        }
+        for key in ["line", "column", "start", "end"] {
+            assert!(o[key].is_u64(), "{key} in {line}");
+        }
+        assert!(o.contains_key("help"), "help in {line}");
+        assert!(o["start"].as_u64() <= o["end"].as_u64(), "{line}");
+        assert!(
+            ["error", "warning"].contains(&o["severity"].as_str().unwrap()),
+            "{line}"
+        );
+        lines += 1;
+    }
+    // The same diagnostics as the human form: 5 errors and 3 warnings.
+    assert_eq!(lines, 8, "{stdout}");
+    insta::assert_snapshot!("check_json", text);
+}
+
+#[test]
+fn deny_warnings_fails_on_a_warning() {
+    let file = "tests/fixtures/cli/warn/warning-only.fcm";
+    let (code, allowed) = fcmsim(root(), &["check", file]);
+    assert_eq!(code, 0, "{allowed}");
+    assert!(allowed.contains("1 warning"), "{allowed}");
+    let (code, denied) = fcmsim(root(), &["check", "--deny", "warnings", file]);
+    assert_eq!(code, 1, "{denied}");
+    insta::assert_snapshot!("check_warning_allowed", allowed);
+    insta::assert_snapshot!("check_warning_denied", denied);
+}
+
+#[test]
+fn check_missing_path_is_a_usage_error() {
+    let (code, text) = fcmsim(root(), &["check", "tests/fixtures/cli/no-such-folder"]);
+    assert_eq!(code, 2, "{text}");
+    insta::assert_snapshot!("check_missing_path", text);
+}
+
+#[test]
+fn shipped_sources_check_clean() {
+    // With no paths, check takes graphs/, worlds/ and experiments/ of the current folder.
+    let (code, text) = fcmsim(root(), &["check"]);
+    assert_eq!(code, 0, "{text}");
+    assert!(text.contains(" 0 errors, 0 warnings"), "{text}");
+    let (code, text) = fcmsim(root(), &["check", "--deny", "warnings", "graphs", "worlds"]);
+    assert_eq!(code, 0, "{text}");
+}
+
+// ---------------------------------------------------------------------------------------------
+// lints, fmt
+
+#[test]
+fn lints_lists_every_code_with_its_doc() {
+    let (code, text) = fcmsim(root(), &["lints"]);
+    assert_eq!(code, 0, "{text}");
+    for lint in fcmsim::check::lint_docs() {
+        assert!(
+            text.contains(&format!("## {} ({})", lint.code, lint.severity)),
+            "{}",
+            lint.code
+        );
+        assert!(text.contains(lint.doc.trim()), "doc of {}", lint.code);
+    }
+    insta::assert_snapshot!("lints", text);
+
+    let out = fcmsim_output(root(), &["lints", "--format", "json"]);
+    let stdout = String::from_utf8(out.stdout).unwrap();
+    let codes: Vec<String> = stdout
+        .lines()
+        .map(|l| {
+            let v: serde_json::Value = serde_json::from_str(l).unwrap();
+            assert!(!v["doc"].as_str().unwrap().is_empty(), "{l}");
+            v["code"].as_str().unwrap().to_string()
+        })
+        .collect();
+    let expected: Vec<String> = fcmsim::check::lint_docs()
+        .iter()
+        .map(|l| l.code.to_string())
+        .collect();
+    assert_eq!(codes, expected);
+}
+
+#[test]
+fn fmt_check_fails_then_fmt_fixes() {
+    let dir = scratch("fmt");
+    let messy = std::fs::read_to_string(root().join("tests/fixtures/cli/messy.fcm")).unwrap();
+    std::fs::write(dir.join("messy.fcm"), &messy).unwrap();
+
+    let (code, check) = fcmsim(&dir, &["fmt", "--check", "messy.fcm"]);
+    assert_eq!(code, 1, "{check}");
+    assert_eq!(
+        std::fs::read_to_string(dir.join("messy.fcm")).unwrap(),
+        messy,
+        "--check must not write"
+    );
+    let (code, fixed) = fcmsim(&dir, &["fmt", "messy.fcm"]);
+    assert_eq!(code, 0, "{fixed}");
+    let formatted = std::fs::read_to_string(dir.join("messy.fcm")).unwrap();
+    assert_ne!(formatted, messy);
+    let (code, again) = fcmsim(&dir, &["fmt", "--check", "messy.fcm"]);
+    assert_eq!(code, 0, "formatting is idempotent: {again}");
+    // The formatted file still checks clean.
+    let (code, checked) = fcmsim(&dir, &["check", "messy.fcm"]);
+    assert_eq!(code, 0, "{checked}");
+
+    insta::assert_snapshot!("fmt_check", check);
+    insta::assert_snapshot!("fmt_fix", fixed);
+    insta::assert_snapshot!("fmt_formatted", formatted);
+}
+
+#[test]
+fn shipped_sources_are_formatted() {
+    let (code, text) = fcmsim(root(), &["fmt", "--check", "graphs", "worlds"]);
+    assert_eq!(code, 0, "{text}");
+}
+
+// ---------------------------------------------------------------------------------------------
+// plan, graph
+
+#[test]
+fn plan_of_semantic_search() {
+    let args = [
+        "plan",
+        "graphs/semantic_search.fcm",
+        "--graph",
+        "semantic_search",
+    ];
+    let (code, text) = fcmsim(root(), &args);
+    assert_eq!(code, 0, "{text}");
+    insta::assert_snapshot!("plan_semantic_search", text);
+}
+
+#[test]
+fn graph_of_semantic_search_is_dot() {
+    let args = [
+        "graph",
+        "graphs/semantic_search.fcm",
+        "--graph",
+        "semantic_search",
+    ];
+    let (code, text) = fcmsim(root(), &args);
+    assert_eq!(code, 0, "{text}");
+    assert!(text.contains("digraph \"semantic_search\" {"), "{text}");
+    insta::assert_snapshot!("graph_semantic_search", text);
+}
+
+#[test]
+fn plan_of_an_unknown_graph_fails() {
+    let args = ["plan", "graphs/semantic_search.fcm", "--graph", "semantic"];
+    let (code, text) = fcmsim(root(), &args);
+    assert_ne!(code, 0, "{text}");
+    insta::assert_snapshot!("plan_unknown_graph", text);
+}
+
+// ---------------------------------------------------------------------------------------------
+// sim, render
+
+const SIM: &[&str] = &[
+    "sim",
+    "graphs/semantic_search.fcm",
+    "worlds/four_rooms.world",
+    "--graph",
+    "semantic_search",
+    "--layout",
+    "one_to_one",
+    "--knowledge",
+    "one_to_one",
+    "--robots",
+    "2",
+    "--seed",
+    "7",
+    "--max-time",
+    "40",
+    "--set",
+    "sim.proximity_noise=0.05",
+];
+
+#[test]
+fn sim_table_with_a_fixed_seed() {
+    let (code, text) = fcmsim(root(), SIM);
+    // Exit 1 when the time cap ends the trial (a robot has not found the target), else 0.
+    assert!(code == 0 || code == 1, "{text}");
+    let (code2, again) = fcmsim(root(), SIM);
+    assert_eq!((code, &text), (code2, &again), "sim is deterministic");
+    insta::assert_snapshot!("sim_table", text);
+
+    let mut json = SIM.to_vec();
+    json.extend(["--format", "json"]);
+    let out = fcmsim_output(root(), &json);
+    let v: serde_json::Value =
+        serde_json::from_slice(&out.stdout).expect("sim --format json prints JSON");
+    insta::assert_snapshot!("sim_json", serde_json::to_string_pretty(&v).unwrap());
+}
+
+#[test]
+fn sim_trace_then_render_draws_paths() {
+    let dir = scratch("trace");
+    let trace = dir.join("trace.csv");
+    let svg = dir.join("world.svg");
+    let mut args = SIM.to_vec();
+    let trace_arg = trace.display().to_string();
+    args.extend(["--trace", &trace_arg]);
+    let out = fcmsim_output(root(), &args);
+    assert!(matches!(out.status.code(), Some(0 | 1)), "{}", describe(&out, Some(&dir)));
+    let rows = std::fs::read_to_string(&trace).unwrap();
+    let mut lines = rows.lines();
+    assert_eq!(
+        lines.next(),
+        Some("tick,robot,x,y,heading,left,right,behaviour,estimate")
+    );
+    // Two robots, one row each per tick, 40 s at 10 ticks per second (and tick 0).
+    let body = lines.count();
+    assert!((800..=802).contains(&body), "{body} rows");
+
+    let svg_arg = svg.display().to_string();
+    let render = [
+        "render",
+        "worlds/four_rooms.world",
+        "--layout",
+        "one_to_one",
+        "--robots",
+        "2",
+        "--seed",
+        "7",
+        "--trace",
+        &trace_arg,
+        "-o",
+        &svg_arg,
+    ];
+    let out = fcmsim_output(root(), &render);
+    let text = describe(&out, Some(&dir));
+    assert_eq!(out.status.code(), Some(0), "{text}");
+    let drawing = std::fs::read_to_string(&svg).unwrap();
+    assert!(drawing.starts_with("<svg"), "{drawing}");
+    assert!(drawing.trim_end().ends_with("</svg>"));
+    assert_eq!(drawing.matches("<path").count(), 2, "one path per robot");
+    insta::assert_snapshot!("render_trace", text);
+}
+
+#[test]
+fn render_without_trace_and_bad_usage() {
+    let dir = scratch("render");
+    let svg = dir.join("plain.svg");
+    let svg_arg = svg.display().to_string();
+    let out = fcmsim_output(root(), &["render", "worlds/four_rooms.world", "-o", &svg_arg]);
+    assert_eq!(out.status.code(), Some(0), "{}", describe(&out, Some(&dir)));
+    let drawing = std::fs::read_to_string(&svg).unwrap();
+    assert!(drawing.starts_with("<svg"));
+    assert_eq!(drawing.matches("<path").count(), 0);
+
+    // No output file: clap's usage error, exit 2.
+    let (code, text) = fcmsim(root(), &["render", "worlds/four_rooms.world"]);
+    assert_eq!(code, 2, "{text}");
+    let (code, text) = fcmsim(root(), &["sim", "graphs/semantic_search.fcm", "worlds/nope.world"]);
+    assert_eq!(code, 2, "{text}");
+    insta::assert_snapshot!("sim_missing_world", text);
+}

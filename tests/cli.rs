@@ -64,16 +64,25 @@ fn check_bad_folder_renders_every_diagnostic() {
     assert_eq!(code, 1, "{text}");
     // One diagnostic from each bad file.
     for file in ["errors.fcm", "warning.fcm", "bad.world"] {
-        assert!(text.contains(&format!("tests/fixtures/cli/bad/{file}:")), "{text}");
+        assert!(
+            text.contains(&format!("tests/fixtures/cli/bad/{file}:")),
+            "{text}"
+        );
     }
     insta::assert_snapshot!("check_bad_folder", text);
 }
 
 #[test]
 fn check_json_is_one_object_per_line() {
-    let (code, text) = fcmsim(root(), &["check", "--format", "json", "tests/fixtures/cli/bad"]);
+    let (code, text) = fcmsim(
+        root(),
+        &["check", "--format", "json", "tests/fixtures/cli/bad"],
+    );
     assert_eq!(code, 1, "{text}");
-    let out = fcmsim_output(root(), &["check", "--format", "json", "tests/fixtures/cli/bad"]);
+    let out = fcmsim_output(
+        root(),
+        &["check", "--format", "json", "tests/fixtures/cli/bad"],
+    );
     let stdout = String::from_utf8(out.stdout).unwrap();
     let mut lines = 0;
     for line in stdout.lines() {
@@ -282,7 +291,11 @@ fn sim_trace_then_render_draws_paths() {
     let trace_arg = trace.display().to_string();
     args.extend(["--trace", &trace_arg]);
     let out = fcmsim_output(root(), &args);
-    assert!(matches!(out.status.code(), Some(0 | 1)), "{}", describe(&out, Some(&dir)));
+    assert!(
+        matches!(out.status.code(), Some(0 | 1)),
+        "{}",
+        describe(&out, Some(&dir))
+    );
     let rows = std::fs::read_to_string(&trace).unwrap();
     let mut lines = rows.lines();
     assert_eq!(
@@ -323,7 +336,10 @@ fn render_without_trace_and_bad_usage() {
     let dir = scratch("render");
     let svg = dir.join("plain.svg");
     let svg_arg = svg.display().to_string();
-    let out = fcmsim_output(root(), &["render", "worlds/four_rooms.world", "-o", &svg_arg]);
+    let out = fcmsim_output(
+        root(),
+        &["render", "worlds/four_rooms.world", "-o", &svg_arg],
+    );
     assert_eq!(out.status.code(), Some(0), "{}", describe(&out, Some(&dir)));
     let drawing = std::fs::read_to_string(&svg).unwrap();
     assert!(drawing.starts_with("<svg"));
@@ -332,7 +348,10 @@ fn render_without_trace_and_bad_usage() {
     // No output file: clap's usage error, exit 2.
     let (code, text) = fcmsim(root(), &["render", "worlds/four_rooms.world"]);
     assert_eq!(code, 2, "{text}");
-    let (code, text) = fcmsim(root(), &["sim", "graphs/semantic_search.fcm", "worlds/nope.world"]);
+    let (code, text) = fcmsim(
+        root(),
+        &["sim", "graphs/semantic_search.fcm", "worlds/nope.world"],
+    );
     assert_eq!(code, 2, "{text}");
     insta::assert_snapshot!("sim_missing_world", text);
 }

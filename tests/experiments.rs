@@ -1,0 +1,598 @@
+//! Experiment files and the batch runner: the validated form of each shipped experiment, a
+//! diagnostic for each kind of bad input, and the runner's identities (jobs, shards and merge,
+//! interrupt and resume, no silent overwrite, report rebuild) on a small fixture, plus reduced
+//! runs of every shipped experiment.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::sync::OnceLock;
+use std::time::{Duration, Instant};
+
+use fcmsim::diag::FileId;
+use fcmsim::experiment::spec::parse_experiment;
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The runner fixture, relative to the repository root.
+const FIXTURE: &str = "tests/fixtures/experiments/runner.ron";
+
+/// A fresh, empty scratch folder for one test.
+fn scratch(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("experiments-{name}"));
+    if dir.exists() {
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn command(args: &[&str]) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_fcmsim"));
+    c.args(args).current_dir(root()).env("NO_COLOR", "1");
+    c
+}
+
+fn fcmsim(args: &[&str]) -> Output {
+    command(args).output().expect("the fcmsim binary runs")
+}
+
+/// Exit status, stdout and stderr as one text, `tmp` written `[TMP]`.
+fn describe(out: &Output, tmp: Option<&Path>) -> String {
+    let clean = |bytes: &[u8]| {
+        let text = String::from_utf8_lossy(bytes).into_owned();
+        match tmp {
+            Some(t) => text.replace(&t.display().to_string(), "[TMP]"),
+            None => text,
+        }
+    };
+    let status = out
+        .status
+        .code()
+        .map_or("killed by a signal".to_string(), |c| c.to_string());
+    format!(
+        "status: {status}\n----- stdout -----\n{}----- stderr -----\n{}",
+        clean(&out.stdout),
+        clean(&out.stderr)
+    )
+}
+
+/// Runs `fcmsim ARGS` and requires exit 0.
+#[track_caller]
+fn ok(args: &[&str]) -> Output {
+    let out = fcmsim(args);
+    assert_eq!(out.status.code(), Some(0), "{}", describe(&out, None));
+    out
+}
+
+fn path_arg(p: &Path) -> String {
+    p.display().to_string()
+}
+
+/// Every file of a run folder by name (no subfolders are written).
+fn files_of(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| {
+            let e = e.unwrap();
+            let name = e.file_name().to_string_lossy().into_owned();
+            (name, std::fs::read(e.path()).unwrap())
+        })
+        .collect()
+}
+
+/// The same files with the same bytes; `only` restricts the comparison to those names.
+#[track_caller]
+fn assert_same_files(a: &Path, b: &Path, only: Option<&[&str]>) {
+    let fa = files_of(a);
+    let fb = files_of(b);
+    let names: Vec<String> = match only {
+        Some(names) => names.iter().map(|n| n.to_string()).collect(),
+        None => {
+            let na: Vec<&String> = fa.keys().collect();
+            let nb: Vec<&String> = fb.keys().collect();
+            assert_eq!(na, nb, "file names of {} and {}", a.display(), b.display());
+            fa.keys().cloned().collect()
+        }
+    };
+    for n in names {
+        let (x, y) = (fa.get(&n), fb.get(&n));
+        assert!(x.is_some(), "{n} missing in {}", a.display());
+        assert!(
+            x == y,
+            "{n} differs between {} and {}:\n{}\n----- versus -----\n{}",
+            a.display(),
+            b.display(),
+            String::from_utf8_lossy(x.unwrap()),
+            String::from_utf8_lossy(y.map_or(&[][..], |v| v))
+        );
+    }
+}
+
+/// Trials of the fixture per condition (its file says 8); the fixture has 5 conditions.
+const TRIALS: usize = 8;
+const CONDITIONS: usize = 5;
+
+/// The uninterrupted reference run of the fixture: one job, every trial.
+fn baseline() -> &'static Path {
+    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    DIR.get_or_init(|| {
+        let dir = scratch("baseline");
+        ok(&[
+            "run",
+            FIXTURE,
+            "--jobs",
+            "1",
+            "-q",
+            "--out",
+            &path_arg(&dir),
+        ]);
+        dir
+    })
+}
+
+/// Pretty `Debug` text without its `span: Span { .. }` fields: byte offsets move whenever a
+/// comment of the file changes, and the snapshot is about the validated values.
+fn without_spans(debug: &str) -> String {
+    let mut out = String::new();
+    let mut skip_until: Option<String> = None;
+    for line in debug.lines() {
+        if let Some(end) = &skip_until {
+            if line == end {
+                skip_until = None;
+            }
+            continue;
+        }
+        let trimmed = line.trim_start();
+        if trimmed.starts_with("span: Span {") {
+            let indent = &line[..line.len() - trimmed.len()];
+            skip_until = Some(format!("{indent}}},"));
+            continue;
+        }
+        out.push_str(line);
+        out.push('\n');
+    }
+    out
+}
+
+/// The (condition, trial) keys of the complete rows of a trials.csv.
+fn finished_trials(csv: &str) -> BTreeSet<(String, String)> {
+    let complete = match csv.rfind('\n') {
+        Some(i) => &csv[..i],
+        None => "",
+    };
+    complete
+        .lines()
+        .skip(1)
+        .filter_map(|l| {
+            let mut f = l.split(',');
+            Some((f.next()?.to_string(), f.next()?.to_string()))
+        })
+        .collect()
+}
+
+// ---------------------------------------------------------------------------------------------
+// Experiment files
+
+#[test]
+fn shipped_experiments_validate() {
+    let mut paths: Vec<PathBuf> = std::fs::read_dir(root().join("experiments"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "ron"))
+        .collect();
+    paths.sort();
+    assert!(paths.len() >= 6, "{paths:?}");
+    for path in paths {
+        let text = std::fs::read_to_string(&path).unwrap();
+        let (exp, diags) = parse_experiment(FileId(0), &text);
+        assert!(diags.is_empty(), "{}: {diags:#?}", path.display());
+        let exp = exp.expect("a valid experiment");
+        let stem = path.file_stem().unwrap().to_string_lossy().into_owned();
+        assert_eq!(exp.name, stem, "an experiment is named after its file");
+        insta::assert_snapshot!(format!("spec_{stem}"), without_spans(&format!("{exp:#?}")));
+    }
+}
+
+#[test]
+fn runner_fixture_validates() {
+    let text = std::fs::read_to_string(root().join(FIXTURE)).unwrap();
+    let (exp, diags) = parse_experiment(FileId(0), &text);
+    assert!(diags.is_empty(), "{diags:#?}");
+    let exp = exp.unwrap();
+    assert_eq!(exp.trials as usize, TRIALS);
+    assert_eq!(exp.conditions.len(), CONDITIONS);
+    let out = ok(&["check", FIXTURE]);
+    assert!(describe(&out, None).contains("0 errors, 0 warnings"));
+}
+
+#[test]
+fn bad_experiments_are_diagnostics_with_spans() {
+    insta::glob!("fixtures/experiments/bad/*.ron", |abs| {
+        let rel = abs.strip_prefix(root()).unwrap();
+        let rel_s = rel.to_string_lossy().replace('\\', "/");
+        let human = fcmsim(&["check", &rel_s]);
+        assert_eq!(human.status.code(), Some(1), "{}", describe(&human, None));
+
+        // Each has an error located in the experiment file itself, with a non-empty span.
+        let json = fcmsim(&["check", "--format", "json", &rel_s]);
+        let stdout = String::from_utf8(json.stdout).unwrap();
+        let located = stdout
+            .lines()
+            .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+            .filter(|v| v["severity"] == "error" && v["file"] == rel_s.as_str())
+            .filter(|v| v["start"].as_u64() < v["end"].as_u64())
+            .count();
+        assert!(located > 0, "{rel_s}: {stdout}");
+        insta::assert_snapshot!(describe(&human, None));
+    });
+}
+
+#[test]
+fn run_refuses_a_bad_experiment() {
+    let dir = scratch("refuse");
+    let out = fcmsim(&[
+        "run",
+        "tests/fixtures/experiments/bad/zero-trials.ron",
+        "--out",
+        &path_arg(&dir),
+    ]);
+    assert_eq!(out.status.code(), Some(1), "{}", describe(&out, None));
+    assert!(!dir.join("trials.csv").exists(), "nothing was run");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Runner identities
+
+#[test]
+fn baseline_has_every_trial() {
+    let dir = baseline();
+    let csv = std::fs::read_to_string(dir.join("trials.csv")).unwrap();
+    assert_eq!(finished_trials(&csv).len(), TRIALS * CONDITIONS);
+    for name in ["experiment.ron", "run.json", "summary.json", "report.md"] {
+        assert!(dir.join(name).is_file(), "{name}");
+    }
+    let svgs = files_of(dir).keys().filter(|n| n.ends_with(".svg")).count();
+    // Two plots and the robustness sweep's.
+    assert_eq!(svgs, 3);
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["comparisons"].as_array().unwrap().len(), 3);
+    assert_eq!(summary["correlations"].as_array().unwrap().len(), 3);
+}
+
+#[test]
+fn jobs_do_not_change_results() {
+    let two = scratch("jobs2");
+    ok(&[
+        "run",
+        FIXTURE,
+        "--jobs",
+        "2",
+        "-q",
+        "--out",
+        &path_arg(&two),
+    ]);
+    assert_same_files(baseline(), &two, Some(&["trials.csv", "summary.json"]));
+    assert_same_files(baseline(), &two, None);
+}
+
+#[test]
+fn shards_merge_into_the_whole_run() {
+    let parent = scratch("shards");
+    let mut dirs = Vec::new();
+    for k in 1..=3 {
+        let dir = parent.join(format!("shard-{k}"));
+        let shard = format!("{k}/3");
+        ok(&[
+            "run",
+            FIXTURE,
+            "--jobs",
+            "1",
+            "-q",
+            "--shard",
+            &shard,
+            "--out",
+            &path_arg(&dir),
+        ]);
+        let csv = std::fs::read_to_string(dir.join("trials.csv")).unwrap();
+        let n = finished_trials(&csv).len();
+        assert!(n > 0 && n < TRIALS * CONDITIONS, "shard {k} has {n} trials");
+        dirs.push(dir);
+    }
+    // The shards are disjoint and cover every trial.
+    let mut all = BTreeSet::new();
+    let mut total = 0;
+    for d in &dirs {
+        let keys = finished_trials(&std::fs::read_to_string(d.join("trials.csv")).unwrap());
+        total += keys.len();
+        all.extend(keys);
+    }
+    assert_eq!(
+        (total, all.len()),
+        (TRIALS * CONDITIONS, TRIALS * CONDITIONS)
+    );
+
+    let merged = parent.join("merged");
+    let mut args = vec!["merge".to_string()];
+    args.extend(dirs.iter().map(|d| path_arg(d)));
+    args.extend(["--out".to_string(), path_arg(&merged)]);
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let out = ok(&args);
+    let text = describe(&out, Some(&parent));
+    assert!(
+        text.contains("merged 40 of 40 trials from 3 folders"),
+        "{text}"
+    );
+    assert_same_files(
+        baseline(),
+        &merged,
+        Some(&["trials.csv", "summary.json", "report.md"]),
+    );
+    assert_same_files(baseline(), &merged, None);
+}
+
+#[test]
+fn merge_refuses_runs_of_different_seeds() {
+    let parent = scratch("merge-seeds");
+    let a = parent.join("a");
+    let b = parent.join("b");
+    ok(&[
+        "run",
+        FIXTURE,
+        "--trials",
+        "1",
+        "--seed",
+        "1",
+        "-q",
+        "--out",
+        &path_arg(&a),
+    ]);
+    ok(&[
+        "run",
+        FIXTURE,
+        "--trials",
+        "1",
+        "--seed",
+        "2",
+        "-q",
+        "--out",
+        &path_arg(&b),
+    ]);
+    let merged = parent.join("merged");
+    let out = fcmsim(&[
+        "merge",
+        &path_arg(&a),
+        &path_arg(&b),
+        "--out",
+        &path_arg(&merged),
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "{}",
+        describe(&out, Some(&parent))
+    );
+    assert!(!merged.exists());
+}
+
+#[test]
+fn interrupted_run_resumes_to_the_same_files() {
+    let dir = scratch("resume");
+    let out_arg = path_arg(&dir);
+    let mut child = command(&["run", FIXTURE, "--jobs", "1", "-q", "--out", &out_arg])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let csv = dir.join("trials.csv");
+    let t0 = Instant::now();
+    loop {
+        let done = std::fs::read_to_string(&csv).map_or(0, |t| finished_trials(&t).len());
+        if done >= 3 {
+            break;
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs(120),
+            "the run wrote no trials"
+        );
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run ended before it could be interrupted"
+        );
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    child.kill().unwrap();
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), None, "the run was killed, it did not finish");
+    let partial = finished_trials(&std::fs::read_to_string(&csv).unwrap()).len();
+    assert!(
+        (3..TRIALS * CONDITIONS).contains(&partial),
+        "{partial} trials before the kill"
+    );
+    assert!(!dir.join("summary.json").exists());
+
+    let out = fcmsim(&["run", FIXTURE, "--jobs", "1", "--resume", "--out", &out_arg]);
+    let text = describe(&out, Some(&dir));
+    assert_eq!(out.status.code(), Some(0), "{text}");
+    // Only the missing trials ran (at least those finished before the kill were kept).
+    let header = text
+        .lines()
+        .find(|l| l.contains("trials to run"))
+        .unwrap_or_else(|| panic!("{text}"));
+    let (to_run, already) = parse_progress_header(header);
+    assert!(
+        already >= partial && to_run + already == TRIALS * CONDITIONS,
+        "{text}"
+    );
+    assert_same_files(baseline(), &dir, None);
+}
+
+/// `NAME: N trials to run (K already done)` -> (N, K).
+fn parse_progress_header(line: &str) -> (usize, usize) {
+    let nums: Vec<usize> = line
+        .split(|c: char| !c.is_ascii_digit())
+        .filter(|s| !s.is_empty())
+        .map(|s| s.parse().unwrap())
+        .collect();
+    let n = nums.len();
+    assert!(n >= 2, "{line}");
+    (nums[n - 2], nums[n - 1])
+}
+
+#[test]
+fn rerun_without_resume_keeps_the_trials() {
+    let dir = scratch("rerun");
+    for (name, bytes) in files_of(baseline()) {
+        std::fs::write(dir.join(name), bytes).unwrap();
+    }
+    let before = std::fs::read(dir.join("trials.csv")).unwrap();
+    let out = fcmsim(&["run", FIXTURE, "-q", "--out", &path_arg(&dir)]);
+    let text = describe(&out, Some(&dir));
+    assert_eq!(out.status.code(), Some(2), "{text}");
+    assert!(text.contains("--resume"), "{text}");
+    assert_eq!(std::fs::read(dir.join("trials.csv")).unwrap(), before);
+    assert_same_files(baseline(), &dir, None);
+
+    // Resuming with other settings is refused too.
+    let out = fcmsim(&[
+        "run",
+        FIXTURE,
+        "-q",
+        "--resume",
+        "--seed",
+        "99",
+        "--out",
+        &path_arg(&dir),
+    ]);
+    assert_eq!(out.status.code(), Some(2), "{}", describe(&out, Some(&dir)));
+    assert_same_files(baseline(), &dir, None);
+
+    // Resuming a finished run runs nothing and rewrites the same files.
+    let out = ok(&["run", FIXTURE, "--resume", "--out", &path_arg(&dir)]);
+    let text = describe(&out, Some(&dir));
+    assert!(text.contains("0 trials to run (40 already done)"), "{text}");
+    assert_same_files(baseline(), &dir, None);
+}
+
+#[test]
+fn report_rebuilds_identical_files() {
+    let dir = scratch("report");
+    for (name, bytes) in files_of(baseline()) {
+        // Keep only what the run stores before its report.
+        if ["experiment.ron", "run.json", "trials.csv"].contains(&name.as_str()) {
+            std::fs::write(dir.join(name), bytes).unwrap();
+        }
+    }
+    ok(&["report", &path_arg(&dir)]);
+    assert_same_files(baseline(), &dir, None);
+    // And again over its own output.
+    ok(&["report", &path_arg(&dir)]);
+    assert_same_files(baseline(), &dir, None);
+}
+
+#[test]
+fn report_of_a_folder_without_a_run_fails() {
+    let dir = scratch("no-run");
+    let out = fcmsim(&["report", &path_arg(&dir)]);
+    assert_eq!(out.status.code(), Some(2), "{}", describe(&out, Some(&dir)));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Reduced runs of the shipped experiments
+
+/// The time cap of the reduced runs, seconds.
+const REDUCED_MAX_TIME: &str = "600";
+
+/// `text` with every `max_time: N` set to [`REDUCED_MAX_TIME`] and every source path starting
+/// `"../` made absolute (from `base`); panics if there is neither.
+fn reduced_definition(text: &str, base: &Path) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    let mut caps = 0;
+    while let Some(i) = rest.find("max_time:") {
+        let after = &rest[i + "max_time:".len()..];
+        let value = after.trim_start();
+        let len = value
+            .find(|c: char| !(c.is_ascii_digit() || c == '.'))
+            .unwrap_or(value.len());
+        out.push_str(&rest[..i]);
+        out.push_str("max_time: ");
+        out.push_str(REDUCED_MAX_TIME);
+        rest = &value[len..];
+        caps += 1;
+    }
+    out.push_str(rest);
+    assert!(caps > 0, "no max_time to reduce");
+    let sources = out.matches("\"../").count();
+    assert!(sources > 0, "no relative sources");
+    out.replace("\"../", &format!("\"{}/", base.display()))
+}
+
+/// Runs `experiments/NAME.ron` with 3 trials, seed 1 and the time cap cut to
+/// [`REDUCED_MAX_TIME`], and snapshots its summary.json.
+/// NOTE: `fcmsim run` has no flag to shorten `max_time` and the shipped files must stay as
+/// they are, so the run uses a copy of the definition with a lower cap (and absolute source
+/// paths, since the copy lives elsewhere); the shipped caps (3000 s) with swarms of 40 take
+/// minutes in the debug profile.
+fn reduced_run(name: &str) {
+    let dir = scratch(&format!("shipped-{name}"));
+    let text = std::fs::read_to_string(root().join(format!("experiments/{name}.ron"))).unwrap();
+    let def = dir.join(format!("{name}.ron"));
+    std::fs::write(&def, reduced_definition(&text, root())).unwrap();
+    let out_dir = dir.join("out");
+    ok(&[
+        "run",
+        &path_arg(&def),
+        "--trials",
+        "3",
+        "--seed",
+        "1",
+        "--jobs",
+        "1",
+        "-q",
+        "--out",
+        &path_arg(&out_dir),
+    ]);
+    let summary = std::fs::read_to_string(out_dir.join("summary.json")).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&summary).unwrap();
+    assert_eq!(v["experiment"], name);
+    assert_eq!(v["seed"], 1);
+    for c in v["conditions"].as_array().unwrap() {
+        assert_eq!(c["trials"], 3, "{c}");
+        assert_eq!(c["time_cap"], 600.0, "{c}");
+    }
+    insta::assert_snapshot!(format!("summary_{name}"), summary);
+}
+
+#[test]
+fn shipped_e1_reduced() {
+    reduced_run("e1-prior-knowledge");
+}
+
+#[test]
+fn shipped_e2_reduced() {
+    reduced_run("e2-general-objects");
+}
+
+#[test]
+fn shipped_e3_reduced() {
+    reduced_run("e3-specific-reliance");
+}
+
+#[test]
+fn shipped_e4_reduced() {
+    reduced_run("e4-learning-swarms");
+}
+
+#[test]
+fn shipped_e5_reduced() {
+    reduced_run("e5-room-sharing");
+}
+
+#[test]
+fn shipped_e6_reduced() {
+    reduced_run("e6-prior-vs-learned");
+}

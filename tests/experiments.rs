@@ -430,6 +430,54 @@ fn interrupted_run_resumes_to_the_same_files() {
     assert_same_files(baseline(), &dir, None);
 }
 
+#[test]
+fn resume_drops_torn_rows_and_partial_trials() {
+    let csv = std::fs::read_to_string(baseline().join("trials.csv")).unwrap();
+    let lines: Vec<&str> = csv.split_inclusive('\n').collect();
+    // The first swarm trial: three rows, one per robot.
+    let swarm = lines
+        .iter()
+        .position(|l| l.starts_with("swarm,"))
+        .expect("a swarm row");
+    let cuts = [
+        // A row cut in the middle (the kill came during a write).
+        (
+            "torn",
+            lines[..swarm - 2].concat() + &lines[swarm - 2][..10],
+        ),
+        // A swarm trial with only its first robot's row.
+        ("partial", lines[..=swarm].concat()),
+    ];
+    for (name, text) in cuts {
+        let dir = scratch(&format!("cut-{name}"));
+        for f in ["experiment.ron", "run.json"] {
+            std::fs::copy(baseline().join(f), dir.join(f)).unwrap();
+        }
+        std::fs::write(dir.join("trials.csv"), &text).unwrap();
+        let kept = finished_trials(&text).len();
+        let out = ok(&[
+            "run",
+            FIXTURE,
+            "--jobs",
+            "2",
+            "--resume",
+            "--out",
+            &path_arg(&dir),
+        ]);
+        let text = describe(&out, Some(&dir));
+        let header = text.lines().find(|l| l.contains("trials to run")).unwrap();
+        let (to_run, already) = parse_progress_header(header);
+        assert_eq!(to_run + already, TRIALS * CONDITIONS, "{name}: {text}");
+        if name == "partial" {
+            // The incomplete swarm trial is run again.
+            assert_eq!(already, kept - 1, "{name}: {text}");
+        } else {
+            assert_eq!(already, kept, "{name}: {text}");
+        }
+        assert_same_files(baseline(), &dir, None);
+    }
+}
+
 /// `NAME: N trials to run (K already done)` -> (N, K).
 fn parse_progress_header(line: &str) -> (usize, usize) {
     let nums: Vec<usize> = line

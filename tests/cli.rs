@@ -199,6 +199,42 @@ fn fmt_check_fails_then_fmt_fixes() {
 }
 
 #[test]
+fn fmt_reports_a_syntax_error() {
+    let dir = scratch("fmt-broken");
+    let broken = "graph g {\n    a -> : 0.5\n}\n";
+    std::fs::write(dir.join("broken.fcm"), broken).unwrap();
+    let (code, text) = fcmsim(&dir, &["fmt", "broken.fcm"]);
+    assert_eq!(code, 1, "{text}");
+    assert_eq!(
+        std::fs::read_to_string(dir.join("broken.fcm")).unwrap(),
+        broken
+    );
+    insta::assert_snapshot!("fmt_syntax_error", text);
+}
+
+#[test]
+fn check_skips_run_outputs() {
+    // `fcmsim run` writes to out/NAME by default; its experiment.ron copy names sources
+    // relative to the experiments folder, so checking `.` must not pick it up.
+    let dir = scratch("check-out");
+    std::fs::create_dir_all(dir.join("out/demo")).unwrap();
+    std::fs::write(
+        dir.join("out/demo/experiment.ron"),
+        "Experiment(name: \"demo\")\n",
+    )
+    .unwrap();
+    let good =
+        std::fs::read_to_string(root().join("tests/fixtures/cli/warn/warning-only.fcm")).unwrap();
+    std::fs::write(dir.join("good.fcm"), good).unwrap();
+    let (code, text) = fcmsim(&dir, &["check", "."]);
+    assert_eq!(code, 0, "{text}");
+    assert!(
+        text.contains("checked 1 file: 0 errors, 1 warning"),
+        "{text}"
+    );
+}
+
+#[test]
 fn shipped_sources_are_formatted() {
     let (code, text) = fcmsim(root(), &["fmt", "--check", "graphs", "worlds"]);
     assert_eq!(code, 0, "{text}");

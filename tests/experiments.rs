@@ -526,6 +526,33 @@ fn rerun_without_resume_keeps_the_trials() {
 }
 
 #[test]
+fn resume_refuses_another_definition() {
+    let dir = scratch("other-definition");
+    for (name, bytes) in files_of(baseline()) {
+        std::fs::write(dir.join(name), bytes).unwrap();
+    }
+    // The folder holds a run of the fixture with another time cap.
+    let stored = std::fs::read_to_string(dir.join("experiment.ron")).unwrap();
+    let other = stored.replace("max_time: 1500,", "max_time: 1000,");
+    assert_ne!(stored, other);
+    std::fs::write(dir.join("experiment.ron"), &other).unwrap();
+    let out = fcmsim(&["run", FIXTURE, "-q", "--resume", "--out", &path_arg(&dir)]);
+    let text = describe(&out, Some(&dir));
+    assert_eq!(out.status.code(), Some(2), "{text}");
+    insta::assert_snapshot!("resume_other_definition", text);
+    assert_eq!(
+        std::fs::read_to_string(dir.join("experiment.ron")).unwrap(),
+        other,
+        "the stored definition is kept"
+    );
+    assert_same_files(
+        baseline(),
+        &dir,
+        Some(&["trials.csv", "summary.json", "report.md"]),
+    );
+}
+
+#[test]
 fn report_rebuilds_identical_files() {
     let dir = scratch("report");
     for (name, bytes) in files_of(baseline()) {

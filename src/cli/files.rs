@@ -56,7 +56,9 @@ fn walk(dir: &Path, out: &mut Vec<PathBuf>) -> std::io::Result<()> {
         if p.is_dir() {
             // Run outputs and snapshots are not sources.
             let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
-            if name.starts_with('.') || name == "results" || name == "target" {
+            // NOTE: `out` is where `fcmsim run` writes by default; its `experiment.ron` copies
+            // name sources relative to the experiment folder and would not resolve from there.
+            if name.starts_with('.') || name == "results" || name == "target" || name == "out" {
                 continue;
             }
             walk(&p, out)?;

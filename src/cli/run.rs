@@ -267,6 +267,16 @@ impl RunArgs {
                 files::display(&csv)
             )));
         }
+        // The stored definition must be the one being resumed: trials of another definition
+        // (another cap, other conditions) would be silently mixed with this one's.
+        let stored_def = dir.join("experiment.ron");
+        if self.resume && stored_def.exists() && files::read(&stored_def)? != load.text {
+            return Err(Failure::usage(format!(
+                "--resume: {} differs from {}; resume with the definition the run was made with, or choose another --out",
+                files::display(&stored_def),
+                files::display(&self.experiment)
+            )));
+        }
         if self.resume && stored.exists() {
             let before: RunInfo = serde_json::from_str(&files::read(&stored)?)
                 .map_err(|e| Failure::usage(format!("{}: {e}", files::display(&stored))))?;

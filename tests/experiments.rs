@@ -216,16 +216,32 @@ fn bad_experiments_are_diagnostics_with_spans() {
         let human = fcmsim(&["check", &rel_s]);
         assert_eq!(human.status.code(), Some(1), "{}", describe(&human, None));
 
-        // Each has an error located in the experiment file itself, with a non-empty span.
+        // Each has an error located in the experiment file itself, on the offending text.
         let json = fcmsim(&["check", "--format", "json", &rel_s]);
         let stdout = String::from_utf8(json.stdout).unwrap();
-        let located = stdout
+        let src = std::fs::read_to_string(abs).unwrap();
+        let located: Vec<&str> = stdout
             .lines()
             .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
             .filter(|v| v["severity"] == "error" && v["file"] == rel_s.as_str())
-            .filter(|v| v["start"].as_u64() < v["end"].as_u64())
-            .count();
-        assert!(located > 0, "{rel_s}: {stdout}");
+            .map(|v| {
+                let (a, b) = (v["start"].as_u64().unwrap(), v["end"].as_u64().unwrap());
+                &src[a as usize..b as usize]
+            })
+            .collect();
+        let stem = abs.file_stem().unwrap().to_string_lossy();
+        let expected = match stem.as_ref() {
+            "missing-file" => "\"../../../../worlds/four_room.world\"",
+            "swarm-of-zero" => "robots",
+            "unknown-condition" => "\"nnoe\"",
+            "unknown-field" => "colour",
+            "unknown-knowledge" => "\"one_to_none\"",
+            "unknown-override" => "\"sim.proximty_noise\"",
+            "wrong-type" => "\"two\"",
+            "zero-trials" => "trials",
+            other => panic!("no expected span for the new fixture {other}"),
+        };
+        assert_eq!(located.first(), Some(&expected), "{rel_s}: {stdout}");
         insta::assert_snapshot!(describe(&human, None));
     });
 }

@@ -116,7 +116,8 @@ pub fn load_experiment(path: &Path) -> Result<ExperimentLoad, Failure> {
             match trial::prepare(&checked, c, c.span) {
                 Ok(p) => prepared.push(p),
                 Err(e) => {
-                    for d in e {
+                    for mut d in e {
+                        narrow(&mut d, &text, &exp, c.span);
                         if !diags.contains(&d) {
                             diags.push(d);
                         }
@@ -133,6 +134,50 @@ pub fn load_experiment(path: &Path) -> Result<ExperimentLoad, Failure> {
         prepared,
         text,
     })
+}
+
+/// Moves a diagnostic that `prepare` placed on a condition's name onto the value it is about:
+/// the first name quoted in its message (`` `one_to_none` ``) that the file spells as a string,
+/// preferably inside the condition's own entry, else before the conditions (in `defaults`).
+fn narrow(d: &mut Diagnostic, text: &str, exp: &Experiment, at: crate::diag::Span) {
+    if d.primary.span != at {
+        return;
+    }
+    let start = at.start as usize;
+    // The condition's entry ends where the next condition (in file order) is named.
+    let end = exp
+        .conditions
+        .iter()
+        .map(|c| c.span.start as usize)
+        .filter(|&s| s > start)
+        .min()
+        .unwrap_or(text.len())
+        .min(text.len());
+    let first_condition = exp
+        .conditions
+        .iter()
+        .map(|c| c.span.start as usize)
+        .min()
+        .unwrap_or(0)
+        .min(text.len());
+    let names: Vec<&str> = d.message.split('`').skip(1).step_by(2).collect();
+    let find = |lo: usize, hi: usize| {
+        names.iter().find_map(|n| {
+            let needle = format!("\"{n}\"");
+            text.get(lo..hi)?
+                .find(&needle)
+                .map(|i| (lo + i, lo + i + needle.len()))
+        })
+    };
+    if let Some((s, e)) = find(start, end).or_else(|| find(0, first_condition)) {
+        d.primary.span = crate::diag::Span::new(at.file, s, e);
+        if d.primary.message.is_empty() {
+            d.primary.message = format!(
+                "in condition `{}`",
+                text[start..at.end as usize].trim_matches('"')
+            );
+        }
+    }
 }
 
 #[derive(Debug, Args)]

@@ -544,10 +544,23 @@ pub fn parse_experiment(file: FileId, src: &str) -> (Option<Experiment>, Vec<Dia
 }
 
 fn ron_error(file: FileId, src: &str, e: &ron::error::SpannedError) -> Diagnostic {
-    let start = offset_of(src, e.span.start.line, e.span.start.col);
+    let mut start = offset_of(src, e.span.start.line, e.span.start.col);
     let mut end = offset_of(src, e.span.end.line, e.span.end.col);
+    // RON may place the error on the blank before the offending value: point at the value.
+    let blank = src[start..].len() - src[start..].trim_start().len();
+    if blank > 0 && end <= start + blank {
+        start += blank;
+        end = start;
+    }
     if end <= start {
-        end = (start + 1).min(src.len()).max(start);
+        // The whole value up to the next separator (a string as a whole).
+        let rest = &src[start..];
+        let len = if let Some(body) = rest.strip_prefix('"') {
+            body.find('"').map_or(rest.len(), |i| i + 2)
+        } else {
+            rest.find([',', ')', ']', '}', '\n']).unwrap_or(rest.len())
+        };
+        end = start + len.max(1).min(rest.len());
     }
     let message = e.code.to_string();
     let mut d = Diagnostic::error(

@@ -338,9 +338,22 @@ fn sim_trace_then_render_draws_paths() {
         lines.next(),
         Some("tick,robot,x,y,heading,left,right,behaviour,estimate")
     );
-    // Two robots, one row each per tick, 40 s at 10 ticks per second (and tick 0).
-    let body = lines.count();
-    assert!((800..=802).contains(&body), "{body} rows");
+    // Two robots, one row each per tick, at most 40 s at 10 ticks per second.
+    let mut per_tick: std::collections::BTreeMap<u64, Vec<u32>> = Default::default();
+    for l in lines {
+        let mut f = l.split(',');
+        let tick: u64 = f.next().unwrap().parse().unwrap();
+        let robot: u32 = f.next().unwrap().parse().unwrap();
+        assert_eq!(f.count(), 7, "{l}");
+        per_tick.entry(tick).or_default().push(robot);
+    }
+    let last = *per_tick.keys().next_back().unwrap();
+    assert!((1..=400).contains(&last), "last tick {last}");
+    assert_eq!(per_tick.len() as u64, last + 1, "every tick is traced");
+    assert!(
+        per_tick.values().all(|r| r == &[0, 1]),
+        "both robots each tick"
+    );
 
     let svg_arg = svg.display().to_string();
     let render = [

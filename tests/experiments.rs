@@ -275,8 +275,15 @@ fn baseline_has_every_trial() {
     assert_eq!(svgs, 3);
     let summary: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+    // prior/none at the first rank; swarm against prior at the first and the last rank.
     assert_eq!(summary["comparisons"].as_array().unwrap().len(), 3);
+    // One correlation per rank of the swarm of 3.
     assert_eq!(summary["correlations"].as_array().unwrap().len(), 3);
+    let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    for svg in files_of(dir).keys().filter(|n| n.ends_with(".svg")) {
+        assert!(report.contains(&format!("({svg})")), "report links {svg}");
+    }
+    insta::assert_snapshot!("runner_fixture_report", report);
 }
 
 #[test]

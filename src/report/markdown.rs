@@ -24,7 +24,8 @@ fn secs(x: Option<f64>) -> String {
 fn p(x: Option<f64>) -> String {
     match x {
         None => "–".into(),
-        Some(v) if v < 1e-4 => format!("{v:.1e}"),
+        // An exact 0 (a perfect correlation) reads better as 0.0000 than as 0.0e0.
+        Some(v) if v > 0.0 && v < 1e-4 => format!("{v:.1e}"),
         Some(v) => format!("{v:.4}"),
     }
 }

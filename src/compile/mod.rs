@@ -8,6 +8,8 @@
 //! - [`eval`]: [`PlanController`], the [`crate::sim::frame::Controller`] that evaluates a plan
 //!   for a whole swarm from one buffer ([`SwarmState`]).
 //! - [`hmm_slot`]: how knowledge nodes reach [`crate::knowledge::SwarmKnowledge`].
+//! - [`landmark_slot`]: how landmark nodes reach
+//!   [`crate::knowledge::landmarks::SwarmLandmarks`].
 //! - [`display`] and [`dot`]: `fcmsim plan` text and Graphviz output.
 //! - [`builder`]: building models by hand (tests, benchmarks).
 //!
@@ -30,6 +32,12 @@
 //!   through its `radio` broadcast actuator: always, when that actuator has no incoming edge,
 //!   else on ticks its value is above 0.5. `knows` is any knowledge node's; `estimate` is the
 //!   first node's state.
+//! - Landmark nodes (`landmarks(...)`): a bound `on_target` reads its concept, an unbound one
+//!   the raw sensor; the turn input reads its concept (never, when unbound); odometry and
+//!   sightings come from the frame. The payload leaves through the node's radio under the
+//!   same rule as a knowledge node's (a knowledge node's payload goes first); `knows` is
+//!   any knowledge or landmark node's. Blobs are landmarks only after
+//!   [`PlanController::set_landmarks`] (the experiment runner binds the world's).
 //! - Iterative rules run at least one round per tick even with `iterations = 0`.
 
 pub mod builder;
@@ -37,6 +45,7 @@ pub mod display;
 pub mod dot;
 pub mod eval;
 pub mod hmm_slot;
+pub mod landmark_slot;
 pub mod plan;
 
 pub use eval::{PlanController, SwarmState};

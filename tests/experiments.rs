@@ -355,6 +355,41 @@ fn shards_merge_into_the_whole_run() {
         Some(&["trials.csv", "summary.json", "report.md"]),
     );
     assert_same_files(baseline(), &merged, None);
+
+    // Two of the three shards merge into a partial run, and say so.
+    let partial = parent.join("partial");
+    let out = ok(&[
+        "merge",
+        &path_arg(&dirs[0]),
+        &path_arg(&dirs[2]),
+        "--out",
+        &path_arg(&partial),
+    ]);
+    let text = describe(&out, Some(&parent));
+    let n = finished_trials(&std::fs::read_to_string(partial.join("trials.csv")).unwrap()).len();
+    assert!(
+        text.contains(&format!("merged {n} of 40 trials from 2 folders")),
+        "{text}"
+    );
+    assert!(n < 40, "{text}");
+
+    // A shard folder resumes only as the same shard.
+    let out = fcmsim(&[
+        "run",
+        FIXTURE,
+        "-q",
+        "--resume",
+        "--shard",
+        "2/3",
+        "--out",
+        &path_arg(&dirs[0]),
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "{}",
+        describe(&out, Some(&parent))
+    );
 }
 
 #[test]

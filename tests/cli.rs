@@ -315,6 +315,9 @@ fn sim_table_with_a_fixed_seed() {
     let out = fcmsim_output(root(), &json);
     let v: serde_json::Value =
         serde_json::from_slice(&out.stdout).expect("sim --format json prints JSON");
+    // Exit 1 exactly when the time cap ended the trial.
+    assert_eq!(code, i32::from(v["censored"].as_bool().unwrap()), "{text}");
+    assert_eq!(out.status.code(), Some(code));
     insta::assert_snapshot!("sim_json", serde_json::to_string_pretty(&v).unwrap());
 }
 

@@ -48,7 +48,7 @@ enum Command {
     Plan(lang::PlanArgs),
     /// Print a graph as Graphviz DOT.
     Graph(lang::GraphArgs),
-    /// Run one trial and print each robot's results.
+    /// Run one trial and print each robot's results (exit 1 when the time cap ends it).
     Sim(sim::SimArgs),
     /// Draw a world (and a trace's robot paths) as SVG.
     Render(sim::RenderArgs),

@@ -25,7 +25,7 @@ fn p(x: Option<f64>) -> String {
     match x {
         None => "–".into(),
         // An exact 0 (|r| = 1, or a p-value below the smallest f64) reads better than `0.0e0`.
-        Some(v) if v == 0.0 => "0".into(),
+        Some(0.0) => "0".into(),
         Some(v) if v < 1e-4 => format!("{v:.1e}"),
         Some(v) => format!("{v:.4}"),
     }

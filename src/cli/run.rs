@@ -56,6 +56,40 @@ pub fn load_experiment(path: &Path) -> Result<ExperimentLoad, Failure> {
         .iter()
         .map(|s| check::session::normalise(&dir.join(s)))
         .collect();
+    // A source that does not exist is reported at its entry in `sources`, not as an empty
+    // file of its own, so the message says which line of the experiment to fix.
+    let missing: Vec<Diagnostic> = exp
+        .sources
+        .iter()
+        .zip(&roots)
+        .filter(|(_, root)| !root.is_file())
+        .map(|(s, root)| {
+            let needle = format!("\"{s}\"");
+            let start = text.find(&needle).unwrap_or(0);
+            let end = if start == 0 && !text.starts_with(&needle) {
+                text.find('\n').unwrap_or(text.len())
+            } else {
+                start + needle.len()
+            };
+            Diagnostic::error(
+                "import-not-found",
+                crate::diag::Span::new(f0, start, end),
+                format!("source `{}` does not exist", files::display(root)),
+            )
+            .with_label("no such file")
+            .with_help("source paths are relative to the experiment file")
+        })
+        .collect();
+    if !missing.is_empty() {
+        diags.extend(missing);
+        return Ok(ExperimentLoad {
+            sources: scratch,
+            diagnostics: diags,
+            experiment: None,
+            prepared: Vec::new(),
+            text,
+        });
+    }
     let mut loader = crate::cli::lang::disk_loader();
     let mut checked = check::check(&roots, &mut loader);
     // The experiment file joins the checked sources' map, so that every diagnostic renders
@@ -82,7 +116,8 @@ pub fn load_experiment(path: &Path) -> Result<ExperimentLoad, Failure> {
             match trial::prepare(&checked, c, c.span) {
                 Ok(p) => prepared.push(p),
                 Err(e) => {
-                    for d in e {
+                    for mut d in e {
+                        narrow(&mut d, &text, &exp, c.span);
                         if !diags.contains(&d) {
                             diags.push(d);
                         }
@@ -99,6 +134,50 @@ pub fn load_experiment(path: &Path) -> Result<ExperimentLoad, Failure> {
         prepared,
         text,
     })
+}
+
+/// Moves a diagnostic that `prepare` placed on a condition's name onto the value it is about:
+/// the first name quoted in its message (`` `one_to_none` ``) that the file spells as a string,
+/// preferably inside the condition's own entry, else before the conditions (in `defaults`).
+fn narrow(d: &mut Diagnostic, text: &str, exp: &Experiment, at: crate::diag::Span) {
+    if d.primary.span != at {
+        return;
+    }
+    let start = at.start as usize;
+    // The condition's entry ends where the next condition (in file order) is named.
+    let end = exp
+        .conditions
+        .iter()
+        .map(|c| c.span.start as usize)
+        .filter(|&s| s > start)
+        .min()
+        .unwrap_or(text.len())
+        .min(text.len());
+    let first_condition = exp
+        .conditions
+        .iter()
+        .map(|c| c.span.start as usize)
+        .min()
+        .unwrap_or(0)
+        .min(text.len());
+    let names: Vec<&str> = d.message.split('`').skip(1).step_by(2).collect();
+    let find = |lo: usize, hi: usize| {
+        names.iter().find_map(|n| {
+            let needle = format!("\"{n}\"");
+            text.get(lo..hi)?
+                .find(&needle)
+                .map(|i| (lo + i, lo + i + needle.len()))
+        })
+    };
+    if let Some((s, e)) = find(start, end).or_else(|| find(0, first_condition)) {
+        d.primary.span = crate::diag::Span::new(at.file, s, e);
+        if d.primary.message.is_empty() {
+            d.primary.message = format!(
+                "in condition `{}`",
+                text[start..at.end as usize].trim_matches('"')
+            );
+        }
+    }
 }
 
 #[derive(Debug, Args)]
@@ -231,6 +310,16 @@ impl RunArgs {
             return Err(Failure::usage(format!(
                 "{} exists: add --resume to finish that run, or choose another --out",
                 files::display(&csv)
+            )));
+        }
+        // The stored definition must be the one being resumed: trials of another definition
+        // (another cap, other conditions) would be silently mixed with this one's.
+        let stored_def = dir.join("experiment.ron");
+        if self.resume && stored_def.exists() && files::read(&stored_def)? != load.text {
+            return Err(Failure::usage(format!(
+                "--resume: {} differs from {}; resume with the definition the run was made with, or choose another --out",
+                files::display(&stored_def),
+                files::display(&self.experiment)
             )));
         }
         if self.resume && stored.exists() {

@@ -215,7 +215,13 @@ impl LintsArgs {
                         .doc
                         .trim()
                         .lines()
-                        .map(|line| if line.starts_with("## ") { format!("#{line}") } else { line.to_string() })
+                        .map(|line| {
+                            if line.starts_with("## ") {
+                                format!("#{line}")
+                            } else {
+                                line.to_string()
+                            }
+                        })
                         .collect();
                     println!("## {} ({})\n\n{}\n", l.code, l.severity, doc.join("\n"));
                 }

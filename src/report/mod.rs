@@ -143,7 +143,11 @@ fn draw_plots(
                 correlations,
             } => {
                 let mut series = Vec::new();
-                let mut y_label = String::new();
+                let y_label = match (comparisons.is_empty(), correlations.is_empty()) {
+                    (false, true) => "difference of mean search time (s)",
+                    (true, false) => "Pearson r",
+                    _ => "mean difference (s) or Pearson r",
+                };
                 for &ci in comparisons {
                     let cmp = &experiment.comparisons[ci];
                     let (a, b) = (
@@ -157,7 +161,6 @@ fn draw_plots(
                         .filter_map(|r| Some((r.rank.parse::<f64>().ok()?, r.mean_difference?)))
                         .collect();
                     series.push((format!("mean {a} - {b} (s)"), pts));
-                    y_label = "difference of mean search time (s)".into();
                 }
                 for &ri in correlations {
                     let cor = &experiment.correlations[ri];
@@ -169,11 +172,6 @@ fn draw_plots(
                         .filter_map(|r| Some((r.rank.parse::<f64>().ok()?, r.r?)))
                         .collect();
                     series.push((format!("r {name}"), pts));
-                    if y_label.is_empty() {
-                        y_label = "Pearson r".into();
-                    } else {
-                        y_label = "value".into();
-                    }
                 }
                 (
                     title.clone(),

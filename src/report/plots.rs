@@ -79,6 +79,13 @@ pub fn box_plot(
         let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
         root.fill(&WHITE).map_err(|x| e(x.to_string()))?;
         let (lo, hi) = bounds(groups.iter().flat_map(|(_, v)| finite(v)), log);
+        // Head room for the legend (one line per group) above the tallest box.
+        let share = (1.0 - 0.035 * groups.len() as f64).clamp(0.55, 0.9);
+        let hi = if log {
+            lo * (hi / lo).powf(1.0 / share)
+        } else {
+            lo + (hi - lo) / share
+        };
         let n = groups.len().max(1);
         let labels: Vec<String> = groups.iter().map(|(n, _)| n.clone()).collect();
         let x_fmt = |x: &f64| {

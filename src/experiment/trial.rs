@@ -194,6 +194,22 @@ pub fn prepare(
             }
         }
     }
+    // More robots than the start region holds is known before any trial runs: say so here,
+    // with the region's capacity, rather than as a placement failure in trial 0.
+    let capacity = crate::check::world::robot_capacity(world.spec.start);
+    if condition.robots > capacity {
+        errors.push(
+            Diagnostic::error(
+                "overcrowded",
+                at,
+                format!(
+                    "{} robots do not fit in the start region of `{}` (about {capacity} fit)",
+                    condition.robots, condition.world
+                ),
+            )
+            .with_help("use fewer robots, a larger `start` region, or `start anywhere`"),
+        );
+    }
     let knowledge = match condition.knowledge.table() {
         None => None,
         Some(name) => match checked.knowledge(name, &Overrides::new()) {

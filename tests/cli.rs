@@ -151,7 +151,9 @@ fn lints_lists_every_code_with_its_doc() {
         );
         // The doc's own sections are nested one level below the lint's heading.
         let nested = lint.doc.trim().replace("\n## ", "\n### ");
-        let nested = nested.strip_prefix("## ").map_or(nested.clone(), |r| format!("### {r}"));
+        let nested = nested
+            .strip_prefix("## ")
+            .map_or(nested.clone(), |r| format!("### {r}"));
         assert!(text.contains(&nested), "doc of {}", lint.code);
     }
     insta::assert_snapshot!("lints", text);

@@ -45,8 +45,8 @@ pub fn render(summary: &Summary, plots: &[(String, String)]) -> String {
     );
     let _ = writeln!(
         s,
-        "Censoring: a robot that never found the target (or never learned) counts at the time cap; \
-         censored counts are given beside each figure.\n"
+        "Censoring: a robot that never found the target (or never learned) counts at the end of its \
+         trial (the time cap, when the trial reached it); censored counts are given beside each figure.\n"
     );
 
     let _ = writeln!(s, "## Conditions\n");

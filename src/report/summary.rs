@@ -3,9 +3,10 @@
 //! can rebuild it from `trials.csv`).
 //!
 //! NOTE: censoring. A robot that never found the target (or never learned) enters every
-//! statistic with the condition's time cap as its value: right-censored at the cap, which is
-//! conservative for the rank tests (it can only make a condition look slower). Censored counts
-//! are reported beside every figure; nothing is dropped.
+//! statistic with the end of its trial as its value: right-censored there (at the time cap when
+//! the trial hit it; earlier when the stop rule ended the trial first, as `FirstFound` and
+//! `Aggregated` do). That is conservative for the rank tests (it can only make a condition look
+//! slower). Censored counts are reported beside every figure; nothing is dropped.
 
 use std::collections::BTreeMap;
 
@@ -127,14 +128,15 @@ pub fn by_condition<'a>(trials: impl IntoIterator<Item = &'a TrialResult>) -> By
     map
 }
 
-fn measure_value(r: &crate::experiment::results::RobotResult, m: Measure, cap: u64) -> (f64, bool) {
+/// A robot's value of `m`, or the trial's end `end` (ticks) when it has none (censored).
+fn measure_value(r: &crate::experiment::results::RobotResult, m: Measure, end: u64) -> (f64, bool) {
     let t = match m {
         Measure::SearchTime => r.search_ticks,
         Measure::LearningTime => r.learning_ticks,
     };
     match t {
         Some(t) => (ticks_seconds(t), false),
-        None => (ticks_seconds(cap), true),
+        None => (ticks_seconds(end), true),
     }
 }
 
@@ -152,11 +154,7 @@ pub fn rank_sample(
     let mut vals: Vec<(f64, bool)> = Vec::new();
     for t in trials {
         vals.clear();
-        vals.extend(
-            t.robots
-                .iter()
-                .map(|r| measure_value(r, measure, cond.max_ticks)),
-        );
+        vals.extend(t.robots.iter().map(|r| measure_value(r, measure, t.ticks)));
         vals.sort_by(|a, b| a.0.total_cmp(&b.0));
         if let Some(&(v, c)) = vals.get(k.wrapping_sub(1)) {
             out.push(v);
@@ -181,8 +179,8 @@ pub fn rank_pairs(
             let ranked = t.ranked();
             let (_, r) = ranked.iter().find(|(rk, _)| *rk == k)?;
             Some((
-                measure_value(r, x, cond.max_ticks).0,
-                measure_value(r, y, cond.max_ticks).0,
+                measure_value(r, x, t.ticks).0,
+                measure_value(r, y, t.ticks).0,
             ))
         })
         .collect()
@@ -223,10 +221,10 @@ pub fn summarise(experiment: &Experiment, trials: &[TrialResult]) -> Summary {
             let (mut robots_censored, mut never_learned) = (0, 0);
             for t in ts {
                 for r in &t.robots {
-                    let (v, cen) = measure_value(r, Measure::SearchTime, c.max_ticks);
+                    let (v, cen) = measure_value(r, Measure::SearchTime, t.ticks);
                     all.push(v);
                     robots_censored += cen as usize;
-                    let (l, lc) = measure_value(r, Measure::LearningTime, c.max_ticks);
+                    let (l, lc) = measure_value(r, Measure::LearningTime, t.ticks);
                     learn.push(l);
                     never_learned += lc as usize;
                 }

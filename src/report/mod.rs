@@ -178,7 +178,7 @@ fn draw_plots(
                     plots::line_plot(
                         title,
                         "rank (k-th robot to find the target)",
-                        &y_label,
+                        y_label,
                         &series,
                     )?,
                 )

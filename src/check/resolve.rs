@@ -1544,51 +1544,29 @@ impl<'c, 'p> Builder<'c, 'p> {
             radio: None,
         };
         let mut sightings = None;
-        for p in &k.inputs {
-            let Some(c) = self.concept(s, p) else { return };
-            let slot = match self.concepts[c.0 as usize].kind {
-                ConceptKind::Stream(StreamDevice::Camera) => &mut sightings,
-                ConceptKind::Stream(StreamDevice::Messages) => &mut node.messages,
-                ConceptKind::Sensor(SensorDevice::OnTarget) => &mut node.on_target,
-                ConceptKind::Sensor(SensorDevice::OnGateway) => &mut node.on_gateway,
-                _ => {
-                    self.cx.emit(
-                        names::WRONG_KIND
-                            .at(
-                                p.span,
-                                format!("`{}` cannot feed a knowledge concept", path_text(p)),
-                            )
-                            .with_label("inputs are a camera, messages, on_target or on_gateway"),
-                    );
-                    return;
-                }
-            };
-            if slot.is_some() {
-                self.cx.emit(
-                    names::DUPLICATE_DEFINITION
-                        .at(p.span, "this device is already an input")
-                        .with_label("second input of the same device"),
-                );
-                return;
-            }
-            *slot = Some(c);
-        }
-        if let Some(r) = &k.radio {
-            let Some(c) = self.concept(s, r) else { return };
-            if self.concepts[c.0 as usize].kind != ConceptKind::Broadcast {
-                self.cx.emit(
-                    names::WRONG_KIND
-                        .at(
-                            r.span,
-                            format!("`{}` is not a broadcast actuator", path_text(r)),
-                        )
-                        .with_label("`->` sends through a radio")
-                        .with_help("declare `actuator radio = broadcast`"),
-                );
-                return;
-            }
-            node.radio = Some(c);
-        }
+        let bound = self.bind_devices(
+            s,
+            k,
+            "knowledge",
+            "inputs are a camera, messages, on_target or on_gateway",
+            &mut [
+                (ConceptKind::Stream(StreamDevice::Camera), &mut sightings),
+                (
+                    ConceptKind::Stream(StreamDevice::Messages),
+                    &mut node.messages,
+                ),
+                (
+                    ConceptKind::Sensor(SensorDevice::OnTarget),
+                    &mut node.on_target,
+                ),
+                (
+                    ConceptKind::Sensor(SensorDevice::OnGateway),
+                    &mut node.on_gateway,
+                ),
+            ],
+        );
+        let Some(radio) = bound else { return };
+        node.radio = radio;
         node.exchange = share.unwrap_or(match (node.radio.is_some(), learn) {
             (false, _) => Exchange::None,
             (true, true) => Exchange::Learned,
@@ -1641,6 +1619,60 @@ impl<'c, 'p> Builder<'c, 'p> {
             return;
         }
         self.concepts[id.0 as usize].kind = ConceptKind::Knowledge(node);
+    }
+
+    /// Binds the `<- INPUTS` of a knowledge node to its device `slots` (one concept kind each)
+    /// and checks its `-> radio`. Returns the radio (if any), or `None` after a diagnostic:
+    /// an input of another kind, a device given twice, or a radio that is not a broadcast.
+    fn bind_devices(
+        &mut self,
+        s: usize,
+        k: &'p ast::KnowledgeNode,
+        node: &str,
+        inputs_are: &str,
+        slots: &mut [(ConceptKind, &mut Option<ConceptId>)],
+    ) -> Option<Option<ConceptId>> {
+        for p in &k.inputs {
+            let c = self.concept(s, p)?;
+            let kind = &self.concepts[c.0 as usize].kind;
+            let Some((_, slot)) = slots.iter_mut().find(|(want, _)| want == kind) else {
+                self.cx.emit(
+                    names::WRONG_KIND
+                        .at(
+                            p.span,
+                            format!("`{}` cannot feed a {node} concept", path_text(p)),
+                        )
+                        .with_label(inputs_are),
+                );
+                return None;
+            };
+            if slot.is_some() {
+                self.cx.emit(
+                    names::DUPLICATE_DEFINITION
+                        .at(p.span, "this device is already an input")
+                        .with_label("second input of the same device"),
+                );
+                return None;
+            }
+            **slot = Some(c);
+        }
+        let Some(r) = &k.radio else {
+            return Some(None);
+        };
+        let c = self.concept(s, r)?;
+        if self.concepts[c.0 as usize].kind != ConceptKind::Broadcast {
+            self.cx.emit(
+                names::WRONG_KIND
+                    .at(
+                        r.span,
+                        format!("`{}` is not a broadcast actuator", path_text(r)),
+                    )
+                    .with_label("`->` sends through a radio")
+                    .with_help("declare `actuator radio = broadcast`"),
+            );
+            return None;
+        }
+        Some(Some(c))
     }
 
     /// Pass 1 of `knowledge x = landmarks(...)`: the node (a placeholder until pass 2) and its
@@ -1872,51 +1904,26 @@ impl<'c, 'p> Builder<'c, 'p> {
         }
         let mut sightings = None;
         let mut odometry = None;
-        for p in &k.inputs {
-            let Some(c) = self.concept(s, p) else { return };
-            let slot = match self.concepts[c.0 as usize].kind {
-                ConceptKind::Stream(StreamDevice::Camera) => &mut sightings,
-                ConceptKind::Stream(StreamDevice::Odometry) => &mut odometry,
-                ConceptKind::Stream(StreamDevice::Messages) => &mut node.messages,
-                ConceptKind::Sensor(SensorDevice::OnTarget) => &mut node.on_target,
-                _ => {
-                    self.cx.emit(
-                        names::WRONG_KIND
-                            .at(
-                                p.span,
-                                format!("`{}` cannot feed a landmark concept", path_text(p)),
-                            )
-                            .with_label("inputs are a camera, odometry, messages or on_target"),
-                    );
-                    return;
-                }
-            };
-            if slot.is_some() {
-                self.cx.emit(
-                    names::DUPLICATE_DEFINITION
-                        .at(p.span, "this device is already an input")
-                        .with_label("second input of the same device"),
-                );
-                return;
-            }
-            *slot = Some(c);
-        }
-        if let Some(r) = &k.radio {
-            let Some(c) = self.concept(s, r) else { return };
-            if self.concepts[c.0 as usize].kind != ConceptKind::Broadcast {
-                self.cx.emit(
-                    names::WRONG_KIND
-                        .at(
-                            r.span,
-                            format!("`{}` is not a broadcast actuator", path_text(r)),
-                        )
-                        .with_label("`->` sends through a radio")
-                        .with_help("declare `actuator radio = broadcast`"),
-                );
-                return;
-            }
-            node.radio = Some(c);
-        }
+        let bound = self.bind_devices(
+            s,
+            k,
+            "landmark",
+            "inputs are a camera, odometry, messages or on_target",
+            &mut [
+                (ConceptKind::Stream(StreamDevice::Camera), &mut sightings),
+                (ConceptKind::Stream(StreamDevice::Odometry), &mut odometry),
+                (
+                    ConceptKind::Stream(StreamDevice::Messages),
+                    &mut node.messages,
+                ),
+                (
+                    ConceptKind::Sensor(SensorDevice::OnTarget),
+                    &mut node.on_target,
+                ),
+            ],
+        );
+        let Some(radio) = bound else { return };
+        node.radio = radio;
         let mut need = Vec::new();
         if sightings.is_none() {
             need.push("a camera");

@@ -13,32 +13,11 @@ use fcmsim::sim::frame::{Payload, Received, RobotId, Sighting};
 use fcmsim::sim::spec::BlobId;
 use nalgebra::DMatrix;
 use rand::RngExt;
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 
-/// Counts allocations made by the current thread, to check that `step` allocates nothing.
-struct Counting;
+#[path = "common/alloc.rs"]
+mod counting;
 
-thread_local! {
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
-
-fn allocations() -> usize {
-    ALLOCATIONS.with(Cell::get)
-}
+use counting::allocations;
 
 const A: [f64; 16] = [
     0.70, 0.15, 0.01, 0.15, //

@@ -2,9 +2,7 @@
 //! whole simulator steps of the shipped `graphs/landmarks.fcm` in its arena, with labels and
 //! messages flowing.
 
-use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use fcmsim::check::{self, Overrides};
 use fcmsim::compile::landmark_slot::landmark_of_blob;
@@ -13,24 +11,10 @@ use fcmsim::rng;
 use fcmsim::sim::SimParams;
 use fcmsim::sim::testing::trial;
 
-struct Counting;
+#[path = "common/alloc.rs"]
+mod counting;
 
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        // SAFETY: forwarded unchanged to the system allocator.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: forwarded unchanged to the system allocator.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
+use counting::allocations;
 
 #[test]
 fn landmark_controller_steps_allocate_nothing() {
@@ -71,9 +55,9 @@ fn landmark_controller_steps_allocate_nothing() {
     for _ in 0..20 {
         sim.step(&mut ctl);
     }
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    let before = allocations();
     for _ in 0..1000 {
         sim.step(&mut ctl);
     }
-    assert_eq!(ALLOCATIONS.load(Ordering::Relaxed) - before, 0);
+    assert_eq!(allocations() - before, 0);
 }

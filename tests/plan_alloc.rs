@@ -1,9 +1,6 @@
 //! The evaluator's hot loop allocates nothing: a counting global allocator watches
 //! `Controller::step` for every update rule, with and without knowledge.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
 use fcmsim::check::model::UpdateRule;
 use fcmsim::compile::builder::semantic_search;
 use fcmsim::compile::hmm_slot::KnowledgeBinding;
@@ -16,24 +13,10 @@ use fcmsim::sim::frame::{ActuatorFrame, Controller, Odometry, PROXIMITY_COUNT, S
 use fcmsim::sim::spec::BlobId;
 use nalgebra::DMatrix;
 
-struct Counting;
+#[path = "common/alloc.rs"]
+mod counting;
 
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        // SAFETY: forwarded unchanged to the system allocator.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: forwarded unchanged to the system allocator.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
+use counting::allocations;
 
 fn frame(robots: usize) -> SensorFrame {
     let mut proximity = vec![0.0; robots * PROXIMITY_COUNT];
@@ -92,20 +75,15 @@ fn assert_no_allocation(update: UpdateRule) {
     sensors.sighting_offsets = (0..=12).collect();
     let mut out = ActuatorFrame::new(12);
     ctl.step(&sensors, &mut out);
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    let before = allocations();
     for _ in 0..100 {
         ctl.step(&sensors, &mut out);
     }
-    assert_eq!(
-        ALLOCATIONS.load(Ordering::Relaxed) - before,
-        0,
-        "{update:?}"
-    );
+    assert_eq!(allocations() - before, 0, "{update:?}");
 }
 
 #[test]
 fn step_allocates_nothing() {
-    // One test function: the counter is global, parallel tests would disturb each other.
     assert_no_allocation(UpdateRule::FeedForward);
     for (e, i) in [(0.001, 20), (0.0, 3)] {
         assert_no_allocation(UpdateRule::Kosko {

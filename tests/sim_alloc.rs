@@ -1,32 +1,13 @@
 //! The simulation loop allocates nothing per tick once its buffers have grown.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
 use fcmsim::sim::SimParams;
 use fcmsim::sim::controllers::Braitenberg;
 use fcmsim::sim::testing::{four_rooms_spec, trial};
 
-struct Counting;
+#[path = "common/alloc.rs"]
+mod counting;
 
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
+use counting::allocations;
 
 #[test]
 fn steps_do_not_allocate_after_warm_up() {
@@ -46,12 +27,12 @@ fn steps_do_not_allocate_after_warm_up() {
     for _ in 0..5 {
         sim.step(&mut c);
     }
-    let before = ALLOCS.load(Ordering::Relaxed);
+    let before = allocations();
     let mut rows = 0u64;
     for _ in 0..500 {
         sim.step_traced(&mut c, &mut |_| rows += 1);
     }
-    let after = ALLOCS.load(Ordering::Relaxed);
+    let after = allocations();
     assert_eq!(rows, 500 * 40);
     assert_eq!(after - before, 0, "allocations during 500 ticks");
 }

@@ -31,19 +31,24 @@ fn shipped() -> BTreeMap<PathBuf, String> {
     files
 }
 
+/// Checks `roots`, reading them and their imports from `files` rather than the disk.
+fn check_in_memory(files: &BTreeMap<PathBuf, String>, roots: &[PathBuf]) -> check::Checked {
+    let mut loader = |p: &Path| {
+        files
+            .get(&check::session::normalise(p))
+            .cloned()
+            .ok_or_else(|| std::io::Error::new(std::io::ErrorKind::NotFound, "missing"))
+    };
+    check::check(roots, &mut loader)
+}
+
 /// Parse and check every shipped file (imports resolved through the in-memory loader).
 #[divan::bench]
 fn parse_and_check_all(bencher: Bencher) {
     let files = shipped();
     let roots: Vec<PathBuf> = files.keys().cloned().collect();
     bencher.bench_local(|| {
-        let mut loader = |p: &Path| {
-            files
-                .get(&check::session::normalise(p))
-                .cloned()
-                .ok_or_else(|| std::io::Error::new(std::io::ErrorKind::NotFound, "missing"))
-        };
-        let checked = check::check(black_box(&roots), &mut loader);
+        let checked = check_in_memory(&files, black_box(&roots));
         assert!(!checked.has_errors());
         checked.diagnostics.len()
     });
@@ -55,13 +60,7 @@ fn check_and_resolve_everything(bencher: Bencher) {
     let files = shipped();
     let roots: Vec<PathBuf> = files.keys().cloned().collect();
     bencher.bench_local(|| {
-        let mut loader = |p: &Path| {
-            files
-                .get(&check::session::normalise(p))
-                .cloned()
-                .ok_or_else(|| std::io::Error::new(std::io::ErrorKind::NotFound, "missing"))
-        };
-        let checked = check::check(black_box(&roots), &mut loader);
+        let checked = check_in_memory(&files, black_box(&roots));
         let none = check::Overrides::new();
         let mut n = 0;
         for g in checked.graphs() {

@@ -55,6 +55,33 @@ fn blob_colour(i: usize) -> [u8; 3] {
     C[i % C.len()]
 }
 
+/// One object class `O<i+1>` per region `i`, and `count` objects of it (radius 0.1 m,
+/// clearance 0.05 m) placed in that region.
+fn class_per_room(
+    regions: impl IntoIterator<Item = Rect>,
+    count: u32,
+) -> (Vec<BlobSpec>, Vec<Placement>) {
+    regions
+        .into_iter()
+        .enumerate()
+        .map(|(i, region)| {
+            let blob = BlobSpec {
+                name: format!("O{}", i + 1),
+                rgb: blob_colour(i),
+                landmark: false,
+            };
+            let placement = Placement {
+                blob: BlobId(i as u16),
+                count,
+                region,
+                radius: 0.1,
+                clearance: 0.05,
+            };
+            (blob, placement)
+        })
+        .unzip()
+}
+
 /// The study's arena: 10 x 10 m, four 5 x 5 m rooms R1 (top-left), R2 (top-right), R3
 /// (bottom-right), R4 (bottom-left); 0.05 m walls along x = 5 and y = 5 with 1 m gateways
 /// (R1-R2 at y 7-8, R4-R3 at y 2-3, R1-R4 at x 2-3, R2-R3 at x 7-8) painted black;
@@ -86,6 +113,7 @@ pub fn four_rooms_spec() -> WorldSpec {
         ("R3", rect(5.0, 0.0, 10.0, 5.0)),
         ("R4", rect(0.0, 0.0, 5.0, 5.0)),
     ];
+    let (blobs, placements) = class_per_room(rooms.map(|(_, r)| r), 4);
     WorldSpec {
         name: "four_rooms".into(),
         size: Vec2::new(10.0, 10.0),
@@ -97,26 +125,10 @@ pub fn four_rooms_spec() -> WorldSpec {
                 rect: *r,
             })
             .collect(),
-        blobs: (0..4)
-            .map(|i| BlobSpec {
-                name: format!("O{}", i + 1),
-                rgb: blob_colour(i),
-                landmark: false,
-            })
-            .collect(),
+        blobs,
         paint,
         cylinders: Vec::new(),
-        placements: rooms
-            .iter()
-            .enumerate()
-            .map(|(i, (_, r))| Placement {
-                blob: BlobId(i as u16),
-                count: 4,
-                region: *r,
-                radius: 0.1,
-                clearance: 0.05,
-            })
-            .collect(),
+        placements,
         target: Some(red_target(TargetPlace::Within(rooms[2].1))),
         start: rooms[0].1,
     }
@@ -164,30 +176,15 @@ pub fn office_grid(cols: u32, rows: u32, room: Real, objects: u32) -> WorldSpec 
         }
     }
     let target_room = rooms[rooms.len() - 1].rect;
+    let (blobs, placements) = class_per_room(rooms.iter().map(|r| r.rect), objects);
     WorldSpec {
         name: format!("office_{cols}x{rows}"),
         size: Vec2::new(w, ht),
         walls,
-        blobs: (0..rooms.len())
-            .map(|i| BlobSpec {
-                name: format!("O{}", i + 1),
-                rgb: blob_colour(i),
-                landmark: false,
-            })
-            .collect(),
+        blobs,
         paint,
         cylinders: Vec::new(),
-        placements: rooms
-            .iter()
-            .enumerate()
-            .map(|(i, room)| Placement {
-                blob: BlobId(i as u16),
-                count: objects,
-                region: room.rect,
-                radius: 0.1,
-                clearance: 0.05,
-            })
-            .collect(),
+        placements,
         rooms,
         target: Some(red_target(TargetPlace::Within(target_room))),
         start: rect(0.0, 0.0, w, ht),

@@ -5,37 +5,16 @@
 
 use divan::counter::ItemsCount;
 use divan::{Bencher, black_box};
-use fcmsim::compile::builder::semantic_search;
+use fcmsim::compile::builder::{busy_frame, four_rooms_prior, semantic_search};
 use fcmsim::compile::hmm_slot::KnowledgeBinding;
 use fcmsim::compile::{PlanController, compile};
 use fcmsim::rng;
-use fcmsim::sim::frame::{ActuatorFrame, Controller, Odometry, PROXIMITY_COUNT, SensorFrame};
+use fcmsim::sim::frame::{ActuatorFrame, Controller};
 
 const ROBOTS: usize = 40;
 
 fn main() {
     divan::main();
-}
-
-/// A frame where robots see varied obstacles, some stand on the target.
-fn frame(robots: usize) -> SensorFrame {
-    let mut proximity = vec![0.0; robots * PROXIMITY_COUNT];
-    for (i, p) in proximity.iter_mut().enumerate() {
-        *p = ((i * 37) % 101) as f32 / 100.0 * 0.6;
-    }
-    SensorFrame {
-        robots,
-        tick: 0,
-        proximity,
-        ground: vec![1.0; robots * 3],
-        on_target: (0..robots).map(|r| r % 3 == 0).collect(),
-        on_gateway: vec![false; robots],
-        sighting_offsets: vec![0; robots + 1],
-        sightings: Vec::new(),
-        inbox_offsets: vec![0; robots + 1],
-        inbox: Vec::new(),
-        odometry: vec![Odometry::default(); robots],
-    }
 }
 
 fn controller(knowledge: bool) -> PlanController {
@@ -48,34 +27,6 @@ fn controller(knowledge: bool) -> PlanController {
     )
 }
 
-/// The study's four-room prior (section 5), for the knowledge node.
-fn four_rooms() -> fcmsim::knowledge::Hmm {
-    use fcmsim::knowledge::spec::{Emission, KnowledgeSpec};
-    use nalgebra::DMatrix;
-    let spec = KnowledgeSpec {
-        name: "prior".into(),
-        states: ["R1", "R2", "R3", "R4"].map(String::from).to_vec(),
-        observations: ["O1", "O2", "O3", "O4"].map(String::from).to_vec(),
-        transition: DMatrix::from_row_slice(
-            4,
-            4,
-            &[
-                0.70, 0.15, 0.01, 0.15, 0.15, 0.70, 0.15, 0.01, 0.01, 0.15, 0.70, 0.15, 0.15, 0.01,
-                0.15, 0.70,
-            ],
-        ),
-        emission: Emission::Table(DMatrix::from_fn(
-            4,
-            4,
-            |s, o| if s == o { 0.7 } else { 0.1 },
-        )),
-        initial: vec![1.0, 0.0, 0.0, 0.0],
-        target: 2,
-        learning: None,
-    };
-    fcmsim::knowledge::Hmm::from_spec(&spec, 4, &mut rng::derive(3, &[rng::stream::KNOWLEDGE]))
-}
-
 /// With the Room Confidence node: every robot sees one object, a different one on
 /// alternate ticks, so the filter updates every tick for every robot.
 #[divan::bench]
@@ -83,13 +34,18 @@ fn semantic_search_knowledge_40_robots(bencher: Bencher) {
     use fcmsim::sim::frame::Sighting;
     use fcmsim::sim::spec::BlobId;
     let plan = compile(&semantic_search(true)).expect("compiles");
+    let prior = fcmsim::knowledge::Hmm::from_spec(
+        &four_rooms_prior(),
+        4,
+        &mut rng::derive(3, &[rng::stream::KNOWLEDGE]),
+    );
     let mut ctl = PlanController::new(
         plan,
-        KnowledgeBinding::new(Some(four_rooms()), (0..4).map(Some).collect()),
+        KnowledgeBinding::new(Some(prior), (0..4).map(Some).collect()),
         ROBOTS,
         rng::derive(1, &[0, 0, rng::stream::CONTROLLER]),
     );
-    let mut frames = [frame(ROBOTS), frame(ROBOTS)];
+    let mut frames = [busy_frame(ROBOTS), busy_frame(ROBOTS)];
     for (k, f) in frames.iter_mut().enumerate() {
         f.sightings = (0..ROBOTS)
             .map(|r| Sighting {
@@ -111,7 +67,7 @@ fn semantic_search_knowledge_40_robots(bencher: Bencher) {
 #[divan::bench]
 fn semantic_search_40_robots(bencher: Bencher) {
     let mut ctl = controller(false);
-    let sensors = frame(ROBOTS);
+    let sensors = busy_frame(ROBOTS);
     let mut out = ActuatorFrame::new(ROBOTS);
     bencher
         .counter(ItemsCount::new(ROBOTS))
@@ -161,7 +117,7 @@ fn reactive_40_robots(bencher: Bencher) {
         ROBOTS,
         rng::derive(1, &[0, 0, rng::stream::CONTROLLER]),
     );
-    let sensors = frame(ROBOTS);
+    let sensors = busy_frame(ROBOTS);
     let mut out = ActuatorFrame::new(ROBOTS);
     bencher
         .counter(ItemsCount::new(ROBOTS))
@@ -172,7 +128,7 @@ fn reactive_40_robots(bencher: Bencher) {
 /// same arithmetic without any interpretation.
 #[divan::bench]
 fn reactive_hand_written_40_robots(bencher: Bencher) {
-    let sensors = frame(ROBOTS);
+    let sensors = busy_frame(ROBOTS);
     let mut out = ActuatorFrame::new(ROBOTS);
     bencher.counter(ItemsCount::new(ROBOTS)).bench_local(|| {
         let s = black_box(&sensors);
@@ -210,7 +166,7 @@ fn semantic_search_kosko_40_robots(bencher: Bencher) {
         ROBOTS,
         rng::derive(1, &[0, 0, rng::stream::CONTROLLER]),
     );
-    let sensors = frame(ROBOTS);
+    let sensors = busy_frame(ROBOTS);
     let mut out = ActuatorFrame::new(ROBOTS);
     bencher
         .counter(ItemsCount::new(ROBOTS))

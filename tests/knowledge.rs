@@ -4,6 +4,7 @@
 //! how.
 
 use fcmsim::check::model::Exchange;
+use fcmsim::compile::builder::four_rooms_prior;
 use fcmsim::knowledge::hmm::{Hmm, estimate};
 use fcmsim::knowledge::message::{self, MAX_LEARNED_OBJECTS, Message};
 use fcmsim::knowledge::spec::{Emission, KnowledgeSpec, Learning};
@@ -19,30 +20,11 @@ mod counting;
 
 use counting::allocations;
 
-const A: [f64; 16] = [
-    0.70, 0.15, 0.01, 0.15, //
-    0.15, 0.70, 0.15, 0.01, //
-    0.01, 0.15, 0.70, 0.15, //
-    0.15, 0.01, 0.15, 0.70,
-];
-
 /// The study's experiment 1 knowledge: object i only in room i (0.7 there, 0.1 elsewhere),
-/// initial R1, target R3.
+/// A as in section 5 (rows R1..R4: [0.70, 0.15, 0.01, 0.15], [0.15, 0.70, 0.15, 0.01],
+/// [0.01, 0.15, 0.70, 0.15], [0.15, 0.01, 0.15, 0.70]), initial R1, target R3.
 fn one_to_one() -> KnowledgeSpec {
-    KnowledgeSpec {
-        name: "prior".into(),
-        states: ["R1", "R2", "R3", "R4"].map(String::from).to_vec(),
-        observations: ["O1", "O2", "O3", "O4"].map(String::from).to_vec(),
-        transition: DMatrix::from_row_slice(4, 4, &A),
-        emission: Emission::Table(DMatrix::from_fn(
-            4,
-            4,
-            |r, c| if r == c { 0.7 } else { 0.1 },
-        )),
-        initial: vec![1.0, 0.0, 0.0, 0.0],
-        target: 2,
-        learning: None,
-    }
+    four_rooms_prior()
 }
 
 /// Section 6's learning model: Target (0) / NonTarget (1), starting in NonTarget.

@@ -2,14 +2,14 @@
 //! `Controller::step` for every update rule, with and without knowledge.
 
 use fcmsim::check::model::UpdateRule;
-use fcmsim::compile::builder::semantic_search;
+use fcmsim::compile::builder::{busy_frame, semantic_search};
 use fcmsim::compile::hmm_slot::KnowledgeBinding;
 use fcmsim::compile::{PlanController, compile};
 use fcmsim::knowledge::Hmm;
 use fcmsim::knowledge::spec::{Emission, KnowledgeSpec};
 use fcmsim::rng;
 use fcmsim::sim::frame::Sighting;
-use fcmsim::sim::frame::{ActuatorFrame, Controller, Odometry, PROXIMITY_COUNT, SensorFrame};
+use fcmsim::sim::frame::{ActuatorFrame, Controller};
 use fcmsim::sim::spec::BlobId;
 use nalgebra::DMatrix;
 
@@ -17,26 +17,6 @@ use nalgebra::DMatrix;
 mod counting;
 
 use counting::allocations;
-
-fn frame(robots: usize) -> SensorFrame {
-    let mut proximity = vec![0.0; robots * PROXIMITY_COUNT];
-    for (i, p) in proximity.iter_mut().enumerate() {
-        *p = ((i * 37) % 101) as f32 / 100.0 * 0.6;
-    }
-    SensorFrame {
-        robots,
-        tick: 0,
-        proximity,
-        ground: vec![1.0; robots * 3],
-        on_target: (0..robots).map(|r| r % 3 == 0).collect(),
-        on_gateway: vec![false; robots],
-        sighting_offsets: vec![0; robots + 1],
-        sightings: Vec::new(),
-        inbox_offsets: vec![0; robots + 1],
-        inbox: Vec::new(),
-        odometry: vec![Odometry::default(); robots],
-    }
-}
 
 /// A four-room prior (section 5 of the study).
 fn prior() -> Hmm {
@@ -64,7 +44,7 @@ fn assert_no_allocation(update: UpdateRule) {
     let plan = compile(&model).expect("compiles");
     let binding = KnowledgeBinding::new(Some(prior()), (0..4).map(Some).collect());
     let mut ctl = PlanController::new(plan, binding, 12, rng::derive(1, &[3]));
-    let mut sensors = frame(12);
+    let mut sensors = busy_frame(12);
     sensors.sightings = (0..12)
         .map(|r| Sighting {
             blob: BlobId((r % 4) as u16),

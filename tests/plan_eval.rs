@@ -5,31 +5,15 @@ use fcmsim::check::model::{
     Activation, BehaviourExpr, Combine, GraphModel, Operand, Resample, SensorDevice, Side,
     UpdateRule,
 };
-use fcmsim::compile::builder::{ModelBuilder, inst, otherwise, semantic_search, when};
+use fcmsim::compile::builder::{ModelBuilder, inst, otherwise, quiet_frame, semantic_search, when};
 use fcmsim::compile::hmm_slot::KnowledgeBinding;
 use fcmsim::compile::{CompileError, PlanController, compile};
 use fcmsim::math::Real;
 use fcmsim::rng;
-use fcmsim::sim::frame::{ActuatorFrame, Controller, Odometry, PROXIMITY_COUNT, SensorFrame};
+use fcmsim::sim::frame::{ActuatorFrame, Controller, PROXIMITY_COUNT, SensorFrame};
 use rand::RngExt;
 
 const SEED: u64 = 7;
-
-fn frame(robots: usize) -> SensorFrame {
-    SensorFrame {
-        robots,
-        tick: 0,
-        proximity: vec![0.0; robots * PROXIMITY_COUNT],
-        ground: vec![1.0; robots * 3],
-        on_target: vec![false; robots],
-        on_gateway: vec![false; robots],
-        sighting_offsets: vec![0; robots + 1],
-        sightings: Vec::new(),
-        inbox_offsets: vec![0; robots + 1],
-        inbox: Vec::new(),
-        odometry: vec![Odometry::default(); robots],
-    }
-}
 
 fn controller_rng() -> rng::Rng {
     rng::derive(SEED, &[0, 0, rng::stream::CONTROLLER])
@@ -48,7 +32,7 @@ impl Run {
         let plan = compile(model).expect("model compiles");
         Run {
             ctl: PlanController::new(plan, KnowledgeBinding::none(), robots, controller_rng()),
-            sensors: frame(robots),
+            sensors: quiet_frame(robots),
             out: ActuatorFrame::new(robots),
         }
     }
@@ -879,7 +863,7 @@ fn wheel_trace(seed: u64, ticks: usize) -> Vec<(Real, Real, u16)> {
         5,
         rng::derive(seed, &[rng::stream::CONTROLLER]),
     );
-    let mut sensors = frame(5);
+    let mut sensors = quiet_frame(5);
     sensors.on_target.fill(true);
     let mut out = ActuatorFrame::new(5);
     let mut trace = Vec::new();

@@ -2,63 +2,16 @@
 //! and broadcasts through the evaluator.
 
 use fcmsim::check::model::{ConceptKind, Exchange, SensorDevice};
-use fcmsim::compile::builder::semantic_search;
+use fcmsim::compile::builder::{four_rooms_prior, quiet_frame, semantic_search};
 use fcmsim::compile::hmm_slot::KnowledgeBinding;
 use fcmsim::compile::{PlanController, compile};
 use fcmsim::knowledge::Hmm;
-use fcmsim::knowledge::spec::{Emission, KnowledgeSpec};
 use fcmsim::math::Real;
 use fcmsim::rng;
 use fcmsim::sim::frame::{
-    ActuatorFrame, Controller, Odometry, PROXIMITY_COUNT, Payload, Received, RobotId, SensorFrame,
-    Sighting,
+    ActuatorFrame, Controller, Payload, Received, RobotId, SensorFrame, Sighting,
 };
 use fcmsim::sim::spec::BlobId;
-use nalgebra::DMatrix;
-
-/// The study's four-room prior: A as in section 5, specific objects O1..O4, target R3.
-fn four_rooms() -> Hmm {
-    let spec = KnowledgeSpec {
-        name: "prior".into(),
-        states: ["R1", "R2", "R3", "R4"].map(String::from).to_vec(),
-        observations: ["O1", "O2", "O3", "O4"].map(String::from).to_vec(),
-        transition: DMatrix::from_row_slice(
-            4,
-            4,
-            &[
-                0.70, 0.15, 0.01, 0.15, //
-                0.15, 0.70, 0.15, 0.01, //
-                0.01, 0.15, 0.70, 0.15, //
-                0.15, 0.01, 0.15, 0.70,
-            ],
-        ),
-        emission: Emission::Table(DMatrix::from_fn(
-            4,
-            4,
-            |s, o| if s == o { 0.7 } else { 0.1 },
-        )),
-        initial: vec![1.0, 0.0, 0.0, 0.0],
-        target: 2,
-        learning: None,
-    };
-    Hmm::from_spec(&spec, 4, &mut rng::derive(3, &[rng::stream::KNOWLEDGE]))
-}
-
-fn frame(robots: usize) -> SensorFrame {
-    SensorFrame {
-        robots,
-        tick: 0,
-        proximity: vec![0.0; robots * PROXIMITY_COUNT],
-        ground: vec![1.0; robots * 3],
-        on_target: vec![false; robots],
-        on_gateway: vec![false; robots],
-        sighting_offsets: vec![0; robots + 1],
-        sightings: Vec::new(),
-        inbox_offsets: vec![0; robots + 1],
-        inbox: Vec::new(),
-        odometry: vec![Odometry::default(); robots],
-    }
-}
 
 /// Robot 0 sees blob `blob` (or nothing); robot 1 never sees anything.
 fn sees(f: &mut SensorFrame, blob: Option<u16>) {
@@ -72,6 +25,15 @@ fn sees(f: &mut SensorFrame, blob: Option<u16>) {
     }
     let n = f.sightings.len() as u32;
     f.sighting_offsets = vec![0, n, n];
+}
+
+/// The study's four-room prior as a filter.
+fn four_rooms() -> Hmm {
+    Hmm::from_spec(
+        &four_rooms_prior(),
+        4,
+        &mut rng::derive(3, &[rng::stream::KNOWLEDGE]),
+    )
 }
 
 fn controller(model: &fcmsim::check::model::GraphModel) -> PlanController {
@@ -117,7 +79,7 @@ fn assert_room(
 fn room_confidence_selects_detailed_search_in_the_target_room() {
     let model = semantic_search(true);
     let mut ctl = controller(&model);
-    let mut f = frame(2);
+    let mut f = quiet_frame(2);
     let mut out = ActuatorFrame::new(2);
     sees(&mut f, None);
     ctl.step(&f, &mut out);
@@ -144,7 +106,7 @@ fn room_confidence_selects_detailed_search_in_the_target_room() {
 fn unbound_knowledge_reports_nothing() {
     let plan = compile(&semantic_search(true)).expect("compiles");
     let mut ctl = PlanController::new(plan, KnowledgeBinding::none(), 1, rng::derive(5, &[3]));
-    let f = frame(1);
+    let f = quiet_frame(1);
     let mut out = ActuatorFrame::new(1);
     ctl.step(&f, &mut out);
     assert!(!out.knows[0]);
@@ -187,7 +149,7 @@ fn estimate_exchange_broadcasts_through_the_radio() {
     }
     let _ = SensorDevice::OnTarget;
     let mut ctl = controller(&model);
-    let mut f = frame(2);
+    let mut f = quiet_frame(2);
     let mut out = ActuatorFrame::new(2);
     sees(&mut f, None);
     ctl.step(&f, &mut out);

@@ -1,11 +1,15 @@
-//! Building a [`GraphModel`] by hand, for tests, benchmarks and tools that bypass the parser.
+//! Building a [`GraphModel`] by hand, and frames and a prior to run it on, for tests,
+//! benchmarks and tools that bypass the parser.
 
 use crate::check::model::{
     Activation, BehaviourExpr, Combine, Concept, ConceptId, ConceptKind, Condition, Edge,
     GraphModel, HmmNode, Instance, InstanceId, KnowledgeOutput, Operand, Origin, Resample,
     SelectEntry, SensorDevice, Side, StreamDevice, UpdateRule,
 };
+use crate::knowledge::spec::{Emission, KnowledgeSpec};
 use crate::math::Real;
+use crate::sim::frame::{Odometry, PROXIMITY_COUNT, SensorFrame};
+use nalgebra::DMatrix;
 
 /// Accumulates concepts, edges, instances and drivers; defaults follow `grammar/README.md`
 /// (sensors `[0, 1]`, wheels `[-0.2, 0.2]` m/s, others `[-1, 1]`, linear, sum, bias 0).
@@ -342,4 +346,63 @@ pub fn semantic_search(knowledge: bool) -> GraphModel {
         otherwise("go_to_next_room", next_room),
     ]));
     b.build()
+}
+
+/// A sensor frame for `robots` robots that sense nothing: proximity 0, white ground (1), off
+/// the target and gateways, no sightings, no messages, no motion.
+pub fn quiet_frame(robots: usize) -> SensorFrame {
+    SensorFrame {
+        robots,
+        tick: 0,
+        proximity: vec![0.0; robots * PROXIMITY_COUNT],
+        ground: vec![1.0; robots * 3],
+        on_target: vec![false; robots],
+        on_gateway: vec![false; robots],
+        sighting_offsets: vec![0; robots + 1],
+        sightings: Vec::new(),
+        inbox_offsets: vec![0; robots + 1],
+        inbox: Vec::new(),
+        odometry: vec![Odometry::default(); robots],
+    }
+}
+
+/// [`quiet_frame`] where robots see varied obstacles (proximity up to 0.6) and every third
+/// robot stands on the target.
+pub fn busy_frame(robots: usize) -> SensorFrame {
+    let mut frame = quiet_frame(robots);
+    for (i, p) in frame.proximity.iter_mut().enumerate() {
+        *p = ((i * 37) % 101) as Real / 100.0 * 0.6;
+    }
+    for (r, on) in frame.on_target.iter_mut().enumerate() {
+        *on = r % 3 == 0;
+    }
+    frame
+}
+
+/// The study's four-room prior (section 5, experiment 1): transition A, object O`i` only in
+/// room R`i` (emission 0.7 there, 0.1 elsewhere), initial R1, target R3.
+pub fn four_rooms_prior() -> KnowledgeSpec {
+    KnowledgeSpec {
+        name: "prior".into(),
+        states: ["R1", "R2", "R3", "R4"].map(String::from).to_vec(),
+        observations: ["O1", "O2", "O3", "O4"].map(String::from).to_vec(),
+        transition: DMatrix::from_row_slice(
+            4,
+            4,
+            &[
+                0.70, 0.15, 0.01, 0.15, //
+                0.15, 0.70, 0.15, 0.01, //
+                0.01, 0.15, 0.70, 0.15, //
+                0.15, 0.01, 0.15, 0.70,
+            ],
+        ),
+        emission: Emission::Table(DMatrix::from_fn(
+            4,
+            4,
+            |s, o| if s == o { 0.7 } else { 0.1 },
+        )),
+        initial: vec![1.0, 0.0, 0.0, 0.0],
+        target: 2,
+        learning: None,
+    }
 }

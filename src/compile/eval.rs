@@ -18,7 +18,7 @@ use crate::compile::hmm_slot::{
 };
 use crate::compile::landmark_slot::LandmarkRuntime;
 use crate::compile::plan::{
-    ActuatorId, ActuatorKind, NodeId, NodeKind, Plan, PlanEdge, PlanNode, PlanOperand,
+    ActuatorId, ActuatorKind, NodeId, NodeKind, Plan, PlanEdge, PlanNode, PlanOperand, RandomSlot,
     run_gate_program, seconds_to_ticks,
 };
 use crate::knowledge::landmarks::{LandmarkInputs, LandmarkOutputs, Mark};
@@ -281,14 +281,7 @@ impl Slots<'_> {
             NodeKind::Random(s) => {
                 let spec = self.plan.randoms[s.0 as usize];
                 let st = &mut self.randoms[s.0 as usize * robots + r];
-                if st.remaining == 0 {
-                    let lo = operand(spec.lo, vals);
-                    let hi = operand(spec.hi, vals);
-                    let u: Real = self.rng.random();
-                    st.value = lo + (hi - lo) * u;
-                    st.remaining = spec.period;
-                }
-                st.remaining -= 1;
+                step_random(spec, st, vals, self.rng);
             }
             NodeKind::Latch(s) => {
                 let spec = self.plan.latches[s.0 as usize];
@@ -374,14 +367,7 @@ impl Slots<'_> {
                 let spec = self.plan.randoms[s.0 as usize];
                 let st = &mut self.randoms[s.0 as usize * robots..(s.0 as usize + 1) * robots];
                 for (vals, st) in values.chunks_exact_mut(n).zip(st) {
-                    if st.remaining == 0 {
-                        let lo = operand(spec.lo, vals);
-                        let hi = operand(spec.hi, vals);
-                        let u: Real = self.rng.random();
-                        st.value = lo + (hi - lo) * u;
-                        st.remaining = spec.period;
-                    }
-                    st.remaining -= 1;
+                    step_random(spec, st, vals, self.rng);
                     vals[i] = st.value;
                 }
             }
@@ -554,6 +540,20 @@ fn combine<const RESCALE: bool>(
         (false, true) => combine_with::<RESCALE, false, true>(c, edges, cur, prev, gate_on),
         (true, true) => combine_with::<RESCALE, true, true>(c, edges, cur, prev, gate_on),
     }
+}
+
+/// Advances one robot's random slot by a tick: a new draw in `[lo, hi)` (read from `vals`)
+/// once the last one has lasted its period.
+#[inline(always)]
+fn step_random(spec: RandomSlot, st: &mut RandomState, vals: &[Real], rng: &mut Rng) {
+    if st.remaining == 0 {
+        let lo = operand(spec.lo, vals);
+        let hi = operand(spec.hi, vals);
+        let u: Real = rng.random();
+        st.value = lo + (hi - lo) * u;
+        st.remaining = spec.period;
+    }
+    st.remaining -= 1;
 }
 
 fn operand(o: PlanOperand, vals: &[Real]) -> Real {

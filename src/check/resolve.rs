@@ -2019,26 +2019,8 @@ impl<'c, 'p> Builder<'c, 'p> {
                 Some(BehaviourExpr::Sum(out))
             }
             ast::BExprKind::Name(p) => {
-                let first = &p.segments[0].name;
-                if p.segments.len() == 1 {
-                    if let Some(&c) = self.scopes[s].composites.get(first) {
-                        return self.bexpr(s, c, depth + 1);
-                    }
-                }
-                if let Some(&inst) = self.scopes[s].instances.get(first) {
-                    if p.segments.len() == 1 {
-                        return Some(self.expand(inst));
-                    }
-                    let rest = ast::BExpr {
-                        kind: ast::BExprKind::Name(ast::Path {
-                            segments: p.segments[1..].to_vec(),
-                            span: p.span,
-                        }),
-                        span: e.span,
-                    };
-                    // NOTE: a synthesised sub-expression is resolved on the spot; it never
-                    // outlives this call, so it needs no `'p` lifetime.
-                    return self.bexpr_owned(inst.0 as usize + 1, &rest, depth + 1);
+                if let Some(found) = self.named_behaviour(s, p, e.span, depth) {
+                    return found;
                 }
                 if self.scopes[s].concepts.contains_key(&path_text(p)) {
                     self.cx.emit(
@@ -2069,29 +2051,45 @@ impl<'c, 'p> Builder<'c, 'p> {
         }
     }
 
+    /// Resolves the behaviour name `p` (of the expression at `span`) to a composite, an
+    /// instance or an instance's member (`inst.member`): `Some(resolved)`, or `None` when no
+    /// composite or instance of scope `s` has its first segment's name.
+    fn named_behaviour(
+        &mut self,
+        s: usize,
+        p: &ast::Path,
+        span: Span,
+        depth: usize,
+    ) -> Option<Option<BehaviourExpr>> {
+        let first = &p.segments[0].name;
+        if p.segments.len() == 1 {
+            if let Some(&c) = self.scopes[s].composites.get(first) {
+                return Some(self.bexpr(s, c, depth + 1));
+            }
+        }
+        let &inst = self.scopes[s].instances.get(first)?;
+        if p.segments.len() == 1 {
+            return Some(Some(self.expand(inst)));
+        }
+        let rest = ast::BExpr {
+            kind: ast::BExprKind::Name(ast::Path {
+                segments: p.segments[1..].to_vec(),
+                span: p.span,
+            }),
+            span,
+        };
+        // NOTE: a synthesised sub-expression is resolved on the spot; it never outlives this
+        // call, so it needs no `'p` lifetime.
+        Some(self.bexpr_owned(inst.0 as usize + 1, &rest, depth + 1))
+    }
+
     /// Like [`Self::bexpr`] for a name path built on the fly (`inst.member`).
     fn bexpr_owned(&mut self, s: usize, e: &ast::BExpr, depth: usize) -> Option<BehaviourExpr> {
         let ast::BExprKind::Name(p) = &e.kind else {
             return None;
         };
-        let first = &p.segments[0].name;
-        if p.segments.len() == 1 {
-            if let Some(&c) = self.scopes[s].composites.get(first) {
-                return self.bexpr(s, c, depth + 1);
-            }
-        }
-        if let Some(&inst) = self.scopes[s].instances.get(first) {
-            if p.segments.len() == 1 {
-                return Some(self.expand(inst));
-            }
-            let rest = ast::BExpr {
-                kind: ast::BExprKind::Name(ast::Path {
-                    segments: p.segments[1..].to_vec(),
-                    span: p.span,
-                }),
-                span: e.span,
-            };
-            return self.bexpr_owned(inst.0 as usize + 1, &rest, depth + 1);
+        if let Some(found) = self.named_behaviour(s, p, e.span, depth) {
+            return found;
         }
         self.cx.unknown(p.span, "behaviour", &path_text(p), []);
         None

@@ -41,6 +41,30 @@ pub enum Activation {
     Threshold(Real),
 }
 
+impl Activation {
+    /// The value of the activation at `x`, before clamping to the concept's range (a NaN gives
+    /// NaN for linear, sigmoid and tanh, 0 for the others).
+    #[inline(always)]
+    pub fn apply(self, x: Real) -> Real {
+        match self {
+            Activation::Linear => x,
+            Activation::Sigmoid(l) => 1.0 / (1.0 + (-l * x).exp()),
+            Activation::Tanh(l) => (l * x).tanh(),
+            Activation::Bivalent => (x > 0.0) as u8 as Real,
+            Activation::Trivalent => {
+                if x > 0.0 {
+                    1.0
+                } else if x < 0.0 {
+                    -1.0
+                } else {
+                    0.0
+                }
+            }
+            Activation::Threshold(t) => (x >= t) as u8 as Real,
+        }
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Combine {
     Sum,

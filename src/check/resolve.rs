@@ -40,38 +40,6 @@ use super::units::{Dim, Quantity};
 /// Default hop-count of a robot on the target (`landmarks(hops = N)`).
 pub const LANDMARK_HOPS: u8 = 5;
 
-/// The value of an activation at `x` (before clamping to the range).
-pub fn activate(a: Activation, x: Real) -> Real {
-    match a {
-        Activation::Linear => x,
-        Activation::Sigmoid(l) => 1.0 / (1.0 + (-l * x).exp()),
-        Activation::Tanh(l) => (l * x).tanh(),
-        Activation::Bivalent => {
-            if x > 0.0 {
-                1.0
-            } else {
-                0.0
-            }
-        }
-        Activation::Trivalent => {
-            if x > 0.0 {
-                1.0
-            } else if x < 0.0 {
-                -1.0
-            } else {
-                0.0
-            }
-        }
-        Activation::Threshold(t) => {
-            if x >= t {
-                1.0
-            } else {
-                0.0
-            }
-        }
-    }
-}
-
 /// Full wheel speed of the e-puck (m/s): the default wheel range.
 pub const WHEEL_SPEED: Real = 0.2;
 /// Default epsilon of the iterative update rules.

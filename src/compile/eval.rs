@@ -10,9 +10,7 @@
 //! drawing for the robots in robot order (iterative rules: robot by robot), so a trial is a
 //! pure function of its seed.
 
-use crate::check::model::{
-    Activation, Combine, KnowledgeOutput, LandmarkOutput, StreamDevice, UpdateRule,
-};
+use crate::check::model::{Combine, KnowledgeOutput, LandmarkOutput, StreamDevice, UpdateRule};
 use crate::compile::hmm_slot::{
     KnowledgeBinding, KnowledgeInputs, KnowledgeRuntime, KnowledgeValues,
 };
@@ -429,26 +427,6 @@ impl Slots<'_> {
     }
 }
 
-#[inline(always)]
-fn activate(a: Activation, x: Real) -> Real {
-    match a {
-        Activation::Linear => x,
-        Activation::Sigmoid(l) => 1.0 / (1.0 + (-l * x).exp()),
-        Activation::Tanh(l) => (l * x).tanh(),
-        Activation::Bivalent => (x > 0.0) as u8 as Real,
-        Activation::Trivalent => {
-            if x > 0.0 {
-                1.0
-            } else if x < 0.0 {
-                -1.0
-            } else {
-                0.0
-            }
-        }
-        Activation::Threshold(t) => (x >= t) as u8 as Real,
-    }
-}
-
 /// Clamps to `[lo, hi]`; NaN becomes `lo`.
 #[inline(always)]
 fn clamp(x: Real, lo: Real, hi: Real) -> Real {
@@ -709,7 +687,7 @@ fn iterate<const MODE: u8>(
                     let own = if MODE == 1 { old } else { 0.0 };
                     combine::<false>(node, edges, vals, prev, mask) + own
                 };
-                let v = clamp(activate(node.activation, x + node.bias), node.lo, node.hi);
+                let v = clamp(node.activation.apply(x + node.bias), node.lo, node.hi);
                 delta = delta.max((v - old).abs());
                 v
             } else {
@@ -845,7 +823,7 @@ impl Controller for PlanController {
                                         mask,
                                     );
                                     cur[i] = clamp(
-                                        activate(node.activation, x + node.bias),
+                                        node.activation.apply(x + node.bias),
                                         node.lo,
                                         node.hi,
                                     );

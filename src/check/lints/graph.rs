@@ -241,7 +241,7 @@ fn always(m: &GraphModel, c: &Condition) -> bool {
             let v = if concept == m.one {
                 1.0
             } else {
-                crate::check::resolve::activate(k.activation, k.bias).clamp(k.range.0, k.range.1)
+                k.activation.apply(k.bias).clamp(k.range.0, k.range.1)
             };
             (v > 0.5) != negate
         }

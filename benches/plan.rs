@@ -5,6 +5,7 @@
 
 use divan::counter::ItemsCount;
 use divan::{Bencher, black_box};
+use fcmsim::check::model::GraphModel;
 use fcmsim::compile::builder::{busy_frame, four_rooms_prior, semantic_search};
 use fcmsim::compile::hmm_slot::KnowledgeBinding;
 use fcmsim::compile::{PlanController, compile};
@@ -17,14 +18,24 @@ fn main() {
     divan::main();
 }
 
-fn controller(knowledge: bool) -> PlanController {
-    let plan = compile(&semantic_search(knowledge)).expect("compiles");
+/// `model` compiled into a controller of [`ROBOTS`] robots.
+fn controller(model: &GraphModel, knowledge: KnowledgeBinding) -> PlanController {
+    let plan = compile(model).expect("compiles");
     PlanController::new(
         plan,
-        KnowledgeBinding::none(),
+        knowledge,
         ROBOTS,
         rng::derive(1, &[0, 0, rng::stream::CONTROLLER]),
     )
+}
+
+/// Times one step of `ctl` on the busy frame.
+fn bench_steps(bencher: Bencher, mut ctl: PlanController) {
+    let sensors = busy_frame(ROBOTS);
+    let mut out = ActuatorFrame::new(ROBOTS);
+    bencher
+        .counter(ItemsCount::new(ROBOTS))
+        .bench_local(|| ctl.step(black_box(&sensors), black_box(&mut out)));
 }
 
 /// With the Room Confidence node: every robot sees one object, a different one on
@@ -33,17 +44,14 @@ fn controller(knowledge: bool) -> PlanController {
 fn semantic_search_knowledge_40_robots(bencher: Bencher) {
     use fcmsim::sim::frame::Sighting;
     use fcmsim::sim::spec::BlobId;
-    let plan = compile(&semantic_search(true)).expect("compiles");
     let prior = fcmsim::knowledge::Hmm::from_spec(
         &four_rooms_prior(),
         4,
         &mut rng::derive(3, &[rng::stream::KNOWLEDGE]),
     );
-    let mut ctl = PlanController::new(
-        plan,
+    let mut ctl = controller(
+        &semantic_search(true),
         KnowledgeBinding::new(Some(prior), (0..4).map(Some).collect()),
-        ROBOTS,
-        rng::derive(1, &[0, 0, rng::stream::CONTROLLER]),
     );
     let mut frames = [busy_frame(ROBOTS), busy_frame(ROBOTS)];
     for (k, f) in frames.iter_mut().enumerate() {
@@ -66,12 +74,10 @@ fn semantic_search_knowledge_40_robots(bencher: Bencher) {
 
 #[divan::bench]
 fn semantic_search_40_robots(bencher: Bencher) {
-    let mut ctl = controller(false);
-    let sensors = busy_frame(ROBOTS);
-    let mut out = ActuatorFrame::new(ROBOTS);
-    bencher
-        .counter(ItemsCount::new(ROBOTS))
-        .bench_local(|| ctl.step(black_box(&sensors), black_box(&mut out)));
+    bench_steps(
+        bencher,
+        controller(&semantic_search(false), KnowledgeBinding::none()),
+    );
 }
 
 /// The reactive part alone (sensors, max/min, two wheels with gated edges, one select),
@@ -110,18 +116,7 @@ fn reactive_40_robots(bencher: Bencher) {
         when("escape", inst(escape), cornered, false),
         otherwise("avoid", inst(avoid)),
     ]));
-    let plan = compile(&b.build()).expect("compiles");
-    let mut ctl = PlanController::new(
-        plan,
-        KnowledgeBinding::none(),
-        ROBOTS,
-        rng::derive(1, &[0, 0, rng::stream::CONTROLLER]),
-    );
-    let sensors = busy_frame(ROBOTS);
-    let mut out = ActuatorFrame::new(ROBOTS);
-    bencher
-        .counter(ItemsCount::new(ROBOTS))
-        .bench_local(|| ctl.step(black_box(&sensors), black_box(&mut out)));
+    bench_steps(bencher, controller(&b.build(), KnowledgeBinding::none()));
 }
 
 /// The reactive controller written by hand in Rust, for scale: what the machine does for the
@@ -159,16 +154,5 @@ fn semantic_search_kosko_40_robots(bencher: Bencher) {
         epsilon: 0.001,
         iterations: 20,
     };
-    let plan = compile(&model).expect("compiles");
-    let mut ctl = PlanController::new(
-        plan,
-        KnowledgeBinding::none(),
-        ROBOTS,
-        rng::derive(1, &[0, 0, rng::stream::CONTROLLER]),
-    );
-    let sensors = busy_frame(ROBOTS);
-    let mut out = ActuatorFrame::new(ROBOTS);
-    bencher
-        .counter(ItemsCount::new(ROBOTS))
-        .bench_local(|| ctl.step(black_box(&sensors), black_box(&mut out)));
+    bench_steps(bencher, controller(&model, KnowledgeBinding::none()));
 }

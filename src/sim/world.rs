@@ -329,14 +329,10 @@ impl World {
                 .all(|o| (o.center - c).length() > o.radius + radius)
     }
 
-    fn cylinder_fits(&self, c: Vec2, radius: Real, clearance: Real) -> bool {
-        let gap = radius + clearance;
+    /// Whether `c` is at least `gap` from every wall and from the edges of the target and of
+    /// every cylinder placed so far.
+    fn clear_of_solids(&self, c: Vec2, gap: Real) -> bool {
         self.wall_distance(c) >= gap
-            && self
-                .paint
-                .iter()
-                .filter(|p| p.kind == PaintKind::Gateway)
-                .all(|p| paint_distance(p, c) >= gap)
             && self
                 .target
                 .is_none_or(|t| (t.center - c).length() >= t.radius + gap)
@@ -346,17 +342,19 @@ impl World {
                 .all(|o| (o.center - c).length() >= o.radius + gap)
     }
 
+    fn cylinder_fits(&self, c: Vec2, radius: Real, clearance: Real) -> bool {
+        let gap = radius + clearance;
+        self.clear_of_solids(c, gap)
+            && self
+                .paint
+                .iter()
+                .filter(|p| p.kind == PaintKind::Gateway)
+                .all(|p| paint_distance(p, c) >= gap)
+    }
+
     fn robot_fits(&self, c: Vec2, r: Real) -> bool {
         let gap = r + ROBOT_CLEARANCE;
-        self.wall_distance(c) >= gap
-            && self
-                .target
-                .is_none_or(|t| (t.center - c).length() >= t.radius + gap)
-            && self
-                .cylinders
-                .iter()
-                .all(|o| (o.center - c).length() >= o.radius + gap)
-            && self.starts.iter().all(|s| (s.pos - c).length() >= r + gap)
+        self.clear_of_solids(c, gap) && self.starts.iter().all(|s| (s.pos - c).length() >= r + gap)
     }
 
     /// Bins walls, cylinders and paint into the static grid. Margin: the largest distance a

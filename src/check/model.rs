@@ -285,6 +285,25 @@ pub enum BehaviourExpr {
     Select(Vec<SelectEntry>),
 }
 
+impl BehaviourExpr {
+    /// Appends the concepts of every `when` condition in this expression to `out`, depth
+    /// first, in source order.
+    pub fn conditions(&self, out: &mut Vec<ConceptId>) {
+        match self {
+            BehaviourExpr::Instance(_) => {}
+            BehaviourExpr::Sum(parts) => parts.iter().for_each(|p| p.conditions(out)),
+            BehaviourExpr::Select(entries) => {
+                for s in entries {
+                    if let Condition::When { concept, .. } = s.when {
+                        out.push(concept);
+                    }
+                    s.behaviour.conditions(out);
+                }
+            }
+        }
+    }
+}
+
 #[derive(Clone, Debug, PartialEq)]
 pub struct SelectEntry {
     pub behaviour: BehaviourExpr,

@@ -706,7 +706,7 @@ pub fn compile(model: &GraphModel) -> Result<Plan, CompileError> {
     // Selection conditions (gate dependencies).
     let mut conditions = Vec::new();
     for d in &model.drivers {
-        collect_conditions(d, &mut conditions);
+        d.conditions(&mut conditions);
     }
 
     let order = match model.update {
@@ -982,21 +982,6 @@ pub fn compile(model: &GraphModel) -> Result<Plan, CompileError> {
         knowledge,
         landmarks,
     })
-}
-
-fn collect_conditions(e: &BehaviourExpr, out: &mut Vec<ConceptId>) {
-    match e {
-        BehaviourExpr::Instance(_) => {}
-        BehaviourExpr::Sum(parts) => parts.iter().for_each(|p| collect_conditions(p, out)),
-        BehaviourExpr::Select(entries) => {
-            for s in entries {
-                if let Condition::When { concept, .. } = s.when {
-                    out.push(concept);
-                }
-                collect_conditions(&s.behaviour, out);
-            }
-        }
-    }
 }
 
 /// Topological order of the concepts plus the gate pseudo-node `n`, preferring model order

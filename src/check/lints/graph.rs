@@ -212,21 +212,6 @@ fn kind_inputs(kind: &ConceptKind, out: &mut Vec<ConceptId>) {
     }
 }
 
-fn conditions(e: &BehaviourExpr, out: &mut Vec<ConceptId>) {
-    match e {
-        BehaviourExpr::Instance(_) => {}
-        BehaviourExpr::Sum(parts) => parts.iter().for_each(|p| conditions(p, out)),
-        BehaviourExpr::Select(entries) => {
-            for s in entries {
-                if let Condition::When { concept, .. } = s.when {
-                    out.push(concept);
-                }
-                conditions(&s.behaviour, out);
-            }
-        }
-    }
-}
-
 /// Whether a condition is always true: `otherwise`, or a constant concept above 0.5.
 fn always(m: &GraphModel, c: &Condition) -> bool {
     match *c {
@@ -277,7 +262,7 @@ pub fn lint_model(m: &GraphModel, out: &mut Vec<Diagnostic>) {
         }
     }
     let mut conds = Vec::new();
-    m.drivers.iter().for_each(|d| conditions(d, &mut conds));
+    m.drivers.iter().for_each(|d| d.conditions(&mut conds));
     let mut inputs = Vec::new();
     for (i, c) in m.concepts.iter().enumerate() {
         inputs.clear();

@@ -123,7 +123,8 @@ declare_lint! {
 use std::collections::BTreeSet;
 
 use crate::check::model::{
-    BehaviourExpr, ConceptId, ConceptKind, Condition, GraphModel, InstanceId, Operand, UpdateRule,
+    BehaviourExpr, ConceptId, ConceptKind, Condition, GraphModel, Instance, InstanceId, Operand,
+    UpdateRule,
 };
 use crate::diag::{Diagnostic, FileId, Span};
 
@@ -210,6 +211,17 @@ fn kind_inputs(kind: &ConceptKind, out: &mut Vec<ConceptId>) {
         ConceptKind::LandmarkOut { node, .. } => out.push(*node),
         _ => {}
     }
+}
+
+/// The `unreachable-concept` warning on an instance no select enables.
+fn never_selected(inst: &Instance) -> Diagnostic {
+    UNREACHABLE_CONCEPT
+        .at(
+            span_of(inst.origin),
+            format!("behaviour `{}` is never selected", inst.name),
+        )
+        .with_label("no select enables this instance")
+        .with_help("add it to a `select` block or a composite that one selects")
 }
 
 /// Whether a condition is always true: `otherwise`, or a constant concept above 0.5.
@@ -316,18 +328,7 @@ pub fn lint_model(m: &GraphModel, out: &mut Vec<Diagnostic>) {
         if let Some(owner) = c.owner {
             if !is_selected(owner) {
                 if reported_instances.insert(owner) {
-                    let inst = &m.instances[owner.0 as usize];
-                    out.push(
-                        UNREACHABLE_CONCEPT
-                            .at(
-                                span_of(inst.origin),
-                                format!("behaviour `{}` is never selected", inst.name),
-                            )
-                            .with_label("no select enables this instance")
-                            .with_help(
-                                "add it to a `select` block or a composite that one selects",
-                            ),
-                    );
+                    out.push(never_selected(&m.instances[owner.0 as usize]));
                 }
                 continue;
             }
@@ -360,15 +361,7 @@ pub fn lint_model(m: &GraphModel, out: &mut Vec<Diagnostic>) {
             && !reported_instances.contains(&id)
             && !instance_drives(m, id).is_empty()
         {
-            out.push(
-                UNREACHABLE_CONCEPT
-                    .at(
-                        span_of(inst.origin),
-                        format!("behaviour `{}` is never selected", inst.name),
-                    )
-                    .with_label("no select enables this instance")
-                    .with_help("add it to a `select` block or a composite that one selects"),
-            );
+            out.push(never_selected(inst));
         }
     }
 

@@ -1,8 +1,8 @@
 //! The knowledge concept inside a plan: the Room Confidence node drives selection, traces
 //! and broadcasts through the evaluator.
 
-use fcmsim::check::model::{ConceptKind, Exchange, SensorDevice};
-use fcmsim::compile::builder::{four_rooms_prior, quiet_frame, semantic_search};
+use fcmsim::check::model::{ConceptKind, Exchange, StreamDevice};
+use fcmsim::compile::builder::{ModelBuilder, four_rooms_prior, quiet_frame, semantic_search};
 use fcmsim::compile::hmm_slot::KnowledgeBinding;
 use fcmsim::compile::{PlanController, compile};
 use fcmsim::knowledge::Hmm;
@@ -117,29 +117,10 @@ fn unbound_knowledge_reports_nothing() {
 #[test]
 fn estimate_exchange_broadcasts_through_the_radio() {
     // Add a broadcast actuator as the node's radio, with estimate exchange.
-    let mut model = semantic_search(true);
-    model.concepts.push(fcmsim::check::model::Concept {
-        name: "radio".into(),
-        kind: ConceptKind::Broadcast,
-        range: (0.0, 1.0),
-        activation: fcmsim::check::model::Activation::Linear,
-        combine: fcmsim::check::model::Combine::Sum,
-        bias: 0.0,
-        owner: None,
-        origin: Default::default(),
-    });
-    let radio = fcmsim::check::model::ConceptId(model.concepts.len() as u32 - 1);
-    let messages = fcmsim::check::model::ConceptId(model.concepts.len() as u32);
-    model.concepts.push(fcmsim::check::model::Concept {
-        name: "messages".into(),
-        kind: ConceptKind::Stream(fcmsim::check::model::StreamDevice::Messages),
-        range: (0.0, 1.0),
-        activation: fcmsim::check::model::Activation::Linear,
-        combine: fcmsim::check::model::Combine::Sum,
-        bias: 0.0,
-        owner: None,
-        origin: Default::default(),
-    });
+    let mut b = ModelBuilder::extend(semantic_search(true));
+    let radio = b.broadcast("radio");
+    let messages = b.stream("messages", StreamDevice::Messages);
+    let mut model = b.build();
     for c in &mut model.concepts {
         if let ConceptKind::Knowledge(h) = &mut c.kind {
             h.exchange = Exchange::Estimate;
@@ -147,7 +128,6 @@ fn estimate_exchange_broadcasts_through_the_radio() {
             h.messages = Some(messages);
         }
     }
-    let _ = SensorDevice::OnTarget;
     let mut ctl = controller(&model);
     let mut f = quiet_frame(2);
     let mut out = ActuatorFrame::new(2);

@@ -37,6 +37,11 @@ impl ModelBuilder {
         b
     }
 
+    /// Continues building `model` (its concepts, edges, instances and drivers are kept).
+    pub fn extend(model: GraphModel) -> ModelBuilder {
+        ModelBuilder { model }
+    }
+
     /// The constant-1 concept.
     pub fn one(&self) -> ConceptId {
         self.model.one

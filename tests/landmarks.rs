@@ -20,6 +20,11 @@ use fcmsim::sim::spec::BlobId;
 use fcmsim::sim::testing::Scene;
 use fcmsim::sim::{Sim, SimParams, StopRule};
 
+#[path = "common/kinematics.rs"]
+mod kinematics;
+
+use kinematics::arc;
+
 const HOPS: u8 = 5;
 
 fn config() -> LandmarkConfig {
@@ -88,17 +93,6 @@ fn rng() -> Rng {
 
 // ---------------------------------------------------------------------------------------------
 // Odometry: the remembered landmark position is the robot's dead reckoning, never the truth.
-
-/// Closed-form pose after `t` s of constant wheel speeds on wheelbase `base`.
-fn arc(vl: f64, vr: f64, base: f64, t: f64) -> (f64, f64, f64) {
-    let v = (vl + vr) / 2.0;
-    let w = (vr - vl) / base;
-    if w.abs() < 1e-12 {
-        return (v * t, 0.0, 0.0);
-    }
-    let th = w * t;
-    (v / w * th.sin(), v / w * (1.0 - th.cos()), th)
-}
 
 const START: (Real, Real) = (3.5, 5.0);
 const LANDMARK: (Real, Real) = (4.0, 5.2);

@@ -11,6 +11,11 @@ use fcmsim::sim::testing::{Scene, four_rooms_spec};
 use fcmsim::sim::{PlacementError, Sim, SimParams, World};
 use std::f32::consts::{FRAC_PI_2, PI};
 
+#[path = "common/kinematics.rs"]
+mod kinematics;
+
+use kinematics::arc;
+
 fn v(x: Real, y: Real) -> Vec2 {
     Vec2::new(x, y)
 }
@@ -361,17 +366,6 @@ fn odometry_exact_without_error() {
     );
     let dth = ((o.heading - th + PI).rem_euclid(2.0 * PI) - PI).abs();
     assert!(dth < 1e-4, "heading {} vs {th}", o.heading);
-}
-
-/// Closed-form pose after `t` s of constant wheel speeds.
-fn arc(vl: f64, vr: f64, base: f64, t: f64) -> (f64, f64, f64) {
-    let v = (vl + vr) / 2.0;
-    let w = (vr - vl) / base;
-    if w.abs() < 1e-12 {
-        return (v * t, 0.0, 0.0);
-    }
-    let th = w * t;
-    (v / w * th.sin(), v / w * (1.0 - th.cos()), th)
 }
 
 #[test]

@@ -551,15 +551,7 @@ pub fn knowledge(
 
 /// The rooms of a world and the objects of every layout for it, for a knowledge table.
 pub fn world_facts(cx: &Ctx<'_>, from: FileId, name: &ast::Ident) -> Option<(WorldFacts, FileId)> {
-    let Some((wfile, item)) = cx.lookup(from, ItemKind::World, &name.name) else {
-        cx.unknown(
-            name.span,
-            "world",
-            &name.name,
-            cx.visible_names(from, ItemKind::World),
-        );
-        return None;
-    };
+    let (wfile, item) = cx.lookup_or_report(from, ItemKind::World, name, "world")?;
     let ast::ItemKind::World(def) = &item.kind else {
         return None;
     };

@@ -195,15 +195,7 @@ fn unused_imports(prog: &Program, cx: &Ctx<'_>) {
 }
 
 fn world_of(cx: &Ctx<'_>, from: FileId, name: &ast::Ident) -> Option<world::WorldIr> {
-    let Some((wfile, item)) = cx.lookup(from, ItemKind::World, &name.name) else {
-        cx.unknown(
-            name.span,
-            "world",
-            &name.name,
-            cx.visible_names(from, ItemKind::World),
-        );
-        return None;
-    };
+    let (wfile, item) = cx.lookup_or_report(from, ItemKind::World, name, "world")?;
     let ast::ItemKind::World(def) = &item.kind else {
         return None;
     };

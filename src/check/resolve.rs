@@ -875,14 +875,10 @@ impl<'c, 'p> Builder<'c, 'p> {
             );
             return;
         }
-        let Some((tfile, item)) = self.cx.lookup(file, ItemKind::Behaviour, &u.template.name)
+        let Some((tfile, item)) =
+            self.cx
+                .lookup_or_report(file, ItemKind::Behaviour, &u.template, "behaviour template")
         else {
-            self.cx.unknown(
-                u.template.span,
-                "behaviour template",
-                &u.template.name,
-                self.cx.visible_names(file, ItemKind::Behaviour),
-            );
             return;
         };
         let ast::ItemKind::Behaviour(t) = &item.kind else {

@@ -129,6 +129,22 @@ impl<'p> Ctx<'p> {
         None
     }
 
+    /// [`Self::lookup`] of `name`, or an `unknown-name` diagnostic (`unknown WHAT`, with the
+    /// visible items of `kind` as suggestions) when there is no such item.
+    pub fn lookup_or_report(
+        &self,
+        from: FileId,
+        kind: ItemKind,
+        name: &ast::Ident,
+        what: &str,
+    ) -> Option<(FileId, &'p ast::Item)> {
+        let found = self.lookup(from, kind, &name.name);
+        if found.is_none() {
+            self.unknown(name.span, what, &name.name, self.visible_names(from, kind));
+        }
+        found
+    }
+
     /// Names of the items of `kind` visible from `from`, for did-you-mean.
     pub fn visible_names(&self, from: FileId, kind: ItemKind) -> Vec<&'p str> {
         let mut out = Vec::new();

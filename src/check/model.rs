@@ -236,6 +236,50 @@ pub enum ConceptKind {
     },
 }
 
+impl ConceptKind {
+    /// Appends the concepts this kind reads besides its edges (operands, device inputs, the
+    /// node behind an output) to `out`, in a fixed order.
+    pub fn inputs(&self, out: &mut Vec<ConceptId>) {
+        let op = |o: &Operand, out: &mut Vec<ConceptId>| {
+            if let Operand::Concept(c) = o {
+                out.push(*c);
+            }
+        };
+        match self {
+            ConceptKind::Timer { phases } => phases.iter().for_each(|(_, d)| op(d, out)),
+            ConceptKind::TimerPhase { timer, .. } => out.push(*timer),
+            ConceptKind::Random { lo, hi, .. } => {
+                op(lo, out);
+                op(hi, out);
+            }
+            ConceptKind::Latch { set, reset } => {
+                out.push(*set);
+                out.extend(*reset);
+            }
+            ConceptKind::Counter { input, reset } => {
+                out.push(*input);
+                out.extend(*reset);
+            }
+            ConceptKind::Knowledge(h) => {
+                out.push(h.sightings);
+                out.extend(h.on_target);
+                out.extend(h.on_gateway);
+                out.extend(h.messages);
+            }
+            ConceptKind::KnowledgeOut { node, .. } => out.push(*node),
+            ConceptKind::Landmarks(m) => {
+                out.push(m.sightings);
+                out.push(m.odometry);
+                out.extend(m.on_target);
+                out.extend(m.messages);
+                out.extend(m.turn);
+            }
+            ConceptKind::LandmarkOut { node, .. } => out.push(*node),
+            _ => {}
+        }
+    }
+}
+
 #[derive(Clone, Debug, PartialEq)]
 pub struct Concept {
     /// Qualified name: `left_front`, `avoid.x`, `pace.turn`.

@@ -479,51 +479,6 @@ fn check_id(what: impl Fn() -> String, id: u32, len: usize) -> Result<(), Compil
     }
 }
 
-/// Dependencies (sources a concept's value needs in the same tick) besides causal edges.
-fn kind_deps(kind: &ConceptKind, out: &mut Vec<ConceptId>) {
-    let op = |o: &Operand, out: &mut Vec<ConceptId>| {
-        if let Operand::Concept(c) = o {
-            out.push(*c);
-        }
-    };
-    match kind {
-        ConceptKind::Timer { phases } => {
-            for (_, d) in phases {
-                op(d, out);
-            }
-        }
-        ConceptKind::TimerPhase { timer, .. } => out.push(*timer),
-        ConceptKind::Random { lo, hi, .. } => {
-            op(lo, out);
-            op(hi, out);
-        }
-        ConceptKind::Latch { set, reset } => {
-            out.push(*set);
-            out.extend(reset.iter().copied());
-        }
-        ConceptKind::Counter { input, reset } => {
-            out.push(*input);
-            out.extend(reset.iter().copied());
-        }
-        ConceptKind::Knowledge(h) => {
-            out.push(h.sightings);
-            out.extend(h.on_target.iter().copied());
-            out.extend(h.on_gateway.iter().copied());
-            out.extend(h.messages.iter().copied());
-        }
-        ConceptKind::KnowledgeOut { node, .. } => out.push(*node),
-        ConceptKind::Landmarks(m) => {
-            out.push(m.sightings);
-            out.push(m.odometry);
-            out.extend(m.on_target.iter().copied());
-            out.extend(m.messages.iter().copied());
-            out.extend(m.turn.iter().copied());
-        }
-        ConceptKind::LandmarkOut { node, .. } => out.push(*node),
-        _ => {}
-    }
-}
-
 fn validate(model: &GraphModel) -> Result<(), CompileError> {
     let n = model.concepts.len();
     let ni = model.instances.len();
@@ -531,7 +486,7 @@ fn validate(model: &GraphModel) -> Result<(), CompileError> {
     let mut deps = Vec::new();
     for c in &model.concepts {
         deps.clear();
-        kind_deps(&c.kind, &mut deps);
+        c.kind.inputs(&mut deps);
         if let ConceptKind::Knowledge(h) = &c.kind {
             deps.extend(h.radio.iter().copied());
         }
@@ -1004,7 +959,7 @@ fn topo_order(
     let mut deps = Vec::new();
     for (i, c) in model.concepts.iter().enumerate() {
         deps.clear();
-        kind_deps(&c.kind, &mut deps);
+        c.kind.inputs(&mut deps);
         for d in &deps {
             succ[d.0 as usize].push(i);
         }

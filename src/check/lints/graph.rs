@@ -123,8 +123,7 @@ declare_lint! {
 use std::collections::BTreeSet;
 
 use crate::check::model::{
-    BehaviourExpr, ConceptId, ConceptKind, Condition, GraphModel, Instance, InstanceId, Operand,
-    UpdateRule,
+    BehaviourExpr, ConceptId, ConceptKind, Condition, GraphModel, Instance, InstanceId, UpdateRule,
 };
 use crate::diag::{Diagnostic, FileId, Span};
 
@@ -170,47 +169,6 @@ pub fn expr_drives(m: &GraphModel, e: &BehaviourExpr) -> BTreeSet<ConceptId> {
     inst.into_iter()
         .flat_map(|i| instance_drives(m, i))
         .collect()
-}
-
-/// Concepts a concept's kind reads (operands, inputs), besides its edges.
-fn kind_inputs(kind: &ConceptKind, out: &mut Vec<ConceptId>) {
-    let op = |o: &Operand, out: &mut Vec<ConceptId>| {
-        if let Operand::Concept(c) = o {
-            out.push(*c);
-        }
-    };
-    match kind {
-        ConceptKind::Timer { phases } => phases.iter().for_each(|(_, d)| op(d, out)),
-        ConceptKind::TimerPhase { timer, .. } => out.push(*timer),
-        ConceptKind::Random { lo, hi, .. } => {
-            op(lo, out);
-            op(hi, out);
-        }
-        ConceptKind::Latch { set, reset } => {
-            out.push(*set);
-            out.extend(*reset);
-        }
-        ConceptKind::Counter { input, reset } => {
-            out.push(*input);
-            out.extend(*reset);
-        }
-        ConceptKind::Knowledge(h) => {
-            out.push(h.sightings);
-            out.extend(h.on_target);
-            out.extend(h.on_gateway);
-            out.extend(h.messages);
-        }
-        ConceptKind::KnowledgeOut { node, .. } => out.push(*node),
-        ConceptKind::Landmarks(m) => {
-            out.push(m.sightings);
-            out.push(m.odometry);
-            out.extend(m.on_target);
-            out.extend(m.messages);
-            out.extend(m.turn);
-        }
-        ConceptKind::LandmarkOut { node, .. } => out.push(*node),
-        _ => {}
-    }
 }
 
 /// The `unreachable-concept` warning on an instance no select enables.
@@ -278,7 +236,7 @@ pub fn lint_model(m: &GraphModel, out: &mut Vec<Diagnostic>) {
     let mut inputs = Vec::new();
     for (i, c) in m.concepts.iter().enumerate() {
         inputs.clear();
-        kind_inputs(&c.kind, &mut inputs);
+        c.kind.inputs(&mut inputs);
         for &x in &inputs {
             read[x.0 as usize] = true;
             preds[i].push(x);

@@ -115,32 +115,7 @@ struct Builder<'c, 'p> {
 /// Builds the model of `graph` (defined in `file`). Diagnostics go to the context; the model
 /// is returned even when there are errors (callers decide).
 pub fn build(cx: &Ctx<'_>, file: FileId, graph: &ast::GraphDef) -> GraphModel {
-    let mut b = Builder {
-        cx,
-        concepts: Vec::new(),
-        dims: Vec::new(),
-        pending: Vec::new(),
-        instances: Vec::new(),
-        scopes: vec![Scope {
-            file,
-            ..Scope::default()
-        }],
-        update: UpdateRule::FeedForward,
-        drivers: Vec::new(),
-        one: ConceptId(0),
-        expect_dim: Vec::new(),
-        expect_same: Vec::new(),
-        active: Vec::new(),
-        lenient: false,
-    };
-    b.one = b.add_concept(
-        "1",
-        ConceptKind::Intermediate,
-        (1.0, 1.0),
-        Dim::NONE,
-        None,
-        graph.name.span,
-    );
+    let mut b = Builder::new(cx, file, false, graph.name.span);
     b.concepts[0].bias = 1.0;
     b.body(0, &graph.body.stmts, 0, true);
     b.finish(graph.name.name.clone())
@@ -164,32 +139,7 @@ impl Locals for ScopeLocals<'_, '_, '_> {
 /// Checks a template no graph uses, as if a graph with one concept per port used it with
 /// its defaults. Only resolution diagnostics are reported (no model lints).
 pub fn check_template(cx: &Ctx<'_>, file: FileId, def: &ast::BehaviourDef) {
-    let mut b = Builder {
-        cx,
-        concepts: Vec::new(),
-        dims: Vec::new(),
-        pending: Vec::new(),
-        instances: Vec::new(),
-        scopes: vec![Scope {
-            file,
-            ..Scope::default()
-        }],
-        update: UpdateRule::FeedForward,
-        drivers: Vec::new(),
-        one: ConceptId(0),
-        expect_dim: Vec::new(),
-        expect_same: Vec::new(),
-        active: Vec::new(),
-        lenient: true,
-    };
-    b.one = b.add_concept(
-        "1",
-        ConceptKind::Intermediate,
-        (1.0, 1.0),
-        Dim::NONE,
-        None,
-        def.name.span,
-    );
+    let mut b = Builder::new(cx, file, true, def.name.span);
     for st in &def.body.stmts {
         let ast::GraphStmtKind::Ports(dir, ports) = &st.kind else {
             continue;
@@ -227,6 +177,38 @@ pub fn check_template(cx: &Ctx<'_>, file: FileId, def: &ast::BehaviourDef) {
 }
 
 impl<'c, 'p> Builder<'c, 'p> {
+    /// An empty builder for an item of `file` (the graph or a template checked on its own,
+    /// `lenient`) with its constant concept `1`, declared at `span`.
+    fn new(cx: &'c Ctx<'p>, file: FileId, lenient: bool, span: Span) -> Builder<'c, 'p> {
+        let mut b = Builder {
+            cx,
+            concepts: Vec::new(),
+            dims: Vec::new(),
+            pending: Vec::new(),
+            instances: Vec::new(),
+            scopes: vec![Scope {
+                file,
+                ..Scope::default()
+            }],
+            update: UpdateRule::FeedForward,
+            drivers: Vec::new(),
+            one: ConceptId(0),
+            expect_dim: Vec::new(),
+            expect_same: Vec::new(),
+            active: Vec::new(),
+            lenient,
+        };
+        b.one = b.add_concept(
+            "1",
+            ConceptKind::Intermediate,
+            (1.0, 1.0),
+            Dim::NONE,
+            None,
+            span,
+        );
+        b
+    }
+
     fn add_concept(
         &mut self,
         name: &str,

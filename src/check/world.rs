@@ -247,6 +247,11 @@ fn fmt_len(x: Real) -> String {
     format!("{} m", (x * 1000.0).round() / 1000.0)
 }
 
+/// The label of a diagnostic on something outside the arena of `w`.
+fn arena_size(w: &WorldIr) -> String {
+    format!("the arena is {} x {}", fmt_len(w.size.x), fmt_len(w.size.y))
+}
+
 /// A straight line of the floor plan: `vertical` at `x = at`, or horizontal at `y = at`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SharedEdge {
@@ -296,11 +301,7 @@ pub fn lint_world(w: &WorldIr, out: &mut Vec<Diagnostic>) {
                         room.span,
                         format!("room `{}` reaches outside the arena", room.name),
                     )
-                    .with_label(format!(
-                        "the arena is {} x {}",
-                        fmt_len(w.size.x),
-                        fmt_len(w.size.y)
-                    )),
+                    .with_label(arena_size(w)),
             );
         }
     }
@@ -480,11 +481,7 @@ pub fn lint_layout(w: &WorldIr, l: &LayoutIr, out: &mut Vec<Diagnostic>) {
                         f.span,
                         format!("object `{}` is outside the arena", f.object),
                     )
-                    .with_label(format!(
-                        "the arena is {} x {}",
-                        fmt_len(w.size.x),
-                        fmt_len(w.size.y)
-                    )),
+                    .with_label(arena_size(w)),
             );
         } else if !w.rooms.is_empty() && !w.rooms.iter().any(|r| inside(r.rect, disk)) {
             out.push(

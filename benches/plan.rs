@@ -5,11 +5,12 @@
 
 use divan::counter::ItemsCount;
 use divan::{Bencher, black_box};
-use fcmsim::compile::builder::semantic_search;
+use fcmsim::check::model::GraphModel;
+use fcmsim::compile::builder::{busy_frame, four_rooms_prior, semantic_search};
 use fcmsim::compile::hmm_slot::KnowledgeBinding;
 use fcmsim::compile::{PlanController, compile};
 use fcmsim::rng;
-use fcmsim::sim::frame::{ActuatorFrame, Controller, Odometry, PROXIMITY_COUNT, SensorFrame};
+use fcmsim::sim::frame::{ActuatorFrame, Controller};
 
 const ROBOTS: usize = 40;
 
@@ -17,63 +18,24 @@ fn main() {
     divan::main();
 }
 
-/// A frame where robots see varied obstacles, some stand on the target.
-fn frame(robots: usize) -> SensorFrame {
-    let mut proximity = vec![0.0; robots * PROXIMITY_COUNT];
-    for (i, p) in proximity.iter_mut().enumerate() {
-        *p = ((i * 37) % 101) as f32 / 100.0 * 0.6;
-    }
-    SensorFrame {
-        robots,
-        tick: 0,
-        proximity,
-        ground: vec![1.0; robots * 3],
-        on_target: (0..robots).map(|r| r % 3 == 0).collect(),
-        on_gateway: vec![false; robots],
-        sighting_offsets: vec![0; robots + 1],
-        sightings: Vec::new(),
-        inbox_offsets: vec![0; robots + 1],
-        inbox: Vec::new(),
-        odometry: vec![Odometry::default(); robots],
-    }
-}
-
-fn controller(knowledge: bool) -> PlanController {
-    let plan = compile(&semantic_search(knowledge)).expect("compiles");
+/// `model` compiled into a controller of [`ROBOTS`] robots.
+fn controller(model: &GraphModel, knowledge: KnowledgeBinding) -> PlanController {
+    let plan = compile(model).expect("compiles");
     PlanController::new(
         plan,
-        KnowledgeBinding::none(),
+        knowledge,
         ROBOTS,
         rng::derive(1, &[0, 0, rng::stream::CONTROLLER]),
     )
 }
 
-/// The study's four-room prior (section 5), for the knowledge node.
-fn four_rooms() -> fcmsim::knowledge::Hmm {
-    use fcmsim::knowledge::spec::{Emission, KnowledgeSpec};
-    use nalgebra::DMatrix;
-    let spec = KnowledgeSpec {
-        name: "prior".into(),
-        states: ["R1", "R2", "R3", "R4"].map(String::from).to_vec(),
-        observations: ["O1", "O2", "O3", "O4"].map(String::from).to_vec(),
-        transition: DMatrix::from_row_slice(
-            4,
-            4,
-            &[
-                0.70, 0.15, 0.01, 0.15, 0.15, 0.70, 0.15, 0.01, 0.01, 0.15, 0.70, 0.15, 0.15, 0.01,
-                0.15, 0.70,
-            ],
-        ),
-        emission: Emission::Table(DMatrix::from_fn(
-            4,
-            4,
-            |s, o| if s == o { 0.7 } else { 0.1 },
-        )),
-        initial: vec![1.0, 0.0, 0.0, 0.0],
-        target: 2,
-        learning: None,
-    };
-    fcmsim::knowledge::Hmm::from_spec(&spec, 4, &mut rng::derive(3, &[rng::stream::KNOWLEDGE]))
+/// Times one step of `ctl` on the busy frame.
+fn bench_steps(bencher: Bencher, mut ctl: PlanController) {
+    let sensors = busy_frame(ROBOTS);
+    let mut out = ActuatorFrame::new(ROBOTS);
+    bencher
+        .counter(ItemsCount::new(ROBOTS))
+        .bench_local(|| ctl.step(black_box(&sensors), black_box(&mut out)));
 }
 
 /// With the Room Confidence node: every robot sees one object, a different one on
@@ -82,14 +44,16 @@ fn four_rooms() -> fcmsim::knowledge::Hmm {
 fn semantic_search_knowledge_40_robots(bencher: Bencher) {
     use fcmsim::sim::frame::Sighting;
     use fcmsim::sim::spec::BlobId;
-    let plan = compile(&semantic_search(true)).expect("compiles");
-    let mut ctl = PlanController::new(
-        plan,
-        KnowledgeBinding::new(Some(four_rooms()), (0..4).map(Some).collect()),
-        ROBOTS,
-        rng::derive(1, &[0, 0, rng::stream::CONTROLLER]),
+    let prior = fcmsim::knowledge::Hmm::from_spec(
+        &four_rooms_prior(),
+        4,
+        &mut rng::derive(3, &[rng::stream::KNOWLEDGE]),
     );
-    let mut frames = [frame(ROBOTS), frame(ROBOTS)];
+    let mut ctl = controller(
+        &semantic_search(true),
+        KnowledgeBinding::new(Some(prior), (0..4).map(Some).collect()),
+    );
+    let mut frames = [busy_frame(ROBOTS), busy_frame(ROBOTS)];
     for (k, f) in frames.iter_mut().enumerate() {
         f.sightings = (0..ROBOTS)
             .map(|r| Sighting {
@@ -110,12 +74,10 @@ fn semantic_search_knowledge_40_robots(bencher: Bencher) {
 
 #[divan::bench]
 fn semantic_search_40_robots(bencher: Bencher) {
-    let mut ctl = controller(false);
-    let sensors = frame(ROBOTS);
-    let mut out = ActuatorFrame::new(ROBOTS);
-    bencher
-        .counter(ItemsCount::new(ROBOTS))
-        .bench_local(|| ctl.step(black_box(&sensors), black_box(&mut out)));
+    bench_steps(
+        bencher,
+        controller(&semantic_search(false), KnowledgeBinding::none()),
+    );
 }
 
 /// The reactive part alone (sensors, max/min, two wheels with gated edges, one select),
@@ -154,25 +116,14 @@ fn reactive_40_robots(bencher: Bencher) {
         when("escape", inst(escape), cornered, false),
         otherwise("avoid", inst(avoid)),
     ]));
-    let plan = compile(&b.build()).expect("compiles");
-    let mut ctl = PlanController::new(
-        plan,
-        KnowledgeBinding::none(),
-        ROBOTS,
-        rng::derive(1, &[0, 0, rng::stream::CONTROLLER]),
-    );
-    let sensors = frame(ROBOTS);
-    let mut out = ActuatorFrame::new(ROBOTS);
-    bencher
-        .counter(ItemsCount::new(ROBOTS))
-        .bench_local(|| ctl.step(black_box(&sensors), black_box(&mut out)));
+    bench_steps(bencher, controller(&b.build(), KnowledgeBinding::none()));
 }
 
 /// The reactive controller written by hand in Rust, for scale: what the machine does for the
 /// same arithmetic without any interpretation.
 #[divan::bench]
 fn reactive_hand_written_40_robots(bencher: Bencher) {
-    let sensors = frame(ROBOTS);
+    let sensors = busy_frame(ROBOTS);
     let mut out = ActuatorFrame::new(ROBOTS);
     bencher.counter(ItemsCount::new(ROBOTS)).bench_local(|| {
         let s = black_box(&sensors);
@@ -203,16 +154,5 @@ fn semantic_search_kosko_40_robots(bencher: Bencher) {
         epsilon: 0.001,
         iterations: 20,
     };
-    let plan = compile(&model).expect("compiles");
-    let mut ctl = PlanController::new(
-        plan,
-        KnowledgeBinding::none(),
-        ROBOTS,
-        rng::derive(1, &[0, 0, rng::stream::CONTROLLER]),
-    );
-    let sensors = frame(ROBOTS);
-    let mut out = ActuatorFrame::new(ROBOTS);
-    bencher
-        .counter(ItemsCount::new(ROBOTS))
-        .bench_local(|| ctl.step(black_box(&sensors), black_box(&mut out)));
+    bench_steps(bencher, controller(&model, KnowledgeBinding::none()));
 }

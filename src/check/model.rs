@@ -41,6 +41,30 @@ pub enum Activation {
     Threshold(Real),
 }
 
+impl Activation {
+    /// The value of the activation at `x`, before clamping to the concept's range (a NaN gives
+    /// NaN for linear, sigmoid and tanh, 0 for the others).
+    #[inline(always)]
+    pub fn apply(self, x: Real) -> Real {
+        match self {
+            Activation::Linear => x,
+            Activation::Sigmoid(l) => 1.0 / (1.0 + (-l * x).exp()),
+            Activation::Tanh(l) => (l * x).tanh(),
+            Activation::Bivalent => (x > 0.0) as u8 as Real,
+            Activation::Trivalent => {
+                if x > 0.0 {
+                    1.0
+                } else if x < 0.0 {
+                    -1.0
+                } else {
+                    0.0
+                }
+            }
+            Activation::Threshold(t) => (x >= t) as u8 as Real,
+        }
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Combine {
     Sum,
@@ -212,6 +236,50 @@ pub enum ConceptKind {
     },
 }
 
+impl ConceptKind {
+    /// Appends the concepts this kind reads besides its edges (operands, device inputs, the
+    /// node behind an output) to `out`, in a fixed order.
+    pub fn inputs(&self, out: &mut Vec<ConceptId>) {
+        let op = |o: &Operand, out: &mut Vec<ConceptId>| {
+            if let Operand::Concept(c) = o {
+                out.push(*c);
+            }
+        };
+        match self {
+            ConceptKind::Timer { phases } => phases.iter().for_each(|(_, d)| op(d, out)),
+            ConceptKind::TimerPhase { timer, .. } => out.push(*timer),
+            ConceptKind::Random { lo, hi, .. } => {
+                op(lo, out);
+                op(hi, out);
+            }
+            ConceptKind::Latch { set, reset } => {
+                out.push(*set);
+                out.extend(*reset);
+            }
+            ConceptKind::Counter { input, reset } => {
+                out.push(*input);
+                out.extend(*reset);
+            }
+            ConceptKind::Knowledge(h) => {
+                out.push(h.sightings);
+                out.extend(h.on_target);
+                out.extend(h.on_gateway);
+                out.extend(h.messages);
+            }
+            ConceptKind::KnowledgeOut { node, .. } => out.push(*node),
+            ConceptKind::Landmarks(m) => {
+                out.push(m.sightings);
+                out.push(m.odometry);
+                out.extend(m.on_target);
+                out.extend(m.messages);
+                out.extend(m.turn);
+            }
+            ConceptKind::LandmarkOut { node, .. } => out.push(*node),
+            _ => {}
+        }
+    }
+}
+
 #[derive(Clone, Debug, PartialEq)]
 pub struct Concept {
     /// Qualified name: `left_front`, `avoid.x`, `pace.turn`.
@@ -259,6 +327,25 @@ pub enum BehaviourExpr {
     Sum(Vec<BehaviourExpr>),
     /// Priority order, first highest.
     Select(Vec<SelectEntry>),
+}
+
+impl BehaviourExpr {
+    /// Appends the concepts of every `when` condition in this expression to `out`, depth
+    /// first, in source order.
+    pub fn conditions(&self, out: &mut Vec<ConceptId>) {
+        match self {
+            BehaviourExpr::Instance(_) => {}
+            BehaviourExpr::Sum(parts) => parts.iter().for_each(|p| p.conditions(out)),
+            BehaviourExpr::Select(entries) => {
+                for s in entries {
+                    if let Condition::When { concept, .. } = s.when {
+                        out.push(concept);
+                    }
+                    s.behaviour.conditions(out);
+                }
+            }
+        }
+    }
 }
 
 #[derive(Clone, Debug, PartialEq)]

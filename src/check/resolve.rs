@@ -40,38 +40,6 @@ use super::units::{Dim, Quantity};
 /// Default hop-count of a robot on the target (`landmarks(hops = N)`).
 pub const LANDMARK_HOPS: u8 = 5;
 
-/// The value of an activation at `x` (before clamping to the range).
-pub fn activate(a: Activation, x: Real) -> Real {
-    match a {
-        Activation::Linear => x,
-        Activation::Sigmoid(l) => 1.0 / (1.0 + (-l * x).exp()),
-        Activation::Tanh(l) => (l * x).tanh(),
-        Activation::Bivalent => {
-            if x > 0.0 {
-                1.0
-            } else {
-                0.0
-            }
-        }
-        Activation::Trivalent => {
-            if x > 0.0 {
-                1.0
-            } else if x < 0.0 {
-                -1.0
-            } else {
-                0.0
-            }
-        }
-        Activation::Threshold(t) => {
-            if x >= t {
-                1.0
-            } else {
-                0.0
-            }
-        }
-    }
-}
-
 /// Full wheel speed of the e-puck (m/s): the default wheel range.
 pub const WHEEL_SPEED: Real = 0.2;
 /// Default epsilon of the iterative update rules.
@@ -147,32 +115,7 @@ struct Builder<'c, 'p> {
 /// Builds the model of `graph` (defined in `file`). Diagnostics go to the context; the model
 /// is returned even when there are errors (callers decide).
 pub fn build(cx: &Ctx<'_>, file: FileId, graph: &ast::GraphDef) -> GraphModel {
-    let mut b = Builder {
-        cx,
-        concepts: Vec::new(),
-        dims: Vec::new(),
-        pending: Vec::new(),
-        instances: Vec::new(),
-        scopes: vec![Scope {
-            file,
-            ..Scope::default()
-        }],
-        update: UpdateRule::FeedForward,
-        drivers: Vec::new(),
-        one: ConceptId(0),
-        expect_dim: Vec::new(),
-        expect_same: Vec::new(),
-        active: Vec::new(),
-        lenient: false,
-    };
-    b.one = b.add_concept(
-        "1",
-        ConceptKind::Intermediate,
-        (1.0, 1.0),
-        Dim::NONE,
-        None,
-        graph.name.span,
-    );
+    let mut b = Builder::new(cx, file, false, graph.name.span);
     b.concepts[0].bias = 1.0;
     b.body(0, &graph.body.stmts, 0, true);
     b.finish(graph.name.name.clone())
@@ -196,32 +139,7 @@ impl Locals for ScopeLocals<'_, '_, '_> {
 /// Checks a template no graph uses, as if a graph with one concept per port used it with
 /// its defaults. Only resolution diagnostics are reported (no model lints).
 pub fn check_template(cx: &Ctx<'_>, file: FileId, def: &ast::BehaviourDef) {
-    let mut b = Builder {
-        cx,
-        concepts: Vec::new(),
-        dims: Vec::new(),
-        pending: Vec::new(),
-        instances: Vec::new(),
-        scopes: vec![Scope {
-            file,
-            ..Scope::default()
-        }],
-        update: UpdateRule::FeedForward,
-        drivers: Vec::new(),
-        one: ConceptId(0),
-        expect_dim: Vec::new(),
-        expect_same: Vec::new(),
-        active: Vec::new(),
-        lenient: true,
-    };
-    b.one = b.add_concept(
-        "1",
-        ConceptKind::Intermediate,
-        (1.0, 1.0),
-        Dim::NONE,
-        None,
-        def.name.span,
-    );
+    let mut b = Builder::new(cx, file, true, def.name.span);
     for st in &def.body.stmts {
         let ast::GraphStmtKind::Ports(dir, ports) = &st.kind else {
             continue;
@@ -259,6 +177,38 @@ pub fn check_template(cx: &Ctx<'_>, file: FileId, def: &ast::BehaviourDef) {
 }
 
 impl<'c, 'p> Builder<'c, 'p> {
+    /// An empty builder for an item of `file` (the graph or a template checked on its own,
+    /// `lenient`) with its constant concept `1`, declared at `span`.
+    fn new(cx: &'c Ctx<'p>, file: FileId, lenient: bool, span: Span) -> Builder<'c, 'p> {
+        let mut b = Builder {
+            cx,
+            concepts: Vec::new(),
+            dims: Vec::new(),
+            pending: Vec::new(),
+            instances: Vec::new(),
+            scopes: vec![Scope {
+                file,
+                ..Scope::default()
+            }],
+            update: UpdateRule::FeedForward,
+            drivers: Vec::new(),
+            one: ConceptId(0),
+            expect_dim: Vec::new(),
+            expect_same: Vec::new(),
+            active: Vec::new(),
+            lenient,
+        };
+        b.one = b.add_concept(
+            "1",
+            ConceptKind::Intermediate,
+            (1.0, 1.0),
+            Dim::NONE,
+            None,
+            span,
+        );
+        b
+    }
+
     fn add_concept(
         &mut self,
         name: &str,
@@ -907,14 +857,10 @@ impl<'c, 'p> Builder<'c, 'p> {
             );
             return;
         }
-        let Some((tfile, item)) = self.cx.lookup(file, ItemKind::Behaviour, &u.template.name)
+        let Some((tfile, item)) =
+            self.cx
+                .lookup_or_report(file, ItemKind::Behaviour, &u.template, "behaviour template")
         else {
-            self.cx.unknown(
-                u.template.span,
-                "behaviour template",
-                &u.template.name,
-                self.cx.visible_names(file, ItemKind::Behaviour),
-            );
             return;
         };
         let ast::ItemKind::Behaviour(t) = &item.kind else {
@@ -1544,51 +1490,29 @@ impl<'c, 'p> Builder<'c, 'p> {
             radio: None,
         };
         let mut sightings = None;
-        for p in &k.inputs {
-            let Some(c) = self.concept(s, p) else { return };
-            let slot = match self.concepts[c.0 as usize].kind {
-                ConceptKind::Stream(StreamDevice::Camera) => &mut sightings,
-                ConceptKind::Stream(StreamDevice::Messages) => &mut node.messages,
-                ConceptKind::Sensor(SensorDevice::OnTarget) => &mut node.on_target,
-                ConceptKind::Sensor(SensorDevice::OnGateway) => &mut node.on_gateway,
-                _ => {
-                    self.cx.emit(
-                        names::WRONG_KIND
-                            .at(
-                                p.span,
-                                format!("`{}` cannot feed a knowledge concept", path_text(p)),
-                            )
-                            .with_label("inputs are a camera, messages, on_target or on_gateway"),
-                    );
-                    return;
-                }
-            };
-            if slot.is_some() {
-                self.cx.emit(
-                    names::DUPLICATE_DEFINITION
-                        .at(p.span, "this device is already an input")
-                        .with_label("second input of the same device"),
-                );
-                return;
-            }
-            *slot = Some(c);
-        }
-        if let Some(r) = &k.radio {
-            let Some(c) = self.concept(s, r) else { return };
-            if self.concepts[c.0 as usize].kind != ConceptKind::Broadcast {
-                self.cx.emit(
-                    names::WRONG_KIND
-                        .at(
-                            r.span,
-                            format!("`{}` is not a broadcast actuator", path_text(r)),
-                        )
-                        .with_label("`->` sends through a radio")
-                        .with_help("declare `actuator radio = broadcast`"),
-                );
-                return;
-            }
-            node.radio = Some(c);
-        }
+        let bound = self.bind_devices(
+            s,
+            k,
+            "knowledge",
+            "inputs are a camera, messages, on_target or on_gateway",
+            &mut [
+                (ConceptKind::Stream(StreamDevice::Camera), &mut sightings),
+                (
+                    ConceptKind::Stream(StreamDevice::Messages),
+                    &mut node.messages,
+                ),
+                (
+                    ConceptKind::Sensor(SensorDevice::OnTarget),
+                    &mut node.on_target,
+                ),
+                (
+                    ConceptKind::Sensor(SensorDevice::OnGateway),
+                    &mut node.on_gateway,
+                ),
+            ],
+        );
+        let Some(radio) = bound else { return };
+        node.radio = radio;
         node.exchange = share.unwrap_or(match (node.radio.is_some(), learn) {
             (false, _) => Exchange::None,
             (true, true) => Exchange::Learned,
@@ -1641,6 +1565,60 @@ impl<'c, 'p> Builder<'c, 'p> {
             return;
         }
         self.concepts[id.0 as usize].kind = ConceptKind::Knowledge(node);
+    }
+
+    /// Binds the `<- INPUTS` of a knowledge node to its device `slots` (one concept kind each)
+    /// and checks its `-> radio`. Returns the radio (if any), or `None` after a diagnostic:
+    /// an input of another kind, a device given twice, or a radio that is not a broadcast.
+    fn bind_devices(
+        &mut self,
+        s: usize,
+        k: &'p ast::KnowledgeNode,
+        node: &str,
+        inputs_are: &str,
+        slots: &mut [(ConceptKind, &mut Option<ConceptId>)],
+    ) -> Option<Option<ConceptId>> {
+        for p in &k.inputs {
+            let c = self.concept(s, p)?;
+            let kind = &self.concepts[c.0 as usize].kind;
+            let Some((_, slot)) = slots.iter_mut().find(|(want, _)| want == kind) else {
+                self.cx.emit(
+                    names::WRONG_KIND
+                        .at(
+                            p.span,
+                            format!("`{}` cannot feed a {node} concept", path_text(p)),
+                        )
+                        .with_label(inputs_are),
+                );
+                return None;
+            };
+            if slot.is_some() {
+                self.cx.emit(
+                    names::DUPLICATE_DEFINITION
+                        .at(p.span, "this device is already an input")
+                        .with_label("second input of the same device"),
+                );
+                return None;
+            }
+            **slot = Some(c);
+        }
+        let Some(r) = &k.radio else {
+            return Some(None);
+        };
+        let c = self.concept(s, r)?;
+        if self.concepts[c.0 as usize].kind != ConceptKind::Broadcast {
+            self.cx.emit(
+                names::WRONG_KIND
+                    .at(
+                        r.span,
+                        format!("`{}` is not a broadcast actuator", path_text(r)),
+                    )
+                    .with_label("`->` sends through a radio")
+                    .with_help("declare `actuator radio = broadcast`"),
+            );
+            return None;
+        }
+        Some(Some(c))
     }
 
     /// Pass 1 of `knowledge x = landmarks(...)`: the node (a placeholder until pass 2) and its
@@ -1872,51 +1850,26 @@ impl<'c, 'p> Builder<'c, 'p> {
         }
         let mut sightings = None;
         let mut odometry = None;
-        for p in &k.inputs {
-            let Some(c) = self.concept(s, p) else { return };
-            let slot = match self.concepts[c.0 as usize].kind {
-                ConceptKind::Stream(StreamDevice::Camera) => &mut sightings,
-                ConceptKind::Stream(StreamDevice::Odometry) => &mut odometry,
-                ConceptKind::Stream(StreamDevice::Messages) => &mut node.messages,
-                ConceptKind::Sensor(SensorDevice::OnTarget) => &mut node.on_target,
-                _ => {
-                    self.cx.emit(
-                        names::WRONG_KIND
-                            .at(
-                                p.span,
-                                format!("`{}` cannot feed a landmark concept", path_text(p)),
-                            )
-                            .with_label("inputs are a camera, odometry, messages or on_target"),
-                    );
-                    return;
-                }
-            };
-            if slot.is_some() {
-                self.cx.emit(
-                    names::DUPLICATE_DEFINITION
-                        .at(p.span, "this device is already an input")
-                        .with_label("second input of the same device"),
-                );
-                return;
-            }
-            *slot = Some(c);
-        }
-        if let Some(r) = &k.radio {
-            let Some(c) = self.concept(s, r) else { return };
-            if self.concepts[c.0 as usize].kind != ConceptKind::Broadcast {
-                self.cx.emit(
-                    names::WRONG_KIND
-                        .at(
-                            r.span,
-                            format!("`{}` is not a broadcast actuator", path_text(r)),
-                        )
-                        .with_label("`->` sends through a radio")
-                        .with_help("declare `actuator radio = broadcast`"),
-                );
-                return;
-            }
-            node.radio = Some(c);
-        }
+        let bound = self.bind_devices(
+            s,
+            k,
+            "landmark",
+            "inputs are a camera, odometry, messages or on_target",
+            &mut [
+                (ConceptKind::Stream(StreamDevice::Camera), &mut sightings),
+                (ConceptKind::Stream(StreamDevice::Odometry), &mut odometry),
+                (
+                    ConceptKind::Stream(StreamDevice::Messages),
+                    &mut node.messages,
+                ),
+                (
+                    ConceptKind::Sensor(SensorDevice::OnTarget),
+                    &mut node.on_target,
+                ),
+            ],
+        );
+        let Some(radio) = bound else { return };
+        node.radio = radio;
         let mut need = Vec::new();
         if sightings.is_none() {
             need.push("a camera");
@@ -2012,26 +1965,8 @@ impl<'c, 'p> Builder<'c, 'p> {
                 Some(BehaviourExpr::Sum(out))
             }
             ast::BExprKind::Name(p) => {
-                let first = &p.segments[0].name;
-                if p.segments.len() == 1 {
-                    if let Some(&c) = self.scopes[s].composites.get(first) {
-                        return self.bexpr(s, c, depth + 1);
-                    }
-                }
-                if let Some(&inst) = self.scopes[s].instances.get(first) {
-                    if p.segments.len() == 1 {
-                        return Some(self.expand(inst));
-                    }
-                    let rest = ast::BExpr {
-                        kind: ast::BExprKind::Name(ast::Path {
-                            segments: p.segments[1..].to_vec(),
-                            span: p.span,
-                        }),
-                        span: e.span,
-                    };
-                    // NOTE: a synthesised sub-expression is resolved on the spot; it never
-                    // outlives this call, so it needs no `'p` lifetime.
-                    return self.bexpr_owned(inst.0 as usize + 1, &rest, depth + 1);
+                if let Some(found) = self.named_behaviour(s, p, e.span, depth) {
+                    return found;
                 }
                 if self.scopes[s].concepts.contains_key(&path_text(p)) {
                     self.cx.emit(
@@ -2062,29 +1997,45 @@ impl<'c, 'p> Builder<'c, 'p> {
         }
     }
 
+    /// Resolves the behaviour name `p` (of the expression at `span`) to a composite, an
+    /// instance or an instance's member (`inst.member`): `Some(resolved)`, or `None` when no
+    /// composite or instance of scope `s` has its first segment's name.
+    fn named_behaviour(
+        &mut self,
+        s: usize,
+        p: &ast::Path,
+        span: Span,
+        depth: usize,
+    ) -> Option<Option<BehaviourExpr>> {
+        let first = &p.segments[0].name;
+        if p.segments.len() == 1 {
+            if let Some(&c) = self.scopes[s].composites.get(first) {
+                return Some(self.bexpr(s, c, depth + 1));
+            }
+        }
+        let &inst = self.scopes[s].instances.get(first)?;
+        if p.segments.len() == 1 {
+            return Some(Some(self.expand(inst)));
+        }
+        let rest = ast::BExpr {
+            kind: ast::BExprKind::Name(ast::Path {
+                segments: p.segments[1..].to_vec(),
+                span: p.span,
+            }),
+            span,
+        };
+        // NOTE: a synthesised sub-expression is resolved on the spot; it never outlives this
+        // call, so it needs no `'p` lifetime.
+        Some(self.bexpr_owned(inst.0 as usize + 1, &rest, depth + 1))
+    }
+
     /// Like [`Self::bexpr`] for a name path built on the fly (`inst.member`).
     fn bexpr_owned(&mut self, s: usize, e: &ast::BExpr, depth: usize) -> Option<BehaviourExpr> {
         let ast::BExprKind::Name(p) = &e.kind else {
             return None;
         };
-        let first = &p.segments[0].name;
-        if p.segments.len() == 1 {
-            if let Some(&c) = self.scopes[s].composites.get(first) {
-                return self.bexpr(s, c, depth + 1);
-            }
-        }
-        if let Some(&inst) = self.scopes[s].instances.get(first) {
-            if p.segments.len() == 1 {
-                return Some(self.expand(inst));
-            }
-            let rest = ast::BExpr {
-                kind: ast::BExprKind::Name(ast::Path {
-                    segments: p.segments[1..].to_vec(),
-                    span: p.span,
-                }),
-                span: e.span,
-            };
-            return self.bexpr_owned(inst.0 as usize + 1, &rest, depth + 1);
+        if let Some(found) = self.named_behaviour(s, p, e.span, depth) {
+            return found;
         }
         self.cx.unknown(p.span, "behaviour", &path_text(p), []);
         None

@@ -10,15 +10,13 @@
 //! drawing for the robots in robot order (iterative rules: robot by robot), so a trial is a
 //! pure function of its seed.
 
-use crate::check::model::{
-    Activation, Combine, KnowledgeOutput, LandmarkOutput, StreamDevice, UpdateRule,
-};
+use crate::check::model::{Combine, KnowledgeOutput, LandmarkOutput, StreamDevice, UpdateRule};
 use crate::compile::hmm_slot::{
     KnowledgeBinding, KnowledgeInputs, KnowledgeRuntime, KnowledgeValues,
 };
 use crate::compile::landmark_slot::LandmarkRuntime;
 use crate::compile::plan::{
-    ActuatorId, ActuatorKind, NodeId, NodeKind, Plan, PlanEdge, PlanNode, PlanOperand,
+    ActuatorId, ActuatorKind, NodeId, NodeKind, Plan, PlanEdge, PlanNode, PlanOperand, RandomSlot,
     run_gate_program, seconds_to_ticks,
 };
 use crate::knowledge::landmarks::{LandmarkInputs, LandmarkOutputs, Mark};
@@ -281,14 +279,7 @@ impl Slots<'_> {
             NodeKind::Random(s) => {
                 let spec = self.plan.randoms[s.0 as usize];
                 let st = &mut self.randoms[s.0 as usize * robots + r];
-                if st.remaining == 0 {
-                    let lo = operand(spec.lo, vals);
-                    let hi = operand(spec.hi, vals);
-                    let u: Real = self.rng.random();
-                    st.value = lo + (hi - lo) * u;
-                    st.remaining = spec.period;
-                }
-                st.remaining -= 1;
+                step_random(spec, st, vals, self.rng);
             }
             NodeKind::Latch(s) => {
                 let spec = self.plan.latches[s.0 as usize];
@@ -374,14 +365,7 @@ impl Slots<'_> {
                 let spec = self.plan.randoms[s.0 as usize];
                 let st = &mut self.randoms[s.0 as usize * robots..(s.0 as usize + 1) * robots];
                 for (vals, st) in values.chunks_exact_mut(n).zip(st) {
-                    if st.remaining == 0 {
-                        let lo = operand(spec.lo, vals);
-                        let hi = operand(spec.hi, vals);
-                        let u: Real = self.rng.random();
-                        st.value = lo + (hi - lo) * u;
-                        st.remaining = spec.period;
-                    }
-                    st.remaining -= 1;
+                    step_random(spec, st, vals, self.rng);
                     vals[i] = st.value;
                 }
             }
@@ -440,26 +424,6 @@ impl Slots<'_> {
             _ => return None,
         };
         Some(v)
-    }
-}
-
-#[inline(always)]
-fn activate(a: Activation, x: Real) -> Real {
-    match a {
-        Activation::Linear => x,
-        Activation::Sigmoid(l) => 1.0 / (1.0 + (-l * x).exp()),
-        Activation::Tanh(l) => (l * x).tanh(),
-        Activation::Bivalent => (x > 0.0) as u8 as Real,
-        Activation::Trivalent => {
-            if x > 0.0 {
-                1.0
-            } else if x < 0.0 {
-                -1.0
-            } else {
-                0.0
-            }
-        }
-        Activation::Threshold(t) => (x >= t) as u8 as Real,
     }
 }
 
@@ -554,6 +518,20 @@ fn combine<const RESCALE: bool>(
         (false, true) => combine_with::<RESCALE, false, true>(c, edges, cur, prev, gate_on),
         (true, true) => combine_with::<RESCALE, true, true>(c, edges, cur, prev, gate_on),
     }
+}
+
+/// Advances one robot's random slot by a tick: a new draw in `[lo, hi)` (read from `vals`)
+/// once the last one has lasted its period.
+#[inline(always)]
+fn step_random(spec: RandomSlot, st: &mut RandomState, vals: &[Real], rng: &mut Rng) {
+    if st.remaining == 0 {
+        let lo = operand(spec.lo, vals);
+        let hi = operand(spec.hi, vals);
+        let u: Real = rng.random();
+        st.value = lo + (hi - lo) * u;
+        st.remaining = spec.period;
+    }
+    st.remaining -= 1;
 }
 
 fn operand(o: PlanOperand, vals: &[Real]) -> Real {
@@ -709,7 +687,7 @@ fn iterate<const MODE: u8>(
                     let own = if MODE == 1 { old } else { 0.0 };
                     combine::<false>(node, edges, vals, prev, mask) + own
                 };
-                let v = clamp(activate(node.activation, x + node.bias), node.lo, node.hi);
+                let v = clamp(node.activation.apply(x + node.bias), node.lo, node.hi);
                 delta = delta.max((v - old).abs());
                 v
             } else {
@@ -845,7 +823,7 @@ impl Controller for PlanController {
                                         mask,
                                     );
                                     cur[i] = clamp(
-                                        activate(node.activation, x + node.bias),
+                                        node.activation.apply(x + node.bias),
                                         node.lo,
                                         node.hi,
                                     );

@@ -123,7 +123,7 @@ declare_lint! {
 use std::collections::BTreeSet;
 
 use crate::check::model::{
-    BehaviourExpr, ConceptId, ConceptKind, Condition, GraphModel, InstanceId, Operand, UpdateRule,
+    BehaviourExpr, ConceptId, ConceptKind, Condition, GraphModel, Instance, InstanceId, UpdateRule,
 };
 use crate::diag::{Diagnostic, FileId, Span};
 
@@ -171,60 +171,15 @@ pub fn expr_drives(m: &GraphModel, e: &BehaviourExpr) -> BTreeSet<ConceptId> {
         .collect()
 }
 
-/// Concepts a concept's kind reads (operands, inputs), besides its edges.
-fn kind_inputs(kind: &ConceptKind, out: &mut Vec<ConceptId>) {
-    let op = |o: &Operand, out: &mut Vec<ConceptId>| {
-        if let Operand::Concept(c) = o {
-            out.push(*c);
-        }
-    };
-    match kind {
-        ConceptKind::Timer { phases } => phases.iter().for_each(|(_, d)| op(d, out)),
-        ConceptKind::TimerPhase { timer, .. } => out.push(*timer),
-        ConceptKind::Random { lo, hi, .. } => {
-            op(lo, out);
-            op(hi, out);
-        }
-        ConceptKind::Latch { set, reset } => {
-            out.push(*set);
-            out.extend(*reset);
-        }
-        ConceptKind::Counter { input, reset } => {
-            out.push(*input);
-            out.extend(*reset);
-        }
-        ConceptKind::Knowledge(h) => {
-            out.push(h.sightings);
-            out.extend(h.on_target);
-            out.extend(h.on_gateway);
-            out.extend(h.messages);
-        }
-        ConceptKind::KnowledgeOut { node, .. } => out.push(*node),
-        ConceptKind::Landmarks(m) => {
-            out.push(m.sightings);
-            out.push(m.odometry);
-            out.extend(m.on_target);
-            out.extend(m.messages);
-            out.extend(m.turn);
-        }
-        ConceptKind::LandmarkOut { node, .. } => out.push(*node),
-        _ => {}
-    }
-}
-
-fn conditions(e: &BehaviourExpr, out: &mut Vec<ConceptId>) {
-    match e {
-        BehaviourExpr::Instance(_) => {}
-        BehaviourExpr::Sum(parts) => parts.iter().for_each(|p| conditions(p, out)),
-        BehaviourExpr::Select(entries) => {
-            for s in entries {
-                if let Condition::When { concept, .. } = s.when {
-                    out.push(concept);
-                }
-                conditions(&s.behaviour, out);
-            }
-        }
-    }
+/// The `unreachable-concept` warning on an instance no select enables.
+fn never_selected(inst: &Instance) -> Diagnostic {
+    UNREACHABLE_CONCEPT
+        .at(
+            span_of(inst.origin),
+            format!("behaviour `{}` is never selected", inst.name),
+        )
+        .with_label("no select enables this instance")
+        .with_help("add it to a `select` block or a composite that one selects")
 }
 
 /// Whether a condition is always true: `otherwise`, or a constant concept above 0.5.
@@ -241,7 +196,7 @@ fn always(m: &GraphModel, c: &Condition) -> bool {
             let v = if concept == m.one {
                 1.0
             } else {
-                crate::check::resolve::activate(k.activation, k.bias).clamp(k.range.0, k.range.1)
+                k.activation.apply(k.bias).clamp(k.range.0, k.range.1)
             };
             (v > 0.5) != negate
         }
@@ -277,11 +232,11 @@ pub fn lint_model(m: &GraphModel, out: &mut Vec<Diagnostic>) {
         }
     }
     let mut conds = Vec::new();
-    m.drivers.iter().for_each(|d| conditions(d, &mut conds));
+    m.drivers.iter().for_each(|d| d.conditions(&mut conds));
     let mut inputs = Vec::new();
     for (i, c) in m.concepts.iter().enumerate() {
         inputs.clear();
-        kind_inputs(&c.kind, &mut inputs);
+        c.kind.inputs(&mut inputs);
         for &x in &inputs {
             read[x.0 as usize] = true;
             preds[i].push(x);
@@ -331,18 +286,7 @@ pub fn lint_model(m: &GraphModel, out: &mut Vec<Diagnostic>) {
         if let Some(owner) = c.owner {
             if !is_selected(owner) {
                 if reported_instances.insert(owner) {
-                    let inst = &m.instances[owner.0 as usize];
-                    out.push(
-                        UNREACHABLE_CONCEPT
-                            .at(
-                                span_of(inst.origin),
-                                format!("behaviour `{}` is never selected", inst.name),
-                            )
-                            .with_label("no select enables this instance")
-                            .with_help(
-                                "add it to a `select` block or a composite that one selects",
-                            ),
-                    );
+                    out.push(never_selected(&m.instances[owner.0 as usize]));
                 }
                 continue;
             }
@@ -375,15 +319,7 @@ pub fn lint_model(m: &GraphModel, out: &mut Vec<Diagnostic>) {
             && !reported_instances.contains(&id)
             && !instance_drives(m, id).is_empty()
         {
-            out.push(
-                UNREACHABLE_CONCEPT
-                    .at(
-                        span_of(inst.origin),
-                        format!("behaviour `{}` is never selected", inst.name),
-                    )
-                    .with_label("no select enables this instance")
-                    .with_help("add it to a `select` block or a composite that one selects"),
-            );
+            out.push(never_selected(inst));
         }
     }
 

@@ -639,9 +639,9 @@ fn report_of_a_folder_without_a_run_fails() {
 /// The time cap of the reduced runs, seconds.
 const REDUCED_MAX_TIME: &str = "600";
 
-/// `text` with every `max_time: N` set to [`REDUCED_MAX_TIME`] and every source path starting
+/// `text` with every `max_time: N` set to `cap` and every source path starting
 /// `"../` made absolute (from `base`); panics if there is neither.
-fn reduced_definition(text: &str, base: &Path) -> String {
+fn reduced_definition_with(text: &str, base: &Path, cap: &str) -> String {
     let mut out = String::with_capacity(text.len());
     let mut rest = text;
     let mut caps = 0;
@@ -653,7 +653,7 @@ fn reduced_definition(text: &str, base: &Path) -> String {
             .unwrap_or(value.len());
         out.push_str(&rest[..i]);
         out.push_str("max_time: ");
-        out.push_str(REDUCED_MAX_TIME);
+        out.push_str(cap);
         rest = &value[len..];
         caps += 1;
     }
@@ -671,31 +671,51 @@ fn reduced_definition(text: &str, base: &Path) -> String {
 /// paths, since the copy lives elsewhere); the shipped caps (3000 s) with swarms of 40 take
 /// minutes in the debug profile.
 fn reduced_run(name: &str) {
+    reduced_run_with(name, "3", REDUCED_MAX_TIME);
+}
+
+/// [`reduced_run`] with `trials` trials and time cap `cap` (seconds); the run is made with
+/// `--jobs 1` and again with `--jobs 2`, whose files must be identical.
+fn reduced_run_with(name: &str, trials: &str, cap: &str) {
     let dir = scratch(&format!("shipped-{name}"));
     let text = std::fs::read_to_string(root().join(format!("experiments/{name}.ron"))).unwrap();
     let def = dir.join(format!("{name}.ron"));
-    std::fs::write(&def, reduced_definition(&text, root())).unwrap();
-    let out_dir = dir.join("out");
-    ok(&[
-        "run",
-        &path_arg(&def),
-        "--trials",
-        "3",
-        "--seed",
-        "1",
-        "--jobs",
-        "1",
-        "-q",
-        "--out",
-        &path_arg(&out_dir),
-    ]);
-    let summary = std::fs::read_to_string(out_dir.join("summary.json")).unwrap();
+    std::fs::write(&def, reduced_definition_with(&text, root(), cap)).unwrap();
+    let run = |jobs: &str, out: &Path| {
+        ok(&[
+            "run",
+            &path_arg(&def),
+            "--trials",
+            trials,
+            "--seed",
+            "1",
+            "--jobs",
+            jobs,
+            "-q",
+            "--out",
+            &path_arg(out),
+        ])
+    };
+    let (one, two) = (dir.join("out"), dir.join("out-jobs-2"));
+    run("1", &one);
+    run("2", &two);
+    for file in ["trials.csv", "summary.json", "report.md"] {
+        let a = std::fs::read(one.join(file)).unwrap();
+        let b = std::fs::read(two.join(file)).unwrap();
+        assert!(
+            a == b,
+            "{name}: {file} differs between --jobs 1 and --jobs 2"
+        );
+    }
+    let summary = std::fs::read_to_string(one.join("summary.json")).unwrap();
     let v: serde_json::Value = serde_json::from_str(&summary).unwrap();
     assert_eq!(v["experiment"], name);
     assert_eq!(v["seed"], 1);
+    let cap: f64 = cap.parse().unwrap();
+    let trials: u64 = trials.parse().unwrap();
     for c in v["conditions"].as_array().unwrap() {
-        assert_eq!(c["trials"], 3, "{c}");
-        assert_eq!(c["time_cap"], 600.0, "{c}");
+        assert_eq!(c["trials"], trials, "{c}");
+        assert_eq!(c["time_cap"], cap, "{c}");
     }
     insta::assert_snapshot!(format!("summary_{name}"), summary);
 }
@@ -728,4 +748,42 @@ fn shipped_e5_reduced() {
 #[test]
 fn shipped_e6_reduced() {
     reduced_run("e6-prior-vs-learned");
+}
+
+// The landmark experiments: one trial per condition and a 200 s cap keep these fast in the
+// debug profile (e7-lhs alone has 21 conditions of up to 40 robots).
+
+#[test]
+fn shipped_e7_landmarks_reduced() {
+    reduced_run_with("e7-landmarks", "1", "200");
+}
+
+#[test]
+fn shipped_e7_scaling_reduced() {
+    reduced_run_with("e7-scaling", "1", "200");
+}
+
+#[test]
+fn shipped_e7_thresholds_reduced() {
+    reduced_run_with("e7-thresholds", "1", "200");
+}
+
+#[test]
+fn shipped_e7_distributions_reduced() {
+    reduced_run_with("e7-distributions", "1", "200");
+}
+
+#[test]
+fn shipped_e7_odometry_reduced() {
+    reduced_run_with("e7-odometry", "1", "200");
+}
+
+#[test]
+fn shipped_e7_dominance_reduced() {
+    reduced_run_with("e7-dominance", "1", "200");
+}
+
+#[test]
+fn shipped_e7_lhs_reduced() {
+    reduced_run_with("e7-lhs", "1", "200");
 }

@@ -269,26 +269,24 @@ pub fn prepare(
     })
 }
 
-/// Splits overrides between the graph and the world: a path goes to the world when it names
-/// one of the world's top-level constants, to the graph otherwise.
+/// Splits overrides between the graph and the world by the parameters each declares
+/// ([`Checked::parameters`], [`Checked::world_parameters`]): a constant both use goes to both;
+/// a path neither knows goes to the graph, whose resolution reports it as `unknown-override`
+/// with a did-you-mean.
 fn split_overrides(
     checked: &Checked,
     condition: &Condition,
     all: &Overrides,
 ) -> (Overrides, Overrides) {
+    let in_graph = checked.parameters(&condition.graph);
+    let in_world = checked.world_parameters(&condition.world, condition.layout.as_deref());
     let mut graph = Overrides::new();
     let mut world = Overrides::new();
     for (path, q) in all {
-        // A world accepts the override only if it uses it; try it alone.
-        let mut probe = Overrides::new();
-        probe.insert(path.clone(), *q);
-        let used_by_world = !path.contains('.')
-            && checked
-                .world(&condition.world, condition.layout.as_deref(), &probe)
-                .is_ok();
-        if used_by_world {
+        if in_world.contains_key(path) {
             world.insert(path.clone(), *q);
-        } else {
+        }
+        if in_graph.contains_key(path) || !in_world.contains_key(path) {
             graph.insert(path.clone(), *q);
         }
     }

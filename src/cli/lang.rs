@@ -6,6 +6,7 @@ use clap::{Args, ValueEnum};
 
 use crate::check;
 use crate::cli::files::{self, Kind};
+use crate::cli::sim;
 use crate::cli::{CmdResult, FAILED, Failure, Format, OK};
 use crate::diag::{Diagnostic, SourceMap};
 
@@ -245,37 +246,12 @@ fn graph_or_fail(file: &Path, graph: Option<&str>) -> Result<crate::check::Graph
         Format::Human,
         false,
     );
-    let own = checked.program.roots.first().copied();
-    let graphs: Vec<String> = own
-        .map(|f| {
-            checked
-                .program
-                .items(f)
-                .iter()
-                .filter_map(|i| match &i.kind {
-                    crate::syntax::ast::ItemKind::Graph(d) => Some(d.name.name.clone()),
-                    _ => None,
-                })
-                .collect()
-        })
-        .unwrap_or_default();
-    let name = match (graph, graphs.as_slice()) {
-        (Some(g), _) => g.to_string(),
-        (None, [one]) => one.clone(),
-        (None, []) => {
-            return Err(Failure::usage(format!(
-                "{} defines no graph",
-                files::display(file)
-            )));
-        }
-        (None, many) => {
-            return Err(Failure::usage(format!(
-                "{} defines several graphs ({}): choose one with --graph",
-                files::display(file),
-                many.join(", ")
-            )));
-        }
-    };
+    let name = sim::choose(
+        "graph",
+        graph.map(String::from),
+        sim::own_items(&checked, file, sim::graph_name),
+        file,
+    )?;
     if counts.errors > 0 {
         return Err(Failure::failed(format!(
             "{} has errors",

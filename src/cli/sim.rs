@@ -95,7 +95,7 @@ fn load(paths: &[PathBuf]) -> Result<Checked, Failure> {
 }
 
 /// Names of the items of `kind` defined in the root file `path` (not in its imports).
-fn own_items(
+pub(super) fn own_items(
     checked: &Checked,
     path: &Path,
     pick: impl Fn(&crate::syntax::ast::ItemKind) -> Option<String>,
@@ -112,7 +112,7 @@ fn own_items(
         .collect()
 }
 
-fn choose(
+pub(super) fn choose(
     what: &str,
     given: Option<String>,
     found: Vec<String>,
@@ -348,14 +348,14 @@ impl SimArgs {
     }
 }
 
-fn graph_name(k: &crate::syntax::ast::ItemKind) -> Option<String> {
+pub(super) fn graph_name(k: &crate::syntax::ast::ItemKind) -> Option<String> {
     match k {
         crate::syntax::ast::ItemKind::Graph(g) => Some(g.name.name.clone()),
         _ => None,
     }
 }
 
-fn world_name(k: &crate::syntax::ast::ItemKind) -> Option<String> {
+pub(super) fn world_name(k: &crate::syntax::ast::ItemKind) -> Option<String> {
     match k {
         crate::syntax::ast::ItemKind::World(w) => Some(w.name.name.clone()),
         _ => None,

@@ -2,22 +2,26 @@
 //! every robot once per tick.
 //!
 //! NOTE: per tick the evaluator walks the plan's flat arrays with `match` on small `Copy`
-//! enums; it allocates nothing and calls nothing through a vtable. Feedforward plans run
-//! node-major (each node for every robot before the next node): robots are independent within
-//! a tick, so the inner loop has one branch pattern and no dependency chain. Iterative rules
+//! enums; it allocates nothing and calls nothing through a vtable. Values are stored
+//! node-major (one column of `robots` values per node). Feedforward plans run node by node,
+//! each node for every robot before the next: robots are independent within a tick, so a
+//! computed node is a few passes over contiguous columns (one per incoming edge) that the
+//! compiler vectorises, with no branch left per robot. Iterative rules
 //! run robot by robot (each robot converges on its own). Randomness comes only from the
 //! generator handed to [`PlanController::new`]: random concepts in evaluation order, each
 //! drawing for the robots in robot order (iterative rules: robot by robot), so a trial is a
 //! pure function of its seed.
 
-use crate::check::model::{Combine, KnowledgeOutput, LandmarkOutput, StreamDevice, UpdateRule};
+use crate::check::model::{
+    Activation, Combine, KnowledgeOutput, LandmarkOutput, StreamDevice, UpdateRule,
+};
 use crate::compile::hmm_slot::{
     KnowledgeBinding, KnowledgeInputs, KnowledgeRuntime, KnowledgeValues,
 };
 use crate::compile::landmark_slot::LandmarkRuntime;
 use crate::compile::plan::{
-    ActuatorId, ActuatorKind, NodeId, NodeKind, Plan, PlanEdge, PlanNode, PlanOperand, RandomSlot,
-    run_gate_program, seconds_to_ticks,
+    ActuatorId, ActuatorKind, GateId, NodeId, NodeKind, Plan, PlanEdge, PlanNode, PlanOperand,
+    RandomSlot, SlotId, run_gate_program, seconds_to_ticks,
 };
 use crate::knowledge::landmarks::{LandmarkInputs, LandmarkOutputs, Mark};
 use crate::math::Real;
@@ -51,8 +55,8 @@ pub struct CounterState {
 
 /// Everything a plan remembers between ticks, for the whole swarm.
 ///
-/// Node values are robot-major: `values[robot * n + node]`. Slot states are slot-major:
-/// `timers[slot * robots + robot]`.
+/// Node values are node-major: `values[node * robots + robot]`. Slot states are slot-major
+/// too: `timers[slot * robots + robot]`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SwarmState {
     pub robots: usize,
@@ -93,7 +97,7 @@ impl SwarmState {
 
     /// Value of `node` for `robot` in the last computed tick.
     pub fn value(&self, robot: usize, node: NodeId) -> Real {
-        self.values[robot * self.n + node.0 as usize]
+        self.values[node.0 as usize * self.robots + robot]
     }
 }
 
@@ -111,7 +115,17 @@ pub struct PlanController {
     winner: Vec<u16>,
     /// Per robot: the gate table row chosen this tick (`usize::MAX`: see the scratch).
     rows: Vec<usize>,
-    /// Scratch for the iterative rules: the next round's values of one robot.
+    /// Feedforward: every gate's mask as a column per gate (`gates + 1` columns of `robots`
+    /// values, the last all 1), filled from the chosen rows before the actuators run.
+    gate_cols: Vec<Real>,
+    /// Feedforward scratch: the node being computed, one value per robot, and whether any
+    /// edge drove it (max and min combines).
+    column: Vec<Real>,
+    driven: Vec<bool>,
+    /// Scratch for the iterative rules: one robot's values (`row`), its previous tick's
+    /// values (`prev_row`) and the next round's values (`next`).
+    row: Vec<Real>,
+    prev_row: Vec<Real>,
     next: Vec<Real>,
     /// Nodes whose value is read from the frame (sensors, streams): index, kind, range.
     sources: Vec<(usize, NodeKind, Real, Real)>,
@@ -138,10 +152,8 @@ impl PlanController {
         // The constant node is written once, in both buffers, and never recomputed.
         for (i, node) in plan.nodes.iter().enumerate() {
             if node.kind == NodeKind::One {
-                for r in 0..robots {
-                    state.values[r * n + i] = 1.0;
-                    state.prev[r * n + i] = 1.0;
-                }
+                state.values[i * robots..(i + 1) * robots].fill(1.0);
+                state.prev[i * robots..(i + 1) * robots].fill(1.0);
             }
         }
         let act = |kind| {
@@ -186,6 +198,11 @@ impl PlanController {
             gate_on,
             winner: vec![u16::MAX; plan.actuators.len() * robots],
             rows: vec![usize::MAX; robots],
+            gate_cols: vec![1.0; stride * robots],
+            column: vec![0.0; robots],
+            driven: vec![false; robots],
+            row: vec![0.0; n],
+            prev_row: vec![0.0; n],
             next: vec![0.0; n],
             sources,
             steps,
@@ -236,6 +253,40 @@ impl PlanController {
     }
 }
 
+/// One robot's node values, read by node: a robot's row (iterative rules) or its entries
+/// of the node-major buffer (feedforward).
+trait Vals {
+    fn at(&self, node: NodeId) -> Real;
+}
+
+impl Vals for [Real] {
+    #[inline(always)]
+    fn at(&self, node: NodeId) -> Real {
+        self[node.0 as usize]
+    }
+}
+
+/// Robot `r`'s values inside a node-major buffer.
+#[derive(Clone, Copy)]
+struct Column<'a> {
+    values: &'a [Real],
+    robots: usize,
+    r: usize,
+}
+
+impl Vals for Column<'_> {
+    #[inline(always)]
+    fn at(&self, node: NodeId) -> Real {
+        self.values[node.0 as usize * self.robots + self.r]
+    }
+}
+
+/// Node `node`'s column (one value per robot) of a node-major buffer.
+#[inline(always)]
+fn column(values: &[Real], node: usize, robots: usize) -> &[Real] {
+    &values[node * robots..(node + 1) * robots]
+}
+
 /// The stateful slots of the swarm, borrowed for one tick.
 struct Slots<'a> {
     plan: &'a Plan,
@@ -256,7 +307,7 @@ impl Slots<'_> {
     /// Advances robot `r`'s slot of a stateful node by one tick, reading its inputs from
     /// `vals` (robot `r`'s values).
     #[inline(always)]
-    fn update(&mut self, kind: NodeKind, r: usize, vals: &[Real]) {
+    fn update<V: Vals + ?Sized>(&mut self, kind: NodeKind, r: usize, vals: &V) {
         let robots = self.robots;
         match kind {
             NodeKind::Timer(s) => {
@@ -284,18 +335,18 @@ impl Slots<'_> {
             NodeKind::Latch(s) => {
                 let spec = self.plan.latches[s.0 as usize];
                 let st = &mut self.latches[s.0 as usize * robots + r];
-                if vals[spec.set.0 as usize] > 0.5 {
+                if vals.at(spec.set) > 0.5 {
                     *st = true;
-                } else if spec.reset.is_some_and(|x| vals[x.0 as usize] > 0.5) {
+                } else if spec.reset.is_some_and(|x| vals.at(x) > 0.5) {
                     *st = false;
                 }
             }
             NodeKind::Counter(s) => {
                 let spec = self.plan.counters[s.0 as usize];
                 let st = &mut self.counters[s.0 as usize * robots + r];
-                let high = vals[spec.input.0 as usize] > 0.5;
+                let high = vals.at(spec.input) > 0.5;
                 // NOTE: a reset wins over a rising edge on the same tick (the edge is consumed).
-                if spec.reset.is_some_and(|x| vals[x.0 as usize] > 0.5) {
+                if spec.reset.is_some_and(|x| vals.at(x) > 0.5) {
                     st.count = 0;
                 } else if high && !st.high {
                     st.count = st.count.saturating_add(1);
@@ -307,7 +358,7 @@ impl Slots<'_> {
                 let frame = self.frame;
                 // An unbound flag falls back to the raw sensor.
                 let flag = |n: Option<NodeId>, raw: &[bool]| match n {
-                    Some(n) => vals[n.0 as usize] > 0.5,
+                    Some(n) => vals.at(n) > 0.5,
                     None => raw[r],
                 };
                 let inputs = KnowledgeInputs {
@@ -320,8 +371,10 @@ impl Slots<'_> {
                     on_target: flag(spec.on_target, &frame.on_target),
                     on_gateway: flag(spec.on_gateway, &frame.on_gateway),
                 };
-                self.kvals[s.0 as usize * robots + r] =
-                    self.knowledge.step(s.0 as usize, r, &inputs, self.rng);
+                // Written in place: returning the outputs by value costs a stalled copy.
+                let out = &mut self.kvals[s.0 as usize * robots + r];
+                self.knowledge
+                    .step_into(s.0 as usize, r, &inputs, self.rng, out);
             }
             NodeKind::Landmarks(s) => {
                 let spec = &self.plan.landmarks[s.0 as usize];
@@ -335,10 +388,10 @@ impl Slots<'_> {
                     },
                     odometry: frame.odometry.get(r).copied().unwrap_or_default(),
                     on_target: match spec.on_target {
-                        Some(n) => vals[n.0 as usize] > 0.5,
+                        Some(n) => vals.at(n) > 0.5,
                         None => frame.on_target[r],
                     },
-                    turn: spec.turn.is_some_and(|n| vals[n.0 as usize] > 0.5),
+                    turn: spec.turn.is_some_and(|n| vals.at(n) > 0.5),
                 };
                 self.lvals[s.0 as usize * robots + r] =
                     self.landmarks.step(s.0 as usize, r, &inputs, self.rng);
@@ -347,35 +400,46 @@ impl Slots<'_> {
         }
     }
 
-    /// Feedforward: steps node `i` (stateful or derived) for every robot, in robot order,
-    /// and writes its values into `values` (robot-major, `n` per robot).
+    /// Feedforward: steps a stateful or derived node for every robot, in robot order,
+    /// reading the node-major `values` and writing the node's new column into `out`.
     #[inline(always)]
-    fn eval_node(&mut self, i: usize, kind: NodeKind, n: usize, values: &mut [Real]) {
+    fn eval_node(&mut self, kind: NodeKind, values: &[Real], out: &mut [Real]) {
         let robots = self.robots;
+        let col = |s: SlotId| s.0 as usize * robots..(s.0 as usize + 1) * robots;
         match kind {
-            // The two most common kinds get their own loops (one branch per node, not per
-            // robot); they behave exactly as `update` + `value`.
+            // The common kinds get their own loops (one branch per node, not per robot);
+            // they behave exactly as `update` + `value`.
             NodeKind::TimerPhase { timer, phase } => {
-                let st = &self.timers[timer.0 as usize * robots..(timer.0 as usize + 1) * robots];
-                for (vals, t) in values.chunks_exact_mut(n).zip(st) {
-                    vals[i] = (t.phase == phase) as u8 as Real;
+                for (o, t) in out.iter_mut().zip(&self.timers[col(timer)]) {
+                    *o = (t.phase == phase) as u8 as Real;
                 }
             }
             NodeKind::Random(s) => {
                 let spec = self.plan.randoms[s.0 as usize];
-                let st = &mut self.randoms[s.0 as usize * robots..(s.0 as usize + 1) * robots];
-                for (vals, st) in values.chunks_exact_mut(n).zip(st) {
-                    step_random(spec, st, vals, self.rng);
-                    vals[i] = st.value;
+                for (r, (o, st)) in out.iter_mut().zip(&mut self.randoms[col(s)]).enumerate() {
+                    step_random(spec, st, &Column { values, robots, r }, self.rng);
+                    *o = st.value;
+                }
+            }
+            NodeKind::KnowledgeOut { node, output } => {
+                let ks = &self.kvals[col(node)];
+                for (o, k) in out.iter_mut().zip(ks) {
+                    *o = knowledge_output(k, output);
+                }
+            }
+            NodeKind::LandmarkOut { node, output } => {
+                let ls = &self.lvals[col(node)];
+                for (o, m) in out.iter_mut().zip(ls) {
+                    *o = landmark_output(m, output);
                 }
             }
             _ => {
                 let stateful = kind.is_stateful();
-                for (r, vals) in values.chunks_exact_mut(n).enumerate() {
+                for (r, o) in out.iter_mut().enumerate() {
                     if stateful {
-                        self.update(kind, r, vals);
+                        self.update(kind, r, &Column { values, robots, r });
                     }
-                    vals[i] = self.value(kind, r).unwrap_or(0.0);
+                    *o = self.value(kind, r).unwrap_or(0.0);
                 }
             }
         }
@@ -396,34 +460,44 @@ impl Slots<'_> {
             NodeKind::Counter(s) => self.counters[s.0 as usize * robots + r].count as Real,
             NodeKind::Knowledge(s) => self.kvals[s.0 as usize * robots + r].confidence,
             NodeKind::KnowledgeOut { node, output } => {
-                let k = &self.kvals[node.0 as usize * robots + r];
-                match output {
-                    KnowledgeOutput::InTarget => k.in_target as u8 as Real,
-                    KnowledgeOutput::Confidence => k.confidence,
-                    KnowledgeOutput::State => {
-                        if k.state == u16::MAX {
-                            0.0
-                        } else {
-                            k.state as Real
-                        }
-                    }
-                    KnowledgeOutput::Knows => k.knows as u8 as Real,
-                }
+                knowledge_output(&self.kvals[node.0 as usize * robots + r], output)
             }
             NodeKind::Landmarks(s) => self.lvals[s.0 as usize * robots + r].step,
             NodeKind::LandmarkOut { node, output } => {
-                let m = &self.lvals[node.0 as usize * robots + r];
-                match output {
-                    LandmarkOutput::Step => m.step,
-                    LandmarkOutput::Error => m.error,
-                    LandmarkOutput::Knows => m.knows as u8 as Real,
-                    LandmarkOutput::Near => (m.mark == Mark::Near) as u8 as Real,
-                    LandmarkOutput::Far => (m.mark == Mark::Far) as u8 as Real,
-                }
+                landmark_output(&self.lvals[node.0 as usize * robots + r], output)
             }
             _ => return None,
         };
         Some(v)
+    }
+}
+
+/// The value of one output of a knowledge node.
+#[inline(always)]
+fn knowledge_output(k: &KnowledgeValues, output: KnowledgeOutput) -> Real {
+    match output {
+        KnowledgeOutput::InTarget => k.in_target as u8 as Real,
+        KnowledgeOutput::Confidence => k.confidence,
+        KnowledgeOutput::State => {
+            if k.state == u16::MAX {
+                0.0
+            } else {
+                k.state as Real
+            }
+        }
+        KnowledgeOutput::Knows => k.knows as u8 as Real,
+    }
+}
+
+/// The value of one output of a landmark node.
+#[inline(always)]
+fn landmark_output(m: &LandmarkOutputs, output: LandmarkOutput) -> Real {
+    match output {
+        LandmarkOutput::Step => m.step,
+        LandmarkOutput::Error => m.error,
+        LandmarkOutput::Knows => m.knows as u8 as Real,
+        LandmarkOutput::Near => (m.mark == Mark::Near) as u8 as Real,
+        LandmarkOutput::Far => (m.mark == Mark::Far) as u8 as Real,
     }
 }
 
@@ -439,6 +513,9 @@ fn clamp(x: Real, lo: Real, hi: Real) -> Real {
 /// `combine` over the enabled incoming edges of `edges`, each term `w * g(src)` where `g` is
 /// the identity, or `2v - 1` when `RESCALE`. No enabled edge gives 0. `GATED` and `DELAYED`
 /// say whether any edge of the node is gated or delayed (the common node has neither).
+///
+/// One robot's row; the iterative rules use it. [`combine_swarm`] is the same computation
+/// for every robot at once and must stay so, operation for operation.
 #[inline(always)]
 fn combine_with<const RESCALE: bool, const GATED: bool, const DELAYED: bool>(
     combine: Combine,
@@ -520,10 +597,112 @@ fn combine<const RESCALE: bool>(
     }
 }
 
+/// Feedforward: computes node `node` for every robot into `out` (its new column), from the
+/// node-major `values` and `prev` and the gate columns `gate_cols` (`gates + 1` columns, the
+/// last all 1). `driven` is scratch.
+///
+/// NOTE: the same operations as [`combine_with`] in the same order for each robot (edge by
+/// edge, a term `w * v` times its mask), so both give bit-identical values; an ungated
+/// edge skips the multiplication by 1, which is exact. Each edge is one pass over a
+/// column, which the compiler vectorises.
+#[inline(always)]
+fn combine_swarm(
+    node: &PlanNode,
+    edges: &[PlanEdge],
+    values: &[Real],
+    prev: &[Real],
+    gate_cols: &[Real],
+    out: &mut [Real],
+    driven: &mut [bool],
+) {
+    let robots = out.len();
+    let last = (gate_cols.len() / robots.max(1)).saturating_sub(1);
+    let src = |e: &PlanEdge| {
+        let buf = if e.delayed { prev } else { values };
+        column(buf, e.from.0 as usize, robots)
+    };
+    let mask = |e: &PlanEdge| {
+        (node.gated && e.gate != GateId::NONE)
+            .then(|| column(gate_cols, (e.gate.0 as usize).min(last), robots))
+    };
+    match node.combine {
+        Combine::Sum => {
+            out.fill(0.0);
+            for e in edges {
+                let w = e.weight;
+                match mask(e) {
+                    Some(m) => {
+                        for ((a, &v), &m) in out.iter_mut().zip(src(e)).zip(m) {
+                            *a += (w * v) * m;
+                        }
+                    }
+                    None => {
+                        for (a, &v) in out.iter_mut().zip(src(e)) {
+                            *a += w * v;
+                        }
+                    }
+                }
+            }
+        }
+        Combine::Max | Combine::Min => {
+            let max = node.combine == Combine::Max;
+            let better = |t: Real, acc: Real| if max { t > acc } else { t < acc };
+            out.fill(if max {
+                Real::NEG_INFINITY
+            } else {
+                Real::INFINITY
+            });
+            driven.fill(false);
+            for e in edges {
+                let w = e.weight;
+                match mask(e) {
+                    Some(m) => {
+                        for (((a, d), &v), &m) in
+                            out.iter_mut().zip(driven.iter_mut()).zip(src(e)).zip(m)
+                        {
+                            if m != 0.0 {
+                                let t = w * v;
+                                *a = if better(t, *a) { t } else { *a };
+                                *d = true;
+                            }
+                        }
+                    }
+                    None => {
+                        for (a, &v) in out.iter_mut().zip(src(e)) {
+                            let t = w * v;
+                            *a = if better(t, *a) { t } else { *a };
+                        }
+                        driven.fill(true);
+                    }
+                }
+            }
+            for (a, &d) in out.iter_mut().zip(driven.iter()) {
+                if !d {
+                    *a = 0.0;
+                }
+            }
+        }
+    }
+    let (bias, lo, hi) = (node.bias, node.lo, node.hi);
+    macro_rules! activate {
+        ($f:expr) => {
+            for a in out.iter_mut() {
+                *a = clamp($f(*a + bias), lo, hi);
+            }
+        };
+    }
+    // The activation is chosen once per node, not once per robot.
+    match node.activation {
+        Activation::Linear => activate!(|x: Real| x),
+        Activation::Threshold(t) => activate!(|x: Real| (x >= t) as u8 as Real),
+        a => activate!(|x: Real| a.apply(x)),
+    }
+}
+
 /// Advances one robot's random slot by a tick: a new draw in `[lo, hi)` (read from `vals`)
 /// once the last one has lasted its period.
 #[inline(always)]
-fn step_random(spec: RandomSlot, st: &mut RandomState, vals: &[Real], rng: &mut Rng) {
+fn step_random<V: Vals + ?Sized>(spec: RandomSlot, st: &mut RandomState, vals: &V, rng: &mut Rng) {
     if st.remaining == 0 {
         let lo = operand(spec.lo, vals);
         let hi = operand(spec.hi, vals);
@@ -534,14 +713,33 @@ fn step_random(spec: RandomSlot, st: &mut RandomState, vals: &[Real], rng: &mut 
     st.remaining -= 1;
 }
 
-fn operand(o: PlanOperand, vals: &[Real]) -> Real {
+#[inline(always)]
+fn operand<V: Vals + ?Sized>(o: PlanOperand, vals: &V) -> Real {
     match o {
         PlanOperand::Const(v) => v,
-        PlanOperand::Node(n) => vals[n.0 as usize],
+        PlanOperand::Node(n) => vals.at(n),
     }
 }
 
-/// Writes robot `r`'s sensor and stream readings into `vals`.
+/// One source node's reading for robot `r`.
+#[inline(always)]
+fn source_value(kind: NodeKind, lo: Real, hi: Real, f: &SensorFrame, r: usize) -> Real {
+    match kind {
+        NodeKind::Proximity(k) => clamp(f.proximity[r * PROXIMITY_COUNT + k as usize], lo, hi),
+        NodeKind::Ground(k) => clamp(f.ground[r * GROUND_COUNT + k as usize], lo, hi),
+        NodeKind::OnTarget => f.on_target[r] as u8 as Real,
+        NodeKind::OnGateway => f.on_gateway[r] as u8 as Real,
+        NodeKind::Stream(StreamDevice::Camera) => {
+            (f.sighting_offsets[r + 1] - f.sighting_offsets[r]) as Real
+        }
+        NodeKind::Stream(StreamDevice::Messages) => {
+            (f.inbox_offsets[r + 1] - f.inbox_offsets[r]) as Real
+        }
+        _ => 0.0,
+    }
+}
+
+/// Writes robot `r`'s sensor and stream readings into its row `vals`.
 #[inline(always)]
 fn read_sources(
     sources: &[(usize, NodeKind, Real, Real)],
@@ -550,83 +748,64 @@ fn read_sources(
     vals: &mut [Real],
 ) {
     for &(i, kind, lo, hi) in sources {
-        vals[i] = match kind {
-            NodeKind::Proximity(k) => clamp(f.proximity[r * PROXIMITY_COUNT + k as usize], lo, hi),
-            NodeKind::Ground(k) => clamp(f.ground[r * GROUND_COUNT + k as usize], lo, hi),
-            NodeKind::OnTarget => f.on_target[r] as u8 as Real,
-            NodeKind::OnGateway => f.on_gateway[r] as u8 as Real,
-            NodeKind::Stream(StreamDevice::Camera) => {
-                (f.sighting_offsets[r + 1] - f.sighting_offsets[r]) as Real
-            }
-            NodeKind::Stream(StreamDevice::Messages) => {
-                (f.inbox_offsets[r + 1] - f.inbox_offsets[r]) as Real
-            }
-            _ => 0.0,
-        };
+        vals[i] = source_value(kind, lo, hi, f, r);
     }
 }
 
-/// Writes every robot's sensor and stream readings into `values` (robot-major), source by
+/// Writes every robot's sensor and stream readings into the node-major `values`, source by
 /// source.
 #[inline(always)]
 fn read_sources_swarm(
     sources: &[(usize, NodeKind, Real, Real)],
     f: &SensorFrame,
-    n: usize,
+    robots: usize,
     values: &mut [Real],
 ) {
     for &(i, kind, lo, hi) in sources {
+        let col = &mut values[i * robots..(i + 1) * robots];
         match kind {
             NodeKind::Proximity(k) => {
-                for (vals, p) in values
-                    .chunks_exact_mut(n)
+                for (o, p) in col
+                    .iter_mut()
                     .zip(f.proximity.chunks_exact(PROXIMITY_COUNT))
                 {
-                    vals[i] = clamp(p[k as usize], lo, hi);
+                    *o = clamp(p[k as usize], lo, hi);
                 }
             }
             NodeKind::Ground(k) => {
-                for (vals, g) in values
-                    .chunks_exact_mut(n)
-                    .zip(f.ground.chunks_exact(GROUND_COUNT))
-                {
-                    vals[i] = clamp(g[k as usize], lo, hi);
-                }
-            }
-            NodeKind::OnTarget => {
-                for (vals, &b) in values.chunks_exact_mut(n).zip(&f.on_target) {
-                    vals[i] = b as u8 as Real;
-                }
-            }
-            NodeKind::OnGateway => {
-                for (vals, &b) in values.chunks_exact_mut(n).zip(&f.on_gateway) {
-                    vals[i] = b as u8 as Real;
+                for (o, g) in col.iter_mut().zip(f.ground.chunks_exact(GROUND_COUNT)) {
+                    *o = clamp(g[k as usize], lo, hi);
                 }
             }
             _ => {
-                for (r, vals) in values.chunks_exact_mut(n).enumerate() {
-                    read_sources(&[(i, kind, lo, hi)], f, r, vals);
+                for (r, o) in col.iter_mut().enumerate() {
+                    *o = source_value(kind, lo, hi, f, r);
                 }
             }
         }
     }
 }
 
-/// Runs the gate selection on one robot's `vals`: returns the gate table row, or
+/// Runs the gate selection on one robot's values: returns the gate table row, or
 /// `usize::MAX` after running the program into `gate_on` and `winner`.
 #[inline(always)]
-fn select_gates(plan: &Plan, vals: &[Real], gate_on: &mut [Real], winner: &mut [u16]) -> usize {
+fn select_gates<V: Vals + ?Sized>(
+    plan: &Plan,
+    vals: &V,
+    gate_on: &mut [Real],
+    winner: &mut [u16],
+) -> usize {
     if let Some(t) = &plan.gate_table {
         let mut k = 0usize;
         for (bit, c) in t.conditions.iter().enumerate() {
-            k |= ((vals[c.0 as usize] > 0.5) as usize) << bit;
+            k |= ((vals.at(*c) > 0.5) as usize) << bit;
         }
         return k;
     }
     let last = gate_on.len() - 1;
     gate_on[..last].fill(0.0);
     winner.fill(u16::MAX);
-    run_gate_program(&plan.program, |n| vals[n.0 as usize] > 0.5, gate_on, winner);
+    run_gate_program(&plan.program, |n| vals.at(n) > 0.5, gate_on, winner);
     usize::MAX
 }
 
@@ -640,7 +819,8 @@ fn gate_mask<'a>(plan: &'a Plan, row: usize, scratch: &'a [Real]) -> &'a [Real] 
 }
 
 /// One robot's tick under an iterative rule; `MODE` 0 Kosko, 1 modified Kosko, 2 rescaled.
-/// Returns the gate row of the last round.
+/// `vals` is the robot's row (its previous tick's values on entry), `prev` the same values
+/// for the delayed edges. Returns the gate row of the last round.
 #[allow(clippy::too_many_arguments)]
 fn iterate<const MODE: u8>(
     plan: &Plan,
@@ -707,13 +887,7 @@ impl Controller for PlanController {
         let robots = self.state.robots;
         debug_assert_eq!(sensors.on_target.len(), robots, "sensor frame size");
         debug_assert_eq!(out.left.len(), robots, "actuator frame size");
-        let n = self.state.n;
         std::mem::swap(&mut self.state.values, &mut self.state.prev);
-        let iterative = !matches!(self.plan.update, UpdateRule::FeedForward);
-        if iterative {
-            // Iterative rules start every tick from the previous tick's values.
-            self.state.values.copy_from_slice(&self.state.prev);
-        }
         let SwarmState {
             values,
             prev,
@@ -758,47 +932,68 @@ impl Controller for PlanController {
                 iterations,
             } => (epsilon, iterations),
         };
+        // Iterative rules run robot by robot on a row gathered from the node-major buffer
+        // (the previous tick's values) and scattered back.
         macro_rules! each_robot_iterate {
             ($mode:literal) => {
                 for r in 0..robots {
+                    for (i, (v, p)) in self.row.iter_mut().zip(&mut self.prev_row).enumerate() {
+                        *v = prev[i * robots + r];
+                        *p = *v;
+                    }
                     rows[r] = iterate::<$mode>(
                         plan,
                         &self.sources,
                         &mut slots,
                         r,
-                        &mut values[r * n..(r + 1) * n],
-                        &prev[r * n..(r + 1) * n],
+                        &mut self.row,
+                        &self.prev_row,
                         &mut self.gate_on[r * stride..(r + 1) * stride],
                         &mut self.winner[r * na..(r + 1) * na],
                         &mut self.next,
                         eps,
                         iters,
                     );
+                    for (i, &v) in self.row.iter().enumerate() {
+                        values[i * robots + r] = v;
+                    }
                 }
             };
         }
         match plan.update {
             UpdateRule::FeedForward => {
-                read_sources_swarm(&self.sources, sensors, n, values);
+                read_sources_swarm(&self.sources, sensors, robots, values);
                 let split = self.gate_step.min(self.steps.len());
                 for k in 0..=self.steps.len() {
                     if k == split {
+                        // Choose every robot's row, then lay the masks out by gate.
                         if let Some(t) = &plan.gate_table {
                             // The same row index as `select_gates`, condition by condition.
                             rows.fill(0);
                             for (bit, c) in t.conditions.iter().enumerate() {
-                                for (row, vals) in rows.iter_mut().zip(values.chunks_exact(n)) {
-                                    *row |= ((vals[c.0 as usize] > 0.5) as usize) << bit;
+                                let col = column(values, c.0 as usize, robots);
+                                for (row, &v) in rows.iter_mut().zip(col) {
+                                    *row |= ((v > 0.5) as usize) << bit;
+                                }
+                            }
+                            for (r, &row) in rows.iter().enumerate() {
+                                let mask = &t.gates[row * t.stride..(row + 1) * t.stride];
+                                for (g, &m) in mask.iter().enumerate() {
+                                    self.gate_cols[g * robots + r] = m;
                                 }
                             }
                         } else {
                             for (r, row) in rows.iter_mut().enumerate() {
+                                let gate_on = &mut self.gate_on[r * stride..(r + 1) * stride];
                                 *row = select_gates(
                                     plan,
-                                    &values[r * n..(r + 1) * n],
-                                    &mut self.gate_on[r * stride..(r + 1) * stride],
+                                    &Column { values, robots, r },
+                                    gate_on,
                                     &mut self.winner[r * na..(r + 1) * na],
                                 );
+                                for (g, &m) in gate_on.iter().enumerate() {
+                                    self.gate_cols[g * robots + r] = m;
+                                }
                             }
                         }
                     }
@@ -808,58 +1003,19 @@ impl Controller for PlanController {
                     let node = &plan.nodes[i];
                     if node.kind.is_computed() {
                         let edges = &plan.edges[node.edge_start as usize..node.edge_end as usize];
-                        // One monomorphic loop per (gated, delayed, combine) shape, so the
-                        // per-robot body has no dispatch left.
-                        macro_rules! robots_loop {
-                            ($g:literal, $d:literal) => {{
-                                let robots_iter =
-                                    values.chunks_exact_mut(n).zip(prev.chunks_exact(n));
-                                let eval = |cur: &mut [Real], old: &[Real], mask: &[Real]| {
-                                    let x = combine_with::<false, $g, $d>(
-                                        node.combine,
-                                        edges,
-                                        cur,
-                                        old,
-                                        mask,
-                                    );
-                                    cur[i] = clamp(
-                                        node.activation.apply(x + node.bias),
-                                        node.lo,
-                                        node.hi,
-                                    );
-                                };
-                                match &plan.gate_table {
-                                    Some(t) if $g => {
-                                        for ((cur, old), &row) in robots_iter.zip(rows.iter()) {
-                                            let m = &t.gates[row * t.stride..(row + 1) * t.stride];
-                                            eval(cur, old, m);
-                                        }
-                                    }
-                                    // Ungated nodes never read the mask.
-                                    _ if !$g => {
-                                        for (cur, old) in robots_iter {
-                                            eval(cur, old, &[]);
-                                        }
-                                    }
-                                    _ => {
-                                        for ((cur, old), mask) in
-                                            robots_iter.zip(self.gate_on.chunks_exact(stride))
-                                        {
-                                            eval(cur, old, mask);
-                                        }
-                                    }
-                                }
-                            }};
-                        }
-                        match (node.gated, node.delayed) {
-                            (false, false) => robots_loop!(false, false),
-                            (true, false) => robots_loop!(true, false),
-                            (false, true) => robots_loop!(false, true),
-                            (true, true) => robots_loop!(true, true),
-                        }
+                        combine_swarm(
+                            node,
+                            edges,
+                            values,
+                            prev,
+                            &self.gate_cols,
+                            &mut self.column,
+                            &mut self.driven,
+                        );
                     } else {
-                        slots.eval_node(i, node.kind, n, values);
+                        slots.eval_node(node.kind, values, &mut self.column);
                     }
+                    values[i * robots..(i + 1) * robots].copy_from_slice(&self.column);
                 }
             }
             UpdateRule::Kosko { .. } => each_robot_iterate!(0),
@@ -869,11 +1025,7 @@ impl Controller for PlanController {
         // Outputs, column by column.
         for (col, wheel) in [(&mut out.left, plan.left), (&mut out.right, plan.right)] {
             match wheel {
-                Some(w) => {
-                    for (o, vals) in col.iter_mut().zip(values.chunks_exact(n)) {
-                        *o = vals[w.0 as usize];
-                    }
-                }
+                Some(w) => col.copy_from_slice(column(values, w.0 as usize, robots)),
                 None => col.fill(0.0),
             }
         }
@@ -898,7 +1050,10 @@ impl Controller for PlanController {
             out.estimate.fill(u16::MAX);
             out.broadcast.fill(None);
         } else {
-            for (r, vals) in values.chunks_exact(n).enumerate() {
+            let open = |radio: Option<NodeId>, always: bool, r: usize| {
+                always || radio.is_some_and(|x| values[x.0 as usize * robots + r] > 0.5)
+            };
+            for r in 0..robots {
                 let mut knows = false;
                 let mut estimate = u16::MAX;
                 let mut broadcast = None;
@@ -908,23 +1063,21 @@ impl Controller for PlanController {
                     if estimate == u16::MAX {
                         estimate = kv.state;
                     }
-                    if broadcast.is_none() && slot.radio.is_some() {
-                        let open = self.radio_open_always[k]
-                            || slot.radio.is_some_and(|x| vals[x.0 as usize] > 0.5);
-                        if open {
-                            broadcast = kv.broadcast;
-                        }
+                    if broadcast.is_none()
+                        && slot.radio.is_some()
+                        && open(slot.radio, self.radio_open_always[k], r)
+                    {
+                        broadcast = kv.broadcast;
                     }
                 }
                 for (k, slot) in plan.landmarks.iter().enumerate() {
                     let lv = &slots.lvals[k * robots + r];
                     knows |= lv.knows;
-                    if broadcast.is_none() && slot.radio.is_some() {
-                        let open = self.landmark_radio_open_always[k]
-                            || slot.radio.is_some_and(|x| vals[x.0 as usize] > 0.5);
-                        if open {
-                            broadcast = lv.broadcast;
-                        }
+                    if broadcast.is_none()
+                        && slot.radio.is_some()
+                        && open(slot.radio, self.landmark_radio_open_always[k], r)
+                    {
+                        broadcast = lv.broadcast;
                     }
                 }
                 out.knows[r] = knows;

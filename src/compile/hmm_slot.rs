@@ -79,6 +79,22 @@ impl KnowledgeRuntime {
         }
     }
 
+    /// [`KnowledgeRuntime::step`], writing the outputs into `out`.
+    #[inline]
+    pub fn step_into(
+        &mut self,
+        slot: usize,
+        robot: usize,
+        inputs: &KnowledgeInputs<'_>,
+        rng: &mut Rng,
+        out: &mut KnowledgeValues,
+    ) {
+        match self.nodes.get_mut(slot) {
+            Some(k) => k.step_into(robot, inputs, rng, out),
+            None => *out = KnowledgeOutputs::NONE,
+        }
+    }
+
     /// The knowledge of slot `slot`, for inspection (beliefs, learned objects).
     pub fn node(&self, slot: usize) -> Option<&SwarmKnowledge> {
         self.nodes.get(slot)

@@ -237,8 +237,22 @@ impl SwarmKnowledge {
         input: &KnowledgeInputs,
         rng: &mut Rng,
     ) -> KnowledgeOutputs {
+        let mut out = KnowledgeOutputs::NONE;
+        self.step_into(robot, input, rng, &mut out);
+        out
+    }
+
+    /// [`SwarmKnowledge::step`], writing the outputs into `out` (the plan evaluator's slot).
+    pub fn step_into(
+        &mut self,
+        robot: usize,
+        input: &KnowledgeInputs,
+        rng: &mut Rng,
+        out: &mut KnowledgeOutputs,
+    ) {
         if robot >= self.robots {
-            return KnowledgeOutputs::NONE;
+            *out = KnowledgeOutputs::NONE;
+            return;
         }
         // Track what is in view even without a model, so the bookkeeping is uniform.
         self.seen_now.fill(0);
@@ -252,7 +266,8 @@ impl SwarmKnowledge {
         self.was_on_gateway[robot] = input.on_gateway;
         let Some(hmm) = &self.hmm else {
             self.remember_seen(robot);
-            return KnowledgeOutputs::NONE;
+            *out = KnowledgeOutputs::NONE;
+            return;
         };
         let n = self.states;
         let ow = self.obs_words;
@@ -357,13 +372,13 @@ impl SwarmKnowledge {
             _ => None,
         };
         self.remember_seen(robot);
-        KnowledgeOutputs {
+        *out = KnowledgeOutputs {
             in_target: knows && state == target,
             confidence: confidence as f32,
             state: state as u16,
             knows,
             broadcast,
-        }
+        };
     }
 
     fn remember_seen(&mut self, robot: usize) {

@@ -486,6 +486,7 @@ impl Sim {
             let cell = index.dims.index(p);
             let cell_walls = index.walls.get(cell);
             let cell_cyls = index.cylinders.get(cell);
+            let cell_paint = index.paint.get(cell);
 
             // Neighbours: messages, proximity candidates, contact pairs.
             let mut near_r = [0u32; NEAR_CAP];
@@ -609,7 +610,7 @@ impl Sim {
             let mut on_gateway = false;
             for (g, off) in GROUND_SENSORS.iter().enumerate() {
                 let q = p + rotate(Vec2::new(off[0], off[1]), c, s);
-                let grey = match world.paint_at(q) {
+                let grey = match world.paint_among(cell_paint, q) {
                     Some(i) => {
                         let paint = &world.paint[i];
                         on_target |= paint.kind == PaintKind::Target;

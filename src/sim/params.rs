@@ -13,6 +13,10 @@ pub const PROXIMITY_ANGLES_DEG: [Real; 8] = [17.0, 50.0, 90.0, 150.0, -150.0, -9
 /// Ground sensor positions in the robot frame (x forward, y left), m.
 pub const GROUND_SENSORS: [[Real; 2]; 3] = [[0.03, -0.009], [0.03, 0.0], [0.03, 0.009]];
 
+/// Farthest a ground sensor sits from the robot centre, rounded up, m: floor paint is
+/// binned with this margin, so the paint of a robot's own cell covers all three sensors.
+pub const GROUND_REACH: Real = 0.05;
+
 /// Parameters of one simulated trial. `Default` gives the reference study's e-puck.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SimParams {
@@ -103,5 +107,12 @@ mod tests {
         assert_eq!(proximity_response(0.06, 0.05), 0.0);
         let r = proximity_response(0.01, 0.05);
         assert!((r - (0.0298701 - 0.368961 + 1.08212)).abs() < 1e-5, "{r}");
+    }
+
+    #[test]
+    fn ground_sensors_lie_within_their_reach() {
+        for [x, y] in GROUND_SENSORS {
+            assert!((x * x + y * y).sqrt() < GROUND_REACH, "{x}, {y}");
+        }
     }
 }

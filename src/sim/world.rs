@@ -7,7 +7,7 @@ use rand::RngExt;
 use crate::math::{Real, Vec2};
 use crate::rng::Rng;
 use crate::sim::grid::{CELL, CellLists, GridDims};
-use crate::sim::params::SimParams;
+use crate::sim::params::{GROUND_REACH, SimParams};
 use crate::sim::spec::{
     BlobId, BlobSpec, Paint, PaintKind, PaintShape, Rect, RoomId, RoomSpec, TargetPlace, WorldSpec,
 };
@@ -394,7 +394,7 @@ impl World {
             dims,
             walls: CellLists::build(&dims, &wall_rects, margin),
             cylinders: CellLists::build(&dims, &cyl_rects, margin),
-            paint: CellLists::build(&dims, &paint_rects, 0.0),
+            paint: CellLists::build(&dims, &paint_rects, GROUND_REACH),
             margin,
         };
     }
@@ -410,11 +410,14 @@ impl World {
     /// The top-most paint patch under `p`, by index into `paint`.
     #[inline]
     pub fn paint_at(&self, p: Vec2) -> Option<usize> {
-        let c = self.index.dims.index(p);
-        self.index
-            .paint
-            .get(c)
-            .iter()
+        self.paint_among(self.index.paint.get(self.index.dims.index(p)), p)
+    }
+
+    /// The top-most patch under `p` among `cell` (a cell's paint list, ascending): the
+    /// list of the cell of any point within [`GROUND_REACH`] of `p` will do.
+    #[inline]
+    pub fn paint_among(&self, cell: &[u32], p: Vec2) -> Option<usize> {
+        cell.iter()
             .rev()
             .map(|&i| i as usize)
             .find(|&i| paint_contains(&self.paint[i], p))

@@ -53,6 +53,10 @@ pub struct BenchArgs {
     /// Seed of the placement.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Runs of the same trial; the figures are those of the median run (the fastest one is
+    /// printed too). Several runs make the figure robust to a busy machine.
+    #[arg(long, default_value_t = 1)]
+    repeat: u32,
     /// Output format (json keys: robots, ticks, wall_s, robot_ticks_per_s, ns_per_robot_tick).
     #[arg(long, value_enum, default_value_t)]
     format: Format,
@@ -60,8 +64,10 @@ pub struct BenchArgs {
 
 impl BenchArgs {
     pub fn run(self) -> CmdResult {
-        if self.robots == 0 || self.seconds == 0 {
-            return Err(Failure::usage("--robots and --seconds must be at least 1"));
+        if self.robots == 0 || self.seconds == 0 || self.repeat == 0 {
+            return Err(Failure::usage(
+                "--robots, --seconds and --repeat must be at least 1",
+            ));
         }
         let mut loader = |p: &Path| {
             let name = files::display(p);
@@ -116,26 +122,36 @@ impl BenchArgs {
                 "office (32 x 32 m, 16 rooms)".to_string()
             }
         };
-        let (mut sim, mut controller) = prepared
-            .start(self.seed)
-            .map_err(|e| Failure::failed(e.to_string()))?;
-        // One warm-up tick grows the variable-length buffers before timing.
-        sim.step(&mut controller);
-        let t0 = Instant::now();
-        for _ in 1..ticks {
+        let mut walls = Vec::with_capacity(self.repeat as usize);
+        let mut bytes = 0.0;
+        for _ in 0..self.repeat {
+            let (mut sim, mut controller) = prepared
+                .start(self.seed)
+                .map_err(|e| Failure::failed(e.to_string()))?;
+            // One warm-up tick grows the variable-length buffers before timing.
             sim.step(&mut controller);
+            let t0 = Instant::now();
+            for _ in 1..ticks {
+                sim.step(&mut controller);
+            }
+            walls.push(t0.elapsed().as_secs_f64());
+            bytes = sim.heap_bytes() as f64 / self.robots as f64;
         }
-        let wall = t0.elapsed().as_secs_f64();
+        walls.sort_by(f64::total_cmp);
+        let wall = walls[walls.len() / 2];
         let robot_ticks = (ticks - 1) * self.robots as u64;
+        let ns_of = |w: f64| w * 1e9 / robot_ticks.max(1) as f64;
         let per_s = robot_ticks as f64 / wall.max(1e-12);
-        let ns = wall * 1e9 / robot_ticks.max(1) as f64;
+        let ns = ns_of(wall);
+        let best = ns_of(walls[0]);
         match self.format {
             Format::Json => println!(
                 "{}",
                 serde_json::json!({
                     "world": world_name, "robots": self.robots, "ticks": ticks, "wall_s": wall,
                     "robot_ticks_per_s": per_s, "ns_per_robot_tick": ns,
-                    "sim_bytes_per_robot": sim.heap_bytes() as f64 / self.robots as f64,
+                    "repeats": self.repeat, "best_ns_per_robot_tick": best,
+                    "sim_bytes_per_robot": bytes,
                 })
             ),
             Format::Human => {
@@ -143,13 +159,18 @@ impl BenchArgs {
                 println!("controller          semantic_search (compiled), full sensor suite");
                 println!("robots              {}", self.robots);
                 println!("ticks               {ticks}");
-                println!("wall time           {wall:.3} s");
+                let runs = if self.repeat > 1 {
+                    format!(" (median of {} runs)", self.repeat)
+                } else {
+                    String::new()
+                };
+                println!("wall time           {wall:.3} s{runs}");
                 println!("robot-ticks per s   {:.3} million", per_s / 1e6);
                 println!("ns per robot-tick   {ns:.1}");
-                println!(
-                    "sim memory / robot  {:.0} bytes",
-                    sim.heap_bytes() as f64 / self.robots as f64
-                );
+                if self.repeat > 1 {
+                    println!("fastest run         {best:.1} ns per robot-tick");
+                }
+                println!("sim memory / robot  {bytes:.0} bytes");
             }
         }
         Ok(OK)

@@ -652,6 +652,8 @@ fn combine_swarm(
             } else {
                 Real::INFINITY
             });
+            // An ungated edge drives every robot; gated ones only where their gate is open.
+            let mut all_driven = false;
             driven.fill(false);
             for e in edges {
                 let w = e.weight;
@@ -672,13 +674,15 @@ fn combine_swarm(
                             let t = w * v;
                             *a = if better(t, *a) { t } else { *a };
                         }
-                        driven.fill(true);
+                        all_driven = true;
                     }
                 }
             }
-            for (a, &d) in out.iter_mut().zip(driven.iter()) {
-                if !d {
-                    *a = 0.0;
+            if !all_driven {
+                for (a, &d) in out.iter_mut().zip(driven.iter()) {
+                    if !d {
+                        *a = 0.0;
+                    }
                 }
             }
         }

@@ -185,7 +185,14 @@ pub(crate) fn normalise_or_uniform(v: &mut [f64]) {
 /// Ties are exact equality of `f64` values: symmetric situations (a uniform belief after a
 /// reset, a general object shared by two equally likely rooms) produce exactly equal values.
 pub fn estimate(belief: &[f64], previous: usize, rng: &mut Rng) -> (usize, f64) {
-    let max = belief.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    // A comparison loop, not `fold(f64::max)`: the same maximum (NaN entries are skipped by
+    // both) without the NaN fix-ups `max` compiles to.
+    let mut max = f64::NEG_INFINITY;
+    for &b in belief {
+        if b > max {
+            max = b;
+        }
+    }
     if belief.get(previous) == Some(&max) {
         return (previous, max);
     }

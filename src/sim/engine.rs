@@ -106,6 +106,9 @@ pub struct Sim {
     pinned: Vec<bool>,
     /// Robots to re-project out of static geometry in the current contact round.
     moved: Vec<bool>,
+    /// Robots that saw no wall or cylinder within IR reach when sensing this tick (see
+    /// `resolve_contacts`).
+    clear: Vec<bool>,
     last_room: Vec<Option<RoomId>>,
     sensor_dirs: [Vec2; PROXIMITY_COUNT],
     contact_rounds: u64,
@@ -213,6 +216,7 @@ impl Sim {
             was_gateway: vec![false; n],
             pinned: vec![false; n],
             moved: vec![true; n],
+            clear: vec![false; n],
             last_room: vec![None; n],
             sensor_dirs,
             world,
@@ -320,7 +324,7 @@ impl Sim {
             + v(self.pairs.capacity(), 8)
             + v(self.metrics.capacity(), size_of::<RobotMetrics>())
             + metrics
-            + self.was_gateway.capacity() * 3
+            + self.was_gateway.capacity() * 4
             + v(self.last_room.capacity(), size_of::<Option<RoomId>>())
     }
 
@@ -461,6 +465,7 @@ impl Sim {
             was_gateway,
             last_room,
             sensor_dirs,
+            clear,
             ..
         } = self;
         let tick = *tick;
@@ -567,6 +572,7 @@ impl Sim {
                     n_near_c += 1;
                 }
             }
+            clear[r] = n_near_w + n_near_c == 0;
             let prox = &mut sensors.proximity[r * PROXIMITY_COUNT..(r + 1) * PROXIMITY_COUNT];
             if n_near_w + n_near_c + n_near_r == 0 {
                 prox.fill(0.0);
@@ -681,6 +687,12 @@ impl Sim {
     fn resolve_contacts(&mut self) {
         let r0 = self.params.robot_radius;
         let two_r2 = (2.0 * r0) * (2.0 * r0);
+        // NOTE: a robot that saw no wall or cylinder within IR reach (`r0 + proximity_range`)
+        // when sensing, and has moved less than `proximity_range` since (less a margin for
+        // rounding), is still more than `r0` from all of them: projecting it would leave it
+        // where it is, so it is skipped. Results are the same as projecting every robot.
+        let free = (self.params.proximity_range - 1e-3).max(0.0);
+        let free2 = free * free;
         self.pinned.fill(false);
         // Every robot is projected out of static geometry once; later rounds only revisit
         // the robots a pair separation moved.
@@ -721,6 +733,9 @@ impl Sim {
                     continue;
                 }
                 self.moved[r] = false;
+                if self.clear[r] && (self.pos[r] - self.prev_pos[r]).length_squared() < free2 {
+                    continue;
+                }
                 let p = project_out_static(&self.world, self.pos[r], r0);
                 if p != self.pos[r] {
                     self.pinned[r] = true;

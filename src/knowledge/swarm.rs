@@ -255,7 +255,7 @@ impl SwarmKnowledge {
             return;
         }
         // Track what is in view even without a model, so the bookkeeping is uniform.
-        self.seen_now.fill(0);
+        copy_words(&mut self.seen_now, None);
         for s in input.sightings {
             let b = s.blob.0 as usize;
             if b < self.obs_of_blob.len() {
@@ -383,7 +383,33 @@ impl SwarmKnowledge {
 
     fn remember_seen(&mut self, robot: usize) {
         let w = self.blob_words;
-        self.seen[robot * w..(robot + 1) * w].copy_from_slice(&self.seen_now);
+        copy_words(
+            &mut self.seen[robot * w..(robot + 1) * w],
+            Some(&self.seen_now),
+        );
+    }
+}
+
+/// Copies `src` into `dst` (same length), or zeroes `dst` when `src` is `None`.
+///
+/// NOTE: a world has few blob words (0 or 1 for the study's), and `copy_from_slice` or
+/// `fill` on such short runtime-length slices become calls to `memcpy`/`memset` that cost
+/// more than the rest of the step (measured: 1000 robots went from 300 to 200 ns per robot
+/// and tick when the empty `fill` went); short lengths are stored directly.
+#[inline(always)]
+fn copy_words(dst: &mut [u64], src: Option<&[u64]>) {
+    let word = |i: usize| src.map_or(0, |s| s[i]);
+    match dst {
+        [] => {}
+        [a] => *a = word(0),
+        [a, b] => {
+            *a = word(0);
+            *b = word(1);
+        }
+        _ => match src {
+            Some(s) => dst.copy_from_slice(s),
+            None => dst.fill(0),
+        },
     }
 }
 

@@ -63,7 +63,7 @@ fn run_fixed() -> (u64, TrialOutcome) {
         h.u64(m.gateway_crossings as u64);
         h.u64(m.distance.to_bits());
         for &(tick, RoomId(room)) in &m.rooms {
-            h.u64(tick);
+            h.u64(tick as u64);
             h.u64(room as u64);
         }
     }

@@ -298,7 +298,7 @@ impl Sim {
         let metrics: usize = self
             .metrics
             .iter()
-            .map(|m| m.rooms.capacity() * size_of::<(u64, RoomId)>())
+            .map(|m| m.rooms.capacity() * size_of::<(u32, RoomId)>())
             .sum();
         v(self.pos.capacity(), 8)
             + v(self.heading.capacity(), 4)
@@ -667,7 +667,7 @@ impl Sim {
             if let Some(id) = room
                 && last_room[r] != Some(id)
             {
-                m.rooms.push((tick, id));
+                m.rooms.push((tick.min(u32::MAX as u64) as u32, id));
                 last_room[r] = Some(id);
             }
         }

@@ -16,8 +16,10 @@ pub struct RobotMetrics {
     /// Path length of the true (post-collision) motion, m.
     pub distance: f64,
     /// Room changes `(tick, room)`: the first entry is the starting room; ticks spent
-    /// outside every room (inside a thick wall's doorway) are not recorded.
-    pub rooms: Vec<(u64, RoomId)>,
+    /// outside every room (inside a thick wall's doorway) are not recorded. Ticks are
+    /// stored in 32 bits (8 bytes an entry; 13 years at 10 ticks per second), as the
+    /// history is the only per-robot memory that grows with the trial.
+    pub rooms: Vec<(u32, RoomId)>,
     /// Tick rate used for the second conversions, 1/s.
     pub ticks_per_second: u32,
 }
@@ -46,7 +48,7 @@ impl RobotMetrics {
     }
     /// The room the robot was in at `tick` (its last recorded room at or before `tick`).
     pub fn room_at_tick(&self, tick: u64) -> Option<RoomId> {
-        let i = self.rooms.partition_point(|&(t, _)| t <= tick);
+        let i = self.rooms.partition_point(|&(t, _)| u64::from(t) <= tick);
         i.checked_sub(1).map(|i| self.rooms[i].1)
     }
 }

@@ -225,7 +225,7 @@ fn leave_time(p: &Prepared, seed: u64, cap: u64) -> Option<u64> {
         if let Some(&(t, r)) = sim.metrics()[0].rooms.last()
             && Some(r) != first
         {
-            return Some(t);
+            return Some(u64::from(t));
         }
     }
     None

@@ -10,7 +10,7 @@
 //! 5. resolve contacts by position projection;
 //! 6. keep this tick's broadcasts for delivery at tick `k + 1`.
 
-use parry2d::query::{PointQuery, Ray, RayCast, details::ray_toi_with_ball};
+use parry2d::query::{Ray, RayCast, details::ray_toi_with_ball};
 use rand::RngExt;
 
 use crate::math::{Real, Vec2};
@@ -471,6 +471,7 @@ impl Sim {
         let tick = *tick;
         let radius = params.robot_radius;
         let reach = radius + params.proximity_range;
+        let reach2 = reach * reach;
         let robot_reach = reach + radius;
         let cam2 = params.camera_range * params.camera_range;
         let rab2 = params.rab_range * params.rab_range;
@@ -554,10 +555,12 @@ impl Sim {
             // Proximity: cull obstacles by distance, then cast the 8 rays from the centre.
             let mut near_w = [0u32; NEAR_CAP];
             let mut n_near_w = 0;
+            // NOTE: squared distances, no square root. A wall within rounding of the edge of
+            // reach may be kept or culled; both are right (a ray could only touch it at the
+            // end of its reach, where the study's curve reads 0 anyway).
             for &w in cell_walls {
-                if n_near_w < NEAR_CAP
-                    && world.walls[w as usize].distance_to_local_point(p, true) <= reach
-                {
+                let b = &world.walls[w as usize];
+                if n_near_w < NEAR_CAP && (p - p.clamp(b.mins, b.maxs)).length_squared() <= reach2 {
                     near_w[n_near_w] = w;
                     n_near_w += 1;
                 }

@@ -620,7 +620,7 @@ fn shipped_controller_checks_compiles_and_aggregates() {
     let plan = compile(&model).expect("compiles");
     assert_eq!(plan.landmarks.len(), 1);
 
-    let world = c.world("open_10", Some("centre_4"), &Overrides::new());
+    let world = c.world("open", Some("centre_4"), &Overrides::new());
     let spec = world.expect("world").spec;
     assert_eq!(spec.blobs.iter().filter(|b| b.landmark).count(), 16);
     let map = landmark_of_blob(&spec.blobs);
@@ -728,7 +728,7 @@ fn trials_are_a_pure_function_of_the_seed() {
     ]);
     let plan = compile(&c.graph("landmarks", &Overrides::new()).unwrap()).unwrap();
     let spec = c
-        .world("open_7", Some("centre_4_7"), &Overrides::new())
+        .world("open", Some("centre_4"), &seven_metres())
         .unwrap()
         .spec;
     let run = || {
@@ -749,4 +749,139 @@ fn trials_are_a_pure_function_of_the_seed() {
             .collect::<Vec<_>>()
     };
     assert_eq!(run(), run());
+}
+
+/// The 7 m arena: `worlds/landmarks.world` with its side overridden.
+fn seven_metres() -> Overrides {
+    let mut o = Overrides::new();
+    o.insert(
+        "arena_side".into(),
+        fcmsim::check::Quantity::parse("7 m").unwrap(),
+    );
+    o
+}
+
+fn overrides(pairs: &[(&str, &str)]) -> Overrides {
+    pairs
+        .iter()
+        .map(|(k, v)| (k.to_string(), fcmsim::check::Quantity::parse(v).unwrap()))
+        .collect()
+}
+
+#[test]
+fn arena_side_and_landmark_count_are_world_parameters() {
+    let c = load(&[root().join("worlds/landmarks.world")]);
+    assert!(c.diagnostics.is_empty(), "{:?}", c.diagnostics);
+    let params = c.world_parameters("open", Some("centre_4"));
+    assert!(params.contains_key("arena_side") && params.contains_key("landmark_count"));
+    assert!(params.contains_key("square"), "{params:?}");
+    // An overridden side moves the centred square and the count follows its constant.
+    for (side, n) in [(7.0f32, 0u32), (13.0, 5), (20.0, 32)] {
+        let o = overrides(&[
+            ("arena_side", &format!("{side} m")),
+            ("landmark_count", &n.to_string()),
+        ]);
+        let spec = c.world("open", Some("centre_4"), &o).unwrap().spec;
+        assert_eq!((spec.size.x, spec.size.y), (side, side));
+        assert_eq!(spec.blobs.iter().filter(|b| b.landmark).count(), n as usize);
+        assert_eq!(spec.placements.len(), n as usize);
+        let lo = (side - 4.0) / 2.0;
+        for p in &spec.placements {
+            assert_eq!((p.region.min.x, p.region.min.y), (lo, lo));
+            assert_eq!((p.region.max.x, p.region.max.y), (lo + 4.0, lo + 4.0));
+        }
+        // The trial's world places every landmark inside the square.
+        let sim = fcmsim::sim::testing::trial(&spec, 10, SimParams::default(), 3).unwrap();
+        let landmarks: Vec<_> = sim
+            .world()
+            .cylinders
+            .iter()
+            .filter(|cy| spec.blobs[cy.blob.0 as usize].landmark)
+            .collect();
+        assert_eq!(landmarks.len(), n as usize);
+        for cy in landmarks {
+            assert!(cy.center.x > lo && cy.center.x < lo + 4.0, "{cy:?}");
+            assert!(cy.center.y > lo && cy.center.y < lo + 4.0, "{cy:?}");
+        }
+    }
+    // The corners follow the side too.
+    let spec = c
+        .world(
+            "open",
+            Some("corners"),
+            &overrides(&[("arena_side", "14 m")]),
+        )
+        .unwrap()
+        .spec;
+    let mins: Vec<_> = spec
+        .placements
+        .iter()
+        .map(|p| (p.region.min.x, p.region.min.y))
+        .collect();
+    assert!(
+        mins.contains(&(13.0, 13.0)) && mins.contains(&(0.0, 13.0)),
+        "{mins:?}"
+    );
+}
+
+#[test]
+fn bad_overridden_counts_and_sides_are_spanned_diagnostics() {
+    let c = load(&[root().join("worlds/landmarks.world")]);
+    let text = std::fs::read_to_string(root().join("worlds/landmarks.world")).unwrap();
+    let at = |d: &fcmsim::diag::Diagnostic| {
+        text[d.primary.span.start as usize..d.primary.span.end as usize].to_string()
+    };
+    for (layout, pairs, code, spanned) in [
+        (
+            "centre_4",
+            vec![("landmark_count", "2.5")],
+            "bad-value",
+            "landmark_count",
+        ),
+        (
+            "centre_4",
+            vec![("landmark_count", "-3")],
+            "bad-value",
+            "landmark_count",
+        ),
+        // Ten landmarks do not split into four corners.
+        (
+            "corners",
+            vec![("landmark_count", "10")],
+            "bad-value",
+            "landmark_count / 4",
+        ),
+        (
+            "centre_4",
+            vec![("landmark_count", "4 m")],
+            "unknown-override",
+            "",
+        ),
+    ] {
+        let errs = c
+            .world("open", Some(layout), &overrides(&pairs))
+            .expect_err("a bad override");
+        let d = errs
+            .iter()
+            .find(|d| d.code == code)
+            .unwrap_or_else(|| panic!("{errs:?}"));
+        assert!(d.help.is_some() || code == "unknown-override", "{d:?}");
+        if !spanned.is_empty() {
+            assert_eq!(at(d), spanned, "{d:?}");
+        }
+    }
+    // A side smaller than the square puts the square outside the arena.
+    let errs = c
+        .world(
+            "open",
+            Some("centre_4"),
+            &overrides(&[("arena_side", "3 m")]),
+        )
+        .expect_err("the square does not fit");
+    let d = errs
+        .iter()
+        .find(|d| d.code == "object-outside-room")
+        .expect("outside");
+    assert!(at(d).starts_with("landmarks landmark_count in"), "{d:?}");
+    assert!(d.help.as_deref().unwrap().contains("(a - s) / 2"));
 }

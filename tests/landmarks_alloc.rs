@@ -29,7 +29,7 @@ fn landmark_controller_steps_allocate_nothing() {
     );
     let plan = compile(&c.graph("landmarks", &Overrides::new()).unwrap()).unwrap();
     let spec = c
-        .world("open_7", Some("centre_4_7"), &Overrides::new())
+        .world("open", Some("centre_4"), &seven_metres())
         .unwrap()
         .spec;
     let robots = 30;
@@ -60,4 +60,14 @@ fn landmark_controller_steps_allocate_nothing() {
         sim.step(&mut ctl);
     }
     assert_eq!(allocations() - before, 0);
+}
+
+/// The 7 m arena: `worlds/landmarks.world` with its side overridden.
+fn seven_metres() -> Overrides {
+    let mut o = Overrides::new();
+    o.insert(
+        "arena_side".into(),
+        fcmsim::check::Quantity::parse("7 m").unwrap(),
+    );
+    o
 }

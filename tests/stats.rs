@@ -479,21 +479,9 @@ fn quantiles_are_r_type_7() {
 
 fn ranges() -> Vec<ParameterRange> {
     vec![
-        ParameterRange {
-            name: "gain".into(),
-            lo: -1.0,
-            hi: 1.0,
-        },
-        ParameterRange {
-            name: "walk".into(),
-            lo: 2.0,
-            hi: 10.0,
-        },
-        ParameterRange {
-            name: "fixed".into(),
-            lo: 3.0,
-            hi: 3.0,
-        },
+        ParameterRange::real("gain", -1.0, 1.0),
+        ParameterRange::real("walk", 2.0, 10.0),
+        ParameterRange::real("fixed", 3.0, 3.0),
     ]
 }
 
@@ -531,11 +519,7 @@ fn latin_hypercube_is_stratified_and_deterministic() {
         latin_hypercube(&ranges(), 0, &mut derive(3, &[9])),
         Err(StatsError::Empty)
     );
-    let bad = [ParameterRange {
-        name: "x".into(),
-        lo: 2.0,
-        hi: 1.0,
-    }];
+    let bad = [ParameterRange::real("x", 2.0, 1.0)];
     assert_eq!(
         latin_hypercube(&bad, 5, &mut derive(3, &[9])),
         Err(StatsError::OutOfRange)
@@ -726,4 +710,48 @@ fn box_stats_follow_tukey() {
     assert!(c.outliers.is_empty());
     assert_eq!(box_stats(&[]), Err(StatsError::Empty));
     assert_eq!(box_stats(&[1.0, f64::INFINITY]), Err(StatsError::NonFinite));
+}
+
+#[test]
+fn whole_number_parameters_sample_every_integer_evenly() {
+    let whole = |name: &str, lo: f64, hi: f64| ParameterRange {
+        whole: true,
+        ..ParameterRange::real(name, lo, hi)
+    };
+    // 31 samples over the 31 integers 10..=40: a Latin hypercube hits each exactly once.
+    let d = latin_hypercube(
+        &[
+            whole("robots", 10.0, 40.0),
+            ParameterRange::real("side", 7.0, 20.0),
+        ],
+        31,
+        &mut derive(5, &[1]),
+    )
+    .unwrap();
+    let mut robots: Vec<f64> = d.points.iter().map(|p| p[0]).collect();
+    robots.sort_by(f64::total_cmp);
+    assert_eq!(robots, (10..=40).map(f64::from).collect::<Vec<_>>());
+    assert!(d.points.iter().any(|p| p[1].fract() != 0.0));
+    // Fewer samples than integers: still whole numbers in range, one per stratum.
+    let d = latin_hypercube(&[whole("n", 0.0, 32.0)], 11, &mut derive(5, &[2])).unwrap();
+    for (i, p) in {
+        let mut v: Vec<f64> = d.points.iter().map(|p| p[0]).collect();
+        v.sort_by(f64::total_cmp);
+        v
+    }
+    .iter()
+    .enumerate()
+    {
+        assert_eq!(p.fract(), 0.0);
+        assert!((0.0..=32.0).contains(p));
+        // Stratum i of 11 covers [3i, 3i + 3) of the 33 integers 0..=32.
+        assert!(
+            *p >= 3.0 * i as f64 && *p < 3.0 * i as f64 + 3.0,
+            "{i}: {p}"
+        );
+    }
+    assert_eq!(
+        latin_hypercube(&[whole("n", 0.5, 3.0)], 4, &mut derive(5, &[2])),
+        Err(StatsError::OutOfRange)
+    );
 }

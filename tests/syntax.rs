@@ -407,3 +407,41 @@ fn spans_cover_their_text() {
     assert_eq!(q.unit, Some(ast::Unit::MPerS));
     assert!(e.delayed);
 }
+
+#[test]
+fn arithmetic_parses_with_precedence_and_formats_as_written() {
+    let src = "const a = (side-4 m)/2\nconst b = 1 m + 2 m * 3 - -c\nlayout l for w {\n    landmarks n/4 in (a, side - corner) size 1 m x 1 m  # kept\n    R1: 2*k O1, k-1 O2\n    R2: k random of O1\n}\n";
+    let canonical = round_trip("arith.world", src);
+    assert_eq!(
+        canonical,
+        "const a = (side - 4 m) / 2\nconst b = 1 m + 2 m * 3 - -c\n\nlayout l for w {\n    landmarks n / 4 in (a, side - corner) size 1 m x 1 m  # kept\n    R1: 2 * k O1, k - 1 O2\n    R2: k random of O1\n}\n"
+    );
+    let file = parse_ok("arith.world", &canonical);
+    let ast::ItemKind::Const(b) = &file.items[1].kind else {
+        panic!("not a constant")
+    };
+    // `1 m + 2 m * 3 - -c` is `(1 m + (2 m * 3)) - (-c)`.
+    let ast::ExprKind::Binary { op, lhs, rhs } = &b.value.kind else {
+        panic!("not arithmetic: {:?}", b.value)
+    };
+    assert_eq!(*op, ast::BinOp::Sub);
+    assert!(matches!(rhs.kind, ast::ExprKind::Neg(_)));
+    let ast::ExprKind::Binary {
+        op, rhs: product, ..
+    } = &lhs.kind
+    else {
+        panic!("not a sum")
+    };
+    assert_eq!(*op, ast::BinOp::Add);
+    assert!(matches!(
+        product.kind,
+        ast::ExprKind::Binary {
+            op: ast::BinOp::Mul,
+            ..
+        }
+    ));
+    assert_eq!(
+        &canonical[b.value.span.start as usize..b.value.span.end as usize],
+        "1 m + 2 m * 3 - -c"
+    );
+}

@@ -20,6 +20,42 @@ fn len(cx: &Ctx<'_>, file: FileId, e: &ast::Expr, what: &str) -> Option<Real> {
         .map(|v| v as Real)
 }
 
+/// Most objects or landmarks one count may ask for (a guard against runaway values, far above
+/// what any arena holds; the overcrowding lint says how many actually fit).
+pub const MAX_COUNT: u32 = 10_000;
+
+/// A count of objects or landmarks: a dimensionless whole number from 0 to [`MAX_COUNT`],
+/// written as a literal, a constant (which an experiment may override) or an expression.
+fn count(cx: &Ctx<'_>, file: FileId, e: &ast::Expr, what: &str) -> Option<u32> {
+    let v = cx.eval_dim(e, file, &NoLocals, Dim::NONE, what)?;
+    let whole = v.round();
+    if (v - whole).abs() > 1e-9 || !(0.0..=MAX_COUNT as f64).contains(&whole) {
+        let why = if v < 0.0 {
+            "negative"
+        } else if whole > MAX_COUNT as f64 {
+            "too large"
+        } else {
+            "not a whole number"
+        };
+        cx.emit(
+            names::BAD_VALUE
+                .at(
+                    e.span,
+                    format!(
+                        "{what} must be a whole number from 0 to {MAX_COUNT}, found {}",
+                        (v * 1e6).round() / 1e6
+                    ),
+                )
+                .with_label(why)
+                .with_help(
+                    "write a whole number such as `16`, or give the constant (or its override) one",
+                ),
+        );
+        return None;
+    }
+    Some(whole as u32)
+}
+
 fn point(cx: &Ctx<'_>, file: FileId, p: &ast::Point) -> Option<Vec2> {
     Some(Vec2::new(
         len(cx, file, &p.x, "a coordinate")?,
@@ -299,25 +335,37 @@ pub fn layout(cx: &Ctx<'_>, file: FileId, def: &ast::LayoutDef, world: &WorldIr)
     for st in &def.body.stmts {
         match &st.kind {
             K::Rooms { rooms, content } => {
+                // Counts are evaluated once per statement, whatever the number of rooms.
+                let counts: Vec<Option<u32>> = match content {
+                    ast::RoomContent::Counts(cs) => cs
+                        .iter()
+                        .map(|c| count(cx, file, &c.count, "an object count"))
+                        .collect(),
+                    ast::RoomContent::Random { count: n, .. } => {
+                        vec![count(cx, file, n, "an object count")]
+                    }
+                };
                 for r in rooms {
                     let Some(room) = room_index(cx, &world.rooms, r) else {
                         continue;
                     };
                     match content {
-                        ast::RoomContent::Counts(counts) => {
-                            for c in counts {
+                        ast::RoomContent::Counts(cs) => {
+                            for (c, n) in cs.iter().zip(&counts) {
+                                let Some(n) = *n else { continue };
                                 out.counts.push(CountIr {
                                     room,
                                     object: c.object.name.clone(),
-                                    count: c.count.value,
+                                    count: n,
                                     span: c.span,
                                 });
                             }
                         }
-                        ast::RoomContent::Random { count, of } => {
+                        ast::RoomContent::Random { of, .. } => {
+                            let Some(n) = counts[0] else { continue };
                             out.random.push(RandomIr {
                                 room,
-                                count: count.value,
+                                count: n,
                                 of: of.iter().map(|o| o.name.clone()).collect(),
                                 span: st.span,
                             });
@@ -335,7 +383,7 @@ pub fn layout(cx: &Ctx<'_>, file: FileId, def: &ast::LayoutDef, world: &WorldIr)
                 }
             }
             K::Landmarks {
-                count,
+                count: n,
                 at,
                 size: s,
                 radius,
@@ -347,9 +395,10 @@ pub fn layout(cx: &Ctx<'_>, file: FileId, def: &ast::LayoutDef, world: &WorldIr)
                     },
                     None => out.radius,
                 };
-                if let (Some(p), Some(s)) = (point(cx, file, at), size(cx, file, s)) {
+                let n = count(cx, file, n, "a landmark count");
+                if let (Some(n), Some(p), Some(s)) = (n, point(cx, file, at), size(cx, file, s)) {
                     out.landmarks.push(LandmarksIr {
-                        count: count.value,
+                        count: n,
                         region: Rect::from_corner_size(p, s),
                         radius: r,
                         span: st.span,

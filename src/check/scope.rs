@@ -230,6 +230,12 @@ impl<'p> Ctx<'p> {
             ast::ExprKind::Quantity(q) => return Some(quantity(q)),
             ast::ExprKind::Path(p) => (p, false),
             ast::ExprKind::Neg(p) => (p, true),
+            ast::ExprKind::Paren(inner) => return self.eval(inner, file, local),
+            ast::ExprKind::Binary { op, lhs, rhs } => {
+                // Both sides are evaluated (and diagnosed) before either is used.
+                let (a, b) = (self.eval(lhs, file, local), self.eval(rhs, file, local));
+                return self.arithmetic(e.span, *op, (a?, lhs.span), (b?, rhs.span));
+            }
         };
         let v = match local.lookup(path) {
             Some(LocalValue::Value(v)) => Some(v),
@@ -277,6 +283,60 @@ impl<'p> Ctx<'p> {
         } else {
             v
         })
+    }
+
+    /// `a op b` with units: `+` and `-` need one unit on both sides, `*` and `/` combine them.
+    /// Division by zero and results that are not finite are `bad-value` errors.
+    fn arithmetic(
+        &self,
+        span: Span,
+        op: ast::BinOp,
+        (a, a_span): (Quantity, Span),
+        (b, b_span): (Quantity, Span),
+    ) -> Option<Quantity> {
+        use ast::BinOp::*;
+        if matches!(op, Add | Sub) && a.dim != b.dim {
+            self.emit(
+                unit_lints::UNIT_MISMATCH
+                    .at(
+                        b_span,
+                        format!(
+                            "both sides of `{}` must have one unit, found {} and {}",
+                            op.symbol(),
+                            a.dim,
+                            b.dim
+                        ),
+                    )
+                    .with_label(format!("this is {}", b.dim))
+                    .with_secondary(a_span, format!("this is {}", a.dim))
+                    .with_help("write both sides in the same dimension (m, s, m/s, rad or none)"),
+            );
+            return None;
+        }
+        if op == Div && b.value == 0.0 {
+            self.emit(
+                names::BAD_VALUE
+                    .at(b_span, "division by zero")
+                    .with_label("this is 0")
+                    .with_help("divide by a value other than 0"),
+            );
+            return None;
+        }
+        let q = match op {
+            Add => Quantity::new(a.value + b.value, a.dim),
+            Sub => Quantity::new(a.value - b.value, a.dim),
+            Mul => Quantity::new(a.value * b.value, a.dim.times(b.dim)),
+            Div => Quantity::new(a.value / b.value, a.dim.per(b.dim)),
+        };
+        if !q.value.is_finite() {
+            self.emit(
+                names::BAD_VALUE
+                    .at(span, "this value is not a finite number")
+                    .with_label("overflows"),
+            );
+            return None;
+        }
+        Some(q)
     }
 
     /// Evaluates `e` and checks it has dimension `dim`.
@@ -330,6 +390,7 @@ pub fn unit_mismatch(span: Span, what: &str, want: Dim, got: Dim) -> Diagnostic 
         Dim::TIME => Some("write it in s or ms"),
         Dim::SPEED => Some("write it in m/s"),
         Dim::ANGLE => Some("write it in deg or rad"),
+        Dim::NONE => Some("write a plain number, without a unit"),
         _ => None,
     };
     let d = unit_lints::UNIT_MISMATCH

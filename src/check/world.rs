@@ -501,7 +501,17 @@ pub fn lint_layout(w: &WorldIr, l: &LayoutIr, out: &mut Vec<Diagnostic>) {
             out.push(
                 lint::OBJECT_OUTSIDE_ROOM
                     .at(lm.span, "landmark region reaches outside the arena")
-                    .with_label("outside the arena"),
+                    .with_label(format!(
+                        "from ({}, {}) to ({}, {}); {}",
+                        fmt_len(lm.region.min.x),
+                        fmt_len(lm.region.min.y),
+                        fmt_len(lm.region.max.x),
+                        fmt_len(lm.region.max.y),
+                        arena_size(w)
+                    ))
+                    .with_help(
+                        "make the region smaller or move it; to centre a square of side `s` in an arena of side `a`, place it at ((a - s) / 2, (a - s) / 2)",
+                    ),
             );
         } else {
             let usable = shrink(lm.region, l.clearance.max(0.0));

@@ -239,6 +239,10 @@ enum SweepFile {
         /// Unit of each parameter's values (`"m"`, `"m/s"`); dimensionless when absent.
         #[serde(default)]
         units: BTreeMap<String, String>,
+        /// Parameters sampled as whole numbers (counts, such as a layout's landmark count);
+        /// `robots` always is.
+        #[serde(default)]
+        whole: Vec<String>,
         #[serde(default = "default_measure")]
         measure: Measure,
         #[serde(default = "default_first")]
@@ -1060,6 +1064,7 @@ impl Lower<'_> {
                 samples,
                 parameters,
                 units,
+                whole,
                 measure,
                 rank,
             } => {
@@ -1077,23 +1082,43 @@ impl Lower<'_> {
                     .iter()
                     .map(|(k, &(lo, hi))| (k.clone(), lo, hi))
                     .collect();
-                for (k, lo, hi) in &params {
-                    if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
-                        let span = self.quoted(k, 0);
+                let is_whole = |k: &str| k == "robots" || whole.iter().any(|w| w == k);
+                for w in whole {
+                    if !parameters.contains_key(w) {
+                        let span = self.quoted(w, 0);
                         self.error(
                             span,
-                            format!("range of `{k}` must be finite with low <= high"),
-                            None,
+                            format!("`{w}` is listed in `whole` but is not a parameter of sweep `{name}`"),
+                            Some("list only names that `parameters` samples".into()),
                         );
+                        return None;
+                    }
+                }
+                for (k, lo, hi) in &params {
+                    let problem = if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+                        Some(format!("range of `{k}` must be finite with low <= high"))
+                    } else if is_whole(k) && (lo.fract() != 0.0 || hi.fract() != 0.0) {
+                        Some(format!(
+                            "`{k}` is sampled as a whole number, so its range must have whole-number ends, not ({lo}, {hi})"
+                        ))
+                    } else if k == "robots" && *lo < 1.0 {
+                        Some(format!(
+                            "`robots` must range over at least 1 robot, not from {lo}"
+                        ))
+                    } else {
+                        None
+                    };
+                    if let Some(message) = problem {
+                        let span = self.quoted(k, 0);
+                        self.error(span, message, None);
                         return None;
                     }
                 }
                 let ranges: Vec<crate::stats::sensitivity::ParameterRange> = params
                     .iter()
                     .map(|(name, lo, hi)| crate::stats::sensitivity::ParameterRange {
-                        name: name.clone(),
-                        lo: *lo,
-                        hi: *hi,
+                        whole: is_whole(name),
+                        ..crate::stats::sensitivity::ParameterRange::real(name.clone(), *lo, *hi)
                     })
                     .collect();
                 let mut rng = crate::rng::derive(seed, &[fnv(name), 0x004c_4853]);
@@ -1194,9 +1219,11 @@ impl Lower<'_> {
 }
 
 /// Sets a swept parameter on a condition: `robots` is the swarm size, anything else an override.
+/// Whole-number parameters arrive as whole numbers (the sampler sees to it), so their override
+/// text is an integer (`16`).
 fn apply_parameter(c: &mut Condition, path: &str, value: f64, unit: Option<&str>) {
     if path == "robots" {
-        c.robots = value.round().max(1.0) as u32;
+        c.robots = value.max(1.0) as u32;
     } else {
         let text = match unit {
             Some(u) => format!("{value} {u}"),
@@ -1344,7 +1371,51 @@ mod tests {
         };
         for (ci, values) in points {
             assert!((-0.8..=-0.2).contains(&values[0]));
-            assert_eq!(exp.conditions[*ci].robots, values[1].round() as u32);
+            assert_eq!(values[1].fract(), 0.0);
+            assert_eq!(exp.conditions[*ci].robots, values[1] as u32);
         }
+    }
+
+    #[test]
+    fn whole_number_sweep_parameters() {
+        let with = |sweep: &str| {
+            GOOD.replace(
+                "comparisons:",
+                &format!("sweeps: [{sweep}],\n    comparisons:"),
+            )
+        };
+        let src = with(
+            r#"Lhs(name: "lhs", base: "prior", samples: 6, parameters: {"n": (0, 32), "side": (7, 20)}, units: {"side": "m"}, whole: ["n"])"#,
+        );
+        let (exp, diags) = parse_experiment(FileId(0), &src);
+        assert!(diags.is_empty(), "{diags:?}");
+        let exp = exp.unwrap();
+        for c in &exp.conditions[2..] {
+            let n: f64 = c.overrides["n"].parse().unwrap();
+            assert_eq!(n.fract(), 0.0, "{}", c.overrides["n"]);
+            assert!(c.overrides["side"].ends_with(" m"));
+        }
+        let bad = messages(&with(
+            r#"Lhs(name: "lhs", base: "prior", samples: 6, parameters: {"n": (0.5, 32)}, whole: ["n"])"#,
+        ));
+        assert!(
+            bad.iter().any(|(_, m)| m.contains("whole-number ends")),
+            "{bad:?}"
+        );
+        let bad = messages(&with(
+            r#"Lhs(name: "lhs", base: "prior", samples: 6, parameters: {"n": (0, 32)}, whole: ["m"])"#,
+        ));
+        assert!(
+            bad.iter()
+                .any(|(_, m)| m.contains("`m` is listed in `whole`")),
+            "{bad:?}"
+        );
+        let bad = messages(&with(
+            r#"Lhs(name: "lhs", base: "prior", samples: 6, parameters: {"robots": (0, 4)})"#,
+        ));
+        assert!(
+            bad.iter().any(|(_, m)| m.contains("at least 1 robot")),
+            "{bad:?}"
+        );
     }
 }

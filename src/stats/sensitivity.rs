@@ -18,6 +18,21 @@ pub struct ParameterRange {
     pub name: String,
     pub lo: f64,
     pub hi: f64,
+    /// A whole-number parameter (a swarm size, a count): sampled from the integers `lo..=hi`,
+    /// which must then be whole numbers themselves.
+    pub whole: bool,
+}
+
+impl ParameterRange {
+    /// A real parameter in `[lo, hi]`.
+    pub fn real(name: impl Into<String>, lo: f64, hi: f64) -> ParameterRange {
+        ParameterRange {
+            name: name.into(),
+            lo,
+            hi,
+            whole: false,
+        }
+    }
 }
 
 /// A sampling design: `points[i][j]` is parameter `j`'s value in sample `i`.
@@ -48,10 +63,10 @@ pub fn latin_hypercube(
     if samples == 0 {
         return Err(StatsError::Empty);
     }
-    if parameters
-        .iter()
-        .any(|p| !(p.lo.is_finite() && p.hi.is_finite() && p.lo <= p.hi))
-    {
+    if parameters.iter().any(|p| {
+        !(p.lo.is_finite() && p.hi.is_finite() && p.lo <= p.hi)
+            || (p.whole && (p.lo.fract() != 0.0 || p.hi.fract() != 0.0))
+    }) {
         return Err(StatsError::OutOfRange);
     }
     let mut points = vec![vec![0.0; parameters.len()]; samples];
@@ -65,7 +80,15 @@ pub fn latin_hypercube(
         }
         for (point, &s) in points.iter_mut().zip(&strata) {
             let u: f64 = rng.random();
-            let x = p.lo + (p.hi - p.lo) * (s as f64 + u) / samples as f64;
+            let at = (s as f64 + u) / samples as f64;
+            // NOTE: a whole-number parameter stratifies [lo, hi + 1) and takes the floor, so
+            // every integer of lo..=hi is equally likely (rounding a draw in [lo, hi] would give
+            // the two ends half the weight) and the design stays a Latin hypercube.
+            let x = if p.whole {
+                (p.lo + ((p.hi - p.lo + 1.0) * at).floor()).min(p.hi)
+            } else {
+                p.lo + (p.hi - p.lo) * at
+            };
             point[j] = x.clamp(p.lo, p.hi);
         }
     }

@@ -149,14 +149,8 @@ impl Quantity {
     }
 }
 
-/// A non-negative integer literal (object and landmark counts).
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct Count {
-    pub value: u32,
-    pub span: Span,
-}
-
-/// A value: a quantity, a name (constant, parameter, concept) or a negated name.
+/// A value: a quantity, a name (constant, parameter, concept), a negated name, or constant
+/// arithmetic over those (`(side - 4 m) / 2`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Expr {
     pub kind: ExprKind,
@@ -169,6 +163,34 @@ pub enum ExprKind {
     Path(Path),
     /// `-name`
     Neg(Path),
+    /// `lhs op rhs`; left-associative, `*` and `/` before `+` and `-`.
+    Binary {
+        op: BinOp,
+        lhs: Box<Expr>,
+        rhs: Box<Expr>,
+    },
+    /// `( expr )`, kept so the formatter reproduces the grouping as written.
+    Paren(Box<Expr>),
+}
+
+/// An arithmetic operator of constant expressions.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BinOp {
+    Add,
+    Sub,
+    Mul,
+    Div,
+}
+
+impl BinOp {
+    pub fn symbol(self) -> &'static str {
+        match self {
+            BinOp::Add => "+",
+            BinOp::Sub => "-",
+            BinOp::Mul => "*",
+            BinOp::Div => "/",
+        }
+    }
 }
 
 /// `name(args)` or a bare `name` (`camera`, `feedforward`, `bivalent`).
@@ -516,6 +538,7 @@ pub struct LayoutDef {
 pub type LayoutStmt = Stmt<LayoutStmtKind>;
 
 #[derive(Clone, Debug, PartialEq)]
+#[allow(clippy::large_enum_variant)] // built once per file; boxing would only obscure matches
 pub enum LayoutStmtKind {
     /// `objects [radius R] [clearance C]`
     Objects {
@@ -531,7 +554,8 @@ pub enum LayoutStmtKind {
     PlaceObject { object: Ident, at: Point },
     /// `landmarks 16 in (3 m, 3 m) size 4 m x 4 m [radius 0.1 m]`
     Landmarks {
-        count: Count,
+        /// A whole number: a literal, a constant or an expression the checker evaluates.
+        count: Expr,
         at: Point,
         size: Size,
         radius: Option<Expr>,
@@ -544,13 +568,13 @@ pub enum RoomContent {
     Counts(Vec<ObjectCount>),
     /// `4 random of O1, O2`: every listed room gets `count` objects, each drawn per trial from
     /// the list.
-    Random { count: Count, of: Vec<Ident> },
+    Random { count: Expr, of: Vec<Ident> },
 }
 
 /// `4 O1`
 #[derive(Clone, Debug, PartialEq)]
 pub struct ObjectCount {
-    pub count: Count,
+    pub count: Expr,
     pub object: Ident,
     pub span: Span,
 }
@@ -654,6 +678,8 @@ impl std::fmt::Display for Expr {
             ExprKind::Quantity(q) => q.fmt(f),
             ExprKind::Path(p) => p.fmt(f),
             ExprKind::Neg(p) => write!(f, "-{p}"),
+            ExprKind::Binary { op, lhs, rhs } => write!(f, "{lhs} {} {rhs}", op.symbol()),
+            ExprKind::Paren(e) => write!(f, "({e})"),
         }
     }
 }

@@ -487,12 +487,12 @@ fn layout_stmt(k: &LayoutStmtKind, _ind: usize) -> String {
                 RoomContent::Counts(cs) => {
                     let parts: Vec<String> = cs
                         .iter()
-                        .map(|c| format!("{} {}", c.count.value, c.object.name))
+                        .map(|c| format!("{} {}", expr(&c.count), c.object.name))
                         .collect();
                     parts.join(", ")
                 }
                 RoomContent::Random { count, of } => {
-                    format!("{} random of {}", count.value, names(of))
+                    format!("{} random of {}", expr(count), names(of))
                 }
             };
             format!("{}: {}", names(rooms), content)
@@ -506,7 +506,7 @@ fn layout_stmt(k: &LayoutStmtKind, _ind: usize) -> String {
         } => {
             let mut out = format!(
                 "landmarks {} in {} size {}",
-                count.value,
+                expr(count),
                 point(at),
                 size(s)
             );

@@ -107,7 +107,6 @@ fn describe(rule: Rule) -> (&'static str, Kind) {
         Rule::ident => ("a name", Other),
         Rule::path => ("a name", Other),
         Rule::number => ("a number", Other),
-        Rule::int => ("a whole number", Other),
         Rule::unit => (
             "a unit (`m`, `cm`, `mm`, `s`, `ms`, `m/s`, `deg`, `rad`)",
             Weak,
@@ -123,6 +122,8 @@ fn describe(rule: Rule) -> (&'static str, Kind) {
         Rule::pipe => ("`|`", Other),
         Rule::plus => ("`+`", Other),
         Rule::minus => ("`-`", Other),
+        Rule::add_op => ("`+` or `-`", Weak),
+        Rule::mul_op => ("`*` or `/`", Weak),
         Rule::lparen => ("`(`", Other),
         Rule::rparen => ("`)`", Other),
         Rule::lbrack => ("`[`", Other),
@@ -182,7 +183,7 @@ fn describe(rule: Rule) -> (&'static str, Kind) {
         Rule::kw_transition => ("`transition`", StmtKeyword),
         Rule::kw_emission => ("`emission`", StmtKeyword),
         Rule::kw_learned => ("`learned`", StmtKeyword),
-        Rule::expr => ("a value", Other),
+        Rule::expr | Rule::term | Rule::factor | Rule::paren => ("a value", Other),
         Rule::neg => ("a negated name", Other),
         Rule::call | Rule::call_p => ("a name", Other),
         Rule::args => ("`(`", Other),
@@ -881,31 +882,56 @@ impl Lower {
         })
     }
 
-    fn count(&self, pair: Pair<'_, Rule>) -> R<Count> {
-        let span = self.span(&pair);
-        self.expect(pair.clone(), Rule::int)?;
-        let value = pair.as_str().parse::<u32>().map_err(|_| {
-            Diagnostic::error(
-                "syntax-error",
-                span,
-                format!("count `{}` is too large", pair.as_str()),
-            )
-            .with_label("too large")
-        })?;
-        Ok(Count { value, span })
-    }
-
+    /// `expr = term (add_op term)*`, `term = factor (mul_op factor)*`: folded left.
     fn expr(&self, pair: Pair<'_, Rule>) -> R<Expr> {
         let span = self.span(&pair);
-        self.expect(pair.clone(), Rule::expr)?;
-        let p = self.kids(pair).next()?;
-        let kind = match p.as_rule() {
-            Rule::quantity => ExprKind::Quantity(self.quantity(p)?),
-            Rule::path => ExprKind::Path(self.path(p)?),
-            Rule::neg => ExprKind::Neg(self.path(self.kids(p).next()?)?),
-            _ => return Err(internal(self.span(&p))),
-        };
-        Ok(Expr { kind, span })
+        match pair.as_rule() {
+            Rule::expr | Rule::term => {
+                let mut inner = pair.into_inner();
+                let first = inner.next().ok_or_else(|| internal(span))?;
+                let mut acc = self.expr(first)?;
+                while let Some(op) = inner.next() {
+                    let op = match op.as_str() {
+                        "+" => BinOp::Add,
+                        "-" => BinOp::Sub,
+                        "*" => BinOp::Mul,
+                        "/" => BinOp::Div,
+                        _ => return Err(internal(self.span(&op))),
+                    };
+                    let rhs = self.expr(inner.next().ok_or_else(|| internal(span))?)?;
+                    let span = acc.span.join(rhs.span);
+                    acc = Expr {
+                        kind: ExprKind::Binary {
+                            op,
+                            lhs: Box::new(acc),
+                            rhs: Box::new(rhs),
+                        },
+                        span,
+                    };
+                }
+                Ok(acc)
+            }
+            Rule::paren => {
+                let inner = self.expr(self.kids(pair).next()?)?;
+                Ok(Expr {
+                    kind: ExprKind::Paren(Box::new(inner)),
+                    span,
+                })
+            }
+            Rule::quantity => Ok(Expr {
+                kind: ExprKind::Quantity(self.quantity(pair)?),
+                span,
+            }),
+            Rule::path => Ok(Expr {
+                kind: ExprKind::Path(self.path(pair)?),
+                span,
+            }),
+            Rule::neg => Ok(Expr {
+                kind: ExprKind::Neg(self.path(self.kids(pair).next()?)?),
+                span,
+            }),
+            _ => Err(internal(span)),
+        }
     }
 
     fn call(&self, pair: Pair<'_, Rule>) -> R<Call> {
@@ -1340,7 +1366,7 @@ impl Lower {
             Rule::landmarks_stmt => {
                 let mut k = self.kids(p);
                 LayoutStmtKind::Landmarks {
-                    count: self.count(k.next()?)?,
+                    count: self.expr(k.next()?)?,
                     at: self.point(k.next()?)?,
                     size: self.size(k.next()?)?,
                     radius: match k.opt(Rule::expr) {
@@ -1366,7 +1392,7 @@ impl Lower {
                 let content = match c.as_rule() {
                     Rule::random_content => {
                         let mut ck = self.kids(c);
-                        let count = self.count(ck.next()?)?;
+                        let count = self.expr(ck.next()?)?;
                         RoomContent::Random {
                             count,
                             of: self.idents(ck.rest())?,
@@ -1380,7 +1406,7 @@ impl Lower {
                                 let span = self.span(&oc);
                                 let mut ok = self.kids(oc);
                                 Ok(ObjectCount {
-                                    count: self.count(ok.next()?)?,
+                                    count: self.expr(ok.next()?)?,
                                     object: self.ident(ok.next()?)?,
                                     span,
                                 })
@@ -1561,6 +1587,7 @@ mod tests {
     #[test]
     fn huge_numbers_are_errors() {
         assert!(message("const a = 1e999\n").contains("too large"));
-        assert!(message("layout l for w {\n    R1: 99999999999 O1\n}\n").contains("too large"));
+        // A huge count is a number like any other here; the checker says it is too large.
+        assert!(parse(FileId(0), "layout l for w {\n    R1: 99999999999 O1\n}\n").is_ok());
     }
 }

@@ -699,7 +699,13 @@ fn reduced_run_with(name: &str, trials: &str, cap: &str) {
     let (one, two) = (dir.join("out"), dir.join("out-jobs-2"));
     run("1", &one);
     run("2", &two);
-    for file in ["trials.csv", "summary.json", "report.md"] {
+    // Only the landmark experiments record NEAR/FAR meetings.
+    let landmarks = name.starts_with("e7-");
+    assert_eq!(one.join("meetings.csv").exists(), landmarks, "{name}");
+    for file in ["trials.csv", "summary.json", "report.md", "meetings.csv"] {
+        if file == "meetings.csv" && !landmarks {
+            continue;
+        }
         let a = std::fs::read(one.join(file)).unwrap();
         let b = std::fs::read(two.join(file)).unwrap();
         assert!(
@@ -786,4 +792,106 @@ fn shipped_e7_dominance_reduced() {
 #[test]
 fn shipped_e7_lhs_reduced() {
     reduced_run_with("e7-lhs", "1", "200");
+}
+
+/// The landmark fixture: a controller with a landmark node, so its runs have a meetings.csv.
+const LANDMARK_FIXTURE: &str = "tests/fixtures/experiments/landmarks.ron";
+const MEETING_FILES: &[&str] = &["trials.csv", "meetings.csv", "summary.json", "report.md"];
+
+fn landmark_run(dir: &Path, extra: &[&str]) {
+    let mut args = vec!["run", LANDMARK_FIXTURE, "-q"];
+    args.extend_from_slice(extra);
+    let out = path_arg(dir);
+    args.extend_from_slice(&["--out", &out]);
+    ok(&args);
+}
+
+#[test]
+fn experiments_without_a_landmark_node_write_no_meetings() {
+    assert!(baseline().join("trials.csv").exists());
+    assert!(!baseline().join("meetings.csv").exists());
+    let summary = std::fs::read_to_string(baseline().join("summary.json")).unwrap();
+    assert!(!summary.contains("meetings"), "{summary}");
+}
+
+#[test]
+fn meetings_are_deterministic_across_jobs_shards_and_resume() {
+    let parent = scratch("meetings");
+    let base = parent.join("base");
+    landmark_run(&base, &["--jobs", "1"]);
+    let meetings = std::fs::read_to_string(base.join("meetings.csv")).unwrap();
+    let rows: Vec<&str> = meetings.lines().skip(1).collect();
+    let trials_with: BTreeSet<(&str, &str)> = rows
+        .iter()
+        .map(|r| {
+            let f: Vec<&str> = r.split(',').collect();
+            (f[0], f[1])
+        })
+        .collect();
+    assert!(
+        trials_with.len() >= 2,
+        "meetings in too few trials:\n{meetings}"
+    );
+    // The random walk sends nothing, so it never meets.
+    assert!(!rows.iter().any(|r| r.starts_with("walk,")), "{meetings}");
+    // Every row: a kind, two different robots, distances inside the 8 m arena.
+    for r in &rows {
+        let f: Vec<&str> = r.split(',').collect();
+        assert!(["tie", "equal"].contains(&f[3]), "{r}");
+        assert_ne!(f[4], f[5], "{r}");
+        for d in &f[7..9] {
+            let d: f64 = d.parse().unwrap();
+            assert!((0.0..8.0 * 2f64.sqrt()).contains(&d), "{r}");
+        }
+    }
+    let report = std::fs::read_to_string(base.join("report.md")).unwrap();
+    assert!(report.contains("## NEAR/FAR meetings"), "{report}");
+    assert!(
+        base.join("meetings-equal-far-distance.svg").exists()
+            || base.join("meetings-tie-far-distance.svg").exists()
+    );
+
+    let two = parent.join("jobs-2");
+    landmark_run(&two, &["--jobs", "2"]);
+    assert_same_files(&base, &two, Some(MEETING_FILES));
+
+    let shards: Vec<PathBuf> = (1..=2)
+        .map(|k| {
+            let dir = parent.join(format!("shard-{k}"));
+            landmark_run(&dir, &["--jobs", "1", "--shard", &format!("{k}/2")]);
+            dir
+        })
+        .collect();
+    let merged = parent.join("merged");
+    let mut args = vec!["merge".to_string()];
+    args.extend(shards.iter().map(|d| path_arg(d)));
+    args.extend(["--out".to_string(), path_arg(&merged)]);
+    ok(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    assert_same_files(&base, &merged, Some(MEETING_FILES));
+
+    // An interrupted run: the first trials finished; the next trial's meetings were written
+    // (meetings go first) but not its trials.csv rows, the last one torn mid-row.
+    let trials = std::fs::read_to_string(base.join("trials.csv")).unwrap();
+    let (cond, trial) = trials_with.iter().next_back().unwrap();
+    let first_of = |text: &str, at: &str| {
+        text.split_inclusive('\n')
+            .position(|l| l.starts_with(at))
+            .unwrap()
+    };
+    let at = format!("{cond},{trial},");
+    let t_lines: Vec<&str> = trials.split_inclusive('\n').collect();
+    let m_lines: Vec<&str> = meetings.split_inclusive('\n').collect();
+    let (ti, mi) = (first_of(&trials, &at), first_of(&meetings, &at));
+    let m_end = m_lines.iter().rposition(|l| l.starts_with(&at)).unwrap();
+    let cut = parent.join("cut");
+    std::fs::create_dir_all(&cut).unwrap();
+    for f in ["experiment.ron", "run.json"] {
+        std::fs::copy(base.join(f), cut.join(f)).unwrap();
+    }
+    std::fs::write(cut.join("trials.csv"), t_lines[..ti].concat()).unwrap();
+    let torn = m_lines[..=m_end].concat();
+    std::fs::write(cut.join("meetings.csv"), &torn[..torn.len() - 4]).unwrap();
+    assert!(mi <= m_end);
+    landmark_run(&cut, &["--jobs", "1", "--resume"]);
+    assert_same_files(&base, &cut, Some(MEETING_FILES));
 }

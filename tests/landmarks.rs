@@ -9,8 +9,8 @@ use fcmsim::check::{self, Overrides};
 use fcmsim::compile::landmark_slot::landmark_of_blob;
 use fcmsim::compile::{KnowledgeBinding, PlanController, compile};
 use fcmsim::knowledge::landmarks::{
-    LandmarkConfig, LandmarkInputs, LandmarkOutputs, MAX_SHARED_LANDMARKS, Mark, SwarmLandmarks,
-    decode, encode, wrap,
+    LandmarkConfig, LandmarkInputs, LandmarkOutputs, MAX_SHARED_LANDMARKS, Mark, Meeting,
+    MeetingKind, SwarmLandmarks, decode, encode, wrap,
 };
 use fcmsim::math::{Real, Vec2};
 use fcmsim::rng::{self, Rng};
@@ -391,6 +391,68 @@ fn dominance_settles_equal_hop_counts() {
             );
             assert_eq!(out.mark, want, "{dominate:?}");
         }
+    }
+}
+
+#[test]
+fn near_far_meetings_are_the_ties_dominance_decides_and_equal_counts() {
+    let msg = |mark, hop| encode(mark, false, hop, &[]);
+    let mut m = swarm(config(), 3, 1);
+    let mut r = rng();
+    let mut tick = |m: &mut SwarmLandmarks, robot: usize, inbox: &[Received]| {
+        step(
+            m,
+            robot,
+            Step {
+                inbox,
+                ..Step::default()
+            },
+            &mut r,
+        );
+        m.meetings().to_vec()
+    };
+    // Robot 0 takes FAR at 3 from robot 2 (sent at 4): it had nothing, so no conflict.
+    assert_eq!(tick(&mut m, 0, &[from(2, 0.0, msg(Mark::Far, 4))]), []);
+    assert_eq!(m.description(0), (Mark::Far, 3));
+    // NEAR sent at 4 arrives at 3, robot 0's own count: the tie NEAR-dominates settles.
+    let tie = tick(&mut m, 0, &[from(1, 0.0, msg(Mark::Near, 4))]);
+    assert_eq!(
+        tie,
+        [Meeting {
+            far: 0,
+            near: 1,
+            hop: 3,
+            kind: MeetingKind::Tie
+        }]
+    );
+    assert_eq!(m.description(0), (Mark::Near, 3));
+    // FAR sent at 3 meets robot 0's NEAR at 3: equal counts, robot 2 is the FAR one; robot 0
+    // keeps NEAR (the offer arrives at 2).
+    let equal = tick(&mut m, 0, &[from(2, 0.0, msg(Mark::Far, 3))]);
+    assert_eq!(
+        equal,
+        [Meeting {
+            far: 2,
+            near: 0,
+            hop: 3,
+            kind: MeetingKind::Equal
+        }]
+    );
+    assert_eq!(m.description(0), (Mark::Near, 3));
+    // Robot 1 after robot 0 is the same tick: robot 0's meeting stays (robot 1, holding no
+    // description yet, adds none); robot 0 again starts a new tick.
+    tick(&mut m, 1, &[from(2, 0.0, msg(Mark::Far, 4))]);
+    assert_eq!(m.meetings().len(), 1, "{:?}", m.meetings());
+    // The same mark, a lower count, or a robot on the target heard: no meeting.
+    for inbox in [
+        vec![from(1, 0.0, msg(Mark::Near, 4))],
+        vec![from(2, 0.0, msg(Mark::Far, 2))],
+        vec![
+            from(2, 0.0, msg(Mark::Far, 4)),
+            from(1, 0.0, encode(Mark::Near, true, HOPS, &[])),
+        ],
+    ] {
+        assert_eq!(tick(&mut m, 0, &inbox), [], "{inbox:?}");
     }
 }
 

@@ -3,6 +3,10 @@
 //! A run directory holds `experiment.ron` (the definition as run), `run.json` (seed and trial
 //! count actually used), `trials.csv` (one row per robot per finished trial, appended and
 //! flushed as each trial ends), and, at the end, `summary.json`, `report.md` and SVG plots.
+//! An experiment whose controllers have a landmark node also has `meetings.csv` (one row per
+//! NEAR/FAR meeting), written before the trial's rows of `trials.csv`: a trial is finished when
+//! its `trials.csv` rows are, and then its meetings are complete too. Other experiments have
+//! no `meetings.csv` at all.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::fs::OpenOptions;
@@ -231,7 +235,8 @@ fn order(exp: &Experiment) -> Vec<String> {
     exp.conditions.iter().map(|c| c.name.clone()).collect()
 }
 
-/// Reads the finished trials of `dir/trials.csv` (none if absent).
+/// Reads the finished trials of `dir/trials.csv` (none if absent), with their meetings from
+/// `dir/meetings.csv` when that exists.
 fn read_trials(
     dir: &Path,
     exp: &Experiment,
@@ -245,8 +250,17 @@ fn read_trials(
         .map_err(|e| Failure::usage(format!("{}: {e}", files::display(&path))))?;
     // Trials beyond the configured count (a run with more trials) are not this run's.
     trials.retain(|(_, t), _| *t < exp.trials);
+    let meetings = dir.join(MEETINGS);
+    if meetings.exists() {
+        let found = results::parse_meetings_csv(&files::read(&meetings)?)
+            .map_err(|e| Failure::usage(format!("{}: {e}", files::display(&meetings))))?;
+        results::attach_meetings(&mut trials, found);
+    }
     Ok(trials)
 }
+
+/// The meetings file's name.
+const MEETINGS: &str = "meetings.csv";
 
 /// Writes the canonical trials.csv, summary.json, report.md and plots of `trials`.
 fn finish(
@@ -258,6 +272,12 @@ fn finish(
         &dir.join("trials.csv"),
         &results::canonical_csv(&order(exp), trials.values()),
     )?;
+    if trials.values().any(|t| t.meetings.is_some()) {
+        files::write(
+            &dir.join(MEETINGS),
+            &results::canonical_meetings_csv(&order(exp), trials.values()),
+        )?;
+    }
     let all: Vec<TrialResult> = trials.values().cloned().collect();
     let report = crate::report::build(exp, &all).map_err(|e| Failure::failed(e.to_string()))?;
     files::write(&dir.join("summary.json"), &report.summary_json)?;
@@ -351,12 +371,26 @@ impl RunArgs {
             .jobs
             .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
 
-        // Rewrite the file canonically (drops torn rows of an interrupted run), then append.
+        // Rewrite the files canonically (drops torn rows of an interrupted run, and meetings of
+        // trials that did not finish), then append.
+        let append = |path: &Path| {
+            OpenOptions::new().append(true).open(path).map_err(|e| {
+                Failure::usage(format!("cannot append to {}: {e}", files::display(path)))
+            })
+        };
         files::write(&csv, &results::canonical_csv(&order(&exp), done.values()))?;
-        let file = OpenOptions::new().append(true).open(&csv).map_err(|e| {
-            Failure::usage(format!("cannot append to {}: {e}", files::display(&csv)))
-        })?;
-        let sink = Mutex::new(file);
+        let trials_file = append(&csv)?;
+        let meetings_path = dir.join(MEETINGS);
+        let meetings_file = if load.prepared.iter().any(|p| !p.plan.landmarks.is_empty()) {
+            files::write(
+                &meetings_path,
+                &results::canonical_meetings_csv(&order(&exp), done.values()),
+            )?;
+            Some(append(&meetings_path)?)
+        } else {
+            None
+        };
+        let sink = Mutex::new((trials_file, meetings_file));
         let errors: Mutex<Vec<String>> = Mutex::new(Vec::new());
         let progress = Progress::new(jobs.len(), self.quiet, &exp.name, done.len());
         let t0 = Instant::now();
@@ -376,12 +410,24 @@ impl RunArgs {
                         let rows = t.to_csv();
                         // NOTE: one write and a flush per trial, under the lock: a killed run
                         // leaves whole trials (and at most one torn last line, dropped on resume).
-                        let mut f = sink.lock().unwrap_or_else(|e| e.into_inner());
-                        if let Err(e) = f.write_all(rows.as_bytes()).and_then(|_| f.flush()) {
-                            errors
-                                .lock()
-                                .unwrap_or_else(|e| e.into_inner())
-                                .push(format!("cannot write trials.csv: {e}"));
+                        // Meetings go first, so a trial in trials.csv has all its meetings.
+                        let mut files = sink.lock().unwrap_or_else(|e| e.into_inner());
+                        let (trials_file, meetings_file) = &mut *files;
+                        let written = match meetings_file {
+                            Some(m) => m
+                                .write_all(t.meetings_csv().as_bytes())
+                                .and_then(|_| m.flush())
+                                .map_err(|e| format!("cannot write {MEETINGS}: {e}")),
+                            None => Ok(()),
+                        }
+                        .and_then(|_| {
+                            trials_file
+                                .write_all(rows.as_bytes())
+                                .and_then(|_| trials_file.flush())
+                                .map_err(|e| format!("cannot write trials.csv: {e}"))
+                        });
+                        if let Err(e) = written {
+                            errors.lock().unwrap_or_else(|e| e.into_inner()).push(e);
                         }
                     }
                     Err(e) => errors

@@ -2,7 +2,7 @@
 //! per `landmarks(...)` node, stepped once per robot per tick.
 
 use crate::compile::plan::Plan;
-use crate::knowledge::landmarks::{LandmarkInputs, LandmarkOutputs, SwarmLandmarks};
+use crate::knowledge::landmarks::{LandmarkInputs, LandmarkOutputs, Meeting, SwarmLandmarks};
 use crate::rng::Rng;
 use crate::sim::spec::BlobSpec;
 
@@ -52,6 +52,11 @@ impl LandmarkRuntime {
             Some(k) => k.step(robot, inputs, rng),
             None => LandmarkOutputs::NONE,
         }
+    }
+
+    /// The NEAR/FAR meetings of the last tick, every landmark node's in slot order.
+    pub fn meetings(&self) -> impl Iterator<Item = &Meeting> {
+        self.nodes.iter().flat_map(|n| n.meetings())
     }
 
     /// The state of slot `slot`, for inspection (labels, descriptions).

@@ -7,6 +7,7 @@
 
 use std::collections::BTreeMap;
 
+pub use crate::knowledge::landmarks::MeetingKind;
 use crate::math::TICKS_PER_SECOND;
 
 /// One robot's outcome in one trial.
@@ -24,6 +25,24 @@ pub struct RobotResult {
     pub distance: f64,
 }
 
+/// One NEAR/FAR meeting of a trial ([`crate::knowledge::landmarks::Meeting`]), with the
+/// ground truth the controllers never see.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MeetingResult {
+    /// The tick the two robots first met (the first of a run of consecutive ticks in conflict).
+    pub tick: u64,
+    pub far_robot: u32,
+    pub near_robot: u32,
+    /// The receiver's hop-count.
+    pub hop: u8,
+    /// `tie` (the dominance rule decides) or `equal` (same hop-count; see
+    /// [`crate::knowledge::landmarks::MeetingKind`]).
+    pub kind: MeetingKind,
+    /// True distance from each robot's centre to the target's centre at the end of that tick, m.
+    pub far_distance: f64,
+    pub near_distance: f64,
+}
+
 /// One trial's outcome.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrialResult {
@@ -35,6 +54,9 @@ pub struct TrialResult {
     /// The trial hit its time cap before its stop rule held.
     pub censored: bool,
     pub robots: Vec<RobotResult>,
+    /// NEAR/FAR meetings in the order they happened; `None` when the trial's controller has no
+    /// landmark node (nothing to record), `Some(empty)` when it has one and nobody met.
+    pub meetings: Option<Vec<MeetingResult>>,
 }
 
 /// The CSV header line (without newline).
@@ -95,6 +117,112 @@ impl TrialResult {
         }
         out
     }
+}
+
+/// The `meetings.csv` header line (without newline).
+pub const MEETINGS_HEADER: &str =
+    "condition,trial,time,kind,far_robot,near_robot,hop,far_distance,near_distance";
+
+impl TrialResult {
+    /// The trial's rows of `meetings.csv`, each ending in a newline, in the order the meetings
+    /// happened (empty without meetings).
+    pub fn meetings_csv(&self) -> String {
+        let mut out = String::new();
+        for m in self.meetings.iter().flatten() {
+            out.push_str(&format!(
+                "{},{},{},{},{},{},{},{:.3},{:.3}\n",
+                self.condition,
+                self.trial,
+                ticks_text(m.tick),
+                m.kind.name(),
+                m.far_robot,
+                m.near_robot,
+                m.hop,
+                m.far_distance,
+                m.near_distance,
+            ));
+        }
+        out
+    }
+}
+
+/// Reads `meetings.csv` text: each trial's meetings, in file order. A final line without
+/// newline (an interrupted write) is dropped; which trials count as finished is for
+/// `trials.csv` to say.
+pub fn parse_meetings_csv(
+    text: &str,
+) -> Result<BTreeMap<(String, u32), Vec<MeetingResult>>, CsvError> {
+    let mut lines = text.split_inclusive('\n');
+    match lines.next() {
+        Some(h) if h.trim_end() == MEETINGS_HEADER => {}
+        None => return Ok(BTreeMap::new()),
+        Some(_) => return Err(CsvError::Header),
+    }
+    let mut out: BTreeMap<(String, u32), Vec<MeetingResult>> = BTreeMap::new();
+    for (i, raw) in lines.enumerate() {
+        let line = i + 2;
+        if !raw.ends_with('\n') {
+            break;
+        }
+        let row = raw.trim_end();
+        if row.is_empty() {
+            continue;
+        }
+        let f: Vec<&str> = row.split(',').collect();
+        if f.len() != 9 {
+            return Err(CsvError::Bad {
+                line,
+                message: format!("expected 9 fields, found {}", f.len()),
+            });
+        }
+        let bad = |s: &str, what: &str| CsvError::Bad {
+            line,
+            message: format!("`{s}` is not a valid {what}"),
+        };
+        let int = |s: &str, what: &str| s.parse::<u32>().map_err(|_| bad(s, what));
+        let real = |s: &str| s.parse::<f64>().map_err(|_| bad(s, "distance"));
+        let meeting = MeetingResult {
+            tick: parse_ticks(f[2], line)?.ok_or_else(|| bad(f[2], "time"))?,
+            kind: match f[3] {
+                "tie" => MeetingKind::Tie,
+                "equal" => MeetingKind::Equal,
+                other => return Err(bad(other, "meeting kind (`tie` or `equal`)")),
+            },
+            far_robot: int(f[4], "robot")?,
+            near_robot: int(f[5], "robot")?,
+            hop: f[6].parse().map_err(|_| bad(f[6], "hop-count"))?,
+            far_distance: real(f[7])?,
+            near_distance: real(f[8])?,
+        };
+        out.entry((f[0].to_string(), int(f[1], "trial")?))
+            .or_default()
+            .push(meeting);
+    }
+    Ok(out)
+}
+
+/// Attaches `meetings` (from [`parse_meetings_csv`]) to `trials`: every trial gets its own
+/// list, empty when it had none. Meetings of trials not in `trials` are dropped.
+pub fn attach_meetings(
+    trials: &mut BTreeMap<(String, u32), TrialResult>,
+    mut meetings: BTreeMap<(String, u32), Vec<MeetingResult>>,
+) {
+    for (key, t) in trials.iter_mut() {
+        t.meetings = Some(meetings.remove(key).unwrap_or_default());
+    }
+}
+
+/// The canonical `meetings.csv` text, in the order of [`canonical_csv`].
+pub fn canonical_meetings_csv<'a>(
+    order: &[String],
+    trials: impl IntoIterator<Item = &'a TrialResult>,
+) -> String {
+    let mut out = String::from(MEETINGS_HEADER);
+    out.push('\n');
+    for t in in_order(order, trials) {
+        out.push_str(&t.meetings_csv());
+    }
+    out
 }
 
 /// Why a `trials.csv` could not be read.
@@ -180,6 +308,7 @@ pub fn parse_csv(
             ticks,
             censored,
             robots: Vec::new(),
+            meetings: None,
         });
         if entry.robots.iter().any(|r| r.robot == robot.robot) {
             continue; // a trial written twice (a resumed shard): keep the first copy
@@ -203,6 +332,19 @@ pub fn canonical_csv<'a>(
     order: &[String],
     trials: impl IntoIterator<Item = &'a TrialResult>,
 ) -> String {
+    let mut out = String::from(HEADER);
+    out.push('\n');
+    for t in in_order(order, trials) {
+        out.push_str(&t.to_csv());
+    }
+    out
+}
+
+/// Trials in the experiment's condition order (unknown conditions last, by name), then trial.
+fn in_order<'a>(
+    order: &[String],
+    trials: impl IntoIterator<Item = &'a TrialResult>,
+) -> Vec<&'a TrialResult> {
     let index: BTreeMap<&str, usize> = order
         .iter()
         .enumerate()
@@ -219,12 +361,7 @@ pub fn canonical_csv<'a>(
             t.trial,
         )
     });
-    let mut out = String::from(HEADER);
-    out.push('\n');
-    for t in all {
-        out.push_str(&t.to_csv());
-    }
-    out
+    all
 }
 
 #[cfg(test)]
@@ -254,6 +391,7 @@ mod tests {
                     distance: 1.0,
                 },
             ],
+            meetings: None,
         }
     }
 
@@ -268,6 +406,62 @@ mod tests {
         let expected = BTreeMap::from([("prior".to_string(), 2)]);
         let back = parse_csv(&text, &expected).unwrap();
         assert_eq!(back[&("prior".to_string(), 3)], t);
+    }
+
+    #[test]
+    fn meetings_round_trip_and_torn_rows_are_dropped() {
+        let mut t = trial();
+        t.meetings = Some(vec![
+            MeetingResult {
+                tick: 1234,
+                kind: MeetingKind::Tie,
+                far_robot: 1,
+                near_robot: 0,
+                hop: 3,
+                far_distance: 2.5,
+                near_distance: 0.75,
+            },
+            MeetingResult {
+                tick: 1300,
+                kind: MeetingKind::Equal,
+                far_robot: 0,
+                near_robot: 1,
+                hop: 2,
+                far_distance: 1.0,
+                near_distance: 4.0,
+            },
+        ]);
+        let other = TrialResult {
+            trial: 4,
+            meetings: Some(Vec::new()),
+            ..trial()
+        };
+        let text = canonical_meetings_csv(&["prior".into()], [&other, &t]);
+        assert_eq!(
+            text,
+            format!(
+                "{MEETINGS_HEADER}\nprior,3,123.4,tie,1,0,3,2.500,0.750\nprior,3,130.0,equal,0,1,2,1.000,4.000\n"
+            )
+        );
+        let mut trials = BTreeMap::from([
+            (("prior".to_string(), 3), trial()),
+            (("prior".to_string(), 4), other.clone()),
+        ]);
+        attach_meetings(&mut trials, parse_meetings_csv(&text).unwrap());
+        assert_eq!(trials[&("prior".to_string(), 3)], t);
+        assert_eq!(trials[&("prior".to_string(), 4)], other);
+        // A torn last row is dropped, the whole rows before it kept.
+        let torn = &text[..text.len() - 5];
+        let back = parse_meetings_csv(torn).unwrap();
+        assert_eq!(back[&("prior".to_string(), 3)].len(), 1);
+        assert!(matches!(
+            parse_meetings_csv("condition,trial\n"),
+            Err(CsvError::Header)
+        ));
+        assert!(matches!(
+            parse_meetings_csv(&format!("{MEETINGS_HEADER}\nprior,3,x,tie,1,0,3,2.5,0.7\n")),
+            Err(CsvError::Bad { line: 2, .. })
+        ));
     }
 
     #[test]

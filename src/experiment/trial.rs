@@ -12,7 +12,7 @@ use crate::compile::hmm_slot::KnowledgeBinding;
 use crate::compile::landmark_slot;
 use crate::compile::{Plan, PlanController};
 use crate::diag::{Diagnostic, Span};
-use crate::experiment::results::{RobotResult, TrialResult};
+use crate::experiment::results::{MeetingKind, MeetingResult, RobotResult, TrialResult};
 use crate::experiment::spec::{Condition, KnowledgeChoice, Stop};
 use crate::knowledge::Hmm;
 use crate::knowledge::spec::KnowledgeSpec;
@@ -349,7 +349,8 @@ impl Prepared {
         Ok((sim, controller))
     }
 
-    /// Runs one trial to its stop rule or time cap.
+    /// Runs one trial to its stop rule or time cap. With a landmark node in the plan, the
+    /// trial's NEAR/FAR meetings are recorded too (see [`Meetings`]).
     pub fn run(&self, trial: u32, seed: u64) -> Result<TrialResult, TrialError> {
         let (mut sim, mut controller) =
             self.start(seed).map_err(|source| TrialError::Placement {
@@ -357,8 +358,25 @@ impl Prepared {
                 trial,
                 source,
             })?;
-        let outcome = sim.run(&mut controller, self.stop, self.max_ticks);
-        Ok(self.result(trial, seed, &outcome))
+        if self.plan.landmarks.is_empty() {
+            let outcome = sim.run(&mut controller, self.stop, self.max_ticks);
+            return Ok(self.result(trial, seed, &outcome));
+        }
+        // NOTE: the same loop as `Sim::run`, with the meetings read between ticks; recording
+        // only reads state, so the trial itself is exactly what `Sim::run` would make.
+        let mut meetings = Meetings::default();
+        let mut completed = false;
+        while sim.tick() < self.max_ticks {
+            sim.step(&mut controller);
+            meetings.observe(&sim, &controller);
+            if sim.stop_met(self.stop) {
+                completed = true;
+                break;
+            }
+        }
+        let mut result = self.result(trial, seed, &sim.outcome(completed));
+        result.meetings = Some(meetings.found);
+        Ok(result)
     }
 
     /// Runs one trial, handing every robot's state of every tick to `sink`.
@@ -394,6 +412,57 @@ impl Prepared {
                     distance: m.distance,
                 })
                 .collect(),
+            meetings: None,
         }
+    }
+}
+
+/// The NEAR/FAR meetings of one trial, gathered tick by tick from the landmark nodes.
+///
+/// A pair of robots in conflict (of one kind) on consecutive ticks is one meeting, at its first
+/// tick: with
+/// NEAR dominating, a near robot that keeps hearing a far neighbour of one hop-count more is in
+/// conflict every tick they stay in range, and that is one encounter, not one per tick. The
+/// distances are ground truth (the simulator's poses and the target disk's centre at the end of
+/// the meeting's first tick), which the controllers never see.
+#[derive(Debug, Default)]
+struct Meetings {
+    found: Vec<MeetingResult>,
+    /// (far, near, kind) in conflict on the previous tick and on this one, sorted.
+    previous: Vec<(u32, u32, MeetingKind)>,
+    current: Vec<(u32, u32, MeetingKind)>,
+}
+
+impl Meetings {
+    fn observe(&mut self, sim: &Sim, controller: &PlanController) {
+        self.current.clear();
+        let tick = sim.tick().saturating_sub(1);
+        let target = sim.world().target.as_ref().map(|t| t.center);
+        for m in controller.landmarks().meetings() {
+            // NOTE: two robots of equal hop-count hear each other both ways: one meeting.
+            let pair = (m.far, m.near, m.kind);
+            if self.current.contains(&pair) {
+                continue;
+            }
+            self.current.push(pair);
+            if self.previous.binary_search(&pair).is_ok() {
+                continue;
+            }
+            let distance = |r: u32| match target {
+                Some(c) => (sim.pose(r as usize).pos - c).length() as f64,
+                None => f64::NAN,
+            };
+            self.found.push(MeetingResult {
+                tick,
+                kind: m.kind,
+                far_robot: m.far,
+                near_robot: m.near,
+                hop: m.hop,
+                far_distance: distance(m.far),
+                near_distance: distance(m.near),
+            });
+        }
+        self.current.sort_unstable();
+        std::mem::swap(&mut self.previous, &mut self.current);
     }
 }

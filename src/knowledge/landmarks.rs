@@ -214,6 +214,40 @@ pub fn wrap(a: Real) -> Real {
     x
 }
 
+/// Which kind of NEAR/FAR meeting.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum MeetingKind {
+    /// The receiver's hop-count equals the sender's *relayed* count (the sender's minus one):
+    /// exactly the tie of step 4 that `dominate` resolves (the dominant mark replaces the other).
+    Tie,
+    /// Both robots hold the same hop-count. Each hears the other's description one count lower
+    /// than its own, so neither adopts it and `dominate` plays no part.
+    Equal,
+}
+
+impl MeetingKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            MeetingKind::Tie => "tie",
+            MeetingKind::Equal => "equal",
+        }
+    }
+}
+
+/// A NEAR/FAR meeting: robot `far`, holding a *far* description, and robot `near`, holding a
+/// *near* one, hear each other over range-and-bearing with hop-counts that compare as `kind`
+/// says (the receiver's is `hop`). Recorded when the receiver processes the sender's message
+/// (step 4), before the offer is applied; neither robot is on the target and no robot on the
+/// target was heard that tick (its description overrides everything, with no tie). Two
+/// labelled landmarks in view are not a meeting: they involve no second robot.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub struct Meeting {
+    pub far: u32,
+    pub near: u32,
+    pub hop: u8,
+    pub kind: MeetingKind,
+}
+
 /// All robots' landmark state.
 #[derive(Clone, Debug)]
 pub struct SwarmLandmarks {
@@ -234,6 +268,10 @@ pub struct SwarmLandmarks {
     heading: Vec<Real>,
     turned: Vec<bool>,
     was_turning: Vec<bool>,
+    /// Meetings of the current tick (cleared when robot order starts again).
+    meetings: Vec<Meeting>,
+    /// The robot stepped last, to see a new tick begin.
+    last_robot: Option<usize>,
 }
 
 impl SwarmLandmarks {
@@ -263,7 +301,17 @@ impl SwarmLandmarks {
             heading: vec![0.0; robots],
             turned: vec![false; robots],
             was_turning: vec![false; robots],
+            // NOTE: room for a few meetings per robot per tick up front; the buffer is cleared,
+            // never shrunk, so it allocates at most until it reaches its high-water mark.
+            meetings: Vec::with_capacity(4 * robots),
+            last_robot: None,
         }
+    }
+
+    /// The NEAR/FAR meetings of the last tick (every robot's step since robot order last
+    /// started again), in the order they happened; see [`Meeting`].
+    pub fn meetings(&self) -> &[Meeting] {
+        &self.meetings
     }
 
     /// The configuration.
@@ -337,6 +385,12 @@ impl SwarmLandmarks {
         let o = inputs.odometry;
         let at = (o.x, o.y);
         let base = r * self.landmarks;
+        // Robots are stepped in order once per tick: a robot index not above the last one
+        // starts a new tick.
+        if self.last_robot.is_none_or(|last| r <= last) {
+            self.meetings.clear();
+        }
+        self.last_robot = Some(r);
         // 1. Recording.
         if c.record {
             for s in inputs.sightings {
@@ -439,8 +493,36 @@ impl SwarmLandmarks {
                 }
                 if msg.on_target {
                     self.offer(r, Mark::Near, c.hops.saturating_sub(1), true, at);
-                } else if msg.hop > 0 && !target_heard {
-                    self.offer(r, msg.mark, msg.hop - 1, false, at);
+                } else if !target_heard {
+                    let own = self.mark[r];
+                    let kind = if msg.hop == self.hop[r] {
+                        Some(MeetingKind::Equal)
+                    } else if msg.hop > 0 && msg.hop - 1 == self.hop[r] {
+                        Some(MeetingKind::Tie)
+                    } else {
+                        None
+                    };
+                    if let Some(kind) = kind
+                        && own != Mark::None
+                        && msg.mark != Mark::None
+                        && msg.mark != own
+                    {
+                        let (me, them) = (r as u32, m.sender.0);
+                        let (far, near) = if own == Mark::Far {
+                            (me, them)
+                        } else {
+                            (them, me)
+                        };
+                        self.meetings.push(Meeting {
+                            far,
+                            near,
+                            hop: self.hop[r],
+                            kind,
+                        });
+                    }
+                    if msg.hop > 0 {
+                        self.offer(r, msg.mark, msg.hop - 1, false, at);
+                    }
                 }
             }
         }

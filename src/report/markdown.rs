@@ -188,6 +188,47 @@ pub fn render(summary: &Summary, plots: &[(String, String)]) -> String {
         }
     }
 
+    if !summary.meetings.is_empty() {
+        let _ = writeln!(s, "\n## NEAR/FAR meetings\n");
+        let _ = writeln!(
+            s,
+            "A meeting: a robot with a far description hears one with a near description (or the \
+             other way round) over range-and-bearing, neither on the target. `tie`: the receiver's \
+             hop-count equals the sender's relayed count (the sender's minus one), the case the \
+             dominance rule decides. `equal`: both hold the same hop-count (each hears the other one \
+             count lower, so neither changes). A pair in conflict on consecutive ticks is one \
+             meeting. Distances: robot centre to target centre, metres, ground truth at the \
+             meeting's first tick (rows in `meetings.csv`).\n"
+        );
+        let _ = writeln!(
+            s,
+            "| condition | kind | trials | meetings | trials with meetings | median per trial | FAR distance min | q1 | median | q3 | max | NEAR distance median |"
+        );
+        let _ = writeln!(
+            s,
+            "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+        );
+        let m2 = |x: Option<f64>| x.map_or("–".into(), |v| format!("{v:.2}"));
+        for m in &summary.meetings {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                m.condition,
+                m.kind,
+                m.trials,
+                m.meetings,
+                m.trials_with_meetings,
+                secs(m.median_per_trial),
+                m2(m.far_distance_min),
+                m2(m.far_distance_q1),
+                m2(m.far_distance_median),
+                m2(m.far_distance_q3),
+                m2(m.far_distance_max),
+                m2(m.near_distance_median),
+            );
+        }
+    }
+
     if !plots.is_empty() {
         let _ = writeln!(s, "\n## Plots\n");
         for (file, title) in plots {

@@ -6,7 +6,7 @@ pub mod plots;
 pub mod render;
 pub mod summary;
 
-use crate::experiment::results::TrialResult;
+use crate::experiment::results::{MeetingKind, TrialResult};
 use crate::experiment::spec::{Experiment, Plot, Rank};
 use summary::{by_condition, rank_pairs, rank_sample};
 
@@ -186,6 +186,31 @@ fn draw_plots(
         };
         out.push((format!("{:02}-{}.svg", n + 1, slug(&title)), title, svg));
     }
+    // The FAR robots' distance to the target at each meeting, one plot per kind and one box per
+    // condition that had any (linear scale: distances are bounded by the arena).
+    for kind in [MeetingKind::Tie, MeetingKind::Equal] {
+        let met: Vec<(String, Vec<f64>)> = experiment
+            .conditions
+            .iter()
+            .map(|c| {
+                let d = summary::far_distances(of_name(&groups, &c.name), kind);
+                (c.name.clone(), d)
+            })
+            .filter(|(_, d)| !d.is_empty())
+            .collect();
+        if !met.is_empty() {
+            let title = format!(
+                "distance to the target of the FAR robot at each NEAR/FAR meeting ({})",
+                kind.name()
+            );
+            let svg = plots::box_plot(&title, "distance to the target centre (m)", &met, false)?;
+            out.push((
+                format!("meetings-{}-far-distance.svg", kind.name()),
+                title,
+                svg,
+            ));
+        }
+    }
     // Response against parameter, for every sweep.
     for sw in &summary.sweeps {
         if sw.kind == "aleatory" {
@@ -225,6 +250,10 @@ fn draw_plots(
         }
     }
     Ok(out)
+}
+
+fn of_name<'a>(groups: &'a summary::ByCondition<'a>, name: &str) -> &'a [&'a TrialResult] {
+    groups.get(name).map_or(&[], Vec::as_slice)
 }
 
 fn log_label(y: &str, log: bool) -> String {

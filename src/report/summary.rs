@@ -12,7 +12,7 @@ use std::collections::BTreeMap;
 
 use serde::Serialize;
 
-use crate::experiment::results::{TrialResult, ticks_seconds};
+use crate::experiment::results::{MeetingKind, MeetingResult, TrialResult, ticks_seconds};
 use crate::experiment::spec::{
     Alternative, Condition, CorrelationKind, Experiment, Measure, Rank, Sweep, TestKind,
     measure_label,
@@ -101,6 +101,28 @@ pub struct SweepSummary {
     pub recommended_trials: Option<u32>,
 }
 
+/// One condition's NEAR/FAR meetings (experiments with a landmark node): how many, and how far
+/// from the target the robots were when they met. Distances in metres.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MeetingSummary {
+    pub condition: String,
+    /// `tie` or `equal` ([`crate::knowledge::landmarks::MeetingKind`]).
+    pub kind: &'static str,
+    /// Trials whose meetings were recorded.
+    pub trials: usize,
+    pub meetings: usize,
+    pub trials_with_meetings: usize,
+    pub median_per_trial: Option<f64>,
+    /// The FAR robot's distance to the target's centre at each meeting: quartiles and range.
+    pub far_distance_min: Option<f64>,
+    pub far_distance_q1: Option<f64>,
+    pub far_distance_median: Option<f64>,
+    pub far_distance_q3: Option<f64>,
+    pub far_distance_max: Option<f64>,
+    /// The NEAR robot's, for comparison.
+    pub near_distance_median: Option<f64>,
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Summary {
     pub experiment: String,
@@ -111,6 +133,9 @@ pub struct Summary {
     pub comparisons: Vec<ComparisonSummary>,
     pub correlations: Vec<CorrelationSummary>,
     pub sweeps: Vec<SweepSummary>,
+    /// Per condition with recorded meetings; absent from `summary.json` when none were.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub meetings: Vec<MeetingSummary>,
 }
 
 /// Trials of each condition, in trial order.
@@ -346,7 +371,67 @@ pub fn summarise(experiment: &Experiment, trials: &[TrialResult]) -> Summary {
         comparisons,
         correlations,
         sweeps,
+        meetings: meeting_summaries(experiment, &of),
     }
+}
+
+/// The FAR robots' distances at every meeting of `kind` in `trials`, in trial and meeting order.
+pub fn far_distances(trials: &[&TrialResult], kind: MeetingKind) -> Vec<f64> {
+    meetings_of(trials, kind).map(|m| m.far_distance).collect()
+}
+
+fn meetings_of<'a>(
+    trials: &'a [&'a TrialResult],
+    kind: MeetingKind,
+) -> impl Iterator<Item = &'a MeetingResult> {
+    trials
+        .iter()
+        .flat_map(|t| t.meetings.iter().flatten())
+        .filter(move |m| m.kind == kind)
+}
+
+/// One row per condition with recorded meetings and kind (ties first), zero counts included.
+fn meeting_summaries<'a>(
+    experiment: &Experiment,
+    of: &impl Fn(&Condition) -> &'a Vec<&'a TrialResult>,
+) -> Vec<MeetingSummary> {
+    let mut out = Vec::new();
+    for kind in [MeetingKind::Tie, MeetingKind::Equal] {
+        for c in &experiment.conditions {
+            let recorded: Vec<&TrialResult> = of(c)
+                .iter()
+                .copied()
+                .filter(|t| t.meetings.is_some())
+                .collect();
+            if recorded.is_empty() {
+                continue;
+            }
+            let per_trial: Vec<f64> = recorded
+                .iter()
+                .map(|t| meetings_of(std::slice::from_ref(t), kind).count() as f64)
+                .collect();
+            let far = far_distances(&recorded, kind);
+            let near: Vec<f64> = meetings_of(&recorded, kind)
+                .map(|m| m.near_distance)
+                .collect();
+            let q = |p: f64| stats::quantile(&far, p).ok();
+            out.push(MeetingSummary {
+                condition: c.name.clone(),
+                kind: kind.name(),
+                trials: recorded.len(),
+                meetings: far.len(),
+                trials_with_meetings: per_trial.iter().filter(|&&n| n > 0.0).count(),
+                median_per_trial: stats::median(&per_trial).ok(),
+                far_distance_min: q(0.0),
+                far_distance_q1: q(0.25),
+                far_distance_median: q(0.5),
+                far_distance_q3: q(0.75),
+                far_distance_max: q(1.0),
+                near_distance_median: stats::median(&near).ok(),
+            });
+        }
+    }
+    out
 }
 
 fn to_stats_alt(a: Alternative) -> stats::Alternative {

@@ -65,7 +65,10 @@
 //! - Every trial goes through [`experiment::trial::Prepared`]: `fcmsim sim`, `fcmsim bench` and
 //!   `fcmsim run` cannot disagree about what a condition means.
 //! - `trials.csv` is the single source of truth of a run: summaries, reports and plots are
-//!   rebuilt from it alone.
+//!   rebuilt from it alone (with `meetings.csv`, the NEAR/FAR meetings that experiments with
+//!   a landmark node record beside it, written before each trial's `trials.csv` rows).
+//! - Controllers never see ground truth: the landmark node reports its meetings (robot
+//!   indices) and the trial loop ([`experiment::trial`]) adds the true distances to the target.
 
 pub mod diag;
 pub mod math;

@@ -217,12 +217,7 @@ pub fn canonical_meetings_csv<'a>(
     order: &[String],
     trials: impl IntoIterator<Item = &'a TrialResult>,
 ) -> String {
-    let mut out = String::from(MEETINGS_HEADER);
-    out.push('\n');
-    for t in in_order(order, trials) {
-        out.push_str(&t.meetings_csv());
-    }
-    out
+    canonical(MEETINGS_HEADER, order, trials, TrialResult::meetings_csv)
 }
 
 /// Why a `trials.csv` could not be read.
@@ -332,10 +327,20 @@ pub fn canonical_csv<'a>(
     order: &[String],
     trials: impl IntoIterator<Item = &'a TrialResult>,
 ) -> String {
-    let mut out = String::from(HEADER);
+    canonical(HEADER, order, trials, TrialResult::to_csv)
+}
+
+/// `header`, then each trial's `rows` in the order of [`in_order`].
+fn canonical<'a>(
+    header: &str,
+    order: &[String],
+    trials: impl IntoIterator<Item = &'a TrialResult>,
+    rows: impl Fn(&TrialResult) -> String,
+) -> String {
+    let mut out = String::from(header);
     out.push('\n');
     for t in in_order(order, trials) {
-        out.push_str(&t.to_csv());
+        out.push_str(&rows(t));
     }
     out
 }

@@ -202,7 +202,7 @@ pub fn render(summary: &Summary, plots: &[(String, String)]) -> String {
         );
         let _ = writeln!(
             s,
-            "| condition | kind | trials | meetings | trials with meetings | median per trial | FAR distance min | q1 | median | q3 | max | NEAR distance median |"
+            "| condition | kind | trials | meetings | trials with meetings | mean per trial | FAR distance min | q1 | median | q3 | max | NEAR distance median |"
         );
         let _ = writeln!(
             s,
@@ -218,7 +218,7 @@ pub fn render(summary: &Summary, plots: &[(String, String)]) -> String {
                 m.trials,
                 m.meetings,
                 m.trials_with_meetings,
-                secs(m.median_per_trial),
+                num(m.mean_per_trial),
                 m2(m.far_distance_min),
                 m2(m.far_distance_q1),
                 m2(m.far_distance_median),

@@ -112,7 +112,8 @@ pub struct MeetingSummary {
     pub trials: usize,
     pub meetings: usize,
     pub trials_with_meetings: usize,
-    pub median_per_trial: Option<f64>,
+    /// Mean number of meetings per recorded trial (most trials have none).
+    pub mean_per_trial: Option<f64>,
     /// The FAR robot's distance to the target's centre at each meeting: quartiles and range.
     pub far_distance_min: Option<f64>,
     pub far_distance_q1: Option<f64>,
@@ -421,7 +422,7 @@ fn meeting_summaries<'a>(
                 trials: recorded.len(),
                 meetings: far.len(),
                 trials_with_meetings: per_trial.iter().filter(|&&n| n > 0.0).count(),
-                median_per_trial: stats::median(&per_trial).ok(),
+                mean_per_trial: stats::mean(&per_trial).ok(),
                 far_distance_min: q(0.0),
                 far_distance_q1: q(0.25),
                 far_distance_median: q(0.5),

@@ -1223,7 +1223,7 @@ impl Lower<'_> {
 /// text is an integer (`16`).
 fn apply_parameter(c: &mut Condition, path: &str, value: f64, unit: Option<&str>) {
     if path == "robots" {
-        c.robots = value.max(1.0) as u32;
+        c.robots = value.round().max(1.0) as u32;
     } else {
         let text = match unit {
             Some(u) => format!("{value} {u}"),

@@ -166,6 +166,31 @@ pub fn prepare(
         condition.layout.as_deref(),
         &world_overrides,
     );
+    // A world error under overrides may come from an overridden value, which has no span of
+    // its own in the world file: say which overrides were in force.
+    let world = world.map_err(|errs| {
+        if world_overrides.is_empty() {
+            return errs;
+        }
+        let list: Vec<String> = world_overrides
+            .keys()
+            .map(|k| format!("{k} = {}", condition.overrides[k]))
+            .collect();
+        let note = format!(
+            "condition `{}` overrides {} in this world",
+            condition.name,
+            list.join(", ")
+        );
+        errs.into_iter()
+            .map(|mut d| {
+                d.help = Some(match d.help.take() {
+                    Some(h) => format!("{h}; {note}"),
+                    None => note.clone(),
+                });
+                d
+            })
+            .collect()
+    });
     let (model, mut world) = match (model, world) {
         (Ok(m), Ok(w)) => (m, w),
         (m, w) => {

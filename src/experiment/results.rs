@@ -119,6 +119,38 @@ impl TrialResult {
     }
 }
 
+/// The complete rows of a CSV text after its `header`, each as (line number, `fields` fields):
+/// blank lines are skipped, and a final line without newline (an interrupted write) ends the
+/// rows. An empty text has no rows; a text with another first line is [`CsvError::Header`].
+fn rows<'a>(
+    text: &'a str,
+    header: &str,
+    fields: usize,
+) -> Result<impl Iterator<Item = Result<(usize, Vec<&'a str>), CsvError>>, CsvError> {
+    let mut lines = text.split_inclusive('\n');
+    if let Some(h) = lines.next()
+        && h.trim_end() != header
+    {
+        return Err(CsvError::Header);
+    }
+    Ok(lines
+        .enumerate()
+        .take_while(|(_, raw)| raw.ends_with('\n'))
+        .map(|(i, raw)| (i + 2, raw.trim_end()))
+        .filter(|(_, row)| !row.is_empty())
+        .map(move |(line, row)| {
+            let f: Vec<&str> = row.split(',').collect();
+            if f.len() == fields {
+                Ok((line, f))
+            } else {
+                Err(CsvError::Bad {
+                    line,
+                    message: format!("expected {fields} fields, found {}", f.len()),
+                })
+            }
+        }))
+}
+
 /// The `meetings.csv` header line (without newline).
 pub const MEETINGS_HEADER: &str =
     "condition,trial,time,kind,far_robot,near_robot,hop,far_distance,near_distance";
@@ -152,29 +184,9 @@ impl TrialResult {
 pub fn parse_meetings_csv(
     text: &str,
 ) -> Result<BTreeMap<(String, u32), Vec<MeetingResult>>, CsvError> {
-    let mut lines = text.split_inclusive('\n');
-    match lines.next() {
-        Some(h) if h.trim_end() == MEETINGS_HEADER => {}
-        None => return Ok(BTreeMap::new()),
-        Some(_) => return Err(CsvError::Header),
-    }
     let mut out: BTreeMap<(String, u32), Vec<MeetingResult>> = BTreeMap::new();
-    for (i, raw) in lines.enumerate() {
-        let line = i + 2;
-        if !raw.ends_with('\n') {
-            break;
-        }
-        let row = raw.trim_end();
-        if row.is_empty() {
-            continue;
-        }
-        let f: Vec<&str> = row.split(',').collect();
-        if f.len() != 9 {
-            return Err(CsvError::Bad {
-                line,
-                message: format!("expected 9 fields, found {}", f.len()),
-            });
-        }
+    for row in rows(text, MEETINGS_HEADER, 9)? {
+        let (line, f) = row?;
         let bad = |s: &str, what: &str| CsvError::Bad {
             line,
             message: format!("`{s}` is not a valid {what}"),
@@ -253,29 +265,9 @@ pub fn parse_csv(
     text: &str,
     expected: &BTreeMap<String, u32>,
 ) -> Result<BTreeMap<(String, u32), TrialResult>, CsvError> {
-    let mut lines = text.split_inclusive('\n');
-    match lines.next() {
-        Some(h) if h.trim_end() == HEADER => {}
-        None => return Ok(BTreeMap::new()),
-        Some(_) => return Err(CsvError::Header),
-    }
     let mut trials: BTreeMap<(String, u32), TrialResult> = BTreeMap::new();
-    for (i, raw) in lines.enumerate() {
-        let line = i + 2;
-        if !raw.ends_with('\n') {
-            break; // an interrupted write
-        }
-        let row = raw.trim_end();
-        if row.is_empty() {
-            continue;
-        }
-        let f: Vec<&str> = row.split(',').collect();
-        if f.len() != 12 {
-            return Err(CsvError::Bad {
-                line,
-                message: format!("expected 12 fields, found {}", f.len()),
-            });
-        }
+    for row in rows(text, HEADER, 12)? {
+        let (line, f) = row?;
         let num = |s: &str, what: &str| -> Result<u64, CsvError> {
             s.parse().map_err(|_| CsvError::Bad {
                 line,

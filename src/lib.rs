@@ -32,7 +32,7 @@
 //! - [`compile`]: a `GraphModel` to a flat evaluation plan (nodes in evaluation order, incoming
 //!   edges in CSR form, all indexed by newtype ids; a gate program, tabulated, for selection
 //!   links; slots for stateful concepts) and the evaluator, [`compile::PlanController`], that
-//!   steps it for a whole swarm at once (one node-major value buffer: a column of robots per node).
+//!   steps it for a whole swarm at once (one value buffer: node-major for feedforward plans, robot-major for iterative rules).
 //! - [`knowledge`]: the per-robot logic of the built-in knowledge concepts, in flat swarm
 //!   buffers: the HMM Room Confidence node (forward filter, learning, learned-object relay,
 //!   room-estimate sharing) and the landmark labelling node of the study's earlier method

@@ -2,12 +2,12 @@
 //! every robot once per tick.
 //!
 //! NOTE: per tick the evaluator walks the plan's flat arrays with `match` on small `Copy`
-//! enums; it allocates nothing and calls nothing through a vtable. Values are stored
-//! node-major (one column of `robots` values per node). Feedforward plans run node by node,
-//! each node for every robot before the next: robots are independent within a tick, so a
-//! computed node is a few passes over contiguous columns (one per incoming edge) that the
-//! compiler vectorises, with no branch left per robot. Iterative rules
-//! run robot by robot (each robot converges on its own). Randomness comes only from the
+//! enums; it allocates nothing and calls nothing through a vtable. Feedforward plans store
+//! values node-major (one column of `robots` values per node) and run node by node, each node
+//! for every robot before the next: robots are independent within a tick, so a computed node
+//! is a few passes over contiguous columns (one per incoming edge) that the compiler
+//! vectorises, with no branch left per robot. Iterative rules store values robot-major and
+//! run robot by robot (each robot converges on its own row). Randomness comes only from the
 //! generator handed to [`PlanController::new`]: random concepts in evaluation order, each
 //! drawing for the robots in robot order (iterative rules: robot by robot), so a trial is a
 //! pure function of its seed.
@@ -55,13 +55,16 @@ pub struct CounterState {
 
 /// Everything a plan remembers between ticks, for the whole swarm.
 ///
-/// Node values are node-major: `values[node * robots + robot]`. Slot states are slot-major
-/// too: `timers[slot * robots + robot]`.
+/// Node values are node-major for feedforward plans, `values[node * robots + robot]`, and
+/// robot-major for iterative rules, `values[robot * n + node]` ([`SwarmState::index`]).
+/// Slot states are slot-major: `timers[slot * robots + robot]`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SwarmState {
     pub robots: usize,
     /// Nodes per robot.
     pub n: usize,
+    /// Whether `values` and `prev` are node-major (feedforward) or robot-major (iterative).
+    pub node_major: bool,
     /// Values of the current tick (after a step: the tick just computed).
     pub values: Vec<Real>,
     /// Values of the previous tick (read by delayed edges); 0 before the first tick.
@@ -83,6 +86,7 @@ impl SwarmState {
         SwarmState {
             robots,
             n,
+            node_major: matches!(plan.update, UpdateRule::FeedForward),
             values: vec![0.0; robots * n],
             prev: vec![0.0; robots * n],
             timers: vec![TimerState::default(); plan.timers.len() * robots],
@@ -95,9 +99,24 @@ impl SwarmState {
         }
     }
 
+    /// Where `node`'s value of `robot` sits in `values` and `prev`.
+    #[inline]
+    pub fn index(&self, robot: usize, node: NodeId) -> usize {
+        layout_index(self.node_major, self.n, self.robots, robot, node.0 as usize)
+    }
+
     /// Value of `node` for `robot` in the last computed tick.
     pub fn value(&self, robot: usize, node: NodeId) -> Real {
-        self.values[node.0 as usize * self.robots + robot]
+        self.values[self.index(robot, node)]
+    }
+}
+
+#[inline(always)]
+fn layout_index(node_major: bool, n: usize, robots: usize, robot: usize, node: usize) -> usize {
+    if node_major {
+        node * robots + robot
+    } else {
+        robot * n + node
     }
 }
 
@@ -122,10 +141,7 @@ pub struct PlanController {
     /// edge drove it (max and min combines).
     column: Vec<Real>,
     driven: Vec<bool>,
-    /// Scratch for the iterative rules: one robot's values (`row`), its previous tick's
-    /// values (`prev_row`) and the next round's values (`next`).
-    row: Vec<Real>,
-    prev_row: Vec<Real>,
+    /// Scratch for the iterative rules: one robot's next round.
     next: Vec<Real>,
     /// Nodes whose value is read from the frame (sensors, streams): index, kind, range.
     sources: Vec<(usize, NodeKind, Real, Real)>,
@@ -152,8 +168,11 @@ impl PlanController {
         // The constant node is written once, in both buffers, and never recomputed.
         for (i, node) in plan.nodes.iter().enumerate() {
             if node.kind == NodeKind::One {
-                state.values[i * robots..(i + 1) * robots].fill(1.0);
-                state.prev[i * robots..(i + 1) * robots].fill(1.0);
+                for r in 0..robots {
+                    let k = state.index(r, NodeId(i as u32));
+                    state.values[k] = 1.0;
+                    state.prev[k] = 1.0;
+                }
             }
         }
         let act = |kind| {
@@ -201,8 +220,6 @@ impl PlanController {
             gate_cols: vec![1.0; stride * robots],
             column: vec![0.0; robots],
             driven: vec![false; robots],
-            row: vec![0.0; n],
-            prev_row: vec![0.0; n],
             next: vec![0.0; n],
             sources,
             steps,
@@ -891,7 +908,12 @@ impl Controller for PlanController {
         let robots = self.state.robots;
         debug_assert_eq!(sensors.on_target.len(), robots, "sensor frame size");
         debug_assert_eq!(out.left.len(), robots, "actuator frame size");
+        if robots == 0 {
+            self.state.tick += 1;
+            return;
+        }
         std::mem::swap(&mut self.state.values, &mut self.state.prev);
+        let (n, node_major) = (self.state.n, self.state.node_major);
         let SwarmState {
             values,
             prev,
@@ -936,33 +958,27 @@ impl Controller for PlanController {
                 iterations,
             } => (epsilon, iterations),
         };
-        // Iterative rules run robot by robot on a row gathered from the node-major buffer
-        // (the previous tick's values) and scattered back.
+        // Iterative rules: robot-major rows, each starting from the previous tick's values.
         macro_rules! each_robot_iterate {
-            ($mode:literal) => {
-                for r in 0..robots {
-                    for (i, (v, p)) in self.row.iter_mut().zip(&mut self.prev_row).enumerate() {
-                        *v = prev[i * robots + r];
-                        *p = *v;
-                    }
+            ($mode:literal) => {{
+                values.copy_from_slice(prev);
+                let rows_iter = values.chunks_exact_mut(n).zip(prev.chunks_exact(n));
+                for (r, (vals, old)) in rows_iter.enumerate() {
                     rows[r] = iterate::<$mode>(
                         plan,
                         &self.sources,
                         &mut slots,
                         r,
-                        &mut self.row,
-                        &self.prev_row,
+                        vals,
+                        old,
                         &mut self.gate_on[r * stride..(r + 1) * stride],
                         &mut self.winner[r * na..(r + 1) * na],
                         &mut self.next,
                         eps,
                         iters,
                     );
-                    for (i, &v) in self.row.iter().enumerate() {
-                        values[i * robots + r] = v;
-                    }
                 }
-            };
+            }};
         }
         match plan.update {
             UpdateRule::FeedForward => {
@@ -1027,9 +1043,15 @@ impl Controller for PlanController {
             UpdateRule::Rescaled { .. } => each_robot_iterate!(2),
         }
         // Outputs, column by column.
+        let at = |r: usize, node: NodeId| layout_index(node_major, n, robots, r, node.0 as usize);
         for (col, wheel) in [(&mut out.left, plan.left), (&mut out.right, plan.right)] {
             match wheel {
-                Some(w) => col.copy_from_slice(column(values, w.0 as usize, robots)),
+                Some(w) if node_major => col.copy_from_slice(column(values, w.0 as usize, robots)),
+                Some(w) => {
+                    for (r, o) in col.iter_mut().enumerate() {
+                        *o = values[at(r, w)];
+                    }
+                }
                 None => col.fill(0.0),
             }
         }
@@ -1055,7 +1077,7 @@ impl Controller for PlanController {
             out.broadcast.fill(None);
         } else {
             let open = |radio: Option<NodeId>, always: bool, r: usize| {
-                always || radio.is_some_and(|x| values[x.0 as usize * robots + r] > 0.5)
+                always || radio.is_some_and(|x| values[at(r, x)] > 0.5)
             };
             for r in 0..robots {
                 let mut knows = false;

@@ -2,8 +2,9 @@
 //! incoming edges in CSR form, stateful slots and the compiled selection (gate) program.
 //!
 //! NOTE: plan nodes are numbered in evaluation order ([`NodeId`]), not in model order
-//! ([`ConceptId`]), so that the evaluator walks the node-major value buffer column by column
-//! front to back and the edge arrays are read sequentially. [`Plan::node_of`] maps model ids to plan ids.
+//! ([`ConceptId`]), so that the evaluator walks the value buffer (node by node for
+//! feedforward plans, robot by robot for iterative rules) front to back and the edge arrays
+//! are read sequentially. [`Plan::node_of`] maps model ids to plan ids.
 
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;

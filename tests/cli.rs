@@ -412,3 +412,37 @@ fn render_without_trace_and_bad_usage() {
     assert_eq!(code, 2, "{text}");
     insta::assert_snapshot!("sim_missing_world", text);
 }
+
+#[test]
+fn sim_argument_errors_name_the_argument_not_a_source_line() {
+    let base = [
+        "sim",
+        "graphs/semantic_search.fcm",
+        "worlds/four_rooms.world",
+        "--graph",
+        "semantic_search",
+    ];
+    let run = |extra: &[&str]| {
+        let args: Vec<&str> = base.iter().chain(extra).copied().collect();
+        fcmsim(root(), &args)
+    };
+    let (code, text) = run(&["--knowledge", "nope", "--robots", "3"]);
+    assert_eq!(code, 1, "{text}");
+    assert!(
+        text.contains("error[unknown-name]: no knowledge table named `nope`"),
+        "{text}"
+    );
+    assert!(text.contains("help: known: `one_to_one`"), "{text}");
+    // No source excerpt: nothing in the graph file is to blame.
+    assert!(!text.contains("semantic_search.fcm:1:1"), "{text}");
+    let (code, text) = run(&["--knowledge", "one_to_on"]);
+    assert_eq!(code, 1, "{text}");
+    assert!(text.contains("did you mean `one_to_one`?"), "{text}");
+    let (code, text) = run(&["--robots", "100000"]);
+    assert_eq!(code, 1, "{text}");
+    assert!(
+        text.contains("error[overcrowded]: 100000 robots do not fit"),
+        "{text}"
+    );
+    assert!(!text.contains("╭─"), "{text}");
+}

@@ -260,7 +260,15 @@ impl Checked {
             crate::diag::Span::new(file, 0, 0),
             format!("no {} named `{name}`", kind.noun()),
         );
-        d.help = suggest::help_for(name, self.names(kind));
+        let known = self.names(kind);
+        d.help = suggest::help_for(name, known.iter().copied()).or_else(|| {
+            Some(if known.is_empty() {
+                format!("the files define no {}", kind.noun())
+            } else {
+                let list: Vec<String> = known.iter().map(|k| format!("`{k}`")).collect();
+                format!("known: {}", list.join(", "))
+            })
+        });
         vec![d]
     }
 

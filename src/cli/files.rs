@@ -6,7 +6,7 @@ use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 
 use crate::cli::{Failure, Format};
-use crate::diag::{self, Diagnostic, RenderOptions, Severity, SourceMap};
+use crate::diag::{self, Diagnostic, RenderOptions, Severity, SourceMap, Span};
 
 /// The kind of a source file, by extension.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -107,6 +107,28 @@ pub struct Counts {
 
 /// Prints diagnostics (human on stderr, JSON lines on stdout); `deny_warnings` counts
 /// warnings as errors (and prints them as errors).
+/// Prints the diagnostics of setting up a trial from command-line arguments. Those that
+/// point at `anchor` (the empty span setup uses when no source is to blame: an unknown
+/// `--knowledge`, more robots than fit) are about the arguments, so they are printed as one
+/// line and a help line without a source excerpt; the others as usual.
+pub fn print_setup_diagnostics(diags: &[Diagnostic], sources: &SourceMap, anchor: Span) {
+    let (about_args, in_sources): (Vec<Diagnostic>, Vec<Diagnostic>) = diags
+        .iter()
+        .cloned()
+        .partition(|d| d.primary.span == anchor && d.secondary.is_empty());
+    for d in &about_args {
+        let level = match d.severity {
+            Severity::Error => "error",
+            Severity::Warning => "warning",
+        };
+        eprintln!("{level}[{}]: {}", d.code, d.message);
+        if let Some(help) = &d.help {
+            eprintln!("  help: {help}");
+        }
+    }
+    print_diagnostics(&in_sources, sources, Format::Human, false);
+}
+
 pub fn print_diagnostics(
     diags: &[Diagnostic],
     sources: &SourceMap,

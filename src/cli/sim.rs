@@ -192,17 +192,14 @@ fn condition(
 }
 
 fn prepare(checked: &Checked, c: &Condition) -> Result<trial::Prepared, Failure> {
-    trial::prepare(
-        checked,
-        c,
-        Span::new(
-            checked.program.roots.first().copied().unwrap_or_default(),
-            0,
-            0,
-        ),
-    )
-    .map_err(|d| {
-        files::print_diagnostics(&d, checked.sources(), Format::Human, false);
+    // Errors no source line is to blame for (the arguments') point here.
+    let anchor = Span::new(
+        checked.program.roots.first().copied().unwrap_or_default(),
+        0,
+        0,
+    );
+    trial::prepare(checked, c, anchor).map_err(|d| {
+        files::print_setup_diagnostics(&d, checked.sources(), anchor);
         Failure::failed("the trial cannot be set up")
     })
 }

@@ -285,13 +285,13 @@ impl Vals for [Real] {
 
 /// Robot `r`'s values inside a node-major buffer.
 #[derive(Clone, Copy)]
-struct Column<'a> {
+struct Strided<'a> {
     values: &'a [Real],
     robots: usize,
     r: usize,
 }
 
-impl Vals for Column<'_> {
+impl Vals for Strided<'_> {
     #[inline(always)]
     fn at(&self, node: NodeId) -> Real {
         self.values[node.0 as usize * self.robots + self.r]
@@ -434,7 +434,7 @@ impl Slots<'_> {
             NodeKind::Random(s) => {
                 let spec = self.plan.randoms[s.0 as usize];
                 for (r, (o, st)) in out.iter_mut().zip(&mut self.randoms[col(s)]).enumerate() {
-                    step_random(spec, st, &Column { values, robots, r }, self.rng);
+                    step_random(spec, st, &Strided { values, robots, r }, self.rng);
                     *o = st.value;
                 }
             }
@@ -454,7 +454,7 @@ impl Slots<'_> {
                 let stateful = kind.is_stateful();
                 for (r, o) in out.iter_mut().enumerate() {
                     if stateful {
-                        self.update(kind, r, &Column { values, robots, r });
+                        self.update(kind, r, &Strided { values, robots, r });
                     }
                     *o = self.value(kind, r).unwrap_or(0.0);
                 }
@@ -1007,7 +1007,7 @@ impl Controller for PlanController {
                                 let gate_on = &mut self.gate_on[r * stride..(r + 1) * stride];
                                 *row = select_gates(
                                     plan,
-                                    &Column { values, robots, r },
+                                    &Strided { values, robots, r },
                                     gate_on,
                                     &mut self.winner[r * na..(r + 1) * na],
                                 );

@@ -306,8 +306,8 @@ fn learning_labels_target_room_objects_until_a_gateway() {
     assert!(!out.knows && !out.in_target && out.broadcast.is_none());
     assert_eq!(k.emission(0, 0, 0), 0.1);
 
-    // Finds the target with O1 (recognised last tick) still in view: O1 is labelled, the
-    // robot knows and is certain of the target state.
+    // Finds the target with O1 (recognised last tick) still in view: O1 is labelled, so the
+    // robot knows, and it is certain of the target state.
     let out = step(&mut k, 0, &[sight(0)], &[], true, false);
     assert!(out.knows && out.in_target);
     assert!(k.labelling(0));
@@ -333,6 +333,58 @@ fn learning_labels_target_room_objects_until_a_gateway() {
     step(&mut k, 0, &[sight(3)], &[], true, false);
     assert!(!k.labelling(0));
     assert_eq!(k.emission(0, 0, 3), 0.1);
+}
+
+#[test]
+fn learning_time_starts_with_the_first_learned_object_not_the_find() {
+    // Thesis 5.2.2.1: the first finder "may escape from the Target Room before recognizing an
+    // object", so finding the target alone is not knowing.
+    let mut k = swarm(&learning_spec(4), Exchange::Learned, true, 1);
+    let out = step(&mut k, 0, &[], &[], true, false);
+    assert!(!out.knows, "nothing learned yet");
+    assert!(out.in_target, "labelling runs detailed search");
+    assert!(out.broadcast.is_none());
+    let out = step(&mut k, 0, &[sight(2)], &[], false, false);
+    assert!(out.knows && out.in_target);
+    assert_eq!(k.learned(0).collect::<Vec<_>>(), [2]);
+    assert!(out.broadcast.is_some());
+
+    // A finder that leaves through a gateway before seeing any object never knows.
+    let mut k = swarm(&learning_spec(4), Exchange::Learned, true, 1);
+    step(&mut k, 0, &[], &[], true, false);
+    let out = step(&mut k, 0, &[], &[], false, true);
+    assert!(!out.knows && !out.in_target);
+    let out = step(&mut k, 0, &[sight(2)], &[], false, false);
+    assert!(!out.knows && !out.in_target && k.learned(0).next().is_none());
+}
+
+/// Issue 15, trap 2: with `A = [[0.7, 0.3], [0.3, 0.7]]` and `B = 0.1` in both states for
+/// every unlearned object, `P(Target)` never falls below 0.5 once above it, so a learner that
+/// believed "Target" in the wrong room kept detailed search there to the trial's end.
+#[test]
+fn learner_belief_in_the_wrong_room_ends_on_the_next_gateway() {
+    let mut k = swarm(&learning_spec(4), Exchange::Learned, false, 1);
+    // Receives O1 and O2 as target-room objects, then sees O1: believes Target.
+    let (payload, _) = message::encode_learned([0, 1].into_iter());
+    step(&mut k, 0, &[], &[msg(3, payload)], false, false);
+    let out = step(&mut k, 0, &[sight(0)], &[], false, false);
+    assert!(out.knows && out.in_target);
+    // Unlearned objects (this room's, in truth) cannot move the belief below 0.5.
+    for o in [2u16, 3, 2, 3, 2, 3] {
+        step(&mut k, 0, &[], &[], false, false);
+        let out = step(&mut k, 0, &[sight(o)], &[], false, false);
+        assert!(out.in_target, "the trap the reset breaks");
+    }
+    // The next gateway ends the belief: no estimate, go-to-next-room.
+    let out = step(&mut k, 0, &[], &[], false, true);
+    assert!(!out.in_target);
+    assert_eq!(out.state, u16::MAX);
+    assert_close(k.belief(0), &[0.5, 0.5], 0.0);
+    // Unlearned objects leave it without an estimate; a learned one brings Target back.
+    let out = step(&mut k, 0, &[sight(2)], &[], false, false);
+    assert!(!out.in_target && out.state == u16::MAX);
+    let out = step(&mut k, 0, &[sight(1)], &[], false, false);
+    assert!(out.in_target);
 }
 
 #[test]
@@ -465,10 +517,10 @@ fn estimate_sharing_resets_the_belief_on_a_gateway() {
     step(&mut k, 0, &[sight(1)], &[], false, false); // estimate R2
     let out = step(&mut k, 0, &[], &[], false, true);
     assert_close(k.belief(0), &[0.25; 4], 0.0);
-    assert_eq!(
-        out.state, 1,
-        "tie after the reset keeps the previous estimate"
-    );
+    // "Equal and low" (thesis 6.1.1): the robot holds no estimate until evidence separates
+    // the rooms, so it neither claims the room it left nor shouts a room to its neighbours.
+    assert_eq!(out.state, u16::MAX, "no estimate after the reset");
+    assert!(!out.in_target && out.broadcast.is_none());
     assert_eq!(out.confidence, 0.25);
     // Only the rising edge resets: still on the gateway, a recognition sticks.
     step(&mut k, 0, &[sight(3)], &[], false, true);

@@ -483,10 +483,6 @@ fn one_to_one_estimates_follow_the_rooms() {
     );
     cond.layout = Some("crossings");
     cond.noise = "0";
-    // The first scene walks out of the room the robot believes is the target room, which the
-    // shipped detailed search refuses (it backs off the gateway floor, see
-    // `detailed_search_stays_in_the_target_room`); this test is about the knowledge path.
-    cond.overrides.push(("stay_in_target", "0"));
     let p = prepare(&checked, &cond);
     let north = std::f32::consts::FRAC_PI_2;
     // Believing the target room R3, in R3 below the R2-R3 gateway: detailed search until the O2
@@ -707,7 +703,7 @@ fn learned_objects_are_relayed_hop_by_hop() {
 /// paint it stays uniform.
 #[track_caller]
 fn assert_gateway_reset(p: &Prepared) {
-    use fcmsim::knowledge::message::{Message, decode};
+    use fcmsim::knowledge::message::decode;
     let (mut sim, mut c) = start(p, 1);
     place(&mut sim, 0, 4.3, 7.5, 0.0);
     let r1 = state(p, "R1");
@@ -724,20 +720,15 @@ fn assert_gateway_reset(p: &Prepared) {
             [0.25; 4],
             "tick {tick}: on the gateway paint"
         );
+        // "Equal and low" (thesis 6.1.1): no room is estimated after the reset, and the robot
+        // sends no estimate until evidence separates the rooms again.
         assert_eq!(
             sim.actuators().estimate[0],
-            r1 as u16,
-            "tick {tick}: ties keep the estimate"
+            u16::MAX,
+            "tick {tick}: no estimate after the reset"
         );
         let sent = sim.actuators().broadcast[0].as_ref().map(decode);
-        assert_eq!(
-            sent,
-            Some(Some(Message::Estimate {
-                state: r1 as u16,
-                confidence: 0.25
-            })),
-            "tick {tick}: the broadcast after the reset"
-        );
+        assert_eq!(sent, None, "tick {tick}: nothing sent after the reset");
         for later in tick + 1..tick + 5 {
             sim.step(&mut c);
             assert!(
@@ -982,40 +973,130 @@ fn shipped_conditions_are_deterministic() {
     );
 }
 
-/// A robot that believes it is in the target room backs off the gateway floor instead of
-/// walking out (the shipped `stay_in_target` choice); with `stay_in_target = 0` the same robot
-/// in the same scene walks through. Both halves must hold, so the test cannot pass vacuously.
+/// A robot in detailed search walks out of the target room when its walk takes it there: the
+/// thesis has no mechanism that keeps it in (issue 15: the shipped back-off that did so trapped
+/// robots on the gateway floor). It keeps its R3 estimate until an R2 object changes it.
 #[test]
-fn detailed_search_stays_in_the_target_room() {
+fn detailed_search_may_walk_out_of_the_target_room() {
     let checked = checked(&["graphs/semantic_search.fcm", "worlds/four_rooms.world"]);
     let north = std::f32::consts::FRAC_PI_2;
-    let mut left_r3 = Vec::new();
-    for stay in ["1", "0"] {
-        let mut cond = Cond::new(
-            "semantic_search",
-            KnowledgeChoice::Prior("one_to_one".into()),
-        );
-        cond.layout = None;
-        cond.noise = "0";
-        cond.overrides.push(("stay_in_target", stay));
-        let p = prepare(&checked, &cond);
-        let (mut sim, mut c) = start(&p, 1);
-        // In R3, 0.6 m below the R2-R3 gateway, heading straight at it, believing R3.
-        place(&mut sim, 0, 7.5, 4.4, north);
-        let mut certain = vec![0.0; 4];
-        certain[state(&p, "R3")] = 1.0;
-        set_belief(&mut c, 0, &certain);
-        let mut left = false;
-        // 6 s: the timer's walk phase (10 s) lasts the whole scene, so only the back-off can turn it.
-        for _ in 0..60 {
-            step_row(&mut sim, &mut c);
-            left |= sim.pose(0).pos.y > 5.2;
-        }
-        left_r3.push(left);
-    }
-    assert_eq!(
-        left_r3,
-        [false, true],
-        "stay_in_target = 1 keeps the robot in R3; 0 lets it walk into R2"
+    let mut cond = Cond::new(
+        "semantic_search",
+        KnowledgeChoice::Prior("one_to_one".into()),
     );
+    cond.layout = None;
+    cond.noise = "0";
+    let p = prepare(&checked, &cond);
+    let (mut sim, mut c) = start(&p, 1);
+    // In R3, 0.5 m below the R2-R3 gateway, heading straight at it, believing R3; the walk
+    // phase (4 s, 0.8 m) carries it through the gateway.
+    place(&mut sim, 0, 7.5, 4.5, north);
+    let mut certain = vec![0.0; 4];
+    certain[state(&p, "R3")] = 1.0;
+    set_belief(&mut c, 0, &certain);
+    let search = behaviour(&p, "detailed_search");
+    let mut crossed = false;
+    for _ in 0..40 {
+        let row = step_row(&mut sim, &mut c);
+        assert_eq!(
+            row.behaviour, search,
+            "no object seen: detailed search throughout"
+        );
+        crossed |= sim.pose(0).pos.y > 5.15;
+    }
+    assert!(crossed, "the robot walked through the gateway into R2");
+}
+
+/// Issue 15, trap 1: the shipped `back_off` arc (radius 0.08 m) circled inside the 0.25 m deep
+/// black gateway strip for the rest of a trial. Every shipped four-room controller, started at
+/// any pose on any gateway strip (a grid of centres over each strip, 8 headings), believing it is
+/// in the target room or not, must be off the strip within 8 s (walking the strip's whole 1 m
+/// length takes 5 s) and never sit on it for 8 s again in the next 30 s.
+#[test]
+fn no_shipped_controller_is_trapped_on_a_gateway_strip() {
+    let checked = checked(&[
+        "graphs/semantic_search.fcm",
+        "graphs/learning_search.fcm",
+        "graphs/room_sharing.fcm",
+        "worlds/four_rooms.world",
+        "worlds/learning.world",
+    ]);
+    let prior = || KnowledgeChoice::Prior("one_to_one".into());
+    let conditions = [
+        ("semantic_search", prior(), Some("R3")),
+        ("semantic_search", prior(), Some("R1")),
+        ("room_sharing", prior(), Some("R3")),
+        (
+            "learning_search",
+            KnowledgeChoice::Learned("learned".into()),
+            Some("Target"),
+        ),
+        ("no_knowledge", KnowledgeChoice::None, None),
+    ];
+    let mut poses = 0;
+    for (graph, knowledge, believed) in conditions {
+        let mut cond = Cond::new(graph, knowledge);
+        cond.layout = None;
+        let p = prepare(&checked, &cond);
+        let (probe, _) = start(&p, 1);
+        let strips: Vec<_> = probe
+            .world()
+            .paint
+            .iter()
+            .filter(|paint| paint.kind == fcmsim::sim::spec::PaintKind::Gateway)
+            .filter_map(|paint| match paint.shape {
+                fcmsim::sim::spec::PaintShape::Rect(r) => Some(r),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(strips.len(), 4, "four gateway strips");
+        for (s, strip) in strips.iter().enumerate() {
+            for (i, fx) in [0.2, 0.5, 0.8].into_iter().enumerate() {
+                for (j, fy) in [0.2, 0.5, 0.8].into_iter().enumerate() {
+                    for h in 0..8 {
+                        let x = strip.min.x + fx * (strip.max.x - strip.min.x);
+                        let y = strip.min.y + fy * (strip.max.y - strip.min.y);
+                        let heading = h as Real * std::f32::consts::FRAC_PI_4;
+                        let seed = (s * 100 + i * 10 + j) as u64 * 8 + h;
+                        let (mut sim, mut c) = start(&p, seed);
+                        place(&mut sim, 0, x, y, heading);
+                        if let Some(b) = believed {
+                            let k = p.knowledge.as_ref().expect("knowledge");
+                            let mut certain = vec![0.0; k.states.len()];
+                            certain[state(&p, b)] = 1.0;
+                            set_belief(&mut c, 0, &certain);
+                        }
+                        let on = |sim: &Sim| strip.contains(sim.pose(0).pos);
+                        let mut left_at = None;
+                        let mut longest_back = 0;
+                        let mut run = 0;
+                        for tick in 0..300u64 {
+                            step_row(&mut sim, &mut c);
+                            if on(&sim) {
+                                run += 1;
+                                if left_at.is_some() {
+                                    longest_back = longest_back.max(run);
+                                }
+                            } else {
+                                run = 0;
+                                left_at.get_or_insert(tick);
+                            }
+                        }
+                        poses += 1;
+                        assert!(
+                            left_at.is_some_and(|t| t < 80),
+                            "{graph} believing {believed:?}: from ({x:.2}, {y:.2}) heading \
+                             {heading:.2} still on the strip after 8 s (left at {left_at:?})"
+                        );
+                        assert!(
+                            longest_back < 80,
+                            "{graph} believing {believed:?}: from ({x:.2}, {y:.2}) heading \
+                             {heading:.2} came back and sat {longest_back} ticks on the strip"
+                        );
+                    }
+                }
+            }
+        }
+    }
+    assert_eq!(poses, 5 * 4 * 9 * 8);
 }

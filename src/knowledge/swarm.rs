@@ -6,18 +6,33 @@
 //!
 //! Order of events inside one robot's step (all from this tick's inputs):
 //!
-//! 1. **Gateway** (rising edge of `on_gateway`): ends labelling (section 6); with
-//!    `exchange estimate` resets the belief to uniform (section 7).
+//! 1. **Gateway** (rising edge of `on_gateway`): ends labelling (section 6); for a learning
+//!    model, and for any model with `exchange estimate`, the belief becomes uniform ("equal and
+//!    low", thesis 6.1.1) and the robot holds no estimate until evidence separates the states.
 //! 2. **Finding the target** (the first tick ever that `on_target` holds, learning models
-//!    with `learn` only): the robot labels its room Target, knows from now on, its belief
-//!    becomes certain of the target state, and every object *in view right now* is labelled.
+//!    with `learn` only): the robot labels its room Target, its belief becomes certain of the
+//!    target state, and every object *in view right now* is labelled.
 //! 3. **Inbox**: learned-object messages are merged (union); estimate messages are adopted
 //!    when the best one beats the robot's own confidence.
 //! 4. **Recognitions**: every object that *came into view* this tick (see below) is labelled
 //!    when labelling, then filtered: `P(x) ∝ B(x, o) Σ_x' A(x', x) P(x')`, one update per
 //!    object, in the order the camera reports them.
-//! 5. **Outputs**: estimate by the tie rule of [`crate::knowledge::hmm::estimate`]; the message
-//!    to broadcast.
+//! 5. **Outputs**: estimate by the tie rule of [`crate::knowledge::hmm::estimate`] (a robot
+//!    without an estimate whose belief is uniform keeps none); the message to broadcast.
+//!
+//! NOTE: a learning robot *knows* (its learning time) from the first object it holds in its
+//! target-room list, learned by itself while labelling or received, not from the moment it
+//! finds the target: thesis 5.2.2.1, "the first robot finding the target may escape from the
+//! Target Room before recognizing an object". While labelling it runs detailed search
+//! (`in_target`) even before it knows, as thesis 5.1.1.2 has it carry on searching for objects.
+//!
+//! NOTE: the gateway reset applies where the thesis detects leaving a room: the learner's
+//! "recognizing gateways for timely stop labelling ... when it exits the Target Room" (5.1.1.1)
+//! and the estimate exchange, whose fix is "the same as how the robot knows exiting the Target
+//! Room in the Chapter 5" (6.1.1). Prior knowledge without exchange (chapter 4) never resets:
+//! there only objects change the estimate. Without the reset the two-state learner could never
+//! leave its Target belief: with `B = 0.1` in both states for every unlearned object and the
+//! symmetric `A`, an unlearned sighting moves `P(Target)` toward 0.5 but never below it.
 //!
 //! NOTE: "recognised" means *came into view*: a blob class counts once on the tick it
 //! appears in the sightings after being absent the previous tick. The camera reports blob
@@ -93,6 +108,7 @@ pub struct SwarmKnowledge {
     states: usize,
     /// `belief[r * states + x]`.
     belief: Vec<f64>,
+    /// Each robot's estimated state, [`NO_ESTIMATE`] while it holds none.
     estimate: Vec<u16>,
     blob_words: usize,
     /// `seen[r * blob_words ..]`: bitset of blob classes in view on the robot's last step.
@@ -108,6 +124,10 @@ pub struct SwarmKnowledge {
     found: Vec<bool>,
     was_on_gateway: Vec<bool>,
 }
+
+/// The estimate of a robot that holds none: at the start with a uniform initial belief, and
+/// after a gateway reset until evidence separates the states.
+const NO_ESTIMATE: u16 = u16::MAX;
 
 fn bit(words: &[u64], i: usize) -> bool {
     words[i / 64] & (1 << (i % 64)) != 0
@@ -131,12 +151,17 @@ impl SwarmKnowledge {
         let states = hmm.as_ref().map_or(0, Hmm::states);
         let observations = hmm.as_ref().map_or(0, Hmm::observations);
         let mut belief = Vec::with_capacity(robots * states);
-        let mut first = 0u16;
+        let mut first = NO_ESTIMATE;
         if let Some(h) = &hmm {
             let init = h.initial();
-            for (i, &b) in init.iter().enumerate() {
-                if b > init[first as usize] {
-                    first = i as u16;
+            // A uniform initial belief (a learner's, or a table without `initial`) names no
+            // state, so the robot starts without an estimate.
+            if init.iter().any(|&b| b != init[0]) {
+                first = 0;
+                for (i, &b) in init.iter().enumerate() {
+                    if b > init[first as usize] {
+                        first = i as u16;
+                    }
                 }
             }
             for _ in 0..robots {
@@ -153,7 +178,7 @@ impl SwarmKnowledge {
             robots,
             states,
             belief,
-            estimate: vec![if states > 0 { first } else { u16::MAX }; robots],
+            estimate: vec![first; robots],
             blob_words,
             seen: vec![0; robots * blob_words],
             seen_now: vec![0; blob_words],
@@ -274,6 +299,7 @@ impl SwarmKnowledge {
         let learning = hmm.learning().map(|l| (l.initial, l.learned));
         let target = hmm.target();
         let learns = self.config.learn && learning.is_some();
+        let resets = learning.is_some() || self.config.exchange == Exchange::Estimate;
         let shares_learned = self.config.exchange == Exchange::Learned && learning.is_some();
         let belief = &mut self.belief[robot * n..(robot + 1) * n];
         let learned = &mut self.learned[robot * ow..(robot + 1) * ow];
@@ -282,8 +308,9 @@ impl SwarmKnowledge {
         // 1. Gateway.
         if gateway_edge {
             self.labelling[robot] = false;
-            if self.config.exchange == Exchange::Estimate {
+            if resets {
                 belief.fill(1.0 / n as f64);
+                self.estimate[robot] = NO_ESTIMATE;
             }
         }
 
@@ -291,13 +318,13 @@ impl SwarmKnowledge {
         if learns && input.on_target && !self.found[robot] {
             self.found[robot] = true;
             self.labelling[robot] = true;
-            self.knows[robot] = true;
             // NOTE: standing on the target is certain evidence of being in the target room.
             belief.fill(0.0);
             belief[target] = 1.0;
             for s in input.sightings {
                 if let Some(o) = column(&self.obs_of_blob, s, hmm.observations()) {
                     set_bit(learned, o);
+                    self.knows[robot] = true;
                 }
             }
         }
@@ -347,6 +374,7 @@ impl SwarmKnowledge {
             };
             if self.labelling[robot] {
                 set_bit(learned, o);
+                self.knows[robot] = true;
             }
             let learned_now: &[u64] = learned;
             hmm.update_with(belief, &mut self.scratch, |x| match learning {
@@ -356,9 +384,16 @@ impl SwarmKnowledge {
         }
 
         // 5. Outputs.
-        let (state, confidence) = estimate(belief, self.estimate[robot] as usize, rng);
+        let previous = self.estimate[robot];
+        let (state, confidence) =
+            if previous == NO_ESTIMATE && belief.iter().all(|&b| b == belief[0]) {
+                (NO_ESTIMATE as usize, belief[0])
+            } else {
+                estimate(belief, previous as usize, rng)
+            };
         self.estimate[robot] = state as u16;
         let knows = self.knows[robot];
+        let labelling = self.labelling[robot];
         let broadcast = match self.config.exchange {
             Exchange::Learned if shares_learned && knows && learned.iter().any(|&w| w != 0) => {
                 let observations = hmm.observations().min(MAX_LEARNED_OBJECTS);
@@ -366,14 +401,14 @@ impl SwarmKnowledge {
                     message::encode_learned((0..observations).filter(|&o| bit(learned, o)));
                 Some(payload)
             }
-            Exchange::Estimate if knows => {
+            Exchange::Estimate if knows && state != NO_ESTIMATE as usize => {
                 Some(message::encode_estimate(state as u16, confidence as f32))
             }
             _ => None,
         };
         self.remember_seen(robot);
         *out = KnowledgeOutputs {
-            in_target: knows && state == target,
+            in_target: (knows || labelling) && state == target,
             confidence: confidence as f32,
             state: state as u16,
             knows,

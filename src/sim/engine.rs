@@ -402,6 +402,7 @@ impl Sim {
             if self.act.knows[r] && self.metrics[r].learn_tick.is_none() {
                 self.metrics[r].learn_tick = Some(tick);
             }
+            self.metrics[r].count_behaviour(self.act.behaviour[r]);
             if TRACE {
                 sink(&TraceRow {
                     tick,
@@ -661,6 +662,12 @@ impl Sim {
             }
             if on_gateway && !was_gateway[r] && tick > 0 {
                 m.gateway_crossings += 1;
+            }
+            if on_gateway {
+                m.gateway_run += 1;
+                m.longest_gateway_ticks = m.longest_gateway_ticks.max(m.gateway_run);
+            } else {
+                m.gateway_run = 0;
             }
             was_gateway[r] = on_gateway;
             let room = match last_room[r] {

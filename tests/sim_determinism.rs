@@ -6,23 +6,29 @@ use fcmsim::sim::spec::{RoomId, TargetPlace};
 use fcmsim::sim::testing::{four_rooms_spec, trial};
 use fcmsim::sim::{SimParams, StopRule, TrialOutcome};
 
-/// FNV-1a, 64 bit.
-struct Fnv(u64);
+/// FNV-1a, 64 bit, and the number of bytes hashed (stored beside the digest, so a change of
+/// what is hashed is told apart from a change of the results).
+struct Fnv(u64, u64);
 
 impl Fnv {
+    fn new() -> Fnv {
+        Fnv(0xcbf2_9ce4_8422_2325, 0)
+    }
     fn bytes(&mut self, b: &[u8]) {
         for &x in b {
             self.0 ^= x as u64;
             self.0 = self.0.wrapping_mul(0x100_0000_01b3);
         }
+        self.1 += b.len() as u64;
     }
     fn u64(&mut self, x: u64) {
         self.bytes(&x.to_le_bytes());
     }
 }
 
-/// Runs the fixed trial; returns the digest of final poses, odometry and metrics.
-fn run_fixed() -> (u64, TrialOutcome) {
+/// Runs the fixed trial; returns the digest (and bytes hashed) of final poses, odometry and
+/// metrics.
+fn run_fixed() -> ((u64, u64), TrialOutcome) {
     let spec = four_rooms_spec();
     // The spec as the test documents it: 10 x 10 m, four rooms, 1 m black gateways, 16
     // objects, red target in R3, start in R1.
@@ -47,7 +53,7 @@ fn run_fixed() -> (u64, TrialOutcome) {
     };
     // A cap of 600 s; the rule (every robot found) is unlikely to end it earlier.
     let out = sim.run(&mut c, StopRule::AllFound, 6000);
-    let mut h = Fnv(0xcbf2_9ce4_8422_2325);
+    let mut h = Fnv::new();
     h.u64(out.ticks);
     h.u64(out.completed as u64);
     for r in 0..sim.robots() {
@@ -67,7 +73,7 @@ fn run_fixed() -> (u64, TrialOutcome) {
             h.u64(room as u64);
         }
     }
-    (h.0, out)
+    ((h.0, h.1), out)
 }
 
 #[test]
@@ -85,12 +91,17 @@ fn four_rooms_600s_matches_stored_digest() {
         .iter()
         .filter(|m| m.search_tick.is_some())
         .count();
-    eprintln!("digest {a:#018x}; ticks {}; found {found}/20", out.ticks);
+    eprintln!(
+        "digest {:#018x} of {} bytes; ticks {}; found {found}/20",
+        a.0, a.1, out.ticks
+    );
     assert_eq!(
         a, STORED_DIGEST,
         "digest changed: simulation results differ from the stored run"
     );
 }
 
-/// Digest of `run_fixed` on x86-64 Linux (f32 libm sin/cos/atan2); update deliberately.
-const STORED_DIGEST: u64 = 0x655e_430e_1ab7_fb6d;
+/// Digest of `run_fixed` and the number of bytes it hashed. The transcendental functions come
+/// from the pure-Rust `libm` crate (`fcmsim::math`), so the value is the same on every
+/// platform; update it deliberately, when results are meant to change.
+const STORED_DIGEST: (u64, u64) = (0xe351_5cc5_fc85_971b, 2400);

@@ -48,8 +48,8 @@ impl Activation {
     pub fn apply(self, x: Real) -> Real {
         match self {
             Activation::Linear => x,
-            Activation::Sigmoid(l) => 1.0 / (1.0 + (-l * x).exp()),
-            Activation::Tanh(l) => (l * x).tanh(),
+            Activation::Sigmoid(l) => 1.0 / (1.0 + crate::math::exp(-l * x)),
+            Activation::Tanh(l) => crate::math::tanh(l * x),
             Activation::Bivalent => (x > 0.0) as u8 as Real,
             Activation::Trivalent => {
                 if x > 0.0 {

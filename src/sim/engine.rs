@@ -141,7 +141,7 @@ fn integrate(p: Vec2, th: Real, vl: Real, vr: Real, base: Real, dt: Real) -> (Ve
     let half = 0.5 * w * dt;
     let x2 = half * half;
     let sinc = 1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0));
-    let (s, c) = (th + half).sin_cos();
+    let (s, c) = crate::math::sin_cos(th + half);
     let chord = v * dt * sinc;
     (
         Vec2::new(p.x + chord * c, p.y + chord * s),
@@ -183,7 +183,7 @@ impl Sim {
         let cell = range.max((area / (8.0 * n.max(1) as Real)).sqrt());
         let dims = GridDims::new(Vec2::ZERO, world.size, cell);
         let sensor_dirs = PROXIMITY_ANGLES_DEG.map(|a| {
-            let (s, c) = a.to_radians().sin_cos();
+            let (s, c) = crate::math::sin_cos(a.to_radians());
             Vec2::new(c, s)
         });
         let sensors = SensorFrame {
@@ -489,7 +489,7 @@ impl Sim {
         pairs.clear();
         for r in 0..*n {
             let p = pos[r];
-            let (s, c) = heading[r].sin_cos();
+            let (s, c) = crate::math::sin_cos(heading[r]);
             let cell = index.dims.index(p);
             let cell_walls = index.walls.get(cell);
             let cell_cyls = index.cylinders.get(cell);
@@ -513,7 +513,7 @@ impl Sim {
                     sensors.inbox.push(Received {
                         sender: RobotId(j as u32),
                         range: d2.sqrt(),
-                        bearing: local.y.atan2(local.x),
+                        bearing: crate::math::atan2(local.y, local.x),
                         payload,
                     });
                 }
@@ -647,7 +647,7 @@ impl Sim {
                     let local = rotate(d, c, -s);
                     sensors.sightings.push(Sighting {
                         blob: cy.blob,
-                        bearing: local.y.atan2(local.x),
+                        bearing: crate::math::atan2(local.y, local.x),
                         distance: d2.sqrt(),
                     });
                 }

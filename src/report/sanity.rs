@@ -1,0 +1,170 @@
+//! The sanity section of every report: robots that never left their start room, robots that
+//! look trapped, trials that hit the cap, and the share of time in each behaviour.
+//!
+//! NOTE: this section exists because a trap can decide an experiment's result while the
+//! medians look plausible (issue 15: a back-off arc circled robots on a gateway strip for the
+//! rest of their trials, and one such robot sat in most capped swarm trials). A report whose
+//! sanity counts are not all zero opens with a warning.
+
+use std::collections::BTreeMap;
+
+use serde::Serialize;
+
+use crate::experiment::results::TrialResult;
+
+/// A robot counts as trapped when it changed rooms more than this many times within some
+/// 100 s window (`max_room_changes_100s`)...
+pub const TRAP_ROOM_CHANGES_PER_100S: u32 = 10;
+/// ... or stood on gateway paint for longer than this without a break, s. Walking the whole
+/// length of a shipped 1 m gateway strip takes 5 s.
+pub const TRAP_GATEWAY_SECONDS: f64 = 30.0;
+
+/// One condition's sanity counts.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SanitySummary {
+    pub condition: String,
+    pub trials: usize,
+    pub robots: usize,
+    /// Robots that never changed room (their whole trial in the start room).
+    pub never_left: usize,
+    /// Robots with more than [`TRAP_ROOM_CHANGES_PER_100S`] room changes in some 100 s.
+    pub shuttling: usize,
+    /// Robots on gateway paint for more than [`TRAP_GATEWAY_SECONDS`] at a stretch.
+    pub stuck_on_gateway: usize,
+    /// Trials that ended at the time cap.
+    pub capped_trials: usize,
+    /// Most room changes any robot made within 100 s.
+    pub worst_room_changes_100s: u32,
+    /// Longest stretch any robot stood on gateway paint, s.
+    pub worst_gateway_seconds: f64,
+    /// Share of all robot-time each behaviour drove the wheels, in the graph's order
+    /// (`none`: no behaviour selected).
+    pub behaviour_share: Vec<(String, f64)>,
+}
+
+impl SanitySummary {
+    /// Whether anything here deserves a warning.
+    pub fn suspicious(&self) -> bool {
+        self.never_left + self.shuttling + self.stuck_on_gateway + self.capped_trials > 0
+    }
+}
+
+/// The sanity counts of every condition, in the order `conditions` gives.
+pub fn sanity(conditions: &[&str], trials: &[TrialResult]) -> Vec<SanitySummary> {
+    let mut by: BTreeMap<&str, Vec<&TrialResult>> = BTreeMap::new();
+    for t in trials {
+        by.entry(t.condition.as_str()).or_default().push(t);
+    }
+    conditions
+        .iter()
+        .map(|&name| {
+            let ts = by.get(name).map(Vec::as_slice).unwrap_or(&[]);
+            let mut s = SanitySummary {
+                condition: name.to_string(),
+                trials: ts.len(),
+                robots: 0,
+                never_left: 0,
+                shuttling: 0,
+                stuck_on_gateway: 0,
+                capped_trials: 0,
+                worst_room_changes_100s: 0,
+                worst_gateway_seconds: 0.0,
+                behaviour_share: Vec::new(),
+            };
+            let mut time: Vec<(String, f64)> = Vec::new();
+            for t in ts {
+                s.capped_trials += usize::from(t.censored);
+                for r in &t.robots {
+                    s.robots += 1;
+                    s.never_left += usize::from(r.room_changes == 0);
+                    s.shuttling +=
+                        usize::from(r.max_room_changes_100s > TRAP_ROOM_CHANGES_PER_100S);
+                    s.stuck_on_gateway += usize::from(r.longest_on_gateway > TRAP_GATEWAY_SECONDS);
+                    s.worst_room_changes_100s =
+                        s.worst_room_changes_100s.max(r.max_room_changes_100s);
+                    s.worst_gateway_seconds = s.worst_gateway_seconds.max(r.longest_on_gateway);
+                    for (b, secs) in &r.behaviour_time {
+                        match time.iter_mut().find(|(n, _)| n == b) {
+                            Some((_, acc)) => *acc += secs,
+                            None => time.push((b.clone(), *secs)),
+                        }
+                    }
+                }
+            }
+            let total: f64 = time.iter().map(|(_, t)| t).sum();
+            if total > 0.0 {
+                s.behaviour_share = time.into_iter().map(|(b, t)| (b, t / total)).collect();
+            }
+            s
+        })
+        .collect()
+}
+
+/// The markdown of the sanity section (a heading, a table and the behaviour shares), and the
+/// warning that opens the report when any count is not zero (empty otherwise).
+pub fn markdown(rows: &[SanitySummary]) -> (String, String) {
+    let mut out = String::from("## Sanity\n\n");
+    out.push_str(&format!(
+        "Per condition: robots that never left their start room; robots that look trapped \
+         (more than {TRAP_ROOM_CHANGES_PER_100S} room changes within 100 s, or more than \
+         {TRAP_GATEWAY_SECONDS:.0} s at a stretch on gateway paint); trials that hit the cap. \
+         All should be 0.\n\n"
+    ));
+    out.push_str(
+        "| condition | robots | never left start room | > 10 room changes in 100 s | > 30 s on a gateway | capped trials | most changes in 100 s | longest on a gateway (s) |\n",
+    );
+    out.push_str("|---|---:|---:|---:|---:|---:|---:|---:|\n");
+    for s in rows {
+        out.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} | {} | {:.1} |\n",
+            s.condition,
+            s.robots,
+            s.never_left,
+            s.shuttling,
+            s.stuck_on_gateway,
+            s.capped_trials,
+            s.worst_room_changes_100s,
+            s.worst_gateway_seconds
+        ));
+    }
+    out.push_str("\nShare of robot-time in each behaviour:\n\n");
+    out.push_str("| condition | behaviours |\n|---|---|\n");
+    for s in rows {
+        let shares: Vec<String> = s
+            .behaviour_share
+            .iter()
+            .map(|(b, f)| format!("{b} {:.1}%", 100.0 * f))
+            .collect();
+        out.push_str(&format!("| {} | {} |\n", s.condition, shares.join(", ")));
+    }
+    out.push('\n');
+    let bad: Vec<String> = rows
+        .iter()
+        .filter(|s| s.suspicious())
+        .map(|s| {
+            let mut parts = Vec::new();
+            for (n, what) in [
+                (s.never_left, "never left the start room"),
+                (s.shuttling, "shuttled between rooms"),
+                (s.stuck_on_gateway, "stood on a gateway"),
+            ] {
+                if n > 0 {
+                    parts.push(format!("{n} robots {what}"));
+                }
+            }
+            if s.capped_trials > 0 {
+                parts.push(format!("{} trials hit the cap", s.capped_trials));
+            }
+            format!("`{}`: {}", s.condition, parts.join(", "))
+        })
+        .collect();
+    let warning = if bad.is_empty() {
+        String::new()
+    } else {
+        format!(
+            "> **Warning: check the sanity section before trusting these results.** {}.\n\n",
+            bad.join("; ")
+        )
+    };
+    (out, warning)
+}

@@ -19,6 +19,7 @@ use fcmsim::sim::frame::{MAX_PAYLOAD, Odometry, Payload, Received, RobotId, Sigh
 use fcmsim::sim::spec::BlobId;
 use fcmsim::sim::testing::Scene;
 use fcmsim::sim::{Sim, SimParams, StopRule};
+use rand::RngExt;
 
 #[path = "common/kinematics.rs"]
 mod kinematics;
@@ -225,16 +226,41 @@ fn first_finder_labels_near_and_far_by_the_threshold() {
     assert_eq!(out.step, 2.0);
 }
 
-#[test]
-fn labels_need_recording() {
-    let mut m = swarm(
-        LandmarkConfig {
-            record: false,
-            ..config()
+/// A description sent by a robot off the target.
+fn said(mark: Mark, hop: u8) -> Payload {
+    encode(mark, false, hop, &[])
+}
+
+/// The call of a robot on the target.
+fn call() -> Payload {
+    encode(Mark::Near, true, HOPS, &[])
+}
+
+/// Robot `r` of `m` takes `mark` with hop-count `hop` from a neighbour (sent at `hop + 1`).
+fn hold(m: &mut SwarmLandmarks, r: usize, mark: Mark, hop: u8) {
+    step(
+        m,
+        r,
+        Step {
+            inbox: &[from(99, 0.0, said(mark, hop + 1))],
+            ..Step::default()
         },
-        1,
-        1,
+        &mut rng(),
     );
+    assert_eq!(m.description(r), (mark, hop));
+}
+
+fn baseline() -> LandmarkConfig {
+    LandmarkConfig {
+        record: false,
+        ..config()
+    }
+}
+
+#[test]
+fn the_baseline_drops_landmarks_and_keeps_descriptions() {
+    // A §5: "all the mechanism except landmark recording and recognition".
+    let mut m = swarm(baseline(), 3, 1);
     let mut r = rng();
     let seen = [sighting(0, 0.0, 1.0)];
     step(
@@ -255,11 +281,63 @@ fn labels_need_recording() {
         },
         &mut r,
     );
+    // No memory and no labels, but robot 0 describes itself near on the target and says so.
     assert_eq!(m.remembered(0, 0), None);
     assert_eq!(m.label(0, 0), Mark::None);
-    assert_eq!(out.broadcast, None, "the baseline sends nothing");
-    assert!(!out.knows);
-    assert_eq!(out.step, 4.0);
+    assert_eq!(
+        (out.mark, out.hop, out.knows, out.step),
+        (Mark::Near, HOPS, true, 2.0)
+    );
+    let sent = out.broadcast.expect("the baseline sends its description");
+    assert_eq!(sent.len, 3, "header only: no labels");
+    assert_eq!(decode(&sent).unwrap().on_target, true);
+    // Robot 1 hears the call, robot 2 hears robot 1: the relay works as with landmarks.
+    let out1 = step(
+        &mut m,
+        1,
+        Step {
+            inbox: &[from(0, 0.0, sent)],
+            ..Step::default()
+        },
+        &mut r,
+    );
+    assert_eq!((out1.mark, out1.hop, out1.step), (Mark::Near, HOPS, 2.0));
+    let out2 = step(
+        &mut m,
+        2,
+        Step {
+            inbox: &[from(1, 0.0, out1.broadcast.expect("relays"))],
+            ..Step::default()
+        },
+        &mut r,
+    );
+    assert_eq!((out2.mark, out2.hop), (Mark::Near, HOPS - 1));
+    // Received labels and labelled landmarks in view mean nothing to the baseline.
+    let labelled = encode(Mark::None, false, 0, &[Mark::Far]);
+    let out2 = step(
+        &mut m,
+        2,
+        Step {
+            sightings: &seen,
+            inbox: &[from(1, 0.0, labelled)],
+            ..Step::default()
+        },
+        &mut r,
+    );
+    assert_eq!(m.label(2, 0), Mark::None);
+    assert_eq!((out2.mark, out2.hop), (Mark::Near, HOPS - 1));
+    // The belief rule abandons the description: 2.1 m from where it was got.
+    let out2 = step(
+        &mut m,
+        2,
+        Step {
+            at: pose(2.1, 0.0, 0.0),
+            ..Step::default()
+        },
+        &mut r,
+    );
+    assert_eq!((out2.mark, out2.knows, out2.step), (Mark::None, false, 4.0));
+    assert_eq!(out2.broadcast, None);
 }
 
 #[test]
@@ -293,69 +371,74 @@ fn hop_count_drops_by_one_per_relay_over_three_robots() {
         assert!(out.knows);
         hops.push(out.hop);
     }
-    assert_eq!(hops, vec![HOPS, HOPS - 1, HOPS - 2, HOPS - 3]);
+    // A §4.3: a direct call from the target gives the highest count; each relay one less.
+    assert_eq!(hops, vec![HOPS, HOPS, HOPS - 1, HOPS - 2]);
     // The relayed hop-count travels in the payload.
     let msg = decode(&out.broadcast.unwrap()).unwrap();
     assert_eq!(
         (msg.mark, msg.hop, msg.on_target),
-        (Mark::Near, HOPS - 3, false)
+        (Mark::Near, HOPS - 2, false)
     );
 }
 
 #[test]
-fn higher_hop_count_wins_and_a_robot_on_the_target_overrides_it() {
-    let mut m = swarm(config(), 1, 1);
+fn descriptions_flow_only_from_higher_to_lower_hop_counts() {
     let mut r = rng();
-    let far9 = encode(Mark::Far, false, 9, &[]);
-    let near3 = encode(Mark::Near, false, 3, &[]);
-    // Far with 9 beats near with 3, in either order.
-    for inbox in [
-        [from(1, 0.0, far9), from(2, 0.0, near3)],
-        [from(2, 0.0, near3), from(1, 0.0, far9)],
-    ] {
-        let mut fresh = swarm(config(), 1, 1);
+    let mut m = swarm(config(), 1, 1);
+    let at = |x| Step {
+        at: pose(x, 0.0, 0.0),
+        ..Step::default()
+    };
+    hold(&mut m, 0, Mark::Near, 3);
+    // Equal or lower senders change nothing, not even where the description was got: 1.5 m on,
+    // then 0.6 m more, the robot has moved 2.1 m from where it got it and drops it.
+    for sent in [3, 2, 0] {
         let out = step(
-            &mut fresh,
+            &mut m,
             0,
             Step {
-                inbox: &inbox,
-                ..Step::default()
+                inbox: &[from(1, 0.0, said(Mark::Near, sent))],
+                ..at(1.5)
             },
             &mut r,
         );
-        assert_eq!((out.mark, out.hop), (Mark::Far, 8));
-        assert_eq!(out.step, 8.0);
+        assert_eq!((out.mark, out.hop), (Mark::Near, 3), "sent {sent}");
     }
-    // The robot holds far with 8; a robot on the target (sending fewer hops) overrides it,
-    // even next to a higher-count message.
-    let out = step(
+    assert_eq!(step(&mut m, 0, at(2.1), &mut r).mark, Mark::None);
+    // A sender one count higher renews it (same count), a higher one raises it.
+    hold(&mut m, 0, Mark::Near, 3);
+    step(
         &mut m,
         0,
         Step {
-            inbox: &[from(1, 0.0, far9)],
+            inbox: &[from(1, 0.0, said(Mark::Near, 4))],
+            ..at(1.5)
+        },
+        &mut r,
+    );
+    assert_eq!(m.description(0), (Mark::Near, 3));
+    assert_eq!(
+        step(&mut m, 0, at(2.1), &mut r).mark,
+        Mark::Near,
+        "renewed at 1.5 m"
+    );
+    step(
+        &mut m,
+        0,
+        Step {
+            inbox: &[from(1, 0.0, said(Mark::Near, 9))],
             ..Step::default()
         },
         &mut r,
     );
-    assert_eq!((out.mark, out.hop), (Mark::Far, 8));
-    let target = encode(Mark::Near, true, HOPS, &[]);
-    let out = step(
-        &mut m,
-        0,
-        Step {
-            inbox: &[from(2, 0.0, target), from(1, 0.0, far9)],
-            ..Step::default()
-        },
-        &mut r,
-    );
-    assert_eq!((out.mark, out.hop), (Mark::Near, HOPS - 1));
-    // A description sent with hop-count 0 is not relayed.
+    assert_eq!(m.description(0), (Mark::Near, 8));
+    // A description sent with hop-count 0 reaches no robot without one.
     let mut fresh = swarm(config(), 1, 1);
     let out = step(
         &mut fresh,
         0,
         Step {
-            inbox: &[from(1, 0.0, encode(Mark::Near, false, 0, &[]))],
+            inbox: &[from(1, 0.0, said(Mark::Near, 0))],
             ..Step::default()
         },
         &mut r,
@@ -364,40 +447,131 @@ fn higher_hop_count_wins_and_a_robot_on_the_target_overrides_it() {
 }
 
 #[test]
-fn dominance_settles_equal_hop_counts() {
-    let near = encode(Mark::Near, false, 4, &[]);
-    let far = encode(Mark::Far, false, 4, &[]);
-    for (dominate, want) in [(Dominate::Near, Mark::Near), (Dominate::Far, Mark::Far)] {
-        for inbox in [
-            [from(1, 0.0, near), from(2, 0.0, far)],
-            [from(2, 0.0, far), from(1, 0.0, near)],
-        ] {
-            let mut m = swarm(
-                LandmarkConfig {
-                    dominate,
-                    ..config()
-                },
-                1,
-                1,
-            );
-            let out = step(
-                &mut m,
-                0,
-                Step {
-                    inbox: &inbox,
-                    ..Step::default()
-                },
-                &mut rng(),
-            );
-            assert_eq!(out.mark, want, "{dominate:?}");
+fn a_robot_on_the_target_overrides_and_neglects_everything() {
+    for dominate in [Dominate::Near, Dominate::Far] {
+        let cfg = LandmarkConfig {
+            dominate,
+            ..config()
+        };
+        // A FAR robot at a high count hearing the call (beside a higher FAR message) takes
+        // near with the highest count under either dominance, and meets the robot on the target.
+        let mut m = swarm(cfg, 3, 1);
+        hold(&mut m, 0, Mark::Far, 9);
+        step(
+            &mut m,
+            0,
+            Step {
+                inbox: &[from(2, 0.0, said(Mark::Far, 12)), from(1, 0.0, call())],
+                ..Step::default()
+            },
+            &mut rng(),
+        );
+        assert_eq!(m.description(0), (Mark::Near, HOPS), "{dominate:?}");
+        assert_eq!(
+            m.meetings(),
+            [Meeting {
+                far: 0,
+                near: 1,
+                hop: 9,
+                kind: MeetingKind::Target
+            }]
+        );
+        // The robot on the target neglects a FAR message and a far landmark in view (both
+        // known to it), and the FAR robot's message is a meeting too.
+        let mut m = swarm(cfg, 3, 1);
+        let labels = encode(Mark::None, false, 0, &[Mark::Far]);
+        step(
+            &mut m,
+            1,
+            Step {
+                inbox: &[from(9, 0.0, labels)],
+                ..Step::default()
+            },
+            &mut rng(),
+        );
+        let out = step(
+            &mut m,
+            1,
+            Step {
+                sightings: &[sighting(0, 0.0, 0.3)],
+                inbox: &[from(0, 0.0, said(Mark::Far, 12))],
+                on_target: true,
+                ..Step::default()
+            },
+            &mut rng(),
+        );
+        assert_eq!((out.mark, out.hop), (Mark::Near, HOPS));
+        assert_eq!(
+            m.meetings(),
+            [Meeting {
+                far: 0,
+                near: 1,
+                hop: 12,
+                kind: MeetingKind::Target
+            }]
+        );
+    }
+}
+
+#[test]
+fn dominance_decides_every_near_far_meeting_at_any_hop_counts() {
+    // (receiver's count, sender's count): below, one below, equal, above, far above, and a
+    // sender at 0.
+    let counts: [(u8, u8); 6] = [(1, 9), (3, 4), (4, 4), (4, 3), (9, 1), (4, 0)];
+    for dominate in [Dominate::Near, Dominate::Far] {
+        let cfg = LandmarkConfig {
+            dominate,
+            ..config()
+        };
+        for (mine, theirs) in counts {
+            for (own, other) in [(Mark::Far, Mark::Near), (Mark::Near, Mark::Far)] {
+                let mut m = swarm(cfg, 2, 1);
+                hold(&mut m, 0, own, mine);
+                step(
+                    &mut m,
+                    0,
+                    Step {
+                        inbox: &[from(1, 0.0, said(other, theirs))],
+                        ..Step::default()
+                    },
+                    &mut rng(),
+                );
+                let dominant = match dominate {
+                    Dominate::Near => Mark::Near,
+                    Dominate::Far => Mark::Far,
+                };
+                let want = if other == dominant {
+                    (other, theirs.saturating_sub(1))
+                } else {
+                    (own, mine)
+                };
+                let case = format!("{dominate:?}: {own:?} at {mine} hears {other:?} at {theirs}");
+                assert_eq!(m.description(0), want, "{case}");
+                // Every such meeting is recorded, with the FAR robot's count.
+                let (far, near, hop) = if own == Mark::Far {
+                    (0, 1, mine)
+                } else {
+                    (1, 0, theirs)
+                };
+                assert_eq!(
+                    m.meetings(),
+                    [Meeting {
+                        far,
+                        near,
+                        hop,
+                        kind: MeetingKind::Robot
+                    }],
+                    "{case}"
+                );
+            }
         }
     }
 }
 
 #[test]
-fn near_far_meetings_are_the_ties_dominance_decides_and_equal_counts() {
-    let msg = |mark, hop| encode(mark, false, hop, &[]);
+fn meetings_need_a_near_and_a_far_robot_and_count_per_tick() {
     let mut m = swarm(config(), 3, 1);
+    hold(&mut m, 1, Mark::Far, 2);
     let mut r = rng();
     let mut tick = |m: &mut SwarmLandmarks, robot: usize, inbox: &[Received]| {
         step(
@@ -411,49 +585,32 @@ fn near_far_meetings_are_the_ties_dominance_decides_and_equal_counts() {
         );
         m.meetings().to_vec()
     };
-    // Robot 0 takes FAR at 3 from robot 2 (sent at 4): it had nothing, so no conflict.
-    assert_eq!(tick(&mut m, 0, &[from(2, 0.0, msg(Mark::Far, 4))]), []);
-    assert_eq!(m.description(0), (Mark::Far, 3));
-    // NEAR sent at 4 arrives at 3, robot 0's own count: the tie NEAR-dominates settles.
-    let tie = tick(&mut m, 0, &[from(1, 0.0, msg(Mark::Near, 4))]);
+    // No description yet, or the same one: no meeting.
+    assert_eq!(tick(&mut m, 0, &[from(2, 0.0, said(Mark::Far, 4))]), []);
+    assert_eq!(tick(&mut m, 0, &[from(2, 0.0, said(Mark::Far, 9))]), []);
+    assert_eq!(m.description(0), (Mark::Far, 8));
+    // While a robot on the target is heard, other robots' descriptions are not considered and
+    // make no meeting; the call itself meets robot 0's FAR.
+    let heard = tick(
+        &mut m,
+        0,
+        &[from(1, 0.0, said(Mark::Near, 3)), from(2, 0.0, call())],
+    );
     assert_eq!(
-        tie,
+        heard,
         [Meeting {
             far: 0,
-            near: 1,
-            hop: 3,
-            kind: MeetingKind::Tie
+            near: 2,
+            hop: 8,
+            kind: MeetingKind::Target
         }]
     );
-    assert_eq!(m.description(0), (Mark::Near, 3));
-    // FAR sent at 3 meets robot 0's NEAR at 3: equal counts, robot 2 is the FAR one; robot 0
-    // keeps NEAR (the offer arrives at 2).
-    let equal = tick(&mut m, 0, &[from(2, 0.0, msg(Mark::Far, 3))]);
-    assert_eq!(
-        equal,
-        [Meeting {
-            far: 2,
-            near: 0,
-            hop: 3,
-            kind: MeetingKind::Equal
-        }]
-    );
-    assert_eq!(m.description(0), (Mark::Near, 3));
-    // Robot 1 after robot 0 is the same tick: robot 0's meeting stays (robot 1, holding no
-    // description yet, adds none); robot 0 again starts a new tick.
-    tick(&mut m, 1, &[from(2, 0.0, msg(Mark::Far, 4))]);
-    assert_eq!(m.meetings().len(), 1, "{:?}", m.meetings());
-    // The same mark, a lower count, or a robot on the target heard: no meeting.
-    for inbox in [
-        vec![from(1, 0.0, msg(Mark::Near, 4))],
-        vec![from(2, 0.0, msg(Mark::Far, 2))],
-        vec![
-            from(2, 0.0, msg(Mark::Far, 4)),
-            from(1, 0.0, encode(Mark::Near, true, HOPS, &[])),
-        ],
-    ] {
-        assert_eq!(tick(&mut m, 0, &inbox), [], "{inbox:?}");
-    }
+    // Robot 1 after robot 0 is the same tick: robot 0's meeting stays and robot 1's adds on;
+    // robot 0 again starts a new tick.
+    let before = m.meetings().len();
+    tick(&mut m, 1, &[from(0, 0.0, said(Mark::Near, HOPS))]);
+    assert_eq!(m.meetings().len(), before + 1, "{:?}", m.meetings());
+    assert_eq!(tick(&mut m, 0, &[]), []);
 }
 
 #[test]
@@ -515,7 +672,28 @@ fn labels_spread_and_labelled_landmarks_in_view_describe_the_robot() {
     assert!(out.knows);
     assert_eq!(out.mark, Mark::None);
     assert_eq!([m.label(0, 0), m.label(0, 1), m.label(0, 2)], labels);
-    // A far landmark in view: far, one hop below the target.
+    // A §4.2: shared labels fill in unknown landmarks only; a conflicting one is not taken.
+    let other = [from(
+        2,
+        0.0,
+        encode(Mark::None, false, 0, &[Mark::Far, Mark::Near, Mark::Near]),
+    )];
+    step(
+        &mut m,
+        0,
+        Step {
+            inbox: &other,
+            ..Step::default()
+        },
+        &mut r,
+    );
+    assert_eq!(
+        [m.label(0, 0), m.label(0, 1), m.label(0, 2)],
+        [Mark::Near, Mark::Near, Mark::Far]
+    );
+    // A far landmark in view: far with the highest count (A §4.3), over a NEAR description of
+    // any count.
+    hold(&mut m, 0, Mark::Near, 9);
     let out = step(
         &mut m,
         0,
@@ -525,8 +703,8 @@ fn labels_spread_and_labelled_landmarks_in_view_describe_the_robot() {
         },
         &mut r,
     );
-    assert_eq!((out.mark, out.hop), (Mark::Far, HOPS - 1));
-    // Near and far in view at once: the dominant (near) wins at the same hop-count.
+    assert_eq!((out.mark, out.hop), (Mark::Far, HOPS));
+    // Near and far in view at once: the dominant (near).
     let out = step(
         &mut m,
         0,
@@ -536,11 +714,197 @@ fn labels_spread_and_labelled_landmarks_in_view_describe_the_robot() {
         },
         &mut r,
     );
-    assert_eq!((out.mark, out.hop), (Mark::Near, HOPS - 1));
+    assert_eq!((out.mark, out.hop), (Mark::Near, HOPS));
 }
 
 // ---------------------------------------------------------------------------------------------
 // The heading rule and the message format.
+
+/// One turn of robot 0 of `m` (holding whatever it holds) at odometry heading 3.0 with these
+/// inputs: the heading error, and what the rule predicts from the two draws the turn takes,
+/// `predict(ran1, ran2)`, before the final wrap.
+fn turn_case(
+    m: &mut SwarmLandmarks,
+    sightings: &[Sighting],
+    inbox: &[Received],
+    predict: impl Fn(Real, Real) -> Real,
+) -> (Real, Real) {
+    let mut r = rng::derive(11, &[rng::stream::CONTROLLER]);
+    let mut probe = r.clone();
+    let ran1: Real = probe.random();
+    let ran2: Real = probe.random();
+    let out = step(
+        m,
+        0,
+        Step {
+            sightings,
+            inbox,
+            at: pose(0.0, 0.0, 3.0),
+            turn: true,
+            ..Step::default()
+        },
+        &mut r,
+    );
+    (out.error, wrap(predict(ran1, ran2)))
+}
+
+/// A NEAR/FAR message from robot `sender` at `range` and `bearing`.
+fn near_far(sender: u32, range: Real, bearing: Real, mark: Mark, hop: u8) -> Received {
+    Received {
+        range,
+        ..from(sender, bearing, said(mark, hop))
+    }
+}
+
+#[test]
+fn heading_rule_as_written_on_hand_computed_cases() {
+    // theta + Norm[f * Ran1 * theta_landmark + g * (Ran2 + 1) * theta_neighbour] (A §4.4).
+    let labelled = |label: Mark| {
+        let mut m = swarm(config(), 1, 2);
+        let labels = encode(Mark::None, false, 0, &[label, Mark::Far]);
+        step(
+            &mut m,
+            0,
+            Step {
+                inbox: &[from(9, 0.0, labels)],
+                ..Step::default()
+            },
+            &mut rng(),
+        );
+        m
+    };
+    let near_lm = [sighting(0, 1.0, 0.4)];
+    let cases: Vec<(&str, (Real, Real))> = vec![
+        // f = +1: toward the near landmark by Ran1 of its bearing.
+        (
+            "near landmark",
+            turn_case(&mut labelled(Mark::Near), &near_lm, &[], |r1, _| r1 * 1.0),
+        ),
+        // f = -1: away from a far landmark; the nearer of two labelled landmarks counts.
+        (
+            "far landmark",
+            turn_case(
+                &mut labelled(Mark::Far),
+                &[sighting(1, -2.0, 0.9), sighting(0, 1.0, 0.4)],
+                &[],
+                |r1, _| -r1 * 1.0,
+            ),
+        ),
+        // g = +1: toward the centre of the valid near neighbours. The robot takes near at 2
+        // from the two sent at 3 (valid: 3 >= 2); the one sent at 1 is below it and not valid.
+        // The centre of (0.3, 0.5 rad) and (0.3, -0.1 rad) lies at bearing 0.2.
+        (
+            "near neighbours",
+            turn_case(
+                &mut swarm(config(), 1, 0),
+                &[],
+                &[
+                    near_far(1, 0.3, 0.5, Mark::Near, 3),
+                    near_far(2, 0.3, -0.1, Mark::Near, 3),
+                    near_far(3, 0.3, -2.0, Mark::Near, 1),
+                ],
+                |_, r2| (r2 + 1.0) * 0.2,
+            ),
+        ),
+        // Unequal ranges: the centre of (0.2, 0) and (0.4, pi/2) is at atan2(0.4, 0.2).
+        (
+            "near neighbours, unequal ranges",
+            turn_case(
+                &mut swarm(config(), 1, 0),
+                &[],
+                &[
+                    near_far(1, 0.2, 0.0, Mark::Near, 3),
+                    near_far(2, 0.4, std::f32::consts::FRAC_PI_2, Mark::Near, 3),
+                ],
+                |_, r2| (r2 + 1.0) * (0.4 as Real).atan2(0.2),
+            ),
+        ),
+        // g = -1: away from far neighbours; Norm wraps a sum beyond pi.
+        (
+            "far neighbour, wrapped",
+            turn_case(
+                &mut swarm(config(), 1, 0),
+                &[],
+                &[near_far(1, 0.3, 2.5, Mark::Far, 3)],
+                |_, r2| -(r2 + 1.0) * 2.5,
+            ),
+        ),
+        // Both terms: a near landmark in view (near at HOPS) and a FAR neighbour at HOPS + 1
+        // (valid; NEAR dominates, so the robot stays near): Ran1 * 1.0 - (Ran2 + 1) * 0.5.
+        (
+            "near landmark and far neighbour",
+            turn_case(
+                &mut labelled(Mark::Near),
+                &near_lm,
+                &[near_far(1, 0.3, 0.5, Mark::Far, HOPS + 1)],
+                |r1, r2| r1 * 1.0 - (r2 + 1.0) * 0.5,
+            ),
+        ),
+        // Near and far valid neighbours: the dominant label's (near) centre guides.
+        (
+            "near and far neighbours",
+            turn_case(
+                &mut swarm(config(), 1, 0),
+                &[],
+                &[
+                    near_far(1, 0.3, -0.7, Mark::Far, 4),
+                    near_far(2, 0.3, 0.6, Mark::Near, 4),
+                ],
+                |_, r2| (r2 + 1.0) * 0.6,
+            ),
+        ),
+        // A robot on the target in range: only it guides, whatever else is heard.
+        (
+            "robot on the target",
+            turn_case(
+                &mut swarm(config(), 1, 0),
+                &[],
+                &[
+                    near_far(1, 0.3, 1.2, Mark::Near, 9),
+                    Received {
+                        range: 0.25,
+                        ..from(2, -0.4, call())
+                    },
+                ],
+                |_, r2| (r2 + 1.0) * -0.4,
+            ),
+        ),
+        // The baseline: no f term (the landmark means nothing), the g term as above.
+        (
+            "baseline",
+            turn_case(
+                &mut swarm(baseline(), 1, 1),
+                &near_lm,
+                &[near_far(1, 0.3, 0.5, Mark::Near, 3)],
+                |_, r2| (r2 + 1.0) * 0.5,
+            ),
+        ),
+    ];
+    for (name, (got, want)) in cases {
+        assert!(
+            (got - want).abs() < 1e-5,
+            "{name}: error {got}, rule {want}"
+        );
+    }
+    // Under FAR-dominates, near and far valid neighbours: away from the far one.
+    let far_rules = LandmarkConfig {
+        dominate: Dominate::Far,
+        ..config()
+    };
+    let (got, want) = turn_case(
+        &mut swarm(far_rules, 1, 0),
+        &[],
+        &[
+            near_far(1, 0.3, -0.7, Mark::Far, 4),
+            near_far(2, 0.3, 0.6, Mark::Near, 4),
+        ],
+        |_, r2| -(r2 + 1.0) * -0.7,
+    );
+    assert!(
+        (got - want).abs() < 1e-5,
+        "far dominates: {got} against {want}"
+    );
+}
 
 #[test]
 fn heading_rule_turns_toward_near_and_away_from_far() {
@@ -688,12 +1052,15 @@ fn shipped_controller_checks_compiles_and_aggregates() {
     let map = landmark_of_blob(&spec.blobs);
     assert_eq!(map.iter().flatten().count(), 16);
     let robots = 20;
-    let mut sim = fcmsim::sim::testing::trial(&spec, robots, SimParams::default(), 5).unwrap();
+    // A trial whose finders have seen landmarks on the way (with seed 5, five robots that had
+    // seen none aggregate within 203 s, and nothing is labelled).
+    let seed = 2;
+    let mut sim = fcmsim::sim::testing::trial(&spec, robots, SimParams::default(), seed).unwrap();
     let mut ctl = PlanController::new(
         plan,
         KnowledgeBinding::none(),
         robots,
-        rng::derive(5, &[rng::stream::CONTROLLER]),
+        rng::derive(seed, &[rng::stream::CONTROLLER]),
     );
     ctl.set_landmarks(&map);
     let mut ticks = 0;

@@ -33,10 +33,10 @@ pub struct MeetingResult {
     pub tick: u64,
     pub far_robot: u32,
     pub near_robot: u32,
-    /// The receiver's hop-count.
+    /// The FAR robot's hop-count.
     pub hop: u8,
-    /// `tie` (the dominance rule decides) or `equal` (same hop-count; see
-    /// [`crate::knowledge::landmarks::MeetingKind`]).
+    /// `robot` (neither on the target: the dominance rule decides) or `target` (the NEAR robot
+    /// is on the target; see [`crate::knowledge::landmarks::MeetingKind`]).
     pub kind: MeetingKind,
     /// True distance from each robot's centre to the target's centre at the end of that tick, m.
     pub far_distance: f64,
@@ -196,9 +196,9 @@ pub fn parse_meetings_csv(
         let meeting = MeetingResult {
             tick: parse_ticks(f[2], line)?.ok_or_else(|| bad(f[2], "time"))?,
             kind: match f[3] {
-                "tie" => MeetingKind::Tie,
-                "equal" => MeetingKind::Equal,
-                other => return Err(bad(other, "meeting kind (`tie` or `equal`)")),
+                "robot" => MeetingKind::Robot,
+                "target" => MeetingKind::Target,
+                other => return Err(bad(other, "meeting kind (`robot` or `target`)")),
             },
             far_robot: int(f[4], "robot")?,
             near_robot: int(f[5], "robot")?,
@@ -411,7 +411,7 @@ mod tests {
         t.meetings = Some(vec![
             MeetingResult {
                 tick: 1234,
-                kind: MeetingKind::Tie,
+                kind: MeetingKind::Robot,
                 far_robot: 1,
                 near_robot: 0,
                 hop: 3,
@@ -420,7 +420,7 @@ mod tests {
             },
             MeetingResult {
                 tick: 1300,
-                kind: MeetingKind::Equal,
+                kind: MeetingKind::Target,
                 far_robot: 0,
                 near_robot: 1,
                 hop: 2,
@@ -437,7 +437,7 @@ mod tests {
         assert_eq!(
             text,
             format!(
-                "{MEETINGS_HEADER}\nprior,3,123.4,tie,1,0,3,2.500,0.750\nprior,3,130.0,equal,0,1,2,1.000,4.000\n"
+                "{MEETINGS_HEADER}\nprior,3,123.4,robot,1,0,3,2.500,0.750\nprior,3,130.0,target,0,1,2,1.000,4.000\n"
             )
         );
         let mut trials = BTreeMap::from([
@@ -456,7 +456,9 @@ mod tests {
             Err(CsvError::Header)
         ));
         assert!(matches!(
-            parse_meetings_csv(&format!("{MEETINGS_HEADER}\nprior,3,x,tie,1,0,3,2.5,0.7\n")),
+            parse_meetings_csv(&format!(
+                "{MEETINGS_HEADER}\nprior,3,x,robot,1,0,3,2.5,0.7\n"
+            )),
             Err(CsvError::Bad { line: 2, .. })
         ));
     }

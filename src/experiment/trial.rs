@@ -445,9 +445,9 @@ impl Prepared {
 /// The NEAR/FAR meetings of one trial, gathered tick by tick from the landmark nodes.
 ///
 /// A pair of robots in conflict (of one kind) on consecutive ticks is one meeting, at its first
-/// tick: with
-/// NEAR dominating, a near robot that keeps hearing a far neighbour of one hop-count more is in
-/// conflict every tick they stay in range, and that is one encounter, not one per tick. The
+/// tick: a FAR robot that keeps a far landmark in view next to a NEAR neighbour is in conflict
+/// every tick they stay in range (the landmark switches it back to far each tick), and that is
+/// one encounter, not one per tick. The
 /// distances are ground truth (the simulator's poses and the target disk's centre at the end of
 /// the meeting's first tick), which the controllers never see.
 #[derive(Debug, Default)]
@@ -464,7 +464,7 @@ impl Meetings {
         let tick = sim.tick().saturating_sub(1);
         let target = sim.world().target.as_ref().map(|t| t.center);
         for m in controller.landmarks().meetings() {
-            // NOTE: two robots of equal hop-count hear each other both ways: one meeting.
+            // NOTE: two robots in range usually hear each other both ways: one meeting.
             let pair = (m.far, m.near, m.kind);
             if self.current.contains(&pair) {
                 continue;

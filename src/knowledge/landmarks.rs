@@ -6,40 +6,53 @@
 //! allocates after [`SwarmLandmarks::new`].
 //!
 //! Order of events inside one robot's step (all from this tick's inputs; positions are the
-//! robot's *odometry* frame, never ground truth):
+//! robot's *odometry* frame, never ground truth). Appendix A of the thesis is the source; each
+//! gap it leaves is a `NOTE:` where the choice is made, collected in grammar/README.md.
 //!
 //! 1. **Recording** (`record`): every landmark in view is remembered at
 //!    `odometry position + distance * (cos, sin)(odometry heading + bearing)`; a later sighting
 //!    overwrites an earlier one.
-//! 2. **Labelling**: a robot on the target that holds no labels yet (it is the first to find
-//!    the target, as far as it knows) labels every landmark it remembers *near* when its
-//!    remembered position lies closer than `threshold` to the robot's odometry position, else
-//!    *far*.
-//! 3. **Abandoning**: a description is dropped once the robot's odometry position lies
-//!    farther than `belief` (straight line) from where it got the description.
-//! 4. **Descriptions**: a robot on the target describes itself *near* with hop-count `hops`.
-//!    Otherwise candidates are, in this order: labelled landmarks in view (near or far, the
-//!    dominant one when both are in view; hop-count `hops - 1`), then each received
-//!    description (hop-count one less than sent; one sent with 0 is not relayed). One sent by
-//!    a robot on the target overrides everything and arrives as *near* with `hops - 1`; while
-//!    one is in the inbox, no other received description is considered. A
-//!    candidate replaces the robot's description when its hop-count is higher, or equal with
-//!    the dominant description against the other one; an equal-count candidate with the same
-//!    description refreshes where the description was got. Received labels are merged: an
-//!    unknown landmark takes the sender's label, a conflict resolves to the dominant label.
-//! 5. **Turning** (on the rising edge of the `turn` input): the new heading is
-//!    `theta + Norm[f * Ran1 * theta_landmark + g * (Ran2 + 1) * theta_neighbour]`, f from
-//!    the nearest labelled landmark in view (+1 near, -1 far, 0 none; theta_landmark its
-//!    bearing), g from the received description with the highest hop-count this tick (+1 near,
-//!    -1 far, 0 none; theta_neighbour the sender's bearing), Ran1, Ran2 uniform in [0, 1) from
-//!    the controller's generator, Norm wrapping to (-pi, pi]. With f = g = 0 the turn is a
-//!    plain random-walk turn, uniform in [-pi, pi).
+//! 2. **Labelling** (`record`): a robot on the target that holds no labels yet (it is the first
+//!    to find the target, as far as it knows) labels every landmark it remembers *near* when
+//!    its remembered position lies closer than `threshold` to the robot's odometry position,
+//!    else *far*.
+//! 3. **Abandoning** (A §4.5): a description is dropped, with its hop-count, once the robot's
+//!    odometry position lies farther than `belief` (straight line) from where it got it.
+//! 4. **Descriptions** (A §4.2, §4.3). A robot on the target describes itself *near* with the
+//!    highest hop-count `hops` and neglects all messages and landmarks. Otherwise, in order:
+//!    - a labelled landmark in view (`record`) switches the description to its label with
+//!      hop-count `hops` (the dominant label when a near and a far one are both in view);
+//!    - a call from a robot on the target overrides everything: *near* with `hops`, and no
+//!      other received description is considered this tick;
+//!    - each other received description, in inbox order, against the robot's description as
+//!      it stands: when one is *near* and the other *far* (a NEAR/FAR meeting), the dominant
+//!      description wins whatever the hop-counts (a receiver holding the other one takes it with
+//!      the sender's hop-count minus one; one holding the dominant one keeps it); otherwise the
+//!      description flows only from a higher hop-count to a lower one: a receiver with none or
+//!      the same one takes it, with the sender's hop-count minus one, when the sender's count is
+//!      higher than its own (so a description sent with 0 reaches no robot without one).
+//!
+//!    Received labels (`record`) fill in only landmarks the robot holds no label for.
+//! 5. **Turning** (A §4.4, on the rising edge of the `turn` input): the new heading is
+//!    `theta + Norm[f * Ran1 * theta_landmark + g * (Ran2 + 1) * theta_neighbour]`. f comes
+//!    from the nearest labelled landmark in view (+1 near, -1 far, 0 none; theta_landmark its
+//!    bearing). g comes from the valid neighbours, those whose message this tick carries a
+//!    description with a hop-count at least the robot's own (after step 4) or comes from the
+//!    target: +1 when they are near, -1 when far (the dominant label when both are among them;
+//!    only the robots on the target when any is), 0 when there are none; theta_neighbour is the
+//!    bearing of the centre of the valid neighbours with that label. Ran1, Ran2 are uniform in
+//!    [0, 1) from the controller's generator, Norm wraps to (-pi, pi]. With f = g = 0 (and
+//!    always on the target) the turn is a plain random-walk turn, uniform in [-pi, pi).
 //! 6. **Outputs**: step length (`near`, `far` or `unclear` seconds by the robot's own
 //!    description), the heading error (chosen heading minus odometry heading, wrapped), whether
 //!    the robot knows anything (labels or a description), and the message to send.
 //!
-//! NOTE: `record = false` is the study's random-walk baseline: nothing is remembered, labelled,
-//! sent or read, so every turn is a plain random-walk turn and the step is `unclear`.
+//! NOTE: `record = false` is the study's baseline, "a searching behaviour that still takes all
+//! the mechanism except landmark recording and recognition" (A §5): robots still describe
+//! themselves near on the target, relay descriptions with hop-counts, abandon them by the belief
+//! rule, choose step lengths by their description and turn by the neighbour term g. Only
+//! landmark memory, labelling and recognition are off: no f term, no description from a
+//! landmark in view, no labels in messages.
 
 use crate::check::model::Dominate;
 use crate::math::Real;
@@ -217,33 +230,35 @@ pub fn wrap(a: Real) -> Real {
 /// Which kind of NEAR/FAR meeting.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum MeetingKind {
-    /// The receiver's hop-count equals the sender's *relayed* count (the sender's minus one):
-    /// exactly the tie of step 4 that `dominate` resolves (the dominant mark replaces the other).
-    Tie,
-    /// Both robots hold the same hop-count. Each hears the other's description one count lower
-    /// than its own, so neither adopts it and `dominate` plays no part.
-    Equal,
+    /// Neither robot is on the target: the dominance rule decides, whatever the hop-counts
+    /// (the robot holding the other description takes the dominant one when it hears it).
+    Robot,
+    /// The NEAR robot is on the target: its call for aggregation decides (the FAR robot takes
+    /// *near* under either dominance), and the robot on the target neglects the FAR one.
+    Target,
 }
 
 impl MeetingKind {
     pub fn name(self) -> &'static str {
         match self {
-            MeetingKind::Tie => "tie",
-            MeetingKind::Equal => "equal",
+            MeetingKind::Robot => "robot",
+            MeetingKind::Target => "target",
         }
     }
 }
 
 /// A NEAR/FAR meeting: robot `far`, holding a *far* description, and robot `near`, holding a
-/// *near* one, hear each other over range-and-bearing with hop-counts that compare as `kind`
-/// says (the receiver's is `hop`). Recorded when the receiver processes the sender's message
-/// (step 4), before the offer is applied; neither robot is on the target and no robot on the
-/// target was heard that tick (its description overrides everything, with no tie). Two
-/// labelled landmarks in view are not a meeting: they involve no second robot.
+/// *near* one (or standing on the target), where one hears the other over range-and-bearing.
+/// Recorded by the receiver when it processes the sender's message (step 4), against its
+/// description as it stands then, before the message is applied; a pair usually shows up from
+/// both sides, and the trial loop counts it once. Not a meeting: messages a robot does not
+/// consider because it hears a robot on the target that tick (the other robot records the pair
+/// when it hears this one), and two labelled landmarks in view (no second robot).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub struct Meeting {
     pub far: u32,
     pub near: u32,
+    /// The FAR robot's hop-count.
     pub hop: u8,
     pub kind: MeetingKind,
 }
@@ -357,21 +372,66 @@ impl SwarmLandmarks {
         }
     }
 
-    /// Offers robot `r` a description; see the module docs for the rule.
-    fn offer(&mut self, r: usize, mark: Mark, hop: u8, overrides: bool, at: (Real, Real)) {
-        if mark == Mark::None {
-            return;
+    /// Robot `r` takes a description, got at odometry position `at`.
+    fn take(&mut self, r: usize, mark: Mark, hop: u8, at: (Real, Real)) {
+        self.mark[r] = mark;
+        self.hop[r] = hop;
+        self.origin[r] = at;
+    }
+
+    fn meet(&mut self, far: u32, near: u32, hop: u8, kind: MeetingKind) {
+        self.meetings.push(Meeting {
+            far,
+            near,
+            hop,
+            kind,
+        });
+    }
+
+    /// The heading rule's g and theta_neighbour for robot `r` (module docs, step 5), from this
+    /// tick's inbox after the robot's description is updated.
+    fn neighbour_term(&self, r: usize, inbox: &[Received], target_heard: bool) -> (Real, Real) {
+        let own = self.hop[r];
+        // Per label: the sum of the valid neighbours' positions (robot frame) and their number.
+        let mut near = (0.0, 0.0, 0u32);
+        let mut far = (0.0, 0.0, 0u32);
+        for m in inbox {
+            let Some(msg) = decode(&m.payload) else {
+                continue;
+            };
+            // NOTE: A §4.3: "Robots only take their neighbours with higher (or equal) hop-count
+            // as efficient aggregating or dispersing targets", compared with the robot's own
+            // count as it stands after this tick's messages (none counts as 0). A robot on the
+            // target "holds the higher priority call for aggregation than any other
+            // circumstances": while one is heard, only robots on the target are valid.
+            let valid = if target_heard {
+                msg.on_target
+            } else {
+                msg.hop >= own
+            };
+            let acc: &mut (Real, Real, u32) = match msg.mark {
+                Mark::Near if valid => &mut near,
+                Mark::Far if valid => &mut far,
+                _ => continue,
+            };
+            acc.0 += m.range * m.bearing.cos();
+            acc.1 += m.range * m.bearing.sin();
+            acc.2 += 1;
         }
-        let own = self.mark[r];
-        let adopt = overrides
-            || own == Mark::None
-            || hop > self.hop[r]
-            || (hop == self.hop[r] && mark != own && mark == self.dominant());
-        if adopt || (hop == self.hop[r] && mark == own) {
-            self.mark[r] = mark;
-            self.hop[r] = hop;
-            self.origin[r] = at;
-        }
+        // NOTE: A §4.4 gives g for "Neighbour labelled Near" or "Far" in range, not for both at
+        // once: then the dominant label's neighbours guide the turn, as the dominance rule
+        // decides between NEAR and FAR robots (A §6.6).
+        let mark = match (near.2 > 0, far.2 > 0) {
+            (true, true) => self.dominant(),
+            (true, false) => Mark::Near,
+            (false, true) => Mark::Far,
+            (false, false) => return (0.0, 0.0),
+        };
+        // NOTE: theta_neighbour is the bearing of "the centre of valid neighbour robots" with
+        // that label (A §4.4): the mean of their range-and-bearing positions in the robot's
+        // frame (0 when they balance out exactly).
+        let (x, y, _) = if mark == Mark::Near { near } else { far };
+        (mark.sign(), y.atan2(x))
     }
 
     /// Steps robot `r` by one tick.
@@ -424,11 +484,12 @@ impl SwarmLandmarks {
             }
         }
         // 4. Descriptions: the target, landmarks in view, then messages.
+        let me = r as u32;
         let mut near_in_view = false;
         let mut far_in_view = false;
         // The nearest labelled landmark in view: its mark and bearing (heading rule).
         let mut nearest: Option<(Real, Mark, Real)> = None;
-        if c.record {
+        if c.record && !inputs.on_target {
             for s in inputs.sightings {
                 let Some(l) = self.landmark(s) else { continue };
                 let m = self.labels[base + l];
@@ -442,94 +503,100 @@ impl SwarmLandmarks {
                 }
             }
         }
-        if inputs.on_target && c.record {
-            self.mark[r] = Mark::Near;
-            self.hop[r] = c.hops;
-            self.origin[r] = at;
+        if inputs.on_target {
+            // A §4.3: the robot inside the target area holds the highest priority and neglects
+            // all messages from neighbour robots and landmarks.
+            self.take(r, Mark::Near, c.hops, at);
         } else {
+            // NOTE: A §4.2: "When robot meets landmark with the label of near, it switches the
+            // description ... to near, otherwise switches to far", and A §4.3 counts detecting
+            // a known landmark among the circumstances that give the highest hop-count: the
+            // switch is unconditional, with `hops`. A near and a far landmark in view at once
+            // (the text is silent) give the dominant label.
             let seen = match (near_in_view, far_in_view) {
                 (true, true) => self.dominant(),
                 (true, false) => Mark::Near,
                 (false, true) => Mark::Far,
                 (false, false) => Mark::None,
             };
-            self.offer(r, seen, c.hops.saturating_sub(1), false, at);
+            if seen != Mark::None {
+                self.take(r, seen, c.hops, at);
+            }
         }
-        // The neighbour of highest hop-count this tick: its mark and bearing.
-        let mut best: Option<(u8, Mark, Real)> = None;
-        if c.record {
-            // NOTE: a robot on the target overrides all, whatever order the messages came in:
-            // with one in the inbox no other description is considered this tick.
-            let target_heard = inputs
-                .inbox
-                .iter()
-                .any(|m| decode(&m.payload).is_some_and(|msg| msg.on_target));
-            for m in inputs.inbox {
-                let Some(msg) = decode(&m.payload) else {
-                    continue;
-                };
+        let on_target_msg = |m: &Received| decode(&m.payload).is_some_and(|msg| msg.on_target);
+        let target_heard = !inputs.on_target && inputs.inbox.iter().any(on_target_msg);
+        if target_heard {
+            // A §4.3: "a direct call for aggregation from a robot inside target area" gives the
+            // highest hop-count, above any other circumstance: near with `hops`, and no other
+            // received description is considered this tick.
+            // NOTE: the call decides under either dominance rule; A §6.6's rule is for robots
+            // that meet off the target.
+            if self.mark[r] == Mark::Far {
+                for m in inputs.inbox.iter().filter(|m| on_target_msg(m)) {
+                    self.meet(me, m.sender.0, self.hop[r], MeetingKind::Target);
+                }
+            }
+            self.take(r, Mark::Near, c.hops, at);
+        }
+        for m in inputs.inbox {
+            let Some(msg) = decode(&m.payload) else {
+                continue;
+            };
+            if c.record {
+                // NOTE: A §4.2: "Descriptions of landmarks being shared directly are used if one
+                // of the robots does not hold the relevant landmark information": a received
+                // label fills in an unknown landmark and never replaces one the robot holds.
                 for l in 0..self.landmarks.min(MAX_SHARED_LANDMARKS) {
                     let theirs = msg.label(l);
                     let mine = &mut self.labels[base + l];
-                    if theirs != Mark::None && *mine != theirs {
-                        *mine = if *mine == Mark::None {
-                            theirs
-                        } else {
-                            match c.dominate {
-                                Dominate::Near => Mark::Near,
-                                Dominate::Far => Mark::Far,
-                            }
-                        };
+                    if theirs != Mark::None && *mine == Mark::None {
+                        *mine = theirs;
                         self.has_labels[r] = true;
                     }
                 }
-                // A robot on the target counts above any hop-count.
-                let rank = if msg.on_target { u8::MAX } else { msg.hop };
-                if msg.mark != Mark::None && best.is_none_or(|(h, _, _)| rank > h) {
-                    best = Some((rank, msg.mark, m.bearing));
+            }
+            if inputs.on_target {
+                // Neglected, but a FAR robot met this one on the target.
+                if msg.mark == Mark::Far && !msg.on_target {
+                    self.meet(m.sender.0, me, msg.hop, MeetingKind::Target);
                 }
-                if inputs.on_target {
-                    continue;
+                continue;
+            }
+            if target_heard || msg.mark == Mark::None {
+                continue;
+            }
+            let own = self.mark[r];
+            if own != Mark::None && own != msg.mark {
+                // A §6.6: "when the NEAR robots meet the FAR robots", the dominant ones decide,
+                // whatever the hop-counts.
+                // NOTE: the receiver that takes the dominant description takes the sender's
+                // hop-count minus one, as for any relay (A §4.3, Fig. 4); one sent with 0
+                // arrives with 0.
+                let (far, near, hop) = if own == Mark::Far {
+                    (me, m.sender.0, self.hop[r])
+                } else {
+                    (m.sender.0, me, msg.hop)
+                };
+                self.meet(far, near, hop, MeetingKind::Robot);
+                if msg.mark == self.dominant() {
+                    self.take(r, msg.mark, msg.hop.saturating_sub(1), at);
                 }
-                if msg.on_target {
-                    self.offer(r, Mark::Near, c.hops.saturating_sub(1), true, at);
-                } else if !target_heard {
-                    let own = self.mark[r];
-                    let kind = if msg.hop == self.hop[r] {
-                        Some(MeetingKind::Equal)
-                    } else if msg.hop > 0 && msg.hop - 1 == self.hop[r] {
-                        Some(MeetingKind::Tie)
-                    } else {
-                        None
-                    };
-                    if let Some(kind) = kind
-                        && own != Mark::None
-                        && msg.mark != Mark::None
-                        && msg.mark != own
-                    {
-                        let (me, them) = (r as u32, m.sender.0);
-                        let (far, near) = if own == Mark::Far {
-                            (me, them)
-                        } else {
-                            (them, me)
-                        };
-                        self.meetings.push(Meeting {
-                            far,
-                            near,
-                            hop: self.hop[r],
-                            kind,
-                        });
-                    }
-                    if msg.hop > 0 {
-                        self.offer(r, msg.mark, msg.hop - 1, false, at);
-                    }
-                }
+            } else if msg.hop > self.hop[r] {
+                // A §4.3: "the message flow only sources from high hop-count robots to the low
+                // ones"; the relayed count is one less (Fig. 4).
+                // NOTE: a sender one count above the receiver relays at the receiver's own
+                // count; for the same description that renews where it was got.
+                self.take(r, msg.mark, msg.hop - 1, at);
             }
         }
         // 5. Turning.
         if inputs.turn && !self.was_turning[r] {
             let (f, theta_l) = nearest.map_or((0.0, 0.0), |(_, m, b)| (m.sign(), b));
-            let (g, theta_n) = best.map_or((0.0, 0.0), |(_, m, b)| (m.sign(), b));
+            let (g, theta_n) = if inputs.on_target {
+                (0.0, 0.0)
+            } else {
+                self.neighbour_term(r, inputs.inbox, target_heard)
+            };
             let delta = if f == 0.0 && g == 0.0 {
                 PI * (2.0 * rng.random::<Real>() - 1.0)
             } else {
@@ -544,14 +611,13 @@ impl SwarmLandmarks {
         // 6. Outputs.
         let mark = self.mark[r];
         let knows = self.has_labels[r] || mark != Mark::None;
-        let broadcast = (c.share && c.record && knows).then(|| {
-            encode(
-                mark,
-                inputs.on_target,
-                self.hop[r],
-                &self.labels[base..base + self.landmarks],
-            )
-        });
+        let labels: &[Mark] = if c.record {
+            &self.labels[base..base + self.landmarks]
+        } else {
+            &[]
+        };
+        let broadcast =
+            (c.share && knows).then(|| encode(mark, inputs.on_target, self.hop[r], labels));
         LandmarkOutputs {
             step: match mark {
                 Mark::Near => c.near_step,

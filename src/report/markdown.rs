@@ -192,12 +192,12 @@ pub fn render(summary: &Summary, plots: &[(String, String)]) -> String {
         let _ = writeln!(s, "\n## NEAR/FAR meetings\n");
         let _ = writeln!(
             s,
-            "A meeting: a robot with a far description hears one with a near description (or the \
-             other way round) over range-and-bearing, neither on the target. `tie`: the receiver's \
-             hop-count equals the sender's relayed count (the sender's minus one), the case the \
-             dominance rule decides. `equal`: both hold the same hop-count (each hears the other one \
-             count lower, so neither changes). A pair in conflict on consecutive ticks is one \
-             meeting. Distances: robot centre to target centre, metres, ground truth at the \
+            "A meeting: a robot with a far description and one with a near description, one hearing \
+             the other over range-and-bearing. `robot`: neither is on the target, and the dominance \
+             rule decides whatever their hop-counts (the robot holding the other description takes \
+             the dominant one). `target`: the NEAR robot is on the target, and its call decides \
+             (the FAR robot takes near under either rule). A pair in conflict on consecutive ticks \
+             is one meeting. Distances: robot centre to target centre, metres, ground truth at the \
              meeting's first tick (rows in `meetings.csv`).\n"
         );
         let _ = writeln!(

@@ -188,7 +188,7 @@ fn draw_plots(
     }
     // The FAR robots' distance to the target at each meeting, one plot per kind and one box per
     // condition that had any (linear scale: distances are bounded by the arena).
-    for kind in [MeetingKind::Tie, MeetingKind::Equal] {
+    for kind in [MeetingKind::Robot, MeetingKind::Target] {
         let met: Vec<(String, Vec<f64>)> = experiment
             .conditions
             .iter()

@@ -106,7 +106,7 @@ pub struct SweepSummary {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct MeetingSummary {
     pub condition: String,
-    /// `tie` or `equal` ([`crate::knowledge::landmarks::MeetingKind`]).
+    /// `robot` or `target` ([`crate::knowledge::landmarks::MeetingKind`]).
     pub kind: &'static str,
     /// Trials whose meetings were recorded.
     pub trials: usize,
@@ -391,13 +391,13 @@ fn meetings_of<'a>(
         .filter(move |m| m.kind == kind)
 }
 
-/// One row per condition with recorded meetings and kind (ties first), zero counts included.
+/// One row per condition with recorded meetings and kind (`robot` first), zero counts included.
 fn meeting_summaries<'a>(
     experiment: &Experiment,
     of: &impl Fn(&Condition) -> &'a Vec<&'a TrialResult>,
 ) -> Vec<MeetingSummary> {
     let mut out = Vec::new();
-    for kind in [MeetingKind::Tie, MeetingKind::Equal] {
+    for kind in [MeetingKind::Robot, MeetingKind::Target] {
         for c in &experiment.conditions {
             let recorded: Vec<&TrialResult> = of(c)
                 .iter()

@@ -163,7 +163,8 @@ pub struct LandmarkNode {
     /// Abandon a description beyond this distance from where it was got, m.
     pub belief: Real,
     pub dominate: Dominate,
-    /// Remember landmarks; `false` is the random-walk baseline.
+    /// Remember, label and recognise landmarks; `false` is the random-walk baseline (which
+    /// keeps descriptions, hop-counts and the neighbour heading term).
     pub record: bool,
     /// Hop-count of a robot on the target.
     pub hops: u8,

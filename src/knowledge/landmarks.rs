@@ -104,9 +104,10 @@ pub struct LandmarkConfig {
     /// A description is abandoned beyond this distance from where it was got, m.
     pub belief: Real,
     pub dominate: Dominate,
-    /// Remember landmarks (false: the random-walk baseline).
+    /// Remember, label and recognise landmarks (false: the random-walk baseline, which keeps
+    /// descriptions; see the module docs).
     pub record: bool,
-    /// Hop-count of a robot on the target.
+    /// Hop-count of a robot on the target (the highest count, A §4.3).
     pub hops: u8,
     /// Step lengths, s.
     pub near_step: Real,

@@ -832,12 +832,13 @@ fn meetings_are_deterministic_across_jobs_shards_and_resume() {
         trials_with.len() >= 2,
         "meetings in too few trials:\n{meetings}"
     );
-    // The random walk sends nothing, so it never meets.
+    // The random walk sends descriptions, but only near ones (far ones come from far
+    // landmarks, which it does not recognise), so it never meets.
     assert!(!rows.iter().any(|r| r.starts_with("walk,")), "{meetings}");
     // Every row: a kind, two different robots, distances inside the 8 m arena.
     for r in &rows {
         let f: Vec<&str> = r.split(',').collect();
-        assert!(["tie", "equal"].contains(&f[3]), "{r}");
+        assert!(["robot", "target"].contains(&f[3]), "{r}");
         assert_ne!(f[4], f[5], "{r}");
         for d in &f[7..9] {
             let d: f64 = d.parse().unwrap();
@@ -847,8 +848,8 @@ fn meetings_are_deterministic_across_jobs_shards_and_resume() {
     let report = std::fs::read_to_string(base.join("report.md")).unwrap();
     assert!(report.contains("## NEAR/FAR meetings"), "{report}");
     assert!(
-        base.join("meetings-equal-far-distance.svg").exists()
-            || base.join("meetings-tie-far-distance.svg").exists()
+        base.join("meetings-robot-far-distance.svg").exists()
+            || base.join("meetings-target-far-distance.svg").exists()
     );
 
     let two = parent.join("jobs-2");

@@ -290,7 +290,7 @@ fn the_baseline_drops_landmarks_and_keeps_descriptions() {
     );
     let sent = out.broadcast.expect("the baseline sends its description");
     assert_eq!(sent.len, 3, "header only: no labels");
-    assert_eq!(decode(&sent).unwrap().on_target, true);
+    assert!(decode(&sent).unwrap().on_target);
     // Robot 1 hears the call, robot 2 hears robot 1: the relay works as with landmarks.
     let out1 = step(
         &mut m,

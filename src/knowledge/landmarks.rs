@@ -55,7 +55,7 @@
 //! landmark in view, no labels in messages.
 
 use crate::check::model::Dominate;
-use crate::math::Real;
+use crate::math::{self, Real};
 use crate::rng::Rng;
 use crate::sim::frame::{MAX_PAYLOAD, Odometry, Payload, Received, Sighting};
 use rand::RngExt;
@@ -415,8 +415,8 @@ impl SwarmLandmarks {
                 Mark::Far if valid => &mut far,
                 _ => continue,
             };
-            acc.0 += m.range * m.bearing.cos();
-            acc.1 += m.range * m.bearing.sin();
+            acc.0 += m.range * math::cos(m.bearing);
+            acc.1 += m.range * math::sin(m.bearing);
             acc.2 += 1;
         }
         // NOTE: A §4.4 gives g for "Neighbour labelled Near" or "Far" in range, not for both at
@@ -432,7 +432,7 @@ impl SwarmLandmarks {
         // that label (A §4.4): the mean of their range-and-bearing positions in the robot's
         // frame (0 when they balance out exactly).
         let (x, y, _) = if mark == Mark::Near { near } else { far };
-        (mark.sign(), y.atan2(x))
+        (mark.sign(), math::atan2(y, x))
     }
 
     /// Steps robot `r` by one tick.
@@ -457,8 +457,10 @@ impl SwarmLandmarks {
             for s in inputs.sightings {
                 if let Some(l) = self.landmark(s) {
                     let a = o.heading + s.bearing;
-                    self.memory[base + l] =
-                        Some((o.x + s.distance * a.cos(), o.y + s.distance * a.sin()));
+                    self.memory[base + l] = Some((
+                        o.x + s.distance * math::cos(a),
+                        o.y + s.distance * math::sin(a),
+                    ));
                 }
             }
         }
@@ -466,7 +468,7 @@ impl SwarmLandmarks {
         if c.record && inputs.on_target && !self.has_labels[r] {
             for l in 0..self.landmarks {
                 if let Some((x, y)) = self.memory[base + l] {
-                    let d = ((x - o.x).powi(2) + (y - o.y).powi(2)).sqrt();
+                    let d = ((x - o.x) * (x - o.x) + (y - o.y) * (y - o.y)).sqrt();
                     self.labels[base + l] = if d < c.threshold {
                         Mark::Near
                     } else {
@@ -479,7 +481,7 @@ impl SwarmLandmarks {
         // 3. Abandoning.
         if self.mark[r] != Mark::None {
             let (x, y) = self.origin[r];
-            if ((x - o.x).powi(2) + (y - o.y).powi(2)).sqrt() > c.belief {
+            if ((x - o.x) * (x - o.x) + (y - o.y) * (y - o.y)).sqrt() > c.belief {
                 self.mark[r] = Mark::None;
                 self.hop[r] = 0;
             }

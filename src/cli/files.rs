@@ -80,17 +80,12 @@ pub fn read(path: &Path) -> Result<String, Failure> {
         .map_err(|e| Failure::usage(format!("cannot read {}: {e}", display(path))))
 }
 
-/// Writes a file atomically (temporary file, then rename), creating parent folders.
+/// Writes a file atomically (a uniquely named temporary file, flushed to disk, then renamed;
+/// see [`crate::cli::disk`]), creating parent folders.
 pub fn write(path: &Path, text: &str) -> Result<(), Failure> {
-    let io = |e: std::io::Error| Failure::usage(format!("cannot write {}: {e}", display(path)));
-    if let Some(parent) = path.parent()
-        && !parent.as_os_str().is_empty()
-    {
-        fs::create_dir_all(parent).map_err(io)?;
-    }
-    let tmp = path.with_extension("tmp~");
-    fs::write(&tmp, text).map_err(io)?;
-    fs::rename(&tmp, path).map_err(io)
+    crate::cli::disk::Disk::real()
+        .write(path, text)
+        .map_err(|e| Failure::usage(format!("cannot write {}: {e}", display(path))))
 }
 
 /// Whether stderr is a terminal (for colours and progress bars).

@@ -4,8 +4,12 @@
 //! 1 diagnostics with errors (or a failed check), 2 usage or IO errors.
 
 mod bench;
+mod disk;
+#[cfg(test)]
+mod fault_tests;
 mod files;
 mod lang;
+mod lock;
 mod run;
 mod sim;
 

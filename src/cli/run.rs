@@ -9,18 +9,21 @@
 //! no `meetings.csv` at all.
 
 use std::collections::{BTreeMap, BTreeSet};
-use std::fs::OpenOptions;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use clap::Args;
 
 use crate::check;
+use crate::cli::disk::{self, Appender, Disk};
 use crate::cli::files;
+use crate::cli::lock;
 use crate::cli::{CmdResult, FAILED, Failure, Format, OK};
 use crate::diag::{Diagnostic, FileId, SourceMap};
+use crate::experiment::csvio::{self, Expect, Recovered};
+use crate::experiment::provenance::Provenance;
 use crate::experiment::results::{self, TrialResult};
 use crate::experiment::runner::{self, Job, Shard};
 use crate::experiment::spec::{Experiment, parse_experiment};
@@ -105,6 +108,9 @@ pub fn load_experiment(path: &Path) -> Result<ExperimentLoad, Failure> {
     let (exp, exp_diags) = parse_experiment(file, &text);
     diags = checked.diagnostics.clone();
     diags.extend(exp_diags);
+    if let Some(exp) = &exp {
+        diags.extend(crate::experiment::csvio::name_diagnostics(exp));
+    }
     let Some(exp) = exp else {
         return Ok(ExperimentLoad {
             sources: checked.program.sources,
@@ -211,12 +217,27 @@ pub struct RunArgs {
     quiet: bool,
 }
 
-/// Settings a run was made with, stored as `run.json` so `report` and `merge` can rebuild it.
+/// Settings a run was made with, stored as `run.json` so `report` and `merge` can rebuild it,
+/// and what made it ([`Provenance`]), so that `--resume` and `merge` can refuse to mix trials
+/// of other sources or another fcmsim.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 struct RunInfo {
     seed: u64,
     trials: u32,
     shard: Option<String>,
+    /// `None` in a `run.json` of an fcmsim from before provenance was recorded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    provenance: Option<Provenance>,
+}
+
+impl RunInfo {
+    fn shard(&self) -> Result<Option<Shard>, Failure> {
+        self.shard
+            .as_deref()
+            .map(Shard::parse)
+            .transpose()
+            .map_err(|e| Failure::usage(format!("run.json: {e}")))
+    }
 }
 
 fn apply_run_info(exp: &mut Experiment, info: &RunInfo) {
@@ -224,72 +245,203 @@ fn apply_run_info(exp: &mut Experiment, info: &RunInfo) {
     exp.trials = info.trials;
 }
 
-fn condition_sizes(exp: &Experiment) -> BTreeMap<String, u32> {
-    exp.conditions
-        .iter()
-        .map(|c| (c.name.clone(), c.robots))
-        .collect()
-}
-
 fn order(exp: &Experiment) -> Vec<String> {
     exp.conditions.iter().map(|c| c.name.clone()).collect()
 }
 
-/// Reads the finished trials of `dir/trials.csv` (none if absent), with their meetings from
-/// `dir/meetings.csv` when that exists.
-fn read_trials(
-    dir: &Path,
-    exp: &Experiment,
-) -> Result<BTreeMap<(String, u32), TrialResult>, Failure> {
+/// The path of `to` relative to the folder `from` (both as given, relative to the current
+/// folder or absolute), with `/` separators: how provenance names a source, so that it does
+/// not depend on the folder fcmsim was started from.
+fn relative(from: &Path, to: &Path) -> String {
+    let abs = |p: &Path| {
+        check::session::normalise(&std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf()))
+    };
+    let (from, to) = (abs(from), abs(to));
+    let a: Vec<_> = from.components().collect();
+    let b: Vec<_> = to.components().collect();
+    let common = a.iter().zip(&b).take_while(|(x, y)| x == y).count();
+    let mut out = PathBuf::new();
+    for _ in common..a.len() {
+        out.push("..");
+    }
+    for c in &b[common..] {
+        out.push(c);
+    }
+    files::display(&out)
+}
+
+/// The provenance of a loaded experiment run by this build.
+fn provenance_of(path: &Path, load: &ExperimentLoad) -> Provenance {
+    let dir = path.parent().unwrap_or(Path::new(""));
+    let own = files::display(path);
+    let sources = load
+        .sources
+        .files()
+        .filter(|(_, f)| f.name != own)
+        .map(|(_, f)| (relative(dir, Path::new(&f.name)), &*f.text));
+    // NOTE: `Debug` spells every number exactly (shortest round-trip form), so this text, and
+    // its hash, changes exactly when a parameter does.
+    let params: String = load
+        .prepared
+        .iter()
+        .map(|p| {
+            format!(
+                "{}: robots {}, stop {:?}, max_ticks {}, {:?}\n",
+                p.name, p.robots, p.stop, p.max_ticks, p.params
+            )
+        })
+        .collect();
+    let name = path
+        .file_name()
+        .map_or(own.clone(), |n| n.to_string_lossy().into_owned());
+    Provenance::new((&name, &load.text), sources, &params)
+}
+
+/// Every trial the folder should hold: the run's (or its shard's) in canonical order.
+fn expected_trials(exp: &Experiment, shard: Option<Shard>) -> Vec<(String, u32)> {
+    runner::plan_jobs(exp, shard, &BTreeSet::new())
+        .into_iter()
+        .map(|j| (exp.conditions[j.condition].name.clone(), j.trial))
+        .collect()
+}
+
+/// Reads and validates the finished trials of `dir/trials.csv` (none if absent), with their
+/// meetings from `dir/meetings.csv` when that exists. What an interrupted append left is
+/// dropped and described in [`Recovered::dropped`]; anything else that does not belong to the
+/// run is an error naming file and line.
+fn read_trials(dir: &Path, exp: &Experiment, shard: Option<Shard>) -> Result<Recovered, Failure> {
+    let expect = Expect {
+        experiment: exp,
+        shard,
+    };
+    let refuse = |path: &Path, e: csvio::CsvError| {
+        Failure::usage(format!(
+            "{}: {e}\n  help: this is not what the run wrote; restore the file, or run again into a new --out",
+            files::display(path)
+        ))
+    };
     let path = dir.join("trials.csv");
     if !path.exists() {
-        return Ok(BTreeMap::new());
+        return Ok(Recovered::default());
     }
     let text = files::read(&path)?;
-    let mut trials = results::parse_csv(&text, &condition_sizes(exp))
-        .map_err(|e| Failure::usage(format!("{}: {e}", files::display(&path))))?;
-    // Trials beyond the configured count (a run with more trials) are not this run's.
-    trials.retain(|(_, t), _| *t < exp.trials);
+    let mut found =
+        csvio::read_trials(&text, &files::display(&path), expect).map_err(|e| refuse(&path, e))?;
     let meetings = dir.join(MEETINGS);
     if meetings.exists() {
-        let found = results::parse_meetings_csv(&files::read(&meetings)?)
-            .map_err(|e| Failure::usage(format!("{}: {e}", files::display(&meetings))))?;
-        results::attach_meetings(&mut trials, found);
+        let text = files::read(&meetings)?;
+        csvio::read_meetings(&text, &files::display(&meetings), expect, &mut found)
+            .map_err(|e| refuse(&meetings, e))?;
     }
-    Ok(trials)
+    Ok(found)
 }
 
 /// The meetings file's name.
 const MEETINGS: &str = "meetings.csv";
 
-/// Writes the canonical trials.csv, summary.json, report.md and plots of `trials`.
+fn io_failure(path: &Path, e: std::io::Error) -> Failure {
+    Failure::usage(format!("cannot write {}: {e}", files::display(path)))
+}
+
+/// The report's closing section: what made the run, and how complete it is.
+fn provenance_markdown(info: &RunInfo, held: usize, expected: usize) -> String {
+    let mut out = String::from("\n## Provenance\n\n");
+    let shard = info
+        .shard
+        .as_deref()
+        .map_or(String::new(), |s| format!(", shard {s}"));
+    out.push_str(&format!(
+        "Seed {}, {} trials per condition{shard}; {held} of {expected} trials{}.\n\n",
+        info.seed,
+        info.trials,
+        if held < expected {
+            " (a partial report)"
+        } else {
+            ""
+        }
+    ));
+    let Some(p) = &info.provenance else {
+        out.push_str("Not recorded: `run.json` was written by an fcmsim from before provenance was recorded.\n");
+        return out;
+    };
+    out.push_str(&format!(
+        "Made by fcmsim {}, commit {}.\n\n| file | SHA-256 |\n|---|---|\n",
+        p.fcmsim,
+        p.commit.as_deref().unwrap_or("unknown")
+    ));
+    out.push_str(&format!(
+        "| `{}` | `{}` |\n",
+        p.experiment.path, p.experiment.sha256
+    ));
+    for s in &p.sources {
+        out.push_str(&format!("| `{}` | `{}` |\n", s.path, s.sha256));
+    }
+    out.push_str(&format!("| simulator parameters | `{}` |\n", p.sim_params));
+    out
+}
+
+/// Writes the canonical trials.csv, summary.json, report.md (with its provenance) and plots of
+/// `trials`.
 fn finish(
+    disk: &Disk,
     dir: &Path,
     exp: &Experiment,
+    info: &RunInfo,
     trials: &BTreeMap<(String, u32), TrialResult>,
+    expected: usize,
 ) -> Result<(), Failure> {
-    files::write(
-        &dir.join("trials.csv"),
+    let write = |name: &str, text: &str| {
+        let path = dir.join(name);
+        disk.write(&path, text).map_err(|e| io_failure(&path, e))
+    };
+    write(
+        "trials.csv",
         &results::canonical_csv(&order(exp), trials.values()),
     )?;
     if trials.values().any(|t| t.meetings.is_some()) {
-        files::write(
-            &dir.join(MEETINGS),
+        write(
+            MEETINGS,
             &results::canonical_meetings_csv(&order(exp), trials.values()),
         )?;
     }
     let all: Vec<TrialResult> = trials.values().cloned().collect();
     let report = crate::report::build(exp, &all).map_err(|e| Failure::failed(e.to_string()))?;
-    files::write(&dir.join("summary.json"), &report.summary_json)?;
-    files::write(&dir.join("report.md"), &report.markdown)?;
+    write("summary.json", &report.summary_json)?;
+    let markdown = report.markdown + &provenance_markdown(info, trials.len(), expected);
+    write("report.md", &markdown)?;
     for (name, _, svg) in &report.plots {
-        files::write(&dir.join(name), svg)?;
+        write(name, svg)?;
     }
     Ok(())
 }
 
+/// Prints what an interrupted append had left and was dropped.
+fn print_dropped(found: &Recovered) {
+    for d in &found.dropped {
+        eprintln!("note: {d}");
+    }
+}
+
+/// Takes `dir`'s lock exclusively for `f`, after removing temporary files that a killed
+/// process left there.
+fn locked<R>(dir: &Path, f: impl FnOnce() -> Result<R, Failure>) -> Result<R, Failure> {
+    lock::with_lock(dir, lock::Mode::Exclusive, || {
+        for name in disk::sweep(dir) {
+            eprintln!(
+                "note: removed {}, a temporary file an interrupted write left",
+                files::display(&dir.join(name))
+            );
+        }
+        f()
+    })?
+}
+
 impl RunArgs {
     pub fn run(self) -> CmdResult {
+        self.run_on(&Disk::real())
+    }
+
+    pub(crate) fn run_on(self, disk: &Disk) -> CmdResult {
         let shard = self
             .shard
             .as_deref()
@@ -310,19 +462,34 @@ impl RunArgs {
             );
             return Ok(FAILED);
         }
-        let Some(mut exp) = load.experiment else {
+        let Some(mut exp) = load.experiment.clone() else {
             return Ok(FAILED);
         };
         let info = RunInfo {
             seed: self.seed.unwrap_or(exp.seed),
             trials: self.trials.unwrap_or(exp.trials),
             shard: self.shard.clone(),
+            provenance: Some(provenance_of(&self.experiment, &load)),
         };
         apply_run_info(&mut exp, &info);
         let dir = self
             .out
+            .clone()
             .unwrap_or_else(|| PathBuf::from("out").join(&exp.name));
+        locked(&dir, || {
+            self.run_locked(disk, &dir, &load, &exp, &info, shard)
+        })
+    }
 
+    fn run_locked(
+        &self,
+        disk: &Disk,
+        dir: &Path,
+        load: &ExperimentLoad,
+        exp: &Experiment,
+        info: &RunInfo,
+        shard: Option<Shard>,
+    ) -> CmdResult {
         // Never overwrite finished trials: a second run into the same folder must resume.
         let stored = dir.join("run.json");
         let csv = dir.join("trials.csv");
@@ -345,10 +512,11 @@ impl RunArgs {
         if self.resume && stored.exists() {
             let before: RunInfo = serde_json::from_str(&files::read(&stored)?)
                 .map_err(|e| Failure::usage(format!("{}: {e}", files::display(&stored))))?;
-            if before != info {
+            if (before.seed, before.trials, &before.shard) != (info.seed, info.trials, &info.shard)
+            {
                 return Err(Failure::usage(format!(
                     "--resume: {} was made with seed {}, {} trials, shard {:?}; this run asks for seed {}, {} trials, shard {:?}",
-                    files::display(&dir),
+                    files::display(dir),
                     before.seed,
                     before.trials,
                     before.shard,
@@ -357,16 +525,27 @@ impl RunArgs {
                     info.shard
                 )));
             }
+            refuse_other_provenance(
+                "--resume",
+                &stored,
+                before.provenance.as_ref(),
+                info.provenance.as_ref(),
+            )?;
         }
-        files::write(&dir.join("experiment.ron"), &load.text)?;
-        files::write(
+        let write =
+            |path: &Path, text: &str| disk.write(path, text).map_err(|e| io_failure(path, e));
+        write(&dir.join("experiment.ron"), &load.text)?;
+        write(
             &stored,
-            &(serde_json::to_string_pretty(&info).unwrap_or_default() + "\n"),
+            &(serde_json::to_string_pretty(info).unwrap_or_default() + "\n"),
         )?;
 
-        let done = read_trials(&dir, &exp)?;
-        let done_keys: BTreeSet<(String, u32)> = done.keys().cloned().collect();
-        let jobs = runner::plan_jobs(&exp, shard, &done_keys);
+        let done = read_trials(dir, exp, shard)?;
+        for d in &done.dropped {
+            eprintln!("--resume: {d}");
+        }
+        let done_keys: BTreeSet<(String, u32)> = done.trials.keys().cloned().collect();
+        let jobs = runner::plan_jobs(exp, shard, &done_keys);
         let threads = self
             .jobs
             .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
@@ -374,17 +553,20 @@ impl RunArgs {
         // Rewrite the files canonically (drops torn rows of an interrupted run, and meetings of
         // trials that did not finish), then append.
         let append = |path: &Path| {
-            OpenOptions::new().append(true).open(path).map_err(|e| {
+            disk.append_to(path).map_err(|e| {
                 Failure::usage(format!("cannot append to {}: {e}", files::display(path)))
             })
         };
-        files::write(&csv, &results::canonical_csv(&order(&exp), done.values()))?;
+        write(
+            &csv,
+            &results::canonical_csv(&order(exp), done.trials.values()),
+        )?;
         let trials_file = append(&csv)?;
         let meetings_path = dir.join(MEETINGS);
         let meetings_file = if load.prepared.iter().any(|p| !p.plan.landmarks.is_empty()) {
-            files::write(
+            write(
                 &meetings_path,
-                &results::canonical_meetings_csv(&order(&exp), done.values()),
+                &results::canonical_meetings_csv(&order(exp), done.trials.values()),
             )?;
             Some(append(&meetings_path)?)
         } else {
@@ -392,45 +574,43 @@ impl RunArgs {
         };
         let sink = Mutex::new((trials_file, meetings_file));
         let errors: Mutex<Vec<String>> = Mutex::new(Vec::new());
-        let progress = Progress::new(jobs.len(), self.quiet, &exp.name, done.len());
+        // The first write error stops the run: no trial after it is simulated or written.
+        let write_error: Mutex<Option<String>> = Mutex::new(None);
+        let stopped = AtomicBool::new(false);
+        let progress = Progress::new(jobs.len(), self.quiet, &exp.name, done.trials.len());
         let t0 = Instant::now();
         let prepared = &load.prepared;
-        let exp_ref = &exp;
         runner::run_parallel(
             &jobs,
             threads,
             |job: Job| {
-                let cond = &exp_ref.conditions[job.condition];
-                let seed = runner::trial_seed(exp_ref.seed, &cond.name, job.trial);
-                prepared[job.condition].run(job.trial, seed)
+                if stopped.load(Ordering::Relaxed) {
+                    return None;
+                }
+                let cond = &exp.conditions[job.condition];
+                let seed = runner::trial_seed(exp.seed, &cond.name, job.trial);
+                Some(prepared[job.condition].run(job.trial, seed))
             },
             |_job, result| {
                 match result {
-                    Ok(t) => {
-                        let rows = t.to_csv();
-                        // NOTE: one write and a flush per trial, under the lock: a killed run
-                        // leaves whole trials (and at most one torn last line, dropped on resume).
-                        // Meetings go first, so a trial in trials.csv has all its meetings.
+                    None => {}
+                    Some(Ok(t)) => {
+                        // NOTE: one append per file and trial, under the lock: a killed run
+                        // leaves whole trials (and at most one torn last line, dropped on
+                        // resume); a failed append is cut back and stops the run. Meetings go
+                        // first, so a trial in trials.csv has all its meetings.
                         let mut files = sink.lock().unwrap_or_else(|e| e.into_inner());
-                        let (trials_file, meetings_file) = &mut *files;
-                        let written = match meetings_file {
-                            Some(m) => m
-                                .write_all(t.meetings_csv().as_bytes())
-                                .and_then(|_| m.flush())
-                                .map_err(|e| format!("cannot write {MEETINGS}: {e}")),
-                            None => Ok(()),
+                        if stopped.load(Ordering::Relaxed) {
+                            return;
                         }
-                        .and_then(|_| {
-                            trials_file
-                                .write_all(rows.as_bytes())
-                                .and_then(|_| trials_file.flush())
-                                .map_err(|e| format!("cannot write trials.csv: {e}"))
-                        });
+                        let (trials_file, meetings_file) = &mut *files;
+                        let written = append_trial(&t, trials_file, meetings_file.as_mut());
                         if let Err(e) = written {
-                            errors.lock().unwrap_or_else(|e| e.into_inner()).push(e);
+                            stopped.store(true, Ordering::Relaxed);
+                            *write_error.lock().unwrap_or_else(|e| e.into_inner()) = Some(e);
                         }
                     }
-                    Err(e) => errors
+                    Some(Err(e)) => errors
                         .lock()
                         .unwrap_or_else(|e| e.into_inner())
                         .push(e.to_string()),
@@ -445,8 +625,21 @@ impl RunArgs {
         for e in &errors {
             eprintln!("error: {e}");
         }
-        let all = read_trials(&dir, &exp)?;
-        finish(&dir, &exp, &all)?;
+        if let Some(e) = write_error.into_inner().unwrap_or_else(|e| e.into_inner()) {
+            return Err(Failure::usage(format!(
+                "{e}\n  the run stopped there: every trial before it is kept whole in {}; once the cause is fixed, finish it with `fcmsim run {} --resume --out {}`{}",
+                files::display(&csv),
+                files::display(&self.experiment),
+                files::display(dir),
+                self.shard
+                    .as_deref()
+                    .map_or(String::new(), |s| format!(" --shard {s}"))
+            )));
+        }
+        let all = read_trials(dir, exp, shard)?;
+        print_dropped(&all);
+        let expected = expected_trials(exp, shard).len();
+        finish(disk, dir, exp, info, &all.trials, expected)?;
         if !self.quiet {
             eprintln!(
                 "{}: {} trials in {:.1} s with {} job{} -> {}",
@@ -460,6 +653,55 @@ impl RunArgs {
         }
         Ok(if errors.is_empty() { OK } else { FAILED })
     }
+}
+
+/// Appends one trial: its meetings, then its rows; if the rows fail, the meetings are cut
+/// back too, so both files end at the same trial.
+fn append_trial(
+    t: &TrialResult,
+    trials: &mut Appender,
+    meetings: Option<&mut Appender>,
+) -> Result<(), String> {
+    let rows = t.to_csv();
+    match meetings {
+        Some(m) => {
+            let before = m.len();
+            m.append(t.meetings_csv().as_bytes())?;
+            trials.append(rows.as_bytes()).inspect_err(|_| {
+                let _ = m.truncate(before);
+            })
+        }
+        None => trials.append(rows.as_bytes()),
+    }
+}
+
+/// Refuses when `now` is not the provenance `before` (stored in `stored`) recorded, naming
+/// every difference.
+fn refuse_other_provenance(
+    what: &str,
+    stored: &Path,
+    before: Option<&Provenance>,
+    now: Option<&Provenance>,
+) -> Result<(), Failure> {
+    let (Some(before), Some(now)) = (before, now) else {
+        return Err(Failure::usage(format!(
+            "{what}: {} records no provenance (it was written by an older fcmsim), so its trials cannot be checked against these sources\n  help: run again into a new --out",
+            files::display(stored)
+        )));
+    };
+    let diffs = before.differences(now);
+    if diffs.is_empty() {
+        return Ok(());
+    }
+    Err(Failure::usage(format!(
+        "{what}: the trials in {} were made from other sources or by another fcmsim:\n{}\n  help: trials of different sources cannot be mixed; restore them, or run again into a new --out",
+        files::display(stored.parent().unwrap_or(Path::new(""))),
+        diffs
+            .iter()
+            .map(|d| format!("  - {d}"))
+            .collect::<Vec<_>>()
+            .join("\n")
+    )))
 }
 
 /// A progress bar on a terminal, plain lines otherwise.
@@ -536,24 +778,81 @@ fn stored_experiment(dir: &Path) -> Result<(Experiment, String, RunInfo), Failur
     Ok((exp, text, info))
 }
 
+/// The refusal of a folder with missing trials.
+fn missing_failure(
+    what: &str,
+    exp: &Experiment,
+    held: &BTreeMap<(String, u32), TrialResult>,
+    expected: &[(String, u32)],
+    help: String,
+) -> Failure {
+    let missing: Vec<&(String, u32)> = expected.iter().filter(|k| !held.contains_key(*k)).collect();
+    let shown: Vec<String> = missing
+        .iter()
+        .take(5)
+        .map(|(c, t)| format!("`{c}` trial {t}"))
+        .collect();
+    Failure::failed(format!(
+        "{what} holds {} of the {} trials of `{}`: {} missing ({}{})\n  help: {help}",
+        expected.len() - missing.len(),
+        expected.len(),
+        exp.name,
+        missing.len(),
+        shown.join(", "),
+        if missing.len() > shown.len() {
+            ", ..."
+        } else {
+            ""
+        }
+    ))
+}
+
 #[derive(Debug, Args)]
 pub struct ReportArgs {
     /// A run folder (made by `fcmsim run` or `fcmsim merge`).
     dir: PathBuf,
+    /// Report the trials there even when some of the run's are missing (the report says so).
+    #[arg(long)]
+    allow_partial: bool,
 }
 
 impl ReportArgs {
     pub fn run(self) -> CmdResult {
-        let (exp, _, _) = stored_experiment(&self.dir)?;
-        let trials = read_trials(&self.dir, &exp)?;
-        finish(&self.dir, &exp, &trials)?;
-        eprintln!(
-            "{}: report of {} trials -> {}",
-            exp.name,
-            trials.len(),
-            files::display(&self.dir.join("report.md"))
-        );
-        Ok(OK)
+        self.run_on(&Disk::real())
+    }
+
+    pub(crate) fn run_on(self, disk: &Disk) -> CmdResult {
+        if !self.dir.join("run.json").is_file() {
+            return Err(Failure::usage(format!(
+                "{} is not a run folder (it has no run.json)",
+                files::display(&self.dir)
+            )));
+        }
+        locked(&self.dir, || {
+            let (exp, _, info) = stored_experiment(&self.dir)?;
+            let shard = info.shard()?;
+            let found = read_trials(&self.dir, &exp, shard)?;
+            print_dropped(&found);
+            let expected = expected_trials(&exp, shard);
+            if found.trials.len() < expected.len() && !self.allow_partial {
+                return Err(missing_failure(
+                    &files::display(&self.dir),
+                    &exp,
+                    &found.trials,
+                    &expected,
+                    "finish the run with `fcmsim run EXPERIMENT --resume --out DIR`, or pass --allow-partial for a report of the trials there".into(),
+                ));
+            }
+            finish(disk, &self.dir, &exp, &info, &found.trials, expected.len())?;
+            eprintln!(
+                "{}: report of {} of {} trials -> {}",
+                exp.name,
+                found.trials.len(),
+                expected.len(),
+                files::display(&self.dir.join("report.md"))
+            );
+            Ok(OK)
+        })
     }
 }
 
@@ -565,15 +864,36 @@ pub struct MergeArgs {
     /// The merged run folder.
     #[arg(long, short, required = true)]
     out: PathBuf,
+    /// Merge even when the folders do not hold every trial of the run (the report says so).
+    #[arg(long)]
+    allow_partial: bool,
 }
 
 impl MergeArgs {
     pub fn run(self) -> CmdResult {
-        let mut merged: BTreeMap<(String, u32), TrialResult> = BTreeMap::new();
+        self.run_on(&Disk::real())
+    }
+
+    pub(crate) fn run_on(self, disk: &Disk) -> CmdResult {
+        let same = |a: &Path, b: &Path| {
+            std::fs::canonicalize(a).is_ok_and(|a| std::fs::canonicalize(b).is_ok_and(|b| a == b))
+        };
+        if let Some(d) = self.dirs.iter().find(|d| same(d, &self.out)) {
+            return Err(Failure::usage(format!(
+                "--out {} is one of the folders to merge ({}); merge into a new folder",
+                files::display(&self.out),
+                files::display(d)
+            )));
+        }
+        lock::with_shared_locks(&self.dirs, || locked(&self.out, || self.merge_locked(disk)))?
+    }
+
+    fn merge_locked(&self, disk: &Disk) -> CmdResult {
+        let mut merged: BTreeMap<(String, u32), (TrialResult, &Path)> = BTreeMap::new();
         let mut first: Option<(Experiment, String, RunInfo)> = None;
         for dir in &self.dirs {
             let (exp, text, info) = stored_experiment(dir)?;
-            if let Some((e0, t0, i0)) = &first {
+            if let Some((_, t0, i0)) = &first {
                 if *t0 != text || i0.seed != info.seed || i0.trials != info.trials {
                     return Err(Failure::usage(format!(
                         "{} is a run of another experiment (or seed, or trial count) than {}",
@@ -581,10 +901,33 @@ impl MergeArgs {
                         files::display(&self.dirs[0])
                     )));
                 }
-                let _ = e0;
+                refuse_other_provenance(
+                    &format!("merge of {}", files::display(&self.dirs[0])),
+                    &dir.join("run.json"),
+                    i0.provenance.as_ref(),
+                    info.provenance.as_ref(),
+                )?;
+            } else if info.provenance.is_none() {
+                refuse_other_provenance("merge", &dir.join("run.json"), None, None)?;
             }
-            for (k, t) in read_trials(dir, &exp)? {
-                merged.entry(k).or_insert(t);
+            let found = read_trials(dir, &exp, info.shard()?)?;
+            print_dropped(&found);
+            for (k, t) in found.trials {
+                match merged.get(&k) {
+                    Some((other, from)) if *other != t => {
+                        return Err(Failure::usage(format!(
+                            "`{}` trial {} differs between {} and {}, runs of the same sources: one of them was changed",
+                            k.0,
+                            k.1,
+                            files::display(from),
+                            files::display(dir)
+                        )));
+                    }
+                    Some(_) => {}
+                    None => {
+                        merged.insert(k, (t, dir));
+                    }
+                }
             }
             if first.is_none() {
                 first = Some((exp, text, info));
@@ -593,19 +936,38 @@ impl MergeArgs {
         let Some((exp, text, mut info)) = first else {
             return Err(Failure::usage("nothing to merge"));
         };
+        let merged: BTreeMap<(String, u32), TrialResult> =
+            merged.into_iter().map(|(k, (t, _))| (k, t)).collect();
+        let expected = expected_trials(&exp, None);
+        if merged.len() < expected.len() && !self.allow_partial {
+            return Err(missing_failure(
+                &format!(
+                    "the {} folder{}",
+                    self.dirs.len(),
+                    if self.dirs.len() == 1 { "" } else { "s" }
+                ),
+                &exp,
+                &merged,
+                &expected,
+                "merge every shard (and finish interrupted ones with `fcmsim run ... --resume`), or pass --allow-partial".into(),
+            ));
+        }
         info.shard = None;
-        files::write(&self.out.join("experiment.ron"), &text)?;
-        files::write(
-            &self.out.join("run.json"),
+        let write = |name: &str, text: &str| {
+            let path = self.out.join(name);
+            disk.write(&path, text).map_err(|e| io_failure(&path, e))
+        };
+        write("experiment.ron", &text)?;
+        write(
+            "run.json",
             &(serde_json::to_string_pretty(&info).unwrap_or_default() + "\n"),
         )?;
-        finish(&self.out, &exp, &merged)?;
-        let expected = exp.conditions.len() * exp.trials as usize;
+        finish(disk, &self.out, &exp, &info, &merged, expected.len())?;
         eprintln!(
             "{}: merged {} of {} trials from {} folder{} -> {}",
             exp.name,
             merged.len(),
-            expected,
+            expected.len(),
             self.dirs.len(),
             if self.dirs.len() == 1 { "" } else { "s" },
             files::display(&self.out.join("report.md"))

@@ -1,5 +1,7 @@
 //! Experiments: RON specs, the batch runner and trial results.
 
+pub mod csvio;
+pub mod provenance;
 pub mod results;
 pub mod runner;
 pub mod spec;

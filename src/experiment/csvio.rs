@@ -1,0 +1,579 @@
+//! Reading `trials.csv` and `meetings.csv` back (through the `csv` crate), validated against
+//! the experiment they claim to belong to, with the recovery of an interrupted append.
+//!
+//! NOTE: every field must be exactly what fcmsim writes (the value re-rendered gives the same
+//! text), every row must belong to the experiment (a known condition, a trial index below the
+//! trial count and of this folder's shard, the seed derived from the experiment seed, a robot
+//! of the swarm, a time within the cap), and each trial's rows must be one contiguous block
+//! with every robot once. Anything else is an error naming its line: `report` rewrites these
+//! files canonically, so a row accepted here is a row that changes results. The one thing
+//! recovered is what an interrupted append leaves at the end of a file: a torn last line and
+//! the incomplete trial (or orphaned meetings) before it; each is dropped and described in
+//! [`Recovered::dropped`].
+
+use std::borrow::Cow;
+use std::collections::BTreeMap;
+
+use crate::experiment::results::{
+    HEADER, MEETINGS_HEADER, MeetingKind, MeetingResult, RobotResult, TrialResult, ticks_text,
+};
+use crate::experiment::runner::{Shard, trial_seed};
+use crate::experiment::spec::Experiment;
+use crate::math::TICKS_PER_SECOND;
+
+/// Why a results file could not be read.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CsvError {
+    #[error("line {line}: {message}")]
+    Bad { line: u64, message: String },
+    #[error("line 1: the file does not start with the header `{0}`")]
+    Header(&'static str),
+    #[error("the file is empty (not even its header line was written)")]
+    Empty,
+}
+
+/// A condition name as one CSV field: quoted when it holds a comma or a quote (the `csv`
+/// crate's rules), as is otherwise.
+pub fn field(name: &str) -> Cow<'_, str> {
+    if !name.contains([',', '"', '\n', '\r']) && name.trim() == name {
+        return Cow::Borrowed(name);
+    }
+    let mut w = csv::WriterBuilder::new()
+        .terminator(csv::Terminator::Any(b'\n'))
+        .quote_style(csv::QuoteStyle::Necessary)
+        .from_writer(Vec::new());
+    // NOTE: writing one string field to a Vec cannot fail.
+    let _ = w.write_record([name]);
+    let bytes = w.into_inner().unwrap_or_default();
+    let text = String::from_utf8_lossy(&bytes);
+    Cow::Owned(text.trim_end_matches('\n').to_string())
+}
+
+/// Why a condition name cannot be a field of one CSV line that reads back as itself, if it
+/// cannot: a line break would split a row over lines (and an interrupted append would no
+/// longer be recognisable), other control characters and surrounding blanks do not survive
+/// every reader.
+pub fn name_problem(name: &str) -> Option<String> {
+    if name.is_empty() {
+        return Some("a condition name cannot be empty".into());
+    }
+    if let Some(c) = name.chars().find(|c| c.is_control()) {
+        return Some(format!(
+            "a condition name cannot hold the control character {c:?}: trials.csv holds one row per line"
+        ));
+    }
+    if name.trim() != name {
+        return Some("a condition name cannot start or end with a blank".into());
+    }
+    let row = format!("{},0\n", field(name));
+    let back = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .from_reader(row.as_bytes())
+        .records()
+        .next()
+        .and_then(Result::ok);
+    match back {
+        Some(r) if r.get(0) == Some(name) && r.len() == 2 => None,
+        _ => Some(format!(
+            "the condition name {name:?} does not read back from trials.csv as itself"
+        )),
+    }
+}
+
+/// What a results file held, after recovery.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Recovered {
+    pub trials: BTreeMap<(String, u32), TrialResult>,
+    /// What an interrupted append had left and was dropped, one sentence each.
+    pub dropped: Vec<String>,
+}
+
+/// What rows may belong to: the experiment (with the seed and trial count of the run) and the
+/// folder's shard.
+#[derive(Debug, Clone, Copy)]
+pub struct Expect<'a> {
+    pub experiment: &'a Experiment,
+    pub shard: Option<Shard>,
+}
+
+impl Expect<'_> {
+    /// Checks that `condition` trial `trial` belongs here; returns the condition's index.
+    fn trial(&self, condition: &str, trial: u32) -> Result<usize, String> {
+        let exp = self.experiment;
+        let Some(c) = exp.condition(condition) else {
+            let names: Vec<&str> = exp.conditions.iter().map(|c| c.name.as_str()).collect();
+            return Err(format!(
+                "condition `{condition}` is not one of the experiment's ({})",
+                names.join(", ")
+            ));
+        };
+        if trial >= exp.trials {
+            return Err(format!(
+                "trial {trial} of `{condition}`, but the run has {} trials per condition (0 to {})",
+                exp.trials,
+                exp.trials.saturating_sub(1)
+            ));
+        }
+        if let Some(s) = self.shard {
+            let i = c as u64 * exp.trials as u64 + trial as u64;
+            let k = i % s.n as u64 + 1;
+            if k != s.k as u64 {
+                return Err(format!(
+                    "trial {trial} of `{condition}` belongs to shard {k}/{}, not to this folder's shard {}/{}",
+                    s.n, s.k, s.n
+                ));
+            }
+        }
+        Ok(c)
+    }
+}
+
+/// The text split into its complete lines and a torn last line (no newline), if any.
+fn split_torn(text: &str) -> (&str, &str) {
+    match text.rfind('\n') {
+        Some(i) => (&text[..=i], &text[i + 1..]),
+        None => ("", text),
+    }
+}
+
+fn torn_note(file: &str, complete: &str, torn: &str) -> String {
+    let line = complete.matches('\n').count() + 1;
+    let preview: String = torn.chars().take(40).collect();
+    let more = if torn.chars().count() > 40 { "..." } else { "" };
+    format!(
+        "{file}: dropped a torn last line (line {line}, {} bytes without a newline, `{preview}{more}`), left by an interrupted write",
+        torn.len()
+    )
+}
+
+/// The records of `complete` (whole lines) after checking its header; each with its line.
+fn records(
+    complete: &str,
+    header: &'static str,
+    fields: usize,
+) -> Result<Vec<(u64, csv::StringRecord)>, CsvError> {
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .from_reader(complete.as_bytes());
+    let mut out = Vec::new();
+    let mut first = true;
+    for r in reader.records() {
+        let r = r.map_err(|e| CsvError::Bad {
+            line: e.position().map_or(0, |p| p.line()),
+            message: e.to_string(),
+        })?;
+        let line = r.position().map_or(0, |p| p.line());
+        if first {
+            first = false;
+            let want: Vec<&str> = header.split(',').collect();
+            if line != 1 || r.iter().collect::<Vec<_>>() != want {
+                return Err(CsvError::Header(header));
+            }
+            continue;
+        }
+        if r.len() != fields {
+            return Err(CsvError::Bad {
+                line,
+                message: format!("expected {fields} fields, found {}", r.len()),
+            });
+        }
+        out.push((line, r));
+    }
+    if first {
+        return Err(CsvError::Header(header));
+    }
+    Ok(out)
+}
+
+/// One field, parsed and required to be written exactly as fcmsim writes it.
+fn exact<T: std::str::FromStr>(
+    s: &str,
+    what: &str,
+    render: impl Fn(&T) -> String,
+) -> Result<T, String> {
+    match s.parse::<T>() {
+        Ok(v) if render(&v) == s => Ok(v),
+        _ => Err(format!("`{s}` is not a valid {what}")),
+    }
+}
+
+fn uint<T: std::str::FromStr + ToString>(s: &str, what: &str) -> Result<T, String> {
+    exact(s, what, |v: &T| v.to_string())
+        .map_err(|e| format!("{e} (a whole number from 0 to {})", max_of::<T>()))
+}
+
+/// The largest value of `T` as text, for messages.
+fn max_of<T>() -> &'static str {
+    match std::mem::size_of::<T>() {
+        1 => "255",
+        4 => "4294967295",
+        _ => "18446744073709551615",
+    }
+}
+
+fn flag(s: &str) -> Result<bool, String> {
+    match s {
+        "0" => Ok(false),
+        "1" => Ok(true),
+        _ => Err(format!("`{s}` is not a flag (0 or 1)")),
+    }
+}
+
+/// A time in tenths of a second as fcmsim writes it (`123.4`), in ticks.
+fn ticks(s: &str, what: &str) -> Result<u64, String> {
+    let bad = || format!("`{s}` is not a {what} in seconds with one decimal (such as 12.3)");
+    let (whole, frac) = s.split_once('.').ok_or_else(bad)?;
+    let whole: u64 = exact(whole, what, |v: &u64| v.to_string()).map_err(|_| bad())?;
+    let frac: u64 = exact(frac, what, |v: &u64| v.to_string()).map_err(|_| bad())?;
+    if frac >= TICKS_PER_SECOND as u64 {
+        return Err(bad());
+    }
+    let t = whole
+        .checked_mul(TICKS_PER_SECOND as u64)
+        .and_then(|t| t.checked_add(frac))
+        .ok_or_else(|| format!("`{s}` is too large a {what}"))?;
+    debug_assert_eq!(ticks_text(t), s);
+    Ok(t)
+}
+
+fn optional_ticks(s: &str, what: &str) -> Result<Option<u64>, String> {
+    if s.is_empty() {
+        Ok(None)
+    } else {
+        ticks(s, what).map(Some)
+    }
+}
+
+/// A distance in metres as fcmsim writes it (three decimals, finite, not negative).
+fn distance(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 && format!("{v:.3}") == s => Ok(v),
+        _ => Err(format!(
+            "`{s}` is not a distance (metres, finite, not negative, three decimals)"
+        )),
+    }
+}
+
+/// A trial being read: its first line and the ranks as written.
+struct Block {
+    line: u64,
+    robots: u32,
+    trial: TrialResult,
+    ranks: Vec<(u64, u32)>,
+}
+
+impl Block {
+    fn complete(&self) -> bool {
+        self.trial.robots.len() == self.robots as usize
+    }
+}
+
+/// Reads `trials.csv` text (`file` names it in messages), validated against `expect`. An
+/// interrupted append's torn last line and incomplete last trial are dropped and described.
+pub fn read_trials(text: &str, file: &str, expect: Expect) -> Result<Recovered, CsvError> {
+    if text.is_empty() {
+        return Err(CsvError::Empty);
+    }
+    let (complete, torn) = split_torn(text);
+    let mut out = Recovered::default();
+    let mut first_line: BTreeMap<(String, u32), u64> = BTreeMap::new();
+    let mut open: Option<Block> = None;
+    let rows = records(complete, HEADER, 12)?;
+    for (line, r) in rows {
+        let bad = |message: String| CsvError::Bad { line, message };
+        let f: Vec<&str> = r.iter().collect();
+        let condition = f[0];
+        let trial: u32 = uint(f[1], "trial index").map_err(bad)?;
+        let c = expect.trial(condition, trial).map_err(bad)?;
+        let cond = &expect.experiment.conditions[c];
+        let seed: u64 = uint(f[2], "seed").map_err(bad)?;
+        let want = trial_seed(expect.experiment.seed, condition, trial);
+        if seed != want {
+            return Err(bad(format!(
+                "seed {seed} is not the seed of `{condition}` trial {trial} (the experiment seed {} gives {want})",
+                expect.experiment.seed
+            )));
+        }
+        let robot: u32 = uint(f[3], "robot id").map_err(bad)?;
+        let rank: u32 = uint(f[4], "rank").map_err(bad)?;
+        let search = optional_ticks(f[5], "search time").map_err(bad)?;
+        let learning = optional_ticks(f[6], "learning time").map_err(bad)?;
+        let found = flag(f[7]).map_err(bad)?;
+        let censored = flag(f[8]).map_err(bad)?;
+        let trial_ticks = ticks(f[9], "trial time").map_err(bad)?;
+        let room_changes: u32 = uint(f[10], "room change count").map_err(bad)?;
+        let dist = distance(f[11]).map_err(bad)?;
+        if found != search.is_some() {
+            return Err(bad(format!(
+                "found is {} but the search time is `{}`",
+                found as u8, f[5]
+            )));
+        }
+        if trial_ticks > cond.max_ticks {
+            return Err(bad(format!(
+                "trial time {} s is beyond the condition's cap of {} s",
+                f[9],
+                ticks_text(cond.max_ticks)
+            )));
+        }
+        for (t, name, text) in [(search, "search", f[5]), (learning, "learning", f[6])] {
+            if t.is_some_and(|t| t > trial_ticks) {
+                return Err(bad(format!(
+                    "{name} time {text} s is after the trial's end at {} s",
+                    f[9]
+                )));
+            }
+        }
+        let key = (condition.to_string(), trial);
+        // A new key closes the open trial; an open trial may only be incomplete at the end.
+        if let Some(b) = &open
+            && (b.trial.condition != key.0 || b.trial.trial != key.1 || b.complete())
+        {
+            let b = open.take().unwrap_or_else(|| unreachable!());
+            close(b, &mut out, &mut first_line, false, file)?;
+        }
+        if let Some(&at) = first_line.get(&key) {
+            return Err(bad(format!(
+                "`{condition}` trial {trial} appears twice (first at line {at})"
+            )));
+        }
+        let block = open.get_or_insert_with(|| Block {
+            line,
+            robots: cond.robots,
+            trial: TrialResult {
+                condition: key.0.clone(),
+                trial,
+                seed,
+                ticks: trial_ticks,
+                censored,
+                robots: Vec::new(),
+                meetings: None,
+            },
+            ranks: Vec::new(),
+        });
+        if block.trial.ticks != trial_ticks || block.trial.censored != censored {
+            return Err(bad(format!(
+                "the trial time or censored flag differs from the trial's first row (line {})",
+                block.line
+            )));
+        }
+        let next = block.trial.robots.len() as u32;
+        if robot != next {
+            let why = if robot >= cond.robots {
+                format!(
+                    "robot {robot} is not in the swarm of `{condition}` ({} robot{}, ids 0 to {})",
+                    cond.robots,
+                    if cond.robots == 1 { "" } else { "s" },
+                    cond.robots.saturating_sub(1)
+                )
+            } else if robot < next {
+                format!(
+                    "robot {robot} of `{condition}` trial {trial} appears twice (first at line {})",
+                    block.line + robot as u64
+                )
+            } else {
+                format!(
+                    "robot {robot} of `{condition}` trial {trial} follows robot {}: robot {next}'s row is missing",
+                    next as i64 - 1
+                )
+            };
+            return Err(bad(why));
+        }
+        block.ranks.push((line, rank));
+        block.trial.robots.push(RobotResult {
+            robot,
+            search_ticks: search,
+            learning_ticks: learning,
+            room_changes,
+            distance: dist,
+        });
+    }
+    if let Some(b) = open {
+        close(b, &mut out, &mut first_line, true, file)?;
+    }
+    if !torn.is_empty() {
+        out.dropped.push(torn_note(file, complete, torn));
+    }
+    Ok(out)
+}
+
+/// Ends a trial's block: a complete one is checked (its ranks) and kept; an incomplete one is
+/// dropped if it is the file's last (`at_end`, an interrupted append) and an error otherwise.
+fn close(
+    b: Block,
+    out: &mut Recovered,
+    first_line: &mut BTreeMap<(String, u32), u64>,
+    at_end: bool,
+    file: &str,
+) -> Result<(), CsvError> {
+    let key = (b.trial.condition.clone(), b.trial.trial);
+    if !b.complete() {
+        if at_end {
+            out.dropped.push(format!(
+                "{file}: dropped `{}` trial {} (lines {} to {}): {} of its {} robots' rows were written before the run was interrupted",
+                key.0,
+                key.1,
+                b.line,
+                b.line + b.trial.robots.len() as u64 - 1,
+                b.trial.robots.len(),
+                b.robots
+            ));
+            return Ok(());
+        }
+        return Err(CsvError::Bad {
+            line: b.line,
+            message: format!(
+                "`{}` trial {} has {} of its {} robots' rows (from this line), and other rows follow",
+                key.0,
+                key.1,
+                b.trial.robots.len(),
+                b.robots
+            ),
+        });
+    }
+    // Ranks as written must be the ranks the results give (they are derived, and `report`
+    // recomputes them; a different one is a changed file).
+    let mut rank_of = vec![0u32; b.trial.robots.len()];
+    for (rank, r) in b.trial.ranked() {
+        rank_of[r.robot as usize] = rank;
+    }
+    for (robot, &(line, written)) in b.ranks.iter().enumerate() {
+        if rank_of[robot] != written {
+            return Err(CsvError::Bad {
+                line,
+                message: format!(
+                    "rank {written} of robot {robot} is not its rank by search time ({})",
+                    rank_of[robot]
+                ),
+            });
+        }
+    }
+    first_line.insert(key.clone(), b.line);
+    out.trials.insert(key, b.trial);
+    Ok(())
+}
+
+/// Reads `meetings.csv` text (`file` names it) and attaches each trial's meetings to
+/// `recovered`'s trials (every trial gets a list, empty when it had none). The meetings of a
+/// trial not in `recovered` are dropped and described when they are the file's last block
+/// (written before an interrupted trial's rows), an error otherwise.
+pub fn read_meetings(
+    text: &str,
+    file: &str,
+    expect: Expect,
+    recovered: &mut Recovered,
+) -> Result<(), CsvError> {
+    if text.is_empty() {
+        return Err(CsvError::Empty);
+    }
+    let (complete, torn) = split_torn(text);
+    let mut found: BTreeMap<(String, u32), (u64, Vec<MeetingResult>)> = BTreeMap::new();
+    let mut last: Option<(String, u32)> = None;
+    for (line, r) in records(complete, MEETINGS_HEADER, 9)? {
+        let bad = |message: String| CsvError::Bad { line, message };
+        let f: Vec<&str> = r.iter().collect();
+        let trial: u32 = uint(f[1], "trial index").map_err(bad)?;
+        let c = expect.trial(f[0], trial).map_err(bad)?;
+        let robots = expect.experiment.conditions[c].robots;
+        let tick = ticks(f[2], "meeting time").map_err(bad)?;
+        let kind = match f[3] {
+            "tie" => MeetingKind::Tie,
+            "equal" => MeetingKind::Equal,
+            other => {
+                return Err(bad(format!(
+                    "`{other}` is not a meeting kind (`tie` or `equal`)"
+                )));
+            }
+        };
+        let far_robot: u32 = uint(f[4], "robot id").map_err(bad)?;
+        let near_robot: u32 = uint(f[5], "robot id").map_err(bad)?;
+        for r in [far_robot, near_robot] {
+            if r >= robots {
+                return Err(bad(format!(
+                    "robot {r} is not in the swarm of `{}` ({robots} robots)",
+                    f[0]
+                )));
+            }
+        }
+        let hop: u8 = uint(f[6], "hop-count").map_err(bad)?;
+        let far_distance = distance(f[7]).map_err(bad)?;
+        let near_distance = distance(f[8]).map_err(bad)?;
+        let key = (f[0].to_string(), trial);
+        if last.as_ref() != Some(&key)
+            && let Some((at, _)) = found.get(&key)
+        {
+            return Err(bad(format!(
+                "meetings of `{}` trial {trial} continue here after other trials' (they start at line {at})",
+                f[0]
+            )));
+        }
+        if let Some(t) = recovered.trials.get(&key)
+            && tick > t.ticks
+        {
+            return Err(bad(format!(
+                "a meeting at {} s, after its trial's end at {} s",
+                f[2],
+                ticks_text(t.ticks)
+            )));
+        }
+        found
+            .entry(key.clone())
+            .or_insert((line, Vec::new()))
+            .1
+            .push(MeetingResult {
+                tick,
+                far_robot,
+                near_robot,
+                hop,
+                kind,
+                far_distance,
+                near_distance,
+            });
+        last = Some(key);
+    }
+    for (key, (line, _)) in &found {
+        if !recovered.trials.contains_key(key) {
+            if last.as_ref() == Some(key) {
+                recovered.dropped.push(format!(
+                    "{file}: dropped the meetings of `{}` trial {} (from line {line}): the run was interrupted before the trial's rows of trials.csv were written",
+                    key.0, key.1
+                ));
+            } else {
+                return Err(CsvError::Bad {
+                    line: *line,
+                    message: format!(
+                        "meetings of `{}` trial {}, a trial that trials.csv does not hold",
+                        key.0, key.1
+                    ),
+                });
+            }
+        }
+    }
+    if !torn.is_empty() {
+        recovered.dropped.push(torn_note(file, complete, torn));
+    }
+    for (key, t) in recovered.trials.iter_mut() {
+        t.meetings = Some(found.remove(key).map(|(_, m)| m).unwrap_or_default());
+    }
+    Ok(())
+}
+
+/// An `experiment-invalid` error at every condition whose name cannot be written to
+/// `trials.csv` and read back as itself ([`name_problem`]), so that `check` and `run` refuse
+/// it before any trial runs.
+pub fn name_diagnostics(exp: &Experiment) -> Vec<crate::diag::Diagnostic> {
+    exp.conditions
+        .iter()
+        .filter_map(|c| {
+            let why = name_problem(&c.name)?;
+            Some(
+                crate::diag::Diagnostic::error("experiment-invalid", c.span, why)
+                    .with_label("this name")
+                    .with_help(
+                        "name the condition with letters, digits and punctuation on one line",
+                    ),
+            )
+        })
+        .collect()
+}

@@ -283,7 +283,13 @@ fn baseline_has_every_trial() {
     for svg in files_of(dir).keys().filter(|n| n.ends_with(".svg")) {
         assert!(report.contains(&format!("({svg})")), "report links {svg}");
     }
-    insta::assert_snapshot!("runner_fixture_report", report);
+    // The provenance section names the commit and hashes every source: it is checked in
+    // tests/run_folders.rs, not frozen here.
+    let (body, provenance) = report
+        .split_once("\n## Provenance\n")
+        .expect("a provenance section");
+    assert!(provenance.contains("40 of 40 trials."), "{provenance}");
+    insta::assert_snapshot!("runner_fixture_report", body);
 }
 
 #[test]
@@ -356,12 +362,13 @@ fn shards_merge_into_the_whole_run() {
     );
     assert_same_files(baseline(), &merged, None);
 
-    // Two of the three shards merge into a partial run, and say so.
+    // Two of the three shards merge into a partial run when asked to, and say so.
     let partial = parent.join("partial");
     let out = ok(&[
         "merge",
         &path_arg(&dirs[0]),
         &path_arg(&dirs[2]),
+        "--allow-partial",
         "--out",
         &path_arg(&partial),
     ]);

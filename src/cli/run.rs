@@ -793,7 +793,7 @@ fn missing_failure(
         .map(|(c, t)| format!("`{c}` trial {t}"))
         .collect();
     Failure::failed(format!(
-        "{what} holds {} of the {} trials of `{}`: {} missing ({}{})\n  help: {help}",
+        "{what}: {} of the {} trials of `{}` are there, {} missing ({}{})\n  help: {help}",
         expected.len() - missing.len(),
         expected.len(),
         exp.name,
@@ -885,10 +885,55 @@ impl MergeArgs {
                 files::display(d)
             )));
         }
-        lock::with_shared_locks(&self.dirs, || locked(&self.out, || self.merge_locked(disk)))?
+        if let Some(d) = self.dirs.iter().find(|d| !d.join("run.json").is_file()) {
+            return Err(Failure::usage(format!(
+                "{} is not a run folder (it has no run.json)",
+                files::display(d)
+            )));
+        }
+        // Read and check every input under their shared locks first: a refused merge creates
+        // nothing.
+        let (exp, text, info, merged, expected) =
+            lock::with_shared_locks(&self.dirs, || self.collect())??;
+        locked(&self.out, || {
+            let write = |name: &str, text: &str| {
+                let path = self.out.join(name);
+                disk.write(&path, text).map_err(|e| io_failure(&path, e))
+            };
+            write("experiment.ron", &text)?;
+            write(
+                "run.json",
+                &(serde_json::to_string_pretty(&info).unwrap_or_default() + "\n"),
+            )?;
+            finish(disk, &self.out, &exp, &info, &merged, expected)?;
+            eprintln!(
+                "{}: merged {} of {} trials from {} folder{} -> {}",
+                exp.name,
+                merged.len(),
+                expected,
+                self.dirs.len(),
+                if self.dirs.len() == 1 { "" } else { "s" },
+                files::display(&self.out.join("report.md"))
+            );
+            Ok(OK)
+        })
     }
 
-    fn merge_locked(&self, disk: &Disk) -> CmdResult {
+    /// The stored experiment, its text, the merged run's settings, the merged trials and how
+    /// many the run has; or why the folders do not merge.
+    #[allow(clippy::type_complexity)]
+    fn collect(
+        &self,
+    ) -> Result<
+        (
+            Experiment,
+            String,
+            RunInfo,
+            BTreeMap<(String, u32), TrialResult>,
+            usize,
+        ),
+        Failure,
+    > {
         let mut merged: BTreeMap<(String, u32), (TrialResult, &Path)> = BTreeMap::new();
         let mut first: Option<(Experiment, String, RunInfo)> = None;
         for dir in &self.dirs {
@@ -942,7 +987,7 @@ impl MergeArgs {
         if merged.len() < expected.len() && !self.allow_partial {
             return Err(missing_failure(
                 &format!(
-                    "the {} folder{}",
+                    "merge of {} folder{}",
                     self.dirs.len(),
                     if self.dirs.len() == 1 { "" } else { "s" }
                 ),
@@ -953,25 +998,6 @@ impl MergeArgs {
             ));
         }
         info.shard = None;
-        let write = |name: &str, text: &str| {
-            let path = self.out.join(name);
-            disk.write(&path, text).map_err(|e| io_failure(&path, e))
-        };
-        write("experiment.ron", &text)?;
-        write(
-            "run.json",
-            &(serde_json::to_string_pretty(&info).unwrap_or_default() + "\n"),
-        )?;
-        finish(disk, &self.out, &exp, &info, &merged, expected.len())?;
-        eprintln!(
-            "{}: merged {} of {} trials from {} folder{} -> {}",
-            exp.name,
-            merged.len(),
-            expected.len(),
-            self.dirs.len(),
-            if self.dirs.len() == 1 { "" } else { "s" },
-            files::display(&self.out.join("report.md"))
-        );
-        Ok(OK)
+        Ok((exp, text, info, merged, expected.len()))
     }
 }

@@ -52,7 +52,7 @@ fn run(dir: &Path, resume: bool, disk: &Disk) -> CmdResult {
     fcmsim(&args, disk)
 }
 
-fn files_of(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+fn files_of(dir: &Path) -> Files {
     std::fs::read_dir(dir)
         .unwrap()
         .map(|e| {
@@ -65,9 +65,12 @@ fn files_of(dir: &Path) -> BTreeMap<String, Vec<u8>> {
         .collect()
 }
 
+/// A run folder's files by name.
+type Files = BTreeMap<String, Vec<u8>>;
+
 /// The uninterrupted run, and how many operations of each kind it made.
-fn baseline() -> &'static (PathBuf, BTreeMap<String, Vec<u8>>, [usize; 3]) {
-    static BASE: OnceLock<(PathBuf, BTreeMap<String, Vec<u8>>, [usize; 3])> = OnceLock::new();
+fn baseline() -> &'static (PathBuf, Files, [usize; 3]) {
+    static BASE: OnceLock<(PathBuf, Files, [usize; 3])> = OnceLock::new();
     BASE.get_or_init(|| {
         let dir = scratch("baseline");
         let faults = Faults::new(Vec::new());

@@ -577,3 +577,132 @@ pub fn name_diagnostics(exp: &Experiment) -> Vec<crate::diag::Diagnostic> {
         })
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::diag::FileId;
+    use crate::experiment::results::{canonical_csv, canonical_meetings_csv};
+    use crate::experiment::spec::parse_experiment;
+
+    const EXP: &str = r#"Experiment(
+    name: "demo", seed: 7, trials: 4, max_time: 300, stop: AllFound,
+    sources: ["g.fcm"],
+    defaults: (graph: "g", world: "w", knowledge: None, robots: 2),
+    conditions: [(name: "pri,\"or\""), (name: "none", robots: 1)],
+)"#;
+
+    fn experiment() -> Experiment {
+        let (exp, diags) = parse_experiment(FileId(0), EXP);
+        assert!(diags.is_empty(), "{diags:?}");
+        exp.unwrap()
+    }
+
+    fn trial(exp: &Experiment, condition: &str, index: u32) -> TrialResult {
+        let robots = exp.conditions[exp.condition(condition).unwrap()].robots;
+        TrialResult {
+            condition: condition.into(),
+            trial: index,
+            seed: trial_seed(exp.seed, condition, index),
+            ticks: 1234,
+            censored: false,
+            robots: (0..robots)
+                .map(|r| RobotResult {
+                    robot: r,
+                    search_ticks: (r == 0).then_some(77),
+                    learning_ticks: (r == 0).then_some(50),
+                    room_changes: r,
+                    distance: 1.25 + r as f64,
+                })
+                .collect(),
+            meetings: Some(if index == 1 {
+                vec![MeetingResult {
+                    tick: 100,
+                    far_robot: 1,
+                    near_robot: 0,
+                    hop: 2,
+                    kind: MeetingKind::Tie,
+                    far_distance: 2.5,
+                    near_distance: 0.75,
+                }]
+            } else {
+                Vec::new()
+            }),
+        }
+    }
+
+    #[test]
+    fn quoted_names_round_trip_with_their_meetings() {
+        let exp = experiment();
+        let expect = Expect {
+            experiment: &exp,
+            shard: None,
+        };
+        let order: Vec<String> = exp.conditions.iter().map(|c| c.name.clone()).collect();
+        let trials: Vec<TrialResult> = vec![
+            trial(&exp, "pri,\"or\"", 0),
+            trial(&exp, "pri,\"or\"", 1),
+            trial(&exp, "none", 3),
+        ];
+        let text = canonical_csv(&order, &trials);
+        assert!(text.contains("\n\"pri,\"\"or\"\"\",0,"), "{text}");
+        let meetings = canonical_meetings_csv(&order, &trials);
+        let mut back = read_trials(&text, "t", expect).unwrap();
+        read_meetings(&meetings, "m", expect, &mut back).unwrap();
+        assert!(back.dropped.is_empty());
+        let want: BTreeMap<(String, u32), TrialResult> = trials
+            .iter()
+            .map(|t| ((t.condition.clone(), t.trial), t.clone()))
+            .collect();
+        assert_eq!(back.trials, want);
+
+        // Meetings of a trial trials.csv lacks: dropped when last (an interrupted trial), an
+        // error anywhere else; a torn last meeting line is dropped.
+        let mut partial = read_trials(&canonical_csv(&order, &trials[..1]), "t", expect).unwrap();
+        read_meetings(&meetings, "m", expect, &mut partial).unwrap();
+        assert_eq!(partial.dropped.len(), 1, "{:?}", partial.dropped);
+        assert!(partial.dropped[0].contains("meetings of `pri,\"or\"` trial 1"));
+        let torn = &meetings[..meetings.len() - 4];
+        let mut again = read_trials(&text, "t", expect).unwrap();
+        read_meetings(torn, "m", expect, &mut again).unwrap();
+        assert!(
+            again.dropped[0].contains("torn last line (line 2"),
+            "{:?}",
+            again.dropped
+        );
+        let twice = format!("{meetings}{}", meetings.lines().nth(1).unwrap());
+        let swapped = format!(
+            "{MEETINGS_HEADER}\n{}\n\"pri,\"\"or\"\"\",0,1.0,tie,0,1,1,1.000,1.000\n{}\n",
+            meetings.lines().nth(1).unwrap(),
+            meetings.lines().nth(1).unwrap()
+        );
+        let mut full = read_trials(&text, "t", expect).unwrap();
+        assert!(read_meetings(&twice, "m", expect, &mut full.clone()).is_ok());
+        assert!(matches!(
+            read_meetings(&swapped, "m", expect, &mut full),
+            Err(CsvError::Bad { line: 4, .. })
+        ));
+    }
+
+    #[test]
+    fn shards_and_names_are_checked() {
+        let exp = experiment();
+        let order: Vec<String> = exp.conditions.iter().map(|c| c.name.clone()).collect();
+        let text = canonical_csv(&order, &[trial(&exp, "none", 1)]);
+        let shard = |k| Expect {
+            experiment: &exp,
+            shard: Some(Shard { k, n: 2 }),
+        };
+        // `none` trial 1 is job 5 of 8: shard 2 of 2.
+        assert!(read_trials(&text, "t", shard(2)).is_ok());
+        let e = read_trials(&text, "t", shard(1)).unwrap_err().to_string();
+        assert!(
+            e.contains("line 2: trial 1 of `none` belongs to shard 2/2"),
+            "{e}"
+        );
+        assert_eq!(name_problem("pri,\"or\""), None);
+        assert!(name_problem("a\nb").is_some());
+        assert!(name_problem(" a").is_some());
+        assert!(name_problem("").is_some());
+    }
+}

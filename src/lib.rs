@@ -40,11 +40,12 @@
 //! - [`sim`]: the world, e-puck kinematics, sensors (proximity, ground, camera,
 //!   range-and-bearing, odometry), collisions, metrics, spatial index.
 //! - [`experiment`]: RON experiment files lowered to validated experiments, the batch runner
-//!   (jobs, shards, resume), trial results and their CSV.
+//!   (jobs, shards, resume), trial results and their CSV (read back validated against the
+//!   experiment, `experiment::csvio`), and a run's provenance (`experiment::provenance`).
 //! - [`stats`]: Mann-Whitney U, Vargha-Delaney A, t-tests, correlations, Latin hypercube,
 //!   robustness and aleatory analyses.
 //! - [`report`]: summaries, markdown reports and SVG plots.
-//! - [`cli`]: the `fcmsim` command line.
+//! - [`cli`]: the `fcmsim` command line, and the run folder's lock and crash-safe writes.
 //! - [`math`], [`rng`]: the scalar/vector types and the seedable generators.
 //!
 //! # Invariants

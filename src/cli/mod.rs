@@ -6,8 +6,10 @@
 mod bench;
 mod files;
 mod lang;
+mod replay;
 mod run;
 mod sim;
+mod watch;
 
 use std::process::ExitCode;
 
@@ -48,10 +50,15 @@ enum Command {
     Plan(lang::PlanArgs),
     /// Print a graph as Graphviz DOT.
     Graph(lang::GraphArgs),
-    /// Run one trial and print each robot's results (exit 1 when the time cap ends it).
+    /// Run one trial and print each robot's results (a trial that reaches its time cap is a
+    /// result too: exit 0); optionally trace it, view it, or re-run it on every save.
     Sim(sim::SimArgs),
-    /// Draw a world (and a trace's robot paths) as SVG.
+    /// Draw a world (and a trace's robot paths) as SVG, or the world alone as a viewer page.
     Render(sim::RenderArgs),
+    /// Turn a trace from `fcmsim sim --trace` into a self-contained replay page.
+    Replay(replay::ReplayArgs),
+    /// List every simulator parameter with unit, default, valid range and meaning.
+    Params(replay::ParamsArgs),
     /// Measure simulation speed on the four-room world with the study's controller.
     Bench(bench::BenchArgs),
     /// Run an experiment: every trial of every condition, then the report.
@@ -87,8 +94,36 @@ impl Failure {
 /// What a command returns: an exit code, or a failure to print.
 pub type CmdResult = Result<u8, Failure>;
 
+/// Whether a panic is `print!` failing on a closed pipe (`fcmsim lints | head`).
+fn closed_pipe(payload: &(dyn std::any::Any + Send)) -> bool {
+    let text = payload
+        .downcast_ref::<String>()
+        .map(String::as_str)
+        .or_else(|| payload.downcast_ref::<&str>().copied())
+        .unwrap_or("");
+    text.contains("Broken pipe") || text.contains("os error 32")
+}
+
 /// Runs the command line and returns the process exit code.
+///
+/// Writing to a closed pipe ends the command quietly with exit 0, as a Unix filter's reader
+/// closing early is not an error of ours: `print!` panics on it, and that one panic is
+/// neither reported nor turned into exit 101.
 pub fn main() -> ExitCode {
+    let default_hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        if !closed_pipe(info.payload()) {
+            default_hook(info);
+        }
+    }));
+    match std::panic::catch_unwind(run_cli) {
+        Ok(code) => code,
+        Err(payload) if closed_pipe(payload.as_ref()) => ExitCode::from(OK),
+        Err(payload) => std::panic::resume_unwind(payload),
+    }
+}
+
+fn run_cli() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {
@@ -105,6 +140,8 @@ pub fn main() -> ExitCode {
         Command::Graph(a) => a.run(),
         Command::Sim(a) => a.run(),
         Command::Render(a) => a.run(),
+        Command::Replay(a) => a.run(),
+        Command::Params(a) => a.run(),
         Command::Bench(a) => a.run(),
         Command::Run(a) => a.run(),
         Command::Report(a) => a.run(),

@@ -1,17 +1,18 @@
 //! Simulation commands: `sim` (one trial) and `render` (a world, optionally with paths).
 
 use std::collections::BTreeMap;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
 
 use crate::check::{self, Checked};
 use crate::cli::files;
+use crate::cli::replay::Outputs;
 use crate::cli::{CmdResult, FAILED, Failure, Format, OK};
 use crate::diag::Span;
 use crate::experiment::results::ticks_text;
 use crate::experiment::spec::{Condition, KnowledgeChoice, Stop};
+use crate::experiment::trace::{TickRows, TraceMeta, TraceOptions, TraceSink};
 use crate::experiment::trial;
 use crate::knowledge::spec::Emission;
 
@@ -26,12 +27,14 @@ pub enum StopArg {
     Aggregated,
 }
 
-#[derive(Debug, Args)]
+#[derive(Debug, Clone, Args)]
 pub struct SimArgs {
     /// The .fcm file with the controller.
-    graph: PathBuf,
+    #[arg(required_unless_present = "from")]
+    graph: Option<PathBuf>,
     /// The .world file (a world, its layouts and knowledge; imports allowed).
-    world: PathBuf,
+    #[arg(required_unless_present = "from")]
+    world: Option<PathBuf>,
     /// The graph to run, when the file has several.
     #[arg(long = "graph")]
     graph_name: Option<String>,
@@ -59,9 +62,39 @@ pub struct SimArgs {
     /// Robots that must be on the target at once for `--stop aggregated`.
     #[arg(long, default_value_t = 5)]
     aggregate: u32,
-    /// Write one row per robot per tick (pose, wheels, behaviour, estimate) to this CSV file.
+    /// Write one row per robot per tick (pose, wheels, behaviour, rooms, sensors) to this CSV
+    /// file, and what ran (graph, world, seed, parameters) to its side-car FILE.json.
     #[arg(long)]
-    trace: Option<PathBuf>,
+    pub(super) trace: Option<PathBuf>,
+    /// Trace these concepts' values too: `all`, or names separated by commas.
+    #[arg(long, value_name = "all|NAME,..")]
+    trace_concepts: Option<String>,
+    /// Trace the knowledge node's belief per room (state) too.
+    #[arg(long)]
+    trace_belief: bool,
+    /// Write a self-contained replay page (open it in a browser, no server needed).
+    #[arg(long, value_name = "FILE")]
+    pub(super) html: Option<PathBuf>,
+    /// Re-check and re-run whenever a source (or the experiment) is saved; with --html, also
+    /// serve the page on localhost, where it reloads itself after each run.
+    #[arg(long)]
+    pub(super) watch: bool,
+    /// Port of the --watch page server on 127.0.0.1 (default: any free port).
+    #[arg(long, default_value_t = 0, requires = "watch")]
+    pub(super) port: u16,
+    /// Re-run one trial of an experiment's run folder (with --condition and --trial).
+    #[arg(long, value_name = "RUN_DIR", requires_all = ["condition", "trial"], conflicts_with_all = ["graph", "world", "graph_name", "world_name", "layout", "knowledge", "robots", "seed", "max_time", "stop", "overrides"])]
+    from: Option<PathBuf>,
+    /// The condition to re-run (with --from).
+    #[arg(long, requires = "from")]
+    condition: Option<String>,
+    /// The trial to re-run, 0-based as in trials.csv (with --from).
+    #[arg(long, requires = "from")]
+    trial: Option<u32>,
+    /// The experiment file the run was made from (with --from; default: experiments/NAME.ron
+    /// for the run's experiment NAME).
+    #[arg(long, requires = "from")]
+    experiment: Option<PathBuf>,
     /// Parameter override PATH=VALUE (repeatable), e.g. `avoid.w=-0.4 m/s` or `sim.camera_range=0.335`.
     #[arg(long = "set", value_name = "PATH=VALUE")]
     overrides: Vec<String>,
@@ -204,88 +237,393 @@ fn prepare(checked: &Checked, c: &Condition) -> Result<trial::Prepared, Failure>
     })
 }
 
+/// A trial ready to run, from the command line's files or from a run folder.
+struct Setup {
+    prepared: trial::Prepared,
+    graph: String,
+    world: String,
+    layout: Option<String>,
+    knowledge: Option<String>,
+    stop: String,
+    overrides: BTreeMap<String, String>,
+    sources: Vec<String>,
+    trial: u32,
+    seed: u64,
+    /// `--from`: the trial's rows of the run's trials.csv, which the re-run must equal.
+    expected: Option<(PathBuf, String)>,
+}
+
+/// What `--watch` needs from one run: the files to watch and the page to serve.
+#[derive(Debug, Default)]
+pub(super) struct RunOutput {
+    pub watched: Vec<PathBuf>,
+    pub page: Option<String>,
+}
+
+fn knowledge_label(k: &KnowledgeChoice) -> Option<String> {
+    match k {
+        KnowledgeChoice::None => None,
+        KnowledgeChoice::Prior(n) => Some(format!("{n} (prior)")),
+        KnowledgeChoice::Learned(n) => Some(format!("{n} (learned)")),
+        KnowledgeChoice::Randomised(n) => Some(format!("{n} (randomised)")),
+    }
+}
+
+fn stop_label(s: Stop) -> String {
+    match s {
+        Stop::FirstFound => "first found".into(),
+        Stop::AllFound => "all found".into(),
+        Stop::Aggregated(k) => format!("{k} aggregated"),
+    }
+}
+
+/// The prior tables among the sources that fit `world`: states exactly its rooms, every
+/// observation one of its object classes.
+fn fitting_tables(checked: &Checked, world: &crate::check::WorldModel) -> Vec<String> {
+    let rooms: std::collections::BTreeSet<&str> =
+        world.spec.rooms.iter().map(|r| r.name.as_str()).collect();
+    let blobs: std::collections::BTreeSet<&str> =
+        world.spec.blobs.iter().map(|b| b.name.as_str()).collect();
+    checked
+        .knowledge_tables()
+        .into_iter()
+        .filter(|name| match checked.knowledge(name, &Default::default()) {
+            Ok(k) => {
+                k.learning.is_none()
+                    && k.states.len() == rooms.len()
+                    && k.states.iter().all(|s| rooms.contains(s.as_str()))
+                    && k.observations.iter().all(|o| blobs.contains(o.as_str()))
+            }
+            Err(_) => false,
+        })
+        .map(str::to_string)
+        .collect()
+}
+
 impl SimArgs {
     pub fn run(self) -> CmdResult {
-        let checked = load(&[self.graph.clone(), self.world.clone()])?;
+        if self.watch {
+            return crate::cli::watch::watch(&self);
+        }
+        let mut out = RunOutput::default();
+        self.run_once(None, &mut out)
+    }
+
+    /// Checks, prepares and runs the trial once; writes the trace and page; prints results.
+    /// `reload` is the `--watch` page version. Fills `out` as far as it gets.
+    pub(super) fn run_once(&self, reload: Option<u64>, out: &mut RunOutput) -> CmdResult {
+        let setup = match &self.from {
+            Some(dir) => self.setup_from(dir, out)?,
+            None => self.setup_files(out)?,
+        };
+        let Setup {
+            prepared,
+            trial,
+            seed,
+            ..
+        } = &setup;
+        let (seed, trial) = (*seed, *trial);
+        let tracing = self.trace.is_some() || self.html.is_some() || reload.is_some();
+        let result = if tracing {
+            let mut opts = TraceOptions::default();
+            if let Some(list) = &self.trace_concepts {
+                opts.concepts =
+                    TraceOptions::concepts_named(prepared, list).map_err(Failure::usage)?;
+            }
+            opts.belief = self.trace_belief;
+            // The page shows every concept and the belief whatever the CSV carries.
+            let page_opts = TraceOptions::everything(prepared);
+            let html = self.html.is_some() || reload.is_some();
+            // NOTE: one recording feeds both outputs: with a page, it has the page's columns
+            // (every concept, the belief), of which the CSV takes its own.
+            let recorded = if html {
+                page_opts.clone()
+            } else {
+                opts.clone()
+            };
+            let states = prepared.knowledge.as_ref().map_or(0, |k| k.states.len());
+            let mut sink = Sink {
+                setup: &setup,
+                csv_opts: &opts,
+                page_opts: &page_opts,
+                csv: self.trace.as_deref(),
+                html,
+                state: None,
+                error: None,
+                project: html,
+                recorded_concepts: recorded.concepts.len(),
+                recorded_states: if recorded.belief { states } else { 0 },
+                csv_concepts: opts
+                    .concepts
+                    .iter()
+                    .map(|c| recorded.concepts.iter().position(|r| r == c).unwrap_or(0))
+                    .collect(),
+                buffers: Default::default(),
+            };
+            let both = recorded;
+            let outcome = crate::experiment::trace::record(prepared, seed, &both, &mut sink)
+                .map_err(|e| Failure::failed(e.to_string()))?;
+            if let Some(e) = sink.error.take() {
+                return Err(e);
+            }
+            let Some((mut csv_meta, mut csv_out, mut page_meta, mut page_out)) = sink.state else {
+                return Err(Failure::failed("the trial recorded nothing"));
+            };
+            for m in [&mut csv_meta, &mut page_meta] {
+                m.ticks = outcome.ticks;
+                m.completed = outcome.completed;
+            }
+            csv_out.finish(&csv_meta)?;
+            page_out.finish(&page_meta)?;
+            if let Some(frames) = &page_out.frames {
+                let page = crate::report::viewer::html(&page_meta, Some(frames), reload);
+                if let Some(path) = &self.html {
+                    files::write(path, &page)?;
+                    if self.format == Format::Human {
+                        eprintln!(
+                            "page written to {} ({} KiB, {} frames, one every {} tick{})",
+                            files::display(path),
+                            page.len() / 1024,
+                            frames.len(),
+                            frames.stride(),
+                            if frames.stride() == 1 { "" } else { "s" }
+                        );
+                    }
+                }
+                out.page = Some(page);
+            }
+            let mut r = prepared.result(trial, seed, &outcome);
+            if !prepared.plan.landmarks.is_empty() {
+                // Meetings are recorded by `Prepared::run`; re-run untraced for them (same
+                // seed, same trial).
+                r = prepared
+                    .run(trial, seed)
+                    .map_err(|e| Failure::failed(e.to_string()))?;
+            }
+            r
+        } else {
+            prepared
+                .run(trial, seed)
+                .map_err(|e| Failure::failed(e.to_string()))?
+        };
+        self.print(&setup, &result);
+        if let Some((csv, expected)) = &setup.expected {
+            let got = result.to_csv();
+            if &got != expected {
+                eprintln!(
+                    "error: this re-run differs from {}:\n--- run\n{expected}--- re-run\n{got}",
+                    files::display(csv)
+                );
+                return Ok(FAILED);
+            }
+            eprintln!(
+                "same results as trial {trial} of `{}` in {}",
+                prepared.name,
+                files::display(csv)
+            );
+        }
+        Ok(OK)
+    }
+
+    /// The trial of the graph and world files on the command line.
+    fn setup_files(&self, out: &mut RunOutput) -> Result<Setup, Failure> {
+        let (Some(graph_path), Some(world_path)) = (&self.graph, &self.world) else {
+            return Err(Failure::usage(
+                "give a GRAPH and a WORLD file, or --from RUN_DIR",
+            ));
+        };
+        out.watched = vec![graph_path.clone(), world_path.clone()];
+        let checked = load(&[graph_path.clone(), world_path.clone()])?;
+        out.watched = checked
+            .sources()
+            .files()
+            .map(|(_, f)| PathBuf::from(f.name.as_str()))
+            .collect();
         let graph = choose(
             "graph",
-            self.graph_name,
-            own_items(&checked, &self.graph, graph_name),
-            &self.graph,
+            self.graph_name.clone(),
+            own_items(&checked, graph_path, graph_name),
+            graph_path,
         )?;
         let world = choose(
             "world",
-            self.world_name,
-            own_items(&checked, &self.world, world_name),
-            &self.world,
+            self.world_name.clone(),
+            own_items(&checked, world_path, world_name),
+            world_path,
         )?;
         let stop = match self.stop {
             StopArg::First => Stop::FirstFound,
             StopArg::All => Stop::AllFound,
             StopArg::Aggregated => Stop::Aggregated(self.aggregate),
         };
-        let cond = condition(
+        let mut cond = condition(
             &checked,
             &graph,
             &world,
-            self.layout,
+            self.layout.clone(),
             self.knowledge.as_deref(),
             self.robots,
             stop,
             self.max_time,
             &self.overrides,
         )?;
-        let prepared = prepare(&checked, &cond)?;
-        let outcome = match &self.trace {
-            None => {
-                let (mut sim, mut c) = prepared
-                    .start(self.seed)
-                    .map_err(|e| Failure::failed(e.to_string()))?;
-                sim.run(&mut c, prepared.stop, prepared.max_ticks)
-            }
-            Some(path) => {
-                let file = std::fs::File::create(path).map_err(|e| {
-                    Failure::usage(format!("cannot create {}: {e}", path.display()))
-                })?;
-                let mut w = std::io::BufWriter::new(file);
-                let mut io_error = None;
-                let _ = writeln!(w, "tick,robot,x,y,heading,left,right,behaviour,estimate");
-                let outcome = prepared
-                    .run_traced(self.seed, &mut |r: &crate::sim::TraceRow| {
-                        let opt = |v: u16| {
-                            if v == u16::MAX {
-                                String::new()
-                            } else {
-                                v.to_string()
-                            }
-                        };
-                        if let Err(e) = writeln!(
-                            w,
-                            "{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{},{}",
-                            r.tick,
-                            r.robot.0,
-                            r.x,
-                            r.y,
-                            r.heading,
-                            r.left,
-                            r.right,
-                            opt(r.behaviour),
-                            opt(r.estimate)
-                        ) {
-                            io_error.get_or_insert(e);
-                        }
-                    })
-                    .map_err(|e| Failure::failed(e.to_string()))?;
-                if let Some(e) = io_error.or_else(|| w.flush().err()) {
-                    return Err(Failure::usage(format!(
-                        "cannot write {}: {e}",
-                        path.display()
-                    )));
+        let mut prepared = prepare(&checked, &cond)?;
+        let prior_node = prepared.plan.knowledge.iter().any(|k| !k.learn);
+        if prior_node && self.knowledge.is_none() {
+            let fits = fitting_tables(&checked, &prepared.world);
+            match fits.as_slice() {
+                [one] => {
+                    eprintln!(
+                        "warning: graph `{graph}` has an hmm(prior) node and no --knowledge was given: using `{one}`, the one table that fits world `{world}`"
+                    );
+                    cond = condition(
+                        &checked,
+                        &graph,
+                        &world,
+                        self.layout.clone(),
+                        Some(one),
+                        self.robots,
+                        stop,
+                        self.max_time,
+                        &self.overrides,
+                    )?;
+                    prepared = prepare(&checked, &cond)?;
                 }
-                outcome
+                [] => eprintln!(
+                    "warning: graph `{graph}` has an hmm(prior) node but runs without knowledge, and no table in the sources fits world `{world}` (states = its rooms): the node estimates nothing"
+                ),
+                many => eprintln!(
+                    "warning: graph `{graph}` has an hmm(prior) node but runs without knowledge: the node estimates nothing; tables that fit world `{world}`: {} (choose one with --knowledge)",
+                    many.join(", ")
+                ),
+            }
+        }
+        Ok(Setup {
+            prepared,
+            graph,
+            world,
+            layout: cond.layout.clone(),
+            knowledge: knowledge_label(&cond.knowledge),
+            stop: stop_label(stop),
+            overrides: cond.overrides.clone(),
+            sources: vec![files::display(graph_path), files::display(world_path)],
+            trial: 0,
+            seed: self.seed,
+            expected: None,
+        })
+    }
+
+    /// Trial `--trial` of condition `--condition` of the run in `dir`, as the run made it.
+    fn setup_from(&self, dir: &Path, out: &mut RunOutput) -> Result<Setup, Failure> {
+        let (Some(cname), Some(trial)) = (&self.condition, self.trial) else {
+            return Err(Failure::usage("--from needs --condition and --trial"));
+        };
+        let stored = dir.join("experiment.ron");
+        let text = files::read(&stored)?;
+        let info_path = dir.join("run.json");
+        let info: serde_json::Value = serde_json::from_str(&files::read(&info_path)?)
+            .map_err(|e| Failure::usage(format!("{}: {e}", files::display(&info_path))))?;
+        let root_seed = info["seed"]
+            .as_u64()
+            .ok_or_else(|| Failure::usage(format!("{}: no seed", files::display(&info_path))))?;
+        // The definition names its sources relative to where it was run from, which the run
+        // folder does not record: find that file, and accept it only if it is unchanged.
+        let exp_path = match &self.experiment {
+            Some(p) => p.clone(),
+            None => {
+                let mut scratch = crate::diag::SourceMap::new();
+                let f = scratch.add(files::display(&stored), text.as_str());
+                let name = crate::experiment::spec::parse_experiment(f, &text)
+                    .0
+                    .map(|e| e.name)
+                    .ok_or_else(|| {
+                        Failure::usage(format!(
+                            "{} is not a valid experiment",
+                            files::display(&stored)
+                        ))
+                    })?;
+                PathBuf::from("experiments").join(format!("{name}.ron"))
             }
         };
-        let result = prepared.result(0, self.seed, &outcome);
+        out.watched = vec![exp_path.clone()];
+        if !exp_path.is_file() || files::read(&exp_path)? != text {
+            return Err(Failure::usage(format!(
+                "{} {}: the run's definition {} must be re-run from the experiment file it was made from; give it with --experiment FILE",
+                files::display(&exp_path),
+                if exp_path.is_file() {
+                    "differs from the run's definition"
+                } else {
+                    "does not exist"
+                },
+                files::display(&stored)
+            )));
+        }
+        let load = crate::cli::run::load_experiment(&exp_path)?;
+        out.watched.extend(
+            load.sources
+                .files()
+                .map(|(_, f)| PathBuf::from(f.name.as_str())),
+        );
+        let counts =
+            files::print_diagnostics(&load.diagnostics, &load.sources, Format::Human, false);
+        let Some(exp) = load.experiment.filter(|_| counts.errors == 0) else {
+            return Err(Failure::failed(format!(
+                "{}: errors in the experiment or its sources",
+                files::display(&exp_path)
+            )));
+        };
+        let Some(index) = exp.conditions.iter().position(|c| &c.name == cname) else {
+            let names: Vec<&str> = exp.conditions.iter().map(|c| c.name.as_str()).collect();
+            let help = crate::diag::suggest(cname, names.iter().copied())
+                .map(|s| format!("did you mean `{s}`?"))
+                .unwrap_or_else(|| format!("its conditions: {}", names.join(", ")));
+            return Err(Failure::usage(format!(
+                "experiment `{}` has no condition `{cname}`; {help}",
+                exp.name
+            )));
+        };
+        let cond = &exp.conditions[index];
+        let prepared = load.prepared[index].clone();
+        let seed = crate::experiment::runner::trial_seed(root_seed, cname, trial);
+        let csv = dir.join("trials.csv");
+        let expected = if csv.is_file() {
+            let prefix = format!("{cname},{trial},");
+            let rows: String = files::read(&csv)?
+                .lines()
+                .filter(|l| l.starts_with(&prefix))
+                .map(|l| format!("{l}\n"))
+                .collect();
+            (!rows.is_empty()).then_some((csv, rows))
+        } else {
+            None
+        };
+        if expected.is_none() {
+            eprintln!(
+                "note: trial {trial} of `{cname}` is not in {}; running it anyway",
+                files::display(&dir.join("trials.csv"))
+            );
+        }
+        Ok(Setup {
+            prepared,
+            graph: cond.graph.clone(),
+            world: cond.world.clone(),
+            layout: cond.layout.clone(),
+            knowledge: knowledge_label(&cond.knowledge),
+            stop: stop_label(cond.stop),
+            overrides: cond.overrides.clone(),
+            sources: exp
+                .sources
+                .iter()
+                .map(|s| files::display(&exp_path.parent().unwrap_or(Path::new("")).join(s)))
+                .collect(),
+            trial,
+            seed,
+            expected,
+        })
+    }
+
+    fn print(&self, setup: &Setup, result: &crate::experiment::results::TrialResult) {
+        let (graph, world, seed) = (&setup.graph, &setup.world, setup.seed);
         match self.format {
             Format::Json => {
                 let robots: Vec<_> = result
@@ -303,20 +641,26 @@ impl SimArgs {
                     .collect();
                 println!(
                     "{}",
-                    serde_json::json!({"graph": graph, "world": world, "layout": cond.layout, "seed": self.seed,
+                    serde_json::json!({"graph": graph, "world": world, "layout": setup.layout, "seed": seed,
                         "time": crate::experiment::results::ticks_seconds(result.ticks), "censored": result.censored, "robots": robots})
                 );
             }
             Format::Human => {
+                let from = if setup.expected.is_some() || self.from.is_some() {
+                    format!(" (trial {} of `{}`)", setup.trial, setup.prepared.name)
+                } else {
+                    String::new()
+                };
                 println!(
-                    "{graph} in {world}{}, {} robot{}, seed {}: {} after {} s",
-                    cond.layout
+                    "{graph} in {world}{}, {} robot{}, seed {}{from}: {} after {} s",
+                    setup
+                        .layout
                         .as_deref()
                         .map(|l| format!(" ({l})"))
                         .unwrap_or_default(),
                     result.robots.len(),
                     if result.robots.len() == 1 { "" } else { "s" },
-                    self.seed,
+                    seed,
                     if result.censored {
                         "time cap reached"
                     } else {
@@ -337,11 +681,96 @@ impl SimArgs {
                     );
                 }
                 if let Some(p) = &self.trace {
-                    eprintln!("trace written to {}", files::display(p));
+                    eprintln!(
+                        "trace written to {} (what ran: {})",
+                        files::display(p),
+                        files::display(&crate::report::trace_csv::sidecar(p))
+                    );
                 }
             }
         }
-        Ok(if result.censored { FAILED } else { OK })
+    }
+}
+
+/// Receives a recorded trial: opens the CSV and page outputs when the world is placed.
+struct Sink<'a> {
+    setup: &'a Setup,
+    csv_opts: &'a TraceOptions,
+    page_opts: &'a TraceOptions,
+    csv: Option<&'a Path>,
+    html: bool,
+    /// (CSV side-car, CSV outputs, page side-car, page outputs).
+    state: Option<(TraceMeta, Outputs, TraceMeta, Outputs)>,
+    error: Option<Failure>,
+    /// Whether the recording has the page's columns, which the CSV takes a part of.
+    project: bool,
+    /// Concepts and states per robot in the recording.
+    recorded_concepts: usize,
+    recorded_states: usize,
+    /// The CSV's concepts, by position in the recording.
+    csv_concepts: Vec<usize>,
+    buffers: (Vec<f32>, Vec<f32>),
+}
+
+impl Sink<'_> {
+    fn meta(&self, world: &crate::sim::World, opts: &TraceOptions) -> TraceMeta {
+        let s = self.setup;
+        crate::experiment::trace::meta(
+            &s.prepared,
+            world,
+            opts,
+            s.sources.clone(),
+            &s.graph,
+            &s.world,
+            s.layout.clone(),
+            s.knowledge.clone(),
+            s.seed,
+            s.stop.clone(),
+            s.overrides.clone(),
+        )
+    }
+}
+
+impl TraceSink for Sink<'_> {
+    fn begin(&mut self, world: &crate::sim::World) {
+        let csv_meta = self.meta(world, self.csv_opts);
+        let page_meta = self.meta(world, self.page_opts);
+        match (
+            Outputs::open(&csv_meta, self.csv, false),
+            Outputs::open(&page_meta, None, self.html),
+        ) {
+            (Ok(c), Ok(p)) => self.state = Some((csv_meta, c, page_meta, p)),
+            (Err(e), _) | (_, Err(e)) => self.error = Some(e),
+        }
+    }
+
+    fn tick(&mut self, rows: &TickRows) {
+        let Some((csv_meta, csv, _, page)) = &mut self.state else {
+            return;
+        };
+        page.push(rows);
+        if !self.project {
+            csv.push(rows);
+            return;
+        }
+        // The recording carries every concept and the belief (for the page): the CSV takes
+        // the columns it was asked for.
+        let n = rows.rows.len();
+        let (nc, nb) = (self.recorded_concepts, self.recorded_states);
+        let (concepts, belief) = &mut self.buffers;
+        concepts.clear();
+        belief.clear();
+        for r in 0..n {
+            concepts.extend(self.csv_concepts.iter().map(|&k| rows.concepts[r * nc + k]));
+            if csv_meta.belief {
+                belief.extend_from_slice(&rows.belief[r * nb..(r + 1) * nb]);
+            }
+        }
+        csv.push(&TickRows {
+            rows: rows.rows,
+            concepts,
+            belief,
+        });
     }
 }
 
@@ -361,8 +790,9 @@ pub(super) fn world_name(k: &crate::syntax::ast::ItemKind) -> Option<String> {
 
 #[derive(Debug, Args)]
 pub struct RenderArgs {
-    /// The .world file.
-    world: PathBuf,
+    /// The .world file (not with --trace: a trace records its world).
+    #[arg(required_unless_present = "trace", conflicts_with = "trace")]
+    world: Option<PathBuf>,
     /// The world to draw, when the file has several.
     #[arg(long = "world")]
     world_name: Option<String>,
@@ -375,56 +805,63 @@ pub struct RenderArgs {
     /// Robots to place.
     #[arg(long, default_value_t = 1)]
     robots: u32,
-    /// A trace from `fcmsim sim --trace`: draws each robot's path.
-    #[arg(long)]
+    /// A trace from `fcmsim sim --trace`: draws its world and each robot's path.
+    #[arg(long, conflicts_with_all = ["world_name", "layout", "seed", "robots", "html"])]
     trace: Option<PathBuf>,
     /// The SVG file to write.
-    #[arg(short, long)]
-    output: PathBuf,
-}
-
-/// Reads a trace CSV into one path per robot.
-fn read_trace(path: &Path) -> Result<(Vec<crate::report::render::Path>, u32), Failure> {
-    let text = files::read(path)?;
-    let mut paths: Vec<crate::report::render::Path> = Vec::new();
-    for (i, line) in text.lines().enumerate().skip(1) {
-        let f: Vec<&str> = line.split(',').collect();
-        let bad = || {
-            Failure::usage(format!(
-                "{}:{}: not a trace row (tick,robot,x,y,...)",
-                files::display(path),
-                i + 1
-            ))
-        };
-        if f.len() < 4 {
-            return Err(bad());
-        }
-        let robot: usize = f[1].parse().map_err(|_| bad())?;
-        let x: f32 = f[2].parse().map_err(|_| bad())?;
-        let y: f32 = f[3].parse().map_err(|_| bad())?;
-        if robot >= 100_000 {
-            return Err(bad());
-        }
-        if paths.len() <= robot {
-            paths.resize(robot + 1, Vec::new());
-        }
-        paths[robot].push((x, y));
-    }
-    let n = paths.len() as u32;
-    Ok((paths, n))
+    #[arg(short, long, required_unless_present = "html")]
+    output: Option<PathBuf>,
+    /// Also (or instead) write the world as a viewer page.
+    #[arg(long, value_name = "FILE")]
+    html: Option<PathBuf>,
 }
 
 impl RenderArgs {
     pub fn run(self) -> CmdResult {
-        let checked = load(std::slice::from_ref(&self.world))?;
+        let (scene, paths, meta) = match (&self.trace, &self.world) {
+            (Some(trace), _) => {
+                let mut paths: Vec<crate::report::render::Path> = Vec::new();
+                let meta = crate::cli::replay::read_trace(trace, &mut |t: &TickRows| {
+                    paths.resize(t.rows.len(), Vec::new());
+                    for (p, r) in paths.iter_mut().zip(t.rows) {
+                        p.push((r.x, r.y));
+                    }
+                })?;
+                (meta.scene.clone(), paths, None)
+            }
+            (None, Some(path)) => {
+                let (scene, meta) = self.world_scene(path)?;
+                (scene, Vec::new(), Some(meta))
+            }
+            (None, None) => return Err(Failure::usage("give a WORLD file or --trace FILE")),
+        };
+        if let Some(out) = &self.output {
+            files::write(out, &crate::report::render::world_svg(&scene, &paths))?;
+            eprintln!("wrote {}", files::display(out));
+        }
+        if let (Some(out), Some(meta)) = (&self.html, &meta) {
+            files::write(out, &crate::report::viewer::html(meta, None, None))?;
+            eprintln!("wrote {}", files::display(out));
+        }
+        Ok(OK)
+    }
+
+    /// The placed world of `path` (as `fcmsim sim` places it with the same seed), with a
+    /// side-car describing it for the page.
+    fn world_scene(
+        &self,
+        path: &Path,
+    ) -> Result<(crate::experiment::trace::Scene, TraceMeta), Failure> {
+        let checked = load(std::slice::from_ref(&path.to_path_buf()))?;
         let world = choose(
             "world",
-            self.world_name,
-            own_items(&checked, &self.world, world_name),
-            &self.world,
+            self.world_name.clone(),
+            own_items(&checked, path, world_name),
+            path,
         )?;
         let layout = self
             .layout
+            .clone()
             .or_else(|| checked.layouts(&world).first().map(|s| s.to_string()));
         let model = checked
             .world(&world, layout.as_deref(), &Default::default())
@@ -432,24 +869,39 @@ impl RenderArgs {
                 files::print_diagnostics(&d, checked.sources(), Format::Human, false);
                 Failure::failed(format!("world `{world}` has errors"))
             })?;
-        let (paths, traced) = match &self.trace {
-            Some(p) => read_trace(p)?,
-            None => (Vec::new(), 0),
-        };
-        let robots = if traced > 0 {
-            traced as usize
-        } else {
-            self.robots as usize
-        };
         let mut rng = crate::rng::derive(self.seed, &[crate::rng::stream::WORLD]);
         let spec = model.for_trial(&mut rng);
-        let placed = crate::sim::World::build(&spec, robots, &mut rng)
+        let params = crate::sim::SimParams::default();
+        let placed = crate::sim::World::build_with(&spec, self.robots as usize, &params, &mut rng)
             .map_err(|e| Failure::failed(e.to_string()))?;
-        files::write(
-            &self.output,
-            &crate::report::render::world_svg(&placed, &paths),
-        )?;
-        eprintln!("wrote {}", files::display(&self.output));
-        Ok(OK)
+        let scene = crate::experiment::trace::Scene::of(&placed, params.robot_radius);
+        let meta = TraceMeta {
+            format: crate::experiment::trace::FORMAT.into(),
+            format_version: crate::experiment::trace::FORMAT_VERSION,
+            fcmsim: env!("CARGO_PKG_VERSION").into(),
+            sources: vec![files::display(path)],
+            graph: String::new(),
+            world,
+            layout,
+            knowledge: None,
+            seed: self.seed,
+            robots: self.robots,
+            stop: String::new(),
+            max_ticks: 0,
+            ticks_per_second: params.ticks_per_second,
+            params: crate::sim::params::all_params(&params)
+                .into_iter()
+                .map(|(k, v)| (k.to_string(), v))
+                .collect(),
+            overrides: BTreeMap::new(),
+            behaviours: Vec::new(),
+            states: Vec::new(),
+            concepts: Vec::new(),
+            belief: false,
+            scene: scene.clone(),
+            ticks: 0,
+            completed: false,
+        };
+        Ok((scene, meta))
     }
 }

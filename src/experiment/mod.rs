@@ -3,4 +3,5 @@
 pub mod results;
 pub mod runner;
 pub mod spec;
+pub mod trace;
 pub mod trial;

@@ -5,6 +5,8 @@ pub mod markdown;
 pub mod plots;
 pub mod render;
 pub mod summary;
+pub mod trace_csv;
+pub mod viewer;
 
 use crate::experiment::results::{MeetingKind, TrialResult};
 use crate::experiment::spec::{Experiment, Plot, Rank};

@@ -31,7 +31,8 @@ pub struct SimParams {
     /// Proximity range beyond the body surface, m: readings are 0 farther away. Default 0.05.
     pub proximity_range: Real,
     /// Half-width of the uniform noise added to every proximity reading (then clamped to
-    /// [0, 1]), reading units. Default 0 (off).
+    /// [0, 1]), reading units. Default 0.05, the study's experiments' (without it a robot that
+    /// walks straight and turns away from walls settles into near-periodic orbits).
     pub proximity_noise: Real,
     /// Camera range, m, centre of the robot to centre of the cylinder; walls occlude, other
     /// cylinders and robots do not. Default 0.5.
@@ -62,7 +63,7 @@ impl Default for SimParams {
             max_wheel_speed: EPUCK_MAX_WHEEL_SPEED,
             ticks_per_second: TICKS_PER_SECOND,
             proximity_range: 0.05,
-            proximity_noise: 0.0,
+            proximity_noise: 0.05,
             camera_range: 0.5,
             rab_range: 0.5,
             rab_drop: 0.0,
@@ -72,6 +73,136 @@ impl Default for SimParams {
             contact_iterations: 32,
         }
     }
+}
+
+/// One simulator parameter as `fcmsim params` lists it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ParamInfo {
+    pub name: &'static str,
+    pub unit: &'static str,
+    /// Valid values, as text.
+    pub range: &'static str,
+    pub meaning: &'static str,
+    /// Whether `--set sim.NAME=VALUE` (and experiment overrides) can change it.
+    pub settable: bool,
+}
+
+/// Every simulator parameter, in [`SimParams`] field order.
+pub const PARAMS: &[ParamInfo] = &[
+    ParamInfo {
+        name: "robot_radius",
+        unit: "m",
+        range: "> 0",
+        meaning: "e-puck body radius",
+        settable: false,
+    },
+    ParamInfo {
+        name: "wheel_distance",
+        unit: "m",
+        range: "> 0",
+        meaning: "nominal wheel distance (axle length)",
+        settable: false,
+    },
+    ParamInfo {
+        name: "max_wheel_speed",
+        unit: "m/s",
+        range: "> 0",
+        meaning: "largest wheel speed; commands are clamped to +-this",
+        settable: true,
+    },
+    ParamInfo {
+        name: "ticks_per_second",
+        unit: "1/s",
+        range: "10 (fixed)",
+        meaning: "simulation ticks per second",
+        settable: false,
+    },
+    ParamInfo {
+        name: "proximity_range",
+        unit: "m",
+        range: ">= 0",
+        meaning: "IR range beyond the body surface; readings are 0 farther away",
+        settable: true,
+    },
+    ParamInfo {
+        name: "proximity_noise",
+        unit: "reading",
+        range: ">= 0",
+        meaning: "half-width of uniform noise on every IR reading (then clamped to 0..1); 0 = off",
+        settable: true,
+    },
+    ParamInfo {
+        name: "camera_range",
+        unit: "m",
+        range: ">= 0",
+        meaning: "camera range, robot centre to cylinder centre; walls occlude",
+        settable: true,
+    },
+    ParamInfo {
+        name: "rab_range",
+        unit: "m",
+        range: ">= 0",
+        meaning: "range-and-bearing range, centre to centre; walls block",
+        settable: true,
+    },
+    ParamInfo {
+        name: "rab_drop",
+        unit: "probability",
+        range: "0..1",
+        meaning: "chance that one message is lost on one link",
+        settable: true,
+    },
+    ParamInfo {
+        name: "rab_range_noise",
+        unit: "m",
+        range: ">= 0",
+        meaning: "half-width of uniform noise on received range",
+        settable: true,
+    },
+    ParamInfo {
+        name: "rab_bearing_noise",
+        unit: "rad",
+        range: ">= 0",
+        meaning: "half-width of uniform noise on received bearing",
+        settable: true,
+    },
+    ParamInfo {
+        name: "odometry_error",
+        unit: "factor",
+        range: "0..1 (capped at 0.9)",
+        meaning: "systematic odometry error e: wheel and wheelbase factors drawn in [1-e, 1+e]",
+        settable: true,
+    },
+    ParamInfo {
+        name: "contact_iterations",
+        unit: "rounds",
+        range: ">= 1",
+        meaning: "most rounds of contact projection per tick",
+        settable: false,
+    },
+];
+
+/// The value of every parameter of `p`, in [`PARAMS`] order.
+pub fn all_params(p: &SimParams) -> Vec<(&'static str, f64)> {
+    // NOTE: through the shortest decimal of the f32, so 0.05 reads 0.05 and not
+    // 0.05000000074505806 in side-cars and listings.
+    let w = |x: Real| x.to_string().parse::<f64>().unwrap_or(x as f64);
+    let values = [
+        w(p.robot_radius),
+        w(p.wheel_distance),
+        w(p.max_wheel_speed),
+        p.ticks_per_second as f64,
+        w(p.proximity_range),
+        w(p.proximity_noise),
+        w(p.camera_range),
+        w(p.rab_range),
+        p.rab_drop,
+        w(p.rab_range_noise),
+        w(p.rab_bearing_noise),
+        w(p.odometry_error),
+        p.contact_iterations as f64,
+    ];
+    PARAMS.iter().map(|i| i.name).zip(values).collect()
 }
 
 impl SimParams {
@@ -107,6 +238,17 @@ mod tests {
         assert_eq!(proximity_response(0.06, 0.05), 0.0);
         let r = proximity_response(0.01, 0.05);
         assert!((r - (0.0298701 - 0.368961 + 1.08212)).abs() < 1e-5, "{r}");
+    }
+
+    #[test]
+    fn every_parameter_is_listed_once() {
+        let all = all_params(&SimParams::default());
+        assert_eq!(all.len(), PARAMS.len());
+        let mut names: Vec<_> = PARAMS.iter().map(|p| p.name).collect();
+        names.sort_unstable();
+        names.dedup();
+        assert_eq!(names.len(), PARAMS.len());
+        assert_eq!(all[5], ("proximity_noise", 0.05));
     }
 
     #[test]

@@ -1,0 +1,191 @@
+//! Traces and the viewer on disk: `replay` (a trace to a viewer page), `params` (the simulator
+//! parameters), and the trace outputs of `sim` (CSV with its side-car, viewer page).
+
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+
+use clap::Args;
+
+use crate::cli::files;
+use crate::cli::{CmdResult, Failure, Format, OK};
+use crate::experiment::trace::{TickRows, TraceMeta};
+use crate::report::trace_csv::{self, TraceWriter};
+use crate::report::viewer::{self, Frames};
+
+/// Where one recorded trial goes: a CSV trace, a viewer page, or both.
+pub(super) struct Outputs {
+    csv: Option<(PathBuf, TraceWriter<BufWriter<std::fs::File>>)>,
+    pub frames: Option<Frames>,
+}
+
+impl Outputs {
+    /// Opens the outputs for `meta` (the CSV file is created now, its side-car at the end).
+    pub fn open(meta: &TraceMeta, csv: Option<&Path>, html: bool) -> Result<Outputs, Failure> {
+        let csv = match csv {
+            None => None,
+            Some(path) => {
+                let file = std::fs::File::create(path).map_err(|e| {
+                    Failure::usage(format!("cannot create {}: {e}", files::display(path)))
+                })?;
+                Some((
+                    path.to_path_buf(),
+                    TraceWriter::new(BufWriter::new(file), meta),
+                ))
+            }
+        };
+        Ok(Outputs {
+            csv,
+            frames: html.then(|| Frames::new(meta)),
+        })
+    }
+
+    pub fn push(&mut self, t: &TickRows) {
+        if let Some((_, w)) = &mut self.csv {
+            w.write(t);
+        }
+        if let Some(f) = &mut self.frames {
+            f.push(t);
+        }
+    }
+
+    /// Finishes the CSV and writes its side-car; `meta` has the outcome filled in.
+    pub fn finish(&mut self, meta: &TraceMeta) -> Result<(), Failure> {
+        if let Some((path, w)) = self.csv.take() {
+            w.finish().map_err(|e| {
+                Failure::usage(format!("cannot write {}: {e}", files::display(&path)))
+            })?;
+            write_sidecar(&path, meta)?;
+        }
+        if let Some(f) = &mut self.frames {
+            f.finish();
+        }
+        Ok(())
+    }
+}
+
+fn write_sidecar(path: &Path, meta: &TraceMeta) -> Result<(), Failure> {
+    let text = serde_json::to_string_pretty(meta).map_err(|e| Failure::failed(e.to_string()))?;
+    files::write(&trace_csv::sidecar(path), &(text + "\n"))
+}
+
+/// Reads the side-car of trace `path`; a file without one is not a trace.
+pub(super) fn read_meta(path: &Path) -> Result<TraceMeta, Failure> {
+    if !path.is_file() {
+        return Err(Failure::usage(format!(
+            "{}: no such file",
+            files::display(path)
+        )));
+    }
+    let side = trace_csv::sidecar(path);
+    if !side.is_file() {
+        return Err(Failure::usage(format!(
+            "{} is not an fcmsim trace: it has no side-car {} (traces are written by `fcmsim sim --trace FILE`, which writes both)",
+            files::display(path),
+            files::display(&side)
+        )));
+    }
+    trace_csv::parse_meta(&files::read(&side)?).map_err(|e| {
+        Failure::usage(format!(
+            "{} is not an fcmsim trace: {}: {e}",
+            files::display(path),
+            files::display(&side)
+        ))
+    })
+}
+
+/// Reads trace `path` (with its side-car), handing each tick to `sink`.
+pub(super) fn read_trace(
+    path: &Path,
+    sink: &mut dyn FnMut(&TickRows),
+) -> Result<TraceMeta, Failure> {
+    let meta = read_meta(path)?;
+    let file = std::fs::File::open(path)
+        .map_err(|e| Failure::usage(format!("cannot read {}: {e}", files::display(path))))?;
+    trace_csv::read(std::io::BufReader::new(file), &meta, sink).map_err(|e| {
+        Failure::usage(format!(
+            "{}: {e}; not a trace this version of fcmsim wrote",
+            files::display(path)
+        ))
+    })?;
+    Ok(meta)
+}
+
+#[derive(Debug, Args)]
+pub struct ReplayArgs {
+    /// A trace written by `fcmsim sim --trace FILE` (its side-car FILE.json must be beside it).
+    trace: PathBuf,
+    /// The HTML page to write.
+    #[arg(short, long)]
+    output: PathBuf,
+}
+
+impl ReplayArgs {
+    pub fn run(self) -> CmdResult {
+        let meta = read_meta(&self.trace)?;
+        let mut frames = Frames::new(&meta);
+        read_trace(&self.trace, &mut |t| frames.push(t))?;
+        frames.finish();
+        let page = viewer::html(&meta, Some(&frames), None);
+        files::write(&self.output, &page)?;
+        eprintln!(
+            "wrote {} ({} frames of {} robots, {} KiB)",
+            files::display(&self.output),
+            frames.len(),
+            meta.robots,
+            page.len() / 1024
+        );
+        Ok(OK)
+    }
+}
+
+#[derive(Debug, Args)]
+pub struct ParamsArgs {
+    /// Output format.
+    #[arg(long, value_enum, default_value_t)]
+    format: Format,
+}
+
+impl ParamsArgs {
+    pub fn run(self) -> CmdResult {
+        use crate::sim::params::{PARAMS, all_params};
+        let values = all_params(&crate::sim::SimParams::default());
+        match self.format {
+            Format::Json => {
+                let list: Vec<_> = PARAMS
+                    .iter()
+                    .zip(&values)
+                    .map(|(p, (_, v))| {
+                        serde_json::json!({"name": p.name, "unit": p.unit, "default": v,
+                            "range": p.range, "meaning": p.meaning, "settable": p.settable})
+                    })
+                    .collect();
+                println!("{}", serde_json::Value::Array(list));
+            }
+            Format::Human => {
+                let mut s = String::from(
+                    "Simulator parameters (defaults shared by `fcmsim sim` and experiments; set with `--set sim.NAME=VALUE` or an experiment's overrides):\n\n",
+                );
+                s += &format!(
+                    "{:<26} {:<12} {:>8}  {:<22} meaning\n",
+                    "name", "unit", "default", "valid"
+                );
+                for (p, (_, v)) in PARAMS.iter().zip(&values) {
+                    let name = if p.settable {
+                        format!("sim.{}", p.name)
+                    } else {
+                        format!("{} (fixed)", p.name)
+                    };
+                    s += &format!(
+                        "{name:<26} {:<12} {:>8}  {:<22} {}\n",
+                        p.unit,
+                        format!("{}", *v as f32),
+                        p.range,
+                        p.meaning
+                    );
+                }
+                print!("{s}");
+            }
+        }
+        Ok(OK)
+    }
+}

@@ -1,0 +1,282 @@
+//! The replay viewer: one self-contained HTML page (script, style and data inside, nothing
+//! fetched) that plays a recorded trial on a canvas.
+//!
+//! Size: the page keeps at most [`ROW_BUDGET`] robot-rows. A trial with more is decimated
+//! as it is recorded: frames are kept every `stride` ticks, and when the budget fills, every
+//! other kept frame is dropped and the stride doubles (the last tick is always kept). Every
+//! value is then quantised to 16 bits (numbers over their column's own range, names as
+//! indices), stored column by column with low and high bytes in separate planes (runs of
+//! equal bytes, which deflate packs well), deflated with `miniz_oxide` (pure Rust) and
+//! base64-encoded; the page inflates it with the browser's own `DecompressionStream`.
+
+use std::fmt::Write;
+
+use base64::Engine;
+use serde::Serialize;
+
+use crate::experiment::trace::{Row, TickRows, TraceMeta};
+
+/// Most robot-rows (robots x kept frames) a page holds.
+pub const ROW_BUDGET: usize = 300_000;
+
+const TEMPLATE: &str = include_str!("../../assets/viewer.html");
+
+/// Kept frames of a trial, decimated to a row budget as they arrive.
+#[derive(Debug, Clone)]
+pub struct Frames {
+    robots: usize,
+    nc: usize,
+    nb: usize,
+    budget: usize,
+    /// Ticks between kept frames.
+    stride: u64,
+    ticks: Vec<u64>,
+    rows: Vec<Row>,
+    concepts: Vec<f32>,
+    belief: Vec<f32>,
+    /// The latest tick seen, kept until [`Frames::finish`] in case it is not on the stride.
+    last: Option<(Vec<Row>, Vec<f32>, Vec<f32>)>,
+}
+
+impl Frames {
+    pub fn new(meta: &TraceMeta) -> Frames {
+        Frames::with_budget(meta, ROW_BUDGET)
+    }
+
+    pub fn with_budget(meta: &TraceMeta, budget: usize) -> Frames {
+        Frames {
+            robots: meta.robots as usize,
+            nc: meta.concepts.len(),
+            nb: if meta.belief { meta.states.len() } else { 0 },
+            budget: budget.max(2 * meta.robots as usize),
+            stride: 1,
+            ticks: Vec::new(),
+            rows: Vec::new(),
+            concepts: Vec::new(),
+            belief: Vec::new(),
+            last: None,
+        }
+    }
+
+    /// Ticks between kept frames (before the last).
+    pub fn stride(&self) -> u64 {
+        self.stride
+    }
+
+    /// Takes one tick.
+    pub fn push(&mut self, t: &TickRows) {
+        let Some(first) = t.rows.first() else {
+            return;
+        };
+        let tick = first.tick;
+        if tick % self.stride != 0 {
+            let last = self.last.get_or_insert_with(Default::default);
+            last.0.clear();
+            last.0.extend_from_slice(t.rows);
+            last.1.clear();
+            last.1.extend_from_slice(t.concepts);
+            last.2.clear();
+            last.2.extend_from_slice(t.belief);
+            return;
+        }
+        self.last = None;
+        self.ticks.push(tick);
+        self.rows.extend_from_slice(t.rows);
+        self.concepts.extend_from_slice(t.concepts);
+        self.belief.extend_from_slice(t.belief);
+        if self.rows.len() + self.robots > self.budget {
+            self.halve();
+        }
+    }
+
+    /// Keeps the frames on twice the stride.
+    fn halve(&mut self) {
+        let stride = self.stride * 2;
+        let (n, nc, nb) = (self.robots, self.nc, self.nb);
+        let mut kept = 0;
+        for f in 0..self.ticks.len() {
+            if self.ticks[f] % stride != 0 {
+                continue;
+            }
+            self.ticks[kept] = self.ticks[f];
+            self.rows.copy_within(f * n..(f + 1) * n, kept * n);
+            self.concepts
+                .copy_within(f * n * nc..(f + 1) * n * nc, kept * n * nc);
+            self.belief
+                .copy_within(f * n * nb..(f + 1) * n * nb, kept * n * nb);
+            kept += 1;
+        }
+        self.ticks.truncate(kept);
+        self.rows.truncate(kept * n);
+        self.concepts.truncate(kept * n * nc);
+        self.belief.truncate(kept * n * nb);
+        self.stride = stride;
+    }
+
+    /// Appends the last tick if it was not kept.
+    pub fn finish(&mut self) {
+        if let Some((rows, c, b)) = self.last.take() {
+            self.ticks.push(rows[0].tick);
+            self.rows.extend(rows);
+            self.concepts.extend(c);
+            self.belief.extend(b);
+        }
+    }
+
+    /// Number of kept frames.
+    pub fn len(&self) -> usize {
+        self.ticks.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.ticks.is_empty()
+    }
+}
+
+/// One column of the packed data, as the page decodes it.
+#[derive(Debug, Serialize)]
+struct Column {
+    name: String,
+    /// Value = `min + q * scale`; names and flags have min 0, scale 1.
+    min: f64,
+    scale: f64,
+}
+
+/// The data part of a page: column directory and the packed, compressed values.
+#[derive(Debug, Serialize)]
+struct Packed {
+    frames: usize,
+    robots: usize,
+    ticks: Vec<u64>,
+    stride: u64,
+    columns: Vec<Column>,
+    /// Deflated (raw) and base64-encoded bytes.
+    data: String,
+    /// Bytes before compression.
+    raw_bytes: usize,
+}
+
+fn pack(frames: &Frames) -> Packed {
+    let rows = &frames.rows;
+    let r_count = rows.len();
+    let mut columns = Vec::new();
+    let mut bytes: Vec<u8> = Vec::new();
+    let mut plane = |name: String, values: &mut dyn Iterator<Item = u16>, min: f64, scale: f64| {
+        let start = bytes.len();
+        bytes.resize(start + 2 * r_count, 0);
+        for (i, q) in values.enumerate() {
+            bytes[start + i] = q as u8;
+            bytes[start + r_count + i] = (q >> 8) as u8;
+        }
+        columns.push(Column { name, min, scale });
+    };
+    let mut quantised = |name: &str, get: &dyn Fn(usize) -> f32| {
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for i in 0..r_count {
+            let v = get(i) as f64;
+            if v.is_finite() {
+                lo = lo.min(v);
+                hi = hi.max(v);
+            }
+        }
+        if !lo.is_finite() {
+            (lo, hi) = (0.0, 0.0);
+        }
+        let scale = if hi > lo { (hi - lo) / 65534.0 } else { 1.0 };
+        // NOTE: 65535 marks a non-finite value (NaN from a controller's arithmetic).
+        let mut it = (0..r_count).map(|i| {
+            let v = get(i) as f64;
+            if v.is_finite() {
+                (((v - lo) / scale).round() as i64).clamp(0, 65534) as u16
+            } else {
+                65535
+            }
+        });
+        plane(name.to_string(), &mut it, lo, scale);
+    };
+    quantised("x", &|i| rows[i].x);
+    quantised("y", &|i| rows[i].y);
+    quantised("heading", &|i| rows[i].heading);
+    quantised("left", &|i| rows[i].left);
+    quantised("right", &|i| rows[i].right);
+    for k in 0..8 {
+        quantised(&format!("ps{k}"), &|i| rows[i].ir[k]);
+    }
+    for k in 0..3 {
+        quantised(&format!("ground{k}"), &|i| rows[i].ground[k]);
+    }
+    let (nc, nb) = (frames.nc, frames.nb);
+    for k in 0..nc {
+        quantised(&format!("concept{k}"), &|i| frames.concepts[i * nc + k]);
+    }
+    for k in 0..nb {
+        quantised(&format!("belief{k}"), &|i| frames.belief[i * nb + k]);
+    }
+    type Get<'a> = Box<dyn Fn(&Row) -> u16 + 'a>;
+    let raw: [(&str, Get); 7] = [
+        ("behaviour", Box::new(|r| r.behaviour)),
+        ("estimate", Box::new(|r| r.estimate)),
+        ("room", Box::new(|r| r.room)),
+        (
+            "flags",
+            Box::new(|r| u16::from(r.found) | u16::from(r.knows) << 1 | u16::from(r.sent) << 2),
+        ),
+        ("heard", Box::new(|r| r.heard)),
+        ("sees_lo", Box::new(|r| r.sees as u16)),
+        ("sees_hi", Box::new(|r| (r.sees >> 16) as u16)),
+    ];
+    for (name, get) in raw {
+        plane(name.into(), &mut rows.iter().map(|r| get(r)), 0.0, 1.0);
+    }
+    let raw_bytes = bytes.len();
+    let compressed = miniz_oxide::deflate::compress_to_vec(&bytes, 6);
+    Packed {
+        frames: frames.ticks.len(),
+        robots: frames.robots,
+        ticks: frames.ticks.clone(),
+        stride: frames.stride,
+        columns,
+        data: base64::engine::general_purpose::STANDARD.encode(compressed),
+        raw_bytes,
+    }
+}
+
+/// JSON safe inside a `<script>` element.
+fn script_json(v: &impl Serialize) -> String {
+    serde_json::to_string(v)
+        .unwrap_or_else(|_| "null".into())
+        .replace("</", "<\\/")
+}
+
+/// The page for `meta` with `frames` (None: the world alone). `reload` is the version token
+/// `--watch` serves at `/version`; the page polls it when loaded over http.
+pub fn html(meta: &TraceMeta, frames: Option<&Frames>, reload: Option<u64>) -> String {
+    let packed = frames.filter(|f| !f.is_empty()).map(pack);
+    let title = match &packed {
+        Some(_) => format!("{} in {} — seed {}", meta.graph, meta.world, meta.seed),
+        None => format!("world {}", meta.world),
+    };
+    let mut out =
+        String::with_capacity(TEMPLATE.len() + packed.as_ref().map_or(0, |p| p.data.len()) + 4096);
+    let body = TEMPLATE.replace("{{TITLE}}", &escape(&title)).replace(
+        "{{RELOAD}}",
+        &reload.map_or("null".into(), |v| v.to_string()),
+    );
+    // The data goes in last, by position, so no template marker can occur inside it.
+    let Some((head, tail)) = body.split_once("{{DATA}}") else {
+        return body;
+    };
+    let _ = write!(
+        out,
+        "{head}{{\"meta\":{},\"packed\":{}}}{tail}",
+        script_json(meta),
+        script_json(&packed)
+    );
+    out
+}
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}

@@ -40,10 +40,12 @@
 //! - [`sim`]: the world, e-puck kinematics, sensors (proximity, ground, camera,
 //!   range-and-bearing, odometry), collisions, metrics, spatial index.
 //! - [`experiment`]: RON experiment files lowered to validated experiments, the batch runner
-//!   (jobs, shards, resume), trial results and their CSV.
+//!   (jobs, shards, resume), trial results and their CSV, and the trial recorder for traces and
+//!   the viewer ([`experiment::trace`]: names, sensors, belief, concepts per robot per tick).
 //! - [`stats`]: Mann-Whitney U, Vargha-Delaney A, t-tests, correlations, Latin hypercube,
 //!   robustness and aleatory analyses.
-//! - [`report`]: summaries, markdown reports and SVG plots.
+//! - [`report`]: summaries, markdown reports and SVG plots; the world/paths SVG, the readable
+//!   trace CSV and the self-contained replay page ([`report::viewer`], `assets/viewer.html`).
 //! - [`cli`]: the `fcmsim` command line.
 //! - [`math`], [`rng`]: the scalar/vector types and the seedable generators.
 //!
@@ -63,7 +65,9 @@
 //!   plan state and are reused (counting-allocator tests pin this for `sim`, `compile` and
 //!   `knowledge`).
 //! - Every trial goes through [`experiment::trial::Prepared`]: `fcmsim sim`, `fcmsim bench` and
-//!   `fcmsim run` cannot disagree about what a condition means.
+//!   `fcmsim run` cannot disagree about what a condition means. A traced trial is the same
+//!   trial: the recorder only reads the simulator and controller between steps, and untraced
+//!   runs never pay for it.
 //! - `trials.csv` is the single source of truth of a run: summaries, reports and plots are
 //!   rebuilt from it alone (with `meetings.csv`, the NEAR/FAR meetings that experiments with
 //!   a landmark node record beside it, written before each trial's `trials.csv` rows).

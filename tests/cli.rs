@@ -309,8 +309,9 @@ const SIM: &[&str] = &[
 #[test]
 fn sim_table_with_a_fixed_seed() {
     let (code, text) = fcmsim(root(), SIM);
-    // Exit 1 when the time cap ends the trial (a robot has not found the target), else 0.
-    assert!(code == 0 || code == 1, "{text}");
+    // A trial that reaches its time cap is a result: exit 0 (this one is capped).
+    assert_eq!(code, 0, "{text}");
+    assert!(text.contains("time cap reached"), "{text}");
     let (code2, again) = fcmsim(root(), SIM);
     assert_eq!((code, &text), (code2, &again), "sim is deterministic");
     insta::assert_snapshot!("sim_table", text);
@@ -320,9 +321,8 @@ fn sim_table_with_a_fixed_seed() {
     let out = fcmsim_output(root(), &json);
     let v: serde_json::Value =
         serde_json::from_slice(&out.stdout).expect("sim --format json prints JSON");
-    // Exit 1 exactly when the time cap ended the trial.
-    assert_eq!(code, i32::from(v["censored"].as_bool().unwrap()), "{text}");
-    assert_eq!(out.status.code(), Some(code));
+    assert_eq!(v["censored"], true, "{text}");
+    assert_eq!(out.status.code(), Some(0));
     insta::assert_snapshot!("sim_json", serde_json::to_string_pretty(&v).unwrap());
 }
 
@@ -333,26 +333,43 @@ fn sim_trace_then_render_draws_paths() {
     let svg = dir.join("world.svg");
     let mut args = SIM.to_vec();
     let trace_arg = trace.display().to_string();
-    args.extend(["--trace", &trace_arg]);
+    args.extend(["--trace", &trace_arg, "--trace-belief"]);
     let out = fcmsim_output(root(), &args);
     assert!(
-        matches!(out.status.code(), Some(0 | 1)),
+        out.status.code() == Some(0),
         "{}",
         describe(&out, Some(&dir))
     );
     let rows = std::fs::read_to_string(&trace).unwrap();
     let mut lines = rows.lines();
-    assert_eq!(
-        lines.next(),
-        Some("tick,robot,x,y,heading,left,right,behaviour,estimate")
-    );
-    // Two robots, one row each per tick, at most 40 s at 10 ticks per second.
+    let header = lines.next().unwrap();
+    insta::assert_snapshot!("trace_header", header.replace(',', "\n"));
+    let columns: Vec<&str> = header.split(',').collect();
+    // Two robots, one row each per tick, at most 40 s at 10 ticks per second; names, not
+    // indices, in the behaviour and room columns.
+    let col = |name: &str| columns.iter().position(|c| *c == name).unwrap();
     let mut per_tick: std::collections::BTreeMap<u64, Vec<u32>> = Default::default();
+    let behaviours = [
+        "escape",
+        "back_off",
+        "detailed_search",
+        "go_to_next_room",
+        "",
+    ];
+    let rooms = ["R1", "R2", "R3", "R4", ""];
     for l in lines {
-        let mut f = l.split(',');
-        let tick: u64 = f.next().unwrap().parse().unwrap();
-        let robot: u32 = f.next().unwrap().parse().unwrap();
-        assert_eq!(f.count(), 7, "{l}");
+        let f: Vec<&str> = l.split(',').collect();
+        assert_eq!(f.len(), columns.len(), "{l}");
+        let tick: u64 = f[0].parse().unwrap();
+        let robot: u32 = f[2].parse().unwrap();
+        assert!(behaviours.contains(&f[col("behaviour")]), "{l}");
+        assert!(rooms.contains(&f[col("room")]), "{l}");
+        assert!(rooms.contains(&f[col("estimate")]), "{l}");
+        assert!(["0", "1"].contains(&f[col("found")]), "{l}");
+        let belief: f64 = (1..=4)
+            .map(|k| f[col(&format!("belief.R{k}"))].parse::<f64>().unwrap())
+            .sum();
+        assert!((belief - 1.0).abs() < 1e-3, "the belief sums to 1: {l}");
         per_tick.entry(tick).or_default().push(robot);
     }
     let last = *per_tick.keys().next_back().unwrap();
@@ -362,22 +379,24 @@ fn sim_trace_then_render_draws_paths() {
         per_tick.values().all(|r| r == &[0, 1]),
         "both robots each tick"
     );
+    // The side-car records what ran; the scene is the placed world.
+    let side = std::fs::read_to_string(dir.join("trace.csv.json")).unwrap();
+    let mut meta: serde_json::Value = serde_json::from_str(&side).unwrap();
+    let rooms: Vec<&str> = meta["scene"]["rooms"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(rooms, ["R1", "R2", "R3", "R4"]);
+    assert_eq!(meta["scene"]["starts"].as_array().unwrap().len(), 2);
+    assert_eq!(meta["fcmsim"], env!("CARGO_PKG_VERSION"));
+    meta["fcmsim"] = "[version]".into();
+    meta["scene"] = "[scene]".into();
+    insta::assert_json_snapshot!("trace_sidecar", meta);
 
     let svg_arg = svg.display().to_string();
-    let render = [
-        "render",
-        "worlds/four_rooms.world",
-        "--layout",
-        "one_to_one",
-        "--robots",
-        "2",
-        "--seed",
-        "7",
-        "--trace",
-        &trace_arg,
-        "-o",
-        &svg_arg,
-    ];
+    let render = ["render", "--trace", &trace_arg, "-o", &svg_arg];
     let out = fcmsim_output(root(), &render);
     let text = describe(&out, Some(&dir));
     assert_eq!(out.status.code(), Some(0), "{text}");
@@ -385,7 +404,40 @@ fn sim_trace_then_render_draws_paths() {
     assert!(drawing.starts_with("<svg"), "{drawing}");
     assert!(drawing.trim_end().ends_with("</svg>"));
     assert_eq!(drawing.matches("<path").count(), 2, "one path per robot");
+    assert!(drawing.contains(">robot 1</text>"), "a legend");
     insta::assert_snapshot!("render_trace", text);
+
+    // A page from the trace on disk: self-contained (no src= or href= to anything).
+    let page = dir.join("trace.html");
+    let page_arg = page.display().to_string();
+    let out = fcmsim_output(root(), &["replay", &trace_arg, "-o", &page_arg]);
+    assert_eq!(out.status.code(), Some(0), "{}", describe(&out, Some(&dir)));
+    let html = std::fs::read_to_string(&page).unwrap();
+    assert!(html.contains("DecompressionStream") && html.contains("\"fcmsim-trace\""));
+    assert!(
+        !html.contains(" src=") && !html.contains("href="),
+        "nothing fetched"
+    );
+}
+
+#[test]
+fn replay_and_render_refuse_what_is_not_a_trace() {
+    let dir = scratch("not-a-trace");
+    let csv = dir.join("trials.csv");
+    std::fs::write(&csv, "condition,trial,seed,robot\nprior,0,1,0\n").unwrap();
+    let csv_arg = csv.display().to_string();
+    let out_arg = dir.join("x.svg").display().to_string();
+    let (code, text) = fcmsim(root(), &["render", "--trace", &csv_arg, "-o", &out_arg]);
+    assert_eq!(code, 2, "{text}");
+    assert!(text.contains("is not an fcmsim trace"), "{text}");
+    assert!(!dir.join("x.svg").exists());
+    let (code, text) = fcmsim(root(), &["replay", &csv_arg, "-o", &out_arg]);
+    assert_eq!(code, 2, "{text}");
+    // A side-car of something else is refused too.
+    std::fs::write(dir.join("trials.csv.json"), "{\"seed\": 1}").unwrap();
+    let (code, text) = fcmsim(root(), &["replay", &csv_arg, "-o", &out_arg]);
+    assert_eq!(code, 2, "{text}");
+    assert!(text.contains("not an fcmsim trace side-car"), "{text}");
 }
 
 #[test]

@@ -16,6 +16,15 @@ mod kinematics;
 
 use kinematics::arc;
 
+/// The default e-puck without IR noise: these tests pin the exact physics and sensor curves
+/// (the default's noise of +-0.05 is the study's, see `SimParams`).
+fn noiseless() -> SimParams {
+    SimParams {
+        proximity_noise: 0.0,
+        ..SimParams::default()
+    }
+}
+
 fn v(x: Real, y: Real) -> Vec2 {
     Vec2::new(x, y)
 }
@@ -33,9 +42,7 @@ fn run_ticks(sim: &mut Sim, c: &mut impl Controller, ticks: u64) {
 
 #[test]
 fn straight_drive_distance() {
-    let mut sim = Scene::new(4.0, 4.0)
-        .robot(1.0, 2.0, 0.0)
-        .sim(SimParams::default());
+    let mut sim = Scene::new(4.0, 4.0).robot(1.0, 2.0, 0.0).sim(noiseless());
     let mut c = Scripted::uniform(1, 0.1, 0.1);
     run_ticks(&mut sim, &mut c, 50);
     let p = sim.pose(0);
@@ -47,9 +54,7 @@ fn straight_drive_distance() {
 
 #[test]
 fn wheel_difference_turn_rate() {
-    let mut sim = Scene::new(4.0, 4.0)
-        .robot(2.0, 2.0, 0.0)
-        .sim(SimParams::default());
+    let mut sim = Scene::new(4.0, 4.0).robot(2.0, 2.0, 0.0).sim(noiseless());
     let mut c = Scripted::uniform(1, -0.05, 0.05);
     run_ticks(&mut sim, &mut c, 10);
     let omega = 0.1 / 0.053;
@@ -59,9 +64,7 @@ fn wheel_difference_turn_rate() {
         "turning in place"
     );
     // Commands beyond full speed are clamped to 0.2 m/s.
-    let mut sim = Scene::new(4.0, 4.0)
-        .robot(1.0, 2.0, 0.0)
-        .sim(SimParams::default());
+    let mut sim = Scene::new(4.0, 4.0).robot(1.0, 2.0, 0.0).sim(noiseless());
     let mut c = Scripted::uniform(1, 5.0, 5.0);
     run_ticks(&mut sim, &mut c, 10);
     assert_close(sim.pose(0).pos.x, 1.2, 1e-5, "clamped speed");
@@ -75,7 +78,7 @@ fn proximity_follows_response_curve() {
         let mut sim = Scene::new(3.0, 3.0)
             .wall(v(0.5, y), v(1.5, y + 0.1))
             .robot(1.0, 1.0, 0.0)
-            .sim(SimParams::default());
+            .sim(noiseless());
         sim.step(&mut Scripted::uniform(1, 0.0, 0.0));
         let p = sim.sensors().proximity(0);
         assert_close(
@@ -96,7 +99,7 @@ fn proximity_follows_response_curve() {
     let mut sim = Scene::new(3.0, 3.0)
         .cylinder(v(1.0 + EPUCK_RADIUS + 0.01 + 0.1, 1.0), 0.1)
         .robot(1.0, 1.0, 0.0)
-        .sim(SimParams::default());
+        .sim(noiseless());
     sim.step(&mut Scripted::uniform(1, 0.0, 0.0));
     let p = sim.sensors().proximity(0);
     assert!(p[0] > 0.3 && (p[0] - p[7]).abs() < 1e-5, "{p:?}");
@@ -104,7 +107,7 @@ fn proximity_follows_response_curve() {
     let mut sim = Scene::new(3.0, 3.0)
         .robot(1.0, 1.0, 0.0)
         .robot(1.0, 1.0 - 2.0 * EPUCK_RADIUS - 0.02, 0.0)
-        .sim(SimParams::default());
+        .sim(noiseless());
     sim.step(&mut Scripted::uniform(2, 0.0, 0.0));
     assert_close(
         sim.sensors().proximity(0)[5],
@@ -118,7 +121,7 @@ fn proximity_follows_response_curve() {
 fn proximity_noise_stays_in_range() {
     let params = SimParams {
         proximity_noise: 0.1,
-        ..SimParams::default()
+        ..noiseless()
     };
     let mut sim = Scene::new(3.0, 3.0)
         .wall(v(0.5, 1.0 + EPUCK_RADIUS), v(1.5, 1.2))
@@ -138,7 +141,7 @@ fn proximity_noise_stays_in_range() {
 #[test]
 fn camera_sees_objects_but_not_through_walls() {
     let seen = |scene: Scene| {
-        let mut sim = scene.sim(SimParams::default());
+        let mut sim = scene.sim(noiseless());
         sim.step(&mut Scripted::uniform(1, 0.0, 0.0));
         sim.sensors().sightings(0).to_vec()
     };
@@ -185,7 +188,7 @@ impl Controller for SendAt {
 
 /// Per tick: robot 1's inbox, as (tick, sender, range, bearing, payload).
 fn heard(scene: Scene, send_at: Vec<u64>, ticks: u64) -> Vec<(u64, RobotId, Real, Real, Vec<u8>)> {
-    let mut sim = scene.sim(SimParams::default());
+    let mut sim = scene.sim(noiseless());
     let mut c = SendAt(send_at);
     let mut out = Vec::new();
     for _ in 0..ticks {
@@ -228,7 +231,7 @@ fn radio_range_latency_and_walls() {
     // Drop probability 1 loses everything.
     let mut sim = pair(0.3).sim(SimParams {
         rab_drop: 1.0,
-        ..SimParams::default()
+        ..noiseless()
     });
     let mut c = SendAt((0..5).collect());
     for _ in 0..5 {
@@ -254,7 +257,7 @@ fn ground_reads_black_red_white() {
         .robot(1.0 - 0.03, 1.0, 0.0) // ground sensors at x = 1.0, over black
         .robot(3.0 - 0.03, 3.0, 0.0) // over the red disk
         .robot(2.0, 2.0, 0.0) // white floor
-        .sim(SimParams::default());
+        .sim(noiseless());
     sim.step(&mut Scripted::uniform(3, 0.0, 0.0));
     let s = sim.sensors();
     assert_eq!(s.ground(0), &[0.0, 0.0, 0.0]);
@@ -270,7 +273,7 @@ fn ground_reads_black_red_white() {
     // A robot half over the edge: the side sensor facing the paint reads black only.
     let mut sim = scene
         .robot(1.1 - 0.03 + 0.0, 1.1 - 0.0045, 0.0)
-        .sim(SimParams::default());
+        .sim(noiseless());
     sim.step(&mut Scripted::uniform(1, 0.0, 0.0));
     assert_eq!(sim.sensors().ground(0), &[0.0, 0.0, 1.0]);
 }
@@ -303,7 +306,7 @@ fn gateway_crossings_rooms_and_learning_time() {
             PaintKind::Gateway,
         )
         .robot(1.5, 1.0, 0.0)
-        .sim(SimParams::default());
+        .sim(noiseless());
     let mut c = Scripted::uniform(1, 0.2, 0.2);
     c.knows_from[0] = Some(7);
     run_ticks(&mut sim, &mut c, 50);
@@ -325,7 +328,7 @@ fn robots_stop_at_walls_and_each_other() {
         .robot(1.0, 1.0, 0.0)
         .robot(1.0, 2.0, 0.0)
         .robot(1.2, 2.0, PI)
-        .sim(SimParams::default());
+        .sim(noiseless());
     let mut c = Scripted::uniform(3, 0.2, 0.2);
     run_ticks(&mut sim, &mut c, 60);
     assert!(
@@ -355,7 +358,7 @@ fn to_start_frame(sim: &Sim, start: fcmsim::sim::Pose, r: usize) -> (Vec2, Real)
 fn odometry_exact_without_error() {
     let scene = Scene::new(6.0, 6.0).robot(3.0, 3.0, 0.7);
     let start = scene.world().starts[0];
-    let mut sim = scene.sim(SimParams::default());
+    let mut sim = scene.sim(noiseless());
     let mut c = Scripted::uniform(1, 0.1, 0.15);
     run_ticks(&mut sim, &mut c, 200);
     let (local, th) = to_start_frame(&sim, start, 0);
@@ -372,7 +375,7 @@ fn odometry_exact_without_error() {
 fn odometry_drifts_as_predicted_with_systematic_error() {
     let params = SimParams {
         odometry_error: 0.05,
-        ..SimParams::default()
+        ..noiseless()
     };
     let scene = Scene::new(10.0, 10.0).robot(5.0, 5.0, 0.0);
     let start = scene.world().starts[0];
@@ -485,7 +488,7 @@ fn run_stops_by_rule_and_reports_censoring() {
         .robot(1.0, 1.0, 0.0)
         .robot(1.0, 3.0, PI);
     let mut c = Scripted::uniform(2, 0.1, 0.1);
-    let mut sim = scene.sim(SimParams::default());
+    let mut sim = scene.sim(noiseless());
     let out = sim.run(&mut c, StopRule::FirstFound, 1000);
     assert!(out.completed);
     // Ground sensors are 3 cm ahead; the disk edge is at 1.4 m: 0.37 m at 0.01 m per tick.
@@ -499,7 +502,7 @@ fn run_stops_by_rule_and_reports_censoring() {
         Some(out.metrics[0].search_tick.unwrap() as f64 / 10.0)
     );
     assert_eq!(out.metrics[1].search_tick, None);
-    let mut sim = scene.sim(SimParams::default());
+    let mut sim = scene.sim(noiseless());
     let out = sim.run(&mut c, StopRule::AllFound, 200);
     assert!(
         !out.completed,
@@ -507,11 +510,11 @@ fn run_stops_by_rule_and_reports_censoring() {
     );
     assert_eq!(out.ticks, 200);
     assert_eq!(out.seconds(), 20.0);
-    let mut sim = scene.sim(SimParams::default());
+    let mut sim = scene.sim(noiseless());
     let mut stop = Scripted::uniform(2, 0.1, 0.1);
     let out = sim.run(&mut stop, StopRule::Aggregated(1), 1000);
     assert!(out.completed && out.ticks < 50);
-    let mut sim = scene.sim(SimParams::default());
+    let mut sim = scene.sim(noiseless());
     assert!(!sim.run(&mut stop, StopRule::Aggregated(2), 300).completed);
 }
 
@@ -520,7 +523,7 @@ fn trace_rows_report_pose_and_commands() {
     let mut sim = Scene::new(4.0, 4.0)
         .robot(1.0, 1.0, 0.5)
         .robot(2.0, 2.0, -0.5)
-        .sim(SimParams::default());
+        .sim(noiseless());
     let mut c = Scripted::uniform(2, 0.05, 9.0);
     let mut rows = Vec::new();
     sim.step_traced(&mut c, &mut |r| rows.push(*r));
@@ -545,7 +548,7 @@ fn radio_noise_stays_within_bounds() {
         .sim(SimParams {
             rab_range_noise: 0.01,
             rab_bearing_noise: 0.1,
-            ..SimParams::default()
+            ..noiseless()
         });
     let mut c = SendAt((0..40).collect());
     let mut ranges = Vec::new();

@@ -166,7 +166,7 @@ impl ParamsArgs {
                     "Simulator parameters (defaults shared by `fcmsim sim` and experiments; set with `--set sim.NAME=VALUE` or an experiment's overrides):\n\n",
                 );
                 s += &format!(
-                    "{:<26} {:<12} {:>8}  {:<22} meaning\n",
+                    "{:<26} {:<12} {:>8}  {:<24} meaning\n",
                     "name", "unit", "default", "valid"
                 );
                 for (p, (_, v)) in PARAMS.iter().zip(&values) {
@@ -176,7 +176,7 @@ impl ParamsArgs {
                         format!("{} (fixed)", p.name)
                     };
                     s += &format!(
-                        "{name:<26} {:<12} {:>8}  {:<22} {}\n",
+                        "{name:<26} {:<12} {:>8}  {:<24} {}\n",
                         p.unit,
                         format!("{}", *v as f32),
                         p.range,

@@ -333,3 +333,83 @@ pub fn read(
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn meta() -> TraceMeta {
+        let spec = crate::sim::testing::four_rooms_spec();
+        let mut rng = crate::rng::derive(1, &[]);
+        let world = crate::sim::World::build(&spec, 2, &mut rng).unwrap();
+        TraceMeta {
+            format: crate::experiment::trace::FORMAT.into(),
+            format_version: crate::experiment::trace::FORMAT_VERSION,
+            fcmsim: "test".into(),
+            sources: vec![],
+            graph: "g".into(),
+            world: "w".into(),
+            layout: None,
+            knowledge: None,
+            seed: 1,
+            robots: 2,
+            stop: "all found".into(),
+            max_ticks: 0,
+            ticks_per_second: 10,
+            params: Default::default(),
+            overrides: Default::default(),
+            behaviours: vec!["walk".into(), "turn".into()],
+            states: vec!["R1".into(), "R2".into()],
+            concepts: vec!["a".into()],
+            belief: true,
+            scene: crate::experiment::trace::Scene::of(&world, 0.035),
+            ticks: 0,
+            completed: false,
+        }
+    }
+
+    #[test]
+    fn rows_round_trip_through_the_csv() {
+        let m = meta();
+        let rows: Vec<Row> = (0..2)
+            .map(|r| Row {
+                tick: 3,
+                robot: r,
+                x: 1.25,
+                y: 2.5,
+                behaviour: if r == 0 { 1 } else { NONE },
+                estimate: 0,
+                room: 2,
+                found: r == 1,
+                sees: 0b101,
+                heard: 2,
+                ..Row::default()
+            })
+            .collect();
+        let mut w = TraceWriter::new(Vec::new(), &m);
+        let (concepts, belief) = ([0.5, -1.0], [0.25, 0.75, 1.0, 0.0]);
+        w.write(&TickRows {
+            rows: &rows,
+            concepts: &concepts,
+            belief: &belief,
+        });
+        let bytes = w.out.into_inner().unwrap();
+        let text = String::from_utf8(bytes.clone()).unwrap();
+        let line: Vec<&str> = text.lines().nth(1).unwrap().split(',').collect();
+        assert_eq!(line[8], "turn");
+        assert_eq!(line[10], "R3");
+        assert_eq!(line[24], "O1 O3", "{text}");
+        let mut back = Vec::new();
+        read(&bytes[..], &m, &mut |t| {
+            back.extend_from_slice(t.rows);
+            assert_eq!(t.concepts, concepts);
+            assert_eq!(t.belief, belief);
+        })
+        .unwrap();
+        assert_eq!(back, rows);
+        // A missing column is named.
+        let cut = text.replacen("heard,", "", 1);
+        let e = read(cut.as_bytes(), &m, &mut |_| {}).unwrap_err();
+        assert!(e.to_string().contains("column 27"), "{e}");
+    }
+}

@@ -280,3 +280,94 @@ fn escape(s: &str) -> String {
         .replace('<', "&lt;")
         .replace('>', "&gt;")
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::experiment::trace::Scene;
+
+    fn meta(robots: u32) -> TraceMeta {
+        let spec = crate::sim::testing::four_rooms_spec();
+        let mut rng = crate::rng::derive(1, &[]);
+        let world = crate::sim::World::build(&spec, robots as usize, &mut rng).unwrap();
+        TraceMeta {
+            format: crate::experiment::trace::FORMAT.into(),
+            format_version: crate::experiment::trace::FORMAT_VERSION,
+            fcmsim: "test".into(),
+            sources: vec![],
+            graph: "g".into(),
+            world: "w".into(),
+            layout: None,
+            knowledge: None,
+            seed: 1,
+            robots,
+            stop: "all found".into(),
+            max_ticks: 0,
+            ticks_per_second: 10,
+            params: Default::default(),
+            overrides: Default::default(),
+            behaviours: vec!["walk".into()],
+            states: vec![],
+            concepts: vec!["c".into()],
+            belief: false,
+            scene: Scene::of(&world, 0.035),
+            ticks: 0,
+            completed: false,
+        }
+    }
+
+    fn feed(frames: &mut Frames, robots: usize, ticks: u64) {
+        let mut rows = vec![Row::default(); robots];
+        let mut concepts = vec![0.0; robots];
+        for t in 0..ticks {
+            for (r, row) in rows.iter_mut().enumerate() {
+                row.tick = t;
+                row.robot = r as u32;
+                row.x = t as f32 * 0.01;
+                concepts[r] = t as f32;
+            }
+            frames.push(&TickRows {
+                rows: &rows,
+                concepts: &concepts,
+                belief: &[],
+            });
+        }
+        frames.finish();
+    }
+
+    #[test]
+    fn a_long_trial_is_decimated_to_the_budget_keeping_the_last_tick() {
+        let m = meta(4);
+        let mut frames = Frames::with_budget(&m, 1000);
+        feed(&mut frames, 4, 10_001);
+        assert!(frames.rows.len() <= 1000 + 4, "{}", frames.rows.len());
+        // 10 001 ticks in at most 250 frames: every 64th tick (every 32nd would be 313 frames).
+        assert_eq!(frames.stride(), 64);
+        assert!(frames.ticks.windows(2).all(|w| w[0] < w[1]));
+        assert!(frames.ticks[..frames.len() - 1].iter().all(|t| t % 64 == 0));
+        assert_eq!(*frames.ticks.last().unwrap(), 10_000);
+        // Rows and values moved with their frames.
+        for (f, &t) in frames.ticks.iter().enumerate() {
+            assert_eq!(frames.rows[f * 4 + 3].tick, t);
+            assert_eq!(frames.concepts[f * 4 + 3], t as f32);
+        }
+    }
+
+    #[test]
+    fn a_short_trial_keeps_every_tick_and_the_page_carries_it() {
+        let m = meta(2);
+        let mut frames = Frames::new(&m);
+        feed(&mut frames, 2, 50);
+        assert_eq!((frames.len(), frames.stride()), (50, 1));
+        let page = html(&m, Some(&frames), Some(3));
+        assert!(page.contains("const RELOAD = 3;"));
+        assert!(!page.contains("{{"), "every marker is filled");
+        let packed = pack(&frames);
+        // 16 quantised columns + 1 concept + 7 categorical, two bytes per row each.
+        assert_eq!(packed.columns.len(), 24);
+        assert_eq!(packed.raw_bytes, 24 * 2 * 100);
+        let x = packed.columns.iter().find(|c| c.name == "x").unwrap();
+        assert_eq!(x.min, 0.0);
+        assert!((x.min + 65534.0 * x.scale - 0.49).abs() < 1e-6);
+    }
+}

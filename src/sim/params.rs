@@ -169,7 +169,7 @@ pub const PARAMS: &[ParamInfo] = &[
     ParamInfo {
         name: "odometry_error",
         unit: "factor",
-        range: "0..1 (capped at 0.9)",
+        range: "0 <= e < 1, capped 0.9",
         meaning: "systematic odometry error e: wheel and wheelbase factors drawn in [1-e, 1+e]",
         settable: true,
     },

@@ -1,0 +1,287 @@
+//! Seeing a run: `sim --from` re-runs one trial of a run folder bit for bit, `sim --watch`
+//! re-runs on a save, `params` lists the simulator's parameters, a closed pipe ends quietly.
+//! (The viewer page itself is tested in a browser: tests/browser.)
+
+use std::io::{BufRead, BufReader, Read};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::sync::mpsc;
+use std::time::Duration;
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("replay-{name}"));
+    if dir.exists() {
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn command(args: &[&str]) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_fcmsim"));
+    c.args(args).current_dir(root()).env("NO_COLOR", "1");
+    c
+}
+
+fn run(args: &[&str]) -> Output {
+    command(args).output().expect("the fcmsim binary runs")
+}
+
+fn text(out: &Output) -> String {
+    format!(
+        "status {:?}\n{}{}",
+        out.status.code(),
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    )
+}
+
+const FIXTURE: &str = "tests/fixtures/experiments/runner.ron";
+
+#[test]
+fn from_a_run_folder_reproduces_the_trials_rows() {
+    let dir = scratch("from");
+    let out_arg = dir.join("run").display().to_string();
+    let out = run(&[
+        "run", FIXTURE, "--trials", "3", "--jobs", "2", "-q", "--out", &out_arg,
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out));
+    let trials = std::fs::read_to_string(dir.join("run/trials.csv")).unwrap();
+    for (condition, trial) in [
+        ("prior", "1"),
+        ("swarm", "2"),
+        ("noise/sim.proximity_noise=0.1", "0"),
+    ] {
+        let page = dir.join(format!("{}-{trial}.html", condition.replace('/', "_")));
+        let page_arg = page.display().to_string();
+        let args = [
+            "sim",
+            "--from",
+            &out_arg,
+            "--condition",
+            condition,
+            "--trial",
+            trial,
+            "--experiment",
+            FIXTURE,
+            "--html",
+            &page_arg,
+            "--format",
+            "json",
+        ];
+        let out = run(&args);
+        let t = text(&out);
+        assert_eq!(out.status.code(), Some(0), "{t}");
+        assert!(t.contains("same results as trial"), "{t}");
+        // The re-run's robots are the rows of trials.csv, to the last digit.
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let prefix = format!("{condition},{trial},");
+        let rows: Vec<&str> = trials.lines().filter(|l| l.starts_with(&prefix)).collect();
+        assert_eq!(rows.len(), v["robots"].as_array().unwrap().len(), "{t}");
+        for (row, robot) in rows.iter().zip(v["robots"].as_array().unwrap()) {
+            let distance = row.rsplit(',').next().unwrap();
+            assert_eq!(
+                distance,
+                format!("{:.3}", robot["distance"].as_f64().unwrap()),
+                "{row}"
+            );
+        }
+        assert!(page.is_file());
+    }
+    // Without --experiment, the definition is looked for as experiments/NAME.ron: not there.
+    let out = run(&[
+        "sim",
+        "--from",
+        &out_arg,
+        "--condition",
+        "prior",
+        "--trial",
+        "0",
+    ]);
+    let t = text(&out);
+    assert_eq!(out.status.code(), Some(2), "{t}");
+    assert!(t.contains("give it with --experiment FILE"), "{t}");
+    let out = run(&[
+        "sim",
+        "--from",
+        &out_arg,
+        "--condition",
+        "prio",
+        "--trial",
+        "0",
+        "--experiment",
+        FIXTURE,
+    ]);
+    let t = text(&out);
+    assert_eq!(out.status.code(), Some(2), "{t}");
+    assert!(t.contains("did you mean `prior`?"), "{t}");
+}
+
+/// Lines of a child's stream, delivered as they come.
+fn lines(stream: impl Read + Send + 'static) -> mpsc::Receiver<String> {
+    let (tx, rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        for line in BufReader::new(stream).lines() {
+            let Ok(line) = line else { break };
+            if tx.send(line).is_err() {
+                break;
+            }
+        }
+    });
+    rx
+}
+
+/// Waits for a line containing `needle`, returning everything read so far.
+fn wait_for(rx: &mpsc::Receiver<String>, needle: &str, seen: &mut String) {
+    loop {
+        match rx.recv_timeout(Duration::from_secs(60)) {
+            Ok(l) => {
+                seen.push_str(&l);
+                seen.push('\n');
+                if l.contains(needle) {
+                    return;
+                }
+            }
+            Err(_) => panic!("no `{needle}` within 60 s:\n{seen}"),
+        }
+    }
+}
+
+#[test]
+fn watch_reruns_when_a_watched_file_is_saved() {
+    let dir = scratch("watch");
+    for f in ["semantic_search.fcm", "behaviours.fcm"] {
+        std::fs::copy(root().join("graphs").join(f), dir.join(f)).unwrap();
+    }
+    let graph = dir.join("semantic_search.fcm");
+    let graph_arg = graph.display().to_string();
+    let mut child = command(&[
+        "sim",
+        &graph_arg,
+        "worlds/four_rooms.world",
+        "--graph",
+        "semantic_search",
+        "--knowledge",
+        "one_to_one",
+        "--robots",
+        "2",
+        "--max-time",
+        "30",
+        "--watch",
+    ])
+    .stdout(Stdio::piped())
+    .stderr(Stdio::piped())
+    .spawn()
+    .unwrap();
+    let out = lines(child.stdout.take().unwrap());
+    let err = lines(child.stderr.take().unwrap());
+    let (mut so, mut se) = (String::new(), String::new());
+    wait_for(&out, "robot  search time", &mut so);
+    wait_for(&err, "waiting for a change to 3 files", &mut se);
+    // An edit in an import: the run stops on the error, and says so.
+    let import = dir.join("behaviours.fcm");
+    let original = std::fs::read_to_string(&import).unwrap();
+    std::fs::write(&import, format!("{original}\nconcept broken = \n")).unwrap();
+    wait_for(&err, "[watch] run 2", &mut se);
+    wait_for(&err, "waiting for a change", &mut se);
+    assert!(se.contains("error"), "{se}");
+    // Fixed, with another weight in the graph: a new table.
+    std::fs::write(&import, &original).unwrap();
+    let text = std::fs::read_to_string(&graph).unwrap();
+    std::fs::write(
+        &graph,
+        text.replace(
+            "obstacle_avoidance(w = -0.5 m/s)",
+            "obstacle_avoidance(w = -0.3 m/s)",
+        ),
+    )
+    .unwrap();
+    wait_for(&err, "[watch] run 3", &mut se);
+    wait_for(&out, "robot  search time", &mut so);
+    child.kill().unwrap();
+    let _ = child.wait();
+    assert_eq!(so.matches("robot  search time").count(), 2, "{so}");
+}
+
+#[test]
+fn params_lists_every_parameter_and_set_suggests_names() {
+    let out = run(&["params"]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out));
+    insta::assert_snapshot!("params", String::from_utf8_lossy(&out.stdout));
+    let out = run(&["params", "--format", "json"]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let noise = v
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["name"] == "proximity_noise")
+        .unwrap();
+    assert_eq!(
+        noise["default"], 0.05,
+        "the study's IR noise is the default"
+    );
+    let out = run(&[
+        "sim",
+        "graphs/semantic_search.fcm",
+        "worlds/four_rooms.world",
+        "--graph",
+        "semantic_search",
+        "--set",
+        "sim.proximty_noise=0",
+    ]);
+    let t = text(&out);
+    assert_eq!(out.status.code(), Some(1), "{t}");
+    assert!(t.contains("did you mean `sim.proximity_noise`?"), "{t}");
+}
+
+#[test]
+fn hmm_prior_without_knowledge_defaults_to_the_one_fitting_table() {
+    let out = run(&[
+        "sim",
+        "graphs/semantic_search.fcm",
+        "worlds/four_rooms.world",
+        "--graph",
+        "semantic_search",
+        "--max-time",
+        "5",
+    ]);
+    let t = text(&out);
+    assert_eq!(out.status.code(), Some(0), "{t}");
+    assert!(
+        t.contains("has an hmm(prior) node and no --knowledge was given: using `one_to_one`"),
+        "{t}"
+    );
+}
+
+#[test]
+fn a_closed_pipe_ends_quietly() {
+    for args in [
+        &["lints"][..],
+        &[
+            "sim",
+            "graphs/semantic_search.fcm",
+            "worlds/four_rooms.world",
+            "--graph",
+            "semantic_search",
+            "--max-time",
+            "2",
+        ],
+    ] {
+        let mut child = command(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        // The reader goes away before anything is written (as `head` does once it has its
+        // lines), so the first write meets a closed pipe.
+        drop(child.stdout.take());
+        let out = child.wait_with_output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(0), "{args:?}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{stderr}");
+    }
+}

@@ -226,7 +226,7 @@ fn pack(frames: &Frames) -> Packed {
         ("sees_hi", Box::new(|r| (r.sees >> 16) as u16)),
     ];
     for (name, get) in raw {
-        plane(name.into(), &mut rows.iter().map(|r| get(r)), 0.0, 1.0);
+        plane(name.into(), &mut rows.iter().map(get), 0.0, 1.0);
     }
     let raw_bytes = bytes.len();
     let compressed = miniz_oxide::deflate::compress_to_vec(&bytes, 6);

@@ -113,7 +113,8 @@ pub fn world_svg(scene: &Scene, paths: &[Path]) -> String {
             r##" stroke="#222" stroke-width="0.01""##,
         );
     }
-    let radius = scene.robot_radius;
+    // Markers are drawn larger than an e-puck (3.5 cm is 2 px here), so they can be seen.
+    let radius = scene.robot_radius.max(0.07);
     for (i, path) in paths.iter().enumerate() {
         if path.len() >= 2 {
             let mut d = String::new();

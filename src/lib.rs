@@ -41,10 +41,13 @@
 //!   range-and-bearing, odometry), collisions, metrics, spatial index.
 //! - [`experiment`]: RON experiment files lowered to validated experiments, the batch runner
 //!   (jobs, shards, resume), trial results and their CSV (read back validated against the
-//!   experiment, `experiment::csvio`), and a run's provenance (`experiment::provenance`).
+//!   experiment, `experiment::csvio`), a run's provenance (`experiment::provenance`), and the
+//!   trial recorder for traces and the viewer ([`experiment::trace`]: names, sensors, belief,
+//!   concepts per robot per tick).
 //! - [`stats`]: Mann-Whitney U, Vargha-Delaney A, t-tests, correlations, Latin hypercube,
 //!   robustness and aleatory analyses.
-//! - [`report`]: summaries, markdown reports and SVG plots.
+//! - [`report`]: summaries, markdown reports and SVG plots; the world/paths SVG, the readable
+//!   trace CSV and the self-contained replay page ([`report::viewer`], `assets/viewer.html`).
 //! - [`cli`]: the `fcmsim` command line, and the run folder's lock and crash-safe writes.
 //! - [`math`], [`rng`]: the scalar/vector types and the seedable generators.
 //!
@@ -64,7 +67,9 @@
 //!   plan state and are reused (counting-allocator tests pin this for `sim`, `compile` and
 //!   `knowledge`).
 //! - Every trial goes through [`experiment::trial::Prepared`]: `fcmsim sim`, `fcmsim bench` and
-//!   `fcmsim run` cannot disagree about what a condition means.
+//!   `fcmsim run` cannot disagree about what a condition means. A traced trial is the same
+//!   trial: the recorder only reads the simulator and controller between steps, and untraced
+//!   runs never pay for it.
 //! - `trials.csv` is the single source of truth of a run: summaries, reports and plots are
 //!   rebuilt from it alone (with `meetings.csv`, the NEAR/FAR meetings that experiments with
 //!   a landmark node record beside it, written before each trial's `trials.csv` rows).

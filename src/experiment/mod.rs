@@ -5,4 +5,5 @@ pub mod provenance;
 pub mod results;
 pub mod runner;
 pub mod spec;
+pub mod trace;
 pub mod trial;

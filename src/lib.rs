@@ -79,6 +79,7 @@ pub mod cli;
 pub mod compile;
 pub mod experiment;
 pub mod knowledge;
+pub mod nodes;
 pub mod report;
 pub mod sim;
 pub mod stats;

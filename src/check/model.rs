@@ -6,6 +6,11 @@
 
 use crate::math::Real;
 
+// The vocabulary lives in the node catalogue; re-exported so that a model reads whole.
+pub use crate::nodes::{
+    Binding, Dominate, Exchange, KnowledgeOutput, LandmarkOutput, SensorDevice, Side, StreamDevice,
+};
+
 /// Index of a concept in [`GraphModel::concepts`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct ConceptId(pub u32);
@@ -72,29 +77,6 @@ pub enum Combine {
     Min,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Side {
-    Left,
-    Right,
-}
-
-/// Sensor devices with a numeric value.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum SensorDevice {
-    Proximity(u8),
-    Ground(u8),
-    OnTarget,
-    OnGateway,
-}
-
-/// Sensor devices that deliver a stream (consumed only by knowledge concepts).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum StreamDevice {
-    Camera,
-    Messages,
-    Odometry,
-}
-
 /// A value that is either fixed or read from a concept (durations, random bounds).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Operand {
@@ -110,18 +92,6 @@ pub enum Resample {
     Every(Real),
 }
 
-/// What a knowledge concept exchanges with neighbours.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Exchange {
-    /// No messages.
-    None,
-    /// Section 6: learned target-room objects are sent and relayed.
-    Learned,
-    /// Section 7: (estimated room, confidence) is sent; higher confidence wins; belief reset
-    /// on crossing a gateway.
-    Estimate,
-}
-
 /// The Room Confidence node (an HMM forward filter).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HmmNode {
@@ -133,26 +103,6 @@ pub struct HmmNode {
     pub on_gateway: Option<ConceptId>,
     pub messages: Option<ConceptId>,
     pub radio: Option<ConceptId>,
-}
-
-/// Outputs of a knowledge concept, reached as `room.in_target` and so on.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum KnowledgeOutput {
-    /// 1 when the estimated state is the target state.
-    InTarget,
-    /// Probability of the estimated state.
-    Confidence,
-    /// Index of the estimated state.
-    State,
-    /// 1 when the robot holds knowledge (prior, learned or received).
-    Knows,
-}
-
-/// Which description wins when a near and a far one conflict (landmark method).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Dominate {
-    Near,
-    Far,
 }
 
 /// The semantic landmark labelling node (study section 8, item 7), `landmarks(...)`.
@@ -178,21 +128,6 @@ pub struct LandmarkNode {
     pub radio: Option<ConceptId>,
     /// Rising edge: choose a new heading.
     pub turn: Option<ConceptId>,
-}
-
-/// Outputs of a landmark node, reached as `marks.step` and so on.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum LandmarkOutput {
-    /// Step length by the robot's description, s.
-    Step,
-    /// Chosen heading minus odometry heading, rad, in (-pi, pi].
-    Error,
-    /// 1 when the robot holds labels or a description.
-    Knows,
-    /// 1 while the robot's description is near.
-    Near,
-    /// 1 while the robot's description is far.
-    Far,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -237,6 +172,17 @@ pub enum ConceptKind {
 }
 
 impl ConceptKind {
+    /// The device the concept binds, if it is a sensor, stream or actuator.
+    pub fn binding(&self) -> Option<Binding> {
+        Some(match *self {
+            ConceptKind::Sensor(d) => Binding::Sensor(d),
+            ConceptKind::Stream(d) => Binding::Stream(d),
+            ConceptKind::Wheel(s) => Binding::Wheel(s),
+            ConceptKind::Broadcast => Binding::Broadcast,
+            _ => return None,
+        })
+    }
+
     /// Appends the concepts this kind reads besides its edges (operands, device inputs, the
     /// node behind an output) to `out`, in a fixed order.
     pub fn inputs(&self, out: &mut Vec<ConceptId>) {

@@ -37,11 +37,11 @@ use super::lints::{graph as graph_lints, names};
 use super::scope::{Ctx, ItemKind, LocalValue, Locals, NoLocals, path_text, unit_mismatch};
 use super::units::{Dim, Quantity};
 
-/// Default hop-count of a robot on the target (`landmarks(hops = N)`).
-pub const LANDMARK_HOPS: u8 = 5;
+use crate::nodes::Kind;
+pub use crate::nodes::LANDMARK_HOPS;
 
 /// Full wheel speed of the e-puck (m/s): the default wheel range.
-pub const WHEEL_SPEED: Real = 0.2;
+pub const WHEEL_SPEED: Real = crate::sim::params::EPUCK_MAX_WHEEL_SPEED;
 /// Default epsilon of the iterative update rules.
 pub const DEFAULT_EPSILON: Real = 0.001;
 /// Default iteration cap of the iterative update rules.
@@ -353,66 +353,53 @@ impl<'c, 'p> Builder<'c, 'p> {
         None
     }
 
-    /// A device call: kind, range and dimension.
+    /// A device call: kind, range and dimension, from the catalogue's device table.
     fn device(&self, call: &ast::Call) -> Option<(ConceptKind, (Real, Real), Dim)> {
+        use crate::nodes::device::{self, Index};
         let name = call.name.name.as_str();
-        let index = |max: u8| -> Option<u8> {
-            let arg = call.args.first().filter(|_| call.args.len() == 1);
-            let Some(arg) = arg else {
-                self.cx.emit(
-                    names::MISSING_ARGUMENT
-                        .at(call.span, format!("`{name}` takes one index"))
-                        .with_label(format!("write `{name}(0)` .. `{name}({max})`")),
-                );
-                return None;
-            };
-            let v = match &arg.value.kind {
-                ast::ExprKind::Quantity(q) if q.unit.is_none() => q.value,
-                _ => {
+        let Some(spec) = device::device_by_name(name) else {
+            let known = device::DEVICES.iter().map(|d| d.name);
+            self.cx.unknown(call.name.span, "device", name, known);
+            return None;
+        };
+        let index = match spec.index {
+            Index::None => 0,
+            Index::Count(count) => {
+                let max = count - 1;
+                let arg = call.args.first().filter(|_| call.args.len() == 1);
+                let Some(arg) = arg else {
                     self.cx.emit(
-                        names::BAD_VALUE.at(arg.span, "sensor index must be a plain integer"),
+                        names::MISSING_ARGUMENT
+                            .at(call.span, format!("`{name}` takes one index"))
+                            .with_label(format!("write `{name}(0)` .. `{name}({max})`")),
+                    );
+                    return None;
+                };
+                let v = match &arg.value.kind {
+                    ast::ExprKind::Quantity(q) if q.unit.is_none() => q.value,
+                    _ => {
+                        self.cx.emit(
+                            names::BAD_VALUE.at(arg.span, "sensor index must be a plain integer"),
+                        );
+                        return None;
+                    }
+                };
+                if v.fract() != 0.0 || v < 0.0 || v > max as f64 {
+                    self.cx.emit(
+                        names::BAD_VALUE
+                            .at(arg.span, format!("`{name}` index {v} is out of range"))
+                            .with_label(format!("the e-puck has {name} 0..{max}")),
                     );
                     return None;
                 }
-            };
-            if v.fract() != 0.0 || v < 0.0 || v > max as f64 {
-                self.cx.emit(
-                    names::BAD_VALUE
-                        .at(arg.span, format!("`{name}` index {v} is out of range"))
-                        .with_label(format!("the e-puck has {name} 0..{max}")),
-                );
-                return None;
+                v as u8
             }
-            Some(v as u8)
-        };
-        let unit = (0.0, 1.0);
-        Some(match name {
-            "proximity" => (
-                ConceptKind::Sensor(SensorDevice::Proximity(index(7)?)),
-                unit,
-                Dim::NONE,
-            ),
-            "ground" => (
-                ConceptKind::Sensor(SensorDevice::Ground(index(2)?)),
-                unit,
-                Dim::NONE,
-            ),
-            "on_target" => (ConceptKind::Sensor(SensorDevice::OnTarget), unit, Dim::NONE),
-            "on_gateway" => (
-                ConceptKind::Sensor(SensorDevice::OnGateway),
-                unit,
-                Dim::NONE,
-            ),
-            "camera" => (ConceptKind::Stream(StreamDevice::Camera), unit, Dim::NONE),
-            "messages" => (ConceptKind::Stream(StreamDevice::Messages), unit, Dim::NONE),
-            "odometry" => (ConceptKind::Stream(StreamDevice::Odometry), unit, Dim::NONE),
-            "broadcast" => (ConceptKind::Broadcast, unit, Dim::NONE),
-            "wheel" => {
+            Index::Side => {
                 let side = call.args.first().and_then(|a| match &a.value.kind {
                     ast::ExprKind::Path(p) if p.segments.len() == 1 => {
                         match p.segments[0].name.as_str() {
-                            "left" => Some(Side::Left),
-                            "right" => Some(Side::Right),
+                            "left" => Some(0),
+                            "right" => Some(1),
                             _ => None,
                         }
                     }
@@ -426,28 +413,16 @@ impl<'c, 'p> Builder<'c, 'p> {
                     );
                     return None;
                 };
-                (
-                    ConceptKind::Wheel(side),
-                    (-WHEEL_SPEED, WHEEL_SPEED),
-                    Dim::SPEED,
-                )
+                side
             }
-            _ => {
-                let known = [
-                    "proximity",
-                    "ground",
-                    "on_target",
-                    "on_gateway",
-                    "camera",
-                    "messages",
-                    "odometry",
-                    "wheel",
-                    "broadcast",
-                ];
-                self.cx.unknown(call.name.span, "device", name, known);
-                return None;
-            }
-        })
+        };
+        let kind = match spec.device.bind(index) {
+            Binding::Sensor(d) => ConceptKind::Sensor(d),
+            Binding::Stream(d) => ConceptKind::Stream(d),
+            Binding::Wheel(side) => ConceptKind::Wheel(side),
+            Binding::Broadcast => ConceptKind::Broadcast,
+        };
+        Some((kind, spec.range, spec.unit.into()))
     }
 
     fn body(&mut self, s: usize, stmts: &'p [ast::GraphStmt], depth: usize, is_graph: bool) {
@@ -620,12 +595,9 @@ impl<'c, 'p> Builder<'c, 'p> {
                     ) else {
                         continue;
                     };
-                    for (out, field, hi) in [
-                        (KnowledgeOutput::InTarget, "in_target", 1.0),
-                        (KnowledgeOutput::Confidence, "confidence", 1.0),
-                        (KnowledgeOutput::State, "state", Real::INFINITY),
-                        (KnowledgeOutput::Knows, "knows", 1.0),
-                    ] {
+                    for out in KnowledgeOutput::ALL {
+                        let spec = out.spec();
+                        let field = spec.name;
                         let full = format!("{}.{field}", k.name.name);
                         let qualified = format!("{}{}", self.scopes[s].prefix, full);
                         let owner = self.scopes[s].owner;
@@ -635,8 +607,8 @@ impl<'c, 'p> Builder<'c, 'p> {
                                 node: id,
                                 output: out,
                             },
-                            (0.0, hi),
-                            Dim::NONE,
+                            spec.range,
+                            spec.unit.into(),
                             owner,
                             k.name.span,
                         );
@@ -1457,18 +1429,14 @@ impl<'c, 'p> Builder<'c, 'p> {
             match (a.name.as_ref().map(|n| n.name.as_str()), word) {
                 (None | Some("mode"), "prior") => learn = false,
                 (None | Some("mode"), "learn" | "learning") => learn = true,
-                (Some("share"), "none") => share = Some(Exchange::None),
-                (Some("share"), "learned") => share = Some(Exchange::Learned),
-                (Some("share"), "estimate") => share = Some(Exchange::Estimate),
-                (Some("share"), w) => {
-                    self.cx.unknown(
-                        a.value.span,
-                        "sharing mode",
-                        w,
-                        ["none", "learned", "estimate"],
-                    );
-                    return;
-                }
+                (Some("share"), w) => match Exchange::WORDS.iter().find(|(word, _)| *word == w) {
+                    Some(&(_, x)) => share = Some(x),
+                    None => {
+                        let words = Exchange::WORDS.iter().map(|(word, _)| *word);
+                        self.cx.unknown(a.value.span, "sharing mode", w, words);
+                        return;
+                    }
+                },
                 (None | Some("mode"), w) => {
                     self.cx
                         .unknown(a.value.span, "knowledge mode", w, ["prior", "learn"]);
@@ -1624,15 +1592,21 @@ impl<'c, 'p> Builder<'c, 'p> {
     /// Pass 1 of `knowledge x = landmarks(...)`: the node (a placeholder until pass 2) and its
     /// outputs `step` (s), `error` (rad, dimensionless), `knows`, `near`, `far`.
     fn declare_landmarks(&mut self, s: usize, k: &'p ast::KnowledgeNode) {
+        // The catalogue's defaults; pass 2 overrides what the call gives.
+        let sig = Kind::Landmarks.signature();
         let placeholder = LandmarkNode {
-            threshold: 2.0,
-            belief: 2.0,
-            dominate: Dominate::Near,
-            record: true,
+            threshold: sig.default("threshold"),
+            belief: sig.default("belief"),
+            dominate: if sig.default("dominate") == 1.0 {
+                Dominate::Near
+            } else {
+                Dominate::Far
+            },
+            record: sig.default("record") != 0.0,
             hops: LANDMARK_HOPS,
-            near_step: 2.0,
-            far_step: 8.0,
-            unclear_step: 4.0,
+            near_step: sig.default("near"),
+            far_step: sig.default("far"),
+            unclear_step: sig.default("unclear"),
             sightings: self.one,
             odometry: self.one,
             on_target: None,
@@ -1649,19 +1623,9 @@ impl<'c, 'p> Builder<'c, 'p> {
         ) else {
             return;
         };
-        let pi = std::f32::consts::PI;
-        for (out, field, range, dim) in [
-            (
-                LandmarkOutput::Step,
-                "step",
-                (0.0, Real::INFINITY),
-                Dim::TIME,
-            ),
-            (LandmarkOutput::Error, "error", (-pi, pi), Dim::NONE),
-            (LandmarkOutput::Knows, "knows", (0.0, 1.0), Dim::NONE),
-            (LandmarkOutput::Near, "near", (0.0, 1.0), Dim::NONE),
-            (LandmarkOutput::Far, "far", (0.0, 1.0), Dim::NONE),
-        ] {
+        for out in LandmarkOutput::ALL {
+            let spec = out.spec();
+            let field = spec.name;
             let full = format!("{}.{field}", k.name.name);
             let qualified = format!("{}{}", self.scopes[s].prefix, full);
             let owner = self.scopes[s].owner;
@@ -1671,8 +1635,8 @@ impl<'c, 'p> Builder<'c, 'p> {
                     node: id,
                     output: out,
                 },
-                range,
-                dim,
+                spec.range,
+                spec.unit.into(),
                 owner,
                 k.name.span,
             );
@@ -1721,17 +1685,7 @@ impl<'c, 'p> Builder<'c, 'p> {
         let ConceptKind::Landmarks(mut node) = self.concepts[id.0 as usize].kind.clone() else {
             return;
         };
-        const ARGS: [&str; 9] = [
-            "threshold",
-            "belief",
-            "dominate",
-            "record",
-            "hops",
-            "near",
-            "far",
-            "unclear",
-            "turn",
-        ];
+        let args = Kind::Landmarks.signature().arg_names();
         let mut ok = true;
         for a in &k.call.args {
             let Some(name) = a.name.as_ref() else {
@@ -1843,7 +1797,7 @@ impl<'c, 'p> Builder<'c, 'p> {
                 },
                 n => {
                     self.cx
-                        .unknown(name.span, "argument of `landmarks`", n, ARGS);
+                        .unknown(name.span, "argument of `landmarks`", n, args.clone());
                     ok = false;
                 }
             }

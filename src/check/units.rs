@@ -62,6 +62,19 @@ impl Dim {
     }
 }
 
+impl From<crate::nodes::Unit> for Dim {
+    fn from(u: crate::nodes::Unit) -> Dim {
+        use crate::nodes::Unit;
+        match u {
+            Unit::None => Dim::NONE,
+            Unit::Length => Dim::LENGTH,
+            Unit::Time => Dim::TIME,
+            Unit::Speed => Dim::SPEED,
+            Unit::Angle => Dim::ANGLE,
+        }
+    }
+}
+
 impl fmt::Display for Dim {
     /// SI spelling: `dimensionless`, `m`, `s`, `m/s`, `rad`, `m·s` ...
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {

@@ -2,11 +2,8 @@
 
 use std::fmt::Write;
 
-use crate::check::model::{
-    Activation, Combine, ConceptKind, Dominate, Exchange, KnowledgeOutput, LandmarkOutput,
-    SensorDevice, Side, StreamDevice, UpdateRule,
-};
-use crate::compile::plan::{ActuatorKind, GateOp, NodeId, Plan, PlanOperand};
+use crate::check::model::{Activation, Combine, ConceptKind, Dominate, Exchange, UpdateRule};
+use crate::compile::plan::{GateOp, NodeId, Plan, PlanOperand};
 use crate::math::Real;
 
 fn update(u: UpdateRule) -> String {
@@ -50,16 +47,18 @@ fn combine(c: Combine) -> &'static str {
 /// The kind of a model concept as written in the language (`proximity(0)`, `timer`, ...).
 pub fn kind(k: &ConceptKind) -> String {
     match k {
-        ConceptKind::Sensor(SensorDevice::Proximity(i)) => format!("sensor proximity({i})"),
-        ConceptKind::Sensor(SensorDevice::Ground(i)) => format!("sensor ground({i})"),
-        ConceptKind::Sensor(SensorDevice::OnTarget) => "sensor on_target".into(),
-        ConceptKind::Sensor(SensorDevice::OnGateway) => "sensor on_gateway".into(),
-        ConceptKind::Stream(StreamDevice::Camera) => "sensor camera".into(),
-        ConceptKind::Stream(StreamDevice::Messages) => "sensor messages".into(),
-        ConceptKind::Stream(StreamDevice::Odometry) => "sensor odometry".into(),
-        ConceptKind::Wheel(Side::Left) => "actuator wheel(left)".into(),
-        ConceptKind::Wheel(Side::Right) => "actuator wheel(right)".into(),
-        ConceptKind::Broadcast => "actuator broadcast".into(),
+        ConceptKind::Sensor(_) | ConceptKind::Stream(_) => {
+            format!(
+                "sensor {}",
+                k.binding().map(|b| b.name()).unwrap_or_default()
+            )
+        }
+        ConceptKind::Wheel(_) | ConceptKind::Broadcast => {
+            format!(
+                "actuator {}",
+                k.binding().map(|b| b.name()).unwrap_or_default()
+            )
+        }
         ConceptKind::Intermediate => "concept".into(),
         ConceptKind::Timer { .. } => "timer".into(),
         ConceptKind::TimerPhase { .. } => "timer phase".into(),
@@ -67,26 +66,13 @@ pub fn kind(k: &ConceptKind) -> String {
         ConceptKind::Latch { .. } => "latch".into(),
         ConceptKind::Counter { .. } => "counter".into(),
         ConceptKind::Knowledge(_) => "knowledge".into(),
-        ConceptKind::KnowledgeOut { output, .. } => format!(
-            "knowledge output {}",
-            match output {
-                KnowledgeOutput::InTarget => "in_target",
-                KnowledgeOutput::Confidence => "confidence",
-                KnowledgeOutput::State => "state",
-                KnowledgeOutput::Knows => "knows",
-            }
-        ),
+        ConceptKind::KnowledgeOut { output, .. } => {
+            format!("knowledge output {}", output.spec().name)
+        }
         ConceptKind::Landmarks(_) => "knowledge landmarks".into(),
-        ConceptKind::LandmarkOut { output, .. } => format!(
-            "landmark output {}",
-            match output {
-                LandmarkOutput::Step => "step",
-                LandmarkOutput::Error => "error",
-                LandmarkOutput::Knows => "knows",
-                LandmarkOutput::Near => "near",
-                LandmarkOutput::Far => "far",
-            }
-        ),
+        ConceptKind::LandmarkOut { output, .. } => {
+            format!("landmark output {}", output.spec().name)
+        }
     }
 }
 
@@ -179,11 +165,7 @@ pub fn render_plan(plan: &Plan) -> String {
 
     let _ = writeln!(w, "\nactuators:");
     for (i, a) in plan.actuators.iter().enumerate() {
-        let k = match a.kind {
-            ActuatorKind::Wheel(Side::Left) => "wheel(left)",
-            ActuatorKind::Wheel(Side::Right) => "wheel(right)",
-            ActuatorKind::Broadcast => "broadcast",
-        };
+        let k = a.kind.binding().name();
         let _ = writeln!(w, "  a{i} {} = {k}", plan.name(a.node));
     }
     let _ = writeln!(w, "\ngates:");

@@ -12,9 +12,7 @@
 //! drawing for the robots in robot order (iterative rules: robot by robot), so a trial is a
 //! pure function of its seed.
 
-use crate::check::model::{
-    Activation, Combine, KnowledgeOutput, LandmarkOutput, StreamDevice, UpdateRule,
-};
+use crate::check::model::{Activation, Combine, UpdateRule};
 use crate::compile::hmm_slot::{
     KnowledgeBinding, KnowledgeInputs, KnowledgeRuntime, KnowledgeValues,
 };
@@ -25,33 +23,13 @@ use crate::compile::plan::{
 };
 use crate::knowledge::landmarks::{LandmarkInputs, LandmarkOutputs, Mark};
 use crate::math::Real;
+use crate::nodes::state::step_latch;
+use crate::nodes::{KnowledgeOutput, LandmarkOutput};
 use crate::rng::Rng;
-use crate::sim::frame::{ActuatorFrame, Controller, GROUND_COUNT, PROXIMITY_COUNT, SensorFrame};
-use rand::RngExt;
+use crate::sim::frame::{ActuatorFrame, Controller, SensorFrame};
 
-/// Per-robot state of a timer.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct TimerState {
-    pub phase: u32,
-    /// Ticks left in the phase including this one; 0 before the first tick.
-    pub remaining: u32,
-}
-
-/// Per-robot state of a random concept.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct RandomState {
-    pub value: Real,
-    /// Ticks until the next draw; 0 draws on the next update.
-    pub remaining: u32,
-}
-
-/// Per-robot state of a counter.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct CounterState {
-    pub count: u32,
-    /// Whether the input was above 0.5 on the previous tick.
-    pub high: bool,
-}
+// The small nodes' per-robot states and steps live in the catalogue.
+pub use crate::nodes::state::{CounterState, RandomState, TimerState};
 
 /// Everything a plan remembers between ticks, for the whole swarm.
 ///
@@ -330,19 +308,9 @@ impl Slots<'_> {
             NodeKind::Timer(s) => {
                 let spec = &self.plan.timers[s.0 as usize];
                 let st = &mut self.timers[s.0 as usize * robots + r];
-                let duration =
-                    |phase: u32| seconds_to_ticks(operand(spec.phases[phase as usize].1, vals));
-                if st.remaining == 0 {
-                    // First tick: the first phase starts.
-                    st.phase = 0;
-                    st.remaining = duration(0);
-                } else {
-                    st.remaining -= 1;
-                    if st.remaining == 0 {
-                        st.phase = (st.phase + 1) % spec.phases.len() as u32;
-                        st.remaining = duration(st.phase);
-                    }
-                }
+                st.step(spec.phases.len() as u32, |phase| {
+                    seconds_to_ticks(operand(spec.phases[phase as usize].1, vals))
+                });
             }
             NodeKind::Random(s) => {
                 let spec = self.plan.randoms[s.0 as usize];
@@ -352,23 +320,17 @@ impl Slots<'_> {
             NodeKind::Latch(s) => {
                 let spec = self.plan.latches[s.0 as usize];
                 let st = &mut self.latches[s.0 as usize * robots + r];
-                if vals.at(spec.set) > 0.5 {
-                    *st = true;
-                } else if spec.reset.is_some_and(|x| vals.at(x) > 0.5) {
-                    *st = false;
-                }
+                step_latch(st, vals.at(spec.set) > 0.5, || {
+                    spec.reset.is_some_and(|x| vals.at(x) > 0.5)
+                });
             }
             NodeKind::Counter(s) => {
                 let spec = self.plan.counters[s.0 as usize];
                 let st = &mut self.counters[s.0 as usize * robots + r];
-                let high = vals.at(spec.input) > 0.5;
-                // NOTE: a reset wins over a rising edge on the same tick (the edge is consumed).
-                if spec.reset.is_some_and(|x| vals.at(x) > 0.5) {
-                    st.count = 0;
-                } else if high && !st.high {
-                    st.count = st.count.saturating_add(1);
-                }
-                st.high = high;
+                st.step(
+                    vals.at(spec.input) > 0.5,
+                    spec.reset.is_some_and(|x| vals.at(x) > 0.5),
+                );
             }
             NodeKind::Knowledge(s) => {
                 let spec = &self.plan.knowledge[s.0 as usize];
@@ -724,14 +686,11 @@ fn combine_swarm(
 /// once the last one has lasted its period.
 #[inline(always)]
 fn step_random<V: Vals + ?Sized>(spec: RandomSlot, st: &mut RandomState, vals: &V, rng: &mut Rng) {
-    if st.remaining == 0 {
-        let lo = operand(spec.lo, vals);
-        let hi = operand(spec.hi, vals);
-        let u: Real = rng.random();
-        st.value = lo + (hi - lo) * u;
-        st.remaining = spec.period;
-    }
-    st.remaining -= 1;
+    st.step(
+        spec.period,
+        || (operand(spec.lo, vals), operand(spec.hi, vals)),
+        rng,
+    );
 }
 
 #[inline(always)]
@@ -746,21 +705,12 @@ fn operand<V: Vals + ?Sized>(o: PlanOperand, vals: &V) -> Real {
 #[inline(always)]
 fn source_value(kind: NodeKind, lo: Real, hi: Real, f: &SensorFrame, r: usize) -> Real {
     match kind {
-        NodeKind::Proximity(k) => clamp(f.proximity[r * PROXIMITY_COUNT + k as usize], lo, hi),
-        NodeKind::Ground(k) => clamp(f.ground[r * GROUND_COUNT + k as usize], lo, hi),
-        NodeKind::OnTarget => f.on_target[r] as u8 as Real,
-        NodeKind::OnGateway => f.on_gateway[r] as u8 as Real,
-        NodeKind::Stream(StreamDevice::Camera) => {
-            (f.sighting_offsets[r + 1] - f.sighting_offsets[r]) as Real
-        }
-        NodeKind::Stream(StreamDevice::Messages) => {
-            (f.inbox_offsets[r + 1] - f.inbox_offsets[r]) as Real
-        }
+        NodeKind::Sensor(d) => d.read(f, r, lo, hi),
+        NodeKind::Stream(d) => d.read(f, r),
         _ => 0.0,
     }
 }
 
-/// Writes robot `r`'s sensor and stream readings into its row `vals`.
 #[inline(always)]
 fn read_sources(
     sources: &[(usize, NodeKind, Real, Real)],
@@ -785,19 +735,7 @@ fn read_sources_swarm(
     for &(i, kind, lo, hi) in sources {
         let col = &mut values[i * robots..(i + 1) * robots];
         match kind {
-            NodeKind::Proximity(k) => {
-                for (o, p) in col
-                    .iter_mut()
-                    .zip(f.proximity.chunks_exact(PROXIMITY_COUNT))
-                {
-                    *o = clamp(p[k as usize], lo, hi);
-                }
-            }
-            NodeKind::Ground(k) => {
-                for (o, g) in col.iter_mut().zip(f.ground.chunks_exact(GROUND_COUNT)) {
-                    *o = clamp(g[k as usize], lo, hi);
-                }
-            }
+            NodeKind::Sensor(d) => d.read_swarm(f, lo, hi, col),
             _ => {
                 for (r, o) in col.iter_mut().enumerate() {
                     *o = source_value(kind, lo, hi, f, r);
@@ -807,8 +745,6 @@ fn read_sources_swarm(
     }
 }
 
-/// Runs the gate selection on one robot's values: returns the gate table row, or
-/// `usize::MAX` after running the program into `gate_on` and `winner`.
 #[inline(always)]
 fn select_gates<V: Vals + ?Sized>(
     plan: &Plan,

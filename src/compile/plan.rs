@@ -16,7 +16,7 @@ use crate::check::model::{
 };
 use crate::knowledge::landmarks::LandmarkConfig;
 use crate::math::{Real, TICK_SECONDS};
-use crate::sim::frame::{GROUND_COUNT, PROXIMITY_COUNT};
+use crate::nodes::Binding;
 
 /// Index of a node in [`Plan::nodes`] (its position in the evaluation order).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -81,12 +81,9 @@ pub enum CompileError {
 /// What a node is and where its value comes from.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum NodeKind {
-    /// `proximity(i)`: sensor reading clamped to the range.
-    Proximity(u8),
-    /// `ground(i)`.
-    Ground(u8),
-    OnTarget,
-    OnGateway,
+    /// A numeric sensor (`proximity(i)`, `on_target`, ...), read from the frame by the
+    /// device catalogue (analogue readings clamped to the range).
+    Sensor(SensorDevice),
     /// A stream concept; its value is the number of items this tick (sightings, messages),
     /// 0 for odometry.
     Stream(StreamDevice),
@@ -125,14 +122,7 @@ impl NodeKind {
     }
     /// Whether the node's value is read from the sensor frame.
     pub fn is_source(self) -> bool {
-        matches!(
-            self,
-            NodeKind::Proximity(_)
-                | NodeKind::Ground(_)
-                | NodeKind::OnTarget
-                | NodeKind::OnGateway
-                | NodeKind::Stream(_)
-        )
+        matches!(self, NodeKind::Sensor(_) | NodeKind::Stream(_))
     }
     /// Whether the node holds a stateful slot updated once per tick.
     pub fn is_stateful(self) -> bool {
@@ -257,6 +247,16 @@ pub struct LandmarkSlot {
 pub enum ActuatorKind {
     Wheel(Side),
     Broadcast,
+}
+
+impl ActuatorKind {
+    /// The device binding, for names.
+    pub fn binding(self) -> Binding {
+        match self {
+            ActuatorKind::Wheel(s) => Binding::Wheel(s),
+            ActuatorKind::Broadcast => Binding::Broadcast,
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -500,19 +500,15 @@ fn validate(model: &GraphModel) -> Result<(), CompileError> {
         if let Some(o) = c.owner {
             check_id(|| format!("owner of `{}`", c.name), o.0, ni)?;
         }
+        if let Some(b) = c.kind.binding()
+            && !b.is_valid()
+        {
+            return Err(CompileError::BadDevice {
+                concept: c.name.clone(),
+                device: b.name(),
+            });
+        }
         match c.kind {
-            ConceptKind::Sensor(SensorDevice::Proximity(i)) if i as usize >= PROXIMITY_COUNT => {
-                return Err(CompileError::BadDevice {
-                    concept: c.name.clone(),
-                    device: format!("proximity({i})"),
-                });
-            }
-            ConceptKind::Sensor(SensorDevice::Ground(i)) if i as usize >= GROUND_COUNT => {
-                return Err(CompileError::BadDevice {
-                    concept: c.name.clone(),
-                    device: format!("ground({i})"),
-                });
-            }
             ConceptKind::Timer { ref phases } if phases.is_empty() => {
                 return Err(CompileError::EmptyTimer {
                     timer: c.name.clone(),
@@ -644,11 +640,7 @@ pub fn compile(model: &GraphModel) -> Result<Plan, CompileError> {
             return Err(CompileError::DuplicateActuator {
                 first: names(*prev),
                 second: c.name.clone(),
-                device: match kind {
-                    ActuatorKind::Wheel(Side::Left) => "wheel(left)".into(),
-                    ActuatorKind::Wheel(Side::Right) => "wheel(right)".into(),
-                    ActuatorKind::Broadcast => "broadcast".into(),
-                },
+                device: kind.binding().name(),
             });
         }
         act_concepts.push((ConceptId(i as u32), kind));
@@ -801,10 +793,7 @@ pub fn compile(model: &GraphModel) -> Result<Plan, CompileError> {
             NodeKind::One
         } else {
             match &concept.kind {
-                ConceptKind::Sensor(SensorDevice::Proximity(i)) => NodeKind::Proximity(*i),
-                ConceptKind::Sensor(SensorDevice::Ground(i)) => NodeKind::Ground(*i),
-                ConceptKind::Sensor(SensorDevice::OnTarget) => NodeKind::OnTarget,
-                ConceptKind::Sensor(SensorDevice::OnGateway) => NodeKind::OnGateway,
+                ConceptKind::Sensor(d) => NodeKind::Sensor(*d),
                 ConceptKind::Stream(s) => NodeKind::Stream(*s),
                 ConceptKind::Wheel(_) | ConceptKind::Broadcast | ConceptKind::Intermediate => {
                     NodeKind::Computed

@@ -41,8 +41,8 @@
 //! NOTE: `record = false` is the study's random-walk baseline: nothing is remembered, labelled,
 //! sent or read, so every turn is a plain random-walk turn and the step is `unclear`.
 
-use crate::check::model::Dominate;
 use crate::math::Real;
+use crate::nodes::Dominate;
 use crate::rng::Rng;
 use crate::sim::frame::{MAX_PAYLOAD, Odometry, Payload, Received, Sighting};
 use rand::RngExt;

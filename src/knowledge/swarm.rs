@@ -26,9 +26,9 @@
 //! object stays in view would make the belief depend on how long a robot dwells near it,
 //! which the study's one-update-per-recognition model does not intend.
 
-use crate::check::model::Exchange;
 use crate::knowledge::hmm::{Hmm, estimate};
 use crate::knowledge::message::{self, MAX_LEARNED_OBJECTS, Message};
+use crate::nodes::Exchange;
 use crate::rng::Rng;
 use crate::sim::frame::{Payload, Received, Sighting};
 

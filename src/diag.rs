@@ -311,14 +311,24 @@ pub fn to_json(diag: &Diagnostic, sources: &SourceMap) -> serde_json::Value {
     })
 }
 
-/// The candidate closest to `name` (Jaro-Winkler similarity at least 0.8), for did-you-mean help.
+/// Did-you-mean, the crate's one: the candidate closest to `name`, if it is close enough to
+/// be a plausible typo.
+///
+/// NOTE: Jaro-Winkler rewards shared prefixes, which fits identifiers like `left_front` /
+/// `left_frnt`; a candidate must score at least 0.8, and ties keep the first (candidate
+/// order, which callers keep stable), so suggestions are deterministic.
 pub fn suggest<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
-    candidates
-        .into_iter()
-        .map(|c| (strsim::jaro_winkler(name, c), c))
-        .filter(|(score, c)| *score >= 0.8 && *c != name)
-        .max_by(|a, b| a.0.total_cmp(&b.0).then_with(|| b.1.cmp(a.1)))
-        .map(|(_, c)| c)
+    let mut best: Option<(&str, f64)> = None;
+    for c in candidates {
+        if c == name {
+            continue;
+        }
+        let score = strsim::jaro_winkler(name, c);
+        if score >= 0.8 && best.is_none_or(|(_, s)| score > s) {
+            best = Some((c, score));
+        }
+    }
+    best.map(|(c, _)| c)
 }
 
 #[cfg(test)]

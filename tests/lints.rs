@@ -82,7 +82,20 @@ fn lint_fixtures() {
 #[test]
 fn every_lint_has_a_fixture() {
     let dir = Path::new("tests/fixtures/lints");
+    // Reported on experiment files, not on `.fcm`/`.world` sources: their fixtures are
+    // `tests/fixtures/experiments/bad/*.ron` (tests/experiments.rs); `compile-error` is a
+    // model the checker passed and the compiler rejects, which no source reaches today
+    // (the compiler's own tests cover each `CompileError`).
+    let experiment = [
+        &check::lints::experiment::EXPERIMENT_SYNTAX,
+        &check::lints::experiment::EXPERIMENT_INVALID,
+        &check::lints::experiment::BAD_OVERRIDE,
+        &check::lints::experiment::COMPILE_ERROR,
+    ];
     for doc in check::lint_docs() {
+        if experiment.iter().any(|l| l.code == doc.code) {
+            continue;
+        }
         let found = ["fcm", "world"]
             .iter()
             .any(|ext| dir.join(format!("{}.{ext}", doc.code)).exists());

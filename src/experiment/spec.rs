@@ -567,12 +567,9 @@ fn ron_error(file: FileId, src: &str, e: &ron::error::SpannedError) -> Diagnosti
         end = start + len.max(1).min(rest.len());
     }
     let message = e.code.to_string();
-    let mut d = Diagnostic::error(
-        "experiment-syntax",
-        Span::new(file, start, end),
-        lowercase_first(&message),
-    )
-    .with_label("here");
+    let mut d = crate::check::lints::experiment::EXPERIMENT_SYNTAX
+        .at(Span::new(file, start, end), lowercase_first(&message))
+        .with_label("here");
     if let ron::error::Error::NoSuchStructField { expected, .. } = &e.code {
         d = d.with_help(format!("expected one of: {}", expected.join(", ")));
     }
@@ -660,7 +657,7 @@ impl Lower<'_> {
         self.find(&format!("\"{value}\""), from)
     }
     fn error(&mut self, span: Span, message: String, help: Option<String>) {
-        let mut d = Diagnostic::error("experiment-invalid", span, message);
+        let mut d = crate::check::lints::experiment::EXPERIMENT_INVALID.at(span, message);
         if let Some(h) = help {
             d = d.with_help(h);
         }

@@ -7,6 +7,7 @@
 
 use std::collections::BTreeMap;
 
+use crate::check::lints::experiment::{BAD_OVERRIDE, COMPILE_ERROR};
 use crate::check::{Checked, Overrides, Quantity};
 use crate::compile::hmm_slot::KnowledgeBinding;
 use crate::compile::landmark_slot;
@@ -137,19 +138,16 @@ pub fn prepare(
     for (path, text) in &condition.overrides {
         match Quantity::parse(text) {
             Err(e) => errors.push(
-                Diagnostic::error(
-                    "bad-override",
-                    at,
-                    format!("override `{path}` = `{text}`: {e}"),
-                )
-                .with_help(
-                    "write a number, optionally with a unit: \"-0.4 m/s\", \"2 m\", \"0.5\"",
-                ),
+                BAD_OVERRIDE
+                    .at(at, format!("override `{path}` = `{text}`: {e}"))
+                    .with_help(
+                        "write a number, optionally with a unit: \"-0.4 m/s\", \"2 m\", \"0.5\"",
+                    ),
             ),
             Ok(q) => {
                 if let Some(name) = path.strip_prefix("sim.") {
                     if let Err(e) = set_sim_parameter(&mut params, name, q.value) {
-                        errors.push(Diagnostic::error("bad-override", at, e));
+                        errors.push(BAD_OVERRIDE.at(at, e));
                     }
                 } else {
                     overrides.insert(path.clone(), q);
@@ -270,8 +268,7 @@ pub fn prepare(
     let plan = match crate::compile::compile(&model) {
         Ok(p) => Some(p),
         Err(e) => {
-            errors.push(Diagnostic::error(
-                "compile-error",
+            errors.push(COMPILE_ERROR.at(
                 at,
                 format!("graph `{}` does not compile: {e}", condition.graph),
             ));

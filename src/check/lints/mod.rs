@@ -6,6 +6,7 @@
 
 use crate::diag::{Diagnostic, Severity, Span};
 
+pub mod experiment;
 pub mod graph;
 pub mod knowledge;
 pub mod names;
@@ -101,6 +102,10 @@ pub fn lint_docs() -> Vec<LintDoc> {
         &world::GATEWAY_NOT_ADJACENT,
         &world::OBJECT_OUTSIDE_ROOM,
         &world::OVERCROWDED,
+        &experiment::EXPERIMENT_SYNTAX,
+        &experiment::EXPERIMENT_INVALID,
+        &experiment::BAD_OVERRIDE,
+        &experiment::COMPILE_ERROR,
     ];
     all.iter()
         .map(|l| LintDoc {

@@ -29,6 +29,14 @@
 //! - [`check`]: loads imports, resolves names, instantiates templates, checks units, runs every
 //!   lint, and lowers what is clean to the models later stages consume
 //!   ([`check::model::GraphModel`], [`sim::spec::WorldSpec`], [`knowledge::spec::KnowledgeSpec`]).
+//! - [`nodes`]: the node catalogue, the language's vocabulary in one place. The device table
+//!   ([`nodes::device::DEVICES`]: every sensor and actuator, with its name, index count,
+//!   range, unit, and how it is read from the sensor frame) and every node kind with a state
+//!   of its own ([`nodes::Kind`]: `timer`, `random`, `latch`, `counter`, `hmm`, `landmarks`)
+//!   with its [`nodes::Signature`] (call name, arguments with units, defaults and bounds,
+//!   ports bound by device, outputs with ranges), its configuration types and the small
+//!   nodes' per-robot state and step ([`nodes::state`]). `check` declares concepts from it,
+//!   `compile` and the evaluator dispatch on its closed enums with `match`.
 //! - [`compile`]: a `GraphModel` to a flat evaluation plan (nodes in evaluation order, incoming
 //!   edges in CSR form, all indexed by newtype ids; a gate program, tabulated, for selection
 //!   links; slots for stateful concepts) and the evaluator, [`compile::PlanController`], that
@@ -52,7 +60,13 @@
 //! - Only [`cli`] touches files, prints, or picks exit codes. Every other module is a pure
 //!   function of its inputs; `sim` has no IO and no serde.
 //! - `syntax` knows nothing of names or units; `check` knows nothing of evaluation order;
-//!   `compile` never sees source text; `sim` knows nothing of the language.
+//!   `compile` never sees source text and reads only `check::model` of `check`; `sim`
+//!   knows nothing of the language; `nodes` and `knowledge` know nothing of `check` or
+//!   `compile` (the catalogue sits between `check` and `knowledge`/`sim`, so no import runs
+//!   back up). `tests/tidy.rs` enforces these rules by reading the `crate::` paths of
+//!   `src/`.
+//! - Every diagnostic code anyone emits is a declared, documented lint that `fcmsim lints`
+//!   lists ([`check::lints`]; `tests/tidy.rs` fails on a code written anywhere else).
 //! - `check` never fails: it returns every diagnostic it finds; later stages only receive models
 //!   of sources without errors.
 //! - Bad input never panics: it becomes a [`diag::Diagnostic`] with file, line and span.
@@ -68,7 +82,13 @@
 //!   rebuilt from it alone (with `meetings.csv`, the NEAR/FAR meetings that experiments with
 //!   a landmark node record beside it, written before each trial's `trials.csv` rows).
 //! - Controllers never see ground truth: the landmark node reports its meetings (robot
-//!   indices) and the trial loop ([`experiment::trial`]) adds the true distances to the target.
+//!   indices) through the plan's one event drain ([`compile::PlanController::events`]) and
+//!   the one trial loop ([`experiment::trial`]) adds the true distances to the target.
+//!
+//! # Extending the vocabulary
+//!
+//! `CONTRIBUTING.md` walks through adding a device and a node kind, with the edit sites of
+//! each.
 
 pub mod diag;
 pub mod math;

@@ -22,6 +22,7 @@ pub mod world;
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
+use std::sync::Mutex;
 
 use crate::diag::{Diagnostic, FileId, SourceMap};
 use crate::knowledge::spec::KnowledgeSpec;
@@ -42,6 +43,9 @@ pub struct Checked {
     pub program: Program,
     /// Every diagnostic, sorted by file, position and code.
     pub diagnostics: Vec<Diagnostic>,
+    /// [`Checked::parameters`] and [`Checked::world_parameters`] by item, computed once: they
+    /// do not depend on overrides, and every condition of an experiment asks for them.
+    parameters: Mutex<BTreeMap<(ItemKind, String, Option<String>), BTreeMap<String, Quantity>>>,
 }
 
 /// Loads `roots` (and their imports) through `loader` and checks everything in them.
@@ -116,6 +120,7 @@ pub fn check(roots: &[PathBuf], loader: &mut dyn Loader) -> Checked {
     Checked {
         program,
         diagnostics: sorted(diags),
+        parameters: Mutex::default(),
     }
 }
 
@@ -319,6 +324,37 @@ impl Checked {
     /// template-local constants of its instances), with their values as written. Empty when
     /// the graph does not exist.
     pub fn parameters(&self, name: &str) -> BTreeMap<String, Quantity> {
+        self.memo((ItemKind::Graph, name.to_string(), None), || {
+            self.graph_parameters(name)
+        })
+    }
+
+    /// Looks `key` up in the parameter cache, computing it with `f` the first time.
+    fn memo(
+        &self,
+        key: (ItemKind, String, Option<String>),
+        f: impl FnOnce() -> BTreeMap<String, Quantity>,
+    ) -> BTreeMap<String, Quantity> {
+        // A poisoned lock only means another thread panicked mid-insert: the map is
+        // still a valid cache.
+        let cached = self
+            .parameters
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .get(&key)
+            .cloned();
+        if let Some(p) = cached {
+            return p;
+        }
+        let p = f();
+        self.parameters
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .insert(key, p.clone());
+        p
+    }
+
+    fn graph_parameters(&self, name: &str) -> BTreeMap<String, Quantity> {
         let Some((file, item)) = self.find(ItemKind::Graph, name) else {
             return BTreeMap::new();
         };
@@ -334,6 +370,19 @@ impl Checked {
     /// The paths an override may name for `world` with `layout`: the top-level constants
     /// they use, with their values as written. Empty when the world does not exist.
     pub fn world_parameters(
+        &self,
+        world: &str,
+        layout: Option<&str>,
+    ) -> BTreeMap<String, Quantity> {
+        let key = (
+            ItemKind::World,
+            world.to_string(),
+            layout.map(str::to_string),
+        );
+        self.memo(key, || self.compute_world_parameters(world, layout))
+    }
+
+    fn compute_world_parameters(
         &self,
         world: &str,
         layout: Option<&str>,

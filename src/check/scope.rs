@@ -41,7 +41,7 @@ pub fn path_text(p: &ast::Path) -> String {
 }
 
 /// Which top-level items a lookup wants.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum ItemKind {
     Const,
     Behaviour,

@@ -21,7 +21,7 @@ use crate::compile::plan::{
     ActuatorId, ActuatorKind, GateId, NodeId, NodeKind, Plan, PlanEdge, PlanNode, PlanOperand,
     RandomSlot, SlotId, run_gate_program, seconds_to_ticks,
 };
-use crate::knowledge::landmarks::{LandmarkInputs, LandmarkOutputs, Mark};
+use crate::knowledge::landmarks::{LandmarkInputs, LandmarkOutputs, Mark, Meeting};
 use crate::math::Real;
 use crate::nodes::state::step_latch;
 use crate::nodes::{KnowledgeOutput, LandmarkOutput};
@@ -231,6 +231,17 @@ impl PlanController {
         self.landmarks = LandmarkRuntime::new(&self.plan, landmark_of_blob, self.state.robots);
     }
 
+    /// Whether some node of the plan records events (today: a landmark node's meetings).
+    pub fn records_events(&self) -> bool {
+        !self.plan.landmarks.is_empty()
+    }
+
+    /// The events every node recorded in the last tick, in slot order: the one drain the
+    /// trial loop reads, whatever kinds of node record.
+    pub fn events(&self) -> impl Iterator<Item = NodeEvent<'_>> {
+        self.landmarks.meetings().map(NodeEvent::Meeting)
+    }
+
     /// The landmark nodes' live state.
     pub fn landmarks(&self) -> &LandmarkRuntime {
         &self.landmarks
@@ -246,6 +257,13 @@ impl PlanController {
     pub fn knowledge_mut(&mut self) -> &mut KnowledgeRuntime {
         &mut self.knowledge
     }
+}
+
+/// An event a node recorded during a tick (read through [`PlanController::events`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum NodeEvent<'a> {
+    /// A NEAR/FAR meeting of a landmark node (robot indices, no ground truth).
+    Meeting(&'a Meeting),
 }
 
 /// One robot's node values, read by node: a robot's row (iterative rules) or its entries

@@ -44,8 +44,10 @@ pub mod builder;
 pub mod display;
 pub mod dot;
 pub mod eval;
+pub mod gate;
 pub mod hmm_slot;
 pub mod landmark_slot;
+pub mod order;
 pub mod plan;
 
 pub use eval::{PlanController, SwarmState};

@@ -9,6 +9,7 @@ use std::collections::BTreeMap;
 
 use crate::check::lints::experiment::{BAD_OVERRIDE, COMPILE_ERROR};
 use crate::check::{Checked, Overrides, Quantity};
+use crate::compile::eval::NodeEvent;
 use crate::compile::hmm_slot::KnowledgeBinding;
 use crate::compile::landmark_slot;
 use crate::compile::{Plan, PlanController};
@@ -380,24 +381,23 @@ impl Prepared {
                 trial,
                 source,
             })?;
-        if self.plan.landmarks.is_empty() {
-            let outcome = sim.run(&mut controller, self.stop, self.max_ticks);
-            return Ok(self.result(trial, seed, &outcome));
-        }
-        // NOTE: the same loop as `Sim::run`, with the meetings read between ticks; recording
-        // only reads state, so the trial itself is exactly what `Sim::run` would make.
-        let mut meetings = Meetings::default();
+        // NOTE: the same loop as `Sim::run`, with the nodes' events read between ticks when
+        // some node records them; reading only reads state, so the trial itself is exactly
+        // what `Sim::run` would make.
+        let mut meetings = controller.records_events().then(Meetings::default);
         let mut completed = false;
         while sim.tick() < self.max_ticks {
             sim.step(&mut controller);
-            meetings.observe(&sim, &controller);
+            if let Some(m) = &mut meetings {
+                m.observe(&sim, &controller);
+            }
             if sim.stop_met(self.stop) {
                 completed = true;
                 break;
             }
         }
         let mut result = self.result(trial, seed, &sim.outcome(completed));
-        result.meetings = Some(meetings.found);
+        result.meetings = meetings.map(|m| m.found);
         Ok(result)
     }
 
@@ -460,7 +460,7 @@ impl Meetings {
         self.current.clear();
         let tick = sim.tick().saturating_sub(1);
         let target = sim.world().target.as_ref().map(|t| t.center);
-        for m in controller.landmarks().meetings() {
+        for NodeEvent::Meeting(m) in controller.events() {
             // NOTE: two robots of equal hop-count hear each other both ways: one meeting.
             let pair = (m.far, m.near, m.kind);
             if self.current.contains(&pair) {

@@ -1,0 +1,182 @@
+//! Instantiating behaviour templates (`use T(args) as name`): arguments, port bindings and
+//! the instance's own body.
+
+use super::*;
+
+impl<'c, 'p> Builder<'c, 'p> {
+    pub(super) fn instantiate(&mut self, s: usize, u: &ast::UseDecl, span: Span, depth: usize) {
+        let file = self.scopes[s].file;
+        let alias = u.alias.as_ref().unwrap_or(&u.template);
+        if depth >= MAX_DEPTH {
+            self.cx.emit(
+                names::BAD_VALUE
+                    .at(
+                        span,
+                        format!("templates nest deeper than {MAX_DEPTH} levels"),
+                    )
+                    .with_label("does a template use itself?"),
+            );
+            return;
+        }
+        let Some((tfile, item)) =
+            self.cx
+                .lookup_or_report(file, ItemKind::Behaviour, &u.template, "behaviour template")
+        else {
+            return;
+        };
+        let ast::ItemKind::Behaviour(t) = &item.kind else {
+            return;
+        };
+        self.cx
+            .instantiated
+            .borrow_mut()
+            .insert((tfile, t.name.name.clone()));
+        if self.active.contains(&t.name.name) {
+            let chain = [self.active.as_slice(), std::slice::from_ref(&t.name.name)].concat();
+            self.cx.emit(
+                names::BAD_VALUE
+                    .at(span, format!("template `{}` uses itself", t.name.name))
+                    .with_label(chain.join(" -> "))
+                    .with_help("a template cannot contain an instance of itself"),
+            );
+            return;
+        }
+        if !self.define(s, alias) {
+            return;
+        }
+        let id = InstanceId(self.instances.len() as u32);
+        let prefix = format!("{}{}.", self.scopes[s].prefix, alias.name);
+        self.instances.push(Instance {
+            name: format!("{}{}", self.scopes[s].prefix, alias.name),
+            template: t.name.name.clone(),
+            parent: self.scopes[s].owner,
+            origin: origin(span),
+        });
+        self.scopes.push(Scope {
+            file: tfile,
+            prefix: prefix.clone(),
+            owner: Some(id),
+            ..Scope::default()
+        });
+        let is = self.scopes.len() - 1;
+        debug_assert_eq!(is, id.0 as usize + 1);
+        self.scopes[s].instances.insert(alias.name.clone(), id);
+        // Parameters: arguments (evaluated in the using scope), else defaults (in the template's
+        // file), then overrides `alias.param`.
+        let mut given: BTreeMap<&str, &ast::Arg> = BTreeMap::new();
+        let mut positional = 0;
+        for a in &u.args {
+            match &a.name {
+                Some(n) => {
+                    if !t.params.iter().any(|p| p.name.name == n.name) {
+                        self.cx.unknown(
+                            n.span,
+                            &format!("parameter of `{}`", t.name.name),
+                            &n.name,
+                            t.params.iter().map(|p| p.name.name.as_str()),
+                        );
+                        continue;
+                    }
+                    given.insert(&n.name, a);
+                }
+                None => {
+                    match t.params.get(positional) {
+                        Some(p) => {
+                            given.insert(&p.name.name, a);
+                        }
+                        None => self.cx.emit(
+                            names::BAD_VALUE
+                                .at(
+                                    a.span,
+                                    format!("`{}` takes {} arguments", t.name.name, t.params.len()),
+                                )
+                                .with_label("one too many"),
+                        ),
+                    }
+                    positional += 1;
+                }
+            }
+        }
+        for p in &t.params {
+            if self.scopes[is].consts.contains_key(&p.name.name) {
+                self.cx.emit(names::DUPLICATE_DEFINITION.at(
+                    p.name.span,
+                    format!("parameter `{}` is declared twice", p.name.name),
+                ));
+                continue;
+            }
+            let v = match (given.get(p.name.name.as_str()), &p.default) {
+                (Some(a), _) => self.eval(s, &a.value),
+                (None, Some(d)) => self.cx.eval(d, tfile, &NoLocals),
+                (None, None) if self.lenient => None,
+                (None, None) => {
+                    self.cx.emit(
+                        names::MISSING_ARGUMENT
+                            .at(
+                                span,
+                                format!("`{}` needs a value for `{}`", t.name.name, p.name.name),
+                            )
+                            .with_label(format!("add `{} = ...`", p.name.name))
+                            .with_secondary(p.span, "declared without a default"),
+                    );
+                    None
+                }
+            };
+            self.scopes[is]
+                .defined
+                .insert(p.name.name.clone(), p.name.span);
+            let Some(v) = v else { continue };
+            let key = format!("{prefix}{}", p.name.name);
+            let v = self.cx.override_for(&key, v, span).unwrap_or(v);
+            self.scopes[is].consts.insert(p.name.name.clone(), v);
+            self.scopes[is]
+                .defined
+                .insert(p.name.name.clone(), p.name.span);
+        }
+        // Ports bind by name to the using scope.
+        for st in &t.body.stmts {
+            if let ast::GraphStmtKind::Ports(_, names_) = &st.kind {
+                for n in names_ {
+                    let path = ast::Path {
+                        segments: vec![n.clone()],
+                        span: n.span,
+                    };
+                    if self.is_broken(s, &n.name) {
+                        continue;
+                    }
+                    let bound = self.scopes[s].concepts.get(&n.name).copied();
+                    let Some(c) = bound.or_else(|| {
+                        implicit_device(&n.name)
+                            .then(|| self.concept(s, &path))
+                            .flatten()
+                    }) else {
+                        let candidates: Vec<String> =
+                            self.scopes[s].concepts.keys().cloned().collect();
+                        let mut d = names::UNKNOWN_NAME
+                            .at(
+                                span,
+                                format!(
+                                    "`{}` needs a concept `{}` to bind its port",
+                                    t.name.name, n.name
+                                ),
+                            )
+                            .with_label(format!("no concept `{}` here", n.name))
+                            .with_secondary(n.span, "port declared here");
+                        d.help = crate::check::suggest::help_for(
+                            &n.name,
+                            candidates.iter().map(String::as_str),
+                        );
+                        self.cx.emit(d);
+                        continue;
+                    };
+                    if self.define(is, n) {
+                        self.scopes[is].concepts.insert(n.name.clone(), c);
+                    }
+                }
+            }
+        }
+        self.active.push(t.name.name.clone());
+        self.body(is, &t.body.stmts, depth + 1, false);
+        self.active.pop();
+    }
+}

@@ -1,0 +1,760 @@
+//! Resolving the catalogue's vocabulary inside a graph body: device calls (from the device
+//! table) and the stateful and knowledge nodes (`timer`, `random`, `latch`, `counter`, `hmm`,
+//! `landmarks`), arguments checked against their units and the catalogue's signatures.
+
+use super::*;
+
+impl<'c, 'p> Builder<'c, 'p> {
+    /// A device call: kind, range and dimension, from the catalogue's device table.
+    pub(super) fn device(&self, call: &ast::Call) -> Option<(ConceptKind, (Real, Real), Dim)> {
+        use crate::nodes::device::{self, Index};
+        let name = call.name.name.as_str();
+        let Some(spec) = device::device_by_name(name) else {
+            let known = device::DEVICES.iter().map(|d| d.name);
+            self.cx.unknown(call.name.span, "device", name, known);
+            return None;
+        };
+        let index = match spec.index {
+            Index::None => 0,
+            Index::Count(count) => {
+                let max = count - 1;
+                let arg = call.args.first().filter(|_| call.args.len() == 1);
+                let Some(arg) = arg else {
+                    self.cx.emit(
+                        names::MISSING_ARGUMENT
+                            .at(call.span, format!("`{name}` takes one index"))
+                            .with_label(format!("write `{name}(0)` .. `{name}({max})`")),
+                    );
+                    return None;
+                };
+                let v = match &arg.value.kind {
+                    ast::ExprKind::Quantity(q) if q.unit.is_none() => q.value,
+                    _ => {
+                        self.cx.emit(
+                            names::BAD_VALUE.at(arg.span, "sensor index must be a plain integer"),
+                        );
+                        return None;
+                    }
+                };
+                if v.fract() != 0.0 || v < 0.0 || v > max as f64 {
+                    self.cx.emit(
+                        names::BAD_VALUE
+                            .at(arg.span, format!("`{name}` index {v} is out of range"))
+                            .with_label(format!("the e-puck has {name} 0..{max}")),
+                    );
+                    return None;
+                }
+                v as u8
+            }
+            Index::Side => {
+                let side = call.args.first().and_then(|a| match &a.value.kind {
+                    ast::ExprKind::Path(p) if p.segments.len() == 1 => {
+                        match p.segments[0].name.as_str() {
+                            "left" => Some(0),
+                            "right" => Some(1),
+                            _ => None,
+                        }
+                    }
+                    _ => None,
+                });
+                let Some(side) = side.filter(|_| call.args.len() == 1) else {
+                    self.cx.emit(
+                        names::BAD_VALUE
+                            .at(call.span, "a wheel is `wheel(left)` or `wheel(right)`")
+                            .with_label("expected `left` or `right`"),
+                    );
+                    return None;
+                };
+                side
+            }
+        };
+        let kind = match spec.device.bind(index) {
+            Binding::Sensor(d) => ConceptKind::Sensor(d),
+            Binding::Stream(d) => ConceptKind::Stream(d),
+            Binding::Wheel(side) => ConceptKind::Wheel(side),
+            Binding::Broadcast => ConceptKind::Broadcast,
+        };
+        Some((kind, spec.range, spec.unit.into()))
+    }
+
+    pub(super) fn timer(&mut self, s: usize, name: &ast::Ident, call: &'p ast::Call) {
+        let Some(&id) = self.scopes[s].concepts.get(&name.name) else {
+            return;
+        };
+        if call.name.name != "alternate" {
+            self.cx.unknown(
+                call.name.span,
+                "timer function",
+                &call.name.name,
+                ["alternate"],
+            );
+            return;
+        }
+        if call.args.is_empty() {
+            self.cx.emit(
+                names::MISSING_ARGUMENT
+                    .at(call.span, "a timer needs at least one phase")
+                    .with_label("write `alternate(walk = 4 s, turn = 1 s)`"),
+            );
+            return;
+        }
+        let mut phases = Vec::new();
+        for a in &call.args {
+            let Some(n) = &a.name else {
+                self.cx.emit(
+                    names::BAD_VALUE
+                        .at(a.span, "timer phases are named")
+                        .with_label("write `phase = 4 s`"),
+                );
+                continue;
+            };
+            let Some((op, dim, span)) = self.operand(s, &a.value, "a timer") else {
+                continue;
+            };
+            match (op, dim) {
+                (Operand::Const(v), Some(d)) => {
+                    if d != Dim::TIME {
+                        self.cx
+                            .emit(unit_mismatch(span, "a phase duration", Dim::TIME, d));
+                        continue;
+                    }
+                    if v <= 0.0 {
+                        self.cx.emit(
+                            names::BAD_VALUE
+                                .at(span, "a phase duration must be positive")
+                                .with_label("a phase lasts at least one tick"),
+                        );
+                        continue;
+                    }
+                }
+                (Operand::Concept(c), _) => {
+                    self.expect_dim
+                        .push((c, Dim::TIME, span, "a phase duration"))
+                }
+                _ => {}
+            }
+            phases.push((n.name.clone(), op));
+        }
+        if let ConceptKind::Timer { phases: p } = &mut self.concepts[id.0 as usize].kind {
+            *p = phases;
+        }
+    }
+
+    pub(super) fn random(
+        &mut self,
+        s: usize,
+        name: &ast::Ident,
+        call: &'p ast::Call,
+        per: Option<&'p ast::Resample>,
+    ) {
+        let Some(&id) = self.scopes[s].concepts.get(&name.name) else {
+            return;
+        };
+        if call.name.name != "uniform" {
+            self.cx
+                .unknown(call.name.span, "distribution", &call.name.name, ["uniform"]);
+            return;
+        }
+        let [lo, hi] = call.args.as_slice() else {
+            self.cx.emit(
+                names::MISSING_ARGUMENT
+                    .at(call.span, "`uniform` takes two bounds")
+                    .with_label("write `uniform(lo, hi)`"),
+            );
+            return;
+        };
+        let (Some(lo), Some(hi)) = (
+            self.operand(s, &lo.value, "a random bound"),
+            self.operand(s, &hi.value, "a random bound"),
+        ) else {
+            return;
+        };
+        let resample = match per {
+            None | Some(ast::Resample::Tick(_)) => Resample::EveryTick,
+            Some(ast::Resample::Every(e)) => {
+                let Some(v) = self.cx.eval_dim(
+                    e,
+                    self.scopes[s].file,
+                    &ScopeLocals { b: self, s },
+                    Dim::TIME,
+                    "a resampling period",
+                ) else {
+                    return;
+                };
+                if v <= 0.0 {
+                    self.cx
+                        .emit(names::BAD_VALUE.at(e.span, "a resampling period must be positive"));
+                    return;
+                }
+                Resample::Every(v as Real)
+            }
+        };
+        match (lo.1, hi.1) {
+            (Some(a), Some(b)) if a != b => {
+                self.cx.emit(unit_mismatch(hi.2, "the upper bound", a, b));
+                return;
+            }
+            (Some(a), _) | (None, Some(a)) => self.dims[id.0 as usize] = Some(a),
+            _ => {}
+        }
+        for (op, dim, span) in [lo, hi] {
+            if let (Operand::Concept(c), None) = (op, dim) {
+                self.expect_same.push((c, id, span));
+            }
+        }
+        if let (Operand::Const(a), Operand::Const(b)) = (lo.0, hi.0) {
+            if a > b {
+                self.cx.emit(
+                    names::BAD_VALUE
+                        .at(call.span, "the lower bound is above the upper")
+                        .with_label("write `uniform(lo, hi)` with lo <= hi"),
+                );
+                return;
+            }
+            self.concepts[id.0 as usize].range = (a, b);
+        }
+        self.concepts[id.0 as usize].kind = ConceptKind::Random {
+            lo: lo.0,
+            hi: hi.0,
+            resample,
+        };
+    }
+
+    /// `latch(set = a, reset = b)` or `count(a, reset = b)`.
+    pub(super) fn latch(
+        &mut self,
+        s: usize,
+        name: &ast::Ident,
+        call: &'p ast::Call,
+        counter: bool,
+    ) {
+        let Some(&id) = self.scopes[s].concepts.get(&name.name) else {
+            return;
+        };
+        let (fname, first) = if counter {
+            ("count", "input")
+        } else {
+            ("latch", "set")
+        };
+        if call.name.name != fname {
+            self.cx
+                .unknown(call.name.span, "function", &call.name.name, [fname]);
+            return;
+        }
+        let mut main = None;
+        let mut reset = None;
+        for (i, a) in call.args.iter().enumerate() {
+            let slot = match a.name.as_ref().map(|n| n.name.as_str()) {
+                Some("reset") => &mut reset,
+                Some(n) if n == first => &mut main,
+                None if i == 0 => &mut main,
+                Some(n) => {
+                    self.cx.unknown(
+                        a.span,
+                        &format!("argument of `{fname}`"),
+                        n,
+                        [first, "reset"],
+                    );
+                    continue;
+                }
+                None => {
+                    self.cx.emit(
+                        names::BAD_VALUE
+                            .at(a.span, format!("name this argument: `reset = {}`", "...")),
+                    );
+                    continue;
+                }
+            };
+            let p = match &a.value.kind {
+                ast::ExprKind::Path(p) => p,
+                _ => {
+                    self.cx
+                        .emit(names::BAD_VALUE.at(a.value.span, "expected a concept name"));
+                    continue;
+                }
+            };
+            let Some(c) = self.concept(s, p) else {
+                continue;
+            };
+            if matches!(
+                self.concepts[c.0 as usize].kind,
+                ConceptKind::Stream(_) | ConceptKind::Wheel(_) | ConceptKind::Broadcast
+            ) {
+                self.cx.emit(
+                    names::WRONG_KIND
+                        .at(p.span, format!("`{fname}` cannot read `{}`", path_text(p)))
+                        .with_label("not a readable number"),
+                );
+                continue;
+            }
+            *slot = Some(c);
+        }
+        let Some(main) = main else {
+            self.cx
+                .emit(names::MISSING_ARGUMENT.at(call.span, format!("`{fname}` needs `{first}`")));
+            return;
+        };
+        self.concepts[id.0 as usize].kind = if counter {
+            ConceptKind::Counter { input: main, reset }
+        } else {
+            ConceptKind::Latch { set: main, reset }
+        };
+    }
+
+    pub(super) fn hmm(&mut self, s: usize, k: &'p ast::KnowledgeNode) {
+        let Some(&id) = self.scopes[s].concepts.get(&k.name.name) else {
+            return;
+        };
+        if k.call.name.name != "hmm" {
+            self.cx.unknown(
+                k.call.name.span,
+                "knowledge function",
+                &k.call.name.name,
+                ["hmm", "landmarks"],
+            );
+            return;
+        }
+        let mut learn = false;
+        let mut share: Option<Exchange> = None;
+        for a in &k.call.args {
+            let word = match &a.value.kind {
+                ast::ExprKind::Path(p) if p.segments.len() == 1 => p.segments[0].name.as_str(),
+                _ => {
+                    self.cx.emit(
+                        names::BAD_VALUE.at(a.span, "expected `prior`, `learn` or `share = ...`"),
+                    );
+                    return;
+                }
+            };
+            match (a.name.as_ref().map(|n| n.name.as_str()), word) {
+                (None | Some("mode"), "prior") => learn = false,
+                (None | Some("mode"), "learn" | "learning") => learn = true,
+                (Some("share"), w) => match Exchange::WORDS.iter().find(|(word, _)| *word == w) {
+                    Some(&(_, x)) => share = Some(x),
+                    None => {
+                        let words = Exchange::WORDS.iter().map(|(word, _)| *word);
+                        self.cx.unknown(a.value.span, "sharing mode", w, words);
+                        return;
+                    }
+                },
+                (None | Some("mode"), w) => {
+                    self.cx
+                        .unknown(a.value.span, "knowledge mode", w, ["prior", "learn"]);
+                    return;
+                }
+                (Some(n), _) => {
+                    self.cx.unknown(a.span, "argument of `hmm`", n, ["share"]);
+                    return;
+                }
+            }
+        }
+        let mut node = HmmNode {
+            learn,
+            exchange: Exchange::None,
+            sightings: self.one,
+            on_target: None,
+            on_gateway: None,
+            messages: None,
+            radio: None,
+        };
+        let mut sightings = None;
+        let bound = self.bind_devices(
+            s,
+            k,
+            "knowledge",
+            "inputs are a camera, messages, on_target or on_gateway",
+            &mut [
+                (ConceptKind::Stream(StreamDevice::Camera), &mut sightings),
+                (
+                    ConceptKind::Stream(StreamDevice::Messages),
+                    &mut node.messages,
+                ),
+                (
+                    ConceptKind::Sensor(SensorDevice::OnTarget),
+                    &mut node.on_target,
+                ),
+                (
+                    ConceptKind::Sensor(SensorDevice::OnGateway),
+                    &mut node.on_gateway,
+                ),
+            ],
+        );
+        let Some(radio) = bound else { return };
+        node.radio = radio;
+        node.exchange = share.unwrap_or(match (node.radio.is_some(), learn) {
+            (false, _) => Exchange::None,
+            (true, true) => Exchange::Learned,
+            (true, false) => Exchange::Estimate,
+        });
+        let Some(sightings) = sightings else {
+            self.cx.emit(
+                names::MISSING_ARGUMENT
+                    .at(k.call.span, "a knowledge concept needs a camera input")
+                    .with_label("add `<- sightings` (a `camera` sensor)"),
+            );
+            return;
+        };
+        node.sightings = sightings;
+        let mut need = Vec::new();
+        if learn && node.on_target.is_none() {
+            need.push("on_target");
+        }
+        if (learn || node.exchange == Exchange::Estimate) && node.on_gateway.is_none() {
+            need.push("on_gateway");
+        }
+        if node.exchange != Exchange::None && node.messages.is_none() {
+            need.push("messages");
+        }
+        if !need.is_empty() {
+            self.cx.emit(
+                names::MISSING_ARGUMENT
+                    .at(
+                        k.name.span,
+                        format!(
+                            "knowledge `{}` needs inputs {}",
+                            k.name.name,
+                            need.join(", ")
+                        ),
+                    )
+                    .with_label("learning and sharing read these devices")
+                    .with_help(format!(
+                        "add them after `<-`: `<- sightings, {}`",
+                        need.join(", ")
+                    )),
+            );
+            return;
+        }
+        if node.exchange != Exchange::None && node.radio.is_none() {
+            self.cx.emit(
+                names::MISSING_ARGUMENT
+                    .at(k.name.span, "sharing needs a radio")
+                    .with_label("add `-> radio` (a `broadcast` actuator)"),
+            );
+            return;
+        }
+        self.concepts[id.0 as usize].kind = ConceptKind::Knowledge(node);
+    }
+
+    /// Binds the `<- INPUTS` of a knowledge node to its device `slots` (one concept kind each)
+    /// and checks its `-> radio`. Returns the radio (if any), or `None` after a diagnostic:
+    /// an input of another kind, a device given twice, or a radio that is not a broadcast.
+    pub(super) fn bind_devices(
+        &mut self,
+        s: usize,
+        k: &'p ast::KnowledgeNode,
+        node: &str,
+        inputs_are: &str,
+        slots: &mut [(ConceptKind, &mut Option<ConceptId>)],
+    ) -> Option<Option<ConceptId>> {
+        for p in &k.inputs {
+            let c = self.concept(s, p)?;
+            let kind = &self.concepts[c.0 as usize].kind;
+            let Some((_, slot)) = slots.iter_mut().find(|(want, _)| want == kind) else {
+                self.cx.emit(
+                    names::WRONG_KIND
+                        .at(
+                            p.span,
+                            format!("`{}` cannot feed a {node} concept", path_text(p)),
+                        )
+                        .with_label(inputs_are),
+                );
+                return None;
+            };
+            if slot.is_some() {
+                self.cx.emit(
+                    names::DUPLICATE_DEFINITION
+                        .at(p.span, "this device is already an input")
+                        .with_label("second input of the same device"),
+                );
+                return None;
+            }
+            **slot = Some(c);
+        }
+        let Some(r) = &k.radio else {
+            return Some(None);
+        };
+        let c = self.concept(s, r)?;
+        if self.concepts[c.0 as usize].kind != ConceptKind::Broadcast {
+            self.cx.emit(
+                names::WRONG_KIND
+                    .at(
+                        r.span,
+                        format!("`{}` is not a broadcast actuator", path_text(r)),
+                    )
+                    .with_label("`->` sends through a radio")
+                    .with_help("declare `actuator radio = broadcast`"),
+            );
+            return None;
+        }
+        Some(Some(c))
+    }
+
+    /// Pass 1 of `knowledge x = landmarks(...)`: the node (a placeholder until pass 2) and its
+    /// outputs `step` (s), `error` (rad, dimensionless), `knows`, `near`, `far`.
+    pub(super) fn declare_landmarks(&mut self, s: usize, k: &'p ast::KnowledgeNode) {
+        // The catalogue's defaults; pass 2 overrides what the call gives.
+        let sig = Kind::Landmarks.signature();
+        let placeholder = LandmarkNode {
+            threshold: sig.default("threshold"),
+            belief: sig.default("belief"),
+            dominate: if sig.default("dominate") == 1.0 {
+                Dominate::Near
+            } else {
+                Dominate::Far
+            },
+            record: sig.default("record") != 0.0,
+            hops: LANDMARK_HOPS,
+            near_step: sig.default("near"),
+            far_step: sig.default("far"),
+            unclear_step: sig.default("unclear"),
+            sightings: self.one,
+            odometry: self.one,
+            on_target: None,
+            messages: None,
+            radio: None,
+            turn: None,
+        };
+        let Some(id) = self.declare(
+            s,
+            &k.name,
+            ConceptKind::Landmarks(placeholder),
+            (0.0, Real::INFINITY),
+            Dim::TIME,
+        ) else {
+            return;
+        };
+        for out in LandmarkOutput::ALL {
+            let spec = out.spec();
+            let field = spec.name;
+            let full = format!("{}.{field}", k.name.name);
+            let qualified = format!("{}{}", self.scopes[s].prefix, full);
+            let owner = self.scopes[s].owner;
+            let oid = self.add_concept(
+                &qualified,
+                ConceptKind::LandmarkOut {
+                    node: id,
+                    output: out,
+                },
+                spec.range,
+                spec.unit.into(),
+                owner,
+                k.name.span,
+            );
+            self.scopes[s].concepts.insert(full, oid);
+        }
+    }
+
+    /// A quantity argument of `landmarks(...)` of dimension `dim`, positive.
+    pub(super) fn landmark_quantity(
+        &mut self,
+        s: usize,
+        a: &'p ast::Arg,
+        dim: Dim,
+        what: &str,
+    ) -> Option<Real> {
+        let q = self.eval(s, &a.value)?;
+        if q.dim != dim {
+            self.cx.emit(
+                crate::check::lints::units::UNIT_MISMATCH
+                    .at(
+                        a.value.span,
+                        format!("{what} must be in {dim}, not {}", q.dim),
+                    )
+                    .with_label("wrong unit"),
+            );
+            return None;
+        }
+        if !(q.value > 0.0 && q.value.is_finite()) {
+            self.cx.emit(
+                names::BAD_VALUE
+                    .at(a.value.span, format!("{what} must be positive"))
+                    .with_label("not above 0"),
+            );
+            return None;
+        }
+        Some(q.value as Real)
+    }
+
+    /// Pass 2 of `knowledge x = landmarks(threshold = D, belief = D, dominate = near | far,
+    /// record = true | false | NUMBER, hops = N, near = T, far = T, unclear = T, turn = PATH)
+    /// <- INPUTS [-> radio]`.
+    pub(super) fn landmarks(&mut self, s: usize, k: &'p ast::KnowledgeNode) {
+        let Some(&id) = self.scopes[s].concepts.get(&k.name.name) else {
+            return;
+        };
+        let ConceptKind::Landmarks(mut node) = self.concepts[id.0 as usize].kind.clone() else {
+            return;
+        };
+        let args = Kind::Landmarks.signature().arg_names();
+        let mut ok = true;
+        for a in &k.call.args {
+            let Some(name) = a.name.as_ref() else {
+                self.cx.emit(
+                    names::BAD_VALUE
+                        .at(a.span, "arguments of `landmarks` are named")
+                        .with_label("name this argument")
+                        .with_help("e.g. `landmarks(threshold = 2 m, belief = 2 m)`"),
+                );
+                ok = false;
+                continue;
+            };
+            let word = match &a.value.kind {
+                ast::ExprKind::Path(p) if p.segments.len() == 1 => {
+                    Some(p.segments[0].name.as_str())
+                }
+                _ => None,
+            };
+            match name.name.as_str() {
+                "threshold" => match self.landmark_quantity(s, a, Dim::LENGTH, "the threshold") {
+                    Some(v) => node.threshold = v,
+                    None => ok = false,
+                },
+                "belief" => match self.landmark_quantity(s, a, Dim::LENGTH, "the belief threshold")
+                {
+                    Some(v) => node.belief = v,
+                    None => ok = false,
+                },
+                "near" | "far" | "unclear" => {
+                    match self.landmark_quantity(s, a, Dim::TIME, "a step length") {
+                        Some(v) if name.name == "near" => node.near_step = v,
+                        Some(v) if name.name == "far" => node.far_step = v,
+                        Some(v) => node.unclear_step = v,
+                        None => ok = false,
+                    }
+                }
+                "dominate" => match word {
+                    Some("near") => node.dominate = Dominate::Near,
+                    Some("far") => node.dominate = Dominate::Far,
+                    // A flag (1 near, 0 far), so that an experiment can override a constant.
+                    _ => match self.eval(s, &a.value) {
+                        Some(q) if q.dim.is_none() && (q.value == 0.0 || q.value == 1.0) => {
+                            node.dominate = if q.value == 1.0 {
+                                Dominate::Near
+                            } else {
+                                Dominate::Far
+                            };
+                        }
+                        Some(_) => {
+                            self.cx.emit(
+                                names::BAD_VALUE
+                                    .at(a.value.span, "expected `near`, `far`, 1 (near) or 0 (far)")
+                                    .with_label("which description wins a conflict"),
+                            );
+                            ok = false;
+                        }
+                        None => ok = false,
+                    },
+                },
+                "record" => match word {
+                    Some("true") => node.record = true,
+                    Some("false") => node.record = false,
+                    _ => match self.eval(s, &a.value) {
+                        Some(q) if q.dim.is_none() => node.record = q.value != 0.0,
+                        Some(_) => {
+                            self.cx.emit(
+                                crate::check::lints::units::UNIT_MISMATCH
+                                    .at(a.value.span, "`record` is a flag: `true`, `false`, 1 or 0")
+                                    .with_label("has a unit"),
+                            );
+                            ok = false;
+                        }
+                        None => ok = false,
+                    },
+                },
+                "hops" => match self.eval(s, &a.value) {
+                    Some(q)
+                        if q.dim.is_none()
+                            && q.value >= 1.0
+                            && q.value <= 200.0
+                            && q.value.fract() == 0.0 =>
+                    {
+                        node.hops = q.value as u8;
+                    }
+                    Some(_) => {
+                        self.cx.emit(
+                            names::BAD_VALUE
+                                .at(a.value.span, "`hops` is a whole number from 1 to 200")
+                                .with_label("not a hop-count"),
+                        );
+                        ok = false;
+                    }
+                    None => ok = false,
+                },
+                "turn" => match &a.value.kind {
+                    ast::ExprKind::Path(p) => match self.concept(s, p) {
+                        Some(c) => node.turn = Some(c),
+                        None => ok = false,
+                    },
+                    _ => {
+                        self.cx.emit(
+                            names::BAD_VALUE
+                                .at(a.value.span, "`turn` names a concept")
+                                .with_label("a new heading is chosen when it rises above 0.5")
+                                .with_help("e.g. `turn = pace.turn`"),
+                        );
+                        ok = false;
+                    }
+                },
+                n => {
+                    self.cx
+                        .unknown(name.span, "argument of `landmarks`", n, args.clone());
+                    ok = false;
+                }
+            }
+        }
+        let mut sightings = None;
+        let mut odometry = None;
+        let bound = self.bind_devices(
+            s,
+            k,
+            "landmark",
+            "inputs are a camera, odometry, messages or on_target",
+            &mut [
+                (ConceptKind::Stream(StreamDevice::Camera), &mut sightings),
+                (ConceptKind::Stream(StreamDevice::Odometry), &mut odometry),
+                (
+                    ConceptKind::Stream(StreamDevice::Messages),
+                    &mut node.messages,
+                ),
+                (
+                    ConceptKind::Sensor(SensorDevice::OnTarget),
+                    &mut node.on_target,
+                ),
+            ],
+        );
+        let Some(radio) = bound else { return };
+        node.radio = radio;
+        let mut need = Vec::new();
+        if sightings.is_none() {
+            need.push("a camera");
+        }
+        if odometry.is_none() {
+            need.push("odometry");
+        }
+        if node.radio.is_some() && node.messages.is_none() {
+            need.push("messages");
+        }
+        if !need.is_empty() {
+            self.cx.emit(
+                names::MISSING_ARGUMENT
+                    .at(
+                        k.name.span,
+                        format!(
+                            "landmarks `{}` needs inputs {}",
+                            k.name.name,
+                            need.join(", ")
+                        ),
+                    )
+                    .with_label("the method reads these devices")
+                    .with_help("e.g. `<- sightings, inbox, odometry, found -> radio`"),
+            );
+            return;
+        }
+        if !ok {
+            return;
+        }
+        node.sightings = sightings.unwrap_or(self.one);
+        node.odometry = odometry.unwrap_or(self.one);
+        self.concepts[id.0 as usize].kind = ConceptKind::Landmarks(node);
+    }
+}

@@ -1,0 +1,724 @@
+//! Lowering an experiment file's serde schema ([`super::ExperimentFile`]) into a validated
+//! [`super::Experiment`]: RON errors with spans, then every check of the low-level values,
+//! each problem located in the RON text.
+
+use super::*;
+
+/// Parses and validates an experiment file. Returns every diagnostic found; an experiment
+/// only when there is no error.
+pub fn parse_experiment(file: FileId, src: &str) -> (Option<Experiment>, Vec<Diagnostic>) {
+    let options =
+        ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
+    let raw: ExperimentFile = match options.from_str(src) {
+        Ok(raw) => raw,
+        Err(e) => return (None, vec![ron_error(file, src, &e)]),
+    };
+    let mut lower = Lower {
+        file,
+        src,
+        diags: Vec::new(),
+    };
+    let exp = lower.experiment(raw);
+    let has_error = lower.diags.iter().any(Diagnostic::is_error);
+    (if has_error { None } else { Some(exp) }, lower.diags)
+}
+
+pub(super) fn ron_error(file: FileId, src: &str, e: &ron::error::SpannedError) -> Diagnostic {
+    let mut start = offset_of(src, e.span.start.line, e.span.start.col);
+    let mut end = offset_of(src, e.span.end.line, e.span.end.col);
+    // RON may place the error on the blank before the offending value: point at the value.
+    let blank = src[start..].len() - src[start..].trim_start().len();
+    if blank > 0 && end <= start + blank {
+        start += blank;
+        end = start;
+    }
+    if end <= start {
+        // The whole value up to the next separator (a string as a whole).
+        let rest = &src[start..];
+        let len = if let Some(body) = rest.strip_prefix('"') {
+            body.find('"').map_or(rest.len(), |i| i + 2)
+        } else {
+            rest.find([',', ')', ']', '}', '\n']).unwrap_or(rest.len())
+        };
+        end = start + len.max(1).min(rest.len());
+    }
+    let message = e.code.to_string();
+    let mut d = crate::check::lints::experiment::EXPERIMENT_SYNTAX
+        .at(Span::new(file, start, end), lowercase_first(&message))
+        .with_label("here");
+    if let ron::error::Error::NoSuchStructField { expected, .. } = &e.code {
+        d = d.with_help(format!("expected one of: {}", expected.join(", ")));
+    }
+    d
+}
+
+pub(super) fn lowercase_first(s: &str) -> String {
+    let s = s.trim_end_matches('.');
+    let mut c = s.chars();
+    match c.next() {
+        Some(f) => f.to_lowercase().collect::<String>() + c.as_str(),
+        None => String::new(),
+    }
+}
+
+/// Byte offset of a 1-based (line, column) position; columns count characters.
+pub(super) fn offset_of(src: &str, line: usize, col: usize) -> usize {
+    let mut offset = 0;
+    for (i, l) in src.split_inclusive('\n').enumerate() {
+        if i + 1 == line {
+            let chars = col.saturating_sub(1);
+            return offset + l.char_indices().nth(chars).map_or(l.len(), |(b, _)| b);
+        }
+        offset += l.len();
+    }
+    src.len()
+}
+
+pub(super) struct Lower<'a> {
+    file: FileId,
+    src: &'a str,
+    diags: Vec<Diagnostic>,
+}
+
+impl Lower<'_> {
+    /// The span of the first occurrence of `needle` at or after `from`, or of the whole first line.
+    fn find(&self, needle: &str, from: usize) -> Span {
+        let from = from.min(self.src.len());
+        match self.src[from..]
+            .find(needle)
+            .or_else(|| self.src.find(needle))
+        {
+            Some(i) => {
+                let i = if self.src[from..].contains(needle) {
+                    from + i
+                } else {
+                    i
+                };
+                Span::new(self.file, i, i + needle.len())
+            }
+            None => Span::new(self.file, 0, self.src.find('\n').unwrap_or(self.src.len())),
+        }
+    }
+    /// The offset of the first field `name:` at or after `from`, outside `//` comments
+    /// (so a comment mentioning `trials` does not take the diagnostic).
+    fn key_at(&self, name: &str, from: usize) -> Option<usize> {
+        let src = self.src;
+        let mut at = from.min(src.len());
+        while let Some(i) = src[at..].find(name) {
+            let i = at + i;
+            at = i + name.len();
+            let before = src[..i].chars().next_back();
+            if before.is_some_and(|c| c.is_alphanumeric() || c == '_') {
+                continue;
+            }
+            if !src[at..].trim_start().starts_with(':') {
+                continue;
+            }
+            let line_start = src[..i].rfind('\n').map_or(0, |n| n + 1);
+            if src[line_start..i].contains("//") {
+                continue;
+            }
+            return Some(i);
+        }
+        None
+    }
+    /// The span of the field `name:` at or after `from` (anywhere, failing that).
+    fn key(&self, name: &str, from: usize) -> Span {
+        match self.key_at(name, from).or_else(|| self.key_at(name, 0)) {
+            Some(i) => Span::new(self.file, i, i + name.len()),
+            None => self.find(name, from),
+        }
+    }
+    fn quoted(&self, value: &str, from: usize) -> Span {
+        self.find(&format!("\"{value}\""), from)
+    }
+    fn error(&mut self, span: Span, message: String, help: Option<String>) {
+        let mut d = crate::check::lints::experiment::EXPERIMENT_INVALID.at(span, message);
+        if let Some(h) = help {
+            d = d.with_help(h);
+        }
+        self.diags.push(d);
+    }
+
+    fn condition_ref(&mut self, names: &[String], name: &str, from: usize) -> Option<usize> {
+        match names.iter().position(|n| n == name) {
+            Some(i) => Some(i),
+            None => {
+                let span = self.quoted(name, from);
+                let help = crate::diag::suggest(name, names.iter().map(String::as_str))
+                    .map(|s| format!("did you mean `{s}`?"));
+                self.error(span, format!("unknown condition `{name}`"), help);
+                None
+            }
+        }
+    }
+
+    fn experiment(&mut self, raw: ExperimentFile) -> Experiment {
+        if raw.trials == 0 {
+            let span = self.key("trials", 0);
+            self.error(
+                span,
+                "an experiment needs at least one trial per condition".into(),
+                Some("set `trials: 200`, as the study does".into()),
+            );
+        }
+        if !(raw.max_time.is_finite() && raw.max_time > 0.0) {
+            let span = self.key("max_time", 0);
+            self.error(
+                span,
+                format!(
+                    "time cap must be a positive number of seconds, not {}",
+                    raw.max_time
+                ),
+                None,
+            );
+        }
+        if raw.sources.is_empty() {
+            let span = self.key("sources", 0);
+            self.error(
+                span,
+                "no source files: list the graphs and worlds this experiment uses".into(),
+                None,
+            );
+        }
+        let stop = lower_stop(raw.stop);
+        let max_ticks = (raw.max_time * crate::math::TICKS_PER_SECOND as f64)
+            .round()
+            .max(0.0) as u64;
+
+        let mut conditions: Vec<Condition> = Vec::new();
+        for c in &raw.conditions {
+            if let Some(cond) = self.condition(c, &raw.defaults, stop, max_ticks, &conditions) {
+                conditions.push(cond);
+            }
+        }
+        if raw.conditions.is_empty() {
+            let span = self.key("conditions", 0);
+            self.error(
+                span,
+                "an experiment needs at least one condition".into(),
+                None,
+            );
+        }
+
+        // Sweeps add generated conditions, so they come before references are resolved.
+        let mut sweeps = Vec::new();
+        for s in &raw.sweeps {
+            if let Some(sw) = self.sweep(s, &mut conditions, raw.seed) {
+                sweeps.push(sw);
+            }
+        }
+        let names: Vec<String> = conditions.iter().map(|c| c.name.clone()).collect();
+
+        let comp_at = self.key_at("comparisons", 0).unwrap_or(0);
+        let mut comparisons = Vec::new();
+        for c in &raw.comparisons {
+            let a = self.condition_ref(&names, &c.a, comp_at);
+            let b = self.condition_ref(&names, &c.b, comp_at);
+            if let (Some(a), Some(b)) = (a, b) {
+                if c.tests.is_empty() {
+                    let span = self.quoted(&c.a, comp_at);
+                    self.error(
+                        span,
+                        "a comparison needs at least one test".into(),
+                        Some("add `tests: [MannWhitney, ATest, TTest]`".into()),
+                    );
+                }
+                let b_rank = c.b_rank.map(single_rank);
+                let nb = if b_rank.is_some() {
+                    conditions[a].robots
+                } else {
+                    conditions[b].robots
+                };
+                let ranks = expand_ranks(&c.ranks, conditions[a].robots, nb);
+                self.check_ranks(
+                    &ranks,
+                    &conditions[a],
+                    &conditions[if b_rank.is_some() { a } else { b }],
+                    &c.a,
+                    comp_at,
+                );
+                if let Some(r) = b_rank {
+                    self.check_ranks(&[r], &conditions[b], &conditions[b], &c.b, comp_at);
+                }
+                comparisons.push(Comparison {
+                    a,
+                    b,
+                    measure: c.measure,
+                    ranks,
+                    b_rank,
+                    alternative: c.alternative,
+                    tests: c.tests.clone(),
+                });
+            }
+        }
+        let corr_at = self.key_at("correlations", 0).unwrap_or(0);
+        let mut correlations = Vec::new();
+        for c in &raw.correlations {
+            if let Some(i) = self.condition_ref(&names, &c.condition, corr_at) {
+                let n = conditions[i].robots;
+                let ranks = expand_ranks(&c.ranks, n, n);
+                self.check_ranks(
+                    &ranks,
+                    &conditions[i],
+                    &conditions[i],
+                    &c.condition,
+                    corr_at,
+                );
+                correlations.push(Correlation {
+                    condition: i,
+                    x: c.x,
+                    y: c.y,
+                    ranks,
+                    method: c.method,
+                });
+            }
+        }
+        let plot_at = self.key_at("plots", 0).unwrap_or(0);
+        let mut plots = Vec::new();
+        for p in &raw.plots {
+            let refs = |this: &mut Self, list: &[String]| -> Vec<usize> {
+                list.iter()
+                    .filter_map(|n| this.condition_ref(&names, n, plot_at))
+                    .collect()
+            };
+            let plot = match p {
+                PlotFile::BoxPlot {
+                    title,
+                    conditions: cs,
+                    measure,
+                    rank,
+                    log,
+                } => {
+                    let idx = refs(self, cs);
+                    let rank = single_rank(*rank);
+                    Plot::BoxPlot {
+                        title: title.clone().unwrap_or_else(|| {
+                            format!("{} ({} robot)", measure_label(*measure), rank.label())
+                        }),
+                        conditions: idx,
+                        measure: *measure,
+                        rank,
+                        log: *log,
+                    }
+                }
+                PlotFile::RankBoxPlot {
+                    title,
+                    conditions: cs,
+                    measure,
+                    log,
+                } => Plot::RankBoxPlot {
+                    title: title
+                        .clone()
+                        .unwrap_or_else(|| format!("{} by rank", measure_label(*measure))),
+                    conditions: refs(self, cs),
+                    measure: *measure,
+                    log: *log,
+                },
+                PlotFile::Scatter {
+                    title,
+                    conditions: cs,
+                    x,
+                    y,
+                } => Plot::Scatter {
+                    title: title.clone().unwrap_or_else(|| {
+                        format!("{} against {}", measure_label(*y), measure_label(*x))
+                    }),
+                    conditions: refs(self, cs),
+                    x: *x,
+                    y: *y,
+                },
+                PlotFile::RankLines {
+                    title,
+                    comparisons: cs,
+                    correlations: rs,
+                } => {
+                    for &i in cs {
+                        if i >= comparisons.len() {
+                            let span = self.find("RankLines", plot_at);
+                            self.error(
+                                span,
+                                format!(
+                                    "comparison {i} does not exist (there are {})",
+                                    comparisons.len()
+                                ),
+                                Some("comparisons are numbered from 0 in the order written".into()),
+                            );
+                        }
+                    }
+                    for &i in rs {
+                        if i >= correlations.len() {
+                            let span = self.find("RankLines", plot_at);
+                            self.error(
+                                span,
+                                format!(
+                                    "correlation {i} does not exist (there are {})",
+                                    correlations.len()
+                                ),
+                                Some(
+                                    "correlations are numbered from 0 in the order written".into(),
+                                ),
+                            );
+                        }
+                    }
+                    Plot::RankLines {
+                        title: title.clone().unwrap_or_else(|| "by rank".into()),
+                        comparisons: cs.clone(),
+                        correlations: rs.clone(),
+                    }
+                }
+            };
+            plots.push(plot);
+        }
+
+        Experiment {
+            name: raw.name,
+            description: raw.description,
+            seed: raw.seed,
+            trials: raw.trials,
+            sources: raw.sources,
+            conditions,
+            comparisons,
+            correlations,
+            plots,
+            sweeps,
+        }
+    }
+
+    fn check_ranks(
+        &mut self,
+        ranks: &[Rank],
+        a: &Condition,
+        b: &Condition,
+        name: &str,
+        from: usize,
+    ) {
+        for r in ranks {
+            if let Rank::Nth(k) = r
+                && (*k == 0 || *k > a.robots.min(b.robots))
+            {
+                let span = self.quoted(name, from);
+                self.error(
+                    span,
+                    format!(
+                        "rank {k} does not exist in a swarm of {}",
+                        a.robots.min(b.robots)
+                    ),
+                    Some("ranks count from 1 to the swarm size".into()),
+                );
+            }
+        }
+    }
+
+    fn condition(
+        &mut self,
+        c: &ConditionFile,
+        d: &ConditionFile,
+        stop: Stop,
+        max_ticks: u64,
+        seen: &[Condition],
+    ) -> Option<Condition> {
+        let Some(name) = c.name.clone() else {
+            let span = self.key("conditions", 0);
+            self.error(
+                span,
+                "a condition has no name".into(),
+                Some("add `name: \"...\"`".into()),
+            );
+            return None;
+        };
+        let at = self.quoted(&name, 0);
+        if seen.iter().any(|s| s.name == name) {
+            self.error(
+                at,
+                format!("condition `{name}` is defined twice"),
+                Some("give each condition a unique name".into()),
+            );
+        }
+        let pick = |a: &Option<String>, b: &Option<String>| a.clone().or_else(|| b.clone());
+        let missing = |this: &mut Self, what: &str| {
+            this.error(
+                at,
+                format!("condition `{name}` has no {what}"),
+                Some(format!("set `{what}` in the condition or in `defaults`")),
+            );
+        };
+        let graph = pick(&c.graph, &d.graph);
+        let world = pick(&c.world, &d.world);
+        let knowledge = [&c.knowledge, &d.knowledge]
+            .into_iter()
+            .find(|k| **k != KnowledgeFile::Inherit)
+            .cloned();
+        let robots = c.robots.or(d.robots);
+        if graph.is_none() {
+            missing(self, "graph");
+        }
+        if world.is_none() {
+            missing(self, "world");
+        }
+        if knowledge.is_none() {
+            missing(self, "knowledge");
+        }
+        if robots.is_none() {
+            missing(self, "robots");
+        }
+        if robots == Some(0) {
+            let from = at.start as usize;
+            let span = self.key("robots", from);
+            self.error(
+                span,
+                format!("condition `{name}` has a swarm of 0 robots"),
+                Some("a swarm needs at least one robot".into()),
+            );
+        }
+        let max_ticks = match c.max_time.or(d.max_time) {
+            Some(t) if !(t.is_finite() && t > 0.0) => {
+                let span = self.key("max_time", at.start as usize);
+                self.error(
+                    span,
+                    format!("time cap must be a positive number of seconds, not {t}"),
+                    None,
+                );
+                max_ticks
+            }
+            Some(t) => (t * crate::math::TICKS_PER_SECOND as f64).round() as u64,
+            None => max_ticks,
+        };
+        let mut overrides: BTreeMap<String, String> = d
+            .overrides
+            .iter()
+            .map(|(k, v)| (k.clone(), v.text()))
+            .collect();
+        overrides.extend(c.overrides.iter().map(|(k, v)| (k.clone(), v.text())));
+        for (k, v) in c.overrides.iter().chain(&d.overrides) {
+            if let OverrideFile::Number(x) = v
+                && !x.is_finite()
+            {
+                let span = self.quoted(k, at.start as usize);
+                self.error(span, format!("override `{k}` is not a finite number"), None);
+            }
+        }
+        Some(Condition {
+            name,
+            graph: graph?,
+            world: world?,
+            layout: pick(&c.layout, &d.layout),
+            knowledge: match knowledge? {
+                KnowledgeFile::Inherit | KnowledgeFile::None => KnowledgeChoice::None,
+                KnowledgeFile::Prior(n) => KnowledgeChoice::Prior(n),
+                KnowledgeFile::Randomised(n) => KnowledgeChoice::Randomised(n),
+                KnowledgeFile::Learned(n) => KnowledgeChoice::Learned(n),
+            },
+            robots: robots?,
+            start: pick(&c.start, &d.start),
+            stop: c.stop.or(d.stop).map(lower_stop).unwrap_or(stop),
+            max_ticks,
+            overrides,
+            span: at,
+        })
+    }
+
+    fn base(&mut self, conditions: &[Condition], name: &str) -> Option<usize> {
+        let names: Vec<String> = conditions.iter().map(|c| c.name.clone()).collect();
+        let at = self.key_at("sweeps", 0).unwrap_or(0);
+        self.condition_ref(&names, name, at)
+    }
+
+    fn sweep(
+        &mut self,
+        s: &SweepFile,
+        conditions: &mut Vec<Condition>,
+        seed: u64,
+    ) -> Option<Sweep> {
+        match s {
+            SweepFile::Lhs {
+                name,
+                base,
+                samples,
+                parameters,
+                units,
+                whole,
+                measure,
+                rank,
+            } => {
+                let b = self.base(conditions, base)?;
+                if *samples == 0 || parameters.is_empty() {
+                    let span = self.quoted(name, 0);
+                    self.error(
+                        span,
+                        format!("sweep `{name}` needs at least one sample and one parameter"),
+                        None,
+                    );
+                    return None;
+                }
+                let params: Vec<(String, f64, f64)> = parameters
+                    .iter()
+                    .map(|(k, &(lo, hi))| (k.clone(), lo, hi))
+                    .collect();
+                let is_whole = |k: &str| k == "robots" || whole.iter().any(|w| w == k);
+                for w in whole {
+                    if !parameters.contains_key(w) {
+                        let span = self.quoted(w, 0);
+                        self.error(
+                            span,
+                            format!("`{w}` is listed in `whole` but is not a parameter of sweep `{name}`"),
+                            Some("list only names that `parameters` samples".into()),
+                        );
+                        return None;
+                    }
+                }
+                for (k, lo, hi) in &params {
+                    let problem = if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+                        Some(format!("range of `{k}` must be finite with low <= high"))
+                    } else if is_whole(k) && (lo.fract() != 0.0 || hi.fract() != 0.0) {
+                        Some(format!(
+                            "`{k}` is sampled as a whole number, so its range must have whole-number ends, not ({lo}, {hi})"
+                        ))
+                    } else if k == "robots" && *lo < 1.0 {
+                        Some(format!(
+                            "`robots` must range over at least 1 robot, not from {lo}"
+                        ))
+                    } else {
+                        None
+                    };
+                    if let Some(message) = problem {
+                        let span = self.quoted(k, 0);
+                        self.error(span, message, None);
+                        return None;
+                    }
+                }
+                let ranges: Vec<crate::stats::sensitivity::ParameterRange> = params
+                    .iter()
+                    .map(|(name, lo, hi)| crate::stats::sensitivity::ParameterRange {
+                        whole: is_whole(name),
+                        ..crate::stats::sensitivity::ParameterRange::real(name.clone(), *lo, *hi)
+                    })
+                    .collect();
+                let mut rng = crate::rng::derive(seed, &[fnv(name), 0x004c_4853]);
+                let design = match crate::stats::sensitivity::latin_hypercube(
+                    &ranges,
+                    *samples as usize,
+                    &mut rng,
+                ) {
+                    Ok(d) => d,
+                    Err(e) => {
+                        let span = self.quoted(name, 0);
+                        self.error(span, format!("cannot sample sweep `{name}`: {e}"), None);
+                        return None;
+                    }
+                };
+                let mut points = Vec::new();
+                for (i, values) in design.points.into_iter().enumerate() {
+                    let mut c = conditions[b].clone();
+                    c.name = format!("{name}/{i}");
+                    for ((k, _, _), v) in params.iter().zip(&values) {
+                        apply_parameter(&mut c, k, *v, units.get(k).map(String::as_str));
+                    }
+                    conditions.push(c);
+                    points.push((conditions.len() - 1, values));
+                }
+                Some(Sweep::Lhs {
+                    name: name.clone(),
+                    base: b,
+                    parameters: params,
+                    points,
+                    measure: *measure,
+                    rank: single_rank(*rank),
+                })
+            }
+            SweepFile::Robustness {
+                name,
+                base,
+                parameter,
+                values,
+                unit,
+                measure,
+                rank,
+            } => {
+                let b = self.base(conditions, base)?;
+                if values.is_empty() {
+                    let span = self.quoted(name, 0);
+                    self.error(span, format!("sweep `{name}` has no values"), None);
+                    return None;
+                }
+                let mut points = Vec::new();
+                for v in values {
+                    let mut c = conditions[b].clone();
+                    c.name = format!("{name}/{parameter}={v}");
+                    apply_parameter(&mut c, parameter, *v, unit.as_deref());
+                    conditions.push(c);
+                    points.push((conditions.len() - 1, *v));
+                }
+                Some(Sweep::Robustness {
+                    name: name.clone(),
+                    base: b,
+                    parameter: parameter.clone(),
+                    points,
+                    measure: *measure,
+                    rank: single_rank(*rank),
+                })
+            }
+            SweepFile::Aleatory {
+                name,
+                condition,
+                sizes,
+                subsamples,
+                measure,
+                rank,
+            } => {
+                let c = self.base(conditions, condition)?;
+                if sizes.is_empty() || sizes.contains(&0) || *subsamples < 2 {
+                    let span = self.quoted(name, 0);
+                    self.error(
+                        span,
+                        format!(
+                            "sweep `{name}` needs positive sample sizes and at least 2 subsamples"
+                        ),
+                        None,
+                    );
+                    return None;
+                }
+                Some(Sweep::Aleatory {
+                    name: name.clone(),
+                    condition: c,
+                    sizes: sizes.clone(),
+                    subsamples: *subsamples,
+                    measure: *measure,
+                    rank: single_rank(*rank),
+                })
+            }
+        }
+    }
+}
+
+/// Sets a swept parameter on a condition: `robots` is the swarm size, anything else an override.
+/// Whole-number parameters arrive as whole numbers (the sampler sees to it), so their override
+/// text is an integer (`16`).
+pub(super) fn apply_parameter(c: &mut Condition, path: &str, value: f64, unit: Option<&str>) {
+    if path == "robots" {
+        c.robots = value.round().max(1.0) as u32;
+    } else {
+        let text = match unit {
+            Some(u) => format!("{value} {u}"),
+            None => format!("{value}"),
+        };
+        c.overrides.insert(path.to_string(), text);
+    }
+}
+
+pub(super) fn single_rank(r: RankSel) -> Rank {
+    match r {
+        RankSel::First | RankSel::Every => Rank::First,
+        RankSel::Middle => Rank::Middle,
+        RankSel::Last => Rank::Last,
+        RankSel::Rank(k) => Rank::Nth(k),
+    }
+}
+
+pub(super) fn lower_stop(s: StopFile) -> Stop {
+    match s {
+        StopFile::FirstFound => Stop::FirstFound,
+        StopFile::AllFound => Stop::AllFound,
+        StopFile::Aggregated(k) => Stop::Aggregated(k),
+    }
+}

@@ -37,6 +37,11 @@ pub use world::WorldModel;
 
 use scope::{Ctx, ItemKind};
 
+/// The paths an override may name, with their values as written.
+type Parameters = BTreeMap<String, Quantity>;
+/// An item whose parameters are cached: its kind, name and (worlds) layout.
+type ParamKey = (ItemKind, String, Option<String>);
+
 /// The result of checking a set of files.
 #[derive(Debug)]
 pub struct Checked {
@@ -45,7 +50,7 @@ pub struct Checked {
     pub diagnostics: Vec<Diagnostic>,
     /// [`Checked::parameters`] and [`Checked::world_parameters`] by item, computed once: they
     /// do not depend on overrides, and every condition of an experiment asks for them.
-    parameters: Mutex<BTreeMap<(ItemKind, String, Option<String>), BTreeMap<String, Quantity>>>,
+    parameters: Mutex<BTreeMap<ParamKey, Parameters>>,
 }
 
 /// Loads `roots` (and their imports) through `loader` and checks everything in them.
@@ -330,11 +335,7 @@ impl Checked {
     }
 
     /// Looks `key` up in the parameter cache, computing it with `f` the first time.
-    fn memo(
-        &self,
-        key: (ItemKind, String, Option<String>),
-        f: impl FnOnce() -> BTreeMap<String, Quantity>,
-    ) -> BTreeMap<String, Quantity> {
+    fn memo(&self, key: ParamKey, f: impl FnOnce() -> Parameters) -> Parameters {
         // A poisoned lock only means another thread panicked mid-insert: the map is
         // still a valid cache.
         let cached = self

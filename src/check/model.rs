@@ -183,6 +183,15 @@ impl ConceptKind {
         })
     }
 
+    /// The broadcast actuator a knowledge node sends through, if any.
+    pub fn radio(&self) -> Option<ConceptId> {
+        match self {
+            ConceptKind::Knowledge(h) => h.radio,
+            ConceptKind::Landmarks(m) => m.radio,
+            _ => None,
+        }
+    }
+
     /// Appends the concepts this kind reads besides its edges (operands, device inputs, the
     /// node behind an output) to `out`, in a fixed order.
     pub fn inputs(&self, out: &mut Vec<ConceptId>) {

@@ -222,38 +222,14 @@ pub fn to_dot(model: &GraphModel) -> String {
     }
     // Stateful inputs: thin grey arrows.
     for (c, concept) in model.concepts.iter().enumerate() {
-        let inputs: Vec<u32> = match &concept.kind {
-            ConceptKind::TimerPhase { timer, .. } => vec![timer.0],
-            ConceptKind::Latch { set, reset } => {
-                std::iter::once(set.0).chain(reset.map(|r| r.0)).collect()
-            }
-            ConceptKind::Counter { input, reset } => {
-                std::iter::once(input.0).chain(reset.map(|r| r.0)).collect()
-            }
-            ConceptKind::KnowledgeOut { node, .. } => vec![node.0],
-            ConceptKind::Knowledge(h) => std::iter::once(h.sightings.0)
-                .chain(h.on_target.map(|x| x.0))
-                .chain(h.on_gateway.map(|x| x.0))
-                .chain(h.messages.map(|x| x.0))
-                .collect(),
-            ConceptKind::LandmarkOut { node, .. } => vec![node.0],
-            ConceptKind::Landmarks(m) => [m.sightings.0, m.odometry.0]
-                .into_iter()
-                .chain(m.on_target.map(|x| x.0))
-                .chain(m.messages.map(|x| x.0))
-                .chain(m.turn.map(|x| x.0))
-                .collect(),
-            _ => Vec::new(),
-        };
+        // The same list the evaluation order uses (operands, device inputs, the node behind
+        // an output), so the picture cannot miss a dependency.
+        let mut inputs = Vec::new();
+        concept.kind.inputs(&mut inputs);
         for i in inputs {
-            let _ = writeln!(d.out, "  c{i} -> c{c} [color=gray50, arrowsize=0.6];");
+            let _ = writeln!(d.out, "  c{} -> c{c} [color=gray50, arrowsize=0.6];", i.0);
         }
-        let radio = match &concept.kind {
-            ConceptKind::Knowledge(h) => h.radio,
-            ConceptKind::Landmarks(m) => m.radio,
-            _ => None,
-        };
-        if let Some(r) = radio {
+        if let Some(r) = concept.kind.radio() {
             let _ = writeln!(d.out, "  c{c} -> c{} [color=gray50, style=dashed];", r.0);
         }
     }

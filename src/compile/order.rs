@@ -27,12 +27,7 @@ pub(super) fn validate(model: &GraphModel) -> Result<(), CompileError> {
     for c in &model.concepts {
         deps.clear();
         c.kind.inputs(&mut deps);
-        if let ConceptKind::Knowledge(h) = &c.kind {
-            deps.extend(h.radio.iter().copied());
-        }
-        if let ConceptKind::Landmarks(m) = &c.kind {
-            deps.extend(m.radio.iter().copied());
-        }
+        deps.extend(c.kind.radio());
         for d in &deps {
             check_id(|| format!("concept `{}`", c.name), d.0, n)?;
         }

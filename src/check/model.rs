@@ -322,6 +322,35 @@ pub enum Condition {
     },
 }
 
+impl GraphModel {
+    /// The same-tick dependency graph: `succ[a]` holds `b` for every non-delayed edge
+    /// `a -> b` (in edge order), then for every concept `b` that reads `a` besides its edges
+    /// ([`ConceptKind::inputs`]). The one graph behind the feedforward-cycle lint and the
+    /// compiler's evaluation order. Ids out of range are skipped (the compiler reports them).
+    pub fn dependencies(&self) -> Vec<Vec<u32>> {
+        let n = self.concepts.len();
+        let mut succ: Vec<Vec<u32>> = vec![Vec::new(); n];
+        for e in &self.edges {
+            if !e.delayed && (e.to.0 as usize) < n {
+                if let Some(s) = succ.get_mut(e.from.0 as usize) {
+                    s.push(e.to.0);
+                }
+            }
+        }
+        let mut deps = Vec::new();
+        for (i, c) in self.concepts.iter().enumerate() {
+            deps.clear();
+            c.kind.inputs(&mut deps);
+            for d in &deps {
+                if let Some(s) = succ.get_mut(d.0 as usize) {
+                    s.push(i as u32);
+                }
+            }
+        }
+        succ
+    }
+}
+
 #[derive(Clone, Debug, PartialEq)]
 pub struct GraphModel {
     pub name: String,

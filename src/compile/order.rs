@@ -108,20 +108,14 @@ pub(super) fn topo_order(
     let total = n + 1;
     let gate = n;
     // succ[a] holds b for every same-tick dependency a -> b.
-    let mut succ: Vec<Vec<usize>> = vec![Vec::new(); total];
-    for e in &model.edges {
-        if !e.delayed {
-            succ[e.from.0 as usize].push(e.to.0 as usize);
-        }
-    }
-    let mut deps = Vec::new();
-    for (i, c) in model.concepts.iter().enumerate() {
-        deps.clear();
-        c.kind.inputs(&mut deps);
-        for d in &deps {
-            succ[d.0 as usize].push(i);
-        }
-    }
+    // The model's same-tick dependency graph (the one the cycle lint reads), plus the gate
+    // pseudo-node.
+    let mut succ: Vec<Vec<usize>> = model
+        .dependencies()
+        .into_iter()
+        .map(|s| s.into_iter().map(|b| b as usize).collect())
+        .collect();
+    succ.push(Vec::new());
     for c in conditions {
         succ[c.0 as usize].push(gate);
     }

@@ -479,16 +479,13 @@ fn shadowed(m: &GraphModel, e: &BehaviourExpr, out: &mut Vec<Diagnostic>) {
     }
 }
 
-/// The cycles of non-delayed edges, one per strongly connected component (Tarjan), each as
-/// a concept path in edge order.
+/// The cycles of same-tick dependencies ([`GraphModel::dependencies`]: non-delayed edges and
+/// stateful nodes' inputs), one per strongly connected component (Tarjan), each as a
+/// concept path in dependency order.
 fn cycles(m: &GraphModel) -> Vec<Vec<ConceptId>> {
     let n = m.concepts.len();
-    let mut succ: Vec<Vec<u32>> = vec![Vec::new(); n];
-    for e in &m.edges {
-        if !e.delayed {
-            succ[e.from.0 as usize].push(e.to.0);
-        }
-    }
+    // The compiler's dependency graph: edges and the inputs of stateful nodes.
+    let succ = m.dependencies();
     // Iterative Tarjan.
     let mut index = vec![u32::MAX; n];
     let mut low = vec![0u32; n];
@@ -686,5 +683,24 @@ mod tests {
             "{got:?}"
         );
         assert!(got.iter().any(|(c, _)| *c == "same-priority"), "{got:?}");
+    }
+
+    #[test]
+    fn a_cycle_through_a_stateful_input_is_the_compilers_cycle_too() {
+        // `b` latches `a`, and `a` reads `b` by a plain edge: no edge cycle, but the latch
+        // reads `a` on the same tick, so the compiler cannot order them either
+        // (its evaluation order reads the same `GraphModel::dependencies`).
+        let mut m = model();
+        m.concepts[6].kind = ConceptKind::Latch {
+            set: ConceptId(5),
+            reset: None,
+        };
+        m.edges.retain(|e| e.to != ConceptId(6));
+        let got = codes(&m);
+        assert!(
+            got.iter().any(|(c, msg)| *c == "feedforward-cycle"
+                && msg == "cycle a -> b -> a without a delayed edge"),
+            "{got:?}"
+        );
     }
 }

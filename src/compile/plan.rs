@@ -6,17 +6,17 @@
 //! feedforward plans, robot by robot for iterative rules) front to back and the edge arrays
 //! are read sequentially. [`Plan::node_of`] maps model ids to plan ids.
 
-use std::cmp::Reverse;
-use std::collections::BinaryHeap;
-
 use crate::check::model::{
-    Activation, BehaviourExpr, Combine, ConceptId, ConceptKind, Condition, Exchange, GraphModel,
-    InstanceId, KnowledgeOutput, LandmarkOutput, Operand, Resample, SensorDevice, Side,
-    StreamDevice, UpdateRule,
+    Activation, Combine, ConceptId, ConceptKind, Exchange, GraphModel, InstanceId, KnowledgeOutput,
+    LandmarkOutput, Operand, Resample, SensorDevice, Side, StreamDevice, UpdateRule,
 };
+use crate::compile::gate::GateBuilder;
+use crate::compile::order::{kind_check, topo_order, validate};
 use crate::knowledge::landmarks::LandmarkConfig;
+// The selection program and its table, split out; re-exported where they always were.
+pub use crate::compile::gate::{Gate, GateOp, GateTable, run_gate_program};
 use crate::math::{Real, TICK_SECONDS};
-use crate::sim::frame::{GROUND_COUNT, PROXIMITY_COUNT};
+use crate::nodes::Binding;
 
 /// Index of a node in [`Plan::nodes`] (its position in the evaluation order).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -81,12 +81,9 @@ pub enum CompileError {
 /// What a node is and where its value comes from.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum NodeKind {
-    /// `proximity(i)`: sensor reading clamped to the range.
-    Proximity(u8),
-    /// `ground(i)`.
-    Ground(u8),
-    OnTarget,
-    OnGateway,
+    /// A numeric sensor (`proximity(i)`, `on_target`, ...), read from the frame by the
+    /// device catalogue (analogue readings clamped to the range).
+    Sensor(SensorDevice),
     /// A stream concept; its value is the number of items this tick (sightings, messages),
     /// 0 for odometry.
     Stream(StreamDevice),
@@ -125,14 +122,7 @@ impl NodeKind {
     }
     /// Whether the node's value is read from the sensor frame.
     pub fn is_source(self) -> bool {
-        matches!(
-            self,
-            NodeKind::Proximity(_)
-                | NodeKind::Ground(_)
-                | NodeKind::OnTarget
-                | NodeKind::OnGateway
-                | NodeKind::Stream(_)
-        )
+        matches!(self, NodeKind::Sensor(_) | NodeKind::Stream(_))
     }
     /// Whether the node holds a stateful slot updated once per tick.
     pub fn is_stateful(self) -> bool {
@@ -259,136 +249,20 @@ pub enum ActuatorKind {
     Broadcast,
 }
 
+impl ActuatorKind {
+    /// The device binding, for names.
+    pub fn binding(self) -> Binding {
+        match self {
+            ActuatorKind::Wheel(s) => Binding::Wheel(s),
+            ActuatorKind::Broadcast => Binding::Broadcast,
+        }
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Actuator {
     pub node: NodeId,
     pub kind: ActuatorKind,
-}
-
-/// A gate: the edges owned by `instance` into `actuator`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Gate {
-    pub instance: InstanceId,
-    pub actuator: ActuatorId,
-}
-
-/// One instruction of the gate program, run per robot with a program counter.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum GateOp {
-    /// Start of an actuator's section: nothing enabled, no winner.
-    Begin(ActuatorId),
-    /// Continue at `target` unless `node`'s value > 0.5 (inverted when `negate`).
-    JumpUnless {
-        node: NodeId,
-        negate: bool,
-        target: u32,
-    },
-    Jump(u32),
-    Enable(GateId),
-    /// A top-level entry won the actuator (for traces).
-    Winner {
-        actuator: ActuatorId,
-        behaviour: BehaviourId,
-    },
-}
-
-/// Runs a gate program: `holds(node)` says whether a condition concept is above 0.5;
-/// `gate_on[g]` becomes 1 for every enabled gate (others 0, the slice may be longer),
-/// `winner[a]` the top-level entry that won actuator `a` (or `u16::MAX`).
-#[inline]
-pub fn run_gate_program(
-    program: &[GateOp],
-    mut holds: impl FnMut(NodeId) -> bool,
-    gate_on: &mut [Real],
-    winner: &mut [u16],
-) {
-    let mut pc = 0usize;
-    while let Some(op) = program.get(pc) {
-        match *op {
-            GateOp::Begin(_) => {}
-            GateOp::JumpUnless {
-                node,
-                negate,
-                target,
-            } => {
-                if holds(node) == negate {
-                    pc = target as usize;
-                    continue;
-                }
-            }
-            GateOp::Jump(t) => {
-                pc = t as usize;
-                continue;
-            }
-            GateOp::Enable(g) => gate_on[g.0 as usize] = 1.0,
-            GateOp::Winner {
-                actuator,
-                behaviour,
-            } => winner[actuator.0 as usize] = behaviour.0,
-        }
-        pc += 1;
-    }
-}
-
-/// The gate program evaluated ahead of time for every combination of its conditions.
-///
-/// NOTE: selection depends only on which condition concepts are above 0.5, so with `c`
-/// distinct conditions there are `2^c` outcomes. Tabulating them makes the per-robot gate
-/// step a handful of comparisons and one row lookup, with no data-dependent branch.
-#[derive(Clone, Debug, PartialEq)]
-pub struct GateTable {
-    /// Condition concepts; bit `i` of a row index is `conditions[i] > 0.5`.
-    pub conditions: Vec<NodeId>,
-    /// Row `k` is `gates[k * stride .. (k + 1) * stride]`: 1 or 0 per gate, then a final 1
-    /// for ungated edges (see [`GateId::NONE`]).
-    pub gates: Vec<Real>,
-    pub stride: usize,
-    /// Row `k` is `winners[k * actuators .. (k + 1) * actuators]`.
-    pub winners: Vec<u16>,
-    pub actuators: usize,
-}
-
-impl GateTable {
-    /// Largest number of distinct conditions tabulated (a table of 2^10 rows).
-    pub const MAX_CONDITIONS: usize = 10;
-
-    fn build(program: &[GateOp], gates: usize, actuators: usize) -> Option<GateTable> {
-        let mut conditions: Vec<NodeId> = Vec::new();
-        for op in program {
-            if let GateOp::JumpUnless { node, .. } = op
-                && !conditions.contains(node)
-            {
-                conditions.push(*node);
-            }
-        }
-        if conditions.len() > Self::MAX_CONDITIONS {
-            return None;
-        }
-        let rows = 1usize << conditions.len();
-        let stride = gates + 1;
-        let mut table = GateTable {
-            gates: vec![0.0; rows * stride],
-            winners: vec![u16::MAX; rows * actuators],
-            conditions,
-            stride,
-            actuators,
-        };
-        for k in 0..rows {
-            let row = &mut table.gates[k * stride..(k + 1) * stride];
-            row[gates] = 1.0;
-            let conds = &table.conditions;
-            run_gate_program(
-                program,
-                |node| {
-                    let bit = conds.iter().position(|&c| c == node).unwrap_or(0);
-                    k >> bit & 1 == 1
-                },
-                row,
-                &mut table.winners[k * actuators..(k + 1) * actuators],
-            );
-        }
-        Some(table)
-    }
 }
 
 /// A compiled controller.
@@ -465,105 +339,6 @@ pub fn seconds_to_ticks(seconds: Real) -> u32 {
         u32::MAX
     } else {
         t as u32
-    }
-}
-
-fn check_id(what: impl Fn() -> String, id: u32, len: usize) -> Result<(), CompileError> {
-    if (id as usize) < len {
-        Ok(())
-    } else {
-        Err(CompileError::BadId {
-            what: what(),
-            id,
-            len,
-        })
-    }
-}
-
-fn validate(model: &GraphModel) -> Result<(), CompileError> {
-    let n = model.concepts.len();
-    let ni = model.instances.len();
-    check_id(|| "the constant-1 concept".into(), model.one.0, n)?;
-    let mut deps = Vec::new();
-    for c in &model.concepts {
-        deps.clear();
-        c.kind.inputs(&mut deps);
-        if let ConceptKind::Knowledge(h) = &c.kind {
-            deps.extend(h.radio.iter().copied());
-        }
-        if let ConceptKind::Landmarks(m) = &c.kind {
-            deps.extend(m.radio.iter().copied());
-        }
-        for d in &deps {
-            check_id(|| format!("concept `{}`", c.name), d.0, n)?;
-        }
-        if let Some(o) = c.owner {
-            check_id(|| format!("owner of `{}`", c.name), o.0, ni)?;
-        }
-        match c.kind {
-            ConceptKind::Sensor(SensorDevice::Proximity(i)) if i as usize >= PROXIMITY_COUNT => {
-                return Err(CompileError::BadDevice {
-                    concept: c.name.clone(),
-                    device: format!("proximity({i})"),
-                });
-            }
-            ConceptKind::Sensor(SensorDevice::Ground(i)) if i as usize >= GROUND_COUNT => {
-                return Err(CompileError::BadDevice {
-                    concept: c.name.clone(),
-                    device: format!("ground({i})"),
-                });
-            }
-            ConceptKind::Timer { ref phases } if phases.is_empty() => {
-                return Err(CompileError::EmptyTimer {
-                    timer: c.name.clone(),
-                });
-            }
-            _ => {}
-        }
-    }
-    for (i, e) in model.edges.iter().enumerate() {
-        check_id(|| format!("edge {i} (source)"), e.from.0, n)?;
-        check_id(|| format!("edge {i} (target)"), e.to.0, n)?;
-        if let Some(o) = e.owner {
-            check_id(|| format!("owner of edge {i}"), o.0, ni)?;
-        }
-    }
-    for inst in &model.instances {
-        if let Some(p) = inst.parent {
-            check_id(|| format!("parent of instance `{}`", inst.name), p.0, ni)?;
-        }
-    }
-    fn expr(e: &BehaviourExpr, n: usize, ni: usize) -> Result<(), CompileError> {
-        match e {
-            BehaviourExpr::Instance(i) => check_id(|| "a behaviour".into(), i.0, ni),
-            BehaviourExpr::Sum(parts) => parts.iter().try_for_each(|p| expr(p, n, ni)),
-            BehaviourExpr::Select(entries) => entries.iter().try_for_each(|s| {
-                if let Condition::When { concept, .. } = s.when {
-                    check_id(|| format!("condition of `{}`", s.label), concept.0, n)?;
-                }
-                expr(&s.behaviour, n, ni)
-            }),
-        }
-    }
-    for d in &model.drivers {
-        expr(d, n, ni)?;
-    }
-    Ok(())
-}
-
-fn kind_check(
-    model: &GraphModel,
-    id: ConceptId,
-    ok: bool,
-    expected: &str,
-) -> Result<(), CompileError> {
-    if ok {
-        Ok(())
-    } else {
-        Err(CompileError::WrongKind {
-            concept: model.concepts[id.0 as usize].name.clone(),
-            expected: expected.into(),
-        })
     }
 }
 
@@ -644,11 +419,7 @@ pub fn compile(model: &GraphModel) -> Result<Plan, CompileError> {
             return Err(CompileError::DuplicateActuator {
                 first: names(*prev),
                 second: c.name.clone(),
-                device: match kind {
-                    ActuatorKind::Wheel(Side::Left) => "wheel(left)".into(),
-                    ActuatorKind::Wheel(Side::Right) => "wheel(right)".into(),
-                    ActuatorKind::Broadcast => "broadcast".into(),
-                },
+                device: kind.binding().name(),
             });
         }
         act_concepts.push((ConceptId(i as u32), kind));
@@ -801,10 +572,7 @@ pub fn compile(model: &GraphModel) -> Result<Plan, CompileError> {
             NodeKind::One
         } else {
             match &concept.kind {
-                ConceptKind::Sensor(SensorDevice::Proximity(i)) => NodeKind::Proximity(*i),
-                ConceptKind::Sensor(SensorDevice::Ground(i)) => NodeKind::Ground(*i),
-                ConceptKind::Sensor(SensorDevice::OnTarget) => NodeKind::OnTarget,
-                ConceptKind::Sensor(SensorDevice::OnGateway) => NodeKind::OnGateway,
+                ConceptKind::Sensor(d) => NodeKind::Sensor(*d),
                 ConceptKind::Stream(s) => NodeKind::Stream(*s),
                 ConceptKind::Wheel(_) | ConceptKind::Broadcast | ConceptKind::Intermediate => {
                     NodeKind::Computed
@@ -938,257 +706,4 @@ pub fn compile(model: &GraphModel) -> Result<Plan, CompileError> {
         knowledge,
         landmarks,
     })
-}
-
-/// Topological order of the concepts plus the gate pseudo-node `n`, preferring model order
-/// among ready nodes so that the result is stable.
-fn topo_order(
-    model: &GraphModel,
-    conditions: &[ConceptId],
-    actuators: &[(ConceptId, ActuatorKind)],
-) -> Result<Vec<u32>, CompileError> {
-    let n = model.concepts.len();
-    let total = n + 1;
-    let gate = n;
-    // succ[a] holds b for every same-tick dependency a -> b.
-    let mut succ: Vec<Vec<usize>> = vec![Vec::new(); total];
-    for e in &model.edges {
-        if !e.delayed {
-            succ[e.from.0 as usize].push(e.to.0 as usize);
-        }
-    }
-    let mut deps = Vec::new();
-    for (i, c) in model.concepts.iter().enumerate() {
-        deps.clear();
-        c.kind.inputs(&mut deps);
-        for d in &deps {
-            succ[d.0 as usize].push(i);
-        }
-    }
-    for c in conditions {
-        succ[c.0 as usize].push(gate);
-    }
-    for (a, _) in actuators {
-        succ[gate].push(a.0 as usize);
-    }
-    for s in &mut succ {
-        s.sort_unstable();
-        s.dedup();
-    }
-    let mut indeg = vec![0u32; total];
-    for s in &succ {
-        for &b in s {
-            indeg[b] += 1;
-        }
-    }
-    let mut ready: BinaryHeap<Reverse<usize>> =
-        (0..total).filter(|&i| indeg[i] == 0).map(Reverse).collect();
-    let mut order = Vec::with_capacity(total);
-    while let Some(Reverse(a)) = ready.pop() {
-        order.push(a as u32);
-        for &b in &succ[a] {
-            indeg[b] -= 1;
-            if indeg[b] == 0 {
-                ready.push(Reverse(b));
-            }
-        }
-    }
-    if order.len() == total {
-        return Ok(order);
-    }
-    // Every leftover node has a leftover predecessor: walk predecessors until one repeats.
-    let mut pred: Vec<Option<usize>> = vec![None; total];
-    for (a, s) in succ.iter().enumerate() {
-        if indeg[a] == 0 {
-            continue;
-        }
-        for &b in s {
-            if indeg[b] > 0 && pred[b].is_none() {
-                pred[b] = Some(a);
-            }
-        }
-    }
-    let start = (0..total).find(|&i| indeg[i] > 0).unwrap_or(0);
-    let mut seen = vec![usize::MAX; total];
-    let mut path = Vec::new();
-    let mut cur = start;
-    while seen[cur] == usize::MAX {
-        seen[cur] = path.len();
-        path.push(cur);
-        match pred[cur] {
-            Some(p) => cur = p,
-            None => break,
-        }
-    }
-    let from = if seen[cur] != usize::MAX {
-        seen[cur]
-    } else {
-        0
-    };
-    let mut cycle: Vec<usize> = path[from..].to_vec();
-    cycle.reverse(); // predecessors were walked; show edge direction
-    // Rotate so that the smallest id comes first (stable messages).
-    if let Some(min_pos) = cycle
-        .iter()
-        .enumerate()
-        .min_by_key(|(_, c)| **c)
-        .map(|(i, _)| i)
-    {
-        cycle.rotate_left(min_pos);
-    }
-    if let Some(&first) = cycle.first() {
-        cycle.push(first);
-    }
-    let concepts = cycle
-        .into_iter()
-        .map(|i| {
-            if i == gate {
-                "<select>".to_string()
-            } else {
-                model.concepts[i].name.clone()
-            }
-        })
-        .collect();
-    Err(CompileError::FeedForwardCycle { concepts })
-}
-
-/// Flattens the select trees into [`GateOp`]s, one section per actuator.
-struct GateBuilder<'a> {
-    model: &'a GraphModel,
-    gates: &'a [Gate],
-    node_of: &'a [NodeId],
-    program: Vec<GateOp>,
-    behaviours: Vec<String>,
-}
-
-impl GateBuilder<'_> {
-    fn build(&mut self, actuators: usize) -> Result<(), CompileError> {
-        // Top-level entry labels, numbered across all drivers.
-        for d in &self.model.drivers {
-            if let BehaviourExpr::Select(entries) = d {
-                for s in entries {
-                    self.behaviours.push(s.label.clone());
-                }
-            }
-        }
-        if self.behaviours.len() >= u16::MAX as usize {
-            return Err(CompileError::TooLarge {
-                what: "too many selection entries".into(),
-            });
-        }
-        for a in 0..actuators {
-            let act = ActuatorId(a as u16);
-            self.program.push(GateOp::Begin(act));
-            let mut label = 0u16;
-            for d in &self.model.drivers {
-                match d {
-                    BehaviourExpr::Select(entries) => {
-                        let first = label;
-                        label += entries.len() as u16;
-                        self.select(entries, act, Some(first))?;
-                    }
-                    other => self.expr(other, act)?,
-                }
-            }
-        }
-        if self.program.len() >= u32::MAX as usize {
-            return Err(CompileError::TooLarge {
-                what: "gate program".into(),
-            });
-        }
-        Ok(())
-    }
-
-    /// Whether `inst` itself owns a gate into `act`.
-    ///
-    /// NOTE: instances used inside a template are not enabled by enabling the outer
-    /// instance: the checker expands a selected instance `x` to `x + select {...}` with the
-    /// template's own selects, which is the only way an inner instance drives.
-    fn instance_drives(&self, inst: InstanceId, act: ActuatorId) -> bool {
-        self.gates
-            .iter()
-            .any(|g| g.actuator == act && g.instance == inst)
-    }
-
-    fn drives(&self, e: &BehaviourExpr, act: ActuatorId) -> bool {
-        match e {
-            BehaviourExpr::Instance(i) => self.instance_drives(*i, act),
-            BehaviourExpr::Sum(parts) => parts.iter().any(|p| self.drives(p, act)),
-            BehaviourExpr::Select(entries) => {
-                entries.iter().any(|s| self.drives(&s.behaviour, act))
-            }
-        }
-    }
-
-    fn expr(&mut self, e: &BehaviourExpr, act: ActuatorId) -> Result<(), CompileError> {
-        match e {
-            BehaviourExpr::Instance(i) => {
-                for (g, gate) in self.gates.iter().enumerate() {
-                    if gate.actuator == act && gate.instance == *i {
-                        self.program.push(GateOp::Enable(GateId(g as u16)));
-                    }
-                }
-                Ok(())
-            }
-            BehaviourExpr::Sum(parts) => {
-                for p in parts {
-                    if self.drives(p, act) {
-                        self.expr(p, act)?;
-                    }
-                }
-                Ok(())
-            }
-            BehaviourExpr::Select(entries) => self.select(entries, act, None),
-        }
-    }
-
-    /// Per actuator, the first entry whose condition holds among those that drive it.
-    fn select(
-        &mut self,
-        entries: &[crate::check::model::SelectEntry],
-        act: ActuatorId,
-        labels: Option<u16>,
-    ) -> Result<(), CompileError> {
-        let mut exits = Vec::new();
-        for (k, s) in entries.iter().enumerate() {
-            if !self.drives(&s.behaviour, act) {
-                continue;
-            }
-            let test = match s.when {
-                Condition::Always => None,
-                Condition::When { concept, negate } => {
-                    self.program.push(GateOp::JumpUnless {
-                        node: self.node_of[concept.0 as usize],
-                        negate,
-                        target: 0,
-                    });
-                    Some(self.program.len() - 1)
-                }
-            };
-            if let Some(first) = labels {
-                self.program.push(GateOp::Winner {
-                    actuator: act,
-                    behaviour: BehaviourId(first + k as u16),
-                });
-            }
-            self.expr(&s.behaviour, act)?;
-            match test {
-                Some(t) => {
-                    self.program.push(GateOp::Jump(0));
-                    exits.push(self.program.len() - 1);
-                    let next = self.program.len() as u32;
-                    if let GateOp::JumpUnless { target, .. } = &mut self.program[t] {
-                        *target = next;
-                    }
-                }
-                // An unconditional entry always wins: later entries are unreachable.
-                None => break,
-            }
-        }
-        let end = self.program.len() as u32;
-        for x in exits {
-            self.program[x] = GateOp::Jump(end);
-        }
-        Ok(())
-    }
 }

@@ -54,8 +54,8 @@
 //! landmark memory, labelling and recognition are off: no f term, no description from a
 //! landmark in view, no labels in messages.
 
-use crate::check::model::Dominate;
 use crate::math::{self, Real};
+use crate::nodes::Dominate;
 use crate::rng::Rng;
 use crate::sim::frame::{MAX_PAYLOAD, Odometry, Payload, Received, Sighting};
 use rand::RngExt;

@@ -255,6 +255,31 @@ fn distance(s: &str) -> Result<f64, String> {
     }
 }
 
+/// The `behaviour_time` field as fcmsim writes it: `name=seconds` pairs separated by single
+/// spaces (empty for a robot that never stepped).
+fn behaviour_time(s: &str) -> Result<Vec<(String, u64)>, String> {
+    if s.is_empty() {
+        return Ok(Vec::new());
+    }
+    s.split(' ')
+        .map(|pair| {
+            let (name, secs) = pair.split_once('=').ok_or_else(|| {
+                format!("`{pair}` in the behaviour time is not `behaviour=seconds`")
+            })?;
+            let ok = !name.is_empty()
+                && name
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '.');
+            if !ok {
+                return Err(format!(
+                    "`{name}` in the behaviour time is not a behaviour name"
+                ));
+            }
+            Ok((name.to_string(), ticks(secs, "behaviour time")?))
+        })
+        .collect()
+}
+
 /// A trial being read: its first line and the ranks as written.
 struct Block {
     line: u64,
@@ -279,7 +304,7 @@ pub fn read_trials(text: &str, file: &str, expect: Expect) -> Result<Recovered, 
     let mut out = Recovered::default();
     let mut first_line: BTreeMap<(String, u32), u64> = BTreeMap::new();
     let mut open: Option<Block> = None;
-    let rows = records(complete, HEADER, 12)?;
+    let rows = records(complete, HEADER, 15)?;
     for (line, r) in rows {
         let bad = |message: String| CsvError::Bad { line, message };
         let f: Vec<&str> = r.iter().collect();
@@ -304,6 +329,9 @@ pub fn read_trials(text: &str, file: &str, expect: Expect) -> Result<Recovered, 
         let trial_ticks = ticks(f[9], "trial time").map_err(bad)?;
         let room_changes: u32 = uint(f[10], "room change count").map_err(bad)?;
         let dist = distance(f[11]).map_err(bad)?;
+        let max_changes: u32 = uint(f[12], "room change count within 100 s").map_err(bad)?;
+        let gateway = ticks(f[13], "time on a gateway").map_err(bad)?;
+        let behaviours = behaviour_time(f[14]).map_err(bad)?;
         if found != search.is_some() {
             return Err(bad(format!(
                 "found is {} but the search time is `{}`",
@@ -387,6 +415,9 @@ pub fn read_trials(text: &str, file: &str, expect: Expect) -> Result<Recovered, 
             learning_ticks: learning,
             room_changes,
             distance: dist,
+            max_room_changes_100s: max_changes,
+            longest_gateway_ticks: gateway,
+            behaviour_ticks: behaviours,
         });
     }
     if let Some(b) = open {
@@ -613,6 +644,9 @@ mod tests {
                     learning_ticks: (r == 0).then_some(50),
                     room_changes: r,
                     distance: 1.25 + r as f64,
+                    max_room_changes_100s: r,
+                    longest_gateway_ticks: 3,
+                    behaviour_ticks: vec![("walk".into(), 1200), ("none".into(), 34)],
                 })
                 .collect(),
             meetings: Some(if index == 1 {

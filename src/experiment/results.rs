@@ -26,6 +26,26 @@ pub struct RobotResult {
     pub room_changes: u32,
     /// Metres travelled.
     pub distance: f64,
+    /// Most room changes within any 100 s of the trial (a robot shuttling across a gateway
+    /// shows many; see `report::sanity`).
+    pub max_room_changes_100s: u32,
+    /// Longest stretch on gateway paint, ticks.
+    pub longest_gateway_ticks: u64,
+    /// Ticks each behaviour drove the wheels, in the graph's behaviour order, zeros left out;
+    /// `none` for ticks without a behaviour.
+    pub behaviour_ticks: Vec<(String, u64)>,
+}
+
+impl RobotResult {
+    /// The `behaviour_time` field: `name=seconds` pairs separated by spaces.
+    pub fn behaviour_time_text(&self) -> String {
+        let parts: Vec<String> = self
+            .behaviour_ticks
+            .iter()
+            .map(|(b, t)| format!("{b}={}", ticks_text(*t)))
+            .collect();
+        parts.join(" ")
+    }
 }
 
 /// One NEAR/FAR meeting of a trial ([`crate::knowledge::landmarks::Meeting`]), with the
@@ -63,7 +83,7 @@ pub struct TrialResult {
 }
 
 /// The CSV header line (without newline).
-pub const HEADER: &str = "condition,trial,seed,robot,rank,search_time,learning_time,found,trial_censored,trial_time,room_changes,distance";
+pub const HEADER: &str = "condition,trial,seed,robot,rank,search_time,learning_time,found,trial_censored,trial_time,room_changes,distance,max_room_changes_100s,longest_on_gateway,behaviour_time";
 
 /// Ticks as seconds, exactly (`123` -> `12.3`).
 pub fn ticks_text(t: u64) -> String {
@@ -103,7 +123,7 @@ impl TrialResult {
         for r in robots {
             let opt = |t: Option<u64>| t.map(ticks_text).unwrap_or_default();
             out.push_str(&format!(
-                "{},{},{},{},{},{},{},{},{},{},{},{:.3}\n",
+                "{},{},{},{},{},{},{},{},{},{},{},{:.3},{},{},{}\n",
                 csvio::field(&self.condition),
                 self.trial,
                 self.seed,
@@ -116,6 +136,9 @@ impl TrialResult {
                 ticks_text(self.ticks),
                 r.room_changes,
                 r.distance,
+                r.max_room_changes_100s,
+                ticks_text(r.longest_gateway_ticks),
+                r.behaviour_time_text(),
             ));
         }
         out

@@ -432,6 +432,10 @@ impl Prepared {
                     learning_ticks: m.learn_tick,
                     room_changes: m.rooms.len().saturating_sub(1) as u32,
                     distance: m.distance,
+                    max_room_changes_100s: m
+                        .max_room_changes_within(100 * u64::from(m.ticks_per_second)),
+                    longest_gateway_ticks: u64::from(m.longest_gateway_ticks),
+                    behaviour_ticks: behaviour_ticks(&self.plan.behaviours, m),
                 })
                 .collect(),
             meetings: None,
@@ -487,4 +491,25 @@ impl Meetings {
         self.current.sort_unstable();
         std::mem::swap(&mut self.previous, &mut self.current);
     }
+}
+
+/// A robot's behaviour time by name, in the plan's behaviour order, zeros left out; ticks with
+/// no behaviour (or one beyond the counted slots) as `none`.
+fn behaviour_ticks(names: &[String], m: &crate::sim::metrics::RobotMetrics) -> Vec<(String, u64)> {
+    use crate::sim::metrics::BEHAVIOUR_SLOTS;
+    let counted = names.len().min(BEHAVIOUR_SLOTS - 1);
+    let mut out: Vec<(String, u64)> = names[..counted]
+        .iter()
+        .zip(&m.behaviour_ticks)
+        .filter(|(_, t)| **t > 0)
+        .map(|(n, t)| (n.clone(), u64::from(*t)))
+        .collect();
+    let rest: u64 = m.behaviour_ticks[counted..]
+        .iter()
+        .map(|&t| u64::from(t))
+        .sum();
+    if rest > 0 {
+        out.push(("none".to_string(), rest));
+    }
+    out
 }

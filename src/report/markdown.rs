@@ -49,6 +49,8 @@ pub fn render(summary: &Summary, plots: &[(String, String)]) -> String {
          trial (the time cap, when the trial reached it); censored counts are given beside each figure.\n"
     );
 
+    let (sanity, warning) = super::sanity::markdown(&summary.sanity);
+    s.push_str(&warning);
     let _ = writeln!(s, "## Conditions\n");
     let _ = writeln!(
         s,
@@ -76,8 +78,10 @@ pub fn render(summary: &Summary, plots: &[(String, String)]) -> String {
         );
     }
 
+    s.push('\n');
+    s.push_str(&sanity);
     if !summary.comparisons.is_empty() {
-        let _ = writeln!(s, "\n## Comparisons\n");
+        let _ = writeln!(s, "## Comparisons\n");
         let _ = writeln!(
             s,
             "Mann-Whitney U (alternative as named: `less` means a's times tend to be shorter than b's), \

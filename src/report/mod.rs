@@ -4,6 +4,7 @@
 pub mod markdown;
 pub mod plots;
 pub mod render;
+pub mod sanity;
 pub mod summary;
 pub mod trace_csv;
 pub mod viewer;

@@ -10,7 +10,7 @@ use std::collections::BTreeMap;
 
 use serde::Serialize;
 
-use crate::experiment::results::TrialResult;
+use crate::experiment::results::{TrialResult, ticks_seconds};
 
 /// A robot counts as trapped when it changed rooms more than this many times within some
 /// 100 s window (`max_room_changes_100s`)...
@@ -79,14 +79,16 @@ pub fn sanity(conditions: &[&str], trials: &[TrialResult]) -> Vec<SanitySummary>
                     s.never_left += usize::from(r.room_changes == 0);
                     s.shuttling +=
                         usize::from(r.max_room_changes_100s > TRAP_ROOM_CHANGES_PER_100S);
-                    s.stuck_on_gateway += usize::from(r.longest_on_gateway > TRAP_GATEWAY_SECONDS);
+                    let gateway = ticks_seconds(r.longest_gateway_ticks);
+                    s.stuck_on_gateway += usize::from(gateway > TRAP_GATEWAY_SECONDS);
                     s.worst_room_changes_100s =
                         s.worst_room_changes_100s.max(r.max_room_changes_100s);
-                    s.worst_gateway_seconds = s.worst_gateway_seconds.max(r.longest_on_gateway);
-                    for (b, secs) in &r.behaviour_time {
+                    s.worst_gateway_seconds = s.worst_gateway_seconds.max(gateway);
+                    for (b, ticks) in &r.behaviour_ticks {
+                        let secs = ticks_seconds(*ticks);
                         match time.iter_mut().find(|(n, _)| n == b) {
                             Some((_, acc)) => *acc += secs,
-                            None => time.push((b.clone(), *secs)),
+                            None => time.push((b.clone(), secs)),
                         }
                     }
                 }

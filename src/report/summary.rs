@@ -137,6 +137,8 @@ pub struct Summary {
     /// Per condition with recorded meetings; absent from `summary.json` when none were.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub meetings: Vec<MeetingSummary>,
+    /// Per condition: never left, trapped, capped, behaviour shares ([`super::sanity`]).
+    pub sanity: Vec<super::sanity::SanitySummary>,
 }
 
 /// Trials of each condition, in trial order.
@@ -373,6 +375,14 @@ pub fn summarise(experiment: &Experiment, trials: &[TrialResult]) -> Summary {
         correlations,
         sweeps,
         meetings: meeting_summaries(experiment, &of),
+        sanity: super::sanity::sanity(
+            &experiment
+                .conditions
+                .iter()
+                .map(|c| c.name.as_str())
+                .collect::<Vec<_>>(),
+            trials,
+        ),
     }
 }
 

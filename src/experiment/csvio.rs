@@ -255,22 +255,19 @@ fn distance(s: &str) -> Result<f64, String> {
     }
 }
 
-/// The `behaviour_time` field as fcmsim writes it: `name=seconds` pairs separated by single
-/// spaces (empty for a robot that never stepped).
+/// The `behaviour_time` field as fcmsim writes it: `name=seconds` pairs separated by `;`
+/// (empty for a robot that never stepped). Names are the graph's top-level entries, which may
+/// hold spaces and `+` (`walk + avoid`) but never `;`, `=` or a line break.
 fn behaviour_time(s: &str) -> Result<Vec<(String, u64)>, String> {
     if s.is_empty() {
         return Ok(Vec::new());
     }
-    s.split(' ')
+    s.split(';')
         .map(|pair| {
-            let (name, secs) = pair.split_once('=').ok_or_else(|| {
+            let (name, secs) = pair.rsplit_once('=').ok_or_else(|| {
                 format!("`{pair}` in the behaviour time is not `behaviour=seconds`")
             })?;
-            let ok = !name.is_empty()
-                && name
-                    .chars()
-                    .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '.');
-            if !ok {
+            if name.trim().is_empty() || name != name.trim() || name.contains(['=', '\n', '\r']) {
                 return Err(format!(
                     "`{name}` in the behaviour time is not a behaviour name"
                 ));

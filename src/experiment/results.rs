@@ -37,14 +37,15 @@ pub struct RobotResult {
 }
 
 impl RobotResult {
-    /// The `behaviour_time` field: `name=seconds` pairs separated by spaces.
+    /// The `behaviour_time` field: `name=seconds` pairs separated by `;` (a top-level entry's
+    /// name may hold spaces and `+`, as in `walk + avoid`, never `;` or `=`).
     pub fn behaviour_time_text(&self) -> String {
         let parts: Vec<String> = self
             .behaviour_ticks
             .iter()
             .map(|(b, t)| format!("{b}={}", ticks_text(*t)))
             .collect();
-        parts.join(" ")
+        parts.join(";")
     }
 }
 

@@ -25,8 +25,11 @@ pub struct SanitySummary {
     pub condition: String,
     pub trials: usize,
     pub robots: usize,
-    /// Robots that never changed room (their whole trial in the start room).
-    pub never_left: usize,
+    /// Robots that never changed room (their whole trial in the start room). `None` when no
+    /// robot of the condition ever changed room: a world of one room (the landmark arenas),
+    /// where the count means nothing; a multi-room world where nobody ever left shows in the
+    /// capped trials.
+    pub never_left: Option<usize>,
     /// Robots with more than [`TRAP_ROOM_CHANGES_PER_100S`] room changes in some 100 s.
     pub shuttling: usize,
     /// Robots on gateway paint for more than [`TRAP_GATEWAY_SECONDS`] at a stretch.
@@ -45,7 +48,8 @@ pub struct SanitySummary {
 impl SanitySummary {
     /// Whether anything here deserves a warning.
     pub fn suspicious(&self) -> bool {
-        self.never_left + self.shuttling + self.stuck_on_gateway + self.capped_trials > 0
+        self.never_left.unwrap_or(0) + self.shuttling + self.stuck_on_gateway + self.capped_trials
+            > 0
     }
 }
 
@@ -63,7 +67,7 @@ pub fn sanity(conditions: &[&str], trials: &[TrialResult]) -> Vec<SanitySummary>
                 condition: name.to_string(),
                 trials: ts.len(),
                 robots: 0,
-                never_left: 0,
+                never_left: None,
                 shuttling: 0,
                 stuck_on_gateway: 0,
                 capped_trials: 0,
@@ -72,11 +76,13 @@ pub fn sanity(conditions: &[&str], trials: &[TrialResult]) -> Vec<SanitySummary>
                 behaviour_share: Vec::new(),
             };
             let mut time: Vec<(String, f64)> = Vec::new();
+            let (mut stayed, mut moved) = (0, false);
             for t in ts {
                 s.capped_trials += usize::from(t.censored);
                 for r in &t.robots {
                     s.robots += 1;
-                    s.never_left += usize::from(r.room_changes == 0);
+                    stayed += usize::from(r.room_changes == 0);
+                    moved |= r.room_changes > 0;
                     s.shuttling +=
                         usize::from(r.max_room_changes_100s > TRAP_ROOM_CHANGES_PER_100S);
                     let gateway = ticks_seconds(r.longest_gateway_ticks);
@@ -93,6 +99,7 @@ pub fn sanity(conditions: &[&str], trials: &[TrialResult]) -> Vec<SanitySummary>
                     }
                 }
             }
+            s.never_left = moved.then_some(stayed);
             let total: f64 = time.iter().map(|(_, t)| t).sum();
             if total > 0.0 {
                 s.behaviour_share = time.into_iter().map(|(b, t)| (b, t / total)).collect();
@@ -110,7 +117,8 @@ pub fn markdown(rows: &[SanitySummary]) -> (String, String) {
         "Per condition: robots that never left their start room; robots that look trapped \
          (more than {TRAP_ROOM_CHANGES_PER_100S} room changes within 100 s, or more than \
          {TRAP_GATEWAY_SECONDS:.0} s at a stretch on gateway paint); trials that hit the cap. \
-         All should be 0.\n\n"
+         All should be 0 (a condition in which no robot ever changed room, as in a one-room \
+         arena, shows `–`).\n\n"
     ));
     out.push_str(
         "| condition | robots | never left start room | > 10 room changes in 100 s | > 30 s on a gateway | capped trials | most changes in 100 s | longest on a gateway (s) |\n",
@@ -121,7 +129,8 @@ pub fn markdown(rows: &[SanitySummary]) -> (String, String) {
             "| {} | {} | {} | {} | {} | {} | {} | {:.1} |\n",
             s.condition,
             s.robots,
-            s.never_left,
+            s.never_left
+                .map_or_else(|| "– (one room)".to_string(), |n| n.to_string()),
             s.shuttling,
             s.stuck_on_gateway,
             s.capped_trials,
@@ -146,7 +155,7 @@ pub fn markdown(rows: &[SanitySummary]) -> (String, String) {
         .map(|s| {
             let mut parts = Vec::new();
             for (n, what) in [
-                (s.never_left, "never left the start room"),
+                (s.never_left.unwrap_or(0), "never left the start room"),
                 (s.shuttling, "shuttled between rooms"),
                 (s.stuck_on_gateway, "stood on a gateway"),
             ] {

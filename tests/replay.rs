@@ -83,7 +83,8 @@ fn from_a_run_folder_reproduces_the_trials_rows() {
         let rows: Vec<&str> = trials.lines().filter(|l| l.starts_with(&prefix)).collect();
         assert_eq!(rows.len(), v["robots"].as_array().unwrap().len(), "{t}");
         for (row, robot) in rows.iter().zip(v["robots"].as_array().unwrap()) {
-            let distance = row.rsplit(',').next().unwrap();
+            // The distance is column 12 (after it: the sanity columns).
+            let distance = row.split(',').nth(11).unwrap();
             assert_eq!(
                 distance,
                 format!("{:.3}", robot["distance"].as_f64().unwrap()),

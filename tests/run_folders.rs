@@ -343,8 +343,12 @@ fn merge_refuses_missing_trials_and_takes_duplicated_shards() {
     }
     let csv = std::fs::read_to_string(forged.join("trials.csv")).unwrap();
     let mut lines: Vec<String> = csv.lines().map(str::to_string).collect();
-    let last = lines[1].rfind(',').unwrap();
-    lines[1] = format!("{},0.123", &lines[1][..last]);
+    // The distance of the first row changed: the fourth field from the end (the condition's
+    // name holds a quoted comma, so fields are counted from the right).
+    let mut fields: Vec<&str> = lines[1].rsplitn(5, ',').collect();
+    fields[3] = "0.123";
+    fields.reverse();
+    lines[1] = fields.join(",");
     std::fs::write(forged.join("trials.csv"), lines.join("\n") + "\n").unwrap();
     let out = fcmsim(&[
         "merge",
@@ -528,7 +532,7 @@ fn every_corruption_is_refused_with_its_line() {
         (
             "too few fields",
             csv.replacen(",8.", ";8.", 1),
-            "expected 12 fields, found 11".to_string(),
+            "expected 15 fields, found 14".to_string(),
         ),
         (
             "incomplete trial inside",

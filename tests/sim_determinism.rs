@@ -1,5 +1,6 @@
-//! Determinism: a fixed 600 s, 20-robot four-room trial matches a stored digest, and two
-//! runs match bit for bit.
+//! Determinism: a fixed 600 s, 20-robot four-room trial (a Braitenberg controller) and a 300 s
+//! ten-robot trial of the whole pipeline (the shipped room-sharing controller, messages every
+//! tick, IR noise) match stored digests, and two runs match bit for bit.
 
 use fcmsim::sim::controllers::Braitenberg;
 use fcmsim::sim::spec::{RoomId, TargetPlace};
@@ -105,3 +106,88 @@ fn four_rooms_600s_matches_stored_digest() {
 /// from the pure-Rust `libm` crate (`fcmsim::math`), so the value is the same on every
 /// platform; update it deliberately, when results are meant to change.
 const STORED_DIGEST: (u64, u64) = (0xe351_5cc5_fc85_971b, 2400);
+
+/// The whole pipeline on a swarm that talks: the shipped `room_sharing` controller (prior
+/// knowledge, room estimates broadcast every tick and adopted), ten robots in the four-room
+/// world, IR noise 0.05, for 300 s. Hashes every robot's final pose, odometry, belief and
+/// metrics, so the plan, the knowledge node, range-and-bearing and the noise streams are all
+/// under the digest.
+fn run_swarm() -> (u64, u64) {
+    use fcmsim::check;
+    use fcmsim::diag::{FileId, Span};
+    use fcmsim::experiment::spec::{Condition, KnowledgeChoice, Stop};
+    use std::path::{Path, PathBuf};
+
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let files: Vec<PathBuf> = ["graphs/room_sharing.fcm", "worlds/four_rooms.world"]
+        .iter()
+        .map(|f| root.join(f))
+        .collect();
+    let mut loader = |p: &Path| std::fs::read_to_string(p);
+    let checked = check::check(&files, &mut loader);
+    assert!(!checked.has_errors(), "the shipped sources check");
+    let span = Span::new(FileId(0), 0, 0);
+    let condition = Condition {
+        name: "digest-sharing".into(),
+        graph: "room_sharing".into(),
+        world: "four_rooms".into(),
+        layout: Some("one_to_one".into()),
+        knowledge: KnowledgeChoice::Prior("one_to_one".into()),
+        robots: 10,
+        start: None,
+        stop: Stop::AllFound,
+        max_ticks: 3000,
+        overrides: [("sim.proximity_noise".to_string(), "0.05".to_string())].into(),
+        span,
+    };
+    let p = fcmsim::experiment::trial::prepare(&checked, &condition, span)
+        .unwrap_or_else(|_| panic!("the condition prepares"));
+    let (mut sim, mut c) = p.start(77).expect("placement");
+    let mut sent = 0u64;
+    while sim.tick() < 3000 {
+        sim.step(&mut c);
+        sent += sim
+            .actuators()
+            .broadcast
+            .iter()
+            .filter(|b| b.is_some())
+            .count() as u64;
+    }
+    assert!(sent > 10 * 2000, "the robots talk: {sent} messages");
+    let mut h = Fnv::new();
+    h.u64(sent);
+    for r in 0..sim.robots() {
+        let pose = sim.pose(r);
+        h.u64(pose.pos.x.to_bits() as u64);
+        h.u64(pose.pos.y.to_bits() as u64);
+        h.u64(pose.heading.to_bits() as u64);
+        let o = sim.odometry(r);
+        h.u64(o.x.to_bits() as u64 ^ ((o.y.to_bits() as u64) << 32));
+        for b in c.knowledge().node(0).expect("a knowledge node").belief(r) {
+            h.u64(b.to_bits());
+        }
+        let m = &sim.metrics()[r];
+        h.u64(m.search_tick.unwrap_or(u64::MAX));
+        h.u64(m.gateway_crossings as u64);
+        h.u64(m.distance.to_bits());
+        for &(tick, RoomId(room)) in &m.rooms {
+            h.u64(tick as u64);
+            h.u64(room as u64);
+        }
+    }
+    (h.0, h.1)
+}
+
+#[test]
+fn sharing_swarm_300s_matches_stored_digest() {
+    let a = run_swarm();
+    assert_eq!(a, run_swarm(), "two runs differ");
+    eprintln!("digest {:#018x} of {} bytes", a.0, a.1);
+    assert_eq!(
+        a, STORED_SWARM_DIGEST,
+        "digest changed: the pipeline's results differ from the stored run"
+    );
+}
+
+/// Digest of `run_swarm` and the bytes it hashed (portable, as [`STORED_DIGEST`]).
+const STORED_SWARM_DIGEST: (u64, u64) = (0xa9bb_73c4_0457_8503, 1208);

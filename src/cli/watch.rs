@@ -94,12 +94,14 @@ pub fn watch(args: &SimArgs) -> CmdResult {
                 watched.push(p);
             }
         }
+        // NOTE: the stamps are taken before the message goes out, so a save made as soon as
+        // the message is read (a script, the watch test on a loaded machine) is a change.
+        let before = stamps(&watched);
         eprintln!(
             "[watch] waiting for a change to {} file{} (Ctrl-C to stop)",
             watched.len(),
             if watched.len() == 1 { "" } else { "s" }
         );
-        let before = stamps(&watched);
         loop {
             std::thread::sleep(POLL);
             if stamps(&watched) != before {

@@ -365,7 +365,7 @@ fn learning_time_starts_with_the_first_learned_object_not_the_find() {
 fn learner_belief_in_the_wrong_room_ends_on_the_next_gateway() {
     let mut k = swarm(&learning_spec(4), Exchange::Learned, false, 1);
     // Receives O1 and O2 as target-room objects, then sees O1: believes Target.
-    let (payload, _) = message::encode_learned([0, 1].into_iter());
+    let (payload, _) = message::encode_learned([0, 1]);
     step(&mut k, 0, &[], &[msg(3, payload)], false, false);
     let out = step(&mut k, 0, &[sight(0)], &[], false, false);
     assert!(out.knows && out.in_target);

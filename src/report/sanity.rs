@@ -14,7 +14,12 @@ use crate::experiment::results::{TrialResult, ticks_seconds};
 
 /// A robot counts as trapped when it changed rooms more than this many times within some
 /// 100 s window (`max_room_changes_100s`)...
-pub const TRAP_ROOM_CHANGES_PER_100S: u32 = 10;
+///
+/// NOTE: not 10. A robot that turns at random on a gateway, its centre on the line between
+/// two rooms, changes room up to 10 times within a second and then walks on (seen in the
+/// regenerated e2 and e5 results: 11 in 100 s, 40 in a whole 10000 s trial). The trap this
+/// catches, a robot circling on a gateway strip, changes room about 100 times per 100 s.
+pub const TRAP_ROOM_CHANGES_PER_100S: u32 = 20;
 /// ... or stood on gateway paint for longer than this without a break, s. Walking the whole
 /// length of a shipped 1 m gateway strip takes 5 s.
 pub const TRAP_GATEWAY_SECONDS: f64 = 30.0;
@@ -120,9 +125,9 @@ pub fn markdown(rows: &[SanitySummary]) -> (String, String) {
          All should be 0 (a condition in which no robot ever changed room, as in a one-room \
          arena, shows `–`).\n\n"
     ));
-    out.push_str(
-        "| condition | robots | never left start room | > 10 room changes in 100 s | > 30 s on a gateway | capped trials | most changes in 100 s | longest on a gateway (s) |\n",
-    );
+    out.push_str(&format!(
+        "| condition | robots | never left start room | > {TRAP_ROOM_CHANGES_PER_100S} room changes in 100 s | > {TRAP_GATEWAY_SECONDS:.0} s on a gateway | capped trials | most changes in 100 s | longest on a gateway (s) |\n",
+    ));
     out.push_str("|---|---:|---:|---:|---:|---:|---:|---:|\n");
     for s in rows {
         out.push_str(&format!(
@@ -178,4 +183,83 @@ pub fn markdown(rows: &[SanitySummary]) -> (String, String) {
         )
     };
     (out, warning)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::experiment::results::RobotResult;
+
+    fn robot(room_changes: u32, in_100s: u32, gateway_ticks: u64) -> RobotResult {
+        RobotResult {
+            robot: 0,
+            search_ticks: None,
+            learning_ticks: None,
+            room_changes,
+            distance: 1.0,
+            max_room_changes_100s: in_100s,
+            longest_gateway_ticks: gateway_ticks,
+            behaviour_ticks: vec![("walk".into(), 30), ("none".into(), 10)],
+        }
+    }
+
+    fn trial(condition: &str, censored: bool, robots: Vec<RobotResult>) -> TrialResult {
+        TrialResult {
+            condition: condition.into(),
+            trial: 0,
+            seed: 1,
+            ticks: 40,
+            censored,
+            robots,
+            meetings: None,
+        }
+    }
+
+    /// The trap of issue 15 (a robot circling on a gateway strip: about 100 room changes per
+    /// 100 s) and a robot standing on a gateway are flagged, with a warning; a burst of boundary
+    /// jitter (11 changes in 100 s) and a condition of a one-room world are not.
+    #[test]
+    fn traps_are_flagged_and_jitter_is_not() {
+        let trials = [
+            trial("trapped", true, vec![robot(623, 100, 20), robot(3, 2, 40)]),
+            trial("standing", false, vec![robot(2, 2, 400)]),
+            trial("jitter", false, vec![robot(40, 11, 54), robot(0, 0, 0)]),
+            trial("one-room", false, vec![robot(0, 0, 0)]),
+        ];
+        let rows = sanity(&["trapped", "standing", "jitter", "one-room"], &trials);
+        let flags: Vec<_> = rows
+            .iter()
+            .map(|s| {
+                (
+                    s.never_left,
+                    s.shuttling,
+                    s.stuck_on_gateway,
+                    s.capped_trials,
+                )
+            })
+            .collect();
+        assert_eq!(
+            flags,
+            [
+                (Some(0), 1, 0, 1),
+                (Some(0), 0, 1, 0),
+                (Some(1), 0, 0, 0),
+                (None, 0, 0, 0),
+            ]
+        );
+        assert_eq!(
+            rows[0].behaviour_share,
+            [("walk".to_string(), 0.75), ("none".to_string(), 0.25)]
+        );
+        let (section, warning) = markdown(&rows);
+        assert!(
+            warning.contains("`trapped`: 1 robots shuttled between rooms, 1 trials hit the cap")
+        );
+        assert!(warning.contains("`standing`: 1 robots stood on a gateway"));
+        assert!(warning.contains("`jitter`: 1 robots never left the start room"));
+        assert!(!warning.contains("one-room"));
+        assert!(section.contains("| one-room | 1 | – (one room) | 0 | 0 | 0 | 0 | 0.0 |"));
+        let (_, none) = markdown(&rows[3..]);
+        assert!(none.is_empty(), "no warning when every count is zero");
+    }
 }

@@ -77,6 +77,10 @@
 //! - Determinism: every random number comes from [`rng::Rng`] streams derived from (experiment
 //!   seed, condition name, trial index, stream id). Results do not depend on thread count, shard
 //!   split or machine load. `thread_rng` and `StdRng` are never used.
+//! - Portable results: every transcendental function that reaches a result (`sin`, `cos`,
+//!   `atan2`, `exp`, `tanh`) goes through [`math`]'s wrappers over the pure-Rust `libm` crate,
+//!   never the platform's C library, so a trial is bit-identical on every platform that runs
+//!   Rust. Two stored digests (`tests/sim_determinism.rs`) pin it.
 //! - The per-tick, per-robot loops allocate nothing: buffers live in the simulation and the
 //!   plan state and are reused (counting-allocator tests pin this for `sim`, `compile` and
 //!   `knowledge`).

@@ -258,6 +258,29 @@ impl<'c, 'p> Builder<'c, 'p> {
         true
     }
 
+    /// Declares output `spec` of node `node` as the concept `NODE.FIELD` of scope `s`, of
+    /// kind `kind` (a knowledge or landmark node's outputs, reached by path).
+    fn declare_output(
+        &mut self,
+        s: usize,
+        node: &ast::Ident,
+        spec: &crate::nodes::OutputSpec,
+        kind: ConceptKind,
+    ) {
+        let full = format!("{}.{}", node.name, spec.name);
+        let qualified = format!("{}{}", self.scopes[s].prefix, full);
+        let owner = self.scopes[s].owner;
+        let oid = self.add_concept(
+            &qualified,
+            kind,
+            spec.range,
+            spec.unit.into(),
+            owner,
+            node.span,
+        );
+        self.scopes[s].concepts.insert(full, oid);
+    }
+
     fn declare(
         &mut self,
         s: usize,
@@ -531,23 +554,11 @@ impl<'c, 'p> Builder<'c, 'p> {
                         continue;
                     };
                     for out in KnowledgeOutput::ALL {
-                        let spec = out.spec();
-                        let field = spec.name;
-                        let full = format!("{}.{field}", k.name.name);
-                        let qualified = format!("{}{}", self.scopes[s].prefix, full);
-                        let owner = self.scopes[s].owner;
-                        let oid = self.add_concept(
-                            &qualified,
-                            ConceptKind::KnowledgeOut {
-                                node: id,
-                                output: out,
-                            },
-                            spec.range,
-                            spec.unit.into(),
-                            owner,
-                            k.name.span,
-                        );
-                        self.scopes[s].concepts.insert(full, oid);
+                        let kind = ConceptKind::KnowledgeOut {
+                            node: id,
+                            output: out,
+                        };
+                        self.declare_output(s, &k.name, out.spec(), kind);
                     }
                 }
                 K::Composite { name, expr } if self.define(s, name) => {

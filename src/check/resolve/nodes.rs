@@ -524,23 +524,11 @@ impl<'c, 'p> Builder<'c, 'p> {
             return;
         };
         for out in LandmarkOutput::ALL {
-            let spec = out.spec();
-            let field = spec.name;
-            let full = format!("{}.{field}", k.name.name);
-            let qualified = format!("{}{}", self.scopes[s].prefix, full);
-            let owner = self.scopes[s].owner;
-            let oid = self.add_concept(
-                &qualified,
-                ConceptKind::LandmarkOut {
-                    node: id,
-                    output: out,
-                },
-                spec.range,
-                spec.unit.into(),
-                owner,
-                k.name.span,
-            );
-            self.scopes[s].concepts.insert(full, oid);
+            let kind = ConceptKind::LandmarkOut {
+                node: id,
+                output: out,
+            };
+            self.declare_output(s, &k.name, out.spec(), kind);
         }
     }
 

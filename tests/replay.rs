@@ -286,3 +286,83 @@ fn a_closed_pipe_ends_quietly() {
         assert!(!stderr.contains("panicked"), "{stderr}");
     }
 }
+
+/// The trace's text columns say in words what each robot sent, heard and holds.
+#[test]
+fn the_trace_decodes_messages_and_knowledge() {
+    let dir = scratch("texts");
+    let trace = dir.join("sharing.csv");
+    let out = run(&[
+        "sim",
+        "graphs/room_sharing.fcm",
+        "worlds/four_rooms.world",
+        "--knowledge",
+        "one_to_one",
+        "--robots",
+        "6",
+        "--seed",
+        "2",
+        "--max-time",
+        "30",
+        "--trace",
+        &trace.display().to_string(),
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out));
+    let mut rd = csv::Reader::from_path(&trace).unwrap();
+    let head = rd.headers().unwrap().clone();
+    let col = |name: &str| head.iter().position(|h| h == name).unwrap();
+    let (sent, heard, sent_text, heard_text) = (
+        col("sent"),
+        col("heard"),
+        col("sent_message"),
+        col("heard_messages"),
+    );
+    let (mut estimates, mut relayed) = (0, 0);
+    for rec in rd.records() {
+        let rec = rec.unwrap();
+        // A message is described exactly when one was sent, and every heard one is listed.
+        assert_eq!(&rec[sent] == "1", !rec[sent_text].is_empty(), "{rec:?}");
+        let n: usize = rec[heard].parse().unwrap();
+        let listed = if rec[heard_text].is_empty() {
+            0
+        } else {
+            rec[heard_text].split(" | ").count()
+        };
+        assert_eq!(n, listed, "{rec:?}");
+        let estimate = |s: &str| {
+            s.strip_prefix("estimate R")
+                .is_some_and(|r| r.len() == 8 && r.ends_with(')'))
+        };
+        if estimate(&rec[sent_text]) {
+            estimates += 1;
+        }
+        for m in rec[heard_text].split(" | ").filter(|m| !m.is_empty()) {
+            let (from, msg) = m.split_once(": ").unwrap();
+            assert!(from.starts_with("robot "), "{m}");
+            assert!(estimate(msg), "{m}");
+            relayed += 1;
+        }
+    }
+    assert!(estimates > 0 && relayed > 0, "{estimates} {relayed}");
+
+    let trace = dir.join("landmarks.csv");
+    let out = run(&[
+        "sim",
+        "graphs/landmarks.fcm",
+        "worlds/landmarks.world",
+        "--robots",
+        "2",
+        "--max-time",
+        "5",
+        "--trace",
+        &trace.display().to_string(),
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out));
+    let mut rd = csv::Reader::from_path(&trace).unwrap();
+    let k = rd.headers().unwrap().iter().position(|h| h == "knowledge");
+    let first = rd.records().next().unwrap().unwrap();
+    assert!(
+        first[k.unwrap()].starts_with("no description, hop 0"),
+        "{first:?}"
+    );
+}

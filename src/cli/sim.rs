@@ -770,6 +770,7 @@ impl TraceSink for Sink<'_> {
             rows: rows.rows,
             concepts,
             belief,
+            texts: rows.texts,
         });
     }
 }
@@ -898,6 +899,7 @@ impl RenderArgs {
             states: Vec::new(),
             concepts: Vec::new(),
             belief: false,
+            observations: Vec::new(),
             scene: scene.clone(),
             ticks: 0,
             completed: false,

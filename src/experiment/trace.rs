@@ -7,13 +7,18 @@
 //! of tracing is paid by traced runs only. No IO: rows go to a caller's sink (the CSV writer,
 //! the viewer's frame store), one tick at a time, in reused buffers.
 
+use std::borrow::Cow;
 use std::collections::BTreeMap;
+use std::fmt::Write as _;
 
 use serde::{Deserialize, Serialize};
 
 use crate::compile::PlanController;
 use crate::compile::plan::NodeId;
 use crate::experiment::trial::Prepared;
+use crate::knowledge::landmarks::{self, Mark};
+use crate::knowledge::message::{self, Message};
+use crate::sim::frame::Payload;
 use crate::sim::frame::{GROUND_COUNT, PROXIMITY_COUNT};
 use crate::sim::spec::{PaintKind, PaintShape};
 use crate::sim::{PlacementError, Sim, TrialOutcome, World};
@@ -21,7 +26,9 @@ use crate::sim::{PlacementError, Sim, TrialOutcome, World};
 /// Marker of trace side-car files; `replay` and `render` refuse files without it.
 pub const FORMAT: &str = "fcmsim-trace";
 /// Version of the trace layout (columns and side-car); bumped on any change.
-pub const FORMAT_VERSION: u32 = 1;
+/// 2: the `sent_message`, `heard_messages` and `knowledge` text columns, and the side-car's
+/// `observations` and `landmarks`.
+pub const FORMAT_VERSION: u32 = 2;
 /// Index meaning "none" in the categorical fields of a [`Row`].
 pub const NONE: u16 = u16::MAX;
 
@@ -57,6 +64,121 @@ pub struct Row {
     pub sent: bool,
     /// Messages received this tick.
     pub heard: u16,
+}
+
+/// What one robot sent, heard and holds at one tick, in words: the messages decoded with the
+/// trial's names ([`Vocabulary`]). Empty strings when there is nothing to say.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Texts {
+    /// The message it broadcast this tick (`estimate R3 (0.82)`, `learned O1 O4`,
+    /// `near, hop 2; labels L1 near`).
+    pub sent: String,
+    /// The messages it received this tick, `robot 4: ...`, joined by ` | `.
+    pub heard: String,
+    /// What it holds: learned or relayed objects (`learned O1 O4`, `labelling`), landmark
+    /// descriptions and labels (`near, hop 2; labels L1 near, L2 far; remembers L1 L2`).
+    pub knowledge: String,
+}
+
+/// The names a [`Texts`] is written with: the knowledge table's states and observation
+/// columns, and the world's landmark classes in landmark order.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Vocabulary {
+    pub states: Vec<String>,
+    pub observations: Vec<String>,
+    pub landmarks: Vec<String>,
+}
+
+impl Vocabulary {
+    /// The names of `prepared`'s trial in `world`.
+    pub fn of(prepared: &Prepared, world: &World) -> Vocabulary {
+        let (states, observations) = prepared
+            .knowledge
+            .as_ref()
+            .map(|k| (k.states.clone(), k.observations.clone()))
+            .unwrap_or_default();
+        Vocabulary {
+            states,
+            observations,
+            landmarks: world
+                .blobs
+                .iter()
+                .filter(|b| b.landmark)
+                .map(|b| b.name.clone())
+                .collect(),
+        }
+    }
+
+    fn name<'a>(names: &'a [String], i: usize, fallback: &'a str) -> Cow<'a, str> {
+        match names.get(i) {
+            Some(s) => Cow::Borrowed(s),
+            None => Cow::Owned(format!("{fallback}{i}")),
+        }
+    }
+
+    /// Appends `payload` decoded: a knowledge message (learned objects, a room estimate), a
+    /// landmark message, or its bytes in hex when neither decodes.
+    pub fn describe(&self, payload: &Payload, out: &mut String) {
+        if let Some(m) = message::decode(payload) {
+            match m {
+                Message::Learned(set) => {
+                    out.push_str("learned");
+                    if set.is_empty() {
+                        out.push_str(" nothing");
+                    }
+                    for o in set.iter() {
+                        let _ = write!(out, " {}", Self::name(&self.observations, o, "o"));
+                    }
+                }
+                Message::Estimate { state, confidence } => {
+                    let _ = write!(
+                        out,
+                        "estimate {} ({confidence:.2})",
+                        Self::name(&self.states, state as usize, "s")
+                    );
+                }
+            }
+        } else if let Some(m) = landmarks::decode(payload) {
+            self.describe_landmarks(m.mark, m.hop, m.on_target, |l| m.label(l), out);
+        } else {
+            out.push_str("bytes");
+            for b in payload.bytes.iter().take(payload.len as usize) {
+                let _ = write!(out, " {b:02x}");
+            }
+        }
+    }
+
+    /// `near, hop 2, on the target; labels L1 near, L2 far`.
+    fn describe_landmarks(
+        &self,
+        mark: Mark,
+        hop: u8,
+        on_target: bool,
+        label: impl Fn(usize) -> Mark,
+        out: &mut String,
+    ) {
+        let _ = write!(out, "{}, hop {hop}", mark_name(mark));
+        if on_target {
+            out.push_str(", on the target");
+        }
+        let mut first = true;
+        for l in 0..self.landmarks.len() {
+            let m = label(l);
+            if m != Mark::None {
+                out.push_str(if first { "; labels " } else { ", " });
+                first = false;
+                let _ = write!(out, "{} {}", self.landmarks[l], mark_name(m));
+            }
+        }
+    }
+}
+
+fn mark_name(m: Mark) -> &'static str {
+    match m {
+        Mark::None => "no description",
+        Mark::Near => "near",
+        Mark::Far => "far",
+    }
 }
 
 /// A rectangle, m: `[x0, y0, x1, y1]`.
@@ -233,6 +355,9 @@ pub struct TraceMeta {
     pub concepts: Vec<String>,
     /// Whether the rows carry the belief per state.
     pub belief: bool,
+    /// The knowledge table's observation columns (the names learned-object messages use).
+    #[serde(default)]
+    pub observations: Vec<String>,
     pub scene: Scene,
     /// Ticks simulated and whether the stop rule was met (filled in when the trial ends).
     pub ticks: u64,
@@ -285,11 +410,13 @@ impl TraceOptions {
 }
 
 /// One tick of every robot, handed to a [`record`] sink. `concepts` and `belief` are
-/// row-major: robot `r`'s values are `concepts[r * meta.concepts.len()..][..len]`.
+/// row-major: robot `r`'s values are `concepts[r * meta.concepts.len()..][..len]`; `texts`
+/// has one entry per robot.
 pub struct TickRows<'a> {
     pub rows: &'a [Row],
     pub concepts: &'a [f32],
     pub belief: &'a [f32],
+    pub texts: &'a [Texts],
 }
 
 /// The side-car of a trial about to be recorded (outcome fields still empty).
@@ -338,6 +465,11 @@ pub fn meta(
             .map(|&n| prepared.plan.name(n).to_string())
             .collect(),
         belief: opts.belief && prepared.knowledge.is_some(),
+        observations: prepared
+            .knowledge
+            .as_ref()
+            .map(|k| k.observations.clone())
+            .unwrap_or_default(),
         scene: Scene::of(world, prepared.params.robot_radius),
         ticks: 0,
         completed: false,
@@ -367,6 +499,8 @@ pub fn record(
     let mut rows = vec![Row::default(); n];
     let mut concepts = vec![0.0f32; n * nc];
     let mut belief = vec![0.0f32; n * nb];
+    let mut texts = vec![Texts::default(); n];
+    let words = Vocabulary::of(prepared, sim.world());
     let mut completed = false;
     while sim.tick() < prepared.max_ticks {
         let tick = sim.tick();
@@ -389,10 +523,12 @@ pub fn record(
             &mut concepts,
             &mut belief,
         );
+        describe(&sim, &controller, &words, &mut texts);
         sink.tick(&TickRows {
             rows: &rows,
             concepts: &concepts,
             belief: &belief,
+            texts: &texts,
         });
         if sim.stop_met(prepared.stop) {
             completed = true;
@@ -400,6 +536,64 @@ pub fn record(
         }
     }
     Ok(sim.outcome(completed))
+}
+
+/// Writes what every robot sent, heard and holds after the step into `texts` (buffers
+/// reused: no allocation once they have grown).
+fn describe(sim: &Sim, controller: &PlanController, words: &Vocabulary, texts: &mut [Texts]) {
+    let sensors = sim.sensors();
+    let act = sim.actuators();
+    let knowledge = controller.knowledge().node(0);
+    let marks = controller.landmarks().node(0);
+    for (r, t) in texts.iter_mut().enumerate() {
+        t.sent.clear();
+        t.heard.clear();
+        t.knowledge.clear();
+        if let Some(p) = &act.broadcast[r] {
+            words.describe(p, &mut t.sent);
+        }
+        for (i, m) in sensors.inbox(r).iter().enumerate() {
+            if i > 0 {
+                t.heard.push_str(" | ");
+            }
+            let _ = write!(t.heard, "robot {}: ", m.sender.0);
+            words.describe(&m.payload, &mut t.heard);
+        }
+        if let Some(k) = knowledge.filter(|k| k.hmm().is_some_and(|h| h.learning().is_some())) {
+            t.knowledge.push_str("learned");
+            let mut any = false;
+            for o in k.learned(r) {
+                any = true;
+                let _ = write!(
+                    t.knowledge,
+                    " {}",
+                    Vocabulary::name(&words.observations, o, "o")
+                );
+            }
+            if !any {
+                t.knowledge.push_str(" nothing");
+            }
+            if k.labelling(r) {
+                t.knowledge.push_str(" (labelling)");
+            }
+        }
+        if let Some(lm) = marks {
+            if !t.knowledge.is_empty() {
+                t.knowledge.push_str("; ");
+            }
+            let (mark, hop) = lm.description(r);
+            words.describe_landmarks(mark, hop, false, |l| lm.label(r, l), &mut t.knowledge);
+            let mut first = true;
+            for (l, name) in words.landmarks.iter().enumerate() {
+                if lm.remembered(r, l).is_some() {
+                    t.knowledge
+                        .push_str(if first { "; remembers " } else { " " });
+                    first = false;
+                    t.knowledge.push_str(name);
+                }
+            }
+        }
+    }
 }
 
 /// Fills what the step sensed and commanded into `rows` (poses are already there).
@@ -449,5 +643,47 @@ fn fill(
                 belief[r * nb + k] = b as f32;
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn words() -> Vocabulary {
+        let names = |v: &[&str]| v.iter().map(|s| s.to_string()).collect();
+        Vocabulary {
+            states: names(&["R1", "R2"]),
+            observations: names(&["O1", "O2", "O3"]),
+            landmarks: names(&["L1", "L2", "L3"]),
+        }
+    }
+
+    fn said(p: &Payload) -> String {
+        let mut s = String::new();
+        words().describe(p, &mut s);
+        s
+    }
+
+    #[test]
+    fn every_message_kind_is_described_with_the_trials_names() {
+        assert_eq!(said(&message::encode_learned([2, 0]).0), "learned O1 O3");
+        assert_eq!(said(&message::encode_learned([]).0), "learned nothing");
+        assert_eq!(
+            said(&message::encode_estimate(1, 0.824)),
+            "estimate R2 (0.82)"
+        );
+        // Indices beyond the names (a table of another world) still say something.
+        assert_eq!(
+            said(&message::encode_estimate(7, 1.0)),
+            "estimate s7 (1.00)"
+        );
+        let labels = [Mark::Far, Mark::None, Mark::Near];
+        assert_eq!(
+            said(&landmarks::encode(Mark::Near, true, 3, &labels)),
+            "near, hop 3, on the target; labels L1 far, L3 near"
+        );
+        let odd = Payload::from_slice(&[0x51, 0x07]).unwrap();
+        assert_eq!(said(&odd), "bytes 51 07");
     }
 }

@@ -3,7 +3,8 @@
 //!
 //! Columns, in order (README "Traces" documents them for users):
 //! `tick, time, robot, x, y, heading, left, right, behaviour, estimate, room, found, knows,
-//! ps0..ps7, ground0..ground2, sees, sent, heard`, then `concept.NAME` per traced concept and
+//! ps0..ps7, ground0..ground2, sees, sent, heard, sent_message, heard_messages, knowledge`,
+//! then `concept.NAME` per traced concept and
 //! `belief.STATE` per knowledge state when the belief is traced. Names are empty when there is
 //! none (pandas and R read them as missing); flags are 0/1; `sees` is the object classes the
 //! camera sees, space-separated.
@@ -11,7 +12,7 @@
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
-use crate::experiment::trace::{NONE, Row, TickRows, TraceMeta};
+use crate::experiment::trace::{NONE, Row, Texts, TickRows, TraceMeta};
 use crate::sim::frame::{GROUND_COUNT, PROXIMITY_COUNT};
 
 /// The fixed columns, before the optional ones.
@@ -43,6 +44,9 @@ pub const FIXED_COLUMNS: &[&str] = &[
     "sees",
     "sent",
     "heard",
+    "sent_message",
+    "heard_messages",
+    "knowledge",
 ];
 
 /// The side-car of trace `path`: `PATH.json` (`t.csv` -> `t.csv.json`).
@@ -132,6 +136,10 @@ impl<W: Write> TraceWriter<W> {
             rec.push(sees.join(" "));
             rec.push(u8::from(row.sent).to_string());
             rec.push(row.heard.to_string());
+            let text = t.texts.get(r).cloned().unwrap_or_default();
+            rec.push(text.sent);
+            rec.push(text.heard);
+            rec.push(text.knowledge);
             for v in &t.concepts[r * nc..(r + 1) * nc] {
                 rec.push(format!("{v:.5}"));
             }
@@ -230,6 +238,7 @@ pub fn read(
     let mut rows: Vec<Row> = Vec::with_capacity(n);
     let mut concepts = Vec::with_capacity(n * nc);
     let mut belief = Vec::with_capacity(n * nb);
+    let mut texts: Vec<Texts> = Vec::with_capacity(n);
     let mut rec = csv::StringRecord::new();
     let mut line = 1;
     loop {
@@ -311,15 +320,22 @@ pub fn read(
             }
         }
         rows.push(row);
+        texts.push(Texts {
+            sent: rec[27].to_string(),
+            heard: rec[28].to_string(),
+            knowledge: rec[29].to_string(),
+        });
         if rows.len() == n {
             sink(&TickRows {
                 rows: &rows,
                 concepts: &concepts,
                 belief: &belief,
+                texts: &texts,
             });
             rows.clear();
             concepts.clear();
             belief.clear();
+            texts.clear();
         }
     }
     if !rows.is_empty() {
@@ -362,6 +378,7 @@ mod tests {
             states: vec!["R1".into(), "R2".into()],
             concepts: vec!["a".into()],
             belief: true,
+            observations: vec![],
             scene: crate::experiment::trace::Scene::of(&world, 0.035),
             ticks: 0,
             completed: false,
@@ -388,10 +405,19 @@ mod tests {
             .collect();
         let mut w = TraceWriter::new(Vec::new(), &m);
         let (concepts, belief) = ([0.5, -1.0], [0.25, 0.75, 1.0, 0.0]);
+        let texts = [
+            Texts {
+                sent: "estimate R3 (0.82)".into(),
+                heard: "robot 1: learned O1 | robot 2: estimate R1 (0.50)".into(),
+                knowledge: "learned O1, O3".into(),
+            },
+            Texts::default(),
+        ];
         w.write(&TickRows {
             rows: &rows,
             concepts: &concepts,
             belief: &belief,
+            texts: &texts,
         });
         let bytes = w.out.into_inner().unwrap();
         let text = String::from_utf8(bytes.clone()).unwrap();
@@ -404,6 +430,7 @@ mod tests {
             back.extend_from_slice(t.rows);
             assert_eq!(t.concepts, concepts);
             assert_eq!(t.belief, belief);
+            assert_eq!(t.texts, texts, "texts with `,` and `|` round-trip");
         })
         .unwrap();
         assert_eq!(back, rows);

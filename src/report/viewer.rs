@@ -9,12 +9,13 @@
 //! equal bytes, which deflate packs well), deflated with `miniz_oxide` (pure Rust) and
 //! base64-encoded; the page inflates it with the browser's own `DecompressionStream`.
 
+use std::collections::HashMap;
 use std::fmt::Write;
 
 use base64::Engine;
 use serde::Serialize;
 
-use crate::experiment::trace::{Row, TickRows, TraceMeta};
+use crate::experiment::trace::{self, Row, TickRows, TraceMeta};
 
 /// Most robot-rows (robots x kept frames) a page holds.
 pub const ROW_BUDGET: usize = 300_000;
@@ -34,8 +35,63 @@ pub struct Frames {
     rows: Vec<Row>,
     concepts: Vec<f32>,
     belief: Vec<f32>,
+    /// Per kept robot-row: the indices in `texts` of what it sent, heard and holds.
+    text_rows: Vec<[u16; 3]>,
+    /// Distinct texts of the kept rows, in order of first appearance (index 0 is "").
+    texts: Texts,
     /// The latest tick seen, kept until [`Frames::finish`] in case it is not on the stride.
-    last: Option<(Vec<Row>, Vec<f32>, Vec<f32>)>,
+    last: Option<Pending>,
+}
+
+/// One tick of every robot held back until [`Frames::finish`] (see [`Frames::last`]).
+#[derive(Debug, Clone, Default)]
+struct Pending {
+    rows: Vec<Row>,
+    concepts: Vec<f32>,
+    belief: Vec<f32>,
+    texts: Vec<trace::Texts>,
+}
+
+/// Distinct strings, each kept once: the page's dictionary of message and knowledge texts.
+#[derive(Debug, Clone)]
+struct Texts {
+    list: Vec<String>,
+    index: HashMap<String, u16>,
+}
+
+/// Most distinct texts a page keeps; later new ones all show [`TOO_MANY_TEXTS`].
+pub const MAX_TEXTS: usize = 65_535;
+/// The text shown instead of a new one once [`MAX_TEXTS`] are kept.
+pub const TOO_MANY_TEXTS: &str =
+    "(not kept: the page holds 65535 distinct texts; see the CSV trace)";
+
+impl Texts {
+    fn new() -> Texts {
+        let mut t = Texts {
+            list: Vec::new(),
+            index: HashMap::new(),
+        };
+        t.intern("");
+        t
+    }
+
+    fn intern(&mut self, s: &str) -> u16 {
+        if let Some(&i) = self.index.get(s) {
+            return i;
+        }
+        let s = if self.list.len() + 1 >= MAX_TEXTS {
+            if let Some(&i) = self.index.get(TOO_MANY_TEXTS) {
+                return i;
+            }
+            TOO_MANY_TEXTS
+        } else {
+            s
+        };
+        let i = self.list.len() as u16;
+        self.list.push(s.to_string());
+        self.index.insert(s.to_string(), i);
+        i
+    }
 }
 
 impl Frames {
@@ -54,6 +110,8 @@ impl Frames {
             rows: Vec::new(),
             concepts: Vec::new(),
             belief: Vec::new(),
+            text_rows: Vec::new(),
+            texts: Texts::new(),
             last: None,
         }
     }
@@ -71,21 +129,41 @@ impl Frames {
         let tick = first.tick;
         if tick % self.stride != 0 {
             let last = self.last.get_or_insert_with(Default::default);
-            last.0.clear();
-            last.0.extend_from_slice(t.rows);
-            last.1.clear();
-            last.1.extend_from_slice(t.concepts);
-            last.2.clear();
-            last.2.extend_from_slice(t.belief);
+            // Reuses the held strings' buffers: no allocation per tick once they have grown.
+            last.texts.resize_with(t.texts.len(), Default::default);
+            for (held, new) in last.texts.iter_mut().zip(t.texts) {
+                held.clone_from(new);
+            }
+            last.rows.clear();
+            last.rows.extend_from_slice(t.rows);
+            last.concepts.clear();
+            last.concepts.extend_from_slice(t.concepts);
+            last.belief.clear();
+            last.belief.extend_from_slice(t.belief);
             return;
         }
         self.last = None;
+        self.keep_texts(t.rows.len(), t.texts);
         self.ticks.push(tick);
         self.rows.extend_from_slice(t.rows);
         self.concepts.extend_from_slice(t.concepts);
         self.belief.extend_from_slice(t.belief);
         if self.rows.len() + self.robots > self.budget {
             self.halve();
+        }
+    }
+
+    /// Appends the text indices of one kept frame of `robots` rows.
+    fn keep_texts(&mut self, robots: usize, texts: &[trace::Texts]) {
+        for r in 0..robots {
+            self.text_rows.push(match texts.get(r) {
+                Some(x) => [
+                    self.texts.intern(&x.sent),
+                    self.texts.intern(&x.heard),
+                    self.texts.intern(&x.knowledge),
+                ],
+                None => [0; 3],
+            });
         }
     }
 
@@ -100,6 +178,7 @@ impl Frames {
             }
             self.ticks[kept] = self.ticks[f];
             self.rows.copy_within(f * n..(f + 1) * n, kept * n);
+            self.text_rows.copy_within(f * n..(f + 1) * n, kept * n);
             self.concepts
                 .copy_within(f * n * nc..(f + 1) * n * nc, kept * n * nc);
             self.belief
@@ -108,6 +187,12 @@ impl Frames {
         }
         self.ticks.truncate(kept);
         self.rows.truncate(kept * n);
+        self.text_rows.truncate(kept * n);
+        // The dropped frames' texts leave the dictionary too, so it holds only what is shown.
+        let old = std::mem::replace(&mut self.texts, Texts::new());
+        for t in self.text_rows.iter_mut().flatten() {
+            *t = self.texts.intern(&old.list[*t as usize]);
+        }
         self.concepts.truncate(kept * n * nc);
         self.belief.truncate(kept * n * nb);
         self.stride = stride;
@@ -115,7 +200,14 @@ impl Frames {
 
     /// Appends the last tick if it was not kept.
     pub fn finish(&mut self) {
-        if let Some((rows, c, b)) = self.last.take() {
+        if let Some(Pending {
+            rows,
+            concepts: c,
+            belief: b,
+            texts: t,
+        }) = self.last.take()
+        {
+            self.keep_texts(rows.len(), &t);
             self.ticks.push(rows[0].tick);
             self.rows.extend(rows);
             self.concepts.extend(c);
@@ -154,6 +246,8 @@ struct Packed {
     data: String,
     /// Bytes before compression.
     raw_bytes: usize,
+    /// The texts the `sent_text`, `heard_text` and `knowledge_text` columns index.
+    texts: Vec<String>,
 }
 
 fn pack(frames: &Frames) -> Packed {
@@ -228,6 +322,17 @@ fn pack(frames: &Frames) -> Packed {
     for (name, get) in raw {
         plane(name.into(), &mut rows.iter().map(get), 0.0, 1.0);
     }
+    for (k, name) in ["sent_text", "heard_text", "knowledge_text"]
+        .into_iter()
+        .enumerate()
+    {
+        plane(
+            name.into(),
+            &mut frames.text_rows.iter().map(|t| t[k]),
+            0.0,
+            1.0,
+        );
+    }
     let raw_bytes = bytes.len();
     let compressed = miniz_oxide::deflate::compress_to_vec(&bytes, 6);
     Packed {
@@ -238,6 +343,7 @@ fn pack(frames: &Frames) -> Packed {
         columns,
         data: base64::engine::general_purpose::STANDARD.encode(compressed),
         raw_bytes,
+        texts: frames.texts.list.clone(),
     }
 }
 
@@ -310,6 +416,7 @@ mod tests {
             states: vec![],
             concepts: vec!["c".into()],
             belief: false,
+            observations: vec![],
             scene: Scene::of(&world, 0.035),
             ticks: 0,
             completed: false,
@@ -319,6 +426,7 @@ mod tests {
     fn feed(frames: &mut Frames, robots: usize, ticks: u64) {
         let mut rows = vec![Row::default(); robots];
         let mut concepts = vec![0.0; robots];
+        let mut texts = vec![trace::Texts::default(); robots];
         for t in 0..ticks {
             for (r, row) in rows.iter_mut().enumerate() {
                 row.tick = t;
@@ -326,10 +434,13 @@ mod tests {
                 row.x = t as f32 * 0.01;
                 concepts[r] = t as f32;
             }
+            // The last robot sends a text of its own each tick; the others send none.
+            texts[robots - 1].sent = format!("t{t}");
             frames.push(&TickRows {
                 rows: &rows,
                 concepts: &concepts,
                 belief: &[],
+                texts: &texts,
             });
         }
         frames.finish();
@@ -350,7 +461,28 @@ mod tests {
         for (f, &t) in frames.ticks.iter().enumerate() {
             assert_eq!(frames.rows[f * 4 + 3].tick, t);
             assert_eq!(frames.concepts[f * 4 + 3], t as f32);
+            let [sent, heard, _] = frames.text_rows[f * 4 + 3];
+            assert_eq!(frames.texts.list[sent as usize], format!("t{t}"));
+            assert_eq!((heard, frames.text_rows[f * 4][0]), (0, 0));
         }
+        // The dictionary holds the kept frames' texts and the empty one, nothing dropped.
+        assert_eq!(frames.texts.list.len(), frames.len() + 1);
+    }
+
+    #[test]
+    fn the_text_dictionary_stops_at_its_limit_with_a_note() {
+        let mut t = Texts::new();
+        for i in 0..MAX_TEXTS + 10 {
+            t.intern(&i.to_string());
+        }
+        assert_eq!(t.list.len(), MAX_TEXTS);
+        assert_eq!(t.list.last().map(String::as_str), Some(TOO_MANY_TEXTS));
+        assert_eq!(
+            t.intern("0"),
+            1,
+            "texts kept before the limit keep their index"
+        );
+        assert_eq!(t.intern("a new one") as usize, MAX_TEXTS - 1);
     }
 
     #[test]
@@ -363,9 +495,9 @@ mod tests {
         assert!(page.contains("const RELOAD = 3;"));
         assert!(!page.contains("{{"), "every marker is filled");
         let packed = pack(&frames);
-        // 16 quantised columns + 1 concept + 7 categorical, two bytes per row each.
-        assert_eq!(packed.columns.len(), 24);
-        assert_eq!(packed.raw_bytes, 24 * 2 * 100);
+        // 16 quantised columns + 1 concept + 7 categorical + 3 texts, two bytes per row each.
+        assert_eq!(packed.columns.len(), 27);
+        assert_eq!(packed.raw_bytes, 27 * 2 * 100);
         let x = packed.columns.iter().find(|c| c.name == "x").unwrap();
         assert_eq!(x.min, 0.0);
         assert!((x.min + 65534.0 * x.scale - 0.49).abs() < 1e-6);

@@ -53,10 +53,25 @@ async function open(url) {
   return { page, errors, requests };
 }
 
+// RFC 4180 CSV (the text columns are quoted when they hold commas or quotes).
 function readCsv(file) {
-  const [head, ...lines] = fs.readFileSync(file, 'utf8').trim().split('\n');
-  const cols = head.split(',');
-  return lines.map((l) => Object.fromEntries(l.split(',').map((v, i) => [cols[i], v])));
+  const text = fs.readFileSync(file, 'utf8');
+  const records = [];
+  let field = '', record = [], quoted = false;
+  for (let i = 0; i < text.length; i++) {
+    const c = text[i];
+    if (quoted) {
+      if (c === '"' && text[i + 1] === '"') { field += '"'; i++; }
+      else if (c === '"') quoted = false;
+      else field += c;
+    } else if (c === '"') quoted = true;
+    else if (c === ',') { record.push(field); field = ''; }
+    else if (c === '\n') { record.push(field); records.push(record); record = []; field = ''; }
+    else if (c !== '\r') field += c;
+  }
+  if (field || record.length) { record.push(field); records.push(record); }
+  const [cols, ...rows] = records;
+  return rows.map((r) => Object.fromEntries(r.map((v, i) => [cols[i], v])));
 }
 
 test('the replay page plays, follows a robot and shows its behaviour and belief', async () => {
@@ -107,6 +122,30 @@ test('the replay page plays, follows a robot and shows its behaviour and belief'
   await page.screenshot({ path: screenshot });
   assert.deepEqual(errors, [], 'no console errors');
   assert.deepEqual(requests.filter((u) => !u.startsWith('file:')), [], 'nothing fetched');
+  await page.close();
+});
+
+test('the panel lists the messages a robot sent and heard, decoded', async () => {
+  const csv = path.join(tmp, 'sharing.csv');
+  const html = path.join(tmp, 'sharing.html');
+  run(['sim', 'graphs/room_sharing.fcm', 'worlds/four_rooms.world', '--knowledge', 'one_to_one',
+    '--robots', '6', '--seed', '2', '--max-time', '60', '--trace', csv, '--html', html]);
+  const rows = readCsv(csv);
+  const row = rows.find((r) => r.heard_messages.includes(' | ')) || rows.find((r) => r.heard_messages);
+  assert.ok(row, 'some robot heard a message');
+  const { page, errors } = await open(pathToFileURL(html).href);
+  const frame = await page.evaluate((t) => {
+    for (let f = 0; f < window.viewer.frameCount(); f++) if (window.viewer.frameTick(f) === t) return f;
+    return -1;
+  }, Number(row.tick));
+  assert.ok(frame >= 0, `the page keeps tick ${row.tick}`);
+  await page.evaluate(([f, r]) => { window.viewer.seek(f); window.viewer.followRobot(r); }, [frame, Number(row.robot)]);
+  await page.waitForSelector('#p-heard');
+  assert.equal((await page.textContent('#p-sent')).trim(), row.sent_message || '–');
+  const heard = await page.$$eval('#p-heard li', (li) => li.map((x) => x.textContent));
+  assert.deepEqual(heard, row.heard_messages.split(' | '));
+  assert.match(heard[0], /^robot \d+: estimate R\d \(\d\.\d\d\)$/);
+  assert.deepEqual(errors, [], 'no console errors');
   await page.close();
 });
 

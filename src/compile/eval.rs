@@ -498,11 +498,15 @@ fn landmark_output(m: &LandmarkOutputs, output: LandmarkOutput) -> Real {
     }
 }
 
-/// Clamps to `[lo, hi]`; NaN becomes `lo`.
+/// Clamps to `[lo, hi]`: every node value and so every wheel command passes here. NaN (from
+/// `0 * inf` or `inf - inf` in an overflowing weighted sum) becomes 0 clamped into the range
+/// (a wheel stops instead of running full reverse); `inf` and `-inf` saturate to `hi` and `lo`.
+/// Finite values are unchanged.
 #[inline(always)]
 fn clamp(x: Real, lo: Real, hi: Real) -> Real {
-    // Written with comparisons (not `max`/`min`) so that it compiles to maxss/minss; a NaN
-    // fails the first comparison and becomes `lo`.
+    // Written with comparisons (not `max`/`min`) so that it compiles to a select and
+    // maxss/minss and still vectorises.
+    let x = if x.is_nan() { 0.0 } else { x };
     let x = if x > lo { x } else { lo };
     if x < hi { x } else { hi }
 }

@@ -114,6 +114,7 @@ pub fn world(cx: &Ctx<'_>, file: FileId, def: &ast::WorldDef) -> Option<WorldIr>
     let mut boxes = Vec::new();
     let mut target: Option<TargetIr> = None;
     let mut start = StartIr::Default;
+    let mut start_span = None;
     let mut seen: Vec<(&'static str, Span)> = Vec::new();
     let mut once = |what: &'static str, span: Span| {
         if let Some((_, prev)) = seen.iter().find(|(w, _)| *w == what) {
@@ -247,6 +248,7 @@ pub fn world(cx: &Ctx<'_>, file: FileId, def: &ast::WorldDef) -> Option<WorldIr>
                 if !once("start", st.span) {
                     continue;
                 }
+                start_span = Some(st.span);
                 start = match s {
                     ast::StartRegion::InRoom(r) => match room_index(cx, &rooms, r) {
                         Some(i) => StartIr::Room(i),
@@ -292,6 +294,7 @@ pub fn world(cx: &Ctx<'_>, file: FileId, def: &ast::WorldDef) -> Option<WorldIr>
     Some(WorldIr {
         name: def.name.name.clone(),
         span: def.name.span,
+        arena_span: arena.map_or(def.name.span, |(_, span)| span),
         size,
         wall: wall.unwrap_or(w::DEFAULT_WALL),
         rooms,
@@ -299,6 +302,7 @@ pub fn world(cx: &Ctx<'_>, file: FileId, def: &ast::WorldDef) -> Option<WorldIr>
         boxes,
         target,
         start,
+        start_span,
     })
 }
 

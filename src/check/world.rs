@@ -33,9 +33,12 @@ use crate::sim::spec::{
 
 use super::lints::{names, world as lint};
 
+mod geometry;
 mod validate;
 mod walls;
 
+pub use geometry::ARENA_SIDE_LIMIT;
+use geometry::*;
 use validate::*;
 pub use validate::{SharedEdge, lint_layout, lint_world, robot_capacity, shared_edge};
 use walls::*;
@@ -150,6 +153,8 @@ pub enum StartIr {
 pub struct WorldIr {
     pub name: String,
     pub span: Span,
+    /// The `arena` statement, or the world's name when the rooms imply the arena.
+    pub arena_span: Span,
     pub size: Vec2,
     pub wall: Real,
     pub rooms: Vec<RoomIr>,
@@ -157,6 +162,8 @@ pub struct WorldIr {
     pub boxes: Vec<(Rect, Span)>,
     pub target: Option<TargetIr>,
     pub start: StartIr,
+    /// The `start` statement, if there is one.
+    pub start_span: Option<Span>,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -307,6 +314,13 @@ pub fn lower(w: &WorldIr, layout: Option<&LayoutIr>) -> WorldModel {
     });
     let start = match w.start {
         StartIr::Room(i) => room_floor(i),
+        // NOTE: `start at (x, y)` (no size) is a point: the region a robot's centre kept
+        // its radius inside may only be that point (within 0.1 mm, so that rounding cannot
+        // empty it).
+        StartIr::Rect(r, _) if r.size() == Vec2::ZERO => Rect {
+            min: r.min - Vec2::splat(ROBOT_RADIUS + EPS),
+            max: r.min + Vec2::splat(ROBOT_RADIUS + EPS),
+        },
         StartIr::Rect(r, _) => r,
         StartIr::Default if !w.rooms.is_empty() => room_floor(0),
         StartIr::Default | StartIr::Anywhere => {
@@ -421,6 +435,7 @@ mod tests {
         WorldIr {
             name: "four_rooms".into(),
             span: sp(),
+            arena_span: sp(),
             size: Vec2::new(10.0, 10.0),
             wall: 0.05,
             rooms: vec![
@@ -438,6 +453,7 @@ mod tests {
                 span: sp(),
             }),
             start: StartIr::Room(0),
+            start_span: Some(sp()),
         }
     }
 

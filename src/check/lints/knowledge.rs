@@ -106,3 +106,23 @@ declare_lint! {
     /// ```
     pub BAD_TARGET, "bad-target", Error
 }
+
+declare_lint! {
+    /// ## What it does
+    /// Reports a knowledge table written `for` one world that an experiment condition (or
+    /// `fcmsim sim --knowledge`) runs in another, unless the two agree by name: the table's
+    /// states are exactly the other world's rooms, and each of its object columns is an object
+    /// class of some layout of that world.
+    ///
+    /// ## Why is this bad?
+    /// The HMM's states and observations are matched to the world by name. Rooms the table does
+    /// not know, and objects it has no column for, are silently ignored: the filter runs, but
+    /// its belief means nothing.
+    ///
+    /// ## Example
+    /// ```text
+    /// (name: "prior", world: "two_rooms", knowledge: Prior("one_to_one"))
+    /// // `one_to_one` is written for four_rooms: states R1..R4, two_rooms has A and B
+    /// ```
+    pub KNOWLEDGE_WORLD_MISMATCH, "knowledge-world-mismatch", Error
+}

@@ -69,3 +69,106 @@ declare_lint! {
     /// ```
     pub OVERCROWDED, "overcrowded", Warning
 }
+
+declare_lint! {
+    /// ## What it does
+    /// Reports an arena wider or taller than `ARENA_SIDE_LIMIT` (1000 m; see
+    /// `check::world::ARENA_SIDE_LIMIT`), whether written with `arena` or implied by the rooms.
+    ///
+    /// ## Why is this bad?
+    /// The simulator bins walls, cylinders and paint in grids of 0.5 m cells over the whole
+    /// arena: a 10 km arena would take gigabytes per trial before the first tick. The limit
+    /// keeps every grid under 4 million cells.
+    ///
+    /// ## Example
+    /// ```text
+    /// arena 10 km x 10 km
+    /// ```
+    pub ARENA_TOO_LARGE, "arena-too-large", Error
+}
+
+declare_lint! {
+    /// ## What it does
+    /// Reports a target the simulator could never place: a `target in R` whose disk (with the
+    /// 0.1 m it keeps from every wall) is wider than the floor of R inside its walls, or is
+    /// covered by boxes; a `target at (x, y)` whose disk lies in no room.
+    ///
+    /// ## Why is this bad?
+    /// Every trial would fail at set-up ("could not place the target"), or the target would
+    /// be in no room, so no room is the target room.
+    ///
+    /// ## Example
+    /// ```text
+    /// room R3 at (5 m, 0 m) size 0.5 m x 5 m
+    /// target in R3 radius 0.3 m          # needs 0.8 m of floor each way
+    /// ```
+    pub TARGET_DOES_NOT_FIT, "target-does-not-fit", Error
+}
+
+declare_lint! {
+    /// ## What it does
+    /// Reports a start region where the simulator can place no robot: smaller than an e-puck,
+    /// or covered by a box or walls (a robot's centre keeps its radius plus 0.01 m from every
+    /// wall and box, the simulator's rule).
+    ///
+    /// ## Why is this bad?
+    /// Every trial would fail at set-up ("could not place robots in the start region").
+    ///
+    /// ## Example
+    /// ```text
+    /// start in R1
+    /// box at (0 m, 5 m) size 5 m x 5 m    # fills R1
+    /// ```
+    pub START_BLOCKED, "start-blocked", Error
+}
+
+declare_lint! {
+    /// ## What it does
+    /// Reports a target room that no chain of passable gateways connects to the start room.
+    /// A gateway counts when its rooms share a wall long enough for it, no box closes it, and
+    /// an e-puck fits through it.
+    ///
+    /// ## Why is this bad?
+    /// No robot can ever reach the target: every trial runs to the time cap.
+    ///
+    /// ## Example
+    /// ```text
+    /// gateway R1 - R2
+    /// start in R1
+    /// target in R3                       # no gateway leads to R3
+    /// ```
+    pub UNREACHABLE_TARGET, "unreachable-target", Error
+}
+
+declare_lint! {
+    /// ## What it does
+    /// Reports a gateway no e-puck can pass: narrower than an e-puck (0.07 m), or closed by a
+    /// box standing in its gap (at the box).
+    ///
+    /// ## Why is this bad?
+    /// The gateway's floor is painted and its rooms look connected, but robots cannot cross
+    /// it; if it was the only way to the target, `unreachable-target` reports that too.
+    ///
+    /// ## Example
+    /// ```text
+    /// gateway R1 - R2 width 1 m
+    /// box at (4.5 m, 6.5 m) size 1 m x 2 m   # stands in the gap between R1 and R2
+    /// ```
+    pub GATEWAY_BLOCKED, "gateway-blocked", Warning
+}
+
+declare_lint! {
+    /// ## What it does
+    /// Reports a gateway between two rooms that are already joined by an earlier gateway
+    /// (in either order: `R1 - R2` and `R2 - R1` are the same gateway).
+    ///
+    /// ## Why is this bad?
+    /// Both cut the same gap in the same wall, centred on it: the second changes nothing (or
+    /// only widens the gap, if its width differs), which is rarely what was meant.
+    ///
+    /// ## Example
+    /// ```text
+    /// gateway R1 - R2, R2 - R3, R2 - R1
+    /// ```
+    pub DUPLICATE_GATEWAY, "duplicate-gateway", Warning
+}

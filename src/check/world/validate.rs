@@ -67,6 +67,18 @@ pub fn shared_edge(a: Rect, b: Rect) -> Option<SharedEdge> {
 
 /// Geometry lints of a world.
 pub fn lint_world(w: &WorldIr, out: &mut Vec<Diagnostic>) {
+    let errors = out.iter().filter(|d| d.is_error()).count();
+    let arena_ok = lint_arena(w, out);
+    lint_shapes(w, out);
+    // Placement and reachability are judged on a world whose rooms, gateways and regions
+    // are sound; on a broken one they would mostly repeat its errors.
+    if arena_ok && out.iter().filter(|d| d.is_error()).count() == errors {
+        lint_geometry(w, out);
+    }
+}
+
+/// Rooms, boxes, gateways, target and start against the arena and each other.
+fn lint_shapes(w: &WorldIr, out: &mut Vec<Diagnostic>) {
     let arena = Rect::from_corner_size(Vec2::ZERO, w.size);
     for room in &w.rooms {
         if room.rect.size().x <= 0.0 || room.rect.size().y <= 0.0 {
@@ -195,11 +207,17 @@ pub(super) fn footprint(radius: Real, clearance: Real) -> Real {
 }
 
 /// How many robots fit in a start region, estimated by area (each e-puck needs a square of
-/// side 2 (radius + 1 cm)). The experiment compares its robot count against this.
+/// side 2 (radius + 1 cm)), and at least 1 when the simulator's sample region (the region
+/// shrunk by the radius, its test) is not empty. The experiment compares its robot count
+/// against this.
 pub fn robot_capacity(region: Rect) -> u32 {
-    let usable = shrink(region, ROBOT_RADIUS);
-    let area = usable.size().x.max(0.0) * usable.size().y.max(0.0);
-    (area / footprint(ROBOT_RADIUS, 0.01)).floor() as u32
+    let lo = region.min + Vec2::splat(ROBOT_RADIUS);
+    let hi = region.max - Vec2::splat(ROBOT_RADIUS);
+    if !(lo.x <= hi.x && lo.y <= hi.y) {
+        return 0;
+    }
+    let area = (hi.x - lo.x) * (hi.y - lo.y);
+    ((area / footprint(ROBOT_RADIUS, 0.01)).floor() as u32).max(1)
 }
 
 /// Placement lints of a layout in its world.

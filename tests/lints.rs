@@ -2,7 +2,9 @@
 //!
 //! Each `tests/fixtures/lints/<code>.{fcm,world}` must produce a diagnostic with its own
 //! code. Lines `# override: PATH = QUANTITY` apply overrides when every graph of the fixture
-//! is requested, so `unknown-override` has a fixture too.
+//! is requested, so `unknown-override` has a fixture too; lines `# pair: KNOWLEDGE with WORLD`
+//! run a table in a world as an experiment condition does, reported at the line, so
+//! `knowledge-world-mismatch` has one.
 
 use std::path::{Path, PathBuf};
 
@@ -50,6 +52,7 @@ fn diagnostics_of(path: &Path) -> (Checked, Vec<Diagnostic>) {
             }
         }
     }
+    diags.extend(world_lints::pairings(&c, &text));
     (c, diags)
 }
 
@@ -534,4 +537,135 @@ fn world_constants_are_overridable() {
         c.world("corridor", None, &o).unwrap_err()[0].code,
         "unknown-override"
     );
+}
+
+// ---------------------------------------------------------------------------------------------
+// World and knowledge checks (issue 11): pairings of tables with worlds, placement and
+// reachability at check time agreeing with the simulator.
+
+mod world_lints {
+    use super::*;
+    use fcmsim::diag::Span;
+    use fcmsim::experiment::spec::{Condition, KnowledgeChoice, Stop};
+    use fcmsim::experiment::trial;
+
+    /// The diagnostics of the fixture's `# pair: KNOWLEDGE with WORLD` lines, each at its line.
+    pub fn pairings(c: &Checked, text: &str) -> Vec<Diagnostic> {
+        let file = c.program.roots[0];
+        let mut out = Vec::new();
+        let mut offset = 0;
+        for line in text.split_inclusive('\n') {
+            if let Some(rest) = line.strip_prefix("# pair:") {
+                let (k, w) = rest
+                    .split_once(" with ")
+                    .expect("pair line is `# pair: KNOWLEDGE with WORLD`");
+                let at = Span::new(file, offset, offset + line.trim_end().len());
+                out.extend(c.knowledge_world(k.trim(), w.trim(), at));
+            }
+            offset += line.len();
+        }
+        out
+    }
+
+    fn load_text(name: &str, text: &str) -> Checked {
+        let owned = text.to_string();
+        let mut read = |_: &Path| Ok(owned.clone());
+        check::check(&[PathBuf::from(name)], &mut read)
+    }
+
+    fn condition(world: &str, layout: Option<&str>, knowledge: KnowledgeChoice) -> Condition {
+        Condition {
+            name: "c".into(),
+            graph: "g".into(),
+            world: world.into(),
+            layout: layout.map(str::to_string),
+            knowledge,
+            robots: 1,
+            start: None,
+            stop: Stop::AllFound,
+            max_ticks: 10,
+            overrides: Default::default(),
+            span: Span::default(),
+        }
+    }
+
+    const GRAPH: &str = "\
+graph g {
+    sensor   ps0 = proximity(0)
+    sensor   sightings = camera
+    actuator left_wheel  = wheel(left)
+    actuator right_wheel = wheel(right)
+    knowledge room = hmm(prior) <- sightings
+    ps0 -> left_wheel : 0.1 m/s
+    room.in_target -> right_wheel : 0.1 m/s
+}
+";
+
+    #[test]
+    fn the_fixture_reports_each_mismatched_pairing_and_not_the_fitting_one() {
+        let path = Path::new("tests/fixtures/lints/knowledge-world-mismatch.world");
+        let (c, diags) = diagnostics_of(path);
+        let found: Vec<_> = diags
+            .iter()
+            .filter(|d| d.code == "knowledge-world-mismatch")
+            .map(|d| d.message.as_str())
+            .collect();
+        assert_eq!(
+            found,
+            [
+                "knowledge `one_to_one` is written for world `four_rooms`, not `two_rooms`",
+                "knowledge `one_to_one` is written for world `four_rooms`, not `other_objects`",
+            ],
+            "{}",
+            render_all(&c, &diags)
+        );
+    }
+
+    #[test]
+    fn a_condition_pairing_a_table_with_another_world_does_not_prepare() {
+        let fixture =
+            std::fs::read_to_string("tests/fixtures/lints/knowledge-world-mismatch.world")
+                .unwrap();
+        let c = load_text("pair.world", &format!("{GRAPH}\n{fixture}"));
+        assert!(!c.has_errors(), "{}", render_all(&c, &c.diagnostics));
+        let prior = || KnowledgeChoice::Prior("one_to_one".into());
+        let at = Span::new(c.program.roots[0], 0, 5);
+        let err = trial::prepare(&c, &condition("two_rooms", None, prior()), at).unwrap_err();
+        assert_eq!(err.len(), 1, "{err:?}");
+        assert_eq!(err[0].code, "knowledge-world-mismatch");
+        assert_eq!(err[0].primary.span, at);
+        // The table's own world and a world that matches it by name both run.
+        for (world, layout) in [("four_rooms", "one_to_one"), ("twin", "mirrored")] {
+            let p = trial::prepare(&c, &condition(world, Some(layout), prior()), at)
+                .unwrap_or_else(|e| panic!("{world}: {}", render_all(&c, &e)));
+            p.start(1).expect("placement");
+        }
+    }
+
+    #[test]
+    fn a_point_start_places_its_one_robot_there() {
+        let world = "\
+world dot {
+    arena 4 m x 4 m
+    room A at (0 m, 0 m) size 4 m x 4 m
+    start at (1 m, 3 m)
+}
+";
+        let c = load_text("dot.fcm", &format!("{GRAPH}\n{world}"));
+        assert!(!c.has_errors(), "{}", render_all(&c, &c.diagnostics));
+        let p = trial::prepare(
+            &c,
+            &condition("dot", None, KnowledgeChoice::None),
+            Span::default(),
+        )
+        .unwrap_or_else(|e| panic!("{}", render_all(&c, &e)));
+        let (sim, _) = p.start(3).expect("placement");
+        let at = sim.pose(0).pos;
+        assert!((at.x - 1.0).abs() < 1e-3 && (at.y - 3.0).abs() < 1e-3, "{at:?}");
+        // Two robots do not fit on one point: said before any trial runs.
+        let mut two = condition("dot", None, KnowledgeChoice::None);
+        two.robots = 2;
+        let err = trial::prepare(&c, &two, Span::default()).unwrap_err();
+        assert_eq!(err[0].code, "overcrowded");
+    }
 }

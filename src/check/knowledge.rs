@@ -526,6 +526,94 @@ pub fn bind_to_world(spec: &KnowledgeSpec, world: &crate::sim::spec::WorldSpec) 
     out
 }
 
+/// Why a table written for one world does not fit `other`, if it does not: its states must be
+/// exactly `other`'s rooms (any order), and each of its observations an object class of some
+/// layout of `other` (when `other` has layouts; without any, no object is ever seen).
+pub fn world_mismatch(spec: &KnowledgeSpec, other: &WorldFacts) -> Option<String> {
+    let list = |v: &[String]| {
+        if v.is_empty() {
+            "none".to_string()
+        } else {
+            v.iter()
+                .map(|s| format!("`{s}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        }
+    };
+    let same_rooms = spec.states.len() == other.rooms.len()
+        && spec.states.iter().all(|s| other.rooms.contains(s));
+    if !same_rooms {
+        return Some(format!(
+            "its states are {}; the rooms of `{}` are {}",
+            list(&spec.states),
+            other.name,
+            list(&other.rooms)
+        ));
+    }
+    if other.objects.is_empty() {
+        return None;
+    }
+    let missing: Vec<String> = spec
+        .observations
+        .iter()
+        .filter(|o| !other.objects.contains(o))
+        .cloned()
+        .collect();
+    (!missing.is_empty()).then(|| {
+        format!(
+            "no layout of `{}` has its object{} {}",
+            other.name,
+            if missing.len() == 1 { "" } else { "s" },
+            list(&missing)
+        )
+    })
+}
+
+/// The `knowledge-world-mismatch` error of running table `spec`, written `for` the world named
+/// at `written_for`, in `other`, if the two do not agree by name ([`world_mismatch`]). `at` is
+/// where the pairing is made (an experiment's condition, the command line).
+pub fn check_world_pairing(
+    spec: &KnowledgeSpec,
+    written_for: &(String, Span),
+    other: &WorldFacts,
+    at: Span,
+    fitting: &[&str],
+) -> Option<Diagnostic> {
+    if written_for.0 == other.name {
+        return None;
+    }
+    let why = world_mismatch(spec, other)?;
+    let help = if fitting.is_empty() {
+        format!(
+            "write a table `for {}`, or run this one in `{}`",
+            other.name, written_for.0
+        )
+    } else {
+        let names: Vec<String> = fitting.iter().map(|n| format!("`{n}`")).collect();
+        format!("tables written for `{}`: {}", other.name, names.join(", "))
+    };
+    let message = format!(
+        "knowledge `{}` is written for world `{}`, not `{}`",
+        spec.name, written_for.0, other.name
+    );
+    // NOTE: a pairing with no place of its own (the command line's, an empty span) is shown
+    // at the table's `for WORLD`.
+    let d = if at.is_empty() {
+        lint::KNOWLEDGE_WORLD_MISMATCH
+            .at(written_for.1, message)
+            .with_label(why)
+    } else {
+        lint::KNOWLEDGE_WORLD_MISMATCH
+            .at(at, message)
+            .with_label(why)
+            .with_secondary(
+                written_for.1,
+                format!("`{}` is written for `{}` here", spec.name, written_for.0),
+            )
+    };
+    Some(d.with_help(help))
+}
+
 /// For each blob of `world` (by [`BlobId`](crate::sim::spec::BlobId) index), the emission
 /// column of `spec` it is evidence for; `None` for blobs the table does not mention
 /// (landmarks, objects without a column), which the filter ignores.

@@ -467,6 +467,63 @@ impl Checked {
         self.finish(cx, Some(model), def.name.span)
     }
 
+    /// `knowledge-world-mismatch` when table `knowledge`, written `for` one world, is run in
+    /// `world`, another one whose rooms and object classes it does not match by name
+    /// ([`knowledge::world_mismatch`]). `at` is where the pairing is made. Nothing when either
+    /// does not resolve (that is reported where they are requested), for a learning model (it
+    /// is bound to whichever world it runs in) and for a table written for `world` itself.
+    pub fn knowledge_world(
+        &self,
+        knowledge: &str,
+        world: &str,
+        at: crate::diag::Span,
+    ) -> Vec<Diagnostic> {
+        let Some((_, item)) = self.find(ItemKind::Knowledge, knowledge) else {
+            return Vec::new();
+        };
+        let ast::ItemKind::Knowledge(def) = &item.kind else {
+            return Vec::new();
+        };
+        let Some(written_for) = &def.world else {
+            return Vec::new();
+        };
+        if written_for.name == world {
+            return Vec::new();
+        }
+        let Some((wfile, witem)) = self.find(ItemKind::World, world) else {
+            return Vec::new();
+        };
+        let ast::ItemKind::World(wdef) = &witem.kind else {
+            return Vec::new();
+        };
+        let Ok(spec) = self.knowledge(knowledge, &Overrides::new()) else {
+            return Vec::new();
+        };
+        let none = Overrides::new();
+        let cx = Ctx::new(&self.program, &none);
+        let Some((facts, _)) = items::world_facts(&cx, wfile, &wdef.name) else {
+            return Vec::new();
+        };
+        let fitting: Vec<&str> = all_items(&self.program)
+            .into_iter()
+            .filter_map(|(_, i)| match &i.kind {
+                ast::ItemKind::Knowledge(k) if k.world.as_ref().is_some_and(|w| w.name == world) => {
+                    Some(k.name.name.as_str())
+                }
+                _ => None,
+            })
+            .collect();
+        knowledge::check_world_pairing(
+            &spec,
+            &(written_for.name.clone(), written_for.span),
+            &facts,
+            at,
+            &fitting,
+        )
+        .into_iter()
+        .collect()
+    }
+
     /// The knowledge table `name`. For a learning model (no `for WORLD`), observations are
     /// empty; bind it with [`knowledge::bind_to_world`].
     pub fn knowledge(

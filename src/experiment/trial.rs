@@ -258,6 +258,9 @@ pub fn prepare(
                             .with_help("use Prior(..) for tables, Randomised(..) for uniform emissions, Learned(..) for learning models"),
                     );
                 }
+                // A table written for another world must match this one's rooms and
+                // objects by name.
+                errors.extend(checked.knowledge_world(name, &condition.world, at));
                 Some(crate::check::knowledge::bind_to_world(&k, &world.spec))
             }
             Err(e) => {

@@ -74,6 +74,11 @@
 //! - `check` never fails: it returns every diagnostic it finds; later stages only receive models
 //!   of sources without errors.
 //! - Bad input never panics: it becomes a [`diag::Diagnostic`] with file, line and span.
+//! - A world that checks clean is placeable: the world lints (`check::world`) judge the
+//!   lowered spec with the simulator's placement rules, and report only certain failures.
+//! - Nothing non-finite reaches a wheel, a pose or a belief: the evaluator's one clamp maps
+//!   NaN to 0 (clamped into the node's range) and infinities to the range's ends, and the
+//!   simulator's motion step stops a wheel whose command is not finite.
 //! - Determinism: every random number comes from [`rng::Rng`] streams derived from (experiment
 //!   seed, condition name, trial index, stream id). Results do not depend on thread count, shard
 //!   split or machine load. `thread_rng` and `StdRng` are never used.

@@ -624,8 +624,7 @@ graph g {
     #[test]
     fn a_condition_pairing_a_table_with_another_world_does_not_prepare() {
         let fixture =
-            std::fs::read_to_string("tests/fixtures/lints/knowledge-world-mismatch.world")
-                .unwrap();
+            std::fs::read_to_string("tests/fixtures/lints/knowledge-world-mismatch.world").unwrap();
         let c = load_text("pair.world", &format!("{GRAPH}\n{fixture}"));
         assert!(!c.has_errors(), "{}", render_all(&c, &c.diagnostics));
         let prior = || KnowledgeChoice::Prior("one_to_one".into());
@@ -661,7 +660,10 @@ world dot {
         .unwrap_or_else(|e| panic!("{}", render_all(&c, &e)));
         let (sim, _) = p.start(3).expect("placement");
         let at = sim.pose(0).pos;
-        assert!((at.x - 1.0).abs() < 1e-3 && (at.y - 3.0).abs() < 1e-3, "{at:?}");
+        assert!(
+            (at.x - 1.0).abs() < 1e-3 && (at.y - 3.0).abs() < 1e-3,
+            "{at:?}"
+        );
         // Two robots do not fit on one point: said before any trial runs.
         let mut two = condition("dot", None, KnowledgeChoice::None);
         two.robots = 2;

@@ -507,7 +507,9 @@ impl Checked {
         let fitting: Vec<&str> = all_items(&self.program)
             .into_iter()
             .filter_map(|(_, i)| match &i.kind {
-                ast::ItemKind::Knowledge(k) if k.world.as_ref().is_some_and(|w| w.name == world) => {
+                ast::ItemKind::Knowledge(k)
+                    if k.world.as_ref().is_some_and(|w| w.name == world) =>
+                {
                     Some(k.name.name.as_str())
                 }
                 _ => None,

@@ -1,7 +1,10 @@
 //! Worlds and layouts: resolved geometry, its lints, and lowering to [`WorldSpec`].
 //!
 //! Split along its seams: this file holds the resolved forms (`*Ir`) and the lowering;
-//! [`validate`] the world and layout lints; [`walls`] the wall and gateway geometry.
+//! [`validate`] the world and layout lints; [`geometry`] the lints judged on the lowered
+//! spec with the simulator's placement rules (arena limit, target and start placement,
+//! gateways no robot passes, unreachable target rooms); [`walls`] the wall and gateway
+//! geometry.
 //!
 //! Defaults (all lengths in metres):
 //! - wall thickness 0.05 m (`walls`);
@@ -18,6 +21,10 @@
 //!   simulator keeps the centre a radius inside it);
 //! - `start in R` is R shrunk by half a wall; without `start`, robots start in the first room
 //!   (the study's entrance room R1), or anywhere in the arena when there are no rooms;
+//!   `start at (x, y)` without a size is the square of side 2 (robot radius + 0.1 mm) around
+//!   the point, so the simulator (which keeps a centre its radius inside the region) puts
+//!   the one robot at the point;
+//! - arenas are at most [`ARENA_SIDE_LIMIT`] a side (`arena-too-large`);
 //! - layout objects: radius 0.1 m, clearance 0.05 m; `R: n O` places n cylinders of class O
 //!   uniformly in R shrunk by half a wall (the simulator keeps the clearance);
 //! - blob colours come from [`PALETTE`] in order of first appearance (objects first, then

@@ -82,7 +82,7 @@ declare_lint! {
     ///
     /// ## Example
     /// ```text
-    /// arena 10 km x 10 km
+    /// arena 10000 m x 10000 m
     /// ```
     pub ARENA_TOO_LARGE, "arena-too-large", Error
 }

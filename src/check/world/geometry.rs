@@ -577,6 +577,188 @@ mod tests {
         }
     }
 
+    fn sp() -> Span {
+        Span::new(crate::diag::FileId(0), 0, 1)
+    }
+
+    /// Rooms `A | B | C` in a row, B `width` wide between two 3 m rooms, 3 m tall, joined
+    /// by 1 m gateways.
+    fn row(width: Real) -> WorldIr {
+        let room = |name: &str, x: Real, w: Real| RoomIr {
+            name: name.into(),
+            rect: Rect::from_corner_size(Vec2::new(x, 0.0), Vec2::new(w, 3.0)),
+            span: sp(),
+        };
+        let gw = |a, b| GatewayIr {
+            a,
+            b,
+            width: 1.0,
+            rgb: [0, 0, 0],
+            span: sp(),
+        };
+        WorldIr {
+            name: "row".into(),
+            span: sp(),
+            arena_span: sp(),
+            size: Vec2::new(6.0 + width, 3.0),
+            wall: 0.05,
+            rooms: vec![
+                room("A", 0.0, 3.0),
+                room("B", 3.0, width),
+                room("C", 3.0 + width, 3.0),
+            ],
+            gateways: vec![gw(0, 1), gw(1, 2)],
+            boxes: vec![],
+            target: None,
+            start: StartIr::Room(0),
+            start_span: Some(sp()),
+        }
+    }
+
+    fn codes(w: &WorldIr) -> Vec<&'static str> {
+        let mut out = Vec::new();
+        lint_world(w, &mut out);
+        out.iter().map(|d| d.code).collect()
+    }
+
+    /// Whether the simulator builds `w` for `robots` robots with each of a few seeds.
+    fn builds(w: &WorldIr, robots: usize) -> Vec<bool> {
+        let spec = lower(w, None).spec;
+        (0..3)
+            .map(|seed| {
+                let mut rng = crate::rng::derive(seed, &[1]);
+                crate::sim::World::build(&spec, robots, &mut rng).is_ok()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_target_lint_agrees_with_the_simulator() {
+        // A disk of radius 0.3 m needs 0.8 m of floor; B's floor is its width less a wall.
+        let mut seen = Vec::new();
+        for width in [0.5, 0.8, 0.84, 0.86, 0.9, 1.2] {
+            let mut w = row(width);
+            w.target = Some(TargetIr {
+                place: Where::Room(1),
+                radius: 0.3,
+                rgb: [255, 0, 0],
+                span: sp(),
+            });
+            let lint = codes(&w).contains(&"target-does-not-fit");
+            seen.push(lint);
+            let built = builds(&w, 1);
+            assert_eq!(
+                built,
+                vec![!lint; 3],
+                "width {width}: lint {lint}, built {built:?}"
+            );
+        }
+        assert!(seen.contains(&true) && seen.contains(&false), "{seen:?}");
+        // A box over B less a strip: the strip holds the disk once it is wide enough.
+        let mut seen = Vec::new();
+        for strip in [0.0, 0.5, 0.9] {
+            let mut w = row(3.0);
+            w.target = Some(TargetIr {
+                place: Where::Room(1),
+                radius: 0.1,
+                rgb: [255, 0, 0],
+                span: sp(),
+            });
+            w.boxes.push((
+                Rect {
+                    min: Vec2::new(3.0 + strip, 0.0),
+                    max: Vec2::new(6.0, 3.0),
+                },
+                sp(),
+            ));
+            let lint = codes(&w).contains(&"target-does-not-fit");
+            seen.push(lint);
+            let built = builds(&w, 1);
+            assert_eq!(
+                built,
+                vec![!lint; 3],
+                "strip {strip}: lint {lint}, built {built:?}"
+            );
+        }
+        assert!(seen.contains(&true) && seen.contains(&false), "{seen:?}");
+    }
+
+    #[test]
+    fn the_start_lint_agrees_with_the_simulator() {
+        // A point start `d` from the wall face between A and B (at x = 3 - 0.025): a robot's
+        // centre keeps 0.045 m from every wall.
+        let mut seen = Vec::new();
+        for d in [0.0, 0.03, 0.044, 0.046, 0.1] {
+            let mut w = row(3.0);
+            let p = Vec2::new(3.0 - 0.025 - d, 2.5);
+            w.start = StartIr::Rect(Rect { min: p, max: p }, sp());
+            let lint = codes(&w).contains(&"start-blocked");
+            seen.push(lint);
+            let built = builds(&w, 1);
+            assert_eq!(built, vec![!lint; 3], "d {d}: lint {lint}, built {built:?}");
+        }
+        assert!(seen.contains(&true) && seen.contains(&false), "{seen:?}");
+        // A box over the start room but a strip along its left wall.
+        let mut seen = Vec::new();
+        for strip in [0.0, 0.05, 0.3] {
+            let mut w = row(3.0);
+            w.boxes.push((
+                Rect {
+                    min: Vec2::new(strip, 0.0),
+                    max: Vec2::new(3.0, 3.0),
+                },
+                sp(),
+            ));
+            let lint = codes(&w).contains(&"start-blocked");
+            seen.push(lint);
+            let built = builds(&w, 1);
+            assert_eq!(
+                built,
+                vec![!lint; 3],
+                "strip {strip}: lint {lint}, built {built:?}"
+            );
+        }
+        assert!(seen.contains(&true) && seen.contains(&false), "{seen:?}");
+    }
+
+    #[test]
+    fn reachability_follows_open_gateways() {
+        let mut w = row(3.0);
+        w.target = Some(TargetIr {
+            place: Where::Room(2),
+            radius: 0.1,
+            rgb: [255, 0, 0],
+            span: sp(),
+        });
+        assert!(codes(&w).is_empty(), "{:?}", codes(&w));
+        w.gateways.pop();
+        assert_eq!(codes(&w), ["unreachable-target"]);
+        // Started anywhere, some robots start in C.
+        w.start = StartIr::Anywhere;
+        assert!(codes(&w).is_empty());
+        // A box standing in the A - B gap closes it; one beside it does not.
+        let mut w = row(3.0);
+        w.target = Some(TargetIr {
+            place: Where::Room(1),
+            radius: 0.1,
+            rgb: [255, 0, 0],
+            span: sp(),
+        });
+        let gap_box = |y0: Real, y1: Real| {
+            (
+                Rect {
+                    min: Vec2::new(2.9, y0),
+                    max: Vec2::new(3.1, y1),
+                },
+                sp(),
+            )
+        };
+        w.boxes.push(gap_box(0.9, 2.1));
+        assert_eq!(codes(&w), ["gateway-blocked", "unreachable-target"]);
+        w.boxes[0] = gap_box(0.9, 1.8);
+        assert!(codes(&w).is_empty(), "{:?}", codes(&w));
+    }
+
     #[test]
     fn sample_regions_follow_the_simulator() {
         assert!(sample_region(rect(0.0, 0.0, 0.08, 0.08), 0.035).is_some());

@@ -642,6 +642,30 @@ graph g {
     }
 
     #[test]
+    fn an_experiment_condition_gets_the_mismatch_at_its_knowledge() {
+        let ron = "tests/fixtures/lints/support/knowledge-world-mismatch.ron";
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_fcmsim"))
+            .args(["check", "--format", "json", ron])
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(1));
+        let stdout = String::from_utf8(out.stdout).unwrap();
+        let src = std::fs::read_to_string(ron).unwrap();
+        let errors: Vec<serde_json::Value> = stdout
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect();
+        assert_eq!(errors.len(), 1, "{stdout}");
+        let e = &errors[0];
+        assert_eq!(e["code"], "knowledge-world-mismatch");
+        let (a, b) = (e["start"].as_u64().unwrap(), e["end"].as_u64().unwrap());
+        // On the knowledge of the condition `away`, not on `home`'s.
+        assert_eq!(&src[a as usize..b as usize], "\"one_to_one\"");
+        assert_eq!(e["line"], 12);
+        insta::assert_json_snapshot!("experiment_knowledge_world_mismatch", errors);
+    }
+
+    #[test]
     fn a_point_start_places_its_one_robot_there() {
         let world = "\
 world dot {

@@ -349,14 +349,16 @@ fn closed(w: &WorldIr, g: &GatewayIr, e: SharedEdge) -> Option<Closed> {
 fn lint_gateways(w: &WorldIr, out: &mut Vec<Diagnostic>) {
     let pair = |g: &GatewayIr| (g.a.min(g.b), g.a.max(g.b));
     let mut open = vec![false; w.gateways.len()];
+    let mut first_of: std::collections::BTreeMap<(usize, usize), Span> = Default::default();
     for (i, g) in w.gateways.iter().enumerate() {
         let (na, nb) = (&w.rooms[g.a].name, &w.rooms[g.b].name);
-        if let Some(first) = w.gateways[..i].iter().find(|f| pair(f) == pair(g)) {
+        let first = *first_of.entry(pair(g)).or_insert(g.span);
+        if first != g.span {
             out.push(
                 lint::DUPLICATE_GATEWAY
                     .at(g.span, format!("`{na}` and `{nb}` already have a gateway"))
                     .with_label("second gateway between the same rooms")
-                    .with_secondary(first.span, "first one")
+                    .with_secondary(first, "first one")
                     .with_help("remove this one; both would cut the same gap"),
             );
             continue;
@@ -404,6 +406,11 @@ fn lint_gateways(w: &WorldIr, out: &mut Vec<Diagnostic>) {
 
 /// Rooms reachable from `from` through gateways with `open[i]`.
 fn reach(w: &WorldIr, open: &[bool], from: &[usize]) -> Vec<bool> {
+    let mut next_to: Vec<Vec<usize>> = vec![Vec::new(); w.rooms.len()];
+    for (g, _) in w.gateways.iter().zip(open).filter(|(_, o)| **o) {
+        next_to[g.a].push(g.b);
+        next_to[g.b].push(g.a);
+    }
     let mut seen = vec![false; w.rooms.len()];
     let mut queue: VecDeque<usize> = VecDeque::new();
     for &s in from {
@@ -413,14 +420,7 @@ fn reach(w: &WorldIr, open: &[bool], from: &[usize]) -> Vec<bool> {
         }
     }
     while let Some(x) = queue.pop_front() {
-        for (g, _) in w.gateways.iter().zip(open).filter(|(_, o)| **o) {
-            let next = if g.a == x {
-                g.b
-            } else if g.b == x {
-                g.a
-            } else {
-                continue;
-            };
+        for &next in &next_to[x] {
             if !seen[next] {
                 seen[next] = true;
                 queue.push_back(next);

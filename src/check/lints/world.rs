@@ -91,7 +91,7 @@ declare_lint! {
     /// ## What it does
     /// Reports a target the simulator could never place: a `target in R` whose disk (with the
     /// 0.1 m it keeps from every wall) is wider than the floor of R inside its walls, or is
-    /// covered by boxes; a `target at (x, y)` whose disk lies in no room.
+    /// covered by boxes; a `target at (x, y)` whose disk lies in no room, or under a box.
     ///
     /// ## Why is this bad?
     /// Every trial would fail at set-up ("could not place the target"), or the target would

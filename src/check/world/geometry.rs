@@ -204,6 +204,19 @@ fn lint_target(
                 max: p + Vec2::splat(t.radius),
             };
             let arena = Rect::from_corner_size(Vec2::ZERO, w.size);
+            // A disk inside a box or wall is under solid matter: no ground sensor, which
+            // rides inside a robot's body, can ever be over it.
+            let under = spec.walls.iter().position(|r| inside(*r, disk));
+            if let Some(k) = under.filter(|_| inside(arena, disk)) {
+                let mut d = lint::TARGET_DOES_NOT_FIT
+                    .at(t.span, "the target lies under a wall or box")
+                    .with_label("no robot can drive over it");
+                if k >= first_box {
+                    d = d.with_secondary(w.boxes[k - first_box].1, "this box covers it");
+                }
+                out.push(d.with_help("move the target or the box"));
+                return;
+            }
             // Outside the arena is `object-outside-room` already.
             if inside(arena, disk)
                 && !w.rooms.is_empty()

@@ -1,7 +1,10 @@
 //! Worlds and layouts: resolved geometry, its lints, and lowering to [`WorldSpec`].
 //!
 //! Split along its seams: this file holds the resolved forms (`*Ir`) and the lowering;
-//! [`validate`] the world and layout lints; [`walls`] the wall and gateway geometry.
+//! [`validate`] the world and layout lints; [`geometry`] the lints judged on the lowered
+//! spec with the simulator's placement rules (arena limit, target and start placement,
+//! gateways no robot passes, unreachable target rooms); [`walls`] the wall and gateway
+//! geometry.
 //!
 //! Defaults (all lengths in metres):
 //! - wall thickness 0.05 m (`walls`);
@@ -18,6 +21,10 @@
 //!   simulator keeps the centre a radius inside it);
 //! - `start in R` is R shrunk by half a wall; without `start`, robots start in the first room
 //!   (the study's entrance room R1), or anywhere in the arena when there are no rooms;
+//!   `start at (x, y)` without a size is the square of side 2 (robot radius + 0.1 mm) around
+//!   the point, so the simulator (which keeps a centre its radius inside the region) puts
+//!   the one robot at the point;
+//! - arenas are at most [`ARENA_SIDE_LIMIT`] a side (`arena-too-large`);
 //! - layout objects: radius 0.1 m, clearance 0.05 m; `R: n O` places n cylinders of class O
 //!   uniformly in R shrunk by half a wall (the simulator keeps the clearance);
 //! - blob colours come from [`PALETTE`] in order of first appearance (objects first, then
@@ -33,9 +40,12 @@ use crate::sim::spec::{
 
 use super::lints::{names, world as lint};
 
+mod geometry;
 mod validate;
 mod walls;
 
+pub use geometry::ARENA_SIDE_LIMIT;
+use geometry::*;
 use validate::*;
 pub use validate::{SharedEdge, lint_layout, lint_world, robot_capacity, shared_edge};
 use walls::*;
@@ -150,6 +160,8 @@ pub enum StartIr {
 pub struct WorldIr {
     pub name: String,
     pub span: Span,
+    /// The `arena` statement, or the world's name when the rooms imply the arena.
+    pub arena_span: Span,
     pub size: Vec2,
     pub wall: Real,
     pub rooms: Vec<RoomIr>,
@@ -157,6 +169,8 @@ pub struct WorldIr {
     pub boxes: Vec<(Rect, Span)>,
     pub target: Option<TargetIr>,
     pub start: StartIr,
+    /// The `start` statement, if there is one.
+    pub start_span: Option<Span>,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -307,6 +321,13 @@ pub fn lower(w: &WorldIr, layout: Option<&LayoutIr>) -> WorldModel {
     });
     let start = match w.start {
         StartIr::Room(i) => room_floor(i),
+        // NOTE: `start at (x, y)` (no size) is a point: the region a robot's centre kept
+        // its radius inside may only be that point (within 0.1 mm, so that rounding cannot
+        // empty it).
+        StartIr::Rect(r, _) if r.size() == Vec2::ZERO => Rect {
+            min: r.min - Vec2::splat(ROBOT_RADIUS + EPS),
+            max: r.min + Vec2::splat(ROBOT_RADIUS + EPS),
+        },
         StartIr::Rect(r, _) => r,
         StartIr::Default if !w.rooms.is_empty() => room_floor(0),
         StartIr::Default | StartIr::Anywhere => {
@@ -421,6 +442,7 @@ mod tests {
         WorldIr {
             name: "four_rooms".into(),
             span: sp(),
+            arena_span: sp(),
             size: Vec2::new(10.0, 10.0),
             wall: 0.05,
             rooms: vec![
@@ -438,6 +460,7 @@ mod tests {
                 span: sp(),
             }),
             start: StartIr::Room(0),
+            start_span: Some(sp()),
         }
     }
 

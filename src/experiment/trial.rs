@@ -19,7 +19,7 @@ use crate::experiment::spec::{Condition, KnowledgeChoice, Stop};
 use crate::knowledge::Hmm;
 use crate::knowledge::spec::KnowledgeSpec;
 use crate::rng::{self, stream};
-use crate::sim::{PlacementError, Sim, SimParams, StopRule, TraceRow, TrialOutcome, World};
+use crate::sim::{PlacementError, Reads, Sim, SimParams, StopRule, TraceRow, TrialOutcome, World};
 
 /// A condition ready to run: everything that does not depend on the trial's seed.
 #[derive(Debug, Clone)]
@@ -372,15 +372,36 @@ impl Prepared {
         Ok((sim, controller))
     }
 
+    /// What the plan reads of the sensor frame beyond what every plan gets: odometry and
+    /// bearings are read by landmark nodes only (no sensor device reads them).
+    pub fn reads(&self) -> Reads {
+        let landmarks = !self.plan.landmarks.is_empty();
+        Reads {
+            odometry: landmarks,
+            bearings: landmarks,
+        }
+    }
+
+    /// [`Prepared::start`] for a run whose product is the trial's results and the controller's
+    /// outputs, not the frame: the simulator skips the sensor parts the plan does not read
+    /// ([`Prepared::reads`]). The trial is bit for bit the one [`Prepared::start`] makes; only
+    /// the unread parts of the frame and [`Sim::odometry`] differ.
+    pub fn start_for_results(&self, seed: u64) -> Result<(Sim, PlanController), PlacementError> {
+        let (mut sim, controller) = self.start(seed)?;
+        sim.set_reads(self.reads());
+        Ok((sim, controller))
+    }
+
     /// Runs one trial to its stop rule or time cap. With a landmark node in the plan, the
     /// trial's NEAR/FAR meetings are recorded too (see [`Meetings`]).
     pub fn run(&self, trial: u32, seed: u64) -> Result<TrialResult, TrialError> {
         let (mut sim, mut controller) =
-            self.start(seed).map_err(|source| TrialError::Placement {
-                condition: self.name.clone(),
-                trial,
-                source,
-            })?;
+            self.start_for_results(seed)
+                .map_err(|source| TrialError::Placement {
+                    condition: self.name.clone(),
+                    trial,
+                    source,
+                })?;
         // NOTE: the same loop as `Sim::run`, with the nodes' events read between ticks when
         // some node records them; reading only reads state, so the trial itself is exactly
         // what `Sim::run` would make.

@@ -80,6 +80,29 @@ const PINNED_SHARE: Real = 0.2;
 /// Centre inside a box or a cylinder at exactly its centre: push direction used.
 const FALLBACK_NORMAL: Vec2 = Vec2::new(1.0, 0.0);
 
+/// What the controller reads of the sensor frame beyond the readings every controller gets.
+///
+/// The simulator computes a part only when it is read. Skipping a part changes nothing else:
+/// neither draws from the noise stream nor feeds back into motion, so a trial's poses,
+/// metrics and every other reading are bit for bit those of a trial that computes everything.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Reads {
+    /// Dead reckoning ([`SensorFrame::odometry`], [`Sim::odometry`]): one `sin_cos` per robot
+    /// and tick. Unread, both stay at the start pose.
+    pub odometry: bool,
+    /// Bearings of sightings and messages ([`Sighting::bearing`], [`Received::bearing`]): one
+    /// `atan2` per item. Unread, they are 0 (plus bearing noise, which is still drawn).
+    pub bearings: bool,
+}
+
+impl Reads {
+    /// Everything (the default: a controller that may read any part).
+    pub const ALL: Reads = Reads {
+        odometry: true,
+        bearings: true,
+    };
+}
+
 /// A running trial.
 pub struct Sim {
     world: World,
@@ -112,6 +135,7 @@ pub struct Sim {
     last_room: Vec<Option<RoomId>>,
     sensor_dirs: [Vec2; PROXIMITY_COUNT],
     contact_rounds: u64,
+    reads: Reads,
 }
 
 #[inline]
@@ -225,7 +249,17 @@ impl Sim {
             tick: 0,
             n,
             contact_rounds: 0,
+            reads: Reads::ALL,
         }
+    }
+
+    /// Limits the sensor work to what the controller reads (see [`Reads`]); from the next step.
+    pub fn set_reads(&mut self, reads: Reads) {
+        self.reads = reads;
+    }
+    /// What the simulator computes for the controller.
+    pub fn reads(&self) -> Reads {
+        self.reads
     }
 
     /// Number of robots.
@@ -260,7 +294,8 @@ impl Sim {
         &self.heading
     }
     /// Robot `r`'s dead-reckoned pose, in the robot's start frame (origin at its start
-    /// position, x along its start heading).
+    /// position, x along its start heading); the start pose when odometry is not read
+    /// ([`Reads::odometry`]).
     pub fn odometry(&self, r: usize) -> Odometry {
         self.odo[r]
     }
@@ -431,13 +466,15 @@ impl Sim {
             );
             self.pos[r] = p;
             self.heading[r] = th;
-            let o = self.odo[r];
-            let (q, oth) = integrate(Vec2::new(o.x, o.y), o.heading, vl, vr, base, dt);
-            self.odo[r] = Odometry {
-                x: q.x,
-                y: q.y,
-                heading: oth,
-            };
+            if self.reads.odometry {
+                let o = self.odo[r];
+                let (q, oth) = integrate(Vec2::new(o.x, o.y), o.heading, vl, vr, base, dt);
+                self.odo[r] = Odometry {
+                    x: q.x,
+                    y: q.y,
+                    heading: oth,
+                };
+            }
             self.outbox[r] = self.act.broadcast[r];
         }
         self.resolve_contacts();
@@ -467,9 +504,14 @@ impl Sim {
             last_room,
             sensor_dirs,
             clear,
+            reads,
             ..
         } = self;
         let tick = *tick;
+        let bearings = reads.bearings;
+        // NOTE: nobody broadcast on the last tick (every tick of a swarm without a radio):
+        // the neighbour pass skips the message test.
+        let radio = outbox.iter().any(Option::is_some);
         let radius = params.robot_radius;
         let reach = radius + params.proximity_range;
         let reach2 = reach * reach;
@@ -505,15 +547,21 @@ impl Sim {
                 }
                 let d = pos[j] - p;
                 let d2 = d.length_squared();
-                if d2 < rab2
+                if radio
+                    && d2 < rab2
                     && let Some(payload) = outbox[j]
                     && !blocked(world, cell_walls, p, d)
                 {
-                    let local = rotate(d, c, -s);
+                    let bearing = if bearings {
+                        let local = rotate(d, c, -s);
+                        crate::math::atan2(local.y, local.x)
+                    } else {
+                        0.0
+                    };
                     sensors.inbox.push(Received {
                         sender: RobotId(j as u32),
                         range: d2.sqrt(),
-                        bearing: crate::math::atan2(local.y, local.x),
+                        bearing,
                         payload,
                     });
                 }
@@ -527,7 +575,9 @@ impl Sim {
             });
             // Deterministic order: by sender; then loss and noise drawn in that order.
             let inbox = &mut sensors.inbox[inbox_start..];
-            inbox.sort_unstable_by_key(|m| m.sender);
+            if inbox.len() > 1 {
+                inbox.sort_unstable_by_key(|m| m.sender);
+            }
             if params.rab_drop > 0.0
                 || params.rab_range_noise > 0.0
                 || params.rab_bearing_noise > 0.0
@@ -644,10 +694,15 @@ impl Sim {
                     continue;
                 }
                 if !blocked(world, cell_walls, p, d) {
-                    let local = rotate(d, c, -s);
+                    let bearing = if bearings {
+                        let local = rotate(d, c, -s);
+                        crate::math::atan2(local.y, local.x)
+                    } else {
+                        0.0
+                    };
                     sensors.sightings.push(Sighting {
                         blob: cy.blob,
-                        bearing: crate::math::atan2(local.y, local.x),
+                        bearing,
                         distance: d2.sqrt(),
                     });
                 }

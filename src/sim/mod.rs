@@ -15,7 +15,7 @@ pub mod spec;
 pub mod testing;
 pub mod world;
 
-pub use engine::{Sim, StopRule, TraceRow, TrialOutcome};
+pub use engine::{Reads, Sim, StopRule, TraceRow, TrialOutcome};
 pub use metrics::RobotMetrics;
 pub use params::SimParams;
 pub use world::{PlacementError, Pose, World};

@@ -123,6 +123,10 @@ pub struct SwarmKnowledge {
     labelling: Vec<bool>,
     found: Vec<bool>,
     was_on_gateway: Vec<bool>,
+    /// `outgoing[r]`: the learned-objects message of robot `r`'s current list, encoded when
+    /// the list last grew (`None`: not encoded since). Lists only grow, so a robot that
+    /// relays every tick encodes once per new object, not once per tick.
+    outgoing: Vec<Option<Payload>>,
 }
 
 /// The estimate of a robot that holds none: at the start with a uniform initial belief, and
@@ -189,6 +193,7 @@ impl SwarmKnowledge {
             labelling: vec![false; robots],
             found: vec![false; robots],
             was_on_gateway: vec![false; robots],
+            outgoing: vec![None; robots],
         }
     }
 
@@ -323,7 +328,10 @@ impl SwarmKnowledge {
             belief[target] = 1.0;
             for s in input.sightings {
                 if let Some(o) = column(&self.obs_of_blob, s, hmm.observations()) {
-                    set_bit(learned, o);
+                    if !bit(learned, o) {
+                        set_bit(learned, o);
+                        self.outgoing[robot] = None;
+                    }
                     self.knows[robot] = true;
                 }
             }
@@ -336,7 +344,10 @@ impl SwarmKnowledge {
                 Some(Message::Learned(set)) if shares_learned => {
                     let mut any = false;
                     for o in set.iter().take_while(|&o| o < hmm.observations()) {
-                        set_bit(learned, o);
+                        if !bit(learned, o) {
+                            set_bit(learned, o);
+                            self.outgoing[robot] = None;
+                        }
                         any = true;
                     }
                     if any {
@@ -373,7 +384,10 @@ impl SwarmKnowledge {
                 continue;
             };
             if self.labelling[robot] {
-                set_bit(learned, o);
+                if !bit(learned, o) {
+                    set_bit(learned, o);
+                    self.outgoing[robot] = None;
+                }
                 self.knows[robot] = true;
             }
             let learned_now: &[u64] = learned;
@@ -396,10 +410,16 @@ impl SwarmKnowledge {
         let labelling = self.labelling[robot];
         let broadcast = match self.config.exchange {
             Exchange::Learned if shares_learned && knows && learned.iter().any(|&w| w != 0) => {
-                let observations = hmm.observations().min(MAX_LEARNED_OBJECTS);
-                let (payload, _dropped) =
-                    message::encode_learned((0..observations).filter(|&o| bit(learned, o)));
-                Some(payload)
+                match self.outgoing[robot] {
+                    Some(payload) => Some(payload),
+                    None => {
+                        let observations = hmm.observations().min(MAX_LEARNED_OBJECTS);
+                        let (payload, _dropped) =
+                            message::encode_learned((0..observations).filter(|&o| bit(learned, o)));
+                        self.outgoing[robot] = Some(payload);
+                        Some(payload)
+                    }
+                }
             }
             Exchange::Estimate if knows && state != NO_ESTIMATE as usize => {
                 Some(message::encode_estimate(state as u16, confidence as f32))

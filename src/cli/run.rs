@@ -545,7 +545,8 @@ impl RunArgs {
             eprintln!("--resume: {d}");
         }
         let done_keys: BTreeSet<(String, u32)> = done.trials.keys().cloned().collect();
-        let jobs = runner::plan_jobs(exp, shard, &done_keys);
+        let mut jobs = runner::plan_jobs(exp, shard, &done_keys);
+        runner::longest_first(exp, &mut jobs);
         let threads = self
             .jobs
             .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));

@@ -3,7 +3,7 @@
 
 use std::collections::BTreeSet;
 
-use rayon::prelude::*;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use crate::experiment::spec::{Experiment, fnv};
 
@@ -77,24 +77,50 @@ pub fn plan_jobs(
     jobs
 }
 
-/// Runs `work` for every job on a pool of `threads` threads and hands each result to `done`
-/// as soon as it is ready (in completion order). `done` is called from worker threads.
+/// A deterministic estimate of a trial's cost, in robot-ticks: the swarm size times the
+/// time cap. Trials rarely run to the cap, but the cap and the swarm size are what set a
+/// condition's length apart (a swarm of 40 that runs until its last robot finds the target
+/// runs longer, and costs more per tick, than one robot).
+pub fn cost_estimate(experiment: &Experiment, job: Job) -> u64 {
+    let c = &experiment.conditions[job.condition];
+    u64::from(c.robots.max(1)).saturating_mul(c.max_ticks.max(1))
+}
+
+/// Orders `jobs` longest first by [`cost_estimate`] (stable: equal estimates keep their
+/// order), so that the run does not end with one core busy on a long trial and the other
+/// idle. Only the order of work changes: every trial's seed, and so its result, is its own.
+pub fn longest_first(experiment: &Experiment, jobs: &mut [Job]) {
+    jobs.sort_by_key(|&j| std::cmp::Reverse(cost_estimate(experiment, j)));
+}
+
+/// Runs `work` for every job on `threads` threads and hands each result to `done` as soon as
+/// it is ready (in completion order). `done` is called from worker threads.
+///
+/// NOTE: the jobs start in the order given (a shared counter hands the next job to whichever
+/// thread is free), so with [`longest_first`] the run ends on the shortest trials. Rayon's
+/// work stealing over the slice would start the second thread halfway through it instead.
 pub fn run_parallel<R: Send>(
     jobs: &[Job],
     threads: usize,
     work: impl Fn(Job) -> R + Sync,
     done: impl Fn(Job, R) + Sync,
 ) -> Result<(), rayon::ThreadPoolBuildError> {
+    let threads = threads.max(1).min(jobs.len().max(1));
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads.max(1))
+        .num_threads(threads)
         .build()?;
-    pool.install(|| {
-        // NOTE: one job per task, in canonical order; rayon's work stealing keeps both cores busy
-        // even though trials differ widely in length.
-        jobs.par_iter().with_max_len(1).for_each(|&job| {
-            let r = work(job);
-            done(job, r);
-        });
+    let next = AtomicUsize::new(0);
+    pool.scope(|scope| {
+        for _ in 0..threads {
+            scope.spawn(|_| {
+                loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(&job) = jobs.get(i) else { break };
+                    let r = work(job);
+                    done(job, r);
+                }
+            });
+        }
     });
     Ok(())
 }
@@ -109,6 +135,37 @@ mod tests {
         assert!(Shard::parse("0/4").is_err());
         assert!(Shard::parse("5/4").is_err());
         assert!(Shard::parse("x").is_err());
+    }
+
+    #[test]
+    fn run_parallel_runs_every_job_once_in_order_per_thread() {
+        let jobs: Vec<Job> = (0..50)
+            .map(|t| Job {
+                condition: (t % 3) as usize,
+                trial: t,
+            })
+            .collect();
+        for threads in [1, 2, 7] {
+            let seen = std::sync::Mutex::new(Vec::new());
+            run_parallel(
+                &jobs,
+                threads,
+                |j| j.trial * 2,
+                |j, r| {
+                    assert_eq!(r, j.trial * 2);
+                    seen.lock().unwrap().push(j);
+                },
+            )
+            .unwrap();
+            let mut seen = seen.into_inner().unwrap();
+            if threads == 1 {
+                assert_eq!(seen, jobs, "one thread runs the jobs in the order given");
+            }
+            seen.sort();
+            let mut all = jobs.clone();
+            all.sort();
+            assert_eq!(seen, all, "{threads} threads: every job exactly once");
+        }
     }
 
     #[test]

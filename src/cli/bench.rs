@@ -1,16 +1,21 @@
-//! `fcmsim bench`: simulation speed of the full pipeline (the study's semantic-search graph,
-//! compiled, with the HMM node and the full sensor suite) in the four-room world.
+//! `fcmsim bench`: simulation speed of the full pipeline (a compiled graph with its knowledge
+//! and the full sensor suite), per robot-tick, on one thread.
 //!
-//! The sources are built into the binary, so the command works from any folder.
+//! Either a built-in workload (`--preset`; its sources are built into the binary, so the
+//! command works from any folder) or any graph and world (`--graph FILE --world FILE`, checked
+//! and set up exactly as `fcmsim sim` does, with the same diagnostics). Trials are started as
+//! an experiment starts them ([`trial::Prepared::start_for_results`]), so the figure is the
+//! one `fcmsim run` pays per robot-tick.
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use clap::{Args, ValueEnum};
 
 use crate::check;
-use crate::cli::files;
-use crate::cli::{CmdResult, Failure, Format, OK};
+use crate::cli::sim::{condition, graph_name, load, own_items, prepare, world_name};
+use crate::cli::{CmdResult, Failure, Format, OK, files};
 use crate::diag::Span;
 use crate::experiment::spec::{Condition, KnowledgeChoice, Stop};
 use crate::experiment::trial;
@@ -21,6 +26,10 @@ const SOURCES: &[(&str, &str)] = &[
         include_str!("../../graphs/semantic_search.fcm"),
     ),
     (
+        "graphs/learning_search.fcm",
+        include_str!("../../graphs/learning_search.fcm"),
+    ),
+    (
         "graphs/behaviours.fcm",
         include_str!("../../graphs/behaviours.fcm"),
     ),
@@ -28,15 +37,36 @@ const SOURCES: &[(&str, &str)] = &[
         "worlds/four_rooms.world",
         include_str!("../../worlds/four_rooms.world"),
     ),
+    (
+        "worlds/learning.world",
+        include_str!("../../worlds/learning.world"),
+    ),
 ];
 
-/// Which arena to measure in.
+/// A built-in workload.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum Arena {
-    /// The study's four rooms (10 x 10 m), one-to-one layout, prior knowledge.
+pub enum Preset {
+    /// The study's four rooms (10 x 10 m), one-to-one layout, semantic search with prior
+    /// knowledge (no messages, no IR noise).
     FourRooms,
-    /// A 32 x 32 m office of 4 x 4 rooms (8 m each, 4 objects per room), no knowledge table.
+    /// A 32 x 32 m office of 4 x 4 rooms (8 m each, 4 objects per room), semantic search
+    /// without a knowledge table.
     Office,
+    /// The study's learning swarm (experiment e4): four rooms, learning search with the
+    /// `learned` model, IR noise 0.05; robots that know relay their objects every tick.
+    LearningSwarm,
+}
+
+impl Preset {
+    fn describe(self) -> &'static str {
+        match self {
+            Preset::FourRooms => "four_rooms (10 x 10 m), semantic_search, prior one_to_one",
+            Preset::Office => "office (32 x 32 m, 16 rooms), semantic_search, no knowledge",
+            Preset::LearningSwarm => {
+                "four_rooms (10 x 10 m), learning_search, learned (e4: relaying, IR noise 0.05)"
+            }
+        }
+    }
 }
 
 #[derive(Debug, Args)]
@@ -47,17 +77,46 @@ pub struct BenchArgs {
     /// Simulated seconds (the first tick, which grows buffers, is not timed).
     #[arg(long, default_value_t = 600)]
     seconds: u32,
-    /// Arena.
-    #[arg(long, value_enum, default_value_t = Arena::FourRooms)]
-    arena: Arena,
-    /// Seed of the placement.
+    /// Built-in workload, when no --graph and --world are given.
+    #[arg(long, value_enum, alias = "arena", default_value_t = Preset::FourRooms)]
+    preset: Preset,
+    /// The .fcm file with the controller to measure (with --world).
+    #[arg(
+        long,
+        value_name = "FILE",
+        requires = "world",
+        conflicts_with = "preset"
+    )]
+    graph: Option<PathBuf>,
+    /// The .world file to measure in (with --graph).
+    #[arg(long, value_name = "FILE", requires = "graph")]
+    world: Option<PathBuf>,
+    /// The graph to run, when the graph file has several.
+    #[arg(long, requires = "graph")]
+    graph_name: Option<String>,
+    /// The world to run in, when the world file has several.
+    #[arg(long, requires = "world")]
+    world_name: Option<String>,
+    /// The object layout (default: the world's first).
+    #[arg(long, requires = "world")]
+    layout: Option<String>,
+    /// Knowledge table by name (default: none).
+    #[arg(long, requires = "graph")]
+    knowledge: Option<String>,
+    /// Override a constant or a simulator parameter, as in an experiment (`sim.NAME=VALUE`,
+    /// `avoid.w=-0.4 m/s`); repeatable; with a preset too.
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    overrides: Vec<String>,
+    /// Seed of the trial (placement, noise, controller).
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// Runs of the same trial; the figures are those of the median run (the fastest one is
     /// printed too). Several runs make the figure robust to a busy machine.
     #[arg(long, default_value_t = 1)]
     repeat: u32,
-    /// Output format (json keys: robots, ticks, wall_s, robot_ticks_per_s, ns_per_robot_tick).
+    /// Output format (json keys: workload, robots, ticks, wall_s, robot_ticks_per_s,
+    /// ns_per_robot_tick, repeats, best_ns_per_robot_tick, sim_bytes_per_robot,
+    /// messages_per_robot_tick).
     #[arg(long, value_enum, default_value_t)]
     format: Format,
 }
@@ -69,64 +128,17 @@ impl BenchArgs {
                 "--robots, --seconds and --repeat must be at least 1",
             ));
         }
-        let mut loader = |p: &Path| {
-            let name = files::display(p);
-            SOURCES
-                .iter()
-                .find(|(n, _)| *n == name)
-                .map(|(_, t)| t.to_string())
-                .ok_or_else(|| std::io::Error::new(std::io::ErrorKind::NotFound, name))
+        let (prepared, workload) = match (&self.graph, &self.world) {
+            (Some(g), Some(w)) => self.files(g, w)?,
+            _ => self.built_in()?,
         };
-        let roots = [
-            PathBuf::from("graphs/semantic_search.fcm"),
-            PathBuf::from("worlds/four_rooms.world"),
-        ];
-        let checked = check::check(&roots, &mut loader);
-        if checked.has_errors() {
-            files::print_diagnostics(
-                &checked.diagnostics,
-                checked.sources(),
-                Format::Human,
-                false,
-            );
-            return Err(Failure::failed(
-                "the built-in benchmark sources have errors",
-            ));
-        }
-        let ticks = self.seconds as u64 * crate::math::TICKS_PER_SECOND as u64;
-        let condition = Condition {
-            name: "bench".into(),
-            graph: "semantic_search".into(),
-            world: "four_rooms".into(),
-            layout: Some("one_to_one".into()),
-            knowledge: KnowledgeChoice::Prior("one_to_one".into()),
-            robots: self.robots,
-            start: None,
-            stop: Stop::AllFound,
-            max_ticks: ticks,
-            overrides: Default::default(),
-            span: Span::default(),
-        };
-        let mut prepared = trial::prepare(&checked, &condition, Span::default()).map_err(|d| {
-            files::print_diagnostics(&d, checked.sources(), Format::Human, false);
-            Failure::failed("the benchmark cannot be set up")
-        })?;
-        let world_name = match self.arena {
-            Arena::FourRooms => "four_rooms (10 x 10 m)".to_string(),
-            Arena::Office => {
-                prepared.world = check::WorldModel {
-                    spec: crate::sim::testing::office_grid(4, 4, 8.0, 4),
-                    random: Vec::new(),
-                };
-                prepared.knowledge = None;
-                "office (32 x 32 m, 16 rooms)".to_string()
-            }
-        };
+        let ticks = prepared.max_ticks.max(1);
         let mut walls = Vec::with_capacity(self.repeat as usize);
         let mut bytes = 0.0;
+        let mut messages = 0u64;
         for _ in 0..self.repeat {
             let (mut sim, mut controller) = prepared
-                .start(self.seed)
+                .start_for_results(self.seed)
                 .map_err(|e| Failure::failed(e.to_string()))?;
             // One warm-up tick grows the variable-length buffers before timing.
             sim.step(&mut controller);
@@ -136,6 +148,8 @@ impl BenchArgs {
             }
             walls.push(t0.elapsed().as_secs_f64());
             bytes = sim.heap_bytes() as f64 / self.robots as f64;
+            // Messages delivered on the last tick: the radio load at the end of the run.
+            messages = sim.sensors().inbox.len() as u64;
         }
         walls.sort_by(f64::total_cmp);
         let wall = walls[walls.len() / 2];
@@ -144,19 +158,19 @@ impl BenchArgs {
         let per_s = robot_ticks as f64 / wall.max(1e-12);
         let ns = ns_of(wall);
         let best = ns_of(walls[0]);
+        let per_robot = messages as f64 / self.robots as f64;
         match self.format {
             Format::Json => println!(
                 "{}",
                 serde_json::json!({
-                    "world": world_name, "robots": self.robots, "ticks": ticks, "wall_s": wall,
+                    "workload": workload, "robots": self.robots, "ticks": ticks, "wall_s": wall,
                     "robot_ticks_per_s": per_s, "ns_per_robot_tick": ns,
                     "repeats": self.repeat, "best_ns_per_robot_tick": best,
-                    "sim_bytes_per_robot": bytes,
+                    "sim_bytes_per_robot": bytes, "messages_per_robot_tick": per_robot,
                 })
             ),
             Format::Human => {
-                println!("world               {world_name}");
-                println!("controller          semantic_search (compiled), full sensor suite");
+                println!("workload            {workload}");
                 println!("robots              {}", self.robots);
                 println!("ticks               {ticks}");
                 let runs = if self.repeat > 1 {
@@ -170,9 +184,156 @@ impl BenchArgs {
                 if self.repeat > 1 {
                     println!("fastest run         {best:.1} ns per robot-tick");
                 }
+                println!("messages / robot    {per_robot:.2} received on the last tick");
                 println!("sim memory / robot  {bytes:.0} bytes");
             }
         }
         Ok(OK)
     }
+
+    /// A preset's condition over the built-in sources.
+    fn built_in(&self) -> Result<(trial::Prepared, String), Failure> {
+        let mut loader = |p: &Path| {
+            let name = files::display(p);
+            SOURCES
+                .iter()
+                .find(|(n, _)| *n == name)
+                .map(|(_, t)| t.to_string())
+                .ok_or_else(|| std::io::Error::new(std::io::ErrorKind::NotFound, name))
+        };
+        let (graph, knowledge, mut overrides) = match self.preset {
+            Preset::FourRooms | Preset::Office => (
+                "semantic_search",
+                KnowledgeChoice::Prior("one_to_one".into()),
+                BTreeMap::new(),
+            ),
+            Preset::LearningSwarm => (
+                "learning_search",
+                KnowledgeChoice::Learned("learned".into()),
+                // As in experiments/e4-learning-swarms.ron.
+                [("sim.proximity_noise".to_string(), "0.05".to_string())].into(),
+            ),
+        };
+        overrides.extend(parse_overrides(&self.overrides)?);
+        let roots = [
+            PathBuf::from(format!("graphs/{graph}.fcm")),
+            PathBuf::from("worlds/four_rooms.world"),
+            PathBuf::from("worlds/learning.world"),
+        ];
+        let checked = check::check(&roots, &mut loader);
+        if checked.has_errors() {
+            files::print_diagnostics(
+                &checked.diagnostics,
+                checked.sources(),
+                Format::Human,
+                false,
+            );
+            return Err(Failure::failed(
+                "the built-in benchmark sources have errors",
+            ));
+        }
+        let condition = Condition {
+            name: "bench".into(),
+            graph: graph.into(),
+            world: "four_rooms".into(),
+            layout: Some("one_to_one".into()),
+            knowledge,
+            robots: self.robots,
+            start: None,
+            stop: Stop::AllFound,
+            max_ticks: self.ticks(),
+            overrides,
+            span: Span::default(),
+        };
+        let mut prepared = prepare(&checked, &condition)?;
+        if self.preset == Preset::Office {
+            prepared.world = check::WorldModel {
+                spec: crate::sim::testing::office_grid(4, 4, 8.0, 4),
+                random: Vec::new(),
+            };
+            prepared.knowledge = None;
+        }
+        let mut workload = self.preset.describe().to_string();
+        for o in &self.overrides {
+            workload.push_str(&format!(", {o}"));
+        }
+        Ok((prepared, workload))
+    }
+
+    /// The condition of `--graph FILE --world FILE`, as `fcmsim sim` builds it.
+    fn files(&self, g: &Path, w: &Path) -> Result<(trial::Prepared, String), Failure> {
+        let checked = load(&[g.to_path_buf(), w.to_path_buf()])?;
+        let pick = |what: &str, given: &Option<String>, found: Vec<String>, file: &Path| {
+            if let Some(name) = given {
+                return Ok(name.clone());
+            }
+            match found.as_slice() {
+                [one] => Ok(one.clone()),
+                [] => Err(Failure::usage(format!(
+                    "{} defines no {what}",
+                    files::display(file)
+                ))),
+                many => Err(Failure::usage(format!(
+                    "{} defines several {what}s ({}): choose one with --{what}-name",
+                    files::display(file),
+                    many.join(", ")
+                ))),
+            }
+        };
+        let graph = pick(
+            "graph",
+            &self.graph_name,
+            own_items(&checked, g, graph_name),
+            g,
+        )?;
+        let world = pick(
+            "world",
+            &self.world_name,
+            own_items(&checked, w, world_name),
+            w,
+        )?;
+        let cond = condition(
+            &checked,
+            &graph,
+            &world,
+            self.layout.clone(),
+            self.knowledge.as_deref(),
+            self.robots,
+            Stop::AllFound,
+            self.seconds as f64,
+            &self.overrides,
+        )?;
+        let prepared = prepare(&checked, &cond)?;
+        if self.knowledge.is_none() && prepared.plan.knowledge.iter().any(|k| !k.learn) {
+            eprintln!(
+                "warning: graph `{graph}` has an hmm(prior) node and no --knowledge was given: the node estimates nothing"
+            );
+        }
+        let mut workload = format!("{world} ({}), {graph}", files::display(w));
+        if let Some(k) = &self.knowledge {
+            workload.push_str(&format!(", knowledge {k}"));
+        }
+        for o in &self.overrides {
+            workload.push_str(&format!(", {o}"));
+        }
+        Ok((prepared, workload))
+    }
+
+    fn ticks(&self) -> u64 {
+        self.seconds as u64 * crate::math::TICKS_PER_SECOND as u64
+    }
+}
+
+/// `--set PATH=VALUE` arguments as a condition's overrides.
+fn parse_overrides(args: &[String]) -> Result<BTreeMap<String, String>, Failure> {
+    let mut map = BTreeMap::new();
+    for o in args {
+        let (k, v) = o.split_once('=').ok_or_else(|| {
+            Failure::usage(format!(
+                "--set `{o}`: expected PATH=VALUE, e.g. sim.proximity_noise=0.05"
+            ))
+        })?;
+        map.insert(k.trim().to_string(), v.trim().to_string());
+    }
+    Ok(map)
 }

@@ -104,7 +104,7 @@ pub struct SimArgs {
 }
 
 /// Checks the graph and world files together; prints diagnostics; fails on errors.
-fn load(paths: &[PathBuf]) -> Result<Checked, Failure> {
+pub(super) fn load(paths: &[PathBuf]) -> Result<Checked, Failure> {
     for p in paths {
         if !p.is_file() {
             return Err(Failure::usage(format!("{}: no such file", p.display())));
@@ -170,7 +170,7 @@ pub(super) fn choose(
 
 /// The condition a `sim` or `render` command describes.
 #[allow(clippy::too_many_arguments)]
-fn condition(
+pub(super) fn condition(
     checked: &Checked,
     graph: &str,
     world: &str,
@@ -224,7 +224,7 @@ fn condition(
     })
 }
 
-fn prepare(checked: &Checked, c: &Condition) -> Result<trial::Prepared, Failure> {
+pub(super) fn prepare(checked: &Checked, c: &Condition) -> Result<trial::Prepared, Failure> {
     // Errors no source line is to blame for (the arguments') point here.
     let anchor = Span::new(
         checked.program.roots.first().copied().unwrap_or_default(),

@@ -498,3 +498,108 @@ fn sim_argument_errors_name_the_argument_not_a_source_line() {
     );
     assert!(!text.contains("╭─"), "{text}");
 }
+
+// ---------------------------------------------------------------------------------------------
+// bench
+
+#[test]
+fn bench_measures_any_graph_and_world() {
+    let out = fcmsim_output(
+        root(),
+        &[
+            "bench",
+            "--graph",
+            "graphs/semantic_search.fcm",
+            "--graph-name",
+            "semantic_search",
+            "--world",
+            "worlds/four_rooms.world",
+            "--knowledge",
+            "one_to_one",
+            "--set",
+            "sim.proximity_noise=0.05",
+            "--robots",
+            "3",
+            "--seconds",
+            "5",
+            "--format",
+            "json",
+        ],
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", describe(&out, None));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    assert_eq!(v["robots"], 3);
+    assert_eq!(v["ticks"], 50);
+    assert!(v["ns_per_robot_tick"].as_f64().unwrap() > 0.0);
+    let workload = v["workload"].as_str().unwrap();
+    assert!(
+        workload.contains("semantic_search") && workload.contains("sim.proximity_noise=0.05"),
+        "{workload}"
+    );
+}
+
+#[test]
+fn bench_learning_swarm_preset_runs_e4s_controller() {
+    let out = fcmsim_output(
+        root(),
+        &[
+            "bench",
+            "--preset",
+            "learning-swarm",
+            "--robots",
+            "2",
+            "--seconds",
+            "3",
+            "--format",
+            "json",
+        ],
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", describe(&out, None));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    assert!(v["workload"].as_str().unwrap().contains("learning_search"));
+    assert_eq!(v["ticks"], 30);
+}
+
+#[test]
+fn bench_diagnoses_bad_input_like_sim() {
+    let (code, text) = fcmsim(
+        root(),
+        &[
+            "bench",
+            "--graph",
+            "graphs/semantic_search.fcm",
+            "--graph-name",
+            "semantic_search",
+            "--world",
+            "worlds/four_rooms.world",
+            "--knowledge",
+            "one_to_oen",
+        ],
+    );
+    assert_eq!(code, 1, "{text}");
+    assert!(
+        text.contains("no knowledge table named `one_to_oen`"),
+        "{text}"
+    );
+    let (code, text) = fcmsim(
+        root(),
+        &[
+            "bench",
+            "--graph",
+            "graphs/semantic_search.fcm",
+            "--graph-name",
+            "semantic_search",
+            "--world",
+            "worlds/four_rooms.world",
+            "--set",
+            "sim.proximity_nosie=0.1",
+        ],
+    );
+    assert_eq!(code, 1, "{text}");
+    assert!(
+        text.contains("sim.proximity_noise"),
+        "a did-you-mean: {text}"
+    );
+    let (code, text) = fcmsim(root(), &["bench", "--graph", "graphs/semantic_search.fcm"]);
+    assert_eq!(code, 2, "--graph without --world is a usage error: {text}");
+}

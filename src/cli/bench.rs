@@ -74,9 +74,10 @@ pub struct BenchArgs {
     /// Swarm size.
     #[arg(long, default_value_t = 40)]
     robots: u32,
-    /// Simulated seconds (the first tick, which grows buffers, is not timed).
-    #[arg(long, default_value_t = 600)]
-    seconds: u32,
+    /// Simulated seconds (the first tick, which grows buffers, is not timed). Default 600;
+    /// 6000 for the learning swarm, whose robots relay only once they know (at 600 s few do).
+    #[arg(long)]
+    seconds: Option<u32>,
     /// Built-in workload, when no --graph and --world are given.
     #[arg(long, value_enum, alias = "arena", default_value_t = Preset::FourRooms)]
     preset: Preset,
@@ -123,7 +124,7 @@ pub struct BenchArgs {
 
 impl BenchArgs {
     pub fn run(self) -> CmdResult {
-        if self.robots == 0 || self.seconds == 0 || self.repeat == 0 {
+        if self.robots == 0 || self.seconds == Some(0) || self.repeat == 0 {
             return Err(Failure::usage(
                 "--robots, --seconds and --repeat must be at least 1",
             ));
@@ -300,7 +301,7 @@ impl BenchArgs {
             self.knowledge.as_deref(),
             self.robots,
             Stop::AllFound,
-            self.seconds as f64,
+            self.seconds() as f64,
             &self.overrides,
         )?;
         let prepared = prepare(&checked, &cond)?;
@@ -319,8 +320,13 @@ impl BenchArgs {
         Ok((prepared, workload))
     }
 
+    fn seconds(&self) -> u32 {
+        let preset = self.graph.is_none() && self.preset == Preset::LearningSwarm;
+        self.seconds.unwrap_or(if preset { 6000 } else { 600 })
+    }
+
     fn ticks(&self) -> u64 {
-        self.seconds as u64 * crate::math::TICKS_PER_SECOND as u64
+        self.seconds() as u64 * crate::math::TICKS_PER_SECOND as u64
     }
 }
 

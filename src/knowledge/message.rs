@@ -40,6 +40,18 @@ impl LearnedSet {
     pub fn iter(&self) -> impl Iterator<Item = usize> + '_ {
         (0..self.len as usize * 8).filter(|&o| self.contains(o))
     }
+    /// The set as a bitset of two words: column `o` is bit `o % 64` of word `o / 64`.
+    pub fn words(&self) -> [u64; 2] {
+        let mut bytes = [0u8; 16];
+        bytes[..MAX_PAYLOAD - 1].copy_from_slice(&self.bits);
+        // Bytes beyond `len` are zero (`decode` fills only the payload's).
+        for b in &mut bytes[self.len as usize..] {
+            *b = 0;
+        }
+        let lo = u64::from_le_bytes(bytes[..8].try_into().unwrap_or([0; 8]));
+        let hi = u64::from_le_bytes(bytes[8..].try_into().unwrap_or([0; 8]));
+        [lo, hi]
+    }
     /// Whether the set is empty.
     pub fn is_empty(&self) -> bool {
         self.bits[..self.len as usize].iter().all(|&b| b == 0)
@@ -107,5 +119,28 @@ pub fn decode(payload: &Payload) -> Option<Message> {
                 .then_some(Message::Estimate { state, confidence })
         }
         _ => None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn words_hold_the_same_columns_as_iter() {
+        let sets: [&[usize]; 5] = [&[], &[0], &[3, 7, 8, 63, 64, 65], &[119], &[1, 50, 100]];
+        for cols in sets {
+            let (payload, dropped) = encode_learned(cols.iter().copied());
+            assert_eq!(dropped, 0);
+            let Some(Message::Learned(set)) = decode(&payload) else {
+                panic!("a learned message");
+            };
+            let w = set.words();
+            let from_words: Vec<usize> = (0..128)
+                .filter(|&o| w[o / 64] >> (o % 64) & 1 == 1)
+                .collect();
+            assert_eq!(from_words, set.iter().collect::<Vec<_>>(), "{cols:?}");
+            assert_eq!(from_words, cols, "{cols:?}");
+        }
     }
 }

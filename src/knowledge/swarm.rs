@@ -342,13 +342,23 @@ impl SwarmKnowledge {
         for m in input.inbox {
             match message::decode(&m.payload) {
                 Some(Message::Learned(set)) if shares_learned => {
+                    // Word by word: the set's columns below `observations` are merged.
+                    let words = set.words();
+                    let observations = hmm.observations();
                     let mut any = false;
-                    for o in set.iter().take_while(|&o| o < hmm.observations()) {
-                        if !bit(learned, o) {
-                            set_bit(learned, o);
+                    for (w, (&incoming, own)) in words.iter().zip(learned.iter_mut()).enumerate() {
+                        let below = observations.saturating_sub(w * 64);
+                        let mask = if below >= 64 {
+                            u64::MAX
+                        } else {
+                            (1u64 << below) - 1
+                        };
+                        let incoming = incoming & mask;
+                        any |= incoming != 0;
+                        if incoming & !*own != 0 {
+                            *own |= incoming;
                             self.outgoing[robot] = None;
                         }
-                        any = true;
                     }
                     if any {
                         self.knows[robot] = true;

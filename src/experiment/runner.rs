@@ -169,6 +169,45 @@ mod tests {
     }
 
     #[test]
+    fn longest_first_orders_by_swarm_size_and_cap_stably() {
+        let src = r#"Experiment(
+    name: "order",
+    seed: 7,
+    trials: 2,
+    max_time: 300,
+    stop: AllFound,
+    sources: ["../graphs/semantic_search.fcm", "../worlds/four_rooms.world"],
+    defaults: (graph: "semantic_search", world: "four_rooms", layout: "one_to_one", robots: 1),
+    conditions: [
+        (name: "one", knowledge: None),
+        (name: "ten", knowledge: None, robots: 10),
+        (name: "one-long", knowledge: None, max_time: 6000),
+        (name: "ten-again", knowledge: None, robots: 10),
+    ],
+)"#;
+        let (exp, diags) = crate::experiment::spec::parse_experiment(crate::diag::FileId(0), src);
+        assert!(diags.is_empty(), "{diags:?}");
+        let exp = exp.unwrap();
+        let mut jobs = plan_jobs(&exp, None, &BTreeSet::new());
+        longest_first(&exp, &mut jobs);
+        let order: Vec<(usize, u32)> = jobs.iter().map(|j| (j.condition, j.trial)).collect();
+        // one-long: 1 x 60000 ticks; ten and ten-again: 10 x 3000, in file order; one: 3000.
+        assert_eq!(
+            order,
+            [
+                (2, 0),
+                (2, 1),
+                (1, 0),
+                (1, 1),
+                (3, 0),
+                (3, 1),
+                (0, 0),
+                (0, 1)
+            ]
+        );
+    }
+
+    #[test]
     fn seeds_depend_on_name_and_trial_only() {
         assert_eq!(trial_seed(1, "a", 3), trial_seed(1, "a", 3));
         assert_ne!(trial_seed(1, "a", 3), trial_seed(1, "b", 3));

@@ -55,6 +55,9 @@ pub const WHEEL_SPEED: Real = crate::sim::params::EPUCK_MAX_WHEEL_SPEED;
 pub const DEFAULT_EPSILON: Real = 0.001;
 /// Default iteration cap of the iterative update rules.
 pub const DEFAULT_ITERATIONS: u32 = 20;
+/// Largest iteration cap of the iterative update rules (`resource-limit` beyond it): each
+/// tick runs up to this many passes over the graph for every robot.
+pub const MAX_ITERATIONS: u32 = 1000;
 /// Templates may use templates this deep.
 const MAX_DEPTH: usize = 16;
 
@@ -667,6 +670,23 @@ impl<'c, 'p> Builder<'c, 'p> {
             }
             match n.name.as_str() {
                 "epsilon" if v.value > 0.0 => epsilon = v.value as Real,
+                "iterations" if v.value > MAX_ITERATIONS as f64 && v.value.fract() == 0.0 => {
+                    self.cx.emit(
+                        super::lints::experiment::RESOURCE_LIMIT
+                            .at(
+                                a.value.span,
+                                format!(
+                                    "{} iterations per tick is beyond the limit of {MAX_ITERATIONS}",
+                                    v.value
+                                ),
+                            )
+                            .with_label("every robot runs this many passes each tick")
+                            .with_help(format!(
+                                "an iterative map that has not settled in {MAX_ITERATIONS} passes will not settle; the default is {DEFAULT_ITERATIONS}"
+                            )),
+                    );
+                    return None;
+                }
                 "iterations" if v.value >= 1.0 && v.value.fract() == 0.0 => {
                     iterations = v.value as u32
                 }
@@ -1030,6 +1050,25 @@ impl<'c, 'p> Builder<'c, 'p> {
                 self.concepts[p.to.0 as usize].kind,
                 ConceptKind::Wheel(_) | ConceptKind::Broadcast
             );
+            if p.bias
+                && matches!(self.concepts[p.to.0 as usize].kind, ConceptKind::Wheel(_))
+                && p.weight.value.abs() > WHEEL_SPEED as f64 + 1e-9
+            {
+                let target = &self.concepts[p.to.0 as usize].name;
+                self.cx.emit(
+                    graph_lints::WHEEL_SPEED
+                        .at(
+                            p.weight_span,
+                            format!(
+                                "a bias of {} m/s into `{target}` is beyond the e-puck's full speed of {WHEEL_SPEED} m/s",
+                                p.weight.value
+                            ),
+                        )
+                        .with_label("wheels are clamped to +-0.2 m/s")
+                        .with_help(format!("use a speed in [-{WHEEL_SPEED} m/s, {WHEEL_SPEED} m/s]")),
+                );
+                continue;
+            }
             if p.bias && !(p.owner.is_some() && to_actuator) {
                 self.concepts[p.to.0 as usize].bias += p.weight.value as Real;
                 continue;

@@ -7,7 +7,7 @@
 
 use std::collections::BTreeMap;
 
-use crate::check::lints::experiment::{BAD_OVERRIDE, COMPILE_ERROR};
+use crate::check::lints::experiment::{BAD_OVERRIDE, COMPILE_ERROR, PARAMETER_RANGE};
 use crate::check::{Checked, Overrides, Quantity};
 use crate::compile::eval::NodeEvent;
 use crate::compile::hmm_slot::KnowledgeBinding;
@@ -47,71 +47,108 @@ pub enum TrialError {
     },
 }
 
-/// The simulator parameters an override path `sim.NAME` can set, with their meaning.
-pub const SIM_PARAMETERS: &[(&str, &str)] = &[
-    (
-        "sim.proximity_range",
-        "proximity range beyond the body surface, m",
-    ),
-    (
-        "sim.proximity_noise",
-        "half-width of uniform proximity noise, reading units",
-    ),
-    ("sim.camera_range", "camera range, m"),
-    ("sim.rab_range", "range-and-bearing range, m"),
-    (
-        "sim.rab_drop",
-        "probability that a message is lost on one link",
-    ),
-    (
-        "sim.rab_range_noise",
-        "half-width of uniform range noise, m",
-    ),
-    (
-        "sim.rab_bearing_noise",
-        "half-width of uniform bearing noise, rad",
-    ),
-    (
-        "sim.odometry_error",
-        "systematic odometry error factor e (factors in [1-e, 1+e])",
-    ),
-    ("sim.max_wheel_speed", "largest wheel speed, m/s"),
-];
+/// Why a `sim.NAME` override cannot be applied.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SimParamError {
+    /// No simulator parameter has this name (message with a did-you-mean).
+    Unknown(String),
+    /// The value has a unit of another dimension than the parameter's.
+    Unit(String),
+    /// The parameter exists but is fixed, or the value is outside its range
+    /// ([`crate::sim::params::PARAMS`]), not finite, or beyond f32.
+    Range(String),
+}
 
-/// Sets simulator parameter `name` (without the `sim.` prefix) to `value` (SI units).
-pub fn set_sim_parameter(params: &mut SimParams, name: &str, value: f64) -> Result<(), String> {
-    let v = value as f32;
-    let nonneg = |x: f64| {
-        if x.is_finite() && x >= 0.0 {
-            Ok(())
-        } else {
-            Err(format!(
-                "`sim.{name}` must be a finite number >= 0, not {x}"
-            ))
+impl SimParamError {
+    pub fn message(&self) -> &str {
+        match self {
+            SimParamError::Unknown(m) | SimParamError::Unit(m) | SimParamError::Range(m) => m,
         }
+    }
+    /// The diagnostic at `span`: `bad-override` for an unknown name, `parameter-range`
+    /// for a value its parameter cannot take.
+    pub fn at(&self, span: Span) -> Diagnostic {
+        match self {
+            SimParamError::Unknown(m) | SimParamError::Unit(m) => BAD_OVERRIDE.at(span, m.clone()),
+            SimParamError::Range(m) => PARAMETER_RANGE.at(span, m.clone()),
+        }
+    }
+}
+
+/// Checks that simulator parameter `name` (without the `sim.` prefix) can be set to `value`
+/// (SI units): it exists, is settable, and `value` is within its range in
+/// [`crate::sim::params::PARAMS`].
+pub fn check_sim_parameter(name: &str, q: Quantity) -> Result<(), SimParamError> {
+    let value = q.value;
+    use crate::sim::params::{PARAMS, ParamInfo};
+    let Some(info) = ParamInfo::named(name) else {
+        let names = PARAMS.iter().filter(|p| p.settable).map(|p| p.name);
+        let help = crate::diag::suggest(name, names)
+            .map(|s| format!(" (did you mean `sim.{s}`?)"))
+            .unwrap_or_default();
+        return Err(SimParamError::Unknown(format!(
+            "unknown simulator parameter `sim.{name}`{help}"
+        )));
     };
-    nonneg(value)?;
+    if !info.settable {
+        return Err(SimParamError::Range(format!(
+            "`sim.{name}` is fixed ({}) and cannot be set",
+            info.range
+        )));
+    }
+    let want = match info.unit {
+        "m" => crate::check::Dim::LENGTH,
+        "m/s" => crate::check::Dim::SPEED,
+        "rad" => crate::check::Dim::ANGLE,
+        _ => crate::check::Dim::NONE,
+    };
+    // A plain number is taken in the parameter's SI unit.
+    if !q.dim.is_none() && q.dim != want {
+        return Err(SimParamError::Unit(format!(
+            "`sim.{name}` is in {}, not {}",
+            info.unit, q.dim
+        )));
+    }
+    if !info.allows(value) {
+        let mut m = format!(
+            "`sim.{name}` must be in {} {}, not {value}",
+            info.bounds_text(),
+            info.unit
+        );
+        if value > info.max && info.max <= 1.0 && value / 100.0 <= info.max && value >= 1.0 {
+            m.push_str(&format!(
+                " (a percentage? write {} for {value}%)",
+                value / 100.0
+            ));
+        }
+        return Err(SimParamError::Range(m));
+    }
+    Ok(())
+}
+
+/// Sets simulator parameter `name` (without the `sim.` prefix) to `value` (SI units), after
+/// [`check_sim_parameter`].
+pub fn set_sim_parameter(
+    params: &mut SimParams,
+    name: &str,
+    q: Quantity,
+) -> Result<(), SimParamError> {
+    check_sim_parameter(name, q)?;
+    let value = q.value;
+    let v = value as f32;
     match name {
         "proximity_range" => params.proximity_range = v,
         "proximity_noise" => params.proximity_noise = v,
         "camera_range" => params.camera_range = v,
         "rab_range" => params.rab_range = v,
-        "rab_drop" if value <= 1.0 => params.rab_drop = value,
-        "rab_drop" => return Err(format!("`sim.rab_drop` is a probability, not {value}")),
+        "rab_drop" => params.rab_drop = value,
         "rab_range_noise" => params.rab_range_noise = v,
         "rab_bearing_noise" => params.rab_bearing_noise = v,
-        "odometry_error" if value < 1.0 => params.odometry_error = v,
-        "odometry_error" => {
-            return Err(format!("`sim.odometry_error` must be below 1, not {value}"));
-        }
-        "max_wheel_speed" if value > 0.0 => params.max_wheel_speed = v,
-        "max_wheel_speed" => return Err("`sim.max_wheel_speed` must be positive".into()),
-        _ => {
-            let names = SIM_PARAMETERS.iter().map(|(n, _)| &n[4..]);
-            let help = crate::diag::suggest(name, names)
-                .map(|s| format!(" (did you mean `sim.{s}`?)"))
-                .unwrap_or_default();
-            return Err(format!("unknown simulator parameter `sim.{name}`{help}"));
+        "odometry_error" => params.odometry_error = v,
+        "max_wheel_speed" => params.max_wheel_speed = v,
+        // Every settable row of PARAMS has an arm above (a unit test sets each).
+        other => {
+            return Err(SimParamError::Range(format!("`sim.{other}` cannot be set")));
         }
     }
     Ok(())
@@ -147,8 +184,8 @@ pub fn prepare(
             ),
             Ok(q) => {
                 if let Some(name) = path.strip_prefix("sim.") {
-                    if let Err(e) = set_sim_parameter(&mut params, name, q.value) {
-                        errors.push(BAD_OVERRIDE.at(at, e));
+                    if let Err(e) = set_sim_parameter(&mut params, name, q) {
+                        errors.push(e.at(at));
                     }
                 } else {
                     overrides.insert(path.clone(), q);
@@ -512,4 +549,56 @@ fn behaviour_ticks(names: &[String], m: &crate::sim::metrics::RobotMetrics) -> V
         out.push(("none".to_string(), rest));
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::params::{PARAMS, all_params};
+
+    #[test]
+    fn every_settable_parameter_is_set_and_every_other_refused() {
+        for info in PARAMS {
+            let mut p = SimParams::default();
+            let value = info.max;
+            let r = set_sim_parameter(&mut p, info.name, Quantity::plain(value));
+            if info.settable {
+                assert_eq!(r, Ok(()), "{}", info.name);
+                let (_, got) = all_params(&p)
+                    .into_iter()
+                    .find(|(n, _)| *n == info.name)
+                    .unwrap();
+                assert_eq!(got, value, "{} was not set", info.name);
+            } else {
+                assert!(matches!(r, Err(SimParamError::Range(_))), "{}", info.name);
+            }
+        }
+    }
+
+    #[test]
+    fn out_of_range_values_are_refused() {
+        let mut p = SimParams::default();
+        for (name, v) in [
+            ("proximity_noise", 5.0),
+            ("rab_drop", 1.5),
+            ("rab_drop", -0.1),
+            ("max_wheel_speed", 0.5),
+            ("max_wheel_speed", 0.0),
+            ("camera_range", 1e39),
+            ("camera_range", f64::NAN),
+            ("odometry_error", 0.95),
+        ] {
+            let e = set_sim_parameter(&mut p, name, Quantity::plain(v)).unwrap_err();
+            assert!(matches!(e, SimParamError::Range(_)), "{name} = {v}");
+        }
+        assert_eq!(p, SimParams::default(), "nothing was set");
+        let e = set_sim_parameter(&mut p, "proximity_noise", Quantity::plain(5.0)).unwrap_err();
+        assert!(e.message().contains("write 0.05 for 5%"), "{}", e.message());
+        let e = set_sim_parameter(&mut p, "proximty_noise", Quantity::plain(0.1)).unwrap_err();
+        assert!(e.message().contains("did you mean `sim.proximity_noise`"));
+        let e = set_sim_parameter(&mut p, "camera_range", Quantity::parse("2 s").unwrap());
+        assert!(matches!(e, Err(SimParamError::Unit(_))), "{e:?}");
+        set_sim_parameter(&mut p, "camera_range", Quantity::parse("50 cm").unwrap()).unwrap();
+        assert_eq!(p.camera_range, 0.5);
+    }
 }

@@ -80,8 +80,14 @@ impl Default for SimParams {
 pub struct ParamInfo {
     pub name: &'static str,
     pub unit: &'static str,
-    /// Valid values, as text.
+    /// Valid values, as text (agrees with `min`/`max`, a unit test checks it).
     pub range: &'static str,
+    /// Smallest valid value; excluded when `min_exclusive` (`> 0`).
+    pub min: f64,
+    pub min_exclusive: bool,
+    /// Largest valid value (included). Every bound is finite and well inside f32, so a value
+    /// in range is exactly what the simulator's f32 field holds, never infinite.
+    pub max: f64,
     pub meaning: &'static str,
     /// Whether `--set sim.NAME=VALUE` (and experiment overrides) can change it.
     pub settable: bool,
@@ -92,21 +98,30 @@ pub const PARAMS: &[ParamInfo] = &[
     ParamInfo {
         name: "robot_radius",
         unit: "m",
-        range: "> 0",
+        range: "> 0, <= 1",
+        min: 0.0,
+        min_exclusive: true,
+        max: 1.0,
         meaning: "e-puck body radius",
         settable: false,
     },
     ParamInfo {
         name: "wheel_distance",
         unit: "m",
-        range: "> 0",
+        range: "> 0, <= 1",
+        min: 0.0,
+        min_exclusive: true,
+        max: 1.0,
         meaning: "nominal wheel distance (axle length)",
         settable: false,
     },
     ParamInfo {
         name: "max_wheel_speed",
         unit: "m/s",
-        range: "> 0",
+        range: "> 0, <= 0.2 (the e-puck's full speed)",
+        min: 0.0,
+        min_exclusive: true,
+        max: 0.2,
         meaning: "largest wheel speed; commands are clamped to +-this",
         settable: true,
     },
@@ -114,34 +129,49 @@ pub const PARAMS: &[ParamInfo] = &[
         name: "ticks_per_second",
         unit: "1/s",
         range: "10 (fixed)",
+        min: 10.0,
+        min_exclusive: false,
+        max: 10.0,
         meaning: "simulation ticks per second",
         settable: false,
     },
     ParamInfo {
         name: "proximity_range",
         unit: "m",
-        range: ">= 0",
+        range: "0..0.06 (the IR curve rises again beyond 0.062)",
+        min: 0.0,
+        min_exclusive: false,
+        max: 0.06,
         meaning: "IR range beyond the body surface; readings are 0 farther away",
         settable: true,
     },
     ParamInfo {
         name: "proximity_noise",
         unit: "reading",
-        range: ">= 0",
+        range: "0..1 (a reading is in 0..1)",
+        min: 0.0,
+        min_exclusive: false,
+        max: 1.0,
         meaning: "half-width of uniform noise on every IR reading (then clamped to 0..1); 0 = off",
         settable: true,
     },
     ParamInfo {
         name: "camera_range",
         unit: "m",
-        range: ">= 0",
+        range: "0..1000",
+        min: 0.0,
+        min_exclusive: false,
+        max: 1000.0,
         meaning: "camera range, robot centre to cylinder centre; walls occlude",
         settable: true,
     },
     ParamInfo {
         name: "rab_range",
         unit: "m",
-        range: ">= 0",
+        range: "0..1000",
+        min: 0.0,
+        min_exclusive: false,
+        max: 1000.0,
         meaning: "range-and-bearing range, centre to centre; walls block",
         settable: true,
     },
@@ -149,34 +179,49 @@ pub const PARAMS: &[ParamInfo] = &[
         name: "rab_drop",
         unit: "probability",
         range: "0..1",
+        min: 0.0,
+        min_exclusive: false,
+        max: 1.0,
         meaning: "chance that one message is lost on one link",
         settable: true,
     },
     ParamInfo {
         name: "rab_range_noise",
         unit: "m",
-        range: ">= 0",
+        range: "0..1000",
+        min: 0.0,
+        min_exclusive: false,
+        max: 1000.0,
         meaning: "half-width of uniform noise on received range",
         settable: true,
     },
     ParamInfo {
         name: "rab_bearing_noise",
         unit: "rad",
-        range: ">= 0",
+        range: "0..3.1416 (pi)",
+        min: 0.0,
+        min_exclusive: false,
+        max: 3.1416,
         meaning: "half-width of uniform noise on received bearing",
         settable: true,
     },
     ParamInfo {
         name: "odometry_error",
         unit: "factor",
-        range: "0 <= e < 1, capped 0.9",
+        range: "0..0.9",
+        min: 0.0,
+        min_exclusive: false,
+        max: 0.9,
         meaning: "systematic odometry error e: wheel and wheelbase factors drawn in [1-e, 1+e]",
         settable: true,
     },
     ParamInfo {
         name: "contact_iterations",
         unit: "rounds",
-        range: ">= 1",
+        range: "1..1000",
+        min: 1.0,
+        min_exclusive: false,
+        max: 1000.0,
         meaning: "most rounds of contact projection per tick",
         settable: false,
     },
@@ -203,6 +248,32 @@ pub fn all_params(p: &SimParams) -> Vec<(&'static str, f64)> {
         p.contact_iterations as f64,
     ];
     PARAMS.iter().map(|i| i.name).zip(values).collect()
+}
+
+impl ParamInfo {
+    /// The parameter of this name (without the `sim.` prefix).
+    pub fn named(name: &str) -> Option<&'static ParamInfo> {
+        PARAMS.iter().find(|p| p.name == name)
+    }
+    /// Whether `value` is in this parameter's range (false for NaN and infinities).
+    pub fn allows(&self, value: f64) -> bool {
+        let above = if self.min_exclusive {
+            value > self.min
+        } else {
+            value >= self.min
+        };
+        above && value <= self.max
+    }
+    /// The range as `min..max` or `> min, <= max`, for messages.
+    pub fn bounds_text(&self) -> String {
+        if self.min_exclusive {
+            format!("> {}, <= {}", self.min, self.max)
+        } else if self.min == self.max {
+            format!("{} (fixed)", self.min)
+        } else {
+            format!("{}..{}", self.min, self.max)
+        }
+    }
 }
 
 impl SimParams {
@@ -249,6 +320,25 @@ mod tests {
         names.dedup();
         assert_eq!(names.len(), PARAMS.len());
         assert_eq!(all[5], ("proximity_noise", 0.05));
+    }
+
+    #[test]
+    fn ranges_hold_the_defaults_and_agree_with_their_text() {
+        for ((name, value), info) in all_params(&SimParams::default()).into_iter().zip(PARAMS) {
+            assert!(info.allows(value), "default of {name} outside its range");
+            assert!(info.min.is_finite() && info.max.is_finite() && info.min <= info.max);
+            assert!(info.max < f32::MAX as f64, "{name}");
+            assert!(
+                info.range.starts_with(&info.bounds_text()),
+                "{name}: `{}` does not start with `{}`",
+                info.range,
+                info.bounds_text()
+            );
+        }
+        assert!(!PARAMS[2].allows(f64::NAN));
+        assert!(!PARAMS[2].allows(0.0));
+        assert!(PARAMS[2].allows(0.2));
+        assert!(!PARAMS[2].allows(0.25));
     }
 
     #[test]

@@ -704,3 +704,35 @@ mod tests {
         );
     }
 }
+
+declare_lint! {
+    /// ## What it does
+    /// Reports a constant wheel speed beyond the e-puck's full speed (0.2 m/s): a bias into
+    /// a wheel, directly or through a template parameter or an override. Edge weights into a
+    /// wheel are gains (m/s per unit of the source) and are not checked.
+    ///
+    /// ## Why is this bad?
+    /// The simulator clamps every wheel command to +-0.2 m/s, so the robot does not move at
+    /// the speed written.
+    ///
+    /// ## Example
+    /// ```text
+    /// bias left_wheel : 0.5 m/s
+    /// ```
+    pub WHEEL_SPEED, "wheel-speed", Error
+}
+
+declare_lint! {
+    /// ## What it does
+    /// Reports a `select` block with no entries.
+    ///
+    /// ## Why is this bad?
+    /// It selects nothing: the behaviour it defines drives no actuator.
+    ///
+    /// ## Example
+    /// ```text
+    /// behaviour search = select {
+    /// }
+    /// ```
+    pub EMPTY_SELECT, "empty-select", Error
+}

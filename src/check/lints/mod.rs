@@ -93,6 +93,8 @@ pub fn lint_docs() -> Vec<LintDoc> {
         &graph::FEEDFORWARD_CYCLE,
         &graph::SAME_PRIORITY,
         &graph::SHADOWED_BEHAVIOUR,
+        &graph::WHEEL_SPEED,
+        &graph::EMPTY_SELECT,
         &knowledge::PROBABILITY_ROW_SUM,
         &knowledge::BAD_PROBABILITY,
         &knowledge::MATRIX_DIMENSION,
@@ -105,6 +107,10 @@ pub fn lint_docs() -> Vec<LintDoc> {
         &experiment::EXPERIMENT_SYNTAX,
         &experiment::EXPERIMENT_INVALID,
         &experiment::BAD_OVERRIDE,
+        &experiment::PARAMETER_RANGE,
+        &experiment::STOP_UNREACHABLE,
+        &experiment::SELF_COMPARISON,
+        &experiment::RESOURCE_LIMIT,
         &experiment::COMPILE_ERROR,
     ];
     all.iter()

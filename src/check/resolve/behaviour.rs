@@ -10,6 +10,15 @@ impl<'c, 'p> Builder<'c, 'p> {
         block: &'p ast::SelectBlock,
         depth: usize,
     ) -> Option<BehaviourExpr> {
+        if block.entries.stmts.is_empty() {
+            self.cx.emit(
+                crate::check::lints::graph::EMPTY_SELECT
+                    .at(block.span, "this `select` has no entries")
+                    .with_label("selects nothing")
+                    .with_help("list behaviours with their conditions: `select { turn when pace.turn; walk otherwise }`"),
+            );
+            return None;
+        }
         let mut entries = Vec::new();
         for st in &block.entries.stmts {
             let e = &st.kind;

@@ -162,17 +162,20 @@ impl Lower<'_> {
                 Some("set `trials: 200`, as the study does".into()),
             );
         }
-        if !(raw.max_time.is_finite() && raw.max_time > 0.0) {
-            let span = self.key("max_time", 0);
-            self.error(
+        if raw.trials > MAX_TRIALS {
+            let span = self.key("trials", 0);
+            self.limit(
                 span,
                 format!(
-                    "time cap must be a positive number of seconds, not {}",
-                    raw.max_time
+                    "{} trials per condition is beyond the limit of {MAX_TRIALS}",
+                    raw.trials
                 ),
-                None,
             );
         }
+        self.check_time(raw.max_time, 0);
+        self.check_stop(Some(raw.stop), 0);
+        let defaults_at = self.key_at("defaults", 0).unwrap_or(0);
+        self.check_own(&raw.defaults, defaults_at, "`defaults`");
         if raw.sources.is_empty() {
             let span = self.key("sources", 0);
             self.error(
@@ -182,15 +185,27 @@ impl Lower<'_> {
             );
         }
         let stop = lower_stop(raw.stop);
-        let max_ticks = (raw.max_time * crate::math::TICKS_PER_SECOND as f64)
-            .round()
-            .max(0.0) as u64;
+        let max_ticks = ticks(raw.max_time);
 
         let mut conditions: Vec<Condition> = Vec::new();
         for c in &raw.conditions {
             if let Some(cond) = self.condition(c, &raw.defaults, stop, max_ticks, &conditions) {
                 conditions.push(cond);
             }
+        }
+        // Conditions written and generated together, before any sweep allocates its own.
+        let generated: usize = raw.sweeps.iter().map(SweepFile::size).sum();
+        if raw.conditions.len() + generated > MAX_CONDITIONS {
+            let span = self.key("conditions", 0);
+            self.limit(
+                span,
+                format!(
+                    "{} conditions ({} written, {generated} from sweeps) is beyond the limit of {MAX_CONDITIONS}",
+                    raw.conditions.len() + generated,
+                    raw.conditions.len()
+                ),
+            );
+            return self.empty(raw);
         }
         if raw.conditions.is_empty() {
             let span = self.key("conditions", 0);
@@ -208,6 +223,7 @@ impl Lower<'_> {
                 sweeps.push(sw);
             }
         }
+        self.check_stops(&raw, &conditions, defaults_at);
         let names: Vec<String> = conditions.iter().map(|c| c.name.clone()).collect();
 
         let comp_at = self.key_at("comparisons", 0).unwrap_or(0);
@@ -216,6 +232,21 @@ impl Lower<'_> {
             let a = self.condition_ref(&names, &c.a, comp_at);
             let b = self.condition_ref(&names, &c.b, comp_at);
             if let (Some(a), Some(b)) = (a, b) {
+                if a == b && c.b_rank.is_none() {
+                    let first = self.quoted(&c.b, comp_at);
+                    let span = self.quoted(&c.b, first.end as usize);
+                    self.diags.push(
+                        crate::check::lints::experiment::SELF_COMPARISON
+                            .at(
+                                span,
+                                format!("condition `{}` is compared with itself", c.b),
+                            )
+                            .with_label("the same condition as `a`")
+                            .with_help(
+                                "name another condition as `b`, or set `b_rank` to compare two ranks of one condition",
+                            ),
+                    );
+                }
                 if c.tests.is_empty() {
                     let span = self.quoted(&c.a, comp_at);
                     self.error(
@@ -462,27 +493,13 @@ impl Lower<'_> {
         if robots.is_none() {
             missing(self, "robots");
         }
-        if robots == Some(0) {
-            let from = at.start as usize;
-            let span = self.key("robots", from);
-            self.error(
-                span,
-                format!("condition `{name}` has a swarm of 0 robots"),
-                Some("a swarm needs at least one robot".into()),
-            );
-        }
+        // The condition's own values; those it inherits were checked once, in `defaults`.
+        self.check_own(c, at.start as usize, &format!("condition `{name}`"));
+        // Past the limit (an error already), count no further: ranks expand per robot.
+        let robots = robots.map(|r| r.min(MAX_ROBOTS));
         let max_ticks = match c.max_time.or(d.max_time) {
-            Some(t) if !(t.is_finite() && t > 0.0) => {
-                let span = self.key("max_time", at.start as usize);
-                self.error(
-                    span,
-                    format!("time cap must be a positive number of seconds, not {t}"),
-                    None,
-                );
-                max_ticks
-            }
-            Some(t) => (t * crate::math::TICKS_PER_SECOND as f64).round() as u64,
-            None => max_ticks,
+            Some(t) if t.is_finite() && t > 0.0 => ticks(t),
+            _ => max_ticks,
         };
         let mut overrides: BTreeMap<String, String> = d
             .overrides
@@ -490,14 +507,6 @@ impl Lower<'_> {
             .map(|(k, v)| (k.clone(), v.text()))
             .collect();
         overrides.extend(c.overrides.iter().map(|(k, v)| (k.clone(), v.text())));
-        for (k, v) in c.overrides.iter().chain(&d.overrides) {
-            if let OverrideFile::Number(x) = v
-                && !x.is_finite()
-            {
-                let span = self.quoted(k, at.start as usize);
-                self.error(span, format!("override `{k}` is not a finite number"), None);
-            }
-        }
         Some(Condition {
             name,
             graph: graph?,
@@ -516,6 +525,230 @@ impl Lower<'_> {
             overrides,
             span: at,
         })
+    }
+
+    fn limit(&mut self, span: Span, message: String) {
+        self.diags.push(
+            crate::check::lints::experiment::RESOURCE_LIMIT
+                .at(span, message)
+                .with_help("the limits are listed in experiments/README.md (Reference)"),
+        );
+    }
+
+    /// A time cap written at or after `from`.
+    fn check_time(&mut self, t: f64, from: usize) {
+        if !(t.is_finite() && t > 0.0) {
+            let span = self.key("max_time", from);
+            self.error(
+                span,
+                format!("time cap must be a positive number of seconds, not {t}"),
+                None,
+            );
+        } else if t > MAX_TIME {
+            let span = self.key("max_time", from);
+            self.limit(
+                span,
+                format!("a time cap of {t} s is beyond the limit of {MAX_TIME} s"),
+            );
+        }
+    }
+
+    /// A stop rule written at or after `from`.
+    fn check_stop(&mut self, stop: Option<StopFile>, from: usize) {
+        if stop == Some(StopFile::Aggregated(0)) {
+            let span = self.find("Aggregated", from);
+            self.error(
+                span,
+                "`Aggregated(0)` is met before the first tick: every trial would end at once"
+                    .into(),
+                Some("count the robots that must gather: `Aggregated(5)`".into()),
+            );
+        }
+    }
+
+    /// The values a condition (or `defaults`, `whose`) writes itself, entry at `from`: each
+    /// problem is reported once, where it is written.
+    fn check_own(&mut self, c: &ConditionFile, from: usize, whose: &str) {
+        match c.robots {
+            Some(0) => {
+                let span = self.key("robots", from);
+                self.error(
+                    span,
+                    format!("{whose} has a swarm of 0 robots"),
+                    Some("a swarm needs at least one robot".into()),
+                );
+            }
+            Some(n) if n > MAX_ROBOTS => {
+                let span = self.key("robots", from);
+                self.limit(
+                    span,
+                    format!("{whose} has {n} robots, beyond the limit of {MAX_ROBOTS}"),
+                );
+            }
+            _ => {}
+        }
+        if let Some(t) = c.max_time {
+            self.check_time(t, from);
+        }
+        self.check_stop(c.stop, from);
+        for (k, v) in &c.overrides {
+            self.check_override(k, v, from);
+        }
+    }
+
+    /// One override as written (key at or after `from`): a finite number within f32, with
+    /// a unit the language knows; a `sim.` path a settable simulator parameter in its range.
+    fn check_override(&mut self, k: &str, v: &OverrideFile, from: usize) {
+        use crate::check::lints::experiment::{BAD_OVERRIDE, PARAMETER_RANGE};
+        let key = self.quoted(k, from);
+        let q = match v {
+            OverrideFile::Number(x) => crate::check::Quantity::plain(*x),
+            OverrideFile::Text(t) => match crate::check::Quantity::parse(t) {
+                Ok(q) => q,
+                Err(e) => {
+                    let span = self.quoted(t, key.end as usize);
+                    self.diags.push(
+                        BAD_OVERRIDE
+                            .at(span, format!("override `{k}` = `{}`: {e}", t.trim()))
+                            .with_label("not a quantity")
+                            .with_help(
+                                "write a number, optionally with a unit: \"-0.4 m/s\", \"2 m\", \"0.5\"",
+                            ),
+                    );
+                    return;
+                }
+            },
+        };
+        if !q.value.is_finite() {
+            self.diags.push(
+                PARAMETER_RANGE
+                    .at(key, format!("override `{k}` is not a finite number"))
+                    .with_label("NaN or infinite"),
+            );
+            return;
+        }
+        if q.value.abs() > f32::MAX as f64 {
+            self.diags.push(
+                PARAMETER_RANGE
+                    .at(
+                        key,
+                        format!(
+                            "override `{k}` = {} is beyond f32 (largest about 3.4e38): the simulator would hold infinity",
+                            q.value
+                        ),
+                    )
+                    .with_label("infinite in f32"),
+            );
+            return;
+        }
+        if let Some(name) = k.strip_prefix("sim.")
+            && let Err(e) = crate::experiment::trial::check_sim_parameter(name, q)
+        {
+            self.diags.push(e.at(key));
+        }
+    }
+
+    /// Every condition (written or generated) against its stop rule: `Aggregated(k)` needs at
+    /// least k robots. A rule inherited by several conditions is reported once, where it is
+    /// written, naming them all.
+    fn check_stops(&mut self, raw: &ExperimentFile, conditions: &[Condition], defaults_at: usize) {
+        let mut found: Vec<(Span, u32, Vec<(String, u32)>)> = Vec::new();
+        for (i, c) in conditions.iter().enumerate() {
+            let Stop::Aggregated(k) = c.stop else {
+                continue;
+            };
+            if k == 0 || c.robots >= k {
+                continue;
+            }
+            // Where the rule is written: the condition's own entry, `defaults`, or the top.
+            let own = raw
+                .conditions
+                .iter()
+                .find(|f| f.name.as_deref() == Some(&c.name));
+            let span = match own {
+                Some(f) if f.stop.is_some() => self.find("Aggregated", c.span.start as usize),
+                _ if raw.defaults.stop.is_some() => self.find("Aggregated", defaults_at),
+                _ if i < raw.conditions.len() || own.is_some() => self.key("stop", 0),
+                // Generated by a sweep that samples `robots` below k.
+                _ => {
+                    let at = self.key_at("sweeps", 0).unwrap_or(0);
+                    self.quoted("robots", at)
+                }
+            };
+            match found.iter_mut().find(|(s, kk, _)| *s == span && *kk == k) {
+                Some((_, _, names)) => names.push((c.name.clone(), c.robots)),
+                None => found.push((span, k, vec![(c.name.clone(), c.robots)])),
+            }
+        }
+        for (span, k, names) in found {
+            let message = if let [(name, n)] = &names[..] {
+                format!(
+                    "`Aggregated({k})` waits for {k} robots on the target, but condition `{name}` has {n}"
+                )
+            } else {
+                let names: Vec<String> =
+                    names.iter().map(|(c, n)| format!("`{c}` ({n})")).collect();
+                format!(
+                    "`Aggregated({k})` waits for {k} robots on the target, more than {} conditions have: {}",
+                    names.len(),
+                    names.join(", ")
+                )
+            };
+            self.diags.push(
+                crate::check::lints::experiment::STOP_UNREACHABLE
+                    .at(span, message)
+                    .with_label("no trial can meet this")
+                    .with_help(format!(
+                        "use at least {k} robots, a smaller `Aggregated`, or `stop: AllFound`"
+                    )),
+            );
+        }
+    }
+
+    /// The values a sweep gives parameter `k` (in `unit`), as overrides would be checked:
+    /// `robots` within [`MAX_ROBOTS`], others as [`Self::check_override`]. False (with the
+    /// diagnostics) when one cannot be used.
+    fn check_swept(&mut self, k: &str, values: &[f64], unit: Option<&String>) -> bool {
+        let at = self.key_at("sweeps", 0).unwrap_or(0);
+        let before = self.diags.len();
+        for &v in values {
+            if k == "robots" {
+                if v > MAX_ROBOTS as f64 {
+                    let span = self.quoted(k, at);
+                    self.limit(
+                        span,
+                        format!("a sweep gives `robots` {v}, beyond the limit of {MAX_ROBOTS}"),
+                    );
+                    break;
+                }
+                continue;
+            }
+            let text = match unit {
+                Some(u) => OverrideFile::Text(format!("{v} {u}")),
+                None => OverrideFile::Number(v),
+            };
+            self.check_override(k, &text, at);
+            if self.diags.len() > before {
+                break;
+            }
+        }
+        self.diags.len() == before
+    }
+
+    /// The experiment without its conditions, when counting them already failed.
+    fn empty(&self, raw: ExperimentFile) -> Experiment {
+        Experiment {
+            name: raw.name,
+            description: raw.description,
+            seed: raw.seed,
+            trials: raw.trials,
+            sources: raw.sources,
+            conditions: Vec::new(),
+            comparisons: Vec::new(),
+            correlations: Vec::new(),
+            plots: Vec::new(),
+            sweeps: Vec::new(),
+        }
     }
 
     fn base(&mut self, conditions: &[Condition], name: &str) -> Option<usize> {
@@ -542,6 +775,17 @@ impl Lower<'_> {
                 rank,
             } => {
                 let b = self.base(conditions, base)?;
+                if *samples > MAX_SAMPLES {
+                    let from = self.quoted(name, 0).start as usize;
+                    let span = self.key("samples", from);
+                    self.limit(
+                        span,
+                        format!(
+                            "sweep `{name}` draws {samples} samples, beyond the limit of {MAX_SAMPLES}"
+                        ),
+                    );
+                    return None;
+                }
                 if *samples == 0 || parameters.is_empty() {
                     let span = self.quoted(name, 0);
                     self.error(
@@ -581,6 +825,9 @@ impl Lower<'_> {
                     } else {
                         None
                     };
+                    if problem.is_none() && !self.check_swept(k, &[*lo, *hi], units.get(k)) {
+                        return None;
+                    }
                     if let Some(message) = problem {
                         let span = self.quoted(k, 0);
                         self.error(span, message, None);
@@ -641,6 +888,21 @@ impl Lower<'_> {
                     self.error(span, format!("sweep `{name}` has no values"), None);
                     return None;
                 }
+                if values.len() > MAX_SAMPLES as usize {
+                    let from = self.quoted(name, 0).start as usize;
+                    let span = self.key("values", from);
+                    self.limit(
+                        span,
+                        format!(
+                            "sweep `{name}` has {} values, beyond the limit of {MAX_SAMPLES}",
+                            values.len()
+                        ),
+                    );
+                    return None;
+                }
+                if !self.check_swept(parameter, values, unit.as_ref()) {
+                    return None;
+                }
                 let mut points = Vec::new();
                 for v in values {
                     let mut c = conditions[b].clone();
@@ -667,6 +929,27 @@ impl Lower<'_> {
                 rank,
             } => {
                 let c = self.base(conditions, condition)?;
+                let from = self.quoted(name, 0).start as usize;
+                if sizes.len() > MAX_SAMPLES as usize || sizes.iter().any(|&n| n > MAX_TRIALS) {
+                    let span = self.key("sizes", from);
+                    self.limit(
+                        span,
+                        format!(
+                            "sweep `{name}` has sample sizes beyond the limits ({MAX_SAMPLES} sizes of at most {MAX_TRIALS} trials)"
+                        ),
+                    );
+                    return None;
+                }
+                if *subsamples > MAX_SUBSAMPLES {
+                    let span = self.key("subsamples", from);
+                    self.limit(
+                        span,
+                        format!(
+                            "sweep `{name}` draws {subsamples} subsamples, beyond the limit of {MAX_SUBSAMPLES}"
+                        ),
+                    );
+                    return None;
+                }
                 if sizes.is_empty() || sizes.contains(&0) || *subsamples < 2 {
                     let span = self.quoted(name, 0);
                     self.error(
@@ -703,6 +986,26 @@ pub(super) fn apply_parameter(c: &mut Condition, path: &str, value: f64, unit: O
             None => format!("{value}"),
         };
         c.overrides.insert(path.to_string(), text);
+    }
+}
+
+/// A time cap in ticks (a valid one: positive, at most [`MAX_TIME`]).
+fn ticks(t: f64) -> u64 {
+    (t.min(MAX_TIME) * crate::math::TICKS_PER_SECOND as f64)
+        .round()
+        .max(0.0) as u64
+}
+
+impl SweepFile {
+    /// How many conditions the sweep generates (0 when it is over its own limit, which the
+    /// sweep reports).
+    fn size(&self) -> usize {
+        let n = match self {
+            SweepFile::Lhs { samples, .. } => *samples as usize,
+            SweepFile::Robustness { values, .. } => values.len(),
+            SweepFile::Aleatory { .. } => 0,
+        };
+        if n > MAX_SAMPLES as usize { 0 } else { n }
     }
 }
 

@@ -905,7 +905,7 @@ fn meetings_are_deterministic_across_jobs_shards_and_resume() {
 }
 
 #[test]
-fn bad_world_overrides_are_spanned_in_the_world_and_name_the_condition() {
+fn bad_world_overrides_are_spanned_at_the_ron_key_with_the_world_as_a_label() {
     let dir = scratch("bad-world-override");
     let text = std::fs::read_to_string(root().join(LANDMARK_FIXTURE)).unwrap();
     let bad = text.replace(
@@ -914,46 +914,56 @@ fn bad_world_overrides_are_spanned_in_the_world_and_name_the_condition() {
     );
     assert_ne!(bad, text);
     let def = dir.join("bad.ron");
-    std::fs::write(
-        &def,
-        bad.replace("\"../../../", &format!("\"{}/", root().display())),
-    )
-    .unwrap();
+    let bad = bad.replace("\"../../../", &format!("\"{}/", root().display()));
+    std::fs::write(&def, &bad).unwrap();
     let out = fcmsim(&["check", "--format", "json", &path_arg(&def)]);
     assert_eq!(out.status.code(), Some(1), "{}", describe(&out, None));
     let world = std::fs::read_to_string(root().join("worlds/landmarks.world")).unwrap();
-    let found: Vec<(String, String, String)> = String::from_utf8(out.stdout)
+    // (code, text at the primary span in the .ron, text at the first related label in the
+    // world, help)
+    let found: Vec<(String, String, String, String)> = String::from_utf8(out.stdout)
         .unwrap()
         .lines()
         .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
         .filter(|v| v["severity"] == "error")
         .map(|v| {
+            assert!(v["file"].as_str().unwrap().ends_with("bad.ron"), "{v}");
+            let (a, b) = (v["start"].as_u64().unwrap(), v["end"].as_u64().unwrap());
+            let label = &v["labels"][1];
             assert!(
-                v["file"]
+                label["file"]
                     .as_str()
                     .unwrap()
                     .ends_with("worlds/landmarks.world"),
                 "{v}"
             );
-            let (a, b) = (v["start"].as_u64().unwrap(), v["end"].as_u64().unwrap());
-            let text = world[a as usize..b as usize].to_string();
+            let (la, lb) = (
+                label["start"].as_u64().unwrap(),
+                label["end"].as_u64().unwrap(),
+            );
             (
                 v["code"].as_str().unwrap().to_string(),
-                text,
+                bad[a as usize..b as usize].to_string(),
+                world[la as usize..lb as usize].to_string(),
                 v["help"].to_string(),
             )
         })
         .collect();
     assert!(
-        found.iter().any(|(code, text, help)| code == "bad-value"
-            && text == "landmark_count"
-            && help.contains("condition `near` overrides arena_side = 8 m, landmark_count = 2.5")),
+        found
+            .iter()
+            .any(|(code, key, text, help)| code == "bad-value"
+                && key == "\"landmark_count\""
+                && text == "landmark_count"
+                && help
+                    .contains("condition `near` overrides arena_side = 8 m, landmark_count = 2.5")),
         "{found:?}"
     );
     assert!(
         found
             .iter()
-            .any(|(code, text, help)| code == "object-outside-room"
+            .any(|(code, key, text, help)| code == "object-outside-room"
+                && key == "\"arena_side\""
                 && text.starts_with("landmarks landmark_count in")
                 && help.contains("condition `tiny` overrides arena_side = 3 m")),
         "{found:?}"

@@ -26,7 +26,7 @@ use crate::experiment::csvio::{self, Expect, Recovered};
 use crate::experiment::provenance::Provenance;
 use crate::experiment::results::{self, TrialResult};
 use crate::experiment::runner::{self, Job, Shard};
-use crate::experiment::spec::{Experiment, parse_experiment};
+use crate::experiment::spec::{Experiment, parse_experiment, parse_experiment_with_anchors};
 use crate::experiment::trial::{self, Prepared};
 
 /// An experiment file loaded with the sources it names.
@@ -105,7 +105,7 @@ pub fn load_experiment(path: &Path) -> Result<ExperimentLoad, Failure> {
         .program
         .sources
         .add(files::display(path), text.as_str());
-    let (exp, exp_diags) = parse_experiment(file, &text);
+    let (exp, anchors, exp_diags) = parse_experiment_with_anchors(file, &text);
     diags = checked.diagnostics.clone();
     diags.extend(exp_diags);
     if let Some(exp) = &exp {
@@ -122,15 +122,13 @@ pub fn load_experiment(path: &Path) -> Result<ExperimentLoad, Failure> {
     };
     let mut prepared = Vec::new();
     if !checked.has_errors() {
-        for c in &exp.conditions {
-            match trial::prepare(&checked, c, c.span) {
+        for (c, anchors) in exp.conditions.iter().zip(&anchors) {
+            match trial::prepare_at(&checked, c, anchors) {
                 Ok(p) => prepared.push(p),
                 Err(e) => {
                     for mut d in e {
                         narrow(&mut d, &text, &exp, c.span);
-                        if !diags.contains(&d) {
-                            diags.push(d);
-                        }
+                        trial::merge(&mut diags, d);
                     }
                 }
             }

@@ -16,7 +16,7 @@ use crate::diag::{Diagnostic, FileId, Span};
 
 mod lower;
 
-pub use lower::parse_experiment;
+pub use lower::{parse_experiment, parse_experiment_with_anchors};
 
 // ---------------------------------------------------------------------------------------------
 // Limits. Each is a `resource-limit` error when exceeded, found before anything is allocated
@@ -388,6 +388,36 @@ pub struct Condition {
     pub overrides: BTreeMap<String, String>,
     /// Span of the condition's name in the experiment file (for diagnostics).
     pub span: Span,
+}
+
+/// Where a condition's set-up is written in the experiment file, so that problems a setting
+/// causes in a `.fcm`/`.world` file are reported at the `.ron` key that made them
+/// ([`crate::experiment::trial::prepare_at`]).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Anchors {
+    /// The condition's name (problems without a key of their own).
+    pub condition: Span,
+    /// Each override path, at its key where written: the condition's entry, `defaults`, or
+    /// the sweep that sets it.
+    pub overrides: BTreeMap<String, Span>,
+    /// The `overrides` key of the condition's entry (else of `defaults`), for a problem that
+    /// several overrides together cause.
+    pub overrides_key: Option<Span>,
+    /// The layout's name where written.
+    pub layout: Option<Span>,
+    /// Whether the condition's settings are all inherited from `defaults` (then a problem is
+    /// the same for every such condition and is reported once).
+    pub from_defaults: bool,
+}
+
+impl Anchors {
+    /// Anchors for a condition not written in a file (`fcmsim sim`): everything at `at`.
+    pub fn only(at: Span) -> Anchors {
+        Anchors {
+            condition: at,
+            ..Anchors::default()
+        }
+    }
 }
 
 /// Which robots of a trial a comparison looks at, once a condition's swarm size is known.

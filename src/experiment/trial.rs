@@ -15,7 +15,7 @@ use crate::compile::landmark_slot;
 use crate::compile::{Plan, PlanController};
 use crate::diag::{Diagnostic, Span};
 use crate::experiment::results::{MeetingKind, MeetingResult, RobotResult, TrialResult};
-use crate::experiment::spec::{Condition, KnowledgeChoice, Stop};
+use crate::experiment::spec::{Anchors, Condition, KnowledgeChoice, Stop};
 use crate::knowledge::Hmm;
 use crate::knowledge::spec::KnowledgeSpec;
 use crate::rng::{self, stream};
@@ -170,6 +170,18 @@ pub fn prepare(
     condition: &Condition,
     at: Span,
 ) -> Result<Prepared, Vec<Diagnostic>> {
+    prepare_at(checked, condition, &Anchors::only(at))
+}
+
+/// [`prepare`] for a condition of an experiment file: a problem that an override or the
+/// layout causes in a `.fcm`/`.world` file is reported at the `.ron` key that set it
+/// ([`Anchors`]), with the place in the other file as a related label.
+pub fn prepare_at(
+    checked: &Checked,
+    condition: &Condition,
+    anchors: &Anchors,
+) -> Result<Prepared, Vec<Diagnostic>> {
+    let at = anchors.condition;
     let mut errors = Vec::new();
     let mut overrides = Overrides::new();
     let mut params = SimParams::default();
@@ -196,12 +208,22 @@ pub fn prepare(
     // NOTE: an override applies to whichever item uses it (graph constants and instance
     // parameters, or world constants); an override none of them uses is an error.
     let (graph_overrides, world_overrides) = split_overrides(checked, condition, &overrides);
-    let model = checked.graph(&condition.graph, &graph_overrides);
-    let world = checked.world(
-        &condition.world,
-        condition.layout.as_deref(),
-        &world_overrides,
-    );
+    let model = checked
+        .graph(&condition.graph, &graph_overrides)
+        .map_err(|e| {
+            let paths: Vec<&String> = graph_overrides.keys().collect();
+            place(checked, e, anchors, &paths, false)
+        });
+    let world = checked
+        .world(
+            &condition.world,
+            condition.layout.as_deref(),
+            &world_overrides,
+        )
+        .map_err(|e| {
+            let paths: Vec<&String> = world_overrides.keys().collect();
+            place(checked, e, anchors, &paths, true)
+        });
     // A world error under overrides may come from an overridden value, which has no span of
     // its own in the world file: say which overrides were in force.
     let world = world.map_err(|errs| {
@@ -327,6 +349,95 @@ pub fn prepare(
         stop: stop_rule(condition.stop),
         max_ticks: condition.max_ticks,
     })
+}
+
+/// Moves the errors that a condition's settings caused in a source file to the `.ron` key
+/// that set them: the override whose path (or last segment) the diagnostic names or spans,
+/// else the only override in force, else the `overrides` key; for a world without
+/// overrides, the layout. The source location stays, as a related label and in the help.
+fn place(
+    checked: &Checked,
+    diags: Vec<Diagnostic>,
+    anchors: &Anchors,
+    paths: &[&String],
+    world: bool,
+) -> Vec<Diagnostic> {
+    let sources = checked.sources();
+    let ron = anchors.condition.file;
+    diags
+        .into_iter()
+        .map(|mut d| {
+            let span = d.primary.span;
+            if span.file == ron || span.is_empty() {
+                return d;
+            }
+            let file = sources.get(span.file);
+            let under = file
+                .text
+                .get(span.start as usize..span.end as usize)
+                .unwrap_or("");
+            let names = |p: &str| {
+                let last = p.rsplit('.').next().unwrap_or(p);
+                d.message.contains(&format!("`{p}`")) || under == p || under == last
+            };
+            let named: Vec<&String> = paths.iter().copied().filter(|p| names(p)).collect();
+            let anchor = match (&named[..], paths) {
+                ([one], _) | ([], [one]) => anchors.overrides.get(one.as_str()).copied(),
+                ([], []) if world => anchors.layout,
+                _ => anchors.overrides_key,
+            };
+            let Some(anchor) = anchor else {
+                return d;
+            };
+            let (line, col) = sources.line_col(span.file, span.start);
+            let place = format!("{}:{line}:{col}", file.name);
+            let used = if d.primary.message.is_empty() {
+                "used here, from the experiment".to_string()
+            } else {
+                d.primary.message.clone()
+            };
+            d.secondary.insert(
+                0,
+                crate::diag::Label {
+                    span,
+                    message: used.clone(),
+                },
+            );
+            d.primary = crate::diag::Label {
+                span: anchor,
+                message: if paths.is_empty() {
+                    "this layout".into()
+                } else {
+                    "set here".into()
+                },
+            };
+            let note = format!("{place}: {used}");
+            d.help = Some(match d.help.take() {
+                Some(h) => format!("{h}; {note}"),
+                None => note,
+            });
+            d
+        })
+        .collect()
+}
+
+/// Adds `d` to `diags` unless the same problem is there already (same code, message and
+/// place, as an error in `defaults` is for every condition that inherits it); the related
+/// labels of a repeat join the first.
+pub fn merge(diags: &mut Vec<Diagnostic>, d: Diagnostic) {
+    match diags
+        .iter_mut()
+        .find(|o| o.code == d.code && o.message == d.message && o.primary.span == d.primary.span)
+    {
+        Some(o) => {
+            for l in d.secondary {
+                if !o.secondary.contains(&l) {
+                    o.secondary.push(l);
+                }
+            }
+        }
+        None => diags.push(d),
+    }
 }
 
 /// Splits overrides between the graph and the world by the parameters each declares

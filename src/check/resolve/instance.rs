@@ -18,10 +18,35 @@ impl<'c, 'p> Builder<'c, 'p> {
             );
             return;
         }
-        let Some((tfile, item)) =
-            self.cx
-                .lookup_or_report(file, ItemKind::Behaviour, &u.template, "behaviour template")
-        else {
+        let found = self.cx.lookup(file, ItemKind::Behaviour, &u.template.name);
+        let Some((tfile, item)) = found else {
+            // A graph is a whole controller, not a template: say so rather than "unknown".
+            if let Some((_, graph)) = self.cx.lookup(file, ItemKind::Graph, &u.template.name) {
+                let mut d = names::WRONG_KIND
+                    .at(
+                        u.template.span,
+                        format!(
+                            "`{}` is a graph, not a behaviour template",
+                            u.template.name
+                        ),
+                    )
+                    .with_label("`use` takes a behaviour template")
+                    .with_help(format!(
+                        "a graph is a whole controller: run it on its own (`--graph {0}`, or `graph: \"{0}\"` in an experiment); to reuse its parts here, move them into `behaviour NAME(...) {{ ... }}` and `use NAME as {1}` in both graphs",
+                        u.template.name, alias.name
+                    ));
+                if let Some((_, id)) = ItemKind::of(&graph.kind) {
+                    d = d.with_secondary(id.span, "the graph");
+                }
+                self.cx.emit(d);
+            } else {
+                self.cx.lookup_or_report(
+                    file,
+                    ItemKind::Behaviour,
+                    &u.template,
+                    "behaviour template",
+                );
+            }
             return;
         };
         let ast::ItemKind::Behaviour(t) = &item.kind else {

@@ -7,20 +7,36 @@ use super::*;
 /// Parses and validates an experiment file. Returns every diagnostic found; an experiment
 /// only when there is no error.
 pub fn parse_experiment(file: FileId, src: &str) -> (Option<Experiment>, Vec<Diagnostic>) {
+    let (exp, _, diags) = parse_experiment_with_anchors(file, src);
+    (exp, diags)
+}
+
+/// [`parse_experiment`], with where each condition's settings are written (one [`Anchors`]
+/// per condition of the experiment, in order).
+pub fn parse_experiment_with_anchors(
+    file: FileId,
+    src: &str,
+) -> (Option<Experiment>, Vec<Anchors>, Vec<Diagnostic>) {
     let options =
         ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
     let raw: ExperimentFile = match options.from_str(src) {
         Ok(raw) => raw,
-        Err(e) => return (None, vec![ron_error(file, src, &e)]),
+        Err(e) => return (None, Vec::new(), vec![ron_error(file, src, &e)]),
     };
     let mut lower = Lower {
         file,
         src,
         diags: Vec::new(),
+        anchors: Vec::new(),
     };
     let exp = lower.experiment(raw);
     let has_error = lower.diags.iter().any(Diagnostic::is_error);
-    (if has_error { None } else { Some(exp) }, lower.diags)
+    if has_error {
+        (None, Vec::new(), lower.diags)
+    } else {
+        debug_assert_eq!(lower.anchors.len(), exp.conditions.len());
+        (Some(exp), lower.anchors, lower.diags)
+    }
 }
 
 pub(super) fn ron_error(file: FileId, src: &str, e: &ron::error::SpannedError) -> Diagnostic {
@@ -78,6 +94,8 @@ pub(super) struct Lower<'a> {
     file: FileId,
     src: &'a str,
     diags: Vec<Diagnostic>,
+    /// One per condition pushed, in the same order.
+    anchors: Vec<Anchors>,
 }
 
 impl Lower<'_> {
@@ -189,7 +207,9 @@ impl Lower<'_> {
 
         let mut conditions: Vec<Condition> = Vec::new();
         for c in &raw.conditions {
-            if let Some(cond) = self.condition(c, &raw.defaults, stop, max_ticks, &conditions) {
+            if let Some(cond) =
+                self.condition(c, &raw.defaults, stop, max_ticks, &conditions, defaults_at)
+            {
                 conditions.push(cond);
             }
         }
@@ -448,6 +468,7 @@ impl Lower<'_> {
         stop: Stop,
         max_ticks: u64,
         seen: &[Condition],
+        defaults_at: usize,
     ) -> Option<Condition> {
         let Some(name) = c.name.clone() else {
             let span = self.key("conditions", 0);
@@ -507,24 +528,71 @@ impl Lower<'_> {
             .map(|(k, v)| (k.clone(), v.text()))
             .collect();
         overrides.extend(c.overrides.iter().map(|(k, v)| (k.clone(), v.text())));
+        let own = at.start as usize;
+        let mut anchors = Anchors {
+            condition: at,
+            from_defaults: c.overrides.is_empty() && c.layout.is_none(),
+            ..Anchors::default()
+        };
+        for k in d.overrides.keys() {
+            anchors
+                .overrides
+                .insert(k.clone(), self.quoted(k, defaults_at));
+        }
+        for k in c.overrides.keys() {
+            anchors.overrides.insert(k.clone(), self.quoted(k, own));
+        }
+        anchors.overrides_key = if !c.overrides.is_empty() {
+            Some(self.key("overrides", own))
+        } else if !d.overrides.is_empty() {
+            Some(self.key("overrides", defaults_at))
+        } else {
+            None
+        };
+        anchors.layout = match (&c.layout, &d.layout) {
+            (Some(l), _) => Some(self.quoted(l, own)),
+            (None, Some(l)) => Some(self.quoted(l, defaults_at)),
+            (None, None) => None,
+        };
+        let graph = graph?;
+        let world = world?;
+        let knowledge = knowledge?;
+        let robots = robots?;
+        self.anchors.push(anchors);
         Some(Condition {
             name,
-            graph: graph?,
-            world: world?,
+            graph,
+            world,
             layout: pick(&c.layout, &d.layout),
-            knowledge: match knowledge? {
+            knowledge: match knowledge {
                 KnowledgeFile::Inherit | KnowledgeFile::None => KnowledgeChoice::None,
                 KnowledgeFile::Prior(n) => KnowledgeChoice::Prior(n),
                 KnowledgeFile::Randomised(n) => KnowledgeChoice::Randomised(n),
                 KnowledgeFile::Learned(n) => KnowledgeChoice::Learned(n),
             },
-            robots: robots?,
+            robots,
             start: pick(&c.start, &d.start),
             stop: c.stop.or(d.stop).map(lower_stop).unwrap_or(stop),
             max_ticks,
             overrides,
             span: at,
         })
+    }
+
+    /// The anchors of a condition that sweep `sweep` generates from condition `base`: the
+    /// base's, with the swept parameters at the sweep's keys.
+    fn generated_anchors(&mut self, base: usize, sweep: &str, keys: &[&str]) {
+        let mut a = self.anchors[base].clone();
+        let at = self.quoted(sweep, self.key_at("sweeps", 0).unwrap_or(0));
+        a.condition = at;
+        a.from_defaults = false;
+        for k in keys {
+            if *k != "robots" {
+                let span = self.quoted(k, at.start as usize);
+                a.overrides.insert(k.to_string(), span);
+            }
+        }
+        self.anchors.push(a);
     }
 
     fn limit(&mut self, span: Span, message: String) {
@@ -861,6 +929,8 @@ impl Lower<'_> {
                     for ((k, _, _), v) in params.iter().zip(&values) {
                         apply_parameter(&mut c, k, *v, units.get(k).map(String::as_str));
                     }
+                    let keys: Vec<&str> = params.iter().map(|(k, _, _)| k.as_str()).collect();
+                    self.generated_anchors(b, name, &keys);
                     conditions.push(c);
                     points.push((conditions.len() - 1, values));
                 }
@@ -908,6 +978,7 @@ impl Lower<'_> {
                     let mut c = conditions[b].clone();
                     c.name = format!("{name}/{parameter}={v}");
                     apply_parameter(&mut c, parameter, *v, unit.as_deref());
+                    self.generated_anchors(b, name, &[parameter.as_str()]);
                     conditions.push(c);
                     points.push((conditions.len() - 1, *v));
                 }

@@ -239,11 +239,90 @@ fn bad_experiments_are_diagnostics_with_spans() {
             "unknown-override" => "\"sim.proximty_noise\"",
             "wrong-type" => "\"two\"",
             "zero-trials" => "trials",
+            // Issue 11: set-ups that cannot finish or compare nothing, ranges, limits, and
+            // errors at the .ron key.
+            "drop-probability" => "\"sim.rab_drop\"",
+            "f32-overflow" => "\"avoid.w\"",
+            "noise-percentage" => "\"sim.proximity_noise\"",
+            "override-in-defaults" => "\"avoid.ww\"",
+            "robots-limit" => "robots",
+            "samples-limit" => "samples",
+            "self-comparison" => "\"prior\"",
+            "stop-unreachable" => "stop",
+            "trials-limit" => "trials",
+            "wheel-speed-limit" => "\"sim.max_wheel_speed\"",
+            "wheel-speed-override" => "\"walk.speed\"",
             other => panic!("no expected span for the new fixture {other}"),
         };
         assert_eq!(located.first(), Some(&expected), "{rel_s}: {stdout}");
         insta::assert_snapshot!(describe(&human, None));
     });
+}
+
+/// Every lint reported on experiment files has a bad fixture that produces it, and an error
+/// in `defaults` is reported once however many conditions inherit it.
+#[test]
+fn every_experiment_lint_has_a_bad_fixture() {
+    use fcmsim::check::lints::experiment as lints;
+    let mut codes = BTreeMap::<String, Vec<String>>::new();
+    let mut paths: Vec<PathBuf> = std::fs::read_dir(root().join("tests/fixtures/experiments/bad"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    paths.sort();
+    for p in &paths {
+        let rel = p
+            .strip_prefix(root())
+            .unwrap()
+            .to_string_lossy()
+            .replace('\\', "/");
+        let out = fcmsim(&["check", "--format", "json", &rel]);
+        let stem = p.file_stem().unwrap().to_string_lossy().into_owned();
+        let diags: Vec<serde_json::Value> = String::from_utf8(out.stdout)
+            .unwrap()
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect();
+        if stem == "override-in-defaults" {
+            assert_eq!(diags.len(), 1, "once, not once per condition: {diags:#?}");
+            let files: Vec<&str> = diags[0]["labels"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|l| l["file"].as_str().unwrap())
+                .collect();
+            assert_eq!(
+                files,
+                [
+                    rel.as_str(),
+                    "graphs/semantic_search.fcm",
+                    "graphs/semantic_search.fcm"
+                ],
+                "the key, then both graphs the override applies to"
+            );
+        }
+        for d in diags {
+            codes
+                .entry(d["code"].as_str().unwrap().to_string())
+                .or_default()
+                .push(stem.clone());
+        }
+    }
+    for lint in [
+        &lints::EXPERIMENT_SYNTAX,
+        &lints::EXPERIMENT_INVALID,
+        &lints::BAD_OVERRIDE,
+        &lints::PARAMETER_RANGE,
+        &lints::STOP_UNREACHABLE,
+        &lints::SELF_COMPARISON,
+        &lints::RESOURCE_LIMIT,
+    ] {
+        assert!(
+            codes.contains_key(lint.code),
+            "no fixture in tests/fixtures/experiments/bad produces `{}`: {codes:?}",
+            lint.code
+        );
+    }
 }
 
 #[test]

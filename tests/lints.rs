@@ -58,7 +58,9 @@ fn lint_fixtures() {
     insta::glob!("fixtures/lints/*.*", |abs| {
         let root = Path::new(env!("CARGO_MANIFEST_DIR"));
         let path = abs.strip_prefix(root).unwrap_or(abs);
-        let code = path.file_stem().unwrap().to_str().unwrap();
+        // `CODE@case.fcm`: a further fixture of CODE (a new message of an existing lint).
+        let stem = path.file_stem().unwrap().to_str().unwrap();
+        let code = stem.split('@').next().unwrap();
         let (c, diags) = diagnostics_of(path);
         assert!(
             diags.iter().any(|d| d.code == code),
@@ -91,6 +93,9 @@ fn every_lint_has_a_fixture() {
         &check::lints::experiment::EXPERIMENT_INVALID,
         &check::lints::experiment::BAD_OVERRIDE,
         &check::lints::experiment::COMPILE_ERROR,
+        &check::lints::experiment::PARAMETER_RANGE,
+        &check::lints::experiment::STOP_UNREACHABLE,
+        &check::lints::experiment::SELF_COMPARISON,
     ];
     for doc in check::lint_docs() {
         if experiment.iter().any(|l| l.code == doc.code) {

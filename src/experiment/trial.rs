@@ -110,10 +110,13 @@ pub fn check_sim_parameter(name: &str, q: Quantity) -> Result<(), SimParamError>
         )));
     }
     if !info.allows(value) {
+        let unit = match info.unit {
+            u @ ("m" | "m/s" | "rad") => format!(" {u}"),
+            _ => String::new(),
+        };
         let mut m = format!(
-            "`sim.{name}` must be in {} {}, not {value}",
-            info.bounds_text(),
-            info.unit
+            "`sim.{name}` must be in {}{unit}, not {value}",
+            info.bounds_text()
         );
         if value > info.max && info.max <= 1.0 && value / 100.0 <= info.max && value >= 1.0 {
             m.push_str(&format!(

@@ -80,7 +80,7 @@ impl Default for SimParams {
 pub struct ParamInfo {
     pub name: &'static str,
     pub unit: &'static str,
-    /// Valid values, as text (agrees with `min`/`max`, a unit test checks it).
+    /// Valid values, as text (`bounds_text` of `min`/`max`, a unit test checks it).
     pub range: &'static str,
     /// Smallest valid value; excluded when `min_exclusive` (`> 0`).
     pub min: f64,
@@ -118,11 +118,11 @@ pub const PARAMS: &[ParamInfo] = &[
     ParamInfo {
         name: "max_wheel_speed",
         unit: "m/s",
-        range: "> 0, <= 0.2 (the e-puck's full speed)",
+        range: "> 0, <= 0.2",
         min: 0.0,
         min_exclusive: true,
         max: 0.2,
-        meaning: "largest wheel speed; commands are clamped to +-this",
+        meaning: "largest wheel speed, at most the e-puck's; commands are clamped to +-this",
         settable: true,
     },
     ParamInfo {
@@ -138,17 +138,17 @@ pub const PARAMS: &[ParamInfo] = &[
     ParamInfo {
         name: "proximity_range",
         unit: "m",
-        range: "0..0.06 (the IR curve rises again beyond 0.062)",
+        range: "0..0.06",
         min: 0.0,
         min_exclusive: false,
         max: 0.06,
-        meaning: "IR range beyond the body surface; readings are 0 farther away",
+        meaning: "IR range beyond the body surface; readings are 0 farther away (the IR curve rises again beyond 0.062 m)",
         settable: true,
     },
     ParamInfo {
         name: "proximity_noise",
         unit: "reading",
-        range: "0..1 (a reading is in 0..1)",
+        range: "0..1",
         min: 0.0,
         min_exclusive: false,
         max: 1.0,
@@ -198,7 +198,7 @@ pub const PARAMS: &[ParamInfo] = &[
     ParamInfo {
         name: "rab_bearing_noise",
         unit: "rad",
-        range: "0..3.1416 (pi)",
+        range: "0..3.1416",
         min: 0.0,
         min_exclusive: false,
         max: 3.1416,
@@ -328,12 +328,7 @@ mod tests {
             assert!(info.allows(value), "default of {name} outside its range");
             assert!(info.min.is_finite() && info.max.is_finite() && info.min <= info.max);
             assert!(info.max < f32::MAX as f64, "{name}");
-            assert!(
-                info.range.starts_with(&info.bounds_text()),
-                "{name}: `{}` does not start with `{}`",
-                info.range,
-                info.bounds_text()
-            );
+            assert_eq!(info.range, info.bounds_text(), "{name}");
         }
         assert!(!PARAMS[2].allows(f64::NAN));
         assert!(!PARAMS[2].allows(0.0));

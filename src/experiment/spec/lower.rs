@@ -701,7 +701,7 @@ impl Lower<'_> {
                     .at(
                         key,
                         format!(
-                            "override `{k}` = {} is beyond f32 (largest about 3.4e38): the simulator would hold infinity",
+                            "override `{k}` = {:e} is beyond f32 (largest about 3.4e38): the simulator would hold infinity",
                             q.value
                         ),
                     )

@@ -325,6 +325,44 @@ fn every_experiment_lint_has_a_bad_fixture() {
     }
 }
 
+/// The reference in experiments/README.md is the code's (`reference_markdown`: the schema's
+/// keys, held to the serde types by unit tests, and `sim::params::PARAMS`).
+#[test]
+fn readme_reference_is_generated_from_the_code() {
+    let path = root().join("experiments/README.md");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let begin = text
+        .find("<!-- reference: begin")
+        .expect("experiments/README.md has a reference: begin marker");
+    let body = text[begin..].find("-->").unwrap() + begin + 3;
+    let end = text
+        .find("<!-- reference: end -->")
+        .expect("experiments/README.md has a reference: end marker");
+    let want = format!("\n{}", fcmsim::experiment::spec::reference_markdown());
+    if text[body..end] != want {
+        if std::env::var_os("FCMSIM_BLESS").is_some() {
+            let new = format!("{}{want}{}", &text[..body], &text[end..]);
+            std::fs::write(&path, new).unwrap();
+        } else {
+            panic!(
+                "experiments/README.md's reference is not the code's: run `FCMSIM_BLESS=1 cargo test --test experiments reference` and review the diff"
+            );
+        }
+    }
+    // Its example checks clean against the shipped sources, as if it were in experiments/.
+    let dir = scratch("reference-example");
+    let example =
+        fcmsim::experiment::spec::EXAMPLE.replace("\"../", &format!("\"{}/", root().display()));
+    let file = dir.join("example.ron");
+    std::fs::write(&file, example).unwrap();
+    let out = fcmsim(&["check", &path_arg(&file)]);
+    assert!(
+        describe(&out, None).contains("0 errors, 0 warnings"),
+        "{}",
+        describe(&out, None)
+    );
+}
+
 #[test]
 fn run_refuses_a_bad_experiment() {
     let dir = scratch("refuse");

@@ -6,7 +6,9 @@
 //! string in the source text (the first match after the enclosing condition's name, when
 //! there is one).
 //!
-//! This file holds the schema and the validated types; [`lower`] the lowering.
+//! This file holds the schema and the validated types; [`lower`] the lowering; [`reference`]
+//! the reference of the format (every key, type, unit, default), which
+//! `experiments/README.md` embeds and the tests hold to the schema.
 
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -15,8 +17,10 @@ use serde::Deserialize;
 use crate::diag::{Diagnostic, FileId, Span};
 
 mod lower;
+mod reference;
 
 pub use lower::{parse_experiment, parse_experiment_with_anchors};
+pub use reference::{EXAMPLE, KeyDoc, Part, SECTIONS, SectionDoc, VariantDoc, reference_markdown};
 
 // ---------------------------------------------------------------------------------------------
 // Limits. Each is a `resource-limit` error when exceeded, found before anything is allocated

@@ -363,6 +363,64 @@ fn readme_reference_is_generated_from_the_code() {
     );
 }
 
+/// The command line's settings meet the same checks as an experiment's (issue 11).
+#[test]
+fn command_line_settings_are_checked_like_overrides() {
+    let sim = |extra: &[&str]| {
+        let mut args = vec![
+            "sim",
+            "graphs/semantic_search.fcm",
+            "worlds/four_rooms.world",
+            "--graph",
+            "semantic_search",
+            "--max-time",
+            "1",
+        ];
+        args.extend_from_slice(extra);
+        let out = fcmsim(&args);
+        assert_ne!(out.status.code(), Some(0), "{}", describe(&out, None));
+        String::from_utf8(out.stderr).unwrap()
+    };
+    for (extra, code, text) in [
+        (
+            &["--set", "sim.proximity_noise=5"][..],
+            "parameter-range",
+            "write 0.05 for 5%",
+        ),
+        (&["--set", "sim.rab_drop=1.5"], "parameter-range", "0..1"),
+        (
+            &["--set", "sim.max_wheel_speed=0.5"],
+            "parameter-range",
+            "<= 0.2",
+        ),
+        (
+            &["--set", "sim.camera_range=2 s"],
+            "bad-override",
+            "is in m, not s",
+        ),
+        (&["--set", "avoid.w=1e39"], "parameter-range", "beyond f32"),
+        (
+            &["--robots", "2", "--stop", "aggregated", "--aggregate", "5"],
+            "stop-unreachable",
+            "5 robots",
+        ),
+        (&["--robots", "4294967295"], "", "beyond the limit of 1000"),
+    ] {
+        let err = sim(extra);
+        assert!(err.contains(code) && err.contains(text), "{extra:?}: {err}");
+    }
+    let out = fcmsim(&[
+        "run",
+        FIXTURE,
+        "--trials",
+        "4294967295",
+        "--out",
+        &path_arg(&scratch("too-many-trials")),
+    ]);
+    assert_eq!(out.status.code(), Some(2), "{}", describe(&out, None));
+    assert!(describe(&out, None).contains("beyond the limit of 100000"));
+}
+
 #[test]
 fn run_refuses_a_bad_experiment() {
     let dir = scratch("refuse");

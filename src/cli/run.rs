@@ -449,6 +449,15 @@ impl RunArgs {
         if self.trials == Some(0) {
             return Err(Failure::usage("--trials must be at least 1"));
         }
+        if let Some(t) = self
+            .trials
+            .filter(|&t| t > crate::experiment::spec::MAX_TRIALS)
+        {
+            return Err(Failure::usage(format!(
+                "--trials {t} is beyond the limit of {} trials per condition",
+                crate::experiment::spec::MAX_TRIALS
+            )));
+        }
         let load = load_experiment(&self.experiment)?;
         let counts =
             files::print_diagnostics(&load.diagnostics, &load.sources, Format::Human, false);

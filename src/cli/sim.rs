@@ -184,6 +184,12 @@ fn condition(
     if robots == 0 {
         return Err(Failure::usage("--robots must be at least 1"));
     }
+    if robots > crate::experiment::spec::MAX_ROBOTS {
+        return Err(Failure::usage(format!(
+            "--robots {robots} is beyond the limit of {}",
+            crate::experiment::spec::MAX_ROBOTS
+        )));
+    }
     if !(max_time.is_finite() && max_time > 0.0) {
         return Err(Failure::usage(
             "--max-time must be a positive number of seconds",

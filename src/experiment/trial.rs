@@ -7,7 +7,9 @@
 
 use std::collections::BTreeMap;
 
-use crate::check::lints::experiment::{BAD_OVERRIDE, COMPILE_ERROR, PARAMETER_RANGE};
+use crate::check::lints::experiment::{
+    BAD_OVERRIDE, COMPILE_ERROR, PARAMETER_RANGE, STOP_UNREACHABLE,
+};
 use crate::check::{Checked, Overrides, Quantity};
 use crate::compile::eval::NodeEvent;
 use crate::compile::hmm_slot::KnowledgeBinding;
@@ -129,6 +131,21 @@ pub fn check_sim_parameter(name: &str, q: Quantity) -> Result<(), SimParamError>
     Ok(())
 }
 
+/// Checks a value any override may take: finite, and within f32 (the simulator and the plan
+/// hold values as f32, where `1e39` is infinite). The message names `path`.
+pub fn check_override_value(path: &str, q: Quantity) -> Result<(), String> {
+    if !q.value.is_finite() {
+        Err(format!("override `{path}` is not a finite number"))
+    } else if q.value.abs() > f32::MAX as f64 {
+        Err(format!(
+            "override `{path}` = {:e} is beyond f32 (largest about 3.4e38): the simulator would hold infinity",
+            q.value
+        ))
+    } else {
+        Ok(())
+    }
+}
+
 /// Sets simulator parameter `name` (without the `sim.` prefix) to `value` (SI units), after
 /// [`check_sim_parameter`].
 pub fn set_sim_parameter(
@@ -197,6 +214,11 @@ pub fn prepare_at(
                         "write a number, optionally with a unit: \"-0.4 m/s\", \"2 m\", \"0.5\"",
                     ),
             ),
+            Ok(q) if check_override_value(path, q).is_err() => {
+                if let Err(e) = check_override_value(path, q) {
+                    errors.push(PARAMETER_RANGE.at(at, e));
+                }
+            }
             Ok(q) => {
                 if let Some(name) = path.strip_prefix("sim.") {
                     if let Err(e) = set_sim_parameter(&mut params, name, q) {
@@ -279,6 +301,22 @@ pub fn prepare_at(
                 errors.push(d);
             }
         }
+    }
+    // A stop rule no trial can meet (experiment files report it where it is written).
+    if let Stop::Aggregated(k) = condition.stop
+        && k > condition.robots
+    {
+        errors.push(
+            STOP_UNREACHABLE
+                .at(
+                    at,
+                    format!(
+                        "the trial stops when {k} robots are on the target at once, but it has {}",
+                        condition.robots
+                    ),
+                )
+                .with_help(format!("use at least {k} robots or a smaller aggregate")),
+        );
     }
     // More robots than the start region holds is known before any trial runs: say so here,
     // with the region's capacity, rather than as a placement failure in trial 0.

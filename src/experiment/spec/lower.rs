@@ -687,26 +687,14 @@ impl Lower<'_> {
                 }
             },
         };
-        if !q.value.is_finite() {
-            self.diags.push(
-                PARAMETER_RANGE
-                    .at(key, format!("override `{k}` is not a finite number"))
-                    .with_label("NaN or infinite"),
-            );
-            return;
-        }
-        if q.value.abs() > f32::MAX as f64 {
-            self.diags.push(
-                PARAMETER_RANGE
-                    .at(
-                        key,
-                        format!(
-                            "override `{k}` = {:e} is beyond f32 (largest about 3.4e38): the simulator would hold infinity",
-                            q.value
-                        ),
-                    )
-                    .with_label("infinite in f32"),
-            );
+        if let Err(e) = crate::experiment::trial::check_override_value(k, q) {
+            let label = if q.value.is_finite() {
+                "infinite in f32"
+            } else {
+                "NaN or infinite"
+            };
+            self.diags
+                .push(PARAMETER_RANGE.at(key, e).with_label(label));
             return;
         }
         if let Some(name) = k.strip_prefix("sim.")

@@ -198,10 +198,10 @@ pub const PARAMS: &[ParamInfo] = &[
     ParamInfo {
         name: "rab_bearing_noise",
         unit: "rad",
-        range: "0..3.1416",
+        range: "0..3.141592653589793",
         min: 0.0,
         min_exclusive: false,
-        max: 3.1416,
+        max: std::f64::consts::PI,
         meaning: "half-width of uniform noise on received bearing",
         settable: true,
     },

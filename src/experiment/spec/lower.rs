@@ -708,7 +708,9 @@ impl Lower<'_> {
     /// least k robots. A rule inherited by several conditions is reported once, where it is
     /// written, naming them all.
     fn check_stops(&mut self, raw: &ExperimentFile, conditions: &[Condition], defaults_at: usize) {
-        let mut found: Vec<(Span, u32, Vec<(String, u32)>)> = Vec::new();
+        // (where the rule is written, k, the conditions with their swarm sizes)
+        type Unmet = (Span, u32, Vec<(String, u32)>);
+        let mut found: Vec<Unmet> = Vec::new();
         for (i, c) in conditions.iter().enumerate() {
             let Stop::Aggregated(k) = c.stop else {
                 continue;

@@ -47,7 +47,10 @@
 //!   (odometry-based landmark memory, near/far labels, hop-count descriptions, heading rule).
 //! - [`sim`]: the world, e-puck kinematics, sensors (proximity, ground, camera,
 //!   range-and-bearing, odometry), collisions, metrics, spatial index.
-//! - [`experiment`]: RON experiment files lowered to validated experiments, the batch runner
+//! - [`experiment`]: RON experiment files lowered to validated experiments (every setting
+//!   checked where it is written, in the `.ron`, against the range its use allows; the
+//!   format's reference, `experiment::spec::reference_markdown`, is what
+//!   `experiments/README.md` embeds), the batch runner
 //!   (jobs, shards, resume), trial results and their CSV (read back validated against the
 //!   experiment, `experiment::csvio`), a run's provenance (`experiment::provenance`), and the
 //!   trial recorder for traces and the viewer ([`experiment::trace`]: names, sensors, belief,
@@ -74,6 +77,9 @@
 //! - `check` never fails: it returns every diagnostic it finds; later stages only receive models
 //!   of sources without errors.
 //! - Bad input never panics: it becomes a [`diag::Diagnostic`] with file, line and span.
+//!   Counts that size memory or time (robots, trials, samples, iterations) have documented
+//!   limits (`experiment::spec::MAX_*`, `check::resolve::MAX_ITERATIONS`), each a
+//!   `resource-limit` error before anything is allocated for it.
 //! - Determinism: every random number comes from [`rng::Rng`] streams derived from (experiment
 //!   seed, condition name, trial index, stream id). Results do not depend on thread count, shard
 //!   split or machine load. `thread_rng` and `StdRng` are never used.

@@ -490,10 +490,10 @@ fn sim_argument_errors_name_the_argument_not_a_source_line() {
     let (code, text) = run(&["--knowledge", "one_to_on"]);
     assert_eq!(code, 1, "{text}");
     assert!(text.contains("did you mean `one_to_one`?"), "{text}");
-    let (code, text) = run(&["--robots", "100000"]);
+    let (code, text) = run(&["--robots", "9000"]);
     assert_eq!(code, 1, "{text}");
     assert!(
-        text.contains("error[overcrowded]: 100000 robots do not fit"),
+        text.contains("error[overcrowded]: 9000 robots do not fit"),
         "{text}"
     );
     assert!(!text.contains("╭─"), "{text}");

@@ -404,7 +404,7 @@ fn command_line_settings_are_checked_like_overrides() {
             "stop-unreachable",
             "5 robots",
         ),
-        (&["--robots", "4294967295"], "", "beyond the limit of 1000"),
+        (&["--robots", "4294967295"], "", "beyond the limit of 10000"),
     ] {
         let err = sim(extra);
         assert!(err.contains(code) && err.contains(text), "{extra:?}: {err}");

@@ -26,8 +26,9 @@ pub use reference::{EXAMPLE, KeyDoc, Part, SECTIONS, SectionDoc, VariantDoc, ref
 // Limits. Each is a `resource-limit` error when exceeded, found before anything is allocated
 // for it (the reference in `experiments/README.md` lists them).
 
-/// Most robots in one condition (the study's largest swarm is 40).
-pub const MAX_ROBOTS: u32 = 1000;
+/// Most robots in one condition (the study's largest swarm is 40; the four-room world's start
+/// room holds a few thousand).
+pub const MAX_ROBOTS: u32 = 10_000;
 /// Most trials per condition.
 pub const MAX_TRIALS: u32 = 100_000;
 /// Most samples of a Latin-hypercube sweep, values of a robustness sweep, or sample sizes

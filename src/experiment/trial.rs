@@ -720,7 +720,12 @@ mod tests {
                     .into_iter()
                     .find(|(n, _)| *n == info.name)
                     .unwrap();
-                assert_eq!(got, value, "{} was not set", info.name);
+                // f32 fields hold the nearest f32 (`all_params` reads its shortest decimal).
+                assert!(
+                    (got - value).abs() <= 1e-6 * value.abs(),
+                    "{} was not set: {got}",
+                    info.name
+                );
             } else {
                 assert!(matches!(r, Err(SimParamError::Range(_))), "{}", info.name);
             }

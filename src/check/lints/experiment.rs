@@ -102,7 +102,7 @@ declare_lint! {
 
 declare_lint! {
     /// ## What it does
-    /// Reports a count beyond fcmsim's documented limits: more than 1000 robots in a
+    /// Reports a count beyond fcmsim's documented limits: more than 10000 robots in a
     /// condition, more than 100000 trials, more than 10000 samples or values in a sweep,
     /// 10000 subsamples, 10000 conditions in all, a time cap over 1000000 s, or more than
     /// 1000 iterations of an update rule (`update kosko(iterations = N)`). The limits are

@@ -98,14 +98,14 @@ pub const SECTIONS: &[SectionDoc] = &[
                 "whole number",
                 "-",
                 "required",
-                "trials per condition, 1 to 100000 (`fcmsim run --trials` overrides it)",
+                "trials per condition, from 1 to the limit below (`fcmsim run --trials` overrides it)",
             ),
             k(
                 "max_time",
                 "number",
                 "s",
                 "required",
-                "time cap of a trial, above 0 and at most 1000000; a trial that reaches it is censored",
+                "time cap of a trial, above 0 and at most the limit below; a trial that reaches it is censored",
             ),
             k(
                 "stop",
@@ -205,7 +205,7 @@ pub const SECTIONS: &[SectionDoc] = &[
                 "whole number",
                 "-",
                 "from `defaults`",
-                "swarm size, 1 to 1000",
+                "swarm size, from 1 to the limit below",
             ),
             k(
                 "start",
@@ -521,7 +521,7 @@ pub const SECTIONS: &[SectionDoc] = &[
                 "whole number",
                 "-",
                 "required",
-                "how many conditions to generate, 1 to 10000",
+                "how many conditions to generate, from 1 to the limit below",
             ),
             k(
                 "parameters",
@@ -578,7 +578,7 @@ pub const SECTIONS: &[SectionDoc] = &[
                 "list of numbers",
                 "`unit`",
                 "required",
-                "the values, 1 to 10000 of them, each checked as an override would be",
+                "the values, from 1 to the limit below, each checked as an override would be",
             ),
             k(
                 "unit",
@@ -608,14 +608,14 @@ pub const SECTIONS: &[SectionDoc] = &[
                 "list of whole numbers",
                 "-",
                 "required",
-                "subsample sizes, each 1 to 100000",
+                "subsample sizes, each from 1 to the trials limit",
             ),
             k(
                 "subsamples",
                 "whole number",
                 "-",
                 "`20`",
-                "subsamples per size, 2 to 10000",
+                "subsamples per size, from 2 to the limit below",
             ),
             k("measure", "Measure", "-", MEASURE, "the measure"),
             k("rank", "Rank", "-", RANK_FIRST, "the rank"),
@@ -1014,6 +1014,27 @@ mod tests {
             MAX_SAMPLES.to_string(),
         ] {
             assert!(md.contains(&format!("| {limit} |")), "{limit}");
+        }
+        // The lint's documentation names the same limits.
+        let doc = crate::check::lints::experiment::RESOURCE_LIMIT
+            .doc()
+            .replace('\n', " ");
+        for phrase in [
+            format!("more than {MAX_ROBOTS} robots"),
+            format!("more than {MAX_TRIALS} trials"),
+            format!("more than {MAX_SAMPLES} samples"),
+            format!("{MAX_SUBSAMPLES} subsamples"),
+            format!("{MAX_CONDITIONS} conditions"),
+            format!("over {MAX_TIME} s"),
+            format!(
+                "more than {} iterations",
+                crate::check::resolve::MAX_ITERATIONS
+            ),
+        ] {
+            assert!(
+                doc.contains(&phrase),
+                "resource-limit's doc lacks `{phrase}`: {doc}"
+            );
         }
     }
 }

@@ -243,6 +243,7 @@ fn bad_experiments_are_diagnostics_with_spans() {
             // errors at the .ron key.
             "drop-probability" => "\"sim.rab_drop\"",
             "f32-overflow" => "\"avoid.w\"",
+            "layout-of-another-world" => "\"centre_2\"",
             "noise-percentage" => "\"sim.proximity_noise\"",
             "override-in-defaults" => "\"avoid.ww\"",
             "robots-limit" => "robots",

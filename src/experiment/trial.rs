@@ -424,7 +424,10 @@ fn place(
             let named: Vec<&String> = paths.iter().copied().filter(|p| names(p)).collect();
             let anchor = match (&named[..], paths) {
                 ([one], _) | ([], [one]) => anchors.overrides.get(one.as_str()).copied(),
+                // Nothing was overridden: a world's problem is its layout's; a graph's is
+                // not the experiment's to place.
                 ([], []) if world => anchors.layout,
+                ([], []) => None,
                 _ => anchors.overrides_key,
             };
             let Some(anchor) = anchor else {

@@ -239,11 +239,187 @@ fn bad_experiments_are_diagnostics_with_spans() {
             "unknown-override" => "\"sim.proximty_noise\"",
             "wrong-type" => "\"two\"",
             "zero-trials" => "trials",
+            // Issue 11: set-ups that cannot finish or compare nothing, ranges, limits, and
+            // errors at the .ron key.
+            "drop-probability" => "\"sim.rab_drop\"",
+            "f32-overflow" => "\"avoid.w\"",
+            "layout-of-another-world" => "\"centre_2\"",
+            "noise-percentage" => "\"sim.proximity_noise\"",
+            "override-in-defaults" => "\"avoid.ww\"",
+            "robots-limit" => "robots",
+            "samples-limit" => "samples",
+            "self-comparison" => "\"prior\"",
+            "stop-unreachable" => "stop",
+            "trials-limit" => "trials",
+            "wheel-speed-limit" => "\"sim.max_wheel_speed\"",
+            "wheel-speed-override" => "\"walk.speed\"",
             other => panic!("no expected span for the new fixture {other}"),
         };
         assert_eq!(located.first(), Some(&expected), "{rel_s}: {stdout}");
         insta::assert_snapshot!(describe(&human, None));
     });
+}
+
+/// Every lint reported on experiment files has a bad fixture that produces it, and an error
+/// in `defaults` is reported once however many conditions inherit it.
+#[test]
+fn every_experiment_lint_has_a_bad_fixture() {
+    use fcmsim::check::lints::experiment as lints;
+    let mut codes = BTreeMap::<String, Vec<String>>::new();
+    let mut paths: Vec<PathBuf> = std::fs::read_dir(root().join("tests/fixtures/experiments/bad"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    paths.sort();
+    for p in &paths {
+        let rel = p
+            .strip_prefix(root())
+            .unwrap()
+            .to_string_lossy()
+            .replace('\\', "/");
+        let out = fcmsim(&["check", "--format", "json", &rel]);
+        let stem = p.file_stem().unwrap().to_string_lossy().into_owned();
+        let diags: Vec<serde_json::Value> = String::from_utf8(out.stdout)
+            .unwrap()
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect();
+        if stem == "override-in-defaults" {
+            assert_eq!(diags.len(), 1, "once, not once per condition: {diags:#?}");
+            let files: Vec<&str> = diags[0]["labels"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|l| l["file"].as_str().unwrap())
+                .collect();
+            assert_eq!(
+                files,
+                [
+                    rel.as_str(),
+                    "graphs/semantic_search.fcm",
+                    "graphs/semantic_search.fcm"
+                ],
+                "the key, then both graphs the override applies to"
+            );
+        }
+        for d in diags {
+            codes
+                .entry(d["code"].as_str().unwrap().to_string())
+                .or_default()
+                .push(stem.clone());
+        }
+    }
+    for lint in [
+        &lints::EXPERIMENT_SYNTAX,
+        &lints::EXPERIMENT_INVALID,
+        &lints::BAD_OVERRIDE,
+        &lints::PARAMETER_RANGE,
+        &lints::STOP_UNREACHABLE,
+        &lints::SELF_COMPARISON,
+        &lints::RESOURCE_LIMIT,
+    ] {
+        assert!(
+            codes.contains_key(lint.code),
+            "no fixture in tests/fixtures/experiments/bad produces `{}`: {codes:?}",
+            lint.code
+        );
+    }
+}
+
+/// The reference in experiments/README.md is the code's (`reference_markdown`: the schema's
+/// keys, held to the serde types by unit tests, and `sim::params::PARAMS`).
+#[test]
+fn readme_reference_is_generated_from_the_code() {
+    let path = root().join("experiments/README.md");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let begin = text
+        .find("<!-- reference: begin")
+        .expect("experiments/README.md has a reference: begin marker");
+    let body = text[begin..].find("-->").unwrap() + begin + 3;
+    let end = text
+        .find("<!-- reference: end -->")
+        .expect("experiments/README.md has a reference: end marker");
+    let want = format!("\n{}", fcmsim::experiment::spec::reference_markdown());
+    if text[body..end] != want {
+        if std::env::var_os("FCMSIM_BLESS").is_some() {
+            let new = format!("{}{want}{}", &text[..body], &text[end..]);
+            std::fs::write(&path, new).unwrap();
+        } else {
+            panic!(
+                "experiments/README.md's reference is not the code's: run `FCMSIM_BLESS=1 cargo test --test experiments reference` and review the diff"
+            );
+        }
+    }
+    // Its example checks clean against the shipped sources, as if it were in experiments/.
+    let dir = scratch("reference-example");
+    let example =
+        fcmsim::experiment::spec::EXAMPLE.replace("\"../", &format!("\"{}/", root().display()));
+    let file = dir.join("example.ron");
+    std::fs::write(&file, example).unwrap();
+    let out = fcmsim(&["check", &path_arg(&file)]);
+    assert!(
+        describe(&out, None).contains("0 errors, 0 warnings"),
+        "{}",
+        describe(&out, None)
+    );
+}
+
+/// The command line's settings meet the same checks as an experiment's (issue 11).
+#[test]
+fn command_line_settings_are_checked_like_overrides() {
+    let sim = |extra: &[&str]| {
+        let mut args = vec![
+            "sim",
+            "graphs/semantic_search.fcm",
+            "worlds/four_rooms.world",
+            "--graph",
+            "semantic_search",
+            "--max-time",
+            "1",
+        ];
+        args.extend_from_slice(extra);
+        let out = fcmsim(&args);
+        assert_ne!(out.status.code(), Some(0), "{}", describe(&out, None));
+        String::from_utf8(out.stderr).unwrap()
+    };
+    for (extra, code, text) in [
+        (
+            &["--set", "sim.proximity_noise=5"][..],
+            "parameter-range",
+            "write 0.05 for 5%",
+        ),
+        (&["--set", "sim.rab_drop=1.5"], "parameter-range", "0..1"),
+        (
+            &["--set", "sim.max_wheel_speed=0.5"],
+            "parameter-range",
+            "<= 0.2",
+        ),
+        (
+            &["--set", "sim.camera_range=2 s"],
+            "bad-override",
+            "is in m, not s",
+        ),
+        (&["--set", "avoid.w=1e39"], "parameter-range", "beyond f32"),
+        (
+            &["--robots", "2", "--stop", "aggregated", "--aggregate", "5"],
+            "stop-unreachable",
+            "5 robots",
+        ),
+        (&["--robots", "4294967295"], "", "beyond the limit of 10000"),
+    ] {
+        let err = sim(extra);
+        assert!(err.contains(code) && err.contains(text), "{extra:?}: {err}");
+    }
+    let out = fcmsim(&[
+        "run",
+        FIXTURE,
+        "--trials",
+        "4294967295",
+        "--out",
+        &path_arg(&scratch("too-many-trials")),
+    ]);
+    assert_eq!(out.status.code(), Some(2), "{}", describe(&out, None));
+    assert!(describe(&out, None).contains("beyond the limit of 100000"));
 }
 
 #[test]
@@ -905,7 +1081,7 @@ fn meetings_are_deterministic_across_jobs_shards_and_resume() {
 }
 
 #[test]
-fn bad_world_overrides_are_spanned_in_the_world_and_name_the_condition() {
+fn bad_world_overrides_are_spanned_at_the_ron_key_with_the_world_as_a_label() {
     let dir = scratch("bad-world-override");
     let text = std::fs::read_to_string(root().join(LANDMARK_FIXTURE)).unwrap();
     let bad = text.replace(
@@ -914,46 +1090,56 @@ fn bad_world_overrides_are_spanned_in_the_world_and_name_the_condition() {
     );
     assert_ne!(bad, text);
     let def = dir.join("bad.ron");
-    std::fs::write(
-        &def,
-        bad.replace("\"../../../", &format!("\"{}/", root().display())),
-    )
-    .unwrap();
+    let bad = bad.replace("\"../../../", &format!("\"{}/", root().display()));
+    std::fs::write(&def, &bad).unwrap();
     let out = fcmsim(&["check", "--format", "json", &path_arg(&def)]);
     assert_eq!(out.status.code(), Some(1), "{}", describe(&out, None));
     let world = std::fs::read_to_string(root().join("worlds/landmarks.world")).unwrap();
-    let found: Vec<(String, String, String)> = String::from_utf8(out.stdout)
+    // (code, text at the primary span in the .ron, text at the first related label in the
+    // world, help)
+    let found: Vec<(String, String, String, String)> = String::from_utf8(out.stdout)
         .unwrap()
         .lines()
         .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
         .filter(|v| v["severity"] == "error")
         .map(|v| {
+            assert!(v["file"].as_str().unwrap().ends_with("bad.ron"), "{v}");
+            let (a, b) = (v["start"].as_u64().unwrap(), v["end"].as_u64().unwrap());
+            let label = &v["labels"][1];
             assert!(
-                v["file"]
+                label["file"]
                     .as_str()
                     .unwrap()
                     .ends_with("worlds/landmarks.world"),
                 "{v}"
             );
-            let (a, b) = (v["start"].as_u64().unwrap(), v["end"].as_u64().unwrap());
-            let text = world[a as usize..b as usize].to_string();
+            let (la, lb) = (
+                label["start"].as_u64().unwrap(),
+                label["end"].as_u64().unwrap(),
+            );
             (
                 v["code"].as_str().unwrap().to_string(),
-                text,
+                bad[a as usize..b as usize].to_string(),
+                world[la as usize..lb as usize].to_string(),
                 v["help"].to_string(),
             )
         })
         .collect();
     assert!(
-        found.iter().any(|(code, text, help)| code == "bad-value"
-            && text == "landmark_count"
-            && help.contains("condition `near` overrides arena_side = 8 m, landmark_count = 2.5")),
+        found
+            .iter()
+            .any(|(code, key, text, help)| code == "bad-value"
+                && key == "\"landmark_count\""
+                && text == "landmark_count"
+                && help
+                    .contains("condition `near` overrides arena_side = 8 m, landmark_count = 2.5")),
         "{found:?}"
     );
     assert!(
         found
             .iter()
-            .any(|(code, text, help)| code == "object-outside-room"
+            .any(|(code, key, text, help)| code == "object-outside-room"
+                && key == "\"arena_side\""
                 && text.starts_with("landmarks landmark_count in")
                 && help.contains("condition `tiny` overrides arena_side = 3 m")),
         "{found:?}"

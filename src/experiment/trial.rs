@@ -7,7 +7,9 @@
 
 use std::collections::BTreeMap;
 
-use crate::check::lints::experiment::{BAD_OVERRIDE, COMPILE_ERROR};
+use crate::check::lints::experiment::{
+    BAD_OVERRIDE, COMPILE_ERROR, PARAMETER_RANGE, STOP_UNREACHABLE,
+};
 use crate::check::{Checked, Overrides, Quantity};
 use crate::compile::eval::NodeEvent;
 use crate::compile::hmm_slot::KnowledgeBinding;
@@ -15,7 +17,7 @@ use crate::compile::landmark_slot;
 use crate::compile::{Plan, PlanController};
 use crate::diag::{Diagnostic, Span};
 use crate::experiment::results::{MeetingKind, MeetingResult, RobotResult, TrialResult};
-use crate::experiment::spec::{Condition, KnowledgeChoice, Stop};
+use crate::experiment::spec::{Anchors, Condition, KnowledgeChoice, Stop};
 use crate::knowledge::Hmm;
 use crate::knowledge::spec::KnowledgeSpec;
 use crate::rng::{self, stream};
@@ -47,71 +49,126 @@ pub enum TrialError {
     },
 }
 
-/// The simulator parameters an override path `sim.NAME` can set, with their meaning.
-pub const SIM_PARAMETERS: &[(&str, &str)] = &[
-    (
-        "sim.proximity_range",
-        "proximity range beyond the body surface, m",
-    ),
-    (
-        "sim.proximity_noise",
-        "half-width of uniform proximity noise, reading units",
-    ),
-    ("sim.camera_range", "camera range, m"),
-    ("sim.rab_range", "range-and-bearing range, m"),
-    (
-        "sim.rab_drop",
-        "probability that a message is lost on one link",
-    ),
-    (
-        "sim.rab_range_noise",
-        "half-width of uniform range noise, m",
-    ),
-    (
-        "sim.rab_bearing_noise",
-        "half-width of uniform bearing noise, rad",
-    ),
-    (
-        "sim.odometry_error",
-        "systematic odometry error factor e (factors in [1-e, 1+e])",
-    ),
-    ("sim.max_wheel_speed", "largest wheel speed, m/s"),
-];
+/// Why a `sim.NAME` override cannot be applied.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SimParamError {
+    /// No simulator parameter has this name (message with a did-you-mean).
+    Unknown(String),
+    /// The value has a unit of another dimension than the parameter's.
+    Unit(String),
+    /// The parameter exists but is fixed, or the value is outside its range
+    /// ([`crate::sim::params::PARAMS`]), not finite, or beyond f32.
+    Range(String),
+}
 
-/// Sets simulator parameter `name` (without the `sim.` prefix) to `value` (SI units).
-pub fn set_sim_parameter(params: &mut SimParams, name: &str, value: f64) -> Result<(), String> {
-    let v = value as f32;
-    let nonneg = |x: f64| {
-        if x.is_finite() && x >= 0.0 {
-            Ok(())
-        } else {
-            Err(format!(
-                "`sim.{name}` must be a finite number >= 0, not {x}"
-            ))
+impl SimParamError {
+    pub fn message(&self) -> &str {
+        match self {
+            SimParamError::Unknown(m) | SimParamError::Unit(m) | SimParamError::Range(m) => m,
         }
+    }
+    /// The diagnostic at `span`: `bad-override` for an unknown name, `parameter-range`
+    /// for a value its parameter cannot take.
+    pub fn at(&self, span: Span) -> Diagnostic {
+        match self {
+            SimParamError::Unknown(m) | SimParamError::Unit(m) => BAD_OVERRIDE.at(span, m.clone()),
+            SimParamError::Range(m) => PARAMETER_RANGE.at(span, m.clone()),
+        }
+    }
+}
+
+/// Checks that simulator parameter `name` (without the `sim.` prefix) can be set to `value`
+/// (SI units): it exists, is settable, and `value` is within its range in
+/// [`crate::sim::params::PARAMS`].
+pub fn check_sim_parameter(name: &str, q: Quantity) -> Result<(), SimParamError> {
+    let value = q.value;
+    use crate::sim::params::{PARAMS, ParamInfo};
+    let Some(info) = ParamInfo::named(name) else {
+        let names = PARAMS.iter().filter(|p| p.settable).map(|p| p.name);
+        let help = crate::diag::suggest(name, names)
+            .map(|s| format!(" (did you mean `sim.{s}`?)"))
+            .unwrap_or_default();
+        return Err(SimParamError::Unknown(format!(
+            "unknown simulator parameter `sim.{name}`{help}"
+        )));
     };
-    nonneg(value)?;
+    if !info.settable {
+        return Err(SimParamError::Range(format!(
+            "`sim.{name}` is fixed ({}) and cannot be set",
+            info.range
+        )));
+    }
+    let want = match info.unit {
+        "m" => crate::check::Dim::LENGTH,
+        "m/s" => crate::check::Dim::SPEED,
+        "rad" => crate::check::Dim::ANGLE,
+        _ => crate::check::Dim::NONE,
+    };
+    // A plain number is taken in the parameter's SI unit.
+    if !q.dim.is_none() && q.dim != want {
+        return Err(SimParamError::Unit(format!(
+            "`sim.{name}` is in {}, not {}",
+            info.unit, q.dim
+        )));
+    }
+    if !info.allows(value) {
+        let unit = match info.unit {
+            u @ ("m" | "m/s" | "rad") => format!(" {u}"),
+            _ => String::new(),
+        };
+        let mut m = format!(
+            "`sim.{name}` must be in {}{unit}, not {value}",
+            info.bounds_text()
+        );
+        if value > info.max && info.max <= 1.0 && value / 100.0 <= info.max && value >= 1.0 {
+            m.push_str(&format!(
+                " (a percentage? write {} for {value}%)",
+                value / 100.0
+            ));
+        }
+        return Err(SimParamError::Range(m));
+    }
+    Ok(())
+}
+
+/// Checks a value any override may take: finite, and within f32 (the simulator and the plan
+/// hold values as f32, where `1e39` is infinite). The message names `path`.
+pub fn check_override_value(path: &str, q: Quantity) -> Result<(), String> {
+    if !q.value.is_finite() {
+        Err(format!("override `{path}` is not a finite number"))
+    } else if q.value.abs() > f32::MAX as f64 {
+        Err(format!(
+            "override `{path}` = {:e} is beyond f32 (largest about 3.4e38): the simulator would hold infinity",
+            q.value
+        ))
+    } else {
+        Ok(())
+    }
+}
+
+/// Sets simulator parameter `name` (without the `sim.` prefix) to `value` (SI units), after
+/// [`check_sim_parameter`].
+pub fn set_sim_parameter(
+    params: &mut SimParams,
+    name: &str,
+    q: Quantity,
+) -> Result<(), SimParamError> {
+    check_sim_parameter(name, q)?;
+    let value = q.value;
+    let v = value as f32;
     match name {
         "proximity_range" => params.proximity_range = v,
         "proximity_noise" => params.proximity_noise = v,
         "camera_range" => params.camera_range = v,
         "rab_range" => params.rab_range = v,
-        "rab_drop" if value <= 1.0 => params.rab_drop = value,
-        "rab_drop" => return Err(format!("`sim.rab_drop` is a probability, not {value}")),
+        "rab_drop" => params.rab_drop = value,
         "rab_range_noise" => params.rab_range_noise = v,
         "rab_bearing_noise" => params.rab_bearing_noise = v,
-        "odometry_error" if value < 1.0 => params.odometry_error = v,
-        "odometry_error" => {
-            return Err(format!("`sim.odometry_error` must be below 1, not {value}"));
-        }
-        "max_wheel_speed" if value > 0.0 => params.max_wheel_speed = v,
-        "max_wheel_speed" => return Err("`sim.max_wheel_speed` must be positive".into()),
-        _ => {
-            let names = SIM_PARAMETERS.iter().map(|(n, _)| &n[4..]);
-            let help = crate::diag::suggest(name, names)
-                .map(|s| format!(" (did you mean `sim.{s}`?)"))
-                .unwrap_or_default();
-            return Err(format!("unknown simulator parameter `sim.{name}`{help}"));
+        "odometry_error" => params.odometry_error = v,
+        "max_wheel_speed" => params.max_wheel_speed = v,
+        // Every settable row of PARAMS has an arm above (a unit test sets each).
+        other => {
+            return Err(SimParamError::Range(format!("`sim.{other}` cannot be set")));
         }
     }
     Ok(())
@@ -133,6 +190,18 @@ pub fn prepare(
     condition: &Condition,
     at: Span,
 ) -> Result<Prepared, Vec<Diagnostic>> {
+    prepare_at(checked, condition, &Anchors::only(at))
+}
+
+/// [`prepare`] for a condition of an experiment file: a problem that an override or the
+/// layout causes in a `.fcm`/`.world` file is reported at the `.ron` key that set it
+/// ([`Anchors`]), with the place in the other file as a related label.
+pub fn prepare_at(
+    checked: &Checked,
+    condition: &Condition,
+    anchors: &Anchors,
+) -> Result<Prepared, Vec<Diagnostic>> {
+    let at = anchors.condition;
     let mut errors = Vec::new();
     let mut overrides = Overrides::new();
     let mut params = SimParams::default();
@@ -145,10 +214,15 @@ pub fn prepare(
                         "write a number, optionally with a unit: \"-0.4 m/s\", \"2 m\", \"0.5\"",
                     ),
             ),
+            Ok(q) if check_override_value(path, q).is_err() => {
+                if let Err(e) = check_override_value(path, q) {
+                    errors.push(PARAMETER_RANGE.at(at, e));
+                }
+            }
             Ok(q) => {
                 if let Some(name) = path.strip_prefix("sim.") {
-                    if let Err(e) = set_sim_parameter(&mut params, name, q.value) {
-                        errors.push(BAD_OVERRIDE.at(at, e));
+                    if let Err(e) = set_sim_parameter(&mut params, name, q) {
+                        errors.push(e.at(at));
                     }
                 } else {
                     overrides.insert(path.clone(), q);
@@ -159,12 +233,22 @@ pub fn prepare(
     // NOTE: an override applies to whichever item uses it (graph constants and instance
     // parameters, or world constants); an override none of them uses is an error.
     let (graph_overrides, world_overrides) = split_overrides(checked, condition, &overrides);
-    let model = checked.graph(&condition.graph, &graph_overrides);
-    let world = checked.world(
-        &condition.world,
-        condition.layout.as_deref(),
-        &world_overrides,
-    );
+    let model = checked
+        .graph(&condition.graph, &graph_overrides)
+        .map_err(|e| {
+            let paths: Vec<&String> = graph_overrides.keys().collect();
+            place(checked, e, anchors, &paths, false)
+        });
+    let world = checked
+        .world(
+            &condition.world,
+            condition.layout.as_deref(),
+            &world_overrides,
+        )
+        .map_err(|e| {
+            let paths: Vec<&String> = world_overrides.keys().collect();
+            place(checked, e, anchors, &paths, true)
+        });
     // A world error under overrides may come from an overridden value, which has no span of
     // its own in the world file: say which overrides were in force.
     let world = world.map_err(|errs| {
@@ -217,6 +301,22 @@ pub fn prepare(
                 errors.push(d);
             }
         }
+    }
+    // A stop rule no trial can meet (experiment files report it where it is written).
+    if let Stop::Aggregated(k) = condition.stop
+        && k > condition.robots
+    {
+        errors.push(
+            STOP_UNREACHABLE
+                .at(
+                    at,
+                    format!(
+                        "the trial stops when {k} robots are on the target at once, but it has {}",
+                        condition.robots
+                    ),
+                )
+                .with_help(format!("use at least {k} robots or a smaller aggregate")),
+        );
     }
     // More robots than the start region holds is known before any trial runs: say so here,
     // with the region's capacity, rather than as a placement failure in trial 0.
@@ -293,6 +393,98 @@ pub fn prepare(
         stop: stop_rule(condition.stop),
         max_ticks: condition.max_ticks,
     })
+}
+
+/// Moves the errors that a condition's settings caused in a source file to the `.ron` key
+/// that set them: the override whose path (or last segment) the diagnostic names or spans,
+/// else the only override in force, else the `overrides` key; for a world without
+/// overrides, the layout. The source location stays, as a related label and in the help.
+fn place(
+    checked: &Checked,
+    diags: Vec<Diagnostic>,
+    anchors: &Anchors,
+    paths: &[&String],
+    world: bool,
+) -> Vec<Diagnostic> {
+    let sources = checked.sources();
+    let ron = anchors.condition.file;
+    diags
+        .into_iter()
+        .map(|mut d| {
+            let span = d.primary.span;
+            if span.file == ron || span.is_empty() {
+                return d;
+            }
+            let file = sources.get(span.file);
+            let under = file
+                .text
+                .get(span.start as usize..span.end as usize)
+                .unwrap_or("");
+            let names = |p: &str| {
+                let last = p.rsplit('.').next().unwrap_or(p);
+                d.message.contains(&format!("`{p}`")) || under == p || under == last
+            };
+            let named: Vec<&String> = paths.iter().copied().filter(|p| names(p)).collect();
+            let anchor = match (&named[..], paths) {
+                ([one], _) | ([], [one]) => anchors.overrides.get(one.as_str()).copied(),
+                // Nothing was overridden: a world's problem is its layout's; a graph's is
+                // not the experiment's to place.
+                ([], []) if world => anchors.layout,
+                ([], []) => None,
+                _ => anchors.overrides_key,
+            };
+            let Some(anchor) = anchor else {
+                return d;
+            };
+            let (line, col) = sources.line_col(span.file, span.start);
+            let place = format!("{}:{line}:{col}", file.name);
+            let used = if d.primary.message.is_empty() {
+                "used here, from the experiment".to_string()
+            } else {
+                d.primary.message.clone()
+            };
+            d.secondary.insert(
+                0,
+                crate::diag::Label {
+                    span,
+                    message: used.clone(),
+                },
+            );
+            d.primary = crate::diag::Label {
+                span: anchor,
+                message: if paths.is_empty() {
+                    "this layout".into()
+                } else {
+                    "set here".into()
+                },
+            };
+            let note = format!("{place}: {used}");
+            d.help = Some(match d.help.take() {
+                Some(h) => format!("{h}; {note}"),
+                None => note,
+            });
+            d
+        })
+        .collect()
+}
+
+/// Adds `d` to `diags` unless the same problem is there already (same code, message and
+/// place, as an error in `defaults` is for every condition that inherits it); the related
+/// labels of a repeat join the first.
+pub fn merge(diags: &mut Vec<Diagnostic>, d: Diagnostic) {
+    match diags
+        .iter_mut()
+        .find(|o| o.code == d.code && o.message == d.message && o.primary.span == d.primary.span)
+    {
+        Some(o) => {
+            for l in d.secondary {
+                if !o.secondary.contains(&l) {
+                    o.secondary.push(l);
+                }
+            }
+        }
+        None => diags.push(d),
+    }
 }
 
 /// Splits overrides between the graph and the world by the parameters each declares
@@ -536,4 +728,61 @@ fn behaviour_ticks(names: &[String], m: &crate::sim::metrics::RobotMetrics) -> V
         out.push(("none".to_string(), rest));
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::params::{PARAMS, all_params};
+
+    #[test]
+    fn every_settable_parameter_is_set_and_every_other_refused() {
+        for info in PARAMS {
+            let mut p = SimParams::default();
+            let value = info.max;
+            let r = set_sim_parameter(&mut p, info.name, Quantity::plain(value));
+            if info.settable {
+                assert_eq!(r, Ok(()), "{}", info.name);
+                let (_, got) = all_params(&p)
+                    .into_iter()
+                    .find(|(n, _)| *n == info.name)
+                    .unwrap();
+                // f32 fields hold the nearest f32 (`all_params` reads its shortest decimal).
+                assert!(
+                    (got - value).abs() <= 1e-6 * value.abs(),
+                    "{} was not set: {got}",
+                    info.name
+                );
+            } else {
+                assert!(matches!(r, Err(SimParamError::Range(_))), "{}", info.name);
+            }
+        }
+    }
+
+    #[test]
+    fn out_of_range_values_are_refused() {
+        let mut p = SimParams::default();
+        for (name, v) in [
+            ("proximity_noise", 5.0),
+            ("rab_drop", 1.5),
+            ("rab_drop", -0.1),
+            ("max_wheel_speed", 0.5),
+            ("max_wheel_speed", 0.0),
+            ("camera_range", 1e39),
+            ("camera_range", f64::NAN),
+            ("odometry_error", 0.95),
+        ] {
+            let e = set_sim_parameter(&mut p, name, Quantity::plain(v)).unwrap_err();
+            assert!(matches!(e, SimParamError::Range(_)), "{name} = {v}");
+        }
+        assert_eq!(p, SimParams::default(), "nothing was set");
+        let e = set_sim_parameter(&mut p, "proximity_noise", Quantity::plain(5.0)).unwrap_err();
+        assert!(e.message().contains("write 0.05 for 5%"), "{}", e.message());
+        let e = set_sim_parameter(&mut p, "proximty_noise", Quantity::plain(0.1)).unwrap_err();
+        assert!(e.message().contains("did you mean `sim.proximity_noise`"));
+        let e = set_sim_parameter(&mut p, "camera_range", Quantity::parse("2 s").unwrap());
+        assert!(matches!(e, Err(SimParamError::Unit(_))), "{e:?}");
+        set_sim_parameter(&mut p, "camera_range", Quantity::parse("50 cm").unwrap()).unwrap();
+        assert_eq!(p.camera_range, 0.5);
+    }
 }

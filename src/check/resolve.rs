@@ -299,6 +299,32 @@ impl<'c, 'p> Builder<'c, 'p> {
         Some(id)
     }
 
+    /// Whether `kind` is an actuator device some concept already binds (one wheel or radio
+    /// drives one actuator concept: the compiler's `DuplicateActuator`), after a diagnostic
+    /// at `name`.
+    fn bound_twice(&self, kind: &ConceptKind, name: &ast::Ident) -> bool {
+        if !matches!(kind, ConceptKind::Wheel(_) | ConceptKind::Broadcast) {
+            return false;
+        }
+        let Some(first) = self.concepts.iter().find(|c| c.kind == *kind) else {
+            return false;
+        };
+        let device = kind.binding().map(|b| b.name()).unwrap_or_default();
+        self.cx.emit(
+            names::DUPLICATE_DEFINITION
+                .at(
+                    name.span,
+                    format!(
+                        "`{}` binds {device}, which `{}` already binds",
+                        name.name, first.name
+                    ),
+                )
+                .with_label("second actuator of the same device")
+                .with_help(format!("use `{}` here, or bind another device", first.name)),
+        );
+        true
+    }
+
     fn local_value(&self, s: usize, p: &ast::Path) -> Option<LocalValue> {
         let scope = &self.scopes[s];
         if p.segments.len() == 1 {
@@ -359,6 +385,10 @@ impl<'c, 'p> Builder<'c, 'p> {
                 span: p.span,
             };
             let (kind, range, dim) = self.device(&call)?;
+            if self.bound_twice(&kind, &p.segments[0]) {
+                self.define(s, &p.segments[0]);
+                return None;
+            }
             return self.declare(s, &p.segments[0], kind, range, dim);
         }
         if self.scopes[s].consts.contains_key(&full) {
@@ -443,6 +473,10 @@ impl<'c, 'p> Builder<'c, 'p> {
                                 )
                                 .with_label(format!("declared as {what}")),
                         );
+                        continue;
+                    }
+                    if self.bound_twice(&kind, name) {
+                        self.define(s, name);
                         continue;
                     }
                     self.declare(s, name, kind, range, dim);

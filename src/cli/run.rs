@@ -563,7 +563,11 @@ impl RunArgs {
         )?;
         let trials_file = append(&csv)?;
         let meetings_path = dir.join(MEETINGS);
-        let meetings_file = if load.prepared.iter().any(|p| !p.plan.landmarks.is_empty()) {
+        let meetings_file = if load
+            .prepared
+            .iter()
+            .any(|p| p.plan.landmarks().next().is_some())
+        {
             write(
                 &meetings_path,
                 &results::canonical_meetings_csv(&order(exp), done.trials.values()),

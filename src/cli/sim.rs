@@ -393,7 +393,7 @@ impl SimArgs {
                 out.page = Some(page);
             }
             let mut r = prepared.result(trial, seed, &outcome);
-            if !prepared.plan.landmarks.is_empty() {
+            if prepared.plan.landmarks().next().is_some() {
                 // Meetings are recorded by `Prepared::run`; re-run untraced for them (same
                 // seed, same trial).
                 r = prepared
@@ -468,7 +468,7 @@ impl SimArgs {
             &self.overrides,
         )?;
         let mut prepared = prepare(&checked, &cond)?;
-        let prior_node = prepared.plan.knowledge.iter().any(|k| !k.learn);
+        let prior_node = prepared.plan.knowledge().any(|(_, k)| !k.learn);
         if prior_node && self.knowledge.is_none() {
             let fits = fitting_tables(&checked, &prepared.world);
             match fits.as_slice() {

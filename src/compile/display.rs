@@ -3,7 +3,7 @@
 use std::fmt::Write;
 
 use crate::check::model::{Activation, Combine, ConceptKind, Dominate, Exchange, UpdateRule};
-use crate::compile::plan::{GateOp, NodeId, Plan, PlanOperand};
+use crate::compile::plan::{GateOp, NodeId, Plan, PlanOperand, SlotKind};
 use crate::math::Real;
 
 fn update(u: UpdateRule) -> String {
@@ -233,99 +233,85 @@ pub fn render_plan(plan: &Plan) -> String {
         }
     }
 
-    let any_slot = !(plan.timers.is_empty()
-        && plan.randoms.is_empty()
-        && plan.latches.is_empty()
-        && plan.counters.is_empty()
-        && plan.knowledge.is_empty()
-        && plan.landmarks.is_empty());
-    if any_slot {
+    if !plan.slots.is_empty() {
         let _ = writeln!(w, "\nslots:");
     }
-    for t in &plan.timers {
-        let phases: Vec<String> = t
-            .phases
-            .iter()
-            .map(|(p, d)| format!("{p} = {}", seconds(plan, *d)))
-            .collect();
-        let _ = writeln!(
-            w,
-            "  timer {}: alternate({})",
-            plan.name(t.node),
-            phases.join(", ")
-        );
-    }
-    for r in &plan.randoms {
-        let _ = writeln!(
-            w,
-            "  random {}: uniform({}, {}) every {} tick{}",
-            plan.name(r.node),
-            operand(plan, r.lo),
-            operand(plan, r.hi),
-            r.period,
-            if r.period == 1 { "" } else { "s" }
-        );
-    }
-    for l in &plan.latches {
-        let _ = writeln!(
-            w,
-            "  latch {}: set {}, reset {}",
-            plan.name(l.node),
-            plan.name(l.set),
-            name_or(plan, l.reset)
-        );
-    }
-    for c in &plan.counters {
-        let _ = writeln!(
-            w,
-            "  counter {}: count {}, reset {}",
-            plan.name(c.node),
-            plan.name(c.input),
-            name_or(plan, c.reset)
-        );
-    }
-    for k in &plan.knowledge {
-        let ex = match k.exchange {
-            Exchange::None => "none",
-            Exchange::Learned => "learned",
-            Exchange::Estimate => "estimate",
+    // Grouped by catalogue kind (timers first, then randoms, ...), each in slot order.
+    let mut slots: Vec<_> = plan.slots.iter().collect();
+    slots.sort_by_key(|s| s.kind.kind() as usize);
+    for slot in slots {
+        let name = plan.name(slot.node);
+        let _ = match &slot.kind {
+            SlotKind::Timer(t) => {
+                let phases: Vec<String> = t
+                    .phases
+                    .iter()
+                    .map(|(p, d)| format!("{p} = {}", seconds(plan, *d)))
+                    .collect();
+                writeln!(w, "  timer {name}: alternate({})", phases.join(", "))
+            }
+            SlotKind::Random(r) => writeln!(
+                w,
+                "  random {name}: uniform({}, {}) every {} tick{}",
+                operand(plan, r.lo),
+                operand(plan, r.hi),
+                r.period,
+                if r.period == 1 { "" } else { "s" }
+            ),
+            SlotKind::Latch(l) => writeln!(
+                w,
+                "  latch {name}: set {}, reset {}",
+                plan.name(l.set),
+                name_or(plan, l.reset)
+            ),
+            SlotKind::Counter(c) => writeln!(
+                w,
+                "  counter {name}: count {}, reset {}",
+                plan.name(c.input),
+                name_or(plan, c.reset)
+            ),
+            SlotKind::Knowledge(k) => {
+                let ex = match k.exchange {
+                    Exchange::None => "none",
+                    Exchange::Learned => "learned",
+                    Exchange::Estimate => "estimate",
+                };
+                writeln!(
+                    w,
+                    "  knowledge {name}: learn {}, exchange {ex}, sightings {}, on_target {}, on_gateway {}, messages {}, radio {}",
+                    k.learn,
+                    plan.name(k.sightings),
+                    name_or(plan, k.on_target),
+                    name_or(plan, k.on_gateway),
+                    name_or(plan, k.messages),
+                    name_or(plan, k.radio)
+                )
+            }
+            SlotKind::Landmarks(m) => {
+                let c = &m.config;
+                writeln!(
+                    w,
+                    "  landmarks {name}: threshold {} m, belief {} m, dominate {}, record {}, hops {}, steps {}/{}/{} s, sightings {}, odometry {}, on_target {}, messages {}, radio {}, turn {}",
+                    number(c.threshold),
+                    number(c.belief),
+                    match c.dominate {
+                        Dominate::Near => "near",
+                        Dominate::Far => "far",
+                    },
+                    c.record,
+                    c.hops,
+                    number(c.near_step),
+                    number(c.far_step),
+                    number(c.unclear_step),
+                    plan.name(m.sightings),
+                    plan.name(m.odometry),
+                    name_or(plan, m.on_target),
+                    name_or(plan, m.messages),
+                    name_or(plan, m.radio),
+                    name_or(plan, m.turn)
+                )
+            }
         };
-        let _ = writeln!(
-            w,
-            "  knowledge {}: learn {}, exchange {ex}, sightings {}, on_target {}, on_gateway {}, messages {}, radio {}",
-            plan.name(k.node),
-            k.learn,
-            plan.name(k.sightings),
-            name_or(plan, k.on_target),
-            name_or(plan, k.on_gateway),
-            name_or(plan, k.messages),
-            name_or(plan, k.radio)
-        );
-    }
-    for m in &plan.landmarks {
-        let c = &m.config;
-        let _ = writeln!(
-            w,
-            "  landmarks {}: threshold {} m, belief {} m, dominate {}, record {}, hops {}, steps {}/{}/{} s, sightings {}, odometry {}, on_target {}, messages {}, radio {}, turn {}",
-            plan.name(m.node),
-            number(c.threshold),
-            number(c.belief),
-            match c.dominate {
-                Dominate::Near => "near",
-                Dominate::Far => "far",
-            },
-            c.record,
-            c.hops,
-            number(c.near_step),
-            number(c.far_step),
-            number(c.unclear_step),
-            plan.name(m.sightings),
-            plan.name(m.odometry),
-            name_or(plan, m.on_target),
-            name_or(plan, m.messages),
-            name_or(plan, m.radio),
-            name_or(plan, m.turn)
-        );
     }
     s
 }

@@ -19,12 +19,12 @@ use crate::compile::hmm_slot::{
 use crate::compile::landmark_slot::LandmarkRuntime;
 use crate::compile::plan::{
     ActuatorId, ActuatorKind, GateId, NodeId, NodeKind, Plan, PlanEdge, PlanNode, PlanOperand,
-    RandomSlot, SlotId, run_gate_program, seconds_to_ticks,
+    RandomSlot, SlotKind, SlotOutput, run_gate_program, seconds_to_ticks,
 };
 use crate::knowledge::landmarks::{LandmarkInputs, LandmarkOutputs, Mark, Meeting};
 use crate::math::Real;
 use crate::nodes::state::step_latch;
-use crate::nodes::{KnowledgeOutput, LandmarkOutput};
+use crate::nodes::{Kind, KnowledgeOutput, LandmarkOutput};
 use crate::rng::Rng;
 use crate::sim::frame::{ActuatorFrame, Controller, SensorFrame};
 
@@ -35,7 +35,8 @@ pub use crate::nodes::state::{CounterState, RandomState, TimerState};
 ///
 /// Node values are node-major for feedforward plans, `values[node * robots + robot]`, and
 /// robot-major for iterative rules, `values[robot * n + node]` ([`SwarmState::index`]).
-/// Slot states are slot-major: `timers[slot * robots + robot]`.
+/// Slot states are kept by kind, slot-major: the timer of rank `i` ([`crate::compile::plan::Slot::index`])
+/// holds `timers[i * robots + robot]`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SwarmState {
     pub robots: usize,
@@ -67,12 +68,12 @@ impl SwarmState {
             node_major: matches!(plan.update, UpdateRule::FeedForward),
             values: vec![0.0; robots * n],
             prev: vec![0.0; robots * n],
-            timers: vec![TimerState::default(); plan.timers.len() * robots],
-            randoms: vec![RandomState::default(); plan.randoms.len() * robots],
-            latches: vec![false; plan.latches.len() * robots],
-            counters: vec![CounterState::default(); plan.counters.len() * robots],
-            knowledge: vec![KnowledgeValues::NONE; plan.knowledge.len() * robots],
-            landmarks: vec![LandmarkOutputs::NONE; plan.landmarks.len() * robots],
+            timers: vec![TimerState::default(); plan.count(Kind::Timer) * robots],
+            randoms: vec![RandomState::default(); plan.count(Kind::Random) * robots],
+            latches: vec![false; plan.count(Kind::Latch) * robots],
+            counters: vec![CounterState::default(); plan.count(Kind::Counter) * robots],
+            knowledge: vec![KnowledgeValues::NONE; plan.count(Kind::Hmm) * robots],
+            landmarks: vec![LandmarkOutputs::NONE; plan.count(Kind::Landmarks) * robots],
             tick: 0,
         }
     }
@@ -115,9 +116,8 @@ pub struct PlanController {
     /// Feedforward: every gate's mask as a column per gate (`gates + 1` columns of `robots`
     /// values, the last all 1), filled from the chosen rows before the actuators run.
     gate_cols: Vec<Real>,
-    /// Feedforward scratch: the node being computed, one value per robot, and whether any
-    /// edge drove it (max and min combines).
-    column: Vec<Real>,
+    /// Feedforward scratch: whether any edge drove the node being computed, per robot (max
+    /// and min combines).
     driven: Vec<bool>,
     /// Scratch for the iterative rules: one robot's next round.
     next: Vec<Real>,
@@ -130,10 +130,21 @@ pub struct PlanController {
     /// Actuator indices of the wheels, for the trace rule.
     left_act: Option<ActuatorId>,
     right_act: Option<ActuatorId>,
-    /// Per knowledge node: its broadcast actuator has no incoming edge, so it is always open.
-    radio_open_always: Vec<bool>,
-    /// The same per landmark node.
-    landmark_radio_open_always: Vec<bool>,
+    /// The knowledge nodes, then the landmark nodes, in slot order: what each contributes
+    /// to the actuator frame (`knows`, `estimate`, `broadcast`).
+    senders: Vec<Sender>,
+}
+
+/// A knowledge or landmark node as the actuator frame sees it.
+#[derive(Clone, Copy, Debug)]
+struct Sender {
+    /// A knowledge (HMM) node, else a landmark node.
+    knowledge: bool,
+    /// Its rank among the slots of its kind.
+    index: usize,
+    radio: Option<NodeId>,
+    /// Its broadcast actuator has no incoming edge, so it is always open.
+    always: bool,
 }
 
 impl PlanController {
@@ -162,15 +173,22 @@ impl PlanController {
         use crate::check::model::Side;
         let left_act = act(ActuatorKind::Wheel(Side::Left));
         let right_act = act(ActuatorKind::Wheel(Side::Right));
-        let radio_open_always = plan
-            .knowledge
-            .iter()
-            .map(|k| k.radio.is_none_or(|r| plan.incoming(r).is_empty()))
-            .collect();
-        let landmark_radio_open_always = plan
-            .landmarks
-            .iter()
-            .map(|k| k.radio.is_none_or(|r| plan.incoming(r).is_empty()))
+        let always = |radio: Option<NodeId>| radio.is_none_or(|r| plan.incoming(r).is_empty());
+        let senders = plan
+            .knowledge()
+            .enumerate()
+            .map(|(index, (_, k))| Sender {
+                knowledge: true,
+                index,
+                radio: k.radio,
+                always: always(k.radio),
+            })
+            .chain(plan.landmarks().enumerate().map(|(index, (_, l))| Sender {
+                knowledge: false,
+                index,
+                radio: l.radio,
+                always: always(l.radio),
+            }))
             .collect();
         let sources = plan
             .nodes
@@ -196,7 +214,6 @@ impl PlanController {
             winner: vec![u16::MAX; plan.actuators.len() * robots],
             rows: vec![usize::MAX; robots],
             gate_cols: vec![1.0; stride * robots],
-            column: vec![0.0; robots],
             driven: vec![false; robots],
             next: vec![0.0; n],
             sources,
@@ -204,8 +221,7 @@ impl PlanController {
             gate_step,
             left_act,
             right_act,
-            radio_open_always,
-            landmark_radio_open_always,
+            senders,
             landmarks,
             plan,
             state,
@@ -233,7 +249,7 @@ impl PlanController {
 
     /// Whether some node of the plan records events (today: a landmark node's meetings).
     pub fn records_events(&self) -> bool {
-        !self.plan.landmarks.is_empty()
+        self.plan.count(Kind::Landmarks) > 0
     }
 
     /// The events every node recorded in the last tick, in slot order: the one drain the
@@ -321,37 +337,30 @@ impl Slots<'_> {
     /// `vals` (robot `r`'s values).
     #[inline(always)]
     fn update<V: Vals + ?Sized>(&mut self, kind: NodeKind, r: usize, vals: &V) {
-        let robots = self.robots;
-        match kind {
-            NodeKind::Timer(s) => {
-                let spec = &self.plan.timers[s.0 as usize];
-                let st = &mut self.timers[s.0 as usize * robots + r];
-                st.step(spec.phases.len() as u32, |phase| {
+        let NodeKind::Slot(s) = kind else {
+            return;
+        };
+        let slot = &self.plan.slots[s.0 as usize];
+        let k = slot.index as usize * self.robots + r;
+        match &slot.kind {
+            SlotKind::Timer(spec) => {
+                self.timers[k].step(spec.phases.len() as u32, |phase| {
                     seconds_to_ticks(operand(spec.phases[phase as usize].1, vals))
                 });
             }
-            NodeKind::Random(s) => {
-                let spec = self.plan.randoms[s.0 as usize];
-                let st = &mut self.randoms[s.0 as usize * robots + r];
-                step_random(spec, st, vals, self.rng);
-            }
-            NodeKind::Latch(s) => {
-                let spec = self.plan.latches[s.0 as usize];
-                let st = &mut self.latches[s.0 as usize * robots + r];
-                step_latch(st, vals.at(spec.set) > 0.5, || {
+            SlotKind::Random(spec) => step_random(*spec, &mut self.randoms[k], vals, self.rng),
+            SlotKind::Latch(spec) => {
+                step_latch(&mut self.latches[k], vals.at(spec.set) > 0.5, || {
                     spec.reset.is_some_and(|x| vals.at(x) > 0.5)
                 });
             }
-            NodeKind::Counter(s) => {
-                let spec = self.plan.counters[s.0 as usize];
-                let st = &mut self.counters[s.0 as usize * robots + r];
-                st.step(
+            SlotKind::Counter(spec) => {
+                self.counters[k].step(
                     vals.at(spec.input) > 0.5,
                     spec.reset.is_some_and(|x| vals.at(x) > 0.5),
                 );
             }
-            NodeKind::Knowledge(s) => {
-                let spec = &self.plan.knowledge[s.0 as usize];
+            SlotKind::Knowledge(spec) => {
                 let frame = self.frame;
                 // An unbound flag falls back to the raw sensor.
                 let flag = |n: Option<NodeId>, raw: &[bool]| match n {
@@ -369,12 +378,11 @@ impl Slots<'_> {
                     on_gateway: flag(spec.on_gateway, &frame.on_gateway),
                 };
                 // Written in place: returning the outputs by value costs a stalled copy.
-                let out = &mut self.kvals[s.0 as usize * robots + r];
+                let out = &mut self.kvals[k];
                 self.knowledge
-                    .step_into(s.0 as usize, r, &inputs, self.rng, out);
+                    .step_into(slot.index as usize, r, &inputs, self.rng, out);
             }
-            NodeKind::Landmarks(s) => {
-                let spec = &self.plan.landmarks[s.0 as usize];
+            SlotKind::Landmarks(spec) => {
                 let frame = self.frame;
                 let inputs = LandmarkInputs {
                     sightings: frame.sightings(r),
@@ -390,10 +398,10 @@ impl Slots<'_> {
                     },
                     turn: spec.turn.is_some_and(|n| vals.at(n) > 0.5),
                 };
-                self.lvals[s.0 as usize * robots + r] =
-                    self.landmarks.step(s.0 as usize, r, &inputs, self.rng);
+                self.lvals[k] = self
+                    .landmarks
+                    .step(slot.index as usize, r, &inputs, self.rng);
             }
-            _ => {}
         }
     }
 
@@ -402,43 +410,79 @@ impl Slots<'_> {
     #[inline(always)]
     fn eval_node(&mut self, kind: NodeKind, values: &[Real], out: &mut [Real]) {
         let robots = self.robots;
-        let col = |s: SlotId| s.0 as usize * robots..(s.0 as usize + 1) * robots;
+        let plan = self.plan;
+        let col = |index: u32| index as usize * robots..(index as usize + 1) * robots;
+        // One loop per node (the kind is matched once per node, not once per robot).
         match kind {
-            // The common kinds get their own loops (one branch per node, not per robot);
-            // they behave exactly as `update` + `value`.
-            NodeKind::TimerPhase { timer, phase } => {
-                for (o, t) in out.iter_mut().zip(&self.timers[col(timer)]) {
-                    *o = (t.phase == phase) as u8 as Real;
-                }
-            }
-            NodeKind::Random(s) => {
-                let spec = self.plan.randoms[s.0 as usize];
-                for (r, (o, st)) in out.iter_mut().zip(&mut self.randoms[col(s)]).enumerate() {
-                    step_random(spec, st, &Strided { values, robots, r }, self.rng);
-                    *o = st.value;
-                }
-            }
-            NodeKind::KnowledgeOut { node, output } => {
-                let ks = &self.kvals[col(node)];
-                for (o, k) in out.iter_mut().zip(ks) {
-                    *o = knowledge_output(k, output);
-                }
-            }
-            NodeKind::LandmarkOut { node, output } => {
-                let ls = &self.lvals[col(node)];
-                for (o, m) in out.iter_mut().zip(ls) {
-                    *o = landmark_output(m, output);
-                }
-            }
-            _ => {
-                let stateful = kind.is_stateful();
-                for (r, o) in out.iter_mut().enumerate() {
-                    if stateful {
-                        self.update(kind, r, &Strided { values, robots, r });
+            NodeKind::Output { slot, output } => {
+                let cols = col(plan.slots[slot.0 as usize].index);
+                match output {
+                    SlotOutput::Phase(phase) => {
+                        for (o, t) in out.iter_mut().zip(&self.timers[cols]) {
+                            *o = (t.phase == phase) as u8 as Real;
+                        }
                     }
-                    *o = self.value(kind, r).unwrap_or(0.0);
+                    SlotOutput::Knowledge(output) => {
+                        for (o, k) in out.iter_mut().zip(&self.kvals[cols]) {
+                            *o = knowledge_output(k, output);
+                        }
+                    }
+                    SlotOutput::Landmark(output) => {
+                        for (o, m) in out.iter_mut().zip(&self.lvals[cols]) {
+                            *o = landmark_output(m, output);
+                        }
+                    }
                 }
             }
+            NodeKind::Slot(s) => {
+                let slot = &plan.slots[s.0 as usize];
+                let cols = col(slot.index);
+                let node_col = |n: NodeId| column(values, n.0 as usize, robots);
+                match &slot.kind {
+                    SlotKind::Timer(spec) => {
+                        let phases = spec.phases.len() as u32;
+                        let states = &mut self.timers[cols];
+                        for (r, (o, st)) in out.iter_mut().zip(states).enumerate() {
+                            let vals = Strided { values, robots, r };
+                            st.step(phases, |phase| {
+                                seconds_to_ticks(operand(spec.phases[phase as usize].1, &vals))
+                            });
+                            *o = st.phase as Real;
+                        }
+                    }
+                    SlotKind::Random(spec) => {
+                        let states = &mut self.randoms[cols];
+                        for (r, (o, st)) in out.iter_mut().zip(states).enumerate() {
+                            step_random(*spec, st, &Strided { values, robots, r }, self.rng);
+                            *o = st.value;
+                        }
+                    }
+                    SlotKind::Latch(spec) => {
+                        let (set, reset) = (node_col(spec.set), spec.reset.map(node_col));
+                        let states = &mut self.latches[cols];
+                        for (r, (o, st)) in out.iter_mut().zip(states).enumerate() {
+                            step_latch(st, set[r] > 0.5, || reset.is_some_and(|x| x[r] > 0.5));
+                            *o = *st as u8 as Real;
+                        }
+                    }
+                    SlotKind::Counter(spec) => {
+                        let (input, reset) = (node_col(spec.input), spec.reset.map(node_col));
+                        let states = &mut self.counters[cols];
+                        for (r, (o, st)) in out.iter_mut().zip(states).enumerate() {
+                            st.step(input[r] > 0.5, reset.is_some_and(|x| x[r] > 0.5));
+                            *o = st.count as Real;
+                        }
+                    }
+                    SlotKind::Knowledge(_) | SlotKind::Landmarks(_) => {
+                        for (r, o) in out.iter_mut().enumerate() {
+                            self.update(kind, r, &Strided { values, robots, r });
+                            *o = self.value(kind, r).unwrap_or(0.0);
+                        }
+                    }
+                }
+            }
+            // Sources, the constant and computed nodes are not evaluated here.
+            _ => out.fill(0.0),
         }
     }
 
@@ -446,24 +490,23 @@ impl Slots<'_> {
     /// for other nodes.
     #[inline(always)]
     fn value(&self, kind: NodeKind, r: usize) -> Option<Real> {
-        let robots = self.robots;
-        let v = match kind {
-            NodeKind::Timer(s) => self.timers[s.0 as usize * robots + r].phase as Real,
-            NodeKind::TimerPhase { timer, phase } => {
-                (self.timers[timer.0 as usize * robots + r].phase == phase) as u8 as Real
-            }
-            NodeKind::Random(s) => self.randoms[s.0 as usize * robots + r].value,
-            NodeKind::Latch(s) => self.latches[s.0 as usize * robots + r] as u8 as Real,
-            NodeKind::Counter(s) => self.counters[s.0 as usize * robots + r].count as Real,
-            NodeKind::Knowledge(s) => self.kvals[s.0 as usize * robots + r].confidence,
-            NodeKind::KnowledgeOut { node, output } => {
-                knowledge_output(&self.kvals[node.0 as usize * robots + r], output)
-            }
-            NodeKind::Landmarks(s) => self.lvals[s.0 as usize * robots + r].step,
-            NodeKind::LandmarkOut { node, output } => {
-                landmark_output(&self.lvals[node.0 as usize * robots + r], output)
-            }
+        let (slot, output) = match kind {
+            NodeKind::Slot(s) => (s, None),
+            NodeKind::Output { slot, output } => (slot, Some(output)),
             _ => return None,
+        };
+        let slot = &self.plan.slots[slot.0 as usize];
+        let k = slot.index as usize * self.robots + r;
+        let v = match (output, &slot.kind) {
+            (None, SlotKind::Timer(_)) => self.timers[k].phase as Real,
+            (None, SlotKind::Random(_)) => self.randoms[k].value,
+            (None, SlotKind::Latch(_)) => self.latches[k] as u8 as Real,
+            (None, SlotKind::Counter(_)) => self.counters[k].count as Real,
+            (None, SlotKind::Knowledge(_)) => self.kvals[k].confidence,
+            (None, SlotKind::Landmarks(_)) => self.lvals[k].step,
+            (Some(SlotOutput::Phase(p)), _) => (self.timers[k].phase == p) as u8 as Real,
+            (Some(SlotOutput::Knowledge(o)), _) => knowledge_output(&self.kvals[k], o),
+            (Some(SlotOutput::Landmark(o)), _) => landmark_output(&self.lvals[k], o),
         };
         Some(v)
     }
@@ -950,10 +993,13 @@ impl Controller for PlanController {
                                     *row |= ((v > 0.5) as usize) << bit;
                                 }
                             }
-                            for (r, &row) in rows.iter().enumerate() {
-                                let mask = &t.gates[row * t.stride..(row + 1) * t.stride];
-                                for (g, &m) in mask.iter().enumerate() {
-                                    self.gate_cols[g * robots + r] = m;
+                            // Gate by gate, a gather from the table (no stores that
+                            // alias the table, so no reloads or bounds checks per value).
+                            let (table, stride) = (&t.gates[..], t.stride);
+                            for (g, col) in self.gate_cols.chunks_exact_mut(robots).enumerate() {
+                                let Some(gcol) = table.get(g..) else { break };
+                                for (o, &row) in col.iter_mut().zip(rows.iter()) {
+                                    *o = gcol.get(row * stride).copied().unwrap_or(1.0);
                                 }
                             }
                         } else {
@@ -975,21 +1021,25 @@ impl Controller for PlanController {
                         break;
                     };
                     let node = &plan.nodes[i];
+                    // The node writes its own column in place: everything it reads this
+                    // tick comes earlier in the evaluation order (the one dependency
+                    // graph), so `done` holds it.
+                    let (done, rest) = values.split_at_mut(i * robots);
+                    let out = &mut rest[..robots];
                     if node.kind.is_computed() {
                         let edges = &plan.edges[node.edge_start as usize..node.edge_end as usize];
                         combine_swarm(
                             node,
                             edges,
-                            values,
+                            done,
                             prev,
                             &self.gate_cols,
-                            &mut self.column,
+                            out,
                             &mut self.driven,
                         );
                     } else {
-                        slots.eval_node(node.kind, values, &mut self.column);
+                        slots.eval_node(node.kind, done, out);
                     }
-                    values[i * robots..(i + 1) * robots].copy_from_slice(&self.column);
                 }
             }
             UpdateRule::Kosko { .. } => each_robot_iterate!(0),
@@ -1025,7 +1075,7 @@ impl Controller for PlanController {
                 _ => pick(&self.winner[r * na..(r + 1) * na]),
             };
         }
-        if plan.knowledge.is_empty() && plan.landmarks.is_empty() {
+        if self.senders.is_empty() {
             out.knows.fill(false);
             out.estimate.fill(u16::MAX);
             out.broadcast.fill(None);
@@ -1037,27 +1087,21 @@ impl Controller for PlanController {
                 let mut knows = false;
                 let mut estimate = u16::MAX;
                 let mut broadcast = None;
-                for (k, slot) in plan.knowledge.iter().enumerate() {
-                    let kv = &slots.kvals[k * robots + r];
-                    knows |= kv.knows;
-                    if estimate == u16::MAX {
-                        estimate = kv.state;
-                    }
-                    if broadcast.is_none()
-                        && slot.radio.is_some()
-                        && open(slot.radio, self.radio_open_always[k], r)
-                    {
-                        broadcast = kv.broadcast;
-                    }
-                }
-                for (k, slot) in plan.landmarks.iter().enumerate() {
-                    let lv = &slots.lvals[k * robots + r];
-                    knows |= lv.knows;
-                    if broadcast.is_none()
-                        && slot.radio.is_some()
-                        && open(slot.radio, self.landmark_radio_open_always[k], r)
-                    {
-                        broadcast = lv.broadcast;
+                for s in &self.senders {
+                    let k = s.index * robots + r;
+                    let (node_knows, payload) = if s.knowledge {
+                        let kv = &slots.kvals[k];
+                        if estimate == u16::MAX {
+                            estimate = kv.state;
+                        }
+                        (kv.knows, kv.broadcast)
+                    } else {
+                        let lv = &slots.lvals[k];
+                        (lv.knows, lv.broadcast)
+                    };
+                    knows |= node_knows;
+                    if broadcast.is_none() && s.radio.is_some() && open(s.radio, s.always, r) {
+                        broadcast = payload;
                     }
                 }
                 out.knows[r] = knows;

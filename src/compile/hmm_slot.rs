@@ -47,9 +47,8 @@ impl KnowledgeRuntime {
     /// One [`SwarmKnowledge`] per knowledge slot of `plan`, in slot order.
     pub fn new(plan: &Plan, binding: KnowledgeBinding, robots: usize) -> KnowledgeRuntime {
         let nodes = plan
-            .knowledge
-            .iter()
-            .map(|k| {
+            .knowledge()
+            .map(|(_, k)| {
                 SwarmKnowledge::new(
                     KnowledgeConfig {
                         learn: k.learn,

@@ -32,9 +32,8 @@ impl LandmarkRuntime {
     /// classes through `landmark_of_blob` (see [`landmark_of_blob`]).
     pub fn new(plan: &Plan, landmark_of_blob: &[Option<u16>], robots: usize) -> LandmarkRuntime {
         let nodes = plan
-            .landmarks
-            .iter()
-            .map(|m| SwarmLandmarks::new(m.config, landmark_of_blob.to_vec(), robots))
+            .landmarks()
+            .map(|(_, m)| SwarmLandmarks::new(m.config, landmark_of_blob.to_vec(), robots))
             .collect();
         LandmarkRuntime { nodes }
     }

@@ -16,7 +16,7 @@ use crate::knowledge::landmarks::LandmarkConfig;
 // The selection program and its table, split out; re-exported where they always were.
 pub use crate::compile::gate::{Gate, GateOp, GateTable, run_gate_program};
 use crate::math::{Real, TICK_SECONDS};
-use crate::nodes::Binding;
+use crate::nodes::{Binding, Kind};
 
 /// Index of a node in [`Plan::nodes`] (its position in the evaluation order).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -36,7 +36,7 @@ impl GateId {
     pub const NONE: GateId = GateId(u16::MAX);
 }
 
-/// Index of a stateful slot inside the slot table of its kind (timers, randoms, ...).
+/// Index of a stateful slot in [`Plan::slots`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct SlotId(pub u32);
 
@@ -91,28 +91,21 @@ pub enum NodeKind {
     One,
     /// Value from incoming edges (intermediate concepts and actuators).
     Computed,
-    /// A timer; its value is the index of its current phase.
-    Timer(SlotId),
-    /// 1 while the timer is in `phase`.
-    TimerPhase {
-        timer: SlotId,
-        phase: u32,
-    },
-    Random(SlotId),
-    Latch(SlotId),
-    Counter(SlotId),
-    /// A knowledge (HMM) node; its value is its confidence.
-    Knowledge(SlotId),
-    KnowledgeOut {
-        node: SlotId,
-        output: KnowledgeOutput,
-    },
-    /// A landmark node (section 8, item 7); its value is its step length.
-    Landmarks(SlotId),
-    LandmarkOut {
-        node: SlotId,
-        output: LandmarkOutput,
-    },
+    /// A stateful node ([`Plan::slots`]); its value is the slot's: a timer's phase index, a
+    /// random's draw, a latch's 0/1, a counter's count, a knowledge node's confidence, a
+    /// landmark node's step length.
+    Slot(SlotId),
+    /// One output of a stateful node's slot.
+    Output { slot: SlotId, output: SlotOutput },
+}
+
+/// Which output of a slot a node reads.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SlotOutput {
+    /// 1 while the timer is in this phase.
+    Phase(u32),
+    Knowledge(KnowledgeOutput),
+    Landmark(LandmarkOutput),
 }
 
 impl NodeKind {
@@ -126,15 +119,7 @@ impl NodeKind {
     }
     /// Whether the node holds a stateful slot updated once per tick.
     pub fn is_stateful(self) -> bool {
-        matches!(
-            self,
-            NodeKind::Timer(_)
-                | NodeKind::Random(_)
-                | NodeKind::Latch(_)
-                | NodeKind::Counter(_)
-                | NodeKind::Knowledge(_)
-                | NodeKind::Landmarks(_)
-        )
+        matches!(self, NodeKind::Slot(_))
     }
 }
 
@@ -185,16 +170,50 @@ pub enum PlanOperand {
     Node(NodeId),
 }
 
+/// One stateful node of the plan: its node and what it keeps. [`Plan::slots`] holds one per
+/// stateful node, in evaluation order (which is also the order of the random draws).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Slot {
+    pub node: NodeId,
+    /// The slot's rank among the slots of its kind: its column of per-robot states in
+    /// [`crate::compile::SwarmState`] and, for knowledge and landmark nodes, its runtime.
+    pub index: u32,
+    pub kind: SlotKind,
+}
+
+/// What a stateful node keeps and reads, by catalogue kind.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SlotKind {
+    Timer(TimerSlot),
+    Random(RandomSlot),
+    Latch(LatchSlot),
+    Counter(CounterSlot),
+    Knowledge(KnowledgeSlot),
+    Landmarks(LandmarkSlot),
+}
+
+impl SlotKind {
+    /// The catalogue kind.
+    pub fn kind(&self) -> Kind {
+        match self {
+            SlotKind::Timer(_) => Kind::Timer,
+            SlotKind::Random(_) => Kind::Random,
+            SlotKind::Latch(_) => Kind::Latch,
+            SlotKind::Counter(_) => Kind::Counter,
+            SlotKind::Knowledge(_) => Kind::Hmm,
+            SlotKind::Landmarks(_) => Kind::Landmarks,
+        }
+    }
+}
+
 #[derive(Clone, Debug, PartialEq)]
 pub struct TimerSlot {
-    pub node: NodeId,
     /// Phase names and durations in seconds.
     pub phases: Vec<(String, PlanOperand)>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RandomSlot {
-    pub node: NodeId,
     pub lo: PlanOperand,
     pub hi: PlanOperand,
     /// Ticks between draws, at least 1.
@@ -203,21 +222,18 @@ pub struct RandomSlot {
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LatchSlot {
-    pub node: NodeId,
     pub set: NodeId,
     pub reset: Option<NodeId>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CounterSlot {
-    pub node: NodeId,
     pub input: NodeId,
     pub reset: Option<NodeId>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct KnowledgeSlot {
-    pub node: NodeId,
     pub learn: bool,
     pub exchange: Exchange,
     pub sightings: NodeId,
@@ -231,7 +247,6 @@ pub struct KnowledgeSlot {
 /// A landmark node's configuration and inputs.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LandmarkSlot {
-    pub node: NodeId,
     pub config: LandmarkConfig,
     pub sightings: NodeId,
     pub odometry: NodeId,
@@ -288,12 +303,10 @@ pub struct Plan {
     pub behaviours: Vec<String>,
     /// Instance names, by [`InstanceId`].
     pub instances: Vec<String>,
-    pub timers: Vec<TimerSlot>,
-    pub randoms: Vec<RandomSlot>,
-    pub latches: Vec<LatchSlot>,
-    pub counters: Vec<CounterSlot>,
-    pub knowledge: Vec<KnowledgeSlot>,
-    pub landmarks: Vec<LandmarkSlot>,
+    /// The stateful nodes' slots, in evaluation order.
+    pub slots: Vec<Slot>,
+    /// `slot_counts[kind as usize]`: how many slots of each catalogue [`Kind`].
+    pub slot_counts: [u32; Kind::ALL.len()],
     /// The left and right wheels, if bound.
     pub left: Option<NodeId>,
     pub right: Option<NodeId>,
@@ -327,6 +340,24 @@ impl Plan {
     /// Name of `node`.
     pub fn name(&self, node: NodeId) -> &str {
         &self.info[node.0 as usize].name
+    }
+    /// How many slots of `kind` the plan has.
+    pub fn count(&self, kind: Kind) -> usize {
+        self.slot_counts[kind as usize] as usize
+    }
+    /// The knowledge (HMM) nodes' slots, in slot order, with their nodes.
+    pub fn knowledge(&self) -> impl Iterator<Item = (NodeId, &KnowledgeSlot)> {
+        self.slots.iter().filter_map(|s| match &s.kind {
+            SlotKind::Knowledge(k) => Some((s.node, k)),
+            _ => None,
+        })
+    }
+    /// The landmark nodes' slots, in slot order, with their nodes.
+    pub fn landmarks(&self) -> impl Iterator<Item = (NodeId, &LandmarkSlot)> {
+        self.slots.iter().filter_map(|s| match &s.kind {
+            SlotKind::Landmarks(l) => Some((s.node, l)),
+            _ => None,
+        })
     }
 }
 
@@ -503,70 +534,76 @@ pub fn compile(model: &GraphModel) -> Result<Plan, CompileError> {
     for (i, e) in model.edges.iter().enumerate() {
         by_target[e.to.0 as usize].push(i);
     }
-    let mut timers = Vec::new();
-    let mut randoms = Vec::new();
-    let mut latches = Vec::new();
-    let mut counters = Vec::new();
-    let mut knowledge = Vec::new();
-    let mut timer_slot = vec![SlotId(u32::MAX); n];
-    let mut knowledge_slot = vec![SlotId(u32::MAX); n];
-    let mut landmarks = Vec::new();
-    let mut landmark_slot = vec![SlotId(u32::MAX); n];
-    // Slots are numbered in evaluation order so that random draws follow it.
+    // One slot per stateful node, numbered in evaluation order so that random draws follow
+    // it; `slot_of[concept]` is its slot.
+    let mut slots: Vec<Slot> = Vec::new();
+    let mut slot_counts = [0u32; Kind::ALL.len()];
+    let mut slot_of = vec![SlotId(u32::MAX); n];
     for (pos, &c) in concept_at.iter().enumerate() {
         let node = NodeId(pos as u32);
-        match &model.concepts[c.0 as usize].kind {
-            ConceptKind::Timer { phases } => {
-                timer_slot[c.0 as usize] = SlotId(timers.len() as u32);
-                timers.push(TimerSlot {
-                    node,
-                    phases: phases.iter().map(|(p, d)| (p.clone(), op(d))).collect(),
-                });
-            }
-            ConceptKind::Knowledge(h) => {
-                knowledge_slot[c.0 as usize] = SlotId(knowledge.len() as u32);
-                knowledge.push(KnowledgeSlot {
-                    node,
-                    learn: h.learn,
-                    exchange: h.exchange,
-                    sightings: nd(h.sightings),
-                    on_target: h.on_target.map(nd),
-                    on_gateway: h.on_gateway.map(nd),
-                    messages: h.messages.map(nd),
-                    radio: h.radio.map(nd),
-                });
-            }
-            ConceptKind::Landmarks(m) => {
-                landmark_slot[c.0 as usize] = SlotId(landmarks.len() as u32);
-                landmarks.push(LandmarkSlot {
-                    node,
-                    config: LandmarkConfig {
-                        threshold: m.threshold,
-                        belief: m.belief,
-                        dominate: m.dominate,
-                        record: m.record,
-                        hops: m.hops,
-                        near_step: m.near_step,
-                        far_step: m.far_step,
-                        unclear_step: m.unclear_step,
-                        share: m.radio.is_some(),
-                    },
-                    sightings: nd(m.sightings),
-                    odometry: nd(m.odometry),
-                    on_target: m.on_target.map(nd),
-                    messages: m.messages.map(nd),
-                    radio: m.radio.map(nd),
-                    turn: m.turn.map(nd),
-                });
-            }
-            _ => {}
-        }
+        let kind = match &model.concepts[c.0 as usize].kind {
+            ConceptKind::Timer { phases } => SlotKind::Timer(TimerSlot {
+                phases: phases.iter().map(|(p, d)| (p.clone(), op(d))).collect(),
+            }),
+            ConceptKind::Random { lo, hi, resample } => SlotKind::Random(RandomSlot {
+                lo: op(lo),
+                hi: op(hi),
+                period: match *resample {
+                    Resample::EveryTick => 1,
+                    Resample::Every(s) => seconds_to_ticks(s),
+                },
+            }),
+            ConceptKind::Latch { set, reset } => SlotKind::Latch(LatchSlot {
+                set: nd(*set),
+                reset: reset.map(nd),
+            }),
+            ConceptKind::Counter { input, reset } => SlotKind::Counter(CounterSlot {
+                input: nd(*input),
+                reset: reset.map(nd),
+            }),
+            ConceptKind::Knowledge(h) => SlotKind::Knowledge(KnowledgeSlot {
+                learn: h.learn,
+                exchange: h.exchange,
+                sightings: nd(h.sightings),
+                on_target: h.on_target.map(nd),
+                on_gateway: h.on_gateway.map(nd),
+                messages: h.messages.map(nd),
+                radio: h.radio.map(nd),
+            }),
+            ConceptKind::Landmarks(m) => SlotKind::Landmarks(LandmarkSlot {
+                config: LandmarkConfig {
+                    threshold: m.threshold,
+                    belief: m.belief,
+                    dominate: m.dominate,
+                    record: m.record,
+                    hops: m.hops,
+                    near_step: m.near_step,
+                    far_step: m.far_step,
+                    unclear_step: m.unclear_step,
+                    share: m.radio.is_some(),
+                },
+                sightings: nd(m.sightings),
+                odometry: nd(m.odometry),
+                on_target: m.on_target.map(nd),
+                messages: m.messages.map(nd),
+                radio: m.radio.map(nd),
+                turn: m.turn.map(nd),
+            }),
+            _ => continue,
+        };
+        let count = &mut slot_counts[kind.kind() as usize];
+        slot_of[c.0 as usize] = SlotId(slots.len() as u32);
+        slots.push(Slot {
+            node,
+            index: *count,
+            kind,
+        });
+        *count += 1;
     }
     let mut nodes = Vec::with_capacity(n);
     let mut info = Vec::with_capacity(n);
     let mut edges = Vec::with_capacity(model.edges.len());
-    for (pos, &c) in concept_at.iter().enumerate() {
-        let node = NodeId(pos as u32);
+    for &c in &concept_at {
         let concept = &model.concepts[c.0 as usize];
         let kind = if c == model.one {
             NodeKind::One
@@ -577,48 +614,23 @@ pub fn compile(model: &GraphModel) -> Result<Plan, CompileError> {
                 ConceptKind::Wheel(_) | ConceptKind::Broadcast | ConceptKind::Intermediate => {
                     NodeKind::Computed
                 }
-                ConceptKind::Timer { .. } => NodeKind::Timer(timer_slot[c.0 as usize]),
-                ConceptKind::TimerPhase { timer, phase } => NodeKind::TimerPhase {
-                    timer: timer_slot[timer.0 as usize],
-                    phase: *phase,
+                ConceptKind::Timer { .. }
+                | ConceptKind::Random { .. }
+                | ConceptKind::Latch { .. }
+                | ConceptKind::Counter { .. }
+                | ConceptKind::Knowledge(_)
+                | ConceptKind::Landmarks(_) => NodeKind::Slot(slot_of[c.0 as usize]),
+                ConceptKind::TimerPhase { timer, phase } => NodeKind::Output {
+                    slot: slot_of[timer.0 as usize],
+                    output: SlotOutput::Phase(*phase),
                 },
-                ConceptKind::Random { lo, hi, resample } => {
-                    randoms.push(RandomSlot {
-                        node,
-                        lo: op(lo),
-                        hi: op(hi),
-                        period: match *resample {
-                            Resample::EveryTick => 1,
-                            Resample::Every(s) => seconds_to_ticks(s),
-                        },
-                    });
-                    NodeKind::Random(SlotId(randoms.len() as u32 - 1))
-                }
-                ConceptKind::Latch { set, reset } => {
-                    latches.push(LatchSlot {
-                        node,
-                        set: nd(*set),
-                        reset: reset.map(nd),
-                    });
-                    NodeKind::Latch(SlotId(latches.len() as u32 - 1))
-                }
-                ConceptKind::Counter { input, reset } => {
-                    counters.push(CounterSlot {
-                        node,
-                        input: nd(*input),
-                        reset: reset.map(nd),
-                    });
-                    NodeKind::Counter(SlotId(counters.len() as u32 - 1))
-                }
-                ConceptKind::Knowledge(_) => NodeKind::Knowledge(knowledge_slot[c.0 as usize]),
-                ConceptKind::KnowledgeOut { node: k, output } => NodeKind::KnowledgeOut {
-                    node: knowledge_slot[k.0 as usize],
-                    output: *output,
+                ConceptKind::KnowledgeOut { node: k, output } => NodeKind::Output {
+                    slot: slot_of[k.0 as usize],
+                    output: SlotOutput::Knowledge(*output),
                 },
-                ConceptKind::Landmarks(_) => NodeKind::Landmarks(landmark_slot[c.0 as usize]),
-                ConceptKind::LandmarkOut { node: k, output } => NodeKind::LandmarkOut {
-                    node: landmark_slot[k.0 as usize],
-                    output: *output,
+                ConceptKind::LandmarkOut { node: k, output } => NodeKind::Output {
+                    slot: slot_of[k.0 as usize],
+                    output: SlotOutput::Landmark(*output),
                 },
             }
         };
@@ -699,11 +711,7 @@ pub fn compile(model: &GraphModel) -> Result<Plan, CompileError> {
         gate_table,
         behaviours,
         instances: model.instances.iter().map(|i| i.name.clone()).collect(),
-        timers,
-        randoms,
-        latches,
-        counters,
-        knowledge,
-        landmarks,
+        slots,
+        slot_counts,
     })
 }

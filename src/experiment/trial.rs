@@ -361,7 +361,7 @@ impl Prepared {
             self.robots,
             rng::derive(seed, &[stream::CONTROLLER]),
         );
-        if !self.plan.landmarks.is_empty() {
+        if self.plan.landmarks().next().is_some() {
             controller.set_landmarks(&landmark_slot::landmark_of_blob(&spec.blobs));
         }
         let sim = Sim::new(

@@ -39,6 +39,7 @@ use crate::math::Real;
 use crate::syntax::ast;
 
 mod behaviour;
+mod bind;
 mod instance;
 mod nodes;
 

@@ -27,6 +27,7 @@ use crate::nodes::state::step_latch;
 use crate::nodes::{Kind, KnowledgeOutput, LandmarkOutput};
 use crate::rng::Rng;
 use crate::sim::frame::{ActuatorFrame, Controller, SensorFrame};
+use rand::RngExt;
 
 // The small nodes' per-robot states and steps live in the catalogue.
 pub use crate::nodes::state::{CounterState, RandomState, TimerState};
@@ -448,6 +449,20 @@ impl Slots<'_> {
                                 seconds_to_ticks(operand(spec.phases[phase as usize].1, &vals))
                             });
                             *o = st.phase as Real;
+                        }
+                    }
+                    SlotKind::Random(spec) if spec.period == 1 => {
+                        // A draw every tick: `RandomState::step` with its countdown always
+                        // at 0 before and after, so only the draw is left.
+                        let (lo, hi) = (spec.lo, spec.hi);
+                        let states = &mut self.randoms[cols];
+                        for (r, (o, st)) in out.iter_mut().zip(states).enumerate() {
+                            let vals = Strided { values, robots, r };
+                            let (lo, hi) = (operand(lo, &vals), operand(hi, &vals));
+                            let u: Real = self.rng.random();
+                            st.value = lo + (hi - lo) * u;
+                            st.remaining = 0;
+                            *o = st.value;
                         }
                     }
                     SlotKind::Random(spec) => {

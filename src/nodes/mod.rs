@@ -193,8 +193,11 @@ pub struct ArgSpec {
     /// The default when the argument is left out (`None`: required or no value).
     pub default: Option<Real>,
     pub bound: Bound,
-    /// Whether it may be given by position (first argument) instead of by name.
+    /// Whether it may be given by position (positional arguments come first, in order)
+    /// instead of by name.
     pub positional: bool,
+    /// Whether the call must give it.
+    pub required: bool,
     pub doc: &'static str,
 }
 
@@ -261,6 +264,7 @@ const fn arg(name: &'static str, ty: ArgType, doc: &'static str) -> ArgSpec {
         default: None,
         bound: Bound::Any,
         positional: false,
+        required: false,
         doc,
     }
 }
@@ -275,6 +279,7 @@ const fn quantity(name: &'static str, unit: Unit, default: Real, doc: &'static s
         default: Some(default),
         bound: Bound::Positive,
         positional: false,
+        required: false,
         doc,
     }
 }
@@ -359,11 +364,14 @@ pub const SIGNATURES: [Signature; 6] = [
         kind: Kind::Timer,
         keyword: "timer",
         call: "alternate",
-        args: &[arg(
-            "<phase>",
-            ArgType::Phases,
-            "named phases, each a positive duration in s (or a concept read in s)",
-        )],
+        args: &[ArgSpec {
+            required: true,
+            ..arg(
+                "<phase>",
+                ArgType::Phases,
+                "named phases, each a positive duration in s (or a concept read in s)",
+            )
+        }],
         ports: &[],
         outputs: &[],
         value: output(
@@ -381,6 +389,7 @@ pub const SIGNATURES: [Signature; 6] = [
         args: &[
             ArgSpec {
                 positional: true,
+                required: true,
                 ..arg(
                     "lo",
                     ArgType::Quantity {
@@ -392,6 +401,7 @@ pub const SIGNATURES: [Signature; 6] = [
             },
             ArgSpec {
                 positional: true,
+                required: true,
                 ..arg(
                     "hi",
                     ArgType::Quantity {
@@ -419,6 +429,7 @@ pub const SIGNATURES: [Signature; 6] = [
         args: &[
             ArgSpec {
                 positional: true,
+                required: true,
                 ..arg("set", ArgType::Concept, "sets the latch while above 0.5")
             },
             arg(
@@ -439,6 +450,7 @@ pub const SIGNATURES: [Signature; 6] = [
         args: &[
             ArgSpec {
                 positional: true,
+                required: true,
                 ..arg(
                     "input",
                     ArgType::Concept,
@@ -465,8 +477,8 @@ pub const SIGNATURES: [Signature; 6] = [
                 positional: true,
                 ..arg(
                     "mode",
-                    ArgType::Word(&["prior", "learn"]),
-                    "prior knowledge or section 6 learning",
+                    ArgType::Word(&["prior", "learn", "learning"]),
+                    "prior knowledge or section 6 learning (`learning` is `learn`)",
                 )
             },
             arg(

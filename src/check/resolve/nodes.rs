@@ -81,31 +81,12 @@ impl<'c, 'p> Builder<'c, 'p> {
         let Some(&id) = self.scopes[s].concepts.get(&name.name) else {
             return;
         };
-        if call.name.name != "alternate" {
-            self.cx.unknown(
-                call.name.span,
-                "timer function",
-                &call.name.name,
-                ["alternate"],
-            );
+        let Some(bound) = self.bind("timer", call) else {
             return;
-        }
-        if call.args.is_empty() {
-            self.cx.emit(
-                names::MISSING_ARGUMENT
-                    .at(call.span, "a timer needs at least one phase")
-                    .with_label("write `alternate(walk = 4 s, turn = 1 s)`"),
-            );
-            return;
-        }
+        };
         let mut phases = Vec::new();
-        for a in &call.args {
+        for a in bound.phases {
             let Some(n) = &a.name else {
-                self.cx.emit(
-                    names::BAD_VALUE
-                        .at(a.span, "timer phases are named")
-                        .with_label("write `phase = 4 s`"),
-                );
                 continue;
             };
             let Some((op, dim, span)) = self.operand(s, &a.value, "a timer") else {
@@ -150,17 +131,10 @@ impl<'c, 'p> Builder<'c, 'p> {
         let Some(&id) = self.scopes[s].concepts.get(&name.name) else {
             return;
         };
-        if call.name.name != "uniform" {
-            self.cx
-                .unknown(call.name.span, "distribution", &call.name.name, ["uniform"]);
+        let Some(bound) = self.bind("random", call) else {
             return;
-        }
-        let [lo, hi] = call.args.as_slice() else {
-            self.cx.emit(
-                names::MISSING_ARGUMENT
-                    .at(call.span, "`uniform` takes two bounds")
-                    .with_label("write `uniform(lo, hi)`"),
-            );
+        };
+        let (Some(lo), Some(hi)) = (bound.get("lo"), bound.get("hi")) else {
             return;
         };
         let (Some(lo), Some(hi)) = (
@@ -231,68 +205,27 @@ impl<'c, 'p> Builder<'c, 'p> {
         let Some(&id) = self.scopes[s].concepts.get(&name.name) else {
             return;
         };
-        let (fname, first) = if counter {
-            ("count", "input")
+        let (keyword, first) = if counter {
+            ("counter", "input")
         } else {
             ("latch", "set")
         };
-        if call.name.name != fname {
-            self.cx
-                .unknown(call.name.span, "function", &call.name.name, [fname]);
+        let Some(bound) = self.bind(keyword, call) else {
             return;
-        }
-        let mut main = None;
-        let mut reset = None;
-        for (i, a) in call.args.iter().enumerate() {
-            let slot = match a.name.as_ref().map(|n| n.name.as_str()) {
-                Some("reset") => &mut reset,
-                Some(n) if n == first => &mut main,
-                None if i == 0 => &mut main,
-                Some(n) => {
-                    self.cx.unknown(
-                        a.span,
-                        &format!("argument of `{fname}`"),
-                        n,
-                        [first, "reset"],
-                    );
-                    continue;
-                }
-                None => {
-                    self.cx.emit(
-                        names::BAD_VALUE
-                            .at(a.span, format!("name this argument: `reset = {}`", "...")),
-                    );
-                    continue;
-                }
-            };
-            let p = match &a.value.kind {
-                ast::ExprKind::Path(p) => p,
-                _ => {
-                    self.cx
-                        .emit(names::BAD_VALUE.at(a.value.span, "expected a concept name"));
-                    continue;
-                }
-            };
-            let Some(c) = self.concept(s, p) else {
-                continue;
-            };
-            if matches!(
-                self.concepts[c.0 as usize].kind,
-                ConceptKind::Stream(_) | ConceptKind::Wheel(_) | ConceptKind::Broadcast
-            ) {
-                self.cx.emit(
-                    names::WRONG_KIND
-                        .at(p.span, format!("`{fname}` cannot read `{}`", path_text(p)))
-                        .with_label("not a readable number"),
-                );
-                continue;
-            }
-            *slot = Some(c);
-        }
-        let Some(main) = main else {
-            self.cx
-                .emit(names::MISSING_ARGUMENT.at(call.span, format!("`{fname}` needs `{first}`")));
+        };
+        let fname = bound.sig.call;
+        let (Some(main), reset) = (bound.get(first), bound.get("reset")) else {
             return;
+        };
+        let Some(main) = self.concept_arg(s, fname, main) else {
+            return;
+        };
+        let reset = match reset {
+            Some(a) => match self.concept_arg(s, fname, a) {
+                Some(c) => Some(c),
+                None => return,
+            },
+            None => None,
         };
         self.concepts[id.0 as usize].kind = if counter {
             ConceptKind::Counter { input: main, reset }
@@ -305,49 +238,23 @@ impl<'c, 'p> Builder<'c, 'p> {
         let Some(&id) = self.scopes[s].concepts.get(&k.name.name) else {
             return;
         };
-        if k.call.name.name != "hmm" {
-            self.cx.unknown(
-                k.call.name.span,
-                "knowledge function",
-                &k.call.name.name,
-                ["hmm", "landmarks"],
-            );
+        let Some(bound) = self.bind("knowledge", &k.call) else {
             return;
-        }
-        let mut learn = false;
-        let mut share: Option<Exchange> = None;
-        for a in &k.call.args {
-            let word = match &a.value.kind {
-                ast::ExprKind::Path(p) if p.segments.len() == 1 => p.segments[0].name.as_str(),
-                _ => {
-                    self.cx.emit(
-                        names::BAD_VALUE.at(a.span, "expected `prior`, `learn` or `share = ...`"),
-                    );
-                    return;
-                }
-            };
-            match (a.name.as_ref().map(|n| n.name.as_str()), word) {
-                (None | Some("mode"), "prior") => learn = false,
-                (None | Some("mode"), "learn" | "learning") => learn = true,
-                (Some("share"), w) => match Exchange::WORDS.iter().find(|(word, _)| *word == w) {
-                    Some(&(_, x)) => share = Some(x),
-                    None => {
-                        let words = Exchange::WORDS.iter().map(|(word, _)| *word);
-                        self.cx.unknown(a.value.span, "sharing mode", w, words);
-                        return;
-                    }
-                },
-                (None | Some("mode"), w) => {
-                    self.cx
-                        .unknown(a.value.span, "knowledge mode", w, ["prior", "learn"]);
-                    return;
-                }
-                (Some(n), _) => {
-                    self.cx.unknown(a.span, "argument of `hmm`", n, ["share"]);
-                    return;
-                }
-            }
-        }
+        };
+        let sig = bound.sig;
+        let word = |b: &mut Self, name: &str| match bound.get(name) {
+            Some(a) => b.word_arg(s, sig.arg(name)?, a).map(Some),
+            None => Some(None),
+        };
+        let Some(mode) = word(self, "mode") else {
+            return;
+        };
+        let Some(share) = word(self, "share") else {
+            return;
+        };
+        // `prior`, `learn`, `learning` (an alias of `learn`).
+        let learn = mode.is_some_and(|i| i > 0);
+        let share: Option<Exchange> = share.map(|i| Exchange::WORDS[i].1);
         let mut node = HmmNode {
             learn,
             exchange: Exchange::None,
@@ -532,37 +439,6 @@ impl<'c, 'p> Builder<'c, 'p> {
         }
     }
 
-    /// A quantity argument of `landmarks(...)` of dimension `dim`, positive.
-    pub(super) fn landmark_quantity(
-        &mut self,
-        s: usize,
-        a: &'p ast::Arg,
-        dim: Dim,
-        what: &str,
-    ) -> Option<Real> {
-        let q = self.eval(s, &a.value)?;
-        if q.dim != dim {
-            self.cx.emit(
-                crate::check::lints::units::UNIT_MISMATCH
-                    .at(
-                        a.value.span,
-                        format!("{what} must be in {dim}, not {}", q.dim),
-                    )
-                    .with_label("wrong unit"),
-            );
-            return None;
-        }
-        if !(q.value > 0.0 && q.value.is_finite()) {
-            self.cx.emit(
-                names::BAD_VALUE
-                    .at(a.value.span, format!("{what} must be positive"))
-                    .with_label("not above 0"),
-            );
-            return None;
-        }
-        Some(q.value as Real)
-    }
-
     /// Pass 2 of `knowledge x = landmarks(threshold = D, belief = D, dominate = near | far,
     /// record = true | false | NUMBER, hops = N, near = T, far = T, unclear = T, turn = PATH)
     /// <- INPUTS [-> radio]`.
@@ -573,122 +449,37 @@ impl<'c, 'p> Builder<'c, 'p> {
         let ConceptKind::Landmarks(mut node) = self.concepts[id.0 as usize].kind.clone() else {
             return;
         };
-        let args = Kind::Landmarks.signature().arg_names();
+        let Some(bound) = self.bind("knowledge", &k.call) else {
+            return;
+        };
+        let sig = bound.sig;
         let mut ok = true;
-        for a in &k.call.args {
-            let Some(name) = a.name.as_ref() else {
-                self.cx.emit(
-                    names::BAD_VALUE
-                        .at(a.span, "arguments of `landmarks` are named")
-                        .with_label("name this argument")
-                        .with_help("e.g. `landmarks(threshold = 2 m, belief = 2 m)`"),
-                );
-                ok = false;
+        for (spec, a) in sig.args.iter().zip(&bound.args) {
+            let Some(a) = *a else {
                 continue;
             };
-            let word = match &a.value.kind {
-                ast::ExprKind::Path(p) if p.segments.len() == 1 => {
-                    Some(p.segments[0].name.as_str())
-                }
+            let got = match spec.name {
+                "threshold" => self.quantity_arg(s, spec, a).map(|v| node.threshold = v),
+                "belief" => self.quantity_arg(s, spec, a).map(|v| node.belief = v),
+                "near" => self.quantity_arg(s, spec, a).map(|v| node.near_step = v),
+                "far" => self.quantity_arg(s, spec, a).map(|v| node.far_step = v),
+                "unclear" => self.quantity_arg(s, spec, a).map(|v| node.unclear_step = v),
+                "dominate" => self.word_arg(s, spec, a).map(|i| {
+                    node.dominate = if i == 0 {
+                        Dominate::Near
+                    } else {
+                        Dominate::Far
+                    };
+                }),
+                "record" => self.flag_arg(s, spec, a).map(|v| node.record = v),
+                "hops" => self.whole_arg(s, spec, a).map(|v| node.hops = v as u8),
+                "turn" => self
+                    .concept_arg(s, sig.call, a)
+                    .map(|c| node.turn = Some(c)),
+                // A catalogue invariant: every argument of `landmarks` is handled above.
                 _ => None,
             };
-            match name.name.as_str() {
-                "threshold" => match self.landmark_quantity(s, a, Dim::LENGTH, "the threshold") {
-                    Some(v) => node.threshold = v,
-                    None => ok = false,
-                },
-                "belief" => match self.landmark_quantity(s, a, Dim::LENGTH, "the belief threshold")
-                {
-                    Some(v) => node.belief = v,
-                    None => ok = false,
-                },
-                "near" | "far" | "unclear" => {
-                    match self.landmark_quantity(s, a, Dim::TIME, "a step length") {
-                        Some(v) if name.name == "near" => node.near_step = v,
-                        Some(v) if name.name == "far" => node.far_step = v,
-                        Some(v) => node.unclear_step = v,
-                        None => ok = false,
-                    }
-                }
-                "dominate" => match word {
-                    Some("near") => node.dominate = Dominate::Near,
-                    Some("far") => node.dominate = Dominate::Far,
-                    // A flag (1 near, 0 far), so that an experiment can override a constant.
-                    _ => match self.eval(s, &a.value) {
-                        Some(q) if q.dim.is_none() && (q.value == 0.0 || q.value == 1.0) => {
-                            node.dominate = if q.value == 1.0 {
-                                Dominate::Near
-                            } else {
-                                Dominate::Far
-                            };
-                        }
-                        Some(_) => {
-                            self.cx.emit(
-                                names::BAD_VALUE
-                                    .at(a.value.span, "expected `near`, `far`, 1 (near) or 0 (far)")
-                                    .with_label("which description wins a conflict"),
-                            );
-                            ok = false;
-                        }
-                        None => ok = false,
-                    },
-                },
-                "record" => match word {
-                    Some("true") => node.record = true,
-                    Some("false") => node.record = false,
-                    _ => match self.eval(s, &a.value) {
-                        Some(q) if q.dim.is_none() => node.record = q.value != 0.0,
-                        Some(_) => {
-                            self.cx.emit(
-                                crate::check::lints::units::UNIT_MISMATCH
-                                    .at(a.value.span, "`record` is a flag: `true`, `false`, 1 or 0")
-                                    .with_label("has a unit"),
-                            );
-                            ok = false;
-                        }
-                        None => ok = false,
-                    },
-                },
-                "hops" => match self.eval(s, &a.value) {
-                    Some(q)
-                        if q.dim.is_none()
-                            && q.value >= 1.0
-                            && q.value <= 200.0
-                            && q.value.fract() == 0.0 =>
-                    {
-                        node.hops = q.value as u8;
-                    }
-                    Some(_) => {
-                        self.cx.emit(
-                            names::BAD_VALUE
-                                .at(a.value.span, "`hops` is a whole number from 1 to 200")
-                                .with_label("not a hop-count"),
-                        );
-                        ok = false;
-                    }
-                    None => ok = false,
-                },
-                "turn" => match &a.value.kind {
-                    ast::ExprKind::Path(p) => match self.concept(s, p) {
-                        Some(c) => node.turn = Some(c),
-                        None => ok = false,
-                    },
-                    _ => {
-                        self.cx.emit(
-                            names::BAD_VALUE
-                                .at(a.value.span, "`turn` names a concept")
-                                .with_label("a new heading is chosen when it rises above 0.5")
-                                .with_help("e.g. `turn = pace.turn`"),
-                        );
-                        ok = false;
-                    }
-                },
-                n => {
-                    self.cx
-                        .unknown(name.span, "argument of `landmarks`", n, args.clone());
-                    ok = false;
-                }
-            }
+            ok &= got.is_some();
         }
         let mut sightings = None;
         let mut odometry = None;

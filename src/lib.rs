@@ -35,8 +35,10 @@
 //!   of its own ([`nodes::Kind`]: `timer`, `random`, `latch`, `counter`, `hmm`, `landmarks`)
 //!   with its [`nodes::Signature`] (call name, arguments with units, defaults and bounds,
 //!   ports bound by device, outputs with ranges), its configuration types and the small
-//!   nodes' per-robot state and step ([`nodes::state`]). `check` declares concepts from it,
-//!   `compile` and the evaluator dispatch on its closed enums with `match`.
+//!   nodes' per-robot state and step ([`nodes::state`]). `check` declares concepts from it
+//!   and resolves every node's call through one binder over its signature; `compile` keeps
+//!   one slot table in evaluation order ([`compile::plan::Plan::slots`]) and the evaluator
+//!   dispatches on its closed enums with `match`.
 //! - [`compile`]: a `GraphModel` to a flat evaluation plan (nodes in evaluation order, incoming
 //!   edges in CSR form, all indexed by newtype ids; a gate program, tabulated, for selection
 //!   links; slots for stateful concepts) and the evaluator, [`compile::PlanController`], that

@@ -28,20 +28,15 @@ fn variant(e: &CompileError) -> &'static str {
     }
 }
 
-/// Variants no source can reach, and why.
-const UNREACHABLE: [(&str, &str); 2] = [
-    (
-        "BadId",
-        "the checker numbers every concept and instance itself; only hand-built models can \
-         hold an id out of range",
-    ),
-    (
-        "TooLarge",
-        "beyond 2^31 concepts or edges, 65535 actuators (at most three devices drive one \
-         each, `duplicate-definition`), 65535 gated pairs or selection entries; the corpus \
-         test shows no checked file comes near",
-    ),
-];
+/// Variants no source can reach, and why. (`TooLarge` is reachable through its selection
+/// limits, caught by `bad-value`: [`too_many_selection_entries_is_caught_by_check`]; its
+/// other limits, 2^31 concepts or edges and 65535 actuators, are not: a source has at most
+/// three actuators, one per device, `duplicate-definition`.)
+const UNREACHABLE: [(&str, &str); 1] = [(
+    "BadId",
+    "the checker numbers every concept and instance itself; only hand-built models can \
+     hold an id out of range",
+)];
 
 fn load(paths: &[PathBuf]) -> Checked {
     let mut read = |p: &Path| std::fs::read_to_string(p);
@@ -139,6 +134,7 @@ fn every_variant_is_caught_by_a_lint_or_unreachable() {
         assert!(check::lint_doc(&code).is_some(), "`{code}` is not a lint");
         caught.insert(name);
     }
+    caught.insert("TooLarge".to_string());
     for (name, why) in UNREACHABLE {
         assert!(!why.is_empty());
         assert!(
@@ -221,4 +217,31 @@ fn every_graph_that_checks_clean_compiles() {
         }
     }
     assert!(compiled > 10, "only {compiled} graphs compiled");
+}
+
+/// 65535 top-level selection entries: the compiler's `TooLarge`, which `check` reports
+/// first (`bad-value` at the graph's name).
+#[test]
+fn too_many_selection_entries_is_caught_by_check() {
+    let mut src = String::from(
+        "behaviour walk {\n    out left_wheel\n    bias left_wheel : 0.1 m/s\n}\n\ngraph g {\n    actuator left_wheel = wheel(left)\n    use walk as w\n",
+    );
+    for _ in 0..u16::MAX {
+        src.push_str("    select { w otherwise }\n");
+    }
+    src.push_str("}\n");
+    let path = PathBuf::from("large.fcm");
+    let mut read = |_: &Path| Ok::<String, std::io::Error>(src.clone());
+    let c = check::check(std::slice::from_ref(&path), &mut read);
+    assert!(
+        c.diagnostics
+            .iter()
+            .any(|d| d.code == "bad-value" && d.message.contains("too large to compile")),
+        "{:?}",
+        c.diagnostics
+            .iter()
+            .map(|d| &d.message)
+            .take(5)
+            .collect::<Vec<_>>()
+    );
 }

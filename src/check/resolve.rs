@@ -27,9 +27,11 @@
 //! `x` and the template's selects, so the model's expression for `x` is `x + select {...}`.
 //!
 //! The builder is split along its seams: this file holds the scopes, the passes over a body,
-//! concepts, edges and the finished model; [`nodes`] the device calls and the catalogue's
-//! node kinds (defaults, argument names and outputs from [`crate::nodes`]); [`instance`]
-//! template instantiation; [`behaviour`] behaviour expressions and selects.
+//! concepts, edges and the finished model; [`bind`] the one binder that checks every node's
+//! call against its catalogue signature and reads its arguments by type; [`nodes`] the
+//! device calls and the catalogue's node kinds (what each builds from its bound
+//! arguments); [`instance`] template instantiation; [`behaviour`] behaviour expressions and
+//! selects.
 
 use std::collections::BTreeMap;
 
@@ -324,6 +326,52 @@ impl<'c, 'p> Builder<'c, 'p> {
                 .with_help(format!("use `{}` here, or bind another device", first.name)),
         );
         true
+    }
+
+    /// The plan's own limits (the compiler's `TooLarge`): fewer than 65535 top-level
+    /// selection entries and gated (behaviour instance, actuator) pairs, reported at the
+    /// graph's name.
+    fn check_size(&self, name: &str, edges: &[Edge]) {
+        let limit = u16::MAX as usize;
+        let entries: usize = self
+            .drivers
+            .iter()
+            .map(|d| match d {
+                BehaviourExpr::Select(e) => e.len(),
+                _ => 0,
+            })
+            .sum();
+        let mut pairs = std::collections::BTreeSet::new();
+        for e in edges {
+            let to_actuator = matches!(
+                self.concepts[e.to.0 as usize].kind,
+                ConceptKind::Wheel(_) | ConceptKind::Broadcast
+            );
+            if let (Some(o), true) = (e.owner, to_actuator) {
+                pairs.insert((o, e.to));
+            }
+        }
+        if entries < limit && pairs.len() < limit {
+            return;
+        }
+        let o = self.concepts[self.one.0 as usize].origin;
+        let span = Span {
+            file: FileId(o.file),
+            start: o.start,
+            end: o.end,
+        };
+        self.cx.emit(
+            names::BAD_VALUE
+                .at(
+                    span,
+                    format!(
+                        "graph `{name}` is too large to compile: {entries} selection entries and {} gated (behaviour, actuator) pairs",
+                        pairs.len()
+                    ),
+                )
+                .with_label(format!("at most {} of each", limit - 1))
+                .with_help("split the selection into templates with selects of their own"),
+        );
     }
 
     fn local_value(&self, s: usize, p: &ast::Path) -> Option<LocalValue> {
@@ -1078,6 +1126,7 @@ impl<'c, 'p> Builder<'c, 'p> {
                 origin: origin(p.span),
             });
         }
+        self.check_size(&name, &edges);
         GraphModel {
             name,
             update: self.update,

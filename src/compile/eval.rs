@@ -36,8 +36,8 @@ pub use crate::nodes::state::{CounterState, RandomState, TimerState};
 ///
 /// Node values are node-major for feedforward plans, `values[node * robots + robot]`, and
 /// robot-major for iterative rules, `values[robot * n + node]` ([`SwarmState::index`]).
-/// Slot states are kept by kind, slot-major: the timer of rank `i` ([`crate::compile::plan::Slot::index`])
-/// holds `timers[i * robots + robot]`.
+/// Slot states are kept by kind, slot-major: the timer of rank `i`
+/// ([`crate::compile::plan::Slot::index`]) holds `timers[i * robots + robot]`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SwarmState {
     pub robots: usize,

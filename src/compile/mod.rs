@@ -2,7 +2,8 @@
 //!
 //! - [`plan`]: [`compile`] lowers a [`crate::check::model::GraphModel`] to a [`Plan`]: nodes
 //!   in evaluation order (topological for feedforward; a cycle without a delayed edge is a
-//!   [`CompileError::FeedForwardCycle`]), incoming edges in CSR form, stateful slots, and the
+//!   [`CompileError::FeedForwardCycle`]), incoming edges in CSR form, one table of stateful
+//!   slots in evaluation order ([`plan::Slot`], matched by [`plan::SlotKind`]), and the
 //!   selection semantics flattened to a gate program (tabulated over its conditions when
 //!   there are at most ten).
 //! - [`eval`]: [`PlanController`], the [`crate::sim::frame::Controller`] that evaluates a plan

@@ -48,8 +48,11 @@ pub struct ActuatorId(pub u16);
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct BehaviourId(pub u16);
 
-/// Why a model cannot be compiled. The checker rejects most of these first; the compiler
-/// still never panics on a model it is handed.
+/// Why a model cannot be compiled. Every variant a source file can reach is caught by a lint
+/// first (the cycle lint reads the compiler's own dependency graph,
+/// [`GraphModel::dependencies`]); `BadId` and `TooLarge` only hand-built models reach
+/// (`tests/plan_compile_errors.rs` shows both halves). The compiler still never panics on
+/// a model it is handed.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum CompileError {
     #[error("feedforward cycle without a delayed edge: {}", .concepts.join(" -> "))]

@@ -1044,7 +1044,7 @@ fn shipped_controller_checks_compiles_and_aggregates() {
     assert_eq!((node.threshold, node.belief), (2.0, 2.0));
     assert!(node.record && node.turn.is_some() && node.radio.is_some());
     let plan = compile(&model).expect("compiles");
-    assert_eq!(plan.landmarks.len(), 1);
+    assert_eq!(plan.landmarks().count(), 1);
 
     let world = c.world("open", Some("centre_4"), &Overrides::new());
     let spec = world.expect("world").spec;

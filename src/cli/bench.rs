@@ -305,7 +305,7 @@ impl BenchArgs {
             &self.overrides,
         )?;
         let prepared = prepare(&checked, &cond)?;
-        if self.knowledge.is_none() && prepared.plan.knowledge.iter().any(|k| !k.learn) {
+        if self.knowledge.is_none() && prepared.plan.knowledge().any(|(_, k)| !k.learn) {
             eprintln!(
                 "warning: graph `{graph}` has an hmm(prior) node and no --knowledge was given: the node estimates nothing"
             );

@@ -570,7 +570,7 @@ impl Prepared {
     /// What the plan reads of the sensor frame beyond what every plan gets: odometry and
     /// bearings are read by landmark nodes only (no sensor device reads them).
     pub fn reads(&self) -> Reads {
-        let landmarks = !self.plan.landmarks.is_empty();
+        let landmarks = self.plan.landmarks().next().is_some();
         Reads {
             odometry: landmarks,
             bearings: landmarks,

@@ -55,8 +55,14 @@ pub struct Checked {
 
 /// Loads `roots` (and their imports) through `loader` and checks everything in them.
 pub fn check(roots: &[PathBuf], loader: &mut dyn Loader) -> Checked {
+    check_with(SourceMap::new(), roots, loader)
+}
+
+/// As [`check`], with `shown` already in the source map (an experiment file, parsed by the
+/// caller with the ids it has there): one map for the sources' diagnostics and the caller's.
+pub fn check_with(shown: SourceMap, roots: &[PathBuf], loader: &mut dyn Loader) -> Checked {
     let mut diags = Vec::new();
-    let program = Program::load(roots, loader, &mut diags);
+    let program = Program::load_with(shown, roots, loader, &mut diags);
     let none = Overrides::new();
     let cx = Ctx::new(&program, &none);
     duplicates(&program, &cx);

@@ -84,7 +84,33 @@ impl Program {
         loader: &mut dyn Loader,
         diags: &mut Vec<Diagnostic>,
     ) -> Program {
-        let mut prog = Program::default();
+        Program::load_with(SourceMap::new(), roots, loader, diags)
+    }
+
+    /// As [`Program::load`], into a source map that already holds `shown`: files the caller
+    /// renders diagnostics from but the checker does not load (an experiment file), which
+    /// keep their ids, so that one map serves every diagnostic. They have no items.
+    pub fn load_with(
+        shown: SourceMap,
+        roots: &[PathBuf],
+        loader: &mut dyn Loader,
+        diags: &mut Vec<Diagnostic>,
+    ) -> Program {
+        // NOTE: shown files have an empty path, which `find` never matches: a root or an
+        // import is never taken for one.
+        let files = shown
+            .files()
+            .map(|_| Loaded {
+                path: PathBuf::new(),
+                ast: None,
+                imports: Vec::new(),
+            })
+            .collect();
+        let mut prog = Program {
+            sources: shown,
+            files,
+            roots: Vec::new(),
+        };
         for root in roots {
             let path = normalise(root);
             if let Some(id) = prog.find(&path) {
@@ -119,7 +145,7 @@ impl Program {
     fn find(&self, path: &Path) -> Option<FileId> {
         self.files
             .iter()
-            .position(|f| f.path == path)
+            .position(|f| f.path == path && !f.path.as_os_str().is_empty())
             .map(|i| FileId(i as u32))
     }
 

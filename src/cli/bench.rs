@@ -3,14 +3,15 @@
 //!
 //! The sources are built into the binary, so the command works from any folder.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 use clap::{Args, ValueEnum};
 
 use crate::check;
+use crate::cli::base::{CmdResult, Failure, Format, OK};
 use crate::cli::files;
-use crate::cli::{CmdResult, Failure, Format, OK};
+use crate::cli::load;
 use crate::diag::Span;
 use crate::experiment::spec::{Condition, KnowledgeChoice, Stop};
 use crate::experiment::trial;
@@ -69,19 +70,11 @@ impl BenchArgs {
                 "--robots, --seconds and --repeat must be at least 1",
             ));
         }
-        let mut loader = |p: &Path| {
-            let name = files::display(p);
-            SOURCES
-                .iter()
-                .find(|(n, _)| *n == name)
-                .map(|(_, t)| t.to_string())
-                .ok_or_else(|| std::io::Error::new(std::io::ErrorKind::NotFound, name))
-        };
         let roots = [
             PathBuf::from("graphs/semantic_search.fcm"),
             PathBuf::from("worlds/four_rooms.world"),
         ];
-        let checked = check::check(&roots, &mut loader);
+        let checked = check::check(&roots, &mut load::Builtin(SOURCES));
         if checked.has_errors() {
             files::print_diagnostics(
                 &checked.diagnostics,

@@ -21,7 +21,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 
-use crate::cli::files::display;
+use crate::cli::base::display;
 
 /// An operation where a fault can be injected.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

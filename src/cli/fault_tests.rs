@@ -157,7 +157,7 @@ fn a_kill_mid_append_leaves_a_torn_line_that_resume_reports_and_drops() {
     assert!(std::panic::catch_unwind(|| run(&dir, false, &disk)).is_err());
     let text = std::fs::read_to_string(dir.join("trials.csv")).unwrap();
     assert!(!text.ends_with('\n'), "{text}");
-    let exp = crate::cli::run::load_experiment(Path::new(&fixture()))
+    let exp = crate::cli::load::experiment(Path::new(&fixture()), &mut Default::default())
         .unwrap()
         .experiment
         .unwrap();

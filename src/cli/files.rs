@@ -5,7 +5,7 @@ use std::fs;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 
-use crate::cli::{Failure, Format};
+use crate::cli::base::{Failure, Format};
 use crate::diag::{self, Diagnostic, RenderOptions, Severity, SourceMap, Span};
 
 /// The kind of a source file, by extension.
@@ -69,11 +69,7 @@ fn walk(dir: &Path, out: &mut Vec<PathBuf>) -> std::io::Result<()> {
     Ok(())
 }
 
-/// The display name of a path: as given, with `/` separators.
-pub fn display(path: &Path) -> String {
-    let s = path.to_string_lossy().replace('\\', "/");
-    s.strip_prefix("./").map(str::to_string).unwrap_or(s)
-}
+pub use crate::cli::base::display;
 
 pub fn read(path: &Path) -> Result<String, Failure> {
     fs::read_to_string(path)

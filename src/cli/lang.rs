@@ -1,13 +1,13 @@
 //! Language commands: `check`, `fmt`, `lints`, `plan`, `graph`.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
 
 use crate::check;
+use crate::cli::base::{CmdResult, FAILED, Failure, Format, OK};
 use crate::cli::files::{self, Kind};
-use crate::cli::sim;
-use crate::cli::{CmdResult, FAILED, Failure, Format, OK};
+use crate::cli::load;
 use crate::diag::{Diagnostic, SourceMap};
 
 /// What `--deny` can promote to errors.
@@ -26,11 +26,6 @@ pub struct CheckArgs {
     /// Treat warnings as errors.
     #[arg(long, value_enum)]
     deny: Vec<Deny>,
-}
-
-/// Reads files from disk for the checker (relative to the current folder).
-pub fn disk_loader() -> impl FnMut(&Path) -> std::io::Result<String> {
-    |p: &Path| std::fs::read_to_string(p)
 }
 
 /// The default paths of `check` and `fmt`: whichever of graphs, worlds, experiments exist.
@@ -73,9 +68,10 @@ pub fn check_all(paths: &[PathBuf]) -> Result<Vec<Report>, Failure> {
             d.message.clone(),
         )
     };
+    // One reader for every session: a source that experiments share is read once.
+    let mut reader = load::Reader::default();
     if !language.is_empty() {
-        let mut loader = disk_loader();
-        let checked = check::check(&language, &mut loader);
+        let checked = check::check(&language, &mut reader);
         for d in &checked.diagnostics {
             seen.insert(key(d, checked.sources()));
         }
@@ -85,7 +81,7 @@ pub fn check_all(paths: &[PathBuf]) -> Result<Vec<Report>, Failure> {
         });
     }
     for path in experiments {
-        let load = crate::cli::run::load_experiment(&path)?;
+        let load = load::experiment(&path, &mut reader)?;
         let diagnostics = load
             .diagnostics
             .into_iter()
@@ -232,38 +228,6 @@ impl LintsArgs {
     }
 }
 
-/// Loads one file (and its imports), prints its diagnostics, and resolves the graph to show:
-/// `graph`, or the only graph the file defines.
-fn graph_or_fail(file: &Path, graph: Option<&str>) -> Result<crate::check::GraphModel, Failure> {
-    if !file.is_file() {
-        return Err(Failure::usage(format!("{}: no such file", file.display())));
-    }
-    let mut loader = disk_loader();
-    let checked = check::check(&[file.to_path_buf()], &mut loader);
-    let counts = files::print_diagnostics(
-        &checked.diagnostics,
-        checked.sources(),
-        Format::Human,
-        false,
-    );
-    let name = sim::choose(
-        "graph",
-        graph.map(String::from),
-        sim::own_items(&checked, file, sim::graph_name),
-        file,
-    )?;
-    if counts.errors > 0 {
-        return Err(Failure::failed(format!(
-            "{} has errors",
-            files::display(file)
-        )));
-    }
-    checked.graph(&name, &Default::default()).map_err(|d| {
-        files::print_diagnostics(&d, checked.sources(), Format::Human, false);
-        Failure::failed(format!("graph `{name}` has errors"))
-    })
-}
-
 #[derive(Debug, Args)]
 pub struct PlanArgs {
     /// The .fcm file.
@@ -275,7 +239,7 @@ pub struct PlanArgs {
 
 impl PlanArgs {
     pub fn run(self) -> CmdResult {
-        let model = graph_or_fail(&self.file, self.graph.as_deref())?;
+        let model = load::graph_or_fail(&self.file, self.graph.as_deref())?;
         let plan = crate::compile::compile(&model).map_err(|e| {
             Failure::failed(format!("graph `{}` does not compile: {e}", model.name))
         })?;
@@ -295,7 +259,7 @@ pub struct GraphArgs {
 
 impl GraphArgs {
     pub fn run(self) -> CmdResult {
-        let model = graph_or_fail(&self.file, self.graph.as_deref())?;
+        let model = load::graph_or_fail(&self.file, self.graph.as_deref())?;
         print!("{}", crate::compile::dot::to_dot(&model));
         Ok(OK)
     }

@@ -12,8 +12,8 @@ use std::fs::{File, OpenOptions};
 use std::io;
 use std::path::{Path, PathBuf};
 
-use crate::cli::Failure;
-use crate::cli::files::display;
+use crate::cli::base::Failure;
+use crate::cli::base::display;
 
 /// The lock file's name inside a run folder.
 pub const LOCK_FILE: &str = ".fcmsim.lock";

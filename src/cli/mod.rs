@@ -3,12 +3,14 @@
 //! One struct per subcommand with a `run` method (cargo / nickel style). Exit codes: 0 ok,
 //! 1 diagnostics with errors (or a failed check), 2 usage or IO errors.
 
+mod base;
 mod bench;
 mod disk;
 #[cfg(test)]
 mod fault_tests;
 mod files;
 mod lang;
+mod load;
 mod lock;
 mod replay;
 mod run;
@@ -17,14 +19,9 @@ mod watch;
 
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{Parser, Subcommand};
 
-/// Exit code: success.
-pub const OK: u8 = 0;
-/// Exit code: diagnostics with errors, a failed `--check`.
-pub const FAILED: u8 = 1;
-/// Exit code: usage or IO error.
-pub const USAGE: u8 = 2;
+pub use base::{CmdResult, FAILED, Failure, Format, OK, USAGE};
 
 /// fcmsim: Fuzzy Cognitive Map behaviour graphs for e-puck swarms.
 #[derive(Debug, Parser)]
@@ -32,14 +29,6 @@ pub const USAGE: u8 = 2;
 pub struct Cli {
     #[command(subcommand)]
     command: Command,
-}
-
-/// Output format of diagnostics and figures.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
-pub enum Format {
-    #[default]
-    Human,
-    Json,
 }
 
 #[derive(Debug, Subcommand)]
@@ -72,31 +61,6 @@ enum Command {
     /// Merge shard outputs into one run directory.
     Merge(run::MergeArgs),
 }
-
-/// A failure that ends a command: printed on stderr, exit code attached.
-#[derive(Debug)]
-pub struct Failure {
-    pub code: u8,
-    pub message: String,
-}
-
-impl Failure {
-    pub fn usage(message: impl Into<String>) -> Failure {
-        Failure {
-            code: USAGE,
-            message: message.into(),
-        }
-    }
-    pub fn failed(message: impl Into<String>) -> Failure {
-        Failure {
-            code: FAILED,
-            message: message.into(),
-        }
-    }
-}
-
-/// What a command returns: an exit code, or a failure to print.
-pub type CmdResult = Result<u8, Failure>;
 
 /// Whether a panic is `print!` failing on a closed pipe (`fcmsim lints | head`).
 fn closed_pipe(payload: &(dyn std::any::Any + Send)) -> bool {
@@ -142,6 +106,8 @@ fn run_cli() -> ExitCode {
         Command::Lints(a) => a.run(),
         Command::Plan(a) => a.run(),
         Command::Graph(a) => a.run(),
+        // `--watch` re-runs the command on every save: the loop lives in `watch`, above `sim`.
+        Command::Sim(a) if a.watch => watch::watch(&a),
         Command::Sim(a) => a.run(),
         Command::Render(a) => a.run(),
         Command::Replay(a) => a.run(),

@@ -6,8 +6,8 @@ use std::path::{Path, PathBuf};
 
 use clap::Args;
 
+use crate::cli::base::{CmdResult, Failure, Format, OK};
 use crate::cli::files;
-use crate::cli::{CmdResult, Failure, Format, OK};
 use crate::experiment::trace::{TickRows, TraceMeta};
 use crate::report::trace_csv::{self, TraceWriter};
 use crate::report::viewer::{self, Frames};

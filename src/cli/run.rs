@@ -17,178 +17,16 @@ use std::time::Instant;
 use clap::Args;
 
 use crate::check;
+use crate::cli::base::{CmdResult, FAILED, Failure, Format, OK};
 use crate::cli::disk::{self, Appender, Disk};
 use crate::cli::files;
+use crate::cli::load::{self, ExperimentFile, ExperimentLoad};
 use crate::cli::lock;
-use crate::cli::{CmdResult, FAILED, Failure, Format, OK};
-use crate::diag::{Diagnostic, FileId, SourceMap};
 use crate::experiment::csvio::{self, Expect, Recovered};
 use crate::experiment::provenance::Provenance;
 use crate::experiment::results::{self, TrialResult};
 use crate::experiment::runner::{self, Job, Shard};
-use crate::experiment::spec::{Experiment, parse_experiment};
-use crate::experiment::trial::{self, Prepared};
-
-/// An experiment file loaded with the sources it names.
-pub struct ExperimentLoad {
-    pub sources: SourceMap,
-    pub diagnostics: Vec<Diagnostic>,
-    pub experiment: Option<Experiment>,
-    /// One per condition, in order, when there are no errors.
-    pub prepared: Vec<Prepared>,
-    pub text: String,
-}
-
-/// Loads an experiment: its sources (paths relative to the experiment file) are checked, the
-/// experiment file is validated, and every condition is prepared (graph compiled, world and
-/// knowledge resolved, overrides applied). Every problem becomes a diagnostic.
-pub fn load_experiment(path: &Path) -> Result<ExperimentLoad, Failure> {
-    let text = files::read(path)?;
-    // Parse first in a scratch map, to learn the sources.
-    let mut scratch = SourceMap::new();
-    let f0 = scratch.add(files::display(path), text.as_str());
-    let (exp, mut diags) = parse_experiment(f0, &text);
-    let Some(exp) = exp else {
-        return Ok(ExperimentLoad {
-            sources: scratch,
-            diagnostics: diags,
-            experiment: None,
-            prepared: Vec::new(),
-            text,
-        });
-    };
-    let dir = path.parent().unwrap_or(Path::new(""));
-    let roots: Vec<PathBuf> = exp
-        .sources
-        .iter()
-        .map(|s| check::session::normalise(&dir.join(s)))
-        .collect();
-    // A source that does not exist is reported at its entry in `sources`, not as an empty
-    // file of its own, so the message says which line of the experiment to fix.
-    let missing: Vec<Diagnostic> = exp
-        .sources
-        .iter()
-        .zip(&roots)
-        .filter(|(_, root)| !root.is_file())
-        .map(|(s, root)| {
-            let needle = format!("\"{s}\"");
-            let start = text.find(&needle).unwrap_or(0);
-            let end = if start == 0 && !text.starts_with(&needle) {
-                text.find('\n').unwrap_or(text.len())
-            } else {
-                start + needle.len()
-            };
-            Diagnostic::error(
-                "import-not-found",
-                crate::diag::Span::new(f0, start, end),
-                format!("source `{}` does not exist", files::display(root)),
-            )
-            .with_label("no such file")
-            .with_help("source paths are relative to the experiment file")
-        })
-        .collect();
-    if !missing.is_empty() {
-        diags.extend(missing);
-        return Ok(ExperimentLoad {
-            sources: scratch,
-            diagnostics: diags,
-            experiment: None,
-            prepared: Vec::new(),
-            text,
-        });
-    }
-    let mut loader = crate::cli::lang::disk_loader();
-    let mut checked = check::check(&roots, &mut loader);
-    // The experiment file joins the checked sources' map, so that every diagnostic renders
-    // from one map; re-run validation there so its spans carry the right file id.
-    let file: FileId = checked
-        .program
-        .sources
-        .add(files::display(path), text.as_str());
-    let (exp, exp_diags) = parse_experiment(file, &text);
-    diags = checked.diagnostics.clone();
-    diags.extend(exp_diags);
-    if let Some(exp) = &exp {
-        diags.extend(crate::experiment::csvio::name_diagnostics(exp));
-    }
-    let Some(exp) = exp else {
-        return Ok(ExperimentLoad {
-            sources: checked.program.sources,
-            diagnostics: diags,
-            experiment: None,
-            prepared: Vec::new(),
-            text,
-        });
-    };
-    let mut prepared = Vec::new();
-    if !checked.has_errors() {
-        for c in &exp.conditions {
-            match trial::prepare(&checked, c, c.span) {
-                Ok(p) => prepared.push(p),
-                Err(e) => {
-                    for mut d in e {
-                        narrow(&mut d, &text, &exp, c.span);
-                        if !diags.contains(&d) {
-                            diags.push(d);
-                        }
-                    }
-                }
-            }
-        }
-    }
-    checked.diagnostics.clear();
-    Ok(ExperimentLoad {
-        sources: checked.program.sources,
-        diagnostics: diags,
-        experiment: Some(exp),
-        prepared,
-        text,
-    })
-}
-
-/// Moves a diagnostic that `prepare` placed on a condition's name onto the value it is about:
-/// the first name quoted in its message (`` `one_to_none` ``) that the file spells as a string,
-/// preferably inside the condition's own entry, else before the conditions (in `defaults`).
-fn narrow(d: &mut Diagnostic, text: &str, exp: &Experiment, at: crate::diag::Span) {
-    if d.primary.span != at {
-        return;
-    }
-    let start = at.start as usize;
-    // The condition's entry ends where the next condition (in file order) is named.
-    let end = exp
-        .conditions
-        .iter()
-        .map(|c| c.span.start as usize)
-        .filter(|&s| s > start)
-        .min()
-        .unwrap_or(text.len())
-        .min(text.len());
-    let first_condition = exp
-        .conditions
-        .iter()
-        .map(|c| c.span.start as usize)
-        .min()
-        .unwrap_or(0)
-        .min(text.len());
-    let names: Vec<&str> = d.message.split('`').skip(1).step_by(2).collect();
-    let find = |lo: usize, hi: usize| {
-        names.iter().find_map(|n| {
-            let needle = format!("\"{n}\"");
-            text.get(lo..hi)?
-                .find(&needle)
-                .map(|i| (lo + i, lo + i + needle.len()))
-        })
-    };
-    if let Some((s, e)) = find(start, end).or_else(|| find(0, first_condition)) {
-        d.primary.span = crate::diag::Span::new(at.file, s, e);
-        if d.primary.message.is_empty() {
-            d.primary.message = format!(
-                "in condition `{}`",
-                text[start..at.end as usize].trim_matches('"')
-            );
-        }
-    }
-}
+use crate::experiment::spec::Experiment;
 
 #[derive(Debug, Args)]
 pub struct RunArgs {
@@ -451,7 +289,7 @@ impl RunArgs {
         if self.trials == Some(0) {
             return Err(Failure::usage("--trials must be at least 1"));
         }
-        let load = load_experiment(&self.experiment)?;
+        let load = load::experiment(&self.experiment, &mut load::Reader::default())?;
         let counts =
             files::print_diagnostics(&load.diagnostics, &load.sources, Format::Human, false);
         if counts.errors > 0 {
@@ -760,12 +598,9 @@ impl Progress {
 /// Loads `dir/experiment.ron` and `dir/run.json` as the run stored them.
 fn stored_experiment(dir: &Path) -> Result<(Experiment, String, RunInfo), Failure> {
     let path = dir.join("experiment.ron");
-    let text = files::read(&path)?;
-    let mut sources = SourceMap::new();
-    let file = sources.add(files::display(&path), text.as_str());
-    let (exp, diags) = parse_experiment(file, &text);
-    let Some(mut exp) = exp else {
-        files::print_diagnostics(&diags, &sources, Format::Human, false);
+    let file = ExperimentFile::read(&path)?;
+    let Some(mut exp) = file.experiment.clone() else {
+        files::print_diagnostics(&file.diagnostics, &file.sources(), Format::Human, false);
         return Err(Failure::failed(format!(
             "{} is not a valid experiment",
             files::display(&path)
@@ -775,7 +610,7 @@ fn stored_experiment(dir: &Path) -> Result<(Experiment, String, RunInfo), Failur
     let info: RunInfo = serde_json::from_str(&files::read(&info_path)?)
         .map_err(|e| Failure::usage(format!("{}: {e}", files::display(&info_path))))?;
     apply_run_info(&mut exp, &info);
-    Ok((exp, text, info))
+    Ok((exp, file.text, info))
 }
 
 /// The refusal of a folder with missing trials.

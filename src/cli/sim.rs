@@ -5,10 +5,11 @@ use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
 
-use crate::check::{self, Checked};
+use crate::check::Checked;
+use crate::cli::base::{CmdResult, FAILED, Failure, Format, OK};
 use crate::cli::files;
+use crate::cli::load::{self, ExperimentFile, choose, graph_name, own_items, world_name};
 use crate::cli::replay::Outputs;
-use crate::cli::{CmdResult, FAILED, Failure, Format, OK};
 use crate::diag::Span;
 use crate::experiment::results::ticks_text;
 use crate::experiment::spec::{Condition, KnowledgeChoice, Stop};
@@ -101,71 +102,6 @@ pub struct SimArgs {
     /// Output format of the results.
     #[arg(long, value_enum, default_value_t)]
     format: Format,
-}
-
-/// Checks the graph and world files together; prints diagnostics; fails on errors.
-fn load(paths: &[PathBuf]) -> Result<Checked, Failure> {
-    for p in paths {
-        if !p.is_file() {
-            return Err(Failure::usage(format!("{}: no such file", p.display())));
-        }
-    }
-    let mut loader = crate::cli::lang::disk_loader();
-    let checked = check::check(paths, &mut loader);
-    let counts = files::print_diagnostics(
-        &checked.diagnostics,
-        checked.sources(),
-        Format::Human,
-        false,
-    );
-    if counts.errors > 0 {
-        return Err(Failure::failed(format!(
-            "{} error(s) in the sources",
-            counts.errors
-        )));
-    }
-    Ok(checked)
-}
-
-/// Names of the items of `kind` defined in the root file `path` (not in its imports).
-pub(super) fn own_items(
-    checked: &Checked,
-    path: &Path,
-    pick: impl Fn(&crate::syntax::ast::ItemKind) -> Option<String>,
-) -> Vec<String> {
-    let name = files::display(&check::session::normalise(path));
-    let Some(file) = checked.sources().find(&name) else {
-        return Vec::new();
-    };
-    checked
-        .program
-        .items(file)
-        .iter()
-        .filter_map(|i| pick(&i.kind))
-        .collect()
-}
-
-pub(super) fn choose(
-    what: &str,
-    given: Option<String>,
-    found: Vec<String>,
-    file: &Path,
-) -> Result<String, Failure> {
-    if let Some(g) = given {
-        return Ok(g);
-    }
-    match found.as_slice() {
-        [one] => Ok(one.clone()),
-        [] => Err(Failure::usage(format!(
-            "{} defines no {what}",
-            files::display(file)
-        ))),
-        many => Err(Failure::usage(format!(
-            "{} defines several {what}s ({}): choose one with --{what}",
-            files::display(file),
-            many.join(", ")
-        ))),
-    }
 }
 
 /// The condition a `sim` or `render` command describes.
@@ -301,10 +237,9 @@ fn fitting_tables(checked: &Checked, world: &crate::check::WorldModel) -> Vec<St
 }
 
 impl SimArgs {
+    /// Runs the trial once (`cli::main` sends `--watch` to [`crate::cli::watch`], which calls
+    /// [`SimArgs::run_once`] on every save).
     pub fn run(self) -> CmdResult {
-        if self.watch {
-            return crate::cli::watch::watch(&self);
-        }
         let mut out = RunOutput::default();
         self.run_once(None, &mut out)
     }
@@ -433,7 +368,7 @@ impl SimArgs {
             ));
         };
         out.watched = vec![graph_path.clone(), world_path.clone()];
-        let checked = load(&[graph_path.clone(), world_path.clone()])?;
+        let checked = load::checked_or_fail(&[graph_path.clone(), world_path.clone()])?;
         out.watched = checked
             .sources()
             .files()
@@ -519,7 +454,7 @@ impl SimArgs {
             return Err(Failure::usage("--from needs --condition and --trial"));
         };
         let stored = dir.join("experiment.ron");
-        let text = files::read(&stored)?;
+        let file = ExperimentFile::read(&stored)?;
         let info_path = dir.join("run.json");
         let info: serde_json::Value = serde_json::from_str(&files::read(&info_path)?)
             .map_err(|e| Failure::usage(format!("{}: {e}", files::display(&info_path))))?;
@@ -531,11 +466,10 @@ impl SimArgs {
         let exp_path = match &self.experiment {
             Some(p) => p.clone(),
             None => {
-                let mut scratch = crate::diag::SourceMap::new();
-                let f = scratch.add(files::display(&stored), text.as_str());
-                let name = crate::experiment::spec::parse_experiment(f, &text)
-                    .0
-                    .map(|e| e.name)
+                let name = file
+                    .experiment
+                    .as_ref()
+                    .map(|e| e.name.clone())
                     .ok_or_else(|| {
                         Failure::usage(format!(
                             "{} is not a valid experiment",
@@ -546,7 +480,7 @@ impl SimArgs {
             }
         };
         out.watched = vec![exp_path.clone()];
-        if !exp_path.is_file() || files::read(&exp_path)? != text {
+        if !exp_path.is_file() || files::read(&exp_path)? != file.text {
             return Err(Failure::usage(format!(
                 "{} {}: the run's definition {} must be re-run from the experiment file it was made from; give it with --experiment FILE",
                 files::display(&exp_path),
@@ -558,7 +492,8 @@ impl SimArgs {
                 files::display(&stored)
             )));
         }
-        let load = crate::cli::run::load_experiment(&exp_path)?;
+        // The same text: the stored copy's parse serves, under the experiment file's name.
+        let load = file.at(&exp_path).load(&mut load::Reader::default());
         out.watched.extend(
             load.sources
                 .files()
@@ -774,20 +709,6 @@ impl TraceSink for Sink<'_> {
     }
 }
 
-pub(super) fn graph_name(k: &crate::syntax::ast::ItemKind) -> Option<String> {
-    match k {
-        crate::syntax::ast::ItemKind::Graph(g) => Some(g.name.name.clone()),
-        _ => None,
-    }
-}
-
-pub(super) fn world_name(k: &crate::syntax::ast::ItemKind) -> Option<String> {
-    match k {
-        crate::syntax::ast::ItemKind::World(w) => Some(w.name.name.clone()),
-        _ => None,
-    }
-}
-
 #[derive(Debug, Args)]
 pub struct RenderArgs {
     /// The .world file (not with --trace: a trace records its world).
@@ -852,7 +773,7 @@ impl RenderArgs {
         &self,
         path: &Path,
     ) -> Result<(crate::experiment::trace::Scene, TraceMeta), Failure> {
-        let checked = load(std::slice::from_ref(&path.to_path_buf()))?;
+        let checked = load::checked_or_fail(std::slice::from_ref(&path.to_path_buf()))?;
         let world = choose(
             "world",
             self.world_name.clone(),

@@ -11,8 +11,8 @@ use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, SystemTime};
 
+use crate::cli::base::{CmdResult, Failure};
 use crate::cli::sim::{RunOutput, SimArgs};
-use crate::cli::{CmdResult, Failure};
 
 /// How often the watched files are looked at.
 const POLL: Duration = Duration::from_millis(250);

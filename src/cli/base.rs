@@ -1,0 +1,53 @@
+//! What every command file shares: exit codes, [`Failure`], [`CmdResult`], [`Format`], and how
+//! a path is named in messages. A leaf of the `cli` files: it names none of the others, so
+//! they can all name it without an import cycle (`tests/tidy.rs`).
+
+use std::path::Path;
+
+use clap::ValueEnum;
+
+/// Exit code: success.
+pub const OK: u8 = 0;
+/// Exit code: diagnostics with errors, a failed `--check`.
+pub const FAILED: u8 = 1;
+/// Exit code: usage or IO error.
+pub const USAGE: u8 = 2;
+
+/// Output format of diagnostics and figures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
+pub enum Format {
+    #[default]
+    Human,
+    Json,
+}
+
+/// A failure that ends a command: printed on stderr, exit code attached.
+#[derive(Debug)]
+pub struct Failure {
+    pub code: u8,
+    pub message: String,
+}
+
+impl Failure {
+    pub fn usage(message: impl Into<String>) -> Failure {
+        Failure {
+            code: USAGE,
+            message: message.into(),
+        }
+    }
+    pub fn failed(message: impl Into<String>) -> Failure {
+        Failure {
+            code: FAILED,
+            message: message.into(),
+        }
+    }
+}
+
+/// What a command returns: an exit code, or a failure to print.
+pub type CmdResult = Result<u8, Failure>;
+
+/// The display name of a path: as given, with `/` separators.
+pub fn display(path: &Path) -> String {
+    let s = path.to_string_lossy().replace('\\', "/");
+    s.strip_prefix("./").map(str::to_string).unwrap_or(s)
+}

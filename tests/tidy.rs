@@ -1,9 +1,10 @@
 //! Tidy tests: rules of the code base checked by reading `src/`, as rust-analyzer's tidy
 //! tests do. The layering of `src/lib.rs` ("`nodes` and `knowledge` know nothing of `check`
 //! or `compile`", "`sim` knows nothing of the language", ...) is enforced here from the
-//! `crate::` paths each module names, and the lint registry from the codes the sources emit.
+//! `crate::` paths each module names, the files of `src/cli/` import no circle, and the lint
+//! registry is checked from the codes the sources emit.
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 /// Every `.rs` file under `dir`, sorted.
@@ -155,6 +156,160 @@ fn compile_reads_only_the_model_of_check() {
     }
 }
 
+/// The files of `src/cli/` that `code` (of file `own`; `mod` is `mod.rs`) names: through
+/// `crate::cli::NAME` and `crate::cli::{NAME, ..}` paths (an item that is not a file, such as
+/// `crate::cli::Failure`, is `mod.rs`'s), `super::NAME`, and, in `mod.rs`, the bare
+/// `NAME::` paths by which it names the files it declares.
+fn cli_names(code: &str, own: &str, files: &BTreeSet<String>) -> BTreeSet<String> {
+    let ident = |s: &str| -> String {
+        s.chars()
+            .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
+            .collect()
+    };
+    let file_or_mod = |name: &str| {
+        if files.contains(name) {
+            name.to_string()
+        } else {
+            "mod".to_string()
+        }
+    };
+    let mut out = BTreeSet::new();
+    let mut rest = code;
+    while let Some(p) = rest.find("crate::cli::") {
+        let after = &rest[p + "crate::cli::".len()..];
+        if let Some(group) = after.strip_prefix('{') {
+            // The group's top-level items, up to its closing brace.
+            let mut depth = 0;
+            let mut item_start = true;
+            for (i, c) in group.char_indices() {
+                match c {
+                    '{' => depth += 1,
+                    '}' if depth == 0 => break,
+                    '}' => depth -= 1,
+                    ',' if depth == 0 => item_start = true,
+                    c if item_start && !c.is_whitespace() => {
+                        item_start = false;
+                        out.insert(file_or_mod(&ident(&group[i..])));
+                    }
+                    _ => {}
+                }
+            }
+        } else {
+            let name = ident(after);
+            if !name.is_empty() {
+                out.insert(file_or_mod(&name));
+            }
+        }
+        rest = after;
+    }
+    let mut rest = code;
+    while let Some(p) = rest.find("super::") {
+        let name = ident(&rest[p + "super::".len()..]);
+        if files.contains(&name) {
+            out.insert(name);
+        }
+        rest = &rest[p + "super::".len()..];
+    }
+    if own == "mod" {
+        for f in files {
+            let needle = format!("{f}::");
+            let mut from = 0;
+            while let Some(p) = code[from..].find(&needle) {
+                let at = from + p;
+                let before = code[..at].chars().next_back();
+                let bare =
+                    !before.is_some_and(|c| c.is_ascii_alphanumeric() || c == '_' || c == ':');
+                if bare {
+                    out.insert(f.clone());
+                }
+                from = at + needle.len();
+            }
+        }
+    }
+    out.remove(own);
+    out
+}
+
+/// A cycle in `graph` (file -> files it names), as the files along it with the first
+/// repeated at the end, if there is one; searched depth-first in name order.
+fn find_cycle(graph: &BTreeMap<String, BTreeSet<String>>) -> Option<Vec<String>> {
+    fn dfs(
+        v: &str,
+        graph: &BTreeMap<String, BTreeSet<String>>,
+        state: &mut BTreeMap<String, u8>,
+        stack: &mut Vec<String>,
+    ) -> Option<Vec<String>> {
+        state.insert(v.to_string(), 1);
+        stack.push(v.to_string());
+        for w in graph.get(v).into_iter().flatten() {
+            match state.get(w.as_str()).copied().unwrap_or(0) {
+                0 => {
+                    if let Some(c) = dfs(w, graph, state, stack) {
+                        return Some(c);
+                    }
+                }
+                1 => {
+                    let from = stack.iter().position(|s| s == w).unwrap_or(0);
+                    let mut cycle = stack[from..].to_vec();
+                    cycle.push(w.clone());
+                    return Some(cycle);
+                }
+                _ => {}
+            }
+        }
+        stack.pop();
+        state.insert(v.to_string(), 2);
+        None
+    }
+    let mut state = BTreeMap::new();
+    for v in graph.keys() {
+        if state.get(v.as_str()).copied().unwrap_or(0) == 0
+            && let Some(c) = dfs(v, graph, &mut state, &mut Vec::new())
+        {
+            return Some(c);
+        }
+    }
+    None
+}
+
+/// The import graph of the files of `src/cli/`.
+fn cli_graph() -> BTreeMap<String, BTreeSet<String>> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("src/cli");
+    let paths = rust_files(&dir);
+    let stem = |p: &Path| {
+        p.strip_prefix(&dir)
+            .unwrap()
+            .with_extension("")
+            .to_string_lossy()
+            .replace('\\', "/")
+    };
+    let files: BTreeSet<String> = paths.iter().map(|p| stem(p)).collect();
+    paths
+        .iter()
+        .map(|p| {
+            let own = stem(p);
+            let text = std::fs::read_to_string(p).unwrap();
+            let code: String = code_lines(&text).map(|(_, l)| format!("{l}\n")).collect();
+            let names = cli_names(&code, &own, &files);
+            (own, names)
+        })
+        .collect()
+}
+
+#[test]
+fn the_cli_files_import_no_circle() {
+    let graph = cli_graph();
+    assert!(graph.len() >= 10 && graph.contains_key("mod"), "{graph:?}");
+    // The loading module is a leaf below the commands.
+    assert!(graph["run"].contains("load") && graph["sim"].contains("load"));
+    if let Some(cycle) = find_cycle(&graph) {
+        panic!(
+            "the files of src/cli/ import each other in a circle: {}\n  move what they share into a file below them (as `load.rs` and `base.rs` are)",
+            cycle.join(" -> ")
+        );
+    }
+}
+
 /// The codes passed as literals to `Diagnostic::error(`, `::warning(` and `::new(`.
 fn literal_codes(text: &str) -> Vec<String> {
     let mut out = Vec::new();
@@ -255,4 +410,31 @@ fn the_layering_rules_can_fail() {
         code_lines("//! see crate::check\nlet x = 1; // crate::cli").count(),
         1
     );
+    // The cli rule sees files, groups and `mod.rs`'s items, and finds a circle.
+    let files: BTreeSet<String> = ["lang", "load", "sim"].map(String::from).into();
+    let names = |code: &str, own: &str| -> Vec<String> {
+        cli_names(code, own, &files).into_iter().collect()
+    };
+    assert_eq!(
+        names("use crate::cli::{load::{self, X}, Failure};", "lang"),
+        ["load", "mod"]
+    );
+    assert_eq!(names("let m = crate::cli::sim::f();", "lang"), ["sim"]);
+    assert_eq!(names("Command::Sim(a) => sim::run(a),", "mod"), ["sim"]);
+    assert_eq!(
+        names("use crate::cli::lang::x;", "lang"),
+        Vec::<String>::new()
+    );
+    let graph: BTreeMap<String, BTreeSet<String>> = [
+        ("lang", vec!["sim"]),
+        ("sim", vec!["load"]),
+        ("load", vec!["lang"]),
+    ]
+    .into_iter()
+    .map(|(k, v)| (k.to_string(), v.into_iter().map(String::from).collect()))
+    .collect();
+    assert_eq!(find_cycle(&graph).unwrap(), ["lang", "sim", "load", "lang"]);
+    let mut acyclic = graph.clone();
+    acyclic.get_mut("load").unwrap().clear();
+    assert_eq!(find_cycle(&acyclic), None);
 }

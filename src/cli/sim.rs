@@ -11,6 +11,7 @@ use crate::cli::files;
 use crate::cli::load::{self, ExperimentFile, choose, graph_name, own_items, world_name};
 use crate::cli::replay::Outputs;
 use crate::diag::Span;
+use crate::experiment::measure::console_columns;
 use crate::experiment::results::ticks_text;
 use crate::experiment::spec::{Condition, KnowledgeChoice, Stop};
 use crate::experiment::trace::{TickRows, TraceMeta, TraceOptions, TraceSink};
@@ -565,13 +566,12 @@ impl SimArgs {
                     .robots
                     .iter()
                     .map(|r| {
-                        serde_json::json!({
-                            "robot": r.robot,
-                            "search_time": r.search_ticks.map(crate::experiment::results::ticks_seconds),
-                            "learning_time": r.learning_ticks.map(crate::experiment::results::ticks_seconds),
-                            "room_changes": r.room_changes,
-                            "distance": r.distance,
-                        })
+                        let mut row = serde_json::Map::new();
+                        row.insert("robot".into(), r.robot.into());
+                        for (c, f) in console_columns() {
+                            row.insert(c.name.into(), f.json(r));
+                        }
+                        serde_json::Value::Object(row)
                     })
                     .collect();
                 println!(
@@ -603,17 +603,16 @@ impl SimArgs {
                     },
                     ticks_text(result.ticks)
                 );
-                println!("robot  search time (s)  learning time (s)  room changes  distance (m)");
+                // The measure table's console columns, each as wide as its label.
+                let header: String = console_columns()
+                    .map(|(c, _)| format!("  {}", c.label))
+                    .collect();
+                println!("robot{header}");
                 for r in &result.robots {
-                    let t = |v: Option<u64>| v.map(ticks_text).unwrap_or_else(|| "-".into());
-                    println!(
-                        "{:>5}  {:>15}  {:>17}  {:>12}  {:>12.2}",
-                        r.robot,
-                        t(r.search_ticks),
-                        t(r.learning_ticks),
-                        r.room_changes,
-                        r.distance
-                    );
+                    let cells: String = console_columns()
+                        .map(|(c, f)| format!("  {:>1$}", f.console(r), c.label.len()))
+                        .collect();
+                    println!("{:>5}{cells}", r.robot);
                 }
                 if let Some(p) = &self.trace {
                     eprintln!(

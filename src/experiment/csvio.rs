@@ -14,8 +14,9 @@
 use std::borrow::Cow;
 use std::collections::BTreeMap;
 
+use crate::experiment::measure::{COLUMNS, Field, Key, Scope, header};
 use crate::experiment::results::{
-    HEADER, MEETINGS_HEADER, MeetingKind, MeetingResult, RobotResult, TrialResult, ticks_text,
+    MEETINGS_HEADER, MeetingKind, MeetingResult, RobotResult, TrialResult, ticks_text,
 };
 use crate::experiment::runner::{Shard, trial_seed};
 use crate::experiment::spec::Experiment;
@@ -277,6 +278,20 @@ fn behaviour_time(s: &str) -> Result<Vec<(String, u64)>, String> {
         .collect()
 }
 
+/// Reads one column's value into `into`, exactly as its [`Field`] writes it; `noun` names
+/// it in the message.
+fn read_field<T>(field: &Field<T>, s: &str, noun: &str, into: &mut T) -> Result<(), String> {
+    match field {
+        Field::Event { set, .. } => set(into, optional_ticks(s, noun)?),
+        Field::Ticks { set, .. } => set(into, ticks(s, noun)?),
+        Field::Count { set, .. } => set(into, uint(s, noun)?),
+        Field::Metres { set, .. } => set(into, distance(s)?),
+        Field::Flag { set, .. } => set(into, flag(s)?),
+        Field::Behaviours { set, .. } => set(into, behaviour_time(s)?),
+    }
+    Ok(())
+}
+
 /// A trial being read: its first line and the ranks as written.
 struct Block {
     line: u64,
@@ -301,52 +316,66 @@ pub fn read_trials(text: &str, file: &str, expect: Expect) -> Result<Recovered, 
     let mut out = Recovered::default();
     let mut first_line: BTreeMap<(String, u32), u64> = BTreeMap::new();
     let mut open: Option<Block> = None;
-    let rows = records(complete, HEADER, 15)?;
+    let rows = records(complete, header(), COLUMNS.len())?;
     for (line, r) in rows {
         let bad = |message: String| CsvError::Bad { line, message };
-        let f: Vec<&str> = r.iter().collect();
-        let condition = f[0];
-        let trial: u32 = uint(f[1], "trial index").map_err(bad)?;
-        let c = expect.trial(condition, trial).map_err(bad)?;
-        let cond = &expect.experiment.conditions[c];
-        let seed: u64 = uint(f[2], "seed").map_err(bad)?;
-        let want = trial_seed(expect.experiment.seed, condition, trial);
-        if seed != want {
-            return Err(bad(format!(
-                "seed {seed} is not the seed of `{condition}` trial {trial} (the experiment seed {} gives {want})",
-                expect.experiment.seed
-            )));
+        // The row's trial (its key and per-trial columns) and robot, column by column in file
+        // order, each as the measure table says.
+        let mut row = TrialResult::default();
+        let mut robot = RobotResult::default();
+        let (mut c, mut rank, mut found) = (0, 0, false);
+        for (col, s) in COLUMNS.iter().zip(r.iter()) {
+            match &col.scope {
+                Scope::Key(Key::Condition) => row.condition = s.to_string(),
+                Scope::Key(Key::Trial) => {
+                    row.trial = uint(s, col.noun).map_err(bad)?;
+                    c = expect.trial(&row.condition, row.trial).map_err(bad)?;
+                }
+                Scope::Key(Key::Seed) => {
+                    row.seed = uint(s, col.noun).map_err(bad)?;
+                    let want = trial_seed(expect.experiment.seed, &row.condition, row.trial);
+                    if row.seed != want {
+                        return Err(bad(format!(
+                            "seed {} is not the seed of `{}` trial {} (the experiment seed {} gives {want})",
+                            row.seed, row.condition, row.trial, expect.experiment.seed
+                        )));
+                    }
+                }
+                Scope::Key(Key::Robot) => robot.robot = uint(s, col.noun).map_err(bad)?,
+                Scope::Key(Key::Rank) => rank = uint(s, col.noun).map_err(bad)?,
+                Scope::Key(Key::Found) => found = flag(s).map_err(bad)?,
+                Scope::Key(Key::TrialTime) => row.ticks = ticks(s, col.noun).map_err(bad)?,
+                Scope::Trial(f) => read_field(f, s, col.noun, &mut row).map_err(bad)?,
+                Scope::Robot(f) => read_field(f, s, col.noun, &mut robot).map_err(bad)?,
+            }
         }
-        let robot: u32 = uint(f[3], "robot id").map_err(bad)?;
-        let rank: u32 = uint(f[4], "rank").map_err(bad)?;
-        let search = optional_ticks(f[5], "search time").map_err(bad)?;
-        let learning = optional_ticks(f[6], "learning time").map_err(bad)?;
-        let found = flag(f[7]).map_err(bad)?;
-        let censored = flag(f[8]).map_err(bad)?;
-        let trial_ticks = ticks(f[9], "trial time").map_err(bad)?;
-        let room_changes: u32 = uint(f[10], "room change count").map_err(bad)?;
-        let dist = distance(f[11]).map_err(bad)?;
-        let max_changes: u32 = uint(f[12], "room change count within 100 s").map_err(bad)?;
-        let gateway = ticks(f[13], "time on a gateway").map_err(bad)?;
-        let behaviours = behaviour_time(f[14]).map_err(bad)?;
-        if found != search.is_some() {
+        let cond = &expect.experiment.conditions[c];
+        let (condition, trial, trial_ticks) = (row.condition.as_str(), row.trial, row.ticks);
+        if found != robot.search_ticks.is_some() {
             return Err(bad(format!(
                 "found is {} but the search time is `{}`",
-                found as u8, f[5]
+                found as u8,
+                robot.search_ticks.map(ticks_text).unwrap_or_default()
             )));
         }
         if trial_ticks > cond.max_ticks {
             return Err(bad(format!(
                 "trial time {} s is beyond the condition's cap of {} s",
-                f[9],
+                ticks_text(trial_ticks),
                 ticks_text(cond.max_ticks)
             )));
         }
-        for (t, name, text) in [(search, "search", f[5]), (learning, "learning", f[6])] {
-            if t.is_some_and(|t| t > trial_ticks) {
+        // Events happen within their trial.
+        for col in COLUMNS {
+            if let Scope::Robot(Field::Event { get, .. }) = &col.scope
+                && let Some(t) = get(&robot)
+                && t > trial_ticks
+            {
                 return Err(bad(format!(
-                    "{name} time {text} s is after the trial's end at {} s",
-                    f[9]
+                    "{} {} s is after the trial's end at {} s",
+                    col.noun,
+                    ticks_text(t),
+                    ticks_text(trial_ticks)
                 )));
             }
         }
@@ -366,56 +395,51 @@ pub fn read_trials(text: &str, file: &str, expect: Expect) -> Result<Recovered, 
         let block = open.get_or_insert_with(|| Block {
             line,
             robots: cond.robots,
-            trial: TrialResult {
-                condition: key.0.clone(),
-                trial,
-                seed,
-                ticks: trial_ticks,
-                censored,
-                robots: Vec::new(),
-                meetings: None,
-            },
+            trial: row.clone(),
             ranks: Vec::new(),
         });
-        if block.trial.ticks != trial_ticks || block.trial.censored != censored {
+        // The trial's own columns are the same on each of its rows.
+        if block.trial.ticks != trial_ticks {
             return Err(bad(format!(
-                "the trial time or censored flag differs from the trial's first row (line {})",
+                "the trial time differs from the trial's first row (line {})",
                 block.line
             )));
         }
+        for col in COLUMNS {
+            if let Scope::Trial(f) = &col.scope
+                && f.text(&block.trial) != f.text(&row)
+            {
+                return Err(bad(format!(
+                    "the {} differs from the trial's first row (line {})",
+                    col.noun, block.line
+                )));
+            }
+        }
         let next = block.trial.robots.len() as u32;
-        if robot != next {
-            let why = if robot >= cond.robots {
+        let id = robot.robot;
+        if id != next {
+            let why = if id >= cond.robots {
                 format!(
-                    "robot {robot} is not in the swarm of `{condition}` ({} robot{}, ids 0 to {})",
+                    "robot {id} is not in the swarm of `{condition}` ({} robot{}, ids 0 to {})",
                     cond.robots,
                     if cond.robots == 1 { "" } else { "s" },
                     cond.robots.saturating_sub(1)
                 )
-            } else if robot < next {
+            } else if id < next {
                 format!(
-                    "robot {robot} of `{condition}` trial {trial} appears twice (first at line {})",
-                    block.line + robot as u64
+                    "robot {id} of `{condition}` trial {trial} appears twice (first at line {})",
+                    block.line + id as u64
                 )
             } else {
                 format!(
-                    "robot {robot} of `{condition}` trial {trial} follows robot {}: robot {next}'s row is missing",
+                    "robot {id} of `{condition}` trial {trial} follows robot {}: robot {next}'s row is missing",
                     next as i64 - 1
                 )
             };
             return Err(bad(why));
         }
         block.ranks.push((line, rank));
-        block.trial.robots.push(RobotResult {
-            robot,
-            search_ticks: search,
-            learning_ticks: learning,
-            room_changes,
-            distance: dist,
-            max_room_changes_100s: max_changes,
-            longest_gateway_ticks: gateway,
-            behaviour_ticks: behaviours,
-        });
+        block.trial.robots.push(robot);
     }
     if let Some(b) = open {
         close(b, &mut out, &mut first_line, true, file)?;

@@ -1,6 +1,8 @@
-//! Experiments: RON specs, the batch runner and trial results.
+//! Experiments: RON specs, the batch runner, trial results and the measure table of their
+//! `trials.csv` columns (`measure`).
 
 pub mod csvio;
+pub mod measure;
 pub mod provenance;
 pub mod results;
 pub mod runner;

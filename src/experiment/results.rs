@@ -10,11 +10,13 @@
 use std::collections::BTreeMap;
 
 use crate::experiment::csvio;
+use crate::experiment::measure::{COLUMNS, Key, Scope};
 pub use crate::knowledge::landmarks::MeetingKind;
 use crate::math::TICKS_PER_SECOND;
 
-/// One robot's outcome in one trial.
-#[derive(Debug, Clone, PartialEq)]
+/// One robot's outcome in one trial. Each field is a column of `trials.csv` through its row of
+/// the measure table ([`crate::experiment::measure::COLUMNS`]).
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct RobotResult {
     pub robot: u32,
     /// Tick of the first ground reading on the target; `None` if never (censored).
@@ -36,19 +38,6 @@ pub struct RobotResult {
     pub behaviour_ticks: Vec<(String, u64)>,
 }
 
-impl RobotResult {
-    /// The `behaviour_time` field: `name=seconds` pairs separated by `;` (a top-level entry's
-    /// name may hold spaces and `+`, as in `walk + avoid`, never `;` or `=`).
-    pub fn behaviour_time_text(&self) -> String {
-        let parts: Vec<String> = self
-            .behaviour_ticks
-            .iter()
-            .map(|(b, t)| format!("{b}={}", ticks_text(*t)))
-            .collect();
-        parts.join(";")
-    }
-}
-
 /// One NEAR/FAR meeting of a trial ([`crate::knowledge::landmarks::Meeting`]), with the
 /// ground truth the controllers never see.
 #[derive(Debug, Clone, PartialEq)]
@@ -68,7 +57,7 @@ pub struct MeetingResult {
 }
 
 /// One trial's outcome.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct TrialResult {
     pub condition: String,
     pub trial: u32,
@@ -82,9 +71,6 @@ pub struct TrialResult {
     /// landmark node (nothing to record), `Some(empty)` when it has one and nobody met.
     pub meetings: Option<Vec<MeetingResult>>,
 }
-
-/// The CSV header line (without newline).
-pub const HEADER: &str = "condition,trial,seed,robot,rank,search_time,learning_time,found,trial_censored,trial_time,room_changes,distance,max_room_changes_100s,longest_on_gateway,behaviour_time";
 
 /// Ticks as seconds, exactly (`123` -> `12.3`).
 pub fn ticks_text(t: u64) -> String {
@@ -122,25 +108,28 @@ impl TrialResult {
         let mut robots: Vec<&RobotResult> = self.robots.iter().collect();
         robots.sort_by_key(|r| r.robot);
         for r in robots {
-            let opt = |t: Option<u64>| t.map(ticks_text).unwrap_or_default();
-            out.push_str(&format!(
-                "{},{},{},{},{},{},{},{},{},{},{},{:.3},{},{},{}\n",
-                csvio::field(&self.condition),
-                self.trial,
-                self.seed,
-                r.robot,
-                rank_of.get(r.robot as usize).copied().unwrap_or(0),
-                opt(r.search_ticks),
-                opt(r.learning_ticks),
-                r.search_ticks.is_some() as u8,
-                self.censored as u8,
-                ticks_text(self.ticks),
-                r.room_changes,
-                r.distance,
-                r.max_room_changes_100s,
-                ticks_text(r.longest_gateway_ticks),
-                r.behaviour_time_text(),
-            ));
+            for (i, c) in COLUMNS.iter().enumerate() {
+                if i > 0 {
+                    out.push(',');
+                }
+                let text = match &c.scope {
+                    Scope::Key(Key::Condition) => csvio::field(&self.condition).into_owned(),
+                    Scope::Key(Key::Trial) => self.trial.to_string(),
+                    Scope::Key(Key::Seed) => self.seed.to_string(),
+                    Scope::Key(Key::Robot) => r.robot.to_string(),
+                    Scope::Key(Key::Rank) => rank_of
+                        .get(r.robot as usize)
+                        .copied()
+                        .unwrap_or(0)
+                        .to_string(),
+                    Scope::Key(Key::Found) => (r.search_ticks.is_some() as u8).to_string(),
+                    Scope::Key(Key::TrialTime) => ticks_text(self.ticks),
+                    Scope::Trial(f) => f.text(self),
+                    Scope::Robot(f) => f.text(r),
+                };
+                out.push_str(&text);
+            }
+            out.push('\n');
         }
         out
     }
@@ -187,7 +176,12 @@ pub fn canonical_csv<'a>(
     order: &[String],
     trials: impl IntoIterator<Item = &'a TrialResult>,
 ) -> String {
-    canonical(HEADER, order, trials, TrialResult::to_csv)
+    canonical(
+        crate::experiment::measure::header(),
+        order,
+        trials,
+        TrialResult::to_csv,
+    )
 }
 
 /// `header`, then each trial's `rows` in the order of [`in_order`].

@@ -111,12 +111,8 @@ enum KnowledgeFile {
     Learned(String),
 }
 
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq, PartialOrd, Ord)]
-#[serde(deny_unknown_fields)]
-pub enum Measure {
-    SearchTime,
-    LearningTime,
-}
+/// What comparisons, correlations, sweeps and plots measure: a row of the measure table.
+pub use crate::experiment::measure::Measure;
 
 #[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq, PartialOrd, Ord)]
 #[serde(deny_unknown_fields)]
@@ -531,12 +527,9 @@ impl Experiment {
     }
 }
 
-/// Human name of a measure, with its unit.
+/// Human name of a measure, with its unit (its row's label in the measure table).
 pub fn measure_label(m: Measure) -> &'static str {
-    match m {
-        Measure::SearchTime => "search time (s)",
-        Measure::LearningTime => "learning time (s)",
-    }
+    m.label()
 }
 
 /// FNV-1a of a string: the stable id of a condition name in seed derivation.

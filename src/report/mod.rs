@@ -10,7 +10,9 @@ pub mod trace_csv;
 pub mod viewer;
 
 use crate::experiment::results::{MeetingKind, TrialResult};
-use crate::experiment::spec::{Experiment, Plot, Rank};
+use std::collections::BTreeSet;
+
+use crate::experiment::spec::{Experiment, Measure, Plot, Rank, Sweep};
 use summary::{by_condition, rank_pairs, rank_sample};
 
 pub use plots::PlotError;
@@ -146,10 +148,24 @@ fn draw_plots(
                 correlations,
             } => {
                 let mut series = Vec::new();
+                // The comparisons' measure names the axis (`difference of mean search time
+                // (s)`), or their shared unit when they compare several.
+                let measures: BTreeSet<Measure> = comparisons
+                    .iter()
+                    .map(|&ci| experiment.comparisons[ci].measure)
+                    .collect();
+                let units: BTreeSet<&str> = measures.iter().map(|m| m.column().unit).collect();
+                let unit = match units.iter().collect::<Vec<_>>().as_slice() {
+                    [u] if !u.is_empty() => format!(" ({u})"),
+                    _ => String::new(),
+                };
                 let y_label = match (comparisons.is_empty(), correlations.is_empty()) {
-                    (false, true) => "difference of mean search time (s)",
-                    (true, false) => "Pearson r",
-                    _ => "mean difference (s) or Pearson r",
+                    (false, true) => match measures.iter().collect::<Vec<_>>().as_slice() {
+                        [m] => format!("difference of mean {}{unit}", m.column().noun),
+                        _ => format!("difference of means{unit}"),
+                    },
+                    (true, false) => "Pearson r".to_string(),
+                    _ => format!("mean difference{unit} or Pearson r"),
                 };
                 for &ci in comparisons {
                     let cmp = &experiment.comparisons[ci];
@@ -163,7 +179,13 @@ fn draw_plots(
                         .filter(|r| &r.a == a && &r.b == b)
                         .filter_map(|r| Some((r.rank.parse::<f64>().ok()?, r.mean_difference?)))
                         .collect();
-                    series.push((format!("mean {a} - {b} (s)"), pts));
+                    let unit = cmp.measure.column().unit;
+                    let unit = if unit.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" ({unit})")
+                    };
+                    series.push((format!("mean {a} - {b}{unit}"), pts));
                 }
                 for &ri in correlations {
                     let cor = &experiment.correlations[ri];
@@ -181,7 +203,7 @@ fn draw_plots(
                     plots::line_plot(
                         title,
                         "rank (k-th robot to find the target)",
-                        y_label,
+                        &y_label,
                         &series,
                     )?,
                 )
@@ -215,7 +237,7 @@ fn draw_plots(
         }
     }
     // Response against parameter, for every sweep.
-    for sw in &summary.sweeps {
+    for (sw, sweep) in summary.sweeps.iter().zip(&experiment.sweeps) {
         if sw.kind == "aleatory" {
             let pts: Vec<(f64, f64)> = sw
                 .aleatory
@@ -242,7 +264,7 @@ fn draw_plots(
             let svg = plots::scatter(
                 &title,
                 param,
-                "median search time (s)",
+                &format!("median {}", sweep_measure(sweep).label()),
                 &[(sw.name.clone(), pts)],
             )?;
             out.push((
@@ -257,6 +279,15 @@ fn draw_plots(
 
 fn of_name<'a>(groups: &'a summary::ByCondition<'a>, name: &str) -> &'a [&'a TrialResult] {
     groups.get(name).map_or(&[], Vec::as_slice)
+}
+
+/// The measure a sweep analyses.
+fn sweep_measure(sweep: &Sweep) -> Measure {
+    match sweep {
+        Sweep::Lhs { measure, .. }
+        | Sweep::Robustness { measure, .. }
+        | Sweep::Aleatory { measure, .. } => *measure,
+    }
 }
 
 fn log_label(y: &str, log: bool) -> String {

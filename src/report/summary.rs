@@ -2,11 +2,15 @@
 //! analysis the experiment asks for, computed from trial results alone (so `fcmsim report`
 //! can rebuild it from `trials.csv`).
 //!
+//! Every sample is a measure's ([`Measure::value`]): its row of the measure table
+//! (`experiment::measure`) says where the value lives and how it is censored.
+//!
 //! NOTE: censoring. A robot that never found the target (or never learned) enters every
-//! statistic with the end of its trial as its value: right-censored there (at the time cap when
-//! the trial hit it; earlier when the stop rule ended the trial first, as `FirstFound` and
-//! `Aggregated` do). That is conservative for the rank tests (it can only make a condition look
-//! slower). Censored counts are reported beside every figure; nothing is dropped.
+//! statistic with the end of its trial as its value (the table's `Censoring::AtTrialEnd`):
+//! right-censored there (at the time cap when the trial hit it; earlier when the stop rule
+//! ended the trial first, as `FirstFound` and `Aggregated` do). That is conservative for the
+//! rank tests (it can only make a condition look slower). Censored counts are reported beside
+//! every figure; nothing is dropped.
 
 use std::collections::BTreeMap;
 
@@ -15,7 +19,6 @@ use serde::Serialize;
 use crate::experiment::results::{MeetingKind, MeetingResult, TrialResult, ticks_seconds};
 use crate::experiment::spec::{
     Alternative, Condition, CorrelationKind, Experiment, Measure, Rank, Sweep, TestKind,
-    measure_label,
 };
 use crate::stats;
 
@@ -157,17 +160,6 @@ pub fn by_condition<'a>(trials: impl IntoIterator<Item = &'a TrialResult>) -> By
 }
 
 /// A robot's value of `m`, or the trial's end `end` (ticks) when it has none (censored).
-fn measure_value(r: &crate::experiment::results::RobotResult, m: Measure, end: u64) -> (f64, bool) {
-    let t = match m {
-        Measure::SearchTime => r.search_ticks,
-        Measure::LearningTime => r.learning_ticks,
-    };
-    match t {
-        Some(t) => (ticks_seconds(t), false),
-        None => (ticks_seconds(end), true),
-    }
-}
-
 /// The sample of `measure` at `rank` over a condition's trials: per trial, the value of the
 /// rank-th smallest robot (robots ranked by that measure). Returns values and censored count.
 pub fn rank_sample(
@@ -182,7 +174,7 @@ pub fn rank_sample(
     let mut vals: Vec<(f64, bool)> = Vec::new();
     for t in trials {
         vals.clear();
-        vals.extend(t.robots.iter().map(|r| measure_value(r, measure, t.ticks)));
+        vals.extend(t.robots.iter().map(|r| measure.value(r, t.ticks)));
         vals.sort_by(|a, b| a.0.total_cmp(&b.0));
         if let Some(&(v, c)) = vals.get(k.wrapping_sub(1)) {
             out.push(v);
@@ -206,10 +198,7 @@ pub fn rank_pairs(
         .filter_map(|t| {
             let ranked = t.ranked();
             let (_, r) = ranked.iter().find(|(rk, _)| *rk == k)?;
-            Some((
-                measure_value(r, x, t.ticks).0,
-                measure_value(r, y, t.ticks).0,
-            ))
+            Some((x.value(r, t.ticks).0, y.value(r, t.ticks).0))
         })
         .collect()
 }
@@ -219,13 +208,6 @@ fn alt_name(a: Alternative) -> &'static str {
         Alternative::Less => "less",
         Alternative::Greater => "greater",
         Alternative::TwoSided => "two-sided",
-    }
-}
-
-fn measure_name(m: Measure) -> &'static str {
-    match m {
-        Measure::SearchTime => "search_time",
-        Measure::LearningTime => "learning_time",
     }
 }
 
@@ -249,10 +231,10 @@ pub fn summarise(experiment: &Experiment, trials: &[TrialResult]) -> Summary {
             let (mut robots_censored, mut never_learned) = (0, 0);
             for t in ts {
                 for r in &t.robots {
-                    let (v, cen) = measure_value(r, Measure::SearchTime, t.ticks);
+                    let (v, cen) = Measure::SearchTime.value(r, t.ticks);
                     all.push(v);
                     robots_censored += cen as usize;
-                    let (l, lc) = measure_value(r, Measure::LearningTime, t.ticks);
+                    let (l, lc) = Measure::LearningTime.value(r, t.ticks);
                     learn.push(l);
                     never_learned += lc as usize;
                 }
@@ -284,7 +266,7 @@ pub fn summarise(experiment: &Experiment, trials: &[TrialResult]) -> Summary {
             let mut row = ComparisonSummary {
                 a: ca.name.clone(),
                 b: cb.name.clone(),
-                measure: measure_name(cmp.measure),
+                measure: cmp.measure.name(),
                 rank: match cmp.b_rank {
                     Some(rb) => format!("{} vs {}", rank.label(), rb.label()),
                     None => rank.label(),
@@ -345,8 +327,8 @@ pub fn summarise(experiment: &Experiment, trials: &[TrialResult]) -> Summary {
             };
             correlations.push(CorrelationSummary {
                 condition: cond.name.clone(),
-                x: measure_name(c.x),
-                y: measure_name(c.y),
+                x: c.x.name(),
+                y: c.y.name(),
                 rank: rank.label(),
                 method: match c.method {
                     CorrelationKind::Pearson => "pearson",
@@ -598,7 +580,7 @@ fn sweep_summary<'a>(
     }
 }
 
-/// A label for a measure, with units, for tables and plots.
+/// A label for a measure, with units, for tables and plots (its row of the measure table).
 pub fn label(m: Measure) -> &'static str {
-    measure_label(m)
+    m.label()
 }

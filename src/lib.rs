@@ -49,7 +49,10 @@
 //!   range-and-bearing, odometry), collisions, metrics, spatial index.
 //! - [`experiment`]: RON experiment files lowered to validated experiments, the batch runner
 //!   (jobs, shards, resume), trial results and their CSV (read back validated against the
-//!   experiment, `experiment::csvio`), a run's provenance (`experiment::provenance`), and the
+//!   experiment, `experiment::csvio`), the measure table ([`experiment::measure::COLUMNS`]:
+//!   every column of `trials.csv` as one row, with its label, unit, extractor and censoring
+//!   rule, read by the CSV writer and reader, the report's samples and labels, and `fcmsim
+//!   sim`), a run's provenance (`experiment::provenance`), and the
 //!   trial recorder for traces and the viewer ([`experiment::trace`]: names, sensors, belief,
 //!   concepts per robot per tick).
 //! - [`stats`]: Mann-Whitney U, Vargha-Delaney A, t-tests, correlations, Latin hypercube,
@@ -57,6 +60,9 @@
 //! - [`report`]: summaries, markdown reports and SVG plots; the world/paths SVG, the readable
 //!   trace CSV and the self-contained replay page ([`report::viewer`], `assets/viewer.html`).
 //! - [`cli`]: the `fcmsim` command line, and the run folder's lock and crash-safe writes.
+//!   Every command loads its sources through `cli/load.rs` (each file read and parsed once,
+//!   one source map for every diagnostic); the files of `cli` import downwards only, with no
+//!   circle (`tests/tidy.rs`).
 //! - [`math`], [`rng`]: the scalar/vector types and the seedable generators.
 //!
 //! # Invariants
@@ -97,8 +103,8 @@
 //!
 //! # Extending the vocabulary
 //!
-//! `CONTRIBUTING.md` walks through adding a device and a node kind, with the edit sites of
-//! each.
+//! `CONTRIBUTING.md` walks through adding a device, a node kind and a per-robot metric, with
+//! the edit sites of each.
 
 pub mod diag;
 pub mod math;

@@ -191,15 +191,14 @@ mod tests {
     use crate::experiment::results::RobotResult;
 
     fn robot(room_changes: u32, in_100s: u32, gateway_ticks: u64) -> RobotResult {
+        // The sanity columns; the others as a robot that never found the target.
         RobotResult {
-            robot: 0,
-            search_ticks: None,
-            learning_ticks: None,
             room_changes,
             distance: 1.0,
             max_room_changes_100s: in_100s,
             longest_gateway_ticks: gateway_ticks,
             behaviour_ticks: vec![("walk".into(), 30), ("none".into(), 10)],
+            ..RobotResult::default()
         }
     }
 

@@ -310,6 +310,32 @@ fn the_cli_files_import_no_circle() {
     }
 }
 
+#[test]
+fn only_the_loading_module_checks_or_parses_sources() {
+    // `cli/load.rs` reads and parses every source once, into one source map; a command that
+    // called the checker or the experiment parser itself would parse a file again.
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("src/cli");
+    let mut found = Vec::new();
+    for file in rust_files(&dir) {
+        if file.ends_with("load.rs") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&file).unwrap();
+        for (line, code) in code_lines(&text) {
+            for call in ["check::check(", "check::check_with(", "parse_experiment("] {
+                if code.contains(call) {
+                    found.push(format!("{}:{line}: {}", file.display(), code.trim()));
+                }
+            }
+        }
+    }
+    assert!(
+        found.is_empty(),
+        "load sources through cli/load.rs:\n{}",
+        found.join("\n")
+    );
+}
+
 /// The codes passed as literals to `Diagnostic::error(`, `::warning(` and `::new(`.
 fn literal_codes(text: &str) -> Vec<String> {
     let mut out = Vec::new();

@@ -74,7 +74,7 @@ impl BenchArgs {
             PathBuf::from("graphs/semantic_search.fcm"),
             PathBuf::from("worlds/four_rooms.world"),
         ];
-        let checked = check::check(&roots, &mut load::Builtin(SOURCES));
+        let checked = load::builtin(SOURCES, &roots);
         if checked.has_errors() {
             files::print_diagnostics(
                 &checked.diagnostics,

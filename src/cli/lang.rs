@@ -71,7 +71,7 @@ pub fn check_all(paths: &[PathBuf]) -> Result<Vec<Report>, Failure> {
     // One reader for every session: a source that experiments share is read once.
     let mut reader = load::Reader::default();
     if !language.is_empty() {
-        let checked = check::check(&language, &mut reader);
+        let checked = load::check(&language, &mut reader);
         for d in &checked.diagnostics {
             seen.insert(key(d, checked.sources()));
         }

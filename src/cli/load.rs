@@ -3,7 +3,8 @@
 //! source map.
 //!
 //! `check`, `plan`, `graph`, `sim`, `render`, `run`, `report`, `merge` and `bench` load
-//! through here; nothing else in `cli` calls the checker or parses an experiment. An
+//! through here: nothing else in `cli` calls the checker or parses an experiment
+//! (`tests/tidy.rs`; `fmt` parses each file it formats, which is formatting, not loading). An
 //! experiment file is parsed first, as file 0 of its source map, and the checker loads the
 //! sources it names into that same map ([`check::check_with`]), so its spans never need
 //! re-parsing to point into the map the diagnostics are rendered from.
@@ -38,8 +39,8 @@ impl check::Loader for Reader {
     }
 }
 
-/// Sources built into the binary (`fcmsim bench`), by path.
-pub struct Builtin<'a>(pub &'a [(&'a str, &'a str)]);
+/// Sources built into the binary, by path.
+struct Builtin<'a>(&'a [(&'a str, &'a str)]);
 
 impl check::Loader for Builtin<'_> {
     fn read(&mut self, path: &Path) -> std::io::Result<String> {
@@ -52,6 +53,16 @@ impl check::Loader for Builtin<'_> {
     }
 }
 
+/// Checks `paths` (and their imports) through `reader`; prints nothing.
+pub fn check(paths: &[PathBuf], reader: &mut Reader) -> Checked {
+    check::check(paths, reader)
+}
+
+/// Checks the sources built into the binary (`fcmsim bench`), `roots` among them.
+pub fn builtin(sources: &[(&str, &str)], roots: &[PathBuf]) -> Checked {
+    check::check(roots, &mut Builtin(sources))
+}
+
 /// Checks files given on the command line: each must exist; prints the diagnostics and
 /// fails on errors.
 pub fn checked_or_fail(paths: &[PathBuf]) -> Result<Checked, Failure> {
@@ -60,7 +71,7 @@ pub fn checked_or_fail(paths: &[PathBuf]) -> Result<Checked, Failure> {
             return Err(Failure::usage(format!("{}: no such file", p.display())));
         }
     }
-    let checked = check::check(paths, &mut Reader::default());
+    let checked = check(paths, &mut Reader::default());
     let counts = files::print_diagnostics(
         &checked.diagnostics,
         checked.sources(),
@@ -82,7 +93,7 @@ pub fn graph_or_fail(file: &Path, graph: Option<&str>) -> Result<check::GraphMod
     if !file.is_file() {
         return Err(Failure::usage(format!("{}: no such file", file.display())));
     }
-    let checked = check::check(&[file.to_path_buf()], &mut Reader::default());
+    let checked = check(&[file.to_path_buf()], &mut Reader::default());
     let counts = files::print_diagnostics(
         &checked.diagnostics,
         checked.sources(),

@@ -107,7 +107,7 @@ pub struct SimArgs {
 
 /// The condition a `sim` or `render` command describes.
 #[allow(clippy::too_many_arguments)]
-fn condition(
+pub(super) fn condition(
     checked: &Checked,
     graph: &str,
     world: &str,
@@ -161,7 +161,7 @@ fn condition(
     })
 }
 
-fn prepare(checked: &Checked, c: &Condition) -> Result<trial::Prepared, Failure> {
+pub(super) fn prepare(checked: &Checked, c: &Condition) -> Result<trial::Prepared, Failure> {
     // Errors no source line is to blame for (the arguments') point here.
     let anchor = Span::new(
         checked.program.roots.first().copied().unwrap_or_default(),
@@ -704,6 +704,7 @@ impl TraceSink for Sink<'_> {
             rows: rows.rows,
             concepts,
             belief,
+            texts: rows.texts,
         });
     }
 }
@@ -818,6 +819,7 @@ impl RenderArgs {
             states: Vec::new(),
             concepts: Vec::new(),
             belief: false,
+            observations: Vec::new(),
             scene: scene.clone(),
             ticks: 0,
             completed: false,

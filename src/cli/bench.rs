@@ -14,8 +14,10 @@ use std::time::Instant;
 use clap::{Args, ValueEnum};
 
 use crate::check;
-use crate::cli::sim::{condition, graph_name, load, own_items, prepare, world_name};
-use crate::cli::{CmdResult, Failure, Format, OK, files};
+use crate::cli::base::{CmdResult, Failure, Format, OK};
+use crate::cli::files;
+use crate::cli::load::{self, graph_name, own_items, world_name};
+use crate::cli::sim::{condition, prepare};
 use crate::diag::Span;
 use crate::experiment::spec::{Condition, KnowledgeChoice, Stop};
 use crate::experiment::trial;
@@ -194,14 +196,6 @@ impl BenchArgs {
 
     /// A preset's condition over the built-in sources.
     fn built_in(&self) -> Result<(trial::Prepared, String), Failure> {
-        let mut loader = |p: &Path| {
-            let name = files::display(p);
-            SOURCES
-                .iter()
-                .find(|(n, _)| *n == name)
-                .map(|(_, t)| t.to_string())
-                .ok_or_else(|| std::io::Error::new(std::io::ErrorKind::NotFound, name))
-        };
         let (graph, knowledge, mut overrides) = match self.preset {
             Preset::FourRooms | Preset::Office => (
                 "semantic_search",
@@ -221,7 +215,7 @@ impl BenchArgs {
             PathBuf::from("worlds/four_rooms.world"),
             PathBuf::from("worlds/learning.world"),
         ];
-        let checked = check::check(&roots, &mut loader);
+        let checked = load::builtin(SOURCES, &roots);
         if checked.has_errors() {
             files::print_diagnostics(
                 &checked.diagnostics,
@@ -263,7 +257,7 @@ impl BenchArgs {
 
     /// The condition of `--graph FILE --world FILE`, as `fcmsim sim` builds it.
     fn files(&self, g: &Path, w: &Path) -> Result<(trial::Prepared, String), Failure> {
-        let checked = load(&[g.to_path_buf(), w.to_path_buf()])?;
+        let checked = load::checked_or_fail(&[g.to_path_buf(), w.to_path_buf()])?;
         let pick = |what: &str, given: &Option<String>, found: Vec<String>, file: &Path| {
             if let Some(name) = given {
                 return Ok(name.clone());

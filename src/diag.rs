@@ -45,10 +45,111 @@ impl Span {
 
 /// One loaded source file. `name` is the path as the user gave it (relative paths stay
 /// relative, so output does not depend on where the repository lives).
+///
+/// NOTE: every file carries its line-start table, built once when it is added, as rustc's and
+/// codespan's source maps do: every line and column (JSON, the renderer's excerpts) is a
+/// binary search in it, so reporting N diagnostics costs O(N log lines), not O(N * file).
 #[derive(Clone, Debug)]
 pub struct SourceFile {
     pub name: String,
     pub text: Arc<str>,
+    lines: Arc<LineIndex>,
+}
+
+impl SourceFile {
+    /// The file's line-start table.
+    pub fn lines(&self) -> &LineIndex {
+        &self.lines
+    }
+}
+
+/// The byte offset of the start of every line of a text, and whether each line is ASCII.
+///
+/// A line ends at `\n`, `\r\n` or a lone `\r`: the grammar's `NEWLINE` and miette's
+/// renderer count lines the same way, so line numbers agree everywhere.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct LineIndex {
+    starts: Vec<u32>,
+    /// Per line: all of its bytes are ASCII (a column is then a byte difference).
+    ascii: Vec<bool>,
+}
+
+impl LineIndex {
+    pub fn new(text: &str) -> LineIndex {
+        let bytes = text.as_bytes();
+        let mut starts = vec![0u32];
+        let mut ascii = Vec::new();
+        let mut line_ascii = true;
+        let mut i = 0;
+        while i < bytes.len() {
+            let b = bytes[i];
+            let brk = match b {
+                b'\n' => Some(i + 1),
+                b'\r' if bytes.get(i + 1) == Some(&b'\n') => Some(i + 2),
+                b'\r' => Some(i + 1),
+                _ => {
+                    line_ascii &= b.is_ascii();
+                    None
+                }
+            };
+            match brk {
+                Some(next) => {
+                    ascii.push(line_ascii);
+                    line_ascii = true;
+                    starts.push(next as u32);
+                    i = next;
+                }
+                None => i += 1,
+            }
+        }
+        ascii.push(line_ascii);
+        LineIndex { starts, ascii }
+    }
+    /// Number of lines (a text without a line break has one).
+    pub fn len(&self) -> usize {
+        self.starts.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+    /// 0-based line of a byte offset (an offset at a line's start belongs to that line).
+    pub fn line_of(&self, offset: usize) -> usize {
+        let offset = offset.min(u32::MAX as usize) as u32;
+        self.starts.partition_point(|&s| s <= offset) - 1
+    }
+    /// Byte offset where 0-based `line` starts (the text's length past the last line).
+    pub fn start(&self, line: usize, text: &str) -> usize {
+        self.starts.get(line).map_or(text.len(), |&s| s as usize)
+    }
+    /// Byte range of 0-based `line` without its line break.
+    pub fn line_range(&self, line: usize, text: &str) -> (usize, usize) {
+        let start = self.start(line, text);
+        let mut end = self.start(line + 1, text);
+        let bytes = text.as_bytes();
+        if end > start && bytes.get(end - 1) == Some(&b'\n') {
+            end -= 1;
+        }
+        if end > start && bytes.get(end - 1) == Some(&b'\r') {
+            end -= 1;
+        }
+        (start, end)
+    }
+    /// 1-based line and column (in characters) of a byte offset of `text` (the text this
+    /// index was built from). Offsets past the end, or inside a character, are clamped.
+    pub fn line_col(&self, text: &str, offset: usize) -> (usize, usize) {
+        let mut offset = offset.min(text.len());
+        while !text.is_char_boundary(offset) {
+            offset -= 1;
+        }
+        let line = self.line_of(offset);
+        let start = self.start(line, text).min(offset);
+        let col = if self.ascii.get(line).copied().unwrap_or(false) {
+            offset - start
+        } else {
+            text[start..offset].chars().count()
+        };
+        (line + 1, col + 1)
+    }
 }
 
 /// Every file loaded in one session, indexed by [`FileId`].
@@ -63,9 +164,11 @@ impl SourceMap {
     }
     /// Adds a file and returns its id.
     pub fn add(&mut self, name: impl Into<String>, text: impl Into<Arc<str>>) -> FileId {
+        let text: Arc<str> = text.into();
         self.files.push(SourceFile {
             name: name.into(),
-            text: text.into(),
+            lines: Arc::new(LineIndex::new(&text)),
+            text,
         });
         FileId(self.files.len() as u32 - 1)
     }
@@ -85,15 +188,11 @@ impl SourceMap {
             .position(|f| f.name == name)
             .map(|i| FileId(i as u32))
     }
-    /// 1-based line and column (in characters) of a byte offset.
+    /// 1-based line and column (in characters) of a byte offset (through the file's
+    /// [`LineIndex`]: a binary search, plus a character count on non-ASCII lines).
     pub fn line_col(&self, file: FileId, offset: u32) -> (usize, usize) {
-        let text = &self.get(file).text;
-        let offset = (offset as usize).min(text.len());
-        let before = &text[..offset];
-        let line = before.matches('\n').count() + 1;
-        let line_start = before.rfind('\n').map_or(0, |i| i + 1);
-        let col = text[line_start..offset].chars().count() + 1;
-        (line, col)
+        let f = self.get(file);
+        f.lines.line_col(&f.text, offset as usize)
     }
 }
 
@@ -197,10 +296,80 @@ impl Default for RenderOptions {
     }
 }
 
+/// Longest source line (in bytes) drawn in full under a diagnostic. A label on a longer line,
+/// or next to one, is drawn on an excerpt of its line: a window around the primary span with
+/// `…` at the cut ends, the span itself cut to [`MAX_LABEL_CHARS`]. (miette pads underlines
+/// with `{:width$}`, whose width is a `u16`: a label past column 65535 would panic there.)
+pub const MAX_RENDERED_LINE: usize = 1024;
+/// Longest primary span (in characters) drawn on an excerpt of a long line.
+pub const MAX_LABEL_CHARS: usize = 200;
+/// Characters of context kept on each side of the span on an excerpt of a long line.
+const EXCERPT_CONTEXT: usize = 60;
+
 /// A diagnostic bound to its source, in the shape miette wants.
 struct Report<'a> {
     diag: &'a Diagnostic,
-    source: miette::NamedSource<Arc<str>>,
+    source: Excerpt<'a>,
+    labels: Vec<miette::LabeledSpan>,
+}
+
+/// The text miette reads: a file (or an excerpt of one of its lines), answering every
+/// `read_span` from the line index. Each request is handed to miette's own reader on a slice
+/// of a few lines around the span, and the answer shifted back: the same contents as miette
+/// reading the whole file, without rescanning the file from byte 0 per diagnostic.
+struct Excerpt<'a> {
+    name: &'a str,
+    text: &'a str,
+    lines: &'a LineIndex,
+    /// The real 0-based line of `text`'s first line, and the real column (in characters)
+    /// that the first line's first character stands for (0 unless `text` is an excerpt).
+    line_base: usize,
+    col_base: usize,
+}
+
+impl miette::SourceCode for Excerpt<'_> {
+    fn read_span<'b>(
+        &'b self,
+        span: &miette::SourceSpan,
+        before: usize,
+        after: usize,
+    ) -> Result<Box<dyn miette::SpanContents<'b> + 'b>, miette::MietteError> {
+        let start = span.offset();
+        let end = start
+            .checked_add(span.len())
+            .filter(|&e| e <= self.text.len())
+            .ok_or(miette::MietteError::OutOfBounds)?;
+        let first = self.lines.line_of(start).saturating_sub(before);
+        let last = self
+            .lines
+            .line_of(end)
+            .saturating_add(after)
+            .saturating_add(3);
+        let lo = self.lines.start(first, self.text);
+        let hi = self.lines.start(last, self.text);
+        let slice = &self.text.as_bytes()[lo..hi];
+        let local = miette::SourceSpan::new((start - lo).into(), span.len());
+        let c = <[u8] as miette::SourceCode>::read_span(slice, &local, before, after)?;
+        let line = first + c.line();
+        // NOTE: miette counts a column in bytes; ours are characters, as in the JSON form.
+        let column = if before == 0 {
+            let (_, col) = self.lines.line_col(self.text, start);
+            col - 1 + if line == 0 { self.col_base } else { 0 }
+        } else {
+            c.column()
+        };
+        let offset = c.span().offset() + lo;
+        let len = c.span().len();
+        let data: &'b [u8] = &self.text.as_bytes()[offset..offset + len];
+        Ok(Box::new(miette::MietteSpanContents::new_named(
+            self.name.to_string(),
+            data,
+            (offset, len).into(),
+            line + self.line_base,
+            column,
+            c.line_count() + first + self.line_base,
+        )))
+    }
 }
 
 impl fmt::Debug for Report<'_> {
@@ -237,35 +406,71 @@ impl miette::Diagnostic for Report<'_> {
         Some(&self.source)
     }
     fn labels(&self) -> Option<Box<dyn Iterator<Item = miette::LabeledSpan> + '_>> {
-        let file = self.diag.primary.span.file;
-        let label = |l: &Label, primary: bool| {
-            let text = (!l.message.is_empty()).then(|| l.message.clone());
-            let span = (l.span.start as usize, l.span.len());
-            if primary {
-                miette::LabeledSpan::new_primary_with_span(text, span)
-            } else {
-                miette::LabeledSpan::new_with_span(text, span)
-            }
-        };
-        let primary = std::iter::once(label(&self.diag.primary, true));
-        let secondary = self
-            .diag
-            .secondary
-            .iter()
-            .filter(move |l| l.span.file == file)
-            .map(move |l| label(l, false));
-        Some(Box::new(primary.chain(secondary)))
+        Some(Box::new(self.labels.iter().cloned()))
+    }
+}
+
+fn labeled(message: &str, primary: bool, start: usize, len: usize) -> miette::LabeledSpan {
+    let text = (!message.is_empty()).then(|| message.to_string());
+    if primary {
+        miette::LabeledSpan::new_primary_with_span(text, (start, len))
+    } else {
+        miette::LabeledSpan::new_with_span(text, (start, len))
+    }
+}
+
+fn floor_boundary(text: &str, mut i: usize) -> usize {
+    i = i.min(text.len());
+    while !text.is_char_boundary(i) {
+        i -= 1;
+    }
+    i
+}
+
+/// The byte offset `n` characters after (`forward`) or before `from`, within `[lo, hi]`.
+fn chars_from(text: &str, from: usize, n: usize, forward: bool, lo: usize, hi: usize) -> usize {
+    if forward {
+        text[from..hi]
+            .char_indices()
+            .nth(n)
+            .map_or(hi, |(i, _)| from + i)
+    } else {
+        text[lo..from]
+            .char_indices()
+            .rev()
+            .nth(n.saturating_sub(1))
+            .map_or(lo, |(i, _)| lo + i)
     }
 }
 
 /// Renders `diag` as miette draws it: the message, the file with line and column, the source
-/// lines with labelled spans, and the help.
+/// lines with labelled spans, and the help. Never panics, whatever the spans and lines: a
+/// label on a line longer than [`MAX_RENDERED_LINE`] is drawn on an excerpt of that line.
 pub fn render(diag: &Diagnostic, sources: &SourceMap, options: RenderOptions) -> String {
     let file = sources.get(diag.primary.span.file);
-    let report = Report {
-        diag,
-        source: miette::NamedSource::new(file.name.clone(), file.text.clone()),
+    let text: &str = &file.text;
+    let lines = file.lines();
+    let in_file: Vec<&Label> = std::iter::once(&diag.primary)
+        .chain(
+            diag.secondary
+                .iter()
+                .filter(|l| l.span.file == file_id(diag)),
+        )
+        .collect();
+    // A line is too long to draw if it, or a line next to it (drawn as context), is long.
+    let too_long = |offset: usize| {
+        let l = lines.line_of(offset);
+        (l.saturating_sub(1)..=l + 1).any(|k| {
+            k < lines.len() && {
+                let (a, b) = lines.line_range(k, text);
+                b - a > MAX_RENDERED_LINE
+            }
+        })
     };
+    let long = in_file.iter().any(|l| {
+        let (s, e) = (l.span.start as usize, l.span.end as usize);
+        s <= text.len() && e <= text.len() && (too_long(s) || too_long(e))
+    });
     let theme = if options.color {
         miette::GraphicalTheme::unicode()
     } else {
@@ -273,9 +478,68 @@ pub fn render(diag: &Diagnostic, sources: &SourceMap, options: RenderOptions) ->
     };
     let handler = miette::GraphicalReportHandler::new_themed(theme).with_width(options.width);
     let mut out = String::new();
-    // NOTE: writing into a String cannot fail; a formatting error here would be a miette bug.
+    if !long {
+        let labels = in_file
+            .iter()
+            .enumerate()
+            .map(|(i, l)| labeled(&l.message, i == 0, l.span.start as usize, l.span.len()))
+            .collect();
+        let report = Report {
+            diag,
+            source: Excerpt {
+                name: &file.name,
+                text,
+                lines,
+                line_base: 0,
+                col_base: 0,
+            },
+            labels,
+        };
+        // NOTE: writing into a String cannot fail; a formatting error here would be a miette bug.
+        let _ = handler.render_report(&mut out, &report);
+        return out;
+    }
+    // An excerpt of the primary span's line: the span (cut to MAX_LABEL_CHARS) with
+    // EXCERPT_CONTEXT characters on each side; secondary labels inside the window are kept.
+    let p = diag.primary.span;
+    let ps = floor_boundary(text, p.start as usize);
+    let line = lines.line_of(ps);
+    let (ls, le) = lines.line_range(line, text);
+    let ps = ps.clamp(ls, le);
+    let pe = floor_boundary(text, (p.end as usize).clamp(ps, le));
+    let pe = pe.min(chars_from(text, ps, MAX_LABEL_CHARS, true, ps, le));
+    let a = chars_from(text, ps, EXCERPT_CONTEXT, false, ls, ps);
+    let b = chars_from(text, pe, EXCERPT_CONTEXT, true, pe, le);
+    let prefix = if a > ls { "…" } else { "" };
+    let suffix = if b < le { "…" } else { "" };
+    let excerpt = format!("{prefix}{}{suffix}", &text[a..b]);
+    let shift = |i: usize| i - a + prefix.len();
+    let mut labels = vec![labeled(&diag.primary.message, true, shift(ps), pe - ps)];
+    for l in in_file.iter().skip(1) {
+        let (s, e) = (l.span.start as usize, l.span.end as usize);
+        if s >= a && e <= b && text.is_char_boundary(s) && text.is_char_boundary(e) {
+            labels.push(labeled(&l.message, false, shift(s), e - s));
+        }
+    }
+    let excerpt_lines = LineIndex::new(&excerpt);
+    let col_base = text[ls..a].chars().count() - prefix.chars().count();
+    let report = Report {
+        diag,
+        source: Excerpt {
+            name: &file.name,
+            text: &excerpt,
+            lines: &excerpt_lines,
+            line_base: line,
+            col_base,
+        },
+        labels,
+    };
     let _ = handler.render_report(&mut out, &report);
     out
+}
+
+fn file_id(diag: &Diagnostic) -> FileId {
+    diag.primary.span.file
 }
 
 /// The JSON form of a diagnostic: `code`, `severity`, `message`, `file`, `line`, `column`

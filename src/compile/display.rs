@@ -118,7 +118,7 @@ pub fn render_plan(plan: &Plan) -> String {
             "updated together each round"
         }
     );
-    let width = plan.info.iter().map(|i| i.name.len()).max().unwrap_or(0);
+    let width = plan.info.iter().map(|i| i.name.chars().count()).max().unwrap_or(0);
     for (i, (node, info)) in plan.nodes.iter().zip(&plan.info).enumerate() {
         if feedforward && i as u32 == plan.gate_at {
             let _ = writeln!(w, "  -- gate program runs here --");
@@ -128,7 +128,10 @@ pub fn render_plan(plan: &Plan) -> String {
         } else {
             kind(&info.model_kind)
         };
-        let mut line = format!("  #{i:<3} {:<width$}  {k}", info.name);
+        // NOTE: the name is padded by hand: a `{:<width$}` width is a `u16` and would panic
+        // on a name longer than 65535 characters.
+        let pad = width.saturating_sub(info.name.chars().count());
+        let mut line = format!("  #{i:<3} {}{}  {k}", info.name, " ".repeat(pad));
         if node.kind.is_computed() {
             let _ = write!(
                 line,

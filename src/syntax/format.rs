@@ -51,6 +51,15 @@ fn comment_text(c: &Comment) -> String {
     format!("#{}", c.text)
 }
 
+/// `text` left-aligned in `width` characters (as `{:<width$}`, for any width).
+fn pad(text: &str, width: usize) -> String {
+    let n = text.chars().count();
+    let mut s = String::with_capacity(text.len() + width.saturating_sub(n));
+    s.push_str(text);
+    s.extend(std::iter::repeat_n(' ', width.saturating_sub(n)));
+    s
+}
+
 fn indent(n: usize) -> String {
     INDENT.repeat(n)
 }
@@ -564,10 +573,12 @@ fn grid(g: &Grid, ind: usize) -> String {
     }
     // Cells padded to their column, trailing spaces trimmed (a trailing comment re-pads).
     let line = |first: &str, cells: &[String]| -> String {
-        let mut s = format!("{first:<label_w$}");
+        // NOTE: padded by hand, not with `{:<w$}`: a format width is a `u16`, and a name or
+        // cell of more than 65535 characters would panic there.
+        let mut s = pad(first, label_w);
         for (i, c) in cells.iter().enumerate() {
             s.push_str("  ");
-            s.push_str(&format!("{c:<w$}", w = widths[i]));
+            s.push_str(&pad(c, widths[i]));
         }
         s.trim_end().to_string()
     };

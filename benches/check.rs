@@ -3,12 +3,18 @@
 //!
 //! Run with `cargo bench --bench check`. Files are read once, before timing; the loader hands
 //! out the in-memory text, so the figure is the language front end, not the disk.
+//!
+//! `diagnostics_*`: check a generated graph with 1k..64k diagnostics (two `unknown-name` per
+//! edge line), then render every diagnostic for people (miette) or as JSON. The time per
+//! diagnostic must stay flat as the count grows (each line and column is a binary search in
+//! the file's line table; before that table, 16k diagnostics took 19 s).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use divan::{Bencher, black_box};
 use fcmsim::check;
+use fcmsim::diag::{self, RenderOptions};
 
 fn main() {
     divan::main();
@@ -84,5 +90,54 @@ fn check_and_resolve_everything(bencher: Bencher) {
                 .unwrap_or(0);
         }
         n
+    });
+}
+
+/// Diagnostic counts of the linear-growth benchmarks.
+const DIAGNOSTICS: &[usize] = &[1_000, 4_000, 16_000, 64_000];
+
+/// A graph of `n / 2` edges between undeclared concepts: `n` `unknown-name` errors.
+fn many_errors(n: usize) -> BTreeMap<PathBuf, String> {
+    let mut text = String::from("graph g {\n");
+    for i in 0..n / 2 {
+        text.push_str(&format!("    a{i} -> b{i} : 1\n"));
+    }
+    text.push_str("}\n");
+    BTreeMap::from([(PathBuf::from("graphs/many.fcm"), text)])
+}
+
+fn checked_with(n: usize) -> (BTreeMap<PathBuf, String>, Vec<PathBuf>) {
+    let files = many_errors(n);
+    let roots = files.keys().cloned().collect();
+    (files, roots)
+}
+
+/// Check, then every diagnostic as JSON.
+#[divan::bench(args = DIAGNOSTICS, sample_count = 5, sample_size = 1)]
+fn diagnostics_json(bencher: Bencher, n: usize) {
+    let (files, roots) = checked_with(n);
+    bencher.bench_local(|| {
+        let checked = check_in_memory(&files, black_box(&roots));
+        assert_eq!(checked.diagnostics.len(), n);
+        let mut bytes = 0;
+        for d in &checked.diagnostics {
+            bytes += diag::to_json(d, checked.sources()).to_string().len();
+        }
+        bytes
+    });
+}
+
+/// Check, then every diagnostic drawn by miette (as `check` would without its per-file cap).
+#[divan::bench(args = DIAGNOSTICS, sample_count = 5, sample_size = 1)]
+fn diagnostics_human(bencher: Bencher, n: usize) {
+    let (files, roots) = checked_with(n);
+    bencher.bench_local(|| {
+        let checked = check_in_memory(&files, black_box(&roots));
+        assert_eq!(checked.diagnostics.len(), n);
+        let mut bytes = 0;
+        for d in &checked.diagnostics {
+            bytes += diag::render(d, checked.sources(), RenderOptions::default()).len();
+        }
+        bytes
     });
 }

@@ -542,6 +542,52 @@ fn file_id(diag: &Diagnostic) -> FileId {
     diag.primary.span.file
 }
 
+/// Diagnostics drawn per file in human output; the rest of that file's are counted in one
+/// line ([`more_line`]). JSON output lists every diagnostic.
+pub const MAX_SHOWN_PER_FILE: usize = 100;
+
+/// Which of `diags` human output draws: at most [`MAX_SHOWN_PER_FILE`] per file (of the
+/// primary span), in order; and per file with more, how many errors and warnings were left out.
+pub fn shown_per_file(diags: &[Diagnostic]) -> (Vec<bool>, Vec<(FileId, usize, usize)>) {
+    let mut count: std::collections::BTreeMap<FileId, (usize, usize, usize)> =
+        std::collections::BTreeMap::new();
+    let shown = diags
+        .iter()
+        .map(|d| {
+            let c = count.entry(d.primary.span.file).or_default();
+            c.0 += 1;
+            if c.0 <= MAX_SHOWN_PER_FILE {
+                return true;
+            }
+            match d.severity {
+                Severity::Error => c.1 += 1,
+                Severity::Warning => c.2 += 1,
+            }
+            false
+        })
+        .collect();
+    let hidden = count
+        .into_iter()
+        .filter(|(_, c)| c.1 + c.2 > 0)
+        .map(|(f, c)| (f, c.1, c.2))
+        .collect();
+    (shown, hidden)
+}
+
+/// The line that stands for a file's diagnostics left out of human output.
+pub fn more_line(sources: &SourceMap, file: FileId, errors: usize, warnings: usize) -> String {
+    let plural = |n: usize, w: &str| format!("{n} more {w}{}", if n == 1 { "" } else { "s" });
+    let what = match (errors, warnings) {
+        (e, 0) => plural(e, "error"),
+        (0, w) => plural(w, "warning"),
+        (e, w) => format!("{} and {}", plural(e, "error"), plural(w, "warning")),
+    };
+    format!(
+        "{}: and {what}, not shown (human output draws the first {MAX_SHOWN_PER_FILE} per file; `--format json` lists all)",
+        sources.get(file).name
+    )
+}
+
 /// The JSON form of a diagnostic: `code`, `severity`, `message`, `file`, `line`, `column`
 /// (1-based), `start`, `end` (byte offsets), `help` (string or null), `labels`.
 pub fn to_json(diag: &Diagnostic, sources: &SourceMap) -> serde_json::Value {

@@ -134,7 +134,8 @@ pub fn print_diagnostics(
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
     let color = stderr_is_terminal() && std::env::var_os("NO_COLOR").is_none();
-    for d in diags {
+    let (shown, hidden) = crate::diag::shown_per_file(diags);
+    for (d, shown) in diags.iter().zip(shown) {
         let mut d = d.clone();
         if deny_warnings && d.severity == Severity::Warning {
             d.severity = Severity::Error;
@@ -144,6 +145,7 @@ pub fn print_diagnostics(
             Severity::Warning => counts.warnings += 1,
         }
         match format {
+            Format::Human if !shown => {}
             Format::Human => eprint!(
                 "{}",
                 diag::render(&d, sources, RenderOptions { width: 100, color })
@@ -151,6 +153,11 @@ pub fn print_diagnostics(
             Format::Json => {
                 let _ = writeln!(out, "{}", diag::to_json(&d, sources));
             }
+        }
+    }
+    if format == Format::Human {
+        for (file, errors, warnings) in hidden {
+            eprintln!("{}", diag::more_line(sources, file, errors, warnings));
         }
     }
     counts

@@ -118,7 +118,12 @@ pub fn render_plan(plan: &Plan) -> String {
             "updated together each round"
         }
     );
-    let width = plan.info.iter().map(|i| i.name.chars().count()).max().unwrap_or(0);
+    let width = plan
+        .info
+        .iter()
+        .map(|i| i.name.chars().count())
+        .max()
+        .unwrap_or(0);
     for (i, (node, info)) in plan.nodes.iter().zip(&plan.info).enumerate() {
         if feedforward && i as u32 == plan.gate_at {
             let _ = writeln!(w, "  -- gate program runs here --");

@@ -196,6 +196,74 @@ impl SourceMap {
     }
 }
 
+/// Largest source file (`.fcm`, `.world`, `.ron`) the language reads, in bytes. The shipped
+/// files are below 20 KiB; the limit keeps every span offset far inside `u32` and a mistaken
+/// path (a log, a binary) from being loaded whole.
+pub const MAX_SOURCE_BYTES: usize = 4 * 1024 * 1024;
+
+/// Why the bytes of a file are not a source text.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum SourceError {
+    /// Not UTF-8: `valid` is the text before the first bad byte, at byte `offset`.
+    NotUtf8 {
+        valid: String,
+        offset: usize,
+        byte: u8,
+    },
+    /// Longer than [`MAX_SOURCE_BYTES`] (`len` is at least the bytes read).
+    TooLarge { len: usize },
+}
+
+impl fmt::Display for SourceError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SourceError::NotUtf8 {
+                valid,
+                offset,
+                byte,
+            } => {
+                let (line, col) = LineIndex::new(valid).line_col(valid, valid.len());
+                write!(
+                    f,
+                    "not UTF-8 text: byte 0x{byte:02x} at byte offset {offset} (line {line}, column {col})"
+                )
+            }
+            SourceError::TooLarge { len } => write!(
+                f,
+                "larger than the {} MiB a source file may have ({len} bytes or more)",
+                MAX_SOURCE_BYTES >> 20
+            ),
+        }
+    }
+}
+
+impl std::error::Error for SourceError {}
+
+/// The text of a source file from its bytes (at most [`MAX_SOURCE_BYTES`] + 1 of them need
+/// be read): UTF-8 and within the size limit, or why not.
+pub fn decode_source(bytes: Vec<u8>) -> Result<String, SourceError> {
+    if bytes.len() > MAX_SOURCE_BYTES {
+        return Err(SourceError::TooLarge { len: bytes.len() });
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        let offset = e.utf8_error().valid_up_to();
+        let bytes = e.into_bytes();
+        let byte = bytes[offset];
+        let valid = String::from_utf8(bytes[..offset].to_vec()).unwrap_or_default();
+        SourceError::NotUtf8 {
+            valid,
+            offset,
+            byte,
+        }
+    })
+}
+
+/// The [`SourceError`] an I/O error carries, if a reader built it from one.
+pub fn source_error(e: &std::io::Error) -> Option<&SourceError> {
+    e.get_ref()
+        .and_then(|inner| inner.downcast_ref::<SourceError>())
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum Severity {
     Warning,

@@ -11,7 +11,12 @@ use fcmsim::check::{self, Checked, Overrides, Quantity};
 use fcmsim::diag::{self, Diagnostic, RenderOptions};
 
 fn load(paths: &[PathBuf]) -> Checked {
-    let mut read = |p: &Path| std::fs::read_to_string(p);
+    // As the CLI reads sources: a file that is not UTF-8 is a diagnostic, not a failure.
+    let mut read = |p: &Path| {
+        let bytes = std::fs::read(p)?;
+        diag::decode_source(bytes)
+            .map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, e))
+    };
     check::check(paths, &mut read)
 }
 
@@ -31,7 +36,7 @@ fn render_all(c: &Checked, diags: &[Diagnostic]) -> String {
 /// fixture's overrides (if it has any).
 #[track_caller]
 fn diagnostics_of(path: &Path) -> (Checked, Vec<Diagnostic>) {
-    let text = std::fs::read_to_string(path).unwrap();
+    let text = String::from_utf8_lossy(&std::fs::read(path).unwrap()).into_owned();
     let mut overrides = Overrides::new();
     for line in text.lines() {
         if let Some(rest) = line.strip_prefix("# override:") {
@@ -434,7 +439,8 @@ mod robustness {
             files.extend(shipped("tests/fixtures/clean"));
             files.extend(shipped("tests/fixtures/lints"));
             let f = &files[file.index(files.len())];
-            let mut lines: Vec<String> = std::fs::read_to_string(f).unwrap().lines().map(String::from).collect();
+            // Lossy: one fixture (`not-utf8.fcm`) is not UTF-8 on purpose.
+            let mut lines: Vec<String> = String::from_utf8_lossy(&std::fs::read(f).unwrap()).lines().map(String::from).collect();
             lines.remove(drop.index(lines.len()));
             let dup = lines[copy.index(lines.len())].clone();
             lines.insert(to.index(lines.len() + 1), dup);

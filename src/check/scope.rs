@@ -172,6 +172,12 @@ impl<'p> Ctx<'p> {
             .at(span, format!("unknown {what} `{name}`"))
             .with_label(format!("no {what} of this name"));
         d.help = suggest::help_for(name, candidates);
+        if d.help.is_none() && what == "constant" && super::units::Unit::parse(name).is_some() {
+            // `10 cm / s`: a unit after an operator is read as a constant.
+            d.help = Some(format!(
+                "`{name}` is a unit, and a unit follows its number: write `0.1 m/s`, not `10 cm / s` (the speeds are m/s, cm/s and mm/s)"
+            ));
+        }
         self.emit(d);
     }
 
@@ -328,11 +334,14 @@ impl<'p> Ctx<'p> {
             Mul => Quantity::new(a.value * b.value, a.dim.times(b.dim)),
             Div => Quantity::new(a.value / b.value, a.dim.per(b.dim)),
         };
-        if !q.value.is_finite() {
+        // NOTE: the simulator's numbers are 32-bit floats; a result beyond their range would
+        // be infinite there.
+        if !q.value.is_finite() || q.value.abs() > f32::MAX as f64 {
             self.emit(
                 names::BAD_VALUE
-                    .at(span, "this value is not a finite number")
-                    .with_label("overflows"),
+                    .at(span, "this value is not a finite 32-bit number")
+                    .with_label("overflows")
+                    .with_help("numbers are 32-bit floats: their magnitude is at most 3.4e38"),
             );
             return None;
         }

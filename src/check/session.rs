@@ -7,7 +7,12 @@ use std::collections::BTreeSet;
 use std::io;
 use std::path::{Component, Path, PathBuf};
 
-use crate::diag::{Diagnostic, FileId, SourceMap, Span};
+use crate::diag::{Diagnostic, FileId, SourceError, SourceMap, Span};
+
+/// Whether a read error is a [`SourceError`] (the file was read but is no source text).
+fn diag_source_error(e: &io::Error) -> bool {
+    crate::diag::source_error(e).is_some()
+}
 use crate::syntax::ast;
 
 use super::lints::names;
@@ -97,6 +102,10 @@ impl Program {
                     prog.roots.push(id);
                 }
                 Err(e) => {
+                    if let Some(d) = prog.unreadable(&path, &e, None) {
+                        diags.push(d);
+                        continue;
+                    }
                     // A root that cannot be read has no span to point at; report it on an
                     // empty stand-in file so the diagnostic still renders.
                     let id = prog.sources.add(display(&path), "");
@@ -140,8 +149,13 @@ impl Program {
             Ok(ast) => Some(ast),
             Err(mut d) => {
                 // NOTE: the parser's diagnostic passes through unchanged except for its code,
-                // which is always the registry's `syntax-error`.
-                d.code = names::SYNTAX_ERROR.code;
+                // which becomes the registry's: `limit-exceeded` (a name or number beyond the
+                // limits) or `syntax-error`.
+                d.code = if d.code == names::LIMIT_EXCEEDED.code {
+                    names::LIMIT_EXCEEDED.code
+                } else {
+                    names::SYNTAX_ERROR.code
+                };
                 diags.push(d);
                 None
             }
@@ -162,6 +176,10 @@ impl Program {
                 Some(t) => Some(t),
                 None => match loader.read(&p) {
                     Ok(text) => Some(self.add(p, text, loader, diags)),
+                    Err(e) if diag_source_error(&e) => {
+                        diags.extend(self.unreadable(&p, &e, Some(span)));
+                        None
+                    }
                     Err(e) => {
                         diags.push(
                             names::IMPORT_NOT_FOUND
@@ -177,6 +195,45 @@ impl Program {
         }
         self.files[id.0 as usize].imports = imports;
         id
+    }
+
+    /// The diagnostic of a file that was read but is not a source text (not UTF-8, too
+    /// large; see [`crate::diag::SourceError`]), pointing into the file itself, which joins
+    /// the program as a stand-in without a tree (its text up to the first bad byte, so the
+    /// line and column render). `None` for any other read error.
+    fn unreadable(
+        &mut self,
+        path: &Path,
+        e: &io::Error,
+        import: Option<Span>,
+    ) -> Option<Diagnostic> {
+        let err = crate::diag::source_error(e)?;
+        let (text, at) = match err {
+            // The bad byte is shown as U+FFFD, the label under it.
+            SourceError::NotUtf8 { valid, offset, .. } => (format!("{valid}\u{FFFD}"), *offset),
+            SourceError::TooLarge { .. } => (String::new(), 0),
+        };
+        let end = text.len();
+        let id = self.sources.add(display(path), text);
+        self.files.push(Loaded {
+            path: path.to_path_buf(),
+            ast: None,
+            imports: Vec::new(),
+        });
+        let span = Span::new(id, at, end);
+        let mut d = match err {
+            SourceError::NotUtf8 { .. } => names::NOT_UTF8
+                .at(span, format!("`{}` is {err}", display(path)))
+                .with_label("this byte is not UTF-8")
+                .with_help("save the file as UTF-8 text"),
+            SourceError::TooLarge { .. } => names::LIMIT_EXCEEDED
+                .at(span, format!("`{}` is {err}", display(path)))
+                .with_help("a source file may have at most 4 MiB; split it, or check the path"),
+        };
+        if let Some(s) = import {
+            d = d.with_secondary(s, "imported here");
+        }
+        Some(d)
     }
 
     /// One diagnostic per import that closes a cycle, found by depth-first search in load order.

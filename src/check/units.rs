@@ -119,7 +119,8 @@ pub struct Unit {
 }
 
 impl Unit {
-    /// Parses a unit name of the language: `m`, `cm`, `mm`, `s`, `ms`, `m/s`, `deg`, `rad`.
+    /// Parses a unit name of the language: `m`, `cm`, `mm`, `s`, `ms`, `m/s`, `cm/s`, `mm/s`,
+    /// `deg`, `rad`.
     pub fn parse(name: &str) -> Option<Unit> {
         let (dim, scale) = match name.trim() {
             "m" => (Dim::LENGTH, 1.0),
@@ -128,6 +129,8 @@ impl Unit {
             "s" => (Dim::TIME, 1.0),
             "ms" => (Dim::TIME, 0.001),
             "m/s" => (Dim::SPEED, 1.0),
+            "cm/s" => (Dim::SPEED, 0.01),
+            "mm/s" => (Dim::SPEED, 0.001),
             "deg" => (Dim::ANGLE, std::f64::consts::PI / 180.0),
             "rad" => (Dim::ANGLE, 1.0),
             _ => return None,
@@ -135,7 +138,9 @@ impl Unit {
         Some(Unit { dim, scale })
     }
     /// The unit names the language knows, for did-you-mean.
-    pub const NAMES: [&'static str; 8] = ["m", "cm", "mm", "s", "ms", "m/s", "deg", "rad"];
+    pub const NAMES: [&'static str; 10] = [
+        "m", "cm", "mm", "s", "ms", "m/s", "cm/s", "mm/s", "deg", "rad",
+    ];
 }
 
 /// A value normalised to SI, with its dimension.

@@ -76,8 +76,28 @@ pub fn display(path: &Path) -> String {
 }
 
 pub fn read(path: &Path) -> Result<String, Failure> {
-    fs::read_to_string(path)
-        .map_err(|e| Failure::usage(format!("cannot read {}: {e}", display(path))))
+    let text = fs::read(path).and_then(|bytes| {
+        String::from_utf8(bytes).map_err(|e| {
+            let offset = e.utf8_error().valid_up_to();
+            std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                format!("not UTF-8 text (first bad byte at byte offset {offset})"),
+            )
+        })
+    });
+    text.map_err(|e| Failure::usage(format!("cannot read {}: {e}", display(path))))
+}
+
+/// Reads a language or experiment source: at most [`diag::MAX_SOURCE_BYTES`] (+ 1, to tell),
+/// decoded by [`diag::decode_source`]; a file that is not UTF-8 or too large is an
+/// `InvalidData` error carrying the [`diag::SourceError`], which `check` reports at its byte.
+pub fn read_source(path: &Path) -> std::io::Result<String> {
+    use std::io::Read;
+    let mut bytes = Vec::new();
+    fs::File::open(path)?
+        .take(diag::MAX_SOURCE_BYTES as u64 + 1)
+        .read_to_end(&mut bytes)?;
+    diag::decode_source(bytes).map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, e))
 }
 
 /// Writes a file atomically (a uniquely named temporary file, flushed to disk, then renamed;

@@ -30,7 +30,7 @@ pub struct CheckArgs {
 
 /// Reads files from disk for the checker (relative to the current folder).
 pub fn disk_loader() -> impl FnMut(&Path) -> std::io::Result<String> {
-    |p: &Path| std::fs::read_to_string(p)
+    |p: &Path| files::read_source(p)
 }
 
 /// The default paths of `check` and `fmt`: whichever of graphs, worlds, experiments exist.
@@ -160,7 +160,9 @@ impl FmtArgs {
             .iter()
             .filter(|p| files::kind_of(p) == Some(Kind::Language))
         {
-            let text = files::read(path)?;
+            let text = files::read_source(path).map_err(|e| {
+                Failure::usage(format!("cannot read {}: {e}", files::display(path)))
+            })?;
             let file = sources.add(files::display(path), text.as_str());
             match crate::syntax::parse(file, &text) {
                 Err(d) => {

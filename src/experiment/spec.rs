@@ -617,6 +617,17 @@ mod tests {
         assert_eq!(messages(&field)[0].0, "experiment-syntax");
         let ty = GOOD.replace("trials: 4", "trials: \"four\"");
         assert_eq!(messages(&ty)[0].0, "experiment-syntax");
+        for bad in ["2.5", "2e3", "-1"] {
+            let frac = GOOD.replace("trials: 4", &format!("trials: {bad}"));
+            let (_, diags) = parse_experiment(FileId(0), &frac);
+            let d = &diags[0];
+            assert_eq!(
+                d.message,
+                format!("`trials` must be a whole number, found `{bad}`")
+            );
+            let span = d.primary.span;
+            assert_eq!(&frac[span.start as usize..span.end as usize], bad);
+        }
     }
 
     #[test]

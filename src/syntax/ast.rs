@@ -82,6 +82,8 @@ pub enum Unit {
     S,
     Ms,
     MPerS,
+    CmPerS,
+    MmPerS,
     Deg,
     Rad,
 }
@@ -105,6 +107,8 @@ impl Unit {
             Unit::S => "s",
             Unit::Ms => "ms",
             Unit::MPerS => "m/s",
+            Unit::CmPerS => "cm/s",
+            Unit::MmPerS => "mm/s",
             Unit::Deg => "deg",
             Unit::Rad => "rad",
         }
@@ -113,7 +117,7 @@ impl Unit {
         match self {
             Unit::M | Unit::Cm | Unit::Mm => Dimension::Length,
             Unit::S | Unit::Ms => Dimension::Time,
-            Unit::MPerS => Dimension::Speed,
+            Unit::MPerS | Unit::CmPerS | Unit::MmPerS => Dimension::Speed,
             Unit::Deg | Unit::Rad => Dimension::Angle,
         }
     }
@@ -121,8 +125,8 @@ impl Unit {
     pub fn to_base(self, value: f64) -> f64 {
         match self {
             Unit::M | Unit::S | Unit::MPerS | Unit::Rad => value,
-            Unit::Cm => value / 100.0,
-            Unit::Mm | Unit::Ms => value / 1000.0,
+            Unit::Cm | Unit::CmPerS => value / 100.0,
+            Unit::Mm | Unit::Ms | Unit::MmPerS => value / 1000.0,
             Unit::Deg => value.to_radians(),
         }
     }

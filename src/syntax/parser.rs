@@ -23,6 +23,9 @@ struct FcmParser;
 /// pest's and the lowering's recursion far from the stack limit on hostile input.
 const MAX_NESTING: usize = 48;
 
+/// Longest name (identifier), in characters (ASCII, so bytes). See `grammar/README.md`, Limits.
+pub const MAX_NAME_CHARS: usize = 128;
+
 /// Parses one source file.
 pub fn parse(file: FileId, src: &str) -> Result<File, Diagnostic> {
     check_nesting(file, src)?;
@@ -108,9 +111,11 @@ fn describe(rule: Rule) -> (&'static str, Kind) {
         Rule::path => ("a name", Other),
         Rule::number => ("a number", Other),
         Rule::unit => (
-            "a unit (`m`, `cm`, `mm`, `s`, `ms`, `m/s`, `deg`, `rad`)",
+            "a unit (`m`, `cm`, `mm`, `s`, `ms`, `m/s`, `cm/s`, `mm/s`, `deg`, `rad`)",
             Weak,
         ),
+        Rule::unit_word => ("a unit", Weak),
+        Rule::not_unit => ("a unit", Weak),
         Rule::quantity => ("a number", Other),
         Rule::string => ("a quoted file name", Other),
         Rule::arrow => ("`->`", Other),
@@ -826,6 +831,16 @@ impl Lower {
     fn ident(&self, pair: Pair<'_, Rule>) -> R<Ident> {
         let span = self.span(&pair);
         self.expect(pair.clone(), Rule::ident)?;
+        let len = pair.as_str().len();
+        if len > MAX_NAME_CHARS {
+            return Err(Diagnostic::error(
+                "limit-exceeded",
+                span,
+                format!("a name of {len} characters; names have at most {MAX_NAME_CHARS}"),
+            )
+            .with_label("this name is too long")
+            .with_help("choose a shorter name"));
+        }
         Ok(Ident {
             name: pair.as_str().to_string(),
             span,
@@ -852,6 +867,19 @@ impl Lower {
         let n = k.next()?;
         let text = n.as_str().to_string();
         let value: f64 = text.parse().map_err(|_| internal(span))?;
+        if let Some(u) = k.opt(Rule::not_unit) {
+            let written = u.as_str();
+            let (first, rest) = written.split_once('/').unwrap_or((written, ""));
+            return Err(Diagnostic::error(
+                "syntax-error",
+                self.span(&u),
+                format!("`{written}` is not a unit"),
+            )
+            .with_label("no such unit")
+            .with_help(format!(
+                "units are m, cm, mm, s, ms, m/s, cm/s, mm/s, deg and rad; to divide by a constant `{rest}`, write `{text} {first} / {rest}` with spaces"
+            )));
+        }
         let unit = match k.opt(Rule::unit) {
             Some(u) => Some(match u.as_str() {
                 "m" => Unit::M,
@@ -860,19 +888,30 @@ impl Lower {
                 "s" => Unit::S,
                 "ms" => Unit::Ms,
                 "m/s" => Unit::MPerS,
+                "cm/s" => Unit::CmPerS,
+                "mm/s" => Unit::MmPerS,
                 "deg" => Unit::Deg,
                 "rad" => Unit::Rad,
                 _ => return Err(internal(self.span(&u))),
             }),
             None => None,
         };
-        if !value.is_finite() {
+        // NOTE: the simulator computes in 32-bit floats: a literal beyond f32's range would
+        // be infinite there (and `0 * inf` NaN). Tiny literals round towards 0, which is
+        // harmless, and are accepted.
+        if !value.is_finite() || value.abs() > f32::MAX as f64 {
+            let shown = if text.len() > 40 {
+                format!("{}…", &text[..40])
+            } else {
+                text.clone()
+            };
             return Err(Diagnostic::error(
-                "syntax-error",
+                "limit-exceeded",
                 span,
-                format!("number `{text}` is too large"),
+                format!("number `{shown}` is too large"),
             )
-            .with_label("too large"));
+            .with_label("too large for a 32-bit float")
+            .with_help("numbers are 32-bit floats: their magnitude is at most 3.4e38"));
         }
         Ok(Quantity {
             value,
@@ -1585,8 +1624,22 @@ mod tests {
     }
 
     #[test]
+    fn long_names_are_errors() {
+        let name = "n".repeat(MAX_NAME_CHARS);
+        assert!(parse(FileId(0), &format!("const {name} = 1\n")).is_ok());
+        let d = parse(FileId(0), &format!("const {name}x = 1\n")).unwrap_err();
+        assert_eq!(d.code, "limit-exceeded");
+        assert!(d.message.contains("at most 128"), "{}", d.message);
+    }
+
+    #[test]
     fn huge_numbers_are_errors() {
         assert!(message("const a = 1e999\n").contains("too large"));
+        // Finite in f64, infinite in the simulator's f32.
+        assert!(message("const a = 1e39\n").contains("too large"));
+        assert!(message("const a = -3.5e38 m\n").contains("too large"));
+        assert!(parse(FileId(0), "const a = 3.4e38\n").is_ok());
+        assert!(parse(FileId(0), "const a = 1e-60\n").is_ok());
         // A huge count is a number like any other here; the checker says it is too large.
         assert!(parse(FileId(0), "layout l for w {\n    R1: 99999999999 O1\n}\n").is_ok());
     }

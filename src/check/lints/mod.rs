@@ -77,6 +77,8 @@ pub fn lint_docs() -> Vec<LintDoc> {
     let all: &[&Lint] = &[
         &names::SYNTAX_ERROR,
         &names::IMPORT_NOT_FOUND,
+        &names::NOT_UTF8,
+        &names::LIMIT_EXCEEDED,
         &names::IMPORT_CYCLE,
         &names::UNUSED_IMPORT,
         &names::UNKNOWN_NAME,

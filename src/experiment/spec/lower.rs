@@ -42,6 +42,9 @@ pub(super) fn ron_error(file: FileId, src: &str, e: &ron::error::SpannedError) -
         };
         end = start + len.max(1).min(rest.len());
     }
+    if let Some(d) = not_whole(file, src, start, &e.code) {
+        return d;
+    }
     let message = e.code.to_string();
     let mut d = crate::check::lints::experiment::EXPERIMENT_SYNTAX
         .at(Span::new(file, start, end), lowercase_first(&message))
@@ -50,6 +53,65 @@ pub(super) fn ron_error(file: FileId, src: &str, e: &ron::error::SpannedError) -
         d = d.with_help(format!("expected one of: {}", expected.join(", ")));
     }
     d
+}
+
+/// `trials: 2.5` (or `2e3`, `-1`) where a whole number is due: RON reads `2` and then stops
+/// at `.5` ("expected comma"). Says that the key takes a whole number, at the whole value.
+fn not_whole(file: FileId, src: &str, at: usize, code: &ron::error::Error) -> Option<Diagnostic> {
+    use ron::error::Error as E;
+    if !matches!(
+        code,
+        E::ExpectedComma
+            | E::ExpectedInteger
+            | E::InvalidIntegerDigit { .. }
+            | E::IntegerOutOfBounds
+            | E::ExpectedStructLikeEnd
+            | E::ExpectedArrayEnd
+    ) {
+        return None;
+    }
+    let number = |c: char| c.is_ascii_digit() || matches!(c, '.' | 'e' | 'E' | '+' | '-' | '_');
+    let at = at.min(src.len());
+    let a = src[..at].trim_end_matches(number).len();
+    let b = at
+        + src[at..]
+            .find(|c: char| !number(c))
+            .unwrap_or(src.len() - at);
+    let token = &src[a..b];
+    let value: f64 = token.replace('_', "").parse().ok()?;
+    if !token.starts_with(|c: char| c.is_ascii_digit() || c == '-') {
+        return None;
+    }
+    let whole = value.fract() == 0.0 && value >= 0.0 && !token.contains(['.', 'e', 'E']);
+    if whole && !matches!(code, E::IntegerOutOfBounds) {
+        return None;
+    }
+    // The key the value belongs to: `key:` right before it.
+    let before = src[..a].trim_end().strip_suffix(':')?.trim_end();
+    let key_start = before
+        .rfind(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+        .map_or(0, |i| i + 1);
+    let key = &before[key_start..];
+    if key.is_empty() {
+        return None;
+    }
+    let help = if value.fract() != 0.0 || value < 0.0 {
+        format!(
+            "write a whole number of 0 or more, such as `{}`",
+            value.round().max(0.0)
+        )
+    } else {
+        format!("write it without a fraction or exponent: `{value}`")
+    };
+    Some(
+        crate::check::lints::experiment::EXPERIMENT_SYNTAX
+            .at(
+                Span::new(file, a, b),
+                format!("`{key}` must be a whole number, found `{token}`"),
+            )
+            .with_label("not a whole number")
+            .with_help(help),
+    )
 }
 
 pub(super) fn lowercase_first(s: &str) -> String {

@@ -731,4 +731,91 @@ mod tests {
         assert_eq!(json["line"], 2);
         assert_eq!(json["column"], 14);
     }
+
+    #[test]
+    fn line_index_counts_every_line_break_and_characters() {
+        let text = "ab\ncé\r\nd\re";
+        let idx = LineIndex::new(text);
+        assert_eq!(idx.len(), 4);
+        assert_eq!(idx.line_col(text, 0), (1, 1));
+        assert_eq!(idx.line_col(text, 3), (2, 1));
+        // `é` is two bytes and one column.
+        assert_eq!(idx.line_col(text, 6), (2, 3));
+        assert_eq!(idx.line_col(text, 8), (3, 1));
+        assert_eq!(idx.line_col(text, 10), (4, 1));
+        // Past the end, and inside a character, are clamped.
+        assert_eq!(idx.line_col(text, 99), (4, 2));
+        assert_eq!(idx.line_col(text, 5), (2, 2));
+        assert_eq!(idx.line_range(1, text), (3, 6));
+        assert_eq!(LineIndex::new("").len(), 1);
+    }
+
+    #[test]
+    fn a_label_past_column_65535_renders_on_an_excerpt() {
+        let mut sources = SourceMap::new();
+        let line = format!("{} ?", "a".repeat(70_000));
+        let text = format!("graph g {{\n{line}\n}}\n");
+        let file = sources.add("long.fcm", text.as_str());
+        let at = 10 + 70_001;
+        let diag = Diagnostic::error("syntax-error", Span::new(file, at, at + 1), "unexpected")
+            .with_label("here")
+            .with_secondary(Span::new(file, 10, 11), "far away");
+        let out = render(&diag, &sources, RenderOptions::default());
+        assert!(out.contains("long.fcm:2:70002"), "{out}");
+        assert!(out.contains("…aaaa"), "{out}");
+        assert!(out.contains("here"), "{out}");
+        assert!(out.lines().all(|l| l.chars().count() < 200), "{out}");
+    }
+
+    #[test]
+    fn human_output_is_capped_per_file() {
+        let mut sources = SourceMap::new();
+        let a = sources.add("a.fcm", "x");
+        let b = sources.add("b.fcm", "x");
+        let mut diags: Vec<Diagnostic> = (0..MAX_SHOWN_PER_FILE + 3)
+            .map(|_| Diagnostic::error("syntax-error", Span::new(a, 0, 1), "e"))
+            .collect();
+        diags.push(Diagnostic::warning(
+            "unused-sensor",
+            Span::new(a, 0, 1),
+            "w",
+        ));
+        diags.push(Diagnostic::error("syntax-error", Span::new(b, 0, 1), "e"));
+        let (shown, hidden) = shown_per_file(&diags);
+        assert_eq!(shown.iter().filter(|&&s| s).count(), MAX_SHOWN_PER_FILE + 1);
+        assert!(
+            shown[MAX_SHOWN_PER_FILE + 4],
+            "the other file's diagnostic is shown"
+        );
+        assert_eq!(hidden, vec![(a, 3, 1)]);
+        assert_eq!(
+            more_line(&sources, a, 3, 1),
+            format!(
+                "a.fcm: and 3 more errors and 1 more warning, not shown (human output draws the first {MAX_SHOWN_PER_FILE} per file; `--format json` lists all)"
+            )
+        );
+    }
+
+    #[test]
+    fn sources_are_utf8_and_bounded() {
+        assert_eq!(decode_source(b"ok".to_vec()), Ok("ok".to_string()));
+        let e = decode_source(b"ab\ncaf\xe9".to_vec()).unwrap_err();
+        assert_eq!(
+            e,
+            SourceError::NotUtf8 {
+                valid: "ab\ncaf".into(),
+                offset: 6,
+                byte: 0xe9
+            }
+        );
+        assert_eq!(
+            e.to_string(),
+            "not UTF-8 text: byte 0xe9 at byte offset 6 (line 2, column 4)"
+        );
+        let big = vec![b' '; MAX_SOURCE_BYTES + 1];
+        assert!(matches!(
+            decode_source(big),
+            Err(SourceError::TooLarge { .. })
+        ));
+    }
 }

@@ -43,7 +43,8 @@ pub struct ExperimentLoad {
 /// experiment file is validated, and every condition is prepared (graph compiled, world and
 /// knowledge resolved, overrides applied). Every problem becomes a diagnostic.
 pub fn load_experiment(path: &Path) -> Result<ExperimentLoad, Failure> {
-    let text = files::read(path)?;
+    let text = files::read_source(path)
+        .map_err(|e| Failure::usage(format!("cannot read {}: {e}", files::display(path))))?;
     // Parse first in a scratch map, to learn the sources.
     let mut scratch = SourceMap::new();
     let f0 = scratch.add(files::display(path), text.as_str());

@@ -22,8 +22,9 @@
 //!
 //! # Code map
 //!
-//! - [`diag`]: source files, spans, diagnostics; rendering (miette) and JSON. Every stage
-//!   reports through it.
+//! - [`diag`]: source files (each with its line-start table, for every line and column),
+//!   spans, diagnostics; rendering (miette) and JSON; the limits of source files (size,
+//!   UTF-8). Every stage reports through it.
 //! - [`syntax`]: the pest grammar (`grammar/fcm.pest`) to an AST whose nodes carry spans, and the
 //!   canonical formatter. No pest type leaves this module.
 //! - [`check`]: loads imports, resolves names, instantiates templates, checks units, runs every
@@ -74,6 +75,10 @@
 //! - `check` never fails: it returns every diagnostic it finds; later stages only receive models
 //!   of sources without errors.
 //! - Bad input never panics: it becomes a [`diag::Diagnostic`] with file, line and span.
+//!   Input past the documented limits (`grammar/README.md`, Limits) is a diagnostic too,
+//!   never an unbounded allocation or a hang; `tests/fuzz.rs` mutates the shipped files
+//!   through the parser, checker, formatter, RON loader and CSV readers to keep it so.
+//!   Reporting is linear in the number of diagnostics.
 //! - Determinism: every random number comes from [`rng::Rng`] streams derived from (experiment
 //!   seed, condition name, trial index, stream id). Results do not depend on thread count, shard
 //!   split or machine load. `thread_rng` and `StdRng` are never used.

@@ -4,8 +4,9 @@
 //! (`fmt(fmt(x)) == fmt(x)`, the same diagnostics after formatting), the RON experiment
 //! loader and the `trials.csv` / `meetings.csv` readers. None may panic.
 //!
-//! A bounded run is part of `cargo test` (about 30 s in debug on the 2-core CI machine). A
-//! longer campaign: `PROPTEST_CASES=5000 cargo test --release --test fuzz`. Every input that
+//! A bounded run is part of `cargo test` (a few seconds in debug; fixed seeds, so every run
+//! tries the same cases). A longer campaign:
+//! `PROPTEST_CASES=20000 PROPTEST_RNG_SEED=$RANDOM cargo test --test fuzz`. Every input that
 //! ever failed is kept under `tests/fixtures/fuzz/` and run by [`regressions`]; a new
 //! failure's minimal input (proptest prints it) goes there too, named after what it broke.
 
@@ -23,14 +24,15 @@ fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// Cases per target: `PROPTEST_CASES`, else `default`.
+/// Cases per target: `PROPTEST_CASES`, else `default`. The generator's seed is fixed, so a
+/// plain `cargo test` runs the same cases everywhere; `PROPTEST_RNG_SEED=N` picks other ones
+/// (campaigns vary it).
 fn config(default: u32) -> Config {
-    let cases = std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(default);
+    let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<u64>().ok());
+    let cases = env("PROPTEST_CASES").map_or(default, |c| c as u32);
     Config {
         cases,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(env("PROPTEST_RNG_SEED").unwrap_or(11)),
         // Failures become fixture files by hand (see the module doc), not a regressions file.
         failure_persistence: Some(Box::new(FileFailurePersistence::Off)),
         ..Config::default()

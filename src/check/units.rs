@@ -159,6 +159,13 @@ impl Quantity {
     }
     /// A number with an optional unit name, normalised to SI.
     pub fn with_unit(value: f64, unit: Option<&str>) -> Result<Quantity, String> {
+        // NOTE: the simulator's numbers are 32-bit floats; beyond their range a value is
+        // infinite there, as a literal would be (`limit-exceeded` in the source).
+        if !value.is_finite() || value.abs() > f32::MAX as f64 {
+            return Err(format!(
+                "`{value}` is not a finite 32-bit number (the magnitude is at most 3.4e38)"
+            ));
+        }
         match unit {
             None => Ok(Quantity::plain(value)),
             Some(u) => {
@@ -251,5 +258,13 @@ mod tests {
         );
         assert!(Quantity::parse("fast").is_err());
         assert!(Quantity::parse("1 furlong").is_err());
+        assert_eq!(
+            Quantity::parse("10 cm/s").unwrap(),
+            Quantity::new(0.1, Dim::SPEED)
+        );
+        // Finite in f64, infinite in the simulator's f32.
+        assert!(Quantity::parse("1e39").is_err());
+        assert!(Quantity::parse("-1e300 m").is_err());
+        assert!(Quantity::parse("3e38").is_ok());
     }
 }

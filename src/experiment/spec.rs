@@ -539,6 +539,11 @@ pub fn measure_label(m: Measure) -> &'static str {
     }
 }
 
+/// Largest swarm of a condition (and of a sweep's `robots` range). Beyond it, ranks,
+/// per-robot buffers and trials grow without a useful bound (`robots: 4294967295` made the
+/// loader enumerate four billion ranks; found by `tests/fuzz.rs`).
+pub const MAX_ROBOTS: u32 = 10_000;
+
 /// FNV-1a of a string: the stable id of a condition name in seed derivation.
 pub fn fnv(s: &str) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
@@ -600,6 +605,14 @@ mod tests {
             messages(&zero)
                 .iter()
                 .any(|(_, m)| m.contains("at least one trial"))
+        );
+        let huge = GOOD.replace("robots: 1", "robots: 4294967295");
+        assert!(
+            messages(&huge)
+                .iter()
+                .any(|(_, m)| m.contains("more than 10000")),
+            "{:?}",
+            messages(&huge)
         );
         let swarm0 = GOOD.replace("robots: 1", "robots: 0");
         assert!(

@@ -524,6 +524,19 @@ impl Lower<'_> {
         if robots.is_none() {
             missing(self, "robots");
         }
+        // A swarm past the limit drops the condition (nothing downstream sizes anything by it).
+        let robots = match robots {
+            Some(r) if r > MAX_ROBOTS => {
+                let span = self.key("robots", at.start as usize);
+                self.error(
+                    span,
+                    format!("condition `{name}` has a swarm of {r} robots, more than {MAX_ROBOTS}"),
+                    Some(format!("a swarm has at most {MAX_ROBOTS} robots")),
+                );
+                None
+            }
+            r => r,
+        };
         if robots == Some(0) {
             let from = at.start as usize;
             let span = self.key("robots", from);
@@ -639,6 +652,10 @@ impl Lower<'_> {
                     } else if k == "robots" && *lo < 1.0 {
                         Some(format!(
                             "`robots` must range over at least 1 robot, not from {lo}"
+                        ))
+                    } else if k == "robots" && *hi > MAX_ROBOTS as f64 {
+                        Some(format!(
+                            "`robots` must range over at most {MAX_ROBOTS} robots, not up to {hi}"
                         ))
                     } else {
                         None

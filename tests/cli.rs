@@ -120,6 +120,53 @@ fn deny_warnings_fails_on_a_warning() {
 }
 
 #[test]
+fn check_draws_100_diagnostics_per_file_then_counts_the_rest() {
+    let dir = scratch("many-errors");
+    let mut text = String::from("graph g {\n");
+    for i in 0..75 {
+        text.push_str(&format!("    a{i} -> b{i} : 1\n"));
+    }
+    text.push_str("}\n");
+    std::fs::write(dir.join("many.fcm"), text).unwrap();
+    let out = fcmsim_output(&dir, &["check", "many.fcm"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(stderr.matches("unknown-name").count(), 100, "{stderr}");
+    assert!(
+        stderr.contains("many.fcm: and 50 more errors, not shown"),
+        "{stderr}"
+    );
+    assert!(
+        stderr.ends_with("checked 1 file: 150 errors, 0 warnings\n"),
+        "{stderr}"
+    );
+    // JSON lists every diagnostic.
+    let out = fcmsim_output(&dir, &["check", "--format", "json", "many.fcm"]);
+    assert_eq!(String::from_utf8_lossy(&out.stdout).lines().count(), 150);
+}
+
+#[test]
+fn check_and_fmt_report_a_file_that_is_not_utf8() {
+    let dir = scratch("not-utf8");
+    std::fs::write(dir.join("latin1.fcm"), b"graph g {\n    # caf\xe9\n}\n").unwrap();
+    let (code, text) = fcmsim(&dir, &["check", "latin1.fcm"]);
+    assert_eq!(code, 1, "{text}");
+    assert!(text.contains("not-utf8"), "{text}");
+    assert!(
+        text.contains("byte 0xe9 at byte offset 19 (line 2, column 10)"),
+        "{text}"
+    );
+    assert!(text.contains("latin1.fcm:2:10"), "{text}");
+    assert!(!text.contains("import-not-found"), "{text}");
+    let (code, text) = fcmsim(&dir, &["fmt", "latin1.fcm"]);
+    assert_eq!(code, 2, "{text}");
+    assert!(
+        text.contains("not UTF-8 text: byte 0xe9 at byte offset 19"),
+        "{text}"
+    );
+}
+
+#[test]
 fn check_missing_path_is_a_usage_error() {
     let (code, text) = fcmsim(root(), &["check", "tests/fixtures/cli/no-such-folder"]);
     assert_eq!(code, 2, "{text}");

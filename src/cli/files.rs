@@ -154,12 +154,18 @@ pub fn print_diagnostics(
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
     let color = stderr_is_terminal() && std::env::var_os("NO_COLOR").is_none();
-    let (shown, hidden) = crate::diag::shown_per_file(diags);
+    let diags: Vec<Diagnostic> = diags
+        .iter()
+        .map(|d| {
+            let mut d = d.clone();
+            if deny_warnings && d.severity == Severity::Warning {
+                d.severity = Severity::Error;
+            }
+            d
+        })
+        .collect();
+    let (shown, hidden) = crate::diag::shown_per_file(&diags);
     for (d, shown) in diags.iter().zip(shown) {
-        let mut d = d.clone();
-        if deny_warnings && d.severity == Severity::Warning {
-            d.severity = Severity::Error;
-        }
         match d.severity {
             Severity::Error => counts.errors += 1,
             Severity::Warning => counts.warnings += 1,
@@ -168,10 +174,10 @@ pub fn print_diagnostics(
             Format::Human if !shown => {}
             Format::Human => eprint!(
                 "{}",
-                diag::render(&d, sources, RenderOptions { width: 100, color })
+                diag::render(d, sources, RenderOptions { width: 100, color })
             ),
             Format::Json => {
-                let _ = writeln!(out, "{}", diag::to_json(&d, sources));
+                let _ = writeln!(out, "{}", diag::to_json(d, sources));
             }
         }
     }

@@ -704,7 +704,7 @@ fn csv_target(seed: &CsvSeed, trials: &[u8], meetings: Option<&[u8]>) {
 // Bounded runs
 
 proptest! {
-    #![proptest_config(config(160))]
+    #![proptest_config(config(2500))]
     #[test]
     fn parser_and_checker_never_panic((path, text, _ms) in mutant(language_seeds())) {
         let _ = fcmsim::syntax::parse(FileId(0), &String::from_utf8_lossy(&text));
@@ -713,7 +713,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(config(160))]
+    #![proptest_config(config(2000))]
     #[test]
     fn formatting_is_stable_and_keeps_the_diagnostics((path, text, _ms) in mutant(language_seeds())) {
         if let Err(e) = format_target(&path, &text) {
@@ -723,7 +723,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(config(256))]
+    #![proptest_config(config(4000))]
     #[test]
     fn experiment_loader_never_panics((_path, text, _ms) in mutant(experiment_seeds())) {
         experiment_target(&text);
@@ -731,7 +731,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(config(256))]
+    #![proptest_config(config(4000))]
     #[test]
     fn csv_readers_never_panic(
         seed in any::<Index>(),

@@ -1624,6 +1624,26 @@ mod tests {
     }
 
     #[test]
+    fn speeds_in_cm_and_mm_per_second_and_no_other_compound_unit() {
+        let f = parse(
+            FileId(0),
+            "const v = 10 cm/s\nconst w = 5mm/s\nconst h = 4 m/2\n",
+        )
+        .unwrap();
+        let text = crate::syntax::format(&f, "");
+        assert_eq!(
+            text,
+            "const v = 10 cm/s\nconst w = 5 mm/s\nconst h = 4 m / 2\n"
+        );
+        let d = parse(FileId(0), "const v = 10 deg/s\n").unwrap_err();
+        assert_eq!(d.message, "`deg/s` is not a unit");
+        assert_eq!((d.primary.span.start, d.primary.span.end), (13, 18));
+        assert!(d.help.unwrap().contains("`10 deg / s`"));
+        // With spaces it is a division (by a constant `s`, which the checker looks up).
+        assert!(parse(FileId(0), "const v = 10 deg / s\n").is_ok());
+    }
+
+    #[test]
     fn long_names_are_errors() {
         let name = "n".repeat(MAX_NAME_CHARS);
         assert!(parse(FileId(0), &format!("const {name} = 1\n")).is_ok());

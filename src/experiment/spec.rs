@@ -544,6 +544,10 @@ pub fn measure_label(m: Measure) -> &'static str {
 /// loader enumerate four billion ranks; found by `tests/fuzz.rs`).
 pub const MAX_ROBOTS: u32 = 10_000;
 
+/// Most samples of an LHS sweep: each is a condition of its own (`samples: 4294967295`
+/// asked the Latin hypercube for 100 GB; found by `tests/fuzz.rs`).
+pub const MAX_SAMPLES: u32 = 10_000;
+
 /// FNV-1a of a string: the stable id of a condition name in seed derivation.
 pub fn fnv(s: &str) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;

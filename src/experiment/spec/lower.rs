@@ -626,6 +626,17 @@ impl Lower<'_> {
                     );
                     return None;
                 }
+                if *samples > MAX_SAMPLES {
+                    let span = self.key("samples", 0);
+                    self.error(
+                        span,
+                        format!("sweep `{name}` has {samples} samples, more than {MAX_SAMPLES}"),
+                        Some(format!(
+                            "an LHS sweep has at most {MAX_SAMPLES} samples (each is a condition of its own)"
+                        )),
+                    );
+                    return None;
+                }
                 let params: Vec<(String, f64, f64)> = parameters
                     .iter()
                     .map(|(k, &(lo, hi))| (k.clone(), lo, hi))

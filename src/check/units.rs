@@ -119,7 +119,8 @@ pub struct Unit {
 }
 
 impl Unit {
-    /// Parses a unit name of the language: `m`, `cm`, `mm`, `s`, `ms`, `m/s`, `deg`, `rad`.
+    /// Parses a unit name of the language: `m`, `cm`, `mm`, `s`, `ms`, `m/s`, `cm/s`, `mm/s`,
+    /// `deg`, `rad`.
     pub fn parse(name: &str) -> Option<Unit> {
         let (dim, scale) = match name.trim() {
             "m" => (Dim::LENGTH, 1.0),
@@ -128,6 +129,8 @@ impl Unit {
             "s" => (Dim::TIME, 1.0),
             "ms" => (Dim::TIME, 0.001),
             "m/s" => (Dim::SPEED, 1.0),
+            "cm/s" => (Dim::SPEED, 0.01),
+            "mm/s" => (Dim::SPEED, 0.001),
             "deg" => (Dim::ANGLE, std::f64::consts::PI / 180.0),
             "rad" => (Dim::ANGLE, 1.0),
             _ => return None,
@@ -135,7 +138,9 @@ impl Unit {
         Some(Unit { dim, scale })
     }
     /// The unit names the language knows, for did-you-mean.
-    pub const NAMES: [&'static str; 8] = ["m", "cm", "mm", "s", "ms", "m/s", "deg", "rad"];
+    pub const NAMES: [&'static str; 10] = [
+        "m", "cm", "mm", "s", "ms", "m/s", "cm/s", "mm/s", "deg", "rad",
+    ];
 }
 
 /// A value normalised to SI, with its dimension.
@@ -154,6 +159,13 @@ impl Quantity {
     }
     /// A number with an optional unit name, normalised to SI.
     pub fn with_unit(value: f64, unit: Option<&str>) -> Result<Quantity, String> {
+        // NOTE: the simulator's numbers are 32-bit floats; beyond their range a value is
+        // infinite there, as a literal would be (`limit-exceeded` in the source).
+        if !value.is_finite() || value.abs() > f32::MAX as f64 {
+            return Err(format!(
+                "`{value}` is not a finite 32-bit number (the magnitude is at most 3.4e38)"
+            ));
+        }
         match unit {
             None => Ok(Quantity::plain(value)),
             Some(u) => {
@@ -246,5 +258,13 @@ mod tests {
         );
         assert!(Quantity::parse("fast").is_err());
         assert!(Quantity::parse("1 furlong").is_err());
+        assert_eq!(
+            Quantity::parse("10 cm/s").unwrap(),
+            Quantity::new(0.1, Dim::SPEED)
+        );
+        // Finite in f64, infinite in the simulator's f32.
+        assert!(Quantity::parse("1e39").is_err());
+        assert!(Quantity::parse("-1e300 m").is_err());
+        assert!(Quantity::parse("3e38").is_ok());
     }
 }

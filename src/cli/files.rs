@@ -72,8 +72,28 @@ fn walk(dir: &Path, out: &mut Vec<PathBuf>) -> std::io::Result<()> {
 pub use crate::cli::base::display;
 
 pub fn read(path: &Path) -> Result<String, Failure> {
-    fs::read_to_string(path)
-        .map_err(|e| Failure::usage(format!("cannot read {}: {e}", display(path))))
+    let text = fs::read(path).and_then(|bytes| {
+        String::from_utf8(bytes).map_err(|e| {
+            let offset = e.utf8_error().valid_up_to();
+            std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                format!("not UTF-8 text (first bad byte at byte offset {offset})"),
+            )
+        })
+    });
+    text.map_err(|e| Failure::usage(format!("cannot read {}: {e}", display(path))))
+}
+
+/// Reads a language or experiment source: at most [`diag::MAX_SOURCE_BYTES`] (+ 1, to tell),
+/// decoded by [`diag::decode_source`]; a file that is not UTF-8 or too large is an
+/// `InvalidData` error carrying the [`diag::SourceError`], which `check` reports at its byte.
+pub fn read_source(path: &Path) -> std::io::Result<String> {
+    use std::io::Read;
+    let mut bytes = Vec::new();
+    fs::File::open(path)?
+        .take(diag::MAX_SOURCE_BYTES as u64 + 1)
+        .read_to_end(&mut bytes)?;
+    diag::decode_source(bytes).map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, e))
 }
 
 /// Writes a file atomically (a uniquely named temporary file, flushed to disk, then renamed;
@@ -130,23 +150,36 @@ pub fn print_diagnostics(
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
     let color = stderr_is_terminal() && std::env::var_os("NO_COLOR").is_none();
-    for d in diags {
-        let mut d = d.clone();
-        if deny_warnings && d.severity == Severity::Warning {
-            d.severity = Severity::Error;
-        }
+    let diags: Vec<Diagnostic> = diags
+        .iter()
+        .map(|d| {
+            let mut d = d.clone();
+            if deny_warnings && d.severity == Severity::Warning {
+                d.severity = Severity::Error;
+            }
+            d
+        })
+        .collect();
+    let (shown, hidden) = crate::diag::shown_per_file(&diags);
+    for (d, shown) in diags.iter().zip(shown) {
         match d.severity {
             Severity::Error => counts.errors += 1,
             Severity::Warning => counts.warnings += 1,
         }
         match format {
+            Format::Human if !shown => {}
             Format::Human => eprint!(
                 "{}",
-                diag::render(&d, sources, RenderOptions { width: 100, color })
+                diag::render(d, sources, RenderOptions { width: 100, color })
             ),
             Format::Json => {
-                let _ = writeln!(out, "{}", diag::to_json(&d, sources));
+                let _ = writeln!(out, "{}", diag::to_json(d, sources));
             }
+        }
+    }
+    if format == Format::Human {
+        for (file, errors, warnings) in hidden {
+            eprintln!("{}", diag::more_line(sources, file, errors, warnings));
         }
     }
     counts

@@ -156,7 +156,9 @@ impl FmtArgs {
             .iter()
             .filter(|p| files::kind_of(p) == Some(Kind::Language))
         {
-            let text = files::read(path)?;
+            let text = files::read_source(path).map_err(|e| {
+                Failure::usage(format!("cannot read {}: {e}", files::display(path)))
+            })?;
             let file = sources.add(files::display(path), text.as_str());
             match crate::syntax::parse(file, &text) {
                 Err(d) => {

@@ -33,7 +33,9 @@ impl check::Loader for Reader {
         if let Some(text) = self.read.get(path) {
             return Ok(text.clone());
         }
-        let text = std::fs::read_to_string(path)?;
+        // Bytes that are not UTF-8, or a file over the size limit, are an `InvalidData` error
+        // the checker reports as `not-utf8` or `limit-exceeded` in that file.
+        let text = files::read_source(path)?;
         self.read.insert(path.to_path_buf(), text.clone());
         Ok(text)
     }
@@ -195,7 +197,8 @@ const EXPERIMENT_FILE: FileId = FileId(0);
 impl ExperimentFile {
     /// Reads and parses `path`.
     pub fn read(path: &Path) -> Result<ExperimentFile, Failure> {
-        let text = files::read(path)?;
+        let text = files::read_source(path)
+            .map_err(|e| Failure::usage(format!("cannot read {}: {e}", files::display(path))))?;
         let (experiment, anchors, diagnostics) =
             parse_experiment_with_anchors(EXPERIMENT_FILE, &text);
         Ok(ExperimentFile {

@@ -647,6 +647,14 @@ mod tests {
                 .iter()
                 .any(|(_, m)| m.contains("at least one trial"))
         );
+        let huge = GOOD.replace("robots: 1", "robots: 4294967295");
+        assert!(
+            messages(&huge)
+                .iter()
+                .any(|(_, m)| m.contains("more than 10000")),
+            "{:?}",
+            messages(&huge)
+        );
         let swarm0 = GOOD.replace("robots: 1", "robots: 0");
         assert!(
             messages(&swarm0)
@@ -663,6 +671,17 @@ mod tests {
         assert_eq!(messages(&field)[0].0, "experiment-syntax");
         let ty = GOOD.replace("trials: 4", "trials: \"four\"");
         assert_eq!(messages(&ty)[0].0, "experiment-syntax");
+        for bad in ["2.5", "2e3", "-1"] {
+            let frac = GOOD.replace("trials: 4", &format!("trials: {bad}"));
+            let (_, diags) = parse_experiment(FileId(0), &frac);
+            let d = &diags[0];
+            assert_eq!(
+                d.message,
+                format!("`trials` must be a whole number, found `{bad}`")
+            );
+            let span = d.primary.span;
+            assert_eq!(&frac[span.start as usize..span.end as usize], bad);
+        }
     }
 
     #[test]

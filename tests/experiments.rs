@@ -399,7 +399,11 @@ fn command_line_settings_are_checked_like_overrides() {
             "bad-override",
             "is in m, not s",
         ),
-        (&["--set", "avoid.w=1e39"], "parameter-range", "beyond f32"),
+        (
+            &["--set", "avoid.w=1e39"],
+            "bad-override",
+            "not a finite 32-bit number",
+        ),
         (
             &["--robots", "2", "--stop", "aggregated", "--aggregate", "5"],
             "stop-unreachable",

@@ -53,7 +53,7 @@ graph zero_times_inf {
     sensor   ps7 = proximity(7)
     actuator left_wheel  = wheel(left)
     actuator right_wheel = wheel(right)
-    concept  big in [0, 1e39]
+    concept  big in [0, 3.4e38]
     bias big : 3.4e38
     ps0 -> big : 3.4e38
     ps7 -> big : 3.4e38
@@ -66,8 +66,8 @@ graph inf_minus_inf {
     sensor   ps0 = proximity(0)
     actuator left_wheel  = wheel(left)
     actuator right_wheel = wheel(right)
-    concept  up in [0, 1e39]
-    concept  down in [0, 1e39]
+    concept  up in [0, 3.4e38]
+    concept  down in [0, 3.4e38]
     bias up : 3.4e38
     bias down : 3.4e38
     ps0 -> up : 3.4e38
@@ -84,9 +84,9 @@ graph chain {
     actuator left_wheel  = wheel(left)
     actuator right_wheel = wheel(right)
     knowledge room = hmm(prior) <- sightings
-    concept  a in [-1e39, 1e39]
-    concept  b in [-1e39, 1e39]
-    concept  c in [-1e39, 1e39]
+    concept  a in [-3.4e38, 3.4e38]
+    concept  b in [-3.4e38, 3.4e38]
+    concept  c in [-3.4e38, 3.4e38]
     bias a : 3.4e38
     ps0 -> a : -3.4e38
     a -> b : 3.4e38
@@ -103,8 +103,8 @@ graph kosko_overflow {
     sensor   ps0 = proximity(0)
     actuator left_wheel  = wheel(left)
     actuator right_wheel = wheel(right)
-    concept  x in [-1e39, 1e39]
-    concept  y in [-1e39, 1e39]
+    concept  x in [-3.4e38, 3.4e38]
+    concept  y in [-3.4e38, 3.4e38]
     bias x : 3.4e38
     x -> y : 3.4e38
     y -> x : -3.4e38

@@ -562,7 +562,10 @@ mod world_lints {
 
     /// The diagnostics of the fixture's `# pair: KNOWLEDGE with WORLD` lines, each at its line.
     pub fn pairings(c: &Checked, text: &str) -> Vec<Diagnostic> {
-        let file = c.program.roots[0];
+        // A file that did not load (not UTF-8, too large) has no root and no pairings.
+        let Some(&file) = c.program.roots.first() else {
+            return Vec::new();
+        };
         let mut out = Vec::new();
         let mut offset = 0;
         for line in text.split_inclusive('\n') {

@@ -651,7 +651,7 @@ mod tests {
         assert!(
             messages(&huge)
                 .iter()
-                .any(|(_, m)| m.contains("more than 10000")),
+                .any(|(_, m)| m.contains("beyond the limit of 10000")),
             "{:?}",
             messages(&huge)
         );
@@ -845,8 +845,9 @@ mod tests {
                 "override `avoid.w` is not a finite number".to_string()
             )]
         );
+        // Beyond f32 the value does not parse as a quantity (`Quantity::parse`).
         let huge = GOOD.replace("\"-0.4 m/s\"", "\"-1e39 m/s\"");
-        assert_eq!(located(&huge, "parameter-range").len(), 1);
+        assert_eq!(located(&huge, "bad-override").len(), 1);
         let fast = GOOD.replace(
             "robots: 1)",
             "robots: 1, overrides: {\"sim.max_wheel_speed\": \"0.5 m/s\"})",

@@ -942,10 +942,6 @@ impl Lower<'_> {
                         Some(format!(
                             "`robots` must range over at least 1 robot, not from {lo}"
                         ))
-                    } else if k == "robots" && *hi > MAX_ROBOTS as f64 {
-                        Some(format!(
-                            "`robots` must range over at most {MAX_ROBOTS} robots, not up to {hi}"
-                        ))
                     } else {
                         None
                     };

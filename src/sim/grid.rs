@@ -128,6 +128,9 @@ pub struct RobotGrid {
     /// Robot indices sorted by cell, ascending robot index inside a cell.
     pub order: Vec<u32>,
     cell_of: Vec<u32>,
+    /// Whether `start` and `order` hold the binning of `cell_of` (false until the first
+    /// rebuild).
+    built: bool,
 }
 
 impl RobotGrid {
@@ -138,15 +141,29 @@ impl RobotGrid {
             start: vec![0; dims.len() + 1],
             order: vec![0; robots],
             cell_of: vec![0; robots],
+            built: false,
         }
     }
     /// Re-bins every robot (counting sort; allocation-free).
+    ///
+    /// NOTE: the binning is a function of the robots' cells alone, and a robot moves a
+    /// centimetre or so per tick in cells of half a metre or more, so on most ticks no robot
+    /// changes cell: then the grid is already right and the O(cells) clear and prefix sum
+    /// are skipped.
     pub fn rebuild(&mut self, pos: &[Vec2]) {
-        self.start.fill(0);
+        let mut changed = !self.built;
         for (r, p) in pos.iter().enumerate() {
-            let c = self.dims.index(*p);
-            self.cell_of[r] = c as u32;
-            self.start[c + 1] += 1;
+            let c = self.dims.index(*p) as u32;
+            changed |= self.cell_of[r] != c;
+            self.cell_of[r] = c;
+        }
+        if !changed {
+            return;
+        }
+        self.built = true;
+        self.start.fill(0);
+        for &c in &self.cell_of {
+            self.start[c as usize + 1] += 1;
         }
         for i in 1..self.start.len() {
             self.start[i] += self.start[i - 1];
@@ -209,6 +226,39 @@ mod tests {
         let mut far = Vec::new();
         g.for_near(Vec2::new(2.9, 2.9), |j| far.push(j));
         assert_eq!(far, vec![1]);
+    }
+
+    #[test]
+    fn robot_grid_rebuilds_when_a_robot_changes_cell() {
+        let dims = GridDims::new(Vec2::ZERO, Vec2::new(3.0, 3.0), CELL);
+        let mut g = RobotGrid::new(dims, 3);
+        // Every robot in cell 0 on the first rebuild: the grid must still be built.
+        let mut pos = [
+            Vec2::new(0.1, 0.1),
+            Vec2::new(0.2, 0.1),
+            Vec2::new(0.3, 0.1),
+        ];
+        g.rebuild(&pos);
+        let near = |g: &RobotGrid, p: Vec2| {
+            let mut v = Vec::new();
+            g.for_near(p, |j| v.push(j));
+            v
+        };
+        assert_eq!(near(&g, Vec2::new(0.1, 0.1)), vec![0, 1, 2]);
+        // A move inside the cell keeps the binning; a move across cells re-bins.
+        pos[1] = Vec2::new(0.25, 0.15);
+        g.rebuild(&pos);
+        assert_eq!(near(&g, Vec2::new(0.1, 0.1)), vec![0, 1, 2]);
+        pos[2] = Vec2::new(2.9, 2.9);
+        g.rebuild(&pos);
+        assert_eq!(near(&g, Vec2::new(0.1, 0.1)), vec![0, 1]);
+        assert_eq!(near(&g, Vec2::new(2.9, 2.9)), vec![2]);
+        let fresh = {
+            let mut f = RobotGrid::new(dims, 3);
+            f.rebuild(&pos);
+            (f.start, f.order)
+        };
+        assert_eq!((g.start.clone(), g.order.clone()), fresh);
     }
 
     #[test]

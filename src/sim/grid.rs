@@ -144,22 +144,61 @@ impl RobotGrid {
             built: false,
         }
     }
-    /// Re-bins every robot (counting sort; allocation-free).
+    /// Re-bins every robot (allocation-free).
     ///
-    /// NOTE: the binning is a function of the robots' cells alone, and a robot moves a
-    /// centimetre or so per tick in cells of half a metre or more, so on most ticks no robot
-    /// changes cell: then the grid is already right and the O(cells) clear and prefix sum
-    /// are skipped.
+    /// NOTE: the binning is a function of the robots' cells alone (each cell's robots in
+    /// ascending order), and a robot moves a centimetre or so per tick in cells of half a
+    /// metre or more, so on most ticks few robots change cell. Each one that does is moved
+    /// in place (its slot shifted to the new cell, the cell starts in between adjusted);
+    /// when that work would exceed a full counting sort (the first build, many robots
+    /// placed anew) the grid is rebuilt from scratch. Both give the same `start` and
+    /// `order`.
     pub fn rebuild(&mut self, pos: &[Vec2]) {
-        let mut changed = !self.built;
+        let mut budget = if self.built { self.start.len() } else { 0 };
         for (r, p) in pos.iter().enumerate() {
             let c = self.dims.index(*p) as u32;
-            changed |= self.cell_of[r] != c;
+            let old = self.cell_of[r];
             self.cell_of[r] = c;
+            if old != c && budget > 0 {
+                let cost = self.relocate(r as u32, old as usize, c as usize);
+                budget = budget.saturating_sub(cost);
+            }
         }
-        if !changed {
+        if budget > 0 {
             return;
         }
+        self.full_rebuild();
+    }
+    /// Moves robot `r` from cell `a` to cell `b` in a consistent grid; returns the work done
+    /// (slots and cell starts touched), or `usize::MAX` when `r` is not in cell `a` (the grid
+    /// is then left for a full rebuild).
+    fn relocate(&mut self, r: u32, a: usize, b: usize) -> usize {
+        let (sa, ea) = (self.start[a] as usize, self.start[a + 1] as usize);
+        let Some(k) = self.order[sa..ea].iter().position(|&x| x == r) else {
+            return usize::MAX;
+        };
+        let i = sa + k;
+        let (sb, eb) = (self.start[b] as usize, self.start[b + 1] as usize);
+        // First slot of cell b holding a robot above r.
+        let ins = sb + self.order[sb..eb].partition_point(|&x| x < r);
+        if a < b {
+            self.order.copy_within(i + 1..ins, i);
+            self.order[ins - 1] = r;
+            for s in &mut self.start[a + 1..=b] {
+                *s -= 1;
+            }
+            (ins - i) + (b - a)
+        } else {
+            self.order.copy_within(ins..i, ins + 1);
+            self.order[ins] = r;
+            for s in &mut self.start[b + 1..=a] {
+                *s += 1;
+            }
+            (i - ins) + (a - b)
+        }
+    }
+    /// Counting sort of `cell_of` into `start` and `order`.
+    fn full_rebuild(&mut self) {
         self.built = true;
         self.start.fill(0);
         for &c in &self.cell_of {
@@ -170,7 +209,7 @@ impl RobotGrid {
         }
         // Fill from the back so that each cell ends up in ascending robot order while
         // `start[c]` is restored to the beginning of cell `c`.
-        for r in (0..pos.len()).rev() {
+        for r in (0..self.cell_of.len()).rev() {
             let c = self.cell_of[r] as usize + 1;
             self.start[c] -= 1;
             self.order[self.start[c] as usize] = r as u32;
@@ -178,7 +217,7 @@ impl RobotGrid {
         // After the backward fill, start[c + 1] holds the beginning of cell c; shift down.
         self.start.copy_within(1.., 0);
         let n = self.start.len();
-        self.start[n - 1] = pos.len() as u32;
+        self.start[n - 1] = self.cell_of.len() as u32;
     }
     /// Calls `f(j)` for every robot in the 3 x 3 cells around `p`.
     #[inline]
@@ -259,6 +298,34 @@ mod tests {
             (f.start, f.order)
         };
         assert_eq!((g.start.clone(), g.order.clone()), fresh);
+    }
+
+    #[test]
+    fn robot_grid_moved_in_place_equals_rebuilt() {
+        use rand::RngExt;
+        let dims = GridDims::new(Vec2::ZERO, Vec2::new(4.0, 3.0), CELL);
+        let n = 30;
+        let mut rng = crate::rng::derive(5, &[14]);
+        let mut pos: Vec<Vec2> = (0..n)
+            .map(|_| Vec2::new(rng.random::<Real>() * 4.0, rng.random::<Real>() * 3.0))
+            .collect();
+        let mut g = RobotGrid::new(dims, n);
+        g.rebuild(&pos);
+        for step in 0..400 {
+            // Small steps (a few robots change cell), now and then a jump or many jumps.
+            let jumps = if step % 50 == 49 { n } else { 1 };
+            for (r, p) in pos.iter_mut().enumerate() {
+                let big = r < jumps && rng.random_bool(0.5);
+                let s = if big { 3.0 } else { 0.08 };
+                let d = Vec2::new(rng.random::<Real>() - 0.5, rng.random::<Real>() - 0.5) * s;
+                *p = (*p + d).clamp(Vec2::splat(-0.2), Vec2::new(4.2, 3.2));
+            }
+            g.rebuild(&pos);
+            let mut fresh = RobotGrid::new(dims, n);
+            fresh.rebuild(&pos);
+            assert_eq!(g.start, fresh.start, "step {step}");
+            assert_eq!(g.order, fresh.order, "step {step}");
+        }
     }
 
     #[test]

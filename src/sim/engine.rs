@@ -529,6 +529,11 @@ impl Sim {
         sensors.sightings.clear();
         sensors.inbox.clear();
         pairs.clear();
+        // NOTE: candidate lists live across robots (only `[..n_near_*]` is read), so they
+        // are not zeroed once per robot.
+        let mut near_r = [0u32; NEAR_CAP];
+        let mut near_w = [NearBox::EMPTY; NEAR_CAP];
+        let mut near_c = [0u32; NEAR_CAP];
         for r in 0..*n {
             let p = pos[r];
             let (s, c) = crate::math::sin_cos(heading[r]);
@@ -538,7 +543,6 @@ impl Sim {
             let cell_paint = index.paint.get(cell);
 
             // Neighbours: messages, proximity candidates, contact pairs.
-            let mut near_r = [0u32; NEAR_CAP];
             let mut n_near_r = 0;
             let inbox_start = sensors.inbox.len();
             grid.for_near(p, |j| {
@@ -604,7 +608,6 @@ impl Sim {
             sensors.inbox_offsets[r + 1] = sensors.inbox.len() as u32;
 
             // Proximity: cull obstacles by distance, then cast the 8 rays from the centre.
-            let mut near_w = [0u32; NEAR_CAP];
             let mut n_near_w = 0;
             // NOTE: squared distances, no square root. A wall within rounding of the edge of
             // reach may be kept or culled; both are right (a ray could only touch it at the
@@ -612,11 +615,10 @@ impl Sim {
             for &w in cell_walls {
                 let b = &world.walls[w as usize];
                 if n_near_w < NEAR_CAP && (p - p.clamp(b.mins, b.maxs)).length_squared() <= reach2 {
-                    near_w[n_near_w] = w;
+                    near_w[n_near_w] = NearBox::new(b.mins, b.maxs, p);
                     n_near_w += 1;
                 }
             }
-            let mut near_c = [0u32; NEAR_CAP];
             let mut n_near_c = 0;
             for &k in cell_cyls {
                 let cy = &world.cylinders[k as usize];
@@ -633,9 +635,10 @@ impl Sim {
             } else {
                 for (i, out) in prox.iter_mut().enumerate() {
                     let ray = Ray::new(p, rotate(sensor_dirs[i], c, s));
+                    let dir = RayDir::new(ray.dir);
                     let mut toi = reach;
-                    for &w in &near_w[..n_near_w] {
-                        if let Some(t) = world.walls[w as usize].cast_local_ray(&ray, toi, true) {
+                    for w in &near_w[..n_near_w] {
+                        if let Some(t) = w.cast(&dir, toi) {
                             toi = t;
                         }
                     }
@@ -815,6 +818,77 @@ impl Sim {
     }
 }
 
+/// A wall box near a ray origin `o`, with the differences every ray from `o` needs.
+///
+/// NOTE: [`NearBox::cast`] is parry's `Aabb::cast_local_ray` (solid) operation for operation,
+/// with `mins - o`, `maxs - o` (per box) and `1 / dir` (per ray) computed once instead of
+/// once per ray and box: the same operations on the same `f32` values, so the same bits.
+#[derive(Clone, Copy, Debug)]
+struct NearBox {
+    /// `mins - o`, `maxs - o` per axis.
+    lo: [Real; 2],
+    hi: [Real; 2],
+    /// Whether `o` lies outside the box's slab on each axis (`o < mins || o > maxs`).
+    out: [bool; 2],
+}
+
+impl NearBox {
+    const EMPTY: NearBox = NearBox {
+        lo: [0.0; 2],
+        hi: [0.0; 2],
+        out: [false; 2],
+    };
+    #[inline(always)]
+    fn new(mins: Vec2, maxs: Vec2, o: Vec2) -> NearBox {
+        NearBox {
+            lo: [mins.x - o.x, mins.y - o.y],
+            hi: [maxs.x - o.x, maxs.y - o.y],
+            out: [o.x < mins.x || o.x > maxs.x, o.y < mins.y || o.y > maxs.y],
+        }
+    }
+    /// Time of impact of a ray from `o` along `dir`, at most `max_toi`; 0 from inside.
+    #[inline(always)]
+    fn cast(&self, dir: &RayDir, max_toi: Real) -> Option<Real> {
+        let mut tmin: Real = 0.0;
+        let mut tmax = max_toi;
+        for i in 0..2 {
+            if dir.zero[i] {
+                if self.out[i] {
+                    return None;
+                }
+            } else {
+                let mut near = self.lo[i] * dir.inv[i];
+                let mut far = self.hi[i] * dir.inv[i];
+                if near > far {
+                    std::mem::swap(&mut near, &mut far);
+                }
+                tmin = tmin.max(near);
+                tmax = tmax.min(far);
+                if tmin > tmax {
+                    return None;
+                }
+            }
+        }
+        Some(tmin)
+    }
+}
+
+/// A ray direction's per-axis zero test and reciprocal (see [`NearBox`]).
+struct RayDir {
+    zero: [bool; 2],
+    inv: [Real; 2],
+}
+
+impl RayDir {
+    #[inline(always)]
+    fn new(d: Vec2) -> RayDir {
+        RayDir {
+            zero: [d.x == 0.0, d.y == 0.0],
+            inv: [1.0 / d.x, 1.0 / d.y],
+        }
+    }
+}
+
 /// Whether a wall among `walls` cuts the segment from `p` to `p + d` (line of sight).
 #[inline]
 fn blocked(world: &World, walls: &[u32], p: Vec2, d: Vec2) -> bool {
@@ -909,6 +983,46 @@ mod tests {
             (p.x - ex).abs() < 1e-6 && (p.y - ey).abs() < 1e-6,
             "{p:?} vs {ex},{ey}"
         );
+    }
+
+    #[test]
+    fn near_box_cast_matches_parry_bit_for_bit() {
+        use parry2d::bounding_volume::Aabb;
+        let mut rng = crate::rng::derive(3, &[14]);
+        let mut u = |s: Real| s * (2.0 * rng.random::<Real>() - 1.0);
+        let mut hits = 0;
+        for k in 0..20_000 {
+            let a = Vec2::new(u(0.3), u(0.3));
+            let b = a + Vec2::new(u(0.2).abs(), u(0.2).abs());
+            let b = if k % 7 == 0 { Vec2::new(a.x, b.y) } else { b };
+            let aabb = Aabb::new(a, b);
+            // Origins on the box's edges and inside it now and then; axis-aligned and
+            // zero-component directions too.
+            let o = match k % 5 {
+                0 => Vec2::new(a.x, u(0.3)),
+                1 => (a + b) * 0.5,
+                _ => Vec2::new(u(0.4), u(0.4)),
+            };
+            let d = match k % 11 {
+                0 => Vec2::new(1.0, 0.0),
+                1 => Vec2::new(0.0, -1.0),
+                2 => Vec2::new(-0.0, 0.5),
+                _ => {
+                    let (s, c) = crate::math::sin_cos(u(4.0));
+                    Vec2::new(c, s)
+                }
+            };
+            let max = u(0.1).abs() + 0.01;
+            let want = aabb.cast_local_ray(&Ray::new(o, d), max, true);
+            let got = NearBox::new(a, b, o).cast(&RayDir::new(d), max);
+            assert_eq!(
+                want.map(Real::to_bits),
+                got.map(Real::to_bits),
+                "{a} {b} {o} {d}"
+            );
+            hits += usize::from(want.is_some());
+        }
+        assert!(hits > 1000 && hits < 19_000, "{hits}");
     }
 
     #[test]

@@ -5,7 +5,8 @@
 //! wall and cylinder within that margin; no deduplication is needed. Robots are
 //! counting-sorted into cells at least as large as the largest sensing range (the simulator
 //! picks the size), so a neighbour query reads the 3 x 3 cells around a robot, which covers
-//! every robot within one cell size.
+//! every robot within one cell size; after the first tick a robot that changes cell is moved
+//! in place (see [`RobotGrid::rebuild`]).
 
 use crate::math::{Real, Vec2};
 use crate::sim::spec::Rect;

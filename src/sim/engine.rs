@@ -633,15 +633,29 @@ impl Sim {
             if n_near_w + n_near_c + n_near_r == 0 {
                 prox.fill(0.0);
             } else {
-                for (i, out) in prox.iter_mut().enumerate() {
-                    let ray = Ray::new(p, rotate(sensor_dirs[i], c, s));
-                    let dir = RayDir::new(ray.dir);
-                    let mut toi = reach;
-                    for w in &near_w[..n_near_w] {
-                        if let Some(t) = w.cast(&dir, toi) {
-                            toi = t;
+                let dirs: [Vec2; PROXIMITY_COUNT] =
+                    std::array::from_fn(|i| rotate(sensor_dirs[i], c, s));
+                let mut tois = [reach; PROXIMITY_COUNT];
+                let walls = &near_w[..n_near_w];
+                if let Some(fan) = RayFan::new(&dirs) {
+                    for w in walls {
+                        w.cast_fan(&fan, &mut tois);
+                    }
+                } else {
+                    // A direction with a zero component (the heading a multiple of a right
+                    // angle from a sensor's): ray by ray, with parry's zero-component rule.
+                    for (d, toi) in dirs.iter().zip(tois.iter_mut()) {
+                        let dir = RayDir::new(*d);
+                        for w in walls {
+                            if let Some(t) = w.cast(&dir, *toi) {
+                                *toi = t;
+                            }
                         }
                     }
+                }
+                for ((out, d), &toi) in prox.iter_mut().zip(dirs).zip(&tois) {
+                    let ray = Ray::new(p, d);
+                    let mut toi = toi;
                     for &k in &near_c[..n_near_c] {
                         let cy = &world.cylinders[k as usize];
                         if let (_, Some(t)) = ray_toi_with_ball(cy.center, cy.radius, &ray, true) {
@@ -889,6 +903,55 @@ impl RayDir {
     }
 }
 
+/// The reciprocal directions of a robot's 8 IR rays, lane by lane (see [`NearBox::cast_fan`]).
+struct RayFan {
+    /// `1 / dir` per axis, then per ray.
+    inv: [[Real; PROXIMITY_COUNT]; 2],
+}
+
+impl RayFan {
+    /// The fan of `dirs`; `None` when a component is 0 (the lanes have no zero-axis rule).
+    #[inline(always)]
+    fn new(dirs: &[Vec2; PROXIMITY_COUNT]) -> Option<RayFan> {
+        if dirs.iter().any(|d| d.x == 0.0 || d.y == 0.0) {
+            return None;
+        }
+        Some(RayFan {
+            inv: [dirs.map(|d| 1.0 / d.x), dirs.map(|d| 1.0 / d.y)],
+        })
+    }
+}
+
+impl NearBox {
+    /// [`NearBox::cast`] of every ray of `fan`, lowering `toi[i]` to ray `i`'s time of impact
+    /// where it hits.
+    ///
+    /// NOTE: the same operations on the same values as `cast` per ray (no zero component, so
+    /// no zero-axis branch), with the early returns turned into a hit flag: once `tmin >
+    /// tmax` the later `max`/`min` keep it so, so the flag and the returned `tmin` agree with
+    /// `cast` (a test compares the bits). Without branches the 8 rays run as SIMD lanes.
+    #[inline(always)]
+    fn cast_fan(&self, fan: &RayFan, toi: &mut [Real; PROXIMITY_COUNT]) {
+        for (i, t) in toi.iter_mut().enumerate() {
+            let mut tmin: Real = 0.0;
+            let mut tmax = *t;
+            let mut hit = true;
+            for axis in 0..2 {
+                let inv = fan.inv[axis][i];
+                let near = self.lo[axis] * inv;
+                let far = self.hi[axis] * inv;
+                let (near, far) = if near > far { (far, near) } else { (near, far) };
+                tmin = tmin.max(near);
+                tmax = tmax.min(far);
+                // `!(tmin > tmax)`, as `cast` tests it: neither is ever NaN (`max`/`min`
+                // keep the non-NaN operand, and both start as numbers).
+                hit &= tmin <= tmax;
+            }
+            *t = if hit { tmin } else { *t };
+        }
+    }
+}
+
 /// Whether a wall among `walls` cuts the segment from `p` to `p + d` (line of sight).
 #[inline]
 fn blocked(world: &World, walls: &[u32], p: Vec2, d: Vec2) -> bool {
@@ -1023,6 +1086,48 @@ mod tests {
             hits += usize::from(want.is_some());
         }
         assert!(hits > 1000 && hits < 19_000, "{hits}");
+    }
+
+    #[test]
+    fn ray_fan_matches_ray_by_ray_casts_bit_for_bit() {
+        let mut rng = crate::rng::derive(3, &[15]);
+        let mut u = |s: Real| s * (2.0 * rng.random::<Real>() - 1.0);
+        let mut hits = 0;
+        for _ in 0..5_000 {
+            let o = Vec2::new(u(0.3), u(0.3));
+            let boxes: Vec<NearBox> = (0..4)
+                .map(|_| {
+                    let a = Vec2::new(u(0.3), u(0.3));
+                    let b = a + Vec2::new(u(0.2).abs(), u(0.2).abs());
+                    NearBox::new(a, b, o)
+                })
+                .collect();
+            let heading = u(4.0);
+            let dirs: [Vec2; PROXIMITY_COUNT] = std::array::from_fn(|i| {
+                let (s, c) = crate::math::sin_cos(heading + i as Real * 0.8);
+                Vec2::new(c, s)
+            });
+            let Some(fan) = RayFan::new(&dirs) else {
+                continue;
+            };
+            let reach = u(0.1).abs() + 0.01;
+            let mut lanes = [reach; PROXIMITY_COUNT];
+            for b in &boxes {
+                b.cast_fan(&fan, &mut lanes);
+            }
+            for (d, lane) in dirs.iter().zip(lanes) {
+                let dir = RayDir::new(*d);
+                let mut toi = reach;
+                for b in &boxes {
+                    if let Some(t) = b.cast(&dir, toi) {
+                        toi = t;
+                    }
+                }
+                assert_eq!(toi.to_bits(), lane.to_bits(), "{o} {d}");
+                hits += usize::from(toi < reach);
+            }
+        }
+        assert!(hits > 1000, "{hits}");
     }
 
     #[test]

@@ -47,6 +47,51 @@ pub fn derive(root: u64, path: &[u64]) -> Rng {
     Rng::new(((a as u128) << 64) | b as u128)
 }
 
+/// The multiplier of [`Rng`]'s state (PCG-64 MCG, `rand_pcg`'s `MULTIPLIER`).
+const MULTIPLIER: u128 = 0x2360_ED05_1FC6_5DA4_4385_DF64_9FCC_F645;
+
+/// `MULTIPLIER^k` for `k` in `1..=N`.
+const fn powers<const N: usize>() -> [u128; N] {
+    let mut out = [0u128; N];
+    let mut m = MULTIPLIER;
+    let mut k = 0;
+    while k < N {
+        out[k] = m;
+        m = m.wrapping_mul(MULTIPLIER);
+        k += 1;
+    }
+    out
+}
+
+/// PCG's XSL RR output of a state (as `rand_pcg` computes it).
+#[inline(always)]
+fn output_xsl_rr(state: u128) -> u64 {
+    let rot = (state >> 122) as u32;
+    let xsl = ((state >> 64) as u64) ^ (state as u64);
+    xsl.rotate_right(rot)
+}
+
+/// `N` draws of `rng.random::<f32>()` (uniform in `[0, 1)`), the same values as `N` calls
+/// in a row, leaving `rng` where those calls would.
+///
+/// NOTE: the generator is a multiplicative congruential one, so the state `k` draws ahead
+/// is the current state times `MULTIPLIER^k`: the `N` states are independent
+/// multiplications instead of a chain of `N` dependent ones (the IR noise of a robot, 8
+/// draws per tick, was a chain of 8 128-bit multiplications). The float is rand's: the top
+/// 24 bits of the low 32 of the output, times 2^-24. A test compares the bits with rand's.
+#[inline(always)]
+pub fn uniform_f32s<const N: usize>(rng: &mut Rng) -> [f32; N] {
+    let s0 = rng.state();
+    let states = const { powers::<N>() }.map(|m| s0.wrapping_mul(m));
+    if let Some(&last) = states.last() {
+        *rng = Rng::new(last);
+    }
+    states.map(|s| {
+        let u = output_xsl_rr(s) as u32;
+        (u >> 8) as f32 * (1.0 / (1u32 << 24) as f32)
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -60,5 +105,27 @@ mod tests {
         let xa: u64 = a.random();
         assert_eq!(xa, b.random::<u64>());
         assert_ne!(xa, c.random::<u64>());
+    }
+
+    #[test]
+    fn batched_floats_are_rands_floats() {
+        for seed in 0..200 {
+            let mut one = derive(seed, &[9]);
+            let mut batch = one.clone();
+            for round in 0..20 {
+                let want: [f32; 8] = std::array::from_fn(|_| one.random::<f32>());
+                let got = uniform_f32s::<8>(&mut batch);
+                assert_eq!(
+                    want.map(f32::to_bits),
+                    got.map(f32::to_bits),
+                    "{seed} {round}"
+                );
+                let got3 = uniform_f32s::<3>(&mut batch);
+                let want3: [f32; 3] = std::array::from_fn(|_| one.random::<f32>());
+                assert_eq!(want3.map(f32::to_bits), got3.map(f32::to_bits));
+            }
+            // Both generators are at the same place afterwards.
+            assert_eq!(one.random::<u64>(), batch.random::<u64>());
+        }
     }
 }

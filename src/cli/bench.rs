@@ -49,7 +49,7 @@ const SOURCES: &[(&str, &str)] = &[
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum Preset {
     /// The study's four rooms (10 x 10 m), one-to-one layout, semantic search with prior
-    /// knowledge (no messages, no IR noise).
+    /// knowledge (no messages; IR noise 0.05, the simulator's default and the experiments').
     FourRooms,
     /// A 32 x 32 m office of 4 x 4 rooms (8 m each, 4 objects per room), semantic search
     /// without a knowledge table.

@@ -676,8 +676,10 @@ impl Sim {
                 }
             }
             if prox_noise > 0.0 {
-                for out in prox.iter_mut() {
-                    let u = 2.0 * noise.random::<Real>() - 1.0;
+                // The 8 draws `noise.random::<Real>()` would give, at once.
+                let draws = crate::rng::uniform_f32s::<PROXIMITY_COUNT>(noise);
+                for (out, draw) in prox.iter_mut().zip(draws) {
+                    let u = 2.0 * draw - 1.0;
                     *out = (*out + prox_noise * u).clamp(0.0, 1.0);
                 }
             }

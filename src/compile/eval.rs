@@ -124,6 +124,9 @@ pub struct PlanController {
     next: Vec<Real>,
     /// Nodes whose value is read from the frame (sensors, streams): index, kind, range.
     sources: Vec<(usize, NodeKind, Real, Real)>,
+    /// Iterative rules: the stateful and derived nodes (those [`Slots::value`] answers),
+    /// index and kind, in node order (which is the slots' update order).
+    held: Vec<(usize, NodeKind)>,
     /// Feedforward: the other nodes (minus the constant) in evaluation order; the gate
     /// program runs before `steps[gate_step]`.
     steps: Vec<usize>,
@@ -198,6 +201,13 @@ impl PlanController {
             .filter(|(_, n)| n.kind.is_source())
             .map(|(i, n)| (i, n.kind, n.lo, n.hi))
             .collect();
+        let held = plan
+            .nodes
+            .iter()
+            .enumerate()
+            .filter(|(_, n)| matches!(n.kind, NodeKind::Slot(_) | NodeKind::Output { .. }))
+            .map(|(i, n)| (i, n.kind))
+            .collect();
         let steps: Vec<usize> = (0..n)
             .filter(|&i| !plan.nodes[i].kind.is_source() && plan.nodes[i].kind != NodeKind::One)
             .collect();
@@ -218,6 +228,7 @@ impl PlanController {
             driven: vec![false; robots],
             next: vec![0.0; n],
             sources,
+            held,
             steps,
             gate_step,
             left_act,
@@ -862,6 +873,7 @@ fn gate_mask<'a>(plan: &'a Plan, row: usize, scratch: &'a [Real]) -> &'a [Real] 
 fn iterate<const MODE: u8>(
     plan: &Plan,
     sources: &[(usize, NodeKind, Real, Real)],
+    held: &[(usize, NodeKind)],
     slots: &mut Slots<'_>,
     r: usize,
     vals: &mut [Real],
@@ -877,13 +889,15 @@ fn iterate<const MODE: u8>(
     read_sources(sources, slots.frame, r, vals);
     // Stateful concepts step once, from the previous tick's values (and fresh sensors);
     // their outputs are written only after every slot has stepped.
-    for node in &plan.nodes {
-        if node.kind.is_stateful() {
-            slots.update(node.kind, r, vals);
+    // NOTE: only the nodes that hold a slot or read one (`held`), not every node: the
+    // same calls in the same order.
+    for &(_, kind) in held {
+        if kind.is_stateful() {
+            slots.update(kind, r, vals);
         }
     }
-    for (i, node) in plan.nodes.iter().enumerate() {
-        if let Some(v) = slots.value(node.kind, r) {
+    for &(i, kind) in held {
+        if let Some(v) = slots.value(kind, r) {
             vals[i] = v;
         }
     }
@@ -983,6 +997,7 @@ impl Controller for PlanController {
                     rows[r] = iterate::<$mode>(
                         plan,
                         &self.sources,
+                        &self.held,
                         &mut slots,
                         r,
                         vals,

@@ -253,9 +253,18 @@ fn bad_experiments_are_diagnostics_with_spans() {
             "trials-limit" => "trials",
             "wheel-speed-limit" => "\"sim.max_wheel_speed\"",
             "wheel-speed-override" => "\"walk.speed\"",
+            // A bad override value does not hide the errors of the sources and conditions.
+            "override-and-graph" => "\"sim.proximity_noise\"",
             other => panic!("no expected span for the new fixture {other}"),
         };
         assert_eq!(located.first(), Some(&expected), "{rel_s}: {stdout}");
+        if stem == "override-and-graph" {
+            assert_eq!(
+                located.get(1),
+                Some(&"\"no_knowlege\""),
+                "{rel_s}: {stdout}"
+            );
+        }
         insta::assert_snapshot!(describe(&human, None));
     });
 }

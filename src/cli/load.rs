@@ -16,7 +16,7 @@ use crate::check::{self, Checked};
 use crate::cli::base::{Failure, Format};
 use crate::cli::files;
 use crate::diag::{Diagnostic, FileId, SourceMap, Span};
-use crate::experiment::spec::{Anchors, Experiment, parse_experiment_with_anchors};
+use crate::experiment::spec::{Anchors, Experiment, lower_experiment};
 use crate::experiment::trial::{self, Prepared};
 use crate::syntax::ast::ItemKind;
 
@@ -185,6 +185,10 @@ pub struct ExperimentFile {
     pub text: String,
     /// `None` when the file does not parse or validate; `diagnostics` say why.
     pub experiment: Option<Experiment>,
+    /// When only override values are wrong: the experiment without them, which
+    /// [`ExperimentFile::load`] still checks (sources, conditions) so that every mistake
+    /// shows at once. Never run.
+    draft: Option<Experiment>,
     /// Where each condition's settings are written, one per condition (errors they cause are
     /// reported there).
     pub anchors: Vec<Anchors>,
@@ -199,14 +203,14 @@ impl ExperimentFile {
     pub fn read(path: &Path) -> Result<ExperimentFile, Failure> {
         let text = files::read_source(path)
             .map_err(|e| Failure::usage(format!("cannot read {}: {e}", files::display(path))))?;
-        let (experiment, anchors, diagnostics) =
-            parse_experiment_with_anchors(EXPERIMENT_FILE, &text);
+        let lowered = lower_experiment(EXPERIMENT_FILE, &text);
         Ok(ExperimentFile {
             path: path.to_path_buf(),
             text,
-            experiment,
-            anchors,
-            diagnostics,
+            experiment: lowered.experiment,
+            draft: lowered.draft,
+            anchors: lowered.anchors,
+            diagnostics: lowered.diagnostics,
         })
     }
 
@@ -236,10 +240,12 @@ impl ExperimentFile {
             path,
             text,
             experiment,
+            draft,
             anchors,
             mut diagnostics,
         } = self;
-        let Some(exp) = experiment else {
+        let valid = experiment.is_some();
+        let Some(exp) = experiment.or(draft) else {
             return ExperimentLoad {
                 sources,
                 diagnostics,
@@ -308,10 +314,14 @@ impl ExperimentFile {
                 }
             }
         }
+        if !valid {
+            // A draft: its conditions were checked for what else is wrong, never to be run.
+            prepared.clear();
+        }
         ExperimentLoad {
             sources: checked.program.sources,
             diagnostics: diags,
-            experiment: Some(exp),
+            experiment: valid.then_some(exp),
             prepared,
             text,
         }

@@ -19,7 +19,7 @@ use crate::diag::{Diagnostic, FileId, Span};
 mod lower;
 mod reference;
 
-pub use lower::{parse_experiment, parse_experiment_with_anchors};
+pub use lower::{Lowered, lower_experiment, parse_experiment, parse_experiment_with_anchors};
 pub use reference::{EXAMPLE, KeyDoc, Part, SECTIONS, SectionDoc, VariantDoc, reference_markdown};
 
 // ---------------------------------------------------------------------------------------------

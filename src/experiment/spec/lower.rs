@@ -17,26 +17,91 @@ pub fn parse_experiment_with_anchors(
     file: FileId,
     src: &str,
 ) -> (Option<Experiment>, Vec<Anchors>, Vec<Diagnostic>) {
+    let lowered = lower_experiment(file, src);
+    match lowered.draft {
+        Some(_) => (None, Vec::new(), lowered.diagnostics),
+        None => (lowered.experiment, lowered.anchors, lowered.diagnostics),
+    }
+}
+
+/// An experiment file lowered: the experiment when it has no error, else perhaps a draft.
+#[derive(Debug)]
+pub struct Lowered {
+    /// The experiment, when the file has no error.
+    pub experiment: Option<Experiment>,
+    /// When the only errors are override values (a bad quantity, a value beyond f32 or a
+    /// simulator parameter out of its range): the experiment without those overrides, so
+    /// that a check can go on to the sources and conditions and report their errors too,
+    /// instead of stopping at the first mistake. Never to be run.
+    pub draft: Option<Experiment>,
+    /// One per condition of `experiment` or `draft`.
+    pub anchors: Vec<Anchors>,
+    pub diagnostics: Vec<Diagnostic>,
+}
+
+/// Parses and validates an experiment file, keeping a draft when only override values are
+/// wrong (see [`Lowered::draft`]).
+pub fn lower_experiment(file: FileId, src: &str) -> Lowered {
     let options =
         ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
     let raw: ExperimentFile = match options.from_str(src) {
         Ok(raw) => raw,
-        Err(e) => return (None, Vec::new(), vec![ron_error(file, src, &e)]),
+        Err(e) => {
+            return Lowered {
+                experiment: None,
+                draft: None,
+                anchors: Vec::new(),
+                diagnostics: vec![ron_error(file, src, &e)],
+            };
+        }
     };
     let mut lower = Lower {
         file,
         src,
         diags: Vec::new(),
         anchors: Vec::new(),
+        override_errors: 0,
     };
-    let exp = lower.experiment(raw);
-    let has_error = lower.diags.iter().any(Diagnostic::is_error);
-    if has_error {
-        (None, Vec::new(), lower.diags)
-    } else {
+    let mut exp = lower.experiment(raw);
+    let errors = lower.diags.iter().filter(|d| d.is_error()).count();
+    if errors == 0 {
         debug_assert_eq!(lower.anchors.len(), exp.conditions.len());
-        (Some(exp), lower.anchors, lower.diags)
+        return Lowered {
+            experiment: Some(exp),
+            draft: None,
+            anchors: lower.anchors,
+            diagnostics: lower.diags,
+        };
     }
+    let draft = (errors == lower.override_errors && lower.anchors.len() == exp.conditions.len())
+        .then(|| {
+            for c in &mut exp.conditions {
+                c.overrides.retain(|k, v| usable_override(k, v));
+            }
+            exp
+        });
+    let anchors = if draft.is_some() {
+        lower.anchors
+    } else {
+        Vec::new()
+    };
+    Lowered {
+        experiment: None,
+        draft,
+        anchors,
+        diagnostics: lower.diags,
+    }
+}
+
+/// Whether an override passes the checks of [`Lower::check_override`].
+fn usable_override(path: &str, text: &str) -> bool {
+    let Ok(q) = crate::check::Quantity::parse(text) else {
+        return false;
+    };
+    crate::experiment::trial::check_override_value(path, q).is_ok()
+        && path
+            .strip_prefix("sim.")
+            .is_none_or(|name| crate::experiment::trial::check_sim_parameter(name, q).is_ok())
 }
 
 pub(super) fn ron_error(file: FileId, src: &str, e: &ron::error::SpannedError) -> Diagnostic {
@@ -158,6 +223,8 @@ pub(super) struct Lower<'a> {
     diags: Vec<Diagnostic>,
     /// One per condition pushed, in the same order.
     anchors: Vec<Anchors>,
+    /// Errors [`Lower::check_override`] reported (the only ones a draft survives).
+    override_errors: usize,
 }
 
 impl Lower<'_> {
@@ -737,7 +804,7 @@ impl Lower<'_> {
                 Ok(q) => q,
                 Err(e) => {
                     let span = self.quoted(t, key.end as usize);
-                    self.diags.push(
+                    self.override_error(
                         BAD_OVERRIDE
                             .at(span, format!("override `{k}` = `{}`: {e}", t.trim()))
                             .with_label("not a quantity")
@@ -755,15 +822,20 @@ impl Lower<'_> {
             } else {
                 "NaN or infinite"
             };
-            self.diags
-                .push(PARAMETER_RANGE.at(key, e).with_label(label));
+            self.override_error(PARAMETER_RANGE.at(key, e).with_label(label));
             return;
         }
         if let Some(name) = k.strip_prefix("sim.")
             && let Err(e) = crate::experiment::trial::check_sim_parameter(name, q)
         {
-            self.diags.push(e.at(key));
+            self.override_error(e.at(key));
         }
+    }
+
+    /// Reports an error of an override's value.
+    fn override_error(&mut self, d: Diagnostic) {
+        self.override_errors += usize::from(d.is_error());
+        self.diags.push(d);
     }
 
     /// Every condition (written or generated) against its stop rule: `Aggregated(k)` needs at

@@ -2,6 +2,7 @@
 //! a path is named in messages. A leaf of the `cli` files: it names none of the others, so
 //! they can all name it without an import cycle (`tests/tidy.rs`).
 
+use std::collections::BTreeMap;
 use std::path::Path;
 
 use clap::ValueEnum;
@@ -50,4 +51,19 @@ pub type CmdResult = Result<u8, Failure>;
 pub fn display(path: &Path) -> String {
     let s = path.to_string_lossy().replace('\\', "/");
     s.strip_prefix("./").map(str::to_string).unwrap_or(s)
+}
+
+/// `--set PATH=VALUE` arguments as a condition's overrides (checked later, as an
+/// experiment's are).
+pub fn parse_settings(args: &[String]) -> Result<BTreeMap<String, String>, Failure> {
+    let mut map = BTreeMap::new();
+    for o in args {
+        let (k, v) = o.split_once('=').ok_or_else(|| {
+            Failure::usage(format!(
+                "--set `{o}`: expected PATH=VALUE, e.g. sim.proximity_noise=0.05 or avoid.w=-0.4 m/s"
+            ))
+        })?;
+        map.insert(k.trim().to_string(), v.trim().to_string());
+    }
+    Ok(map)
 }

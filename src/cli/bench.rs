@@ -14,7 +14,7 @@ use std::time::Instant;
 use clap::{Args, ValueEnum};
 
 use crate::check;
-use crate::cli::base::{CmdResult, Failure, Format, OK};
+use crate::cli::base::{CmdResult, Failure, Format, OK, parse_settings};
 use crate::cli::files;
 use crate::cli::load::{self, graph_name, own_items, world_name};
 use crate::cli::sim::{condition, prepare};
@@ -209,7 +209,7 @@ impl BenchArgs {
                 [("sim.proximity_noise".to_string(), "0.05".to_string())].into(),
             ),
         };
-        overrides.extend(parse_overrides(&self.overrides)?);
+        overrides.extend(parse_settings(&self.overrides)?);
         let roots = [
             PathBuf::from(format!("graphs/{graph}.fcm")),
             PathBuf::from("worlds/four_rooms.world"),
@@ -258,32 +258,17 @@ impl BenchArgs {
     /// The condition of `--graph FILE --world FILE`, as `fcmsim sim` builds it.
     fn files(&self, g: &Path, w: &Path) -> Result<(trial::Prepared, String), Failure> {
         let checked = load::checked_or_fail(&[g.to_path_buf(), w.to_path_buf()])?;
-        let pick = |what: &str, given: &Option<String>, found: Vec<String>, file: &Path| {
-            if let Some(name) = given {
-                return Ok(name.clone());
-            }
-            match found.as_slice() {
-                [one] => Ok(one.clone()),
-                [] => Err(Failure::usage(format!(
-                    "{} defines no {what}",
-                    files::display(file)
-                ))),
-                many => Err(Failure::usage(format!(
-                    "{} defines several {what}s ({}): choose one with --{what}-name",
-                    files::display(file),
-                    many.join(", ")
-                ))),
-            }
-        };
-        let graph = pick(
+        let graph = load::choose(
             "graph",
-            &self.graph_name,
+            "--graph-name",
+            self.graph_name.clone(),
             own_items(&checked, g, graph_name),
             g,
         )?;
-        let world = pick(
+        let world = load::choose(
             "world",
-            &self.world_name,
+            "--world-name",
+            self.world_name.clone(),
             own_items(&checked, w, world_name),
             w,
         )?;
@@ -322,18 +307,4 @@ impl BenchArgs {
     fn ticks(&self) -> u64 {
         self.seconds() as u64 * crate::math::TICKS_PER_SECOND as u64
     }
-}
-
-/// `--set PATH=VALUE` arguments as a condition's overrides.
-fn parse_overrides(args: &[String]) -> Result<BTreeMap<String, String>, Failure> {
-    let mut map = BTreeMap::new();
-    for o in args {
-        let (k, v) = o.split_once('=').ok_or_else(|| {
-            Failure::usage(format!(
-                "--set `{o}`: expected PATH=VALUE, e.g. sim.proximity_noise=0.05"
-            ))
-        })?;
-        map.insert(k.trim().to_string(), v.trim().to_string());
-    }
-    Ok(map)
 }

@@ -104,6 +104,7 @@ pub fn graph_or_fail(file: &Path, graph: Option<&str>) -> Result<check::GraphMod
     );
     let name = choose(
         "graph",
+        "--graph",
         graph.map(String::from),
         own_items(&checked, file, graph_name),
         file,
@@ -139,9 +140,11 @@ pub fn own_items(
         .collect()
 }
 
-/// The `what` (graph, world) to use: the one given, else the only one `file` defines.
+/// The `what` (graph, world) to use: the one given (with the option `flag`), else the only
+/// one `file` defines.
 pub fn choose(
     what: &str,
+    flag: &str,
     given: Option<String>,
     found: Vec<String>,
     file: &Path,
@@ -156,7 +159,7 @@ pub fn choose(
             files::display(file)
         ))),
         many => Err(Failure::usage(format!(
-            "{} defines several {what}s ({}): choose one with --{what}",
+            "{} defines several {what}s ({}): choose one with {flag}",
             files::display(file),
             many.join(", ")
         ))),

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use clap::{Args, ValueEnum};
 
 use crate::check::Checked;
-use crate::cli::base::{CmdResult, FAILED, Failure, Format, OK};
+use crate::cli::base::{CmdResult, FAILED, Failure, Format, OK, parse_settings};
 use crate::cli::files;
 use crate::cli::load::{self, ExperimentFile, choose, graph_name, own_items, world_name};
 use crate::cli::replay::Outputs;
@@ -143,15 +143,7 @@ pub(super) fn condition(
             _ => KnowledgeChoice::Prior(name.into()),
         },
     };
-    let mut map = BTreeMap::new();
-    for o in overrides {
-        let (k, v) = o.split_once('=').ok_or_else(|| {
-            Failure::usage(format!(
-                "--set `{o}`: expected PATH=VALUE, e.g. avoid.w=-0.4 m/s"
-            ))
-        })?;
-        map.insert(k.trim().to_string(), v.trim().to_string());
-    }
+    let map = parse_settings(overrides)?;
     Ok(Condition {
         name: "sim".into(),
         graph: graph.into(),
@@ -383,12 +375,14 @@ impl SimArgs {
             .collect();
         let graph = choose(
             "graph",
+            "--graph",
             self.graph_name.clone(),
             own_items(&checked, graph_path, graph_name),
             graph_path,
         )?;
         let world = choose(
             "world",
+            "--world",
             self.world_name.clone(),
             own_items(&checked, world_path, world_name),
             world_path,
@@ -782,6 +776,7 @@ impl RenderArgs {
         let checked = load::checked_or_fail(std::slice::from_ref(&path.to_path_buf()))?;
         let world = choose(
             "world",
+            "--world",
             self.world_name.clone(),
             own_items(&checked, path, world_name),
             path,

@@ -27,10 +27,10 @@
 //! `x` and the template's selects, so the model's expression for `x` is `x + select {...}`.
 //!
 //! The builder is split along its seams: this file holds the scopes, the passes over a body,
-//! concepts, edges and the finished model; [`bind`] the one binder that checks every node's
-//! call against its catalogue signature and reads its arguments by type; [`nodes`] the
+//! concepts, edges and the finished model; `bind` the one binder that checks every node's
+//! call against its catalogue signature and reads its arguments by type; `nodes` the
 //! device calls and the catalogue's node kinds (what each builds from its bound
-//! arguments); [`instance`] template instantiation; [`behaviour`] behaviour expressions and
+//! arguments); `instance` template instantiation; `behaviour` behaviour expressions and
 //! selects.
 
 use std::collections::BTreeMap;

@@ -1,9 +1,9 @@
 //! Worlds and layouts: resolved geometry, its lints, and lowering to [`WorldSpec`].
 //!
 //! Split along its seams: this file holds the resolved forms (`*Ir`) and the lowering;
-//! [`validate`] the world and layout lints; [`geometry`] the lints judged on the lowered
+//! `validate` the world and layout lints; `geometry` the lints judged on the lowered
 //! spec with the simulator's placement rules (arena limit, target and start placement,
-//! gateways no robot passes, unreachable target rooms); [`walls`] the wall and gateway
+//! gateways no robot passes, unreachable target rooms); `walls` the wall and gateway
 //! geometry.
 //!
 //! Defaults (all lengths in metres):

@@ -6,7 +6,7 @@
 //! string in the source text (the first match after the enclosing condition's name, when
 //! there is one).
 //!
-//! This file holds the schema and the validated types; [`lower`] the lowering; [`mod@reference`]
+//! This file holds the schema and the validated types; `lower` the lowering; `reference`
 //! the reference of the format (every key, type, unit, default), which
 //! `experiments/README.md` embeds and the tests hold to the schema.
 

@@ -588,7 +588,7 @@ impl Prepared {
     }
 
     /// Runs one trial to its stop rule or time cap. With a landmark node in the plan, the
-    /// trial's NEAR/FAR meetings are recorded too (see [`Meetings`]).
+    /// trial's NEAR/FAR meetings are recorded too (see `Meetings`).
     pub fn run(&self, trial: u32, seed: u64) -> Result<TrialResult, TrialError> {
         let (mut sim, mut controller) =
             self.start_for_results(seed)

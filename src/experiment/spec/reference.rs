@@ -666,7 +666,9 @@ pub fn reference_markdown() -> String {
         "An experiment file is RON (`https://github.com/ron-rs/ron`): structs are `Name( key: value, ... )` \
          or `( ... )`, lists `[ ... ]`, maps `{ \"key\": value }`, strings in double quotes; `//` starts a \
          comment. Numbers may be written `300` or `3e2`. `fcmsim check FILE.ron` validates a file and \
-         every name it references.\n\n",
+         every name it references; an override whose value is wrong does not stop the check, which \
+         goes on to the sources and conditions without that override, so every mistake shows at once \
+         (nothing runs until all are fixed).\n\n",
     );
     for s in SECTIONS {
         out.push_str(&format!("### {}\n\n", s.name));

@@ -146,6 +146,26 @@ pub fn check_override_value(path: &str, q: Quantity) -> Result<(), String> {
     }
 }
 
+/// What is wrong with the quantity `q` given to override `path`, if anything.
+#[derive(Debug)]
+pub enum OverrideFault {
+    /// Not finite, or beyond f32 ([`check_override_value`]'s message).
+    Value(String),
+    /// A `sim.` path that is not a settable parameter, or a value outside its range.
+    Sim(SimParamError),
+}
+
+/// The checks every override's quantity passes, in order: [`check_override_value`], then
+/// for a `sim.` path [`check_sim_parameter`]. The experiment file's check and its draft
+/// (which leaves out the overrides that fail) both judge by this.
+pub fn override_fault(path: &str, q: Quantity) -> Option<OverrideFault> {
+    if let Err(e) = check_override_value(path, q) {
+        return Some(OverrideFault::Value(e));
+    }
+    let name = path.strip_prefix("sim.")?;
+    check_sim_parameter(name, q).err().map(OverrideFault::Sim)
+}
+
 /// Sets simulator parameter `name` (without the `sim.` prefix) to `value` (SI units), after
 /// [`check_sim_parameter`].
 pub fn set_sim_parameter(

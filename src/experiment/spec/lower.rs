@@ -95,13 +95,8 @@ pub fn lower_experiment(file: FileId, src: &str) -> Lowered {
 
 /// Whether an override passes the checks of [`Lower::check_override`].
 fn usable_override(path: &str, text: &str) -> bool {
-    let Ok(q) = crate::check::Quantity::parse(text) else {
-        return false;
-    };
-    crate::experiment::trial::check_override_value(path, q).is_ok()
-        && path
-            .strip_prefix("sim.")
-            .is_none_or(|name| crate::experiment::trial::check_sim_parameter(name, q).is_ok())
+    crate::check::Quantity::parse(text)
+        .is_ok_and(|q| crate::experiment::trial::override_fault(path, q).is_none())
 }
 
 pub(super) fn ron_error(file: FileId, src: &str, e: &ron::error::SpannedError) -> Diagnostic {
@@ -816,19 +811,18 @@ impl Lower<'_> {
                 }
             },
         };
-        if let Err(e) = crate::experiment::trial::check_override_value(k, q) {
-            let label = if q.value.is_finite() {
-                "infinite in f32"
-            } else {
-                "NaN or infinite"
-            };
-            self.override_error(PARAMETER_RANGE.at(key, e).with_label(label));
-            return;
-        }
-        if let Some(name) = k.strip_prefix("sim.")
-            && let Err(e) = crate::experiment::trial::check_sim_parameter(name, q)
-        {
-            self.override_error(e.at(key));
+        use crate::experiment::trial::{OverrideFault, override_fault};
+        match override_fault(k, q) {
+            None => {}
+            Some(OverrideFault::Value(e)) => {
+                let label = if q.value.is_finite() {
+                    "infinite in f32"
+                } else {
+                    "NaN or infinite"
+                };
+                self.override_error(PARAMETER_RANGE.at(key, e).with_label(label));
+            }
+            Some(OverrideFault::Sim(e)) => self.override_error(e.at(key)),
         }
     }
 

@@ -136,6 +136,10 @@ pub struct Sim {
     sensor_dirs: [Vec2; PROXIMITY_COUNT],
     contact_rounds: u64,
     reads: Reads,
+    /// Robots that have found the target (`search_tick` set) and robots on it this tick,
+    /// counted when sensing, so that the stop rules cost nothing per robot.
+    found: usize,
+    on_target: usize,
 }
 
 #[inline]
@@ -250,6 +254,8 @@ impl Sim {
             n,
             contact_rounds: 0,
             reads: Reads::ALL,
+            found: 0,
+            on_target: 0,
         }
     }
 
@@ -404,11 +410,9 @@ impl Sim {
     /// Whether `stop` holds after the last step.
     pub fn stop_met(&self, stop: StopRule) -> bool {
         match stop {
-            StopRule::FirstFound => self.metrics.iter().any(|m| m.search_tick.is_some()),
-            StopRule::AllFound => self.metrics.iter().all(|m| m.search_tick.is_some()),
-            StopRule::Aggregated(k) => {
-                self.sensors.on_target.iter().filter(|&&b| b).count() >= k as usize
-            }
+            StopRule::FirstFound => self.found > 0,
+            StopRule::AllFound => self.found == self.n,
+            StopRule::Aggregated(k) => self.on_target >= k as usize,
         }
     }
 
@@ -505,6 +509,8 @@ impl Sim {
             sensor_dirs,
             clear,
             reads,
+            found,
+            on_target: on_target_count,
             ..
         } = self;
         let tick = *tick;
@@ -526,6 +532,7 @@ impl Sim {
         let prox_noise = params.proximity_noise;
         let index = &world.index;
         sensors.tick = tick;
+        *on_target_count = 0;
         sensors.sightings.clear();
         sensors.inbox.clear();
         pairs.clear();
@@ -733,7 +740,9 @@ impl Sim {
             let m = &mut metrics[r];
             if on_target && m.search_tick.is_none() {
                 m.search_tick = Some(tick);
+                *found += 1;
             }
+            *on_target_count += on_target as usize;
             if on_gateway && !was_gateway[r] && tick > 0 {
                 m.gateway_crossings += 1;
             }

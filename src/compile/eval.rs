@@ -137,6 +137,18 @@ pub struct PlanController {
     /// The knowledge nodes, then the landmark nodes, in slot order: what each contributes
     /// to the actuator frame (`knows`, `estimate`, `broadcast`).
     senders: Vec<Sender>,
+    /// Per gate table row: the behaviour the trace rule picks from its winners (empty
+    /// without a table; the scratch rows, `usize::MAX`, are picked tick by tick).
+    row_behaviour: Vec<u16>,
+}
+
+/// NOTE: the trace rule: the top-level entry that won the left wheel, else the one that won
+/// the right wheel, else none (`u16::MAX`). `winners` holds one entry per actuator.
+#[inline(always)]
+fn pick_behaviour(winners: &[u16], left: Option<ActuatorId>, right: Option<ActuatorId>) -> u16 {
+    let get = |a: Option<ActuatorId>| a.map_or(u16::MAX, |a| winners[a.0 as usize]);
+    let b = get(left);
+    if b != u16::MAX { b } else { get(right) }
 }
 
 /// A knowledge or landmark node as the actuator frame sees it.
@@ -217,6 +229,12 @@ impl PlanController {
         for r in 0..robots {
             gate_on[r * stride + stride - 1] = 1.0;
         }
+        let row_behaviour = plan.gate_table.as_ref().map_or(Vec::new(), |t| {
+            t.winners
+                .chunks_exact(t.actuators.max(1))
+                .map(|w| pick_behaviour(w, left_act, right_act))
+                .collect()
+        });
         let knowledge = KnowledgeRuntime::new(&plan, knowledge, robots);
         // Without a world's blob list no blob is a landmark; see `set_landmarks`.
         let landmarks = LandmarkRuntime::new(&plan, &[], robots);
@@ -234,6 +252,7 @@ impl PlanController {
             left_act,
             right_act,
             senders,
+            row_behaviour,
             landmarks,
             plan,
             state,
@@ -435,8 +454,21 @@ impl Slots<'_> {
                         }
                     }
                     SlotOutput::Knowledge(output) => {
-                        for (o, k) in out.iter_mut().zip(&self.kvals[cols]) {
-                            *o = knowledge_output(k, output);
+                        // The output is matched once per node: `knowledge_output` in each arm,
+                        // so each loop is its own small pass.
+                        let kvals = &self.kvals[cols];
+                        macro_rules! each {
+                            ($o:path) => {
+                                for (o, k) in out.iter_mut().zip(kvals) {
+                                    *o = knowledge_output(k, $o);
+                                }
+                            };
+                        }
+                        match output {
+                            KnowledgeOutput::InTarget => each!(KnowledgeOutput::InTarget),
+                            KnowledgeOutput::Confidence => each!(KnowledgeOutput::Confidence),
+                            KnowledgeOutput::State => each!(KnowledgeOutput::State),
+                            KnowledgeOutput::Knows => each!(KnowledgeOutput::Knows),
                         }
                     }
                     SlotOutput::Landmark(output) => {
@@ -467,21 +499,29 @@ impl Slots<'_> {
                         // at 0 before and after, so only the draw is left.
                         let (lo, hi) = (spec.lo, spec.hi);
                         let states = &mut self.randoms[cols];
+                        // NOTE: the generator's state in a local for the loop, written back
+                        // after it (the same draws): kept behind the `&mut`, it is stored and
+                        // reloaded every draw, a store-to-load forward in the chain of
+                        // multiplications from one draw to the next.
+                        let mut rng = self.rng.clone();
                         for (r, (o, st)) in out.iter_mut().zip(states).enumerate() {
                             let vals = Strided { values, robots, r };
                             let (lo, hi) = (operand(lo, &vals), operand(hi, &vals));
-                            let u: Real = self.rng.random();
+                            let u: Real = rng.random();
                             st.value = lo + (hi - lo) * u;
                             st.remaining = 0;
                             *o = st.value;
                         }
+                        *self.rng = rng;
                     }
                     SlotKind::Random(spec) => {
                         let states = &mut self.randoms[cols];
+                        let mut rng = self.rng.clone();
                         for (r, (o, st)) in out.iter_mut().zip(states).enumerate() {
-                            step_random(*spec, st, &Strided { values, robots, r }, self.rng);
+                            step_random(*spec, st, &Strided { values, robots, r }, &mut rng);
                             *o = st.value;
                         }
+                        *self.rng = rng;
                     }
                     SlotKind::Latch(spec) => {
                         let (set, reset) = (node_col(spec.set), spec.reset.map(node_col));
@@ -499,7 +539,34 @@ impl Slots<'_> {
                             *o = st.count as Real;
                         }
                     }
-                    SlotKind::Knowledge(_) | SlotKind::Landmarks(_) => {
+                    SlotKind::Knowledge(spec) => {
+                        // `update` and `value` for every robot, with the node's bindings
+                        // resolved once: the same inputs, calls and outputs.
+                        let frame = self.frame;
+                        let (on_target, on_gateway) =
+                            (spec.on_target.map(node_col), spec.on_gateway.map(node_col));
+                        let flag = |col: Option<&[Real]>, raw: &[bool], r: usize| match col {
+                            Some(c) => c[r] > 0.5,
+                            None => raw[r],
+                        };
+                        let messages = spec.messages.is_some();
+                        let mut node = self.knowledge.node_mut(slot.index as usize);
+                        let kvals = &mut self.kvals[cols];
+                        for (r, (o, kv)) in out.iter_mut().zip(kvals).enumerate() {
+                            let inputs = KnowledgeInputs {
+                                sightings: frame.sightings(r),
+                                inbox: if messages { frame.inbox(r) } else { &[] },
+                                on_target: flag(on_target, &frame.on_target, r),
+                                on_gateway: flag(on_gateway, &frame.on_gateway, r),
+                            };
+                            match node.as_deref_mut() {
+                                Some(k) => k.step_into(r, &inputs, self.rng, kv),
+                                None => *kv = KnowledgeValues::NONE,
+                            }
+                            *o = kv.confidence;
+                        }
+                    }
+                    SlotKind::Landmarks(_) => {
                         for (r, o) in out.iter_mut().enumerate() {
                             self.update(kind, r, &Strided { values, robots, r });
                             *o = self.value(kind, r).unwrap_or(0.0);
@@ -1093,20 +1160,14 @@ impl Controller for PlanController {
                 None => col.fill(0.0),
             }
         }
-        // NOTE: the trace rule: the top-level entry that won the left wheel, else the one
-        // that won the right wheel, else none.
+        // The trace rule (`pick_behaviour`): per table row, chosen when the controller was
+        // built.
         let (left_act, right_act) = (self.left_act, self.right_act);
-        let pick = |winners: &[u16]| {
-            let get = |a: Option<ActuatorId>| a.map_or(u16::MAX, |a| winners[a.0 as usize]);
-            let b = get(left_act);
-            if b != u16::MAX { b } else { get(right_act) }
-        };
+        let row_behaviour = &self.row_behaviour[..];
         for (r, (o, &row)) in out.behaviour.iter_mut().zip(rows.iter()).enumerate() {
-            *o = match &plan.gate_table {
-                Some(t) if row != usize::MAX => {
-                    pick(&t.winners[row * t.actuators..(row + 1) * t.actuators])
-                }
-                _ => pick(&self.winner[r * na..(r + 1) * na]),
+            *o = match row_behaviour.get(row) {
+                Some(&b) => b,
+                None => pick_behaviour(&self.winner[r * na..(r + 1) * na], left_act, right_act),
             };
         }
         if self.senders.is_empty() {
@@ -1117,6 +1178,29 @@ impl Controller for PlanController {
             let open = |radio: Option<NodeId>, always: bool, r: usize| {
                 always || radio.is_some_and(|x| values[at(r, x)] > 0.5)
             };
+            if let [s] = self.senders[..]
+                && s.knowledge
+            {
+                // One knowledge node (the study's graphs): the loop below with one sender.
+                let kvals = &slots.kvals[s.index * robots..(s.index + 1) * robots];
+                let outs = out
+                    .knows
+                    .iter_mut()
+                    .zip(&mut out.estimate)
+                    .zip(&mut out.broadcast);
+                for (r, (kv, ((knows, estimate), broadcast))) in kvals.iter().zip(outs).enumerate()
+                {
+                    *knows = kv.knows;
+                    *estimate = kv.state;
+                    *broadcast = if s.radio.is_some() && open(s.radio, s.always, r) {
+                        kv.broadcast
+                    } else {
+                        None
+                    };
+                }
+                self.state.tick += 1;
+                return;
+            }
             for r in 0..robots {
                 let mut knows = false;
                 let mut estimate = u16::MAX;

@@ -137,6 +137,9 @@ pub struct PlanController {
     /// The knowledge nodes, then the landmark nodes, in slot order: what each contributes
     /// to the actuator frame (`knows`, `estimate`, `broadcast`).
     senders: Vec<Sender>,
+    /// A gate table of at most [`SMALL_ROWS`] rows by gate: `gate_small[g][row]` is gate
+    /// `g` of row `row` (empty for larger tables and without one).
+    gate_small: Vec<[Real; SMALL_ROWS]>,
     /// Per gate table row: the behaviour the trace rule picks from its winners (empty
     /// without a table; the scratch rows, `usize::MAX`, are picked tick by tick).
     row_behaviour: Vec<u16>,
@@ -150,6 +153,14 @@ fn pick_behaviour(winners: &[u16], left: Option<ActuatorId>, right: Option<Actua
     let b = get(left);
     if b != u16::MAX { b } else { get(right) }
 }
+
+/// The largest gate table laid out by gate ([`PlanController`]'s `gate_small`): four
+/// conditions.
+///
+/// NOTE: a gather from a fixed-size column indexed `row % SMALL_ROWS` needs neither the
+/// multiplication by the stride nor a bounds check: the feedforward gather went from about
+/// 5.5 to 3 instructions per value (semantic search: 8 gates of 40 robots each tick).
+const SMALL_ROWS: usize = 16;
 
 /// A knowledge or landmark node as the actuator frame sees it.
 #[derive(Clone, Copy, Debug)]
@@ -235,6 +246,18 @@ impl PlanController {
                 .map(|w| pick_behaviour(w, left_act, right_act))
                 .collect()
         });
+        let gate_small = match &plan.gate_table {
+            Some(t) if t.gates.len() <= SMALL_ROWS * t.stride => (0..plan.gates.len())
+                .map(|g| {
+                    let mut col = [1.0; SMALL_ROWS];
+                    for (c, row) in col.iter_mut().zip(t.gates.chunks_exact(t.stride)) {
+                        *c = row.get(g).copied().unwrap_or(1.0);
+                    }
+                    col
+                })
+                .collect(),
+            _ => Vec::new(),
+        };
         let knowledge = KnowledgeRuntime::new(&plan, knowledge, robots);
         // Without a world's blob list no blob is a landmark; see `set_landmarks`.
         let landmarks = LandmarkRuntime::new(&plan, &[], robots);
@@ -253,6 +276,7 @@ impl PlanController {
             right_act,
             senders,
             row_behaviour,
+            gate_small,
             landmarks,
             plan,
             state,
@@ -1097,10 +1121,21 @@ impl Controller for PlanController {
                             // Gate by gate, a gather from the table (no stores that
                             // alias the table, so no reloads or bounds checks per value).
                             let (table, stride) = (&t.gates[..], t.stride);
-                            for (g, col) in self.gate_cols.chunks_exact_mut(robots).enumerate() {
-                                let Some(gcol) = table.get(g..) else { break };
-                                for (o, &row) in col.iter_mut().zip(rows.iter()) {
-                                    *o = gcol.get(row * stride).copied().unwrap_or(1.0);
+                            let cols = self.gate_cols.chunks_exact_mut(robots);
+                            if self.gate_small.is_empty() {
+                                for (g, col) in cols.enumerate() {
+                                    let Some(gcol) = table.get(g..) else { break };
+                                    for (o, &row) in col.iter_mut().zip(rows.iter()) {
+                                        *o = gcol.get(row * stride).copied().unwrap_or(1.0);
+                                    }
+                                }
+                            } else {
+                                // The same values from the gate's own column of the table
+                                // (`gate_small`); the last column, all 1, never changes.
+                                for (col, tg) in cols.zip(&self.gate_small) {
+                                    for (o, &row) in col.iter_mut().zip(rows.iter()) {
+                                        *o = tg[row % SMALL_ROWS];
+                                    }
                                 }
                             }
                         } else {

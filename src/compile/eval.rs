@@ -918,6 +918,7 @@ fn read_sources_swarm(
         let col = &mut values[i * robots..(i + 1) * robots];
         match kind {
             NodeKind::Sensor(d) => d.read_swarm(f, lo, hi, col),
+            NodeKind::Stream(d) => d.read_swarm(f, col),
             _ => {
                 for (r, o) in col.iter_mut().enumerate() {
                     *o = source_value(kind, lo, hi, f, r);

@@ -285,12 +285,19 @@ impl SensorDevice {
                     *o = clamp(g[k as usize], lo, hi);
                 }
             }
-            _ => {
-                for (r, o) in out.iter_mut().enumerate() {
-                    *o = self.read(f, r, lo, hi);
-                }
-            }
+            // The flags as plain passes over their column (a loop over `read` keeps its
+            // match and a bounds check per robot).
+            SensorDevice::OnTarget => flags(&f.on_target, out),
+            SensorDevice::OnGateway => flags(&f.on_gateway, out),
         }
+    }
+}
+
+/// `out[r] = flag[r]` as 0 or 1, as [`SensorDevice::read`] gives it.
+#[inline(always)]
+fn flags(flag: &[bool], out: &mut [Real]) {
+    for (o, &b) in out.iter_mut().zip(flag) {
+        *o = b as u8 as Real;
     }
 }
 
@@ -302,6 +309,23 @@ impl StreamDevice {
             StreamDevice::Camera => (f.sighting_offsets[r + 1] - f.sighting_offsets[r]) as Real,
             StreamDevice::Messages => (f.inbox_offsets[r + 1] - f.inbox_offsets[r]) as Real,
             StreamDevice::Odometry => 0.0,
+        }
+    }
+
+    /// Every robot's value of the stream into `out` (one per robot), as [`Self::read`]: a
+    /// pass over the offsets without a bounds check per robot.
+    #[inline(always)]
+    pub fn read_swarm(self, f: &SensorFrame, out: &mut [Real]) {
+        let offsets = match self {
+            StreamDevice::Camera => &f.sighting_offsets,
+            StreamDevice::Messages => &f.inbox_offsets,
+            StreamDevice::Odometry => {
+                out.fill(0.0);
+                return;
+            }
+        };
+        for (o, w) in out.iter_mut().zip(offsets.windows(2)) {
+            *o = (w[1] - w[0]) as Real;
         }
     }
 }

@@ -140,6 +140,9 @@ pub struct PlanController {
     /// A gate table of at most [`SMALL_ROWS`] rows by gate: `gate_small[g][row]` is gate
     /// `g` of row `row` (empty for larger tables and without one).
     gate_small: Vec<[Real; SMALL_ROWS]>,
+    /// With a gate table: per gate, the first gate whose column of the table is the same
+    /// (itself if none). Only those columns of `gate_cols` are filled and read.
+    gate_rep: Vec<usize>,
     /// Per gate table row: the behaviour the trace rule picks from its winners (empty
     /// without a table; the scratch rows, `usize::MAX`, are picked tick by tick).
     row_behaviour: Vec<u16>,
@@ -258,6 +261,22 @@ impl PlanController {
                 .collect(),
             _ => Vec::new(),
         };
+        // NOTE: the gates of one instance on its two wheels are opened by the same
+        // conditions, so their columns agree in every row: semantic search gathers 4 of its
+        // 8 columns.
+        let gate_rep = plan.gate_table.as_ref().map_or(Vec::new(), |t| {
+            let same = |g: usize, h: usize| {
+                let col = |g: usize| {
+                    t.gates
+                        .chunks_exact(t.stride)
+                        .map(move |row| row[g].to_bits())
+                };
+                col(g).eq(col(h))
+            };
+            (0..plan.gates.len())
+                .map(|g| (0..g).find(|&h| same(g, h)).unwrap_or(g))
+                .collect()
+        });
         let knowledge = KnowledgeRuntime::new(&plan, knowledge, robots);
         // Without a world's blob list no blob is a landmark; see `set_landmarks`.
         let landmarks = LandmarkRuntime::new(&plan, &[], robots);
@@ -277,6 +296,7 @@ impl PlanController {
             senders,
             row_behaviour,
             gate_small,
+            gate_rep,
             landmarks,
             plan,
             state,
@@ -528,13 +548,22 @@ impl Slots<'_> {
                         // reloaded every draw, a store-to-load forward in the chain of
                         // multiplications from one draw to the next.
                         let mut rng = self.rng.clone();
-                        for (r, (o, st)) in out.iter_mut().zip(states).enumerate() {
-                            let vals = Strided { values, robots, r };
-                            let (lo, hi) = (operand(lo, &vals), operand(hi, &vals));
+                        let mut draw = |lo: Real, hi: Real, o: &mut Real, st: &mut RandomState| {
                             let u: Real = rng.random();
                             st.value = lo + (hi - lo) * u;
                             st.remaining = 0;
                             *o = st.value;
+                        };
+                        if let (PlanOperand::Const(lo), PlanOperand::Const(hi)) = (lo, hi) {
+                            // Constant bounds (the study's): read once, not per robot.
+                            for (o, st) in out.iter_mut().zip(states) {
+                                draw(lo, hi, o, st);
+                            }
+                        } else {
+                            for (r, (o, st)) in out.iter_mut().zip(states).enumerate() {
+                                let vals = Strided { values, robots, r };
+                                draw(operand(lo, &vals), operand(hi, &vals), o, st);
+                            }
                         }
                         *self.rng = rng;
                     }
@@ -760,7 +789,8 @@ fn combine<const RESCALE: bool>(
 
 /// Feedforward: computes node `node` for every robot into `out` (its new column), from the
 /// node-major `values` and `prev` and the gate columns `gate_cols` (`gates + 1` columns, the
-/// last all 1). `driven` is scratch.
+/// last all 1; gate `g` is read from column `gate_rep[g]`, or `g` without an entry).
+/// `driven` is scratch.
 ///
 /// NOTE: the same operations as [`combine_with`] in the same order for each robot (edge by
 /// edge, a term `w * v` times its mask), so both give bit-identical values; an ungated
@@ -772,7 +802,7 @@ fn combine_swarm(
     edges: &[PlanEdge],
     values: &[Real],
     prev: &[Real],
-    gate_cols: &[Real],
+    (gate_cols, gate_rep): (&[Real], &[usize]),
     out: &mut [Real],
     driven: &mut [bool],
 ) {
@@ -783,8 +813,11 @@ fn combine_swarm(
         column(buf, e.from.0 as usize, robots)
     };
     let mask = |e: &PlanEdge| {
-        (node.gated && e.gate != GateId::NONE)
-            .then(|| column(gate_cols, (e.gate.0 as usize).min(last), robots))
+        (node.gated && e.gate != GateId::NONE).then(|| {
+            let g = e.gate.0 as usize;
+            let g = gate_rep.get(g).copied().unwrap_or(g);
+            column(gate_cols, g.min(last), robots)
+        })
     };
     match node.combine {
         Combine::Sum => {
@@ -1123,8 +1156,13 @@ impl Controller for PlanController {
                             // alias the table, so no reloads or bounds checks per value).
                             let (table, stride) = (&t.gates[..], t.stride);
                             let cols = self.gate_cols.chunks_exact_mut(robots);
+                            let rep = &self.gate_rep[..];
+                            let copy = |g: usize| rep.get(g).is_some_and(|&h| h != g);
                             if self.gate_small.is_empty() {
                                 for (g, col) in cols.enumerate() {
+                                    if copy(g) {
+                                        continue;
+                                    }
                                     let Some(gcol) = table.get(g..) else { break };
                                     for (o, &row) in col.iter_mut().zip(rows.iter()) {
                                         *o = gcol.get(row * stride).copied().unwrap_or(1.0);
@@ -1133,7 +1171,10 @@ impl Controller for PlanController {
                             } else {
                                 // The same values from the gate's own column of the table
                                 // (`gate_small`); the last column, all 1, never changes.
-                                for (col, tg) in cols.zip(&self.gate_small) {
+                                for (g, (col, tg)) in cols.zip(&self.gate_small).enumerate() {
+                                    if copy(g) {
+                                        continue;
+                                    }
                                     for (o, &row) in col.iter_mut().zip(rows.iter()) {
                                         *o = tg[row % SMALL_ROWS];
                                     }
@@ -1170,7 +1211,7 @@ impl Controller for PlanController {
                             edges,
                             done,
                             prev,
-                            &self.gate_cols,
+                            (&self.gate_cols, &self.gate_rep),
                             out,
                             &mut self.driven,
                         );

@@ -1145,12 +1145,22 @@ impl Controller for PlanController {
                         // Choose every robot's row, then lay the masks out by gate.
                         if let Some(t) = &plan.gate_table {
                             // The same row index as `select_gates`, condition by condition.
-                            rows.fill(0);
-                            for (bit, c) in t.conditions.iter().enumerate() {
-                                let col = column(values, c.0 as usize, robots);
-                                for (row, &v) in rows.iter_mut().zip(col) {
-                                    *row |= ((v > 0.5) as usize) << bit;
+                            // The first condition writes the rows, the others add their bit (no
+                            // `fill(0)` first: a call to `memset` for a few words).
+                            match t.conditions.split_first() {
+                                Some((c, rest)) => {
+                                    let col = column(values, c.0 as usize, robots);
+                                    for (row, &v) in rows.iter_mut().zip(col) {
+                                        *row = (v > 0.5) as usize;
+                                    }
+                                    for (bit, c) in rest.iter().enumerate() {
+                                        let col = column(values, c.0 as usize, robots);
+                                        for (row, &v) in rows.iter_mut().zip(col) {
+                                            *row |= ((v > 0.5) as usize) << (bit + 1);
+                                        }
+                                    }
                                 }
+                                None => rows.fill(0),
                             }
                             // Gate by gate, a gather from the table (no stores that
                             // alias the table, so no reloads or bounds checks per value).

@@ -847,8 +847,11 @@ fn combine_swarm(
                 Real::INFINITY
             });
             // An ungated edge drives every robot; gated ones only where their gate is open.
+            // `driven` is written and read only when some edge may be masked (the node's flag).
             let mut all_driven = false;
-            driven.fill(false);
+            if node.gated {
+                driven.fill(false);
+            }
             for e in edges {
                 let w = e.weight;
                 match mask(e) {
@@ -873,10 +876,15 @@ fn combine_swarm(
                 }
             }
             if !all_driven {
-                for (a, &d) in out.iter_mut().zip(driven.iter()) {
-                    if !d {
-                        *a = 0.0;
+                if node.gated {
+                    for (a, &d) in out.iter_mut().zip(driven.iter()) {
+                        if !d {
+                            *a = 0.0;
+                        }
                     }
+                } else {
+                    // No edge at all (every edge of an ungated node drives every robot).
+                    out.fill(0.0);
                 }
             }
         }

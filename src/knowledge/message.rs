@@ -23,10 +23,20 @@ pub const TAG_ESTIMATE: u8 = b'E';
 /// Largest number of observation columns a learned-objects message can carry.
 pub const MAX_LEARNED_OBJECTS: usize = (MAX_PAYLOAD - 1) * 8;
 
+/// Bytes after the tag of a full payload.
+const MAX_PAYLOAD_REST: usize = MAX_PAYLOAD - 1;
+
 /// A set of learned observation columns as carried by a message (a copy, no allocation).
+///
+/// NOTE: held as the two words receivers merge (column `o` is bit `o % 64` of word
+/// `o / 64`), read from the payload in one load: a byte array copied by its runtime length
+/// and then into words made decoding 41% of a learning robot's knowledge step in the
+/// learning-swarm bench (most inboxes hold relays every tick).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct LearnedSet {
-    bits: [u8; MAX_PAYLOAD - 1],
+    /// The payload's bytes after the tag, little-endian; zero beyond them.
+    words: [u64; 2],
+    /// Their number.
     len: u8,
 }
 
@@ -34,7 +44,7 @@ impl LearnedSet {
     /// Whether column `observation` is in the set.
     pub fn contains(&self, observation: usize) -> bool {
         observation / 8 < self.len as usize
-            && self.bits[observation / 8] & (1 << (observation % 8)) != 0
+            && self.words[observation / 64] & (1 << (observation % 64)) != 0
     }
     /// The columns in the set, ascending.
     pub fn iter(&self) -> impl Iterator<Item = usize> + '_ {
@@ -42,19 +52,11 @@ impl LearnedSet {
     }
     /// The set as a bitset of two words: column `o` is bit `o % 64` of word `o / 64`.
     pub fn words(&self) -> [u64; 2] {
-        let mut bytes = [0u8; 16];
-        bytes[..MAX_PAYLOAD - 1].copy_from_slice(&self.bits);
-        // Bytes beyond `len` are zero (`decode` fills only the payload's).
-        for b in &mut bytes[self.len as usize..] {
-            *b = 0;
-        }
-        let lo = u64::from_le_bytes(bytes[..8].try_into().unwrap_or([0; 8]));
-        let hi = u64::from_le_bytes(bytes[8..].try_into().unwrap_or([0; 8]));
-        [lo, hi]
+        self.words
     }
     /// Whether the set is empty.
     pub fn is_empty(&self) -> bool {
-        self.bits[..self.len as usize].iter().all(|&b| b == 0)
+        self.words == [0, 0]
     }
 }
 
@@ -103,12 +105,17 @@ pub fn decode(payload: &Payload) -> Option<Message> {
     let data = payload.bytes.get(..payload.len as usize)?;
     match *data.first()? {
         TAG_LEARNED => {
-            let mut bits = [0u8; MAX_PAYLOAD - 1];
-            let rest = &data[1..];
-            bits[..rest.len()].copy_from_slice(rest);
+            // The bytes after the tag, then only the payload's (the rest of the array may
+            // hold anything).
+            let len = data.len() - 1;
+            let rest = u128::from_le_bytes(payload.bytes) >> 8;
+            let rest = match len {
+                0..MAX_PAYLOAD_REST => rest & ((1u128 << (8 * len)) - 1),
+                _ => rest,
+            };
             Some(Message::Learned(LearnedSet {
-                bits,
-                len: rest.len() as u8,
+                words: [rest as u64, (rest >> 64) as u64],
+                len: len as u8,
             }))
         }
         TAG_ESTIMATE if data.len() == 7 => {
@@ -141,6 +148,27 @@ mod tests {
                 .collect();
             assert_eq!(from_words, set.iter().collect::<Vec<_>>(), "{cols:?}");
             assert_eq!(from_words, cols, "{cols:?}");
+        }
+    }
+
+    #[test]
+    fn bytes_beyond_the_length_are_not_read() {
+        for len in 1..=MAX_PAYLOAD as u8 {
+            let mut bytes = [0xA5u8; MAX_PAYLOAD];
+            bytes[0] = TAG_LEARNED;
+            let Some(Message::Learned(set)) = decode(&Payload { len, bytes }) else {
+                panic!("a learned message");
+            };
+            let cols: Vec<usize> = (0..(len as usize - 1) * 8)
+                .filter(|&o| 0xA5u8 >> (o % 8) & 1 == 1)
+                .collect();
+            assert_eq!(set.iter().collect::<Vec<_>>(), cols, "len {len}");
+            let w = set.words();
+            let from_words: Vec<usize> = (0..128)
+                .filter(|&o| w[o / 64] >> (o % 64) & 1 == 1)
+                .collect();
+            assert_eq!(from_words, cols, "len {len}");
+            assert_eq!(set.is_empty(), len == 1);
         }
     }
 }

@@ -137,7 +137,33 @@ pub struct PlanController {
     /// The knowledge nodes, then the landmark nodes, in slot order: what each contributes
     /// to the actuator frame (`knows`, `estimate`, `broadcast`).
     senders: Vec<Sender>,
+    /// A gate table of at most [`SMALL_ROWS`] rows by gate: `gate_small[g][row]` is gate
+    /// `g` of row `row` (empty for larger tables and without one).
+    gate_small: Vec<[Real; SMALL_ROWS]>,
+    /// With a gate table: per gate, the first gate whose column of the table is the same
+    /// (itself if none). Only those columns of `gate_cols` are filled and read.
+    gate_rep: Vec<usize>,
+    /// Per gate table row: the behaviour the trace rule picks from its winners (empty
+    /// without a table; the scratch rows, `usize::MAX`, are picked tick by tick).
+    row_behaviour: Vec<u16>,
 }
+
+/// NOTE: the trace rule: the top-level entry that won the left wheel, else the one that won
+/// the right wheel, else none (`u16::MAX`). `winners` holds one entry per actuator.
+#[inline(always)]
+fn pick_behaviour(winners: &[u16], left: Option<ActuatorId>, right: Option<ActuatorId>) -> u16 {
+    let get = |a: Option<ActuatorId>| a.map_or(u16::MAX, |a| winners[a.0 as usize]);
+    let b = get(left);
+    if b != u16::MAX { b } else { get(right) }
+}
+
+/// The largest gate table laid out by gate ([`PlanController`]'s `gate_small`): four
+/// conditions.
+///
+/// NOTE: a gather from a fixed-size column indexed `row % SMALL_ROWS` needs neither the
+/// multiplication by the stride nor a bounds check: the feedforward gather went from about
+/// 5.5 to 3 instructions per value (semantic search: 8 gates of 40 robots each tick).
+const SMALL_ROWS: usize = 16;
 
 /// A knowledge or landmark node as the actuator frame sees it.
 #[derive(Clone, Copy, Debug)]
@@ -217,6 +243,40 @@ impl PlanController {
         for r in 0..robots {
             gate_on[r * stride + stride - 1] = 1.0;
         }
+        let row_behaviour = plan.gate_table.as_ref().map_or(Vec::new(), |t| {
+            t.winners
+                .chunks_exact(t.actuators.max(1))
+                .map(|w| pick_behaviour(w, left_act, right_act))
+                .collect()
+        });
+        let gate_small = match &plan.gate_table {
+            Some(t) if t.gates.len() <= SMALL_ROWS * t.stride => (0..plan.gates.len())
+                .map(|g| {
+                    let mut col = [1.0; SMALL_ROWS];
+                    for (c, row) in col.iter_mut().zip(t.gates.chunks_exact(t.stride)) {
+                        *c = row.get(g).copied().unwrap_or(1.0);
+                    }
+                    col
+                })
+                .collect(),
+            _ => Vec::new(),
+        };
+        // NOTE: the gates of one instance on its two wheels are opened by the same
+        // conditions, so their columns agree in every row: semantic search gathers 4 of its
+        // 8 columns.
+        let gate_rep = plan.gate_table.as_ref().map_or(Vec::new(), |t| {
+            let same = |g: usize, h: usize| {
+                let col = |g: usize| {
+                    t.gates
+                        .chunks_exact(t.stride)
+                        .map(move |row| row[g].to_bits())
+                };
+                col(g).eq(col(h))
+            };
+            (0..plan.gates.len())
+                .map(|g| (0..g).find(|&h| same(g, h)).unwrap_or(g))
+                .collect()
+        });
         let knowledge = KnowledgeRuntime::new(&plan, knowledge, robots);
         // Without a world's blob list no blob is a landmark; see `set_landmarks`.
         let landmarks = LandmarkRuntime::new(&plan, &[], robots);
@@ -234,6 +294,9 @@ impl PlanController {
             left_act,
             right_act,
             senders,
+            row_behaviour,
+            gate_small,
+            gate_rep,
             landmarks,
             plan,
             state,
@@ -435,8 +498,21 @@ impl Slots<'_> {
                         }
                     }
                     SlotOutput::Knowledge(output) => {
-                        for (o, k) in out.iter_mut().zip(&self.kvals[cols]) {
-                            *o = knowledge_output(k, output);
+                        // The output is matched once per node: `knowledge_output` in each arm,
+                        // so each loop is its own small pass.
+                        let kvals = &self.kvals[cols];
+                        macro_rules! each {
+                            ($o:path) => {
+                                for (o, k) in out.iter_mut().zip(kvals) {
+                                    *o = knowledge_output(k, $o);
+                                }
+                            };
+                        }
+                        match output {
+                            KnowledgeOutput::InTarget => each!(KnowledgeOutput::InTarget),
+                            KnowledgeOutput::Confidence => each!(KnowledgeOutput::Confidence),
+                            KnowledgeOutput::State => each!(KnowledgeOutput::State),
+                            KnowledgeOutput::Knows => each!(KnowledgeOutput::Knows),
                         }
                     }
                     SlotOutput::Landmark(output) => {
@@ -467,21 +543,38 @@ impl Slots<'_> {
                         // at 0 before and after, so only the draw is left.
                         let (lo, hi) = (spec.lo, spec.hi);
                         let states = &mut self.randoms[cols];
-                        for (r, (o, st)) in out.iter_mut().zip(states).enumerate() {
-                            let vals = Strided { values, robots, r };
-                            let (lo, hi) = (operand(lo, &vals), operand(hi, &vals));
-                            let u: Real = self.rng.random();
+                        // NOTE: the generator's state in a local for the loop, written back
+                        // after it (the same draws): kept behind the `&mut`, it is stored and
+                        // reloaded every draw, a store-to-load forward in the chain of
+                        // multiplications from one draw to the next.
+                        let mut rng = self.rng.clone();
+                        let mut draw = |lo: Real, hi: Real, o: &mut Real, st: &mut RandomState| {
+                            let u: Real = rng.random();
                             st.value = lo + (hi - lo) * u;
                             st.remaining = 0;
                             *o = st.value;
+                        };
+                        if let (PlanOperand::Const(lo), PlanOperand::Const(hi)) = (lo, hi) {
+                            // Constant bounds (the study's): read once, not per robot.
+                            for (o, st) in out.iter_mut().zip(states) {
+                                draw(lo, hi, o, st);
+                            }
+                        } else {
+                            for (r, (o, st)) in out.iter_mut().zip(states).enumerate() {
+                                let vals = Strided { values, robots, r };
+                                draw(operand(lo, &vals), operand(hi, &vals), o, st);
+                            }
                         }
+                        *self.rng = rng;
                     }
                     SlotKind::Random(spec) => {
                         let states = &mut self.randoms[cols];
+                        let mut rng = self.rng.clone();
                         for (r, (o, st)) in out.iter_mut().zip(states).enumerate() {
-                            step_random(*spec, st, &Strided { values, robots, r }, self.rng);
+                            step_random(*spec, st, &Strided { values, robots, r }, &mut rng);
                             *o = st.value;
                         }
+                        *self.rng = rng;
                     }
                     SlotKind::Latch(spec) => {
                         let (set, reset) = (node_col(spec.set), spec.reset.map(node_col));
@@ -499,7 +592,34 @@ impl Slots<'_> {
                             *o = st.count as Real;
                         }
                     }
-                    SlotKind::Knowledge(_) | SlotKind::Landmarks(_) => {
+                    SlotKind::Knowledge(spec) => {
+                        // `update` and `value` for every robot, with the node's bindings
+                        // resolved once: the same inputs, calls and outputs.
+                        let frame = self.frame;
+                        let (on_target, on_gateway) =
+                            (spec.on_target.map(node_col), spec.on_gateway.map(node_col));
+                        let flag = |col: Option<&[Real]>, raw: &[bool], r: usize| match col {
+                            Some(c) => c[r] > 0.5,
+                            None => raw[r],
+                        };
+                        let messages = spec.messages.is_some();
+                        let mut node = self.knowledge.node_mut(slot.index as usize);
+                        let kvals = &mut self.kvals[cols];
+                        for (r, (o, kv)) in out.iter_mut().zip(kvals).enumerate() {
+                            let inputs = KnowledgeInputs {
+                                sightings: frame.sightings(r),
+                                inbox: if messages { frame.inbox(r) } else { &[] },
+                                on_target: flag(on_target, &frame.on_target, r),
+                                on_gateway: flag(on_gateway, &frame.on_gateway, r),
+                            };
+                            match node.as_deref_mut() {
+                                Some(k) => k.step_into(r, &inputs, self.rng, kv),
+                                None => *kv = KnowledgeValues::NONE,
+                            }
+                            *o = kv.confidence;
+                        }
+                    }
+                    SlotKind::Landmarks(_) => {
                         for (r, o) in out.iter_mut().enumerate() {
                             self.update(kind, r, &Strided { values, robots, r });
                             *o = self.value(kind, r).unwrap_or(0.0);
@@ -669,7 +789,8 @@ fn combine<const RESCALE: bool>(
 
 /// Feedforward: computes node `node` for every robot into `out` (its new column), from the
 /// node-major `values` and `prev` and the gate columns `gate_cols` (`gates + 1` columns, the
-/// last all 1). `driven` is scratch.
+/// last all 1; gate `g` is read from column `gate_rep[g]`, or `g` without an entry).
+/// `driven` is scratch.
 ///
 /// NOTE: the same operations as [`combine_with`] in the same order for each robot (edge by
 /// edge, a term `w * v` times its mask), so both give bit-identical values; an ungated
@@ -681,7 +802,7 @@ fn combine_swarm(
     edges: &[PlanEdge],
     values: &[Real],
     prev: &[Real],
-    gate_cols: &[Real],
+    (gate_cols, gate_rep): (&[Real], &[usize]),
     out: &mut [Real],
     driven: &mut [bool],
 ) {
@@ -692,8 +813,11 @@ fn combine_swarm(
         column(buf, e.from.0 as usize, robots)
     };
     let mask = |e: &PlanEdge| {
-        (node.gated && e.gate != GateId::NONE)
-            .then(|| column(gate_cols, (e.gate.0 as usize).min(last), robots))
+        (node.gated && e.gate != GateId::NONE).then(|| {
+            let g = e.gate.0 as usize;
+            let g = gate_rep.get(g).copied().unwrap_or(g);
+            column(gate_cols, g.min(last), robots)
+        })
     };
     match node.combine {
         Combine::Sum => {
@@ -723,8 +847,11 @@ fn combine_swarm(
                 Real::INFINITY
             });
             // An ungated edge drives every robot; gated ones only where their gate is open.
+            // `driven` is written and read only when some edge may be masked (the node's flag).
             let mut all_driven = false;
-            driven.fill(false);
+            if node.gated {
+                driven.fill(false);
+            }
             for e in edges {
                 let w = e.weight;
                 match mask(e) {
@@ -749,10 +876,15 @@ fn combine_swarm(
                 }
             }
             if !all_driven {
-                for (a, &d) in out.iter_mut().zip(driven.iter()) {
-                    if !d {
-                        *a = 0.0;
+                if node.gated {
+                    for (a, &d) in out.iter_mut().zip(driven.iter()) {
+                        if !d {
+                            *a = 0.0;
+                        }
                     }
+                } else {
+                    // No edge at all (every edge of an ungated node drives every robot).
+                    out.fill(0.0);
                 }
             }
         }
@@ -827,6 +959,7 @@ fn read_sources_swarm(
         let col = &mut values[i * robots..(i + 1) * robots];
         match kind {
             NodeKind::Sensor(d) => d.read_swarm(f, lo, hi, col),
+            NodeKind::Stream(d) => d.read_swarm(f, col),
             _ => {
                 for (r, o) in col.iter_mut().enumerate() {
                     *o = source_value(kind, lo, hi, f, r);
@@ -1020,20 +1153,49 @@ impl Controller for PlanController {
                         // Choose every robot's row, then lay the masks out by gate.
                         if let Some(t) = &plan.gate_table {
                             // The same row index as `select_gates`, condition by condition.
-                            rows.fill(0);
-                            for (bit, c) in t.conditions.iter().enumerate() {
-                                let col = column(values, c.0 as usize, robots);
-                                for (row, &v) in rows.iter_mut().zip(col) {
-                                    *row |= ((v > 0.5) as usize) << bit;
+                            // The first condition writes the rows, the others add their bit (no
+                            // `fill(0)` first: a call to `memset` for a few words).
+                            match t.conditions.split_first() {
+                                Some((c, rest)) => {
+                                    let col = column(values, c.0 as usize, robots);
+                                    for (row, &v) in rows.iter_mut().zip(col) {
+                                        *row = (v > 0.5) as usize;
+                                    }
+                                    for (bit, c) in rest.iter().enumerate() {
+                                        let col = column(values, c.0 as usize, robots);
+                                        for (row, &v) in rows.iter_mut().zip(col) {
+                                            *row |= ((v > 0.5) as usize) << (bit + 1);
+                                        }
+                                    }
                                 }
+                                None => rows.fill(0),
                             }
                             // Gate by gate, a gather from the table (no stores that
                             // alias the table, so no reloads or bounds checks per value).
                             let (table, stride) = (&t.gates[..], t.stride);
-                            for (g, col) in self.gate_cols.chunks_exact_mut(robots).enumerate() {
-                                let Some(gcol) = table.get(g..) else { break };
-                                for (o, &row) in col.iter_mut().zip(rows.iter()) {
-                                    *o = gcol.get(row * stride).copied().unwrap_or(1.0);
+                            let cols = self.gate_cols.chunks_exact_mut(robots);
+                            let rep = &self.gate_rep[..];
+                            let copy = |g: usize| rep.get(g).is_some_and(|&h| h != g);
+                            if self.gate_small.is_empty() {
+                                for (g, col) in cols.enumerate() {
+                                    if copy(g) {
+                                        continue;
+                                    }
+                                    let Some(gcol) = table.get(g..) else { break };
+                                    for (o, &row) in col.iter_mut().zip(rows.iter()) {
+                                        *o = gcol.get(row * stride).copied().unwrap_or(1.0);
+                                    }
+                                }
+                            } else {
+                                // The same values from the gate's own column of the table
+                                // (`gate_small`); the last column, all 1, never changes.
+                                for (g, (col, tg)) in cols.zip(&self.gate_small).enumerate() {
+                                    if copy(g) {
+                                        continue;
+                                    }
+                                    for (o, &row) in col.iter_mut().zip(rows.iter()) {
+                                        *o = tg[row % SMALL_ROWS];
+                                    }
                                 }
                             }
                         } else {
@@ -1067,7 +1229,7 @@ impl Controller for PlanController {
                             edges,
                             done,
                             prev,
-                            &self.gate_cols,
+                            (&self.gate_cols, &self.gate_rep),
                             out,
                             &mut self.driven,
                         );
@@ -1093,20 +1255,14 @@ impl Controller for PlanController {
                 None => col.fill(0.0),
             }
         }
-        // NOTE: the trace rule: the top-level entry that won the left wheel, else the one
-        // that won the right wheel, else none.
+        // The trace rule (`pick_behaviour`): per table row, chosen when the controller was
+        // built.
         let (left_act, right_act) = (self.left_act, self.right_act);
-        let pick = |winners: &[u16]| {
-            let get = |a: Option<ActuatorId>| a.map_or(u16::MAX, |a| winners[a.0 as usize]);
-            let b = get(left_act);
-            if b != u16::MAX { b } else { get(right_act) }
-        };
+        let row_behaviour = &self.row_behaviour[..];
         for (r, (o, &row)) in out.behaviour.iter_mut().zip(rows.iter()).enumerate() {
-            *o = match &plan.gate_table {
-                Some(t) if row != usize::MAX => {
-                    pick(&t.winners[row * t.actuators..(row + 1) * t.actuators])
-                }
-                _ => pick(&self.winner[r * na..(r + 1) * na]),
+            *o = match row_behaviour.get(row) {
+                Some(&b) => b,
+                None => pick_behaviour(&self.winner[r * na..(r + 1) * na], left_act, right_act),
             };
         }
         if self.senders.is_empty() {
@@ -1117,6 +1273,29 @@ impl Controller for PlanController {
             let open = |radio: Option<NodeId>, always: bool, r: usize| {
                 always || radio.is_some_and(|x| values[at(r, x)] > 0.5)
             };
+            if let [s] = self.senders[..]
+                && s.knowledge
+            {
+                // One knowledge node (the study's graphs): the loop below with one sender.
+                let kvals = &slots.kvals[s.index * robots..(s.index + 1) * robots];
+                let outs = out
+                    .knows
+                    .iter_mut()
+                    .zip(&mut out.estimate)
+                    .zip(&mut out.broadcast);
+                for (r, (kv, ((knows, estimate), broadcast))) in kvals.iter().zip(outs).enumerate()
+                {
+                    *knows = kv.knows;
+                    *estimate = kv.state;
+                    *broadcast = if s.radio.is_some() && open(s.radio, s.always, r) {
+                        kv.broadcast
+                    } else {
+                        None
+                    };
+                }
+                self.state.tick += 1;
+                return;
+            }
             for r in 0..robots {
                 let mut knows = false;
                 let mut estimate = u16::MAX;

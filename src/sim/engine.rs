@@ -428,7 +428,26 @@ impl Sim {
         let max = self.params.max_wheel_speed;
         let dt = self.params.tick_seconds();
         let base = self.params.wheel_distance;
-        for r in 0..self.n {
+        // NOTE: every per-robot array cut to `n` first, so that the loop indexes them without
+        // a bounds check each (14 arrays).
+        let n = self.n;
+        let odometry = self.reads.odometry;
+        let act = &self.act;
+        let (left, right, knows) = (&act.left[..n], &act.right[..n], &act.knows[..n]);
+        let (behaviour, estimate, broadcast) =
+            (&act.behaviour[..n], &act.estimate[..n], &act.broadcast[..n]);
+        let (pos, heading, prev_pos) = (
+            &mut self.pos[..n],
+            &mut self.heading[..n],
+            &mut self.prev_pos[..n],
+        );
+        let (k_left, k_right, k_base) = (&self.k_left[..n], &self.k_right[..n], &self.k_base[..n]);
+        let (odo, outbox, metrics) = (
+            &mut self.odo[..n],
+            &mut self.outbox[..n],
+            &mut self.metrics[..n],
+        );
+        for r in 0..n {
             let clamp = |v: Real| {
                 if v.is_finite() {
                     v.clamp(-max, max)
@@ -436,54 +455,54 @@ impl Sim {
                     0.0
                 }
             };
-            let vl = clamp(self.act.left[r]);
-            let vr = clamp(self.act.right[r]);
-            if self.act.knows[r] && self.metrics[r].learn_tick.is_none() {
-                self.metrics[r].learn_tick = Some(tick);
+            let vl = clamp(left[r]);
+            let vr = clamp(right[r]);
+            if knows[r] && metrics[r].learn_tick.is_none() {
+                metrics[r].learn_tick = Some(tick);
             }
-            self.metrics[r].count_behaviour(self.act.behaviour[r]);
+            metrics[r].count_behaviour(behaviour[r]);
             if TRACE {
                 sink(&TraceRow {
                     tick,
                     robot: RobotId(r as u32),
-                    x: self.pos[r].x,
-                    y: self.pos[r].y,
-                    heading: self.heading[r],
+                    x: pos[r].x,
+                    y: pos[r].y,
+                    heading: heading[r],
                     left: vl,
                     right: vr,
-                    behaviour: self.act.behaviour[r],
-                    estimate: self.act.estimate[r],
+                    behaviour: behaviour[r],
+                    estimate: estimate[r],
                 });
             }
             // NOTE: the true motion uses the robot's scaled geometry (wheel diameters and
             // wheelbase times their factors); dead reckoning integrates the same commands
             // with the nominal geometry. Encoders count commanded wheel turns, so contacts
             // (wheel slip) also make odometry drift.
-            self.prev_pos[r] = self.pos[r];
+            prev_pos[r] = pos[r];
             let (p, th) = integrate(
-                self.pos[r],
-                self.heading[r],
-                vl * self.k_left[r],
-                vr * self.k_right[r],
-                base * self.k_base[r],
+                pos[r],
+                heading[r],
+                vl * k_left[r],
+                vr * k_right[r],
+                base * k_base[r],
                 dt,
             );
-            self.pos[r] = p;
-            self.heading[r] = th;
-            if self.reads.odometry {
-                let o = self.odo[r];
+            pos[r] = p;
+            heading[r] = th;
+            if odometry {
+                let o = odo[r];
                 let (q, oth) = integrate(Vec2::new(o.x, o.y), o.heading, vl, vr, base, dt);
-                self.odo[r] = Odometry {
+                odo[r] = Odometry {
                     x: q.x,
                     y: q.y,
                     heading: oth,
                 };
             }
-            self.outbox[r] = self.act.broadcast[r];
+            outbox[r] = broadcast[r];
         }
         self.resolve_contacts();
-        for r in 0..self.n {
-            self.metrics[r].distance += (self.pos[r] - self.prev_pos[r]).length() as f64;
+        for ((m, p), q) in self.metrics.iter_mut().zip(&self.pos).zip(&self.prev_pos) {
+            m.distance += (*p - *q).length() as f64;
         }
         self.tick += 1;
     }

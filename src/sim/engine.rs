@@ -555,12 +555,37 @@ impl Sim {
         sensors.sightings.clear();
         sensors.inbox.clear();
         pairs.clear();
+        // NOTE: every per-robot array cut to `n` first, so that the loop indexes them by `r`
+        // without a bounds check each.
+        let n = *n;
+        let (pos, heading, odo, outbox) = (&pos[..n], &heading[..n], &odo[..n], &outbox[..n]);
+        let (metrics, was_gateway) = (&mut metrics[..n], &mut was_gateway[..n]);
+        let (last_room, clear) = (&mut last_room[..n], &mut clear[..n]);
+        let SensorFrame {
+            proximity: frame_prox,
+            ground: frame_ground,
+            on_target: frame_on_target,
+            on_gateway: frame_on_gateway,
+            sighting_offsets,
+            sightings,
+            inbox_offsets,
+            inbox: frame_inbox,
+            odometry: frame_odometry,
+            ..
+        } = sensors;
+        let frame_prox = &mut frame_prox[..n * PROXIMITY_COUNT];
+        let frame_ground = &mut frame_ground[..n * GROUND_COUNT];
+        let (frame_on_target, frame_on_gateway) =
+            (&mut frame_on_target[..n], &mut frame_on_gateway[..n]);
+        let (sighting_offsets, inbox_offsets) =
+            (&mut sighting_offsets[..n + 1], &mut inbox_offsets[..n + 1]);
+        let frame_odometry = &mut frame_odometry[..n];
         // NOTE: candidate lists live across robots (only `[..n_near_*]` is read), so they
         // are not zeroed once per robot.
         let mut near_r = [0u32; NEAR_CAP];
         let mut near_w = [NearBox::EMPTY; NEAR_CAP];
         let mut near_c = [0u32; NEAR_CAP];
-        for r in 0..*n {
+        for r in 0..n {
             let p = pos[r];
             let (s, c) = crate::math::sin_cos(heading[r]);
             let cell = index.dims.index(p);
@@ -570,7 +595,7 @@ impl Sim {
 
             // Neighbours: messages, proximity candidates, contact pairs.
             let mut n_near_r = 0;
-            let inbox_start = sensors.inbox.len();
+            let inbox_start = frame_inbox.len();
             grid.for_near(p, |j| {
                 if j == r {
                     return;
@@ -588,7 +613,7 @@ impl Sim {
                     } else {
                         0.0
                     };
-                    sensors.inbox.push(Received {
+                    frame_inbox.push(Received {
                         sender: RobotId(j as u32),
                         range: d2.sqrt(),
                         bearing,
@@ -604,7 +629,7 @@ impl Sim {
                 }
             });
             // Deterministic order: by sender; then loss and noise drawn in that order.
-            let inbox = &mut sensors.inbox[inbox_start..];
+            let inbox = &mut frame_inbox[inbox_start..];
             if inbox.len() > 1 {
                 inbox.sort_unstable_by_key(|m| m.sender);
             }
@@ -613,11 +638,11 @@ impl Sim {
                 || params.rab_bearing_noise > 0.0
             {
                 let mut keep = inbox_start;
-                for i in inbox_start..sensors.inbox.len() {
+                for i in inbox_start..frame_inbox.len() {
                     if params.rab_drop > 0.0 && noise.random_bool(params.rab_drop.min(1.0)) {
                         continue;
                     }
-                    let mut m = sensors.inbox[i];
+                    let mut m = frame_inbox[i];
                     if params.rab_range_noise > 0.0 {
                         let u = 2.0 * noise.random::<Real>() - 1.0;
                         m.range = (m.range + params.rab_range_noise * u).max(0.0);
@@ -626,12 +651,12 @@ impl Sim {
                         let u = 2.0 * noise.random::<Real>() - 1.0;
                         m.bearing = wrap_angle(m.bearing + params.rab_bearing_noise * u);
                     }
-                    sensors.inbox[keep] = m;
+                    frame_inbox[keep] = m;
                     keep += 1;
                 }
-                sensors.inbox.truncate(keep);
+                frame_inbox.truncate(keep);
             }
-            sensors.inbox_offsets[r + 1] = sensors.inbox.len() as u32;
+            inbox_offsets[r + 1] = frame_inbox.len() as u32;
 
             // Proximity: cull obstacles by distance, then cast the 8 rays from the centre.
             let mut n_near_w = 0;
@@ -655,7 +680,7 @@ impl Sim {
                 }
             }
             clear[r] = n_near_w + n_near_c == 0;
-            let prox = &mut sensors.proximity[r * PROXIMITY_COUNT..(r + 1) * PROXIMITY_COUNT];
+            let prox = &mut frame_prox[r * PROXIMITY_COUNT..(r + 1) * PROXIMITY_COUNT];
             if n_near_w + n_near_c + n_near_r == 0 {
                 prox.fill(0.0);
             } else {
@@ -724,10 +749,10 @@ impl Sim {
                     }
                     None => 1.0,
                 };
-                sensors.ground[r * GROUND_COUNT + g] = grey;
+                frame_ground[r * GROUND_COUNT + g] = grey;
             }
-            sensors.on_target[r] = on_target;
-            sensors.on_gateway[r] = on_gateway;
+            frame_on_target[r] = on_target;
+            frame_on_gateway[r] = on_gateway;
 
             // Camera. NOTE: walls occlude; cylinders and robots do not (blobs sit on top of
             // the cylinders, above other bodies, as seen by the e-puck's upward camera).
@@ -745,17 +770,17 @@ impl Sim {
                     } else {
                         0.0
                     };
-                    sensors.sightings.push(Sighting {
+                    sightings.push(Sighting {
                         blob: cy.blob,
                         bearing,
                         distance: d2.sqrt(),
                     });
                 }
             }
-            sensors.sighting_offsets[r + 1] = sensors.sightings.len() as u32;
-            sensors.odometry[r] = odo[r];
+            sighting_offsets[r + 1] = sightings.len() as u32;
+            frame_odometry[r] = odo[r];
 
-            // Metrics seen from the sensors.
+            // Metrics seen from the sensor readings.
             let m = &mut metrics[r];
             if on_target && m.search_tick.is_none() {
                 m.search_tick = Some(tick);

@@ -519,6 +519,35 @@ fn run_stops_by_rule_and_reports_censoring() {
 }
 
 #[test]
+fn stop_rules_agree_with_the_frame_and_metrics_every_tick() {
+    use fcmsim::sim::StopRule;
+    // Robot 0 drives across the target and off it again; robot 1 never reaches it.
+    let scene = Scene::new(4.0, 4.0)
+        .target(v(1.5, 1.0), 0.1)
+        .robot(1.0, 1.0, 0.0)
+        .robot(1.0, 3.0, PI);
+    let mut c = Scripted::uniform(2, 0.1, 0.1);
+    let mut sim = scene.sim(noiseless());
+    let (mut on, mut off_again) = (false, false);
+    for _ in 0..120 {
+        sim.step(&mut c);
+        let on_now = sim.sensors().on_target.iter().filter(|&&b| b).count();
+        let found = sim
+            .metrics()
+            .iter()
+            .filter(|m| m.search_tick.is_some())
+            .count();
+        assert_eq!(sim.stop_met(StopRule::Aggregated(1)), on_now >= 1);
+        assert!(sim.stop_met(StopRule::Aggregated(0)));
+        assert_eq!(sim.stop_met(StopRule::FirstFound), found >= 1);
+        assert_eq!(sim.stop_met(StopRule::AllFound), found == 2);
+        on |= on_now > 0;
+        off_again |= on && on_now == 0;
+    }
+    assert!(on && off_again, "the robot crossed the disk");
+}
+
+#[test]
 fn trace_rows_report_pose_and_commands() {
     let mut sim = Scene::new(4.0, 4.0)
         .robot(1.0, 1.0, 0.5)

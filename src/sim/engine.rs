@@ -138,8 +138,8 @@ pub struct Sim {
     reads: Reads,
     /// Robots that have found the target (`search_tick` set) and robots on it this tick,
     /// counted when sensing, so that the stop rules cost nothing per robot.
-    found: usize,
-    on_target: usize,
+    found_count: usize,
+    on_target_count: usize,
 }
 
 #[inline]
@@ -254,8 +254,8 @@ impl Sim {
             n,
             contact_rounds: 0,
             reads: Reads::ALL,
-            found: 0,
-            on_target: 0,
+            found_count: 0,
+            on_target_count: 0,
         }
     }
 
@@ -410,9 +410,9 @@ impl Sim {
     /// Whether `stop` holds after the last step.
     pub fn stop_met(&self, stop: StopRule) -> bool {
         match stop {
-            StopRule::FirstFound => self.found > 0,
-            StopRule::AllFound => self.found == self.n,
-            StopRule::Aggregated(k) => self.on_target >= k as usize,
+            StopRule::FirstFound => self.found_count > 0,
+            StopRule::AllFound => self.found_count == self.n,
+            StopRule::Aggregated(k) => self.on_target_count >= k as usize,
         }
     }
 
@@ -429,7 +429,7 @@ impl Sim {
         let dt = self.params.tick_seconds();
         let base = self.params.wheel_distance;
         // NOTE: every per-robot array cut to `n` first, so that the loop indexes them without
-        // a bounds check each (14 arrays).
+        // a bounds check each.
         let n = self.n;
         let odometry = self.reads.odometry;
         let act = &self.act;
@@ -528,8 +528,8 @@ impl Sim {
             sensor_dirs,
             clear,
             reads,
-            found,
-            on_target: on_target_count,
+            found_count,
+            on_target_count,
             ..
         } = self;
         let tick = *tick;
@@ -784,7 +784,7 @@ impl Sim {
             let m = &mut metrics[r];
             if on_target && m.search_tick.is_none() {
                 m.search_tick = Some(tick);
-                *found += 1;
+                *found_count += 1;
             }
             *on_target_count += on_target as usize;
             if on_gateway && !was_gateway[r] && tick > 0 {

@@ -47,54 +47,28 @@ pub fn derive(root: u64, path: &[u64]) -> Rng {
     Rng::new(((a as u128) << 64) | b as u128)
 }
 
-/// The multiplier of [`Rng`]'s state (PCG-64 MCG, `rand_pcg`'s `MULTIPLIER`).
-const MULTIPLIER: u128 = 0x2360_ED05_1FC6_5DA4_4385_DF64_9FCC_F645;
-
-/// `MULTIPLIER^k` for `k` in `1..=N`.
-const fn powers<const N: usize>() -> [u128; N] {
-    let mut out = [0u128; N];
-    let mut m = MULTIPLIER;
-    let mut k = 0;
-    while k < N {
-        out[k] = m;
-        m = m.wrapping_mul(MULTIPLIER);
-        k += 1;
-    }
-    out
-}
-
-/// PCG's XSL RR output of a state (as `rand_pcg` computes it).
-#[inline(always)]
-fn output_xsl_rr(state: u128) -> u64 {
-    let rot = (state >> 122) as u32;
-    let xsl = ((state >> 64) as u64) ^ (state as u64);
-    xsl.rotate_right(rot)
-}
-
-/// `N` draws of `rng.random::<f32>()` (uniform in `[0, 1)`), the same values as `N` calls
-/// in a row, leaving `rng` where those calls would.
+/// Eight values uniform on the 65536 odd multiples of 2^-16 in (-1, 1), from two 64-bit
+/// draws (16 bits each): the IR noise of one robot and tick.
 ///
-/// NOTE: the generator is a multiplicative congruential one, so the state `k` draws ahead
-/// is the current state times `MULTIPLIER^k`: the `N` states are independent
-/// multiplications instead of a chain of `N` dependent ones (the IR noise of a robot, 8
-/// draws per tick, was a chain of 8 128-bit multiplications). The float is rand's: the top
-/// 24 bits of the low 32 of the output, times 2^-24. A test compares the bits with rand's.
+/// NOTE: 16 bits per reading, not rand's 24-bit float per reading: four times fewer
+/// generator steps (the IR noise was a fifth of the sensing cost). 65536 levels across the
+/// noise band are finer than the e-puck's own readings (a 12-bit converter over the whole
+/// 0..1 range), and the odd numerators make the set symmetric about 0, so the noise has
+/// mean exactly 0. Every value is exact in `f32`.
 #[inline(always)]
-pub fn uniform_f32s<const N: usize>(rng: &mut Rng) -> [f32; N] {
-    let s0 = rng.state();
-    let states = const { powers::<N>() }.map(|m| s0.wrapping_mul(m));
-    if let Some(&last) = states.last() {
-        *rng = Rng::new(last);
-    }
-    states.map(|s| {
-        let u = output_xsl_rr(s) as u32;
-        (u >> 8) as f32 * (1.0 / (1u32 << 24) as f32)
+pub fn symmetric_units_8(rng: &mut Rng) -> [f32; 8] {
+    use rand::Rng as _;
+    let words = [rng.next_u64(), rng.next_u64()];
+    std::array::from_fn(|i| {
+        let k = (words[i / 4] >> (16 * (i % 4))) as u16;
+        (2 * i32::from(k) - 65535) as f32 * (1.0 / 65536.0)
     })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rand::Rng as _;
     use rand::RngExt;
 
     #[test]
@@ -108,24 +82,34 @@ mod tests {
     }
 
     #[test]
-    fn batched_floats_are_rands_floats() {
-        for seed in 0..200 {
-            let mut one = derive(seed, &[9]);
-            let mut batch = one.clone();
-            for round in 0..20 {
-                let want: [f32; 8] = std::array::from_fn(|_| one.random::<f32>());
-                let got = uniform_f32s::<8>(&mut batch);
-                assert_eq!(
-                    want.map(f32::to_bits),
-                    got.map(f32::to_bits),
-                    "{seed} {round}"
-                );
-                let got3 = uniform_f32s::<3>(&mut batch);
-                let want3: [f32; 3] = std::array::from_fn(|_| one.random::<f32>());
-                assert_eq!(want3.map(f32::to_bits), got3.map(f32::to_bits));
-            }
-            // Both generators are at the same place afterwards.
-            assert_eq!(one.random::<u64>(), batch.random::<u64>());
+    fn symmetric_units_take_every_level_once_per_16_bits() {
+        let mut rng = derive(3, &[9]);
+        let mut check = rng.clone();
+        let got = symmetric_units_8(&mut rng);
+        // Two draws, the four 16-bit quarters of each from the low end.
+        let words = [check.next_u64(), check.next_u64()];
+        for (i, v) in got.iter().enumerate() {
+            let k = (words[i / 4] >> (16 * (i % 4))) & 0xffff;
+            assert_eq!(*v, (2.0 * k as f64 - 65535.0) as f32 / 65536.0);
         }
+        assert_eq!(rng.next_u64(), check.next_u64(), "two draws taken");
+        // The extremes and the symmetry: level k and level 65535 - k are negatives.
+        let level = |k: i32| (2 * k - 65535) as f32 * (1.0 / 65536.0);
+        assert_eq!(level(0), -65535.0 / 65536.0);
+        assert_eq!(level(65535), 65535.0 / 65536.0);
+        for k in [0, 1, 12345, 32767] {
+            assert_eq!(level(k), -level(65535 - k));
+        }
+        // Many draws: mean near 0, every value inside (-1, 1).
+        let mut sum = 0.0f64;
+        for _ in 0..20000 {
+            for v in symmetric_units_8(&mut rng) {
+                assert!(v > -1.0 && v < 1.0);
+                sum += f64::from(v);
+            }
+        }
+        let mean = sum / 160000.0;
+        // The standard error of the mean of U(-1, 1) over 160000 draws is 0.0014.
+        assert!(mean.abs() < 0.006, "{mean}");
     }
 }

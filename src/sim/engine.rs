@@ -727,10 +727,9 @@ impl Sim {
                 }
             }
             if prox_noise > 0.0 {
-                // The 8 draws `noise.random::<Real>()` would give, at once.
-                let draws = crate::rng::uniform_f32s::<PROXIMITY_COUNT>(noise);
-                for (out, draw) in prox.iter_mut().zip(draws) {
-                    let u = 2.0 * draw - 1.0;
+                const { assert!(PROXIMITY_COUNT == 8) };
+                let units = crate::rng::symmetric_units_8(noise);
+                for (out, u) in prox.iter_mut().zip(units) {
                     *out = (*out + prox_noise * u).clamp(0.0, 1.0);
                 }
             }

@@ -152,7 +152,7 @@ pub const PARAMS: &[ParamInfo] = &[
         min: 0.0,
         min_exclusive: false,
         max: 1.0,
-        meaning: "half-width of uniform noise on every IR reading (then clamped to 0..1); 0 = off",
+        meaning: "half-width of uniform noise on every IR reading (65536 levels, then clamped to 0..1); 0 = off",
         settable: true,
     },
     ParamInfo {

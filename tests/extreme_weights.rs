@@ -182,7 +182,7 @@ fn run(c: &Checked, graph: &str, knowledge: KnowledgeChoice) -> (usize, usize) {
                 assert!(v.is_finite(), "{graph}: tick {} has {v}", row.tick);
             }
         });
-        for (p, h) in sim.positions().iter().zip(sim.headings()) {
+        for (p, h) in sim.positions().iter().zip(sim.directions()) {
             assert!(
                 p.x.is_finite() && p.y.is_finite() && h.is_finite(),
                 "{graph}"

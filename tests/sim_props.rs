@@ -35,7 +35,9 @@ fn check(sim: &Sim, tick: u64) {
     let pos = sim.positions();
     for (i, p) in pos.iter().enumerate() {
         assert!(
-            p.is_finite() && sim.headings()[i].is_finite(),
+            p.is_finite()
+                && sim.directions()[i].is_finite()
+                && (sim.directions()[i].length() - 1.0).abs() < 1e-5,
             "non-finite at tick {tick}"
         );
         let o = sim.odometry(i);

@@ -52,7 +52,7 @@ fn same_trial(p: &Prepared, seed: u64, ticks: u64) -> u64 {
         lazy.step(&mut cl);
         let t = full.tick();
         assert_eq!(full.positions(), lazy.positions(), "tick {t}: positions");
-        assert_eq!(full.headings(), lazy.headings(), "tick {t}: headings");
+        assert_eq!(full.directions(), lazy.directions(), "tick {t}: headings");
         let (a, b) = (full.actuators(), lazy.actuators());
         assert_eq!(a.left, b.left, "tick {t}: wheels");
         assert_eq!(a.broadcast, b.broadcast, "tick {t}: messages");

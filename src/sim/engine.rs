@@ -111,7 +111,9 @@ pub struct Sim {
     tick: u64,
     n: usize,
     pos: Vec<Vec2>,
-    heading: Vec<Real>,
+    /// Unit heading vectors `(cos, sin)` of the true headings: the state the motion turns
+    /// and the sensors read (the angle is derived when asked for, [`Sim::pose`]).
+    dir: Vec<Vec2>,
     prev_pos: Vec<Vec2>,
     odo: Vec<Odometry>,
     /// True wheel diameter factors (left, right) and wheelbase factor per robot.
@@ -177,6 +179,65 @@ fn integrate(p: Vec2, th: Real, vl: Real, vr: Real, base: Real, dt: Real) -> (Ve
     )
 }
 
+/// The unit vector `(cos a, sin a)`.
+#[inline]
+fn unit(a: Real) -> Vec2 {
+    let (s, c) = crate::math::sin_cos(a);
+    Vec2::new(c, s)
+}
+
+/// The angle of a unit vector, rad in [-pi, pi).
+#[inline]
+fn angle_of(d: Vec2) -> Real {
+    wrap_angle(crate::math::atan2(d.y, d.x))
+}
+
+/// `(sin x, cos x)` of one tick's half turn: Taylor polynomials for |x| <= pi/4 (errors
+/// below 2e-9 and 1e-10, under the rounding of `f32`), libm's `sincosf` beyond (a turn of
+/// more than 15 rad/s, which only large odometry-error factors allow).
+#[inline]
+fn turn_sin_cos(x: Real) -> (Real, Real) {
+    if x.abs() <= std::f32::consts::FRAC_PI_4 {
+        let x2 = x * x;
+        let s = x + x
+            * x2
+            * (-1.0 / 6.0 + x2 * (1.0 / 120.0 + x2 * (-1.0 / 5040.0 + x2 * (1.0 / 362880.0))));
+        let c = 1.0
+            + x2 * (-0.5
+                + x2 * (1.0 / 24.0
+                    + x2 * (-1.0 / 720.0 + x2 * (1.0 / 40320.0 + x2 * (-1.0 / 3628800.0)))));
+        (s, c)
+    } else {
+        crate::math::sin_cos(x)
+    }
+}
+
+/// Advances a differential-drive pose, position and unit heading vector, by one tick along
+/// the exact arc.
+///
+/// NOTE: the same arc as [`integrate`] (the chord `v dt sinc(w dt / 2)` along the mid
+/// heading), with the heading kept as a unit vector: the mid heading is the vector turned
+/// by half the tick's angle, the new heading that turned again, so a step costs two small
+/// rotations and no `sin_cos` of a full angle (the sensors read the vector as it is). One
+/// Newton step for `1 / |d|` keeps the vector's length at 1 within `f32` rounding, however
+/// many ticks a trial runs.
+#[inline]
+fn integrate_dir(p: Vec2, dir: Vec2, vl: Real, vr: Real, base: Real, dt: Real) -> (Vec2, Vec2) {
+    let v = 0.5 * (vl + vr);
+    let w = (vr - vl) / base;
+    let half = 0.5 * w * dt;
+    let x2 = half * half;
+    let sinc = 1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0));
+    let (s, c) = turn_sin_cos(half);
+    let mid = rotate(dir, c, s);
+    let chord = v * dt * sinc;
+    let d = rotate(mid, c, s);
+    (
+        Vec2::new(p.x + chord * mid.x, p.y + chord * mid.y),
+        d * (1.5 - 0.5 * d.length_squared()),
+    )
+}
+
 impl Sim {
     /// A trial over `world` (its start poses give the swarm size), drawing sensor noise and
     /// per-robot odometry factors from `noise` (the trial's noise stream).
@@ -229,7 +290,7 @@ impl Sim {
         };
         Sim {
             pos: world.starts.iter().map(|s| s.pos).collect(),
-            heading: world.starts.iter().map(|s| s.heading).collect(),
+            dir: world.starts.iter().map(|s| unit(s.heading)).collect(),
             prev_pos: vec![Vec2::ZERO; n],
             odo: vec![Odometry::default(); n],
             k_left,
@@ -288,16 +349,16 @@ impl Sim {
     pub fn pose(&self, r: usize) -> Pose {
         Pose {
             pos: self.pos[r],
-            heading: self.heading[r],
+            heading: angle_of(self.dir[r]),
         }
     }
     /// True positions, m.
     pub fn positions(&self) -> &[Vec2] {
         &self.pos
     }
-    /// True headings, rad in [-pi, pi).
-    pub fn headings(&self) -> &[Real] {
-        &self.heading
+    /// True unit heading vectors `(cos, sin)`.
+    pub fn directions(&self) -> &[Vec2] {
+        &self.dir
     }
     /// Robot `r`'s dead-reckoned pose, in the robot's start frame (origin at its start
     /// position, x along its start heading); the start pose when odometry is not read
@@ -328,7 +389,7 @@ impl Sim {
     /// Places robot `r` (tests and scene set-up); odometry is not touched.
     pub fn set_pose(&mut self, r: usize, pose: Pose) {
         self.pos[r] = pose.pos;
-        self.heading[r] = wrap_angle(pose.heading);
+        self.dir[r] = unit(wrap_angle(pose.heading));
     }
 
     /// Heap bytes held by the trial's per-robot buffers (excluding the world).
@@ -342,7 +403,7 @@ impl Sim {
             .map(|m| m.rooms.capacity() * size_of::<(u32, RoomId)>())
             .sum();
         v(self.pos.capacity(), 8)
-            + v(self.heading.capacity(), 4)
+            + v(self.dir.capacity(), 8)
             + v(self.prev_pos.capacity(), 8)
             + v(self.odo.capacity(), size_of::<Odometry>())
             + v(self.k_left.capacity() * 3, 4)
@@ -436,9 +497,9 @@ impl Sim {
         let (left, right, knows) = (&act.left[..n], &act.right[..n], &act.knows[..n]);
         let (behaviour, estimate, broadcast) =
             (&act.behaviour[..n], &act.estimate[..n], &act.broadcast[..n]);
-        let (pos, heading, prev_pos) = (
+        let (pos, dir, prev_pos) = (
             &mut self.pos[..n],
-            &mut self.heading[..n],
+            &mut self.dir[..n],
             &mut self.prev_pos[..n],
         );
         let (k_left, k_right, k_base) = (&self.k_left[..n], &self.k_right[..n], &self.k_base[..n]);
@@ -467,7 +528,7 @@ impl Sim {
                     robot: RobotId(r as u32),
                     x: pos[r].x,
                     y: pos[r].y,
-                    heading: heading[r],
+                    heading: angle_of(dir[r]),
                     left: vl,
                     right: vr,
                     behaviour: behaviour[r],
@@ -479,16 +540,16 @@ impl Sim {
             // with the nominal geometry. Encoders count commanded wheel turns, so contacts
             // (wheel slip) also make odometry drift.
             prev_pos[r] = pos[r];
-            let (p, th) = integrate(
+            let (p, d) = integrate_dir(
                 pos[r],
-                heading[r],
+                dir[r],
                 vl * k_left[r],
                 vr * k_right[r],
                 base * k_base[r],
                 dt,
             );
             pos[r] = p;
-            heading[r] = th;
+            dir[r] = d;
             if odometry {
                 let o = odo[r];
                 let (q, oth) = integrate(Vec2::new(o.x, o.y), o.heading, vl, vr, base, dt);
@@ -516,7 +577,7 @@ impl Sim {
             tick,
             n,
             pos,
-            heading,
+            dir,
             odo,
             outbox,
             sensors,
@@ -558,7 +619,7 @@ impl Sim {
         // NOTE: every per-robot array cut to `n` first, so that the loop indexes them by `r`
         // without a bounds check each.
         let n = *n;
-        let (pos, heading, odo, outbox) = (&pos[..n], &heading[..n], &odo[..n], &outbox[..n]);
+        let (pos, dir, odo, outbox) = (&pos[..n], &dir[..n], &odo[..n], &outbox[..n]);
         let (metrics, was_gateway) = (&mut metrics[..n], &mut was_gateway[..n]);
         let (last_room, clear) = (&mut last_room[..n], &mut clear[..n]);
         let SensorFrame {
@@ -587,7 +648,7 @@ impl Sim {
         let mut near_c = [0u32; NEAR_CAP];
         for r in 0..n {
             let p = pos[r];
-            let (s, c) = crate::math::sin_cos(heading[r]);
+            let Vec2 { x: c, y: s } = dir[r];
             let cell = index.dims.index(p);
             let cell_walls = index.walls.get(cell);
             let cell_cyls = index.cylinders.get(cell);

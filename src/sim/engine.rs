@@ -19,7 +19,7 @@ use crate::sim::frame::{
     ActuatorFrame, Controller, GROUND_COUNT, Odometry, PROXIMITY_COUNT, Payload, Received, RobotId,
     SensorFrame, Sighting,
 };
-use crate::sim::grid::{CELL, GridDims, RobotGrid};
+use crate::sim::grid::{GridDims, RobotGrid};
 use crate::sim::metrics::RobotMetrics;
 use crate::sim::params::{GROUND_SENSORS, PROXIMITY_ANGLES_DEG, SimParams, proximity_response};
 use crate::sim::spec::{PaintKind, RoomId};
@@ -121,9 +121,15 @@ pub struct Sim {
     k_right: Vec<Real>,
     k_base: Vec<Real>,
     outbox: Vec<Option<Payload>>,
+    /// How many of `outbox` are `Some` (counted as the outbox is filled).
+    senders: usize,
     sensors: SensorFrame,
     act: ActuatorFrame,
     grid: RobotGrid,
+    /// Whether the robot grid has the static grid's cells (see `Sim::new`).
+    shared_cells: bool,
+    /// Robot pairs close enough to touch by the end of the tick, `(i, j)` with `i < j`, in
+    /// ascending order.
     pairs: Vec<(u32, u32)>,
     metrics: Vec<RobotMetrics>,
     was_gateway: Vec<bool>,
@@ -165,6 +171,19 @@ fn wrap_angle(a: Real) -> Real {
 /// sinc is a Taylor polynomial (error below 1e-8 relative for |w dt| < 1), so the step costs
 /// one `sin_cos`.
 #[inline]
+/// How far apart two robots' centres can be at the start of a tick and still touch by its
+/// end (twice the radius, both robots' largest step twice over, and a margin), m.
+fn contact_range(params: &SimParams) -> Real {
+    let max_step = params.max_wheel_speed * (1.0 + params.odometry_error) * params.tick_seconds();
+    2.0 * params.robot_radius + 4.0 * max_step + 0.02
+}
+
+/// The range of the neighbour pass apart from messages: contact pairs and robots an IR ray
+/// can reach (centre to centre), m.
+fn near_range(params: &SimParams) -> Real {
+    contact_range(params).max(2.0 * params.robot_radius + params.proximity_range)
+}
+
 fn integrate(p: Vec2, th: Real, vl: Real, vr: Real, base: Real, dt: Real) -> (Vec2, Real) {
     let v = 0.5 * (vl + vr);
     let w = (vr - vl) / base;
@@ -263,14 +282,25 @@ impl Sim {
                 k_base[r] = 1.0 + e * (2.0 * noise.random::<Real>() - 1.0);
             }
         }
-        // NOTE: the robot grid is cleared and prefix-summed every tick, an O(cells) cost;
-        // about 8 cells per robot keeps that cost flat per robot for small swarms in large
-        // arenas, while cells never smaller than the largest sensing range keep every
-        // neighbour within the 3 x 3 block around a robot.
-        let range = CELL.max(params.camera_range).max(params.rab_range);
-        let area = world.size.x.max(range) * world.size.y.max(range);
-        let cell = range.max((area / (8.0 * n.max(1) as Real)).sqrt());
-        let dims = GridDims::new(Vec2::ZERO, world.size, cell);
+        // NOTE: the robot grid serves the neighbour pass: messages (within the radio range),
+        // IR candidates and contact pairs (nearer). Cells at least that range keep every
+        // neighbour within the 3 x 3 block around a robot. When the static grid's cells are
+        // large enough (the e-puck's ranges), the robot grid takes its cells, so the cell a
+        // robot is binned into also indexes the static lists (one cell computation per
+        // robot and tick). Otherwise (a longer radio range) cells of the range, or larger
+        // for sparse swarms in large arenas (about 8 cells per robot: a full rebuild and
+        // moves across rows cost O(cells)). The choice changes no result: the neighbour
+        // pass's outputs are put in canonical order (see `sense`).
+        let range = near_range(&params).max(params.rab_range);
+        let static_dims = world.index.dims;
+        let dims = if range <= static_dims.cell {
+            static_dims
+        } else {
+            let area = world.size.x.max(range) * world.size.y.max(range);
+            let cell = range.max((area / (8.0 * n.max(1) as Real)).sqrt());
+            GridDims::new(Vec2::ZERO, world.size, cell)
+        };
+        let shared_cells = dims == static_dims;
         let sensor_dirs = PROXIMITY_ANGLES_DEG.map(|a| {
             let (s, c) = crate::math::sin_cos(a.to_radians());
             Vec2::new(c, s)
@@ -297,9 +327,11 @@ impl Sim {
             k_right,
             k_base,
             outbox: vec![None; n],
+            senders: 0,
             sensors,
             act: ActuatorFrame::new(n),
             grid: RobotGrid::new(dims, n),
+            shared_cells,
             pairs: Vec::with_capacity(n * 4),
             metrics: vec![RobotMetrics::new(params.ticks_per_second); n],
             was_gateway: vec![false; n],
@@ -503,6 +535,7 @@ impl Sim {
             &mut self.prev_pos[..n],
         );
         let (k_left, k_right, k_base) = (&self.k_left[..n], &self.k_right[..n], &self.k_base[..n]);
+        let mut senders = 0;
         let (odo, outbox, metrics) = (
             &mut self.odo[..n],
             &mut self.outbox[..n],
@@ -560,7 +593,9 @@ impl Sim {
                 };
             }
             outbox[r] = broadcast[r];
+            senders += broadcast[r].is_some() as usize;
         }
+        self.senders = senders;
         self.resolve_contacts();
         for ((m, p), q) in self.metrics.iter_mut().zip(&self.pos).zip(&self.prev_pos) {
             m.distance += (*p - *q).length() as f64;
@@ -580,6 +615,7 @@ impl Sim {
             dir,
             odo,
             outbox,
+            senders,
             sensors,
             grid,
             pairs,
@@ -589,6 +625,7 @@ impl Sim {
             sensor_dirs,
             clear,
             reads,
+            shared_cells,
             found_count,
             on_target_count,
             ..
@@ -597,17 +634,15 @@ impl Sim {
         let bearings = reads.bearings;
         // NOTE: nobody broadcast on the last tick (every tick of a swarm without a radio):
         // the neighbour pass skips the message test.
-        let radio = outbox.iter().any(Option::is_some);
+        let radio = *senders > 0;
         let radius = params.robot_radius;
         let reach = radius + params.proximity_range;
         let reach2 = reach * reach;
         let robot_reach = reach + radius;
         let cam2 = params.camera_range * params.camera_range;
         let rab2 = params.rab_range * params.rab_range;
-        let max_step =
-            params.max_wheel_speed * (1.0 + params.odometry_error) * params.tick_seconds();
         // Pairs farther apart than this at the start of a tick cannot touch by its end.
-        let contact = 2.0 * radius + 4.0 * max_step + 0.02;
+        let contact = contact_range(params);
         let contact2 = contact * contact;
         let prox_noise = params.proximity_noise;
         let index = &world.index;
@@ -649,7 +684,12 @@ impl Sim {
         for r in 0..n {
             let p = pos[r];
             let Vec2 { x: c, y: s } = dir[r];
-            let cell = index.dims.index(p);
+            // NOTE: the grid was rebuilt from these positions at the start of the step.
+            let cell = if *shared_cells {
+                grid.cell_of(r)
+            } else {
+                index.dims.index(p)
+            };
             let cell_walls = index.walls.get(cell);
             let cell_cyls = index.cylinders.get(cell);
             let cell_paint = index.paint.get(cell);
@@ -657,7 +697,8 @@ impl Sim {
             // Neighbours: messages, proximity candidates, contact pairs.
             let mut n_near_r = 0;
             let inbox_start = frame_inbox.len();
-            grid.for_near(p, |j| {
+            let pairs_start = pairs.len();
+            grid.for_near_robot(r, |j| {
                 if j == r {
                     return;
                 }
@@ -689,6 +730,14 @@ impl Sim {
                     pairs.push((r as u32, j as u32));
                 }
             });
+            // NOTE: the grid visits robots by cell; contact pairs and messages are put in
+            // order of the other robot, so no result depends on the grid's cells. (The IR
+            // candidates need no order: each ray takes the minimum over all of them, and
+            // `NEAR_CAP` exceeds the 18 bodies that fit, without overlap, within IR reach.)
+            let new_pairs = &mut pairs[pairs_start..];
+            if new_pairs.len() > 1 {
+                new_pairs.sort_unstable();
+            }
             // Deterministic order: by sender; then loss and noise drawn in that order.
             let inbox = &mut frame_inbox[inbox_start..];
             if inbox.len() > 1 {
@@ -798,18 +847,23 @@ impl Sim {
             // Ground.
             let mut on_target = false;
             let mut on_gateway = false;
-            for (g, off) in GROUND_SENSORS.iter().enumerate() {
-                let q = p + rotate(Vec2::new(off[0], off[1]), c, s);
-                let grey = match world.paint_among(cell_paint, q) {
-                    Some(i) => {
-                        let paint = &world.paint[i];
-                        on_target |= paint.kind == PaintKind::Target;
-                        on_gateway |= paint.kind == PaintKind::Gateway;
-                        paint.grey
-                    }
-                    None => 1.0,
-                };
-                frame_ground[r * GROUND_COUNT + g] = grey;
+            let ground = &mut frame_ground[r * GROUND_COUNT..(r + 1) * GROUND_COUNT];
+            if cell_paint.is_empty() {
+                // No paint within the ground sensors' reach of this cell: white floor.
+                ground.fill(1.0);
+            } else {
+                for (out, off) in ground.iter_mut().zip(&GROUND_SENSORS) {
+                    let q = p + rotate(Vec2::new(off[0], off[1]), c, s);
+                    *out = match world.paint_among(cell_paint, q) {
+                        Some(i) => {
+                            let paint = &world.paint[i];
+                            on_target |= paint.kind == PaintKind::Target;
+                            on_gateway |= paint.kind == PaintKind::Gateway;
+                            paint.grey
+                        }
+                        None => 1.0,
+                    };
+                }
             }
             frame_on_target[r] = on_target;
             frame_on_gateway[r] = on_gateway;

@@ -129,6 +129,8 @@ pub struct RobotGrid {
     /// Robot indices sorted by cell, ascending robot index inside a cell.
     pub order: Vec<u32>,
     cell_of: Vec<u32>,
+    /// Column and row of each robot's cell at the last rebuild.
+    coords_of: Vec<(u32, u32)>,
     /// Whether `start` and `order` hold the binning of `cell_of` (false until the first
     /// rebuild).
     built: bool,
@@ -142,6 +144,7 @@ impl RobotGrid {
             start: vec![0; dims.len() + 1],
             order: vec![0; robots],
             cell_of: vec![0; robots],
+            coords_of: vec![(0, 0); robots],
             built: false,
         }
     }
@@ -156,8 +159,13 @@ impl RobotGrid {
     /// `order`.
     pub fn rebuild(&mut self, pos: &[Vec2]) {
         let mut budget = if self.built { self.start.len() } else { 0 };
-        for (r, p) in pos.iter().enumerate() {
-            let c = self.dims.index(*p) as u32;
+        let dims = self.dims;
+        for (xy, p) in self.coords_of.iter_mut().zip(pos) {
+            *xy = dims.coords(*p);
+        }
+        for r in 0..pos.len().min(self.coords_of.len()) {
+            let (cx, cy) = self.coords_of[r];
+            let c = cy * dims.nx + cx;
             let old = self.cell_of[r];
             self.cell_of[r] = c;
             if old != c && budget > 0 {
@@ -222,8 +230,23 @@ impl RobotGrid {
     }
     /// Calls `f(j)` for every robot in the 3 x 3 cells around `p`.
     #[inline]
-    pub fn for_near(&self, p: Vec2, mut f: impl FnMut(usize)) {
-        let (cx, cy) = self.dims.coords(p);
+    pub fn for_near(&self, p: Vec2, f: impl FnMut(usize)) {
+        self.for_near_cell(self.dims.coords(p), f);
+    }
+    /// Calls `f(j)` for every robot in the 3 x 3 cells around robot `r`'s cell at the last
+    /// rebuild (robot `r` included): [`RobotGrid::for_near`] of its position then, without
+    /// computing the cell again.
+    #[inline]
+    pub fn for_near_robot(&self, r: usize, f: impl FnMut(usize)) {
+        self.for_near_cell(self.coords_of[r], f);
+    }
+    /// Robot `r`'s cell index at the last rebuild.
+    #[inline]
+    pub fn cell_of(&self, r: usize) -> usize {
+        self.cell_of[r] as usize
+    }
+    #[inline]
+    fn for_near_cell(&self, (cx, cy): (u32, u32), mut f: impl FnMut(usize)) {
         let x0 = cx.saturating_sub(1);
         let x1 = (cx + 1).min(self.dims.nx - 1);
         let y0 = cy.saturating_sub(1);
@@ -241,6 +264,7 @@ impl RobotGrid {
     /// Heap bytes held.
     pub fn heap_bytes(&self) -> usize {
         (self.start.capacity() + self.order.capacity() + self.cell_of.capacity()) * 4
+            + self.coords_of.capacity() * 8
     }
 }
 

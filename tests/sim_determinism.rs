@@ -191,3 +191,38 @@ fn sharing_swarm_300s_matches_stored_digest() {
 
 /// Digest of `run_swarm` and the bytes it hashed (portable, as [`STORED_DIGEST`]).
 const STORED_SWARM_DIGEST: (u64, u64) = (0xa9bb_73c4_0457_8503, 1208);
+
+/// The robot grid's cells change no result. A swarm that sends no messages does not depend
+/// on the radio range, but the range picks the grid: at 0.5 m the robots share the static
+/// grid's 0.5 m cells, at 2 m and 7 m they get coarser cells of their own (other neighbour
+/// visiting orders). The three trials must agree bit for bit.
+#[test]
+fn robot_grid_cells_change_no_result() {
+    let spec = four_rooms_spec();
+    let run = |rab_range: f32| {
+        let params = SimParams {
+            rab_range,
+            proximity_noise: 0.05,
+            ..SimParams::default()
+        };
+        let mut sim = trial(&spec, 80, params, 99).expect("placement");
+        // No avoidance: the robots drive into walls and each other and jam.
+        let mut c = Braitenberg {
+            weight: 0.0,
+            corner: 10.0,
+            ..Braitenberg::default()
+        };
+        let out = sim.run(&mut c, StopRule::AllFound, 1500);
+        let poses: Vec<_> = (0..sim.robots()).map(|r| sim.pose(r)).collect();
+        (out, poses, sim.contact_rounds())
+    };
+    let shared = run(0.5);
+    // The swarm is crowded enough for contacts to matter.
+    assert!(shared.2 > 1500, "contact rounds {}", shared.2);
+    assert!(shared.0.metrics.iter().any(|m| m.rooms.len() > 1));
+    for range in [2.0, 7.0] {
+        let other = run(range);
+        assert_eq!(shared.1, other.1, "radio range {range}: poses");
+        assert_eq!(shared.0, other.0, "radio range {range}: outcome");
+    }
+}

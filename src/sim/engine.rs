@@ -1218,6 +1218,46 @@ mod tests {
     }
 
     #[test]
+    fn turn_sin_cos_matches_libm() {
+        // Through the polynomial's range and past it (libm there).
+        let mut worst: f64 = 0.0;
+        for k in -20_000..=20_000 {
+            let x = k as Real * 1e-4;
+            let (s, c) = turn_sin_cos(x);
+            let (xs, xc) = (f64::from(x).sin(), f64::from(x).cos());
+            worst = worst
+                .max((f64::from(s) - xs).abs())
+                .max((f64::from(c) - xc).abs());
+        }
+        // Within a few units of f32 rounding (6e-8 near 1).
+        assert!(worst < 2e-7, "{worst}");
+    }
+
+    #[test]
+    fn heading_vector_follows_the_angle() {
+        // The same commands integrated with the heading as an angle and as a vector: after
+        // 100000 ticks of mixed turning the two stay within rounding of each other, and the
+        // vector keeps unit length (measured: 1.8e-5 rad and 2.5e-5 m apart).
+        let mut rng = crate::rng::derive(11, &[3]);
+        let (mut pa, mut th) = (Vec2::ZERO, 0.3);
+        let (mut pv, mut d) = (Vec2::ZERO, unit(0.3));
+        for _ in 0..100_000 {
+            let vl = 0.2 * (2.0 * rng.random::<Real>() - 1.0);
+            let vr = 0.2 * (2.0 * rng.random::<Real>() - 1.0);
+            (pa, th) = integrate(pa, th, vl, vr, 0.053, 0.1);
+            (pv, d) = integrate_dir(pv, d, vl, vr, 0.053, 0.1);
+            assert!((d.length() - 1.0).abs() < 1e-6, "{d:?}");
+        }
+        let turn = wrap_angle(angle_of(d) - th).abs();
+        assert!(turn < 2e-4, "heading apart by {turn} rad");
+        assert!(pa.distance(pv) < 1e-3, "{pa:?} vs {pv:?}");
+        // One tick from the same state agrees to rounding.
+        let (p1, t1) = integrate(Vec2::ZERO, 1.0, 0.05, 0.2, 0.053, 0.1);
+        let (q1, d1) = integrate_dir(Vec2::ZERO, unit(1.0), 0.05, 0.2, 0.053, 0.1);
+        assert!(p1.distance(q1) < 1e-7 && (angle_of(d1) - t1).abs() < 1e-6);
+    }
+
+    #[test]
     fn near_box_cast_matches_parry_bit_for_bit() {
         use parry2d::bounding_volume::Aabb;
         let mut rng = crate::rng::derive(3, &[14]);

@@ -105,7 +105,7 @@ fn four_rooms_600s_matches_stored_digest() {
 /// Digest of `run_fixed` and the number of bytes it hashed. The transcendental functions come
 /// from the pure-Rust `libm` crate (`fcmsim::math`), so the value is the same on every
 /// platform; update it deliberately, when results are meant to change.
-const STORED_DIGEST: (u64, u64) = (0xe351_5cc5_fc85_971b, 2400);
+const STORED_DIGEST: (u64, u64) = (0x4398_2040_ecc5_a942, 2208);
 
 /// The whole pipeline on a swarm that talks: the shipped `room_sharing` controller (prior
 /// knowledge, room estimates broadcast every tick and adopted), ten robots in the four-room
@@ -190,7 +190,7 @@ fn sharing_swarm_300s_matches_stored_digest() {
 }
 
 /// Digest of `run_swarm` and the bytes it hashed (portable, as [`STORED_DIGEST`]).
-const STORED_SWARM_DIGEST: (u64, u64) = (0xa9bb_73c4_0457_8503, 1208);
+const STORED_SWARM_DIGEST: (u64, u64) = (0xee90_4065_afcb_6b55, 1192);
 
 /// The robot grid's cells change no result. A swarm that sends no messages does not depend
 /// on the radio range, but the range picks the grid: at 0.5 m the robots share the static

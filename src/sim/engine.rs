@@ -165,7 +165,8 @@ fn wrap_angle(a: Real) -> Real {
     }
 }
 
-/// Advances a differential-drive pose by one tick along the exact arc.
+/// Advances a differential-drive pose, heading as an angle, by one tick along the exact arc
+/// (dead reckoning; the true motion is [`integrate_dir`]).
 ///
 /// NOTE: the displacement is the arc's chord, `v dt sinc(w dt / 2)` along the mid heading;
 /// sinc is a Taylor polynomial (error below 1e-8 relative for |w dt| < 1), so the step costs

@@ -3,10 +3,11 @@
 //! NOTE: static items are binned (cells of [`CELL`] m) into every cell whose rectangle, grown
 //! by a query margin, overlaps the item, so one cell lookup by a robot's centre yields every
 //! wall and cylinder within that margin; no deduplication is needed. Robots are
-//! counting-sorted into cells at least as large as the largest sensing range (the simulator
-//! picks the size), so a neighbour query reads the 3 x 3 cells around a robot, which covers
-//! every robot within one cell size; after the first tick a robot that changes cell is moved
-//! in place (see [`RobotGrid::rebuild`]).
+//! counting-sorted into cells at least as large as the range of the neighbour pass (the
+//! simulator picks the size: the static grid's cells when they are large enough, see
+//! `Sim::new`), so a neighbour query reads the 3 x 3 cells around a robot, which covers every
+//! robot within one cell size; after the first tick a robot that changes cell is moved in
+//! place (see [`RobotGrid::rebuild`]).
 
 use crate::math::{Real, Vec2};
 use crate::sim::spec::Rect;

@@ -687,7 +687,7 @@ impl Sim {
             let Vec2 { x: c, y: s } = dir[r];
             // NOTE: the grid was rebuilt from these positions at the start of the step.
             let cell = if *shared_cells {
-                grid.cell_of(r)
+                grid.cell(r)
             } else {
                 index.dims.index(p)
             };

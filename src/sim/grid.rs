@@ -122,10 +122,15 @@ impl CellLists {
 }
 
 /// Robots sorted by cell, rebuilt every tick into the same buffers.
+///
+/// NOTE: the cells of `dims` with a ring of empty cells around them: `start` and `cell_of`
+/// index the padded grid, `nx + 2` cells wide, where `dims`' cell `(x, y)` is `(x + 1, y + 1)`.
+/// The 3 x 3 block around any cell is then inside the padded grid, so a neighbour query reads
+/// three fixed ranges of `order`, without clamping the block to the grid's edges.
 #[derive(Clone, Debug)]
 pub struct RobotGrid {
     pub dims: GridDims,
-    /// `start[c]..start[c + 1]` indexes `order` for cell `c`.
+    /// `start[c]..start[c + 1]` indexes `order` for padded cell `c`.
     pub start: Vec<u32>,
     /// Robot indices sorted by cell, ascending robot index inside a cell.
     pub order: Vec<u32>,
@@ -142,7 +147,7 @@ impl RobotGrid {
     pub fn new(dims: GridDims, robots: usize) -> RobotGrid {
         RobotGrid {
             dims,
-            start: vec![0; dims.len() + 1],
+            start: vec![0; (dims.nx as usize + 2) * (dims.ny as usize + 2) + 1],
             order: vec![0; robots],
             cell_of: vec![0; robots],
             coords_of: vec![(0, 0); robots],
@@ -164,9 +169,10 @@ impl RobotGrid {
         for (xy, p) in self.coords_of.iter_mut().zip(pos) {
             *xy = dims.coords(*p);
         }
+        let width = dims.nx + 2;
         for r in 0..pos.len().min(self.coords_of.len()) {
             let (cx, cy) = self.coords_of[r];
-            let c = cy * dims.nx + cx;
+            let c = (cy + 1) * width + cx + 1;
             let old = self.cell_of[r];
             self.cell_of[r] = c;
             if old != c && budget > 0 {
@@ -229,7 +235,8 @@ impl RobotGrid {
         let n = self.start.len();
         self.start[n - 1] = self.cell_of.len() as u32;
     }
-    /// Calls `f(j)` for every robot in the 3 x 3 cells around `p`.
+    /// Calls `f(j)` for every robot in the 3 x 3 cells around `p`, by row, then by cell, then
+    /// by robot index.
     #[inline]
     pub fn for_near(&self, p: Vec2, f: impl FnMut(usize)) {
         self.for_near_cell(self.dims.coords(p), f);
@@ -241,23 +248,23 @@ impl RobotGrid {
     pub fn for_near_robot(&self, r: usize, f: impl FnMut(usize)) {
         self.for_near_cell(self.coords_of[r], f);
     }
-    /// Robot `r`'s cell index at the last rebuild.
+    /// Robot `r`'s cell at the last rebuild, as an index of `dims` (row-major).
     #[inline]
-    pub fn cell_of(&self, r: usize) -> usize {
-        self.cell_of[r] as usize
+    pub fn cell(&self, r: usize) -> usize {
+        let (cx, cy) = self.coords_of[r];
+        cy as usize * self.dims.nx as usize + cx as usize
     }
     #[inline]
     fn for_near_cell(&self, (cx, cy): (u32, u32), mut f: impl FnMut(usize)) {
-        let x0 = cx.saturating_sub(1);
-        let x1 = (cx + 1).min(self.dims.nx - 1);
-        let y0 = cy.saturating_sub(1);
-        let y1 = (cy + 1).min(self.dims.ny - 1);
-        let nx = self.dims.nx as usize;
-        for y in y0..=y1 {
-            let row = y as usize * nx;
-            let a = self.start[row + x0 as usize] as usize;
-            let b = self.start[row + x1 as usize + 1] as usize;
-            for &j in &self.order[a..b] {
+        let width = self.dims.nx as usize + 2;
+        // The padded cell's top-left neighbour; the block's rows start `width` apart.
+        let first = cy as usize * width + cx as usize;
+        let Some(s) = self.start.get(first..first + 2 * width + 4) else {
+            return;
+        };
+        for row in [0, width, 2 * width] {
+            let (a, b) = (s[row] as usize, s[row + 3] as usize);
+            for &j in self.order.get(a..b).unwrap_or(&[]) {
                 f(j as usize);
             }
         }

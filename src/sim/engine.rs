@@ -165,13 +165,6 @@ fn wrap_angle(a: Real) -> Real {
     }
 }
 
-/// Advances a differential-drive pose, heading as an angle, by one tick along the exact arc
-/// (dead reckoning; the true motion is [`integrate_dir`]).
-///
-/// NOTE: the displacement is the arc's chord, `v dt sinc(w dt / 2)` along the mid heading;
-/// sinc is a Taylor polynomial (error below 1e-8 relative for |w dt| < 1), so the step costs
-/// one `sin_cos`.
-#[inline]
 /// How far apart two robots' centres can be at the start of a tick and still touch by its
 /// end (twice the radius, both robots' largest step twice over, and a margin), m.
 fn contact_range(params: &SimParams) -> Real {
@@ -185,6 +178,13 @@ fn near_range(params: &SimParams) -> Real {
     contact_range(params).max(2.0 * params.robot_radius + params.proximity_range)
 }
 
+/// Advances a differential-drive pose, heading as an angle, by one tick along the exact arc
+/// (dead reckoning; the true motion is [`integrate_dir`]).
+///
+/// NOTE: the displacement is the arc's chord, `v dt sinc(w dt / 2)` along the mid heading;
+/// sinc is a Taylor polynomial (error below 1e-8 relative for |w dt| < 1), so the step costs
+/// one `sin_cos`.
+#[inline]
 fn integrate(p: Vec2, th: Real, vl: Real, vr: Real, base: Real, dt: Real) -> (Vec2, Real) {
     let v = 0.5 * (vl + vr);
     let w = (vr - vl) / base;
@@ -633,6 +633,11 @@ impl Sim {
         } = self;
         let tick = *tick;
         let bearings = reads.bearings;
+        // NOTE: unread, dead reckoning stays at the start pose (`step`), which the frame
+        // already holds.
+        let odometry = reads.odometry;
+        let rab_noise =
+            params.rab_drop > 0.0 || params.rab_range_noise > 0.0 || params.rab_bearing_noise > 0.0;
         // NOTE: nobody broadcast on the last tick (every tick of a swarm without a radio):
         // the neighbour pass skips the message test.
         let radio = *senders > 0;
@@ -744,10 +749,7 @@ impl Sim {
             if inbox.len() > 1 {
                 inbox.sort_unstable_by_key(|m| m.sender);
             }
-            if params.rab_drop > 0.0
-                || params.rab_range_noise > 0.0
-                || params.rab_bearing_noise > 0.0
-            {
+            if rab_noise {
                 let mut keep = inbox_start;
                 for i in inbox_start..frame_inbox.len() {
                     if params.rab_drop > 0.0 && noise.random_bool(params.rab_drop.min(1.0)) {
@@ -893,7 +895,9 @@ impl Sim {
                 }
             }
             sighting_offsets[r + 1] = sightings.len() as u32;
-            frame_odometry[r] = odo[r];
+            if odometry {
+                frame_odometry[r] = odo[r];
+            }
 
             // Metrics seen from the sensor readings.
             let m = &mut metrics[r];

@@ -984,18 +984,25 @@ impl Sim {
                 }
             }
             let mut pushed = false;
-            for r in 0..self.n {
-                if !self.moved[r] {
+            let n = self.n;
+            let (pos, prev_pos) = (&mut self.pos[..n], &self.prev_pos[..n]);
+            let (moved, clear, pinned) = (
+                &mut self.moved[..n],
+                &self.clear[..n],
+                &mut self.pinned[..n],
+            );
+            for r in 0..n {
+                if !moved[r] {
                     continue;
                 }
-                self.moved[r] = false;
-                if self.clear[r] && (self.pos[r] - self.prev_pos[r]).length_squared() < free2 {
+                moved[r] = false;
+                if clear[r] && (pos[r] - prev_pos[r]).length_squared() < free2 {
                     continue;
                 }
-                let p = project_out_static(&self.world, self.pos[r], r0);
-                if p != self.pos[r] {
-                    self.pinned[r] = true;
-                    self.pos[r] = p;
+                let p = project_out_static(&self.world, pos[r], r0);
+                if p != pos[r] {
+                    pinned[r] = true;
+                    pos[r] = p;
                     pushed = true;
                 }
             }

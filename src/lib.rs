@@ -105,6 +105,10 @@
 //!   `atan2`, `exp`, `tanh`) goes through [`math`]'s wrappers over the pure-Rust `libm` crate,
 //!   never the platform's C library, so a trial is bit-identical on every platform that runs
 //!   Rust. Two stored digests (`tests/sim_determinism.rs`) pin it.
+//! - No result depends on how the simulator indexes space: the neighbour pass puts contact
+//!   pairs and messages in canonical order whatever the robot grid's cells
+//!   (`sim_determinism::robot_grid_cells_change_no_result`), and the static cell lists only
+//!   narrow what exact distance tests then decide.
 //! - The per-tick, per-robot loops allocate nothing: buffers live in the simulation and the
 //!   plan state and are reused (counting-allocator tests pin this for `sim`, `compile` and
 //!   `knowledge`).

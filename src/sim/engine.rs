@@ -178,21 +178,27 @@ fn near_range(params: &SimParams) -> Real {
     contact_range(params).max(2.0 * params.robot_radius + params.proximity_range)
 }
 
-/// Advances a differential-drive pose, heading as an angle, by one tick along the exact arc
-/// (dead reckoning; the true motion is [`integrate_dir`]).
+/// One tick of a differential drive along the exact arc: half the turn, rad, and the length
+/// of the arc's chord, m.
 ///
-/// NOTE: the displacement is the arc's chord, `v dt sinc(w dt / 2)` along the mid heading;
-/// sinc is a Taylor polynomial (error below 1e-8 relative for |w dt| < 1), so the step costs
-/// one `sin_cos`.
+/// NOTE: the displacement is the chord, `v dt sinc(w dt / 2)` along the mid heading; sinc is
+/// a Taylor polynomial (error below 1e-8 relative for |w dt| < 1).
 #[inline]
-fn integrate(p: Vec2, th: Real, vl: Real, vr: Real, base: Real, dt: Real) -> (Vec2, Real) {
+fn arc(vl: Real, vr: Real, base: Real, dt: Real) -> (Real, Real) {
     let v = 0.5 * (vl + vr);
     let w = (vr - vl) / base;
     let half = 0.5 * w * dt;
     let x2 = half * half;
     let sinc = 1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0));
+    (half, v * dt * sinc)
+}
+
+/// Advances a differential-drive pose, heading as an angle, by one tick along the exact arc
+/// ([`arc`]; dead reckoning, one `sin_cos`; the true motion is [`integrate_dir`]).
+#[inline]
+fn integrate(p: Vec2, th: Real, vl: Real, vr: Real, base: Real, dt: Real) -> (Vec2, Real) {
+    let (half, chord) = arc(vl, vr, base, dt);
     let (s, c) = crate::math::sin_cos(th + half);
-    let chord = v * dt * sinc;
     (
         Vec2::new(p.x + chord * c, p.y + chord * s),
         wrap_angle(th + 2.0 * half),
@@ -235,22 +241,17 @@ fn turn_sin_cos(x: Real) -> (Real, Real) {
 /// Advances a differential-drive pose, position and unit heading vector, by one tick along
 /// the exact arc.
 ///
-/// NOTE: the same arc as [`integrate`] (the chord `v dt sinc(w dt / 2)` along the mid
-/// heading), with the heading kept as a unit vector: the mid heading is the vector turned
+/// NOTE: the same arc as [`integrate`] ([`arc`]'s chord along the mid heading), with the
+/// heading kept as a unit vector: the mid heading is the vector turned
 /// by half the tick's angle, the new heading that turned again, so a step costs two small
 /// rotations and no `sin_cos` of a full angle (the sensors read the vector as it is). One
 /// Newton step for `1 / |d|` keeps the vector's length at 1 within `f32` rounding, however
 /// many ticks a trial runs.
 #[inline]
 fn integrate_dir(p: Vec2, dir: Vec2, vl: Real, vr: Real, base: Real, dt: Real) -> (Vec2, Vec2) {
-    let v = 0.5 * (vl + vr);
-    let w = (vr - vl) / base;
-    let half = 0.5 * w * dt;
-    let x2 = half * half;
-    let sinc = 1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0));
+    let (half, chord) = arc(vl, vr, base, dt);
     let (s, c) = turn_sin_cos(half);
     let mid = rotate(dir, c, s);
-    let chord = v * dt * sinc;
     let d = rotate(mid, c, s);
     (
         Vec2::new(p.x + chord * mid.x, p.y + chord * mid.y),

@@ -242,11 +242,11 @@ fn turn_sin_cos(x: Real) -> (Real, Real) {
 /// the exact arc.
 ///
 /// NOTE: the same arc as [`integrate`] ([`arc`]'s chord along the mid heading), with the
-/// heading kept as a unit vector: the mid heading is the vector turned
-/// by half the tick's angle, the new heading that turned again, so a step costs two small
-/// rotations and no `sin_cos` of a full angle (the sensors read the vector as it is). One
-/// Newton step for `1 / |d|` keeps the vector's length at 1 within `f32` rounding, however
-/// many ticks a trial runs.
+/// heading kept as a unit vector: the mid heading is the vector turned by half the tick's
+/// angle, the new heading that turned again, so a step costs two small rotations and no
+/// `sin_cos` of a full angle (the sensors read the vector as it is). One Newton step for
+/// `1 / |d|` keeps the vector's length at 1 within `f32` rounding, however many ticks a trial
+/// runs.
 #[inline]
 fn integrate_dir(p: Vec2, dir: Vec2, vl: Real, vr: Real, base: Real, dt: Real) -> (Vec2, Vec2) {
     let (half, chord) = arc(vl, vr, base, dt);
@@ -933,14 +933,15 @@ impl Sim {
     /// Separates overlapping bodies by position projection.
     ///
     /// NOTE: each round (until nothing overlaps by more than `CONTACT_SLOP` and no robot
-    /// touched static geometry, at most `contact_iterations` rounds) first separates every overlapping robot
-    /// pair along the centre line (Gauss-Seidel, pairs in a fixed order; split evenly, or
-    /// mostly on the free robot when the other has been pushed by a wall or cylinder this
-    /// tick), then projects every robot out of walls and cylinders. Static obstacles go last, so after
-    /// the step no robot overlaps a wall or cylinder (up to float rounding, about 1e-6 m)
-    /// unless two static bodies leave it less room than its diameter. Robot-robot overlap is
-    /// removed up to `CONTACT_SLOP` except in jams that need more rounds than the cap (see
-    /// the property test for the bound measured under random driving).
+    /// touched static geometry, at most `contact_iterations` rounds) first separates every
+    /// overlapping robot pair along the centre line (Gauss-Seidel, pairs in ascending order;
+    /// split evenly, or mostly on the free robot when the other has been pushed by a wall or
+    /// cylinder this tick), then projects every robot out of walls and cylinders. Static
+    /// obstacles go last, so after the step no robot overlaps a wall or cylinder (up to float
+    /// rounding, about 1e-6 m) unless two static bodies leave it less room than its diameter.
+    /// Robot-robot overlap is removed up to `CONTACT_SLOP` except in jams that need more
+    /// rounds than the cap (see the property test for the bound measured under random
+    /// driving).
     fn resolve_contacts(&mut self) {
         let r0 = self.params.robot_radius;
         let two_r2 = (2.0 * r0) * (2.0 * r0);

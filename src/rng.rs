@@ -51,7 +51,7 @@ pub fn derive(root: u64, path: &[u64]) -> Rng {
 /// draws (16 bits each): the IR noise of one robot and tick.
 ///
 /// NOTE: 16 bits per reading, not rand's 24-bit float per reading: four times fewer
-/// generator steps (the IR noise was a fifth of the sensing cost). 65536 levels across the
+/// generator steps (the IR noise was about a quarter of the sensing cost). 65536 levels across the
 /// noise band are finer than the e-puck's own readings (a 12-bit converter over the whole
 /// 0..1 range), and the odd numerators make the set symmetric about 0, so the noise has
 /// mean exactly 0. Every value is exact in `f32`.
@@ -82,7 +82,7 @@ mod tests {
     }
 
     #[test]
-    fn symmetric_units_take_every_level_once_per_16_bits() {
+    fn symmetric_units_are_the_16_bit_quarters_of_two_draws() {
         let mut rng = derive(3, &[9]);
         let mut check = rng.clone();
         let got = symmetric_units_8(&mut rng);
@@ -93,17 +93,13 @@ mod tests {
             assert_eq!(*v, (2.0 * k as f64 - 65535.0) as f32 / 65536.0);
         }
         assert_eq!(rng.next_u64(), check.next_u64(), "two draws taken");
-        // The extremes and the symmetry: level k and level 65535 - k are negatives.
-        let level = |k: i32| (2 * k - 65535) as f32 * (1.0 / 65536.0);
-        assert_eq!(level(0), -65535.0 / 65536.0);
-        assert_eq!(level(65535), 65535.0 / 65536.0);
-        for k in [0, 1, 12345, 32767] {
-            assert_eq!(level(k), -level(65535 - k));
-        }
         // Many draws: mean near 0, every value inside (-1, 1).
         let mut sum = 0.0f64;
         for _ in 0..20000 {
             for v in symmetric_units_8(&mut rng) {
+                // An odd multiple of 2^-16 inside (-1, 1): one of the 65536 symmetric levels.
+                let m = f64::from(v) * 65536.0;
+                assert!(m.fract() == 0.0 && (m as i64).rem_euclid(2) == 1, "{v}");
                 assert!(v > -1.0 && v < 1.0);
                 sum += f64::from(v);
             }

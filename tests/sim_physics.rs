@@ -479,14 +479,20 @@ fn placement_error_says_what_did_not_fit() {
     );
 }
 
+/// A 4 x 4 m arena with the target 0.5 m ahead of robot 0 (0.3 m to its edge) and robot 1
+/// facing away from it.
+fn crossing_scene() -> Scene {
+    Scene::new(4.0, 4.0)
+        .target(v(1.5, 1.0), 0.1)
+        .robot(1.0, 1.0, 0.0)
+        .robot(1.0, 3.0, PI)
+}
+
 #[test]
 fn run_stops_by_rule_and_reports_censoring() {
     use fcmsim::sim::StopRule;
     // Robot 0 drives onto the target 0.3 m ahead, robot 1 drives away from it.
-    let scene = Scene::new(4.0, 4.0)
-        .target(v(1.5, 1.0), 0.1)
-        .robot(1.0, 1.0, 0.0)
-        .robot(1.0, 3.0, PI);
+    let scene = crossing_scene();
     let mut c = Scripted::uniform(2, 0.1, 0.1);
     let mut sim = scene.sim(noiseless());
     let out = sim.run(&mut c, StopRule::FirstFound, 1000);
@@ -522,10 +528,7 @@ fn run_stops_by_rule_and_reports_censoring() {
 fn stop_rules_agree_with_the_frame_and_metrics_every_tick() {
     use fcmsim::sim::StopRule;
     // Robot 0 drives across the target and off it again; robot 1 never reaches it.
-    let scene = Scene::new(4.0, 4.0)
-        .target(v(1.5, 1.0), 0.1)
-        .robot(1.0, 1.0, 0.0)
-        .robot(1.0, 3.0, PI);
+    let scene = crossing_scene();
     let mut c = Scripted::uniform(2, 0.1, 0.1);
     let mut sim = scene.sim(noiseless());
     let (mut on, mut off_again) = (false, false);

@@ -578,6 +578,16 @@ fn bench_measures_any_graph_and_world() {
     assert_eq!(v["robots"], 3);
     assert_eq!(v["ticks"], 50);
     assert!(v["ns_per_robot_tick"].as_f64().unwrap() > 0.0);
+    // The thread's CPU time of the same loop: positive, and never more than its wall time
+    // (one thread; a little slack for the two clocks' reads).
+    if cfg!(unix) {
+        let (cpu, wall) = (v["cpu_s"].as_f64().unwrap(), v["wall_s"].as_f64().unwrap());
+        assert!(
+            cpu > 0.0 && cpu <= wall * 1.05 + 1e-4,
+            "cpu {cpu} s, wall {wall} s"
+        );
+        assert!(v["cpu_ns_per_robot_tick"].as_f64().unwrap() > 0.0);
+    }
     let workload = v["workload"].as_str().unwrap();
     assert!(
         workload.contains("semantic_search") && workload.contains("sim.proximity_noise=0.05"),

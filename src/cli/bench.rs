@@ -119,7 +119,8 @@ pub struct BenchArgs {
     repeat: u32,
     /// Output format (json keys: workload, robots, ticks, wall_s, robot_ticks_per_s,
     /// ns_per_robot_tick, repeats, best_ns_per_robot_tick, sim_bytes_per_robot,
-    /// messages_per_robot_tick).
+    /// messages_per_robot_tick, cpu_s, cpu_ns_per_robot_tick, best_cpu_ns_per_robot_tick;
+    /// the CPU keys are null where the platform has no per-thread CPU clock).
     #[arg(long, value_enum, default_value_t)]
     format: Format,
 }
@@ -137,6 +138,7 @@ impl BenchArgs {
         };
         let ticks = prepared.max_ticks.max(1);
         let mut walls = Vec::with_capacity(self.repeat as usize);
+        let mut cpus = Vec::with_capacity(self.repeat as usize);
         let mut bytes = 0.0;
         let mut messages = 0u64;
         for _ in 0..self.repeat {
@@ -145,22 +147,29 @@ impl BenchArgs {
                 .map_err(|e| Failure::failed(e.to_string()))?;
             // One warm-up tick grows the variable-length buffers before timing.
             sim.step(&mut controller);
-            let t0 = Instant::now();
+            let (t0, c0) = (Instant::now(), thread_cpu_seconds());
             for _ in 1..ticks {
                 sim.step(&mut controller);
             }
             walls.push(t0.elapsed().as_secs_f64());
+            if let (Some(c0), Some(c1)) = (c0, thread_cpu_seconds()) {
+                cpus.push(c1 - c0);
+            }
             bytes = sim.heap_bytes() as f64 / self.robots as f64;
             // Messages delivered on the last tick: the radio load at the end of the run.
             messages = sim.sensors().inbox.len() as u64;
         }
         walls.sort_by(f64::total_cmp);
+        cpus.sort_by(f64::total_cmp);
         let wall = walls[walls.len() / 2];
+        // Every run has a CPU time or none does (the clock exists or not).
+        let cpu = cpus.get(cpus.len() / 2).copied();
         let robot_ticks = (ticks - 1) * self.robots as u64;
         let ns_of = |w: f64| w * 1e9 / robot_ticks.max(1) as f64;
         let per_s = robot_ticks as f64 / wall.max(1e-12);
         let ns = ns_of(wall);
         let best = ns_of(walls[0]);
+        let (cpu_ns, best_cpu_ns) = (cpu.map(ns_of), cpus.first().copied().map(ns_of));
         let per_robot = messages as f64 / self.robots as f64;
         match self.format {
             Format::Json => println!(
@@ -170,6 +179,8 @@ impl BenchArgs {
                     "robot_ticks_per_s": per_s, "ns_per_robot_tick": ns,
                     "repeats": self.repeat, "best_ns_per_robot_tick": best,
                     "sim_bytes_per_robot": bytes, "messages_per_robot_tick": per_robot,
+                    "cpu_s": cpu, "cpu_ns_per_robot_tick": cpu_ns,
+                    "best_cpu_ns_per_robot_tick": best_cpu_ns,
                 })
             ),
             Format::Human => {
@@ -186,6 +197,13 @@ impl BenchArgs {
                 println!("ns per robot-tick   {ns:.1}");
                 if self.repeat > 1 {
                     println!("fastest run         {best:.1} ns per robot-tick");
+                }
+                if let (Some(cpu), Some(cpu_ns), Some(best_cpu_ns)) = (cpu, cpu_ns, best_cpu_ns) {
+                    println!("CPU time            {cpu:.3} s{runs}");
+                    println!("CPU ns / robot-tick {cpu_ns:.1}");
+                    if self.repeat > 1 {
+                        println!("least CPU run       {best_cpu_ns:.1} ns per robot-tick");
+                    }
                 }
                 println!("messages / robot    {per_robot:.2} received on the last tick");
                 println!("sim memory / robot  {bytes:.0} bytes");
@@ -307,4 +325,28 @@ impl BenchArgs {
     fn ticks(&self) -> u64 {
         self.seconds() as u64 * crate::math::TICKS_PER_SECOND as u64
     }
+}
+
+/// CPU time of the calling thread, in seconds; `None` where the platform has no such clock.
+///
+/// NOTE: the wall time of the stepping loop also counts the time the thread waited while
+/// other processes of the machine ran; its CPU time does not. On an idle machine the two
+/// agree. Neither sees a virtual machine's host giving the core to other guests (measured
+/// here: CPU time equal to wall time in runs 50% slower than others of the same binary), so
+/// on a VM compare binaries in interleaved rounds, or count instructions.
+#[cfg(unix)]
+fn thread_cpu_seconds() -> Option<f64> {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `clock_gettime` writes one `timespec` through a valid pointer to a local and
+    // reads nothing else; a failure returns -1 and leaves `ts` unread.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    (rc == 0).then(|| ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9)
+}
+
+#[cfg(not(unix))]
+fn thread_cpu_seconds() -> Option<f64> {
+    None
 }

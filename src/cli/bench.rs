@@ -343,7 +343,7 @@ fn thread_cpu_seconds() -> Option<f64> {
     // SAFETY: `clock_gettime` writes one `timespec` through a valid pointer to a local and
     // reads nothing else; a failure returns -1 and leaves `ts` unread.
     let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
-    (rc == 0).then(|| ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9)
+    (rc == 0).then_some(ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9)
 }
 
 #[cfg(not(unix))]

@@ -606,15 +606,28 @@ impl Slots<'_> {
                         let mut node = self.knowledge.node_mut(slot.index as usize);
                         let kvals = &mut self.kvals[cols];
                         for (r, (o, kv)) in out.iter_mut().zip(kvals).enumerate() {
-                            let inputs = KnowledgeInputs {
-                                sightings: frame.sightings(r),
-                                inbox: if messages { frame.inbox(r) } else { &[] },
-                                on_target: flag(on_target, &frame.on_target, r),
-                                on_gateway: flag(on_gateway, &frame.on_gateway, r),
+                            let Some(k) = node.as_deref_mut() else {
+                                *kv = KnowledgeValues::NONE;
+                                *o = kv.confidence;
+                                continue;
                             };
-                            match node.as_deref_mut() {
-                                Some(k) => k.step_into(r, &inputs, self.rng, kv),
-                                None => *kv = KnowledgeValues::NONE,
+                            let sightings = frame.sightings(r);
+                            let inbox = if messages { frame.inbox(r) } else { &[] };
+                            let on_target = flag(on_target, &frame.on_target, r);
+                            let on_gateway = flag(on_gateway, &frame.on_gateway, r);
+                            // `step_into` split in two here: its quiet tick without building
+                            // the inputs, else the rest with them.
+                            let heard = !sightings.is_empty() || !inbox.is_empty();
+                            if r >= k.robots() {
+                                *kv = KnowledgeValues::NONE;
+                            } else if !k.step_quiet(r, heard, on_target, on_gateway) {
+                                let inputs = KnowledgeInputs {
+                                    sightings,
+                                    inbox,
+                                    on_target,
+                                    on_gateway,
+                                };
+                                k.step_eventful(r, &inputs, self.rng, kv);
                             }
                             *o = kv.confidence;
                         }

@@ -307,21 +307,53 @@ impl SwarmKnowledge {
             *out = KnowledgeOutputs::NONE;
             return;
         }
-        // The common tick, decided before anything else is read: nothing in view, nothing
-        // received, no gateway edge, not standing on a target not yet found (which would
-        // not be an event when the node does not learn: that case takes the long way).
-        // Only the bookkeeping of the view and the gateway moves on.
-        if self.settled[robot]
-            && input.sightings.is_empty()
-            && input.inbox.is_empty()
-            && (!input.on_gateway || self.was_on_gateway[robot])
-            && (!input.on_target || self.found[robot])
-        {
-            self.was_on_gateway[robot] = input.on_gateway;
-            let w = self.blob_words;
-            copy_words(&mut self.seen[robot * w..(robot + 1) * w], None);
-            return;
+        let heard = !input.sightings.is_empty() || !input.inbox.is_empty();
+        if !self.step_quiet(robot, heard, input.on_target, input.on_gateway) {
+            self.step_eventful(robot, input, rng, out);
         }
+    }
+
+    /// The common tick of [`SwarmKnowledge::step_into`], decided before anything else is
+    /// read: nothing in view or received (`heard` false), no gateway edge, not standing on
+    /// a target not yet found (which would not be an event when the node does not learn:
+    /// that case takes the long way). Only the bookkeeping of the view and the gateway moves
+    /// on, and the outputs stay as they are. Returns whether the tick was quiet; if not,
+    /// nothing was changed and the tick is [`SwarmKnowledge::step_eventful`]'s.
+    ///
+    /// NOTE: public so that the plan evaluator takes the quiet tick without building the
+    /// inputs and calling `step_into` (seven robot-ticks in ten in four rooms).
+    #[inline(always)]
+    pub fn step_quiet(
+        &mut self,
+        robot: usize,
+        heard: bool,
+        on_target: bool,
+        on_gateway: bool,
+    ) -> bool {
+        let quiet = !heard
+            && robot < self.robots
+            && self.settled[robot]
+            && (!on_gateway || self.was_on_gateway[robot])
+            && (!on_target || self.found[robot]);
+        if quiet {
+            self.was_on_gateway[robot] = on_gateway;
+            let w = self.blob_words;
+            if let Some(seen) = self.seen.get_mut(robot * w..(robot + 1) * w) {
+                copy_words(seen, None);
+            }
+        }
+        quiet
+    }
+
+    /// [`SwarmKnowledge::step_into`] of a tick that [`SwarmKnowledge::step_quiet`] found
+    /// not quiet (`robot` is in range).
+    pub fn step_eventful(
+        &mut self,
+        robot: usize,
+        input: &KnowledgeInputs,
+        rng: &mut Rng,
+        out: &mut KnowledgeOutputs,
+    ) {
         // Track what is in view even without a model, so the bookkeeping is uniform.
         copy_words(&mut self.seen_now, None);
         for s in input.sightings {

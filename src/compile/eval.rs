@@ -146,6 +146,8 @@ pub struct PlanController {
     /// Per gate table row: the behaviour the trace rule picks from its winners (empty
     /// without a table; the scratch rows, `usize::MAX`, are picked tick by tick).
     row_behaviour: Vec<u16>,
+    /// Feedforward with one robot: [`feedforward_row`] instead of the swarm pass.
+    row_pass: bool,
 }
 
 /// NOTE: the trace rule: the top-level entry that won the left wheel, else the one that won
@@ -297,6 +299,7 @@ impl PlanController {
             row_behaviour,
             gate_small,
             gate_rep,
+            row_pass: robots == 1,
             landmarks,
             plan,
             state,
@@ -1079,6 +1082,53 @@ fn iterate<const MODE: u8>(
     row
 }
 
+/// A feedforward tick of a swarm of one robot: its row (node-major and robot-major agree
+/// when there is one robot), node by node in evaluation order. Returns the gate row.
+///
+/// NOTE: the same operations in the same order as the swarm's node-by-node pass: each
+/// computed node through [`combine_with`] (bit-identical to [`combine_swarm`], see there),
+/// each stateful or derived node through [`Slots::update`] and [`Slots::value`] (the same
+/// steps as [`Slots::eval_node`]), the gates through [`select_gates`] (the table row the
+/// swarm pass computes condition by condition, or the program). With one robot the random
+/// draws come in the same order too. What it saves is the swarm pass's fixed cost per node
+/// (a loop set-up per column, a few per edge), which a one-robot trial pays per robot-tick:
+/// 5510 to 2100 instructions per robot-tick in four rooms.
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+fn feedforward_row(
+    plan: &Plan,
+    sources: &[(usize, NodeKind, Real, Real)],
+    steps: &[usize],
+    gate_step: usize,
+    slots: &mut Slots<'_>,
+    vals: &mut [Real],
+    prev: &[Real],
+    gate_on: &mut [Real],
+    winner: &mut [u16],
+) -> usize {
+    read_sources(sources, slots.frame, 0, vals);
+    let split = gate_step.min(steps.len());
+    let mut row = usize::MAX;
+    for k in 0..=steps.len() {
+        if k == split {
+            row = select_gates(plan, &*vals, gate_on, winner);
+        }
+        let Some(&i) = steps.get(k) else {
+            break;
+        };
+        let node = &plan.nodes[i];
+        vals[i] = if node.kind.is_computed() {
+            let edges = &plan.edges[node.edge_start as usize..node.edge_end as usize];
+            let x = combine::<false>(node, edges, vals, prev, gate_mask(plan, row, gate_on));
+            clamp(node.activation.apply(x + node.bias), node.lo, node.hi)
+        } else {
+            slots.update(node.kind, 0, &*vals);
+            slots.value(node.kind, 0).unwrap_or(0.0)
+        };
+    }
+    row
+}
+
 impl Controller for PlanController {
     fn step(&mut self, sensors: &SensorFrame, out: &mut ActuatorFrame) {
         let robots = self.state.robots;
@@ -1158,6 +1208,19 @@ impl Controller for PlanController {
             }};
         }
         match plan.update {
+            UpdateRule::FeedForward if self.row_pass => {
+                rows[0] = feedforward_row(
+                    plan,
+                    &self.sources,
+                    &self.steps,
+                    self.gate_step,
+                    &mut slots,
+                    values,
+                    prev,
+                    &mut self.gate_on[..stride],
+                    &mut self.winner[..na],
+                );
+            }
             UpdateRule::FeedForward => {
                 read_sources_swarm(&self.sources, sensors, robots, values);
                 let split = self.gate_step.min(self.steps.len());
@@ -1336,5 +1399,77 @@ impl Controller for PlanController {
             }
         }
         self.state.tick += 1;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::compile::builder::{busy_frame, four_rooms_prior, semantic_search};
+    use crate::compile::compile;
+    use crate::knowledge::Hmm;
+    use crate::sim::frame::Sighting;
+    use crate::sim::spec::BlobId;
+
+    /// One robot: the row pass ([`feedforward_row`]) and the swarm pass give the same bits,
+    /// tick after tick: wheels, traces, broadcasts, every node value and the draws (the
+    /// random turns and the knowledge node's ties read the same generator).
+    #[test]
+    fn one_robot_row_pass_matches_the_swarm_pass() {
+        for knowledge in [false, true] {
+            let make = || {
+                let plan = compile(&semantic_search(knowledge)).expect("compiles");
+                let binding = if knowledge {
+                    let mut krng = crate::rng::derive(3, &[crate::rng::stream::KNOWLEDGE]);
+                    let hmm = Hmm::from_spec(&four_rooms_prior(), 4, &mut krng);
+                    KnowledgeBinding::new(Some(hmm), (0..4).map(Some).collect())
+                } else {
+                    KnowledgeBinding::none()
+                };
+                let rng = crate::rng::derive(9, &[0, 0, crate::rng::stream::CONTROLLER]);
+                PlanController::new(plan, binding, 1, rng)
+            };
+            let (mut row, mut swarm) = (make(), make());
+            assert!(row.row_pass, "one robot takes the row pass");
+            swarm.row_pass = false;
+            let mut frame = busy_frame(1);
+            let (mut a, mut b) = (ActuatorFrame::new(1), ActuatorFrame::new(1));
+            let mut differ = 0;
+            for tick in 0..5000usize {
+                // Obstacles, objects, the target and gateways come and go.
+                for (i, p) in frame.proximity.iter_mut().enumerate() {
+                    *p = ((tick * 7 + i * 13) % 23) as Real / 22.0;
+                }
+                frame.on_target[0] = tick % 97 < 3;
+                frame.on_gateway[0] = tick % 61 < 5;
+                frame.sightings.clear();
+                if tick % 9 < 4 {
+                    frame.sightings.push(Sighting {
+                        blob: BlobId((tick / 9 % 4) as u16),
+                        bearing: 0.0,
+                        distance: 0.3,
+                    });
+                }
+                frame.sighting_offsets = vec![0, frame.sightings.len() as u32];
+                row.step(&frame, &mut a);
+                swarm.step(&frame, &mut b);
+                let bits = |v: &[Real]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&a.left), bits(&b.left), "left wheel, tick {tick}");
+                assert_eq!(bits(&a.right), bits(&b.right), "right wheel, tick {tick}");
+                assert_eq!(a.behaviour, b.behaviour, "behaviour, tick {tick}");
+                assert_eq!(a.estimate, b.estimate, "estimate, tick {tick}");
+                assert_eq!(a.knows, b.knows, "knows, tick {tick}");
+                assert_eq!(a.broadcast, b.broadcast, "broadcast, tick {tick}");
+                let (sa, sb) = (row.state(), swarm.state());
+                assert_eq!(
+                    bits(&sa.values),
+                    bits(&sb.values),
+                    "node values, tick {tick}"
+                );
+                differ += (a.left[0] != a.right[0]) as usize;
+            }
+            // The graph turned (the wheels differed) on some ticks: the test saw behaviour.
+            assert!(differ > 100, "wheels differed on {differ} ticks");
+        }
     }
 }

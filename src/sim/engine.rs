@@ -516,7 +516,10 @@ impl Sim {
         c: &mut C,
         sink: &mut S,
     ) {
-        self.grid.rebuild(&self.pos);
+        // NOTE: one robot has no neighbours: no grid, no neighbour pass (see `sense`).
+        if self.n > 1 {
+            self.grid.rebuild(&self.pos);
+        }
         self.sense();
         c.step(&self.sensors, &mut self.act);
         let tick = self.tick;
@@ -607,6 +610,17 @@ impl Sim {
 
     /// Fills the sensor frame for every robot and updates the sensed metrics.
     fn sense(&mut self) {
+        if self.n == 1 {
+            self.sense_with::<true>();
+        } else {
+            self.sense_with::<false>();
+        }
+    }
+
+    /// [`Sim::sense`]; `SOLO`: the swarm is one robot, which has no neighbours (no robot grid
+    /// and no neighbour pass; a separate copy of the loop, so the branch costs the swarm's
+    /// loop nothing).
+    fn sense_with<const SOLO: bool>(&mut self) {
         let Sim {
             world,
             params,
@@ -692,7 +706,7 @@ impl Sim {
             let p = pos[r];
             let Vec2 { x: c, y: s } = dir[r];
             // NOTE: the grid was rebuilt from these positions at the start of the step.
-            let cell = if *shared_cells {
+            let cell = if *shared_cells && !SOLO {
                 grid.cell(r)
             } else {
                 index.dims.index(p)
@@ -705,7 +719,7 @@ impl Sim {
             let mut n_near_r = 0;
             let inbox_start = frame_inbox.len();
             let pairs_start = pairs.len();
-            grid.for_near_robot(r, |j| {
+            let visit = |j: usize| {
                 if j == r {
                     return;
                 }
@@ -736,7 +750,11 @@ impl Sim {
                 if j > r && d2 < contact2 {
                     pairs.push((r as u32, j as u32));
                 }
-            });
+            };
+            // One robot would visit only itself, which the pass skips.
+            if !SOLO {
+                grid.for_near_robot(r, visit);
+            }
             // NOTE: the grid visits robots by cell; contact pairs and messages are put in
             // order of the other robot, so no result depends on the grid's cells. (The IR
             // candidates need no order: each ray takes the minimum over all of them, and

@@ -367,6 +367,10 @@ impl SwarmKnowledge {
         let Some(hmm) = &self.hmm else {
             self.remember_seen(robot);
             *out = KnowledgeOutputs::NONE;
+            // Without a model the outputs are always NONE and a quiet tick's bookkeeping is
+            // this one's (an empty view remembered, the gateway flag moved on): later quiet
+            // ticks may take the short way.
+            self.settled[robot] = true;
             return;
         };
         let n = self.states;

@@ -43,7 +43,7 @@
 //! - [`compile`]: a `GraphModel` to a flat evaluation plan (nodes in evaluation order, incoming
 //!   edges in CSR form, all indexed by newtype ids; a gate program, tabulated, for selection
 //!   links; slots for stateful concepts) and the evaluator, [`compile::PlanController`], that
-//!   steps it for a whole swarm at once (one value buffer: node-major for feedforward plans, robot-major for iterative rules).
+//!   steps it for a whole swarm at once (one value buffer: node-major for feedforward plans, robot-major for iterative rules; a one-robot feedforward swarm goes node by node along its one row).
 //! - [`knowledge`]: the per-robot logic of the built-in knowledge concepts, in flat swarm
 //!   buffers: the HMM Room Confidence node (forward filter, learning, learned-object relay,
 //!   room-estimate sharing) and the landmark labelling node of the study's earlier method
@@ -109,6 +109,11 @@
 //!   pairs and messages in canonical order whatever the robot grid's cells
 //!   (`sim_determinism::robot_grid_cells_change_no_result`), and the static cell lists only
 //!   narrow what exact distance tests then decide.
+//! - A feedforward plan gives the same bits whichever pass evaluates it: the swarm pass (node
+//!   by node, each node for every robot) and the one-robot row pass compute a robot's values
+//!   with the same operations in the same order (`combine_swarm` and the row code's
+//!   `combine_with` are kept alike operation for operation; a unit test in `compile::eval`
+//!   compares the two passes tick by tick).
 //! - The per-tick, per-robot loops allocate nothing: buffers live in the simulation and the
 //!   plan state and are reused (counting-allocator tests pin this for `sim`, `compile` and
 //!   `knowledge`).

@@ -1092,7 +1092,7 @@ fn iterate<const MODE: u8>(
 /// swarm pass computes condition by condition, or the program). With one robot the random
 /// draws come in the same order too. What it saves is the swarm pass's fixed cost per node
 /// (a loop set-up per column, a few per edge), which a one-robot trial pays per robot-tick:
-/// 5510 to 3825 instructions per robot-tick in four rooms (callgrind).
+/// 5591 to 3825 instructions per robot-tick in four rooms (callgrind).
 #[allow(clippy::too_many_arguments)]
 #[inline(never)]
 fn feedforward_row(

@@ -618,20 +618,15 @@ impl Slots<'_> {
                             let inbox = if messages { frame.inbox(r) } else { &[] };
                             let on_target = flag(on_target, &frame.on_target, r);
                             let on_gateway = flag(on_gateway, &frame.on_gateway, r);
-                            // `step_into` split in two here: its quiet tick without building
-                            // the inputs, else the rest with them.
                             let heard = !sightings.is_empty() || !inbox.is_empty();
-                            if r >= k.robots() {
-                                *kv = KnowledgeValues::NONE;
-                            } else if !k.step_quiet(r, heard, on_target, on_gateway) {
-                                let inputs = KnowledgeInputs {
-                                    sightings,
-                                    inbox,
-                                    on_target,
-                                    on_gateway,
-                                };
-                                k.step_eventful(r, &inputs, self.rng, kv);
-                            }
+                            let inputs = || KnowledgeInputs {
+                                sightings,
+                                inbox,
+                                on_target,
+                                on_gateway,
+                            };
+                            let flags = (on_target, on_gateway);
+                            k.step_with(r, heard, flags, inputs, self.rng, kv);
                             *o = kv.confidence;
                         }
                     }

@@ -303,13 +303,33 @@ impl SwarmKnowledge {
         rng: &mut Rng,
         out: &mut KnowledgeOutputs,
     ) {
+        let heard = !input.sightings.is_empty() || !input.inbox.is_empty();
+        let (on_target, on_gateway) = (input.on_target, input.on_gateway);
+        self.step_with(robot, heard, (on_target, on_gateway), || *input, rng, out);
+    }
+
+    /// [`SwarmKnowledge::step_into`] with the inputs built only when the tick is not quiet:
+    /// `heard` says whether anything is in view or in the inbox, `flags` are the inputs'
+    /// `(on_target, on_gateway)`, and `input` builds the rest.
+    ///
+    /// NOTE: the plan evaluator steps every robot so: a quiet tick (seven calls in ten on
+    /// the learning swarm's first 1000 s, see `step_into`) then skips building the inputs
+    /// and the call that takes them (four rooms, 40 robots: 1344 to 1304 instructions per
+    /// robot-tick).
+    #[inline(always)]
+    pub fn step_with<'a>(
+        &mut self,
+        robot: usize,
+        heard: bool,
+        (on_target, on_gateway): (bool, bool),
+        input: impl FnOnce() -> KnowledgeInputs<'a>,
+        rng: &mut Rng,
+        out: &mut KnowledgeOutputs,
+    ) {
         if robot >= self.robots {
             *out = KnowledgeOutputs::NONE;
-            return;
-        }
-        let heard = !input.sightings.is_empty() || !input.inbox.is_empty();
-        if !self.step_quiet(robot, heard, input.on_target, input.on_gateway) {
-            self.step_eventful(robot, input, rng, out);
+        } else if !self.step_quiet(robot, heard, on_target, on_gateway) {
+            self.step_eventful(robot, &input(), rng, out);
         }
     }
 
@@ -319,17 +339,8 @@ impl SwarmKnowledge {
     /// that case takes the long way). Only the bookkeeping of the view and the gateway moves
     /// on, and the outputs stay as they are. Returns whether the tick was quiet; if not,
     /// nothing was changed and the tick is [`SwarmKnowledge::step_eventful`]'s.
-    ///
-    /// NOTE: public so that the plan evaluator takes the quiet tick without building the
-    /// inputs and calling `step_into` (seven robot-ticks in ten in four rooms).
     #[inline(always)]
-    pub fn step_quiet(
-        &mut self,
-        robot: usize,
-        heard: bool,
-        on_target: bool,
-        on_gateway: bool,
-    ) -> bool {
+    fn step_quiet(&mut self, robot: usize, heard: bool, on_target: bool, on_gateway: bool) -> bool {
         let quiet = !heard
             && robot < self.robots
             && self.settled[robot]
@@ -347,7 +358,7 @@ impl SwarmKnowledge {
 
     /// [`SwarmKnowledge::step_into`] of a tick that [`SwarmKnowledge::step_quiet`] found
     /// not quiet (`robot` is in range).
-    pub fn step_eventful(
+    fn step_eventful(
         &mut self,
         robot: usize,
         input: &KnowledgeInputs,

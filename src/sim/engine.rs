@@ -705,7 +705,8 @@ impl Sim {
         for r in 0..n {
             let p = pos[r];
             let Vec2 { x: c, y: s } = dir[r];
-            // NOTE: the grid was rebuilt from these positions at the start of the step.
+            // NOTE: the grid was rebuilt from these positions at the start of the step (not
+            // for one robot, `SOLO`).
             let cell = if *shared_cells && !SOLO {
                 grid.cell(r)
             } else {

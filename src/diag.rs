@@ -374,11 +374,19 @@ pub const MAX_LABEL_CHARS: usize = 200;
 /// Characters of context kept on each side of the span on an excerpt of a long line.
 const EXCERPT_CONTEXT: usize = 60;
 
-/// A diagnostic bound to its source, in the shape miette wants.
+/// A diagnostic bound to its source, in the shape miette wants. With `note`, it is the note
+/// that shows the diagnostic's labels in another file: that headline, without code or help.
 struct Report<'a> {
     diag: &'a Diagnostic,
+    note: Option<&'a str>,
     source: Excerpt<'a>,
     labels: Vec<miette::LabeledSpan>,
+}
+
+impl Report<'_> {
+    fn message(&self) -> &str {
+        self.note.unwrap_or(&self.diag.message)
+    }
 }
 
 /// The text miette reads: a file (or an excerpt of one of its lines), answering every
@@ -442,13 +450,13 @@ impl miette::SourceCode for Excerpt<'_> {
 
 impl fmt::Debug for Report<'_> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.diag.message)
+        f.write_str(self.message())
     }
 }
 
 impl fmt::Display for Report<'_> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.diag.message)
+        f.write_str(self.message())
     }
 }
 
@@ -456,19 +464,27 @@ impl std::error::Error for Report<'_> {}
 
 impl miette::Diagnostic for Report<'_> {
     fn code<'b>(&'b self) -> Option<Box<dyn fmt::Display + 'b>> {
-        Some(Box::new(self.diag.code))
+        match self.note {
+            Some(_) => None,
+            None => Some(Box::new(self.diag.code)),
+        }
     }
     fn severity(&self) -> Option<miette::Severity> {
-        Some(match self.diag.severity {
-            Severity::Error => miette::Severity::Error,
-            Severity::Warning => miette::Severity::Warning,
+        Some(match (self.note, self.diag.severity) {
+            (Some(_), _) => miette::Severity::Advice,
+            (None, Severity::Error) => miette::Severity::Error,
+            (None, Severity::Warning) => miette::Severity::Warning,
         })
     }
     fn help<'b>(&'b self) -> Option<Box<dyn fmt::Display + 'b>> {
-        self.diag
-            .help
-            .as_ref()
-            .map(|h| Box::new(h) as Box<dyn fmt::Display>)
+        match self.note {
+            Some(_) => None,
+            None => self
+                .diag
+                .help
+                .as_ref()
+                .map(|h| Box::new(h) as Box<dyn fmt::Display>),
+        }
     }
     fn source_code(&self) -> Option<&dyn miette::SourceCode> {
         Some(&self.source)
@@ -512,19 +528,63 @@ fn chars_from(text: &str, from: usize, n: usize, forward: bool, lo: usize, hi: u
 }
 
 /// Renders `diag` as miette draws it: the message, the file with line and column, the source
-/// lines with labelled spans, and the help. Never panics, whatever the spans and lines: a
-/// label on a line longer than [`MAX_RENDERED_LINE`] is drawn on an excerpt of that line.
+/// lines with labelled spans, and the help; then, for each other file that a secondary label
+/// points into (an import, a first definition), a note with that file's labels, headed by the
+/// first one's message. Never panics, whatever the spans and lines: a label on a line longer
+/// than [`MAX_RENDERED_LINE`] is drawn on an excerpt of that line.
 pub fn render(diag: &Diagnostic, sources: &SourceMap, options: RenderOptions) -> String {
-    let file = sources.get(diag.primary.span.file);
+    let theme = if options.color {
+        miette::GraphicalTheme::unicode()
+    } else {
+        miette::GraphicalTheme::unicode_nocolor()
+    };
+    let handler = miette::GraphicalReportHandler::new_themed(theme).with_width(options.width);
+    let home = file_id(diag);
+    let in_file = |f: FileId| diag.secondary.iter().filter(move |l| l.span.file == f);
+    let labels: Vec<&Label> = std::iter::once(&diag.primary)
+        .chain(in_file(home))
+        .collect();
+    let mut out = render_labels(diag, None, &labels, sources, &handler);
+    let mut others: Vec<FileId> = Vec::new();
+    for l in &diag.secondary {
+        if l.span.file != home && !others.contains(&l.span.file) {
+            others.push(l.span.file);
+        }
+    }
+    for f in others {
+        let labels: Vec<&Label> = in_file(f).collect();
+        let Some(note) = labels.first().map(|l| l.message.as_str()) else {
+            continue;
+        };
+        out.push_str(&render_labels(diag, Some(note), &labels, sources, &handler));
+    }
+    out
+}
+
+/// One report of `diag`: `labels` (all in one file, the first drawn as primary) under the
+/// diagnostic's message, or under `note` (see [`Report`]).
+fn render_labels(
+    diag: &Diagnostic,
+    note: Option<&str>,
+    labels: &[&Label],
+    sources: &SourceMap,
+    handler: &miette::GraphicalReportHandler,
+) -> String {
+    let Some(&first) = labels.first() else {
+        return String::new();
+    };
+    let file = sources.get(first.span.file);
     let text: &str = &file.text;
     let lines = file.lines();
-    let in_file: Vec<&Label> = std::iter::once(&diag.primary)
-        .chain(
-            diag.secondary
-                .iter()
-                .filter(|l| l.span.file == file_id(diag)),
-        )
-        .collect();
+    let in_file = labels;
+    // A note's headline is its first label's message: not drawn a second time.
+    fn label_text<'l>(note: Option<&str>, l: &'l Label, i: usize) -> &'l str {
+        if note.is_some() && i == 0 {
+            ""
+        } else {
+            &l.message
+        }
+    }
     // A line is too long to draw if it, or a line next to it (drawn as context), is long.
     let too_long = |offset: usize| {
         let l = lines.line_of(offset);
@@ -539,21 +599,23 @@ pub fn render(diag: &Diagnostic, sources: &SourceMap, options: RenderOptions) ->
         let (s, e) = (l.span.start as usize, l.span.end as usize);
         s <= text.len() && e <= text.len() && (too_long(s) || too_long(e))
     });
-    let theme = if options.color {
-        miette::GraphicalTheme::unicode()
-    } else {
-        miette::GraphicalTheme::unicode_nocolor()
-    };
-    let handler = miette::GraphicalReportHandler::new_themed(theme).with_width(options.width);
     let mut out = String::new();
     if !long {
         let labels = in_file
             .iter()
             .enumerate()
-            .map(|(i, l)| labeled(&l.message, i == 0, l.span.start as usize, l.span.len()))
+            .map(|(i, l)| {
+                labeled(
+                    label_text(note, l, i),
+                    i == 0,
+                    l.span.start as usize,
+                    l.span.len(),
+                )
+            })
             .collect();
         let report = Report {
             diag,
+            note,
             source: Excerpt {
                 name: &file.name,
                 text,
@@ -569,7 +631,7 @@ pub fn render(diag: &Diagnostic, sources: &SourceMap, options: RenderOptions) ->
     }
     // An excerpt of the primary span's line: the span (cut to MAX_LABEL_CHARS) with
     // EXCERPT_CONTEXT characters on each side; secondary labels inside the window are kept.
-    let p = diag.primary.span;
+    let p = first.span;
     let ps = floor_boundary(text, p.start as usize);
     let line = lines.line_of(ps);
     let (ls, le) = lines.line_range(line, text);
@@ -582,7 +644,12 @@ pub fn render(diag: &Diagnostic, sources: &SourceMap, options: RenderOptions) ->
     let suffix = if b < le { "…" } else { "" };
     let excerpt = format!("{prefix}{}{suffix}", &text[a..b]);
     let shift = |i: usize| i - a + prefix.len();
-    let mut labels = vec![labeled(&diag.primary.message, true, shift(ps), pe - ps)];
+    let mut labels = vec![labeled(
+        label_text(note, first, 0),
+        true,
+        shift(ps),
+        pe - ps,
+    )];
     for l in in_file.iter().skip(1) {
         let (s, e) = (l.span.start as usize, l.span.end as usize);
         if s >= a && e <= b && text.is_char_boundary(s) && text.is_char_boundary(e) {
@@ -593,6 +660,7 @@ pub fn render(diag: &Diagnostic, sources: &SourceMap, options: RenderOptions) ->
     let col_base = text[ls..a].chars().count() - prefix.chars().count();
     let report = Report {
         diag,
+        note,
         source: Excerpt {
             name: &file.name,
             text: &excerpt,
@@ -765,6 +833,38 @@ mod tests {
         assert!(out.contains("…aaaa"), "{out}");
         assert!(out.contains("here"), "{out}");
         assert!(out.lines().all(|l| l.chars().count() < 200), "{out}");
+    }
+
+    #[test]
+    fn labels_in_other_files_are_drawn_in_a_note_per_file() {
+        let mut sources = SourceMap::new();
+        let a = sources.add("a.fcm", "graph g {\n    x -> y : 1\n}\n");
+        let b = sources.add("b.fcm", "import \"a.fcm\"\n\ngraph g {\n}\n");
+        let c = sources.add("c.fcm", "\n\n\n\n\n// g\n");
+        let diag = Diagnostic::error("duplicate-definition", Span::new(a, 6, 7), "defined twice")
+            .with_label("second definition")
+            .with_secondary(Span::new(b, 22, 23), "first definition")
+            .with_secondary(Span::new(c, 8, 9), "mentioned here")
+            .with_secondary(Span::new(b, 7, 14), "imported here")
+            .with_help("rename one of them");
+        let out = render(&diag, &sources, RenderOptions::default());
+        // The diagnostic in its own file, then one note per other file, in label order.
+        let (main, notes) = out.split_once("☞ first definition").unwrap_or_default();
+        assert!(
+            main.contains("a.fcm:1:7") && main.contains("second definition"),
+            "{out}"
+        );
+        assert!(main.contains("help: rename one of them"), "{out}");
+        assert!(!main.contains("b.fcm") && !main.contains("c.fcm"), "{out}");
+        let (b_note, c_note) = notes.split_once("☞ mentioned here").unwrap_or_default();
+        assert!(
+            b_note.contains("b.fcm:3:7") && b_note.contains("imported here"),
+            "{out}"
+        );
+        assert!(c_note.contains("c.fcm:6:4"), "{out}");
+        // A note has no code and no help of its own.
+        assert_eq!(out.matches("duplicate-definition").count(), 1, "{out}");
+        assert_eq!(out.matches("help:").count(), 1, "{out}");
     }
 
     #[test]

@@ -807,7 +807,13 @@ fn combine<const RESCALE: bool>(
 /// edge, a term `w * v` times its mask), so both give bit-identical values; an ungated
 /// edge skips the multiplication by 1, which is exact. Each edge is one pass over a
 /// column, which the compiler vectorises.
-#[inline(always)]
+///
+/// NOTE: not inlined. As a function of its own its slices are arguments, which Rust tells
+/// the compiler do not overlap, so each edge's loop drops the run-time test of whether `out`
+/// overlaps the columns it reads (inlined, the compiler loses that). The call costs less
+/// than the tests: 1704 to 1686 instructions per robot-tick at 10 robots in four rooms,
+/// 1297 to 1294 at 40 (callgrind). The operations are the same, so are the bits.
+#[inline(never)]
 fn combine_swarm(
     node: &PlanNode,
     edges: &[PlanEdge],

@@ -13,6 +13,7 @@
 //! pure function of its seed.
 
 use crate::check::model::{Activation, Combine, UpdateRule};
+use crate::compile::gate::GateTable;
 use crate::compile::hmm_slot::{
     KnowledgeBinding, KnowledgeInputs, KnowledgeRuntime, KnowledgeValues,
 };
@@ -965,7 +966,12 @@ fn read_sources(
 
 /// Writes every robot's sensor and stream readings into the node-major `values`, source by
 /// source.
-#[inline(always)]
+///
+/// NOTE: not inlined, for the reason [`combine_swarm`] is not (`values` is an argument the
+/// compiler knows overlaps none of the frame's arrays), and so that the set-up of its loops
+/// is not hoisted into the plan's step: 1686 to 1677 instructions per robot-tick at 10 robots
+/// in four rooms, 1758 to 1745 in the learning swarm (callgrind).
+#[inline(never)]
 fn read_sources_swarm(
     sources: &[(usize, NodeKind, Real, Real)],
     f: &SensorFrame,
@@ -1005,6 +1011,68 @@ fn select_gates<V: Vals + ?Sized>(
     winner.fill(u16::MAX);
     run_gate_program(&plan.program, |n| vals.at(n) > 0.5, gate_on, winner);
     usize::MAX
+}
+
+/// Feedforward, tabulated gates: every robot's table row from the conditions' columns in
+/// the node-major `values`, then every gate's mask column gathered from the table into `gate_cols`
+/// (`gate_rep`: gates whose column another gate's equals, which are read from that one;
+/// `gate_small`: each gate's own column of a small table).
+///
+/// NOTE: not inlined, as [`combine_swarm`] is not: the rows and the gate columns are
+/// arguments the compiler knows do not overlap, so its loops need no run-time overlap tests.
+#[inline(never)]
+fn gate_columns(
+    t: &GateTable,
+    values: &[Real],
+    rows: &mut [usize],
+    gate_cols: &mut [Real],
+    (gate_rep, gate_small): (&[usize], &[[Real; SMALL_ROWS]]),
+) {
+    let robots = rows.len();
+    let col = |n: NodeId| column(values, n.0 as usize, robots);
+    // The same row index as `select_gates`, condition by condition. The first condition
+    // writes the rows, the others add their bit (no `fill(0)` first: a call to `memset` for
+    // a few words).
+    match t.conditions.split_first() {
+        Some((&c, rest)) => {
+            for (row, &v) in rows.iter_mut().zip(col(c)) {
+                *row = (v > 0.5) as usize;
+            }
+            for (bit, &c) in rest.iter().enumerate() {
+                for (row, &v) in rows.iter_mut().zip(col(c)) {
+                    *row |= ((v > 0.5) as usize) << (bit + 1);
+                }
+            }
+        }
+        None => rows.fill(0),
+    }
+    // Gate by gate, a gather from the table (no stores that alias the table, so no reloads
+    // or bounds checks per value).
+    let (table, stride) = (&t.gates[..], t.stride);
+    let cols = gate_cols.chunks_exact_mut(robots.max(1));
+    let copy = |g: usize| gate_rep.get(g).is_some_and(|&h| h != g);
+    if gate_small.is_empty() {
+        for (g, col) in cols.enumerate() {
+            if copy(g) {
+                continue;
+            }
+            let Some(gcol) = table.get(g..) else { break };
+            for (o, &row) in col.iter_mut().zip(rows.iter()) {
+                *o = gcol.get(row * stride).copied().unwrap_or(1.0);
+            }
+        }
+    } else {
+        // The same values from the gate's own column of the table (`gate_small`); the last
+        // column, all 1, never changes.
+        for (g, (col, tg)) in cols.zip(gate_small).enumerate() {
+            if copy(g) {
+                continue;
+            }
+            for (o, &row) in col.iter_mut().zip(rows.iter()) {
+                *o = tg[row % SMALL_ROWS];
+            }
+        }
+    }
 }
 
 /// The gate mask for `row` (a table row, or the scratch when `usize::MAX`).
@@ -1229,52 +1297,13 @@ impl Controller for PlanController {
                     if k == split {
                         // Choose every robot's row, then lay the masks out by gate.
                         if let Some(t) = &plan.gate_table {
-                            // The same row index as `select_gates`, condition by condition.
-                            // The first condition writes the rows, the others add their bit (no
-                            // `fill(0)` first: a call to `memset` for a few words).
-                            match t.conditions.split_first() {
-                                Some((c, rest)) => {
-                                    let col = column(values, c.0 as usize, robots);
-                                    for (row, &v) in rows.iter_mut().zip(col) {
-                                        *row = (v > 0.5) as usize;
-                                    }
-                                    for (bit, c) in rest.iter().enumerate() {
-                                        let col = column(values, c.0 as usize, robots);
-                                        for (row, &v) in rows.iter_mut().zip(col) {
-                                            *row |= ((v > 0.5) as usize) << (bit + 1);
-                                        }
-                                    }
-                                }
-                                None => rows.fill(0),
-                            }
-                            // Gate by gate, a gather from the table (no stores that
-                            // alias the table, so no reloads or bounds checks per value).
-                            let (table, stride) = (&t.gates[..], t.stride);
-                            let cols = self.gate_cols.chunks_exact_mut(robots);
-                            let rep = &self.gate_rep[..];
-                            let copy = |g: usize| rep.get(g).is_some_and(|&h| h != g);
-                            if self.gate_small.is_empty() {
-                                for (g, col) in cols.enumerate() {
-                                    if copy(g) {
-                                        continue;
-                                    }
-                                    let Some(gcol) = table.get(g..) else { break };
-                                    for (o, &row) in col.iter_mut().zip(rows.iter()) {
-                                        *o = gcol.get(row * stride).copied().unwrap_or(1.0);
-                                    }
-                                }
-                            } else {
-                                // The same values from the gate's own column of the table
-                                // (`gate_small`); the last column, all 1, never changes.
-                                for (g, (col, tg)) in cols.zip(&self.gate_small).enumerate() {
-                                    if copy(g) {
-                                        continue;
-                                    }
-                                    for (o, &row) in col.iter_mut().zip(rows.iter()) {
-                                        *o = tg[row % SMALL_ROWS];
-                                    }
-                                }
-                            }
+                            gate_columns(
+                                t,
+                                values,
+                                rows,
+                                &mut self.gate_cols,
+                                (&self.gate_rep, &self.gate_small),
+                            );
                         } else {
                             for (r, row) in rows.iter_mut().enumerate() {
                                 let gate_on = &mut self.gate_on[r * stride..(r + 1) * stride];

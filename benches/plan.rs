@@ -18,15 +18,18 @@ fn main() {
     divan::main();
 }
 
-/// `model` compiled into a controller of [`ROBOTS`] robots.
+/// `model` compiled into a controller of [`ROBOTS`] robots, as an experiment's trial runs it
+/// (without the nodes nothing reads: [`PlanController::skip_unread`]).
 fn controller(model: &GraphModel, knowledge: KnowledgeBinding) -> PlanController {
     let plan = compile(model).expect("compiles");
-    PlanController::new(
+    let mut ctl = PlanController::new(
         plan,
         knowledge,
         ROBOTS,
         rng::derive(1, &[0, 0, rng::stream::CONTROLLER]),
-    )
+    );
+    ctl.skip_unread();
+    ctl
 }
 
 /// Times one step of `ctl` on the busy frame.

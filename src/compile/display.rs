@@ -170,6 +170,20 @@ pub fn render_plan(plan: &Plan) -> String {
     if feedforward && plan.gate_at as usize == plan.len() {
         let _ = writeln!(w, "  -- gate program runs here --");
     }
+    if feedforward {
+        let read = plan.read_nodes();
+        let unread: Vec<&str> = (0..plan.len())
+            .filter(|&i| !read[i] && plan.nodes[i].kind != crate::compile::plan::NodeKind::One)
+            .map(|i| plan.name(NodeId(i as u32)))
+            .collect();
+        if !unread.is_empty() {
+            let _ = writeln!(
+                w,
+                "  unread, so not computed in runs (traces compute them): {}",
+                unread.join(", ")
+            );
+        }
+    }
 
     let _ = writeln!(w, "\nactuators:");
     for (i, a) in plan.actuators.iter().enumerate() {

@@ -309,6 +309,30 @@ impl PlanController {
         }
     }
 
+    /// From now on, a feedforward plan computes only the nodes its tick reads
+    /// ([`Plan::read_nodes`]); the others keep the value 0 in [`SwarmState`]. For a run whose
+    /// product is the robots' results, not the nodes' values (an experiment's trials, the
+    /// bench), not for a trace that records concepts. Iterative rules compute every node.
+    ///
+    /// NOTE: what is left out is read by nothing that is computed, and computing a node has
+    /// no other effect (stateful nodes, the only ones that change state or draw random
+    /// numbers, are always read), so every robot's wheels, broadcasts and knowledge are the
+    /// same bits. The study's graphs leave out five or six of their nodes: three unused
+    /// outputs of the knowledge node, the walking phase of the pace timer and the camera and
+    /// inbox counts (the knowledge node reads sightings and messages from the frame);
+    /// `fcmsim plan` lists them.
+    pub fn skip_unread(&mut self) {
+        if !self.state.node_major {
+            return;
+        }
+        let read = self.plan.read_nodes();
+        let is_read = |i: usize| read.get(i).copied().unwrap_or(true);
+        self.steps.retain(|&i| is_read(i));
+        self.sources.retain(|s| is_read(s.0));
+        let gate_at = self.plan.gate_at as usize;
+        self.gate_step = self.steps.iter().filter(|&&i| i < gate_at).count();
+    }
+
     /// The compiled plan.
     pub fn plan(&self) -> &Plan {
         &self.plan
@@ -1499,6 +1523,88 @@ mod tests {
                 differ += (a.left[0] != a.right[0]) as usize;
             }
             // The graph turned (the wheels differed) on some ticks: the test saw behaviour.
+            assert!(differ > 100, "wheels differed on {differ} ticks");
+        }
+    }
+
+    /// Leaving out the nodes nobody reads ([`PlanController::skip_unread`]) changes no
+    /// output and no read node's value, tick after tick, for one robot (the row pass) and for
+    /// a swarm, with and without the knowledge node; and it leaves out what it should.
+    #[test]
+    fn skipping_unread_nodes_changes_no_output() {
+        for (knowledge, robots) in [(false, 1), (true, 1), (false, 5), (true, 5)] {
+            let make = || {
+                let plan = compile(&semantic_search(knowledge)).expect("compiles");
+                let binding = if knowledge {
+                    let mut krng = crate::rng::derive(3, &[crate::rng::stream::KNOWLEDGE]);
+                    let hmm = Hmm::from_spec(&four_rooms_prior(), 4, &mut krng);
+                    KnowledgeBinding::new(Some(hmm), (0..4).map(Some).collect())
+                } else {
+                    KnowledgeBinding::none()
+                };
+                let rng = crate::rng::derive(9, &[0, 0, crate::rng::stream::CONTROLLER]);
+                PlanController::new(plan, binding, robots, rng)
+            };
+            let (mut all, mut read) = (make(), make());
+            read.skip_unread();
+            let plan = all.plan().clone();
+            let is_read = plan.read_nodes();
+            let skipped: Vec<&str> = (0..plan.len())
+                .filter(|&i| !is_read[i])
+                .map(|i| plan.name(NodeId(i as u32)))
+                .collect();
+            let want: &[&str] = if knowledge {
+                &[
+                    "sightings",
+                    "room.confidence",
+                    "room.state",
+                    "room.knows",
+                    "pace.walk",
+                ]
+            } else {
+                &["sightings", "pace.walk"]
+            };
+            assert_eq!(skipped, want, "knowledge {knowledge}");
+            assert!(read.steps.len() < all.steps.len() && read.sources.len() < all.sources.len());
+            let mut frame = busy_frame(robots);
+            let (mut a, mut b) = (ActuatorFrame::new(robots), ActuatorFrame::new(robots));
+            let mut differ = 0;
+            for tick in 0..5000usize {
+                for (i, p) in frame.proximity.iter_mut().enumerate() {
+                    *p = ((tick * 7 + i * 13) % 23) as Real / 22.0;
+                }
+                frame.sightings.clear();
+                frame.sighting_offsets = vec![0];
+                for r in 0..robots {
+                    frame.on_target[r] = (tick + 11 * r) % 97 < 3;
+                    frame.on_gateway[r] = (tick + 7 * r) % 61 < 5;
+                    if (tick + r) % 9 < 4 {
+                        frame.sightings.push(Sighting {
+                            blob: BlobId(((tick + r) / 9 % 4) as u16),
+                            bearing: 0.0,
+                            distance: 0.3,
+                        });
+                    }
+                    frame.sighting_offsets.push(frame.sightings.len() as u32);
+                }
+                all.step(&frame, &mut a);
+                read.step(&frame, &mut b);
+                let bits = |v: &[Real]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&a.left), bits(&b.left), "left wheel, tick {tick}");
+                assert_eq!(bits(&a.right), bits(&b.right), "right wheel, tick {tick}");
+                assert_eq!(a.behaviour, b.behaviour, "behaviour, tick {tick}");
+                assert_eq!(a.estimate, b.estimate, "estimate, tick {tick}");
+                assert_eq!(a.knows, b.knows, "knows, tick {tick}");
+                assert_eq!(a.broadcast, b.broadcast, "broadcast, tick {tick}");
+                for (i, _) in is_read.iter().enumerate().filter(|r| *r.1) {
+                    for r in 0..robots {
+                        let node = NodeId(i as u32);
+                        let (x, y) = (all.state().value(r, node), read.state().value(r, node));
+                        assert_eq!(x.to_bits(), y.to_bits(), "node {i} robot {r}, tick {tick}");
+                    }
+                }
+                differ += (a.left[0] != a.right[0]) as usize;
+            }
             assert!(differ > 100, "wheels differed on {differ} ticks");
         }
     }

@@ -362,6 +362,86 @@ impl Plan {
             _ => None,
         })
     }
+
+    /// Per node, whether the plan's own tick reads its value: the actuators; every stateful
+    /// node (it steps each tick, whatever reads it: its state and its random draws go on);
+    /// the nodes the gates test; the nodes a stateful node's step reads (a timer's phase
+    /// lengths, a random node's bounds, a latch's or counter's inputs, a knowledge or landmark
+    /// node's flag bindings); and, from those, every node an edge into a read node comes
+    /// from. The rest (an output of a knowledge node nobody uses, a sensor only there for
+    /// the traces) change nothing the robots do.
+    ///
+    /// NOTE: this must name every node value that the evaluator (`compile::eval`) reads; a
+    /// step that starts reading another node's value adds it here.
+    pub fn read_nodes(&self) -> Vec<bool> {
+        let mut read = vec![false; self.len()];
+        let mut mark = |n: NodeId| {
+            if let Some(r) = read.get_mut(n.0 as usize) {
+                *r = true;
+            }
+        };
+        for a in &self.actuators {
+            mark(a.node);
+        }
+        for op in &self.program {
+            if let GateOp::JumpUnless { node, .. } = op {
+                mark(*node);
+            }
+        }
+        if let Some(t) = &self.gate_table {
+            t.conditions.iter().copied().for_each(&mut mark);
+        }
+        let operand = |o: PlanOperand, mark: &mut dyn FnMut(NodeId)| {
+            if let PlanOperand::Node(n) = o {
+                mark(n);
+            }
+        };
+        for s in &self.slots {
+            mark(s.node);
+            match &s.kind {
+                SlotKind::Timer(t) => t.phases.iter().for_each(|p| operand(p.1, &mut mark)),
+                SlotKind::Random(r) => {
+                    operand(r.lo, &mut mark);
+                    operand(r.hi, &mut mark);
+                }
+                SlotKind::Latch(l) => {
+                    mark(l.set);
+                    l.reset.into_iter().for_each(&mut mark);
+                }
+                SlotKind::Counter(c) => {
+                    mark(c.input);
+                    c.reset.into_iter().for_each(&mut mark);
+                }
+                SlotKind::Knowledge(k) => {
+                    k.on_target.into_iter().for_each(&mut mark);
+                    k.on_gateway.into_iter().for_each(&mut mark);
+                }
+                SlotKind::Landmarks(l) => {
+                    l.on_target.into_iter().for_each(&mut mark);
+                    l.turn.into_iter().for_each(&mut mark);
+                }
+            }
+        }
+        // Edges run from earlier nodes, except delayed ones: repeat until nothing changes.
+        loop {
+            let mut changed = false;
+            for (i, node) in self.nodes.iter().enumerate().rev() {
+                if !read[i] || !node.kind.is_computed() {
+                    continue;
+                }
+                for e in &self.edges[node.edge_start as usize..node.edge_end as usize] {
+                    let from = e.from.0 as usize;
+                    if from < read.len() && !read[from] {
+                        read[from] = true;
+                        changed = true;
+                    }
+                }
+            }
+            if !changed {
+                return read;
+            }
+        }
+    }
 }
 
 /// Ticks in `seconds`, rounded, at least one.

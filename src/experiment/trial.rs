@@ -599,11 +599,14 @@ impl Prepared {
 
     /// [`Prepared::start`] for a run whose product is the trial's results and the controller's
     /// outputs, not the frame: the simulator skips the sensor parts the plan does not read
-    /// ([`Prepared::reads`]). The trial is bit for bit the one [`Prepared::start`] makes; only
-    /// the unread parts of the frame and [`Sim::odometry`] differ.
+    /// ([`Prepared::reads`]), and the controller the nodes its tick does not read
+    /// ([`PlanController::skip_unread`]). The trial is bit for bit the one [`Prepared::start`]
+    /// makes; only the unread parts of the frame, [`Sim::odometry`] and the unread nodes'
+    /// values differ.
     pub fn start_for_results(&self, seed: u64) -> Result<(Sim, PlanController), PlacementError> {
-        let (mut sim, controller) = self.start(seed)?;
+        let (mut sim, mut controller) = self.start(seed)?;
         sim.set_reads(self.reads());
+        controller.skip_unread();
         Ok((sim, controller))
     }
 

@@ -1465,24 +1465,66 @@ mod tests {
     use crate::sim::frame::Sighting;
     use crate::sim::spec::BlobId;
 
+    /// The study's semantic search (with or without its knowledge node and the four-room
+    /// prior) for `robots` robots.
+    fn semantic_controller(knowledge: bool, robots: usize) -> PlanController {
+        let plan = compile(&semantic_search(knowledge)).expect("compiles");
+        let binding = if knowledge {
+            let mut krng = crate::rng::derive(3, &[crate::rng::stream::KNOWLEDGE]);
+            let hmm = Hmm::from_spec(&four_rooms_prior(), 4, &mut krng);
+            KnowledgeBinding::new(Some(hmm), (0..4).map(Some).collect())
+        } else {
+            KnowledgeBinding::none()
+        };
+        let rng = crate::rng::derive(9, &[0, 0, crate::rng::stream::CONTROLLER]);
+        PlanController::new(plan, binding, robots, rng)
+    }
+
+    /// Tick `tick` of a changing frame: obstacles, objects, the target and gateways come and
+    /// go, at other ticks for each robot.
+    fn changing_frame(frame: &mut SensorFrame, tick: usize) {
+        let robots = frame.on_target.len();
+        for (i, p) in frame.proximity.iter_mut().enumerate() {
+            *p = ((tick * 7 + i * 13) % 23) as Real / 22.0;
+        }
+        frame.sightings.clear();
+        frame.sighting_offsets.clear();
+        frame.sighting_offsets.push(0);
+        for r in 0..robots {
+            frame.on_target[r] = (tick + 11 * r) % 97 < 3;
+            frame.on_gateway[r] = (tick + 7 * r) % 61 < 5;
+            if (tick + r) % 9 < 4 {
+                frame.sightings.push(Sighting {
+                    blob: BlobId(((tick + r) / 9 % 4) as u16),
+                    bearing: 0.0,
+                    distance: 0.3,
+                });
+            }
+            frame.sighting_offsets.push(frame.sightings.len() as u32);
+        }
+    }
+
+    fn bits(v: &[Real]) -> Vec<u32> {
+        v.iter().map(|x| x.to_bits()).collect()
+    }
+
+    /// Two actuator frames of the same tick agree bit for bit.
+    fn same_outputs(a: &ActuatorFrame, b: &ActuatorFrame, tick: usize) {
+        assert_eq!(bits(&a.left), bits(&b.left), "left wheel, tick {tick}");
+        assert_eq!(bits(&a.right), bits(&b.right), "right wheel, tick {tick}");
+        assert_eq!(a.behaviour, b.behaviour, "behaviour, tick {tick}");
+        assert_eq!(a.estimate, b.estimate, "estimate, tick {tick}");
+        assert_eq!(a.knows, b.knows, "knows, tick {tick}");
+        assert_eq!(a.broadcast, b.broadcast, "broadcast, tick {tick}");
+    }
+
     /// One robot: the row pass ([`feedforward_row`]) and the swarm pass give the same bits,
     /// tick after tick: wheels, traces, broadcasts, every node value and the draws (the
     /// random turns and the knowledge node's ties read the same generator).
     #[test]
     fn one_robot_row_pass_matches_the_swarm_pass() {
         for knowledge in [false, true] {
-            let make = || {
-                let plan = compile(&semantic_search(knowledge)).expect("compiles");
-                let binding = if knowledge {
-                    let mut krng = crate::rng::derive(3, &[crate::rng::stream::KNOWLEDGE]);
-                    let hmm = Hmm::from_spec(&four_rooms_prior(), 4, &mut krng);
-                    KnowledgeBinding::new(Some(hmm), (0..4).map(Some).collect())
-                } else {
-                    KnowledgeBinding::none()
-                };
-                let rng = crate::rng::derive(9, &[0, 0, crate::rng::stream::CONTROLLER]);
-                PlanController::new(plan, binding, 1, rng)
-            };
+            let make = || semantic_controller(knowledge, 1);
             let (mut row, mut swarm) = (make(), make());
             assert!(row.row_pass, "one robot takes the row pass");
             swarm.row_pass = false;
@@ -1490,30 +1532,10 @@ mod tests {
             let (mut a, mut b) = (ActuatorFrame::new(1), ActuatorFrame::new(1));
             let mut differ = 0;
             for tick in 0..5000usize {
-                // Obstacles, objects, the target and gateways come and go.
-                for (i, p) in frame.proximity.iter_mut().enumerate() {
-                    *p = ((tick * 7 + i * 13) % 23) as Real / 22.0;
-                }
-                frame.on_target[0] = tick % 97 < 3;
-                frame.on_gateway[0] = tick % 61 < 5;
-                frame.sightings.clear();
-                if tick % 9 < 4 {
-                    frame.sightings.push(Sighting {
-                        blob: BlobId((tick / 9 % 4) as u16),
-                        bearing: 0.0,
-                        distance: 0.3,
-                    });
-                }
-                frame.sighting_offsets = vec![0, frame.sightings.len() as u32];
+                changing_frame(&mut frame, tick);
                 row.step(&frame, &mut a);
                 swarm.step(&frame, &mut b);
-                let bits = |v: &[Real]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-                assert_eq!(bits(&a.left), bits(&b.left), "left wheel, tick {tick}");
-                assert_eq!(bits(&a.right), bits(&b.right), "right wheel, tick {tick}");
-                assert_eq!(a.behaviour, b.behaviour, "behaviour, tick {tick}");
-                assert_eq!(a.estimate, b.estimate, "estimate, tick {tick}");
-                assert_eq!(a.knows, b.knows, "knows, tick {tick}");
-                assert_eq!(a.broadcast, b.broadcast, "broadcast, tick {tick}");
+                same_outputs(&a, &b, tick);
                 let (sa, sb) = (row.state(), swarm.state());
                 assert_eq!(
                     bits(&sa.values),
@@ -1533,18 +1555,7 @@ mod tests {
     #[test]
     fn skipping_unread_nodes_changes_no_output() {
         for (knowledge, robots) in [(false, 1), (true, 1), (false, 5), (true, 5)] {
-            let make = || {
-                let plan = compile(&semantic_search(knowledge)).expect("compiles");
-                let binding = if knowledge {
-                    let mut krng = crate::rng::derive(3, &[crate::rng::stream::KNOWLEDGE]);
-                    let hmm = Hmm::from_spec(&four_rooms_prior(), 4, &mut krng);
-                    KnowledgeBinding::new(Some(hmm), (0..4).map(Some).collect())
-                } else {
-                    KnowledgeBinding::none()
-                };
-                let rng = crate::rng::derive(9, &[0, 0, crate::rng::stream::CONTROLLER]);
-                PlanController::new(plan, binding, robots, rng)
-            };
+            let make = || semantic_controller(knowledge, robots);
             let (mut all, mut read) = (make(), make());
             read.skip_unread();
             let plan = all.plan().clone();
@@ -1570,32 +1581,10 @@ mod tests {
             let (mut a, mut b) = (ActuatorFrame::new(robots), ActuatorFrame::new(robots));
             let mut differ = 0;
             for tick in 0..5000usize {
-                for (i, p) in frame.proximity.iter_mut().enumerate() {
-                    *p = ((tick * 7 + i * 13) % 23) as Real / 22.0;
-                }
-                frame.sightings.clear();
-                frame.sighting_offsets = vec![0];
-                for r in 0..robots {
-                    frame.on_target[r] = (tick + 11 * r) % 97 < 3;
-                    frame.on_gateway[r] = (tick + 7 * r) % 61 < 5;
-                    if (tick + r) % 9 < 4 {
-                        frame.sightings.push(Sighting {
-                            blob: BlobId(((tick + r) / 9 % 4) as u16),
-                            bearing: 0.0,
-                            distance: 0.3,
-                        });
-                    }
-                    frame.sighting_offsets.push(frame.sightings.len() as u32);
-                }
+                changing_frame(&mut frame, tick);
                 all.step(&frame, &mut a);
                 read.step(&frame, &mut b);
-                let bits = |v: &[Real]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-                assert_eq!(bits(&a.left), bits(&b.left), "left wheel, tick {tick}");
-                assert_eq!(bits(&a.right), bits(&b.right), "right wheel, tick {tick}");
-                assert_eq!(a.behaviour, b.behaviour, "behaviour, tick {tick}");
-                assert_eq!(a.estimate, b.estimate, "estimate, tick {tick}");
-                assert_eq!(a.knows, b.knows, "knows, tick {tick}");
-                assert_eq!(a.broadcast, b.broadcast, "broadcast, tick {tick}");
+                same_outputs(&a, &b, tick);
                 for (i, _) in is_read.iter().enumerate().filter(|r| *r.1) {
                     for r in 0..robots {
                         let node = NodeId(i as u32);

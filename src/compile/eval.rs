@@ -991,10 +991,10 @@ fn read_sources(
 /// Writes every robot's sensor and stream readings into the node-major `values`, source by
 /// source.
 ///
-/// NOTE: not inlined, for the reason [`combine_swarm`] is not (`values` is an argument the
-/// compiler knows overlaps none of the frame's arrays), and so that the set-up of its loops
-/// is not hoisted into the plan's step: 1686 to 1677 instructions per robot-tick at 10 robots
-/// in four rooms, 1758 to 1745 in the learning swarm (callgrind).
+/// NOTE: not inlined, like [`combine_swarm`]. Inlined, the set-up of its loops for every
+/// kind of source (about 120 instructions) was hoisted into the plan's step and paid each
+/// tick. Measured: 1686 to 1677 instructions per robot-tick at 10 robots in four rooms, 1758
+/// to 1745 in the learning swarm (callgrind).
 #[inline(never)]
 fn read_sources_swarm(
     sources: &[(usize, NodeKind, Real, Real)],
@@ -1042,8 +1042,9 @@ fn select_gates<V: Vals + ?Sized>(
 /// (`gate_rep`: gates whose column another gate's equals, which are read from that one;
 /// `gate_small`: each gate's own column of a small table).
 ///
-/// NOTE: not inlined, as [`combine_swarm`] is not: the rows and the gate columns are
-/// arguments the compiler knows do not overlap, so its loops need no run-time overlap tests.
+/// NOTE: not inlined, like [`combine_swarm`] (why it pays was not looked into; measured:
+/// 1677 to 1671 instructions per robot-tick at 10 robots in four rooms, 1745 to 1738 in the
+/// learning swarm, callgrind).
 #[inline(never)]
 fn gate_columns(
     t: &GateTable,

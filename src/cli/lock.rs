@@ -93,3 +93,18 @@ pub fn with_shared_locks<R>(dirs: &[PathBuf], f: impl FnOnce() -> R) -> Result<R
         Some((d, rest)) => with_lock(d, Mode::Shared, || with_shared_locks(rest, f))?,
     }
 }
+
+/// Runs `f` while holding `dir`'s lock shared, if no process writes the folder; returns `None`
+/// without running `f`, and without waiting, when one does (holds the lock exclusively).
+/// `dir` must exist: nothing but the lock file is created.
+pub fn try_shared<R>(dir: &Path, f: impl FnOnce() -> R) -> Result<Option<R>, Failure> {
+    if !dir.is_dir() {
+        return Err(Failure::usage(format!("{}: no such folder", display(dir))));
+    }
+    let (path, lock) = open(dir)?;
+    match lock.try_read() {
+        Ok(_guard) => Ok(Some(f())),
+        Err(e) if e.kind() == io::ErrorKind::WouldBlock => Ok(None),
+        Err(e) => Err(failed(&path, e)),
+    }
+}

@@ -15,6 +15,8 @@ mod lock;
 mod replay;
 mod run;
 mod sim;
+mod slurm;
+mod status;
 mod watch;
 
 use std::process::ExitCode;
@@ -60,6 +62,9 @@ enum Command {
     Report(run::ReportArgs),
     /// Merge shard outputs into one run directory.
     Merge(run::MergeArgs),
+    /// How far a run, its shards or a `run --slurm` job array has got, and whether `merge`
+    /// would succeed (works while they run).
+    Status(status::StatusArgs),
 }
 
 /// Whether a panic is `print!` failing on a closed pipe (`fcmsim lints | head`).
@@ -113,9 +118,12 @@ fn run_cli() -> ExitCode {
         Command::Replay(a) => a.run(),
         Command::Params(a) => a.run(),
         Command::Bench(a) => a.run(),
+        // `--slurm` writes a job array instead of running: it lives in `slurm`, above `run`.
+        Command::Run(a) if a.slurm.slurm.is_some() => slurm::write(&a),
         Command::Run(a) => a.run(),
         Command::Report(a) => a.run(),
         Command::Merge(a) => a.run(),
+        Command::Status(a) => a.run(),
     };
     match result {
         Ok(code) => ExitCode::from(code),

@@ -31,19 +31,19 @@ use crate::experiment::spec::Experiment;
 #[derive(Debug, Args)]
 pub struct RunArgs {
     /// The experiment file (RON).
-    experiment: PathBuf,
+    pub(crate) experiment: PathBuf,
     /// Trials per condition, instead of the file's.
     #[arg(long)]
-    trials: Option<u32>,
+    pub(crate) trials: Option<u32>,
     /// Root seed, instead of the file's.
     #[arg(long)]
-    seed: Option<u64>,
+    pub(crate) seed: Option<u64>,
     /// Parallel jobs (default: every core).
     #[arg(long, short)]
     jobs: Option<usize>,
-    /// Output folder (default: out/EXPERIMENT-NAME).
+    /// Output folder (default: out/EXPERIMENT-NAME); with --slurm, the merged run's.
     #[arg(long, short)]
-    out: Option<PathBuf>,
+    pub(crate) out: Option<PathBuf>,
     /// Run only shard K of N (1-based), e.g. 2/4; merge the shards with `fcmsim merge`.
     #[arg(long)]
     shard: Option<String>,
@@ -52,24 +52,68 @@ pub struct RunArgs {
     resume: bool,
     /// Print no progress.
     #[arg(long, short)]
-    quiet: bool,
+    pub(crate) quiet: bool,
+    #[command(flatten)]
+    pub(crate) slurm: SlurmArgs,
+}
+
+/// `fcmsim run --slurm`: the options of the job array it writes instead of running (the
+/// scripts are written by `cli/slurm.rs`).
+#[derive(Debug, Args)]
+#[command(next_help_heading = "SLURM job array (write it instead of running)")]
+pub struct SlurmArgs {
+    /// Write a SLURM job array into DIR instead of running: array.sbatch (one shard per
+    /// task, each resuming what its folder holds), merge.sbatch and submit.sh.
+    #[arg(long, value_name = "DIR", requires = "shards", conflicts_with_all = ["shard", "resume", "jobs"])]
+    pub(crate) slurm: Option<PathBuf>,
+    /// Shards of the run, one array task each (with --slurm).
+    #[arg(long, value_name = "N", requires = "slurm")]
+    pub(crate) shards: Option<u32>,
+    /// Partition of the tasks and of the merge (default: the cluster's default partition).
+    #[arg(long, value_name = "NAME", requires = "slurm")]
+    pub(crate) partition: Option<String>,
+    /// Time limit of each task and of the merge, as SLURM writes it: MINUTES, HH:MM:SS,
+    /// DAYS-HH[:MM[:SS]] (default: the partition's).
+    #[arg(long, value_name = "LIMIT", requires = "slurm")]
+    pub(crate) time: Option<String>,
+    /// CPUs of each task, passed on to `fcmsim run` as --jobs.
+    #[arg(long, value_name = "N", default_value_t = 1, requires = "slurm")]
+    pub(crate) cpus_per_task: u32,
+    /// Memory of each task and of the merge, as SLURM writes it: 500M, 4G (default: the
+    /// partition's).
+    #[arg(long, value_name = "SIZE", requires = "slurm")]
+    pub(crate) mem: Option<String>,
+    /// An extra #SBATCH option for both scripts, e.g. --sbatch=--account=proj (repeatable).
+    #[arg(
+        long = "sbatch",
+        value_name = "OPTION",
+        requires = "slurm",
+        allow_hyphen_values = true
+    )]
+    pub(crate) extra: Vec<String>,
+    /// The fcmsim binary the scripts run (default: this one).
+    #[arg(long = "fcmsim", value_name = "PATH", requires = "slurm")]
+    pub(crate) binary: Option<PathBuf>,
+    /// Submit the job array and its merge at once (runs the submit.sh written).
+    #[arg(long, requires = "slurm")]
+    pub(crate) submit: bool,
 }
 
 /// Settings a run was made with, stored as `run.json` so `report` and `merge` can rebuild it,
 /// and what made it ([`Provenance`]), so that `--resume` and `merge` can refuse to mix trials
 /// of other sources or another fcmsim.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-struct RunInfo {
-    seed: u64,
-    trials: u32,
-    shard: Option<String>,
+pub(crate) struct RunInfo {
+    pub(crate) seed: u64,
+    pub(crate) trials: u32,
+    pub(crate) shard: Option<String>,
     /// `None` in a `run.json` of an fcmsim from before provenance was recorded.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    provenance: Option<Provenance>,
+    pub(crate) provenance: Option<Provenance>,
 }
 
 impl RunInfo {
-    fn shard(&self) -> Result<Option<Shard>, Failure> {
+    pub(crate) fn shard(&self) -> Result<Option<Shard>, Failure> {
         self.shard
             .as_deref()
             .map(Shard::parse)
@@ -109,7 +153,7 @@ fn relative(from: &Path, to: &Path) -> String {
 }
 
 /// The provenance of a loaded experiment run by this build.
-fn provenance_of(path: &Path, load: &ExperimentLoad) -> Provenance {
+pub(crate) fn provenance_of(path: &Path, load: &ExperimentLoad) -> Provenance {
     let dir = path.parent().unwrap_or(Path::new(""));
     let own = files::display(path);
     let sources = load
@@ -136,7 +180,7 @@ fn provenance_of(path: &Path, load: &ExperimentLoad) -> Provenance {
 }
 
 /// Every trial the folder should hold: the run's (or its shard's) in canonical order.
-fn expected_trials(exp: &Experiment, shard: Option<Shard>) -> Vec<(String, u32)> {
+pub(crate) fn expected_trials(exp: &Experiment, shard: Option<Shard>) -> Vec<(String, u32)> {
     runner::plan_jobs(exp, shard, &BTreeSet::new())
         .into_iter()
         .map(|j| (exp.conditions[j.condition].name.clone(), j.trial))
@@ -147,7 +191,11 @@ fn expected_trials(exp: &Experiment, shard: Option<Shard>) -> Vec<(String, u32)>
 /// meetings from `dir/meetings.csv` when that exists. What an interrupted append left is
 /// dropped and described in [`Recovered::dropped`]; anything else that does not belong to the
 /// run is an error naming file and line.
-fn read_trials(dir: &Path, exp: &Experiment, shard: Option<Shard>) -> Result<Recovered, Failure> {
+pub(crate) fn read_trials(
+    dir: &Path,
+    exp: &Experiment,
+    shard: Option<Shard>,
+) -> Result<Recovered, Failure> {
     let expect = Expect {
         experiment: exp,
         shard,
@@ -274,6 +322,20 @@ fn locked<R>(dir: &Path, f: impl FnOnce() -> Result<R, Failure>) -> Result<R, Fa
     })?
 }
 
+/// Refuses a `--trials` of 0 or beyond the limit.
+pub(crate) fn check_trials(trials: Option<u32>) -> Result<(), Failure> {
+    if trials == Some(0) {
+        return Err(Failure::usage("--trials must be at least 1"));
+    }
+    if let Some(t) = trials.filter(|&t| t > crate::experiment::spec::MAX_TRIALS) {
+        return Err(Failure::usage(format!(
+            "--trials {t} is beyond the limit of {} trials per condition",
+            crate::experiment::spec::MAX_TRIALS
+        )));
+    }
+    Ok(())
+}
+
 impl RunArgs {
     pub fn run(self) -> CmdResult {
         self.run_on(&Disk::real())
@@ -286,18 +348,7 @@ impl RunArgs {
             .map(Shard::parse)
             .transpose()
             .map_err(Failure::usage)?;
-        if self.trials == Some(0) {
-            return Err(Failure::usage("--trials must be at least 1"));
-        }
-        if let Some(t) = self
-            .trials
-            .filter(|&t| t > crate::experiment::spec::MAX_TRIALS)
-        {
-            return Err(Failure::usage(format!(
-                "--trials {t} is beyond the limit of {} trials per condition",
-                crate::experiment::spec::MAX_TRIALS
-            )));
-        }
+        check_trials(self.trials)?;
         let load = load::experiment(&self.experiment, &mut load::Reader::default())?;
         let counts =
             files::print_diagnostics(&load.diagnostics, &load.sources, Format::Human, false);
@@ -529,7 +580,7 @@ fn append_trial(
 
 /// Refuses when `now` is not the provenance `before` (stored in `stored`) recorded, naming
 /// every difference.
-fn refuse_other_provenance(
+pub(crate) fn refuse_other_provenance(
     what: &str,
     stored: &Path,
     before: Option<&Provenance>,
@@ -610,7 +661,7 @@ impl Progress {
 }
 
 /// Loads `dir/experiment.ron` and `dir/run.json` as the run stored them.
-fn stored_experiment(dir: &Path) -> Result<(Experiment, String, RunInfo), Failure> {
+pub(crate) fn stored_experiment(dir: &Path) -> Result<(Experiment, String, RunInfo), Failure> {
     let path = dir.join("experiment.ron");
     let file = ExperimentFile::read(&path)?;
     let Some(mut exp) = file.experiment.clone() else {
@@ -635,25 +686,81 @@ fn missing_failure(
     expected: &[(String, u32)],
     help: String,
 ) -> Failure {
+    missing_failure_by_shard(what, exp, held, expected, None, help)
+}
+
+/// [`missing_failure`], naming the missing trials shard by shard when `shards` gives the shard
+/// count of the folders and which folder holds each shard.
+fn missing_failure_by_shard(
+    what: &str,
+    exp: &Experiment,
+    held: &BTreeMap<(String, u32), TrialResult>,
+    expected: &[(String, u32)],
+    shards: Option<(u32, &BTreeMap<u32, &Path>)>,
+    help: String,
+) -> Failure {
     let missing: Vec<&(String, u32)> = expected.iter().filter(|k| !held.contains_key(*k)).collect();
-    let shown: Vec<String> = missing
-        .iter()
-        .take(5)
-        .map(|(c, t)| format!("`{c}` trial {t}"))
-        .collect();
+    let listed = match shards {
+        None => format!(" ({})", trial_list(&missing)),
+        Some((n, folders)) => {
+            let mut by_shard: BTreeMap<u32, Vec<&(String, u32)>> = BTreeMap::new();
+            for &k in &missing {
+                let c = exp
+                    .conditions
+                    .iter()
+                    .position(|c| c.name == k.0)
+                    .unwrap_or(0);
+                by_shard
+                    .entry(runner::shard_of(exp, c, k.1, n))
+                    .or_default()
+                    .push(k);
+            }
+            by_shard
+                .iter()
+                .map(|(s, trials)| {
+                    let due =
+                        runner::plan_jobs(exp, Some(Shard { k: *s, n }), &BTreeSet::new()).len();
+                    match folders.get(s) {
+                        None => format!(
+                            "\n  - shard {s}/{n}: no folder of it was given (its {due} trials: {})",
+                            trial_list(trials)
+                        ),
+                        Some(dir) => format!(
+                            "\n  - shard {s}/{n} ({}): {} of its {due} trials missing ({})",
+                            files::display(dir),
+                            trials.len(),
+                            trial_list(trials)
+                        ),
+                    }
+                })
+                .collect()
+        }
+    };
     Failure::failed(format!(
-        "{what}: {} of the {} trials of `{}` are there, {} missing ({}{})\n  help: {help}",
+        "{what}: {} of the {} trials of `{}` are there, {} missing{listed}\n  help: {help}",
         expected.len() - missing.len(),
         expected.len(),
         exp.name,
         missing.len(),
+    ))
+}
+
+/// The first five of `trials`, named, and `...` for the rest.
+fn trial_list(trials: &[&(String, u32)]) -> String {
+    let shown: Vec<String> = trials
+        .iter()
+        .take(5)
+        .map(|(c, t)| format!("`{c}` trial {t}"))
+        .collect();
+    format!(
+        "{}{}",
         shown.join(", "),
-        if missing.len() > shown.len() {
+        if trials.len() > shown.len() {
             ", ..."
         } else {
             ""
         }
-    ))
+    )
 }
 
 #[derive(Debug, Args)]
@@ -718,6 +825,17 @@ pub struct MergeArgs {
     allow_partial: bool,
 }
 
+/// Whether `fcmsim merge DIRS` would merge (reading the folders without their locks): the
+/// refusal merge would give, if any.
+pub(crate) fn merge_check(dirs: &[PathBuf]) -> Result<(), Failure> {
+    let args = MergeArgs {
+        dirs: dirs.to_vec(),
+        out: PathBuf::new(),
+        allow_partial: false,
+    };
+    args.collect().map(|_| ())
+}
+
 impl MergeArgs {
     pub fn run(self) -> CmdResult {
         self.run_on(&Disk::real())
@@ -734,16 +852,17 @@ impl MergeArgs {
                 files::display(d)
             )));
         }
-        if let Some(d) = self.dirs.iter().find(|d| !d.join("run.json").is_file()) {
-            return Err(Failure::usage(format!(
-                "{} is not a run folder (it has no run.json)",
-                files::display(d)
-            )));
-        }
         // Read and check every input under their shared locks first: a refused merge creates
         // nothing.
+        // (Only folders that hold a run are locked: locking creates the folder.)
+        let runs: Vec<PathBuf> = self
+            .dirs
+            .iter()
+            .filter(|d| d.join("run.json").is_file())
+            .cloned()
+            .collect();
         let (exp, text, info, merged, expected) =
-            lock::with_shared_locks(&self.dirs, || self.collect())??;
+            lock::with_shared_locks(&runs, || self.collect())??;
         locked(&self.out, || {
             let write = |name: &str, text: &str| {
                 let path = self.out.join(name);
@@ -785,8 +904,31 @@ impl MergeArgs {
     > {
         let mut merged: BTreeMap<(String, u32), (TrialResult, &Path)> = BTreeMap::new();
         let mut first: Option<(Experiment, String, RunInfo)> = None;
-        for dir in &self.dirs {
+        // The shards the folders hold (shard -> folder) while all are shards of one count.
+        let mut shards: Option<(u32, BTreeMap<u32, &Path>)> = Some((0, BTreeMap::new()));
+        // NOTE: a folder that holds no run is refused; but when the others lack trials too,
+        // the refusal names them, shard by shard (a shard whose task never started has no
+        // folder, or one with nothing in it).
+        let not_runs: Vec<&PathBuf> = self
+            .dirs
+            .iter()
+            .filter(|d| !d.join("run.json").is_file())
+            .collect();
+        let not_run_failure = |d: &Path| {
+            Failure::usage(format!(
+                "{} is not a run folder (it has no run.json)",
+                files::display(d)
+            ))
+        };
+        for dir in self.dirs.iter().filter(|d| !not_runs.contains(d)) {
             let (exp, text, info) = stored_experiment(dir)?;
+            shards = match (shards, info.shard()?) {
+                (Some((n, mut folders)), Some(s)) if n == 0 || n == s.n => {
+                    folders.entry(s.k).or_insert(dir);
+                    Some((s.n, folders))
+                }
+                _ => None,
+            };
             if let Some((_, t0, i0)) = &first {
                 if *t0 != text || i0.seed != info.seed || i0.trials != info.trials {
                     return Err(Failure::usage(format!(
@@ -828,13 +970,33 @@ impl MergeArgs {
             }
         }
         let Some((exp, text, mut info)) = first else {
-            return Err(Failure::usage("nothing to merge"));
+            return Err(match not_runs.first() {
+                Some(d) => not_run_failure(d),
+                None => Failure::usage("nothing to merge"),
+            });
         };
         let merged: BTreeMap<(String, u32), TrialResult> =
             merged.into_iter().map(|(k, (t, _))| (k, t)).collect();
         let expected = expected_trials(&exp, None);
-        if merged.len() < expected.len() && !self.allow_partial {
-            return Err(missing_failure(
+        let incomplete = merged.len() < expected.len();
+        if let (Some(d), false) = (not_runs.first(), incomplete && !self.allow_partial) {
+            return Err(not_run_failure(d));
+        }
+        if incomplete && !self.allow_partial {
+            let mut help = String::new();
+            if !not_runs.is_empty() {
+                help.push_str(&format!(
+                    "{} hold{} no run (no run.json); ",
+                    not_runs
+                        .iter()
+                        .map(|d| files::display(d))
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    if not_runs.len() == 1 { "s" } else { "" }
+                ));
+            }
+            help.push_str("merge every shard (and finish interrupted ones with `fcmsim run ... --resume`), or pass --allow-partial");
+            return Err(missing_failure_by_shard(
                 &format!(
                     "merge of {} folder{}",
                     self.dirs.len(),
@@ -843,7 +1005,8 @@ impl MergeArgs {
                 &exp,
                 &merged,
                 &expected,
-                "merge every shard (and finish interrupted ones with `fcmsim run ... --resume`), or pass --allow-partial".into(),
+                shards.as_ref().map(|(n, f)| (*n, f)),
+                help,
             ));
         }
         info.shard = None;

@@ -53,28 +53,50 @@ impl Shard {
     }
 }
 
-/// Every trial of the experiment in canonical order (condition order, then trial), restricted
-/// to a shard (jobs dealt round-robin, so shards get similar work) and without `done` ones.
+/// Every (condition index, trial) of a run of `conditions` conditions of `trials` trials, in
+/// canonical order (condition order, then trial), restricted to a shard: the trials are dealt
+/// round-robin, so shards get similar work.
+pub fn dealt(
+    conditions: usize,
+    trials: u32,
+    shard: Option<Shard>,
+) -> impl Iterator<Item = (usize, u32)> {
+    (0..conditions)
+        .flat_map(move |c| (0..trials).map(move |t| (c, t)))
+        .enumerate()
+        .filter(move |(i, _)| {
+            shard.is_none_or(|s| *i as u64 % u64::from(s.n) == u64::from(s.k - 1))
+        })
+        .map(|(_, job)| job)
+}
+
+/// Every trial of the experiment in canonical order ([`dealt`]), restricted to a shard and
+/// without `done` ones.
 pub fn plan_jobs(
     experiment: &Experiment,
     shard: Option<Shard>,
     done: &BTreeSet<(String, u32)>,
 ) -> Vec<Job> {
-    let mut jobs = Vec::new();
-    let mut i: u64 = 0;
-    for (c, cond) in experiment.conditions.iter().enumerate() {
-        for trial in 0..experiment.trials {
-            let mine = shard.is_none_or(|s| i % s.n as u64 == (s.k - 1) as u64);
-            i += 1;
-            if mine && !done.contains(&(cond.name.clone(), trial)) {
-                jobs.push(Job {
-                    condition: c,
-                    trial,
-                });
-            }
-        }
+    dealt(experiment.conditions.len(), experiment.trials, shard)
+        .filter(|&(c, trial)| !done.contains(&(experiment.conditions[c].name.clone(), trial)))
+        .map(|(condition, trial)| Job { condition, trial })
+        .collect()
+}
+
+/// The shard (1-based, of `n`) that [`plan_jobs`] deals trial `trial` of condition index
+/// `condition` to.
+pub fn shard_of(experiment: &Experiment, condition: usize, trial: u32, n: u32) -> u32 {
+    let i = condition as u64 * u64::from(experiment.trials) + u64::from(trial);
+    (i % u64::from(n.max(1))) as u32 + 1
+}
+
+/// How many trials [`plan_jobs`] deals to shard `k` of `n` out of `total`.
+pub fn shard_size(total: u64, k: u32, n: u32) -> u64 {
+    let (k, n) = (u64::from(k), u64::from(n.max(1)));
+    if k == 0 || k > n {
+        return 0;
     }
-    jobs
+    (total + n - k) / n
 }
 
 /// A deterministic estimate of a trial's cost, in robot-ticks: the swarm size times the
@@ -205,6 +227,41 @@ mod tests {
                 (0, 1)
             ]
         );
+    }
+
+    #[test]
+    fn shard_of_and_shard_size_agree_with_plan_jobs() {
+        let src = r#"Experiment(
+    name: "deal",
+    seed: 7,
+    trials: 5,
+    max_time: 300,
+    stop: AllFound,
+    sources: ["../graphs/semantic_search.fcm", "../worlds/four_rooms.world"],
+    defaults: (graph: "semantic_search", world: "four_rooms", layout: "one_to_one", robots: 1),
+    conditions: [(name: "a", knowledge: None), (name: "b", knowledge: None), (name: "c", knowledge: None)],
+)"#;
+        let (exp, diags) = crate::experiment::spec::parse_experiment(crate::diag::FileId(0), src);
+        assert!(diags.is_empty(), "{diags:?}");
+        let exp = exp.unwrap();
+        for n in 1..=16 {
+            let mut sizes = 0;
+            for k in 1..=n {
+                let jobs = plan_jobs(&exp, Some(Shard { k, n }), &BTreeSet::new());
+                assert_eq!(jobs.len() as u64, shard_size(15, k, n), "{k}/{n}");
+                sizes += jobs.len();
+                for j in jobs {
+                    assert_eq!(
+                        shard_of(&exp, j.condition, j.trial, n),
+                        k,
+                        "{j:?} of {k}/{n}"
+                    );
+                }
+            }
+            assert_eq!(sizes, 15);
+        }
+        assert_eq!(shard_size(15, 0, 4), 0);
+        assert_eq!(shard_size(15, 5, 4), 0);
     }
 
     #[test]

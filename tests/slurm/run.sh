@@ -100,6 +100,13 @@ free_port() {
     done
 }
 
+# Runs a command in the background and waits for it: a signal then reaches the trap at once,
+# not when a long foreground command ends.
+run() {
+    "$@" &
+    wait $!
+}
+
 wait_for() { # seconds, what, command...: polls every 0.2 s
     local limit=$1 what=$2 i
     shift 2
@@ -157,7 +164,9 @@ SchedulerType=sched/backfill
 MpiDefault=none
 ReturnToService=2
 PlugStackConfig=/dev/null
-MinJobAge=600
+# sbatch --wait polls every 2 s and then every 8 s while that is under MinJobAge / 2 (with
+# the default of 300 s, up to 32 s: half a minute lost per wait).
+MinJobAge=10
 NodeName=$host NodeAddr=127.0.0.1 CPUs=$(nproc) State=UNKNOWN
 PartitionName=test Nodes=$host Default=YES MaxTime=INFINITE State=UP
 CONF
@@ -185,11 +194,11 @@ done
 grep -q -- "--array=1-$shards" "$tmp/a/array.sbatch" || fail "array.sbatch has no --array=1-$shards"
 grep -qF "$fcmsim run $experiment --trials $trials" "$tmp/a/array.sbatch" ||
     fail "array.sbatch does not run $fcmsim on $experiment"
-timeout 90 "$tmp/a/submit.sh" --wait >"$tmp/a.out" 2>&1 || { cat "$tmp/a.out" >&2; fail "submit.sh --wait failed"; }
+run timeout 90 "$tmp/a/submit.sh" --wait >"$tmp/a.out" 2>&1 || { cat "$tmp/a.out" >&2; fail "submit.sh --wait failed"; }
 wait "$whole" || fail "the unsharded run failed"
+same "$tmp/a-merged"
 grep -q "^array job [0-9]*: shards 1-$shards of $shards" "$tmp/a.out" || { cat "$tmp/a.out" >&2; fail "submit.sh printed no array job id"; }
 grep -q "Submitted batch job [0-9]*" "$tmp/a.out" || { cat "$tmp/a.out" >&2; fail "submit.sh printed no merge job id"; }
-same "$tmp/a-merged"
 "$fcmsim" status "$tmp/a" --format json >"$tmp/a.json"
 jq -e --argjson n $((2 * trials)) \
     '.done == $n and .due == $n and .merge.ok and .merged.state == "done" and ([.folders[].state] | unique) == ["done"]' \
@@ -209,8 +218,13 @@ midway() {
 wait_for 60 "shard 2 running with a trial done" midway
 scancel "${array}_2"
 wait_for 60 "the array ending" bash -c "[ -z \"\$(squeue -h -j $array)\" ]"
-wait_for 20 "the merge job cancelled" bash -c "scontrol show job $merge | grep -q JobState=CANCELLED"
-[ ! -e "$tmp/b-merged" ] || fail "a merge ran although shard 2 was cancelled"
+# The merge leaves the queue without running (SLURM cancels it: --kill-on-invalid-dep).
+wait_for 30 "the merge job leaving the queue" bash -c "[ -z \"\$(squeue -h -j $merge)\" ]"
+if state=$(scontrol show job "$merge" 2>/dev/null | grep -o "JobState=[A-Z]*"); then
+    [ "$state" = JobState=CANCELLED ] || fail "the merge job ended $state, not cancelled"
+fi
+[ ! -e "$tmp/b/logs/merge-$merge.out" ] && [ ! -e "$tmp/b-merged" ] ||
+    fail "the merge ran although shard 2 was cancelled"
 "$fcmsim" status "$tmp/b" --format json >"$tmp/b.json"
 jq -e --arg resubmit "$tmp/b/submit.sh 2" '
     (.folders[1] | .shard == "2/4" and .state == "stopped" and .done < .due
@@ -228,9 +242,10 @@ fi
 grep -q "shard 2/4" "$tmp/merge.err" && grep -qF "$missing" "$tmp/merge.err" ||
     { cat "$tmp/merge.err" >&2; fail "merge's refusal names neither shard 2/4 nor $missing"; }
 [ ! -e "$tmp/b-manual" ] || fail "the refused merge created its --out"
-timeout 90 "$tmp/b/submit.sh" 2 --wait >"$tmp/b2.out" 2>&1 || { cat "$tmp/b2.out" >&2; fail "resubmitting shard 2 failed"; }
+run timeout 90 "$tmp/b/submit.sh" 2 --wait >"$tmp/b2.out" 2>&1 || { cat "$tmp/b2.out" >&2; fail "resubmitting shard 2 failed"; }
 same "$tmp/b-merged"
 "$fcmsim" status "$tmp/b" --format json | jq -e '.merge.ok and .merged.state == "done"' >/dev/null ||
     fail "status after the resubmission"
 say "2. shard 2 cancelled midway, reported, merge refused, resubmitted: identical again ($(($(date +%s) - t0)) s)"
 say "passed in $(($(date +%s) - t0)) s"
+echo "slurm: 2 passed, 0 failed"

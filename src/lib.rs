@@ -68,7 +68,7 @@
 //! - [`cli`]: the `fcmsim` command line, and the run folder's lock and crash-safe writes.
 //!   Every command loads its sources through `cli/load.rs` (each file read and parsed once,
 //!   one source map for every diagnostic); the files of `cli` import downwards only, with no
-//!   circle (`tests/tidy.rs`).
+//!   circle (`tests/it/tidy.rs`).
 //! - [`math`], [`rng`]: the scalar/vector types and the seedable generators.
 //!
 //! # Invariants
@@ -79,15 +79,15 @@
 //!   `compile` never sees source text and reads only `check::model` of `check`; `sim`
 //!   knows nothing of the language; `nodes` and `knowledge` know nothing of `check` or
 //!   `compile` (the catalogue sits between `check` and `knowledge`/`sim`, so no import runs
-//!   back up). `tests/tidy.rs` enforces these rules by reading the `crate::` paths of
+//!   back up). `tests/it/tidy.rs` enforces these rules by reading the `crate::` paths of
 //!   `src/`.
 //! - Every diagnostic code anyone emits is a declared, documented lint that `fcmsim lints`
-//!   lists ([`check::lints`]; `tests/tidy.rs` fails on a code written anywhere else).
+//!   lists ([`check::lints`]; `tests/it/tidy.rs` fails on a code written anywhere else).
 //! - `check` never fails: it returns every diagnostic it finds; later stages only receive models
 //!   of sources without errors.
 //! - Bad input never panics: it becomes a [`diag::Diagnostic`] with file, line and span.
 //!   Input past the documented limits (`grammar/README.md`, Limits) is a diagnostic too,
-//!   never an unbounded allocation or a hang; `tests/fuzz.rs` mutates the shipped files
+//!   never an unbounded allocation or a hang; `tests/it/fuzz.rs` mutates the shipped files
 //!   through the parser, checker, formatter, RON loader and CSV readers to keep it so.
 //!   Reporting is linear in the number of diagnostics.
 //!   Counts that size memory or time (robots, trials, samples, iterations) have documented
@@ -104,7 +104,7 @@
 //! - Portable results: every transcendental function that reaches a result (`sin`, `cos`,
 //!   `atan2`, `exp`, `tanh`) goes through [`math`]'s wrappers over the pure-Rust `libm` crate,
 //!   never the platform's C library, so a trial is bit-identical on every platform that runs
-//!   Rust. Two stored digests (`tests/sim_determinism.rs`) pin it.
+//!   Rust. Two stored digests (`tests/it/sim_determinism.rs`) pin it.
 //! - No result depends on how the simulator indexes space: the neighbour pass puts contact
 //!   pairs and messages in canonical order whatever the robot grid's cells
 //!   (`sim_determinism::robot_grid_cells_change_no_result`), and the static cell lists only

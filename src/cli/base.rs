@@ -1,6 +1,6 @@
 //! What every command file shares: exit codes, [`Failure`], [`CmdResult`], [`Format`], and how
 //! a path is named in messages. A leaf of the `cli` files: it names none of the others, so
-//! they can all name it without an import cycle (`tests/tidy.rs`).
+//! they can all name it without an import cycle (`tests/it/tidy.rs`).
 
 use std::collections::BTreeMap;
 use std::path::Path;

@@ -4,7 +4,7 @@
 //!
 //! `check`, `plan`, `graph`, `sim`, `render`, `run`, `report`, `merge` and `bench` load
 //! through here: nothing else in `cli` calls the checker or parses an experiment
-//! (`tests/tidy.rs`; `fmt` parses each file it formats, which is formatting, not loading). An
+//! (`tests/it/tidy.rs`; `fmt` parses each file it formats, which is formatting, not loading). An
 //! experiment file is parsed first, as file 0 of its source map, and the checker loads the
 //! sources it names into that same map ([`check::check_with`]), so its spans never need
 //! re-parsing to point into the map the diagnostics are rendered from.

@@ -51,7 +51,7 @@ pub struct BehaviourId(pub u16);
 /// Why a model cannot be compiled. Every variant a source file can reach is caught by a lint
 /// first (the cycle lint reads the compiler's own dependency graph,
 /// [`GraphModel::dependencies`]); `BadId` and `TooLarge` only hand-built models reach
-/// (`tests/plan_compile_errors.rs` shows both halves). The compiler still never panics on
+/// (`tests/it/plan_compile_errors.rs` shows both halves). The compiler still never panics on
 /// a model it is handed.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum CompileError {

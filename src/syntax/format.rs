@@ -9,7 +9,7 @@
 //! tables aligned in columns; numbers exactly as written.
 //!
 //! NOTE: the output parses back to the same tree (modulo spans), and formatting is
-//! idempotent; `tests/syntax.rs` checks both on every fixture and shipped file.
+//! idempotent; `tests/it/syntax.rs` checks both on every fixture and shipped file.
 
 use super::ast::*;
 

@@ -1,7 +1,7 @@
 //! A counting global allocator shared by the allocation tests.
 //!
-//! A test binary may declare one global allocator only: include this file once, as
-//! `#[path = "common/alloc.rs"] mod counting;`.
+//! A test binary may declare one global allocator only, so these tests are a binary of their
+//! own (`tests/alloc/`), apart from the integration tests of `tests/it/`.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;

@@ -11,10 +11,7 @@ use fcmsim::rng;
 use fcmsim::sim::SimParams;
 use fcmsim::sim::testing::trial;
 
-#[path = "common/alloc.rs"]
-mod counting;
-
-use counting::allocations;
+use crate::counting::allocations;
 
 #[test]
 fn landmark_controller_steps_allocate_nothing() {

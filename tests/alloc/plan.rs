@@ -13,10 +13,7 @@ use fcmsim::sim::frame::{ActuatorFrame, Controller};
 use fcmsim::sim::spec::BlobId;
 use nalgebra::DMatrix;
 
-#[path = "common/alloc.rs"]
-mod counting;
-
-use counting::allocations;
+use crate::counting::allocations;
 
 /// A four-room prior (section 5 of the study).
 fn prior() -> Hmm {

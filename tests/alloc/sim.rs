@@ -4,10 +4,7 @@ use fcmsim::sim::SimParams;
 use fcmsim::sim::controllers::Braitenberg;
 use fcmsim::sim::testing::{four_rooms_spec, trial};
 
-#[path = "common/alloc.rs"]
-mod counting;
-
-use counting::allocations;
+use crate::counting::allocations;
 
 #[test]
 fn steps_do_not_allocate_after_warm_up() {

@@ -1,52 +1,16 @@
 //! The command line end to end: each test runs the `fcmsim` binary and snapshots its exit
 //! status, stdout and stderr together (jj style), with temporary paths made path-independent.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
+use std::process::Output;
 
-/// The repository root: the shipped `graphs/`, `worlds/` and `experiments/` live here.
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-/// A fresh, empty scratch folder for one test.
-fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("cli-{name}"));
-    if dir.exists() {
-        std::fs::remove_dir_all(&dir).unwrap();
-    }
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+use crate::support::{command, describe, root, scratch};
 
 fn fcmsim_output(cwd: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_fcmsim"))
-        .args(args)
+    command(args)
         .current_dir(cwd)
-        .env("NO_COLOR", "1")
-        .env_remove("CLICOLOR_FORCE")
         .output()
         .expect("the fcmsim binary runs")
-}
-
-/// Exit status, stdout and stderr as one text; `tmp` (if any) is written `[TMP]`.
-fn describe(out: &Output, tmp: Option<&Path>) -> String {
-    let clean = |bytes: &[u8]| {
-        let text = String::from_utf8_lossy(bytes).into_owned();
-        match tmp {
-            Some(t) => text.replace(&t.display().to_string(), "[TMP]"),
-            None => text,
-        }
-    };
-    let status = match out.status.code() {
-        Some(c) => c.to_string(),
-        None => "killed by a signal".to_string(),
-    };
-    format!(
-        "status: {status}\n----- stdout -----\n{}----- stderr -----\n{}",
-        clean(&out.stdout),
-        clean(&out.stderr)
-    )
 }
 
 /// Runs `fcmsim ARGS` in `cwd` and describes the outcome.

@@ -5,111 +5,19 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::Stdio;
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
 use fcmsim::diag::FileId;
 use fcmsim::experiment::spec::parse_experiment;
 
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
+use crate::support::{
+    assert_same_files, command, describe, fcmsim, files_of, ok, path_arg, root, scratch,
+};
 
 /// The runner fixture, relative to the repository root.
 const FIXTURE: &str = "tests/fixtures/experiments/runner.ron";
-
-/// A fresh, empty scratch folder for one test.
-fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("experiments-{name}"));
-    if dir.exists() {
-        std::fs::remove_dir_all(&dir).unwrap();
-    }
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn command(args: &[&str]) -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_fcmsim"));
-    c.args(args).current_dir(root()).env("NO_COLOR", "1");
-    c
-}
-
-fn fcmsim(args: &[&str]) -> Output {
-    command(args).output().expect("the fcmsim binary runs")
-}
-
-/// Exit status, stdout and stderr as one text, `tmp` written `[TMP]`.
-fn describe(out: &Output, tmp: Option<&Path>) -> String {
-    let clean = |bytes: &[u8]| {
-        let text = String::from_utf8_lossy(bytes).into_owned();
-        match tmp {
-            Some(t) => text.replace(&t.display().to_string(), "[TMP]"),
-            None => text,
-        }
-    };
-    let status = out
-        .status
-        .code()
-        .map_or("killed by a signal".to_string(), |c| c.to_string());
-    format!(
-        "status: {status}\n----- stdout -----\n{}----- stderr -----\n{}",
-        clean(&out.stdout),
-        clean(&out.stderr)
-    )
-}
-
-/// Runs `fcmsim ARGS` and requires exit 0.
-#[track_caller]
-fn ok(args: &[&str]) -> Output {
-    let out = fcmsim(args);
-    assert_eq!(out.status.code(), Some(0), "{}", describe(&out, None));
-    out
-}
-
-fn path_arg(p: &Path) -> String {
-    p.display().to_string()
-}
-
-/// Every file of a run folder by name (no subfolders are written).
-fn files_of(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| {
-            let e = e.unwrap();
-            let name = e.file_name().to_string_lossy().into_owned();
-            (name, std::fs::read(e.path()).unwrap())
-        })
-        .collect()
-}
-
-/// The same files with the same bytes; `only` restricts the comparison to those names.
-#[track_caller]
-fn assert_same_files(a: &Path, b: &Path, only: Option<&[&str]>) {
-    let fa = files_of(a);
-    let fb = files_of(b);
-    let names: Vec<String> = match only {
-        Some(names) => names.iter().map(|n| n.to_string()).collect(),
-        None => {
-            let na: Vec<&String> = fa.keys().collect();
-            let nb: Vec<&String> = fb.keys().collect();
-            assert_eq!(na, nb, "file names of {} and {}", a.display(), b.display());
-            fa.keys().cloned().collect()
-        }
-    };
-    for n in names {
-        let (x, y) = (fa.get(&n), fb.get(&n));
-        assert!(x.is_some(), "{n} missing in {}", a.display());
-        assert!(
-            x == y,
-            "{n} differs between {} and {}:\n{}\n----- versus -----\n{}",
-            a.display(),
-            b.display(),
-            String::from_utf8_lossy(x.unwrap()),
-            String::from_utf8_lossy(y.map_or(&[][..], |v| v))
-        );
-    }
-}
 
 /// Trials of the fixture per condition (its file says 8); the fixture has 5 conditions.
 const TRIALS: usize = 8;
@@ -210,7 +118,7 @@ fn runner_fixture_validates() {
 
 #[test]
 fn bad_experiments_are_diagnostics_with_spans() {
-    insta::glob!("fixtures/experiments/bad/*.ron", |abs| {
+    insta::glob!("../fixtures/experiments/bad", "*.ron", |abs| {
         let rel = abs.strip_prefix(root()).unwrap();
         let rel_s = rel.to_string_lossy().replace('\\', "/");
         let human = fcmsim(&["check", &rel_s]);
@@ -355,7 +263,7 @@ fn readme_reference_is_generated_from_the_code() {
             std::fs::write(&path, new).unwrap();
         } else {
             panic!(
-                "experiments/README.md's reference is not the code's: run `FCMSIM_BLESS=1 cargo test --test experiments reference` and review the diff"
+                "experiments/README.md's reference is not the code's: run `FCMSIM_BLESS=1 cargo test --test it experiments::readme_reference` and review the diff"
             );
         }
     }

@@ -4,76 +4,16 @@
 //! how.
 
 use fcmsim::check::model::Exchange;
-use fcmsim::compile::builder::four_rooms_prior;
 use fcmsim::knowledge::hmm::{Hmm, estimate};
 use fcmsim::knowledge::message::{self, MAX_LEARNED_OBJECTS, Message};
-use fcmsim::knowledge::spec::{Emission, KnowledgeSpec, Learning};
+use fcmsim::knowledge::spec::Emission;
 use fcmsim::knowledge::{KnowledgeConfig, KnowledgeInputs, KnowledgeOutputs, SwarmKnowledge};
-use fcmsim::rng::{Rng, derive};
-use fcmsim::sim::frame::{Payload, Received, RobotId, Sighting};
-use fcmsim::sim::spec::BlobId;
+use fcmsim::rng::derive;
+use fcmsim::sim::frame::{Payload, Received, Sighting};
 use nalgebra::DMatrix;
 use rand::RngExt;
 
-#[path = "common/alloc.rs"]
-mod counting;
-
-use counting::allocations;
-
-/// The study's experiment 1 knowledge: object i only in room i (0.7 there, 0.1 elsewhere),
-/// A as in section 5 (rows R1..R4: [0.70, 0.15, 0.01, 0.15], [0.15, 0.70, 0.15, 0.01],
-/// [0.01, 0.15, 0.70, 0.15], [0.15, 0.01, 0.15, 0.70]), initial R1, target R3.
-fn one_to_one() -> KnowledgeSpec {
-    four_rooms_prior()
-}
-
-/// Section 6's learning model: Target (0) / NonTarget (1), starting in NonTarget.
-fn learning_spec(objects: usize) -> KnowledgeSpec {
-    KnowledgeSpec {
-        name: "learned".into(),
-        states: vec!["Target".into(), "NonTarget".into()],
-        observations: (1..=objects).map(|i| format!("O{i}")).collect(),
-        transition: DMatrix::from_row_slice(2, 2, &[0.7, 0.3, 0.3, 0.7]),
-        emission: Emission::Table(DMatrix::zeros(2, 0)),
-        initial: vec![0.0, 1.0],
-        target: 0,
-        learning: Some(Learning {
-            initial: 0.1,
-            learned: 0.7,
-        }),
-    }
-}
-
-fn rng() -> Rng {
-    derive(42, &[0, 0, 3])
-}
-
-fn hmm(spec: &KnowledgeSpec) -> Hmm {
-    Hmm::from_spec(spec, spec.observations.len(), &mut rng())
-}
-
-fn swarm(spec: &KnowledgeSpec, exchange: Exchange, learn: bool, robots: usize) -> SwarmKnowledge {
-    let h = hmm(spec);
-    let blobs = (0..h.observations()).map(|o| Some(o as u16)).collect();
-    SwarmKnowledge::new(KnowledgeConfig { learn, exchange }, Some(h), blobs, robots)
-}
-
-fn sight(blob: u16) -> Sighting {
-    Sighting {
-        blob: BlobId(blob),
-        bearing: 0.0,
-        distance: 0.3,
-    }
-}
-
-fn msg(sender: u32, payload: Payload) -> Received {
-    Received {
-        sender: RobotId(sender),
-        range: 0.2,
-        bearing: 0.0,
-        payload,
-    }
-}
+use crate::support::knowledge::{hmm, learning_spec, msg, one_to_one, rng, sight, swarm};
 
 /// One step of `robot` with the given sightings and flags, no messages.
 #[track_caller]
@@ -531,32 +471,4 @@ fn estimate_sharing_resets_the_belief_on_a_gateway() {
     let mut k = swarm(&one_to_one(), Exchange::None, false, 1);
     step(&mut k, 0, &[], &[], false, true);
     assert_close(k.belief(0), &[1.0, 0.0, 0.0, 0.0], 0.0);
-}
-
-#[test]
-fn step_allocates_nothing() {
-    for (spec, exchange) in [
-        (learning_spec(16), Exchange::Learned),
-        (one_to_one(), Exchange::Estimate),
-    ] {
-        let mut k = swarm(&spec, exchange, true, 4);
-        let mut r = rng();
-        let sightings = [sight(0), sight(1), sight(2)];
-        let (learned, _) = message::encode_learned([1, 5, 9]);
-        let inbox = [msg(1, learned), msg(2, message::encode_estimate(2, 0.9))];
-        let before = allocations();
-        for tick in 0..1000usize {
-            for robot in 0..4 {
-                let n = (tick + robot) % 4;
-                let input = KnowledgeInputs {
-                    sightings: &sightings[..n.min(3)],
-                    inbox: &inbox[..n % 3],
-                    on_target: tick % 97 == 3,
-                    on_gateway: tick % 50 < 2,
-                };
-                k.step(robot, &input, &mut r);
-            }
-        }
-        assert_eq!(allocations(), before, "{exchange:?}");
-    }
 }

@@ -21,10 +21,7 @@ use fcmsim::sim::testing::Scene;
 use fcmsim::sim::{Sim, SimParams, StopRule};
 use rand::RngExt;
 
-#[path = "common/kinematics.rs"]
-mod kinematics;
-
-use kinematics::arc;
+use crate::support::kinematics::arc;
 
 const HOPS: u8 = 5;
 

@@ -63,7 +63,7 @@ fn diagnostics_of(path: &Path) -> (Checked, Vec<Diagnostic>) {
 
 #[test]
 fn lint_fixtures() {
-    insta::glob!("fixtures/lints/*.*", |abs| {
+    insta::glob!("../fixtures/lints", "*.*", |abs| {
         let root = Path::new(env!("CARGO_MANIFEST_DIR"));
         let path = abs.strip_prefix(root).unwrap_or(abs);
         // `CODE@case.fcm`: a further fixture of CODE (a new message of an existing lint).

@@ -152,7 +152,7 @@ fn every_variant_is_caught_by_a_lint_or_unreachable() {
 
 #[test]
 fn compile_error_fixtures_render() {
-    insta::glob!("fixtures/compile/*.fcm", |abs| {
+    insta::glob!("../fixtures/compile", "*.fcm", |abs| {
         let root = Path::new(env!("CARGO_MANIFEST_DIR"));
         let path = abs.strip_prefix(root).unwrap_or(abs);
         let c = load(&[path.to_path_buf()]);

@@ -5,52 +5,20 @@
 //! an uninterrupted run or in a refusal that names the problem, never in exit 0 with less.
 //! (Faults at every write, rename and append: `src/cli/fault_tests.rs`.)
 
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Output, Stdio};
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
+use crate::support::{
+    assert_same_files, command, describe, fcmsim, files_of, path_arg as p, root, scratch,
+};
 
 const TINY: &str = "tests/fixtures/experiments/tiny.ron";
 /// Trials per condition of the runs here, conditions and robots per trial of the fixture.
 const TRIALS: usize = 2;
 const CONDITIONS: usize = 2;
 const ROBOTS: usize = 6;
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("run-folders-{name}"));
-    if dir.exists() {
-        std::fs::remove_dir_all(&dir).unwrap();
-    }
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn command(args: &[&str]) -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_fcmsim"));
-    c.args(args).current_dir(root()).env("NO_COLOR", "1");
-    c
-}
-
-fn fcmsim(args: &[&str]) -> Output {
-    command(args).output().expect("the fcmsim binary runs")
-}
-
-fn describe(out: &Output) -> String {
-    format!(
-        "status: {:?}\n----- stderr -----\n{}",
-        out.status.code(),
-        String::from_utf8_lossy(&out.stderr)
-    )
-}
-
-fn p(path: &Path) -> String {
-    path.display().to_string()
-}
 
 /// Runs the tiny fixture (or `exp`) into `dir` with `extra` arguments.
 fn run_args(exp: &str, dir: &Path, extra: &[&str]) -> Output {
@@ -63,35 +31,10 @@ fn run_args(exp: &str, dir: &Path, extra: &[&str]) -> Output {
 
 #[track_caller]
 fn assert_code(out: &Output, code: i32, needles: &[&str]) {
-    let text = describe(out);
+    let text = describe(out, None);
     assert_eq!(out.status.code(), Some(code), "{text}");
     for n in needles {
         assert!(text.contains(n), "`{n}` not in:\n{text}");
-    }
-}
-
-fn files_of(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| {
-            let e = e.unwrap();
-            let name = e.file_name().to_string_lossy().into_owned();
-            (name, std::fs::read(e.path()).unwrap())
-        })
-        .collect()
-}
-
-#[track_caller]
-fn assert_same_files(a: &Path, b: &Path) {
-    let (fa, fb) = (files_of(a), files_of(b));
-    assert_eq!(fa.keys().collect::<Vec<_>>(), fb.keys().collect::<Vec<_>>());
-    for (name, bytes) in &fa {
-        assert!(
-            fb[name] == *bytes,
-            "{name} differs between {} and {}",
-            a.display(),
-            b.display()
-        );
     }
 }
 
@@ -228,7 +171,7 @@ fn a_second_process_waits_for_the_lock_and_then_finds_a_whole_run() {
         0,
         &[],
     );
-    assert_same_files(&whole, &dir);
+    assert_same_files(&whole, &dir, None);
 }
 
 /// A copy of the tiny fixture and its sources in `dir`, to edit: (experiment file, sources).
@@ -395,7 +338,7 @@ fn a_torn_last_line_is_reported_by_report_and_recovered_by_resume() {
     );
     let out = run_args(TINY, &dir, &["--resume"]);
     assert_code(&out, 0, &["--resume: ", "dropped a torn last line"]);
-    assert_same_files(baseline(), &dir);
+    assert_same_files(baseline(), &dir, None);
 }
 
 #[test]
@@ -544,11 +487,16 @@ fn every_corruption_is_refused_with_its_line() {
         let dir = copy_of_baseline(&format!("corrupt-{}", name.replace(' ', "-")));
         std::fs::write(dir.join("trials.csv"), &text).unwrap();
         let out = fcmsim(&["report", &p(&dir)]);
-        assert_ne!(out.status.code(), Some(0), "{name}: {}", describe(&out));
+        assert_ne!(
+            out.status.code(),
+            Some(0),
+            "{name}: {}",
+            describe(&out, None)
+        );
         assert!(
-            describe(&out).contains(&needle),
+            describe(&out, None).contains(&needle),
             "{name}: `{needle}` not in {}",
-            describe(&out)
+            describe(&out, None)
         );
         assert_eq!(
             std::fs::read_to_string(dir.join("trials.csv")).unwrap(),
@@ -559,7 +507,7 @@ fn every_corruption_is_refused_with_its_line() {
         let out = run_args(TINY, &dir, &["--resume"]);
         if name == "header only" {
             assert_code(&out, 0, &[]);
-            assert_same_files(baseline(), &dir);
+            assert_same_files(baseline(), &dir, None);
         } else {
             assert_code(&out, 2, &[&needle]);
         }

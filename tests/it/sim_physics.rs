@@ -11,10 +11,7 @@ use fcmsim::sim::testing::{Scene, four_rooms_spec};
 use fcmsim::sim::{PlacementError, Sim, SimParams, World};
 use std::f32::consts::{FRAC_PI_2, PI};
 
-#[path = "common/kinematics.rs"]
-mod kinematics;
-
-use kinematics::arc;
+use crate::support::kinematics::arc;
 
 /// The default e-puck without IR noise: these tests pin the exact physics and sensor curves
 /// (the default's noise of +-0.05 is the study's, see `SimParams`).

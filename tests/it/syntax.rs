@@ -65,7 +65,7 @@ fn round_trip(name: &str, src: &str) -> String {
 
 #[test]
 fn fixtures_round_trip_and_format() {
-    insta::glob!("fixtures/syntax", "*.fcm", |path| {
+    insta::glob!("../fixtures/syntax", "*.fcm", |path| {
         let src = std::fs::read_to_string(path).unwrap();
         let formatted = round_trip(&path.display().to_string(), &src);
         insta::assert_snapshot!(formatted);
@@ -74,7 +74,7 @@ fn fixtures_round_trip_and_format() {
 
 #[test]
 fn shipped_graphs_round_trip() {
-    insta::glob!("../graphs", "*.fcm", |path| {
+    insta::glob!("../../graphs", "*.fcm", |path| {
         let src = std::fs::read_to_string(path).unwrap();
         round_trip(&path.display().to_string(), &src);
     });
@@ -82,7 +82,7 @@ fn shipped_graphs_round_trip() {
 
 #[test]
 fn shipped_worlds_round_trip() {
-    insta::glob!("../worlds", "*.world", |path| {
+    insta::glob!("../../worlds", "*.world", |path| {
         let src = std::fs::read_to_string(path).unwrap();
         round_trip(&path.display().to_string(), &src);
     });
@@ -113,7 +113,7 @@ fn shipped_files_are_formatted() {
 
 #[test]
 fn syntax_errors_render_in_words() {
-    insta::glob!("fixtures/syntax/errors", "*.fcm", |path| {
+    insta::glob!("../fixtures/syntax/errors", "*.fcm", |path| {
         let src = std::fs::read_to_string(path).unwrap();
         let name = format!("errors/{}", path.file_name().unwrap().to_string_lossy());
         let mut sources = SourceMap::new();

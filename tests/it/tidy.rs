@@ -410,7 +410,7 @@ fn every_emitted_code_is_declared_documented_and_listed() {
     );
 
     // Codes in committed snapshots (what users have seen) are all listed.
-    for file in std::fs::read_dir(root.join("tests/snapshots")).unwrap() {
+    for file in std::fs::read_dir(root.join("tests/it/snapshots")).unwrap() {
         let p = file.unwrap().path();
         let text = std::fs::read_to_string(&p).unwrap();
         for l in text.lines() {

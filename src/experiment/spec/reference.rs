@@ -1,6 +1,6 @@
 //! The reference of the experiment file format and of the simulator parameters, as markdown
 //! ([`reference_markdown`]). `experiments/README.md` embeds it between two markers and
-//! `tests/experiments.rs` fails when the two differ; the unit tests below fail when a key of
+//! `tests/it/experiments.rs` fails when the two differ; the unit tests below fail when a key of
 //! the schema ([`super::ExperimentFile`] and the types it holds, read through serde) or a row
 //! of [`crate::sim::params::PARAMS`] has no entry here, or an entry names a key that is gone.
 

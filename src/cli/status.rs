@@ -182,8 +182,11 @@ fn probe(dir: &Path) -> Result<Probe, Failure> {
     })
 }
 
-/// The folders `dirs` stand for, and the scripts' folders among them with their manifests.
-fn expand(dirs: &[PathBuf]) -> Result<(Vec<Entry>, Vec<(PathBuf, Manifest)>), Failure> {
+/// A scripts' folder of `fcmsim run --slurm` and its manifest.
+type Scripts = (PathBuf, Manifest);
+
+/// The folders `dirs` stand for, and the scripts' folders among them.
+fn expand(dirs: &[PathBuf]) -> Result<(Vec<Entry>, Vec<Scripts>), Failure> {
     let mut entries = Vec::new();
     let mut manifests = Vec::new();
     for d in dirs {

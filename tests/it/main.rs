@@ -23,6 +23,7 @@ mod sim_determinism;
 mod sim_physics;
 mod sim_props;
 mod sim_reads;
+mod slurm_cli;
 mod stats;
 mod study;
 mod syntax;

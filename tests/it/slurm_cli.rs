@@ -7,51 +7,18 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
+use crate::support::{describe, fcmsim, path_arg as p, root, scratch};
 
 const TINY: &str = "tests/fixtures/experiments/tiny.ron";
 const OTHER_VERSION: &str = "tests/fixtures/experiments/tiny2.ron";
 
-fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("slurm-cli-{name}"));
-    if dir.exists() {
-        std::fs::remove_dir_all(&dir).unwrap();
-    }
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn fcmsim(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_fcmsim"))
-        .args(args)
-        .current_dir(root())
-        .env("NO_COLOR", "1")
-        .output()
-        .expect("the fcmsim binary runs")
-}
-
-fn describe(out: &Output) -> String {
-    format!(
-        "status: {:?}\n----- stdout -----\n{}\n----- stderr -----\n{}",
-        out.status.code(),
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    )
-}
-
 #[track_caller]
 fn assert_code(out: &Output, code: i32, needles: &[&str]) {
-    let text = describe(out);
+    let text = describe(out, None);
     assert_eq!(out.status.code(), Some(code), "{text}");
     for n in needles {
         assert!(text.contains(n), "`{n}` not in:\n{text}");
     }
-}
-
-fn p(path: &Path) -> String {
-    path.display().to_string()
 }
 
 /// Every file under `dir` (relative path -> bytes), lock files aside.
@@ -92,7 +59,7 @@ fn status_json(dirs: &[&Path]) -> serde_json::Value {
     let args: Vec<&str> = args.iter().map(String::as_str).collect();
     let out = fcmsim(&args);
     assert_code(&out, 0, &[]);
-    serde_json::from_slice(&out.stdout).unwrap_or_else(|e| panic!("{e}\n{}", describe(&out)))
+    serde_json::from_slice(&out.stdout).unwrap_or_else(|e| panic!("{e}\n{}", describe(&out, None)))
 }
 
 #[test]

@@ -322,6 +322,25 @@ fn locked<R>(dir: &Path, f: impl FnOnce() -> Result<R, Failure>) -> Result<R, Fa
     })?
 }
 
+/// Loads the experiment `path` and prints its diagnostics; `None` when it has errors (then
+/// nothing was `done`, the message says).
+pub(crate) fn load_checked(
+    path: &Path,
+    done: &str,
+) -> Result<Option<(ExperimentLoad, Experiment)>, Failure> {
+    let load = load::experiment(path, &mut load::Reader::default())?;
+    let counts = files::print_diagnostics(&load.diagnostics, &load.sources, Format::Human, false);
+    if counts.errors > 0 {
+        eprintln!(
+            "{}: {} error(s); nothing was {done}",
+            files::display(path),
+            counts.errors
+        );
+        return Ok(None);
+    }
+    Ok(load.experiment.clone().map(|exp| (load, exp)))
+}
+
 /// Refuses a `--trials` of 0 or beyond the limit.
 pub(crate) fn check_trials(trials: Option<u32>) -> Result<(), Failure> {
     if trials == Some(0) {
@@ -349,18 +368,7 @@ impl RunArgs {
             .transpose()
             .map_err(Failure::usage)?;
         check_trials(self.trials)?;
-        let load = load::experiment(&self.experiment, &mut load::Reader::default())?;
-        let counts =
-            files::print_diagnostics(&load.diagnostics, &load.sources, Format::Human, false);
-        if counts.errors > 0 {
-            eprintln!(
-                "{}: {} error(s); nothing was run",
-                files::display(&self.experiment),
-                counts.errors
-            );
-            return Ok(FAILED);
-        }
-        let Some(mut exp) = load.experiment.clone() else {
+        let Some((load, mut exp)) = load_checked(&self.experiment, "run")? else {
             return Ok(FAILED);
         };
         let info = RunInfo {

@@ -16,10 +16,9 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::cli::base::{CmdResult, FAILED, Failure, Format, OK, USAGE};
+use crate::cli::base::{CmdResult, FAILED, Failure, OK, USAGE};
 use crate::cli::disk::Disk;
 use crate::cli::files;
-use crate::cli::load;
 use crate::cli::run::{self, RunArgs, RunInfo};
 use crate::experiment::runner;
 
@@ -132,17 +131,7 @@ pub(crate) fn write_on(args: &RunArgs, disk: &Disk) -> CmdResult {
         ));
     }
 
-    let load = load::experiment(&args.experiment, &mut load::Reader::default())?;
-    let counts = files::print_diagnostics(&load.diagnostics, &load.sources, Format::Human, false);
-    if counts.errors > 0 {
-        eprintln!(
-            "{}: {} error(s); nothing was written",
-            files::display(&args.experiment),
-            counts.errors
-        );
-        return Ok(FAILED);
-    }
-    let Some(exp) = load.experiment.clone() else {
+    let Some((load, exp)) = run::load_checked(&args.experiment, "written")? else {
         return Ok(FAILED);
     };
     let seed = args.seed.unwrap_or(exp.seed);

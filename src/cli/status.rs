@@ -419,13 +419,13 @@ impl StatusArgs {
                 };
                 let p = out.exists().then(|| probe(&out)).transpose()?;
                 let mut ignored = BTreeSet::new();
-                Some(folder_status(
-                    &entry,
-                    p.as_ref(),
-                    &conditions,
-                    trials,
-                    &mut ignored,
-                ))
+                let mut f = folder_status(&entry, p.as_ref(), &conditions, trials, &mut ignored);
+                // Before the merge, the merged run is due every trial.
+                if f.state == State::NotStarted {
+                    f.due = Some(all.len());
+                    f.missing = keys(&all);
+                }
+                Some(f)
             }
             None => None,
         };

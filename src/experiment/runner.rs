@@ -151,6 +151,25 @@ pub fn run_parallel<R: Send>(
 mod tests {
     use super::*;
 
+    /// An experiment of the four-room world with `trials` trials of `conditions` (RON).
+    fn experiment(trials: u32, conditions: &str) -> Experiment {
+        let src = format!(
+            r#"Experiment(
+    name: "test",
+    seed: 7,
+    trials: {trials},
+    max_time: 300,
+    stop: AllFound,
+    sources: ["../graphs/semantic_search.fcm", "../worlds/four_rooms.world"],
+    defaults: (graph: "semantic_search", world: "four_rooms", layout: "one_to_one", robots: 1),
+    conditions: [{conditions}],
+)"#
+        );
+        let (exp, diags) = crate::experiment::spec::parse_experiment(crate::diag::FileId(0), &src);
+        assert!(diags.is_empty(), "{diags:?}");
+        exp.unwrap()
+    }
+
     #[test]
     fn shard_parse() {
         assert_eq!(Shard::parse("2/4"), Ok(Shard { k: 2, n: 4 }));
@@ -192,24 +211,15 @@ mod tests {
 
     #[test]
     fn longest_first_orders_by_swarm_size_and_cap_stably() {
-        let src = r#"Experiment(
-    name: "order",
-    seed: 7,
-    trials: 2,
-    max_time: 300,
-    stop: AllFound,
-    sources: ["../graphs/semantic_search.fcm", "../worlds/four_rooms.world"],
-    defaults: (graph: "semantic_search", world: "four_rooms", layout: "one_to_one", robots: 1),
-    conditions: [
+        let exp = experiment(
+            2,
+            r#"
         (name: "one", knowledge: None),
         (name: "ten", knowledge: None, robots: 10),
         (name: "one-long", knowledge: None, max_time: 6000),
         (name: "ten-again", knowledge: None, robots: 10),
-    ],
-)"#;
-        let (exp, diags) = crate::experiment::spec::parse_experiment(crate::diag::FileId(0), src);
-        assert!(diags.is_empty(), "{diags:?}");
-        let exp = exp.unwrap();
+"#,
+        );
         let mut jobs = plan_jobs(&exp, None, &BTreeSet::new());
         longest_first(&exp, &mut jobs);
         let order: Vec<(usize, u32)> = jobs.iter().map(|j| (j.condition, j.trial)).collect();
@@ -231,19 +241,10 @@ mod tests {
 
     #[test]
     fn shard_of_and_shard_size_agree_with_plan_jobs() {
-        let src = r#"Experiment(
-    name: "deal",
-    seed: 7,
-    trials: 5,
-    max_time: 300,
-    stop: AllFound,
-    sources: ["../graphs/semantic_search.fcm", "../worlds/four_rooms.world"],
-    defaults: (graph: "semantic_search", world: "four_rooms", layout: "one_to_one", robots: 1),
-    conditions: [(name: "a", knowledge: None), (name: "b", knowledge: None), (name: "c", knowledge: None)],
-)"#;
-        let (exp, diags) = crate::experiment::spec::parse_experiment(crate::diag::FileId(0), src);
-        assert!(diags.is_empty(), "{diags:?}");
-        let exp = exp.unwrap();
+        let exp = experiment(
+            5,
+            r#"(name: "a", knowledge: None), (name: "b", knowledge: None), (name: "c", knowledge: None)"#,
+        );
         for n in 1..=16 {
             let mut sizes = 0;
             for k in 1..=n {

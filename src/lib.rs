@@ -80,7 +80,11 @@
 //!   knows nothing of the language; `nodes` and `knowledge` know nothing of `check` or
 //!   `compile` (the catalogue sits between `check` and `knowledge`/`sim`, so no import runs
 //!   back up). `tests/it/tidy.rs` enforces these rules by reading the `crate::` paths of
-//!   `src/`.
+//!   `src/`. Within every folder too, the files import no circle: what two files share
+//!   lives in a file below both (`compile/ids.rs` and `compile/error.rs` below the plan, the
+//!   gate program and the order; `experiment/overrides.rs` below the experiment file's
+//!   lowering and the trial; the CSV writer in `experiment/csvio.rs`, above the results'
+//!   data), and no file takes its parent's names by `use super::*` outside a test module.
 //! - Every diagnostic code anyone emits is a declared, documented lint that `fcmsim lints`
 //!   lists ([`check::lints`]; `tests/it/tidy.rs` fails on a code written anywhere else).
 //! - `check` never fails: it returns every diagnostic it finds; later stages only receive models

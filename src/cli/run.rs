@@ -24,7 +24,7 @@ use crate::cli::load::{self, ExperimentFile, ExperimentLoad};
 use crate::cli::lock;
 use crate::experiment::csvio::{self, Expect, Recovered};
 use crate::experiment::provenance::Provenance;
-use crate::experiment::results::{self, TrialResult};
+use crate::experiment::results::TrialResult;
 use crate::experiment::runner::{self, Job, Shard};
 use crate::experiment::spec::Experiment;
 
@@ -234,12 +234,12 @@ fn finish(
     };
     write(
         "trials.csv",
-        &results::canonical_csv(&order(exp), trials.values()),
+        &csvio::canonical_csv(&order(exp), trials.values()),
     )?;
     if trials.values().any(|t| t.meetings.is_some()) {
         write(
             MEETINGS,
-            &results::canonical_meetings_csv(&order(exp), trials.values()),
+            &csvio::canonical_meetings_csv(&order(exp), trials.values()),
         )?;
     }
     let all: Vec<TrialResult> = trials.values().cloned().collect();
@@ -407,7 +407,7 @@ impl RunArgs {
         };
         write(
             &csv,
-            &results::canonical_csv(&order(exp), done.trials.values()),
+            &csvio::canonical_csv(&order(exp), done.trials.values()),
         )?;
         let trials_file = append(&csv)?;
         let meetings_path = dir.join(MEETINGS);
@@ -418,7 +418,7 @@ impl RunArgs {
         {
             write(
                 &meetings_path,
-                &results::canonical_meetings_csv(&order(exp), done.trials.values()),
+                &csvio::canonical_meetings_csv(&order(exp), done.trials.values()),
             )?;
             Some(append(&meetings_path)?)
         } else {

@@ -2,7 +2,8 @@
 //! select trees), its interpreter, and its table over every combination of conditions.
 
 use crate::check::model::{BehaviourExpr, Condition, GraphModel, InstanceId, SelectEntry};
-use crate::compile::plan::{ActuatorId, BehaviourId, CompileError, GateId, NodeId};
+use crate::compile::error::CompileError;
+use crate::compile::ids::{ActuatorId, BehaviourId, GateId, NodeId};
 use crate::math::Real;
 
 /// A gate: the edges owned by `instance` into `actuator`.

@@ -44,9 +44,11 @@
 pub mod builder;
 pub mod display;
 pub mod dot;
+pub mod error;
 pub mod eval;
 pub mod gate;
 pub mod hmm_slot;
+pub mod ids;
 pub mod landmark_slot;
 pub mod order;
 pub mod plan;

@@ -5,7 +5,8 @@ use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
 use crate::check::model::{BehaviourExpr, ConceptId, ConceptKind, Condition, GraphModel};
-use crate::compile::plan::{ActuatorKind, CompileError};
+use crate::compile::error::CompileError;
+use crate::compile::ids::ActuatorKind;
 
 fn check_id(what: impl Fn() -> String, id: u32, len: usize) -> Result<(), CompileError> {
     if (id as usize) < len {

@@ -10,76 +10,17 @@ use crate::check::model::{
     Activation, Combine, ConceptId, ConceptKind, Exchange, GraphModel, InstanceId, KnowledgeOutput,
     LandmarkOutput, Operand, Resample, SensorDevice, Side, StreamDevice, UpdateRule,
 };
+pub use crate::compile::error::CompileError;
 use crate::compile::gate::GateBuilder;
+pub use crate::compile::ids::{
+    ActuatorId, ActuatorKind, BehaviourId, EdgeId, GateId, NodeId, SlotId,
+};
 use crate::compile::order::{kind_check, topo_order, validate};
 use crate::knowledge::landmarks::LandmarkConfig;
 // The selection program and its table, split out; re-exported where they always were.
 pub use crate::compile::gate::{Gate, GateOp, GateTable, run_gate_program};
 use crate::math::{Real, TICK_SECONDS};
-use crate::nodes::{Binding, Kind};
-
-/// Index of a node in [`Plan::nodes`] (its position in the evaluation order).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub struct NodeId(pub u32);
-
-/// Index of an edge in [`Plan::edges`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub struct EdgeId(pub u32);
-
-/// Index of a gate in [`Plan::gates`]: one (instance, actuator) pair whose edges selection
-/// switches on or off.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub struct GateId(pub u16);
-
-impl GateId {
-    /// Marks an edge that always drives (no owner, or not into an actuator).
-    pub const NONE: GateId = GateId(u16::MAX);
-}
-
-/// Index of a stateful slot in [`Plan::slots`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub struct SlotId(pub u32);
-
-/// Index of an actuator in [`Plan::actuators`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub struct ActuatorId(pub u16);
-
-/// Index of a top-level selection entry in [`Plan::behaviours`] (what traces record).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub struct BehaviourId(pub u16);
-
-/// Why a model cannot be compiled. Every variant a source file can reach is caught by a lint
-/// first (the cycle lint reads the compiler's own dependency graph,
-/// [`GraphModel::dependencies`]); `BadId` and `TooLarge` only hand-built models reach
-/// (`tests/it/plan_compile_errors.rs` shows both halves). The compiler still never panics on
-/// a model it is handed.
-#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-pub enum CompileError {
-    #[error("feedforward cycle without a delayed edge: {}", .concepts.join(" -> "))]
-    FeedForwardCycle {
-        /// The concepts on the cycle, in edge order, the first repeated at the end.
-        /// `<select>` stands for a selection condition feeding the actuators it gates.
-        concepts: Vec<String>,
-    },
-    #[error("{what} refers to {id}, but the model has only {len}")]
-    BadId { what: String, id: u32, len: usize },
-    #[error("concept `{concept}` binds {device}, which does not exist")]
-    BadDevice { concept: String, device: String },
-    #[error("actuators `{first}` and `{second}` both bind {device}")]
-    DuplicateActuator {
-        first: String,
-        second: String,
-        device: String,
-    },
-    #[error("edge `{from}` -> `{to}` writes into a concept whose value is not computed from edges")]
-    EdgeIntoSource { from: String, to: String },
-    #[error("timer `{timer}` has no phase")]
-    EmptyTimer { timer: String },
-    #[error("`{concept}` is not a {expected}")]
-    WrongKind { concept: String, expected: String },
-    #[error("the model is too large: {what}")]
-    TooLarge { what: String },
-}
+use crate::nodes::Kind;
 
 /// What a node is and where its value comes from.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -258,23 +199,6 @@ pub struct LandmarkSlot {
     /// The broadcast actuator the node's messages leave through.
     pub radio: Option<NodeId>,
     pub turn: Option<NodeId>,
-}
-
-/// What an actuator drives.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ActuatorKind {
-    Wheel(Side),
-    Broadcast,
-}
-
-impl ActuatorKind {
-    /// The device binding, for names.
-    pub fn binding(self) -> Binding {
-        match self {
-            ActuatorKind::Wheel(s) => Binding::Wheel(s),
-            ActuatorKind::Broadcast => Binding::Broadcast,
-        }
-    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

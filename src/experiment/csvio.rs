@@ -1,5 +1,6 @@
-//! Reading `trials.csv` and `meetings.csv` back (through the `csv` crate), validated against
-//! the experiment they claim to belong to, with the recovery of an interrupted append.
+//! `trials.csv` and `meetings.csv`: writing a trial's rows and the canonical files (in the
+//! measure table's column order), and reading them back (through the `csv` crate), validated
+//! against the experiment they claim to belong to, with the recovery of an interrupted append.
 //!
 //! NOTE: every field must be exactly what fcmsim writes (the value re-rendered gives the same
 //! text), every row must belong to the experiment (a known condition, a trial index below the
@@ -16,7 +17,7 @@ use std::collections::BTreeMap;
 
 use crate::experiment::measure::{COLUMNS, Field, Key, Scope, header};
 use crate::experiment::results::{
-    MEETINGS_HEADER, MeetingKind, MeetingResult, RobotResult, TrialResult, ticks_text,
+    MeetingKind, MeetingResult, RobotResult, TrialResult, ticks_text,
 };
 use crate::experiment::runner::{Shard, trial_seed};
 use crate::experiment::spec::Experiment;
@@ -630,11 +631,136 @@ pub fn name_diagnostics(exp: &Experiment) -> Vec<crate::diag::Diagnostic> {
         .collect()
 }
 
+// ---------------------------------------------------------------------------------------------
+// Writing: the rows of a trial and the canonical files, in the measure table's column order.
+
+impl TrialResult {
+    /// The trial's rows of `trials.csv`, each ending in a newline, in robot order.
+    pub fn to_csv(&self) -> String {
+        let mut rank_of = vec![0u32; self.robots.len()];
+        for (rank, r) in self.ranked() {
+            if let Some(slot) = rank_of.get_mut(r.robot as usize) {
+                *slot = rank;
+            }
+        }
+        let mut out = String::new();
+        let mut robots: Vec<&RobotResult> = self.robots.iter().collect();
+        robots.sort_by_key(|r| r.robot);
+        for r in robots {
+            for (i, c) in COLUMNS.iter().enumerate() {
+                if i > 0 {
+                    out.push(',');
+                }
+                let text = match &c.scope {
+                    Scope::Key(Key::Condition) => field(&self.condition).into_owned(),
+                    Scope::Key(Key::Trial) => self.trial.to_string(),
+                    Scope::Key(Key::Seed) => self.seed.to_string(),
+                    Scope::Key(Key::Robot) => r.robot.to_string(),
+                    Scope::Key(Key::Rank) => rank_of
+                        .get(r.robot as usize)
+                        .copied()
+                        .unwrap_or(0)
+                        .to_string(),
+                    Scope::Key(Key::Found) => (r.search_ticks.is_some() as u8).to_string(),
+                    Scope::Key(Key::TrialTime) => ticks_text(self.ticks),
+                    Scope::Trial(f) => f.text(self),
+                    Scope::Robot(f) => f.text(r),
+                };
+                out.push_str(&text);
+            }
+            out.push('\n');
+        }
+        out
+    }
+}
+
+/// The `meetings.csv` header line (without newline).
+pub const MEETINGS_HEADER: &str =
+    "condition,trial,time,kind,far_robot,near_robot,hop,far_distance,near_distance";
+
+impl TrialResult {
+    /// The trial's rows of `meetings.csv`, each ending in a newline, in the order the meetings
+    /// happened (empty without meetings).
+    pub fn meetings_csv(&self) -> String {
+        let mut out = String::new();
+        for m in self.meetings.iter().flatten() {
+            out.push_str(&format!(
+                "{},{},{},{},{},{},{},{:.3},{:.3}\n",
+                field(&self.condition),
+                self.trial,
+                ticks_text(m.tick),
+                m.kind.name(),
+                m.far_robot,
+                m.near_robot,
+                m.hop,
+                m.far_distance,
+                m.near_distance,
+            ));
+        }
+        out
+    }
+}
+
+/// The canonical `meetings.csv` text, in the order of [`canonical_csv`].
+pub fn canonical_meetings_csv<'a>(
+    order: &[String],
+    trials: impl IntoIterator<Item = &'a TrialResult>,
+) -> String {
+    canonical(MEETINGS_HEADER, order, trials, TrialResult::meetings_csv)
+}
+
+/// The canonical file text: header, then trials in the experiment's condition order and trial
+/// order. Equal for any job count, shard split or interruption history.
+pub fn canonical_csv<'a>(
+    order: &[String],
+    trials: impl IntoIterator<Item = &'a TrialResult>,
+) -> String {
+    canonical(header(), order, trials, TrialResult::to_csv)
+}
+
+/// `header`, then each trial's `rows` in the order of [`in_order`].
+fn canonical<'a>(
+    header: &str,
+    order: &[String],
+    trials: impl IntoIterator<Item = &'a TrialResult>,
+    rows: impl Fn(&TrialResult) -> String,
+) -> String {
+    let mut out = String::from(header);
+    out.push('\n');
+    for t in in_order(order, trials) {
+        out.push_str(&rows(t));
+    }
+    out
+}
+
+/// Trials in the experiment's condition order (unknown conditions last, by name), then trial.
+fn in_order<'a>(
+    order: &[String],
+    trials: impl IntoIterator<Item = &'a TrialResult>,
+) -> Vec<&'a TrialResult> {
+    let index: BTreeMap<&str, usize> = order
+        .iter()
+        .enumerate()
+        .map(|(i, n)| (n.as_str(), i))
+        .collect();
+    let mut all: Vec<&TrialResult> = trials.into_iter().collect();
+    all.sort_by_key(|t| {
+        (
+            index
+                .get(t.condition.as_str())
+                .copied()
+                .unwrap_or(usize::MAX),
+            t.condition.clone(),
+            t.trial,
+        )
+    });
+    all
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::diag::FileId;
-    use crate::experiment::results::{canonical_csv, canonical_meetings_csv};
     use crate::experiment::spec::parse_experiment;
 
     const EXP: &str = r#"Experiment(

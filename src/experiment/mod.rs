@@ -3,6 +3,7 @@
 
 pub mod csvio;
 pub mod measure;
+pub mod overrides;
 pub mod provenance;
 pub mod results;
 pub mod runner;

@@ -1,16 +1,12 @@
-//! Trial results and their one-row-per-robot CSV form (`trials.csv`).
+//! Trial results: one robot's outcome, a meeting, a trial (each robot one row of `trials.csv`).
 //!
-//! Reading them back, validated, is [`crate::experiment::csvio`].
+//! Writing and reading them back, validated, is [`crate::experiment::csvio`].
 //!
 //! NOTE: the CSV is the single source of truth of a run: `fcmsim report` rebuilds everything
 //! from it, `--resume` reads it to skip finished trials, and `fcmsim merge` unions shards of it.
 //! Times are written from whole ticks (`ticks / 10` printed exactly), so the text is a pure
 //! function of the results and identical across machines.
 
-use std::collections::BTreeMap;
-
-use crate::experiment::csvio;
-use crate::experiment::measure::{COLUMNS, Key, Scope};
 pub use crate::knowledge::landmarks::MeetingKind;
 use crate::math::TICKS_PER_SECOND;
 
@@ -95,130 +91,4 @@ impl TrialResult {
             .map(|(i, r)| (i as u32 + 1, r))
             .collect()
     }
-
-    /// The trial's rows of `trials.csv`, each ending in a newline, in robot order.
-    pub fn to_csv(&self) -> String {
-        let mut rank_of = vec![0u32; self.robots.len()];
-        for (rank, r) in self.ranked() {
-            if let Some(slot) = rank_of.get_mut(r.robot as usize) {
-                *slot = rank;
-            }
-        }
-        let mut out = String::new();
-        let mut robots: Vec<&RobotResult> = self.robots.iter().collect();
-        robots.sort_by_key(|r| r.robot);
-        for r in robots {
-            for (i, c) in COLUMNS.iter().enumerate() {
-                if i > 0 {
-                    out.push(',');
-                }
-                let text = match &c.scope {
-                    Scope::Key(Key::Condition) => csvio::field(&self.condition).into_owned(),
-                    Scope::Key(Key::Trial) => self.trial.to_string(),
-                    Scope::Key(Key::Seed) => self.seed.to_string(),
-                    Scope::Key(Key::Robot) => r.robot.to_string(),
-                    Scope::Key(Key::Rank) => rank_of
-                        .get(r.robot as usize)
-                        .copied()
-                        .unwrap_or(0)
-                        .to_string(),
-                    Scope::Key(Key::Found) => (r.search_ticks.is_some() as u8).to_string(),
-                    Scope::Key(Key::TrialTime) => ticks_text(self.ticks),
-                    Scope::Trial(f) => f.text(self),
-                    Scope::Robot(f) => f.text(r),
-                };
-                out.push_str(&text);
-            }
-            out.push('\n');
-        }
-        out
-    }
-}
-
-/// The `meetings.csv` header line (without newline).
-pub const MEETINGS_HEADER: &str =
-    "condition,trial,time,kind,far_robot,near_robot,hop,far_distance,near_distance";
-
-impl TrialResult {
-    /// The trial's rows of `meetings.csv`, each ending in a newline, in the order the meetings
-    /// happened (empty without meetings).
-    pub fn meetings_csv(&self) -> String {
-        let mut out = String::new();
-        for m in self.meetings.iter().flatten() {
-            out.push_str(&format!(
-                "{},{},{},{},{},{},{},{:.3},{:.3}\n",
-                csvio::field(&self.condition),
-                self.trial,
-                ticks_text(m.tick),
-                m.kind.name(),
-                m.far_robot,
-                m.near_robot,
-                m.hop,
-                m.far_distance,
-                m.near_distance,
-            ));
-        }
-        out
-    }
-}
-
-/// The canonical `meetings.csv` text, in the order of [`canonical_csv`].
-pub fn canonical_meetings_csv<'a>(
-    order: &[String],
-    trials: impl IntoIterator<Item = &'a TrialResult>,
-) -> String {
-    canonical(MEETINGS_HEADER, order, trials, TrialResult::meetings_csv)
-}
-
-/// The canonical file text: header, then trials in the experiment's condition order and trial
-/// order. Equal for any job count, shard split or interruption history.
-pub fn canonical_csv<'a>(
-    order: &[String],
-    trials: impl IntoIterator<Item = &'a TrialResult>,
-) -> String {
-    canonical(
-        crate::experiment::measure::header(),
-        order,
-        trials,
-        TrialResult::to_csv,
-    )
-}
-
-/// `header`, then each trial's `rows` in the order of [`in_order`].
-fn canonical<'a>(
-    header: &str,
-    order: &[String],
-    trials: impl IntoIterator<Item = &'a TrialResult>,
-    rows: impl Fn(&TrialResult) -> String,
-) -> String {
-    let mut out = String::from(header);
-    out.push('\n');
-    for t in in_order(order, trials) {
-        out.push_str(&rows(t));
-    }
-    out
-}
-
-/// Trials in the experiment's condition order (unknown conditions last, by name), then trial.
-fn in_order<'a>(
-    order: &[String],
-    trials: impl IntoIterator<Item = &'a TrialResult>,
-) -> Vec<&'a TrialResult> {
-    let index: BTreeMap<&str, usize> = order
-        .iter()
-        .enumerate()
-        .map(|(i, n)| (n.as_str(), i))
-        .collect();
-    let mut all: Vec<&TrialResult> = trials.into_iter().collect();
-    all.sort_by_key(|t| {
-        (
-            index
-                .get(t.condition.as_str())
-                .copied()
-                .unwrap_or(usize::MAX),
-            t.condition.clone(),
-            t.trial,
-        )
-    });
-    all
 }

@@ -1,8 +1,9 @@
 //! Tidy tests: rules of the code base checked by reading `src/`, as rust-analyzer's tidy
 //! tests do. The layering of `src/lib.rs` ("`nodes` and `knowledge` know nothing of `check`
 //! or `compile`", "`sim` knows nothing of the language", ...) is enforced here from the
-//! `crate::` paths each module names, the files of `src/cli/` import no circle, and the lint
-//! registry is checked from the codes the sources emit.
+//! `crate::` paths each module names, the files of no folder import a circle (and `src/cli/`'s
+//! not even with its `mod.rs`), no file outside a test module takes its parent's names by
+//! `use super::*`, and the lint registry is checked from the codes the sources emit.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -310,6 +311,206 @@ fn the_cli_files_import_no_circle() {
     }
 }
 
+/// The module path of a file of `src/` (`check/resolve/nodes.rs` is `check::resolve::nodes`;
+/// `mod.rs`, `lib.rs` and `main.rs` are their folder's module).
+fn module_path(src: &Path, file: &Path) -> Vec<String> {
+    let mut path: Vec<String> = file
+        .strip_prefix(src)
+        .unwrap()
+        .with_extension("")
+        .components()
+        .map(|c| c.as_os_str().to_string_lossy().into_owned())
+        .collect();
+    if path
+        .last()
+        .is_some_and(|l| ["mod", "lib", "main"].contains(&l.as_str()))
+    {
+        path.pop();
+    }
+    path
+}
+
+/// The absolute module paths that `code`, of the module `own`, names through `crate::`,
+/// `super::` and `self::` paths; a `{..}` group names each of its top-level items.
+fn named_paths(code: &str, own: &[String]) -> Vec<Vec<String>> {
+    let ident = |s: &str| -> String {
+        s.chars()
+            .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
+            .collect()
+    };
+    let mut out = Vec::new();
+    let bytes = code.as_bytes();
+    let mut i = 0;
+    while i < code.len() {
+        let rest = &code[i..];
+        let start = ["crate::", "super::", "self::"]
+            .into_iter()
+            .find(|k| rest.starts_with(k));
+        let after_ident = i > 0 && (bytes[i - 1].is_ascii_alphanumeric() || bytes[i - 1] == b'_');
+        let after_colon = i > 0 && bytes[i - 1] == b':';
+        let Some(start) = start.filter(|_| !after_ident && !after_colon) else {
+            i += rest.chars().next().map_or(1, char::len_utf8);
+            continue;
+        };
+        let mut path: Vec<String> = match start {
+            "crate::" => Vec::new(),
+            "self::" => own.to_vec(),
+            _ => own[..own.len().saturating_sub(1)].to_vec(),
+        };
+        let mut j = i + start.len();
+        while code[j..].starts_with("super::") {
+            path.pop();
+            j += "super::".len();
+        }
+        loop {
+            if let Some(group) = code[j..].strip_prefix('{') {
+                let (mut depth, mut item_start) = (0, true);
+                for (k, c) in group.char_indices() {
+                    match c {
+                        '{' => depth += 1,
+                        '}' if depth == 0 => break,
+                        '}' => depth -= 1,
+                        ',' if depth == 0 => item_start = true,
+                        c if item_start && !c.is_whitespace() => {
+                            item_start = false;
+                            let mut p = path.clone();
+                            p.push(ident(&group[k..]));
+                            out.push(p);
+                        }
+                        _ => {}
+                    }
+                }
+                break;
+            }
+            let name = ident(&code[j..]);
+            if name.is_empty() {
+                out.push(path);
+                break;
+            }
+            j += name.len();
+            path.push(name);
+            if code[j..].starts_with("::") {
+                j += 2;
+            } else {
+                out.push(path);
+                break;
+            }
+        }
+        i = j.max(i + 1);
+    }
+    out
+}
+
+/// For every folder of `src/` (and `src/` itself), the import graph of its files: the
+/// folder's modules (`x.rs`, or `x/` with what is below it), with an edge `x -> y` when code
+/// of `x` names a path through `y`. The folder's own file (`mod.rs`) is its facade (it
+/// declares and re-exports its files, and they may name its items), so it is no vertex;
+/// `src/cli/`'s stricter rule, with `mod.rs`, is `the_cli_files_import_no_circle`.
+fn folder_graphs() -> BTreeMap<String, BTreeMap<String, BTreeSet<String>>> {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let files: Vec<(Vec<String>, String)> = rust_files(&src)
+        .into_iter()
+        .map(|f| {
+            let text = std::fs::read_to_string(&f).unwrap();
+            let code: String = code_lines(&text).map(|(_, l)| format!("{l}\n")).collect();
+            (module_path(&src, &f), code)
+        })
+        .collect();
+    let modules: BTreeSet<&[String]> = files.iter().map(|(m, _)| m.as_slice()).collect();
+    let mut graphs = BTreeMap::new();
+    for folder in &modules {
+        let n = folder.len();
+        let children: BTreeSet<&str> = modules
+            .iter()
+            .filter(|m| m.len() > n && m[..n] == folder[..])
+            .map(|m| m[n].as_str())
+            .collect();
+        if children.is_empty() {
+            continue;
+        }
+        let mut graph: BTreeMap<String, BTreeSet<String>> = children
+            .iter()
+            .map(|c| (c.to_string(), BTreeSet::new()))
+            .collect();
+        for (own, code) in &files {
+            if own.len() <= n || own[..n] != folder[..] {
+                continue;
+            }
+            for named in named_paths(code, own) {
+                if named.len() > n
+                    && named[..n] == folder[..]
+                    && named[n] != own[n]
+                    && children.contains(named[n].as_str())
+                {
+                    graph.get_mut(&own[n]).unwrap().insert(named[n].clone());
+                }
+            }
+        }
+        let name = if n == 0 {
+            "src".to_string()
+        } else {
+            format!("src/{}", folder.join("/"))
+        };
+        graphs.insert(name, graph);
+    }
+    graphs
+}
+
+#[test]
+fn no_folder_imports_a_circle() {
+    let graphs = folder_graphs();
+    for folder in [
+        "src",
+        "src/check",
+        "src/compile",
+        "src/experiment",
+        "src/sim",
+    ] {
+        assert!(graphs.contains_key(folder), "{:?}", graphs.keys());
+    }
+    let mut circles = Vec::new();
+    for (folder, graph) in &graphs {
+        if let Some(cycle) = find_cycle(graph) {
+            circles.push(format!("{folder}: {}", cycle.join(" -> ")));
+        }
+    }
+    assert!(
+        circles.is_empty(),
+        "files that import each other in a circle (move what they share into a file below them):\n{}",
+        circles.join("\n")
+    );
+}
+
+#[test]
+fn no_glob_import_of_super_outside_tests() {
+    // `use super::*` hides what a file takes from its parent; test modules may use it.
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut found = Vec::new();
+    for file in rust_files(&src) {
+        let text = std::fs::read_to_string(&file).unwrap();
+        let mut in_tests = false;
+        let mut previous = "";
+        for (line, code) in code_lines(&text) {
+            let t = code.trim();
+            if t.starts_with("mod ") && previous.contains("cfg(test)") {
+                in_tests = true;
+            }
+            if t.starts_with("use super::*") && !in_tests {
+                found.push(format!(
+                    "{}:{line}",
+                    file.strip_prefix(&src).unwrap().display()
+                ));
+            }
+            previous = t;
+        }
+    }
+    assert!(
+        found.is_empty(),
+        "`use super::*` outside a test module (name what the file uses):\n{}",
+        found.join("\n")
+    );
+}
+
 #[test]
 fn only_the_loading_module_checks_or_parses_sources() {
     // `cli/load.rs` reads and parses every source once, into one source map; a command that
@@ -463,4 +664,24 @@ fn the_layering_rules_can_fail() {
     let mut acyclic = graph.clone();
     acyclic.get_mut("load").unwrap().clear();
     assert_eq!(find_cycle(&acyclic), None);
+    // The folder rule resolves `crate::`, `super::` and groups to absolute module paths.
+    let own: Vec<String> = ["compile", "gate"].map(String::from).into();
+    let paths = |code: &str| -> Vec<String> {
+        named_paths(code, &own)
+            .into_iter()
+            .map(|p| p.join("::"))
+            .collect()
+    };
+    assert_eq!(
+        paths("use crate::compile::plan::{NodeId, ids::GateId};"),
+        ["compile::plan::NodeId", "compile::plan::ids"]
+    );
+    assert_eq!(
+        paths("use super::order::f; x::super::y"),
+        ["compile::order::f"]
+    );
+    assert_eq!(
+        paths("self::A; super::super::diag::B"),
+        ["compile::gate::A", "diag::B"]
+    );
 }

@@ -1,7 +1,10 @@
 //! Behaviour expressions (`behaviour x = ...`, `select { ... }`): names to instances, and
 //! selected instances expanded with their template's own selects.
 
-use super::*;
+use super::{
+    BehaviourExpr, Builder, ConceptKind, Condition, InstanceId, MAX_DEPTH, SelectEntry, Span, ast,
+    names, origin, path_text,
+};
 
 impl<'c, 'p> Builder<'c, 'p> {
     pub(super) fn select(

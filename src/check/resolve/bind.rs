@@ -4,7 +4,7 @@
 //! kind of the catalogue is resolved through it; the kinds' own code only builds the model
 //! concept from the bound values.
 
-use super::*;
+use super::{Builder, ConceptId, ConceptKind, Dim, Real, ast, names, path_text};
 use crate::nodes::{ArgSpec, ArgType, Bound, Signature, Unit};
 
 /// A call matched against a signature: `args[i]` is the argument given for `sig.args[i]`.

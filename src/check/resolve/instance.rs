@@ -1,7 +1,10 @@
 //! Instantiating behaviour templates (`use T(args) as name`): arguments, port bindings and
 //! the instance's own body.
 
-use super::*;
+use super::{
+    BTreeMap, Builder, Instance, InstanceId, ItemKind, MAX_DEPTH, NoLocals, Scope, Span, ast,
+    implicit_device, names, origin,
+};
 
 impl<'c, 'p> Builder<'c, 'p> {
     pub(super) fn instantiate(&mut self, s: usize, u: &ast::UseDecl, span: Span, depth: usize) {

@@ -2,7 +2,11 @@
 //! table) and the stateful and knowledge nodes (`timer`, `random`, `latch`, `counter`, `hmm`,
 //! `landmarks`), arguments checked against their units and the catalogue's signatures.
 
-use super::*;
+use super::{
+    Binding, Builder, ConceptId, ConceptKind, Dim, Dominate, Exchange, HmmNode, Kind,
+    LANDMARK_HOPS, LandmarkNode, LandmarkOutput, Operand, Real, Resample, ScopeLocals,
+    SensorDevice, StreamDevice, ast, names, path_text, unit_mismatch,
+};
 
 impl<'c, 'p> Builder<'c, 'p> {
     /// A device call: kind, range and dimension, from the catalogue's device table.

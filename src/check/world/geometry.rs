@@ -14,7 +14,11 @@
 
 use std::collections::VecDeque;
 
-use super::*;
+use super::{
+    DEFAULT_GATEWAY_WIDTH, Diagnostic, EPS, GatewayIr, PaintKind, PaintShape, Real, Rect,
+    SharedEdge, Span, StartIr, TargetPlace, Vec2, Where, WorldIr, WorldSpec, arena_size, fmt_len,
+    inside, lint, lower, overlap_area, shared_edge,
+};
 use crate::sim::params::EPUCK_RADIUS;
 use crate::sim::world::{ROBOT_CLEARANCE, TARGET_WALL_CLEARANCE};
 
@@ -540,6 +544,7 @@ fn reachability(w: &WorldIr, open: &[bool], out: &mut Vec<Diagnostic>) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::check::world::*;
 
     fn rect(x0: Real, y0: Real, x1: Real, y1: Real) -> Rect {
         Rect {

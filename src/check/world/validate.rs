@@ -1,7 +1,10 @@
 //! The world and layout lints: rooms that overlap, gateways between rooms that do not
 //! touch, objects outside their room, start regions too small for the swarm.
 
-use super::*;
+use super::{
+    CountIr, Diagnostic, EPS, LayoutIr, ROBOT_RADIUS, RandomIr, Real, Rect, Severity, StartIr,
+    Vec2, Where, WorldIr, lint, lint_arena, lint_geometry, names,
+};
 
 pub(super) fn shrink(r: Rect, by: Real) -> Rect {
     let by = by.min(r.size().x / 2.0).min(r.size().y / 2.0).max(0.0);

@@ -1,7 +1,10 @@
 //! Wall geometry: the arena's room outlines to wall segments with gateway openings cut out,
 //! and the gateway paint.
 
-use super::*;
+use super::{
+    EPS, GATEWAY_PAINT_MARGIN, Paint, PaintKind, PaintShape, Real, Rect, Vec2, WorldIr, grey,
+    shared_edge,
+};
 
 /// Merges overlapping intervals (sorted by start).
 pub(super) fn union(mut iv: Vec<(Real, Real)>) -> Vec<(Real, Real)> {

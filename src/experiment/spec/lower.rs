@@ -2,7 +2,12 @@
 //! [`super::Experiment`]: RON errors with spans, then every check of the low-level values,
 //! each problem located in the RON text.
 
-use super::*;
+use super::{
+    Anchors, BTreeMap, Comparison, Condition, ConditionFile, Correlation, Diagnostic, Experiment,
+    ExperimentFile, FileId, KnowledgeChoice, KnowledgeFile, MAX_CONDITIONS, MAX_ROBOTS,
+    MAX_SAMPLES, MAX_SUBSAMPLES, MAX_TIME, MAX_TRIALS, OverrideFile, Plot, PlotFile, Rank, RankSel,
+    Span, Stop, StopFile, Sweep, SweepFile, expand_ranks, fnv, measure_label,
+};
 
 /// Parses and validates an experiment file. Returns every diagnostic found; an experiment
 /// only when there is no error.
@@ -96,7 +101,7 @@ pub fn lower_experiment(file: FileId, src: &str) -> Lowered {
 /// Whether an override passes the checks of [`Lower::check_override`].
 fn usable_override(path: &str, text: &str) -> bool {
     crate::check::Quantity::parse(text)
-        .is_ok_and(|q| crate::experiment::trial::override_fault(path, q).is_none())
+        .is_ok_and(|q| crate::experiment::overrides::override_fault(path, q).is_none())
 }
 
 pub(super) fn ron_error(file: FileId, src: &str, e: &ron::error::SpannedError) -> Diagnostic {
@@ -811,7 +816,7 @@ impl Lower<'_> {
                 }
             },
         };
-        use crate::experiment::trial::{OverrideFault, override_fault};
+        use crate::experiment::overrides::{OverrideFault, override_fault};
         match override_fault(k, q) {
             None => {}
             Some(OverrideFault::Value(e)) => {

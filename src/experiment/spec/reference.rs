@@ -4,7 +4,7 @@
 //! the schema ([`super::ExperimentFile`] and the types it holds, read through serde) or a row
 //! of [`crate::sim::params::PARAMS`] has no entry here, or an entry names a key that is gone.
 
-use super::*;
+use super::{MAX_CONDITIONS, MAX_ROBOTS, MAX_SAMPLES, MAX_SUBSAMPLES, MAX_TIME, MAX_TRIALS};
 
 /// One key of a RON struct (or of a struct variant).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -773,6 +773,7 @@ pub fn reference_markdown() -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::experiment::spec::*;
     use serde::de::{self, Deserialize, Visitor};
     use std::cell::RefCell;
 

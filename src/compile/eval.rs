@@ -164,8 +164,8 @@ fn pick_behaviour(winners: &[u16], left: Option<ActuatorId>, right: Option<Actua
 /// conditions.
 ///
 /// NOTE: a gather from a fixed-size column indexed `row % SMALL_ROWS` needs neither the
-/// multiplication by the stride nor a bounds check: the feedforward gather went from about
-/// 5.5 to 3 instructions per value (semantic search: 8 gates of 40 robots each tick).
+/// multiplication by the stride nor a bounds check, so the gather of a small table's
+/// columns is about half the instructions of a strided one.
 const SMALL_ROWS: usize = 16;
 
 /// A knowledge or landmark node as the actuator frame sees it.
@@ -836,8 +836,7 @@ fn combine<const RESCALE: bool>(
 /// NOTE: not inlined. As a function of its own its slices are arguments, which Rust tells
 /// the compiler do not overlap, so each edge's loop drops the run-time test of whether `out`
 /// overlaps the columns it reads (inlined, the compiler loses that). The call costs less
-/// than the tests: 1704 to 1686 instructions per robot-tick at 10 robots in four rooms,
-/// 1297 to 1294 at 40 (callgrind). The operations are the same, so are the bits.
+/// than those tests (docs/performance.md). The operations are the same, so are the bits.
 #[inline(never)]
 fn combine_swarm(
     node: &PlanNode,
@@ -992,9 +991,8 @@ fn read_sources(
 /// source.
 ///
 /// NOTE: not inlined, like [`combine_swarm`]. Inlined, the set-up of its loops for every
-/// kind of source (about 120 instructions) was hoisted into the plan's step and paid each
-/// tick. Measured: 1686 to 1677 instructions per robot-tick at 10 robots in four rooms, 1758
-/// to 1745 in the learning swarm (callgrind).
+/// kind of source (about 120 instructions) is hoisted into the plan's step and paid each
+/// tick, whatever kinds of source the plan has.
 #[inline(never)]
 fn read_sources_swarm(
     sources: &[(usize, NodeKind, Real, Real)],
@@ -1042,9 +1040,8 @@ fn select_gates<V: Vals + ?Sized>(
 /// (`gate_rep`: gates whose column another gate's equals, which are read from that one;
 /// `gate_small`: each gate's own column of a small table).
 ///
-/// NOTE: not inlined, like [`combine_swarm`] (why it pays was not looked into; measured:
-/// 1677 to 1671 instructions per robot-tick at 10 robots in four rooms, 1745 to 1738 in the
-/// learning swarm, callgrind).
+/// NOTE: not inlined, like [`combine_swarm`]: it counts a few instructions per robot-tick
+/// fewer so (why was not looked into).
 #[inline(never)]
 fn gate_columns(
     t: &GateTable,
@@ -1185,8 +1182,8 @@ fn iterate<const MODE: u8>(
 /// steps as [`Slots::eval_node`]), the gates through [`select_gates`] (the table row the
 /// swarm pass computes condition by condition, or the program). With one robot the random
 /// draws come in the same order too. What it saves is the swarm pass's fixed cost per node
-/// (a loop set-up per column, a few per edge), which a one-robot trial pays per robot-tick:
-/// 5591 to 3825 instructions per robot-tick in four rooms (callgrind).
+/// (a loop set-up per column, a few per edge), which a one-robot trial pays per robot-tick
+/// in full: about a third of its instructions.
 #[allow(clippy::too_many_arguments)]
 #[inline(never)]
 fn feedforward_row(

@@ -293,9 +293,8 @@ impl SwarmKnowledge {
     /// state is a fixed point: the estimate it stored is among the maxima of the same belief
     /// (or the robot holds none and the belief is still uniform), so [`estimate`] keeps it
     /// and draws nothing; the learned-objects message is the one it encoded. So the step
-    /// skips it then, with the same results and the same draws. Measured on `fcmsim bench
-    /// --preset learning-swarm --robots 40` (1000 s, callgrind): 307 instructions per call
-    /// before, 144 after (seven calls in ten take the first return).
+    /// skips it then, with the same results and the same draws (in the learning swarm's first
+    /// 1000 s seven calls in ten take that return, which halves the step's average cost).
     pub fn step_into(
         &mut self,
         robot: usize,
@@ -314,8 +313,7 @@ impl SwarmKnowledge {
     ///
     /// NOTE: the plan evaluator steps every robot so: a quiet tick (seven calls in ten on
     /// the learning swarm's first 1000 s, see `step_into`) then skips building the inputs
-    /// and the call that takes them (four rooms, 40 robots: 1344 to 1304 instructions per
-    /// robot-tick).
+    /// and the call that takes them.
     #[inline(always)]
     pub fn step_with<'a>(
         &mut self,
@@ -560,8 +558,7 @@ impl SwarmKnowledge {
 ///
 /// NOTE: a world has few blob words (0 or 1 for the study's), and `copy_from_slice` or
 /// `fill` on such short runtime-length slices become calls to `memcpy`/`memset` that cost
-/// more than the rest of the step (measured: 1000 robots went from 300 to 200 ns per robot
-/// and tick when the empty `fill` went); short lengths are stored directly.
+/// more than the rest of the step; short lengths are stored directly.
 #[inline(always)]
 fn copy_words(dst: &mut [u64], src: Option<&[u64]>) {
     let word = |i: usize| src.map_or(0, |s| s[i]);

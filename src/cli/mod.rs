@@ -9,6 +9,7 @@ mod disk;
 #[cfg(test)]
 mod fault_tests;
 mod files;
+mod grade;
 mod lang;
 mod load;
 mod lock;
@@ -60,6 +61,9 @@ enum Command {
     Report(run::ReportArgs),
     /// Merge shard outputs into one run directory.
     Merge(run::MergeArgs),
+    /// Grade run folders against the study's published findings; several runs of one
+    /// experiment (other `--seed`) show which verdicts flip.
+    Grade(grade::GradeArgs),
 }
 
 /// Whether a panic is `print!` failing on a closed pipe (`fcmsim lints | head`).
@@ -116,6 +120,7 @@ fn run_cli() -> ExitCode {
         Command::Run(a) => a.run(),
         Command::Report(a) => a.run(),
         Command::Merge(a) => a.run(),
+        Command::Grade(a) => a.run(),
     };
     match result {
         Ok(code) => ExitCode::from(code),

@@ -850,3 +850,40 @@ impl MergeArgs {
         Ok((exp, text, info, merged, expected.len()))
     }
 }
+
+/// A run folder's experiment (with the seed and trial count it was run with) and its finished
+/// trials, read under its lock, for `fcmsim grade`. Refuses a folder that is not a run folder,
+/// or one missing trials unless `allow_partial`. With `trials` false only the experiment is
+/// read (an experiment with nothing to grade needs no trials).
+pub(super) fn load_run(
+    dir: &Path,
+    allow_partial: bool,
+    trials: bool,
+) -> Result<(Experiment, Vec<TrialResult>), Failure> {
+    if !dir.join("run.json").is_file() {
+        return Err(Failure::usage(format!(
+            "{} is not a run folder (it has no run.json)",
+            files::display(dir)
+        )));
+    }
+    locked(dir, || {
+        let (exp, _, info) = stored_experiment(dir)?;
+        if !trials {
+            return Ok((exp, Vec::new()));
+        }
+        let shard = info.shard()?;
+        let found = read_trials(dir, &exp, shard)?;
+        print_dropped(&found);
+        let expected = expected_trials(&exp, shard);
+        if found.trials.len() < expected.len() && !allow_partial {
+            return Err(missing_failure(
+                &files::display(dir),
+                &exp,
+                &found.trials,
+                &expected,
+                "finish the run with `fcmsim run EXPERIMENT --resume --out DIR`, or pass --allow-partial to grade the trials there".into(),
+            ));
+        }
+        Ok((exp, found.trials.into_values().collect()))
+    })
+}

@@ -16,8 +16,14 @@ use serde::Deserialize;
 
 use crate::diag::{Diagnostic, FileId, Span};
 
+mod claims;
 mod lower;
 mod reference;
+
+use claims::ClaimFile;
+pub use claims::{
+    ALPHA, AOrientation, Claim, ClaimKind, CompareSpec, CondRef, PValue, Published, Side,
+};
 
 pub use lower::{Lowered, lower_experiment, parse_experiment, parse_experiment_with_anchors};
 pub use reference::{EXAMPLE, KeyDoc, Part, SECTIONS, SectionDoc, VariantDoc, reference_markdown};
@@ -68,6 +74,9 @@ struct ExperimentFile {
     plots: Vec<PlotFile>,
     #[serde(default)]
     sweeps: Vec<SweepFile>,
+    /// The study's published findings this experiment reproduces.
+    #[serde(default)]
+    published: Vec<ClaimFile>,
 }
 
 #[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
@@ -571,6 +580,8 @@ pub struct Experiment {
     pub correlations: Vec<Correlation>,
     pub plots: Vec<Plot>,
     pub sweeps: Vec<Sweep>,
+    /// The study's published findings, graded by `report::grade`.
+    pub published: Vec<Claim>,
 }
 
 impl Experiment {

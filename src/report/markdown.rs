@@ -80,6 +80,7 @@ pub fn render(summary: &Summary, plots: &[(String, String)]) -> String {
 
     s.push('\n');
     s.push_str(&sanity);
+    s.push_str(&super::grade::markdown(&summary.published));
     if !summary.comparisons.is_empty() {
         let _ = writeln!(s, "## Comparisons\n");
         let _ = writeln!(

@@ -4,6 +4,8 @@
 
 use super::*;
 
+mod claims;
+
 /// Parses and validates an experiment file. Returns every diagnostic found; an experiment
 /// only when there is no error.
 pub fn parse_experiment(file: FileId, src: &str) -> (Option<Experiment>, Vec<Diagnostic>) {
@@ -546,6 +548,7 @@ impl Lower<'_> {
             plots.push(plot);
         }
 
+        let published = self.claims(&raw.published, &conditions, &raw.name);
         Experiment {
             name: raw.name,
             description: raw.description,
@@ -557,6 +560,7 @@ impl Lower<'_> {
             correlations,
             plots,
             sweeps,
+            published,
         }
     }
 
@@ -934,6 +938,7 @@ impl Lower<'_> {
             correlations: Vec::new(),
             plots: Vec::new(),
             sweeps: Vec::new(),
+            published: Vec::new(),
         }
     }
 

@@ -832,3 +832,285 @@ pub fn markdown(grades: &[ClaimGrade]) -> String {
     s.push('\n');
     s
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::diag::FileId;
+    use crate::experiment::results::RobotResult;
+    use crate::experiment::spec::{AOrientation, PValue, Published, parse_experiment};
+
+    /// The figures of `Compare(p: .., a12: .., a12_of: ..)` as the lowering builds them.
+    fn figures(p: PValue, a12: Option<f64>, of: AOrientation, lower: Option<Side>) -> Published {
+        let src = format!(
+            r#"Experiment(name: "x", seed: 1, trials: 3, max_time: 100, stop: AllFound,
+    sources: ["g.fcm"], defaults: (graph: "g", world: "w", knowledge: None, robots: 1),
+    conditions: [(name: "a"), (name: "b")],
+    published: [Compare(claim: "c", source: "s", a: "a", b: "b", alternative: Less,
+        p: {p:?}{}, a12_of: {of:?}{})],
+)"#,
+            a12.map_or(String::new(), |a| format!(", a12: {a}")),
+            match lower {
+                Some(Side::A) => ", lower: \"a\"",
+                Some(Side::B) => ", lower: \"b\"",
+                None => "",
+            }
+        );
+        let (exp, diags) = parse_experiment(FileId(0), &src);
+        assert!(diags.is_empty(), "{diags:?}");
+        match &exp.unwrap().published[0].kind {
+            ClaimKind::Compare(c) => c.published.clone(),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn the_rule_grades_direction_significance_and_class_within_one() {
+        // E1 as printed: p < 0.001, A 0.066 = P(prior > none): large, prior lower.
+        let e1 = figures(
+            PValue::Below(0.001),
+            Some(0.066),
+            AOrientation::AOverB,
+            None,
+        );
+        assert_eq!(e1.lower, Some(Side::A));
+        assert_eq!(e1.class, Some(Magnitude::Large));
+        // fcmsim's committed e1: p 2.3e-13, A12 0.291 (scaled 0.709 < 0.71: medium).
+        assert!(judge(&e1, 2.3e-13, 0.291).is_empty());
+        // A12 0.40 (scaled 0.60): small, two classes from large.
+        let r = judge(&e1, 1e-4, 0.40);
+        assert_eq!(r.len(), 1, "{r:?}");
+        assert!(r[0].starts_with("effect size: small against the study's large (2 classes"));
+        // Not significant at 0.05.
+        let r = judge(&e1, 0.06, 0.29);
+        assert_eq!(r.len(), 1, "{r:?}");
+        assert!(r[0].starts_with("significance: p 0.060 >= 0.05"), "{r:?}");
+        // The wrong way: direction, significance and class (negligible, 3 apart) all fail.
+        assert_eq!(judge(&e1, 0.9, 0.55).len(), 3);
+        // Exactly 0.5 has no direction: a published direction is not met.
+        assert!(judge(&e1, 1e-9, 0.5)[0].starts_with("direction"));
+    }
+
+    #[test]
+    fn class_boundaries_follow_the_study_s_thresholds_folded_below_half() {
+        let c = |a: f64| VARGHA_DELANEY_2000.classify(a);
+        assert_eq!(c(0.5599), Magnitude::Negligible);
+        assert_eq!(c(0.56), Magnitude::Small);
+        assert_eq!(c(0.4401), Magnitude::Negligible);
+        assert_eq!(c(0.44), Magnitude::Small);
+        assert_eq!(c(0.36), Magnitude::Medium);
+        assert_eq!(c(0.29), Magnitude::Large);
+        // Thesis E4 "0.285 (medium/large)" and E6 "0.646 small" are graded by their values.
+        assert_eq!(c(0.285), Magnitude::Large);
+        assert_eq!(c(0.646), Magnitude::Medium);
+    }
+
+    #[test]
+    fn a_printed_a_is_reoriented_and_a_silent_insignificant_row_has_no_direction() {
+        // E2 "randomised vs none (randomised faster)", A 0.596 = P(none > randomised).
+        let r = figures(
+            PValue::Below(0.001),
+            Some(0.596),
+            AOrientation::BOverA,
+            None,
+        );
+        assert!((r.a12.unwrap() - 0.404).abs() < 1e-12);
+        assert_eq!((r.lower, r.class), (Some(Side::A), Some(Magnitude::Small)));
+        // Committed e2 with e1's walker: p 0.005, A12 0.425 (small): reproduced.
+        assert!(judge(&r, 0.005, 0.425).is_empty());
+        // E5 ranks 1-5: p > 0.05, class only: `lower` is not graded there.
+        let src = r#"Experiment(name: "x", seed: 1, trials: 3, max_time: 100, stop: AllFound,
+    sources: ["g.fcm"], defaults: (graph: "g", world: "w", knowledge: None, robots: 10),
+    conditions: [(name: "a"), (name: "b")],
+    published: [PerRank(claim: "c", source: "s", a: "a", b: "b", alternative: Less, lower: "a",
+        rows: [(ranks: (1, 5), p: Above(0.05), class: Negligible),
+               (ranks: (6, 9), p: Below(0.05), class: Negligible)])],
+)"#;
+        let (exp, diags) = parse_experiment(FileId(0), src);
+        assert!(diags.is_empty(), "{diags:?}");
+        let ClaimKind::PerRank { ranks, share } = &exp.unwrap().published[0].kind else {
+            panic!()
+        };
+        assert_eq!((ranks.len(), *share), (9, 0.8));
+        assert_eq!(ranks[0].published.lower, None);
+        assert_eq!(ranks[5].published.lower, Some(Side::A));
+        // Not significant, negligible, the "wrong" way: still reproduced at rank 1.
+        assert!(judge(&ranks[0].published, 0.7, 0.52).is_empty());
+    }
+
+    #[test]
+    fn contradictory_or_ambiguous_figures_are_errors_where_written() {
+        let base = r#"Experiment(name: "x", seed: 1, trials: 3, max_time: 100, stop: AllFound,
+    sources: ["g.fcm"], defaults: (graph: "g", world: "w", knowledge: None, robots: 2),
+    conditions: [(name: "a"), (name: "b")],
+    published: [Compare(claim: "the claim", source: "s", a: "a", b: "b", alternative: Less, CLAIM)],
+)"#;
+        for (claim, needle) in [
+            (
+                "p: Below(0.001), a12: 0.3, lower: \"b\"",
+                "says the other condition",
+            ),
+            ("p: Below(0.001)", "needs `lower`"),
+            (
+                "p: Below(0.1), a12: 0.3",
+                "does not say whether p is below 0.05",
+            ),
+            ("p: Is(0.01), a12: 1.3", "not a probability"),
+            ("p: Is(0.01), a12: 0.3, lower: \"c\"", "neither `a`"),
+            ("p: Is(0.01), a12: 0.3, rank: Rank(3)", "rank 3 is beyond"),
+            ("p: Is(0.01), a12: 0.3, rank: Every", "one rank"),
+        ] {
+            let src = base.replace("CLAIM", claim);
+            let (_, diags) = parse_experiment(FileId(0), &src);
+            assert!(
+                diags.iter().any(|d| d.message.contains(needle)),
+                "{claim}: {diags:?}"
+            );
+        }
+        let unknown = base
+            .replace("b: \"b\", alt", "b: \"bb\", alt")
+            .replace("CLAIM", "p: Is(0.5)");
+        let (_, diags) = parse_experiment(FileId(0), &unknown);
+        assert_eq!(diags[0].message, "unknown condition `bb`");
+    }
+
+    fn trial(condition: &str, trial: u32, times: &[Option<u64>]) -> TrialResult {
+        TrialResult {
+            condition: condition.into(),
+            trial,
+            seed: 0,
+            ticks: 100_000,
+            censored: false,
+            robots: times
+                .iter()
+                .enumerate()
+                .map(|(r, t)| RobotResult {
+                    robot: r as u32,
+                    search_ticks: *t,
+                    learning_ticks: t.map(|t| t / 2),
+                    room_changes: 0,
+                    distance: 0.0,
+                    max_room_changes_100s: 0,
+                    longest_gateway_ticks: 0,
+                    behaviour_ticks: Vec::new(),
+                })
+                .collect(),
+            meetings: None,
+        }
+    }
+
+    const TWO: &str = r#"Experiment(name: "x", seed: 1, trials: 5, max_time: 10000, stop: AllFound,
+    sources: ["g.fcm"], defaults: (graph: "g", world: "w", knowledge: None, robots: 1),
+    conditions: [(name: "fast"), (name: "slow")],
+    published: [
+        Compare(claim: "fast faster", source: "s", a: "fast", b: "slow", alternative: Less,
+            p: Below(0.01), a12: 0.0, lower: "fast"),
+        Compare(claim: "slow faster", source: "s", a: "slow", b: "fast", alternative: Less,
+            p: Below(0.01), a12: 0.0),
+        Compare(claim: "elsewhere", source: "s", a: "fast", b: "none", b_from: "other",
+            alternative: Less, p: Below(0.01), a12: 0.0),
+    ],
+)"#;
+
+    #[test]
+    fn comparisons_are_graded_on_the_trials_with_the_study_s_own_test() {
+        let (exp, diags) = parse_experiment(FileId(0), TWO);
+        assert!(diags.is_empty(), "{diags:?}");
+        let exp = exp.unwrap();
+        // fast: 10..50 s, slow: 60..100 s: A12 = 0 and the exact one-sided U p = 1 / C(10, 5).
+        let mut trials: Vec<TrialResult> = (0..5)
+            .map(|i| trial("fast", i, &[Some(100 * (i as u64 + 1))]))
+            .collect();
+        trials.extend((0..5).map(|i| trial("slow", i, &[Some(100 * (i as u64 + 6))])));
+        let g = grade(&exp, &trials, &[]);
+        let c = &g[0].comparisons[0];
+        assert_eq!((c.n_a, c.n_b, c.a12), (5, 5, Some(0.0)));
+        assert!((c.p.unwrap() - 1.0 / 252.0).abs() < 1e-12, "{c:?}");
+        assert_eq!(g[0].verdict, Verdict::Reproduced, "{:?}", g[0].reasons);
+        assert_eq!(g[0].fcmsim, "p 0.004 (less), A12 0.000 (large), fast lower");
+        // The claim that slow is faster: the wrong direction and p = 1 fail; the class (large
+        // both: A12 1 folds to 1) does not.
+        assert_eq!(g[1].verdict, Verdict::NotReproduced);
+        assert_eq!(g[1].reasons.len(), 2, "{:?}", g[1].reasons);
+        // Another experiment's condition without its run: not graded, and says how.
+        assert_eq!(g[2].verdict, Verdict::NotGraded);
+        assert!(
+            g[2].reasons[0].contains("needs the run of other"),
+            "{:?}",
+            g[2].reasons
+        );
+        let t = tally(&g);
+        assert_eq!((t.claims, t.reproduced, t.not_graded), (3, 1, 1));
+        // With the other run, it is graded there.
+        let other = parse_experiment(
+            FileId(0),
+            r#"Experiment(name: "other", seed: 1, trials: 5, max_time: 10000, stop: AllFound,
+    sources: ["g.fcm"], defaults: (graph: "g", world: "w", knowledge: None, robots: 1),
+    conditions: [(name: "none")])"#,
+        )
+        .0
+        .unwrap();
+        let none: Vec<TrialResult> = (0..5)
+            .map(|i| trial("none", i, &[Some(1000 * (i as u64 + 6))]))
+            .collect();
+        let g = grade(
+            &exp,
+            &trials,
+            &[Run {
+                experiment: &other,
+                trials: &none,
+            }],
+        );
+        assert_eq!(g[2].verdict, Verdict::Reproduced, "{:?}", g[2].reasons);
+        assert_eq!(g[2].comparisons[0].b, "other/none");
+    }
+
+    #[test]
+    fn per_rank_tables_need_their_share_of_ranks() {
+        let src = r#"Experiment(name: "x", seed: 1, trials: 5, max_time: 10000, stop: AllFound,
+    sources: ["g.fcm"], defaults: (graph: "g", world: "w", knowledge: None, robots: 5),
+    conditions: [(name: "a"), (name: "b")],
+    published: [PerRank(claim: "a faster", source: "s", a: "a", b: "b", alternative: Less,
+        lower: "a", share: 0.8, rows: [(ranks: (1, 5), p: Below(0.05), class: Large)])],
+)"#;
+        let exp = parse_experiment(FileId(0), src).0.unwrap();
+        // a's k-th robot below b's at ranks 1-4, level with it at rank 5.
+        let mut trials = Vec::new();
+        for i in 0..5u32 {
+            let i = i as u64;
+            let a: Vec<Option<u64>> = (1..=5)
+                .map(|k| Some(if k == 5 { 50_000 + i } else { 100 * k + i }))
+                .collect();
+            let b: Vec<Option<u64>> = (1..=5)
+                .map(|k| Some(if k == 5 { 50_000 + i } else { 1000 * k + i }))
+                .collect();
+            trials.push(trial("a", i as u32, &a));
+            trials.push(trial("b", i as u32, &b));
+        }
+        let g = grade(&exp, &trials, &[]);
+        assert_eq!(g[0].fcmsim, "4 of 5 ranks reproduced");
+        assert_eq!(g[0].verdict, Verdict::Reproduced);
+        assert_eq!(g[0].comparisons[4].verdict, Verdict::NotReproduced);
+        assert_eq!(
+            failing_ranks(&g[0].comparisons),
+            "5 (direction+significance+effect size)"
+        );
+        // At share 1 the same table fails, and says which rank and why.
+        let strict = parse_experiment(FileId(0), &src.replace("share: 0.8", "share: 1"))
+            .0
+            .unwrap();
+        let g = grade(&strict, &trials, &[]);
+        assert_eq!(g[0].verdict, Verdict::NotReproduced);
+        assert!(g[0].reasons[0].starts_with("4 of 5 ranks reproduced, 5 needed; failing: 5 ("));
+    }
+
+    #[test]
+    fn the_advantage_is_zero_where_not_significant_or_negligible() {
+        // Rank 1: b is 100 s later everywhere (significant, large): advantage 100 s. Rank 2:
+        // the same values (negligible): 0. Mean over ranks: 50 s.
+        let a1: Vec<f64> = (0..20).map(f64::from).collect();
+        let b1: Vec<f64> = a1.iter().map(|x| x + 100.0).collect();
+        let got = advantage(&[(a1.clone(), b1), (a1.clone(), a1)]);
+        assert!((got - 50.0).abs() < 1e-9, "{got}");
+    }
+}

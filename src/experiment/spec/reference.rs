@@ -157,6 +157,13 @@ pub const SECTIONS: &[SectionDoc] = &[
                 "`[]`",
                 "generated conditions around a base condition, with their analysis",
             ),
+            k(
+                "published",
+                "list of Claim",
+                "-",
+                "`[]`",
+                "the study's published findings this experiment reproduces, graded by `fcmsim report` and `fcmsim grade`",
+            ),
         ]),
     },
     SectionDoc {
@@ -621,6 +628,313 @@ pub const SECTIONS: &[SectionDoc] = &[
             k("rank", "Rank", "-", RANK_FIRST, "the rank"),
         ]),
     },
+    SectionDoc {
+        name: "Claim",
+        intro: "A published finding of the study, one of the variants below, written `Compare( ... )` and so on. \
+                `fcmsim report` grades each on the run's trials (a section of `report.md` and `published` in \
+                `summary.json`); `fcmsim grade DIR...` grades several run folders at once and marks a claim whose \
+                verdict differs between runs of one experiment (other `--seed`) as unstable. A comparison is \
+                reproduced when fcmsim's result has the study's direction, its significance verdict at 0.05 and an \
+                A class within one class of the study's (Vargha-Delaney 2000 thresholds), each part graded only \
+                where the study printed it: the direction where it printed an A or a significant result, the \
+                class where it printed an A or a class. fcmsim runs the claim's own test (`alternative`) on the \
+                claim's samples, whatever the file's `comparisons` say.",
+        part: Part::Variants(&[
+            v("Compare(...)", "one two-sample comparison at one rank"),
+            v(
+                "PerRank(...)",
+                "a table of ranks, reproduced when at least `share` of its ranks are",
+            ),
+            v(
+                "CorrelationShape(...)",
+                "Pearson r of two measures by rank (the k-th robot by `x` with the k-th by `y` of each trial), over swarms from the smallest to the largest",
+            ),
+            v(
+                "AdvantageShape(...)",
+                "per pair (a, b): the mean over ranks of b's mean minus a's, 0 at a rank where the one-sided U test (a less) or the one-sided t-test has p > 0.05 or A is negligible (thesis 6.2.4); reproduced when the first pair's is positive and each next pair's is smaller",
+            ),
+            v(
+                "MeetingDistance(...)",
+                "the FAR robot's distance to the target at NEAR/FAR robot meetings (`meetings.csv`, kind `robot`), pooled over `conditions`: reproduced when at least `share` of them lie in `range`",
+            ),
+        ]),
+    },
+    SectionDoc {
+        name: "Compare",
+        intro: "",
+        part: Part::Keys(&[
+            k(
+                "claim",
+                "string",
+                "-",
+                "required",
+                "the finding in words, as the report prints it",
+            ),
+            k(
+                "source",
+                "string",
+                "-",
+                "required",
+                "where the study prints it (`ch4.1`, `table 6.2`)",
+            ),
+            k("a", "string", "-", "required", "a condition"),
+            k("b", "string", "-", "required", "another condition"),
+            k(
+                "b_from",
+                "string",
+                "-",
+                "none (this experiment)",
+                "the experiment whose run holds `b` (graded when `fcmsim grade` is given both run folders)",
+            ),
+            k("measure", "Measure", "-", MEASURE, "what is compared"),
+            k("rank", "Rank", "-", RANK_FIRST, "the rank (not `Every`)"),
+            k(
+                "b_rank",
+                "Rank",
+                "-",
+                "`rank`",
+                "`b`'s rank, when it differs",
+            ),
+            k(
+                "alternative",
+                "Alternative",
+                "-",
+                "required",
+                "the study's test: one-sided in chapters 4-6, two-sided in appendix A",
+            ),
+            k("p", "PValue", "-", "required", "the study's p"),
+            k("a12", "number", "-", "none", "the study's A as printed"),
+            k(
+                "class",
+                "Class",
+                "-",
+                "none",
+                "the study's A class, where it prints a class and no value",
+            ),
+            k(
+                "a12_of",
+                "Orientation",
+                "-",
+                "`AOverB`",
+                "which probability the printed A is",
+            ),
+            k(
+                "lower",
+                "string",
+                "-",
+                "none",
+                "`a` or `b`: the condition the study found lower (faster), needed for a significant result without a printed A; must agree with the printed A",
+            ),
+        ]),
+    },
+    SectionDoc {
+        name: "PerRank",
+        intro: "",
+        part: Part::Keys(&[
+            k("claim", "string", "-", "required", "the finding in words"),
+            k(
+                "source",
+                "string",
+                "-",
+                "required",
+                "where the study prints it",
+            ),
+            k("a", "string", "-", "required", "a condition"),
+            k("b", "string", "-", "required", "another condition"),
+            k("measure", "Measure", "-", MEASURE, "what is compared"),
+            k(
+                "alternative",
+                "Alternative",
+                "-",
+                "required",
+                "the study's test",
+            ),
+            k(
+                "a12_of",
+                "Orientation",
+                "-",
+                "`AOverB`",
+                "which probability the printed A values are",
+            ),
+            k(
+                "lower",
+                "string",
+                "-",
+                "none",
+                "`a` or `b`: the condition the study found lower",
+            ),
+            k(
+                "share",
+                "number",
+                "-",
+                "`0.8`",
+                "the least share of the listed ranks that must be reproduced",
+            ),
+            k(
+                "rows",
+                "list of RankRow",
+                "-",
+                "required",
+                "the printed figures, rank by rank; ranks not listed are not graded",
+            ),
+        ]),
+    },
+    SectionDoc {
+        name: "RankRow",
+        intro: "One row of a `PerRank` table: a run of ranks with the same printed figures, `( ... )`.",
+        part: Part::Keys(&[
+            k(
+                "ranks",
+                "(whole number, whole number)",
+                "-",
+                "required",
+                "first and last rank, 1-based, inclusive",
+            ),
+            k(
+                "p",
+                "PValue",
+                "-",
+                "required",
+                "the study's p at these ranks",
+            ),
+            k("a12", "number", "-", "none", "the study's A as printed"),
+            k(
+                "class",
+                "Class",
+                "-",
+                "none",
+                "the study's class, where it prints no value",
+            ),
+        ]),
+    },
+    SectionDoc {
+        name: "CorrelationShape",
+        intro: "",
+        part: Part::Keys(&[
+            k("claim", "string", "-", "required", "the finding in words"),
+            k(
+                "source",
+                "string",
+                "-",
+                "required",
+                "where the study prints it",
+            ),
+            k(
+                "conditions",
+                "list of strings",
+                "-",
+                "required",
+                "the swarms, smallest first",
+            ),
+            k("x", "Measure", "-", "`LearningTime`", "first measure"),
+            k("y", "Measure", "-", MEASURE, "second measure"),
+            k(
+                "early",
+                "number",
+                "-",
+                "required",
+                "the least peak r within the first quarter of the ranks",
+            ),
+            k(
+                "drop",
+                "number",
+                "-",
+                "required",
+                "how far at least the last rank's r lies below that peak",
+            ),
+            k(
+                "significant",
+                "bool",
+                "-",
+                "`false`",
+                "every rank's r significant at 0.05; besides, the last rank's r and the mean r of the second half of the ranks must fall from swarm to swarm",
+            ),
+        ]),
+    },
+    SectionDoc {
+        name: "AdvantageShape",
+        intro: "",
+        part: Part::Keys(&[
+            k("claim", "string", "-", "required", "the finding in words"),
+            k(
+                "source",
+                "string",
+                "-",
+                "required",
+                "where the study prints it",
+            ),
+            k(
+                "pairs",
+                "list of (string, string)",
+                "-",
+                "required",
+                "(a, b) condition pairs, at least two, in the order the advantage should shrink",
+            ),
+            k("measure", "Measure", "-", MEASURE, "what is compared"),
+        ]),
+    },
+    SectionDoc {
+        name: "MeetingDistance",
+        intro: "",
+        part: Part::Keys(&[
+            k("claim", "string", "-", "required", "the finding in words"),
+            k(
+                "source",
+                "string",
+                "-",
+                "required",
+                "where the study prints it",
+            ),
+            k(
+                "conditions",
+                "list of strings",
+                "-",
+                "required",
+                "the conditions whose meetings are pooled",
+            ),
+            k(
+                "range",
+                "(number, number)",
+                "m",
+                "required",
+                "the distances, inclusive",
+            ),
+            k(
+                "share",
+                "number",
+                "-",
+                "required",
+                "the least share of meetings within `range`",
+            ),
+        ]),
+    },
+    SectionDoc {
+        name: "PValue",
+        intro: "A p-value as the study printed it.",
+        part: Part::Variants(&[
+            v("Below(x)", "p < x"),
+            v("Is(x)", "p = x"),
+            v("Above(x)", "p > x"),
+        ]),
+    },
+    SectionDoc {
+        name: "Orientation",
+        intro: "Which probability a printed A is (the thesis prints either).",
+        part: Part::Variants(&[
+            v("AOverB", "P(a > b) + ties / 2, the A12 of fcmsim's reports"),
+            v("BOverA", "P(b > a) + ties / 2"),
+        ]),
+    },
+    SectionDoc {
+        name: "Class",
+        intro: "An A class as printed.",
+        part: Part::Variants(&[
+            v("Negligible", "A within (0.44, 0.56)"),
+            v("Small", "from 0.56 (or 0.44) to 0.64 (or 0.36)"),
+            v("Medium", "from 0.64 to 0.71 (0.36 to 0.29)"),
+            v("Large", "from 0.71 (below 0.29)"),
+        ]),
+    },
 ];
 
 /// The example of the reference: every section of the format once. A test parses it.
@@ -650,6 +964,10 @@ pub const EXAMPLE: &str = r#"Experiment(
     sweeps: [
         Robustness(name: "oat", base: "prior", parameter: "avoid.w", values: [-0.3, -0.7], unit: "m/s"),
         Aleatory(name: "stable", condition: "prior", sizes: [10, 50, 100]),
+    ],
+    published: [
+        Compare(claim: "knowledge faster than none", source: "ch4.1", a: "prior", b: "none",
+            alternative: Less, p: Below(0.001), a12: 0.066, a12_of: AOverB, lower: "prior"),
     ],
 )"#;
 
@@ -932,6 +1250,19 @@ mod tests {
                 "{name}"
             );
         }
+        let claims = fields_of::<ClaimFile>(None).variants;
+        assert_eq!(variants("Claim"), claims);
+        for (i, name) in claims.iter().enumerate() {
+            assert_eq!(
+                keys(name),
+                fields_of::<ClaimFile>(Some(i as u32)).fields,
+                "{name}"
+            );
+        }
+        assert_eq!(
+            keys("RankRow"),
+            fields_of::<claims::RankRowFile>(None).fields
+        );
     }
 
     #[test]
@@ -951,6 +1282,15 @@ mod tests {
         assert_eq!(
             variants("Method"),
             fields_of::<CorrelationKind>(None).variants
+        );
+        assert_eq!(variants("PValue"), fields_of::<PValue>(None).variants);
+        assert_eq!(
+            variants("Orientation"),
+            fields_of::<AOrientation>(None).variants
+        );
+        assert_eq!(
+            variants("Class"),
+            fields_of::<claims::ClassFile>(None).variants
         );
     }
 
@@ -998,6 +1338,7 @@ mod tests {
         let exp = exp.unwrap();
         assert!(!exp.comparisons.is_empty() && !exp.correlations.is_empty());
         assert!(!exp.plots.is_empty() && !exp.sweeps.is_empty());
+        assert!(!exp.published.is_empty());
     }
 
     #[test]

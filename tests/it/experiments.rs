@@ -281,6 +281,57 @@ fn readme_reference_is_generated_from_the_code() {
     );
 }
 
+/// experiments/README.md's table of the study's published findings is `fcmsim grade` on the
+/// committed results (with the findings of the experiment files), not typed.
+#[test]
+fn readme_grades_are_generated_from_the_committed_results() {
+    let path = root().join("experiments/README.md");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let begin = text
+        .find("<!-- grades: begin")
+        .expect("experiments/README.md has a grades: begin marker");
+    let body = text[begin..].find("-->").unwrap() + begin + 3;
+    let end = text
+        .find("<!-- grades: end -->")
+        .expect("experiments/README.md has a grades: end marker");
+    let mut runs: Vec<String> = std::fs::read_dir(root().join("experiments/results"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.join("run.json").is_file())
+        .map(|p| {
+            format!(
+                "experiments/results/{}",
+                p.file_name().unwrap().to_string_lossy()
+            )
+        })
+        .collect();
+    runs.sort();
+    let mut files: Vec<String> = std::fs::read_dir(root().join("experiments"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "ron"))
+        .map(|p| format!("experiments/{}", p.file_name().unwrap().to_string_lossy()))
+        .collect();
+    files.sort();
+    let mut args: Vec<&str> = vec!["grade"];
+    args.extend(runs.iter().map(String::as_str));
+    args.push("--findings");
+    args.extend(files.iter().map(String::as_str));
+    let out = command(&args).current_dir(root()).output().unwrap();
+    assert!(out.status.success(), "{}", describe(&out, None));
+    let want = format!("\n{}", String::from_utf8(out.stdout).unwrap());
+    if text[body..end] != want {
+        if std::env::var_os("FCMSIM_BLESS").is_some() {
+            let new = format!("{}{want}{}", &text[..body], &text[end..]);
+            std::fs::write(&path, new).unwrap();
+        } else {
+            panic!(
+                "experiments/README.md's grades are not `fcmsim grade` on the committed results: run `FCMSIM_BLESS=1 cargo test --test it experiments::readme_grades` and review the diff"
+            );
+        }
+    }
+}
+
 /// The command line's settings meet the same checks as an experiment's (issue 11).
 #[test]
 fn command_line_settings_are_checked_like_overrides() {
@@ -828,6 +879,13 @@ fn reduced_run_with(name: &str, trials: &str, cap: &str) {
         assert_eq!(c["time_cap"], cap, "{c}");
     }
     insta::assert_snapshot!(format!("summary_{name}"), summary);
+    // The report grades the study's published findings on these trials.
+    let report = std::fs::read_to_string(one.join("report.md")).unwrap();
+    if let Some(at) = report.find("## The study's published findings") {
+        let rest = &report[at..];
+        let stop = rest[3..].find("\n## ").map_or(rest.len(), |i| i + 3);
+        insta::assert_snapshot!(format!("graded_{name}"), &rest[..stop]);
+    }
 }
 
 #[test]

@@ -1124,3 +1124,45 @@ fn bad_world_overrides_are_spanned_at_the_ron_key_with_the_world_as_a_label() {
         "{found:?}"
     );
 }
+
+/// `fcmsim grade` over two runs of one experiment with other seeds: one row per claim, each
+/// run's verdict, and whether they agree.
+#[test]
+fn grade_compares_runs_of_other_seeds() {
+    let dir = scratch("grade-seeds");
+    let text =
+        std::fs::read_to_string(root().join("experiments/e1-prior-knowledge.ron")).unwrap();
+    let def = dir.join("e1.ron");
+    std::fs::write(&def, reduced_definition_with(&text, root(), "2000")).unwrap();
+    let outs: Vec<PathBuf> = ["5", "6"]
+        .iter()
+        .map(|seed| {
+            let out = dir.join(format!("seed-{seed}"));
+            ok(&[
+                "run",
+                &path_arg(&def),
+                "--trials",
+                "6",
+                "--seed",
+                seed,
+                "-q",
+                "--out",
+                &path_arg(&out),
+            ]);
+            out
+        })
+        .collect();
+    let out = ok(&["grade", &path_arg(&outs[0]), &path_arg(&outs[1])]);
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("| run 2 | stable |"), "{text}");
+    assert!(text.contains("(seed 6) |"), "{text}");
+    insta::assert_snapshot!("grade_two_seeds", text);
+    let json = ok(&["grade", &path_arg(&outs[0]), "--format", "json"]);
+    let v: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
+    assert_eq!(v[0]["seed"], 5);
+    assert_eq!(v[0]["grades"][0]["claim"], "knowledge faster than none");
+    // A folder that is not a run is refused.
+    let bad = fcmsim(&["grade", &path_arg(&dir)]);
+    assert!(!bad.status.success());
+    assert!(describe(&bad, None).contains("is not a run folder"));
+}

@@ -222,21 +222,26 @@ pub fn p_text(p: f64) -> String {
 
 /// The three parts of the rule for one comparison, given fcmsim's `p` and `a12`.
 /// Returns the reasons it fails (empty: reproduced).
-pub fn judge(published: &crate::experiment::spec::Published, p: f64, a12: f64) -> Vec<String> {
+pub fn judge(
+    published: &crate::experiment::spec::Published,
+    p: f64,
+    a12: f64,
+    (a, b): (&str, &str),
+) -> Vec<String> {
     let mut reasons = Vec::new();
     let lower = side_of(a12);
     if let Some(want) = published.lower {
         if lower != Some(want) {
             reasons.push(format!(
-                "direction: A12 {a12:.3} puts {} lower, the study {}",
+                "direction: A12 {a12:.3} puts {}, the study {a12_study} lower",
                 match lower {
-                    Some(Side::A) => "a",
-                    Some(Side::B) => "b",
-                    None => "neither",
+                    Some(Side::A) => format!("{a} lower"),
+                    Some(Side::B) => format!("{b} lower"),
+                    None => "neither lower".to_string(),
                 },
-                match want {
-                    Side::A => "a",
-                    Side::B => "b",
+                a12_study = match want {
+                    Side::A => a,
+                    Side::B => b,
                 }
             ));
         }
@@ -336,7 +341,7 @@ fn compare(spec: &CompareSpec, own: Run, others: &[Run]) -> ComparisonGrade {
     g.a12 = Some(at.a);
     g.class = Some(VARGHA_DELANEY_2000.classify(at.a).name());
     g.lower = name_of(side_of(at.a));
-    g.reasons = judge(pb, mw.p, at.a);
+    g.reasons = judge(pb, mw.p, at.a, (&g.a, &g.b));
     g.verdict = if g.reasons.is_empty() {
         Verdict::Reproduced
     } else {
@@ -840,6 +845,8 @@ mod tests {
     use crate::experiment::results::RobotResult;
     use crate::experiment::spec::{AOrientation, PValue, Published, parse_experiment};
 
+    const AB: (&str, &str) = ("prior", "none");
+
     /// The figures of `Compare(p: .., a12: .., a12_of: ..)` as the lowering builds them.
     fn figures(p: PValue, a12: Option<f64>, of: AOrientation, lower: Option<Side>) -> Published {
         let src = format!(
@@ -876,19 +883,22 @@ mod tests {
         assert_eq!(e1.lower, Some(Side::A));
         assert_eq!(e1.class, Some(Magnitude::Large));
         // fcmsim's committed e1: p 2.3e-13, A12 0.291 (scaled 0.709 < 0.71: medium).
-        assert!(judge(&e1, 2.3e-13, 0.291).is_empty());
+        assert!(judge(&e1, 2.3e-13, 0.291, AB).is_empty());
         // A12 0.40 (scaled 0.60): small, two classes from large.
-        let r = judge(&e1, 1e-4, 0.40);
+        let r = judge(&e1, 1e-4, 0.40, AB);
         assert_eq!(r.len(), 1, "{r:?}");
         assert!(r[0].starts_with("effect size: small against the study's large (2 classes"));
         // Not significant at 0.05.
-        let r = judge(&e1, 0.06, 0.29);
+        let r = judge(&e1, 0.06, 0.29, AB);
         assert_eq!(r.len(), 1, "{r:?}");
         assert!(r[0].starts_with("significance: p 0.060 >= 0.05"), "{r:?}");
         // The wrong way: direction, significance and class (negligible, 3 apart) all fail.
-        assert_eq!(judge(&e1, 0.9, 0.55).len(), 3);
+        assert_eq!(judge(&e1, 0.9, 0.55, AB).len(), 3);
         // Exactly 0.5 has no direction: a published direction is not met.
-        assert!(judge(&e1, 1e-9, 0.5)[0].starts_with("direction"));
+        assert_eq!(
+            judge(&e1, 1e-9, 0.5, AB)[0],
+            "direction: A12 0.500 puts neither lower, the study prior lower"
+        );
     }
 
     #[test]
@@ -917,7 +927,7 @@ mod tests {
         assert!((r.a12.unwrap() - 0.404).abs() < 1e-12);
         assert_eq!((r.lower, r.class), (Some(Side::A), Some(Magnitude::Small)));
         // Committed e2 with e1's walker: p 0.005, A12 0.425 (small): reproduced.
-        assert!(judge(&r, 0.005, 0.425).is_empty());
+        assert!(judge(&r, 0.005, 0.425, AB).is_empty());
         // E5 ranks 1-5: p > 0.05, class only: `lower` is not graded there.
         let src = r#"Experiment(name: "x", seed: 1, trials: 3, max_time: 100, stop: AllFound,
     sources: ["g.fcm"], defaults: (graph: "g", world: "w", knowledge: None, robots: 10),
@@ -935,7 +945,7 @@ mod tests {
         assert_eq!(ranks[0].published.lower, None);
         assert_eq!(ranks[5].published.lower, Some(Side::A));
         // Not significant, negligible, the "wrong" way: still reproduced at rank 1.
-        assert!(judge(&ranks[0].published, 0.7, 0.52).is_empty());
+        assert!(judge(&ranks[0].published, 0.7, 0.52, AB).is_empty());
     }
 
     #[test]

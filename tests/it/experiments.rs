@@ -1130,8 +1130,7 @@ fn bad_world_overrides_are_spanned_at_the_ron_key_with_the_world_as_a_label() {
 #[test]
 fn grade_compares_runs_of_other_seeds() {
     let dir = scratch("grade-seeds");
-    let text =
-        std::fs::read_to_string(root().join("experiments/e1-prior-knowledge.ron")).unwrap();
+    let text = std::fs::read_to_string(root().join("experiments/e1-prior-knowledge.ron")).unwrap();
     let def = dir.join("e1.ron");
     std::fs::write(&def, reduced_definition_with(&text, root(), "2000")).unwrap();
     let outs: Vec<PathBuf> = ["5", "6"]

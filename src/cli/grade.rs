@@ -12,7 +12,7 @@ use crate::cli::files;
 use crate::cli::load::ExperimentFile;
 use crate::experiment::results::TrialResult;
 use crate::experiment::spec::Experiment;
-use crate::report::grade::{self, ClaimGrade, Run, Verdict};
+use crate::report::grade::{self, ClaimGrade, Run, Verdict, cell};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum GradeFormat {
@@ -137,10 +137,6 @@ fn short(v: Verdict) -> &'static str {
         Verdict::NotReproduced => "not reproduced",
         Verdict::NotGraded => "not graded",
     }
-}
-
-fn cell(s: &str) -> String {
-    s.replace('|', "\\|").replace(['\n', '\r'], " ")
 }
 
 /// The table of every claim: per experiment, its first run's figures and verdict, the other

@@ -17,9 +17,11 @@ use serde::Serialize;
 
 use crate::experiment::results::{MeetingKind, TrialResult};
 use crate::experiment::spec::{
-    ALPHA, Alternative, Claim, ClaimKind, CompareSpec, Condition, Experiment, Measure, Rank, Side,
+    ALPHA, Claim, ClaimKind, CompareSpec, Condition, Experiment, Measure, Rank, Side,
 };
-use crate::report::summary::{by_condition, far_distances, rank_sample};
+use crate::report::summary::{
+    alt_name, by_condition, far_distances, rank_sample, to_stats_alt as stats_alt,
+};
 use crate::stats::{self, Magnitude, VARGHA_DELANEY_2000};
 
 /// The run of another experiment, for claims whose condition lives there (`b_from`).
@@ -174,22 +176,6 @@ fn other<'a>(own: Run<'a>, others: &[Run<'a>], from: &str) -> Result<Run<'a>, St
                 "needs the run of {from} (grade both run folders together: `fcmsim grade DIR...`)"
             )
         })
-}
-
-fn alt_name(a: Alternative) -> &'static str {
-    match a {
-        Alternative::Less => "less",
-        Alternative::Greater => "greater",
-        Alternative::TwoSided => "two-sided",
-    }
-}
-
-fn stats_alt(a: Alternative) -> stats::Alternative {
-    match a {
-        Alternative::Less => stats::Alternative::Less,
-        Alternative::Greater => stats::Alternative::Greater,
-        Alternative::TwoSided => stats::Alternative::TwoSided,
-    }
 }
 
 fn rank_label(rank: Rank, b_rank: Option<Rank>) -> String {
@@ -751,7 +737,7 @@ fn meeting_distance(
 }
 
 /// A table cell: `|` escaped, line breaks as blanks.
-fn cell(s: &str) -> String {
+pub fn cell(s: &str) -> String {
     s.replace('|', "\\|").replace(['\n', '\r'], " ")
 }
 

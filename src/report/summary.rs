@@ -207,7 +207,7 @@ pub fn rank_pairs(
         .collect()
 }
 
-fn alt_name(a: Alternative) -> &'static str {
+pub(super) fn alt_name(a: Alternative) -> &'static str {
     match a {
         Alternative::Less => "less",
         Alternative::Greater => "greater",
@@ -432,7 +432,7 @@ fn meeting_summaries<'a>(
     out
 }
 
-fn to_stats_alt(a: Alternative) -> stats::Alternative {
+pub(super) fn to_stats_alt(a: Alternative) -> stats::Alternative {
     match a {
         Alternative::Less => stats::Alternative::Less,
         Alternative::Greater => stats::Alternative::Greater,

@@ -32,7 +32,11 @@ fn p(x: Option<f64>) -> String {
 }
 
 /// Renders the report. `plots` lists the SVG files written beside it (relative names).
-pub fn render(summary: &Summary, plots: &[(String, String)]) -> String {
+pub fn render(
+    summary: &Summary,
+    published: &[crate::report::grade::ClaimGrade],
+    plots: &[(String, String)],
+) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# {}\n", summary.experiment);
     if !summary.description.is_empty() {
@@ -80,7 +84,7 @@ pub fn render(summary: &Summary, plots: &[(String, String)]) -> String {
 
     s.push('\n');
     s.push_str(&sanity);
-    s.push_str(&super::grade::markdown(&summary.published));
+    s.push_str(&super::grade::markdown(published));
     if !summary.comparisons.is_empty() {
         let _ = writeln!(s, "## Comparisons\n");
         let _ = writeln!(

@@ -23,6 +23,8 @@ pub use summary::{Summary, summarise};
 #[derive(Debug, Clone)]
 pub struct Report {
     pub summary: Summary,
+    /// The study's published findings, graded ([`grade`]).
+    pub published: Vec<grade::ClaimGrade>,
     /// `summary.json` text.
     pub summary_json: String,
     /// `report.md` text.
@@ -34,16 +36,32 @@ pub struct Report {
 /// Builds the summary, the markdown report and every plot the experiment asks for.
 pub fn build(experiment: &Experiment, trials: &[TrialResult]) -> Result<Report, PlotError> {
     let summary = summarise(experiment, trials);
+    let published = grade::grade(experiment, trials, &[]);
     let plots = draw_plots(experiment, trials, &summary)?;
     let listed: Vec<(String, String)> = plots
         .iter()
         .map(|(f, t, _)| (f.clone(), t.clone()))
         .collect();
-    let markdown = markdown::render(&summary, &listed);
+    let markdown = markdown::render(&summary, &published, &listed);
+    // `summary.json`: the summary, then the graded findings (absent when the experiment
+    // states none).
+    #[derive(serde::Serialize)]
+    struct SummaryFile<'a> {
+        #[serde(flatten)]
+        summary: &'a Summary,
+        #[serde(skip_serializing_if = "<[_]>::is_empty")]
+        published: &'a [grade::ClaimGrade],
+    }
     // NOTE: serialising plain structs of numbers and strings cannot fail.
-    let summary_json = serde_json::to_string_pretty(&summary).unwrap_or_default() + "\n";
+    let summary_json = serde_json::to_string_pretty(&SummaryFile {
+        summary: &summary,
+        published: &published,
+    })
+    .unwrap_or_default()
+        + "\n";
     Ok(Report {
         summary,
+        published,
         summary_json,
         markdown,
         plots,

@@ -142,10 +142,6 @@ pub struct Summary {
     pub meetings: Vec<MeetingSummary>,
     /// Per condition: never left, trapped, capped, behaviour shares ([`super::sanity`]).
     pub sanity: Vec<super::sanity::SanitySummary>,
-    /// The study's published findings, graded ([`super::grade`]); absent from
-    /// `summary.json` when the experiment states none.
-    #[serde(skip_serializing_if = "Vec::is_empty")]
-    pub published: Vec<super::grade::ClaimGrade>,
 }
 
 /// Trials of each condition, in trial order.
@@ -369,7 +365,6 @@ pub fn summarise(experiment: &Experiment, trials: &[TrialResult]) -> Summary {
                 .collect::<Vec<_>>(),
             trials,
         ),
-        published: super::grade::grade(experiment, trials, &[]),
     }
 }
 

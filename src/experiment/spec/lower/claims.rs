@@ -1,9 +1,10 @@
 //! Lowering the `published` claims of an experiment file ([`super::super::claims`]).
 
-use super::*;
+use super::{Lower, single_rank};
 use crate::experiment::spec::claims::{
     Claim, ClaimFile, ClaimKind, CompareSpec, CondRef, RankRowFile, Side, published,
 };
+use crate::experiment::spec::{Condition, Rank, RankSel};
 
 impl Lower<'_> {
     /// Validates every claim against the experiment's conditions; a claim with a problem is

@@ -9,6 +9,7 @@ mod disk;
 #[cfg(test)]
 mod fault_tests;
 mod files;
+mod grade;
 mod lang;
 mod load;
 mod lock;
@@ -65,6 +66,9 @@ enum Command {
     /// How far a run, its shards or a `run --slurm` job array has got, and whether `merge`
     /// would succeed (works while they run).
     Status(status::StatusArgs),
+    /// Grade run folders against the study's published findings; several runs of one
+    /// experiment (other `--seed`) show which verdicts flip.
+    Grade(grade::GradeArgs),
 }
 
 /// Whether a panic is `print!` failing on a closed pipe (`fcmsim lints | head`).
@@ -124,6 +128,7 @@ fn run_cli() -> ExitCode {
         Command::Report(a) => a.run(),
         Command::Merge(a) => a.run(),
         Command::Status(a) => a.run(),
+        Command::Grade(a) => a.run(),
     };
     match result {
         Ok(code) => ExitCode::from(code),

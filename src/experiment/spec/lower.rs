@@ -9,6 +9,8 @@ use super::{
     Span, Stop, StopFile, Sweep, SweepFile, expand_ranks, fnv, measure_label,
 };
 
+mod claims;
+
 /// Parses and validates an experiment file. Returns every diagnostic found; an experiment
 /// only when there is no error.
 pub fn parse_experiment(file: FileId, src: &str) -> (Option<Experiment>, Vec<Diagnostic>) {
@@ -551,6 +553,7 @@ impl Lower<'_> {
             plots.push(plot);
         }
 
+        let published = self.claims(&raw.published, &conditions, &raw.name);
         Experiment {
             name: raw.name,
             description: raw.description,
@@ -562,6 +565,7 @@ impl Lower<'_> {
             correlations,
             plots,
             sweeps,
+            published,
         }
     }
 
@@ -939,6 +943,7 @@ impl Lower<'_> {
             correlations: Vec::new(),
             plots: Vec::new(),
             sweeps: Vec::new(),
+            published: Vec::new(),
         }
     }
 

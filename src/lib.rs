@@ -71,10 +71,16 @@
 //!   circle (`tests/it/tidy.rs`).
 //! - [`math`], [`rng`]: the scalar/vector types and the seedable generators.
 //!
+//! [`sim`], [`math`] and [`rng`] are the simulator floor, the crate `fcmsim-sim`
+//! (`crates/sim/`, a member of this cargo workspace), re-exported here under their old
+//! names: its tests build and run alone (`cargo test -p fcmsim-sim`), and its manifest's
+//! dependencies (geometry, random numbers, `libm`) are all it can use.
+//!
 //! # Invariants
 //!
 //! - Only [`cli`] touches files, prints, or picks exit codes. Every other module is a pure
-//!   function of its inputs; `sim` has no IO and no serde.
+//!   function of its inputs; `sim` has no IO and no serde (its crate has no such dependency
+//!   and cannot name this one, so breaking it is a compile error).
 //! - `syntax` knows nothing of names or units; `check` knows nothing of evaluation order;
 //!   `compile` never sees source text and reads only `check::model` of `check`; `sim`
 //!   knows nothing of the language; `nodes` and `knowledge` know nothing of `check` or
@@ -140,8 +146,8 @@
 //! the edit sites of each.
 
 pub mod diag;
-pub mod math;
-pub mod rng;
+// The simulator floor is the crate `fcmsim-sim` (`crates/sim/`), named as before.
+pub use fcmsim_sim::{math, rng, sim};
 
 pub mod check;
 pub mod cli;
@@ -150,6 +156,5 @@ pub mod experiment;
 pub mod knowledge;
 pub mod nodes;
 pub mod report;
-pub mod sim;
 pub mod stats;
 pub mod syntax;

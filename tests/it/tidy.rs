@@ -401,13 +401,13 @@ fn named_paths(code: &str, own: &[String]) -> Vec<Vec<String>> {
     out
 }
 
-/// For every folder of `src/` (and `src/` itself), the import graph of its files: the
+/// For every folder under `root` (and `root` itself), the import graph of its files: the
 /// folder's modules (`x.rs`, or `x/` with what is below it), with an edge `x -> y` when code
 /// of `x` names a path through `y`. The folder's own file (`mod.rs`) is its facade (it
 /// declares and re-exports its files, and they may name its items), so it is no vertex;
 /// `src/cli/`'s stricter rule, with `mod.rs`, is `the_cli_files_import_no_circle`.
-fn folder_graphs() -> BTreeMap<String, BTreeMap<String, BTreeSet<String>>> {
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+fn folder_graphs(root: &str) -> BTreeMap<String, BTreeMap<String, BTreeSet<String>>> {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join(root);
     let files: Vec<(Vec<String>, String)> = rust_files(&src)
         .into_iter()
         .map(|f| {
@@ -447,9 +447,9 @@ fn folder_graphs() -> BTreeMap<String, BTreeMap<String, BTreeSet<String>>> {
             }
         }
         let name = if n == 0 {
-            "src".to_string()
+            root.to_string()
         } else {
-            format!("src/{}", folder.join("/"))
+            format!("{root}/{}", folder.join("/"))
         };
         graphs.insert(name, graph);
     }
@@ -458,13 +458,16 @@ fn folder_graphs() -> BTreeMap<String, BTreeMap<String, BTreeSet<String>>> {
 
 #[test]
 fn no_folder_imports_a_circle() {
-    let graphs = folder_graphs();
+    // The crate and the simulator floor's crate (`crates/sim/`).
+    let mut graphs = folder_graphs("src");
+    graphs.extend(folder_graphs("crates/sim/src"));
     for folder in [
         "src",
         "src/check",
         "src/compile",
         "src/experiment",
-        "src/sim",
+        "crates/sim/src",
+        "crates/sim/src/sim",
     ] {
         assert!(graphs.contains_key(folder), "{:?}", graphs.keys());
     }
@@ -484,9 +487,13 @@ fn no_folder_imports_a_circle() {
 #[test]
 fn no_glob_import_of_super_outside_tests() {
     // `use super::*` hides what a file takes from its parent; test modules may use it.
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let mut found = Vec::new();
-    for file in rust_files(&src) {
+    let files = [
+        rust_files(&root.join("src")),
+        rust_files(&root.join("crates")),
+    ];
+    for file in files.into_iter().flatten() {
         let text = std::fs::read_to_string(&file).unwrap();
         let mut in_tests = false;
         let mut previous = "";
@@ -498,7 +505,7 @@ fn no_glob_import_of_super_outside_tests() {
             if t.starts_with("use super::*") && !in_tests {
                 found.push(format!(
                     "{}:{line}",
-                    file.strip_prefix(&src).unwrap().display()
+                    file.strip_prefix(root).unwrap().display()
                 ));
             }
             previous = t;

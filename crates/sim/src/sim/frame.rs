@@ -43,10 +43,12 @@ impl Payload {
         bytes: [0; MAX_PAYLOAD],
     };
     /// The used bytes.
+    #[inline]
     pub fn as_slice(&self) -> &[u8] {
         &self.bytes[..self.len as usize]
     }
     /// A payload from `data`; `None` when it exceeds [`MAX_PAYLOAD`].
+    #[inline]
     pub fn from_slice(data: &[u8]) -> Option<Payload> {
         if data.len() > MAX_PAYLOAD {
             return None;
@@ -103,20 +105,27 @@ pub struct SensorFrame {
     pub odometry: Vec<Odometry>,
 }
 
+// NOTE: the accessors are `#[inline]`: the plan evaluator, in the crate above the simulator
+// floor, reads them per robot and tick, and across crates only an `#[inline]` function is
+// sure to be inlinable.
 impl SensorFrame {
     /// Robot `r`'s proximity readings.
+    #[inline]
     pub fn proximity(&self, r: usize) -> &[Real] {
         &self.proximity[r * PROXIMITY_COUNT..(r + 1) * PROXIMITY_COUNT]
     }
     /// Robot `r`'s ground readings.
+    #[inline]
     pub fn ground(&self, r: usize) -> &[Real] {
         &self.ground[r * GROUND_COUNT..(r + 1) * GROUND_COUNT]
     }
     /// Blobs robot `r` sees this tick.
+    #[inline]
     pub fn sightings(&self, r: usize) -> &[Sighting] {
         &self.sightings[self.sighting_offsets[r] as usize..self.sighting_offsets[r + 1] as usize]
     }
     /// Messages robot `r` received this tick.
+    #[inline]
     pub fn inbox(&self, r: usize) -> &[Received] {
         &self.inbox[self.inbox_offsets[r] as usize..self.inbox_offsets[r + 1] as usize]
     }

@@ -143,6 +143,7 @@ pub mod check;
 pub mod cli;
 pub mod compile;
 pub mod experiment;
+pub mod ide;
 pub mod knowledge;
 pub mod nodes;
 pub mod report;

@@ -94,6 +94,9 @@ fn colour(cx: &Ctx<'_>, c: &ast::Ident) -> Option<[u8; 3]> {
 
 fn room_index(cx: &Ctx<'_>, rooms: &[RoomIr], id: &ast::Ident) -> Option<usize> {
     let i = rooms.iter().position(|r| r.name == id.name);
+    if let Some(i) = i {
+        cx.table.use_of(id.span, rooms[i].span);
+    }
     if i.is_none() {
         cx.unknown(
             id.span,
@@ -152,6 +155,15 @@ pub fn world(cx: &Ctx<'_>, file: FileId, def: &ast::WorldDef) -> Option<WorldIr>
                     continue;
                 }
                 if let (Some(p), Some(s)) = (point(cx, file, at), size(cx, file, s)) {
+                    cx.table.def(
+                        name.span,
+                        &name.name,
+                        crate::check::uses::DefKind::Room,
+                        format!(
+                            "room of world `{}`, corner ({}, {}) m, size {} m x {} m",
+                            def.name.name, p.x, p.y, s.x, s.y
+                        ),
+                    );
                     rooms.push(RoomIr {
                         name: name.name.clone(),
                         rect: Rect::from_corner_size(p, s),

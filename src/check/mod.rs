@@ -18,6 +18,7 @@ pub mod scope;
 pub mod session;
 pub mod suggest;
 pub mod units;
+pub mod uses;
 pub mod world;
 
 use std::collections::BTreeMap;
@@ -48,6 +49,9 @@ pub struct Checked {
     pub program: Program,
     /// Every diagnostic, sorted by file, position and code.
     pub diagnostics: Vec<Diagnostic>,
+    /// Every definition and every resolved use of a name, with the definition it resolves
+    /// to ([`uses`]).
+    pub uses: uses::Uses,
     /// [`Checked::parameters`] and [`Checked::world_parameters`] by item, computed once: they
     /// do not depend on overrides, and every condition of an experiment asks for them.
     parameters: Mutex<BTreeMap<ParamKey, Parameters>>,
@@ -66,6 +70,11 @@ pub fn check_with(shown: SourceMap, roots: &[PathBuf], loader: &mut dyn Loader) 
     let none = Overrides::new();
     let cx = Ctx::new(&program, &none);
     duplicates(&program, &cx);
+    for (_, item) in all_items(&program) {
+        if let Some((kind, id)) = ItemKind::of(&item.kind) {
+            cx.table.def(id.span, &id.name, def_kind(kind), "");
+        }
+    }
     for (file, item) in all_items(&program) {
         match &item.kind {
             ast::ItemKind::Const(c) => {
@@ -128,10 +137,23 @@ pub fn check_with(shown: SourceMap, roots: &[PathBuf], loader: &mut dyn Loader) 
     }
     unused_imports(&program, &cx);
     diags.extend(cx.diags.into_inner());
+    let uses = cx.table.finish();
     Checked {
         program,
         diagnostics: sorted(diags),
+        uses,
         parameters: Mutex::default(),
+    }
+}
+
+fn def_kind(k: ItemKind) -> uses::DefKind {
+    match k {
+        ItemKind::Const => uses::DefKind::Constant,
+        ItemKind::Behaviour => uses::DefKind::Template,
+        ItemKind::Graph => uses::DefKind::Graph,
+        ItemKind::World => uses::DefKind::World,
+        ItemKind::Layout => uses::DefKind::Layout,
+        ItemKind::Knowledge => uses::DefKind::Knowledge,
     }
 }
 

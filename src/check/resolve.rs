@@ -48,6 +48,7 @@ mod nodes;
 use super::lints::{graph as graph_lints, names};
 use super::scope::{Ctx, ItemKind, LocalValue, Locals, NoLocals, path_text, unit_mismatch};
 use super::units::{Dim, Quantity};
+use super::uses::DefKind;
 
 use crate::nodes::Kind;
 pub use crate::nodes::LANDMARK_HOPS;
@@ -261,7 +262,16 @@ impl<'c, 'p> Builder<'c, 'p> {
             return false;
         }
         scope.defined.insert(name.name.clone(), name.span);
+        self.cx.table.def(name.span, &name.name, DefKind::Local, "");
         true
+    }
+
+    /// Records that `seg`, the first segment of a name resolved in scope `s`, uses the
+    /// definition of that name in the scope (the use/definition table, `check::uses`).
+    fn record_use(&self, s: usize, seg: &ast::Ident) {
+        if let Some(&def) = self.scopes[s].defined.get(&seg.name) {
+            self.cx.table.use_of(seg.span, def);
+        }
     }
 
     /// Declares output `spec` of node `node` as the concept `NODE.FIELD` of scope `s`, of
@@ -382,6 +392,7 @@ impl<'c, 'p> Builder<'c, 'p> {
         if p.segments.len() == 1 {
             let n = &p.segments[0].name;
             if let Some(v) = scope.consts.get(n) {
+                self.record_use(s, &p.segments[0]);
                 return Some(LocalValue::Value(*v));
             }
             if scope.defined.contains_key(n)
@@ -399,6 +410,7 @@ impl<'c, 'p> Builder<'c, 'p> {
         // `inst.param`: a parameter or constant of an instance in scope.
         let first = &p.segments[0].name;
         let &inst = scope.instances.get(first)?;
+        self.record_use(s, &p.segments[0]);
         let rest = ast::Path {
             segments: p.segments[1..].to_vec(),
             span: p.span,
@@ -415,6 +427,7 @@ impl<'c, 'p> Builder<'c, 'p> {
     fn concept(&mut self, s: usize, p: &ast::Path) -> Option<ConceptId> {
         let full = path_text(p);
         if let Some(&id) = self.scopes[s].concepts.get(&full) {
+            self.record_use(s, &p.segments[0]);
             return Some(id);
         }
         if self.is_broken(s, &full) {
@@ -422,6 +435,7 @@ impl<'c, 'p> Builder<'c, 'p> {
         }
         if p.segments.len() > 1 {
             if let Some(&inst) = self.scopes[s].instances.get(&p.segments[0].name) {
+                self.record_use(s, &p.segments[0]);
                 let rest = ast::Path {
                     segments: p.segments[1..].to_vec(),
                     span: p.span,
@@ -475,6 +489,12 @@ impl<'c, 'p> Builder<'c, 'p> {
                 }
                 let key = format!("{}{}", self.scopes[s].prefix, c.name.name);
                 if let Some(v) = self.eval(s, &c.value) {
+                    self.cx.table.def(
+                        c.name.span,
+                        &c.name.name,
+                        DefKind::Constant,
+                        format!("= {v}"),
+                    );
                     let v = self.cx.override_for(&key, v, c.name.span).unwrap_or(v);
                     self.scopes[s].consts.insert(c.name.name.clone(), v);
                 }
@@ -648,6 +668,9 @@ impl<'c, 'p> Builder<'c, 'p> {
                     }
                 }
                 K::Composite { name, expr } if self.define(s, name) => {
+                    self.cx
+                        .table
+                        .def(name.span, &name.name, DefKind::Behaviour, "");
                     self.scopes[s].composites.insert(name.name.clone(), expr);
                 }
                 K::Use(u) => uses.push((u, st.span)),
@@ -1081,6 +1104,27 @@ impl<'c, 'p> Builder<'c, 'p> {
             }
         }
         let dim = |d: &Vec<Option<Dim>>, c: ConceptId| d[c.0 as usize].unwrap_or(Dim::NONE);
+        // The table's line on each concept, at its definition (outputs of a node are reached
+        // through the node's name, which describes the node; a port stays a port).
+        for (i, c) in self.concepts.iter().enumerate().skip(1) {
+            let span = Span {
+                file: FileId(c.origin.file),
+                start: c.origin.start,
+                end: c.origin.end,
+            };
+            let output = matches!(
+                c.kind,
+                ConceptKind::KnowledgeOut { .. }
+                    | ConceptKind::LandmarkOut { .. }
+                    | ConceptKind::TimerPhase { .. }
+            );
+            if !output && self.cx.table.kind(span) != Some(DefKind::Port) {
+                let short = c.name.rsplit('.').next().unwrap_or(&c.name);
+                let d = dim(&self.dims, ConceptId(i as u32));
+                let detail = crate::check::uses::describe_concept(c, d);
+                self.cx.table.def(span, short, DefKind::Concept, detail);
+            }
+        }
         for &(c, want, span, what) in &self.expect_dim {
             let got = dim(&self.dims, c);
             if got != want {

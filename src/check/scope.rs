@@ -89,6 +89,8 @@ pub struct Ctx<'p> {
     pub instantiated: RefCell<BTreeSet<(FileId, String)>>,
     /// Guards constant evaluation against `const a = b` / `const b = a`.
     evaluating: RefCell<Vec<(FileId, String)>>,
+    /// The table of definitions and uses ([`super::uses`]), filled as names resolve.
+    pub table: super::uses::Recorder,
 }
 
 impl<'p> Ctx<'p> {
@@ -102,6 +104,7 @@ impl<'p> Ctx<'p> {
             instantiated: RefCell::default(),
             parameters: RefCell::default(),
             evaluating: RefCell::default(),
+            table: Default::default(),
         }
     }
 
@@ -139,8 +142,9 @@ impl<'p> Ctx<'p> {
         what: &str,
     ) -> Option<(FileId, &'p ast::Item)> {
         let found = self.lookup(from, kind, &name.name);
-        if found.is_none() {
-            self.unknown(name.span, what, &name.name, self.visible_names(from, kind));
+        match found.and_then(|(_, item)| ItemKind::of(&item.kind)) {
+            Some((_, def)) => self.table.use_of(name.span, def.span),
+            None => self.unknown(name.span, what, &name.name, self.visible_names(from, kind)),
         }
         found
     }
@@ -210,6 +214,7 @@ impl<'p> Ctx<'p> {
         let ast::ItemKind::Const(c) = &item.kind else {
             return None;
         };
+        self.table.use_of(span, c.name.span);
         let key = (file, name.to_string());
         if self.evaluating.borrow().contains(&key) {
             self.emit(
@@ -226,6 +231,12 @@ impl<'p> Ctx<'p> {
         let v = self.eval(&c.value, file, &NoLocals);
         self.evaluating.borrow_mut().pop();
         let v = v?;
+        self.table.def(
+            c.name.span,
+            name,
+            super::uses::DefKind::Constant,
+            format!("= {v}"),
+        );
         Some(self.override_for(name, v, span).unwrap_or(v))
     }
 

@@ -171,21 +171,21 @@ impl Program {
             ast: None,
             imports: Vec::new(),
         });
-        let ast = match crate::syntax::parse(id, &text) {
-            Ok(ast) => Some(ast),
-            Err(mut d) => {
-                // NOTE: the parser's diagnostic passes through unchanged except for its code,
-                // which becomes the registry's: `limit-exceeded` (a name or number beyond the
-                // limits) or `syntax-error`.
-                d.code = if d.code == names::LIMIT_EXCEEDED.code {
-                    names::LIMIT_EXCEEDED.code
-                } else {
-                    names::SYNTAX_ERROR.code
-                };
-                diags.push(d);
-                None
-            }
-        };
+        // A file with syntax errors keeps the items that parse (`syntax::parse_tolerant`), so
+        // one broken item hides nothing else.
+        let (tree, errors) = crate::syntax::parse_tolerant(id, &text);
+        for mut d in errors {
+            // NOTE: the parser's diagnostic passes through unchanged except for its code,
+            // which becomes the registry's: `limit-exceeded` (a name or number beyond the
+            // limits) or `syntax-error`.
+            d.code = if d.code == names::LIMIT_EXCEEDED.code {
+                names::LIMIT_EXCEEDED.code
+            } else {
+                names::SYNTAX_ERROR.code
+            };
+            diags.push(d);
+        }
+        let ast = Some(tree);
         let mut imports = Vec::new();
         let wanted: Vec<(String, Span)> = ast
             .iter()

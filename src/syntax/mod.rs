@@ -1,11 +1,16 @@
 //! Parsing: source text to an AST with spans (pest), and the canonical formatter.
 //!
 //! `parse(file, src)` turns one file into an [`ast::File`] or one `syntax-error`
-//! [`Diagnostic`]; nothing here resolves names or checks units (that is `check`).
+//! [`Diagnostic`]; [`parse_tolerant`] parses what it can of a broken file (split at its
+//! top-level items, `recover.rs`) with every syntax error, which is what the checker and the
+//! language server use. Nothing here resolves names or checks units (that is `check`).
 
 pub mod ast;
 mod format;
 mod parser;
+mod recover;
+
+pub use parser::MAX_NAME_CHARS;
 
 use crate::diag::{Diagnostic, FileId};
 
@@ -14,6 +19,13 @@ use crate::diag::{Diagnostic, FileId};
 #[allow(clippy::result_large_err)] // one diagnostic per file, built once
 pub fn parse(file: FileId, src: &str) -> Result<ast::File, Diagnostic> {
     parser::parse(file, src)
+}
+
+/// Parses one source file as far as it can: the items that parse, and one `syntax-error`
+/// diagnostic per top-level item that does not (none when the file parses whole, in which
+/// case the tree is [`parse`]'s). Never panics.
+pub fn parse_tolerant(file: FileId, src: &str) -> (ast::File, Vec<Diagnostic>) {
+    recover::parse(file, src)
 }
 
 /// Formats a syntax tree in the canonical layout (see `format.rs`). `src` is the text the

@@ -28,12 +28,30 @@ pub const MAX_NAME_CHARS: usize = 128;
 
 /// Parses one source file.
 pub fn parse(file: FileId, src: &str) -> Result<File, Diagnostic> {
-    check_nesting(file, src)?;
-    let mut pairs = FcmParser::parse(Rule::file, src).map_err(|e| syntax_error(file, src, e))?;
+    parse_at(file, src, 0)
+}
+
+/// Parses `src`, the text of `file` from byte `offset` on (a whole file at 0): the tree's
+/// spans and the error's point into the file.
+pub fn parse_at(file: FileId, src: &str, offset: usize) -> Result<File, Diagnostic> {
+    let shift = |mut d: Diagnostic| {
+        d.primary.span = shifted(d.primary.span, offset);
+        for l in &mut d.secondary {
+            l.span = shifted(l.span, offset);
+        }
+        d
+    };
+    check_nesting(file, src).map_err(shift)?;
+    let mut pairs =
+        FcmParser::parse(Rule::file, src).map_err(|e| shift(syntax_error(file, src, e)))?;
     let root = pairs
         .next()
-        .ok_or_else(|| internal(Span::new(file, 0, 0)))?;
-    Lower { file }.file(root)
+        .ok_or_else(|| internal(Span::new(file, offset, offset)))?;
+    Lower { file, offset }.file(root)
+}
+
+fn shifted(s: Span, offset: usize) -> Span {
+    Span::new(s.file, s.start as usize + offset, s.end as usize + offset)
 }
 
 fn internal(span: Span) -> Diagnostic {
@@ -422,6 +440,9 @@ type R<T> = Result<T, Diagnostic>;
 
 struct Lower {
     file: FileId,
+    /// Where the parsed text starts in its file: a chunk of a file that does not parse whole
+    /// (`recover.rs`) is parsed on its own, its spans shifted by this.
+    offset: usize,
 }
 
 /// Punctuation and keyword tokens carry no data once the tree is built.
@@ -541,7 +562,7 @@ fn has(pair: &Pair<'_, Rule>, rule: Rule) -> bool {
 impl Lower {
     fn span(&self, pair: &Pair<'_, Rule>) -> Span {
         let s = pair.as_span();
-        Span::new(self.file, s.start(), s.end())
+        Span::new(self.file, s.start() + self.offset, s.end() + self.offset)
     }
 
     /// The span of a line's content: without its trailing comment and newline.
@@ -551,7 +572,7 @@ impl Lower {
             .clone()
             .into_inner()
             .filter(|p| !matches!(p.as_rule(), Rule::comment | Rule::nl))
-            .map(|p| p.as_span().end())
+            .map(|p| p.as_span().end() + self.offset)
             .max()
             .unwrap_or(whole.end as usize);
         Span::new(self.file, whole.start as usize, end)

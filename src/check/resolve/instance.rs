@@ -52,6 +52,7 @@ impl<'c, 'p> Builder<'c, 'p> {
         let ast::ItemKind::Behaviour(t) = &item.kind else {
             return;
         };
+        self.cx.table.use_of(u.template.span, t.name.span);
         self.cx
             .instantiated
             .borrow_mut()
@@ -69,6 +70,12 @@ impl<'c, 'p> Builder<'c, 'p> {
         if !self.define(s, alias) {
             return;
         }
+        self.cx.table.def(
+            alias.span,
+            &alias.name,
+            DefKind::Instance,
+            format!("an instance of template `{}`", t.name.name),
+        );
         let id = InstanceId(self.instances.len() as u32);
         let prefix = format!("{}{}.", self.scopes[s].prefix, alias.name);
         self.instances.push(Instance {
@@ -101,6 +108,9 @@ impl<'c, 'p> Builder<'c, 'p> {
                             t.params.iter().map(|p| p.name.name.as_str()),
                         );
                         continue;
+                    }
+                    if let Some(p) = t.params.iter().find(|p| p.name.name == n.name) {
+                        self.cx.table.use_of(n.span, p.name.span);
                     }
                     given.insert(&n.name, a);
                 }
@@ -151,6 +161,16 @@ impl<'c, 'p> Builder<'c, 'p> {
                 .defined
                 .insert(p.name.name.clone(), p.name.span);
             let Some(v) = v else { continue };
+            let default = match &p.default {
+                Some(_) => "",
+                None => ", no default",
+            };
+            self.cx.table.def(
+                p.name.span,
+                &p.name.name,
+                DefKind::Parameter,
+                format!("parameter of `{}`{default}", t.name.name),
+            );
             let key = format!("{prefix}{}", p.name.name);
             let v = self.cx.override_for(&key, v, span).unwrap_or(v);
             self.scopes[is].consts.insert(p.name.name.clone(), v);
@@ -195,6 +215,15 @@ impl<'c, 'p> Builder<'c, 'p> {
                         continue;
                     };
                     if self.define(is, n) {
+                        self.cx.table.def(
+                            n.span,
+                            &n.name,
+                            DefKind::Port,
+                            format!(
+                                "port of `{}`, bound to the using graph's `{}`",
+                                t.name.name, n.name
+                            ),
+                        );
                         self.scopes[is].concepts.insert(n.name.clone(), c);
                     }
                 }

@@ -55,8 +55,9 @@ impl check::Loader for Builtin<'_> {
     }
 }
 
-/// Checks `paths` (and their imports) through `reader`; prints nothing.
-pub fn check(paths: &[PathBuf], reader: &mut Reader) -> Checked {
+/// Checks `paths` (and their imports) through `reader` (a [`Reader`] of the disk, or the
+/// language server's open buffers over it); prints nothing.
+pub fn check(paths: &[PathBuf], reader: &mut dyn check::Loader) -> Checked {
     check::check(paths, reader)
 }
 
@@ -206,15 +207,20 @@ impl ExperimentFile {
     pub fn read(path: &Path) -> Result<ExperimentFile, Failure> {
         let text = files::read_source(path)
             .map_err(|e| Failure::usage(format!("cannot read {}: {e}", files::display(path))))?;
+        Ok(ExperimentFile::parse(path, text))
+    }
+
+    /// Parses `text` as the experiment file at `path` (an editor's buffer of it).
+    pub fn parse(path: &Path, text: String) -> ExperimentFile {
         let lowered = lower_experiment(EXPERIMENT_FILE, &text);
-        Ok(ExperimentFile {
+        ExperimentFile {
             path: path.to_path_buf(),
             text,
             experiment: lowered.experiment,
             draft: lowered.draft,
             anchors: lowered.anchors,
             diagnostics: lowered.diagnostics,
-        })
+        }
     }
 
     /// The same parse, for the file at `path` with the same text (a run folder's copy of the
@@ -237,7 +243,7 @@ impl ExperimentFile {
     /// Checks the sources the experiment names (paths relative to the experiment file) into
     /// this file's source map and prepares every condition (graph compiled, world and
     /// knowledge resolved, overrides applied). Every problem becomes a diagnostic.
-    pub fn load(self, reader: &mut Reader) -> ExperimentLoad {
+    pub fn load(self, reader: &mut dyn check::Loader) -> ExperimentLoad {
         let sources = self.sources();
         let ExperimentFile {
             path,

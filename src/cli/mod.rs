@@ -12,6 +12,7 @@ mod files;
 mod lang;
 mod load;
 mod lock;
+pub mod lsp;
 mod replay;
 mod run;
 mod sim;
@@ -60,6 +61,9 @@ enum Command {
     Report(run::ReportArgs),
     /// Merge shard outputs into one run directory.
     Merge(run::MergeArgs),
+    /// Serve editors: a language server over stdin and stdout (diagnostics as you type,
+    /// hover, definition, references, rename, formatting, outline, completion).
+    Lsp(lsp::LspArgs),
 }
 
 /// Whether a panic is `print!` failing on a closed pipe (`fcmsim lints | head`).
@@ -116,6 +120,7 @@ fn run_cli() -> ExitCode {
         Command::Run(a) => a.run(),
         Command::Report(a) => a.run(),
         Command::Merge(a) => a.run(),
+        Command::Lsp(a) => a.run(),
     };
     match result {
         Ok(code) => ExitCode::from(code),

@@ -72,7 +72,7 @@ pub fn check_with(shown: SourceMap, roots: &[PathBuf], loader: &mut dyn Loader) 
     duplicates(&program, &cx);
     for (_, item) in all_items(&program) {
         if let Some((kind, id)) = ItemKind::of(&item.kind) {
-            cx.table.def(id.span, &id.name, def_kind(kind), "");
+            cx.table.def(id.span, &id.name, def_kind(kind), item_detail(&item.kind));
         }
     }
     for (file, item) in all_items(&program) {
@@ -143,6 +143,26 @@ pub fn check_with(shown: SourceMap, roots: &[PathBuf], loader: &mut dyn Loader) 
         diagnostics: sorted(diags),
         uses,
         parameters: Mutex::default(),
+    }
+}
+
+/// The table's line on an item: a template's parameters, a layout's or knowledge table's
+/// world.
+fn item_detail(item: &ast::ItemKind) -> String {
+    match item {
+        ast::ItemKind::Behaviour(b) => {
+            let params: Vec<String> = b
+                .params
+                .iter()
+                .map(|p| match &p.default {
+                    Some(d) => format!("{} = {d}", p.name.name),
+                    None => p.name.name.clone(),
+                })
+                .collect();
+            format!("`{}({})`", b.name.name, params.join(", "))
+        }
+        ast::ItemKind::Layout(l) => format!("an object layout for world `{}`", l.world.name),
+        _ => String::new(),
     }
 }
 

@@ -124,10 +124,12 @@ impl<'c, 'p> Builder<'c, 'p> {
         let first = &p.segments[0].name;
         if p.segments.len() == 1 {
             if let Some(&c) = self.scopes[s].composites.get(first) {
+                self.record_use(s, &p.segments[0]);
                 return Some(self.bexpr(s, c, depth + 1));
             }
         }
         let &inst = self.scopes[s].instances.get(first)?;
+        self.record_use(s, &p.segments[0]);
         if p.segments.len() == 1 {
             return Some(Some(self.expand(inst)));
         }

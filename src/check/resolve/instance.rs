@@ -162,8 +162,8 @@ impl<'c, 'p> Builder<'c, 'p> {
                 .insert(p.name.name.clone(), p.name.span);
             let Some(v) = v else { continue };
             let default = match &p.default {
-                Some(_) => "",
-                None => ", no default",
+                Some(d) => format!(", default {d}"),
+                None => ", no default".to_string(),
             };
             self.cx.table.def(
                 p.name.span,

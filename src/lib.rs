@@ -26,7 +26,9 @@
 //!   spans, diagnostics; rendering (miette) and JSON; the limits of source files (size,
 //!   UTF-8). Every stage reports through it.
 //! - [`syntax`]: the pest grammar (`grammar/fcm.pest`) to an AST whose nodes carry spans, and the
-//!   canonical formatter. No pest type leaves this module.
+//!   canonical formatter. No pest type leaves this module. A file that does not parse is
+//!   parsed item by item (`syntax/recover.rs`), so every broken item reports its error and
+//!   the others still check.
 //! - [`check`]: loads imports, resolves names, instantiates templates, checks units, runs every
 //!   lint, and lowers what is clean to the models later stages consume
 //!   ([`check::model::GraphModel`], [`sim::spec::WorldSpec`], [`knowledge::spec::KnowledgeSpec`]).
@@ -65,6 +67,12 @@
 //!   robustness and aleatory analyses.
 //! - [`report`]: summaries, markdown reports and SVG plots; the world/paths SVG, the readable
 //!   trace CSV and the self-contained replay page ([`report::viewer`], `assets/viewer.html`).
+//! - [`ide`]: editor features as pure functions of a check session and byte offsets
+//!   (hover, definition, references, rename, outline, semantic tokens, completion, code
+//!   actions, experiment keys), read from the resolver's table of definitions and uses
+//!   ([`check::uses`], built once while names resolve). It sits beside `report`, above
+//!   `check` and `experiment`, and touches no file; the language server that serves it,
+//!   `fcmsim lsp` (`cli/lsp/`), is in `cli` because it reads files and speaks over stdio.
 //! - [`cli`]: the `fcmsim` command line, and the run folder's lock and crash-safe writes.
 //!   Every command loads its sources through `cli/load.rs` (each file read and parsed once,
 //!   one source map for every diagnostic); the files of `cli` import downwards only, with no

@@ -163,11 +163,17 @@ impl Client {
     /// The diagnostics next published for `file`.
     fn diagnostics(&mut self, file: &str) -> Value {
         let u = uri(&self.root.join(file));
-        self.wait("textDocument/publishDiagnostics", |p| p["uri"] == u.as_str())
+        self.wait("textDocument/publishDiagnostics", |p| {
+            p["uri"] == u.as_str()
+        })
     }
 
     fn open(&self, file: &str, text: &str) {
-        let kind = if file.ends_with(".ron") { "fcm-experiment" } else { "fcm" };
+        let kind = if file.ends_with(".ron") {
+            "fcm-experiment"
+        } else {
+            "fcm"
+        };
         self.notify(
             "textDocument/didOpen",
             json!({"textDocument": {"uri": uri(&self.root.join(file)), "languageId": kind, "version": 1, "text": text}}),
@@ -277,7 +283,10 @@ fn hover() {
     ] {
         let (l, ch) = pos(MAIN, needle);
         let h = c.ok("textDocument/hover", c.at("main.fcm", l, ch + shift));
-        out.push_str(&format!("## {what}\n{}\n\n", h["contents"]["value"].as_str().unwrap_or("(none)")));
+        out.push_str(&format!(
+            "## {what}\n{}\n\n",
+            h["contents"]["value"].as_str().unwrap_or("(none)")
+        ));
     }
     insta::assert_snapshot!("hover", out.replace(&c.root.display().to_string(), "WS"));
     c.stop();
@@ -286,7 +295,11 @@ fn hover() {
 #[test]
 fn hover_on_experiment_keys() {
     let ron = "Experiment(\n    name: \"x\",\n    seed: 1,\n    sources: [\"main.fcm\"],\n    stop: AllFound,\n)\n";
-    let root = workspace(&[("lib.fcm", LIB), ("main.fcm", MAIN), ("experiments/x.ron", ron)]);
+    let root = workspace(&[
+        ("lib.fcm", LIB),
+        ("main.fcm", MAIN),
+        ("experiments/x.ron", ron),
+    ]);
     let mut c = Client::start(&root);
     c.open("experiments/x.ron", ron);
     let (l, ch) = pos(ron, "seed");
@@ -356,7 +369,10 @@ fn rename_across_files_and_a_refused_clash() {
             "prepare: {}\nedits:\n{}\nclash: {}\nnothing to rename: {}",
             c.show(&prep),
             c.show(&json!(files)),
-            clash.unwrap_err().message.replace(&c.root.display().to_string(), "WS"),
+            clash
+                .unwrap_err()
+                .message
+                .replace(&c.root.display().to_string(), "WS"),
             nothing.unwrap_err().message
         )
     );
@@ -395,7 +411,10 @@ fn document_symbols() {
     for item in s.as_array().unwrap() {
         out.push_str(&format!("{} (kind {})\n", item["name"], item["kind"]));
         for ch in item["children"].as_array().into_iter().flatten() {
-            out.push_str(&format!("  {} (kind {}): {}\n", ch["name"], ch["kind"], ch["detail"]));
+            out.push_str(&format!(
+                "  {} (kind {}): {}\n",
+                ch["name"], ch["kind"], ch["detail"]
+            ));
         }
     }
     insta::assert_snapshot!("symbols", out);
@@ -409,17 +428,30 @@ fn completion() {
     c.open("main.fcm", &text);
     let (l, ch) = pos(&text, "avoid(");
     let args = c.ok("textDocument/completion", c.at("main.fcm", l, ch + 6));
-    let text2 = MAIN.replace("sensor left_front = proximity(0)", "sensor left_front = prox");
+    let text2 = MAIN.replace(
+        "sensor left_front = proximity(0)",
+        "sensor left_front = prox",
+    );
     c.open("main.fcm", &text2);
     let (l, ch) = pos(&text2, "prox");
     let dev = c.ok("textDocument/completion", c.at("main.fcm", l, ch + 4));
     let (l, ch) = pos(&text2, "when left_front");
-    let names = c.ok("textDocument/completion", c.at("main.fcm", l, ch + "when left_".len() as u32));
+    let names = c.ok(
+        "textDocument/completion",
+        c.at("main.fcm", l, ch + "when left_".len() as u32),
+    );
     let labels = |v: &Value| -> String {
         v.as_array()
             .unwrap()
             .iter()
-            .map(|i| format!("{} [{}] {}", i["label"].as_str().unwrap(), i["kind"], i["detail"].as_str().unwrap_or("")))
+            .map(|i| {
+                format!(
+                    "{} [{}] {}",
+                    i["label"].as_str().unwrap(),
+                    i["kind"],
+                    i["detail"].as_str().unwrap_or("")
+                )
+            })
             .collect::<Vec<_>>()
             .join("\n")
     };
@@ -493,14 +525,20 @@ fn code_action_fixes_a_misspelt_name() {
 #[test]
 fn a_broken_item_still_answers_hover_elsewhere() {
     let (_, mut c) = standard();
-    let broken = format!("{MAIN}\ngraph broken {{\n    sensor = proximity(\n}}\n\ngraph also {{\n    sensor x = \n}}\n");
+    let broken = format!(
+        "{MAIN}\ngraph broken {{\n    sensor = proximity(\n}}\n\ngraph also {{\n    sensor x = \n}}\n"
+    );
     c.open("main.fcm", &broken);
     let d = c.diagnostics("main.fcm");
     let (l, ch) = pos(&broken, "speed)");
     let h = c.ok("textDocument/hover", c.at("main.fcm", l, ch));
     insta::assert_snapshot!(
         "broken_file",
-        format!("{}\n\nhover:\n{}", c.show(&d), c.show(&h["contents"]["value"]))
+        format!(
+            "{}\n\nhover:\n{}",
+            c.show(&d),
+            c.show(&h["contents"]["value"])
+        )
     );
     c.stop();
 }
@@ -514,7 +552,11 @@ fn utf16_columns_after_non_ascii_text() {
     let d = c.diagnostics("u.fcm");
     let first = &d["diagnostics"][0];
     let (line, col) = pos(text, "oops");
-    assert_eq!(first["range"]["start"], json!({"line": line, "character": col}), "{d}");
+    assert_eq!(
+        first["range"]["start"],
+        json!({"line": line, "character": col}),
+        "{d}"
+    );
     // 17 UTF-16 units (`ü` one, `😀` two), where fcmsim's own column is 16 characters.
     assert_eq!(col, 17);
     insta::assert_snapshot!("utf16", c.show(&d));
@@ -526,9 +568,15 @@ fn utf16_columns_after_non_ascii_text() {
 fn bad_input_gets_an_error_never_a_crash() {
     let (root, mut c) = standard();
     let unknown = c.request("fcmsim/nothing", json!({}));
-    assert_eq!(unknown.unwrap_err().code, lsp_server::ErrorCode::MethodNotFound as i32);
+    assert_eq!(
+        unknown.unwrap_err().code,
+        lsp_server::ErrorCode::MethodNotFound as i32
+    );
     let bad = c.request("textDocument/hover", json!({"nope": 1}));
-    assert_eq!(bad.unwrap_err().code, lsp_server::ErrorCode::InvalidParams as i32);
+    assert_eq!(
+        bad.unwrap_err().code,
+        lsp_server::ErrorCode::InvalidParams as i32
+    );
     let missing = c.request("textDocument/hover", c.at("missing.fcm", 0, 0));
     let e = missing.unwrap_err();
     assert!(e.message.contains("cannot read"), "{}", e.message);
@@ -540,17 +588,27 @@ fn bad_input_gets_an_error_never_a_crash() {
     let log = c.wait("window/logMessage", |p| {
         p["message"].as_str().unwrap_or("").contains("not a file")
     });
-    assert!(log["message"].as_str().unwrap().contains("untitled:Untitled-1"));
+    assert!(
+        log["message"]
+            .as_str()
+            .unwrap()
+            .contains("untitled:Untitled-1")
+    );
     let outside = workspace(&[("far.fcm", "const far = 1\n")]);
     c.notify(
         "textDocument/didOpen",
         json!({"textDocument": {"uri": uri(&outside.join("far.fcm")), "languageId": "fcm", "version": 1, "text": "const far = 1\nconst\n"}}),
     );
     c.wait("window/logMessage", |p| {
-        p["message"].as_str().unwrap_or("").contains("outside the workspace")
+        p["message"]
+            .as_str()
+            .unwrap_or("")
+            .contains("outside the workspace")
     });
     let far = uri(&outside.join("far.fcm"));
-    let d = c.wait("textDocument/publishDiagnostics", |p| p["uri"] == far.as_str());
+    let d = c.wait("textDocument/publishDiagnostics", |p| {
+        p["uri"] == far.as_str()
+    });
     assert_eq!(d["diagnostics"][0]["code"], "syntax-error");
     // Garbage params on a notification, and a change to a file never opened.
     c.notify("textDocument/didChange", json!(42));
@@ -562,7 +620,12 @@ fn bad_input_gets_an_error_never_a_crash() {
     c.open("main.fcm", MAIN);
     let (l, ch) = pos(MAIN, "speed)");
     let h = c.ok("textDocument/hover", c.at("main.fcm", l, ch));
-    assert!(h["contents"]["value"].as_str().unwrap().contains("constant"));
+    assert!(
+        h["contents"]["value"]
+            .as_str()
+            .unwrap()
+            .contains("constant")
+    );
     c.stop();
 }
 
@@ -630,14 +693,20 @@ fn smoke_the_binary_over_stdio() {
     assert_eq!(init["result"]["serverInfo"]["name"], "fcmsim");
     // A malformed frame first: skipped, the server goes on.
     stdin.write_all(b"Content-Length: 3\r\n\r\n{{{").unwrap();
-    frame(&mut stdin, &json!({"jsonrpc": "2.0", "method": "initialized", "params": {}}));
+    frame(
+        &mut stdin,
+        &json!({"jsonrpc": "2.0", "method": "initialized", "params": {}}),
+    );
     frame(
         &mut stdin,
         &json!({"jsonrpc": "2.0", "method": "textDocument/didOpen", "params": {"textDocument": {"uri": uri(&root.join("main.fcm")), "languageId": "fcm", "version": 1, "text": "const a = b\n"}}}),
     );
     let d = next(&|v| v["method"] == "textDocument/publishDiagnostics");
     assert_eq!(d["params"]["diagnostics"][0]["code"], "unknown-name", "{d}");
-    frame(&mut stdin, &json!({"jsonrpc": "2.0", "id": 2, "method": "shutdown"}));
+    frame(
+        &mut stdin,
+        &json!({"jsonrpc": "2.0", "id": 2, "method": "shutdown"}),
+    );
     next(&|v| v["id"] == 2);
     frame(&mut stdin, &json!({"jsonrpc": "2.0", "method": "exit"}));
     let start = std::time::Instant::now();

@@ -94,6 +94,8 @@ fn allowed(module: &str) -> Option<&'static [&'static str]> {
             "math",
             "rng",
         ],
+        // Editor features: pure, over a check session; the server is `cli`'s.
+        "ide" => &["check", "syntax", "experiment", "nodes", "diag", "math"],
         "report" => &[
             "experiment",
             "stats",

@@ -72,7 +72,8 @@ pub fn check_with(shown: SourceMap, roots: &[PathBuf], loader: &mut dyn Loader) 
     duplicates(&program, &cx);
     for (_, item) in all_items(&program) {
         if let Some((kind, id)) = ItemKind::of(&item.kind) {
-            cx.table.def(id.span, &id.name, def_kind(kind), item_detail(&item.kind));
+            cx.table
+                .def(id.span, &id.name, def_kind(kind), item_detail(&item.kind));
         }
     }
     for (file, item) in all_items(&program) {

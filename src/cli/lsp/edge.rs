@@ -38,7 +38,10 @@ pub fn position(text: &str, index: &LineIndex, offset: usize) -> Position {
     }
     let line = index.line_of(offset);
     let start = index.start(line, text).min(offset);
-    let character = text[start..offset].chars().map(|c| c.len_utf16() as u32).sum();
+    let character = text[start..offset]
+        .chars()
+        .map(|c| c.len_utf16() as u32)
+        .sum();
     Position {
         line: line as u32,
         character,
@@ -107,7 +110,11 @@ pub fn uri_of(path: &Path) -> Uri {
 
 /// An fcmsim diagnostic as the editor shows it: the help joins the message, each secondary
 /// label is related information.
-pub fn diagnostic(d: &Diagnostic, sources: &SourceMap, paths: &dyn Fn(Span) -> PathBuf) -> lsp::Diagnostic {
+pub fn diagnostic(
+    d: &Diagnostic,
+    sources: &SourceMap,
+    paths: &dyn Fn(Span) -> PathBuf,
+) -> lsp::Diagnostic {
     let mut message = d.message.clone();
     if !d.primary.message.is_empty() {
         message.push_str(&format!(" ({})", d.primary.message));
@@ -165,6 +172,9 @@ mod tests {
         let u = uri_of(p);
         assert_eq!(u.as_str(), "file:///tmp/a%20b/%C3%BC.fcm");
         assert_eq!(path_of(&u).unwrap(), p);
-        assert_eq!(path_of(&Uri::from_str("untitled:Untitled-1").unwrap()), None);
+        assert_eq!(
+            path_of(&Uri::from_str("untitled:Untitled-1").unwrap()),
+            None
+        );
     }
 }

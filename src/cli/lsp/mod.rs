@@ -88,8 +88,19 @@ pub fn serve(conn: &Connection) -> Result<(), String> {
         }),
     };
     let value = serde_json::to_value(result).map_err(|e| e.to_string())?;
-    conn.initialize_finish(id, value).map_err(|e| e.to_string())?;
+    conn.initialize_finish(id, value)
+        .map_err(|e| e.to_string())?;
     let mut state = State::new(conn, root);
+    let watch = params
+        .capabilities
+        .workspace
+        .as_ref()
+        .and_then(|w| w.did_change_watched_files.as_ref())
+        .and_then(|d| d.dynamic_registration)
+        .unwrap_or(false);
+    if watch {
+        state.watch_sources();
+    }
     state.learn_workspace();
     state.main_loop()
 }
@@ -239,10 +250,7 @@ impl<'c> State<'c> {
 
     fn log(&self, kind: lsp::MessageType, message: String) {
         eprintln!("fcmsim lsp: {message}");
-        self.notify::<lsp::notification::LogMessage>(lsp::LogMessageParams {
-            typ: kind,
-            message,
-        });
+        self.notify::<lsp::notification::LogMessage>(lsp::LogMessageParams { typ: kind, message });
     }
 
     fn notify<N: lsp::notification::Notification>(&self, params: N::Params) {
@@ -423,7 +431,8 @@ impl<'c> State<'c> {
             for u in users {
                 self.dirty.insert(u);
             }
-            if files::kind_of(&path) == Some(Kind::Language) && ev.typ != lsp::FileChangeType::DELETED
+            if files::kind_of(&path) == Some(Kind::Language)
+                && ev.typ != lsp::FileChangeType::DELETED
             {
                 self.importers.entry(path).or_default();
             }
@@ -447,6 +456,29 @@ impl<'c> State<'c> {
     /// The files that import `path`, directly or not.
     fn users(&self, path: &Path) -> BTreeSet<PathBuf> {
         self.importers.get(path).cloned().unwrap_or_default()
+    }
+
+    /// Asks the client to report changes of the sources on disk (a client that watches by
+    /// itself, as the VS Code extension does, sends them anyway).
+    fn watch_sources(&self) {
+        let options = lsp::DidChangeWatchedFilesRegistrationOptions {
+            watchers: vec![lsp::FileSystemWatcher {
+                glob_pattern: lsp::GlobPattern::String("**/*.{fcm,world,ron}".to_string()),
+                kind: None,
+            }],
+        };
+        let params = lsp::RegistrationParams {
+            registrations: vec![lsp::Registration {
+                id: "fcmsim-sources".to_string(),
+                method: "workspace/didChangeWatchedFiles".to_string(),
+                register_options: serde_json::to_value(options).ok(),
+            }],
+        };
+        self.send(Request::new(
+            RequestId::from("fcmsim-watch".to_string()),
+            "client/registerCapability".to_string(),
+            params,
+        ));
     }
 
     /// Reads every source of the workspace once, to learn which file imports which.
@@ -482,7 +514,10 @@ impl<'c> State<'c> {
             for f in prog.visible(root).into_iter().skip(1) {
                 let fpath = prog.files[f.0 as usize].path.clone();
                 if fpath != rpath {
-                    self.importers.entry(fpath).or_default().insert(rpath.clone());
+                    self.importers
+                        .entry(fpath)
+                        .or_default()
+                        .insert(rpath.clone());
                 }
             }
         }
@@ -539,7 +574,9 @@ impl<'c> State<'c> {
     }
 
     fn to_lsp(&self, session: &Session, d: &Diagnostic) -> lsp::Diagnostic {
-        edge::diagnostic(d, session.checked.sources(), &|s: Span| session.path(s.file))
+        edge::diagnostic(d, session.checked.sources(), &|s: Span| {
+            session.path(s.file)
+        })
     }
 
     fn publish(&mut self, path: &Path, diagnostics: Vec<lsp::Diagnostic>, version: Option<i32>) {
@@ -789,7 +826,9 @@ impl<'c> State<'c> {
             return Ok(None);
         };
         let found = ide::references(&s.checked, id, offset, p.context.include_declaration);
-        Ok(Some(found.into_iter().map(|r| self.location(&s, r)).collect()))
+        Ok(Some(
+            found.into_iter().map(|r| self.location(&s, r)).collect(),
+        ))
     }
 
     fn prepare_rename(
@@ -811,7 +850,9 @@ impl<'c> State<'c> {
         let Some((s, id, offset)) = self.defining_session(&tp.text_document.uri, tp.position)?
         else {
             let (_, s, id, offset) = self.locate(&tp.text_document.uri, tp.position)?;
-            let e = ide::prepare_rename(&s.checked, id, offset).err().unwrap_or_default();
+            let e = ide::prepare_rename(&s.checked, id, offset)
+                .err()
+                .unwrap_or_default();
             return Err((ErrorCode::RequestFailed, e));
         };
         let edits = ide::rename(&s.checked, id, offset, &p.new_name)
@@ -844,10 +885,7 @@ impl<'c> State<'c> {
         let Some(formatted) = ide::format(&text) else {
             self.log(
                 lsp::MessageType::INFO,
-                format!(
-                    "{} has syntax errors: not formatted",
-                    files::display(&path)
-                ),
+                format!("{} has syntax errors: not formatted", files::display(&path)),
             );
             return Ok(None);
         };
@@ -890,8 +928,11 @@ impl<'c> State<'c> {
                 D::Room => lsp::SymbolKind::ENUM_MEMBER,
                 D::Local => lsp::SymbolKind::VARIABLE,
             };
-            let children: Vec<lsp::DocumentSymbol> =
-                sym.children.into_iter().map(|c| convert(c, sources)).collect();
+            let children: Vec<lsp::DocumentSymbol> = sym
+                .children
+                .into_iter()
+                .map(|c| convert(c, sources))
+                .collect();
             lsp::DocumentSymbol {
                 name: sym.name,
                 detail: (!sym.detail.is_empty()).then_some(sym.detail),
@@ -944,10 +985,12 @@ impl<'c> State<'c> {
             line = start.line;
             col = start.character;
         }
-        Ok(Some(lsp::SemanticTokensResult::Tokens(lsp::SemanticTokens {
-            result_id: None,
-            data,
-        })))
+        Ok(Some(lsp::SemanticTokensResult::Tokens(
+            lsp::SemanticTokens {
+                result_id: None,
+                data,
+            },
+        )))
     }
 
     fn completion(

@@ -12,7 +12,11 @@ use lsp_server::{Connection, Message};
 const MAX_MESSAGE: usize = 64 << 20;
 
 /// A connection over this process's stdin and stdout, and the two threads behind it.
-pub fn connection() -> (Connection, std::thread::JoinHandle<()>, std::thread::JoinHandle<()>) {
+pub fn connection() -> (
+    Connection,
+    std::thread::JoinHandle<()>,
+    std::thread::JoinHandle<()>,
+) {
     let (to_server, receiver) = crossbeam_channel::unbounded::<Message>();
     let (sender, from_server) = crossbeam_channel::unbounded::<Message>();
     let reader = std::thread::spawn(move || {
@@ -94,7 +98,9 @@ fn read_message(input: &mut dyn BufRead) -> std::io::Result<Option<Result<Messag
         }
     }
     let Some(size) = size else {
-        return Ok(Some(Err(bad_header.unwrap_or_else(|| "no Content-Length".to_string()))));
+        return Ok(Some(Err(
+            bad_header.unwrap_or_else(|| "no Content-Length".to_string())
+        )));
     };
     if size > MAX_MESSAGE {
         std::io::copy(&mut input.take(size as u64), &mut std::io::sink())?;
@@ -108,7 +114,8 @@ fn read_message(input: &mut dyn BufRead) -> std::io::Result<Option<Result<Messag
         return Ok(Some(Err(h)));
     }
     Ok(Some(
-        serde_json::from_slice::<Message>(&body).map_err(|e| format!("not a JSON-RPC message: {e}")),
+        serde_json::from_slice::<Message>(&body)
+            .map_err(|e| format!("not a JSON-RPC message: {e}")),
     ))
 }
 

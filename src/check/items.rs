@@ -514,6 +514,7 @@ pub fn knowledge(
         emission: None,
         learning: None,
     };
+    record_room_uses(cx, file, def);
     let mut learning = false;
     let mut learned = None;
     let mut learned_span = def.name.span;
@@ -615,6 +616,49 @@ pub fn knowledge(
 }
 
 /// The rooms of a world and the objects of every layout for it, for a knowledge table.
+/// Records, in the table of uses (`check::uses`), every name of a knowledge table for a
+/// world that names one of its rooms (`initial`, `target`, the labels of its grids), so that
+/// renaming a room renames it in the tables of its world too.
+fn record_room_uses(cx: &Ctx<'_>, file: FileId, def: &ast::KnowledgeDef) {
+    use ast::KnowledgeStmtKind as K;
+    let Some(w) = &def.world else {
+        return;
+    };
+    let Some((_, item)) = cx.lookup(file, ItemKind::World, &w.name) else {
+        return;
+    };
+    let ast::ItemKind::World(world) = &item.kind else {
+        return;
+    };
+    let rooms: Vec<&ast::Ident> = world
+        .body
+        .stmts
+        .iter()
+        .filter_map(|s| match &s.kind {
+            ast::WorldStmtKind::Room { name, .. } => Some(name),
+            _ => None,
+        })
+        .collect();
+    let record = |id: &ast::Ident| {
+        if let Some(r) = rooms.iter().find(|r| r.name == id.name) {
+            cx.table.use_of(id.span, r.span);
+        }
+    };
+    let grid = |g: &ast::Grid| {
+        g.columns.kind.iter().for_each(record);
+        g.rows.iter().for_each(|r| record(&r.kind.label));
+    };
+    for st in &def.body.stmts {
+        match &st.kind {
+            K::States(s) => s.iter().for_each(record),
+            K::Initial(i) | K::Target(i) => record(i),
+            K::Transition(g) => grid(g),
+            K::Emission(ast::Emission::Grid(g)) => grid(g),
+            _ => {}
+        }
+    }
+}
+
 pub fn world_facts(cx: &Ctx<'_>, from: FileId, name: &ast::Ident) -> Option<(WorldFacts, FileId)> {
     let (wfile, item) = cx.lookup_or_report(from, ItemKind::World, name, "world")?;
     let ast::ItemKind::World(def) = &item.kind else {

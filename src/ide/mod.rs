@@ -554,3 +554,72 @@ pub fn format(text: &str) -> Option<String> {
     let tree = crate::syntax::parse(FileId(0), text).ok()?;
     Some(crate::syntax::format(&tree, text))
 }
+
+#[cfg(test)]
+mod tests {
+    use std::path::{Path, PathBuf};
+
+    use super::*;
+
+    /// A check of one shipped file (and its imports), read from the repository.
+    fn shipped(path: &str) -> (Checked, FileId) {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let mut read = |p: &Path| std::fs::read_to_string(root.join(p));
+        let checked = crate::check::check(&[PathBuf::from(path)], &mut read);
+        let id = checked.sources().find(path).expect("loaded");
+        (checked, id)
+    }
+
+    /// The byte offsets of `word` as a whole name outside comments.
+    fn words(text: &str, word: &str) -> Vec<usize> {
+        let mut out = Vec::new();
+        let mut at = 0;
+        for line in text.split_inclusive('\n') {
+            let code = line.split('#').next().unwrap_or("");
+            let mut from = 0;
+            while let Some(i) = code[from..].find(word) {
+                let s = from + i;
+                let e = s + word.len();
+                let before = code[..s].chars().next_back().is_some_and(is_name_char);
+                let after = code[e..].chars().next().is_some_and(is_name_char);
+                if !before && !after {
+                    out.push(at + s);
+                }
+                from = e;
+            }
+            at += line.len();
+        }
+        out
+    }
+
+    #[test]
+    fn renaming_a_room_renames_every_use_in_its_world_layouts_and_tables() {
+        let (checked, id) = shipped("worlds/four_rooms.world");
+        let text = checked.sources().get(id).text.clone();
+        let uses = words(&text, "R1");
+        assert!(uses.len() >= 8, "{uses:?}");
+        let edits = rename(&checked, id, uses[0], "Entrance").expect("renamed");
+        let mut at: Vec<usize> = edits.iter().map(|(s, _)| s.start as usize).collect();
+        at.sort();
+        assert_eq!(at, uses);
+        assert!(
+            rename(&checked, id, uses[0], "R2")
+                .unwrap_err()
+                .contains("already defined")
+        );
+    }
+
+    #[test]
+    fn a_knowledge_table_hovers_with_its_shape() {
+        let (checked, id) = shipped("worlds/four_rooms.world");
+        let text = &checked.sources().get(id).text;
+        let at = text.find("knowledge one_to_one").unwrap() + "knowledge ".len();
+        let h = hover(&checked, id, at).expect("a hover");
+        assert!(h.markdown.contains("transition 4 x 4"), "{}", h.markdown);
+        assert!(
+            h.markdown.contains("for world `four_rooms`"),
+            "{}",
+            h.markdown
+        );
+    }
+}

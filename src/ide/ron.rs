@@ -152,7 +152,7 @@ pub fn definition(checked: &Checked, text: &str, offset: usize) -> Option<Span> 
         return None;
     }
     // The key (or variant) the string belongs to: the last name before it.
-    let before = text[..start - 1].trim_end_matches(|c: char| c == ' ' || c == ':' || c == '(');
+    let before = text[..start - 1].trim_end_matches([' ', ':', '(']);
     let key_start = before
         .char_indices()
         .rev()

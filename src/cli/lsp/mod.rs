@@ -857,20 +857,7 @@ impl<'c> State<'c> {
         };
         let edits = ide::rename(&s.checked, id, offset, &p.new_name)
             .map_err(|e| (ErrorCode::RequestFailed, e))?;
-        let mut changes: HashMap<Uri, Vec<lsp::TextEdit>> = HashMap::new();
-        for (span, text) in edits {
-            changes
-                .entry(edge::uri_of(&s.path(span.file)))
-                .or_default()
-                .push(lsp::TextEdit {
-                    range: edge::range(s.checked.sources(), span),
-                    new_text: text,
-                });
-        }
-        Ok(Some(lsp::WorkspaceEdit {
-            changes: Some(changes),
-            ..Default::default()
-        }))
+        Ok(Some(workspace_edit(&s, edits)))
     }
 
     fn formatting(
@@ -1025,12 +1012,12 @@ impl<'c> State<'c> {
                     label: c.label,
                     kind: Some(kind),
                     detail: Some(c.detail),
-                    documentation: (!c.doc.is_empty()).then(|| {
+                    documentation: (!c.doc.is_empty()).then_some(
                         lsp::Documentation::MarkupContent(lsp::MarkupContent {
                             kind: lsp::MarkupKind::Markdown,
                             value: c.doc,
-                        })
-                    }),
+                        }),
+                    ),
                     insert_text: c.insert,
                     ..Default::default()
                 }
@@ -1069,29 +1056,37 @@ impl<'c> State<'c> {
                     .iter()
                     .find(|d| d.code == fix.code)
                     .map(|d| self.to_lsp(&s, d));
-                let mut changes: HashMap<Uri, Vec<lsp::TextEdit>> = HashMap::new();
-                for (span, text) in fix.edits {
-                    changes
-                        .entry(edge::uri_of(&s.path(span.file)))
-                        .or_default()
-                        .push(lsp::TextEdit {
-                            range: edge::range(s.checked.sources(), span),
-                            new_text: text,
-                        });
-                }
                 lsp::CodeActionOrCommand::CodeAction(lsp::CodeAction {
                     title: fix.title,
                     kind: Some(lsp::CodeActionKind::QUICKFIX),
                     diagnostics: diag.map(|d| vec![d]),
-                    edit: Some(lsp::WorkspaceEdit {
-                        changes: Some(changes),
-                        ..Default::default()
-                    }),
+                    edit: Some(workspace_edit(&s, fix.edits)),
                     is_preferred: Some(true),
                     ..Default::default()
                 })
             })
             .collect();
         Ok(Some(out))
+    }
+}
+
+/// Edits of the session's files as the editor applies them.
+// NOTE: lsp-types keys `WorkspaceEdit::changes` by `Uri`, which clippy takes for a mutable
+// key; it is never mutated here.
+#[allow(clippy::mutable_key_type)]
+fn workspace_edit(s: &Session, edits: Vec<(Span, String)>) -> lsp::WorkspaceEdit {
+    let mut changes: HashMap<Uri, Vec<lsp::TextEdit>> = HashMap::new();
+    for (span, text) in edits {
+        changes
+            .entry(edge::uri_of(&s.path(span.file)))
+            .or_default()
+            .push(lsp::TextEdit {
+                range: edge::range(s.checked.sources(), span),
+                new_text: text,
+            });
+    }
+    lsp::WorkspaceEdit {
+        changes: Some(changes),
+        ..Default::default()
     }
 }

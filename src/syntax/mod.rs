@@ -12,6 +12,67 @@ mod recover;
 
 pub use parser::MAX_NAME_CHARS;
 
+/// Every keyword of the grammar (`grammar/fcm.pest`'s `kw_*` rules), the top-level items'
+/// first ([`ITEM_KEYWORDS`]): what an editor completes, and never a new name.
+pub const KEYWORDS: &[&str] = &[
+    "import",
+    "const",
+    "behaviour",
+    "graph",
+    "world",
+    "layout",
+    "knowledge",
+    "for",
+    "update",
+    "in",
+    "out",
+    "sensor",
+    "actuator",
+    "concept",
+    "timer",
+    "random",
+    "per",
+    "tick",
+    "latch",
+    "counter",
+    "bias",
+    "use",
+    "as",
+    "select",
+    "when",
+    "not",
+    "otherwise",
+    "delayed",
+    "arena",
+    "x",
+    "walls",
+    "room",
+    "at",
+    "size",
+    "gateway",
+    "width",
+    "floor",
+    "box",
+    "target",
+    "radius",
+    "colour",
+    "start",
+    "anywhere",
+    "objects",
+    "clearance",
+    "landmarks",
+    "of",
+    "learning",
+    "states",
+    "initial",
+    "transition",
+    "emission",
+    "learned",
+];
+
+/// The keywords that start a top-level item.
+pub const ITEM_KEYWORDS: &[&str] = KEYWORDS.split_at(7).0;
+
 use crate::diag::{Diagnostic, FileId};
 
 /// Parses one source file into its syntax tree. Never panics; the first syntax error is

@@ -1684,4 +1684,17 @@ mod tests {
         // A huge count is a number like any other here; the checker says it is too large.
         assert!(parse(FileId(0), "layout l for w {\n    R1: 99999999999 O1\n}\n").is_ok());
     }
+
+    #[test]
+    fn the_keyword_list_is_the_grammars() {
+        let mut grammar: Vec<&str> = Rule::all_rules()
+            .iter()
+            .filter(|&&r| is_keyword(r))
+            .map(|&r| describe(r).0.trim_matches('`'))
+            .collect();
+        let mut listed = super::super::KEYWORDS.to_vec();
+        grammar.sort();
+        listed.sort();
+        assert_eq!(grammar, listed);
+    }
 }

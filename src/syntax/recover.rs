@@ -9,20 +9,10 @@
 //! are indented, so the split falls between items in any formatted file. A file that
 //! parses whole is parsed once, exactly as [`super::parse`] does.
 
+use super::ITEM_KEYWORDS;
 use super::ast::File;
 use super::parser;
 use crate::diag::{Diagnostic, FileId, Span};
-
-/// The words that start a top-level item.
-const ITEM_KEYWORDS: [&str; 7] = [
-    "import",
-    "const",
-    "behaviour",
-    "graph",
-    "world",
-    "layout",
-    "knowledge",
-];
 
 /// Parses `src` as far as it can: the tree of every item that parses (spans into `src`) and
 /// one `syntax-error` diagnostic per piece that does not, in file order.

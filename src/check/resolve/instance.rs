@@ -5,6 +5,7 @@ use super::{
     BTreeMap, Builder, Instance, InstanceId, ItemKind, MAX_DEPTH, NoLocals, Scope, Span, ast,
     implicit_device, names, origin,
 };
+use crate::check::uses::DefKind;
 
 impl<'c, 'p> Builder<'c, 'p> {
     pub(super) fn instantiate(&mut self, s: usize, u: &ast::UseDecl, span: Span, depth: usize) {

@@ -13,6 +13,7 @@ mod grade;
 mod lang;
 mod load;
 mod lock;
+pub mod lsp;
 mod replay;
 mod run;
 mod sim;
@@ -63,6 +64,9 @@ enum Command {
     Report(run::ReportArgs),
     /// Merge shard outputs into one run directory.
     Merge(run::MergeArgs),
+    /// Serve editors: a language server over stdin and stdout (diagnostics as you type,
+    /// hover, definition, references, rename, formatting, outline, completion).
+    Lsp(lsp::LspArgs),
     /// How far a run, its shards or a `run --slurm` job array has got, and whether `merge`
     /// would succeed (works while they run).
     Status(status::StatusArgs),
@@ -127,6 +131,7 @@ fn run_cli() -> ExitCode {
         Command::Run(a) => a.run(),
         Command::Report(a) => a.run(),
         Command::Merge(a) => a.run(),
+        Command::Lsp(a) => a.run(),
         Command::Status(a) => a.run(),
         Command::Grade(a) => a.run(),
     };

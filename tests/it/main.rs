@@ -13,6 +13,7 @@ mod fuzz;
 mod knowledge;
 mod landmarks;
 mod lints;
+mod lsp;
 mod plan_compile_errors;
 mod plan_eval;
 mod plan_knowledge;

@@ -5,6 +5,7 @@ use super::{
     BTreeMap, Builder, Instance, InstanceId, ItemKind, MAX_DEPTH, NoLocals, Scope, Span, ast,
     implicit_device, names, origin,
 };
+use crate::check::uses::DefKind;
 
 impl<'c, 'p> Builder<'c, 'p> {
     pub(super) fn instantiate(&mut self, s: usize, u: &ast::UseDecl, span: Span, depth: usize) {
@@ -55,6 +56,7 @@ impl<'c, 'p> Builder<'c, 'p> {
         let ast::ItemKind::Behaviour(t) = &item.kind else {
             return;
         };
+        self.cx.table.use_of(u.template.span, t.name.span);
         self.cx
             .instantiated
             .borrow_mut()
@@ -72,6 +74,12 @@ impl<'c, 'p> Builder<'c, 'p> {
         if !self.define(s, alias) {
             return;
         }
+        self.cx.table.def(
+            alias.span,
+            &alias.name,
+            DefKind::Instance,
+            format!("an instance of template `{}`", t.name.name),
+        );
         let id = InstanceId(self.instances.len() as u32);
         let prefix = format!("{}{}.", self.scopes[s].prefix, alias.name);
         self.instances.push(Instance {
@@ -104,6 +112,9 @@ impl<'c, 'p> Builder<'c, 'p> {
                             t.params.iter().map(|p| p.name.name.as_str()),
                         );
                         continue;
+                    }
+                    if let Some(p) = t.params.iter().find(|p| p.name.name == n.name) {
+                        self.cx.table.use_of(n.span, p.name.span);
                     }
                     given.insert(&n.name, a);
                 }
@@ -154,6 +165,16 @@ impl<'c, 'p> Builder<'c, 'p> {
                 .defined
                 .insert(p.name.name.clone(), p.name.span);
             let Some(v) = v else { continue };
+            let default = match &p.default {
+                Some(d) => format!(", default {d}"),
+                None => ", no default".to_string(),
+            };
+            self.cx.table.def(
+                p.name.span,
+                &p.name.name,
+                DefKind::Parameter,
+                format!("parameter of `{}`{default}", t.name.name),
+            );
             let key = format!("{prefix}{}", p.name.name);
             let v = self.cx.override_for(&key, v, span).unwrap_or(v);
             self.scopes[is].consts.insert(p.name.name.clone(), v);
@@ -198,6 +219,15 @@ impl<'c, 'p> Builder<'c, 'p> {
                         continue;
                     };
                     if self.define(is, n) {
+                        self.cx.table.def(
+                            n.span,
+                            &n.name,
+                            DefKind::Port,
+                            format!(
+                                "port of `{}`, bound to the using graph's `{}`",
+                                t.name.name, n.name
+                            ),
+                        );
                         self.scopes[is].concepts.insert(n.name.clone(), c);
                     }
                 }

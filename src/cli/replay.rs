@@ -84,13 +84,65 @@ pub(super) fn read_meta(path: &Path) -> Result<TraceMeta, Failure> {
             files::display(&side)
         )));
     }
-    trace_csv::parse_meta(&files::read(&side)?).map_err(|e| {
+    let meta = trace_csv::parse_meta(&files::read(&side)?).map_err(|e| {
         Failure::usage(format!(
             "{} is not an fcmsim trace: {}: {e}",
             files::display(path),
             files::display(&side)
         ))
-    })
+    })?;
+    if let Some((what, name)) = odd_name(&meta) {
+        return Err(Failure::usage(format!(
+            "{} is not a trace fcmsim wrote: {} names {what} {name:?}, which is not a name the language allows (letters, digits and `_`, dotted paths)",
+            files::display(path),
+            files::display(&side)
+        )));
+    }
+    Ok(meta)
+}
+
+/// Whether `s` is a name fcmsim writes: an identifier or a dotted path of them (`room.state`),
+/// or `1`, the bias concept.
+fn is_name(s: &str) -> bool {
+    s == "1"
+        || (!s.is_empty()
+            && s.split('.').all(|part| {
+                let mut c = part.chars();
+                c.next()
+                    .is_some_and(|first| first.is_ascii_alphabetic() || first == '_')
+                    && c.all(|ch| ch.is_ascii_alphanumeric() || ch == '_')
+            }))
+}
+
+/// The first name in `meta` that is not [`is_name`]: a side-car edited by hand (or crafted
+/// to put markup into the page) is refused rather than shown.
+fn odd_name(meta: &TraceMeta) -> Option<(&'static str, &str)> {
+    let lists: [(&'static str, Vec<&str>); 6] = [
+        ("a state", meta.states.iter().map(String::as_str).collect()),
+        (
+            "a concept",
+            meta.concepts.iter().map(String::as_str).collect(),
+        ),
+        (
+            "a behaviour",
+            meta.behaviours.iter().map(String::as_str).collect(),
+        ),
+        (
+            "an observation",
+            meta.observations.iter().map(String::as_str).collect(),
+        ),
+        (
+            "a room",
+            meta.scene.rooms.iter().map(|r| r.name.as_str()).collect(),
+        ),
+        (
+            "an object class",
+            meta.scene.blobs.iter().map(|b| b.name.as_str()).collect(),
+        ),
+    ];
+    lists
+        .into_iter()
+        .find_map(|(what, names)| names.into_iter().find(|n| !is_name(n)).map(|n| (what, n)))
 }
 
 /// Reads trace `path` (with its side-car), handing each tick to `sink`.
@@ -135,6 +187,28 @@ impl ReplayArgs {
             page.len() / 1024
         );
         Ok(OK)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn names_are_identifiers_or_dotted_paths() {
+        for ok in ["R1", "room.state", "1", "_x", "ps0", "a.b.c"] {
+            assert!(super::is_name(ok), "{ok}");
+        }
+        for bad in [
+            "",
+            "R1\" onmouseover=\"alert(1)",
+            "<b>",
+            "a..b",
+            ".a",
+            "2x",
+            "a b",
+            "a-b",
+        ] {
+            assert!(!super::is_name(bad), "{bad}");
+        }
     }
 }
 

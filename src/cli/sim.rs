@@ -193,6 +193,8 @@ struct Setup {
 pub(super) struct RunOutput {
     pub watched: Vec<PathBuf>,
     pub page: Option<String>,
+    /// In: the previous run's frames, drawn beside this run's on the page. Out: this run's.
+    pub frames: Option<crate::report::viewer::Frames>,
 }
 
 fn knowledge_label(k: &KnowledgeChoice) -> Option<String> {
@@ -236,6 +238,15 @@ fn fitting_tables(checked: &Checked, world: &crate::check::WorldModel) -> Vec<St
 }
 
 impl SimArgs {
+    /// The source files named on the command line (none with `--from`).
+    pub(super) fn roots(&self) -> Vec<PathBuf> {
+        [&self.graph, &self.world]
+            .into_iter()
+            .flatten()
+            .cloned()
+            .collect()
+    }
+
     /// Runs the trial once (`cli::main` sends `--watch` to [`crate::cli::watch`], which calls
     /// [`SimArgs::run_once`] on every save).
     pub fn run(self) -> CmdResult {
@@ -309,8 +320,14 @@ impl SimArgs {
             }
             csv_out.finish(&csv_meta)?;
             page_out.finish(&page_meta)?;
-            if let Some(frames) = &page_out.frames {
-                let page = crate::report::viewer::html(&page_meta, Some(frames), reload);
+            if let Some(frames) = page_out.frames.take() {
+                let map = crate::experiment::map::GraphMap::of(&prepared.plan);
+                let extras = crate::report::viewer::Extras {
+                    map: Some(&map),
+                    previous: out.frames.as_ref(),
+                };
+                let page =
+                    crate::report::viewer::html_with(&page_meta, Some(&frames), reload, &extras);
                 if let Some(path) = &self.html {
                     files::write(path, &page)?;
                     if self.format == Format::Human {
@@ -325,6 +342,7 @@ impl SimArgs {
                     }
                 }
                 out.page = Some(page);
+                out.frames = Some(frames);
             }
             let mut r = prepared.result(trial, seed, &outcome);
             if prepared.plan.landmarks().next().is_some() {

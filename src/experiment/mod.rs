@@ -2,6 +2,7 @@
 //! `trials.csv` columns (`measure`).
 
 pub mod csvio;
+pub mod map;
 pub mod measure;
 pub mod provenance;
 pub mod results;

@@ -15,6 +15,7 @@ use std::fmt::Write;
 use base64::Engine;
 use serde::Serialize;
 
+use crate::experiment::map::GraphMap;
 use crate::experiment::trace::{self, Row, TickRows, TraceMeta};
 
 /// Most robot-rows (robots x kept frames) a page holds.
@@ -347,17 +348,90 @@ fn pack(frames: &Frames) -> Packed {
     }
 }
 
-/// JSON safe inside a `<script>` element.
-fn script_json(v: &impl Serialize) -> String {
-    serde_json::to_string(v)
-        .unwrap_or_else(|_| "null".into())
-        .replace("</", "<\\/")
+/// JSON safe inside a `<script>` element and as JavaScript source: every `<`, `>` and `&`
+/// (no `</script>`, `<!--` or `-->` can occur) and the line separators U+2028 and U+2029
+/// are written as `\uXXXX` escapes, which JSON reads back as the same characters.
+pub fn script_json(v: &impl Serialize) -> String {
+    let json = serde_json::to_string(v).unwrap_or_else(|_| "null".into());
+    let mut out = String::with_capacity(json.len() + json.len() / 64);
+    for c in json.chars() {
+        match c {
+            '<' => out.push_str("\\u003c"),
+            '>' => out.push_str("\\u003e"),
+            '&' => out.push_str("\\u0026"),
+            '\u{2028}' => out.push_str("\\u2028"),
+            '\u{2029}' => out.push_str("\\u2029"),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+/// What a page can show besides its trial.
+#[derive(Debug, Default)]
+pub struct Extras<'a> {
+    /// The controller's map, drawn live (node `k` is concept column `k`).
+    pub map: Option<&'a GraphMap>,
+    /// `--watch`: the previous run (same seed), drawn beside this one.
+    pub previous: Option<&'a Frames>,
+}
+
+/// The first tick both runs kept at which some robot's pose differs, and the last common
+/// kept tick before it (the divergence lies in between when frames were decimated).
+pub fn first_divergence(a: &Frames, b: &Frames) -> Option<(u64, u64)> {
+    let n = a.robots;
+    if n != b.robots {
+        return a.ticks.first().map(|&t| (t, t));
+    }
+    let (mut i, mut j, mut before) = (0, 0, 0);
+    while i < a.ticks.len() && j < b.ticks.len() {
+        match a.ticks[i].cmp(&b.ticks[j]) {
+            std::cmp::Ordering::Less => i += 1,
+            std::cmp::Ordering::Greater => j += 1,
+            std::cmp::Ordering::Equal => {
+                let same = a.rows[i * n..(i + 1) * n]
+                    .iter()
+                    .zip(&b.rows[j * n..(j + 1) * n])
+                    .all(|(p, q)| {
+                        (p.x, p.y, p.heading, p.behaviour) == (q.x, q.y, q.heading, q.behaviour)
+                    });
+                if !same {
+                    return Some((a.ticks[i], before));
+                }
+                before = a.ticks[i];
+                i += 1;
+                j += 1;
+            }
+        }
+    }
+    // One run stopped earlier: they differ after the shorter one's end.
+    let (la, lb) = (a.ticks.last(), b.ticks.last());
+    (la != lb).then(|| {
+        let t = la.min(lb).copied().unwrap_or(0);
+        (t + 1, t)
+    })
 }
 
 /// The page for `meta` with `frames` (None: the world alone). `reload` is the version token
 /// `--watch` serves at `/version`; the page polls it when loaded over http.
 pub fn html(meta: &TraceMeta, frames: Option<&Frames>, reload: Option<u64>) -> String {
+    html_with(meta, frames, reload, &Extras::default())
+}
+
+/// [`html`] with the map and the previous run.
+pub fn html_with(
+    meta: &TraceMeta,
+    frames: Option<&Frames>,
+    reload: Option<u64>,
+    extras: &Extras,
+) -> String {
     let packed = frames.filter(|f| !f.is_empty()).map(pack);
+    let previous = extras.previous.filter(|f| !f.is_empty());
+    let diverge = match (frames, previous) {
+        (Some(a), Some(b)) => first_divergence(a, b),
+        _ => None,
+    };
+    let previous = previous.map(pack);
     let title = match &packed {
         Some(_) => format!("{} in {} — seed {}", meta.graph, meta.world, meta.seed),
         None => format!("world {}", meta.world),
@@ -374,9 +448,12 @@ pub fn html(meta: &TraceMeta, frames: Option<&Frames>, reload: Option<u64>) -> S
     };
     let _ = write!(
         out,
-        "{head}{{\"meta\":{},\"packed\":{}}}{tail}",
+        "{head}{{\"meta\":{},\"packed\":{},\"map\":{},\"previous\":{},\"diverge\":{}}}{tail}",
         script_json(meta),
-        script_json(&packed)
+        script_json(&packed),
+        script_json(&extras.map),
+        script_json(&previous),
+        script_json(&diverge),
     );
     out
 }

@@ -14,6 +14,7 @@ mod load;
 mod lock;
 mod replay;
 mod run;
+mod serve;
 mod sim;
 mod watch;
 
@@ -60,6 +61,9 @@ enum Command {
     Report(run::ReportArgs),
     /// Merge shard outputs into one run directory.
     Merge(run::MergeArgs),
+    /// Show a run directory's report and plots in the browser, each trial a link to its
+    /// replay (re-run on demand from its seed).
+    Serve(serve::ServeArgs),
 }
 
 /// Whether a panic is `print!` failing on a closed pipe (`fcmsim lints | head`).
@@ -116,6 +120,7 @@ fn run_cli() -> ExitCode {
         Command::Run(a) => a.run(),
         Command::Report(a) => a.run(),
         Command::Merge(a) => a.run(),
+        Command::Serve(a) => a.run(),
     };
     match result {
         Ok(code) => ExitCode::from(code),

@@ -103,6 +103,9 @@ pub struct SimArgs {
     /// Output format of the results.
     #[arg(long, value_enum, default_value_t)]
     format: Format,
+    /// Make the viewer page in memory only (`fcmsim serve`'s replays).
+    #[arg(skip)]
+    pub(super) page_only: bool,
 }
 
 /// The condition a `sim` or `render` command describes.
@@ -268,7 +271,8 @@ impl SimArgs {
             ..
         } = &setup;
         let (seed, trial) = (*seed, *trial);
-        let tracing = self.trace.is_some() || self.html.is_some() || reload.is_some();
+        let tracing =
+            self.trace.is_some() || self.html.is_some() || reload.is_some() || self.page_only;
         let result = if tracing {
             let mut opts = TraceOptions::default();
             if let Some(list) = &self.trace_concepts {
@@ -278,7 +282,7 @@ impl SimArgs {
             opts.belief = self.trace_belief;
             // The page shows every concept and the belief whatever the CSV carries.
             let page_opts = TraceOptions::everything(prepared);
-            let html = self.html.is_some() || reload.is_some();
+            let html = self.html.is_some() || reload.is_some() || self.page_only;
             // NOTE: one recording feeds both outputs: with a page, it has the page's columns
             // (every concept, the belief), of which the CSV takes its own.
             let recorded = if html {

@@ -5,6 +5,7 @@ pub mod markdown;
 pub mod plots;
 pub mod render;
 pub mod sanity;
+pub mod served;
 pub mod summary;
 pub mod trace_csv;
 pub mod viewer;

@@ -16,8 +16,13 @@ pub struct GraphMap {
     pub edges: Vec<MapEdge>,
     /// Condition concept -> instance it enables (the top-level and nested select entries).
     pub selects: Vec<MapSelect>,
+    /// What stateful nodes read besides edges (operands, device inputs, the node behind an
+    /// output): `[from, to]`.
+    pub inputs: Vec<[u32; 2]>,
     /// Behaviour instance names, by instance index.
     pub instances: Vec<String>,
+    /// The instances each top-level behaviour (the trace's behaviour index) enables.
+    pub behaviours: Vec<Vec<u32>>,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -107,6 +112,8 @@ impl GraphMap {
         // A gate enabled inside a condition's branch is selected by that condition.
         let mut selects = Vec::new();
         let mut open: Vec<(u32, bool, u32)> = Vec::new();
+        let mut behaviours = vec![Vec::new(); plan.behaviours.len()];
+        let mut enabled: Vec<u32> = Vec::new();
         for (pc, op) in plan.program.iter().enumerate() {
             open.retain(|&(_, _, target)| (pc as u32) < target);
             match *op {
@@ -115,8 +122,18 @@ impl GraphMap {
                     negate,
                     target,
                 } => open.push((node.0, negate, target)),
+                GateOp::Begin(_) => enabled.clear(),
+                GateOp::Winner { behaviour, .. } => {
+                    if let Some(b) = behaviours.get_mut(behaviour.0 as usize) {
+                        b.append(&mut enabled);
+                        b.sort_unstable();
+                        b.dedup();
+                    }
+                    enabled.clear();
+                }
                 GateOp::Enable(g) => {
                     if let Some(instance) = gate_instance(g) {
+                        enabled.push(instance);
                         for &(when, negate, _) in &open {
                             selects.push(MapSelect {
                                 when,
@@ -131,11 +148,24 @@ impl GraphMap {
         }
         selects.sort();
         selects.dedup();
+        let mut inputs = Vec::new();
+        let mut read = Vec::new();
+        for (to, info) in plan.info.iter().enumerate() {
+            read.clear();
+            info.model_kind.inputs(&mut read);
+            for c in &read {
+                if let Some(from) = plan.node_of.get(c.0 as usize) {
+                    inputs.push([from.0, to as u32]);
+                }
+            }
+        }
         GraphMap {
             nodes,
             edges,
             selects,
+            inputs,
             instances: plan.instances.clone(),
+            behaviours,
         }
     }
 }

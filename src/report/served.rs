@@ -11,8 +11,8 @@ use std::fmt::Write;
 pub struct TrialRow {
     pub condition: String,
     pub trial: u32,
-    /// Median search time of its robots (robots that never found count at their trial's
-    /// end), s.
+    /// Median search time of its robots (a robot that never found counts at its trial's
+    /// end, `trial_time`), s.
     pub median_search: f64,
     pub censored: bool,
     /// Robots that never changed room, looked trapped (over 20 room changes in 100 s), or
@@ -75,10 +75,11 @@ pub fn trials(csv_text: &str) -> Result<Vec<TrialRow>, String> {
         col("trial_censored")?,
     );
     let optional = |name: &str| headers.iter().position(|h| h == name);
-    let (c_rooms, c_max, c_gate) = (
+    let (c_rooms, c_max, c_gate, c_time) = (
         optional("room_changes"),
         optional("max_room_changes_100s"),
         optional("longest_on_gateway"),
+        optional("trial_time"),
     );
     let mut order: Vec<(String, u32)> = Vec::new();
     let mut acc: BTreeMap<(String, u32), (Vec<f64>, TrialRow)> = BTreeMap::new();
@@ -113,7 +114,11 @@ pub fn trials(csv_text: &str) -> Result<Vec<TrialRow>, String> {
             )
         });
         let t = &mut entry.1;
-        let search = num(Some(c_search));
+        // A robot that never found counts at its trial's end.
+        let search = match num(Some(c_search)) {
+            v if v.is_finite() => v,
+            _ => num(c_time),
+        };
         if search.is_finite() {
             entry.0.push(search);
         }
@@ -267,11 +272,12 @@ pub fn trials_svg(rows: &[TrialRow]) -> String {
         let v = max * k as f64 / 4.0;
         let _ = write!(
             s,
-            r##"<line x1="{left}" x2="{}" y1="{y0:.1}" y2="{y0:.1}" stroke="#ddd"/><text x="{}" y="{:.1}" text-anchor="end">{v:.0}</text>"##,
+            r##"<line x1="{left}" x2="{}" y1="{y0:.1}" y2="{y0:.1}" stroke="#ddd"/><text x="{}" y="{:.1}" text-anchor="end">{v:.p$}</text>"##,
             w - 10.0,
             left - 4.0,
             y(v) + 4.0,
-            y0 = y(v)
+            y0 = y(v),
+            p = if max < 10.0 { 1 } else { 0 }
         );
     }
     let _ = write!(
@@ -297,7 +303,8 @@ pub fn trials_svg(rows: &[TrialRow]) -> String {
             }
             // Spread across the column by trial order (a deterministic jitter).
             let x = x0 + col * (0.15 + 0.7 * (k as f64 + 0.5) / n);
-            let fill = if r.censored { "none" } else { "#1f77b4" };
+            // Hollow (white) when capped: a fill of `none` would not take clicks inside.
+            let fill = if r.censored { "#fff" } else { "#1f77b4" };
             let _ = write!(
                 s,
                 r##"<a href="{}" target="_blank" class="trial" data-condition="{}" data-trial="{}"><circle cx="{x:.1}" cy="{:.1}" r="3.5" fill="{fill}" stroke="#1f77b4" fill-opacity="0.7"><title>{} trial {}: median search {:.1} s{} (click: replay)</title></circle></a>"##,

@@ -752,15 +752,43 @@ pub struct RenderArgs {
     #[arg(long, conflicts_with_all = ["world_name", "layout", "seed", "robots", "html"])]
     trace: Option<PathBuf>,
     /// The SVG file to write.
-    #[arg(short, long, required_unless_present = "html")]
+    #[arg(short, long, required_unless_present_any = ["html", "gif"])]
     output: Option<PathBuf>,
     /// Also (or instead) write the world as a viewer page.
     #[arg(long, value_name = "FILE")]
     html: Option<PathBuf>,
+    /// With --trace: write the trial as an animated GIF, drawn as the viewer page draws it
+    /// (headless: no display or browser needed).
+    #[arg(long, value_name = "FILE", requires = "trace")]
+    gif: Option<PathBuf>,
+    /// GIF: first second of the trial to show (default: its start).
+    #[arg(long, requires = "gif")]
+    start: Option<f64>,
+    /// GIF: last second of the trial to show (default: its end).
+    #[arg(long, requires = "gif")]
+    end: Option<f64>,
+    /// GIF: trial seconds per second of animation.
+    #[arg(long, default_value_t = 10.0, requires = "gif")]
+    speed: f64,
+    /// GIF: frames per second.
+    #[arg(long, default_value_t = 10, requires = "gif")]
+    fps: u32,
+    /// GIF: width in pixels (the height follows the arena).
+    #[arg(long, default_value_t = 640, requires = "gif")]
+    width: u32,
+    /// GIF: no robot numbers.
+    #[arg(long, requires = "gif")]
+    no_numbers: bool,
+    /// GIF: no trails.
+    #[arg(long, requires = "gif")]
+    no_trails: bool,
 }
 
 impl RenderArgs {
     pub fn run(self) -> CmdResult {
+        if let (Some(trace), Some(out)) = (&self.trace, &self.gif) {
+            return self.gif(trace, out);
+        }
         let (scene, paths, meta) = match (&self.trace, &self.world) {
             (Some(trace), _) => {
                 let mut paths: Vec<crate::report::render::Path> = Vec::new();
@@ -785,6 +813,53 @@ impl RenderArgs {
         if let (Some(out), Some(meta)) = (&self.html, &meta) {
             files::write(out, &crate::report::viewer::html(meta, None, None))?;
             eprintln!("wrote {}", files::display(out));
+        }
+        Ok(OK)
+    }
+
+    /// `--gif`: the trace's frames as an animation (and the SVG too when asked).
+    fn gif(&self, trace: &Path, out: &Path) -> CmdResult {
+        if !(self.speed.is_finite() && self.speed > 0.0) || self.fps == 0 {
+            return Err(Failure::usage("--speed and --fps must be positive"));
+        }
+        if let (Some(a), Some(b)) = (self.start, self.end) {
+            if b < a {
+                return Err(Failure::usage(format!("--end {b} is before --start {a}")));
+            }
+        }
+        let meta = crate::cli::replay::read_meta(trace)?;
+        let mut frames = crate::report::viewer::Frames::new(&meta);
+        let mut paths: Vec<crate::report::render::Path> = Vec::new();
+        crate::cli::replay::read_trace(trace, &mut |t: &TickRows| {
+            frames.push(t);
+            paths.resize(t.rows.len(), Vec::new());
+            for (p, r) in paths.iter_mut().zip(t.rows) {
+                p.push((r.x, r.y));
+            }
+        })?;
+        frames.finish();
+        let opts = crate::report::animation::GifOptions {
+            width: self.width,
+            start: self.start,
+            end: self.end,
+            speed: self.speed,
+            fps: self.fps,
+            numbers: !self.no_numbers,
+            trails: !self.no_trails,
+        };
+        let bytes = crate::report::animation::gif(&meta, &frames, &opts)
+            .map_err(|e| Failure::usage(format!("--gif: {e}")))?;
+        std::fs::write(out, &bytes)
+            .map_err(|e| Failure::usage(format!("cannot write {}: {e}", files::display(out))))?;
+        eprintln!(
+            "wrote {} ({} KiB, {} frames)",
+            files::display(out),
+            bytes.len() / 1024,
+            crate::report::animation::schedule(&meta, frames.ticks(), &opts).len()
+        );
+        if let Some(svg) = &self.output {
+            files::write(svg, &crate::report::render::world_svg(&meta.scene, &paths))?;
+            eprintln!("wrote {}", files::display(svg));
         }
         Ok(OK)
     }

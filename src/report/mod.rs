@@ -1,6 +1,7 @@
 //! Reports: the summary of a run, its markdown tables and SVG plots, all computed from trial
 //! results alone (so `fcmsim report DIR` rebuilds them from `trials.csv`).
 
+pub mod animation;
 pub mod markdown;
 pub mod plots;
 pub mod render;

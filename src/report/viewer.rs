@@ -216,6 +216,20 @@ impl Frames {
         }
     }
 
+    /// The kept frames' ticks.
+    pub fn ticks(&self) -> &[u64] {
+        &self.ticks
+    }
+
+    /// The kept rows, frame by frame (`robots()` rows a frame).
+    pub fn rows(&self) -> &[Row] {
+        &self.rows
+    }
+
+    pub fn robots(&self) -> usize {
+        self.robots
+    }
+
     /// Number of kept frames.
     pub fn len(&self) -> usize {
         self.ticks.len()

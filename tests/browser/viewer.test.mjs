@@ -531,7 +531,7 @@ test('fcmsim serve: the report in the browser, each trial and sanity row a repla
     const replay = await opened;
     await replay.waitForFunction(() => window.viewer && window.viewer.ready, null, { timeout: 30000 });
     const seed = trials.find((r) => r.condition === 'no sharing' && r.trial === '2').seed;
-    assert.equal(await replay.evaluate(() => JSON.parse(document.getElementById('trial').textContent).meta.seed.toString()), seed);
+    assert.match(await replay.title(), new RegExp(`seed ${seed}$`), 'the trial of that seed');
     assert.match(stderr, /same results as trial 2 of `no sharing`/);
     await replay.close();
     // Each sanity row links to a replay too.
@@ -548,4 +548,51 @@ test('fcmsim serve: the report in the browser, each trial and sanity row a repla
   } finally {
     child.kill();
   }
+});
+
+test('fcmsim render --gif: an animation drawn headless as the page draws it, over a time span', async () => {
+  const csv = path.join(tmp, 'anim.csv');
+  run(['sim', 'graphs/room_sharing.fcm', 'worlds/four_rooms.world', '--knowledge', 'one_to_one',
+    '--robots', '4', '--seed', '2', '--max-time', '30', '--trace', csv]);
+  const gif = path.join(tmp, 'anim.gif');
+  // 10 s to 20 s at 10 trial seconds a second, 10 frames a second: 11 frames.
+  const r = run(['render', '--trace', csv, '--gif', gif, '--start', '10', '--end', '20', '--width', '400']);
+  assert.match(r.stderr, /11 frames/);
+  const side = JSON.parse(fs.readFileSync(csv + '.json', 'utf8'));
+  const rows = readCsv(csv);
+  // Decode it in the browser (WebCodecs) and look at the first and last frames.
+  const page = await browser.newPage();
+  await page.goto(pathToFileURL(path.join(root, 'tests/browser/package.json')).href);
+  const shown = await page.evaluate(async ([b64, scene, poses]) => {
+    const bytes = Uint8Array.from(atob(b64), (c) => c.charCodeAt(0));
+    const dec = new ImageDecoder({ data: bytes, type: 'image/gif' });
+    await dec.tracks.ready;
+    const out = { frames: dec.tracks.selectedTrack.frameCount, at: [] };
+    for (const [index, pose] of [[0, poses[0]], [out.frames - 1, poses[1]]]) {
+      const { image } = await dec.decode({ frameIndex: index });
+      const c = new OffscreenCanvas(image.displayWidth, image.displayHeight), g = c.getContext('2d');
+      g.drawImage(image, 0, 0);
+      // The page's mapping: 12 px margin, y up.
+      const s = (image.displayWidth - 24) / scene.width;
+      const px = (x, y, dx = 0) => Array.from(g.getImageData(Math.round(12 + x * s + dx), Math.round(12 + (scene.height - y) * s), 1, 1).data.slice(0, 3));
+      const gate = scene.paint.find((p) => p.kind === 'gateway').rect, t = scene.target;
+      out.width = image.displayWidth;
+      // 4 px right of a robot's centre: its body (beside the knowledge mark), never the floor.
+      out.at.push({ robot: px(pose[0], pose[1], 4), target: px(t[0], t[1]), gateway: px((gate[0] + gate[2]) / 2, (gate[1] + gate[3]) / 2) });
+    }
+    return out;
+  }, [fs.readFileSync(gif).toString('base64'), side.scene,
+    [100, 200].map((t) => { const w = rows.find((x) => Number(x.tick) === t && x.robot === '0'); return [Number(w.x), Number(w.y)]; })]);
+  assert.equal(shown.frames, 11);
+  assert.equal(shown.width, 400);
+  for (const at of shown.at) {
+    assert.deepEqual(at.target, [255, 0, 0], 'the target in its colour');
+    assert.ok(at.gateway.every((v) => v > 150), `a gateway is an opening (${at.gateway})`);
+    assert.ok(!at.robot.every((v) => v > 240), `robot 0 is drawn where the trace has it (${at.robot})`);
+  }
+  await page.close();
+  // A span with no frame is an error, not an empty file.
+  const bad = spawnSync(fcmsim, ['render', '--trace', csv, '--gif', path.join(tmp, 'none.gif'), '--start', '500'], { cwd: root, encoding: 'utf8' });
+  assert.equal(bad.status, 2);
+  assert.match(bad.stderr, /no recorded frame/);
 });

@@ -123,9 +123,11 @@ impl Canvas {
         self.margin + (self.height_m - y) * self.s
     }
     fn rect(&mut self, r: [f32; 4], c: [u8; 3]) {
-        let (x0, y0) = (self.x(r[0]), self.y(r[3]));
-        if let Some(rect) = Rect::from_xywh(x0, y0, (r[2] - r[0]) * self.s, (r[3] - r[1]) * self.s)
-        {
+        // Clipped to the image: tiny-skia expects rectangles inside it.
+        let (w, h) = (self.pix.width() as f32, self.pix.height() as f32);
+        let (x0, y0) = (self.x(r[0]).clamp(0.0, w), self.y(r[3]).clamp(0.0, h));
+        let (x1, y1) = (self.x(r[2]).clamp(0.0, w), self.y(r[1]).clamp(0.0, h));
+        if let Some(rect) = Rect::from_ltrb(x0, y0, x1, y1) {
             self.pix
                 .fill_rect(rect, &paint_of(c), Transform::identity(), None);
         }

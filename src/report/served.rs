@@ -159,9 +159,9 @@ pub fn trials(csv_text: &str) -> Result<Vec<TrialRow>, String> {
 }
 
 /// Markdown as `fcmsim report` writes it (headings, paragraphs, lists, pipe tables, `code`)
-/// to HTML. `row_link(section, cells)` may give a link for a table row; it becomes the row's
-/// last cell.
-pub fn markdown(md: &str, row_link: &dyn Fn(&str, &[String]) -> Option<String>) -> String {
+/// to HTML. `row_link(section, table, cells)` (`table`: the table's number in its section,
+/// from 0) may give a link for a table row; it becomes the row's last cell.
+pub fn markdown(md: &str, row_link: &dyn Fn(&str, usize, &[String]) -> Option<String>) -> String {
     let inline = |s: &str| {
         let mut out = String::new();
         for (i, part) in escape(s).split('`').enumerate() {
@@ -179,6 +179,7 @@ pub fn markdown(md: &str, row_link: &dyn Fn(&str, &[String]) -> Option<String>) 
     };
     let mut out = String::new();
     let mut section = String::new();
+    let mut table = 0;
     let lines: Vec<&str> = md.lines().collect();
     let mut i = 0;
     while i < lines.len() {
@@ -187,6 +188,7 @@ pub fn markdown(md: &str, row_link: &dyn Fn(&str, &[String]) -> Option<String>) 
             let level = 1 + h.chars().take_while(|&c| c == '#').count();
             let text = h.trim_start_matches('#').trim();
             section = text.to_string();
+            table = 0;
             let _ = writeln!(out, "<h{level}>{}</h{level}>", inline(text));
             i += 1;
         } else if line.trim_start().starts_with('|') {
@@ -207,13 +209,14 @@ pub fn markdown(md: &str, row_link: &dyn Fn(&str, &[String]) -> Option<String>) 
                 for c in &row {
                     let _ = write!(out, "<td>{}</td>", inline(c));
                 }
-                if let Some(link) = row_link(&section, &row) {
+                if let Some(link) = row_link(&section, table, &row) {
                     out.push_str(&link);
                 }
                 out.push_str("</tr>\n");
                 i += 1;
             }
             out.push_str("</table>\n");
+            table += 1;
         } else if let Some(item) = line.strip_prefix("- ") {
             out.push_str("<ul>");
             let _ = write!(out, "<li>{}</li>", inline(item));
@@ -413,8 +416,8 @@ pub fn index(title: &str, report_md: &str, rows: &[TrialRow], plots: &[String]) 
             })
             .map(|r| r.trial)
     };
-    let row_link = |section: &str, cells: &[String]| {
-        if !section.eq_ignore_ascii_case("sanity") {
+    let row_link = |section: &str, table: usize, cells: &[String]| {
+        if !section.eq_ignore_ascii_case("sanity") || table > 0 {
             return None;
         }
         let c = cells.first()?;
@@ -494,7 +497,7 @@ mod tests {
 
     #[test]
     fn markup_in_a_report_is_escaped() {
-        let html = markdown("# <script>\n\npara \"x\" `<b>`\n", &|_, _| None);
+        let html = markdown("# <script>\n\npara \"x\" `<b>`\n", &|_, _, _| None);
         assert!(!html.contains("<script>") && !html.contains("<b>"));
         assert!(html.contains("<code>&lt;b&gt;</code>"));
     }

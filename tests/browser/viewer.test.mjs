@@ -86,7 +86,9 @@ test('the replay page plays, follows a robot and shows its behaviour and belief'
 
   const tickOf = async () => Number((await page.textContent('#tick')).match(/tick (\d+)/)[1]);
   assert.equal(await tickOf(), 0);
-  await page.selectOption('#speed', '100');
+  // x10: the 120 s trial takes 12 s to play, so a loaded machine's slow second click still
+  // pauses it (at x100 it could end, and the click would play it again from the start).
+  await page.selectOption('#speed', '10');
   await page.click('#play');
   await page.waitForFunction(() => /tick [1-9]\d*/.test(document.getElementById('tick').textContent),
     null, { timeout: 10000 });

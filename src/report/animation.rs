@@ -127,9 +127,16 @@ impl Canvas {
         let (w, h) = (self.pix.width() as f32, self.pix.height() as f32);
         let (x0, y0) = (self.x(r[0]).clamp(0.0, w), self.y(r[3]).clamp(0.0, h));
         let (x1, y1) = (self.x(r[2]).clamp(0.0, w), self.y(r[1]).clamp(0.0, h));
+        // NOTE: as a path, not `fill_rect`, whose anti-aliased scan of a rectangle under two
+        // pixels wide trips a debug assertion of tiny-skia 0.11.
         if let Some(rect) = Rect::from_ltrb(x0, y0, x1, y1) {
-            self.pix
-                .fill_rect(rect, &paint_of(c), Transform::identity(), None);
+            self.pix.fill_path(
+                &PathBuilder::from_rect(rect),
+                &paint_of(c),
+                FillRule::Winding,
+                Transform::identity(),
+                None,
+            );
         }
     }
     fn disk_px(
@@ -324,13 +331,11 @@ pub fn gif(meta: &TraceMeta, frames: &Frames, opts: &GifOptions) -> Result<Vec<u
             draw(&mut c, meta, frames, f, opts);
             // Progress along the bottom.
             let done = (i + 1) as f32 / shown.len() as f32;
-            if let Some(r) = Rect::from_xywh(0.0, height as f32 - 4.0, width as f32 * done, 4.0) {
-                c.pix.fill_rect(
-                    r,
-                    &paint_of([0x44, 0x44, 0x44]),
-                    Transform::identity(),
-                    None,
-                );
+            let bar = (width as f32 * done).round().max(1.0);
+            if let Some(r) = Rect::from_xywh(0.0, height as f32 - 4.0, bar, 4.0) {
+                let mut p = paint_of([0x44, 0x44, 0x44]);
+                p.anti_alias = false;
+                c.pix.fill_rect(r, &p, Transform::identity(), None);
             }
             for (k, px) in c.pix.pixels().iter().enumerate() {
                 let rgb = px.demultiply();

@@ -158,10 +158,13 @@ pub fn trials(csv_text: &str) -> Result<Vec<TrialRow>, String> {
         .collect())
 }
 
+/// What gives a table row of the report its link: (section, table in section, cells).
+pub type RowLink<'a> = dyn Fn(&str, usize, &[String]) -> Option<String> + 'a;
+
 /// Markdown as `fcmsim report` writes it (headings, paragraphs, lists, pipe tables, `code`)
 /// to HTML. `row_link(section, table, cells)` (`table`: the table's number in its section,
 /// from 0) may give a link for a table row; it becomes the row's last cell.
-pub fn markdown(md: &str, row_link: &dyn Fn(&str, usize, &[String]) -> Option<String>) -> String {
+pub fn markdown(md: &str, row_link: &RowLink) -> String {
     let inline = |s: &str| {
         let mut out = String::new();
         for (i, part) in escape(s).split('`').enumerate() {
@@ -491,7 +494,7 @@ mod tests {
             &[],
         );
         assert!(page.contains("href=\"/replay?condition=b%20x&amp;trial=0\""));
-        assert_eq!(page.matches("<a href=\"/replay").count() > 4, true);
+        assert!(page.matches("<a href=\"/replay").count() > 4);
         assert!(page.contains("replay trial 0</a></td>"), "{page}");
     }
 

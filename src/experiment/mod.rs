@@ -4,6 +4,7 @@
 pub mod csvio;
 pub mod map;
 pub mod measure;
+pub mod overrides;
 pub mod provenance;
 pub mod results;
 pub mod runner;

@@ -16,6 +16,8 @@ mod replay;
 mod run;
 mod serve;
 mod sim;
+mod slurm;
+mod status;
 mod watch;
 
 use std::process::ExitCode;
@@ -64,6 +66,9 @@ enum Command {
     /// Show a run directory's report and plots in the browser, each trial a link to its
     /// replay (re-run on demand from its seed).
     Serve(serve::ServeArgs),
+    /// How far a run, its shards or a `run --slurm` job array has got, and whether `merge`
+    /// would succeed (works while they run).
+    Status(status::StatusArgs),
 }
 
 /// Whether a panic is `print!` failing on a closed pipe (`fcmsim lints | head`).
@@ -117,10 +122,13 @@ fn run_cli() -> ExitCode {
         Command::Replay(a) => a.run(),
         Command::Params(a) => a.run(),
         Command::Bench(a) => a.run(),
+        // `--slurm` writes a job array instead of running: it lives in `slurm`, above `run`.
+        Command::Run(a) if a.slurm.slurm.is_some() => slurm::write(&a),
         Command::Run(a) => a.run(),
         Command::Report(a) => a.run(),
         Command::Merge(a) => a.run(),
         Command::Serve(a) => a.run(),
+        Command::Status(a) => a.run(),
     };
     match result {
         Ok(code) => ExitCode::from(code),

@@ -16,6 +16,7 @@ mod lock;
 pub mod lsp;
 mod replay;
 mod run;
+mod serve;
 mod sim;
 mod slurm;
 mod status;
@@ -67,6 +68,9 @@ enum Command {
     /// Serve editors: a language server over stdin and stdout (diagnostics as you type,
     /// hover, definition, references, rename, formatting, outline, completion).
     Lsp(lsp::LspArgs),
+    /// Show a run directory's report and plots in the browser, each trial a link to its
+    /// replay (re-run on demand from its seed).
+    Serve(serve::ServeArgs),
     /// How far a run, its shards or a `run --slurm` job array has got, and whether `merge`
     /// would succeed (works while they run).
     Status(status::StatusArgs),
@@ -132,6 +136,7 @@ fn run_cli() -> ExitCode {
         Command::Report(a) => a.run(),
         Command::Merge(a) => a.run(),
         Command::Lsp(a) => a.run(),
+        Command::Serve(a) => a.run(),
         Command::Status(a) => a.run(),
         Command::Grade(a) => a.run(),
     };

@@ -103,6 +103,9 @@ pub struct SimArgs {
     /// Output format of the results.
     #[arg(long, value_enum, default_value_t)]
     format: Format,
+    /// Make the viewer page in memory only (`fcmsim serve`'s replays).
+    #[arg(skip)]
+    pub(super) page_only: bool,
 }
 
 /// The condition a `sim` or `render` command describes.
@@ -193,6 +196,8 @@ struct Setup {
 pub(super) struct RunOutput {
     pub watched: Vec<PathBuf>,
     pub page: Option<String>,
+    /// In: the previous run's frames, drawn beside this run's on the page. Out: this run's.
+    pub frames: Option<crate::report::viewer::Frames>,
 }
 
 fn knowledge_label(k: &KnowledgeChoice) -> Option<String> {
@@ -236,6 +241,15 @@ fn fitting_tables(checked: &Checked, world: &crate::check::WorldModel) -> Vec<St
 }
 
 impl SimArgs {
+    /// The source files named on the command line (none with `--from`).
+    pub(super) fn roots(&self) -> Vec<PathBuf> {
+        [&self.graph, &self.world]
+            .into_iter()
+            .flatten()
+            .cloned()
+            .collect()
+    }
+
     /// Runs the trial once (`cli::main` sends `--watch` to [`crate::cli::watch`], which calls
     /// [`SimArgs::run_once`] on every save).
     pub fn run(self) -> CmdResult {
@@ -257,7 +271,8 @@ impl SimArgs {
             ..
         } = &setup;
         let (seed, trial) = (*seed, *trial);
-        let tracing = self.trace.is_some() || self.html.is_some() || reload.is_some();
+        let tracing =
+            self.trace.is_some() || self.html.is_some() || reload.is_some() || self.page_only;
         let result = if tracing {
             let mut opts = TraceOptions::default();
             if let Some(list) = &self.trace_concepts {
@@ -267,7 +282,7 @@ impl SimArgs {
             opts.belief = self.trace_belief;
             // The page shows every concept and the belief whatever the CSV carries.
             let page_opts = TraceOptions::everything(prepared);
-            let html = self.html.is_some() || reload.is_some();
+            let html = self.html.is_some() || reload.is_some() || self.page_only;
             // NOTE: one recording feeds both outputs: with a page, it has the page's columns
             // (every concept, the belief), of which the CSV takes its own.
             let recorded = if html {
@@ -309,8 +324,14 @@ impl SimArgs {
             }
             csv_out.finish(&csv_meta)?;
             page_out.finish(&page_meta)?;
-            if let Some(frames) = &page_out.frames {
-                let page = crate::report::viewer::html(&page_meta, Some(frames), reload);
+            if let Some(frames) = page_out.frames.take() {
+                let map = crate::experiment::map::GraphMap::of(&prepared.plan);
+                let extras = crate::report::viewer::Extras {
+                    map: Some(&map),
+                    previous: out.frames.as_ref(),
+                };
+                let page =
+                    crate::report::viewer::html_with(&page_meta, Some(&frames), reload, &extras);
                 if let Some(path) = &self.html {
                     files::write(path, &page)?;
                     if self.format == Format::Human {
@@ -325,6 +346,7 @@ impl SimArgs {
                     }
                 }
                 out.page = Some(page);
+                out.frames = Some(frames);
             }
             let mut r = prepared.result(trial, seed, &outcome);
             if prepared.plan.landmarks().next().is_some() {
@@ -730,15 +752,43 @@ pub struct RenderArgs {
     #[arg(long, conflicts_with_all = ["world_name", "layout", "seed", "robots", "html"])]
     trace: Option<PathBuf>,
     /// The SVG file to write.
-    #[arg(short, long, required_unless_present = "html")]
+    #[arg(short, long, required_unless_present_any = ["html", "gif"])]
     output: Option<PathBuf>,
     /// Also (or instead) write the world as a viewer page.
     #[arg(long, value_name = "FILE")]
     html: Option<PathBuf>,
+    /// With --trace: write the trial as an animated GIF, drawn as the viewer page draws it
+    /// (headless: no display or browser needed).
+    #[arg(long, value_name = "FILE", requires = "trace")]
+    gif: Option<PathBuf>,
+    /// GIF: first second of the trial to show (default: its start).
+    #[arg(long, requires = "gif")]
+    start: Option<f64>,
+    /// GIF: last second of the trial to show (default: its end).
+    #[arg(long, requires = "gif")]
+    end: Option<f64>,
+    /// GIF: trial seconds per second of animation.
+    #[arg(long, default_value_t = 10.0, requires = "gif")]
+    speed: f64,
+    /// GIF: frames per second.
+    #[arg(long, default_value_t = 10, requires = "gif")]
+    fps: u32,
+    /// GIF: width in pixels (the height follows the arena).
+    #[arg(long, default_value_t = 640, requires = "gif")]
+    width: u32,
+    /// GIF: no robot numbers.
+    #[arg(long, requires = "gif")]
+    no_numbers: bool,
+    /// GIF: no trails.
+    #[arg(long, requires = "gif")]
+    no_trails: bool,
 }
 
 impl RenderArgs {
     pub fn run(self) -> CmdResult {
+        if let (Some(trace), Some(out)) = (&self.trace, &self.gif) {
+            return self.gif(trace, out);
+        }
         let (scene, paths, meta) = match (&self.trace, &self.world) {
             (Some(trace), _) => {
                 let mut paths: Vec<crate::report::render::Path> = Vec::new();
@@ -763,6 +813,53 @@ impl RenderArgs {
         if let (Some(out), Some(meta)) = (&self.html, &meta) {
             files::write(out, &crate::report::viewer::html(meta, None, None))?;
             eprintln!("wrote {}", files::display(out));
+        }
+        Ok(OK)
+    }
+
+    /// `--gif`: the trace's frames as an animation (and the SVG too when asked).
+    fn gif(&self, trace: &Path, out: &Path) -> CmdResult {
+        if !(self.speed.is_finite() && self.speed > 0.0) || self.fps == 0 {
+            return Err(Failure::usage("--speed and --fps must be positive"));
+        }
+        if let (Some(a), Some(b)) = (self.start, self.end) {
+            if b < a {
+                return Err(Failure::usage(format!("--end {b} is before --start {a}")));
+            }
+        }
+        let meta = crate::cli::replay::read_meta(trace)?;
+        let mut frames = crate::report::viewer::Frames::new(&meta);
+        let mut paths: Vec<crate::report::render::Path> = Vec::new();
+        crate::cli::replay::read_trace(trace, &mut |t: &TickRows| {
+            frames.push(t);
+            paths.resize(t.rows.len(), Vec::new());
+            for (p, r) in paths.iter_mut().zip(t.rows) {
+                p.push((r.x, r.y));
+            }
+        })?;
+        frames.finish();
+        let opts = crate::report::animation::GifOptions {
+            width: self.width,
+            start: self.start,
+            end: self.end,
+            speed: self.speed,
+            fps: self.fps,
+            numbers: !self.no_numbers,
+            trails: !self.no_trails,
+        };
+        let bytes = crate::report::animation::gif(&meta, &frames, &opts)
+            .map_err(|e| Failure::usage(format!("--gif: {e}")))?;
+        std::fs::write(out, &bytes)
+            .map_err(|e| Failure::usage(format!("cannot write {}: {e}", files::display(out))))?;
+        eprintln!(
+            "wrote {} ({} KiB, {} frames)",
+            files::display(out),
+            bytes.len() / 1024,
+            crate::report::animation::schedule(&meta, frames.ticks(), &opts).len()
+        );
+        if let Some(svg) = &self.output {
+            files::write(svg, &crate::report::render::world_svg(&meta.scene, &paths))?;
+            eprintln!("wrote {}", files::display(svg));
         }
         Ok(OK)
     }

@@ -1,11 +1,13 @@
 //! Reports: the summary of a run, its markdown tables and SVG plots, all computed from trial
 //! results alone (so `fcmsim report DIR` rebuilds them from `trials.csv`).
 
+pub mod animation;
 pub mod grade;
 pub mod markdown;
 pub mod plots;
 pub mod render;
 pub mod sanity;
+pub mod served;
 pub mod summary;
 pub mod trace_csv;
 pub mod viewer;

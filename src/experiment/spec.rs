@@ -581,6 +581,36 @@ impl Experiment {
 }
 
 /// Human name of a measure, with its unit (its row's label in the measure table).
+/// Why `name` cannot name an experiment, if it cannot. The name is the folder of `out/` a run
+/// writes to without `--out`, so it must be one plain path component: not empty, not `.` or
+/// `..` (nor starting with `.`, a hidden folder), no separator (`/`, `\\`), drive (`:`) or
+/// character a file system refuses, no control character, no surrounding blank.
+pub fn name_problem(name: &str) -> Option<String> {
+    let plain = |c: char| c.is_alphanumeric() || "-_.+=@ ,()[]".contains(c);
+    if name.is_empty() {
+        return Some("the experiment name is empty: it names the folder of `out/` a run writes to".into());
+    }
+    if name.trim() != name {
+        return Some(format!(
+            "the experiment name {name:?} starts or ends with a blank"
+        ));
+    }
+    if name.starts_with('.') {
+        return Some(format!(
+            "the experiment name {name:?} starts with `.`: it names the folder of `out/` a run writes to, and `.`, `..` or a hidden folder is not one"
+        ));
+    }
+    if let Some(c) = name.chars().find(|&c| !plain(c)) {
+        return Some(format!(
+            "the experiment name {name:?} holds {c:?}: it names the folder of `out/` a run writes to, so it must be a plain name, not a path"
+        ));
+    }
+    if name.chars().count() > 100 {
+        return Some("the experiment name is longer than 100 characters".into());
+    }
+    None
+}
+
 pub fn measure_label(m: Measure) -> &'static str {
     m.label()
 }
@@ -682,6 +712,50 @@ mod tests {
             let span = d.primary.span;
             assert_eq!(&frac[span.start as usize..span.end as usize], bad);
         }
+    }
+
+    #[test]
+    fn an_experiment_name_is_a_plain_name_not_a_path() {
+        for bad in ["..", "../../x", "/tmp/x", "a/b", "a\\\\b", ".hidden", "", " e1", "c:x"] {
+            let src = GOOD.replace("name: \"demo\"", &format!("name: {bad:?}"));
+            let found = messages(&src);
+            assert!(
+                found.iter().any(|(code, m)| *code == "bad-value"
+                    && m.contains("experiment name")),
+                "{bad:?}: {found:?}"
+            );
+        }
+        for good in ["demo", "e1-prior-knowledge", "e7 thresholds", "run_2.b"] {
+            assert_eq!(name_problem(good), None, "{good}");
+        }
+    }
+
+    #[test]
+    fn unknown_names_and_missing_arguments_have_the_codes_graphs_use() {
+        let code = |src: &str, needle: &str| {
+            let found = messages(src);
+            found
+                .iter()
+                .find(|(_, m)| m.contains(needle))
+                .unwrap_or_else(|| panic!("{needle}: {found:?}"))
+                .0
+        };
+        let unknown = GOOD.replace("b: \"none\"", "b: \"nonee\"");
+        assert_eq!(code(&unknown, "unknown condition"), "unknown-name");
+        let no_world = GOOD.replace("world: \"four_rooms\", ", "");
+        assert_eq!(code(&no_world, "has no world"), "missing-argument");
+        let no_tests = GOOD.replace("alternative: Less", "alternative: Less, tests: []");
+        assert_eq!(code(&no_tests, "at least one test"), "missing-argument");
+        let twice = GOOD.replace("(name: \"none\"", "(name: \"prior\"");
+        assert_eq!(code(&twice, "defined twice"), "duplicate-definition");
+        let no_sources = GOOD.replace(
+            "sources: [\"../graphs/semantic_search.fcm\", \"../worlds/four_rooms.world\"]",
+            "sources: []",
+        );
+        assert_eq!(code(&no_sources, "no source files"), "missing-argument");
+        // What is neither stays `experiment-invalid`.
+        let zero = GOOD.replace("trials: 4", "trials: 0");
+        assert_eq!(code(&zero, "at least one trial"), "experiment-invalid");
     }
 
     #[test]

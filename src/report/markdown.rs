@@ -5,6 +5,38 @@ use std::fmt::Write;
 
 use crate::report::summary::Summary;
 
+/// A name (of a condition, an experiment, a parameter) as text of a markdown table cell or
+/// heading: `|` would end the cell, `<` and `&` would pass HTML through, and `\\`, `` ` ``,
+/// `*`, `[`, `]` would start markup; each is escaped, so the name reads as written.
+pub fn escape(name: &str) -> String {
+    let mut out = String::with_capacity(name.len());
+    for c in name.chars() {
+        match c {
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '&' => out.push_str("&amp;"),
+            '|' | '\\' | '`' | '*' | '[' | ']' => {
+                out.push('\\');
+                out.push(c);
+            }
+            // NOTE: names hold no line breaks (`check` refuses them); any other control
+            // character would still end a table row in some renderers.
+            c if c.is_control() => out.push(' '),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+/// A name in a code span of a heading: as is when it can be, escaped text otherwise.
+pub(crate) fn code(name: &str) -> String {
+    if name.contains(['`', '\n', '\r']) {
+        escape(name)
+    } else {
+        format!("`{name}`")
+    }
+}
+
 fn num(x: Option<f64>) -> String {
     match x {
         None => "–".into(),
@@ -34,7 +66,7 @@ fn p(x: Option<f64>) -> String {
 /// Renders the report. `plots` lists the SVG files written beside it (relative names).
 pub fn render(summary: &Summary, plots: &[(String, String)]) -> String {
     let mut s = String::new();
-    let _ = writeln!(s, "# {}\n", summary.experiment);
+    let _ = writeln!(s, "# {}\n", escape(&summary.experiment));
     if !summary.description.is_empty() {
         let _ = writeln!(s, "{}\n", summary.description.trim());
     }
@@ -61,7 +93,7 @@ pub fn render(summary: &Summary, plots: &[(String, String)]) -> String {
         let _ = writeln!(
             s,
             "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
-            c.name,
+            escape(&c.name),
             c.robots,
             c.trials,
             c.censored,
@@ -100,8 +132,8 @@ pub fn render(summary: &Summary, plots: &[(String, String)]) -> String {
             let _ = writeln!(
                 s,
                 "| {} | {} | {} | {} | {}/{} | {}/{} | {} | {} | {} | {} ({}) | {} | {} | {} | {} | {} |",
-                c.a,
-                c.b,
+                escape(&c.a),
+                escape(&c.b),
                 c.measure,
                 c.rank,
                 c.n_a,
@@ -130,7 +162,7 @@ pub fn render(summary: &Summary, plots: &[(String, String)]) -> String {
             let _ = writeln!(
                 s,
                 "| {} | {} | {} | {} | {} | {} | {} | {} |",
-                c.condition,
+                escape(&c.condition),
                 c.x,
                 c.y,
                 c.rank,
@@ -143,7 +175,7 @@ pub fn render(summary: &Summary, plots: &[(String, String)]) -> String {
     }
 
     for sw in &summary.sweeps {
-        let _ = writeln!(s, "\n## Sweep `{}` ({})\n", sw.name, sw.kind);
+        let _ = writeln!(s, "\n## Sweep {} ({})\n", code(&sw.name), sw.kind);
         match sw.kind {
             "aleatory" => {
                 let _ = writeln!(s, "| trials per sample | max A12 between subsamples |");
@@ -159,7 +191,8 @@ pub fn render(summary: &Summary, plots: &[(String, String)]) -> String {
                 );
             }
             _ => {
-                let head = sw.parameters.join(" | ");
+                let head: Vec<String> = sw.parameters.iter().map(|p| escape(p)).collect();
+                let head = head.join(" | ");
                 let _ = writeln!(
                     s,
                     "| condition | {head} | median | A12 vs base | magnitude |"
@@ -174,7 +207,7 @@ pub fn render(summary: &Summary, plots: &[(String, String)]) -> String {
                     let _ = writeln!(
                         s,
                         "| {} | {} | {} | {} | {} |",
-                        pt.condition,
+                        escape(&pt.condition),
                         vals.join(" | "),
                         secs(pt.median),
                         num(pt.a12),
@@ -185,7 +218,7 @@ pub fn render(summary: &Summary, plots: &[(String, String)]) -> String {
                     let _ = writeln!(s, "\n| parameter | PRCC with median response | p |");
                     let _ = writeln!(s, "|---|---:|---:|");
                     for (name, c, pv) in &sw.prcc {
-                        let _ = writeln!(s, "| {name} | {} | {} |", num(*c), p(*pv));
+                        let _ = writeln!(s, "| {} | {} | {} |", escape(name), num(*c), p(*pv));
                     }
                 }
             }
@@ -217,7 +250,7 @@ pub fn render(summary: &Summary, plots: &[(String, String)]) -> String {
             let _ = writeln!(
                 s,
                 "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
-                m.condition,
+                escape(&m.condition),
                 m.kind,
                 m.trials,
                 m.meetings,
@@ -240,4 +273,56 @@ pub fn render(summary: &Summary, plots: &[(String, String)]) -> String {
         }
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::diag::FileId;
+    use crate::experiment::results::{RobotResult, TrialResult};
+    use crate::experiment::spec::parse_experiment;
+
+    #[test]
+    fn names_cannot_add_a_column_or_pass_html_through() {
+        let src = r#"Experiment(
+    name: "demo", seed: 7, trials: 2, max_time: 300, stop: AllFound,
+    sources: ["g.fcm"],
+    defaults: (graph: "g", world: "w", knowledge: None, robots: 1),
+    conditions: [(name: "a|b <script>x</script>"), (name: "plain")],
+    comparisons: [(a: "a|b <script>x</script>", b: "plain")],
+)"#;
+        let (exp, diags) = parse_experiment(FileId(0), src);
+        assert!(diags.is_empty(), "{diags:?}");
+        let exp = exp.unwrap();
+        let trials: Vec<TrialResult> = exp
+            .conditions
+            .iter()
+            .flat_map(|c| {
+                (0..2).map(|t| TrialResult {
+                    condition: c.name.clone(),
+                    trial: t,
+                    ticks: 100,
+                    robots: vec![RobotResult {
+                        search_ticks: Some(50 + t as u64),
+                        behaviour_ticks: vec![("walk|run".into(), 100)],
+                        ..RobotResult::default()
+                    }],
+                    ..TrialResult::default()
+                })
+            })
+            .collect();
+        let md = crate::report::build(&exp, &trials).unwrap().markdown;
+        assert!(!md.contains("<script>"), "{md}");
+        assert!(md.contains(r"a\|b &lt;script&gt;x&lt;/script&gt;"), "{md}");
+        // Every row of a table has as many cells as its header.
+        let cells = |l: &str| l.replace(r"\|", "").matches('|').count();
+        for table in md.split("\n\n").filter(|b| b.starts_with('|')) {
+            let mut lines = table.lines();
+            let head = cells(lines.next().unwrap());
+            for l in lines {
+                assert_eq!(cells(l), head, "{l}");
+            }
+        }
+        assert_eq!(escape("a_b-c.d"), "a_b-c.d");
+    }
 }

@@ -132,7 +132,7 @@ pub fn markdown(rows: &[SanitySummary]) -> (String, String) {
     for s in rows {
         out.push_str(&format!(
             "| {} | {} | {} | {} | {} | {} | {} | {:.1} |\n",
-            s.condition,
+            super::markdown::escape(&s.condition),
             s.robots,
             s.never_left
                 .map_or_else(|| "– (one room)".to_string(), |n| n.to_string()),
@@ -149,9 +149,13 @@ pub fn markdown(rows: &[SanitySummary]) -> (String, String) {
         let shares: Vec<String> = s
             .behaviour_share
             .iter()
-            .map(|(b, f)| format!("{b} {:.1}%", 100.0 * f))
+            .map(|(b, f)| format!("{} {:.1}%", super::markdown::escape(b), 100.0 * f))
             .collect();
-        out.push_str(&format!("| {} | {} |\n", s.condition, shares.join(", ")));
+        out.push_str(&format!(
+            "| {} | {} |\n",
+            super::markdown::escape(&s.condition),
+            shares.join(", ")
+        ));
     }
     out.push('\n');
     let bad: Vec<String> = rows
@@ -171,7 +175,11 @@ pub fn markdown(rows: &[SanitySummary]) -> (String, String) {
             if s.capped_trials > 0 {
                 parts.push(format!("{} trials hit the cap", s.capped_trials));
             }
-            format!("`{}`: {}", s.condition, parts.join(", "))
+            format!(
+                "{}: {}",
+                super::markdown::code(&s.condition),
+                parts.join(", ")
+            )
         })
         .collect();
     let warning = if bad.is_empty() {

@@ -275,7 +275,23 @@ impl Lower<'_> {
         self.find(&format!("\"{value}\""), from)
     }
     fn error(&mut self, span: Span, message: String, help: Option<String>) {
-        let mut d = crate::check::lints::experiment::EXPERIMENT_INVALID.at(span, message);
+        self.error_as(
+            &crate::check::lints::experiment::EXPERIMENT_INVALID,
+            span,
+            message,
+            help,
+        );
+    }
+    /// An error of a specific lint: the codes graphs use for the same fault (`unknown-name`,
+    /// `missing-argument`, `duplicate-definition`), so that an editor filters both alike.
+    fn error_as(
+        &mut self,
+        lint: &'static crate::check::lints::Lint,
+        span: Span,
+        message: String,
+        help: Option<String>,
+    ) {
+        let mut d = lint.at(span, message);
         if let Some(h) = help {
             d = d.with_help(h);
         }
@@ -289,13 +305,29 @@ impl Lower<'_> {
                 let span = self.quoted(name, from);
                 let help = crate::diag::suggest(name, names.iter().map(String::as_str))
                     .map(|s| format!("did you mean `{s}`?"));
-                self.error(span, format!("unknown condition `{name}`"), help);
+                self.error_as(
+                    &crate::check::lints::names::UNKNOWN_NAME,
+                    span,
+                    format!("unknown condition `{name}`"),
+                    help,
+                );
                 None
             }
         }
     }
 
     fn experiment(&mut self, raw: ExperimentFile) -> Experiment {
+        if let Some(why) = super::name_problem(&raw.name) {
+            let span = self.quoted(&raw.name, 0);
+            self.error_as(
+                &crate::check::lints::names::BAD_VALUE,
+                span,
+                why,
+                Some(
+                    "name the experiment as a folder of `out/`: letters, digits, `-`, `_` and `.`, such as \"e1-prior-knowledge\"".into(),
+                ),
+            );
+        }
         if raw.trials == 0 {
             let span = self.key("trials", 0);
             self.error(
@@ -320,7 +352,8 @@ impl Lower<'_> {
         self.check_own(&raw.defaults, defaults_at, "`defaults`");
         if raw.sources.is_empty() {
             let span = self.key("sources", 0);
-            self.error(
+            self.error_as(
+                &crate::check::lints::names::MISSING_ARGUMENT,
                 span,
                 "no source files: list the graphs and worlds this experiment uses".into(),
                 None,
@@ -353,7 +386,8 @@ impl Lower<'_> {
         }
         if raw.conditions.is_empty() {
             let span = self.key("conditions", 0);
-            self.error(
+            self.error_as(
+                &crate::check::lints::names::MISSING_ARGUMENT,
                 span,
                 "an experiment needs at least one condition".into(),
                 None,
@@ -393,7 +427,8 @@ impl Lower<'_> {
                 }
                 if c.tests.is_empty() {
                     let span = self.quoted(&c.a, comp_at);
-                    self.error(
+                    self.error_as(
+                        &crate::check::lints::names::MISSING_ARGUMENT,
                         span,
                         "a comparison needs at least one test".into(),
                         Some("add `tests: [MannWhitney, ATest, TTest]`".into()),
@@ -511,7 +546,8 @@ impl Lower<'_> {
                     for &i in cs {
                         if i >= comparisons.len() {
                             let span = self.find("RankLines", plot_at);
-                            self.error(
+                            self.error_as(
+                                &crate::check::lints::names::UNKNOWN_NAME,
                                 span,
                                 format!(
                                     "comparison {i} does not exist (there are {})",
@@ -524,7 +560,8 @@ impl Lower<'_> {
                     for &i in rs {
                         if i >= correlations.len() {
                             let span = self.find("RankLines", plot_at);
-                            self.error(
+                            self.error_as(
+                                &crate::check::lints::names::UNKNOWN_NAME,
                                 span,
                                 format!(
                                     "correlation {i} does not exist (there are {})",
@@ -596,7 +633,8 @@ impl Lower<'_> {
     ) -> Option<Condition> {
         let Some(name) = c.name.clone() else {
             let span = self.key("conditions", 0);
-            self.error(
+            self.error_as(
+                &crate::check::lints::names::MISSING_ARGUMENT,
                 span,
                 "a condition has no name".into(),
                 Some("add `name: \"...\"`".into()),
@@ -605,7 +643,8 @@ impl Lower<'_> {
         };
         let at = self.quoted(&name, 0);
         if seen.iter().any(|s| s.name == name) {
-            self.error(
+            self.error_as(
+                &crate::check::lints::names::DUPLICATE_DEFINITION,
                 at,
                 format!("condition `{name}` is defined twice"),
                 Some("give each condition a unique name".into()),
@@ -613,7 +652,8 @@ impl Lower<'_> {
         }
         let pick = |a: &Option<String>, b: &Option<String>| a.clone().or_else(|| b.clone());
         let missing = |this: &mut Self, what: &str| {
-            this.error(
+            this.error_as(
+                &crate::check::lints::names::MISSING_ARGUMENT,
                 at,
                 format!("condition `{name}` has no {what}"),
                 Some(format!("set `{what}` in the condition or in `defaults`")),
@@ -989,7 +1029,8 @@ impl Lower<'_> {
                 for w in whole {
                     if !parameters.contains_key(w) {
                         let span = self.quoted(w, 0);
-                        self.error(
+                        self.error_as(
+                            &crate::check::lints::names::UNKNOWN_NAME,
                             span,
                             format!("`{w}` is listed in `whole` but is not a parameter of sweep `{name}`"),
                             Some("list only names that `parameters` samples".into()),

@@ -193,9 +193,13 @@ impl Disk {
         Ok(())
     }
 
-    /// Opens `path` (which exists) for appending.
+    /// Opens `path` (which exists, and is not a symbolic link) for appending.
     pub fn append_to(&self, path: &Path) -> io::Result<Appender> {
-        let file = OpenOptions::new().append(true).open(path)?;
+        refuse_symlink(path)?;
+        let mut options = OpenOptions::new();
+        options.append(true);
+        no_follow(&mut options);
+        let file = options.open(path)?;
         let len = file.metadata()?.len();
         let handle = same_file::Handle::from_file(file.try_clone()?)?;
         Ok(Appender {
@@ -205,6 +209,33 @@ impl Disk {
             len,
             disk: self.clone(),
         })
+    }
+}
+
+/// Makes `options` refuse to open a symbolic link (`O_NOFOLLOW`), where the platform can: a
+/// file fcmsim creates or appends to in a run folder is never a link's target (a dangling
+/// `.fcmsim.lock -> /elsewhere` would otherwise create `/elsewhere`).
+pub fn no_follow(options: &mut OpenOptions) {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        options.custom_flags(libc::O_NOFOLLOW);
+    }
+    #[cfg(not(unix))]
+    let _ = options;
+}
+
+/// An error, saying what to do, when `path` is a symbolic link (dangling or not).
+pub fn refuse_symlink(path: &Path) -> io::Result<()> {
+    match fs::symlink_metadata(path) {
+        Ok(m) if m.file_type().is_symlink() => Err(io::Error::new(
+            io::ErrorKind::InvalidInput,
+            format!(
+                "it is a symbolic link (to {}), and fcmsim never follows a link for a file it writes in a run folder; remove the link",
+                fs::read_link(path).map_or("?".into(), |t| display(&t))
+            ),
+        )),
+        _ => Ok(()),
     }
 }
 

@@ -31,11 +31,11 @@ fn open(dir: &Path) -> Result<(PathBuf, fd_lock::RwLock<File>), Failure> {
     let path = dir.join(LOCK_FILE);
     std::fs::create_dir_all(dir)
         .map_err(|e| Failure::usage(format!("cannot create {}: {e}", display(dir))))?;
-    let file = OpenOptions::new()
-        .create(true)
-        .truncate(false)
-        .write(true)
-        .open(&path)
+    let mut options = OpenOptions::new();
+    options.create(true).truncate(false).write(true);
+    crate::cli::disk::no_follow(&mut options);
+    let file = crate::cli::disk::refuse_symlink(&path)
+        .and_then(|()| options.open(&path))
         .map_err(|e| Failure::usage(format!("cannot open the lock {}: {e}", display(&path))))?;
     Ok((path, fd_lock::RwLock::new(file)))
 }
@@ -91,5 +91,29 @@ pub fn with_shared_locks<R>(dirs: &[PathBuf], f: impl FnOnce() -> R) -> Result<R
     match dirs.split_first() {
         None => Ok(f()),
         Some((d, rest)) => with_lock(d, Mode::Shared, || with_shared_locks(rest, f))?,
+    }
+}
+
+#[cfg(all(test, unix))]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_lock_that_is_a_dangling_symlink_is_refused_and_its_target_not_created() {
+        let dir = std::env::temp_dir().join(format!("fcmsim-lock-link-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let target = dir.join("elsewhere");
+        std::os::unix::fs::symlink(&target, dir.join(LOCK_FILE)).unwrap();
+        let e = with_lock(&dir, Mode::Exclusive, || ()).unwrap_err();
+        assert!(e.message.contains("symbolic link"), "{}", e.message);
+        assert!(!target.exists());
+        // Nor does an append follow one.
+        let csv = dir.join("trials.csv");
+        std::fs::write(dir.join("real.csv"), "h\n").unwrap();
+        std::os::unix::fs::symlink(dir.join("real.csv"), &csv).unwrap();
+        let e = crate::cli::disk::Disk::real().append_to(&csv).unwrap_err();
+        assert!(e.to_string().contains("symbolic link"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

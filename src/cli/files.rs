@@ -26,13 +26,25 @@ pub fn kind_of(path: &Path) -> Option<Kind> {
 }
 
 /// Expands files and folders into source files (folders recursively, sorted, by extension).
-/// A path that does not exist is a usage error.
+/// A path that does not exist is a usage error. Inside a folder, symbolic links are not
+/// followed (a link back up, `a/loop -> ..`, would collect the same files again and again):
+/// each one skipped is said in a note on stderr, as is an entry that cannot be read. A link
+/// named on the command line is followed, as asked.
 pub fn collect(paths: &[PathBuf]) -> Result<Vec<PathBuf>, Failure> {
+    let (out, skipped) = collect_quietly(paths)?;
+    for s in skipped {
+        eprintln!("note: {s}");
+    }
+    Ok(out)
+}
+
+/// [`collect`]'s files, and the sentences of what it skipped, without printing.
+pub fn collect_quietly(paths: &[PathBuf]) -> Result<(Vec<PathBuf>, Vec<String>), Failure> {
     let mut out = Vec::new();
+    let mut skipped = Vec::new();
     for p in paths {
         if p.is_dir() {
-            walk(p, &mut out)
-                .map_err(|e| Failure::usage(format!("cannot read folder {}: {e}", p.display())))?;
+            walk(p, &mut out, &mut skipped)?;
         } else if p.is_file() {
             out.push(p.clone());
         } else {
@@ -44,26 +56,50 @@ pub fn collect(paths: &[PathBuf]) -> Result<Vec<PathBuf>, Failure> {
     }
     out.sort();
     out.dedup();
-    Ok(out)
+    Ok((out, skipped))
 }
 
-fn walk(dir: &Path, out: &mut Vec<PathBuf>) -> std::io::Result<()> {
-    let mut entries: Vec<PathBuf> = fs::read_dir(dir)?
-        .map(|e| e.map(|e| e.path()))
-        .collect::<Result<_, _>>()?;
-    entries.sort();
-    for p in entries {
-        if p.is_dir() {
-            // Run outputs and snapshots are not sources.
-            let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
-            // NOTE: `out` is where `fcmsim run` writes by default; its `experiment.ron` copies
-            // name sources relative to the experiment folder and would not resolve from there.
-            if name.starts_with('.') || name == "results" || name == "target" || name == "out" {
+/// Whether a folder below the root is left out: run outputs and snapshots are not sources.
+fn left_out(e: &walkdir::DirEntry) -> bool {
+    let name = e.file_name().to_str().unwrap_or("");
+    // NOTE: `out` is where `fcmsim run` writes by default; its `experiment.ron` copies name
+    // sources relative to the experiment folder and would not resolve from there.
+    e.depth() > 0
+        && e.file_type().is_dir()
+        && (name.starts_with('.') || name == "results" || name == "target" || name == "out")
+}
+
+fn walk(dir: &Path, out: &mut Vec<PathBuf>, skipped: &mut Vec<String>) -> Result<(), Failure> {
+    let entries = walkdir::WalkDir::new(dir)
+        .follow_links(false)
+        .sort_by_file_name()
+        .into_iter()
+        .filter_entry(|e| !left_out(e));
+    for e in entries {
+        let e = match e {
+            Ok(e) => e,
+            Err(e) if e.depth() == 0 => {
+                return Err(Failure::usage(format!(
+                    "cannot read folder {}: {e}",
+                    dir.display()
+                )));
+            }
+            Err(e) => {
+                let at = e.path().map_or_else(|| dir.display().to_string(), |p| display(p));
+                skipped.push(format!("skipped {at}: cannot read it ({e})"));
                 continue;
             }
-            walk(&p, out)?;
-        } else if kind_of(&p).is_some() {
-            out.push(p);
+        };
+        if e.depth() > 0 && e.path_is_symlink() {
+            let to = fs::read_link(e.path()).map_or("?".into(), |t| display(&t));
+            skipped.push(format!(
+                "skipped {}: a symbolic link (to {to}); links inside a folder are not followed, name it on the command line to check it",
+                display(e.path())
+            ));
+            continue;
+        }
+        if e.file_type().is_file() && kind_of(e.path()).is_some() {
+            out.push(e.into_path());
         }
     }
     Ok(())
@@ -183,4 +219,36 @@ pub fn print_diagnostics(
         }
     }
     counts
+}
+
+#[cfg(all(test, unix))]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_folder_walk_follows_no_link_and_says_what_it_skipped() {
+        let dir = std::env::temp_dir().join(format!("fcmsim-walk-{}", std::process::id()));
+        let _ = fs::remove_dir_all(&dir);
+        fs::create_dir_all(dir.join("a/deep")).unwrap();
+        fs::create_dir_all(dir.join("out/run")).unwrap();
+        fs::write(dir.join("a/g.fcm"), "").unwrap();
+        fs::write(dir.join("a/deep/w.world"), "").unwrap();
+        fs::write(dir.join("a/notes.txt"), "").unwrap();
+        fs::write(dir.join("out/run/experiment.ron"), "").unwrap();
+        std::os::unix::fs::symlink("..", dir.join("a/loop")).unwrap();
+        std::os::unix::fs::symlink("g.fcm", dir.join("a/link.fcm")).unwrap();
+        let (files, skipped) = collect_quietly(std::slice::from_ref(&dir)).unwrap();
+        assert_eq!(
+            files,
+            [dir.join("a/deep/w.world"), dir.join("a/g.fcm")],
+            "{skipped:?}"
+        );
+        assert_eq!(skipped.len(), 2, "{skipped:?}");
+        assert!(skipped.iter().any(|s| s.contains("a/loop: a symbolic link (to ..)")));
+        assert!(skipped.iter().any(|s| s.contains("a/link.fcm: a symbolic link")));
+        // A link named on the command line is followed.
+        let (named, _) = collect_quietly(&[dir.join("a/link.fcm")]).unwrap();
+        assert_eq!(named, [dir.join("a/link.fcm")]);
+        fs::remove_dir_all(&dir).unwrap();
+    }
 }

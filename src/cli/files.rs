@@ -85,7 +85,7 @@ fn walk(dir: &Path, out: &mut Vec<PathBuf>, skipped: &mut Vec<String>) -> Result
                 )));
             }
             Err(e) => {
-                let at = e.path().map_or_else(|| dir.display().to_string(), |p| display(p));
+                let at = e.path().map_or_else(|| dir.display().to_string(), display);
                 skipped.push(format!("skipped {at}: cannot read it ({e})"));
                 continue;
             }

@@ -132,6 +132,12 @@ pub(super) fn condition(
             "--max-time must be a positive number of seconds",
         ));
     }
+    let tick = 1.0 / crate::math::TICKS_PER_SECOND as f64;
+    if max_time < tick {
+        return Err(Failure::usage(format!(
+            "--max-time {max_time} is less than one tick ({tick} s): the trial would run no tick at all"
+        )));
+    }
     let layout = layout.or_else(|| checked.layouts(world).first().map(|s| s.to_string()));
     let knowledge = match knowledge {
         None => KnowledgeChoice::None,

@@ -753,6 +753,8 @@ mod tests {
             "sources: []",
         );
         assert_eq!(code(&no_sources, "no source files"), "missing-argument");
+        let blink = GOOD.replace("max_time: 300", "max_time: 0.01");
+        assert_eq!(code(&blink, "less than one tick"), "bad-value");
         // What is neither stays `experiment-invalid`.
         let zero = GOOD.replace("trials: 4", "trials: 0");
         assert_eq!(code(&zero, "at least one trial"), "experiment-invalid");

@@ -77,6 +77,19 @@ impl SimParamError {
     }
 }
 
+/// The smallest value a parameter that must be positive can take, and why: below it, what
+/// the parameter controls no longer happens in the simulation (a robot whose top speed moves
+/// it less per tick than an f32 position in a 10 m arena resolves never moves).
+fn physical_minimum(name: &str) -> Option<(f64, &'static str)> {
+    match name {
+        "max_wheel_speed" => Some((
+            1e-4,
+            "slower, a robot moves less than 0.01 mm per tick, about what a position in a 10 m arena resolves, and stands still",
+        )),
+        _ => None,
+    }
+}
+
 /// Checks that simulator parameter `name` (without the `sim.` prefix) can be set to `value`
 /// (SI units): it exists, is settable, and `value` is within its range in
 /// [`crate::sim::params::PARAMS`].
@@ -109,6 +122,25 @@ pub fn check_sim_parameter(name: &str, q: Quantity) -> Result<(), SimParamError>
         return Err(SimParamError::Unit(format!(
             "`sim.{name}` is in {}, not {}",
             info.unit, q.dim
+        )));
+    }
+    // NOTE: the simulator holds every parameter as f32: a value that is not a normal f32 (a
+    // subnormal like 1e-46, which f32 keeps inexactly or as 0) would run another value than
+    // the one written, and a parameter that must be positive would silently become 0.
+    let held = value as f32;
+    if value != 0.0 && value.is_finite() && value.abs() <= f32::MAX as f64 && !held.is_normal() {
+        return Err(SimParamError::Range(format!(
+            "`sim.{name}` = {value:e} is too small for the simulator, which holds parameters as f32 numbers: the smallest it holds exactly is {:e}; write 0 for none",
+            f32::MIN_POSITIVE
+        )));
+    }
+    if let Some((min, why)) = physical_minimum(name)
+        && value < min
+        && info.allows(value)
+    {
+        return Err(SimParamError::Range(format!(
+            "`sim.{name}` = {value:e} {} is below its physical minimum of {min:e} {}: {why}",
+            info.unit, info.unit
         )));
     }
     if !info.allows(value) {

@@ -185,6 +185,21 @@ impl<'c, 'p> Builder<'c, 'p> {
                 );
                 return;
             }
+            // A draw is `lo + (hi - lo) * u`: the width must be a finite number too, or every
+            // draw is infinite (`uniform(-3e38, 3e38)`: both ends fit, their difference not).
+            if !(b - a).is_finite() {
+                self.cx.emit(
+                    names::BAD_VALUE
+                        .at(call.span, format!(
+                            "the range from {a:e} to {b:e} is {:e} wide, beyond the largest number a concept holds ({:e}): every draw would be infinite",
+                            f64::from(b) - f64::from(a),
+                            Real::MAX
+                        ))
+                        .with_label("this range")
+                        .with_help("narrow the bounds so that `hi - lo` is below 3.4e38"),
+                );
+                return;
+            }
             self.concepts[id.0 as usize].range = (a, b);
         }
         self.concepts[id.0 as usize].kind = ConceptKind::Random {

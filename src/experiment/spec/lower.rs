@@ -776,6 +776,17 @@ impl Lower<'_> {
                 format!("time cap must be a positive number of seconds, not {t}"),
                 None,
             );
+        } else if t < 1.0 / crate::math::TICKS_PER_SECOND as f64 {
+            let span = self.key("max_time", from);
+            self.error_as(
+                &crate::check::lints::names::BAD_VALUE,
+                span,
+                format!(
+                    "a time cap of {t} s is less than one tick ({} s): every trial would end before its first tick",
+                    1.0 / crate::math::TICKS_PER_SECOND as f64
+                ),
+                None,
+            );
         } else if t > MAX_TIME {
             let span = self.key("max_time", from);
             self.limit(

@@ -1,0 +1,106 @@
+//! Inputs that used to get through (issue 27, items 9 and 10): each is refused with a message
+//! that says what is wrong.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("bad-input-{name}"));
+    if dir.exists() {
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn fcmsim(cwd: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_fcmsim"))
+        .args(args)
+        .current_dir(cwd)
+        .env("NO_COLOR", "1")
+        .output()
+        .expect("the fcmsim binary runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+const SIM: &[&str] = &[
+    "sim",
+    "graphs/semantic_search.fcm",
+    "worlds/four_rooms.world",
+    "--graph",
+    "semantic_search",
+    "--layout",
+    "one_to_one",
+    "--robots",
+    "1",
+    "--seed",
+    "7",
+];
+
+#[test]
+fn a_range_whose_width_is_beyond_f32_is_an_error() {
+    let dir = scratch("range");
+    let graph = |lo: &str, hi: &str| {
+        format!(
+            "graph g {{\n    actuator left_wheel = wheel(left)\n    random r = uniform({lo} m/s, {hi} m/s) per tick\n    r -> left_wheel : 1\n}}\n"
+        )
+    };
+    std::fs::write(dir.join("wide.fcm"), graph("-3e38", "3e38")).unwrap();
+    std::fs::write(dir.join("fine.fcm"), graph("-3e38", "0")).unwrap();
+    let o = fcmsim(&dir, &["check", "wide.fcm"]);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(e.contains("bad-value"), "{e}");
+    assert!(e.contains("every draw would be infinite"), "{e}");
+    assert!(e.contains("wide.fcm:3:16"), "{e}");
+    let o = fcmsim(&dir, &["check", "fine.fcm"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+}
+
+#[test]
+fn sim_parameters_that_f32_cannot_hold_or_below_a_physical_minimum_are_refused() {
+    for (set, says) in [
+        ("sim.max_wheel_speed=1e-46", "too small for the simulator"),
+        ("sim.proximity_noise=1e-40", "too small for the simulator"),
+        ("sim.max_wheel_speed=1e-9", "below its physical minimum"),
+    ] {
+        let mut args = SIM.to_vec();
+        args.extend(["--set", set]);
+        let o = fcmsim(root(), &args);
+        let e = stderr(&o);
+        assert_ne!(o.status.code(), Some(0), "{set}: {e}");
+        assert!(e.contains(says), "{set}: {e}");
+    }
+    // Zero, where zero means off, and a slow but moving robot still run.
+    let mut args = SIM.to_vec();
+    args.extend([
+        "--set",
+        "sim.proximity_noise=0",
+        "--set",
+        "sim.max_wheel_speed=0.001",
+        "--max-time",
+        "1",
+    ]);
+    let o = fcmsim(root(), &args);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+}
+
+#[test]
+fn a_time_cap_below_one_tick_is_refused() {
+    let mut args = SIM.to_vec();
+    args.extend(["--max-time", "0.01"]);
+    let o = fcmsim(root(), &args);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(e.contains("less than one tick"), "{e}");
+    let mut args = SIM.to_vec();
+    args.extend(["--max-time", "0.1"]);
+    assert_eq!(fcmsim(root(), &args).status.code(), Some(0));
+}

@@ -81,6 +81,9 @@ fn baseline() -> &'static (PathBuf, Files, [usize; 3]) {
     })
 }
 
+/// Appends of one trial of the fixture: its behaviour times, then its rows (no meetings).
+const APPENDS_PER_TRIAL: usize = 2;
+
 /// Every fault at every occurrence of `op`, each followed by a resume.
 fn every_fault_at(op: Op) {
     let (_, want, counts) = baseline();
@@ -116,7 +119,7 @@ fn every_fault_at(op: Op) {
                     let text = std::fs::read_to_string(dir.join("trials.csv")).unwrap();
                     assert!(text.ends_with('\n'), "{what}: {text}");
                     let trials = text.lines().skip(1).count() / 6;
-                    assert_eq!(trials, at, "{what}: {text}");
+                    assert_eq!(trials, at / APPENDS_PER_TRIAL, "{what}: {text}");
                 }
             }
             assert_eq!(run(&dir, true, &Disk::real()).unwrap(), OK, "{what}");
@@ -153,7 +156,12 @@ fn a_fault_at_every_append_ends_in_the_uninterrupted_files() {
 fn a_kill_mid_append_leaves_a_torn_line_that_resume_reports_and_drops() {
     let (_, want, _) = baseline();
     let dir = scratch("torn");
-    let disk = Disk::with_faults(Faults::new(vec![(Op::Append, 1, Fault::Kill(30))]));
+    // The second trial's rows of trials.csv (after its behaviour times).
+    let disk = Disk::with_faults(Faults::new(vec![(
+        Op::Append,
+        2 * APPENDS_PER_TRIAL - 1,
+        Fault::Kill(30),
+    )]));
     assert!(std::panic::catch_unwind(|| run(&dir, false, &disk)).is_err());
     let text = std::fs::read_to_string(dir.join("trials.csv")).unwrap();
     assert!(!text.ends_with('\n'), "{text}");

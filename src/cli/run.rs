@@ -35,8 +35,8 @@ pub struct RunArgs {
     /// Trials per condition, instead of the file's.
     #[arg(long)]
     trials: Option<u32>,
-    /// Root seed, instead of the file's.
-    #[arg(long)]
+    /// Root seed, instead of the file's (decimal, or as trials.csv writes seeds: x382a8d3e3c8e0c0a).
+    #[arg(long, value_parser = crate::experiment::runner::parse_seed)]
     seed: Option<u64>,
     /// Parallel jobs (default: every core).
     #[arg(long, short)]
@@ -171,11 +171,28 @@ fn read_trials(dir: &Path, exp: &Experiment, shard: Option<Shard>) -> Result<Rec
         csvio::read_meetings(&text, &files::display(&meetings), expect, &mut found)
             .map_err(|e| refuse(&meetings, e))?;
     }
+    // NOTE: a trials.csv of the format before behaviour_time.csv holds behaviour times itself
+    // (the committed runs); one of the current format needs its behaviour_time.csv.
+    let behaviours = dir.join(BEHAVIOURS);
+    if behaviours.exists() && !found.legacy {
+        let text = files::read(&behaviours)?;
+        csvio::read_behaviours(&text, &files::display(&behaviours), expect, &mut found)
+            .map_err(|e| refuse(&behaviours, e))?;
+    } else if !found.legacy && !found.trials.is_empty() {
+        return Err(Failure::usage(format!(
+            "{} is missing: the behaviour times of the {} trials in {} are lost\n  help: restore it, or run again into a new --out",
+            files::display(&behaviours),
+            found.trials.len(),
+            files::display(&path)
+        )));
+    }
     Ok(found)
 }
 
 /// The meetings file's name.
-const MEETINGS: &str = "meetings.csv";
+const MEETINGS: &str = crate::experiment::measure::MEETINGS_FILE;
+/// The behaviour times' file's name.
+const BEHAVIOURS: &str = crate::experiment::measure::BEHAVIOUR_FILE;
 
 fn io_failure(path: &Path, e: std::io::Error) -> Failure {
     Failure::usage(format!("cannot write {}: {e}", files::display(path)))
@@ -232,16 +249,24 @@ fn finish(
         let path = dir.join(name);
         disk.write(&path, text).map_err(|e| io_failure(&path, e))
     };
+    // NOTE: side files first, trials.csv last, as a run appends: a trial in trials.csv has
+    // its rows in the others.
     write(
-        "trials.csv",
-        &results::canonical_csv(&order(exp), trials.values()),
+        BEHAVIOURS,
+        &results::canonical_behaviours_csv(&order(exp), trials.values()),
     )?;
-    if trials.values().any(|t| t.meetings.is_some()) {
+    let meetings = trials.values().any(|t| t.meetings.is_some()) || dir.join(MEETINGS).exists();
+    if meetings {
         write(
             MEETINGS,
             &results::canonical_meetings_csv(&order(exp), trials.values()),
         )?;
     }
+    write(
+        "trials.csv",
+        &results::canonical_csv(&order(exp), trials.values()),
+    )?;
+    write(DATAPACKAGE, &datapackage_json(exp, meetings))?;
     let all: Vec<TrialResult> = trials.values().cloned().collect();
     let report = crate::report::build(exp, &all).map_err(|e| Failure::failed(e.to_string()))?;
     write("summary.json", &report.summary_json)?;
@@ -251,6 +276,20 @@ fn finish(
         write(name, svg)?;
     }
     Ok(())
+}
+
+/// The data dictionary's file name.
+const DATAPACKAGE: &str = "datapackage.json";
+
+/// The run folder's data dictionary (`datapackage.json`), from the measure table.
+fn datapackage_json(exp: &Experiment, meetings: bool) -> String {
+    let mut files = vec!["trials.csv", BEHAVIOURS];
+    if meetings {
+        files.push(MEETINGS);
+    }
+    files.extend(["summary.json", "run.json", "experiment.ron", "report.md"]);
+    let package = crate::experiment::measure::datapackage(&exp.name, &files);
+    serde_json::to_string_pretty(&package).unwrap_or_default() + "\n"
 }
 
 /// Prints what an interrupted append had left and was dropped.
@@ -405,11 +444,12 @@ impl RunArgs {
                 Failure::usage(format!("cannot append to {}: {e}", files::display(path)))
             })
         };
+        let behaviours_path = dir.join(BEHAVIOURS);
         write(
-            &csv,
-            &results::canonical_csv(&order(exp), done.trials.values()),
+            &behaviours_path,
+            &results::canonical_behaviours_csv(&order(exp), done.trials.values()),
         )?;
-        let trials_file = append(&csv)?;
+        let behaviours_file = append(&behaviours_path)?;
         let meetings_path = dir.join(MEETINGS);
         let meetings_file = if load
             .prepared
@@ -424,7 +464,16 @@ impl RunArgs {
         } else {
             None
         };
-        let sink = Mutex::new((trials_file, meetings_file));
+        write(
+            &dir.join(DATAPACKAGE),
+            &datapackage_json(exp, meetings_file.is_some()),
+        )?;
+        write(
+            &csv,
+            &results::canonical_csv(&order(exp), done.trials.values()),
+        )?;
+        let trials_file = append(&csv)?;
+        let sink = Mutex::new((trials_file, meetings_file, behaviours_file));
         let errors: Mutex<Vec<String>> = Mutex::new(Vec::new());
         // The first write error stops the run: no trial after it is simulated or written.
         let write_error: Mutex<Option<String>> = Mutex::new(None);
@@ -455,8 +504,13 @@ impl RunArgs {
                         if stopped.load(Ordering::Relaxed) {
                             return;
                         }
-                        let (trials_file, meetings_file) = &mut *files;
-                        let written = append_trial(&t, trials_file, meetings_file.as_mut());
+                        let (trials_file, meetings_file, behaviours_file) = &mut *files;
+                        let written = append_trial(
+                            &t,
+                            trials_file,
+                            behaviours_file,
+                            meetings_file.as_mut(),
+                        );
                         if let Err(e) = written {
                             stopped.store(true, Ordering::Relaxed);
                             *write_error.lock().unwrap_or_else(|e| e.into_inner()) = Some(e);
@@ -507,23 +561,33 @@ impl RunArgs {
     }
 }
 
-/// Appends one trial: its meetings, then its rows; if the rows fail, the meetings are cut
-/// back too, so both files end at the same trial.
+/// Appends one trial: its behaviour times, its meetings, then its rows; if a later append
+/// fails, the earlier ones are cut back too, so every file ends at the same trial.
 fn append_trial(
     t: &TrialResult,
     trials: &mut Appender,
+    behaviours: &mut Appender,
     meetings: Option<&mut Appender>,
 ) -> Result<(), String> {
     let rows = t.to_csv();
+    let b_before = behaviours.len();
+    behaviours.append(t.behaviours_csv().as_bytes())?;
+    let cut_behaviours = |b: &mut Appender| {
+        let _ = b.truncate(b_before);
+    };
     match meetings {
         Some(m) => {
             let before = m.len();
-            m.append(t.meetings_csv().as_bytes())?;
+            m.append(t.meetings_csv().as_bytes())
+                .inspect_err(|_| cut_behaviours(behaviours))?;
             trials.append(rows.as_bytes()).inspect_err(|_| {
                 let _ = m.truncate(before);
+                cut_behaviours(behaviours);
             })
         }
-        None => trials.append(rows.as_bytes()),
+        None => trials
+            .append(rows.as_bytes())
+            .inspect_err(|_| cut_behaviours(behaviours)),
     }
 }
 

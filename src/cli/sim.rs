@@ -52,8 +52,8 @@ pub struct SimArgs {
     /// Swarm size.
     #[arg(long, default_value_t = 1)]
     robots: u32,
-    /// Trial seed.
-    #[arg(long, default_value_t = 1)]
+    /// Trial seed: decimal, or as trials.csv writes it (x382a8d3e3c8e0c0a, or 0x...).
+    #[arg(long, default_value_t = 1, value_parser = crate::experiment::runner::parse_seed)]
     seed: u64,
     /// Time cap, seconds.
     #[arg(long, default_value_t = 1000.0)]
@@ -348,7 +348,7 @@ impl SimArgs {
         };
         self.print(&setup, &result);
         if let Some((csv, expected)) = &setup.expected {
-            let got = result.to_csv();
+            let got = recorded_text(&result);
             if &got != expected {
                 eprintln!(
                     "error: this re-run differs from {}:\n--- run\n{expected}--- re-run\n{got}",
@@ -465,8 +465,15 @@ impl SimArgs {
         let info_path = dir.join("run.json");
         let info: serde_json::Value = serde_json::from_str(&files::read(&info_path)?)
             .map_err(|e| Failure::usage(format!("{}: {e}", files::display(&info_path))))?;
+        // NOTE: a number, or text in any form `--seed` takes (a file edited by a tool that
+        // keeps 64-bit seeds as text).
         let root_seed = info["seed"]
             .as_u64()
+            .or_else(|| {
+                info["seed"]
+                    .as_str()
+                    .and_then(|s| crate::experiment::runner::parse_seed(s).ok())
+            })
             .ok_or_else(|| Failure::usage(format!("{}: no seed", files::display(&info_path))))?;
         // The definition names its sources relative to where it was run from, which the run
         // folder does not record: find that file, and accept it only if it is unchanged.
@@ -529,13 +536,10 @@ impl SimArgs {
         let seed = crate::experiment::runner::trial_seed(root_seed, cname, trial);
         let csv = dir.join("trials.csv");
         let expected = if csv.is_file() {
-            let prefix = format!("{cname},{trial},");
-            let rows: String = files::read(&csv)?
-                .lines()
-                .filter(|l| l.starts_with(&prefix))
-                .map(|l| format!("{l}\n"))
-                .collect();
-            (!rows.is_empty()).then_some((csv, rows))
+            let mut run = exp.clone();
+            run.seed = root_seed;
+            run.trials = run.trials.max(trial + 1);
+            recorded_trial(dir, &run, cname, trial)?.map(|t| (csv.clone(), recorded_text(&t)))
         } else {
             None
         };
@@ -727,7 +731,7 @@ pub struct RenderArgs {
     #[arg(long)]
     layout: Option<String>,
     /// Seed of the placement (objects, target, robots), as in `fcmsim sim`.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = crate::experiment::runner::parse_seed)]
     seed: u64,
     /// Robots to place.
     #[arg(long, default_value_t = 1)]
@@ -833,4 +837,56 @@ impl RenderArgs {
         };
         Ok((scene, meta))
     }
+}
+
+/// The rows of `cname` trial `trial` in the run folder `dir` (of the experiment `run`, with the
+/// run's seed), read as `report` reads them: `trials.csv` in its current or its former format,
+/// with the trial's behaviour times; `None` if the folder does not hold the trial.
+fn recorded_trial(
+    dir: &Path,
+    run: &crate::experiment::spec::Experiment,
+    cname: &str,
+    trial: u32,
+) -> Result<Option<crate::experiment::results::TrialResult>, Failure> {
+    use crate::experiment::csvio::{self, Expect};
+    let prefix = format!("{},{trial},", csvio::field(cname));
+    let rows_of = |path: &Path| -> Result<Option<String>, Failure> {
+        if !path.is_file() {
+            return Ok(None);
+        }
+        let text = files::read(path)?;
+        let mut lines = text.lines();
+        let head = lines.next().unwrap_or("");
+        let rows: String = lines
+            .filter(|l| l.starts_with(&prefix))
+            .map(|l| format!("{l}\n"))
+            .collect();
+        Ok(Some(format!("{head}\n{rows}")))
+    };
+    let expect = Expect {
+        experiment: run,
+        shard: None,
+    };
+    let csv = dir.join("trials.csv");
+    let refuse = |path: &Path, e: csvio::CsvError| {
+        Failure::usage(format!("{}: {e}", files::display(path)))
+    };
+    let Some(text) = rows_of(&csv)? else {
+        return Ok(None);
+    };
+    let mut found =
+        csvio::read_trials(&text, &files::display(&csv), expect).map_err(|e| refuse(&csv, e))?;
+    let behaviours = dir.join(crate::experiment::measure::BEHAVIOUR_FILE);
+    if !found.legacy
+        && let Some(text) = rows_of(&behaviours)?
+    {
+        csvio::read_behaviours(&text, &files::display(&behaviours), expect, &mut found)
+            .map_err(|e| refuse(&behaviours, e))?;
+    }
+    Ok(found.trials.into_values().next())
+}
+
+/// A trial's rows as a run writes them (`trials.csv`, then `behaviour_time.csv`), to compare.
+fn recorded_text(t: &crate::experiment::results::TrialResult) -> String {
+    format!("{}{}", t.to_csv(), t.behaviours_csv())
 }

@@ -14,11 +14,14 @@
 use std::borrow::Cow;
 use std::collections::BTreeMap;
 
-use crate::experiment::measure::{COLUMNS, Field, Key, Scope, header};
-use crate::experiment::results::{
-    MEETINGS_HEADER, MeetingKind, MeetingResult, RobotResult, TrialResult, ticks_text,
+use crate::experiment::measure::{
+    BEHAVIOUR_COLUMNS, COLUMNS, Field, Key, LEGACY_HEADER, MEETING_COLUMNS, Scope, header,
+    side_header,
 };
-use crate::experiment::runner::{Shard, trial_seed};
+use crate::experiment::results::{
+    MeetingKind, MeetingResult, RobotResult, TrialResult, ticks_text,
+};
+use crate::experiment::runner::{Shard, parse_seed, seed_text, trial_seed};
 use crate::experiment::spec::Experiment;
 use crate::math::TICKS_PER_SECOND;
 
@@ -28,7 +31,7 @@ pub enum CsvError {
     #[error("line {line}: {message}")]
     Bad { line: u64, message: String },
     #[error("line 1: the file does not start with the header `{0}`")]
-    Header(&'static str),
+    Header(String),
     #[error("the file is empty (not even its header line was written)")]
     Empty,
 }
@@ -87,6 +90,9 @@ pub struct Recovered {
     pub trials: BTreeMap<(String, u32), TrialResult>,
     /// What an interrupted append had left and was dropped, one sentence each.
     pub dropped: Vec<String>,
+    /// `trials.csv` is in the format before `behaviour_time.csv` ([`LEGACY_HEADER`]: behaviour
+    /// times packed in one column, seeds in decimal).
+    pub legacy: bool,
 }
 
 /// What rows may belong to: the experiment (with the seed and trial count of the run) and the
@@ -150,7 +156,7 @@ fn torn_note(file: &str, complete: &str, torn: &str) -> String {
 /// The records of `complete` (whole lines) after checking its header; each with its line.
 fn records(
     complete: &str,
-    header: &'static str,
+    header: &str,
     fields: usize,
 ) -> Result<Vec<(u64, csv::StringRecord)>, CsvError> {
     let mut reader = csv::ReaderBuilder::new()
@@ -169,7 +175,7 @@ fn records(
             first = false;
             let want: Vec<&str> = header.split(',').collect();
             if line != 1 || r.iter().collect::<Vec<_>>() != want {
-                return Err(CsvError::Header(header));
+                return Err(CsvError::Header(header.to_string()));
             }
             continue;
         }
@@ -182,7 +188,7 @@ fn records(
         out.push((line, r));
     }
     if first {
-        return Err(CsvError::Header(header));
+        return Err(CsvError::Header(header.to_string()));
     }
     Ok(out)
 }
@@ -256,7 +262,8 @@ fn distance(s: &str) -> Result<f64, String> {
     }
 }
 
-/// The `behaviour_time` field as fcmsim writes it: `name=seconds` pairs separated by `;`
+/// The `behaviour_time` field as fcmsim wrote it in [`LEGACY_HEADER`]'s format: `name=seconds`
+/// pairs separated by `;`
 /// (empty for a robot that never stepped). Names are the graph's top-level entries, which may
 /// hold spaces and `+` (`walk + avoid`) but never `;`, `=` or a line break.
 fn behaviour_time(s: &str) -> Result<Vec<(String, u64)>, String> {
@@ -287,7 +294,6 @@ fn read_field<T>(field: &Field<T>, s: &str, noun: &str, into: &mut T) -> Result<
         Field::Count { set, .. } => set(into, uint(s, noun)?),
         Field::Metres { set, .. } => set(into, distance(s)?),
         Field::Flag { set, .. } => set(into, flag(s)?),
-        Field::Behaviours { set, .. } => set(into, behaviour_time(s)?),
     }
     Ok(())
 }
@@ -313,10 +319,18 @@ pub fn read_trials(text: &str, file: &str, expect: Expect) -> Result<Recovered, 
         return Err(CsvError::Empty);
     }
     let (complete, torn) = split_torn(text);
-    let mut out = Recovered::default();
+    let legacy = complete.lines().next() == Some(LEGACY_HEADER);
+    let mut out = Recovered {
+        legacy,
+        ..Recovered::default()
+    };
     let mut first_line: BTreeMap<(String, u32), u64> = BTreeMap::new();
     let mut open: Option<Block> = None;
-    let rows = records(complete, header(), COLUMNS.len())?;
+    let rows = if legacy {
+        records(complete, LEGACY_HEADER, COLUMNS.len() + 1)?
+    } else {
+        records(complete, header(), COLUMNS.len())?
+    };
     for (line, r) in rows {
         let bad = |message: String| CsvError::Bad { line, message };
         // The row's trial (its key and per-trial columns) and robot, column by column in file
@@ -332,12 +346,27 @@ pub fn read_trials(text: &str, file: &str, expect: Expect) -> Result<Recovered, 
                     c = expect.trial(&row.condition, row.trial).map_err(bad)?;
                 }
                 Scope::Key(Key::Seed) => {
-                    row.seed = uint(s, col.noun).map_err(bad)?;
+                    row.seed = if legacy {
+                        uint(s, col.noun).map_err(bad)?
+                    } else {
+                        match parse_seed(s) {
+                            Ok(v) if seed_text(v) == s => v,
+                            _ => {
+                                return Err(bad(format!(
+                                    "`{s}` is not a seed as fcmsim writes it (`x` and 16 hexadecimal digits)"
+                                )));
+                            }
+                        }
+                    };
                     let want = trial_seed(expect.experiment.seed, &row.condition, row.trial);
                     if row.seed != want {
                         return Err(bad(format!(
-                            "seed {} is not the seed of `{}` trial {} (the experiment seed {} gives {want})",
-                            row.seed, row.condition, row.trial, expect.experiment.seed
+                            "seed {} is not the seed of `{}` trial {} (the experiment seed {} gives {})",
+                            s,
+                            row.condition,
+                            row.trial,
+                            expect.experiment.seed,
+                            if legacy { want.to_string() } else { seed_text(want) }
                         )));
                     }
                 }
@@ -348,6 +377,9 @@ pub fn read_trials(text: &str, file: &str, expect: Expect) -> Result<Recovered, 
                 Scope::Trial(f) => read_field(f, s, col.noun, &mut row).map_err(bad)?,
                 Scope::Robot(f) => read_field(f, s, col.noun, &mut robot).map_err(bad)?,
             }
+        }
+        if legacy {
+            robot.behaviour_ticks = behaviour_time(r.get(COLUMNS.len()).unwrap_or("")).map_err(bad)?;
         }
         let cond = &expect.experiment.conditions[c];
         let (condition, trial, trial_ticks) = (row.condition.as_str(), row.trial, row.ticks);
@@ -506,6 +538,72 @@ fn close(
     Ok(())
 }
 
+/// The rows of a file beside `trials.csv` (`meetings.csv`, `behaviour_time.csv`), each parsed
+/// by `parse` (its fields, the condition's index, the trial if `trials.csv` holds it), grouped
+/// by trial: each trial's rows must be one contiguous block. The rows of a trial that
+/// `recovered` does not hold are dropped and described when they are the file's last block
+/// (written before an interrupted trial's rows of `trials.csv`), an error otherwise; so is a
+/// torn last line.
+#[allow(clippy::too_many_arguments)]
+fn side_rows<T>(
+    text: &str,
+    file: &str,
+    what: &str,
+    columns: &[crate::experiment::measure::SideColumn],
+    expect: Expect,
+    recovered: &mut Recovered,
+    mut parse: impl FnMut(&[&str], usize, Option<&TrialResult>, u64) -> Result<T, String>,
+) -> Result<BTreeMap<(String, u32), Vec<T>>, CsvError> {
+    if text.is_empty() {
+        return Err(CsvError::Empty);
+    }
+    let (complete, torn) = split_torn(text);
+    let mut found: BTreeMap<(String, u32), (u64, Vec<T>)> = BTreeMap::new();
+    let mut last: Option<(String, u32)> = None;
+    for (line, r) in records(complete, &side_header(columns), columns.len())? {
+        let bad = |message: String| CsvError::Bad { line, message };
+        let f: Vec<&str> = r.iter().collect();
+        let trial: u32 = uint(f[1], "trial index").map_err(bad)?;
+        let c = expect.trial(f[0], trial).map_err(bad)?;
+        let key = (f[0].to_string(), trial);
+        if last.as_ref() != Some(&key)
+            && let Some((at, _)) = found.get(&key)
+        {
+            return Err(bad(format!(
+                "{what} of `{}` trial {trial} continue here after other trials' (they start at line {at})",
+                f[0]
+            )));
+        }
+        let row = parse(&f, c, recovered.trials.get(&key), line).map_err(bad)?;
+        found.entry(key.clone()).or_insert((line, Vec::new())).1.push(row);
+        last = Some(key);
+    }
+    let mut out = BTreeMap::new();
+    for (key, (line, rows)) in found {
+        if !recovered.trials.contains_key(&key) {
+            if last.as_ref() == Some(&key) {
+                recovered.dropped.push(format!(
+                    "{file}: dropped the {what} of `{}` trial {} (from line {line}): the run was interrupted before the trial's rows of trials.csv were written",
+                    key.0, key.1
+                ));
+                continue;
+            }
+            return Err(CsvError::Bad {
+                line,
+                message: format!(
+                    "{what} of `{}` trial {}, a trial that trials.csv does not hold",
+                    key.0, key.1
+                ),
+            });
+        }
+        out.insert(key, rows);
+    }
+    if !torn.is_empty() {
+        recovered.dropped.push(torn_note(file, complete, torn));
+    }
+    Ok(out)
+}
+
 /// Reads `meetings.csv` text (`file` names it) and attaches each trial's meetings to
 /// `recovered`'s trials (every trial gets a list, empty when it had none). The meetings of a
 /// trial not in `recovered` are dropped and described when they are the file's last block
@@ -516,64 +614,48 @@ pub fn read_meetings(
     expect: Expect,
     recovered: &mut Recovered,
 ) -> Result<(), CsvError> {
-    if text.is_empty() {
-        return Err(CsvError::Empty);
-    }
-    let (complete, torn) = split_torn(text);
-    let mut found: BTreeMap<(String, u32), (u64, Vec<MeetingResult>)> = BTreeMap::new();
-    let mut last: Option<(String, u32)> = None;
-    for (line, r) in records(complete, MEETINGS_HEADER, 9)? {
-        let bad = |message: String| CsvError::Bad { line, message };
-        let f: Vec<&str> = r.iter().collect();
-        let trial: u32 = uint(f[1], "trial index").map_err(bad)?;
-        let c = expect.trial(f[0], trial).map_err(bad)?;
-        let robots = expect.experiment.conditions[c].robots;
-        let tick = ticks(f[2], "meeting time").map_err(bad)?;
-        let kind = match f[3] {
-            "robot" => MeetingKind::Robot,
-            "target" => MeetingKind::Target,
-            other => {
-                return Err(bad(format!(
-                    "`{other}` is not a meeting kind (`robot` or `target`)"
-                )));
+    let mut found = side_rows(
+        text,
+        file,
+        "meetings",
+        MEETING_COLUMNS,
+        expect,
+        recovered,
+        |f, c, trial, _| {
+            let robots = expect.experiment.conditions[c].robots;
+            let tick = ticks(f[2], "meeting time")?;
+            let kind = match f[3] {
+                "robot" => MeetingKind::Robot,
+                "target" => MeetingKind::Target,
+                other => {
+                    return Err(format!(
+                        "`{other}` is not a meeting kind (`robot` or `target`)"
+                    ));
+                }
+            };
+            let far_robot: u32 = uint(f[4], "robot id")?;
+            let near_robot: u32 = uint(f[5], "robot id")?;
+            for r in [far_robot, near_robot] {
+                if r >= robots {
+                    return Err(format!(
+                        "robot {r} is not in the swarm of `{}` ({robots} robots)",
+                        f[0]
+                    ));
+                }
             }
-        };
-        let far_robot: u32 = uint(f[4], "robot id").map_err(bad)?;
-        let near_robot: u32 = uint(f[5], "robot id").map_err(bad)?;
-        for r in [far_robot, near_robot] {
-            if r >= robots {
-                return Err(bad(format!(
-                    "robot {r} is not in the swarm of `{}` ({robots} robots)",
-                    f[0]
-                )));
+            let hop: u8 = uint(f[6], "hop-count")?;
+            let far_distance = distance(f[7])?;
+            let near_distance = distance(f[8])?;
+            if let Some(t) = trial
+                && tick > t.ticks
+            {
+                return Err(format!(
+                    "a meeting at {} s, after its trial's end at {} s",
+                    f[2],
+                    ticks_text(t.ticks)
+                ));
             }
-        }
-        let hop: u8 = uint(f[6], "hop-count").map_err(bad)?;
-        let far_distance = distance(f[7]).map_err(bad)?;
-        let near_distance = distance(f[8]).map_err(bad)?;
-        let key = (f[0].to_string(), trial);
-        if last.as_ref() != Some(&key)
-            && let Some((at, _)) = found.get(&key)
-        {
-            return Err(bad(format!(
-                "meetings of `{}` trial {trial} continue here after other trials' (they start at line {at})",
-                f[0]
-            )));
-        }
-        if let Some(t) = recovered.trials.get(&key)
-            && tick > t.ticks
-        {
-            return Err(bad(format!(
-                "a meeting at {} s, after its trial's end at {} s",
-                f[2],
-                ticks_text(t.ticks)
-            )));
-        }
-        found
-            .entry(key.clone())
-            .or_insert((line, Vec::new()))
-            .1
-            .push(MeetingResult {
+            Ok(MeetingResult {
                 tick,
                 far_robot,
                 near_robot,
@@ -581,32 +663,85 @@ pub fn read_meetings(
                 kind,
                 far_distance,
                 near_distance,
-            });
-        last = Some(key);
+            })
+        },
+    )?;
+    for (key, t) in recovered.trials.iter_mut() {
+        t.meetings = Some(found.remove(key).unwrap_or_default());
     }
-    for (key, (line, _)) in &found {
-        if !recovered.trials.contains_key(key) {
-            if last.as_ref() == Some(key) {
-                recovered.dropped.push(format!(
-                    "{file}: dropped the meetings of `{}` trial {} (from line {line}): the run was interrupted before the trial's rows of trials.csv were written",
-                    key.0, key.1
+    Ok(())
+}
+
+/// Reads `behaviour_time.csv` text (`file` names it) into the robots of `recovered`'s trials:
+/// each robot's rows in its graph's order, each behaviour once, within the trial's time.
+/// Rows of a trial not in `recovered` are dropped as [`read_meetings`] drops meetings.
+pub fn read_behaviours(
+    text: &str,
+    file: &str,
+    expect: Expect,
+    recovered: &mut Recovered,
+) -> Result<(), CsvError> {
+    let found = side_rows(
+        text,
+        file,
+        "behaviour times",
+        BEHAVIOUR_COLUMNS,
+        expect,
+        recovered,
+        |f, c, trial, line| {
+            let robots = expect.experiment.conditions[c].robots;
+            let robot: u32 = uint(f[2], "robot id")?;
+            if robot >= robots {
+                return Err(format!(
+                    "robot {robot} is not in the swarm of `{}` ({robots} robots)",
+                    f[0]
                 ));
-            } else {
+            }
+            let name = f[3];
+            if name.is_empty() || name.trim() != name {
+                return Err(format!("`{name}` is not a behaviour name"));
+            }
+            let t = ticks(f[4], "behaviour time")?;
+            if let Some(trial) = trial
+                && t > trial.ticks
+            {
+                return Err(format!(
+                    "{} s of `{name}`, more than the trial's {} s",
+                    f[4],
+                    ticks_text(trial.ticks)
+                ));
+            }
+            Ok((line, robot, name.to_string(), t))
+        },
+    )?;
+    for (key, rows) in found {
+        let Some(t) = recovered.trials.get_mut(&key) else {
+            continue;
+        };
+        let mut last_robot = 0;
+        for (line, robot, name, ticks) in rows {
+            if robot < last_robot {
                 return Err(CsvError::Bad {
-                    line: *line,
+                    line,
                     message: format!(
-                        "meetings of `{}` trial {}, a trial that trials.csv does not hold",
+                        "robot {robot} of `{}` trial {} follows robot {last_robot}: rows are in robot order",
                         key.0, key.1
                     ),
                 });
             }
+            last_robot = robot;
+            let r = &mut t.robots[robot as usize];
+            if r.behaviour_ticks.iter().any(|(b, _)| *b == name) {
+                return Err(CsvError::Bad {
+                    line,
+                    message: format!(
+                        "`{name}` appears twice for robot {robot} of `{}` trial {}",
+                        key.0, key.1
+                    ),
+                });
+            }
+            r.behaviour_ticks.push((name, ticks));
         }
-    }
-    if !torn.is_empty() {
-        recovered.dropped.push(torn_note(file, complete, torn));
-    }
-    for (key, t) in recovered.trials.iter_mut() {
-        t.meetings = Some(found.remove(key).map(|(_, m)| m).unwrap_or_default());
     }
     Ok(())
 }
@@ -634,7 +769,9 @@ pub fn name_diagnostics(exp: &Experiment) -> Vec<crate::diag::Diagnostic> {
 mod tests {
     use super::*;
     use crate::diag::FileId;
-    use crate::experiment::results::{canonical_csv, canonical_meetings_csv};
+    use crate::experiment::results::{
+        MEETINGS_HEADER, canonical_behaviours_csv, canonical_csv, canonical_meetings_csv,
+    };
     use crate::experiment::spec::parse_experiment;
 
     const EXP: &str = r#"Experiment(
@@ -702,8 +839,15 @@ mod tests {
         let text = canonical_csv(&order, &trials);
         assert!(text.contains("\n\"pri,\"\"or\"\"\",0,"), "{text}");
         let meetings = canonical_meetings_csv(&order, &trials);
+        let behaviours = canonical_behaviours_csv(&order, &trials);
+        assert!(
+            behaviours.starts_with("condition,trial,robot,behaviour,seconds\n\"pri,\"\"or\"\"\",0,0,walk,120.0\n"),
+            "{behaviours}"
+        );
         let mut back = read_trials(&text, "t", expect).unwrap();
+        assert!(!back.legacy);
         read_meetings(&meetings, "m", expect, &mut back).unwrap();
+        read_behaviours(&behaviours, "b", expect, &mut back).unwrap();
         assert!(back.dropped.is_empty());
         let want: BTreeMap<(String, u32), TrialResult> = trials
             .iter()

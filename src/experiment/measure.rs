@@ -96,11 +96,6 @@ pub enum Field<T: 'static> {
         get: fn(&T) -> bool,
         set: fn(&mut T, bool),
     },
-    /// Ticks per behaviour: `name=seconds` pairs separated by `;` (no number for statistics).
-    Behaviours {
-        get: fn(&T) -> &[(String, u64)],
-        set: fn(&mut T, Vec<(String, u64)>),
-    },
 }
 
 impl<T> Field<T> {
@@ -112,19 +107,11 @@ impl<T> Field<T> {
             Field::Count { get, .. } => get(x).to_string(),
             Field::Metres { get, .. } => format!("{:.3}", get(x)),
             Field::Flag { get, .. } => (get(x) as u8).to_string(),
-            Field::Behaviours { get, .. } => {
-                let parts: Vec<String> = get(x)
-                    .iter()
-                    .map(|(b, t)| format!("{b}={}", ticks_text(*t)))
-                    .collect();
-                parts.join(";")
-            }
         }
     }
 
     /// The value as a number for statistics, with whether it is censored (`censoring`
-    /// decides where an event that never happened enters), in a trial of `end` ticks; NaN
-    /// for behaviour times, which have no one number.
+    /// decides where an event that never happened enters), in a trial of `end` ticks.
     pub fn value(&self, x: &T, end: u64, censoring: Censoring) -> (f64, bool) {
         match self {
             Field::Event { get, .. } => match (get(x), censoring) {
@@ -136,7 +123,6 @@ impl<T> Field<T> {
             Field::Count { get, .. } => (f64::from(get(x)), false),
             Field::Metres { get, .. } => (get(x), false),
             Field::Flag { get, .. } => (f64::from(u8::from(get(x))), false),
-            Field::Behaviours { .. } => (f64::NAN, false),
         }
     }
 
@@ -159,11 +145,6 @@ impl<T> Field<T> {
             Field::Count { get, .. } => get(x).into(),
             Field::Metres { get, .. } => get(x).into(),
             Field::Flag { get, .. } => get(x).into(),
-            Field::Behaviours { get, .. } => get(x)
-                .iter()
-                .map(|(b, t)| (b.clone(), ticks_seconds(*t).into()))
-                .collect::<serde_json::Map<_, _>>()
-                .into(),
         }
     }
 }
@@ -204,6 +185,8 @@ pub struct Column {
     pub unit: &'static str,
     /// How the reader's messages name it (`room change count`).
     pub noun: &'static str,
+    /// What a value means, for the data dictionary (`datapackage.json`).
+    pub meaning: &'static str,
     pub scope: Scope,
     pub censoring: Censoring,
     /// The name experiments compare, correlate and plot it by, if they can.
@@ -212,12 +195,13 @@ pub struct Column {
     pub console: bool,
 }
 
-const fn key(name: &'static str, noun: &'static str, k: Key) -> Column {
+const fn key(name: &'static str, noun: &'static str, k: Key, meaning: &'static str) -> Column {
     Column {
         name,
         label: noun,
         unit: "",
         noun,
+        meaning,
         scope: Scope::Key(k),
         censoring: Censoring::Observed,
         measure: None,
@@ -227,16 +211,17 @@ const fn key(name: &'static str, noun: &'static str, k: Key) -> Column {
 
 /// Every column of `trials.csv`, in file order.
 pub static COLUMNS: &[Column] = &[
-    key("condition", "condition", Key::Condition),
-    key("trial", "trial index", Key::Trial),
-    key("seed", "seed", Key::Seed),
-    key("robot", "robot id", Key::Robot),
-    key("rank", "rank", Key::Rank),
+    key("condition", "condition", Key::Condition, "the condition's name, as the experiment file writes it"),
+    key("trial", "trial index", Key::Trial, "the trial's index within its condition, from 0"),
+    key("seed", "seed", Key::Seed, "the trial's seed: `x` and 16 hexadecimal digits, text so that every reader keeps all 64 bits; `fcmsim sim --seed` takes it as written"),
+    key("robot", "robot id", Key::Robot, "the robot's id within its swarm, from 0"),
+    key("rank", "rank", Key::Rank, "the robot's rank by search time in its trial, from 1 (robots that never found the target last, ties by robot id)"),
     Column {
         name: "search_time",
         label: "search time (s)",
         unit: "s",
         noun: "search time",
+        meaning: "seconds from the trial's start until the robot's ground sensor first read the target; empty if it never did (then `found` is 0)",
         scope: Scope::Robot(Field::Event {
             get: |r| r.search_ticks,
             set: |r, v| r.search_ticks = v,
@@ -250,6 +235,7 @@ pub static COLUMNS: &[Column] = &[
         label: "learning time (s)",
         unit: "s",
         noun: "learning time",
+        meaning: "seconds from the trial's start until the robot first held knowledge of the target's room; empty if it never did",
         scope: Scope::Robot(Field::Event {
             get: |r| r.learning_ticks,
             set: |r, v| r.learning_ticks = v,
@@ -258,12 +244,13 @@ pub static COLUMNS: &[Column] = &[
         measure: Some(Measure::LearningTime),
         console: true,
     },
-    key("found", "found flag", Key::Found),
+    key("found", "found flag", Key::Found, "1 if the robot found the target (then `search_time` is set), else 0"),
     Column {
         name: "trial_censored",
         label: "trial censored",
         unit: "",
         noun: "censored flag",
+        meaning: "1 if the trial reached its time cap before its stop rule held, else 0",
         scope: Scope::Trial(Field::Flag {
             get: |t| t.censored,
             set: |t, v| t.censored = v,
@@ -272,12 +259,13 @@ pub static COLUMNS: &[Column] = &[
         measure: None,
         console: false,
     },
-    key("trial_time", "trial time", Key::TrialTime),
+    key("trial_time", "trial time", Key::TrialTime, "seconds the trial ran, at most the condition's cap; the time events that never happened are censored at"),
     Column {
         name: "room_changes",
         label: "room changes",
         unit: "",
         noun: "room change count",
+        meaning: "times the robot entered another room (ground truth; stepping onto a gateway's paint and back does not count)",
         scope: Scope::Robot(Field::Count {
             get: |r| r.room_changes,
             set: |r, v| r.room_changes = v,
@@ -291,6 +279,7 @@ pub static COLUMNS: &[Column] = &[
         label: "distance (m)",
         unit: "m",
         noun: "distance",
+        meaning: "metres the robot travelled",
         scope: Scope::Robot(Field::Metres {
             get: |r| r.distance,
             set: |r, v| r.distance = v,
@@ -304,6 +293,7 @@ pub static COLUMNS: &[Column] = &[
         label: "most room changes within 100 s",
         unit: "",
         noun: "room change count within 100 s",
+        meaning: "the most room changes within any 100 s of the trial (many mean a robot shuttling across a gateway)",
         scope: Scope::Robot(Field::Count {
             get: |r| r.max_room_changes_100s,
             set: |r, v| r.max_room_changes_100s = v,
@@ -317,22 +307,10 @@ pub static COLUMNS: &[Column] = &[
         label: "longest stretch on a gateway (s)",
         unit: "s",
         noun: "time on a gateway",
+        meaning: "seconds of the robot's longest stretch on gateway paint",
         scope: Scope::Robot(Field::Ticks {
             get: |r| r.longest_gateway_ticks,
             set: |r, v| r.longest_gateway_ticks = v,
-        }),
-        censoring: Censoring::Observed,
-        measure: None,
-        console: false,
-    },
-    Column {
-        name: "behaviour_time",
-        label: "behaviour time (s)",
-        unit: "s",
-        noun: "behaviour time",
-        scope: Scope::Robot(Field::Behaviours {
-            get: |r| &r.behaviour_ticks,
-            set: |r, v| r.behaviour_ticks = v,
         }),
         censoring: Censoring::Observed,
         measure: None,
@@ -346,6 +324,230 @@ static HEADER: LazyLock<String> =
 /// The `trials.csv` header line (without newline): the columns' names.
 pub fn header() -> &'static str {
     HEADER.as_str()
+}
+
+/// The header of `trials.csv` as fcmsim wrote it before behaviour times had a file of their
+/// own (the committed runs of `experiments/results/`): the same columns and a last
+/// `behaviour_time` packing `name=seconds` pairs separated by `;`, with seeds in decimal.
+/// The reader still reads it ([`crate::experiment::csvio`]); `report` rewrites such a
+/// folder in the current format.
+pub const LEGACY_HEADER: &str = "condition,trial,seed,robot,rank,search_time,learning_time,found,trial_censored,trial_time,room_changes,distance,max_room_changes_100s,longest_on_gateway,behaviour_time";
+
+/// A column's type in the data dictionary (a Frictionless Table Schema type and its format).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Type {
+    Text,
+    /// A whole number, not negative.
+    Count,
+    /// Seconds with one decimal, or metres with three.
+    Number,
+    /// `0` or `1`.
+    Flag,
+    /// A seed as [`crate::experiment::runner::seed_text`] writes it.
+    Seed,
+}
+
+impl Type {
+    /// The Table Schema field (without name and description) of this type.
+    fn schema(self) -> serde_json::Value {
+        use serde_json::json;
+        match self {
+            Type::Text => json!({"type": "string"}),
+            Type::Count => json!({"type": "integer", "constraints": {"minimum": 0}}),
+            Type::Number => json!({"type": "number"}),
+            Type::Flag => {
+                json!({"type": "boolean", "trueValues": ["1"], "falseValues": ["0"]})
+            }
+            Type::Seed => json!({
+                "type": "string",
+                "constraints": {"pattern": "x[0-9a-f]{16}"}
+            }),
+        }
+    }
+}
+
+impl Column {
+    /// The column's type in the data dictionary.
+    pub fn kind(&self) -> Type {
+        match &self.scope {
+            Scope::Key(Key::Condition) => Type::Text,
+            Scope::Key(Key::Seed) => Type::Seed,
+            Scope::Key(Key::Found) => Type::Flag,
+            Scope::Key(Key::TrialTime) => Type::Number,
+            Scope::Key(Key::Trial | Key::Robot | Key::Rank) => Type::Count,
+            Scope::Trial(f) => f.kind(),
+            Scope::Robot(f) => f.kind(),
+        }
+    }
+}
+
+impl<T> Field<T> {
+    /// The field's type in the data dictionary.
+    pub fn kind(&self) -> Type {
+        match self {
+            Field::Event { .. } | Field::Ticks { .. } | Field::Metres { .. } => Type::Number,
+            Field::Count { .. } => Type::Count,
+            Field::Flag { .. } => Type::Flag,
+        }
+    }
+}
+
+/// A column of a file beside `trials.csv` (`behaviour_time.csv`, `meetings.csv`): its name,
+/// type, unit and meaning. The file's header is these names, in order.
+pub struct SideColumn {
+    pub name: &'static str,
+    pub kind: Type,
+    pub unit: &'static str,
+    pub meaning: &'static str,
+}
+
+const fn side(
+    name: &'static str,
+    kind: Type,
+    unit: &'static str,
+    meaning: &'static str,
+) -> SideColumn {
+    SideColumn {
+        name,
+        kind,
+        unit,
+        meaning,
+    }
+}
+
+/// The file of behaviour times: one row per robot and behaviour that drove its wheels.
+pub const BEHAVIOUR_FILE: &str = "behaviour_time.csv";
+
+/// The columns of [`BEHAVIOUR_FILE`], in file order.
+pub static BEHAVIOUR_COLUMNS: &[SideColumn] = &[
+    side("condition", Type::Text, "", "the condition's name, as in trials.csv"),
+    side("trial", Type::Count, "", "the trial's index within its condition, as in trials.csv"),
+    side("robot", Type::Count, "", "the robot's id within its swarm, as in trials.csv"),
+    side(
+        "behaviour",
+        Type::Text,
+        "",
+        "a behaviour of the robot's graph (`none`: ticks no behaviour drove the wheels); a behaviour that never drove them has no row (0 s)",
+    ),
+    side(
+        "seconds",
+        Type::Number,
+        "s",
+        "seconds the behaviour drove the robot's wheels in the trial; a robot's rows add up to its trial's time",
+    ),
+];
+
+/// The file of NEAR/FAR meetings (experiments whose controllers have a landmark node).
+pub const MEETINGS_FILE: &str = "meetings.csv";
+
+/// The columns of [`MEETINGS_FILE`], in file order.
+pub static MEETING_COLUMNS: &[SideColumn] = &[
+    side("condition", Type::Text, "", "the condition's name, as in trials.csv"),
+    side("trial", Type::Count, "", "the trial's index within its condition, as in trials.csv"),
+    side("time", Type::Number, "s", "seconds from the trial's start to the meeting's first tick"),
+    side(
+        "kind",
+        Type::Text,
+        "",
+        "`robot` (neither robot on the target: the dominance rule decides) or `target` (the NEAR robot is on the target)",
+    ),
+    side("far_robot", Type::Count, "", "the id of the robot with the far description"),
+    side("near_robot", Type::Count, "", "the id of the robot with the near description"),
+    side("hop", Type::Count, "", "the receiver's hop-count"),
+    side(
+        "far_distance",
+        Type::Number,
+        "m",
+        "metres from the FAR robot's centre to the target's centre (ground truth)",
+    ),
+    side(
+        "near_distance",
+        Type::Number,
+        "m",
+        "metres from the NEAR robot's centre to the target's centre (ground truth)",
+    ),
+];
+
+/// A side file's header line (without newline).
+pub fn side_header(columns: &[SideColumn]) -> String {
+    columns.iter().map(|c| c.name).collect::<Vec<_>>().join(",")
+}
+
+/// The data dictionary of a run folder (`datapackage.json`): a Frictionless Data Tabular Data
+/// Package listing each of `files` (file names of the folder) with its columns' types, units
+/// and meanings, all from the tables above, so it lists exactly the columns written.
+pub fn datapackage(experiment: &str, files: &[&str]) -> serde_json::Value {
+    use serde_json::json;
+    let field = |name: &str, kind: Type, unit: &str, meaning: &str| {
+        let mut f = kind.schema();
+        f["name"] = json!(name);
+        f["description"] = json!(meaning);
+        if !unit.is_empty() {
+            // NOTE: Table Schema has no unit property; `unit` is ours, as the spec allows.
+            f["unit"] = json!(unit);
+        }
+        f
+    };
+    let table = |file: &str, title: &str, fields: Vec<serde_json::Value>, key: &[&str]| {
+        json!({
+            "name": file.trim_end_matches(".csv").replace('_', "-"),
+            "path": file,
+            "title": title,
+            "profile": "tabular-data-resource",
+            "format": "csv",
+            "mediatype": "text/csv",
+            "encoding": "utf-8",
+            "schema": {
+                "fields": fields,
+                "missingValues": [""],
+                "primaryKey": key,
+            },
+        })
+    };
+    let sides = |cols: &[SideColumn]| {
+        cols.iter()
+            .map(|c| field(c.name, c.kind, c.unit, c.meaning))
+            .collect::<Vec<_>>()
+    };
+    let mut resources = Vec::new();
+    for &file in files {
+        resources.push(match file {
+            "trials.csv" => table(
+                file,
+                "one row per robot per finished trial",
+                COLUMNS
+                    .iter()
+                    .map(|c| field(c.name, c.kind(), c.unit, c.meaning))
+                    .collect(),
+                &["condition", "trial", "robot"],
+            ),
+            BEHAVIOUR_FILE => table(
+                file,
+                "seconds each behaviour drove each robot's wheels, one row per robot and behaviour",
+                sides(BEHAVIOUR_COLUMNS),
+                &["condition", "trial", "robot", "behaviour"],
+            ),
+            MEETINGS_FILE => table(
+                file,
+                "one row per NEAR/FAR meeting, in the order they happened",
+                sides(MEETING_COLUMNS),
+                &[],
+            ),
+            other => json!({"name": other.replace(['.', '_'], "-"), "path": other}),
+        });
+    }
+    let name: String = experiment
+        .to_lowercase()
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() || "-._".contains(c) { c } else { '-' })
+        .collect();
+    json!({
+        "profile": "tabular-data-package",
+        "name": name,
+        "title": experiment,
+        "description": "A run of fcmsim: trials.csv holds one row per robot per finished trial; the other tables share its condition, trial and robot columns. Seeds are text (x and 16 hexadecimal digits).",
+        "resources": resources,
+    })
 }
 
 /// The per-robot columns `fcmsim sim` prints, in order.
@@ -365,10 +567,16 @@ mod tests {
 
     #[test]
     fn the_header_is_the_one_runs_have_written() {
-        // NOTE: committed `trials.csv` files start with this line; changing it is a new format.
+        // NOTE: runs start `trials.csv` with this line; changing it is a new format, and the
+        // reader must keep reading the one before (as it reads LEGACY_HEADER's).
         assert_eq!(
             header(),
-            "condition,trial,seed,robot,rank,search_time,learning_time,found,trial_censored,trial_time,room_changes,distance,max_room_changes_100s,longest_on_gateway,behaviour_time"
+            "condition,trial,seed,robot,rank,search_time,learning_time,found,trial_censored,trial_time,room_changes,distance,max_room_changes_100s,longest_on_gateway"
+        );
+        assert_eq!(LEGACY_HEADER, format!("{},behaviour_time", header()));
+        assert_eq!(
+            side_header(MEETING_COLUMNS),
+            crate::experiment::results::MEETINGS_HEADER
         );
     }
 

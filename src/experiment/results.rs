@@ -115,7 +115,7 @@ impl TrialResult {
                 let text = match &c.scope {
                     Scope::Key(Key::Condition) => csvio::field(&self.condition).into_owned(),
                     Scope::Key(Key::Trial) => self.trial.to_string(),
-                    Scope::Key(Key::Seed) => self.seed.to_string(),
+                    Scope::Key(Key::Seed) => crate::experiment::runner::seed_text(self.seed),
                     Scope::Key(Key::Robot) => r.robot.to_string(),
                     Scope::Key(Key::Rank) => rank_of
                         .get(r.robot as usize)
@@ -160,6 +160,40 @@ impl TrialResult {
         }
         out
     }
+}
+
+impl TrialResult {
+    /// The trial's rows of `behaviour_time.csv` (robot by robot, each robot's behaviours in
+    /// its graph's order), each ending in a newline.
+    pub fn behaviours_csv(&self) -> String {
+        let mut out = String::new();
+        let mut robots: Vec<&RobotResult> = self.robots.iter().collect();
+        robots.sort_by_key(|r| r.robot);
+        for r in robots {
+            for (b, t) in &r.behaviour_ticks {
+                out.push_str(&format!(
+                    "{},{},{},{},{}\n",
+                    csvio::field(&self.condition),
+                    self.trial,
+                    r.robot,
+                    csvio::field(b),
+                    ticks_text(*t)
+                ));
+            }
+        }
+        out
+    }
+}
+
+/// The canonical `behaviour_time.csv` text, in the order of [`canonical_csv`].
+pub fn canonical_behaviours_csv<'a>(
+    order: &[String],
+    trials: impl IntoIterator<Item = &'a TrialResult>,
+) -> String {
+    let header = crate::experiment::measure::side_header(
+        crate::experiment::measure::BEHAVIOUR_COLUMNS,
+    );
+    canonical(&header, order, trials, TrialResult::behaviours_csv)
 }
 
 /// The canonical `meetings.csv` text, in the order of [`canonical_csv`].

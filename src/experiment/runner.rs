@@ -23,6 +23,37 @@ pub fn trial_seed(experiment_seed: u64, condition: &str, trial: u32) -> u64 {
     crate::rng::derive_seed(experiment_seed, &[fnv(condition), trial as u64])
 }
 
+/// A seed as `trials.csv` writes it: `x` and 16 lowercase hexadecimal digits
+/// (`x38295e2ae3b72b0a`). Text in every reader: a 64-bit seed written in decimal is read as a
+/// double by R's `read.csv` (and by spreadsheets), which rounds most seeds (those at or above
+/// 2^53) to another seed; `0x...` is read as a number by R too.
+pub fn seed_text(seed: u64) -> String {
+    format!("x{seed:016x}")
+}
+
+/// A seed as a user or a file gives it back: in decimal (`4046869278471170826`), as
+/// `trials.csv` writes it (`x38295e2ae3b72b0a`), or as `0x` and hexadecimal digits.
+pub fn parse_seed(s: &str) -> Result<u64, String> {
+    let t = s.trim();
+    let hex = t
+        .strip_prefix("0x")
+        .or_else(|| t.strip_prefix("0X"))
+        .or_else(|| t.strip_prefix('x'));
+    let parsed = match hex {
+        Some(h) if !h.is_empty() && h.len() <= 16 && h.bytes().all(|b| b.is_ascii_hexdigit()) => {
+            u64::from_str_radix(h, 16).ok()
+        }
+        Some(_) => None,
+        None if !t.is_empty() && t.bytes().all(|b| b.is_ascii_digit()) => t.parse().ok(),
+        None => None,
+    };
+    parsed.ok_or_else(|| {
+        format!(
+            "`{s}` is not a seed: write it in decimal (a whole number from 0 to 18446744073709551615) or as trials.csv does (`x` and up to 16 hexadecimal digits, such as x38295e2ae3b72b0a)"
+        )
+    })
+}
+
 /// A shard `k` of `n` (1-based `k`), as `--shard K/N` gives it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Shard {
@@ -128,6 +159,20 @@ pub fn run_parallel<R: Send>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn seeds_read_back_in_every_form_they_are_written() {
+        let seed = 4046869278471170826u64;
+        assert_eq!(seed_text(seed), "x38295e2ae3b72b0a");
+        assert_eq!(seed_text(1), "x0000000000000001");
+        for s in ["x38295e2ae3b72b0a", "0x38295E2AE3B72B0A", "4046869278471170826"] {
+            assert_eq!(parse_seed(s), Ok(seed), "{s}");
+        }
+        assert_eq!(parse_seed(&seed_text(u64::MAX)), Ok(u64::MAX));
+        for bad in ["", "x", "-1", "1e5", "x1g", "18446744073709551616", "x00000000000000001"] {
+            assert!(parse_seed(bad).is_err(), "{bad}");
+        }
+    }
 
     #[test]
     fn shard_parse() {

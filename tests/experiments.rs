@@ -173,6 +173,26 @@ fn finished_trials(csv: &str) -> BTreeSet<(String, String)> {
         .collect()
 }
 
+/// `base`'s `behaviour_time.csv` cut to the trials finished in `trials_csv`, as a run
+/// interrupted there leaves it.
+fn behaviours_for(base: &Path, trials_csv: &str) -> String {
+    let kept = finished_trials(trials_csv);
+    let text = std::fs::read_to_string(base.join("behaviour_time.csv")).unwrap();
+    let mut lines = text.split_inclusive('\n');
+    let mut out = lines.next().unwrap_or("").to_string();
+    for l in lines {
+        let mut f = l.split(',');
+        let key = (
+            f.next().unwrap_or("").to_string(),
+            f.next().unwrap_or("").to_string(),
+        );
+        if kept.contains(&key) {
+            out.push_str(l);
+        }
+    }
+    out
+}
+
 // ---------------------------------------------------------------------------------------------
 // Experiment files
 
@@ -708,6 +728,11 @@ fn resume_drops_torn_rows_and_partial_trials() {
             std::fs::copy(baseline().join(f), dir.join(f)).unwrap();
         }
         std::fs::write(dir.join("trials.csv"), &text).unwrap();
+        std::fs::write(
+            dir.join("behaviour_time.csv"),
+            behaviours_for(baseline(), &text),
+        )
+        .unwrap();
         let kept = finished_trials(&text).len();
         let out = ok(&[
             "run",
@@ -811,7 +836,7 @@ fn report_rebuilds_identical_files() {
     let dir = scratch("report");
     for (name, bytes) in files_of(baseline()) {
         // Keep only what the run stores before its report.
-        if ["experiment.ron", "run.json", "trials.csv"].contains(&name.as_str()) {
+        if ["experiment.ron", "run.json", "trials.csv", "behaviour_time.csv"].contains(&name.as_str()) {
             std::fs::write(dir.join(name), bytes).unwrap();
         }
     }
@@ -1086,6 +1111,11 @@ fn meetings_are_deterministic_across_jobs_shards_and_resume() {
         std::fs::copy(base.join(f), cut.join(f)).unwrap();
     }
     std::fs::write(cut.join("trials.csv"), t_lines[..ti].concat()).unwrap();
+    std::fs::write(
+        cut.join("behaviour_time.csv"),
+        behaviours_for(&base, &t_lines[..ti].concat()),
+    )
+    .unwrap();
     let torn = m_lines[..=m_end].concat();
     std::fs::write(cut.join("meetings.csv"), &torn[..torn.len() - 4]).unwrap();
     assert!(mi <= m_end);

@@ -343,10 +343,10 @@ fn merge_refuses_missing_trials_and_takes_duplicated_shards() {
     }
     let csv = std::fs::read_to_string(forged.join("trials.csv")).unwrap();
     let mut lines: Vec<String> = csv.lines().map(str::to_string).collect();
-    // The distance of the first row changed: the fourth field from the end (the condition's
+    // The distance of the first row changed: the third field from the end (the condition's
     // name holds a quoted comma, so fields are counted from the right).
     let mut fields: Vec<&str> = lines[1].rsplitn(5, ',').collect();
-    fields[3] = "0.123";
+    fields[2] = "0.123";
     fields.reverse();
     lines[1] = fields.join(",");
     std::fs::write(forged.join("trials.csv"), lines.join("\n") + "\n").unwrap();
@@ -466,8 +466,14 @@ fn every_corruption_is_refused_with_its_line() {
         ),
         (
             "wrong seed",
+            field(2, 2, "x0000000000003039"),
+            "line 3: seed x0000000000003039 is not the seed of `near, \"crowded\"` trial 0"
+                .to_string(),
+        ),
+        (
+            "seed in decimal",
             field(2, 2, "12345"),
-            "line 3: seed 12345 is not the seed of `near, \"crowded\"` trial 0".to_string(),
+            "line 3: `12345` is not a seed as fcmsim writes it".to_string(),
         ),
         (
             "robot beyond the swarm",
@@ -532,7 +538,7 @@ fn every_corruption_is_refused_with_its_line() {
         (
             "too few fields",
             csv.replacen(",8.", ";8.", 1),
-            "expected 15 fields, found 14".to_string(),
+            "expected 14 fields, found 13".to_string(),
         ),
         (
             "incomplete trial inside",
@@ -543,6 +549,15 @@ fn every_corruption_is_refused_with_its_line() {
     for (name, text, needle) in cases {
         let dir = copy_of_baseline(&format!("corrupt-{}", name.replace(' ', "-")));
         std::fs::write(dir.join("trials.csv"), &text).unwrap();
+        if name == "header only" {
+            // Behaviour times of trials that trials.csv lacks are refused too (but for the
+            // last trial's, which an interrupted append leaves): this folder lost both.
+            std::fs::write(
+                dir.join("behaviour_time.csv"),
+                "condition,trial,robot,behaviour,seconds\n",
+            )
+            .unwrap();
+        }
         let out = fcmsim(&["report", &p(&dir)]);
         assert_ne!(out.status.code(), Some(0), "{name}: {}", describe(&out));
         assert!(

@@ -107,6 +107,17 @@ fn four_rooms_600s_matches_stored_digest() {
 /// platform; update it deliberately, when results are meant to change.
 const STORED_DIGEST: (u64, u64) = (0x4398_2040_ecc5_a942, 2208);
 
+/// A change of the stored digests is a new simulation version: `run --resume` and `merge`
+/// tell builds apart by it (`fcmsim::experiment::provenance::SIMULATION`).
+#[test]
+fn the_simulation_version_names_the_stored_digests() {
+    assert_eq!(
+        fcmsim::experiment::provenance::SIMULATION,
+        format!("{:016x}-{:016x}", STORED_DIGEST.0, STORED_SWARM_DIGEST.0),
+        "update SIMULATION in src/experiment/provenance.rs with the new digests"
+    );
+}
+
 /// The whole pipeline on a swarm that talks: the shipped `room_sharing` controller (prior
 /// knowledge, room estimates broadcast every tick and adopted), ten robots in the four-room
 /// world, IR noise 0.05, for 300 s. Hashes every robot's final pose, odometry, belief and

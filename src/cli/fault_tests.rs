@@ -81,7 +81,8 @@ fn baseline() -> &'static (PathBuf, Files, [usize; 3]) {
     })
 }
 
-/// Appends of one trial of the fixture: its behaviour times, then its rows (no meetings).
+/// Appends of one trial of the fixture: its behaviour times, then its rows (nobody meets, and
+/// an empty append makes no write).
 const APPENDS_PER_TRIAL: usize = 2;
 
 /// Every fault at every occurrence of `op`, each followed by a resume.

@@ -50,6 +50,11 @@ pub struct RunArgs {
     /// Continue an interrupted run in --out: run only the trials missing from its trials.csv.
     #[arg(long)]
     resume: bool,
+    /// With --resume: continue a run made by another fcmsim build even when it records another
+    /// simulation version (or none), so that its trials and this build's could differ. Recorded
+    /// in run.json and the report.
+    #[arg(long, requires = "resume")]
+    allow_other_build: bool,
     /// Print no progress.
     #[arg(long, short)]
     quiet: bool,
@@ -66,6 +71,125 @@ struct RunInfo {
     /// `None` in a `run.json` of an fcmsim from before provenance was recorded.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     provenance: Option<Provenance>,
+    /// The simulation version of the build that made the trials
+    /// ([`crate::experiment::provenance::SIMULATION`]); `None` before it was recorded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    simulation: Option<String>,
+    /// A digest of each data file's bytes as fcmsim wrote them, updated after every appended
+    /// trial, on resume and by `report`: `report` and `merge` warn when a file no longer
+    /// matches (a hand edit). `None` before it was recorded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    rows: Option<BTreeMap<String, RowsDigest>>,
+    /// Each time a resume was let past a refusal (`--allow-other-build`), what it overrode.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    overridden: Vec<String>,
+}
+
+/// The SHA-256 of a data file's first `bytes` bytes: what fcmsim had written when it last
+/// recorded it (an interrupted run may have appended a trial since; those rows are not
+/// covered).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+struct RowsDigest {
+    bytes: u64,
+    sha256: String,
+}
+
+/// The data files a digest covers.
+const DIGESTED: [&str; 3] = ["trials.csv", BEHAVIOURS, MEETINGS];
+
+/// The digests of `dir`'s data files as they are now.
+fn digests_of(dir: &Path) -> BTreeMap<String, RowsDigest> {
+    DIGESTED
+        .iter()
+        .filter_map(|name| {
+            let bytes = std::fs::read(dir.join(name)).ok()?;
+            Some((
+                name.to_string(),
+                RowsDigest {
+                    bytes: bytes.len() as u64,
+                    sha256: crate::experiment::provenance::sha256_hex(&bytes),
+                },
+            ))
+        })
+        .collect()
+}
+
+/// Warnings, one per data file of `dir` that no longer holds the rows `info` recorded (or a
+/// note that nothing was recorded); empty when every file matches.
+fn digest_warnings(dir: &Path, info: &RunInfo) -> Vec<String> {
+    let Some(rows) = &info.rows else {
+        return vec![format!(
+            "note: {} records no digest of its rows (an fcmsim from before digests were kept wrote it): a hand edit of its data cannot be told",
+            files::display(&dir.join("run.json"))
+        )];
+    };
+    let mut out = Vec::new();
+    for (name, d) in rows {
+        let path = dir.join(name);
+        let bytes = std::fs::read(&path).unwrap_or_default();
+        let covered = bytes.get(..d.bytes as usize);
+        let same = covered
+            .is_some_and(|b| crate::experiment::provenance::sha256_hex(b) == d.sha256);
+        if !same {
+            out.push(format!(
+                "warning: {} is not what fcmsim wrote: its rows differ from the digest in {} (changed by hand, or by another program?); what follows is made from the file as it is now",
+                files::display(&path),
+                files::display(&dir.join("run.json"))
+            ));
+        }
+    }
+    out
+}
+
+/// The digests of the data files of a run in progress, kept up to date as trials are
+/// appended, so that `run.json` can be rewritten after each.
+struct Digests {
+    files: Vec<(String, u64, sha2::Sha256)>,
+}
+
+impl Digests {
+    /// The digests of `dir`'s data files as written so far.
+    fn start(dir: &Path) -> Digests {
+        use sha2::Digest;
+        let files = DIGESTED
+            .iter()
+            .filter_map(|name| {
+                let bytes = std::fs::read(dir.join(name)).ok()?;
+                let mut h = sha2::Sha256::new();
+                h.update(&bytes);
+                Some((name.to_string(), bytes.len() as u64, h))
+            })
+            .collect();
+        Digests { files }
+    }
+    fn append(&mut self, name: &str, bytes: &[u8]) {
+        use sha2::Digest;
+        if let Some((_, len, h)) = self.files.iter_mut().find(|(n, _, _)| n == name) {
+            h.update(bytes);
+            *len += bytes.len() as u64;
+        }
+    }
+    fn rows(&self) -> BTreeMap<String, RowsDigest> {
+        use sha2::Digest;
+        self.files
+            .iter()
+            .map(|(n, len, h)| {
+                let d = h.clone().finalize();
+                (
+                    n.clone(),
+                    RowsDigest {
+                        bytes: *len,
+                        sha256: d.iter().map(|b| format!("{b:02x}")).collect(),
+                    },
+                )
+            })
+            .collect()
+    }
+}
+
+/// `run.json`'s text.
+fn run_json(info: &RunInfo) -> String {
+    serde_json::to_string_pretty(info).unwrap_or_default() + "\n"
 }
 
 impl RunInfo {
@@ -232,6 +356,12 @@ fn provenance_markdown(info: &RunInfo, held: usize, expected: usize) -> String {
         out.push_str(&format!("| `{}` | `{}` |\n", s.path, s.sha256));
     }
     out.push_str(&format!("| simulator parameters | `{}` |\n", p.sim_params));
+    if let Some(sim) = &info.simulation {
+        out.push_str(&format!("\nSimulation version `{sim}`.\n"));
+    }
+    for o in &info.overridden {
+        out.push_str(&format!("\nResumed past a refusal: {o}.\n"));
+    }
     out
 }
 
@@ -244,6 +374,7 @@ fn finish(
     info: &RunInfo,
     trials: &BTreeMap<(String, u32), TrialResult>,
     expected: usize,
+    record: bool,
 ) -> Result<(), Failure> {
     let write = |name: &str, text: &str| {
         let path = dir.join(name);
@@ -274,6 +405,13 @@ fn finish(
     write("report.md", &markdown)?;
     for (name, _, svg) in &report.plots {
         write(name, svg)?;
+    }
+    // The data files are as fcmsim wrote them: record it (unless the caller found them
+    // changed, so that the warning stays until the run is made again).
+    if record {
+        let mut info = info.clone();
+        info.rows = Some(digests_of(dir));
+        write("run.json", &run_json(&info))?;
     }
     Ok(())
 }
@@ -356,6 +494,9 @@ impl RunArgs {
             trials: self.trials.unwrap_or(exp.trials),
             shard: self.shard.clone(),
             provenance: Some(provenance_of(&self.experiment, &load)),
+            simulation: Some(crate::experiment::provenance::SIMULATION.into()),
+            rows: None,
+            overridden: Vec::new(),
         };
         apply_run_info(&mut exp, &info);
         let dir = self
@@ -363,7 +504,7 @@ impl RunArgs {
             .clone()
             .unwrap_or_else(|| PathBuf::from("out").join(&exp.name));
         locked(&dir, || {
-            self.run_locked(disk, &dir, &load, &exp, &info, shard)
+            self.run_locked(disk, &dir, &load, &exp, info, shard)
         })
     }
 
@@ -373,7 +514,7 @@ impl RunArgs {
         dir: &Path,
         load: &ExperimentLoad,
         exp: &Experiment,
-        info: &RunInfo,
+        mut info: RunInfo,
         shard: Option<Shard>,
     ) -> CmdResult {
         // Never overwrite finished trials: a second run into the same folder must resume.
@@ -411,20 +552,24 @@ impl RunArgs {
                     info.shard
                 )));
             }
-            refuse_other_provenance(
+            let overridden = refuse_other_provenance(
                 "--resume",
                 &stored,
-                before.provenance.as_ref(),
-                info.provenance.as_ref(),
+                (before.provenance.as_ref(), before.simulation.as_deref()),
+                (info.provenance.as_ref(), info.simulation.as_deref()),
+                self.allow_other_build,
             )?;
+            for w in digest_warnings(dir, &before) {
+                eprintln!("--resume: {w}");
+            }
+            info.overridden = before.overridden.clone();
+            info.overridden.extend(overridden);
         }
+        let info = &info;
         let write =
             |path: &Path, text: &str| disk.write(path, text).map_err(|e| io_failure(path, e));
         write(&dir.join("experiment.ron"), &load.text)?;
-        write(
-            &stored,
-            &(serde_json::to_string_pretty(info).unwrap_or_default() + "\n"),
-        )?;
+        write(&stored, &run_json(info))?;
 
         let done = read_trials(dir, exp, shard)?;
         for d in &done.dropped {
@@ -473,7 +618,14 @@ impl RunArgs {
             &results::canonical_csv(&order(exp), done.trials.values()),
         )?;
         let trials_file = append(&csv)?;
-        let sink = Mutex::new((trials_file, meetings_file, behaviours_file));
+        // The digest of the rows, in run.json: of the files as rewritten, then after each trial.
+        let digests = Digests::start(dir);
+        let with_rows = |digests: &Digests| RunInfo {
+            rows: Some(digests.rows()),
+            ..info.clone()
+        };
+        write(&stored, &run_json(&with_rows(&digests)))?;
+        let sink = Mutex::new((trials_file, meetings_file, behaviours_file, digests));
         let errors: Mutex<Vec<String>> = Mutex::new(Vec::new());
         // The first write error stops the run: no trial after it is simulated or written.
         let write_error: Mutex<Option<String>> = Mutex::new(None);
@@ -504,13 +656,20 @@ impl RunArgs {
                         if stopped.load(Ordering::Relaxed) {
                             return;
                         }
-                        let (trials_file, meetings_file, behaviours_file) = &mut *files;
+                        let (trials_file, meetings_file, behaviours_file, digests) = &mut *files;
                         let written = append_trial(
                             &t,
                             trials_file,
                             behaviours_file,
                             meetings_file.as_mut(),
-                        );
+                        )
+                        .and_then(|texts| {
+                            for (name, text) in [BEHAVIOURS, MEETINGS, "trials.csv"].iter().zip(&texts) {
+                                digests.append(name, text.as_bytes());
+                            }
+                            disk.write(&stored, &run_json(&with_rows(digests)))
+                                .map_err(|e| format!("cannot write {}: {e}", files::display(&stored)))
+                        });
                         if let Err(e) = written {
                             stopped.store(true, Ordering::Relaxed);
                             *write_error.lock().unwrap_or_else(|e| e.into_inner()) = Some(e);
@@ -545,7 +704,7 @@ impl RunArgs {
         let all = read_trials(dir, exp, shard)?;
         print_dropped(&all);
         let expected = expected_trials(exp, shard).len();
-        finish(disk, dir, exp, info, &all.trials, expected)?;
+        finish(disk, dir, exp, info, &all.trials, expected, true)?;
         if !self.quiet {
             eprintln!(
                 "{}: {} trials in {:.1} s with {} job{} -> {}",
@@ -562,61 +721,91 @@ impl RunArgs {
 }
 
 /// Appends one trial: its behaviour times, its meetings, then its rows; if a later append
-/// fails, the earlier ones are cut back too, so every file ends at the same trial.
+/// fails, the earlier ones are cut back too, so every file ends at the same trial. Returns
+/// what it appended to each (behaviour times, meetings, rows).
 fn append_trial(
     t: &TrialResult,
     trials: &mut Appender,
     behaviours: &mut Appender,
     meetings: Option<&mut Appender>,
-) -> Result<(), String> {
-    let rows = t.to_csv();
+) -> Result<[String; 3], String> {
+    let texts = [t.behaviours_csv(), t.meetings_csv(), t.to_csv()];
+    let rows = &texts[2];
     let b_before = behaviours.len();
-    behaviours.append(t.behaviours_csv().as_bytes())?;
+    behaviours.append(texts[0].as_bytes())?;
     let cut_behaviours = |b: &mut Appender| {
         let _ = b.truncate(b_before);
     };
     match meetings {
         Some(m) => {
             let before = m.len();
-            m.append(t.meetings_csv().as_bytes())
+            m.append(texts[1].as_bytes())
                 .inspect_err(|_| cut_behaviours(behaviours))?;
             trials.append(rows.as_bytes()).inspect_err(|_| {
                 let _ = m.truncate(before);
                 cut_behaviours(behaviours);
-            })
+            })?;
         }
         None => trials
             .append(rows.as_bytes())
-            .inspect_err(|_| cut_behaviours(behaviours)),
+            .inspect_err(|_| cut_behaviours(behaviours))?,
     }
+    Ok(texts)
 }
 
 /// Refuses when `now` is not the provenance `before` (stored in `stored`) recorded, naming
-/// every difference.
+/// every difference; but another build (version or commit) of the same simulation version
+/// ([`crate::experiment::provenance::SIMULATION`]) with the same sources makes the same
+/// trials and passes, and `allow` lets any other build pass. Returns what `allow` let past,
+/// to be recorded.
 fn refuse_other_provenance(
     what: &str,
     stored: &Path,
-    before: Option<&Provenance>,
-    now: Option<&Provenance>,
-) -> Result<(), Failure> {
-    let (Some(before), Some(now)) = (before, now) else {
+    before: (Option<&Provenance>, Option<&str>),
+    now: (Option<&Provenance>, Option<&str>),
+    allow: bool,
+) -> Result<Vec<String>, Failure> {
+    let ((Some(before), sim_before), (Some(now), sim_now)) = (before, now) else {
         return Err(Failure::usage(format!(
             "{what}: {} records no provenance (it was written by an older fcmsim), so its trials cannot be checked against these sources\n  help: run again into a new --out",
             files::display(stored)
         )));
     };
-    let diffs = before.differences(now);
-    if diffs.is_empty() {
-        return Ok(());
+    let build_only = Provenance {
+        fcmsim: now.fcmsim.clone(),
+        commit: now.commit.clone(),
+        ..before.clone()
+    };
+    let diffs = build_only.differences(now);
+    if !diffs.is_empty() {
+        return Err(Failure::usage(format!(
+            "{what}: the trials in {} were made from other sources:\n{}\n  help: trials of different sources cannot be mixed; restore them, or run again into a new --out",
+            files::display(stored.parent().unwrap_or(Path::new(""))),
+            diffs
+                .iter()
+                .map(|d| format!("  - {d}"))
+                .collect::<Vec<_>>()
+                .join("\n")
+        )));
+    }
+    let other_build = before.differences(now);
+    if other_build.is_empty() || (sim_before.is_some() && sim_before == sim_now) {
+        return Ok(Vec::new());
+    }
+    let why = format!(
+        "{}, and it records {} while this build's is {}",
+        other_build.join("; "),
+        sim_before.map_or("no simulation version".to_string(), |s| format!("simulation version {s}")),
+        sim_now.unwrap_or("unknown")
+    );
+    if allow {
+        return Ok(vec![format!(
+            "{what} with --allow-other-build: {why}"
+        )]);
     }
     Err(Failure::usage(format!(
-        "{what}: the trials in {} were made from other sources or by another fcmsim:\n{}\n  help: trials of different sources cannot be mixed; restore them, or run again into a new --out",
-        files::display(stored.parent().unwrap_or(Path::new(""))),
-        diffs
-            .iter()
-            .map(|d| format!("  - {d}"))
-            .collect::<Vec<_>>()
-            .join("\n")
+        "{what}: the trials in {} may differ from this build's: {why}\n  help: run again into a new --out; or, if the simulation is known to be unchanged, add --allow-other-build (recorded in run.json)",
+        files::display(stored.parent().unwrap_or(Path::new("")))
     )))
 }
 
@@ -746,6 +935,17 @@ impl ReportArgs {
             let shard = info.shard()?;
             let found = read_trials(&self.dir, &exp, shard)?;
             print_dropped(&found);
+            let warnings = digest_warnings(&self.dir, &info);
+            for w in &warnings {
+                eprintln!("{w}");
+            }
+            if found.legacy {
+                eprintln!(
+                    "note: {} is in the format before behaviour_time.csv (behaviour times in one column, seeds in decimal); the report rewrites it in the current one",
+                    files::display(&self.dir.join("trials.csv"))
+                );
+            }
+            let changed = warnings.iter().any(|w| w.starts_with("warning"));
             let expected = expected_trials(&exp, shard);
             if found.trials.len() < expected.len() && !self.allow_partial {
                 return Err(missing_failure(
@@ -756,7 +956,15 @@ impl ReportArgs {
                     "finish the run with `fcmsim run EXPERIMENT --resume --out DIR`, or pass --allow-partial for a report of the trials there".into(),
                 ));
             }
-            finish(disk, &self.dir, &exp, &info, &found.trials, expected.len())?;
+            finish(
+                disk,
+                &self.dir,
+                &exp,
+                &info,
+                &found.trials,
+                expected.len(),
+                !changed,
+            )?;
             eprintln!(
                 "{}: report of {} of {} trials -> {}",
                 exp.name,
@@ -814,11 +1022,8 @@ impl MergeArgs {
                 disk.write(&path, text).map_err(|e| io_failure(&path, e))
             };
             write("experiment.ron", &text)?;
-            write(
-                "run.json",
-                &(serde_json::to_string_pretty(&info).unwrap_or_default() + "\n"),
-            )?;
-            finish(disk, &self.out, &exp, &info, &merged, expected)?;
+            write("run.json", &run_json(&info))?;
+            finish(disk, &self.out, &exp, &info, &merged, expected, true)?;
             eprintln!(
                 "{}: merged {} of {} trials from {} folder{} -> {}",
                 exp.name,
@@ -862,11 +1067,15 @@ impl MergeArgs {
                 refuse_other_provenance(
                     &format!("merge of {}", files::display(&self.dirs[0])),
                     &dir.join("run.json"),
-                    i0.provenance.as_ref(),
-                    info.provenance.as_ref(),
+                    (i0.provenance.as_ref(), i0.simulation.as_deref()),
+                    (info.provenance.as_ref(), info.simulation.as_deref()),
+                    false,
                 )?;
             } else if info.provenance.is_none() {
-                refuse_other_provenance("merge", &dir.join("run.json"), None, None)?;
+                refuse_other_provenance("merge", &dir.join("run.json"), (None, None), (None, None), false)?;
+            }
+            for w in digest_warnings(dir, &info) {
+                eprintln!("{w}");
             }
             let found = read_trials(dir, &exp, info.shard()?)?;
             print_dropped(&found);
@@ -911,6 +1120,7 @@ impl MergeArgs {
             ));
         }
         info.shard = None;
+        info.rows = None;
         Ok((exp, text, info, merged, expected.len()))
     }
 }

@@ -38,6 +38,13 @@ pub struct Provenance {
     pub sim_params: String,
 }
 
+/// The version of the simulation's results: the two determinism digests that
+/// `tests/sim_determinism.rs` pins (a fixed 20-robot trial of the simulator, and a ten-robot
+/// trial of the whole pipeline). A test fails unless this names the digests stored there, so
+/// a change of the results changes it. `run --resume` and `merge` accept trials of another
+/// build when it is the same: builds that agree on it make the same trials.
+pub const SIMULATION: &str = "43982040ecc5a942-ee904065afcb6b55";
+
 /// Lowercase hex SHA-256 of `bytes`.
 pub fn sha256_hex(bytes: &[u8]) -> String {
     let digest = Sha256::digest(bytes);

@@ -244,8 +244,16 @@ mod tests {
             "{skipped:?}"
         );
         assert_eq!(skipped.len(), 2, "{skipped:?}");
-        assert!(skipped.iter().any(|s| s.contains("a/loop: a symbolic link (to ..)")));
-        assert!(skipped.iter().any(|s| s.contains("a/link.fcm: a symbolic link")));
+        assert!(
+            skipped
+                .iter()
+                .any(|s| s.contains("a/loop: a symbolic link (to ..)"))
+        );
+        assert!(
+            skipped
+                .iter()
+                .any(|s| s.contains("a/link.fcm: a symbolic link"))
+        );
         // A link named on the command line is followed.
         let (named, _) = collect_quietly(&[dir.join("a/link.fcm")]).unwrap();
         assert_eq!(named, [dir.join("a/link.fcm")]);

@@ -128,8 +128,8 @@ fn digest_warnings(dir: &Path, info: &RunInfo) -> Vec<String> {
         let path = dir.join(name);
         let bytes = std::fs::read(&path).unwrap_or_default();
         let covered = bytes.get(..d.bytes as usize);
-        let same = covered
-            .is_some_and(|b| crate::experiment::provenance::sha256_hex(b) == d.sha256);
+        let same =
+            covered.is_some_and(|b| crate::experiment::provenance::sha256_hex(b) == d.sha256);
         if !same {
             out.push(format!(
                 "warning: {} is not what fcmsim wrote: its rows differ from the digest in {} (changed by hand, or by another program?); what follows is made from the file as it is now",
@@ -657,19 +657,20 @@ impl RunArgs {
                             return;
                         }
                         let (trials_file, meetings_file, behaviours_file, digests) = &mut *files;
-                        let written = append_trial(
-                            &t,
-                            trials_file,
-                            behaviours_file,
-                            meetings_file.as_mut(),
-                        )
-                        .and_then(|texts| {
-                            for (name, text) in [BEHAVIOURS, MEETINGS, "trials.csv"].iter().zip(&texts) {
-                                digests.append(name, text.as_bytes());
-                            }
-                            disk.write(&stored, &run_json(&with_rows(digests)))
-                                .map_err(|e| format!("cannot write {}: {e}", files::display(&stored)))
-                        });
+                        let written =
+                            append_trial(&t, trials_file, behaviours_file, meetings_file.as_mut())
+                                .and_then(|texts| {
+                                    for (name, text) in
+                                        [BEHAVIOURS, MEETINGS, "trials.csv"].iter().zip(&texts)
+                                    {
+                                        digests.append(name, text.as_bytes());
+                                    }
+                                    disk.write(&stored, &run_json(&with_rows(digests))).map_err(
+                                        |e| {
+                                            format!("cannot write {}: {e}", files::display(&stored))
+                                        },
+                                    )
+                                });
                         if let Err(e) = written {
                             stopped.store(true, Ordering::Relaxed);
                             *write_error.lock().unwrap_or_else(|e| e.into_inner()) = Some(e);
@@ -795,13 +796,13 @@ fn refuse_other_provenance(
     let why = format!(
         "{}, and it records {} while this build's is {}",
         other_build.join("; "),
-        sim_before.map_or("no simulation version".to_string(), |s| format!("simulation version {s}")),
+        sim_before.map_or("no simulation version".to_string(), |s| format!(
+            "simulation version {s}"
+        )),
         sim_now.unwrap_or("unknown")
     );
     if allow {
-        return Ok(vec![format!(
-            "{what} with --allow-other-build: {why}"
-        )]);
+        return Ok(vec![format!("{what} with --allow-other-build: {why}")]);
     }
     Err(Failure::usage(format!(
         "{what}: the trials in {} may differ from this build's: {why}\n  help: run again into a new --out; or, if the simulation is known to be unchanged, add --allow-other-build (recorded in run.json)",
@@ -1072,7 +1073,13 @@ impl MergeArgs {
                     false,
                 )?;
             } else if info.provenance.is_none() {
-                refuse_other_provenance("merge", &dir.join("run.json"), (None, None), (None, None), false)?;
+                refuse_other_provenance(
+                    "merge",
+                    &dir.join("run.json"),
+                    (None, None),
+                    (None, None),
+                    false,
+                )?;
             }
             for w in digest_warnings(dir, &info) {
                 eprintln!("{w}");

@@ -868,9 +868,8 @@ fn recorded_trial(
         shard: None,
     };
     let csv = dir.join("trials.csv");
-    let refuse = |path: &Path, e: csvio::CsvError| {
-        Failure::usage(format!("{}: {e}", files::display(path)))
-    };
+    let refuse =
+        |path: &Path, e: csvio::CsvError| Failure::usage(format!("{}: {e}", files::display(path)));
     let Some(text) = rows_of(&csv)? else {
         return Ok(None);
     };

@@ -366,7 +366,11 @@ pub fn read_trials(text: &str, file: &str, expect: Expect) -> Result<Recovered, 
                             row.condition,
                             row.trial,
                             expect.experiment.seed,
-                            if legacy { want.to_string() } else { seed_text(want) }
+                            if legacy {
+                                want.to_string()
+                            } else {
+                                seed_text(want)
+                            }
                         )));
                     }
                 }
@@ -379,7 +383,8 @@ pub fn read_trials(text: &str, file: &str, expect: Expect) -> Result<Recovered, 
             }
         }
         if legacy {
-            robot.behaviour_ticks = behaviour_time(r.get(COLUMNS.len()).unwrap_or("")).map_err(bad)?;
+            robot.behaviour_ticks =
+                behaviour_time(r.get(COLUMNS.len()).unwrap_or("")).map_err(bad)?;
         }
         let cond = &expect.experiment.conditions[c];
         let (condition, trial, trial_ticks) = (row.condition.as_str(), row.trial, row.ticks);
@@ -575,7 +580,11 @@ fn side_rows<T>(
             )));
         }
         let row = parse(&f, c, recovered.trials.get(&key), line).map_err(bad)?;
-        found.entry(key.clone()).or_insert((line, Vec::new())).1.push(row);
+        found
+            .entry(key.clone())
+            .or_insert((line, Vec::new()))
+            .1
+            .push(row);
         last = Some(key);
     }
     let mut out = BTreeMap::new();
@@ -841,7 +850,9 @@ mod tests {
         let meetings = canonical_meetings_csv(&order, &trials);
         let behaviours = canonical_behaviours_csv(&order, &trials);
         assert!(
-            behaviours.starts_with("condition,trial,robot,behaviour,seconds\n\"pri,\"\"or\"\"\",0,0,walk,120.0\n"),
+            behaviours.starts_with(
+                "condition,trial,robot,behaviour,seconds\n\"pri,\"\"or\"\"\",0,0,walk,120.0\n"
+            ),
             "{behaviours}"
         );
         let mut back = read_trials(&text, "t", expect).unwrap();

@@ -211,11 +211,36 @@ const fn key(name: &'static str, noun: &'static str, k: Key, meaning: &'static s
 
 /// Every column of `trials.csv`, in file order.
 pub static COLUMNS: &[Column] = &[
-    key("condition", "condition", Key::Condition, "the condition's name, as the experiment file writes it"),
-    key("trial", "trial index", Key::Trial, "the trial's index within its condition, from 0"),
-    key("seed", "seed", Key::Seed, "the trial's seed: `x` and 16 hexadecimal digits, text so that every reader keeps all 64 bits; `fcmsim sim --seed` takes it as written"),
-    key("robot", "robot id", Key::Robot, "the robot's id within its swarm, from 0"),
-    key("rank", "rank", Key::Rank, "the robot's rank by search time in its trial, from 1 (robots that never found the target last, ties by robot id)"),
+    key(
+        "condition",
+        "condition",
+        Key::Condition,
+        "the condition's name, as the experiment file writes it",
+    ),
+    key(
+        "trial",
+        "trial index",
+        Key::Trial,
+        "the trial's index within its condition, from 0",
+    ),
+    key(
+        "seed",
+        "seed",
+        Key::Seed,
+        "the trial's seed: `x` and 16 hexadecimal digits, text so that every reader keeps all 64 bits; `fcmsim sim --seed` takes it as written",
+    ),
+    key(
+        "robot",
+        "robot id",
+        Key::Robot,
+        "the robot's id within its swarm, from 0",
+    ),
+    key(
+        "rank",
+        "rank",
+        Key::Rank,
+        "the robot's rank by search time in its trial, from 1 (robots that never found the target last, ties by robot id)",
+    ),
     Column {
         name: "search_time",
         label: "search time (s)",
@@ -244,7 +269,12 @@ pub static COLUMNS: &[Column] = &[
         measure: Some(Measure::LearningTime),
         console: true,
     },
-    key("found", "found flag", Key::Found, "1 if the robot found the target (then `search_time` is set), else 0"),
+    key(
+        "found",
+        "found flag",
+        Key::Found,
+        "1 if the robot found the target (then `search_time` is set), else 0",
+    ),
     Column {
         name: "trial_censored",
         label: "trial censored",
@@ -259,7 +289,12 @@ pub static COLUMNS: &[Column] = &[
         measure: None,
         console: false,
     },
-    key("trial_time", "trial time", Key::TrialTime, "seconds the trial ran, at most the condition's cap; the time events that never happened are censored at"),
+    key(
+        "trial_time",
+        "trial time",
+        Key::TrialTime,
+        "seconds the trial ran, at most the condition's cap; the time events that never happened are censored at",
+    ),
     Column {
         name: "room_changes",
         label: "room changes",
@@ -420,9 +455,24 @@ pub const BEHAVIOUR_FILE: &str = "behaviour_time.csv";
 
 /// The columns of [`BEHAVIOUR_FILE`], in file order.
 pub static BEHAVIOUR_COLUMNS: &[SideColumn] = &[
-    side("condition", Type::Text, "", "the condition's name, as in trials.csv"),
-    side("trial", Type::Count, "", "the trial's index within its condition, as in trials.csv"),
-    side("robot", Type::Count, "", "the robot's id within its swarm, as in trials.csv"),
+    side(
+        "condition",
+        Type::Text,
+        "",
+        "the condition's name, as in trials.csv",
+    ),
+    side(
+        "trial",
+        Type::Count,
+        "",
+        "the trial's index within its condition, as in trials.csv",
+    ),
+    side(
+        "robot",
+        Type::Count,
+        "",
+        "the robot's id within its swarm, as in trials.csv",
+    ),
     side(
         "behaviour",
         Type::Text,
@@ -442,17 +492,42 @@ pub const MEETINGS_FILE: &str = "meetings.csv";
 
 /// The columns of [`MEETINGS_FILE`], in file order.
 pub static MEETING_COLUMNS: &[SideColumn] = &[
-    side("condition", Type::Text, "", "the condition's name, as in trials.csv"),
-    side("trial", Type::Count, "", "the trial's index within its condition, as in trials.csv"),
-    side("time", Type::Number, "s", "seconds from the trial's start to the meeting's first tick"),
+    side(
+        "condition",
+        Type::Text,
+        "",
+        "the condition's name, as in trials.csv",
+    ),
+    side(
+        "trial",
+        Type::Count,
+        "",
+        "the trial's index within its condition, as in trials.csv",
+    ),
+    side(
+        "time",
+        Type::Number,
+        "s",
+        "seconds from the trial's start to the meeting's first tick",
+    ),
     side(
         "kind",
         Type::Text,
         "",
         "`robot` (neither robot on the target: the dominance rule decides) or `target` (the NEAR robot is on the target)",
     ),
-    side("far_robot", Type::Count, "", "the id of the robot with the far description"),
-    side("near_robot", Type::Count, "", "the id of the robot with the near description"),
+    side(
+        "far_robot",
+        Type::Count,
+        "",
+        "the id of the robot with the far description",
+    ),
+    side(
+        "near_robot",
+        Type::Count,
+        "",
+        "the id of the robot with the near description",
+    ),
     side("hop", Type::Count, "", "the receiver's hop-count"),
     side(
         "far_distance",
@@ -539,7 +614,13 @@ pub fn datapackage(experiment: &str, files: &[&str]) -> serde_json::Value {
     let name: String = experiment
         .to_lowercase()
         .chars()
-        .map(|c| if c.is_ascii_alphanumeric() || "-._".contains(c) { c } else { '-' })
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || "-._".contains(c) {
+                c
+            } else {
+                '-'
+            }
+        })
         .collect();
     json!({
         "profile": "tabular-data-package",

@@ -190,9 +190,8 @@ pub fn canonical_behaviours_csv<'a>(
     order: &[String],
     trials: impl IntoIterator<Item = &'a TrialResult>,
 ) -> String {
-    let header = crate::experiment::measure::side_header(
-        crate::experiment::measure::BEHAVIOUR_COLUMNS,
-    );
+    let header =
+        crate::experiment::measure::side_header(crate::experiment::measure::BEHAVIOUR_COLUMNS);
     canonical(&header, order, trials, TrialResult::behaviours_csv)
 }
 

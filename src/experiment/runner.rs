@@ -165,11 +165,23 @@ mod tests {
         let seed = 4046869278471170826u64;
         assert_eq!(seed_text(seed), "x38295e2ae3b72b0a");
         assert_eq!(seed_text(1), "x0000000000000001");
-        for s in ["x38295e2ae3b72b0a", "0x38295E2AE3B72B0A", "4046869278471170826"] {
+        for s in [
+            "x38295e2ae3b72b0a",
+            "0x38295E2AE3B72B0A",
+            "4046869278471170826",
+        ] {
             assert_eq!(parse_seed(s), Ok(seed), "{s}");
         }
         assert_eq!(parse_seed(&seed_text(u64::MAX)), Ok(u64::MAX));
-        for bad in ["", "x", "-1", "1e5", "x1g", "18446744073709551616", "x00000000000000001"] {
+        for bad in [
+            "",
+            "x",
+            "-1",
+            "1e5",
+            "x1g",
+            "18446744073709551616",
+            "x00000000000000001",
+        ] {
             assert!(parse_seed(bad).is_err(), "{bad}");
         }
     }

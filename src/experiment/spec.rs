@@ -588,7 +588,9 @@ impl Experiment {
 pub fn name_problem(name: &str) -> Option<String> {
     let plain = |c: char| c.is_alphanumeric() || "-_.+=@ ,()[]".contains(c);
     if name.is_empty() {
-        return Some("the experiment name is empty: it names the folder of `out/` a run writes to".into());
+        return Some(
+            "the experiment name is empty: it names the folder of `out/` a run writes to".into(),
+        );
     }
     if name.trim() != name {
         return Some(format!(
@@ -716,12 +718,15 @@ mod tests {
 
     #[test]
     fn an_experiment_name_is_a_plain_name_not_a_path() {
-        for bad in ["..", "../../x", "/tmp/x", "a/b", "a\\\\b", ".hidden", "", " e1", "c:x"] {
+        for bad in [
+            "..", "../../x", "/tmp/x", "a/b", "a\\\\b", ".hidden", "", " e1", "c:x",
+        ] {
             let src = GOOD.replace("name: \"demo\"", &format!("name: {bad:?}"));
             let found = messages(&src);
             assert!(
-                found.iter().any(|(code, m)| *code == "bad-value"
-                    && m.contains("experiment name")),
+                found
+                    .iter()
+                    .any(|(code, m)| *code == "bad-value" && m.contains("experiment name")),
                 "{bad:?}: {found:?}"
             );
         }

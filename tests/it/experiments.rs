@@ -744,7 +744,14 @@ fn report_rebuilds_identical_files() {
     let dir = scratch("report");
     for (name, bytes) in files_of(baseline()) {
         // Keep only what the run stores before its report.
-        if ["experiment.ron", "run.json", "trials.csv", "behaviour_time.csv"].contains(&name.as_str()) {
+        if [
+            "experiment.ron",
+            "run.json",
+            "trials.csv",
+            "behaviour_time.csv",
+        ]
+        .contains(&name.as_str())
+        {
             std::fs::write(dir.join(name), bytes).unwrap();
         }
     }

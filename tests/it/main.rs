@@ -5,8 +5,10 @@
 
 mod support;
 
+mod bad_input;
 mod binder;
 mod cli;
+mod data;
 mod experiments;
 mod extreme_weights;
 mod fuzz;

@@ -3,30 +3,10 @@
 //! standard-library lines, a digest of the rows that tells hand edits, and resumes across
 //! builds.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
 
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("data-{name}"));
-    if dir.exists() {
-        std::fs::remove_dir_all(&dir).unwrap();
-    }
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn fcmsim(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_fcmsim"))
-        .args(args)
-        .current_dir(root())
-        .env("NO_COLOR", "1")
-        .output()
-        .expect("the fcmsim binary runs")
-}
+use crate::support::{fcmsim, root, scratch};
 
 fn text(o: &Output) -> String {
     format!(
@@ -74,7 +54,10 @@ fn a_committed_run_of_the_former_format_reads_and_rewrites_with_the_same_results
     let o = fcmsim(&["report", &p(&dir)]);
     let out = text(&o);
     assert_eq!(o.status.code(), Some(0), "{out}");
-    assert!(out.contains("in the format before behaviour_time.csv"), "{out}");
+    assert!(
+        out.contains("in the format before behaviour_time.csv"),
+        "{out}"
+    );
     // The same results, from the rewritten files.
     assert_eq!(
         read(&dir.join("summary.json")),
@@ -112,7 +95,10 @@ fn a_committed_run_of_the_former_format_reads_and_rewrites_with_the_same_results
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
     assert!(!text(&o).contains("warning"), "{}", text(&o));
     assert_eq!(
-        (read(&dir.join("trials.csv")), read(&dir.join("behaviour_time.csv"))),
+        (
+            read(&dir.join("trials.csv")),
+            read(&dir.join("behaviour_time.csv"))
+        ),
         before
     );
 }
@@ -176,7 +162,10 @@ fn every_written_column_has_its_dictionary_entry_and_no_entry_lacks_its_column()
     for e in std::fs::read_dir(&dir).unwrap() {
         let name = e.unwrap().file_name().to_string_lossy().into_owned();
         if name.ends_with(".csv") {
-            assert!(tables.contains(&name), "{name} has no entry in datapackage.json");
+            assert!(
+                tables.contains(&name),
+                "{name} has no entry in datapackage.json"
+            );
         }
     }
     assert!(tables.contains(&"meetings.csv".to_string()), "{tables:?}");
@@ -185,7 +174,9 @@ fn every_written_column_has_its_dictionary_entry_and_no_entry_lacks_its_column()
 /// The fenced blocks of `lang` in the README's "Read a run" paragraph.
 fn readme_blocks(lang: &str) -> Vec<String> {
     let readme = read(&root().join("README.md"));
-    let start = readme.find("**Read a run**").expect("the README reads a run");
+    let start = readme
+        .find("**Read a run**")
+        .expect("the README reads a run");
     let section = &readme[start..];
     let end = section.find("\n**Sweeps").unwrap_or(section.len());
     let mut out = Vec::new();
@@ -202,7 +193,11 @@ fn readme_blocks(lang: &str) -> Vec<String> {
 }
 
 fn run_script(program: &str, args: &[&str], cwd: &Path) -> Option<String> {
-    let o = Command::new(program).args(args).current_dir(cwd).output().ok()?;
+    let o = Command::new(program)
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .ok()?;
     assert!(
         o.status.success(),
         "{program} {args:?}: {}",
@@ -229,7 +224,11 @@ fn the_readme_reads_a_run_in_pandas_r_and_the_standard_library() {
         .to_string();
     assert!(seed.starts_with('x') && seed.len() == 17, "{seed}");
     let python = readme_blocks("python");
-    assert_eq!(python.len(), 2, "a pandas block and a standard-library block");
+    assert_eq!(
+        python.len(),
+        2,
+        "a pandas block and a standard-library block"
+    );
     let (pandas, stdlib) = (&python[0], &python[1]);
     assert!(pandas.contains("import pandas") && !stdlib.contains("pandas"));
     let out = run_script("python3", &["-c", stdlib], &work).expect("python3 runs");
@@ -255,7 +254,9 @@ fn the_readme_reads_a_run_in_pandas_r_and_the_standard_library() {
             assert!(out.contains(&format!("\"{seed}\"")), "{out}");
             assert!(out.contains("walk"), "{out}");
         }
-        None => eprintln!("note: Rscript is not installed (apt-get install r-base-core); the R block was not run"),
+        None => eprintln!(
+            "note: Rscript is not installed (apt-get install r-base-core); the R block was not run"
+        ),
     }
 }
 
@@ -293,7 +294,11 @@ fn a_hand_edit_is_warned_by_report_and_merge_naming_the_file() {
     }
     let o = fcmsim(&["merge", &p(&run), "--out", &p(&dir.join("merged"))]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
-    assert!(text(&o).contains("trials.csv is not what fcmsim wrote"), "{}", text(&o));
+    assert!(
+        text(&o).contains("trials.csv is not what fcmsim wrote"),
+        "{}",
+        text(&o)
+    );
 }
 
 #[test]

@@ -1,27 +1,14 @@
 //! Inputs that used to get through (issue 27, items 9 and 10): each is refused with a message
 //! that says what is wrong.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
+use std::process::Output;
 
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("bad-input-{name}"));
-    if dir.exists() {
-        std::fs::remove_dir_all(&dir).unwrap();
-    }
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+use crate::support::{command, root, scratch};
 
 fn fcmsim(cwd: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_fcmsim"))
-        .args(args)
+    command(args)
         .current_dir(cwd)
-        .env("NO_COLOR", "1")
         .output()
         .expect("the fcmsim binary runs")
 }

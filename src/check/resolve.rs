@@ -1094,6 +1094,8 @@ impl<'c, 'p> Builder<'c, 'p> {
             }
         }
         let mut edges = Vec::new();
+        // Instances already told of a wheel bias beyond the e-puck's speed (once each).
+        let mut too_fast: Vec<InstanceId> = Vec::new();
         for p in std::mem::take(&mut self.pending) {
             let (fd, td) = (dim(&self.dims, p.from), dim(&self.dims, p.to));
             let got = fd.times(p.weight.dim);
@@ -1138,6 +1140,37 @@ impl<'c, 'p> Builder<'c, 'p> {
                 && p.weight.value.abs() > WHEEL_SPEED as f64 + 1e-9
             {
                 let target = &self.concepts[p.to.0 as usize].name;
+                // NOTE: a bias of a template's instance is a value the `use` gave (or the
+                // template's default): one error at the outermost `use`, the graph's line,
+                // with the template's line as a note, not one per wheel inside the library.
+                let mut root = p.owner;
+                while let Some(parent) = root.and_then(|i| self.instances[i.0 as usize].parent) {
+                    root = Some(parent);
+                }
+                if let Some(i) = root {
+                    if !too_fast.contains(&i) {
+                        too_fast.push(i);
+                        let inst = &self.instances[i.0 as usize];
+                        let o = inst.origin;
+                        let at = Span::new(FileId(o.file), o.start as usize, o.end as usize);
+                        self.cx.emit(
+                            graph_lints::WHEEL_SPEED
+                                .at(
+                                    at,
+                                    format!(
+                                        "`{}` (template `{}`) drives `{target}` with a bias of {} m/s, beyond the e-puck's full speed of {WHEEL_SPEED} m/s",
+                                        inst.name, inst.template, p.weight.value
+                                    ),
+                                )
+                                .with_label("the speed this use gives")
+                                .with_secondary(p.weight_span, "the template's bias")
+                                .with_help(format!(
+                                    "give the template a speed in [-{WHEEL_SPEED} m/s, {WHEEL_SPEED} m/s]: wheels are clamped to +-{WHEEL_SPEED} m/s"
+                                )),
+                        );
+                    }
+                    continue;
+                }
                 self.cx.emit(
                     graph_lints::WHEEL_SPEED
                         .at(

@@ -91,3 +91,56 @@ fn a_time_cap_below_one_tick_is_refused() {
     args.extend(["--max-time", "0.1"]);
     assert_eq!(fcmsim(root(), &args).status.code(), Some(0));
 }
+
+#[test]
+fn a_box_across_a_wall_is_a_warning_naming_the_wall_and_where_to_move_it() {
+    let dir = scratch("box");
+    let world = |x: &str| {
+        format!(
+            "world w {{\n    arena 10 m x 5 m\n    room R1 at (0 m, 0 m) size 5 m x 5 m\n    room R2 at (5 m, 0 m) size 5 m x 5 m\n    gateway R1 - R2 width 1 m\n    box at ({x}, 3 m) size 1 m x 1 m\n}}\n"
+        )
+    };
+    std::fs::write(dir.join("across.world"), world("4.8 m")).unwrap();
+    std::fs::write(dir.join("inside.world"), world("3 m")).unwrap();
+    let o = fcmsim(&dir, &["check", "across.world"]);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(0), "a warning: {e}");
+    assert!(
+        e.contains("straddles the wall between `R1` and `R2` (x = 5 m): it belongs to no room"),
+        "{e}"
+    );
+    assert!(e.contains("across.world:6:5"), "{e}");
+    assert!(
+        e.contains("move it to (5.025 m, 3 m) to have it inside `R2`"),
+        "{e}"
+    );
+    let o = fcmsim(&dir, &["check", "inside.world"]);
+    assert!(!stderr(&o).contains("straddles"), "{}", stderr(&o));
+}
+
+#[test]
+fn a_template_argument_beyond_the_wheel_speed_is_one_error_at_the_use() {
+    let dir = scratch("template-speed");
+    std::fs::write(
+        dir.join("lib.fcm"),
+        "behaviour cruise(speed = 0.1 m/s) {\n    out left_wheel, right_wheel\n    bias left_wheel : speed\n    bias right_wheel : speed\n}\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("g.fcm"),
+        "import \"lib.fcm\"\ngraph g {\n    actuator left_wheel = wheel(left)\n    actuator right_wheel = wheel(right)\n    use cruise(speed = 2 m/s) as walk\n    select { walk otherwise }\n}\n",
+    )
+    .unwrap();
+    let o = fcmsim(&dir, &["check", "--format", "json", "g.fcm"]);
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    let lines: Vec<&str> = out.lines().collect();
+    assert_eq!(lines.len(), 1, "one error: {out}");
+    let d: serde_json::Value = serde_json::from_str(lines[0]).unwrap();
+    assert_eq!(d["code"], "wheel-speed", "{d}");
+    let text = d.to_string();
+    assert!(text.contains("g.fcm") && text.contains("lib.fcm"), "{d}");
+    let o = fcmsim(&dir, &["check", "g.fcm"]);
+    let e = stderr(&o);
+    assert!(e.contains("g.fcm:5:5"), "{e}");
+    assert!(e.contains("the template's bias"), "{e}");
+}

@@ -77,8 +77,130 @@ pub fn lint_world(w: &WorldIr, out: &mut Vec<Diagnostic>) {
     }
 }
 
+/// A warning at each box that straddles a room's wall (so that it lies in no room): naming
+/// the wall, and where to move the box to have it inside the room that holds most of it.
+fn lint_boxes(w: &WorldIr, out: &mut Vec<Diagnostic>) {
+    if w.boxes.is_empty() {
+        return;
+    }
+    let (walls, _) = super::walls::room_walls(w);
+    for &(b, span) in &w.boxes {
+        let size = b.size();
+        if w.rooms.is_empty()
+            || size.x <= 0.0
+            || size.y <= 0.0
+            || w.rooms.iter().any(|r| inside(r.rect, b))
+        {
+            continue;
+        }
+        // The first room edge the box crosses: (vertical, at, from, to, room, side).
+        let mut crossed = None;
+        for (i, r) in w.rooms.iter().enumerate() {
+            let edges = [
+                (true, r.rect.min.x, r.rect.min.y, r.rect.max.y, "west"),
+                (true, r.rect.max.x, r.rect.min.y, r.rect.max.y, "east"),
+                (false, r.rect.min.y, r.rect.min.x, r.rect.max.x, "south"),
+                (false, r.rect.max.y, r.rect.min.x, r.rect.max.x, "north"),
+            ];
+            for (vertical, at, from, to, side) in edges {
+                let (across, along) = if vertical {
+                    ((b.min.x, b.max.x), (b.min.y, b.max.y))
+                } else {
+                    ((b.min.y, b.max.y), (b.min.x, b.max.x))
+                };
+                if across.0 < at - EPS
+                    && across.1 > at + EPS
+                    && along.1.min(to) - along.0.max(from) > EPS
+                {
+                    crossed.get_or_insert((vertical, at, i, side));
+                }
+            }
+        }
+        let Some((vertical, at, i, side)) = crossed else {
+            continue;
+        };
+        // Across a gateway's opening there is no wall: a box there blocks the gateway, which
+        // `gateway-blocked` and `unreachable-target` tell. Only a box on the wall itself,
+        // wall all along where it crosses the edge, is told here.
+        let (lo, hi) = if vertical {
+            (b.min.y, b.max.y)
+        } else {
+            (b.min.x, b.max.x)
+        };
+        let on_wall = |t: Real| {
+            let p = if vertical {
+                Vec2::new(at, t)
+            } else {
+                Vec2::new(t, at)
+            };
+            walls.iter().any(|r| {
+                p.x >= r.min.x - EPS
+                    && p.x <= r.max.x + EPS
+                    && p.y >= r.min.y - EPS
+                    && p.y <= r.max.y + EPS
+            })
+        };
+        if !(0..=10).all(|k| on_wall(lo + (hi - lo) * k as Real / 10.0)) {
+            continue;
+        }
+        let other = w.rooms.iter().enumerate().find(|&(j, r)| {
+            j != i
+                && shared_edge(w.rooms[i].rect, r.rect)
+                    .is_some_and(|e| e.vertical == vertical && (e.at - at).abs() < EPS)
+        });
+        let axis = if vertical { "x" } else { "y" };
+        let wall = match other {
+            Some((_, o)) => format!(
+                "the wall between `{}` and `{}` ({axis} = {})",
+                w.rooms[i].name,
+                o.name,
+                fmt_len(at)
+            ),
+            None => format!(
+                "the {side} wall of `{}` ({axis} = {})",
+                w.rooms[i].name,
+                fmt_len(at)
+            ),
+        };
+        // Into the room that holds most of it, clear of its walls' half thickness.
+        let home = w
+            .rooms
+            .iter()
+            .max_by(|a, c| {
+                overlap_area(a.rect, b)
+                    .partial_cmp(&overlap_area(c.rect, b))
+                    .unwrap_or(std::cmp::Ordering::Equal)
+            })
+            .unwrap_or(&w.rooms[i]);
+        let room = shrink(home.rect, w.wall / 2.0);
+        let help = if size.x <= room.size().x && size.y <= room.size().y {
+            let x = b.min.x.clamp(room.min.x, room.max.x - size.x);
+            let y = b.min.y.clamp(room.min.y, room.max.y - size.y);
+            format!(
+                "move it to ({}, {}) to have it inside `{}`, or make it smaller",
+                fmt_len(round3(x)),
+                fmt_len(round3(y)),
+                home.name
+            )
+        } else {
+            format!("it is larger than `{}`: make it smaller", home.name)
+        };
+        out.push(
+            lint::OBJECT_OUTSIDE_ROOM
+                .with_severity(
+                    Severity::Warning,
+                    span,
+                    format!("this box straddles {wall}: it belongs to no room"),
+                )
+                .with_label("across the wall")
+                .with_help(help),
+        );
+    }
+}
+
 /// Rooms, boxes, gateways, target and start against the arena and each other.
 fn lint_shapes(w: &WorldIr, out: &mut Vec<Diagnostic>) {
+    lint_boxes(w, out);
     let arena = Rect::from_corner_size(Vec2::ZERO, w.size);
     for room in &w.rooms {
         if room.rect.size().x <= 0.0 || room.rect.size().y <= 0.0 {

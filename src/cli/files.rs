@@ -221,10 +221,11 @@ pub fn print_diagnostics(
     counts
 }
 
-#[cfg(all(test, unix))]
+#[cfg(test)]
 mod tests {
     use super::*;
 
+    #[cfg(unix)]
     #[test]
     fn a_folder_walk_follows_no_link_and_says_what_it_skipped() {
         let dir = std::env::temp_dir().join(format!("fcmsim-walk-{}", std::process::id()));

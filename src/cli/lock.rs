@@ -94,10 +94,11 @@ pub fn with_shared_locks<R>(dirs: &[PathBuf], f: impl FnOnce() -> R) -> Result<R
     }
 }
 
-#[cfg(all(test, unix))]
+#[cfg(test)]
 mod tests {
     use super::*;
 
+    #[cfg(unix)]
     #[test]
     fn a_lock_that_is_a_dangling_symlink_is_refused_and_its_target_not_created() {
         let dir = std::env::temp_dir().join(format!("fcmsim-lock-link-{}", std::process::id()));

@@ -24,7 +24,7 @@ use crate::cli::load::{self, ExperimentFile, ExperimentLoad};
 use crate::cli::lock;
 use crate::experiment::csvio::{self, Expect, Recovered};
 use crate::experiment::provenance::Provenance;
-use crate::experiment::results::{self, TrialResult};
+use crate::experiment::results::TrialResult;
 use crate::experiment::runner::{self, Job, Shard};
 use crate::experiment::spec::Experiment;
 
@@ -384,18 +384,18 @@ fn finish(
     // its rows in the others.
     write(
         BEHAVIOURS,
-        &results::canonical_behaviours_csv(&order(exp), trials.values()),
+        &csvio::canonical_behaviours_csv(&order(exp), trials.values()),
     )?;
     let meetings = trials.values().any(|t| t.meetings.is_some()) || dir.join(MEETINGS).exists();
     if meetings {
         write(
             MEETINGS,
-            &results::canonical_meetings_csv(&order(exp), trials.values()),
+            &csvio::canonical_meetings_csv(&order(exp), trials.values()),
         )?;
     }
     write(
         "trials.csv",
-        &results::canonical_csv(&order(exp), trials.values()),
+        &csvio::canonical_csv(&order(exp), trials.values()),
     )?;
     write(DATAPACKAGE, &datapackage_json(exp, meetings))?;
     let all: Vec<TrialResult> = trials.values().cloned().collect();
@@ -592,7 +592,7 @@ impl RunArgs {
         let behaviours_path = dir.join(BEHAVIOURS);
         write(
             &behaviours_path,
-            &results::canonical_behaviours_csv(&order(exp), done.trials.values()),
+            &csvio::canonical_behaviours_csv(&order(exp), done.trials.values()),
         )?;
         let behaviours_file = append(&behaviours_path)?;
         let meetings_path = dir.join(MEETINGS);
@@ -603,7 +603,7 @@ impl RunArgs {
         {
             write(
                 &meetings_path,
-                &results::canonical_meetings_csv(&order(exp), done.trials.values()),
+                &csvio::canonical_meetings_csv(&order(exp), done.trials.values()),
             )?;
             Some(append(&meetings_path)?)
         } else {
@@ -615,7 +615,7 @@ impl RunArgs {
         )?;
         write(
             &csv,
-            &results::canonical_csv(&order(exp), done.trials.values()),
+            &csvio::canonical_csv(&order(exp), done.trials.values()),
         )?;
         let trials_file = append(&csv)?;
         // The digest of the rows, in run.json: of the files as rewritten, then after each trial.

@@ -655,10 +655,6 @@ mod tests {
             "condition,trial,seed,robot,rank,search_time,learning_time,found,trial_censored,trial_time,room_changes,distance,max_room_changes_100s,longest_on_gateway"
         );
         assert_eq!(LEGACY_HEADER, format!("{},behaviour_time", header()));
-        assert_eq!(
-            side_header(MEETING_COLUMNS),
-            crate::experiment::results::MEETINGS_HEADER
-        );
     }
 
     #[test]

@@ -132,7 +132,7 @@ pub fn markdown(rows: &[SanitySummary]) -> (String, String) {
     for s in rows {
         out.push_str(&format!(
             "| {} | {} | {} | {} | {} | {} | {} | {:.1} |\n",
-            super::markdown::escape(&s.condition),
+            super::escape::escape(&s.condition),
             s.robots,
             s.never_left
                 .map_or_else(|| "– (one room)".to_string(), |n| n.to_string()),
@@ -149,11 +149,11 @@ pub fn markdown(rows: &[SanitySummary]) -> (String, String) {
         let shares: Vec<String> = s
             .behaviour_share
             .iter()
-            .map(|(b, f)| format!("{} {:.1}%", super::markdown::escape(b), 100.0 * f))
+            .map(|(b, f)| format!("{} {:.1}%", super::escape::escape(b), 100.0 * f))
             .collect();
         out.push_str(&format!(
             "| {} | {} |\n",
-            super::markdown::escape(&s.condition),
+            super::escape::escape(&s.condition),
             shares.join(", ")
         ));
     }
@@ -177,7 +177,7 @@ pub fn markdown(rows: &[SanitySummary]) -> (String, String) {
             }
             format!(
                 "{}: {}",
-                super::markdown::code(&s.condition),
+                super::escape::code(&s.condition),
                 parts.join(", ")
             )
         })

@@ -119,6 +119,9 @@ struct Builder<'c, 'p> {
     expect_dim: Vec<(ConceptId, Dim, Span, &'static str)>,
     /// `(operand, random)`: a random bound read from a concept shares the random's unit.
     expect_same: Vec<(ConceptId, ConceptId, Span)>,
+    /// Instances whose `use` gives arguments (a wheel bias beyond the e-puck's speed in one is
+    /// the `use`'s to fix).
+    with_args: Vec<InstanceId>,
     /// Templates being instantiated, outermost first (a template may not use itself).
     active: Vec<String>,
     /// Checking a template on its own: parameters without defaults are left unset quietly.
@@ -208,6 +211,7 @@ impl<'c, 'p> Builder<'c, 'p> {
             one: ConceptId(0),
             expect_dim: Vec::new(),
             expect_same: Vec::new(),
+            with_args: Vec::new(),
             active: Vec::new(),
             lenient,
         };
@@ -1147,7 +1151,7 @@ impl<'c, 'p> Builder<'c, 'p> {
                 while let Some(parent) = root.and_then(|i| self.instances[i.0 as usize].parent) {
                     root = Some(parent);
                 }
-                if let Some(i) = root {
+                if let Some(i) = root.filter(|i| self.with_args.contains(i)) {
                     if !too_fast.contains(&i) {
                         too_fast.push(i);
                         let inst = &self.instances[i.0 as usize];

@@ -88,6 +88,9 @@ impl<'c, 'p> Builder<'c, 'p> {
         });
         let is = self.scopes.len() - 1;
         debug_assert_eq!(is, id.0 as usize + 1);
+        if !u.args.is_empty() {
+            self.with_args.push(id);
+        }
         self.scopes[s].instances.insert(alias.name.clone(), id);
         // Parameters: arguments (evaluated in the using scope), else defaults (in the template's
         // file), then overrides `alias.param`.

@@ -385,8 +385,14 @@ fn refuse_other_run(
         )));
     }
     if let Some(now) = provenance {
-        run::refuse_other_provenance("--slurm", &info_path, before.provenance.as_ref(), Some(now))
-            .map_err(|f| Failure::usage(format!("{}; nothing was written", f.message)))?;
+        run::refuse_other_provenance(
+            "--slurm",
+            &info_path,
+            (before.provenance.as_ref(), before.simulation.as_deref()),
+            (Some(now), Some(crate::experiment::provenance::SIMULATION)),
+            false,
+        )
+        .map_err(|f| Failure::usage(format!("{}; nothing was written", f.message)))?;
     }
     Ok(())
 }

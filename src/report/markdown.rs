@@ -3,6 +3,7 @@
 
 use std::fmt::Write;
 
+use crate::report::escape::{code, escape};
 use crate::report::summary::Summary;
 
 fn num(x: Option<f64>) -> String {
@@ -38,7 +39,7 @@ pub fn render(
     plots: &[(String, String)],
 ) -> String {
     let mut s = String::new();
-    let _ = writeln!(s, "# {}\n", summary.experiment);
+    let _ = writeln!(s, "# {}\n", escape(&summary.experiment));
     if !summary.description.is_empty() {
         let _ = writeln!(s, "{}\n", summary.description.trim());
     }
@@ -65,7 +66,7 @@ pub fn render(
         let _ = writeln!(
             s,
             "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
-            c.name,
+            escape(&c.name),
             c.robots,
             c.trials,
             c.censored,
@@ -105,8 +106,8 @@ pub fn render(
             let _ = writeln!(
                 s,
                 "| {} | {} | {} | {} | {}/{} | {}/{} | {} | {} | {} | {} ({}) | {} | {} | {} | {} | {} |",
-                c.a,
-                c.b,
+                escape(&c.a),
+                escape(&c.b),
                 c.measure,
                 c.rank,
                 c.n_a,
@@ -135,7 +136,7 @@ pub fn render(
             let _ = writeln!(
                 s,
                 "| {} | {} | {} | {} | {} | {} | {} | {} |",
-                c.condition,
+                escape(&c.condition),
                 c.x,
                 c.y,
                 c.rank,
@@ -148,7 +149,7 @@ pub fn render(
     }
 
     for sw in &summary.sweeps {
-        let _ = writeln!(s, "\n## Sweep `{}` ({})\n", sw.name, sw.kind);
+        let _ = writeln!(s, "\n## Sweep {} ({})\n", code(&sw.name), sw.kind);
         match sw.kind {
             "aleatory" => {
                 let _ = writeln!(s, "| trials per sample | max A12 between subsamples |");
@@ -164,7 +165,8 @@ pub fn render(
                 );
             }
             _ => {
-                let head = sw.parameters.join(" | ");
+                let head: Vec<String> = sw.parameters.iter().map(|p| escape(p)).collect();
+                let head = head.join(" | ");
                 let _ = writeln!(
                     s,
                     "| condition | {head} | median | A12 vs base | magnitude |"
@@ -179,7 +181,7 @@ pub fn render(
                     let _ = writeln!(
                         s,
                         "| {} | {} | {} | {} | {} |",
-                        pt.condition,
+                        escape(&pt.condition),
                         vals.join(" | "),
                         secs(pt.median),
                         num(pt.a12),
@@ -190,7 +192,7 @@ pub fn render(
                     let _ = writeln!(s, "\n| parameter | PRCC with median response | p |");
                     let _ = writeln!(s, "|---|---:|---:|");
                     for (name, c, pv) in &sw.prcc {
-                        let _ = writeln!(s, "| {name} | {} | {} |", num(*c), p(*pv));
+                        let _ = writeln!(s, "| {} | {} | {} |", escape(name), num(*c), p(*pv));
                     }
                 }
             }
@@ -222,7 +224,7 @@ pub fn render(
             let _ = writeln!(
                 s,
                 "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
-                m.condition,
+                escape(&m.condition),
                 m.kind,
                 m.trials,
                 m.meetings,
@@ -245,4 +247,56 @@ pub fn render(
         }
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::diag::FileId;
+    use crate::experiment::results::{RobotResult, TrialResult};
+    use crate::experiment::spec::parse_experiment;
+
+    #[test]
+    fn names_cannot_add_a_column_or_pass_html_through() {
+        let src = r#"Experiment(
+    name: "demo", seed: 7, trials: 2, max_time: 300, stop: AllFound,
+    sources: ["g.fcm"],
+    defaults: (graph: "g", world: "w", knowledge: None, robots: 1),
+    conditions: [(name: "a|b <script>x</script>"), (name: "plain")],
+    comparisons: [(a: "a|b <script>x</script>", b: "plain")],
+)"#;
+        let (exp, diags) = parse_experiment(FileId(0), src);
+        assert!(diags.is_empty(), "{diags:?}");
+        let exp = exp.unwrap();
+        let trials: Vec<TrialResult> = exp
+            .conditions
+            .iter()
+            .flat_map(|c| {
+                (0..2).map(|t| TrialResult {
+                    condition: c.name.clone(),
+                    trial: t,
+                    ticks: 100,
+                    robots: vec![RobotResult {
+                        search_ticks: Some(50 + t as u64),
+                        behaviour_ticks: vec![("walk|run".into(), 100)],
+                        ..RobotResult::default()
+                    }],
+                    ..TrialResult::default()
+                })
+            })
+            .collect();
+        let md = crate::report::build(&exp, &trials).unwrap().markdown;
+        assert!(!md.contains("<script>"), "{md}");
+        assert!(md.contains(r"a\|b &lt;script&gt;x&lt;/script&gt;"), "{md}");
+        // Every row of a table has as many cells as its header.
+        let cells = |l: &str| l.replace(r"\|", "").matches('|').count();
+        for table in md.split("\n\n").filter(|b| b.starts_with('|')) {
+            let mut lines = table.lines();
+            let head = cells(lines.next().unwrap());
+            for l in lines {
+                assert_eq!(cells(l), head, "{l}");
+            }
+        }
+        assert_eq!(escape("a_b-c.d"), "a_b-c.d");
+    }
 }

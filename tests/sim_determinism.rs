@@ -1,8 +1,10 @@
-//! Determinism: a fixed 600 s, 20-robot four-room trial (a Braitenberg controller) and a 300 s
-//! ten-robot trial of the whole pipeline (the shipped room-sharing controller, messages every
-//! tick, IR noise) match stored digests, and two runs match bit for bit.
+//! Determinism: a fixed 600 s, 20-robot four-room trial (a Braitenberg controller; with each
+//! motion model) and a 300 s ten-robot trial of the whole pipeline (the shipped room-sharing
+//! controller, messages every tick, IR noise) match stored digests, and two runs match bit
+//! for bit.
 
 use fcmsim::sim::controllers::Braitenberg;
+use fcmsim::sim::motion::Motion;
 use fcmsim::sim::spec::{RoomId, TargetPlace};
 use fcmsim::sim::testing::{four_rooms_spec, trial};
 use fcmsim::sim::{SimParams, StopRule, TrialOutcome};
@@ -27,9 +29,9 @@ impl Fnv {
     }
 }
 
-/// Runs the fixed trial; returns the digest (and bytes hashed) of final poses, odometry and
-/// metrics.
-fn run_fixed() -> ((u64, u64), TrialOutcome) {
+/// Runs the fixed trial with `motion`; returns the digest (and bytes hashed) of final poses,
+/// odometry and metrics.
+fn run_fixed(motion: Motion) -> ((u64, u64), TrialOutcome) {
     let spec = four_rooms_spec();
     // The spec as the test documents it: 10 x 10 m, four rooms, 1 m black gateways, 16
     // objects, red target in R3, start in R1.
@@ -45,6 +47,7 @@ fn run_fixed() -> ((u64, u64), TrialOutcome) {
         proximity_noise: 0.02,
         rab_drop: 0.1,
         odometry_error: 0.02,
+        motion,
         ..SimParams::default()
     };
     let mut sim = trial(&spec, 20, params, 2024).expect("placement");
@@ -79,8 +82,17 @@ fn run_fixed() -> ((u64, u64), TrialOutcome) {
 
 #[test]
 fn four_rooms_600s_matches_stored_digest() {
-    let (a, out) = run_fixed();
-    let (b, out2) = run_fixed();
+    fixed_trial_matches(Motion::Arc, STORED_DIGEST);
+}
+
+#[test]
+fn four_rooms_600s_argos_motion_matches_stored_digest() {
+    fixed_trial_matches(Motion::Argos, STORED_ARGOS_DIGEST);
+}
+
+fn fixed_trial_matches(motion: Motion, stored: (u64, u64)) {
+    let (a, out) = run_fixed(motion);
+    let (b, out2) = run_fixed(motion);
     assert_eq!(a, b, "two runs differ");
     assert_eq!(out, out2);
     // The swarm moved and explored: sanity on the metrics the digest covers.
@@ -97,8 +109,8 @@ fn four_rooms_600s_matches_stored_digest() {
         a.0, a.1, out.ticks
     );
     assert_eq!(
-        a, STORED_DIGEST,
-        "digest changed: simulation results differ from the stored run"
+        a, stored,
+        "digest changed: simulation results differ from the stored run ({motion:?} motion)"
     );
 }
 
@@ -106,6 +118,8 @@ fn four_rooms_600s_matches_stored_digest() {
 /// from the pure-Rust `libm` crate (`fcmsim::math`), so the value is the same on every
 /// platform; update it deliberately, when results are meant to change.
 const STORED_DIGEST: (u64, u64) = (0x4398_2040_ecc5_a942, 2208);
+/// [`STORED_DIGEST`] for `sim.motion = argos` (ARGoS's differential steering).
+const STORED_ARGOS_DIGEST: (u64, u64) = (0x0eb2_6ecf_7394_4398, 2528);
 
 /// The whole pipeline on a swarm that talks: the shipped `room_sharing` controller (prior
 /// knowledge, room estimates broadcast every tick and adopted), ten robots in the four-room

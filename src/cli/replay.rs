@@ -178,7 +178,11 @@ impl ParamsArgs {
                     s += &format!(
                         "{name:<26} {:<12} {:>8}  {:<24} {}\n",
                         p.unit,
-                        format!("{}", *v as f32),
+                        if p.unit == crate::sim::params::CHOICE_UNIT {
+                            crate::sim::motion::Motion::NAMES[*v as usize].to_string()
+                        } else {
+                            format!("{}", *v as f32)
+                        },
                         p.range,
                         p.meaning
                     );

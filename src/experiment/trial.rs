@@ -166,6 +166,31 @@ pub fn override_fault(path: &str, q: Quantity) -> Option<OverrideFault> {
     check_sim_parameter(name, q).err().map(OverrideFault::Sim)
 }
 
+/// Parses an override as written (`--set`, an experiment's `overrides`): a number with an
+/// optional unit (`-0.4 m/s`), or, for a `sim.` parameter that takes a name (`sim.motion`),
+/// one of its names, held as the name's number.
+pub fn parse_override(path: &str, text: &str) -> Result<Quantity, String> {
+    use crate::sim::params::{CHOICE_UNIT, ParamInfo, choice_value};
+    let Some(name) = path.strip_prefix("sim.") else {
+        return Quantity::parse(text);
+    };
+    match ParamInfo::named(name) {
+        Some(info) if info.unit == CHOICE_UNIT => choice_value(name, text)
+            .map(Quantity::plain)
+            .ok_or_else(|| format!("`{path}` is one of {}, not `{}`", info.range, text.trim())),
+        _ => Quantity::parse(text),
+    }
+}
+
+/// How to write a value of override `path`, for a help line.
+pub fn override_help(path: &str) -> String {
+    use crate::sim::params::{CHOICE_UNIT, ParamInfo};
+    match path.strip_prefix("sim.").and_then(ParamInfo::named) {
+        Some(info) if info.unit == CHOICE_UNIT => format!("write one of {}", info.range),
+        _ => "write a number, optionally with a unit: \"-0.4 m/s\", \"2 m\", \"0.5\"".into(),
+    }
+}
+
 /// Sets simulator parameter `name` (without the `sim.` prefix) to `value` (SI units), after
 /// [`check_sim_parameter`].
 pub fn set_sim_parameter(
@@ -186,6 +211,11 @@ pub fn set_sim_parameter(
         "rab_bearing_noise" => params.rab_bearing_noise = v,
         "odometry_error" => params.odometry_error = v,
         "max_wheel_speed" => params.max_wheel_speed = v,
+        "max_drive_force" => params.max_drive_force = v,
+        "max_drive_torque" => params.max_drive_torque = v,
+        "motion" => {
+            params.motion = crate::sim::motion::Motion::from_value(value).unwrap_or_default()
+        }
         // Every settable row of PARAMS has an arm above (a unit test sets each).
         other => {
             return Err(SimParamError::Range(format!("`sim.{other}` cannot be set")));
@@ -226,13 +256,11 @@ pub fn prepare_at(
     let mut overrides = Overrides::new();
     let mut params = SimParams::default();
     for (path, text) in &condition.overrides {
-        match Quantity::parse(text) {
+        match parse_override(path, text) {
             Err(e) => errors.push(
                 BAD_OVERRIDE
                     .at(at, format!("override `{path}` = `{text}`: {e}"))
-                    .with_help(
-                        "write a number, optionally with a unit: \"-0.4 m/s\", \"2 m\", \"0.5\"",
-                    ),
+                    .with_help(override_help(path)),
             ),
             Ok(q) if check_override_value(path, q).is_err() => {
                 if let Err(e) = check_override_value(path, q) {
@@ -780,6 +808,31 @@ mod tests {
                 assert!(matches!(r, Err(SimParamError::Range(_))), "{}", info.name);
             }
         }
+    }
+
+    #[test]
+    fn the_motion_model_is_set_by_name() {
+        use crate::sim::motion::Motion;
+        let q = parse_override("sim.motion", " argos").unwrap();
+        let mut p = SimParams::default();
+        assert_eq!(p.motion, Motion::Arc);
+        set_sim_parameter(&mut p, "motion", q).unwrap();
+        assert_eq!(p.motion, Motion::Argos);
+        set_sim_parameter(
+            &mut p,
+            "motion",
+            parse_override("sim.motion", "arc").unwrap(),
+        )
+        .unwrap();
+        assert_eq!(p.motion, Motion::Arc);
+        for bad in ["fast", "1", "0.5", ""] {
+            let e = parse_override("sim.motion", bad).unwrap_err();
+            assert!(e.contains("one of arc, argos"), "{e}");
+        }
+        // A number is the name's index (as side-cars hold it); no other number is a model.
+        let e = set_sim_parameter(&mut p, "motion", Quantity::plain(0.5)).unwrap_err();
+        assert!(matches!(e, SimParamError::Range(_)), "{e:?}");
+        assert_eq!(parse_override("avoid.w", "-0.4 m/s").unwrap().value, -0.4);
     }
 
     #[test]

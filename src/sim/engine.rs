@@ -5,9 +5,11 @@
 //! 2. sense every robot (proximity rays, ground, camera, messages broadcast at tick `k - 1`,
 //!    odometry) into the shared [`SensorFrame`]; update search-time and room metrics;
 //! 3. call the controller once for the swarm;
-//! 4. clamp wheel commands, integrate true motion (scaled geometry) and odometry (nominal
+//! 4. clamp wheel commands, move the bodies (scaled geometry; the exact arc, or ARGoS's
+//!    differential steering, [`crate::sim::motion`]) and integrate odometry (nominal
 //!    geometry);
-//! 5. resolve contacts by position projection;
+//! 5. resolve contacts by position projection (the ARGoS model also loses the velocity into
+//!    a contact);
 //! 6. keep this tick's broadcasts for delivery at tick `k + 1`.
 
 use parry2d::query::{Ray, RayCast, details::ray_toi_with_ball};
@@ -21,6 +23,7 @@ use crate::sim::frame::{
 };
 use crate::sim::grid::{GridDims, RobotGrid};
 use crate::sim::metrics::RobotMetrics;
+use crate::sim::motion::{BodyVelocity, Drive, Motion, absorb_contact, argos_step};
 use crate::sim::params::{GROUND_SENSORS, PROXIMITY_ANGLES_DEG, SimParams, proximity_response};
 use crate::sim::spec::{PaintKind, RoomId};
 use crate::sim::world::{Pose, World};
@@ -115,6 +118,11 @@ pub struct Sim {
     /// and the sensors read (the angle is derived when asked for, [`Sim::pose`]).
     dir: Vec<Vec2>,
     prev_pos: Vec<Vec2>,
+    /// [`Motion::Argos`]: each body's velocity (carried across ticks) and its position after
+    /// the motion step, before contacts; empty with the arc.
+    body: Vec<BodyVelocity>,
+    free_pos: Vec<Vec2>,
+    drive: Drive,
     odo: Vec<Odometry>,
     /// True wheel diameter factors (left, right) and wheelbase factor per robot.
     k_left: Vec<Real>,
@@ -151,7 +159,7 @@ pub struct Sim {
 }
 
 #[inline]
-fn rotate(v: Vec2, c: Real, s: Real) -> Vec2 {
+pub(super) fn rotate(v: Vec2, c: Real, s: Real) -> Vec2 {
     Vec2::new(v.x * c - v.y * s, v.x * s + v.y * c)
 }
 
@@ -222,7 +230,7 @@ fn angle_of(d: Vec2) -> Real {
 /// below 2e-9 and 1e-10, under the rounding of `f32`), libm's `sincosf` beyond (a turn of
 /// more than 15 rad/s, which only large odometry-error factors allow).
 #[inline]
-fn turn_sin_cos(x: Real) -> (Real, Real) {
+pub(super) fn turn_sin_cos(x: Real) -> (Real, Real) {
     if x.abs() <= std::f32::consts::FRAC_PI_4 {
         let x2 = x * x;
         let s = x + x
@@ -320,7 +328,11 @@ impl Sim {
             inbox: Vec::with_capacity(n * 8),
             odometry: vec![Odometry::default(); n],
         };
+        let argos = if params.motion == Motion::Argos { n } else { 0 };
         Sim {
+            body: vec![BodyVelocity::default(); argos],
+            free_pos: vec![Vec2::ZERO; argos],
+            drive: Drive::new(&params, params.tick_seconds()),
             pos: world.starts.iter().map(|s| s.pos).collect(),
             dir: world.starts.iter().map(|s| unit(s.heading)).collect(),
             prev_pos: vec![Vec2::ZERO; n],
@@ -424,6 +436,9 @@ impl Sim {
     pub fn set_pose(&mut self, r: usize, pose: Pose) {
         self.pos[r] = pose.pos;
         self.dir[r] = unit(wrap_angle(pose.heading));
+        if let Some(b) = self.body.get_mut(r) {
+            *b = BodyVelocity::default();
+        }
     }
 
     /// Heap bytes held by the trial's per-robot buffers (excluding the world).
@@ -439,6 +454,8 @@ impl Sim {
         v(self.pos.capacity(), 8)
             + v(self.dir.capacity(), 8)
             + v(self.prev_pos.capacity(), 8)
+            + v(self.body.capacity(), size_of::<BodyVelocity>())
+            + v(self.free_pos.capacity(), 8)
             + v(self.odo.capacity(), size_of::<Odometry>())
             + v(self.k_left.capacity() * 3, 4)
             + v(self.outbox.capacity(), size_of::<Option<Payload>>())
@@ -540,6 +557,8 @@ impl Sim {
             &mut self.prev_pos[..n],
         );
         let (k_left, k_right, k_base) = (&self.k_left[..n], &self.k_right[..n], &self.k_base[..n]);
+        let (argos, drive) = (self.params.motion == Motion::Argos, &self.drive);
+        let (body, free_pos) = (&mut self.body[..], &mut self.free_pos[..]);
         let mut senders = 0;
         let (odo, outbox, metrics) = (
             &mut self.odo[..n],
@@ -578,14 +597,22 @@ impl Sim {
             // with the nominal geometry. Encoders count commanded wheel turns, so contacts
             // (wheel slip) also make odometry drift.
             prev_pos[r] = pos[r];
-            let (p, d) = integrate_dir(
-                pos[r],
-                dir[r],
-                vl * k_left[r],
-                vr * k_right[r],
-                base * k_base[r],
-                dt,
-            );
+            let (vl_true, vr_true, base_true) = (vl * k_left[r], vr * k_right[r], base * k_base[r]);
+            let (p, d) = if argos {
+                let (p, d) = argos_step(
+                    pos[r],
+                    dir[r],
+                    &mut body[r],
+                    vl_true,
+                    vr_true,
+                    base_true,
+                    drive,
+                );
+                free_pos[r] = p;
+                (p, d)
+            } else {
+                integrate_dir(pos[r], dir[r], vl_true, vr_true, base_true, dt)
+            };
             pos[r] = p;
             dir[r] = d;
             if odometry {
@@ -602,6 +629,9 @@ impl Sim {
         }
         self.senders = senders;
         self.resolve_contacts();
+        for ((b, p), q) in self.body.iter_mut().zip(&self.pos).zip(&self.free_pos) {
+            absorb_contact(b, *p - *q);
+        }
         for ((m, p), q) in self.metrics.iter_mut().zip(&self.pos).zip(&self.prev_pos) {
             m.distance += (*p - *q).length() as f64;
         }

@@ -10,6 +10,7 @@ pub mod engine;
 pub mod frame;
 pub mod grid;
 pub mod metrics;
+pub mod motion;
 pub mod params;
 pub mod spec;
 pub mod testing;

@@ -1,6 +1,7 @@
 //! Physical and sensor parameters of the simulated e-puck, with the reference study's defaults.
 
 use crate::math::{Real, TICKS_PER_SECOND};
+pub use crate::sim::motion::Motion;
 
 /// E-puck body radius, m.
 pub const EPUCK_RADIUS: Real = 0.035;
@@ -10,6 +11,19 @@ pub const EPUCK_WHEEL_DISTANCE: Real = 0.053;
 pub const EPUCK_MAX_WHEEL_SPEED: Real = 0.2;
 /// Proximity sensor angles ps0..ps7 in the robot frame, degrees, counter-clockwise.
 pub const PROXIMITY_ANGLES_DEG: [Real; 8] = [17.0, 50.0, 90.0, 150.0, -150.0, -90.0, -50.0, -17.0];
+/// E-puck body mass in ARGoS 3, kg (`robots/e-puck/simulator/dynamics2d_epuck_model.cpp:16`).
+pub const EPUCK_MASS: Real = 0.4;
+/// E-puck body moment of inertia in ARGoS 3, kg m^2: `cpMomentForCircle(0.4, 0, 0.035 +
+/// 0.035)` (`dynamics2d_epuck_model.cpp:47-51`), `m r^2 / 2` of a 0.07 m disc
+/// (`chipmunk/src/chipmunk.c:71-74`): ARGoS passes the diameter where the radius belongs.
+pub const EPUCK_INERTIA: Real = 9.8e-4;
+/// Largest force and torque of the e-puck's differential steering joints in ARGoS 3, N and
+/// N m (`dynamics2d_epuck_model.cpp:22-23`).
+pub const EPUCK_MAX_FORCE: Real = 1.5;
+pub const EPUCK_MAX_TORQUE: Real = 1.5;
+/// Physics substeps per tick of ARGoS 3's engines by default (`iterations`,
+/// `src/core/simulator/physics_engine/physics_engine.cpp:179`).
+pub const ARGOS_SUBSTEPS: u32 = 10;
 /// Ground sensor positions in the robot frame (x forward, y left), m.
 pub const GROUND_SENSORS: [[Real; 2]; 3] = [[0.03, -0.009], [0.03, 0.0], [0.03, 0.009]];
 
@@ -53,6 +67,25 @@ pub struct SimParams {
     /// Most rounds of contact projection per tick (rounds stop early once nothing
     /// overlaps). Default 32.
     pub contact_iterations: u32,
+    /// How the e-puck's body moves ([`crate::sim::motion`]): [`Motion::Arc`], the exact arc
+    /// (the default for now), or [`Motion::Argos`], ARGoS 3's dynamics2d differential
+    /// steering with the constants below, which matches ARGoS's walker (issue 28,
+    /// `docs/motion-model.md`). NOTE: the default moves to `Argos` together with the one
+    /// regeneration of `experiments/results/`, so that the committed results and digests stay
+    /// those of the arc until then.
+    pub motion: Motion,
+    /// ARGoS model: body mass, kg. Default 0.4 ([`EPUCK_MASS`]).
+    pub body_mass: Real,
+    /// ARGoS model: body moment of inertia, kg m^2. Default 9.8e-4 ([`EPUCK_INERTIA`]).
+    pub body_inertia: Real,
+    /// ARGoS model: largest force of the linear steering joint, N (ARGoS's
+    /// `<dynamics2d><differential_steering max_force=...>`). Default 1.5.
+    pub max_drive_force: Real,
+    /// ARGoS model: largest torque of the angular steering joint, N m (`max_torque`).
+    /// Default 1.5.
+    pub max_drive_torque: Real,
+    /// ARGoS model: physics substeps per tick (the engine's `iterations`). Default 10.
+    pub motion_substeps: u32,
 }
 
 impl Default for SimParams {
@@ -71,6 +104,12 @@ impl Default for SimParams {
             rab_bearing_noise: 0.0,
             odometry_error: 0.0,
             contact_iterations: 32,
+            motion: Motion::Arc,
+            body_mass: EPUCK_MASS,
+            body_inertia: EPUCK_INERTIA,
+            max_drive_force: EPUCK_MAX_FORCE,
+            max_drive_torque: EPUCK_MAX_TORQUE,
+            motion_substeps: ARGOS_SUBSTEPS,
         }
     }
 }
@@ -225,6 +264,66 @@ pub const PARAMS: &[ParamInfo] = &[
         meaning: "most rounds of contact projection per tick",
         settable: false,
     },
+    ParamInfo {
+        name: "motion",
+        unit: "model",
+        range: "arc, argos",
+        min: 0.0,
+        min_exclusive: false,
+        max: 1.0,
+        meaning: "e-puck motion model: arc (exact arc, 0) or argos (ARGoS 3 dynamics2d differential steering, 1)",
+        settable: true,
+    },
+    ParamInfo {
+        name: "body_mass",
+        unit: "kg",
+        range: "> 0, <= 100",
+        min: 0.0,
+        min_exclusive: true,
+        max: 100.0,
+        meaning: "argos motion: body mass (ARGoS's e-puck)",
+        settable: false,
+    },
+    ParamInfo {
+        name: "body_inertia",
+        unit: "kg m^2",
+        range: "> 0, <= 100",
+        min: 0.0,
+        min_exclusive: true,
+        max: 100.0,
+        meaning: "argos motion: body moment of inertia (ARGoS's e-puck)",
+        settable: false,
+    },
+    ParamInfo {
+        name: "max_drive_force",
+        unit: "N",
+        range: "> 0, <= 1000",
+        min: 0.0,
+        min_exclusive: true,
+        max: 1000.0,
+        meaning: "argos motion: largest force of the steering joint (ARGoS's max_force)",
+        settable: true,
+    },
+    ParamInfo {
+        name: "max_drive_torque",
+        unit: "N m",
+        range: "> 0, <= 1000",
+        min: 0.0,
+        min_exclusive: true,
+        max: 1000.0,
+        meaning: "argos motion: largest torque of the steering joint (ARGoS's max_torque)",
+        settable: true,
+    },
+    ParamInfo {
+        name: "motion_substeps",
+        unit: "substeps",
+        range: "1..1000",
+        min: 1.0,
+        min_exclusive: false,
+        max: 1000.0,
+        meaning: "argos motion: physics substeps per tick (ARGoS's iterations)",
+        settable: false,
+    },
 ];
 
 /// The value of every parameter of `p`, in [`PARAMS`] order.
@@ -246,8 +345,28 @@ pub fn all_params(p: &SimParams) -> Vec<(&'static str, f64)> {
         w(p.rab_bearing_noise),
         w(p.odometry_error),
         p.contact_iterations as f64,
+        p.motion as u8 as f64,
+        w(p.body_mass),
+        w(p.body_inertia),
+        w(p.max_drive_force),
+        w(p.max_drive_torque),
+        p.motion_substeps as f64,
     ];
     PARAMS.iter().map(|i| i.name).zip(values).collect()
+}
+
+/// The unit of a parameter that takes a name (`sim.motion`): its value is the name's index
+/// in [`Motion::NAMES`].
+pub const CHOICE_UNIT: &str = "model";
+
+/// The value of parameter `name` written as `text`, when the parameter takes a name and
+/// `text` is one (`motion`, `argos` -> 1).
+pub fn choice_value(name: &str, text: &str) -> Option<f64> {
+    let info = ParamInfo::named(name)?;
+    (info.unit == CHOICE_UNIT)
+        .then(|| Motion::named(text.trim()))
+        .flatten()
+        .map(|m| m as u8 as f64)
 }
 
 impl ParamInfo {
@@ -262,11 +381,13 @@ impl ParamInfo {
         } else {
             value >= self.min
         };
-        above && value <= self.max
+        above && value <= self.max && (self.unit != CHOICE_UNIT || value.fract() == 0.0)
     }
     /// The range as `min..max` or `> min, <= max`, for messages.
     pub fn bounds_text(&self) -> String {
-        if self.min_exclusive {
+        if self.unit == CHOICE_UNIT {
+            Motion::NAMES.join(", ")
+        } else if self.min_exclusive {
             format!("> {}, <= {}", self.min, self.max)
         } else if self.min == self.max {
             format!("{} (fixed)", self.min)

@@ -95,7 +95,7 @@ pub fn lower_experiment(file: FileId, src: &str) -> Lowered {
 
 /// Whether an override passes the checks of [`Lower::check_override`].
 fn usable_override(path: &str, text: &str) -> bool {
-    crate::check::Quantity::parse(text)
+    crate::experiment::trial::parse_override(path, text)
         .is_ok_and(|q| crate::experiment::trial::override_fault(path, q).is_none())
 }
 
@@ -795,7 +795,7 @@ impl Lower<'_> {
         let key = self.quoted(k, from);
         let q = match v {
             OverrideFile::Number(x) => crate::check::Quantity::plain(*x),
-            OverrideFile::Text(t) => match crate::check::Quantity::parse(t) {
+            OverrideFile::Text(t) => match crate::experiment::trial::parse_override(k, t) {
                 Ok(q) => q,
                 Err(e) => {
                     let span = self.quoted(t, key.end as usize);
@@ -803,9 +803,7 @@ impl Lower<'_> {
                         BAD_OVERRIDE
                             .at(span, format!("override `{k}` = `{}`: {e}", t.trim()))
                             .with_label("not a quantity")
-                            .with_help(
-                                "write a number, optionally with a unit: \"-0.4 m/s\", \"2 m\", \"0.5\"",
-                            ),
+                            .with_help(crate::experiment::trial::override_help(k)),
                     );
                     return;
                 }

@@ -14,6 +14,7 @@ pub mod motion;
 pub mod params;
 pub mod spec;
 pub mod testing;
+pub mod walker;
 pub mod world;
 
 pub use engine::{Reads, Sim, StopRule, TraceRow, TrialOutcome};

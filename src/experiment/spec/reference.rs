@@ -702,7 +702,8 @@ pub fn reference_markdown() -> String {
         "### Overrides\n\n\
          `overrides: {\"PATH\": VALUE}` sets a value for one condition. `VALUE` is a number \
          (dimensionless, or in the SI unit of a `sim.` parameter) or a string with a unit: \
-         `\"-0.4 m/s\"`, `\"50 cm\"`, `\"10 deg\"` (units: m, cm, mm, s, ms, m/s, deg, rad). \
+         `\"-0.4 m/s\"`, `\"50 cm\"`, `\"10 deg\"` (units: m, cm, mm, s, ms, m/s, deg, rad); \
+         `sim.motion` takes a name, `\"arc\"` or `\"argos\"`. \
          `PATH` is either\n\n\
          - `sim.NAME`: a simulator parameter below (the same as `fcmsim sim --set sim.NAME=VALUE`); \
          its value must lie in the parameter's range (`parameter-range`) and a unit must be the \
@@ -727,10 +728,15 @@ pub fn reference_markdown() -> String {
         } else {
             format!("`{}` (fixed)", p.name)
         };
+        let default = if p.unit == crate::sim::params::CHOICE_UNIT {
+            crate::sim::motion::Motion::NAMES[*value as usize].to_string()
+        } else {
+            value.to_string()
+        };
         out.push_str(&table_row(&[
             &path,
             p.unit,
-            &value.to_string(),
+            &default,
             &p.range.replace('|', "\\|"),
             p.meaning,
         ]));

@@ -20,6 +20,7 @@ mod plan_snapshot;
 mod replay;
 mod run_folders;
 mod sim_determinism;
+mod sim_motion;
 mod sim_physics;
 mod sim_props;
 mod sim_reads;

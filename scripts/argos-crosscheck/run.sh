@@ -53,11 +53,13 @@ scratch="${scratch:-$(mktemp -d /tmp/argos-crosscheck.XXXXXX)}"
 mkdir -p "$scratch/build" "$scratch/scenes" "$scratch/runs"
 echo "run.sh: scratch folder $scratch"
 
-# 1. ARGoS, then the walker library.
+# 1. ARGoS, then the walker library. NOTE: beta56's dynamics3d_magnetism_plugin.h uses
+# std::numeric_limits without <limits>, which GCC 12 no longer brings in: included for all.
 build="$scratch/build"
 if [ ! -x "$build/core/argos3" ]; then
     (cd "$build" && cmake -DCMAKE_BUILD_TYPE=Release -DARGOS_DOCUMENTATION=OFF \
-        -DARGOS_FORCE_NO_QTOPENGL=ON -DARGOS_INSTALL_LDSOCONF=OFF "$src/src" >"$scratch/cmake.log")
+        -DARGOS_FORCE_NO_QTOPENGL=ON -DARGOS_INSTALL_LDSOCONF=OFF \
+        -DCMAKE_CXX_FLAGS="-include limits" "$src/src" >"$scratch/cmake.log")
     (cd "$build" && make -j"$jobs" argos3 argos3plugin_simulator_epuck >"$scratch/make.log")
 fi
 lib="$scratch/libfcmsim_walker.so"

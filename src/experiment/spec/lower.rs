@@ -2,7 +2,12 @@
 //! [`super::Experiment`]: RON errors with spans, then every check of the low-level values,
 //! each problem located in the RON text.
 
-use super::*;
+use super::{
+    Anchors, BTreeMap, Comparison, Condition, ConditionFile, Correlation, Diagnostic, Experiment,
+    ExperimentFile, FileId, KnowledgeChoice, KnowledgeFile, MAX_CONDITIONS, MAX_ROBOTS,
+    MAX_SAMPLES, MAX_SUBSAMPLES, MAX_TIME, MAX_TRIALS, OverrideFile, Plot, PlotFile, Rank, RankSel,
+    Span, Stop, StopFile, Sweep, SweepFile, expand_ranks, fnv, measure_label,
+};
 
 /// Parses and validates an experiment file. Returns every diagnostic found; an experiment
 /// only when there is no error.
@@ -95,8 +100,8 @@ pub fn lower_experiment(file: FileId, src: &str) -> Lowered {
 
 /// Whether an override passes the checks of [`Lower::check_override`].
 fn usable_override(path: &str, text: &str) -> bool {
-    crate::experiment::trial::parse_override(path, text)
-        .is_ok_and(|q| crate::experiment::trial::override_fault(path, q).is_none())
+    crate::experiment::overrides::parse_override(path, text)
+        .is_ok_and(|q| crate::experiment::overrides::override_fault(path, q).is_none())
 }
 
 pub(super) fn ron_error(file: FileId, src: &str, e: &ron::error::SpannedError) -> Diagnostic {
@@ -795,7 +800,7 @@ impl Lower<'_> {
         let key = self.quoted(k, from);
         let q = match v {
             OverrideFile::Number(x) => crate::check::Quantity::plain(*x),
-            OverrideFile::Text(t) => match crate::experiment::trial::parse_override(k, t) {
+            OverrideFile::Text(t) => match crate::experiment::overrides::parse_override(k, t) {
                 Ok(q) => q,
                 Err(e) => {
                     let span = self.quoted(t, key.end as usize);
@@ -803,13 +808,13 @@ impl Lower<'_> {
                         BAD_OVERRIDE
                             .at(span, format!("override `{k}` = `{}`: {e}", t.trim()))
                             .with_label("not a quantity")
-                            .with_help(crate::experiment::trial::override_help(k)),
+                            .with_help(crate::experiment::overrides::override_help(k)),
                     );
                     return;
                 }
             },
         };
-        use crate::experiment::trial::{OverrideFault, override_fault};
+        use crate::experiment::overrides::{OverrideFault, override_fault};
         match override_fault(k, q) {
             None => {}
             Some(OverrideFault::Value(e)) => {

@@ -23,7 +23,9 @@ use crate::sim::frame::{
 };
 use crate::sim::grid::{GridDims, RobotGrid};
 use crate::sim::metrics::RobotMetrics;
-use crate::sim::motion::{BodyVelocity, Drive, Motion, absorb_contact, argos_step};
+use crate::sim::motion::{
+    BodyVelocity, Drive, Motion, absorb_contact, argos_step, rotate, turn_sin_cos,
+};
 use crate::sim::params::{GROUND_SENSORS, PROXIMITY_ANGLES_DEG, SimParams, proximity_response};
 use crate::sim::spec::{PaintKind, RoomId};
 use crate::sim::world::{Pose, World};
@@ -159,11 +161,6 @@ pub struct Sim {
 }
 
 #[inline]
-pub(super) fn rotate(v: Vec2, c: Real, s: Real) -> Vec2 {
-    Vec2::new(v.x * c - v.y * s, v.x * s + v.y * c)
-}
-
-#[inline]
 fn wrap_angle(a: Real) -> Real {
     use std::f32::consts::{PI, TAU};
     if (-PI..PI).contains(&a) {
@@ -224,26 +221,6 @@ fn unit(a: Real) -> Vec2 {
 #[inline]
 fn angle_of(d: Vec2) -> Real {
     wrap_angle(crate::math::atan2(d.y, d.x))
-}
-
-/// `(sin x, cos x)` of one tick's half turn: Taylor polynomials for |x| <= pi/4 (errors
-/// below 2e-9 and 1e-10, under the rounding of `f32`), libm's `sincosf` beyond (a turn of
-/// more than 15 rad/s, which only large odometry-error factors allow).
-#[inline]
-pub(super) fn turn_sin_cos(x: Real) -> (Real, Real) {
-    if x.abs() <= std::f32::consts::FRAC_PI_4 {
-        let x2 = x * x;
-        let s = x + x
-            * x2
-            * (-1.0 / 6.0 + x2 * (1.0 / 120.0 + x2 * (-1.0 / 5040.0 + x2 * (1.0 / 362880.0))));
-        let c = 1.0
-            + x2 * (-0.5
-                + x2 * (1.0 / 24.0
-                    + x2 * (-1.0 / 720.0 + x2 * (1.0 / 40320.0 + x2 * (-1.0 / 3628800.0)))));
-        (s, c)
-    } else {
-        crate::math::sin_cos(x)
-    }
 }
 
 /// Advances a differential-drive pose, position and unit heading vector, by one tick along

@@ -178,8 +178,8 @@ pub fn argos_step(
         w += drive.dw.copysign(d);
     }
     *body = BodyVelocity { v, w };
-    let (s, c) = super::engine::turn_sin_cos(sum_w * h);
-    let d = super::engine::rotate(dir, c, s);
+    let (s, c) = turn_sin_cos(sum_w * h);
+    let d = rotate(dir, c, s);
     (p + sum_v * h, d * (1.5 - 0.5 * d.length_squared()))
 }
 
@@ -194,6 +194,32 @@ pub fn absorb_contact(body: &mut BodyVelocity, push: Vec2) {
     let into = body.v.dot(push);
     if p2 > 0.0 && into < 0.0 {
         body.v -= push * (into / p2);
+    }
+}
+
+/// `v` rotated by the angle whose cosine and sine are `c`, `s`.
+#[inline]
+pub(crate) fn rotate(v: Vec2, c: Real, s: Real) -> Vec2 {
+    Vec2::new(v.x * c - v.y * s, v.x * s + v.y * c)
+}
+
+/// `(sin x, cos x)` of one tick's half turn: Taylor polynomials for |x| <= pi/4 (errors
+/// below 2e-9 and 1e-10, under the rounding of `f32`), libm's `sincosf` beyond (a turn of
+/// more than 15 rad/s, which only large odometry-error factors allow).
+#[inline]
+pub(crate) fn turn_sin_cos(x: Real) -> (Real, Real) {
+    if x.abs() <= std::f32::consts::FRAC_PI_4 {
+        let x2 = x * x;
+        let s = x + x
+            * x2
+            * (-1.0 / 6.0 + x2 * (1.0 / 120.0 + x2 * (-1.0 / 5040.0 + x2 * (1.0 / 362880.0))));
+        let c = 1.0
+            + x2 * (-0.5
+                + x2 * (1.0 / 24.0
+                    + x2 * (-1.0 / 720.0 + x2 * (1.0 / 40320.0 + x2 * (-1.0 / 3628800.0)))));
+        (s, c)
+    } else {
+        crate::math::sin_cos(x)
     }
 }
 

@@ -156,6 +156,31 @@ pub fn override_fault(path: &str, q: Quantity) -> Option<OverrideFault> {
     check_sim_parameter(name, q).err().map(OverrideFault::Sim)
 }
 
+/// Parses an override as written (`--set`, an experiment's `overrides`): a number with an
+/// optional unit (`-0.4 m/s`), or, for a `sim.` parameter that takes a name (`sim.motion`),
+/// one of its names, held as the name's number.
+pub fn parse_override(path: &str, text: &str) -> Result<Quantity, String> {
+    use crate::sim::params::{CHOICE_UNIT, ParamInfo, choice_value};
+    let Some(name) = path.strip_prefix("sim.") else {
+        return Quantity::parse(text);
+    };
+    match ParamInfo::named(name) {
+        Some(info) if info.unit == CHOICE_UNIT => choice_value(name, text)
+            .map(Quantity::plain)
+            .ok_or_else(|| format!("`{path}` is one of {}, not `{}`", info.range, text.trim())),
+        _ => Quantity::parse(text),
+    }
+}
+
+/// How to write a value of override `path`, for a help line.
+pub fn override_help(path: &str) -> String {
+    use crate::sim::params::{CHOICE_UNIT, ParamInfo};
+    match path.strip_prefix("sim.").and_then(ParamInfo::named) {
+        Some(info) if info.unit == CHOICE_UNIT => format!("write one of {}", info.range),
+        _ => "write a number, optionally with a unit: \"-0.4 m/s\", \"2 m\", \"0.5\"".into(),
+    }
+}
+
 /// Sets simulator parameter `name` (without the `sim.` prefix) to `value` (SI units), after
 /// [`check_sim_parameter`].
 pub fn set_sim_parameter(
@@ -176,6 +201,11 @@ pub fn set_sim_parameter(
         "rab_bearing_noise" => params.rab_bearing_noise = v,
         "odometry_error" => params.odometry_error = v,
         "max_wheel_speed" => params.max_wheel_speed = v,
+        "max_drive_force" => params.max_drive_force = v,
+        "max_drive_torque" => params.max_drive_torque = v,
+        "motion" => {
+            params.motion = crate::sim::motion::Motion::from_value(value).unwrap_or_default()
+        }
         // Every settable row of PARAMS has an arm above (a unit test sets each).
         other => {
             return Err(SimParamError::Range(format!("`sim.{other}` cannot be set")));

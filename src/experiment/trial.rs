@@ -10,7 +10,7 @@ use std::collections::BTreeMap;
 use crate::check::lints::experiment::{
     BAD_OVERRIDE, COMPILE_ERROR, PARAMETER_RANGE, STOP_UNREACHABLE,
 };
-use crate::check::{Checked, Overrides, Quantity};
+use crate::check::{Checked, Overrides};
 use crate::compile::eval::NodeEvent;
 use crate::compile::hmm_slot::KnowledgeBinding;
 use crate::compile::landmark_slot;
@@ -18,7 +18,7 @@ use crate::compile::{Plan, PlanController};
 use crate::diag::{Diagnostic, Span};
 pub use crate::experiment::overrides::{
     OverrideFault, SimParamError, check_override_value, check_sim_parameter, override_fault,
-    set_sim_parameter,
+    override_help, parse_override, set_sim_parameter,
 };
 use crate::experiment::results::{MeetingKind, MeetingResult, RobotResult, TrialResult};
 use crate::experiment::spec::{Anchors, Condition, KnowledgeChoice, Stop};
@@ -85,13 +85,11 @@ pub fn prepare_at(
     let mut overrides = Overrides::new();
     let mut params = SimParams::default();
     for (path, text) in &condition.overrides {
-        match Quantity::parse(text) {
+        match parse_override(path, text) {
             Err(e) => errors.push(
                 BAD_OVERRIDE
                     .at(at, format!("override `{path}` = `{text}`: {e}"))
-                    .with_help(
-                        "write a number, optionally with a unit: \"-0.4 m/s\", \"2 m\", \"0.5\"",
-                    ),
+                    .with_help(override_help(path)),
             ),
             Ok(q) if check_override_value(path, q).is_err() => {
                 if let Err(e) = check_override_value(path, q) {
@@ -615,6 +613,7 @@ fn behaviour_ticks(names: &[String], m: &crate::sim::metrics::RobotMetrics) -> V
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::check::Quantity;
     use crate::sim::params::{PARAMS, all_params};
 
     #[test]
@@ -639,6 +638,31 @@ mod tests {
                 assert!(matches!(r, Err(SimParamError::Range(_))), "{}", info.name);
             }
         }
+    }
+
+    #[test]
+    fn the_motion_model_is_set_by_name() {
+        use crate::sim::motion::Motion;
+        let q = parse_override("sim.motion", " argos").unwrap();
+        let mut p = SimParams::default();
+        assert_eq!(p.motion, Motion::Arc);
+        set_sim_parameter(&mut p, "motion", q).unwrap();
+        assert_eq!(p.motion, Motion::Argos);
+        set_sim_parameter(
+            &mut p,
+            "motion",
+            parse_override("sim.motion", "arc").unwrap(),
+        )
+        .unwrap();
+        assert_eq!(p.motion, Motion::Arc);
+        for bad in ["fast", "1", "0.5", ""] {
+            let e = parse_override("sim.motion", bad).unwrap_err();
+            assert!(e.contains("one of arc, argos"), "{e}");
+        }
+        // A number is the name's index (as side-cars hold it); no other number is a model.
+        let e = set_sim_parameter(&mut p, "motion", Quantity::plain(0.5)).unwrap_err();
+        assert!(matches!(e, SimParamError::Range(_)), "{e:?}");
+        assert_eq!(parse_override("avoid.w", "-0.4 m/s").unwrap().value, -0.4);
     }
 
     #[test]

@@ -102,7 +102,7 @@ pub fn lower_experiment(file: FileId, src: &str) -> Lowered {
 
 /// Whether an override passes the checks of [`Lower::check_override`].
 fn usable_override(path: &str, text: &str) -> bool {
-    crate::check::Quantity::parse(text)
+    crate::experiment::overrides::parse_override(path, text)
         .is_ok_and(|q| crate::experiment::overrides::override_fault(path, q).is_none())
 }
 
@@ -855,7 +855,7 @@ impl Lower<'_> {
         let key = self.quoted(k, from);
         let q = match v {
             OverrideFile::Number(x) => crate::check::Quantity::plain(*x),
-            OverrideFile::Text(t) => match crate::check::Quantity::parse(t) {
+            OverrideFile::Text(t) => match crate::experiment::overrides::parse_override(k, t) {
                 Ok(q) => q,
                 Err(e) => {
                     let span = self.quoted(t, key.end as usize);
@@ -863,9 +863,7 @@ impl Lower<'_> {
                         BAD_OVERRIDE
                             .at(span, format!("override `{k}` = `{}`: {e}", t.trim()))
                             .with_label("not a quantity")
-                            .with_help(
-                                "write a number, optionally with a unit: \"-0.4 m/s\", \"2 m\", \"0.5\"",
-                            ),
+                            .with_help(crate::experiment::overrides::override_help(k)),
                     );
                     return;
                 }

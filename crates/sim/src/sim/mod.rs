@@ -10,9 +10,11 @@ pub mod engine;
 pub mod frame;
 pub mod grid;
 pub mod metrics;
+pub mod motion;
 pub mod params;
 pub mod spec;
 pub mod testing;
+pub mod walker;
 pub mod world;
 
 pub use engine::{Reads, Sim, StopRule, TraceRow, TrialOutcome};

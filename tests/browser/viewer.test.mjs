@@ -75,6 +75,14 @@ function readCsv(file) {
   return rows.map((r) => Object.fromEntries(r.map((v, i) => [cols[i], v])));
 }
 
+
+// Lets the page finish what a resize or a click started: two animation frames and the panel's
+// redraw interval (it redraws at most 8 times a second), so a read sees the new state.
+async function settle(page) {
+  await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+  await page.waitForTimeout(200);
+}
+
 test('the replay page plays, follows a robot and shows its behaviour and belief', async () => {
   const csv = path.join(tmp, 'trial.csv');
   const html = path.join(tmp, 'trial.html');
@@ -383,6 +391,7 @@ test('overlays: numbers, trails, message links, knowledge, ranges, IR rays; zoom
 test('gateways are drawn as openings and in the legend; the target swatch is red; the panel fits 700 px', async () => {
   const { page, errors } = await open(searchTrial());
   await page.setViewportSize({ width: 1280, height: 700 });
+  await settle(page);
   const gate = await page.evaluate(() => {
     const T = JSON.parse(document.getElementById('trial').textContent);
     const g = T.meta.scene.paint.find((p) => p.kind === 'gateway');
@@ -394,6 +403,7 @@ test('gateways are drawn as openings and in the legend; the target swatch is red
   const swatch = await page.$eval('#lg-target .sw', (s) => getComputedStyle(s).backgroundColor);
   assert.equal(swatch, 'rgb(255, 0, 0)', 'the legend shows the target in its colour');
   await page.evaluate(() => window.viewer.followRobot(3));
+  await settle(page);
   const belief = await page.$eval('#p-belief', (b) => b.getBoundingClientRect().bottom);
   assert.ok(belief <= 700, `the belief is above the fold at 700 px (bottom ${belief})`);
   assert.ok(await page.evaluate(() => document.documentElement.scrollHeight <= 700), 'the page does not scroll');
@@ -532,7 +542,9 @@ test('fcmsim serve: the report in the browser, each trial and sanity row a repla
     await page.click('a.trial[data-condition="no sharing"][data-trial="2"]');
     const replay = await opened;
     await replay.waitForFunction(() => window.viewer && window.viewer.ready, null, { timeout: 30000 });
-    const seed = trials.find((r) => r.condition === 'no sharing' && r.trial === '2').seed;
+    // trials.csv writes seeds as `x` and 16 hex digits (exact in every reader); the title in decimal.
+    const written = trials.find((r) => r.condition === 'no sharing' && r.trial === '2').seed;
+    const seed = written.startsWith('x') ? BigInt(`0x${written.slice(1)}`).toString() : written;
     assert.match(await replay.title(), new RegExp(`seed ${seed}$`), 'the trial of that seed');
     assert.match(stderr, /same results as trial 2 of `no sharing`/);
     await replay.close();

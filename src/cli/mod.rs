@@ -51,7 +51,8 @@ enum Command {
     /// Run one trial and print each robot's results (a trial that reaches its time cap is a
     /// result too: exit 0); optionally trace it, view it, or re-run it on every save.
     Sim(sim::SimArgs),
-    /// Draw a world (and a trace's robot paths) as SVG, or the world alone as a viewer page.
+    /// Draw a world (and a trace's robot paths) as SVG, the world alone as a viewer page, or a
+    /// trace as an animated GIF (`--gif`), headless.
     Render(sim::RenderArgs),
     /// Turn a trace from `fcmsim sim --trace` into a self-contained replay page.
     Replay(replay::ReplayArgs),

@@ -46,7 +46,7 @@ fn bench_steps(bencher: Bencher, mut ctl: PlanController) {
 #[divan::bench]
 fn semantic_search_knowledge_40_robots(bencher: Bencher) {
     use fcmsim::sim::frame::Sighting;
-    use fcmsim::sim::spec::BlobId;
+    use fcmsim::sim::world_spec::BlobId;
     let prior = fcmsim::knowledge::Hmm::from_spec(
         &four_rooms_prior(),
         4,

@@ -18,7 +18,7 @@ use fcmsim::check;
 use fcmsim::compile::PlanController;
 use fcmsim::compile::hmm_slot::KnowledgeBinding;
 use fcmsim::diag::{FileId, Span};
-use fcmsim::experiment::spec::{Condition, KnowledgeChoice, Stop};
+use fcmsim::experiment::schema::{Condition, KnowledgeChoice, Stop};
 use fcmsim::experiment::trial::{Prepared, prepare};
 use fcmsim::rng::{self, stream};
 use fcmsim::sim::walker::{room_changes, wall_exit};

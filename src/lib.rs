@@ -31,7 +31,7 @@
 //!   the others still check.
 //! - [`check`]: loads imports, resolves names, instantiates templates, checks units, runs every
 //!   lint, and lowers what is clean to the models later stages consume
-//!   ([`check::model::GraphModel`], [`sim::spec::WorldSpec`], [`knowledge::spec::KnowledgeSpec`]).
+//!   ([`check::model::GraphModel`], [`sim::world_spec::WorldSpec`], [`knowledge::table::KnowledgeSpec`]).
 //! - [`nodes`]: the node catalogue, the language's vocabulary in one place. The device table
 //!   ([`nodes::device::DEVICES`]: every sensor and actuator, with its name, index count,
 //!   range, unit, and how it is read from the sensor frame) and every node kind with a state
@@ -54,7 +54,7 @@
 //!   range-and-bearing, odometry), collisions, metrics, spatial index.
 //! - [`experiment`]: RON experiment files lowered to validated experiments (every setting
 //!   checked where it is written, in the `.ron`, against the range its use allows; the
-//!   format's reference, `experiment::spec::reference_markdown`, is what
+//!   format's reference, `experiment::schema::reference_markdown`, is what
 //!   `experiments/README.md` embeds), the batch runner
 //!   (jobs, shards, resume), trial results and their CSV (read back validated against the
 //!   experiment, `experiment::csvio`), the measure table ([`experiment::measure::COLUMNS`]:
@@ -109,7 +109,7 @@
 //!   through the parser, checker, formatter, RON loader and CSV readers to keep it so.
 //!   Reporting is linear in the number of diagnostics.
 //!   Counts that size memory or time (robots, trials, samples, iterations) have documented
-//!   limits (`experiment::spec::MAX_*`, `check::resolve::MAX_ITERATIONS`), each a
+//!   limits (`experiment::schema::MAX_*`, `check::resolve::MAX_ITERATIONS`), each a
 //!   `resource-limit` error before anything is allocated for it.
 //! - A world that checks clean is placeable: the world lints (`check::world`) judge the
 //!   lowered spec with the simulator's placement rules, and report only certain failures.

@@ -3,20 +3,21 @@
 
 use crate::diag::{FileId, Span};
 use crate::math::{Real, Vec2};
-use crate::sim::spec::Rect;
+use crate::sim::world_spec::Rect;
 use crate::syntax::ast;
 
 use super::knowledge::{Cell, EmissionIr, KnowledgeIr, LearningIr, MatrixIr, RowIr, WorldFacts};
 use super::lints::names;
-use super::scope::{Ctx, ItemKind, NoLocals};
+use super::scope::{ItemKind, NoLocals, Resolver};
 use super::units::Dim;
 use super::world::{
     self as w, CountIr, FixedIr, GatewayIr, LandmarksIr, LayoutIr, RandomIr, RoomIr, StartIr,
     TargetIr, Where, WorldIr,
 };
 
-fn len(cx: &Ctx<'_>, file: FileId, e: &ast::Expr, what: &str) -> Option<Real> {
-    cx.eval_dim(e, file, &NoLocals, Dim::LENGTH, what)
+fn len(resolver: &Resolver<'_>, file: FileId, e: &ast::Expr, what: &str) -> Option<Real> {
+    resolver
+        .eval_dim(e, file, &NoLocals, Dim::LENGTH, what)
         .map(|v| v as Real)
 }
 
@@ -26,8 +27,8 @@ pub const MAX_COUNT: u32 = 10_000;
 
 /// A count of objects or landmarks: a dimensionless whole number from 0 to [`MAX_COUNT`],
 /// written as a literal, a constant (which an experiment may override) or an expression.
-fn count(cx: &Ctx<'_>, file: FileId, e: &ast::Expr, what: &str) -> Option<u32> {
-    let v = cx.eval_dim(e, file, &NoLocals, Dim::NONE, what)?;
+fn count(resolver: &Resolver<'_>, file: FileId, e: &ast::Expr, what: &str) -> Option<u32> {
+    let v = resolver.eval_dim(e, file, &NoLocals, Dim::NONE, what)?;
     let whole = v.round();
     if (v - whole).abs() > 1e-9 || !(0.0..=MAX_COUNT as f64).contains(&whole) {
         let why = if v < 0.0 {
@@ -37,7 +38,7 @@ fn count(cx: &Ctx<'_>, file: FileId, e: &ast::Expr, what: &str) -> Option<u32> {
         } else {
             "not a whole number"
         };
-        cx.emit(
+        resolver.emit(
             names::BAD_VALUE
                 .at(
                     e.span,
@@ -56,20 +57,20 @@ fn count(cx: &Ctx<'_>, file: FileId, e: &ast::Expr, what: &str) -> Option<u32> {
     Some(whole as u32)
 }
 
-fn point(cx: &Ctx<'_>, file: FileId, p: &ast::Point) -> Option<Vec2> {
+fn point(resolver: &Resolver<'_>, file: FileId, p: &ast::Point) -> Option<Vec2> {
     Some(Vec2::new(
-        len(cx, file, &p.x, "a coordinate")?,
-        len(cx, file, &p.y, "a coordinate")?,
+        len(resolver, file, &p.x, "a coordinate")?,
+        len(resolver, file, &p.y, "a coordinate")?,
     ))
 }
 
-fn size(cx: &Ctx<'_>, file: FileId, s: &ast::Size) -> Option<Vec2> {
+fn size(resolver: &Resolver<'_>, file: FileId, s: &ast::Size) -> Option<Vec2> {
     let v = Vec2::new(
-        len(cx, file, &s.w, "a width")?,
-        len(cx, file, &s.h, "a height")?,
+        len(resolver, file, &s.w, "a width")?,
+        len(resolver, file, &s.h, "a height")?,
     );
     if v.x <= 0.0 || v.y <= 0.0 {
-        cx.emit(
+        resolver.emit(
             names::BAD_VALUE
                 .at(s.span, "sizes must be positive")
                 .with_label("width and height above 0"),
@@ -79,10 +80,10 @@ fn size(cx: &Ctx<'_>, file: FileId, s: &ast::Size) -> Option<Vec2> {
     Some(v)
 }
 
-fn colour(cx: &Ctx<'_>, c: &ast::Ident) -> Option<[u8; 3]> {
+fn colour(resolver: &Resolver<'_>, c: &ast::Ident) -> Option<[u8; 3]> {
     let rgb = w::colour(&c.name);
     if rgb.is_none() {
-        cx.unknown(
+        resolver.unknown(
             c.span,
             "colour",
             &c.name,
@@ -92,13 +93,13 @@ fn colour(cx: &Ctx<'_>, c: &ast::Ident) -> Option<[u8; 3]> {
     rgb
 }
 
-fn room_index(cx: &Ctx<'_>, rooms: &[RoomIr], id: &ast::Ident) -> Option<usize> {
+fn room_index(resolver: &Resolver<'_>, rooms: &[RoomIr], id: &ast::Ident) -> Option<usize> {
     let i = rooms.iter().position(|r| r.name == id.name);
     if let Some(i) = i {
-        cx.table.use_of(id.span, rooms[i].span);
+        resolver.table.use_of(id.span, rooms[i].span);
     }
     if i.is_none() {
-        cx.unknown(
+        resolver.unknown(
             id.span,
             "room",
             &id.name,
@@ -109,7 +110,7 @@ fn room_index(cx: &Ctx<'_>, rooms: &[RoomIr], id: &ast::Ident) -> Option<usize> 
 }
 
 /// Resolves a world. `None` only when the world is unusable (no arena and no rooms).
-pub fn world(cx: &Ctx<'_>, file: FileId, def: &ast::WorldDef) -> Option<WorldIr> {
+pub fn world(resolver: &Resolver<'_>, file: FileId, def: &ast::WorldDef) -> Option<WorldIr> {
     use ast::WorldStmtKind as K;
     let mut arena: Option<(Vec2, Span)> = None;
     let mut wall = None;
@@ -121,7 +122,7 @@ pub fn world(cx: &Ctx<'_>, file: FileId, def: &ast::WorldDef) -> Option<WorldIr>
     let mut seen: Vec<(&'static str, Span)> = Vec::new();
     let mut once = |what: &'static str, span: Span| {
         if let Some((_, prev)) = seen.iter().find(|(w, _)| *w == what) {
-            cx.emit(
+            resolver.emit(
                 names::DUPLICATE_DEFINITION
                     .at(span, format!("a world has one `{what}`"))
                     .with_label("second one")
@@ -135,18 +136,19 @@ pub fn world(cx: &Ctx<'_>, file: FileId, def: &ast::WorldDef) -> Option<WorldIr>
     for st in &def.body.stmts {
         match &st.kind {
             K::Arena(s) if once("arena", st.span) => {
-                arena = size(cx, file, s).map(|v| (v, st.span));
+                arena = size(resolver, file, s).map(|v| (v, st.span));
             }
             K::Walls(e) if once("walls", st.span) => {
-                wall = len(cx, file, e, "the wall thickness");
+                wall = len(resolver, file, e, "the wall thickness");
                 if wall.is_some_and(|t| t <= 0.0) {
-                    cx.emit(names::BAD_VALUE.at(e.span, "the wall thickness must be positive"));
+                    resolver
+                        .emit(names::BAD_VALUE.at(e.span, "the wall thickness must be positive"));
                     wall = None;
                 }
             }
             K::Room { name, at, size: s } => {
                 if let Some(prev) = rooms.iter().find(|r| r.name == name.name) {
-                    cx.emit(
+                    resolver.emit(
                         names::DUPLICATE_DEFINITION
                             .at(name.span, format!("room `{}` is defined twice", name.name))
                             .with_label("second definition")
@@ -154,8 +156,8 @@ pub fn world(cx: &Ctx<'_>, file: FileId, def: &ast::WorldDef) -> Option<WorldIr>
                     );
                     continue;
                 }
-                if let (Some(p), Some(s)) = (point(cx, file, at), size(cx, file, s)) {
-                    cx.table.def(
+                if let (Some(p), Some(s)) = (point(resolver, file, at), size(resolver, file, s)) {
+                    resolver.table.def(
                         name.span,
                         &name.name,
                         crate::check::uses::DefKind::Room,
@@ -172,7 +174,7 @@ pub fn world(cx: &Ctx<'_>, file: FileId, def: &ast::WorldDef) -> Option<WorldIr>
                 }
             }
             K::Box { at, size: s, .. } => {
-                if let (Some(p), Some(s)) = (point(cx, file, at), size(cx, file, s)) {
+                if let (Some(p), Some(s)) = (point(resolver, file, at), size(resolver, file, s)) {
                     boxes.push((Rect::from_corner_size(p, s), st.span));
                 }
             }
@@ -184,14 +186,14 @@ pub fn world(cx: &Ctx<'_>, file: FileId, def: &ast::WorldDef) -> Option<WorldIr>
         match &st.kind {
             K::Gateway(g) => {
                 let width = match &g.width {
-                    Some(e) => match len(cx, file, e, "a gateway width") {
+                    Some(e) => match len(resolver, file, e, "a gateway width") {
                         Some(v) => v,
                         None => continue,
                     },
                     None => w::DEFAULT_GATEWAY_WIDTH,
                 };
                 let rgb = match &g.floor {
-                    Some(c) => match colour(cx, c) {
+                    Some(c) => match colour(resolver, c) {
                         Some(c) => c,
                         None => continue,
                     },
@@ -199,13 +201,13 @@ pub fn world(cx: &Ctx<'_>, file: FileId, def: &ast::WorldDef) -> Option<WorldIr>
                 };
                 for pair in &g.pairs {
                     let (Some(a), Some(b)) = (
-                        room_index(cx, &rooms, &pair.a),
-                        room_index(cx, &rooms, &pair.b),
+                        room_index(resolver, &rooms, &pair.a),
+                        room_index(resolver, &rooms, &pair.b),
                     ) else {
                         continue;
                     };
                     if a == b {
-                        cx.emit(
+                        resolver.emit(
                             super::lints::world::GATEWAY_NOT_ADJACENT
                                 .at(pair.span, "a gateway joins two different rooms")
                                 .with_label("the same room twice"),
@@ -226,24 +228,24 @@ pub fn world(cx: &Ctx<'_>, file: FileId, def: &ast::WorldDef) -> Option<WorldIr>
                     continue;
                 }
                 let place = match &t.place {
-                    ast::Place::InRoom(r) => match room_index(cx, &rooms, r) {
+                    ast::Place::InRoom(r) => match room_index(resolver, &rooms, r) {
                         Some(i) => Where::Room(i),
                         None => continue,
                     },
-                    ast::Place::At(p) => match point(cx, file, p) {
+                    ast::Place::At(p) => match point(resolver, file, p) {
                         Some(p) => Where::At(p),
                         None => continue,
                     },
                 };
                 let radius = match &t.radius {
-                    Some(e) => match len(cx, file, e, "the target radius") {
+                    Some(e) => match len(resolver, file, e, "the target radius") {
                         Some(v) => v,
                         None => continue,
                     },
                     None => w::DEFAULT_TARGET_RADIUS,
                 };
                 let rgb = match &t.colour {
-                    Some(c) => match colour(cx, c) {
+                    Some(c) => match colour(resolver, c) {
                         Some(c) => c,
                         None => continue,
                     },
@@ -262,16 +264,16 @@ pub fn world(cx: &Ctx<'_>, file: FileId, def: &ast::WorldDef) -> Option<WorldIr>
                 }
                 start_span = Some(st.span);
                 start = match s {
-                    ast::StartRegion::InRoom(r) => match room_index(cx, &rooms, r) {
+                    ast::StartRegion::InRoom(r) => match room_index(resolver, &rooms, r) {
                         Some(i) => StartIr::Room(i),
                         None => continue,
                     },
                     ast::StartRegion::At { at, size: sz } => {
-                        let Some(p) = point(cx, file, at) else {
+                        let Some(p) = point(resolver, file, at) else {
                             continue;
                         };
                         let s = match sz {
-                            Some(sz) => match size(cx, file, sz) {
+                            Some(sz) => match size(resolver, file, sz) {
                                 Some(s) => s,
                                 None => continue,
                             },
@@ -292,7 +294,7 @@ pub fn world(cx: &Ctx<'_>, file: FileId, def: &ast::WorldDef) -> Option<WorldIr>
             Vec2::new(acc.x.max(r.rect.max.x), acc.y.max(r.rect.max.y))
         }),
         None => {
-            cx.emit(
+            resolver.emit(
                 names::MISSING_ARGUMENT
                     .at(
                         def.name.span,
@@ -319,7 +321,12 @@ pub fn world(cx: &Ctx<'_>, file: FileId, def: &ast::WorldDef) -> Option<WorldIr>
 }
 
 /// Resolves a layout against its (resolved) world.
-pub fn layout(cx: &Ctx<'_>, file: FileId, def: &ast::LayoutDef, world: &WorldIr) -> LayoutIr {
+pub fn layout(
+    resolver: &Resolver<'_>,
+    file: FileId,
+    def: &ast::LayoutDef,
+    world: &WorldIr,
+) -> LayoutIr {
     use ast::LayoutStmtKind as K;
     let mut out = LayoutIr {
         name: def.name.name.clone(),
@@ -336,13 +343,13 @@ pub fn layout(cx: &Ctx<'_>, file: FileId, def: &ast::LayoutDef, world: &WorldIr)
         if let K::Objects { radius, clearance } = &st.kind {
             if let Some(v) = radius
                 .as_ref()
-                .and_then(|e| len(cx, file, e, "the object radius"))
+                .and_then(|e| len(resolver, file, e, "the object radius"))
             {
                 out.radius = v;
             }
             if let Some(v) = clearance
                 .as_ref()
-                .and_then(|e| len(cx, file, e, "the clearance"))
+                .and_then(|e| len(resolver, file, e, "the clearance"))
             {
                 out.clearance = v;
             }
@@ -355,14 +362,14 @@ pub fn layout(cx: &Ctx<'_>, file: FileId, def: &ast::LayoutDef, world: &WorldIr)
                 let counts: Vec<Option<u32>> = match content {
                     ast::RoomContent::Counts(cs) => cs
                         .iter()
-                        .map(|c| count(cx, file, &c.count, "an object count"))
+                        .map(|c| count(resolver, file, &c.count, "an object count"))
                         .collect(),
                     ast::RoomContent::Random { count: n, .. } => {
-                        vec![count(cx, file, n, "an object count")]
+                        vec![count(resolver, file, n, "an object count")]
                     }
                 };
                 for r in rooms {
-                    let Some(room) = room_index(cx, &world.rooms, r) else {
+                    let Some(room) = room_index(resolver, &world.rooms, r) else {
                         continue;
                     };
                     match content {
@@ -390,7 +397,7 @@ pub fn layout(cx: &Ctx<'_>, file: FileId, def: &ast::LayoutDef, world: &WorldIr)
                 }
             }
             K::PlaceObject { object, at } => {
-                if let Some(p) = point(cx, file, at) {
+                if let Some(p) = point(resolver, file, at) {
                     out.fixed.push(FixedIr {
                         object: object.name.clone(),
                         at: p,
@@ -405,14 +412,16 @@ pub fn layout(cx: &Ctx<'_>, file: FileId, def: &ast::LayoutDef, world: &WorldIr)
                 radius,
             } => {
                 let r = match radius {
-                    Some(e) => match len(cx, file, e, "the landmark radius") {
+                    Some(e) => match len(resolver, file, e, "the landmark radius") {
                         Some(v) => v,
                         None => continue,
                     },
                     None => out.radius,
                 };
-                let n = count(cx, file, n, "a landmark count");
-                if let (Some(n), Some(p), Some(s)) = (n, point(cx, file, at), size(cx, file, s)) {
+                let n = count(resolver, file, n, "a landmark count");
+                if let (Some(n), Some(p), Some(s)) =
+                    (n, point(resolver, file, at), size(resolver, file, s))
+                {
                     out.landmarks.push(LandmarksIr {
                         count: n,
                         region: Rect::from_corner_size(p, s),
@@ -452,7 +461,7 @@ pub fn layout(cx: &Ctx<'_>, file: FileId, def: &ast::LayoutDef, world: &WorldIr)
                 .and_then(|n| n.parse::<u32>().ok())
                 .is_some_and(|k| k >= 1 && k <= total);
             if clash {
-                cx.emit(
+                resolver.emit(
                     names::DUPLICATE_DEFINITION
                         .at(lm.span, format!("landmark `{o}` has the name of an object"))
                         .with_label(format!("landmarks are L1..L{total}"))
@@ -497,7 +506,7 @@ fn matrix(g: &ast::Grid) -> MatrixIr {
 /// Resolves a knowledge item. `world` is the resolved world of `for WORLD` with the objects
 /// of all its layouts.
 pub fn knowledge(
-    cx: &Ctx<'_>,
+    resolver: &Resolver<'_>,
     file: FileId,
     def: &ast::KnowledgeDef,
     world: Option<WorldFacts>,
@@ -514,14 +523,14 @@ pub fn knowledge(
         emission: None,
         learning: None,
     };
-    record_room_uses(cx, file, def);
+    record_room_uses(resolver, file, def);
     let mut learning = false;
     let mut learned = None;
     let mut learned_span = def.name.span;
     let mut value_emission: Option<f64> = None;
     for st in &def.body.stmts {
         let dup = |what: &str| {
-            cx.emit(
+            resolver.emit(
                 names::DUPLICATE_DEFINITION
                     .at(st.span, format!("a knowledge table has one `{what}`"))
                     .with_label("second one"),
@@ -562,17 +571,18 @@ pub fn knowledge(
                     ast::Emission::Call(c) => {
                         let ok = c.name.name == "uniform" && c.args.len() == 2;
                         if !ok {
-                            cx.emit(names::BAD_VALUE.at(c.span, "expected `uniform(lo, hi)`"));
+                            resolver
+                                .emit(names::BAD_VALUE.at(c.span, "expected `uniform(lo, hi)`"));
                             continue;
                         }
-                        let lo = cx.eval_dim(
+                        let lo = resolver.eval_dim(
                             &c.args[0].value,
                             file,
                             &NoLocals,
                             Dim::NONE,
                             "a probability",
                         );
-                        let hi = cx.eval_dim(
+                        let hi = resolver.eval_dim(
                             &c.args[1].value,
                             file,
                             &NoLocals,
@@ -589,13 +599,13 @@ pub fn knowledge(
                     }
                     ast::Emission::Value(e) => {
                         value_emission =
-                            cx.eval_dim(e, file, &NoLocals, Dim::NONE, "a probability");
+                            resolver.eval_dim(e, file, &NoLocals, Dim::NONE, "a probability");
                         learned_span = e.span;
                     }
                 }
             }
             K::Learned(e) => {
-                learned = cx.eval_dim(e, file, &NoLocals, Dim::NONE, "a probability");
+                learned = resolver.eval_dim(e, file, &NoLocals, Dim::NONE, "a probability");
                 learned_span = e.span;
             }
         }
@@ -619,12 +629,12 @@ pub fn knowledge(
 /// Records, in the table of uses (`check::uses`), every name of a knowledge table for a
 /// world that names one of its rooms (`initial`, `target`, the labels of its grids), so that
 /// renaming a room renames it in the tables of its world too.
-fn record_room_uses(cx: &Ctx<'_>, file: FileId, def: &ast::KnowledgeDef) {
+fn record_room_uses(resolver: &Resolver<'_>, file: FileId, def: &ast::KnowledgeDef) {
     use ast::KnowledgeStmtKind as K;
     let Some(w) = &def.world else {
         return;
     };
-    let Some((_, item)) = cx.lookup(file, ItemKind::World, &w.name) else {
+    let Some((_, item)) = resolver.lookup(file, ItemKind::World, &w.name) else {
         return;
     };
     let ast::ItemKind::World(world) = &item.kind else {
@@ -641,7 +651,7 @@ fn record_room_uses(cx: &Ctx<'_>, file: FileId, def: &ast::KnowledgeDef) {
         .collect();
     let record = |id: &ast::Ident| {
         if let Some(r) = rooms.iter().find(|r| r.name == id.name) {
-            cx.table.use_of(id.span, r.span);
+            resolver.table.use_of(id.span, r.span);
         }
     };
     let grid = |g: &ast::Grid| {
@@ -659,8 +669,12 @@ fn record_room_uses(cx: &Ctx<'_>, file: FileId, def: &ast::KnowledgeDef) {
     }
 }
 
-pub fn world_facts(cx: &Ctx<'_>, from: FileId, name: &ast::Ident) -> Option<(WorldFacts, FileId)> {
-    let (wfile, item) = cx.lookup_or_report(from, ItemKind::World, name, "world")?;
+pub fn world_facts(
+    resolver: &Resolver<'_>,
+    from: FileId,
+    name: &ast::Ident,
+) -> Option<(WorldFacts, FileId)> {
+    let (wfile, item) = resolver.lookup_or_report(from, ItemKind::World, name, "world")?;
     let ast::ItemKind::World(def) = &item.kind else {
         return None;
     };
@@ -675,8 +689,8 @@ pub fn world_facts(cx: &Ctx<'_>, from: FileId, name: &ast::Ident) -> Option<(Wor
         .collect();
     // Objects: every layout for this world in any loaded file.
     let mut objects: Vec<String> = Vec::new();
-    for (f, _) in cx.prog.sources.files() {
-        for item in cx.prog.items(f) {
+    for (f, _) in resolver.prog.sources.files() {
+        for item in resolver.prog.items(f) {
             let ast::ItemKind::Layout(l) = &item.kind else {
                 continue;
             };

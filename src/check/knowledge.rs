@@ -7,7 +7,7 @@
 use nalgebra::DMatrix;
 
 use crate::diag::{Diagnostic, Severity, Span};
-use crate::knowledge::spec::{Emission, KnowledgeSpec, Learning};
+use crate::knowledge::table::{Emission, KnowledgeSpec, Learning};
 
 use super::lints::{knowledge as lint, names};
 use super::suggest;
@@ -504,7 +504,10 @@ pub fn check_knowledge(k: &KnowledgeIr, out: &mut Vec<Diagnostic>) -> Option<Kno
 /// A learning model bound to the world it runs in: its observations become the world's
 /// object classes (not landmarks), every emission entry the learning model's initial value.
 /// Tables with observations already are returned unchanged.
-pub fn bind_to_world(spec: &KnowledgeSpec, world: &crate::sim::spec::WorldSpec) -> KnowledgeSpec {
+pub fn bind_to_world(
+    spec: &KnowledgeSpec,
+    world: &crate::sim::world_spec::WorldSpec,
+) -> KnowledgeSpec {
     let mut out = spec.clone();
     let Some(l) = &spec.learning else {
         return out;
@@ -614,12 +617,12 @@ pub fn check_world_pairing(
     Some(d.with_help(help))
 }
 
-/// For each blob of `world` (by [`BlobId`](crate::sim::spec::BlobId) index), the emission
+/// For each blob of `world` (by [`BlobId`](crate::sim::world_spec::BlobId) index), the emission
 /// column of `spec` it is evidence for; `None` for blobs the table does not mention
 /// (landmarks, objects without a column), which the filter ignores.
 pub fn observation_columns(
     spec: &KnowledgeSpec,
-    world: &crate::sim::spec::WorldSpec,
+    world: &crate::sim::world_spec::WorldSpec,
 ) -> Vec<Option<usize>> {
     world
         .blobs

@@ -26,7 +26,7 @@ use std::path::PathBuf;
 use std::sync::Mutex;
 
 use crate::diag::{Diagnostic, FileId, SourceMap};
-use crate::knowledge::spec::KnowledgeSpec;
+use crate::knowledge::table::KnowledgeSpec;
 use crate::syntax::ast;
 
 pub use lints::{Lint, LintDoc, lint_doc, lint_docs};
@@ -36,7 +36,7 @@ pub use session::{Loader, Program};
 pub use units::{Dim, Quantity};
 pub use world::WorldModel;
 
-use scope::{Ctx, ItemKind};
+use scope::{ItemKind, Resolver};
 
 /// The paths an override may name, with their values as written.
 type Parameters = BTreeMap<String, Quantity>;
@@ -68,57 +68,69 @@ pub fn check_with(shown: SourceMap, roots: &[PathBuf], loader: &mut dyn Loader) 
     let mut diags = Vec::new();
     let program = Program::load_with(shown, roots, loader, &mut diags);
     let none = Overrides::new();
-    let cx = Ctx::new(&program, &none);
-    duplicates(&program, &cx);
+    let resolver = Resolver::new(&program, &none);
+    duplicates(&program, &resolver);
     for (_, item) in all_items(&program) {
         if let Some((kind, id)) = ItemKind::of(&item.kind) {
-            cx.table
+            resolver
+                .table
                 .def(id.span, &id.name, def_kind(kind), item_detail(&item.kind));
         }
     }
     for (file, item) in all_items(&program) {
         match &item.kind {
             ast::ItemKind::Const(c) => {
-                cx.top_const(file, &c.name.name, c.name.span);
+                resolver.top_const(file, &c.name.name, c.name.span);
             }
             ast::ItemKind::Graph(g) => {
-                let errors = cx.diags.borrow().iter().filter(|d| d.is_error()).count();
-                let m = resolve::build(&cx, file, g);
-                let clean = cx.diags.borrow().iter().filter(|d| d.is_error()).count() == errors;
+                let errors = resolver
+                    .diags
+                    .borrow()
+                    .iter()
+                    .filter(|d| d.is_error())
+                    .count();
+                let m = resolve::build(&resolver, file, g);
+                let clean = resolver
+                    .diags
+                    .borrow()
+                    .iter()
+                    .filter(|d| d.is_error())
+                    .count()
+                    == errors;
                 // Model lints on a model with resolution errors would mostly repeat them.
                 if clean {
                     let mut out = Vec::new();
                     lints::graph::lint_model(&m, &mut out);
-                    cx.diags.borrow_mut().extend(out);
+                    resolver.diags.borrow_mut().extend(out);
                 }
             }
             ast::ItemKind::World(def) => {
-                if let Some(w) = items::world(&cx, file, def) {
+                if let Some(w) = items::world(&resolver, file, def) {
                     let mut out = Vec::new();
                     world::lint_world(&w, &mut out);
-                    cx.diags.borrow_mut().extend(out);
+                    resolver.diags.borrow_mut().extend(out);
                 }
             }
             ast::ItemKind::Layout(def) => {
-                if let Some(w) = world_of(&cx, file, &def.world) {
-                    let l = items::layout(&cx, file, def, &w);
+                if let Some(w) = world_of(&resolver, file, &def.world) {
+                    let l = items::layout(&resolver, file, def, &w);
                     let mut out = Vec::new();
                     world::lint_layout(&w, &l, &mut out);
-                    cx.diags.borrow_mut().extend(out);
+                    resolver.diags.borrow_mut().extend(out);
                 }
             }
             ast::ItemKind::Knowledge(def) => {
                 let facts = match &def.world {
-                    Some(w) => match items::world_facts(&cx, file, w) {
+                    Some(w) => match items::world_facts(&resolver, file, w) {
                         Some((f, _)) => Some(f),
                         None => continue,
                     },
                     None => None,
                 };
-                let k = items::knowledge(&cx, file, def, facts);
+                let k = items::knowledge(&resolver, file, def, facts);
                 let mut out = Vec::new();
                 knowledge::check_knowledge(&k, &mut out);
-                cx.diags.borrow_mut().extend(out);
+                resolver.diags.borrow_mut().extend(out);
             }
             ast::ItemKind::Behaviour(_) | ast::ItemKind::Import(_) => {}
         }
@@ -127,18 +139,18 @@ pub fn check_with(shown: SourceMap, roots: &[PathBuf], loader: &mut dyn Loader) 
     // behaviours reports its mistakes even before a graph uses it.
     for (file, item) in all_items(&program) {
         if let ast::ItemKind::Behaviour(def) = &item.kind {
-            let used = cx
+            let used = resolver
                 .instantiated
                 .borrow()
                 .contains(&(file, def.name.name.clone()));
             if !used {
-                resolve::check_template(&cx, file, def);
+                resolve::check_template(&resolver, file, def);
             }
         }
     }
-    unused_imports(&program, &cx);
-    diags.extend(cx.diags.into_inner());
-    let uses = cx.table.finish();
+    unused_imports(&program, &resolver);
+    diags.extend(resolver.diags.into_inner());
+    let uses = resolver.table.finish();
     Checked {
         program,
         diagnostics: sorted(diags),
@@ -204,7 +216,7 @@ fn all_items(prog: &Program) -> Vec<(FileId, &ast::Item)> {
 }
 
 /// `duplicate-definition` for top-level items of one kind with one name, across all files.
-fn duplicates(prog: &Program, cx: &Ctx<'_>) {
+fn duplicates(prog: &Program, resolver: &Resolver<'_>) {
     let mut seen: BTreeMap<(u8, &str), &ast::Ident> = BTreeMap::new();
     for (_, item) in all_items(prog) {
         let Some((kind, id)) = ItemKind::of(&item.kind) else {
@@ -212,7 +224,7 @@ fn duplicates(prog: &Program, cx: &Ctx<'_>) {
         };
         let key = (kind as u8, id.name.as_str());
         match seen.get(&key) {
-            Some(first) => cx.emit(
+            Some(first) => resolver.emit(
                 lints::names::DUPLICATE_DEFINITION
                     .at(
                         id.span,
@@ -229,8 +241,8 @@ fn duplicates(prog: &Program, cx: &Ctx<'_>) {
     }
 }
 
-fn unused_imports(prog: &Program, cx: &Ctx<'_>) {
-    let uses = cx.uses.borrow();
+fn unused_imports(prog: &Program, resolver: &Resolver<'_>) {
+    let uses = resolver.uses.borrow();
     for (f, _) in prog.sources.files() {
         for imp in &prog.files[f.0 as usize].imports {
             let Some(t) = imp.target else { continue };
@@ -239,7 +251,7 @@ fn unused_imports(prog: &Program, cx: &Ctx<'_>) {
                 .iter()
                 .any(|&(user, provider)| user == f && provider != f && through.contains(&provider));
             if !used {
-                cx.emit(
+                resolver.emit(
                     lints::names::UNUSED_IMPORT
                         .at(
                             imp.span,
@@ -253,12 +265,12 @@ fn unused_imports(prog: &Program, cx: &Ctx<'_>) {
     }
 }
 
-fn world_of(cx: &Ctx<'_>, from: FileId, name: &ast::Ident) -> Option<world::WorldIr> {
-    let (wfile, item) = cx.lookup_or_report(from, ItemKind::World, name, "world")?;
+fn world_of(resolver: &Resolver<'_>, from: FileId, name: &ast::Ident) -> Option<world::WorldIr> {
+    let (wfile, item) = resolver.lookup_or_report(from, ItemKind::World, name, "world")?;
     let ast::ItemKind::World(def) = &item.kind else {
         return None;
     };
-    items::world(cx, wfile, def)
+    items::world(resolver, wfile, def)
 }
 
 impl Checked {
@@ -334,21 +346,21 @@ impl Checked {
     /// Errors of a resolution, plus `unknown-override` for overrides it never used.
     fn finish<T>(
         &self,
-        cx: Ctx<'_>,
+        resolver: Resolver<'_>,
         value: Option<T>,
         at: crate::diag::Span,
     ) -> Result<T, Vec<Diagnostic>> {
-        for path in cx.overrides.keys() {
-            if !cx.used_overrides.borrow().contains(path) {
-                let known: Vec<String> = cx.parameters.borrow().keys().cloned().collect();
+        for path in resolver.overrides.keys() {
+            if !resolver.used_overrides.borrow().contains(path) {
+                let known: Vec<String> = resolver.parameters.borrow().keys().cloned().collect();
                 let mut d = lints::names::UNKNOWN_OVERRIDE
                     .at(at, format!("override `{path}` matches nothing"))
                     .with_label("overrides apply to this item");
                 d.help = suggest::help_for(path, known.iter().map(String::as_str));
-                cx.emit(d);
+                resolver.emit(d);
             }
         }
-        let errors: Vec<Diagnostic> = cx
+        let errors: Vec<Diagnostic> = resolver
             .diags
             .into_inner()
             .into_iter()
@@ -369,9 +381,9 @@ impl Checked {
         let ast::ItemKind::Graph(g) = &item.kind else {
             unreachable!("find returned a graph")
         };
-        let cx = Ctx::new(&self.program, overrides);
-        let m = resolve::build(&cx, file, g);
-        self.finish(cx, Some(m), g.name.span)
+        let resolver = Resolver::new(&self.program, overrides);
+        let m = resolve::build(&resolver, file, g);
+        self.finish(resolver, Some(m), g.name.span)
     }
 
     /// The paths an override may name for graph `name` (constants it uses, parameters and
@@ -412,9 +424,9 @@ impl Checked {
             return BTreeMap::new();
         };
         let none = Overrides::new();
-        let cx = Ctx::new(&self.program, &none);
-        resolve::build(&cx, file, g);
-        cx.parameters.into_inner()
+        let resolver = Resolver::new(&self.program, &none);
+        resolve::build(&resolver, file, g);
+        resolver.parameters.into_inner()
     }
 
     /// The paths an override may name for `world` with `layout`: the top-level constants
@@ -444,8 +456,8 @@ impl Checked {
             return BTreeMap::new();
         };
         let none = Overrides::new();
-        let cx = Ctx::new(&self.program, &none);
-        if let Some(w) = items::world(&cx, file, def) {
+        let resolver = Resolver::new(&self.program, &none);
+        if let Some(w) = items::world(&resolver, file, def) {
             let found = all_items(&self.program)
                 .into_iter()
                 .find_map(|(f, i)| match &i.kind {
@@ -457,10 +469,10 @@ impl Checked {
                     _ => None,
                 });
             if let Some((lfile, l)) = found {
-                items::layout(&cx, lfile, l, &w);
+                items::layout(&resolver, lfile, l, &w);
             }
         }
-        cx.parameters.into_inner()
+        resolver.parameters.into_inner()
     }
 
     /// The world `world` with objects from `layout` (none for an empty world), with
@@ -477,9 +489,9 @@ impl Checked {
         let ast::ItemKind::World(def) = &item.kind else {
             unreachable!("find returned a world")
         };
-        let cx = Ctx::new(&self.program, overrides);
-        let Some(w) = items::world(&cx, file, def) else {
-            return self.finish(cx, None, def.name.span);
+        let resolver = Resolver::new(&self.program, overrides);
+        let Some(w) = items::world(&resolver, file, def) else {
+            return self.finish(resolver, None, def.name.span);
         };
         let mut out = Vec::new();
         world::lint_world(&w, &mut out);
@@ -506,14 +518,14 @@ impl Checked {
                     d.help = suggest::help_for(lname, self.layouts(world));
                     return Err(vec![d]);
                 };
-                let l = items::layout(&cx, lfile, l, &w);
+                let l = items::layout(&resolver, lfile, l, &w);
                 world::lint_layout(&w, &l, &mut out);
                 Some(l)
             }
         };
-        cx.diags.borrow_mut().extend(out);
+        resolver.diags.borrow_mut().extend(out);
         let model = world::lower(&w, layout_ir.as_ref());
-        self.finish(cx, Some(model), def.name.span)
+        self.finish(resolver, Some(model), def.name.span)
     }
 
     /// `knowledge-world-mismatch` when table `knowledge`, written `for` one world, is run in
@@ -549,8 +561,8 @@ impl Checked {
             return Vec::new();
         };
         let none = Overrides::new();
-        let cx = Ctx::new(&self.program, &none);
-        let Some((facts, _)) = items::world_facts(&cx, wfile, &wdef.name) else {
+        let resolver = Resolver::new(&self.program, &none);
+        let Some((facts, _)) = items::world_facts(&resolver, wfile, &wdef.name) else {
             return Vec::new();
         };
         let fitting: Vec<&str> = all_items(&self.program)
@@ -588,18 +600,18 @@ impl Checked {
         let ast::ItemKind::Knowledge(def) = &item.kind else {
             unreachable!("find returned knowledge")
         };
-        let cx = Ctx::new(&self.program, overrides);
+        let resolver = Resolver::new(&self.program, overrides);
         let facts = match &def.world {
-            Some(w) => match items::world_facts(&cx, file, w) {
+            Some(w) => match items::world_facts(&resolver, file, w) {
                 Some((f, _)) => Some(f),
-                None => return self.finish(cx, None, def.name.span),
+                None => return self.finish(resolver, None, def.name.span),
             },
             None => None,
         };
-        let k = items::knowledge(&cx, file, def, facts);
+        let k = items::knowledge(&resolver, file, def, facts);
         let mut out = Vec::new();
         let spec = knowledge::check_knowledge(&k, &mut out);
-        cx.diags.borrow_mut().extend(out);
-        self.finish(cx, spec, def.name.span)
+        resolver.diags.borrow_mut().extend(out);
+        self.finish(resolver, spec, def.name.span)
     }
 }

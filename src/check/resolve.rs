@@ -46,7 +46,7 @@ mod instance;
 mod nodes;
 
 use super::lints::{graph as graph_lints, names};
-use super::scope::{Ctx, ItemKind, LocalValue, Locals, NoLocals, path_text, unit_mismatch};
+use super::scope::{ItemKind, LocalValue, Locals, NoLocals, Resolver, path_text, unit_mismatch};
 use super::units::{Dim, Quantity};
 use super::uses::DefKind;
 
@@ -106,7 +106,7 @@ struct Scope<'p> {
 }
 
 struct Builder<'c, 'p> {
-    cx: &'c Ctx<'p>,
+    resolver: &'c Resolver<'p>,
     concepts: Vec<Concept>,
     dims: Vec<Option<Dim>>,
     pending: Vec<Pending>,
@@ -131,8 +131,8 @@ struct Builder<'c, 'p> {
 
 /// Builds the model of `graph` (defined in `file`). Diagnostics go to the context; the model
 /// is returned even when there are errors (callers decide).
-pub fn build(cx: &Ctx<'_>, file: FileId, graph: &ast::GraphDef) -> GraphModel {
-    let mut b = Builder::new(cx, file, false, graph.name.span);
+pub fn build(resolver: &Resolver<'_>, file: FileId, graph: &ast::GraphDef) -> GraphModel {
+    let mut b = Builder::new(resolver, file, false, graph.name.span);
     b.concepts[0].bias = 1.0;
     b.body(0, &graph.body.stmts, 0, true);
     b.finish(graph.name.name.clone())
@@ -155,8 +155,8 @@ impl Locals for ScopeLocals<'_, '_, '_> {
 
 /// Checks a template no graph uses, as if a graph with one concept per port used it with
 /// its defaults. Only resolution diagnostics are reported (no model lints).
-pub fn check_template(cx: &Ctx<'_>, file: FileId, def: &ast::BehaviourDef) {
-    let mut b = Builder::new(cx, file, true, def.name.span);
+pub fn check_template(resolver: &Resolver<'_>, file: FileId, def: &ast::BehaviourDef) {
+    let mut b = Builder::new(resolver, file, true, def.name.span);
     for st in &def.body.stmts {
         let ast::GraphStmtKind::Ports(dir, ports) = &st.kind else {
             continue;
@@ -196,9 +196,9 @@ pub fn check_template(cx: &Ctx<'_>, file: FileId, def: &ast::BehaviourDef) {
 impl<'c, 'p> Builder<'c, 'p> {
     /// An empty builder for an item of `file` (the graph or a template checked on its own,
     /// `lenient`) with its constant concept `1`, declared at `span`.
-    fn new(cx: &'c Ctx<'p>, file: FileId, lenient: bool, span: Span) -> Builder<'c, 'p> {
+    fn new(resolver: &'c Resolver<'p>, file: FileId, lenient: bool, span: Span) -> Builder<'c, 'p> {
         let mut b = Builder {
-            cx,
+            resolver,
             concepts: Vec::new(),
             dims: Vec::new(),
             pending: Vec::new(),
@@ -256,7 +256,7 @@ impl<'c, 'p> Builder<'c, 'p> {
         let scope = &mut self.scopes[s];
         if let Some(prev) = scope.defined.get(&name.name) {
             let prev = *prev;
-            self.cx.emit(
+            self.resolver.emit(
                 names::DUPLICATE_DEFINITION
                     .at(name.span, format!("`{}` is defined twice", name.name))
                     .with_label("second definition")
@@ -266,7 +266,9 @@ impl<'c, 'p> Builder<'c, 'p> {
             return false;
         }
         scope.defined.insert(name.name.clone(), name.span);
-        self.cx.table.def(name.span, &name.name, DefKind::Local, "");
+        self.resolver
+            .table
+            .def(name.span, &name.name, DefKind::Local, "");
         true
     }
 
@@ -274,7 +276,7 @@ impl<'c, 'p> Builder<'c, 'p> {
     /// definition of that name in the scope (the use/definition table, `check::uses`).
     fn record_use(&self, s: usize, seg: &ast::Ident) {
         if let Some(&def) = self.scopes[s].defined.get(&seg.name) {
-            self.cx.table.use_of(seg.span, def);
+            self.resolver.table.use_of(seg.span, def);
         }
     }
 
@@ -330,7 +332,7 @@ impl<'c, 'p> Builder<'c, 'p> {
             return false;
         };
         let device = kind.binding().map(|b| b.name()).unwrap_or_default();
-        self.cx.emit(
+        self.resolver.emit(
             names::DUPLICATE_DEFINITION
                 .at(
                     name.span,
@@ -377,7 +379,7 @@ impl<'c, 'p> Builder<'c, 'p> {
             start: o.start,
             end: o.end,
         };
-        self.cx.emit(
+        self.resolver.emit(
             names::BAD_VALUE
                 .at(
                     span,
@@ -424,7 +426,7 @@ impl<'c, 'p> Builder<'c, 'p> {
 
     fn eval(&self, s: usize, e: &ast::Expr) -> Option<Quantity> {
         let file = self.scopes[s].file;
-        self.cx.eval(e, file, &ScopeLocals { b: self, s })
+        self.resolver.eval(e, file, &ScopeLocals { b: self, s })
     }
 
     /// Resolves a concept path in scope `s`.
@@ -462,7 +464,7 @@ impl<'c, 'p> Builder<'c, 'p> {
             return self.declare(s, &p.segments[0], kind, range, dim);
         }
         if self.scopes[s].consts.contains_key(&full) {
-            self.cx.emit(
+            self.resolver.emit(
                 names::WRONG_KIND
                     .at(p.span, format!("`{full}` is a constant, not a concept"))
                     .with_label("a concept is needed here"),
@@ -479,7 +481,7 @@ impl<'c, 'p> Builder<'c, 'p> {
                 "a template reads the using graph's concepts through ports: `in {full}` or `out {full}`"
             ));
         }
-        self.cx.emit(d);
+        self.resolver.emit(d);
         None
     }
 
@@ -493,13 +495,16 @@ impl<'c, 'p> Builder<'c, 'p> {
                 }
                 let key = format!("{}{}", self.scopes[s].prefix, c.name.name);
                 if let Some(v) = self.eval(s, &c.value) {
-                    self.cx.table.def(
+                    self.resolver.table.def(
                         c.name.span,
                         &c.name.name,
                         DefKind::Constant,
                         format!("= {v}"),
                     );
-                    let v = self.cx.override_for(&key, v, c.name.span).unwrap_or(v);
+                    let v = self
+                        .resolver
+                        .override_for(&key, v, c.name.span)
+                        .unwrap_or(v);
                     self.scopes[s].consts.insert(c.name.name.clone(), v);
                 }
             }
@@ -514,7 +519,7 @@ impl<'c, 'p> Builder<'c, 'p> {
                             self.update = u;
                         }
                     } else {
-                        self.cx.emit(
+                        self.resolver.emit(
                             names::WRONG_KIND
                                 .at(st.span, "`update` belongs in a graph, not a template")
                                 .with_label("the graph that uses this template decides"),
@@ -536,7 +541,7 @@ impl<'c, 'p> Builder<'c, 'p> {
                         } else {
                             ("sensor", "actuator")
                         };
-                        self.cx.emit(
+                        self.resolver.emit(
                             names::WRONG_KIND
                                 .at(
                                     device.span,
@@ -672,14 +677,14 @@ impl<'c, 'p> Builder<'c, 'p> {
                     }
                 }
                 K::Composite { name, expr } if self.define(s, name) => {
-                    self.cx
+                    self.resolver
                         .table
                         .def(name.span, &name.name, DefKind::Behaviour, "");
                     self.scopes[s].composites.insert(name.name.clone(), expr);
                 }
                 K::Use(u) => uses.push((u, st.span)),
                 K::Ports(..) if is_graph => {
-                    self.cx.emit(
+                    self.resolver.emit(
                         names::WRONG_KIND
                             .at(st.span, "ports belong in a behaviour template")
                             .with_label("a graph has no ports"),
@@ -766,7 +771,7 @@ impl<'c, 'p> Builder<'c, 'p> {
         let mut iterations = DEFAULT_ITERATIONS;
         for a in &call.args {
             let Some(n) = &a.name else {
-                self.cx.emit(names::BAD_VALUE.at(
+                self.resolver.emit(names::BAD_VALUE.at(
                     a.span,
                     "update arguments are named: `epsilon = 0.001`, `iterations = 20`",
                 ));
@@ -774,14 +779,14 @@ impl<'c, 'p> Builder<'c, 'p> {
             };
             let v = self.eval(s, &a.value)?;
             if !v.dim.is_none() {
-                self.cx
+                self.resolver
                     .emit(unit_mismatch(a.value.span, &n.name, Dim::NONE, v.dim));
                 return None;
             }
             match n.name.as_str() {
                 "epsilon" if v.value > 0.0 => epsilon = v.value as Real,
                 "iterations" if v.value > MAX_ITERATIONS as f64 && v.value.fract() == 0.0 => {
-                    self.cx.emit(
+                    self.resolver.emit(
                         super::lints::experiment::RESOURCE_LIMIT
                             .at(
                                 a.value.span,
@@ -801,7 +806,7 @@ impl<'c, 'p> Builder<'c, 'p> {
                     iterations = v.value as u32
                 }
                 "epsilon" | "iterations" => {
-                    self.cx.emit(
+                    self.resolver.emit(
                         names::BAD_VALUE
                             .at(a.value.span, format!("`{}` must be positive", n.name))
                             .with_label("iterations are a whole number, epsilon above 0"),
@@ -809,8 +814,12 @@ impl<'c, 'p> Builder<'c, 'p> {
                     return None;
                 }
                 other => {
-                    self.cx
-                        .unknown(n.span, "update parameter", other, ["epsilon", "iterations"]);
+                    self.resolver.unknown(
+                        n.span,
+                        "update parameter",
+                        other,
+                        ["epsilon", "iterations"],
+                    );
                     return None;
                 }
             }
@@ -830,7 +839,7 @@ impl<'c, 'p> Builder<'c, 'p> {
                 iterations,
             },
             other => {
-                self.cx.unknown(
+                self.resolver.unknown(
                     call.name.span,
                     "update rule",
                     other,
@@ -854,7 +863,7 @@ impl<'c, 'p> Builder<'c, 'p> {
         let mut ok = true;
         match f.kind {
             ConceptKind::Wheel(_) | ConceptKind::Broadcast => {
-                self.cx.emit(
+                self.resolver.emit(
                     names::WRONG_KIND
                         .at(from_span, format!("edge out of actuator `{}`", f.name))
                         .with_label("actuators are written, not read"),
@@ -862,7 +871,7 @@ impl<'c, 'p> Builder<'c, 'p> {
                 ok = false;
             }
             ConceptKind::Stream(_) => {
-                self.cx.emit(
+                self.resolver.emit(
                     names::WRONG_KIND
                         .at(from_span, format!("`{}` is a stream, not a number", f.name))
                         .with_label("streams feed knowledge concepts only")
@@ -881,7 +890,7 @@ impl<'c, 'p> Builder<'c, 'p> {
                 ConceptKind::Sensor(_) | ConceptKind::Stream(_) => "sensor",
                 _ => "stateful concept",
             };
-            self.cx.emit(
+            self.resolver.emit(
                 names::WRONG_KIND
                     .at(to_span, format!("edge into {what} `{}`", t.name))
                     .with_label(format!("a {what} takes no incoming edges")),
@@ -898,14 +907,14 @@ impl<'c, 'p> Builder<'c, 'p> {
         if let Some(r) = &c.range {
             if let (Some(lo), Some(hi)) = (self.eval(s, &r.lo), self.eval(s, &r.hi)) {
                 if lo.dim != hi.dim {
-                    self.cx.emit(unit_mismatch(
+                    self.resolver.emit(unit_mismatch(
                         r.hi.span,
                         "the range's upper bound",
                         lo.dim,
                         hi.dim,
                     ));
                 } else if lo.value >= hi.value {
-                    self.cx.emit(
+                    self.resolver.emit(
                         names::BAD_VALUE
                             .at(r.span, "empty range")
                             .with_label("the lower bound must be below the upper"),
@@ -927,7 +936,7 @@ impl<'c, 'p> Builder<'c, 'p> {
                 "max" => Combine::Max,
                 "min" => Combine::Min,
                 other => {
-                    self.cx.unknown(
+                    self.resolver.unknown(
                         call.name.span,
                         "combine function",
                         other,
@@ -942,7 +951,7 @@ impl<'c, 'p> Builder<'c, 'p> {
                     ast::ExprKind::Path(p) if a.name.is_none() => (p, 1.0),
                     ast::ExprKind::Neg(p) if a.name.is_none() => (p, -1.0),
                     _ => {
-                        self.cx.emit(
+                        self.resolver.emit(
                             names::BAD_VALUE
                                 .at(a.span, format!("`{}` combines concepts", call.name.name))
                                 .with_label("expected a concept name"),
@@ -978,7 +987,7 @@ impl<'c, 'p> Builder<'c, 'p> {
                 [a] => {
                     let v = self.eval(s, &a.value)?;
                     if !v.dim.is_none() {
-                        self.cx.emit(unit_mismatch(
+                        self.resolver.emit(unit_mismatch(
                             a.value.span,
                             "an activation parameter",
                             Dim::NONE,
@@ -989,7 +998,7 @@ impl<'c, 'p> Builder<'c, 'p> {
                     Some(v.value as Real)
                 }
                 _ => {
-                    self.cx.emit(names::BAD_VALUE.at(
+                    self.resolver.emit(names::BAD_VALUE.at(
                         call.span,
                         format!("`{}` takes one argument", call.name.name),
                     ));
@@ -1005,7 +1014,7 @@ impl<'c, 'p> Builder<'c, 'p> {
             "trivalent" => Activation::Trivalent,
             "threshold" => Activation::Threshold(arg(0.5)?),
             other => {
-                self.cx.unknown(
+                self.resolver.unknown(
                     call.name.span,
                     "activation",
                     other,
@@ -1042,7 +1051,7 @@ impl<'c, 'p> Builder<'c, 'p> {
                 k,
                 ConceptKind::Stream(_) | ConceptKind::Wheel(_) | ConceptKind::Broadcast
             ) {
-                self.cx.emit(
+                self.resolver.emit(
                     names::WRONG_KIND
                         .at(p.span, format!("{what} cannot read `{}`", path_text(p)))
                         .with_label("not a readable number"),
@@ -1122,23 +1131,26 @@ impl<'c, 'p> Builder<'c, 'p> {
                     | ConceptKind::LandmarkOut { .. }
                     | ConceptKind::TimerPhase { .. }
             );
-            if !output && self.cx.table.kind(span) != Some(DefKind::Port) {
+            if !output && self.resolver.table.kind(span) != Some(DefKind::Port) {
                 let short = c.name.rsplit('.').next().unwrap_or(&c.name);
                 let d = dim(&self.dims, ConceptId(i as u32));
                 let detail = crate::check::uses::describe_concept(c, d);
-                self.cx.table.def(span, short, DefKind::Concept, detail);
+                self.resolver
+                    .table
+                    .def(span, short, DefKind::Concept, detail);
             }
         }
         for &(c, want, span, what) in &self.expect_dim {
             let got = dim(&self.dims, c);
             if got != want {
-                self.cx.emit(unit_mismatch(span, what, want, got));
+                self.resolver.emit(unit_mismatch(span, what, want, got));
             }
         }
         for &(c, r, span) in &self.expect_same {
             let (a, b) = (dim(&self.dims, c), dim(&self.dims, r));
             if a != b {
-                self.cx.emit(unit_mismatch(span, "a random bound", b, a));
+                self.resolver
+                    .emit(unit_mismatch(span, "a random bound", b, a));
             }
         }
         let mut edges = Vec::new();
@@ -1165,11 +1177,11 @@ impl<'c, 'p> Builder<'c, 'p> {
                         ),
                     );
                 }
-                self.cx.emit(d);
+                self.resolver.emit(d);
                 continue;
             }
             if p.weight.dim.is_none() && !p.bias && p.weight.value.abs() > 1.0 {
-                self.cx.emit(
+                self.resolver.emit(
                     graph_lints::WEIGHT_RANGE
                         .at(
                             p.weight_span,
@@ -1201,7 +1213,7 @@ impl<'c, 'p> Builder<'c, 'p> {
                         let inst = &self.instances[i.0 as usize];
                         let o = inst.origin;
                         let at = Span::new(FileId(o.file), o.start as usize, o.end as usize);
-                        self.cx.emit(
+                        self.resolver.emit(
                             graph_lints::WHEEL_SPEED
                                 .at(
                                     at,
@@ -1219,7 +1231,7 @@ impl<'c, 'p> Builder<'c, 'p> {
                     }
                     continue;
                 }
-                self.cx.emit(
+                self.resolver.emit(
                     graph_lints::WHEEL_SPEED
                         .at(
                             p.weight_span,

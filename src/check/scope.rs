@@ -76,7 +76,7 @@ impl ItemKind {
 }
 
 /// The resolution context of one check or one model request.
-pub struct Ctx<'p> {
+pub struct Resolver<'p> {
     pub prog: &'p Program,
     pub overrides: &'p Overrides,
     pub used_overrides: RefCell<BTreeSet<String>>,
@@ -93,9 +93,9 @@ pub struct Ctx<'p> {
     pub table: super::uses::Recorder,
 }
 
-impl<'p> Ctx<'p> {
-    pub fn new(prog: &'p Program, overrides: &'p Overrides) -> Ctx<'p> {
-        Ctx {
+impl<'p> Resolver<'p> {
+    pub fn new(prog: &'p Program, overrides: &'p Overrides) -> Resolver<'p> {
+        Resolver {
             prog,
             overrides,
             used_overrides: RefCell::default(),

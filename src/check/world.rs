@@ -33,7 +33,7 @@
 
 use crate::diag::{Diagnostic, Severity, Span};
 use crate::math::{Real, Vec2};
-use crate::sim::spec::{
+use crate::sim::world_spec::{
     BlobId, BlobSpec, CylinderSpec, Paint, PaintKind, PaintShape, Placement, Rect, RoomSpec,
     TargetPlace, TargetSpec, WorldSpec,
 };

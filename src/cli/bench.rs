@@ -14,12 +14,12 @@ use std::time::Instant;
 use clap::{Args, ValueEnum};
 
 use crate::check;
-use crate::cli::base::{CmdResult, Failure, Format, OK, parse_settings};
-use crate::cli::files;
+use crate::cli::file_io;
 use crate::cli::load::{self, graph_name, own_items, world_name};
+use crate::cli::outcome::{CmdResult, Failure, Format, OK, parse_settings};
 use crate::cli::sim::{condition, prepare};
 use crate::diag::Span;
-use crate::experiment::spec::{Condition, KnowledgeChoice, Stop};
+use crate::experiment::schema::{Condition, KnowledgeChoice, Stop};
 use crate::experiment::trial;
 
 const SOURCES: &[(&str, &str)] = &[
@@ -235,7 +235,7 @@ impl BenchArgs {
         ];
         let checked = load::builtin(SOURCES, &roots);
         if checked.has_errors() {
-            files::print_diagnostics(
+            file_io::print_diagnostics(
                 &checked.diagnostics,
                 checked.sources(),
                 Format::Human,
@@ -307,7 +307,7 @@ impl BenchArgs {
                 "warning: graph `{graph}` has an hmm(prior) node and no --knowledge was given: the node estimates nothing"
             );
         }
-        let mut workload = format!("{world} ({}), {graph}", files::display(w));
+        let mut workload = format!("{world} ({}), {graph}", file_io::display(w));
         if let Some(k) = &self.knowledge {
             workload.push_str(&format!(", knowledge {k}"));
         }

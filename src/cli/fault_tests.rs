@@ -11,7 +11,7 @@ use std::sync::OnceLock;
 
 use clap::Parser;
 
-use crate::cli::disk::{Disk, Fault, Faults, Op, TMP_SUFFIX};
+use crate::cli::safe_write::{Disk, Fault, Faults, Op, TMP_SUFFIX};
 use crate::cli::{Cli, CmdResult, Command, OK};
 use crate::experiment::csvio;
 

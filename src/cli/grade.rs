@@ -7,11 +7,11 @@ use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
 
-use crate::cli::base::{CmdResult, Failure, OK};
-use crate::cli::files;
+use crate::cli::file_io;
 use crate::cli::load::ExperimentFile;
+use crate::cli::outcome::{CmdResult, Failure, OK};
 use crate::experiment::results::TrialResult;
-use crate::experiment::spec::Experiment;
+use crate::experiment::schema::Experiment;
 use crate::report::grade::{self, ClaimGrade, Run, Verdict, cell};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -56,15 +56,15 @@ impl GradeArgs {
         for path in &self.findings {
             let file = ExperimentFile::read(path)?;
             let Some(exp) = file.experiment else {
-                files::print_diagnostics(
+                file_io::print_diagnostics(
                     &file.diagnostics,
                     &file.sources(),
-                    crate::cli::base::Format::Human,
+                    crate::cli::outcome::Format::Human,
                     false,
                 );
                 return Err(Failure::failed(format!(
                     "{} is not a valid experiment",
-                    files::display(path)
+                    file_io::display(path)
                 )));
             };
             findings.insert(exp.name.clone(), exp);
@@ -89,7 +89,7 @@ impl GradeArgs {
             }
             let (mut exp, trials) = crate::cli::run::load_run(dir, self.allow_partial, true)?;
             exp.published = head.published.clone();
-            runs.push((files::display(dir), exp, trials));
+            runs.push((file_io::display(dir), exp, trials));
         }
         let others: Vec<Run> = runs
             .iter()
@@ -124,7 +124,7 @@ impl GradeArgs {
 
 /// Whether an experiment's claims name a condition of `name`'s run.
 fn needs(exp: &Experiment, name: &str) -> bool {
-    use crate::experiment::spec::ClaimKind;
+    use crate::experiment::schema::ClaimKind;
     exp.published.iter().any(|c| match &c.kind {
         ClaimKind::Compare(s) => s.b.from.as_deref() == Some(name),
         _ => false,

@@ -5,9 +5,9 @@ use std::path::PathBuf;
 use clap::{Args, ValueEnum};
 
 use crate::check;
-use crate::cli::base::{CmdResult, FAILED, Failure, Format, OK};
-use crate::cli::files::{self, Kind};
+use crate::cli::file_io::{self, Kind};
 use crate::cli::load;
+use crate::cli::outcome::{CmdResult, FAILED, Failure, Format, OK};
 use crate::diag::{Diagnostic, SourceMap};
 
 /// What `--deny` can promote to errors.
@@ -46,15 +46,15 @@ pub struct Report {
 /// Checks language files, then each experiment file with the sources it names. Diagnostics of
 /// a source file reported once are not repeated for the experiments that use it.
 pub fn check_all(paths: &[PathBuf]) -> Result<Vec<Report>, Failure> {
-    let all = files::collect(paths)?;
+    let all = file_io::collect(paths)?;
     let language: Vec<PathBuf> = all
         .iter()
-        .filter(|p| files::kind_of(p) == Some(Kind::Language))
+        .filter(|p| file_io::kind_of(p) == Some(Kind::Language))
         .cloned()
         .collect();
     let experiments: Vec<PathBuf> = all
         .iter()
-        .filter(|p| files::kind_of(p) == Some(Kind::Experiment))
+        .filter(|p| file_io::kind_of(p) == Some(Kind::Experiment))
         .cloned()
         .collect();
     let mut reports = Vec::new();
@@ -109,10 +109,10 @@ impl CheckArgs {
         }
         let reports = check_all(&paths)?;
         let deny = self.deny.contains(&Deny::Warnings);
-        let mut counts = files::Counts::default();
+        let mut counts = file_io::Counts::default();
         let mut names = std::collections::BTreeSet::new();
         for r in &reports {
-            let c = files::print_diagnostics(&r.diagnostics, &r.sources, self.format, deny);
+            let c = file_io::print_diagnostics(&r.diagnostics, &r.sources, self.format, deny);
             counts.errors += c.errors;
             counts.warnings += c.warnings;
             names.extend(r.sources.files().map(|(_, f)| f.name.clone()));
@@ -148,31 +148,31 @@ impl FmtArgs {
         } else {
             self.paths
         };
-        let all = files::collect(&paths)?;
+        let all = file_io::collect(&paths)?;
         let mut sources = SourceMap::new();
         let mut unformatted = Vec::new();
         let mut broken = 0;
         for path in all
             .iter()
-            .filter(|p| files::kind_of(p) == Some(Kind::Language))
+            .filter(|p| file_io::kind_of(p) == Some(Kind::Language))
         {
-            let text = files::read_source(path).map_err(|e| {
-                Failure::usage(format!("cannot read {}: {e}", files::display(path)))
+            let text = file_io::read_source(path).map_err(|e| {
+                Failure::usage(format!("cannot read {}: {e}", file_io::display(path)))
             })?;
-            let file = sources.add(files::display(path), text.as_str());
+            let file = sources.add(file_io::display(path), text.as_str());
             match crate::syntax::parse(file, &text) {
                 Err(d) => {
                     broken += 1;
-                    files::print_diagnostics(&[d], &sources, Format::Human, false);
+                    file_io::print_diagnostics(&[d], &sources, Format::Human, false);
                 }
                 Ok(ast) => {
                     let formatted = crate::syntax::format(&ast, &text);
                     if formatted != text {
                         if self.check {
-                            unformatted.push(files::display(path));
+                            unformatted.push(file_io::display(path));
                         } else {
-                            files::write(path, &formatted)?;
-                            eprintln!("formatted {}", files::display(path));
+                            file_io::write(path, &formatted)?;
+                            eprintln!("formatted {}", file_io::display(path));
                         }
                     }
                 }

@@ -13,10 +13,10 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use crate::check::{self, Checked};
-use crate::cli::base::{Failure, Format};
-use crate::cli::files;
+use crate::cli::file_io;
+use crate::cli::outcome::{Failure, Format};
 use crate::diag::{Diagnostic, FileId, SourceMap, Span};
-use crate::experiment::spec::{Anchors, Experiment, lower_experiment};
+use crate::experiment::schema::{Anchors, Experiment, lower_experiment};
 use crate::experiment::trial::{self, Prepared};
 use crate::syntax::ast::ItemKind;
 
@@ -35,7 +35,7 @@ impl check::Loader for Reader {
         }
         // Bytes that are not UTF-8, or a file over the size limit, are an `InvalidData` error
         // the checker reports as `not-utf8` or `limit-exceeded` in that file.
-        let text = files::read_source(path)?;
+        let text = file_io::read_source(path)?;
         self.read.insert(path.to_path_buf(), text.clone());
         Ok(text)
     }
@@ -46,7 +46,7 @@ struct Builtin<'a>(&'a [(&'a str, &'a str)]);
 
 impl check::Loader for Builtin<'_> {
     fn read(&mut self, path: &Path) -> std::io::Result<String> {
-        let name = files::display(path);
+        let name = file_io::display(path);
         self.0
             .iter()
             .find(|(n, _)| *n == name)
@@ -75,7 +75,7 @@ pub fn checked_or_fail(paths: &[PathBuf]) -> Result<Checked, Failure> {
         }
     }
     let checked = check(paths, &mut Reader::default());
-    let counts = files::print_diagnostics(
+    let counts = file_io::print_diagnostics(
         &checked.diagnostics,
         checked.sources(),
         Format::Human,
@@ -97,7 +97,7 @@ pub fn graph_or_fail(file: &Path, graph: Option<&str>) -> Result<check::GraphMod
         return Err(Failure::usage(format!("{}: no such file", file.display())));
     }
     let checked = check(&[file.to_path_buf()], &mut Reader::default());
-    let counts = files::print_diagnostics(
+    let counts = file_io::print_diagnostics(
         &checked.diagnostics,
         checked.sources(),
         Format::Human,
@@ -113,11 +113,11 @@ pub fn graph_or_fail(file: &Path, graph: Option<&str>) -> Result<check::GraphMod
     if counts.errors > 0 {
         return Err(Failure::failed(format!(
             "{} has errors",
-            files::display(file)
+            file_io::display(file)
         )));
     }
     checked.graph(&name, &Default::default()).map_err(|d| {
-        files::print_diagnostics(&d, checked.sources(), Format::Human, false);
+        file_io::print_diagnostics(&d, checked.sources(), Format::Human, false);
         Failure::failed(format!("graph `{name}` has errors"))
     })
 }
@@ -129,7 +129,7 @@ pub fn own_items(
     path: &Path,
     pick: impl Fn(&ItemKind) -> Option<String>,
 ) -> Vec<String> {
-    let name = files::display(&check::session::normalise(path));
+    let name = file_io::display(&check::session::normalise(path));
     let Some(file) = checked.sources().find(&name) else {
         return Vec::new();
     };
@@ -157,11 +157,11 @@ pub fn choose(
         [one] => Ok(one.clone()),
         [] => Err(Failure::usage(format!(
             "{} defines no {what}",
-            files::display(file)
+            file_io::display(file)
         ))),
         many => Err(Failure::usage(format!(
             "{} defines several {what}s ({}): choose one with {flag}",
-            files::display(file),
+            file_io::display(file),
             many.join(", ")
         ))),
     }
@@ -205,8 +205,8 @@ const EXPERIMENT_FILE: FileId = FileId(0);
 impl ExperimentFile {
     /// Reads and parses `path`.
     pub fn read(path: &Path) -> Result<ExperimentFile, Failure> {
-        let text = files::read_source(path)
-            .map_err(|e| Failure::usage(format!("cannot read {}: {e}", files::display(path))))?;
+        let text = file_io::read_source(path)
+            .map_err(|e| Failure::usage(format!("cannot read {}: {e}", file_io::display(path))))?;
         Ok(ExperimentFile::parse(path, text))
     }
 
@@ -235,7 +235,7 @@ impl ExperimentFile {
     /// A source map holding only this file, as [`EXPERIMENT_FILE`].
     pub fn sources(&self) -> SourceMap {
         let mut map = SourceMap::new();
-        let id = map.add(files::display(&self.path), self.text.as_str());
+        let id = map.add(file_io::display(&self.path), self.text.as_str());
         debug_assert_eq!(id, EXPERIMENT_FILE);
         map
     }
@@ -287,7 +287,7 @@ impl ExperimentFile {
                 Diagnostic::error(
                     "import-not-found",
                     Span::new(EXPERIMENT_FILE, start, end),
-                    format!("source `{}` does not exist", files::display(root)),
+                    format!("source `{}` does not exist", file_io::display(root)),
                 )
                 .with_label("no such file")
                 .with_help("source paths are relative to the experiment file")

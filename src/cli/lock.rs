@@ -12,8 +12,8 @@ use std::fs::{File, OpenOptions};
 use std::io;
 use std::path::{Path, PathBuf};
 
-use crate::cli::base::Failure;
-use crate::cli::base::display;
+use crate::cli::outcome::Failure;
+use crate::cli::outcome::display;
 
 /// The lock file's name inside a run folder.
 pub const LOCK_FILE: &str = ".fcmsim.lock";
@@ -33,8 +33,8 @@ fn open(dir: &Path) -> Result<(PathBuf, fd_lock::RwLock<File>), Failure> {
         .map_err(|e| Failure::usage(format!("cannot create {}: {e}", display(dir))))?;
     let mut options = OpenOptions::new();
     options.create(true).truncate(false).write(true);
-    crate::cli::disk::no_follow(&mut options);
-    let file = crate::cli::disk::refuse_symlink(&path)
+    crate::cli::safe_write::no_follow(&mut options);
+    let file = crate::cli::safe_write::refuse_symlink(&path)
         .and_then(|()| options.open(&path))
         .map_err(|e| Failure::usage(format!("cannot open the lock {}: {e}", display(&path))))?;
     Ok((path, fd_lock::RwLock::new(file)))
@@ -128,7 +128,9 @@ mod tests {
         let csv = dir.join("trials.csv");
         std::fs::write(dir.join("real.csv"), "h\n").unwrap();
         std::os::unix::fs::symlink(dir.join("real.csv"), &csv).unwrap();
-        let e = crate::cli::disk::Disk::real().append_to(&csv).unwrap_err();
+        let e = crate::cli::safe_write::Disk::real()
+            .append_to(&csv)
+            .unwrap_err();
         assert!(e.to_string().contains("symbolic link"), "{e}");
         std::fs::remove_dir_all(&dir).unwrap();
     }

@@ -3,19 +3,19 @@
 //! One struct per subcommand with a `run` method (cargo / nickel style). Exit codes: 0 ok,
 //! 1 diagnostics with errors (or a failed check), 2 usage or IO errors.
 
-mod base;
 mod bench;
-mod disk;
 #[cfg(test)]
 mod fault_tests;
-mod files;
+mod file_io;
 mod grade;
 mod lang;
 mod load;
 mod lock;
 pub mod lsp;
+mod outcome;
 mod replay;
 mod run;
+mod safe_write;
 mod serve;
 mod sim;
 mod slurm;
@@ -26,7 +26,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-pub use base::{CmdResult, FAILED, Failure, Format, OK, USAGE};
+pub use outcome::{CmdResult, FAILED, Failure, Format, OK, USAGE};
 
 /// fcmsim: Fuzzy Cognitive Map behaviour graphs for e-puck swarms.
 #[derive(Debug, Parser)]

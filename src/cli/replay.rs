@@ -6,8 +6,8 @@ use std::path::{Path, PathBuf};
 
 use clap::Args;
 
-use crate::cli::base::{CmdResult, Failure, Format, OK};
-use crate::cli::files;
+use crate::cli::file_io;
+use crate::cli::outcome::{CmdResult, Failure, Format, OK};
 use crate::experiment::trace::{TickRows, TraceMeta};
 use crate::report::trace_csv::{self, TraceWriter};
 use crate::report::viewer::{self, Frames};
@@ -25,7 +25,7 @@ impl Outputs {
             None => None,
             Some(path) => {
                 let file = std::fs::File::create(path).map_err(|e| {
-                    Failure::usage(format!("cannot create {}: {e}", files::display(path)))
+                    Failure::usage(format!("cannot create {}: {e}", file_io::display(path)))
                 })?;
                 Some((
                     path.to_path_buf(),
@@ -52,7 +52,7 @@ impl Outputs {
     pub fn finish(&mut self, meta: &TraceMeta) -> Result<(), Failure> {
         if let Some((path, w)) = self.csv.take() {
             w.finish().map_err(|e| {
-                Failure::usage(format!("cannot write {}: {e}", files::display(&path)))
+                Failure::usage(format!("cannot write {}: {e}", file_io::display(&path)))
             })?;
             write_sidecar(&path, meta)?;
         }
@@ -65,7 +65,7 @@ impl Outputs {
 
 fn write_sidecar(path: &Path, meta: &TraceMeta) -> Result<(), Failure> {
     let text = serde_json::to_string_pretty(meta).map_err(|e| Failure::failed(e.to_string()))?;
-    files::write(&trace_csv::sidecar(path), &(text + "\n"))
+    file_io::write(&trace_csv::sidecar(path), &(text + "\n"))
 }
 
 /// Reads the side-car of trace `path`; a file without one is not a trace.
@@ -73,29 +73,29 @@ pub(super) fn read_meta(path: &Path) -> Result<TraceMeta, Failure> {
     if !path.is_file() {
         return Err(Failure::usage(format!(
             "{}: no such file",
-            files::display(path)
+            file_io::display(path)
         )));
     }
     let side = trace_csv::sidecar(path);
     if !side.is_file() {
         return Err(Failure::usage(format!(
             "{} is not an fcmsim trace: it has no side-car {} (traces are written by `fcmsim sim --trace FILE`, which writes both)",
-            files::display(path),
-            files::display(&side)
+            file_io::display(path),
+            file_io::display(&side)
         )));
     }
-    let meta = trace_csv::parse_meta(&files::read(&side)?).map_err(|e| {
+    let meta = trace_csv::parse_meta(&file_io::read(&side)?).map_err(|e| {
         Failure::usage(format!(
             "{} is not an fcmsim trace: {}: {e}",
-            files::display(path),
-            files::display(&side)
+            file_io::display(path),
+            file_io::display(&side)
         ))
     })?;
     if let Some((what, name)) = odd_name(&meta) {
         return Err(Failure::usage(format!(
             "{} is not a trace fcmsim wrote: {} names {what} {name:?}, which is not a name the language allows (letters, digits and `_`, dotted paths)",
-            files::display(path),
-            files::display(&side)
+            file_io::display(path),
+            file_io::display(&side)
         )));
     }
     Ok(meta)
@@ -152,11 +152,11 @@ pub(super) fn read_trace(
 ) -> Result<TraceMeta, Failure> {
     let meta = read_meta(path)?;
     let file = std::fs::File::open(path)
-        .map_err(|e| Failure::usage(format!("cannot read {}: {e}", files::display(path))))?;
+        .map_err(|e| Failure::usage(format!("cannot read {}: {e}", file_io::display(path))))?;
     trace_csv::read(std::io::BufReader::new(file), &meta, sink).map_err(|e| {
         Failure::usage(format!(
             "{}: {e}; not a trace this version of fcmsim wrote",
-            files::display(path)
+            file_io::display(path)
         ))
     })?;
     Ok(meta)
@@ -178,10 +178,10 @@ impl ReplayArgs {
         read_trace(&self.trace, &mut |t| frames.push(t))?;
         frames.finish();
         let page = viewer::html(&meta, Some(&frames), None);
-        files::write(&self.output, &page)?;
+        file_io::write(&self.output, &page)?;
         eprintln!(
             "wrote {} ({} frames of {} robots, {} KiB)",
-            files::display(&self.output),
+            file_io::display(&self.output),
             frames.len(),
             meta.robots,
             page.len() / 1024

@@ -17,16 +17,16 @@ use std::time::Instant;
 use clap::Args;
 
 use crate::check;
-use crate::cli::base::{CmdResult, FAILED, Failure, Format, OK};
-use crate::cli::disk::{self, Appender, Disk};
-use crate::cli::files;
+use crate::cli::file_io;
 use crate::cli::load::{self, ExperimentFile, ExperimentLoad};
 use crate::cli::lock;
+use crate::cli::outcome::{CmdResult, FAILED, Failure, Format, OK};
+use crate::cli::safe_write::{self, Appender, Disk};
 use crate::experiment::csvio::{self, Expect, Recovered};
 use crate::experiment::provenance::Provenance;
 use crate::experiment::results::TrialResult;
 use crate::experiment::runner::{self, Job, Shard};
-use crate::experiment::spec::Experiment;
+use crate::experiment::schema::Experiment;
 
 #[derive(Debug, Args)]
 pub struct RunArgs {
@@ -164,7 +164,7 @@ fn digest_warnings(dir: &Path, info: &RunInfo) -> Vec<String> {
     let Some(rows) = &info.rows else {
         return vec![format!(
             "note: {} records no digest of its rows (an fcmsim from before digests were kept wrote it): a hand edit of its data cannot be told",
-            files::display(&dir.join("run.json"))
+            file_io::display(&dir.join("run.json"))
         )];
     };
     let mut out = Vec::new();
@@ -177,8 +177,8 @@ fn digest_warnings(dir: &Path, info: &RunInfo) -> Vec<String> {
         if !same {
             out.push(format!(
                 "warning: {} is not what fcmsim wrote: its rows differ from the digest in {} (changed by hand, or by another program?); what follows is made from the file as it is now",
-                files::display(&path),
-                files::display(&dir.join("run.json"))
+                file_io::display(&path),
+                file_io::display(&dir.join("run.json"))
             ));
         }
     }
@@ -273,13 +273,13 @@ fn relative(from: &Path, to: &Path) -> String {
     for c in &b[common..] {
         out.push(c);
     }
-    files::display(&out)
+    file_io::display(&out)
 }
 
 /// The provenance of a loaded experiment run by this build.
 pub(crate) fn provenance_of(path: &Path, load: &ExperimentLoad) -> Provenance {
     let dir = path.parent().unwrap_or(Path::new(""));
-    let own = files::display(path);
+    let own = file_io::display(path);
     let sources = load
         .sources
         .files()
@@ -327,35 +327,35 @@ pub(crate) fn read_trials(
     let refuse = |path: &Path, e: csvio::CsvError| {
         Failure::usage(format!(
             "{}: {e}\n  help: this is not what the run wrote; restore the file, or run again into a new --out",
-            files::display(path)
+            file_io::display(path)
         ))
     };
     let path = dir.join("trials.csv");
     if !path.exists() {
         return Ok(Recovered::default());
     }
-    let text = files::read(&path)?;
-    let mut found =
-        csvio::read_trials(&text, &files::display(&path), expect).map_err(|e| refuse(&path, e))?;
+    let text = file_io::read(&path)?;
+    let mut found = csvio::read_trials(&text, &file_io::display(&path), expect)
+        .map_err(|e| refuse(&path, e))?;
     let meetings = dir.join(MEETINGS);
     if meetings.exists() {
-        let text = files::read(&meetings)?;
-        csvio::read_meetings(&text, &files::display(&meetings), expect, &mut found)
+        let text = file_io::read(&meetings)?;
+        csvio::read_meetings(&text, &file_io::display(&meetings), expect, &mut found)
             .map_err(|e| refuse(&meetings, e))?;
     }
     // NOTE: a trials.csv of the format before behaviour_time.csv holds behaviour times itself
     // (the committed runs); one of the current format needs its behaviour_time.csv.
     let behaviours = dir.join(BEHAVIOURS);
     if behaviours.exists() && !found.legacy {
-        let text = files::read(&behaviours)?;
-        csvio::read_behaviours(&text, &files::display(&behaviours), expect, &mut found)
+        let text = file_io::read(&behaviours)?;
+        csvio::read_behaviours(&text, &file_io::display(&behaviours), expect, &mut found)
             .map_err(|e| refuse(&behaviours, e))?;
     } else if !found.legacy && !found.trials.is_empty() {
         return Err(Failure::usage(format!(
             "{} is missing: the behaviour times of the {} trials in {} are lost\n  help: restore it, or run again into a new --out",
-            files::display(&behaviours),
+            file_io::display(&behaviours),
             found.trials.len(),
-            files::display(&path)
+            file_io::display(&path)
         )));
     }
     Ok(found)
@@ -367,7 +367,7 @@ const MEETINGS: &str = crate::experiment::measure::MEETINGS_FILE;
 const BEHAVIOURS: &str = crate::experiment::measure::BEHAVIOUR_FILE;
 
 fn io_failure(path: &Path, e: std::io::Error) -> Failure {
-    Failure::usage(format!("cannot write {}: {e}", files::display(path)))
+    Failure::usage(format!("cannot write {}: {e}", file_io::display(path)))
 }
 
 /// The report's closing section: what made the run, and how complete it is.
@@ -489,10 +489,10 @@ fn print_dropped(found: &Recovered) {
 /// process left there.
 fn locked<R>(dir: &Path, f: impl FnOnce() -> Result<R, Failure>) -> Result<R, Failure> {
     lock::with_lock(dir, lock::Mode::Exclusive, || {
-        for name in disk::sweep(dir) {
+        for name in safe_write::sweep(dir) {
             eprintln!(
                 "note: removed {}, a temporary file an interrupted write left",
-                files::display(&dir.join(name))
+                file_io::display(&dir.join(name))
             );
         }
         f()
@@ -506,11 +506,11 @@ pub(crate) fn load_checked(
     done: &str,
 ) -> Result<Option<(ExperimentLoad, Experiment)>, Failure> {
     let load = load::experiment(path, &mut load::Reader::default())?;
-    let counts = files::print_diagnostics(&load.diagnostics, &load.sources, Format::Human, false);
+    let counts = file_io::print_diagnostics(&load.diagnostics, &load.sources, Format::Human, false);
     if counts.errors > 0 {
         eprintln!(
             "{}: {} error(s); nothing was {done}",
-            files::display(path),
+            file_io::display(path),
             counts.errors
         );
         return Ok(None);
@@ -523,10 +523,10 @@ pub(crate) fn check_trials(trials: Option<u32>) -> Result<(), Failure> {
     if trials == Some(0) {
         return Err(Failure::usage("--trials must be at least 1"));
     }
-    if let Some(t) = trials.filter(|&t| t > crate::experiment::spec::MAX_TRIALS) {
+    if let Some(t) = trials.filter(|&t| t > crate::experiment::schema::MAX_TRIALS) {
         return Err(Failure::usage(format!(
             "--trials {t} is beyond the limit of {} trials per condition",
-            crate::experiment::spec::MAX_TRIALS
+            crate::experiment::schema::MAX_TRIALS
         )));
     }
     Ok(())
@@ -582,27 +582,27 @@ impl RunArgs {
         if csv.exists() && !self.resume {
             return Err(Failure::usage(format!(
                 "{} exists: add --resume to finish that run, or choose another --out",
-                files::display(&csv)
+                file_io::display(&csv)
             )));
         }
         // The stored definition must be the one being resumed: trials of another definition
         // (another cap, other conditions) would be silently mixed with this one's.
         let stored_def = dir.join("experiment.ron");
-        if self.resume && stored_def.exists() && files::read(&stored_def)? != load.text {
+        if self.resume && stored_def.exists() && file_io::read(&stored_def)? != load.text {
             return Err(Failure::usage(format!(
                 "--resume: {} differs from {}; resume with the definition the run was made with, or choose another --out",
-                files::display(&stored_def),
-                files::display(&self.experiment)
+                file_io::display(&stored_def),
+                file_io::display(&self.experiment)
             )));
         }
         if self.resume && stored.exists() {
-            let before: RunInfo = serde_json::from_str(&files::read(&stored)?)
-                .map_err(|e| Failure::usage(format!("{}: {e}", files::display(&stored))))?;
+            let before: RunInfo = serde_json::from_str(&file_io::read(&stored)?)
+                .map_err(|e| Failure::usage(format!("{}: {e}", file_io::display(&stored))))?;
             if (before.seed, before.trials, &before.shard) != (info.seed, info.trials, &info.shard)
             {
                 return Err(Failure::usage(format!(
                     "--resume: {} was made with seed {}, {} trials, shard {:?}; this run asks for seed {}, {} trials, shard {:?}",
-                    files::display(dir),
+                    file_io::display(dir),
                     before.seed,
                     before.trials,
                     before.shard,
@@ -645,7 +645,7 @@ impl RunArgs {
         // trials that did not finish), then append.
         let append = |path: &Path| {
             disk.append_to(path).map_err(|e| {
-                Failure::usage(format!("cannot append to {}: {e}", files::display(path)))
+                Failure::usage(format!("cannot append to {}: {e}", file_io::display(path)))
             })
         };
         let behaviours_path = dir.join(BEHAVIOURS);
@@ -726,7 +726,10 @@ impl RunArgs {
                                     }
                                     disk.write(&stored, &run_json(&with_rows(digests))).map_err(
                                         |e| {
-                                            format!("cannot write {}: {e}", files::display(&stored))
+                                            format!(
+                                                "cannot write {}: {e}",
+                                                file_io::display(&stored)
+                                            )
                                         },
                                     )
                                 });
@@ -753,9 +756,9 @@ impl RunArgs {
         if let Some(e) = write_error.into_inner().unwrap_or_else(|e| e.into_inner()) {
             return Err(Failure::usage(format!(
                 "{e}\n  the run stopped there: every trial before it is kept whole in {}; once the cause is fixed, finish it with `fcmsim run {} --resume --out {}`{}",
-                files::display(&csv),
-                files::display(&self.experiment),
-                files::display(dir),
+                file_io::display(&csv),
+                file_io::display(&self.experiment),
+                file_io::display(dir),
                 self.shard
                     .as_deref()
                     .map_or(String::new(), |s| format!(" --shard {s}"))
@@ -773,7 +776,7 @@ impl RunArgs {
                 t0.elapsed().as_secs_f64(),
                 threads,
                 if threads == 1 { "" } else { "s" },
-                files::display(&dir.join("report.md"))
+                file_io::display(&dir.join("report.md"))
             );
         }
         Ok(if errors.is_empty() { OK } else { FAILED })
@@ -828,7 +831,7 @@ pub(crate) fn refuse_other_provenance(
     let ((Some(before), sim_before), (Some(now), sim_now)) = (before, now) else {
         return Err(Failure::usage(format!(
             "{what}: {} records no provenance (it was written by an older fcmsim), so its trials cannot be checked against these sources\n  help: run again into a new --out",
-            files::display(stored)
+            file_io::display(stored)
         )));
     };
     let build_only = Provenance {
@@ -840,7 +843,7 @@ pub(crate) fn refuse_other_provenance(
     if !diffs.is_empty() {
         return Err(Failure::usage(format!(
             "{what}: the trials in {} were made from other sources:\n{}\n  help: trials of different sources cannot be mixed; restore them, or run again into a new --out",
-            files::display(stored.parent().unwrap_or(Path::new(""))),
+            file_io::display(stored.parent().unwrap_or(Path::new(""))),
             diffs
                 .iter()
                 .map(|d| format!("  - {d}"))
@@ -865,7 +868,7 @@ pub(crate) fn refuse_other_provenance(
     }
     Err(Failure::usage(format!(
         "{what}: the trials in {} may differ from this build's: {why}\n  help: run again into a new --out; or, if the simulation is known to be unchanged, add --allow-other-build (recorded in run.json)",
-        files::display(stored.parent().unwrap_or(Path::new("")))
+        file_io::display(stored.parent().unwrap_or(Path::new("")))
     )))
 }
 
@@ -880,7 +883,7 @@ struct Progress {
 
 impl Progress {
     fn new(total: usize, quiet: bool, name: &str, already: usize) -> Progress {
-        let bar = (!quiet && files::stderr_is_terminal()).then(|| {
+        let bar = (!quiet && file_io::stderr_is_terminal()).then(|| {
             let bar = indicatif::ProgressBar::new(total as u64);
             let style = indicatif::ProgressStyle::with_template(
                 "{prefix} [{bar:40}] {pos}/{len} trials, {elapsed} elapsed, ETA {eta}",
@@ -927,15 +930,15 @@ pub(crate) fn stored_experiment(dir: &Path) -> Result<(Experiment, String, RunIn
     let path = dir.join("experiment.ron");
     let file = ExperimentFile::read(&path)?;
     let Some(mut exp) = file.experiment.clone() else {
-        files::print_diagnostics(&file.diagnostics, &file.sources(), Format::Human, false);
+        file_io::print_diagnostics(&file.diagnostics, &file.sources(), Format::Human, false);
         return Err(Failure::failed(format!(
             "{} is not a valid experiment",
-            files::display(&path)
+            file_io::display(&path)
         )));
     };
     let info_path = dir.join("run.json");
-    let info: RunInfo = serde_json::from_str(&files::read(&info_path)?)
-        .map_err(|e| Failure::usage(format!("{}: {e}", files::display(&info_path))))?;
+    let info: RunInfo = serde_json::from_str(&file_io::read(&info_path)?)
+        .map_err(|e| Failure::usage(format!("{}: {e}", file_io::display(&info_path))))?;
     apply_run_info(&mut exp, &info);
     Ok((exp, file.text, info))
 }
@@ -989,7 +992,7 @@ fn missing_failure_by_shard(
                         ),
                         Some(dir) => format!(
                             "\n  - shard {s}/{n} ({}): {} of its {due} trials missing ({})",
-                            files::display(dir),
+                            file_io::display(dir),
                             trials.len(),
                             trial_list(trials)
                         ),
@@ -1043,7 +1046,7 @@ impl ReportArgs {
         if !self.dir.join("run.json").is_file() {
             return Err(Failure::usage(format!(
                 "{} is not a run folder (it has no run.json)",
-                files::display(&self.dir)
+                file_io::display(&self.dir)
             )));
         }
         locked(&self.dir, || {
@@ -1058,14 +1061,14 @@ impl ReportArgs {
             if found.legacy {
                 eprintln!(
                     "note: {} is in the format before behaviour_time.csv (behaviour times in one column, seeds in decimal); the report rewrites it in the current one",
-                    files::display(&self.dir.join("trials.csv"))
+                    file_io::display(&self.dir.join("trials.csv"))
                 );
             }
             let changed = warnings.iter().any(|w| w.starts_with("warning"));
             let expected = expected_trials(&exp, shard);
             if found.trials.len() < expected.len() && !self.allow_partial {
                 return Err(missing_failure(
-                    &files::display(&self.dir),
+                    &file_io::display(&self.dir),
                     &exp,
                     &found.trials,
                     &expected,
@@ -1086,7 +1089,7 @@ impl ReportArgs {
                 exp.name,
                 found.trials.len(),
                 expected.len(),
-                files::display(&self.dir.join("report.md"))
+                file_io::display(&self.dir.join("report.md"))
             );
             Ok(OK)
         })
@@ -1129,8 +1132,8 @@ impl MergeArgs {
         if let Some(d) = self.dirs.iter().find(|d| same(d, &self.out)) {
             return Err(Failure::usage(format!(
                 "--out {} is one of the folders to merge ({}); merge into a new folder",
-                files::display(&self.out),
-                files::display(d)
+                file_io::display(&self.out),
+                file_io::display(d)
             )));
         }
         // Read and check every input under their shared locks first: a refused merge creates
@@ -1159,7 +1162,7 @@ impl MergeArgs {
                 expected,
                 self.dirs.len(),
                 if self.dirs.len() == 1 { "" } else { "s" },
-                files::display(&self.out.join("report.md"))
+                file_io::display(&self.out.join("report.md"))
             );
             Ok(OK)
         })
@@ -1195,7 +1198,7 @@ impl MergeArgs {
         let not_run_failure = |d: &Path| {
             Failure::usage(format!(
                 "{} is not a run folder (it has no run.json)",
-                files::display(d)
+                file_io::display(d)
             ))
         };
         for dir in self.dirs.iter().filter(|d| !not_runs.contains(d)) {
@@ -1211,12 +1214,12 @@ impl MergeArgs {
                 if *t0 != text || i0.seed != info.seed || i0.trials != info.trials {
                     return Err(Failure::usage(format!(
                         "{} is a run of another experiment (or seed, or trial count) than {}",
-                        files::display(dir),
-                        files::display(&self.dirs[0])
+                        file_io::display(dir),
+                        file_io::display(&self.dirs[0])
                     )));
                 }
                 refuse_other_provenance(
-                    &format!("merge of {}", files::display(&self.dirs[0])),
+                    &format!("merge of {}", file_io::display(&self.dirs[0])),
                     &dir.join("run.json"),
                     (i0.provenance.as_ref(), i0.simulation.as_deref()),
                     (info.provenance.as_ref(), info.simulation.as_deref()),
@@ -1243,8 +1246,8 @@ impl MergeArgs {
                             "`{}` trial {} differs between {} and {}, runs of the same sources: one of them was changed",
                             k.0,
                             k.1,
-                            files::display(from),
-                            files::display(dir)
+                            file_io::display(from),
+                            file_io::display(dir)
                         )));
                     }
                     Some(_) => {}
@@ -1277,7 +1280,7 @@ impl MergeArgs {
                     "{} hold{} no run (no run.json); ",
                     not_runs
                         .iter()
-                        .map(|d| files::display(d))
+                        .map(|d| file_io::display(d))
                         .collect::<Vec<_>>()
                         .join(", "),
                     if not_runs.len() == 1 { "s" } else { "" }
@@ -1315,7 +1318,7 @@ pub(super) fn load_run(
     if !dir.join("run.json").is_file() {
         return Err(Failure::usage(format!(
             "{} is not a run folder (it has no run.json)",
-            files::display(dir)
+            file_io::display(dir)
         )));
     }
     locked(dir, || {
@@ -1329,7 +1332,7 @@ pub(super) fn load_run(
         let expected = expected_trials(&exp, shard);
         if found.trials.len() < expected.len() && !allow_partial {
             return Err(missing_failure(
-                &files::display(dir),
+                &file_io::display(dir),
                 &exp,
                 &found.trials,
                 &expected,

@@ -8,8 +8,8 @@ use std::path::{Path, PathBuf};
 
 use clap::{Args, Parser};
 
-use crate::cli::base::{CmdResult, Failure, OK};
-use crate::cli::files;
+use crate::cli::file_io;
+use crate::cli::outcome::{CmdResult, Failure, OK};
 use crate::cli::sim::{RunOutput, SimArgs};
 use crate::cli::watch::{address, respond};
 use crate::report::served;
@@ -82,19 +82,19 @@ impl ServeArgs {
 
     fn index(&self) -> Result<String, Failure> {
         let csv = self.dir.join("trials.csv");
-        let rows = served::trials(&files::read(&csv)?)
-            .map_err(|e| Failure::usage(format!("{}: {e}", files::display(&csv))))?;
+        let rows = served::trials(&file_io::read(&csv)?)
+            .map_err(|e| Failure::usage(format!("{}: {e}", file_io::display(&csv))))?;
         let report = self.dir.join("report.md");
         let md = if report.is_file() {
-            files::read(&report)?
+            file_io::read(&report)?
         } else {
             format!(
                 "No report.md in this folder: `fcmsim report {}` writes it.",
-                files::display(&self.dir)
+                file_io::display(&self.dir)
             )
         };
         Ok(served::index(
-            &format!("fcmsim serve {}", files::display(&self.dir)),
+            &format!("fcmsim serve {}", file_io::display(&self.dir)),
             &md,
             &rows,
             &self.plots(),
@@ -129,7 +129,7 @@ impl ServeArgs {
         if !self.dir.join("trials.csv").is_file() {
             return Err(Failure::usage(format!(
                 "{} is not a run folder: it has no trials.csv (`fcmsim run EXPERIMENT` writes one)",
-                files::display(&self.dir)
+                file_io::display(&self.dir)
             )));
         }
         // Fail now, not on the first request, when the folder cannot be read.
@@ -143,7 +143,7 @@ impl ServeArgs {
         let (url, port) = address(&server);
         eprintln!(
             "[serve] {} at {url} (Ctrl-C to stop)",
-            files::display(&self.dir)
+            file_io::display(&self.dir)
         );
         for request in server.incoming_requests() {
             let url = request.url().to_string();
@@ -172,7 +172,7 @@ impl ServeArgs {
                     let name = decode(&p["/plot/".len()..]);
                     // Only the folder's own plots, by name: no path reaches outside it.
                     if self.plots().contains(&name) {
-                        match files::read(&self.dir.join(Path::new(&name))) {
+                        match file_io::read(&self.dir.join(Path::new(&name))) {
                             Ok(svg) => (200, svg, "image/svg+xml"),
                             Err(e) => (500, error_page(&e.message), html),
                         }

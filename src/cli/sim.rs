@@ -6,17 +6,17 @@ use std::path::{Path, PathBuf};
 use clap::{Args, ValueEnum};
 
 use crate::check::Checked;
-use crate::cli::base::{CmdResult, FAILED, Failure, Format, OK, parse_settings};
-use crate::cli::files;
+use crate::cli::file_io;
 use crate::cli::load::{self, ExperimentFile, choose, graph_name, own_items, world_name};
+use crate::cli::outcome::{CmdResult, FAILED, Failure, Format, OK, parse_settings};
 use crate::cli::replay::Outputs;
 use crate::diag::Span;
 use crate::experiment::measure::console_columns;
 use crate::experiment::results::ticks_text;
-use crate::experiment::spec::{Condition, KnowledgeChoice, Stop};
+use crate::experiment::schema::{Condition, KnowledgeChoice, Stop};
 use crate::experiment::trace::{TickRows, TraceMeta, TraceOptions, TraceSink};
 use crate::experiment::trial;
-use crate::knowledge::spec::Emission;
+use crate::knowledge::table::Emission;
 
 /// When a single trial stops.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -124,10 +124,10 @@ pub(super) fn condition(
     if robots == 0 {
         return Err(Failure::usage("--robots must be at least 1"));
     }
-    if robots > crate::experiment::spec::MAX_ROBOTS {
+    if robots > crate::experiment::schema::MAX_ROBOTS {
         return Err(Failure::usage(format!(
             "--robots {robots} is beyond the limit of {}",
-            crate::experiment::spec::MAX_ROBOTS
+            crate::experiment::schema::MAX_ROBOTS
         )));
     }
     if !(max_time.is_finite() && max_time > 0.0) {
@@ -176,7 +176,7 @@ pub(super) fn prepare(checked: &Checked, c: &Condition) -> Result<trial::Prepare
         0,
     );
     trial::prepare(checked, c, anchor).map_err(|d| {
-        files::print_setup_diagnostics(&d, checked.sources(), anchor);
+        file_io::print_setup_diagnostics(&d, checked.sources(), anchor);
         Failure::failed("the trial cannot be set up")
     })
 }
@@ -339,11 +339,11 @@ impl SimArgs {
                 let page =
                     crate::report::viewer::html_with(&page_meta, Some(&frames), reload, &extras);
                 if let Some(path) = &self.html {
-                    files::write(path, &page)?;
+                    file_io::write(path, &page)?;
                     if self.format == Format::Human {
                         eprintln!(
                             "page written to {} ({} KiB, {} frames, one every {} tick{})",
-                            files::display(path),
+                            file_io::display(path),
                             page.len() / 1024,
                             frames.len(),
                             frames.stride(),
@@ -374,14 +374,14 @@ impl SimArgs {
             if &got != expected {
                 eprintln!(
                     "error: this re-run differs from {}:\n--- run\n{expected}--- re-run\n{got}",
-                    files::display(csv)
+                    file_io::display(csv)
                 );
                 return Ok(FAILED);
             }
             eprintln!(
                 "same results as trial {trial} of `{}` in {}",
                 prepared.name,
-                files::display(csv)
+                file_io::display(csv)
             );
         }
         Ok(OK)
@@ -470,7 +470,7 @@ impl SimArgs {
             knowledge: knowledge_label(&cond.knowledge),
             stop: stop_label(stop),
             overrides: cond.overrides.clone(),
-            sources: vec![files::display(graph_path), files::display(world_path)],
+            sources: vec![file_io::display(graph_path), file_io::display(world_path)],
             trial: 0,
             seed: self.seed,
             expected: None,
@@ -485,8 +485,8 @@ impl SimArgs {
         let stored = dir.join("experiment.ron");
         let file = ExperimentFile::read(&stored)?;
         let info_path = dir.join("run.json");
-        let info: serde_json::Value = serde_json::from_str(&files::read(&info_path)?)
-            .map_err(|e| Failure::usage(format!("{}: {e}", files::display(&info_path))))?;
+        let info: serde_json::Value = serde_json::from_str(&file_io::read(&info_path)?)
+            .map_err(|e| Failure::usage(format!("{}: {e}", file_io::display(&info_path))))?;
         // NOTE: a number, or text in any form `--seed` takes (a file edited by a tool that
         // keeps 64-bit seeds as text).
         let root_seed = info["seed"]
@@ -496,7 +496,7 @@ impl SimArgs {
                     .as_str()
                     .and_then(|s| crate::experiment::runner::parse_seed(s).ok())
             })
-            .ok_or_else(|| Failure::usage(format!("{}: no seed", files::display(&info_path))))?;
+            .ok_or_else(|| Failure::usage(format!("{}: no seed", file_io::display(&info_path))))?;
         // The definition names its sources relative to where it was run from, which the run
         // folder does not record: find that file, and accept it only if it is unchanged.
         let exp_path = match &self.experiment {
@@ -509,23 +509,23 @@ impl SimArgs {
                     .ok_or_else(|| {
                         Failure::usage(format!(
                             "{} is not a valid experiment",
-                            files::display(&stored)
+                            file_io::display(&stored)
                         ))
                     })?;
                 PathBuf::from("experiments").join(format!("{name}.ron"))
             }
         };
         out.watched = vec![exp_path.clone()];
-        if !exp_path.is_file() || files::read(&exp_path)? != file.text {
+        if !exp_path.is_file() || file_io::read(&exp_path)? != file.text {
             return Err(Failure::usage(format!(
                 "{} {}: the run's definition {} must be re-run from the experiment file it was made from; give it with --experiment FILE",
-                files::display(&exp_path),
+                file_io::display(&exp_path),
                 if exp_path.is_file() {
                     "differs from the run's definition"
                 } else {
                     "does not exist"
                 },
-                files::display(&stored)
+                file_io::display(&stored)
             )));
         }
         // The same text: the stored copy's parse serves, under the experiment file's name.
@@ -536,11 +536,11 @@ impl SimArgs {
                 .map(|(_, f)| PathBuf::from(f.name.as_str())),
         );
         let counts =
-            files::print_diagnostics(&load.diagnostics, &load.sources, Format::Human, false);
+            file_io::print_diagnostics(&load.diagnostics, &load.sources, Format::Human, false);
         let Some(exp) = load.experiment.filter(|_| counts.errors == 0) else {
             return Err(Failure::failed(format!(
                 "{}: errors in the experiment or its sources",
-                files::display(&exp_path)
+                file_io::display(&exp_path)
             )));
         };
         let Some(index) = exp.conditions.iter().position(|c| &c.name == cname) else {
@@ -568,7 +568,7 @@ impl SimArgs {
         if expected.is_none() {
             eprintln!(
                 "note: trial {trial} of `{cname}` is not in {}; running it anyway",
-                files::display(&dir.join("trials.csv"))
+                file_io::display(&dir.join("trials.csv"))
             );
         }
         Ok(Setup {
@@ -582,7 +582,7 @@ impl SimArgs {
             sources: exp
                 .sources
                 .iter()
-                .map(|s| files::display(&exp_path.parent().unwrap_or(Path::new("")).join(s)))
+                .map(|s| file_io::display(&exp_path.parent().unwrap_or(Path::new("")).join(s)))
                 .collect(),
             trial,
             seed,
@@ -649,8 +649,8 @@ impl SimArgs {
                 if let Some(p) = &self.trace {
                     eprintln!(
                         "trace written to {} (what ran: {})",
-                        files::display(p),
-                        files::display(&crate::report::trace_csv::sidecar(p))
+                        file_io::display(p),
+                        file_io::display(&crate::report::trace_csv::sidecar(p))
                     );
                 }
             }
@@ -817,12 +817,12 @@ impl RenderArgs {
             (None, None) => return Err(Failure::usage("give a WORLD file or --trace FILE")),
         };
         if let Some(out) = &self.output {
-            files::write(out, &crate::report::render::world_svg(&scene, &paths))?;
-            eprintln!("wrote {}", files::display(out));
+            file_io::write(out, &crate::report::render::world_svg(&scene, &paths))?;
+            eprintln!("wrote {}", file_io::display(out));
         }
         if let (Some(out), Some(meta)) = (&self.html, &meta) {
-            files::write(out, &crate::report::viewer::html(meta, None, None))?;
-            eprintln!("wrote {}", files::display(out));
+            file_io::write(out, &crate::report::viewer::html(meta, None, None))?;
+            eprintln!("wrote {}", file_io::display(out));
         }
         Ok(OK)
     }
@@ -860,16 +860,16 @@ impl RenderArgs {
         let bytes = crate::report::animation::gif(&meta, &frames, &opts)
             .map_err(|e| Failure::usage(format!("--gif: {e}")))?;
         std::fs::write(out, &bytes)
-            .map_err(|e| Failure::usage(format!("cannot write {}: {e}", files::display(out))))?;
+            .map_err(|e| Failure::usage(format!("cannot write {}: {e}", file_io::display(out))))?;
         eprintln!(
             "wrote {} ({} KiB, {} frames)",
-            files::display(out),
+            file_io::display(out),
             bytes.len() / 1024,
             crate::report::animation::schedule(&meta, frames.ticks(), &opts).len()
         );
         if let Some(svg) = &self.output {
-            files::write(svg, &crate::report::render::world_svg(&meta.scene, &paths))?;
-            eprintln!("wrote {}", files::display(svg));
+            file_io::write(svg, &crate::report::render::world_svg(&meta.scene, &paths))?;
+            eprintln!("wrote {}", file_io::display(svg));
         }
         Ok(OK)
     }
@@ -895,7 +895,7 @@ impl RenderArgs {
         let model = checked
             .world(&world, layout.as_deref(), &Default::default())
             .map_err(|d| {
-                files::print_diagnostics(&d, checked.sources(), Format::Human, false);
+                file_io::print_diagnostics(&d, checked.sources(), Format::Human, false);
                 Failure::failed(format!("world `{world}` has errors"))
             })?;
         let mut rng = crate::rng::derive(self.seed, &[crate::rng::stream::WORLD]);
@@ -908,7 +908,7 @@ impl RenderArgs {
             format: crate::experiment::trace::FORMAT.into(),
             format_version: crate::experiment::trace::FORMAT_VERSION,
             fcmsim: env!("CARGO_PKG_VERSION").into(),
-            sources: vec![files::display(path)],
+            sources: vec![file_io::display(path)],
             graph: String::new(),
             world,
             layout,
@@ -941,7 +941,7 @@ impl RenderArgs {
 /// with the trial's behaviour times; `None` if the folder does not hold the trial.
 fn recorded_trial(
     dir: &Path,
-    run: &crate::experiment::spec::Experiment,
+    run: &crate::experiment::schema::Experiment,
     cname: &str,
     trial: u32,
 ) -> Result<Option<crate::experiment::results::TrialResult>, Failure> {
@@ -951,7 +951,7 @@ fn recorded_trial(
         if !path.is_file() {
             return Ok(None);
         }
-        let text = files::read(path)?;
+        let text = file_io::read(path)?;
         let mut lines = text.lines();
         let head = lines.next().unwrap_or("");
         let rows: String = lines
@@ -965,18 +965,19 @@ fn recorded_trial(
         shard: None,
     };
     let csv = dir.join("trials.csv");
-    let refuse =
-        |path: &Path, e: csvio::CsvError| Failure::usage(format!("{}: {e}", files::display(path)));
+    let refuse = |path: &Path, e: csvio::CsvError| {
+        Failure::usage(format!("{}: {e}", file_io::display(path)))
+    };
     let Some(text) = rows_of(&csv)? else {
         return Ok(None);
     };
     let mut found =
-        csvio::read_trials(&text, &files::display(&csv), expect).map_err(|e| refuse(&csv, e))?;
+        csvio::read_trials(&text, &file_io::display(&csv), expect).map_err(|e| refuse(&csv, e))?;
     let behaviours = dir.join(crate::experiment::measure::BEHAVIOUR_FILE);
     if !found.legacy
         && let Some(text) = rows_of(&behaviours)?
     {
-        csvio::read_behaviours(&text, &files::display(&behaviours), expect, &mut found)
+        csvio::read_behaviours(&text, &file_io::display(&behaviours), expect, &mut found)
             .map_err(|e| refuse(&behaviours, e))?;
     }
     Ok(found.trials.into_values().next())

@@ -16,10 +16,10 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::cli::base::{CmdResult, FAILED, Failure, OK, USAGE};
-use crate::cli::disk::Disk;
-use crate::cli::files;
+use crate::cli::file_io;
+use crate::cli::outcome::{CmdResult, FAILED, Failure, OK, USAGE};
 use crate::cli::run::{self, RunArgs, RunInfo};
+use crate::cli::safe_write::Disk;
 use crate::experiment::runner;
 
 /// The manifest's name inside the scripts' folder.
@@ -54,13 +54,13 @@ impl Manifest {
         if !path.is_file() {
             return Ok(None);
         }
-        serde_json::from_str(&files::read(&path)?)
+        serde_json::from_str(&file_io::read(&path)?)
             .map(Some)
             .map_err(|e| {
                 Failure::usage(format!(
                     "{}: not a manifest fcmsim wrote: {e}\n  help: write the scripts again with `fcmsim run EXPERIMENT --slurm {} --shards N`",
-                    files::display(&path),
-                    files::display(dir)
+                    file_io::display(&path),
+                    file_io::display(dir)
                 ))
             })
     }
@@ -158,7 +158,7 @@ pub(crate) fn write_on(args: &RunArgs, disk: &Disk) -> CmdResult {
         p.to_str().map(str::to_string).ok_or_else(|| {
             Failure::usage(format!(
                 "{what} {} is not UTF-8 text, which a script cannot name",
-                files::display(p)
+                file_io::display(p)
             ))
         })
     };
@@ -226,12 +226,13 @@ pub(crate) fn write_on(args: &RunArgs, disk: &Disk) -> CmdResult {
     let write = |name: &str, text: &str| {
         let path = dir.join(name);
         disk.write(&path, text)
-            .map_err(|e| Failure::usage(format!("cannot write {}: {e}", files::display(&path))))
+            .map_err(|e| Failure::usage(format!("cannot write {}: {e}", file_io::display(&path))))
     };
     for sub in ["logs", "shards"] {
         let path = dir.join(sub);
-        std::fs::create_dir_all(&path)
-            .map_err(|e| Failure::usage(format!("cannot create {}: {e}", files::display(&path))))?;
+        std::fs::create_dir_all(&path).map_err(|e| {
+            Failure::usage(format!("cannot create {}: {e}", file_io::display(&path)))
+        })?;
     }
     write(SCRIPTS[0], &array)?;
     write(SCRIPTS[1], &merge)?;
@@ -262,7 +263,7 @@ pub(crate) fn write_on(args: &RunArgs, disk: &Disk) -> CmdResult {
         if !s.submit {
             eprintln!(
                 "next: {}; progress: {} status {}",
-                files::display(&submit_path),
+                file_io::display(&submit_path),
                 plan.binary,
                 plan.dir
             );
@@ -273,7 +274,12 @@ pub(crate) fn write_on(args: &RunArgs, disk: &Disk) -> CmdResult {
     }
     let status = std::process::Command::new(&submit_path)
         .status()
-        .map_err(|e| Failure::usage(format!("cannot run {}: {e}", files::display(&submit_path))))?;
+        .map_err(|e| {
+            Failure::usage(format!(
+                "cannot run {}: {e}",
+                file_io::display(&submit_path)
+            ))
+        })?;
     Ok(match status.code() {
         Some(0) => OK,
         Some(c) => u8::try_from(c).unwrap_or(FAILED),
@@ -287,7 +293,7 @@ fn refuse_other_scripts(dir: &Path, now: &Manifest) -> Result<(), Failure> {
     if dir.exists() && !dir.is_dir() {
         return Err(Failure::usage(format!(
             "--slurm {}: exists and is not a folder",
-            files::display(dir)
+            file_io::display(dir)
         )));
     }
     match Manifest::read(dir)? {
@@ -297,7 +303,7 @@ fn refuse_other_scripts(dir: &Path, now: &Manifest) -> Result<(), Failure> {
             if !same {
                 return Err(Failure::usage(format!(
                     "--slurm {}: holds the job array of another run (`{}` from {}, seed {}, {} trials per condition); nothing was written\n  help: choose another --slurm folder, or remove that one",
-                    files::display(dir),
+                    file_io::display(dir),
                     before.name,
                     before.experiment,
                     before.seed,
@@ -309,7 +315,7 @@ fn refuse_other_scripts(dir: &Path, now: &Manifest) -> Result<(), Failure> {
         None => match SCRIPTS.iter().find(|s| dir.join(s).exists()) {
             Some(s) => Err(Failure::usage(format!(
                 "--slurm {}: holds a {s} that fcmsim did not write (there is no {MANIFEST}); nothing was written\n  help: choose another --slurm folder",
-                files::display(dir)
+                file_io::display(dir)
             ))),
             None => Ok(()),
         },
@@ -330,7 +336,7 @@ fn refuse_other_run(
     if !folder.exists() {
         return Ok(());
     }
-    let name = files::display(folder);
+    let name = file_io::display(folder);
     let help = "\n  help: choose another folder (--out for the merged run, --slurm for the shards), or remove that one";
     if !folder.is_dir() {
         return Err(Failure::usage(format!(
@@ -349,15 +355,15 @@ fn refuse_other_run(
             None => Ok(()),
         };
     }
-    let before: RunInfo = serde_json::from_str(&files::read(&info_path)?).map_err(|e| {
+    let before: RunInfo = serde_json::from_str(&file_io::read(&info_path)?).map_err(|e| {
         Failure::usage(format!(
             "{}: {e}; nothing was written{help}",
-            files::display(&info_path)
+            file_io::display(&info_path)
         ))
     })?;
     let stored = folder.join("experiment.ron");
     let stored_text = if stored.is_file() {
-        files::read(&stored)?
+        file_io::read(&stored)?
     } else {
         String::new()
     };
@@ -416,7 +422,7 @@ fn binary(named: Option<&Path>) -> Result<PathBuf, Failure> {
         Some(f) if f.is_file() => Ok(f),
         _ => Err(Failure::usage(format!(
             "--fcmsim {}: no such file{}; nothing was written",
-            files::display(p),
+            file_io::display(p),
             if p.components().count() == 1 {
                 " here or on PATH"
             } else {
@@ -446,7 +452,7 @@ fn make_executable(path: &Path) -> Result<(), Failure> {
     std::fs::set_permissions(path, std::fs::Permissions::from_mode(0o755)).map_err(|e| {
         Failure::usage(format!(
             "cannot make {} executable: {e}",
-            files::display(path)
+            file_io::display(path)
         ))
     })
 }

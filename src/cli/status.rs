@@ -15,15 +15,15 @@ use std::path::{Path, PathBuf};
 
 use clap::Args;
 
-use crate::cli::base::{CmdResult, FAILED, Failure, Format, OK};
-use crate::cli::disk;
-use crate::cli::files;
+use crate::cli::file_io;
 use crate::cli::lock;
+use crate::cli::outcome::{CmdResult, FAILED, Failure, Format, OK};
 use crate::cli::run::{self, RunInfo};
+use crate::cli::safe_write;
 use crate::cli::slurm::{MANIFEST, Manifest};
 use crate::experiment::csvio::Recovered;
 use crate::experiment::runner::{self, Shard};
-use crate::experiment::spec::Experiment;
+use crate::experiment::schema::Experiment;
 
 #[derive(Debug, Args)]
 pub struct StatusArgs {
@@ -168,7 +168,7 @@ fn probe(dir: &Path) -> Result<Probe, Failure> {
                 let mut names: Vec<String> = entries
                     .flatten()
                     .map(|e| e.file_name().to_string_lossy().into_owned())
-                    .filter(|n| n.ends_with(disk::TMP_SUFFIX))
+                    .filter(|n| n.ends_with(safe_write::TMP_SUFFIX))
                     .collect();
                 names.sort();
                 names
@@ -208,12 +208,12 @@ fn expand(dirs: &[PathBuf]) -> Result<(Vec<Entry>, Vec<Scripts>), Failure> {
         } else if d.is_dir() {
             return Err(Failure::usage(format!(
                 "{} is neither a run folder (it has no run.json) nor a folder of `fcmsim run --slurm` (it has no {MANIFEST})",
-                files::display(d)
+                file_io::display(d)
             )));
         } else {
             return Err(Failure::usage(format!(
                 "{}: no such folder",
-                files::display(d)
+                file_io::display(d)
             )));
         }
     }
@@ -240,7 +240,7 @@ fn task_log(scripts: &Path, k: u32) -> Option<(String, Option<String>)> {
             .find(|l| !l.trim().is_empty())
             .map(|l| l.trim().to_string())
     });
-    Some((files::display(&path), last))
+    Some((file_io::display(&path), last))
 }
 
 fn keys(trials: &[(String, u32)]) -> Vec<TrialKey> {
@@ -306,7 +306,7 @@ impl StatusArgs {
             (None, None) => {
                 return Err(Failure::usage(format!(
                     "{}: no run.json yet, so there is no run to report",
-                    files::display(&entries[0].path)
+                    file_io::display(&entries[0].path)
                 )));
             }
         };
@@ -317,8 +317,8 @@ impl StatusArgs {
                 {
                     return Err(Failure::usage(format!(
                         "{} is a run of another experiment (or seed, or trial count) than {}: `fcmsim status` reports the folders of one run",
-                        files::display(&e.path),
-                        files::display(&e0.path)
+                        file_io::display(&e.path),
+                        file_io::display(&e0.path)
                     )));
                 }
             }
@@ -327,7 +327,7 @@ impl StatusArgs {
             if (&m.name, m.seed, m.trials, &m.conditions) != (&name, seed, trials, &conditions) {
                 return Err(Failure::usage(format!(
                     "{}: its {MANIFEST} names a run (`{}`, seed {}, {} trials per condition) other than the one its folders hold (`{name}`, seed {seed}, {trials} trials)",
-                    files::display(d),
+                    file_io::display(d),
                     m.name,
                     m.seed,
                     m.trials
@@ -439,7 +439,7 @@ impl StatusArgs {
             (!stopped.is_empty()).then(|| {
                 format!(
                     "{} {}",
-                    files::display(&d.join("submit.sh")),
+                    file_io::display(&d.join("submit.sh")),
                     stopped.join(",")
                 )
             })
@@ -476,7 +476,7 @@ fn folder_status(
         None => (None, None),
     };
     let mut f = FolderStatus {
-        path: files::display(&e.path),
+        path: file_io::display(&e.path),
         shard: e.shard.map(|s| format!("{}/{}", s.k, s.n)),
         state: State::NotStarted,
         done: 0,

@@ -17,7 +17,7 @@ use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, SystemTime};
 
-use crate::cli::base::{CmdResult, Failure};
+use crate::cli::outcome::{CmdResult, Failure};
 use crate::cli::sim::{RunOutput, SimArgs};
 
 /// How often the watched files are looked at.

@@ -6,7 +6,7 @@ use crate::check::model::{
     GraphModel, HmmNode, Instance, InstanceId, KnowledgeOutput, Operand, Origin, Resample,
     SelectEntry, SensorDevice, Side, StreamDevice, UpdateRule,
 };
-use crate::knowledge::spec::{Emission, KnowledgeSpec};
+use crate::knowledge::table::{Emission, KnowledgeSpec};
 use crate::math::Real;
 use crate::sim::frame::{Odometry, PROXIMITY_COUNT, SensorFrame};
 use nalgebra::DMatrix;

@@ -1461,7 +1461,7 @@ mod tests {
     use crate::compile::compile;
     use crate::knowledge::Hmm;
     use crate::sim::frame::Sighting;
-    use crate::sim::spec::BlobId;
+    use crate::sim::world_spec::BlobId;
 
     /// The study's semantic search (with or without its knowledge node and the four-room
     /// prior) for `robots` robots.

@@ -4,7 +4,7 @@
 use crate::compile::plan::Plan;
 use crate::knowledge::landmarks::{LandmarkInputs, LandmarkOutputs, Meeting, SwarmLandmarks};
 use crate::rng::Rng;
-use crate::sim::spec::BlobSpec;
+use crate::sim::world_spec::BlobSpec;
 
 /// Landmark index of every blob class: the world's `landmark` blobs numbered in order
 /// (`L1` is 0), `None` for objects.

@@ -23,7 +23,7 @@ use crate::experiment::results::{
     MeetingKind, MeetingResult, RobotResult, TrialResult, ticks_text,
 };
 use crate::experiment::runner::{Shard, parse_seed, seed_text, trial_seed};
-use crate::experiment::spec::Experiment;
+use crate::experiment::schema::Experiment;
 use crate::math::TICKS_PER_SECOND;
 
 /// Why a results file could not be read.
@@ -937,7 +937,7 @@ fn in_order<'a>(
 mod tests {
     use super::*;
     use crate::diag::FileId;
-    use crate::experiment::spec::parse_experiment;
+    use crate::experiment::schema::parse_experiment;
 
     const EXP: &str = r#"Experiment(
     name: "demo", seed: 7, trials: 4, max_time: 300, stop: AllFound,

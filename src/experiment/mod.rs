@@ -8,6 +8,6 @@ pub mod overrides;
 pub mod provenance;
 pub mod results;
 pub mod runner;
-pub mod spec;
+pub mod schema;
 pub mod trace;
 pub mod trial;

@@ -5,7 +5,7 @@ use std::collections::BTreeSet;
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use crate::experiment::spec::{Experiment, fnv};
+use crate::experiment::schema::Experiment;
 
 /// One trial to run: a condition (index into `Experiment::conditions`) and a trial index.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -20,7 +20,10 @@ pub struct Job {
 /// conditions does not change any other condition's results; and from nothing else, so
 /// results do not depend on job count, sharding or resumption.
 pub fn trial_seed(experiment_seed: u64, condition: &str, trial: u32) -> u64 {
-    crate::rng::derive_seed(experiment_seed, &[fnv(condition), trial as u64])
+    crate::rng::derive_seed(
+        experiment_seed,
+        &[crate::rng::name_id(condition), trial as u64],
+    )
 }
 
 /// A seed as `trials.csv` writes it: `x` and 16 lowercase hexadecimal digits
@@ -196,7 +199,8 @@ mod tests {
     conditions: [{conditions}],
 )"#
         );
-        let (exp, diags) = crate::experiment::spec::parse_experiment(crate::diag::FileId(0), &src);
+        let (exp, diags) =
+            crate::experiment::schema::parse_experiment(crate::diag::FileId(0), &src);
         assert!(diags.is_empty(), "{diags:?}");
         exp.unwrap()
     }

@@ -20,7 +20,7 @@ use crate::knowledge::landmarks::{self, Mark};
 use crate::knowledge::message::{self, Message};
 use crate::sim::frame::Payload;
 use crate::sim::frame::{GROUND_COUNT, PROXIMITY_COUNT};
-use crate::sim::spec::{PaintKind, PaintShape};
+use crate::sim::world_spec::{PaintKind, PaintShape};
 use crate::sim::{PlacementError, Sim, TrialOutcome, World};
 
 /// Marker of trace side-car files; `replay` and `render` refuse files without it.

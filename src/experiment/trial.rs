@@ -21,9 +21,9 @@ pub use crate::experiment::overrides::{
     override_help, parse_override, set_sim_parameter,
 };
 use crate::experiment::results::{MeetingKind, MeetingResult, RobotResult, TrialResult};
-use crate::experiment::spec::{Anchors, Condition, KnowledgeChoice, Stop};
+use crate::experiment::schema::{Anchors, Condition, KnowledgeChoice, Stop};
 use crate::knowledge::Hmm;
-use crate::knowledge::spec::KnowledgeSpec;
+use crate::knowledge::table::KnowledgeSpec;
 use crate::rng::{self, stream};
 use crate::sim::{PlacementError, Reads, Sim, SimParams, StopRule, TraceRow, TrialOutcome, World};
 
@@ -218,7 +218,10 @@ pub fn prepare_at(
                 let kind_ok = match &condition.knowledge {
                     KnowledgeChoice::Learned(_) => k.learning.is_some(),
                     KnowledgeChoice::Randomised(_) => {
-                        matches!(k.emission, crate::knowledge::spec::Emission::Uniform { .. })
+                        matches!(
+                            k.emission,
+                            crate::knowledge::table::Emission::Uniform { .. }
+                        )
                     }
                     _ => k.learning.is_none(),
                 };

@@ -1,5 +1,5 @@
 //! Experiment files (`experiments/*.ron`): hover and completion of keys and variants from
-//! the format's reference table (`experiment::spec::SECTIONS`, the table
+//! the format's reference table (`experiment::schema::SECTIONS`, the table
 //! `experiments/README.md` prints), and go to definition of the graphs, worlds, layouts and
 //! knowledge tables a condition names.
 //!
@@ -9,7 +9,7 @@
 use crate::check::Checked;
 use crate::check::uses::DefKind;
 use crate::diag::Span;
-use crate::experiment::spec::{Part, SECTIONS};
+use crate::experiment::schema::{Part, SECTIONS};
 
 use super::complete::{Completion, What};
 use super::{Hover, is_name_char, word_at};

@@ -2,7 +2,7 @@
 
 use rand::RngExt;
 
-use crate::knowledge::spec::{Emission, KnowledgeSpec, Learning};
+use crate::knowledge::table::{Emission, KnowledgeSpec, Learning};
 use crate::rng::Rng;
 
 /// A knowledge table ready for filtering: dense row-major `f64` matrices, sanitised.

@@ -1,6 +1,6 @@
 //! Semantic knowledge: the HMM forward filter, learning and sharing.
 //!
-//! - [`spec`]: knowledge tables as the checker produces them.
+//! - [`table`]: knowledge tables as the checker produces them.
 //! - [`hmm`]: the tables as the filter uses them, the normalised forward update, the
 //!   estimate and tie rule (section 5 of the study).
 //! - [`message`]: the byte formats of learned-object and room-estimate messages.
@@ -10,8 +10,8 @@
 pub mod hmm;
 pub mod landmarks;
 pub mod message;
-pub mod spec;
 pub mod swarm;
+pub mod table;
 
 pub use hmm::Hmm;
 pub use swarm::{KnowledgeConfig, KnowledgeInputs, KnowledgeOutputs, SwarmKnowledge};

@@ -16,7 +16,7 @@
 use serde::Serialize;
 
 use crate::experiment::results::{MeetingKind, TrialResult};
-use crate::experiment::spec::{
+use crate::experiment::schema::{
     ALPHA, Claim, ClaimKind, CompareSpec, Condition, Experiment, Measure, Rank, Side,
 };
 use crate::report::summary::{
@@ -209,7 +209,7 @@ pub fn p_text(p: f64) -> String {
 /// The three parts of the rule for one comparison, given fcmsim's `p` and `a12`.
 /// Returns the reasons it fails (empty: reproduced).
 pub fn judge(
-    published: &crate::experiment::spec::Published,
+    published: &crate::experiment::schema::Published,
     p: f64,
     a12: f64,
     (a, b): (&str, &str),
@@ -829,7 +829,7 @@ mod tests {
     use super::*;
     use crate::diag::FileId;
     use crate::experiment::results::RobotResult;
-    use crate::experiment::spec::{AOrientation, PValue, Published, parse_experiment};
+    use crate::experiment::schema::{AOrientation, PValue, Published, parse_experiment};
 
     const AB: (&str, &str) = ("prior", "none");
 

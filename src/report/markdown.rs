@@ -254,7 +254,7 @@ mod tests {
     use super::*;
     use crate::diag::FileId;
     use crate::experiment::results::{RobotResult, TrialResult};
-    use crate::experiment::spec::parse_experiment;
+    use crate::experiment::schema::parse_experiment;
 
     #[test]
     fn names_cannot_add_a_column_or_pass_html_through() {

@@ -16,7 +16,7 @@ pub mod viewer;
 use crate::experiment::results::{MeetingKind, TrialResult};
 use std::collections::BTreeSet;
 
-use crate::experiment::spec::{Experiment, Measure, Plot, Rank, Sweep};
+use crate::experiment::schema::{Experiment, Measure, Plot, Rank, Sweep};
 use summary::{by_condition, rank_pairs, rank_sample};
 
 pub use plots::PlotError;

@@ -17,7 +17,7 @@ use std::collections::BTreeMap;
 use serde::Serialize;
 
 use crate::experiment::results::{MeetingKind, MeetingResult, TrialResult, ticks_seconds};
-use crate::experiment::spec::{
+use crate::experiment::schema::{
     Alternative, Condition, CorrelationKind, Experiment, Measure, Rank, Sweep, TestKind,
 };
 use crate::stats;
@@ -541,8 +541,7 @@ fn sweep_summary<'a>(
             rank,
         } => {
             let s = sample(*condition, *measure, *rank);
-            let seed =
-                crate::rng::derive_seed(experiment.seed, &[crate::experiment::spec::fnv(name)]);
+            let seed = crate::rng::derive_seed(experiment.seed, &[crate::rng::name_id(name)]);
             let sizes: Vec<usize> = sizes
                 .iter()
                 .map(|&n| n as usize)

@@ -47,7 +47,7 @@ pub fn parse_at(file: FileId, src: &str, offset: usize) -> Result<File, Diagnost
     let root = pairs
         .next()
         .ok_or_else(|| internal(Span::new(file, offset, offset)))?;
-    Lower { file, offset }.file(root)
+    AstBuilder { file, offset }.file(root)
 }
 
 fn shifted(s: Span, offset: usize) -> Span {
@@ -438,7 +438,8 @@ fn help(src: &str, pos: usize, found: &str, list: &[&str]) -> Option<&'static st
 
 type R<T> = Result<T, Diagnostic>;
 
-struct Lower {
+/// Builds the AST from pest's parse tree, every span made absolute in its file.
+struct AstBuilder {
     file: FileId,
     /// Where the parsed text starts in its file: a chunk of a file that does not parse whole
     /// (`recover.rs`) is parsed on its own, its spans shifted by this.
@@ -559,7 +560,7 @@ fn has(pair: &Pair<'_, Rule>, rule: Rule) -> bool {
     pair.clone().into_inner().any(|p| p.as_rule() == rule)
 }
 
-impl Lower {
+impl AstBuilder {
     fn span(&self, pair: &Pair<'_, Rule>) -> Span {
         let s = pair.as_span();
         Span::new(self.file, s.start() + self.offset, s.end() + self.offset)

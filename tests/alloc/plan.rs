@@ -6,11 +6,11 @@ use fcmsim::compile::builder::{busy_frame, semantic_search};
 use fcmsim::compile::hmm_slot::KnowledgeBinding;
 use fcmsim::compile::{PlanController, compile};
 use fcmsim::knowledge::Hmm;
-use fcmsim::knowledge::spec::{Emission, KnowledgeSpec};
+use fcmsim::knowledge::table::{Emission, KnowledgeSpec};
 use fcmsim::rng;
 use fcmsim::sim::frame::Sighting;
 use fcmsim::sim::frame::{ActuatorFrame, Controller};
-use fcmsim::sim::spec::BlobId;
+use fcmsim::sim::world_spec::BlobId;
 use nalgebra::DMatrix;
 
 use crate::counting::allocations;

@@ -10,7 +10,7 @@ use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
 use fcmsim::diag::FileId;
-use fcmsim::experiment::spec::parse_experiment;
+use fcmsim::experiment::schema::parse_experiment;
 
 use crate::support::{
     assert_same_files, command, describe, fcmsim, files_of, ok, path_arg, root, scratch,
@@ -276,7 +276,7 @@ fn readme_reference_is_generated_from_the_code() {
     let end = text
         .find("<!-- reference: end -->")
         .expect("experiments/README.md has a reference: end marker");
-    let want = format!("\n{}", fcmsim::experiment::spec::reference_markdown());
+    let want = format!("\n{}", fcmsim::experiment::schema::reference_markdown());
     if text[body..end] != want {
         if std::env::var_os("FCMSIM_BLESS").is_some() {
             let new = format!("{}{want}{}", &text[..body], &text[end..]);
@@ -290,7 +290,7 @@ fn readme_reference_is_generated_from_the_code() {
     // Its example checks clean against the shipped sources, as if it were in experiments/.
     let dir = scratch("reference-example");
     let example =
-        fcmsim::experiment::spec::EXAMPLE.replace("\"../", &format!("\"{}/", root().display()));
+        fcmsim::experiment::schema::EXAMPLE.replace("\"../", &format!("\"{}/", root().display()));
     let file = dir.join("example.ron");
     std::fs::write(&file, example).unwrap();
     let out = fcmsim(&["check", &path_arg(&file)]);

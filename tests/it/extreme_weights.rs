@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 
 use fcmsim::check::{self, Checked};
 use fcmsim::diag::Span;
-use fcmsim::experiment::spec::{Condition, KnowledgeChoice, Stop};
+use fcmsim::experiment::schema::{Condition, KnowledgeChoice, Stop};
 use fcmsim::experiment::trial;
 use fcmsim::math::Real;
 use fcmsim::sim::frame::{ActuatorFrame, Controller, SensorFrame};

@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 use fcmsim::check::{self, Overrides};
 use fcmsim::diag::{self, Diagnostic, FileId, RenderOptions};
 use fcmsim::experiment::csvio::{self, Expect};
-use fcmsim::experiment::spec::{Experiment, parse_experiment};
+use fcmsim::experiment::schema::{Experiment, parse_experiment};
 use proptest::prelude::*;
 use proptest::sample::Index;
 use proptest::test_runner::{Config, FileFailurePersistence};

@@ -6,7 +6,7 @@
 use fcmsim::check::model::Exchange;
 use fcmsim::knowledge::hmm::{Hmm, estimate};
 use fcmsim::knowledge::message::{self, MAX_LEARNED_OBJECTS, Message};
-use fcmsim::knowledge::spec::Emission;
+use fcmsim::knowledge::table::Emission;
 use fcmsim::knowledge::{KnowledgeConfig, KnowledgeInputs, KnowledgeOutputs, SwarmKnowledge};
 use fcmsim::rng::derive;
 use fcmsim::sim::frame::{Payload, Received, Sighting};

@@ -16,8 +16,8 @@ use fcmsim::math::{Real, Vec2};
 use fcmsim::rng::{self, Rng};
 use fcmsim::sim::controllers::Scripted;
 use fcmsim::sim::frame::{MAX_PAYLOAD, Odometry, Payload, Received, RobotId, Sighting};
-use fcmsim::sim::spec::BlobId;
 use fcmsim::sim::testing::Scene;
+use fcmsim::sim::world_spec::BlobId;
 use fcmsim::sim::{Sim, SimParams, StopRule};
 use rand::RngExt;
 

@@ -539,7 +539,7 @@ fn world_constants_are_overridable() {
     let mut o = Overrides::new();
     o.insert("gateway_width".into(), Quantity::parse("2 m").unwrap());
     let w = c.world("corridor", None, &o).unwrap();
-    let fcmsim::sim::spec::PaintShape::Rect(r) = w.spec.paint[0].shape else {
+    let fcmsim::sim::world_spec::PaintShape::Rect(r) = w.spec.paint[0].shape else {
         panic!()
     };
     assert!((r.size().y - 2.0).abs() < 1e-5, "{r:?}");
@@ -557,7 +557,7 @@ fn world_constants_are_overridable() {
 mod world_lints {
     use super::*;
     use fcmsim::diag::Span;
-    use fcmsim::experiment::spec::{Condition, KnowledgeChoice, Stop};
+    use fcmsim::experiment::schema::{Condition, KnowledgeChoice, Stop};
     use fcmsim::experiment::trial;
 
     /// The diagnostics of the fixture's `# pair: KNOWLEDGE with WORLD` lines, each at its line.

@@ -11,7 +11,7 @@ use fcmsim::rng;
 use fcmsim::sim::frame::{
     ActuatorFrame, Controller, Payload, Received, RobotId, SensorFrame, Sighting,
 };
-use fcmsim::sim::spec::BlobId;
+use fcmsim::sim::world_spec::BlobId;
 
 /// Robot 0 sees blob `blob` (or nothing); robot 1 never sees anything.
 fn sees(f: &mut SensorFrame, blob: Option<u16>) {

@@ -5,8 +5,8 @@
 
 use fcmsim::sim::controllers::Braitenberg;
 use fcmsim::sim::motion::Motion;
-use fcmsim::sim::spec::{RoomId, TargetPlace};
 use fcmsim::sim::testing::{four_rooms_spec, trial};
+use fcmsim::sim::world_spec::{RoomId, TargetPlace};
 use fcmsim::sim::{SimParams, StopRule, TrialOutcome};
 
 /// FNV-1a, 64 bit, and the number of bytes hashed (stored beside the digest, so a change of
@@ -140,7 +140,7 @@ fn the_simulation_version_names_the_stored_digests() {
 fn run_swarm() -> (u64, u64) {
     use fcmsim::check;
     use fcmsim::diag::{FileId, Span};
-    use fcmsim::experiment::spec::{Condition, KnowledgeChoice, Stop};
+    use fcmsim::experiment::schema::{Condition, KnowledgeChoice, Stop};
     use std::path::{Path, PathBuf};
 
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));

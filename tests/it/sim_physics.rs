@@ -6,8 +6,8 @@ use fcmsim::rng;
 use fcmsim::sim::controllers::Scripted;
 use fcmsim::sim::frame::{ActuatorFrame, Controller, Payload, RobotId, SensorFrame};
 use fcmsim::sim::params::{EPUCK_RADIUS, proximity_response};
-use fcmsim::sim::spec::{PaintKind, Rect};
 use fcmsim::sim::testing::{Scene, four_rooms_spec};
+use fcmsim::sim::world_spec::{PaintKind, Rect};
 use fcmsim::sim::{PlacementError, Sim, SimParams, World};
 use std::f32::consts::{FRAC_PI_2, PI};
 
@@ -312,9 +312,9 @@ fn gateway_crossings_rooms_and_learning_time() {
     assert_eq!(m.learn_tick, Some(7));
     assert_eq!(m.learn_seconds(), Some(0.7));
     assert_eq!(m.rooms.len(), 2);
-    assert_eq!(m.rooms[0], (0, fcmsim::sim::spec::RoomId(0)));
+    assert_eq!(m.rooms[0], (0, fcmsim::sim::world_spec::RoomId(0)));
     // The centre reaches x = 2.0 after 0.5 m, i.e. 25 ticks.
-    assert_eq!(m.rooms[1].1, fcmsim::sim::spec::RoomId(1));
+    assert_eq!(m.rooms[1].1, fcmsim::sim::world_spec::RoomId(1));
     assert!((25..=26).contains(&m.rooms[1].0), "{:?}", m.rooms);
 }
 
@@ -423,7 +423,10 @@ fn four_rooms_placement_respects_rules() {
     assert_eq!(world.starts.len(), 40);
     assert_eq!(world.cylinders.len(), 16);
     let t = world.target.expect("target");
-    assert_eq!(world.room_at(t.center), Some(fcmsim::sim::spec::RoomId(2)));
+    assert_eq!(
+        world.room_at(t.center),
+        Some(fcmsim::sim::world_spec::RoomId(2))
+    );
     for (i, c) in world.cylinders.iter().enumerate() {
         let room = world.room_at(c.center).expect("in a room");
         assert_eq!(room.0, c.blob.0, "object O{} in its room", c.blob.0 + 1);
@@ -437,7 +440,10 @@ fn four_rooms_placement_respects_rules() {
         assert!(c.center.distance(t.center) >= t.radius + c.radius + 0.05 - 1e-5);
     }
     for (i, s) in world.starts.iter().enumerate() {
-        assert_eq!(world.room_at(s.pos), Some(fcmsim::sim::spec::RoomId(0)));
+        assert_eq!(
+            world.room_at(s.pos),
+            Some(fcmsim::sim::world_spec::RoomId(0))
+        );
         for o in &world.starts[i + 1..] {
             assert!(o.pos.distance(s.pos) >= 2.0 * EPUCK_RADIUS);
         }

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use fcmsim::check;
 use fcmsim::diag::{FileId, Span};
-use fcmsim::experiment::spec::{Condition, KnowledgeChoice, Stop};
+use fcmsim::experiment::schema::{Condition, KnowledgeChoice, Stop};
 use fcmsim::experiment::trial::{Prepared, prepare};
 use fcmsim::sim::Reads;
 

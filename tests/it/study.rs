@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 use fcmsim::check::{self, Checked};
 use fcmsim::compile::PlanController;
 use fcmsim::diag::{FileId, RenderOptions, Span, render};
-use fcmsim::experiment::spec::{Condition, KnowledgeChoice, Stop};
+use fcmsim::experiment::schema::{Condition, KnowledgeChoice, Stop};
 use fcmsim::experiment::trial::{self, Prepared};
 use fcmsim::math::{Real, Vec2};
 use fcmsim::sim::Sim;
@@ -689,7 +689,7 @@ fn learned_objects_are_relayed_hop_by_hop() {
         .target
         .as_mut()
         .expect("four_rooms has a target");
-    target.place = fcmsim::sim::spec::TargetPlace::At(Vec2::new(7.5, 2.5));
+    target.place = fcmsim::sim::world_spec::TargetPlace::At(Vec2::new(7.5, 2.5));
     assert_relay(&p);
 }
 
@@ -842,7 +842,7 @@ fn room_sharing_resets_and_adopts() {
 fn experiment(file: &str) -> (u64, Vec<Prepared>) {
     let path = Path::new(ROOT).join(file);
     let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{file}: {e}"));
-    let (exp, diags) = fcmsim::experiment::spec::parse_experiment(FileId(0), &text);
+    let (exp, diags) = fcmsim::experiment::schema::parse_experiment(FileId(0), &text);
     let exp = exp.unwrap_or_else(|| panic!("{file} does not validate: {diags:?}"));
     let dir = path.parent().expect("experiments/ is a folder");
     let sources: Vec<String> = exp
@@ -1043,9 +1043,9 @@ fn no_shipped_controller_is_trapped_on_a_gateway_strip() {
             .world()
             .paint
             .iter()
-            .filter(|paint| paint.kind == fcmsim::sim::spec::PaintKind::Gateway)
+            .filter(|paint| paint.kind == fcmsim::sim::world_spec::PaintKind::Gateway)
             .filter_map(|paint| match paint.shape {
-                fcmsim::sim::spec::PaintShape::Rect(r) => Some(r),
+                fcmsim::sim::world_spec::PaintShape::Rect(r) => Some(r),
                 _ => None,
             })
             .collect();

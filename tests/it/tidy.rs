@@ -307,7 +307,7 @@ fn the_cli_files_import_no_circle() {
     assert!(graph["run"].contains("load") && graph["sim"].contains("load"));
     if let Some(cycle) = find_cycle(&graph) {
         panic!(
-            "the files of src/cli/ import each other in a circle: {}\n  move what they share into a file below them (as `load.rs` and `base.rs` are)",
+            "the files of src/cli/ import each other in a circle: {}\n  move what they share into a file below them (as `load.rs` and `outcome.rs` are)",
             cycle.join(" -> ")
         );
     }

@@ -40,6 +40,18 @@ pub fn derive_seed(root: u64, path: &[u64]) -> u64 {
     h
 }
 
+/// The stable id of a name in a seed path (FNV-1a of its bytes), e.g.
+/// `derive_seed(seed, &[name_id(condition), trial])`: a condition keeps its streams when
+/// others are added, removed or reordered.
+pub fn name_id(name: &str) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in name.bytes() {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    h
+}
+
 /// A generator for `path` under `root`.
 pub fn derive(root: u64, path: &[u64]) -> Rng {
     let a = derive_seed(root, path);

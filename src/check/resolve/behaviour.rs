@@ -14,7 +14,7 @@ impl<'c, 'p> Builder<'c, 'p> {
         depth: usize,
     ) -> Option<BehaviourExpr> {
         if block.entries.stmts.is_empty() {
-            self.cx.emit(
+            self.resolver.emit(
                 crate::check::lints::graph::EMPTY_SELECT
                     .at(block.span, "this `select` has no entries")
                     .with_label("selects nothing")
@@ -35,7 +35,7 @@ impl<'c, 'p> Builder<'c, 'p> {
                         continue;
                     };
                     if matches!(self.concepts[c.0 as usize].kind, ConceptKind::Stream(_)) {
-                        self.cx.emit(names::WRONG_KIND.at(
+                        self.resolver.emit(names::WRONG_KIND.at(
                             path.span,
                             format!("`{}` is a stream, not a condition", path_text(path)),
                         ));
@@ -64,7 +64,7 @@ impl<'c, 'p> Builder<'c, 'p> {
         depth: usize,
     ) -> Option<BehaviourExpr> {
         if depth > 4 * MAX_DEPTH {
-            self.cx.emit(
+            self.resolver.emit(
                 names::BAD_VALUE
                     .at(e.span, "behaviour defined in terms of itself")
                     .with_label("circular composite"),
@@ -86,7 +86,7 @@ impl<'c, 'p> Builder<'c, 'p> {
                     return found;
                 }
                 if self.scopes[s].concepts.contains_key(&path_text(p)) {
-                    self.cx.emit(
+                    self.resolver.emit(
                         names::WRONG_KIND
                             .at(
                                 p.span,
@@ -108,7 +108,7 @@ impl<'c, 'p> Builder<'c, 'p> {
                     .at(p.span, format!("unknown behaviour `{}`", path_text(p)))
                     .with_label("no instance or composite of this name");
                 d.help = crate::check::suggest::help_for(&path_text(p), candidates);
-                self.cx.emit(d);
+                self.resolver.emit(d);
                 None
             }
         }
@@ -161,7 +161,8 @@ impl<'c, 'p> Builder<'c, 'p> {
         if let Some(found) = self.named_behaviour(s, p, e.span, depth) {
             return found;
         }
-        self.cx.unknown(p.span, "behaviour", &path_text(p), []);
+        self.resolver
+            .unknown(p.span, "behaviour", &path_text(p), []);
         None
     }
 

@@ -58,7 +58,7 @@ impl<'c, 'p> Builder<'c, 'p> {
             .iter()
             .find(|s| s.keyword == keyword && s.call == name)
         else {
-            self.cx.unknown(
+            self.resolver.unknown(
                 call.name.span,
                 &format!("{keyword} function"),
                 name,
@@ -104,13 +104,13 @@ impl<'c, 'p> Builder<'c, 'p> {
                                     .join(", ")
                             ));
                         }
-                        self.cx.emit(d);
+                        self.resolver.emit(d);
                         ok = false;
                         continue;
                     }
                 },
                 None => {
-                    self.cx.emit(
+                    self.resolver.emit(
                         names::BAD_VALUE
                             .at(a.span, "an argument by position after a named one")
                             .with_label("name this argument")
@@ -124,7 +124,7 @@ impl<'c, 'p> Builder<'c, 'p> {
                     match sig.args.iter().position(|s| s.name == n.name) {
                         Some(i) => i,
                         None => {
-                            self.cx.unknown(
+                            self.resolver.unknown(
                                 n.span,
                                 &format!("argument of `{}`", sig.call),
                                 &n.name,
@@ -137,7 +137,7 @@ impl<'c, 'p> Builder<'c, 'p> {
                 }
             };
             if bound.args[slot].is_some() {
-                self.cx.emit(
+                self.resolver.emit(
                     names::DUPLICATE_DEFINITION
                         .at(a.span, format!("`{}` is given twice", sig.args[slot].name))
                         .with_label("second value of the same argument"),
@@ -157,7 +157,7 @@ impl<'c, 'p> Builder<'c, 'p> {
             .find(|(spec, given)| spec.required && given.is_none());
         if let Some((spec, _)) = missing {
             if ok {
-                self.cx.emit(
+                self.resolver.emit(
                     names::MISSING_ARGUMENT
                         .at(call.span, format!("`{}` needs `{}`", sig.call, spec.name))
                         .with_label(format!("write `{}`", usage(sig))),
@@ -178,7 +178,7 @@ impl<'c, 'p> Builder<'c, 'p> {
         let mut ok = true;
         for a in &call.args {
             let Some(n) = &a.name else {
-                self.cx.emit(
+                self.resolver.emit(
                     names::BAD_VALUE
                         .at(a.span, format!("the phases of `{}` are named", sig.call))
                         .with_label("write `phase = 4 s`"),
@@ -191,7 +191,7 @@ impl<'c, 'p> Builder<'c, 'p> {
                 .iter()
                 .any(|p| p.name.as_ref().is_some_and(|p| p.name == n.name))
             {
-                self.cx.emit(
+                self.resolver.emit(
                     names::DUPLICATE_DEFINITION
                         .at(n.span, format!("phase `{}` is given twice", n.name))
                         .with_label("second phase of the same name"),
@@ -202,7 +202,7 @@ impl<'c, 'p> Builder<'c, 'p> {
             bound.phases.push(a);
         }
         if call.args.is_empty() {
-            self.cx.emit(
+            self.resolver.emit(
                 names::MISSING_ARGUMENT
                     .at(call.span, "a timer needs at least one phase")
                     .with_label(format!("write `{}`", usage(sig))),
@@ -222,7 +222,7 @@ impl<'c, 'p> Builder<'c, 'p> {
         a: &'p ast::Arg,
     ) -> Option<ConceptId> {
         let ast::ExprKind::Path(p) = &a.value.kind else {
-            self.cx
+            self.resolver
                 .emit(names::BAD_VALUE.at(a.value.span, "expected a concept name"));
             return None;
         };
@@ -231,7 +231,7 @@ impl<'c, 'p> Builder<'c, 'p> {
             self.concepts[c.0 as usize].kind,
             ConceptKind::Stream(_) | ConceptKind::Wheel(_) | ConceptKind::Broadcast
         ) {
-            self.cx.emit(
+            self.resolver.emit(
                 names::WRONG_KIND
                     .at(p.span, format!("`{call}` cannot read `{}`", path_text(p)))
                     .with_label("not a readable number"),
@@ -268,7 +268,7 @@ impl<'c, 'p> Builder<'c, 'p> {
                     )
                     .with_label(format!("expected one of {listed}"));
                 d.help = crate::check::suggest::help_for(w, words.iter().copied());
-                self.cx.emit(d);
+                self.resolver.emit(d);
                 return None;
             }
         }
@@ -283,7 +283,7 @@ impl<'c, 'p> Builder<'c, 'p> {
                     return Some(if q.value == 1.0 { 0 } else { 1 });
                 }
                 Some(_) => {
-                    self.cx.emit(
+                    self.resolver.emit(
                         names::BAD_VALUE
                             .at(
                                 a.value.span,
@@ -296,7 +296,7 @@ impl<'c, 'p> Builder<'c, 'p> {
             }
             return None;
         }
-        self.cx.emit(
+        self.resolver.emit(
             names::BAD_VALUE
                 .at(a.value.span, format!("expected one of {listed}"))
                 .with_label(spec.doc),
@@ -317,7 +317,7 @@ impl<'c, 'p> Builder<'c, 'p> {
         let dim = dim_of(unit);
         let q = self.eval(s, &a.value)?;
         if q.dim != dim {
-            self.cx.emit(
+            self.resolver.emit(
                 crate::check::lints::units::UNIT_MISMATCH
                     .at(
                         a.value.span,
@@ -328,7 +328,7 @@ impl<'c, 'p> Builder<'c, 'p> {
             return None;
         }
         if spec.bound == Bound::Positive && !(q.value > 0.0 && q.value.is_finite()) {
-            self.cx.emit(
+            self.resolver.emit(
                 names::BAD_VALUE
                     .at(a.value.span, format!("`{}` must be positive", spec.name))
                     .with_label("not above 0"),
@@ -351,7 +351,7 @@ impl<'c, 'p> Builder<'c, 'p> {
         }
         let q = self.eval(s, &a.value)?;
         if !q.dim.is_none() {
-            self.cx.emit(
+            self.resolver.emit(
                 crate::check::lints::units::UNIT_MISMATCH
                     .at(
                         a.value.span,
@@ -374,7 +374,7 @@ impl<'c, 'p> Builder<'c, 'p> {
         {
             return Some(q.value as u32);
         }
-        self.cx.emit(
+        self.resolver.emit(
             names::BAD_VALUE
                 .at(
                     a.value.span,

@@ -12,7 +12,7 @@ impl<'c, 'p> Builder<'c, 'p> {
         let file = self.scopes[s].file;
         let alias = u.alias.as_ref().unwrap_or(&u.template);
         if depth >= MAX_DEPTH {
-            self.cx.emit(
+            self.resolver.emit(
                 names::BAD_VALUE
                     .at(
                         span,
@@ -22,10 +22,15 @@ impl<'c, 'p> Builder<'c, 'p> {
             );
             return;
         }
-        let found = self.cx.lookup(file, ItemKind::Behaviour, &u.template.name);
+        let found = self
+            .resolver
+            .lookup(file, ItemKind::Behaviour, &u.template.name);
         let Some((tfile, item)) = found else {
             // A graph is a whole controller, not a template: say so rather than "unknown".
-            if let Some((_, graph)) = self.cx.lookup(file, ItemKind::Graph, &u.template.name) {
+            if let Some((_, graph)) = self
+                .resolver
+                .lookup(file, ItemKind::Graph, &u.template.name)
+            {
                 let mut d = names::WRONG_KIND
                     .at(
                         u.template.span,
@@ -42,9 +47,9 @@ impl<'c, 'p> Builder<'c, 'p> {
                 if let Some((_, id)) = ItemKind::of(&graph.kind) {
                     d = d.with_secondary(id.span, "the graph");
                 }
-                self.cx.emit(d);
+                self.resolver.emit(d);
             } else {
-                self.cx.lookup_or_report(
+                self.resolver.lookup_or_report(
                     file,
                     ItemKind::Behaviour,
                     &u.template,
@@ -56,14 +61,14 @@ impl<'c, 'p> Builder<'c, 'p> {
         let ast::ItemKind::Behaviour(t) = &item.kind else {
             return;
         };
-        self.cx.table.use_of(u.template.span, t.name.span);
-        self.cx
+        self.resolver.table.use_of(u.template.span, t.name.span);
+        self.resolver
             .instantiated
             .borrow_mut()
             .insert((tfile, t.name.name.clone()));
         if self.active.contains(&t.name.name) {
             let chain = [self.active.as_slice(), std::slice::from_ref(&t.name.name)].concat();
-            self.cx.emit(
+            self.resolver.emit(
                 names::BAD_VALUE
                     .at(span, format!("template `{}` uses itself", t.name.name))
                     .with_label(chain.join(" -> "))
@@ -74,7 +79,7 @@ impl<'c, 'p> Builder<'c, 'p> {
         if !self.define(s, alias) {
             return;
         }
-        self.cx.table.def(
+        self.resolver.table.def(
             alias.span,
             &alias.name,
             DefKind::Instance,
@@ -108,7 +113,7 @@ impl<'c, 'p> Builder<'c, 'p> {
             match &a.name {
                 Some(n) => {
                     if !t.params.iter().any(|p| p.name.name == n.name) {
-                        self.cx.unknown(
+                        self.resolver.unknown(
                             n.span,
                             &format!("parameter of `{}`", t.name.name),
                             &n.name,
@@ -117,7 +122,7 @@ impl<'c, 'p> Builder<'c, 'p> {
                         continue;
                     }
                     if let Some(p) = t.params.iter().find(|p| p.name.name == n.name) {
-                        self.cx.table.use_of(n.span, p.name.span);
+                        self.resolver.table.use_of(n.span, p.name.span);
                     }
                     given.insert(&n.name, a);
                 }
@@ -126,7 +131,7 @@ impl<'c, 'p> Builder<'c, 'p> {
                         Some(p) => {
                             given.insert(&p.name.name, a);
                         }
-                        None => self.cx.emit(
+                        None => self.resolver.emit(
                             names::BAD_VALUE
                                 .at(
                                     a.span,
@@ -141,7 +146,7 @@ impl<'c, 'p> Builder<'c, 'p> {
         }
         for p in &t.params {
             if self.scopes[is].consts.contains_key(&p.name.name) {
-                self.cx.emit(names::DUPLICATE_DEFINITION.at(
+                self.resolver.emit(names::DUPLICATE_DEFINITION.at(
                     p.name.span,
                     format!("parameter `{}` is declared twice", p.name.name),
                 ));
@@ -149,10 +154,10 @@ impl<'c, 'p> Builder<'c, 'p> {
             }
             let v = match (given.get(p.name.name.as_str()), &p.default) {
                 (Some(a), _) => self.eval(s, &a.value),
-                (None, Some(d)) => self.cx.eval(d, tfile, &NoLocals),
+                (None, Some(d)) => self.resolver.eval(d, tfile, &NoLocals),
                 (None, None) if self.lenient => None,
                 (None, None) => {
-                    self.cx.emit(
+                    self.resolver.emit(
                         names::MISSING_ARGUMENT
                             .at(
                                 span,
@@ -172,14 +177,14 @@ impl<'c, 'p> Builder<'c, 'p> {
                 Some(d) => format!(", default {d}"),
                 None => ", no default".to_string(),
             };
-            self.cx.table.def(
+            self.resolver.table.def(
                 p.name.span,
                 &p.name.name,
                 DefKind::Parameter,
                 format!("parameter of `{}`{default}", t.name.name),
             );
             let key = format!("{prefix}{}", p.name.name);
-            let v = self.cx.override_for(&key, v, span).unwrap_or(v);
+            let v = self.resolver.override_for(&key, v, span).unwrap_or(v);
             self.scopes[is].consts.insert(p.name.name.clone(), v);
             self.scopes[is]
                 .defined
@@ -218,11 +223,11 @@ impl<'c, 'p> Builder<'c, 'p> {
                             &n.name,
                             candidates.iter().map(String::as_str),
                         );
-                        self.cx.emit(d);
+                        self.resolver.emit(d);
                         continue;
                     };
                     if self.define(is, n) {
-                        self.cx.table.def(
+                        self.resolver.table.def(
                             n.span,
                             &n.name,
                             DefKind::Port,

@@ -15,7 +15,7 @@ impl<'c, 'p> Builder<'c, 'p> {
         let name = call.name.name.as_str();
         let Some(spec) = device::device_by_name(name) else {
             let known = device::DEVICES.iter().map(|d| d.name);
-            self.cx.unknown(call.name.span, "device", name, known);
+            self.resolver.unknown(call.name.span, "device", name, known);
             return None;
         };
         let index = match spec.index {
@@ -24,7 +24,7 @@ impl<'c, 'p> Builder<'c, 'p> {
                 let max = count - 1;
                 let arg = call.args.first().filter(|_| call.args.len() == 1);
                 let Some(arg) = arg else {
-                    self.cx.emit(
+                    self.resolver.emit(
                         names::MISSING_ARGUMENT
                             .at(call.span, format!("`{name}` takes one index"))
                             .with_label(format!("write `{name}(0)` .. `{name}({max})`")),
@@ -34,14 +34,14 @@ impl<'c, 'p> Builder<'c, 'p> {
                 let v = match &arg.value.kind {
                     ast::ExprKind::Quantity(q) if q.unit.is_none() => q.value,
                     _ => {
-                        self.cx.emit(
+                        self.resolver.emit(
                             names::BAD_VALUE.at(arg.span, "sensor index must be a plain integer"),
                         );
                         return None;
                     }
                 };
                 if v.fract() != 0.0 || v < 0.0 || v > max as f64 {
-                    self.cx.emit(
+                    self.resolver.emit(
                         names::BAD_VALUE
                             .at(arg.span, format!("`{name}` index {v} is out of range"))
                             .with_label(format!("the e-puck has {name} 0..{max}")),
@@ -62,7 +62,7 @@ impl<'c, 'p> Builder<'c, 'p> {
                     _ => None,
                 });
                 let Some(side) = side.filter(|_| call.args.len() == 1) else {
-                    self.cx.emit(
+                    self.resolver.emit(
                         names::BAD_VALUE
                             .at(call.span, "a wheel is `wheel(left)` or `wheel(right)`")
                             .with_label("expected `left` or `right`"),
@@ -99,12 +99,12 @@ impl<'c, 'p> Builder<'c, 'p> {
             match (op, dim) {
                 (Operand::Const(v), Some(d)) => {
                     if d != Dim::TIME {
-                        self.cx
+                        self.resolver
                             .emit(unit_mismatch(span, "a phase duration", Dim::TIME, d));
                         continue;
                     }
                     if v <= 0.0 {
-                        self.cx.emit(
+                        self.resolver.emit(
                             names::BAD_VALUE
                                 .at(span, "a phase duration must be positive")
                                 .with_label("a phase lasts at least one tick"),
@@ -150,7 +150,7 @@ impl<'c, 'p> Builder<'c, 'p> {
         let resample = match per {
             None | Some(ast::Resample::Tick(_)) => Resample::EveryTick,
             Some(ast::Resample::Every(e)) => {
-                let Some(v) = self.cx.eval_dim(
+                let Some(v) = self.resolver.eval_dim(
                     e,
                     self.scopes[s].file,
                     &ScopeLocals { b: self, s },
@@ -160,7 +160,7 @@ impl<'c, 'p> Builder<'c, 'p> {
                     return;
                 };
                 if v <= 0.0 {
-                    self.cx
+                    self.resolver
                         .emit(names::BAD_VALUE.at(e.span, "a resampling period must be positive"));
                     return;
                 }
@@ -169,7 +169,8 @@ impl<'c, 'p> Builder<'c, 'p> {
         };
         match (lo.1, hi.1) {
             (Some(a), Some(b)) if a != b => {
-                self.cx.emit(unit_mismatch(hi.2, "the upper bound", a, b));
+                self.resolver
+                    .emit(unit_mismatch(hi.2, "the upper bound", a, b));
                 return;
             }
             (Some(a), _) | (None, Some(a)) => self.dims[id.0 as usize] = Some(a),
@@ -182,7 +183,7 @@ impl<'c, 'p> Builder<'c, 'p> {
         }
         if let (Operand::Const(a), Operand::Const(b)) = (lo.0, hi.0) {
             if a > b {
-                self.cx.emit(
+                self.resolver.emit(
                     names::BAD_VALUE
                         .at(call.span, "the lower bound is above the upper")
                         .with_label("write `uniform(lo, hi)` with lo <= hi"),
@@ -192,7 +193,7 @@ impl<'c, 'p> Builder<'c, 'p> {
             // A draw is `lo + (hi - lo) * u`: the width must be a finite number too, or every
             // draw is infinite (`uniform(-3e38, 3e38)`: both ends fit, their difference not).
             if !(b - a).is_finite() {
-                self.cx.emit(
+                self.resolver.emit(
                     names::BAD_VALUE
                         .at(call.span, format!(
                             "the range from {a:e} to {b:e} is {:e} wide, beyond the largest number a concept holds ({:e}): every draw would be infinite",
@@ -313,7 +314,7 @@ impl<'c, 'p> Builder<'c, 'p> {
             (true, false) => Exchange::Estimate,
         });
         let Some(sightings) = sightings else {
-            self.cx.emit(
+            self.resolver.emit(
                 names::MISSING_ARGUMENT
                     .at(k.call.span, "a knowledge concept needs a camera input")
                     .with_label("add `<- sightings` (a `camera` sensor)"),
@@ -332,7 +333,7 @@ impl<'c, 'p> Builder<'c, 'p> {
             need.push("messages");
         }
         if !need.is_empty() {
-            self.cx.emit(
+            self.resolver.emit(
                 names::MISSING_ARGUMENT
                     .at(
                         k.name.span,
@@ -351,7 +352,7 @@ impl<'c, 'p> Builder<'c, 'p> {
             return;
         }
         if node.exchange != Exchange::None && node.radio.is_none() {
-            self.cx.emit(
+            self.resolver.emit(
                 names::MISSING_ARGUMENT
                     .at(k.name.span, "sharing needs a radio")
                     .with_label("add `-> radio` (a `broadcast` actuator)"),
@@ -376,7 +377,7 @@ impl<'c, 'p> Builder<'c, 'p> {
             let c = self.concept(s, p)?;
             let kind = &self.concepts[c.0 as usize].kind;
             let Some((_, slot)) = slots.iter_mut().find(|(want, _)| want == kind) else {
-                self.cx.emit(
+                self.resolver.emit(
                     names::WRONG_KIND
                         .at(
                             p.span,
@@ -387,7 +388,7 @@ impl<'c, 'p> Builder<'c, 'p> {
                 return None;
             };
             if slot.is_some() {
-                self.cx.emit(
+                self.resolver.emit(
                     names::DUPLICATE_DEFINITION
                         .at(p.span, "this device is already an input")
                         .with_label("second input of the same device"),
@@ -401,7 +402,7 @@ impl<'c, 'p> Builder<'c, 'p> {
         };
         let c = self.concept(s, r)?;
         if self.concepts[c.0 as usize].kind != ConceptKind::Broadcast {
-            self.cx.emit(
+            self.resolver.emit(
                 names::WRONG_KIND
                     .at(
                         r.span,
@@ -533,7 +534,7 @@ impl<'c, 'p> Builder<'c, 'p> {
             need.push("messages");
         }
         if !need.is_empty() {
-            self.cx.emit(
+            self.resolver.emit(
                 names::MISSING_ARGUMENT
                     .at(
                         k.name.span,

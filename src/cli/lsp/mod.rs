@@ -39,9 +39,9 @@ use lsp_types::{self as lsp, Uri};
 use serde_json::Value;
 
 use crate::check::{self, Checked};
-use crate::cli::base::{CmdResult, Failure, OK};
-use crate::cli::files::{self, Kind};
+use crate::cli::file_io::{self, Kind};
 use crate::cli::load::{self, ExperimentFile};
+use crate::cli::outcome::{CmdResult, Failure, OK};
 use crate::diag::{Diagnostic, FileId, LineIndex, Span};
 use crate::ide;
 
@@ -166,7 +166,7 @@ struct Doc {
 }
 
 /// The checker's loader over the open buffers: an open file is its buffer, any other is
-/// read from disk (through `cli/files.rs`, which reports bytes that are not UTF-8 and files
+/// read from disk (through `cli/file_io.rs`, which reports bytes that are not UTF-8 and files
 /// over the size limit).
 pub struct Overlay<'a> {
     open: &'a BTreeMap<PathBuf, Doc>,
@@ -176,7 +176,7 @@ impl check::Loader for Overlay<'_> {
     fn read(&mut self, path: &Path) -> std::io::Result<String> {
         match self.open.get(path) {
             Some(d) => Ok(d.text.clone()),
-            None => files::read_source(path),
+            None => file_io::read_source(path),
         }
     }
 }
@@ -343,10 +343,10 @@ impl<'c> State<'c> {
         let path = edge::path_of(uri)
             .ok_or_else(|| format!("`{}` is not a file: only files are served", uri.as_str()))?;
         let path = check::session::normalise(&path);
-        if files::kind_of(&path).is_none() {
+        if file_io::kind_of(&path).is_none() {
             return Err(format!(
                 "`{}` is not a .fcm, .world or .ron file",
-                files::display(&path)
+                file_io::display(&path)
             ));
         }
         Ok(path)
@@ -362,8 +362,8 @@ impl<'c> State<'c> {
                 lsp::MessageType::INFO,
                 format!(
                     "{} is outside the workspace {}: it is checked, but files that import it are known only once opened",
-                    files::display(&path),
-                    files::display(root)
+                    file_io::display(&path),
+                    file_io::display(root)
                 ),
             );
         }
@@ -382,7 +382,10 @@ impl<'c> State<'c> {
         let p: lsp::DidChangeTextDocumentParams = Self::params(n)?;
         let path = self.doc_path(&p.text_document.uri)?;
         let Some(doc) = self.open.get_mut(&path) else {
-            return Err(format!("{} changed but is not open", files::display(&path)));
+            return Err(format!(
+                "{} changed but is not open",
+                file_io::display(&path)
+            ));
         };
         for c in p.content_changes {
             match c.range {
@@ -431,7 +434,7 @@ impl<'c> State<'c> {
             for u in users {
                 self.dirty.insert(u);
             }
-            if files::kind_of(&path) == Some(Kind::Language)
+            if file_io::kind_of(&path) == Some(Kind::Language)
                 && ev.typ != lsp::FileChangeType::DELETED
             {
                 self.importers.entry(path).or_default();
@@ -486,16 +489,19 @@ impl<'c> State<'c> {
         let Some(root) = self.root.clone() else {
             return;
         };
-        let Ok(found) = files::collect(std::slice::from_ref(&root)) else {
+        let Ok(found) = file_io::collect(std::slice::from_ref(&root)) else {
             self.log(
                 lsp::MessageType::WARNING,
-                format!("cannot read the workspace folder {}", files::display(&root)),
+                format!(
+                    "cannot read the workspace folder {}",
+                    file_io::display(&root)
+                ),
             );
             return;
         };
         let sources: Vec<PathBuf> = found
             .into_iter()
-            .filter(|p| files::kind_of(p) == Some(Kind::Language))
+            .filter(|p| file_io::kind_of(p) == Some(Kind::Language))
             .take(MAX_WORKSPACE_FILES)
             .collect();
         let checked = load::check(&sources, &mut Overlay { open: &self.open });
@@ -535,7 +541,7 @@ impl<'c> State<'c> {
         let mut roots: BTreeSet<PathBuf> = BTreeSet::new();
         let mut experiments = Vec::new();
         for d in &dirty {
-            match files::kind_of(d) {
+            match file_io::kind_of(d) {
                 Some(Kind::Experiment) => experiments.push(d.clone()),
                 _ => {
                     roots.insert(d.clone());
@@ -628,8 +634,8 @@ impl<'c> State<'c> {
     fn text(&self, path: &Path) -> Result<String, String> {
         match self.open.get(path) {
             Some(d) => Ok(d.text.clone()),
-            None => files::read_source(path)
-                .map_err(|e| format!("cannot read {}: {e}", files::display(path))),
+            None => file_io::read_source(path)
+                .map_err(|e| format!("cannot read {}: {e}", file_io::display(path))),
         }
     }
 
@@ -722,7 +728,7 @@ impl<'c> State<'c> {
         let s = self.session(&path)?;
         let id = s
             .file(&path)
-            .ok_or_else(|| invalid(format!("{} could not be checked", files::display(&path))))?;
+            .ok_or_else(|| invalid(format!("{} could not be checked", file_io::display(&path))))?;
         let f = s.checked.sources().get(id);
         let offset = edge::offset(&f.text, f.lines(), pos);
         Ok((path, s, id, offset))
@@ -737,7 +743,7 @@ impl<'c> State<'c> {
 
     fn is_experiment(&self, uri: &Uri) -> Option<PathBuf> {
         let p = self.doc_path(uri).ok()?;
-        (files::kind_of(&p) == Some(Kind::Experiment)).then_some(p)
+        (file_io::kind_of(&p) == Some(Kind::Experiment)).then_some(p)
     }
 
     /// The text of an experiment file, its line index and the byte offset of `pos`.
@@ -865,14 +871,17 @@ impl<'c> State<'c> {
         p: lsp::DocumentFormattingParams,
     ) -> Result<Option<Vec<lsp::TextEdit>>, Fail> {
         let path = self.doc_path(&p.text_document.uri).map_err(invalid)?;
-        if files::kind_of(&path) != Some(Kind::Language) {
+        if file_io::kind_of(&path) != Some(Kind::Language) {
             return Ok(None);
         }
         let text = self.text(&path).map_err(invalid)?;
         let Some(formatted) = ide::format(&text) else {
             self.log(
                 lsp::MessageType::INFO,
-                format!("{} has syntax errors: not formatted", files::display(&path)),
+                format!(
+                    "{} has syntax errors: not formatted",
+                    file_io::display(&path)
+                ),
             );
             return Ok(None);
         };

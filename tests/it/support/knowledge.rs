@@ -4,11 +4,11 @@
 use fcmsim::check::model::Exchange;
 use fcmsim::compile::builder::four_rooms_prior;
 use fcmsim::knowledge::hmm::Hmm;
-use fcmsim::knowledge::spec::{Emission, KnowledgeSpec, Learning};
+use fcmsim::knowledge::table::{Emission, KnowledgeSpec, Learning};
 use fcmsim::knowledge::{KnowledgeConfig, SwarmKnowledge};
 use fcmsim::rng::{Rng, derive};
 use fcmsim::sim::frame::{Payload, Received, RobotId, Sighting};
-use fcmsim::sim::spec::BlobId;
+use fcmsim::sim::world_spec::BlobId;
 use nalgebra::DMatrix;
 
 /// The study's experiment 1 knowledge: object i only in room i (0.7 there, 0.1 elsewhere),

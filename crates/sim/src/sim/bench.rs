@@ -4,9 +4,9 @@ use std::time::Instant;
 
 use crate::sim::controllers::Braitenberg;
 use crate::sim::params::SimParams;
-use crate::sim::spec::WorldSpec;
 use crate::sim::testing::trial;
 use crate::sim::world::PlacementError;
+use crate::sim::world_spec::WorldSpec;
 
 /// Ticks per timed block for the best-block figure.
 pub const BLOCK_TICKS: u64 = 10;

@@ -6,7 +6,7 @@
 //! here allocates after the first tick.
 
 use crate::math::Real;
-use crate::sim::spec::BlobId;
+use crate::sim::world_spec::BlobId;
 
 /// Index of a robot in the swarm (0-based, stable for a trial).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]

@@ -10,7 +10,7 @@
 //! place (see [`RobotGrid::rebuild`]).
 
 use crate::math::{Real, Vec2};
-use crate::sim::spec::Rect;
+use crate::sim::world_spec::Rect;
 
 /// Cell size of the static grid and smallest robot-grid cell, m: the largest sensing range
 /// of the default e-puck (camera and range-and-bearing, 0.5 m).

@@ -1,7 +1,7 @@
 //! Per-robot measures of a trial: search and learning time, gateway crossings, distance, rooms,
 //! and the sanity measures reports check for traps (time on gateway paint, behaviour time).
 
-use crate::sim::spec::RoomId;
+use crate::sim::world_spec::RoomId;
 
 /// What the simulator measured for one robot. Times are in ticks; the `*_seconds` helpers
 /// convert with the trial's tick rate.

@@ -1,6 +1,6 @@
 //! The built-in 2D e-puck swarm simulator: world, robots, sensors, collisions. No IO.
 //!
-//! Entry points: [`World::build`] turns a [`spec::WorldSpec`] and the trial's world stream
+//! Entry points: [`World::build`] turns a [`world_spec::WorldSpec`] and the trial's world stream
 //! into a placed world; [`Sim::new`] starts a trial; [`Sim::step`] / [`Sim::run`] drive any
 //! [`frame::Controller`]; [`RobotMetrics`] and [`TrialOutcome`] hold the measures.
 
@@ -12,7 +12,9 @@ pub mod grid;
 pub mod metrics;
 pub mod motion;
 pub mod params;
-pub mod spec;
+pub mod world_spec;
+// The old name, kept for `engine.rs` alone until its next edit (issue 23 renamed the module).
+pub(crate) use world_spec as spec;
 pub mod testing;
 pub mod walker;
 pub mod world;

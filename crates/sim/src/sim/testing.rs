@@ -4,11 +4,11 @@ use crate::math::{Real, Vec2};
 use crate::rng::{self, Rng};
 use crate::sim::engine::Sim;
 use crate::sim::params::SimParams;
-use crate::sim::spec::{
+use crate::sim::world::{Pose, TargetDisk, World};
+use crate::sim::world_spec::{
     BlobId, BlobSpec, CylinderSpec, Paint, PaintKind, PaintShape, Placement, Rect, RoomSpec,
     TargetPlace, TargetSpec, WorldSpec,
 };
-use crate::sim::world::{Pose, TargetDisk, World};
 
 /// Wall thickness of the built-in worlds, m.
 pub const WALL: Real = 0.05;

@@ -8,7 +8,7 @@ use crate::math::{Real, Vec2};
 use crate::rng::Rng;
 use crate::sim::grid::{CELL, CellLists, GridDims};
 use crate::sim::params::{GROUND_REACH, SimParams};
-use crate::sim::spec::{
+use crate::sim::world_spec::{
     BlobId, BlobSpec, Paint, PaintKind, PaintShape, Rect, RoomId, RoomSpec, TargetPlace, WorldSpec,
 };
 

@@ -1,12 +1,12 @@
 //! Lowering the `published` claims of an experiment file ([`super::super::claims`]).
 
-use super::{Lower, single_rank};
-use crate::experiment::spec::claims::{
+use super::{Validator, single_rank};
+use crate::experiment::schema::claims::{
     Claim, ClaimFile, ClaimKind, CompareSpec, CondRef, RankRowFile, Side, published,
 };
-use crate::experiment::spec::{Condition, Rank, RankSel};
+use crate::experiment::schema::{Condition, Rank, RankSel};
 
-impl Lower<'_> {
+impl Validator<'_> {
     /// Validates every claim against the experiment's conditions; a claim with a problem is
     /// reported (at its `claim` text) and left out.
     pub(super) fn claims(

@@ -21,7 +21,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 
-use crate::cli::base::display;
+use crate::cli::outcome::display;
 
 /// An operation where a fault can be injected.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

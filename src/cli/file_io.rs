@@ -5,7 +5,7 @@ use std::fs;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 
-use crate::cli::base::{Failure, Format};
+use crate::cli::outcome::{Failure, Format};
 use crate::diag::{self, Diagnostic, RenderOptions, Severity, SourceMap, Span};
 
 /// The kind of a source file, by extension.
@@ -105,7 +105,7 @@ fn walk(dir: &Path, out: &mut Vec<PathBuf>, skipped: &mut Vec<String>) -> Result
     Ok(())
 }
 
-pub use crate::cli::base::display;
+pub use crate::cli::outcome::display;
 
 pub fn read(path: &Path) -> Result<String, Failure> {
     let text = fs::read(path).and_then(|bytes| {
@@ -133,9 +133,9 @@ pub fn read_source(path: &Path) -> std::io::Result<String> {
 }
 
 /// Writes a file atomically (a uniquely named temporary file, flushed to disk, then renamed;
-/// see [`crate::cli::disk`]), creating parent folders.
+/// see [`crate::cli::safe_write`]), creating parent folders.
 pub fn write(path: &Path, text: &str) -> Result<(), Failure> {
-    crate::cli::disk::Disk::real()
+    crate::cli::safe_write::Disk::real()
         .write(path, text)
         .map_err(|e| Failure::usage(format!("cannot write {}: {e}", display(path))))
 }

@@ -628,16 +628,6 @@ pub fn measure_label(m: Measure) -> &'static str {
     m.label()
 }
 
-/// FNV-1a of a string: the stable id of a condition name in seed derivation.
-pub fn fnv(s: &str) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in s.bytes() {
-        h ^= b as u64;
-        h = h.wrapping_mul(0x0100_0000_01b3);
-    }
-    h
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

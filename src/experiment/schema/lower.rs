@@ -6,7 +6,7 @@ use super::{
     Anchors, BTreeMap, Comparison, Condition, ConditionFile, Correlation, Diagnostic, Experiment,
     ExperimentFile, FileId, KnowledgeChoice, KnowledgeFile, MAX_CONDITIONS, MAX_ROBOTS,
     MAX_SAMPLES, MAX_SUBSAMPLES, MAX_TIME, MAX_TRIALS, OverrideFile, Plot, PlotFile, Rank, RankSel,
-    Span, Stop, StopFile, Sweep, SweepFile, expand_ranks, fnv, measure_label,
+    Span, Stop, StopFile, Sweep, SweepFile, expand_ranks, measure_label,
 };
 
 mod claims;
@@ -62,7 +62,7 @@ pub fn lower_experiment(file: FileId, src: &str) -> Lowered {
             };
         }
     };
-    let mut lower = Lower {
+    let mut lower = Validator {
         file,
         src,
         diags: Vec::new(),
@@ -100,7 +100,7 @@ pub fn lower_experiment(file: FileId, src: &str) -> Lowered {
     }
 }
 
-/// Whether an override passes the checks of [`Lower::check_override`].
+/// Whether an override passes the checks of [`Validator::check_override`].
 fn usable_override(path: &str, text: &str) -> bool {
     crate::experiment::overrides::parse_override(path, text)
         .is_ok_and(|q| crate::experiment::overrides::override_fault(path, q).is_none())
@@ -219,17 +219,19 @@ pub(super) fn offset_of(src: &str, line: usize, col: usize) -> usize {
     src.len()
 }
 
-pub(super) struct Lower<'a> {
+/// Lowers one experiment file's serde schema into a validated [`Experiment`], collecting every
+/// problem as a diagnostic located in the RON text.
+pub(super) struct Validator<'a> {
     file: FileId,
     src: &'a str,
     diags: Vec<Diagnostic>,
     /// One per condition pushed, in the same order.
     anchors: Vec<Anchors>,
-    /// Errors [`Lower::check_override`] reported (the only ones a draft survives).
+    /// Errors [`Validator::check_override`] reported (the only ones a draft survives).
     override_errors: usize,
 }
 
-impl Lower<'_> {
+impl Validator<'_> {
     /// The span of the first occurrence of `needle` at or after `from`, or of the whole first line.
     fn find(&self, needle: &str, from: usize) -> Span {
         let from = from.min(self.src.len());
@@ -1087,7 +1089,7 @@ impl Lower<'_> {
                         ..crate::stats::sensitivity::ParameterRange::real(name.clone(), *lo, *hi)
                     })
                     .collect();
-                let mut rng = crate::rng::derive(seed, &[fnv(name), 0x004c_4853]);
+                let mut rng = crate::rng::derive(seed, &[crate::rng::name_id(name), 0x004c_4853]);
                 let design = match crate::stats::sensitivity::latin_hypercube(
                     &ranges,
                     *samples as usize,

@@ -1097,7 +1097,7 @@ pub fn reference_markdown() -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::experiment::spec::*;
+    use crate::experiment::schema::*;
     use serde::de::{self, Deserialize, Visitor};
     use std::cell::RefCell;
 

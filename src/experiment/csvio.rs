@@ -29,12 +29,182 @@ use crate::math::TICKS_PER_SECOND;
 /// Why a results file could not be read.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CsvError {
-    #[error("line {line}: {message}")]
-    Bad { line: u64, message: String },
+    #[error("line {line}: {problem}")]
+    Bad { line: u64, problem: RowError },
     #[error("line 1: the file does not start with the header `{0}`")]
     Header(String),
     #[error("the file is empty (not even its header line was written)")]
     Empty,
+}
+
+/// What is wrong with one line of a results file.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RowError {
+    /// The `csv` crate's own message (bad quoting, invalid UTF-8).
+    #[error("{0}")]
+    Csv(String),
+    #[error("expected {expected} fields, found {found}")]
+    FieldCount { expected: usize, found: usize },
+    #[error("`{text}` is not a valid {what} (a whole number from 0 to {max})")]
+    NotWhole {
+        text: String,
+        what: &'static str,
+        max: &'static str,
+    },
+    #[error("`{0}` is not a flag (0 or 1)")]
+    NotFlag(String),
+    #[error("`{text}` is not a {what} in seconds with one decimal (such as 12.3)")]
+    NotSeconds { text: String, what: &'static str },
+    #[error("`{text}` is too large a {what}")]
+    TooLarge { text: String, what: &'static str },
+    #[error("`{0}` is not a distance (metres, finite, not negative, three decimals)")]
+    NotDistance(String),
+    #[error("`{0}` in the behaviour time is not `behaviour=seconds`")]
+    NotBehaviourPair(String),
+    #[error("`{0}` in the behaviour time is not a behaviour name")]
+    NotBehaviourInTime(String),
+    #[error("condition `{condition}` is not one of the experiment's ({names})")]
+    UnknownCondition { condition: String, names: String },
+    #[error(
+        "trial {trial} of `{condition}`, but the run has {trials} trials per condition (0 to {})",
+        .trials.saturating_sub(1)
+    )]
+    TrialOutOfRange {
+        trial: u32,
+        condition: String,
+        trials: u32,
+    },
+    #[error(
+        "trial {trial} of `{condition}` belongs to shard {k}/{n}, not to this folder's shard {own}/{n}"
+    )]
+    OtherShard {
+        trial: u32,
+        condition: String,
+        k: u64,
+        n: u32,
+        own: u32,
+    },
+    #[error("`{0}` is not a seed as fcmsim writes it (`x` and 16 hexadecimal digits)")]
+    NotSeed(String),
+    #[error(
+        "seed {text} is not the seed of `{condition}` trial {trial} (the experiment seed {experiment_seed} gives {want})"
+    )]
+    WrongSeed {
+        text: String,
+        condition: String,
+        trial: u32,
+        experiment_seed: u64,
+        want: String,
+    },
+    #[error("found is {found} but the search time is `{search}`")]
+    FoundDisagrees { found: u8, search: String },
+    #[error("trial time {time} s is beyond the condition's cap of {cap} s")]
+    BeyondCap { time: String, cap: String },
+    #[error("{event} {time} s is after the trial's end at {end} s")]
+    EventAfterEnd {
+        event: &'static str,
+        time: String,
+        end: String,
+    },
+    #[error("`{condition}` trial {trial} appears twice (first at line {first})")]
+    TrialTwice {
+        condition: String,
+        trial: u32,
+        first: u64,
+    },
+    #[error("the {column} differs from the trial's first row (line {first})")]
+    TrialColumnDiffers { column: &'static str, first: u64 },
+    #[error(
+        "robot {robot} is not in the swarm of `{condition}` ({robots} robot{}, ids 0 to {})",
+        if *.robots == 1 { "" } else { "s" },
+        .robots.saturating_sub(1)
+    )]
+    RobotOutsideSwarm {
+        robot: u32,
+        condition: String,
+        robots: u32,
+    },
+    #[error("robot {robot} of `{condition}` trial {trial} appears twice (first at line {first})")]
+    RobotTwice {
+        robot: u32,
+        condition: String,
+        trial: u32,
+        first: u64,
+    },
+    #[error(
+        "robot {robot} of `{condition}` trial {trial} follows robot {}: robot {next}'s row is missing",
+        *.next as i64 - 1
+    )]
+    RobotMissing {
+        robot: u32,
+        condition: String,
+        trial: u32,
+        next: u32,
+    },
+    #[error(
+        "`{condition}` trial {trial} has {rows} of its {robots} robots' rows (from this line), and other rows follow"
+    )]
+    TrialIncomplete {
+        condition: String,
+        trial: u32,
+        rows: usize,
+        robots: u32,
+    },
+    #[error("rank {written} of robot {robot} is not its rank by search time ({rank})")]
+    WrongRank {
+        written: u32,
+        robot: usize,
+        rank: u32,
+    },
+    #[error(
+        "{what} of `{condition}` trial {trial} continue here after other trials' (they start at line {first})"
+    )]
+    RowsResume {
+        what: &'static str,
+        condition: String,
+        trial: u32,
+        first: u64,
+    },
+    #[error("{what} of `{condition}` trial {trial}, a trial that trials.csv does not hold")]
+    RowsOfNoTrial {
+        what: &'static str,
+        condition: String,
+        trial: u32,
+    },
+    #[error("`{0}` is not a meeting kind (`robot` or `target`)")]
+    NotMeetingKind(String),
+    #[error("robot {robot} is not in the swarm of `{condition}` ({robots} robots)")]
+    NoSuchRobot {
+        robot: u32,
+        condition: String,
+        robots: u32,
+    },
+    #[error("a meeting at {time} s, after its trial's end at {end} s")]
+    MeetingAfterEnd { time: String, end: String },
+    #[error("`{0}` is not a behaviour name")]
+    NotBehaviour(String),
+    #[error("{time} s of `{name}`, more than the trial's {end} s")]
+    BehaviourBeyondTrial {
+        time: String,
+        name: String,
+        end: String,
+    },
+    #[error(
+        "robot {robot} of `{condition}` trial {trial} follows robot {last}: rows are in robot order"
+    )]
+    RobotsOutOfOrder {
+        robot: u32,
+        condition: String,
+        trial: u32,
+        last: u32,
+    },
+    #[error("`{name}` appears twice for robot {robot} of `{condition}` trial {trial}")]
+    BehaviourTwice {
+        name: String,
+        robot: u32,
+        condition: String,
+        trial: u32,
+    },
 }
 
 /// A condition name as one CSV field: quoted when it holds a comma or a quote (the `csv`
@@ -106,30 +276,33 @@ pub struct Expect<'a> {
 
 impl Expect<'_> {
     /// Checks that `condition` trial `trial` belongs here; returns the condition's index.
-    fn trial(&self, condition: &str, trial: u32) -> Result<usize, String> {
+    fn trial(&self, condition: &str, trial: u32) -> Result<usize, RowError> {
         let exp = self.experiment;
         let Some(c) = exp.condition(condition) else {
             let names: Vec<&str> = exp.conditions.iter().map(|c| c.name.as_str()).collect();
-            return Err(format!(
-                "condition `{condition}` is not one of the experiment's ({})",
-                names.join(", ")
-            ));
+            return Err(RowError::UnknownCondition {
+                condition: condition.to_string(),
+                names: names.join(", "),
+            });
         };
         if trial >= exp.trials {
-            return Err(format!(
-                "trial {trial} of `{condition}`, but the run has {} trials per condition (0 to {})",
-                exp.trials,
-                exp.trials.saturating_sub(1)
-            ));
+            return Err(RowError::TrialOutOfRange {
+                trial,
+                condition: condition.to_string(),
+                trials: exp.trials,
+            });
         }
         if let Some(s) = self.shard {
             let i = c as u64 * exp.trials as u64 + trial as u64;
             let k = i % s.n as u64 + 1;
             if k != s.k as u64 {
-                return Err(format!(
-                    "trial {trial} of `{condition}` belongs to shard {k}/{}, not to this folder's shard {}/{}",
-                    s.n, s.k, s.n
-                ));
+                return Err(RowError::OtherShard {
+                    trial,
+                    condition: condition.to_string(),
+                    k,
+                    n: s.n,
+                    own: s.k,
+                });
             }
         }
         Ok(c)
@@ -169,7 +342,7 @@ fn records(
     for r in reader.records() {
         let r = r.map_err(|e| CsvError::Bad {
             line: e.position().map_or(0, |p| p.line()),
-            message: e.to_string(),
+            problem: RowError::Csv(e.to_string()),
         })?;
         let line = r.position().map_or(0, |p| p.line());
         if first {
@@ -183,7 +356,10 @@ fn records(
         if r.len() != fields {
             return Err(CsvError::Bad {
                 line,
-                message: format!("expected {fields} fields, found {}", r.len()),
+                problem: RowError::FieldCount {
+                    expected: fields,
+                    found: r.len(),
+                },
             });
         }
         out.push((line, r));
@@ -195,20 +371,19 @@ fn records(
 }
 
 /// One field, parsed and required to be written exactly as fcmsim writes it.
-fn exact<T: std::str::FromStr>(
-    s: &str,
-    what: &str,
-    render: impl Fn(&T) -> String,
-) -> Result<T, String> {
+fn exact<T: std::str::FromStr>(s: &str, render: impl Fn(&T) -> String) -> Option<T> {
     match s.parse::<T>() {
-        Ok(v) if render(&v) == s => Ok(v),
-        _ => Err(format!("`{s}` is not a valid {what}")),
+        Ok(v) if render(&v) == s => Some(v),
+        _ => None,
     }
 }
 
-fn uint<T: std::str::FromStr + ToString>(s: &str, what: &str) -> Result<T, String> {
-    exact(s, what, |v: &T| v.to_string())
-        .map_err(|e| format!("{e} (a whole number from 0 to {})", max_of::<T>()))
+fn uint<T: std::str::FromStr + ToString>(s: &str, what: &'static str) -> Result<T, RowError> {
+    exact(s, |v: &T| v.to_string()).ok_or_else(|| RowError::NotWhole {
+        text: s.to_string(),
+        what,
+        max: max_of::<T>(),
+    })
 }
 
 /// The largest value of `T` as text, for messages.
@@ -220,32 +395,38 @@ fn max_of<T>() -> &'static str {
     }
 }
 
-fn flag(s: &str) -> Result<bool, String> {
+fn flag(s: &str) -> Result<bool, RowError> {
     match s {
         "0" => Ok(false),
         "1" => Ok(true),
-        _ => Err(format!("`{s}` is not a flag (0 or 1)")),
+        _ => Err(RowError::NotFlag(s.to_string())),
     }
 }
 
 /// A time in tenths of a second as fcmsim writes it (`123.4`), in ticks.
-fn ticks(s: &str, what: &str) -> Result<u64, String> {
-    let bad = || format!("`{s}` is not a {what} in seconds with one decimal (such as 12.3)");
+fn ticks(s: &str, what: &'static str) -> Result<u64, RowError> {
+    let bad = || RowError::NotSeconds {
+        text: s.to_string(),
+        what,
+    };
     let (whole, frac) = s.split_once('.').ok_or_else(bad)?;
-    let whole: u64 = exact(whole, what, |v: &u64| v.to_string()).map_err(|_| bad())?;
-    let frac: u64 = exact(frac, what, |v: &u64| v.to_string()).map_err(|_| bad())?;
+    let whole: u64 = exact(whole, |v: &u64| v.to_string()).ok_or_else(bad)?;
+    let frac: u64 = exact(frac, |v: &u64| v.to_string()).ok_or_else(bad)?;
     if frac >= TICKS_PER_SECOND as u64 {
         return Err(bad());
     }
     let t = whole
         .checked_mul(TICKS_PER_SECOND as u64)
         .and_then(|t| t.checked_add(frac))
-        .ok_or_else(|| format!("`{s}` is too large a {what}"))?;
+        .ok_or_else(|| RowError::TooLarge {
+            text: s.to_string(),
+            what,
+        })?;
     debug_assert_eq!(ticks_text(t), s);
     Ok(t)
 }
 
-fn optional_ticks(s: &str, what: &str) -> Result<Option<u64>, String> {
+fn optional_ticks(s: &str, what: &'static str) -> Result<Option<u64>, RowError> {
     if s.is_empty() {
         Ok(None)
     } else {
@@ -254,12 +435,10 @@ fn optional_ticks(s: &str, what: &str) -> Result<Option<u64>, String> {
 }
 
 /// A distance in metres as fcmsim writes it (three decimals, finite, not negative).
-fn distance(s: &str) -> Result<f64, String> {
+fn distance(s: &str) -> Result<f64, RowError> {
     match s.parse::<f64>() {
         Ok(v) if v.is_finite() && v >= 0.0 && format!("{v:.3}") == s => Ok(v),
-        _ => Err(format!(
-            "`{s}` is not a distance (metres, finite, not negative, three decimals)"
-        )),
+        _ => Err(RowError::NotDistance(s.to_string())),
     }
 }
 
@@ -267,19 +446,17 @@ fn distance(s: &str) -> Result<f64, String> {
 /// pairs separated by `;`
 /// (empty for a robot that never stepped). Names are the graph's top-level entries, which may
 /// hold spaces and `+` (`walk + avoid`) but never `;`, `=` or a line break.
-fn behaviour_time(s: &str) -> Result<Vec<(String, u64)>, String> {
+fn behaviour_time(s: &str) -> Result<Vec<(String, u64)>, RowError> {
     if s.is_empty() {
         return Ok(Vec::new());
     }
     s.split(';')
         .map(|pair| {
-            let (name, secs) = pair.rsplit_once('=').ok_or_else(|| {
-                format!("`{pair}` in the behaviour time is not `behaviour=seconds`")
-            })?;
+            let (name, secs) = pair
+                .rsplit_once('=')
+                .ok_or_else(|| RowError::NotBehaviourPair(pair.to_string()))?;
             if name.trim().is_empty() || name != name.trim() || name.contains(['=', '\n', '\r']) {
-                return Err(format!(
-                    "`{name}` in the behaviour time is not a behaviour name"
-                ));
+                return Err(RowError::NotBehaviourInTime(name.to_string()));
             }
             Ok((name.to_string(), ticks(secs, "behaviour time")?))
         })
@@ -288,7 +465,12 @@ fn behaviour_time(s: &str) -> Result<Vec<(String, u64)>, String> {
 
 /// Reads one column's value into `into`, exactly as its [`Field`] writes it; `noun` names
 /// it in the message.
-fn read_field<T>(field: &Field<T>, s: &str, noun: &str, into: &mut T) -> Result<(), String> {
+fn read_field<T>(
+    field: &Field<T>,
+    s: &str,
+    noun: &'static str,
+    into: &mut T,
+) -> Result<(), RowError> {
     match field {
         Field::Event { set, .. } => set(into, optional_ticks(s, noun)?),
         Field::Ticks { set, .. } => set(into, ticks(s, noun)?),
@@ -333,7 +515,7 @@ pub fn read_trials(text: &str, file: &str, expect: Expect) -> Result<Recovered, 
         records(complete, header(), COLUMNS.len())?
     };
     for (line, r) in rows {
-        let bad = |message: String| CsvError::Bad { line, message };
+        let bad = |problem: RowError| CsvError::Bad { line, problem };
         // The row's trial (its key and per-trial columns) and robot, column by column in file
         // order, each as the measure table says.
         let mut row = TrialResult::default();
@@ -352,27 +534,22 @@ pub fn read_trials(text: &str, file: &str, expect: Expect) -> Result<Recovered, 
                     } else {
                         match parse_seed(s) {
                             Ok(v) if seed_text(v) == s => v,
-                            _ => {
-                                return Err(bad(format!(
-                                    "`{s}` is not a seed as fcmsim writes it (`x` and 16 hexadecimal digits)"
-                                )));
-                            }
+                            _ => return Err(bad(RowError::NotSeed(s.to_string()))),
                         }
                     };
                     let want = trial_seed(expect.experiment.seed, &row.condition, row.trial);
                     if row.seed != want {
-                        return Err(bad(format!(
-                            "seed {} is not the seed of `{}` trial {} (the experiment seed {} gives {})",
-                            s,
-                            row.condition,
-                            row.trial,
-                            expect.experiment.seed,
-                            if legacy {
+                        return Err(bad(RowError::WrongSeed {
+                            text: s.to_string(),
+                            condition: row.condition.clone(),
+                            trial: row.trial,
+                            experiment_seed: expect.experiment.seed,
+                            want: if legacy {
                                 want.to_string()
                             } else {
                                 seed_text(want)
-                            }
-                        )));
+                            },
+                        }));
                     }
                 }
                 Scope::Key(Key::Robot) => robot.robot = uint(s, col.noun).map_err(bad)?,
@@ -390,18 +567,16 @@ pub fn read_trials(text: &str, file: &str, expect: Expect) -> Result<Recovered, 
         let cond = &expect.experiment.conditions[c];
         let (condition, trial, trial_ticks) = (row.condition.as_str(), row.trial, row.ticks);
         if found != robot.search_ticks.is_some() {
-            return Err(bad(format!(
-                "found is {} but the search time is `{}`",
-                found as u8,
-                robot.search_ticks.map(ticks_text).unwrap_or_default()
-            )));
+            return Err(bad(RowError::FoundDisagrees {
+                found: found as u8,
+                search: robot.search_ticks.map(ticks_text).unwrap_or_default(),
+            }));
         }
         if trial_ticks > cond.max_ticks {
-            return Err(bad(format!(
-                "trial time {} s is beyond the condition's cap of {} s",
-                ticks_text(trial_ticks),
-                ticks_text(cond.max_ticks)
-            )));
+            return Err(bad(RowError::BeyondCap {
+                time: ticks_text(trial_ticks),
+                cap: ticks_text(cond.max_ticks),
+            }));
         }
         // Events happen within their trial.
         for col in COLUMNS {
@@ -409,12 +584,11 @@ pub fn read_trials(text: &str, file: &str, expect: Expect) -> Result<Recovered, 
                 && let Some(t) = get(&robot)
                 && t > trial_ticks
             {
-                return Err(bad(format!(
-                    "{} {} s is after the trial's end at {} s",
-                    col.noun,
-                    ticks_text(t),
-                    ticks_text(trial_ticks)
-                )));
+                return Err(bad(RowError::EventAfterEnd {
+                    event: col.noun,
+                    time: ticks_text(t),
+                    end: ticks_text(trial_ticks),
+                }));
             }
         }
         let key = (condition.to_string(), trial);
@@ -426,9 +600,11 @@ pub fn read_trials(text: &str, file: &str, expect: Expect) -> Result<Recovered, 
             close(b, &mut out, &mut first_line, false, file)?;
         }
         if let Some(&at) = first_line.get(&key) {
-            return Err(bad(format!(
-                "`{condition}` trial {trial} appears twice (first at line {at})"
-            )));
+            return Err(bad(RowError::TrialTwice {
+                condition: condition.to_string(),
+                trial,
+                first: at,
+            }));
         }
         let block = open.get_or_insert_with(|| Block {
             line,
@@ -438,41 +614,45 @@ pub fn read_trials(text: &str, file: &str, expect: Expect) -> Result<Recovered, 
         });
         // The trial's own columns are the same on each of its rows.
         if block.trial.ticks != trial_ticks {
-            return Err(bad(format!(
-                "the trial time differs from the trial's first row (line {})",
-                block.line
-            )));
+            return Err(bad(RowError::TrialColumnDiffers {
+                column: "trial time",
+                first: block.line,
+            }));
         }
         for col in COLUMNS {
             if let Scope::Trial(f) = &col.scope
                 && f.text(&block.trial) != f.text(&row)
             {
-                return Err(bad(format!(
-                    "the {} differs from the trial's first row (line {})",
-                    col.noun, block.line
-                )));
+                return Err(bad(RowError::TrialColumnDiffers {
+                    column: col.noun,
+                    first: block.line,
+                }));
             }
         }
         let next = block.trial.robots.len() as u32;
         let id = robot.robot;
         if id != next {
+            let condition = condition.to_string();
             let why = if id >= cond.robots {
-                format!(
-                    "robot {id} is not in the swarm of `{condition}` ({} robot{}, ids 0 to {})",
-                    cond.robots,
-                    if cond.robots == 1 { "" } else { "s" },
-                    cond.robots.saturating_sub(1)
-                )
+                RowError::RobotOutsideSwarm {
+                    robot: id,
+                    condition,
+                    robots: cond.robots,
+                }
             } else if id < next {
-                format!(
-                    "robot {id} of `{condition}` trial {trial} appears twice (first at line {})",
-                    block.line + id as u64
-                )
+                RowError::RobotTwice {
+                    robot: id,
+                    condition,
+                    trial,
+                    first: block.line + id as u64,
+                }
             } else {
-                format!(
-                    "robot {id} of `{condition}` trial {trial} follows robot {}: robot {next}'s row is missing",
-                    next as i64 - 1
-                )
+                RowError::RobotMissing {
+                    robot: id,
+                    condition,
+                    trial,
+                    next,
+                }
             };
             return Err(bad(why));
         }
@@ -513,13 +693,12 @@ fn close(
         }
         return Err(CsvError::Bad {
             line: b.line,
-            message: format!(
-                "`{}` trial {} has {} of its {} robots' rows (from this line), and other rows follow",
-                key.0,
-                key.1,
-                b.trial.robots.len(),
-                b.robots
-            ),
+            problem: RowError::TrialIncomplete {
+                condition: key.0,
+                trial: key.1,
+                rows: b.trial.robots.len(),
+                robots: b.robots,
+            },
         });
     }
     // Ranks as written must be the ranks the results give (they are derived, and `report`
@@ -532,10 +711,11 @@ fn close(
         if rank_of[robot] != written {
             return Err(CsvError::Bad {
                 line,
-                message: format!(
-                    "rank {written} of robot {robot} is not its rank by search time ({})",
-                    rank_of[robot]
-                ),
+                problem: RowError::WrongRank {
+                    written,
+                    robot,
+                    rank: rank_of[robot],
+                },
             });
         }
     }
@@ -554,11 +734,11 @@ fn close(
 fn side_rows<T>(
     text: &str,
     file: &str,
-    what: &str,
+    what: &'static str,
     columns: &[crate::experiment::measure::SideColumn],
     expect: Expect,
     recovered: &mut Recovered,
-    mut parse: impl FnMut(&[&str], usize, Option<&TrialResult>, u64) -> Result<T, String>,
+    mut parse: impl FnMut(&[&str], usize, Option<&TrialResult>, u64) -> Result<T, RowError>,
 ) -> Result<BTreeMap<(String, u32), Vec<T>>, CsvError> {
     if text.is_empty() {
         return Err(CsvError::Empty);
@@ -567,7 +747,7 @@ fn side_rows<T>(
     let mut found: BTreeMap<(String, u32), (u64, Vec<T>)> = BTreeMap::new();
     let mut last: Option<(String, u32)> = None;
     for (line, r) in records(complete, &side_header(columns), columns.len())? {
-        let bad = |message: String| CsvError::Bad { line, message };
+        let bad = |problem: RowError| CsvError::Bad { line, problem };
         let f: Vec<&str> = r.iter().collect();
         let trial: u32 = uint(f[1], "trial index").map_err(bad)?;
         let c = expect.trial(f[0], trial).map_err(bad)?;
@@ -575,10 +755,12 @@ fn side_rows<T>(
         if last.as_ref() != Some(&key)
             && let Some((at, _)) = found.get(&key)
         {
-            return Err(bad(format!(
-                "{what} of `{}` trial {trial} continue here after other trials' (they start at line {at})",
-                f[0]
-            )));
+            return Err(bad(RowError::RowsResume {
+                what,
+                condition: f[0].to_string(),
+                trial,
+                first: *at,
+            }));
         }
         let row = parse(&f, c, recovered.trials.get(&key), line).map_err(bad)?;
         found
@@ -600,10 +782,11 @@ fn side_rows<T>(
             }
             return Err(CsvError::Bad {
                 line,
-                message: format!(
-                    "{what} of `{}` trial {}, a trial that trials.csv does not hold",
-                    key.0, key.1
-                ),
+                problem: RowError::RowsOfNoTrial {
+                    what,
+                    condition: key.0,
+                    trial: key.1,
+                },
             });
         }
         out.insert(key, rows);
@@ -637,20 +820,17 @@ pub fn read_meetings(
             let kind = match f[3] {
                 "robot" => MeetingKind::Robot,
                 "target" => MeetingKind::Target,
-                other => {
-                    return Err(format!(
-                        "`{other}` is not a meeting kind (`robot` or `target`)"
-                    ));
-                }
+                other => return Err(RowError::NotMeetingKind(other.to_string())),
             };
             let far_robot: u32 = uint(f[4], "robot id")?;
             let near_robot: u32 = uint(f[5], "robot id")?;
             for r in [far_robot, near_robot] {
                 if r >= robots {
-                    return Err(format!(
-                        "robot {r} is not in the swarm of `{}` ({robots} robots)",
-                        f[0]
-                    ));
+                    return Err(RowError::NoSuchRobot {
+                        robot: r,
+                        condition: f[0].to_string(),
+                        robots,
+                    });
                 }
             }
             let hop: u8 = uint(f[6], "hop-count")?;
@@ -659,11 +839,10 @@ pub fn read_meetings(
             if let Some(t) = trial
                 && tick > t.ticks
             {
-                return Err(format!(
-                    "a meeting at {} s, after its trial's end at {} s",
-                    f[2],
-                    ticks_text(t.ticks)
-                ));
+                return Err(RowError::MeetingAfterEnd {
+                    time: f[2].to_string(),
+                    end: ticks_text(t.ticks),
+                });
             }
             Ok(MeetingResult {
                 tick,
@@ -702,24 +881,25 @@ pub fn read_behaviours(
             let robots = expect.experiment.conditions[c].robots;
             let robot: u32 = uint(f[2], "robot id")?;
             if robot >= robots {
-                return Err(format!(
-                    "robot {robot} is not in the swarm of `{}` ({robots} robots)",
-                    f[0]
-                ));
+                return Err(RowError::NoSuchRobot {
+                    robot,
+                    condition: f[0].to_string(),
+                    robots,
+                });
             }
             let name = f[3];
             if name.is_empty() || name.trim() != name {
-                return Err(format!("`{name}` is not a behaviour name"));
+                return Err(RowError::NotBehaviour(name.to_string()));
             }
             let t = ticks(f[4], "behaviour time")?;
             if let Some(trial) = trial
                 && t > trial.ticks
             {
-                return Err(format!(
-                    "{} s of `{name}`, more than the trial's {} s",
-                    f[4],
-                    ticks_text(trial.ticks)
-                ));
+                return Err(RowError::BehaviourBeyondTrial {
+                    time: f[4].to_string(),
+                    name: name.to_string(),
+                    end: ticks_text(trial.ticks),
+                });
             }
             Ok((line, robot, name.to_string(), t))
         },
@@ -733,10 +913,12 @@ pub fn read_behaviours(
             if robot < last_robot {
                 return Err(CsvError::Bad {
                     line,
-                    message: format!(
-                        "robot {robot} of `{}` trial {} follows robot {last_robot}: rows are in robot order",
-                        key.0, key.1
-                    ),
+                    problem: RowError::RobotsOutOfOrder {
+                        robot,
+                        condition: key.0.clone(),
+                        trial: key.1,
+                        last: last_robot,
+                    },
                 });
             }
             last_robot = robot;
@@ -744,10 +926,12 @@ pub fn read_behaviours(
             if r.behaviour_ticks.iter().any(|(b, _)| *b == name) {
                 return Err(CsvError::Bad {
                     line,
-                    message: format!(
-                        "`{name}` appears twice for robot {robot} of `{}` trial {}",
-                        key.0, key.1
-                    ),
+                    problem: RowError::BehaviourTwice {
+                        name,
+                        robot,
+                        condition: key.0.clone(),
+                        trial: key.1,
+                    },
                 });
             }
             r.behaviour_ticks.push((name, ticks));

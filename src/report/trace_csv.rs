@@ -154,11 +154,11 @@ impl<W: Write> TraceWriter<W> {
     }
 
     /// Flushes; the first write error, if any.
-    pub fn finish(mut self) -> Result<(), String> {
+    pub fn finish(mut self) -> Result<(), csv::Error> {
         if let Some(e) = self.error {
-            return Err(e.to_string());
+            return Err(e);
         }
-        self.out.flush().map_err(|e| e.to_string())
+        self.out.flush().map_err(csv::Error::from)
     }
 }
 
@@ -166,28 +166,70 @@ impl<W: Write> TraceWriter<W> {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum TraceError {
     #[error("{0}")]
-    Sidecar(String),
-    #[error("line {line}: {message}")]
-    Row { line: u64, message: String },
+    Sidecar(SidecarError),
+    #[error("line {line}: {problem}")]
+    Row { line: u64, problem: TraceRowError },
+}
+
+/// Why a side-car does not describe a trace this version reads.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SidecarError {
+    #[error("not JSON: {0}")]
+    NotJson(String),
+    #[error("not an fcmsim trace side-car (no \"format\": \"fcmsim-trace\")")]
+    NotTrace,
+    #[error("trace format version {found:?}; this fcmsim reads version {reads}")]
+    Version { found: Option<u64>, reads: u32 },
+    /// serde's message for a field it could not read.
+    #[error("{0}")]
+    Field(String),
+}
+
+/// What is wrong with one line of a trace.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum TraceRowError {
+    /// The `csv` crate's own message (bad quoting, invalid UTF-8).
+    #[error("{0}")]
+    Csv(String),
+    #[error(
+        "the columns are not those its side-car describes (column {column}: `{found}`, expected `{expected}`)"
+    )]
+    Columns {
+        column: usize,
+        found: String,
+        expected: String,
+    },
+    /// The value of the named column does not parse.
+    #[error("bad {0}")]
+    Value(String),
+    #[error(
+        "expected robot {robot} of tick {tick}, found robot {found_robot} of tick {found_tick}"
+    )]
+    OutOfOrder {
+        robot: usize,
+        tick: u64,
+        found_robot: u32,
+        found_tick: u64,
+    },
+    #[error("the last tick has {rows} of {robots} robots (a truncated trace?)")]
+    Truncated { rows: usize, robots: usize },
 }
 
 /// Parses a side-car and checks that it describes a trace this version reads.
 pub fn parse_meta(text: &str) -> Result<TraceMeta, TraceError> {
-    let v: serde_json::Value =
-        serde_json::from_str(text).map_err(|e| TraceError::Sidecar(format!("not JSON: {e}")))?;
+    let v: serde_json::Value = serde_json::from_str(text)
+        .map_err(|e| TraceError::Sidecar(SidecarError::NotJson(e.to_string())))?;
     if v.get("format").and_then(|f| f.as_str()) != Some(crate::experiment::trace::FORMAT) {
-        return Err(TraceError::Sidecar(
-            "not an fcmsim trace side-car (no \"format\": \"fcmsim-trace\")".into(),
-        ));
+        return Err(TraceError::Sidecar(SidecarError::NotTrace));
     }
     let version = v.get("format_version").and_then(|f| f.as_u64());
     if version != Some(crate::experiment::trace::FORMAT_VERSION as u64) {
-        return Err(TraceError::Sidecar(format!(
-            "trace format version {version:?}; this fcmsim reads version {}",
-            crate::experiment::trace::FORMAT_VERSION
-        )));
+        return Err(TraceError::Sidecar(SidecarError::Version {
+            found: version,
+            reads: crate::experiment::trace::FORMAT_VERSION,
+        }));
     }
-    serde_json::from_value(v).map_err(|e| TraceError::Sidecar(e.to_string()))
+    serde_json::from_value(v).map_err(|e| TraceError::Sidecar(SidecarError::Field(e.to_string())))
 }
 
 /// Reads a trace's rows, checks the header against `meta`, and hands each tick's rows to
@@ -203,7 +245,7 @@ pub fn read(
         .headers()
         .map_err(|e| TraceError::Row {
             line: 1,
-            message: e.to_string(),
+            problem: TraceRowError::Csv(e.to_string()),
         })?
         .iter()
         .map(str::to_string)
@@ -216,12 +258,14 @@ pub fn read(
             .unwrap_or(got.len().min(expected.len()));
         return Err(TraceError::Row {
             line: 1,
-            message: format!(
-                "the columns are not those its side-car describes (column {}: `{}`, expected `{}`)",
-                first + 1,
-                got.get(first).map_or("(none)", String::as_str),
-                expected.get(first).map_or("(none)", String::as_str)
-            ),
+            problem: TraceRowError::Columns {
+                column: first + 1,
+                found: got.get(first).map_or("(none)", String::as_str).to_string(),
+                expected: expected
+                    .get(first)
+                    .map_or("(none)", String::as_str)
+                    .to_string(),
+            },
         });
     }
     let n = meta.robots as usize;
@@ -244,7 +288,7 @@ pub fn read(
     loop {
         let more = rd.read_record(&mut rec).map_err(|e| TraceError::Row {
             line: line + 1,
-            message: e.to_string(),
+            problem: TraceRowError::Csv(e.to_string()),
         })?;
         if !more {
             break;
@@ -252,7 +296,7 @@ pub fn read(
         line = rec.position().map_or(line + 1, |p| p.line());
         let bad = |what: &str| TraceError::Row {
             line,
-            message: format!("bad {what}"),
+            problem: TraceRowError::Value(what.to_string()),
         };
         let num = |i: usize| -> Result<f32, TraceError> {
             rec[i].parse::<f32>().map_err(|_| bad(FIXED_COLUMNS[i]))
@@ -299,13 +343,12 @@ pub fn read(
         if row.robot as usize != rows.len() || (!rows.is_empty() && row.tick != rows[0].tick) {
             return Err(TraceError::Row {
                 line,
-                message: format!(
-                    "expected robot {} of tick {}, found robot {} of tick {}",
-                    rows.len(),
-                    rows.first().map_or(row.tick, |r: &Row| r.tick),
-                    row.robot,
-                    row.tick
-                ),
+                problem: TraceRowError::OutOfOrder {
+                    robot: rows.len(),
+                    tick: rows.first().map_or(row.tick, |r: &Row| r.tick),
+                    found_robot: row.robot,
+                    found_tick: row.tick,
+                },
             });
         }
         let base = FIXED_COLUMNS.len();
@@ -341,10 +384,10 @@ pub fn read(
     if !rows.is_empty() {
         return Err(TraceError::Row {
             line,
-            message: format!(
-                "the last tick has {} of {n} robots (a truncated trace?)",
-                rows.len()
-            ),
+            problem: TraceRowError::Truncated {
+                rows: rows.len(),
+                robots: n,
+            },
         });
     }
     Ok(())

@@ -10,6 +10,7 @@ use std::collections::BTreeMap;
 use crate::check::lints::experiment::{
     BAD_OVERRIDE, COMPILE_ERROR, PARAMETER_RANGE, STOP_UNREACHABLE,
 };
+use crate::check::lints::names::{UNKNOWN_NAME, WRONG_KIND};
 use crate::check::{Checked, Overrides};
 use crate::compile::eval::NodeEvent;
 use crate::compile::hmm_slot::KnowledgeBinding;
@@ -164,8 +165,7 @@ pub fn prepare_at(
             Some(r) => world.spec.start = r.rect,
             None => {
                 let names = world.spec.rooms.iter().map(|r| r.name.as_str());
-                let mut d = Diagnostic::error(
-                    "unknown-name",
+                let mut d = UNKNOWN_NAME.at(
                     at,
                     format!(
                         "world `{}` has no room `{room}` to start in",
@@ -234,7 +234,7 @@ pub fn prepare_at(
                         _ => "a prior table (not a learning model)",
                     };
                     errors.push(
-                        Diagnostic::error("wrong-kind", at, format!("knowledge `{name}` is not {what}"))
+                        WRONG_KIND.at(at, format!("knowledge `{name}` is not {what}"))
                             .with_help("use Prior(..) for tables, Randomised(..) for uniform emissions, Learned(..) for learning models"),
                     );
                 }

@@ -599,7 +599,10 @@ fn every_emitted_code_is_declared_documented_and_listed() {
         for (_, code) in code_lines(&text) {
             let t = code.trim();
             if let Some(rest) = t.strip_prefix("pub ")
-                && let Some((_, tail)) = rest.split_once(", \"")
+                && let Some((name, tail)) = rest.split_once(", \"")
+                && name
+                    .chars()
+                    .all(|c| c.is_ascii_uppercase() || c.is_ascii_digit() || c == '_')
                 && let Some((c, _)) = tail.split_once('"')
             {
                 declared.push(c.to_string());

@@ -31,7 +31,73 @@ declare_lint! {
     /// ```text
     /// concept alarm = max(ps0, ps7)    # nothing reads alarm
     /// ```
-    pub UNREACHABLE_CONCEPT, "unreachable-concept", Warning
+    pub UNREACHABLE_CONCEPT, "unreachable-concept", Warning, model = unreachable_concept
+}
+
+fn unreachable_concept(f: &ModelFacts<'_>, out: &mut Vec<Diagnostic>) {
+    let m = f.model;
+    let n = m.concepts.len();
+    // Backward reachability from actuators, conditions and radios.
+    let mut useful = vec![false; n];
+    let mut stack: Vec<ConceptId> = Vec::new();
+    for (i, c) in m.concepts.iter().enumerate() {
+        let radio = matches!(&c.kind, ConceptKind::Knowledge(h) if h.radio.is_some())
+            || matches!(&c.kind, ConceptKind::Landmarks(m) if m.radio.is_some());
+        if is_actuator(&c.kind) || radio {
+            stack.push(ConceptId(i as u32));
+        }
+    }
+    stack.extend(f.conditions.iter().copied());
+    while let Some(c) = stack.pop() {
+        if std::mem::replace(&mut useful[c.0 as usize], true) {
+            continue;
+        }
+        stack.extend(f.preds[c.0 as usize].iter().copied());
+    }
+    let mut reported_instances = BTreeSet::new();
+    for (i, c) in m.concepts.iter().enumerate() {
+        if useful[i] || ConceptId(i as u32) == m.one {
+            continue;
+        }
+        if let Some(owner) = c.owner {
+            if !f.is_selected(owner) {
+                if reported_instances.insert(owner) {
+                    out.push(never_selected(&m.instances[owner.0 as usize]));
+                }
+                continue;
+            }
+        }
+        let kind_ok = matches!(
+            c.kind,
+            ConceptKind::Intermediate
+                | ConceptKind::Timer { .. }
+                | ConceptKind::Random { .. }
+                | ConceptKind::Latch { .. }
+                | ConceptKind::Counter { .. }
+                | ConceptKind::Knowledge(_)
+                | ConceptKind::Landmarks(_)
+        );
+        if kind_ok {
+            out.push(
+                UNREACHABLE_CONCEPT
+                    .at(
+                        span_of(c.origin),
+                        format!("concept `{}` reaches no actuator", c.name),
+                    )
+                    .with_label("nothing that drives a wheel reads this"),
+            );
+        }
+    }
+    // Instances that are never selected but own only edges (no concepts) still deserve a word.
+    for (i, inst) in m.instances.iter().enumerate() {
+        let id = InstanceId(i as u32);
+        if !f.is_selected(id)
+            && !reported_instances.contains(&id)
+            && !instance_drives(m, id).is_empty()
+        {
+            out.push(never_selected(inst));
+        }
+    }
 }
 
 declare_lint! {
@@ -47,7 +113,39 @@ declare_lint! {
     /// actuator right_wheel = wheel(right)
     /// bias left_wheel : 0.2 m/s          # right_wheel is never driven
     /// ```
-    pub UNDRIVEN_ACTUATOR, "undriven-actuator", Warning
+    pub UNDRIVEN_ACTUATOR, "undriven-actuator", Warning, model = undriven_actuator
+}
+
+fn undriven_actuator(f: &ModelFacts<'_>, out: &mut Vec<Diagnostic>) {
+    let m = f.model;
+    for (i, c) in m.concepts.iter().enumerate() {
+        let id = ConceptId(i as u32);
+        let driven = match c.kind {
+            ConceptKind::Wheel(_) => {
+                c.bias != 0.0 || m.edges.iter().any(|e| e.to == id && f.live_edge(e))
+            }
+            ConceptKind::Broadcast => {
+                m.edges.iter().any(|e| e.to == id && f.live_edge(e))
+                    || m.concepts.iter().any(
+                        |k| matches!(&k.kind, ConceptKind::Knowledge(h) if h.radio == Some(id)),
+                    )
+                    || m.concepts.iter().any(
+                        |k| matches!(&k.kind, ConceptKind::Landmarks(l) if l.radio == Some(id)),
+                    )
+            }
+            _ => continue,
+        };
+        if !driven {
+            out.push(
+                UNDRIVEN_ACTUATOR
+                    .at(
+                        span_of(c.origin),
+                        format!("actuator `{}` is never driven", c.name),
+                    )
+                    .with_label("no edge, bias or selected behaviour reaches this"),
+            );
+        }
+    }
 }
 
 declare_lint! {
@@ -61,7 +159,23 @@ declare_lint! {
     /// ```text
     /// sensor ps2 = proximity(2)     # no edge leaves ps2
     /// ```
-    pub UNUSED_SENSOR, "unused-sensor", Warning
+    pub UNUSED_SENSOR, "unused-sensor", Warning, model = unused_sensor
+}
+
+fn unused_sensor(f: &ModelFacts<'_>, out: &mut Vec<Diagnostic>) {
+    for (i, c) in f.model.concepts.iter().enumerate() {
+        if matches!(c.kind, ConceptKind::Sensor(_) | ConceptKind::Stream(_)) && !f.read[i] {
+            out.push(
+                UNUSED_SENSOR
+                    .at(
+                        span_of(c.origin),
+                        format!("sensor `{}` is never read", c.name),
+                    )
+                    .with_label("no edge or input reads this")
+                    .with_help("connect it or remove it"),
+            );
+        }
+    }
 }
 
 declare_lint! {
@@ -79,7 +193,37 @@ declare_lint! {
     /// a -> b : 0.5
     /// b -> a : 0.5            # write `b -> a : 0.5 delayed`
     /// ```
-    pub FEEDFORWARD_CYCLE, "feedforward-cycle", Error
+    pub FEEDFORWARD_CYCLE, "feedforward-cycle", Error, model = feedforward_cycle
+}
+
+fn feedforward_cycle(f: &ModelFacts<'_>, out: &mut Vec<Diagnostic>) {
+    let m = f.model;
+    if m.update != UpdateRule::FeedForward {
+        return;
+    }
+    for cycle in cycles(m) {
+        let names: Vec<&str> = cycle
+            .iter()
+            .chain(cycle.first())
+            .map(|c| m.concepts[c.0 as usize].name.as_str())
+            .collect();
+        let closing = m
+            .edges
+            .iter()
+            .find(|e| !e.delayed && e.from == cycle[cycle.len() - 1] && e.to == cycle[0]);
+        let span = closing.map_or(span_of(m.concepts[cycle[0].0 as usize].origin), |e| {
+            span_of(e.origin)
+        });
+        out.push(
+            FEEDFORWARD_CYCLE
+                .at(
+                    span,
+                    format!("cycle {} without a delayed edge", names.join(" -> ")),
+                )
+                .with_label("this edge closes the cycle")
+                .with_help("mark one edge of the cycle `delayed`, or use an iterative update rule"),
+        );
+    }
 }
 
 declare_lint! {
@@ -98,7 +242,67 @@ declare_lint! {
     /// bias left_wheel : 0.1 m/s
     /// select { walk otherwise }     # walk drives left_wheel too
     /// ```
-    pub SAME_PRIORITY, "same-priority", Warning
+    pub SAME_PRIORITY, "same-priority", Warning, model = same_priority
+}
+
+/// Actuators with the same competing drivers are reported together.
+fn same_priority(f: &ModelFacts<'_>, out: &mut Vec<Diagnostic>) {
+    let m = f.model;
+    let mut groups: Vec<(Vec<Span>, &'static str, Vec<&str>)> = Vec::new();
+    for (i, c) in m.concepts.iter().enumerate() {
+        if !is_actuator(&c.kind) {
+            continue;
+        }
+        let id = ConceptId(i as u32);
+        let mut levels: Vec<Span> = Vec::new();
+        let mut first = "first driver";
+        let direct = m.edges.iter().find(|e| e.to == id && e.owner.is_none());
+        if let Some(e) = direct {
+            levels.push(span_of(e.origin));
+            first = "driven directly by the graph body";
+        } else if c.bias != 0.0 {
+            // The model keeps the bias on the concept, so point at the actuator.
+            levels.push(span_of(c.origin));
+            first = "has a bias in the graph body";
+        }
+        for d in &m.drivers {
+            if expr_drives(m, d).contains(&id) {
+                let span = match d {
+                    BehaviourExpr::Select(entries) if !entries.is_empty() => {
+                        span_of(entries[0].origin)
+                    }
+                    _ => span_of(c.origin),
+                };
+                levels.push(span);
+            }
+        }
+        if levels.len() < 2 {
+            continue;
+        }
+        match groups.iter_mut().find(|g| g.0 == levels && g.1 == first) {
+            Some(g) => g.2.push(&c.name),
+            None => groups.push((levels, first, vec![&c.name])),
+        }
+    }
+    for (levels, first, actuators) in groups {
+        let names: Vec<String> = actuators.iter().map(|a| format!("`{a}`")).collect();
+        let verb = if names.len() == 1 { "is" } else { "are" };
+        let mut d = SAME_PRIORITY
+            .at(
+                levels[1],
+                format!(
+                    "{} {verb} driven at the same priority twice",
+                    names.join(", ")
+                ),
+            )
+            .with_label("this also drives it")
+            .with_secondary(levels[0], first)
+            .with_help("put both in one `select`, or combine them with `+`");
+        for s in &levels[2..] {
+            d = d.with_secondary(*s, "another driver");
+        }
+        out.push(d);
+    }
 }
 
 declare_lint! {
@@ -117,7 +321,13 @@ declare_lint! {
     ///     escape when cornered       # never reached
     /// }
     /// ```
-    pub SHADOWED_BEHAVIOUR, "shadowed-behaviour", Warning
+    pub SHADOWED_BEHAVIOUR, "shadowed-behaviour", Warning, model = shadowed_behaviour
+}
+
+fn shadowed_behaviour(f: &ModelFacts<'_>, out: &mut Vec<Diagnostic>) {
+    for d in &f.model.drivers {
+        shadowed(f.model, d, out);
+    }
 }
 
 use std::collections::BTreeSet;
@@ -203,245 +413,83 @@ fn always(m: &GraphModel, c: &Condition) -> bool {
     }
 }
 
-/// Runs every graph lint that looks at the built model.
-pub fn lint_model(m: &GraphModel, out: &mut Vec<Diagnostic>) {
-    let n = m.concepts.len();
-    let mut selected = BTreeSet::new();
-    for d in &m.drivers {
-        instances_of(d, &mut selected);
-    }
-    // An instance is selected when it, or an ancestor, appears in a driver.
-    let is_selected = |mut i: InstanceId| loop {
-        if selected.contains(&i) {
-            return true;
-        }
-        match m.instances[i.0 as usize].parent {
-            Some(p) => i = p,
-            None => return false,
-        }
-    };
-    let live_edge = |e: &crate::check::model::Edge| e.owner.is_none_or(is_selected);
+/// What the lints that look at a built model share: which instances the drivers select, who
+/// reads each concept, each concept's live predecessors and the select conditions.
+pub struct ModelFacts<'m> {
+    pub model: &'m GraphModel,
+    /// Instances a driver names (an instance is selected when it or an ancestor is here).
+    selected: BTreeSet<InstanceId>,
+    /// Whether an edge, a node input or a condition reads each concept.
+    pub read: Vec<bool>,
+    /// Each concept's predecessors by live edges (of selected instances) and node inputs.
+    pub preds: Vec<Vec<ConceptId>>,
+    /// The concepts `select` conditions read.
+    pub conditions: Vec<ConceptId>,
+}
 
-    // Who reads each concept.
-    let mut read = vec![false; n];
-    let mut preds: Vec<Vec<ConceptId>> = vec![Vec::new(); n];
-    for e in &m.edges {
-        read[e.from.0 as usize] = true;
-        if live_edge(e) {
-            preds[e.to.0 as usize].push(e.from);
-        }
-    }
-    let mut conds = Vec::new();
-    m.drivers.iter().for_each(|d| d.conditions(&mut conds));
-    let mut inputs = Vec::new();
-    for (i, c) in m.concepts.iter().enumerate() {
-        inputs.clear();
-        c.kind.inputs(&mut inputs);
-        for &x in &inputs {
-            read[x.0 as usize] = true;
-            preds[i].push(x);
-        }
-    }
-    for &c in &conds {
-        read[c.0 as usize] = true;
-    }
-
-    // unused-sensor
-    for (i, c) in m.concepts.iter().enumerate() {
-        if matches!(c.kind, ConceptKind::Sensor(_) | ConceptKind::Stream(_)) && !read[i] {
-            out.push(
-                UNUSED_SENSOR
-                    .at(
-                        span_of(c.origin),
-                        format!("sensor `{}` is never read", c.name),
-                    )
-                    .with_label("no edge or input reads this")
-                    .with_help("connect it or remove it"),
-            );
-        }
-    }
-
-    // Backward reachability from actuators, conditions and radios.
-    let mut useful = vec![false; n];
-    let mut stack: Vec<ConceptId> = Vec::new();
-    for (i, c) in m.concepts.iter().enumerate() {
-        let radio = matches!(&c.kind, ConceptKind::Knowledge(h) if h.radio.is_some())
-            || matches!(&c.kind, ConceptKind::Landmarks(m) if m.radio.is_some());
-        if is_actuator(&c.kind) || radio {
-            stack.push(ConceptId(i as u32));
-        }
-    }
-    stack.extend(conds.iter().copied());
-    while let Some(c) = stack.pop() {
-        if std::mem::replace(&mut useful[c.0 as usize], true) {
-            continue;
-        }
-        stack.extend(preds[c.0 as usize].iter().copied());
-    }
-    let mut reported_instances = BTreeSet::new();
-    for (i, c) in m.concepts.iter().enumerate() {
-        if useful[i] || ConceptId(i as u32) == m.one {
-            continue;
-        }
-        if let Some(owner) = c.owner {
-            if !is_selected(owner) {
-                if reported_instances.insert(owner) {
-                    out.push(never_selected(&m.instances[owner.0 as usize]));
-                }
-                continue;
-            }
-        }
-        let kind_ok = matches!(
-            c.kind,
-            ConceptKind::Intermediate
-                | ConceptKind::Timer { .. }
-                | ConceptKind::Random { .. }
-                | ConceptKind::Latch { .. }
-                | ConceptKind::Counter { .. }
-                | ConceptKind::Knowledge(_)
-                | ConceptKind::Landmarks(_)
-        );
-        if kind_ok {
-            out.push(
-                UNREACHABLE_CONCEPT
-                    .at(
-                        span_of(c.origin),
-                        format!("concept `{}` reaches no actuator", c.name),
-                    )
-                    .with_label("nothing that drives a wheel reads this"),
-            );
-        }
-    }
-    // Instances that are never selected but own only edges (no concepts) still deserve a word.
-    for (i, inst) in m.instances.iter().enumerate() {
-        let id = InstanceId(i as u32);
-        if !is_selected(id)
-            && !reported_instances.contains(&id)
-            && !instance_drives(m, id).is_empty()
-        {
-            out.push(never_selected(inst));
-        }
-    }
-
-    // undriven-actuator
-    for (i, c) in m.concepts.iter().enumerate() {
-        let id = ConceptId(i as u32);
-        let driven = match c.kind {
-            ConceptKind::Wheel(_) => {
-                c.bias != 0.0 || m.edges.iter().any(|e| e.to == id && live_edge(e))
-            }
-            ConceptKind::Broadcast => {
-                m.edges.iter().any(|e| e.to == id && live_edge(e))
-                    || m.concepts.iter().any(
-                        |k| matches!(&k.kind, ConceptKind::Knowledge(h) if h.radio == Some(id)),
-                    )
-                    || m.concepts.iter().any(
-                        |k| matches!(&k.kind, ConceptKind::Landmarks(l) if l.radio == Some(id)),
-                    )
-            }
-            _ => continue,
+impl<'m> ModelFacts<'m> {
+    pub fn new(m: &'m GraphModel) -> ModelFacts<'m> {
+        let n = m.concepts.len();
+        let mut facts = ModelFacts {
+            model: m,
+            selected: BTreeSet::new(),
+            read: vec![false; n],
+            preds: vec![Vec::new(); n],
+            conditions: Vec::new(),
         };
-        if !driven {
-            out.push(
-                UNDRIVEN_ACTUATOR
-                    .at(
-                        span_of(c.origin),
-                        format!("actuator `{}` is never driven", c.name),
-                    )
-                    .with_label("no edge, bias or selected behaviour reaches this"),
-            );
-        }
-    }
-
-    // feedforward-cycle
-    if m.update == UpdateRule::FeedForward {
-        for cycle in cycles(m) {
-            let names: Vec<&str> = cycle
-                .iter()
-                .chain(cycle.first())
-                .map(|c| m.concepts[c.0 as usize].name.as_str())
-                .collect();
-            let closing = m
-                .edges
-                .iter()
-                .find(|e| !e.delayed && e.from == cycle[cycle.len() - 1] && e.to == cycle[0]);
-            let span = closing.map_or(span_of(m.concepts[cycle[0].0 as usize].origin), |e| {
-                span_of(e.origin)
-            });
-            out.push(
-                FEEDFORWARD_CYCLE
-                    .at(
-                        span,
-                        format!("cycle {} without a delayed edge", names.join(" -> ")),
-                    )
-                    .with_label("this edge closes the cycle")
-                    .with_help(
-                        "mark one edge of the cycle `delayed`, or use an iterative update rule",
-                    ),
-            );
-        }
-    }
-
-    // same-priority: actuators with the same competing drivers are reported together.
-    let mut groups: Vec<(Vec<Span>, &'static str, Vec<&str>)> = Vec::new();
-    for (i, c) in m.concepts.iter().enumerate() {
-        if !is_actuator(&c.kind) {
-            continue;
-        }
-        let id = ConceptId(i as u32);
-        let mut levels: Vec<Span> = Vec::new();
-        let mut first = "first driver";
-        let direct = m.edges.iter().find(|e| e.to == id && e.owner.is_none());
-        if let Some(e) = direct {
-            levels.push(span_of(e.origin));
-            first = "driven directly by the graph body";
-        } else if c.bias != 0.0 {
-            // The model keeps the bias on the concept, so point at the actuator.
-            levels.push(span_of(c.origin));
-            first = "has a bias in the graph body";
-        }
         for d in &m.drivers {
-            if expr_drives(m, d).contains(&id) {
-                let span = match d {
-                    BehaviourExpr::Select(entries) if !entries.is_empty() => {
-                        span_of(entries[0].origin)
-                    }
-                    _ => span_of(c.origin),
-                };
-                levels.push(span);
+            instances_of(d, &mut facts.selected);
+        }
+        for e in &m.edges {
+            facts.read[e.from.0 as usize] = true;
+            if facts.live_edge(e) {
+                facts.preds[e.to.0 as usize].push(e.from);
             }
         }
-        if levels.len() < 2 {
-            continue;
+        m.drivers
+            .iter()
+            .for_each(|d| d.conditions(&mut facts.conditions));
+        let mut inputs = Vec::new();
+        for (i, c) in m.concepts.iter().enumerate() {
+            inputs.clear();
+            c.kind.inputs(&mut inputs);
+            for &x in &inputs {
+                facts.read[x.0 as usize] = true;
+                facts.preds[i].push(x);
+            }
         }
-        match groups.iter_mut().find(|g| g.0 == levels && g.1 == first) {
-            Some(g) => g.2.push(&c.name),
-            None => groups.push((levels, first, vec![&c.name])),
+        for &c in &facts.conditions {
+            facts.read[c.0 as usize] = true;
         }
-    }
-    for (levels, first, actuators) in groups {
-        let names: Vec<String> = actuators.iter().map(|a| format!("`{a}`")).collect();
-        let verb = if names.len() == 1 { "is" } else { "are" };
-        let mut d = SAME_PRIORITY
-            .at(
-                levels[1],
-                format!(
-                    "{} {verb} driven at the same priority twice",
-                    names.join(", ")
-                ),
-            )
-            .with_label("this also drives it")
-            .with_secondary(levels[0], first)
-            .with_help("put both in one `select`, or combine them with `+`");
-        for s in &levels[2..] {
-            d = d.with_secondary(*s, "another driver");
-        }
-        out.push(d);
+        facts
     }
 
-    // shadowed-behaviour
-    for d in &m.drivers {
-        shadowed(m, d, out);
+    /// Whether instance `i`, or an ancestor, appears in a driver.
+    pub fn is_selected(&self, mut i: InstanceId) -> bool {
+        loop {
+            if self.selected.contains(&i) {
+                return true;
+            }
+            match self.model.instances[i.0 as usize].parent {
+                Some(p) => i = p,
+                None => return false,
+            }
+        }
+    }
+
+    /// Whether an edge is the graph body's or a selected instance's.
+    pub fn live_edge(&self, e: &crate::check::model::Edge) -> bool {
+        e.owner.is_none_or(|i| self.is_selected(i))
+    }
+}
+
+/// Runs every lint declared with a model check (`model = ...`), in registry order.
+pub fn lint_model(m: &GraphModel, out: &mut Vec<Diagnostic>) {
+    let facts = ModelFacts::new(m);
+    for lint in super::ALL {
+        if let Some(check) = lint.model {
+            check(&facts, out);
+        }
     }
 }
 

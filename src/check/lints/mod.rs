@@ -6,6 +6,8 @@
 
 use crate::diag::{Diagnostic, Severity, Span};
 
+use graph::ModelFacts;
+
 pub mod experiment;
 pub mod graph;
 pub mod knowledge;
@@ -13,8 +15,12 @@ pub mod names;
 pub mod units;
 pub mod world;
 
+/// A lint that looks at a built graph model: it reads the facts every such lint shares and
+/// pushes its diagnostics.
+pub type ModelLint = fn(&ModelFacts<'_>, &mut Vec<Diagnostic>);
+
 /// A diagnostic code with its default severity and documentation, as declared.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug)]
 pub struct Lint {
     /// The stable code: `unknown-name`, `weight-range`, ...
     pub code: &'static str,
@@ -22,6 +28,10 @@ pub struct Lint {
     pub severity: Severity,
     /// The doc comment's lines, as rustdoc passes them (each with its leading space).
     pub raw_doc: &'static str,
+    /// The check of a lint that looks at the built model (`model = f` in its declaration),
+    /// run by [`graph::lint_model`]; `None` for lints reported where their problem is found
+    /// (the parser, the resolver, the world and experiment checks).
+    pub model: Option<ModelLint>,
 }
 
 /// One entry of the `fcmsim lints` listing.
@@ -59,70 +69,36 @@ impl Lint {
     }
 }
 
-/// Declares a lint: `declare_lint! { /// docs ... pub NAME, "code", Error }`.
+/// Declares a lint: `declare_lint! { /// docs ... pub NAME, "code", Error }`, or, for a lint
+/// that looks at the built graph model, `pub NAME, "code", Warning, model = check_fn` with
+/// `check_fn` (a [`ModelLint`]) written right below the declaration. Declaring a lint lists it
+/// ([`ALL`]).
 macro_rules! declare_lint {
-    ($(#[doc = $doc:literal])* $vis:vis $name:ident, $code:literal, $severity:ident) => {
+    (@model) => { None };
+    (@model $check:path) => { Some($check) };
+    (
+        $(#[doc = $doc:literal])*
+        $vis:vis $name:ident, $code:literal, $severity:ident $(, model = $check:path)?
+    ) => {
         $(#[doc = $doc])*
         $vis static $name: $crate::check::lints::Lint = $crate::check::lints::Lint {
             code: $code,
             severity: $crate::diag::Severity::$severity,
             raw_doc: concat!($($doc, "\n"),*),
+            model: $crate::check::lints::declare_lint!(@model $($check)?),
         };
     };
 }
 pub(crate) use declare_lint;
 
+/// Every lint, group by group (`names`, `units`, `graph`, `knowledge`, `world`, `experiment`)
+/// and in declaration order: the build script collects every `declare_lint!` of those files
+/// (`build.rs`, `lint_registry`), so declaring a lint is what lists it.
+pub static ALL: &[&Lint] = include!(concat!(env!("OUT_DIR"), "/lint_registry.rs"));
+
 /// Every lint, in the order `fcmsim lints` prints them.
 pub fn lint_docs() -> Vec<LintDoc> {
-    let all: &[&Lint] = &[
-        &names::SYNTAX_ERROR,
-        &names::IMPORT_NOT_FOUND,
-        &names::NOT_UTF8,
-        &names::LIMIT_EXCEEDED,
-        &names::IMPORT_CYCLE,
-        &names::UNUSED_IMPORT,
-        &names::UNKNOWN_NAME,
-        &names::DUPLICATE_DEFINITION,
-        &names::WRONG_KIND,
-        &names::BAD_VALUE,
-        &names::MISSING_ARGUMENT,
-        &names::UNKNOWN_OVERRIDE,
-        &units::UNIT_MISMATCH,
-        &graph::WEIGHT_RANGE,
-        &graph::UNREACHABLE_CONCEPT,
-        &graph::UNDRIVEN_ACTUATOR,
-        &graph::UNUSED_SENSOR,
-        &graph::FEEDFORWARD_CYCLE,
-        &graph::SAME_PRIORITY,
-        &graph::SHADOWED_BEHAVIOUR,
-        &graph::WHEEL_SPEED,
-        &graph::EMPTY_SELECT,
-        &knowledge::PROBABILITY_ROW_SUM,
-        &knowledge::BAD_PROBABILITY,
-        &knowledge::MATRIX_DIMENSION,
-        &knowledge::UNKNOWN_OBSERVATION,
-        &knowledge::BAD_TARGET,
-        &knowledge::KNOWLEDGE_WORLD_MISMATCH,
-        &world::OVERLAPPING_ROOMS,
-        &world::GATEWAY_NOT_ADJACENT,
-        &world::OBJECT_OUTSIDE_ROOM,
-        &world::OVERCROWDED,
-        &world::ARENA_TOO_LARGE,
-        &world::TARGET_DOES_NOT_FIT,
-        &world::START_BLOCKED,
-        &world::UNREACHABLE_TARGET,
-        &world::GATEWAY_BLOCKED,
-        &world::DUPLICATE_GATEWAY,
-        &experiment::EXPERIMENT_SYNTAX,
-        &experiment::EXPERIMENT_INVALID,
-        &experiment::BAD_OVERRIDE,
-        &experiment::PARAMETER_RANGE,
-        &experiment::STOP_UNREACHABLE,
-        &experiment::SELF_COMPARISON,
-        &experiment::RESOURCE_LIMIT,
-        &experiment::COMPILE_ERROR,
-    ];
-    all.iter()
+    ALL.iter()
         .map(|l| LintDoc {
             code: l.code,
             severity: l.severity,

@@ -35,6 +35,41 @@ declare_lint! {
 
 declare_lint! {
     /// ## What it does
+    /// Reports a source file that is not UTF-8 text, at its first bad byte (file, line,
+    /// column and byte offset).
+    ///
+    /// ## Why is this bad?
+    /// fcmsim sources are UTF-8; a file saved in another encoding (Latin-1, UTF-16) or a
+    /// binary file given by mistake cannot be read at all.
+    ///
+    /// ## Example
+    /// ```text
+    /// # r\xe9sum\xe9 written in Latin-1: byte 0xe9 is not UTF-8
+    /// ```
+    /// Save the file as UTF-8.
+    pub NOT_UTF8, "not-utf8", Error
+}
+
+declare_lint! {
+    /// ## What it does
+    /// Reports a file, a name or a number beyond fcmsim's documented limits
+    /// (`grammar/README.md`, "Limits"): a source file over 4 MiB, a name over 128
+    /// characters, a number whose magnitude does not fit a 32-bit float (the simulator's
+    /// numbers; `1e39` would be infinite).
+    ///
+    /// ## Why is this bad?
+    /// Past these limits fcmsim would compute with infinities, or spend memory and time on
+    /// input that is certainly a mistake.
+    ///
+    /// ## Example
+    /// ```text
+    /// const big = 1e39      # larger than 3.4e38, the largest 32-bit float
+    /// ```
+    pub LIMIT_EXCEEDED, "limit-exceeded", Error
+}
+
+declare_lint! {
+    /// ## What it does
     /// Reports files that import each other, directly or through other files.
     ///
     /// ## Why is this bad?
@@ -164,39 +199,4 @@ declare_lint! {
     /// avoid.weight = -0.3     # the parameter of obstacle_avoidance is `w`
     /// ```
     pub UNKNOWN_OVERRIDE, "unknown-override", Error
-}
-
-declare_lint! {
-    /// ## What it does
-    /// Reports a source file that is not UTF-8 text, at its first bad byte (file, line,
-    /// column and byte offset).
-    ///
-    /// ## Why is this bad?
-    /// fcmsim sources are UTF-8; a file saved in another encoding (Latin-1, UTF-16) or a
-    /// binary file given by mistake cannot be read at all.
-    ///
-    /// ## Example
-    /// ```text
-    /// # r\xe9sum\xe9 written in Latin-1: byte 0xe9 is not UTF-8
-    /// ```
-    /// Save the file as UTF-8.
-    pub NOT_UTF8, "not-utf8", Error
-}
-
-declare_lint! {
-    /// ## What it does
-    /// Reports a file, a name or a number beyond fcmsim's documented limits
-    /// (`grammar/README.md`, "Limits"): a source file over 4 MiB, a name over 128
-    /// characters, a number whose magnitude does not fit a 32-bit float (the simulator's
-    /// numbers; `1e39` would be infinite).
-    ///
-    /// ## Why is this bad?
-    /// Past these limits fcmsim would compute with infinities, or spend memory and time on
-    /// input that is certainly a mistake.
-    ///
-    /// ## Example
-    /// ```text
-    /// const big = 1e39      # larger than 3.4e38, the largest 32-bit float
-    /// ```
-    pub LIMIT_EXCEEDED, "limit-exceeded", Error
 }

@@ -189,27 +189,9 @@ pub fn set_sim_parameter(
     q: Quantity,
 ) -> Result<(), SimParamError> {
     check_sim_parameter(name, q)?;
-    let value = q.value;
-    let v = value as f32;
-    match name {
-        "proximity_range" => params.proximity_range = v,
-        "proximity_noise" => params.proximity_noise = v,
-        "camera_range" => params.camera_range = v,
-        "rab_range" => params.rab_range = v,
-        "rab_drop" => params.rab_drop = value,
-        "rab_range_noise" => params.rab_range_noise = v,
-        "rab_bearing_noise" => params.rab_bearing_noise = v,
-        "odometry_error" => params.odometry_error = v,
-        "max_wheel_speed" => params.max_wheel_speed = v,
-        "max_drive_force" => params.max_drive_force = v,
-        "max_drive_torque" => params.max_drive_torque = v,
-        "motion" => {
-            params.motion = crate::sim::motion::Motion::from_value(value).unwrap_or_default()
-        }
-        // Every settable row of PARAMS has an arm above (a unit test sets each).
-        other => {
-            return Err(SimParamError::Range(format!("`sim.{other}` cannot be set")));
-        }
+    // `check_sim_parameter` found the parameter and found it settable.
+    if let Some(info) = crate::sim::params::ParamInfo::named(name) {
+        info.assign(params, q.value);
     }
     Ok(())
 }

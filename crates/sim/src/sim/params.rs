@@ -31,91 +31,8 @@ pub const GROUND_SENSORS: [[Real; 2]; 3] = [[0.03, -0.009], [0.03, 0.0], [0.03, 
 /// binned with this margin, so the paint of a robot's own cell covers all three sensors.
 pub const GROUND_REACH: Real = 0.05;
 
-/// Parameters of one simulated trial. `Default` gives the reference study's e-puck.
-#[derive(Clone, Debug, PartialEq)]
-pub struct SimParams {
-    /// Body radius, m. Default 0.035.
-    pub robot_radius: Real,
-    /// Nominal wheel distance, m. Default 0.053.
-    pub wheel_distance: Real,
-    /// Largest wheel speed magnitude, m/s; commands are clamped to +-this. Default 0.2.
-    pub max_wheel_speed: Real,
-    /// Simulation ticks per second, 1/s. Default 10.
-    pub ticks_per_second: u32,
-    /// Proximity range beyond the body surface, m: readings are 0 farther away. Default 0.05.
-    pub proximity_range: Real,
-    /// Half-width of the uniform noise added to every proximity reading (then clamped to
-    /// [0, 1]), reading units. Default 0.05, the study's experiments' (without it a robot that
-    /// walks straight and turns away from walls settles into near-periodic orbits).
-    pub proximity_noise: Real,
-    /// Camera range, m, centre of the robot to centre of the cylinder; walls occlude, other
-    /// cylinders and robots do not. Default 0.5.
-    pub camera_range: Real,
-    /// Range-and-bearing range, m, centre to centre; links are blocked by walls only (not by
-    /// cylinders or robots). Default 0.5.
-    pub rab_range: Real,
-    /// Probability that one message is lost on one link, 0..1. Default 0 (off).
-    pub rab_drop: f64,
-    /// Half-width of the uniform noise on received range, m. Default 0 (off).
-    pub rab_range_noise: Real,
-    /// Half-width of the uniform noise on received bearing, rad. Default 0 (off).
-    pub rab_bearing_noise: Real,
-    /// Systematic odometry error e: each robot's left and right wheel diameter factors and
-    /// wheelbase factor are drawn uniformly in [1 - e, 1 + e] (e capped at 0.9), dimensionless.
-    /// Default 0 (off).
-    pub odometry_error: Real,
-    /// Most rounds of contact projection per tick (rounds stop early once nothing
-    /// overlaps). Default 32.
-    pub contact_iterations: u32,
-    /// How the e-puck's body moves ([`crate::sim::motion`]): [`Motion::Arc`], the exact arc
-    /// (the default for now), or [`Motion::Argos`], ARGoS 3's dynamics2d differential
-    /// steering with the constants below, which matches ARGoS's walker (issue 28,
-    /// `docs/motion-model.md`). NOTE: the default moves to `Argos` together with the one
-    /// regeneration of `experiments/results/`, so that the committed results and digests stay
-    /// those of the arc until then.
-    pub motion: Motion,
-    /// ARGoS model: body mass, kg. Default 0.4 ([`EPUCK_MASS`]).
-    pub body_mass: Real,
-    /// ARGoS model: body moment of inertia, kg m^2. Default 9.8e-4 ([`EPUCK_INERTIA`]).
-    pub body_inertia: Real,
-    /// ARGoS model: largest force of the linear steering joint, N (ARGoS's
-    /// `<dynamics2d><differential_steering max_force=...>`). Default 1.5.
-    pub max_drive_force: Real,
-    /// ARGoS model: largest torque of the angular steering joint, N m (`max_torque`).
-    /// Default 1.5.
-    pub max_drive_torque: Real,
-    /// ARGoS model: physics substeps per tick (the engine's `iterations`). Default 10.
-    pub motion_substeps: u32,
-}
-
-impl Default for SimParams {
-    fn default() -> SimParams {
-        SimParams {
-            robot_radius: EPUCK_RADIUS,
-            wheel_distance: EPUCK_WHEEL_DISTANCE,
-            max_wheel_speed: EPUCK_MAX_WHEEL_SPEED,
-            ticks_per_second: TICKS_PER_SECOND,
-            proximity_range: 0.05,
-            proximity_noise: 0.05,
-            camera_range: 0.5,
-            rab_range: 0.5,
-            rab_drop: 0.0,
-            rab_range_noise: 0.0,
-            rab_bearing_noise: 0.0,
-            odometry_error: 0.0,
-            contact_iterations: 32,
-            motion: Motion::Arc,
-            body_mass: EPUCK_MASS,
-            body_inertia: EPUCK_INERTIA,
-            max_drive_force: EPUCK_MAX_FORCE,
-            max_drive_torque: EPUCK_MAX_TORQUE,
-            motion_substeps: ARGOS_SUBSTEPS,
-        }
-    }
-}
-
 /// One simulator parameter as `fcmsim params` lists it.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug)]
 pub struct ParamInfo {
     pub name: &'static str,
     pub unit: &'static str,
@@ -130,229 +47,300 @@ pub struct ParamInfo {
     pub meaning: &'static str,
     /// Whether `--set sim.NAME=VALUE` (and experiment overrides) can change it.
     pub settable: bool,
+    /// The field's value as a number ([`ParamValue::value`]).
+    get: fn(&SimParams) -> f64,
+    /// Writes a number into the field ([`ParamValue::assign`]).
+    set: fn(&mut SimParams, f64),
 }
 
-/// Every simulator parameter, in [`SimParams`] field order.
-pub const PARAMS: &[ParamInfo] = &[
-    ParamInfo {
-        name: "robot_radius",
-        unit: "m",
-        range: "> 0, <= 1",
-        min: 0.0,
-        min_exclusive: true,
-        max: 1.0,
-        meaning: "e-puck body radius",
-        settable: false,
-    },
-    ParamInfo {
-        name: "wheel_distance",
-        unit: "m",
-        range: "> 0, <= 1",
-        min: 0.0,
-        min_exclusive: true,
-        max: 1.0,
-        meaning: "nominal wheel distance (axle length)",
-        settable: false,
-    },
-    ParamInfo {
-        name: "max_wheel_speed",
-        unit: "m/s",
-        range: "> 0, <= 0.2",
-        min: 0.0,
-        min_exclusive: true,
-        max: 0.2,
-        meaning: "largest wheel speed, at most the e-puck's; commands are clamped to +-this",
-        settable: true,
-    },
-    ParamInfo {
-        name: "ticks_per_second",
-        unit: "1/s",
-        range: "10 (fixed)",
-        min: 10.0,
-        min_exclusive: false,
-        max: 10.0,
-        meaning: "simulation ticks per second",
-        settable: false,
-    },
-    ParamInfo {
-        name: "proximity_range",
-        unit: "m",
-        range: "0..0.06",
-        min: 0.0,
-        min_exclusive: false,
-        max: 0.06,
-        meaning: "IR range beyond the body surface; readings are 0 farther away (the IR curve rises again beyond 0.062 m)",
-        settable: true,
-    },
-    ParamInfo {
-        name: "proximity_noise",
-        unit: "reading",
-        range: "0..1",
-        min: 0.0,
-        min_exclusive: false,
-        max: 1.0,
-        meaning: "half-width of uniform noise on every IR reading (65536 levels, then clamped to 0..1); 0 = off",
-        settable: true,
-    },
-    ParamInfo {
-        name: "camera_range",
-        unit: "m",
-        range: "0..1000",
-        min: 0.0,
-        min_exclusive: false,
-        max: 1000.0,
-        meaning: "camera range, robot centre to cylinder centre; walls occlude",
-        settable: true,
-    },
-    ParamInfo {
-        name: "rab_range",
-        unit: "m",
-        range: "0..1000",
-        min: 0.0,
-        min_exclusive: false,
-        max: 1000.0,
-        meaning: "range-and-bearing range, centre to centre; walls block",
-        settable: true,
-    },
-    ParamInfo {
-        name: "rab_drop",
-        unit: "probability",
-        range: "0..1",
-        min: 0.0,
-        min_exclusive: false,
-        max: 1.0,
-        meaning: "chance that one message is lost on one link",
-        settable: true,
-    },
-    ParamInfo {
-        name: "rab_range_noise",
-        unit: "m",
-        range: "0..1000",
-        min: 0.0,
-        min_exclusive: false,
-        max: 1000.0,
-        meaning: "half-width of uniform noise on received range",
-        settable: true,
-    },
-    ParamInfo {
-        name: "rab_bearing_noise",
-        unit: "rad",
-        range: "0..3.141592653589793",
-        min: 0.0,
-        min_exclusive: false,
-        max: std::f64::consts::PI,
-        meaning: "half-width of uniform noise on received bearing",
-        settable: true,
-    },
-    ParamInfo {
-        name: "odometry_error",
-        unit: "factor",
-        range: "0..0.9",
-        min: 0.0,
-        min_exclusive: false,
-        max: 0.9,
-        meaning: "systematic odometry error e: wheel and wheelbase factors drawn in [1-e, 1+e]",
-        settable: true,
-    },
-    ParamInfo {
-        name: "contact_iterations",
-        unit: "rounds",
-        range: "1..1000",
-        min: 1.0,
-        min_exclusive: false,
-        max: 1000.0,
-        meaning: "most rounds of contact projection per tick",
-        settable: false,
-    },
-    ParamInfo {
-        name: "motion",
-        unit: "model",
-        range: "arc, argos",
-        min: 0.0,
-        min_exclusive: false,
-        max: 1.0,
-        meaning: "e-puck motion model: arc (exact arc, 0) or argos (ARGoS 3 dynamics2d differential steering, 1)",
-        settable: true,
-    },
-    ParamInfo {
-        name: "body_mass",
-        unit: "kg",
-        range: "> 0, <= 100",
-        min: 0.0,
-        min_exclusive: true,
-        max: 100.0,
-        meaning: "argos motion: body mass (ARGoS's e-puck)",
-        settable: false,
-    },
-    ParamInfo {
-        name: "body_inertia",
-        unit: "kg m^2",
-        range: "> 0, <= 100",
-        min: 0.0,
-        min_exclusive: true,
-        max: 100.0,
-        meaning: "argos motion: body moment of inertia (ARGoS's e-puck)",
-        settable: false,
-    },
-    ParamInfo {
-        name: "max_drive_force",
-        unit: "N",
-        range: "> 0, <= 1000",
-        min: 0.0,
-        min_exclusive: true,
-        max: 1000.0,
-        meaning: "argos motion: largest force of the steering joint (ARGoS's max_force)",
-        settable: true,
-    },
-    ParamInfo {
-        name: "max_drive_torque",
-        unit: "N m",
-        range: "> 0, <= 1000",
-        min: 0.0,
-        min_exclusive: true,
-        max: 1000.0,
-        meaning: "argos motion: largest torque of the steering joint (ARGoS's max_torque)",
-        settable: true,
-    },
-    ParamInfo {
-        name: "motion_substeps",
-        unit: "substeps",
-        range: "1..1000",
-        min: 1.0,
-        min_exclusive: false,
-        max: 1000.0,
-        meaning: "argos motion: physics substeps per tick (ARGoS's iterations)",
-        settable: false,
-    },
-];
+/// A parameter field's type as a number: how [`all_params`] reads it and
+/// [`ParamInfo::assign`] writes it.
+pub trait ParamValue {
+    /// The value as listed (an `f32` through its shortest decimal, so 0.05 reads 0.05 and not
+    /// 0.05000000074505806 in side-cars and listings; a name as its index).
+    fn value(&self) -> f64;
+    /// Sets the value from a number in the parameter's range.
+    fn assign(&mut self, v: f64);
+}
+
+impl ParamValue for Real {
+    fn value(&self) -> f64 {
+        self.to_string().parse::<f64>().unwrap_or(*self as f64)
+    }
+    fn assign(&mut self, v: f64) {
+        *self = v as Real;
+    }
+}
+
+impl ParamValue for f64 {
+    fn value(&self) -> f64 {
+        *self
+    }
+    fn assign(&mut self, v: f64) {
+        *self = v;
+    }
+}
+
+impl ParamValue for u32 {
+    fn value(&self) -> f64 {
+        *self as f64
+    }
+    fn assign(&mut self, v: f64) {
+        *self = v as u32;
+    }
+}
+
+impl ParamValue for Motion {
+    fn value(&self) -> f64 {
+        *self as u8 as f64
+    }
+    fn assign(&mut self, v: f64) {
+        *self = Motion::from_value(v).unwrap_or_default();
+    }
+}
+
+/// Declares [`SimParams`] (fields, documentation, `Default`) and [`PARAMS`] (one row per
+/// field, in field order, with accessors) from one list: a parameter is named once.
+macro_rules! sim_params {
+    ($(
+        $(#[$doc:meta])*
+        $field:ident: $ty:ty = $default:expr => { $($key:ident: $val:expr),* $(,)? },
+    )*) => {
+        /// Parameters of one simulated trial. `Default` gives the reference study's e-puck.
+        #[derive(Clone, Debug, PartialEq)]
+        pub struct SimParams {
+            $($(#[$doc])* pub $field: $ty,)*
+        }
+
+        impl Default for SimParams {
+            fn default() -> SimParams {
+                SimParams {
+                    $($field: $default,)*
+                }
+            }
+        }
+
+        /// Every simulator parameter, in [`SimParams`] field order.
+        pub const PARAMS: &[ParamInfo] = &[$(
+            ParamInfo {
+                name: stringify!($field),
+                $($key: $val,)*
+                get: |p| ParamValue::value(&p.$field),
+                set: |p, v| ParamValue::assign(&mut p.$field, v),
+            },
+        )*];
+    };
+}
+
+sim_params! {
+/// Body radius, m. Default 0.035.
+robot_radius: Real = EPUCK_RADIUS => {
+    unit: "m",
+    range: "> 0, <= 1",
+    min: 0.0,
+    min_exclusive: true,
+    max: 1.0,
+    meaning: "e-puck body radius",
+    settable: false,
+},
+/// Nominal wheel distance, m. Default 0.053.
+wheel_distance: Real = EPUCK_WHEEL_DISTANCE => {
+    unit: "m",
+    range: "> 0, <= 1",
+    min: 0.0,
+    min_exclusive: true,
+    max: 1.0,
+    meaning: "nominal wheel distance (axle length)",
+    settable: false,
+},
+/// Largest wheel speed magnitude, m/s; commands are clamped to +-this. Default 0.2.
+max_wheel_speed: Real = EPUCK_MAX_WHEEL_SPEED => {
+    unit: "m/s",
+    range: "> 0, <= 0.2",
+    min: 0.0,
+    min_exclusive: true,
+    max: 0.2,
+    meaning: "largest wheel speed, at most the e-puck's; commands are clamped to +-this",
+    settable: true,
+},
+/// Simulation ticks per second, 1/s. Default 10.
+ticks_per_second: u32 = TICKS_PER_SECOND => {
+    unit: "1/s",
+    range: "10 (fixed)",
+    min: 10.0,
+    min_exclusive: false,
+    max: 10.0,
+    meaning: "simulation ticks per second",
+    settable: false,
+},
+/// Proximity range beyond the body surface, m: readings are 0 farther away. Default 0.05.
+proximity_range: Real = 0.05 => {
+    unit: "m",
+    range: "0..0.06",
+    min: 0.0,
+    min_exclusive: false,
+    max: 0.06,
+    meaning: "IR range beyond the body surface; readings are 0 farther away (the IR curve rises again beyond 0.062 m)",
+    settable: true,
+},
+/// Half-width of the uniform noise added to every proximity reading (then clamped to
+/// [0, 1]), reading units. Default 0.05, the study's experiments' (without it a robot that
+/// walks straight and turns away from walls settles into near-periodic orbits).
+proximity_noise: Real = 0.05 => {
+    unit: "reading",
+    range: "0..1",
+    min: 0.0,
+    min_exclusive: false,
+    max: 1.0,
+    meaning: "half-width of uniform noise on every IR reading (65536 levels, then clamped to 0..1); 0 = off",
+    settable: true,
+},
+/// Camera range, m, centre of the robot to centre of the cylinder; walls occlude, other
+/// cylinders and robots do not. Default 0.5.
+camera_range: Real = 0.5 => {
+    unit: "m",
+    range: "0..1000",
+    min: 0.0,
+    min_exclusive: false,
+    max: 1000.0,
+    meaning: "camera range, robot centre to cylinder centre; walls occlude",
+    settable: true,
+},
+/// Range-and-bearing range, m, centre to centre; links are blocked by walls only (not by
+/// cylinders or robots). Default 0.5.
+rab_range: Real = 0.5 => {
+    unit: "m",
+    range: "0..1000",
+    min: 0.0,
+    min_exclusive: false,
+    max: 1000.0,
+    meaning: "range-and-bearing range, centre to centre; walls block",
+    settable: true,
+},
+/// Probability that one message is lost on one link, 0..1. Default 0 (off).
+rab_drop: f64 = 0.0 => {
+    unit: "probability",
+    range: "0..1",
+    min: 0.0,
+    min_exclusive: false,
+    max: 1.0,
+    meaning: "chance that one message is lost on one link",
+    settable: true,
+},
+/// Half-width of the uniform noise on received range, m. Default 0 (off).
+rab_range_noise: Real = 0.0 => {
+    unit: "m",
+    range: "0..1000",
+    min: 0.0,
+    min_exclusive: false,
+    max: 1000.0,
+    meaning: "half-width of uniform noise on received range",
+    settable: true,
+},
+/// Half-width of the uniform noise on received bearing, rad. Default 0 (off).
+rab_bearing_noise: Real = 0.0 => {
+    unit: "rad",
+    range: "0..3.141592653589793",
+    min: 0.0,
+    min_exclusive: false,
+    max: std::f64::consts::PI,
+    meaning: "half-width of uniform noise on received bearing",
+    settable: true,
+},
+/// Systematic odometry error e: each robot's left and right wheel diameter factors and
+/// wheelbase factor are drawn uniformly in [1 - e, 1 + e] (e capped at 0.9), dimensionless.
+/// Default 0 (off).
+odometry_error: Real = 0.0 => {
+    unit: "factor",
+    range: "0..0.9",
+    min: 0.0,
+    min_exclusive: false,
+    max: 0.9,
+    meaning: "systematic odometry error e: wheel and wheelbase factors drawn in [1-e, 1+e]",
+    settable: true,
+},
+/// Most rounds of contact projection per tick (rounds stop early once nothing
+/// overlaps). Default 32.
+contact_iterations: u32 = 32 => {
+    unit: "rounds",
+    range: "1..1000",
+    min: 1.0,
+    min_exclusive: false,
+    max: 1000.0,
+    meaning: "most rounds of contact projection per tick",
+    settable: false,
+},
+/// How the e-puck's body moves ([`crate::sim::motion`]): [`Motion::Arc`], the exact arc
+/// (the default for now), or [`Motion::Argos`], ARGoS 3's dynamics2d differential
+/// steering with the constants below, which matches ARGoS's walker (issue 28,
+/// `docs/motion-model.md`). NOTE: the default moves to `Argos` together with the one
+/// regeneration of `experiments/results/`, so that the committed results and digests stay
+/// those of the arc until then.
+motion: Motion = Motion::Arc => {
+    unit: "model",
+    range: "arc, argos",
+    min: 0.0,
+    min_exclusive: false,
+    max: 1.0,
+    meaning: "e-puck motion model: arc (exact arc, 0) or argos (ARGoS 3 dynamics2d differential steering, 1)",
+    settable: true,
+},
+/// ARGoS model: body mass, kg. Default 0.4 ([`EPUCK_MASS`]).
+body_mass: Real = EPUCK_MASS => {
+    unit: "kg",
+    range: "> 0, <= 100",
+    min: 0.0,
+    min_exclusive: true,
+    max: 100.0,
+    meaning: "argos motion: body mass (ARGoS's e-puck)",
+    settable: false,
+},
+/// ARGoS model: body moment of inertia, kg m^2. Default 9.8e-4 ([`EPUCK_INERTIA`]).
+body_inertia: Real = EPUCK_INERTIA => {
+    unit: "kg m^2",
+    range: "> 0, <= 100",
+    min: 0.0,
+    min_exclusive: true,
+    max: 100.0,
+    meaning: "argos motion: body moment of inertia (ARGoS's e-puck)",
+    settable: false,
+},
+/// ARGoS model: largest force of the linear steering joint, N (ARGoS's
+/// `<dynamics2d><differential_steering max_force=...>`). Default 1.5.
+max_drive_force: Real = EPUCK_MAX_FORCE => {
+    unit: "N",
+    range: "> 0, <= 1000",
+    min: 0.0,
+    min_exclusive: true,
+    max: 1000.0,
+    meaning: "argos motion: largest force of the steering joint (ARGoS's max_force)",
+    settable: true,
+},
+/// ARGoS model: largest torque of the angular steering joint, N m (`max_torque`).
+/// Default 1.5.
+max_drive_torque: Real = EPUCK_MAX_TORQUE => {
+    unit: "N m",
+    range: "> 0, <= 1000",
+    min: 0.0,
+    min_exclusive: true,
+    max: 1000.0,
+    meaning: "argos motion: largest torque of the steering joint (ARGoS's max_torque)",
+    settable: true,
+},
+/// ARGoS model: physics substeps per tick (the engine's `iterations`). Default 10.
+motion_substeps: u32 = ARGOS_SUBSTEPS => {
+    unit: "substeps",
+    range: "1..1000",
+    min: 1.0,
+    min_exclusive: false,
+    max: 1000.0,
+    meaning: "argos motion: physics substeps per tick (ARGoS's iterations)",
+    settable: false,
+},}
 
 /// The value of every parameter of `p`, in [`PARAMS`] order.
 pub fn all_params(p: &SimParams) -> Vec<(&'static str, f64)> {
-    // NOTE: through the shortest decimal of the f32, so 0.05 reads 0.05 and not
-    // 0.05000000074505806 in side-cars and listings.
-    let w = |x: Real| x.to_string().parse::<f64>().unwrap_or(x as f64);
-    let values = [
-        w(p.robot_radius),
-        w(p.wheel_distance),
-        w(p.max_wheel_speed),
-        p.ticks_per_second as f64,
-        w(p.proximity_range),
-        w(p.proximity_noise),
-        w(p.camera_range),
-        w(p.rab_range),
-        p.rab_drop,
-        w(p.rab_range_noise),
-        w(p.rab_bearing_noise),
-        w(p.odometry_error),
-        p.contact_iterations as f64,
-        p.motion as u8 as f64,
-        w(p.body_mass),
-        w(p.body_inertia),
-        w(p.max_drive_force),
-        w(p.max_drive_torque),
-        p.motion_substeps as f64,
-    ];
-    PARAMS.iter().map(|i| i.name).zip(values).collect()
+    PARAMS.iter().map(|i| (i.name, (i.get)(p))).collect()
 }
 
 /// The unit of a parameter that takes a name (`sim.motion`): its value is the name's index
@@ -370,6 +358,15 @@ pub fn choice_value(name: &str, text: &str) -> Option<f64> {
 }
 
 impl ParamInfo {
+    /// This parameter's value in `p`, as [`all_params`] lists it.
+    pub fn value(&self, p: &SimParams) -> f64 {
+        (self.get)(p)
+    }
+    /// Sets this parameter of `p` to `value`, which the caller has checked against the
+    /// range ([`ParamInfo::allows`]) and [`ParamInfo::settable`].
+    pub fn assign(&self, p: &mut SimParams, value: f64) {
+        (self.set)(p, value)
+    }
     /// The parameter of this name (without the `sim.` prefix).
     pub fn named(name: &str) -> Option<&'static ParamInfo> {
         PARAMS.iter().find(|p| p.name == name)

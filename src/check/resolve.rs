@@ -575,107 +575,115 @@ impl<'c, 'p> Builder<'c, 'p> {
                         self.dims[id.0 as usize] = None;
                     }
                 }
-                K::Timer { name, call } => {
-                    let n = call.args.len().max(1);
-                    let Some(id) = self.declare(
-                        s,
-                        name,
-                        ConceptKind::Timer { phases: Vec::new() },
-                        (0.0, (n - 1) as Real),
-                        Dim::NONE,
-                    ) else {
-                        continue;
-                    };
-                    for (i, a) in call.args.iter().enumerate() {
-                        let Some(phase) = &a.name else { continue };
-                        let full = format!("{}.{}", name.name, phase.name);
-                        let qualified = format!("{}{}", self.scopes[s].prefix, full);
-                        let owner = self.scopes[s].owner;
-                        let pid = self.add_concept(
-                            &qualified,
-                            ConceptKind::TimerPhase {
-                                timer: id,
-                                phase: i as u32,
+                K::Node(node) => match self.node_kind(node) {
+                    Some(Kind::Timer) => {
+                        let (name, call) = (&node.name, &node.call);
+                        let n = call.args.len().max(1);
+                        let Some(id) = self.declare(
+                            s,
+                            name,
+                            ConceptKind::Timer { phases: Vec::new() },
+                            (0.0, (n - 1) as Real),
+                            Dim::NONE,
+                        ) else {
+                            continue;
+                        };
+                        for (i, a) in call.args.iter().enumerate() {
+                            let Some(phase) = &a.name else { continue };
+                            let full = format!("{}.{}", name.name, phase.name);
+                            let qualified = format!("{}{}", self.scopes[s].prefix, full);
+                            let owner = self.scopes[s].owner;
+                            let pid = self.add_concept(
+                                &qualified,
+                                ConceptKind::TimerPhase {
+                                    timer: id,
+                                    phase: i as u32,
+                                },
+                                (0.0, 1.0),
+                                Dim::NONE,
+                                owner,
+                                phase.span,
+                            );
+                            self.scopes[s].concepts.insert(full, pid);
+                        }
+                    }
+                    Some(Kind::Random) => {
+                        let name = &node.name;
+                        self.declare(
+                            s,
+                            name,
+                            ConceptKind::Random {
+                                lo: Operand::Const(0.0),
+                                hi: Operand::Const(1.0),
+                                resample: Resample::EveryTick,
+                            },
+                            (Real::NEG_INFINITY, Real::INFINITY),
+                            Dim::NONE,
+                        );
+                        if let Some(&id) = self.scopes[s].concepts.get(&name.name) {
+                            self.dims[id.0 as usize] = None;
+                        }
+                    }
+                    // Stateful concepts get their operands in pass 2; until then they point at `one`.
+                    Some(Kind::Latch) => {
+                        let name = &node.name;
+                        self.declare(
+                            s,
+                            name,
+                            ConceptKind::Latch {
+                                set: self.one,
+                                reset: None,
                             },
                             (0.0, 1.0),
                             Dim::NONE,
-                            owner,
-                            phase.span,
                         );
-                        self.scopes[s].concepts.insert(full, pid);
                     }
-                }
-                K::Random { name, .. } => {
-                    self.declare(
-                        s,
-                        name,
-                        ConceptKind::Random {
-                            lo: Operand::Const(0.0),
-                            hi: Operand::Const(1.0),
-                            resample: Resample::EveryTick,
-                        },
-                        (Real::NEG_INFINITY, Real::INFINITY),
-                        Dim::NONE,
-                    );
-                    if let Some(&id) = self.scopes[s].concepts.get(&name.name) {
-                        self.dims[id.0 as usize] = None;
+                    Some(Kind::Counter) => {
+                        let name = &node.name;
+                        self.declare(
+                            s,
+                            name,
+                            ConceptKind::Counter {
+                                input: self.one,
+                                reset: None,
+                            },
+                            (0.0, Real::INFINITY),
+                            Dim::NONE,
+                        );
                     }
-                }
-                // Stateful concepts get their operands in pass 2; until then they point at `one`.
-                K::Latch { name, .. } => {
-                    self.declare(
-                        s,
-                        name,
-                        ConceptKind::Latch {
-                            set: self.one,
-                            reset: None,
-                        },
-                        (0.0, 1.0),
-                        Dim::NONE,
-                    );
-                }
-                K::Counter { name, .. } => {
-                    self.declare(
-                        s,
-                        name,
-                        ConceptKind::Counter {
-                            input: self.one,
-                            reset: None,
-                        },
-                        (0.0, Real::INFINITY),
-                        Dim::NONE,
-                    );
-                }
-                K::Knowledge(k) if k.call.name.name == "landmarks" => {
-                    self.declare_landmarks(s, k);
-                }
-                K::Knowledge(k) => {
-                    let placeholder = HmmNode {
-                        learn: false,
-                        exchange: Exchange::None,
-                        sightings: self.one,
-                        on_target: None,
-                        on_gateway: None,
-                        messages: None,
-                        radio: None,
-                    };
-                    let Some(id) = self.declare(
-                        s,
-                        &k.name,
-                        ConceptKind::Knowledge(placeholder),
-                        (0.0, 1.0),
-                        Dim::NONE,
-                    ) else {
-                        continue;
-                    };
-                    for out in KnowledgeOutput::ALL {
-                        let kind = ConceptKind::KnowledgeOut {
-                            node: id,
-                            output: out,
+                    Some(Kind::Landmarks) => {
+                        self.declare_landmarks(s, node);
+                    }
+                    Some(Kind::Hmm) => {
+                        let k = node;
+                        let placeholder = HmmNode {
+                            learn: false,
+                            exchange: Exchange::None,
+                            sightings: self.one,
+                            on_target: None,
+                            on_gateway: None,
+                            messages: None,
+                            radio: None,
                         };
-                        self.declare_output(s, &k.name, out.spec(), kind);
+                        let Some(id) = self.declare(
+                            s,
+                            &k.name,
+                            ConceptKind::Knowledge(placeholder),
+                            (0.0, 1.0),
+                            Dim::NONE,
+                        ) else {
+                            continue;
+                        };
+                        for out in KnowledgeOutput::ALL {
+                            let kind = ConceptKind::KnowledgeOut {
+                                node: id,
+                                output: out,
+                            };
+                            self.declare_output(s, &k.name, out.spec(), kind);
+                        }
                     }
-                }
+                    None => {}
+                },
                 K::Composite { name, expr } if self.define(s, name) => {
                     self.resolver
                         .table
@@ -701,12 +709,15 @@ impl<'c, 'p> Builder<'c, 'p> {
         for st in stmts {
             match &st.kind {
                 K::Concept(c) => self.concept_details(s, c),
-                K::Timer { name, call } => self.timer(s, name, call),
-                K::Random { name, call, per } => self.random(s, name, call, per.as_ref()),
-                K::Latch { name, call } => self.latch(s, name, call, false),
-                K::Counter { name, call } => self.latch(s, name, call, true),
-                K::Knowledge(k) if k.call.name.name == "landmarks" => self.landmarks(s, k),
-                K::Knowledge(k) => self.hmm(s, k),
+                K::Node(n) => match crate::nodes::lookup(&n.keyword.name, &n.call.name.name) {
+                    Some(Kind::Timer) => self.timer(s, &n.name, &n.call),
+                    Some(Kind::Random) => self.random(s, &n.name, &n.call, n.per.as_ref()),
+                    Some(Kind::Latch) => self.latch(s, &n.name, &n.call, false),
+                    Some(Kind::Counter) => self.latch(s, &n.name, &n.call, true),
+                    Some(Kind::Landmarks) => self.landmarks(s, n),
+                    Some(Kind::Hmm) => self.hmm(s, n),
+                    None => {}
+                },
                 K::Edge(e) => {
                     let (Some(from), Some(to)) = (self.concept(s, &e.from), self.concept(s, &e.to))
                     else {

@@ -160,6 +160,25 @@ impl Kind {
     }
 }
 
+/// The kind a node statement `KEYWORD x = CALL(...)` names: the signature with this keyword
+/// and call name, else the keyword's first signature (its binder then reports the call
+/// name); `None` when no signature has the keyword.
+pub fn lookup(keyword: &str, call: &str) -> Option<Kind> {
+    let mut with_keyword = SIGNATURES.iter().filter(|s| s.keyword == keyword);
+    let first = with_keyword.clone().next()?;
+    Some(with_keyword.find(|s| s.call == call).unwrap_or(first).kind)
+}
+
+/// The node keywords, each once, in signature order (what a graph statement may start with
+/// besides the statements of its own: `timer`, `random`, `latch`, `counter`, `knowledge`).
+pub fn keywords() -> impl Iterator<Item = &'static str> + Clone {
+    SIGNATURES
+        .iter()
+        .enumerate()
+        .filter(|(i, s)| SIGNATURES[..*i].iter().all(|t| t.keyword != s.keyword))
+        .map(|(_, s)| s.keyword)
+}
+
 /// What an argument accepts.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum ArgType {
@@ -235,6 +254,8 @@ pub struct Signature {
     pub outputs: &'static [OutputSpec],
     /// The node's own value: its range and unit.
     pub value: OutputSpec,
+    /// Whether the statement takes a draw period (`per tick`, `per 2 s`).
+    pub resample: bool,
     pub doc: &'static str,
 }
 
@@ -380,6 +401,7 @@ pub const SIGNATURES: [Signature; 6] = [
             Unit::None,
             "index of the current phase; `x.phase` is 1 while in it",
         ),
+        resample: false,
         doc: "cycles through its phases",
     },
     Signature {
@@ -420,6 +442,7 @@ pub const SIGNATURES: [Signature; 6] = [
             Unit::None,
             "the last draw; range and unit from the bounds",
         ),
+        resample: true,
         doc: "a uniform draw in [lo, hi), every tick or `per every T`",
     },
     Signature {
@@ -441,6 +464,7 @@ pub const SIGNATURES: [Signature; 6] = [
         ports: &[],
         outputs: &[],
         value: output("", FLAG, Unit::None, "1 once set, until reset"),
+        resample: false,
         doc: "remembers that a condition held",
     },
     Signature {
@@ -466,6 +490,7 @@ pub const SIGNATURES: [Signature; 6] = [
         ports: &[],
         outputs: &[],
         value: output("", COUNT, Unit::None, "the count"),
+        resample: false,
         doc: "counts rising edges",
     },
     Signature {
@@ -511,6 +536,7 @@ pub const SIGNATURES: [Signature; 6] = [
         ],
         outputs: &HMM_OUTPUTS,
         value: output("", FLAG, Unit::None, "confidence"),
+        resample: false,
         doc: "the Room Confidence node: an HMM forward filter over the rooms",
     },
     Signature {
@@ -592,6 +618,7 @@ pub const SIGNATURES: [Signature; 6] = [
         ],
         outputs: &LANDMARK_OUTPUTS,
         value: output("", COUNT, Unit::Time, "step length"),
+        resample: false,
         doc: "the semantic landmark labelling node (study section 8, item 7)",
     },
 ];

@@ -310,20 +310,10 @@ pub enum GraphStmtKind {
     Concept(ConceptDecl),
     /// `const gain = 0.5`
     Const(ConstDecl),
-    /// `timer pace = alternate(walk = 4 s, turn = 1 s)`
-    Timer { name: Ident, call: Call },
-    /// `random spin = uniform(-max, max) [per tick | per 2 s]`
-    Random {
-        name: Ident,
-        call: Call,
-        per: Option<Resample>,
-    },
-    /// `latch found = latch(set = on_target, reset = on_gateway)`
-    Latch { name: Ident, call: Call },
-    /// `counter crossings = count(on_gateway)`
-    Counter { name: Ident, call: Call },
-    /// `knowledge room = hmm(prior) [<- sightings, ...] [-> radio]`
-    Knowledge(KnowledgeNode),
+    /// A node of the catalogue: `timer pace = alternate(walk = 4 s, turn = 1 s)`,
+    /// `random spin = uniform(-max, max) per 2 s`, `latch found = latch(on_target)`,
+    /// `knowledge room = hmm(prior) <- sightings -> radio`, ...
+    Node(NodeDecl),
     /// `a -> b : w [delayed]`
     Edge(Edge),
     /// `bias right_wheel : 0.2 m/s`
@@ -370,10 +360,18 @@ pub enum Resample {
     Every(Expr),
 }
 
+/// `KIND NAME = CALL [per ...] [<- inputs] [-> radio]`. The parser takes any word as the
+/// kind; the checker looks it up among the catalogue's keywords (`nodes::SIGNATURES`, the
+/// call name choosing between kinds that share a keyword) and refuses the clauses the
+/// kind's signature does not allow.
 #[derive(Clone, Debug, PartialEq)]
-pub struct KnowledgeNode {
+pub struct NodeDecl {
+    /// The node keyword as written (`timer`, `random`, `latch`, `counter`, `knowledge`).
+    pub keyword: Ident,
     pub name: Ident,
     pub call: Call,
+    /// `per tick` / `per 2 s`.
+    pub per: Option<Resample>,
     /// After `<-`; empty when there is no `<-`.
     pub inputs: Vec<Path>,
     /// After `->`.

@@ -313,20 +313,13 @@ fn graph_stmt(k: &GraphStmtKind, ind: usize) -> String {
             s
         }
         GraphStmtKind::Const(c) => const_decl(c),
-        GraphStmtKind::Timer { name, call: c } => format!("timer {} = {}", name.name, call(c)),
-        GraphStmtKind::Random { name, call: c, per } => {
-            let mut s = format!("random {} = {}", name.name, call(c));
-            match per {
+        GraphStmtKind::Node(n) => {
+            let mut s = format!("{} {} = {}", n.keyword.name, n.name.name, call(&n.call));
+            match &n.per {
                 Some(Resample::Tick(_)) => s.push_str(" per tick"),
                 Some(Resample::Every(e)) => s.push_str(&format!(" per {}", expr(e))),
                 None => {}
             }
-            s
-        }
-        GraphStmtKind::Latch { name, call: c } => format!("latch {} = {}", name.name, call(c)),
-        GraphStmtKind::Counter { name, call: c } => format!("counter {} = {}", name.name, call(c)),
-        GraphStmtKind::Knowledge(n) => {
-            let mut s = format!("knowledge {} = {}", n.name.name, call(&n.call));
             if !n.inputs.is_empty() {
                 let ins: Vec<String> = n.inputs.iter().map(path).collect();
                 s.push_str(&format!(" <- {}", ins.join(", ")));

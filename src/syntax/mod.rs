@@ -12,8 +12,10 @@ mod recover;
 
 pub use parser::MAX_NAME_CHARS;
 
-/// Every keyword of the grammar (`grammar/fcm.pest`'s `kw_*` rules), the top-level items'
-/// first ([`ITEM_KEYWORDS`]): what an editor completes, and never a new name.
+/// Every keyword: the grammar's (`grammar/fcm.pest`'s `kw_*` rules) and the node kinds'
+/// (`nodes::SIGNATURES`, which the grammar reads as a word), the top-level items' first
+/// ([`ITEM_KEYWORDS`]): what an editor completes, and never a new name. A unit test holds it
+/// to the grammar and the catalogue.
 pub const KEYWORDS: &[&str] = &[
     "import",
     "const",

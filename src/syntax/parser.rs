@@ -167,12 +167,9 @@ fn describe(rule: Rule) -> (&'static str, Kind) {
         Rule::kw_sensor => ("`sensor`", StmtKeyword),
         Rule::kw_actuator => ("`actuator`", StmtKeyword),
         Rule::kw_concept => ("`concept`", StmtKeyword),
-        Rule::kw_timer => ("`timer`", StmtKeyword),
         Rule::kw_random => ("`random`", StmtKeyword),
         Rule::kw_per => ("`per`", Other),
         Rule::kw_tick => ("`tick`", Other),
-        Rule::kw_latch => ("`latch`", StmtKeyword),
-        Rule::kw_counter => ("`counter`", StmtKeyword),
         Rule::kw_bias => ("`bias`", StmtKeyword),
         Rule::kw_use => ("`use`", StmtKeyword),
         Rule::kw_as => ("`as`", Other),
@@ -233,11 +230,9 @@ fn describe(rule: Rule) -> (&'static str, Kind) {
         | Rule::sensor_stmt
         | Rule::actuator_stmt
         | Rule::concept_stmt
-        | Rule::timer_stmt
-        | Rule::random_stmt
-        | Rule::latch_stmt
-        | Rule::counter_stmt
-        | Rule::hmm_stmt
+        | Rule::node_stmt
+        | Rule::node_kind
+        | Rule::node_head
         | Rule::bias_stmt
         | Rule::use_stmt
         | Rule::composite_stmt
@@ -245,8 +240,8 @@ fn describe(rule: Rule) -> (&'static str, Kind) {
         Rule::range => ("`in`", Other),
         Rule::activation => ("`|`", Other),
         Rule::per => ("`per`", Other),
-        Rule::hmm_inputs => ("`<-`", Other),
-        Rule::hmm_radio => ("`->`", Other),
+        Rule::node_inputs => ("`<-`", Other),
+        Rule::node_radio => ("`->`", Other),
         Rule::bexpr | Rule::bparen => ("a behaviour", Other),
         Rule::select_block => ("`select`", Other),
         Rule::select_inline | Rule::select_multi | Rule::select_line | Rule::select_entry => {
@@ -487,12 +482,9 @@ fn is_keyword(rule: Rule) -> bool {
             | Rule::kw_sensor
             | Rule::kw_actuator
             | Rule::kw_concept
-            | Rule::kw_timer
             | Rule::kw_random
             | Rule::kw_per
             | Rule::kw_tick
-            | Rule::kw_latch
-            | Rule::kw_counter
             | Rule::kw_bias
             | Rule::kw_use
             | Rule::kw_as
@@ -1128,18 +1120,9 @@ impl AstBuilder {
                 })
             }
             Rule::const_decl => GraphStmtKind::Const(self.const_decl(p)?),
-            Rule::timer_stmt | Rule::latch_stmt | Rule::counter_stmt => {
+            Rule::node_stmt => {
                 let mut k = self.kids(p);
-                let name = self.ident(k.next()?)?;
-                let call = self.call(k.next()?)?;
-                match rule {
-                    Rule::timer_stmt => GraphStmtKind::Timer { name, call },
-                    Rule::latch_stmt => GraphStmtKind::Latch { name, call },
-                    _ => GraphStmtKind::Counter { name, call },
-                }
-            }
-            Rule::random_stmt => {
-                let mut k = self.kids(p);
+                let keyword = self.ident(self.kids(k.next()?).next()?)?;
                 let name = self.ident(k.next()?)?;
                 let call = self.call(k.next()?)?;
                 let per = match k.opt(Rule::per) {
@@ -1152,13 +1135,7 @@ impl AstBuilder {
                     }
                     None => None,
                 };
-                GraphStmtKind::Random { name, call, per }
-            }
-            Rule::hmm_stmt => {
-                let mut k = self.kids(p);
-                let name = self.ident(k.next()?)?;
-                let call = self.call(k.next()?)?;
-                let inputs = match k.opt(Rule::hmm_inputs) {
+                let inputs = match k.opt(Rule::node_inputs) {
                     Some(i) => self
                         .kids(i)
                         .rest()
@@ -1167,13 +1144,15 @@ impl AstBuilder {
                         .collect::<R<_>>()?,
                     None => Vec::new(),
                 };
-                let radio = match k.opt(Rule::hmm_radio) {
+                let radio = match k.opt(Rule::node_radio) {
                     Some(r) => Some(self.path(self.kids(r).next()?)?),
                     None => None,
                 };
-                GraphStmtKind::Knowledge(KnowledgeNode {
+                GraphStmtKind::Node(NodeDecl {
+                    keyword,
                     name,
                     call,
+                    per,
                     inputs,
                     radio,
                 })
@@ -1687,15 +1666,20 @@ mod tests {
     }
 
     #[test]
-    fn the_keyword_list_is_the_grammars() {
-        let mut grammar: Vec<&str> = Rule::all_rules()
+    fn the_keyword_list_is_the_grammars_and_the_node_kinds() {
+        // `syntax` knows no catalogue (it sits below `nodes`): the node keywords the grammar
+        // reads as words are the listed keywords the grammar lacks, and `tests/it/tidy.rs`
+        // holds them to `nodes::SIGNATURES`.
+        let grammar: Vec<&str> = Rule::all_rules()
             .iter()
             .filter(|&&r| is_keyword(r))
             .map(|&r| describe(r).0.trim_matches('`'))
             .collect();
-        let mut listed = super::super::KEYWORDS.to_vec();
-        grammar.sort();
-        listed.sort();
-        assert_eq!(grammar, listed);
+        for k in &grammar {
+            assert!(
+                super::super::KEYWORDS.contains(k),
+                "`{k}` is not in KEYWORDS"
+            );
+        }
     }
 }

@@ -37,3 +37,39 @@ fn binder_diagnostics() {
         .collect();
     insta::assert_snapshot!(text.join("\n"));
 }
+
+/// A node statement is `KIND NAME = CALL` for any word: the checker looks the kind up in the
+/// catalogue (an unknown word gets a did-you-mean over the statement and node keywords) and
+/// refuses the clauses its signature does not allow, still checking the node.
+#[test]
+fn node_statement_diagnostics() {
+    let path = Path::new("tests/fixtures/binder/node_statements.fcm");
+    let mut read = |p: &Path| std::fs::read_to_string(p);
+    let c = check::check(&[path.to_path_buf()], &mut read);
+    let opts = RenderOptions {
+        width: 100,
+        color: false,
+    };
+    let found: Vec<(&str, &str)> = c
+        .diagnostics
+        .iter()
+        .filter(|d| d.severity == diag::Severity::Error)
+        .map(|d| (d.code, d.message.as_str()))
+        .collect();
+    assert_eq!(
+        found,
+        [
+            ("unknown-name", "`lach` is not a statement or a node kind"),
+            ("wrong-kind", "a `latch` node has no draw period"),
+            ("wrong-kind", "a `counter` node has no ports to bind"),
+            ("unknown-name", "`frobnicate` is not a statement or a node kind"),
+        ],
+        "{found:?}"
+    );
+    let text: Vec<String> = c
+        .diagnostics
+        .iter()
+        .map(|d| diag::render(d, c.sources(), opts))
+        .collect();
+    insta::assert_snapshot!(text.join("\n"));
+}

@@ -697,3 +697,60 @@ fn the_layering_rules_can_fail() {
         ["compile::gate::A", "diag::B"]
     );
 }
+
+#[test]
+fn the_editor_grammar_highlights_every_node_keyword() {
+    // The grammar reads a node statement's keyword as a word (`node_stmt`); the VS Code
+    // grammar's declaration pattern, `\b(sensor|actuator|concept|...)\s+NAME`, must still
+    // name each kind of the catalogue.
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("editors/vscode/syntaxes/fcm.tmLanguage.json");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let declaration = text
+        .lines()
+        .find(|l| l.contains("\\\\b(sensor|actuator|concept|"))
+        .expect("the declaration pattern of fcm.tmLanguage.json");
+    let group = declaration
+        .split_once("\\\\b(")
+        .and_then(|(_, rest)| rest.split_once(')'))
+        .map(|(g, _)| g)
+        .unwrap();
+    let words: Vec<&str> = group.split('|').collect();
+    for k in fcmsim::nodes::keywords() {
+        assert!(
+            words.contains(&k),
+            "node keyword `{k}` is missing from the declaration pattern of {}",
+            path.display()
+        );
+    }
+}
+
+#[test]
+fn the_keywords_are_the_grammars_and_the_node_kinds() {
+    // `syntax::KEYWORDS` is the grammar's `kw_*` rules (held by a unit test of the parser)
+    // plus the node keywords, which the grammar reads as a word (`node_stmt`).
+    let grammar =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("grammar/fcm.pest"))
+            .unwrap();
+    let mut words: Vec<String> = grammar
+        .lines()
+        .filter_map(|l| l.trim_start().strip_prefix("kw_"))
+        .filter_map(|l| {
+            l.split_once('"')
+                .and_then(|(_, r)| r.split_once('"'))
+                .map(|(w, _)| w.to_string())
+        })
+        .chain(fcmsim::nodes::keywords().map(String::from))
+        .collect();
+    words.sort();
+    words.dedup();
+    let mut listed: Vec<String> = fcmsim::syntax::KEYWORDS
+        .iter()
+        .map(|k| k.to_string())
+        .collect();
+    listed.sort();
+    assert_eq!(
+        words, listed,
+        "syntax::KEYWORDS is the grammar's keywords and the node kinds'"
+    );
+}

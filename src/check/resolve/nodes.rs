@@ -8,7 +8,87 @@ use super::{
     SensorDevice, StreamDevice, ast, names, path_text, unit_mismatch,
 };
 
+/// The words that start a graph statement of their own (`grammar/fcm.pest`'s `graph_stmt`),
+/// offered with the node keywords when a statement starts with an unknown word.
+const STATEMENT_KEYWORDS: [&str; 11] = [
+    "update",
+    "in",
+    "out",
+    "sensor",
+    "actuator",
+    "concept",
+    "const",
+    "bias",
+    "use",
+    "behaviour",
+    "select",
+];
+
 impl<'c, 'p> Builder<'c, 'p> {
+    /// The catalogue kind a node statement names (its keyword, and its call name where
+    /// kinds share a keyword), reporting an unknown keyword (with a did-you-mean over every
+    /// statement and node keyword) and the clauses the kind's signature does not allow
+    /// (those are ignored; the node is still checked).
+    pub(super) fn node_kind(&self, node: &ast::NodeDecl) -> Option<Kind> {
+        let keyword = &node.keyword;
+        let Some(kind) = crate::nodes::lookup(&keyword.name, &node.call.name.name) else {
+            let kinds: Vec<String> = crate::nodes::keywords().map(|k| format!("`{k}`")).collect();
+            let words = STATEMENT_KEYWORDS
+                .into_iter()
+                .chain(crate::nodes::keywords());
+            let help = match crate::diag::suggest(&keyword.name, words) {
+                Some(s) => format!("did you mean `{s}`?"),
+                None => format!("the node kinds are {}", kinds.join(", ")),
+            };
+            self.resolver.emit(
+                names::UNKNOWN_NAME
+                    .at(
+                        keyword.span,
+                        format!("`{}` is not a statement or a node kind", keyword.name),
+                    )
+                    .with_label("unknown statement")
+                    .with_help(help),
+            );
+            return None;
+        };
+        let sig = kind.signature();
+        let per_span = node.per.as_ref().map(|p| match p {
+            ast::Resample::Tick(span) => *span,
+            ast::Resample::Every(e) => e.span,
+        });
+        if let Some(span) = per_span
+            && !sig.resample
+        {
+            self.resolver.emit(
+                names::WRONG_KIND
+                    .at(
+                        span,
+                        format!("a `{}` node has no draw period", keyword.name),
+                    )
+                    .with_label("`per` is only for a node that draws")
+                    .with_help("remove the `per` clause"),
+            );
+        }
+        let bound = node.inputs.first().or(node.radio.as_ref());
+        if let Some(path) = bound
+            && sig.ports.is_empty()
+        {
+            self.resolver.emit(
+                names::WRONG_KIND
+                    .at(
+                        path.span,
+                        format!("a `{}` node has no ports to bind", keyword.name),
+                    )
+                    .with_label("`<-` and `->` bind a knowledge node's devices")
+                    .with_help(format!(
+                        "pass its inputs as arguments of `{}(...)`",
+                        sig.call
+                    )),
+            );
+        }
+        Some(kind)
+    }
+
     /// A device call: kind, range and dimension, from the catalogue's device table.
     pub(super) fn device(&self, call: &ast::Call) -> Option<(ConceptKind, (Real, Real), Dim)> {
         use crate::nodes::device::{self, Index};
@@ -254,7 +334,7 @@ impl<'c, 'p> Builder<'c, 'p> {
         };
     }
 
-    pub(super) fn hmm(&mut self, s: usize, k: &'p ast::KnowledgeNode) {
+    pub(super) fn hmm(&mut self, s: usize, k: &'p ast::NodeDecl) {
         let Some(&id) = self.scopes[s].concepts.get(&k.name.name) else {
             return;
         };
@@ -368,7 +448,7 @@ impl<'c, 'p> Builder<'c, 'p> {
     pub(super) fn bind_devices(
         &mut self,
         s: usize,
-        k: &'p ast::KnowledgeNode,
+        k: &'p ast::NodeDecl,
         node: &str,
         inputs_are: &str,
         slots: &mut [(ConceptKind, &mut Option<ConceptId>)],
@@ -418,7 +498,7 @@ impl<'c, 'p> Builder<'c, 'p> {
 
     /// Pass 1 of `knowledge x = landmarks(...)`: the node (a placeholder until pass 2) and its
     /// outputs `step` (s), `error` (rad, dimensionless), `knows`, `near`, `far`.
-    pub(super) fn declare_landmarks(&mut self, s: usize, k: &'p ast::KnowledgeNode) {
+    pub(super) fn declare_landmarks(&mut self, s: usize, k: &'p ast::NodeDecl) {
         // The catalogue's defaults; pass 2 overrides what the call gives.
         let sig = Kind::Landmarks.signature();
         let placeholder = LandmarkNode {
@@ -462,7 +542,7 @@ impl<'c, 'p> Builder<'c, 'p> {
     /// Pass 2 of `knowledge x = landmarks(threshold = D, belief = D, dominate = near | far,
     /// record = true | false | NUMBER, hops = N, near = T, far = T, unclear = T, turn = PATH)
     /// <- INPUTS [-> radio]`.
-    pub(super) fn landmarks(&mut self, s: usize, k: &'p ast::KnowledgeNode) {
+    pub(super) fn landmarks(&mut self, s: usize, k: &'p ast::NodeDecl) {
         let Some(&id) = self.scopes[s].concepts.get(&k.name.name) else {
             return;
         };

@@ -38,7 +38,7 @@
 //!   of its own ([`nodes::Kind`]: `timer`, `random`, `latch`, `counter`, `hmm`, `landmarks`)
 //!   with its [`nodes::Signature`] (call name, arguments with units, defaults and bounds,
 //!   ports bound by device, outputs with ranges), its configuration types and the small
-//!   nodes' per-robot state and step ([`nodes::state`]). `check` declares concepts from it
+//!   nodes' per-robot state and step ([`nodes::timer`] and the other kinds' files). `check` declares concepts from it
 //!   and resolves every node's call through one binder over its signature; `compile` keeps
 //!   one slot table in evaluation order ([`compile::plan::Plan::slots`]) and the evaluator
 //!   dispatches on its closed enums with `match`.

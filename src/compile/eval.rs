@@ -24,14 +24,14 @@ use crate::compile::plan::{
 };
 use crate::knowledge::landmarks::{LandmarkInputs, LandmarkOutputs, Mark, Meeting};
 use crate::math::Real;
-use crate::nodes::state::step_latch;
+use crate::nodes::latch::step_latch;
 use crate::nodes::{Kind, KnowledgeOutput, LandmarkOutput};
 use crate::rng::Rng;
 use crate::sim::frame::{ActuatorFrame, Controller, SensorFrame};
 use rand::RngExt;
 
 // The small nodes' per-robot states and steps live in the catalogue.
-pub use crate::nodes::state::{CounterState, RandomState, TimerState};
+pub use crate::nodes::{counter::CounterState, random::RandomState, timer::TimerState};
 
 /// Everything a plan remembers between ticks, for the whole swarm.
 ///

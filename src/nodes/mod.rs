@@ -12,7 +12,41 @@
 //! enums: nothing in the tick goes through a vtable.
 
 pub mod device;
-pub mod state;
+
+/// Declares the node kinds from one line each, `Variant => file`: the file's module (its
+/// `SIGNATURE` row, configuration, per-robot state and step), the [`Kind`] variant,
+/// [`Kind::ALL`] and [`SIGNATURES`], all in this order.
+macro_rules! node_kinds {
+    ($($kind:ident => $file:ident,)*) => {
+        $(pub mod $file;)*
+
+        /// Every node kind of the catalogue.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        pub enum Kind {
+            $($kind,)*
+        }
+
+        impl Kind {
+            /// Every kind, in the order of [`SIGNATURES`].
+            pub const ALL: [Kind; [$(Kind::$kind),*].len()] = [$(Kind::$kind),*];
+        }
+
+        /// Every signature, in the order of [`Kind`] (each kind's file holds its row).
+        pub const SIGNATURES: [Signature; Kind::ALL.len()] = [$($file::SIGNATURE),*];
+    };
+}
+
+node_kinds! {
+    Timer => timer,
+    Random => random,
+    Latch => latch,
+    Counter => counter,
+    Hmm => hmm,
+    Landmarks => landmarks,
+}
+
+pub use hmm::{Exchange, HMM_OUTPUTS, KnowledgeOutput};
+pub use landmarks::{Dominate, LANDMARK_HOPS, LANDMARK_OUTPUTS, LandmarkOutput};
 
 pub use device::{Binding, Device, DeviceSpec, SensorDevice, Side, StreamDevice};
 
@@ -46,114 +80,7 @@ impl Unit {
     }
 }
 
-/// What a knowledge concept exchanges with neighbours.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Exchange {
-    /// No messages.
-    None,
-    /// Section 6: learned target-room objects are sent and relayed.
-    Learned,
-    /// Section 7: (estimated room, confidence) is sent; higher confidence wins; belief reset
-    /// on crossing a gateway.
-    Estimate,
-}
-
-impl Exchange {
-    /// `hmm(share = WORD)`, in the order of the words the checker suggests.
-    pub const WORDS: [(&'static str, Exchange); 3] = [
-        ("none", Exchange::None),
-        ("learned", Exchange::Learned),
-        ("estimate", Exchange::Estimate),
-    ];
-}
-
-/// Which description wins when a near and a far one conflict (landmark method).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Dominate {
-    Near,
-    Far,
-}
-
-/// Outputs of a knowledge (HMM) concept, reached as `room.in_target` and so on, in the order
-/// of [`HMM_OUTPUTS`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum KnowledgeOutput {
-    /// 1 when the estimated state is the target state.
-    InTarget,
-    /// Probability of the estimated state.
-    Confidence,
-    /// Index of the estimated state.
-    State,
-    /// 1 when the robot holds knowledge (prior, learned or received).
-    Knows,
-}
-
-impl KnowledgeOutput {
-    /// Every output, in table order.
-    pub const ALL: [KnowledgeOutput; 4] = [
-        KnowledgeOutput::InTarget,
-        KnowledgeOutput::Confidence,
-        KnowledgeOutput::State,
-        KnowledgeOutput::Knows,
-    ];
-    /// The output's row of [`HMM_OUTPUTS`].
-    pub fn spec(self) -> &'static OutputSpec {
-        &HMM_OUTPUTS[self as usize]
-    }
-}
-
-/// Outputs of a landmark node, reached as `marks.step` and so on, in the order of
-/// [`LANDMARK_OUTPUTS`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum LandmarkOutput {
-    /// Step length by the robot's description, s.
-    Step,
-    /// Chosen heading minus odometry heading, rad, in (-pi, pi].
-    Error,
-    /// 1 when the robot holds labels or a description.
-    Knows,
-    /// 1 while the robot's description is near.
-    Near,
-    /// 1 while the robot's description is far.
-    Far,
-}
-
-impl LandmarkOutput {
-    /// Every output, in table order.
-    pub const ALL: [LandmarkOutput; 5] = [
-        LandmarkOutput::Step,
-        LandmarkOutput::Error,
-        LandmarkOutput::Knows,
-        LandmarkOutput::Near,
-        LandmarkOutput::Far,
-    ];
-    /// The output's row of [`LANDMARK_OUTPUTS`].
-    pub fn spec(self) -> &'static OutputSpec {
-        &LANDMARK_OUTPUTS[self as usize]
-    }
-}
-
-/// Every node kind of the catalogue.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Kind {
-    Timer,
-    Random,
-    Latch,
-    Counter,
-    Hmm,
-    Landmarks,
-}
-
 impl Kind {
-    /// Every kind, in the order of [`SIGNATURES`].
-    pub const ALL: [Kind; 6] = [
-        Kind::Timer,
-        Kind::Random,
-        Kind::Latch,
-        Kind::Counter,
-        Kind::Hmm,
-        Kind::Landmarks,
-    ];
     /// The kind's signature.
     pub fn signature(self) -> &'static Signature {
         &SIGNATURES[self as usize]
@@ -275,9 +202,6 @@ impl Signature {
     }
 }
 
-/// Default hop-count of a robot on the target (`landmarks(hops = N)`).
-pub const LANDMARK_HOPS: u8 = 5;
-
 const fn arg(name: &'static str, ty: ArgType, doc: &'static str) -> ArgSpec {
     ArgSpec {
         name,
@@ -321,307 +245,6 @@ const fn output(
 
 const FLAG: (Real, Real) = (0.0, 1.0);
 const COUNT: (Real, Real) = (0.0, Real::INFINITY);
-
-/// The outputs of `hmm`, in the order of [`KnowledgeOutput`].
-pub const HMM_OUTPUTS: [OutputSpec; 4] = [
-    output(
-        "in_target",
-        FLAG,
-        Unit::None,
-        "1 when the estimated state is the target state",
-    ),
-    output(
-        "confidence",
-        FLAG,
-        Unit::None,
-        "probability of the estimated state",
-    ),
-    output("state", COUNT, Unit::None, "index of the estimated state"),
-    output(
-        "knows",
-        FLAG,
-        Unit::None,
-        "1 when the robot holds knowledge",
-    ),
-];
-
-/// The outputs of `landmarks`, in the order of [`LandmarkOutput`].
-pub const LANDMARK_OUTPUTS: [OutputSpec; 5] = [
-    output(
-        "step",
-        COUNT,
-        Unit::Time,
-        "step length by the robot's description",
-    ),
-    output(
-        "error",
-        (-std::f32::consts::PI, std::f32::consts::PI),
-        Unit::None,
-        "chosen heading minus odometry heading, rad, in (-pi, pi]",
-    ),
-    output(
-        "knows",
-        FLAG,
-        Unit::None,
-        "1 when the robot holds labels or a description",
-    ),
-    output(
-        "near",
-        FLAG,
-        Unit::None,
-        "1 while the robot's description is near",
-    ),
-    output(
-        "far",
-        FLAG,
-        Unit::None,
-        "1 while the robot's description is far",
-    ),
-];
-
-/// Every signature, in the order of [`Kind`].
-pub const SIGNATURES: [Signature; 6] = [
-    Signature {
-        kind: Kind::Timer,
-        keyword: "timer",
-        call: "alternate",
-        args: &[ArgSpec {
-            required: true,
-            ..arg(
-                "<phase>",
-                ArgType::Phases,
-                "named phases, each a positive duration in s (or a concept read in s)",
-            )
-        }],
-        ports: &[],
-        outputs: &[],
-        value: output(
-            "",
-            COUNT,
-            Unit::None,
-            "index of the current phase; `x.phase` is 1 while in it",
-        ),
-        resample: false,
-        doc: "cycles through its phases",
-    },
-    Signature {
-        kind: Kind::Random,
-        keyword: "random",
-        call: "uniform",
-        args: &[
-            ArgSpec {
-                positional: true,
-                required: true,
-                ..arg(
-                    "lo",
-                    ArgType::Quantity {
-                        unit: Unit::None,
-                        concept: true,
-                    },
-                    "lower bound, in the node's unit",
-                )
-            },
-            ArgSpec {
-                positional: true,
-                required: true,
-                ..arg(
-                    "hi",
-                    ArgType::Quantity {
-                        unit: Unit::None,
-                        concept: true,
-                    },
-                    "upper bound, in the same unit",
-                )
-            },
-        ],
-        ports: &[],
-        outputs: &[],
-        value: output(
-            "",
-            (0.0, 1.0),
-            Unit::None,
-            "the last draw; range and unit from the bounds",
-        ),
-        resample: true,
-        doc: "a uniform draw in [lo, hi), every tick or `per every T`",
-    },
-    Signature {
-        kind: Kind::Latch,
-        keyword: "latch",
-        call: "latch",
-        args: &[
-            ArgSpec {
-                positional: true,
-                required: true,
-                ..arg("set", ArgType::Concept, "sets the latch while above 0.5")
-            },
-            arg(
-                "reset",
-                ArgType::Concept,
-                "clears it while above 0.5 (set wins)",
-            ),
-        ],
-        ports: &[],
-        outputs: &[],
-        value: output("", FLAG, Unit::None, "1 once set, until reset"),
-        resample: false,
-        doc: "remembers that a condition held",
-    },
-    Signature {
-        kind: Kind::Counter,
-        keyword: "counter",
-        call: "count",
-        args: &[
-            ArgSpec {
-                positional: true,
-                required: true,
-                ..arg(
-                    "input",
-                    ArgType::Concept,
-                    "counts its rising edges through 0.5",
-                )
-            },
-            arg(
-                "reset",
-                ArgType::Concept,
-                "sets the count to 0 while above 0.5 (wins over an edge)",
-            ),
-        ],
-        ports: &[],
-        outputs: &[],
-        value: output("", COUNT, Unit::None, "the count"),
-        resample: false,
-        doc: "counts rising edges",
-    },
-    Signature {
-        kind: Kind::Hmm,
-        keyword: "knowledge",
-        call: "hmm",
-        args: &[
-            ArgSpec {
-                positional: true,
-                ..arg(
-                    "mode",
-                    ArgType::Word(&["prior", "learn", "learning"]),
-                    "prior knowledge or section 6 learning (`learning` is `learn`)",
-                )
-            },
-            arg(
-                "share",
-                ArgType::Word(&["none", "learned", "estimate"]),
-                "what is exchanged; default: none without a radio, else learned (learn) or estimate (prior)",
-            ),
-        ],
-        ports: &[
-            PortSpec {
-                device: Device::Camera,
-                required: true,
-                doc: "objects recognised",
-            },
-            PortSpec {
-                device: Device::Messages,
-                required: false,
-                doc: "needed when sharing",
-            },
-            PortSpec {
-                device: Device::OnTarget,
-                required: false,
-                doc: "needed when learning; unbound: the raw sensor",
-            },
-            PortSpec {
-                device: Device::OnGateway,
-                required: false,
-                doc: "needed when learning or sharing estimates; unbound: the raw sensor",
-            },
-        ],
-        outputs: &HMM_OUTPUTS,
-        value: output("", FLAG, Unit::None, "confidence"),
-        resample: false,
-        doc: "the Room Confidence node: an HMM forward filter over the rooms",
-    },
-    Signature {
-        kind: Kind::Landmarks,
-        keyword: "knowledge",
-        call: "landmarks",
-        args: &[
-            quantity("threshold", Unit::Length, 2.0, "labelling distance"),
-            quantity(
-                "belief",
-                Unit::Length,
-                2.0,
-                "abandon a description this far from where it was got",
-            ),
-            ArgSpec {
-                default: Some(1.0),
-                ..arg(
-                    "dominate",
-                    ArgType::Word(&["near", "far"]),
-                    "which description wins a conflict (1 near, 0 far)",
-                )
-            },
-            ArgSpec {
-                default: Some(1.0),
-                ..arg(
-                    "record",
-                    ArgType::Flag,
-                    "remember landmarks; false is the random-walk baseline",
-                )
-            },
-            ArgSpec {
-                default: Some(LANDMARK_HOPS as Real),
-                ..arg(
-                    "hops",
-                    ArgType::Whole { lo: 1, hi: 200 },
-                    "hop-count of a robot on the target",
-                )
-            },
-            quantity(
-                "near",
-                Unit::Time,
-                2.0,
-                "step length with a near description",
-            ),
-            quantity("far", Unit::Time, 8.0, "step length with a far description"),
-            quantity(
-                "unclear",
-                Unit::Time,
-                4.0,
-                "step length with no description",
-            ),
-            arg(
-                "turn",
-                ArgType::Concept,
-                "a new heading is chosen when it rises above 0.5",
-            ),
-        ],
-        ports: &[
-            PortSpec {
-                device: Device::Camera,
-                required: true,
-                doc: "landmarks in view",
-            },
-            PortSpec {
-                device: Device::Odometry,
-                required: true,
-                doc: "where descriptions were got",
-            },
-            PortSpec {
-                device: Device::Messages,
-                required: false,
-                doc: "needed with a radio",
-            },
-            PortSpec {
-                device: Device::OnTarget,
-                required: false,
-                doc: "unbound: the raw sensor",
-            },
-        ],
-        outputs: &LANDMARK_OUTPUTS,
-        value: output("", COUNT, Unit::Time, "step length"),
-        resample: false,
-        doc: "the semantic landmark labelling node (study section 8, item 7)",
-    },
-];
 
 #[cfg(test)]
 mod tests {

@@ -62,7 +62,10 @@ fn node_statement_diagnostics() {
             ("unknown-name", "`lach` is not a statement or a node kind"),
             ("wrong-kind", "a `latch` node has no draw period"),
             ("wrong-kind", "a `counter` node has no ports to bind"),
-            ("unknown-name", "`frobnicate` is not a statement or a node kind"),
+            (
+                "unknown-name",
+                "`frobnicate` is not a statement or a node kind"
+            ),
         ],
         "{found:?}"
     );

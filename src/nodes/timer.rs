@@ -1,0 +1,73 @@
+//! `timer NAME = alternate(p1 = D1, p2 = D2, ...)`: cycles through named phases. Its
+//! signature row and its per-robot state and step (the evaluator keeps one state per robot
+//! and calls the step once per tick with the phase durations already read).
+
+use super::{ArgSpec, Kind, ArgType, COUNT, Signature, Unit, arg, output};
+
+/// The signature row.
+pub const SIGNATURE: Signature = Signature {
+    kind: Kind::Timer,
+    keyword: "timer",
+    call: "alternate",
+    args: &[ArgSpec {
+        required: true,
+        ..arg(
+            "<phase>",
+            ArgType::Phases,
+            "named phases, each a positive duration in s (or a concept read in s)",
+        )
+    }],
+    ports: &[],
+    outputs: &[],
+    value: output(
+        "",
+        COUNT,
+        Unit::None,
+        "index of the current phase; `x.phase` is 1 while in it",
+    ),
+    resample: false,
+    doc: "cycles through its phases",
+};
+
+/// Per-robot state of a timer.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct TimerState {
+    pub phase: u32,
+    /// Ticks left in the phase including this one; 0 before the first tick.
+    pub remaining: u32,
+}
+
+impl TimerState {
+    /// One tick of a timer with `phases` phases (at least one); `ticks(p)` is phase `p`'s
+    /// duration in ticks, read only when the phase starts.
+    #[inline(always)]
+    pub fn step(&mut self, phases: u32, ticks: impl Fn(u32) -> u32) {
+        if self.remaining == 0 {
+            // First tick: the first phase starts.
+            self.phase = 0;
+            self.remaining = ticks(0);
+        } else {
+            self.remaining -= 1;
+            if self.remaining == 0 {
+                self.phase = (self.phase + 1) % phases;
+                self.remaining = ticks(self.phase);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_timer_cycles_its_phases() {
+        let mut t = TimerState::default();
+        let mut seen = Vec::new();
+        for _ in 0..7 {
+            t.step(2, |p| if p == 0 { 2 } else { 1 });
+            seen.push(t.phase);
+        }
+        assert_eq!(seen, [0, 0, 1, 0, 0, 1, 0]);
+    }
+}

@@ -67,15 +67,17 @@ fn unreachable_concept(f: &ModelFacts<'_>, out: &mut Vec<Diagnostic>) {
                 continue;
             }
         }
-        let kind_ok = matches!(
+        // Every concept but the devices and the nodes' outputs (a node kind's own concept
+        // is reported without being listed here).
+        let kind_ok = !matches!(
             c.kind,
-            ConceptKind::Intermediate
-                | ConceptKind::Timer { .. }
-                | ConceptKind::Random { .. }
-                | ConceptKind::Latch { .. }
-                | ConceptKind::Counter { .. }
-                | ConceptKind::Knowledge(_)
-                | ConceptKind::Landmarks(_)
+            ConceptKind::Sensor(_)
+                | ConceptKind::Stream(_)
+                | ConceptKind::Wheel(_)
+                | ConceptKind::Broadcast
+                | ConceptKind::TimerPhase { .. }
+                | ConceptKind::KnowledgeOut { .. }
+                | ConceptKind::LandmarkOut { .. }
         );
         if kind_ok {
             out.push(

@@ -42,6 +42,9 @@ pub struct Frames {
     texts: Texts,
     /// The latest tick seen, kept until [`Frames::finish`] in case it is not on the stride.
     last: Option<Pending>,
+    /// Every tick seen (kept or not), with a digest of its robots' poses and behaviours:
+    /// what [`first_divergence`] compares, so the tick it finds is exact at any stride.
+    digests: Vec<(u64, u64)>,
 }
 
 /// One tick of every robot held back until [`Frames::finish`] (see [`Frames::last`]).
@@ -114,6 +117,7 @@ impl Frames {
             text_rows: Vec::new(),
             texts: Texts::new(),
             last: None,
+            digests: Vec::new(),
         }
     }
 
@@ -128,6 +132,7 @@ impl Frames {
             return;
         };
         let tick = first.tick;
+        self.digests.push((tick, digest(t.rows)));
         if tick % self.stride != 0 {
             let last = self.last.get_or_insert_with(Default::default);
             // Reuses the held strings' buffers: no allocation per tick once they have grown.
@@ -390,38 +395,50 @@ pub struct Extras<'a> {
     pub previous: Option<&'a Frames>,
 }
 
-/// The first tick both runs kept at which some robot's pose differs, and the last common
-/// kept tick before it (the divergence lies in between when frames were decimated).
+/// A digest of one tick's poses and behaviours (FNV-1a over their bits).
+fn digest(rows: &[Row]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |v: u32| {
+        for b in v.to_le_bytes() {
+            h = (h ^ b as u64).wrapping_mul(0x0100_0000_01b3);
+        }
+    };
+    for r in rows {
+        eat(r.x.to_bits());
+        eat(r.y.to_bits());
+        eat(r.heading.to_bits());
+        eat(r.behaviour as u32);
+    }
+    h
+}
+
+/// The first tick both runs saw at which some robot's pose or behaviour differs, and the
+/// last common tick before it. Every tick is compared (by digest), not only the kept
+/// frames, so the tick is exact however the pages were decimated.
 pub fn first_divergence(a: &Frames, b: &Frames) -> Option<(u64, u64)> {
-    let n = a.robots;
-    if n != b.robots {
-        return a.ticks.first().map(|&t| (t, t));
+    if a.robots != b.robots {
+        return a.digests.first().map(|&(t, _)| (t, t));
     }
     let (mut i, mut j, mut before) = (0, 0, 0);
-    while i < a.ticks.len() && j < b.ticks.len() {
-        match a.ticks[i].cmp(&b.ticks[j]) {
+    let (da, db) = (&a.digests, &b.digests);
+    while i < da.len() && j < db.len() {
+        match da[i].0.cmp(&db[j].0) {
             std::cmp::Ordering::Less => i += 1,
             std::cmp::Ordering::Greater => j += 1,
             std::cmp::Ordering::Equal => {
-                let same = a.rows[i * n..(i + 1) * n]
-                    .iter()
-                    .zip(&b.rows[j * n..(j + 1) * n])
-                    .all(|(p, q)| {
-                        (p.x, p.y, p.heading, p.behaviour) == (q.x, q.y, q.heading, q.behaviour)
-                    });
-                if !same {
-                    return Some((a.ticks[i], before));
+                if da[i].1 != db[j].1 {
+                    return Some((da[i].0, before));
                 }
-                before = a.ticks[i];
+                before = da[i].0;
                 i += 1;
                 j += 1;
             }
         }
     }
     // One run stopped earlier: they differ after the shorter one's end.
-    let (la, lb) = (a.ticks.last(), b.ticks.last());
+    let (la, lb) = (da.last().map(|d| d.0), db.last().map(|d| d.0));
     (la != lb).then(|| {
-        let t = la.min(lb).copied().unwrap_or(0);
+        let t = la.min(lb).unwrap_or(0);
         (t + 1, t)
     })
 }
@@ -558,6 +575,36 @@ mod tests {
         }
         // The dictionary holds the kept frames' texts and the empty one, nothing dropped.
         assert_eq!(frames.texts.list.len(), frames.len() + 1);
+    }
+
+    #[test]
+    fn the_first_divergence_is_exact_whatever_the_stride() {
+        let m = meta(3);
+        let (mut a, mut b) = (Frames::with_budget(&m, 60), Frames::with_budget(&m, 60));
+        feed(&mut a, 3, 500);
+        // The same run, but robot 1 turns at tick 123, between two kept frames.
+        let mut rows = vec![Row::default(); 3];
+        let concepts = vec![0.0; 3];
+        let texts = vec![trace::Texts::default(); 3];
+        for t in 0..500 {
+            for (r, row) in rows.iter_mut().enumerate() {
+                row.tick = t;
+                row.robot = r as u32;
+                row.x = t as f32 * 0.01;
+                row.heading = if r == 1 && t >= 123 { 1.0 } else { 0.0 };
+            }
+            b.push(&TickRows {
+                rows: &rows,
+                concepts: &concepts,
+                belief: &[],
+                texts: &texts,
+            });
+        }
+        b.finish();
+        assert!(a.stride() > 8, "decimated: stride {}", a.stride());
+        assert!(!b.ticks().contains(&123), "the tick is not a kept frame");
+        assert_eq!(first_divergence(&a, &b), Some((123, 122)));
+        assert_eq!(first_divergence(&a, &a.clone()), None);
     }
 
     #[test]

@@ -424,25 +424,12 @@ pub fn layout(cx: &Ctx<'_>, file: FileId, def: &ast::LayoutDef, world: &WorldIr)
             K::Objects { .. } => {}
         }
     }
-    for st in &def.body.stmts {
-        let names_: Vec<&ast::Ident> = match &st.kind {
-            K::Rooms {
-                content: ast::RoomContent::Counts(c),
-                ..
-            } => c.iter().map(|c| &c.object).collect(),
-            K::Rooms {
-                content: ast::RoomContent::Random { of, .. },
-                ..
-            } => of.iter().collect(),
-            K::PlaceObject { object, .. } => vec![object],
-            _ => Vec::new(),
-        };
-        for n in names_ {
-            if !out.classes.contains(&n.name) {
-                out.classes.push(n.name.clone());
-            }
+    for n in layout_objects(def) {
+        if !out.classes.contains(&n.name) {
+            out.classes.push(n.name.clone());
         }
     }
+    record_objects(cx, &def.world.name);
     // Landmark names must not collide with object names.
     let total: u32 = out.landmarks.iter().map(|l| l.count).sum();
     if let Some(lm) = out.landmarks.first() {
@@ -639,6 +626,7 @@ fn record_room_uses(cx: &Ctx<'_>, file: FileId, def: &ast::KnowledgeDef) {
             _ => None,
         })
         .collect();
+    let objects = record_objects(cx, &w.name);
     let record = |id: &ast::Ident| {
         if let Some(r) = rooms.iter().find(|r| r.name == id.name) {
             cx.table.use_of(id.span, r.span);
@@ -653,10 +641,108 @@ fn record_room_uses(cx: &Ctx<'_>, file: FileId, def: &ast::KnowledgeDef) {
             K::States(s) => s.iter().for_each(record),
             K::Initial(i) | K::Target(i) => record(i),
             K::Transition(g) => grid(g),
-            K::Emission(ast::Emission::Grid(g)) => grid(g),
+            K::Emission(ast::Emission::Grid(g)) => {
+                grid(g);
+                // The emission's columns name the world's objects.
+                for c in &g.columns.kind {
+                    if let Some(o) = objects.iter().find(|o| o.name == c.name) {
+                        cx.table.use_of(c.span, o.span);
+                    }
+                }
+            }
             _ => {}
         }
     }
+}
+
+/// Every object name a layout mentions (its counts, random choices and placed objects), in
+/// order, repeats included.
+pub fn layout_objects(def: &ast::LayoutDef) -> Vec<&ast::Ident> {
+    use ast::LayoutStmtKind as K;
+    let mut out = Vec::new();
+    for st in &def.body.stmts {
+        match &st.kind {
+            K::Rooms {
+                content: ast::RoomContent::Counts(c),
+                ..
+            } => out.extend(c.iter().map(|c| &c.object)),
+            K::Rooms {
+                content: ast::RoomContent::Random { of, .. },
+                ..
+            } => out.extend(of),
+            K::PlaceObject { object, .. } => out.push(object),
+            _ => {}
+        }
+    }
+    out
+}
+
+/// Records, in the table of uses, the object classes of world `world`: an object is defined
+/// where it is first named in a layout for the world (in the world's own file first, then
+/// the other files by path), and every
+/// other mention in any layout for the world is a use of it, so that go to definition,
+/// references and rename reach each of them. Returns the definitions.
+///
+/// NOTE: an object has no declaration of its own (a layout names it where it places it), so
+/// its first mention stands for one, as a first assignment does for a Python variable.
+fn record_objects<'p>(cx: &Ctx<'p>, world: &str) -> Vec<&'p ast::Ident> {
+    let mut defs: Vec<&'p ast::Ident> = Vec::new();
+    let mut layouts: Vec<(&'p ast::Ident, &'p str)> = Vec::new();
+    // The file of the world first, then the others by path: the same definition whichever
+    // file a session was checked from.
+    let defines_world = |f: FileId| {
+        cx.prog
+            .items(f)
+            .iter()
+            .any(|i| matches!(&i.kind, ast::ItemKind::World(w) if w.name.name == world))
+    };
+    let mut order: Vec<(bool, &str, FileId)> = cx
+        .prog
+        .sources
+        .files()
+        .map(|(f, src)| (!defines_world(f), src.name.as_str(), f))
+        .collect();
+    order.sort();
+    for (_, _, f) in order {
+        for item in cx.prog.items(f) {
+            let ast::ItemKind::Layout(l) = &item.kind else {
+                continue;
+            };
+            if l.world.name != world {
+                continue;
+            }
+            for n in layout_objects(l) {
+                match defs.iter().find(|d| d.name == n.name) {
+                    Some(d) => cx.table.use_of(n.span, d.span),
+                    None => defs.push(n),
+                }
+                if !layouts
+                    .iter()
+                    .any(|(o, l2)| o.name == n.name && *l2 == l.name.name)
+                {
+                    layouts.push((n, l.name.name.as_str()));
+                }
+            }
+        }
+    }
+    for d in &defs {
+        let named: Vec<String> = layouts
+            .iter()
+            .filter(|(o, _)| o.name == d.name)
+            .map(|(_, l)| format!("`{l}`"))
+            .collect();
+        cx.table.def(
+            d.span,
+            &d.name,
+            crate::check::uses::DefKind::Object,
+            format!(
+                "object of world `{world}`, placed by layout{} {}",
+                if named.len() == 1 { "" } else { "s" },
+                named.join(", ")
+            ),
+        );
+    }
+    defs
 }
 
 pub fn world_facts(cx: &Ctx<'_>, from: FileId, name: &ast::Ident) -> Option<(WorldFacts, FileId)> {
@@ -683,23 +769,9 @@ pub fn world_facts(cx: &Ctx<'_>, from: FileId, name: &ast::Ident) -> Option<(Wor
             if l.world.name != name.name {
                 continue;
             }
-            for st in &l.body.stmts {
-                let names_: Vec<&str> = match &st.kind {
-                    ast::LayoutStmtKind::Rooms {
-                        content: ast::RoomContent::Counts(c),
-                        ..
-                    } => c.iter().map(|c| c.object.name.as_str()).collect(),
-                    ast::LayoutStmtKind::Rooms {
-                        content: ast::RoomContent::Random { of, .. },
-                        ..
-                    } => of.iter().map(|o| o.name.as_str()).collect(),
-                    ast::LayoutStmtKind::PlaceObject { object, .. } => vec![object.name.as_str()],
-                    _ => Vec::new(),
-                };
-                for n in names_ {
-                    if !objects.iter().any(|o| o == n) {
-                        objects.push(n.to_string());
-                    }
+            for n in layout_objects(l) {
+                if !objects.iter().any(|o| *o == n.name) {
+                    objects.push(n.name.clone());
                 }
             }
         }

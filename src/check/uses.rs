@@ -37,6 +37,8 @@ pub enum DefKind {
     /// A named behaviour expression (`behaviour x = a + b`).
     Behaviour,
     Room,
+    /// An object class of a world's layouts (defined where it is first named).
+    Object,
     /// A name defined in a graph's scope whose kind the resolver did not settle (it failed
     /// to resolve).
     Local,
@@ -57,6 +59,7 @@ impl DefKind {
             DefKind::Instance => "behaviour instance",
             DefKind::Behaviour => "behaviour",
             DefKind::Room => "room",
+            DefKind::Object => "object",
             DefKind::Local => "name",
         }
     }

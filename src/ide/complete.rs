@@ -143,7 +143,7 @@ pub fn completion(checked: &Checked, file: FileId, offset: usize) -> Vec<Complet
         let inside =
             |s: Span| s.file == d.span.file && s.start <= d.span.start && d.span.end <= s.end;
         let offered = match d.kind {
-            DefKind::Room => true,
+            DefKind::Room | DefKind::Object => true,
             _ if top.contains(&d.span) => true,
             _ => here.is_some_and(inside),
         };

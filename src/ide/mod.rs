@@ -235,7 +235,7 @@ pub fn prepare_rename(checked: &Checked, file: FileId, offset: usize) -> Result<
     match checked.uses.at(point(file, offset)) {
         Some((span, _)) => Ok(span),
         None => Err(
-            "nothing to rename here: put the cursor on a name the checker resolves (a concept, constant, template, instance, parameter, port, graph, world, layout, knowledge table or room)"
+            "nothing to rename here: put the cursor on a name the checker resolves (a concept, constant, template, instance, parameter, port, graph, world, layout, knowledge table, room or object)"
                 .to_string(),
         ),
     }
@@ -307,7 +307,15 @@ pub fn rename(
     let container = item_of(checked, def.span);
     let clash = checked.uses.defs.values().find(|d| {
         d.name == new
-            && if top {
+            && if matches!(
+                (def.kind, d.kind),
+                (DefKind::Object, DefKind::Object | DefKind::Room)
+                    | (DefKind::Room, DefKind::Object)
+            ) {
+                // An object's uses span every layout and knowledge table of its world, whose
+                // grids name rooms and objects alike (conservative: any world's).
+                true
+            } else if top {
                 d.kind == def.kind && is_top_level(checked, d)
             } else {
                 item_of(checked, d.span) == container
@@ -416,6 +424,7 @@ pub const TOKEN_TYPES: &[&str] = &[
     "namespace",  // graph, world, layout, knowledge table
     "property",   // instance, behaviour
     "enumMember", // room
+    "type",       // object
 ];
 /// The token modifiers, as bits of [`Token::modifiers`].
 pub const TOKEN_MODIFIERS: &[&str] = &["declaration", "readonly"];
@@ -439,6 +448,7 @@ fn token_type(k: DefKind) -> Option<u32> {
         DefKind::Graph | DefKind::World | DefKind::Layout | DefKind::Knowledge => 4,
         DefKind::Instance | DefKind::Behaviour => 5,
         DefKind::Room => 6,
+        DefKind::Object => 7,
         DefKind::Local => return None,
     })
 }

@@ -142,40 +142,125 @@ pub fn completion(text: &str, offset: usize) -> Vec<Completion> {
     out
 }
 
-/// The definition of the graph, world, layout or knowledge table named by the string under
-/// `offset` (`graph: "semantic_search"`, `knowledge: Prior("one_to_one")`), in `checked`,
-/// the session of the experiment's sources.
-pub fn definition(checked: &Checked, text: &str, offset: usize) -> Option<Span> {
-    let (start, end, name) = word_at(text, offset)?;
-    let quoted = text[..start].ends_with('"') && text[end..].starts_with('"');
-    if !quoted {
-        return None;
+/// The kinds of item a string after `key` may name (`graph: "x"`, `Prior("x")`), or none
+/// when the key names no item.
+fn kinds_of(key: &str) -> &'static [DefKind] {
+    match key {
+        "graph" => &[DefKind::Graph],
+        "world" => &[DefKind::World],
+        "layout" => &[DefKind::Layout],
+        "Prior" | "Learned" | "knowledge" => &[DefKind::Knowledge],
+        _ => &[],
     }
-    // The key (or variant) the string belongs to: the last name before it.
-    let before = text[..start - 1].trim_end_matches([' ', ':', '(']);
+}
+
+/// The key (or variant) a string starting at byte `start` (after its opening quote)
+/// belongs to: the last name before it.
+fn key_before(text: &str, start: usize) -> &str {
+    let before = text[..start.saturating_sub(1)].trim_end_matches([' ', ':', '(']);
     let key_start = before
         .char_indices()
         .rev()
         .take_while(|&(_, c)| is_name_char(c))
         .last()
         .map_or(before.len(), |(i, _)| i);
-    let kinds: &[DefKind] = match &before[key_start..] {
-        "graph" => &[DefKind::Graph],
-        "world" => &[DefKind::World],
-        "layout" => &[DefKind::Layout],
-        "Prior" | "Learned" | "knowledge" => &[DefKind::Knowledge],
-        _ => &[
-            DefKind::Graph,
-            DefKind::World,
-            DefKind::Layout,
-            DefKind::Knowledge,
-        ],
+    &before[key_start..]
+}
+
+/// A name an experiment file gives to an item of its sources: a graph, world, layout or
+/// knowledge table, as a quoted string after its key.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mention {
+    /// Byte range of the name (inside the quotes).
+    pub start: usize,
+    pub end: usize,
+    pub name: String,
+    pub kinds: &'static [DefKind],
+}
+
+/// Every item an experiment file names (`graph: "semantic_search"`, `world:`, `layout:`,
+/// `knowledge: Prior("one_to_one")`), outside comments, in order. Read from the text, so a
+/// file that does not parse still has them.
+pub fn mentions(text: &str) -> Vec<Mention> {
+    let mut out = Vec::new();
+    let mut in_string: Option<usize> = None;
+    let mut chars = text.char_indices().peekable();
+    while let Some((i, c)) = chars.next() {
+        match (in_string, c) {
+            (None, '/') if chars.peek().is_some_and(|&(_, n)| n == '/') => {
+                // A comment: to the end of the line.
+                for (_, n) in chars.by_ref() {
+                    if n == '\n' {
+                        break;
+                    }
+                }
+            }
+            (None, '"') => in_string = Some(i + 1),
+            (Some(_), '\\') => {
+                chars.next();
+            }
+            (Some(start), '"') => {
+                in_string = None;
+                let name = &text[start..i];
+                let kinds = kinds_of(key_before(text, start));
+                let is_name = !name.is_empty() && name.chars().all(is_name_char);
+                if is_name && !kinds.is_empty() {
+                    out.push(Mention {
+                        start,
+                        end: i,
+                        name: name.to_string(),
+                        kinds,
+                    });
+                }
+            }
+            _ => {}
+        }
+    }
+    out
+}
+
+/// What is under `offset` in an experiment file: an item it names, or one of its
+/// `sources` (the path as written, without quotes).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Target {
+    Item(Mention),
+    Source(String),
+}
+
+/// The item name or source path under `offset`.
+pub fn target_at(text: &str, offset: usize) -> Option<Target> {
+    if let Some(m) = mentions(text)
+        .into_iter()
+        .find(|m| m.start <= offset && offset <= m.end)
+    {
+        return Some(Target::Item(m));
+    }
+    // A source path: a string inside `sources: [...]`.
+    let at = find_key(text, "sources")?;
+    let close = text[at..].find(']').map_or(text.len(), |c| at + c);
+    if offset < at || offset > close {
+        return None;
+    }
+    let open = text[..offset].rfind('"')?;
+    let shut = offset + text[offset..].find('"')?;
+    // An odd number of quotes from the list's start to the opening one: it opens a string.
+    let quotes = text[at..open].matches('"').count();
+    (open >= at && quotes % 2 == 0 && shut <= close)
+        .then(|| Target::Source(text[open + 1..shut].to_string()))
+}
+
+/// The definition of the graph, world, layout or knowledge table named by the string under
+/// `offset` (`graph: "semantic_search"`, `knowledge: Prior("one_to_one")`), in `checked`,
+/// the session of the experiment's sources.
+pub fn definition(checked: &Checked, text: &str, offset: usize) -> Option<Span> {
+    let Some(Target::Item(m)) = target_at(text, offset) else {
+        return None;
     };
     checked
         .uses
         .defs
         .values()
-        .find(|d| d.name == name && kinds.contains(&d.kind))
+        .find(|d| d.name == m.name && m.kinds.contains(&d.kind))
         .map(|d| d.span)
 }
 
@@ -187,6 +272,32 @@ mod tests {
     fn sources_are_read_from_a_broken_file() {
         let t = "Experiment(\n  // sources: [\"no.fcm\"]\n  sources: [\"../graphs/a.fcm\", \"../worlds/w.world\"],\n  seed: ";
         assert_eq!(sources(t), ["../graphs/a.fcm", "../worlds/w.world"]);
+    }
+
+    #[test]
+    fn mentions_and_sources_are_found_outside_comments() {
+        let t = "Experiment(\n  // graph: \"commented\"\n  sources: [\"../graphs/a.fcm\", \"w.world\"],\n  defaults: (world: \"four\", layout: \"one\"),\n  conditions: [(name: \"prior\", graph: \"g\", knowledge: Prior(\"k\"))],\n  plots: [BoxPlot(title: \"graph\")],\n";
+        let m: Vec<(&str, &[DefKind])> = mentions(t)
+            .iter()
+            .map(|m| (&t[m.start..m.end], m.kinds))
+            .collect();
+        assert_eq!(
+            m,
+            [
+                ("four", &[DefKind::World][..]),
+                ("one", &[DefKind::Layout][..]),
+                ("g", &[DefKind::Graph][..]),
+                ("k", &[DefKind::Knowledge][..]),
+            ]
+        );
+        let at = t.find("w.world").unwrap() + 2;
+        assert_eq!(target_at(t, at), Some(Target::Source("w.world".into())));
+        let at = t.find("a.fcm").unwrap();
+        assert_eq!(
+            target_at(t, at),
+            Some(Target::Source("../graphs/a.fcm".into()))
+        );
+        assert_eq!(target_at(t, t.find("prior").unwrap()), None);
     }
 
     #[test]

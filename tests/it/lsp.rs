@@ -379,6 +379,225 @@ fn rename_across_files_and_a_refused_clash() {
     c.stop();
 }
 
+const HOUSE: &str = "\
+world house {
+    arena 4 m x 2 m
+    room Hall at (0 m, 0 m) size 2 m x 2 m
+    room Den at (2 m, 0 m) size 2 m x 2 m
+    gateway Hall - Den
+    start in Hall
+}
+
+layout plain for house {
+    Hall: 2 Cup
+    Den: 1 Cup, 1 Lamp
+}
+";
+
+const HOUSE_EXTRA: &str = "\
+import \"house.world\"
+
+layout mixed for house {
+    Hall, Den: 2 random of Cup, Lamp
+    Lamp at (1 m, 1 m)
+}
+
+knowledge prior for house {
+    initial Hall
+    target Den
+    transition
+           Hall  Den
+      Hall 0.9   0.1
+      Den  0.1   0.9
+    emission
+           Cup  Lamp
+      Hall 0.7  0.3
+      Den  0.3  0.7
+}
+";
+
+/// Every location of a `textDocument/references` or rename answer as `file:line:col`.
+fn places(c: &Client, v: &Value) -> String {
+    let uri_of = uri;
+    let one = |uri: &str, r: &Value| {
+        format!(
+            "{}:{}:{}",
+            uri.replace(&uri_of(&c.root), "WS"),
+            r["start"]["line"],
+            r["start"]["character"]
+        )
+    };
+    let mut out: Vec<String> = match v.get("changes") {
+        Some(ch) => ch
+            .as_object()
+            .unwrap()
+            .iter()
+            .flat_map(|(u, edits)| {
+                edits
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|e| format!("{} -> {}", one(u, &e["range"]), e["newText"]))
+                    .collect::<Vec<_>>()
+            })
+            .collect(),
+        None => v
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|l| one(l["uri"].as_str().unwrap(), &l["range"]))
+            .collect(),
+    };
+    out.sort();
+    out.join("\n")
+}
+
+#[test]
+fn objects_and_rooms_across_layouts_and_knowledge() {
+    let root = workspace(&[("house.world", HOUSE), ("extra.world", HOUSE_EXTRA)]);
+    let mut c = Client::start(&root);
+    c.open("extra.world", HOUSE_EXTRA);
+    assert_eq!(c.diagnostics("extra.world")["diagnostics"], json!([]));
+    let mut out = String::new();
+    // An object named in a knowledge table's emission: its definition is its first mention,
+    // in the other file's layout.
+    let at_emission = pos(HOUSE_EXTRA, "Cup  Lamp");
+    let def = c.ok(
+        "textDocument/definition",
+        c.at("extra.world", at_emission.0, at_emission.1 + 1),
+    );
+    out.push_str(&format!(
+        "definition of Cup:\n{}\n",
+        places(&c, &json!([def]))
+    ));
+    let h = c.ok(
+        "textDocument/hover",
+        c.at("extra.world", at_emission.0, at_emission.1),
+    );
+    out.push_str(&format!(
+        "hover:\n{}\n",
+        h["contents"]["value"].as_str().unwrap()
+    ));
+    let (l, ch) = pos(HOUSE_EXTRA, "Lamp at");
+    let mut params = c.at("extra.world", l, ch);
+    params["context"] = json!({"includeDeclaration": true});
+    let refs = c.ok("textDocument/references", params);
+    out.push_str(&format!("references of Lamp:\n{}\n", places(&c, &refs)));
+    let mut params = c.at("extra.world", at_emission.0, at_emission.1);
+    params["newName"] = json!("Mug");
+    let edit = c.ok("textDocument/rename", params);
+    out.push_str(&format!("rename Cup to Mug:\n{}\n", places(&c, &edit)));
+    let mut params = c.at("extra.world", at_emission.0, at_emission.1);
+    params["newName"] = json!("Den");
+    let clash = c.request("textDocument/rename", params).unwrap_err();
+    out.push_str(&format!(
+        "rename Cup to Den: {}\n",
+        clash.message.replace(&c.root.display().to_string(), "WS")
+    ));
+    // A room: used by the world's gateway and start, both layouts and the knowledge table.
+    let (l, ch) = pos(HOUSE_EXTRA, "Hall, Den");
+    let mut params = c.at("extra.world", l, ch);
+    params["context"] = json!({"includeDeclaration": true});
+    let refs = c.ok("textDocument/references", params);
+    out.push_str(&format!("references of Hall:\n{}\n", places(&c, &refs)));
+    let mut params = c.at("extra.world", l, ch);
+    params["newName"] = json!("Lobby");
+    let edit = c.ok("textDocument/rename", params);
+    out.push_str(&format!("rename Hall to Lobby:\n{}\n", places(&c, &edit)));
+    // Completion in a layout offers the world's rooms and objects.
+    let typed = HOUSE_EXTRA.replace("Lamp at (1 m, 1 m)", "L");
+    c.open("extra.world", &typed);
+    let (l, ch) = pos(&typed, "    L\n");
+    let items = c.ok("textDocument/completion", c.at("extra.world", l, ch + 5));
+    let labels: Vec<String> = items
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|i| {
+            format!(
+                "{} ({})",
+                i["label"].as_str().unwrap(),
+                i["detail"].as_str().unwrap_or("")
+            )
+        })
+        .collect();
+    out.push_str(&format!("completion after `L`: {}\n", labels.join(", ")));
+    insta::assert_snapshot!(
+        "objects_rooms",
+        out.replace(&c.root.display().to_string(), "WS")
+    );
+    c.stop();
+}
+
+#[test]
+fn experiments_name_graphs_definition_references_rename() {
+    let ron = "Experiment(\n    name: \"x\",\n    seed: 1,\n    // graph: \"main\" in a comment is no reference\n    sources: [\"../main.fcm\", \"../other.fcm\"],\n    conditions: [\n        (name: \"a\", graph: \"main\"),\n        (name: \"b\", graph: \"other\"),\n    ],\n)\n";
+    let root = workspace(&[
+        ("lib.fcm", LIB),
+        ("main.fcm", MAIN),
+        ("other.fcm", OTHER),
+        ("experiments/x.ron", ron),
+    ]);
+    let mut c = Client::start(&root);
+    c.open("experiments/x.ron", ron);
+    let mut out = String::new();
+    let (l, ch) = pos(ron, "main\"),");
+    let def = c.ok(
+        "textDocument/definition",
+        c.at("experiments/x.ron", l, ch + 1),
+    );
+    out.push_str(&format!(
+        "definition of \"main\": {}\n",
+        places(&c, &json!([def]))
+    ));
+    let (l, ch) = pos(ron, "../other.fcm");
+    let def = c.ok(
+        "textDocument/definition",
+        c.at("experiments/x.ron", l, ch + 4),
+    );
+    out.push_str(&format!(
+        "definition of \"../other.fcm\": {}\n",
+        places(&c, &json!([def]))
+    ));
+    // References of the graph, from its definition and from the experiment.
+    let (gl, gch) = pos(MAIN, "graph main");
+    let mut params = c.at("main.fcm", gl, gch + 6);
+    params["context"] = json!({"includeDeclaration": true});
+    let refs = c.ok("textDocument/references", params);
+    out.push_str(&format!(
+        "references of graph main:\n{}\n",
+        places(&c, &refs)
+    ));
+    let (l, ch) = pos(ron, "main\"),");
+    let mut params = c.at("experiments/x.ron", l, ch);
+    params["context"] = json!({"includeDeclaration": true});
+    let from_ron = c.ok("textDocument/references", params);
+    assert_eq!(places(&c, &from_ron), places(&c, &refs));
+    let prep = c.ok(
+        "textDocument/prepareRename",
+        c.at("experiments/x.ron", l, ch),
+    );
+    out.push_str(&format!("prepare rename in the experiment: {}\n", prep));
+    let mut params = c.at("main.fcm", gl, gch + 6);
+    params["newName"] = json!("primary");
+    let edit = c.ok("textDocument/rename", params);
+    out.push_str(&format!(
+        "rename graph main to primary:\n{}\n",
+        places(&c, &edit)
+    ));
+    let (l, ch) = pos(ron, "seed");
+    let nothing = c.request(
+        "textDocument/prepareRename",
+        c.at("experiments/x.ron", l, ch),
+    );
+    out.push_str(&format!(
+        "prepare rename on a key: {}\n",
+        nothing.unwrap_err().message
+    ));
+    insta::assert_snapshot!("experiment_names", out);
+    c.stop();
+}
+
 #[test]
 fn formatting() {
     let (_, mut c) = standard();

@@ -781,42 +781,122 @@ impl<'c> State<'c> {
         let tp = p.text_document_position_params;
         if let Some(path) = self.is_experiment(&tp.text_document.uri) {
             let (text, offset) = self.ron_at(&path, tp.position)?;
-            let dir = path.parent().unwrap_or(Path::new(""));
-            let roots: Vec<PathBuf> = ide::ron::sources(&text)
-                .iter()
-                .map(|s| check::session::normalise(&dir.join(s)))
-                .collect();
-            let s = self.check(&roots);
-            let found = ide::ron::definition(&s.checked, &text, offset);
-            return Ok(found.map(|d| lsp::GotoDefinitionResponse::Scalar(self.location(&s, d))));
+            return Ok(match ide::ron::target_at(&text, offset) {
+                Some(ide::ron::Target::Source(src)) => {
+                    let dir = path.parent().unwrap_or(Path::new(""));
+                    let file = check::session::normalise(&dir.join(src));
+                    file.is_file().then(|| {
+                        lsp::GotoDefinitionResponse::Scalar(lsp::Location {
+                            uri: edge::uri_of(&file),
+                            range: lsp::Range::default(),
+                        })
+                    })
+                }
+                Some(ide::ron::Target::Item(_)) => {
+                    let s = self.experiment_session(&path, &text);
+                    ide::ron::definition(&s.checked, &text, offset)
+                        .map(|d| lsp::GotoDefinitionResponse::Scalar(self.location(&s, d)))
+                }
+                None => None,
+            });
         }
         let (_, s, id, offset) = self.locate(&tp.text_document.uri, tp.position)?;
         Ok(ide::definition(&s.checked, id, offset)
             .map(|d| lsp::GotoDefinitionResponse::Scalar(self.location(&s, d))))
     }
 
-    /// The session that holds every use of the definition of the name at `pos`: the
-    /// defining file checked with its importers (and the asking file), with the file id and
-    /// offset of the definition in it.
+    /// The session of an experiment file's `sources`.
+    fn experiment_session(&mut self, path: &Path, text: &str) -> Rc<Session> {
+        self.check(&experiment_roots(path, text))
+    }
+
+    /// The session that holds every use of the definition of the name at `pos` (in a
+    /// source, or named by an experiment file): the defining file checked with its importers
+    /// (and the asking file), with the file id and offset of the definition in it.
     fn defining_session(
         &mut self,
         uri: &Uri,
         pos: lsp::Position,
     ) -> Result<Option<(Rc<Session>, FileId, usize)>, Fail> {
-        let (path, s, id, offset) = self.locate(uri, pos)?;
-        let Some(def) = ide::definition(&s.checked, id, offset) else {
-            return Ok(None);
+        let (asking, def_path, def_start) = if let Some(path) = self.is_experiment(uri) {
+            let (text, offset) = self.ron_at(&path, pos)?;
+            let s = self.experiment_session(&path, &text);
+            let Some(def) = ide::ron::definition(&s.checked, &text, offset) else {
+                return Ok(None);
+            };
+            (None, s.path(def.file), def.start)
+        } else {
+            let (path, s, id, offset) = self.locate(uri, pos)?;
+            let Some(def) = ide::definition(&s.checked, id, offset) else {
+                return Ok(None);
+            };
+            (Some(path), s.path(def.file), def.start)
         };
-        let def_path = s.path(def.file);
         let mut roots: BTreeSet<PathBuf> = self.users(&def_path);
         roots.insert(def_path.clone());
-        roots.insert(path);
+        roots.extend(asking);
         let roots: Vec<PathBuf> = roots.into_iter().collect();
         let whole = self.check(&roots);
         let Some(def_id) = whole.file(&def_path) else {
             return Ok(None);
         };
-        Ok(Some((whole, def_id, def.start as usize)))
+        Ok(Some((whole, def_id, def_start as usize)))
+    }
+
+    /// Where the workspace's experiment files name the item defined at `offset` of `file`
+    /// (a graph, world, layout or knowledge table), for references and rename: each file
+    /// whose sources are the defining file or import it, with the byte ranges and its text.
+    fn experiment_mentions(
+        &self,
+        s: &Session,
+        file: FileId,
+        offset: usize,
+    ) -> Vec<(PathBuf, String, Vec<(usize, usize)>)> {
+        let Some((_, def)) = s.checked.uses.at(Span::new(file, offset, offset)) else {
+            return Vec::new();
+        };
+        let def_path = s.path(def.span.file);
+        let users = self.users(&def_path);
+        let mut out = Vec::new();
+        for path in self.experiment_files() {
+            let Ok(text) = self.text(&path) else {
+                continue;
+            };
+            let roots = experiment_roots(&path, &text);
+            if !roots.iter().any(|r| *r == def_path || users.contains(r)) {
+                continue;
+            }
+            let ranges: Vec<(usize, usize)> = ide::ron::mentions(&text)
+                .into_iter()
+                .filter(|m| m.name == def.name && m.kinds.contains(&def.kind))
+                .map(|m| (m.start, m.end))
+                .collect();
+            if !ranges.is_empty() {
+                out.push((path, text, ranges));
+            }
+        }
+        out
+    }
+
+    /// The experiment files of the workspace (and any open one outside it).
+    fn experiment_files(&self) -> BTreeSet<PathBuf> {
+        let mut out: BTreeSet<PathBuf> = self
+            .open
+            .keys()
+            .filter(|p| files::kind_of(p) == Some(Kind::Experiment))
+            .cloned()
+            .collect();
+        if let Some(root) = &self.root {
+            if let Ok((found, _)) = files::collect_quietly(std::slice::from_ref(root)) {
+                out.extend(
+                    found
+                        .into_iter()
+                        .filter(|p| files::kind_of(p) == Some(Kind::Experiment))
+                        .take(MAX_WORKSPACE_FILES),
+                );
+            }
+        }
+        out
     }
 
     fn references(&mut self, p: lsp::ReferenceParams) -> Result<Option<Vec<lsp::Location>>, Fail> {
@@ -826,15 +906,40 @@ impl<'c> State<'c> {
             return Ok(None);
         };
         let found = ide::references(&s.checked, id, offset, p.context.include_declaration);
-        Ok(Some(
-            found.into_iter().map(|r| self.location(&s, r)).collect(),
-        ))
+        let mut out: Vec<lsp::Location> = found.into_iter().map(|r| self.location(&s, r)).collect();
+        for (path, text, ranges) in self.experiment_mentions(&s, id, offset) {
+            let index = LineIndex::new(&text);
+            out.extend(ranges.into_iter().map(|(a, b)| lsp::Location {
+                uri: edge::uri_of(&path),
+                range: lsp::Range {
+                    start: edge::position(&text, &index, a),
+                    end: edge::position(&text, &index, b),
+                },
+            }));
+        }
+        Ok(Some(out))
     }
 
     fn prepare_rename(
         &mut self,
         p: lsp::TextDocumentPositionParams,
     ) -> Result<Option<lsp::PrepareRenameResponse>, Fail> {
+        if let Some(path) = self.is_experiment(&p.text_document.uri) {
+            let (text, offset) = self.ron_at(&path, p.position)?;
+            let s = self.experiment_session(&path, &text);
+            return match ide::ron::target_at(&text, offset) {
+                Some(ide::ron::Target::Item(m))
+                    if ide::ron::definition(&s.checked, &text, offset).is_some() =>
+                {
+                    let index = LineIndex::new(&text);
+                    Ok(Some(lsp::PrepareRenameResponse::Range(lsp::Range {
+                        start: edge::position(&text, &index, m.start),
+                        end: edge::position(&text, &index, m.end),
+                    })))
+                }
+                _ => Err((ErrorCode::RequestFailed, RON_NOTHING_TO_RENAME.to_string())),
+            };
+        }
         let (_, s, id, offset) = self.locate(&p.text_document.uri, p.position)?;
         match ide::prepare_rename(&s.checked, id, offset) {
             Ok(span) => Ok(Some(lsp::PrepareRenameResponse::Range(edge::range(
@@ -849,6 +954,9 @@ impl<'c> State<'c> {
         let tp = p.text_document_position;
         let Some((s, id, offset)) = self.defining_session(&tp.text_document.uri, tp.position)?
         else {
+            if self.is_experiment(&tp.text_document.uri).is_some() {
+                return Err((ErrorCode::RequestFailed, RON_NOTHING_TO_RENAME.to_string()));
+            }
             let (_, s, id, offset) = self.locate(&tp.text_document.uri, tp.position)?;
             let e = ide::prepare_rename(&s.checked, id, offset)
                 .err()
@@ -857,7 +965,23 @@ impl<'c> State<'c> {
         };
         let edits = ide::rename(&s.checked, id, offset, &p.new_name)
             .map_err(|e| (ErrorCode::RequestFailed, e))?;
-        Ok(Some(workspace_edit(&s, edits)))
+        let mut edit = workspace_edit(&s, edits);
+        // The experiments that name a renamed graph, world, layout or knowledge table.
+        let changes = edit.changes.get_or_insert_with(HashMap::new);
+        for (path, text, ranges) in self.experiment_mentions(&s, id, offset) {
+            let index = LineIndex::new(&text);
+            changes
+                .entry(edge::uri_of(&path))
+                .or_default()
+                .extend(ranges.into_iter().map(|(a, b)| lsp::TextEdit {
+                    range: lsp::Range {
+                        start: edge::position(&text, &index, a),
+                        end: edge::position(&text, &index, b),
+                    },
+                    new_text: p.new_name.clone(),
+                }));
+        }
+        Ok(Some(edit))
     }
 
     fn formatting(
@@ -913,6 +1037,7 @@ impl<'c> State<'c> {
                 D::Instance => lsp::SymbolKind::OBJECT,
                 D::Behaviour => lsp::SymbolKind::FUNCTION,
                 D::Room => lsp::SymbolKind::ENUM_MEMBER,
+                D::Object => lsp::SymbolKind::OBJECT,
                 D::Local => lsp::SymbolKind::VARIABLE,
             };
             let children: Vec<lsp::DocumentSymbol> = sym
@@ -1074,6 +1199,17 @@ impl<'c> State<'c> {
 // NOTE: lsp-types keys `WorkspaceEdit::changes` by `Uri`, which clippy takes for a mutable
 // key; it is never mutated here.
 #[allow(clippy::mutable_key_type)]
+const RON_NOTHING_TO_RENAME: &str = "nothing to rename here: in an experiment file, put the cursor on the name of a graph, world, layout or knowledge table of its sources";
+
+/// The source files an experiment file names in its `sources`, as paths.
+fn experiment_roots(path: &Path, text: &str) -> Vec<PathBuf> {
+    let dir = path.parent().unwrap_or(Path::new(""));
+    ide::ron::sources(text)
+        .iter()
+        .map(|s| check::session::normalise(&dir.join(s)))
+        .collect()
+}
+
 fn workspace_edit(s: &Session, edits: Vec<(Span, String)>) -> lsp::WorkspaceEdit {
     let mut changes: HashMap<Uri, Vec<lsp::TextEdit>> = HashMap::new();
     for (span, text) in edits {

@@ -770,7 +770,7 @@ pub fn world_facts(cx: &Ctx<'_>, from: FileId, name: &ast::Ident) -> Option<(Wor
                 continue;
             }
             for n in layout_objects(l) {
-                if !objects.iter().any(|o| *o == n.name) {
+                if !objects.contains(&n.name) {
                     objects.push(n.name.clone());
                 }
             }

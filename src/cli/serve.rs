@@ -6,7 +6,7 @@
 
 use std::path::{Path, PathBuf};
 
-use clap::{Args, Parser};
+use clap::Args;
 
 use crate::cli::base::{CmdResult, Failure, OK};
 use crate::cli::files;
@@ -25,13 +25,6 @@ pub struct ServeArgs {
     /// run's experiment NAME), needed to re-run its trials.
     #[arg(long)]
     experiment: Option<PathBuf>,
-}
-
-/// `sim`'s arguments parsed from a list, for a replay.
-#[derive(Debug, Parser)]
-struct Replay {
-    #[command(flatten)]
-    sim: SimArgs,
 }
 
 /// `%XX` and `+` decoded (a `%` not followed by two hex digits is kept).
@@ -103,21 +96,10 @@ impl ServeArgs {
 
     /// The viewer page of one trial of the run, re-run now.
     fn replay(&self, condition: &str, trial: &str) -> Result<String, Failure> {
-        let mut args: Vec<String> = vec![
-            "sim".into(),
-            "--from".into(),
-            self.dir.to_string_lossy().into_owned(),
-            "--condition".into(),
-            condition.into(),
-            "--trial".into(),
-            trial.into(),
-        ];
-        if let Some(e) = &self.experiment {
-            args.extend(["--experiment".into(), e.to_string_lossy().into_owned()]);
-        }
-        let mut sim = Replay::try_parse_from(&args)
-            .map_err(|e| Failure::usage(e.to_string()))?
-            .sim;
+        let trial: u32 = trial.parse().map_err(|_| {
+            Failure::usage(format!("trial `{trial}` is not a trial number (0, 1, ...)"))
+        })?;
+        let mut sim = SimArgs::replay_of(&self.dir, condition, trial, self.experiment.as_deref())?;
         sim.page_only = true;
         let mut out = RunOutput::default();
         sim.run_once(None, &mut out)?;

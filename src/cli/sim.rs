@@ -106,6 +106,16 @@ pub struct SimArgs {
     /// Make the viewer page in memory only (`fcmsim serve`'s replays).
     #[arg(skip)]
     pub(super) page_only: bool,
+    /// Print no results table (`fcmsim render --from`).
+    #[arg(skip)]
+    pub(super) quiet: bool,
+}
+
+/// `sim`'s arguments parsed from a list, for a replay.
+#[derive(Debug, clap::Parser)]
+struct Replay {
+    #[command(flatten)]
+    sim: SimArgs,
 }
 
 /// The condition a `sim` or `render` command describes.
@@ -204,6 +214,8 @@ pub(super) struct RunOutput {
     pub page: Option<String>,
     /// In: the previous run's frames, drawn beside this run's on the page. Out: this run's.
     pub frames: Option<crate::report::viewer::Frames>,
+    /// Out: what ran, as the page describes it.
+    pub meta: Option<TraceMeta>,
 }
 
 fn knowledge_label(k: &KnowledgeChoice) -> Option<String> {
@@ -247,6 +259,32 @@ fn fitting_tables(checked: &Checked, world: &crate::check::WorldModel) -> Vec<St
 }
 
 impl SimArgs {
+    /// The arguments of `fcmsim sim --from DIR --condition C --trial K [--experiment E]`,
+    /// which re-run one trial of a run folder from its seed.
+    pub(super) fn replay_of(
+        dir: &Path,
+        condition: &str,
+        trial: u32,
+        experiment: Option<&Path>,
+    ) -> Result<SimArgs, Failure> {
+        let mut args: Vec<String> = vec![
+            "sim".into(),
+            "--from".into(),
+            dir.to_string_lossy().into_owned(),
+            "--condition".into(),
+            condition.into(),
+            "--trial".into(),
+            trial.to_string(),
+        ];
+        if let Some(e) = experiment {
+            args.extend(["--experiment".into(), e.to_string_lossy().into_owned()]);
+        }
+        use clap::Parser;
+        Ok(Replay::try_parse_from(&args)
+            .map_err(|e| Failure::usage(e.to_string()))?
+            .sim)
+    }
+
     /// The source files named on the command line (none with `--from`).
     pub(super) fn roots(&self) -> Vec<PathBuf> {
         [&self.graph, &self.world]
@@ -353,6 +391,7 @@ impl SimArgs {
                 }
                 out.page = Some(page);
                 out.frames = Some(frames);
+                out.meta = Some(page_meta);
             }
             let mut r = prepared.result(trial, seed, &outcome);
             if prepared.plan.landmarks().next().is_some() {
@@ -591,6 +630,9 @@ impl SimArgs {
     }
 
     fn print(&self, setup: &Setup, result: &crate::experiment::results::TrialResult) {
+        if self.quiet {
+            return;
+        }
         let (graph, world, seed) = (&setup.graph, &setup.world, setup.seed);
         match self.format {
             Format::Json => {
@@ -743,8 +785,8 @@ impl TraceSink for Sink<'_> {
 
 #[derive(Debug, Args)]
 pub struct RenderArgs {
-    /// The .world file (not with --trace: a trace records its world).
-    #[arg(required_unless_present = "trace", conflicts_with = "trace")]
+    /// The .world file (not with --trace or --from: a trace or run records its world).
+    #[arg(required_unless_present_any = ["trace", "from"], conflicts_with_all = ["trace", "from"])]
     world: Option<PathBuf>,
     /// The world to draw, when the file has several.
     #[arg(long = "world")]
@@ -759,17 +801,31 @@ pub struct RenderArgs {
     #[arg(long, default_value_t = 1)]
     robots: u32,
     /// A trace from `fcmsim sim --trace`: draws its world and each robot's path.
-    #[arg(long, conflicts_with_all = ["world_name", "layout", "seed", "robots", "html"])]
+    #[arg(long, conflicts_with_all = ["world_name", "layout", "seed", "robots", "html", "from"])]
     trace: Option<PathBuf>,
+    /// A trial of an experiment's run folder (with --condition, --trial and --gif), re-run
+    /// from its seed as `fcmsim sim --from` does, and checked against its trials.csv row.
+    #[arg(long, value_name = "RUN_DIR", requires_all = ["condition", "trial", "gif"], conflicts_with_all = ["world_name", "layout", "seed", "robots", "html"])]
+    from: Option<PathBuf>,
+    /// The condition of the trial (with --from).
+    #[arg(long, requires = "from")]
+    condition: Option<String>,
+    /// The trial, 0-based as in trials.csv (with --from).
+    #[arg(long, requires = "from")]
+    trial: Option<u32>,
+    /// The experiment file the run was made from (with --from; default:
+    /// experiments/NAME.ron for the run's experiment NAME).
+    #[arg(long, requires = "from")]
+    experiment: Option<PathBuf>,
     /// The SVG file to write.
     #[arg(short, long, required_unless_present_any = ["html", "gif"])]
     output: Option<PathBuf>,
     /// Also (or instead) write the world as a viewer page.
     #[arg(long, value_name = "FILE")]
     html: Option<PathBuf>,
-    /// With --trace: write the trial as an animated GIF, drawn as the viewer page draws it
-    /// (headless: no display or browser needed).
-    #[arg(long, value_name = "FILE", requires = "trace")]
+    /// With --trace or --from: write the trial as an animated GIF, drawn as the viewer page
+    /// draws it (headless: no display or browser needed).
+    #[arg(long, value_name = "FILE")]
     gif: Option<PathBuf>,
     /// GIF: first second of the trial to show (default: its start).
     #[arg(long, requires = "gif")]
@@ -792,12 +848,23 @@ pub struct RenderArgs {
     /// GIF: no trails.
     #[arg(long, requires = "gif")]
     no_trails: bool,
+    /// GIF: no text (room names, time, legend); robot numbers are --no-numbers.
+    #[arg(long, requires = "gif")]
+    no_labels: bool,
 }
 
 impl RenderArgs {
     pub fn run(self) -> CmdResult {
         if let (Some(trace), Some(out)) = (&self.trace, &self.gif) {
             return self.gif(trace, out);
+        }
+        if let (Some(dir), Some(out)) = (&self.from, &self.gif) {
+            return self.gif_from(dir, out);
+        }
+        if self.gif.is_some() {
+            return Err(Failure::usage(
+                "--gif draws a trial: give --trace FILE, or --from RUN_DIR --condition C --trial K",
+            ));
         }
         let (scene, paths, meta) = match (&self.trace, &self.world) {
             (Some(trace), _) => {
@@ -827,16 +894,95 @@ impl RenderArgs {
         Ok(OK)
     }
 
-    /// `--gif`: the trace's frames as an animation (and the SVG too when asked).
-    fn gif(&self, trace: &Path, out: &Path) -> CmdResult {
+    /// The GIF options, or why they are wrong.
+    fn gif_options(&self) -> Result<crate::report::animation::GifOptions, Failure> {
         if !(self.speed.is_finite() && self.speed > 0.0) || self.fps == 0 {
             return Err(Failure::usage("--speed and --fps must be positive"));
+        }
+        for (flag, v) in [("--start", self.start), ("--end", self.end)] {
+            if v.is_some_and(|v| !(v.is_finite() && v >= 0.0)) {
+                return Err(Failure::usage(format!(
+                    "{flag} must be a time in seconds, 0 or more"
+                )));
+            }
         }
         if let (Some(a), Some(b)) = (self.start, self.end) {
             if b < a {
                 return Err(Failure::usage(format!("--end {b} is before --start {a}")));
             }
         }
+        Ok(crate::report::animation::GifOptions {
+            width: self.width,
+            start: self.start,
+            end: self.end,
+            speed: self.speed,
+            fps: self.fps,
+            numbers: !self.no_numbers,
+            trails: !self.no_trails,
+            labels: !self.no_labels,
+        })
+    }
+
+    /// Encodes and writes the GIF of `frames` (and the SVG of its paths when asked).
+    fn write_gif(
+        &self,
+        meta: &TraceMeta,
+        frames: &crate::report::viewer::Frames,
+        paths: &[crate::report::render::Path],
+        out: &Path,
+        opts: &crate::report::animation::GifOptions,
+    ) -> CmdResult {
+        let bytes = crate::report::animation::gif(meta, frames, opts)
+            .map_err(|e| Failure::usage(format!("--gif: {e}")))?;
+        std::fs::write(out, &bytes)
+            .map_err(|e| Failure::usage(format!("cannot write {}: {e}", files::display(out))))?;
+        eprintln!(
+            "wrote {} ({} KiB, {} frames)",
+            files::display(out),
+            bytes.len() / 1024,
+            crate::report::animation::schedule(meta, frames.ticks(), opts).len()
+        );
+        if let Some(svg) = &self.output {
+            files::write(svg, &crate::report::render::world_svg(&meta.scene, paths))?;
+            eprintln!("wrote {}", files::display(svg));
+        }
+        Ok(OK)
+    }
+
+    /// `--from DIR --condition C --trial K --gif F`: the trial re-run from its seed (as
+    /// `fcmsim sim --from` does, and checked against the run's trials.csv), as an animation.
+    fn gif_from(&self, dir: &Path, out: &Path) -> CmdResult {
+        let opts = self.gif_options()?;
+        let (Some(condition), Some(trial)) = (&self.condition, self.trial) else {
+            return Err(Failure::usage("--from needs --condition and --trial"));
+        };
+        if !dir.join("run.json").is_file() {
+            return Err(Failure::usage(format!(
+                "{} is not a run folder: it has no run.json (`fcmsim run EXPERIMENT` writes one)",
+                files::display(dir)
+            )));
+        }
+        let mut sim = SimArgs::replay_of(dir, condition, trial, self.experiment.as_deref())?;
+        sim.page_only = true;
+        sim.quiet = true;
+        let mut run = RunOutput::default();
+        let code = sim.run_once(None, &mut run)?;
+        if code != OK {
+            return Ok(code);
+        }
+        let (Some(meta), Some(frames)) = (run.meta, run.frames) else {
+            return Err(Failure::failed("the trial recorded nothing"));
+        };
+        let n = frames.robots();
+        let paths: Vec<crate::report::render::Path> = (0..n)
+            .map(|r| frames.rows().chunks(n).map(|f| (f[r].x, f[r].y)).collect())
+            .collect();
+        self.write_gif(&meta, &frames, &paths, out, &opts)
+    }
+
+    /// `--gif`: the trace's frames as an animation (and the SVG too when asked).
+    fn gif(&self, trace: &Path, out: &Path) -> CmdResult {
+        let opts = self.gif_options()?;
         let meta = crate::cli::replay::read_meta(trace)?;
         let mut frames = crate::report::viewer::Frames::new(&meta);
         let mut paths: Vec<crate::report::render::Path> = Vec::new();
@@ -848,30 +994,7 @@ impl RenderArgs {
             }
         })?;
         frames.finish();
-        let opts = crate::report::animation::GifOptions {
-            width: self.width,
-            start: self.start,
-            end: self.end,
-            speed: self.speed,
-            fps: self.fps,
-            numbers: !self.no_numbers,
-            trails: !self.no_trails,
-        };
-        let bytes = crate::report::animation::gif(&meta, &frames, &opts)
-            .map_err(|e| Failure::usage(format!("--gif: {e}")))?;
-        std::fs::write(out, &bytes)
-            .map_err(|e| Failure::usage(format!("cannot write {}: {e}", files::display(out))))?;
-        eprintln!(
-            "wrote {} ({} KiB, {} frames)",
-            files::display(out),
-            bytes.len() / 1024,
-            crate::report::animation::schedule(&meta, frames.ticks(), &opts).len()
-        );
-        if let Some(svg) = &self.output {
-            files::write(svg, &crate::report::render::world_svg(&meta.scene, &paths))?;
-            eprintln!("wrote {}", files::display(svg));
-        }
-        Ok(OK)
+        self.write_gif(&meta, &frames, &paths, out, &opts)
     }
 
     /// The placed world of `path` (as `fcmsim sim` places it with the same seed), with a

@@ -1,8 +1,10 @@
 //! Animated GIFs of a recorded trial, drawn headless (no display, no browser) with the
 //! viewer page's drawing: the arena, floor paint (gateways as openings), walls, cylinders,
 //! the target, 30 s trails, robots coloured by behaviour with heading, found ring,
-//! knowledge mark and number, and a progress bar for the time. Room names and the legend,
-//! which need a font, are left out. No IO: the caller writes the bytes.
+//! knowledge mark and number, room names and the target's label, and under the arena the
+//! time and a legend (behaviour colours, objects, marks), then a progress bar. Text is the
+//! public-domain 8x8 bitmap font of `font8x8` (ASCII), drawn on a white halo as the page
+//! strokes its labels. No IO: the caller writes the bytes.
 //!
 //! Drawing is tiny-skia (anti-aliased); each frame is mapped to one fixed palette built from
 //! the trial's colours (and blends of them with white, black and grey), each distinct pixel
@@ -58,6 +60,8 @@ pub struct GifOptions {
     pub numbers: bool,
     /// Draw trails.
     pub trails: bool,
+    /// Draw the text: room names, the target's label, the time and the legend.
+    pub labels: bool,
 }
 
 impl Default for GifOptions {
@@ -70,6 +74,7 @@ impl Default for GifOptions {
             fps: 10,
             numbers: true,
             trails: true,
+            labels: true,
         }
     }
 }
@@ -94,19 +99,89 @@ fn paint_of(c: [u8; 3]) -> Paint<'static> {
     p
 }
 
-/// A 3x5 pixel font of the digits, one row of three bits per line, top first.
-const DIGITS: [[u8; 5]; 10] = [
-    [7, 5, 5, 5, 7],
-    [2, 6, 2, 2, 7],
-    [7, 1, 7, 4, 7],
-    [7, 1, 7, 1, 7],
-    [5, 5, 7, 1, 1],
-    [7, 4, 7, 1, 7],
-    [7, 4, 7, 5, 7],
-    [7, 1, 1, 1, 1],
-    [7, 5, 7, 5, 7],
-    [7, 5, 7, 1, 7],
-];
+/// Width and height of a glyph of the font, px (before scaling).
+const GLYPH: f32 = 8.0;
+const ROOM_LABEL: [u8; 3] = [0x66, 0x66, 0x66];
+
+/// Width of `text` at `k` px per font pixel.
+fn text_width(text: &str, k: f32) -> f32 {
+    text.chars().count() as f32 * GLYPH * k
+}
+
+/// Px per font pixel for an image `width` px wide: 8 px letters, 16 px from 960 px.
+fn text_scale(width: u32) -> f32 {
+    if width >= 960 { 2.0 } else { 1.0 }
+}
+
+/// A swatch of the legend.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Swatch {
+    /// A filled disk.
+    Disk([u8; 3]),
+    /// The target: its colour with a black ring.
+    Target([u8; 3]),
+    /// A gateway: a pale square with a dashed outline.
+    Gateway,
+    /// Found the target: a yellow ring.
+    Found,
+    /// Holds knowledge: a white dot with a black rim.
+    Knows,
+}
+
+/// The legend under the arena, as the page's side panel lists it: behaviours (and none),
+/// the objects placed, the target, gateways, and the robots' marks.
+fn legend(meta: &TraceMeta) -> Vec<(Swatch, String)> {
+    let scene = &meta.scene;
+    let mut out: Vec<(Swatch, String)> = meta
+        .behaviours
+        .iter()
+        .enumerate()
+        .map(|(i, b)| (Swatch::Disk(behaviour_colour(i as u16)), b.clone()))
+        .collect();
+    out.push((Swatch::Disk(NO_BEHAVIOUR), "none".into()));
+    for (i, b) in scene.blobs.iter().enumerate() {
+        if scene.cylinders.iter().any(|c| c.blob as usize == i) {
+            let name = if b.landmark {
+                format!("{} (landmark)", b.name)
+            } else {
+                b.name.clone()
+            };
+            out.push((Swatch::Disk(b.rgb), name));
+        }
+    }
+    if scene.target.is_some() {
+        let rgb = scene
+            .paint
+            .iter()
+            .find(|p| p.kind == "target")
+            .map_or(TARGET, |p| p.rgb);
+        out.push((Swatch::Target(rgb), "target".into()));
+    }
+    if scene.paint.iter().any(|p| p.kind == "gateway") {
+        out.push((Swatch::Gateway, "gateway (opening)".into()));
+    }
+    out.push((Swatch::Found, "found the target".into()));
+    out.push((Swatch::Knows, "holds knowledge".into()));
+    out
+}
+
+/// Where each legend entry goes in rows of `width` px from `x0`: (x, row) per entry, and
+/// the number of rows. An entry is a swatch, a gap and its name.
+fn flow(items: &[(Swatch, String)], x0: f32, width: f32, k: f32) -> (Vec<(f32, usize)>, usize) {
+    let (sw, gap) = (GLYPH * k + 4.0, 2.0 * GLYPH * k);
+    let mut at = Vec::with_capacity(items.len());
+    let (mut x, mut row) = (x0, 0);
+    for (_, name) in items {
+        let w = sw + text_width(name, k);
+        if x > x0 && x + w > x0 + width {
+            x = x0;
+            row += 1;
+        }
+        at.push((x, row));
+        x += w + gap;
+    }
+    (at, row + 1)
+}
 
 struct Canvas {
     pix: Pixmap,
@@ -190,33 +265,77 @@ impl Canvas {
         self.pix
             .stroke_path(&path, &paint_of(c), &stroke, Transform::identity(), None);
     }
-    /// Digits of `n` at (x, y) (top left, rounded to whole pixels), `k` whole px per font
-    /// pixel, black on a white halo.
-    fn number(&mut self, n: usize, x: f32, y: f32, k: f32) {
+    /// `text` with its top left at (x, y) (rounded to whole pixels), `k` whole px per font
+    /// pixel, in `colour` on a white halo (none when `halo` is false). Characters outside
+    /// ASCII are drawn as `?`.
+    fn text(&mut self, text: &str, x: f32, y: f32, k: f32, colour: [u8; 3], halo: bool) {
         let (x, y, k) = (x.round(), y.round(), k.round().max(1.0));
-        let text = n.to_string();
-        for (halo, colour) in [(true, [255, 255, 255]), (false, [0, 0, 0])] {
-            for (i, ch) in text.bytes().enumerate() {
-                let glyph = DIGITS[(ch - b'0') as usize];
+        let passes: &[(bool, [u8; 3])] = if halo {
+            &[(true, [255, 255, 255]), (false, colour)]
+        } else {
+            &[(false, colour)]
+        };
+        for &(halo, colour) in passes {
+            let mut p = paint_of(colour);
+            p.anti_alias = false;
+            let grow = if halo { k.max(1.0) } else { 0.0 };
+            for (i, ch) in text.chars().enumerate() {
+                let code = if ch.is_ascii() {
+                    ch as usize
+                } else {
+                    b'?' as usize
+                };
+                let glyph = font8x8::legacy::BASIC_LEGACY[code];
                 for (row, bits) in glyph.iter().enumerate() {
-                    for col in 0..3 {
-                        if bits >> (2 - col) & 1 == 1 {
-                            let px = x + (i as f32 * 4.0 + col as f32) * k;
+                    for col in 0..8 {
+                        if bits >> col & 1 == 1 {
+                            let px = x + (i as f32 * GLYPH + col as f32) * k;
                             let py = y + row as f32 * k;
-                            let grow = if halo { (k / 2.0).ceil() } else { 0.0 };
                             if let Some(r) = Rect::from_xywh(
                                 px - grow,
                                 py - grow,
                                 k + 2.0 * grow,
                                 k + 2.0 * grow,
                             ) {
-                                let mut p = paint_of(colour);
-                                p.anti_alias = false;
                                 self.pix.fill_rect(r, &p, Transform::identity(), None);
                             }
                         }
                     }
                 }
+            }
+        }
+    }
+
+    /// One legend swatch, `size` px, with its top left at (x, y).
+    fn swatch(&mut self, sw: Swatch, x: f32, y: f32, size: f32) {
+        let (cx, cy, r) = (x + size / 2.0, y + size / 2.0, size / 2.0 - 1.0);
+        match sw {
+            Swatch::Disk(c) => self.disk_px(cx, cy, r, Some(c), Some(([0, 0, 0], 1.0))),
+            Swatch::Target(c) => self.disk_px(cx, cy, r - 1.0, Some(c), Some(([0, 0, 0], 2.0))),
+            Swatch::Gateway => {
+                let mut p = paint_of([0xee, 0xee, 0xee]);
+                p.anti_alias = false;
+                if let Some(rect) = Rect::from_xywh(x, y, size, size) {
+                    self.pix.fill_rect(rect, &p, Transform::identity(), None);
+                }
+                let (x1, y1) = (x + size, y + size);
+                self.line(
+                    &[(x, y), (x1, y), (x1, y1), (x, y1), (x, y)],
+                    [0x55, 0x55, 0x55],
+                    1.5,
+                    Some([3.0, 2.0]),
+                );
+            }
+            Swatch::Found => self.disk_px(cx, cy, r - 1.0, None, Some((FOUND, 2.5))),
+            Swatch::Knows => {
+                self.disk_px(cx, cy, r, Some(NO_BEHAVIOUR), Some(([0, 0, 0], 1.0)));
+                self.disk_px(
+                    cx,
+                    cy,
+                    (r * 0.45).max(2.0),
+                    Some([255, 255, 255]),
+                    Some(([0, 0, 0], 1.0)),
+                );
             }
         }
     }
@@ -241,6 +360,8 @@ fn palette(meta: &TraceMeta) -> Vec<[u8; 3]> {
     }
     for c in [
         [0xf4, 0xf4, 0xf4],
+        [0xee, 0xee, 0xee],
+        ROOM_LABEL,
         [0x44, 0x44, 0x44],
         [0x22, 0x22, 0x22],
         [0x55, 0x55, 0x55],
@@ -309,7 +430,24 @@ pub fn gif(meta: &TraceMeta, frames: &Frames, opts: &GifOptions) -> Result<Vec<u
     let margin = 12.0f32;
     let width = opts.width.clamp(64, 4096);
     let s = (width as f32 - 2.0 * margin) / scene.width.max(1e-3);
-    let height = ((scene.height * s + 2.0 * margin).round() as u32 + 6).clamp(16, 8192);
+    let arena_h = (scene.height * s + 2.0 * margin).round();
+    // Under the arena: a line for the time, then the legend's rows.
+    let k = text_scale(width);
+    let line = GLYPH * k + 6.0;
+    let items = if opts.labels {
+        legend(meta)
+    } else {
+        Vec::new()
+    };
+    let (places, rows) = flow(&items, margin, width as f32 - 2.0 * margin, k);
+    let footer = if opts.labels {
+        line * (1 + rows) as f32 + 4.0
+    } else {
+        0.0
+    };
+    let height = ((arena_h + footer) as u32 + 6).clamp(16, 8192);
+    let tps = meta.ticks_per_second.max(1) as f64;
+    let end_s = ticks.last().map_or(0.0, |&t| t as f64 / tps);
     let pal = palette(meta);
     let flat: Vec<u8> = pal.iter().flatten().copied().collect();
     let mut out = Vec::new();
@@ -329,6 +467,42 @@ pub fn gif(meta: &TraceMeta, frames: &Frames, opts: &GifOptions) -> Result<Vec<u
                 height_m: scene.height,
             };
             draw(&mut c, meta, frames, f, opts);
+            if opts.labels {
+                let y0 = arena_h;
+                let now = ticks[f] as f64 / tps;
+                c.text(
+                    &format!("t = {now:.1} s of {end_s:.1} s"),
+                    margin,
+                    y0,
+                    k,
+                    [0, 0, 0],
+                    false,
+                );
+                let title = format!("{} in {}, seed {}", meta.graph, meta.world, meta.seed);
+                let tw = text_width(&title, k);
+                if tw + text_width("t = 00000.0 s of 00000.0 s", k) + 3.0 * margin < width as f32 {
+                    c.text(
+                        &title,
+                        width as f32 - margin - tw,
+                        y0,
+                        k,
+                        [0x55, 0x55, 0x55],
+                        false,
+                    );
+                }
+                for ((sw, name), &(x, row)) in items.iter().zip(&places) {
+                    let y = y0 + line * (1 + row) as f32;
+                    c.swatch(*sw, x, y, GLYPH * k + 2.0);
+                    c.text(
+                        name,
+                        x + GLYPH * k + 6.0,
+                        y + 1.0,
+                        k,
+                        [0x22, 0x22, 0x22],
+                        false,
+                    );
+                }
+            }
             // Progress along the bottom.
             let done = (i + 1) as f32 / shown.len() as f32;
             let bar = (width as f32 * done).round().max(1.0);
@@ -392,6 +566,16 @@ fn draw(c: &mut Canvas, meta: &TraceMeta, frames: &Frames, f: usize, opts: &GifO
     }
     for w in &scene.walls {
         c.rect(*w, [0x44, 0x44, 0x44]);
+    }
+    if opts.labels {
+        // The page's room names: centred at the top of each room, 6 px down.
+        let k = if c.s * 0.3 >= 16.0 { 2.0 } else { 1.0 };
+        for room in &scene.rooms {
+            let r = room.rect;
+            let x = c.x((r[0] + r[2]) / 2.0) - text_width(&room.name, k) / 2.0;
+            let y = c.y(r[3]) + 6.0;
+            c.text(&room.name, x, y, k, ROOM_LABEL, false);
+        }
     }
     for cyl in &scene.cylinders {
         let rgb = scene
@@ -466,7 +650,14 @@ fn draw(c: &mut Canvas, meta: &TraceMeta, frames: &Frames, f: usize, opts: &GifO
             );
         }
         if opts.numbers {
-            c.number(r, x + rpx + 2.0, y - rpx - 8.0, 2.0);
+            c.text(
+                &r.to_string(),
+                x + rpx + 1.0,
+                y - rpx - 8.0,
+                1.0,
+                [0, 0, 0],
+                true,
+            );
         }
     }
     if let Some(t) = scene.target {
@@ -478,6 +669,17 @@ fn draw(c: &mut Canvas, meta: &TraceMeta, frames: &Frames, f: usize, opts: &GifO
         let (x, y) = (c.x(t[0]), c.y(t[1]));
         c.disk_px(x, y, t[2] * c.s, Some(rgb), None);
         c.disk_px(x, y, (t[2] * c.s).max(6.0), None, Some(([0, 0, 0], 2.5)));
+        if opts.labels {
+            let below = y + (t[2] * c.s).max(6.0) + 3.0;
+            c.text(
+                "target",
+                x - text_width("target", 1.0) / 2.0,
+                below,
+                1.0,
+                [0, 0, 0],
+                true,
+            );
+        }
     }
 }
 
@@ -492,6 +694,19 @@ mod tests {
             mix([255; 3], [0; 3], 0.68)
         );
         assert_eq!(nearest(&[[0, 0, 0], [250, 250, 250]], [240, 240, 240]), 1);
-        assert!(DIGITS.iter().flatten().all(|&b| b < 8));
+    }
+
+    #[test]
+    fn the_legend_flows_into_rows_that_fit() {
+        let items: Vec<(Swatch, String)> = (0..6)
+            .map(|i| (Swatch::Disk([0; 3]), format!("behaviour{i}")))
+            .collect();
+        // Each entry: a 12 px swatch and 10 letters of 8 px, 16 px apart.
+        let (at, rows) = flow(&items, 10.0, 300.0, 1.0);
+        assert_eq!(rows, 3);
+        assert_eq!(at[0], (10.0, 0));
+        assert_eq!(at[1], (10.0 + 92.0 + 16.0, 0));
+        assert_eq!(at[2], (10.0, 1));
+        assert!(at.iter().all(|&(x, _)| x + 92.0 <= 310.0));
     }
 }

@@ -344,3 +344,188 @@ fn the_trace_decodes_messages_and_knowledge() {
         "{first:?}"
     );
 }
+
+/// The frames of a GIF as RGBA images: (width, height, pixels per frame).
+fn gif_frames(path: &std::path::Path) -> (u32, u32, Vec<Vec<u8>>) {
+    let mut opts = gif::DecodeOptions::new();
+    opts.set_color_output(gif::ColorOutput::RGBA);
+    let mut d = opts.read_info(std::fs::File::open(path).unwrap()).unwrap();
+    let (w, h) = (d.width() as u32, d.height() as u32);
+    let mut frames = Vec::new();
+    while let Some(f) = d.read_next_frame().unwrap() {
+        assert_eq!((f.width as u32, f.height as u32), (w, h), "whole frames");
+        frames.push(f.buffer.to_vec());
+    }
+    (w, h, frames)
+}
+
+#[test]
+fn render_a_gif_of_a_run_folders_trial_with_its_labels() {
+    let dir = scratch("render-from");
+    let run_dir = dir.join("run").display().to_string();
+    let out = run(&[
+        "run", FIXTURE, "--trials", "1", "--jobs", "2", "-q", "--out", &run_dir,
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out));
+    let gif = |name: &str, extra: &[&str]| {
+        let path = dir.join(name);
+        let p = path.display().to_string();
+        let mut args = vec![
+            "render",
+            "--from",
+            &run_dir,
+            "--condition",
+            "swarm",
+            "--trial",
+            "0",
+            "--experiment",
+            FIXTURE,
+            "--gif",
+            &p,
+            "--start",
+            "5",
+            "--end",
+            "25",
+            "--width",
+            "320",
+        ];
+        args.extend_from_slice(extra);
+        (run(&args), path)
+    };
+    let (out, labelled) = gif("swarm.gif", &[]);
+    let t = text(&out);
+    assert_eq!(out.status.code(), Some(0), "{t}");
+    // Re-run from its seed and checked against the run's row, quietly (no results table).
+    assert!(t.contains("same results as trial 0 of `swarm`"), "{t}");
+    assert!(out.stdout.is_empty(), "{t}");
+    // 5 s to 25 s at 10 trial seconds a second, 10 frames a second.
+    assert!(t.contains("21 frames"), "{t}");
+    let (w, h, frames) = gif_frames(&labelled);
+    assert_eq!((w, frames.len()), (320, 21));
+    // Without text the image ends under the arena: the labels are the difference.
+    let (out, bare) = gif("bare.gif", &["--no-labels"]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out));
+    let (bw, bh, bare_frames) = gif_frames(&bare);
+    assert_eq!((bw, bare_frames.len()), (320, 21));
+    assert!(
+        h > bh + 30,
+        "a time line and a legend under the arena: {h} vs {bh}"
+    );
+    let dark = |px: &[u8], y0: u32, y1: u32, x0: u32, x1: u32| {
+        (y0..y1)
+            .flat_map(|y| (x0..x1).map(move |x| ((y * w + x) * 4) as usize))
+            .filter(|&i| px[i] < 60 && px[i + 1] < 60 && px[i + 2] < 60)
+            .count()
+    };
+    // The time line changes from the first frame to the last; the legend does not.
+    let time_row = bh - 6;
+    let (first, last) = (&frames[0], &frames[20]);
+    assert!(
+        dark(first, time_row, time_row + 9, 12, 200) > 20,
+        "the time is written"
+    );
+    let strip = |px: &[u8]| -> Vec<u8> {
+        px[(time_row * w * 4) as usize..((time_row + 9) * w * 4) as usize].to_vec()
+    };
+    assert!(strip(first) != strip(last), "the time moves");
+    // (The progress bar, the last 4 rows, moves too.)
+    let legend =
+        |px: &[u8]| px[((time_row + 14) * w * 4) as usize..((h - 4) * w * 4) as usize].to_vec();
+    assert!(legend(first) == legend(last), "the legend stays");
+    assert!(
+        dark(first, time_row + 14, h - 6, 12, w - 12) > 100,
+        "the legend is written"
+    );
+    // Room names: four_rooms's R2 is centred at the top of the top-right room (no robot
+    // there yet: they start in R1).
+    let grey = |px: &[u8], y0: u32, y1: u32, x0: u32, x1: u32| {
+        (y0..y1)
+            .flat_map(|y| (x0..x1).map(move |x| ((y * w + x) * 4) as usize))
+            .filter(|&i| (px[i], px[i + 1], px[i + 2]) == (0x66, 0x66, 0x66))
+            .count()
+    };
+    let mid = 12 + 3 * (w - 24) / 4;
+    assert!(
+        grey(first, 16, 30, mid - 12, mid + 12) > 10,
+        "R2 is labelled"
+    );
+    assert_eq!(grey(&bare_frames[0], 16, 30, mid - 12, mid + 12), 0);
+    // The same trial through a trace draws the same animation.
+    let csv = dir.join("swarm.csv").display().to_string();
+    let out = run(&[
+        "sim",
+        "--from",
+        &run_dir,
+        "--condition",
+        "swarm",
+        "--trial",
+        "0",
+        "--experiment",
+        FIXTURE,
+        "--trace",
+        &csv,
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out));
+    let traced = dir.join("traced.gif").display().to_string();
+    let out = run(&[
+        "render", "--trace", &csv, "--gif", &traced, "--start", "5", "--end", "25", "--width",
+        "320",
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out));
+    let (tw, th, traced_frames) = gif_frames(std::path::Path::new(&traced));
+    assert_eq!((tw, th, traced_frames.len()), (w, h, 21));
+    // Bad input: clear errors, nothing written.
+    for (args, says) in [
+        (
+            vec!["--condition", "swam", "--trial", "0"],
+            "did you mean `swarm`?",
+        ),
+        (
+            vec![
+                "--condition",
+                "swarm",
+                "--trial",
+                "0",
+                "--start",
+                "9",
+                "--end",
+                "3",
+            ],
+            "--end 3 is before --start 9",
+        ),
+    ] {
+        let p = dir.join("bad.gif").display().to_string();
+        let mut a = vec![
+            "render",
+            "--from",
+            &run_dir,
+            "--experiment",
+            FIXTURE,
+            "--gif",
+            &p,
+        ];
+        a.extend(args);
+        let out = run(&a);
+        let t = text(&out);
+        assert_eq!(out.status.code(), Some(2), "{t}");
+        assert!(t.contains(says), "{t}");
+        assert!(!dir.join("bad.gif").exists());
+    }
+    let not_a_run = dir.display().to_string();
+    let out = run(&[
+        "render",
+        "--from",
+        &not_a_run,
+        "--condition",
+        "swarm",
+        "--trial",
+        "0",
+        "--gif",
+        "x.gif",
+    ]);
+    let t = text(&out);
+    assert_eq!(out.status.code(), Some(2), "{t}");
+    assert!(t.contains("is not a run folder"), "{t}");
+    let out = run(&["render", "--from", &run_dir, "--gif", "x.gif"]);
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+}

@@ -851,7 +851,7 @@ impl<'c> State<'c> {
         s: &Session,
         file: FileId,
         offset: usize,
-    ) -> Vec<(PathBuf, String, Vec<(usize, usize)>)> {
+    ) -> Vec<ExperimentMentions> {
         let Some((_, def)) = s.checked.uses.at(Span::new(file, offset, offset)) else {
             return Vec::new();
         };
@@ -950,6 +950,8 @@ impl<'c> State<'c> {
         }
     }
 
+    // NOTE: `Uri` keys, never mutated (see `workspace_edit`).
+    #[allow(clippy::mutable_key_type)]
     fn rename(&mut self, p: lsp::RenameParams) -> Result<Option<lsp::WorkspaceEdit>, Fail> {
         let tp = p.text_document_position;
         let Some((s, id, offset)) = self.defining_session(&tp.text_document.uri, tp.position)?
@@ -1195,10 +1197,9 @@ impl<'c> State<'c> {
     }
 }
 
-/// Edits of the session's files as the editor applies them.
-// NOTE: lsp-types keys `WorkspaceEdit::changes` by `Uri`, which clippy takes for a mutable
-// key; it is never mutated here.
-#[allow(clippy::mutable_key_type)]
+/// An experiment file, its text, and the byte ranges where it names an item.
+type ExperimentMentions = (PathBuf, String, Vec<(usize, usize)>);
+
 const RON_NOTHING_TO_RENAME: &str = "nothing to rename here: in an experiment file, put the cursor on the name of a graph, world, layout or knowledge table of its sources";
 
 /// The source files an experiment file names in its `sources`, as paths.
@@ -1210,6 +1211,10 @@ fn experiment_roots(path: &Path, text: &str) -> Vec<PathBuf> {
         .collect()
 }
 
+/// Edits of the session's files as the editor applies them.
+// NOTE: lsp-types keys `WorkspaceEdit::changes` by `Uri`, which clippy takes for a mutable
+// key; it is never mutated here.
+#[allow(clippy::mutable_key_type)]
 fn workspace_edit(s: &Session, edits: Vec<(Span, String)>) -> lsp::WorkspaceEdit {
     let mut changes: HashMap<Uri, Vec<lsp::TextEdit>> = HashMap::new();
     for (span, text) in edits {

@@ -58,14 +58,14 @@ fn semantic_search_knowledge_40_robots(bencher: Bencher) {
     );
     let mut frames = [busy_frame(ROBOTS), busy_frame(ROBOTS)];
     for (k, f) in frames.iter_mut().enumerate() {
-        f.sightings = (0..ROBOTS)
+        f.camera.items = (0..ROBOTS)
             .map(|r| Sighting {
                 blob: BlobId(((r + k) % 4) as u16),
                 bearing: 0.0,
                 distance: 0.2,
             })
             .collect();
-        f.sighting_offsets = (0..=ROBOTS as u32).collect();
+        f.camera.offsets = (0..=ROBOTS as u32).collect();
     }
     let mut out = ActuatorFrame::new(ROBOTS);
     let mut tick = 0usize;

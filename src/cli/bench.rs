@@ -157,7 +157,7 @@ impl BenchArgs {
             }
             bytes = sim.heap_bytes() as f64 / self.robots as f64;
             // Messages delivered on the last tick: the radio load at the end of the run.
-            messages = sim.sensors().inbox.len() as u64;
+            messages = sim.sensors().messages.items.len() as u64;
         }
         walls.sort_by(f64::total_cmp);
         cpus.sort_by(f64::total_cmp);

@@ -8,7 +8,7 @@ use crate::check::model::{
 };
 use crate::knowledge::spec::{Emission, KnowledgeSpec};
 use crate::math::Real;
-use crate::sim::frame::{Odometry, PROXIMITY_COUNT, SensorFrame};
+use crate::sim::frame::SensorFrame;
 use nalgebra::DMatrix;
 
 /// Accumulates concepts, edges, instances and drivers; defaults follow `grammar/README.md`
@@ -356,19 +356,7 @@ pub fn semantic_search(knowledge: bool) -> GraphModel {
 /// A sensor frame for `robots` robots that sense nothing: proximity 0, white ground (1), off
 /// the target and gateways, no sightings, no messages, no motion.
 pub fn quiet_frame(robots: usize) -> SensorFrame {
-    SensorFrame {
-        robots,
-        tick: 0,
-        proximity: vec![0.0; robots * PROXIMITY_COUNT],
-        ground: vec![1.0; robots * 3],
-        on_target: vec![false; robots],
-        on_gateway: vec![false; robots],
-        sighting_offsets: vec![0; robots + 1],
-        sightings: Vec::new(),
-        inbox_offsets: vec![0; robots + 1],
-        inbox: Vec::new(),
-        odometry: vec![Odometry::default(); robots],
-    }
+    SensorFrame::new(robots)
 }
 
 /// [`quiet_frame`] where robots see varied obstacles (proximity up to 0.6) and every third

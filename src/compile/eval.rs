@@ -1485,20 +1485,20 @@ mod tests {
         for (i, p) in frame.proximity.iter_mut().enumerate() {
             *p = ((tick * 7 + i * 13) % 23) as Real / 22.0;
         }
-        frame.sightings.clear();
-        frame.sighting_offsets.clear();
-        frame.sighting_offsets.push(0);
+        frame.camera.items.clear();
+        frame.camera.offsets.clear();
+        frame.camera.offsets.push(0);
         for r in 0..robots {
             frame.on_target[r] = (tick + 11 * r) % 97 < 3;
             frame.on_gateway[r] = (tick + 7 * r) % 61 < 5;
             if (tick + r) % 9 < 4 {
-                frame.sightings.push(Sighting {
+                frame.camera.items.push(Sighting {
                     blob: BlobId(((tick + r) / 9 % 4) as u16),
                     bearing: 0.0,
                     distance: 0.3,
                 });
             }
-            frame.sighting_offsets.push(frame.sightings.len() as u32);
+            frame.camera.offsets.push(frame.camera.items.len() as u32);
         }
     }
 

@@ -1,16 +1,17 @@
-//! The device table: every sensor and actuator a concept can bind, declared once (its name
-//! in the language, its index, range, unit and how its value is read from the sensor frame).
+//! The device table: every sensor and actuator a concept can bind, built from the simulator's
+//! device files (`crates/sim/src/sim/devices/`, one per device: its row with the name in the
+//! language, index, range, unit and doc, its frame column and its sense pass) and their list
+//! ([`fcmsim_sim::with_devices!`]), and how a concept reads a value from the sensor frame.
 //!
 //! The checker resolves `sensor x = proximity(3)` through [`device_by_name`] and
 //! [`Device::bind`], the plan display names a binding through [`Binding::name`], the
 //! compiler validates indices against [`Index`], and the evaluator reads values through
-//! [`SensorDevice::read`] and [`SensorDevice::read_swarm`]: adding a device is one variant
-//! of [`Device`], one row of [`DEVICES`] and one arm in each `read`.
+//! [`SensorDevice::read`] and [`SensorDevice::read_swarm`]: a new sensor adds a
+//! [`SensorDevice`] variant and its arms here (the compiler lists them).
 
 use crate::math::Real;
-use crate::nodes::Unit;
+use crate::sim::devices::DeviceRow;
 use crate::sim::frame::{GROUND_COUNT, PROXIMITY_COUNT, SensorFrame};
-use crate::sim::params::EPUCK_MAX_WHEEL_SPEED;
 
 /// Sensor devices with a numeric value.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -36,141 +37,47 @@ pub enum Side {
     Right,
 }
 
-/// Every device, in the order of [`DEVICES`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Device {
-    Proximity,
-    Ground,
-    OnTarget,
-    OnGateway,
-    Camera,
-    Messages,
-    Odometry,
-    Wheel,
-    Broadcast,
+pub use crate::sim::devices::{Class, Index};
+
+/// Builds [`Device`] and [`DEVICES`] from the simulator's device list
+/// ([`fcmsim_sim::with_devices!`]): one variant and one row per device file.
+macro_rules! device_table {
+    (
+        sensors: [$($s:ident: $S:ident),* $(,)?],
+        actuators: [$($a:ident: $A:ident),* $(,)?] $(,)?
+    ) => {
+        /// Every device, in the order of [`DEVICES`].
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        pub enum Device {
+            $($S,)*
+            $($A,)*
+        }
+
+        /// The device table, in the order of [`Device`] (and of the checker's list of known
+        /// names): the rows of the simulator's device files.
+        pub const DEVICES: &[DeviceSpec] = &[
+            $(DeviceSpec { device: Device::$S, row: &crate::sim::devices::$s::ROW },)*
+            $(DeviceSpec { device: Device::$A, row: &crate::sim::devices::$a::ROW },)*
+        ];
+    };
 }
 
-/// What a device is to a concept.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Class {
-    /// A number read every tick (`sensor x = proximity(0)`).
-    Sensor,
-    /// A stream of items, read by knowledge nodes; its value is the item count.
-    Stream,
-    /// Driven by incoming edges (`actuator x = wheel(left)`).
-    Actuator,
-}
+fcmsim_sim::with_devices!(device_table);
 
-/// The argument a device call takes.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Index {
-    /// `on_target`.
-    None,
-    /// `proximity(i)` with `i` in `0..count`.
-    Count(u8),
-    /// `wheel(left)` or `wheel(right)`.
-    Side,
-}
-
-/// One row of the device table.
+/// One row of the device table: a device and its row ([`DeviceRow`]: name, class, index,
+/// range, unit, doc), which the spec derefs to.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DeviceSpec {
     pub device: Device,
-    /// The call name in the language.
-    pub name: &'static str,
-    pub class: Class,
-    pub index: Index,
-    /// The value range of a concept bound to the device (SI units).
-    pub range: (Real, Real),
-    pub unit: Unit,
-    /// One line for documentation: what the value is.
-    pub doc: &'static str,
+    pub row: &'static DeviceRow,
 }
 
-/// The device table, in the order of [`Device`] (and of the checker's list of known names).
-pub const DEVICES: &[DeviceSpec] = &[
-    DeviceSpec {
-        device: Device::Proximity,
-        name: "proximity",
-        class: Class::Sensor,
-        index: Index::Count(PROXIMITY_COUNT as u8),
-        range: (0.0, 1.0),
-        unit: Unit::None,
-        doc: "IR proximity sensor ps0..ps7, 0 far to 1 touching, clamped to the concept's range",
-    },
-    DeviceSpec {
-        device: Device::Ground,
-        name: "ground",
-        class: Class::Sensor,
-        index: Index::Count(GROUND_COUNT as u8),
-        range: (0.0, 1.0),
-        unit: Unit::None,
-        doc: "grey level under ground sensor 0..2, clamped to the concept's range",
-    },
-    DeviceSpec {
-        device: Device::OnTarget,
-        name: "on_target",
-        class: Class::Sensor,
-        index: Index::None,
-        range: (0.0, 1.0),
-        unit: Unit::None,
-        doc: "1 while any ground sensor is over the target disk",
-    },
-    DeviceSpec {
-        device: Device::OnGateway,
-        name: "on_gateway",
-        class: Class::Sensor,
-        index: Index::None,
-        range: (0.0, 1.0),
-        unit: Unit::None,
-        doc: "1 while any ground sensor is over gateway paint",
-    },
-    DeviceSpec {
-        device: Device::Camera,
-        name: "camera",
-        class: Class::Stream,
-        index: Index::None,
-        range: (0.0, 1.0),
-        unit: Unit::None,
-        doc: "the blobs in view; value: how many this tick",
-    },
-    DeviceSpec {
-        device: Device::Messages,
-        name: "messages",
-        class: Class::Stream,
-        index: Index::None,
-        range: (0.0, 1.0),
-        unit: Unit::None,
-        doc: "range-and-bearing messages received; value: how many this tick",
-    },
-    DeviceSpec {
-        device: Device::Odometry,
-        name: "odometry",
-        class: Class::Stream,
-        index: Index::None,
-        range: (0.0, 1.0),
-        unit: Unit::None,
-        doc: "dead-reckoned pose; value: 0",
-    },
-    DeviceSpec {
-        device: Device::Wheel,
-        name: "wheel",
-        class: Class::Actuator,
-        index: Index::Side,
-        range: (-EPUCK_MAX_WHEEL_SPEED, EPUCK_MAX_WHEEL_SPEED),
-        unit: Unit::Speed,
-        doc: "wheel speed, m/s",
-    },
-    DeviceSpec {
-        device: Device::Broadcast,
-        name: "broadcast",
-        class: Class::Actuator,
-        index: Index::None,
-        range: (0.0, 1.0),
-        unit: Unit::None,
-        doc: "range-and-bearing emitter; a knowledge node sends while it is above 0.5",
-    },
-];
+impl std::ops::Deref for DeviceSpec {
+    type Target = DeviceRow;
+    fn deref(&self) -> &DeviceRow {
+        self.row
+    }
+}
 
 impl Device {
     /// The device's row of [`DEVICES`].
@@ -306,8 +213,8 @@ impl StreamDevice {
     #[inline(always)]
     pub fn read(self, f: &SensorFrame, r: usize) -> Real {
         match self {
-            StreamDevice::Camera => (f.sighting_offsets[r + 1] - f.sighting_offsets[r]) as Real,
-            StreamDevice::Messages => (f.inbox_offsets[r + 1] - f.inbox_offsets[r]) as Real,
+            StreamDevice::Camera => f.camera.count(r) as Real,
+            StreamDevice::Messages => f.messages.count(r) as Real,
             StreamDevice::Odometry => 0.0,
         }
     }
@@ -317,8 +224,8 @@ impl StreamDevice {
     #[inline(always)]
     pub fn read_swarm(self, f: &SensorFrame, out: &mut [Real]) {
         let offsets = match self {
-            StreamDevice::Camera => &f.sighting_offsets,
-            StreamDevice::Messages => &f.inbox_offsets,
+            StreamDevice::Camera => &f.camera.offsets,
+            StreamDevice::Messages => &f.messages.offsets,
             StreamDevice::Odometry => {
                 out.fill(0.0);
                 return;

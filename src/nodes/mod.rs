@@ -18,33 +18,8 @@ pub use device::{Binding, Device, DeviceSpec, SensorDevice, Side, StreamDevice};
 
 use crate::math::Real;
 
-/// The unit of an argument, output or device, as the checker's dimensions spell it.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Unit {
-    /// Dimensionless.
-    None,
-    /// Metres.
-    Length,
-    /// Seconds.
-    Time,
-    /// Metres per second.
-    Speed,
-    /// Radians.
-    Angle,
-}
-
-impl Unit {
-    /// The SI symbol (empty when dimensionless).
-    pub fn symbol(self) -> &'static str {
-        match self {
-            Unit::None => "",
-            Unit::Length => "m",
-            Unit::Time => "s",
-            Unit::Speed => "m/s",
-            Unit::Angle => "rad",
-        }
-    }
-}
+/// The unit of an argument, output or device (the simulator's device files name theirs).
+pub use crate::sim::devices::Unit;
 
 /// What a knowledge concept exchanges with neighbours.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

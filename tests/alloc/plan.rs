@@ -42,14 +42,14 @@ fn assert_no_allocation(update: UpdateRule) {
     let binding = KnowledgeBinding::new(Some(prior()), (0..4).map(Some).collect());
     let mut ctl = PlanController::new(plan, binding, 12, rng::derive(1, &[3]));
     let mut sensors = busy_frame(12);
-    sensors.sightings = (0..12)
+    sensors.camera.items = (0..12)
         .map(|r| Sighting {
             blob: BlobId((r % 4) as u16),
             bearing: 0.0,
             distance: 0.2,
         })
         .collect();
-    sensors.sighting_offsets = (0..=12).collect();
+    sensors.camera.offsets = (0..=12).collect();
     let mut out = ActuatorFrame::new(12);
     ctl.step(&sensors, &mut out);
     let before = allocations();

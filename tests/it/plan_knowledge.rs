@@ -15,16 +15,16 @@ use fcmsim::sim::spec::BlobId;
 
 /// Robot 0 sees blob `blob` (or nothing); robot 1 never sees anything.
 fn sees(f: &mut SensorFrame, blob: Option<u16>) {
-    f.sightings.clear();
+    f.camera.items.clear();
     if let Some(b) = blob {
-        f.sightings.push(Sighting {
+        f.camera.items.push(Sighting {
             blob: BlobId(b),
             bearing: 0.0,
             distance: 0.2,
         });
     }
-    let n = f.sightings.len() as u32;
-    f.sighting_offsets = vec![0, n, n];
+    let n = f.camera.items.len() as u32;
+    f.camera.offsets = vec![0, n, n];
 }
 
 /// The study's four-room prior as a filter.
@@ -136,13 +136,13 @@ fn estimate_exchange_broadcasts_through_the_radio() {
     let sent: Payload = out.broadcast[0].expect("robot 0 broadcasts its estimate");
     assert!(out.broadcast[1].is_some());
     // Robot 1 hears robot 0's message next tick: the inbox reaches the node.
-    f.inbox = vec![Received {
+    f.messages.items = vec![Received {
         sender: RobotId(0),
         range: 0.2,
         bearing: 0.0,
         payload: sent,
     }];
-    f.inbox_offsets = vec![0, 0, 1];
+    f.messages.offsets = vec![0, 0, 1];
     ctl.step(&f, &mut out);
     assert_eq!(value(&ctl, 1, "messages"), 1.0);
     assert_eq!(out.estimate[1], 0);

@@ -58,7 +58,7 @@ fn same_trial(p: &Prepared, seed: u64, ticks: u64) -> u64 {
         assert_eq!(a.broadcast, b.broadcast, "tick {t}: messages");
         assert_eq!(a.estimate, b.estimate, "tick {t}: estimates");
         assert_eq!(full.sensors().proximity, lazy.sensors().proximity);
-        messages += full.sensors().inbox.len() as u64;
+        messages += full.sensors().messages.items.len() as u64;
     }
     assert_eq!(full.metrics(), lazy.metrics(), "metrics");
     messages

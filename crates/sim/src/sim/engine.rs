@@ -12,22 +12,19 @@
 //!    a contact);
 //! 6. keep this tick's broadcasts for delivery at tick `k + 1`.
 
-use parry2d::query::{Ray, RayCast, details::ray_toi_with_ball};
 use rand::RngExt;
 
 use crate::math::{Real, Vec2};
 use crate::rng::Rng;
-use crate::sim::frame::{
-    ActuatorFrame, Controller, GROUND_COUNT, Odometry, PROXIMITY_COUNT, Payload, Received, RobotId,
-    SensorFrame, Sighting,
-};
+use crate::sim::devices::{Here, Near, Scratch, Sensed};
+use crate::sim::frame::{ActuatorFrame, Controller, Odometry, Payload, RobotId, SensorFrame};
 use crate::sim::grid::{GridDims, RobotGrid};
 use crate::sim::metrics::RobotMetrics;
 use crate::sim::motion::{
     BodyVelocity, Drive, Motion, absorb_contact, argos_step, rotate, turn_sin_cos,
 };
-use crate::sim::params::{GROUND_SENSORS, PROXIMITY_ANGLES_DEG, SimParams, proximity_response};
-use crate::sim::spec::{PaintKind, RoomId};
+use crate::sim::params::SimParams;
+use crate::sim::spec::RoomId;
 use crate::sim::world::{Pose, World};
 
 /// When [`Sim::run`] ends a trial (besides the tick cap).
@@ -75,9 +72,6 @@ pub struct TraceRow {
     pub estimate: u16,
 }
 
-/// Upper bound on obstacles of one kind considered by one robot's proximity rays; more
-/// than this many within 8.5 cm cannot occur with non-overlapping bodies of the e-puck's size.
-const NEAR_CAP: usize = 24;
 /// Robot-robot overlap at which contact resolution stops iterating, m.
 const CONTACT_SLOP: Real = 1e-5;
 /// Share of a pair's separation taken by a robot pressed against a wall or cylinder.
@@ -151,7 +145,12 @@ pub struct Sim {
     /// `resolve_contacts`).
     clear: Vec<bool>,
     last_room: Vec<Option<RoomId>>,
-    sensor_dirs: [Vec2; PROXIMITY_COUNT],
+    /// The robots near the one being sensed, and those of them close to it (the neighbour
+    /// pass's lists, reused, a slot per robot; see [`Here`]).
+    near: Vec<Near>,
+    close: Vec<Near>,
+    /// The sensors' working memory.
+    scratch: Box<Scratch>,
     contact_rounds: u64,
     reads: Reads,
     /// Robots that have found the target (`search_tick` set) and robots on it this tick,
@@ -161,7 +160,7 @@ pub struct Sim {
 }
 
 #[inline]
-fn wrap_angle(a: Real) -> Real {
+pub(crate) fn wrap_angle(a: Real) -> Real {
     use std::f32::consts::{PI, TAU};
     if (-PI..PI).contains(&a) {
         a
@@ -288,23 +287,7 @@ impl Sim {
             GridDims::new(Vec2::ZERO, world.size, cell)
         };
         let shared_cells = dims == static_dims;
-        let sensor_dirs = PROXIMITY_ANGLES_DEG.map(|a| {
-            let (s, c) = crate::math::sin_cos(a.to_radians());
-            Vec2::new(c, s)
-        });
-        let sensors = SensorFrame {
-            robots: n,
-            tick: 0,
-            proximity: vec![0.0; n * PROXIMITY_COUNT],
-            ground: vec![1.0; n * GROUND_COUNT],
-            on_target: vec![false; n],
-            on_gateway: vec![false; n],
-            sighting_offsets: vec![0; n + 1],
-            sightings: Vec::with_capacity(n * 8),
-            inbox_offsets: vec![0; n + 1],
-            inbox: Vec::with_capacity(n * 8),
-            odometry: vec![Odometry::default(); n],
-        };
+        let sensors = SensorFrame::new(n);
         let argos = if params.motion == Motion::Argos { n } else { 0 };
         Sim {
             body: vec![BodyVelocity::default(); argos],
@@ -330,7 +313,9 @@ impl Sim {
             moved: vec![true; n],
             clear: vec![false; n],
             last_room: vec![None; n],
-            sensor_dirs,
+            near: vec![Near::default(); n],
+            close: vec![Near::default(); n],
+            scratch: Box::default(),
             world,
             params,
             noise,
@@ -436,20 +421,15 @@ impl Sim {
             + v(self.odo.capacity(), size_of::<Odometry>())
             + v(self.k_left.capacity() * 3, 4)
             + v(self.outbox.capacity(), size_of::<Option<Payload>>())
-            + v(s.proximity.capacity() + s.ground.capacity(), 4)
-            + s.on_target.capacity()
-            + s.on_gateway.capacity()
-            + v(
-                s.sighting_offsets.capacity() + s.inbox_offsets.capacity(),
-                4,
-            )
-            + v(s.sightings.capacity(), size_of::<Sighting>())
-            + v(s.inbox.capacity(), size_of::<Received>())
-            + v(s.odometry.capacity(), size_of::<Odometry>())
+            + s.heap_bytes()
             + v(a.left.capacity() + a.right.capacity(), 4)
             + v(a.broadcast.capacity(), size_of::<Option<Payload>>())
             + a.knows.capacity()
             + v(a.behaviour.capacity() + a.estimate.capacity(), 2)
+            + v(
+                self.near.capacity() + self.close.capacity(),
+                size_of::<Near>(),
+            )
             + self.grid.heap_bytes()
             + v(self.pairs.capacity(), 8)
             + v(self.metrics.capacity(), size_of::<RobotMetrics>())
@@ -627,6 +607,10 @@ impl Sim {
     /// [`Sim::sense`]; `SOLO`: the swarm is one robot, which has no neighbours (no robot grid
     /// and no neighbour pass; a separate copy of the loop, so the branch costs the swarm's
     /// loop nothing).
+    ///
+    /// NOTE: per robot, the neighbour pass lists the robots near it (for the sensors) and its
+    /// contact pairs, then every sensor senses it ([`SensorFrame::sense`], the devices'
+    /// files), then the metrics read the ground flags.
     fn sense_with<const SOLO: bool>(&mut self) {
         let Sim {
             world,
@@ -642,10 +626,12 @@ impl Sim {
             sensors,
             grid,
             pairs,
+            near,
+            close,
+            scratch,
             metrics,
             was_gateway,
             last_room,
-            sensor_dirs,
             clear,
             reads,
             shared_cells,
@@ -654,30 +640,24 @@ impl Sim {
             ..
         } = self;
         let tick = *tick;
-        let bearings = reads.bearings;
-        // NOTE: unread, dead reckoning stays at the start pose (`step`), which the frame
-        // already holds.
-        let odometry = reads.odometry;
-        let rab_noise =
-            params.rab_drop > 0.0 || params.rab_range_noise > 0.0 || params.rab_bearing_noise > 0.0;
-        // NOTE: nobody broadcast on the last tick (every tick of a swarm without a radio):
-        // the neighbour pass skips the message test.
         let radio = *senders > 0;
-        let radius = params.robot_radius;
-        let reach = radius + params.proximity_range;
-        let reach2 = reach * reach;
-        let robot_reach = reach + radius;
-        let cam2 = params.camera_range * params.camera_range;
-        let rab2 = params.rab_range * params.rab_range;
         // Pairs farther apart than this at the start of a tick cannot touch by its end.
         let contact = contact_range(params);
         let contact2 = contact * contact;
-        let prox_noise = params.proximity_noise;
+        // The neighbour lists' ranges: IR reach (robot bodies) and contact pairs (`close`), and
+        // the radio's range when anybody broadcast (`near`). (The same expressions as the
+        // sensors' own tests, so that the lists hold every robot they test, to the last bit.)
+        let robot_reach = params.robot_radius + params.proximity_range + params.robot_radius;
+        let close2 = (robot_reach * robot_reach).max(contact2);
+        let keep2 = if radio {
+            close2.max(params.rab_range * params.rab_range)
+        } else {
+            close2
+        };
         let index = &world.index;
         sensors.tick = tick;
+        sensors.begin();
         *on_target_count = 0;
-        sensors.sightings.clear();
-        sensors.inbox.clear();
         pairs.clear();
         // NOTE: every per-robot array cut to `n` first, so that the loop indexes them by `r`
         // without a bounds check each.
@@ -685,33 +665,8 @@ impl Sim {
         let (pos, dir, odo, outbox) = (&pos[..n], &dir[..n], &odo[..n], &outbox[..n]);
         let (metrics, was_gateway) = (&mut metrics[..n], &mut was_gateway[..n]);
         let (last_room, clear) = (&mut last_room[..n], &mut clear[..n]);
-        let SensorFrame {
-            proximity: frame_prox,
-            ground: frame_ground,
-            on_target: frame_on_target,
-            on_gateway: frame_on_gateway,
-            sighting_offsets,
-            sightings,
-            inbox_offsets,
-            inbox: frame_inbox,
-            odometry: frame_odometry,
-            ..
-        } = sensors;
-        let frame_prox = &mut frame_prox[..n * PROXIMITY_COUNT];
-        let frame_ground = &mut frame_ground[..n * GROUND_COUNT];
-        let (frame_on_target, frame_on_gateway) =
-            (&mut frame_on_target[..n], &mut frame_on_gateway[..n]);
-        let (sighting_offsets, inbox_offsets) =
-            (&mut sighting_offsets[..n + 1], &mut inbox_offsets[..n + 1]);
-        let frame_odometry = &mut frame_odometry[..n];
-        // NOTE: candidate lists live across robots (only `[..n_near_*]` is read), so they
-        // are not zeroed once per robot.
-        let mut near_r = [0u32; NEAR_CAP];
-        let mut near_w = [NearBox::EMPTY; NEAR_CAP];
-        let mut near_c = [0u32; NEAR_CAP];
         for r in 0..n {
             let p = pos[r];
-            let Vec2 { x: c, y: s } = dir[r];
             // NOTE: the grid was rebuilt from these positions at the start of the step (not
             // for one robot, `SOLO`).
             let cell = if *shared_cells && !SOLO {
@@ -719,212 +674,73 @@ impl Sim {
             } else {
                 index.dims.index(p)
             };
-            let cell_walls = index.walls.get(cell);
-            let cell_cyls = index.cylinders.get(cell);
-            let cell_paint = index.paint.get(cell);
 
-            // Neighbours: messages, proximity candidates, contact pairs.
-            let mut n_near_r = 0;
-            let inbox_start = frame_inbox.len();
-            let pairs_start = pairs.len();
-            let visit = |j: usize| {
-                if j == r {
-                    return;
-                }
-                let d = pos[j] - p;
-                let d2 = d.length_squared();
-                if radio
-                    && d2 < rab2
-                    && let Some(payload) = outbox[j]
-                    && !blocked(world, cell_walls, p, d)
-                {
-                    let bearing = if bearings {
-                        let local = rotate(d, c, -s);
-                        crate::math::atan2(local.y, local.x)
-                    } else {
-                        0.0
-                    };
-                    frame_inbox.push(Received {
-                        sender: RobotId(j as u32),
-                        range: d2.sqrt(),
-                        bearing,
-                        payload,
-                    });
-                }
-                if d2 < robot_reach * robot_reach && n_near_r < NEAR_CAP {
-                    near_r[n_near_r] = j as u32;
-                    n_near_r += 1;
-                }
-                if j > r && d2 < contact2 {
-                    pairs.push((r as u32, j as u32));
-                }
-            };
+            // Neighbours: the robots near `r`, and its contact pairs.
+            // Neighbours: the robots near `r`, and its contact pairs.
+            // NOTE: `near` and `close` hold a slot for every robot (at most `n - 1` are near),
+            // so the lists are filled without a capacity check per robot. Without a radio
+            // every robot near is close.
+            let (mut n_near, mut n_close) = (0, 0);
             // One robot would visit only itself, which the pass skips.
             if !SOLO {
-                grid.for_near_robot(r, visit);
+                grid.for_near_robot(r, |j| {
+                    if j == r {
+                        return;
+                    }
+                    let d = pos[j] - p;
+                    let d2 = d.length_squared();
+                    if d2 < keep2 {
+                        let nb = Near { j, d, d2 };
+                        near[n_near] = nb;
+                        n_near += 1;
+                        if radio && d2 < close2 {
+                            close[n_close] = nb;
+                            n_close += 1;
+                        }
+                    }
+                });
             }
-            // NOTE: the grid visits robots by cell; contact pairs and messages are put in
-            // order of the other robot, so no result depends on the grid's cells. (The IR
-            // candidates need no order: each ray takes the minimum over all of them, and
-            // `NEAR_CAP` exceeds the 18 bodies that fit, without overlap, within IR reach.)
+            let near = &near[..n_near];
+            let close = if radio { &close[..n_close] } else { near };
+            // NOTE: the grid visits robots by cell; contact pairs are put in order of the other
+            // robot (and messages by sender), so no result depends on the grid's cells.
+            let pairs_start = pairs.len();
+            for nb in close {
+                if nb.j > r && nb.d2 < contact2 {
+                    pairs.push((r as u32, nb.j as u32));
+                }
+            }
             let new_pairs = &mut pairs[pairs_start..];
             if new_pairs.len() > 1 {
                 new_pairs.sort_unstable();
             }
-            // Deterministic order: by sender; then loss and noise drawn in that order.
-            let inbox = &mut frame_inbox[inbox_start..];
-            if inbox.len() > 1 {
-                inbox.sort_unstable_by_key(|m| m.sender);
-            }
-            if rab_noise {
-                let mut keep = inbox_start;
-                for i in inbox_start..frame_inbox.len() {
-                    if params.rab_drop > 0.0 && noise.random_bool(params.rab_drop.min(1.0)) {
-                        continue;
-                    }
-                    let mut m = frame_inbox[i];
-                    if params.rab_range_noise > 0.0 {
-                        let u = 2.0 * noise.random::<Real>() - 1.0;
-                        m.range = (m.range + params.rab_range_noise * u).max(0.0);
-                    }
-                    if params.rab_bearing_noise > 0.0 {
-                        let u = 2.0 * noise.random::<Real>() - 1.0;
-                        m.bearing = wrap_angle(m.bearing + params.rab_bearing_noise * u);
-                    }
-                    frame_inbox[keep] = m;
-                    keep += 1;
-                }
-                frame_inbox.truncate(keep);
-            }
-            inbox_offsets[r + 1] = frame_inbox.len() as u32;
 
-            // Proximity: cull obstacles by distance, then cast the 8 rays from the centre.
-            let mut n_near_w = 0;
-            // NOTE: squared distances, no square root. A wall within rounding of the edge of
-            // reach may be kept or culled; both are right (a ray could only touch it at the
-            // end of its reach, where the study's curve reads 0 anyway).
-            for &w in cell_walls {
-                let b = &world.walls[w as usize];
-                if n_near_w < NEAR_CAP && (p - p.clamp(b.mins, b.maxs)).length_squared() <= reach2 {
-                    near_w[n_near_w] = NearBox::new(b.mins, b.maxs, p);
-                    n_near_w += 1;
-                }
-            }
-            let mut n_near_c = 0;
-            for &k in cell_cyls {
-                let cy = &world.cylinders[k as usize];
-                let lim = reach + cy.radius;
-                if n_near_c < NEAR_CAP && (cy.center - p).length_squared() <= lim * lim {
-                    near_c[n_near_c] = k;
-                    n_near_c += 1;
-                }
-            }
-            clear[r] = n_near_w + n_near_c == 0;
-            let prox = &mut frame_prox[r * PROXIMITY_COUNT..(r + 1) * PROXIMITY_COUNT];
-            if n_near_w + n_near_c + n_near_r == 0 {
-                prox.fill(0.0);
-            } else {
-                let dirs: [Vec2; PROXIMITY_COUNT] =
-                    std::array::from_fn(|i| rotate(sensor_dirs[i], c, s));
-                let mut tois = [reach; PROXIMITY_COUNT];
-                let walls = &near_w[..n_near_w];
-                if let Some(fan) = RayFan::new(&dirs) {
-                    for w in walls {
-                        w.cast_fan(&fan, &mut tois);
-                    }
-                } else {
-                    // A direction with a zero component (the heading a multiple of a right
-                    // angle from a sensor's): ray by ray, with parry's zero-component rule.
-                    for (d, toi) in dirs.iter().zip(tois.iter_mut()) {
-                        let dir = RayDir::new(*d);
-                        for w in walls {
-                            if let Some(t) = w.cast(&dir, *toi) {
-                                *toi = t;
-                            }
-                        }
-                    }
-                }
-                for ((out, d), &toi) in prox.iter_mut().zip(dirs).zip(&tois) {
-                    let ray = Ray::new(p, d);
-                    let mut toi = toi;
-                    for &k in &near_c[..n_near_c] {
-                        let cy = &world.cylinders[k as usize];
-                        if let (_, Some(t)) = ray_toi_with_ball(cy.center, cy.radius, &ray, true) {
-                            toi = toi.min(t);
-                        }
-                    }
-                    for &j in &near_r[..n_near_r] {
-                        if let (_, Some(t)) = ray_toi_with_ball(pos[j as usize], radius, &ray, true)
-                        {
-                            toi = toi.min(t);
-                        }
-                    }
-                    *out = if toi >= reach {
-                        0.0
-                    } else {
-                        proximity_response(toi - radius, params.proximity_range)
-                    };
-                }
-            }
-            if prox_noise > 0.0 {
-                const { assert!(PROXIMITY_COUNT == 8) };
-                let units = crate::rng::symmetric_units_8(noise);
-                for (out, u) in prox.iter_mut().zip(units) {
-                    *out = (*out + prox_noise * u).clamp(0.0, 1.0);
-                }
-            }
-
-            // Ground.
-            let mut on_target = false;
-            let mut on_gateway = false;
-            let ground = &mut frame_ground[r * GROUND_COUNT..(r + 1) * GROUND_COUNT];
-            if cell_paint.is_empty() {
-                // No paint within the ground sensors' reach of this cell: white floor.
-                ground.fill(1.0);
-            } else {
-                for (out, off) in ground.iter_mut().zip(&GROUND_SENSORS) {
-                    let q = p + rotate(Vec2::new(off[0], off[1]), c, s);
-                    *out = match world.paint_among(cell_paint, q) {
-                        Some(i) => {
-                            let paint = &world.paint[i];
-                            on_target |= paint.kind == PaintKind::Target;
-                            on_gateway |= paint.kind == PaintKind::Gateway;
-                            paint.grey
-                        }
-                        None => 1.0,
-                    };
-                }
-            }
-            frame_on_target[r] = on_target;
-            frame_on_gateway[r] = on_gateway;
-
-            // Camera. NOTE: walls occlude; cylinders and robots do not (blobs sit on top of
-            // the cylinders, above other bodies, as seen by the e-puck's upward camera).
-            for &k in cell_cyls {
-                let cy = &world.cylinders[k as usize];
-                let d = cy.center - p;
-                let d2 = d.length_squared();
-                if d2 > cam2 {
-                    continue;
-                }
-                if !blocked(world, cell_walls, p, d) {
-                    let bearing = if bearings {
-                        let local = rotate(d, c, -s);
-                        crate::math::atan2(local.y, local.x)
-                    } else {
-                        0.0
-                    };
-                    sightings.push(Sighting {
-                        blob: cy.blob,
-                        bearing,
-                        distance: d2.sqrt(),
-                    });
-                }
-            }
-            sighting_offsets[r + 1] = sightings.len() as u32;
-            if odometry {
-                frame_odometry[r] = odo[r];
-            }
+            let here = Here {
+                r,
+                tick,
+                pos: p,
+                dir: dir[r],
+                walls: index.walls.get(cell),
+                cylinders: index.cylinders.get(cell),
+                paint: index.paint.get(cell),
+                near,
+                close,
+                positions: pos,
+                outbox,
+                radio,
+                odometry: odo[r],
+                world,
+                params,
+                reads: *reads,
+            };
+            let mut sensed = Sensed::default();
+            sensors.sense(&here, &mut sensed, noise, scratch);
+            clear[r] = sensed.clear;
+            let Sensed {
+                on_target,
+                on_gateway,
+                ..
+            } = sensed;
 
             // Metrics seen from the sensor readings.
             let m = &mut metrics[r];
@@ -1039,143 +855,6 @@ impl Sim {
             }
         }
     }
-}
-
-/// A wall box near a ray origin `o`, with the differences every ray from `o` needs.
-///
-/// NOTE: [`NearBox::cast`] is parry's `Aabb::cast_local_ray` (solid) operation for operation,
-/// with `mins - o`, `maxs - o` (per box) and `1 / dir` (per ray) computed once instead of
-/// once per ray and box: the same operations on the same `f32` values, so the same bits.
-#[derive(Clone, Copy, Debug)]
-struct NearBox {
-    /// `mins - o`, `maxs - o` per axis.
-    lo: [Real; 2],
-    hi: [Real; 2],
-    /// Whether `o` lies outside the box's slab on each axis (`o < mins || o > maxs`).
-    out: [bool; 2],
-}
-
-impl NearBox {
-    const EMPTY: NearBox = NearBox {
-        lo: [0.0; 2],
-        hi: [0.0; 2],
-        out: [false; 2],
-    };
-    #[inline(always)]
-    fn new(mins: Vec2, maxs: Vec2, o: Vec2) -> NearBox {
-        NearBox {
-            lo: [mins.x - o.x, mins.y - o.y],
-            hi: [maxs.x - o.x, maxs.y - o.y],
-            out: [o.x < mins.x || o.x > maxs.x, o.y < mins.y || o.y > maxs.y],
-        }
-    }
-    /// Time of impact of a ray from `o` along `dir`, at most `max_toi`; 0 from inside.
-    #[inline(always)]
-    fn cast(&self, dir: &RayDir, max_toi: Real) -> Option<Real> {
-        let mut tmin: Real = 0.0;
-        let mut tmax = max_toi;
-        for i in 0..2 {
-            if dir.zero[i] {
-                if self.out[i] {
-                    return None;
-                }
-            } else {
-                let mut near = self.lo[i] * dir.inv[i];
-                let mut far = self.hi[i] * dir.inv[i];
-                if near > far {
-                    std::mem::swap(&mut near, &mut far);
-                }
-                tmin = tmin.max(near);
-                tmax = tmax.min(far);
-                if tmin > tmax {
-                    return None;
-                }
-            }
-        }
-        Some(tmin)
-    }
-}
-
-/// A ray direction's per-axis zero test and reciprocal (see [`NearBox`]).
-struct RayDir {
-    zero: [bool; 2],
-    inv: [Real; 2],
-}
-
-impl RayDir {
-    #[inline(always)]
-    fn new(d: Vec2) -> RayDir {
-        RayDir {
-            zero: [d.x == 0.0, d.y == 0.0],
-            inv: [1.0 / d.x, 1.0 / d.y],
-        }
-    }
-}
-
-/// The reciprocal directions of a robot's 8 IR rays, lane by lane (see [`NearBox::cast_fan`]).
-struct RayFan {
-    /// `1 / dir` per axis, then per ray.
-    inv: [[Real; PROXIMITY_COUNT]; 2],
-}
-
-impl RayFan {
-    /// The fan of `dirs`; `None` when a component is 0 (the lanes have no zero-axis rule).
-    #[inline(always)]
-    fn new(dirs: &[Vec2; PROXIMITY_COUNT]) -> Option<RayFan> {
-        if dirs.iter().any(|d| d.x == 0.0 || d.y == 0.0) {
-            return None;
-        }
-        Some(RayFan {
-            inv: [dirs.map(|d| 1.0 / d.x), dirs.map(|d| 1.0 / d.y)],
-        })
-    }
-}
-
-impl NearBox {
-    /// [`NearBox::cast`] of every ray of `fan`, lowering `toi[i]` to ray `i`'s time of impact
-    /// where it hits.
-    ///
-    /// NOTE: the same operations on the same values as `cast` per ray (no zero component, so
-    /// no zero-axis branch), with the early returns turned into a hit flag: once `tmin >
-    /// tmax` the later `max`/`min` keep it so, so the flag and the returned `tmin` agree with
-    /// `cast` (a test compares the bits). Without branches the 8 rays run as SIMD lanes.
-    #[inline(always)]
-    fn cast_fan(&self, fan: &RayFan, toi: &mut [Real; PROXIMITY_COUNT]) {
-        for (i, t) in toi.iter_mut().enumerate() {
-            let mut tmin: Real = 0.0;
-            let mut tmax = *t;
-            let mut hit = true;
-            for axis in 0..2 {
-                let inv = fan.inv[axis][i];
-                let near = self.lo[axis] * inv;
-                let far = self.hi[axis] * inv;
-                let (near, far) = if near > far { (far, near) } else { (near, far) };
-                tmin = tmin.max(near);
-                tmax = tmax.min(far);
-                // `!(tmin > tmax)`, as `cast` tests it: neither is ever NaN (`max`/`min`
-                // keep the non-NaN operand, and both start as numbers).
-                hit &= tmin <= tmax;
-            }
-            *t = if hit { tmin } else { *t };
-        }
-    }
-}
-
-/// Whether a wall among `walls` cuts the segment from `p` to `p + d` (line of sight).
-#[inline]
-fn blocked(world: &World, walls: &[u32], p: Vec2, d: Vec2) -> bool {
-    let q = p + d;
-    let (lo, hi) = (p.min(q), p.max(q));
-    let seg = Ray::new(p, d);
-    walls.iter().any(|&w| {
-        let b = &world.walls[w as usize];
-        // Cheap box-overlap rejection before the exact ray test.
-        b.mins.x <= hi.x
-            && b.mins.y <= hi.y
-            && b.maxs.x >= lo.x
-            && b.maxs.y >= lo.y
-            && b.intersects_local_ray(&seg, 1.0)
-    })
 }
 
 /// Moves a disc of radius `r` centred at `p` out of every wall and cylinder near it.
@@ -1295,88 +974,6 @@ mod tests {
         let (p1, t1) = integrate(Vec2::ZERO, 1.0, 0.05, 0.2, 0.053, 0.1);
         let (q1, d1) = integrate_dir(Vec2::ZERO, unit(1.0), 0.05, 0.2, 0.053, 0.1);
         assert!(p1.distance(q1) < 1e-7 && (angle_of(d1) - t1).abs() < 1e-6);
-    }
-
-    #[test]
-    fn near_box_cast_matches_parry_bit_for_bit() {
-        use parry2d::bounding_volume::Aabb;
-        let mut rng = crate::rng::derive(3, &[14]);
-        let mut u = |s: Real| s * (2.0 * rng.random::<Real>() - 1.0);
-        let mut hits = 0;
-        for k in 0..20_000 {
-            let a = Vec2::new(u(0.3), u(0.3));
-            let b = a + Vec2::new(u(0.2).abs(), u(0.2).abs());
-            let b = if k % 7 == 0 { Vec2::new(a.x, b.y) } else { b };
-            let aabb = Aabb::new(a, b);
-            // Origins on the box's edges and inside it now and then; axis-aligned and
-            // zero-component directions too.
-            let o = match k % 5 {
-                0 => Vec2::new(a.x, u(0.3)),
-                1 => (a + b) * 0.5,
-                _ => Vec2::new(u(0.4), u(0.4)),
-            };
-            let d = match k % 11 {
-                0 => Vec2::new(1.0, 0.0),
-                1 => Vec2::new(0.0, -1.0),
-                2 => Vec2::new(-0.0, 0.5),
-                _ => {
-                    let (s, c) = crate::math::sin_cos(u(4.0));
-                    Vec2::new(c, s)
-                }
-            };
-            let max = u(0.1).abs() + 0.01;
-            let want = aabb.cast_local_ray(&Ray::new(o, d), max, true);
-            let got = NearBox::new(a, b, o).cast(&RayDir::new(d), max);
-            assert_eq!(
-                want.map(Real::to_bits),
-                got.map(Real::to_bits),
-                "{a} {b} {o} {d}"
-            );
-            hits += usize::from(want.is_some());
-        }
-        assert!(hits > 1000 && hits < 19_000, "{hits}");
-    }
-
-    #[test]
-    fn ray_fan_matches_ray_by_ray_casts_bit_for_bit() {
-        let mut rng = crate::rng::derive(3, &[15]);
-        let mut u = |s: Real| s * (2.0 * rng.random::<Real>() - 1.0);
-        let mut hits = 0;
-        for _ in 0..5_000 {
-            let o = Vec2::new(u(0.3), u(0.3));
-            let boxes: Vec<NearBox> = (0..4)
-                .map(|_| {
-                    let a = Vec2::new(u(0.3), u(0.3));
-                    let b = a + Vec2::new(u(0.2).abs(), u(0.2).abs());
-                    NearBox::new(a, b, o)
-                })
-                .collect();
-            let heading = u(4.0);
-            let dirs: [Vec2; PROXIMITY_COUNT] = std::array::from_fn(|i| {
-                let (s, c) = crate::math::sin_cos(heading + i as Real * 0.8);
-                Vec2::new(c, s)
-            });
-            let Some(fan) = RayFan::new(&dirs) else {
-                continue;
-            };
-            let reach = u(0.1).abs() + 0.01;
-            let mut lanes = [reach; PROXIMITY_COUNT];
-            for b in &boxes {
-                b.cast_fan(&fan, &mut lanes);
-            }
-            for (d, lane) in dirs.iter().zip(lanes) {
-                let dir = RayDir::new(*d);
-                let mut toi = reach;
-                for b in &boxes {
-                    if let Some(t) = b.cast(&dir, toi) {
-                        toi = t;
-                    }
-                }
-                assert_eq!(toi.to_bits(), lane.to_bits(), "{o} {d}");
-                hits += usize::from(toi < reach);
-            }
-        }
-        assert!(hits > 1000, "{hits}");
     }
 
     #[test]

@@ -12,10 +12,10 @@ use crate::sim::spec::BlobId;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct RobotId(pub u32);
 
-/// Number of IR proximity sensors (ps0..ps7).
-pub const PROXIMITY_COUNT: usize = 8;
-/// Number of ground sensors.
-pub const GROUND_COUNT: usize = 3;
+pub use crate::sim::devices::SensorFrame;
+pub use crate::sim::devices::ground::GROUND_COUNT;
+pub use crate::sim::devices::proximity::PROXIMITY_COUNT;
+
 /// Largest range-and-bearing payload, in bytes.
 pub const MAX_PAYLOAD: usize = 16;
 
@@ -81,30 +81,6 @@ pub struct Odometry {
     pub heading: Real,
 }
 
-/// What every robot senses this tick, robot-major structure of arrays.
-///
-/// Variable-length streams (sightings, messages) are stored CSR-style: robot `r`'s items are
-/// `items[offsets[r]..offsets[r + 1]]`.
-#[derive(Clone, Debug, Default)]
-pub struct SensorFrame {
-    pub robots: usize,
-    /// Current tick (0 on the first step).
-    pub tick: u64,
-    /// `proximity[r * PROXIMITY_COUNT + i]`: reading of sensor ps`i` in [0, 1].
-    pub proximity: Vec<Real>,
-    /// `ground[r * GROUND_COUNT + i]`: grey level under ground sensor `i` in [0, 1].
-    pub ground: Vec<Real>,
-    /// Any ground sensor over the target disk.
-    pub on_target: Vec<bool>,
-    /// Any ground sensor over gateway paint.
-    pub on_gateway: Vec<bool>,
-    pub sighting_offsets: Vec<u32>,
-    pub sightings: Vec<Sighting>,
-    pub inbox_offsets: Vec<u32>,
-    pub inbox: Vec<Received>,
-    pub odometry: Vec<Odometry>,
-}
-
 // NOTE: the accessors are `#[inline]`: the plan evaluator, in the crate above the simulator
 // floor, reads them per robot and tick, and across crates only an `#[inline]` function is
 // sure to be inlinable.
@@ -122,12 +98,12 @@ impl SensorFrame {
     /// Blobs robot `r` sees this tick.
     #[inline]
     pub fn sightings(&self, r: usize) -> &[Sighting] {
-        &self.sightings[self.sighting_offsets[r] as usize..self.sighting_offsets[r + 1] as usize]
+        self.camera.of(r)
     }
     /// Messages robot `r` received this tick.
     #[inline]
     pub fn inbox(&self, r: usize) -> &[Received] {
-        &self.inbox[self.inbox_offsets[r] as usize..self.inbox_offsets[r + 1] as usize]
+        self.messages.of(r)
     }
 }
 

@@ -6,6 +6,7 @@
 
 pub mod bench;
 pub mod controllers;
+pub mod devices;
 pub mod engine;
 pub mod frame;
 pub mod grid;

@@ -1,0 +1,371 @@
+//! The e-puck's devices, one file each: a sensor's table row (its name in the language, index,
+//! range, unit), its column of the [`SensorFrame`] and its sense pass; an actuator's row.
+//!
+//! [`with_devices!`](crate::with_devices) is the list. From it this module builds the
+//! [`SensorFrame`] (one field per sensor, named after it: `frame.proximity`), its sizing,
+//! its heap size and the per-robot sense pass ([`SensorFrame::sense`], every sensor in list
+//! order), and [`ROWS`]; the `fcmsim` crate builds its device table and `Device` enum from the
+//! same list. A new sensor is a file here, implementing [`Sense`], and its line in the list.
+
+use crate::math::{Real, Vec2};
+use crate::rng::Rng;
+use crate::sim::engine::Reads;
+use crate::sim::frame::Payload;
+use crate::sim::params::SimParams;
+use crate::sim::world::World;
+
+pub mod broadcast;
+pub mod camera;
+pub mod ground;
+pub mod messages;
+pub mod odometry;
+pub mod on_gateway;
+pub mod on_target;
+pub mod proximity;
+pub mod wheel;
+
+/// The devices: sensors (`module: Type`, the type implementing [`Sense`]) in the order of the
+/// device table, then actuators (`module: Name`, the module's `ROW`). Calls `$callback!` with
+/// the list, so that every table is made from this one.
+#[macro_export]
+macro_rules! with_devices {
+    ($callback:ident) => {
+        $callback! {
+            sensors: [
+                proximity: Proximity,
+                ground: Ground,
+                on_target: OnTarget,
+                on_gateway: OnGateway,
+                camera: Camera,
+                messages: Messages,
+                odometry: Odometry,
+            ],
+            actuators: [wheel: Wheel, broadcast: Broadcast],
+        }
+    };
+}
+
+/// The unit of an argument, output or device, as the checker's dimensions spell it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Unit {
+    /// Dimensionless.
+    None,
+    /// Metres.
+    Length,
+    /// Seconds.
+    Time,
+    /// Metres per second.
+    Speed,
+    /// Radians.
+    Angle,
+}
+
+impl Unit {
+    /// The SI symbol (empty when dimensionless).
+    pub fn symbol(self) -> &'static str {
+        match self {
+            Unit::None => "",
+            Unit::Length => "m",
+            Unit::Time => "s",
+            Unit::Speed => "m/s",
+            Unit::Angle => "rad",
+        }
+    }
+}
+
+/// What a device is to a concept.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Class {
+    /// A number read every tick (`sensor x = proximity(0)`).
+    Sensor,
+    /// A stream of items, read by knowledge nodes; its value is the item count.
+    Stream,
+    /// Driven by incoming edges (`actuator x = wheel(left)`).
+    Actuator,
+}
+
+/// The argument a device call takes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Index {
+    /// `on_target`.
+    None,
+    /// `proximity(i)` with `i` in `0..count`.
+    Count(u8),
+    /// `wheel(left)` or `wheel(right)`.
+    Side,
+}
+
+/// One row of the device table.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DeviceRow {
+    /// The call name in the language.
+    pub name: &'static str,
+    pub class: Class,
+    pub index: Index,
+    /// The value range of a concept bound to the device (SI units).
+    pub range: (Real, Real),
+    pub unit: Unit,
+    /// One line for documentation: what the value is.
+    pub doc: &'static str,
+}
+
+/// Another robot near the one sensing ([`Here::near`]).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Near {
+    /// Its index.
+    pub j: usize,
+    /// Centre to centre, m, and its square.
+    pub d: Vec2,
+    pub d2: Real,
+}
+
+/// What a sense pass reads of robot `r` and its surroundings this tick.
+pub struct Here<'a> {
+    pub r: usize,
+    pub tick: u64,
+    /// True position, m, and unit heading `(cos, sin)`.
+    pub pos: Vec2,
+    pub dir: Vec2,
+    /// The static grid's lists for the robot's cell: walls, cylinders and floor paint near
+    /// it (every one within the sensors' reach).
+    pub walls: &'a [u32],
+    pub cylinders: &'a [u32],
+    pub paint: &'a [u32],
+    /// The other robots within IR reach of its body or contact range, and within the radio's
+    /// range when anybody broadcast on the last tick, in the grid's order of visiting (an
+    /// order of cells, not of robots).
+    pub near: &'a [Near],
+    /// Those of `near` within IR reach of its body or contact range, in the same order.
+    pub close: &'a [Near],
+    /// Every robot's position and last tick's broadcast.
+    pub positions: &'a [Vec2],
+    pub outbox: &'a [Option<Payload>],
+    /// Whether anybody broadcast on the last tick.
+    pub radio: bool,
+    /// Its dead-reckoned pose.
+    pub odometry: crate::sim::frame::Odometry,
+    pub world: &'a World,
+    pub params: &'a SimParams,
+    pub reads: Reads,
+}
+
+impl Here<'_> {
+    /// Vector `d` (world frame) in the robot's frame.
+    #[inline(always)]
+    pub fn local(&self, d: Vec2) -> Vec2 {
+        crate::sim::motion::rotate(d, self.dir.x, -self.dir.y)
+    }
+    /// Vector `v` (robot frame) in the world frame.
+    #[inline(always)]
+    pub fn world_of(&self, v: Vec2) -> Vec2 {
+        crate::sim::motion::rotate(v, self.dir.x, self.dir.y)
+    }
+    /// The bearing of `d` (world frame) in the robot's frame, rad; 0 unless bearings are read
+    /// ([`Reads::bearings`]).
+    #[inline(always)]
+    pub fn bearing(&self, d: Vec2) -> Real {
+        if self.reads.bearings {
+            let local = self.local(d);
+            crate::math::atan2(local.y, local.x)
+        } else {
+            0.0
+        }
+    }
+    /// Whether a wall near the robot cuts the segment from it to `pos + d` (line of sight).
+    #[inline]
+    pub fn blocked(&self, d: Vec2) -> bool {
+        use parry2d::query::{Ray, RayCast};
+        let p = self.pos;
+        let q = p + d;
+        let (lo, hi) = (p.min(q), p.max(q));
+        let seg = Ray::new(p, d);
+        self.walls.iter().any(|&w| {
+            let b = &self.world.walls[w as usize];
+            // Cheap box-overlap rejection before the exact ray test.
+            b.mins.x <= hi.x
+                && b.mins.y <= hi.y
+                && b.maxs.x >= lo.x
+                && b.maxs.y >= lo.y
+                && b.intersects_local_ray(&seg, 1.0)
+        })
+    }
+}
+
+/// What sense passes tell the simulator and later passes about robot `r` this tick.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Sensed {
+    /// A ground sensor is over the target disk / over gateway paint (set by `ground`).
+    pub on_target: bool,
+    pub on_gateway: bool,
+    /// No wall or cylinder within IR reach (set by `proximity`; contact resolution skips
+    /// such robots; false is always safe).
+    pub clear: bool,
+}
+
+/// A sensor: its column of the frame and how it fills it.
+///
+/// Passes run robot by robot: for each robot every sensor's [`Sense::link`], then every
+/// sensor's [`Sense::sense`], in list order. Noise is drawn from the trial's one noise stream
+/// in that order, so the order is part of the results.
+pub trait Sense {
+    /// Its column in the [`SensorFrame`] (for every robot).
+    type Column: Column;
+    /// Working memory kept across robots and ticks (`()` for none), so that a pass that needs
+    /// buffers neither allocates nor clears them per robot.
+    type Scratch: Default;
+    /// The column for `robots` robots, as it reads before the first tick.
+    fn column(robots: usize) -> Self::Column;
+    /// Once per tick, before the robots are sensed.
+    #[inline(always)]
+    fn begin(_column: &mut Self::Column) {}
+    /// The first pass (what arrives from other robots).
+    #[inline(always)]
+    fn link(
+        _here: &Here,
+        _out: &mut Sensed,
+        _noise: &mut Rng,
+        _scratch: &mut Self::Scratch,
+        _column: &mut Self::Column,
+    ) {
+    }
+    /// The second pass.
+    #[inline(always)]
+    fn sense(
+        _here: &Here,
+        _out: &mut Sensed,
+        _noise: &mut Rng,
+        _scratch: &mut Self::Scratch,
+        _column: &mut Self::Column,
+    ) {
+    }
+}
+
+/// A frame column's heap size.
+pub trait Column {
+    fn heap_bytes(&self) -> usize;
+}
+
+impl<T> Column for Vec<T> {
+    fn heap_bytes(&self) -> usize {
+        self.capacity() * size_of::<T>()
+    }
+}
+
+/// A variable-length stream of items per robot, CSR-style: robot `r`'s items are
+/// `items[offsets[r]..offsets[r + 1]]`.
+#[derive(Clone, Debug)]
+pub struct Stream<T> {
+    pub offsets: Vec<u32>,
+    pub items: Vec<T>,
+}
+
+impl<T> Default for Stream<T> {
+    fn default() -> Self {
+        Stream {
+            offsets: vec![0],
+            items: Vec::new(),
+        }
+    }
+}
+
+impl<T> Stream<T> {
+    /// An empty stream for `robots` robots, with room for `per_robot` items each.
+    pub fn new(robots: usize, per_robot: usize) -> Stream<T> {
+        Stream {
+            offsets: vec![0; robots + 1],
+            items: Vec::with_capacity(robots * per_robot),
+        }
+    }
+    /// Robot `r`'s items.
+    #[inline]
+    pub fn of(&self, r: usize) -> &[T] {
+        &self.items[self.offsets[r] as usize..self.offsets[r + 1] as usize]
+    }
+    /// Robot `r`'s item count.
+    #[inline]
+    pub fn count(&self, r: usize) -> u32 {
+        self.offsets[r + 1] - self.offsets[r]
+    }
+}
+
+impl<T> Column for Stream<T> {
+    fn heap_bytes(&self) -> usize {
+        self.offsets.capacity() * 4 + self.items.capacity() * size_of::<T>()
+    }
+}
+
+macro_rules! sensor_frame {
+    (
+        sensors: [$($s:ident: $S:ident),* $(,)?],
+        actuators: [$($a:ident: $A:ident),* $(,)?] $(,)?
+    ) => {
+        /// What every robot senses this tick: one column per sensor ([`with_devices!`]
+        /// (crate::with_devices)), named after it, robot-major.
+        #[derive(Clone, Debug)]
+        pub struct SensorFrame {
+            pub robots: usize,
+            /// Current tick (0 on the first step).
+            pub tick: u64,
+            $(
+                #[doc = concat!("The `", stringify!($s), "` sensor's column ([`", stringify!($s), "`]).")]
+                pub $s: <$s::$S as Sense>::Column,
+            )*
+        }
+
+        impl SensorFrame {
+            /// A frame for `robots` robots, as it reads before the first tick.
+            pub fn new(robots: usize) -> SensorFrame {
+                SensorFrame {
+                    robots,
+                    tick: 0,
+                    $($s: <$s::$S as Sense>::column(robots),)*
+                }
+            }
+            /// Heap bytes held by the columns.
+            pub fn heap_bytes(&self) -> usize {
+                0 $(+ Column::heap_bytes(&self.$s))*
+            }
+            /// Every sensor's [`Sense::begin`].
+            #[inline(always)]
+            pub(crate) fn begin(&mut self) {
+                $(<$s::$S as Sense>::begin(&mut self.$s);)*
+            }
+            /// Senses one robot: every sensor's [`Sense::link`], then every [`Sense::sense`].
+            #[inline(always)]
+            pub(crate) fn sense(
+                &mut self,
+                here: &Here,
+                out: &mut Sensed,
+                noise: &mut Rng,
+                scratch: &mut Scratch,
+            ) {
+                $(<$s::$S as Sense>::link(here, out, noise, &mut scratch.$s, &mut self.$s);)*
+                $(<$s::$S as Sense>::sense(here, out, noise, &mut scratch.$s, &mut self.$s);)*
+            }
+        }
+
+        /// Every sensor's [`Sense::Scratch`].
+        #[derive(Default)]
+        pub(crate) struct Scratch {
+            $($s: <$s::$S as Sense>::Scratch,)*
+        }
+
+        /// Every device's row, sensors then actuators, in list order.
+        pub const ROWS: &[DeviceRow] = &[$($s::ROW,)* $($a::ROW,)*];
+    };
+}
+
+crate::with_devices!(sensor_frame);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_are_unique() {
+        let mut names: Vec<_> = ROWS.iter().map(|r| r.name).collect();
+        names.sort_unstable();
+        names.dedup();
+        assert_eq!(names.len(), ROWS.len());
+    }
+}

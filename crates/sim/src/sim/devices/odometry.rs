@@ -1,0 +1,39 @@
+//! `odometry`: the dead-reckoned pose from the wheel encoders, in the robot's start frame
+//! (integrated by the simulator's motion step; unread, it stays at the start pose).
+
+use super::{Class, DeviceRow, Here, Index, Sense, Sensed, Unit};
+use crate::rng::Rng;
+use crate::sim::frame::Odometry as Pose;
+
+pub const ROW: DeviceRow = DeviceRow {
+    name: "odometry",
+    class: Class::Stream,
+    index: Index::None,
+    range: (0.0, 1.0),
+    unit: Unit::None,
+    doc: "dead-reckoned pose; value: 0",
+};
+
+pub struct Odometry;
+
+impl Sense for Odometry {
+    type Column = Vec<Pose>;
+    type Scratch = ();
+
+    fn column(robots: usize) -> Vec<Pose> {
+        vec![Pose::default(); robots]
+    }
+
+    #[inline(always)]
+    fn sense(
+        here: &Here,
+        _out: &mut Sensed,
+        _noise: &mut Rng,
+        _scratch: &mut (),
+        column: &mut Vec<Pose>,
+    ) {
+        if here.reads.odometry {
+            column[here.r] = here.odometry;
+        }
+    }
+}

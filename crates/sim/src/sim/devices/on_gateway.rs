@@ -1,0 +1,35 @@
+//! `on_gateway`: 1 while a ground sensor is over gateway paint (from `ground`'s pass).
+
+use super::{Class, DeviceRow, Here, Index, Sense, Sensed, Unit};
+use crate::rng::Rng;
+
+pub const ROW: DeviceRow = DeviceRow {
+    name: "on_gateway",
+    class: Class::Sensor,
+    index: Index::None,
+    range: (0.0, 1.0),
+    unit: Unit::None,
+    doc: "1 while any ground sensor is over gateway paint",
+};
+
+pub struct OnGateway;
+
+impl Sense for OnGateway {
+    type Column = Vec<bool>;
+    type Scratch = ();
+
+    fn column(robots: usize) -> Vec<bool> {
+        vec![false; robots]
+    }
+
+    #[inline(always)]
+    fn sense(
+        here: &Here,
+        out: &mut Sensed,
+        _noise: &mut Rng,
+        _scratch: &mut (),
+        column: &mut Vec<bool>,
+    ) {
+        column[here.r] = out.on_gateway;
+    }
+}

@@ -10,6 +10,7 @@ use std::collections::BTreeMap;
 use crate::check::lints::experiment::{
     BAD_OVERRIDE, COMPILE_ERROR, PARAMETER_RANGE, STOP_UNREACHABLE,
 };
+use crate::check::lints::names::{UNKNOWN_NAME, WRONG_KIND};
 use crate::check::{Checked, Overrides};
 use crate::compile::eval::NodeEvent;
 use crate::compile::hmm_slot::KnowledgeBinding;
@@ -21,9 +22,9 @@ pub use crate::experiment::overrides::{
     override_help, parse_override, set_sim_parameter,
 };
 use crate::experiment::results::{MeetingKind, MeetingResult, RobotResult, TrialResult};
-use crate::experiment::spec::{Anchors, Condition, KnowledgeChoice, Stop};
+use crate::experiment::schema::{Anchors, Condition, KnowledgeChoice, Stop};
 use crate::knowledge::Hmm;
-use crate::knowledge::spec::KnowledgeSpec;
+use crate::knowledge::table::KnowledgeSpec;
 use crate::rng::{self, stream};
 use crate::sim::{PlacementError, Reads, Sim, SimParams, StopRule, TraceRow, TrialOutcome, World};
 
@@ -164,8 +165,7 @@ pub fn prepare_at(
             Some(r) => world.spec.start = r.rect,
             None => {
                 let names = world.spec.rooms.iter().map(|r| r.name.as_str());
-                let mut d = Diagnostic::error(
-                    "unknown-name",
+                let mut d = UNKNOWN_NAME.at(
                     at,
                     format!(
                         "world `{}` has no room `{room}` to start in",
@@ -218,7 +218,10 @@ pub fn prepare_at(
                 let kind_ok = match &condition.knowledge {
                     KnowledgeChoice::Learned(_) => k.learning.is_some(),
                     KnowledgeChoice::Randomised(_) => {
-                        matches!(k.emission, crate::knowledge::spec::Emission::Uniform { .. })
+                        matches!(
+                            k.emission,
+                            crate::knowledge::table::Emission::Uniform { .. }
+                        )
                     }
                     _ => k.learning.is_none(),
                 };
@@ -231,7 +234,7 @@ pub fn prepare_at(
                         _ => "a prior table (not a learning model)",
                     };
                     errors.push(
-                        Diagnostic::error("wrong-kind", at, format!("knowledge `{name}` is not {what}"))
+                        WRONG_KIND.at(at, format!("knowledge `{name}` is not {what}"))
                             .with_help("use Prior(..) for tables, Randomised(..) for uniform emissions, Learned(..) for learning models"),
                     );
                 }

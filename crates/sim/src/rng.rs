@@ -70,11 +70,12 @@ pub fn derive(root: u64, path: &[u64]) -> Rng {
 #[inline(always)]
 pub fn symmetric_units_8(rng: &mut Rng) -> [f32; 8] {
     use rand::Rng as _;
-    let words = [rng.next_u64(), rng.next_u64()];
-    std::array::from_fn(|i| {
-        let k = (words[i / 4] >> (16 * (i % 4))) as u16;
-        (2 * i32::from(k) - 65535) as f32 * (1.0 / 65536.0)
-    })
+    // NOTE: the two draws as one 128-bit word, its 16-bit lanes from the low end, so that
+    // the conversion compiles to vector operations. `k / 2^15 - (1 - 2^-16)` is
+    // `(2k - 65535) / 2^16` exactly: both terms and the difference are exact in `f32`.
+    let w = u128::from(rng.next_u64()) | (u128::from(rng.next_u64()) << 64);
+    let k: [u16; 8] = std::array::from_fn(|i| (w >> (16 * i)) as u16);
+    k.map(|k| f32::from(k) * (1.0 / 32768.0) - (65535.0 / 65536.0))
 }
 
 #[cfg(test)]

@@ -728,7 +728,7 @@ impl Sim {
                 positions: pos,
                 outbox,
                 radio,
-                odometry: odo[r],
+                odometry: odo,
                 world,
                 params,
                 reads: *reads,

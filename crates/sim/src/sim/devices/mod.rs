@@ -142,8 +142,8 @@ pub struct Here<'a> {
     pub outbox: &'a [Option<Payload>],
     /// Whether anybody broadcast on the last tick.
     pub radio: bool,
-    /// Its dead-reckoned pose.
-    pub odometry: crate::sim::frame::Odometry,
+    /// Every robot's dead-reckoned pose.
+    pub odometry: &'a [crate::sim::frame::Odometry],
     pub world: &'a World,
     pub params: &'a SimParams,
     pub reads: Reads,

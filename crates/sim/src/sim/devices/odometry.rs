@@ -33,7 +33,7 @@ impl Sense for Odometry {
         column: &mut Vec<Pose>,
     ) {
         if here.reads.odometry {
-            column[here.r] = here.odometry;
+            column[here.r] = here.odometry[here.r];
         }
     }
 }

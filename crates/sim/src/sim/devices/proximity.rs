@@ -107,7 +107,12 @@ impl Sense for Proximity {
         }
         out.clear = n_near_w + n_near_c == 0;
         let r = here.r;
-        let prox = &mut column[r * PROXIMITY_COUNT..(r + 1) * PROXIMITY_COUNT];
+        // (As an array, so that the passes over the 8 readings compile to vector code.)
+        let Ok(prox) = <&mut [Real; PROXIMITY_COUNT]>::try_from(
+            &mut column[r * PROXIMITY_COUNT..(r + 1) * PROXIMITY_COUNT],
+        ) else {
+            unreachable!("a range of PROXIMITY_COUNT readings")
+        };
         if n_near_w + n_near_c + n_near_r == 0 {
             prox.fill(0.0);
         } else {

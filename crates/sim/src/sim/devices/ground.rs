@@ -6,7 +6,7 @@ use super::{Class, DeviceRow, Here, Index, Sense, Sensed, Unit};
 use crate::math::{Real, Vec2};
 use crate::rng::Rng;
 use crate::sim::params::GROUND_SENSORS;
-use crate::sim::spec::PaintKind;
+use crate::sim::world_spec::PaintKind;
 
 /// Number of ground sensors.
 pub const GROUND_COUNT: usize = 3;

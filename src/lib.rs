@@ -34,7 +34,9 @@
 //!   ([`check::model::GraphModel`], [`sim::world_spec::WorldSpec`], [`knowledge::table::KnowledgeSpec`]).
 //! - [`nodes`]: the node catalogue, the language's vocabulary in one place. The device table
 //!   ([`nodes::device::DEVICES`]: every sensor and actuator, with its name, index count,
-//!   range, unit, and how it is read from the sensor frame) and every node kind with a state
+//!   range, unit, and how it is read from the sensor frame; built from the simulator's device
+//!   files, [`sim::devices`], one file a device with its row, frame column and sense pass)
+//!   and every node kind with a state
 //!   of its own ([`nodes::Kind`]: `timer`, `random`, `latch`, `counter`, `hmm`, `landmarks`)
 //!   with its [`nodes::Signature`] (call name, arguments with units, defaults and bounds,
 //!   ports bound by device, outputs with ranges), its configuration types and the small

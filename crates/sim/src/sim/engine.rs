@@ -16,12 +16,13 @@ use rand::RngExt;
 
 use crate::math::{Real, Vec2};
 use crate::rng::Rng;
+pub use crate::sim::devices::Reads;
 use crate::sim::devices::{Here, Near, Scratch, Sensed};
 use crate::sim::frame::{ActuatorFrame, Controller, Odometry, Payload, RobotId, SensorFrame};
 use crate::sim::grid::{GridDims, RobotGrid};
 use crate::sim::metrics::RobotMetrics;
 use crate::sim::motion::{
-    BodyVelocity, Drive, Motion, absorb_contact, argos_step, rotate, turn_sin_cos,
+    BodyVelocity, Drive, Motion, absorb_contact, argos_step, rotate, turn_sin_cos, wrap_angle,
 };
 use crate::sim::params::SimParams;
 use crate::sim::world::{Pose, World};
@@ -79,29 +80,6 @@ const PINNED_SHARE: Real = 0.2;
 /// Centre inside a box or a cylinder at exactly its centre: push direction used.
 const FALLBACK_NORMAL: Vec2 = Vec2::new(1.0, 0.0);
 
-/// What the controller reads of the sensor frame beyond the readings every controller gets.
-///
-/// The simulator computes a part only when it is read. Skipping a part changes nothing else:
-/// neither draws from the noise stream nor feeds back into motion, so a trial's poses,
-/// metrics and every other reading are bit for bit those of a trial that computes everything.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Reads {
-    /// Dead reckoning ([`SensorFrame::odometry`], [`Sim::odometry`]): one `sin_cos` per robot
-    /// and tick. Unread, both stay at the start pose.
-    pub odometry: bool,
-    /// Bearings of sightings and messages ([`Sighting::bearing`], [`Received::bearing`]): one
-    /// `atan2` per item. Unread, they are 0 (plus bearing noise, which is still drawn).
-    pub bearings: bool,
-}
-
-impl Reads {
-    /// Everything (the default: a controller that may read any part).
-    pub const ALL: Reads = Reads {
-        odometry: true,
-        bearings: true,
-    };
-}
-
 /// A running trial.
 pub struct Sim {
     world: World,
@@ -157,16 +135,6 @@ pub struct Sim {
     /// counted when sensing, so that the stop rules cost nothing per robot.
     found_count: usize,
     on_target_count: usize,
-}
-
-#[inline]
-pub(crate) fn wrap_angle(a: Real) -> Real {
-    use std::f32::consts::{PI, TAU};
-    if (-PI..PI).contains(&a) {
-        a
-    } else {
-        a - TAU * ((a + PI) / TAU).floor()
-    }
 }
 
 /// How far apart two robots' centres can be at the start of a tick and still touch by its

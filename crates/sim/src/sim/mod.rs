@@ -13,6 +13,7 @@ pub mod grid;
 pub mod metrics;
 pub mod motion;
 pub mod params;
+pub mod readings;
 pub mod testing;
 pub mod walker;
 pub mod world;

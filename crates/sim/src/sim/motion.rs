@@ -197,6 +197,17 @@ pub fn absorb_contact(body: &mut BodyVelocity, push: Vec2) {
     }
 }
 
+/// `a` wrapped into [-pi, pi), rad.
+#[inline]
+pub(crate) fn wrap_angle(a: Real) -> Real {
+    use std::f32::consts::{PI, TAU};
+    if (-PI..PI).contains(&a) {
+        a
+    } else {
+        a - TAU * ((a + PI) / TAU).floor()
+    }
+}
+
 /// `v` rotated by the angle whose cosine and sine are `c`, `s`.
 #[inline]
 pub(crate) fn rotate(v: Vec2, c: Real, s: Real) -> Vec2 {

@@ -1,5 +1,5 @@
 //! `broadcast`: the range-and-bearing emitter, written by the controller into
-//! [`ActuatorFrame::broadcast`](crate::sim::frame::ActuatorFrame); delivered next tick by
+//! the actuator frame's `broadcast`; delivered next tick by
 //! `messages`.
 
 use super::{Class, DeviceRow, Index, Unit};

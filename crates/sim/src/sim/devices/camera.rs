@@ -5,7 +5,7 @@
 
 use super::{Class, DeviceRow, Here, Index, Sense, Sensed, Stream, Unit};
 use crate::rng::Rng;
-use crate::sim::frame::Sighting;
+use crate::sim::readings::Sighting;
 
 pub const ROW: DeviceRow = DeviceRow {
     name: "camera",

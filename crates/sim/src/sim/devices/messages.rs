@@ -7,7 +7,7 @@ use rand::RngExt;
 use super::{Class, DeviceRow, Here, Index, Sense, Sensed, Stream, Unit};
 use crate::math::Real;
 use crate::rng::Rng;
-use crate::sim::frame::{Received, RobotId};
+use crate::sim::readings::{Received, RobotId};
 
 pub const ROW: DeviceRow = DeviceRow {
     name: "messages",
@@ -87,7 +87,7 @@ impl Sense for Messages {
                 if params.rab_bearing_noise > 0.0 {
                     let u = 2.0 * noise.random::<Real>() - 1.0;
                     m.bearing =
-                        crate::sim::engine::wrap_angle(m.bearing + params.rab_bearing_noise * u);
+                        crate::sim::motion::wrap_angle(m.bearing + params.rab_bearing_noise * u);
                 }
                 inbox[keep] = m;
                 keep += 1;

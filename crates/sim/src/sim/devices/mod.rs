@@ -3,15 +3,14 @@
 //!
 //! [`with_devices!`](crate::with_devices) is the list. From it this module builds the
 //! [`SensorFrame`] (one field per sensor, named after it: `frame.proximity`), its sizing,
-//! its heap size and the per-robot sense pass ([`SensorFrame::sense`], every sensor in list
+//! its heap size and the per-robot sense pass (`SensorFrame::sense`, every sensor in list
 //! order), and [`ROWS`]; the `fcmsim` crate builds its device table and `Device` enum from the
 //! same list. A new sensor is a file here, implementing [`Sense`], and its line in the list.
 
 use crate::math::{Real, Vec2};
 use crate::rng::Rng;
-use crate::sim::engine::Reads;
-use crate::sim::frame::Payload;
 use crate::sim::params::SimParams;
+use crate::sim::readings::Payload;
 use crate::sim::world::World;
 
 pub mod broadcast;
@@ -109,6 +108,29 @@ pub struct DeviceRow {
     pub doc: &'static str,
 }
 
+/// What the controller reads of the sensor frame beyond the readings every controller gets.
+///
+/// The simulator computes a part only when it is read. Skipping a part changes nothing else:
+/// neither draws from the noise stream nor feeds back into motion, so a trial's poses,
+/// metrics and every other reading are bit for bit those of a trial that computes everything.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Reads {
+    /// Dead reckoning ([`SensorFrame::odometry`], [`Sim::odometry`](crate::sim::Sim::odometry)): one `sin_cos` per robot
+    /// and tick. Unread, both stay at the start pose.
+    pub odometry: bool,
+    /// Bearings of sightings and messages ([`Sighting::bearing`](crate::sim::readings::Sighting), [`Received::bearing`](crate::sim::readings::Received)): one
+    /// `atan2` per item. Unread, they are 0 (plus bearing noise, which is still drawn).
+    pub bearings: bool,
+}
+
+impl Reads {
+    /// Everything (the default: a controller that may read any part).
+    pub const ALL: Reads = Reads {
+        odometry: true,
+        bearings: true,
+    };
+}
+
 /// Another robot near the one sensing ([`Here::near`]).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Near {
@@ -143,7 +165,7 @@ pub struct Here<'a> {
     /// Whether anybody broadcast on the last tick.
     pub radio: bool,
     /// Every robot's dead-reckoned pose.
-    pub odometry: &'a [crate::sim::frame::Odometry],
+    pub odometry: &'a [crate::sim::readings::Odometry],
     pub world: &'a World,
     pub params: &'a SimParams,
     pub reads: Reads,

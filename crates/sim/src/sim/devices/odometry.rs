@@ -3,7 +3,7 @@
 
 use super::{Class, DeviceRow, Here, Index, Sense, Sensed, Unit};
 use crate::rng::Rng;
-use crate::sim::frame::Odometry as Pose;
+use crate::sim::readings::Odometry as Pose;
 
 pub const ROW: DeviceRow = DeviceRow {
     name: "odometry",

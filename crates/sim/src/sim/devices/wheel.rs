@@ -1,5 +1,5 @@
 //! `wheel(left)`, `wheel(right)`: the wheels' linear speeds, written by the controller into
-//! [`ActuatorFrame::left`](crate::sim::frame::ActuatorFrame) and `right`.
+//! the actuator frame's `left` and `right`.
 
 use super::{Class, DeviceRow, Index, Unit};
 use crate::sim::params::EPUCK_MAX_WHEEL_SPEED;

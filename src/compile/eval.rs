@@ -33,12 +33,53 @@ use rand::RngExt;
 // The small nodes' per-robot states and steps live in the catalogue.
 pub use crate::nodes::{counter::CounterState, random::RandomState, timer::TimerState};
 
+/// Declares the state buffers of the small node kinds from one line each,
+/// `field: State = initial for Kind`: [`SmallStates`] (owned, in [`SwarmState`]) and the
+/// borrowed slices the evaluator's `Slots` steps for one tick, both slot-major (the slot of
+/// rank `i` of its kind holds `field[i * robots + robot]`). The dispatch over a kind's slots
+/// (`Slots::update`, `eval_node`, `value`) matches on `SlotKind` and reaches its buffer by
+/// field, so a fused plan can borrow the same slices.
+macro_rules! small_states {
+    ($($field:ident: $state:ty = $init:expr, for $kind:expr;)*) => {
+        /// The per-robot states of the small node kinds, slot-major.
+        #[derive(Clone, Debug, PartialEq)]
+        pub struct SmallStates {
+            $(pub $field: Vec<$state>,)*
+        }
+
+        impl SmallStates {
+            fn new(plan: &Plan, robots: usize) -> SmallStates {
+                SmallStates {
+                    $($field: vec![$init; plan.count($kind) * robots],)*
+                }
+            }
+            fn borrow(&mut self) -> SmallSlices<'_> {
+                SmallSlices {
+                    $($field: &mut self.$field,)*
+                }
+            }
+        }
+
+        /// [`SmallStates`] borrowed for one tick.
+        struct SmallSlices<'a> {
+            $($field: &'a mut [$state],)*
+        }
+    };
+}
+
+small_states! {
+    timers: TimerState = TimerState::default(), for Kind::Timer;
+    randoms: RandomState = RandomState::default(), for Kind::Random;
+    latches: bool = false, for Kind::Latch;
+    counters: CounterState = CounterState::default(), for Kind::Counter;
+}
+
 /// Everything a plan remembers between ticks, for the whole swarm.
 ///
 /// Node values are node-major for feedforward plans, `values[node * robots + robot]`, and
 /// robot-major for iterative rules, `values[robot * n + node]` ([`SwarmState::index`]).
 /// Slot states are kept by kind, slot-major: the timer of rank `i`
-/// ([`crate::compile::plan::Slot::index`]) holds `timers[i * robots + robot]`.
+/// ([`crate::compile::plan::Slot::index`]) holds `small.timers[i * robots + robot]`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SwarmState {
     pub robots: usize,
@@ -50,10 +91,7 @@ pub struct SwarmState {
     pub values: Vec<Real>,
     /// Values of the previous tick (read by delayed edges); 0 before the first tick.
     pub prev: Vec<Real>,
-    pub timers: Vec<TimerState>,
-    pub randoms: Vec<RandomState>,
-    pub latches: Vec<bool>,
-    pub counters: Vec<CounterState>,
+    pub small: SmallStates,
     pub knowledge: Vec<KnowledgeValues>,
     pub landmarks: Vec<LandmarkOutputs>,
     /// Ticks stepped so far.
@@ -70,10 +108,7 @@ impl SwarmState {
             node_major: matches!(plan.update, UpdateRule::FeedForward),
             values: vec![0.0; robots * n],
             prev: vec![0.0; robots * n],
-            timers: vec![TimerState::default(); plan.count(Kind::Timer) * robots],
-            randoms: vec![RandomState::default(); plan.count(Kind::Random) * robots],
-            latches: vec![false; plan.count(Kind::Latch) * robots],
-            counters: vec![CounterState::default(); plan.count(Kind::Counter) * robots],
+            small: SmallStates::new(plan, robots),
             knowledge: vec![KnowledgeValues::NONE; plan.count(Kind::Hmm) * robots],
             landmarks: vec![LandmarkOutputs::NONE; plan.count(Kind::Landmarks) * robots],
             tick: 0,
@@ -424,10 +459,7 @@ struct Slots<'a> {
     plan: &'a Plan,
     robots: usize,
     frame: &'a SensorFrame,
-    timers: &'a mut [TimerState],
-    randoms: &'a mut [RandomState],
-    latches: &'a mut [bool],
-    counters: &'a mut [CounterState],
+    small: SmallSlices<'a>,
     kvals: &'a mut [KnowledgeValues],
     knowledge: &'a mut KnowledgeRuntime,
     lvals: &'a mut [LandmarkOutputs],
@@ -447,18 +479,20 @@ impl Slots<'_> {
         let k = slot.index as usize * self.robots + r;
         match &slot.kind {
             SlotKind::Timer(spec) => {
-                self.timers[k].step(spec.phases.len() as u32, |phase| {
+                self.small.timers[k].step(spec.phases.len() as u32, |phase| {
                     seconds_to_ticks(operand(spec.phases[phase as usize].1, vals))
                 });
             }
-            SlotKind::Random(spec) => step_random(*spec, &mut self.randoms[k], vals, self.rng),
+            SlotKind::Random(spec) => {
+                step_random(*spec, &mut self.small.randoms[k], vals, self.rng)
+            }
             SlotKind::Latch(spec) => {
-                step_latch(&mut self.latches[k], vals.at(spec.set) > 0.5, || {
+                step_latch(&mut self.small.latches[k], vals.at(spec.set) > 0.5, || {
                     spec.reset.is_some_and(|x| vals.at(x) > 0.5)
                 });
             }
             SlotKind::Counter(spec) => {
-                self.counters[k].step(
+                self.small.counters[k].step(
                     vals.at(spec.input) > 0.5,
                     spec.reset.is_some_and(|x| vals.at(x) > 0.5),
                 );
@@ -521,7 +555,7 @@ impl Slots<'_> {
                 let cols = col(plan.slots[slot.0 as usize].index);
                 match output {
                     SlotOutput::Phase(phase) => {
-                        for (o, t) in out.iter_mut().zip(&self.timers[cols]) {
+                        for (o, t) in out.iter_mut().zip(&self.small.timers[cols]) {
                             *o = (t.phase == phase) as u8 as Real;
                         }
                     }
@@ -557,7 +591,7 @@ impl Slots<'_> {
                 match &slot.kind {
                     SlotKind::Timer(spec) => {
                         let phases = spec.phases.len() as u32;
-                        let states = &mut self.timers[cols];
+                        let states = &mut self.small.timers[cols];
                         for (r, (o, st)) in out.iter_mut().zip(states).enumerate() {
                             let vals = Strided { values, robots, r };
                             st.step(phases, |phase| {
@@ -570,7 +604,7 @@ impl Slots<'_> {
                         // A draw every tick: `RandomState::step` with its countdown always
                         // at 0 before and after, so only the draw is left.
                         let (lo, hi) = (spec.lo, spec.hi);
-                        let states = &mut self.randoms[cols];
+                        let states = &mut self.small.randoms[cols];
                         // NOTE: the generator's state in a local for the loop, written back
                         // after it (the same draws): kept behind the `&mut`, it is stored and
                         // reloaded every draw, a store-to-load forward in the chain of
@@ -596,7 +630,7 @@ impl Slots<'_> {
                         *self.rng = rng;
                     }
                     SlotKind::Random(spec) => {
-                        let states = &mut self.randoms[cols];
+                        let states = &mut self.small.randoms[cols];
                         let mut rng = self.rng.clone();
                         for (r, (o, st)) in out.iter_mut().zip(states).enumerate() {
                             step_random(*spec, st, &Strided { values, robots, r }, &mut rng);
@@ -606,7 +640,7 @@ impl Slots<'_> {
                     }
                     SlotKind::Latch(spec) => {
                         let (set, reset) = (node_col(spec.set), spec.reset.map(node_col));
-                        let states = &mut self.latches[cols];
+                        let states = &mut self.small.latches[cols];
                         for (r, (o, st)) in out.iter_mut().zip(states).enumerate() {
                             step_latch(st, set[r] > 0.5, || reset.is_some_and(|x| x[r] > 0.5));
                             *o = *st as u8 as Real;
@@ -614,7 +648,7 @@ impl Slots<'_> {
                     }
                     SlotKind::Counter(spec) => {
                         let (input, reset) = (node_col(spec.input), spec.reset.map(node_col));
-                        let states = &mut self.counters[cols];
+                        let states = &mut self.small.counters[cols];
                         for (r, (o, st)) in out.iter_mut().zip(states).enumerate() {
                             st.step(input[r] > 0.5, reset.is_some_and(|x| x[r] > 0.5));
                             *o = st.count as Real;
@@ -680,13 +714,13 @@ impl Slots<'_> {
         let slot = &self.plan.slots[slot.0 as usize];
         let k = slot.index as usize * self.robots + r;
         let v = match (output, &slot.kind) {
-            (None, SlotKind::Timer(_)) => self.timers[k].phase as Real,
-            (None, SlotKind::Random(_)) => self.randoms[k].value,
-            (None, SlotKind::Latch(_)) => self.latches[k] as u8 as Real,
-            (None, SlotKind::Counter(_)) => self.counters[k].count as Real,
+            (None, SlotKind::Timer(_)) => self.small.timers[k].phase as Real,
+            (None, SlotKind::Random(_)) => self.small.randoms[k].value,
+            (None, SlotKind::Latch(_)) => self.small.latches[k] as u8 as Real,
+            (None, SlotKind::Counter(_)) => self.small.counters[k].count as Real,
             (None, SlotKind::Knowledge(_)) => self.kvals[k].confidence,
             (None, SlotKind::Landmarks(_)) => self.lvals[k].step,
-            (Some(SlotOutput::Phase(p)), _) => (self.timers[k].phase == p) as u8 as Real,
+            (Some(SlotOutput::Phase(p)), _) => (self.small.timers[k].phase == p) as u8 as Real,
             (Some(SlotOutput::Knowledge(o)), _) => knowledge_output(&self.kvals[k], o),
             (Some(SlotOutput::Landmark(o)), _) => landmark_output(&self.lvals[k], o),
         };
@@ -1234,10 +1268,7 @@ impl Controller for PlanController {
         let SwarmState {
             values,
             prev,
-            timers,
-            randoms,
-            latches,
-            counters,
+            small,
             knowledge,
             landmarks,
             ..
@@ -1250,10 +1281,7 @@ impl Controller for PlanController {
             plan,
             robots,
             frame: sensors,
-            timers,
-            randoms,
-            latches,
-            counters,
+            small: small.borrow(),
             kvals: knowledge,
             knowledge: &mut self.knowledge,
             lvals: landmarks,

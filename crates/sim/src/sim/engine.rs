@@ -24,8 +24,8 @@ use crate::sim::motion::{
     BodyVelocity, Drive, Motion, absorb_contact, argos_step, rotate, turn_sin_cos,
 };
 use crate::sim::params::SimParams;
-use crate::sim::spec::RoomId;
 use crate::sim::world::{Pose, World};
+use crate::sim::world_spec::RoomId;
 
 /// When [`Sim::run`] ends a trial (besides the tick cap).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -728,7 +728,7 @@ impl Sim {
                 positions: pos,
                 outbox,
                 radio,
-                odometry: odo[r],
+                odometry: odo,
                 world,
                 params,
                 reads: *reads,

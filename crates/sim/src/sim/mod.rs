@@ -13,12 +13,10 @@ pub mod grid;
 pub mod metrics;
 pub mod motion;
 pub mod params;
-pub mod world_spec;
-// The old name, kept for `engine.rs` alone until its next edit (issue 23 renamed the module).
-pub(crate) use world_spec as spec;
 pub mod testing;
 pub mod walker;
 pub mod world;
+pub mod world_spec;
 
 pub use engine::{Reads, Sim, StopRule, TraceRow, TrialOutcome};
 pub use metrics::RobotMetrics;

@@ -104,7 +104,7 @@ impl Default for SimParams {
             rab_bearing_noise: 0.0,
             odometry_error: 0.0,
             contact_iterations: 32,
-            motion: Motion::Arc,
+            motion: Motion::Argos,
             body_mass: EPUCK_MASS,
             body_inertia: EPUCK_INERTIA,
             max_drive_force: EPUCK_MAX_FORCE,

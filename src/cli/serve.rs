@@ -6,10 +6,10 @@
 
 use std::path::{Path, PathBuf};
 
-use clap::{Args, Parser};
+use clap::Args;
 
-use crate::cli::base::{CmdResult, Failure, OK};
-use crate::cli::files;
+use crate::cli::file_io;
+use crate::cli::outcome::{CmdResult, Failure, OK};
 use crate::cli::sim::{RunOutput, SimArgs};
 use crate::cli::watch::{address, respond};
 use crate::report::served;
@@ -25,13 +25,6 @@ pub struct ServeArgs {
     /// run's experiment NAME), needed to re-run its trials.
     #[arg(long)]
     experiment: Option<PathBuf>,
-}
-
-/// `sim`'s arguments parsed from a list, for a replay.
-#[derive(Debug, Parser)]
-struct Replay {
-    #[command(flatten)]
-    sim: SimArgs,
 }
 
 /// `%XX` and `+` decoded (a `%` not followed by two hex digits is kept).
@@ -82,19 +75,19 @@ impl ServeArgs {
 
     fn index(&self) -> Result<String, Failure> {
         let csv = self.dir.join("trials.csv");
-        let rows = served::trials(&files::read(&csv)?)
-            .map_err(|e| Failure::usage(format!("{}: {e}", files::display(&csv))))?;
+        let rows = served::trials(&file_io::read(&csv)?)
+            .map_err(|e| Failure::usage(format!("{}: {e}", file_io::display(&csv))))?;
         let report = self.dir.join("report.md");
         let md = if report.is_file() {
-            files::read(&report)?
+            file_io::read(&report)?
         } else {
             format!(
                 "No report.md in this folder: `fcmsim report {}` writes it.",
-                files::display(&self.dir)
+                file_io::display(&self.dir)
             )
         };
         Ok(served::index(
-            &format!("fcmsim serve {}", files::display(&self.dir)),
+            &format!("fcmsim serve {}", file_io::display(&self.dir)),
             &md,
             &rows,
             &self.plots(),
@@ -103,21 +96,10 @@ impl ServeArgs {
 
     /// The viewer page of one trial of the run, re-run now.
     fn replay(&self, condition: &str, trial: &str) -> Result<String, Failure> {
-        let mut args: Vec<String> = vec![
-            "sim".into(),
-            "--from".into(),
-            self.dir.to_string_lossy().into_owned(),
-            "--condition".into(),
-            condition.into(),
-            "--trial".into(),
-            trial.into(),
-        ];
-        if let Some(e) = &self.experiment {
-            args.extend(["--experiment".into(), e.to_string_lossy().into_owned()]);
-        }
-        let mut sim = Replay::try_parse_from(&args)
-            .map_err(|e| Failure::usage(e.to_string()))?
-            .sim;
+        let trial: u32 = trial.parse().map_err(|_| {
+            Failure::usage(format!("trial `{trial}` is not a trial number (0, 1, ...)"))
+        })?;
+        let mut sim = SimArgs::replay_of(&self.dir, condition, trial, self.experiment.as_deref())?;
         sim.page_only = true;
         let mut out = RunOutput::default();
         sim.run_once(None, &mut out)?;
@@ -129,7 +111,7 @@ impl ServeArgs {
         if !self.dir.join("trials.csv").is_file() {
             return Err(Failure::usage(format!(
                 "{} is not a run folder: it has no trials.csv (`fcmsim run EXPERIMENT` writes one)",
-                files::display(&self.dir)
+                file_io::display(&self.dir)
             )));
         }
         // Fail now, not on the first request, when the folder cannot be read.
@@ -143,7 +125,7 @@ impl ServeArgs {
         let (url, port) = address(&server);
         eprintln!(
             "[serve] {} at {url} (Ctrl-C to stop)",
-            files::display(&self.dir)
+            file_io::display(&self.dir)
         );
         for request in server.incoming_requests() {
             let url = request.url().to_string();
@@ -172,7 +154,7 @@ impl ServeArgs {
                     let name = decode(&p["/plot/".len()..]);
                     // Only the folder's own plots, by name: no path reaches outside it.
                     if self.plots().contains(&name) {
-                        match files::read(&self.dir.join(Path::new(&name))) {
+                        match file_io::read(&self.dir.join(Path::new(&name))) {
                             Ok(svg) => (200, svg, "image/svg+xml"),
                             Err(e) => (500, error_page(&e.message), html),
                         }

@@ -6,17 +6,17 @@ use std::path::{Path, PathBuf};
 use clap::{Args, ValueEnum};
 
 use crate::check::Checked;
-use crate::cli::base::{CmdResult, FAILED, Failure, Format, OK, parse_settings};
-use crate::cli::files;
+use crate::cli::file_io;
 use crate::cli::load::{self, ExperimentFile, choose, graph_name, own_items, world_name};
+use crate::cli::outcome::{CmdResult, FAILED, Failure, Format, OK, parse_settings};
 use crate::cli::replay::Outputs;
 use crate::diag::Span;
 use crate::experiment::measure::console_columns;
 use crate::experiment::results::ticks_text;
-use crate::experiment::spec::{Condition, KnowledgeChoice, Stop};
+use crate::experiment::schema::{Condition, KnowledgeChoice, Stop};
 use crate::experiment::trace::{TickRows, TraceMeta, TraceOptions, TraceSink};
 use crate::experiment::trial;
-use crate::knowledge::spec::Emission;
+use crate::knowledge::table::Emission;
 
 /// When a single trial stops.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -106,6 +106,16 @@ pub struct SimArgs {
     /// Make the viewer page in memory only (`fcmsim serve`'s replays).
     #[arg(skip)]
     pub(super) page_only: bool,
+    /// Print no results table (`fcmsim render --from`).
+    #[arg(skip)]
+    pub(super) quiet: bool,
+}
+
+/// `sim`'s arguments parsed from a list, for a replay.
+#[derive(Debug, clap::Parser)]
+struct Replay {
+    #[command(flatten)]
+    sim: SimArgs,
 }
 
 /// The condition a `sim` or `render` command describes.
@@ -124,10 +134,10 @@ pub(super) fn condition(
     if robots == 0 {
         return Err(Failure::usage("--robots must be at least 1"));
     }
-    if robots > crate::experiment::spec::MAX_ROBOTS {
+    if robots > crate::experiment::schema::MAX_ROBOTS {
         return Err(Failure::usage(format!(
             "--robots {robots} is beyond the limit of {}",
-            crate::experiment::spec::MAX_ROBOTS
+            crate::experiment::schema::MAX_ROBOTS
         )));
     }
     if !(max_time.is_finite() && max_time > 0.0) {
@@ -176,7 +186,7 @@ pub(super) fn prepare(checked: &Checked, c: &Condition) -> Result<trial::Prepare
         0,
     );
     trial::prepare(checked, c, anchor).map_err(|d| {
-        files::print_setup_diagnostics(&d, checked.sources(), anchor);
+        file_io::print_setup_diagnostics(&d, checked.sources(), anchor);
         Failure::failed("the trial cannot be set up")
     })
 }
@@ -204,6 +214,8 @@ pub(super) struct RunOutput {
     pub page: Option<String>,
     /// In: the previous run's frames, drawn beside this run's on the page. Out: this run's.
     pub frames: Option<crate::report::viewer::Frames>,
+    /// Out: what ran, as the page describes it.
+    pub meta: Option<TraceMeta>,
 }
 
 fn knowledge_label(k: &KnowledgeChoice) -> Option<String> {
@@ -247,6 +259,32 @@ fn fitting_tables(checked: &Checked, world: &crate::check::WorldModel) -> Vec<St
 }
 
 impl SimArgs {
+    /// The arguments of `fcmsim sim --from DIR --condition C --trial K [--experiment E]`,
+    /// which re-run one trial of a run folder from its seed.
+    pub(super) fn replay_of(
+        dir: &Path,
+        condition: &str,
+        trial: u32,
+        experiment: Option<&Path>,
+    ) -> Result<SimArgs, Failure> {
+        let mut args: Vec<String> = vec![
+            "sim".into(),
+            "--from".into(),
+            dir.to_string_lossy().into_owned(),
+            "--condition".into(),
+            condition.into(),
+            "--trial".into(),
+            trial.to_string(),
+        ];
+        if let Some(e) = experiment {
+            args.extend(["--experiment".into(), e.to_string_lossy().into_owned()]);
+        }
+        use clap::Parser;
+        Ok(Replay::try_parse_from(&args)
+            .map_err(|e| Failure::usage(e.to_string()))?
+            .sim)
+    }
+
     /// The source files named on the command line (none with `--from`).
     pub(super) fn roots(&self) -> Vec<PathBuf> {
         [&self.graph, &self.world]
@@ -339,11 +377,11 @@ impl SimArgs {
                 let page =
                     crate::report::viewer::html_with(&page_meta, Some(&frames), reload, &extras);
                 if let Some(path) = &self.html {
-                    files::write(path, &page)?;
+                    file_io::write(path, &page)?;
                     if self.format == Format::Human {
                         eprintln!(
                             "page written to {} ({} KiB, {} frames, one every {} tick{})",
-                            files::display(path),
+                            file_io::display(path),
                             page.len() / 1024,
                             frames.len(),
                             frames.stride(),
@@ -353,6 +391,7 @@ impl SimArgs {
                 }
                 out.page = Some(page);
                 out.frames = Some(frames);
+                out.meta = Some(page_meta);
             }
             let mut r = prepared.result(trial, seed, &outcome);
             if prepared.plan.landmarks().next().is_some() {
@@ -374,14 +413,14 @@ impl SimArgs {
             if &got != expected {
                 eprintln!(
                     "error: this re-run differs from {}:\n--- run\n{expected}--- re-run\n{got}",
-                    files::display(csv)
+                    file_io::display(csv)
                 );
                 return Ok(FAILED);
             }
             eprintln!(
                 "same results as trial {trial} of `{}` in {}",
                 prepared.name,
-                files::display(csv)
+                file_io::display(csv)
             );
         }
         Ok(OK)
@@ -470,7 +509,7 @@ impl SimArgs {
             knowledge: knowledge_label(&cond.knowledge),
             stop: stop_label(stop),
             overrides: cond.overrides.clone(),
-            sources: vec![files::display(graph_path), files::display(world_path)],
+            sources: vec![file_io::display(graph_path), file_io::display(world_path)],
             trial: 0,
             seed: self.seed,
             expected: None,
@@ -485,8 +524,8 @@ impl SimArgs {
         let stored = dir.join("experiment.ron");
         let file = ExperimentFile::read(&stored)?;
         let info_path = dir.join("run.json");
-        let info: serde_json::Value = serde_json::from_str(&files::read(&info_path)?)
-            .map_err(|e| Failure::usage(format!("{}: {e}", files::display(&info_path))))?;
+        let info: serde_json::Value = serde_json::from_str(&file_io::read(&info_path)?)
+            .map_err(|e| Failure::usage(format!("{}: {e}", file_io::display(&info_path))))?;
         // NOTE: a number, or text in any form `--seed` takes (a file edited by a tool that
         // keeps 64-bit seeds as text).
         let root_seed = info["seed"]
@@ -496,7 +535,7 @@ impl SimArgs {
                     .as_str()
                     .and_then(|s| crate::experiment::runner::parse_seed(s).ok())
             })
-            .ok_or_else(|| Failure::usage(format!("{}: no seed", files::display(&info_path))))?;
+            .ok_or_else(|| Failure::usage(format!("{}: no seed", file_io::display(&info_path))))?;
         // The definition names its sources relative to where it was run from, which the run
         // folder does not record: find that file, and accept it only if it is unchanged.
         let exp_path = match &self.experiment {
@@ -509,23 +548,23 @@ impl SimArgs {
                     .ok_or_else(|| {
                         Failure::usage(format!(
                             "{} is not a valid experiment",
-                            files::display(&stored)
+                            file_io::display(&stored)
                         ))
                     })?;
                 PathBuf::from("experiments").join(format!("{name}.ron"))
             }
         };
         out.watched = vec![exp_path.clone()];
-        if !exp_path.is_file() || files::read(&exp_path)? != file.text {
+        if !exp_path.is_file() || file_io::read(&exp_path)? != file.text {
             return Err(Failure::usage(format!(
                 "{} {}: the run's definition {} must be re-run from the experiment file it was made from; give it with --experiment FILE",
-                files::display(&exp_path),
+                file_io::display(&exp_path),
                 if exp_path.is_file() {
                     "differs from the run's definition"
                 } else {
                     "does not exist"
                 },
-                files::display(&stored)
+                file_io::display(&stored)
             )));
         }
         // The same text: the stored copy's parse serves, under the experiment file's name.
@@ -536,11 +575,11 @@ impl SimArgs {
                 .map(|(_, f)| PathBuf::from(f.name.as_str())),
         );
         let counts =
-            files::print_diagnostics(&load.diagnostics, &load.sources, Format::Human, false);
+            file_io::print_diagnostics(&load.diagnostics, &load.sources, Format::Human, false);
         let Some(exp) = load.experiment.filter(|_| counts.errors == 0) else {
             return Err(Failure::failed(format!(
                 "{}: errors in the experiment or its sources",
-                files::display(&exp_path)
+                file_io::display(&exp_path)
             )));
         };
         let Some(index) = exp.conditions.iter().position(|c| &c.name == cname) else {
@@ -568,7 +607,7 @@ impl SimArgs {
         if expected.is_none() {
             eprintln!(
                 "note: trial {trial} of `{cname}` is not in {}; running it anyway",
-                files::display(&dir.join("trials.csv"))
+                file_io::display(&dir.join("trials.csv"))
             );
         }
         Ok(Setup {
@@ -582,7 +621,7 @@ impl SimArgs {
             sources: exp
                 .sources
                 .iter()
-                .map(|s| files::display(&exp_path.parent().unwrap_or(Path::new("")).join(s)))
+                .map(|s| file_io::display(&exp_path.parent().unwrap_or(Path::new("")).join(s)))
                 .collect(),
             trial,
             seed,
@@ -591,6 +630,9 @@ impl SimArgs {
     }
 
     fn print(&self, setup: &Setup, result: &crate::experiment::results::TrialResult) {
+        if self.quiet {
+            return;
+        }
         let (graph, world, seed) = (&setup.graph, &setup.world, setup.seed);
         match self.format {
             Format::Json => {
@@ -649,8 +691,8 @@ impl SimArgs {
                 if let Some(p) = &self.trace {
                     eprintln!(
                         "trace written to {} (what ran: {})",
-                        files::display(p),
-                        files::display(&crate::report::trace_csv::sidecar(p))
+                        file_io::display(p),
+                        file_io::display(&crate::report::trace_csv::sidecar(p))
                     );
                 }
             }
@@ -743,8 +785,8 @@ impl TraceSink for Sink<'_> {
 
 #[derive(Debug, Args)]
 pub struct RenderArgs {
-    /// The .world file (not with --trace: a trace records its world).
-    #[arg(required_unless_present = "trace", conflicts_with = "trace")]
+    /// The .world file (not with --trace or --from: a trace or run records its world).
+    #[arg(required_unless_present_any = ["trace", "from"], conflicts_with_all = ["trace", "from"])]
     world: Option<PathBuf>,
     /// The world to draw, when the file has several.
     #[arg(long = "world")]
@@ -759,17 +801,31 @@ pub struct RenderArgs {
     #[arg(long, default_value_t = 1)]
     robots: u32,
     /// A trace from `fcmsim sim --trace`: draws its world and each robot's path.
-    #[arg(long, conflicts_with_all = ["world_name", "layout", "seed", "robots", "html"])]
+    #[arg(long, conflicts_with_all = ["world_name", "layout", "seed", "robots", "html", "from"])]
     trace: Option<PathBuf>,
+    /// A trial of an experiment's run folder (with --condition, --trial and --gif), re-run
+    /// from its seed as `fcmsim sim --from` does, and checked against its trials.csv row.
+    #[arg(long, value_name = "RUN_DIR", requires_all = ["condition", "trial", "gif"], conflicts_with_all = ["world_name", "layout", "seed", "robots", "html"])]
+    from: Option<PathBuf>,
+    /// The condition of the trial (with --from).
+    #[arg(long, requires = "from")]
+    condition: Option<String>,
+    /// The trial, 0-based as in trials.csv (with --from).
+    #[arg(long, requires = "from")]
+    trial: Option<u32>,
+    /// The experiment file the run was made from (with --from; default:
+    /// experiments/NAME.ron for the run's experiment NAME).
+    #[arg(long, requires = "from")]
+    experiment: Option<PathBuf>,
     /// The SVG file to write.
     #[arg(short, long, required_unless_present_any = ["html", "gif"])]
     output: Option<PathBuf>,
     /// Also (or instead) write the world as a viewer page.
     #[arg(long, value_name = "FILE")]
     html: Option<PathBuf>,
-    /// With --trace: write the trial as an animated GIF, drawn as the viewer page draws it
-    /// (headless: no display or browser needed).
-    #[arg(long, value_name = "FILE", requires = "trace")]
+    /// With --trace or --from: write the trial as an animated GIF, drawn as the viewer page
+    /// draws it (headless: no display or browser needed).
+    #[arg(long, value_name = "FILE")]
     gif: Option<PathBuf>,
     /// GIF: first second of the trial to show (default: its start).
     #[arg(long, requires = "gif")]
@@ -792,12 +848,23 @@ pub struct RenderArgs {
     /// GIF: no trails.
     #[arg(long, requires = "gif")]
     no_trails: bool,
+    /// GIF: no text (room names, time, legend); robot numbers are --no-numbers.
+    #[arg(long, requires = "gif")]
+    no_labels: bool,
 }
 
 impl RenderArgs {
     pub fn run(self) -> CmdResult {
         if let (Some(trace), Some(out)) = (&self.trace, &self.gif) {
             return self.gif(trace, out);
+        }
+        if let (Some(dir), Some(out)) = (&self.from, &self.gif) {
+            return self.gif_from(dir, out);
+        }
+        if self.gif.is_some() {
+            return Err(Failure::usage(
+                "--gif draws a trial: give --trace FILE, or --from RUN_DIR --condition C --trial K",
+            ));
         }
         let (scene, paths, meta) = match (&self.trace, &self.world) {
             (Some(trace), _) => {
@@ -817,26 +884,105 @@ impl RenderArgs {
             (None, None) => return Err(Failure::usage("give a WORLD file or --trace FILE")),
         };
         if let Some(out) = &self.output {
-            files::write(out, &crate::report::render::world_svg(&scene, &paths))?;
-            eprintln!("wrote {}", files::display(out));
+            file_io::write(out, &crate::report::render::world_svg(&scene, &paths))?;
+            eprintln!("wrote {}", file_io::display(out));
         }
         if let (Some(out), Some(meta)) = (&self.html, &meta) {
-            files::write(out, &crate::report::viewer::html(meta, None, None))?;
-            eprintln!("wrote {}", files::display(out));
+            file_io::write(out, &crate::report::viewer::html(meta, None, None))?;
+            eprintln!("wrote {}", file_io::display(out));
         }
         Ok(OK)
     }
 
-    /// `--gif`: the trace's frames as an animation (and the SVG too when asked).
-    fn gif(&self, trace: &Path, out: &Path) -> CmdResult {
+    /// The GIF options, or why they are wrong.
+    fn gif_options(&self) -> Result<crate::report::animation::GifOptions, Failure> {
         if !(self.speed.is_finite() && self.speed > 0.0) || self.fps == 0 {
             return Err(Failure::usage("--speed and --fps must be positive"));
+        }
+        for (flag, v) in [("--start", self.start), ("--end", self.end)] {
+            if v.is_some_and(|v| !(v.is_finite() && v >= 0.0)) {
+                return Err(Failure::usage(format!(
+                    "{flag} must be a time in seconds, 0 or more"
+                )));
+            }
         }
         if let (Some(a), Some(b)) = (self.start, self.end) {
             if b < a {
                 return Err(Failure::usage(format!("--end {b} is before --start {a}")));
             }
         }
+        Ok(crate::report::animation::GifOptions {
+            width: self.width,
+            start: self.start,
+            end: self.end,
+            speed: self.speed,
+            fps: self.fps,
+            numbers: !self.no_numbers,
+            trails: !self.no_trails,
+            labels: !self.no_labels,
+        })
+    }
+
+    /// Encodes and writes the GIF of `frames` (and the SVG of its paths when asked).
+    fn write_gif(
+        &self,
+        meta: &TraceMeta,
+        frames: &crate::report::viewer::Frames,
+        paths: &[crate::report::render::Path],
+        out: &Path,
+        opts: &crate::report::animation::GifOptions,
+    ) -> CmdResult {
+        let bytes = crate::report::animation::gif(meta, frames, opts)
+            .map_err(|e| Failure::usage(format!("--gif: {e}")))?;
+        std::fs::write(out, &bytes)
+            .map_err(|e| Failure::usage(format!("cannot write {}: {e}", file_io::display(out))))?;
+        eprintln!(
+            "wrote {} ({} KiB, {} frames)",
+            file_io::display(out),
+            bytes.len() / 1024,
+            crate::report::animation::schedule(meta, frames.ticks(), opts).len()
+        );
+        if let Some(svg) = &self.output {
+            file_io::write(svg, &crate::report::render::world_svg(&meta.scene, paths))?;
+            eprintln!("wrote {}", file_io::display(svg));
+        }
+        Ok(OK)
+    }
+
+    /// `--from DIR --condition C --trial K --gif F`: the trial re-run from its seed (as
+    /// `fcmsim sim --from` does, and checked against the run's trials.csv), as an animation.
+    fn gif_from(&self, dir: &Path, out: &Path) -> CmdResult {
+        let opts = self.gif_options()?;
+        let (Some(condition), Some(trial)) = (&self.condition, self.trial) else {
+            return Err(Failure::usage("--from needs --condition and --trial"));
+        };
+        if !dir.join("run.json").is_file() {
+            return Err(Failure::usage(format!(
+                "{} is not a run folder: it has no run.json (`fcmsim run EXPERIMENT` writes one)",
+                file_io::display(dir)
+            )));
+        }
+        let mut sim = SimArgs::replay_of(dir, condition, trial, self.experiment.as_deref())?;
+        sim.page_only = true;
+        sim.quiet = true;
+        let mut run = RunOutput::default();
+        let code = sim.run_once(None, &mut run)?;
+        if code != OK {
+            return Ok(code);
+        }
+        let (Some(meta), Some(frames)) = (run.meta, run.frames) else {
+            return Err(Failure::failed("the trial recorded nothing"));
+        };
+        let n = frames.robots();
+        let paths: Vec<crate::report::render::Path> = (0..n)
+            .map(|r| frames.rows().chunks(n).map(|f| (f[r].x, f[r].y)).collect())
+            .collect();
+        self.write_gif(&meta, &frames, &paths, out, &opts)
+    }
+
+    /// `--gif`: the trace's frames as an animation (and the SVG too when asked).
+    fn gif(&self, trace: &Path, out: &Path) -> CmdResult {
+        let opts = self.gif_options()?;
         let meta = crate::cli::replay::read_meta(trace)?;
         let mut frames = crate::report::viewer::Frames::new(&meta);
         let mut paths: Vec<crate::report::render::Path> = Vec::new();
@@ -848,30 +994,7 @@ impl RenderArgs {
             }
         })?;
         frames.finish();
-        let opts = crate::report::animation::GifOptions {
-            width: self.width,
-            start: self.start,
-            end: self.end,
-            speed: self.speed,
-            fps: self.fps,
-            numbers: !self.no_numbers,
-            trails: !self.no_trails,
-        };
-        let bytes = crate::report::animation::gif(&meta, &frames, &opts)
-            .map_err(|e| Failure::usage(format!("--gif: {e}")))?;
-        std::fs::write(out, &bytes)
-            .map_err(|e| Failure::usage(format!("cannot write {}: {e}", files::display(out))))?;
-        eprintln!(
-            "wrote {} ({} KiB, {} frames)",
-            files::display(out),
-            bytes.len() / 1024,
-            crate::report::animation::schedule(&meta, frames.ticks(), &opts).len()
-        );
-        if let Some(svg) = &self.output {
-            files::write(svg, &crate::report::render::world_svg(&meta.scene, &paths))?;
-            eprintln!("wrote {}", files::display(svg));
-        }
-        Ok(OK)
+        self.write_gif(&meta, &frames, &paths, out, &opts)
     }
 
     /// The placed world of `path` (as `fcmsim sim` places it with the same seed), with a
@@ -895,7 +1018,7 @@ impl RenderArgs {
         let model = checked
             .world(&world, layout.as_deref(), &Default::default())
             .map_err(|d| {
-                files::print_diagnostics(&d, checked.sources(), Format::Human, false);
+                file_io::print_diagnostics(&d, checked.sources(), Format::Human, false);
                 Failure::failed(format!("world `{world}` has errors"))
             })?;
         let mut rng = crate::rng::derive(self.seed, &[crate::rng::stream::WORLD]);
@@ -908,7 +1031,7 @@ impl RenderArgs {
             format: crate::experiment::trace::FORMAT.into(),
             format_version: crate::experiment::trace::FORMAT_VERSION,
             fcmsim: env!("CARGO_PKG_VERSION").into(),
-            sources: vec![files::display(path)],
+            sources: vec![file_io::display(path)],
             graph: String::new(),
             world,
             layout,
@@ -941,7 +1064,7 @@ impl RenderArgs {
 /// with the trial's behaviour times; `None` if the folder does not hold the trial.
 fn recorded_trial(
     dir: &Path,
-    run: &crate::experiment::spec::Experiment,
+    run: &crate::experiment::schema::Experiment,
     cname: &str,
     trial: u32,
 ) -> Result<Option<crate::experiment::results::TrialResult>, Failure> {
@@ -951,7 +1074,7 @@ fn recorded_trial(
         if !path.is_file() {
             return Ok(None);
         }
-        let text = files::read(path)?;
+        let text = file_io::read(path)?;
         let mut lines = text.lines();
         let head = lines.next().unwrap_or("");
         let rows: String = lines
@@ -965,18 +1088,19 @@ fn recorded_trial(
         shard: None,
     };
     let csv = dir.join("trials.csv");
-    let refuse =
-        |path: &Path, e: csvio::CsvError| Failure::usage(format!("{}: {e}", files::display(path)));
+    let refuse = |path: &Path, e: csvio::CsvError| {
+        Failure::usage(format!("{}: {e}", file_io::display(path)))
+    };
     let Some(text) = rows_of(&csv)? else {
         return Ok(None);
     };
     let mut found =
-        csvio::read_trials(&text, &files::display(&csv), expect).map_err(|e| refuse(&csv, e))?;
+        csvio::read_trials(&text, &file_io::display(&csv), expect).map_err(|e| refuse(&csv, e))?;
     let behaviours = dir.join(crate::experiment::measure::BEHAVIOUR_FILE);
     if !found.legacy
         && let Some(text) = rows_of(&behaviours)?
     {
-        csvio::read_behaviours(&text, &files::display(&behaviours), expect, &mut found)
+        csvio::read_behaviours(&text, &file_io::display(&behaviours), expect, &mut found)
             .map_err(|e| refuse(&behaviours, e))?;
     }
     Ok(found.trials.into_values().next())

@@ -131,7 +131,13 @@ fn landmark_scene() -> Scene {
 
 #[test]
 fn remembered_position_matches_truth_without_odometry_error() {
-    let mut sim = landmark_scene().sim(SimParams::default());
+    // The exact arc: odometry integrates the commanded speeds along it, so with it (and only
+    // with it) dead reckoning is exact; ARGoS's model lags a command by a substep (2 mm here).
+    let params = SimParams {
+        motion: fcmsim::sim::motion::Motion::Arc,
+        ..SimParams::default()
+    };
+    let mut sim = landmark_scene().sim(params);
     let (m, last) = drive_past_landmark(&mut sim);
     // The landmark stays in view until the robot is 0.5 m from it, well past it.
     assert!(last > 50, "last sighting at tick {last}");

@@ -5,6 +5,7 @@ use fcmsim::math::{Real, Vec2};
 use fcmsim::rng;
 use fcmsim::sim::controllers::Scripted;
 use fcmsim::sim::frame::{ActuatorFrame, Controller, Payload, RobotId, SensorFrame};
+use fcmsim::sim::motion::Motion;
 use fcmsim::sim::params::{EPUCK_RADIUS, proximity_response};
 use fcmsim::sim::testing::{Scene, four_rooms_spec};
 use fcmsim::sim::world_spec::{PaintKind, Rect};
@@ -13,11 +14,13 @@ use std::f32::consts::{FRAC_PI_2, PI};
 
 use crate::support::kinematics::arc;
 
-/// The default e-puck without IR noise: these tests pin the exact physics and sensor curves
-/// (the default's noise of +-0.05 is the study's, see `SimParams`).
+/// The e-puck without IR noise, moving along the exact arc: these tests pin the exact
+/// kinematics and sensor curves (the default's noise of +-0.05 is the study's, see
+/// `SimParams`; the default motion, ARGoS's, is tested in `sim_motion.rs`).
 fn noiseless() -> SimParams {
     SimParams {
         proximity_noise: 0.0,
+        motion: Motion::Arc,
         ..SimParams::default()
     }
 }

@@ -156,7 +156,9 @@ pub fn choose(
     match found.as_slice() {
         [one] => Ok(one.clone()),
         [] => Err(Failure::usage(format!(
-            "{} defines no {what}",
+            "{} defines no {what} (it may hold only other items, such as knowledge tables or \
+             layouts): give a file that defines one, or name one that its imports define \
+             with {flag}",
             file_io::display(file)
         ))),
         many => Err(Failure::usage(format!(

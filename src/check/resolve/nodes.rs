@@ -637,3 +637,50 @@ impl<'c, 'p> Builder<'c, 'p> {
         self.concepts[id.0 as usize].kind = ConceptKind::Landmarks(node);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::STATEMENT_KEYWORDS;
+
+    /// The first keywords of every alternative of `graph_stmt` in `grammar/fcm.pest` (the
+    /// node and edge statements start with a word, not a keyword): the list offered for an
+    /// unknown statement word must be exactly these.
+    #[test]
+    fn statement_keywords_are_the_grammars() {
+        let grammar = include_str!("../../../grammar/fcm.pest");
+        let rule = |name: &str| -> &str {
+            let start = grammar
+                .lines()
+                .find(|l| l.split_whitespace().next() == Some(name) && l.contains('='))
+                .unwrap_or_else(|| panic!("no rule {name} in fcm.pest"));
+            start
+        };
+        let graph_stmt = &grammar[grammar.find("graph_stmt  = {").expect("graph_stmt")..];
+        let body = &graph_stmt[..graph_stmt.find('}').expect("end of graph_stmt")];
+        let alternatives = body.split(['{', '|']).skip(1).map(str::trim);
+        let mut found: Vec<&str> = Vec::new();
+        for alt in alternatives {
+            if alt == "node_stmt" || alt == "edge_stmt" {
+                continue;
+            }
+            let line = rule(alt);
+            let head = line[line.find('{').expect("rule body") + 1..]
+                .split('~')
+                .next()
+                .unwrap_or_default();
+            let words: Vec<&str> = head
+                .split(|c: char| !(c.is_alphanumeric() || c == '_'))
+                .filter_map(|w| w.strip_prefix("kw_"))
+                .collect();
+            assert!(!words.is_empty(), "{alt} starts with no keyword: {line}");
+            found.extend(words);
+        }
+        let mut expected = STATEMENT_KEYWORDS.to_vec();
+        expected.sort_unstable();
+        found.sort_unstable();
+        assert_eq!(
+            found, expected,
+            "STATEMENT_KEYWORDS against graph_stmt in fcm.pest"
+        );
+    }
+}

@@ -649,11 +649,10 @@ mod tests {
     fn statement_keywords_are_the_grammars() {
         let grammar = include_str!("../../../grammar/fcm.pest");
         let rule = |name: &str| -> &str {
-            let start = grammar
+            grammar
                 .lines()
                 .find(|l| l.split_whitespace().next() == Some(name) && l.contains('='))
-                .unwrap_or_else(|| panic!("no rule {name} in fcm.pest"));
-            start
+                .unwrap_or_else(|| panic!("no rule {name} in fcm.pest"))
         };
         let graph_stmt = &grammar[grammar.find("graph_stmt  = {").expect("graph_stmt")..];
         let body = &graph_stmt[..graph_stmt.find('}').expect("end of graph_stmt")];

@@ -116,6 +116,44 @@ pub fn lint_doc(code: &str) -> Option<LintDoc> {
 mod tests {
     use super::*;
 
+    /// The registry is collected by `build.rs` from the text of the group files: every
+    /// `declare_lint!` in `src/check/lints/` must be in it, whatever its layout, and every
+    /// file of the folder must be a group the build script reads.
+    #[test]
+    fn the_registry_holds_every_declared_lint() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/check/lints");
+        let mut declared = 0;
+        let mut files = Vec::new();
+        for entry in std::fs::read_dir(&dir).expect("src/check/lints") {
+            let path = entry.expect("a folder entry").path();
+            let text = std::fs::read_to_string(&path).expect("a lint file");
+            declared += text
+                .lines()
+                .filter(|l| l.trim_start().starts_with("declare_lint!"))
+                .count();
+            files.push(path.file_name().unwrap().to_string_lossy().into_owned());
+        }
+        assert_eq!(
+            ALL.len(),
+            declared,
+            "build.rs missed a declare_lint! in {dir:?}"
+        );
+        files.sort_unstable();
+        let groups = [
+            "experiment.rs",
+            "graph.rs",
+            "knowledge.rs",
+            "mod.rs",
+            "names.rs",
+            "units.rs",
+            "world.rs",
+        ];
+        assert_eq!(
+            files, groups,
+            "a lint file that build.rs's LINT_GROUPS does not read"
+        );
+    }
+
     #[test]
     fn every_lint_has_a_unique_code_and_three_doc_sections() {
         let docs = lint_docs();

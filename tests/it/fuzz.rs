@@ -16,6 +16,7 @@ use fcmsim::check::{self, Overrides};
 use fcmsim::diag::{self, Diagnostic, FileId, RenderOptions};
 use fcmsim::experiment::csvio::{self, Expect};
 use fcmsim::experiment::schema::{Experiment, parse_experiment};
+use fcmsim::syntax::KEYWORDS;
 use proptest::prelude::*;
 use proptest::sample::Index;
 use proptest::test_runner::{Config, FileFailurePersistence};
@@ -91,62 +92,10 @@ fn experiment_seeds() -> &'static [(PathBuf, Vec<u8>)] {
     })
 }
 
-/// Tokens worth inserting: keywords, punctuation, edge-case numbers and units, line ends,
-/// quotes, comments, non-ASCII, a long name, RON pieces.
-const TOKENS: &[&str] = &[
-    "graph",
-    "world",
-    "layout",
-    "knowledge",
-    "behaviour",
-    "const",
-    "import",
-    "for",
-    "update",
-    "in",
-    "out",
-    "sensor",
-    "actuator",
-    "concept",
-    "timer",
-    "random",
-    "per",
-    "tick",
-    "latch",
-    "counter",
-    "bias",
-    "use",
-    "as",
-    "select",
-    "when",
-    "not",
-    "otherwise",
-    "delayed",
-    "arena",
-    "x",
-    "walls",
-    "room",
-    "at",
-    "size",
-    "gateway",
-    "width",
-    "floor",
-    "box",
-    "target",
-    "radius",
-    "colour",
-    "start",
-    "anywhere",
-    "objects",
-    "clearance",
-    "landmarks",
-    "of",
-    "learning",
-    "states",
-    "initial",
-    "transition",
-    "emission",
-    "learned",
+/// Tokens worth inserting besides the keywords (`syntax::KEYWORDS`, see [`token_at`]):
+/// punctuation, edge-case numbers and units, line ends, quotes, comments, non-ASCII, a long
+/// name, RON pieces.
+const OTHER_TOKENS: &[&str] = &[
     "->",
     "<-",
     ":",
@@ -212,6 +161,14 @@ const TOKENS: &[&str] = &[
     "trials",
     "seed",
 ];
+
+/// The `i`-th token worth inserting: the language's keywords, then [`OTHER_TOKENS`].
+fn token_at(i: usize) -> &'static str {
+    KEYWORDS
+        .get(i)
+        .copied()
+        .unwrap_or_else(|| OTHER_TOKENS[i - KEYWORDS.len()])
+}
 
 /// One edit of a file's bytes. Positions are proptest indices, scaled to the text's length.
 #[derive(Clone, Debug)]
@@ -406,7 +363,7 @@ fn apply(text: &mut Vec<u8>, m: &Mutation, corpus: &[(PathBuf, Vec<u8>)]) {
             }
         }
         Mutation::InsertToken { at, token } => {
-            let t = TOKENS[token.index(TOKENS.len())];
+            let t = token_at(token.index(KEYWORDS.len() + OTHER_TOKENS.len()));
             let a = pos(at);
             text.splice(a..a, t.bytes());
         }

@@ -400,6 +400,32 @@ pub struct Condition {
     pub span: Span,
 }
 
+impl Condition {
+    /// The straight walker of the motion cross-check against ARGoS (issue 28, finding 6;
+    /// `docs/motion-model.md`): one robot of `graphs/semantic_search.fcm`'s `no_knowledge`
+    /// graph in `worlds/four_rooms.world` with layout `one_to_one`, moving by the motion
+    /// model `motion` with IR noise `noise`, for one tick (the caller steps it).
+    pub fn walker(motion: &str, noise: f64) -> Condition {
+        Condition {
+            name: "walker".into(),
+            graph: "no_knowledge".into(),
+            world: "four_rooms".into(),
+            layout: Some("one_to_one".into()),
+            knowledge: KnowledgeChoice::None,
+            robots: 1,
+            start: None,
+            stop: Stop::FirstFound,
+            max_ticks: 1,
+            overrides: [
+                ("sim.motion".to_string(), motion.to_string()),
+                ("sim.proximity_noise".to_string(), noise.to_string()),
+            ]
+            .into(),
+            span: Span::new(FileId(0), 0, 0),
+        }
+    }
+}
+
 /// Where a condition's set-up is written in the experiment file, so that problems a setting
 /// causes in a `.fcm`/`.world` file are reported at the `.ron` key that made them
 /// ([`crate::experiment::trial::prepare_at`]).

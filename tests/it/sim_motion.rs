@@ -13,8 +13,7 @@ use std::path::{Path, PathBuf};
 use fcmsim::check;
 use fcmsim::compile::PlanController;
 use fcmsim::compile::hmm_slot::KnowledgeBinding;
-use fcmsim::diag::{FileId, Span};
-use fcmsim::experiment::schema::{Condition, KnowledgeChoice, Stop};
+use fcmsim::experiment::schema::Condition;
 use fcmsim::experiment::trial::{Prepared, prepare};
 use fcmsim::rng::{self, stream};
 use fcmsim::sim::SimParams;
@@ -31,24 +30,8 @@ fn walker(motion: &str, noise: f64) -> Prepared {
     let mut loader = |p: &Path| std::fs::read_to_string(p);
     let checked = check::check(&files, &mut loader);
     assert!(!checked.has_errors(), "the shipped sources check");
-    let span = Span::new(FileId(0), 0, 0);
-    let condition = Condition {
-        name: "walker".into(),
-        graph: "no_knowledge".into(),
-        world: "four_rooms".into(),
-        layout: Some("one_to_one".into()),
-        knowledge: KnowledgeChoice::None,
-        robots: 1,
-        start: None,
-        stop: Stop::FirstFound,
-        max_ticks: 1,
-        overrides: [
-            ("sim.motion".to_string(), motion.to_string()),
-            ("sim.proximity_noise".to_string(), noise.to_string()),
-        ]
-        .into(),
-        span,
-    };
+    let condition = Condition::walker(motion, noise);
+    let span = condition.span;
     prepare(&checked, &condition, span).unwrap_or_else(|_| panic!("the walker prepares"))
 }
 

@@ -138,19 +138,10 @@ fn the_simulation_version_names_the_stored_digests() {
 /// metrics, so the plan, the knowledge node, range-and-bearing and the noise streams are all
 /// under the digest.
 fn run_swarm() -> (u64, u64) {
-    use fcmsim::check;
     use fcmsim::diag::{FileId, Span};
     use fcmsim::experiment::schema::{Condition, KnowledgeChoice, Stop};
-    use std::path::{Path, PathBuf};
 
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let files: Vec<PathBuf> = ["graphs/room_sharing.fcm", "worlds/four_rooms.world"]
-        .iter()
-        .map(|f| root.join(f))
-        .collect();
-    let mut loader = |p: &Path| std::fs::read_to_string(p);
-    let checked = check::check(&files, &mut loader);
-    assert!(!checked.has_errors(), "the shipped sources check");
+    let checked = crate::support::checked(&["graphs/room_sharing.fcm", "worlds/four_rooms.world"]);
     let span = Span::new(FileId(0), 0, 0);
     let condition = Condition {
         name: "digest-sharing".into(),

@@ -8,9 +8,6 @@
 //! Fixed seeds and short runs (CI); `cargo run --release --example walker` measures the same
 //! over many seeds (figures in `docs/motion-model.md`).
 
-use std::path::{Path, PathBuf};
-
-use fcmsim::check;
 use fcmsim::compile::PlanController;
 use fcmsim::compile::hmm_slot::KnowledgeBinding;
 use fcmsim::experiment::schema::Condition;
@@ -22,14 +19,8 @@ use fcmsim::sim::walker::{WallExit, room_changes, wall_exit};
 
 /// The walker condition with `motion` and IR `noise`, one robot in the four-room world.
 fn walker(motion: &str, noise: f64) -> Prepared {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let files: Vec<PathBuf> = ["graphs/semantic_search.fcm", "worlds/four_rooms.world"]
-        .iter()
-        .map(|f| root.join(f))
-        .collect();
-    let mut loader = |p: &Path| std::fs::read_to_string(p);
-    let checked = check::check(&files, &mut loader);
-    assert!(!checked.has_errors(), "the shipped sources check");
+    let checked =
+        crate::support::checked(&["graphs/semantic_search.fcm", "worlds/four_rooms.world"]);
     let condition = Condition::walker(motion, noise);
     let span = condition.span;
     prepare(&checked, &condition, span).unwrap_or_else(|_| panic!("the walker prepares"))

@@ -3,9 +3,6 @@
 //! odometry and bearings the plan never reads, and is still bit for bit the trial that
 //! computes everything.
 
-use std::path::{Path, PathBuf};
-
-use fcmsim::check;
 use fcmsim::diag::{FileId, Span};
 use fcmsim::experiment::schema::{Condition, KnowledgeChoice, Stop};
 use fcmsim::experiment::trial::{Prepared, prepare};
@@ -18,11 +15,7 @@ fn prepared(
     knowledge: KnowledgeChoice,
     robots: u32,
 ) -> Prepared {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let files: Vec<PathBuf> = files.iter().map(|f| root.join(f)).collect();
-    let mut loader = |p: &Path| std::fs::read_to_string(p);
-    let checked = check::check(&files, &mut loader);
-    assert!(!checked.has_errors(), "the shipped sources check");
+    let checked = crate::support::checked(files);
     let span = Span::new(FileId(0), 0, 0);
     let condition = Condition {
         name: "reads".into(),

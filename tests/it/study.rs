@@ -10,9 +10,11 @@
 //! pure functions of their seeds. Drives of the whole world use the experiments' IR noise;
 //! constructed scenes turn it off (see [`one_to_one_estimates_follow_the_rooms`]).
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use fcmsim::check::{self, Checked};
+
+use crate::support::checked;
 use fcmsim::compile::PlanController;
 use fcmsim::diag::{FileId, RenderOptions, Span, render};
 use fcmsim::experiment::schema::{Condition, KnowledgeChoice, Stop};
@@ -24,24 +26,6 @@ const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 
 /// The experiments' IR noise (`sim.proximity_noise` in every `experiments/*.ron`).
 const IR_NOISE: &str = "0.05";
-
-/// Checks `files` (paths relative to the crate root) from disk; panics with the rendered
-/// diagnostics if any is an error.
-#[track_caller]
-fn checked(files: &[&str]) -> Checked {
-    let roots: Vec<PathBuf> = files.iter().map(|f| Path::new(ROOT).join(f)).collect();
-    let mut loader = |p: &Path| std::fs::read_to_string(p);
-    let checked = check::check(&roots, &mut loader);
-    if checked.has_errors() {
-        let text: Vec<String> = checked
-            .diagnostics
-            .iter()
-            .map(|d| render(d, checked.sources(), RenderOptions::default()))
-            .collect();
-        panic!("{files:?} do not check:\n{}", text.join("\n"));
-    }
-    checked
-}
 
 /// A condition of the study, as an experiment file would give it.
 struct Cond<'a> {

@@ -116,3 +116,23 @@ pub fn assert_same_files(a: &Path, b: &Path, only: Option<&[&str]>) {
         );
     }
 }
+
+/// Checks `files` (paths relative to the crate root) from disk; panics with the rendered
+/// diagnostics if any is an error.
+#[track_caller]
+pub fn checked(files: &[&str]) -> fcmsim::check::Checked {
+    let roots: Vec<PathBuf> = files.iter().map(|f| root().join(f)).collect();
+    let mut loader = |p: &Path| std::fs::read_to_string(p);
+    let checked = fcmsim::check::check(&roots, &mut loader);
+    if checked.has_errors() {
+        let text: Vec<String> = checked
+            .diagnostics
+            .iter()
+            .map(|d| {
+                fcmsim::diag::render(d, checked.sources(), fcmsim::diag::RenderOptions::default())
+            })
+            .collect();
+        panic!("{files:?} do not check:\n{}", text.join("\n"));
+    }
+    checked
+}

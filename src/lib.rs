@@ -40,10 +40,13 @@
 //!   of its own ([`nodes::Kind`]: `timer`, `random`, `latch`, `counter`, `hmm`, `landmarks`)
 //!   with its [`nodes::Signature`] (call name, arguments with units, defaults and bounds,
 //!   ports bound by device, outputs with ranges), its configuration types and the small
-//!   nodes' per-robot state and step ([`nodes::timer`] and the other kinds' files). `check` declares concepts from it
-//!   and resolves every node's call through one binder over its signature; `compile` keeps
-//!   one slot table in evaluation order ([`compile::plan::Plan::slots`]) and the evaluator
-//!   dispatches on its closed enums with `match`.
+//!   nodes' slot, per-robot state and step ([`nodes::timer`] and the other kinds' files,
+//!   each implementing [`nodes::slot::SmallSlot`]). One list of kinds,
+//!   `nodes::with_node_kinds!`, makes [`nodes::Kind`], the signatures, the plan's
+//!   [`compile::plan::SlotKind`], the evaluator's state buffers and its closed `match` over
+//!   the small kinds. `check` declares concepts from it and resolves every node's call
+//!   through one binder over its signature; `compile` keeps one slot table in evaluation
+//!   order ([`compile::plan::Plan::slots`]) and the evaluator dispatches on it with `match`.
 //! - [`compile`]: a `GraphModel` to a flat evaluation plan (nodes in evaluation order, incoming
 //!   edges in CSR form, all indexed by newtype ids; a gate program, tabulated, for selection
 //!   links; slots for stateful concepts) and the evaluator, [`compile::PlanController`], that
@@ -95,7 +98,12 @@
 //!   `compile` never sees source text and reads only `check::model` of `check`; `sim`
 //!   knows nothing of the language; `nodes` and `knowledge` know nothing of `check` or
 //!   `compile` (the catalogue sits between `check` and `knowledge`/`sim`, so no import runs
-//!   back up). `tests/it/tidy.rs` enforces these rules by reading the `crate::` paths of
+//!   back up). Where a node kind's evaluation needs a plan type, the type lives in the
+//!   catalogue and `compile` re-exports it: the plan's node id and operand are
+//!   `nodes/slot.rs`'s, a small kind's slot is its file's. (The other way, a hook per kind
+//!   registered beside `compile`, would split a kind between two folders again; the two
+//!   types are plain data with no dependency, so moving them down costs nothing.)
+//!   `tests/it/tidy.rs` enforces these rules by reading the `crate::` paths of
 //!   `src/`. Within every folder too, the files import no circle: what two files share
 //!   lives in a file below both (`compile/ids.rs` and `compile/error.rs` below the plan, the
 //!   gate program and the order; `experiment/overrides.rs` below the experiment file's

@@ -19,67 +19,108 @@ use crate::compile::hmm_slot::{
 };
 use crate::compile::landmark_slot::LandmarkRuntime;
 use crate::compile::plan::{
-    ActuatorId, ActuatorKind, GateId, NodeId, NodeKind, Plan, PlanEdge, PlanNode, PlanOperand,
-    RandomSlot, SlotKind, SlotOutput, run_gate_program, seconds_to_ticks,
+    ActuatorId, ActuatorKind, GateId, NodeId, NodeKind, Plan, PlanEdge, PlanNode, SlotKind,
+    SlotOutput, run_gate_program,
 };
 use crate::knowledge::landmarks::{LandmarkInputs, LandmarkOutputs, Mark, Meeting};
 use crate::math::Real;
-use crate::nodes::latch::step_latch;
+use crate::nodes::slot::{SmallSlot, Strided, Vals, column};
 use crate::nodes::{Kind, KnowledgeOutput, LandmarkOutput};
 use crate::rng::Rng;
 use crate::sim::frame::{ActuatorFrame, Controller, SensorFrame};
-use rand::RngExt;
 
 // The small nodes' per-robot states and steps live in the catalogue.
 pub use crate::nodes::{counter::CounterState, random::RandomState, timer::TimerState};
 
-/// Declares the state buffers of the small node kinds from one line each,
-/// `field: State = initial for Kind`: [`SmallStates`] (owned, in [`SwarmState`]) and the
-/// borrowed slices the evaluator's `Slots` steps for one tick, both slot-major (the slot of
-/// rank `i` of its kind holds `field[i * robots + robot]`). The dispatch over a kind's slots
-/// (`Slots::update`, `eval_node`, `value`) matches on `SlotKind` and reaches its buffer by
-/// field, so a fused plan can borrow the same slices.
+/// Declares the small node kinds' state buffers and the evaluator's dispatch over them from
+/// the list of kinds ([`crate::nodes::with_node_kinds!`]): [`SmallStates`] (owned, in
+/// [`SwarmState`], one field per kind named after its file) and the borrowed slices that
+/// `Slots` steps for one tick, both slot-major (the slot of rank `i` of its kind holds
+/// `field[i * robots + robot]`), and the closed `match` over [`SlotKind`] whose arms call
+/// the kind's [`SmallSlot`] methods (`SmallSlices::update`, `step_column`, `value`;
+/// monomorphised and inlined, so a kind's arm is its file's code). The knowledge kinds are
+/// `Slots`' own arms.
 macro_rules! small_states {
-    ($($field:ident: $state:ty = $init:expr, for $kind:expr;)*) => {
+    (
+        small: [$($kind:ident => $file:ident: $slot:ident,)*],
+        knowledge: [$($k:tt)*] $(,)?
+    ) => {
         /// The per-robot states of the small node kinds, slot-major.
         #[derive(Clone, Debug, PartialEq)]
         pub struct SmallStates {
-            $(pub $field: Vec<$state>,)*
+            $(pub $file: Vec<<crate::nodes::$file::$slot as SmallSlot>::State>,)*
         }
 
         impl SmallStates {
             fn new(plan: &Plan, robots: usize) -> SmallStates {
                 SmallStates {
-                    $($field: vec![$init; plan.count($kind) * robots],)*
+                    $($file: vec![Default::default(); plan.count(Kind::$kind) * robots],)*
                 }
             }
             fn borrow(&mut self) -> SmallSlices<'_> {
                 SmallSlices {
-                    $($field: &mut self.$field,)*
+                    $($file: &mut self.$file,)*
                 }
             }
         }
 
         /// [`SmallStates`] borrowed for one tick.
         struct SmallSlices<'a> {
-            $($field: &'a mut [$state],)*
+            $($file: &'a mut [<crate::nodes::$file::$slot as SmallSlot>::State],)*
+        }
+
+        impl SmallSlices<'_> {
+            /// Advances state `k` of a small kind's slot by one tick (one robot, reading
+            /// `vals`); nothing for the knowledge kinds.
+            #[inline(always)]
+            fn update<V: Vals + ?Sized>(&mut self, kind: &SlotKind, k: usize, vals: &V, rng: &mut Rng) {
+                match kind {
+                    $(SlotKind::$kind(spec) => spec.step(&mut self.$file[k], vals, rng),)*
+                    SlotKind::Knowledge(_) | SlotKind::Landmarks(_) => {}
+                }
+            }
+
+            /// Feedforward: steps the states `cols` (every robot's) of a small kind's slot,
+            /// writing its new column into `out`; nothing for the knowledge kinds.
+            #[inline(always)]
+            fn step_column(
+                &mut self,
+                kind: &SlotKind,
+                cols: std::ops::Range<usize>,
+                (values, robots): (&[Real], usize),
+                out: &mut [Real],
+                rng: &mut Rng,
+            ) {
+                match kind {
+                    $(SlotKind::$kind(spec) => {
+                        spec.step_column(&mut self.$file[cols], values, robots, out, rng)
+                    })*
+                    SlotKind::Knowledge(_) | SlotKind::Landmarks(_) => {}
+                }
+            }
+
+            /// The value of state `k` of a small kind's slot; `None` for the knowledge kinds.
+            #[inline(always)]
+            fn value(&self, kind: &SlotKind, k: usize) -> Option<Real> {
+                match kind {
+                    $(SlotKind::$kind(_) => {
+                        Some(<crate::nodes::$file::$slot as SmallSlot>::value(&self.$file[k]))
+                    })*
+                    SlotKind::Knowledge(_) | SlotKind::Landmarks(_) => None,
+                }
+            }
         }
     };
 }
 
-small_states! {
-    timers: TimerState = TimerState::default(), for Kind::Timer;
-    randoms: RandomState = RandomState::default(), for Kind::Random;
-    latches: bool = false, for Kind::Latch;
-    counters: CounterState = CounterState::default(), for Kind::Counter;
-}
+crate::nodes::with_node_kinds!(small_states);
 
 /// Everything a plan remembers between ticks, for the whole swarm.
 ///
 /// Node values are node-major for feedforward plans, `values[node * robots + robot]`, and
 /// robot-major for iterative rules, `values[robot * n + node]` ([`SwarmState::index`]).
 /// Slot states are kept by kind, slot-major: the timer of rank `i`
-/// ([`crate::compile::plan::Slot::index`]) holds `small.timers[i * robots + robot]`.
+/// ([`crate::compile::plan::Slot::index`]) holds `small.timer[i * robots + robot]`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SwarmState {
     pub robots: usize,
@@ -420,40 +461,6 @@ pub enum NodeEvent<'a> {
     Meeting(&'a Meeting),
 }
 
-/// One robot's node values, read by node: a robot's row (iterative rules) or its entries
-/// of the node-major buffer (feedforward).
-trait Vals {
-    fn at(&self, node: NodeId) -> Real;
-}
-
-impl Vals for [Real] {
-    #[inline(always)]
-    fn at(&self, node: NodeId) -> Real {
-        self[node.0 as usize]
-    }
-}
-
-/// Robot `r`'s values inside a node-major buffer.
-#[derive(Clone, Copy)]
-struct Strided<'a> {
-    values: &'a [Real],
-    robots: usize,
-    r: usize,
-}
-
-impl Vals for Strided<'_> {
-    #[inline(always)]
-    fn at(&self, node: NodeId) -> Real {
-        self.values[node.0 as usize * self.robots + self.r]
-    }
-}
-
-/// Node `node`'s column (one value per robot) of a node-major buffer.
-#[inline(always)]
-fn column(values: &[Real], node: usize, robots: usize) -> &[Real] {
-    &values[node * robots..(node + 1) * robots]
-}
-
 /// The stateful slots of the swarm, borrowed for one tick.
 struct Slots<'a> {
     plan: &'a Plan,
@@ -478,25 +485,6 @@ impl Slots<'_> {
         let slot = &self.plan.slots[s.0 as usize];
         let k = slot.index as usize * self.robots + r;
         match &slot.kind {
-            SlotKind::Timer(spec) => {
-                self.small.timers[k].step(spec.phases.len() as u32, |phase| {
-                    seconds_to_ticks(operand(spec.phases[phase as usize].1, vals))
-                });
-            }
-            SlotKind::Random(spec) => {
-                step_random(*spec, &mut self.small.randoms[k], vals, self.rng)
-            }
-            SlotKind::Latch(spec) => {
-                step_latch(&mut self.small.latches[k], vals.at(spec.set) > 0.5, || {
-                    spec.reset.is_some_and(|x| vals.at(x) > 0.5)
-                });
-            }
-            SlotKind::Counter(spec) => {
-                self.small.counters[k].step(
-                    vals.at(spec.input) > 0.5,
-                    spec.reset.is_some_and(|x| vals.at(x) > 0.5),
-                );
-            }
             SlotKind::Knowledge(spec) => {
                 let frame = self.frame;
                 // An unbound flag falls back to the raw sensor.
@@ -539,6 +527,7 @@ impl Slots<'_> {
                     .landmarks
                     .step(slot.index as usize, r, &inputs, self.rng);
             }
+            small => self.small.update(small, k, vals, self.rng),
         }
     }
 
@@ -555,7 +544,7 @@ impl Slots<'_> {
                 let cols = col(plan.slots[slot.0 as usize].index);
                 match output {
                     SlotOutput::Phase(phase) => {
-                        for (o, t) in out.iter_mut().zip(&self.small.timers[cols]) {
+                        for (o, t) in out.iter_mut().zip(&self.small.timer[cols]) {
                             *o = (t.phase == phase) as u8 as Real;
                         }
                     }
@@ -589,71 +578,6 @@ impl Slots<'_> {
                 let cols = col(slot.index);
                 let node_col = |n: NodeId| column(values, n.0 as usize, robots);
                 match &slot.kind {
-                    SlotKind::Timer(spec) => {
-                        let phases = spec.phases.len() as u32;
-                        let states = &mut self.small.timers[cols];
-                        for (r, (o, st)) in out.iter_mut().zip(states).enumerate() {
-                            let vals = Strided { values, robots, r };
-                            st.step(phases, |phase| {
-                                seconds_to_ticks(operand(spec.phases[phase as usize].1, &vals))
-                            });
-                            *o = st.phase as Real;
-                        }
-                    }
-                    SlotKind::Random(spec) if spec.period == 1 => {
-                        // A draw every tick: `RandomState::step` with its countdown always
-                        // at 0 before and after, so only the draw is left.
-                        let (lo, hi) = (spec.lo, spec.hi);
-                        let states = &mut self.small.randoms[cols];
-                        // NOTE: the generator's state in a local for the loop, written back
-                        // after it (the same draws): kept behind the `&mut`, it is stored and
-                        // reloaded every draw, a store-to-load forward in the chain of
-                        // multiplications from one draw to the next.
-                        let mut rng = self.rng.clone();
-                        let mut draw = |lo: Real, hi: Real, o: &mut Real, st: &mut RandomState| {
-                            let u: Real = rng.random();
-                            st.value = lo + (hi - lo) * u;
-                            st.remaining = 0;
-                            *o = st.value;
-                        };
-                        if let (PlanOperand::Const(lo), PlanOperand::Const(hi)) = (lo, hi) {
-                            // Constant bounds (the study's): read once, not per robot.
-                            for (o, st) in out.iter_mut().zip(states) {
-                                draw(lo, hi, o, st);
-                            }
-                        } else {
-                            for (r, (o, st)) in out.iter_mut().zip(states).enumerate() {
-                                let vals = Strided { values, robots, r };
-                                draw(operand(lo, &vals), operand(hi, &vals), o, st);
-                            }
-                        }
-                        *self.rng = rng;
-                    }
-                    SlotKind::Random(spec) => {
-                        let states = &mut self.small.randoms[cols];
-                        let mut rng = self.rng.clone();
-                        for (r, (o, st)) in out.iter_mut().zip(states).enumerate() {
-                            step_random(*spec, st, &Strided { values, robots, r }, &mut rng);
-                            *o = st.value;
-                        }
-                        *self.rng = rng;
-                    }
-                    SlotKind::Latch(spec) => {
-                        let (set, reset) = (node_col(spec.set), spec.reset.map(node_col));
-                        let states = &mut self.small.latches[cols];
-                        for (r, (o, st)) in out.iter_mut().zip(states).enumerate() {
-                            step_latch(st, set[r] > 0.5, || reset.is_some_and(|x| x[r] > 0.5));
-                            *o = *st as u8 as Real;
-                        }
-                    }
-                    SlotKind::Counter(spec) => {
-                        let (input, reset) = (node_col(spec.input), spec.reset.map(node_col));
-                        let states = &mut self.small.counters[cols];
-                        for (r, (o, st)) in out.iter_mut().zip(states).enumerate() {
-                            st.step(input[r] > 0.5, reset.is_some_and(|x| x[r] > 0.5));
-                            *o = st.count as Real;
-                        }
-                    }
                     SlotKind::Knowledge(spec) => {
                         // `update` and `value` for every robot, with the node's bindings
                         // resolved once: the same inputs, calls and outputs.
@@ -695,6 +619,9 @@ impl Slots<'_> {
                             *o = self.value(kind, r).unwrap_or(0.0);
                         }
                     }
+                    small => self
+                        .small
+                        .step_column(small, cols, (values, robots), out, self.rng),
                 }
             }
             // Sources, the constant and computed nodes are not evaluated here.
@@ -714,13 +641,10 @@ impl Slots<'_> {
         let slot = &self.plan.slots[slot.0 as usize];
         let k = slot.index as usize * self.robots + r;
         let v = match (output, &slot.kind) {
-            (None, SlotKind::Timer(_)) => self.small.timers[k].phase as Real,
-            (None, SlotKind::Random(_)) => self.small.randoms[k].value,
-            (None, SlotKind::Latch(_)) => self.small.latches[k] as u8 as Real,
-            (None, SlotKind::Counter(_)) => self.small.counters[k].count as Real,
             (None, SlotKind::Knowledge(_)) => self.kvals[k].confidence,
             (None, SlotKind::Landmarks(_)) => self.lvals[k].step,
-            (Some(SlotOutput::Phase(p)), _) => (self.small.timers[k].phase == p) as u8 as Real,
+            (None, small) => return self.small.value(small, k),
+            (Some(SlotOutput::Phase(p)), _) => (self.small.timer[k].phase == p) as u8 as Real,
             (Some(SlotOutput::Knowledge(o)), _) => knowledge_output(&self.kvals[k], o),
             (Some(SlotOutput::Landmark(o)), _) => landmark_output(&self.lvals[k], o),
         };
@@ -977,25 +901,6 @@ fn combine_swarm(
         Activation::Linear => activate!(|x: Real| x),
         Activation::Threshold(t) => activate!(|x: Real| (x >= t) as u8 as Real),
         a => activate!(|x: Real| a.apply(x)),
-    }
-}
-
-/// Advances one robot's random slot by a tick: a new draw in `[lo, hi)` (read from `vals`)
-/// once the last one has lasted its period.
-#[inline(always)]
-fn step_random<V: Vals + ?Sized>(spec: RandomSlot, st: &mut RandomState, vals: &V, rng: &mut Rng) {
-    st.step(
-        spec.period,
-        || (operand(spec.lo, vals), operand(spec.hi, vals)),
-        rng,
-    );
-}
-
-#[inline(always)]
-fn operand<V: Vals + ?Sized>(o: PlanOperand, vals: &V) -> Real {
-    match o {
-        PlanOperand::Const(v) => v,
-        PlanOperand::Node(n) => vals.at(n),
     }
 }
 

@@ -5,9 +5,9 @@
 use crate::check::model::Side;
 use crate::nodes::Binding;
 
-/// Index of a node in [`Plan::nodes`](crate::compile::plan::Plan::nodes) (its position in the evaluation order).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub struct NodeId(pub u32);
+/// Index of a node in [`Plan::nodes`](crate::compile::plan::Plan::nodes) (its position in the
+/// evaluation order): the catalogue's, so that a small kind's slot can name its inputs.
+pub use crate::nodes::slot::NodeId;
 
 /// Index of an edge in [`Plan::edges`](crate::compile::plan::Plan::edges).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]

@@ -19,7 +19,7 @@ use crate::compile::order::{kind_check, topo_order, validate};
 use crate::knowledge::landmarks::LandmarkConfig;
 // The selection program and its table, split out; re-exported where they always were.
 pub use crate::compile::gate::{Gate, GateOp, GateTable, run_gate_program};
-use crate::math::{Real, TICK_SECONDS};
+use crate::math::Real;
 use crate::nodes::Kind;
 
 /// What a node is and where its value comes from.
@@ -107,12 +107,13 @@ pub struct PlanEdge {
     pub gate: GateId,
 }
 
-/// A fixed value or a node's value, read when needed.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum PlanOperand {
-    Const(Real),
-    Node(NodeId),
-}
+use crate::nodes::slot::SmallSlot;
+/// A fixed value or a node's value, read when needed (the catalogue's, like [`NodeId`]), and
+/// the small kinds' slots, each defined in its kind's file.
+pub use crate::nodes::slot::{PlanOperand, seconds_to_ticks};
+pub use crate::nodes::{
+    counter::CounterSlot, latch::LatchSlot, random::RandomSlot, timer::TimerSlot,
+};
 
 /// One stateful node of the plan: its node and what it keeps. [`Plan::slots`] holds one per
 /// stateful node, in evaluation order (which is also the order of the random draws).
@@ -125,56 +126,45 @@ pub struct Slot {
     pub kind: SlotKind,
 }
 
-/// What a stateful node keeps and reads, by catalogue kind.
-#[derive(Clone, Debug, PartialEq)]
-pub enum SlotKind {
-    Timer(TimerSlot),
-    Random(RandomSlot),
-    Latch(LatchSlot),
-    Counter(CounterSlot),
-    Knowledge(KnowledgeSlot),
-    Landmarks(LandmarkSlot),
-}
-
-impl SlotKind {
-    /// The catalogue kind.
-    pub fn kind(&self) -> Kind {
-        match self {
-            SlotKind::Timer(_) => Kind::Timer,
-            SlotKind::Random(_) => Kind::Random,
-            SlotKind::Latch(_) => Kind::Latch,
-            SlotKind::Counter(_) => Kind::Counter,
-            SlotKind::Knowledge(_) => Kind::Hmm,
-            SlotKind::Landmarks(_) => Kind::Landmarks,
+/// Declares [`SlotKind`] and [`SlotKind::kind`] from the list of node kinds
+/// ([`crate::nodes::with_node_kinds!`]): one variant per small kind, holding the slot type
+/// its file defines, then the knowledge kinds' variants.
+macro_rules! slot_kinds {
+    (
+        small: [$($kind:ident => $file:ident: $slot:ident,)*],
+        knowledge: [$($k:tt)*] $(,)?
+    ) => {
+        /// What a stateful node keeps and reads, by catalogue kind.
+        #[derive(Clone, Debug, PartialEq)]
+        pub enum SlotKind {
+            $($kind(crate::nodes::$file::$slot),)*
+            Knowledge(KnowledgeSlot),
+            Landmarks(LandmarkSlot),
         }
-    }
+
+        impl SlotKind {
+            /// The catalogue kind.
+            pub fn kind(&self) -> Kind {
+                match self {
+                    $(SlotKind::$kind(_) => Kind::$kind,)*
+                    SlotKind::Knowledge(_) => Kind::Hmm,
+                    SlotKind::Landmarks(_) => Kind::Landmarks,
+                }
+            }
+
+            /// A small kind's slot: calls `mark` with every node its step reads (the
+            /// knowledge kinds mark theirs themselves).
+            fn small_inputs(&self, mark: &mut dyn FnMut(NodeId)) {
+                match self {
+                    $(SlotKind::$kind(s) => SmallSlot::inputs(s, mark),)*
+                    SlotKind::Knowledge(_) | SlotKind::Landmarks(_) => {}
+                }
+            }
+        }
+    };
 }
 
-#[derive(Clone, Debug, PartialEq)]
-pub struct TimerSlot {
-    /// Phase names and durations in seconds.
-    pub phases: Vec<(String, PlanOperand)>,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RandomSlot {
-    pub lo: PlanOperand,
-    pub hi: PlanOperand,
-    /// Ticks between draws, at least 1.
-    pub period: u32,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LatchSlot {
-    pub set: NodeId,
-    pub reset: Option<NodeId>,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct CounterSlot {
-    pub input: NodeId,
-    pub reset: Option<NodeId>,
-}
+crate::nodes::with_node_kinds!(slot_kinds);
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct KnowledgeSlot {
@@ -315,27 +305,9 @@ impl Plan {
         if let Some(t) = &self.gate_table {
             t.conditions.iter().copied().for_each(&mut mark);
         }
-        let operand = |o: PlanOperand, mark: &mut dyn FnMut(NodeId)| {
-            if let PlanOperand::Node(n) = o {
-                mark(n);
-            }
-        };
         for s in &self.slots {
             mark(s.node);
             match &s.kind {
-                SlotKind::Timer(t) => t.phases.iter().for_each(|p| operand(p.1, &mut mark)),
-                SlotKind::Random(r) => {
-                    operand(r.lo, &mut mark);
-                    operand(r.hi, &mut mark);
-                }
-                SlotKind::Latch(l) => {
-                    mark(l.set);
-                    l.reset.into_iter().for_each(&mut mark);
-                }
-                SlotKind::Counter(c) => {
-                    mark(c.input);
-                    c.reset.into_iter().for_each(&mut mark);
-                }
                 SlotKind::Knowledge(k) => {
                     k.on_target.into_iter().for_each(&mut mark);
                     k.on_gateway.into_iter().for_each(&mut mark);
@@ -344,6 +316,7 @@ impl Plan {
                     l.on_target.into_iter().for_each(&mut mark);
                     l.turn.into_iter().for_each(&mut mark);
                 }
+                small => small.small_inputs(&mut mark),
             }
         }
         // Edges run from earlier nodes, except delayed ones: repeat until nothing changes.
@@ -365,18 +338,6 @@ impl Plan {
                 return read;
             }
         }
-    }
-}
-
-/// Ticks in `seconds`, rounded, at least one.
-pub fn seconds_to_ticks(seconds: Real) -> u32 {
-    let t = (seconds / TICK_SECONDS).round();
-    if t.is_nan() || t < 1.0 {
-        1
-    } else if t > u32::MAX as Real {
-        u32::MAX
-    } else {
-        t as u32
     }
 }
 

@@ -1,7 +1,10 @@
 //! `counter NAME = count(a, reset = b)`: counts rising edges. Its signature row and its
 //! per-robot state and step.
 
-use super::{ArgSpec, Kind, ArgType, COUNT, Signature, Unit, arg, output};
+use super::slot::{NodeId, SmallSlot, Vals, column};
+use super::{ArgSpec, ArgType, COUNT, Kind, Signature, Unit, arg, output};
+use crate::math::Real;
+use crate::rng::Rng;
 
 /// The signature row.
 pub const SIGNATURE: Signature = Signature {
@@ -50,6 +53,52 @@ impl CounterState {
             self.count = self.count.saturating_add(1);
         }
         self.high = high;
+    }
+}
+
+/// A counter's slot in the plan: the node whose rising edges it counts and its reset.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CounterSlot {
+    pub input: NodeId,
+    pub reset: Option<NodeId>,
+}
+
+impl SmallSlot for CounterSlot {
+    type State = CounterState;
+
+    #[inline(always)]
+    fn step<V: Vals + ?Sized>(&self, state: &mut CounterState, vals: &V, _: &mut Rng) {
+        state.step(
+            vals.at(self.input) > 0.5,
+            self.reset.is_some_and(|x| vals.at(x) > 0.5),
+        );
+    }
+
+    #[inline(always)]
+    fn value(state: &CounterState) -> Real {
+        state.count as Real
+    }
+
+    fn inputs(&self, mark: &mut dyn FnMut(NodeId)) {
+        mark(self.input);
+        self.reset.into_iter().for_each(mark);
+    }
+
+    #[inline(always)]
+    fn step_column(
+        &self,
+        states: &mut [CounterState],
+        values: &[Real],
+        robots: usize,
+        out: &mut [Real],
+        _: &mut Rng,
+    ) {
+        let node_col = |n: NodeId| column(values, n.0 as usize, robots);
+        let (input, reset) = (node_col(self.input), self.reset.map(node_col));
+        for (r, (o, st)) in out.iter_mut().zip(states).enumerate() {
+            st.step(input[r] > 0.5, reset.is_some_and(|x| x[r] > 0.5));
+            *o = st.count as Real;
+        }
     }
 }
 

@@ -1,7 +1,10 @@
 //! `latch NAME = latch(set = a, reset = b)`: remembers that a condition held. Its signature
 //! row and its per-robot step (the state is one `bool`).
 
-use super::{ArgSpec, Kind, ArgType, FLAG, Signature, Unit, arg, output};
+use super::slot::{NodeId, SmallSlot, Vals, column};
+use super::{ArgSpec, ArgType, FLAG, Kind, Signature, Unit, arg, output};
+use crate::math::Real;
+use crate::rng::Rng;
 
 /// The signature row.
 pub const SIGNATURE: Signature = Signature {
@@ -34,6 +37,51 @@ pub fn step_latch(state: &mut bool, set: bool, reset: impl FnOnce() -> bool) {
         *state = true;
     } else if reset() {
         *state = false;
+    }
+}
+
+/// A latch's slot in the plan: the nodes that set and reset it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LatchSlot {
+    pub set: NodeId,
+    pub reset: Option<NodeId>,
+}
+
+impl SmallSlot for LatchSlot {
+    type State = bool;
+
+    #[inline(always)]
+    fn step<V: Vals + ?Sized>(&self, state: &mut bool, vals: &V, _: &mut Rng) {
+        step_latch(state, vals.at(self.set) > 0.5, || {
+            self.reset.is_some_and(|x| vals.at(x) > 0.5)
+        });
+    }
+
+    #[inline(always)]
+    fn value(state: &bool) -> Real {
+        *state as u8 as Real
+    }
+
+    fn inputs(&self, mark: &mut dyn FnMut(NodeId)) {
+        mark(self.set);
+        self.reset.into_iter().for_each(mark);
+    }
+
+    #[inline(always)]
+    fn step_column(
+        &self,
+        states: &mut [bool],
+        values: &[Real],
+        robots: usize,
+        out: &mut [Real],
+        _: &mut Rng,
+    ) {
+        let node_col = |n: NodeId| column(values, n.0 as usize, robots);
+        let (set, reset) = (node_col(self.set), self.reset.map(node_col));
+        for (r, (o, st)) in out.iter_mut().zip(states).enumerate() {
+            step_latch(st, set[r] > 0.5, || reset.is_some_and(|x| x[r] > 0.5));
+            *o = *st as u8 as Real;
+        }
     }
 }
 

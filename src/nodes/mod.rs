@@ -5,45 +5,73 @@
 //! outputs with ranges), its configuration types and its per-robot state and step
 //! ([`state`]; the knowledge nodes' swarm runtimes live in [`crate::knowledge`]).
 //!
-//! NOTE: the catalogue knows no model or plan ids: it sits between `check` (which resolves
-//! calls against [`Signature`]s and device names against [`device::DEVICES`]) and
-//! `knowledge`/`sim`, so no import runs back up. `compile` lowers the checked model's
-//! concepts to the same kinds and the evaluator dispatches on them with `match` over closed
-//! enums: nothing in the tick goes through a vtable.
+//! NOTE: the catalogue knows no model ids and imports nothing of `check` or `compile`: it
+//! sits between `check` (which resolves calls against [`Signature`]s and device names
+//! against [`device::DEVICES`]) and `knowledge`/`sim`, so no import runs back up. The few
+//! plan types a small kind's evaluation names (the node id, the operand) live here, in
+//! [`slot`], and `compile` re-exports them: so a small kind's file holds its slot, its
+//! per-robot state and its step, and the evaluator's closed `match` over the kinds is
+//! generated from [`with_node_kinds!`]. Nothing in the tick goes through a vtable.
 
 pub mod device;
+pub mod slot;
 
-/// Declares the node kinds from one line each, `Variant => file`: the file's module (its
-/// `SIGNATURE` row, configuration, per-robot state and step), the [`Kind`] variant,
-/// [`Kind::ALL`] and [`SIGNATURES`], all in this order.
+/// The list of node kinds, one line each: the small kinds (`Variant => file: Slot`, the
+/// file's module and the type of its plan slot, which implements [`slot::SmallSlot`]), then
+/// the knowledge kinds (`Variant => file`, with swarm runtimes of their own). Calls
+/// `$callback!` with the list, so that every table and dispatch over the kinds is made from
+/// this one: [`Kind`], [`Kind::ALL`] and [`SIGNATURES`] here, the plan's `SlotKind`
+/// (`compile/plan.rs`), and the evaluator's state buffers and its `match` over the small
+/// kinds (`compile/eval.rs`).
+macro_rules! with_node_kinds {
+    ($callback:ident) => {
+        $callback! {
+            small: [
+                Timer => timer: TimerSlot,
+                Random => random: RandomSlot,
+                Latch => latch: LatchSlot,
+                Counter => counter: CounterSlot,
+            ],
+            knowledge: [
+                Hmm => hmm,
+                Landmarks => landmarks,
+            ],
+        }
+    };
+}
+pub(crate) use with_node_kinds;
+
+/// Declares the node kinds from [`with_node_kinds!`]: each file's module (its `SIGNATURE`
+/// row, configuration, per-robot state and step), the [`Kind`] variant, [`Kind::ALL`] and
+/// [`SIGNATURES`], all in the list's order.
 macro_rules! node_kinds {
-    ($($kind:ident => $file:ident,)*) => {
+    (
+        small: [$($kind:ident => $file:ident: $slot:ident,)*],
+        knowledge: [$($kkind:ident => $kfile:ident,)*] $(,)?
+    ) => {
         $(pub mod $file;)*
+        $(pub mod $kfile;)*
 
         /// Every node kind of the catalogue.
         #[derive(Clone, Copy, Debug, PartialEq, Eq)]
         pub enum Kind {
             $($kind,)*
+            $($kkind,)*
         }
 
         impl Kind {
             /// Every kind, in the order of [`SIGNATURES`].
-            pub const ALL: [Kind; [$(Kind::$kind),*].len()] = [$(Kind::$kind),*];
+            pub const ALL: [Kind; [$(Kind::$kind,)* $(Kind::$kkind,)*].len()] =
+                [$(Kind::$kind,)* $(Kind::$kkind,)*];
         }
 
         /// Every signature, in the order of [`Kind`] (each kind's file holds its row).
-        pub const SIGNATURES: [Signature; Kind::ALL.len()] = [$($file::SIGNATURE),*];
+        pub const SIGNATURES: [Signature; Kind::ALL.len()] =
+            [$($file::SIGNATURE,)* $($kfile::SIGNATURE,)*];
     };
 }
 
-node_kinds! {
-    Timer => timer,
-    Random => random,
-    Latch => latch,
-    Counter => counter,
-    Hmm => hmm,
-    Landmarks => landmarks,
-}
+with_node_kinds!(node_kinds);
 
 pub use hmm::{Exchange, HMM_OUTPUTS, KnowledgeOutput};
 pub use landmarks::{Dominate, LANDMARK_HOPS, LANDMARK_OUTPUTS, LandmarkOutput};

@@ -3,7 +3,8 @@
 
 use rand::RngExt;
 
-use super::{ArgSpec, Kind, ArgType, Signature, Unit, arg, output};
+use super::slot::{NodeId, PlanOperand, SmallSlot, Strided, Vals, operand, operand_input};
+use super::{ArgSpec, ArgType, Kind, Signature, Unit, arg, output};
 use crate::math::Real;
 use crate::rng::Rng;
 
@@ -70,5 +71,80 @@ impl RandomState {
             self.remaining = period;
         }
         self.remaining -= 1;
+    }
+}
+
+/// A random concept's slot in the plan.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RandomSlot {
+    pub lo: PlanOperand,
+    pub hi: PlanOperand,
+    /// Ticks between draws, at least 1.
+    pub period: u32,
+}
+
+impl SmallSlot for RandomSlot {
+    type State = RandomState;
+
+    /// A new draw in `[lo, hi)` (read from `vals`) once the last one has lasted its period.
+    #[inline(always)]
+    fn step<V: Vals + ?Sized>(&self, state: &mut RandomState, vals: &V, rng: &mut Rng) {
+        state.step(
+            self.period,
+            || (operand(self.lo, vals), operand(self.hi, vals)),
+            rng,
+        );
+    }
+
+    #[inline(always)]
+    fn value(state: &RandomState) -> Real {
+        state.value
+    }
+
+    fn inputs(&self, mark: &mut dyn FnMut(NodeId)) {
+        operand_input(self.lo, mark);
+        operand_input(self.hi, mark);
+    }
+
+    #[inline(always)]
+    fn step_column(
+        &self,
+        states: &mut [RandomState],
+        values: &[Real],
+        robots: usize,
+        out: &mut [Real],
+        rng: &mut Rng,
+    ) {
+        // NOTE: the generator's state in a local for the loop, written back after it (the
+        // same draws): kept behind the `&mut`, it is stored and reloaded every draw, a
+        // store-to-load forward in the chain of multiplications from one draw to the next.
+        let mut local = rng.clone();
+        if self.period == 1 {
+            // A draw every tick: `RandomState::step` with its countdown always at 0 before
+            // and after, so only the draw is left.
+            let mut draw = |lo: Real, hi: Real, o: &mut Real, st: &mut RandomState| {
+                let u: Real = local.random();
+                st.value = lo + (hi - lo) * u;
+                st.remaining = 0;
+                *o = st.value;
+            };
+            if let (PlanOperand::Const(lo), PlanOperand::Const(hi)) = (self.lo, self.hi) {
+                // Constant bounds (the study's): read once, not per robot.
+                for (o, st) in out.iter_mut().zip(states) {
+                    draw(lo, hi, o, st);
+                }
+            } else {
+                for (r, (o, st)) in out.iter_mut().zip(states).enumerate() {
+                    let vals = Strided { values, robots, r };
+                    draw(operand(self.lo, &vals), operand(self.hi, &vals), o, st);
+                }
+            }
+        } else {
+            for (r, (o, st)) in out.iter_mut().zip(states).enumerate() {
+                self.step(st, &Strided { values, robots, r }, &mut local);
+                *o = st.value;
+            }
+        }
+        *rng = local;
     }
 }

@@ -2,7 +2,12 @@
 //! signature row and its per-robot state and step (the evaluator keeps one state per robot
 //! and calls the step once per tick with the phase durations already read).
 
-use super::{ArgSpec, Kind, ArgType, COUNT, Signature, Unit, arg, output};
+use super::slot::{
+    NodeId, PlanOperand, SmallSlot, Strided, Vals, operand, operand_input, seconds_to_ticks,
+};
+use super::{ArgSpec, ArgType, COUNT, Kind, Signature, Unit, arg, output};
+use crate::math::Real;
+use crate::rng::Rng;
 
 /// The signature row.
 pub const SIGNATURE: Signature = Signature {
@@ -52,6 +57,51 @@ impl TimerState {
                 self.phase = (self.phase + 1) % phases;
                 self.remaining = ticks(self.phase);
             }
+        }
+    }
+}
+
+/// A timer's slot in the plan: phase names and durations in seconds.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TimerSlot {
+    pub phases: Vec<(String, PlanOperand)>,
+}
+
+impl SmallSlot for TimerSlot {
+    type State = TimerState;
+
+    #[inline(always)]
+    fn step<V: Vals + ?Sized>(&self, state: &mut TimerState, vals: &V, _: &mut Rng) {
+        state.step(self.phases.len() as u32, |phase| {
+            seconds_to_ticks(operand(self.phases[phase as usize].1, vals))
+        });
+    }
+
+    #[inline(always)]
+    fn value(state: &TimerState) -> Real {
+        state.phase as Real
+    }
+
+    fn inputs(&self, mark: &mut dyn FnMut(NodeId)) {
+        self.phases.iter().for_each(|p| operand_input(p.1, mark));
+    }
+
+    #[inline(always)]
+    fn step_column(
+        &self,
+        states: &mut [TimerState],
+        values: &[Real],
+        robots: usize,
+        out: &mut [Real],
+        _: &mut Rng,
+    ) {
+        let phases = self.phases.len() as u32;
+        for (r, (o, st)) in out.iter_mut().zip(states).enumerate() {
+            let vals = Strided { values, robots, r };
+            st.step(phases, |phase| {
+                seconds_to_ticks(operand(self.phases[phase as usize].1, &vals))
+            });
+            *o = st.phase as Real;
         }
     }
 }

@@ -78,7 +78,8 @@ fn allowed(module: &str) -> Option<&'static [&'static str]> {
         "syntax" => &["diag", "math"],
         "stats" => &["math", "rng"],
         "sim" => &["math", "rng"],
-        // The catalogue: between `check` and `knowledge`/`sim`; no model or plan ids.
+        // The catalogue: between `check` and `knowledge`/`sim`; no model ids (the plan ids a
+        // small kind's slot names live in `nodes/slot.rs`, and `compile` re-exports them).
         "nodes" => &["math", "rng", "sim"],
         "knowledge" => &["math", "rng", "sim", "nodes"],
         "check" => &["diag", "syntax", "nodes", "knowledge", "sim", "math", "rng"],
@@ -753,4 +754,73 @@ fn the_keywords_are_the_grammars_and_the_node_kinds() {
         words, listed,
         "syntax::KEYWORDS is the grammar's keywords and the node kinds'"
     );
+}
+
+/// The small node kinds of the list, `with_node_kinds!` in `src/nodes/mod.rs`: each line
+/// `Variant => file: Slot,` between `small: [` and `]`.
+fn small_kinds() -> Vec<(String, String, String)> {
+    let text =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("src/nodes/mod.rs"))
+            .unwrap();
+    let list = text
+        .split_once("small: [")
+        .and_then(|(_, rest)| rest.split_once(']'))
+        .map(|(list, _)| list)
+        .expect("the small kinds of with_node_kinds! in src/nodes/mod.rs");
+    list.lines()
+        .filter_map(|l| {
+            let (kind, rest) = l.trim().split_once("=>")?;
+            let (file, slot) = rest.split_once(':')?;
+            Some((
+                kind.trim().to_string(),
+                file.trim().to_string(),
+                slot.trim().trim_end_matches(',').to_string(),
+            ))
+        })
+        .collect()
+}
+
+#[test]
+fn the_small_kinds_dispatch_is_generated_from_the_list() {
+    // A small kind is its file and its line of the list: the plan's `SlotKind` and the
+    // evaluator's `match` over the small kinds are made from the list, so no file of
+    // `compile` but the lowering from the model (`plan.rs`) and the display (`display.rs`,
+    // `dot.rs`) names a small kind's `SlotKind` variant, and each slot type is defined in
+    // its kind's file and implements `SmallSlot` there.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let kinds = small_kinds();
+    assert!(
+        kinds.iter().any(|(k, _, _)| k == "Latch"),
+        "the list was read: {kinds:?}"
+    );
+    let mut errors = Vec::new();
+    for file in rust_files(&root.join("src/compile")) {
+        let name = file.file_name().unwrap().to_string_lossy().to_string();
+        if ["plan.rs", "display.rs", "dot.rs"].contains(&name.as_str()) {
+            continue;
+        }
+        let text = std::fs::read_to_string(&file).unwrap();
+        let code = text.split("#[cfg(test)]").next().unwrap();
+        for (line, code) in code_lines(code) {
+            for (kind, _, _) in &kinds {
+                if code.contains(&format!("SlotKind::{kind}(")) {
+                    errors.push(format!(
+                        "src/compile/{name}:{line}: names `SlotKind::{kind}`"
+                    ));
+                }
+            }
+        }
+    }
+    for (_, file, slot) in &kinds {
+        let text = std::fs::read_to_string(root.join(format!("src/nodes/{file}.rs"))).unwrap();
+        for needle in [
+            format!("pub struct {slot}"),
+            format!("impl SmallSlot for {slot}"),
+        ] {
+            if !text.contains(&needle) {
+                errors.push(format!("src/nodes/{file}.rs has no `{needle}`"));
+            }
+        }
+    }
+    assert!(errors.is_empty(), "{}", errors.join("\n"));
 }

@@ -4,6 +4,7 @@
 //! 1 diagnostics with errors (or a failed check), 2 usage or IO errors.
 
 mod bench;
+mod compare;
 #[cfg(test)]
 mod fault_tests;
 mod file_io;
@@ -78,6 +79,9 @@ enum Command {
     /// Grade run folders against the study's published findings; several runs of one
     /// experiment (other `--seed`) show which verdicts flip.
     Grade(grade::GradeArgs),
+    /// Compare new results with old ones (run folders, or folders of them paired by name):
+    /// per condition, medians, Mann-Whitney p and Vargha-Delaney A; exit 1 when not equivalent.
+    Compare(compare::CompareArgs),
 }
 
 /// Whether a panic is `print!` failing on a closed pipe (`fcmsim lints | head`).
@@ -140,6 +144,7 @@ fn run_cli() -> ExitCode {
         Command::Serve(a) => a.run(),
         Command::Status(a) => a.run(),
         Command::Grade(a) => a.run(),
+        Command::Compare(a) => a.run(),
     };
     match result {
         Ok(code) => ExitCode::from(code),

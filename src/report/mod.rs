@@ -2,6 +2,7 @@
 //! results alone (so `fcmsim report DIR` rebuilds them from `trials.csv`).
 
 pub mod animation;
+pub mod compare;
 pub mod escape;
 pub mod grade;
 pub mod markdown;

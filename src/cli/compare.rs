@@ -6,7 +6,9 @@ use std::path::{Path, PathBuf};
 use clap::{Args, ValueEnum};
 
 use crate::cli::file_io;
-use crate::cli::outcome::{CmdResult, FAILED, Failure, OK};
+use crate::cli::outcome::{CmdResult, FAILED, Failure, OK, USAGE};
+use crate::experiment::results::TrialResult;
+use crate::experiment::schema::Experiment;
 use crate::report::compare::{self, Comparison, DEFAULT_RULE, Rule, Side};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -139,6 +141,15 @@ fn pairs(old: &Path, new: &Path) -> Result<Paired, Failure> {
     Ok(Paired { both, unpaired })
 }
 
+/// A run folder's experiment and trials. Every failure is bad input here (exit 2), an
+/// experiment file with errors too: exit 1 means "not equivalent".
+fn load(dir: &Path, allow_partial: bool) -> Result<(Experiment, Vec<TrialResult>), Failure> {
+    crate::cli::run::load_run(dir, allow_partial, true).map_err(|f| Failure {
+        code: USAGE,
+        message: f.message,
+    })
+}
+
 impl CompareArgs {
     pub fn run(self) -> CmdResult {
         let rule = Rule {
@@ -160,8 +171,8 @@ impl CompareArgs {
         let Paired { both, unpaired } = pairs(&self.old, &self.new)?;
         let mut all: Vec<Comparison> = Vec::new();
         for (old, new) in &both {
-            let (eo, to) = crate::cli::run::load_run(old, self.allow_partial, true)?;
-            let (en, tn) = crate::cli::run::load_run(new, self.allow_partial, true)?;
+            let (eo, to) = load(old, self.allow_partial)?;
+            let (en, tn) = load(new, self.allow_partial)?;
             let (od, nd) = (file_io::display(old), file_io::display(new));
             all.push(compare::compare(
                 Side {

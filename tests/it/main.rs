@@ -8,6 +8,7 @@ mod support;
 mod bad_input;
 mod binder;
 mod cli;
+mod compare;
 mod data;
 mod experiments;
 mod extreme_weights;

@@ -17,17 +17,18 @@ pub enum CompareFormat {
     Csv,
 }
 
-#[derive(Debug, Args)]
-#[command(
-    long_about = "Compare new results with old ones: per experiment and condition, the search time of \
+/// `fcmsim compare --help`'s text.
+pub const LONG_ABOUT: &str = "Compare new results with old ones: per experiment and condition, the search time of \
 each trial's first robot (and last, in swarms; censored at the trial's end as the report does), \
 old against new: n, medians, censored and capped counts, the two-sided Mann-Whitney p and the \
 Vargha-Delaney A12 = P(old > new). A condition is equivalent when |A12 - 0.5| < --a-margin and \
 p > --alpha. A second table compares the other per-trial metrics the same way (not part of the \
 verdict).\n\nOLD and NEW are two run folders (as `fcmsim run --out` writes them), or two folders \
 of run folders (e.g. experiments/results and a scratch folder), paired by folder name.\n\nExit \
-codes: 0 every outcome equivalent, 1 some not (or a condition in one run only), 2 bad input."
-)]
+codes: 0 every outcome equivalent, 1 some not (or a condition in one run only), 2 bad input. \
+More: docs/comparing-results.md.";
+
+#[derive(Debug, Args)]
 pub struct CompareArgs {
     /// The old results: a run folder, or a folder of run folders.
     old: PathBuf,

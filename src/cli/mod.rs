@@ -81,6 +81,7 @@ enum Command {
     Grade(grade::GradeArgs),
     /// Compare new results with old ones (run folders, or folders of them paired by name):
     /// per condition, medians, Mann-Whitney p and Vargha-Delaney A; exit 1 when not equivalent.
+    #[command(long_about = compare::LONG_ABOUT)]
     Compare(compare::CompareArgs),
 }
 

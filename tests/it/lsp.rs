@@ -234,6 +234,38 @@ fn diagnostics_on_open_and_change() {
     c.stop();
 }
 
+/// Diagnostics name paths relative to the workspace root, as `fcmsim check` run there does,
+/// not by the absolute paths of the editor's URIs.
+#[test]
+fn diagnostics_name_paths_relative_to_the_workspace_root() {
+    let text = "import \"missing.fcm\"\n";
+    let root = workspace(&[("sub/a.fcm", text)]);
+    let mut c = Client::start(&root);
+    c.open("sub/a.fcm", text);
+    let d = c.diagnostics("sub/a.fcm");
+    let message = d["diagnostics"][0]["message"].as_str().unwrap().to_string();
+    c.stop();
+    assert!(
+        message.contains("cannot read `sub/missing.fcm`"),
+        "{message}"
+    );
+    assert!(!message.contains(&root.display().to_string()), "{message}");
+    let out = Command::new(env!("CARGO_BIN_EXE_fcmsim"))
+        .args(["check", "sub/a.fcm"])
+        .current_dir(&root)
+        .env("NO_COLOR", "1")
+        .output()
+        .unwrap();
+    let check =
+        String::from_utf8_lossy(&out.stderr).into_owned() + &String::from_utf8_lossy(&out.stdout);
+    let first = message.lines().next().unwrap();
+    let first = first.split(" (").next().unwrap();
+    assert!(
+        check.contains(first),
+        "`fcmsim check` says:\n{check}\nthe server: {message}"
+    );
+}
+
 #[test]
 fn a_change_rechecks_every_importer() {
     let (root, mut c) = standard();

@@ -110,17 +110,20 @@ pub fn uri_of(path: &Path) -> Uri {
 
 /// An fcmsim diagnostic as the editor shows it: the help joins the message, each secondary
 /// label is related information.
+/// Paths in the texts are named relative to `root` (the workspace's), as `fcmsim check` run
+/// there names them: `cannot read \`graphs/x.fcm\``, not the absolute path the editor's URI gave.
 pub fn diagnostic(
     d: &Diagnostic,
     sources: &SourceMap,
     paths: &dyn Fn(Span) -> PathBuf,
+    root: Option<&Path>,
 ) -> lsp::Diagnostic {
-    let mut message = d.message.clone();
+    let mut message = relative(&d.message, root);
     if !d.primary.message.is_empty() {
-        message.push_str(&format!(" ({})", d.primary.message));
+        message.push_str(&format!(" ({})", relative(&d.primary.message, root)));
     }
     if let Some(h) = &d.help {
-        message.push_str(&format!("\nhelp: {h}"));
+        message.push_str(&format!("\nhelp: {}", relative(h, root)));
     }
     let related: Vec<lsp::DiagnosticRelatedInformation> = d
         .secondary
@@ -130,7 +133,7 @@ pub fn diagnostic(
                 uri: uri_of(&paths(l.span)),
                 range: range(sources, l.span),
             },
-            message: l.message.clone(),
+            message: relative(&l.message, root),
         })
         .collect();
     lsp::Diagnostic {
@@ -147,9 +150,49 @@ pub fn diagnostic(
     }
 }
 
+/// `text` with every path below `root` named relative to it (a path elsewhere stays as it
+/// is): the root followed by `/`, where no other path character comes before it.
+pub fn relative(text: &str, root: Option<&Path>) -> String {
+    let Some(root) = root else {
+        return text.to_string();
+    };
+    let mut prefix = crate::cli::file_io::display(root);
+    if !prefix.ends_with('/') {
+        prefix.push('/');
+    }
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(i) = rest.find(&prefix) {
+        let before = rest[..i].chars().last().or_else(|| out.chars().last());
+        out.push_str(&rest[..i]);
+        let inside = before.is_some_and(|c| c.is_alphanumeric() || "/._-~".contains(c));
+        if inside {
+            out.push_str(&prefix);
+        }
+        rest = &rest[i + prefix.len()..];
+    }
+    out.push_str(rest);
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn paths_below_the_root_are_named_relative_to_it() {
+        let root = Some(Path::new("/ws"));
+        assert_eq!(
+            relative("cannot read `/ws/graphs/x.fcm` (see /ws/a.fcm)", root),
+            "cannot read `graphs/x.fcm` (see a.fcm)"
+        );
+        // Another folder whose path holds the root's stays as it is.
+        assert_eq!(
+            relative("/x/ws/a.fcm, /ws2/a.fcm", root),
+            "/x/ws/a.fcm, /ws2/a.fcm"
+        );
+        assert_eq!(relative("/ws/a.fcm", None), "/ws/a.fcm");
+    }
 
     #[test]
     fn columns_count_utf16_units() {

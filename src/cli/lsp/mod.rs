@@ -580,9 +580,12 @@ impl<'c> State<'c> {
     }
 
     fn to_lsp(&self, session: &Session, d: &Diagnostic) -> lsp::Diagnostic {
-        edge::diagnostic(d, session.checked.sources(), &|s: Span| {
-            session.path(s.file)
-        })
+        edge::diagnostic(
+            d,
+            session.checked.sources(),
+            &|s: Span| session.path(s.file),
+            self.root.as_deref(),
+        )
     }
 
     fn publish(&mut self, path: &Path, diagnostics: Vec<lsp::Diagnostic>, version: Option<i32>) {
@@ -617,13 +620,18 @@ impl<'c> State<'c> {
             .iter()
             .filter(|d| d.primary.span.file == FileId(0))
             .map(|d| {
-                edge::diagnostic(d, &load.sources, &|s: Span| {
-                    if s.file == FileId(0) {
-                        path.to_path_buf()
-                    } else {
-                        PathBuf::from(&load.sources.get(s.file).name)
-                    }
-                })
+                edge::diagnostic(
+                    d,
+                    &load.sources,
+                    &|s: Span| {
+                        if s.file == FileId(0) {
+                            path.to_path_buf()
+                        } else {
+                            PathBuf::from(&load.sources.get(s.file).name)
+                        }
+                    },
+                    self.root.as_deref(),
+                )
             })
             .collect();
         let version = self.open.get(path).map(|d| d.version);

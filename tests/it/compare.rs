@@ -85,11 +85,11 @@ fn a_run_again_is_equivalent_everywhere() {
     for line in text.lines().filter(|l| l.starts_with("| small")) {
         assert!(line.ends_with("| 1.000 | 0.500 | equivalent |"), "{line}");
     }
-    assert!(
-        out.stderr.is_empty(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    // No warnings. (stderr may say it waited for a run folder's lock: the tests compare the
+    // same folders at once, and reading a run folder locks it as `grade` does.)
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("warning"), "{stderr}");
+    assert!(!text.contains("Warnings:"), "{text}");
     insta::assert_snapshot!("identical", text);
 }
 

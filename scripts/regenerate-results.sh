@@ -1,5 +1,4 @@
 #!/usr/bin/env bash
-# Run it after reverting the commit "fidelity: hold the former defaults" (docs/fidelity.md).
 # Regenerates experiments/results/ once (issue 28) and grades the reproduction on the committed
 # root seed and on two other root seeds, so that a verdict that holds on one seed only shows
 # as unstable. Not part of CI: at 200 trials this is hours of CPU on a 2-core machine (the

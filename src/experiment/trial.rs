@@ -646,18 +646,18 @@ mod tests {
     #[test]
     fn the_motion_model_is_set_by_name() {
         use crate::sim::motion::Motion;
-        let q = parse_override("sim.motion", " argos").unwrap();
+        let q = parse_override("sim.motion", " arc").unwrap();
         let mut p = SimParams::default();
-        assert_eq!(p.motion, Motion::Arc);
-        set_sim_parameter(&mut p, "motion", q).unwrap();
         assert_eq!(p.motion, Motion::Argos);
+        set_sim_parameter(&mut p, "motion", q).unwrap();
+        assert_eq!(p.motion, Motion::Arc);
         set_sim_parameter(
             &mut p,
             "motion",
-            parse_override("sim.motion", "arc").unwrap(),
+            parse_override("sim.motion", "argos").unwrap(),
         )
         .unwrap();
-        assert_eq!(p.motion, Motion::Arc);
+        assert_eq!(p.motion, Motion::Argos);
         for bad in ["fast", "1", "0.5", ""] {
             let e = parse_override("sim.motion", bad).unwrap_err();
             assert!(e.contains("one of arc, argos"), "{e}");

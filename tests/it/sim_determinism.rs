@@ -206,7 +206,7 @@ fn sharing_swarm_300s_matches_stored_digest() {
 }
 
 /// Digest of `run_swarm` and the bytes it hashed (portable, as [`STORED_DIGEST`]).
-const STORED_SWARM_DIGEST: (u64, u64) = (0xee90_4065_afcb_6b55, 1192);
+const STORED_SWARM_DIGEST: (u64, u64) = (0xd60f_0ba5_97b5_c076, 1304);
 
 /// The robot grid's cells change no result. A swarm that sends no messages does not depend
 /// on the radio range, but the range picks the grid: at 0.5 m the robots share the static

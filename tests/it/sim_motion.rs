@@ -89,11 +89,11 @@ fn room_changes_without_ir_noise() {
     assert!(arc < argos, "arc {arc}, argos {argos}");
 }
 
-/// The model is chosen by name, and the arc stays the default until the committed results
-/// are regenerated with ARGoS's model.
+/// The model is chosen by name, and ARGoS's model is the default (issue 28: the study ran in
+/// ARGoS).
 #[test]
-fn motion_is_chosen_by_name_and_the_arc_is_the_default() {
-    assert_eq!(SimParams::default().motion, Motion::Arc);
+fn motion_is_chosen_by_name_and_argos_is_the_default() {
+    assert_eq!(SimParams::default().motion, Motion::Argos);
     assert_eq!(walker("argos", 0.0).params.motion, Motion::Argos);
     assert_eq!(walker("arc", 0.0).params.motion, Motion::Arc);
 }

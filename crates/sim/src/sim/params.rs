@@ -270,13 +270,12 @@ contact_iterations: u32 = 32 => {
     meaning: "most rounds of contact projection per tick",
     settable: false,
 },
-/// How the e-puck's body moves ([`crate::sim::motion`]): [`Motion::Arc`], the exact arc
-/// (the default for now), or [`Motion::Argos`], ARGoS 3's dynamics2d differential
-/// steering with the constants below, which matches ARGoS's walker (issue 28,
-/// `docs/motion-model.md`). NOTE: the default moves to `Argos` together with the one
-/// regeneration of `experiments/results/`, so that the committed results and digests stay
-/// those of the arc until then.
-motion: Motion = Motion::Arc => {
+/// How the e-puck's body moves ([`crate::sim::motion`]): [`Motion::Argos`] (the default),
+/// ARGoS 3's dynamics2d differential steering with the constants below, which matches
+/// ARGoS's walker and is the simulator the study ran in (issue 28, `docs/motion-model.md`),
+/// or [`Motion::Arc`], the exact arc of a differential drive without inertia (the default
+/// until issue 28; `sim.motion = arc` reproduces results made before).
+motion: Motion = Motion::Argos => {
     unit: "model",
     range: "arc, argos",
     min: 0.0,

@@ -262,7 +262,8 @@ pub fn inst(i: InstanceId) -> BehaviourExpr {
 
 /// A model shaped like the study's semantic search controller (`language-sketch.md`): four
 /// front proximity sensors, max/min combine with a threshold, a walk/turn timer, random
-/// turning, four behaviour instances and a nested select.
+/// turning (one random direction per 1 s turn, as `graphs/behaviours.fcm`'s `random_turn`),
+/// four behaviour instances and a nested select.
 ///
 /// With `knowledge`, `detailed_search` is selected by a Room Confidence node's `in_target`;
 /// without, by a latch set on the target disk (the no-knowledge variant).
@@ -321,13 +322,13 @@ pub fn semantic_search(knowledge: bool) -> GraphModel {
         "turn.spin_left",
         Operand::Const(-0.2),
         Operand::Const(0.2),
-        Resample::EveryTick,
+        Resample::Every(1.0),
     );
     let spin_r = b.random(
         "turn.spin_right",
         Operand::Const(-0.2),
         Operand::Const(0.2),
-        Resample::EveryTick,
+        Resample::Every(1.0),
     );
     b.concept_mut(spin_l).owner = Some(turn);
     b.concept_mut(spin_r).owner = Some(turn);

@@ -25,8 +25,11 @@ pub enum StopArg {
     First,
     /// When every robot has found it.
     All,
-    /// When at least `--aggregate` robots are on the target at once (the landmark method).
+    /// When at least `--aggregate` robots are on the target at once.
     Aggregated,
+    /// When at least `--aggregate` robots are on the target or within range-and-bearing
+    /// range of a robot on it, at once (the landmark method, appendix A's end).
+    Gathered,
 }
 
 #[derive(Debug, Clone, Args)]
@@ -61,7 +64,7 @@ pub struct SimArgs {
     /// Stop rule.
     #[arg(long, value_enum, default_value_t = StopArg::All)]
     stop: StopArg,
-    /// Robots that must be on the target at once for `--stop aggregated`.
+    /// Robots that must be at the target at once for `--stop aggregated` or `--stop gathered`.
     #[arg(long, default_value_t = 5)]
     aggregate: u32,
     /// Write one row per robot per tick (pose, wheels, behaviour, rooms, sensors) to this CSV
@@ -232,6 +235,7 @@ fn stop_label(s: Stop) -> String {
         Stop::FirstFound => "first found".into(),
         Stop::AllFound => "all found".into(),
         Stop::Aggregated(k) => format!("{k} aggregated"),
+        Stop::Gathered(k) => format!("{k} gathered"),
     }
 }
 
@@ -458,6 +462,7 @@ impl SimArgs {
             StopArg::First => Stop::FirstFound,
             StopArg::All => Stop::AllFound,
             StopArg::Aggregated => Stop::Aggregated(self.aggregate),
+            StopArg::Gathered => Stop::Gathered(self.aggregate),
         };
         let mut cond = condition(
             &checked,

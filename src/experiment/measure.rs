@@ -20,12 +20,18 @@ use serde::Deserialize;
 use crate::experiment::results::{RobotResult, TrialResult, ticks_seconds, ticks_text};
 
 /// A measure experiments can compare, correlate, sweep and plot (`measure: SearchTime` in an
-/// experiment file): a per-robot column of [`COLUMNS`] whose row names it.
+/// experiment file): a per-robot column of [`COLUMNS`] whose row names it, or the trial's
+/// own time (`TrialTime`, the same for every robot of a trial, censored when the trial hit
+/// its cap).
 #[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq, PartialOrd, Ord)]
 #[serde(deny_unknown_fields)]
 pub enum Measure {
     SearchTime,
     LearningTime,
+    /// Seconds until the stop rule held (appendix A's measure, "the searching time consumed
+    /// by robots between the initial deployment of the swarm and the terminal of
+    /// searching", A §6); every robot of a trial has the same value, so every rank does.
+    TrialTime,
 }
 
 impl Measure {
@@ -47,11 +53,14 @@ impl Measure {
         self.column().label
     }
 
-    /// A robot's value (with whether it is censored) in a trial that ran `end` ticks.
-    pub fn value(self, robot: &RobotResult, end: u64) -> (f64, bool) {
+    /// A robot's value (with whether it is censored) in a trial that ran `end` ticks and hit
+    /// its cap when `capped`.
+    pub fn value(self, robot: &RobotResult, end: u64, capped: bool) -> (f64, bool) {
         match &self.column().scope {
             Scope::Robot(f) => f.value(robot, end, self.column().censoring),
-            // NOTE: the unit test pins every measure to a per-robot column with a number.
+            Scope::Key(Key::TrialTime) => (ticks_seconds(end), capped),
+            // NOTE: the unit test pins every measure to a per-robot column with a number, or
+            // to the trial's time.
             _ => (f64::NAN, false),
         }
     }
@@ -289,12 +298,17 @@ pub static COLUMNS: &[Column] = &[
         measure: None,
         console: false,
     },
-    key(
-        "trial_time",
-        "trial time",
-        Key::TrialTime,
-        "seconds the trial ran, at most the condition's cap; the time events that never happened are censored at",
-    ),
+    Column {
+        measure: Some(Measure::TrialTime),
+        label: "trial time (s)",
+        unit: "s",
+        ..key(
+            "trial_time",
+            "trial time",
+            Key::TrialTime,
+            "seconds the trial ran, at most the condition's cap; the time events that never happened are censored at",
+        )
+    },
     Column {
         name: "room_changes",
         label: "room changes",
@@ -661,9 +675,15 @@ mod tests {
     fn every_measure_names_one_per_robot_column_with_a_number() {
         // An exhaustive list: a new `Measure` fails to compile here until it is added.
         let all = |m: Measure| match m {
-            Measure::SearchTime | Measure::LearningTime => m,
+            Measure::SearchTime | Measure::LearningTime | Measure::TrialTime => m,
         };
-        for m in [Measure::SearchTime, Measure::LearningTime].map(all) {
+        for m in [
+            Measure::SearchTime,
+            Measure::LearningTime,
+            Measure::TrialTime,
+        ]
+        .map(all)
+        {
             let named: Vec<&str> = COLUMNS
                 .iter()
                 .filter(|c| c.measure == Some(m))
@@ -678,7 +698,7 @@ mod tests {
                             | Field::Ticks { .. }
                             | Field::Count { .. }
                             | Field::Metres { .. }
-                    )
+                    ) | Scope::Key(Key::TrialTime)
                 ),
                 "{m:?}"
             );
@@ -711,7 +731,8 @@ mod tests {
             learning_ticks: Some(25),
             ..RobotResult::default()
         };
-        assert_eq!(Measure::SearchTime.value(&r, 90), (9.0, true));
-        assert_eq!(Measure::LearningTime.value(&r, 90), (2.5, false));
+        assert_eq!(Measure::SearchTime.value(&r, 90, false), (9.0, true));
+        assert_eq!(Measure::LearningTime.value(&r, 90, false), (2.5, false));
+        assert_eq!(Measure::TrialTime.value(&r, 90, true), (9.0, true));
     }
 }

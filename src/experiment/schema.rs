@@ -85,6 +85,7 @@ enum StopFile {
     FirstFound,
     AllFound,
     Aggregated(u32),
+    Gathered(u32),
 }
 
 #[derive(Debug, Clone, Default, Deserialize)]
@@ -353,6 +354,20 @@ pub enum Stop {
     AllFound,
     /// At least k robots are on the target at once.
     Aggregated(u32),
+    /// At least k robots are on the target or within range-and-bearing range of a robot on
+    /// it, at once (appendix A's "aggregation with direct connection to the target").
+    Gathered(u32),
+}
+
+impl Stop {
+    /// A rule that waits for robots at the target: its name as written and how many.
+    pub fn gathering(self) -> Option<(&'static str, u32)> {
+        match self {
+            Stop::Aggregated(k) => Some(("Aggregated", k)),
+            Stop::Gathered(k) => Some(("Gathered", k)),
+            Stop::FirstFound | Stop::AllFound => None,
+        }
+    }
 }
 
 /// The knowledge a condition runs with.

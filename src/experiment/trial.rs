@@ -60,6 +60,7 @@ pub fn stop_rule(stop: Stop) -> StopRule {
         Stop::FirstFound => StopRule::FirstFound,
         Stop::AllFound => StopRule::AllFound,
         Stop::Aggregated(k) => StopRule::Aggregated(k),
+        Stop::Gathered(k) => StopRule::Gathered(k),
     }
 }
 
@@ -180,15 +181,16 @@ pub fn prepare_at(
         }
     }
     // A stop rule no trial can meet (experiment files report it where it is written).
-    if let Stop::Aggregated(k) = condition.stop
+    if let Some((rule, k)) = condition.stop.gathering()
         && k > condition.robots
     {
+        let place = if rule == "Gathered" { "at" } else { "on" };
         errors.push(
             STOP_UNREACHABLE
                 .at(
                     at,
                     format!(
-                        "the trial stops when {k} robots are on the target at once, but it has {}",
+                        "the trial stops when {k} robots are {place} the target at once, but it has {}",
                         condition.robots
                     ),
                 )

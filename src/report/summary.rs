@@ -174,7 +174,11 @@ pub fn rank_sample(
     let mut vals: Vec<(f64, bool)> = Vec::new();
     for t in trials {
         vals.clear();
-        vals.extend(t.robots.iter().map(|r| measure.value(r, t.ticks)));
+        vals.extend(
+            t.robots
+                .iter()
+                .map(|r| measure.value(r, t.ticks, t.censored)),
+        );
         vals.sort_by(|a, b| a.0.total_cmp(&b.0));
         if let Some(&(v, c)) = vals.get(k.wrapping_sub(1)) {
             out.push(v);
@@ -198,7 +202,10 @@ pub fn rank_pairs(
         .filter_map(|t| {
             let ranked = t.ranked();
             let (_, r) = ranked.iter().find(|(rk, _)| *rk == k)?;
-            Some((x.value(r, t.ticks).0, y.value(r, t.ticks).0))
+            Some((
+                x.value(r, t.ticks, t.censored).0,
+                y.value(r, t.ticks, t.censored).0,
+            ))
         })
         .collect()
 }
@@ -231,10 +238,10 @@ pub fn summarise(experiment: &Experiment, trials: &[TrialResult]) -> Summary {
             let (mut robots_censored, mut never_learned) = (0, 0);
             for t in ts {
                 for r in &t.robots {
-                    let (v, cen) = Measure::SearchTime.value(r, t.ticks);
+                    let (v, cen) = Measure::SearchTime.value(r, t.ticks, t.censored);
                     all.push(v);
                     robots_censored += cen as usize;
-                    let (l, lc) = Measure::LearningTime.value(r, t.ticks);
+                    let (l, lc) = Measure::LearningTime.value(r, t.ticks, t.censored);
                     learn.push(l);
                     never_learned += lc as usize;
                 }

@@ -557,6 +557,43 @@ fn stop_rules_agree_with_the_frame_and_metrics_every_tick() {
 }
 
 #[test]
+fn gathered_counts_robots_on_the_target_and_in_radio_range_of_one() {
+    use fcmsim::sim::StopRule;
+    // Robot 0 stands on the target; robot 1 is 0.4 m from it (within the 0.5 m radio range),
+    // robot 2 0.4 m beyond robot 1 (in range of robot 1 only), robot 3 far away.
+    let scene = Scene::new(4.0, 4.0)
+        .target(v(1.5, 1.0), 0.1)
+        .robot(1.47, 1.0, 0.0)
+        .robot(1.47, 1.4, 0.0)
+        .robot(1.47, 1.8, 0.0)
+        .robot(3.5, 3.5, 0.0);
+    assert_eq!(SimParams::default().rab_range, 0.5);
+    let mut still = Scripted::uniform(4, 0.0, 0.0);
+    let mut sim = scene.sim(noiseless());
+    sim.step(&mut still);
+    assert_eq!(sim.sensors().on_target, vec![true, false, false, false]);
+    assert!(sim.stop_met(StopRule::Gathered(1)));
+    assert!(sim.stop_met(StopRule::Gathered(2)));
+    assert!(
+        !sim.stop_met(StopRule::Gathered(3)),
+        "robot 2 hears robot 1 only"
+    );
+    assert!(!sim.stop_met(StopRule::Aggregated(2)));
+    // Nobody on the target: nothing is gathered, however close the robots stand.
+    let scene = Scene::new(4.0, 4.0)
+        .target(v(3.0, 3.0), 0.1)
+        .robot(1.0, 1.0, 0.0)
+        .robot(1.0, 1.2, 0.0);
+    let mut still = Scripted::uniform(2, 0.0, 0.0);
+    let mut sim = scene.sim(noiseless());
+    sim.step(&mut still);
+    assert!(!sim.stop_met(StopRule::Gathered(1)));
+    assert!(sim.stop_met(StopRule::Gathered(0)));
+    let out = sim.run(&mut still, StopRule::Gathered(1), 50);
+    assert!(!out.completed && out.ticks == 50);
+}
+
+#[test]
 fn trace_rows_report_pose_and_commands() {
     let mut sim = Scene::new(4.0, 4.0)
         .robot(1.0, 1.0, 0.5)

@@ -254,6 +254,10 @@ pub const SECTIONS: &[SectionDoc] = &[
                 "Aggregated(k)",
                 "at least k robots are on the target at once; k from 1 to the condition's swarm size (`stop-unreachable` otherwise)",
             ),
+            v(
+                "Gathered(k)",
+                "at least k robots are on the target or within range-and-bearing range (`sim.rab_range`, centre to centre) of a robot on it, at once: appendix A's \"aggregation with direct connection to the target\"; k from 1 to the condition's swarm size (`stop-unreachable` otherwise)",
+            ),
         ]),
     },
     SectionDoc {
@@ -334,7 +338,7 @@ pub const SECTIONS: &[SectionDoc] = &[
     },
     SectionDoc {
         name: "Measure",
-        intro: "A per-robot measure of `trials.csv`.",
+        intro: "A measure of `trials.csv`: per robot, or the trial's time.",
         part: Part::Variants(&[
             v(
                 "SearchTime",
@@ -343,6 +347,10 @@ pub const SECTIONS: &[SectionDoc] = &[
             v(
                 "LearningTime",
                 "time until the controller first reports that the robot knows, s (`learning_time`)",
+            ),
+            v(
+                "TrialTime",
+                "time until the stop rule held, s (`trial_time`; the same for every robot of a trial, so every rank gives it; censored when the trial hit its cap): appendix A's searching time",
             ),
         ]),
     },

@@ -37,6 +37,15 @@ pub enum StopRule {
     AllFound,
     /// When at least `k` robots have a ground sensor on the target in the same tick.
     Aggregated(u32),
+    /// When at least `k` robots form an aggregation in direct connection with the target in
+    /// the same tick: the robots with a ground sensor on the target, and every robot within
+    /// range-and-bearing range ([`SimParams::rab_range`], centre to centre, walls not
+    /// considered) of one of them. Appendix A's terminal condition, "at least 5 robots
+    /// forming an aggregation with direct connection to the target" (A §5), read with its
+    /// §4.3: robots aggregate on "a direct call for aggregation from a robot inside target
+    /// area", so the aggregation is the robots on the target and those in direct radio
+    /// contact with them.
+    Gathered(u32),
 }
 
 /// How a trial ended.
@@ -135,6 +144,8 @@ pub struct Sim {
     /// counted when sensing, so that the stop rules cost nothing per robot.
     found_count: usize,
     on_target_count: usize,
+    /// Which robots had a ground sensor on the target this tick (for [`StopRule::Gathered`]).
+    on_target: Vec<bool>,
 }
 
 /// How far apart two robots' centres can be at the start of a tick and still touch by its
@@ -293,6 +304,7 @@ impl Sim {
             reads: Reads::ALL,
             found_count: 0,
             on_target_count: 0,
+            on_target: vec![false; n],
         }
     }
 
@@ -404,6 +416,7 @@ impl Sim {
             + metrics
             + self.was_gateway.capacity() * 4
             + v(self.last_room.capacity(), size_of::<Option<RoomId>>())
+            + self.on_target.capacity()
     }
 
     /// Simulates one tick with controller `c`.
@@ -450,7 +463,25 @@ impl Sim {
             StopRule::FirstFound => self.found_count > 0,
             StopRule::AllFound => self.found_count == self.n,
             StopRule::Aggregated(k) => self.on_target_count >= k as usize,
+            StopRule::Gathered(k) => self.gathered(k as usize),
         }
+    }
+
+    /// Whether at least `k` robots are on the target or within range-and-bearing range of a
+    /// robot on it ([`StopRule::Gathered`]), at the positions the sensors read this tick.
+    fn gathered(&self, k: usize) -> bool {
+        if self.on_target_count == 0 {
+            return k == 0;
+        }
+        if self.on_target_count >= k {
+            return true;
+        }
+        let n = self.n;
+        let (pos, on) = (&self.prev_pos[..n], &self.on_target[..n]);
+        let rab2 = self.params.rab_range * self.params.rab_range;
+        let linked =
+            |j: usize| on[j] || (0..n).any(|i| on[i] && (pos[i] - pos[j]).length_squared() < rab2);
+        (0..n).filter(|&j| linked(j)).take(k).count() >= k
     }
 
     fn step_impl<C: Controller, S: FnMut(&TraceRow), const TRACE: bool>(
@@ -605,6 +636,7 @@ impl Sim {
             shared_cells,
             found_count,
             on_target_count,
+            on_target: on_target_of,
             ..
         } = self;
         let tick = *tick;
@@ -717,6 +749,7 @@ impl Sim {
                 *found_count += 1;
             }
             *on_target_count += on_target as usize;
+            on_target_of[r] = on_target;
             if on_gateway && !was_gateway[r] && tick > 0 {
                 m.gateway_crossings += 1;
             }

@@ -53,14 +53,29 @@ scratch="${scratch:-$(mktemp -d /tmp/argos-crosscheck.XXXXXX)}"
 mkdir -p "$scratch/build" "$scratch/scenes" "$scratch/runs"
 echo "run.sh: scratch folder $scratch"
 
-# 1. ARGoS, then the walker library. NOTE: beta56's dynamics3d_magnetism_plugin.h uses
-# std::numeric_limits without <limits>, which GCC 12 no longer brings in: included for all.
+# 1. ARGoS, then the walker library. NOTE: two fixes for Debian 12's GCC 12, both tried here:
+# - beta56's dynamics3d_magnetism_plugin.h uses std::numeric_limits without <limits>, which
+#   GCC 12 no longer brings in: included for all;
+# - ARGoS compiles as C++11 unless it finds Qt (ARGoSBuildFlags.cmake; ARGoSCheckQTOpenGL.cmake
+#   raises it to 14), but the e-puck's dynamics3d model uses std::make_unique (C++14): without
+#   Qt its plugin fails ("'make_unique' is not a member of 'std'"). Its target alone is
+#   compiled as C++14 (same compiler and library, so the same ABI as the rest).
+# Each step is skipped when its output is there (a rerun with --scratch only runs the replay).
 build="$scratch/build"
-if [ ! -x "$build/core/argos3" ]; then
+if [ ! -f "$build/Makefile" ]; then
     (cd "$build" && cmake -DCMAKE_BUILD_TYPE=Release -DARGOS_DOCUMENTATION=OFF \
         -DARGOS_FORCE_NO_QTOPENGL=ON -DARGOS_INSTALL_LDSOCONF=OFF \
         -DCMAKE_CXX_FLAGS="-include limits" "$src/src" >"$scratch/cmake.log")
-    (cd "$build" && make -j"$jobs" argos3 argos3plugin_simulator_epuck >"$scratch/make.log")
+fi
+epuck_flags="$build/plugins/robots/e-puck/CMakeFiles/argos3plugin_simulator_epuck.dir/flags.make"
+sed -i 's/-std=c++11/-std=c++14/; s/-std=gnu++11/-std=gnu++14/' "$epuck_flags"
+if [ ! -x "$build/core/argos3" ] || [ ! -f "$build/plugins/robots/e-puck/libargos3plugin_simulator_epuck.so" ]; then
+    echo "run.sh: building ARGoS (log: $scratch/make.log; about an hour on two busy cores)"
+    (cd "$build" && make -j"$jobs" argos3 argos3plugin_simulator_epuck >"$scratch/make.log" 2>&1) || {
+        echo "run.sh: the ARGoS build failed; the end of $scratch/make.log:" >&2
+        grep -B2 -A3 'error' "$scratch/make.log" | tail -30 >&2
+        exit 1
+    }
 fi
 lib="$scratch/libfcmsim_walker.so"
 g++ -O2 -std=c++14 -shared -fPIC -I"$src/src" -I"$build" "$here/walker.cpp" -o "$lib" \

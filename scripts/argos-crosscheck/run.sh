@@ -78,11 +78,16 @@ if [ ! -x "$build/core/argos3" ] || [ ! -f "$build/plugins/robots/e-puck/libargo
     }
 fi
 lib="$scratch/libfcmsim_walker.so"
-g++ -O2 -std=c++14 -shared -fPIC -I"$src/src" -I"$build" "$here/walker.cpp" -o "$lib" \
+# ARGoS's headers include <lua.h> (Debian: /usr/include/lua5.3).
+lua_cflags="$(pkg-config --cflags lua5.3 2>/dev/null || echo -I/usr/include/lua5.3)"
+# shellcheck disable=SC2086
+g++ -O2 -std=c++14 -shared -fPIC -I"$src/src" -I"$build" $lua_cflags "$here/walker.cpp" -o "$lib" \
     -L"$build/core" -L"$build/plugins/robots/e-puck" -L"$build/plugins/robots/generic" \
     -L"$build/plugins/simulator/entities" \
     -largos3core_simulator -largos3plugin_simulator_epuck -largos3plugin_simulator_genericrobot \
     -largos3plugin_simulator_entities
+# setup_env.sh appends to LD_LIBRARY_PATH, which may be unset (this script runs with -u).
+export LD_LIBRARY_PATH="${LD_LIBRARY_PATH:-}"
 . "$build/setup_env.sh"
 argos() { "$build/core/argos3" -z -c "$1" 2>&1; }
 

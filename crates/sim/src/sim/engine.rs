@@ -549,8 +549,12 @@ impl Sim {
                     heading: oth,
                 };
             }
-            outbox[r] = broadcast[r];
-            senders += broadcast[r].is_some() as usize;
+            // (Copied only when either is a message: most graphs never broadcast.)
+            let b = &broadcast[r];
+            if b.is_some() || outbox[r].is_some() {
+                outbox[r] = *b;
+            }
+            senders += b.is_some() as usize;
         }
         self.senders = senders;
         self.resolve_contacts();
@@ -633,17 +637,23 @@ impl Sim {
         let (pos, dir, odo, outbox) = (&pos[..n], &dir[..n], &odo[..n], &outbox[..n]);
         let (metrics, was_gateway) = (&mut metrics[..n], &mut was_gateway[..n]);
         let (last_room, clear) = (&mut last_room[..n], &mut clear[..n]);
+        // (Views: the grids' slices held as values across the loop.)
+        let (walls, cylinders, paint) = (
+            index.walls.view(),
+            index.cylinders.view(),
+            index.paint.view(),
+        );
+        let robots = grid.view();
         for r in 0..n {
             let p = pos[r];
             // NOTE: the grid was rebuilt from these positions at the start of the step (not
             // for one robot, `SOLO`).
             let cell = if *shared_cells && !SOLO {
-                grid.cell(r)
+                robots.cell(r)
             } else {
                 index.dims.index(p)
             };
 
-            // Neighbours: the robots near `r`, and its contact pairs.
             // Neighbours: the robots near `r`, and its contact pairs.
             // NOTE: `near` and `close` hold a slot for every robot (at most `n - 1` are near),
             // so the lists are filled without a capacity check per robot. Without a radio
@@ -651,7 +661,7 @@ impl Sim {
             let (mut n_near, mut n_close) = (0, 0);
             // One robot would visit only itself, which the pass skips.
             if !SOLO {
-                grid.for_near_robot(r, |j| {
+                robots.for_near_robot(r, |j| {
                     if j == r {
                         return;
                     }
@@ -688,9 +698,9 @@ impl Sim {
                 tick,
                 pos: p,
                 dir: dir[r],
-                walls: index.walls.get(cell),
-                cylinders: index.cylinders.get(cell),
-                paint: index.paint.get(cell),
+                walls: walls.get(cell),
+                cylinders: cylinders.get(cell),
+                paint: paint.get(cell),
                 near,
                 close,
                 positions: pos,

@@ -119,6 +119,33 @@ impl CellLists {
     pub fn heap_bytes(&self) -> usize {
         (self.offsets.capacity() + self.items.capacity()) * 4
     }
+    /// The lists as two slices, to look cells up in a loop (see [`CellView`]).
+    #[inline]
+    pub fn view(&self) -> CellView<'_> {
+        CellView {
+            offsets: &self.offsets,
+            items: &self.items,
+        }
+    }
+}
+
+/// [`CellLists`] borrowed as slices: [`CellView::get`] is [`CellLists::get`].
+///
+/// NOTE: a loop over robots that takes the view once holds the slices' addresses and lengths
+/// as values, rather than loading them from the lists at every lookup (the loop's calls and
+/// stores keep the compiler from hoisting those loads itself).
+#[derive(Clone, Copy, Debug)]
+pub struct CellView<'a> {
+    offsets: &'a [u32],
+    items: &'a [u32],
+}
+
+impl<'a> CellView<'a> {
+    /// Items binned in cell `c`, in ascending index order.
+    #[inline]
+    pub fn get(self, c: usize) -> &'a [u32] {
+        &self.items[self.offsets[c] as usize..self.offsets[c + 1] as usize]
+    }
 }
 
 /// Robots sorted by cell, rebuilt every tick into the same buffers.
@@ -255,8 +282,51 @@ impl RobotGrid {
         cy as usize * self.dims.nx as usize + cx as usize
     }
     #[inline]
-    fn for_near_cell(&self, (cx, cy): (u32, u32), mut f: impl FnMut(usize)) {
-        let width = self.dims.nx as usize + 2;
+    fn for_near_cell(&self, xy: (u32, u32), f: impl FnMut(usize)) {
+        self.view().for_near_cell(xy, f);
+    }
+    /// The grid borrowed as slices, for a loop over robots (see [`NearView`]).
+    #[inline]
+    pub fn view(&self) -> NearView<'_> {
+        NearView {
+            start: &self.start,
+            order: &self.order,
+            coords_of: &self.coords_of,
+            nx: self.dims.nx as usize,
+        }
+    }
+    /// Heap bytes held.
+    pub fn heap_bytes(&self) -> usize {
+        (self.start.capacity() + self.order.capacity() + self.cell_of.capacity()) * 4
+            + self.coords_of.capacity() * 8
+    }
+}
+
+/// A [`RobotGrid`] borrowed as slices: the same queries, for a loop over robots that takes
+/// the view once (see [`CellView`]).
+#[derive(Clone, Copy, Debug)]
+pub struct NearView<'a> {
+    start: &'a [u32],
+    order: &'a [u32],
+    coords_of: &'a [(u32, u32)],
+    nx: usize,
+}
+
+impl NearView<'_> {
+    /// [`RobotGrid::for_near_robot`].
+    #[inline]
+    pub fn for_near_robot(self, r: usize, f: impl FnMut(usize)) {
+        self.for_near_cell(self.coords_of[r], f);
+    }
+    /// [`RobotGrid::cell`].
+    #[inline]
+    pub fn cell(self, r: usize) -> usize {
+        let (cx, cy) = self.coords_of[r];
+        cy as usize * self.nx + cx as usize
+    }
+    #[inline]
+    fn for_near_cell(self, (cx, cy): (u32, u32), mut f: impl FnMut(usize)) {
+        let width = self.nx + 2;
         // The padded cell's top-left neighbour; the block's rows start `width` apart.
         let first = cy as usize * width + cx as usize;
         let Some(s) = self.start.get(first..first + 2 * width + 4) else {
@@ -268,11 +338,6 @@ impl RobotGrid {
                 f(j as usize);
             }
         }
-    }
-    /// Heap bytes held.
-    pub fn heap_bytes(&self) -> usize {
-        (self.start.capacity() + self.order.capacity() + self.cell_of.capacity()) * 4
-            + self.coords_of.capacity() * 8
     }
 }
 

@@ -9,21 +9,27 @@
 #   benches/instructions.sh                   # the table, default simulator parameters
 #   benches/instructions.sh --set sim.motion=argos
 #   benches/instructions.sh --only four-rooms # the rows whose workload starts with this
+#   benches/instructions.sh --motions         # each row with the exact arc and with argos
 #
 # Every --set is passed to each `fcmsim bench` (not to the plan bench, which has no simulator).
+# `--motions` counts every row twice, `sim.motion=arc` and `sim.motion=argos` (one column
+# each; docs/motion-model.md), the two models the goals hold for.
 # Needs valgrind (apt-get install valgrind). Builds the release binary and the plan bench
-# first. Takes about 5 to 10 minutes on two cores (callgrind runs code about 50 times slower).
+# first. Takes about 5 to 10 minutes on two cores per motion model (callgrind runs code about
+# 50 times slower).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 sets=()
 only=""
+motions=""
 while [ $# -gt 0 ]; do
     case "$1" in
         --set) sets+=(--set "$2"); shift 2 ;;
         --set=*) sets+=(--set "${1#--set=}"); shift ;;
         --only) only="$2"; shift 2 ;;
-        -h|--help) sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+        --motions) motions=1; shift ;;
+        -h|--help) sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
         *) echo "instructions.sh: unknown argument \`$1\` (see --help)" >&2; exit 2 ;;
     esac
 done
@@ -53,15 +59,32 @@ rows=(
 
 echo "commit $(git rev-parse --short HEAD)$(git diff --quiet || echo ' (with uncommitted changes)'); settings: ${sets[*]:-(defaults)}"
 echo
-echo "| workload | robots | seconds | instructions per robot-tick |"
-echo "|---|---:|---|---:|"
+# Instructions per robot-tick of one row with extra settings.
+per_tick() {
+    local preset=$1 robots=$2 long=$3 short=$4 a b
+    shift 4
+    a=$(count "$bin" bench --preset "$preset" --robots "$robots" --seconds "$long" "${sets[@]}" "$@")
+    b=$(count "$bin" bench --preset "$preset" --robots "$robots" --seconds "$short" "${sets[@]}" "$@")
+    awk -v a="$a" -v b="$b" -v n="$((robots * (long - short) * 10))" 'BEGIN { printf "%.1f", (a - b) / n }'
+}
+
+if [ -n "$motions" ]; then
+    echo "| workload | robots | seconds | arc | argos |"
+    echo "|---|---:|---|---:|---:|"
+else
+    echo "| workload | robots | seconds | instructions per robot-tick |"
+    echo "|---|---:|---|---:|"
+fi
 for row in "${rows[@]}"; do
     IFS='|' read -r label preset robots long short <<<"$row"
     case "$preset" in "$only"*) ;; *) [ -n "$only" ] && continue ;; esac
-    a=$(count "$bin" bench --preset "$preset" --robots "$robots" --seconds "$long" "${sets[@]}")
-    b=$(count "$bin" bench --preset "$preset" --robots "$robots" --seconds "$short" "${sets[@]}")
-    per=$(awk -v a="$a" -v b="$b" -v n="$((robots * (long - short) * 10))" 'BEGIN { printf "%.1f", (a - b) / n }')
-    echo "| $label | $robots | $long - $short | $per |"
+    if [ -n "$motions" ]; then
+        arc=$(per_tick "$preset" "$robots" "$long" "$short" --set sim.motion=arc)
+        argos=$(per_tick "$preset" "$robots" "$long" "$short" --set sim.motion=argos)
+        echo "| $label | $robots | $long - $short | $arc | $argos |"
+    else
+        echo "| $label | $robots | $long - $short | $(per_tick "$preset" "$robots" "$long" "$short") |"
+    fi
 done
 case "plan" in "$only"*)
     if [ -n "$plan_bench" ]; then

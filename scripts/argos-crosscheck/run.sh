@@ -89,7 +89,9 @@ g++ -O2 -std=c++14 -shared -fPIC -I"$src/src" -I"$build" $lua_cflags "$here/walk
 # setup_env.sh appends to LD_LIBRARY_PATH, which may be unset (this script runs with -u).
 export LD_LIBRARY_PATH="${LD_LIBRARY_PATH:-}"
 . "$build/setup_env.sh"
-argos() { "$build/core/argos3" -z -c "$1" 2>&1; }
+# beta56 has no -z (no-visualisation) flag: a build without Qt has no viewer, and the scenes
+# name none.
+argos() { "$build/core/argos3" -n -c "$1" 2>&1; }
 
 # 2. fcmsim, both models (the scenes come from the first; both place the same world per seed).
 cd "$repo"

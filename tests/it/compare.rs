@@ -182,22 +182,23 @@ fn folders_of_runs_pair_by_name() {
     );
 }
 
-/// The committed results are in the trials.csv format before behaviour_time.csv (seeds in
-/// decimal, behaviour times in the last column); `fcmsim report` rewrites a copy in the
-/// current format, and the two read as the same trials.
+/// The former committed results (a fixture) are in the trials.csv format before
+/// behaviour_time.csv (seeds in decimal, behaviour times in the last column); `fcmsim report`
+/// rewrites a copy in the current format, and the two read as the same trials.
 #[test]
 fn committed_results_compare_with_their_current_format() {
     let dir = scratch("committed");
     let copy = dir.join("e1-prior-knowledge");
     copy_dir(
-        &root().join("experiments/results/e1-prior-knowledge"),
+        &root().join("tests/fixtures/former-format/results/e1-prior-knowledge"),
         &copy,
     );
     let out = command(&["report", &path_arg(&copy)]).output().unwrap();
     assert!(out.status.success(), "{}", describe(&out, Some(&dir)));
-    let old_head =
-        std::fs::read_to_string(root().join("experiments/results/e1-prior-knowledge/trials.csv"))
-            .unwrap();
+    let old_head = std::fs::read_to_string(
+        root().join("tests/fixtures/former-format/results/e1-prior-knowledge/trials.csv"),
+    )
+    .unwrap();
     let new_head = std::fs::read_to_string(copy.join("trials.csv")).unwrap();
     assert_ne!(
         old_head.lines().next(),
@@ -206,7 +207,10 @@ fn committed_results_compare_with_their_current_format() {
     );
     let out = compare_in(
         root(),
-        &["experiments/results/e1-prior-knowledge", &path_arg(&copy)],
+        &[
+            "tests/fixtures/former-format/results/e1-prior-knowledge",
+            &path_arg(&copy),
+        ],
     );
     assert_eq!(out.status.code(), Some(0), "{}", describe(&out, Some(&dir)));
     let text = String::from_utf8(out.stdout).unwrap();

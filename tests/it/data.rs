@@ -43,7 +43,7 @@ fn read(path: &Path) -> String {
 
 #[test]
 fn a_committed_run_of_the_former_format_reads_and_rewrites_with_the_same_results() {
-    let committed = root().join("experiments/results/e1-prior-knowledge");
+    let committed = root().join("tests/fixtures/former-format/results/e1-prior-knowledge");
     let dir = scratch("legacy");
     for f in ["experiment.ron", "run.json", "trials.csv"] {
         std::fs::copy(committed.join(f), dir.join(f)).unwrap();

@@ -8,7 +8,8 @@ use crate::math::Real;
 
 // The vocabulary lives in the node catalogue; re-exported so that a model reads whole.
 pub use crate::nodes::{
-    Binding, Dominate, Exchange, KnowledgeOutput, LandmarkOutput, SensorDevice, Side, StreamDevice,
+    Binding, Dominate, Exchange, GatewayRule, KnowledgeOutput, LandmarkOutput, SensorDevice, Side,
+    StreamDevice,
 };
 
 /// Index of a concept in [`GraphModel::concepts`].
@@ -98,6 +99,9 @@ pub struct HmmNode {
     /// Section 6 learning: label objects seen in the target room after finding the target.
     pub learn: bool,
     pub exchange: Exchange,
+    /// `gateway = ...` as written; `None`: the model's default (see
+    /// [`crate::knowledge::KnowledgeConfig::gateway`]).
+    pub gateway: Option<GatewayRule>,
     pub sightings: ConceptId,
     pub on_target: Option<ConceptId>,
     pub on_gateway: Option<ConceptId>,

@@ -659,6 +659,7 @@ impl<'c, 'p> Builder<'c, 'p> {
                         let placeholder = HmmNode {
                             learn: false,
                             exchange: Exchange::None,
+                            gateway: None,
                             sightings: self.one,
                             on_target: None,
                             on_gateway: None,

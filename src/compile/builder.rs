@@ -294,6 +294,7 @@ pub fn semantic_search(knowledge: bool) -> GraphModel {
             HmmNode {
                 learn: false,
                 exchange: Exchange::None,
+                gateway: None,
                 sightings,
                 on_target: Some(on_target),
                 on_gateway: Some(on_gateway),

@@ -298,9 +298,13 @@ pub fn render_plan(plan: &Plan) -> String {
                     Exchange::Learned => "learned",
                     Exchange::Estimate => "estimate",
                 };
+                // Only a written rule is shown (plans without one print as before).
+                let gateway = k
+                    .gateway
+                    .map_or(String::new(), |g| format!(", gateway {}", g.word()));
                 writeln!(
                     w,
-                    "  knowledge {name}: learn {}, exchange {ex}, sightings {}, on_target {}, on_gateway {}, messages {}, radio {}",
+                    "  knowledge {name}: learn {}, exchange {ex}{gateway}, sightings {}, on_target {}, on_gateway {}, messages {}, radio {}",
                     k.learn,
                     plan.name(k.sightings),
                     name_or(plan, k.on_target),

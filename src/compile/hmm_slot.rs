@@ -53,6 +53,7 @@ impl KnowledgeRuntime {
                     KnowledgeConfig {
                         learn: k.learn,
                         exchange: k.exchange,
+                        gateway: k.gateway,
                     },
                     binding.hmm.clone(),
                     binding.obs_of_blob.clone(),

@@ -7,8 +7,9 @@
 //! are read sequentially. [`Plan::node_of`] maps model ids to plan ids.
 
 use crate::check::model::{
-    Activation, Combine, ConceptId, ConceptKind, Exchange, GraphModel, InstanceId, KnowledgeOutput,
-    LandmarkOutput, Operand, Resample, SensorDevice, Side, StreamDevice, UpdateRule,
+    Activation, Combine, ConceptId, ConceptKind, Exchange, GatewayRule, GraphModel, InstanceId,
+    KnowledgeOutput, LandmarkOutput, Operand, Resample, SensorDevice, Side, StreamDevice,
+    UpdateRule,
 };
 pub use crate::compile::error::CompileError;
 use crate::compile::gate::GateBuilder;
@@ -170,6 +171,8 @@ crate::nodes::with_node_kinds!(slot_kinds);
 pub struct KnowledgeSlot {
     pub learn: bool,
     pub exchange: Exchange,
+    /// `gateway = ...` as written; `None`: the model's default.
+    pub gateway: Option<GatewayRule>,
     pub sightings: NodeId,
     pub on_target: Option<NodeId>,
     pub on_gateway: Option<NodeId>,
@@ -532,6 +535,7 @@ pub fn compile(model: &GraphModel) -> Result<Plan, CompileError> {
             ConceptKind::Knowledge(h) => SlotKind::Knowledge(KnowledgeSlot {
                 learn: h.learn,
                 exchange: h.exchange,
+                gateway: h.gateway,
                 sightings: nd(h.sightings),
                 on_target: h.on_target.map(nd),
                 on_gateway: h.on_gateway.map(nd),

@@ -6,9 +6,12 @@
 //!
 //! Order of events inside one robot's step (all from this tick's inputs):
 //!
-//! 1. **Gateway** (rising edge of `on_gateway`): ends labelling (section 6); for a learning
-//!    model, and for any model with `exchange estimate`, the belief becomes uniform ("equal and
-//!    low", thesis 6.1.1) and the robot holds no estimate until evidence separates the states.
+//! 1. **Gateway** (rising edge of `on_gateway`): ends labelling (section 6), then the node's
+//!    [`GatewayRule`] ([`KnowledgeConfig::gateway`]): `End`, the belief becomes uniform ("equal
+//!    and low", thesis 6.1.1) and the robot holds no estimate until evidence separates the
+//!    states (always for a learning model); `Lower`, the belief becomes uniform and the
+//!    estimate stays by the tie rule of step 5 (the default with `exchange estimate`); `Keep`,
+//!    nothing.
 //! 2. **Finding the target** (the first tick ever that `on_target` holds, learning models
 //!    with `learn` only): the robot labels its room Target, its belief becomes certain of the
 //!    target state, and every object *in view right now* is labelled.
@@ -30,9 +33,14 @@
 //! "recognizing gateways for timely stop labelling ... when it exits the Target Room" (5.1.1.1)
 //! and the estimate exchange, whose fix is "the same as how the robot knows exiting the Target
 //! Room in the Chapter 5" (6.1.1). Prior knowledge without exchange (chapter 4) never resets:
-//! there only objects change the estimate. Without the reset the two-state learner could never
-//! leave its Target belief: with `B = 0.1` in both states for every unlearned object and the
-//! symmetric `A`, an unlearned sighting moves `P(Target)` toward 0.5 but never below it.
+//! there only objects change the estimate. A learner's belief *ends* (`End`): without that the
+//! two-state learner could never leave its Target belief: with `B = 0.1` in both states for
+//! every unlearned object and the symmetric `A`, an unlearned sighting moves `P(Target)` toward
+//! 0.5 but never below it, and a uniform belief keeps the last estimate. The sharer's default
+//! is `Lower`: 6.1.1 sets only "the confidence of being in each room ... to an equal and low
+//! value", so that a robot that left a room does not "compete with the robot holding the
+//! correct estimation"; which room it then estimates follows the text's tie rule (4.2.1: "outputs
+//! its last estimated state"). `docs/fidelity.md` section 4 weighs the readings.
 //!
 //! NOTE: "recognised" means *came into view*: a blob class counts once on the tick it
 //! appears in the sightings after being absent the previous tick. The camera reports blob
@@ -43,7 +51,7 @@
 
 use crate::knowledge::hmm::{Hmm, estimate};
 use crate::knowledge::message::{self, MAX_LEARNED_OBJECTS, Message};
-use crate::nodes::Exchange;
+use crate::nodes::{Exchange, GatewayRule};
 use crate::rng::Rng;
 use crate::sim::frame::{Payload, Received, Sighting};
 
@@ -58,6 +66,23 @@ pub struct KnowledgeConfig {
     /// Section 6 labelling after finding the target (needs a learning model).
     pub learn: bool,
     pub exchange: Exchange,
+    /// What a gateway does to the belief (`hmm(gateway = ...)`). `None` is the model's
+    /// default: `End` for a learning model, `Lower` for a prior model with
+    /// `exchange: Estimate`, else `Keep`. A learning model always takes `End`, whatever is
+    /// written (the checker refuses any other rule for a learning node).
+    pub gateway: Option<GatewayRule>,
+}
+
+impl KnowledgeConfig {
+    /// The rule this configuration applies with a model that learns (`learning`) or not.
+    pub fn gateway_rule(&self, learning: bool) -> GatewayRule {
+        match (learning, self.gateway) {
+            (true, _) => GatewayRule::End,
+            (false, Some(rule)) => rule,
+            (false, None) if self.exchange == Exchange::Estimate => GatewayRule::Lower,
+            (false, None) => GatewayRule::Keep,
+        }
+    }
 }
 
 /// One robot's inputs for one tick.
@@ -100,6 +125,8 @@ impl KnowledgeOutputs {
 #[derive(Clone, Debug)]
 pub struct SwarmKnowledge {
     config: KnowledgeConfig,
+    /// [`KnowledgeConfig::gateway_rule`] for this model.
+    gateway: GatewayRule,
     hmm: Option<Hmm>,
     /// `obs_of_blob[blob.0]`: emission column of a blob class, `None` for blobs the knowledge
     /// does not mention (ignored).
@@ -179,8 +206,10 @@ impl SwarmKnowledge {
         let blob_words = obs_of_blob.len().div_ceil(64);
         let obs_words = observations.div_ceil(64);
         let prior = hmm.as_ref().is_some_and(|h| h.learning().is_none());
+        let gateway = config.gateway_rule(hmm.as_ref().is_some_and(|h| h.learning().is_some()));
         SwarmKnowledge {
             config,
+            gateway,
             hmm,
             obs_of_blob,
             robots,
@@ -205,6 +234,10 @@ impl SwarmKnowledge {
     /// Number of robots.
     pub fn robots(&self) -> usize {
         self.robots
+    }
+    /// What a gateway does to this node's belief.
+    pub fn gateway(&self) -> GatewayRule {
+        self.gateway
     }
     /// The model, if any.
     pub fn hmm(&self) -> Option<&Hmm> {
@@ -387,7 +420,6 @@ impl SwarmKnowledge {
         let learning = hmm.learning().map(|l| (l.initial, l.learned));
         let target = hmm.target();
         let learns = self.config.learn && learning.is_some();
-        let resets = learning.is_some() || self.config.exchange == Exchange::Estimate;
         let shares_learned = self.config.exchange == Exchange::Learned && learning.is_some();
         let belief = &mut self.belief[robot * n..(robot + 1) * n];
         let learned = &mut self.learned[robot * ow..(robot + 1) * ow];
@@ -400,9 +432,14 @@ impl SwarmKnowledge {
         if gateway_edge {
             changed = true;
             self.labelling[robot] = false;
-            if resets {
-                belief.fill(1.0 / n as f64);
-                self.estimate[robot] = NO_ESTIMATE;
+            match self.gateway {
+                GatewayRule::End => {
+                    belief.fill(1.0 / n as f64);
+                    self.estimate[robot] = NO_ESTIMATE;
+                }
+                // Step 5's tie rule keeps the estimate: every state is among the maxima.
+                GatewayRule::Lower => belief.fill(1.0 / n as f64),
+                GatewayRule::Keep => {}
             }
         }
 

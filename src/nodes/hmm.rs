@@ -23,6 +23,11 @@ pub const SIGNATURE: Signature = Signature {
             ArgType::Word(&["none", "learned", "estimate"]),
             "what is exchanged; default: none without a radio, else learned (learn) or estimate (prior)",
         ),
+        arg(
+            "gateway",
+            ArgType::Word(&["end", "lower", "keep"]),
+            "what a gateway does to the belief; default: end (learn), lower (share = estimate), else keep",
+        ),
     ],
     ports: &[
         PortSpec {
@@ -71,6 +76,43 @@ impl Exchange {
         ("learned", Exchange::Learned),
         ("estimate", Exchange::Estimate),
     ];
+}
+
+/// What a knowledge concept does on the tick a ground sensor first reads gateway paint.
+///
+/// NOTE: the thesis detects gateways only in 5.1.1.1 (a learner stops labelling) and 6.1.1
+/// (estimate sharing: "the confidence of being in each room is set to an equal and low
+/// value"); `docs/fidelity.md` section 4 weighs the readings.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GatewayRule {
+    /// The belief becomes uniform and the robot holds no estimate until evidence separates
+    /// the states: it knows it left the room. A learner's rule (5.1.1.1), which no other
+    /// rule can be: a uniform two-state belief would keep its Target estimate for ever.
+    End,
+    /// The belief becomes uniform ("equal and low", 6.1.1) and the estimate follows the tie
+    /// rule: the last estimate stays until an object or a more confident neighbour replaces
+    /// it. Only the confidence drops.
+    Lower,
+    /// Gateways change nothing (chapter 4: only objects change the estimate).
+    Keep,
+}
+
+impl GatewayRule {
+    /// `hmm(gateway = WORD)`, in the order of the signature's words.
+    pub const WORDS: [(&'static str, GatewayRule); 3] = [
+        ("end", GatewayRule::End),
+        ("lower", GatewayRule::Lower),
+        ("keep", GatewayRule::Keep),
+    ];
+
+    /// The word `hmm(gateway = ...)` writes for it.
+    pub fn word(self) -> &'static str {
+        match self {
+            GatewayRule::End => "end",
+            GatewayRule::Lower => "lower",
+            GatewayRule::Keep => "keep",
+        }
+    }
 }
 
 /// Outputs of a knowledge (HMM) concept, reached as `room.in_target` and so on, in the order

@@ -73,7 +73,7 @@ macro_rules! node_kinds {
 
 with_node_kinds!(node_kinds);
 
-pub use hmm::{Exchange, HMM_OUTPUTS, KnowledgeOutput};
+pub use hmm::{Exchange, GatewayRule, HMM_OUTPUTS, KnowledgeOutput};
 pub use landmarks::{Dominate, LANDMARK_HOPS, LANDMARK_OUTPUTS, LandmarkOutput};
 
 pub use device::{Binding, Device, DeviceSpec, SensorDevice, Side, StreamDevice};

@@ -3,7 +3,7 @@
 //! Expected values are computed by hand from the study's tables (section 5); each test says
 //! how.
 
-use fcmsim::check::model::Exchange;
+use fcmsim::check::model::{Exchange, GatewayRule};
 use fcmsim::knowledge::hmm::{Hmm, estimate};
 use fcmsim::knowledge::message::{self, MAX_LEARNED_OBJECTS, Message};
 use fcmsim::knowledge::table::Emission;
@@ -13,7 +13,9 @@ use fcmsim::sim::frame::{Payload, Received, Sighting};
 use nalgebra::DMatrix;
 use rand::RngExt;
 
-use crate::support::knowledge::{hmm, learning_spec, msg, one_to_one, rng, sight, swarm};
+use crate::support::knowledge::{
+    hmm, learning_spec, msg, one_to_one, rng, sight, swarm, swarm_with_gateway,
+};
 
 /// One step of `robot` with the given sightings and flags, no messages.
 #[track_caller]
@@ -202,6 +204,7 @@ fn without_a_model_nothing_is_known() {
         KnowledgeConfig {
             learn: true,
             exchange: Exchange::Learned,
+            gateway: None,
         },
         None,
         vec![Some(0), Some(1)],
@@ -452,13 +455,65 @@ fn estimate_sharing_adopts_the_most_confident() {
 }
 
 #[test]
-fn estimate_sharing_resets_the_belief_on_a_gateway() {
-    let mut k = swarm(&one_to_one(), Exchange::Estimate, false, 1);
+fn estimate_sharing_lowers_the_confidence_on_a_gateway_and_keeps_the_estimate() {
+    // The default with `share = estimate` is `gateway = lower` (docs/fidelity.md section 4).
+    let mut k = swarm(&one_to_one(), Exchange::Estimate, false, 2);
+    assert_eq!(k.gateway(), GatewayRule::Lower);
+    k.set_belief(0, &[0.1, 0.1, 0.7, 0.1]);
+    assert_eq!(step(&mut k, 0, &[], &[], false, false).state, 2); // estimate R3, 0.7
+    let out = step(&mut k, 0, &[], &[], false, true);
+    // "the confidence of being in each room is set to an equal and low value" (6.1.1); the
+    // estimated room follows the tie rule: "outputs its last estimated state" (4.2.1).
+    assert_close(k.belief(0), &[0.25; 4], 0.0);
+    assert_eq!((out.state, out.confidence), (2, 0.25));
+    assert!(out.in_target, "the robot keeps its behaviour");
+    let sent = out
+        .broadcast
+        .expect("it still sends its estimate, at the low confidence");
+    assert_eq!(
+        message::decode(&sent),
+        Some(Message::Estimate {
+            state: 2,
+            confidence: 0.25
+        })
+    );
+    // Its low confidence no longer competes: a neighbour sure of R2 is not moved by it ...
+    k.set_belief(1, &[0.1, 0.7, 0.1, 0.1]);
+    let other = step(&mut k, 1, &[], &[msg(0, sent)], false, false);
+    assert_eq!(other.state, 1);
+    assert_close(k.belief(1), &[0.1, 0.7, 0.1, 0.1], 1e-12);
+    // ... and replaces its estimate.
+    let heard = other.broadcast.expect("the neighbour sends its estimate");
+    let out = step(&mut k, 0, &[], &[msg(1, heard)], false, true);
+    assert_eq!(out.state, 1);
+    assert!(!out.in_target);
+    // Still on the gateway nothing resets again; a recognition sticks.
+    let out = step(&mut k, 0, &[sight(3)], &[], false, true);
+    assert_eq!(out.state, 3);
+    // A robot that never held an estimate (a uniform initial belief) holds none after the
+    // reset either.
+    let mut spec = one_to_one();
+    spec.initial = vec![0.25; 4];
+    let mut fresh = swarm(&spec, Exchange::Estimate, false, 1);
+    let out = step(&mut fresh, 0, &[], &[], false, true);
+    assert_eq!(out.state, u16::MAX);
+    assert!(out.broadcast.is_none());
+}
+
+#[test]
+fn estimate_sharing_with_gateway_end_clears_the_estimate() {
+    let mut k = swarm_with_gateway(
+        &one_to_one(),
+        Exchange::Estimate,
+        false,
+        Some(GatewayRule::End),
+        1,
+    );
     step(&mut k, 0, &[sight(1)], &[], false, false); // estimate R2
     let out = step(&mut k, 0, &[], &[], false, true);
     assert_close(k.belief(0), &[0.25; 4], 0.0);
-    // "Equal and low" (thesis 6.1.1): the robot holds no estimate until evidence separates
-    // the rooms, so it neither claims the room it left nor shouts a room to its neighbours.
+    // The robot holds no estimate until evidence separates the rooms, so it neither claims
+    // the room it left nor shouts a room to its neighbours.
     assert_eq!(out.state, u16::MAX, "no estimate after the reset");
     assert!(!out.in_target && out.broadcast.is_none());
     assert_eq!(out.confidence, 0.25);
@@ -469,6 +524,134 @@ fn estimate_sharing_resets_the_belief_on_a_gateway() {
     assert!(k.belief(0)[3] > 0.25);
     // A robot without estimate sharing does not reset.
     let mut k = swarm(&one_to_one(), Exchange::None, false, 1);
+    assert_eq!(k.gateway(), GatewayRule::Keep);
     step(&mut k, 0, &[], &[], false, true);
     assert_close(k.belief(0), &[1.0, 0.0, 0.0, 0.0], 0.0);
+    // Unless it is told to (`hmm(prior, gateway = lower)`): the belief drops, the estimate
+    // stays.
+    let mut k = swarm_with_gateway(
+        &one_to_one(),
+        Exchange::None,
+        false,
+        Some(GatewayRule::Lower),
+        1,
+    );
+    let out = step(&mut k, 0, &[], &[], false, true);
+    assert_close(k.belief(0), &[0.25; 4], 0.0);
+    assert_eq!((out.state, out.broadcast), (0, None));
+    // And a sharer told to keep its belief keeps it.
+    let mut k = swarm_with_gateway(
+        &one_to_one(),
+        Exchange::Estimate,
+        false,
+        Some(GatewayRule::Keep),
+        1,
+    );
+    let out = step(&mut k, 0, &[], &[], false, true);
+    assert_close(k.belief(0), &[1.0, 0.0, 0.0, 0.0], 0.0);
+    assert_eq!((out.state, out.confidence), (0, 1.0));
+}
+
+#[test]
+fn a_learning_model_always_ends_its_belief_at_a_gateway() {
+    // Whatever the configuration says: a uniform two-state belief would keep Target.
+    for gateway in [None, Some(GatewayRule::Lower), Some(GatewayRule::Keep)] {
+        let mut k = swarm_with_gateway(&learning_spec(4), Exchange::Learned, true, gateway, 1);
+        assert_eq!(k.gateway(), GatewayRule::End);
+        let out = step(&mut k, 0, &[sight(0)], &[], true, false);
+        assert!(out.in_target);
+        let out = step(&mut k, 0, &[], &[], false, true);
+        assert!(!out.in_target && !k.labelling(0));
+        assert_eq!(out.state, u16::MAX);
+    }
+}
+
+/// `hmm(..., gateway = ...)` as the checker reads it: the rule reaches the plan, a learning
+/// node refuses any rule but `end`, and a rule that resets needs an `on_gateway` input.
+#[test]
+fn the_gateway_rule_is_checked_and_compiled() {
+    use fcmsim::check::model::ConceptKind;
+    use std::path::{Path, PathBuf};
+    let graph = |node: &str| {
+        format!(
+            "graph g {{\n    sensor cam = camera\n    sensor inbox = messages\n    sensor crossing = on_gateway\n    sensor found = on_target\n    actuator radio = broadcast\n    actuator left_wheel = wheel(left)\n    {node}\n    room.in_target -> left_wheel : 0.1 m/s\n}}\n"
+        )
+    };
+    let check = |node: &str| {
+        let text = graph(node);
+        let mut loader = |_: &Path| Ok(text.clone());
+        fcmsim::check::check(&[PathBuf::from("g.fcm")], &mut loader)
+    };
+    let rule = |node: &str| {
+        let c = check(node);
+        let model = c.graph("g", &Default::default()).unwrap_or_else(|d| {
+            panic!(
+                "{node}: {:?}",
+                d.iter().map(|d| &d.message).collect::<Vec<_>>()
+            )
+        });
+        model
+            .concepts
+            .iter()
+            .find_map(|k| match &k.kind {
+                ConceptKind::Knowledge(h) => Some((h.exchange, h.gateway)),
+                _ => None,
+            })
+            .expect("a knowledge concept")
+    };
+    assert_eq!(
+        rule("knowledge room = hmm(prior, share = estimate) <- cam, inbox, crossing -> radio"),
+        (Exchange::Estimate, None)
+    );
+    assert_eq!(
+        rule(
+            "knowledge room = hmm(prior, share = estimate, gateway = end) <- cam, inbox, crossing -> radio"
+        ),
+        (Exchange::Estimate, Some(GatewayRule::End))
+    );
+    assert_eq!(
+        rule("knowledge room = hmm(prior, gateway = lower) <- cam, crossing"),
+        (Exchange::None, Some(GatewayRule::Lower))
+    );
+    assert_eq!(
+        rule("knowledge room = hmm(prior, gateway = keep) <- cam"),
+        (Exchange::None, Some(GatewayRule::Keep))
+    );
+    let plan = fcmsim::compile::compile(
+        &check("knowledge room = hmm(prior, gateway = lower) <- cam, crossing")
+            .graph("g", &Default::default())
+            .unwrap(),
+    )
+    .unwrap();
+    let (_, slot) = plan.knowledge().next().expect("a knowledge slot");
+    assert_eq!(slot.gateway, Some(GatewayRule::Lower));
+
+    let messages = |node: &str| -> Vec<String> {
+        let c = check(node);
+        let mut m: Vec<String> = c.diagnostics.iter().map(|d| d.message.clone()).collect();
+        if let Err(d) = c.graph("g", &Default::default()) {
+            m.extend(d.iter().map(|d| d.message.clone()));
+        }
+        m
+    };
+    for written in ["lower", "keep"] {
+        let m = messages(&format!(
+            "knowledge room = hmm(learning, gateway = {written}) <- cam, inbox, found, crossing -> radio"
+        ));
+        let want = format!("a learning node cannot take `gateway = {written}`");
+        assert!(m.iter().any(|m| m == &want), "{m:?}");
+    }
+    assert!(
+        messages(
+            "knowledge room = hmm(learning, gateway = end) <- cam, inbox, found, crossing -> radio"
+        )
+        .is_empty()
+    );
+    let m = messages("knowledge room = hmm(prior, gateway = lower) <- cam");
+    assert!(
+        m.iter().any(|m| m.contains("needs inputs on_gateway")),
+        "{m:?}"
+    );
+    let m = messages("knowledge room = hmm(prior, gateway = sideways) <- cam, crossing");
+    assert!(m.iter().any(|m| m.contains("sideways")), "{m:?}");
 }

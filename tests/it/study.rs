@@ -704,15 +704,22 @@ fn assert_gateway_reset(p: &Prepared) {
             [0.25; 4],
             "tick {tick}: on the gateway paint"
         );
-        // "Equal and low" (thesis 6.1.1): no room is estimated after the reset, and the robot
-        // sends no estimate until evidence separates the rooms again.
+        // "Equal and low" (thesis 6.1.1), and the estimate by the tie rule (4.2.1: "outputs its
+        // last estimated state"; the graph's `gateway = lower`): R1 stays, sent at 0.25.
         assert_eq!(
             sim.actuators().estimate[0],
-            u16::MAX,
-            "tick {tick}: no estimate after the reset"
+            r1 as u16,
+            "tick {tick}: the last estimate after the reset"
         );
         let sent = sim.actuators().broadcast[0].as_ref().map(decode);
-        assert_eq!(sent, None, "tick {tick}: nothing sent after the reset");
+        assert_eq!(
+            sent,
+            Some(Some(fcmsim::knowledge::message::Message::Estimate {
+                state: r1 as u16,
+                confidence: 0.25
+            })),
+            "tick {tick}: the estimate is sent at the low confidence"
+        );
         for later in tick + 1..tick + 5 {
             sim.step(&mut c);
             assert!(

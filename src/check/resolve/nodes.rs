@@ -3,7 +3,7 @@
 //! `landmarks`), arguments checked against their units and the catalogue's signatures.
 
 use super::{
-    Binding, Builder, ConceptId, ConceptKind, Dim, Dominate, Exchange, HmmNode, Kind,
+    Binding, Builder, ConceptId, ConceptKind, Dim, Dominate, Exchange, GatewayRule, HmmNode, Kind,
     LANDMARK_HOPS, LandmarkNode, LandmarkOutput, Operand, Real, Resample, ScopeLocals,
     SensorDevice, StreamDevice, ast, names, path_text, unit_mismatch,
 };
@@ -352,12 +352,32 @@ impl<'c, 'p> Builder<'c, 'p> {
         let Some(share) = word(self, "share") else {
             return;
         };
+        let Some(gateway) = word(self, "gateway") else {
+            return;
+        };
         // `prior`, `learn`, `learning` (an alias of `learn`).
         let learn = mode.is_some_and(|i| i > 0);
         let share: Option<Exchange> = share.map(|i| Exchange::WORDS[i].1);
+        let gateway: Option<GatewayRule> = gateway.map(|i| GatewayRule::WORDS[i].1);
+        if learn && let Some(rule) = gateway.filter(|&g| g != GatewayRule::End) {
+            let span = bound.get("gateway").map_or(k.call.span, |a| a.span);
+            self.resolver.emit(
+                names::BAD_VALUE
+                    .at(
+                        span,
+                        format!("a learning node cannot take `gateway = {}`", rule.word()),
+                    )
+                    .with_label("a learner's belief ends at every gateway")
+                    .with_help(
+                        "remove it or write `gateway = end`: the gateway is how a learner knows it left the Target Room (thesis 5.1.1.1), and a two-state belief made uniform would keep its Target estimate for ever",
+                    ),
+            );
+            return;
+        }
         let mut node = HmmNode {
             learn,
             exchange: Exchange::None,
+            gateway,
             sightings: self.one,
             on_target: None,
             on_gateway: None,
@@ -406,7 +426,10 @@ impl<'c, 'p> Builder<'c, 'p> {
         if learn && node.on_target.is_none() {
             need.push("on_target");
         }
-        if (learn || node.exchange == Exchange::Estimate) && node.on_gateway.is_none() {
+        let resets = learn
+            || node.exchange == Exchange::Estimate
+            || gateway.is_some_and(|g| g != GatewayRule::Keep);
+        if resets && node.on_gateway.is_none() {
             need.push("on_gateway");
         }
         if node.exchange != Exchange::None && node.messages.is_none() {

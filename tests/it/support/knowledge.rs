@@ -1,7 +1,7 @@
 //! The knowledge tests' constructors: the study's tables, a swarm, a sighting, a message.
 //! Shared by `knowledge.rs` and the allocation test `tests/alloc/knowledge.rs`.
 
-use fcmsim::check::model::Exchange;
+use fcmsim::check::model::{Exchange, GatewayRule};
 use fcmsim::compile::builder::four_rooms_prior;
 use fcmsim::knowledge::hmm::Hmm;
 use fcmsim::knowledge::table::{Emission, KnowledgeSpec, Learning};
@@ -49,9 +49,25 @@ pub fn swarm(
     learn: bool,
     robots: usize,
 ) -> SwarmKnowledge {
+    swarm_with_gateway(spec, exchange, learn, None, robots)
+}
+
+/// [`swarm`] with `hmm(gateway = ...)` written (`None`: the default).
+pub fn swarm_with_gateway(
+    spec: &KnowledgeSpec,
+    exchange: Exchange,
+    learn: bool,
+    gateway: Option<GatewayRule>,
+    robots: usize,
+) -> SwarmKnowledge {
     let h = hmm(spec);
     let blobs = (0..h.observations()).map(|o| Some(o as u16)).collect();
-    SwarmKnowledge::new(KnowledgeConfig { learn, exchange }, Some(h), blobs, robots)
+    let config = KnowledgeConfig {
+        learn,
+        exchange,
+        gateway,
+    };
+    SwarmKnowledge::new(config, Some(h), blobs, robots)
 }
 
 pub fn sight(blob: u16) -> Sighting {

@@ -43,7 +43,7 @@ pub struct Provenance {
 /// trial of the whole pipeline). A test fails unless this names the digests stored there, so
 /// a change of the results changes it. `run --resume` and `merge` accept trials of another
 /// build when it is the same: builds that agree on it make the same trials.
-pub const SIMULATION: &str = "43982040ecc5a942-d60f0ba597b5c076";
+pub const SIMULATION: &str = "43982040ecc5a942-1ce20c6f4f5d5cbe";
 
 /// Lowercase hex SHA-256 of `bytes`.
 pub fn sha256_hex(bytes: &[u8]) -> String {

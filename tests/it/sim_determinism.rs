@@ -205,8 +205,9 @@ fn sharing_swarm_300s_matches_stored_digest() {
     );
 }
 
-/// Digest of `run_swarm` and the bytes it hashed (portable, as [`STORED_DIGEST`]).
-const STORED_SWARM_DIGEST: (u64, u64) = (0xd60f_0ba5_97b5_c076, 1304);
+/// Digest of `run_swarm` and the bytes it hashed (portable, as [`STORED_DIGEST`]). Moved by
+/// the sharer's gateway rule `lower` (issue 28, e5; it was 0xd60f_0ba5_97b5_c076 with `end`).
+const STORED_SWARM_DIGEST: (u64, u64) = (0x1ce2_0c6f_4f5d_5cbe, 1304);
 
 /// The robot grid's cells change no result. A swarm that sends no messages does not depend
 /// on the radio range, but the range picks the grid: at 0.5 m the robots share the static

@@ -8,7 +8,8 @@ use crate::math::Real;
 
 // The vocabulary lives in the node catalogue; re-exported so that a model reads whole.
 pub use crate::nodes::{
-    Binding, Dominate, Exchange, KnowledgeOutput, LandmarkOutput, SensorDevice, Side, StreamDevice,
+    Binding, Dominate, Exchange, KnowledgeOutput, LandmarkOutput, Review, SensorDevice, Side,
+    StreamDevice,
 };
 
 /// Index of a concept in [`GraphModel::concepts`].
@@ -113,6 +114,8 @@ pub struct LandmarkNode {
     /// Abandon a description beyond this distance from where it was got, m.
     pub belief: Real,
     pub dominate: Dominate,
+    /// Which robots label the landmarks they remember on reaching the target.
+    pub review: Review,
     /// Remember, label and recognise landmarks; `false` is the random-walk baseline (which
     /// keeps descriptions, hop-counts and the neighbour heading term).
     pub record: bool,

@@ -2,7 +2,9 @@
 
 use std::fmt::Write;
 
-use crate::check::model::{Activation, Combine, ConceptKind, Dominate, Exchange, UpdateRule};
+use crate::check::model::{
+    Activation, Combine, ConceptKind, Dominate, Exchange, Review, UpdateRule,
+};
 use crate::compile::plan::{GateOp, NodeId, Plan, PlanOperand, SlotKind};
 use crate::math::Real;
 
@@ -313,12 +315,16 @@ pub fn render_plan(plan: &Plan) -> String {
                 let c = &m.config;
                 writeln!(
                     w,
-                    "  landmarks {name}: threshold {} m, belief {} m, dominate {}, record {}, hops {}, steps {}/{}/{} s, sightings {}, odometry {}, on_target {}, messages {}, radio {}, turn {}",
+                    "  landmarks {name}: threshold {} m, belief {} m, dominate {}, review {}, record {}, hops {}, steps {}/{}/{} s, sightings {}, odometry {}, on_target {}, messages {}, radio {}, turn {}",
                     number(c.threshold),
                     number(c.belief),
                     match c.dominate {
                         Dominate::Near => "near",
                         Dominate::Far => "far",
+                    },
+                    match c.review {
+                        Review::Each => "each",
+                        Review::First => "first",
                     },
                     c.record,
                     c.hops,

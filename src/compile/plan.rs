@@ -543,6 +543,7 @@ pub fn compile(model: &GraphModel) -> Result<Plan, CompileError> {
                     threshold: m.threshold,
                     belief: m.belief,
                     dominate: m.dominate,
+                    review: m.review,
                     record: m.record,
                     hops: m.hops,
                     near_step: m.near_step,

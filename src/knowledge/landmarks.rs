@@ -12,10 +12,14 @@
 //! 1. **Recording** (`record`): every landmark in view is remembered at
 //!    `odometry position + distance * (cos, sin)(odometry heading + bearing)`; a later sighting
 //!    overwrites an earlier one.
-//! 2. **Labelling** (`record`): a robot on the target that holds no labels yet (it is the first
-//!    to find the target, as far as it knows) labels every landmark it remembers *near* when
-//!    its remembered position lies closer than `threshold` to the robot's odometry position,
-//!    else *far*.
+//! 2. **Labelling** (`record`, A §4.2: "The semantic description arises at the first time a
+//!    robot finds the target. This robot ... reviews all the landmarks in its perception
+//!    layer"): a robot labels every landmark it remembers *near* when its remembered position
+//!    lies closer than `threshold` to the robot's odometry position, else *far*. Who reviews is
+//!    [`Review`] (methods note 41): with `Each` every robot, once, on the first tick it is on
+//!    the target, its own labels replacing received ones of the landmarks it remembers; with
+//!    `First` a robot on the target that holds no labels yet (it is the first to find the
+//!    target, as far as it knows), on every such tick.
 //! 3. **Abandoning** (A §4.5): a description is dropped, with its hop-count, once the robot's
 //!    odometry position lies farther than `belief` (straight line) from where it got it.
 //! 4. **Descriptions** (A §4.2, §4.3). A robot on the target describes itself *near* with the
@@ -55,7 +59,7 @@
 //! landmark in view, no labels in messages.
 
 use crate::math::{self, Real};
-use crate::nodes::Dominate;
+use crate::nodes::{Dominate, Review};
 use crate::rng::Rng;
 use crate::sim::frame::{MAX_PAYLOAD, Odometry, Payload, Received, Sighting};
 use rand::RngExt;
@@ -104,6 +108,8 @@ pub struct LandmarkConfig {
     /// A description is abandoned beyond this distance from where it was got, m.
     pub belief: Real,
     pub dominate: Dominate,
+    /// Which robots label the landmarks they remember on reaching the target.
+    pub review: Review,
     /// Remember, label and recognise landmarks (false: the random-walk baseline, which keeps
     /// descriptions; see the module docs).
     pub record: bool,
@@ -276,6 +282,8 @@ pub struct SwarmLandmarks {
     /// `labels[r * landmarks + l]`.
     labels: Vec<Mark>,
     has_labels: Vec<bool>,
+    /// The robot has been on the target (its own first find is behind it).
+    found: Vec<bool>,
     mark: Vec<Mark>,
     hop: Vec<u8>,
     /// Odometry position where the description was got.
@@ -311,6 +319,7 @@ impl SwarmLandmarks {
             memory: vec![None; robots * landmarks],
             labels: vec![Mark::None; robots * landmarks],
             has_labels: vec![false; robots],
+            found: vec![false; robots],
             mark: vec![Mark::None; robots],
             hop: vec![0; robots],
             origin: vec![(0.0, 0.0); robots],
@@ -464,8 +473,14 @@ impl SwarmLandmarks {
                 }
             }
         }
-        // 2. Labelling by the first finder.
-        if c.record && inputs.on_target && !self.has_labels[r] {
+        // 2. Labelling: each robot on its own first find, or only a robot holding no labels.
+        let review = inputs.on_target
+            && match c.review {
+                Review::Each => !self.found[r],
+                Review::First => !self.has_labels[r],
+            };
+        self.found[r] |= inputs.on_target;
+        if c.record && review {
             for l in 0..self.landmarks {
                 if let Some((x, y)) = self.memory[base + l] {
                     let d = ((x - o.x) * (x - o.x) + (y - o.y) * (y - o.y)).sqrt();

@@ -29,6 +29,14 @@ pub const SIGNATURE: Signature = Signature {
         ArgSpec {
             default: Some(1.0),
             ..arg(
+                "review",
+                ArgType::Word(&["each", "first"]),
+                "who labels on the target (1 each robot on its own first find, 0 only a robot holding no labels)",
+            )
+        },
+        ArgSpec {
+            default: Some(1.0),
+            ..arg(
                 "record",
                 ArgType::Flag,
                 "remember landmarks; false is the random-walk baseline",
@@ -94,6 +102,18 @@ pub const SIGNATURE: Signature = Signature {
 pub enum Dominate {
     Near,
     Far,
+}
+
+/// Which robots label the landmarks they remember on reaching the target (A §4.2: "The
+/// semantic description arises at the first time a robot finds the target"; methods note 41).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Review {
+    /// Each robot, once, on its own first find (its own review updates received labels of the
+    /// landmarks it remembers). The text's reading (docs/fidelity.md, section 6).
+    Each,
+    /// A robot on the target that holds no labels yet, own or received: as far as it knows,
+    /// the swarm's first finder. A robot that received labels never reviews its own memory.
+    First,
 }
 
 /// Outputs of a landmark node, reached as `marks.step` and so on, in the order of

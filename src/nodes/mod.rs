@@ -74,7 +74,7 @@ macro_rules! node_kinds {
 with_node_kinds!(node_kinds);
 
 pub use hmm::{Exchange, HMM_OUTPUTS, KnowledgeOutput};
-pub use landmarks::{Dominate, LANDMARK_HOPS, LANDMARK_OUTPUTS, LandmarkOutput};
+pub use landmarks::{Dominate, LANDMARK_HOPS, LANDMARK_OUTPUTS, LandmarkOutput, Review};
 
 pub use device::{Binding, Device, DeviceSpec, SensorDevice, Side, StreamDevice};
 

@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use fcmsim::check::model::{ConceptKind, Dominate};
+use fcmsim::check::model::{ConceptKind, Dominate, Review};
 use fcmsim::check::{self, Overrides};
 use fcmsim::compile::landmark_slot::landmark_of_blob;
 use fcmsim::compile::{KnowledgeBinding, PlanController, compile};
@@ -30,6 +30,7 @@ fn config() -> LandmarkConfig {
         threshold: 2.0,
         belief: 2.0,
         dominate: Dominate::Near,
+        review: Review::Each,
         record: true,
         hops: HOPS,
         near_step: 2.0,

@@ -4,7 +4,7 @@
 
 use super::{
     Binding, Builder, ConceptId, ConceptKind, Dim, Dominate, Exchange, HmmNode, Kind,
-    LANDMARK_HOPS, LandmarkNode, LandmarkOutput, Operand, Real, Resample, ScopeLocals,
+    LANDMARK_HOPS, LandmarkNode, LandmarkOutput, Operand, Real, Resample, Review, ScopeLocals,
     SensorDevice, StreamDevice, ast, names, path_text, unit_mismatch,
 };
 
@@ -509,6 +509,11 @@ impl<'c, 'p> Builder<'c, 'p> {
             } else {
                 Dominate::Far
             },
+            review: if sig.default("review") == 1.0 {
+                Review::Each
+            } else {
+                Review::First
+            },
             record: sig.default("record") != 0.0,
             hops: LANDMARK_HOPS,
             near_step: sig.default("near"),
@@ -540,7 +545,7 @@ impl<'c, 'p> Builder<'c, 'p> {
     }
 
     /// Pass 2 of `knowledge x = landmarks(threshold = D, belief = D, dominate = near | far,
-    /// record = true | false | NUMBER, hops = N, near = T, far = T, unclear = T, turn = PATH)
+    /// review = each | first, record = true | false | NUMBER, hops = N, near = T, far = T, unclear = T, turn = PATH)
     /// <- INPUTS [-> radio]`.
     pub(super) fn landmarks(&mut self, s: usize, k: &'p ast::NodeDecl) {
         let Some(&id) = self.scopes[s].concepts.get(&k.name.name) else {
@@ -570,6 +575,9 @@ impl<'c, 'p> Builder<'c, 'p> {
                     } else {
                         Dominate::Far
                     };
+                }),
+                "review" => self.word_arg(s, spec, a).map(|i| {
+                    node.review = if i == 0 { Review::Each } else { Review::First };
                 }),
                 "record" => self.flag_arg(s, spec, a).map(|v| node.record = v),
                 "hops" => self.whole_arg(s, spec, a).map(|v| node.hops = v as u8),

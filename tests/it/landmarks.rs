@@ -230,6 +230,156 @@ fn first_finder_labels_near_and_far_by_the_threshold() {
     assert_eq!(out.step, 2.0);
 }
 
+/// Robot 0 of a fresh two-landmark swarm under `review`: it remembers landmark 0 1.5 m ahead
+/// of the odometry origin (heading +y) and holds received labels far (landmark 0) and near
+/// (landmark 1), then steps onto the target at the origin for the first time.
+fn first_find_with_received_labels(review: Review) -> SwarmLandmarks {
+    let mut m = swarm(reviewing(review), 1, 2);
+    let mut r = rng();
+    let heard = [from(
+        1,
+        0.0,
+        encode(Mark::None, false, 0, &[Mark::Far, Mark::Near]),
+    )];
+    step(
+        &mut m,
+        0,
+        Step {
+            sightings: &[sighting(0, 0.0, 1.5)],
+            inbox: &heard,
+            at: pose(0.0, 0.0, std::f32::consts::FRAC_PI_2),
+            ..Step::default()
+        },
+        &mut r,
+    );
+    assert_eq!([m.label(0, 0), m.label(0, 1)], [Mark::Far, Mark::Near]);
+    step(
+        &mut m,
+        0,
+        Step {
+            on_target: true,
+            ..Step::default()
+        },
+        &mut r,
+    );
+    m
+}
+
+/// [`config`] with another [`Review`].
+fn reviewing(review: Review) -> LandmarkConfig {
+    LandmarkConfig { review, ..config() }
+}
+
+#[test]
+fn each_robot_reviews_its_own_memory_on_its_first_find() {
+    // A §4.2, read as each robot (docs/fidelity.md, section 6): the finder's own review updates
+    // the received label of the landmark it remembers (far -> near, 1.5 m < 2 m) and keeps the
+    // received one of the landmark it does not remember.
+    let m = first_find_with_received_labels(Review::Each);
+    assert_eq!([m.label(0, 0), m.label(0, 1)], [Mark::Near, Mark::Near]);
+    // The former reading: a robot that holds labels (received ones too) never reviews.
+    let m = first_find_with_received_labels(Review::First);
+    assert_eq!([m.label(0, 0), m.label(0, 1)], [Mark::Far, Mark::Near]);
+}
+
+/// Robot 0 under `review` steps onto the target at the origin with nothing remembered, leaves,
+/// sees landmark 0 1 m ahead (heading +x), and comes back: its label of landmark 0 after that.
+fn empty_first_find_then_a_landmark(review: Review) -> Mark {
+    let mut m = swarm(reviewing(review), 1, 1);
+    let mut r = rng();
+    let on = |m: &mut SwarmLandmarks, r: &mut Rng| {
+        step(
+            m,
+            0,
+            Step {
+                on_target: true,
+                ..Step::default()
+            },
+            r,
+        )
+    };
+    on(&mut m, &mut r);
+    assert_eq!(m.label(0, 0), Mark::None);
+    step(
+        &mut m,
+        0,
+        Step {
+            sightings: &[sighting(0, 0.0, 1.0)],
+            at: pose(0.5, 0.0, 0.0),
+            ..Step::default()
+        },
+        &mut r,
+    );
+    assert!(m.remembered(0, 0).is_some());
+    on(&mut m, &mut r);
+    m.label(0, 0)
+}
+
+#[test]
+fn each_robot_reviews_once_at_the_first_time_it_finds_the_target() {
+    // "at the first time a robot finds the target": a robot that remembered nothing then labels
+    // nothing on a later find.
+    assert_eq!(empty_first_find_then_a_landmark(Review::Each), Mark::None);
+    // The former reading labels on any find while the robot holds no labels (1.5 m: near).
+    assert_eq!(empty_first_find_then_a_landmark(Review::First), Mark::Near);
+}
+
+#[test]
+fn every_finder_labels_under_each_and_only_the_unlabelled_under_first() {
+    // Two robots: robot 0 finds the target first and calls with its labels; robot 1 hears it
+    // on the way, remembers landmark 0 0.5 m from where it then finds the target, and finds it.
+    for (review, want) in [(Review::Each, Mark::Near), (Review::First, Mark::Far)] {
+        let mut m = swarm(reviewing(review), 2, 1);
+        let mut r = rng();
+        // Robot 0 saw landmark 0 3 m from the target: far.
+        step(
+            &mut m,
+            0,
+            Step {
+                sightings: &[sighting(0, 0.0, 3.0)],
+                ..Step::default()
+            },
+            &mut r,
+        );
+        let out = step(
+            &mut m,
+            0,
+            Step {
+                on_target: true,
+                ..Step::default()
+            },
+            &mut r,
+        );
+        assert_eq!(m.label(0, 0), Mark::Far);
+        let heard = [from(
+            0,
+            0.0,
+            out.broadcast.expect("a robot on the target calls"),
+        )];
+        step(
+            &mut m,
+            1,
+            Step {
+                sightings: &[sighting(0, 0.0, 0.5)],
+                inbox: &heard,
+                ..Step::default()
+            },
+            &mut r,
+        );
+        assert_eq!(m.label(1, 0), Mark::Far, "{review:?}: the received label");
+        step(
+            &mut m,
+            1,
+            Step {
+                on_target: true,
+                ..Step::default()
+            },
+            &mut r,
+        );
+        assert_eq!(m.label(1, 0), want, "{review:?}");
+    }
+}
+
 /// A description sent by a robot off the target.
 fn said(mark: Mark, hop: u8) -> Payload {
     encode(mark, false, hop, &[])
@@ -1102,6 +1252,22 @@ fn baseline_flag_and_dominance_flag_override() {
     assert!(!node.record);
     assert_eq!(node.dominate, Dominate::Far);
     assert_eq!(node.threshold, 1.5);
+    // Who labels: each robot on its own first find by default, the former reading by name.
+    let review = |o: &Overrides| {
+        let model = c.graph("landmarks", o).expect("graph");
+        model
+            .concepts
+            .iter()
+            .find_map(|k| match &k.kind {
+                ConceptKind::Landmarks(n) => Some(n.review),
+                _ => None,
+            })
+            .unwrap()
+    };
+    assert_eq!(review(&Overrides::new()), Review::Each);
+    let mut o = Overrides::new();
+    o.insert("own_find".into(), check::Quantity::plain(0.0));
+    assert_eq!(review(&o), Review::First);
 }
 
 #[test]
@@ -1117,6 +1283,10 @@ fn landmark_node_diagnostics() {
         (
             "knowledge m = landmarks(dominate = middle) <- cam, pose",
             "middle",
+        ),
+        (
+            "knowledge m = landmarks(review = second) <- cam, pose",
+            "second",
         ),
         (
             "knowledge m = landmarks(colour = 1) <- cam, pose",

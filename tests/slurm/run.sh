@@ -218,6 +218,10 @@ midway() {
 wait_for 60 "shard 2 running with a trial done" midway
 scancel "${array}_2"
 wait_for 60 "the array ending" bash -c "[ -z \"\$(squeue -h -j $array)\" ]"
+# slurmstepd writes its CANCELLED line to the task's log after the task leaves the queue; on a
+# loaded machine that can be later than the status read below.
+wait_for 30 "SLURM's CANCELLED line in shard 2's log" \
+    bash -c "grep -q CANCELLED \"$tmp\"/b/logs/array-${array}_2.out"
 # The merge leaves the queue without running (SLURM cancels it: --kill-on-invalid-dep).
 wait_for 30 "the merge job leaving the queue" bash -c "[ -z \"\$(squeue -h -j $merge)\" ]"
 if state=$(scontrol show job "$merge" 2>/dev/null | grep -o "JobState=[A-Z]*"); then

@@ -248,7 +248,10 @@ impl<'c> State<'c> {
         let _ = self.conn.sender.send(msg.into());
     }
 
+    /// Logs `message` to stderr and to the client, with paths below the workspace named
+    /// relative to it (as the diagnostics are).
     fn log(&self, kind: lsp::MessageType, message: String) {
+        let message = edge::relative(&message, self.root.as_deref());
         eprintln!("fcmsim lsp: {message}");
         self.notify::<lsp::notification::LogMessage>(lsp::LogMessageParams { typ: kind, message });
     }
@@ -722,7 +725,9 @@ impl<'c> State<'c> {
     {
         let params: P = serde_json::from_value(req.params)
             .map_err(|e| invalid(format!("bad parameters of `{}`: {e}", req.method)))?;
-        let r = f(self, params)?;
+        // Paths below the workspace in an error are named relative to it, as diagnostics are.
+        let r = f(self, params)
+            .map_err(|(code, e)| (code, edge::relative(&e, self.root.as_deref())))?;
         serde_json::to_value(r).map_err(|e| (ErrorCode::InternalError, e.to_string()))
     }
 
@@ -782,7 +787,7 @@ impl<'c> State<'c> {
         Ok(found.map(|h| lsp::Hover {
             contents: lsp::HoverContents::Markup(lsp::MarkupContent {
                 kind: lsp::MarkupKind::Markdown,
-                value: h.markdown,
+                value: edge::relative(&h.markdown, self.root.as_deref()),
             }),
             range,
         }))

@@ -7,6 +7,11 @@
 # claims).
 #
 #   scripts/regenerate-results.sh [--jobs J] [--seeds "1 2"] [--only-seeds] [--scratch DIR]
+#                                 [--only "NAME..."]
+#
+# --only limits steps 2 and 3 to the named experiments (their other-seed runs are made
+# again; the other experiments' runs in SCRATCH are reused), for a change that moves only
+# those; step 4 still grades every experiment.
 #
 # 1. cargo build --release;
 # 2. every experiments/e*.ron into experiments/results/NAME (the file's own seed, 2026),
@@ -23,6 +28,7 @@ cd "$repo"
 jobs=""
 seeds="1 2"
 only_seeds=0
+only=""
 scratch="target/other-seeds"
 while [ $# -gt 0 ]; do
     case "$1" in
@@ -30,6 +36,7 @@ while [ $# -gt 0 ]; do
         --seeds) seeds="$2"; shift 2 ;;
         --only-seeds) only_seeds=1; shift ;;
         --scratch) scratch="$2"; shift 2 ;;
+        --only) only="$2"; shift 2 ;;
         *) echo "unknown option $1" >&2; exit 2 ;;
     esac
 done
@@ -37,9 +44,19 @@ done
 cargo build --release --locked
 fcmsim=./target/release/fcmsim
 
+selected() { # NAME: whether --only names it (every experiment without --only)
+    [ -z "$only" ] && return 0
+    case " $only " in *" $1 "*) return 0 ;; esac
+    return 1
+}
+for name in $only; do
+    [ -f "experiments/$name.ron" ] || { echo "--only: no experiments/$name.ron" >&2; exit 2; }
+done
+
 if [ "$only_seeds" = 0 ]; then
     for e in experiments/e*.ron; do
         name="$(basename "$e" .ron)"
+        selected "$name" || continue
         rm -rf "experiments/results/$name"
         echo "== $name (committed seed)"
         # shellcheck disable=SC2086
@@ -54,6 +71,7 @@ for e in "${graded[@]}"; do dirs+=("experiments/results/$e"); done
 for s in $seeds; do
     for e in "${graded[@]}"; do
         out="$scratch/seed-$s/$e"
+        [ -n "$only" ] && selected "$e" && rm -rf "$out"
         if [ ! -f "$out/summary.json" ]; then
             rm -rf "$out"
             echo "== $e (seed $s)"

@@ -230,6 +230,19 @@ fn first_finder_labels_near_and_far_by_the_threshold() {
     assert_eq!(out.step, 2.0);
 }
 
+/// Robot `r` of `m` steps onto the target (at the odometry origin, nothing in view or heard).
+fn arrive(m: &mut SwarmLandmarks, r: usize, rng: &mut Rng) -> LandmarkOutputs {
+    step(
+        m,
+        r,
+        Step {
+            on_target: true,
+            ..Step::default()
+        },
+        rng,
+    )
+}
+
 /// Robot 0 of a fresh two-landmark swarm under `review`: it remembers landmark 0 1.5 m ahead
 /// of the odometry origin (heading +y) and holds received labels far (landmark 0) and near
 /// (landmark 1), then steps onto the target at the origin for the first time.
@@ -253,15 +266,7 @@ fn first_find_with_received_labels(review: Review) -> SwarmLandmarks {
         &mut r,
     );
     assert_eq!([m.label(0, 0), m.label(0, 1)], [Mark::Far, Mark::Near]);
-    step(
-        &mut m,
-        0,
-        Step {
-            on_target: true,
-            ..Step::default()
-        },
-        &mut r,
-    );
+    arrive(&mut m, 0, &mut r);
     m
 }
 
@@ -287,18 +292,7 @@ fn each_robot_reviews_its_own_memory_on_its_first_find() {
 fn empty_first_find_then_a_landmark(review: Review) -> Mark {
     let mut m = swarm(reviewing(review), 1, 1);
     let mut r = rng();
-    let on = |m: &mut SwarmLandmarks, r: &mut Rng| {
-        step(
-            m,
-            0,
-            Step {
-                on_target: true,
-                ..Step::default()
-            },
-            r,
-        )
-    };
-    on(&mut m, &mut r);
+    arrive(&mut m, 0, &mut r);
     assert_eq!(m.label(0, 0), Mark::None);
     step(
         &mut m,
@@ -311,7 +305,7 @@ fn empty_first_find_then_a_landmark(review: Review) -> Mark {
         &mut r,
     );
     assert!(m.remembered(0, 0).is_some());
-    on(&mut m, &mut r);
+    arrive(&mut m, 0, &mut r);
     m.label(0, 0)
 }
 
@@ -341,15 +335,7 @@ fn every_finder_labels_under_each_and_only_the_unlabelled_under_first() {
             },
             &mut r,
         );
-        let out = step(
-            &mut m,
-            0,
-            Step {
-                on_target: true,
-                ..Step::default()
-            },
-            &mut r,
-        );
+        let out = arrive(&mut m, 0, &mut r);
         assert_eq!(m.label(0, 0), Mark::Far);
         let heard = [from(
             0,
@@ -367,15 +353,7 @@ fn every_finder_labels_under_each_and_only_the_unlabelled_under_first() {
             &mut r,
         );
         assert_eq!(m.label(1, 0), Mark::Far, "{review:?}: the received label");
-        step(
-            &mut m,
-            1,
-            Step {
-                on_target: true,
-                ..Step::default()
-            },
-            &mut r,
-        );
+        arrive(&mut m, 1, &mut r);
         assert_eq!(m.label(1, 0), want, "{review:?}");
     }
 }

@@ -114,18 +114,30 @@ fn is_name(s: &str) -> bool {
             }))
 }
 
-/// The first name in `meta` that is not [`is_name`]: a side-car edited by hand (or crafted
+/// Whether `s` is a behaviour's label as the checker writes it: a name, or for an unnamed
+/// entry of a `select` names joined by ` + `, in parentheses, or `select`
+/// (`check::resolve::behaviour::label`); every word is a [`is_name`], and nothing but words,
+/// spaces, `+` and parentheses is in it.
+fn is_behaviour_label(s: &str) -> bool {
+    let sep = |c: char| c == ' ' || c == '+' || c == '(' || c == ')';
+    !s.is_empty()
+        && s.chars()
+            .all(|c| sep(c) || c.is_ascii_alphanumeric() || c == '_' || c == '.')
+        && s.split(sep).any(|w| !w.is_empty())
+        && s.split(sep).filter(|w| !w.is_empty()).all(is_name)
+}
+
+/// The first name in `meta` that is not [`is_name`] (a behaviour: [`is_behaviour_label`]): a side-car edited by hand (or crafted
 /// to put markup into the page) is refused rather than shown.
 fn odd_name(meta: &TraceMeta) -> Option<(&'static str, &str)> {
-    let lists: [(&'static str, Vec<&str>); 6] = [
+    if let Some(b) = meta.behaviours.iter().find(|b| !is_behaviour_label(b)) {
+        return Some(("a behaviour", b));
+    }
+    let lists: [(&'static str, Vec<&str>); 5] = [
         ("a state", meta.states.iter().map(String::as_str).collect()),
         (
             "a concept",
             meta.concepts.iter().map(String::as_str).collect(),
-        ),
-        (
-            "a behaviour",
-            meta.behaviours.iter().map(String::as_str).collect(),
         ),
         (
             "an observation",
@@ -208,6 +220,30 @@ mod tests {
             "a-b",
         ] {
             assert!(!super::is_name(bad), "{bad}");
+        }
+    }
+
+    #[test]
+    fn behaviour_labels_are_names_or_unnamed_select_entries() {
+        for ok in [
+            "walk",
+            "walk + avoid",
+            "(walk + avoid) + turn",
+            "select",
+            "a.b + c",
+        ] {
+            assert!(super::is_behaviour_label(ok), "{ok}");
+        }
+        for bad in [
+            "",
+            " + ",
+            "()",
+            "walk + <b>",
+            "a\" onload=\"x",
+            "walk - avoid",
+            "2x + a",
+        ] {
+            assert!(!super::is_behaviour_label(bad), "{bad}");
         }
     }
 }

@@ -561,8 +561,14 @@ impl SimArgs {
         };
         out.watched = vec![exp_path.clone()];
         if !exp_path.is_file() || file_io::read(&exp_path)? != file.text {
+            // The commit the run was made at, when its provenance names one: the file as it
+            // was then is the one to give.
+            let at = info["provenance"]["commit"]
+                .as_str()
+                .map(|c| format!(" (the run was made at commit {c})"))
+                .unwrap_or_default();
             return Err(Failure::usage(format!(
-                "{} {}: the run's definition {} must be re-run from the experiment file it was made from; give it with --experiment FILE",
+                "{} {}: the run's definition {} must be re-run from the experiment file it was made from, in the folder its sources are named from{at}; give that file with --experiment FILE, or run the experiment again",
                 file_io::display(&exp_path),
                 if exp_path.is_file() {
                     "differs from the run's definition"

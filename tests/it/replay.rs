@@ -83,7 +83,7 @@ fn from_a_run_folder_reproduces_the_trials_rows() {
     ]);
     let t = text(&out);
     assert_eq!(out.status.code(), Some(2), "{t}");
-    assert!(t.contains("give it with --experiment FILE"), "{t}");
+    assert!(t.contains("give that file with --experiment FILE"), "{t}");
     let out = run(&[
         "sim",
         "--from",

@@ -8,12 +8,18 @@ use crate::math::Real;
 
 // The vocabulary lives in the node catalogue; re-exported so that a model reads whole.
 pub use crate::nodes::{
-    Binding, Dominate, Exchange, KnowledgeOutput, LandmarkOutput, SensorDevice, Side, StreamDevice,
+    Binding, Dominate, Exchange, KnowledgeOutput, LandmarkOutput, SensorDevice, Side, SmallConcept,
+    StreamDevice,
 };
-
-/// Index of a concept in [`GraphModel::concepts`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub struct ConceptId(pub u32);
+// The small kinds' concepts, each defined in its kind's file, and the ids and operands they
+// name (a concept's index in [`GraphModel::concepts`], a value fixed or read from a concept).
+pub use crate::nodes::{
+    counter::CounterNode,
+    latch::LatchNode,
+    random::{RandomNode, Resample},
+    slot::{ConceptId, Operand},
+    timer::TimerNode,
+};
 
 /// Index of a behaviour instance in [`GraphModel::instances`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -77,21 +83,6 @@ pub enum Combine {
     Min,
 }
 
-/// A value that is either fixed or read from a concept (durations, random bounds).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Operand {
-    Const(Real),
-    Concept(ConceptId),
-}
-
-/// How often a random concept draws a new value.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Resample {
-    EveryTick,
-    /// Every this many seconds (rounded to whole ticks, at least one).
-    Every(Real),
-}
-
 /// The Room Confidence node (an HMM forward filter).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HmmNode {
@@ -139,26 +130,13 @@ pub enum ConceptKind {
     Broadcast,
     /// Ordinary concept: value from its incoming edges.
     Intermediate,
-    Timer {
-        phases: Vec<(String, Operand)>,
-    },
+    /// A small node kind's concept (`timer`, `random`, `latch`, `counter`), each defined in
+    /// its kind's file.
+    Small(SmallConcept),
     /// 1 while `timer` is in phase `phase`.
     TimerPhase {
         timer: ConceptId,
         phase: u32,
-    },
-    Random {
-        lo: Operand,
-        hi: Operand,
-        resample: Resample,
-    },
-    Latch {
-        set: ConceptId,
-        reset: Option<ConceptId>,
-    },
-    Counter {
-        input: ConceptId,
-        reset: Option<ConceptId>,
     },
     Knowledge(HmmNode),
     KnowledgeOut {
@@ -196,26 +174,9 @@ impl ConceptKind {
     /// Appends the concepts this kind reads besides its edges (operands, device inputs, the
     /// node behind an output) to `out`, in a fixed order.
     pub fn inputs(&self, out: &mut Vec<ConceptId>) {
-        let op = |o: &Operand, out: &mut Vec<ConceptId>| {
-            if let Operand::Concept(c) = o {
-                out.push(*c);
-            }
-        };
         match self {
-            ConceptKind::Timer { phases } => phases.iter().for_each(|(_, d)| op(d, out)),
+            ConceptKind::Small(n) => n.inputs(out),
             ConceptKind::TimerPhase { timer, .. } => out.push(*timer),
-            ConceptKind::Random { lo, hi, .. } => {
-                op(lo, out);
-                op(hi, out);
-            }
-            ConceptKind::Latch { set, reset } => {
-                out.push(*set);
-                out.extend(*reset);
-            }
-            ConceptKind::Counter { input, reset } => {
-                out.push(*input);
-                out.extend(*reset);
-            }
             ConceptKind::Knowledge(h) => {
                 out.push(h.sightings);
                 out.extend(h.on_target);

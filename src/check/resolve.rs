@@ -582,7 +582,7 @@ impl<'c, 'p> Builder<'c, 'p> {
                         let Some(id) = self.declare(
                             s,
                             name,
-                            ConceptKind::Timer { phases: Vec::new() },
+                            ConceptKind::Small(SmallConcept::Timer(TimerNode::default())),
                             (0.0, (n - 1) as Real),
                             Dim::NONE,
                         ) else {
@@ -612,44 +612,13 @@ impl<'c, 'p> Builder<'c, 'p> {
                         self.declare(
                             s,
                             name,
-                            ConceptKind::Random {
-                                lo: Operand::Const(0.0),
-                                hi: Operand::Const(1.0),
-                                resample: Resample::EveryTick,
-                            },
+                            ConceptKind::Small(SmallConcept::Random(RandomNode::default())),
                             (Real::NEG_INFINITY, Real::INFINITY),
                             Dim::NONE,
                         );
                         if let Some(&id) = self.scopes[s].concepts.get(&name.name) {
                             self.dims[id.0 as usize] = None;
                         }
-                    }
-                    // Stateful concepts get their operands in pass 2; until then they point at `one`.
-                    Some(Kind::Latch) => {
-                        let name = &node.name;
-                        self.declare(
-                            s,
-                            name,
-                            ConceptKind::Latch {
-                                set: self.one,
-                                reset: None,
-                            },
-                            (0.0, 1.0),
-                            Dim::NONE,
-                        );
-                    }
-                    Some(Kind::Counter) => {
-                        let name = &node.name;
-                        self.declare(
-                            s,
-                            name,
-                            ConceptKind::Counter {
-                                input: self.one,
-                                reset: None,
-                            },
-                            (0.0, Real::INFINITY),
-                            Dim::NONE,
-                        );
                     }
                     Some(Kind::Landmarks) => {
                         self.declare_landmarks(s, node);
@@ -682,6 +651,21 @@ impl<'c, 'p> Builder<'c, 'p> {
                             self.declare_output(s, &k.name, out.spec(), kind);
                         }
                     }
+                    // Every other small kind, from its signature: its value's range and unit,
+                    // and a placeholder until pass 2 binds its arguments.
+                    Some(kind) => {
+                        let sig = kind.signature();
+                        if let Some(placeholder) = SmallConcept::placeholder(kind) {
+                            let kind = ConceptKind::Small(placeholder);
+                            self.declare(
+                                s,
+                                &node.name,
+                                kind,
+                                sig.value.range,
+                                sig.value.unit.into(),
+                            );
+                        }
+                    }
                     None => {}
                 },
                 K::Composite { name, expr } if self.define(s, name) => {
@@ -710,12 +694,11 @@ impl<'c, 'p> Builder<'c, 'p> {
             match &st.kind {
                 K::Concept(c) => self.concept_details(s, c),
                 K::Node(n) => match crate::nodes::lookup(&n.keyword.name, &n.call.name.name) {
-                    Some(Kind::Timer) => self.timer(s, &n.name, &n.call),
                     Some(Kind::Random) => self.random(s, &n.name, &n.call, n.per.as_ref()),
-                    Some(Kind::Latch) => self.latch(s, &n.name, &n.call, false),
-                    Some(Kind::Counter) => self.latch(s, &n.name, &n.call, true),
                     Some(Kind::Landmarks) => self.landmarks(s, n),
                     Some(Kind::Hmm) => self.hmm(s, n),
+                    // Every other small kind: its file's `SmallNode::bind`.
+                    Some(_) => self.small_node(s, n),
                     None => {}
                 },
                 K::Edge(e) => {

@@ -198,11 +198,8 @@ pub fn describe_concept(c: &Concept, dim: Dim) -> String {
             };
             format!("concept: the {combine} of its incoming edges, activation {act}")
         }
-        ConceptKind::Timer { phases } => format!("timer of {} phases", phases.len()),
+        ConceptKind::Small(n) => n.describe(),
         ConceptKind::TimerPhase { .. } => "timer phase: 1 while its timer is in it".to_string(),
-        ConceptKind::Random { .. } => "random: a uniform sample between its bounds".to_string(),
-        ConceptKind::Latch { .. } => "latch: 1 from its set input until its reset".to_string(),
-        ConceptKind::Counter { .. } => "counter: counts its input's rising edges".to_string(),
         ConceptKind::Knowledge(_) => {
             "knowledge node: the HMM room confidence, from its camera sightings".to_string()
         }

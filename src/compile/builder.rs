@@ -2,9 +2,10 @@
 //! benchmarks and tools that bypass the parser.
 
 use crate::check::model::{
-    Activation, BehaviourExpr, Combine, Concept, ConceptId, ConceptKind, Condition, Edge,
-    GraphModel, HmmNode, Instance, InstanceId, KnowledgeOutput, Operand, Origin, Resample,
-    SelectEntry, SensorDevice, Side, StreamDevice, UpdateRule,
+    Activation, BehaviourExpr, Combine, Concept, ConceptId, ConceptKind, Condition, CounterNode,
+    Edge, GraphModel, HmmNode, Instance, InstanceId, KnowledgeOutput, LatchNode, Operand, Origin,
+    RandomNode, Resample, SelectEntry, SensorDevice, Side, SmallConcept, StreamDevice, TimerNode,
+    UpdateRule,
 };
 use crate::knowledge::table::{Emission, KnowledgeSpec};
 use crate::math::Real;
@@ -106,9 +107,9 @@ impl ModelBuilder {
     pub fn timer(&mut self, name: &str, phases: &[(&str, Operand)]) -> (ConceptId, Vec<ConceptId>) {
         let t = self.add(
             name,
-            ConceptKind::Timer {
+            ConceptKind::Small(SmallConcept::Timer(TimerNode {
                 phases: phases.iter().map(|(p, d)| (p.to_string(), *d)).collect(),
-            },
+            })),
             (0.0, phases.len() as Real),
         );
         let outs = phases
@@ -135,15 +136,18 @@ impl ModelBuilder {
         hi: Operand,
         resample: Resample,
     ) -> ConceptId {
-        self.add(name, ConceptKind::Random { lo, hi, resample }, (-1.0, 1.0))
+        let node = SmallConcept::Random(RandomNode { lo, hi, resample });
+        self.add(name, ConceptKind::Small(node), (-1.0, 1.0))
     }
 
     pub fn latch(&mut self, name: &str, set: ConceptId, reset: Option<ConceptId>) -> ConceptId {
-        self.add(name, ConceptKind::Latch { set, reset }, (0.0, 1.0))
+        let node = SmallConcept::Latch(LatchNode { set, reset });
+        self.add(name, ConceptKind::Small(node), (0.0, 1.0))
     }
 
     pub fn counter(&mut self, name: &str, input: ConceptId, reset: Option<ConceptId>) -> ConceptId {
-        self.add(name, ConceptKind::Counter { input, reset }, (0.0, 1.0e6))
+        let node = SmallConcept::Counter(CounterNode { input, reset });
+        self.add(name, ConceptKind::Small(node), (0.0, 1.0e6))
     }
 
     /// A knowledge node and its four outputs (`in_target`, `confidence`, `state`, `knows`).

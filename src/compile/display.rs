@@ -3,7 +3,7 @@
 use std::fmt::Write;
 
 use crate::check::model::{Activation, Combine, ConceptKind, Dominate, Exchange, UpdateRule};
-use crate::compile::plan::{GateOp, NodeId, Plan, PlanOperand, SlotKind};
+use crate::compile::plan::{GateOp, NodeId, Plan, SlotKind};
 use crate::math::Real;
 
 fn update(u: UpdateRule) -> String {
@@ -60,11 +60,8 @@ pub fn kind(k: &ConceptKind) -> String {
             )
         }
         ConceptKind::Intermediate => "concept".into(),
-        ConceptKind::Timer { .. } => "timer".into(),
+        ConceptKind::Small(n) => n.kind().signature().keyword.into(),
         ConceptKind::TimerPhase { .. } => "timer phase".into(),
-        ConceptKind::Random { .. } => "random".into(),
-        ConceptKind::Latch { .. } => "latch".into(),
-        ConceptKind::Counter { .. } => "counter".into(),
         ConceptKind::Knowledge(_) => "knowledge".into(),
         ConceptKind::KnowledgeOut { output, .. } => {
             format!("knowledge output {}", output.spec().name)
@@ -73,20 +70,6 @@ pub fn kind(k: &ConceptKind) -> String {
         ConceptKind::LandmarkOut { output, .. } => {
             format!("landmark output {}", output.spec().name)
         }
-    }
-}
-
-fn operand(plan: &Plan, o: PlanOperand) -> String {
-    match o {
-        PlanOperand::Const(v) => format!("{v}"),
-        PlanOperand::Node(n) => plan.name(n).to_string(),
-    }
-}
-
-fn seconds(plan: &Plan, o: PlanOperand) -> String {
-    match o {
-        PlanOperand::Const(v) => format!("{v} s"),
-        PlanOperand::Node(n) => format!("{} s", plan.name(n)),
     }
 }
 
@@ -264,34 +247,6 @@ pub fn render_plan(plan: &Plan) -> String {
     for slot in slots {
         let name = plan.name(slot.node);
         let _ = match &slot.kind {
-            SlotKind::Timer(t) => {
-                let phases: Vec<String> = t
-                    .phases
-                    .iter()
-                    .map(|(p, d)| format!("{p} = {}", seconds(plan, *d)))
-                    .collect();
-                writeln!(w, "  timer {name}: alternate({})", phases.join(", "))
-            }
-            SlotKind::Random(r) => writeln!(
-                w,
-                "  random {name}: uniform({}, {}) every {} tick{}",
-                operand(plan, r.lo),
-                operand(plan, r.hi),
-                r.period,
-                if r.period == 1 { "" } else { "s" }
-            ),
-            SlotKind::Latch(l) => writeln!(
-                w,
-                "  latch {name}: set {}, reset {}",
-                plan.name(l.set),
-                name_or(plan, l.reset)
-            ),
-            SlotKind::Counter(c) => writeln!(
-                w,
-                "  counter {name}: count {}, reset {}",
-                plan.name(c.input),
-                name_or(plan, c.reset)
-            ),
             SlotKind::Knowledge(k) => {
                 let ex = match k.exchange {
                     Exchange::None => "none",
@@ -332,6 +287,13 @@ pub fn render_plan(plan: &Plan) -> String {
                     name_or(plan, m.radio),
                     name_or(plan, m.turn)
                 )
+            }
+            // A small kind: its keyword and its slot's line (`SmallSlot::show`).
+            small => {
+                let names = |n: NodeId| plan.name(n).to_string();
+                let keyword = small.kind().signature().keyword;
+                let line = small.show_small(&names).unwrap_or_default();
+                writeln!(w, "  {keyword} {name}: {line}")
             }
         };
     }

@@ -25,12 +25,9 @@ fn shape(k: &ConceptKind) -> &'static str {
     match k {
         ConceptKind::Sensor(_) | ConceptKind::Stream(_) => "box",
         ConceptKind::Wheel(_) | ConceptKind::Broadcast => "doubleoctagon",
-        ConceptKind::Timer { .. }
-        | ConceptKind::Random { .. }
-        | ConceptKind::Latch { .. }
-        | ConceptKind::Counter { .. }
-        | ConceptKind::Knowledge(_)
-        | ConceptKind::Landmarks(_) => "component",
+        ConceptKind::Small(_) | ConceptKind::Knowledge(_) | ConceptKind::Landmarks(_) => {
+            "component"
+        }
         ConceptKind::TimerPhase { .. }
         | ConceptKind::KnowledgeOut { .. }
         | ConceptKind::LandmarkOut { .. } => "note",

@@ -24,7 +24,7 @@ use crate::compile::plan::{
 };
 use crate::knowledge::landmarks::{LandmarkInputs, LandmarkOutputs, Mark, Meeting};
 use crate::math::Real;
-use crate::nodes::slot::{SmallSlot, Strided, Vals, column};
+use crate::nodes::slot::{SmallNode, SmallSlot, Strided, Vals, column};
 use crate::nodes::{Kind, KnowledgeOutput, LandmarkOutput};
 use crate::rng::Rng;
 use crate::sim::frame::{ActuatorFrame, Controller, SensorFrame};
@@ -42,31 +42,34 @@ pub use crate::nodes::{counter::CounterState, random::RandomState, timer::TimerS
 /// `Slots`' own arms.
 macro_rules! small_states {
     (
-        small: [$($kind:ident => $file:ident: $slot:ident,)*],
+        small: [$(
+            $(#[$meta:meta])*
+            $kind:ident => $(#[$fmeta:meta])* $file:ident: $node:ident,
+        )*],
         knowledge: [$($k:tt)*] $(,)?
     ) => {
         /// The per-robot states of the small node kinds, slot-major.
         #[derive(Clone, Debug, PartialEq)]
         pub struct SmallStates {
-            $(pub $file: Vec<<crate::nodes::$file::$slot as SmallSlot>::State>,)*
+            $($(#[$meta])* pub $file: Vec<State<crate::nodes::$file::$node>>,)*
         }
 
         impl SmallStates {
             fn new(plan: &Plan, robots: usize) -> SmallStates {
                 SmallStates {
-                    $($file: vec![Default::default(); plan.count(Kind::$kind) * robots],)*
+                    $($(#[$meta])* $file: vec![Default::default(); plan.count(Kind::$kind) * robots],)*
                 }
             }
             fn borrow(&mut self) -> SmallSlices<'_> {
                 SmallSlices {
-                    $($file: &mut self.$file,)*
+                    $($(#[$meta])* $file: &mut self.$file,)*
                 }
             }
         }
 
         /// [`SmallStates`] borrowed for one tick.
         struct SmallSlices<'a> {
-            $($file: &'a mut [<crate::nodes::$file::$slot as SmallSlot>::State],)*
+            $($(#[$meta])* $file: &'a mut [State<crate::nodes::$file::$node>],)*
         }
 
         impl SmallSlices<'_> {
@@ -75,7 +78,7 @@ macro_rules! small_states {
             #[inline(always)]
             fn update<V: Vals + ?Sized>(&mut self, kind: &SlotKind, k: usize, vals: &V, rng: &mut Rng) {
                 match kind {
-                    $(SlotKind::$kind(spec) => spec.step(&mut self.$file[k], vals, rng),)*
+                    $($(#[$meta])* SlotKind::$kind(spec) => spec.step(&mut self.$file[k], vals, rng),)*
                     SlotKind::Knowledge(_) | SlotKind::Landmarks(_) => {}
                 }
             }
@@ -92,7 +95,7 @@ macro_rules! small_states {
                 rng: &mut Rng,
             ) {
                 match kind {
-                    $(SlotKind::$kind(spec) => {
+                    $($(#[$meta])* SlotKind::$kind(spec) => {
                         spec.step_column(&mut self.$file[cols], values, robots, out, rng)
                     })*
                     SlotKind::Knowledge(_) | SlotKind::Landmarks(_) => {}
@@ -103,8 +106,8 @@ macro_rules! small_states {
             #[inline(always)]
             fn value(&self, kind: &SlotKind, k: usize) -> Option<Real> {
                 match kind {
-                    $(SlotKind::$kind(_) => {
-                        Some(<crate::nodes::$file::$slot as SmallSlot>::value(&self.$file[k]))
+                    $($(#[$meta])* SlotKind::$kind(_) => {
+                        Some(<<crate::nodes::$file::$node as SmallNode>::Slot as SmallSlot>::value(&self.$file[k]))
                     })*
                     SlotKind::Knowledge(_) | SlotKind::Landmarks(_) => None,
                 }
@@ -114,6 +117,9 @@ macro_rules! small_states {
 }
 
 crate::nodes::with_node_kinds!(small_states);
+
+/// The per-robot state of the small kind whose concept in the model is `N`.
+type State<N> = <<N as SmallNode>::Slot as SmallSlot>::State;
 
 /// Everything a plan remembers between ticks, for the whole swarm.
 ///

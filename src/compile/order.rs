@@ -4,7 +4,9 @@
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
-use crate::check::model::{BehaviourExpr, ConceptId, ConceptKind, Condition, GraphModel};
+use crate::check::model::{
+    BehaviourExpr, ConceptId, ConceptKind, Condition, GraphModel, SmallConcept,
+};
 use crate::compile::error::CompileError;
 use crate::compile::ids::ActuatorKind;
 
@@ -44,7 +46,7 @@ pub(super) fn validate(model: &GraphModel) -> Result<(), CompileError> {
             });
         }
         match c.kind {
-            ConceptKind::Timer { ref phases } if phases.is_empty() => {
+            ConceptKind::Small(SmallConcept::Timer(ref t)) if t.phases.is_empty() => {
                 return Err(CompileError::EmptyTimer {
                     timer: c.name.clone(),
                 });

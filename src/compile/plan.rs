@@ -8,7 +8,7 @@
 
 use crate::check::model::{
     Activation, Combine, ConceptId, ConceptKind, Exchange, GraphModel, InstanceId, KnowledgeOutput,
-    LandmarkOutput, Operand, Resample, SensorDevice, Side, StreamDevice, UpdateRule,
+    LandmarkOutput, SensorDevice, Side, StreamDevice, UpdateRule,
 };
 pub use crate::compile::error::CompileError;
 use crate::compile::gate::GateBuilder;
@@ -107,10 +107,11 @@ pub struct PlanEdge {
     pub gate: GateId,
 }
 
-use crate::nodes::slot::SmallSlot;
+use crate::check::model::SmallConcept;
 /// A fixed value or a node's value, read when needed (the catalogue's, like [`NodeId`]), and
 /// the small kinds' slots, each defined in its kind's file.
 pub use crate::nodes::slot::{PlanOperand, seconds_to_ticks};
+use crate::nodes::slot::{SmallNode, SmallSlot};
 pub use crate::nodes::{
     counter::CounterSlot, latch::LatchSlot, random::RandomSlot, timer::TimerSlot,
 };
@@ -131,13 +132,16 @@ pub struct Slot {
 /// its file defines, then the knowledge kinds' variants.
 macro_rules! slot_kinds {
     (
-        small: [$($kind:ident => $file:ident: $slot:ident,)*],
+        small: [$(
+            $(#[$meta:meta])*
+            $kind:ident => $(#[$fmeta:meta])* $file:ident: $node:ident,
+        )*],
         knowledge: [$($k:tt)*] $(,)?
     ) => {
         /// What a stateful node keeps and reads, by catalogue kind.
         #[derive(Clone, Debug, PartialEq)]
         pub enum SlotKind {
-            $($kind(crate::nodes::$file::$slot),)*
+            $($(#[$meta])* $kind(<crate::nodes::$file::$node as SmallNode>::Slot),)*
             Knowledge(KnowledgeSlot),
             Landmarks(LandmarkSlot),
         }
@@ -146,9 +150,17 @@ macro_rules! slot_kinds {
             /// The catalogue kind.
             pub fn kind(&self) -> Kind {
                 match self {
-                    $(SlotKind::$kind(_) => Kind::$kind,)*
+                    $($(#[$meta])* SlotKind::$kind(_) => Kind::$kind,)*
                     SlotKind::Knowledge(_) => Kind::Hmm,
                     SlotKind::Landmarks(_) => Kind::Landmarks,
+                }
+            }
+
+            /// A small kind's slot from its concept in the model, every concept mapped to
+            /// its node by `node` ([`SmallNode::lower`]).
+            fn lower(c: &SmallConcept, node: &dyn Fn(ConceptId) -> NodeId) -> SlotKind {
+                match c {
+                    $($(#[$meta])* SmallConcept::$kind(n) => SlotKind::$kind(n.lower(node)),)*
                 }
             }
 
@@ -156,8 +168,17 @@ macro_rules! slot_kinds {
             /// knowledge kinds mark theirs themselves).
             fn small_inputs(&self, mark: &mut dyn FnMut(NodeId)) {
                 match self {
-                    $(SlotKind::$kind(s) => SmallSlot::inputs(s, mark),)*
+                    $($(#[$meta])* SlotKind::$kind(s) => SmallSlot::inputs(s, mark),)*
                     SlotKind::Knowledge(_) | SlotKind::Landmarks(_) => {}
+                }
+            }
+
+            /// A small kind's line in `fcmsim plan` ([`SmallSlot::show`]), naming nodes by
+            /// `name`; `None` for the knowledge kinds.
+            pub fn show_small(&self, name: &dyn Fn(NodeId) -> String) -> Option<String> {
+                match self {
+                    $($(#[$meta])* SlotKind::$kind(s) => Some(SmallSlot::show(s, name)),)*
+                    SlotKind::Knowledge(_) | SlotKind::Landmarks(_) => None,
                 }
             }
         }
@@ -357,7 +378,7 @@ pub fn compile(model: &GraphModel) -> Result<Plan, CompileError> {
         match &c.kind {
             ConceptKind::TimerPhase { timer, phase } => {
                 let ok = matches!(&model.concepts[timer.0 as usize].kind,
-                    ConceptKind::Timer { phases } if (*phase as usize) < phases.len());
+                    ConceptKind::Small(SmallConcept::Timer(t)) if (*phase as usize) < t.phases.len());
                 kind_check(model, *timer, ok, "timer with that phase")?;
             }
             ConceptKind::KnowledgeOut { node, .. } => {
@@ -455,10 +476,6 @@ pub fn compile(model: &GraphModel) -> Result<Plan, CompileError> {
         .filter(|&&c| (c as usize) < n)
         .count() as u32;
     let nd = |c: ConceptId| node_of[c.0 as usize];
-    let op = |o: &Operand| match *o {
-        Operand::Const(v) => PlanOperand::Const(v),
-        Operand::Concept(c) => PlanOperand::Node(nd(c)),
-    };
 
     let actuators: Vec<Actuator> = act_concepts
         .iter()
@@ -510,25 +527,7 @@ pub fn compile(model: &GraphModel) -> Result<Plan, CompileError> {
     for (pos, &c) in concept_at.iter().enumerate() {
         let node = NodeId(pos as u32);
         let kind = match &model.concepts[c.0 as usize].kind {
-            ConceptKind::Timer { phases } => SlotKind::Timer(TimerSlot {
-                phases: phases.iter().map(|(p, d)| (p.clone(), op(d))).collect(),
-            }),
-            ConceptKind::Random { lo, hi, resample } => SlotKind::Random(RandomSlot {
-                lo: op(lo),
-                hi: op(hi),
-                period: match *resample {
-                    Resample::EveryTick => 1,
-                    Resample::Every(s) => seconds_to_ticks(s),
-                },
-            }),
-            ConceptKind::Latch { set, reset } => SlotKind::Latch(LatchSlot {
-                set: nd(*set),
-                reset: reset.map(nd),
-            }),
-            ConceptKind::Counter { input, reset } => SlotKind::Counter(CounterSlot {
-                input: nd(*input),
-                reset: reset.map(nd),
-            }),
+            ConceptKind::Small(c) => SlotKind::lower(c, &nd),
             ConceptKind::Knowledge(h) => SlotKind::Knowledge(KnowledgeSlot {
                 learn: h.learn,
                 exchange: h.exchange,
@@ -582,12 +581,9 @@ pub fn compile(model: &GraphModel) -> Result<Plan, CompileError> {
                 ConceptKind::Wheel(_) | ConceptKind::Broadcast | ConceptKind::Intermediate => {
                     NodeKind::Computed
                 }
-                ConceptKind::Timer { .. }
-                | ConceptKind::Random { .. }
-                | ConceptKind::Latch { .. }
-                | ConceptKind::Counter { .. }
-                | ConceptKind::Knowledge(_)
-                | ConceptKind::Landmarks(_) => NodeKind::Slot(slot_of[c.0 as usize]),
+                ConceptKind::Small(_) | ConceptKind::Knowledge(_) | ConceptKind::Landmarks(_) => {
+                    NodeKind::Slot(slot_of[c.0 as usize])
+                }
                 ConceptKind::TimerPhase { timer, phase } => NodeKind::Output {
                     slot: slot_of[timer.0 as usize],
                     output: SlotOutput::Phase(*phase),

@@ -1,7 +1,7 @@
-//! `counter NAME = count(a, reset = b)`: counts rising edges. Its signature row and its
-//! per-robot state and step.
+//! `counter NAME = count(a, reset = b)`: counts rising edges. Its signature row, its concept
+//! in the model, its slot and its per-robot state and step.
 
-use super::slot::{NodeId, SmallSlot, Vals, column};
+use super::slot::{ConceptId, NodeArgs, NodeId, SmallNode, SmallSlot, Vals, column};
 use super::{ArgSpec, ArgType, COUNT, Kind, Signature, Unit, arg, output};
 use crate::math::Real;
 use crate::rng::Rng;
@@ -56,6 +56,39 @@ impl CounterState {
     }
 }
 
+/// A counter in the checked model: the concept whose rising edges it counts and its reset.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CounterNode {
+    pub input: ConceptId,
+    pub reset: Option<ConceptId>,
+}
+
+impl SmallNode for CounterNode {
+    type Slot = CounterSlot;
+
+    fn bind(args: &mut dyn NodeArgs) -> Option<CounterNode> {
+        let input = args.concept("input")??;
+        let reset = args.concept("reset")?;
+        Some(CounterNode { input, reset })
+    }
+
+    fn inputs(&self, out: &mut Vec<ConceptId>) {
+        out.push(self.input);
+        out.extend(self.reset);
+    }
+
+    fn describe(&self) -> String {
+        "counter: counts its input's rising edges".to_string()
+    }
+
+    fn lower(&self, node: &dyn Fn(ConceptId) -> NodeId) -> CounterSlot {
+        CounterSlot {
+            input: node(self.input),
+            reset: self.reset.map(node),
+        }
+    }
+}
+
 /// A counter's slot in the plan: the node whose rising edges it counts and its reset.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CounterSlot {
@@ -82,6 +115,11 @@ impl SmallSlot for CounterSlot {
     fn inputs(&self, mark: &mut dyn FnMut(NodeId)) {
         mark(self.input);
         self.reset.into_iter().for_each(mark);
+    }
+
+    fn show(&self, name: &dyn Fn(NodeId) -> String) -> String {
+        let reset = self.reset.map_or("-".into(), name);
+        format!("count {}, reset {reset}", name(self.input))
     }
 
     #[inline(always)]

@@ -1,7 +1,7 @@
 //! `latch NAME = latch(set = a, reset = b)`: remembers that a condition held. Its signature
-//! row and its per-robot step (the state is one `bool`).
+//! row, its concept in the model, its slot and its per-robot step (the state is one `bool`).
 
-use super::slot::{NodeId, SmallSlot, Vals, column};
+use super::slot::{ConceptId, NodeArgs, NodeId, SmallNode, SmallSlot, Vals, column};
 use super::{ArgSpec, ArgType, FLAG, Kind, Signature, Unit, arg, output};
 use crate::math::Real;
 use crate::rng::Rng;
@@ -40,6 +40,39 @@ pub fn step_latch(state: &mut bool, set: bool, reset: impl FnOnce() -> bool) {
     }
 }
 
+/// A latch in the checked model: the concepts that set and reset it.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LatchNode {
+    pub set: ConceptId,
+    pub reset: Option<ConceptId>,
+}
+
+impl SmallNode for LatchNode {
+    type Slot = LatchSlot;
+
+    fn bind(args: &mut dyn NodeArgs) -> Option<LatchNode> {
+        let set = args.concept("set")??;
+        let reset = args.concept("reset")?;
+        Some(LatchNode { set, reset })
+    }
+
+    fn inputs(&self, out: &mut Vec<ConceptId>) {
+        out.push(self.set);
+        out.extend(self.reset);
+    }
+
+    fn describe(&self) -> String {
+        "latch: 1 from its set input until its reset".to_string()
+    }
+
+    fn lower(&self, node: &dyn Fn(ConceptId) -> NodeId) -> LatchSlot {
+        LatchSlot {
+            set: node(self.set),
+            reset: self.reset.map(node),
+        }
+    }
+}
+
 /// A latch's slot in the plan: the nodes that set and reset it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LatchSlot {
@@ -65,6 +98,11 @@ impl SmallSlot for LatchSlot {
     fn inputs(&self, mark: &mut dyn FnMut(NodeId)) {
         mark(self.set);
         self.reset.into_iter().for_each(mark);
+    }
+
+    fn show(&self, name: &dyn Fn(NodeId) -> String) -> String {
+        let reset = self.reset.map_or("-".into(), name);
+        format!("set {}, reset {reset}", name(self.set))
     }
 
     #[inline(always)]

@@ -5,32 +5,40 @@
 //! outputs with ranges), its configuration types and its per-robot state and step
 //! ([`state`]; the knowledge nodes' swarm runtimes live in [`crate::knowledge`]).
 //!
-//! NOTE: the catalogue knows no model ids and imports nothing of `check` or `compile`: it
-//! sits between `check` (which resolves calls against [`Signature`]s and device names
-//! against [`device::DEVICES`]) and `knowledge`/`sim`, so no import runs back up. The few
-//! plan types a small kind's evaluation names (the node id, the operand) live here, in
-//! [`slot`], and `compile` re-exports them: so a small kind's file holds its slot, its
-//! per-robot state and its step, and the evaluator's closed `match` over the kinds is
+//! NOTE: the catalogue imports nothing of `check` or `compile`: it sits between `check`
+//! (which resolves calls against [`Signature`]s and device names against
+//! [`device::DEVICES`]) and `knowledge`/`sim`, so no import runs back up. The few model and
+//! plan types a small kind's concept and evaluation name (the concept and node ids, the
+//! operands) live here, in [`slot`], and `check::model` and `compile` re-export them: so a
+//! small kind's file holds its concept in the model, its binding from its arguments, its
+//! slot, its per-robot state and its step, and every closed `match` over the kinds is
 //! generated from [`with_node_kinds!`]. Nothing in the tick goes through a vtable.
 
 pub mod device;
 pub mod slot;
 
-/// The list of node kinds, one line each: the small kinds (`Variant => file: Slot`, the
-/// file's module and the type of its plan slot, which implements [`slot::SmallSlot`]), then
-/// the knowledge kinds (`Variant => file`, with swarm runtimes of their own). Calls
+/// The list of node kinds, one line each: the small kinds (`Variant => file: Node`, the
+/// file's module and the type of its concept in the checked model, which implements
+/// [`slot::SmallNode`]; its slot type, `SmallNode::Slot`, implements [`slot::SmallSlot`]),
+/// then the knowledge kinds (`Variant => file`, with swarm runtimes of their own). Calls
 /// `$callback!` with the list, so that every table and dispatch over the kinds is made from
-/// this one: [`Kind`], [`Kind::ALL`] and [`SIGNATURES`] here, the plan's `SlotKind`
+/// this one: [`Kind`], [`Kind::ALL`], [`SIGNATURES`] and [`SmallConcept`] here, the model's
+/// `ConceptKind::Small` (`check/model.rs`), the plan's `SlotKind` and the lowering to it
 /// (`compile/plan.rs`), and the evaluator's state buffers and its `match` over the small
-/// kinds (`compile/eval.rs`).
+/// kinds (`compile/eval.rs`). Attributes before a small kind's line apply to everything made
+/// of it (`#[cfg(...)]`); attributes before its file name apply to its module only
+/// (`#[path = "..."]`).
 macro_rules! with_node_kinds {
     ($callback:ident) => {
         $callback! {
             small: [
-                Timer => timer: TimerSlot,
-                Random => random: RandomSlot,
-                Latch => latch: LatchSlot,
-                Counter => counter: CounterSlot,
+                Timer => timer: TimerNode,
+                Random => random: RandomNode,
+                Latch => latch: LatchNode,
+                Counter => counter: CounterNode,
+                // The proof of CONTRIBUTING.md's recipe (`tests/it/extension.rs`).
+                #[cfg(feature = "extension-proof")]
+                Band => #[path = "../../tests/fixtures/extension/band.rs"] band: BandNode,
             ],
             knowledge: [
                 Hmm => hmm,
@@ -42,32 +50,86 @@ macro_rules! with_node_kinds {
 pub(crate) use with_node_kinds;
 
 /// Declares the node kinds from [`with_node_kinds!`]: each file's module (its `SIGNATURE`
-/// row, configuration, per-robot state and step), the [`Kind`] variant, [`Kind::ALL`] and
-/// [`SIGNATURES`], all in the list's order.
+/// row, configuration, per-robot state and step), the [`Kind`] variant, [`Kind::ALL`],
+/// [`SIGNATURES`] and [`SmallConcept`], all in the list's order.
 macro_rules! node_kinds {
     (
-        small: [$($kind:ident => $file:ident: $slot:ident,)*],
+        small: [$(
+            $(#[$meta:meta])*
+            $kind:ident => $(#[$fmeta:meta])* $file:ident: $node:ident,
+        )*],
         knowledge: [$($kkind:ident => $kfile:ident,)*] $(,)?
     ) => {
-        $(pub mod $file;)*
+        $($(#[$meta])* $(#[$fmeta])* pub mod $file;)*
         $(pub mod $kfile;)*
 
         /// Every node kind of the catalogue.
         #[derive(Clone, Copy, Debug, PartialEq, Eq)]
         pub enum Kind {
-            $($kind,)*
+            $($(#[$meta])* $kind,)*
             $($kkind,)*
         }
 
         impl Kind {
             /// Every kind, in the order of [`SIGNATURES`].
-            pub const ALL: [Kind; [$(Kind::$kind,)* $(Kind::$kkind,)*].len()] =
-                [$(Kind::$kind,)* $(Kind::$kkind,)*];
+            pub const ALL: [Kind; [$($(#[$meta])* Kind::$kind,)* $(Kind::$kkind,)*].len()] =
+                [$($(#[$meta])* Kind::$kind,)* $(Kind::$kkind,)*];
         }
 
         /// Every signature, in the order of [`Kind`] (each kind's file holds its row).
         pub const SIGNATURES: [Signature; Kind::ALL.len()] =
-            [$($file::SIGNATURE,)* $($kfile::SIGNATURE,)*];
+            [$($(#[$meta])* $file::SIGNATURE,)* $($kfile::SIGNATURE,)*];
+
+        /// A small kind's concept in the checked model (the model's `ConceptKind::Small`):
+        /// one variant per small kind, holding the type its file defines.
+        #[derive(Clone, Debug, PartialEq)]
+        pub enum SmallConcept {
+            $($(#[$meta])* $kind($file::$node),)*
+        }
+
+        impl SmallConcept {
+            /// The catalogue kind.
+            pub fn kind(&self) -> Kind {
+                match self {
+                    $($(#[$meta])* SmallConcept::$kind(_) => Kind::$kind,)*
+                }
+            }
+
+            /// The placeholder a small kind's concept is declared with before its
+            /// arguments are bound ([`slot::SmallNode`]'s `Default`); `None` for a
+            /// knowledge kind.
+            pub fn placeholder(kind: Kind) -> Option<SmallConcept> {
+                match kind {
+                    $($(#[$meta])* Kind::$kind => Some(SmallConcept::$kind(Default::default())),)*
+                    _ => None,
+                }
+            }
+
+            /// A small kind's concept from its bound arguments ([`slot::SmallNode::bind`]);
+            /// `None` after a diagnostic, and for a knowledge kind.
+            pub fn bind(kind: Kind, args: &mut dyn slot::NodeArgs) -> Option<SmallConcept> {
+                match kind {
+                    $($(#[$meta])* Kind::$kind => {
+                        <$file::$node as slot::SmallNode>::bind(args).map(SmallConcept::$kind)
+                    })*
+                    _ => None,
+                }
+            }
+
+            /// Appends the concepts it reads besides its edges to `out`.
+            pub fn inputs(&self, out: &mut Vec<slot::ConceptId>) {
+                match self {
+                    $($(#[$meta])* SmallConcept::$kind(n) => slot::SmallNode::inputs(n, out),)*
+                }
+            }
+
+            /// Where its value comes from, in one line.
+            pub fn describe(&self) -> String {
+                match self {
+                    $($(#[$meta])* SmallConcept::$kind(n) => slot::SmallNode::describe(n),)*
+                }
+            }
+        }
     };
 }
 

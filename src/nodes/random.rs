@@ -1,9 +1,12 @@
-//! `random NAME = uniform(lo, hi) [per tick | per D]`: a uniform draw. Its signature row and
-//! its per-robot state and step.
+//! `random NAME = uniform(lo, hi) [per tick | per D]`: a uniform draw. Its signature row, its
+//! concept in the model, its slot and its per-robot state and step.
 
 use rand::RngExt;
 
-use super::slot::{NodeId, PlanOperand, SmallSlot, Strided, Vals, operand, operand_input};
+use super::slot::{
+    ConceptId, NodeArgs, NodeId, Operand, PlanOperand, SmallNode, SmallSlot, Strided, Vals,
+    operand, operand_input, seconds_to_ticks, show_operand,
+};
 use super::{ArgSpec, ArgType, Kind, Signature, Unit, arg, output};
 use crate::math::Real;
 use crate::rng::Rng;
@@ -50,6 +53,64 @@ pub const SIGNATURE: Signature = Signature {
     resample: true,
     doc: "a uniform draw in [lo, hi), every tick or `per every T`",
 };
+
+/// How often a random concept draws a new value.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Resample {
+    EveryTick,
+    /// Every this many seconds (rounded to whole ticks, at least one).
+    Every(Real),
+}
+
+/// A random concept in the checked model: its bounds (in its unit) and its draw period.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RandomNode {
+    pub lo: Operand,
+    pub hi: Operand,
+    pub resample: Resample,
+}
+
+impl Default for RandomNode {
+    /// A draw in [0, 1) every tick.
+    fn default() -> RandomNode {
+        RandomNode {
+            lo: Operand::Const(0.0),
+            hi: Operand::Const(1.0),
+            resample: Resample::EveryTick,
+        }
+    }
+}
+
+impl SmallNode for RandomNode {
+    type Slot = RandomSlot;
+
+    /// Never called: the checker binds a random node in an arm of its own
+    /// (`check/resolve/nodes.rs`, `random`), as its bounds give the node its unit and its
+    /// range, and its `per` clause its period, which no argument type of the binder says.
+    fn bind(_: &mut dyn NodeArgs) -> Option<RandomNode> {
+        None
+    }
+
+    fn inputs(&self, out: &mut Vec<ConceptId>) {
+        self.lo.input(out);
+        self.hi.input(out);
+    }
+
+    fn describe(&self) -> String {
+        "random: a uniform sample between its bounds".to_string()
+    }
+
+    fn lower(&self, node: &dyn Fn(ConceptId) -> NodeId) -> RandomSlot {
+        RandomSlot {
+            lo: self.lo.lower(node),
+            hi: self.hi.lower(node),
+            period: match self.resample {
+                Resample::EveryTick => 1,
+                Resample::Every(s) => seconds_to_ticks(s),
+            },
+        }
+    }
+}
 
 /// Per-robot state of a random concept.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -104,6 +165,16 @@ impl SmallSlot for RandomSlot {
     fn inputs(&self, mark: &mut dyn FnMut(NodeId)) {
         operand_input(self.lo, mark);
         operand_input(self.hi, mark);
+    }
+
+    fn show(&self, name: &dyn Fn(NodeId) -> String) -> String {
+        format!(
+            "uniform({}, {}) every {} tick{}",
+            show_operand(self.lo, name),
+            show_operand(self.hi, name),
+            self.period,
+            if self.period == 1 { "" } else { "s" }
+        )
     }
 
     #[inline(always)]

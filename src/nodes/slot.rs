@@ -1,18 +1,52 @@
-//! What the evaluator asks of a small node kind (`timer`, `random`, `latch`, `counter`): the
-//! plan's node ids and operands a kind's slot names ([`NodeId`], [`PlanOperand`]), the reader
-//! of one robot's node values its step takes ([`Vals`]), and [`SmallSlot`], which each small
-//! kind's file implements for its slot (its per-robot state, its step, its value and its
-//! pass over every robot's column).
+//! What the checker, the compiler and the evaluator ask of a small node kind (`timer`,
+//! `random`, `latch`, `counter`): the model's and the plan's ids and operands a kind's
+//! concept and slot name ([`ConceptId`], [`Operand`], [`NodeId`], [`PlanOperand`]), the
+//! reader of one robot's node values its step takes ([`Vals`]), [`SmallNode`], which each
+//! small kind's file implements for its concept in the checked model (built from its bound
+//! arguments, [`NodeArgs`]; its inputs, its description, its lowering to its slot), and
+//! [`SmallSlot`], which it implements for its slot in the plan (its per-robot state, its
+//! step, its value, its pass over every robot's column and its line in `fcmsim plan`).
 //!
-//! NOTE: these ids live here, below `compile`, so that a kind's file can hold its whole
-//! evaluation: `compile` re-exports them where they always were, and the evaluator's dispatch
-//! over the kinds (`Slots::update`, `eval_node`, `value` in `compile/eval.rs`) is generated
+//! NOTE: these ids live here, below `check` and `compile`, so that a kind's file can hold
+//! its whole node: `check::model` and `compile` re-export them where they always were, and
+//! every `match` over the small kinds (the model's `SmallConcept`, the plan's `SlotKind`,
+//! the evaluator's `Slots::update`, `eval_node`, `value` in `compile/eval.rs`) is generated
 //! from the list of kinds ([`with_node_kinds!`](super::with_node_kinds)) as a closed
 //! `match` whose arms call these trait methods, monomorphised and inlined: no vtable, no
 //! allocation.
 
 use crate::math::{Real, TICK_SECONDS};
 use crate::rng::Rng;
+
+/// Index of a concept in the checked model's concept list (`GraphModel::concepts`);
+/// `ConceptId(0)` is the model's constant-1 concept (the `Default`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct ConceptId(pub u32);
+
+/// A value of the checked model that is either fixed or read from a concept (durations,
+/// random bounds).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Operand {
+    Const(Real),
+    Concept(ConceptId),
+}
+
+impl Operand {
+    /// Appends the operand's concept, if it is one, to `out`.
+    pub fn input(self, out: &mut Vec<ConceptId>) {
+        if let Operand::Concept(c) = self {
+            out.push(c);
+        }
+    }
+
+    /// The operand in the plan, its concept mapped to its node by `node`.
+    pub fn lower(self, node: &dyn Fn(ConceptId) -> NodeId) -> PlanOperand {
+        match self {
+            Operand::Const(v) => PlanOperand::Const(v),
+            Operand::Concept(c) => PlanOperand::Node(node(c)),
+        }
+    }
+}
 
 /// Index of a node of the plan (its position in the evaluation order).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -71,6 +105,14 @@ pub fn column(values: &[Real], node: usize, robots: usize) -> &[Real] {
     &values[node * robots..(node + 1) * robots]
 }
 
+/// The operand as `fcmsim plan` writes it: the number, or the node's name (`name`).
+pub fn show_operand(o: PlanOperand, name: &dyn Fn(NodeId) -> String) -> String {
+    match o {
+        PlanOperand::Const(v) => format!("{v}"),
+        PlanOperand::Node(n) => name(n),
+    }
+}
+
 /// Calls `mark` with the operand's node, if it is one.
 pub fn operand_input(o: PlanOperand, mark: &mut dyn FnMut(NodeId)) {
     if let PlanOperand::Node(n) = o {
@@ -107,6 +149,10 @@ pub trait SmallSlot {
     /// nodes its tick reads must keep).
     fn inputs(&self, mark: &mut dyn FnMut(NodeId));
 
+    /// Its line in `fcmsim plan` after `KEYWORD NAME: ` (`set found, reset -`), naming
+    /// nodes by `name`.
+    fn show(&self, name: &dyn Fn(NodeId) -> String) -> String;
+
     /// Feedforward: one tick for every robot in robot order, reading the node-major
     /// `values` (`robots` values per node) and writing each robot's value into `out`.
     /// Override it to read whole columns ([`column`]) where that is faster; the operations
@@ -125,4 +171,50 @@ pub trait SmallSlot {
             *o = Self::value(st);
         }
     }
+}
+
+/// A small node kind's concept in the checked model: what the statement `KEYWORD NAME =
+/// CALL(...)` declares, built from its call's arguments, and what the compiler makes of it.
+/// Its `Default` is the placeholder the checker declares the concept with before it binds
+/// the arguments (every concept it names is the constant-1 concept).
+pub trait SmallNode: Clone + Default + std::fmt::Debug + PartialEq {
+    /// Its slot in the plan.
+    type Slot: SmallSlot;
+
+    /// The node from its call's arguments, bound to its signature and checked by the
+    /// checker's one binder ([`NodeArgs`]); `None` after a diagnostic.
+    fn bind(args: &mut dyn NodeArgs) -> Option<Self>;
+
+    /// Appends the concepts it reads besides its edges to `out`, in a fixed order (the
+    /// evaluation order follows it).
+    fn inputs(&self, out: &mut Vec<ConceptId>);
+
+    /// Where its value comes from, in one line (`fcmsim check`'s table of concepts, the
+    /// editor's hover): `latch: 1 from its set input until its reset`.
+    fn describe(&self) -> String;
+
+    /// Its slot in the plan, every concept mapped to its node by `node`.
+    fn lower(&self, node: &dyn Fn(ConceptId) -> NodeId) -> Self::Slot;
+}
+
+/// A node call's arguments, bound to its kind's signature by the checker. Each getter checks
+/// the argument `name` of the signature against its [`ArgType`](super::ArgType) (its unit
+/// and bound, its words, a readable concept), reports what is wrong, and gives `None` after
+/// such a diagnostic, else `Some` of the value, `Some(None)` when the call leaves the
+/// argument out (a required argument is always there: the binder reports it missing).
+pub trait NodeArgs {
+    /// An [`ArgType::Concept`](super::ArgType::Concept): a readable concept's name.
+    fn concept(&mut self, name: &str) -> Option<Option<ConceptId>>;
+    /// An [`ArgType::Quantity`](super::ArgType::Quantity) without `concept`: a number in
+    /// the argument's unit (SI), inside its bound.
+    fn quantity(&mut self, name: &str) -> Option<Option<Real>>;
+    /// An [`ArgType::Word`](super::ArgType::Word): the word's index in its list.
+    fn word(&mut self, name: &str) -> Option<Option<usize>>;
+    /// An [`ArgType::Flag`](super::ArgType::Flag).
+    fn flag(&mut self, name: &str) -> Option<Option<bool>>;
+    /// An [`ArgType::Whole`](super::ArgType::Whole).
+    fn whole(&mut self, name: &str) -> Option<Option<u32>>;
+    /// The [`ArgType::Phases`](super::ArgType::Phases) of the call: each phase's name and
+    /// duration in seconds (the phases that are wrong reported and left out).
+    fn phases(&mut self) -> Option<Vec<(String, Operand)>>;
 }

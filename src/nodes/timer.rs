@@ -3,7 +3,8 @@
 //! and calls the step once per tick with the phase durations already read).
 
 use super::slot::{
-    NodeId, PlanOperand, SmallSlot, Strided, Vals, operand, operand_input, seconds_to_ticks,
+    ConceptId, NodeArgs, NodeId, Operand, PlanOperand, SmallNode, SmallSlot, Strided, Vals,
+    operand, operand_input, seconds_to_ticks,
 };
 use super::{ArgSpec, ArgType, COUNT, Kind, Signature, Unit, arg, output};
 use crate::math::Real;
@@ -61,6 +62,41 @@ impl TimerState {
     }
 }
 
+/// A timer in the checked model: its phases' names and durations in seconds. Its phases'
+/// output concepts (`NAME.PHASE`, 1 while in it) are the model's `TimerPhase` concepts.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct TimerNode {
+    pub phases: Vec<(String, Operand)>,
+}
+
+impl SmallNode for TimerNode {
+    type Slot = TimerSlot;
+
+    fn bind(args: &mut dyn NodeArgs) -> Option<TimerNode> {
+        Some(TimerNode {
+            phases: args.phases()?,
+        })
+    }
+
+    fn inputs(&self, out: &mut Vec<ConceptId>) {
+        self.phases.iter().for_each(|(_, d)| d.input(out));
+    }
+
+    fn describe(&self) -> String {
+        format!("timer of {} phases", self.phases.len())
+    }
+
+    fn lower(&self, node: &dyn Fn(ConceptId) -> NodeId) -> TimerSlot {
+        TimerSlot {
+            phases: self
+                .phases
+                .iter()
+                .map(|(p, d)| (p.clone(), d.lower(node)))
+                .collect(),
+        }
+    }
+}
+
 /// A timer's slot in the plan: phase names and durations in seconds.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TimerSlot {
@@ -84,6 +120,15 @@ impl SmallSlot for TimerSlot {
 
     fn inputs(&self, mark: &mut dyn FnMut(NodeId)) {
         self.phases.iter().for_each(|p| operand_input(p.1, mark));
+    }
+
+    fn show(&self, name: &dyn Fn(NodeId) -> String) -> String {
+        let phases: Vec<String> = self
+            .phases
+            .iter()
+            .map(|(p, d)| format!("{p} = {} s", super::slot::show_operand(*d, name)))
+            .collect();
+        format!("alternate({})", phases.join(", "))
     }
 
     #[inline(always)]

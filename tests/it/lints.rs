@@ -8,7 +8,10 @@
 
 use std::path::{Path, PathBuf};
 
-use fcmsim::check::model::{BehaviourExpr, ConceptKind, Condition, GraphModel};
+use fcmsim::check::model::{
+    BehaviourExpr, ConceptKind, Condition, GraphModel, RandomNode, Resample, SmallConcept,
+    TimerNode,
+};
 use fcmsim::check::{self, Checked, Overrides, Quantity};
 use fcmsim::diag::{self, Diagnostic, RenderOptions};
 
@@ -201,7 +204,9 @@ fn clean_graph_resolves_to_the_expected_model() {
     };
     assert!(matches!(&parts[0], BehaviourExpr::Select(inner) if inner.len() == 2));
     // Timer durations in seconds, from a constant.
-    let ConceptKind::Timer { phases } = &m.concepts[id(&m, "pace") as usize].kind else {
+    let ConceptKind::Small(SmallConcept::Timer(TimerNode { phases })) =
+        &m.concepts[id(&m, "pace") as usize].kind
+    else {
         panic!()
     };
     assert_eq!(phases.len(), 2);
@@ -221,7 +226,9 @@ fn overrides_change_parameters_and_constants() {
         .find(|e| e.from.0 == id(&m, "left_front") && e.to.0 == id(&m, "right_wheel"))
         .unwrap();
     assert!((e.weight + 0.3).abs() < 1e-6);
-    let ConceptKind::Timer { phases } = &m.concepts[id(&m, "pace") as usize].kind else {
+    let ConceptKind::Small(SmallConcept::Timer(TimerNode { phases })) =
+        &m.concepts[id(&m, "pace") as usize].kind
+    else {
         panic!()
     };
     assert_eq!(phases[1].1, fcmsim::check::model::Operand::Const(2.0));
@@ -320,7 +327,8 @@ fn learning_graph_and_mixed_world_resolve() {
     assert_eq!(jitter.range, (-0.05, 0.05));
     assert!(matches!(
         jitter.kind,
-        ConceptKind::Random { resample: fcmsim::check::model::Resample::Every(t), .. } if t == 2.0
+        ConceptKind::Small(SmallConcept::Random(RandomNode { resample: Resample::Every(t), .. }))
+            if t == 2.0
     ));
     assert!(m.edges.iter().any(|e| e.delayed));
     assert_eq!(
@@ -520,7 +528,9 @@ fn a_template_with_its_own_select_travels_with_its_instance() {
             negate: false
         }
     );
-    let ConceptKind::Timer { phases } = &m.concepts[id(&m, "roam.pace") as usize].kind else {
+    let ConceptKind::Small(SmallConcept::Timer(TimerNode { phases })) =
+        &m.concepts[id(&m, "roam.pace") as usize].kind
+    else {
         panic!()
     };
     assert_eq!(phases[1].1, fcmsim::check::model::Operand::Const(2.0));

@@ -757,24 +757,40 @@ fn the_keywords_are_the_grammars_and_the_node_kinds() {
 }
 
 /// The small node kinds of the list, `with_node_kinds!` in `src/nodes/mod.rs`: each line
-/// `Variant => file: Slot,` between `small: [` and `]`.
-fn small_kinds() -> Vec<(String, String, String)> {
+/// `Variant => file: Node,` (attributes and comments between them skipped) between
+/// `small: [` and the line `],`, as (variant, the file's path from the crate's root, the type
+/// of its concept in the model). A `#[path = "..."]` before the file name moves its file.
+fn small_kinds() -> Vec<(String, PathBuf, String)> {
     let text =
         std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("src/nodes/mod.rs"))
             .unwrap();
     let list = text
         .split_once("small: [")
-        .and_then(|(_, rest)| rest.split_once(']'))
+        .and_then(|(_, rest)| rest.split_once("\n            ],"))
         .map(|(list, _)| list)
         .expect("the small kinds of with_node_kinds! in src/nodes/mod.rs");
     list.lines()
         .filter_map(|l| {
-            let (kind, rest) = l.trim().split_once("=>")?;
-            let (file, slot) = rest.split_once(':')?;
+            let l = l.trim();
+            if l.starts_with("//") || l.starts_with('#') {
+                return None;
+            }
+            let (kind, rest) = l.split_once("=>")?;
+            let (file, node) = match rest.trim().strip_prefix("#[path = \"") {
+                Some(moved) => {
+                    let (path, rest) = moved.split_once("\"]")?;
+                    let (_, node) = rest.split_once(':')?;
+                    (Path::new("src/nodes").join(path), node)
+                }
+                None => {
+                    let (file, node) = rest.split_once(':')?;
+                    (PathBuf::from(format!("src/nodes/{}.rs", file.trim())), node)
+                }
+            };
             Some((
                 kind.trim().to_string(),
-                file.trim().to_string(),
-                slot.trim().trim_end_matches(',').to_string(),
+                file,
+                node.trim().trim_end_matches(',').to_string(),
             ))
         })
         .collect()
@@ -782,43 +798,61 @@ fn small_kinds() -> Vec<(String, String, String)> {
 
 #[test]
 fn the_small_kinds_dispatch_is_generated_from_the_list() {
-    // A small kind is its file and its line of the list: the plan's `SlotKind` and the
-    // evaluator's `match` over the small kinds are made from the list, so no file of
-    // `compile` but the lowering from the model (`plan.rs`) and the display (`display.rs`,
-    // `dot.rs`) names a small kind's `SlotKind` variant, and each slot type is defined in
-    // its kind's file and implements `SmallSlot` there.
+    // A small kind is its file and its line of the list: the model's `SmallConcept`, the
+    // plan's `SlotKind`, the lowering between them, the checker's binding and every
+    // evaluator `match` over the small kinds are made from the list. So no file of `src/`
+    // names a small kind's variant (`Kind::Latch`, `SmallConcept::Latch`, `SlotKind::Latch`)
+    // but its own file, except for the two kinds with more than a value: `timer` (its phase
+    // outputs) and `random` (its bounds give it its unit), which have arms of their own in
+    // `check` and `compile`, and the model builder's constructors (`compile/builder.rs`,
+    // for tests and benches). Each kind's file defines its concept, which implements
+    // `SmallNode`, and a slot that implements `SmallSlot`.
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let kinds = small_kinds();
     assert!(
-        kinds.iter().any(|(k, _, _)| k == "Latch"),
+        ["Timer", "Latch", "Counter"]
+            .iter()
+            .all(|k| kinds.iter().any(|(kind, _, _)| kind == k)),
         "the list was read: {kinds:?}"
     );
     let mut errors = Vec::new();
-    for file in rust_files(&root.join("src/compile")) {
-        let name = file.file_name().unwrap().to_string_lossy().to_string();
-        if ["plan.rs", "display.rs", "dot.rs"].contains(&name.as_str()) {
+    for file in rust_files(&root.join("src")) {
+        let name = file
+            .strip_prefix(root)
+            .unwrap()
+            .to_string_lossy()
+            .to_string();
+        if name == "src/compile/builder.rs" {
             continue;
         }
         let text = std::fs::read_to_string(&file).unwrap();
         let code = text.split("#[cfg(test)]").next().unwrap();
         for (line, code) in code_lines(code) {
-            for (kind, _, _) in &kinds {
-                if code.contains(&format!("SlotKind::{kind}(")) {
-                    errors.push(format!(
-                        "src/compile/{name}:{line}: names `SlotKind::{kind}`"
-                    ));
+            for (kind, own, _) in &kinds {
+                if ["Timer", "Random"].contains(&kind.as_str()) || root.join(own) == file {
+                    continue;
+                }
+                if code.contains(&format!("Kind::{kind}"))
+                    || code.contains(&format!("Concept::{kind}"))
+                {
+                    errors.push(format!("{name}:{line}: names the small kind `{kind}`"));
                 }
             }
         }
     }
-    for (_, file, slot) in &kinds {
-        let text = std::fs::read_to_string(root.join(format!("src/nodes/{file}.rs"))).unwrap();
+    for (_, file, node) in &kinds {
+        if !root.join(file).exists() {
+            // A kind behind a feature that is off (the extension proof's) may be elsewhere.
+            continue;
+        }
+        let text = std::fs::read_to_string(root.join(file)).unwrap();
         for needle in [
-            format!("pub struct {slot}"),
-            format!("impl SmallSlot for {slot}"),
+            format!("pub struct {node}"),
+            format!("impl SmallNode for {node}"),
+            "impl SmallSlot for ".to_string(),
         ] {
             if !text.contains(&needle) {
-                errors.push(format!("src/nodes/{file}.rs has no `{needle}`"));
+                errors.push(format!("{} has no `{needle}`", file.display()));
             }
         }
     }

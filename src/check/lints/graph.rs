@@ -741,10 +741,12 @@ mod tests {
         // reads `a` on the same tick, so the compiler cannot order them either
         // (its evaluation order reads the same `GraphModel::dependencies`).
         let mut m = model();
-        m.concepts[6].kind = ConceptKind::Latch {
-            set: ConceptId(5),
-            reset: None,
-        };
+        m.concepts[6].kind = ConceptKind::Small(crate::nodes::SmallConcept::Latch(
+            crate::nodes::latch::LatchNode {
+                set: ConceptId(5),
+                reset: None,
+            },
+        ));
         m.edges.retain(|e| e.to != ConceptId(6));
         let got = codes(&m);
         assert!(

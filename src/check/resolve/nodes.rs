@@ -2,11 +2,14 @@
 //! table) and the stateful and knowledge nodes (`timer`, `random`, `latch`, `counter`, `hmm`,
 //! `landmarks`), arguments checked against their units and the catalogue's signatures.
 
+use super::bind::BoundCall;
 use super::{
     Binding, Builder, ConceptId, ConceptKind, Dim, Dominate, Exchange, HmmNode, Kind,
-    LANDMARK_HOPS, LandmarkNode, LandmarkOutput, Operand, Real, Resample, ScopeLocals,
-    SensorDevice, StreamDevice, ast, names, path_text, unit_mismatch,
+    LANDMARK_HOPS, LandmarkNode, LandmarkOutput, Operand, RandomNode, Real, Resample, ScopeLocals,
+    SensorDevice, SmallConcept, StreamDevice, ast, names, path_text, unit_mismatch,
 };
+use crate::nodes::ArgSpec;
+use crate::nodes::slot::NodeArgs;
 
 /// The words that start a graph statement of their own (`grammar/fcm.pest`'s `graph_stmt`),
 /// offered with the node keywords when a statement starts with an unknown word.
@@ -161,47 +164,20 @@ impl<'c, 'p> Builder<'c, 'p> {
         Some((kind, spec.range, spec.unit.into()))
     }
 
-    pub(super) fn timer(&mut self, s: usize, name: &ast::Ident, call: &'p ast::Call) {
-        let Some(&id) = self.scopes[s].concepts.get(&name.name) else {
+    /// A small kind's node (every one but `random`, which has an arm of its own): its call
+    /// bound to its signature, and its concept built by its file's `SmallNode::bind` from
+    /// the bound arguments (each checked by the binder when the kind asks for it).
+    pub(super) fn small_node(&mut self, s: usize, n: &'p ast::NodeDecl) {
+        let Some(&id) = self.scopes[s].concepts.get(&n.name.name) else {
             return;
         };
-        let Some(bound) = self.bind("timer", call) else {
+        let Some(bound) = self.bind(&n.keyword.name, &n.call) else {
             return;
         };
-        let mut phases = Vec::new();
-        for a in bound.phases {
-            let Some(n) = &a.name else {
-                continue;
-            };
-            let Some((op, dim, span)) = self.operand(s, &a.value, "a timer") else {
-                continue;
-            };
-            match (op, dim) {
-                (Operand::Const(v), Some(d)) => {
-                    if d != Dim::TIME {
-                        self.resolver
-                            .emit(unit_mismatch(span, "a phase duration", Dim::TIME, d));
-                        continue;
-                    }
-                    if v <= 0.0 {
-                        self.resolver.emit(
-                            names::BAD_VALUE
-                                .at(span, "a phase duration must be positive")
-                                .with_label("a phase lasts at least one tick"),
-                        );
-                        continue;
-                    }
-                }
-                (Operand::Concept(c), _) => {
-                    self.expect_dim
-                        .push((c, Dim::TIME, span, "a phase duration"))
-                }
-                _ => {}
-            }
-            phases.push((n.name.clone(), op));
-        }
-        if let ConceptKind::Timer { phases: p } = &mut self.concepts[id.0 as usize].kind {
-            *p = phases;
+        let kind = bound.sig.kind;
+        let mut args = Args { b: self, s, bound };
+        if let Some(node) = SmallConcept::bind(kind, &mut args) {
+            self.concepts[id.0 as usize].kind = ConceptKind::Small(node);
         }
     }
 
@@ -287,51 +263,11 @@ impl<'c, 'p> Builder<'c, 'p> {
             }
             self.concepts[id.0 as usize].range = (a, b);
         }
-        self.concepts[id.0 as usize].kind = ConceptKind::Random {
+        self.concepts[id.0 as usize].kind = ConceptKind::Small(SmallConcept::Random(RandomNode {
             lo: lo.0,
             hi: hi.0,
             resample,
-        };
-    }
-
-    /// `latch(set = a, reset = b)` or `count(a, reset = b)`.
-    pub(super) fn latch(
-        &mut self,
-        s: usize,
-        name: &ast::Ident,
-        call: &'p ast::Call,
-        counter: bool,
-    ) {
-        let Some(&id) = self.scopes[s].concepts.get(&name.name) else {
-            return;
-        };
-        let (keyword, first) = if counter {
-            ("counter", "input")
-        } else {
-            ("latch", "set")
-        };
-        let Some(bound) = self.bind(keyword, call) else {
-            return;
-        };
-        let fname = bound.sig.call;
-        let (Some(main), reset) = (bound.get(first), bound.get("reset")) else {
-            return;
-        };
-        let Some(main) = self.concept_arg(s, fname, main) else {
-            return;
-        };
-        let reset = match reset {
-            Some(a) => match self.concept_arg(s, fname, a) {
-                Some(c) => Some(c),
-                None => return,
-            },
-            None => None,
-        };
-        self.concepts[id.0 as usize].kind = if counter {
-            ConceptKind::Counter { input: main, reset }
-        } else {
-            ConceptKind::Latch { set: main, reset }
-        };
+        }));
     }
 
     pub(super) fn hmm(&mut self, s: usize, k: &'p ast::NodeDecl) {
@@ -635,6 +571,98 @@ impl<'c, 'p> Builder<'c, 'p> {
         node.sightings = sightings.unwrap_or(self.one);
         node.odometry = odometry.unwrap_or(self.one);
         self.concepts[id.0 as usize].kind = ConceptKind::Landmarks(node);
+    }
+}
+
+/// A small kind's call bound to its signature, for its file's `SmallNode::bind`: each getter
+/// checks its argument with the binder's check for its [`ArgType`](crate::nodes::ArgType).
+struct Args<'b, 'c, 'p> {
+    b: &'b mut Builder<'c, 'p>,
+    s: usize,
+    bound: BoundCall<'p>,
+}
+
+impl<'p> Args<'_, '_, 'p> {
+    /// The argument `name` of the signature and the one given for it, if any.
+    fn given(&self, name: &str) -> Option<(&'static ArgSpec, Option<&'p ast::Arg>)> {
+        Some((self.bound.sig.arg(name)?, self.bound.get(name)))
+    }
+}
+
+impl NodeArgs for Args<'_, '_, '_> {
+    fn concept(&mut self, name: &str) -> Option<Option<ConceptId>> {
+        let call = self.bound.sig.call;
+        match self.given(name)?.1 {
+            Some(a) => self.b.concept_arg(self.s, call, a).map(Some),
+            None => Some(None),
+        }
+    }
+
+    fn quantity(&mut self, name: &str) -> Option<Option<Real>> {
+        match self.given(name)? {
+            (spec, Some(a)) => self.b.quantity_arg(self.s, spec, a).map(Some),
+            (_, None) => Some(None),
+        }
+    }
+
+    fn word(&mut self, name: &str) -> Option<Option<usize>> {
+        match self.given(name)? {
+            (spec, Some(a)) => self.b.word_arg(self.s, spec, a).map(Some),
+            (_, None) => Some(None),
+        }
+    }
+
+    fn flag(&mut self, name: &str) -> Option<Option<bool>> {
+        match self.given(name)? {
+            (spec, Some(a)) => self.b.flag_arg(self.s, spec, a).map(Some),
+            (_, None) => Some(None),
+        }
+    }
+
+    fn whole(&mut self, name: &str) -> Option<Option<u32>> {
+        match self.given(name)? {
+            (spec, Some(a)) => self.b.whole_arg(self.s, spec, a).map(Some),
+            (_, None) => Some(None),
+        }
+    }
+
+    /// Each phase's duration: a positive time, or a concept read in seconds (its dimension
+    /// checked once every concept's is known).
+    fn phases(&mut self) -> Option<Vec<(String, Operand)>> {
+        let (b, s) = (&mut *self.b, self.s);
+        let what = format!("a {}", self.bound.sig.keyword);
+        let mut phases = Vec::new();
+        for a in &self.bound.phases {
+            let Some(n) = &a.name else {
+                continue;
+            };
+            let Some((op, dim, span)) = b.operand(s, &a.value, &what) else {
+                continue;
+            };
+            match (op, dim) {
+                (Operand::Const(v), Some(d)) => {
+                    if d != Dim::TIME {
+                        b.resolver
+                            .emit(unit_mismatch(span, "a phase duration", Dim::TIME, d));
+                        continue;
+                    }
+                    if v <= 0.0 {
+                        b.resolver.emit(
+                            names::BAD_VALUE
+                                .at(span, "a phase duration must be positive")
+                                .with_label("a phase lasts at least one tick"),
+                        );
+                        continue;
+                    }
+                }
+                (Operand::Concept(c), _) => {
+                    b.expect_dim.push((c, Dim::TIME, span, "a phase duration"))
+                }
+                _ => {}
+            }
+            phases.push((n.name.clone(), op));
+        }
+        Some(phases)
     }
 }
 

@@ -6,21 +6,14 @@
 //! The checker resolves `sensor x = proximity(3)` through [`device_by_name`] and
 //! [`Device::bind`], the plan display names a binding through [`Binding::name`], the
 //! compiler validates indices against [`Index`], and the evaluator reads values through
-//! [`SensorDevice::read`] and [`SensorDevice::read_swarm`]: a new sensor adds a
-//! [`SensorDevice`] variant and its arms here (the compiler lists them).
+//! [`SensorDevice::read`] and [`SensorDevice::read_swarm`]. [`Device`], [`DEVICES`],
+//! [`SensorDevice`] and every `match` over the sensors here are made from the list: a new
+//! sensor writes nothing here (a new stream still adds its [`StreamDevice`] variant and its
+//! arms, which the compiler lists).
 
 use crate::math::Real;
-use crate::sim::devices::DeviceRow;
-use crate::sim::frame::{GROUND_COUNT, PROXIMITY_COUNT, SensorFrame};
-
-/// Sensor devices with a numeric value.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum SensorDevice {
-    Proximity(u8),
-    Ground(u8),
-    OnTarget,
-    OnGateway,
-}
+use crate::sim::devices::{DeviceRow, Reading};
+use crate::sim::frame::SensorFrame;
 
 /// Sensor devices that deliver a stream (consumed only by knowledge concepts).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -39,26 +32,97 @@ pub enum Side {
 
 pub use crate::sim::devices::{Class, Index};
 
-/// Builds [`Device`] and [`DEVICES`] from the simulator's device list
-/// ([`fcmsim_sim::with_devices!`]): one variant and one row per device file.
+/// `$then`, with `$_ty` dropped: lets a sensor's optional index type of the list stand for
+/// its index in a pattern or an expression.
+macro_rules! index {
+    ($_ty:ty, $then:tt) => {
+        $then
+    };
+}
+
+/// Builds [`Device`], [`DEVICES`] and [`SensorDevice`] (one variant per sensor, holding its
+/// index if its call takes one), the arms of [`Device::bind`] and [`Binding::device`] for
+/// the sensors, and how a concept reads each one ([`SensorDevice::read`],
+/// [`SensorDevice::read_swarm`]: its file's [`Reading`]), from the simulator's device list
+/// ([`fcmsim_sim::with_devices!`]).
 macro_rules! device_table {
     (
-        sensors: [$($s:ident: $S:ident),* $(,)?],
+        sensors: [$($(#[$m:meta])* $s:ident: $S:ident $(($i:ty))?),* $(,)?],
+        streams: [$($t:ident: $T:ident),* $(,)?],
         actuators: [$($a:ident: $A:ident),* $(,)?] $(,)?
     ) => {
         /// Every device, in the order of [`DEVICES`].
         #[derive(Clone, Copy, Debug, PartialEq, Eq)]
         pub enum Device {
-            $($S,)*
+            $($(#[$m])* $S,)*
+            $($T,)*
             $($A,)*
         }
 
         /// The device table, in the order of [`Device`] (and of the checker's list of known
         /// names): the rows of the simulator's device files.
         pub const DEVICES: &[DeviceSpec] = &[
-            $(DeviceSpec { device: Device::$S, row: &crate::sim::devices::$s::ROW },)*
+            $($(#[$m])* DeviceSpec { device: Device::$S, row: &crate::sim::devices::$s::ROW },)*
+            $(DeviceSpec { device: Device::$T, row: &crate::sim::devices::$t::ROW },)*
             $(DeviceSpec { device: Device::$A, row: &crate::sim::devices::$a::ROW },)*
         ];
+
+        impl Device {
+            /// The binding of this device with `index` (an index for [`Index::Count`]
+            /// devices, 0 left / 1 right for the wheel, ignored otherwise).
+            pub fn bind(self, index: u8) -> Binding {
+                match self {
+                    $($(#[$m])* Device::$S => Binding::Sensor(SensorDevice::$S $((index!($i, index)))?),)*
+                    Device::Camera => Binding::Stream(StreamDevice::Camera),
+                    Device::Messages => Binding::Stream(StreamDevice::Messages),
+                    Device::Odometry => Binding::Stream(StreamDevice::Odometry),
+                    Device::Wheel => Binding::Wheel(if index == 0 { Side::Left } else { Side::Right }),
+                    Device::Broadcast => Binding::Broadcast,
+                }
+            }
+        }
+
+        /// Sensor devices with a numeric value, with their index (`proximity(3)`).
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        pub enum SensorDevice {
+            $($(#[$m])* $S $(($i))?,)*
+        }
+
+        impl SensorDevice {
+            /// The sensor's device and its index, if its call takes one.
+            fn device(self) -> (Device, Option<u8>) {
+                match self {
+                    $($(#[$m])* SensorDevice::$S $((index!($i, i)))? => {
+                        (Device::$S, None $(.or(Some(index!($i, i))))?)
+                    })*
+                }
+            }
+
+
+            /// Robot `r`'s value of the device, `lo..hi` the concept's range (analogue
+            /// readings are clamped to it; flags are 0 or 1).
+            #[inline(always)]
+            pub fn read(self, f: &SensorFrame, r: usize, lo: Real, hi: Real) -> Real {
+                match self {
+                    $($(#[$m])* SensorDevice::$S $((index!($i, k)))? => {
+                        let index = 0 $(+ index!($i, k))?;
+                        <crate::sim::devices::$s::$S as Reading>::read(&f.$s, r, index, lo, hi)
+                    })*
+                }
+            }
+
+            /// Every robot's value of the device into `out` (one per robot), as
+            /// [`Self::read`]: its file's pass over its column.
+            #[inline(always)]
+            pub fn read_swarm(self, f: &SensorFrame, lo: Real, hi: Real, out: &mut [Real]) {
+                match self {
+                    $($(#[$m])* SensorDevice::$S $((index!($i, k)))? => {
+                        let index = 0 $(+ index!($i, k))?;
+                        <crate::sim::devices::$s::$S as Reading>::read_swarm(&f.$s, index, lo, hi, out)
+                    })*
+                }
+            }
+        }
     };
 }
 
@@ -84,22 +148,6 @@ impl Device {
     pub fn spec(self) -> &'static DeviceSpec {
         &DEVICES[self as usize]
     }
-
-    /// The binding of this device with `index` (an index for [`Index::Count`] devices, 0
-    /// left / 1 right for the wheel, ignored otherwise).
-    pub fn bind(self, index: u8) -> Binding {
-        match self {
-            Device::Proximity => Binding::Sensor(SensorDevice::Proximity(index)),
-            Device::Ground => Binding::Sensor(SensorDevice::Ground(index)),
-            Device::OnTarget => Binding::Sensor(SensorDevice::OnTarget),
-            Device::OnGateway => Binding::Sensor(SensorDevice::OnGateway),
-            Device::Camera => Binding::Stream(StreamDevice::Camera),
-            Device::Messages => Binding::Stream(StreamDevice::Messages),
-            Device::Odometry => Binding::Stream(StreamDevice::Odometry),
-            Device::Wheel => Binding::Wheel(if index == 0 { Side::Left } else { Side::Right }),
-            Device::Broadcast => Binding::Broadcast,
-        }
-    }
 }
 
 /// The device spec named `name` in the language.
@@ -120,10 +168,7 @@ impl Binding {
     /// The device bound and its index (wheel: 0 left, 1 right).
     pub fn device(self) -> (Device, Option<u8>) {
         match self {
-            Binding::Sensor(SensorDevice::Proximity(i)) => (Device::Proximity, Some(i)),
-            Binding::Sensor(SensorDevice::Ground(i)) => (Device::Ground, Some(i)),
-            Binding::Sensor(SensorDevice::OnTarget) => (Device::OnTarget, None),
-            Binding::Sensor(SensorDevice::OnGateway) => (Device::OnGateway, None),
+            Binding::Sensor(sensor) => sensor.device(),
             Binding::Stream(StreamDevice::Camera) => (Device::Camera, None),
             Binding::Stream(StreamDevice::Messages) => (Device::Messages, None),
             Binding::Stream(StreamDevice::Odometry) => (Device::Odometry, None),
@@ -157,57 +202,6 @@ impl Binding {
     }
 }
 
-impl SensorDevice {
-    /// Robot `r`'s value of the device, `lo..hi` the concept's range (analogue readings are
-    /// clamped to it; flags are 0 or 1).
-    #[inline(always)]
-    pub fn read(self, f: &SensorFrame, r: usize, lo: Real, hi: Real) -> Real {
-        match self {
-            SensorDevice::Proximity(k) => {
-                clamp(f.proximity[r * PROXIMITY_COUNT + k as usize], lo, hi)
-            }
-            SensorDevice::Ground(k) => clamp(f.ground[r * GROUND_COUNT + k as usize], lo, hi),
-            SensorDevice::OnTarget => f.on_target[r] as u8 as Real,
-            SensorDevice::OnGateway => f.on_gateway[r] as u8 as Real,
-        }
-    }
-
-    /// Every robot's value of the device into `out` (one per robot), as [`Self::read`].
-    ///
-    /// NOTE: the analogue arrays are robot-major in the frame; walking them in chunks keeps
-    /// the loop free of index arithmetic so that it vectorises.
-    #[inline(always)]
-    pub fn read_swarm(self, f: &SensorFrame, lo: Real, hi: Real, out: &mut [Real]) {
-        match self {
-            SensorDevice::Proximity(k) => {
-                for (o, p) in out
-                    .iter_mut()
-                    .zip(f.proximity.chunks_exact(PROXIMITY_COUNT))
-                {
-                    *o = clamp(p[k as usize], lo, hi);
-                }
-            }
-            SensorDevice::Ground(k) => {
-                for (o, g) in out.iter_mut().zip(f.ground.chunks_exact(GROUND_COUNT)) {
-                    *o = clamp(g[k as usize], lo, hi);
-                }
-            }
-            // The flags as plain passes over their column (a loop over `read` keeps its
-            // match and a bounds check per robot).
-            SensorDevice::OnTarget => flags(&f.on_target, out),
-            SensorDevice::OnGateway => flags(&f.on_gateway, out),
-        }
-    }
-}
-
-/// `out[r] = flag[r]` as 0 or 1, as [`SensorDevice::read`] gives it.
-#[inline(always)]
-fn flags(flag: &[bool], out: &mut [Real]) {
-    for (o, &b) in out.iter_mut().zip(flag) {
-        *o = b as u8 as Real;
-    }
-}
-
 impl StreamDevice {
     /// Robot `r`'s value of the stream: the number of items this tick (0 for odometry).
     #[inline(always)]
@@ -235,12 +229,6 @@ impl StreamDevice {
             *o = (w[1] - w[0]) as Real;
         }
     }
-}
-
-#[inline(always)]
-fn clamp(x: Real, lo: Real, hi: Real) -> Real {
-    let x = if x > lo { x } else { lo };
-    if x < hi { x } else { hi }
 }
 
 #[cfg(test)]

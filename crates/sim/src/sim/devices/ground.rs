@@ -2,7 +2,7 @@
 //! ([`GROUND_SENSORS`]), 1 white; it also tells whether one is over the target or gateway
 //! paint ([`Sensed`], read by `on_target` and `on_gateway`).
 
-use super::{Class, DeviceRow, Here, Index, Sense, Sensed, Unit};
+use super::{Class, DeviceRow, Here, Index, Reading, Sense, Sensed, Unit, clamp};
 use crate::math::{Real, Vec2};
 use crate::rng::Rng;
 use crate::sim::params::GROUND_SENSORS;
@@ -61,5 +61,19 @@ impl Sense for Ground {
         }
         out.on_target = on_target;
         out.on_gateway = on_gateway;
+    }
+}
+
+impl Reading for Ground {
+    #[inline(always)]
+    fn read(column: &Vec<Real>, r: usize, k: u8, lo: Real, hi: Real) -> Real {
+        clamp(column[r * GROUND_COUNT + k as usize], lo, hi)
+    }
+
+    #[inline(always)]
+    fn read_swarm(column: &Vec<Real>, k: u8, lo: Real, hi: Real, out: &mut [Real]) {
+        for (o, g) in out.iter_mut().zip(column.chunks_exact(GROUND_COUNT)) {
+            *o = clamp(g[k as usize], lo, hi);
+        }
     }
 }

@@ -4,8 +4,10 @@
 //! [`with_devices!`](crate::with_devices) is the list. From it this module builds the
 //! [`SensorFrame`] (one field per sensor, named after it: `frame.proximity`), its sizing,
 //! its heap size and the per-robot sense pass (`SensorFrame::sense`, every sensor in list
-//! order), and [`ROWS`]; the `fcmsim` crate builds its device table and `Device` enum from the
-//! same list. A new sensor is a file here, implementing [`Sense`], and its line in the list.
+//! order), and [`ROWS`]; the `fcmsim` crate builds its device table, its `Device` and
+//! `SensorDevice` enums and how a concept reads a sensor from the same list. A new sensor is
+//! a file here, implementing [`Sense`] and [`Reading`], its `mod` line and its line in the
+//! list.
 
 use crate::math::{Real, Vec2};
 use crate::rng::Rng;
@@ -22,23 +24,31 @@ pub mod on_gateway;
 pub mod on_target;
 pub mod proximity;
 pub mod wheel;
+// The proof of CONTRIBUTING.md's sensor recipe (`tests/it/extension.rs` of the `fcmsim`
+// crate).
+#[cfg(feature = "extension-proof")]
+#[path = "../../../../../tests/fixtures/extension/light.rs"]
+pub mod light;
 
-/// The devices: sensors (`module: Type`, the type implementing [`Sense`]) in the order of the
-/// device table, then actuators (`module: Name`, the module's `ROW`). Calls `$callback!` with
-/// the list, so that every table is made from this one.
+/// The devices, in the order of the device table: the sensors with a number for a value
+/// (`module: Type`, the type implementing [`Sense`] and [`Reading`]; `module: Type(u8)` when
+/// the call takes an index, `proximity(3)`), the streams (`module: Type`, implementing
+/// [`Sense`]; their items go to knowledge nodes), then the actuators (`module: Name`, the
+/// module's `ROW`). Calls `$callback!` with the list, so that every table is made from this
+/// one. Attributes before a sensor's line (`#[cfg(...)]`) apply to everything made of it.
 #[macro_export]
 macro_rules! with_devices {
     ($callback:ident) => {
         $callback! {
             sensors: [
-                proximity: Proximity,
-                ground: Ground,
+                proximity: Proximity(u8),
+                ground: Ground(u8),
                 on_target: OnTarget,
                 on_gateway: OnGateway,
-                camera: Camera,
-                messages: Messages,
-                odometry: Odometry,
+                #[cfg(feature = "extension-proof")]
+                light: Light,
             ],
+            streams: [camera: Camera, messages: Messages, odometry: Odometry],
             actuators: [wheel: Wheel, broadcast: Broadcast],
         }
     };
@@ -262,6 +272,33 @@ pub trait Sense {
     }
 }
 
+/// A sensor with a number for a value: how a concept bound to it reads its column.
+pub trait Reading: Sense {
+    /// Robot `r`'s value of the sensor's `index` (0 for a sensor without one), `lo..hi`
+    /// the concept's range (analogue readings are clamped to it; flags are 0 or 1).
+    fn read(column: &Self::Column, r: usize, index: u8, lo: Real, hi: Real) -> Real;
+
+    /// Every robot's value into `out` (one per robot), as [`Reading::read`]: a pass over
+    /// the column, for the feedforward evaluator.
+    fn read_swarm(column: &Self::Column, index: u8, lo: Real, hi: Real, out: &mut [Real]);
+}
+
+/// `x` clamped to `lo..hi` (`lo` when `x` is NaN).
+#[inline(always)]
+pub fn clamp(x: Real, lo: Real, hi: Real) -> Real {
+    let x = if x > lo { x } else { lo };
+    if x < hi { x } else { hi }
+}
+
+/// `out[r] = flag[r]` as 0 or 1 (a flag sensor's [`Reading::read_swarm`]: a plain pass over
+/// its column, where a loop over `read` would keep a bounds check per robot).
+#[inline(always)]
+pub fn flags(flag: &[bool], out: &mut [Real]) {
+    for (o, &b) in out.iter_mut().zip(flag) {
+        *o = b as u8 as Real;
+    }
+}
+
 /// A frame column's heap size.
 pub trait Column {
     fn heap_bytes(&self) -> usize;
@@ -318,7 +355,8 @@ impl<T> Column for Stream<T> {
 
 macro_rules! sensor_frame {
     (
-        sensors: [$($s:ident: $S:ident),* $(,)?],
+        sensors: [$($(#[$m:meta])* $s:ident: $S:ident $(($i:ty))?),* $(,)?],
+        streams: [$($t:ident: $T:ident),* $(,)?],
         actuators: [$($a:ident: $A:ident),* $(,)?] $(,)?
     ) => {
         /// What every robot senses this tick: one column per sensor ([`with_devices!`]
@@ -329,8 +367,13 @@ macro_rules! sensor_frame {
             /// Current tick (0 on the first step).
             pub tick: u64,
             $(
+                $(#[$m])*
                 #[doc = concat!("The `", stringify!($s), "` sensor's column ([`", stringify!($s), "`]).")]
                 pub $s: <$s::$S as Sense>::Column,
+            )*
+            $(
+                #[doc = concat!("The `", stringify!($t), "` stream's column ([`", stringify!($t), "`]).")]
+                pub $t: <$t::$T as Sense>::Column,
             )*
         }
 
@@ -340,17 +383,22 @@ macro_rules! sensor_frame {
                 SensorFrame {
                     robots,
                     tick: 0,
-                    $($s: <$s::$S as Sense>::column(robots),)*
+                    $($(#[$m])* $s: <$s::$S as Sense>::column(robots),)*
+                    $($t: <$t::$T as Sense>::column(robots),)*
                 }
             }
             /// Heap bytes held by the columns.
             pub fn heap_bytes(&self) -> usize {
-                0 $(+ Column::heap_bytes(&self.$s))*
+                let mut bytes = 0;
+                $($(#[$m])* { bytes += Column::heap_bytes(&self.$s); })*
+                $(bytes += Column::heap_bytes(&self.$t);)*
+                bytes
             }
             /// Every sensor's [`Sense::begin`].
             #[inline(always)]
             pub(crate) fn begin(&mut self) {
-                $(<$s::$S as Sense>::begin(&mut self.$s);)*
+                $($(#[$m])* <$s::$S as Sense>::begin(&mut self.$s);)*
+                $(<$t::$T as Sense>::begin(&mut self.$t);)*
             }
             /// Senses one robot: every sensor's [`Sense::link`], then every [`Sense::sense`].
             #[inline(always)]
@@ -361,19 +409,22 @@ macro_rules! sensor_frame {
                 noise: &mut Rng,
                 scratch: &mut Scratch,
             ) {
-                $(<$s::$S as Sense>::link(here, out, noise, &mut scratch.$s, &mut self.$s);)*
-                $(<$s::$S as Sense>::sense(here, out, noise, &mut scratch.$s, &mut self.$s);)*
+                $($(#[$m])* <$s::$S as Sense>::link(here, out, noise, &mut scratch.$s, &mut self.$s);)*
+                $(<$t::$T as Sense>::link(here, out, noise, &mut scratch.$t, &mut self.$t);)*
+                $($(#[$m])* <$s::$S as Sense>::sense(here, out, noise, &mut scratch.$s, &mut self.$s);)*
+                $(<$t::$T as Sense>::sense(here, out, noise, &mut scratch.$t, &mut self.$t);)*
             }
         }
 
         /// Every sensor's [`Sense::Scratch`].
         #[derive(Default)]
         pub(crate) struct Scratch {
-            $($s: <$s::$S as Sense>::Scratch,)*
+            $($(#[$m])* $s: <$s::$S as Sense>::Scratch,)*
+            $($t: <$t::$T as Sense>::Scratch,)*
         }
 
-        /// Every device's row, sensors then actuators, in list order.
-        pub const ROWS: &[DeviceRow] = &[$($s::ROW,)* $($a::ROW,)*];
+        /// Every device's row, sensors, streams then actuators, in list order.
+        pub const ROWS: &[DeviceRow] = &[$($(#[$m])* $s::ROW,)* $($t::ROW,)* $($a::ROW,)*];
     };
 }
 

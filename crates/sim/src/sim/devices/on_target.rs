@@ -1,6 +1,7 @@
 //! `on_target`: 1 while a ground sensor is over the target disk (from `ground`'s pass).
 
-use super::{Class, DeviceRow, Here, Index, Sense, Sensed, Unit};
+use super::{Class, DeviceRow, Here, Index, Reading, Sense, Sensed, Unit, flags};
+use crate::math::Real;
 use crate::rng::Rng;
 
 pub const ROW: DeviceRow = DeviceRow {
@@ -31,5 +32,17 @@ impl Sense for OnTarget {
         column: &mut Vec<bool>,
     ) {
         column[here.r] = out.on_target;
+    }
+}
+
+impl Reading for OnTarget {
+    #[inline(always)]
+    fn read(column: &Vec<bool>, r: usize, _: u8, _: Real, _: Real) -> Real {
+        column[r] as u8 as Real
+    }
+
+    #[inline(always)]
+    fn read_swarm(column: &Vec<bool>, _: u8, _: Real, _: Real, out: &mut [Real]) {
+        flags(column, out);
     }
 }

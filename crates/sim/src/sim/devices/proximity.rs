@@ -7,7 +7,7 @@
 
 use parry2d::query::{Ray, details::ray_toi_with_ball};
 
-use super::{Class, DeviceRow, Here, Index, Sense, Sensed, Unit};
+use super::{Class, DeviceRow, Here, Index, Reading, Sense, Sensed, Unit, clamp};
 use crate::math::{Real, Vec2};
 use crate::rng::Rng;
 use crate::sim::params::proximity_response;
@@ -166,6 +166,22 @@ impl Sense for Proximity {
             for (out, u) in prox.iter_mut().zip(units) {
                 *out = (*out + prox_noise * u).clamp(0.0, 1.0);
             }
+        }
+    }
+}
+
+impl Reading for Proximity {
+    #[inline(always)]
+    fn read(column: &Vec<Real>, r: usize, k: u8, lo: Real, hi: Real) -> Real {
+        clamp(column[r * PROXIMITY_COUNT + k as usize], lo, hi)
+    }
+
+    /// NOTE: the column is robot-major; walking it in chunks keeps the loop free of index
+    /// arithmetic so that it vectorises.
+    #[inline(always)]
+    fn read_swarm(column: &Vec<Real>, k: u8, lo: Real, hi: Real, out: &mut [Real]) {
+        for (o, p) in out.iter_mut().zip(column.chunks_exact(PROXIMITY_COUNT)) {
+            *o = clamp(p[k as usize], lo, hi);
         }
     }
 }

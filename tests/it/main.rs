@@ -11,6 +11,8 @@ mod cli;
 mod compare;
 mod data;
 mod experiments;
+#[cfg(feature = "extension-proof")]
+mod extension;
 mod extreme_weights;
 mod fuzz;
 mod knowledge;

@@ -841,10 +841,6 @@ fn the_small_kinds_dispatch_is_generated_from_the_list() {
         }
     }
     for (_, file, node) in &kinds {
-        if !root.join(file).exists() {
-            // A kind behind a feature that is off (the extension proof's) may be elsewhere.
-            continue;
-        }
         let text = std::fs::read_to_string(root.join(file)).unwrap();
         for needle in [
             format!("pub struct {node}"),

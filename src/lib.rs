@@ -35,15 +35,16 @@
 //! - [`nodes`]: the node catalogue, the language's vocabulary in one place. The device table
 //!   ([`nodes::device::DEVICES`]: every sensor and actuator, with its name, index count,
 //!   range, unit, and how it is read from the sensor frame; built from the simulator's device
-//!   files, [`sim::devices`], one file a device with its row, frame column and sense pass)
-//!   and every node kind with a state
+//!   files, [`sim::devices`], one file a device with its row, frame column, sense pass and
+//!   reading, from their one list) and every node kind with a state
 //!   of its own ([`nodes::Kind`]: `timer`, `random`, `latch`, `counter`, `hmm`, `landmarks`)
 //!   with its [`nodes::Signature`] (call name, arguments with units, defaults and bounds,
 //!   ports bound by device, outputs with ranges), its configuration types and the small
-//!   nodes' slot, per-robot state and step ([`nodes::timer`] and the other kinds' files,
-//!   each implementing [`nodes::slot::SmallSlot`]). One list of kinds,
-//!   `nodes::with_node_kinds!`, makes [`nodes::Kind`], the signatures, the plan's
-//!   [`compile::plan::SlotKind`], the evaluator's state buffers and its closed `match` over
+//!   nodes' concept in the model, slot, per-robot state and step ([`nodes::timer`] and the
+//!   other kinds' files, each implementing [`nodes::slot::SmallNode`] and
+//!   [`nodes::slot::SmallSlot`]). One list of kinds, `nodes::with_node_kinds!`, makes
+//!   [`nodes::Kind`], the signatures, the model's [`nodes::SmallConcept`], the plan's
+//!   [`compile::plan::SlotKind`], the evaluator's state buffers and every closed `match` over
 //!   the small kinds. `check` declares concepts from it and resolves every node's call
 //!   through one binder over its signature; `compile` keeps one slot table in evaluation
 //!   order ([`compile::plan::Plan::slots`]) and the evaluator dispatches on it with `match`.

@@ -670,11 +670,7 @@ impl Sim {
         let (metrics, was_gateway) = (&mut metrics[..n], &mut was_gateway[..n]);
         let (last_room, clear) = (&mut last_room[..n], &mut clear[..n]);
         // (Views: the grids' slices held as values across the loop.)
-        let (walls, cylinders, paint) = (
-            index.walls.view(),
-            index.cylinders.view(),
-            index.paint.view(),
-        );
+        let cells = index.cells.view();
         let robots = grid.view();
         for r in 0..n {
             let p = pos[r];
@@ -725,14 +721,15 @@ impl Sim {
                 new_pairs.sort_unstable();
             }
 
+            let [walls, cylinders, paint] = cells.get(cell);
             let here = Here {
                 r,
                 tick,
                 pos: p,
                 dir: dir[r],
-                walls: walls.get(cell),
-                cylinders: cylinders.get(cell),
-                paint: paint.get(cell),
+                walls,
+                cylinders,
+                paint,
                 near,
                 close,
                 positions: pos,

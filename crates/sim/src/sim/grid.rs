@@ -148,6 +148,72 @@ impl<'a> CellView<'a> {
     }
 }
 
+/// Three [`CellLists`] of one grid side by side: per cell, its items of the first, second and
+/// third lists, one after the other in one array, so that one lookup yields all three.
+///
+/// NOTE: the sense pass looks up walls, cylinders and paint for every robot; three
+/// [`CellView::get`]s cost three pairs of offset loads and their range checks, this one.
+#[derive(Clone, Debug, Default)]
+pub struct CellTriples {
+    /// Per cell, where its first, second and third lists start and where the third ends.
+    offsets: Vec<[u32; 4]>,
+    items: Vec<u32>,
+}
+
+impl CellTriples {
+    /// The lists of `a`, `b` and `c` (built over the same grid) merged cell by cell.
+    pub fn merge(a: &CellLists, b: &CellLists, c: &CellLists) -> CellTriples {
+        let cells = a.offsets.len().saturating_sub(1);
+        debug_assert!(b.offsets.len() == cells + 1 && c.offsets.len() == cells + 1);
+        let mut items = Vec::with_capacity(a.items.len() + b.items.len() + c.items.len());
+        let mut offsets = Vec::with_capacity(cells);
+        for cell in 0..cells {
+            let mut o = [0; 4];
+            for (k, lists) in [a, b, c].into_iter().enumerate() {
+                o[k] = items.len() as u32;
+                items.extend_from_slice(lists.get(cell));
+            }
+            o[3] = items.len() as u32;
+            offsets.push(o);
+        }
+        CellTriples { offsets, items }
+    }
+    /// Heap bytes held.
+    pub fn heap_bytes(&self) -> usize {
+        self.offsets.capacity() * 16 + self.items.capacity() * 4
+    }
+    /// The lists as two slices, to look cells up in a loop (see [`CellView`]).
+    #[inline]
+    pub fn view(&self) -> TriplesView<'_> {
+        TriplesView {
+            offsets: &self.offsets,
+            items: &self.items,
+        }
+    }
+}
+
+/// [`CellTriples`] borrowed as slices (see [`CellView`]).
+#[derive(Clone, Copy, Debug)]
+pub struct TriplesView<'a> {
+    offsets: &'a [[u32; 4]],
+    items: &'a [u32],
+}
+
+impl<'a> TriplesView<'a> {
+    /// Cell `c`'s three lists: those [`CellLists::get`] gives for it in each of the merged
+    /// lists (empty ones for a cell out of the grid).
+    #[inline]
+    pub fn get(self, c: usize) -> [&'a [u32]; 3] {
+        let Some(&[o0, o1, o2, o3]) = self.offsets.get(c) else {
+            return [&[]; 3];
+        };
+        let all = self.items.get(o0 as usize..o3 as usize).unwrap_or(&[]);
+        let (first, rest) = all.split_at((o1 - o0) as usize);
+        let (second, third) = rest.split_at((o2 - o1) as usize);
+        [first, second, third]
+    }
+}
+
 /// Robots sorted by cell, rebuilt every tick into the same buffers.
 ///
 /// NOTE: the cells of `dims` with a ring of empty cells around them: `start` and `cell_of`
@@ -424,6 +490,24 @@ mod tests {
             assert_eq!(g.start, fresh.start, "step {step}");
             assert_eq!(g.order, fresh.order, "step {step}");
         }
+    }
+
+    #[test]
+    fn cell_triples_give_each_lists_cell() {
+        let dims = GridDims::new(Vec2::ZERO, Vec2::new(3.0, 2.0), CELL);
+        let rect = |x: Real, y: Real, w: Real| Rect {
+            min: Vec2::new(x, y),
+            max: Vec2::new(x + w, y + w),
+        };
+        let a = CellLists::build(&dims, &[rect(0.0, 0.0, 0.1), rect(1.0, 1.0, 1.5)], 0.5);
+        let b = CellLists::build(&dims, &[rect(2.5, 0.2, 0.1)], 0.2);
+        let c = CellLists::build(&dims, &[], 0.0);
+        let t = CellTriples::merge(&a, &b, &c);
+        for cell in 0..dims.len() {
+            assert_eq!(t.view().get(cell), [a.get(cell), b.get(cell), c.get(cell)]);
+        }
+        assert_eq!(t.view().get(dims.len()), [&[] as &[u32]; 3]);
+        assert!((0..dims.len()).any(|cell| !a.get(cell).is_empty() && !b.get(cell).is_empty()));
     }
 
     #[test]

@@ -6,7 +6,7 @@ use rand::RngExt;
 
 use crate::math::{Real, Vec2};
 use crate::rng::Rng;
-use crate::sim::grid::{CELL, CellLists, GridDims};
+use crate::sim::grid::{CELL, CellLists, CellTriples, GridDims};
 use crate::sim::params::{GROUND_REACH, SimParams};
 use crate::sim::world_spec::{
     BlobId, BlobSpec, Paint, PaintKind, PaintShape, Rect, RoomId, RoomSpec, TargetPlace, WorldSpec,
@@ -85,6 +85,8 @@ pub struct StaticIndex {
     pub cylinders: CellLists,
     /// Paint patches overlapping each cell (no margin).
     pub paint: CellLists,
+    /// `walls`, `cylinders` and `paint` merged, for the sense pass's one lookup per robot.
+    pub cells: CellTriples,
     /// The margin walls and cylinders were binned with, m.
     pub margin: Real,
 }
@@ -262,6 +264,7 @@ impl World {
                 walls: CellLists::default(),
                 cylinders: CellLists::default(),
                 paint: CellLists::default(),
+                cells: CellTriples::default(),
                 margin: 0.0,
             },
         }
@@ -390,11 +393,15 @@ impl World {
             .collect();
         let paint_rects: Vec<Rect> = self.paint.iter().map(paint_bounds).collect();
         // A cell's walls must cover every point within `margin` of any point of the cell.
+        let walls = CellLists::build(&dims, &wall_rects, margin);
+        let cylinders = CellLists::build(&dims, &cyl_rects, margin);
+        let paint = CellLists::build(&dims, &paint_rects, GROUND_REACH);
         self.index = StaticIndex {
             dims,
-            walls: CellLists::build(&dims, &wall_rects, margin),
-            cylinders: CellLists::build(&dims, &cyl_rects, margin),
-            paint: CellLists::build(&dims, &paint_rects, GROUND_REACH),
+            cells: CellTriples::merge(&walls, &cylinders, &paint),
+            walls,
+            cylinders,
+            paint,
             margin,
         };
     }
@@ -466,5 +473,6 @@ impl World {
             + self.index.walls.heap_bytes()
             + self.index.cylinders.heap_bytes()
             + self.index.paint.heap_bytes()
+            + self.index.cells.heap_bytes()
     }
 }

@@ -660,24 +660,30 @@ impl Sim {
         };
         let index = &world.index;
         sensors.tick = tick;
-        sensors.begin();
         *on_target_count = 0;
         pairs.clear();
         // NOTE: every per-robot array cut to `n` first, so that the loop indexes them by `r`
         // without a bounds check each.
         let n = *n;
+        let mut rows = sensors.rows(n);
         let (pos, dir, odo, outbox) = (&pos[..n], &dir[..n], &odo[..n], &outbox[..n]);
         let (metrics, was_gateway) = (&mut metrics[..n], &mut was_gateway[..n]);
         let (last_room, clear) = (&mut last_room[..n], &mut clear[..n]);
+        let on_target_of = &mut on_target_of[..n];
         // (Views: the grids' slices held as values across the loop.)
         let cells = index.cells.view();
         let robots = grid.view();
         for r in 0..n {
             let p = pos[r];
             // NOTE: the grid was rebuilt from these positions at the start of the step (not
-            // for one robot, `SOLO`).
+            // for one robot, `SOLO`, which has no neighbours).
+            let (robot_cell, block) = if SOLO {
+                (0, [&[] as &[u32]; 3])
+            } else {
+                robots.block(r)
+            };
             let cell = if *shared_cells && !SOLO {
-                robots.cell(r)
+                robot_cell
             } else {
                 index.dims.index(p)
             };
@@ -687,11 +693,12 @@ impl Sim {
             // so the lists are filled without a capacity check per robot. Without a radio
             // every robot near is close.
             let (mut n_near, mut n_close) = (0, 0);
-            // One robot would visit only itself, which the pass skips.
-            if !SOLO {
-                robots.for_near_robot(r, |j| {
+            // (The grid's order: by row of cells, then by cell, then by robot.)
+            for row in block {
+                for &j in row {
+                    let j = j as usize;
                     if j == r {
-                        return;
+                        continue;
                     }
                     let d = pos[j] - p;
                     let d2 = d.length_squared();
@@ -704,7 +711,7 @@ impl Sim {
                             n_close += 1;
                         }
                     }
-                });
+                }
             }
             let near = &near[..n_near];
             let close = if radio { &close[..n_close] } else { near };
@@ -741,7 +748,7 @@ impl Sim {
                 reads: *reads,
             };
             let mut sensed = Sensed::default();
-            sensors.sense(&here, &mut sensed, noise, scratch);
+            rows.sense(&here, &mut sensed, noise, scratch);
             clear[r] = sensed.clear;
             let Sensed {
                 on_target,

@@ -378,11 +378,31 @@ pub struct NearView<'a> {
     nx: usize,
 }
 
-impl NearView<'_> {
+impl<'a> NearView<'a> {
     /// [`RobotGrid::for_near_robot`].
     #[inline]
     pub fn for_near_robot(self, r: usize, f: impl FnMut(usize)) {
         self.for_near_cell(self.coords_of[r], f);
+    }
+    /// Robot `r`'s cell ([`NearView::cell`]) and the robots of the 3 x 3 cells around it as
+    /// three rows of `order`: the robots [`NearView::for_near_robot`] visits, in its order
+    /// (`r` included). Out of the grid: cell 0 and no robots.
+    #[inline]
+    pub fn block(self, r: usize) -> (usize, [&'a [u32]; 3]) {
+        let Some(&(cx, cy)) = self.coords_of.get(r) else {
+            return (0, [&[]; 3]);
+        };
+        let cell = cy as usize * self.nx + cx as usize;
+        let width = self.nx + 2;
+        let first = cy as usize * width + cx as usize;
+        let Some(s) = self.start.get(first..first + 2 * width + 4) else {
+            return (cell, [&[]; 3]);
+        };
+        let row = |k: usize| {
+            let (a, b) = (s[k] as usize, s[k + 3] as usize);
+            self.order.get(a..b).unwrap_or(&[])
+        };
+        (cell, [row(0), row(width), row(2 * width)])
     }
     /// [`RobotGrid::cell`].
     #[inline]
@@ -429,6 +449,15 @@ mod tests {
         let mut far = Vec::new();
         g.for_near(Vec2::new(2.9, 2.9), |j| far.push(j));
         assert_eq!(far, vec![1]);
+        // The block of a robot: its cell and the robots `for_near_robot` visits, in order.
+        for r in 0..pos.len() {
+            let mut visited = Vec::new();
+            g.for_near_robot(r, |j| visited.push(j as u32));
+            let (cell, rows) = g.view().block(r);
+            assert_eq!(cell, g.cell(r));
+            assert_eq!(rows.concat(), visited);
+        }
+        assert_eq!(g.view().block(4), (0, [&[] as &[u32]; 3]));
     }
 
     #[test]

@@ -3,7 +3,7 @@
 //! cylinders and robots do not (the blobs sit above other bodies, as seen by the e-puck's
 //! upward camera).
 
-use super::{Class, DeviceRow, Here, Index, Sense, Sensed, Stream, Unit};
+use super::{Class, DeviceRow, Here, Index, Sense, Sensed, Stream, StreamRows, Unit};
 use crate::rng::Rng;
 use crate::sim::readings::Sighting;
 
@@ -20,6 +20,7 @@ pub struct Camera;
 
 impl Sense for Camera {
     type Column = Stream<Sighting>;
+    type Rows<'a> = StreamRows<'a, Sighting>;
     type Scratch = ();
 
     fn column(robots: usize) -> Stream<Sighting> {
@@ -27,8 +28,8 @@ impl Sense for Camera {
     }
 
     #[inline(always)]
-    fn begin(column: &mut Stream<Sighting>) {
-        column.items.clear();
+    fn rows(column: &mut Stream<Sighting>, robots: usize) -> StreamRows<'_, Sighting> {
+        StreamRows::new(column, robots)
     }
 
     #[inline(always)]
@@ -37,7 +38,7 @@ impl Sense for Camera {
         _out: &mut Sensed,
         _noise: &mut Rng,
         _scratch: &mut (),
-        column: &mut Stream<Sighting>,
+        rows: &mut StreamRows<Sighting>,
     ) {
         let cam2 = here.params.camera_range * here.params.camera_range;
         for &k in here.cylinders {
@@ -48,13 +49,13 @@ impl Sense for Camera {
                 continue;
             }
             if !here.blocked(d) {
-                column.items.push(Sighting {
+                rows.items.push(Sighting {
                     blob: cy.blob,
                     bearing: here.bearing(d),
                     distance: d2.sqrt(),
                 });
             }
         }
-        column.offsets[here.r + 1] = column.items.len() as u32;
+        rows.end(here.r);
     }
 }

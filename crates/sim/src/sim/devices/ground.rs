@@ -2,7 +2,7 @@
 //! ([`GROUND_SENSORS`]), 1 white; it also tells whether one is over the target or gateway
 //! paint ([`Sensed`], read by `on_target` and `on_gateway`).
 
-use super::{Class, DeviceRow, Here, Index, Sense, Sensed, Unit};
+use super::{Class, DeviceRow, Here, Index, Sense, Sensed, Unit, per_robot};
 use crate::math::{Real, Vec2};
 use crate::rng::Rng;
 use crate::sim::params::GROUND_SENSORS;
@@ -25,10 +25,16 @@ pub struct Ground;
 impl Sense for Ground {
     /// `ground[r * GROUND_COUNT + i]`: grey level under ground sensor `i` in [0, 1].
     type Column = Vec<Real>;
+    type Rows<'a> = &'a mut [[Real; GROUND_COUNT]];
     type Scratch = ();
 
     fn column(robots: usize) -> Vec<Real> {
         vec![1.0; robots * GROUND_COUNT]
+    }
+
+    #[inline(always)]
+    fn rows(column: &mut Vec<Real>, robots: usize) -> &mut [[Real; GROUND_COUNT]] {
+        per_robot(column, robots)
     }
 
     #[inline(always)]
@@ -37,10 +43,9 @@ impl Sense for Ground {
         out: &mut Sensed,
         _noise: &mut Rng,
         _scratch: &mut (),
-        column: &mut Vec<Real>,
+        rows: &mut &mut [[Real; GROUND_COUNT]],
     ) {
-        let r = here.r;
-        let ground = &mut column[r * GROUND_COUNT..(r + 1) * GROUND_COUNT];
+        let ground = &mut rows[here.r];
         let (mut on_target, mut on_gateway) = (false, false);
         if here.paint.is_empty() {
             // No paint within the ground sensors' reach of this cell: white floor.

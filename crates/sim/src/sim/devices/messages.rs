@@ -4,7 +4,7 @@
 
 use rand::RngExt;
 
-use super::{Class, DeviceRow, Here, Index, Sense, Sensed, Stream, Unit};
+use super::{Class, DeviceRow, Here, Index, Sense, Sensed, Stream, StreamRows, Unit};
 use crate::math::Real;
 use crate::rng::Rng;
 use crate::sim::readings::{Received, RobotId};
@@ -22,6 +22,7 @@ pub struct Messages;
 
 impl Sense for Messages {
     type Column = Stream<Received>;
+    type Rows<'a> = StreamRows<'a, Received>;
     type Scratch = ();
 
     fn column(robots: usize) -> Stream<Received> {
@@ -29,8 +30,8 @@ impl Sense for Messages {
     }
 
     #[inline(always)]
-    fn begin(column: &mut Stream<Received>) {
-        column.items.clear();
+    fn rows(column: &mut Stream<Received>, robots: usize) -> StreamRows<'_, Received> {
+        StreamRows::new(column, robots)
     }
 
     /// Receives the messages of the robots near, in range, that broadcast, unless a wall cuts
@@ -42,13 +43,13 @@ impl Sense for Messages {
         _out: &mut Sensed,
         noise: &mut Rng,
         _scratch: &mut (),
-        column: &mut Stream<Received>,
+        rows: &mut StreamRows<Received>,
     ) {
-        let inbox = &mut column.items;
         if !here.radio {
-            column.offsets[here.r + 1] = inbox.len() as u32;
+            rows.end(here.r);
             return;
         }
+        let inbox = &mut *rows.items;
         let params = here.params;
         let start = inbox.len();
         let rab2 = params.rab_range * params.rab_range;
@@ -94,6 +95,6 @@ impl Sense for Messages {
             }
             inbox.truncate(keep);
         }
-        column.offsets[here.r + 1] = inbox.len() as u32;
+        rows.end(here.r);
     }
 }

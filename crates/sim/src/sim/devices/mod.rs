@@ -229,17 +229,24 @@ pub struct Sensed {
 /// Passes run robot by robot: for each robot every sensor's [`Sense::link`], then every
 /// sensor's [`Sense::sense`], in list order. Noise is drawn from the trial's one noise stream
 /// in that order, so the order is part of the results.
+///
+/// The passes write the column through its [`Sense::Rows`], cut once per tick to the
+/// swarm's robots: robot `r`'s part is `rows[r]` of a slice whose length is the robot count
+/// (see [`per_robot`], [`StreamRows`]), so the compiler proves every robot's index in
+/// bounds instead of checking it per robot and column.
 pub trait Sense {
     /// Its column in the [`SensorFrame`] (for every robot).
     type Column: Column;
+    /// The column as one tick's passes write it ([`Sense::rows`]).
+    type Rows<'a>;
     /// Working memory kept across robots and ticks (`()` for none), so that a pass that needs
     /// buffers neither allocates nor clears them per robot.
     type Scratch: Default;
     /// The column for `robots` robots, as it reads before the first tick.
     fn column(robots: usize) -> Self::Column;
-    /// Once per tick, before the robots are sensed.
-    #[inline(always)]
-    fn begin(_column: &mut Self::Column) {}
+    /// Once per tick, before the robots are sensed: the column's rows for the first
+    /// `robots` robots (a column holds at least that many).
+    fn rows(column: &mut Self::Column, robots: usize) -> Self::Rows<'_>;
     /// The first pass (what arrives from other robots).
     #[inline(always)]
     fn link(
@@ -247,7 +254,7 @@ pub trait Sense {
         _out: &mut Sensed,
         _noise: &mut Rng,
         _scratch: &mut Self::Scratch,
-        _column: &mut Self::Column,
+        _rows: &mut Self::Rows<'_>,
     ) {
     }
     /// The second pass.
@@ -257,8 +264,49 @@ pub trait Sense {
         _out: &mut Sensed,
         _noise: &mut Rng,
         _scratch: &mut Self::Scratch,
-        _column: &mut Self::Column,
+        _rows: &mut Self::Rows<'_>,
     ) {
+    }
+}
+
+/// The rows of a robot-major column of `K` values per robot, for the first `robots` robots:
+/// robot `r`'s values are `rows[r]` (`column[r * K..(r + 1) * K]`). Panics when the column
+/// holds fewer.
+///
+/// NOTE: `<[T]>::as_chunks_mut` is this, from Rust 1.88 on (the crate's MSRV is 1.85).
+#[inline(always)]
+pub fn per_robot<T, const K: usize>(column: &mut [T], robots: usize) -> &mut [[T; K]] {
+    let len = robots
+        .checked_mul(K)
+        .expect("a column of robots x K values");
+    let column = &mut column[..len];
+    // SAFETY: `[T; K]` is `K` consecutive `T`s (same alignment, no padding), and `column`
+    // is `robots * K` consecutive `T`s, borrowed mutably for as long as the result is: the
+    // result covers exactly `column`'s memory, as `robots` arrays of `K`.
+    unsafe { std::slice::from_raw_parts_mut(column.as_mut_ptr().cast::<[T; K]>(), robots) }
+}
+
+/// A [`Stream`]'s rows for one tick's passes: robot `r` pushes its items onto `items` and
+/// then sets `ends[r]` to `items.len()` (the stream's `offsets[r + 1]`).
+pub struct StreamRows<'a, T> {
+    pub ends: &'a mut [u32],
+    pub items: &'a mut Vec<T>,
+}
+
+impl<'a, T> StreamRows<'a, T> {
+    /// The rows of `stream` for the first `robots` robots, its items cleared (a new tick).
+    #[inline(always)]
+    pub fn new(stream: &'a mut Stream<T>, robots: usize) -> StreamRows<'a, T> {
+        stream.items.clear();
+        StreamRows {
+            ends: &mut stream.offsets[1..][..robots],
+            items: &mut stream.items,
+        }
+    }
+    /// Closes robot `r`'s items (those pushed since the last robot's).
+    #[inline(always)]
+    pub fn end(&mut self, r: usize) {
+        self.ends[r] = self.items.len() as u32;
     }
 }
 
@@ -347,11 +395,22 @@ macro_rules! sensor_frame {
             pub fn heap_bytes(&self) -> usize {
                 0 $(+ Column::heap_bytes(&self.$s))*
             }
-            /// Every sensor's [`Sense::begin`].
+            /// Every sensor's [`Sense::rows`], for one tick's passes over the first `robots`
+            /// robots.
             #[inline(always)]
-            pub(crate) fn begin(&mut self) {
-                $(<$s::$S as Sense>::begin(&mut self.$s);)*
+            pub(crate) fn rows(&mut self, robots: usize) -> FrameRows<'_> {
+                FrameRows {
+                    $($s: <$s::$S as Sense>::rows(&mut self.$s, robots),)*
+                }
             }
+        }
+
+        /// Every sensor's [`Sense::Rows`] for one tick ([`SensorFrame::rows`]).
+        pub(crate) struct FrameRows<'a> {
+            $($s: <$s::$S as Sense>::Rows<'a>,)*
+        }
+
+        impl FrameRows<'_> {
             /// Senses one robot: every sensor's [`Sense::link`], then every [`Sense::sense`].
             #[inline(always)]
             pub(crate) fn sense(
@@ -382,6 +441,17 @@ crate::with_devices!(sensor_frame);
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn per_robot_rows_are_the_columns_chunks() {
+        let mut column: Vec<u32> = (0..30).collect();
+        let rows = per_robot::<u32, 3>(&mut column, 9);
+        assert_eq!(rows.len(), 9);
+        assert_eq!(rows[4], [12, 13, 14]);
+        rows[8] = [0; 3];
+        assert_eq!(&column[24..], &[0, 0, 0, 27, 28, 29]);
+        assert!(std::panic::catch_unwind(|| per_robot::<u32, 8>(&mut [0; 15], 2).len()).is_err());
+    }
 
     #[test]
     fn names_are_unique() {

@@ -18,10 +18,16 @@ pub struct Odometry;
 
 impl Sense for Odometry {
     type Column = Vec<Pose>;
+    type Rows<'a> = &'a mut [Pose];
     type Scratch = ();
 
     fn column(robots: usize) -> Vec<Pose> {
         vec![Pose::default(); robots]
+    }
+
+    #[inline(always)]
+    fn rows(column: &mut Vec<Pose>, robots: usize) -> &mut [Pose] {
+        &mut column[..robots]
     }
 
     #[inline(always)]
@@ -30,10 +36,10 @@ impl Sense for Odometry {
         _out: &mut Sensed,
         _noise: &mut Rng,
         _scratch: &mut (),
-        column: &mut Vec<Pose>,
+        rows: &mut &mut [Pose],
     ) {
         if here.reads.odometry {
-            column[here.r] = here.odometry[here.r];
+            rows[here.r] = here.odometry[here.r];
         }
     }
 }

@@ -16,10 +16,16 @@ pub struct OnGateway;
 
 impl Sense for OnGateway {
     type Column = Vec<bool>;
+    type Rows<'a> = &'a mut [bool];
     type Scratch = ();
 
     fn column(robots: usize) -> Vec<bool> {
         vec![false; robots]
+    }
+
+    #[inline(always)]
+    fn rows(column: &mut Vec<bool>, robots: usize) -> &mut [bool] {
+        &mut column[..robots]
     }
 
     #[inline(always)]
@@ -28,8 +34,8 @@ impl Sense for OnGateway {
         out: &mut Sensed,
         _noise: &mut Rng,
         _scratch: &mut (),
-        column: &mut Vec<bool>,
+        rows: &mut &mut [bool],
     ) {
-        column[here.r] = out.on_gateway;
+        rows[here.r] = out.on_gateway;
     }
 }

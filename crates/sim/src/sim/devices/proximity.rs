@@ -7,7 +7,7 @@
 
 use parry2d::query::{Ray, details::ray_toi_with_ball};
 
-use super::{Class, DeviceRow, Here, Index, Sense, Sensed, Unit};
+use super::{Class, DeviceRow, Here, Index, Sense, Sensed, Unit, per_robot};
 use crate::math::{Real, Vec2};
 use crate::rng::Rng;
 use crate::sim::params::proximity_response;
@@ -51,10 +51,16 @@ impl Default for Candidates {
 impl Sense for Proximity {
     /// `proximity[r * PROXIMITY_COUNT + i]`: reading of sensor ps`i` in [0, 1].
     type Column = Vec<Real>;
+    type Rows<'a> = &'a mut [[Real; PROXIMITY_COUNT]];
     type Scratch = Candidates;
 
     fn column(robots: usize) -> Vec<Real> {
         vec![0.0; robots * PROXIMITY_COUNT]
+    }
+
+    #[inline(always)]
+    fn rows(column: &mut Vec<Real>, robots: usize) -> &mut [[Real; PROXIMITY_COUNT]] {
+        per_robot(column, robots)
     }
 
     /// Culls obstacles by distance, then casts the 8 rays from the centre.
@@ -64,7 +70,7 @@ impl Sense for Proximity {
         out: &mut Sensed,
         noise: &mut Rng,
         scratch: &mut Candidates,
-        column: &mut Vec<Real>,
+        rows: &mut &mut [[Real; PROXIMITY_COUNT]],
     ) {
         let (p, params, world) = (here.pos, here.params, here.world);
         let radius = params.robot_radius;
@@ -106,13 +112,8 @@ impl Sense for Proximity {
             }
         }
         out.clear = n_near_w + n_near_c == 0;
-        let r = here.r;
-        // (As an array, so that the passes over the 8 readings compile to vector code.)
-        let Ok(prox) = <&mut [Real; PROXIMITY_COUNT]>::try_from(
-            &mut column[r * PROXIMITY_COUNT..(r + 1) * PROXIMITY_COUNT],
-        ) else {
-            unreachable!("a range of PROXIMITY_COUNT readings")
-        };
+        // (An array, so that the passes over the 8 readings compile to vector code.)
+        let prox = &mut rows[here.r];
         if n_near_w + n_near_c + n_near_r == 0 {
             prox.fill(0.0);
         } else {

@@ -26,7 +26,7 @@ use crate::sim::motion::{
 };
 use crate::sim::params::SimParams;
 use crate::sim::world::{Pose, World};
-use crate::sim::world_spec::RoomId;
+use crate::sim::world_spec::{Rect, RoomId};
 
 /// When [`Sim::run`] ends a trial (besides the tick cap).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -132,6 +132,9 @@ pub struct Sim {
     /// `resolve_contacts`).
     clear: Vec<bool>,
     last_room: Vec<Option<RoomId>>,
+    /// The rectangle of each robot's `last_room` ([`NO_ROOM`] without one), so that the
+    /// sense pass tests it without looking the room up.
+    last_rect: Vec<Rect>,
     /// The robots near the one being sensed, and those of them close to it (the neighbour
     /// pass's lists, reused, a slot per robot; see [`Here`]).
     near: Vec<Near>,
@@ -147,6 +150,12 @@ pub struct Sim {
     /// Which robots had a ground sensor on the target this tick (for [`StopRule::Gathered`]).
     on_target: Vec<bool>,
 }
+
+/// A rectangle that contains no point (`Sim::last_rect` of a robot not yet in a room).
+const NO_ROOM: Rect = Rect {
+    min: Vec2::splat(Real::INFINITY),
+    max: Vec2::splat(Real::NEG_INFINITY),
+};
 
 /// How far apart two robots' centres can be at the start of a tick and still touch by its
 /// end (twice the radius, both robots' largest step twice over, and a margin), m.
@@ -292,6 +301,7 @@ impl Sim {
             moved: vec![true; n],
             clear: vec![false; n],
             last_room: vec![None; n],
+            last_rect: vec![NO_ROOM; n],
             near: vec![Near::default(); n],
             close: vec![Near::default(); n],
             scratch: Box::default(),
@@ -416,6 +426,7 @@ impl Sim {
             + metrics
             + self.was_gateway.capacity() * 4
             + v(self.last_room.capacity(), size_of::<Option<RoomId>>())
+            + v(self.last_rect.capacity(), size_of::<Rect>())
             + self.on_target.capacity()
     }
 
@@ -635,6 +646,7 @@ impl Sim {
             metrics,
             was_gateway,
             last_room,
+            last_rect,
             clear,
             reads,
             shared_cells,
@@ -668,7 +680,8 @@ impl Sim {
         let mut rows = sensors.rows(n);
         let (pos, dir, odo, outbox) = (&pos[..n], &dir[..n], &odo[..n], &outbox[..n]);
         let (metrics, was_gateway) = (&mut metrics[..n], &mut was_gateway[..n]);
-        let (last_room, clear) = (&mut last_room[..n], &mut clear[..n]);
+        let (last_room, last_rect, clear) =
+            (&mut last_room[..n], &mut last_rect[..n], &mut clear[..n]);
         let on_target_of = &mut on_target_of[..n];
         // (Views: the grids' slices held as values across the loop.)
         let cells = index.cells.view();
@@ -774,15 +787,19 @@ impl Sim {
                 m.gateway_run = 0;
             }
             was_gateway[r] = on_gateway;
-            let room = match last_room[r] {
-                Some(id) if world.rooms[id.0 as usize].rect.contains(p) => Some(id),
-                _ => world.room_at(p),
+            // (The last room's rectangle, `NO_ROOM` contains no point: the last room while
+            // the robot is still in it, else the room it is in.)
+            let room = if last_rect[r].contains(p) {
+                last_room[r]
+            } else {
+                world.room_at(p)
             };
             if let Some(id) = room
                 && last_room[r] != Some(id)
             {
                 m.rooms.push((tick.min(u32::MAX as u64) as u32, id));
                 last_room[r] = Some(id);
+                last_rect[r] = world.rooms[id.0 as usize].rect;
             }
         }
     }

@@ -148,6 +148,72 @@ impl<'a> CellView<'a> {
     }
 }
 
+/// Three [`CellLists`] of one grid side by side: per cell, its items of the first, second and
+/// third lists, one after the other in one array, so that one lookup yields all three.
+///
+/// NOTE: the sense pass looks up walls, cylinders and paint for every robot; three
+/// [`CellView::get`]s cost three pairs of offset loads and their range checks, this one.
+#[derive(Clone, Debug, Default)]
+pub struct CellTriples {
+    /// Per cell, where its first, second and third lists start and where the third ends.
+    offsets: Vec<[u32; 4]>,
+    items: Vec<u32>,
+}
+
+impl CellTriples {
+    /// The lists of `a`, `b` and `c` (built over the same grid) merged cell by cell.
+    pub fn merge(a: &CellLists, b: &CellLists, c: &CellLists) -> CellTriples {
+        let cells = a.offsets.len().saturating_sub(1);
+        debug_assert!(b.offsets.len() == cells + 1 && c.offsets.len() == cells + 1);
+        let mut items = Vec::with_capacity(a.items.len() + b.items.len() + c.items.len());
+        let mut offsets = Vec::with_capacity(cells);
+        for cell in 0..cells {
+            let mut o = [0; 4];
+            for (k, lists) in [a, b, c].into_iter().enumerate() {
+                o[k] = items.len() as u32;
+                items.extend_from_slice(lists.get(cell));
+            }
+            o[3] = items.len() as u32;
+            offsets.push(o);
+        }
+        CellTriples { offsets, items }
+    }
+    /// Heap bytes held.
+    pub fn heap_bytes(&self) -> usize {
+        self.offsets.capacity() * 16 + self.items.capacity() * 4
+    }
+    /// The lists as two slices, to look cells up in a loop (see [`CellView`]).
+    #[inline]
+    pub fn view(&self) -> TriplesView<'_> {
+        TriplesView {
+            offsets: &self.offsets,
+            items: &self.items,
+        }
+    }
+}
+
+/// [`CellTriples`] borrowed as slices (see [`CellView`]).
+#[derive(Clone, Copy, Debug)]
+pub struct TriplesView<'a> {
+    offsets: &'a [[u32; 4]],
+    items: &'a [u32],
+}
+
+impl<'a> TriplesView<'a> {
+    /// Cell `c`'s three lists: those [`CellLists::get`] gives for it in each of the merged
+    /// lists (empty ones for a cell out of the grid).
+    #[inline]
+    pub fn get(self, c: usize) -> [&'a [u32]; 3] {
+        let Some(&[o0, o1, o2, o3]) = self.offsets.get(c) else {
+            return [&[]; 3];
+        };
+        let all = self.items.get(o0 as usize..o3 as usize).unwrap_or(&[]);
+        let (first, rest) = all.split_at((o1 - o0) as usize);
+        let (second, third) = rest.split_at((o2 - o1) as usize);
+        [first, second, third]
+    }
+}
+
 /// Robots sorted by cell, rebuilt every tick into the same buffers.
 ///
 /// NOTE: the cells of `dims` with a ring of empty cells around them: `start` and `cell_of`
@@ -312,11 +378,31 @@ pub struct NearView<'a> {
     nx: usize,
 }
 
-impl NearView<'_> {
+impl<'a> NearView<'a> {
     /// [`RobotGrid::for_near_robot`].
     #[inline]
     pub fn for_near_robot(self, r: usize, f: impl FnMut(usize)) {
         self.for_near_cell(self.coords_of[r], f);
+    }
+    /// Robot `r`'s cell ([`NearView::cell`]) and the robots of the 3 x 3 cells around it as
+    /// three rows of `order`: the robots [`NearView::for_near_robot`] visits, in its order
+    /// (`r` included). Out of the grid: cell 0 and no robots.
+    #[inline]
+    pub fn block(self, r: usize) -> (usize, [&'a [u32]; 3]) {
+        let Some(&(cx, cy)) = self.coords_of.get(r) else {
+            return (0, [&[]; 3]);
+        };
+        let cell = cy as usize * self.nx + cx as usize;
+        let width = self.nx + 2;
+        let first = cy as usize * width + cx as usize;
+        let Some(s) = self.start.get(first..first + 2 * width + 4) else {
+            return (cell, [&[]; 3]);
+        };
+        let row = |k: usize| {
+            let (a, b) = (s[k] as usize, s[k + 3] as usize);
+            self.order.get(a..b).unwrap_or(&[])
+        };
+        (cell, [row(0), row(width), row(2 * width)])
     }
     /// [`RobotGrid::cell`].
     #[inline]
@@ -363,6 +449,15 @@ mod tests {
         let mut far = Vec::new();
         g.for_near(Vec2::new(2.9, 2.9), |j| far.push(j));
         assert_eq!(far, vec![1]);
+        // The block of a robot: its cell and the robots `for_near_robot` visits, in order.
+        for r in 0..pos.len() {
+            let mut visited = Vec::new();
+            g.for_near_robot(r, |j| visited.push(j as u32));
+            let (cell, rows) = g.view().block(r);
+            assert_eq!(cell, g.cell(r));
+            assert_eq!(rows.concat(), visited);
+        }
+        assert_eq!(g.view().block(4), (0, [&[] as &[u32]; 3]));
     }
 
     #[test]
@@ -424,6 +519,24 @@ mod tests {
             assert_eq!(g.start, fresh.start, "step {step}");
             assert_eq!(g.order, fresh.order, "step {step}");
         }
+    }
+
+    #[test]
+    fn cell_triples_give_each_lists_cell() {
+        let dims = GridDims::new(Vec2::ZERO, Vec2::new(3.0, 2.0), CELL);
+        let rect = |x: Real, y: Real, w: Real| Rect {
+            min: Vec2::new(x, y),
+            max: Vec2::new(x + w, y + w),
+        };
+        let a = CellLists::build(&dims, &[rect(0.0, 0.0, 0.1), rect(1.0, 1.0, 1.5)], 0.5);
+        let b = CellLists::build(&dims, &[rect(2.5, 0.2, 0.1)], 0.2);
+        let c = CellLists::build(&dims, &[], 0.0);
+        let t = CellTriples::merge(&a, &b, &c);
+        for cell in 0..dims.len() {
+            assert_eq!(t.view().get(cell), [a.get(cell), b.get(cell), c.get(cell)]);
+        }
+        assert_eq!(t.view().get(dims.len()), [&[] as &[u32]; 3]);
+        assert!((0..dims.len()).any(|cell| !a.get(cell).is_empty() && !b.get(cell).is_empty()));
     }
 
     #[test]

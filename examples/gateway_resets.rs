@@ -142,6 +142,12 @@ impl Counts {
 
 const NONE: u16 = u16::MAX;
 
+/// Ends the program with `message` on stderr (bad input is a message, never a panic).
+fn fail(message: impl std::fmt::Display) -> ! {
+    eprintln!("gateway_resets: {message}");
+    std::process::exit(1)
+}
+
 fn main() {
     let a = parse().unwrap_or_else(|e| {
         eprintln!("gateway_resets: {e}");
@@ -181,21 +187,34 @@ fn main() {
         .behaviours
         .iter()
         .position(|b| b == "detailed_search")
-        .expect("a `detailed_search` behaviour") as u16;
-    let k = p.knowledge.as_ref().expect("knowledge");
+        .unwrap_or_else(|| {
+            fail(format!(
+                "graph `{}` has no `detailed_search` behaviour",
+                a.graph
+            ))
+        }) as u16;
+    let Some(k) = p.knowledge.as_ref() else {
+        fail(format!("graph `{}` has no knowledge node", a.graph))
+    };
     let target_state = k.target as u16;
     let target_name = &k.states[k.target];
     let mut total = Counts::default();
     for trial in a.first..a.first + a.trials {
         let seed = trial_seed(a.seed, &a.condition, trial);
-        let (mut sim, mut c) = p.start(seed).expect("placement");
+        let (mut sim, mut c) = p
+            .start(seed)
+            .unwrap_or_else(|e| fail(format!("trial {trial} does not start: {e:?}")));
         let n = sim.robots();
         let r3 = sim
             .world()
             .rooms
             .iter()
             .position(|r| &r.name == target_name)
-            .expect("a room named as the target state") as u16;
+            .unwrap_or_else(|| {
+                fail(format!(
+                    "the world has no room `{target_name}`, the target state"
+                ))
+            }) as u16;
         let mut t = Counts::default();
         let mut was_ds = vec![false; n];
         let mut was_gw = vec![false; n];
@@ -262,7 +281,9 @@ fn main() {
         let outcome = sim.outcome(completed);
         if trial == a.first {
             // The counting loop steps the trial as the runner does (checked once per call).
-            let check = p.run(trial, seed).expect("trial");
+            let check = p
+                .run(trial, seed)
+                .unwrap_or_else(|e| fail(format!("trial {trial} does not run: {e:?}")));
             let same = outcome
                 .metrics
                 .iter()

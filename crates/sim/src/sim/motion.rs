@@ -70,7 +70,7 @@ pub struct BodyVelocity {
 /// there).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Drive {
-    /// Substeps per tick.
+    /// Substeps per tick, at least 1.
     pub substeps: u32,
     /// Length of a substep, s: `h = dt / substeps`.
     pub h: Real,
@@ -78,6 +78,10 @@ pub struct Drive {
     pub dv: Real,
     /// Largest change of the angular velocity in one substep, rad/s: `T h / I`.
     pub dw: Real,
+    /// `dv * dv`, once.
+    pub dv2: Real,
+    /// `substeps - 1` (at least 1 substep), the substeps left after the first.
+    pub rest: Real,
 }
 
 impl Drive {
@@ -85,11 +89,14 @@ impl Drive {
     pub fn new(params: &crate::sim::SimParams, dt: Real) -> Drive {
         let substeps = params.motion_substeps.max(1);
         let h = dt / substeps as Real;
+        let dv = params.max_drive_force * h / params.body_mass;
         Drive {
             substeps,
             h,
-            dv: params.max_drive_force * h / params.body_mass,
+            dv,
             dw: params.max_drive_torque * h / params.body_inertia,
+            dv2: dv * dv,
+            rest: (substeps - 1) as Real,
         }
     }
 }
@@ -145,37 +152,57 @@ pub fn argos_step(
     let (n, h) = (drive.substeps, drive.h);
     let target_v = dir * (0.5 * (vl + vr));
     let target_w = (vr - vl) / base;
+    // NOTE: both loops below have their first substep taken out (`drive.substeps` is at
+    // least 1): in most ticks the velocity reaches its target there, and the substeps left
+    // are then `drive.rest`, not converted from the count each time. The operations are the
+    // loop's, in its order.
     // Linear: sum of the velocities the substeps move with.
     let mut v = body.v;
     let mut sum_v = Vec2::ZERO;
-    let dv2 = drive.dv * drive.dv;
-    let mut k = 0;
-    while k < n {
-        sum_v += v;
-        k += 1;
-        let d = target_v - v;
-        let d2 = d.length_squared();
-        if d2 <= dv2 {
-            v = target_v;
-            sum_v += target_v * (n - k) as Real;
-            break;
-        }
+    sum_v += v;
+    let d = target_v - v;
+    let d2 = d.length_squared();
+    if d2 <= drive.dv2 {
+        v = target_v;
+        sum_v += target_v * drive.rest;
+    } else {
         v += d * (drive.dv / d2.sqrt());
+        let mut k = 1;
+        while k < n {
+            sum_v += v;
+            k += 1;
+            let d = target_v - v;
+            let d2 = d.length_squared();
+            if d2 <= drive.dv2 {
+                v = target_v;
+                sum_v += target_v * (n - k) as Real;
+                break;
+            }
+            v += d * (drive.dv / d2.sqrt());
+        }
     }
     // Angular, the same with a scalar.
     let mut w = body.w;
     let mut sum_w: Real = 0.0;
-    let mut k = 0;
-    while k < n {
-        sum_w += w;
-        k += 1;
-        let d = target_w - w;
-        if d.abs() <= drive.dw {
-            w = target_w;
-            sum_w += target_w * (n - k) as Real;
-            break;
-        }
+    sum_w += w;
+    let d = target_w - w;
+    if d.abs() <= drive.dw {
+        w = target_w;
+        sum_w += target_w * drive.rest;
+    } else {
         w += drive.dw.copysign(d);
+        let mut k = 1;
+        while k < n {
+            sum_w += w;
+            k += 1;
+            let d = target_w - w;
+            if d.abs() <= drive.dw {
+                w = target_w;
+                sum_w += target_w * (n - k) as Real;
+                break;
+            }
+            w += drive.dw.copysign(d);
+        }
     }
     *body = BodyVelocity { v, w };
     let (s, c) = turn_sin_cos(sum_w * h);
@@ -283,6 +310,93 @@ mod tests {
         assert!(p.y.abs() < 1e-9 && p.x > 0.005, "{p:?}");
         assert_eq!(b.v, Vec2::ZERO);
         assert!((b.w - w).abs() < 1e-5);
+    }
+
+    /// [`argos_step`] as its loops were before their first substep was taken out.
+    fn argos_step_loops(
+        p: Vec2,
+        dir: Vec2,
+        body: &mut BodyVelocity,
+        vl: Real,
+        vr: Real,
+        base: Real,
+        drive: &Drive,
+    ) -> (Vec2, Vec2) {
+        let (n, h) = (drive.substeps, drive.h);
+        let target_v = dir * (0.5 * (vl + vr));
+        let target_w = (vr - vl) / base;
+        let mut v = body.v;
+        let mut sum_v = Vec2::ZERO;
+        let dv2 = drive.dv * drive.dv;
+        let mut k = 0;
+        while k < n {
+            sum_v += v;
+            k += 1;
+            let d = target_v - v;
+            let d2 = d.length_squared();
+            if d2 <= dv2 {
+                v = target_v;
+                sum_v += target_v * (n - k) as Real;
+                break;
+            }
+            v += d * (drive.dv / d2.sqrt());
+        }
+        let mut w = body.w;
+        let mut sum_w: Real = 0.0;
+        let mut k = 0;
+        while k < n {
+            sum_w += w;
+            k += 1;
+            let d = target_w - w;
+            if d.abs() <= drive.dw {
+                w = target_w;
+                sum_w += target_w * (n - k) as Real;
+                break;
+            }
+            w += drive.dw.copysign(d);
+        }
+        *body = BodyVelocity { v, w };
+        let (s, c) = turn_sin_cos(sum_w * h);
+        let d = rotate(dir, c, s);
+        (p + sum_v * h, d * (1.5 - 0.5 * d.length_squared()))
+    }
+
+    #[test]
+    fn the_peeled_substeps_are_the_loops_bit_for_bit() {
+        let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut unit = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 40) as Real / (1u64 << 24) as Real * 2.0 - 1.0
+        };
+        for substeps in [1, 2, 10] {
+            let params = SimParams {
+                motion_substeps: substeps,
+                ..SimParams::default()
+            };
+            let drive = Drive::new(&params, 0.1);
+            let (mut b1, mut b2) = (BodyVelocity::default(), BodyVelocity::default());
+            let (mut p1, mut d1) = (Vec2::ZERO, Vec2::X);
+            let (mut p2, mut d2) = (p1, d1);
+            let (mut l, mut r): (Real, Real) = (0.0, 0.0);
+            for i in 0..20_000 {
+                // Commands that jump (several substeps to reach them), then hold for a few
+                // ticks (the velocity at its target), sometimes zero (a signed zero target).
+                if i % 4 == 0 {
+                    (l, r) = match (i / 4) % 4 {
+                        0 | 1 => (0.2 * unit(), 0.2 * unit()),
+                        2 => (0.0, -0.0),
+                        _ => (0.2, 0.2 * unit()),
+                    };
+                }
+                (p1, d1) = argos_step(p1, d1, &mut b1, l, r, 0.053, &drive);
+                (p2, d2) = argos_step_loops(p2, d2, &mut b2, l, r, 0.053, &drive);
+                let bits = |v: Vec2| (v.x.to_bits(), v.y.to_bits());
+                assert_eq!((bits(p1), bits(d1)), (bits(p2), bits(d2)), "tick {i}");
+                assert_eq!((bits(b1.v), b1.w.to_bits()), (bits(b2.v), b2.w.to_bits()));
+            }
+        }
     }
 
     #[test]

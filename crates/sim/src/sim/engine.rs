@@ -506,6 +506,24 @@ impl Sim {
         }
         self.sense();
         c.step(&self.sensors, &mut self.act);
+        // NOTE: the motion model is chosen once per tick, so that the per-robot loops have no
+        // branch on it and index the ARGoS state (empty for the arc) without a bounds check.
+        if self.params.motion == Motion::Argos {
+            self.move_robots::<S, TRACE, true>(sink);
+        } else {
+            self.move_robots::<S, TRACE, false>(sink);
+        }
+        self.tick += 1;
+    }
+
+    /// The motion half of [`Sim::step_impl`]: the commands' clamp and counters, the moves of
+    /// motion model `ARGOS` (ARGoS's substeps, or the exact arc), the contacts, and the
+    /// distance metric.
+    #[inline(always)]
+    fn move_robots<S: FnMut(&TraceRow), const TRACE: bool, const ARGOS: bool>(
+        &mut self,
+        sink: &mut S,
+    ) {
         let tick = self.tick;
         let max = self.params.max_wheel_speed;
         let dt = self.params.tick_seconds();
@@ -524,8 +542,12 @@ impl Sim {
             &mut self.prev_pos[..n],
         );
         let (k_left, k_right, k_base) = (&self.k_left[..n], &self.k_right[..n], &self.k_base[..n]);
-        let (argos, drive) = (self.params.motion == Motion::Argos, &self.drive);
-        let (body, free_pos) = (&mut self.body[..], &mut self.free_pos[..]);
+        let drive = &self.drive;
+        let na = if ARGOS { n } else { 0 };
+        let (body, free_pos) = (&mut self.body[..na], &mut self.free_pos[..na]);
+        // `f32::clamp`'s check of its bounds, once (the same panic, before the loop).
+        let lo = -max;
+        assert!(lo <= max, "max_wheel_speed {max} is not a speed");
         let mut senders = 0;
         let (odo, outbox, metrics) = (
             &mut self.odo[..n],
@@ -533,9 +555,12 @@ impl Sim {
             &mut self.metrics[..n],
         );
         for r in 0..n {
+            // (`v.clamp(-max, max)`'s two comparisons for a finite `v`, with its bounds
+            // checked above.)
             let clamp = |v: Real| {
                 if v.is_finite() {
-                    v.clamp(-max, max)
+                    let v = if v < lo { lo } else { v };
+                    if v > max { max } else { v }
                 } else {
                     0.0
                 }
@@ -565,7 +590,7 @@ impl Sim {
             // (wheel slip) also make odometry drift.
             prev_pos[r] = pos[r];
             let (vl_true, vr_true, base_true) = (vl * k_left[r], vr * k_right[r], base * k_base[r]);
-            let (p, d) = if argos {
+            let (p, d) = if ARGOS {
                 let (p, d) = argos_step(
                     pos[r],
                     dir[r],
@@ -600,13 +625,15 @@ impl Sim {
         }
         self.senders = senders;
         self.resolve_contacts();
-        for ((b, p), q) in self.body.iter_mut().zip(&self.pos).zip(&self.free_pos) {
-            absorb_contact(b, *p - *q);
+        if ARGOS {
+            for ((b, p), q) in self.body.iter_mut().zip(&self.pos).zip(&self.free_pos) {
+                absorb_contact(b, *p - *q);
+            }
         }
+        // (A separate loop: the compiler takes two robots at a time here.)
         for ((m, p), q) in self.metrics.iter_mut().zip(&self.pos).zip(&self.prev_pos) {
             m.distance += (*p - *q).length() as f64;
         }
-        self.tick += 1;
     }
 
     /// Fills the sensor frame for every robot and updates the sensed metrics.

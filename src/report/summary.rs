@@ -188,7 +188,8 @@ pub fn rank_sample(
     (out, censored)
 }
 
-/// Pairs (x, y) for the robot at search-time rank `rank` of each trial.
+/// Pairs (x, y) of one robot, the robot at search-time rank `rank` of each trial (the scatter
+/// plot's points; correlations by rank pair the k-th by each measure instead, `rank_sample`).
 pub fn rank_pairs(
     trials: &[&TrialResult],
     cond: &Condition,
@@ -326,8 +327,11 @@ pub fn summarise(experiment: &Experiment, trials: &[TrialResult]) -> Summary {
     for c in &experiment.correlations {
         let cond = &experiment.conditions[c.condition];
         for &rank in &c.ranks {
-            let pairs = rank_pairs(of(cond), cond, c.x, c.y, rank);
-            let (xs, ys): (Vec<f64>, Vec<f64>) = pairs.into_iter().unzip();
+            // The k-th robot by `x` with the k-th by `y` of the same trial, as the study pairs
+            // them (thesis 5.3: "the robot with the same rank in the searching time and in the
+            // learning time, is not necessarily the same one"), and as the grader does.
+            let (xs, _) = rank_sample(of(cond), cond, c.x, rank);
+            let (ys, _) = rank_sample(of(cond), cond, c.y, rank);
             let res = match c.method {
                 CorrelationKind::Pearson => stats::pearson(&xs, &ys),
                 CorrelationKind::Spearman => stats::spearman(&xs, &ys),

@@ -8,8 +8,8 @@ use crate::math::Real;
 
 // The vocabulary lives in the node catalogue; re-exported so that a model reads whole.
 pub use crate::nodes::{
-    Binding, Dominate, Exchange, GatewayRule, KnowledgeOutput, LandmarkOutput, Review,
-    SensorDevice, Side, SmallConcept, StreamDevice,
+    Binding, Dominate, Exchange, GatewayRule, HmmNode, Kind, KnowledgeConcept, KnowledgeOutput,
+    LandmarkNode, LandmarkOutput, Review, SensorDevice, Side, SmallConcept, StreamDevice,
 };
 // The small kinds' concepts, each defined in its kind's file, and the ids and operands they
 // name (a concept's index in [`GraphModel::concepts`], a value fixed or read from a concept).
@@ -83,50 +83,6 @@ pub enum Combine {
     Min,
 }
 
-/// The Room Confidence node (an HMM forward filter).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct HmmNode {
-    /// Section 6 learning: label objects seen in the target room after finding the target.
-    pub learn: bool,
-    pub exchange: Exchange,
-    /// `gateway = ...` as written; `None`: the model's default (see
-    /// [`crate::knowledge::KnowledgeConfig::gateway`]).
-    pub gateway: Option<GatewayRule>,
-    pub sightings: ConceptId,
-    pub on_target: Option<ConceptId>,
-    pub on_gateway: Option<ConceptId>,
-    pub messages: Option<ConceptId>,
-    pub radio: Option<ConceptId>,
-}
-
-/// The semantic landmark labelling node (study section 8, item 7), `landmarks(...)`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LandmarkNode {
-    /// Labelling distance, m.
-    pub threshold: Real,
-    /// Abandon a description beyond this distance from where it was got, m.
-    pub belief: Real,
-    pub dominate: Dominate,
-    /// Which robots label the landmarks they remember on reaching the target.
-    pub review: Review,
-    /// Remember, label and recognise landmarks; `false` is the random-walk baseline (which
-    /// keeps descriptions, hop-counts and the neighbour heading term).
-    pub record: bool,
-    /// Hop-count of a robot on the target.
-    pub hops: u8,
-    /// Step lengths (s) by description: near, far, unclear.
-    pub near_step: Real,
-    pub far_step: Real,
-    pub unclear_step: Real,
-    pub sightings: ConceptId,
-    pub odometry: ConceptId,
-    pub on_target: Option<ConceptId>,
-    pub messages: Option<ConceptId>,
-    pub radio: Option<ConceptId>,
-    /// Rising edge: choose a new heading.
-    pub turn: Option<ConceptId>,
-}
-
 #[derive(Clone, Debug, PartialEq)]
 pub enum ConceptKind {
     Sensor(SensorDevice),
@@ -138,24 +94,28 @@ pub enum ConceptKind {
     /// A small node kind's concept (`timer`, `random`, `latch`, `counter`), each defined in
     /// its kind's file.
     Small(SmallConcept),
-    /// 1 while `timer` is in phase `phase`.
-    TimerPhase {
-        timer: ConceptId,
-        phase: u32,
-    },
-    Knowledge(HmmNode),
-    KnowledgeOut {
+    /// A knowledge kind's concept (`hmm`, `landmarks`), each defined in its kind's file.
+    Knowledge(KnowledgeConcept),
+    /// Output `output` of the node `node` of kind `kind`, reached as `node.NAME`: for a kind
+    /// with an [`ArgType::Phases`](crate::nodes::ArgType::Phases) argument (`timer`), 1
+    /// while in phase `output`; else its signature's output `output` (`room.confidence`).
+    Output {
         node: ConceptId,
-        output: KnowledgeOutput,
-    },
-    Landmarks(LandmarkNode),
-    LandmarkOut {
-        node: ConceptId,
-        output: LandmarkOutput,
+        kind: Kind,
+        output: u32,
     },
 }
 
 impl ConceptKind {
+    /// A node's kind and how many outputs `x.NAME` it has (`None`: not a node).
+    pub fn node(&self) -> Option<(Kind, usize)> {
+        Some(match self {
+            ConceptKind::Small(n) => (n.kind(), n.outputs()),
+            ConceptKind::Knowledge(n) => (n.kind(), n.kind().signature().outputs.len()),
+            _ => return None,
+        })
+    }
+
     /// The device the concept binds, if it is a sensor, stream or actuator.
     pub fn binding(&self) -> Option<Binding> {
         Some(match *self {
@@ -170,8 +130,7 @@ impl ConceptKind {
     /// The broadcast actuator a knowledge node sends through, if any.
     pub fn radio(&self) -> Option<ConceptId> {
         match self {
-            ConceptKind::Knowledge(h) => h.radio,
-            ConceptKind::Landmarks(m) => m.radio,
+            ConceptKind::Knowledge(n) => n.radio(),
             _ => None,
         }
     }
@@ -181,22 +140,8 @@ impl ConceptKind {
     pub fn inputs(&self, out: &mut Vec<ConceptId>) {
         match self {
             ConceptKind::Small(n) => n.inputs(out),
-            ConceptKind::TimerPhase { timer, .. } => out.push(*timer),
-            ConceptKind::Knowledge(h) => {
-                out.push(h.sightings);
-                out.extend(h.on_target);
-                out.extend(h.on_gateway);
-                out.extend(h.messages);
-            }
-            ConceptKind::KnowledgeOut { node, .. } => out.push(*node),
-            ConceptKind::Landmarks(m) => {
-                out.push(m.sightings);
-                out.push(m.odometry);
-                out.extend(m.on_target);
-                out.extend(m.messages);
-                out.extend(m.turn);
-            }
-            ConceptKind::LandmarkOut { node, .. } => out.push(*node),
+            ConceptKind::Knowledge(n) => n.inputs(out),
+            ConceptKind::Output { node, .. } => out.push(*node),
             _ => {}
         }
     }

@@ -280,27 +280,77 @@ impl<'c, 'p> Builder<'c, 'p> {
         }
     }
 
-    /// Declares output `spec` of node `node` as the concept `NODE.FIELD` of scope `s`, of
-    /// kind `kind` (a knowledge or landmark node's outputs, reached by path).
+    /// Declares the output `NODE.FIELD` of node `node` (concept `id`, of kind `kind`) as a
+    /// concept of scope `s`, its `output`-th: `field` names it, `range` and `dim` are its
+    /// value's.
     fn declare_output(
         &mut self,
         s: usize,
-        node: &ast::Ident,
-        spec: &crate::nodes::OutputSpec,
-        kind: ConceptKind,
+        (node, id, kind): (&ast::Ident, ConceptId, Kind),
+        output: u32,
+        field: &ast::Ident,
+        range: (Real, Real),
+        dim: Dim,
     ) {
-        let full = format!("{}.{}", node.name, spec.name);
+        let full = format!("{}.{}", node.name, field.name);
         let qualified = format!("{}{}", self.scopes[s].prefix, full);
         let owner = self.scopes[s].owner;
         let oid = self.add_concept(
             &qualified,
-            kind,
-            spec.range,
-            spec.unit.into(),
+            ConceptKind::Output {
+                node: id,
+                kind,
+                output,
+            },
+            range,
+            dim,
             owner,
-            node.span,
+            field.span,
         );
         self.scopes[s].concepts.insert(full, oid);
+    }
+
+    /// Pass 1 of a node statement `KEYWORD x = CALL(...)` of `kind`: its concept, a
+    /// placeholder until pass 2 binds its arguments, with its value's range and unit from
+    /// the signature, and its outputs `x.NAME` (the signature's, all at the statement's
+    /// name). From the argument types: a kind with a
+    /// [`Phases`](crate::nodes::ArgType::Phases) argument has one output per phase, at the
+    /// phase's name, and its value (the phase's index) is in `0..phases`; an
+    /// [`Operand`](crate::nodes::ArgType::Operand) kind's unit is inferred from its operands.
+    fn declare_node(&mut self, s: usize, node: &'p ast::NodeDecl, kind: Kind) {
+        use crate::nodes::ArgType;
+        let sig = kind.signature();
+        let has = |ty: ArgType| sig.args.iter().any(|a| a.ty == ty);
+        let (phases, operands) = (has(ArgType::Phases), has(ArgType::Operand));
+        let Some(placeholder) = self.placeholder(kind) else {
+            return;
+        };
+        let mut range = sig.value.range;
+        if phases {
+            range = (0.0, (node.call.args.len().max(1) - 1) as Real);
+        }
+        let Some(id) = self.declare(s, &node.name, placeholder, range, sig.value.unit.into())
+        else {
+            return;
+        };
+        if operands {
+            self.dims[id.0 as usize] = None;
+        }
+        let this = (&node.name, id, kind);
+        if phases {
+            for (i, a) in node.call.args.iter().enumerate() {
+                if let Some(phase) = &a.name {
+                    self.declare_output(s, this, i as u32, phase, (0.0, 1.0), Dim::NONE);
+                }
+            }
+        }
+        for (i, out) in sig.outputs.iter().enumerate() {
+            let field = ast::Ident {
+                name: out.name.to_string(),
+                span: node.name.span,
+            };
+            self.declare_output(s, this, i as u32, &field, out.range, out.unit.into());
+        }
     }
 
     fn declare(
@@ -575,100 +625,11 @@ impl<'c, 'p> Builder<'c, 'p> {
                         self.dims[id.0 as usize] = None;
                     }
                 }
-                K::Node(node) => match self.node_kind(node) {
-                    Some(Kind::Timer) => {
-                        let (name, call) = (&node.name, &node.call);
-                        let n = call.args.len().max(1);
-                        let Some(id) = self.declare(
-                            s,
-                            name,
-                            ConceptKind::Small(SmallConcept::Timer(TimerNode::default())),
-                            (0.0, (n - 1) as Real),
-                            Dim::NONE,
-                        ) else {
-                            continue;
-                        };
-                        for (i, a) in call.args.iter().enumerate() {
-                            let Some(phase) = &a.name else { continue };
-                            let full = format!("{}.{}", name.name, phase.name);
-                            let qualified = format!("{}{}", self.scopes[s].prefix, full);
-                            let owner = self.scopes[s].owner;
-                            let pid = self.add_concept(
-                                &qualified,
-                                ConceptKind::TimerPhase {
-                                    timer: id,
-                                    phase: i as u32,
-                                },
-                                (0.0, 1.0),
-                                Dim::NONE,
-                                owner,
-                                phase.span,
-                            );
-                            self.scopes[s].concepts.insert(full, pid);
-                        }
+                K::Node(node) => {
+                    if let Some(kind) = self.node_kind(node) {
+                        self.declare_node(s, node, kind);
                     }
-                    Some(Kind::Random) => {
-                        let name = &node.name;
-                        self.declare(
-                            s,
-                            name,
-                            ConceptKind::Small(SmallConcept::Random(RandomNode::default())),
-                            (Real::NEG_INFINITY, Real::INFINITY),
-                            Dim::NONE,
-                        );
-                        if let Some(&id) = self.scopes[s].concepts.get(&name.name) {
-                            self.dims[id.0 as usize] = None;
-                        }
-                    }
-                    Some(Kind::Landmarks) => {
-                        self.declare_landmarks(s, node);
-                    }
-                    Some(Kind::Hmm) => {
-                        let k = node;
-                        let placeholder = HmmNode {
-                            learn: false,
-                            exchange: Exchange::None,
-                            gateway: None,
-                            sightings: self.one,
-                            on_target: None,
-                            on_gateway: None,
-                            messages: None,
-                            radio: None,
-                        };
-                        let Some(id) = self.declare(
-                            s,
-                            &k.name,
-                            ConceptKind::Knowledge(placeholder),
-                            (0.0, 1.0),
-                            Dim::NONE,
-                        ) else {
-                            continue;
-                        };
-                        for out in KnowledgeOutput::ALL {
-                            let kind = ConceptKind::KnowledgeOut {
-                                node: id,
-                                output: out,
-                            };
-                            self.declare_output(s, &k.name, out.spec(), kind);
-                        }
-                    }
-                    // Every other small kind, from its signature: its value's range and unit,
-                    // and a placeholder until pass 2 binds its arguments.
-                    Some(kind) => {
-                        let sig = kind.signature();
-                        if let Some(placeholder) = SmallConcept::placeholder(kind) {
-                            let kind = ConceptKind::Small(placeholder);
-                            self.declare(
-                                s,
-                                &node.name,
-                                kind,
-                                sig.value.range,
-                                sig.value.unit.into(),
-                            );
-                        }
-                    }
-                    None => {}
-                },
+                }
                 K::Composite { name, expr } if self.define(s, name) => {
                     self.resolver
                         .table
@@ -694,14 +655,11 @@ impl<'c, 'p> Builder<'c, 'p> {
         for st in stmts {
             match &st.kind {
                 K::Concept(c) => self.concept_details(s, c),
-                K::Node(n) => match crate::nodes::lookup(&n.keyword.name, &n.call.name.name) {
-                    Some(Kind::Random) => self.random(s, &n.name, &n.call, n.per.as_ref()),
-                    Some(Kind::Landmarks) => self.landmarks(s, n),
-                    Some(Kind::Hmm) => self.hmm(s, n),
-                    // Every other small kind: its file's `SmallNode::bind`.
-                    Some(_) => self.small_node(s, n),
-                    None => {}
-                },
+                K::Node(n)
+                    if crate::nodes::lookup(&n.keyword.name, &n.call.name.name).is_some() =>
+                {
+                    self.node(s, n)
+                }
                 K::Edge(e) => {
                     let (Some(from), Some(to)) = (self.concept(s, &e.from), self.concept(s, &e.to))
                     else {
@@ -1120,12 +1078,7 @@ impl<'c, 'p> Builder<'c, 'p> {
                 start: c.origin.start,
                 end: c.origin.end,
             };
-            let output = matches!(
-                c.kind,
-                ConceptKind::KnowledgeOut { .. }
-                    | ConceptKind::LandmarkOut { .. }
-                    | ConceptKind::TimerPhase { .. }
-            );
+            let output = matches!(c.kind, ConceptKind::Output { .. });
             if !output && self.resolver.table.kind(span) != Some(DefKind::Port) {
                 let short = c.name.rsplit('.').next().unwrap_or(&c.name);
                 let d = dim(&self.dims, ConceptId(i as u32));

@@ -199,13 +199,18 @@ pub fn describe_concept(c: &Concept, dim: Dim) -> String {
             format!("concept: the {combine} of its incoming edges, activation {act}")
         }
         ConceptKind::Small(n) => n.describe(),
-        ConceptKind::TimerPhase { .. } => "timer phase: 1 while its timer is in it".to_string(),
-        ConceptKind::Knowledge(_) => {
-            "knowledge node: the HMM room confidence, from its camera sightings".to_string()
+        ConceptKind::Knowledge(n) => n.describe(),
+        ConceptKind::Output { kind, output, .. } => {
+            let sig = kind.signature();
+            match sig.outputs.get(*output as usize) {
+                Some(o) => format!("an output of a `{}` node: {}", sig.call, o.doc),
+                // Not the signature's: a phase of its call (`timer`).
+                None => format!(
+                    "{} phase: 1 while its {} is in it",
+                    sig.keyword, sig.keyword
+                ),
+            }
         }
-        ConceptKind::KnowledgeOut { .. } => "an output of a knowledge node".to_string(),
-        ConceptKind::Landmarks(_) => "landmark node: near/far landmark labels".to_string(),
-        ConceptKind::LandmarkOut { .. } => "an output of a landmark node".to_string(),
     };
     let bias = if c.bias != 0.0 {
         format!(", bias {}", c.bias)

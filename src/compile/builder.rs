@@ -3,9 +3,9 @@
 
 use crate::check::model::{
     Activation, BehaviourExpr, Combine, Concept, ConceptId, ConceptKind, Condition, CounterNode,
-    Edge, GraphModel, HmmNode, Instance, InstanceId, KnowledgeOutput, LatchNode, Operand, Origin,
-    RandomNode, Resample, SelectEntry, SensorDevice, Side, SmallConcept, StreamDevice, TimerNode,
-    UpdateRule,
+    Edge, GraphModel, HmmNode, Instance, InstanceId, Kind, KnowledgeConcept, KnowledgeOutput,
+    LatchNode, Operand, Origin, RandomNode, Resample, SelectEntry, SensorDevice, Side,
+    SmallConcept, StreamDevice, TimerNode, UpdateRule,
 };
 use crate::knowledge::table::{Emission, KnowledgeSpec};
 use crate::math::Real;
@@ -118,9 +118,10 @@ impl ModelBuilder {
             .map(|(i, (p, _))| {
                 self.add(
                     &format!("{name}.{p}"),
-                    ConceptKind::TimerPhase {
-                        timer: t,
-                        phase: i as u32,
+                    ConceptKind::Output {
+                        node: t,
+                        kind: Kind::Timer,
+                        output: i as u32,
                     },
                     (0.0, 1.0),
                 )
@@ -152,13 +153,15 @@ impl ModelBuilder {
 
     /// A knowledge node and its four outputs (`in_target`, `confidence`, `state`, `knows`).
     pub fn knowledge(&mut self, name: &str, node: HmmNode) -> (ConceptId, [ConceptId; 4]) {
-        let k = self.add(name, ConceptKind::Knowledge(node), (0.0, 1.0));
+        let node = ConceptKind::Knowledge(KnowledgeConcept::Hmm(node));
+        let k = self.add(name, node, (0.0, 1.0));
         let out = |b: &mut Self, o: KnowledgeOutput, s: &str| {
-            b.add(
-                &format!("{name}.{s}"),
-                ConceptKind::KnowledgeOut { node: k, output: o },
-                (0.0, 1.0),
-            )
+            let output = ConceptKind::Output {
+                node: k,
+                kind: Kind::Hmm,
+                output: o as u32,
+            };
+            b.add(&format!("{name}.{s}"), output, (0.0, 1.0))
         };
         let outs = [
             out(self, KnowledgeOutput::InTarget, "in_target"),

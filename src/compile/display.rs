@@ -2,10 +2,8 @@
 
 use std::fmt::Write;
 
-use crate::check::model::{
-    Activation, Combine, ConceptKind, Dominate, Exchange, Review, UpdateRule,
-};
-use crate::compile::plan::{GateOp, NodeId, Plan, SlotKind};
+use crate::check::model::{Activation, Combine, ConceptKind, UpdateRule};
+use crate::compile::plan::{GateOp, NodeId, Plan};
 use crate::math::Real;
 
 fn update(u: UpdateRule) -> String {
@@ -63,20 +61,23 @@ pub fn kind(k: &ConceptKind) -> String {
         }
         ConceptKind::Intermediate => "concept".into(),
         ConceptKind::Small(n) => n.kind().signature().keyword.into(),
-        ConceptKind::TimerPhase { .. } => "timer phase".into(),
-        ConceptKind::Knowledge(_) => "knowledge".into(),
-        ConceptKind::KnowledgeOut { output, .. } => {
-            format!("knowledge output {}", output.spec().name)
+        // The keyword, and the call where the kind is not its keyword's first.
+        ConceptKind::Knowledge(n) => {
+            let sig = n.kind().signature();
+            match crate::nodes::lookup(sig.keyword, "") {
+                Some(first) if first == n.kind() => sig.keyword.into(),
+                _ => format!("{} {}", sig.keyword, sig.call),
+            }
         }
-        ConceptKind::Landmarks(_) => "knowledge landmarks".into(),
-        ConceptKind::LandmarkOut { output, .. } => {
-            format!("landmark output {}", output.spec().name)
+        ConceptKind::Output { kind, output, .. } => {
+            let sig = kind.signature();
+            match sig.outputs.get(*output as usize) {
+                Some(o) => format!("{} output {}", sig.keyword, o.name),
+                // Not the signature's: a phase of its call (`timer`).
+                None => format!("{} phase", sig.keyword),
+            }
         }
     }
-}
-
-fn name_or(plan: &Plan, n: Option<NodeId>) -> String {
-    n.map_or("-".into(), |n| plan.name(n).to_string())
 }
 
 /// Renders `plan`: evaluation order with every node and its incoming edges, the gates and
@@ -248,64 +249,11 @@ pub fn render_plan(plan: &Plan) -> String {
     slots.sort_by_key(|s| s.kind.kind() as usize);
     for slot in slots {
         let name = plan.name(slot.node);
-        let _ = match &slot.kind {
-            SlotKind::Knowledge(k) => {
-                let ex = match k.exchange {
-                    Exchange::None => "none",
-                    Exchange::Learned => "learned",
-                    Exchange::Estimate => "estimate",
-                };
-                // Only a written rule is shown (plans without one print as before).
-                let gateway = k
-                    .gateway
-                    .map_or(String::new(), |g| format!(", gateway {}", g.word()));
-                writeln!(
-                    w,
-                    "  knowledge {name}: learn {}, exchange {ex}{gateway}, sightings {}, on_target {}, on_gateway {}, messages {}, radio {}",
-                    k.learn,
-                    plan.name(k.sightings),
-                    name_or(plan, k.on_target),
-                    name_or(plan, k.on_gateway),
-                    name_or(plan, k.messages),
-                    name_or(plan, k.radio)
-                )
-            }
-            SlotKind::Landmarks(m) => {
-                let c = &m.config;
-                writeln!(
-                    w,
-                    "  landmarks {name}: threshold {} m, belief {} m, dominate {}, review {}, record {}, hops {}, steps {}/{}/{} s, sightings {}, odometry {}, on_target {}, messages {}, radio {}, turn {}",
-                    number(c.threshold),
-                    number(c.belief),
-                    match c.dominate {
-                        Dominate::Near => "near",
-                        Dominate::Far => "far",
-                    },
-                    match c.review {
-                        Review::Each => "each",
-                        Review::First => "first",
-                    },
-                    c.record,
-                    c.hops,
-                    number(c.near_step),
-                    number(c.far_step),
-                    number(c.unclear_step),
-                    plan.name(m.sightings),
-                    plan.name(m.odometry),
-                    name_or(plan, m.on_target),
-                    name_or(plan, m.messages),
-                    name_or(plan, m.radio),
-                    name_or(plan, m.turn)
-                )
-            }
-            // A small kind: its keyword and its slot's line (`SmallSlot::show`).
-            small => {
-                let names = |n: NodeId| plan.name(n).to_string();
-                let keyword = small.kind().signature().keyword;
-                let line = small.show_small(&names).unwrap_or_default();
-                writeln!(w, "  {keyword} {name}: {line}")
-            }
-        };
+        // Its keyword and its slot's line (`SmallSlot::show`, `SwarmSlot::show`).
+        let names = |n: NodeId| plan.name(n).to_string();
+        let keyword = slot.kind.kind().signature().keyword;
+        let line = slot.kind.show(&names);
+        let _ = writeln!(w, "  {keyword} {name}: {line}");
     }
     s
 }

@@ -25,12 +25,8 @@ fn shape(k: &ConceptKind) -> &'static str {
     match k {
         ConceptKind::Sensor(_) | ConceptKind::Stream(_) => "box",
         ConceptKind::Wheel(_) | ConceptKind::Broadcast => "doubleoctagon",
-        ConceptKind::Small(_) | ConceptKind::Knowledge(_) | ConceptKind::Landmarks(_) => {
-            "component"
-        }
-        ConceptKind::TimerPhase { .. }
-        | ConceptKind::KnowledgeOut { .. }
-        | ConceptKind::LandmarkOut { .. } => "note",
+        ConceptKind::Small(_) | ConceptKind::Knowledge(_) => "component",
+        ConceptKind::Output { .. } => "note",
         ConceptKind::Intermediate => "ellipse",
     }
 }

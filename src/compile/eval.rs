@@ -20,7 +20,7 @@ use crate::compile::hmm_slot::{
 use crate::compile::landmark_slot::LandmarkRuntime;
 use crate::compile::plan::{
     ActuatorId, ActuatorKind, GateId, NodeId, NodeKind, Plan, PlanEdge, PlanNode, SlotKind,
-    SlotOutput, run_gate_program,
+    run_gate_program,
 };
 use crate::knowledge::landmarks::{LandmarkInputs, LandmarkOutputs, Mark, Meeting};
 use crate::math::Real;
@@ -46,7 +46,10 @@ macro_rules! small_states {
             $(#[$meta:meta])*
             $kind:ident => $(#[$fmeta:meta])* $file:ident: $node:ident,
         )*],
-        knowledge: [$($k:tt)*] $(,)?
+        knowledge: [$(
+            $(#[$kmeta:meta])*
+            $kkind:ident => $(#[$kfmeta:meta])* $kfile:ident: $knode:ident,
+        )*] $(,)?
     ) => {
         /// The per-robot states of the small node kinds, slot-major.
         #[derive(Clone, Debug, PartialEq)]
@@ -79,7 +82,7 @@ macro_rules! small_states {
             fn update<V: Vals + ?Sized>(&mut self, kind: &SlotKind, k: usize, vals: &V, rng: &mut Rng) {
                 match kind {
                     $($(#[$meta])* SlotKind::$kind(spec) => spec.step(&mut self.$file[k], vals, rng),)*
-                    SlotKind::Knowledge(_) | SlotKind::Landmarks(_) => {}
+                    $($(#[$kmeta])* SlotKind::$kkind(_) => {})*
                 }
             }
 
@@ -98,7 +101,33 @@ macro_rules! small_states {
                     $($(#[$meta])* SlotKind::$kind(spec) => {
                         spec.step_column(&mut self.$file[cols], values, robots, out, rng)
                     })*
-                    SlotKind::Knowledge(_) | SlotKind::Landmarks(_) => {}
+                    $($(#[$kmeta])* SlotKind::$kkind(_) => {})*
+                }
+            }
+
+            /// Feedforward: output `output` of the states `cols` (every robot's) of a small
+            /// kind's slot into `out`; nothing for the knowledge kinds.
+            #[inline(always)]
+            fn output_column(&self, kind: &SlotKind, cols: std::ops::Range<usize>, output: u32, out: &mut [Real]) {
+                match kind {
+                    $($(#[$meta])* SlotKind::$kind(_) => {
+                        for (o, st) in out.iter_mut().zip(&self.$file[cols]) {
+                            *o = <<crate::nodes::$file::$node as SmallNode>::Slot as SmallSlot>::output(st, output);
+                        }
+                    })*
+                    $($(#[$kmeta])* SlotKind::$kkind(_) => {})*
+                }
+            }
+
+            /// Output `output` of state `k` of a small kind's slot; `None` for the knowledge
+            /// kinds.
+            #[inline(always)]
+            fn output(&self, kind: &SlotKind, k: usize, output: u32) -> Option<Real> {
+                match kind {
+                    $($(#[$meta])* SlotKind::$kind(_) => {
+                        Some(<<crate::nodes::$file::$node as SmallNode>::Slot as SmallSlot>::output(&self.$file[k], output))
+                    })*
+                    $($(#[$kmeta])* SlotKind::$kkind(_) => None,)*
                 }
             }
 
@@ -109,7 +138,7 @@ macro_rules! small_states {
                     $($(#[$meta])* SlotKind::$kind(_) => {
                         Some(<<crate::nodes::$file::$node as SmallNode>::Slot as SmallSlot>::value(&self.$file[k]))
                     })*
-                    SlotKind::Knowledge(_) | SlotKind::Landmarks(_) => None,
+                    $($(#[$kmeta])* SlotKind::$kkind(_) => None,)*
                 }
             }
         }
@@ -491,7 +520,7 @@ impl Slots<'_> {
         let slot = &self.plan.slots[s.0 as usize];
         let k = slot.index as usize * self.robots + r;
         match &slot.kind {
-            SlotKind::Knowledge(spec) => {
+            SlotKind::Hmm(spec) => {
                 let frame = self.frame;
                 // An unbound flag falls back to the raw sensor.
                 let flag = |n: Option<NodeId>, raw: &[bool]| match n {
@@ -547,14 +576,10 @@ impl Slots<'_> {
         // One loop per node (the kind is matched once per node, not once per robot).
         match kind {
             NodeKind::Output { slot, output } => {
-                let cols = col(plan.slots[slot.0 as usize].index);
-                match output {
-                    SlotOutput::Phase(phase) => {
-                        for (o, t) in out.iter_mut().zip(&self.small.timer[cols]) {
-                            *o = (t.phase == phase) as u8 as Real;
-                        }
-                    }
-                    SlotOutput::Knowledge(output) => {
+                let slot = &plan.slots[slot.0 as usize];
+                let cols = col(slot.index);
+                match &slot.kind {
+                    SlotKind::Hmm(_) => {
                         // The output is matched once per node: `knowledge_output` in each arm,
                         // so each loop is its own small pass.
                         let kvals = &self.kvals[cols];
@@ -565,18 +590,20 @@ impl Slots<'_> {
                                 }
                             };
                         }
-                        match output {
+                        match KnowledgeOutput::ALL[output as usize] {
                             KnowledgeOutput::InTarget => each!(KnowledgeOutput::InTarget),
                             KnowledgeOutput::Confidence => each!(KnowledgeOutput::Confidence),
                             KnowledgeOutput::State => each!(KnowledgeOutput::State),
                             KnowledgeOutput::Knows => each!(KnowledgeOutput::Knows),
                         }
                     }
-                    SlotOutput::Landmark(output) => {
+                    SlotKind::Landmarks(_) => {
+                        let output = LandmarkOutput::ALL[output as usize];
                         for (o, m) in out.iter_mut().zip(&self.lvals[cols]) {
                             *o = landmark_output(m, output);
                         }
                     }
+                    small => self.small.output_column(small, cols, output, out),
                 }
             }
             NodeKind::Slot(s) => {
@@ -584,7 +611,7 @@ impl Slots<'_> {
                 let cols = col(slot.index);
                 let node_col = |n: NodeId| column(values, n.0 as usize, robots);
                 match &slot.kind {
-                    SlotKind::Knowledge(spec) => {
+                    SlotKind::Hmm(spec) => {
                         // `update` and `value` for every robot, with the node's bindings
                         // resolved once: the same inputs, calls and outputs.
                         let frame = self.frame;
@@ -647,12 +674,16 @@ impl Slots<'_> {
         let slot = &self.plan.slots[slot.0 as usize];
         let k = slot.index as usize * self.robots + r;
         let v = match (output, &slot.kind) {
-            (None, SlotKind::Knowledge(_)) => self.kvals[k].confidence,
+            (None, SlotKind::Hmm(_)) => self.kvals[k].confidence,
             (None, SlotKind::Landmarks(_)) => self.lvals[k].step,
             (None, small) => return self.small.value(small, k),
-            (Some(SlotOutput::Phase(p)), _) => (self.small.timer[k].phase == p) as u8 as Real,
-            (Some(SlotOutput::Knowledge(o)), _) => knowledge_output(&self.kvals[k], o),
-            (Some(SlotOutput::Landmark(o)), _) => landmark_output(&self.lvals[k], o),
+            (Some(o), SlotKind::Hmm(_)) => {
+                knowledge_output(&self.kvals[k], KnowledgeOutput::ALL[o as usize])
+            }
+            (Some(o), SlotKind::Landmarks(_)) => {
+                landmark_output(&self.lvals[k], LandmarkOutput::ALL[o as usize])
+            }
+            (Some(o), small) => return self.small.output(small, k, o),
         };
         Some(v)
     }

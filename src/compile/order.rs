@@ -4,11 +4,10 @@
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
-use crate::check::model::{
-    BehaviourExpr, ConceptId, ConceptKind, Condition, GraphModel, SmallConcept,
-};
+use crate::check::model::{BehaviourExpr, ConceptId, Condition, GraphModel};
 use crate::compile::error::CompileError;
 use crate::compile::ids::ActuatorKind;
+use crate::nodes::ArgType;
 
 fn check_id(what: impl Fn() -> String, id: u32, len: usize) -> Result<(), CompileError> {
     if (id as usize) < len {
@@ -45,13 +44,17 @@ pub(super) fn validate(model: &GraphModel) -> Result<(), CompileError> {
                 device: b.name(),
             });
         }
-        match c.kind {
-            ConceptKind::Small(SmallConcept::Timer(ref t)) if t.phases.is_empty() => {
-                return Err(CompileError::EmptyTimer {
-                    timer: c.name.clone(),
-                });
-            }
-            _ => {}
+        // A node of phases (`timer`) needs one at least.
+        if let Some((kind, 0)) = c.kind.node()
+            && kind
+                .signature()
+                .args
+                .iter()
+                .any(|a| a.ty == ArgType::Phases)
+        {
+            return Err(CompileError::EmptyTimer {
+                timer: c.name.clone(),
+            });
         }
     }
     for (i, e) in model.edges.iter().enumerate() {

@@ -7,8 +7,8 @@
 //! are read sequentially. [`Plan::node_of`] maps model ids to plan ids.
 
 use crate::check::model::{
-    Activation, Combine, ConceptId, ConceptKind, Exchange, GatewayRule, GraphModel, InstanceId,
-    KnowledgeOutput, LandmarkOutput, SensorDevice, Side, StreamDevice, UpdateRule,
+    Activation, Combine, ConceptId, ConceptKind, GraphModel, InstanceId, SensorDevice, Side,
+    StreamDevice, UpdateRule,
 };
 pub use crate::compile::error::CompileError;
 use crate::compile::gate::GateBuilder;
@@ -16,7 +16,6 @@ pub use crate::compile::ids::{
     ActuatorId, ActuatorKind, BehaviourId, EdgeId, GateId, NodeId, SlotId,
 };
 use crate::compile::order::{kind_check, topo_order, validate};
-use crate::knowledge::landmarks::LandmarkConfig;
 // The selection program and its table, split out; re-exported where they always were.
 pub use crate::compile::gate::{Gate, GateOp, GateTable, run_gate_program};
 use crate::math::Real;
@@ -39,17 +38,9 @@ pub enum NodeKind {
     /// random's draw, a latch's 0/1, a counter's count, a knowledge node's confidence, a
     /// landmark node's step length.
     Slot(SlotId),
-    /// One output of a stateful node's slot.
-    Output { slot: SlotId, output: SlotOutput },
-}
-
-/// Which output of a slot a node reads.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum SlotOutput {
-    /// 1 while the timer is in this phase.
-    Phase(u32),
-    Knowledge(KnowledgeOutput),
-    Landmark(LandmarkOutput),
+    /// Output `output` of a stateful node's slot (the model's `ConceptKind::Output`: a
+    /// phase of a timer, an output of the kind's signature).
+    Output { slot: SlotId, output: u32 },
 }
 
 impl NodeKind {
@@ -107,11 +98,11 @@ pub struct PlanEdge {
     pub gate: GateId,
 }
 
-use crate::check::model::SmallConcept;
+use crate::check::model::{KnowledgeConcept, SmallConcept};
+use crate::nodes::slot::{KnowledgeNode, SmallNode, SmallSlot, SwarmSlot};
 /// A fixed value or a node's value, read when needed (the catalogue's, like [`NodeId`]), and
 /// the small kinds' slots, each defined in its kind's file.
 pub use crate::nodes::slot::{PlanOperand, seconds_to_ticks};
-use crate::nodes::slot::{SmallNode, SmallSlot};
 pub use crate::nodes::{
     counter::CounterSlot, latch::LatchSlot, random::RandomSlot, timer::TimerSlot,
 };
@@ -127,23 +118,25 @@ pub struct Slot {
     pub kind: SlotKind,
 }
 
-/// Declares [`SlotKind`] and [`SlotKind::kind`] from the list of node kinds
-/// ([`crate::nodes::with_node_kinds!`]): one variant per small kind, holding the slot type
-/// its file defines, then the knowledge kinds' variants.
+/// Declares [`SlotKind`] and its dispatch from the list of node kinds
+/// ([`crate::nodes::with_node_kinds!`]): one variant per kind, holding the slot type its file
+/// defines (a small kind's `SmallNode::Slot`, a knowledge kind's `KnowledgeNode::Slot`).
 macro_rules! slot_kinds {
     (
         small: [$(
             $(#[$meta:meta])*
             $kind:ident => $(#[$fmeta:meta])* $file:ident: $node:ident,
         )*],
-        knowledge: [$($k:tt)*] $(,)?
+        knowledge: [$(
+            $(#[$kmeta:meta])*
+            $kkind:ident => $(#[$kfmeta:meta])* $kfile:ident: $knode:ident,
+        )*] $(,)?
     ) => {
         /// What a stateful node keeps and reads, by catalogue kind.
         #[derive(Clone, Debug, PartialEq)]
         pub enum SlotKind {
             $($(#[$meta])* $kind(<crate::nodes::$file::$node as SmallNode>::Slot),)*
-            Knowledge(KnowledgeSlot),
-            Landmarks(LandmarkSlot),
+            $($(#[$kmeta])* $kkind(<crate::nodes::$kfile::$knode as KnowledgeNode>::Slot),)*
         }
 
         impl SlotKind {
@@ -151,8 +144,7 @@ macro_rules! slot_kinds {
             pub fn kind(&self) -> Kind {
                 match self {
                     $($(#[$meta])* SlotKind::$kind(_) => Kind::$kind,)*
-                    SlotKind::Knowledge(_) => Kind::Hmm,
-                    SlotKind::Landmarks(_) => Kind::Landmarks,
+                    $($(#[$kmeta])* SlotKind::$kkind(_) => Kind::$kkind,)*
                 }
             }
 
@@ -164,21 +156,37 @@ macro_rules! slot_kinds {
                 }
             }
 
-            /// A small kind's slot: calls `mark` with every node its step reads (the
-            /// knowledge kinds mark theirs themselves).
-            fn small_inputs(&self, mark: &mut dyn FnMut(NodeId)) {
-                match self {
-                    $($(#[$meta])* SlotKind::$kind(s) => SmallSlot::inputs(s, mark),)*
-                    SlotKind::Knowledge(_) | SlotKind::Landmarks(_) => {}
+            /// A knowledge kind's slot from its concept in the model
+            /// ([`KnowledgeNode::lower`]).
+            fn lower_knowledge(c: &KnowledgeConcept, node: &dyn Fn(ConceptId) -> NodeId) -> SlotKind {
+                match c {
+                    $($(#[$kmeta])* KnowledgeConcept::$kkind(n) => SlotKind::$kkind(n.lower(node)),)*
                 }
             }
 
-            /// A small kind's line in `fcmsim plan` ([`SmallSlot::show`]), naming nodes by
-            /// `name`; `None` for the knowledge kinds.
-            pub fn show_small(&self, name: &dyn Fn(NodeId) -> String) -> Option<String> {
+            /// Calls `mark` with every node its step reads ([`SmallSlot::inputs`],
+            /// [`SwarmSlot::inputs`]).
+            fn inputs(&self, mark: &mut dyn FnMut(NodeId)) {
                 match self {
-                    $($(#[$meta])* SlotKind::$kind(s) => Some(SmallSlot::show(s, name)),)*
-                    SlotKind::Knowledge(_) | SlotKind::Landmarks(_) => None,
+                    $($(#[$meta])* SlotKind::$kind(s) => SmallSlot::inputs(s, mark),)*
+                    $($(#[$kmeta])* SlotKind::$kkind(s) => SwarmSlot::inputs(s, mark),)*
+                }
+            }
+
+            /// The broadcast actuator a knowledge kind's messages leave through, if any.
+            pub fn radio(&self) -> Option<NodeId> {
+                match self {
+                    $($(#[$meta])* SlotKind::$kind(_) => None,)*
+                    $($(#[$kmeta])* SlotKind::$kkind(s) => SwarmSlot::radio(s),)*
+                }
+            }
+
+            /// Its line in `fcmsim plan` ([`SmallSlot::show`], [`SwarmSlot::show`]),
+            /// naming nodes by `name`.
+            pub fn show(&self, name: &dyn Fn(NodeId) -> String) -> String {
+                match self {
+                    $($(#[$meta])* SlotKind::$kind(s) => SmallSlot::show(s, name),)*
+                    $($(#[$kmeta])* SlotKind::$kkind(s) => SwarmSlot::show(s, name),)*
                 }
             }
         }
@@ -187,32 +195,8 @@ macro_rules! slot_kinds {
 
 crate::nodes::with_node_kinds!(slot_kinds);
 
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct KnowledgeSlot {
-    pub learn: bool,
-    pub exchange: Exchange,
-    /// `gateway = ...` as written; `None`: the model's default.
-    pub gateway: Option<GatewayRule>,
-    pub sightings: NodeId,
-    pub on_target: Option<NodeId>,
-    pub on_gateway: Option<NodeId>,
-    pub messages: Option<NodeId>,
-    /// The broadcast actuator the node's messages leave through.
-    pub radio: Option<NodeId>,
-}
-
-/// A landmark node's configuration and inputs.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LandmarkSlot {
-    pub config: LandmarkConfig,
-    pub sightings: NodeId,
-    pub odometry: NodeId,
-    pub on_target: Option<NodeId>,
-    pub messages: Option<NodeId>,
-    /// The broadcast actuator the node's messages leave through.
-    pub radio: Option<NodeId>,
-    pub turn: Option<NodeId>,
-}
+/// The knowledge kinds' slots, each defined in its kind's file.
+pub use crate::nodes::{hmm::KnowledgeSlot, landmarks::LandmarkSlot};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Actuator {
@@ -288,7 +272,7 @@ impl Plan {
     /// The knowledge (HMM) nodes' slots, in slot order, with their nodes.
     pub fn knowledge(&self) -> impl Iterator<Item = (NodeId, &KnowledgeSlot)> {
         self.slots.iter().filter_map(|s| match &s.kind {
-            SlotKind::Knowledge(k) => Some((s.node, k)),
+            SlotKind::Hmm(k) => Some((s.node, k)),
             _ => None,
         })
     }
@@ -330,17 +314,7 @@ impl Plan {
         }
         for s in &self.slots {
             mark(s.node);
-            match &s.kind {
-                SlotKind::Knowledge(k) => {
-                    k.on_target.into_iter().for_each(&mut mark);
-                    k.on_gateway.into_iter().for_each(&mut mark);
-                }
-                SlotKind::Landmarks(l) => {
-                    l.on_target.into_iter().for_each(&mut mark);
-                    l.turn.into_iter().for_each(&mut mark);
-                }
-                small => small.small_inputs(&mut mark),
-            }
+            s.kind.inputs(&mut mark);
         }
         // Edges run from earlier nodes, except delayed ones: repeat until nothing changes.
         loop {
@@ -378,33 +352,14 @@ pub fn compile(model: &GraphModel) -> Result<Plan, CompileError> {
     // Stateful references must point at the right kinds.
     for c in &model.concepts {
         match &c.kind {
-            ConceptKind::TimerPhase { timer, phase } => {
-                let ok = matches!(&model.concepts[timer.0 as usize].kind,
-                    ConceptKind::Small(SmallConcept::Timer(t)) if (*phase as usize) < t.phases.len());
-                kind_check(model, *timer, ok, "timer with that phase")?;
+            ConceptKind::Output { node, kind, output } => {
+                let of = model.concepts[node.0 as usize].kind.node();
+                let ok = of.is_some_and(|(k, n)| k == *kind && (*output as usize) < n);
+                let expected = format!("{} node with that output", kind.signature().keyword);
+                kind_check(model, *node, ok, &expected)?;
             }
-            ConceptKind::KnowledgeOut { node, .. } => {
-                let ok = matches!(
-                    model.concepts[node.0 as usize].kind,
-                    ConceptKind::Knowledge(_)
-                );
-                kind_check(model, *node, ok, "knowledge concept")?;
-            }
-            ConceptKind::Knowledge(h) => {
-                if let Some(r) = h.radio {
-                    let ok = matches!(model.concepts[r.0 as usize].kind, ConceptKind::Broadcast);
-                    kind_check(model, r, ok, "broadcast actuator")?;
-                }
-            }
-            ConceptKind::LandmarkOut { node, .. } => {
-                let ok = matches!(
-                    model.concepts[node.0 as usize].kind,
-                    ConceptKind::Landmarks(_)
-                );
-                kind_check(model, *node, ok, "landmark concept")?;
-            }
-            ConceptKind::Landmarks(m) => {
-                if let Some(r) = m.radio {
+            ConceptKind::Knowledge(k) => {
+                if let Some(r) = k.radio() {
                     let ok = matches!(model.concepts[r.0 as usize].kind, ConceptKind::Broadcast);
                     kind_check(model, r, ok, "broadcast actuator")?;
                 }
@@ -530,36 +485,7 @@ pub fn compile(model: &GraphModel) -> Result<Plan, CompileError> {
         let node = NodeId(pos as u32);
         let kind = match &model.concepts[c.0 as usize].kind {
             ConceptKind::Small(c) => SlotKind::lower(c, &nd),
-            ConceptKind::Knowledge(h) => SlotKind::Knowledge(KnowledgeSlot {
-                learn: h.learn,
-                exchange: h.exchange,
-                gateway: h.gateway,
-                sightings: nd(h.sightings),
-                on_target: h.on_target.map(nd),
-                on_gateway: h.on_gateway.map(nd),
-                messages: h.messages.map(nd),
-                radio: h.radio.map(nd),
-            }),
-            ConceptKind::Landmarks(m) => SlotKind::Landmarks(LandmarkSlot {
-                config: LandmarkConfig {
-                    threshold: m.threshold,
-                    belief: m.belief,
-                    dominate: m.dominate,
-                    review: m.review,
-                    record: m.record,
-                    hops: m.hops,
-                    near_step: m.near_step,
-                    far_step: m.far_step,
-                    unclear_step: m.unclear_step,
-                    share: m.radio.is_some(),
-                },
-                sightings: nd(m.sightings),
-                odometry: nd(m.odometry),
-                on_target: m.on_target.map(nd),
-                messages: m.messages.map(nd),
-                radio: m.radio.map(nd),
-                turn: m.turn.map(nd),
-            }),
+            ConceptKind::Knowledge(k) => SlotKind::lower_knowledge(k, &nd),
             _ => continue,
         };
         let count = &mut slot_counts[kind.kind() as usize];
@@ -585,20 +511,12 @@ pub fn compile(model: &GraphModel) -> Result<Plan, CompileError> {
                 ConceptKind::Wheel(_) | ConceptKind::Broadcast | ConceptKind::Intermediate => {
                     NodeKind::Computed
                 }
-                ConceptKind::Small(_) | ConceptKind::Knowledge(_) | ConceptKind::Landmarks(_) => {
+                ConceptKind::Small(_) | ConceptKind::Knowledge(_) => {
                     NodeKind::Slot(slot_of[c.0 as usize])
                 }
-                ConceptKind::TimerPhase { timer, phase } => NodeKind::Output {
-                    slot: slot_of[timer.0 as usize],
-                    output: SlotOutput::Phase(*phase),
-                },
-                ConceptKind::KnowledgeOut { node: k, output } => NodeKind::Output {
-                    slot: slot_of[k.0 as usize],
-                    output: SlotOutput::Knowledge(*output),
-                },
-                ConceptKind::LandmarkOut { node: k, output } => NodeKind::Output {
-                    slot: slot_of[k.0 as usize],
-                    output: SlotOutput::Landmark(*output),
+                ConceptKind::Output { node, output, .. } => NodeKind::Output {
+                    slot: slot_of[node.0 as usize],
+                    output: *output,
                 },
             }
         };

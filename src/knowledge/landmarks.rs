@@ -59,6 +59,8 @@
 //! landmark in view, no labels in messages.
 
 use crate::math::{self, Real};
+/// How a landmark concept behaves (the catalogue's, from the graph's `landmarks(...)` call).
+pub use crate::nodes::LandmarkConfig;
 use crate::nodes::{Dominate, Review};
 use crate::rng::Rng;
 use crate::sim::frame::{MAX_PAYLOAD, Odometry, Payload, Received, Sighting};
@@ -98,29 +100,6 @@ impl Mark {
             Mark::Far => -1.0,
         }
     }
-}
-
-/// How a landmark concept behaves, from the graph's `landmarks(...)` call.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LandmarkConfig {
-    /// Labelling distance, m: a remembered landmark closer than this to the target is near.
-    pub threshold: Real,
-    /// A description is abandoned beyond this distance from where it was got, m.
-    pub belief: Real,
-    pub dominate: Dominate,
-    /// Which robots label the landmarks they remember on reaching the target.
-    pub review: Review,
-    /// Remember, label and recognise landmarks (false: the random-walk baseline, which keeps
-    /// descriptions; see the module docs).
-    pub record: bool,
-    /// Hop-count of a robot on the target (the highest count, A §4.3).
-    pub hops: u8,
-    /// Step lengths, s.
-    pub near_step: Real,
-    pub far_step: Real,
-    pub unclear_step: Real,
-    /// Send descriptions and labels.
-    pub share: bool,
 }
 
 /// One robot's inputs for one tick.

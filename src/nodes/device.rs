@@ -6,22 +6,14 @@
 //! The checker resolves `sensor x = proximity(3)` through [`device_by_name`] and
 //! [`Device::bind`], the plan display names a binding through [`Binding::name`], the
 //! compiler validates indices against [`Index`], and the evaluator reads values through
-//! [`SensorDevice::read`] and [`SensorDevice::read_swarm`]. [`Device`], [`DEVICES`],
-//! [`SensorDevice`] and every `match` over the sensors here are made from the list: a new
-//! sensor writes nothing here (a new stream still adds its [`StreamDevice`] variant and its
-//! arms, which the compiler lists).
+//! [`SensorDevice::read`] and [`SensorDevice::read_swarm`] (a stream's item count through
+//! [`StreamDevice::read`] and [`StreamDevice::read_swarm`]). [`Device`], [`DEVICES`],
+//! [`SensorDevice`], [`StreamDevice`] and every `match` over the sensors and streams here
+//! are made from the list: a new sensor or stream writes nothing here.
 
 use crate::math::Real;
-use crate::sim::devices::{DeviceRow, Reading};
+use crate::sim::devices::{DeviceRow, Items, Reading};
 use crate::sim::frame::SensorFrame;
-
-/// Sensor devices that deliver a stream (consumed only by knowledge concepts).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum StreamDevice {
-    Camera,
-    Messages,
-    Odometry,
-}
 
 /// A wheel's side.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -40,22 +32,23 @@ macro_rules! index {
     };
 }
 
-/// Builds [`Device`], [`DEVICES`] and [`SensorDevice`] (one variant per sensor, holding its
-/// index if its call takes one), the arms of [`Device::bind`] and [`Binding::device`] for
-/// the sensors, and how a concept reads each one ([`SensorDevice::read`],
-/// [`SensorDevice::read_swarm`]: its file's [`Reading`]), from the simulator's device list
-/// ([`fcmsim_sim::with_devices!`]).
+/// Builds [`Device`], [`DEVICES`], [`SensorDevice`] (one variant per sensor, holding its
+/// index if its call takes one) and [`StreamDevice`] (one per stream), the arms of
+/// [`Device::bind`] and [`Binding::device`] for the sensors and streams, and how a concept
+/// reads each one ([`SensorDevice::read`], [`SensorDevice::read_swarm`]: its file's
+/// [`Reading`]; [`StreamDevice::read`], [`StreamDevice::read_swarm`]: its column's [`Items`]),
+/// from the simulator's device list ([`fcmsim_sim::with_devices!`]).
 macro_rules! device_table {
     (
         sensors: [$($(#[$m:meta])* $s:ident: $S:ident $(($i:ty))?),* $(,)?],
-        streams: [$($t:ident: $T:ident),* $(,)?],
+        streams: [$($(#[$tm:meta])* $t:ident: $T:ident),* $(,)?],
         actuators: [$($a:ident: $A:ident),* $(,)?] $(,)?
     ) => {
         /// Every device, in the order of [`DEVICES`].
         #[derive(Clone, Copy, Debug, PartialEq, Eq)]
         pub enum Device {
             $($(#[$m])* $S,)*
-            $($T,)*
+            $($(#[$tm])* $T,)*
             $($A,)*
         }
 
@@ -63,7 +56,7 @@ macro_rules! device_table {
         /// names): the rows of the simulator's device files.
         pub const DEVICES: &[DeviceSpec] = &[
             $($(#[$m])* DeviceSpec { device: Device::$S, row: &crate::sim::devices::$s::ROW },)*
-            $(DeviceSpec { device: Device::$T, row: &crate::sim::devices::$t::ROW },)*
+            $($(#[$tm])* DeviceSpec { device: Device::$T, row: &crate::sim::devices::$t::ROW },)*
             $(DeviceSpec { device: Device::$A, row: &crate::sim::devices::$a::ROW },)*
         ];
 
@@ -73,9 +66,7 @@ macro_rules! device_table {
             pub fn bind(self, index: u8) -> Binding {
                 match self {
                     $($(#[$m])* Device::$S => Binding::Sensor(SensorDevice::$S $((index!($i, index)))?),)*
-                    Device::Camera => Binding::Stream(StreamDevice::Camera),
-                    Device::Messages => Binding::Stream(StreamDevice::Messages),
-                    Device::Odometry => Binding::Stream(StreamDevice::Odometry),
+                    $($(#[$tm])* Device::$T => Binding::Stream(StreamDevice::$T),)*
                     Device::Wheel => Binding::Wheel(if index == 0 { Side::Left } else { Side::Right }),
                     Device::Broadcast => Binding::Broadcast,
                 }
@@ -86,6 +77,39 @@ macro_rules! device_table {
         #[derive(Clone, Copy, Debug, PartialEq, Eq)]
         pub enum SensorDevice {
             $($(#[$m])* $S $(($i))?,)*
+        }
+
+        /// Sensor devices that deliver a stream (consumed only by knowledge concepts).
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        pub enum StreamDevice {
+            $($(#[$tm])* $T,)*
+        }
+
+        impl StreamDevice {
+            /// The stream's device.
+            fn device(self) -> Device {
+                match self {
+                    $($(#[$tm])* StreamDevice::$T => Device::$T,)*
+                }
+            }
+
+            /// Robot `r`'s value of the stream: the number of items this tick (its column's
+            /// [`Items`]; 0 for odometry).
+            #[inline(always)]
+            pub fn read(self, f: &SensorFrame, r: usize) -> Real {
+                match self {
+                    $($(#[$tm])* StreamDevice::$T => Items::items(&f.$t, r),)*
+                }
+            }
+
+            /// Every robot's value of the stream into `out` (one per robot), as
+            /// [`Self::read`]: a pass over its column.
+            #[inline(always)]
+            pub fn read_swarm(self, f: &SensorFrame, out: &mut [Real]) {
+                match self {
+                    $($(#[$tm])* StreamDevice::$T => Items::items_swarm(&f.$t, out),)*
+                }
+            }
         }
 
         impl SensorDevice {
@@ -169,9 +193,7 @@ impl Binding {
     pub fn device(self) -> (Device, Option<u8>) {
         match self {
             Binding::Sensor(sensor) => sensor.device(),
-            Binding::Stream(StreamDevice::Camera) => (Device::Camera, None),
-            Binding::Stream(StreamDevice::Messages) => (Device::Messages, None),
-            Binding::Stream(StreamDevice::Odometry) => (Device::Odometry, None),
+            Binding::Stream(stream) => (stream.device(), None),
             Binding::Wheel(Side::Left) => (Device::Wheel, Some(0)),
             Binding::Wheel(Side::Right) => (Device::Wheel, Some(1)),
             Binding::Broadcast => (Device::Broadcast, None),
@@ -198,35 +220,6 @@ impl Binding {
                 _ => true,
             },
             _ => true,
-        }
-    }
-}
-
-impl StreamDevice {
-    /// Robot `r`'s value of the stream: the number of items this tick (0 for odometry).
-    #[inline(always)]
-    pub fn read(self, f: &SensorFrame, r: usize) -> Real {
-        match self {
-            StreamDevice::Camera => f.camera.count(r) as Real,
-            StreamDevice::Messages => f.messages.count(r) as Real,
-            StreamDevice::Odometry => 0.0,
-        }
-    }
-
-    /// Every robot's value of the stream into `out` (one per robot), as [`Self::read`]: a
-    /// pass over the offsets without a bounds check per robot.
-    #[inline(always)]
-    pub fn read_swarm(self, f: &SensorFrame, out: &mut [Real]) {
-        let offsets = match self {
-            StreamDevice::Camera => &f.camera.offsets,
-            StreamDevice::Messages => &f.messages.offsets,
-            StreamDevice::Odometry => {
-                out.fill(0.0);
-                return;
-            }
-        };
-        for (o, w) in out.iter_mut().zip(offsets.windows(2)) {
-            *o = (w[1] - w[0]) as Real;
         }
     }
 }

@@ -1,8 +1,13 @@
 //! `knowledge NAME = hmm(MODE) [<- INPUT, ...] [-> RADIO]`: the Room Confidence node. Its
-//! signature row, its outputs (`NAME.in_target`, ...) and what it exchanges; its swarm runtime
-//! is `crate::knowledge::swarm`.
+//! signature row, its outputs (`NAME.in_target`, ...), what it exchanges, its concept in the
+//! checked model with its binding, and its slot in the plan; its swarm runtime is
+//! `crate::knowledge::swarm`.
 
-use super::{ArgSpec, Kind, ArgType, Device, FLAG, COUNT, OutputSpec, PortSpec, Signature, Unit, arg, output};
+use super::slot::{ConceptId, KnowledgeNode, NodeArgs, NodeId, SwarmSlot};
+use super::{
+    ArgSpec, ArgType, COUNT, Device, FLAG, Kind, OutputSpec, PortSpec, Signature, Unit, arg,
+    output,
+};
 
 /// The signature row.
 pub const SIGNATURE: Signature = Signature {
@@ -58,9 +63,10 @@ pub const SIGNATURE: Signature = Signature {
 };
 
 /// What a knowledge concept exchanges with neighbours.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Exchange {
     /// No messages.
+    #[default]
     None,
     /// Section 6: learned target-room objects are sent and relayed.
     Learned,
@@ -165,3 +171,181 @@ pub const HMM_OUTPUTS: [OutputSpec; 4] = [
         "1 when the robot holds knowledge",
     ),
 ];
+
+/// The Room Confidence node in the checked model (an HMM forward filter).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct HmmNode {
+    /// Section 6 learning: label objects seen in the target room after finding the target.
+    pub learn: bool,
+    pub exchange: Exchange,
+    /// `gateway = ...` as written; `None`: the model's default (see
+    /// `crate::knowledge::KnowledgeConfig::gateway`).
+    pub gateway: Option<GatewayRule>,
+    pub sightings: ConceptId,
+    pub on_target: Option<ConceptId>,
+    pub on_gateway: Option<ConceptId>,
+    pub messages: Option<ConceptId>,
+    pub radio: Option<ConceptId>,
+}
+
+impl KnowledgeNode for HmmNode {
+    type Slot = KnowledgeSlot;
+
+    fn bind(args: &mut dyn NodeArgs) -> Option<HmmNode> {
+        let mode = args.word("mode")?;
+        let share = args.word("share")?;
+        let gateway = args.word("gateway")?;
+        // `prior`, `learn`, `learning` (an alias of `learn`).
+        let learn = mode.is_some_and(|i| i > 0);
+        let share: Option<Exchange> = share.map(|i| Exchange::WORDS[i].1);
+        let gateway: Option<GatewayRule> = gateway.map(|i| GatewayRule::WORDS[i].1);
+        if learn && let Some(rule) = gateway.filter(|&g| g != GatewayRule::End) {
+            args.bad_value(
+                Some("gateway"),
+                format!("a learning node cannot take `gateway = {}`", rule.word()),
+                "a learner's belief ends at every gateway",
+                Some(
+                    "remove it or write `gateway = end`: the gateway is how a learner knows it left the Target Room (thesis 5.1.1.1), and a two-state belief made uniform would keep its Target estimate for ever",
+                ),
+            );
+            return None;
+        }
+        let radio = args.radio()?;
+        let mut node = HmmNode {
+            learn,
+            exchange: share.unwrap_or(match (radio.is_some(), learn) {
+                (false, _) => Exchange::None,
+                (true, true) => Exchange::Learned,
+                (true, false) => Exchange::Estimate,
+            }),
+            gateway,
+            sightings: ConceptId::default(),
+            on_target: args.port(Device::OnTarget)?,
+            on_gateway: args.port(Device::OnGateway)?,
+            messages: args.port(Device::Messages)?,
+            radio,
+        };
+        let Some(sightings) = args.port(Device::Camera)? else {
+            args.missing(
+                "a knowledge concept needs a camera input".to_string(),
+                "add `<- sightings` (a `camera` sensor)",
+                None,
+                true,
+            );
+            return None;
+        };
+        node.sightings = sightings;
+        let mut need = Vec::new();
+        if learn && node.on_target.is_none() {
+            need.push("on_target");
+        }
+        let resets = learn
+            || node.exchange == Exchange::Estimate
+            || gateway.is_some_and(|g| g != GatewayRule::Keep);
+        if resets && node.on_gateway.is_none() {
+            need.push("on_gateway");
+        }
+        if node.exchange != Exchange::None && node.messages.is_none() {
+            need.push("messages");
+        }
+        if !need.is_empty() {
+            args.missing(
+                format!("knowledge `{}` needs inputs {}", args.name(), need.join(", ")),
+                "learning and sharing read these devices",
+                Some(&format!(
+                    "add them after `<-`: `<- sightings, {}`",
+                    need.join(", ")
+                )),
+                false,
+            );
+            return None;
+        }
+        if node.exchange != Exchange::None && node.radio.is_none() {
+            args.missing(
+                "sharing needs a radio".to_string(),
+                "add `-> radio` (a `broadcast` actuator)",
+                None,
+                false,
+            );
+            return None;
+        }
+        Some(node)
+    }
+
+    fn inputs(&self, out: &mut Vec<ConceptId>) {
+        out.push(self.sightings);
+        out.extend(self.on_target);
+        out.extend(self.on_gateway);
+        out.extend(self.messages);
+    }
+
+    fn radio(&self) -> Option<ConceptId> {
+        self.radio
+    }
+
+    fn describe(&self) -> String {
+        "knowledge node: the HMM room confidence, from its camera sightings".to_string()
+    }
+
+    fn lower(&self, node: &dyn Fn(ConceptId) -> NodeId) -> KnowledgeSlot {
+        KnowledgeSlot {
+            learn: self.learn,
+            exchange: self.exchange,
+            gateway: self.gateway,
+            sightings: node(self.sightings),
+            on_target: self.on_target.map(node),
+            on_gateway: self.on_gateway.map(node),
+            messages: self.messages.map(node),
+            radio: self.radio.map(node),
+        }
+    }
+}
+
+/// A Room Confidence node's slot in the plan.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct KnowledgeSlot {
+    pub learn: bool,
+    pub exchange: Exchange,
+    /// `gateway = ...` as written; `None`: the model's default.
+    pub gateway: Option<GatewayRule>,
+    pub sightings: NodeId,
+    pub on_target: Option<NodeId>,
+    pub on_gateway: Option<NodeId>,
+    pub messages: Option<NodeId>,
+    /// The broadcast actuator the node's messages leave through.
+    pub radio: Option<NodeId>,
+}
+
+impl SwarmSlot for KnowledgeSlot {
+    /// The flags it reads from bound concepts (sightings and messages come from the frame).
+    fn inputs(&self, mark: &mut dyn FnMut(NodeId)) {
+        self.on_target.into_iter().for_each(&mut *mark);
+        self.on_gateway.into_iter().for_each(mark);
+    }
+
+    fn radio(&self) -> Option<NodeId> {
+        self.radio
+    }
+
+    fn show(&self, name: &dyn Fn(NodeId) -> String) -> String {
+        let ex = match self.exchange {
+            Exchange::None => "none",
+            Exchange::Learned => "learned",
+            Exchange::Estimate => "estimate",
+        };
+        // Only a written rule is shown (plans without one print as before).
+        let gateway = self
+            .gateway
+            .map_or(String::new(), |g| format!(", gateway {}", g.word()));
+        let or = |n: Option<NodeId>| n.map_or("-".into(), name);
+        format!(
+            "learn {}, exchange {ex}{gateway}, sightings {}, on_target {}, on_gateway {}, messages {}, radio {}",
+            self.learn,
+            name(self.sightings),
+            or(self.on_target),
+            or(self.on_gateway),
+            or(self.messages),
+            or(self.radio)
+        )
+    }
+}

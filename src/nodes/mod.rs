@@ -20,10 +20,12 @@ pub mod slot;
 /// The list of node kinds, one line each: the small kinds (`Variant => file: Node`, the
 /// file's module and the type of its concept in the checked model, which implements
 /// [`slot::SmallNode`]; its slot type, `SmallNode::Slot`, implements [`slot::SmallSlot`]),
-/// then the knowledge kinds (`Variant => file`, with swarm runtimes of their own). Calls
-/// `$callback!` with the list, so that every table and dispatch over the kinds is made from
-/// this one: [`Kind`], [`Kind::ALL`], [`SIGNATURES`] and [`SmallConcept`] here, the model's
-/// `ConceptKind::Small` (`check/model.rs`), the plan's `SlotKind` and the lowering to it
+/// then the knowledge kinds (`Variant => file: Node`, the type implementing
+/// [`slot::KnowledgeNode`], whose slot implements [`slot::SwarmSlot`]; their swarm runtimes
+/// live in `crate::knowledge`). Calls `$callback!` with the list, so that every table and
+/// dispatch over the kinds is made from this one: [`Kind`], [`Kind::ALL`], [`SIGNATURES`],
+/// [`SmallConcept`] and [`KnowledgeConcept`] here, the model's `ConceptKind::Small` and
+/// `ConceptKind::Knowledge` (`check/model.rs`), the plan's `SlotKind` and the lowering to it
 /// (`compile/plan.rs`), and the evaluator's state buffers and its `match` over the small
 /// kinds (`compile/eval.rs`). Attributes before a small kind's line apply to everything made
 /// of it (`#[cfg(...)]`); attributes before its file name apply to its module only
@@ -41,8 +43,8 @@ macro_rules! with_node_kinds {
                 Band => #[path = "../../tests/fixtures/extension/band.rs"] band: BandNode,
             ],
             knowledge: [
-                Hmm => hmm,
-                Landmarks => landmarks,
+                Hmm => hmm: HmmNode,
+                Landmarks => landmarks: LandmarkNode,
             ],
         }
     };
@@ -51,34 +53,37 @@ pub(crate) use with_node_kinds;
 
 /// Declares the node kinds from [`with_node_kinds!`]: each file's module (its `SIGNATURE`
 /// row, configuration, per-robot state and step), the [`Kind`] variant, [`Kind::ALL`],
-/// [`SIGNATURES`] and [`SmallConcept`], all in the list's order.
+/// [`SIGNATURES`], [`SmallConcept`] and [`KnowledgeConcept`], all in the list's order.
 macro_rules! node_kinds {
     (
         small: [$(
             $(#[$meta:meta])*
             $kind:ident => $(#[$fmeta:meta])* $file:ident: $node:ident,
         )*],
-        knowledge: [$($kkind:ident => $kfile:ident,)*] $(,)?
+        knowledge: [$(
+            $(#[$kmeta:meta])*
+            $kkind:ident => $(#[$kfmeta:meta])* $kfile:ident: $knode:ident,
+        )*] $(,)?
     ) => {
         $($(#[$meta])* $(#[$fmeta])* pub mod $file;)*
-        $(pub mod $kfile;)*
+        $($(#[$kmeta])* $(#[$kfmeta])* pub mod $kfile;)*
 
         /// Every node kind of the catalogue.
         #[derive(Clone, Copy, Debug, PartialEq, Eq)]
         pub enum Kind {
             $($(#[$meta])* $kind,)*
-            $($kkind,)*
+            $($(#[$kmeta])* $kkind,)*
         }
 
         impl Kind {
             /// Every kind, in the order of [`SIGNATURES`].
-            pub const ALL: [Kind; [$($(#[$meta])* Kind::$kind,)* $(Kind::$kkind,)*].len()] =
-                [$($(#[$meta])* Kind::$kind,)* $(Kind::$kkind,)*];
+            pub const ALL: [Kind; [$($(#[$meta])* Kind::$kind,)* $($(#[$kmeta])* Kind::$kkind,)*].len()] =
+                [$($(#[$meta])* Kind::$kind,)* $($(#[$kmeta])* Kind::$kkind,)*];
         }
 
         /// Every signature, in the order of [`Kind`] (each kind's file holds its row).
         pub const SIGNATURES: [Signature; Kind::ALL.len()] =
-            [$($(#[$meta])* $file::SIGNATURE,)* $($kfile::SIGNATURE,)*];
+            [$($(#[$meta])* $file::SIGNATURE,)* $($(#[$kmeta])* $kfile::SIGNATURE,)*];
 
         /// A small kind's concept in the checked model (the model's `ConceptKind::Small`):
         /// one variant per small kind, holding the type its file defines.
@@ -123,10 +128,77 @@ macro_rules! node_kinds {
                 }
             }
 
+            /// How many outputs `x.NAME` it has.
+            pub fn outputs(&self) -> usize {
+                match self {
+                    $($(#[$meta])* SmallConcept::$kind(n) => slot::SmallNode::outputs(n),)*
+                }
+            }
+
             /// Where its value comes from, in one line.
             pub fn describe(&self) -> String {
                 match self {
                     $($(#[$meta])* SmallConcept::$kind(n) => slot::SmallNode::describe(n),)*
+                }
+            }
+        }
+
+        /// A knowledge kind's concept in the checked model (the model's
+        /// `ConceptKind::Knowledge`): one variant per knowledge kind, holding the type its
+        /// file defines.
+        #[derive(Clone, Debug, PartialEq)]
+        pub enum KnowledgeConcept {
+            $($(#[$kmeta])* $kkind($kfile::$knode),)*
+        }
+
+        impl KnowledgeConcept {
+            /// The catalogue kind.
+            pub fn kind(&self) -> Kind {
+                match self {
+                    $($(#[$kmeta])* KnowledgeConcept::$kkind(_) => Kind::$kkind,)*
+                }
+            }
+
+            /// The placeholder a knowledge kind's concept is declared with before its
+            /// arguments are bound ([`slot::KnowledgeNode`]'s `Default`); `None` for a small
+            /// kind.
+            pub fn placeholder(kind: Kind) -> Option<KnowledgeConcept> {
+                match kind {
+                    $($(#[$kmeta])* Kind::$kkind => Some(KnowledgeConcept::$kkind(Default::default())),)*
+                    _ => None,
+                }
+            }
+
+            /// A knowledge kind's concept from its bound arguments and ports
+            /// ([`slot::KnowledgeNode::bind`]); `None` after a diagnostic, and for a small
+            /// kind.
+            pub fn bind(kind: Kind, args: &mut dyn slot::NodeArgs) -> Option<KnowledgeConcept> {
+                match kind {
+                    $($(#[$kmeta])* Kind::$kkind => {
+                        <$kfile::$knode as slot::KnowledgeNode>::bind(args).map(KnowledgeConcept::$kkind)
+                    })*
+                    _ => None,
+                }
+            }
+
+            /// Appends the concepts it reads besides its edges to `out`.
+            pub fn inputs(&self, out: &mut Vec<slot::ConceptId>) {
+                match self {
+                    $($(#[$kmeta])* KnowledgeConcept::$kkind(n) => slot::KnowledgeNode::inputs(n, out),)*
+                }
+            }
+
+            /// The broadcast actuator it sends through, if any.
+            pub fn radio(&self) -> Option<slot::ConceptId> {
+                match self {
+                    $($(#[$kmeta])* KnowledgeConcept::$kkind(n) => slot::KnowledgeNode::radio(n),)*
+                }
+            }
+
+            /// Where its value comes from, in one line.
+            pub fn describe(&self) -> String {
+                match self {
+                    $($(#[$kmeta])* KnowledgeConcept::$kkind(n) => slot::KnowledgeNode::describe(n),)*
                 }
             }
         }
@@ -135,8 +207,10 @@ macro_rules! node_kinds {
 
 with_node_kinds!(node_kinds);
 
-pub use hmm::{Exchange, GatewayRule, HMM_OUTPUTS, KnowledgeOutput};
-pub use landmarks::{Dominate, LANDMARK_HOPS, LANDMARK_OUTPUTS, LandmarkOutput, Review};
+pub use hmm::{Exchange, GatewayRule, HMM_OUTPUTS, HmmNode, KnowledgeOutput};
+pub use landmarks::{
+    Dominate, LANDMARK_HOPS, LANDMARK_OUTPUTS, LandmarkConfig, LandmarkNode, LandmarkOutput, Review,
+};
 
 pub use device::{Binding, Device, DeviceSpec, SensorDevice, Side, StreamDevice};
 
@@ -174,8 +248,12 @@ pub fn keywords() -> impl Iterator<Item = &'static str> + Clone {
 /// What an argument accepts.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum ArgType {
-    /// A quantity in `unit`, or a concept read each tick when `concept` is set.
-    Quantity { unit: Unit, concept: bool },
+    /// A quantity in `unit`.
+    Quantity { unit: Unit },
+    /// A number or a readable concept, in the node's own unit: the node's value takes the
+    /// unit its operand arguments share (`random`'s bounds), and with fixed numbers for all
+    /// of them, the range they span.
+    Operand,
     /// A concept, read each tick (a flag above 0.5, or a count's rising edges).
     Concept,
     /// One of these words (or, where the kind allows, a number standing for one).
@@ -185,6 +263,8 @@ pub enum ArgType {
     /// A whole number in `lo..=hi`.
     Whole { lo: u32, hi: u32 },
     /// Any number of named phases, each a duration (`alternate(walk = 4 s, turn = 1 s)`).
+    /// The node's value is then the index of its current phase, in `0..phases`, and each
+    /// phase `NAME` is an output `x.NAME`, 1 while in it.
     Phases,
 }
 
@@ -282,10 +362,7 @@ const fn arg(name: &'static str, ty: ArgType, doc: &'static str) -> ArgSpec {
 const fn quantity(name: &'static str, unit: Unit, default: Real, doc: &'static str) -> ArgSpec {
     ArgSpec {
         name,
-        ty: ArgType::Quantity {
-            unit,
-            concept: false,
-        },
+        ty: ArgType::Quantity { unit },
         default: Some(default),
         bound: Bound::Positive,
         positional: false,

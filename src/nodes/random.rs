@@ -22,10 +22,7 @@ pub const SIGNATURE: Signature = Signature {
             required: true,
             ..arg(
                 "lo",
-                ArgType::Quantity {
-                    unit: Unit::None,
-                    concept: true,
-                },
+                ArgType::Operand,
                 "lower bound, in the node's unit",
             )
         },
@@ -34,10 +31,7 @@ pub const SIGNATURE: Signature = Signature {
             required: true,
             ..arg(
                 "hi",
-                ArgType::Quantity {
-                    unit: Unit::None,
-                    concept: true,
-                },
+                ArgType::Operand,
                 "upper bound, in the same unit",
             )
         },
@@ -46,7 +40,7 @@ pub const SIGNATURE: Signature = Signature {
     outputs: &[],
     value: output(
         "",
-        (0.0, 1.0),
+        (Real::NEG_INFINITY, Real::INFINITY),
         Unit::None,
         "the last draw; range and unit from the bounds",
     ),
@@ -84,11 +78,44 @@ impl Default for RandomNode {
 impl SmallNode for RandomNode {
     type Slot = RandomSlot;
 
-    /// Never called: the checker binds a random node in an arm of its own
-    /// (`check/resolve/nodes.rs`, `random`), as its bounds give the node its unit and its
-    /// range, and its `per` clause its period, which no argument type of the binder says.
-    fn bind(_: &mut dyn NodeArgs) -> Option<RandomNode> {
-        None
+    /// Its bounds (fixed numbers or concepts, in the node's unit) and its period (`per`);
+    /// fixed bounds must be in order and span a finite width.
+    fn bind(args: &mut dyn NodeArgs) -> Option<RandomNode> {
+        // Both are required: the binder has reported them missing otherwise.
+        let (Some(Some(lo)), Some(Some(hi))) = (args.operand("lo"), args.operand("hi")) else {
+            return None;
+        };
+        let resample = match args.period()? {
+            None => Resample::EveryTick,
+            Some(seconds) => Resample::Every(seconds),
+        };
+        if let (Operand::Const(a), Operand::Const(b)) = (lo, hi) {
+            if a > b {
+                args.bad_value(
+                    None,
+                    "the lower bound is above the upper".to_string(),
+                    "write `uniform(lo, hi)` with lo <= hi",
+                    None,
+                );
+                return None;
+            }
+            // A draw is `lo + (hi - lo) * u`: the width must be a finite number too, or every
+            // draw is infinite (`uniform(-3e38, 3e38)`: both ends fit, their difference not).
+            if !(b - a).is_finite() {
+                args.bad_value(
+                    None,
+                    format!(
+                        "the range from {a:e} to {b:e} is {:e} wide, beyond the largest number a concept holds ({:e}): every draw would be infinite",
+                        f64::from(b) - f64::from(a),
+                        Real::MAX
+                    ),
+                    "this range",
+                    Some("narrow the bounds so that `hi - lo` is below 3.4e38"),
+                );
+                return None;
+            }
+        }
+        Some(RandomNode { lo, hi, resample })
     }
 
     fn inputs(&self, out: &mut Vec<ConceptId>) {

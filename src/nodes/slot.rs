@@ -1,5 +1,6 @@
-//! What the checker, the compiler and the evaluator ask of a small node kind (`timer`,
-//! `random`, `latch`, `counter`): the model's and the plan's ids and operands a kind's
+//! What the checker, the compiler and the evaluator ask of a node kind (the small kinds
+//! `timer`, `random`, `latch`, `counter`; the knowledge kinds `hmm`, `landmarks` implement
+//! [`KnowledgeNode`] and [`SwarmSlot`] instead): the model's and the plan's ids and operands a kind's
 //! concept and slot name ([`ConceptId`], [`Operand`], [`NodeId`], [`PlanOperand`]), the
 //! reader of one robot's node values its step takes ([`Vals`]), [`SmallNode`], which each
 //! small kind's file implements for its concept in the checked model (built from its bound
@@ -145,6 +146,14 @@ pub trait SmallSlot {
     /// The node's value in `state`.
     fn value(state: &Self::State) -> Real;
 
+    /// The value of its output `output` (`x.NAME`) in `state`: for a kind with an
+    /// [`ArgType::Phases`](super::ArgType::Phases) argument, 1 while in phase `output`; the
+    /// checker declares no output for the others, which keep this default.
+    #[inline(always)]
+    fn output(_state: &Self::State, _output: u32) -> Real {
+        0.0
+    }
+
     /// Calls `mark` with every node the step reads (what a plan that computes only the
     /// nodes its tick reads must keep).
     fn inputs(&self, mark: &mut dyn FnMut(NodeId));
@@ -189,6 +198,13 @@ pub trait SmallNode: Clone + Default + std::fmt::Debug + PartialEq {
     /// evaluation order follows it).
     fn inputs(&self, out: &mut Vec<ConceptId>);
 
+    /// How many outputs `x.NAME` it has: its phases for a kind with an
+    /// [`ArgType::Phases`](super::ArgType::Phases) argument (the checker declares no output
+    /// for the others, which keep this default).
+    fn outputs(&self) -> usize {
+        0
+    }
+
     /// Where its value comes from, in one line (`fcmsim check`'s table of concepts, the
     /// editor's hover): `latch: 1 from its set input until its reset`.
     fn describe(&self) -> String;
@@ -205,9 +221,13 @@ pub trait SmallNode: Clone + Default + std::fmt::Debug + PartialEq {
 pub trait NodeArgs {
     /// An [`ArgType::Concept`](super::ArgType::Concept): a readable concept's name.
     fn concept(&mut self, name: &str) -> Option<Option<ConceptId>>;
-    /// An [`ArgType::Quantity`](super::ArgType::Quantity) without `concept`: a number in
-    /// the argument's unit (SI), inside its bound.
+    /// An [`ArgType::Quantity`](super::ArgType::Quantity): a number in the argument's unit
+    /// (SI), inside its bound.
     fn quantity(&mut self, name: &str) -> Option<Option<Real>>;
+    /// An [`ArgType::Operand`](super::ArgType::Operand): a number or a readable concept, in
+    /// the node's unit, which the operands must share (the checker gives the node that
+    /// unit, and with fixed numbers for every operand, the range they span).
+    fn operand(&mut self, name: &str) -> Option<Option<Operand>>;
     /// An [`ArgType::Word`](super::ArgType::Word): the word's index in its list.
     fn word(&mut self, name: &str) -> Option<Option<usize>>;
     /// An [`ArgType::Flag`](super::ArgType::Flag).
@@ -217,4 +237,65 @@ pub trait NodeArgs {
     /// The [`ArgType::Phases`](super::ArgType::Phases) of the call: each phase's name and
     /// duration in seconds (the phases that are wrong reported and left out).
     fn phases(&mut self) -> Option<Vec<(String, Operand)>>;
+    /// The statement's draw period, for a signature with `resample`: `per 2 s` in seconds,
+    /// `None` for `per tick` or none written.
+    fn period(&mut self) -> Option<Option<Real>>;
+    /// A knowledge kind's port for `device` (its [`PortSpec`](super::PortSpec)): the concept
+    /// written after `<-` that binds that device, if any. The first call of `port` or
+    /// `radio` binds every input against the signature's ports (each one of them, each port
+    /// once) and checks the radio; `None` after a diagnostic there.
+    fn port(&mut self, device: super::Device) -> Option<Option<ConceptId>>;
+    /// The broadcast actuator written after `->`, if any (checked to be one).
+    fn radio(&mut self) -> Option<Option<ConceptId>>;
+    /// The node's name as written (`room`).
+    fn name(&self) -> &str;
+    /// Reports that the node lacks something it needs (an input, a radio): `message` at the
+    /// node's name (at its call when `at_call`), with `label` and an optional `help`.
+    fn missing(&mut self, message: String, label: &str, help: Option<&str>, at_call: bool);
+    /// Reports a wrong value, for a check the argument types do not say: `message` at the
+    /// argument `arg` (at the call when `None` or not given), with `label` and an optional
+    /// `help`.
+    fn bad_value(&mut self, arg: Option<&str>, message: String, label: &str, help: Option<&str>);
+}
+
+/// A knowledge node kind's concept in the checked model (`hmm`, `landmarks`): what the
+/// statement `knowledge NAME = CALL(...) <- INPUTS [-> RADIO]` declares, built from its
+/// call's arguments and its ports (its inputs bound by device, [`NodeArgs::port`]), and what
+/// the compiler makes of it. Its `Default` is the placeholder the checker declares the
+/// concept with before it binds the arguments (every input the constant-1 concept, every
+/// setting the signature's default). Its outputs (`NAME.FIELD`) are its signature's.
+pub trait KnowledgeNode: Clone + Default + std::fmt::Debug + PartialEq {
+    /// Its slot in the plan.
+    type Slot: SwarmSlot;
+
+    /// The node from its call's arguments and its ports, bound to its signature and checked
+    /// by the checker's one binder ([`NodeArgs`]); `None` after a diagnostic.
+    fn bind(args: &mut dyn NodeArgs) -> Option<Self>;
+
+    /// Appends the concepts it reads besides its edges to `out`, in a fixed order (the
+    /// evaluation order follows it).
+    fn inputs(&self, out: &mut Vec<ConceptId>);
+
+    /// The broadcast actuator it sends through, if any.
+    fn radio(&self) -> Option<ConceptId>;
+
+    /// Where its value comes from, in one line (`fcmsim check`'s table, the editor's hover).
+    fn describe(&self) -> String;
+
+    /// Its slot in the plan, every concept mapped to its node by `node`.
+    fn lower(&self, node: &dyn Fn(ConceptId) -> NodeId) -> Self::Slot;
+}
+
+/// A knowledge node kind's slot in the plan: its configuration and bindings, to which the
+/// evaluator binds the kind's swarm runtime (`crate::knowledge`).
+pub trait SwarmSlot: Clone + std::fmt::Debug + PartialEq {
+    /// Calls `mark` with every node the runtime's step reads of the plan's values (what a
+    /// plan that computes only the nodes its tick reads must keep).
+    fn inputs(&self, mark: &mut dyn FnMut(NodeId));
+
+    /// The broadcast actuator its messages leave through, if any.
+    fn radio(&self) -> Option<NodeId>;
+
+    /// Its line in `fcmsim plan` after `KEYWORD NAME: `, naming nodes by `name`.
+    fn show(&self, name: &dyn Fn(NodeId) -> String) -> String;
 }

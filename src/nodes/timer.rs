@@ -63,7 +63,7 @@ impl TimerState {
 }
 
 /// A timer in the checked model: its phases' names and durations in seconds. Its phases'
-/// output concepts (`NAME.PHASE`, 1 while in it) are the model's `TimerPhase` concepts.
+/// output concepts (`NAME.PHASE`, 1 while in it) are the model's `Output` concepts.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct TimerNode {
     pub phases: Vec<(String, Operand)>,
@@ -80,6 +80,10 @@ impl SmallNode for TimerNode {
 
     fn inputs(&self, out: &mut Vec<ConceptId>) {
         self.phases.iter().for_each(|(_, d)| d.input(out));
+    }
+
+    fn outputs(&self) -> usize {
+        self.phases.len()
     }
 
     fn describe(&self) -> String {
@@ -116,6 +120,11 @@ impl SmallSlot for TimerSlot {
     #[inline(always)]
     fn value(state: &TimerState) -> Real {
         state.phase as Real
+    }
+
+    #[inline(always)]
+    fn output(state: &TimerState, phase: u32) -> Real {
+        (state.phase == phase) as u8 as Real
     }
 
     fn inputs(&self, mark: &mut dyn FnMut(NodeId)) {

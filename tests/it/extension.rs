@@ -1,9 +1,10 @@
-//! The proof of CONTRIBUTING.md's recipes for a small node kind and a sensor: the feature
-//! `extension-proof` adds the node kind `band` (`tests/fixtures/extension/band.rs`, one line
-//! in `with_node_kinds!`) and the sensor `light` (`tests/fixtures/extension/light.rs`, its
-//! `mod` line and one line in `with_devices!`), exactly as the recipes say and with nothing
-//! else, and this module checks that a graph using both parses, checks, compiles, shows in
-//! `fcmsim plan` and runs in the simulator with the values one predicts. `./test` runs it
+//! The proof of CONTRIBUTING.md's recipes for a small node kind, a sensor and a stream: the
+//! feature `extension-proof` adds the node kind `band` (`tests/fixtures/extension/band.rs`,
+//! one line in `with_node_kinds!`), the sensor `light` (`tests/fixtures/extension/light.rs`,
+//! its `mod` line and one line in `with_devices!`) and the stream `lamp`
+//! (`tests/fixtures/extension/lamp.rs`, the same two lines), exactly as the recipes say and
+//! with nothing else, and this module checks that a graph using all three parses, checks,
+//! compiles, shows in `fcmsim plan` and runs in the simulator with the values one predicts. `./test` runs it
 //! (`cargo test --features extension-proof --test it extension::`), so the recipes cannot
 //! drift from the code.
 
@@ -34,6 +35,7 @@ fn a_node_kind_and_a_sensor_added_by_the_recipes_check_compile_and_run() {
         "{text}"
     );
     assert!(text.contains("sensor light"), "{text}");
+    assert!(text.contains("sensor lamp"), "{text}");
 
     let span = Span::new(FileId(0), 0, 0);
     let condition = Condition {
@@ -54,18 +56,26 @@ fn a_node_kind_and_a_sensor_added_by_the_recipes_check_compile_and_run() {
     let (mut sim, mut controller) = prepared.start(7).expect("placement");
     let plan = controller.plan();
     let (l, lit) = (plan.find("l").unwrap(), plan.find("lit").unwrap());
+    let seen = plan.find("seen").unwrap();
     let robots = condition.robots as usize;
     // Each tick senses where the robots stand, then moves them: `light` is the lamp's
-    // light there, and `band` rises above `HI` and falls below `LO`.
+    // light there, and `band` rises above `HI` and falls below `LO`; `lamp` has one item
+    // within 8 m of the lamp.
     let mut up = vec![false; robots];
     let (mut rises, mut falls) = (0, 0);
+    let (mut near, mut far) = (0, 0);
     for tick in 0..3000 {
         let before = sim.positions().to_vec();
         sim.step(&mut controller);
         for (r, p) in before.iter().enumerate() {
-            let light = 1.0 / (1.0 + (p.x * p.x + p.y * p.y));
+            let d2 = p.x * p.x + p.y * p.y;
+            let light = 1.0 / (1.0 + d2);
             let state = controller.state();
             assert_eq!(state.value(r, l), light, "tick {tick}, robot {r}: light");
+            let items = (d2 < 8.0 * 8.0) as u8 as Real;
+            assert_eq!(state.value(r, seen), items, "tick {tick}, robot {r}: lamp");
+            near += (items == 1.0) as u32;
+            far += (items == 0.0) as u32;
             let was = up[r];
             if light > HI {
                 up[r] = true;
@@ -81,6 +91,10 @@ fn a_node_kind_and_a_sensor_added_by_the_recipes_check_compile_and_run() {
     assert!(
         rises > 0 && falls > 0,
         "the band rose {rises} and fell {falls} times"
+    );
+    assert!(
+        near > 0 && far > 0,
+        "the lamp was seen {near} and not seen {far} times"
     );
 }
 

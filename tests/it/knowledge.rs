@@ -594,7 +594,9 @@ fn the_gateway_rule_is_checked_and_compiled() {
             .concepts
             .iter()
             .find_map(|k| match &k.kind {
-                ConceptKind::Knowledge(h) => Some((h.exchange, h.gateway)),
+                ConceptKind::Knowledge(fcmsim::check::model::KnowledgeConcept::Hmm(h)) => {
+                    Some((h.exchange, h.gateway))
+                }
                 _ => None,
             })
             .expect("a knowledge concept")

@@ -1169,12 +1169,14 @@ fn shipped_controller_checks_compiles_and_aggregates() {
         .concepts
         .iter()
         .find_map(|k| match &k.kind {
-            ConceptKind::Landmarks(n) => Some(*n),
+            ConceptKind::Knowledge(fcmsim::check::model::KnowledgeConcept::Landmarks(n)) => {
+                Some(*n)
+            }
             _ => None,
         })
         .expect("a landmark node");
-    assert_eq!((node.threshold, node.belief), (2.0, 2.0));
-    assert!(node.record && node.turn.is_some() && node.radio.is_some());
+    assert_eq!((node.config.threshold, node.config.belief), (2.0, 2.0));
+    assert!(node.config.record && node.turn.is_some() && node.radio.is_some());
     let plan = compile(&model).expect("compiles");
     assert_eq!(plan.landmarks().count(), 1);
 
@@ -1223,13 +1225,15 @@ fn baseline_flag_and_dominance_flag_override() {
         .concepts
         .iter()
         .find_map(|k| match &k.kind {
-            ConceptKind::Landmarks(n) => Some(*n),
+            ConceptKind::Knowledge(fcmsim::check::model::KnowledgeConcept::Landmarks(n)) => {
+                Some(*n)
+            }
             _ => None,
         })
         .unwrap();
-    assert!(!node.record);
-    assert_eq!(node.dominate, Dominate::Far);
-    assert_eq!(node.threshold, 1.5);
+    assert!(!node.config.record);
+    assert_eq!(node.config.dominate, Dominate::Far);
+    assert_eq!(node.config.threshold, 1.5);
     // Who labels: each robot on its own first find by default, the former reading by name.
     let review = |o: &Overrides| {
         let model = c.graph("landmarks", o).expect("graph");
@@ -1237,7 +1241,9 @@ fn baseline_flag_and_dominance_flag_override() {
             .concepts
             .iter()
             .find_map(|k| match &k.kind {
-                ConceptKind::Landmarks(n) => Some(n.review),
+                ConceptKind::Knowledge(fcmsim::check::model::KnowledgeConcept::Landmarks(n)) => {
+                    Some(n.config.review)
+                }
                 _ => None,
             })
             .unwrap()

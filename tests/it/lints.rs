@@ -316,7 +316,9 @@ fn learning_graph_and_mixed_world_resolve() {
         m.update,
         fcmsim::check::model::UpdateRule::Kosko { iterations: 10, .. }
     ));
-    let ConceptKind::Knowledge(h) = &m.concepts[id(&m, "room") as usize].kind else {
+    let ConceptKind::Knowledge(fcmsim::check::model::KnowledgeConcept::Hmm(h)) =
+        &m.concepts[id(&m, "room") as usize].kind
+    else {
         panic!()
     };
     assert!(h.learn);

@@ -84,8 +84,11 @@ fn hand_built() -> Vec<GraphModel> {
     );
     let a = b.concept("a");
     let mut m = b.build();
-    m.concepts[phases[0].0 as usize].kind =
-        fcmsim::check::model::ConceptKind::TimerPhase { timer: a, phase: 0 };
+    m.concepts[phases[0].0 as usize].kind = fcmsim::check::model::ConceptKind::Output {
+        node: a,
+        kind: fcmsim::nodes::Kind::Timer,
+        output: 0,
+    };
     out.push(m);
     // 65535 selection entries.
     let mut b = ModelBuilder::new("large", UpdateRule::FeedForward);

@@ -122,7 +122,8 @@ fn estimate_exchange_broadcasts_through_the_radio() {
     let messages = b.stream("messages", StreamDevice::Messages);
     let mut model = b.build();
     for c in &mut model.concepts {
-        if let ConceptKind::Knowledge(h) = &mut c.kind {
+        if let ConceptKind::Knowledge(fcmsim::check::model::KnowledgeConcept::Hmm(h)) = &mut c.kind
+        {
             h.exchange = Exchange::Estimate;
             h.radio = Some(radio);
             h.messages = Some(messages);

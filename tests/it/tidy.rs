@@ -802,11 +802,11 @@ fn the_small_kinds_dispatch_is_generated_from_the_list() {
     // plan's `SlotKind`, the lowering between them, the checker's binding and every
     // evaluator `match` over the small kinds are made from the list. So no file of `src/`
     // names a small kind's variant (`Kind::Latch`, `SmallConcept::Latch`, `SlotKind::Latch`)
-    // but its own file, except for the two kinds with more than a value: `timer` (its phase
-    // outputs) and `random` (its bounds give it its unit), which have arms of their own in
-    // `check` and `compile`, and the model builder's constructors (`compile/builder.rs`,
-    // for tests and benches). Each kind's file defines its concept, which implements
-    // `SmallNode`, and a slot that implements `SmallSlot`.
+    // but its own file, not even for `timer` (its phase outputs come from its `Phases`
+    // argument) or `random` (its unit and range from its `Operand` arguments), except for
+    // the model builder's constructors (`compile/builder.rs`, for tests and benches). Each
+    // kind's file defines its concept, which implements `SmallNode`, and a slot that
+    // implements `SmallSlot`.
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let kinds = small_kinds();
     assert!(
@@ -829,7 +829,7 @@ fn the_small_kinds_dispatch_is_generated_from_the_list() {
         let code = text.split("#[cfg(test)]").next().unwrap();
         for (line, code) in code_lines(code) {
             for (kind, own, _) in &kinds {
-                if ["Timer", "Random"].contains(&kind.as_str()) || root.join(own) == file {
+                if root.join(own) == file {
                     continue;
                 }
                 if code.contains(&format!("Kind::{kind}"))

@@ -41,8 +41,7 @@ fn unreachable_concept(f: &ModelFacts<'_>, out: &mut Vec<Diagnostic>) {
     let mut useful = vec![false; n];
     let mut stack: Vec<ConceptId> = Vec::new();
     for (i, c) in m.concepts.iter().enumerate() {
-        let radio = matches!(&c.kind, ConceptKind::Knowledge(h) if h.radio.is_some())
-            || matches!(&c.kind, ConceptKind::Landmarks(m) if m.radio.is_some());
+        let radio = c.kind.radio().is_some();
         if is_actuator(&c.kind) || radio {
             stack.push(ConceptId(i as u32));
         }
@@ -75,9 +74,7 @@ fn unreachable_concept(f: &ModelFacts<'_>, out: &mut Vec<Diagnostic>) {
                 | ConceptKind::Stream(_)
                 | ConceptKind::Wheel(_)
                 | ConceptKind::Broadcast
-                | ConceptKind::TimerPhase { .. }
-                | ConceptKind::KnowledgeOut { .. }
-                | ConceptKind::LandmarkOut { .. }
+                | ConceptKind::Output { .. }
         );
         if kind_ok {
             out.push(
@@ -128,12 +125,7 @@ fn undriven_actuator(f: &ModelFacts<'_>, out: &mut Vec<Diagnostic>) {
             }
             ConceptKind::Broadcast => {
                 m.edges.iter().any(|e| e.to == id && f.live_edge(e))
-                    || m.concepts.iter().any(
-                        |k| matches!(&k.kind, ConceptKind::Knowledge(h) if h.radio == Some(id)),
-                    )
-                    || m.concepts.iter().any(
-                        |k| matches!(&k.kind, ConceptKind::Landmarks(l) if l.radio == Some(id)),
-                    )
+                    || m.concepts.iter().any(|k| k.kind.radio() == Some(id))
             }
             _ => continue,
         };

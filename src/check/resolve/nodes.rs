@@ -4,11 +4,12 @@
 
 use super::bind::BoundCall;
 use super::{
-    Binding, Builder, ConceptId, ConceptKind, Dim, Dominate, Exchange, GatewayRule, HmmNode, Kind,
-    LANDMARK_HOPS, LandmarkNode, LandmarkOutput, Operand, RandomNode, Real, Resample, Review,
-    ScopeLocals, SensorDevice, SmallConcept, StreamDevice, ast, names, path_text, unit_mismatch,
+    Binding, Builder, ConceptId, ConceptKind, Dim, Kind, KnowledgeConcept, Operand, Real,
+    ScopeLocals, SmallConcept, ast, names, path_text, unit_mismatch,
 };
+use crate::diag::Span;
 use crate::nodes::ArgSpec;
+use crate::nodes::Device;
 use crate::nodes::slot::NodeArgs;
 
 /// The words that start a graph statement of their own (`grammar/fcm.pest`'s `graph_stmt`),
@@ -164,10 +165,12 @@ impl<'c, 'p> Builder<'c, 'p> {
         Some((kind, spec.range, spec.unit.into()))
     }
 
-    /// A small kind's node (every one but `random`, which has an arm of its own): its call
-    /// bound to its signature, and its concept built by its file's `SmallNode::bind` from
-    /// the bound arguments (each checked by the binder when the kind asks for it).
-    pub(super) fn small_node(&mut self, s: usize, n: &'p ast::NodeDecl) {
+    /// Pass 2 of a node statement: its call bound to its signature, and its concept built
+    /// by its file's `SmallNode::bind` or `KnowledgeNode::bind` from the bound arguments
+    /// (each checked by the binder when the kind asks for it) and ports. An
+    /// [`ArgType::Operand`](crate::nodes::ArgType::Operand) kind takes its operands' unit,
+    /// and the range its fixed operands span.
+    pub(super) fn node(&mut self, s: usize, n: &'p ast::NodeDecl) {
         let Some(&id) = self.scopes[s].concepts.get(&n.name.name) else {
             return;
         };
@@ -175,273 +178,134 @@ impl<'c, 'p> Builder<'c, 'p> {
             return;
         };
         let kind = bound.sig.kind;
-        let mut args = Args { b: self, s, bound };
-        if let Some(node) = SmallConcept::bind(kind, &mut args) {
-            self.concepts[id.0 as usize].kind = ConceptKind::Small(node);
-        }
-    }
-
-    pub(super) fn random(
-        &mut self,
-        s: usize,
-        name: &ast::Ident,
-        call: &'p ast::Call,
-        per: Option<&'p ast::Resample>,
-    ) {
-        let Some(&id) = self.scopes[s].concepts.get(&name.name) else {
-            return;
-        };
-        let Some(bound) = self.bind("random", call) else {
-            return;
-        };
-        let (Some(lo), Some(hi)) = (bound.get("lo"), bound.get("hi")) else {
-            return;
-        };
-        let (Some(lo), Some(hi)) = (
-            self.operand(s, &lo.value, "a random bound"),
-            self.operand(s, &hi.value, "a random bound"),
-        ) else {
-            return;
-        };
-        let resample = match per {
-            None | Some(ast::Resample::Tick(_)) => Resample::EveryTick,
-            Some(ast::Resample::Every(e)) => {
-                let Some(v) = self.resolver.eval_dim(
-                    e,
-                    self.scopes[s].file,
-                    &ScopeLocals { b: self, s },
-                    Dim::TIME,
-                    "a resampling period",
-                ) else {
-                    return;
-                };
-                if v <= 0.0 {
-                    self.resolver
-                        .emit(names::BAD_VALUE.at(e.span, "a resampling period must be positive"));
-                    return;
-                }
-                Resample::Every(v as Real)
-            }
-        };
-        match (lo.1, hi.1) {
-            (Some(a), Some(b)) if a != b => {
-                self.resolver
-                    .emit(unit_mismatch(hi.2, "the upper bound", a, b));
-                return;
-            }
-            (Some(a), _) | (None, Some(a)) => self.dims[id.0 as usize] = Some(a),
-            _ => {}
-        }
-        for (op, dim, span) in [lo, hi] {
-            if let (Operand::Concept(c), None) = (op, dim) {
-                self.expect_same.push((c, id, span));
-            }
-        }
-        if let (Operand::Const(a), Operand::Const(b)) = (lo.0, hi.0) {
-            if a > b {
-                self.resolver.emit(
-                    names::BAD_VALUE
-                        .at(call.span, "the lower bound is above the upper")
-                        .with_label("write `uniform(lo, hi)` with lo <= hi"),
-                );
-                return;
-            }
-            // A draw is `lo + (hi - lo) * u`: the width must be a finite number too, or every
-            // draw is infinite (`uniform(-3e38, 3e38)`: both ends fit, their difference not).
-            if !(b - a).is_finite() {
-                self.resolver.emit(
-                    names::BAD_VALUE
-                        .at(call.span, format!(
-                            "the range from {a:e} to {b:e} is {:e} wide, beyond the largest number a concept holds ({:e}): every draw would be infinite",
-                            f64::from(b) - f64::from(a),
-                            Real::MAX
-                        ))
-                        .with_label("this range")
-                        .with_help("narrow the bounds so that `hi - lo` is below 3.4e38"),
-                );
-                return;
-            }
-            self.concepts[id.0 as usize].range = (a, b);
-        }
-        self.concepts[id.0 as usize].kind = ConceptKind::Small(SmallConcept::Random(RandomNode {
-            lo: lo.0,
-            hi: hi.0,
-            resample,
-        }));
-    }
-
-    pub(super) fn hmm(&mut self, s: usize, k: &'p ast::NodeDecl) {
-        let Some(&id) = self.scopes[s].concepts.get(&k.name.name) else {
-            return;
-        };
-        let Some(bound) = self.bind("knowledge", &k.call) else {
-            return;
-        };
-        let sig = bound.sig;
-        let word = |b: &mut Self, name: &str| match bound.get(name) {
-            Some(a) => b.word_arg(s, sig.arg(name)?, a).map(Some),
-            None => Some(None),
-        };
-        let Some(mode) = word(self, "mode") else {
-            return;
-        };
-        let Some(share) = word(self, "share") else {
-            return;
-        };
-        let Some(gateway) = word(self, "gateway") else {
-            return;
-        };
-        // `prior`, `learn`, `learning` (an alias of `learn`).
-        let learn = mode.is_some_and(|i| i > 0);
-        let share: Option<Exchange> = share.map(|i| Exchange::WORDS[i].1);
-        let gateway: Option<GatewayRule> = gateway.map(|i| GatewayRule::WORDS[i].1);
-        if learn && let Some(rule) = gateway.filter(|&g| g != GatewayRule::End) {
-            let span = bound.get("gateway").map_or(k.call.span, |a| a.span);
-            self.resolver.emit(
-                names::BAD_VALUE
-                    .at(
-                        span,
-                        format!("a learning node cannot take `gateway = {}`", rule.word()),
-                    )
-                    .with_label("a learner's belief ends at every gateway")
-                    .with_help(
-                        "remove it or write `gateway = end`: the gateway is how a learner knows it left the Target Room (thesis 5.1.1.1), and a two-state belief made uniform would keep its Target estimate for ever",
-                    ),
-            );
-            return;
-        }
-        let mut node = HmmNode {
-            learn,
-            exchange: Exchange::None,
-            gateway,
-            sightings: self.one,
-            on_target: None,
-            on_gateway: None,
-            messages: None,
-            radio: None,
-        };
-        let mut sightings = None;
-        let bound = self.bind_devices(
+        let mut args = Args {
+            b: self,
             s,
-            k,
-            "knowledge",
-            "inputs are a camera, messages, on_target or on_gateway",
-            &mut [
-                (ConceptKind::Stream(StreamDevice::Camera), &mut sightings),
-                (
-                    ConceptKind::Stream(StreamDevice::Messages),
-                    &mut node.messages,
-                ),
-                (
-                    ConceptKind::Sensor(SensorDevice::OnTarget),
-                    &mut node.on_target,
-                ),
-                (
-                    ConceptKind::Sensor(SensorDevice::OnGateway),
-                    &mut node.on_gateway,
-                ),
-            ],
-        );
-        let Some(radio) = bound else { return };
-        node.radio = radio;
-        node.exchange = share.unwrap_or(match (node.radio.is_some(), learn) {
-            (false, _) => Exchange::None,
-            (true, true) => Exchange::Learned,
-            (true, false) => Exchange::Estimate,
-        });
-        let Some(sightings) = sightings else {
-            self.resolver.emit(
-                names::MISSING_ARGUMENT
-                    .at(k.call.span, "a knowledge concept needs a camera input")
-                    .with_label("add `<- sightings` (a `camera` sensor)"),
-            );
-            return;
+            bound,
+            node: n,
+            unit: None,
+            same: Vec::new(),
+            consts: Vec::new(),
+            ports: None,
         };
-        node.sightings = sightings;
-        let mut need = Vec::new();
-        if learn && node.on_target.is_none() {
-            need.push("on_target");
+        let node = match SmallConcept::bind(kind, &mut args) {
+            Some(small) => ConceptKind::Small(small),
+            None => match KnowledgeConcept::bind(kind, &mut args) {
+                Some(knowledge) => ConceptKind::Knowledge(knowledge),
+                None => return,
+            },
+        };
+        let Args {
+            unit, same, consts, ..
+        } = args;
+        if let Some((dim, _)) = unit {
+            self.dims[id.0 as usize] = Some(dim);
         }
-        let resets = learn
-            || node.exchange == Exchange::Estimate
-            || gateway.is_some_and(|g| g != GatewayRule::Keep);
-        if resets && node.on_gateway.is_none() {
-            need.push("on_gateway");
+        for (c, span) in same {
+            self.expect_same.push((c, id, span));
         }
-        if node.exchange != Exchange::None && node.messages.is_none() {
-            need.push("messages");
+        if let (Some(lo), Some(hi)) = (
+            consts.iter().copied().reduce(Real::min),
+            consts.iter().copied().reduce(Real::max),
+        ) && consts.len() == operands(kind)
+        {
+            self.concepts[id.0 as usize].range = (lo, hi);
         }
-        if !need.is_empty() {
-            self.resolver.emit(
-                names::MISSING_ARGUMENT
-                    .at(
-                        k.name.span,
-                        format!(
-                            "knowledge `{}` needs inputs {}",
-                            k.name.name,
-                            need.join(", ")
-                        ),
-                    )
-                    .with_label("learning and sharing read these devices")
-                    .with_help(format!(
-                        "add them after `<-`: `<- sightings, {}`",
-                        need.join(", ")
-                    )),
-            );
-            return;
-        }
-        if node.exchange != Exchange::None && node.radio.is_none() {
-            self.resolver.emit(
-                names::MISSING_ARGUMENT
-                    .at(k.name.span, "sharing needs a radio")
-                    .with_label("add `-> radio` (a `broadcast` actuator)"),
-            );
-            return;
-        }
-        self.concepts[id.0 as usize].kind = ConceptKind::Knowledge(node);
+        self.concepts[id.0 as usize].kind = node;
     }
 
-    /// Binds the `<- INPUTS` of a knowledge node to its device `slots` (one concept kind each)
-    /// and checks its `-> radio`. Returns the radio (if any), or `None` after a diagnostic:
-    /// an input of another kind, a device given twice, or a radio that is not a broadcast.
-    pub(super) fn bind_devices(
-        &mut self,
-        s: usize,
-        k: &'p ast::NodeDecl,
-        node: &str,
-        inputs_are: &str,
-        slots: &mut [(ConceptKind, &mut Option<ConceptId>)],
-    ) -> Option<Option<ConceptId>> {
+    /// The concept a node statement of `kind` declares before its arguments are bound: the
+    /// `Default` of its file's concept type.
+    pub(super) fn placeholder(&self, kind: Kind) -> Option<ConceptKind> {
+        match SmallConcept::placeholder(kind) {
+            Some(small) => Some(ConceptKind::Small(small)),
+            None => KnowledgeConcept::placeholder(kind).map(ConceptKind::Knowledge),
+        }
+    }
+}
+
+/// A node's call bound to its signature, for its file's `SmallNode::bind` or
+/// `KnowledgeNode::bind`: each getter checks its argument with the binder's check for its
+/// [`ArgType`](crate::nodes::ArgType), and a knowledge kind's ports are bound on first use.
+struct Args<'b, 'c, 'p> {
+    b: &'b mut Builder<'c, 'p>,
+    s: usize,
+    bound: BoundCall<'p>,
+    node: &'p ast::NodeDecl,
+    /// The unit the operands read so far share, and where it was first given.
+    unit: Option<(Dim, Span)>,
+    /// The operands read from concepts, which share the node's unit once it is known.
+    same: Vec<(ConceptId, Span)>,
+    /// The operands given as fixed numbers.
+    consts: Vec<Real>,
+    /// A knowledge kind's ports once bound ([`Args::bind_ports`]): the concept bound to each
+    /// of the signature's ports, and the radio; `Some(None)` after a diagnostic.
+    ports: Option<Option<Ports>>,
+}
+
+/// A knowledge kind's bound ports: the concept bound to each of its signature's ports, and
+/// its radio.
+type Ports = (Vec<Option<ConceptId>>, Option<ConceptId>);
+
+/// How many [`ArgType::Operand`](crate::nodes::ArgType::Operand) arguments `kind` takes.
+fn operands(kind: Kind) -> usize {
+    let sig = kind.signature();
+    sig.args
+        .iter()
+        .filter(|a| a.ty == crate::nodes::ArgType::Operand)
+        .count()
+}
+
+impl<'p> Args<'_, '_, 'p> {
+    /// The argument `name` of the signature and the one given for it, if any.
+    fn given(&self, name: &str) -> Option<(&'static ArgSpec, Option<&'p ast::Arg>)> {
+        Some((self.bound.sig.arg(name)?, self.bound.get(name)))
+    }
+
+    /// Binds the `<- INPUTS` of a knowledge node to its signature's ports (each input's
+    /// device is one port's, each port bound once) and checks its `-> radio` (a broadcast
+    /// actuator). `None` after a diagnostic.
+    fn bind_ports(&mut self) -> Option<Ports> {
+        let (b, s, k, sig) = (&mut *self.b, self.s, self.node, self.bound.sig);
+        let mut bound = vec![None; sig.ports.len()];
         for p in &k.inputs {
-            let c = self.concept(s, p)?;
-            let kind = &self.concepts[c.0 as usize].kind;
-            let Some((_, slot)) = slots.iter_mut().find(|(want, _)| want == kind) else {
-                self.resolver.emit(
+            let c = b.concept(s, p)?;
+            let binding = b.concepts[c.0 as usize].kind.binding();
+            let port =
+                binding.and_then(|d| sig.ports.iter().position(|q| q.device == d.device().0));
+            let Some(port) = port else {
+                let names: Vec<&str> = sig.ports.iter().map(|q| q.device.spec().name).collect();
+                let inputs_are = match names.split_last() {
+                    Some((last, [])) => format!("its input is {last}"),
+                    Some((last, rest)) => format!("inputs are {} or {last}", rest.join(", ")),
+                    None => "it has no inputs".to_string(),
+                };
+                b.resolver.emit(
                     names::WRONG_KIND
                         .at(
                             p.span,
-                            format!("`{}` cannot feed a {node} concept", path_text(p)),
+                            format!("`{}` cannot feed a `{}` node", path_text(p), sig.call),
                         )
                         .with_label(inputs_are),
                 );
                 return None;
             };
-            if slot.is_some() {
-                self.resolver.emit(
+            if bound[port].is_some() {
+                b.resolver.emit(
                     names::DUPLICATE_DEFINITION
                         .at(p.span, "this device is already an input")
                         .with_label("second input of the same device"),
                 );
                 return None;
             }
-            **slot = Some(c);
+            bound[port] = Some(c);
         }
         let Some(r) = &k.radio else {
-            return Some(None);
+            return Some((bound, None));
         };
-        let c = self.concept(s, r)?;
-        if self.concepts[c.0 as usize].kind != ConceptKind::Broadcast {
-            self.resolver.emit(
+        let c = b.concept(s, r)?;
+        if b.concepts[c.0 as usize].kind != ConceptKind::Broadcast {
+            b.resolver.emit(
                 names::WRONG_KIND
                     .at(
                         r.span,
@@ -452,171 +316,15 @@ impl<'c, 'p> Builder<'c, 'p> {
             );
             return None;
         }
-        Some(Some(c))
+        Some((bound, Some(c)))
     }
 
-    /// Pass 1 of `knowledge x = landmarks(...)`: the node (a placeholder until pass 2) and its
-    /// outputs `step` (s), `error` (rad, dimensionless), `knows`, `near`, `far`.
-    pub(super) fn declare_landmarks(&mut self, s: usize, k: &'p ast::NodeDecl) {
-        // The catalogue's defaults; pass 2 overrides what the call gives.
-        let sig = Kind::Landmarks.signature();
-        let placeholder = LandmarkNode {
-            threshold: sig.default("threshold"),
-            belief: sig.default("belief"),
-            dominate: if sig.default("dominate") == 1.0 {
-                Dominate::Near
-            } else {
-                Dominate::Far
-            },
-            review: if sig.default("review") == 1.0 {
-                Review::Each
-            } else {
-                Review::First
-            },
-            record: sig.default("record") != 0.0,
-            hops: LANDMARK_HOPS,
-            near_step: sig.default("near"),
-            far_step: sig.default("far"),
-            unclear_step: sig.default("unclear"),
-            sightings: self.one,
-            odometry: self.one,
-            on_target: None,
-            messages: None,
-            radio: None,
-            turn: None,
-        };
-        let Some(id) = self.declare(
-            s,
-            &k.name,
-            ConceptKind::Landmarks(placeholder),
-            (0.0, Real::INFINITY),
-            Dim::TIME,
-        ) else {
-            return;
-        };
-        for out in LandmarkOutput::ALL {
-            let kind = ConceptKind::LandmarkOut {
-                node: id,
-                output: out,
-            };
-            self.declare_output(s, &k.name, out.spec(), kind);
+    /// The bound ports, bound on the first call.
+    fn ports(&mut self) -> Option<&Ports> {
+        if self.ports.is_none() {
+            self.ports = Some(self.bind_ports());
         }
-    }
-
-    /// Pass 2 of `knowledge x = landmarks(threshold = D, belief = D, dominate = near | far,
-    /// review = each | first, record = true | false | NUMBER, hops = N, near = T, far = T, unclear = T, turn = PATH)
-    /// <- INPUTS [-> radio]`.
-    pub(super) fn landmarks(&mut self, s: usize, k: &'p ast::NodeDecl) {
-        let Some(&id) = self.scopes[s].concepts.get(&k.name.name) else {
-            return;
-        };
-        let ConceptKind::Landmarks(mut node) = self.concepts[id.0 as usize].kind.clone() else {
-            return;
-        };
-        let Some(bound) = self.bind("knowledge", &k.call) else {
-            return;
-        };
-        let sig = bound.sig;
-        let mut ok = true;
-        for (spec, a) in sig.args.iter().zip(&bound.args) {
-            let Some(a) = *a else {
-                continue;
-            };
-            let got = match spec.name {
-                "threshold" => self.quantity_arg(s, spec, a).map(|v| node.threshold = v),
-                "belief" => self.quantity_arg(s, spec, a).map(|v| node.belief = v),
-                "near" => self.quantity_arg(s, spec, a).map(|v| node.near_step = v),
-                "far" => self.quantity_arg(s, spec, a).map(|v| node.far_step = v),
-                "unclear" => self.quantity_arg(s, spec, a).map(|v| node.unclear_step = v),
-                "dominate" => self.word_arg(s, spec, a).map(|i| {
-                    node.dominate = if i == 0 {
-                        Dominate::Near
-                    } else {
-                        Dominate::Far
-                    };
-                }),
-                "review" => self.word_arg(s, spec, a).map(|i| {
-                    node.review = if i == 0 { Review::Each } else { Review::First };
-                }),
-                "record" => self.flag_arg(s, spec, a).map(|v| node.record = v),
-                "hops" => self.whole_arg(s, spec, a).map(|v| node.hops = v as u8),
-                "turn" => self
-                    .concept_arg(s, sig.call, a)
-                    .map(|c| node.turn = Some(c)),
-                // A catalogue invariant: every argument of `landmarks` is handled above.
-                _ => None,
-            };
-            ok &= got.is_some();
-        }
-        let mut sightings = None;
-        let mut odometry = None;
-        let bound = self.bind_devices(
-            s,
-            k,
-            "landmark",
-            "inputs are a camera, odometry, messages or on_target",
-            &mut [
-                (ConceptKind::Stream(StreamDevice::Camera), &mut sightings),
-                (ConceptKind::Stream(StreamDevice::Odometry), &mut odometry),
-                (
-                    ConceptKind::Stream(StreamDevice::Messages),
-                    &mut node.messages,
-                ),
-                (
-                    ConceptKind::Sensor(SensorDevice::OnTarget),
-                    &mut node.on_target,
-                ),
-            ],
-        );
-        let Some(radio) = bound else { return };
-        node.radio = radio;
-        let mut need = Vec::new();
-        if sightings.is_none() {
-            need.push("a camera");
-        }
-        if odometry.is_none() {
-            need.push("odometry");
-        }
-        if node.radio.is_some() && node.messages.is_none() {
-            need.push("messages");
-        }
-        if !need.is_empty() {
-            self.resolver.emit(
-                names::MISSING_ARGUMENT
-                    .at(
-                        k.name.span,
-                        format!(
-                            "landmarks `{}` needs inputs {}",
-                            k.name.name,
-                            need.join(", ")
-                        ),
-                    )
-                    .with_label("the method reads these devices")
-                    .with_help("e.g. `<- sightings, inbox, odometry, found -> radio`"),
-            );
-            return;
-        }
-        if !ok {
-            return;
-        }
-        node.sightings = sightings.unwrap_or(self.one);
-        node.odometry = odometry.unwrap_or(self.one);
-        self.concepts[id.0 as usize].kind = ConceptKind::Landmarks(node);
-    }
-}
-
-/// A small kind's call bound to its signature, for its file's `SmallNode::bind`: each getter
-/// checks its argument with the binder's check for its [`ArgType`](crate::nodes::ArgType).
-struct Args<'b, 'c, 'p> {
-    b: &'b mut Builder<'c, 'p>,
-    s: usize,
-    bound: BoundCall<'p>,
-}
-
-impl<'p> Args<'_, '_, 'p> {
-    /// The argument `name` of the signature and the one given for it, if any.
-    fn given(&self, name: &str) -> Option<(&'static ArgSpec, Option<&'p ast::Arg>)> {
-        Some((self.bound.sig.arg(name)?, self.bound.get(name)))
+        self.ports.as_ref()?.as_ref()
     }
 }
 
@@ -634,6 +342,30 @@ impl NodeArgs for Args<'_, '_, '_> {
             (spec, Some(a)) => self.b.quantity_arg(self.s, spec, a).map(Some),
             (_, None) => Some(None),
         }
+    }
+
+    fn operand(&mut self, name: &str) -> Option<Option<Operand>> {
+        let Some(a) = self.given(name)?.1 else {
+            return Some(None);
+        };
+        let what = format!("`{name}` of `{}`", self.bound.sig.call);
+        let (op, dim, span) = self.b.operand(self.s, &a.value, &what)?;
+        match (op, dim) {
+            (Operand::Const(v), Some(d)) => {
+                match self.unit {
+                    Some((want, _)) if want != d => {
+                        self.b.resolver.emit(unit_mismatch(span, &what, want, d));
+                        return None;
+                    }
+                    Some(_) => {}
+                    None => self.unit = Some((d, span)),
+                }
+                self.consts.push(v);
+            }
+            (Operand::Concept(c), _) => self.same.push((c, span)),
+            _ => {}
+        }
+        Some(Some(op))
     }
 
     fn word(&mut self, name: &str) -> Option<Option<usize>> {
@@ -694,6 +426,67 @@ impl NodeArgs for Args<'_, '_, '_> {
             phases.push((n.name.clone(), op));
         }
         Some(phases)
+    }
+
+    /// A positive time in seconds.
+    fn period(&mut self) -> Option<Option<Real>> {
+        let e = match &self.node.per {
+            None | Some(ast::Resample::Tick(_)) => return Some(None),
+            Some(ast::Resample::Every(e)) => e,
+        };
+        let (b, s) = (&mut *self.b, self.s);
+        let v = b.resolver.eval_dim(
+            e,
+            b.scopes[s].file,
+            &ScopeLocals { b, s },
+            Dim::TIME,
+            "a resampling period",
+        )?;
+        if v <= 0.0 {
+            b.resolver
+                .emit(names::BAD_VALUE.at(e.span, "a resampling period must be positive"));
+            return None;
+        }
+        Some(Some(v as Real))
+    }
+
+    fn bad_value(&mut self, arg: Option<&str>, message: String, label: &str, help: Option<&str>) {
+        let span = arg
+            .and_then(|a| self.bound.get(a))
+            .map_or(self.node.call.span, |a| a.span);
+        let d = names::BAD_VALUE.at(span, message).with_label(label);
+        self.b.resolver.emit(match help {
+            Some(h) => d.with_help(h),
+            None => d,
+        });
+    }
+
+    fn port(&mut self, device: Device) -> Option<Option<ConceptId>> {
+        let sig = self.bound.sig;
+        let (bound, _) = self.ports()?;
+        let port = sig.ports.iter().position(|p| p.device == device);
+        Some(port.and_then(|p| bound[p]))
+    }
+
+    fn radio(&mut self) -> Option<Option<ConceptId>> {
+        Some(self.ports()?.1)
+    }
+
+    fn name(&self) -> &str {
+        &self.node.name.name
+    }
+
+    fn missing(&mut self, message: String, label: &str, help: Option<&str>, at_call: bool) {
+        let span = if at_call {
+            self.node.call.span
+        } else {
+            self.node.name.span
+        };
+        let d = names::MISSING_ARGUMENT.at(span, message).with_label(label);
+        self.b.resolver.emit(match help {
+            Some(h) => d.with_help(h),
+            None => d,
+        });
     }
 }
 

@@ -5,9 +5,9 @@
 //! [`SensorFrame`] (one field per sensor, named after it: `frame.proximity`), its sizing,
 //! its heap size and the per-robot sense pass (`SensorFrame::sense`, every sensor in list
 //! order), and [`ROWS`]; the `fcmsim` crate builds its device table, its `Device` and
-//! `SensorDevice` enums and how a concept reads a sensor from the same list. A new sensor is
-//! a file here, implementing [`Sense`] and [`Reading`], its `mod` line and its line in the
-//! list.
+//! `SensorDevice` and `StreamDevice` enums and how a concept reads a sensor or a stream from
+//! the same list. A new sensor is a file here, implementing [`Sense`] and [`Reading`] (a
+//! stream: [`Sense`], its column [`Items`]), its `mod` line and its line in the list.
 
 use crate::math::{Real, Vec2};
 use crate::rng::Rng;
@@ -27,15 +27,19 @@ pub mod wheel;
 // The proof of CONTRIBUTING.md's sensor recipe (`tests/it/extension.rs` of the `fcmsim`
 // crate).
 #[cfg(feature = "extension-proof")]
+#[path = "../../../../../tests/fixtures/extension/lamp.rs"]
+pub mod lamp;
+#[cfg(feature = "extension-proof")]
 #[path = "../../../../../tests/fixtures/extension/light.rs"]
 pub mod light;
 
 /// The devices, in the order of the device table: the sensors with a number for a value
 /// (`module: Type`, the type implementing [`Sense`] and [`Reading`]; `module: Type(u8)` when
 /// the call takes an index, `proximity(3)`), the streams (`module: Type`, implementing
-/// [`Sense`]; their items go to knowledge nodes), then the actuators (`module: Name`, the
+/// [`Sense`], with a column that implements [`Items`]; their items go to knowledge nodes), then the actuators (`module: Name`, the
 /// module's `ROW`). Calls `$callback!` with the list, so that every table is made from this
-/// one. Attributes before a sensor's line (`#[cfg(...)]`) apply to everything made of it.
+/// one. Attributes before a sensor's or a stream's line (`#[cfg(...)]`) apply to everything made of
+/// it.
 #[macro_export]
 macro_rules! with_devices {
     ($callback:ident) => {
@@ -48,7 +52,13 @@ macro_rules! with_devices {
                 #[cfg(feature = "extension-proof")]
                 light: Light,
             ],
-            streams: [camera: Camera, messages: Messages, odometry: Odometry],
+            streams: [
+                camera: Camera,
+                messages: Messages,
+                odometry: Odometry,
+                #[cfg(feature = "extension-proof")]
+                lamp: Lamp,
+            ],
             actuators: [wheel: Wheel, broadcast: Broadcast],
         }
     };
@@ -331,6 +341,18 @@ pub trait Reading: Sense {
     fn read_swarm(column: &Self::Column, index: u8, lo: Real, hi: Real, out: &mut [Real]);
 }
 
+/// A stream's column (items for knowledge nodes): how a concept bound to the stream reads
+/// it, the number of robot `r`'s items this tick. A [`Stream`] is one; a stream whose column
+/// is a [`Stream`] writes nothing for it.
+pub trait Items: Column {
+    /// Robot `r`'s item count.
+    fn items(&self, r: usize) -> Real;
+
+    /// Every robot's item count into `out` (one per robot), as [`Items::items`]: a pass over
+    /// the column, for the feedforward evaluator.
+    fn items_swarm(&self, out: &mut [Real]);
+}
+
 /// `x` clamped to `lo..hi` (`lo` when `x` is NaN).
 #[inline(always)]
 pub fn clamp(x: Real, lo: Real, hi: Real) -> Real {
@@ -395,6 +417,21 @@ impl<T> Stream<T> {
     }
 }
 
+impl<T> Items for Stream<T> {
+    #[inline(always)]
+    fn items(&self, r: usize) -> Real {
+        self.count(r) as Real
+    }
+
+    /// A pass over the offsets without a bounds check per robot.
+    #[inline(always)]
+    fn items_swarm(&self, out: &mut [Real]) {
+        for (o, w) in out.iter_mut().zip(self.offsets.windows(2)) {
+            *o = (w[1] - w[0]) as Real;
+        }
+    }
+}
+
 impl<T> Column for Stream<T> {
     fn heap_bytes(&self) -> usize {
         self.offsets.capacity() * 4 + self.items.capacity() * size_of::<T>()
@@ -404,7 +441,7 @@ impl<T> Column for Stream<T> {
 macro_rules! sensor_frame {
     (
         sensors: [$($(#[$m:meta])* $s:ident: $S:ident $(($i:ty))?),* $(,)?],
-        streams: [$($t:ident: $T:ident),* $(,)?],
+        streams: [$($(#[$tm:meta])* $t:ident: $T:ident),* $(,)?],
         actuators: [$($a:ident: $A:ident),* $(,)?] $(,)?
     ) => {
         /// What every robot senses this tick: one column per sensor ([`with_devices!`]
@@ -420,6 +457,7 @@ macro_rules! sensor_frame {
                 pub $s: <$s::$S as Sense>::Column,
             )*
             $(
+                $(#[$tm])*
                 #[doc = concat!("The `", stringify!($t), "` stream's column ([`", stringify!($t), "`]).")]
                 pub $t: <$t::$T as Sense>::Column,
             )*
@@ -432,14 +470,14 @@ macro_rules! sensor_frame {
                     robots,
                     tick: 0,
                     $($(#[$m])* $s: <$s::$S as Sense>::column(robots),)*
-                    $($t: <$t::$T as Sense>::column(robots),)*
+                    $($(#[$tm])* $t: <$t::$T as Sense>::column(robots),)*
                 }
             }
             /// Heap bytes held by the columns.
             pub fn heap_bytes(&self) -> usize {
                 let mut bytes = 0;
                 $($(#[$m])* { bytes += Column::heap_bytes(&self.$s); })*
-                $(bytes += Column::heap_bytes(&self.$t);)*
+                $($(#[$tm])* { bytes += Column::heap_bytes(&self.$t); })*
                 bytes
             }
             /// Every sensor's [`Sense::rows`], for one tick's passes over the first `robots`
@@ -448,7 +486,7 @@ macro_rules! sensor_frame {
             pub(crate) fn rows(&mut self, robots: usize) -> FrameRows<'_> {
                 FrameRows {
                     $($(#[$m])* $s: <$s::$S as Sense>::rows(&mut self.$s, robots),)*
-                    $($t: <$t::$T as Sense>::rows(&mut self.$t, robots),)*
+                    $($(#[$tm])* $t: <$t::$T as Sense>::rows(&mut self.$t, robots),)*
                 }
             }
         }
@@ -456,7 +494,7 @@ macro_rules! sensor_frame {
         /// Every sensor's [`Sense::Rows`] for one tick ([`SensorFrame::rows`]).
         pub(crate) struct FrameRows<'a> {
             $($(#[$m])* $s: <$s::$S as Sense>::Rows<'a>,)*
-            $($t: <$t::$T as Sense>::Rows<'a>,)*
+            $($(#[$tm])* $t: <$t::$T as Sense>::Rows<'a>,)*
         }
 
         impl FrameRows<'_> {
@@ -470,9 +508,9 @@ macro_rules! sensor_frame {
                 scratch: &mut Scratch,
             ) {
                 $($(#[$m])* <$s::$S as Sense>::link(here, out, noise, &mut scratch.$s, &mut self.$s);)*
-                $(<$t::$T as Sense>::link(here, out, noise, &mut scratch.$t, &mut self.$t);)*
+                $($(#[$tm])* <$t::$T as Sense>::link(here, out, noise, &mut scratch.$t, &mut self.$t);)*
                 $($(#[$m])* <$s::$S as Sense>::sense(here, out, noise, &mut scratch.$s, &mut self.$s);)*
-                $(<$t::$T as Sense>::sense(here, out, noise, &mut scratch.$t, &mut self.$t);)*
+                $($(#[$tm])* <$t::$T as Sense>::sense(here, out, noise, &mut scratch.$t, &mut self.$t);)*
             }
         }
 
@@ -480,11 +518,11 @@ macro_rules! sensor_frame {
         #[derive(Default)]
         pub(crate) struct Scratch {
             $($(#[$m])* $s: <$s::$S as Sense>::Scratch,)*
-            $($t: <$t::$T as Sense>::Scratch,)*
+            $($(#[$tm])* $t: <$t::$T as Sense>::Scratch,)*
         }
 
         /// Every device's row, sensors, streams then actuators, in list order.
-        pub const ROWS: &[DeviceRow] = &[$($(#[$m])* $s::ROW,)* $($t::ROW,)* $($a::ROW,)*];
+        pub const ROWS: &[DeviceRow] = &[$($(#[$m])* $s::ROW,)* $($(#[$tm])* $t::ROW,)* $($a::ROW,)*];
     };
 }
 

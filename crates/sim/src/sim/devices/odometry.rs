@@ -1,7 +1,8 @@
 //! `odometry`: the dead-reckoned pose from the wheel encoders, in the robot's start frame
 //! (integrated by the simulator's motion step; unread, it stays at the start pose).
 
-use super::{Class, DeviceRow, Here, Index, Sense, Sensed, Unit};
+use super::{Class, DeviceRow, Here, Index, Items, Sense, Sensed, Unit};
+use crate::math::Real;
 use crate::rng::Rng;
 use crate::sim::readings::Odometry as Pose;
 
@@ -41,5 +42,17 @@ impl Sense for Odometry {
         if here.reads.odometry {
             rows[here.r] = here.odometry[here.r];
         }
+    }
+}
+
+/// A concept bound to odometry reads 0: a pose is no item.
+impl Items for Vec<Pose> {
+    #[inline(always)]
+    fn items(&self, _: usize) -> Real {
+        0.0
+    }
+    #[inline(always)]
+    fn items_swarm(&self, out: &mut [Real]) {
+        out.fill(0.0)
     }
 }

@@ -20,7 +20,7 @@ const LO: Real = 0.012;
 const HI: Real = 0.02;
 
 #[test]
-fn a_node_kind_and_a_sensor_added_by_the_recipes_check_compile_and_run() {
+fn a_node_kind_a_sensor_and_a_stream_added_by_the_recipes_check_compile_and_run() {
     let checked = crate::support::checked(&[
         "tests/fixtures/extension/lamp.fcm",
         "worlds/four_rooms.world",

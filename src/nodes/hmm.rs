@@ -5,8 +5,7 @@
 
 use super::slot::{ConceptId, KnowledgeNode, NodeArgs, NodeId, SwarmSlot};
 use super::{
-    ArgSpec, ArgType, COUNT, Device, FLAG, Kind, OutputSpec, PortSpec, Signature, Unit, arg,
-    output,
+    ArgSpec, ArgType, COUNT, Device, FLAG, Kind, OutputSpec, PortSpec, Signature, Unit, arg, output,
 };
 
 /// The signature row.
@@ -250,7 +249,11 @@ impl KnowledgeNode for HmmNode {
         }
         if !need.is_empty() {
             args.missing(
-                format!("knowledge `{}` needs inputs {}", args.name(), need.join(", ")),
+                format!(
+                    "knowledge `{}` needs inputs {}",
+                    args.name(),
+                    need.join(", ")
+                ),
                 "learning and sharing read these devices",
                 Some(&format!(
                     "add them after `<-`: `<- sightings, {}`",

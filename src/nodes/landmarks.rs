@@ -304,7 +304,11 @@ impl KnowledgeNode for LandmarkNode {
         }
         if !need.is_empty() {
             args.missing(
-                format!("landmarks `{}` needs inputs {}", args.name(), need.join(", ")),
+                format!(
+                    "landmarks `{}` needs inputs {}",
+                    args.name(),
+                    need.join(", ")
+                ),
                 "the method reads these devices",
                 Some("e.g. `<- sightings, inbox, odometry, found -> radio`"),
                 false,

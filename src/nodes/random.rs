@@ -20,20 +20,12 @@ pub const SIGNATURE: Signature = Signature {
         ArgSpec {
             positional: true,
             required: true,
-            ..arg(
-                "lo",
-                ArgType::Operand,
-                "lower bound, in the node's unit",
-            )
+            ..arg("lo", ArgType::Operand, "lower bound, in the node's unit")
         },
         ArgSpec {
             positional: true,
             required: true,
-            ..arg(
-                "hi",
-                ArgType::Operand,
-                "upper bound, in the same unit",
-            )
+            ..arg("hi", ArgType::Operand, "upper bound, in the same unit")
         },
     ],
     ports: &[],

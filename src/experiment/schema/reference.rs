@@ -321,7 +321,7 @@ pub const SECTIONS: &[SectionDoc] = &[
     },
     SectionDoc {
         name: "Correlation",
-        intro: "A correlation of two measures over the robots of one condition, per rank.",
+        intro: "A correlation of two measures over the trials of one condition, per rank: the k-th robot by `x` paired with the k-th by `y` of each trial, as the study pairs them (thesis 5.3: \"the robot with the same rank in the searching time and in the learning time, is not necessarily the same one\").",
         part: Part::Keys(&[
             k("condition", "string", "-", "required", "the condition"),
             k("x", "Measure", "-", "`LearningTime`", "first measure"),

@@ -46,6 +46,7 @@ pub mod display;
 pub mod dot;
 pub mod error;
 pub mod eval;
+mod fused;
 pub mod gate;
 pub mod hmm_slot;
 pub mod ids;

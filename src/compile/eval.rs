@@ -13,7 +13,6 @@
 //! pure function of its seed.
 
 use crate::check::model::{Activation, Combine, UpdateRule};
-use crate::compile::fused::{Fused, Stage};
 use crate::compile::gate::GateTable;
 use crate::compile::hmm_slot::{
     KnowledgeBinding, KnowledgeInputs, KnowledgeRuntime, KnowledgeValues,
@@ -261,9 +260,6 @@ pub struct PlanController {
     row_behaviour: Vec<u16>,
     /// Feedforward with one robot: [`feedforward_row`] instead of the swarm pass.
     row_pass: bool,
-    /// Feedforward with at least [`fused::LANES`] robots and a gate table: the steps as
-    /// fused runs ([`Fused`]) instead of node by node.
-    fused: Option<Fused>,
 }
 
 /// NOTE: the trace rule: the top-level entry that won the left wheel, else the one that won
@@ -281,7 +277,7 @@ fn pick_behaviour(winners: &[u16], left: Option<ActuatorId>, right: Option<Actua
 /// NOTE: a gather from a fixed-size column indexed `row % SMALL_ROWS` needs neither the
 /// multiplication by the stride nor a bounds check, so the gather of a small table's
 /// columns is about half the instructions of a strided one.
-pub(super) const SMALL_ROWS: usize = 16;
+const SMALL_ROWS: usize = 16;
 
 /// A knowledge or landmark node as the actuator frame sees it.
 #[derive(Clone, Copy, Debug)]
@@ -395,12 +391,6 @@ impl PlanController {
                 .map(|g| (0..g).find(|&h| same(g, h)).unwrap_or(g))
                 .collect()
         });
-        let fused = match plan.update {
-            UpdateRule::FeedForward if robots > 1 => {
-                Fused::new(&plan, &steps, gate_step, robots, &gate_rep)
-            }
-            _ => None,
-        };
         let knowledge = KnowledgeRuntime::new(&plan, knowledge, robots);
         // Without a world's blob list no blob is a landmark; see `set_landmarks`.
         let landmarks = LandmarkRuntime::new(&plan, &[], robots);
@@ -422,7 +412,6 @@ impl PlanController {
             gate_small,
             gate_rep,
             row_pass: robots == 1,
-            fused,
             landmarks,
             plan,
             state,
@@ -453,10 +442,6 @@ impl PlanController {
         self.sources.retain(|s| is_read(s.0));
         let gate_at = self.plan.gate_at as usize;
         self.gate_step = self.steps.iter().filter(|&&i| i < gate_at).count();
-        if self.fused.is_some() {
-            let robots = self.state.robots;
-            self.fused = Fused::new(&self.plan, &self.steps, self.gate_step, robots, &self.gate_rep);
-        }
     }
 
     /// The compiled plan.
@@ -738,7 +723,7 @@ fn landmark_output(m: &LandmarkOutputs, output: LandmarkOutput) -> Real {
 /// (a wheel stops instead of running full reverse); `inf` and `-inf` saturate to `hi` and `lo`.
 /// Finite values are unchanged.
 #[inline(always)]
-pub(super) fn clamp(x: Real, lo: Real, hi: Real) -> Real {
+fn clamp(x: Real, lo: Real, hi: Real) -> Real {
     // Written with comparisons (not `max`/`min`) so that it compiles to a select and
     // maxss/minss and still vectorises.
     let x = if x.is_nan() { 0.0 } else { x };
@@ -1297,32 +1282,6 @@ impl Controller for PlanController {
                     &mut self.winner[..na],
                 );
             }
-            UpdateRule::FeedForward if self.fused.is_some() => {
-                let Some(fused) = &self.fused else {
-                    unreachable!()
-                };
-                read_sources_swarm(&self.sources, sensors, robots, values);
-                let gates = plan
-                    .gate_table
-                    .as_ref()
-                    .map(|t| (t, &self.gate_small[..]));
-                for &stage in &fused.stages {
-                    match stage {
-                        Stage::Slot(i) => {
-                            let (done, rest) = values.split_at_mut(i * robots);
-                            slots.eval_node(plan.nodes[i].kind, done, &mut rest[..robots]);
-                        }
-                        Stage::Run { nodes, gates: g } => fused.run(
-                            nodes,
-                            if g { gates } else { None },
-                            values,
-                            prev,
-                            &mut self.gate_cols,
-                            rows,
-                        ),
-                    }
-                }
-            }
             UpdateRule::FeedForward => {
                 read_sources_swarm(&self.sources, sensors, robots, values);
                 let split = self.gate_step.min(self.steps.len());
@@ -1556,125 +1515,6 @@ mod tests {
             // The graph turned (the wheels differed) on some ticks: the test saw behaviour.
             assert!(differ > 100, "wheels differed on {differ} ticks");
         }
-    }
-
-    /// A feedforward graph with every combine gated and ungated, delayed edges, edges from
-    /// the constant node, every kind of activation, a random node and a latch, and a select
-    /// whose gates open edges into concepts as well as wheels.
-    fn mixed_model() -> crate::check::model::GraphModel {
-        use crate::check::model::{
-            Activation, BehaviourExpr, Combine, Resample, SensorDevice, Side, UpdateRule,
-        };
-        use crate::compile::builder::{ModelBuilder, inst, otherwise, when};
-        use crate::nodes::slot::Operand;
-        let mut b = ModelBuilder::new("mixed", UpdateRule::FeedForward);
-        let ps: Vec<_> = (0..8u8)
-            .map(|i| b.sensor(&format!("ps{i}"), SensorDevice::Proximity(i)))
-            .collect();
-        let on_target = b.sensor("on_target", SensorDevice::OnTarget);
-        let lw = b.wheel("left_wheel", Side::Left);
-        let rw = b.wheel("right_wheel", Side::Right);
-        let a = b.concept_with("a", Activation::Sigmoid(2.0), Combine::Sum);
-        b.edge(ps[0], a, 0.7);
-        b.edge(ps[1], a, -0.3);
-        b.delayed(a, a, 0.5);
-        b.concept_mut(a).bias = 0.1;
-        let m = b.concept_with("m", Activation::Tanh(1.5), Combine::Max);
-        b.edge(ps[2], m, 1.0);
-        b.edge(ps[3], m, -1.0);
-        b.delayed(ps[4], m, 0.9);
-        let c = b.concept_with("c", Activation::Threshold(0.4), Combine::Min);
-        b.edge(a, c, 1.0);
-        b.edge(m, c, 1.0);
-        let bi = b.concept_with("bi", Activation::Bivalent, Combine::Sum);
-        b.edge(ps[5], bi, 1.0);
-        b.edge(b.one(), bi, -0.3);
-        let tri = b.concept_with("tri", Activation::Trivalent, Combine::Sum);
-        b.edge(ps[6], tri, 2.0);
-        b.edge(ps[7], tri, -2.0);
-        let found = b.latch("found", on_target, None);
-        let spin = b.random(
-            "spin",
-            Operand::Const(-0.2),
-            Operand::Const(0.2),
-            Resample::Every(0.3),
-        );
-        let mx = b.concept_with("mx", Activation::Linear, Combine::Max);
-        let mn = b.concept_with("mn", Activation::Linear, Combine::Min);
-        let i1 = b.instance("i1", "one", None);
-        let i2 = b.instance("i2", "two", None);
-        let i3 = b.instance("i3", "three", None);
-        b.owned_edge(i1, a, mx, 1.0);
-        b.owned_edge(i1, ps[4], lw, 0.5);
-        b.owned_edge(i2, m, mx, 0.8);
-        b.owned_edge(i2, tri, mn, 0.6);
-        b.owned_edge(i2, ps[5], lw, -0.4);
-        b.owned_edge(i3, spin, rw, 1.0);
-        b.owned_edge(i3, bi, mn, -0.5);
-        b.owned_bias(i3, lw, 0.1);
-        b.edge(ps[6], mx, 0.25);
-        b.edge(mx, rw, 0.3);
-        b.edge(mn, rw, -0.3);
-        b.edge(mx, lw, 0.2);
-        b.delayed(rw, lw, 0.5);
-        b.driver(BehaviourExpr::Select(vec![
-            when("one", inst(i1), c, false),
-            when("two", inst(i2), found, true),
-            otherwise("three", inst(i3)),
-        ]));
-        b.build()
-    }
-
-    /// The fused pass ([`Fused`]) and the node-by-node swarm pass give the same bits, tick
-    /// after tick, for swarms whose size is and is not a multiple of the block: wheels,
-    /// traces, broadcasts and every node value.
-    #[test]
-    fn fused_pass_matches_the_node_pass() {
-        let plans: Vec<(&str, Plan)> = vec![
-            ("semantic", compile(&semantic_search(false)).expect("compiles")),
-            ("mixed", compile(&mixed_model()).expect("compiles")),
-        ];
-        for robots in [8, 11, 16, 40] {
-            for knowledge in [false, true] {
-                let make = || semantic_controller(knowledge, robots);
-                let (mut fused, mut node) = (make(), make());
-                if knowledge {
-                    fused.skip_unread();
-                    node.skip_unread();
-                }
-                compare_passes(&mut fused, &mut node, robots, "semantic knowledge");
-            }
-            for (name, plan) in &plans {
-                let make = || {
-                    let rng = crate::rng::derive(5, &[0, 0, crate::rng::stream::CONTROLLER]);
-                    PlanController::new(plan.clone(), KnowledgeBinding::none(), robots, rng)
-                };
-                let (mut fused, mut node) = (make(), make());
-                compare_passes(&mut fused, &mut node, robots, name);
-            }
-        }
-    }
-
-    fn compare_passes(fused: &mut PlanController, node: &mut PlanController, robots: usize, name: &str) {
-        assert!(fused.fused.is_some(), "{name}, {robots} robots take the fused pass");
-        node.fused = None;
-        let mut frame = busy_frame(robots);
-        let (mut a, mut b) = (ActuatorFrame::new(robots), ActuatorFrame::new(robots));
-        let mut differ = 0;
-        for tick in 0..3000usize {
-            changing_frame(&mut frame, tick);
-            fused.step(&frame, &mut a);
-            node.step(&frame, &mut b);
-            same_outputs(&a, &b, tick);
-            assert_eq!(
-                bits(&fused.state().values),
-                bits(&node.state().values),
-                "{name}, {robots} robots: node values, tick {tick}"
-            );
-            differ += a.left.iter().zip(&a.right).filter(|(l, r)| l != r).count();
-            differ += a.behaviour.iter().filter(|&&x| x != a.behaviour[0]).count();
-        }
-        assert!(differ > 100, "{name}: wheels or traces differed {differ} times");
     }
 
     /// Leaving out the nodes nobody reads ([`PlanController::skip_unread`]) changes no

@@ -46,7 +46,6 @@ pub mod display;
 pub mod dot;
 pub mod error;
 pub mod eval;
-mod fused;
 pub mod gate;
 pub mod hmm_slot;
 pub mod ids;

@@ -260,6 +260,9 @@ pub struct PlanController {
     row_behaviour: Vec<u16>,
     /// Feedforward with one robot: [`feedforward_row`] instead of the swarm pass.
     row_pass: bool,
+    /// The swarm pass combines a node of at most four edges in one pass ([`combine_k`]);
+    /// off only to compare with the general path (tests).
+    fuse: bool,
 }
 
 /// NOTE: the trace rule: the top-level entry that won the left wheel, else the one that won
@@ -412,6 +415,7 @@ impl PlanController {
             gate_small,
             gate_rep,
             row_pass: robots == 1,
+            fuse: true,
             landmarks,
             plan,
             state,
@@ -841,9 +845,20 @@ fn combine_swarm(
     (gate_cols, gate_rep): (&[Real], &[usize]),
     out: &mut [Real],
     driven: &mut [bool],
+    fuse: bool,
 ) {
     let robots = out.len();
     let last = (gate_cols.len() / robots.max(1)).saturating_sub(1);
+    if fuse {
+        let gates = (gate_cols, gate_rep, last);
+        match edges {
+            [a] => return combine_k::<1>(node, [a], values, prev, gates, out),
+            [a, b] => return combine_k::<2>(node, [a, b], values, prev, gates, out),
+            [a, b, c] => return combine_k::<3>(node, [a, b, c], values, prev, gates, out),
+            [a, b, c, d] => return combine_k::<4>(node, [a, b, c, d], values, prev, gates, out),
+            _ => {}
+        }
+    }
     let src = |e: &PlanEdge| {
         let buf = if e.delayed { prev } else { values };
         column(buf, e.from.0 as usize, robots)
@@ -938,6 +953,107 @@ fn combine_swarm(
         Activation::Linear => activate!(|x: Real| x),
         Activation::Threshold(t) => activate!(|x: Real| (x >= t) as u8 as Real),
         a => activate!(|x: Real| a.apply(x)),
+    }
+}
+
+/// [`combine_swarm`] for a node of `K` incoming edges (1 to 4): one pass over the robots
+/// that combines all `K` terms of a robot in registers, then adds the bias, activates and
+/// clamps, where the general path makes a pass per edge plus two (the fill, the activation).
+///
+/// NOTE: per robot the same operations in the same order as the general path (edge by
+/// edge, `w * v`, times the mask for a gated node, added or compared into the accumulator
+/// started at 0, -inf or inf), so the bits are the same. An ungated edge of a gated node
+/// reads the last gate column, all 1: `t * 1` is `t` exactly, and such an edge drives every
+/// robot, as the general path's `all_driven` says. What it saves is the fixed cost of a
+/// pass (slicing, set-up, remainder: about 70 instructions a tick) for all but one, and
+/// the stores and reloads of the column between edges. Inlined into [`combine_swarm`], so
+/// its slices keep that function's no-overlap guarantee.
+#[inline(always)]
+fn combine_k<const K: usize>(
+    node: &PlanNode,
+    edges: [&PlanEdge; K],
+    values: &[Real],
+    prev: &[Real],
+    (gate_cols, gate_rep, last): (&[Real], &[usize], usize),
+    out: &mut [Real],
+) {
+    let robots = out.len();
+    let src: [&[Real]; K] = std::array::from_fn(|k| {
+        let e = edges[k];
+        let buf = if e.delayed { prev } else { values };
+        &column(buf, e.from.0 as usize, robots)[..robots]
+    });
+    let w: [Real; K] = std::array::from_fn(|k| edges[k].weight);
+    let (bias, lo, hi) = (node.bias, node.lo, node.hi);
+    macro_rules! pass {
+        ($m:expr, $gated:literal) => {{
+            let m: [&[Real]; K] = $m;
+            macro_rules! each {
+                ($x:expr) => {
+                    // The activation is chosen once per node, not once per robot.
+                    match node.activation {
+                        Activation::Linear => {
+                            for (r, o) in out.iter_mut().enumerate() {
+                                *o = clamp($x(r) + bias, lo, hi);
+                            }
+                        }
+                        Activation::Threshold(t) => {
+                            for (r, o) in out.iter_mut().enumerate() {
+                                *o = clamp((($x(r) + bias) >= t) as u8 as Real, lo, hi);
+                            }
+                        }
+                        a => {
+                            for (r, o) in out.iter_mut().enumerate() {
+                                *o = clamp(a.apply($x(r) + bias), lo, hi);
+                            }
+                        }
+                    }
+                };
+            }
+            macro_rules! extreme {
+                ($init:expr, $better:expr) => {
+                    each!(|r: usize| {
+                        let mut acc = $init;
+                        let mut any = false;
+                        for k in 0..K {
+                            if !$gated || m[k][r] != 0.0 {
+                                let t = w[k] * src[k][r];
+                                acc = if $better(t, acc) { t } else { acc };
+                                any = true;
+                            }
+                        }
+                        if any { acc } else { 0.0 }
+                    })
+                };
+            }
+            match node.combine {
+                Combine::Sum => each!(|r: usize| {
+                    let mut acc: Real = 0.0;
+                    for k in 0..K {
+                        let t = w[k] * src[k][r];
+                        acc += if $gated { t * m[k][r] } else { t };
+                    }
+                    acc
+                }),
+                Combine::Max => extreme!(Real::NEG_INFINITY, |t: Real, a: Real| t > a),
+                Combine::Min => extreme!(Real::INFINITY, |t: Real, a: Real| t < a),
+            }
+        }};
+    }
+    if node.gated {
+        let mask = |k: usize| {
+            let e = edges[k];
+            let g = if e.gate == GateId::NONE {
+                last
+            } else {
+                let g = e.gate.0 as usize;
+                gate_rep.get(g).copied().unwrap_or(g).min(last)
+            };
+            &column(gate_cols, g, robots)[..robots]
+        };
+        pass!(std::array::from_fn(mask), true)
+    } else {
+        pass!(src, false)
     }
 }
 
@@ -1330,6 +1446,7 @@ impl Controller for PlanController {
                             (&self.gate_cols, &self.gate_rep),
                             out,
                             &mut self.driven,
+                            self.fuse,
                         );
                     } else {
                         slots.eval_node(node.kind, done, out);
@@ -1515,6 +1632,136 @@ mod tests {
             // The graph turned (the wheels differed) on some ticks: the test saw behaviour.
             assert!(differ > 100, "wheels differed on {differ} ticks");
         }
+    }
+
+    /// A feedforward graph with every combine gated and ungated, delayed edges, edges from
+    /// the constant node, every kind of activation, a random node and a latch, and a select
+    /// whose gates open edges into concepts as well as wheels.
+    fn mixed_model() -> crate::check::model::GraphModel {
+        use crate::check::model::{
+            Activation, BehaviourExpr, Combine, Resample, SensorDevice, Side, UpdateRule,
+        };
+        use crate::compile::builder::{ModelBuilder, inst, otherwise, when};
+        use crate::nodes::slot::Operand;
+        let mut b = ModelBuilder::new("mixed", UpdateRule::FeedForward);
+        let ps: Vec<_> = (0..8u8)
+            .map(|i| b.sensor(&format!("ps{i}"), SensorDevice::Proximity(i)))
+            .collect();
+        let on_target = b.sensor("on_target", SensorDevice::OnTarget);
+        let lw = b.wheel("left_wheel", Side::Left);
+        let rw = b.wheel("right_wheel", Side::Right);
+        let a = b.concept_with("a", Activation::Sigmoid(2.0), Combine::Sum);
+        b.edge(ps[0], a, 0.7);
+        b.edge(ps[1], a, -0.3);
+        b.delayed(a, a, 0.5);
+        b.concept_mut(a).bias = 0.1;
+        let m = b.concept_with("m", Activation::Tanh(1.5), Combine::Max);
+        b.edge(ps[2], m, 1.0);
+        b.edge(ps[3], m, -1.0);
+        b.delayed(ps[4], m, 0.9);
+        let c = b.concept_with("c", Activation::Threshold(0.4), Combine::Min);
+        b.edge(a, c, 1.0);
+        b.edge(m, c, 1.0);
+        let bi = b.concept_with("bi", Activation::Bivalent, Combine::Sum);
+        b.edge(ps[5], bi, 1.0);
+        b.edge(b.one(), bi, -0.3);
+        let tri = b.concept_with("tri", Activation::Trivalent, Combine::Sum);
+        b.edge(ps[6], tri, 2.0);
+        b.edge(ps[7], tri, -2.0);
+        let found = b.latch("found", on_target, None);
+        let spin = b.random(
+            "spin",
+            Operand::Const(-0.2),
+            Operand::Const(0.2),
+            Resample::Every(0.3),
+        );
+        let mx = b.concept_with("mx", Activation::Linear, Combine::Max);
+        let mn = b.concept_with("mn", Activation::Linear, Combine::Min);
+        let i1 = b.instance("i1", "one", None);
+        let i2 = b.instance("i2", "two", None);
+        let i3 = b.instance("i3", "three", None);
+        b.owned_edge(i1, a, mx, 1.0);
+        b.owned_edge(i1, ps[4], lw, 0.5);
+        b.owned_edge(i2, m, mx, 0.8);
+        b.owned_edge(i2, tri, mn, 0.6);
+        b.owned_edge(i2, ps[5], lw, -0.4);
+        b.owned_edge(i3, spin, rw, 1.0);
+        b.owned_edge(i3, bi, mn, -0.5);
+        b.owned_bias(i3, lw, 0.1);
+        b.edge(ps[6], mx, 0.25);
+        b.edge(mx, rw, 0.3);
+        b.edge(mn, rw, -0.3);
+        b.edge(mx, lw, 0.2);
+        b.delayed(rw, lw, 0.5);
+        b.driver(BehaviourExpr::Select(vec![
+            when("one", inst(i1), c, false),
+            when("two", inst(i2), found, true),
+            otherwise("three", inst(i3)),
+        ]));
+        b.build()
+    }
+
+    /// The swarm pass with a node's edges combined in one pass ([`combine_k`]) and with a
+    /// pass per edge give the same bits, tick after tick, for swarms of several sizes:
+    /// wheels, traces, broadcasts and every node value.
+    #[test]
+    fn fused_edges_match_a_pass_per_edge() {
+        let plans: Vec<(&str, Plan)> = vec![
+            (
+                "semantic",
+                compile(&semantic_search(false)).expect("compiles"),
+            ),
+            ("mixed", compile(&mixed_model()).expect("compiles")),
+        ];
+        for robots in [2, 7, 8, 11, 40] {
+            for knowledge in [false, true] {
+                let make = || semantic_controller(knowledge, robots);
+                let (mut fused, mut node) = (make(), make());
+                if knowledge {
+                    fused.skip_unread();
+                    node.skip_unread();
+                }
+                compare_passes(&mut fused, &mut node, robots, "semantic knowledge");
+            }
+            for (name, plan) in &plans {
+                let make = || {
+                    let rng = crate::rng::derive(5, &[0, 0, crate::rng::stream::CONTROLLER]);
+                    PlanController::new(plan.clone(), KnowledgeBinding::none(), robots, rng)
+                };
+                let (mut fused, mut node) = (make(), make());
+                compare_passes(&mut fused, &mut node, robots, name);
+            }
+        }
+    }
+
+    fn compare_passes(
+        fused: &mut PlanController,
+        node: &mut PlanController,
+        robots: usize,
+        name: &str,
+    ) {
+        assert!(fused.fuse && !fused.row_pass, "{name}, {robots} robots");
+        node.fuse = false;
+        let mut frame = busy_frame(robots);
+        let (mut a, mut b) = (ActuatorFrame::new(robots), ActuatorFrame::new(robots));
+        let mut differ = 0;
+        for tick in 0..3000usize {
+            changing_frame(&mut frame, tick);
+            fused.step(&frame, &mut a);
+            node.step(&frame, &mut b);
+            same_outputs(&a, &b, tick);
+            assert_eq!(
+                bits(&fused.state().values),
+                bits(&node.state().values),
+                "{name}, {robots} robots: node values, tick {tick}"
+            );
+            differ += a.left.iter().zip(&a.right).filter(|(l, r)| l != r).count();
+            differ += a.behaviour.iter().filter(|&&x| x != a.behaviour[0]).count();
+        }
+        assert!(
+            differ > 100,
+            "{name}: wheels or traces differed {differ} times"
+        );
     }
 
     /// Leaving out the nodes nobody reads ([`PlanController::skip_unread`]) changes no

@@ -260,9 +260,8 @@ pub struct PlanController {
     row_behaviour: Vec<u16>,
     /// Feedforward with one robot: [`feedforward_row`] instead of the swarm pass.
     row_pass: bool,
-    /// The swarm pass combines a node of at most four edges in one pass ([`combine_k`])
-    /// and a small gate table's rows and gates in one ([`small_gates`]); off only to
-    /// compare with the general paths (tests).
+    /// The swarm pass combines a node of at most four edges in one pass ([`combine_k`]);
+    /// off only to compare with the general path (tests).
     fuse: bool,
 }
 
@@ -987,35 +986,62 @@ fn combine_k<const K: usize>(
     let w: [Real; K] = std::array::from_fn(|k| edges[k].weight);
     let (bias, lo, hi) = (node.bias, node.lo, node.hi);
     macro_rules! pass {
-        ($gated:literal, $m:expr) => {{
-            let m: &[&[Real]; K] = $m;
-            macro_rules! combine {
-                ($c:literal) => {
+        ($m:expr, $gated:literal) => {{
+            let m: [&[Real]; K] = $m;
+            macro_rules! each {
+                ($x:expr) => {
                     // The activation is chosen once per node, not once per robot.
                     match node.activation {
-                        Activation::Linear => robots_pass::<K, $gated, $c>(&w, &src, m, out, |x| {
-                            clamp(x + bias, lo, hi)
-                        }),
-                        Activation::Threshold(t) => {
-                            robots_pass::<K, $gated, $c>(&w, &src, m, out, |x| {
-                                clamp((x + bias >= t) as u8 as Real, lo, hi)
-                            })
+                        Activation::Linear => {
+                            for (r, o) in out.iter_mut().enumerate() {
+                                *o = clamp($x(r) + bias, lo, hi);
+                            }
                         }
-                        a => robots_pass::<K, $gated, $c>(&w, &src, m, out, |x| {
-                            clamp(a.apply(x + bias), lo, hi)
-                        }),
+                        Activation::Threshold(t) => {
+                            for (r, o) in out.iter_mut().enumerate() {
+                                *o = clamp((($x(r) + bias) >= t) as u8 as Real, lo, hi);
+                            }
+                        }
+                        a => {
+                            for (r, o) in out.iter_mut().enumerate() {
+                                *o = clamp(a.apply($x(r) + bias), lo, hi);
+                            }
+                        }
                     }
                 };
             }
+            macro_rules! extreme {
+                ($init:expr, $better:expr) => {
+                    each!(|r: usize| {
+                        let mut acc = $init;
+                        let mut any = false;
+                        for k in 0..K {
+                            if !$gated || m[k][r] != 0.0 {
+                                let t = w[k] * src[k][r];
+                                acc = if $better(t, acc) { t } else { acc };
+                                any = true;
+                            }
+                        }
+                        if any { acc } else { 0.0 }
+                    })
+                };
+            }
             match node.combine {
-                Combine::Sum => combine!(0),
-                Combine::Max => combine!(1),
-                Combine::Min => combine!(2),
+                Combine::Sum => each!(|r: usize| {
+                    let mut acc: Real = 0.0;
+                    for k in 0..K {
+                        let t = w[k] * src[k][r];
+                        acc += if $gated { t * m[k][r] } else { t };
+                    }
+                    acc
+                }),
+                Combine::Max => extreme!(Real::NEG_INFINITY, |t: Real, a: Real| t > a),
+                Combine::Min => extreme!(Real::INFINITY, |t: Real, a: Real| t < a),
             }
         }};
     }
     if node.gated {
-        let mask: [&[Real]; K] = std::array::from_fn(|k| {
+        let mask = |k: usize| {
             let e = edges[k];
             let g = if e.gate == GateId::NONE {
                 last
@@ -1024,98 +1050,10 @@ fn combine_k<const K: usize>(
                 gate_rep.get(g).copied().unwrap_or(g).min(last)
             };
             &column(gate_cols, g, robots)[..robots]
-        });
-        pass!(true, &mask)
-    } else {
-        pass!(false, &src)
-    }
-}
-
-/// Robots per step of the fused passes: four `f32`, one SSE register.
-const QUAD: usize = 4;
-
-/// `N` values of each of `K` columns from robot `at` on.
-#[inline(always)]
-fn load_cols<const N: usize, const K: usize>(cols: &[&[Real]; K], at: usize) -> [[Real; N]; K] {
-    std::array::from_fn(|k| {
-        let mut v = [0.0; N];
-        v.copy_from_slice(&cols[k][at..at + N]);
-        v
-    })
-}
-
-/// One robot's combination of its `K` terms `w * v` (masked by `m` when `GATED`): `C` 0
-/// sum, 1 max, 2 min, as [`combine_swarm`] computes it edge by edge.
-#[inline(always)]
-fn combine_terms<const K: usize, const GATED: bool, const C: u8>(
-    w: &[Real; K],
-    v: [Real; K],
-    m: [Real; K],
-) -> Real {
-    if C == 0 {
-        let mut acc: Real = 0.0;
-        for k in 0..K {
-            let t = w[k] * v[k];
-            acc += if GATED { t * m[k] } else { t };
-        }
-        acc
-    } else {
-        let mut acc = if C == 1 {
-            Real::NEG_INFINITY
-        } else {
-            Real::INFINITY
         };
-        let mut any = false;
-        for k in 0..K {
-            if !GATED || m[k] != 0.0 {
-                let t = w[k] * v[k];
-                let better = if C == 1 { t > acc } else { t < acc };
-                acc = if better { t } else { acc };
-                any = true;
-            }
-        }
-        if any { acc } else { 0.0 }
-    }
-}
-
-/// `out[r] = f(combination of robot r's terms)` for every robot: four robots a step (each
-/// an array the compiler keeps in one SSE register), then the rest one by one, so there
-/// are no run-time overlap tests and no remainder loop of the vectoriser's.
-#[inline(always)]
-fn robots_pass<const K: usize, const GATED: bool, const C: u8>(
-    w: &[Real; K],
-    src: &[&[Real]; K],
-    m: &[&[Real]; K],
-    out: &mut [Real],
-    f: impl Fn(Real) -> Real,
-) {
-    let robots = out.len();
-    let quads = robots / QUAD;
-    for q in 0..quads {
-        let at = q * QUAD;
-        let v: [[Real; QUAD]; K] = load_cols(src, at);
-        let mk: [[Real; QUAD]; K] = if GATED {
-            load_cols(m, at)
-        } else {
-            [[1.0; QUAD]; K]
-        };
-        let o = &mut out[at..at + QUAD];
-        for (j, o) in o.iter_mut().enumerate() {
-            let x = combine_terms::<K, GATED, C>(
-                w,
-                std::array::from_fn(|k| v[k][j]),
-                std::array::from_fn(|k| mk[k][j]),
-            );
-            *o = f(x);
-        }
-    }
-    for r in quads * QUAD..robots {
-        let x = combine_terms::<K, GATED, C>(
-            w,
-            std::array::from_fn(|k| src[k][r]),
-            std::array::from_fn(|k| if GATED { m[k][r] } else { 1.0 }),
-        );
-        out[r] = f(x);
+        pass!(std::array::from_fn(mask), true)
+    } else {
+        pass!(src, false)
     }
 }
 
@@ -1203,26 +1141,9 @@ fn gate_columns(
     rows: &mut [usize],
     gate_cols: &mut [Real],
     (gate_rep, gate_small): (&[usize], &[[Real; SMALL_ROWS]]),
-    fuse: bool,
 ) {
     let robots = rows.len();
     let col = |n: NodeId| column(values, n.0 as usize, robots);
-    if fuse && !gate_small.is_empty() && t.conditions.len() <= SMALL_CONDITIONS {
-        // A small table: one pass, rows and gates four robots at a time.
-        let conds: [&[Real]; SMALL_CONDITIONS] = std::array::from_fn(|i| {
-            let c = t.conditions.get(i).map_or(&values[..robots], |&c| col(c));
-            &c[..robots]
-        });
-        let conds = &conds[..t.conditions.len()];
-        let quads = robots / QUAD;
-        for q in 0..quads {
-            small_gates::<QUAD>(q * QUAD, conds, rows, gate_cols, (gate_rep, gate_small));
-        }
-        for r in quads * QUAD..robots {
-            small_gates::<1>(r, conds, rows, gate_cols, (gate_rep, gate_small));
-        }
-        return;
-    }
     // The same row index as `select_gates`, condition by condition. The first condition
     // writes the rows, the others add their bit (no `fill(0)` first: a call to `memset` for
     // a few words).
@@ -1264,46 +1185,6 @@ fn gate_columns(
             for (o, &row) in col.iter_mut().zip(rows.iter()) {
                 *o = tg[row % SMALL_ROWS];
             }
-        }
-    }
-}
-
-/// The most conditions of a table laid out by gate (`gate_small`): 16 rows.
-const SMALL_CONDITIONS: usize = 4;
-
-/// [`gate_columns`] with a small table, for the `N` robots from `at` on: their rows from
-/// the conditions' columns `conds` (in `rows`), then their values of every gate that is
-/// its own representative.
-///
-/// NOTE: the same row index (condition `i` adds `(v > 0.5) << i`) and the same table
-/// values as the pass per gate; kept in registers for every gate, the row is computed once
-/// (as 32-bit lanes, four to a register) instead of read back per gate.
-#[inline(always)]
-fn small_gates<const N: usize>(
-    at: usize,
-    conds: &[&[Real]],
-    rows: &mut [usize],
-    gate_cols: &mut [Real],
-    (gate_rep, gate_small): (&[usize], &[[Real; SMALL_ROWS]]),
-) {
-    let robots = rows.len();
-    let mut row = [0u32; N];
-    for (bit, c) in conds.iter().enumerate() {
-        let v = &c[at..at + N];
-        for (r, &v) in row.iter_mut().zip(v) {
-            *r |= ((v > 0.5) as u32) << bit;
-        }
-    }
-    for (o, &r) in rows[at..at + N].iter_mut().zip(&row) {
-        *o = r as usize;
-    }
-    for (g, tg) in gate_small.iter().enumerate() {
-        if gate_rep.get(g).is_some_and(|&h| h != g) {
-            continue;
-        }
-        let o = &mut gate_cols[g * robots + at..][..N];
-        for (o, &r) in o.iter_mut().zip(&row) {
-            *o = tg[r as usize % SMALL_ROWS];
         }
     }
 }
@@ -1530,7 +1411,6 @@ impl Controller for PlanController {
                                 rows,
                                 &mut self.gate_cols,
                                 (&self.gate_rep, &self.gate_small),
-                                self.fuse,
                             );
                         } else {
                             for (r, row) in rows.iter_mut().enumerate() {

@@ -836,6 +836,7 @@ fn combine<const RESCALE: bool>(
 /// the compiler do not overlap, so each edge's loop drops the run-time test of whether `out`
 /// overlaps the columns it reads (inlined, the compiler loses that). The call costs less
 /// than those tests (docs/performance.md). The operations are the same, so are the bits.
+#[allow(clippy::too_many_arguments)]
 #[inline(never)]
 fn combine_swarm(
     node: &PlanNode,
@@ -985,6 +986,10 @@ fn combine_k<const K: usize>(
     });
     let w: [Real; K] = std::array::from_fn(|k| edges[k].weight);
     let (bias, lo, hi) = (node.bias, node.lo, node.hi);
+    // NOTE: every column is cut to `robots` and the loops run over `0..robots` (not over
+    // `out`'s iterator), so the compiler sees every index in bounds: with a bounds check
+    // left in the loop, the vectorised loop needs a scalar remainder of 4 robots even when
+    // `robots` is a multiple of 4 (about 60 instructions a node).
     macro_rules! pass {
         ($m:expr, $gated:literal) => {{
             let m: [&[Real]; K] = $m;
@@ -993,18 +998,18 @@ fn combine_k<const K: usize>(
                     // The activation is chosen once per node, not once per robot.
                     match node.activation {
                         Activation::Linear => {
-                            for (r, o) in out.iter_mut().enumerate() {
-                                *o = clamp($x(r) + bias, lo, hi);
+                            for r in 0..robots {
+                                out[r] = clamp($x(r) + bias, lo, hi);
                             }
                         }
                         Activation::Threshold(t) => {
-                            for (r, o) in out.iter_mut().enumerate() {
-                                *o = clamp((($x(r) + bias) >= t) as u8 as Real, lo, hi);
+                            for r in 0..robots {
+                                out[r] = clamp((($x(r) + bias) >= t) as u8 as Real, lo, hi);
                             }
                         }
                         a => {
-                            for (r, o) in out.iter_mut().enumerate() {
-                                *o = clamp(a.apply($x(r) + bias), lo, hi);
+                            for r in 0..robots {
+                                out[r] = clamp(a.apply($x(r) + bias), lo, hi);
                             }
                         }
                     }

@@ -258,6 +258,10 @@ pub struct PlanController {
     /// Per gate table row: the behaviour the trace rule picks from its winners (empty
     /// without a table; the scratch rows, `usize::MAX`, are picked tick by tick).
     row_behaviour: Vec<u16>,
+    /// `row_behaviour` of a gate table of at most [`SMALL_ROWS`] rows, in a fixed-size
+    /// array (every row a step chooses is then a table row, so the trace rule is a lookup
+    /// without a bounds check).
+    behaviour_small: Option<[u16; SMALL_ROWS]>,
     /// Feedforward with one robot: [`feedforward_row`] instead of the swarm pass.
     row_pass: bool,
     /// The swarm pass combines a node of at most four edges in one pass ([`combine_k`]);
@@ -366,6 +370,12 @@ impl PlanController {
                 .map(|w| pick_behaviour(w, left_act, right_act))
                 .collect()
         });
+        let behaviour_small = (plan.gate_table.is_some() && row_behaviour.len() <= SMALL_ROWS)
+            .then(|| {
+                let mut small = [u16::MAX; SMALL_ROWS];
+                small[..row_behaviour.len()].copy_from_slice(&row_behaviour);
+                small
+            });
         let gate_small = match &plan.gate_table {
             Some(t) if t.gates.len() <= SMALL_ROWS * t.stride => (0..plan.gates.len())
                 .map(|g| {
@@ -412,6 +422,7 @@ impl PlanController {
             right_act,
             senders,
             row_behaviour,
+            behaviour_small,
             gate_small,
             gate_rep,
             row_pass: robots == 1,
@@ -1479,11 +1490,18 @@ impl Controller for PlanController {
         // built.
         let (left_act, right_act) = (self.left_act, self.right_act);
         let row_behaviour = &self.row_behaviour[..];
-        for (r, (o, &row)) in out.behaviour.iter_mut().zip(rows.iter()).enumerate() {
-            *o = match row_behaviour.get(row) {
-                Some(&b) => b,
-                None => pick_behaviour(&self.winner[r * na..(r + 1) * na], left_act, right_act),
-            };
+        if let Some(small) = &self.behaviour_small {
+            // A small table: every row is one of its rows.
+            for (o, &row) in out.behaviour.iter_mut().zip(rows.iter()) {
+                *o = small[row % SMALL_ROWS];
+            }
+        } else {
+            for (r, (o, &row)) in out.behaviour.iter_mut().zip(rows.iter()).enumerate() {
+                *o = match row_behaviour.get(row) {
+                    Some(&b) => b,
+                    None => pick_behaviour(&self.winner[r * na..(r + 1) * na], left_act, right_act),
+                };
+            }
         }
         if self.senders.is_empty() {
             out.knows.fill(false);

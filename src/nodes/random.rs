@@ -229,6 +229,13 @@ impl SmallSlot for RandomSlot {
                     draw(operand(self.lo, &vals), operand(self.hi, &vals), o, st);
                 }
             }
+        } else if let (PlanOperand::Const(lo), PlanOperand::Const(hi)) = (self.lo, self.hi) {
+            // Constant bounds (the study's), a draw every `period` ticks: `RandomState::step`
+            // with the bounds read once, not per robot.
+            for (o, st) in out.iter_mut().zip(states) {
+                st.step(self.period, || (lo, hi), &mut local);
+                *o = st.value;
+            }
         } else {
             for (r, (o, st)) in out.iter_mut().zip(states).enumerate() {
                 self.step(st, &Strided { values, robots, r }, &mut local);

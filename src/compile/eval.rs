@@ -224,8 +224,10 @@ pub struct PlanController {
     /// edges, [`crate::compile::plan::GateId::NONE`]) and of `winner` (one per actuator).
     gate_on: Vec<Real>,
     winner: Vec<u16>,
-    /// Per robot: the gate table row chosen this tick (`usize::MAX`: see the scratch).
-    rows: Vec<usize>,
+    /// Per robot: the gate table row chosen this tick (`u32::MAX`: see the scratch). 32
+    /// bits (a table has at most 2^10 rows), so the pass that computes them takes four
+    /// robots per SSE register.
+    rows: Vec<u32>,
     /// Feedforward: every gate's mask as a column per gate (`gates + 1` columns of `robots`
     /// values, the last all 1), filled from the chosen rows before the actuators run.
     gate_cols: Vec<Real>,
@@ -410,7 +412,7 @@ impl PlanController {
         PlanController {
             gate_on,
             winner: vec![u16::MAX; plan.actuators.len() * robots],
-            rows: vec![usize::MAX; robots],
+            rows: vec![u32::MAX; robots],
             gate_cols: vec![1.0; stride * robots],
             driven: vec![false; robots],
             next: vec![0.0; n],
@@ -1154,7 +1156,7 @@ fn select_gates<V: Vals + ?Sized>(
 fn gate_columns(
     t: &GateTable,
     values: &[Real],
-    rows: &mut [usize],
+    rows: &mut [u32],
     gate_cols: &mut [Real],
     (gate_rep, gate_small): (&[usize], &[[Real; SMALL_ROWS]]),
 ) {
@@ -1166,11 +1168,11 @@ fn gate_columns(
     match t.conditions.split_first() {
         Some((&c, rest)) => {
             for (row, &v) in rows.iter_mut().zip(col(c)) {
-                *row = (v > 0.5) as usize;
+                *row = (v > 0.5) as u32;
             }
             for (bit, &c) in rest.iter().enumerate() {
                 for (row, &v) in rows.iter_mut().zip(col(c)) {
-                    *row |= ((v > 0.5) as usize) << (bit + 1);
+                    *row |= ((v > 0.5) as u32) << (bit + 1);
                 }
             }
         }
@@ -1188,7 +1190,7 @@ fn gate_columns(
             }
             let Some(gcol) = table.get(g..) else { break };
             for (o, &row) in col.iter_mut().zip(rows.iter()) {
-                *o = gcol.get(row * stride).copied().unwrap_or(1.0);
+                *o = gcol.get(row as usize * stride).copied().unwrap_or(1.0);
             }
         }
     } else {
@@ -1199,7 +1201,7 @@ fn gate_columns(
                 continue;
             }
             for (o, &row) in col.iter_mut().zip(rows.iter()) {
-                *o = tg[row % SMALL_ROWS];
+                *o = tg[row as usize % SMALL_ROWS];
             }
         }
     }
@@ -1396,7 +1398,7 @@ impl Controller for PlanController {
                         &mut self.next,
                         eps,
                         iters,
-                    );
+                    ) as u32;
                 }
             }};
         }
@@ -1412,7 +1414,7 @@ impl Controller for PlanController {
                     prev,
                     &mut self.gate_on[..stride],
                     &mut self.winner[..na],
-                );
+                ) as u32;
             }
             UpdateRule::FeedForward => {
                 read_sources_swarm(&self.sources, sensors, robots, values);
@@ -1436,7 +1438,7 @@ impl Controller for PlanController {
                                     &Strided { values, robots, r },
                                     gate_on,
                                     &mut self.winner[r * na..(r + 1) * na],
-                                );
+                                ) as u32;
                                 for (g, &m) in gate_on.iter().enumerate() {
                                     self.gate_cols[g * robots + r] = m;
                                 }
@@ -1493,11 +1495,11 @@ impl Controller for PlanController {
         if let Some(small) = &self.behaviour_small {
             // A small table: every row is one of its rows.
             for (o, &row) in out.behaviour.iter_mut().zip(rows.iter()) {
-                *o = small[row % SMALL_ROWS];
+                *o = small[row as usize % SMALL_ROWS];
             }
         } else {
             for (r, (o, &row)) in out.behaviour.iter_mut().zip(rows.iter()).enumerate() {
-                *o = match row_behaviour.get(row) {
+                *o = match row_behaviour.get(row as usize) {
                     Some(&b) => b,
                     None => pick_behaviour(&self.winner[r * na..(r + 1) * na], left_act, right_act),
                 };

@@ -5,8 +5,10 @@
 //! enums; it allocates nothing and calls nothing through a vtable. Feedforward plans store
 //! values node-major (one column of `robots` values per node) and run node by node, each node
 //! for every robot before the next: robots are independent within a tick, so a computed node
-//! is a few passes over contiguous columns (one per incoming edge) that the compiler
-//! vectorises, with no branch left per robot. Iterative rules store values robot-major and
+//! is one pass over contiguous columns that the compiler vectorises, with no branch left
+//! per robot: all of a robot's terms combined in registers for a node of up to four
+//! incoming edges (`combine_k`), else a pass per edge. Gate rows and the gate columns of a
+//! tabulated program are computed once per tick, before the gated nodes. Iterative rules store values robot-major and
 //! run robot by robot (each robot converges on its own row). Randomness comes only from the
 //! generator handed to [`PlanController::new`]: random concepts in evaluation order, each
 //! drawing for the robots in robot order (iterative rules: robot by robot), so a trial is a

@@ -142,7 +142,9 @@
 //!   by node, each node for every robot) and the one-robot row pass compute a robot's values
 //!   with the same operations in the same order (`combine_swarm` and the row code's
 //!   `combine_with` are kept alike operation for operation; a unit test in `compile::eval`
-//!   compares the two passes tick by tick). Leaving out the nodes the tick does not read
+//!   compares the two passes tick by tick). Within the swarm pass, a node of up to four
+//!   edges combined in one pass over the robots (`combine_k`) and a pass per edge agree bit
+//!   for bit too (another unit test). Leaving out the nodes the tick does not read
 //!   (`Plan::read_nodes`, for runs that keep results, not node values) changes no bit of
 //!   what is read: stateful nodes always step, and a unit test compares both ways.
 //! - The per-tick, per-robot loops allocate nothing: buffers live in the simulation and the

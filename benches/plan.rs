@@ -6,8 +6,8 @@
 use divan::counter::ItemsCount;
 use divan::{Bencher, black_box};
 use fcmsim::check::model::GraphModel;
+use fcmsim::compile::KnowledgeBinding;
 use fcmsim::compile::builder::{busy_frame, four_rooms_prior, semantic_search};
-use fcmsim::compile::hmm_slot::KnowledgeBinding;
 use fcmsim::compile::{PlanController, compile};
 use fcmsim::rng;
 use fcmsim::sim::frame::{ActuatorFrame, Controller};

@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 
 use fcmsim::check;
 use fcmsim::compile::PlanController;
-use fcmsim::compile::hmm_slot::KnowledgeBinding;
+use fcmsim::compile::KnowledgeBinding;
 use fcmsim::experiment::schema::Condition;
 use fcmsim::experiment::trial::{Prepared, prepare};
 use fcmsim::rng::{self, stream};

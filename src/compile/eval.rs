@@ -14,22 +14,20 @@
 
 use crate::check::model::{Activation, Combine, UpdateRule};
 use crate::compile::gate::GateTable;
-use crate::compile::hmm_slot::{
-    KnowledgeBinding, KnowledgeInputs, KnowledgeRuntime, KnowledgeValues,
-};
-use crate::compile::landmark_slot::LandmarkRuntime;
 use crate::compile::plan::{
     ActuatorId, ActuatorKind, GateId, NodeId, NodeKind, Plan, PlanEdge, PlanNode, SlotKind,
     run_gate_program,
 };
-use crate::knowledge::landmarks::{LandmarkInputs, LandmarkOutputs, Mark, Meeting};
+use crate::knowledge::{KnowledgeBinding, Sent, SwarmRuntime};
 use crate::math::Real;
+use crate::nodes::Kind;
 use crate::nodes::slot::{SmallNode, SmallSlot, Strided, Vals, column};
-use crate::nodes::{Kind, KnowledgeOutput, LandmarkOutput};
 use crate::rng::Rng;
 use crate::sim::frame::{ActuatorFrame, Controller, SensorFrame};
 
 // The small nodes' per-robot states and steps live in the catalogue.
+/// An event a node recorded during a tick (read through [`PlanController::events`]).
+pub use crate::knowledge::NodeEvent;
 pub use crate::nodes::{counter::CounterState, random::RandomState, timer::TimerState};
 
 /// Declares the small node kinds' state buffers and the evaluator's dispatch over them from
@@ -38,8 +36,8 @@ pub use crate::nodes::{counter::CounterState, random::RandomState, timer::TimerS
 /// `Slots` steps for one tick, both slot-major (the slot of rank `i` of its kind holds
 /// `field[i * robots + robot]`), and the closed `match` over [`SlotKind`] whose arms call
 /// the kind's [`SmallSlot`] methods (`SmallSlices::update`, `step_column`, `value`;
-/// monomorphised and inlined, so a kind's arm is its file's code). The knowledge kinds are
-/// `Slots`' own arms.
+/// monomorphised and inlined, so a kind's arm is its file's code). The knowledge kinds'
+/// arms are those of `runtimes!`.
 macro_rules! small_states {
     (
         small: [$(
@@ -150,6 +148,280 @@ crate::nodes::with_node_kinds!(small_states);
 /// The per-robot state of the small kind whose concept in the model is `N`.
 type State<N> = <<N as SmallNode>::Slot as SmallSlot>::State;
 
+/// Declares the knowledge kinds' buffers and the evaluator's dispatch over them from the list
+/// of runtimes ([`crate::knowledge::with_runtimes!`]): [`RuntimeOutputs`] (the per-robot
+/// outputs, in [`SwarmState`], one field per runtime named after its file, slot-major like
+/// the small kinds' states), [`Runtimes`] (one runtime per node, in slot order, in
+/// [`PlanController`]), [`RuntimesOf`] (what [`PlanController::runtimes`] reads), and the
+/// closed `match`es over [`SlotKind`] and [`Kind`] whose arms call the runtime's
+/// [`SwarmRuntime`] methods on its concrete type (`Runtimes::update`, `step_column`;
+/// `RuntimeOutputs::value`, `output_column`, `sent`, `send_one`; monomorphised and inlined,
+/// so a runtime's arm is its file's loop). A small kind falls through them (they answer
+/// `false` or `None`) to [`SmallSlices`].
+macro_rules! runtimes {
+    ($(
+        $(#[$meta:meta])*
+        $kind:ident => $(#[$fmeta:meta])* $file:ident: $rt:ident,
+    )*) => {
+        /// The knowledge nodes' per-robot outputs, by runtime, slot-major: the node of rank
+        /// `i` of its kind holds `field[i * robots + robot]`.
+        #[derive(Clone, Debug, PartialEq)]
+        pub struct RuntimeOutputs {
+            $($(#[$meta])* pub $file: Vec<Outputs<crate::knowledge::$file::$rt>>,)*
+        }
+
+        impl RuntimeOutputs {
+            fn new(plan: &Plan, robots: usize) -> RuntimeOutputs {
+                RuntimeOutputs {
+                    $($(#[$meta])* $file: vec![
+                        <crate::knowledge::$file::$rt as SwarmRuntime>::NONE;
+                        plan.count(Kind::$kind) * robots
+                    ],)*
+                }
+            }
+
+            /// Output `output` (its value when `None`) of entry `k` of a knowledge kind's
+            /// slot; `None` for the small kinds.
+            #[inline(always)]
+            fn value(&self, kind: &SlotKind, k: usize, output: Option<u32>) -> Option<Real> {
+                match kind {
+                    $($(#[$meta])* SlotKind::$kind(_) => {
+                        type R = crate::knowledge::$file::$rt;
+                        let o = &self.$file[k];
+                        Some(match output {
+                            None => <R as SwarmRuntime>::value(o),
+                            Some(i) => <R as SwarmRuntime>::output(o, i),
+                        })
+                    })*
+                    _ => None,
+                }
+            }
+
+            /// Feedforward: output `output` of the entries `cols` (every robot's) of a
+            /// knowledge kind's slot into `out`; `false` for the small kinds.
+            #[inline(always)]
+            fn output_column(
+                &self,
+                kind: &SlotKind,
+                cols: std::ops::Range<usize>,
+                output: u32,
+                out: &mut [Real],
+            ) -> bool {
+                match kind {
+                    $($(#[$meta])* SlotKind::$kind(_) => {
+                        type R = crate::knowledge::$file::$rt;
+                        <R as SwarmRuntime>::output_column(&self.$file[cols], output, out);
+                        true
+                    })*
+                    _ => false,
+                }
+            }
+
+            /// What entry `k` of a knowledge node of `kind` adds to the actuator frame.
+            #[inline(always)]
+            fn sent(&self, kind: Kind, k: usize) -> Sent {
+                match kind {
+                    $($(#[$meta])* Kind::$kind => {
+                        <crate::knowledge::$file::$rt as SwarmRuntime>::sent(&self.$file[k])
+                    })*
+                    #[allow(unreachable_patterns)]
+                    _ => Sent::NONE,
+                }
+            }
+
+            /// The actuator frame's `knows`, `estimate` and `broadcast` of a plan with one
+            /// knowledge node, `s` (`open(r)`: its radio is open for robot `r`), its kind
+            /// matched once.
+            #[inline(always)]
+            fn send_one(
+                &self,
+                s: &Sender,
+                robots: usize,
+                out: &mut ActuatorFrame,
+                open: impl Fn(usize) -> bool,
+            ) {
+                let cols = s.index * robots..(s.index + 1) * robots;
+                match s.kind {
+                    $($(#[$meta])* Kind::$kind => {
+                        send_column::<crate::knowledge::$file::$rt>(&self.$file[cols], out, open)
+                    })*
+                    #[allow(unreachable_patterns)]
+                    _ => {}
+                }
+            }
+        }
+
+        /// The knowledge nodes' swarm runtimes, by runtime, each in slot order (a node's
+        /// rank among its kind's slots, [`crate::compile::plan::Slot::index`], is its index).
+        #[derive(Clone, Debug)]
+        pub struct Runtimes {
+            $($(#[$meta])* $file: Vec<crate::knowledge::$file::$rt>,)*
+        }
+
+        impl Runtimes {
+            /// One runtime per knowledge slot of `plan`, bound to the trial by `binding`.
+            fn new(plan: &Plan, binding: &KnowledgeBinding, robots: usize) -> Runtimes {
+                let mut runtimes = Runtimes {
+                    $($(#[$meta])* $file: Vec::new(),)*
+                };
+                for slot in &plan.slots {
+                    match &slot.kind {
+                        $($(#[$meta])* SlotKind::$kind(s) => {
+                            type R = crate::knowledge::$file::$rt;
+                            runtimes.$file.push(<R as SwarmRuntime>::bind(s, binding, robots));
+                        })*
+                        _ => {}
+                    }
+                }
+                runtimes
+            }
+
+            /// The plan's knowledge nodes as the actuator frame sees them, kind by kind in
+            /// the list's order, each kind's in slot order.
+            fn senders(plan: &Plan) -> Vec<Sender> {
+                let always =
+                    |radio: Option<NodeId>| radio.is_none_or(|r| plan.incoming(r).is_empty());
+                let mut senders = Vec::new();
+                $(
+                    $(#[$meta])*
+                    for (index, s) in
+                        plan.slots.iter().filter(|s| matches!(s.kind, SlotKind::$kind(_))).enumerate()
+                    {
+                        let radio = s.kind.radio();
+                        senders.push(Sender { kind: Kind::$kind, index, radio, always: always(radio) });
+                    }
+                )*
+                senders
+            }
+
+            /// Advances entry `k` of a knowledge kind's slot of rank `index` by one tick (one
+            /// robot, `r`, reading `vals`); `false` for the small kinds.
+            #[allow(clippy::too_many_arguments)]
+            #[inline(always)]
+            fn update<V: Vals + ?Sized>(
+                &mut self,
+                outs: &mut RuntimeOutputs,
+                kind: &SlotKind,
+                (index, k): (usize, usize),
+                frame: &SensorFrame,
+                r: usize,
+                vals: &V,
+                rng: &mut Rng,
+            ) -> bool {
+                match kind {
+                    $($(#[$meta])* SlotKind::$kind(slot) => {
+                        type R = crate::knowledge::$file::$rt;
+                        let out = &mut outs.$file[k];
+                        match self.$file.get_mut(index) {
+                            Some(rt) => <R as SwarmRuntime>::step(rt, slot, frame, r, vals, rng, out),
+                            None => *out = <R as SwarmRuntime>::NONE,
+                        }
+                        true
+                    })*
+                    _ => false,
+                }
+            }
+
+            /// Feedforward: steps every robot of a knowledge kind's slot of rank `index`
+            /// (entries `cols`), reading the node-major `values`, writing the node's column
+            /// into `out`; `false` for the small kinds.
+            #[inline(always)]
+            fn step_column(
+                &mut self,
+                outs: &mut RuntimeOutputs,
+                kind: &SlotKind,
+                (index, cols): (usize, std::ops::Range<usize>),
+                (frame, values): (&SensorFrame, &[Real]),
+                out: &mut [Real],
+                rng: &mut Rng,
+            ) -> bool {
+                match kind {
+                    $($(#[$meta])* SlotKind::$kind(slot) => {
+                        type R = crate::knowledge::$file::$rt;
+                        let outs = &mut outs.$file[cols];
+                        match self.$file.get_mut(index) {
+                            Some(rt) => {
+                                <R as SwarmRuntime>::step_column(rt, slot, frame, values, outs, out, rng)
+                            }
+                            None => {
+                                outs.fill(<R as SwarmRuntime>::NONE);
+                                out.fill(<R as SwarmRuntime>::value(&<R as SwarmRuntime>::NONE));
+                            }
+                        }
+                        true
+                    })*
+                    _ => false,
+                }
+            }
+
+            /// Whether a node of the plan records events.
+            fn records_events(&self) -> bool {
+                [$($(#[$meta])* {
+                    type R = crate::knowledge::$file::$rt;
+                    <R as SwarmRuntime>::RECORDS_EVENTS && !self.$file.is_empty()
+                },)*]
+                .contains(&true)
+            }
+
+            /// Calls `f` with the events of the last tick, runtime by runtime in the list's
+            /// order, each runtime's nodes in slot order.
+            fn events<'s>(&'s self, f: &mut impl FnMut(NodeEvent<'s>)) {
+                $(
+                    $(#[$meta])*
+                    for rt in &self.$file {
+                        SwarmRuntime::events(rt, f);
+                    }
+                )*
+            }
+        }
+
+        $(
+            $(#[$meta])*
+            impl RuntimesOf<crate::knowledge::$file::$rt> for Runtimes {
+                fn of(&self) -> &[crate::knowledge::$file::$rt] {
+                    &self.$file
+                }
+                fn of_mut(&mut self) -> &mut [crate::knowledge::$file::$rt] {
+                    &mut self.$file
+                }
+            }
+        )*
+    };
+}
+
+crate::knowledge::with_runtimes!(runtimes);
+
+/// The per-robot outputs of the knowledge runtime `R`.
+type Outputs<R> = <R as SwarmRuntime>::Outputs;
+
+/// [`Runtimes`] holds the nodes whose runtime is `R` ([`PlanController::runtimes`]).
+pub trait RuntimesOf<R> {
+    /// The nodes' runtimes, in slot order.
+    fn of(&self) -> &[R];
+    /// The same, mutable.
+    fn of_mut(&mut self) -> &mut [R];
+}
+
+/// [`RuntimeOutputs::send_one`] for the runtime `R`: one loop over the robots.
+#[inline(always)]
+fn send_column<R: SwarmRuntime>(
+    outs: &[R::Outputs],
+    out: &mut ActuatorFrame,
+    open: impl Fn(usize) -> bool,
+) {
+    let frame = out
+        .knows
+        .iter_mut()
+        .zip(&mut out.estimate)
+        .zip(&mut out.broadcast);
+    for (r, (o, ((knows, estimate), broadcast))) in outs.iter().zip(frame).enumerate() {
+        let sent = R::sent(o);
+        *knows = sent.knows;
+        *estimate = sent.estimate;
+        *broadcast = if open(r) { sent.broadcast } else { None };
+    }
+}
+
 /// Everything a plan remembers between ticks, for the whole swarm.
 ///
 /// Node values are node-major for feedforward plans, `values[node * robots + robot]`, and
@@ -168,8 +440,8 @@ pub struct SwarmState {
     /// Values of the previous tick (read by delayed edges); 0 before the first tick.
     pub prev: Vec<Real>,
     pub small: SmallStates,
-    pub knowledge: Vec<KnowledgeValues>,
-    pub landmarks: Vec<LandmarkOutputs>,
+    /// The knowledge nodes' outputs, by kind, slot-major.
+    pub outputs: RuntimeOutputs,
     /// Ticks stepped so far.
     pub tick: u64,
 }
@@ -185,8 +457,7 @@ impl SwarmState {
             values: vec![0.0; robots * n],
             prev: vec![0.0; robots * n],
             small: SmallStates::new(plan, robots),
-            knowledge: vec![KnowledgeValues::NONE; plan.count(Kind::Hmm) * robots],
-            landmarks: vec![LandmarkOutputs::NONE; plan.count(Kind::Landmarks) * robots],
+            outputs: RuntimeOutputs::new(plan, robots),
             tick: 0,
         }
     }
@@ -217,8 +488,8 @@ pub struct PlanController {
     plan: Plan,
     state: SwarmState,
     rng: Rng,
-    knowledge: KnowledgeRuntime,
-    landmarks: LandmarkRuntime,
+    /// The knowledge nodes' swarm runtimes.
+    runtimes: Runtimes,
     /// Scratch used when the gate program is not tabulated: robot `r`'s region of `gate_on`
     /// (`gates + 1` entries, 1 = open; the last entry is always 1 and stands for ungated
     /// edges, [`crate::compile::plan::GateId::NONE`]) and of `winner` (one per actuator).
@@ -246,8 +517,9 @@ pub struct PlanController {
     /// Actuator indices of the wheels, for the trace rule.
     left_act: Option<ActuatorId>,
     right_act: Option<ActuatorId>,
-    /// The knowledge nodes, then the landmark nodes, in slot order: what each contributes
-    /// to the actuator frame (`knows`, `estimate`, `broadcast`).
+    /// The knowledge nodes, kind by kind in the order of the runtimes' list, each kind's in
+    /// slot order: what each contributes to the actuator frame (`knows`, `estimate`,
+    /// `broadcast`).
     senders: Vec<Sender>,
     /// A gate table of at most [`SMALL_ROWS`] rows by gate: `gate_small[g][row]` is gate
     /// `g` of row `row` (empty for larger tables and without one).
@@ -279,11 +551,10 @@ fn pick_behaviour(winners: &[u16], left: Option<ActuatorId>, right: Option<Actua
 /// columns is about half the instructions of a strided one.
 const SMALL_ROWS: usize = 16;
 
-/// A knowledge or landmark node as the actuator frame sees it.
+/// A knowledge node as the actuator frame sees it.
 #[derive(Clone, Copy, Debug)]
 struct Sender {
-    /// A knowledge (HMM) node, else a landmark node.
-    knowledge: bool,
+    kind: Kind,
     /// Its rank among the slots of its kind.
     index: usize,
     radio: Option<NodeId>,
@@ -293,7 +564,7 @@ struct Sender {
 
 impl PlanController {
     /// A controller for `robots` robots. `knowledge` binds the plan's knowledge nodes to
-    /// their HMM; `rng` is the trial's controller stream. Every frame later passed to
+    /// the trial (their HMM, the world's blobs); `rng` is the trial's controller stream. Every frame later passed to
     /// [`Controller::step`] must be sized for `robots` robots (as the simulator's are).
     pub fn new(plan: Plan, knowledge: KnowledgeBinding, robots: usize, rng: Rng) -> PlanController {
         let n = plan.len();
@@ -317,23 +588,7 @@ impl PlanController {
         use crate::check::model::Side;
         let left_act = act(ActuatorKind::Wheel(Side::Left));
         let right_act = act(ActuatorKind::Wheel(Side::Right));
-        let always = |radio: Option<NodeId>| radio.is_none_or(|r| plan.incoming(r).is_empty());
-        let senders = plan
-            .knowledge()
-            .enumerate()
-            .map(|(index, (_, k))| Sender {
-                knowledge: true,
-                index,
-                radio: k.radio,
-                always: always(k.radio),
-            })
-            .chain(plan.landmarks().enumerate().map(|(index, (_, l))| Sender {
-                knowledge: false,
-                index,
-                radio: l.radio,
-                always: always(l.radio),
-            }))
-            .collect();
+        let senders = Runtimes::senders(&plan);
         let sources = plan
             .nodes
             .iter()
@@ -391,9 +646,7 @@ impl PlanController {
                 .map(|g| (0..g).find(|&h| same(g, h)).unwrap_or(g))
                 .collect()
         });
-        let knowledge = KnowledgeRuntime::new(&plan, knowledge, robots);
-        // Without a world's blob list no blob is a landmark; see `set_landmarks`.
-        let landmarks = LandmarkRuntime::new(&plan, &[], robots);
+        let runtimes = Runtimes::new(&plan, &knowledge, robots);
         PlanController {
             gate_on,
             winner: vec![u16::MAX; plan.actuators.len() * robots],
@@ -412,11 +665,10 @@ impl PlanController {
             gate_small,
             gate_rep,
             row_pass: robots == 1,
-            landmarks,
+            runtimes,
             plan,
             state,
             rng,
-            knowledge,
         }
     }
 
@@ -454,46 +706,36 @@ impl PlanController {
         &self.state
     }
 
-    /// Binds the plan's landmark nodes to the world's landmarks (`landmark_of_blob[blob.0]`,
-    /// see [`crate::compile::landmark_slot::landmark_of_blob`]), resetting their state. Call
-    /// before the first step.
-    pub fn set_landmarks(&mut self, landmark_of_blob: &[Option<u16>]) {
-        self.landmarks = LandmarkRuntime::new(&self.plan, landmark_of_blob, self.state.robots);
-    }
-
     /// Whether some node of the plan records events (today: a landmark node's meetings).
     pub fn records_events(&self) -> bool {
-        self.plan.count(Kind::Landmarks) > 0
+        self.runtimes.records_events()
     }
 
-    /// The events every node recorded in the last tick, in slot order: the one drain the
-    /// trial loop reads, whatever kinds of node record.
-    pub fn events(&self) -> impl Iterator<Item = NodeEvent<'_>> {
-        self.landmarks.meetings().map(NodeEvent::Meeting)
+    /// Calls `f` with every event the nodes recorded in the last tick, kind by kind in the
+    /// order of the runtimes' list, each kind's nodes in slot order: the one drain the trial
+    /// loop reads, whatever kinds of node record.
+    pub fn events<'s>(&'s self, mut f: impl FnMut(NodeEvent<'s>)) {
+        self.runtimes.events(&mut f);
     }
 
-    /// The landmark nodes' live state.
-    pub fn landmarks(&self) -> &LandmarkRuntime {
-        &self.landmarks
+    /// The live state of the knowledge nodes whose runtime is `R`, in slot order:
+    /// `runtimes::<SwarmKnowledge>()` (beliefs, learned objects), `runtimes::<SwarmLandmarks>()`
+    /// (labels, descriptions).
+    pub fn runtimes<R>(&self) -> &[R]
+    where
+        Runtimes: RuntimesOf<R>,
+    {
+        self.runtimes.of()
     }
 
-    /// The knowledge nodes' live state.
-    pub fn knowledge(&self) -> &KnowledgeRuntime {
-        &self.knowledge
-    }
-
-    /// The knowledge nodes' live state, mutable: to put a robot's belief in a given state
+    /// [`PlanController::runtimes`], mutable: to put a robot's belief in a given state
     /// (experiments that start robots elsewhere, tests).
-    pub fn knowledge_mut(&mut self) -> &mut KnowledgeRuntime {
-        &mut self.knowledge
+    pub fn runtimes_mut<R>(&mut self) -> &mut [R]
+    where
+        Runtimes: RuntimesOf<R>,
+    {
+        self.runtimes.of_mut()
     }
-}
-
-/// An event a node recorded during a tick (read through [`PlanController::events`]).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum NodeEvent<'a> {
-    /// A NEAR/FAR meeting of a landmark node (robot indices, no ground truth).
-    Meeting(&'a Meeting),
 }
 
 /// The stateful slots of the swarm, borrowed for one tick.
@@ -502,10 +744,8 @@ struct Slots<'a> {
     robots: usize,
     frame: &'a SensorFrame,
     small: SmallSlices<'a>,
-    kvals: &'a mut [KnowledgeValues],
-    knowledge: &'a mut KnowledgeRuntime,
-    lvals: &'a mut [LandmarkOutputs],
-    landmarks: &'a mut LandmarkRuntime,
+    outs: &'a mut RuntimeOutputs,
+    runtimes: &'a mut Runtimes,
     rng: &'a mut Rng,
 }
 
@@ -519,50 +759,12 @@ impl Slots<'_> {
         };
         let slot = &self.plan.slots[s.0 as usize];
         let k = slot.index as usize * self.robots + r;
-        match &slot.kind {
-            SlotKind::Hmm(spec) => {
-                let frame = self.frame;
-                // An unbound flag falls back to the raw sensor.
-                let flag = |n: Option<NodeId>, raw: &[bool]| match n {
-                    Some(n) => vals.at(n) > 0.5,
-                    None => raw[r],
-                };
-                let inputs = KnowledgeInputs {
-                    sightings: frame.sightings(r),
-                    inbox: if spec.messages.is_some() {
-                        frame.inbox(r)
-                    } else {
-                        &[]
-                    },
-                    on_target: flag(spec.on_target, &frame.on_target),
-                    on_gateway: flag(spec.on_gateway, &frame.on_gateway),
-                };
-                // Written in place: returning the outputs by value costs a stalled copy.
-                let out = &mut self.kvals[k];
-                self.knowledge
-                    .step_into(slot.index as usize, r, &inputs, self.rng, out);
-            }
-            SlotKind::Landmarks(spec) => {
-                let frame = self.frame;
-                let inputs = LandmarkInputs {
-                    sightings: frame.sightings(r),
-                    inbox: if spec.messages.is_some() {
-                        frame.inbox(r)
-                    } else {
-                        &[]
-                    },
-                    odometry: frame.odometry.get(r).copied().unwrap_or_default(),
-                    on_target: match spec.on_target {
-                        Some(n) => vals.at(n) > 0.5,
-                        None => frame.on_target[r],
-                    },
-                    turn: spec.turn.is_some_and(|n| vals.at(n) > 0.5),
-                };
-                self.lvals[k] = self
-                    .landmarks
-                    .step(slot.index as usize, r, &inputs, self.rng);
-            }
-            small => self.small.update(small, k, vals, self.rng),
+        let (index, frame) = (slot.index as usize, self.frame);
+        if !self
+            .runtimes
+            .update(self.outs, &slot.kind, (index, k), frame, r, vals, self.rng)
+        {
+            self.small.update(&slot.kind, k, vals, self.rng);
         }
     }
 
@@ -578,83 +780,28 @@ impl Slots<'_> {
             NodeKind::Output { slot, output } => {
                 let slot = &plan.slots[slot.0 as usize];
                 let cols = col(slot.index);
-                match &slot.kind {
-                    SlotKind::Hmm(_) => {
-                        // The output is matched once per node: `knowledge_output` in each arm,
-                        // so each loop is its own small pass.
-                        let kvals = &self.kvals[cols];
-                        macro_rules! each {
-                            ($o:path) => {
-                                for (o, k) in out.iter_mut().zip(kvals) {
-                                    *o = knowledge_output(k, $o);
-                                }
-                            };
-                        }
-                        match KnowledgeOutput::ALL[output as usize] {
-                            KnowledgeOutput::InTarget => each!(KnowledgeOutput::InTarget),
-                            KnowledgeOutput::Confidence => each!(KnowledgeOutput::Confidence),
-                            KnowledgeOutput::State => each!(KnowledgeOutput::State),
-                            KnowledgeOutput::Knows => each!(KnowledgeOutput::Knows),
-                        }
-                    }
-                    SlotKind::Landmarks(_) => {
-                        let output = LandmarkOutput::ALL[output as usize];
-                        for (o, m) in out.iter_mut().zip(&self.lvals[cols]) {
-                            *o = landmark_output(m, output);
-                        }
-                    }
-                    small => self.small.output_column(small, cols, output, out),
+                if !self
+                    .outs
+                    .output_column(&slot.kind, cols.clone(), output, out)
+                {
+                    self.small.output_column(&slot.kind, cols, output, out);
                 }
             }
             NodeKind::Slot(s) => {
                 let slot = &plan.slots[s.0 as usize];
                 let cols = col(slot.index);
-                let node_col = |n: NodeId| column(values, n.0 as usize, robots);
-                match &slot.kind {
-                    SlotKind::Hmm(spec) => {
-                        // `update` and `value` for every robot, with the node's bindings
-                        // resolved once: the same inputs, calls and outputs.
-                        let frame = self.frame;
-                        let (on_target, on_gateway) =
-                            (spec.on_target.map(node_col), spec.on_gateway.map(node_col));
-                        let flag = |col: Option<&[Real]>, raw: &[bool], r: usize| match col {
-                            Some(c) => c[r] > 0.5,
-                            None => raw[r],
-                        };
-                        let messages = spec.messages.is_some();
-                        let mut node = self.knowledge.node_mut(slot.index as usize);
-                        let kvals = &mut self.kvals[cols];
-                        for (r, (o, kv)) in out.iter_mut().zip(kvals).enumerate() {
-                            let Some(k) = node.as_deref_mut() else {
-                                *kv = KnowledgeValues::NONE;
-                                *o = kv.confidence;
-                                continue;
-                            };
-                            let sightings = frame.sightings(r);
-                            let inbox = if messages { frame.inbox(r) } else { &[] };
-                            let on_target = flag(on_target, &frame.on_target, r);
-                            let on_gateway = flag(on_gateway, &frame.on_gateway, r);
-                            let heard = !sightings.is_empty() || !inbox.is_empty();
-                            let inputs = || KnowledgeInputs {
-                                sightings,
-                                inbox,
-                                on_target,
-                                on_gateway,
-                            };
-                            let flags = (on_target, on_gateway);
-                            k.step_with(r, heard, flags, inputs, self.rng, kv);
-                            *o = kv.confidence;
-                        }
-                    }
-                    SlotKind::Landmarks(_) => {
-                        for (r, o) in out.iter_mut().enumerate() {
-                            self.update(kind, r, &Strided { values, robots, r });
-                            *o = self.value(kind, r).unwrap_or(0.0);
-                        }
-                    }
-                    small => self
-                        .small
-                        .step_column(small, cols, (values, robots), out, self.rng),
+                let (index, frame) = (slot.index as usize, self.frame);
+                let done = self.runtimes.step_column(
+                    self.outs,
+                    &slot.kind,
+                    (index, cols.clone()),
+                    (frame, values),
+                    out,
+                    self.rng,
+                );
+                if !done {
+                    self.small
+                        .step_column(&slot.kind, cols, (values, robots), out, self.rng);
                 }
             }
             // Sources, the constant and computed nodes are not evaluated here.
@@ -673,48 +820,13 @@ impl Slots<'_> {
         };
         let slot = &self.plan.slots[slot.0 as usize];
         let k = slot.index as usize * self.robots + r;
-        let v = match (output, &slot.kind) {
-            (None, SlotKind::Hmm(_)) => self.kvals[k].confidence,
-            (None, SlotKind::Landmarks(_)) => self.lvals[k].step,
-            (None, small) => return self.small.value(small, k),
-            (Some(o), SlotKind::Hmm(_)) => {
-                knowledge_output(&self.kvals[k], KnowledgeOutput::ALL[o as usize])
-            }
-            (Some(o), SlotKind::Landmarks(_)) => {
-                landmark_output(&self.lvals[k], LandmarkOutput::ALL[o as usize])
-            }
-            (Some(o), small) => return self.small.output(small, k, o),
-        };
-        Some(v)
-    }
-}
-
-/// The value of one output of a knowledge node.
-#[inline(always)]
-fn knowledge_output(k: &KnowledgeValues, output: KnowledgeOutput) -> Real {
-    match output {
-        KnowledgeOutput::InTarget => k.in_target as u8 as Real,
-        KnowledgeOutput::Confidence => k.confidence,
-        KnowledgeOutput::State => {
-            if k.state == u16::MAX {
-                0.0
-            } else {
-                k.state as Real
-            }
+        if let Some(v) = self.outs.value(&slot.kind, k, output) {
+            return Some(v);
         }
-        KnowledgeOutput::Knows => k.knows as u8 as Real,
-    }
-}
-
-/// The value of one output of a landmark node.
-#[inline(always)]
-fn landmark_output(m: &LandmarkOutputs, output: LandmarkOutput) -> Real {
-    match output {
-        LandmarkOutput::Step => m.step,
-        LandmarkOutput::Error => m.error,
-        LandmarkOutput::Knows => m.knows as u8 as Real,
-        LandmarkOutput::Near => (m.mark == Mark::Near) as u8 as Real,
-        LandmarkOutput::Far => (m.mark == Mark::Far) as u8 as Real,
+        match output {
+            None => self.small.value(&slot.kind, k),
+            Some(o) => self.small.output(&slot.kind, k, o),
+        }
     }
 }
 
@@ -1211,8 +1323,7 @@ impl Controller for PlanController {
             values,
             prev,
             small,
-            knowledge,
-            landmarks,
+            outputs,
             ..
         } = &mut self.state;
         let plan = &self.plan;
@@ -1224,10 +1335,8 @@ impl Controller for PlanController {
             robots,
             frame: sensors,
             small: small.borrow(),
-            kvals: knowledge,
-            knowledge: &mut self.knowledge,
-            lvals: landmarks,
-            landmarks: &mut self.landmarks,
+            outs: outputs,
+            runtimes: &mut self.runtimes,
             rng: &mut self.rng,
         };
         let (eps, iters) = match plan.update {
@@ -1371,26 +1480,11 @@ impl Controller for PlanController {
             let open = |radio: Option<NodeId>, always: bool, r: usize| {
                 always || radio.is_some_and(|x| values[at(r, x)] > 0.5)
             };
-            if let [s] = self.senders[..]
-                && s.knowledge
-            {
-                // One knowledge node (the study's graphs): the loop below with one sender.
-                let kvals = &slots.kvals[s.index * robots..(s.index + 1) * robots];
-                let outs = out
-                    .knows
-                    .iter_mut()
-                    .zip(&mut out.estimate)
-                    .zip(&mut out.broadcast);
-                for (r, (kv, ((knows, estimate), broadcast))) in kvals.iter().zip(outs).enumerate()
-                {
-                    *knows = kv.knows;
-                    *estimate = kv.state;
-                    *broadcast = if s.radio.is_some() && open(s.radio, s.always, r) {
-                        kv.broadcast
-                    } else {
-                        None
-                    };
-                }
+            if let [s] = self.senders[..] {
+                // One knowledge node (the study's graphs): the loop below with one sender,
+                // its kind matched once.
+                let open = |r: usize| s.radio.is_some() && open(s.radio, s.always, r);
+                slots.outs.send_one(&s, robots, out, open);
                 self.state.tick += 1;
                 return;
             }
@@ -1399,20 +1493,13 @@ impl Controller for PlanController {
                 let mut estimate = u16::MAX;
                 let mut broadcast = None;
                 for s in &self.senders {
-                    let k = s.index * robots + r;
-                    let (node_knows, payload) = if s.knowledge {
-                        let kv = &slots.kvals[k];
-                        if estimate == u16::MAX {
-                            estimate = kv.state;
-                        }
-                        (kv.knows, kv.broadcast)
-                    } else {
-                        let lv = &slots.lvals[k];
-                        (lv.knows, lv.broadcast)
-                    };
-                    knows |= node_knows;
+                    let sent = slots.outs.sent(s.kind, s.index * robots + r);
+                    if estimate == u16::MAX {
+                        estimate = sent.estimate;
+                    }
+                    knows |= sent.knows;
                     if broadcast.is_none() && s.radio.is_some() && open(s.radio, s.always, r) {
-                        broadcast = payload;
+                        broadcast = sent.broadcast;
                     }
                 }
                 out.knows[r] = knows;

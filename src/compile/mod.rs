@@ -8,9 +8,6 @@
 //!   there are at most ten).
 //! - [`eval`]: [`PlanController`], the [`crate::sim::frame::Controller`] that evaluates a plan
 //!   for a whole swarm from one buffer ([`SwarmState`]).
-//! - [`hmm_slot`]: how knowledge nodes reach [`crate::knowledge::SwarmKnowledge`].
-//! - [`landmark_slot`]: how landmark nodes reach
-//!   [`crate::knowledge::landmarks::SwarmLandmarks`].
 //! - [`display`] and [`dot`]: `fcmsim plan` text and Graphviz output.
 //! - [`builder`]: building models by hand (tests, benchmarks).
 //!
@@ -37,8 +34,9 @@
 //!   the raw sensor; the turn input reads its concept (never, when unbound); odometry and
 //!   sightings come from the frame. The payload leaves through the node's radio under the
 //!   same rule as a knowledge node's (a knowledge node's payload goes first); `knows` is
-//!   any knowledge or landmark node's. Blobs are landmarks only after
-//!   [`PlanController::set_landmarks`] (the experiment runner binds the world's).
+//!   any knowledge or landmark node's. Blobs are landmarks only when the
+//!   controller's [`KnowledgeBinding`] holds the world's blobs
+//!   ([`KnowledgeBinding::with_world`]; the experiment runner binds the world's).
 //! - Iterative rules run at least one round per tick even with `iterations = 0`.
 
 pub mod builder;
@@ -47,12 +45,11 @@ pub mod dot;
 pub mod error;
 pub mod eval;
 pub mod gate;
-pub mod hmm_slot;
 pub mod ids;
-pub mod landmark_slot;
 pub mod order;
 pub mod plan;
 
+/// How the caller binds the plan's knowledge nodes to a trial (the knowledge module's).
+pub use crate::knowledge::KnowledgeBinding;
 pub use eval::{PlanController, SwarmState};
-pub use hmm_slot::KnowledgeBinding;
 pub use plan::{CompileError, Plan, compile};

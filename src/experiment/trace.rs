@@ -16,7 +16,8 @@ use serde::{Deserialize, Serialize};
 use crate::compile::PlanController;
 use crate::compile::plan::NodeId;
 use crate::experiment::trial::Prepared;
-use crate::knowledge::landmarks::{self, Mark};
+use crate::knowledge::SwarmKnowledge;
+use crate::knowledge::landmarks::{self, Mark, SwarmLandmarks};
 use crate::knowledge::message::{self, Message};
 use crate::sim::frame::Payload;
 use crate::sim::frame::{GROUND_COUNT, PROXIMITY_COUNT};
@@ -543,8 +544,8 @@ pub fn record(
 fn describe(sim: &Sim, controller: &PlanController, words: &Vocabulary, texts: &mut [Texts]) {
     let sensors = sim.sensors();
     let act = sim.actuators();
-    let knowledge = controller.knowledge().node(0);
-    let marks = controller.landmarks().node(0);
+    let knowledge = controller.runtimes::<SwarmKnowledge>().first();
+    let marks = controller.runtimes::<SwarmLandmarks>().first();
     for (r, t) in texts.iter_mut().enumerate() {
         t.sent.clear();
         t.heard.clear();
@@ -617,7 +618,7 @@ fn fill(
         }
     };
     let state = controller.state();
-    let knowledge = controller.knowledge().node(0);
+    let knowledge = controller.runtimes::<SwarmKnowledge>().first();
     let nc = opts.concepts.len();
     for (r, row) in rows.iter_mut().enumerate() {
         row.left = clamp(act.left[r]);

@@ -12,9 +12,8 @@ use crate::check::lints::experiment::{
 };
 use crate::check::lints::names::{UNKNOWN_NAME, WRONG_KIND};
 use crate::check::{Checked, Overrides};
+use crate::compile::KnowledgeBinding;
 use crate::compile::eval::NodeEvent;
-use crate::compile::hmm_slot::KnowledgeBinding;
-use crate::compile::landmark_slot;
 use crate::compile::{Plan, PlanController};
 use crate::diag::{Diagnostic, Span};
 pub use crate::experiment::overrides::{
@@ -431,16 +430,14 @@ impl Prepared {
                     .collect();
                 KnowledgeBinding::new(Some(hmm), obs_of_blob)
             }
-        };
-        let mut controller = PlanController::new(
+        }
+        .with_world(&spec.blobs);
+        let controller = PlanController::new(
             self.plan.clone(),
             binding,
             self.robots,
             rng::derive(seed, &[stream::CONTROLLER]),
         );
-        if self.plan.landmarks().next().is_some() {
-            controller.set_landmarks(&landmark_slot::landmark_of_blob(&spec.blobs));
-        }
         let sim = Sim::new(
             world,
             self.params.clone(),
@@ -565,21 +562,23 @@ impl Meetings {
         self.current.clear();
         let tick = sim.tick().saturating_sub(1);
         let target = sim.world().target.as_ref().map(|t| t.center);
-        for NodeEvent::Meeting(m) in controller.events() {
+        let (current, previous, found) = (&mut self.current, &self.previous, &mut self.found);
+        controller.events(|event| {
+            let NodeEvent::Meeting(m) = event;
             // NOTE: two robots in range usually hear each other both ways: one meeting.
             let pair = (m.far, m.near, m.kind);
-            if self.current.contains(&pair) {
-                continue;
+            if current.contains(&pair) {
+                return;
             }
-            self.current.push(pair);
-            if self.previous.binary_search(&pair).is_ok() {
-                continue;
+            current.push(pair);
+            if previous.binary_search(&pair).is_ok() {
+                return;
             }
             let distance = |r: u32| match target {
                 Some(c) => (sim.pose(r as usize).pos - c).length() as f64,
                 None => f64::NAN,
             };
-            self.found.push(MeetingResult {
+            found.push(MeetingResult {
                 tick,
                 kind: m.kind,
                 far_robot: m.far,
@@ -588,7 +587,7 @@ impl Meetings {
                 far_distance: distance(m.far),
                 near_distance: distance(m.near),
             });
-        }
+        });
         self.current.sort_unstable();
         std::mem::swap(&mut self.previous, &mut self.current);
     }

@@ -61,9 +61,13 @@
 use crate::math::{self, Real};
 /// How a landmark concept behaves (the catalogue's, from the graph's `landmarks(...)` call).
 pub use crate::nodes::LandmarkConfig;
-use crate::nodes::{Dominate, Review};
+use crate::knowledge::runtime::{KnowledgeBinding, NodeEvent, Sent, SwarmRuntime};
+use crate::nodes::landmarks::LandmarkSlot;
+use crate::nodes::slot::Vals;
+use crate::nodes::{Dominate, LandmarkOutput, Review};
 use crate::rng::Rng;
-use crate::sim::frame::{MAX_PAYLOAD, Odometry, Payload, Received, Sighting};
+use crate::sim::frame::{MAX_PAYLOAD, Odometry, Payload, Received, SensorFrame, Sighting};
+use crate::sim::world_spec::BlobSpec;
 use rand::RngExt;
 use std::f32::consts::PI;
 
@@ -630,6 +634,97 @@ impl SwarmLandmarks {
             mark,
             hop: self.hop[r],
             broadcast,
+        }
+    }
+}
+
+/// Landmark index of every blob class: the world's `landmark` blobs numbered in order
+/// (`L1` is 0), `None` for objects.
+pub fn landmark_of_blob(blobs: &[BlobSpec]) -> Vec<Option<u16>> {
+    let mut next = 0u16;
+    blobs
+        .iter()
+        .map(|b| {
+            b.landmark.then(|| {
+                next = next.saturating_add(1);
+                next - 1
+            })
+        })
+        .collect()
+}
+
+/// The `landmarks` kind's runtime: one [`SwarmLandmarks`] per `knowledge x = landmarks(...)`
+/// node, reading blob classes through the bound world's [`landmark_of_blob`] (no world
+/// bound: no blob is a landmark).
+impl SwarmRuntime for SwarmLandmarks {
+    type Slot = LandmarkSlot;
+    type Outputs = LandmarkOutputs;
+    const NONE: LandmarkOutputs = LandmarkOutputs::NONE;
+    const RECORDS_EVENTS: bool = true;
+
+    fn bind(slot: &LandmarkSlot, binding: &KnowledgeBinding, robots: usize) -> SwarmLandmarks {
+        SwarmLandmarks::new(slot.config, landmark_of_blob(&binding.blobs), robots)
+    }
+
+    /// A bound `on_target` reads its concept, an unbound one the raw sensor; the turn input
+    /// reads its concept (never, when unbound); odometry and sightings come from the frame.
+    #[inline(always)]
+    fn step<V: Vals + ?Sized>(
+        &mut self,
+        slot: &LandmarkSlot,
+        frame: &SensorFrame,
+        r: usize,
+        vals: &V,
+        rng: &mut Rng,
+        out: &mut LandmarkOutputs,
+    ) {
+        let inputs = LandmarkInputs {
+            sightings: frame.sightings(r),
+            inbox: if slot.messages.is_some() {
+                frame.inbox(r)
+            } else {
+                &[]
+            },
+            odometry: frame.odometry.get(r).copied().unwrap_or_default(),
+            on_target: match slot.on_target {
+                Some(n) => vals.at(n) > 0.5,
+                None => frame.on_target[r],
+            },
+            turn: slot.turn.is_some_and(|n| vals.at(n) > 0.5),
+        };
+        *out = SwarmLandmarks::step(self, r, &inputs, rng);
+    }
+
+    #[inline(always)]
+    fn value(out: &LandmarkOutputs) -> Real {
+        out.step
+    }
+
+    #[inline(always)]
+    fn output(m: &LandmarkOutputs, output: u32) -> Real {
+        match LandmarkOutput::ALL[output as usize] {
+            LandmarkOutput::Step => m.step,
+            LandmarkOutput::Error => m.error,
+            LandmarkOutput::Knows => m.knows as u8 as Real,
+            LandmarkOutput::Near => (m.mark == Mark::Near) as u8 as Real,
+            LandmarkOutput::Far => (m.mark == Mark::Far) as u8 as Real,
+        }
+    }
+
+    #[inline(always)]
+    fn sent(out: &LandmarkOutputs) -> Sent {
+        Sent {
+            knows: out.knows,
+            estimate: u16::MAX,
+            broadcast: out.broadcast,
+        }
+    }
+
+    /// Its NEAR/FAR meetings ([`SwarmLandmarks::meetings`]).
+    #[inline]
+    fn events<'s>(&'s self, f: &mut impl FnMut(NodeEvent<'s>)) {
+        for m in self.meetings() {
+            f(NodeEvent::Meeting(m));
         }
     }
 }

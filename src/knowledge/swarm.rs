@@ -51,9 +51,13 @@
 
 use crate::knowledge::hmm::{Hmm, estimate};
 use crate::knowledge::message::{self, MAX_LEARNED_OBJECTS, Message};
-use crate::nodes::{Exchange, GatewayRule};
+use crate::knowledge::runtime::{KnowledgeBinding, Sent, SwarmRuntime};
+use crate::math::Real;
+use crate::nodes::hmm::KnowledgeSlot;
+use crate::nodes::slot::{NodeId, Vals, column as node_column};
+use crate::nodes::{Exchange, GatewayRule, KnowledgeOutput};
 use crate::rng::Rng;
-use crate::sim::frame::{Payload, Received, Sighting};
+use crate::sim::frame::{Payload, Received, SensorFrame, Sighting};
 
 /// How a knowledge concept behaves, from the graph's `hmm(MODE)` node.
 ///
@@ -588,6 +592,149 @@ impl SwarmKnowledge {
             &mut self.seen[robot * w..(robot + 1) * w],
             Some(&self.seen_now),
         );
+    }
+}
+
+/// The `hmm` kind's runtime: one [`SwarmKnowledge`] per `knowledge x = hmm(...)` node.
+impl SwarmRuntime for SwarmKnowledge {
+    type Slot = KnowledgeSlot;
+    type Outputs = KnowledgeOutputs;
+    const NONE: KnowledgeOutputs = KnowledgeOutputs::NONE;
+
+    fn bind(slot: &KnowledgeSlot, binding: &KnowledgeBinding, robots: usize) -> SwarmKnowledge {
+        let config = KnowledgeConfig {
+            learn: slot.learn,
+            exchange: slot.exchange,
+            gateway: slot.gateway,
+        };
+        SwarmKnowledge::new(
+            config,
+            binding.hmm.clone(),
+            binding.obs_of_blob.clone(),
+            robots,
+        )
+    }
+
+    /// An unbound flag falls back to the raw sensor; without a `messages` input the inbox
+    /// is empty.
+    #[inline(always)]
+    fn step<V: Vals + ?Sized>(
+        &mut self,
+        slot: &KnowledgeSlot,
+        frame: &SensorFrame,
+        r: usize,
+        vals: &V,
+        rng: &mut Rng,
+        out: &mut KnowledgeOutputs,
+    ) {
+        let flag = |n: Option<NodeId>, raw: &[bool]| match n {
+            Some(n) => vals.at(n) > 0.5,
+            None => raw[r],
+        };
+        let inputs = KnowledgeInputs {
+            sightings: frame.sightings(r),
+            inbox: if slot.messages.is_some() {
+                frame.inbox(r)
+            } else {
+                &[]
+            },
+            on_target: flag(slot.on_target, &frame.on_target),
+            on_gateway: flag(slot.on_gateway, &frame.on_gateway),
+        };
+        // Written in place: returning the outputs by value costs a stalled copy.
+        self.step_into(r, &inputs, rng, out);
+    }
+
+    /// [`SwarmRuntime::step`] for every robot, with the node's bindings resolved once: the
+    /// same inputs, calls and outputs.
+    #[inline(always)]
+    fn step_column(
+        &mut self,
+        slot: &KnowledgeSlot,
+        frame: &SensorFrame,
+        values: &[Real],
+        outs: &mut [KnowledgeOutputs],
+        col: &mut [Real],
+        rng: &mut Rng,
+    ) {
+        let robots = col.len();
+        let node_col = |n: NodeId| node_column(values, n.0 as usize, robots);
+        let (on_target, on_gateway) = (slot.on_target.map(node_col), slot.on_gateway.map(node_col));
+        let flag = |col: Option<&[Real]>, raw: &[bool], r: usize| match col {
+            Some(c) => c[r] > 0.5,
+            None => raw[r],
+        };
+        let messages = slot.messages.is_some();
+        for (r, (o, kv)) in col.iter_mut().zip(outs).enumerate() {
+            let sightings = frame.sightings(r);
+            let inbox = if messages { frame.inbox(r) } else { &[] };
+            let on_target = flag(on_target, &frame.on_target, r);
+            let on_gateway = flag(on_gateway, &frame.on_gateway, r);
+            let heard = !sightings.is_empty() || !inbox.is_empty();
+            let inputs = || KnowledgeInputs {
+                sightings,
+                inbox,
+                on_target,
+                on_gateway,
+            };
+            self.step_with(r, heard, (on_target, on_gateway), inputs, rng, kv);
+            *o = kv.confidence;
+        }
+    }
+
+    #[inline(always)]
+    fn value(out: &KnowledgeOutputs) -> Real {
+        out.confidence
+    }
+
+    #[inline(always)]
+    fn output(out: &KnowledgeOutputs, output: u32) -> Real {
+        knowledge_output(out, KnowledgeOutput::ALL[output as usize])
+    }
+
+    /// The output is matched once per column: `knowledge_output` in each arm, so each loop
+    /// is its own small pass.
+    #[inline(always)]
+    fn output_column(outs: &[KnowledgeOutputs], output: u32, col: &mut [Real]) {
+        macro_rules! each {
+            ($o:path) => {
+                for (o, k) in col.iter_mut().zip(outs) {
+                    *o = knowledge_output(k, $o);
+                }
+            };
+        }
+        match KnowledgeOutput::ALL[output as usize] {
+            KnowledgeOutput::InTarget => each!(KnowledgeOutput::InTarget),
+            KnowledgeOutput::Confidence => each!(KnowledgeOutput::Confidence),
+            KnowledgeOutput::State => each!(KnowledgeOutput::State),
+            KnowledgeOutput::Knows => each!(KnowledgeOutput::Knows),
+        }
+    }
+
+    #[inline(always)]
+    fn sent(out: &KnowledgeOutputs) -> Sent {
+        Sent {
+            knows: out.knows,
+            estimate: out.state,
+            broadcast: out.broadcast,
+        }
+    }
+}
+
+/// The value of one output of a knowledge node.
+#[inline(always)]
+fn knowledge_output(k: &KnowledgeOutputs, output: KnowledgeOutput) -> Real {
+    match output {
+        KnowledgeOutput::InTarget => k.in_target as u8 as Real,
+        KnowledgeOutput::Confidence => k.confidence,
+        KnowledgeOutput::State => {
+            if k.state == u16::MAX {
+                0.0
+            } else {
+                k.state as Real
+            }
+        }
+        KnowledgeOutput::Knows => k.knows as u8 as Real,
     }
 }
 

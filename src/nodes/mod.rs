@@ -45,6 +45,9 @@ macro_rules! with_node_kinds {
             knowledge: [
                 Hmm => hmm: HmmNode,
                 Landmarks => landmarks: LandmarkNode,
+                // The proof of CONTRIBUTING.md's recipe (`tests/it/extension.rs`).
+                #[cfg(feature = "extension-proof")]
+                Tally => #[path = "../../tests/fixtures/extension/tally.rs"] tally: TallyNode,
             ],
         }
     };

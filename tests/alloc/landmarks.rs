@@ -5,7 +5,6 @@
 use std::path::{Path, PathBuf};
 
 use fcmsim::check::{self, Overrides};
-use fcmsim::compile::landmark_slot::landmark_of_blob;
 use fcmsim::compile::{KnowledgeBinding, PlanController, compile};
 use fcmsim::rng;
 use fcmsim::sim::SimParams;
@@ -37,11 +36,10 @@ fn landmark_controller_steps_allocate_nothing() {
     let mut sim = trial(&spec, robots, params, 11).unwrap();
     let mut ctl = PlanController::new(
         plan,
-        KnowledgeBinding::none(),
+        KnowledgeBinding::none().with_world(&spec.blobs),
         robots,
         rng::derive(11, &[rng::stream::CONTROLLER]),
     );
-    ctl.set_landmarks(&landmark_of_blob(&spec.blobs));
     // Warm up until someone knows something, so that messages are flowing.
     let mut ticks = 0;
     while !sim.actuators().knows.iter().any(|&k| k) && ticks < 50_000 {

@@ -2,8 +2,8 @@
 //! `Controller::step` for every update rule, with and without knowledge.
 
 use fcmsim::check::model::UpdateRule;
+use fcmsim::compile::KnowledgeBinding;
 use fcmsim::compile::builder::{busy_frame, semantic_search};
-use fcmsim::compile::hmm_slot::KnowledgeBinding;
 use fcmsim::compile::{PlanController, compile};
 use fcmsim::knowledge::Hmm;
 use fcmsim::knowledge::table::{Emission, KnowledgeSpec};

@@ -188,7 +188,11 @@ fn run(c: &Checked, graph: &str, knowledge: KnowledgeChoice) -> (usize, usize) {
                 "{graph}"
             );
         }
-        if let Some(k) = checking.inner.knowledge().node(0) {
+        if let Some(k) = checking
+            .inner
+            .runtimes::<fcmsim::knowledge::SwarmKnowledge>()
+            .first()
+        {
             for r in 0..prepared.robots {
                 for b in k.belief(r) {
                     assert!(b.is_finite(), "{graph}: belief {b}");

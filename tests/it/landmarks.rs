@@ -6,11 +6,10 @@ use std::path::{Path, PathBuf};
 
 use fcmsim::check::model::{ConceptKind, Dominate, Review};
 use fcmsim::check::{self, Overrides};
-use fcmsim::compile::landmark_slot::landmark_of_blob;
 use fcmsim::compile::{KnowledgeBinding, PlanController, compile};
 use fcmsim::knowledge::landmarks::{
     LandmarkConfig, LandmarkInputs, LandmarkOutputs, MAX_SHARED_LANDMARKS, Mark, Meeting,
-    MeetingKind, SwarmLandmarks, decode, encode, wrap,
+    MeetingKind, SwarmLandmarks, decode, encode, landmark_of_blob, wrap,
 };
 use fcmsim::math::{Real, Vec2};
 use fcmsim::rng::{self, Rng};
@@ -1192,11 +1191,10 @@ fn shipped_controller_checks_compiles_and_aggregates() {
     let mut sim = fcmsim::sim::testing::trial(&spec, robots, SimParams::default(), seed).unwrap();
     let mut ctl = PlanController::new(
         plan,
-        KnowledgeBinding::none(),
+        KnowledgeBinding::none().with_world(&spec.blobs),
         robots,
         rng::derive(seed, &[rng::stream::CONTROLLER]),
     );
-    ctl.set_landmarks(&map);
     let mut ticks = 0;
     while !sim.stop_met(StopRule::Aggregated(5)) && ticks < 30_000 {
         sim.step(&mut ctl);
@@ -1206,7 +1204,7 @@ fn shipped_controller_checks_compiles_and_aggregates() {
         sim.stop_met(StopRule::Aggregated(5)),
         "five robots on the target"
     );
-    let node = ctl.landmarks().node(0).unwrap();
+    let node = ctl.runtimes::<SwarmLandmarks>().first().unwrap();
     let labelled = (0..robots)
         .filter(|&r| (0..16).any(|l| node.label(r, l) != Mark::None))
         .count();
@@ -1322,15 +1320,14 @@ fn trials_are_a_pure_function_of_the_seed() {
         let mut sim = fcmsim::sim::testing::trial(&spec, 10, SimParams::default(), 9).unwrap();
         let mut ctl = PlanController::new(
             plan.clone(),
-            KnowledgeBinding::none(),
+            KnowledgeBinding::none().with_world(&spec.blobs),
             10,
             rng::derive(9, &[rng::stream::CONTROLLER]),
         );
-        ctl.set_landmarks(&landmark_of_blob(&spec.blobs));
         for _ in 0..3000 {
             sim.step(&mut ctl);
         }
-        let node = ctl.landmarks().node(0).unwrap();
+        let node = ctl.runtimes::<SwarmLandmarks>().first().unwrap();
         (0..10)
             .map(|r| (sim.pose(r).pos, node.description(r)))
             .collect::<Vec<_>>()

@@ -5,8 +5,8 @@ use fcmsim::check::model::{
     Activation, BehaviourExpr, Combine, GraphModel, Operand, Resample, SensorDevice, Side,
     UpdateRule,
 };
+use fcmsim::compile::KnowledgeBinding;
 use fcmsim::compile::builder::{ModelBuilder, inst, otherwise, quiet_frame, semantic_search, when};
-use fcmsim::compile::hmm_slot::KnowledgeBinding;
 use fcmsim::compile::{CompileError, PlanController, compile};
 use fcmsim::math::Real;
 use fcmsim::rng;

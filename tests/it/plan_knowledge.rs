@@ -2,10 +2,10 @@
 //! and broadcasts through the evaluator.
 
 use fcmsim::check::model::{ConceptKind, Exchange, StreamDevice};
+use fcmsim::compile::KnowledgeBinding;
 use fcmsim::compile::builder::{ModelBuilder, four_rooms_prior, quiet_frame, semantic_search};
-use fcmsim::compile::hmm_slot::KnowledgeBinding;
 use fcmsim::compile::{PlanController, compile};
-use fcmsim::knowledge::Hmm;
+use fcmsim::knowledge::{Hmm, SwarmKnowledge};
 use fcmsim::math::Real;
 use fcmsim::rng;
 use fcmsim::sim::frame::{
@@ -93,7 +93,11 @@ fn room_confidence_selects_detailed_search_in_the_target_room() {
     assert_room(&ctl, &out, 0, 2, "detailed_search");
     assert_room(&ctl, &out, 1, 0, "go_to_next_room");
     // The node's confidence is the knowledge module's belief in the estimate.
-    let belief = ctl.knowledge().node(0).expect("one node").belief(0)[2];
+    let belief = ctl
+        .runtimes::<SwarmKnowledge>()
+        .first()
+        .expect("one node")
+        .belief(0)[2];
     assert!((value(&ctl, 0, "room.confidence") - belief as Real).abs() < 1e-6);
     // Tick 40 is the first tick of the turn phase: random turn (+ avoid, nothing in front).
     assert_eq!(out.left[0], value(&ctl, 0, "turn.spin_left"));

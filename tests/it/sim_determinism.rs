@@ -179,7 +179,12 @@ fn run_swarm() -> (u64, u64) {
         h.u64(pose.heading.to_bits() as u64);
         let o = sim.odometry(r);
         h.u64(o.x.to_bits() as u64 ^ ((o.y.to_bits() as u64) << 32));
-        for b in c.knowledge().node(0).expect("a knowledge node").belief(r) {
+        for b in c
+            .runtimes::<fcmsim::knowledge::SwarmKnowledge>()
+            .first()
+            .expect("a knowledge node")
+            .belief(r)
+        {
             h.u64(b.to_bits());
         }
         let m = &sim.metrics()[r];

@@ -8,8 +8,8 @@
 //! Fixed seeds and short runs (CI); `cargo run --release --example walker` measures the same
 //! over many seeds (figures in `docs/motion-model.md`).
 
+use fcmsim::compile::KnowledgeBinding;
 use fcmsim::compile::PlanController;
-use fcmsim::compile::hmm_slot::KnowledgeBinding;
 use fcmsim::experiment::schema::Condition;
 use fcmsim::experiment::trial::{Prepared, prepare};
 use fcmsim::rng::{self, stream};

@@ -19,6 +19,7 @@ use fcmsim::compile::PlanController;
 use fcmsim::diag::{FileId, RenderOptions, Span, render};
 use fcmsim::experiment::schema::{Condition, KnowledgeChoice, Stop};
 use fcmsim::experiment::trial::{self, Prepared};
+use fcmsim::knowledge::SwarmKnowledge;
 use fcmsim::math::{Real, Vec2};
 use fcmsim::sim::Sim;
 
@@ -319,15 +320,15 @@ fn place(sim: &mut Sim, r: usize, x: Real, y: Real, heading: Real) {
 /// Sets robot `r`'s belief (the knowledge node's accessor).
 #[track_caller]
 fn set_belief(c: &mut PlanController, r: usize, belief: &[f64]) {
-    c.knowledge_mut()
-        .node_mut(ROOM)
+    c.runtimes_mut::<SwarmKnowledge>()
+        .get_mut(ROOM)
         .expect("the graph has a knowledge node")
         .set_belief(r, belief);
 }
 
 fn belief(c: &PlanController, r: usize) -> Vec<f64> {
-    c.knowledge()
-        .node(ROOM)
+    c.runtimes::<SwarmKnowledge>()
+        .get(ROOM)
         .expect("knowledge node")
         .belief(r)
         .to_vec()
@@ -373,7 +374,13 @@ fn assert_sighting(
     set_belief(&mut c, 0, &certain);
     let (believed_i, estimate_i) = (state(p, believed) as u16, state(p, estimate) as u16);
     let (before_b, after_b) = (behaviour(p, before), behaviour(p, after));
-    let hmm = c.knowledge().node(ROOM).unwrap().hmm().unwrap().clone();
+    let hmm = c
+        .runtimes::<SwarmKnowledge>()
+        .get(ROOM)
+        .unwrap()
+        .hmm()
+        .unwrap()
+        .clone();
     for tick in 0..150 {
         let prior = belief(&c, 0);
         let row = step_row(&mut sim, &mut c);
@@ -511,8 +518,8 @@ fn one_to_one_estimates_follow_the_rooms() {
 
 /// The learned columns of robot `r`.
 fn learned(c: &PlanController, r: usize) -> Vec<usize> {
-    c.knowledge()
-        .node(ROOM)
+    c.runtimes::<SwarmKnowledge>()
+        .get(ROOM)
         .expect("knowledge node")
         .learned(r)
         .collect()
@@ -553,7 +560,7 @@ fn assert_relay(p: &Prepared) {
             let name = &sim.world().blobs[s.blob.0 as usize].name;
             seen_by_a.push(observation(p, name));
         }
-        let node = c.knowledge().node(ROOM).unwrap();
+        let node = c.runtimes::<SwarmKnowledge>().get(ROOM).unwrap();
         let now: Vec<Vec<usize>> = (0..3).map(|r| learned(&c, r)).collect();
         // A: learned only what it saw since finding the target; 0.7 for exactly those.
         for o in 0..objects {

@@ -15,8 +15,8 @@
 use std::path::{Path, PathBuf};
 
 use fcmsim::check;
-use fcmsim::compile::PlanController;
 use fcmsim::compile::KnowledgeBinding;
+use fcmsim::compile::PlanController;
 use fcmsim::experiment::schema::Condition;
 use fcmsim::experiment::trial::{Prepared, prepare};
 use fcmsim::rng::{self, stream};

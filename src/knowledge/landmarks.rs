@@ -58,10 +58,10 @@
 //! landmark memory, labelling and recognition are off: no f term, no description from a
 //! landmark in view, no labels in messages.
 
+use crate::knowledge::runtime::{KnowledgeBinding, NodeEvent, Sent, SwarmRuntime};
 use crate::math::{self, Real};
 /// How a landmark concept behaves (the catalogue's, from the graph's `landmarks(...)` call).
 pub use crate::nodes::LandmarkConfig;
-use crate::knowledge::runtime::{KnowledgeBinding, NodeEvent, Sent, SwarmRuntime};
 use crate::nodes::landmarks::LandmarkSlot;
 use crate::nodes::slot::Vals;
 use crate::nodes::{Dominate, LandmarkOutput, Review};

@@ -1,26 +1,129 @@
-//! The proof of CONTRIBUTING.md's recipes for a small node kind, a sensor and a stream: the
-//! feature `extension-proof` adds the node kind `band` (`tests/fixtures/extension/band.rs`,
-//! one line in `with_node_kinds!`), the sensor `light` (`tests/fixtures/extension/light.rs`,
-//! its `mod` line and one line in `with_devices!`) and the stream `lamp`
+//! The proof of CONTRIBUTING.md's recipes for a small node kind, a knowledge kind, a sensor
+//! and a stream: the feature `extension-proof` adds the node kind `band`
+//! (`tests/fixtures/extension/band.rs`, one line in `with_node_kinds!`), the knowledge kind
+//! `tally` (`tests/fixtures/extension/tally.rs`, one line among the knowledge kinds of
+//! `with_node_kinds!`, and its runtime `tests/fixtures/extension/tally_runtime.rs`, one line
+//! in `with_runtimes!`), the sensor `light` (`tests/fixtures/extension/light.rs`, its `mod`
+//! line and one line in `with_devices!`) and the stream `lamp`
 //! (`tests/fixtures/extension/lamp.rs`, the same two lines), exactly as the recipes say and
-//! with nothing else, and this module checks that a graph using all three parses, checks,
-//! compiles, shows in `fcmsim plan` and runs in the simulator with the values one predicts. `./test` runs it
-//! (`cargo test --features extension-proof --test it extension::`), so the recipes cannot
-//! drift from the code.
+//! with nothing else, and this module checks that a graph using all four parses, checks,
+//! compiles, shows in `fcmsim plan` and runs in the simulator with the values one predicts.
+//! `./test` runs it (`cargo test --features extension-proof --test it extension::`), so the
+//! recipes cannot drift from the code.
 
 use std::path::Path;
 
 use fcmsim::compile::display::render_plan;
 use fcmsim::diag::{FileId, Span};
 use fcmsim::experiment::schema::{Condition, KnowledgeChoice, Stop};
-use fcmsim::experiment::trial::prepare;
+use fcmsim::experiment::trial::{Prepared, prepare};
+use fcmsim::knowledge::tally::SwarmTally;
 use fcmsim::math::Real;
 
 const LO: Real = 0.012;
 const HI: Real = 0.02;
+/// The graph's `tally(enough = ...)`.
+const ENOUGH: u32 = 3;
+
+/// The proof's graph in the four rooms with `robots` robots, prepared as an experiment's
+/// condition.
+fn lamp(robots: u32) -> Prepared {
+    let checked = crate::support::checked(&[
+        "tests/fixtures/extension/lamp.fcm",
+        "worlds/four_rooms.world",
+    ]);
+    let span = Span::new(FileId(0), 0, 0);
+    let condition = Condition {
+        name: "lamp".into(),
+        graph: "lamp".into(),
+        world: "four_rooms".into(),
+        layout: Some("one_to_one".into()),
+        knowledge: KnowledgeChoice::None,
+        robots,
+        start: None,
+        stop: Stop::AllFound,
+        max_ticks: 4000,
+        overrides: Default::default(),
+        span,
+    };
+    prepare(&checked, &condition, span).unwrap_or_else(|_| panic!("the condition prepares"))
+}
+
+/// Each robot's tally as the test predicts it from the frames the controller read: blob
+/// classes that came into view (in view now, not on the robot's previous tick), counted
+/// since the robot last stood on a gateway.
+struct Tallies {
+    seen: Vec<Vec<u16>>,
+    count: Vec<u32>,
+    /// Objects counted, resets seen, ticks some robot knew (its tally reached `ENOUGH`).
+    counted: u32,
+    resets: u32,
+    knew: u32,
+}
+
+impl Tallies {
+    fn new(robots: usize) -> Tallies {
+        Tallies {
+            seen: vec![Vec::new(); robots],
+            count: vec![0; robots],
+            counted: 0,
+            resets: 0,
+            knew: 0,
+        }
+    }
+
+    /// One tick: checks robot `r`'s node value, its two outputs and the actuator frame's
+    /// `knows` against the prediction from the frame `sim` sensed.
+    fn check(
+        &mut self,
+        sim: &fcmsim::sim::Sim,
+        controller: &fcmsim::compile::PlanController,
+        tick: usize,
+    ) {
+        let plan = controller.plan();
+        let node = |name: &str| plan.find(name).unwrap_or_else(|| panic!("node {name}"));
+        let (objects, new, enough) = (node("objects"), node("objects.new"), node("objects.enough"));
+        let state = controller.state();
+        for r in 0..self.count.len() {
+            let mut now: Vec<u16> = sim
+                .sensors()
+                .sightings(r)
+                .iter()
+                .map(|s| s.blob.0)
+                .collect();
+            now.sort_unstable();
+            now.dedup();
+            let fresh = now.iter().filter(|b| !self.seen[r].contains(b)).count() as u32;
+            self.seen[r] = now;
+            if sim.sensors().on_gateway[r] {
+                self.resets += (self.count[r] > 0) as u32;
+                self.count[r] = 0;
+            } else {
+                self.count[r] += fresh;
+                self.counted += fresh;
+            }
+            let count = self.count[r];
+            let knows = count >= ENOUGH;
+            self.knew += knows as u32;
+            let at = |n| state.value(r, n);
+            assert_eq!(at(objects), count as Real, "tick {tick}, robot {r}: tally");
+            assert_eq!(at(new), fresh as Real, "tick {tick}, robot {r}: tally.new");
+            assert_eq!(
+                at(enough),
+                knows as u8 as Real,
+                "tick {tick}, robot {r}: tally.enough"
+            );
+            assert_eq!(
+                sim.actuators().knows[r],
+                knows,
+                "tick {tick}, robot {r}: knows"
+            );
+        }
+    }
+}
 
 #[test]
-fn a_node_kind_a_sensor_and_a_stream_added_by_the_recipes_check_compile_and_run() {
+fn a_node_kind_a_knowledge_kind_a_sensor_and_a_stream_added_by_the_recipes_check_compile_and_run() {
     let checked = crate::support::checked(&[
         "tests/fixtures/extension/lamp.fcm",
         "worlds/four_rooms.world",
@@ -36,28 +139,19 @@ fn a_node_kind_a_sensor_and_a_stream_added_by_the_recipes_check_compile_and_run(
     );
     assert!(text.contains("sensor light"), "{text}");
     assert!(text.contains("sensor lamp"), "{text}");
+    assert!(
+        text.contains("  knowledge objects: tally cam, enough 3, reset gw"),
+        "{text}"
+    );
 
-    let span = Span::new(FileId(0), 0, 0);
-    let condition = Condition {
-        name: "lamp".into(),
-        graph: "lamp".into(),
-        world: "four_rooms".into(),
-        layout: Some("one_to_one".into()),
-        knowledge: KnowledgeChoice::None,
-        robots: 10,
-        start: None,
-        stop: Stop::AllFound,
-        max_ticks: 4000,
-        overrides: Default::default(),
-        span,
-    };
-    let prepared =
-        prepare(&checked, &condition, span).unwrap_or_else(|_| panic!("the condition prepares"));
+    let robots = 10;
+    let prepared = lamp(robots as u32);
     let (mut sim, mut controller) = prepared.start(7).expect("placement");
+    assert_eq!(controller.runtimes::<SwarmTally>().len(), 1);
     let plan = controller.plan();
     let (l, lit) = (plan.find("l").unwrap(), plan.find("lit").unwrap());
     let seen = plan.find("seen").unwrap();
-    let robots = condition.robots as usize;
+    let mut tallies = Tallies::new(robots);
     // Each tick senses where the robots stand, then moves them: `light` is the lamp's
     // light there, and `band` rises above `HI` and falls below `LO`; `lamp` has one item
     // within 8 m of the lamp.
@@ -87,6 +181,7 @@ fn a_node_kind_a_sensor_and_a_stream_added_by_the_recipes_check_compile_and_run(
             let want = up[r] as u8 as Real;
             assert_eq!(state.value(r, lit), want, "tick {tick}, robot {r}: band");
         }
+        tallies.check(&sim, &controller, tick);
     }
     assert!(
         rises > 0 && falls > 0,
@@ -96,12 +191,49 @@ fn a_node_kind_a_sensor_and_a_stream_added_by_the_recipes_check_compile_and_run(
         near > 0 && far > 0,
         "the lamp was seen {near} and not seen {far} times"
     );
+    let Tallies {
+        counted,
+        resets,
+        knew,
+        ..
+    } = tallies;
+    assert!(
+        counted > 10 && resets > 0 && knew > 0,
+        "the tallies counted {counted} objects, were reset {resets} times, knew on {knew} robot-ticks"
+    );
 }
 
 #[test]
-fn the_binder_checks_the_new_kinds_arguments() {
+fn the_knowledge_kinds_runtime_steps_one_robot_the_same_way() {
+    // One robot takes the evaluator's row pass (`Slots::update` and `value`, robot by robot)
+    // instead of the column pass (`SwarmRuntime::step_column`): the same predictions hold.
+    let prepared = lamp(1);
+    // Seed 4: the robot counts six objects, stands on a gateway once after that and knows
+    // (its tally reached `ENOUGH`) on 1314 of its ticks.
+    let (mut sim, mut controller) = prepared.start(4).expect("placement");
+    let mut tallies = Tallies::new(1);
+    for tick in 0..3000 {
+        sim.step(&mut controller);
+        tallies.check(&sim, &controller, tick);
+    }
+    let Tallies {
+        counted,
+        resets,
+        knew,
+        ..
+    } = tallies;
+    assert!(
+        counted > 0 && resets > 0 && knew > 0,
+        "the tally counted {counted} objects, was reset {resets} times, knew on {knew} ticks"
+    );
+}
+
+#[test]
+fn the_binder_checks_the_new_kinds_arguments_and_ports() {
     // The kind's file asks for a concept and two numbers; the one binder checks them.
-    let source = "graph g {\n    sensor l = light\n    latch a = band(l, lo = 1 m, hi = 2)\n    latch b = band(l, hi = 2)\n    latch c = bend(l)\n}\n";
+    // The knowledge kind's file asks for a camera port, a whole number and a concept, and
+    // refuses a radio; the one binder checks the ports and arguments against its signature.
+    let source = "graph g {\n    sensor l = light\n    sensor cam = camera\n    actuator radio = broadcast\n    latch a = band(l, lo = 1 m, hi = 2)\n    latch b = band(l, hi = 2)\n    latch c = bend(l)\n    knowledge t = tally(enough = 0) <- cam\n    knowledge u = tally(reset = nothing) <- cam\n    knowledge v = tally() <- l\n    knowledge w = tally()\n    knowledge x = tally() <- cam -> radio\n}\n";
     let mut loader = |_: &Path| Ok(source.to_string());
     let checked = fcmsim::check::check(&[Path::new("g.fcm").to_path_buf()], &mut loader);
     let messages: Vec<&str> = checked
@@ -115,6 +247,11 @@ fn the_binder_checks_the_new_kinds_arguments() {
             "`lo` must be in dimensionless, not m",
             "`band` needs `lo`",
             "unknown latch function `bend`",
+            "`enough` is a whole number from 1 to 10000",
+            "unknown concept `nothing`",
+            "`l` cannot feed a `tally` node",
+            "tally `w` needs a camera input",
+            "a tally sends nothing",
         ]
     );
 }

@@ -45,17 +45,22 @@
 //!   [`nodes::slot::SmallSlot`]). One list of kinds, `nodes::with_node_kinds!`, makes
 //!   [`nodes::Kind`], the signatures, the model's [`nodes::SmallConcept`], the plan's
 //!   [`compile::plan::SlotKind`], the evaluator's state buffers and every closed `match` over
-//!   the small kinds. `check` declares concepts from it and resolves every node's call
+//!   the small kinds (a knowledge kind's runtime is one file of [`knowledge`] and a line of
+//!   its own list). `check` declares concepts from it and resolves every node's call
 //!   through one binder over its signature; `compile` keeps one slot table in evaluation
 //!   order ([`compile::plan::Plan::slots`]) and the evaluator dispatches on it with `match`.
 //! - [`compile`]: a `GraphModel` to a flat evaluation plan (nodes in evaluation order, incoming
 //!   edges in CSR form, all indexed by newtype ids; a gate program, tabulated, for selection
 //!   links; slots for stateful concepts) and the evaluator, [`compile::PlanController`], that
 //!   steps it for a whole swarm at once (one value buffer: node-major for feedforward plans, robot-major for iterative rules; a one-robot feedforward swarm goes node by node along its one row).
-//! - [`knowledge`]: the per-robot logic of the built-in knowledge concepts, in flat swarm
-//!   buffers: the HMM Room Confidence node (forward filter, learning, learned-object relay,
-//!   room-estimate sharing) and the landmark labelling node of the study's earlier method
-//!   (odometry-based landmark memory, near/far labels, hop-count descriptions, heading rule).
+//! - [`knowledge`]: the swarm runtimes of the knowledge node kinds, in flat swarm buffers,
+//!   one file each: the HMM Room Confidence node (forward filter, learning, learned-object
+//!   relay, room-estimate sharing) and the landmark labelling node of the study's earlier
+//!   method (odometry-based landmark memory, near/far labels, hop-count descriptions, heading
+//!   rule). Each implements [`knowledge::SwarmRuntime`] (bound to the trial's model and world
+//!   by [`knowledge::KnowledgeBinding`]; its step, value, outputs, its part of the actuator
+//!   frame, its events), and one list, `knowledge::with_runtimes!`, makes the evaluator's
+//!   buffers of their outputs, its runtimes and its closed `match`es over them.
 //! - [`sim`]: the world, e-puck kinematics, sensors (proximity, ground, camera,
 //!   range-and-bearing, odometry), collisions, metrics, spatial index.
 //! - [`experiment`]: RON experiment files lowered to validated experiments (every setting

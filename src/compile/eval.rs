@@ -23,6 +23,7 @@ use crate::math::Real;
 use crate::nodes::Kind;
 use crate::nodes::slot::{SmallNode, SmallSlot, Strided, Vals, column};
 use crate::rng::Rng;
+use crate::sim::Reads;
 use crate::sim::frame::{ActuatorFrame, Controller, SensorFrame};
 
 // The small nodes' per-robot states and steps live in the catalogue.
@@ -274,6 +275,26 @@ macro_rules! runtimes {
                     }
                 }
                 runtimes
+            }
+
+            /// What the plan's knowledge nodes read of the sensor frame beyond what every
+            /// plan gets ([`SwarmRuntime::READS`] of each).
+            pub fn reads(plan: &Plan) -> Reads {
+                let mut reads = Reads {
+                    odometry: false,
+                    bearings: false,
+                };
+                for slot in &plan.slots {
+                    let r = match &slot.kind {
+                        $($(#[$meta])* SlotKind::$kind(_) => {
+                            <crate::knowledge::$file::$rt as SwarmRuntime>::READS
+                        })*
+                        _ => continue,
+                    };
+                    reads.odometry |= r.odometry;
+                    reads.bearings |= r.bearings;
+                }
+                reads
             }
 
             /// The plan's knowledge nodes as the actuator frame sees them, kind by kind in

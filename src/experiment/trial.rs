@@ -13,7 +13,7 @@ use crate::check::lints::experiment::{
 use crate::check::lints::names::{UNKNOWN_NAME, WRONG_KIND};
 use crate::check::{Checked, Overrides};
 use crate::compile::KnowledgeBinding;
-use crate::compile::eval::NodeEvent;
+use crate::compile::eval::{NodeEvent, Runtimes};
 use crate::compile::{Plan, PlanController};
 use crate::diag::{Diagnostic, Span};
 pub use crate::experiment::overrides::{
@@ -447,13 +447,10 @@ impl Prepared {
     }
 
     /// What the plan reads of the sensor frame beyond what every plan gets: odometry and
-    /// bearings are read by landmark nodes only (no sensor device reads them).
+    /// bearings are read by knowledge nodes only (no sensor device reads them), those whose
+    /// runtime says so (`SwarmRuntime::READS`: the landmark nodes).
     pub fn reads(&self) -> Reads {
-        let landmarks = self.plan.landmarks().next().is_some();
-        Reads {
-            odometry: landmarks,
-            bearings: landmarks,
-        }
+        Runtimes::reads(&self.plan)
     }
 
     /// [`Prepared::start`] for a run whose product is the trial's results and the controller's

@@ -66,6 +66,7 @@ use crate::nodes::landmarks::LandmarkSlot;
 use crate::nodes::slot::Vals;
 use crate::nodes::{Dominate, LandmarkOutput, Review};
 use crate::rng::Rng;
+use crate::sim::Reads;
 use crate::sim::frame::{MAX_PAYLOAD, Odometry, Payload, Received, SensorFrame, Sighting};
 use crate::sim::world_spec::BlobSpec;
 use rand::RngExt;
@@ -661,6 +662,9 @@ impl SwarmRuntime for SwarmLandmarks {
     type Outputs = LandmarkOutputs;
     const NONE: LandmarkOutputs = LandmarkOutputs::NONE;
     const RECORDS_EVENTS: bool = true;
+    /// Odometry (where landmarks and descriptions were got) and the bearings of sightings
+    /// and messages.
+    const READS: Reads = Reads::ALL;
 
     fn bind(slot: &LandmarkSlot, binding: &KnowledgeBinding, robots: usize) -> SwarmLandmarks {
         SwarmLandmarks::new(slot.config, landmark_of_blob(&binding.blobs), robots)

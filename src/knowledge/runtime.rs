@@ -15,6 +15,7 @@ use crate::knowledge::landmarks::Meeting;
 use crate::math::Real;
 use crate::nodes::slot::{Strided, SwarmSlot, Vals};
 use crate::rng::Rng;
+use crate::sim::Reads;
 use crate::sim::frame::{Payload, SensorFrame};
 use crate::sim::world_spec::BlobSpec;
 
@@ -107,6 +108,14 @@ pub trait SwarmRuntime: Clone + std::fmt::Debug {
     /// Whether the kind records events ([`SwarmRuntime::events`]): the trial loop reads
     /// them only from a plan with such a node.
     const RECORDS_EVENTS: bool = false;
+
+    /// What its step reads of the sensor frame beyond the readings every controller gets
+    /// (odometry, bearings): a trial run for its results computes only the parts some node
+    /// of its plan reads, the others stay at their start values.
+    const READS: Reads = Reads {
+        odometry: false,
+        bearings: false,
+    };
 
     /// The runtime of a node of the kind (`slot`) for `robots` robots, bound to the trial.
     fn bind(slot: &Self::Slot, binding: &KnowledgeBinding, robots: usize) -> Self;

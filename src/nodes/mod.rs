@@ -22,7 +22,7 @@ pub mod slot;
 /// [`slot::SmallNode`]; its slot type, `SmallNode::Slot`, implements [`slot::SmallSlot`]),
 /// then the knowledge kinds (`Variant => file: Node`, the type implementing
 /// [`slot::KnowledgeNode`], whose slot implements [`slot::SwarmSlot`]; their swarm runtimes
-/// live in `crate::knowledge`). Calls `$callback!` with the list, so that every table and
+/// live in `crate::knowledge`, one line each in its own list, `with_runtimes!`). Calls `$callback!` with the list, so that every table and
 /// dispatch over the kinds is made from this one: [`Kind`], [`Kind::ALL`], [`SIGNATURES`],
 /// [`SmallConcept`] and [`KnowledgeConcept`] here, the model's `ConceptKind::Small` and
 /// `ConceptKind::Knowledge` (`check/model.rs`), the plan's `SlotKind` and the lowering to it

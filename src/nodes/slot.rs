@@ -287,7 +287,8 @@ pub trait KnowledgeNode: Clone + Default + std::fmt::Debug + PartialEq {
 }
 
 /// A knowledge node kind's slot in the plan: its configuration and bindings, to which the
-/// evaluator binds the kind's swarm runtime (`crate::knowledge`).
+/// evaluator binds the kind's swarm runtime (`crate::knowledge::SwarmRuntime`, whose `Slot`
+/// it is).
 pub trait SwarmSlot: Clone + std::fmt::Debug + PartialEq {
     /// Calls `mark` with every node the runtime's step reads of the plan's values (what a
     /// plan that computes only the nodes its tick reads must keep).

@@ -58,7 +58,8 @@
 //! landmark memory, labelling and recognition are off: no f term, no description from a
 //! landmark in view, no labels in messages.
 
-use crate::knowledge::runtime::{KnowledgeBinding, NodeEvent, Sent, SwarmRuntime};
+use crate::knowledge::events::NodeEvent;
+use crate::knowledge::runtime::{KnowledgeBinding, Sent, SwarmRuntime};
 use crate::math::{self, Real};
 /// How a landmark concept behaves (the catalogue's, from the graph's `landmarks(...)` call).
 pub use crate::nodes::LandmarkConfig;
@@ -218,41 +219,8 @@ pub fn wrap(a: Real) -> Real {
     x
 }
 
-/// Which kind of NEAR/FAR meeting.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub enum MeetingKind {
-    /// Neither robot is on the target: the dominance rule decides, whatever the hop-counts
-    /// (the robot holding the other description takes the dominant one when it hears it).
-    Robot,
-    /// The NEAR robot is on the target: its call for aggregation decides (the FAR robot takes
-    /// *near* under either dominance), and the robot on the target neglects the FAR one.
-    Target,
-}
-
-impl MeetingKind {
-    pub fn name(self) -> &'static str {
-        match self {
-            MeetingKind::Robot => "robot",
-            MeetingKind::Target => "target",
-        }
-    }
-}
-
-/// A NEAR/FAR meeting: robot `far`, holding a *far* description, and robot `near`, holding a
-/// *near* one (or standing on the target), where one hears the other over range-and-bearing.
-/// Recorded by the receiver when it processes the sender's message (step 4), against its
-/// description as it stands then, before the message is applied; a pair usually shows up from
-/// both sides, and the trial loop counts it once. Not a meeting: messages a robot does not
-/// consider because it hears a robot on the target that tick (the other robot records the pair
-/// when it hears this one), and two labelled landmarks in view (no second robot).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
-pub struct Meeting {
-    pub far: u32,
-    pub near: u32,
-    /// The FAR robot's hop-count.
-    pub hop: u8,
-    pub kind: MeetingKind,
-}
+/// The meetings a landmark node records (its events, defined with the other events).
+pub use crate::knowledge::events::{Meeting, MeetingKind};
 
 /// All robots' landmark state.
 #[derive(Clone, Debug)]

@@ -7,11 +7,13 @@
 //! - [`message`]: the byte formats of learned-object and room-estimate messages.
 //! - [`runtime`]: [`SwarmRuntime`], what the plan evaluator asks of a knowledge kind's
 //!   runtime, and [`KnowledgeBinding`], what it binds every runtime to.
+//! - [`events`]: what the nodes record during a tick ([`NodeEvent`]) and its types.
 //! - [`swarm`]: the `hmm` kind's runtime: every robot's belief, learning (section 6) and
 //!   exchange (sections 6 and 7).
 //! - [`landmarks`]: the `landmarks` kind's runtime: semantic landmark labelling (section 8,
 //!   item 7).
 
+pub mod events;
 pub mod hmm;
 pub mod message;
 pub mod runtime;
@@ -52,6 +54,7 @@ macro_rules! runtime_modules {
 
 with_runtimes!(runtime_modules);
 
+pub use events::NodeEvent;
 pub use hmm::Hmm;
-pub use runtime::{KnowledgeBinding, NodeEvent, Sent, SwarmRuntime};
+pub use runtime::{KnowledgeBinding, Sent, SwarmRuntime};
 pub use swarm::{KnowledgeConfig, KnowledgeInputs, KnowledgeOutputs, SwarmKnowledge};

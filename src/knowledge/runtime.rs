@@ -1,7 +1,7 @@
 //! What the plan evaluator asks of a knowledge kind's swarm runtime ([`SwarmRuntime`]), what
 //! it binds every runtime to ([`KnowledgeBinding`]), and what a runtime hands back besides
 //! its outputs: its part of the actuator frame ([`Sent`]) and the events it recorded
-//! ([`NodeEvent`]).
+//! ([`NodeEvent`], `knowledge/events.rs`).
 //!
 //! NOTE: the evaluator (`compile/eval.rs`) keeps one runtime per knowledge node and one
 //! [`SwarmRuntime::Outputs`] per node and robot, and dispatches over the runtimes of the list
@@ -11,7 +11,7 @@
 //! writes its outputs in place, [`SwarmRuntime::step_column`]).
 
 use crate::knowledge::Hmm;
-use crate::knowledge::landmarks::Meeting;
+use crate::knowledge::events::NodeEvent;
 use crate::math::Real;
 use crate::nodes::slot::{Strided, SwarmSlot, Vals};
 use crate::rng::Rng;
@@ -80,13 +80,6 @@ impl Sent {
         estimate: u16::MAX,
         broadcast: None,
     };
-}
-
-/// An event a node recorded during a tick (read through `PlanController::events`).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum NodeEvent<'a> {
-    /// A NEAR/FAR meeting of a landmark node (robot indices, no ground truth).
-    Meeting(&'a Meeting),
 }
 
 /// A knowledge kind's swarm runtime: the live state of one knowledge node for every robot of

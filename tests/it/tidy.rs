@@ -854,3 +854,81 @@ fn the_small_kinds_dispatch_is_generated_from_the_list() {
     }
     assert!(errors.is_empty(), "{}", errors.join("\n"));
 }
+
+/// The knowledge runtimes of the list, `with_runtimes!` in `src/knowledge/mod.rs`: each line
+/// `Variant => file: Runtime,` (attributes and comments skipped), as (variant, the file's
+/// path from the crate's root, the runtime's type). A `#[path = "..."]` moves its file.
+fn runtimes() -> Vec<(String, PathBuf, String)> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(root.join("src/knowledge/mod.rs")).unwrap();
+    let list = text
+        .split_once("macro_rules! with_runtimes {")
+        .and_then(|(_, rest)| rest.split_once("$callback! {"))
+        .and_then(|(_, rest)| rest.split_once("\n        }"))
+        .map(|(list, _)| list)
+        .expect("the list of with_runtimes! in src/knowledge/mod.rs");
+    list.lines()
+        .filter_map(|l| {
+            let l = l.trim();
+            if l.starts_with("//") || l.starts_with('#') {
+                return None;
+            }
+            let (kind, rest) = l.split_once("=>")?;
+            let (file, rt) = match rest.trim().strip_prefix("#[path = \"") {
+                Some(moved) => {
+                    let (path, rest) = moved.split_once("\"]")?;
+                    let (_, rt) = rest.split_once(':')?;
+                    (Path::new("src/knowledge").join(path), rt)
+                }
+                None => {
+                    let (file, rt) = rest.split_once(':')?;
+                    (
+                        PathBuf::from(format!("src/knowledge/{}.rs", file.trim())),
+                        rt,
+                    )
+                }
+            };
+            Some((
+                kind.trim().to_string(),
+                file,
+                rt.trim().trim_end_matches(',').to_string(),
+            ))
+        })
+        .collect()
+}
+
+#[test]
+fn the_knowledge_runtimes_dispatch_is_generated_from_their_list() {
+    // A knowledge kind's runtime is its file and its line of `with_runtimes!`: the evaluator's
+    // buffers and arms for it (`compile/eval.rs`) and the trial's binding and frame reads
+    // (`experiment/trial.rs`) are made from the list, so neither names a knowledge kind's
+    // variant or runtime; each runtime's file implements `SwarmRuntime` for its type.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let runtimes = runtimes();
+    assert!(
+        ["Hmm", "Landmarks"]
+            .iter()
+            .all(|k| runtimes.iter().any(|(kind, _, _)| kind == k)),
+        "the list was read: {runtimes:?}"
+    );
+    let mut errors = Vec::new();
+    for name in ["src/compile/eval.rs", "src/experiment/trial.rs"] {
+        let text = std::fs::read_to_string(root.join(name)).unwrap();
+        let code = text.split("#[cfg(test)]").next().unwrap();
+        for (line, code) in code_lines(code) {
+            for (kind, _, rt) in &runtimes {
+                if code.contains(&format!("Kind::{kind}")) || code.contains(rt.as_str()) {
+                    errors.push(format!("{name}:{line}: names the knowledge kind `{kind}`"));
+                }
+            }
+        }
+    }
+    for (_, file, rt) in &runtimes {
+        let text = std::fs::read_to_string(root.join(file)).unwrap();
+        let needle = format!("impl SwarmRuntime for {rt}");
+        if !text.contains(&needle) {
+            errors.push(format!("{} has no `{needle}`", file.display()));
+        }
+    }
+    assert!(errors.is_empty(), "{}", errors.join("\n"));
+}

@@ -72,6 +72,16 @@ impl Tallies {
         }
     }
 
+    /// Asserts that the run saw what the predictions test: more than `counted` objects
+    /// counted, a reset of a count, a robot that knew.
+    fn saw_everything(&self, counted: u32) {
+        let (c, resets, knew) = (self.counted, self.resets, self.knew);
+        assert!(
+            c > counted && resets > 0 && knew > 0,
+            "the tallies counted {c} objects, were reset {resets} times, knew on {knew} robot-ticks"
+        );
+    }
+
     /// One tick: checks robot `r`'s node value, its two outputs and the actuator frame's
     /// `knows` against the prediction from the frame `sim` sensed.
     fn check(
@@ -191,16 +201,7 @@ fn a_node_kind_a_knowledge_kind_a_sensor_and_a_stream_added_by_the_recipes_check
         near > 0 && far > 0,
         "the lamp was seen {near} and not seen {far} times"
     );
-    let Tallies {
-        counted,
-        resets,
-        knew,
-        ..
-    } = tallies;
-    assert!(
-        counted > 10 && resets > 0 && knew > 0,
-        "the tallies counted {counted} objects, were reset {resets} times, knew on {knew} robot-ticks"
-    );
+    tallies.saw_everything(10);
 }
 
 #[test]
@@ -216,21 +217,12 @@ fn the_knowledge_kinds_runtime_steps_one_robot_the_same_way() {
         sim.step(&mut controller);
         tallies.check(&sim, &controller, tick);
     }
-    let Tallies {
-        counted,
-        resets,
-        knew,
-        ..
-    } = tallies;
-    assert!(
-        counted > 0 && resets > 0 && knew > 0,
-        "the tally counted {counted} objects, was reset {resets} times, knew on {knew} ticks"
-    );
+    tallies.saw_everything(0);
 }
 
 #[test]
 fn the_binder_checks_the_new_kinds_arguments_and_ports() {
-    // The kind's file asks for a concept and two numbers; the one binder checks them.
+    // The small kind's file asks for a concept and two numbers; the one binder checks them.
     // The knowledge kind's file asks for a camera port, a whole number and a concept, and
     // refuses a radio; the one binder checks the ports and arguments against its signature.
     let source = "graph g {\n    sensor l = light\n    sensor cam = camera\n    actuator radio = broadcast\n    latch a = band(l, lo = 1 m, hi = 2)\n    latch b = band(l, hi = 2)\n    latch c = bend(l)\n    knowledge t = tally(enough = 0) <- cam\n    knowledge u = tally(reset = nothing) <- cam\n    knowledge v = tally() <- l\n    knowledge w = tally()\n    knowledge x = tally() <- cam -> radio\n}\n";

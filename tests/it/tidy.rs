@@ -769,31 +769,7 @@ fn small_kinds() -> Vec<(String, PathBuf, String)> {
         .and_then(|(_, rest)| rest.split_once("\n            ],"))
         .map(|(list, _)| list)
         .expect("the small kinds of with_node_kinds! in src/nodes/mod.rs");
-    list.lines()
-        .filter_map(|l| {
-            let l = l.trim();
-            if l.starts_with("//") || l.starts_with('#') {
-                return None;
-            }
-            let (kind, rest) = l.split_once("=>")?;
-            let (file, node) = match rest.trim().strip_prefix("#[path = \"") {
-                Some(moved) => {
-                    let (path, rest) = moved.split_once("\"]")?;
-                    let (_, node) = rest.split_once(':')?;
-                    (Path::new("src/nodes").join(path), node)
-                }
-                None => {
-                    let (file, node) = rest.split_once(':')?;
-                    (PathBuf::from(format!("src/nodes/{}.rs", file.trim())), node)
-                }
-            };
-            Some((
-                kind.trim().to_string(),
-                file,
-                node.trim().trim_end_matches(',').to_string(),
-            ))
-        })
-        .collect()
+    list_lines(list, "src/nodes")
 }
 
 #[test]
@@ -867,6 +843,13 @@ fn runtimes() -> Vec<(String, PathBuf, String)> {
         .and_then(|(_, rest)| rest.split_once("\n        }"))
         .map(|(list, _)| list)
         .expect("the list of with_runtimes! in src/knowledge/mod.rs");
+    list_lines(list, "src/knowledge")
+}
+
+/// The lines `Variant => file: Type,` of a list macro's body (attributes and comments
+/// skipped), as (variant, the file's path from the crate's root, the type): the file is
+/// `dir/file.rs`, or where a `#[path = "..."]` before the file name puts it (from `dir`).
+fn list_lines(list: &str, dir: &str) -> Vec<(String, PathBuf, String)> {
     list.lines()
         .filter_map(|l| {
             let l = l.trim();
@@ -874,24 +857,21 @@ fn runtimes() -> Vec<(String, PathBuf, String)> {
                 return None;
             }
             let (kind, rest) = l.split_once("=>")?;
-            let (file, rt) = match rest.trim().strip_prefix("#[path = \"") {
+            let (file, ty) = match rest.trim().strip_prefix("#[path = \"") {
                 Some(moved) => {
                     let (path, rest) = moved.split_once("\"]")?;
-                    let (_, rt) = rest.split_once(':')?;
-                    (Path::new("src/knowledge").join(path), rt)
+                    let (_, ty) = rest.split_once(':')?;
+                    (Path::new(dir).join(path), ty)
                 }
                 None => {
-                    let (file, rt) = rest.split_once(':')?;
-                    (
-                        PathBuf::from(format!("src/knowledge/{}.rs", file.trim())),
-                        rt,
-                    )
+                    let (file, ty) = rest.split_once(':')?;
+                    (PathBuf::from(format!("{dir}/{}.rs", file.trim())), ty)
                 }
             };
             Some((
                 kind.trim().to_string(),
                 file,
-                rt.trim().trim_end_matches(',').to_string(),
+                ty.trim().trim_end_matches(',').to_string(),
             ))
         })
         .collect()

@@ -585,8 +585,9 @@ struct Sender {
 
 impl PlanController {
     /// A controller for `robots` robots. `knowledge` binds the plan's knowledge nodes to
-    /// the trial (their HMM, the world's blobs); `rng` is the trial's controller stream. Every frame later passed to
-    /// [`Controller::step`] must be sized for `robots` robots (as the simulator's are).
+    /// the trial (their HMM, the world's blobs); `rng` is the trial's controller stream.
+    /// Every frame later passed to [`Controller::step`] must be sized for `robots` robots (as
+    /// the simulator's are).
     pub fn new(plan: Plan, knowledge: KnowledgeBinding, robots: usize, rng: Rng) -> PlanController {
         let n = plan.len();
         let mut state = SwarmState::new(&plan, robots);

@@ -58,12 +58,18 @@
 //! landmark memory, labelling and recognition are off: no f term, no description from a
 //! landmark in view, no labels in messages.
 
+use crate::knowledge::events::NodeEvent;
+use crate::knowledge::runtime::{KnowledgeBinding, Sent, SwarmRuntime};
 use crate::math::{self, Real};
 /// How a landmark concept behaves (the catalogue's, from the graph's `landmarks(...)` call).
 pub use crate::nodes::LandmarkConfig;
-use crate::nodes::{Dominate, Review};
+use crate::nodes::landmarks::LandmarkSlot;
+use crate::nodes::slot::Vals;
+use crate::nodes::{Dominate, LandmarkOutput, Review};
 use crate::rng::Rng;
-use crate::sim::frame::{MAX_PAYLOAD, Odometry, Payload, Received, Sighting};
+use crate::sim::Reads;
+use crate::sim::frame::{MAX_PAYLOAD, Odometry, Payload, Received, SensorFrame, Sighting};
+use crate::sim::world_spec::BlobSpec;
 use rand::RngExt;
 use std::f32::consts::PI;
 
@@ -213,41 +219,8 @@ pub fn wrap(a: Real) -> Real {
     x
 }
 
-/// Which kind of NEAR/FAR meeting.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub enum MeetingKind {
-    /// Neither robot is on the target: the dominance rule decides, whatever the hop-counts
-    /// (the robot holding the other description takes the dominant one when it hears it).
-    Robot,
-    /// The NEAR robot is on the target: its call for aggregation decides (the FAR robot takes
-    /// *near* under either dominance), and the robot on the target neglects the FAR one.
-    Target,
-}
-
-impl MeetingKind {
-    pub fn name(self) -> &'static str {
-        match self {
-            MeetingKind::Robot => "robot",
-            MeetingKind::Target => "target",
-        }
-    }
-}
-
-/// A NEAR/FAR meeting: robot `far`, holding a *far* description, and robot `near`, holding a
-/// *near* one (or standing on the target), where one hears the other over range-and-bearing.
-/// Recorded by the receiver when it processes the sender's message (step 4), against its
-/// description as it stands then, before the message is applied; a pair usually shows up from
-/// both sides, and the trial loop counts it once. Not a meeting: messages a robot does not
-/// consider because it hears a robot on the target that tick (the other robot records the pair
-/// when it hears this one), and two labelled landmarks in view (no second robot).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
-pub struct Meeting {
-    pub far: u32,
-    pub near: u32,
-    /// The FAR robot's hop-count.
-    pub hop: u8,
-    pub kind: MeetingKind,
-}
+/// The meetings a landmark node records (its events, defined with the other events).
+pub use crate::knowledge::events::{Meeting, MeetingKind};
 
 /// All robots' landmark state.
 #[derive(Clone, Debug)]
@@ -630,6 +603,100 @@ impl SwarmLandmarks {
             mark,
             hop: self.hop[r],
             broadcast,
+        }
+    }
+}
+
+/// Landmark index of every blob class: the world's `landmark` blobs numbered in order
+/// (`L1` is 0), `None` for objects.
+pub fn landmark_of_blob(blobs: &[BlobSpec]) -> Vec<Option<u16>> {
+    let mut next = 0u16;
+    blobs
+        .iter()
+        .map(|b| {
+            b.landmark.then(|| {
+                next = next.saturating_add(1);
+                next - 1
+            })
+        })
+        .collect()
+}
+
+/// The `landmarks` kind's runtime: one [`SwarmLandmarks`] per `knowledge x = landmarks(...)`
+/// node, reading blob classes through the bound world's [`landmark_of_blob`] (no world
+/// bound: no blob is a landmark).
+impl SwarmRuntime for SwarmLandmarks {
+    type Slot = LandmarkSlot;
+    type Outputs = LandmarkOutputs;
+    const NONE: LandmarkOutputs = LandmarkOutputs::NONE;
+    const RECORDS_EVENTS: bool = true;
+    /// Odometry (where landmarks and descriptions were got) and the bearings of sightings
+    /// and messages.
+    const READS: Reads = Reads::ALL;
+
+    fn bind(slot: &LandmarkSlot, binding: &KnowledgeBinding, robots: usize) -> SwarmLandmarks {
+        SwarmLandmarks::new(slot.config, landmark_of_blob(&binding.blobs), robots)
+    }
+
+    /// A bound `on_target` reads its concept, an unbound one the raw sensor; the turn input
+    /// reads its concept (never, when unbound); odometry and sightings come from the frame.
+    #[inline(always)]
+    fn step<V: Vals + ?Sized>(
+        &mut self,
+        slot: &LandmarkSlot,
+        frame: &SensorFrame,
+        r: usize,
+        vals: &V,
+        rng: &mut Rng,
+        out: &mut LandmarkOutputs,
+    ) {
+        let inputs = LandmarkInputs {
+            sightings: frame.sightings(r),
+            inbox: if slot.messages.is_some() {
+                frame.inbox(r)
+            } else {
+                &[]
+            },
+            odometry: frame.odometry.get(r).copied().unwrap_or_default(),
+            on_target: match slot.on_target {
+                Some(n) => vals.at(n) > 0.5,
+                None => frame.on_target[r],
+            },
+            turn: slot.turn.is_some_and(|n| vals.at(n) > 0.5),
+        };
+        *out = SwarmLandmarks::step(self, r, &inputs, rng);
+    }
+
+    #[inline(always)]
+    fn value(out: &LandmarkOutputs) -> Real {
+        out.step
+    }
+
+    #[inline(always)]
+    fn output(m: &LandmarkOutputs, output: u32) -> Real {
+        match LandmarkOutput::ALL[output as usize] {
+            LandmarkOutput::Step => m.step,
+            LandmarkOutput::Error => m.error,
+            LandmarkOutput::Knows => m.knows as u8 as Real,
+            LandmarkOutput::Near => (m.mark == Mark::Near) as u8 as Real,
+            LandmarkOutput::Far => (m.mark == Mark::Far) as u8 as Real,
+        }
+    }
+
+    #[inline(always)]
+    fn sent(out: &LandmarkOutputs) -> Sent {
+        Sent {
+            knows: out.knows,
+            estimate: u16::MAX,
+            broadcast: out.broadcast,
+        }
+    }
+
+    /// Its NEAR/FAR meetings ([`SwarmLandmarks::meetings`]).
+    #[inline]
+    fn events<'s>(&'s self, f: &mut impl FnMut(NodeEvent<'s>)) {
+        for m in self.meetings() {
+            f(NodeEvent::Meeting(m));
         }
     }
 }

@@ -22,7 +22,8 @@ use crate::sim::frame::{ActuatorFrame, Controller, Odometry, Payload, RobotId, S
 use crate::sim::grid::{GridDims, RobotGrid};
 use crate::sim::metrics::RobotMetrics;
 use crate::sim::motion::{
-    BodyVelocity, Drive, Motion, absorb_contact, argos_step, rotate, turn_sin_cos, wrap_angle,
+    BodyVelocity, Drive, LANES, Lanes, Motion, MotionLanes, absorb_contact, arc, clamp_lanes,
+    step_lanes, wrap_angle,
 };
 use crate::sim::params::SimParams;
 use crate::sim::world::{Pose, World};
@@ -101,16 +102,12 @@ pub struct Sim {
     /// and the sensors read (the angle is derived when asked for, [`Sim::pose`]).
     dir: Vec<Vec2>,
     prev_pos: Vec<Vec2>,
-    /// [`Motion::Argos`]: each body's velocity (carried across ticks) and its position after
-    /// the motion step, before contacts; empty with the arc.
-    body: Vec<BodyVelocity>,
-    free_pos: Vec<Vec2>,
+    /// The motion's per-robot state in groups of [`LANES`] robots (the last group padded):
+    /// the true geometry's factors, and with [`Motion::Argos`] each body's velocity (carried
+    /// across ticks) and its position after the motion step, before contacts.
+    lanes: Vec<MotionLanes>,
     drive: Drive,
     odo: Vec<Odometry>,
-    /// True wheel diameter factors (left, right) and wheelbase factor per robot.
-    k_left: Vec<Real>,
-    k_right: Vec<Real>,
-    k_base: Vec<Real>,
     outbox: Vec<Option<Payload>>,
     /// How many of `outbox` are `Some` (counted as the outbox is filled).
     senders: usize,
@@ -124,10 +121,21 @@ pub struct Sim {
     pairs: Vec<(u32, u32)>,
     metrics: Vec<RobotMetrics>,
     was_gateway: Vec<bool>,
-    /// Robots pressed against static geometry this tick (contact resolution).
-    pinned: Vec<bool>,
-    /// Robots to re-project out of static geometry in the current contact round.
-    moved: Vec<bool>,
+    /// Contact resolution's per-robot marks, each the stamp of the tick or round it was set
+    /// in (so that nothing is cleared per tick): pressed against static geometry this tick
+    /// (`pinned`, the tick's stamp `tick + 1`), moved by contacts this tick (`touched`), in the
+    /// current round's list of robots to project out of static geometry (`listed`, the
+    /// round's number, `contact_rounds`).
+    pinned: Vec<u64>,
+    touched: Vec<u64>,
+    listed: Vec<u64>,
+    /// The current round's robots to project out of static geometry (the first `visits`), and
+    /// the robots contacts moved this tick (ARGoS: whose velocity into the contact goes).
+    visit: Vec<u32>,
+    touched_list: Vec<u32>,
+    /// Robots that sensed no static geometry near them but moved at least
+    /// `proximity_range - 1 mm` in the motion step (rare; see `resolve_contacts`).
+    far: Vec<u32>,
     /// Robots that saw no wall or cylinder within IR reach when sensing this tick (see
     /// `resolve_contacts`).
     clear: Vec<bool>,
@@ -170,21 +178,6 @@ fn near_range(params: &SimParams) -> Real {
     contact_range(params).max(2.0 * params.robot_radius + params.proximity_range)
 }
 
-/// One tick of a differential drive along the exact arc: half the turn, rad, and the length
-/// of the arc's chord, m.
-///
-/// NOTE: the displacement is the chord, `v dt sinc(w dt / 2)` along the mid heading; sinc is
-/// a Taylor polynomial (error below 1e-8 relative for |w dt| < 1).
-#[inline]
-fn arc(vl: Real, vr: Real, base: Real, dt: Real) -> (Real, Real) {
-    let v = 0.5 * (vl + vr);
-    let w = (vr - vl) / base;
-    let half = 0.5 * w * dt;
-    let x2 = half * half;
-    let sinc = 1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0));
-    (half, v * dt * sinc)
-}
-
 /// Advances a differential-drive pose, heading as an angle, by one tick along the exact arc
 /// ([`arc`]; dead reckoning, one `sin_cos`; the true motion is [`integrate_dir`]).
 #[inline]
@@ -210,27 +203,6 @@ fn angle_of(d: Vec2) -> Real {
     wrap_angle(crate::math::atan2(d.y, d.x))
 }
 
-/// Advances a differential-drive pose, position and unit heading vector, by one tick along
-/// the exact arc.
-///
-/// NOTE: the same arc as [`integrate`] ([`arc`]'s chord along the mid heading), with the
-/// heading kept as a unit vector: the mid heading is the vector turned by half the tick's
-/// angle, the new heading that turned again, so a step costs two small rotations and no
-/// `sin_cos` of a full angle (the sensors read the vector as it is). One Newton step for
-/// `1 / |d|` keeps the vector's length at 1 within `f32` rounding, however many ticks a trial
-/// runs.
-#[inline]
-fn integrate_dir(p: Vec2, dir: Vec2, vl: Real, vr: Real, base: Real, dt: Real) -> (Vec2, Vec2) {
-    let (half, chord) = arc(vl, vr, base, dt);
-    let (s, c) = turn_sin_cos(half);
-    let mid = rotate(dir, c, s);
-    let d = rotate(mid, c, s);
-    (
-        Vec2::new(p.x + chord * mid.x, p.y + chord * mid.y),
-        d * (1.5 - 0.5 * d.length_squared()),
-    )
-}
-
 impl Sim {
     /// A trial over `world` (its start poses give the swarm size), drawing sensor noise and
     /// per-robot odometry factors from `noise` (the trial's noise stream).
@@ -244,16 +216,17 @@ impl Sim {
             world.reindex_for(&params);
         }
         let n = world.starts.len();
-        let mut k_left = vec![1.0; n];
-        let mut k_right = vec![1.0; n];
-        let mut k_base = vec![1.0; n];
+        let base = params.wheel_distance;
+        let mut lanes = vec![MotionLanes::new(base); n.div_ceil(LANES)];
         // Factors stay positive: e is capped at 0.9.
         let e = params.odometry_error.min(0.9);
         if e > 0.0 {
             for r in 0..n {
-                k_left[r] = 1.0 + e * (2.0 * noise.random::<Real>() - 1.0);
-                k_right[r] = 1.0 + e * (2.0 * noise.random::<Real>() - 1.0);
-                k_base[r] = 1.0 + e * (2.0 * noise.random::<Real>() - 1.0);
+                let (m, k) = (&mut lanes[r / LANES], r % LANES);
+                m.k_left[k] = 1.0 + e * (2.0 * noise.random::<Real>() - 1.0);
+                m.k_right[k] = 1.0 + e * (2.0 * noise.random::<Real>() - 1.0);
+                m.k_base[k] = 1.0 + e * (2.0 * noise.random::<Real>() - 1.0);
+                m.base[k] = base * m.k_base[k];
             }
         }
         // NOTE: the robot grid serves the neighbour pass: messages (within the radio range),
@@ -276,18 +249,13 @@ impl Sim {
         };
         let shared_cells = dims == static_dims;
         let sensors = SensorFrame::new(n);
-        let argos = if params.motion == Motion::Argos { n } else { 0 };
         Sim {
-            body: vec![BodyVelocity::default(); argos],
-            free_pos: vec![Vec2::ZERO; argos],
+            lanes,
             drive: Drive::new(&params, params.tick_seconds()),
             pos: world.starts.iter().map(|s| s.pos).collect(),
             dir: world.starts.iter().map(|s| unit(s.heading)).collect(),
             prev_pos: vec![Vec2::ZERO; n],
             odo: vec![Odometry::default(); n],
-            k_left,
-            k_right,
-            k_base,
             outbox: vec![None; n],
             senders: 0,
             sensors,
@@ -297,8 +265,12 @@ impl Sim {
             pairs: Vec::with_capacity(n * 4),
             metrics: vec![RobotMetrics::new(params.ticks_per_second); n],
             was_gateway: vec![false; n],
-            pinned: vec![false; n],
-            moved: vec![true; n],
+            pinned: vec![0; n],
+            touched: vec![0; n],
+            listed: vec![0; n],
+            visit: vec![0; n],
+            touched_list: Vec::with_capacity(n),
+            far: Vec::with_capacity(n),
             clear: vec![false; n],
             last_room: vec![None; n],
             last_rect: vec![NO_ROOM; n],
@@ -366,7 +338,8 @@ impl Sim {
     }
     /// Robot `r`'s true (left, right, wheelbase) factors.
     pub fn odometry_factors(&self, r: usize) -> (Real, Real, Real) {
-        (self.k_left[r], self.k_right[r], self.k_base[r])
+        let (m, k) = (&self.lanes[r / LANES], r % LANES);
+        (m.k_left[k], m.k_right[k], m.k_base[k])
     }
     /// The frame sensed on the last step.
     pub fn sensors(&self) -> &SensorFrame {
@@ -388,9 +361,7 @@ impl Sim {
     pub fn set_pose(&mut self, r: usize, pose: Pose) {
         self.pos[r] = pose.pos;
         self.dir[r] = unit(wrap_angle(pose.heading));
-        if let Some(b) = self.body.get_mut(r) {
-            *b = BodyVelocity::default();
-        }
+        self.lanes[r / LANES].set_velocity(r % LANES, BodyVelocity::default());
     }
 
     /// Heap bytes held by the trial's per-robot buffers (excluding the world).
@@ -406,10 +377,8 @@ impl Sim {
         v(self.pos.capacity(), 8)
             + v(self.dir.capacity(), 8)
             + v(self.prev_pos.capacity(), 8)
-            + v(self.body.capacity(), size_of::<BodyVelocity>())
-            + v(self.free_pos.capacity(), 8)
+            + v(self.lanes.capacity(), size_of::<MotionLanes>())
             + v(self.odo.capacity(), size_of::<Odometry>())
-            + v(self.k_left.capacity() * 3, 4)
             + v(self.outbox.capacity(), size_of::<Option<Payload>>())
             + s.heap_bytes()
             + v(a.left.capacity() + a.right.capacity(), 4)
@@ -425,6 +394,14 @@ impl Sim {
             + v(self.metrics.capacity(), size_of::<RobotMetrics>())
             + metrics
             + self.was_gateway.capacity() * 4
+            + v(
+                self.pinned.capacity() + self.touched.capacity() + self.listed.capacity(),
+                8,
+            )
+            + v(
+                self.visit.capacity() + self.touched_list.capacity() + self.far.capacity(),
+                4,
+            )
             + v(self.last_room.capacity(), size_of::<Option<RoomId>>())
             + v(self.last_rect.capacity(), size_of::<Rect>())
             + self.on_target.capacity()
@@ -519,6 +496,11 @@ impl Sim {
     /// The motion half of [`Sim::step_impl`]: the commands' clamp and counters, the moves of
     /// motion model `ARGOS` (ARGoS's substeps, or the exact arc), the contacts, and the
     /// distance metric.
+    ///
+    /// NOTE: two passes over the robots: the bookkeeping one robot at a time (counters, trace
+    /// rows, odometry, messages), then the motion [`LANES`] robots at a time
+    /// ([`argos_step_lanes`], [`arc_step_lanes`]: the commands clamped and scaled, the step,
+    /// lane for lane the scalar step's bits).
     #[inline(always)]
     fn move_robots<S: FnMut(&TraceRow), const TRACE: bool, const ARGOS: bool>(
         &mut self,
@@ -528,7 +510,7 @@ impl Sim {
         let max = self.params.max_wheel_speed;
         let dt = self.params.tick_seconds();
         let base = self.params.wheel_distance;
-        // NOTE: every per-robot array cut to `n` first, so that the loop indexes them without
+        // NOTE: every per-robot array cut to `n` first, so that the loops index them without
         // a bounds check each.
         let n = self.n;
         let odometry = self.reads.odometry;
@@ -536,18 +518,20 @@ impl Sim {
         let (left, right, knows) = (&act.left[..n], &act.right[..n], &act.knows[..n]);
         let (behaviour, estimate, broadcast) =
             (&act.behaviour[..n], &act.estimate[..n], &act.broadcast[..n]);
-        let (pos, dir, prev_pos) = (
-            &mut self.pos[..n],
-            &mut self.dir[..n],
-            &mut self.prev_pos[..n],
-        );
-        let (k_left, k_right, k_base) = (&self.k_left[..n], &self.k_right[..n], &self.k_base[..n]);
-        let drive = &self.drive;
-        let na = if ARGOS { n } else { 0 };
-        let (body, free_pos) = (&mut self.body[..na], &mut self.free_pos[..na]);
         // `f32::clamp`'s check of its bounds, once (the same panic, before the loop).
         let lo = -max;
         assert!(lo <= max, "max_wheel_speed {max} is not a speed");
+        // (`v.clamp(-max, max)`'s two comparisons for a finite `v`, with its bounds checked
+        // above.)
+        let clamp = |v: Real| {
+            if v.is_finite() {
+                let v = if v < lo { lo } else { v };
+                if v > max { max } else { v }
+            } else {
+                0.0
+            }
+        };
+        let (pos, dir) = (&self.pos[..n], &self.dir[..n]);
         let mut senders = 0;
         let (odo, outbox, metrics) = (
             &mut self.odo[..n],
@@ -555,18 +539,6 @@ impl Sim {
             &mut self.metrics[..n],
         );
         for r in 0..n {
-            // (`v.clamp(-max, max)`'s two comparisons for a finite `v`, with its bounds
-            // checked above.)
-            let clamp = |v: Real| {
-                if v.is_finite() {
-                    let v = if v < lo { lo } else { v };
-                    if v > max { max } else { v }
-                } else {
-                    0.0
-                }
-            };
-            let vl = clamp(left[r]);
-            let vr = clamp(right[r]);
             if knows[r] && metrics[r].learn_tick.is_none() {
                 metrics[r].learn_tick = Some(tick);
             }
@@ -578,36 +550,17 @@ impl Sim {
                     x: pos[r].x,
                     y: pos[r].y,
                     heading: angle_of(dir[r]),
-                    left: vl,
-                    right: vr,
+                    left: clamp(left[r]),
+                    right: clamp(right[r]),
                     behaviour: behaviour[r],
                     estimate: estimate[r],
                 });
             }
-            // NOTE: the true motion uses the robot's scaled geometry (wheel diameters and
-            // wheelbase times their factors); dead reckoning integrates the same commands
-            // with the nominal geometry. Encoders count commanded wheel turns, so contacts
-            // (wheel slip) also make odometry drift.
-            prev_pos[r] = pos[r];
-            let (vl_true, vr_true, base_true) = (vl * k_left[r], vr * k_right[r], base * k_base[r]);
-            let (p, d) = if ARGOS {
-                let (p, d) = argos_step(
-                    pos[r],
-                    dir[r],
-                    &mut body[r],
-                    vl_true,
-                    vr_true,
-                    base_true,
-                    drive,
-                );
-                free_pos[r] = p;
-                (p, d)
-            } else {
-                integrate_dir(pos[r], dir[r], vl_true, vr_true, base_true, dt)
-            };
-            pos[r] = p;
-            dir[r] = d;
+            // NOTE: dead reckoning integrates the commands with the nominal geometry (the
+            // true motion below scales them). Encoders count commanded wheel turns, so
+            // contacts (wheel slip) also make odometry drift.
             if odometry {
+                let (vl, vr) = (clamp(left[r]), clamp(right[r]));
                 let o = odo[r];
                 let (q, oth) = integrate(Vec2::new(o.x, o.y), o.heading, vl, vr, base, dt);
                 odo[r] = Odometry {
@@ -624,10 +577,78 @@ impl Sim {
             senders += b.is_some() as usize;
         }
         self.senders = senders;
+
+        // NOTE: the true motion uses the robot's scaled geometry (wheel diameters and
+        // wheelbase times their factors).
+        let (pos, dir, prev_pos) = (
+            &mut self.pos[..n],
+            &mut self.dir[..n],
+            &mut self.prev_pos[..n],
+        );
+        let (lo, max) = (Lanes::splat(lo), Lanes::splat(max));
+        let free2 = Lanes::splat(free_move2(&self.params));
+        let drive = &self.drive;
+        let far = &mut self.far;
+        far.clear();
+        let lanes = |s: &[Real]| Lanes::new(s.try_into().unwrap());
+        let first = n / LANES * LANES;
+        let (full, tail) = self.lanes.split_at_mut(first / LANES);
+        for (g, (((m, (p, d)), q), (l, r))) in full
+            .iter_mut()
+            .zip(pos.chunks_exact_mut(LANES).zip(dir.chunks_exact_mut(LANES)))
+            .zip(prev_pos.chunks_exact_mut(LANES))
+            .zip(left.chunks_exact(LANES).zip(right.chunks_exact(LANES)))
+            .enumerate()
+        {
+            let p: &mut [Vec2; LANES] = p.try_into().unwrap();
+            q.copy_from_slice(p);
+            let (vl, vr) = (
+                clamp_lanes(lanes(l), lo, max),
+                clamp_lanes(lanes(r), lo, max),
+            );
+            let [px, py, qx, qy] =
+                step_lanes::<ARGOS>(p, d.try_into().unwrap(), m, vl, vr, dt, drive);
+            let far_lanes = far_lanes(qx - px, qy - py, free2);
+            if far_lanes != 0 {
+                push_lanes(far, g * LANES, far_lanes);
+            }
+        }
+        // The last robots (fewer than `LANES`) in lanes padded with robots at rest.
+        let rest = n - first;
+        if let Some(m) = tail.first_mut()
+            && rest > 0
+        {
+            let (mut p, mut d) = ([Vec2::ZERO; LANES], [Vec2::X; LANES]);
+            let (mut l, mut r) = ([0.0; LANES], [0.0; LANES]);
+            for i in 0..rest {
+                (p[i], d[i]) = (pos[first + i], dir[first + i]);
+                (l[i], r[i]) = (left[first + i], right[first + i]);
+            }
+            let (vl, vr) = (
+                clamp_lanes(Lanes::new(l), lo, max),
+                clamp_lanes(Lanes::new(r), lo, max),
+            );
+            let [px, py, qx, qy] = step_lanes::<ARGOS>(&mut p, &mut d, m, vl, vr, dt, drive);
+            for i in 0..rest {
+                prev_pos[first + i] = pos[first + i];
+                (pos[first + i], dir[first + i]) = (p[i], d[i]);
+            }
+            push_lanes(
+                far,
+                first,
+                far_lanes(qx - px, qy - py, free2) & ((1 << rest) - 1),
+            );
+        }
+
         self.resolve_contacts();
         if ARGOS {
-            for ((b, p), q) in self.body.iter_mut().zip(&self.pos).zip(&self.free_pos) {
-                absorb_contact(b, *p - *q);
+            // The velocity into a contact is lost (only robots contacts moved have any).
+            for &r in &self.touched_list {
+                let r = r as usize;
+                let b = &mut self.lanes[r / LANES];
+                let mut v = b.velocity(r % LANES);
+                absorb_contact(&mut v, self.pos[r] - b.free_pos(r % LANES));
+                b.set_velocity(r % LANES, v);
             }
         }
         // (A separate loop: the compiler takes two robots at a time here.)
@@ -846,22 +867,68 @@ impl Sim {
     fn resolve_contacts(&mut self) {
         let r0 = self.params.robot_radius;
         let two_r2 = (2.0 * r0) * (2.0 * r0);
+        let free2 = free_move2(&self.params);
+        let n = self.n;
+        let stamp = self.tick + 1;
+        let Sim {
+            world,
+            params,
+            pos,
+            prev_pos,
+            clear,
+            pairs,
+            pinned,
+            touched,
+            listed,
+            visit,
+            touched_list,
+            far,
+            contact_rounds,
+            ..
+        } = self;
+        let (pos, prev_pos, clear) = (&mut pos[..n], &prev_pos[..n], &clear[..n]);
+        let (pinned, touched, listed, visit) = (
+            &mut pinned[..n],
+            &mut touched[..n],
+            &mut listed[..n],
+            &mut visit[..n],
+        );
+        touched_list.clear();
+        let mut touch = |r: usize, touched_list: &mut Vec<u32>| {
+            if touched[r] != stamp {
+                touched[r] = stamp;
+                touched_list.push(r as u32);
+            }
+        };
         // NOTE: a robot that saw no wall or cylinder within IR reach (`r0 + proximity_range`)
         // when sensing, and has moved less than `proximity_range` since (less a margin for
         // rounding), is still more than `r0` from all of them: projecting it would leave it
-        // where it is, so it is skipped. Results are the same as projecting every robot.
-        let free = (self.params.proximity_range - 1e-3).max(0.0);
-        let free2 = free * free;
-        self.pinned.fill(false);
-        // Every robot is projected out of static geometry once; later rounds only revisit
-        // the robots a pair separation moved.
-        self.moved.fill(true);
-        for _ in 0..self.params.contact_iterations.max(1) {
-            self.contact_rounds += 1;
+        // where it is, so it is skipped. Results are the same as projecting every robot. So
+        // the first round visits the robots that sensed static geometry near them, those that
+        // moved far in the motion step (`far`) and those the round's pairs move; later rounds
+        // the robots their pairs move (every other robot's projection would not move it).
+        // Each robot is visited at most once a round (`listed`).
+        let mut visits = 0;
+        for (r, &c) in clear.iter().enumerate() {
+            visit[visits] = r as u32;
+            visits += !c as usize;
+        }
+        for &r in far.iter() {
+            if clear[r as usize] {
+                visit[visits] = r;
+                visits += 1;
+            }
+        }
+        for _ in 0..params.contact_iterations.max(1) {
+            *contact_rounds += 1;
+            let round = *contact_rounds;
+            for &r in &visit[..visits] {
+                listed[r as usize] = round;
+            }
             let mut worst: Real = 0.0;
-            for &(i, j) in &self.pairs {
+            for &(i, j) in pairs.iter() {
                 let (i, j) = (i as usize, j as usize);
-                let d = self.pos[j] - self.pos[i];
+                let d = pos[j] - pos[i];
                 let d2 = d.length_squared();
                 if d2 < two_r2 {
                     let dist = d2.sqrt();
@@ -875,44 +942,65 @@ impl Sim {
                     // A robot pressed against static geometry yields less (it acts as a
                     // heavier body), so crowds flow away from walls; it still yields a
                     // little, so a robot wedged between two pinned ones can get free.
-                    let share_i = match (self.pinned[i], self.pinned[j]) {
+                    let share_i = match (pinned[i] == stamp, pinned[j] == stamp) {
                         (true, false) => PINNED_SHARE,
                         (false, true) => 1.0 - PINNED_SHARE,
                         _ => 0.5,
                     };
-                    self.pos[i] -= nrm * (push * share_i);
-                    self.pos[j] += nrm * (push * (1.0 - share_i));
-                    self.moved[i] = true;
-                    self.moved[j] = true;
+                    pos[i] -= nrm * (push * share_i);
+                    pos[j] += nrm * (push * (1.0 - share_i));
+                    for k in [i, j] {
+                        if listed[k] != round {
+                            listed[k] = round;
+                            visit[visits] = k as u32;
+                            visits += 1;
+                        }
+                        touch(k, touched_list);
+                    }
                 }
             }
             let mut pushed = false;
-            let n = self.n;
-            let (pos, prev_pos) = (&mut self.pos[..n], &self.prev_pos[..n]);
-            let (moved, clear, pinned) = (
-                &mut self.moved[..n],
-                &self.clear[..n],
-                &mut self.pinned[..n],
-            );
-            for r in 0..n {
-                if !moved[r] {
-                    continue;
-                }
-                moved[r] = false;
+            for &r in &visit[..visits] {
+                let r = r as usize;
                 if clear[r] && (pos[r] - prev_pos[r]).length_squared() < free2 {
                     continue;
                 }
-                let p = project_out_static(&self.world, pos[r], r0);
+                let p = project_out_static(world, pos[r], r0);
                 if p != pos[r] {
-                    pinned[r] = true;
+                    pinned[r] = stamp;
                     pos[r] = p;
                     pushed = true;
+                    touch(r, touched_list);
                 }
             }
             if worst <= CONTACT_SLOP && !pushed {
                 break;
             }
+            visits = 0;
         }
+    }
+}
+
+/// The square of how far a robot that sensed no static geometry within IR reach can move
+/// and still be sure to touch none (`proximity_range` less a margin for rounding), m^2.
+fn free_move2(params: &SimParams) -> Real {
+    let free = (params.proximity_range - 1e-3).max(0.0);
+    free * free
+}
+
+/// The lanes whose displacement `(x, y)` is at least the square root of `free2` (bit `k` for
+/// lane `k`; see [`free_move2`]).
+#[inline(always)]
+fn far_lanes(x: Lanes, y: Lanes, free2: Lanes) -> u32 {
+    !(x * x + y * y).simd_lt(free2).to_bitmask() & ((1 << LANES) - 1)
+}
+
+/// Appends to `list` robot `first + k` for every bit `k` of `lanes`.
+#[inline]
+fn push_lanes(list: &mut Vec<u32>, first: usize, mut lanes: u32) {
+    while lanes != 0 {
+        list.push((first + lanes.trailing_zeros() as usize) as u32);
+        lanes &= lanes - 1;
     }
 }
 
@@ -975,6 +1063,7 @@ fn project_out_static(world: &World, mut p: Vec2, r: Real) -> Vec2 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sim::motion::{integrate_dir, turn_sin_cos};
 
     #[test]
     fn integrate_matches_arc() {

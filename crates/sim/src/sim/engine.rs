@@ -129,13 +129,13 @@ pub struct Sim {
     pinned: Vec<u64>,
     touched: Vec<u64>,
     listed: Vec<u64>,
-    /// The current round's robots to project out of static geometry (the first `visits`), and
-    /// the robots contacts moved this tick (ARGoS: whose velocity into the contact goes).
+    /// The current contact round's robots to project out of static geometry (the first
+    /// round's listed by the motion pass), and the robots contacts moved this tick (whose
+    /// velocity into the contact goes, and whose step is measured again).
     visit: Vec<u32>,
     touched_list: Vec<u32>,
-    /// Robots that sensed no static geometry near them but moved at least
-    /// `proximity_range - 1 mm` in the motion step (rare; see `resolve_contacts`).
-    far: Vec<u32>,
+    /// The length of each robot's step this tick, m (the distance metric).
+    steps: Vec<Real>,
     /// Robots that saw no wall or cylinder within IR reach when sensing this tick (see
     /// `resolve_contacts`).
     clear: Vec<bool>,
@@ -268,9 +268,9 @@ impl Sim {
             pinned: vec![0; n],
             touched: vec![0; n],
             listed: vec![0; n],
-            visit: vec![0; n],
+            visit: Vec::with_capacity(n),
             touched_list: Vec::with_capacity(n),
-            far: Vec::with_capacity(n),
+            steps: vec![0.0; n],
             clear: vec![false; n],
             last_room: vec![None; n],
             last_rect: vec![NO_ROOM; n],
@@ -399,7 +399,7 @@ impl Sim {
                 8,
             )
             + v(
-                self.visit.capacity() + self.touched_list.capacity() + self.far.capacity(),
+                self.visit.capacity() + self.touched_list.capacity() + self.steps.capacity(),
                 4,
             )
             + v(self.last_room.capacity(), size_of::<Option<RoomId>>())
@@ -532,12 +532,15 @@ impl Sim {
             }
         };
         let (pos, dir) = (&self.pos[..n], &self.dir[..n]);
-        let mut senders = 0;
         let (odo, outbox, metrics) = (
             &mut self.odo[..n],
             &mut self.outbox[..n],
             &mut self.metrics[..n],
         );
+        // NOTE: the outbox holds as many messages as robots broadcast last tick (`senders`):
+        // without any, only the new broadcasts need copying (most graphs never broadcast).
+        let held = self.senders > 0;
+        let mut senders = 0;
         for r in 0..n {
             if knows[r] && metrics[r].learn_tick.is_none() {
                 metrics[r].learn_tick = Some(tick);
@@ -556,10 +559,18 @@ impl Sim {
                     estimate: estimate[r],
                 });
             }
-            // NOTE: dead reckoning integrates the commands with the nominal geometry (the
-            // true motion below scales them). Encoders count commanded wheel turns, so
-            // contacts (wheel slip) also make odometry drift.
-            if odometry {
+            let b = &broadcast[r];
+            if b.is_some() || (held && outbox[r].is_some()) {
+                outbox[r] = *b;
+            }
+            senders += b.is_some() as usize;
+        }
+        self.senders = senders;
+        // NOTE: dead reckoning integrates the commands with the nominal geometry (the true
+        // motion below scales them). Encoders count commanded wheel turns, so contacts (wheel
+        // slip) also make odometry drift.
+        if odometry {
+            for r in 0..n {
                 let (vl, vr) = (clamp(left[r]), clamp(right[r]));
                 let o = odo[r];
                 let (q, oth) = integrate(Vec2::new(o.x, o.y), o.heading, vl, vr, base, dt);
@@ -569,14 +580,7 @@ impl Sim {
                     heading: oth,
                 };
             }
-            // (Copied only when either is a message: most graphs never broadcast.)
-            let b = &broadcast[r];
-            if b.is_some() || outbox[r].is_some() {
-                outbox[r] = *b;
-            }
-            senders += b.is_some() as usize;
         }
-        self.senders = senders;
 
         // NOTE: the true motion uses the robot's scaled geometry (wheel diameters and
         // wheelbase times their factors).
@@ -588,16 +592,20 @@ impl Sim {
         let (lo, max) = (Lanes::splat(lo), Lanes::splat(max));
         let free2 = Lanes::splat(free_move2(&self.params));
         let drive = &self.drive;
-        let far = &mut self.far;
-        far.clear();
+        let (clear, steps) = (&self.clear[..n], &mut self.steps[..n]);
+        // The first contact round's robots (see `resolve_contacts`): those that sensed static
+        // geometry near them, and those that moved far.
+        let visit = &mut self.visit;
+        visit.clear();
         let lanes = |s: &[Real]| Lanes::new(s.try_into().unwrap());
         let first = n / LANES * LANES;
         let (full, tail) = self.lanes.split_at_mut(first / LANES);
-        for (g, (((m, (p, d)), q), (l, r))) in full
+        for (g, ((((m, (p, d)), q), (l, r)), (c, st))) in full
             .iter_mut()
             .zip(pos.chunks_exact_mut(LANES).zip(dir.chunks_exact_mut(LANES)))
             .zip(prev_pos.chunks_exact_mut(LANES))
             .zip(left.chunks_exact(LANES).zip(right.chunks_exact(LANES)))
+            .zip(clear.chunks_exact(LANES).zip(steps.chunks_exact_mut(LANES)))
             .enumerate()
         {
             let p: &mut [Vec2; LANES] = p.try_into().unwrap();
@@ -606,11 +614,11 @@ impl Sim {
                 clamp_lanes(lanes(l), lo, max),
                 clamp_lanes(lanes(r), lo, max),
             );
-            let [px, py, qx, qy] =
-                step_lanes::<ARGOS>(p, d.try_into().unwrap(), m, vl, vr, dt, drive);
-            let far_lanes = far_lanes(qx - px, qy - py, free2);
-            if far_lanes != 0 {
-                push_lanes(far, g * LANES, far_lanes);
+            let moved = step_lanes::<ARGOS>(p, d.try_into().unwrap(), m, vl, vr, dt, drive);
+            let near = step_lengths(moved, free2, st.try_into().unwrap())
+                | near_static(c.try_into().unwrap());
+            if near != 0 {
+                push_lanes(visit, g * LANES, near);
             }
         }
         // The last robots (fewer than `LANES`) in lanes padded with robots at rest.
@@ -620,40 +628,41 @@ impl Sim {
         {
             let (mut p, mut d) = ([Vec2::ZERO; LANES], [Vec2::X; LANES]);
             let (mut l, mut r) = ([0.0; LANES], [0.0; LANES]);
+            let (mut c, mut st) = ([true; LANES], [0.0; LANES]);
             for i in 0..rest {
                 (p[i], d[i]) = (pos[first + i], dir[first + i]);
                 (l[i], r[i]) = (left[first + i], right[first + i]);
+                c[i] = clear[first + i];
             }
             let (vl, vr) = (
                 clamp_lanes(Lanes::new(l), lo, max),
                 clamp_lanes(Lanes::new(r), lo, max),
             );
-            let [px, py, qx, qy] = step_lanes::<ARGOS>(&mut p, &mut d, m, vl, vr, dt, drive);
+            let moved = step_lanes::<ARGOS>(&mut p, &mut d, m, vl, vr, dt, drive);
+            let near = step_lengths(moved, free2, &mut st) | near_static(&c);
             for i in 0..rest {
                 prev_pos[first + i] = pos[first + i];
                 (pos[first + i], dir[first + i]) = (p[i], d[i]);
+                steps[first + i] = st[i];
             }
-            push_lanes(
-                far,
-                first,
-                far_lanes(qx - px, qy - py, free2) & ((1 << rest) - 1),
-            );
+            push_lanes(visit, first, near & ((1 << rest) - 1));
         }
 
         self.resolve_contacts();
-        if ARGOS {
-            // The velocity into a contact is lost (only robots contacts moved have any).
-            for &r in &self.touched_list {
-                let r = r as usize;
+        // The robots contacts moved: the velocity into the contact is lost (ARGoS), and the
+        // step is measured again.
+        for &r in &self.touched_list {
+            let r = r as usize;
+            if ARGOS {
                 let b = &mut self.lanes[r / LANES];
                 let mut v = b.velocity(r % LANES);
                 absorb_contact(&mut v, self.pos[r] - b.free_pos(r % LANES));
                 b.set_velocity(r % LANES, v);
             }
+            self.steps[r] = (self.pos[r] - self.prev_pos[r]).length();
         }
-        // (A separate loop: the compiler takes two robots at a time here.)
-        for ((m, p), q) in self.metrics.iter_mut().zip(&self.pos).zip(&self.prev_pos) {
-            m.distance += (*p - *q).length() as f64;
+        for (m, s) in self.metrics.iter_mut().zip(&self.steps) {
+            m.distance += *s as f64;
         }
     }
 
@@ -882,17 +891,11 @@ impl Sim {
             listed,
             visit,
             touched_list,
-            far,
             contact_rounds,
             ..
         } = self;
         let (pos, prev_pos, clear) = (&mut pos[..n], &prev_pos[..n], &clear[..n]);
-        let (pinned, touched, listed, visit) = (
-            &mut pinned[..n],
-            &mut touched[..n],
-            &mut listed[..n],
-            &mut visit[..n],
-        );
+        let (pinned, touched, listed) = (&mut pinned[..n], &mut touched[..n], &mut listed[..n]);
         touched_list.clear();
         let mut touch = |r: usize, touched_list: &mut Vec<u32>| {
             if touched[r] != stamp {
@@ -905,24 +908,14 @@ impl Sim {
         // rounding), is still more than `r0` from all of them: projecting it would leave it
         // where it is, so it is skipped. Results are the same as projecting every robot. So
         // the first round visits the robots that sensed static geometry near them, those that
-        // moved far in the motion step (`far`) and those the round's pairs move; later rounds
-        // the robots their pairs move (every other robot's projection would not move it).
-        // Each robot is visited at most once a round (`listed`).
-        let mut visits = 0;
-        for (r, &c) in clear.iter().enumerate() {
-            visit[visits] = r as u32;
-            visits += !c as usize;
-        }
-        for &r in far.iter() {
-            if clear[r as usize] {
-                visit[visits] = r;
-                visits += 1;
-            }
-        }
+        // moved far in the motion step (the motion pass lists both in `visit`) and those the
+        // round's pairs move; later rounds the robots their pairs move (every other robot's
+        // projection would not move it). Each robot is visited at most once a round
+        // (`listed`).
         for _ in 0..params.contact_iterations.max(1) {
             *contact_rounds += 1;
             let round = *contact_rounds;
-            for &r in &visit[..visits] {
+            for &r in visit.iter() {
                 listed[r as usize] = round;
             }
             let mut worst: Real = 0.0;
@@ -952,15 +945,14 @@ impl Sim {
                     for k in [i, j] {
                         if listed[k] != round {
                             listed[k] = round;
-                            visit[visits] = k as u32;
-                            visits += 1;
+                            visit.push(k as u32);
                         }
                         touch(k, touched_list);
                     }
                 }
             }
             let mut pushed = false;
-            for &r in &visit[..visits] {
+            for &r in visit.iter() {
                 let r = r as usize;
                 if clear[r] && (pos[r] - prev_pos[r]).length_squared() < free2 {
                     continue;
@@ -976,7 +968,7 @@ impl Sim {
             if worst <= CONTACT_SLOP && !pushed {
                 break;
             }
-            visits = 0;
+            visit.clear();
         }
     }
 }
@@ -988,11 +980,26 @@ fn free_move2(params: &SimParams) -> Real {
     free * free
 }
 
-/// The lanes whose displacement `(x, y)` is at least the square root of `free2` (bit `k` for
-/// lane `k`; see [`free_move2`]).
+/// The lengths of the steps `moved` (`[x, y]` lanes before, then after) into `lengths`
+/// (`(p - q).length()` for each); returns the lanes whose step is at least the square root
+/// of `free2` (bit `k` for lane `k`; see [`free_move2`]).
 #[inline(always)]
-fn far_lanes(x: Lanes, y: Lanes, free2: Lanes) -> u32 {
-    !(x * x + y * y).simd_lt(free2).to_bitmask() & ((1 << LANES) - 1)
+fn step_lengths([px, py, qx, qy]: [Lanes; 4], free2: Lanes, lengths: &mut [Real; LANES]) -> u32 {
+    let (x, y) = (qx - px, qy - py);
+    let d2 = x * x + y * y;
+    *lengths = d2.sqrt().to_array();
+    !d2.simd_lt(free2).to_bitmask() & ((1 << LANES) - 1)
+}
+
+/// The lanes (bit `k` for lane `k`) of the robots that sensed static geometry near them (not
+/// `clear`).
+#[inline(always)]
+fn near_static(clear: &[bool; LANES]) -> u32 {
+    let mut bits = 0;
+    for (k, &c) in clear.iter().enumerate() {
+        bits |= u32::from(!c) << k;
+    }
+    bits
 }
 
 /// Appends to `list` robot `first + k` for every bit `k` of `lanes`.

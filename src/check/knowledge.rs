@@ -125,16 +125,16 @@ fn check_shape(
             ok = false;
         }
         seen.push(c);
-        if let Some(cols) = col_names {
-            if !cols.contains(c) {
-                let help = suggest::help_for(c, cols.iter().map(String::as_str));
-                let mut d = names::UNKNOWN_NAME
-                    .at(*span, format!("unknown state `{c}`"))
-                    .with_label("not a room of the world");
-                d.help = help;
-                out.push(d);
-                ok = false;
-            }
+        if let Some(cols) = col_names
+            && !cols.contains(c)
+        {
+            let help = suggest::help_for(c, cols.iter().map(String::as_str));
+            let mut d = names::UNKNOWN_NAME
+                .at(*span, format!("unknown state `{c}`"))
+                .with_label("not a room of the world");
+            d.help = help;
+            out.push(d);
+            ok = false;
         }
     }
     let mut seen_rows: Vec<&str> = Vec::new();

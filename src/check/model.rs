@@ -243,10 +243,11 @@ impl GraphModel {
         let n = self.concepts.len();
         let mut succ: Vec<Vec<u32>> = vec![Vec::new(); n];
         for e in &self.edges {
-            if !e.delayed && (e.to.0 as usize) < n {
-                if let Some(s) = succ.get_mut(e.from.0 as usize) {
-                    s.push(e.to.0);
-                }
+            if !e.delayed
+                && (e.to.0 as usize) < n
+                && let Some(s) = succ.get_mut(e.from.0 as usize)
+            {
+                s.push(e.to.0);
             }
         }
         let mut deps = Vec::new();

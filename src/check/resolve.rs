@@ -489,15 +489,15 @@ impl<'c, 'p> Builder<'c, 'p> {
         if self.is_broken(s, &full) {
             return None;
         }
-        if p.segments.len() > 1 {
-            if let Some(&inst) = self.scopes[s].instances.get(&p.segments[0].name) {
-                self.record_use(s, &p.segments[0]);
-                let rest = ast::Path {
-                    segments: p.segments[1..].to_vec(),
-                    span: p.span,
-                };
-                return self.concept(inst.0 as usize + 1, &rest);
-            }
+        if p.segments.len() > 1
+            && let Some(&inst) = self.scopes[s].instances.get(&p.segments[0].name)
+        {
+            self.record_use(s, &p.segments[0]);
+            let rest = ast::Path {
+                segments: p.segments[1..].to_vec(),
+                span: p.span,
+            };
+            return self.concept(inst.0 as usize + 1, &rest);
         }
         if p.segments.len() == 1 && implicit_device(&full) {
             let call = ast::Call {
@@ -857,31 +857,31 @@ impl<'c, 'p> Builder<'c, 'p> {
         let Some(&id) = self.scopes[s].concepts.get(&c.name.name) else {
             return;
         };
-        if let Some(r) = &c.range {
-            if let (Some(lo), Some(hi)) = (self.eval(s, &r.lo), self.eval(s, &r.hi)) {
-                if lo.dim != hi.dim {
-                    self.resolver.emit(unit_mismatch(
-                        r.hi.span,
-                        "the range's upper bound",
-                        lo.dim,
-                        hi.dim,
-                    ));
-                } else if lo.value >= hi.value {
-                    self.resolver.emit(
-                        names::BAD_VALUE
-                            .at(r.span, "empty range")
-                            .with_label("the lower bound must be below the upper"),
-                    );
-                } else {
-                    self.concepts[id.0 as usize].range = (lo.value as Real, hi.value as Real);
-                    self.dims[id.0 as usize] = Some(lo.dim);
-                }
+        if let Some(r) = &c.range
+            && let (Some(lo), Some(hi)) = (self.eval(s, &r.lo), self.eval(s, &r.hi))
+        {
+            if lo.dim != hi.dim {
+                self.resolver.emit(unit_mismatch(
+                    r.hi.span,
+                    "the range's upper bound",
+                    lo.dim,
+                    hi.dim,
+                ));
+            } else if lo.value >= hi.value {
+                self.resolver.emit(
+                    names::BAD_VALUE
+                        .at(r.span, "empty range")
+                        .with_label("the lower bound must be below the upper"),
+                );
+            } else {
+                self.concepts[id.0 as usize].range = (lo.value as Real, hi.value as Real);
+                self.dims[id.0 as usize] = Some(lo.dim);
             }
         }
-        if let Some(a) = &c.activation {
-            if let Some(act) = self.activation(s, a) {
-                self.concepts[id.0 as usize].activation = act;
-            }
+        if let Some(a) = &c.activation
+            && let Some(act) = self.activation(s, a)
+        {
+            self.concepts[id.0 as usize].activation = act;
         }
         if let Some(call) = &c.combine {
             let combine = match call.name.name.as_str() {
@@ -1032,14 +1032,14 @@ impl<'c, 'p> Builder<'c, 'p> {
         if self.scopes[s].concepts.contains_key(&full) {
             return true;
         }
-        if p.segments.len() > 1 {
-            if let Some(&inst) = self.scopes[s].instances.get(&p.segments[0].name) {
-                let rest = ast::Path {
-                    segments: p.segments[1..].to_vec(),
-                    span: p.span,
-                };
-                return self.concept_in_scope(inst.0 as usize + 1, &rest);
-            }
+        if p.segments.len() > 1
+            && let Some(&inst) = self.scopes[s].instances.get(&p.segments[0].name)
+        {
+            let rest = ast::Path {
+                segments: p.segments[1..].to_vec(),
+                span: p.span,
+            };
+            return self.concept_in_scope(inst.0 as usize + 1, &rest);
         }
         false
     }
@@ -1050,19 +1050,19 @@ impl<'c, 'p> Builder<'c, 'p> {
         loop {
             let mut changed = false;
             for p in &self.pending {
-                if self.dims[p.to.0 as usize].is_none() {
-                    if let Some(fd) = self.dims[p.from.0 as usize] {
-                        self.dims[p.to.0 as usize] = Some(fd.times(p.weight.dim));
-                        changed = true;
-                    }
+                if self.dims[p.to.0 as usize].is_none()
+                    && let Some(fd) = self.dims[p.from.0 as usize]
+                {
+                    self.dims[p.to.0 as usize] = Some(fd.times(p.weight.dim));
+                    changed = true;
                 }
             }
             for &(c, r, _) in &self.expect_same {
-                if self.dims[r.0 as usize].is_none() {
-                    if let Some(d) = self.dims[c.0 as usize] {
-                        self.dims[r.0 as usize] = Some(d);
-                        changed = true;
-                    }
+                if self.dims[r.0 as usize].is_none()
+                    && let Some(d) = self.dims[c.0 as usize]
+                {
+                    self.dims[r.0 as usize] = Some(d);
+                    changed = true;
                 }
             }
             if !changed {

@@ -121,11 +121,12 @@ impl<'p> Resolver<'p> {
     ) -> Option<(FileId, &'p ast::Item)> {
         for f in self.prog.visible(from) {
             for item in self.prog.items(f) {
-                if let Some((k, id)) = ItemKind::of(&item.kind) {
-                    if k == kind && id.name == name {
-                        self.uses.borrow_mut().insert((from, f));
-                        return Some((f, item));
-                    }
+                if let Some((k, id)) = ItemKind::of(&item.kind)
+                    && k == kind
+                    && id.name == name
+                {
+                    self.uses.borrow_mut().insert((from, f));
+                    return Some((f, item));
                 }
             }
         }
@@ -154,10 +155,10 @@ impl<'p> Resolver<'p> {
         let mut out = Vec::new();
         for f in self.prog.visible(from) {
             for item in self.prog.items(f) {
-                if let Some((k, id)) = ItemKind::of(&item.kind) {
-                    if k == kind {
-                        out.push(id.name.as_str());
-                    }
+                if let Some((k, id)) = ItemKind::of(&item.kind)
+                    && k == kind
+                {
+                    out.push(id.name.as_str());
                 }
             }
         }

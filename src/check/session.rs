@@ -311,10 +311,10 @@ impl Program {
         while i < out.len() {
             let f = out[i];
             for imp in &self.files[f.0 as usize].imports {
-                if let Some(t) = imp.target {
-                    if !out.contains(&t) {
-                        out.push(t);
-                    }
+                if let Some(t) = imp.target
+                    && !out.contains(&t)
+                {
+                    out.push(t);
                 }
             }
             i += 1;

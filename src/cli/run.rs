@@ -911,7 +911,7 @@ impl Progress {
             Some(b) => b.inc(1),
             None if !self.quiet => {
                 let step = (self.total / 10).max(1);
-                if n % step == 0 && n < self.total {
+                if n.is_multiple_of(step) && n < self.total {
                     eprintln!("{}: {n}/{} trials", self.name, self.total);
                 }
             }

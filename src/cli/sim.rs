@@ -917,10 +917,10 @@ impl RenderArgs {
                 )));
             }
         }
-        if let (Some(a), Some(b)) = (self.start, self.end) {
-            if b < a {
-                return Err(Failure::usage(format!("--end {b} is before --start {a}")));
-            }
+        if let (Some(a), Some(b)) = (self.start, self.end)
+            && b < a
+        {
+            return Err(Failure::usage(format!("--end {b} is before --start {a}")));
         }
         Ok(crate::report::animation::GifOptions {
             width: self.width,

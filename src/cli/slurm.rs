@@ -249,7 +249,7 @@ pub(crate) fn write_on(args: &RunArgs, disk: &Disk) -> CmdResult {
             "{}: a SLURM job array of {shards} shard{} ({total} trials, {}{per} per shard) in {}:\n  array.sbatch   {shards} task{}, {} CPU{} each (--jobs)\n  merge.sbatch   merges the shards into {}\n  submit.sh      submits the array, then the merge after it",
             exp.name,
             if shards == 1 { "" } else { "s" },
-            if total % u64::from(shards) == 0 {
+            if total.is_multiple_of(u64::from(shards)) {
                 ""
             } else {
                 "up to "

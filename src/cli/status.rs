@@ -311,16 +311,15 @@ impl StatusArgs {
             }
         };
         for (p, e) in probes.iter().zip(&entries) {
-            if let (Some(Ok(Some(r))), Some((r0, e0))) = (p.as_ref().map(|p| &p.read), &first) {
-                if r.text != r0.text
-                    || (r.info.seed, r.info.trials) != (r0.info.seed, r0.info.trials)
-                {
-                    return Err(Failure::usage(format!(
-                        "{} is a run of another experiment (or seed, or trial count) than {}: `fcmsim status` reports the folders of one run",
-                        file_io::display(&e.path),
-                        file_io::display(&e0.path)
-                    )));
-                }
+            if let (Some(Ok(Some(r))), Some((r0, e0))) = (p.as_ref().map(|p| &p.read), &first)
+                && (r.text != r0.text
+                    || (r.info.seed, r.info.trials) != (r0.info.seed, r0.info.trials))
+            {
+                return Err(Failure::usage(format!(
+                    "{} is a run of another experiment (or seed, or trial count) than {}: `fcmsim status` reports the folders of one run",
+                    file_io::display(&e.path),
+                    file_io::display(&e0.path)
+                )));
             }
         }
         for (d, m) in &manifests {
@@ -514,20 +513,20 @@ fn folder_status(
         }
         Ok(Some(r)) => {
             let shard = r.info.shard().ok().flatten();
-            if let (Some(want), got) = (e.shard, shard) {
-                if got != Some(want) {
-                    f.state = State::Broken;
-                    f.error = Some(format!(
-                        "holds {}, not shard {}/{}",
-                        r.info
-                            .shard
-                            .as_deref()
-                            .map_or("an unsharded run".to_string(), |s| format!("shard {s}")),
-                        want.k,
-                        want.n
-                    ));
-                    return f;
-                }
+            if let (Some(want), got) = (e.shard, shard)
+                && got != Some(want)
+            {
+                f.state = State::Broken;
+                f.error = Some(format!(
+                    "holds {}, not shard {}/{}",
+                    r.info
+                        .shard
+                        .as_deref()
+                        .map_or("an unsharded run".to_string(), |s| format!("shard {s}")),
+                    want.k,
+                    want.n
+                ));
+                return f;
             }
             f.shard = r.info.shard.clone();
             let expected = run::expected_trials(&r.exp, shard);
@@ -622,10 +621,10 @@ fn human(s: &Status) -> String {
         for t in &f.torn {
             o.push_str(&format!("{pad}torn: {t}\n"));
         }
-        if matches!(f.state, State::Stopped | State::Broken) {
-            if let (Some(l), Some(last)) = (&f.log, &f.log_last_line) {
-                o.push_str(&format!("{pad}log {l}: {last}\n"));
-            }
+        if matches!(f.state, State::Stopped | State::Broken)
+            && let (Some(l), Some(last)) = (&f.log, &f.log_last_line)
+        {
+            o.push_str(&format!("{pad}log {l}: {last}\n"));
         }
         o
     };

@@ -49,7 +49,7 @@ fn find_key(text: &str, key: &str) -> Option<usize> {
         if !before.is_some_and(is_name_char)
             && after.starts_with(':')
             && !line.contains("//")
-            && line.matches('"').count() % 2 == 0
+            && line.matches('"').count().is_multiple_of(2)
         {
             return Some(end + (text[end..].len() - after.len()) + 1);
         }
@@ -245,7 +245,7 @@ pub fn target_at(text: &str, offset: usize) -> Option<Target> {
     let shut = offset + text[offset..].find('"')?;
     // An odd number of quotes from the list's start to the opening one: it opens a string.
     let quotes = text[at..open].matches('"').count();
-    (open >= at && quotes % 2 == 0 && shut <= close)
+    (open >= at && quotes.is_multiple_of(2) && shut <= close)
         .then(|| Target::Source(text[open + 1..shut].to_string()))
 }
 

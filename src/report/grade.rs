@@ -216,21 +216,21 @@ pub fn judge(
 ) -> Vec<String> {
     let mut reasons = Vec::new();
     let lower = side_of(a12);
-    if let Some(want) = published.lower {
-        if lower != Some(want) {
-            reasons.push(format!(
-                "direction: A12 {a12:.3} puts {}, the study {a12_study} lower",
-                match lower {
-                    Some(Side::A) => format!("{a} lower"),
-                    Some(Side::B) => format!("{b} lower"),
-                    None => "neither lower".to_string(),
-                },
-                a12_study = match want {
-                    Side::A => a,
-                    Side::B => b,
-                }
-            ));
-        }
+    if let Some(want) = published.lower
+        && lower != Some(want)
+    {
+        reasons.push(format!(
+            "direction: A12 {a12:.3} puts {}, the study {a12_study} lower",
+            match lower {
+                Some(Side::A) => format!("{a} lower"),
+                Some(Side::B) => format!("{b} lower"),
+                None => "neither lower".to_string(),
+            },
+            a12_study = match want {
+                Side::A => a,
+                Side::B => b,
+            }
+        ));
     }
     let ours = p < ALPHA;
     if ours != published.significant() {
@@ -669,10 +669,10 @@ fn advantage_shape(out: &mut ClaimGrade, own: Run, pairs: &[(String, String)], m
         .collect::<Vec<_>>()
         .join(", ");
     let mut reasons = Vec::new();
-    if let Some((a, v)) = values.first() {
-        if !gt(*v, 0.0) {
-            reasons.push(format!("{a}: no advantage ({v:.1} s)"));
-        }
+    if let Some((a, v)) = values.first()
+        && !gt(*v, 0.0)
+    {
+        reasons.push(format!("{a}: no advantage ({v:.1} s)"));
     }
     if values.windows(2).any(|w| !gt(w[0].1, w[1].1)) {
         reasons.push("the advantage does not shrink from pair to pair".into());

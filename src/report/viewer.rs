@@ -179,7 +179,7 @@ impl Frames {
         let (n, nc, nb) = (self.robots, self.nc, self.nb);
         let mut kept = 0;
         for f in 0..self.ticks.len() {
-            if self.ticks[f] % stride != 0 {
+            if !self.ticks[f].is_multiple_of(stride) {
                 continue;
             }
             self.ticks[kept] = self.ticks[f];

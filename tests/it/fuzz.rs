@@ -649,11 +649,11 @@ fn csv_target(seed: &CsvSeed, trials: &[u8], meetings: Option<&[u8]>) {
         shard: None,
     };
     let trials = String::from_utf8_lossy(trials);
-    if let Ok(mut recovered) = csvio::read_trials(&trials, "trials.csv", expect()) {
-        if let Some(m) = meetings {
-            let m = String::from_utf8_lossy(m);
-            let _ = csvio::read_meetings(&m, "meetings.csv", expect(), &mut recovered);
-        }
+    if let Ok(mut recovered) = csvio::read_trials(&trials, "trials.csv", expect())
+        && let Some(m) = meetings
+    {
+        let m = String::from_utf8_lossy(m);
+        let _ = csvio::read_meetings(&m, "meetings.csv", expect(), &mut recovered);
     }
 }
 

@@ -58,13 +58,13 @@ fn unreachable_concept(f: &ModelFacts<'_>, out: &mut Vec<Diagnostic>) {
         if useful[i] || ConceptId(i as u32) == m.one {
             continue;
         }
-        if let Some(owner) = c.owner {
-            if !f.is_selected(owner) {
-                if reported_instances.insert(owner) {
-                    out.push(never_selected(&m.instances[owner.0 as usize]));
-                }
-                continue;
+        if let Some(owner) = c.owner
+            && !f.is_selected(owner)
+        {
+            if reported_instances.insert(owner) {
+                out.push(never_selected(&m.instances[owner.0 as usize]));
             }
+            continue;
         }
         // Every concept but the devices and the nodes' outputs (a node kind's own concept
         // is reported without being listed here).

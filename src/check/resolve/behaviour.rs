@@ -125,11 +125,11 @@ impl<'c, 'p> Builder<'c, 'p> {
         depth: usize,
     ) -> Option<Option<BehaviourExpr>> {
         let first = &p.segments[0].name;
-        if p.segments.len() == 1 {
-            if let Some(&c) = self.scopes[s].composites.get(first) {
-                self.record_use(s, &p.segments[0]);
-                return Some(self.bexpr(s, c, depth + 1));
-            }
+        if p.segments.len() == 1
+            && let Some(&c) = self.scopes[s].composites.get(first)
+        {
+            self.record_use(s, &p.segments[0]);
+            return Some(self.bexpr(s, c, depth + 1));
         }
         let &inst = self.scopes[s].instances.get(first)?;
         self.record_use(s, &p.segments[0]);

@@ -310,14 +310,14 @@ fn lint_shapes(w: &WorldIr, out: &mut Vec<Diagnostic>) {
             );
         }
     }
-    if let StartIr::Rect(r, span) = w.start {
-        if !inside(arena, r) {
-            out.push(
-                lint::OBJECT_OUTSIDE_ROOM
-                    .at(span, "start region reaches outside the arena")
-                    .with_label("outside the arena"),
-            );
-        }
+    if let StartIr::Rect(r, span) = w.start
+        && !inside(arena, r)
+    {
+        out.push(
+            lint::OBJECT_OUTSIDE_ROOM
+                .at(span, "start region reaches outside the arena")
+                .with_label("outside the arena"),
+        );
     }
 }
 

@@ -905,15 +905,15 @@ impl<'c> State<'c> {
             .filter(|p| file_io::kind_of(p) == Some(Kind::Experiment))
             .cloned()
             .collect();
-        if let Some(root) = &self.root {
-            if let Ok((found, _)) = file_io::collect_quietly(std::slice::from_ref(root)) {
-                out.extend(
-                    found
-                        .into_iter()
-                        .filter(|p| file_io::kind_of(p) == Some(Kind::Experiment))
-                        .take(MAX_WORKSPACE_FILES),
-                );
-            }
+        if let Some(root) = &self.root
+            && let Ok((found, _)) = file_io::collect_quietly(std::slice::from_ref(root))
+        {
+            out.extend(
+                found
+                    .into_iter()
+                    .filter(|p| file_io::kind_of(p) == Some(Kind::Experiment))
+                    .take(MAX_WORKSPACE_FILES),
+            );
         }
         out
     }

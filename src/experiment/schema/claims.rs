@@ -329,10 +329,10 @@ pub(super) fn published(
             }
         ));
     }
-    if let Some(a) = a12 {
-        if !(a.is_finite() && (0.0..=1.0).contains(&a)) {
-            return Err(format!("the A value {a} is not a probability"));
-        }
+    if let Some(a) = a12
+        && !(a.is_finite() && (0.0..=1.0).contains(&a))
+    {
+        return Err(format!("the A value {a} is not a probability"));
     }
     let oriented = a12.map(|a| match a12_of {
         AOrientation::AOverB => a,
@@ -347,13 +347,13 @@ pub(super) fn published(
             None
         }
     });
-    if let (Some(d), Some(l)) = (from_a, lower) {
-        if d != l {
-            return Err(
+    if let (Some(d), Some(l)) = (from_a, lower)
+        && d != l
+    {
+        return Err(
                 "the printed A, as `a12_of` orients it, says the other condition is lower than `lower` does"
                     .into(),
             );
-        }
     }
     let significant = p.significant(ALPHA) == Some(true);
     // The direction: the printed A's where it has one; else `lower`, which a significant

@@ -83,7 +83,7 @@ impl RandomWheels {
 
 impl Controller for RandomWheels {
     fn step(&mut self, sensors: &SensorFrame, out: &mut ActuatorFrame) {
-        if sensors.tick % self.hold as u64 == 0 {
+        if sensors.tick.is_multiple_of(self.hold as u64) {
             for r in 0..self.left.len() {
                 self.left[r] = self.max * (2.0 * self.rng.random::<Real>() - 1.0);
                 self.right[r] = self.max * (2.0 * self.rng.random::<Real>() - 1.0);

@@ -710,20 +710,23 @@ impl Sim {
         let (last_room, last_rect, clear) =
             (&mut last_room[..n], &mut last_rect[..n], &mut clear[..n]);
         let on_target_of = &mut on_target_of[..n];
+        // NOTE: the grid was rebuilt from these positions at the start of the step (not for
+        // one robot, `SOLO`, which has no neighbours). Every pair of robots within `keep2` is
+        // found once, before the loop ([`RobotGrid::find_links`]); in the loop a robot reads
+        // its run of the links, the robots near it in the order the 3 x 3 block around it
+        // lists them (by row of cells, then by cell, then by robot).
+        if !SOLO {
+            grid.find_links(pos, keep2);
+        }
         // (Views: the grids' slices held as values across the loop.)
         let cells = index.cells.view();
         let robots = grid.view();
+        let links = if SOLO { &[] } else { robots.links() };
+        let mut next_link = 0;
         for r in 0..n {
             let p = pos[r];
-            // NOTE: the grid was rebuilt from these positions at the start of the step (not
-            // for one robot, `SOLO`, which has no neighbours).
-            let (robot_cell, block) = if SOLO {
-                (0, [&[] as &[u32]; 3])
-            } else {
-                robots.block(r)
-            };
             let cell = if *shared_cells && !SOLO {
-                robot_cell
+                robots.cell(r)
             } else {
                 index.dims.index(p)
             };
@@ -733,23 +736,21 @@ impl Sim {
             // so the lists are filled without a capacity check per robot. Without a radio
             // every robot near is close.
             let (mut n_near, mut n_close) = (0, 0);
-            // (The grid's order: by row of cells, then by cell, then by robot.)
-            for row in block {
-                for &j in row {
-                    let j = j as usize;
-                    if j == r {
-                        continue;
-                    }
-                    let d = pos[j] - p;
-                    let d2 = d.length_squared();
-                    if d2 < keep2 {
-                        let nb = Near { j, d, d2 };
-                        near[n_near] = nb;
-                        n_near += 1;
-                        if radio && d2 < close2 {
-                            close[n_close] = nb;
-                            n_close += 1;
-                        }
+            while let Some(link) = links.get(next_link)
+                && link.r as usize == r
+            {
+                next_link += 1;
+                let j = link.j as usize;
+                let d = pos[j] - p;
+                let d2 = d.length_squared();
+                // (Always true: the pair's squared distance, the same bits either way.)
+                if d2 < keep2 {
+                    let nb = Near { j, d, d2 };
+                    near[n_near] = nb;
+                    n_near += 1;
+                    if radio && d2 < close2 {
+                        close[n_close] = nb;
+                        n_close += 1;
                     }
                 }
             }

@@ -45,14 +45,21 @@ impl GridDims {
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
-    /// Column and row of `p`, clamped into the grid.
+    /// Column and row of `p`, clamped into the grid (a NaN coordinate to 0, so a broken
+    /// position cannot index out of bounds).
+    ///
+    /// NOTE: the quotient is clamped to `0..=n - 1` as a float and then truncated, which is
+    /// truncating and then clamping (`n - 1` is a whole number, exact in `f32`), with one
+    /// comparison each way and a plain conversion rather than `as`'s saturating one (a
+    /// test compares the two on every kind of value).
     #[inline]
     pub fn coords(&self, p: Vec2) -> (u32, u32) {
         let q = (p - self.origin) / self.cell;
-        // `as` saturates NaN to 0, so a broken position cannot index out of bounds.
-        let cx = (q.x.max(0.0) as u32).min(self.nx - 1);
-        let cy = (q.y.max(0.0) as u32).min(self.ny - 1);
-        (cx, cy)
+        // (A grid is at most 2^14 cells wide, `GridDims::new`; the cap keeps the conversion
+        // below sound for any fields.)
+        let hi = |n: u32| (n - 1).min(1 << 24) as Real;
+        let hi = Vec2::new(hi(self.nx), hi(self.ny));
+        (cell_coord(q.x, hi.x), cell_coord(q.y, hi.y))
     }
     /// Cell index of `p`.
     #[inline]
@@ -66,6 +73,16 @@ impl GridDims {
         let (x1, y1) = self.coords(max);
         (x0, y0, x1, y1)
     }
+}
+
+/// `q` clamped to `0..=hi` (NaN to 0) and truncated: `(q.max(0.0) as u32).min(hi as u32)`
+/// for a whole `hi` of at most 2^24.
+#[inline(always)]
+fn cell_coord(q: Real, hi: Real) -> u32 {
+    let q = if q > 0.0 { q } else { 0.0 };
+    let q = if q < hi { q } else { hi };
+    // SAFETY: `q` is a number in `0..=hi` (not NaN), and `hi <= 2^24` fits an `i32`.
+    unsafe { q.to_int_unchecked::<i32>() as u32 }
 }
 
 /// Compressed lists of item indices per cell.
@@ -233,6 +250,20 @@ pub struct RobotGrid {
     /// Whether `start` and `order` hold the binning of `cell_of` (false until the first
     /// rebuild).
     built: bool,
+    /// The robot pairs of the last [`RobotGrid::find_links`], both ways, in [`Link`] order.
+    links: Vec<Link>,
+}
+
+/// Robot `j` near robot `r` ([`RobotGrid::find_links`]), with `j`'s padded cell.
+///
+/// NOTE: ordered by `(r, cell, j)`, a robot's links are the robots near it in the order
+/// [`NearView::block`]'s rows list them: by padded cell (by row of cells, then by cell), then
+/// by robot index.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord)]
+pub struct Link {
+    pub r: u32,
+    pub cell: u32,
+    pub j: u32,
 }
 
 impl RobotGrid {
@@ -245,6 +276,55 @@ impl RobotGrid {
             cell_of: vec![0; robots],
             coords_of: vec![(0, 0); robots],
             built: false,
+            links: Vec::with_capacity(robots),
+        }
+    }
+    /// Lists every pair of robots within `range2` (squared distance, `pos[j] - pos[i]`'s
+    /// squared length, strictly below) of each other, both ways, in [`Link`] order (see
+    /// [`NearView::links`]); the robots are those of the last rebuild, at `pos`.
+    ///
+    /// NOTE: the grid's cells are at least the range, so every such pair lies in one 3 x 3
+    /// block. Each pair is visited once: from the robot of the two that comes first in
+    /// `order`, robots later in its own cell and in the cell to its right (one run of
+    /// `order`, since cells are sorted row by row), and robots in the three cells of the
+    /// next row (another run). The visits cost half those of every robot reading its whole
+    /// block, and a pair's squared distance is the same bits both ways (`a - b` is `-(b -
+    /// a)` exactly, and the squares are equal).
+    pub fn find_links(&mut self, pos: &[Vec2], range2: Real) {
+        self.links.clear();
+        let width = self.dims.nx as usize + 2;
+        let (order, start, cell_of) = (&self.order[..], &self.start[..], &self.cell_of[..]);
+        let links = &mut self.links;
+        for (k, &i) in order.iter().enumerate() {
+            let (Some(&c), Some(&p)) = (cell_of.get(i as usize), pos.get(i as usize)) else {
+                continue;
+            };
+            let c = c as usize;
+            let Some(s) = start.get(c + 2..c + width + 3) else {
+                continue;
+            };
+            let runs = [(k + 1, s[0] as usize), (s[width - 3] as usize, s[width] as usize)];
+            for (a, b) in runs {
+                for &j in order.get(a..b).unwrap_or(&[]) {
+                    let Some(&q) = pos.get(j as usize) else {
+                        continue;
+                    };
+                    if (q - p).length_squared() < range2 {
+                        let cj = cell_of.get(j as usize).copied().unwrap_or(0);
+                        links.push(Link { r: i, cell: cj, j });
+                        links.push(Link {
+                            r: j,
+                            cell: c as u32,
+                            j: i,
+                        });
+                    }
+                }
+            }
+        }
+        if links.len() > 2 {
+            links.sort_unstable();
+        } else if links.len() == 2 && links[1] < links[0] {
+            links.swap(0, 1);
         }
     }
     /// Re-bins every robot (allocation-free).
@@ -358,6 +438,7 @@ impl RobotGrid {
             start: &self.start,
             order: &self.order,
             coords_of: &self.coords_of,
+            links: &self.links,
             nx: self.dims.nx as usize,
         }
     }
@@ -365,6 +446,7 @@ impl RobotGrid {
     pub fn heap_bytes(&self) -> usize {
         (self.start.capacity() + self.order.capacity() + self.cell_of.capacity()) * 4
             + self.coords_of.capacity() * 8
+            + self.links.capacity() * size_of::<Link>()
     }
 }
 
@@ -375,10 +457,17 @@ pub struct NearView<'a> {
     start: &'a [u32],
     order: &'a [u32],
     coords_of: &'a [(u32, u32)],
+    links: &'a [Link],
     nx: usize,
 }
 
 impl<'a> NearView<'a> {
+    /// The links of the last [`RobotGrid::find_links`], in [`Link`] order: robot `r`'s are
+    /// the run of those with `r` as [`Link::r`], the robots near it in block order.
+    #[inline]
+    pub fn links(self) -> &'a [Link] {
+        self.links
+    }
     /// [`RobotGrid::for_near_robot`].
     #[inline]
     pub fn for_near_robot(self, r: usize, f: impl FnMut(usize)) {
@@ -519,6 +608,101 @@ mod tests {
             assert_eq!(g.start, fresh.start, "step {step}");
             assert_eq!(g.order, fresh.order, "step {step}");
         }
+    }
+
+    #[test]
+    fn coords_are_the_saturating_casts() {
+        // The clamp-then-truncate of `coords` against `as`'s saturation then `min`, on
+        // ordinary, boundary, negative, huge, infinite and NaN positions.
+        let dims = GridDims::new(Vec2::new(-1.0, 0.5), Vec2::new(10.0, 7.3), CELL);
+        let old = |p: Vec2| {
+            let q = (p - dims.origin) / dims.cell;
+            let cx = (q.x.max(0.0) as u32).min(dims.nx - 1);
+            let cy = (q.y.max(0.0) as u32).min(dims.ny - 1);
+            (cx, cy)
+        };
+        let mut rng = crate::rng::derive(5, &[16]);
+        use rand::RngExt;
+        let special = [
+            0.0,
+            -0.0,
+            -1.0,
+            0.5,
+            4.0,
+            7.8,
+            9.0,
+            1e30,
+            -1e30,
+            Real::INFINITY,
+            Real::NEG_INFINITY,
+            Real::NAN,
+            Real::MIN_POSITIVE,
+        ];
+        for &x in &special {
+            for &y in &special {
+                let p = Vec2::new(x, y);
+                assert_eq!(dims.coords(p), old(p), "{p}");
+            }
+        }
+        for _ in 0..100_000 {
+            let p = Vec2::new(
+                rng.random::<Real>() * 14.0 - 2.5,
+                rng.random::<Real>() * 10.0 - 1.0,
+            );
+            assert_eq!(dims.coords(p), old(p), "{p}");
+            // Cell edges exactly.
+            let e = Vec2::new((p.x * 2.0).round() / 2.0, (p.y * 2.0).round() / 2.0);
+            assert_eq!(dims.coords(e), old(e), "{e}");
+        }
+    }
+
+    #[test]
+    fn links_are_the_blocks_robots_in_range() {
+        // Every robot's run of links is what its 3 x 3 block gives within range, in the
+        // block's order; with robots moved in place and rebuilt, crowded and spread.
+        use rand::RngExt;
+        let dims = GridDims::new(Vec2::ZERO, Vec2::new(4.0, 3.0), CELL);
+        let n = 60;
+        let mut rng = crate::rng::derive(5, &[17]);
+        let mut pos: Vec<Vec2> = (0..n)
+            .map(|_| Vec2::new(rng.random::<Real>() * 4.0, rng.random::<Real>() * 3.0))
+            .collect();
+        let mut g = RobotGrid::new(dims, n);
+        let mut found = 0;
+        for step in 0..300 {
+            for p in pos.iter_mut() {
+                let s = if step % 60 == 59 { 3.0 } else { 0.1 };
+                let d = Vec2::new(rng.random::<Real>() - 0.5, rng.random::<Real>() - 0.5) * s;
+                *p = (*p + d).clamp(Vec2::splat(-0.2), Vec2::new(4.2, 3.2));
+            }
+            if step % 7 == 0 {
+                pos[step % n] = pos[(step + 1) % n];
+            }
+            g.rebuild(&pos);
+            let range2 = [0.01, 0.09, 0.25][step % 3];
+            g.find_links(&pos, range2);
+            let view = g.view();
+            let links = view.links();
+            let mut next = 0;
+            for r in 0..n {
+                let mut want = Vec::new();
+                let (_, rows) = view.block(r);
+                for &j in rows.concat().iter() {
+                    if j as usize != r && (pos[j as usize] - pos[r]).length_squared() < range2 {
+                        want.push(j);
+                    }
+                }
+                let mut got = Vec::new();
+                while next < links.len() && links[next].r as usize == r {
+                    got.push(links[next].j);
+                    next += 1;
+                }
+                assert_eq!(got, want, "step {step} robot {r}");
+                found += got.len();
+            }
+            assert_eq!(next, links.len());
+        }
+        assert!(found > 1000, "{found}");
     }
 
     #[test]

@@ -17,6 +17,7 @@ use rand::RngExt;
 use crate::math::{Real, Vec2};
 use crate::rng::Rng;
 pub use crate::sim::devices::Reads;
+use crate::sim::devices::proximity::{Reach, reach_lists};
 use crate::sim::devices::{Here, Near, Scratch, Sensed};
 use crate::sim::frame::{ActuatorFrame, Controller, Odometry, Payload, RobotId, SensorFrame};
 use crate::sim::grid::{GridDims, RobotGrid};
@@ -119,6 +120,8 @@ pub struct Sim {
     grid: RobotGrid,
     /// Whether the robot grid has the static grid's cells (see `Sim::new`).
     shared_cells: bool,
+    /// Per cell of the static grid, the walls and cylinders within IR reach of it.
+    reach: Reach,
     /// Robot pairs close enough to touch by the end of the tick, `(i, j)` with `i < j`, in
     /// ascending order.
     pairs: Vec<(u32, u32)>,
@@ -294,6 +297,7 @@ impl Sim {
             act: ActuatorFrame::new(n),
             grid: RobotGrid::new(dims, n),
             shared_cells,
+            reach: reach_lists(&world, &params),
             pairs: Vec::with_capacity(n * 4),
             metrics: vec![RobotMetrics::new(params.ticks_per_second); n],
             was_gateway: vec![false; n],
@@ -421,6 +425,7 @@ impl Sim {
                 size_of::<Near>(),
             )
             + self.grid.heap_bytes()
+            + self.reach.heap_bytes()
             + v(self.pairs.capacity(), 8)
             + v(self.metrics.capacity(), size_of::<RobotMetrics>())
             + metrics
@@ -677,6 +682,7 @@ impl Sim {
             clear,
             reads,
             shared_cells,
+            reach,
             found_count,
             on_target_count,
             on_target: on_target_of,
@@ -720,6 +726,7 @@ impl Sim {
         }
         // (Views: the grids' slices held as values across the loop.)
         let cells = index.cells.view();
+        let reach = reach.view();
         let robots = grid.view();
         let links = if SOLO { &[] } else { robots.links() };
         let mut next_link = 0;
@@ -770,6 +777,7 @@ impl Sim {
             }
 
             let [walls, cylinders, paint] = cells.get(cell);
+            let (reach_walls, reach_cylinders) = reach.get(cell);
             let here = Here {
                 r,
                 tick,
@@ -778,6 +786,8 @@ impl Sim {
                 walls,
                 cylinders,
                 paint,
+                reach_walls,
+                reach_cylinders,
                 near,
                 close,
                 positions: pos,

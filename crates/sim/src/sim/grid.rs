@@ -231,6 +231,88 @@ impl<'a> TriplesView<'a> {
     }
 }
 
+/// Two lists per cell of items kept by value (copies, not indices), both read with one
+/// lookup ([`PairsView::get`]).
+#[derive(Clone, Debug)]
+pub struct CellPairs<A, B> {
+    /// For every cell and one past the last: where its `A`s and its `B`s start.
+    offsets: Vec<[u32; 2]>,
+    a: Vec<A>,
+    b: Vec<B>,
+}
+
+impl<A, B> Default for CellPairs<A, B> {
+    fn default() -> Self {
+        CellPairs {
+            offsets: vec![[0, 0]],
+            a: Vec::new(),
+            b: Vec::new(),
+        }
+    }
+}
+
+impl<A, B> CellPairs<A, B> {
+    /// The lists of cells `0..cells`: `fill(c, a, b)` pushes cell `c`'s items.
+    pub fn build(cells: usize, mut fill: impl FnMut(usize, &mut Vec<A>, &mut Vec<B>)) -> Self {
+        let mut out = CellPairs {
+            offsets: Vec::with_capacity(cells + 1),
+            a: Vec::new(),
+            b: Vec::new(),
+        };
+        for c in 0..cells {
+            out.offsets.push([out.a.len() as u32, out.b.len() as u32]);
+            fill(c, &mut out.a, &mut out.b);
+        }
+        out.offsets.push([out.a.len() as u32, out.b.len() as u32]);
+        out
+    }
+    /// Heap bytes held.
+    pub fn heap_bytes(&self) -> usize {
+        self.offsets.capacity() * 8
+            + self.a.capacity() * size_of::<A>()
+            + self.b.capacity() * size_of::<B>()
+    }
+    /// The lists as slices, to look cells up in a loop (see [`CellView`]).
+    #[inline]
+    pub fn view(&self) -> PairsView<'_, A, B> {
+        PairsView {
+            offsets: &self.offsets,
+            a: &self.a,
+            b: &self.b,
+        }
+    }
+}
+
+/// [`CellPairs`] borrowed as slices (see [`CellView`]).
+#[derive(Debug)]
+pub struct PairsView<'a, A, B> {
+    offsets: &'a [[u32; 2]],
+    a: &'a [A],
+    b: &'a [B],
+}
+
+impl<A, B> Clone for PairsView<'_, A, B> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<A, B> Copy for PairsView<'_, A, B> {}
+
+impl<'a, A, B> PairsView<'a, A, B> {
+    /// Cell `c`'s two lists (empty ones for a cell out of the grid).
+    #[inline]
+    pub fn get(self, c: usize) -> (&'a [A], &'a [B]) {
+        let Some(&[[a0, b0], [a1, b1]]) = self.offsets.get(c..c + 2) else {
+            return (&[], &[]);
+        };
+        (
+            self.a.get(a0 as usize..a1 as usize).unwrap_or(&[]),
+            self.b.get(b0 as usize..b1 as usize).unwrap_or(&[]),
+        )
+    }
+}
+
 /// Robots sorted by cell, rebuilt every tick into the same buffers.
 ///
 /// NOTE: the cells of `dims` with a ring of empty cells around them: `start` and `cell_of`
@@ -303,7 +385,10 @@ impl RobotGrid {
             let Some(s) = start.get(c + 2..c + width + 3) else {
                 continue;
             };
-            let runs = [(k + 1, s[0] as usize), (s[width - 3] as usize, s[width] as usize)];
+            let runs = [
+                (k + 1, s[0] as usize),
+                (s[width - 3] as usize, s[width] as usize),
+            ];
             for (a, b) in runs {
                 for &j in order.get(a..b).unwrap_or(&[]) {
                     let Some(&q) = pos.get(j as usize) else {

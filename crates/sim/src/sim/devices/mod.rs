@@ -173,6 +173,10 @@ pub struct Here<'a> {
     pub walls: &'a [u32],
     pub cylinders: &'a [u32],
     pub paint: &'a [u32],
+    /// Of those, the walls and cylinders an IR ray from the cell may reach, as values
+    /// ([`proximity::reach_lists`]).
+    pub reach_walls: &'a [parry2d::bounding_volume::Aabb],
+    pub reach_cylinders: &'a [proximity::ReachCylinder],
     /// The other robots within IR reach of its body or contact range, and within the radio's
     /// range when anybody broadcast on the last tick, in the grid's order of visiting (an
     /// order of cells, not of robots).

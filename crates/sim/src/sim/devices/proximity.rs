@@ -5,12 +5,15 @@
 //! ([`proximity_response`]) of the free distance to the nearest wall, cylinder or robot
 //! along it, plus uniform noise ([`SimParams::proximity_noise`](crate::sim::SimParams)).
 
+use parry2d::bounding_volume::Aabb;
 use parry2d::query::{Ray, details::ray_toi_with_ball};
 
 use super::{Class, DeviceRow, Here, Index, Reading, Sense, Sensed, Unit, clamp, per_robot};
 use crate::math::{Real, Vec2};
 use crate::rng::Rng;
-use crate::sim::params::proximity_response;
+use crate::sim::grid::CellPairs;
+use crate::sim::params::{SimParams, proximity_response};
+use crate::sim::world::World;
 
 /// Number of IR proximity sensors (ps0..ps7).
 pub const PROXIMITY_COUNT: usize = 8;
@@ -30,12 +33,87 @@ const NEAR_CAP: usize = 24;
 
 pub struct Proximity;
 
+/// A cylinder as the IR rays see it: centre and radius, m.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ReachCylinder {
+    pub center: Vec2,
+    pub radius: Real,
+}
+
+/// Per cell of the world's static grid, the walls and cylinders an IR ray of a robot in the
+/// cell may reach ([`reach_lists`]).
+pub type Reach = CellPairs<Aabb, ReachCylinder>;
+
+/// Margin of [`reach_lists`] beyond the IR reach, m: covers the rounding of the cell a
+/// position falls in and of the pass's `f32` distances, many times over.
+const REACH_SLACK: f64 = 1e-3;
+
+/// [`Reach`] of `world` for a robot of `params`: of each cell's walls and cylinders (the
+/// static grid's lists, in their order), those within IR reach (`robot_radius +
+/// proximity_range` from the centre, and [`REACH_SLACK`]) of some point of the cell. The
+/// grid's border cells reach out to infinity (a position outside the grid falls in them).
+///
+/// NOTE: the proximity pass culls a robot's walls and cylinders by distance; every one that
+/// passes that test for a robot in the cell is in these lists, and nothing else is, so the
+/// pass finds the same obstacles in the same order as over the cell's whole lists (which
+/// reach as far as the camera and the radio), with fewer to test: most cells have none.
+pub fn reach_lists(world: &World, params: &SimParams) -> Reach {
+    let index = &world.index;
+    let dims = index.dims;
+    let reach = f64::from(params.robot_radius + params.proximity_range) + REACH_SLACK;
+    let (ox, oy, size) = (
+        f64::from(dims.origin.x),
+        f64::from(dims.origin.y),
+        f64::from(dims.cell),
+    );
+    let (nx, ny) = (dims.nx as usize, dims.ny as usize);
+    // The cell's extent, border cells unbounded outwards.
+    let span = |k: usize, n: usize, o: f64| {
+        let lo = if k == 0 {
+            f64::NEG_INFINITY
+        } else {
+            o + k as f64 * size
+        };
+        let hi = if k + 1 >= n {
+            f64::INFINITY
+        } else {
+            o + (k + 1) as f64 * size
+        };
+        (lo, hi)
+    };
+    // Distance along one axis from `[a, b]` to `[lo, hi]` (0 when they overlap).
+    let gap = |a: f64, b: f64, (lo, hi): (f64, f64)| (a - hi).max(lo - b).max(0.0);
+    Reach::build(dims.len(), |c, walls, cylinders| {
+        let (sx, sy) = (span(c % nx, nx, ox), span(c / nx.max(1), ny, oy));
+        for &w in index.walls.get(c) {
+            let b = &world.walls[w as usize];
+            let dx = gap(f64::from(b.mins.x), f64::from(b.maxs.x), sx);
+            let dy = gap(f64::from(b.mins.y), f64::from(b.maxs.y), sy);
+            if dx * dx + dy * dy <= reach * reach {
+                walls.push(*b);
+            }
+        }
+        for &k in index.cylinders.get(c) {
+            let cy = &world.cylinders[k as usize];
+            let (x, y) = (f64::from(cy.center.x), f64::from(cy.center.y));
+            let (dx, dy) = (gap(x, x, sx), gap(y, y, sy));
+            let lim = reach + f64::from(cy.radius);
+            if dx * dx + dy * dy <= lim * lim {
+                cylinders.push(ReachCylinder {
+                    center: cy.center,
+                    radius: cy.radius,
+                });
+            }
+        }
+    })
+}
+
 /// The obstacles one robot's rays are cast against: other robots, walls (with the ray
 /// origin's differences), cylinders.
 pub struct Candidates {
     robots: [u32; NEAR_CAP],
     walls: [NearBox; NEAR_CAP],
-    cylinders: [u32; NEAR_CAP],
+    cylinders: [ReachCylinder; NEAR_CAP],
 }
 
 impl Default for Candidates {
@@ -43,7 +121,7 @@ impl Default for Candidates {
         Candidates {
             robots: [0; NEAR_CAP],
             walls: [NearBox::EMPTY; NEAR_CAP],
-            cylinders: [0; NEAR_CAP],
+            cylinders: [ReachCylinder::default(); NEAR_CAP],
         }
     }
 }
@@ -72,7 +150,7 @@ impl Sense for Proximity {
         scratch: &mut Candidates,
         rows: &mut &mut [[Real; PROXIMITY_COUNT]],
     ) {
-        let (p, params, world) = (here.pos, here.params, here.world);
+        let (p, params) = (here.pos, here.params);
         let radius = params.robot_radius;
         let reach = radius + params.proximity_range;
         let reach2 = reach * reach;
@@ -95,19 +173,19 @@ impl Sense for Proximity {
         // NOTE: squared distances, no square root. A wall within rounding of the edge of
         // reach may be kept or culled; both are right (a ray could only touch it at the
         // end of its reach, where the study's curve reads 0 anyway).
-        for &w in here.walls {
-            let b = &world.walls[w as usize];
+        // (The cell's walls and cylinders within IR reach of it, `reach_lists`: the culls
+        // of the cell's whole lists, most of which never pass.)
+        for b in here.reach_walls {
             if n_near_w < NEAR_CAP && (p - p.clamp(b.mins, b.maxs)).length_squared() <= reach2 {
                 near_w[n_near_w] = NearBox::new(b.mins, b.maxs, p);
                 n_near_w += 1;
             }
         }
         let mut n_near_c = 0;
-        for &k in here.cylinders {
-            let cy = &world.cylinders[k as usize];
+        for cy in here.reach_cylinders {
             let lim = reach + cy.radius;
             if n_near_c < NEAR_CAP && (cy.center - p).length_squared() <= lim * lim {
-                near_c[n_near_c] = k;
+                near_c[n_near_c] = *cy;
                 n_near_c += 1;
             }
         }
@@ -140,8 +218,7 @@ impl Sense for Proximity {
             for ((out, d), &toi) in prox.iter_mut().zip(dirs).zip(&tois) {
                 let ray = Ray::new(p, d);
                 let mut toi = toi;
-                for &k in &near_c[..n_near_c] {
-                    let cy = &world.cylinders[k as usize];
+                for cy in &near_c[..n_near_c] {
                     if let (_, Some(t)) = ray_toi_with_ball(cy.center, cy.radius, &ray, true) {
                         toi = toi.min(t);
                     }
@@ -347,6 +424,83 @@ mod tests {
             want.map(|[c, s]| format!("[{c:#010x}, {s:#010x}]"))
                 .join(", ")
         );
+    }
+
+    #[test]
+    fn reach_lists_hold_every_wall_and_cylinder_the_cull_keeps() {
+        // At random positions (inside the arena, at cell edges and outside it), the cull of
+        // the cell's reach lists keeps exactly the walls and cylinders, in order, that the
+        // cull of the cell's whole lists keeps; and the lists are much shorter.
+        use crate::sim::testing::{four_rooms_spec, office_grid};
+        let mut rng = crate::rng::derive(3, &[16]);
+        let mut u = |s: Real| s * rng.random::<Real>();
+        for (spec, robots) in [(four_rooms_spec(), 10), (office_grid(2, 2, 3.0, 4), 4)] {
+            for range in [0.05, 0.3] {
+                let params = SimParams {
+                    proximity_range: range,
+                    ..SimParams::default()
+                };
+                let mut world_rng = crate::rng::derive(1, &[crate::rng::stream::WORLD]);
+                let world = World::build_with(&spec, robots, &params, &mut world_rng).unwrap();
+                let mut world = world;
+                world.reindex_for(&params);
+                let reach = reach_lists(&world, &params);
+                let r = params.robot_radius + params.proximity_range;
+                let (mut kept, mut listed, mut whole) = (0, 0, 0);
+                for k in 0..40_000 {
+                    let mut p = Vec2::new(u(world.size.x + 1.0) - 0.5, u(world.size.y + 1.0) - 0.5);
+                    if k % 4 == 0 {
+                        p = (p * 2.0).round() / 2.0;
+                    }
+                    let cell = world.index.dims.index(p);
+                    let walls = |b: &Aabb| (p - p.clamp(b.mins, b.maxs)).length_squared() <= r * r;
+                    let cyls = |c: Vec2, radius: Real| {
+                        (c - p).length_squared() <= (r + radius) * (r + radius)
+                    };
+                    let want_w: Vec<Aabb> = world
+                        .index
+                        .walls
+                        .get(cell)
+                        .iter()
+                        .map(|&w| world.walls[w as usize])
+                        .filter(walls)
+                        .collect();
+                    let want_c: Vec<ReachCylinder> = world
+                        .index
+                        .cylinders
+                        .get(cell)
+                        .iter()
+                        .map(|&k| &world.cylinders[k as usize])
+                        .filter(|cy| cyls(cy.center, cy.radius))
+                        .map(|cy| ReachCylinder {
+                            center: cy.center,
+                            radius: cy.radius,
+                        })
+                        .collect();
+                    let (rw, rc) = reach.view().get(cell);
+                    let got_w: Vec<Aabb> = rw.iter().copied().filter(walls).collect();
+                    let got_c: Vec<ReachCylinder> = rc
+                        .iter()
+                        .copied()
+                        .filter(|c| cyls(c.center, c.radius))
+                        .collect();
+                    assert_eq!(got_w, want_w, "{p}");
+                    assert_eq!(got_c, want_c, "{p}");
+                    kept += want_w.len() + want_c.len();
+                    listed += rw.len() + rc.len();
+                    whole +=
+                        world.index.walls.get(cell).len() + world.index.cylinders.get(cell).len();
+                }
+                assert!(kept > 1000, "{kept}");
+                eprintln!(
+                    "{} range {range}: {kept} kept, {listed} listed of {whole}",
+                    spec.name
+                );
+                if range < 0.1 {
+                    assert!(listed * 2 < whole, "{listed} of {whole}");
+                }
+            }
+        }
     }
 
     #[test]

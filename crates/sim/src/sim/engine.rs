@@ -705,7 +705,6 @@ impl Sim {
         };
         let index = &world.index;
         sensors.tick = tick;
-        *on_target_count = 0;
         pairs.clear();
         // NOTE: every per-robot array cut to `n` first, so that the loop indexes them by `r`
         // without a bounds check each.
@@ -730,6 +729,8 @@ impl Sim {
         let robots = grid.view();
         let links = if SOLO { &[] } else { robots.links() };
         let mut next_link = 0;
+        // (Counted in locals, stored after the loop.)
+        let (mut found, mut on_target_here) = (0, 0);
         for r in 0..n {
             let p = pos[r];
             let cell = if *shared_cells && !SOLO {
@@ -743,38 +744,47 @@ impl Sim {
             // so the lists are filled without a capacity check per robot. Without a radio
             // every robot near is close.
             let (mut n_near, mut n_close) = (0, 0);
-            while let Some(link) = links.get(next_link)
-                && link.r as usize == r
-            {
-                next_link += 1;
-                let j = link.j as usize;
-                let d = pos[j] - p;
-                let d2 = d.length_squared();
-                // (Always true: the pair's squared distance, the same bits either way.)
-                if d2 < keep2 {
-                    let nb = Near { j, d, d2 };
-                    near[n_near] = nb;
-                    n_near += 1;
-                    if radio && d2 < close2 {
-                        close[n_close] = nb;
-                        n_close += 1;
+            // (Most robots have no robot near: one test.)
+            if links.get(next_link).is_some_and(|l| l.r as usize == r) {
+                while let Some(link) = links.get(next_link)
+                    && link.r as usize == r
+                {
+                    next_link += 1;
+                    let j = link.j as usize;
+                    let d = pos[j] - p;
+                    let d2 = d.length_squared();
+                    // (Always true: the pair's squared distance, the same bits either way.)
+                    if d2 < keep2 {
+                        let nb = Near { j, d, d2 };
+                        near[n_near] = nb;
+                        n_near += 1;
+                        if radio && d2 < close2 {
+                            close[n_close] = nb;
+                            n_close += 1;
+                        }
                     }
+                }
+                // NOTE: the grid visits robots by cell; contact pairs are put in order of the
+                // other robot (and messages by sender), so no result depends on the grid's
+                // cells.
+                let close = if radio {
+                    &close[..n_close]
+                } else {
+                    &near[..n_near]
+                };
+                let pairs_start = pairs.len();
+                for nb in close {
+                    if nb.j > r && nb.d2 < contact2 {
+                        pairs.push((r as u32, nb.j as u32));
+                    }
+                }
+                let new_pairs = &mut pairs[pairs_start..];
+                if new_pairs.len() > 1 {
+                    new_pairs.sort_unstable();
                 }
             }
             let near = &near[..n_near];
             let close = if radio { &close[..n_close] } else { near };
-            // NOTE: the grid visits robots by cell; contact pairs are put in order of the other
-            // robot (and messages by sender), so no result depends on the grid's cells.
-            let pairs_start = pairs.len();
-            for nb in close {
-                if nb.j > r && nb.d2 < contact2 {
-                    pairs.push((r as u32, nb.j as u32));
-                }
-            }
-            let new_pairs = &mut pairs[pairs_start..];
-            if new_pairs.len() > 1 {
-                new_pairs.sort_unstable();
-            }
 
             let [walls, cylinders, paint] = cells.get(cell);
             let (reach_walls, reach_cylinders) = reach.get(cell);
@@ -811,28 +821,29 @@ impl Sim {
             let m = &mut metrics[r];
             if on_target && m.search_tick.is_none() {
                 m.search_tick = Some(tick);
-                *found_count += 1;
+                found += 1;
             }
-            *on_target_count += on_target as usize;
+            on_target_here += on_target as usize;
             on_target_of[r] = on_target;
-            if on_gateway && !was_gateway[r] && tick > 0 {
-                m.gateway_crossings += 1;
+            // NOTE: off the gateway on this tick and the last, the run is 0 already (it
+            // starts at 0 and every tick off the gateway ends with it at 0) and nothing else
+            // changes: only a robot on the gateway now or just before does any work.
+            if on_gateway || was_gateway[r] {
+                if on_gateway && !was_gateway[r] && tick > 0 {
+                    m.gateway_crossings += 1;
+                }
+                if on_gateway {
+                    m.gateway_run += 1;
+                    m.longest_gateway_ticks = m.longest_gateway_ticks.max(m.gateway_run);
+                } else {
+                    m.gateway_run = 0;
+                }
+                was_gateway[r] = on_gateway;
             }
-            if on_gateway {
-                m.gateway_run += 1;
-                m.longest_gateway_ticks = m.longest_gateway_ticks.max(m.gateway_run);
-            } else {
-                m.gateway_run = 0;
-            }
-            was_gateway[r] = on_gateway;
-            // (The last room's rectangle, `NO_ROOM` contains no point: the last room while
-            // the robot is still in it, else the room it is in.)
-            let room = if last_rect[r].contains(p) {
-                last_room[r]
-            } else {
-                world.room_at(p)
-            };
-            if let Some(id) = room
+            // NOTE: while the robot is inside its last room's rectangle (`NO_ROOM` contains
+            // no point) its room is the last one: nothing changes. Else the room it is in.
+            if !last_rect[r].contains(p)
+                && let Some(id) = world.room_at(p)
                 && last_room[r] != Some(id)
             {
                 m.rooms.push((tick.min(u32::MAX as u64) as u32, id));
@@ -840,6 +851,8 @@ impl Sim {
                 last_rect[r] = world.rooms[id.0 as usize].rect;
             }
         }
+        *found_count += found;
+        *on_target_count = on_target_here;
     }
 
     /// Separates overlapping bodies by position projection.

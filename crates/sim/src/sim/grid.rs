@@ -193,6 +193,8 @@ impl CellTriples {
             o[3] = items.len() as u32;
             offsets.push(o);
         }
+        // (So that no offset above was truncated: `TriplesView::get` relies on them.)
+        assert!(u32::try_from(items.len()).is_ok(), "fewer than 2^32 items");
         CellTriples { offsets, items }
     }
     /// Heap bytes held.
@@ -224,10 +226,18 @@ impl<'a> TriplesView<'a> {
         let Some(&[o0, o1, o2, o3]) = self.offsets.get(c) else {
             return [&[]; 3];
         };
-        let all = self.items.get(o0 as usize..o3 as usize).unwrap_or(&[]);
-        let (first, rest) = all.split_at((o1 - o0) as usize);
-        let (second, third) = rest.split_at((o2 - o1) as usize);
-        [first, second, third]
+        let (o0, o1, o2, o3) = (o0 as usize, o1 as usize, o2 as usize, o3 as usize);
+        // SAFETY: `CellTriples::merge`, the only maker of non-empty triples, writes each
+        // cell's offsets as the lengths of `items` while it appends them, so `o0 <= o1 <= o2
+        // <= o3 <= items.len()`; neither is changed after (private fields, no `&mut` access).
+        // (Checked slicing here was a third of the lookup's instructions.)
+        unsafe {
+            [
+                self.items.get_unchecked(o0..o1),
+                self.items.get_unchecked(o1..o2),
+                self.items.get_unchecked(o2..o3),
+            ]
+        }
     }
 }
 
@@ -235,8 +245,8 @@ impl<'a> TriplesView<'a> {
 /// lookup ([`PairsView::get`]).
 #[derive(Clone, Debug)]
 pub struct CellPairs<A, B> {
-    /// For every cell and one past the last: where its `A`s and its `B`s start.
-    offsets: Vec<[u32; 2]>,
+    /// Per cell: where its `A`s start and end, where its `B`s start and end.
+    offsets: Vec<[u32; 4]>,
     a: Vec<A>,
     b: Vec<B>,
 }
@@ -244,7 +254,7 @@ pub struct CellPairs<A, B> {
 impl<A, B> Default for CellPairs<A, B> {
     fn default() -> Self {
         CellPairs {
-            offsets: vec![[0, 0]],
+            offsets: Vec::new(),
             a: Vec::new(),
             b: Vec::new(),
         }
@@ -255,20 +265,22 @@ impl<A, B> CellPairs<A, B> {
     /// The lists of cells `0..cells`: `fill(c, a, b)` pushes cell `c`'s items.
     pub fn build(cells: usize, mut fill: impl FnMut(usize, &mut Vec<A>, &mut Vec<B>)) -> Self {
         let mut out = CellPairs {
-            offsets: Vec::with_capacity(cells + 1),
+            offsets: Vec::with_capacity(cells),
             a: Vec::new(),
             b: Vec::new(),
         };
         for c in 0..cells {
-            out.offsets.push([out.a.len() as u32, out.b.len() as u32]);
+            let (a0, b0) = (out.a.len(), out.b.len());
             fill(c, &mut out.a, &mut out.b);
+            let len = |l: usize| u32::try_from(l).expect("fewer than 2^32 items");
+            out.offsets
+                .push([len(a0), len(out.a.len()), len(b0), len(out.b.len())]);
         }
-        out.offsets.push([out.a.len() as u32, out.b.len() as u32]);
         out
     }
     /// Heap bytes held.
     pub fn heap_bytes(&self) -> usize {
-        self.offsets.capacity() * 8
+        self.offsets.capacity() * 16
             + self.a.capacity() * size_of::<A>()
             + self.b.capacity() * size_of::<B>()
     }
@@ -286,7 +298,7 @@ impl<A, B> CellPairs<A, B> {
 /// [`CellPairs`] borrowed as slices (see [`CellView`]).
 #[derive(Debug)]
 pub struct PairsView<'a, A, B> {
-    offsets: &'a [[u32; 2]],
+    offsets: &'a [[u32; 4]],
     a: &'a [A],
     b: &'a [B],
 }
@@ -303,13 +315,19 @@ impl<'a, A, B> PairsView<'a, A, B> {
     /// Cell `c`'s two lists (empty ones for a cell out of the grid).
     #[inline]
     pub fn get(self, c: usize) -> (&'a [A], &'a [B]) {
-        let Some(&[[a0, b0], [a1, b1]]) = self.offsets.get(c..c + 2) else {
+        let Some(&[a0, a1, b0, b1]) = self.offsets.get(c) else {
             return (&[], &[]);
         };
-        (
-            self.a.get(a0 as usize..a1 as usize).unwrap_or(&[]),
-            self.b.get(b0 as usize..b1 as usize).unwrap_or(&[]),
-        )
+        // SAFETY: `CellPairs::build`, the only maker of offsets, writes each cell's as the
+        // lengths of `a` and `b` before and after the cell's items are appended, so `a0 <=
+        // a1 <= a.len()` and `b0 <= b1 <= b.len()`; neither is changed after (private
+        // fields, no `&mut` access).
+        unsafe {
+            (
+                self.a.get_unchecked(a0 as usize..a1 as usize),
+                self.b.get_unchecked(b0 as usize..b1 as usize),
+            )
+        }
     }
 }
 

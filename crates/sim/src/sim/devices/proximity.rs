@@ -6,7 +6,6 @@
 //! along it, plus uniform noise ([`SimParams::proximity_noise`](crate::sim::SimParams)).
 
 use parry2d::bounding_volume::Aabb;
-use parry2d::query::{Ray, details::ray_toi_with_ball};
 
 use super::{Class, DeviceRow, Here, Index, Reading, Sense, Sensed, Unit, clamp, per_robot};
 use crate::math::{Real, Vec2};
@@ -215,21 +214,15 @@ impl Sense for Proximity {
                     }
                 }
             }
-            for ((out, d), &toi) in prox.iter_mut().zip(dirs).zip(&tois) {
-                let ray = Ray::new(p, d);
-                let mut toi = toi;
-                for cy in &near_c[..n_near_c] {
-                    if let (_, Some(t)) = ray_toi_with_ball(cy.center, cy.radius, &ray, true) {
-                        toi = toi.min(t);
-                    }
-                }
-                for &j in &near_r[..n_near_r] {
-                    if let (_, Some(t)) =
-                        ray_toi_with_ball(here.positions[j as usize], radius, &ray, true)
-                    {
-                        toi = toi.min(t);
-                    }
-                }
+            // Cylinders, then robots, each cast along all 8 rays at once (`BallFan`).
+            let balls = BallFan::new(&dirs);
+            for cy in &near_c[..n_near_c] {
+                balls.cast(p, cy.center, cy.radius, &mut tois);
+            }
+            for &j in &near_r[..n_near_r] {
+                balls.cast(p, here.positions[j as usize], radius, &mut tois);
+            }
+            for (out, &toi) in prox.iter_mut().zip(&tois) {
                 *out = if toi >= reach {
                     0.0
                 } else {
@@ -374,6 +367,53 @@ impl RayFan {
     }
 }
 
+/// A robot's 8 IR rays, lane by lane, for casts against discs ([`BallFan::cast`]).
+struct BallFan {
+    /// The directions' components and squared lengths.
+    x: [Real; PROXIMITY_COUNT],
+    y: [Real; PROXIMITY_COUNT],
+    a: [Real; PROXIMITY_COUNT],
+}
+
+impl BallFan {
+    #[inline(always)]
+    fn new(dirs: &[Vec2; PROXIMITY_COUNT]) -> BallFan {
+        BallFan {
+            x: dirs.map(|d| d.x),
+            y: dirs.map(|d| d.y),
+            a: dirs.map(|d| d.length_squared()),
+        }
+    }
+    /// parry's `ray_toi_with_ball(center, radius, ray, true)` for the ray from `o` along
+    /// each direction, lowering `toi[i]` to `toi[i].min(t)` where ray `i` hits at `t`.
+    ///
+    /// NOTE: parry's operations on the same values (`o - center` and `c` are the same for
+    /// every ray; `b` is glam's `dot`, `x * x' + y * y'`), with its branches turned into
+    /// selects: every lane computes the root (NaN where there is none) and the cases pick
+    /// the result, so the 8 rays run as SIMD lanes. A test compares the bits with parry's.
+    #[inline(always)]
+    fn cast(&self, o: Vec2, center: Vec2, radius: Real, toi: &mut [Real; PROXIMITY_COUNT]) {
+        let dc = o - center;
+        let c = dc.length_squared() - radius * radius;
+        for (i, toi) in toi.iter_mut().enumerate() {
+            let a = self.a[i];
+            let b = dc.x * self.x[i] + dc.y * self.y[i];
+            let delta = b * b - a * c;
+            let t = (-b - delta.sqrt()) / a;
+            // Inside (`t <= 0`, solid): 0; a NaN root stays NaN, which `min` ignores.
+            let t = if t <= 0.0 { 0.0 } else { t };
+            // A zero direction: a hit at 0 unless outside; else no hit when outside and
+            // heading away, or without a root.
+            let (hit, t) = if a == 0.0 {
+                (c <= 0.0 || c.is_nan(), 0.0)
+            } else {
+                (!((c > 0.0 && b > 0.0) || delta < 0.0), t)
+            };
+            *toi = if hit { toi.min(t) } else { *toi };
+        }
+    }
+}
+
 impl NearBox {
     /// [`NearBox::cast`] of every ray of `fan`, lowering `toi[i]` to ray `i`'s time of impact
     /// where it hits.
@@ -408,7 +448,7 @@ impl NearBox {
 mod tests {
     use super::*;
     use crate::sim::params::PROXIMITY_ANGLES_DEG;
-    use parry2d::query::RayCast;
+    use parry2d::query::{Ray, RayCast};
     use rand::RngExt;
 
     #[test]
@@ -501,6 +541,51 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn ball_fan_matches_parry_bit_for_bit() {
+        use parry2d::query::details::ray_toi_with_ball;
+        let mut rng = crate::rng::derive(3, &[17]);
+        let mut u = |s: Real| s * (2.0 * rng.random::<Real>() - 1.0);
+        let mut hits = 0;
+        for k in 0..20_000 {
+            let o = Vec2::new(u(0.2), u(0.2));
+            let heading = u(4.0);
+            let mut dirs: [Vec2; PROXIMITY_COUNT] = std::array::from_fn(|i| {
+                let (s, c) = crate::math::sin_cos(heading + i as Real * 0.8);
+                Vec2::new(c, s)
+            });
+            if k % 13 == 0 {
+                dirs[k % 8] = Vec2::ZERO;
+            }
+            if k % 17 == 0 {
+                dirs[(k + 3) % 8] = Vec2::new(Real::NAN, 0.5);
+            }
+            let center = match k % 7 {
+                0 => o,
+                1 => o + dirs[1] * 0.05,
+                _ => Vec2::new(u(0.2), u(0.2)),
+            };
+            let radius = if k % 11 == 0 { 0.0 } else { u(0.1).abs() };
+            let start: [Real; PROXIMITY_COUNT] = std::array::from_fn(|_| u(0.2).abs());
+            let mut lanes = start;
+            BallFan::new(&dirs).cast(o, center, radius, &mut lanes);
+            for i in 0..PROXIMITY_COUNT {
+                let mut want = start[i];
+                if let (_, Some(t)) = ray_toi_with_ball(center, radius, &Ray::new(o, dirs[i]), true)
+                {
+                    want = want.min(t);
+                }
+                assert_eq!(
+                    want.to_bits(),
+                    lanes[i].to_bits(),
+                    "{o} {center} {radius} {i}"
+                );
+                hits += usize::from(want < start[i]);
+            }
+        }
+        assert!(hits > 10_000, "{hits}");
     }
 
     #[test]

@@ -352,10 +352,24 @@ pub struct RobotGrid {
     built: bool,
     /// The robot pairs of the last [`RobotGrid::find_links`], both ways, in [`Link`] order.
     links: Vec<Link>,
-    /// [`RobotGrid::find_links`]'s working copies of the robots' positions and cells in
-    /// `order`.
-    slot_pos: Vec<Vec2>,
-    slot_cell: Vec<u32>,
+}
+
+/// Records the pair `i`, `j` both ways ([`RobotGrid::find_links`]; out of the loop, which
+/// seldom finds one, so that the loop keeps its registers).
+#[cold]
+#[inline(never)]
+fn link(links: &mut Vec<Link>, cell_of: &[u32], i: u32, j: u32) {
+    let cell = |r: u32| cell_of.get(r as usize).copied().unwrap_or(0);
+    links.push(Link {
+        r: i,
+        cell: cell(j),
+        j,
+    });
+    links.push(Link {
+        r: j,
+        cell: cell(i),
+        j: i,
+    });
 }
 
 /// Robot `j` near robot `r` ([`RobotGrid::find_links`]), with `j`'s padded cell.
@@ -381,8 +395,6 @@ impl RobotGrid {
             coords_of: vec![(0, 0); robots],
             built: false,
             links: Vec::with_capacity(robots),
-            slot_pos: vec![Vec2::ZERO; robots],
-            slot_cell: vec![0; robots],
         }
     }
     /// Lists every pair of robots within `range2` (squared distance, `pos[j] - pos[i]`'s
@@ -397,46 +409,33 @@ impl RobotGrid {
     /// block, and a pair's squared distance is the same bits both ways (`a - b` is `-(b -
     /// a)` exactly, and the squares are equal).
     pub fn find_links(&mut self, pos: &[Vec2], range2: Real) {
-        self.links.clear();
-        let width = self.dims.nx as usize + 2;
-        let n = self.order.len();
-        let (order, start, cell_of) = (&self.order[..n], &self.start[..], &self.cell_of[..]);
-        // The robots' positions and cells in `order` (slot by slot), so that the runs below
-        // read them without going through `order`.
-        self.slot_pos.resize(n, Vec2::ZERO);
-        self.slot_cell.resize(n, 0);
-        let (spos, scell) = (&mut self.slot_pos[..n], &mut self.slot_cell[..n]);
-        for ((q, c), &i) in spos.iter_mut().zip(scell.iter_mut()).zip(order) {
-            *q = pos[i as usize];
-            *c = cell_of[i as usize];
-        }
-        let (spos, scell) = (&self.slot_pos[..n], &self.slot_cell[..n]);
-        let links = &mut self.links;
-        let mut found = |k: usize, m: usize| {
-            links.push(Link {
-                r: order[k],
-                cell: scell[m],
-                j: order[m],
-            });
-            links.push(Link {
-                r: order[m],
-                cell: scell[k],
-                j: order[k],
-            });
-        };
-        for k in 0..n {
-            let (p, c) = (spos[k], scell[k] as usize);
+        let RobotGrid {
+            dims,
+            start,
+            order,
+            cell_of,
+            links,
+            ..
+        } = self;
+        links.clear();
+        let width = dims.nx as usize + 2;
+        let (start, cell_of) = (&start[..], &cell_of[..]);
+        for (k, &i) in order.iter().enumerate() {
+            let i = i as usize;
+            let (c, p) = (cell_of[i] as usize, pos[i]);
             // Later robots of its cell and the cell to its right; the next row's three cells.
-            let right = start[c + 2] as usize;
-            let (below, below_end) = (start[c + width - 1] as usize, start[c + width + 2] as usize);
-            for (m, q) in spos[..right].iter().enumerate().skip(k + 1) {
-                if (*q - p).length_squared() < range2 {
-                    found(k, m);
-                }
-            }
-            for (m, q) in spos[..below_end].iter().enumerate().skip(below) {
-                if (*q - p).length_squared() < range2 {
-                    found(k, m);
+            let Some(s) = start.get(c + 2..c + width + 3) else {
+                continue;
+            };
+            let (right, below, below_end) =
+                (s[0] as usize, s[width - 3] as usize, s[width] as usize);
+            // (Robot `i` is in slot `k` of cell `c`, so `k < right`; cell starts ascend.)
+            let runs = [&order[k + 1..right], &order[below..below_end]];
+            for run in runs {
+                for &j in run {
+                    if (pos[j as usize] - p).length_squared() < range2 {
+                        link(links, cell_of, i as u32, j);
+                    }
                 }
             }
         }
@@ -566,8 +565,6 @@ impl RobotGrid {
         (self.start.capacity() + self.order.capacity() + self.cell_of.capacity()) * 4
             + self.coords_of.capacity() * 8
             + self.links.capacity() * size_of::<Link>()
-            + self.slot_pos.capacity() * 8
-            + self.slot_cell.capacity() * 4
     }
 }
 

@@ -729,8 +729,10 @@ impl Sim {
         let robots = grid.view();
         let links = if SOLO { &[] } else { robots.links() };
         let mut next_link = 0;
-        // (Counted in locals, stored after the loop.)
+        // (Counted in locals, stored after the loop; the noise stream too, so that its
+        // state is not reloaded and stored through `self` at every robot.)
         let (mut found, mut on_target_here) = (0, 0);
+        let mut rng = noise.clone();
         for r in 0..n {
             let p = pos[r];
             let cell = if *shared_cells && !SOLO {
@@ -809,7 +811,7 @@ impl Sim {
                 reads: *reads,
             };
             let mut sensed = Sensed::default();
-            rows.sense(&here, &mut sensed, noise, scratch);
+            rows.sense(&here, &mut sensed, &mut rng, scratch);
             clear[r] = sensed.clear;
             let Sensed {
                 on_target,
@@ -842,7 +844,9 @@ impl Sim {
             }
             // NOTE: while the robot is inside its last room's rectangle (`NO_ROOM` contains
             // no point) its room is the last one: nothing changes. Else the room it is in.
-            if !last_rect[r].contains(p)
+            // (`Rect::contains`, its four comparisons without a branch each.)
+            let rect = &last_rect[r];
+            if !(p.cmpge(rect.min) & p.cmple(rect.max)).all()
                 && let Some(id) = world.room_at(p)
                 && last_room[r] != Some(id)
             {
@@ -853,6 +857,7 @@ impl Sim {
         }
         *found_count += found;
         *on_target_count = on_target_here;
+        *noise = rng;
     }
 
     /// Separates overlapping bodies by position projection.

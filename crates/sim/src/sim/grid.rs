@@ -419,7 +419,9 @@ impl RobotGrid {
         } = self;
         links.clear();
         let width = dims.nx as usize + 2;
-        let (start, cell_of) = (&start[..], &cell_of[..]);
+        // (Slices, so that the loop holds their addresses rather than reloading them past
+        // the calls that record a pair.)
+        let (start, order, cell_of) = (&start[..], &order[..], &cell_of[..]);
         for (k, &i) in order.iter().enumerate() {
             let i = i as usize;
             let (c, p) = (cell_of[i] as usize, pos[i]);

@@ -352,6 +352,8 @@ pub struct RobotGrid {
     built: bool,
     /// The robot pairs of the last [`RobotGrid::find_links`], both ways, in [`Link`] order.
     links: Vec<Link>,
+    /// [`RobotGrid::rebuild`]'s working copy of the robots' new cells.
+    next_cell: Vec<u32>,
 }
 
 /// Records the pair `i`, `j` both ways ([`RobotGrid::find_links`]; out of the loop, which
@@ -395,6 +397,7 @@ impl RobotGrid {
             coords_of: vec![(0, 0); robots],
             built: false,
             links: Vec::with_capacity(robots),
+            next_cell: vec![0; robots],
         }
     }
     /// Lists every pair of robots within `range2` (squared distance, `pos[j] - pos[i]`'s
@@ -459,18 +462,24 @@ impl RobotGrid {
     pub fn rebuild(&mut self, pos: &[Vec2]) {
         let mut budget = if self.built { self.start.len() } else { 0 };
         let dims = self.dims;
-        for (xy, p) in self.coords_of.iter_mut().zip(pos) {
-            *xy = dims.coords(*p);
-        }
         let width = dims.nx + 2;
-        for r in 0..pos.len().min(self.coords_of.len()) {
-            let (cx, cy) = self.coords_of[r];
-            let c = (cy + 1) * width + cx + 1;
-            let old = self.cell_of[r];
-            self.cell_of[r] = c;
-            if old != c && budget > 0 {
-                let cost = self.relocate(r as u32, old as usize, c as usize);
-                budget = budget.saturating_sub(cost);
+        let n = pos.len().min(self.coords_of.len());
+        // Every robot's cell, in a pass of its own (it vectorises), then the robots whose
+        // cell changed.
+        let (coords_of, next) = (&mut self.coords_of[..n], &mut self.next_cell[..n]);
+        for ((xy, c), p) in coords_of.iter_mut().zip(next.iter_mut()).zip(pos) {
+            let (cx, cy) = dims.coords(*p);
+            *xy = (cx, cy);
+            *c = (cy + 1) * width + cx + 1;
+        }
+        for r in 0..n {
+            let (old, c) = (self.cell_of[r], self.next_cell[r]);
+            if old != c {
+                self.cell_of[r] = c;
+                if budget > 0 {
+                    let cost = self.relocate(r as u32, old as usize, c as usize);
+                    budget = budget.saturating_sub(cost);
+                }
             }
         }
         if budget > 0 {
@@ -564,7 +573,11 @@ impl RobotGrid {
     }
     /// Heap bytes held.
     pub fn heap_bytes(&self) -> usize {
-        (self.start.capacity() + self.order.capacity() + self.cell_of.capacity()) * 4
+        (self.start.capacity()
+            + self.order.capacity()
+            + self.cell_of.capacity()
+            + self.next_cell.capacity())
+            * 4
             + self.coords_of.capacity() * 8
             + self.links.capacity() * size_of::<Link>()
     }

@@ -17,7 +17,7 @@ use rand::RngExt;
 use crate::math::{Real, Vec2};
 use crate::rng::Rng;
 pub use crate::sim::devices::Reads;
-use crate::sim::devices::proximity::{Reach, add_noise, reach_lists};
+use crate::sim::devices::proximity::{Reach, reach_lists};
 use crate::sim::devices::{Here, Near, Scratch, Sensed};
 use crate::sim::frame::{ActuatorFrame, Controller, Odometry, Payload, RobotId, SensorFrame};
 use crate::sim::grid::{GridDims, RobotGrid};
@@ -733,12 +733,6 @@ impl Sim {
         // state is not reloaded and stored through `self` at every robot.)
         let (mut found, mut on_target_here) = (0, 0);
         let mut rng = noise.clone();
-        // NOTE: of the passes, only the messages' (with loss or range or bearing noise) and
-        // the IR's draw noise. Without the former, the IR's draws are the only ones of the
-        // tick: the same draws in the same order after the loop (`proximity::add_noise`).
-        let rab_noise =
-            params.rab_drop > 0.0 || params.rab_range_noise > 0.0 || params.rab_bearing_noise > 0.0;
-        let ir_noise_after = !rab_noise && params.proximity_noise > 0.0;
         for r in 0..n {
             let p = pos[r];
             let cell = if *shared_cells && !SOLO {
@@ -815,7 +809,6 @@ impl Sim {
                 world,
                 params,
                 reads: *reads,
-                ir_noise_after,
             };
             let mut sensed = Sensed::default();
             rows.sense(&here, &mut sensed, &mut rng, scratch);
@@ -864,9 +857,6 @@ impl Sim {
         }
         *found_count += found;
         *on_target_count = on_target_here;
-        if ir_noise_after {
-            add_noise(&mut sensors.proximity, n, &mut rng, params.proximity_noise);
-        }
         *noise = rng;
     }
 

@@ -193,10 +193,6 @@ pub struct Here<'a> {
     pub world: &'a World,
     pub params: &'a SimParams,
     pub reads: Reads,
-    /// No pass draws noise this tick but the IR's: the simulator adds the IR noise after
-    /// the loop over robots, robot by robot ([`proximity::add_noise`]), the same draws in
-    /// the same order, so the proximity pass leaves it out.
-    pub ir_noise_after: bool,
 }
 
 impl Here<'_> {
@@ -256,9 +252,7 @@ pub struct Sensed {
 ///
 /// Passes run robot by robot: for each robot every sensor's [`Sense::link`], then every
 /// sensor's [`Sense::sense`], in list order. Noise is drawn from the trial's one noise stream
-/// in that order, so the order is part of the results. (The IR noise is added after the loop
-/// when no other pass draws any, [`Here::ir_noise_after`]: a new pass that draws noise joins
-/// that test in `Sim::sense_with`.)
+/// in that order, so the order is part of the results.
 ///
 /// The passes write the column through its [`Sense::Rows`], cut once per tick to the
 /// swarm's robots: robot `r`'s part is `rows[r]` of a slice whose length is the robot count

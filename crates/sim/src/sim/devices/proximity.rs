@@ -231,30 +231,13 @@ impl Sense for Proximity {
             }
         }
         let prox_noise = params.proximity_noise;
-        if prox_noise > 0.0 && !here.ir_noise_after {
-            add_noise_8(prox, noise, prox_noise);
+        if prox_noise > 0.0 {
+            const { assert!(PROXIMITY_COUNT == 8) };
+            let units = crate::rng::symmetric_units_8(noise);
+            for (out, u) in prox.iter_mut().zip(units) {
+                *out = (*out + prox_noise * u).clamp(0.0, 1.0);
+            }
         }
-    }
-}
-
-/// One robot's IR noise: 8 values from two draws ([`crate::rng::symmetric_units_8`]) times
-/// `level`, added to its readings and clamped to [0, 1].
-#[inline(always)]
-fn add_noise_8(prox: &mut [Real; PROXIMITY_COUNT], noise: &mut Rng, level: Real) {
-    const { assert!(PROXIMITY_COUNT == 8) };
-    let units = crate::rng::symmetric_units_8(noise);
-    for (out, u) in prox.iter_mut().zip(units) {
-        *out = (*out + level * u).clamp(0.0, 1.0);
-    }
-}
-
-/// The IR noise of the first `robots` robots of the proximity column, robot by robot: what
-/// the proximity pass adds per robot, when no other pass draws noise in between
-/// ([`Here::ir_noise_after`]), in a loop of its own (its generator's state and constants
-/// stay in registers).
-pub fn add_noise(column: &mut [Real], robots: usize, noise: &mut Rng, level: Real) {
-    for prox in per_robot::<Real, PROXIMITY_COUNT>(column, robots) {
-        add_noise_8(prox, noise, level);
     }
 }
 

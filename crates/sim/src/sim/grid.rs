@@ -396,7 +396,10 @@ impl RobotGrid {
             cell_of: vec![0; robots],
             coords_of: vec![(0, 0); robots],
             built: false,
-            links: Vec::with_capacity(robots),
+            // (Room for 8 robots near each on average, both ways, so that steps allocate
+            // nothing in the swarms of the tests and benchmarks; a denser swarm grows it to
+            // its high-water mark, as `Sim`'s contact pairs grow theirs.)
+            links: Vec::with_capacity(robots * 16),
             next_cell: vec![0; robots],
         }
     }

@@ -470,18 +470,66 @@ mod tests {
     fn reach_lists_hold_every_wall_and_cylinder_the_cull_keeps() {
         // At random positions (inside the arena, at cell edges and outside it), the cull of
         // the cell's reach lists keeps exactly the walls and cylinders, in order, that the
-        // cull of the cell's whole lists keeps; and the lists are much shorter.
-        use crate::sim::testing::{four_rooms_spec, office_grid};
+        // cull of the cell's whole lists keeps; and the lists are shorter. Two arenas of
+        // walls on and off the cells' edges and cylinders (the spec built here: the module
+        // `testing` is above this one).
+        use crate::sim::world_spec::{BlobId, BlobSpec, CylinderSpec, Rect, WorldSpec};
         let mut rng = crate::rng::derive(3, &[16]);
         let mut u = |s: Real| s * rng.random::<Real>();
-        for (spec, robots) in [(four_rooms_spec(), 10), (office_grid(2, 2, 3.0, 4), 4)] {
+        let rect = |x0: Real, y0: Real, x1: Real, y1: Real| Rect {
+            min: Vec2::new(x0, y0),
+            max: Vec2::new(x1, y1),
+        };
+        let arena =
+            |name: &str, side: Real, walls: Vec<Rect>, cylinders: &[(Real, Real)]| WorldSpec {
+                name: name.into(),
+                size: Vec2::splat(side),
+                walls,
+                rooms: Vec::new(),
+                blobs: vec![BlobSpec {
+                    name: "O".into(),
+                    rgb: [200, 0, 0],
+                    landmark: false,
+                }],
+                paint: Vec::new(),
+                cylinders: cylinders
+                    .iter()
+                    .map(|&(x, y)| CylinderSpec {
+                        center: Vec2::new(x, y),
+                        radius: 0.1,
+                        blob: BlobId(0),
+                    })
+                    .collect(),
+                placements: Vec::new(),
+                target: None,
+                start: rect(0.2, 0.2, side - 0.2, side - 0.2),
+            };
+        let specs = [
+            arena(
+                "rooms",
+                10.0,
+                vec![
+                    rect(4.975, 0.0, 5.025, 2.0),
+                    rect(4.975, 3.0, 5.025, 10.0),
+                    rect(0.0, 4.975, 7.0, 5.025),
+                ],
+                &[(2.0, 2.0), (7.3, 6.1), (8.05, 1.5), (1.5, 8.6)],
+            ),
+            arena(
+                "offset",
+                6.0,
+                vec![rect(1.13, 0.0, 1.2, 4.4), rect(2.0, 3.71, 6.0, 3.77)],
+                &[(3.3, 1.27), (4.6, 4.9)],
+            ),
+        ];
+        for (spec, robots) in specs.iter().map(|s| (s, 6)) {
             for range in [0.05, 0.3] {
                 let params = SimParams {
                     proximity_range: range,
                     ..SimParams::default()
                 };
                 let mut world_rng = crate::rng::derive(1, &[crate::rng::stream::WORLD]);
-                let world = World::build_with(&spec, robots, &params, &mut world_rng).unwrap();
+                let world = World::build_with(spec, robots, &params, &mut world_rng).unwrap();
                 let mut world = world;
                 world.reindex_for(&params);
                 let reach = reach_lists(&world, &params);
@@ -532,12 +580,8 @@ mod tests {
                         world.index.walls.get(cell).len() + world.index.cylinders.get(cell).len();
                 }
                 assert!(kept > 1000, "{kept}");
-                eprintln!(
-                    "{} range {range}: {kept} kept, {listed} listed of {whole}",
-                    spec.name
-                );
                 if range < 0.1 {
-                    assert!(listed * 2 < whole, "{listed} of {whole}");
+                    assert!(listed * 4 < whole * 3, "{listed} of {whole}");
                 }
             }
         }

@@ -17,6 +17,7 @@ use rand::RngExt;
 use crate::math::{Real, Vec2};
 use crate::rng::Rng;
 pub use crate::sim::devices::Reads;
+use crate::sim::devices::proximity::{Reach, reach_lists};
 use crate::sim::devices::{Here, Near, Scratch, Sensed};
 use crate::sim::frame::{ActuatorFrame, Controller, Odometry, Payload, RobotId, SensorFrame};
 use crate::sim::grid::{GridDims, RobotGrid};
@@ -116,6 +117,8 @@ pub struct Sim {
     grid: RobotGrid,
     /// Whether the robot grid has the static grid's cells (see `Sim::new`).
     shared_cells: bool,
+    /// Per cell of the static grid, the walls and cylinders within IR reach of it.
+    reach: Reach,
     /// Robot pairs close enough to touch by the end of the tick, `(i, j)` with `i < j`, in
     /// ascending order.
     pairs: Vec<(u32, u32)>,
@@ -262,6 +265,7 @@ impl Sim {
             act: ActuatorFrame::new(n),
             grid: RobotGrid::new(dims, n),
             shared_cells,
+            reach: reach_lists(&world, &params),
             pairs: Vec::with_capacity(n * 4),
             metrics: vec![RobotMetrics::new(params.ticks_per_second); n],
             was_gateway: vec![false; n],
@@ -390,6 +394,7 @@ impl Sim {
                 size_of::<Near>(),
             )
             + self.grid.heap_bytes()
+            + self.reach.heap_bytes()
             + v(self.pairs.capacity(), 8)
             + v(self.metrics.capacity(), size_of::<RobotMetrics>())
             + metrics
@@ -707,6 +712,7 @@ impl Sim {
             clear,
             reads,
             shared_cells,
+            reach,
             found_count,
             on_target_count,
             on_target: on_target_of,
@@ -729,7 +735,6 @@ impl Sim {
         };
         let index = &world.index;
         sensors.tick = tick;
-        *on_target_count = 0;
         pairs.clear();
         // NOTE: every per-robot array cut to `n` first, so that the loop indexes them by `r`
         // without a bounds check each.
@@ -740,20 +745,28 @@ impl Sim {
         let (last_room, last_rect, clear) =
             (&mut last_room[..n], &mut last_rect[..n], &mut clear[..n]);
         let on_target_of = &mut on_target_of[..n];
+        // NOTE: the grid was rebuilt from these positions at the start of the step (not for
+        // one robot, `SOLO`, which has no neighbours). Every pair of robots within `keep2` is
+        // found once, before the loop ([`RobotGrid::find_links`]); in the loop a robot reads
+        // its run of the links, the robots near it in the order the 3 x 3 block around it
+        // lists them (by row of cells, then by cell, then by robot).
+        if !SOLO {
+            grid.find_links(pos, keep2);
+        }
         // (Views: the grids' slices held as values across the loop.)
         let cells = index.cells.view();
+        let reach = reach.view();
         let robots = grid.view();
+        let links = if SOLO { &[] } else { robots.links() };
+        let mut next_link = 0;
+        // (Counted in locals, stored after the loop; the noise stream too, so that its
+        // state is not reloaded and stored through `self` at every robot.)
+        let (mut found, mut on_target_here) = (0, 0);
+        let mut rng = noise.clone();
         for r in 0..n {
             let p = pos[r];
-            // NOTE: the grid was rebuilt from these positions at the start of the step (not
-            // for one robot, `SOLO`, which has no neighbours).
-            let (robot_cell, block) = if SOLO {
-                (0, [&[] as &[u32]; 3])
-            } else {
-                robots.block(r)
-            };
             let cell = if *shared_cells && !SOLO {
-                robot_cell
+                robots.cell(r)
             } else {
                 index.dims.index(p)
             };
@@ -763,15 +776,16 @@ impl Sim {
             // so the lists are filled without a capacity check per robot. Without a radio
             // every robot near is close.
             let (mut n_near, mut n_close) = (0, 0);
-            // (The grid's order: by row of cells, then by cell, then by robot.)
-            for row in block {
-                for &j in row {
-                    let j = j as usize;
-                    if j == r {
-                        continue;
-                    }
+            // (Most robots have no robot near: one test.)
+            if links.get(next_link).is_some_and(|l| l.r as usize == r) {
+                while let Some(link) = links.get(next_link)
+                    && link.r as usize == r
+                {
+                    next_link += 1;
+                    let j = link.j as usize;
                     let d = pos[j] - p;
                     let d2 = d.length_squared();
+                    // (Always true: the pair's squared distance, the same bits either way.)
                     if d2 < keep2 {
                         let nb = Near { j, d, d2 };
                         near[n_near] = nb;
@@ -782,23 +796,30 @@ impl Sim {
                         }
                     }
                 }
+                // NOTE: the grid visits robots by cell; contact pairs are put in order of the
+                // other robot (and messages by sender), so no result depends on the grid's
+                // cells.
+                let close = if radio {
+                    &close[..n_close]
+                } else {
+                    &near[..n_near]
+                };
+                let pairs_start = pairs.len();
+                for nb in close {
+                    if nb.j > r && nb.d2 < contact2 {
+                        pairs.push((r as u32, nb.j as u32));
+                    }
+                }
+                let new_pairs = &mut pairs[pairs_start..];
+                if new_pairs.len() > 1 {
+                    new_pairs.sort_unstable();
+                }
             }
             let near = &near[..n_near];
             let close = if radio { &close[..n_close] } else { near };
-            // NOTE: the grid visits robots by cell; contact pairs are put in order of the other
-            // robot (and messages by sender), so no result depends on the grid's cells.
-            let pairs_start = pairs.len();
-            for nb in close {
-                if nb.j > r && nb.d2 < contact2 {
-                    pairs.push((r as u32, nb.j as u32));
-                }
-            }
-            let new_pairs = &mut pairs[pairs_start..];
-            if new_pairs.len() > 1 {
-                new_pairs.sort_unstable();
-            }
 
             let [walls, cylinders, paint] = cells.get(cell);
+            let (reach_walls, reach_cylinders) = reach.get(cell);
             let here = Here {
                 r,
                 tick,
@@ -807,6 +828,8 @@ impl Sim {
                 walls,
                 cylinders,
                 paint,
+                reach_walls,
+                reach_cylinders,
                 near,
                 close,
                 positions: pos,
@@ -818,7 +841,7 @@ impl Sim {
                 reads: *reads,
             };
             let mut sensed = Sensed::default();
-            rows.sense(&here, &mut sensed, noise, scratch);
+            rows.sense(&here, &mut sensed, &mut rng, scratch);
             clear[r] = sensed.clear;
             let Sensed {
                 on_target,
@@ -830,28 +853,31 @@ impl Sim {
             let m = &mut metrics[r];
             if on_target && m.search_tick.is_none() {
                 m.search_tick = Some(tick);
-                *found_count += 1;
+                found += 1;
             }
-            *on_target_count += on_target as usize;
+            on_target_here += on_target as usize;
             on_target_of[r] = on_target;
-            if on_gateway && !was_gateway[r] && tick > 0 {
-                m.gateway_crossings += 1;
+            // NOTE: off the gateway on this tick and the last, the run is 0 already (it
+            // starts at 0 and every tick off the gateway ends with it at 0) and nothing else
+            // changes: only a robot on the gateway now or just before does any work.
+            if on_gateway || was_gateway[r] {
+                if on_gateway && !was_gateway[r] && tick > 0 {
+                    m.gateway_crossings += 1;
+                }
+                if on_gateway {
+                    m.gateway_run += 1;
+                    m.longest_gateway_ticks = m.longest_gateway_ticks.max(m.gateway_run);
+                } else {
+                    m.gateway_run = 0;
+                }
+                was_gateway[r] = on_gateway;
             }
-            if on_gateway {
-                m.gateway_run += 1;
-                m.longest_gateway_ticks = m.longest_gateway_ticks.max(m.gateway_run);
-            } else {
-                m.gateway_run = 0;
-            }
-            was_gateway[r] = on_gateway;
-            // (The last room's rectangle, `NO_ROOM` contains no point: the last room while
-            // the robot is still in it, else the room it is in.)
-            let room = if last_rect[r].contains(p) {
-                last_room[r]
-            } else {
-                world.room_at(p)
-            };
-            if let Some(id) = room
+            // NOTE: while the robot is inside its last room's rectangle (`NO_ROOM` contains
+            // no point) its room is the last one: nothing changes. Else the room it is in.
+            // (`Rect::contains`, its four comparisons without a branch each.)
+            let rect = &last_rect[r];
+            if !(p.cmpge(rect.min) & p.cmple(rect.max)).all()
+                && let Some(id) = world.room_at(p)
                 && last_room[r] != Some(id)
             {
                 m.rooms.push((tick.min(u32::MAX as u64) as u32, id));
@@ -859,6 +885,9 @@ impl Sim {
                 last_rect[r] = world.rooms[id.0 as usize].rect;
             }
         }
+        *found_count += found;
+        *on_target_count = on_target_here;
+        *noise = rng;
     }
 
     /// Separates overlapping bodies by position projection.

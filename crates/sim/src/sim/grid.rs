@@ -45,14 +45,21 @@ impl GridDims {
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
-    /// Column and row of `p`, clamped into the grid.
+    /// Column and row of `p`, clamped into the grid (a NaN coordinate to 0, so a broken
+    /// position cannot index out of bounds).
+    ///
+    /// NOTE: the quotient is clamped to `0..=n - 1` as a float and then truncated, which is
+    /// truncating and then clamping (`n - 1` is a whole number, exact in `f32`), with one
+    /// comparison each way and a plain conversion rather than `as`'s saturating one (a
+    /// test compares the two on every kind of value).
     #[inline]
     pub fn coords(&self, p: Vec2) -> (u32, u32) {
         let q = (p - self.origin) / self.cell;
-        // `as` saturates NaN to 0, so a broken position cannot index out of bounds.
-        let cx = (q.x.max(0.0) as u32).min(self.nx - 1);
-        let cy = (q.y.max(0.0) as u32).min(self.ny - 1);
-        (cx, cy)
+        // (A grid is at most 2^14 cells wide, `GridDims::new`; the cap keeps the conversion
+        // below sound for any fields.)
+        let hi = |n: u32| (n - 1).min(1 << 24) as Real;
+        let hi = Vec2::new(hi(self.nx), hi(self.ny));
+        (cell_coord(q.x, hi.x), cell_coord(q.y, hi.y))
     }
     /// Cell index of `p`.
     #[inline]
@@ -66,6 +73,16 @@ impl GridDims {
         let (x1, y1) = self.coords(max);
         (x0, y0, x1, y1)
     }
+}
+
+/// `q` clamped to `0..=hi` (NaN to 0) and truncated: `(q.max(0.0) as u32).min(hi as u32)`
+/// for a whole `hi` of at most 2^24.
+#[inline(always)]
+fn cell_coord(q: Real, hi: Real) -> u32 {
+    let q = if q > 0.0 { q } else { 0.0 };
+    let q = if q < hi { q } else { hi };
+    // SAFETY: `q` is a number in `0..=hi` (not NaN), and `hi <= 2^24` fits an `i32`.
+    unsafe { q.to_int_unchecked::<i32>() as u32 }
 }
 
 /// Compressed lists of item indices per cell.
@@ -176,6 +193,8 @@ impl CellTriples {
             o[3] = items.len() as u32;
             offsets.push(o);
         }
+        // (So that no offset above was truncated: `TriplesView::get` relies on them.)
+        assert!(u32::try_from(items.len()).is_ok(), "fewer than 2^32 items");
         CellTriples { offsets, items }
     }
     /// Heap bytes held.
@@ -207,10 +226,108 @@ impl<'a> TriplesView<'a> {
         let Some(&[o0, o1, o2, o3]) = self.offsets.get(c) else {
             return [&[]; 3];
         };
-        let all = self.items.get(o0 as usize..o3 as usize).unwrap_or(&[]);
-        let (first, rest) = all.split_at((o1 - o0) as usize);
-        let (second, third) = rest.split_at((o2 - o1) as usize);
-        [first, second, third]
+        let (o0, o1, o2, o3) = (o0 as usize, o1 as usize, o2 as usize, o3 as usize);
+        // SAFETY: `CellTriples::merge`, the only maker of non-empty triples, writes each
+        // cell's offsets as the lengths of `items` while it appends them, so `o0 <= o1 <= o2
+        // <= o3 <= items.len()`; neither is changed after (private fields, no `&mut` access).
+        // (Checked slicing here was a third of the lookup's instructions.)
+        unsafe {
+            [
+                self.items.get_unchecked(o0..o1),
+                self.items.get_unchecked(o1..o2),
+                self.items.get_unchecked(o2..o3),
+            ]
+        }
+    }
+}
+
+/// Two lists per cell of items kept by value (copies, not indices), both read with one
+/// lookup ([`PairsView::get`]).
+#[derive(Clone, Debug)]
+pub struct CellPairs<A, B> {
+    /// Per cell: where its `A`s start and end, where its `B`s start and end.
+    offsets: Vec<[u32; 4]>,
+    a: Vec<A>,
+    b: Vec<B>,
+}
+
+impl<A, B> Default for CellPairs<A, B> {
+    fn default() -> Self {
+        CellPairs {
+            offsets: Vec::new(),
+            a: Vec::new(),
+            b: Vec::new(),
+        }
+    }
+}
+
+impl<A, B> CellPairs<A, B> {
+    /// The lists of cells `0..cells`: `fill(c, a, b)` pushes cell `c`'s items.
+    pub fn build(cells: usize, mut fill: impl FnMut(usize, &mut Vec<A>, &mut Vec<B>)) -> Self {
+        let mut out = CellPairs {
+            offsets: Vec::with_capacity(cells),
+            a: Vec::new(),
+            b: Vec::new(),
+        };
+        for c in 0..cells {
+            let (a0, b0) = (out.a.len(), out.b.len());
+            fill(c, &mut out.a, &mut out.b);
+            let len = |l: usize| u32::try_from(l).expect("fewer than 2^32 items");
+            out.offsets
+                .push([len(a0), len(out.a.len()), len(b0), len(out.b.len())]);
+        }
+        out
+    }
+    /// Heap bytes held.
+    pub fn heap_bytes(&self) -> usize {
+        self.offsets.capacity() * 16
+            + self.a.capacity() * size_of::<A>()
+            + self.b.capacity() * size_of::<B>()
+    }
+    /// The lists as slices, to look cells up in a loop (see [`CellView`]).
+    #[inline]
+    pub fn view(&self) -> PairsView<'_, A, B> {
+        PairsView {
+            offsets: &self.offsets,
+            a: &self.a,
+            b: &self.b,
+        }
+    }
+}
+
+/// [`CellPairs`] borrowed as slices (see [`CellView`]).
+#[derive(Debug)]
+pub struct PairsView<'a, A, B> {
+    offsets: &'a [[u32; 4]],
+    a: &'a [A],
+    b: &'a [B],
+}
+
+impl<A, B> Clone for PairsView<'_, A, B> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<A, B> Copy for PairsView<'_, A, B> {}
+
+impl<'a, A, B> PairsView<'a, A, B> {
+    /// Cell `c`'s two lists (empty ones for a cell out of the grid).
+    #[inline]
+    pub fn get(self, c: usize) -> (&'a [A], &'a [B]) {
+        let Some(&[a0, a1, b0, b1]) = self.offsets.get(c) else {
+            return (&[], &[]);
+        };
+        // SAFETY: `CellPairs::build`, the only maker of offsets, writes each cell's as the
+        // lengths of `a` and `b` before and after the cell's items are appended, so `a0 <=
+        // a1 <= a.len()` and `b0 <= b1 <= b.len()`; neither is changed after (private
+        // fields, no `&mut` access).
+        unsafe {
+            (
+                self.a.get_unchecked(a0 as usize..a1 as usize),
+                self.b.get_unchecked(b0 as usize..b1 as usize),
+            )
+        }
     }
 }
 
@@ -233,6 +350,40 @@ pub struct RobotGrid {
     /// Whether `start` and `order` hold the binning of `cell_of` (false until the first
     /// rebuild).
     built: bool,
+    /// The robot pairs of the last [`RobotGrid::find_links`], both ways, in [`Link`] order.
+    links: Vec<Link>,
+    /// [`RobotGrid::rebuild`]'s working copy of the robots' new cells.
+    next_cell: Vec<u32>,
+}
+
+/// Records the pair `i`, `j` both ways ([`RobotGrid::find_links`]; out of the loop, which
+/// seldom finds one, so that the loop keeps its registers).
+#[cold]
+#[inline(never)]
+fn link(links: &mut Vec<Link>, cell_of: &[u32], i: u32, j: u32) {
+    let cell = |r: u32| cell_of.get(r as usize).copied().unwrap_or(0);
+    links.push(Link {
+        r: i,
+        cell: cell(j),
+        j,
+    });
+    links.push(Link {
+        r: j,
+        cell: cell(i),
+        j: i,
+    });
+}
+
+/// Robot `j` near robot `r` ([`RobotGrid::find_links`]), with `j`'s padded cell.
+///
+/// NOTE: ordered by `(r, cell, j)`, a robot's links are the robots near it in the order
+/// [`NearView::block`]'s rows list them: by padded cell (by row of cells, then by cell), then
+/// by robot index.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord)]
+pub struct Link {
+    pub r: u32,
+    pub cell: u32,
+    pub j: u32,
 }
 
 impl RobotGrid {
@@ -245,6 +396,61 @@ impl RobotGrid {
             cell_of: vec![0; robots],
             coords_of: vec![(0, 0); robots],
             built: false,
+            // (Room for 8 robots near each on average, both ways, so that steps allocate
+            // nothing in the swarms of the tests and benchmarks; a denser swarm grows it to
+            // its high-water mark, as `Sim`'s contact pairs grow theirs.)
+            links: Vec::with_capacity(robots * 16),
+            next_cell: vec![0; robots],
+        }
+    }
+    /// Lists every pair of robots within `range2` (squared distance, `pos[j] - pos[i]`'s
+    /// squared length, strictly below) of each other, both ways, in [`Link`] order (see
+    /// [`NearView::links`]); the robots are those of the last rebuild, at `pos`.
+    ///
+    /// NOTE: the grid's cells are at least the range, so every such pair lies in one 3 x 3
+    /// block. Each pair is visited once: from the robot of the two that comes first in
+    /// `order`, robots later in its own cell and in the cell to its right (one run of
+    /// `order`, since cells are sorted row by row), and robots in the three cells of the
+    /// next row (another run). The visits cost half those of every robot reading its whole
+    /// block, and a pair's squared distance is the same bits both ways (`a - b` is `-(b -
+    /// a)` exactly, and the squares are equal).
+    pub fn find_links(&mut self, pos: &[Vec2], range2: Real) {
+        let RobotGrid {
+            dims,
+            start,
+            order,
+            cell_of,
+            links,
+            ..
+        } = self;
+        links.clear();
+        let width = dims.nx as usize + 2;
+        // (Slices, so that the loop holds their addresses rather than reloading them past
+        // the calls that record a pair.)
+        let (start, order, cell_of) = (&start[..], &order[..], &cell_of[..]);
+        for (k, &i) in order.iter().enumerate() {
+            let i = i as usize;
+            let (c, p) = (cell_of[i] as usize, pos[i]);
+            // Later robots of its cell and the cell to its right; the next row's three cells.
+            let Some(s) = start.get(c + 2..c + width + 3) else {
+                continue;
+            };
+            let (right, below, below_end) =
+                (s[0] as usize, s[width - 3] as usize, s[width] as usize);
+            // (Robot `i` is in slot `k` of cell `c`, so `k < right`; cell starts ascend.)
+            let runs = [&order[k + 1..right], &order[below..below_end]];
+            for run in runs {
+                for &j in run {
+                    if (pos[j as usize] - p).length_squared() < range2 {
+                        link(links, cell_of, i as u32, j);
+                    }
+                }
+            }
+        }
+        if links.len() > 2 {
+            links.sort_unstable();
+        } else if links.len() == 2 && links[1] < links[0] {
+            links.swap(0, 1);
         }
     }
     /// Re-bins every robot (allocation-free).
@@ -259,18 +465,24 @@ impl RobotGrid {
     pub fn rebuild(&mut self, pos: &[Vec2]) {
         let mut budget = if self.built { self.start.len() } else { 0 };
         let dims = self.dims;
-        for (xy, p) in self.coords_of.iter_mut().zip(pos) {
-            *xy = dims.coords(*p);
-        }
         let width = dims.nx + 2;
-        for r in 0..pos.len().min(self.coords_of.len()) {
-            let (cx, cy) = self.coords_of[r];
-            let c = (cy + 1) * width + cx + 1;
-            let old = self.cell_of[r];
-            self.cell_of[r] = c;
-            if old != c && budget > 0 {
-                let cost = self.relocate(r as u32, old as usize, c as usize);
-                budget = budget.saturating_sub(cost);
+        let n = pos.len().min(self.coords_of.len());
+        // Every robot's cell, in a pass of its own (it vectorises), then the robots whose
+        // cell changed.
+        let (coords_of, next) = (&mut self.coords_of[..n], &mut self.next_cell[..n]);
+        for ((xy, c), p) in coords_of.iter_mut().zip(next.iter_mut()).zip(pos) {
+            let (cx, cy) = dims.coords(*p);
+            *xy = (cx, cy);
+            *c = (cy + 1) * width + cx + 1;
+        }
+        for r in 0..n {
+            let (old, c) = (self.cell_of[r], self.next_cell[r]);
+            if old != c {
+                self.cell_of[r] = c;
+                if budget > 0 {
+                    let cost = self.relocate(r as u32, old as usize, c as usize);
+                    budget = budget.saturating_sub(cost);
+                }
             }
         }
         if budget > 0 {
@@ -358,13 +570,19 @@ impl RobotGrid {
             start: &self.start,
             order: &self.order,
             coords_of: &self.coords_of,
+            links: &self.links,
             nx: self.dims.nx as usize,
         }
     }
     /// Heap bytes held.
     pub fn heap_bytes(&self) -> usize {
-        (self.start.capacity() + self.order.capacity() + self.cell_of.capacity()) * 4
+        (self.start.capacity()
+            + self.order.capacity()
+            + self.cell_of.capacity()
+            + self.next_cell.capacity())
+            * 4
             + self.coords_of.capacity() * 8
+            + self.links.capacity() * size_of::<Link>()
     }
 }
 
@@ -375,10 +593,17 @@ pub struct NearView<'a> {
     start: &'a [u32],
     order: &'a [u32],
     coords_of: &'a [(u32, u32)],
+    links: &'a [Link],
     nx: usize,
 }
 
 impl<'a> NearView<'a> {
+    /// The links of the last [`RobotGrid::find_links`], in [`Link`] order: robot `r`'s are
+    /// the run of those with `r` as [`Link::r`], the robots near it in block order.
+    #[inline]
+    pub fn links(self) -> &'a [Link] {
+        self.links
+    }
     /// [`RobotGrid::for_near_robot`].
     #[inline]
     pub fn for_near_robot(self, r: usize, f: impl FnMut(usize)) {
@@ -519,6 +744,101 @@ mod tests {
             assert_eq!(g.start, fresh.start, "step {step}");
             assert_eq!(g.order, fresh.order, "step {step}");
         }
+    }
+
+    #[test]
+    fn coords_are_the_saturating_casts() {
+        // The clamp-then-truncate of `coords` against `as`'s saturation then `min`, on
+        // ordinary, boundary, negative, huge, infinite and NaN positions.
+        let dims = GridDims::new(Vec2::new(-1.0, 0.5), Vec2::new(10.0, 7.3), CELL);
+        let old = |p: Vec2| {
+            let q = (p - dims.origin) / dims.cell;
+            let cx = (q.x.max(0.0) as u32).min(dims.nx - 1);
+            let cy = (q.y.max(0.0) as u32).min(dims.ny - 1);
+            (cx, cy)
+        };
+        let mut rng = crate::rng::derive(5, &[16]);
+        use rand::RngExt;
+        let special = [
+            0.0,
+            -0.0,
+            -1.0,
+            0.5,
+            4.0,
+            7.8,
+            9.0,
+            1e30,
+            -1e30,
+            Real::INFINITY,
+            Real::NEG_INFINITY,
+            Real::NAN,
+            Real::MIN_POSITIVE,
+        ];
+        for &x in &special {
+            for &y in &special {
+                let p = Vec2::new(x, y);
+                assert_eq!(dims.coords(p), old(p), "{p}");
+            }
+        }
+        for _ in 0..100_000 {
+            let p = Vec2::new(
+                rng.random::<Real>() * 14.0 - 2.5,
+                rng.random::<Real>() * 10.0 - 1.0,
+            );
+            assert_eq!(dims.coords(p), old(p), "{p}");
+            // Cell edges exactly.
+            let e = Vec2::new((p.x * 2.0).round() / 2.0, (p.y * 2.0).round() / 2.0);
+            assert_eq!(dims.coords(e), old(e), "{e}");
+        }
+    }
+
+    #[test]
+    fn links_are_the_blocks_robots_in_range() {
+        // Every robot's run of links is what its 3 x 3 block gives within range, in the
+        // block's order; with robots moved in place and rebuilt, crowded and spread.
+        use rand::RngExt;
+        let dims = GridDims::new(Vec2::ZERO, Vec2::new(4.0, 3.0), CELL);
+        let n = 60;
+        let mut rng = crate::rng::derive(5, &[17]);
+        let mut pos: Vec<Vec2> = (0..n)
+            .map(|_| Vec2::new(rng.random::<Real>() * 4.0, rng.random::<Real>() * 3.0))
+            .collect();
+        let mut g = RobotGrid::new(dims, n);
+        let mut found = 0;
+        for step in 0..300 {
+            for p in pos.iter_mut() {
+                let s = if step % 60 == 59 { 3.0 } else { 0.1 };
+                let d = Vec2::new(rng.random::<Real>() - 0.5, rng.random::<Real>() - 0.5) * s;
+                *p = (*p + d).clamp(Vec2::splat(-0.2), Vec2::new(4.2, 3.2));
+            }
+            if step % 7 == 0 {
+                pos[step % n] = pos[(step + 1) % n];
+            }
+            g.rebuild(&pos);
+            let range2 = [0.01, 0.09, 0.25][step % 3];
+            g.find_links(&pos, range2);
+            let view = g.view();
+            let links = view.links();
+            let mut next = 0;
+            for r in 0..n {
+                let mut want = Vec::new();
+                let (_, rows) = view.block(r);
+                for &j in rows.concat().iter() {
+                    if j as usize != r && (pos[j as usize] - pos[r]).length_squared() < range2 {
+                        want.push(j);
+                    }
+                }
+                let mut got = Vec::new();
+                while next < links.len() && links[next].r as usize == r {
+                    got.push(links[next].j);
+                    next += 1;
+                }
+                assert_eq!(got, want, "step {step} robot {r}");
+                found += got.len();
+            }
+            assert_eq!(next, links.len());
+        }
+        assert!(found > 1000, "{found}");
     }
 
     #[test]

@@ -5,12 +5,14 @@
 //! ([`proximity_response`]) of the free distance to the nearest wall, cylinder or robot
 //! along it, plus uniform noise ([`SimParams::proximity_noise`](crate::sim::SimParams)).
 
-use parry2d::query::{Ray, details::ray_toi_with_ball};
+use parry2d::bounding_volume::Aabb;
 
 use super::{Class, DeviceRow, Here, Index, Reading, Sense, Sensed, Unit, clamp, per_robot};
 use crate::math::{Real, Vec2};
 use crate::rng::Rng;
-use crate::sim::params::proximity_response;
+use crate::sim::grid::CellPairs;
+use crate::sim::params::{SimParams, proximity_response};
+use crate::sim::world::World;
 
 /// Number of IR proximity sensors (ps0..ps7).
 pub const PROXIMITY_COUNT: usize = 8;
@@ -30,12 +32,87 @@ const NEAR_CAP: usize = 24;
 
 pub struct Proximity;
 
+/// A cylinder as the IR rays see it: centre and radius, m.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ReachCylinder {
+    pub center: Vec2,
+    pub radius: Real,
+}
+
+/// Per cell of the world's static grid, the walls and cylinders an IR ray of a robot in the
+/// cell may reach ([`reach_lists`]).
+pub type Reach = CellPairs<Aabb, ReachCylinder>;
+
+/// Margin of [`reach_lists`] beyond the IR reach, m: covers the rounding of the cell a
+/// position falls in and of the pass's `f32` distances, many times over.
+const REACH_SLACK: f64 = 1e-3;
+
+/// [`Reach`] of `world` for a robot of `params`: of each cell's walls and cylinders (the
+/// static grid's lists, in their order), those within IR reach (`robot_radius +
+/// proximity_range` from the centre, and [`REACH_SLACK`]) of some point of the cell. The
+/// grid's border cells reach out to infinity (a position outside the grid falls in them).
+///
+/// NOTE: the proximity pass culls a robot's walls and cylinders by distance; every one that
+/// passes that test for a robot in the cell is in these lists, and nothing else is, so the
+/// pass finds the same obstacles in the same order as over the cell's whole lists (which
+/// reach as far as the camera and the radio), with fewer to test: most cells have none.
+pub fn reach_lists(world: &World, params: &SimParams) -> Reach {
+    let index = &world.index;
+    let dims = index.dims;
+    let reach = f64::from(params.robot_radius + params.proximity_range) + REACH_SLACK;
+    let (ox, oy, size) = (
+        f64::from(dims.origin.x),
+        f64::from(dims.origin.y),
+        f64::from(dims.cell),
+    );
+    let (nx, ny) = (dims.nx as usize, dims.ny as usize);
+    // The cell's extent, border cells unbounded outwards.
+    let span = |k: usize, n: usize, o: f64| {
+        let lo = if k == 0 {
+            f64::NEG_INFINITY
+        } else {
+            o + k as f64 * size
+        };
+        let hi = if k + 1 >= n {
+            f64::INFINITY
+        } else {
+            o + (k + 1) as f64 * size
+        };
+        (lo, hi)
+    };
+    // Distance along one axis from `[a, b]` to `[lo, hi]` (0 when they overlap).
+    let gap = |a: f64, b: f64, (lo, hi): (f64, f64)| (a - hi).max(lo - b).max(0.0);
+    Reach::build(dims.len(), |c, walls, cylinders| {
+        let (sx, sy) = (span(c % nx, nx, ox), span(c / nx.max(1), ny, oy));
+        for &w in index.walls.get(c) {
+            let b = &world.walls[w as usize];
+            let dx = gap(f64::from(b.mins.x), f64::from(b.maxs.x), sx);
+            let dy = gap(f64::from(b.mins.y), f64::from(b.maxs.y), sy);
+            if dx * dx + dy * dy <= reach * reach {
+                walls.push(*b);
+            }
+        }
+        for &k in index.cylinders.get(c) {
+            let cy = &world.cylinders[k as usize];
+            let (x, y) = (f64::from(cy.center.x), f64::from(cy.center.y));
+            let (dx, dy) = (gap(x, x, sx), gap(y, y, sy));
+            let lim = reach + f64::from(cy.radius);
+            if dx * dx + dy * dy <= lim * lim {
+                cylinders.push(ReachCylinder {
+                    center: cy.center,
+                    radius: cy.radius,
+                });
+            }
+        }
+    })
+}
+
 /// The obstacles one robot's rays are cast against: other robots, walls (with the ray
 /// origin's differences), cylinders.
 pub struct Candidates {
     robots: [u32; NEAR_CAP],
     walls: [NearBox; NEAR_CAP],
-    cylinders: [u32; NEAR_CAP],
+    cylinders: [ReachCylinder; NEAR_CAP],
 }
 
 impl Default for Candidates {
@@ -43,7 +120,7 @@ impl Default for Candidates {
         Candidates {
             robots: [0; NEAR_CAP],
             walls: [NearBox::EMPTY; NEAR_CAP],
-            cylinders: [0; NEAR_CAP],
+            cylinders: [ReachCylinder::default(); NEAR_CAP],
         }
     }
 }
@@ -72,7 +149,7 @@ impl Sense for Proximity {
         scratch: &mut Candidates,
         rows: &mut &mut [[Real; PROXIMITY_COUNT]],
     ) {
-        let (p, params, world) = (here.pos, here.params, here.world);
+        let (p, params) = (here.pos, here.params);
         let radius = params.robot_radius;
         let reach = radius + params.proximity_range;
         let reach2 = reach * reach;
@@ -95,19 +172,19 @@ impl Sense for Proximity {
         // NOTE: squared distances, no square root. A wall within rounding of the edge of
         // reach may be kept or culled; both are right (a ray could only touch it at the
         // end of its reach, where the study's curve reads 0 anyway).
-        for &w in here.walls {
-            let b = &world.walls[w as usize];
+        // (The cell's walls and cylinders within IR reach of it, `reach_lists`: the culls
+        // of the cell's whole lists, most of which never pass.)
+        for b in here.reach_walls {
             if n_near_w < NEAR_CAP && (p - p.clamp(b.mins, b.maxs)).length_squared() <= reach2 {
                 near_w[n_near_w] = NearBox::new(b.mins, b.maxs, p);
                 n_near_w += 1;
             }
         }
         let mut n_near_c = 0;
-        for &k in here.cylinders {
-            let cy = &world.cylinders[k as usize];
+        for cy in here.reach_cylinders {
             let lim = reach + cy.radius;
             if n_near_c < NEAR_CAP && (cy.center - p).length_squared() <= lim * lim {
-                near_c[n_near_c] = k;
+                near_c[n_near_c] = *cy;
                 n_near_c += 1;
             }
         }
@@ -137,22 +214,15 @@ impl Sense for Proximity {
                     }
                 }
             }
-            for ((out, d), &toi) in prox.iter_mut().zip(dirs).zip(&tois) {
-                let ray = Ray::new(p, d);
-                let mut toi = toi;
-                for &k in &near_c[..n_near_c] {
-                    let cy = &world.cylinders[k as usize];
-                    if let (_, Some(t)) = ray_toi_with_ball(cy.center, cy.radius, &ray, true) {
-                        toi = toi.min(t);
-                    }
-                }
-                for &j in &near_r[..n_near_r] {
-                    if let (_, Some(t)) =
-                        ray_toi_with_ball(here.positions[j as usize], radius, &ray, true)
-                    {
-                        toi = toi.min(t);
-                    }
-                }
+            // Cylinders, then robots, each cast along all 8 rays at once (`BallFan`).
+            let balls = BallFan::new(&dirs);
+            for cy in &near_c[..n_near_c] {
+                balls.cast(p, cy.center, cy.radius, &mut tois);
+            }
+            for &j in &near_r[..n_near_r] {
+                balls.cast(p, here.positions[j as usize], radius, &mut tois);
+            }
+            for (out, &toi) in prox.iter_mut().zip(&tois) {
                 *out = if toi >= reach {
                     0.0
                 } else {
@@ -297,6 +367,53 @@ impl RayFan {
     }
 }
 
+/// A robot's 8 IR rays, lane by lane, for casts against discs ([`BallFan::cast`]).
+struct BallFan {
+    /// The directions' components and squared lengths.
+    x: [Real; PROXIMITY_COUNT],
+    y: [Real; PROXIMITY_COUNT],
+    a: [Real; PROXIMITY_COUNT],
+}
+
+impl BallFan {
+    #[inline(always)]
+    fn new(dirs: &[Vec2; PROXIMITY_COUNT]) -> BallFan {
+        BallFan {
+            x: dirs.map(|d| d.x),
+            y: dirs.map(|d| d.y),
+            a: dirs.map(|d| d.length_squared()),
+        }
+    }
+    /// parry's `ray_toi_with_ball(center, radius, ray, true)` for the ray from `o` along
+    /// each direction, lowering `toi[i]` to `toi[i].min(t)` where ray `i` hits at `t`.
+    ///
+    /// NOTE: parry's operations on the same values (`o - center` and `c` are the same for
+    /// every ray; `b` is glam's `dot`, `x * x' + y * y'`), with its branches turned into
+    /// selects: every lane computes the root (NaN where there is none) and the cases pick
+    /// the result, so the 8 rays run as SIMD lanes. A test compares the bits with parry's.
+    #[inline(always)]
+    fn cast(&self, o: Vec2, center: Vec2, radius: Real, toi: &mut [Real; PROXIMITY_COUNT]) {
+        let dc = o - center;
+        let c = dc.length_squared() - radius * radius;
+        for (i, toi) in toi.iter_mut().enumerate() {
+            let a = self.a[i];
+            let b = dc.x * self.x[i] + dc.y * self.y[i];
+            let delta = b * b - a * c;
+            let t = (-b - delta.sqrt()) / a;
+            // Inside (`t <= 0`, solid): 0; a NaN root stays NaN, which `min` ignores.
+            let t = if t <= 0.0 { 0.0 } else { t };
+            // A zero direction: a hit at 0 unless outside; else no hit when outside and
+            // heading away, or without a root.
+            let (hit, t) = if a == 0.0 {
+                (c <= 0.0 || c.is_nan(), 0.0)
+            } else {
+                (!((c > 0.0 && b > 0.0) || delta < 0.0), t)
+            };
+            *toi = if hit { toi.min(t) } else { *toi };
+        }
+    }
+}
+
 impl NearBox {
     /// [`NearBox::cast`] of every ray of `fan`, lowering `toi[i]` to ray `i`'s time of impact
     /// where it hits.
@@ -331,7 +448,7 @@ impl NearBox {
 mod tests {
     use super::*;
     use crate::sim::params::PROXIMITY_ANGLES_DEG;
-    use parry2d::query::RayCast;
+    use parry2d::query::{Ray, RayCast};
     use rand::RngExt;
 
     #[test]
@@ -347,6 +464,172 @@ mod tests {
             want.map(|[c, s]| format!("[{c:#010x}, {s:#010x}]"))
                 .join(", ")
         );
+    }
+
+    #[test]
+    fn reach_lists_hold_every_wall_and_cylinder_the_cull_keeps() {
+        // At random positions (inside the arena, at cell edges and outside it), the cull of
+        // the cell's reach lists keeps exactly the walls and cylinders, in order, that the
+        // cull of the cell's whole lists keeps; and the lists are shorter. Two arenas of
+        // walls on and off the cells' edges and cylinders (the spec built here: the module
+        // `testing` is above this one).
+        use crate::sim::world_spec::{BlobId, BlobSpec, CylinderSpec, Rect, WorldSpec};
+        let mut rng = crate::rng::derive(3, &[16]);
+        let mut u = |s: Real| s * rng.random::<Real>();
+        let rect = |x0: Real, y0: Real, x1: Real, y1: Real| Rect {
+            min: Vec2::new(x0, y0),
+            max: Vec2::new(x1, y1),
+        };
+        let arena =
+            |name: &str, side: Real, walls: Vec<Rect>, cylinders: &[(Real, Real)]| WorldSpec {
+                name: name.into(),
+                size: Vec2::splat(side),
+                walls,
+                rooms: Vec::new(),
+                blobs: vec![BlobSpec {
+                    name: "O".into(),
+                    rgb: [200, 0, 0],
+                    landmark: false,
+                }],
+                paint: Vec::new(),
+                cylinders: cylinders
+                    .iter()
+                    .map(|&(x, y)| CylinderSpec {
+                        center: Vec2::new(x, y),
+                        radius: 0.1,
+                        blob: BlobId(0),
+                    })
+                    .collect(),
+                placements: Vec::new(),
+                target: None,
+                start: rect(0.2, 0.2, side - 0.2, side - 0.2),
+            };
+        let specs = [
+            arena(
+                "rooms",
+                10.0,
+                vec![
+                    rect(4.975, 0.0, 5.025, 2.0),
+                    rect(4.975, 3.0, 5.025, 10.0),
+                    rect(0.0, 4.975, 7.0, 5.025),
+                ],
+                &[(2.0, 2.0), (7.3, 6.1), (8.05, 1.5), (1.5, 8.6)],
+            ),
+            arena(
+                "offset",
+                6.0,
+                vec![rect(1.13, 0.0, 1.2, 4.4), rect(2.0, 3.71, 6.0, 3.77)],
+                &[(3.3, 1.27), (4.6, 4.9)],
+            ),
+        ];
+        for (spec, robots) in specs.iter().map(|s| (s, 6)) {
+            for range in [0.05, 0.3] {
+                let params = SimParams {
+                    proximity_range: range,
+                    ..SimParams::default()
+                };
+                let mut world_rng = crate::rng::derive(1, &[crate::rng::stream::WORLD]);
+                let world = World::build_with(spec, robots, &params, &mut world_rng).unwrap();
+                let mut world = world;
+                world.reindex_for(&params);
+                let reach = reach_lists(&world, &params);
+                let r = params.robot_radius + params.proximity_range;
+                let (mut kept, mut listed, mut whole) = (0, 0, 0);
+                for k in 0..40_000 {
+                    let mut p = Vec2::new(u(world.size.x + 1.0) - 0.5, u(world.size.y + 1.0) - 0.5);
+                    if k % 4 == 0 {
+                        p = (p * 2.0).round() / 2.0;
+                    }
+                    let cell = world.index.dims.index(p);
+                    let walls = |b: &Aabb| (p - p.clamp(b.mins, b.maxs)).length_squared() <= r * r;
+                    let cyls = |c: Vec2, radius: Real| {
+                        (c - p).length_squared() <= (r + radius) * (r + radius)
+                    };
+                    let want_w: Vec<Aabb> = world
+                        .index
+                        .walls
+                        .get(cell)
+                        .iter()
+                        .map(|&w| world.walls[w as usize])
+                        .filter(walls)
+                        .collect();
+                    let want_c: Vec<ReachCylinder> = world
+                        .index
+                        .cylinders
+                        .get(cell)
+                        .iter()
+                        .map(|&k| &world.cylinders[k as usize])
+                        .filter(|cy| cyls(cy.center, cy.radius))
+                        .map(|cy| ReachCylinder {
+                            center: cy.center,
+                            radius: cy.radius,
+                        })
+                        .collect();
+                    let (rw, rc) = reach.view().get(cell);
+                    let got_w: Vec<Aabb> = rw.iter().copied().filter(walls).collect();
+                    let got_c: Vec<ReachCylinder> = rc
+                        .iter()
+                        .copied()
+                        .filter(|c| cyls(c.center, c.radius))
+                        .collect();
+                    assert_eq!(got_w, want_w, "{p}");
+                    assert_eq!(got_c, want_c, "{p}");
+                    kept += want_w.len() + want_c.len();
+                    listed += rw.len() + rc.len();
+                    whole +=
+                        world.index.walls.get(cell).len() + world.index.cylinders.get(cell).len();
+                }
+                assert!(kept > 1000, "{kept}");
+                if range < 0.1 {
+                    assert!(listed * 4 < whole * 3, "{listed} of {whole}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn ball_fan_matches_parry_bit_for_bit() {
+        use parry2d::query::details::ray_toi_with_ball;
+        let mut rng = crate::rng::derive(3, &[17]);
+        let mut u = |s: Real| s * (2.0 * rng.random::<Real>() - 1.0);
+        let mut hits = 0;
+        for k in 0..20_000 {
+            let o = Vec2::new(u(0.2), u(0.2));
+            let heading = u(4.0);
+            let mut dirs: [Vec2; PROXIMITY_COUNT] = std::array::from_fn(|i| {
+                let (s, c) = crate::math::sin_cos(heading + i as Real * 0.8);
+                Vec2::new(c, s)
+            });
+            if k % 13 == 0 {
+                dirs[k % 8] = Vec2::ZERO;
+            }
+            if k % 17 == 0 {
+                dirs[(k + 3) % 8] = Vec2::new(Real::NAN, 0.5);
+            }
+            let center = match k % 7 {
+                0 => o,
+                1 => o + dirs[1] * 0.05,
+                _ => Vec2::new(u(0.2), u(0.2)),
+            };
+            let radius = if k % 11 == 0 { 0.0 } else { u(0.1).abs() };
+            let start: [Real; PROXIMITY_COUNT] = std::array::from_fn(|_| u(0.2).abs());
+            let mut lanes = start;
+            BallFan::new(&dirs).cast(o, center, radius, &mut lanes);
+            for i in 0..PROXIMITY_COUNT {
+                let mut want = start[i];
+                if let (_, Some(t)) = ray_toi_with_ball(center, radius, &Ray::new(o, dirs[i]), true)
+                {
+                    want = want.min(t);
+                }
+                assert_eq!(
+                    want.to_bits(),
+                    lanes[i].to_bits(),
+                    "{o} {center} {radius} {i}"
+                );
+                hits += usize::from(want < start[i]);
+            }
+        }
+        assert!(hits > 10_000, "{hits}");
     }
 
     #[test]

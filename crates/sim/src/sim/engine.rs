@@ -759,9 +759,8 @@ impl Sim {
         let robots = grid.view();
         let links = if SOLO { &[] } else { robots.links() };
         let mut next_link = 0;
-        // (Counted in locals, stored after the loop; the noise stream too, so that its
-        // state is not reloaded and stored through `self` at every robot.)
-        let (mut found, mut on_target_here) = (0, 0);
+        // (The noise stream in a local, stored after the loop, so that its state is not
+        // reloaded and stored through `self` at every robot.)
         let mut rng = noise.clone();
         for r in 0..n {
             let p = pos[r];
@@ -843,51 +842,26 @@ impl Sim {
             let mut sensed = Sensed::default();
             rows.sense(&here, &mut sensed, &mut rng, scratch);
             clear[r] = sensed.clear;
-            let Sensed {
-                on_target,
-                on_gateway,
-                ..
-            } = sensed;
-
-            // Metrics seen from the sensor readings.
-            let m = &mut metrics[r];
-            if on_target && m.search_tick.is_none() {
-                m.search_tick = Some(tick);
-                found += 1;
-            }
-            on_target_here += on_target as usize;
-            on_target_of[r] = on_target;
-            // NOTE: off the gateway on this tick and the last, the run is 0 already (it
-            // starts at 0 and every tick off the gateway ends with it at 0) and nothing else
-            // changes: only a robot on the gateway now or just before does any work.
-            if on_gateway || was_gateway[r] {
-                if on_gateway && !was_gateway[r] && tick > 0 {
-                    m.gateway_crossings += 1;
-                }
-                if on_gateway {
-                    m.gateway_run += 1;
-                    m.longest_gateway_ticks = m.longest_gateway_ticks.max(m.gateway_run);
-                } else {
-                    m.gateway_run = 0;
-                }
-                was_gateway[r] = on_gateway;
-            }
-            // NOTE: while the robot is inside its last room's rectangle (`NO_ROOM` contains
-            // no point) its room is the last one: nothing changes. Else the room it is in.
-            // (`Rect::contains`, its four comparisons without a branch each.)
-            let rect = &last_rect[r];
-            if !(p.cmpge(rect.min) & p.cmple(rect.max)).all()
-                && let Some(id) = world.room_at(p)
-                && last_room[r] != Some(id)
-            {
-                m.rooms.push((tick.min(u32::MAX as u64) as u32, id));
-                last_room[r] = Some(id);
-                last_rect[r] = world.rooms[id.0 as usize].rect;
-            }
         }
-        *found_count += found;
-        *on_target_count = on_target_here;
         *noise = rng;
+        // Metrics seen from the sensor readings: a pass of its own over the ground flags
+        // (the `on_target` and `on_gateway` columns hold every robot's `Sensed` flags).
+        let (on_target, on_gateway) = (&sensors.on_target[..n], &sensors.on_gateway[..n]);
+        on_target_of.copy_from_slice(on_target);
+        *on_target_count = on_target.iter().filter(|&&t| t).count();
+        *found_count += sensed_metrics(
+            tick,
+            world,
+            pos,
+            on_target,
+            on_gateway,
+            SensedMetrics {
+                metrics,
+                was_gateway,
+                last_room,
+                last_rect,
+            },
+        );
     }
 
     /// Separates overlapping bodies by position projection.
@@ -1000,6 +974,85 @@ impl Sim {
             visit.clear();
         }
     }
+}
+
+/// The per-robot metrics [`sensed_metrics`] updates.
+struct SensedMetrics<'a> {
+    metrics: &'a mut [RobotMetrics],
+    was_gateway: &'a mut [bool],
+    last_room: &'a mut [Option<RoomId>],
+    last_rect: &'a mut [Rect],
+}
+
+/// The metrics seen from tick `tick`'s ground flags (`on_target`, `on_gateway`, one per
+/// robot) and positions: the search time, the gateway runs and crossings, the room history.
+/// Returns how many robots found the target for the first time.
+///
+/// NOTE: a robot off the target and the gateway on this tick and the last, inside its last
+/// room's rectangle, changes nothing, and that is most robots on most ticks: the test is a
+/// pass of its own over the flags and positions (an `|` of three bytes and the rectangle's
+/// four comparisons, without a branch each), and only the robots it picks do any work, in
+/// robot order (each robot's metrics are its own, so the order changes nothing).
+#[inline(never)]
+fn sensed_metrics(
+    tick: u64,
+    world: &World,
+    pos: &[Vec2],
+    on_target: &[bool],
+    on_gateway: &[bool],
+    m: SensedMetrics,
+) -> usize {
+    let SensedMetrics {
+        metrics,
+        was_gateway,
+        last_room,
+        last_rect,
+    } = m;
+    let n = pos.len();
+    let (on_target, on_gateway) = (&on_target[..n], &on_gateway[..n]);
+    let (metrics, was_gateway) = (&mut metrics[..n], &mut was_gateway[..n]);
+    let (last_room, last_rect) = (&mut last_room[..n], &mut last_rect[..n]);
+    let mut found = 0;
+    for r in 0..n {
+        let (p, rect) = (pos[r], &last_rect[r]);
+        // (`Rect::contains`, its four comparisons without a branch each.)
+        let inside = (p.cmpge(rect.min) & p.cmple(rect.max)).all();
+        if !(on_target[r] | on_gateway[r] | was_gateway[r]) & inside {
+            continue;
+        }
+        let (on_target, on_gateway) = (on_target[r], on_gateway[r]);
+        let m = &mut metrics[r];
+        if on_target && m.search_tick.is_none() {
+            m.search_tick = Some(tick);
+            found += 1;
+        }
+        // NOTE: off the gateway on this tick and the last, the run is 0 already (it starts
+        // at 0 and every tick off the gateway ends with it at 0) and nothing else changes:
+        // only a robot on the gateway now or just before does any work.
+        if on_gateway || was_gateway[r] {
+            if on_gateway && !was_gateway[r] && tick > 0 {
+                m.gateway_crossings += 1;
+            }
+            if on_gateway {
+                m.gateway_run += 1;
+                m.longest_gateway_ticks = m.longest_gateway_ticks.max(m.gateway_run);
+            } else {
+                m.gateway_run = 0;
+            }
+            was_gateway[r] = on_gateway;
+        }
+        // NOTE: while the robot is inside its last room's rectangle (`NO_ROOM` contains no
+        // point) its room is the last one: nothing changes. Else the room it is in.
+        if !inside
+            && let Some(id) = world.room_at(p)
+            && last_room[r] != Some(id)
+        {
+            m.rooms.push((tick.min(u32::MAX as u64) as u32, id));
+            last_room[r] = Some(id);
+            last_rect[r] = world.rooms[id.0 as usize].rect;
+        }
+    }
+    found
 }
 
 /// The square of how far a robot that sensed no static geometry within IR reach can move
@@ -1158,6 +1211,104 @@ mod tests {
         let (p1, t1) = integrate(Vec2::ZERO, 1.0, 0.05, 0.2, 0.053, 0.1);
         let (q1, d1) = integrate_dir(Vec2::ZERO, unit(1.0), 0.05, 0.2, 0.053, 0.1);
         assert!(p1.distance(q1) < 1e-7 && (angle_of(d1) - t1).abs() < 1e-6);
+    }
+
+    #[test]
+    fn the_metrics_pass_is_the_per_robot_update_bit_for_bit() {
+        // `sensed_metrics` against the update the sense loop made robot by robot (kept here
+        // as it was): random ground flags and positions (inside rooms, in the doorways,
+        // outside the arena, NaN) over many ticks, every metric and the per-robot state
+        // compared after each tick.
+        let params = SimParams::default();
+        let spec = crate::sim::testing::four_rooms_spec();
+        let n = 13;
+        let mut world_rng = crate::rng::derive(5, &[crate::rng::stream::WORLD]);
+        let world = World::build_with(&spec, n, &params, &mut world_rng).unwrap();
+        let mut rng = crate::rng::derive(5, &[21]);
+        let fresh = || {
+            (
+                vec![RobotMetrics::new(10); n],
+                vec![false; n],
+                vec![None; n],
+                vec![NO_ROOM; n],
+            )
+        };
+        let (mut m_a, mut g_a, mut room_a, mut rect_a) = fresh();
+        let (mut m_b, mut g_b, mut room_b, mut rect_b) = fresh();
+        let mut pos: Vec<Vec2> = world.starts.iter().map(|s| s.pos).collect();
+        let (mut found_a, mut found_b) = (0, 0);
+        for tick in 0..3000u64 {
+            let flag = |rng: &mut Rng, p: f64| rng.random_bool(p);
+            let on_target: Vec<bool> = (0..n).map(|_| flag(&mut rng, 0.05)).collect();
+            let on_gateway: Vec<bool> = (0..n).map(|_| flag(&mut rng, 0.2)).collect();
+            for p in pos.iter_mut() {
+                match rng.random_range(0..40) {
+                    0 => *p = Vec2::new(rng.random::<Real>() * 10.0, rng.random::<Real>() * 10.0),
+                    1 => *p = Vec2::new(5.0, 2.5),
+                    2 => *p = Vec2::new(-1.0, 11.0),
+                    3 => *p = Vec2::new(Real::NAN, 1.0),
+                    _ => {
+                        *p +=
+                            Vec2::new(rng.random::<Real>() - 0.5, rng.random::<Real>() - 0.5) * 0.3
+                    }
+                }
+            }
+            found_a += sensed_metrics(
+                tick,
+                &world,
+                &pos,
+                &on_target,
+                &on_gateway,
+                SensedMetrics {
+                    metrics: &mut m_a,
+                    was_gateway: &mut g_a,
+                    last_room: &mut room_a,
+                    last_rect: &mut rect_a,
+                },
+            );
+            for r in 0..n {
+                let (p, on_target, on_gateway) = (pos[r], on_target[r], on_gateway[r]);
+                let m = &mut m_b[r];
+                if on_target && m.search_tick.is_none() {
+                    m.search_tick = Some(tick);
+                    found_b += 1;
+                }
+                if on_gateway || g_b[r] {
+                    if on_gateway && !g_b[r] && tick > 0 {
+                        m.gateway_crossings += 1;
+                    }
+                    if on_gateway {
+                        m.gateway_run += 1;
+                        m.longest_gateway_ticks = m.longest_gateway_ticks.max(m.gateway_run);
+                    } else {
+                        m.gateway_run = 0;
+                    }
+                    g_b[r] = on_gateway;
+                }
+                let rect = &rect_b[r];
+                if !(p.cmpge(rect.min) & p.cmple(rect.max)).all()
+                    && let Some(id) = world.room_at(p)
+                    && room_b[r] != Some(id)
+                {
+                    m.rooms.push((tick.min(u32::MAX as u64) as u32, id));
+                    room_b[r] = Some(id);
+                    rect_b[r] = world.rooms[id.0 as usize].rect;
+                }
+            }
+            assert_eq!(found_a, found_b, "tick {tick}");
+            assert_eq!(m_a, m_b, "tick {tick}");
+            assert_eq!(
+                (&g_a, &room_a, &rect_a),
+                (&g_b, &room_b, &rect_b),
+                "tick {tick}"
+            );
+        }
+        let changes: usize = m_a.iter().map(|m| m.rooms.len()).sum();
+        let crossings: u32 = m_a.iter().map(|m| m.gateway_crossings).sum();
+        assert!(
+            found_a == n && changes > 300 && crossings > 1000,
+            "{found_a} {changes} {crossings}"
+        );
     }
 
     #[test]

@@ -762,9 +762,11 @@ impl Sim {
         // (The noise stream in a local, stored after the loop, so that its state is not
         // reloaded and stored through `self` at every robot.)
         let mut rng = noise.clone();
+        // (Flags read once, not at every robot.)
+        let (shared_cells, reads) = (*shared_cells && !SOLO, *reads);
         for r in 0..n {
             let p = pos[r];
-            let cell = if *shared_cells && !SOLO {
+            let cell = if shared_cells {
                 robots.cell(r)
             } else {
                 index.dims.index(p)
@@ -837,7 +839,7 @@ impl Sim {
                 odometry: odo,
                 world,
                 params,
-                reads: *reads,
+                reads,
             };
             let mut sensed = Sensed::default();
             rows.sense(&here, &mut sensed, &mut rng, scratch);

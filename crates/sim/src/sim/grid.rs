@@ -430,13 +430,19 @@ impl RobotGrid {
         let (start, order, cell_of) = (&start[..], &order[..], &cell_of[..]);
         for (k, &i) in order.iter().enumerate() {
             let i = i as usize;
-            let (c, p) = (cell_of[i] as usize, pos[i]);
+            let c = cell_of[i] as usize;
             // Later robots of its cell and the cell to its right; the next row's three cells.
             let Some(s) = start.get(c + 2..c + width + 3) else {
                 continue;
             };
             let (right, below, below_end) =
                 (s[0] as usize, s[width - 3] as usize, s[width] as usize);
+            // (Most robots have no robot after them in their cell, the cell to its right or
+            // the next row's three cells: one test.)
+            if right == k + 1 && below == below_end {
+                continue;
+            }
+            let p = pos[i];
             // (Robot `i` is in slot `k` of cell `c`, so `k < right`; cell starts ascend.)
             let runs = [&order[k + 1..right], &order[below..below_end]];
             for run in runs {
@@ -475,48 +481,27 @@ impl RobotGrid {
             *xy = (cx, cy);
             *c = (cy + 1) * width + cx + 1;
         }
-        for r in 0..n {
-            let (old, c) = (self.cell_of[r], self.next_cell[r]);
-            if old != c {
-                self.cell_of[r] = c;
-                if budget > 0 {
-                    let cost = self.relocate(r as u32, old as usize, c as usize);
-                    budget = budget.saturating_sub(cost);
-                }
+        // (Eight robots at a time, compared as arrays, since most groups have none that
+        // changed cell; the robots of a group that has are visited in order.)
+        let (cell_of, next) = (&mut self.cell_of[..n], &self.next_cell[..n]);
+        let (start, order) = (&mut self.start[..], &mut self.order[..]);
+        let (groups, _) = next.as_chunks::<8>();
+        for (g, new) in groups.iter().enumerate() {
+            let old = &cell_of[g * 8..][..8];
+            if old == new {
+                continue;
             }
+            for r in g * 8..g * 8 + 8 {
+                move_robot(r, cell_of, next, start, order, &mut budget);
+            }
+        }
+        for r in groups.len() * 8..n {
+            move_robot(r, cell_of, next, start, order, &mut budget);
         }
         if budget > 0 {
             return;
         }
         self.full_rebuild();
-    }
-    /// Moves robot `r` from cell `a` to cell `b` in a consistent grid; returns the work done
-    /// (slots and cell starts touched), or `usize::MAX` when `r` is not in cell `a` (the grid
-    /// is then left for a full rebuild).
-    fn relocate(&mut self, r: u32, a: usize, b: usize) -> usize {
-        let (sa, ea) = (self.start[a] as usize, self.start[a + 1] as usize);
-        let Some(k) = self.order[sa..ea].iter().position(|&x| x == r) else {
-            return usize::MAX;
-        };
-        let i = sa + k;
-        let (sb, eb) = (self.start[b] as usize, self.start[b + 1] as usize);
-        // First slot of cell b holding a robot above r.
-        let ins = sb + self.order[sb..eb].partition_point(|&x| x < r);
-        if a < b {
-            self.order.copy_within(i + 1..ins, i);
-            self.order[ins - 1] = r;
-            for s in &mut self.start[a + 1..=b] {
-                *s -= 1;
-            }
-            (ins - i) + (b - a)
-        } else {
-            self.order.copy_within(ins..i, ins + 1);
-            self.order[ins] = r;
-            for s in &mut self.start[b + 1..=a] {
-                *s += 1;
-            }
-            (i - ins) + (a - b)
-        }
     }
     /// Counting sort of `cell_of` into `start` and `order`.
     fn full_rebuild(&mut self) {
@@ -583,6 +568,57 @@ impl RobotGrid {
             * 4
             + self.coords_of.capacity() * 8
             + self.links.capacity() * size_of::<Link>()
+    }
+}
+
+/// Robot `r`'s new cell `next[r]` into `cell_of[r]`; when it changed and `budget` is left,
+/// the robot moved in place ([`relocate`]) and its cost taken from `budget` ([`RobotGrid::rebuild`]).
+#[inline(always)]
+fn move_robot(
+    r: usize,
+    cell_of: &mut [u32],
+    next: &[u32],
+    start: &mut [u32],
+    order: &mut [u32],
+    budget: &mut usize,
+) {
+    let (old, c) = (cell_of[r], next[r]);
+    if old != c {
+        cell_of[r] = c;
+        if *budget > 0 {
+            let cost = relocate(start, order, r as u32, old as usize, c as usize);
+            *budget = budget.saturating_sub(cost);
+        }
+    }
+}
+
+/// Moves robot `r` from cell `a` to cell `b` in a consistent grid (`start`, `order` of a
+/// [`RobotGrid`]); returns the work done (slots and cell starts touched), or `usize::MAX` when
+/// `r` is not in cell `a` (the grid is then left for a full rebuild).
+#[inline(never)]
+fn relocate(start: &mut [u32], order: &mut [u32], r: u32, a: usize, b: usize) -> usize {
+    let (sa, ea) = (start[a] as usize, start[a + 1] as usize);
+    let Some(k) = order[sa..ea].iter().position(|&x| x == r) else {
+        return usize::MAX;
+    };
+    let i = sa + k;
+    let (sb, eb) = (start[b] as usize, start[b + 1] as usize);
+    // First slot of cell b holding a robot above r.
+    let ins = sb + order[sb..eb].partition_point(|&x| x < r);
+    if a < b {
+        order.copy_within(i + 1..ins, i);
+        order[ins - 1] = r;
+        for s in &mut start[a + 1..=b] {
+            *s -= 1;
+        }
+        (ins - i) + (b - a)
+    } else {
+        order.copy_within(ins..i, ins + 1);
+        order[ins] = r;
+        for s in &mut start[b + 1..=a] {
+            *s += 1;
+        }
+        (i - ins) + (a - b)
     }
 }
 
@@ -743,6 +779,19 @@ mod tests {
             fresh.rebuild(&pos);
             assert_eq!(g.start, fresh.start, "step {step}");
             assert_eq!(g.order, fresh.order, "step {step}");
+            // Both are the binning of every robot's padded cell, computed here on its own.
+            let width = dims.nx + 2;
+            let cell = |p: Vec2| {
+                let (cx, cy) = dims.coords(p);
+                ((cy + 1) * width + cx + 1) as usize
+            };
+            let mut want: Vec<u32> = (0..n as u32).collect();
+            want.sort_by_key(|&r| (cell(pos[r as usize]), r));
+            assert_eq!(g.order, want, "step {step}");
+            for (c, w) in g.start.windows(2).enumerate() {
+                let count = pos.iter().filter(|&&p| cell(p) == c).count();
+                assert_eq!((w[1] - w[0]) as usize, count, "step {step} cell {c}");
+            }
         }
     }
 

@@ -143,9 +143,11 @@ pub struct Sim {
     /// `resolve_contacts`).
     clear: Vec<bool>,
     last_room: Vec<Option<RoomId>>,
-    /// The rectangle of each robot's `last_room` ([`NO_ROOM`] without one), so that the
-    /// sense pass tests it without looking the room up.
-    last_rect: Vec<Rect>,
+    /// The corners of each robot's `last_room`'s rectangle ([`NO_ROOM`]'s without one), so
+    /// that the metrics pass tests it without looking the room up (two columns, so that it
+    /// tests 8 robots at a time).
+    last_min: Vec<Vec2>,
+    last_max: Vec<Vec2>,
     /// The robots near the one being sensed, and those of them close to it (the neighbour
     /// pass's lists, reused, a slot per robot; see [`Here`]).
     near: Vec<Near>,
@@ -162,7 +164,8 @@ pub struct Sim {
     on_target: Vec<bool>,
 }
 
-/// A rectangle that contains no point (`Sim::last_rect` of a robot not yet in a room).
+/// A rectangle that contains no point (`Sim::last_min`, `last_max` of a robot not yet in a
+/// room).
 const NO_ROOM: Rect = Rect {
     min: Vec2::splat(Real::INFINITY),
     max: Vec2::splat(Real::NEG_INFINITY),
@@ -277,7 +280,8 @@ impl Sim {
             steps: vec![0.0; n],
             clear: vec![false; n],
             last_room: vec![None; n],
-            last_rect: vec![NO_ROOM; n],
+            last_min: vec![NO_ROOM.min; n],
+            last_max: vec![NO_ROOM.max; n],
             near: vec![Near::default(); n],
             close: vec![Near::default(); n],
             scratch: Box::default(),
@@ -408,7 +412,10 @@ impl Sim {
                 4,
             )
             + v(self.last_room.capacity(), size_of::<Option<RoomId>>())
-            + v(self.last_rect.capacity(), size_of::<Rect>())
+            + v(
+                self.last_min.capacity() + self.last_max.capacity(),
+                size_of::<Vec2>(),
+            )
             + self.on_target.capacity()
     }
 
@@ -708,7 +715,8 @@ impl Sim {
             metrics,
             was_gateway,
             last_room,
-            last_rect,
+            last_min,
+            last_max,
             clear,
             reads,
             shared_cells,
@@ -742,8 +750,7 @@ impl Sim {
         let mut rows = sensors.rows(n);
         let (pos, dir, odo, outbox) = (&pos[..n], &dir[..n], &odo[..n], &outbox[..n]);
         let (metrics, was_gateway) = (&mut metrics[..n], &mut was_gateway[..n]);
-        let (last_room, last_rect, clear) =
-            (&mut last_room[..n], &mut last_rect[..n], &mut clear[..n]);
+        let (last_room, clear) = (&mut last_room[..n], &mut clear[..n]);
         let on_target_of = &mut on_target_of[..n];
         // NOTE: the grid was rebuilt from these positions at the start of the step (not for
         // one robot, `SOLO`, which has no neighbours). Every pair of robots within `keep2` is
@@ -861,7 +868,8 @@ impl Sim {
                 metrics,
                 was_gateway,
                 last_room,
-                last_rect,
+                last_min,
+                last_max,
             },
         );
     }
@@ -983,18 +991,23 @@ struct SensedMetrics<'a> {
     metrics: &'a mut [RobotMetrics],
     was_gateway: &'a mut [bool],
     last_room: &'a mut [Option<RoomId>],
-    last_rect: &'a mut [Rect],
+    last_min: &'a mut [Vec2],
+    last_max: &'a mut [Vec2],
 }
+
+/// Robots [`sensed_metrics`] tests as one.
+const METRICS_GROUP: usize = 8;
 
 /// The metrics seen from tick `tick`'s ground flags (`on_target`, `on_gateway`, one per
 /// robot) and positions: the search time, the gateway runs and crossings, the room history.
 /// Returns how many robots found the target for the first time.
 ///
 /// NOTE: a robot off the target and the gateway on this tick and the last, inside its last
-/// room's rectangle, changes nothing, and that is most robots on most ticks: the test is a
-/// pass of its own over the flags and positions (an `|` of three bytes and the rectangle's
-/// four comparisons, without a branch each), and only the robots it picks do any work, in
-/// robot order (each robot's metrics are its own, so the order changes nothing).
+/// room's rectangle, changes nothing, and that is most robots on most ticks. So the pass
+/// tests [`METRICS_GROUP`] robots at a time ([`busy`]: the flags `|`-ed as bytes, the
+/// rectangles' comparisons as vectors), and only the robots of a busy group are tested one
+/// by one and updated ([`sensed_metrics_of`]), in robot order (each robot's metrics are its
+/// own, so the order changes nothing).
 #[inline(never)]
 fn sensed_metrics(
     tick: u64,
@@ -1004,55 +1017,145 @@ fn sensed_metrics(
     on_gateway: &[bool],
     m: SensedMetrics,
 ) -> usize {
+    const G: usize = METRICS_GROUP;
     let SensedMetrics {
         metrics,
         was_gateway,
         last_room,
-        last_rect,
+        last_min,
+        last_max,
     } = m;
     let n = pos.len();
     let (on_target, on_gateway) = (&on_target[..n], &on_gateway[..n]);
     let (metrics, was_gateway) = (&mut metrics[..n], &mut was_gateway[..n]);
-    let (last_room, last_rect) = (&mut last_room[..n], &mut last_rect[..n]);
+    let (last_room, last_min, last_max) =
+        (&mut last_room[..n], &mut last_min[..n], &mut last_max[..n]);
     let mut found = 0;
-    for r in 0..n {
-        let (p, rect) = (pos[r], &last_rect[r]);
-        // (`Rect::contains`, its four comparisons without a branch each.)
-        let inside = (p.cmpge(rect.min) & p.cmple(rect.max)).all();
-        if !(on_target[r] | on_gateway[r] | was_gateway[r]) & inside {
-            continue;
-        }
-        let (on_target, on_gateway) = (on_target[r], on_gateway[r]);
-        let m = &mut metrics[r];
-        if on_target && m.search_tick.is_none() {
-            m.search_tick = Some(tick);
-            found += 1;
-        }
-        // NOTE: off the gateway on this tick and the last, the run is 0 already (it starts
-        // at 0 and every tick off the gateway ends with it at 0) and nothing else changes:
-        // only a robot on the gateway now or just before does any work.
-        if on_gateway || was_gateway[r] {
-            if on_gateway && !was_gateway[r] && tick > 0 {
-                m.gateway_crossings += 1;
+    let mut first = 0;
+    while first < n {
+        // (A whole group tested as one; the robots after the last whole group one by one.)
+        let end = if first + G <= n { first + G } else { n };
+        if end - first == G {
+            let group = first..end;
+            let (p, lo, hi) = (
+                &pos[group.clone()],
+                &last_min[group.clone()],
+                &last_max[group.clone()],
+            );
+            let (t, g, w) = (
+                &on_target[group.clone()],
+                &on_gateway[group.clone()],
+                &was_gateway[group],
+            );
+            if !busy::<G>(
+                p.try_into().unwrap(),
+                lo.try_into().unwrap(),
+                hi.try_into().unwrap(),
+                [
+                    t.try_into().unwrap(),
+                    g.try_into().unwrap(),
+                    w.try_into().unwrap(),
+                ],
+            ) {
+                first = end;
+                continue;
             }
-            if on_gateway {
-                m.gateway_run += 1;
-                m.longest_gateway_ticks = m.longest_gateway_ticks.max(m.gateway_run);
-            } else {
-                m.gateway_run = 0;
+        }
+        for r in first..end {
+            let flags = [[on_target[r]], [on_gateway[r]], [was_gateway[r]]];
+            if busy::<1>(
+                &[pos[r]],
+                &[last_min[r]],
+                &[last_max[r]],
+                [&flags[0], &flags[1], &flags[2]],
+            ) {
+                found += sensed_metrics_of(
+                    r,
+                    tick,
+                    world,
+                    pos[r],
+                    (on_target[r], on_gateway[r]),
+                    (metrics, was_gateway, last_room, last_min, last_max),
+                );
             }
-            was_gateway[r] = on_gateway;
         }
-        // NOTE: while the robot is inside its last room's rectangle (`NO_ROOM` contains no
-        // point) its room is the last one: nothing changes. Else the room it is in.
-        if !inside
-            && let Some(id) = world.room_at(p)
-            && last_room[r] != Some(id)
-        {
-            m.rooms.push((tick.min(u32::MAX as u64) as u32, id));
-            last_room[r] = Some(id);
-            last_rect[r] = world.rooms[id.0 as usize].rect;
+        first = end;
+    }
+    found
+}
+
+/// Whether any of `K` robots at `p` has metrics to update: a flag set (on the target, on the
+/// gateway, on the gateway on the last tick) or a position outside its last room's
+/// rectangle (`min`, `max`; a NaN coordinate is outside).
+///
+/// NOTE: `|` and `&` rather than `||` and `&&`, so that the `K` robots' comparisons are
+/// vector operations without a branch each.
+#[inline(always)]
+fn busy<const K: usize>(
+    p: &[Vec2; K],
+    min: &[Vec2; K],
+    max: &[Vec2; K],
+    flags: [&[bool; K]; 3],
+) -> bool {
+    let mut busy = false;
+    for k in 0..K {
+        let inside = (p[k].x >= min[k].x)
+            & (p[k].y >= min[k].y)
+            & (p[k].x <= max[k].x)
+            & (p[k].y <= max[k].y);
+        busy |= flags[0][k] | flags[1][k] | flags[2][k] | !inside;
+    }
+    busy
+}
+
+/// [`sensed_metrics`] of robot `r` at `p`; 1 when it found the target for the first time.
+#[inline(never)]
+fn sensed_metrics_of(
+    r: usize,
+    tick: u64,
+    world: &World,
+    p: Vec2,
+    (on_target, on_gateway): (bool, bool),
+    (metrics, was_gateway, last_room, last_min, last_max): (
+        &mut [RobotMetrics],
+        &mut [bool],
+        &mut [Option<RoomId>],
+        &mut [Vec2],
+        &mut [Vec2],
+    ),
+) -> usize {
+    let mut found = 0;
+    let m = &mut metrics[r];
+    if on_target && m.search_tick.is_none() {
+        m.search_tick = Some(tick);
+        found += 1;
+    }
+    // NOTE: off the gateway on this tick and the last, the run is 0 already (it starts at 0
+    // and every tick off the gateway ends with it at 0) and nothing else changes: only a
+    // robot on the gateway now or just before does any work.
+    if on_gateway || was_gateway[r] {
+        if on_gateway && !was_gateway[r] && tick > 0 {
+            m.gateway_crossings += 1;
         }
+        if on_gateway {
+            m.gateway_run += 1;
+            m.longest_gateway_ticks = m.longest_gateway_ticks.max(m.gateway_run);
+        } else {
+            m.gateway_run = 0;
+        }
+        was_gateway[r] = on_gateway;
+    }
+    // NOTE: while the robot is inside its last room's rectangle (`NO_ROOM` contains no
+    // point) its room is the last one: nothing changes. Else the room it is in.
+    // (`Rect::contains`, its four comparisons without a branch each.)
+    if !(p.cmpge(last_min[r]) & p.cmple(last_max[r])).all()
+        && let Some(id) = world.room_at(p)
+        && last_room[r] != Some(id)
+    {
+        m.rooms.push((tick.min(u32::MAX as u64) as u32, id));
+        last_room[r] = Some(id);
+        let rect = world.rooms[id.0 as usize].rect;
+        (last_min[r], last_max[r]) = (rect.min, rect.max);
     }
     found
 }
@@ -1232,11 +1335,13 @@ mod tests {
                 vec![RobotMetrics::new(10); n],
                 vec![false; n],
                 vec![None; n],
-                vec![NO_ROOM; n],
+                vec![NO_ROOM.min; n],
+                vec![NO_ROOM.max; n],
             )
         };
-        let (mut m_a, mut g_a, mut room_a, mut rect_a) = fresh();
-        let (mut m_b, mut g_b, mut room_b, mut rect_b) = fresh();
+        let (mut m_a, mut g_a, mut room_a, mut min_a, mut max_a) = fresh();
+        let (mut m_b, mut g_b, mut room_b, _, _) = fresh();
+        let mut rect_b = vec![NO_ROOM; n];
         let mut pos: Vec<Vec2> = world.starts.iter().map(|s| s.pos).collect();
         let (mut found_a, mut found_b) = (0, 0);
         for tick in 0..3000u64 {
@@ -1265,7 +1370,8 @@ mod tests {
                     metrics: &mut m_a,
                     was_gateway: &mut g_a,
                     last_room: &mut room_a,
-                    last_rect: &mut rect_a,
+                    last_min: &mut min_a,
+                    last_max: &mut max_a,
                 },
             );
             for r in 0..n {
@@ -1299,6 +1405,12 @@ mod tests {
             }
             assert_eq!(found_a, found_b, "tick {tick}");
             assert_eq!(m_a, m_b, "tick {tick}");
+            let rect_a: Vec<Rect> = (0..n)
+                .map(|r| Rect {
+                    min: min_a[r],
+                    max: max_a[r],
+                })
+                .collect();
             assert_eq!(
                 (&g_a, &room_a, &rect_a),
                 (&g_b, &room_b, &rect_b),

@@ -471,16 +471,15 @@ impl RobotGrid {
     pub fn rebuild(&mut self, pos: &[Vec2]) {
         let mut budget = if self.built { self.start.len() } else { 0 };
         let dims = self.dims;
-        let width = dims.nx + 2;
         let n = pos.len().min(self.coords_of.len());
         // Every robot's cell, in a pass of its own (it vectorises), then the robots whose
         // cell changed.
-        let (coords_of, next) = (&mut self.coords_of[..n], &mut self.next_cell[..n]);
-        for ((xy, c), p) in coords_of.iter_mut().zip(next.iter_mut()).zip(pos) {
-            let (cx, cy) = dims.coords(*p);
-            *xy = (cx, cy);
-            *c = (cy + 1) * width + cx + 1;
-        }
+        bin_robots(
+            dims,
+            &pos[..n],
+            &mut self.coords_of[..n],
+            &mut self.next_cell[..n],
+        );
         // (Eight robots at a time, compared as arrays, since most groups have none that
         // changed cell; the robots of a group that has are visited in order.)
         let (cell_of, next) = (&mut self.cell_of[..n], &self.next_cell[..n]);
@@ -568,6 +567,30 @@ impl RobotGrid {
             * 4
             + self.coords_of.capacity() * 8
             + self.links.capacity() * size_of::<Link>()
+    }
+}
+
+/// Every robot's column and row in `dims` (`coords_of`) and its padded cell (`next`, see
+/// [`RobotGrid`]), at `pos`: [`RobotGrid::rebuild`]'s first pass. Compiled twice, a baseline
+/// copy and one with AVX2 (`multiversion`, chosen at run time when the CPU has it).
+///
+/// NOTE: the copies do the same operations in the same order (a subtraction, a division,
+/// the clamps and the truncation of [`GridDims::coords`], then integer arithmetic), each
+/// exact in IEEE arithmetic, so they give the same cells; the AVX2 copy does 8 robots a step
+/// where the baseline does 4 (the unit test `the_avx2_binning_is_the_baseline_copys`).
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn bin_robots(dims: GridDims, pos: &[Vec2], coords_of: &mut [(u32, u32)], next: &mut [u32]) {
+    bin_robots_with(dims, pos, coords_of, next);
+}
+
+/// [`bin_robots`]'s body (inlined into each copy).
+#[inline(always)]
+fn bin_robots_with(dims: GridDims, pos: &[Vec2], coords_of: &mut [(u32, u32)], next: &mut [u32]) {
+    let width = dims.nx + 2;
+    for ((xy, c), p) in coords_of.iter_mut().zip(next.iter_mut()).zip(pos) {
+        let (cx, cy) = dims.coords(*p);
+        *xy = (cx, cy);
+        *c = (cy + 1) * width + cx + 1;
     }
 }
 
@@ -838,6 +861,49 @@ mod tests {
             // Cell edges exactly.
             let e = Vec2::new((p.x * 2.0).round() / 2.0, (p.y * 2.0).round() / 2.0);
             assert_eq!(dims.coords(e), old(e), "{e}");
+        }
+    }
+
+    #[test]
+    fn the_avx2_binning_is_the_baseline_copys() {
+        // `bin_robots` as dispatched (the AVX2 copy on a CPU with AVX2) against its body
+        // compiled without AVX2, on positions inside and outside the grid, on cell edges,
+        // and not finite; every length from 0 to 40 (the vector loops' remainders).
+        use rand::RngExt;
+        #[inline(never)]
+        fn baseline(d: GridDims, p: &[Vec2], xy: &mut [(u32, u32)], c: &mut [u32]) {
+            bin_robots_with(d, p, xy, c);
+        }
+        let dims = GridDims::new(Vec2::new(-0.3, 0.2), Vec2::new(4.0, 3.0), CELL);
+        let mut rng = crate::rng::derive(5, &[18]);
+        let odd = [
+            Real::NAN,
+            Real::INFINITY,
+            Real::NEG_INFINITY,
+            -0.0,
+            1e30,
+            -1e30,
+        ];
+        for k in 0..2000 {
+            let n = k % 41;
+            let pos: Vec<Vec2> = (0..n)
+                .map(|i| match (k + i) % 9 {
+                    0 => Vec2::new(odd[i % 6], rng.random::<Real>() * 3.0),
+                    1 => Vec2::new((rng.random::<Real>() * 10.0).round() * 0.5 - 0.3, 0.7),
+                    _ => Vec2::new(
+                        rng.random::<Real>() * 5.0 - 0.5,
+                        rng.random::<Real>() * 4.0 - 0.5,
+                    ),
+                })
+                .collect();
+            let (mut xy_a, mut c_a) = (vec![(0, 0); n], vec![0; n]);
+            let (mut xy_b, mut c_b) = (vec![(7, 7); n], vec![7; n]);
+            bin_robots(dims, &pos, &mut xy_a, &mut c_a);
+            baseline(dims, &pos, &mut xy_b, &mut c_b);
+            assert_eq!((&xy_a, &c_a), (&xy_b, &c_b), "{pos:?}");
+            for (p, &xy) in pos.iter().zip(&xy_a) {
+                assert_eq!(xy, dims.coords(*p));
+            }
         }
     }
 

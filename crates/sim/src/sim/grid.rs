@@ -81,7 +81,10 @@ impl GridDims {
 fn cell_coord(q: Real, hi: Real) -> u32 {
     let q = if q > 0.0 { q } else { 0.0 };
     let q = if q < hi { q } else { hi };
-    // SAFETY: `q` is a number in `0..=hi` (not NaN), and `hi <= 2^24` fits an `i32`.
+    // SAFETY: `q` is a number in `0..=hi` (not NaN), and `hi <= 2^24` fits an `i32`: the
+    // only caller, `GridDims::coords`, passes `(n - 1).min(2^24)` as a float, a whole number
+    // in `0..=2^24` (checked here in debug builds).
+    debug_assert!((0.0..=16_777_216.0).contains(&hi));
     unsafe { q.to_int_unchecked::<i32>() as u32 }
 }
 
@@ -276,6 +279,15 @@ impl<A, B> CellPairs<A, B> {
             out.offsets
                 .push([len(a0), len(out.a.len()), len(b0), len(out.b.len())]);
         }
+        // (`fill` has the vectors: one that removed items would leave earlier cells'
+        // offsets past their ends, which `PairsView::get` relies on.)
+        let (na, nb) = (out.a.len(), out.b.len());
+        assert!(
+            out.offsets.iter().all(|&[a0, a1, b0, b1]| {
+                a0 <= a1 && a1 as usize <= na && b0 <= b1 && b1 as usize <= nb
+            }),
+            "a cell's items were removed while later cells were filled"
+        );
         out
     }
     /// Heap bytes held.
@@ -319,9 +331,10 @@ impl<'a, A, B> PairsView<'a, A, B> {
             return (&[], &[]);
         };
         // SAFETY: `CellPairs::build`, the only maker of offsets, writes each cell's as the
-        // lengths of `a` and `b` before and after the cell's items are appended, so `a0 <=
-        // a1 <= a.len()` and `b0 <= b1 <= b.len()`; neither is changed after (private
-        // fields, no `&mut` access).
+        // lengths of `a` and `b` before and after the cell's items are appended, and asserts
+        // `a0 <= a1 <= a.len()` and `b0 <= b1 <= b.len()` for every cell once all are filled
+        // (its `fill` could remove items); neither is changed after (private fields, no
+        // `&mut` access).
         unsafe {
             (
                 self.a.get_unchecked(a0 as usize..a1 as usize),
@@ -954,6 +967,28 @@ mod tests {
             assert_eq!(next, links.len());
         }
         assert!(found > 1000, "{found}");
+    }
+
+    #[test]
+    fn cell_pairs_refuse_a_fill_that_removes_items() {
+        // A `fill` that empties the lists after earlier cells were filled would leave their
+        // offsets past the ends: `build` panics rather than hand them to `PairsView::get`.
+        let ok = CellPairs::<u8, u16>::build(3, |c, a, b| {
+            a.push(c as u8);
+            b.extend([1, 2].map(|x| x + c as u16));
+        });
+        assert_eq!(ok.view().get(2), (&[2u8][..], &[3u16, 4][..]));
+        assert_eq!(ok.view().get(3), (&[][..], &[][..]));
+        let bad = std::panic::catch_unwind(|| {
+            CellPairs::<u8, u16>::build(3, |c, a, b| {
+                if c == 2 {
+                    a.clear();
+                }
+                a.push(c as u8);
+                b.push(0);
+            })
+        });
+        assert!(bad.is_err());
     }
 
     #[test]

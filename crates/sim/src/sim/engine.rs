@@ -1030,6 +1030,13 @@ fn sensed_metrics(
     let (metrics, was_gateway) = (&mut metrics[..n], &mut was_gateway[..n]);
     let (last_room, last_min, last_max) =
         (&mut last_room[..n], &mut last_min[..n], &mut last_max[..n]);
+    let mut cols = SensedMetrics {
+        metrics,
+        was_gateway,
+        last_room,
+        last_min,
+        last_max,
+    };
     let mut found = 0;
     let mut first = 0;
     while first < n {
@@ -1039,13 +1046,13 @@ fn sensed_metrics(
             let group = first..end;
             let (p, lo, hi) = (
                 &pos[group.clone()],
-                &last_min[group.clone()],
-                &last_max[group.clone()],
+                &cols.last_min[group.clone()],
+                &cols.last_max[group.clone()],
             );
             let (t, g, w) = (
                 &on_target[group.clone()],
                 &on_gateway[group.clone()],
-                &was_gateway[group],
+                &cols.was_gateway[group],
             );
             if !busy::<G>(
                 p.try_into().unwrap(),
@@ -1062,11 +1069,11 @@ fn sensed_metrics(
             }
         }
         for r in first..end {
-            let flags = [[on_target[r]], [on_gateway[r]], [was_gateway[r]]];
+            let flags = [[on_target[r]], [on_gateway[r]], [cols.was_gateway[r]]];
             if busy::<1>(
                 &[pos[r]],
-                &[last_min[r]],
-                &[last_max[r]],
+                &[cols.last_min[r]],
+                &[cols.last_max[r]],
                 [&flags[0], &flags[1], &flags[2]],
             ) {
                 found += sensed_metrics_of(
@@ -1075,7 +1082,7 @@ fn sensed_metrics(
                     world,
                     pos[r],
                     (on_target[r], on_gateway[r]),
-                    (metrics, was_gateway, last_room, last_min, last_max),
+                    &mut cols,
                 );
             }
         }
@@ -1116,14 +1123,15 @@ fn sensed_metrics_of(
     world: &World,
     p: Vec2,
     (on_target, on_gateway): (bool, bool),
-    (metrics, was_gateway, last_room, last_min, last_max): (
-        &mut [RobotMetrics],
-        &mut [bool],
-        &mut [Option<RoomId>],
-        &mut [Vec2],
-        &mut [Vec2],
-    ),
+    cols: &mut SensedMetrics,
 ) -> usize {
+    let SensedMetrics {
+        metrics,
+        was_gateway,
+        last_room,
+        last_min,
+        last_max,
+    } = cols;
     let mut found = 0;
     let m = &mut metrics[r];
     if on_target && m.search_tick.is_none() {

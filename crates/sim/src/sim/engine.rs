@@ -1333,7 +1333,7 @@ mod tests {
         // outside the arena, NaN) over many ticks, every metric and the per-robot state
         // compared after each tick.
         let params = SimParams::default();
-        let spec = crate::sim::testing::four_rooms_spec();
+        let spec = crate::sim::built_in::four_rooms_spec();
         let n = 13;
         let mut world_rng = crate::rng::derive(5, &[crate::rng::stream::WORLD]);
         let world = World::build_with(&spec, n, &params, &mut world_rng).unwrap();

@@ -5,6 +5,7 @@
 //! [`frame::Controller`]; [`RobotMetrics`] and [`TrialOutcome`] hold the measures.
 
 pub mod bench;
+pub mod built_in;
 pub mod controllers;
 pub mod devices;
 pub mod engine;

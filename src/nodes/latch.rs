@@ -114,11 +114,24 @@ impl SmallSlot for LatchSlot {
         out: &mut [Real],
         _: &mut Rng,
     ) {
-        let node_col = |n: NodeId| column(values, n.0 as usize, robots);
-        let (set, reset) = (node_col(self.set), self.reset.map(node_col));
-        for (r, (o, st)) in out.iter_mut().zip(states).enumerate() {
-            step_latch(st, set[r] > 0.5, || reset.is_some_and(|x| x[r] > 0.5));
-            *o = *st as u8 as Real;
+        // NOTE: `step_latch` without its branches (set, else reset clears, else kept:
+        // `set | (old & !reset)`), so that the pass vectorises; every column cut to `robots`
+        // and the loops over `0..robots`, so no index is checked in them.
+        let node_col = |n: NodeId| &column(values, n.0 as usize, robots)[..robots];
+        let (states, out, set) = (&mut states[..robots], &mut out[..robots], node_col(self.set));
+        match self.reset.map(node_col) {
+            Some(reset) => {
+                for r in 0..robots {
+                    states[r] = (set[r] > 0.5) | (states[r] & !(reset[r] > 0.5));
+                    out[r] = states[r] as u8 as Real;
+                }
+            }
+            None => {
+                for r in 0..robots {
+                    states[r] |= set[r] > 0.5;
+                    out[r] = states[r] as u8 as Real;
+                }
+            }
         }
     }
 }
@@ -134,5 +147,41 @@ mod tests {
         assert!(l);
         step_latch(&mut l, false, || true);
         assert!(!l);
+    }
+
+    /// The column pass ([`SmallSlot::step_column`], without branches) and the per-robot step
+    /// give the same states and values, with and without a reset, for inputs above, at and
+    /// below 0.5 and NaN.
+    #[test]
+    fn the_column_pass_is_the_per_robot_step() {
+        use super::super::slot::Strided;
+        let robots = 13;
+        let inputs = [0.0, 0.5, 0.51, 1.0, -1.0, Real::NAN];
+        for reset in [None, Some(NodeId(1))] {
+            let slot = LatchSlot {
+                set: NodeId(0),
+                reset,
+            };
+            let (mut a, mut b) = (vec![false; robots], vec![false; robots]);
+            let mut rng = crate::rng::derive(4, &[1]);
+            let mut values = vec![0.0; 2 * robots];
+            let mut out = vec![0.0; robots];
+            let mut flips = 0;
+            for tick in 0..200usize {
+                for r in 0..robots {
+                    values[r] = inputs[(tick * 3 + r) % 17 % inputs.len()];
+                    values[robots + r] = inputs[(tick + 2 * r) % 5 % inputs.len()];
+                }
+                let before = a.clone();
+                slot.step_column(&mut a, &values, robots, &mut out, &mut rng);
+                for (r, st) in b.iter_mut().enumerate() {
+                    slot.step(st, &Strided { values: &values, robots, r }, &mut rng);
+                    assert_eq!(out[r].to_bits(), (*st as u8 as Real).to_bits(), "tick {tick}");
+                }
+                assert_eq!(a, b, "states, tick {tick}");
+                flips += a.iter().zip(&before).filter(|(x, y)| x != y).count();
+            }
+            assert!(flips > 10, "{flips} flips");
+        }
     }
 }

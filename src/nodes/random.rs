@@ -154,6 +154,26 @@ impl RandomState {
     }
 }
 
+/// Whether some robot of `states` draws on its next step (its countdown is at 0).
+///
+/// NOTE: robots started together draw together (a constant period keeps their countdowns
+/// equal), so with `per 1 s` nine ticks in ten draw for nobody. An `|` over every robot
+/// rather than `any`'s early exit, so that the test is one vectorised pass.
+#[inline(always)]
+fn draws_now(states: &[RandomState]) -> bool {
+    states.iter().fold(false, |any, st| any | (st.remaining == 0))
+}
+
+/// [`RandomState::step`] for robots none of which draws (every countdown above 0): the
+/// countdown down by one, the value kept, and written to `out`. One pass without a branch.
+#[inline(always)]
+fn countdown(states: &mut [RandomState], out: &mut [Real]) {
+    for (o, st) in out.iter_mut().zip(states) {
+        st.remaining -= 1;
+        *o = st.value;
+    }
+}
+
 /// A random concept's slot in the plan.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RandomSlot {
@@ -229,6 +249,10 @@ impl SmallSlot for RandomSlot {
                     draw(operand(self.lo, &vals), operand(self.hi, &vals), o, st);
                 }
             }
+        } else if !draws_now(states) {
+            // A draw every `period` ticks and no robot draws this tick: `RandomState::step`
+            // with its countdown above 0, a decrement and the value kept.
+            countdown(states, out);
         } else if let (PlanOperand::Const(lo), PlanOperand::Const(hi)) = (self.lo, self.hi) {
             // Constant bounds (the study's), a draw every `period` ticks: `RandomState::step`
             // with the bounds read once, not per robot.
@@ -243,5 +267,54 @@ impl SmallSlot for RandomSlot {
             }
         }
         *rng = local;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The column pass ([`SmallSlot::step_column`], with its pass for the ticks on which no
+    /// robot draws) and the per-robot step give the same states, values and draws, bit for
+    /// bit, tick after tick: robots in step (as a trial starts them) and out of step, fixed
+    /// bounds and bounds read from a node, every tick and every few ticks.
+    #[test]
+    fn the_column_pass_is_the_per_robot_step() {
+        let robots = 11;
+        let bounds = [
+            (PlanOperand::Const(-0.2), PlanOperand::Const(0.2)),
+            (PlanOperand::Node(NodeId(0)), PlanOperand::Node(NodeId(1))),
+        ];
+        for (lo, hi) in bounds {
+            for period in [1, 3, 10] {
+                for staggered in [false, true] {
+                    let slot = RandomSlot { lo, hi, period };
+                    let mut a = vec![RandomState::default(); robots];
+                    if staggered {
+                        for (r, st) in a.iter_mut().enumerate() {
+                            st.remaining = (r as u32 * 7) % period;
+                        }
+                    }
+                    let mut b = a.clone();
+                    let (mut ra, mut rb) = (crate::rng::derive(4, &[1]), crate::rng::derive(4, &[1]));
+                    let mut values = vec![0.0; 2 * robots];
+                    let mut out = vec![0.0; robots];
+                    for tick in 0..200usize {
+                        for r in 0..robots {
+                            values[r] = -(((tick + r) % 5) as Real) / 10.0;
+                            values[robots + r] = ((tick * 3 + r) % 7) as Real / 10.0;
+                        }
+                        slot.step_column(&mut a, &values, robots, &mut out, &mut ra);
+                        for (r, st) in b.iter_mut().enumerate() {
+                            slot.step(st, &Strided { values: &values, robots, r }, &mut rb);
+                            assert_eq!(out[r].to_bits(), st.value.to_bits(), "tick {tick} robot {r}");
+                        }
+                        assert_eq!(a, b, "states, tick {tick}");
+                    }
+                    let (x, y): (u64, u64) = (ra.random(), rb.random());
+                    assert_eq!(x, y, "the generators drew as often");
+                }
+            }
+        }
     }
 }

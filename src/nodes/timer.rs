@@ -149,6 +149,17 @@ impl SmallSlot for TimerSlot {
         out: &mut [Real],
         _: &mut Rng,
     ) {
+        // NOTE: robots started together change phase together (fixed durations keep their
+        // countdowns equal), so on most ticks no robot's phase ends: then the step is a
+        // decrement and the phase kept, one pass without a branch. The test is an `|` over
+        // every robot (not `any`'s early exit), one vectorised pass.
+        if !states.iter().fold(false, |any, st| any | (st.remaining <= 1)) {
+            for (o, st) in out.iter_mut().zip(states) {
+                st.remaining -= 1;
+                *o = st.phase as Real;
+            }
+            return;
+        }
         let phases = self.phases.len() as u32;
         for (r, (o, st)) in out.iter_mut().zip(states).enumerate() {
             let vals = Strided { values, robots, r };
@@ -173,5 +184,58 @@ mod tests {
             seen.push(t.phase);
         }
         assert_eq!(seen, [0, 0, 1, 0, 0, 1, 0]);
+    }
+
+    /// The column pass ([`SmallSlot::step_column`], with its pass for the ticks on which no
+    /// phase ends) and the per-robot step give the same states and values, tick after tick:
+    /// robots in step (as a trial starts them) and out of step, fixed durations and durations
+    /// read from a node.
+    #[test]
+    fn the_column_pass_is_the_per_robot_step() {
+        let robots = 9;
+        let slots = [
+            TimerSlot {
+                phases: vec![
+                    ("walk".into(), PlanOperand::Const(0.4)),
+                    ("turn".into(), PlanOperand::Const(0.1)),
+                ],
+            },
+            TimerSlot {
+                phases: vec![
+                    ("a".into(), PlanOperand::Node(NodeId(0))),
+                    ("b".into(), PlanOperand::Const(0.3)),
+                    ("c".into(), PlanOperand::Const(0.1)),
+                ],
+            },
+        ];
+        for slot in &slots {
+            for staggered in [false, true] {
+                let mut a = vec![TimerState::default(); robots];
+                if staggered {
+                    for (r, st) in a.iter_mut().enumerate() {
+                        st.remaining = (r as u32 * 5) % 4;
+                    }
+                }
+                let mut b = a.clone();
+                let mut rng = crate::rng::derive(4, &[1]);
+                let mut values = vec![0.0; robots];
+                let mut out = vec![0.0; robots];
+                let mut changes = 0;
+                for tick in 0..300usize {
+                    for (r, v) in values.iter_mut().enumerate() {
+                        *v = ((tick / 7 + r) % 4) as Real / 10.0 + 0.1;
+                    }
+                    let before = a.clone();
+                    slot.step_column(&mut a, &values, robots, &mut out, &mut rng);
+                    for (r, st) in b.iter_mut().enumerate() {
+                        slot.step(st, &Strided { values: &values, robots, r }, &mut rng);
+                        assert_eq!(out[r].to_bits(), (st.phase as Real).to_bits(), "tick {tick}");
+                    }
+                    assert_eq!(a, b, "states, tick {tick}");
+                    changes += (a != before) as usize;
+                }
+                assert!(changes > 100);
+            }
+        }
     }
 }

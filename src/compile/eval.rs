@@ -546,9 +546,10 @@ pub struct PlanController {
     /// slot order: what each contributes to the actuator frame (`knows`, `estimate`,
     /// `broadcast`).
     senders: Vec<Sender>,
-    /// A gate table of at most [`SMALL_ROWS`] rows by gate: `gate_small[g][row]` is gate
-    /// `g` of row `row` (empty for larger tables and without one).
-    gate_small: Vec<[Real; SMALL_ROWS]>,
+    /// A gate table of at most [`SMALL_ROWS`] rows by gate, as bits: bit `row` of
+    /// `gate_bits[g]` is gate `g` of row `row` (1 open, 0 closed; rows past the table 1);
+    /// empty for larger tables, without one, and for a table that holds other values.
+    gate_bits: Vec<u32>,
     /// With a gate table: per gate, the first gate whose column of the table is the same
     /// (itself if none). Only those columns of `gate_cols` are filled and read.
     gate_rep: Vec<usize>,
@@ -575,12 +576,13 @@ fn pick_behaviour(winners: &[u16], left: Option<ActuatorId>, right: Option<Actua
     if b != u16::MAX { b } else { get(right) }
 }
 
-/// The largest gate table laid out by gate ([`PlanController`]'s `gate_small`): four
+/// The largest gate table laid out by gate ([`PlanController`]'s `gate_bits`): four
 /// conditions.
 ///
-/// NOTE: a gather from a fixed-size column indexed `row % SMALL_ROWS` needs neither the
-/// multiplication by the stride nor a bounds check, so the gather of a small table's
-/// columns is about half the instructions of a strided one.
+/// NOTE: a small table's gate column is a word of bits, so a robot's mask is a shift of
+/// that word by its row (`row % SMALL_ROWS`): no multiplication by the stride, no bounds
+/// check, and, with AVX2's per-lane shifts, eight robots per instruction where a gather
+/// from the table is a load per robot.
 const SMALL_ROWS: usize = 16;
 
 /// A knowledge node as the actuator frame sees it.
@@ -657,16 +659,10 @@ impl PlanController {
                 small[..row_behaviour.len()].copy_from_slice(&row_behaviour);
                 small
             });
-        let gate_small = match &plan.gate_table {
-            Some(t) if t.gates.len() <= SMALL_ROWS * t.stride => (0..plan.gates.len())
-                .map(|g| {
-                    let mut col = [1.0; SMALL_ROWS];
-                    for (c, row) in col.iter_mut().zip(t.gates.chunks_exact(t.stride)) {
-                        *c = row.get(g).copied().unwrap_or(1.0);
-                    }
-                    col
-                })
-                .collect(),
+        let gate_bits = match &plan.gate_table {
+            Some(t) if t.gates.len() <= SMALL_ROWS * t.stride => {
+                gate_bits(&t.gates, t.stride, plan.gates.len())
+            }
             _ => Vec::new(),
         };
         // NOTE: the gates of one instance on its two wheels are opened by the same
@@ -702,7 +698,7 @@ impl PlanController {
             senders,
             row_behaviour,
             behaviour_small,
-            gate_small,
+            gate_bits,
             gate_rep,
             row_pass: robots == 1,
             fuse: true,
@@ -1284,17 +1280,65 @@ fn select_gates<V: Vals + ?Sized>(
 /// Feedforward, tabulated gates: every robot's table row from the conditions' columns in
 /// the node-major `values`, then every gate's mask column gathered from the table into `gate_cols`
 /// (`gate_rep`: gates whose column another gate's equals, which are read from that one;
-/// `gate_small`: each gate's own column of a small table).
+/// `gate_bits`: each gate's column of a small table as bits).
 ///
-/// NOTE: not inlined, like [`combine_swarm`]: it counts a few instructions per robot-tick
-/// fewer so (why was not looked into).
-#[inline(never)]
+/// NOTE: not inlined, like [`combine_swarm`], and in two copies like it (baseline and AVX2,
+/// from [`gate_columns_body`]; integer operations only, so the copies agree trivially, and
+/// the unit test compares them).
+#[multiversion::multiversion(targets("x86_64+avx2"))]
 fn gate_columns(
     t: &GateTable,
     values: &[Real],
     rows: &mut [u32],
     gate_cols: &mut [Real],
-    (gate_rep, gate_small): (&[usize], &[[Real; SMALL_ROWS]]),
+    gates: (&[usize], &[u32]),
+) {
+    gate_columns_body(t, values, rows, gate_cols, gates)
+}
+
+/// [`gate_columns`] compiled for the baseline only, to compare with the dispatched copy.
+#[cfg(test)]
+#[inline(never)]
+fn gate_columns_baseline(
+    t: &GateTable,
+    values: &[Real],
+    rows: &mut [u32],
+    gate_cols: &mut [Real],
+    gates: (&[usize], &[u32]),
+) {
+    gate_columns_body(t, values, rows, gate_cols, gates)
+}
+
+/// A small gate table's columns as bits (`PlanController`'s `gate_bits`): bit `k` of word
+/// `g` is gate `g` of row `k` of `table` (rows of `stride` values; rows past the table
+/// count as open); empty if some value is neither 0 nor 1 (the table builder writes only
+/// those) or the table has more than [`SMALL_ROWS`] rows.
+fn gate_bits(table: &[Real], stride: usize, gates: usize) -> Vec<u32> {
+    let rows: Vec<&[Real]> = table.chunks_exact(stride.max(1)).collect();
+    let exact = |v: Real| v.to_bits() == 0.0f32.to_bits() || v.to_bits() == 1.0f32.to_bits();
+    if rows.len() > SMALL_ROWS || !table.iter().all(|&v| exact(v)) {
+        return Vec::new();
+    }
+    (0..gates)
+        .map(|g| {
+            (0..SMALL_ROWS).fold(0u32, |bits, k| {
+                let open = rows
+                    .get(k)
+                    .is_none_or(|row| row.get(g).is_none_or(|&v| v == 1.0));
+                bits | ((open as u32) << k)
+            })
+        })
+        .collect()
+}
+
+/// The body of [`gate_columns`] and its copies.
+#[inline(always)]
+fn gate_columns_body(
+    t: &GateTable,
+    values: &[Real],
+    rows: &mut [u32],
+    gate_cols: &mut [Real],
+    (gate_rep, gate_bits): (&[usize], &[u32]),
 ) {
     let robots = rows.len();
     let col = |n: NodeId| column(values, n.0 as usize, robots);
@@ -1319,7 +1363,7 @@ fn gate_columns(
     let (table, stride) = (&t.gates[..], t.stride);
     let cols = gate_cols.chunks_exact_mut(robots.max(1));
     let copy = |g: usize| gate_rep.get(g).is_some_and(|&h| h != g);
-    if gate_small.is_empty() {
+    if gate_bits.is_empty() {
         for (g, col) in cols.enumerate() {
             if copy(g) {
                 continue;
@@ -1330,14 +1374,14 @@ fn gate_columns(
             }
         }
     } else {
-        // The same values from the gate's own column of the table (`gate_small`); the last
-        // column, all 1, never changes.
-        for (g, (col, tg)) in cols.zip(gate_small).enumerate() {
+        // The same values from the gate's column of the table as bits (`gate_bits`): 1.0
+        // or 0.0 exactly, as the table holds them. The last column, all 1, never changes.
+        for (g, (col, &bits)) in cols.zip(gate_bits).enumerate() {
             if copy(g) {
                 continue;
             }
             for (o, &row) in col.iter_mut().zip(rows.iter()) {
-                *o = tg[row as usize % SMALL_ROWS];
+                *o = ((bits >> (row % SMALL_ROWS as u32)) & 1) as i32 as Real;
             }
         }
     }
@@ -1561,7 +1605,7 @@ impl Controller for PlanController {
                                 values,
                                 rows,
                                 &mut self.gate_cols,
-                                (&self.gate_rep, &self.gate_small),
+                                (&self.gate_rep, &self.gate_bits),
                             );
                         } else {
                             for (r, row) in rows.iter_mut().enumerate() {
@@ -1898,6 +1942,57 @@ mod tests {
             differ > 100,
             "{name}: wheels or traces differed {differ} times"
         );
+    }
+
+    /// The dispatched copy of the gate columns' kernel (AVX2 where the machine has it) and
+    /// its baseline copy give the same rows and columns, which also match a gather from the
+    /// table row by row, for the mixed and the semantic plans, on conditions that vary by
+    /// robot, for swarms of several sizes.
+    #[test]
+    fn both_copies_of_the_kernels_agree_bit_for_bit() {
+        let plans = [
+            compile(&semantic_search(false)).expect("compiles"),
+            compile(&semantic_search(true)).expect("compiles"),
+            compile(&mixed_model()).expect("compiles"),
+        ];
+        let mut rng = crate::rng::derive(6, &[1]);
+        let mut draw = |scale: Real| {
+            use rand::RngExt;
+            let u: Real = rng.random();
+            (u * 2.0 - 1.0) * scale
+        };
+        let mut checked = 0;
+        for plan in &plans {
+            let n = plan.len();
+            let stride = plan.gates.len() + 1;
+            for robots in [1, 3, 8, 13, 40] {
+                for round in 0..20 {
+                    let rep: Vec<usize> = (0..plan.gates.len()).collect();
+                    let Some(t) = &plan.gate_table else { continue };
+                    let gate_bits = gate_bits(&t.gates, t.stride, plan.gates.len());
+                    assert!(!gate_bits.is_empty(), "a small table");
+                    let values: Vec<Real> = (0..n * robots).map(|_| draw(1.0) + 0.5).collect();
+                    let (mut ra, mut rb) = (vec![0; robots], vec![0; robots]);
+                    let (mut ga, mut gb) = (vec![1.0; stride * robots], vec![1.0; stride * robots]);
+                    let gates = (&rep[..], &gate_bits[..]);
+                    gate_columns(t, &values, &mut ra, &mut ga, gates);
+                    gate_columns_baseline(t, &values, &mut rb, &mut gb, gates);
+                    assert_eq!(
+                        (&ra, bits(&ga)),
+                        (&rb, bits(&gb)),
+                        "{robots} robots, {round}"
+                    );
+                    for g in 0..stride {
+                        for r in 0..robots {
+                            let want = t.gates[ra[r] as usize * t.stride + g];
+                            assert_eq!(ga[g * robots + r].to_bits(), want.to_bits(), "gate {g}");
+                        }
+                    }
+                    checked += robots;
+                }
+            }
+        }
+        assert!(checked > 500, "{checked}");
     }
 
     /// Leaving out the nodes nobody reads ([`PlanController::skip_unread`]) changes no

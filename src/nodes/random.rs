@@ -154,24 +154,28 @@ impl RandomState {
     }
 }
 
-/// Whether some robot of `states` draws on its next step (its countdown is at 0).
+/// [`RandomState::step`] for robots none of which draws: every countdown down by one, the
+/// value kept and written to `out`, in one pass without a branch; `false` if some robot's
+/// countdown was at 0 (it draws this tick), and then `states` are as they were (the
+/// countdowns back up by one) and `out` is to be written again.
 ///
 /// NOTE: robots started together draw together (a constant period keeps their countdowns
-/// equal), so with `per 1 s` nine ticks in ten draw for nobody. An `|` over every robot
-/// rather than `any`'s early exit, so that the test is one vectorised pass.
+/// equal), so with `per 1 s` nine ticks in ten draw for nobody. The test is an `|` over
+/// every robot in the same pass (not `any`'s early exit), so the pass vectorises.
 #[inline(always)]
-fn draws_now(states: &[RandomState]) -> bool {
-    states.iter().fold(false, |any, st| any | (st.remaining == 0))
-}
-
-/// [`RandomState::step`] for robots none of which draws (every countdown above 0): the
-/// countdown down by one, the value kept, and written to `out`. One pass without a branch.
-#[inline(always)]
-fn countdown(states: &mut [RandomState], out: &mut [Real]) {
-    for (o, st) in out.iter_mut().zip(states) {
-        st.remaining -= 1;
+fn countdown(states: &mut [RandomState], out: &mut [Real]) -> bool {
+    let mut draws = false;
+    for (o, st) in out.iter_mut().zip(&mut *states) {
+        draws |= st.remaining == 0;
+        st.remaining = st.remaining.wrapping_sub(1);
         *o = st.value;
     }
+    if draws {
+        for st in states {
+            st.remaining = st.remaining.wrapping_add(1);
+        }
+    }
+    !draws
 }
 
 /// A random concept's slot in the plan.
@@ -249,10 +253,9 @@ impl SmallSlot for RandomSlot {
                     draw(operand(self.lo, &vals), operand(self.hi, &vals), o, st);
                 }
             }
-        } else if !draws_now(states) {
-            // A draw every `period` ticks and no robot draws this tick: `RandomState::step`
+        } else if countdown(states, out) {
+            // A draw every `period` ticks and no robot drew this tick: `RandomState::step`
             // with its countdown above 0, a decrement and the value kept.
-            countdown(states, out);
         } else if let (PlanOperand::Const(lo), PlanOperand::Const(hi)) = (self.lo, self.hi) {
             // Constant bounds (the study's), a draw every `period` ticks: `RandomState::step`
             // with the bounds read once, not per robot.

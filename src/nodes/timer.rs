@@ -150,15 +150,22 @@ impl SmallSlot for TimerSlot {
         _: &mut Rng,
     ) {
         // NOTE: robots started together change phase together (fixed durations keep their
-        // countdowns equal), so on most ticks no robot's phase ends: then the step is a
-        // decrement and the phase kept, one pass without a branch. The test is an `|` over
-        // every robot (not `any`'s early exit), one vectorised pass.
-        if !states.iter().fold(false, |any, st| any | (st.remaining <= 1)) {
-            for (o, st) in out.iter_mut().zip(states) {
-                st.remaining -= 1;
-                *o = st.phase as Real;
-            }
+        // countdowns equal), so on most ticks no robot's phase ends or starts: then the step
+        // is a decrement and the phase kept, for every robot in one pass without a branch,
+        // which also tests (an `|` over every robot, not `any`'s early exit, so the pass
+        // vectorises) whether that held; if not, the countdowns go back up by one and the
+        // robots step one by one.
+        let mut ends = false;
+        for (o, st) in out.iter_mut().zip(&mut *states) {
+            ends |= st.remaining <= 1;
+            st.remaining = st.remaining.wrapping_sub(1);
+            *o = st.phase as Real;
+        }
+        if !ends {
             return;
+        }
+        for st in &mut *states {
+            st.remaining = st.remaining.wrapping_add(1);
         }
         let phases = self.phases.len() as u32;
         for (r, (o, st)) in out.iter_mut().zip(states).enumerate() {

@@ -969,7 +969,8 @@ fn combine<const RESCALE: bool>(
 
 /// Feedforward: computes node `node` for every robot into `out` (its new column), from the
 /// node-major `values` and `prev` and the gate columns `gate_cols` (`gates + 1` columns, the
-/// last all 1; gate `g` is read from column `gate_rep[g]`, or `g` without an entry).
+/// last all 1, column `last`; gate `g` is read from column `gate_rep[g]`, or `g` without an
+/// entry).
 /// `driven` is scratch.
 ///
 /// NOTE: the same operations as [`combine_with`] in the same order for each robot (edge by
@@ -988,13 +989,12 @@ fn combine_swarm(
     edges: &[PlanEdge],
     values: &[Real],
     prev: &[Real],
-    (gate_cols, gate_rep): (&[Real], &[usize]),
+    (gate_cols, gate_rep, last): (&[Real], &[usize], usize),
     out: &mut [Real],
     driven: &mut [bool],
     fuse: bool,
 ) {
     let robots = out.len();
-    let last = (gate_cols.len() / robots.max(1)).saturating_sub(1);
     if fuse {
         let gates = (gate_cols, gate_rep, last);
         match edges {
@@ -1638,7 +1638,7 @@ impl Controller for PlanController {
                             edges,
                             done,
                             prev,
-                            (&self.gate_cols, &self.gate_rep),
+                            (&self.gate_cols, &self.gate_rep, stride - 1),
                             out,
                             &mut self.driven,
                             self.fuse,

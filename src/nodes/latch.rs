@@ -122,7 +122,8 @@ impl SmallSlot for LatchSlot {
         match self.reset.map(node_col) {
             Some(reset) => {
                 for r in 0..robots {
-                    states[r] = (set[r] > 0.5) | (states[r] & !(reset[r] > 0.5));
+                    let (on, off) = (set[r] > 0.5, reset[r] > 0.5);
+                    states[r] = on | (states[r] & !off);
                     out[r] = states[r] as u8 as Real;
                 }
             }

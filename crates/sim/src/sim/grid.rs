@@ -81,7 +81,10 @@ impl GridDims {
 fn cell_coord(q: Real, hi: Real) -> u32 {
     let q = if q > 0.0 { q } else { 0.0 };
     let q = if q < hi { q } else { hi };
-    // SAFETY: `q` is a number in `0..=hi` (not NaN), and `hi <= 2^24` fits an `i32`.
+    // SAFETY: `q` is a number in `0..=hi` (not NaN), and `hi <= 2^24` fits an `i32`: the
+    // only caller, `GridDims::coords`, passes `(n - 1).min(2^24)` as a float, a whole number
+    // in `0..=2^24` (checked here in debug builds).
+    debug_assert!((0.0..=16_777_216.0).contains(&hi));
     unsafe { q.to_int_unchecked::<i32>() as u32 }
 }
 
@@ -276,6 +279,15 @@ impl<A, B> CellPairs<A, B> {
             out.offsets
                 .push([len(a0), len(out.a.len()), len(b0), len(out.b.len())]);
         }
+        // (`fill` has the vectors: one that removed items would leave earlier cells'
+        // offsets past their ends, which `PairsView::get` relies on.)
+        let (na, nb) = (out.a.len(), out.b.len());
+        assert!(
+            out.offsets.iter().all(|&[a0, a1, b0, b1]| {
+                a0 <= a1 && a1 as usize <= na && b0 <= b1 && b1 as usize <= nb
+            }),
+            "a cell's items were removed while later cells were filled"
+        );
         out
     }
     /// Heap bytes held.
@@ -319,9 +331,10 @@ impl<'a, A, B> PairsView<'a, A, B> {
             return (&[], &[]);
         };
         // SAFETY: `CellPairs::build`, the only maker of offsets, writes each cell's as the
-        // lengths of `a` and `b` before and after the cell's items are appended, so `a0 <=
-        // a1 <= a.len()` and `b0 <= b1 <= b.len()`; neither is changed after (private
-        // fields, no `&mut` access).
+        // lengths of `a` and `b` before and after the cell's items are appended, and asserts
+        // `a0 <= a1 <= a.len()` and `b0 <= b1 <= b.len()` for every cell once all are filled
+        // (its `fill` could remove items); neither is changed after (private fields, no
+        // `&mut` access).
         unsafe {
             (
                 self.a.get_unchecked(a0 as usize..a1 as usize),
@@ -430,13 +443,19 @@ impl RobotGrid {
         let (start, order, cell_of) = (&start[..], &order[..], &cell_of[..]);
         for (k, &i) in order.iter().enumerate() {
             let i = i as usize;
-            let (c, p) = (cell_of[i] as usize, pos[i]);
+            let c = cell_of[i] as usize;
             // Later robots of its cell and the cell to its right; the next row's three cells.
             let Some(s) = start.get(c + 2..c + width + 3) else {
                 continue;
             };
             let (right, below, below_end) =
                 (s[0] as usize, s[width - 3] as usize, s[width] as usize);
+            // (Most robots have no robot after them in their cell, the cell to its right or
+            // the next row's three cells: one test.)
+            if right == k + 1 && below == below_end {
+                continue;
+            }
+            let p = pos[i];
             // (Robot `i` is in slot `k` of cell `c`, so `k < right`; cell starts ascend.)
             let runs = [&order[k + 1..right], &order[below..below_end]];
             for run in runs {
@@ -465,58 +484,36 @@ impl RobotGrid {
     pub fn rebuild(&mut self, pos: &[Vec2]) {
         let mut budget = if self.built { self.start.len() } else { 0 };
         let dims = self.dims;
-        let width = dims.nx + 2;
         let n = pos.len().min(self.coords_of.len());
         // Every robot's cell, in a pass of its own (it vectorises), then the robots whose
         // cell changed.
-        let (coords_of, next) = (&mut self.coords_of[..n], &mut self.next_cell[..n]);
-        for ((xy, c), p) in coords_of.iter_mut().zip(next.iter_mut()).zip(pos) {
-            let (cx, cy) = dims.coords(*p);
-            *xy = (cx, cy);
-            *c = (cy + 1) * width + cx + 1;
-        }
-        for r in 0..n {
-            let (old, c) = (self.cell_of[r], self.next_cell[r]);
-            if old != c {
-                self.cell_of[r] = c;
-                if budget > 0 {
-                    let cost = self.relocate(r as u32, old as usize, c as usize);
-                    budget = budget.saturating_sub(cost);
-                }
+        bin_robots(
+            dims,
+            &pos[..n],
+            &mut self.coords_of[..n],
+            &mut self.next_cell[..n],
+        );
+        // (Eight robots at a time, compared as arrays, since most groups have none that
+        // changed cell; the robots of a group that has are visited in order.)
+        let (cell_of, next) = (&mut self.cell_of[..n], &self.next_cell[..n]);
+        let (start, order) = (&mut self.start[..], &mut self.order[..]);
+        let (groups, _) = next.as_chunks::<8>();
+        for (g, new) in groups.iter().enumerate() {
+            let old = &cell_of[g * 8..][..8];
+            if old == new {
+                continue;
             }
+            for r in g * 8..g * 8 + 8 {
+                move_robot(r, cell_of, next, start, order, &mut budget);
+            }
+        }
+        for r in groups.len() * 8..n {
+            move_robot(r, cell_of, next, start, order, &mut budget);
         }
         if budget > 0 {
             return;
         }
         self.full_rebuild();
-    }
-    /// Moves robot `r` from cell `a` to cell `b` in a consistent grid; returns the work done
-    /// (slots and cell starts touched), or `usize::MAX` when `r` is not in cell `a` (the grid
-    /// is then left for a full rebuild).
-    fn relocate(&mut self, r: u32, a: usize, b: usize) -> usize {
-        let (sa, ea) = (self.start[a] as usize, self.start[a + 1] as usize);
-        let Some(k) = self.order[sa..ea].iter().position(|&x| x == r) else {
-            return usize::MAX;
-        };
-        let i = sa + k;
-        let (sb, eb) = (self.start[b] as usize, self.start[b + 1] as usize);
-        // First slot of cell b holding a robot above r.
-        let ins = sb + self.order[sb..eb].partition_point(|&x| x < r);
-        if a < b {
-            self.order.copy_within(i + 1..ins, i);
-            self.order[ins - 1] = r;
-            for s in &mut self.start[a + 1..=b] {
-                *s -= 1;
-            }
-            (ins - i) + (b - a)
-        } else {
-            self.order.copy_within(ins..i, ins + 1);
-            self.order[ins] = r;
-            for s in &mut self.start[b + 1..=a] {
-                *s += 1;
-            }
-            (i - ins) + (a - b)
-        }
     }
     /// Counting sort of `cell_of` into `start` and `order`.
     fn full_rebuild(&mut self) {
@@ -583,6 +580,81 @@ impl RobotGrid {
             * 4
             + self.coords_of.capacity() * 8
             + self.links.capacity() * size_of::<Link>()
+    }
+}
+
+/// Every robot's column and row in `dims` (`coords_of`) and its padded cell (`next`, see
+/// [`RobotGrid`]), at `pos`: [`RobotGrid::rebuild`]'s first pass. Compiled twice, a baseline
+/// copy and one with AVX2 (`multiversion`, chosen at run time when the CPU has it).
+///
+/// NOTE: the copies do the same operations in the same order (a subtraction, a division,
+/// the clamps and the truncation of [`GridDims::coords`], then integer arithmetic), each
+/// exact in IEEE arithmetic, so they give the same cells; the AVX2 copy does 8 robots a step
+/// where the baseline does 4 (the unit test `the_avx2_binning_is_the_baseline_copys`).
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn bin_robots(dims: GridDims, pos: &[Vec2], coords_of: &mut [(u32, u32)], next: &mut [u32]) {
+    bin_robots_with(dims, pos, coords_of, next);
+}
+
+/// [`bin_robots`]'s body (inlined into each copy).
+#[inline(always)]
+fn bin_robots_with(dims: GridDims, pos: &[Vec2], coords_of: &mut [(u32, u32)], next: &mut [u32]) {
+    let width = dims.nx + 2;
+    for ((xy, c), p) in coords_of.iter_mut().zip(next.iter_mut()).zip(pos) {
+        let (cx, cy) = dims.coords(*p);
+        *xy = (cx, cy);
+        *c = (cy + 1) * width + cx + 1;
+    }
+}
+
+/// Robot `r`'s new cell `next[r]` into `cell_of[r]`; when it changed and `budget` is left,
+/// the robot moved in place ([`relocate`]) and its cost taken from `budget` ([`RobotGrid::rebuild`]).
+#[inline(always)]
+fn move_robot(
+    r: usize,
+    cell_of: &mut [u32],
+    next: &[u32],
+    start: &mut [u32],
+    order: &mut [u32],
+    budget: &mut usize,
+) {
+    let (old, c) = (cell_of[r], next[r]);
+    if old != c {
+        cell_of[r] = c;
+        if *budget > 0 {
+            let cost = relocate(start, order, r as u32, old as usize, c as usize);
+            *budget = budget.saturating_sub(cost);
+        }
+    }
+}
+
+/// Moves robot `r` from cell `a` to cell `b` in a consistent grid (`start`, `order` of a
+/// [`RobotGrid`]); returns the work done (slots and cell starts touched), or `usize::MAX` when
+/// `r` is not in cell `a` (the grid is then left for a full rebuild).
+#[inline(never)]
+fn relocate(start: &mut [u32], order: &mut [u32], r: u32, a: usize, b: usize) -> usize {
+    let (sa, ea) = (start[a] as usize, start[a + 1] as usize);
+    let Some(k) = order[sa..ea].iter().position(|&x| x == r) else {
+        return usize::MAX;
+    };
+    let i = sa + k;
+    let (sb, eb) = (start[b] as usize, start[b + 1] as usize);
+    // First slot of cell b holding a robot above r.
+    let ins = sb + order[sb..eb].partition_point(|&x| x < r);
+    if a < b {
+        order.copy_within(i + 1..ins, i);
+        order[ins - 1] = r;
+        for s in &mut start[a + 1..=b] {
+            *s -= 1;
+        }
+        (ins - i) + (b - a)
+    } else {
+        order.copy_within(ins..i, ins + 1);
+        order[ins] = r;
+        for s in &mut start[b + 1..=a] {
+            *s += 1;
+        }
+        (i - ins) + (a - b)
     }
 }
 
@@ -743,6 +815,19 @@ mod tests {
             fresh.rebuild(&pos);
             assert_eq!(g.start, fresh.start, "step {step}");
             assert_eq!(g.order, fresh.order, "step {step}");
+            // Both are the binning of every robot's padded cell, computed here on its own.
+            let width = dims.nx + 2;
+            let cell = |p: Vec2| {
+                let (cx, cy) = dims.coords(p);
+                ((cy + 1) * width + cx + 1) as usize
+            };
+            let mut want: Vec<u32> = (0..n as u32).collect();
+            want.sort_by_key(|&r| (cell(pos[r as usize]), r));
+            assert_eq!(g.order, want, "step {step}");
+            for (c, w) in g.start.windows(2).enumerate() {
+                let count = pos.iter().filter(|&&p| cell(p) == c).count();
+                assert_eq!((w[1] - w[0]) as usize, count, "step {step} cell {c}");
+            }
         }
     }
 
@@ -793,6 +878,49 @@ mod tests {
     }
 
     #[test]
+    fn the_avx2_binning_is_the_baseline_copys() {
+        // `bin_robots` as dispatched (the AVX2 copy on a CPU with AVX2) against its body
+        // compiled without AVX2, on positions inside and outside the grid, on cell edges,
+        // and not finite; every length from 0 to 40 (the vector loops' remainders).
+        use rand::RngExt;
+        #[inline(never)]
+        fn baseline(d: GridDims, p: &[Vec2], xy: &mut [(u32, u32)], c: &mut [u32]) {
+            bin_robots_with(d, p, xy, c);
+        }
+        let dims = GridDims::new(Vec2::new(-0.3, 0.2), Vec2::new(4.0, 3.0), CELL);
+        let mut rng = crate::rng::derive(5, &[18]);
+        let odd = [
+            Real::NAN,
+            Real::INFINITY,
+            Real::NEG_INFINITY,
+            -0.0,
+            1e30,
+            -1e30,
+        ];
+        for k in 0..2000 {
+            let n = k % 41;
+            let pos: Vec<Vec2> = (0..n)
+                .map(|i| match (k + i) % 9 {
+                    0 => Vec2::new(odd[i % 6], rng.random::<Real>() * 3.0),
+                    1 => Vec2::new((rng.random::<Real>() * 10.0).round() * 0.5 - 0.3, 0.7),
+                    _ => Vec2::new(
+                        rng.random::<Real>() * 5.0 - 0.5,
+                        rng.random::<Real>() * 4.0 - 0.5,
+                    ),
+                })
+                .collect();
+            let (mut xy_a, mut c_a) = (vec![(0, 0); n], vec![0; n]);
+            let (mut xy_b, mut c_b) = (vec![(7, 7); n], vec![7; n]);
+            bin_robots(dims, &pos, &mut xy_a, &mut c_a);
+            baseline(dims, &pos, &mut xy_b, &mut c_b);
+            assert_eq!((&xy_a, &c_a), (&xy_b, &c_b), "{pos:?}");
+            for (p, &xy) in pos.iter().zip(&xy_a) {
+                assert_eq!(xy, dims.coords(*p));
+            }
+        }
+    }
+
+    #[test]
     fn links_are_the_blocks_robots_in_range() {
         // Every robot's run of links is what its 3 x 3 block gives within range, in the
         // block's order; with robots moved in place and rebuilt, crowded and spread.
@@ -839,6 +967,28 @@ mod tests {
             assert_eq!(next, links.len());
         }
         assert!(found > 1000, "{found}");
+    }
+
+    #[test]
+    fn cell_pairs_refuse_a_fill_that_removes_items() {
+        // A `fill` that empties the lists after earlier cells were filled would leave their
+        // offsets past the ends: `build` panics rather than hand them to `PairsView::get`.
+        let ok = CellPairs::<u8, u16>::build(3, |c, a, b| {
+            a.push(c as u8);
+            b.extend([1, 2].map(|x| x + c as u16));
+        });
+        assert_eq!(ok.view().get(2), (&[2u8][..], &[3u16, 4][..]));
+        assert_eq!(ok.view().get(3), (&[][..], &[][..]));
+        let bad = std::panic::catch_unwind(|| {
+            CellPairs::<u8, u16>::build(3, |c, a, b| {
+                if c == 2 {
+                    a.clear();
+                }
+                a.push(c as u8);
+                b.push(0);
+            })
+        });
+        assert!(bad.is_err());
     }
 
     #[test]

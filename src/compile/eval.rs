@@ -1282,9 +1282,11 @@ fn select_gates<V: Vals + ?Sized>(
 /// (`gate_rep`: gates whose column another gate's equals, which are read from that one;
 /// `gate_bits`: each gate's column of a small table as bits).
 ///
-/// NOTE: not inlined, like [`combine_swarm`], and in two copies like it (baseline and AVX2,
-/// from [`gate_columns_body`]; integer operations only, so the copies agree trivially, and
-/// the unit test compares them).
+/// NOTE: not inlined, like [`combine_swarm`], and in two copies (`multiversion`: the
+/// baseline and AVX2, chosen once per process, both from [`gate_columns_body`]; integer
+/// operations only, so the copies agree trivially, and the unit test
+/// `both_copies_of_the_kernels_agree_bit_for_bit` compares them). With AVX2 a gate's mask
+/// is a per-lane shift of its word of bits, eight robots per instruction.
 #[multiversion::multiversion(targets("x86_64+avx2"))]
 fn gate_columns(
     t: &GateTable,

@@ -23,8 +23,8 @@ use crate::sim::frame::{ActuatorFrame, Controller, Odometry, Payload, RobotId, S
 use crate::sim::grid::{GridDims, RobotGrid};
 use crate::sim::metrics::RobotMetrics;
 use crate::sim::motion::{
-    BodyVelocity, Drive, LANES, Lanes, Motion, MotionLanes, absorb_contact, arc, clamp_lanes,
-    step_lanes, wrap_angle,
+    BodyVelocity, Drive, LANES, Motion, MotionLanes, StepConstants, Swarm, absorb_contact, arc,
+    step_swarm, wrap_angle,
 };
 use crate::sim::params::SimParams;
 use crate::sim::world::{Pose, World};
@@ -232,6 +232,13 @@ impl Sim {
                 m.base[k] = base * m.k_base[k];
             }
         }
+        let pos: Vec<Vec2> = world.starts.iter().map(|s| s.pos).collect();
+        let dir: Vec<Vec2> = world.starts.iter().map(|s| unit(s.heading)).collect();
+        for r in 0..n {
+            let (m, k) = (&mut lanes[r / LANES], r % LANES);
+            m.set_pos(k, pos[r]);
+            m.set_dir(k, dir[r]);
+        }
         // NOTE: the robot grid serves the neighbour pass: messages (within the radio range),
         // IR candidates and contact pairs (nearer). Cells at least that range keep every
         // neighbour within the 3 x 3 block around a robot. When the static grid's cells are
@@ -255,8 +262,8 @@ impl Sim {
         Sim {
             lanes,
             drive: Drive::new(&params, params.tick_seconds()),
-            pos: world.starts.iter().map(|s| s.pos).collect(),
-            dir: world.starts.iter().map(|s| unit(s.heading)).collect(),
+            pos,
+            dir,
             prev_pos: vec![Vec2::ZERO; n],
             odo: vec![Odometry::default(); n],
             outbox: vec![None; n],
@@ -365,7 +372,10 @@ impl Sim {
     pub fn set_pose(&mut self, r: usize, pose: Pose) {
         self.pos[r] = pose.pos;
         self.dir[r] = unit(wrap_angle(pose.heading));
-        self.lanes[r / LANES].set_velocity(r % LANES, BodyVelocity::default());
+        let (m, l) = (&mut self.lanes[r / LANES], r % LANES);
+        m.set_velocity(l, BodyVelocity::default());
+        m.set_pos(l, self.pos[r]);
+        m.set_dir(l, self.dir[r]);
     }
 
     /// Heap bytes held by the trial's per-robot buffers (excluding the world).
@@ -589,81 +599,40 @@ impl Sim {
 
         // NOTE: the true motion uses the robot's scaled geometry (wheel diameters and
         // wheelbase times their factors).
-        let (pos, dir, prev_pos) = (
-            &mut self.pos[..n],
-            &mut self.dir[..n],
-            &mut self.prev_pos[..n],
-        );
-        let (lo, max) = (Lanes::splat(lo), Lanes::splat(max));
-        let free2 = Lanes::splat(free_move2(&self.params));
-        let drive = &self.drive;
-        let (clear, steps) = (&self.clear[..n], &mut self.steps[..n]);
+        let k = StepConstants {
+            lo,
+            hi: max,
+            dt,
+            free2: free_move2(&self.params),
+            drive: self.drive,
+        };
+        let swarm = Swarm {
+            lanes: &mut self.lanes,
+            left,
+            right,
+            clear: &self.clear,
+            pos: &mut self.pos,
+            dir: &mut self.dir,
+            prev_pos: &mut self.prev_pos,
+            steps: &mut self.steps,
+        };
         // The first contact round's robots (see `resolve_contacts`): those that sensed static
         // geometry near them, and those that moved far.
-        let visit = &mut self.visit;
-        visit.clear();
-        let lanes = |s: &[Real]| Lanes::new(s.try_into().unwrap());
-        let first = n / LANES * LANES;
-        let (full, tail) = self.lanes.split_at_mut(first / LANES);
-        for (g, ((((m, (p, d)), q), (l, r)), (c, st))) in full
-            .iter_mut()
-            .zip(pos.chunks_exact_mut(LANES).zip(dir.chunks_exact_mut(LANES)))
-            .zip(prev_pos.chunks_exact_mut(LANES))
-            .zip(left.chunks_exact(LANES).zip(right.chunks_exact(LANES)))
-            .zip(clear.chunks_exact(LANES).zip(steps.chunks_exact_mut(LANES)))
-            .enumerate()
-        {
-            let p: &mut [Vec2; LANES] = p.try_into().unwrap();
-            q.copy_from_slice(p);
-            let (vl, vr) = (
-                clamp_lanes(lanes(l), lo, max),
-                clamp_lanes(lanes(r), lo, max),
-            );
-            let moved = step_lanes::<ARGOS>(p, d.try_into().unwrap(), m, vl, vr, dt, drive);
-            let near = step_lengths(moved, free2, st.try_into().unwrap())
-                | near_static(c.try_into().unwrap());
-            if near != 0 {
-                push_lanes(visit, g * LANES, near);
-            }
-        }
-        // The last robots (fewer than `LANES`) in lanes padded with robots at rest.
-        let rest = n - first;
-        if let Some(m) = tail.first_mut()
-            && rest > 0
-        {
-            let (mut p, mut d) = ([Vec2::ZERO; LANES], [Vec2::X; LANES]);
-            let (mut l, mut r) = ([0.0; LANES], [0.0; LANES]);
-            let (mut c, mut st) = ([true; LANES], [0.0; LANES]);
-            for i in 0..rest {
-                (p[i], d[i]) = (pos[first + i], dir[first + i]);
-                (l[i], r[i]) = (left[first + i], right[first + i]);
-                c[i] = clear[first + i];
-            }
-            let (vl, vr) = (
-                clamp_lanes(Lanes::new(l), lo, max),
-                clamp_lanes(Lanes::new(r), lo, max),
-            );
-            let moved = step_lanes::<ARGOS>(&mut p, &mut d, m, vl, vr, dt, drive);
-            let near = step_lengths(moved, free2, &mut st) | near_static(&c);
-            for i in 0..rest {
-                prev_pos[first + i] = pos[first + i];
-                (pos[first + i], dir[first + i]) = (p[i], d[i]);
-                steps[first + i] = st[i];
-            }
-            push_lanes(visit, first, near & ((1 << rest) - 1));
-        }
+        step_swarm::<ARGOS>(swarm, n, &k, &mut self.visit);
 
         self.resolve_contacts();
-        // The robots contacts moved: the velocity into the contact is lost (ARGoS), and the
-        // step is measured again.
+        // The robots contacts moved: the velocity into the contact is lost (ARGoS), the
+        // motion's lanes take the positions contacts gave them, and the step is measured
+        // again.
         for &r in &self.touched_list {
             let r = r as usize;
+            let (m, l) = (&mut self.lanes[r / LANES], r % LANES);
             if ARGOS {
-                let b = &mut self.lanes[r / LANES];
-                let mut v = b.velocity(r % LANES);
-                absorb_contact(&mut v, self.pos[r] - b.free_pos(r % LANES));
-                b.set_velocity(r % LANES, v);
+                let mut v = m.velocity(l);
+                absorb_contact(&mut v, self.pos[r] - m.pos(l));
+                m.set_velocity(l, v);
             }
+            m.set_pos(l, self.pos[r]);
             self.steps[r] = (self.pos[r] - self.prev_pos[r]).length();
         }
         for (m, s) in self.metrics.iter_mut().zip(&self.steps) {
@@ -1007,37 +976,6 @@ impl Sim {
 fn free_move2(params: &SimParams) -> Real {
     let free = (params.proximity_range - 1e-3).max(0.0);
     free * free
-}
-
-/// The lengths of the steps `moved` (`[x, y]` lanes before, then after) into `lengths`
-/// (`(p - q).length()` for each); returns the lanes whose step is at least the square root
-/// of `free2` (bit `k` for lane `k`; see [`free_move2`]).
-#[inline(always)]
-fn step_lengths([px, py, qx, qy]: [Lanes; 4], free2: Lanes, lengths: &mut [Real; LANES]) -> u32 {
-    let (x, y) = (qx - px, qy - py);
-    let d2 = x * x + y * y;
-    *lengths = d2.sqrt().to_array();
-    !d2.simd_lt(free2).to_bitmask() & ((1 << LANES) - 1)
-}
-
-/// The lanes (bit `k` for lane `k`) of the robots that sensed static geometry near them (not
-/// `clear`).
-#[inline(always)]
-fn near_static(clear: &[bool; LANES]) -> u32 {
-    let mut bits = 0;
-    for (k, &c) in clear.iter().enumerate() {
-        bits |= u32::from(!c) << k;
-    }
-    bits
-}
-
-/// Appends to `list` robot `first + k` for every bit `k` of `lanes`.
-#[inline]
-fn push_lanes(list: &mut Vec<u32>, first: usize, mut lanes: u32) {
-    while lanes != 0 {
-        list.push((first + lanes.trailing_zeros() as usize) as u32);
-        lanes &= lanes - 1;
-    }
 }
 
 /// Moves a disc of radius `r` centred at `p` out of every wall and cylinder near it.

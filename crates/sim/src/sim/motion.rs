@@ -14,7 +14,7 @@
 //! `3.0.0-beta56`); `dynamics2d/` stands for `src/plugins/simulator/physics_engines/dynamics2d/`
 //! and `chipmunk/` for its bundled `chipmunk-physics/` (Chipmunk 6).
 
-use std::ops::{Add, Mul};
+use std::ops::{Add, Div, Mul, Sub};
 
 use wide::f32x4;
 
@@ -228,47 +228,288 @@ pub fn absorb_contact(body: &mut BodyVelocity, push: Vec2) {
     }
 }
 
-/// Robots in a lane group: the per-tick motion pass moves four robots at once ([`Lanes`]).
-pub const LANES: usize = 4;
+/// Robots in a lane group: the per-tick motion pass moves eight robots at once ([`Lane`]).
+pub const LANES: usize = 8;
 
-/// One value for each of four robots, a lane each (`wide`'s portable SIMD: SSE on x86-64,
-/// NEON on AArch64, plain arrays elsewhere). Lane arithmetic is IEEE single precision, as
-/// scalar `f32` is, and no code here fuses a multiply and an add, so a lane doing a scalar
-/// step's operations in the scalar's order gives the scalar's bits.
-pub type Lanes = f32x4;
+/// One value for each of [`LANES`] robots.
+pub type Lanes = [Real; LANES];
 
-/// The motion state of four robots, robot `LANES * g + k` in lane `k` of group `g` (the
-/// last group padded with robots at rest): the factors of each robot's true geometry, and
-/// with [`Motion::Argos`] each body's velocity ([`BodyVelocity`], carried across ticks) and
-/// its position after this tick's motion step, before contacts (see [`absorb_contact`]).
+/// Eight lanes of `f32` in registers: the operations the motion's lane step needs, each IEEE
+/// single precision lane for lane as scalar `f32` is. No operation fuses a multiply and an
+/// add, so a lane doing a scalar step's operations in the scalar's order gives the scalar's
+/// bits, whichever implementation runs: [`Sse`] (two `wide::f32x4`: SSE on x86-64, NEON on
+/// AArch64, plain arrays elsewhere) in [`step_swarm`]'s baseline copy, [`Avx`] (one AVX
+/// register) in its AVX2 copy.
+pub trait Lane:
+    Copy
+    + From<Real>
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+{
+    fn load(a: &Lanes) -> Self;
+    fn store(self, a: &mut Lanes);
+    /// `|x|` (the sign bit cleared).
+    fn abs(self) -> Self;
+    fn sqrt(self) -> Self;
+    /// The lanes (bit `k` for lane `k`) where `self <= o`, and where `self < o` (false where
+    /// either is NaN).
+    fn le(self, o: Self) -> u32;
+    fn lt(self, o: Self) -> u32;
+    /// `v.clamp(lo, hi)` lane for lane, as the motion's commands are clamped (a value that is
+    /// not finite drives at 0): `v < lo` gives `lo`, then `v > hi` gives `hi`, exactly; `lo <=
+    /// hi`.
+    fn clamp_command(self, lo: Self, hi: Self) -> Self;
+    /// Writes lanes `x` and `y` to eight vectors.
+    fn store_vectors(x: Self, y: Self, v: &mut [Vec2; LANES]);
+}
+
+/// [`Lane`] as two `wide::f32x4` (the baseline copy's lanes).
+#[derive(Clone, Copy, Debug)]
+pub struct Sse([f32x4; 2]);
+
+impl Sse {
+    #[inline(always)]
+    fn zip(self, o: Sse, f: impl Fn(f32x4, f32x4) -> f32x4) -> Sse {
+        Sse([f(self.0[0], o.0[0]), f(self.0[1], o.0[1])])
+    }
+}
+
+macro_rules! sse_op {
+    ($tr:ident, $f:ident, $op:tt) => {
+        impl $tr for Sse {
+            type Output = Sse;
+            #[inline(always)]
+            fn $f(self, o: Sse) -> Sse {
+                self.zip(o, |a, b| a $op b)
+            }
+        }
+    };
+}
+sse_op!(Add, add, +);
+sse_op!(Sub, sub, -);
+sse_op!(Mul, mul, *);
+sse_op!(Div, div, /);
+
+impl From<Real> for Sse {
+    #[inline(always)]
+    fn from(x: Real) -> Sse {
+        Sse([f32x4::splat(x); 2])
+    }
+}
+
+impl Lane for Sse {
+    #[inline(always)]
+    fn load(a: &Lanes) -> Sse {
+        Sse([
+            f32x4::new([a[0], a[1], a[2], a[3]]),
+            f32x4::new([a[4], a[5], a[6], a[7]]),
+        ])
+    }
+    #[inline(always)]
+    fn store(self, a: &mut Lanes) {
+        let (lo, hi) = (self.0[0].to_array(), self.0[1].to_array());
+        *a = [lo[0], lo[1], lo[2], lo[3], hi[0], hi[1], hi[2], hi[3]];
+    }
+    #[inline(always)]
+    fn abs(self) -> Sse {
+        Sse(self.0.map(f32x4::abs))
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Sse {
+        Sse(self.0.map(f32x4::sqrt))
+    }
+    #[inline(always)]
+    fn le(self, o: Sse) -> u32 {
+        self.0[0].simd_le(o.0[0]).to_bitmask() | self.0[1].simd_le(o.0[1]).to_bitmask() << 4
+    }
+    #[inline(always)]
+    fn lt(self, o: Sse) -> u32 {
+        self.0[0].simd_lt(o.0[0]).to_bitmask() | self.0[1].simd_lt(o.0[1]).to_bitmask() << 4
+    }
+    #[inline(always)]
+    fn clamp_command(self, lo: Sse, hi: Sse) -> Sse {
+        let clamp = |v: f32x4, lo: f32x4, hi: f32x4| {
+            // NOTE: SSE's `maxps(a, b)` is `a > b ? a : b` and `minps(a, b)` is `a < b ? a :
+            // b`, whatever the signs of zeros and NaNs: the scalar comparisons, one
+            // instruction each. Elsewhere the comparisons and selections themselves.
+            #[cfg(target_arch = "x86_64")]
+            let w = hi.fast_min(lo.fast_max(v));
+            #[cfg(not(target_arch = "x86_64"))]
+            let w = {
+                let w = v.simd_lt(lo).select(lo, v);
+                w.simd_gt(hi).select(hi, w)
+            };
+            // (Finite: |v| below infinity; a false lane is 0.0, its bits all zero.)
+            w & v.abs().simd_lt(f32x4::splat(Real::INFINITY))
+        };
+        Sse([
+            clamp(self.0[0], lo.0[0], hi.0[0]),
+            clamp(self.0[1], lo.0[1], hi.0[1]),
+        ])
+    }
+    #[inline(always)]
+    fn store_vectors(x: Sse, y: Sse, v: &mut [Vec2; LANES]) {
+        for h in 0..2 {
+            let (x, y) = (x.0[h], y.0[h]);
+            let (lo, hi) = (x.unpack_lo(y).to_array(), x.unpack_hi(y).to_array());
+            v[4 * h] = Vec2::new(lo[0], lo[1]);
+            v[4 * h + 1] = Vec2::new(lo[2], lo[3]);
+            v[4 * h + 2] = Vec2::new(hi[0], hi[1]);
+            v[4 * h + 3] = Vec2::new(hi[2], hi[3]);
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+pub use avx::Avx;
+
+#[cfg(target_arch = "x86_64")]
+mod avx {
+    use std::arch::x86_64::*;
+    use std::ops::{Add, Div, Mul, Sub};
+
+    use super::{LANES, Lane, Lanes};
+    use crate::math::{Real, Vec2};
+
+    /// [`Lane`] as one AVX register (the AVX2 copy's lanes).
+    ///
+    /// NOTE: its operations are AVX instructions. They are used only inside
+    /// [`super::step_swarm`]'s AVX2 copy, which runs only where the CPU has AVX2 (the
+    /// dispatcher checks it), and they are always inlined there; that is what makes each
+    /// `unsafe` below sound. (Tests build them in functions with AVX2 enabled too.)
+    #[derive(Clone, Copy, Debug)]
+    pub struct Avx(__m256);
+
+    macro_rules! avx_op {
+        ($tr:ident, $f:ident, $intr:ident) => {
+            impl $tr for Avx {
+                type Output = Avx;
+                #[inline(always)]
+                fn $f(self, o: Avx) -> Avx {
+                    // SAFETY: see `Avx`.
+                    Avx(unsafe { $intr(self.0, o.0) })
+                }
+            }
+        };
+    }
+    avx_op!(Add, add, _mm256_add_ps);
+    avx_op!(Sub, sub, _mm256_sub_ps);
+    avx_op!(Mul, mul, _mm256_mul_ps);
+    avx_op!(Div, div, _mm256_div_ps);
+
+    impl From<Real> for Avx {
+        #[inline(always)]
+        fn from(x: Real) -> Avx {
+            // SAFETY: see `Avx`.
+            Avx(unsafe { _mm256_set1_ps(x) })
+        }
+    }
+
+    impl Lane for Avx {
+        #[inline(always)]
+        fn load(a: &Lanes) -> Avx {
+            // SAFETY: see `Avx`; `a` holds 8 values.
+            Avx(unsafe { _mm256_loadu_ps(a.as_ptr()) })
+        }
+        #[inline(always)]
+        fn store(self, a: &mut Lanes) {
+            // SAFETY: see `Avx`; `a` holds 8 values.
+            unsafe { _mm256_storeu_ps(a.as_mut_ptr(), self.0) }
+        }
+        #[inline(always)]
+        fn abs(self) -> Avx {
+            // SAFETY: see `Avx`.
+            Avx(unsafe { _mm256_and_ps(self.0, _mm256_castsi256_ps(_mm256_set1_epi32(i32::MAX))) })
+        }
+        #[inline(always)]
+        fn sqrt(self) -> Avx {
+            // SAFETY: see `Avx`.
+            Avx(unsafe { _mm256_sqrt_ps(self.0) })
+        }
+        #[inline(always)]
+        fn le(self, o: Avx) -> u32 {
+            // SAFETY: see `Avx`. (Ordered: false where either is NaN, as SSE's `cmpleps`.)
+            unsafe { _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(self.0, o.0)) as u32 }
+        }
+        #[inline(always)]
+        fn lt(self, o: Avx) -> u32 {
+            // SAFETY: see `Avx`.
+            unsafe { _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(self.0, o.0)) as u32 }
+        }
+        #[inline(always)]
+        fn clamp_command(self, lo: Avx, hi: Avx) -> Avx {
+            // SAFETY: see `Avx`. `vmaxps` and `vminps` are SSE's `maxps` and `minps` lane for
+            // lane (see `Sse`), and the mask keeps the finite lanes.
+            unsafe {
+                let w = _mm256_min_ps(hi.0, _mm256_max_ps(lo.0, self.0));
+                let inf = _mm256_set1_ps(Real::INFINITY);
+                let finite = _mm256_cmp_ps::<_CMP_LT_OQ>(self.abs().0, inf);
+                Avx(_mm256_and_ps(w, finite))
+            }
+        }
+        #[inline(always)]
+        fn store_vectors(x: Avx, y: Avx, v: &mut [Vec2; LANES]) {
+            // SAFETY: see `Avx`; `v` holds 16 values (`Vec2` is two `f32`, `repr(C)`).
+            unsafe {
+                // `[x0 y0 x1 y1 | x4 y4 x5 y5]` and `[x2 y2 x3 y3 | x6 y6 x7 y7]`, then
+                // their low halves and their high halves.
+                let (lo, hi) = (_mm256_unpacklo_ps(x.0, y.0), _mm256_unpackhi_ps(x.0, y.0));
+                let p = v.as_mut_ptr().cast::<f32>();
+                _mm256_storeu_ps(p, _mm256_permute2f128_ps::<0x20>(lo, hi));
+                _mm256_storeu_ps(p.add(8), _mm256_permute2f128_ps::<0x31>(lo, hi));
+            }
+        }
+    }
+}
+
+/// All lanes set (bit `k` for lane `k`).
+const ALL_LANES: u32 = (1 << LANES) - 1;
+
+/// The motion state of eight robots, robot `LANES * g + k` in lane `k` of group `g` (the
+/// last group padded with robots at rest at the origin): the factors of each robot's true
+/// geometry, its position and heading (kept here across ticks, so that the motion pass
+/// loads them as lanes; the engine's per-robot arrays are written from them), and with
+/// [`Motion::Argos`] each body's velocity ([`BodyVelocity`], carried across ticks).
+///
+/// NOTE: the position here is the one after the motion step, before contacts, until the
+/// engine has resolved the tick's contacts and copied the positions they moved back in (see
+/// [`absorb_contact`], which needs the position before contacts).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(32))]
 pub struct MotionLanes {
     /// True wheel diameter factors (left, right) and wheelbase factor.
-    pub k_left: [Real; LANES],
-    pub k_right: [Real; LANES],
-    pub k_base: [Real; LANES],
+    pub k_left: Lanes,
+    pub k_right: Lanes,
+    pub k_base: Lanes,
     /// The true wheelbase, m: the nominal one times `k_base`.
-    pub base: [Real; LANES],
-    pub vx: [Real; LANES],
-    pub vy: [Real; LANES],
-    pub w: [Real; LANES],
-    pub fx: [Real; LANES],
-    pub fy: [Real; LANES],
+    pub base: Lanes,
+    pub px: Lanes,
+    pub py: Lanes,
+    pub dx: Lanes,
+    pub dy: Lanes,
+    pub vx: Lanes,
+    pub vy: Lanes,
+    pub w: Lanes,
 }
 
 impl MotionLanes {
-    /// Four robots at rest with the nominal geometry (wheelbase `base`).
+    /// Eight robots at rest at the origin, heading along x, with the nominal geometry
+    /// (wheelbase `base`).
     pub fn new(base: Real) -> MotionLanes {
         MotionLanes {
             k_left: [1.0; LANES],
             k_right: [1.0; LANES],
             k_base: [1.0; LANES],
             base: [base; LANES],
+            px: [0.0; LANES],
+            py: [0.0; LANES],
+            dx: [1.0; LANES],
+            dy: [0.0; LANES],
             vx: [0.0; LANES],
             vy: [0.0; LANES],
             w: [0.0; LANES],
-            fx: [0.0; LANES],
-            fy: [0.0; LANES],
         }
     }
     /// Lane `k`'s body velocity.
@@ -284,58 +525,202 @@ impl MotionLanes {
     pub fn set_velocity(&mut self, k: usize, b: BodyVelocity) {
         (self.vx[k], self.vy[k], self.w[k]) = (b.v.x, b.v.y, b.w);
     }
-    /// Lane `k`'s position after the motion step, before contacts.
+    /// Lane `k`'s position.
     #[inline]
-    pub fn free_pos(&self, k: usize) -> Vec2 {
-        Vec2::new(self.fx[k], self.fy[k])
+    pub fn pos(&self, k: usize) -> Vec2 {
+        Vec2::new(self.px[k], self.py[k])
+    }
+    /// Sets lane `k`'s position.
+    #[inline]
+    pub fn set_pos(&mut self, k: usize, p: Vec2) {
+        (self.px[k], self.py[k]) = (p.x, p.y);
+    }
+    /// Lane `k`'s unit heading.
+    #[inline]
+    pub fn dir(&self, k: usize) -> Vec2 {
+        Vec2::new(self.dx[k], self.dy[k])
+    }
+    /// Sets lane `k`'s unit heading.
+    #[inline]
+    pub fn set_dir(&mut self, k: usize, d: Vec2) {
+        (self.dx[k], self.dy[k]) = (d.x, d.y);
     }
 }
 
-/// The `x` and `y` of four vectors, a lane each.
-#[inline(always)]
-pub fn lanes_of(v: &[Vec2; LANES]) -> (Lanes, Lanes) {
-    // (Two loads of two vectors each, then four interleavings: `[x0 x2 y0 y2]` and
-    // `[x1 x3 y1 y3]`, then the `x` and the `y`.)
-    let a = Lanes::new([v[0].x, v[0].y, v[1].x, v[1].y]);
-    let b = Lanes::new([v[2].x, v[2].y, v[3].x, v[3].y]);
-    let (lo, hi) = (a.unpack_lo(b), a.unpack_hi(b));
-    (lo.unpack_lo(hi), lo.unpack_hi(hi))
+/// What [`step_swarm`] needs besides the robots: the commands' bounds, the tick, the drive
+/// and the free move (see `free_move2` in the engine).
+#[derive(Clone, Copy, Debug)]
+pub struct StepConstants {
+    /// The commands' bounds, m/s: `-max_wheel_speed` and `max_wheel_speed`.
+    pub lo: Real,
+    pub hi: Real,
+    /// The tick, s.
+    pub dt: Real,
+    /// The square of the step below which a robot that sensed no static geometry cannot
+    /// touch any, m^2.
+    pub free2: Real,
+    pub drive: Drive,
 }
 
-/// Writes lanes `x` and `y` to four vectors.
-#[inline(always)]
-pub fn store_lanes(x: Lanes, y: Lanes, v: &mut [Vec2; LANES]) {
-    let (lo, hi) = (x.unpack_lo(y).to_array(), x.unpack_hi(y).to_array());
-    *v = [
-        Vec2::new(lo[0], lo[1]),
-        Vec2::new(lo[2], lo[3]),
-        Vec2::new(hi[0], hi[1]),
-        Vec2::new(hi[2], hi[3]),
-    ];
-}
-
-/// `v.clamp(lo, hi)` lane for lane, as the motion's commands are clamped (a value that is not
-/// finite drives at 0): `v < lo` gives `lo`, then `v > hi` gives `hi`, exactly; `lo <= hi`.
-#[inline(always)]
-pub fn clamp_lanes(v: Lanes, lo: Lanes, hi: Lanes) -> Lanes {
-    // NOTE: SSE's `maxps(a, b)` is `a > b ? a : b` and `minps(a, b)` is `a < b ? a : b`,
-    // whatever the signs of zeros and NaNs: the scalar comparisons, one instruction each.
-    // Elsewhere the comparisons and selections themselves.
-    #[cfg(target_arch = "x86_64")]
-    let w = hi.fast_min(lo.fast_max(v));
-    #[cfg(not(target_arch = "x86_64"))]
-    let w = {
-        let w = v.simd_lt(lo).select(lo, v);
-        w.simd_gt(hi).select(hi, w)
-    };
-    // (Finite: |v| below infinity; a false lane is 0.0, its bits all zero.)
-    w & v.abs().simd_lt(Lanes::splat(Real::INFINITY))
+/// The per-robot arrays [`step_swarm`] reads and writes (each at least as long as the swarm).
+pub struct Swarm<'a> {
+    /// The motion state, [`LANES`] robots a group (`robots.div_ceil(LANES)` groups).
+    pub lanes: &'a mut [MotionLanes],
+    /// The commands, m/s, before the clamp and the robots' factors.
+    pub left: &'a [Real],
+    pub right: &'a [Real],
+    /// Whether the robot sensed no wall or cylinder within IR reach this tick.
+    pub clear: &'a [bool],
+    /// Written: the positions and headings after the step, the positions before it, and
+    /// the steps' lengths, m.
+    pub pos: &'a mut [Vec2],
+    pub dir: &'a mut [Vec2],
+    pub prev_pos: &'a mut [Vec2],
+    pub steps: &'a mut [Real],
 }
 
 /// One tick of motion model `ARGOS` ([`argos_step`] if true, else the exact arc,
-/// [`integrate_dir`]) for four robots: positions `p` and headings `d` (updated), their
-/// state `m` (updated), wheel speeds `vl`, `vr` (m/s, before the robots' factors); ticks of
-/// `dt` s. Returns the positions before and after, `(x, y)` lanes each.
+/// [`integrate_dir`]) for the first `robots` robots of `s`, [`LANES`] at a time: the
+/// commands clamped to `k.lo..=k.hi` (not finite: 0) and scaled by the robots' factors, the
+/// step, and the step's length. Appends to `visit` (cleared first) the robots that sensed
+/// static geometry (not `clear`) or stepped at least the square root of `k.free2`: contact
+/// resolution's first round (see `Sim::resolve_contacts`).
+///
+/// NOTE: dispatched at run time (`multiversion`) to a copy built for AVX2 where the CPU has
+/// it, with [`Avx`] lanes (one instruction per operation on eight robots), and to the
+/// baseline copy with [`Sse`] lanes (two) elsewhere. Both do each lane's operations in the
+/// scalar step's order and neither has the `fma` feature, so the bits do not depend on the
+/// copy (a unit test runs both against the scalar step).
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+pub fn step_swarm<const ARGOS: bool>(
+    s: Swarm<'_>,
+    robots: usize,
+    k: &StepConstants,
+    visit: &mut Vec<u32>,
+) {
+    multiversion::target::match_target! {
+        "x86_64+avx2" => step_swarm_lanes::<Avx, ARGOS>(s, robots, k, visit),
+        _ => step_swarm_lanes::<Sse, ARGOS>(s, robots, k, visit),
+    }
+}
+
+/// [`step_swarm`]'s body with lanes `L` (inlined into each of its copies).
+#[inline(always)]
+fn step_swarm_lanes<L: Lane, const ARGOS: bool>(
+    s: Swarm<'_>,
+    n: usize,
+    k: &StepConstants,
+    visit: &mut Vec<u32>,
+) {
+    visit.clear();
+    let Swarm {
+        lanes,
+        left,
+        right,
+        clear,
+        pos,
+        dir,
+        prev_pos,
+        steps,
+    } = s;
+    let (left, right, clear) = (&left[..n], &right[..n], &clear[..n]);
+    let (pos, dir, prev_pos, steps) = (
+        &mut pos[..n],
+        &mut dir[..n],
+        &mut prev_pos[..n],
+        &mut steps[..n],
+    );
+    let first = n / LANES * LANES;
+    let (full, tail) = lanes[..n.div_ceil(LANES)].split_at_mut(first / LANES);
+    for (g, ((((m, (p, d)), q), (l, r)), (c, st))) in full
+        .iter_mut()
+        .zip(pos.chunks_exact_mut(LANES).zip(dir.chunks_exact_mut(LANES)))
+        .zip(prev_pos.chunks_exact_mut(LANES))
+        .zip(left.chunks_exact(LANES).zip(right.chunks_exact(LANES)))
+        .zip(clear.chunks_exact(LANES).zip(steps.chunks_exact_mut(LANES)))
+        .enumerate()
+    {
+        let near = step_group::<L, ARGOS>(
+            m,
+            [l, r].map(|s| s.try_into().unwrap()),
+            c.try_into().unwrap(),
+            [p, d, q].map(|s| s.try_into().unwrap()),
+            st.try_into().unwrap(),
+            k,
+        );
+        if near != 0 {
+            push_lanes(visit, g * LANES, near);
+        }
+    }
+    // The last robots (fewer than `LANES`) in lanes padded with robots at rest (commands 0).
+    let rest = n - first;
+    if let Some(m) = tail.first_mut()
+        && rest > 0
+    {
+        let (mut l, mut r) = ([0.0; LANES], [0.0; LANES]);
+        let (mut c, mut st) = ([true; LANES], [0.0; LANES]);
+        let mut v = [[Vec2::ZERO; LANES]; 3];
+        l[..rest].copy_from_slice(&left[first..]);
+        r[..rest].copy_from_slice(&right[first..]);
+        c[..rest].copy_from_slice(&clear[first..]);
+        let [p, d, q] = &mut v;
+        let near = step_group::<L, ARGOS>(m, [&l, &r], &c, [p, d, q], &mut st, k);
+        pos[first..].copy_from_slice(&v[0][..rest]);
+        dir[first..].copy_from_slice(&v[1][..rest]);
+        prev_pos[first..].copy_from_slice(&v[2][..rest]);
+        steps[first..].copy_from_slice(&st[..rest]);
+        push_lanes(visit, first, near & ((1 << rest) - 1));
+    }
+}
+
+/// One group of [`step_swarm_lanes`]: the commands `[left, right]` clamped and scaled, the
+/// step of `m`, its positions and headings written to `[pos, dir]` and the positions before
+/// it to `prev`, the steps' lengths to `lengths`; returns the lanes for contacts' first round.
+#[inline(always)]
+fn step_group<L: Lane, const ARGOS: bool>(
+    m: &mut MotionLanes,
+    [l, r]: [&Lanes; 2],
+    clear: &[bool; LANES],
+    [pos, dir, prev]: [&mut [Vec2; LANES]; 3],
+    lengths: &mut Lanes,
+    k: &StepConstants,
+) -> u32 {
+    let (lo, hi) = (L::from(k.lo), L::from(k.hi));
+    let vl = L::load(l).clamp_command(lo, hi);
+    let vr = L::load(r).clamp_command(lo, hi);
+    let [px, py, qx, qy] = step_lanes::<L, ARGOS>(m, vl, vr, k.dt, &k.drive);
+    L::store_vectors(px, py, prev);
+    L::store_vectors(qx, qy, pos);
+    L::store_vectors(L::load(&m.dx), L::load(&m.dy), dir);
+    let (x, y) = (qx - px, qy - py);
+    let d2 = x * x + y * y;
+    d2.sqrt().store(lengths);
+    (!d2.lt(L::from(k.free2)) & ALL_LANES) | near_static(clear)
+}
+
+/// The lanes (bit `k` for lane `k`) of the robots that sensed static geometry near them (not
+/// `clear`).
+#[inline(always)]
+fn near_static(clear: &[bool; LANES]) -> u32 {
+    // Byte `k` is 1 for lane `k`: the multiply moves byte `k`'s bit to bit `56 + k`, with no
+    // two terms at the same bit (so no carries).
+    let not_clear = !u64::from_le_bytes(clear.map(u8::from)) & 0x0101_0101_0101_0101;
+    (not_clear.wrapping_mul(0x0102_0408_1020_4080) >> 56) as u32
+}
+
+/// Appends to `list` robot `first + k` for every bit `k` of `lanes`.
+#[inline]
+fn push_lanes(list: &mut Vec<u32>, first: usize, mut lanes: u32) {
+    while lanes != 0 {
+        list.push((first + lanes.trailing_zeros() as usize) as u32);
+        lanes &= lanes - 1;
+    }
+}
+
+/// One tick of motion model `ARGOS` ([`argos_step`] if true, else the exact arc,
+/// [`integrate_dir`]) for eight robots: their positions, headings and velocities in `m`
+/// (updated), wheel speeds `vl`, `vr` (m/s, before the robots' factors); ticks of `dt` s.
+/// Returns the positions before and after, `(x, y)` lanes each.
 ///
 /// NOTE: each lane does the scalar step's operations in its order where the velocities
 /// reach their targets in the first substep (ARGoS) and the turn is within
@@ -343,22 +728,26 @@ pub fn clamp_lanes(v: Lanes, lo: Lanes, hi: Lanes) -> Lanes {
 /// them does not (or a value is not finite) is stepped again by the scalar step itself, from
 /// the same inputs ([`step_slow_lanes`]). Either way a lane's bits are the scalar step's.
 #[inline(always)]
-pub fn step_lanes<const ARGOS: bool>(
-    p: &mut [Vec2; LANES],
-    d: &mut [Vec2; LANES],
+pub fn step_lanes<L: Lane, const ARGOS: bool>(
     m: &mut MotionLanes,
-    vl: Lanes,
-    vr: Lanes,
+    vl: L,
+    vr: L,
     dt: Real,
     drive: &Drive,
-) -> [Lanes; 4] {
-    let k = Lanes::splat;
-    let ((px, py), (dx, dy)) = (lanes_of(p), lanes_of(d));
-    let vl = vl * Lanes::new(m.k_left);
-    let vr = vr * Lanes::new(m.k_right);
-    let base = Lanes::new(m.base);
-    let (qx, qy, ex, ey, fast, v) = if ARGOS {
-        let (vx, vy, w) = (Lanes::new(m.vx), Lanes::new(m.vy), Lanes::new(m.w));
+) -> [L; 4] {
+    let k = L::from;
+    let (px, py, dx, dy) = (
+        L::load(&m.px),
+        L::load(&m.py),
+        L::load(&m.dx),
+        L::load(&m.dy),
+    );
+    let vl = vl * L::load(&m.k_left);
+    let vr = vr * L::load(&m.k_right);
+    let base = L::load(&m.base);
+    let zero = k(0.0);
+    let (qx, qy, fast, [vx, vy, w]) = if ARGOS {
+        let (vx, vy, w) = (L::load(&m.vx), L::load(&m.vy), L::load(&m.w));
         let target_s = k(0.5) * (vl + vr);
         let (tvx, tvy) = (dx * target_s, dy * target_s);
         let target_w = (vr - vl) / base;
@@ -366,21 +755,25 @@ pub fn step_lanes<const ARGOS: bool>(
         let (ddx, ddy) = (tvx - vx, tvy - vy);
         let d2 = ddx * ddx + ddy * ddy;
         let rest = k(drive.rest);
-        let sx = (Lanes::ZERO + vx) + tvx * rest;
-        let sy = (Lanes::ZERO + vy) + tvy * rest;
-        let sw = (Lanes::ZERO + w) + target_w * rest;
+        let sx = (zero + vx) + tvx * rest;
+        let sy = (zero + vy) + tvy * rest;
+        let sw = (zero + w) + target_w * rest;
         let h = k(drive.h);
         let x = sw * h;
-        let fast = d2.simd_le(k(drive.dv2))
-            & (target_w - w).abs().simd_le(k(drive.dw))
-            & x.abs().simd_le(k(std::f32::consts::FRAC_PI_4));
+        let fast = d2.le(k(drive.dv2))
+            & (target_w - w).abs().le(k(drive.dw))
+            & x.abs().le(k(std::f32::consts::FRAC_PI_4));
         let (s, c) = turn_poly(x);
         let nx = dx * c - dy * s;
         let ny = dx * s + dy * c;
         let norm = k(1.5) - k(0.5) * (nx * nx + ny * ny);
         let (qx, qy) = (px + sx * h, py + sy * h);
-        let v = [vx, vy, w, tvx, tvy, target_w];
-        (qx, qy, nx * norm, ny * norm, fast, v)
+        (nx * norm).store(&mut m.dx);
+        (ny * norm).store(&mut m.dy);
+        tvx.store(&mut m.vx);
+        tvy.store(&mut m.vy);
+        target_w.store(&mut m.w);
+        (qx, qy, fast, [vx, vy, w])
     } else {
         let dtl = k(dt);
         let v = k(0.5) * (vl + vr);
@@ -389,7 +782,7 @@ pub fn step_lanes<const ARGOS: bool>(
         let x2 = half * half;
         let sinc = k(1.0) - x2 / k(6.0) * (k(1.0) - x2 / k(20.0) * (k(1.0) - x2 / k(42.0)));
         let chord = v * dtl * sinc;
-        let fast = half.abs().simd_le(k(std::f32::consts::FRAC_PI_4));
+        let fast = half.abs().le(k(std::f32::consts::FRAC_PI_4));
         let (s, c) = turn_poly(half);
         let mx = dx * c - dy * s;
         let my = dx * s + dy * c;
@@ -397,50 +790,42 @@ pub fn step_lanes<const ARGOS: bool>(
         let ny = mx * s + my * c;
         let norm = k(1.5) - k(0.5) * (nx * nx + ny * ny);
         let (qx, qy) = (px + chord * mx, py + chord * my);
-        (qx, qy, nx * norm, ny * norm, fast, [Lanes::ZERO; 6])
+        (nx * norm).store(&mut m.dx);
+        (ny * norm).store(&mut m.dy);
+        (qx, qy, fast, [zero; 3])
     };
-    store_lanes(qx, qy, p);
-    store_lanes(ex, ey, d);
-    let [vx, vy, w, tvx, tvy, tw] = v;
-    if ARGOS {
-        (m.vx, m.vy, m.w) = (tvx.to_array(), tvy.to_array(), tw.to_array());
-    }
-    let slow = !fast.to_bitmask() & ((1 << LANES) - 1);
-    let (qx, qy) = if slow == 0 {
-        (qx, qy)
-    } else {
-        let old = [px, py, dx, dy, vx, vy, w].map(Lanes::to_array);
-        step_slow_lanes::<ARGOS>(p, d, m, old, [vl, vr].map(Lanes::to_array), slow, dt, drive)
-    };
-    if ARGOS {
-        (m.fx, m.fy) = (qx.to_array(), qy.to_array());
+    qx.store(&mut m.px);
+    qy.store(&mut m.py);
+    if fast != ALL_LANES {
+        let mut old = [[0.0; LANES]; 9];
+        for (o, l) in old.iter_mut().zip([px, py, dx, dy, vx, vy, w, vl, vr]) {
+            l.store(o);
+        }
+        step_slow_lanes::<ARGOS>(m, &old, !fast & ALL_LANES, dt, drive);
+        return [px, py, L::load(&m.px), L::load(&m.py)];
     }
     [px, py, qx, qy]
 }
 
 /// The lanes of [`step_lanes`] where the lane step does not apply (bit `k` of `slow` for
 /// lane `k`), stepped by the scalar step from the inputs `old` (`[px, py, dx, dy, vx, vy,
-/// w]`, the velocities those before the step) and `[vl, vr]` (with the robots' factors):
-/// their positions, headings and velocities replaced in `p`, `d` and `m`. Returns the new
-/// positions.
+/// w, vl, vr]`: the state before the step, the velocities those before it with
+/// [`Motion::Argos`], and the wheel speeds with the robots' factors): their positions,
+/// headings and velocities replaced in `m`.
 #[cold]
 #[inline(never)]
-#[allow(clippy::too_many_arguments)]
 fn step_slow_lanes<const ARGOS: bool>(
-    p: &mut [Vec2; LANES],
-    d: &mut [Vec2; LANES],
     m: &mut MotionLanes,
-    [px, py, dx, dy, vx, vy, w]: [[Real; LANES]; 7],
-    [vl, vr]: [[Real; LANES]; 2],
+    [px, py, dx, dy, vx, vy, w, vl, vr]: &[Lanes; 9],
     mut slow: u32,
     dt: Real,
     drive: &Drive,
-) -> (Lanes, Lanes) {
+) {
     while slow != 0 {
         let l = slow.trailing_zeros() as usize;
         slow &= slow - 1;
         let (q, e) = (Vec2::new(px[l], py[l]), Vec2::new(dx[l], dy[l]));
-        (p[l], d[l]) = if ARGOS {
+        let (p, d) = if ARGOS {
             let mut b = BodyVelocity {
                 v: Vec2::new(vx[l], vy[l]),
                 w: w[l],
@@ -451,8 +836,9 @@ fn step_slow_lanes<const ARGOS: bool>(
         } else {
             integrate_dir(q, e, vl[l], vr[l], m.base[l], dt)
         };
+        m.set_pos(l, p);
+        m.set_dir(l, d);
     }
-    lanes_of(p)
 }
 
 /// One tick of a differential drive along the exact arc: half the turn, rad, and the length
@@ -710,23 +1096,107 @@ mod tests {
         }
     }
 
-    fn lanes_against_scalar<const ARGOS: bool>(max: Real, substeps: u32) {
+    /// The baseline copy of [`step_swarm`] (as `multiversion` builds it for a CPU without
+    /// AVX2: the same body in a function without target features).
+    fn step_swarm_baseline<const ARGOS: bool>(
+        s: Swarm<'_>,
+        robots: usize,
+        k: &StepConstants,
+        visit: &mut Vec<u32>,
+    ) {
+        step_swarm_lanes::<Sse, ARGOS>(s, robots, k, visit);
+    }
+
+    /// The swarm state [`step_swarm`] works on.
+    #[derive(Clone, PartialEq, Debug)]
+    struct State {
+        lanes: Vec<MotionLanes>,
+        pos: Vec<Vec2>,
+        dir: Vec<Vec2>,
+        prev_pos: Vec<Vec2>,
+        steps: Vec<Real>,
+        visit: Vec<u32>,
+    }
+
+    impl State {
+        fn step<const ARGOS: bool>(
+            &mut self,
+            left: &[Real],
+            right: &[Real],
+            clear: &[bool],
+            k: &StepConstants,
+            dispatched: bool,
+        ) {
+            let s = Swarm {
+                lanes: &mut self.lanes,
+                left,
+                right,
+                clear,
+                pos: &mut self.pos,
+                dir: &mut self.dir,
+                prev_pos: &mut self.prev_pos,
+                steps: &mut self.steps,
+            };
+            let n = left.len();
+            if dispatched {
+                step_swarm::<ARGOS>(s, n, k, &mut self.visit);
+            } else {
+                step_swarm_baseline::<ARGOS>(s, n, k, &mut self.visit);
+            }
+        }
+        /// Every value's bits, in a fixed order.
+        fn bits(&self) -> Vec<u32> {
+            let mut b = Vec::new();
+            for m in &self.lanes {
+                for l in [
+                    m.k_left, m.k_right, m.k_base, m.base, m.px, m.py, m.dx, m.dy, m.vx, m.vy, m.w,
+                ] {
+                    b.extend(l.map(Real::to_bits));
+                }
+            }
+            for v in [&self.pos, &self.dir, &self.prev_pos] {
+                b.extend(v.iter().flat_map(|v| [v.x.to_bits(), v.y.to_bits()]));
+            }
+            b.extend(self.steps.iter().map(|s| s.to_bits()));
+            b.push(u32::MAX);
+            b.extend(&self.visit);
+            b
+        }
+    }
+
+    /// Runs `robots` robots (a full group or more and a padded one) through [`step_swarm`]'s
+    /// two copies and the scalar step with commands bounded by `max`, and compares every bit.
+    fn lanes_against_scalar<const ARGOS: bool>(max: Real, substeps: u32, robots: usize) {
         let params = SimParams {
             motion_substeps: substeps,
             ..SimParams::default()
         };
-        let (dt, drive) = (0.1, Drive::new(&params, 0.1));
+        let k = StepConstants {
+            lo: -max,
+            hi: max,
+            dt: 0.1,
+            free2: 0.01 * 0.01,
+            drive: Drive::new(&params, 0.1),
+        };
         let mut unit = xorshift();
-        let mut m = MotionLanes::new(0.053);
-        for k in 0..LANES {
-            m.k_left[k] = 1.0 + 0.3 * unit();
-            m.k_right[k] = 1.0 + 0.3 * unit();
-            m.k_base[k] = 1.0 + 0.3 * unit();
-            m.base[k] = 0.053 * m.k_base[k];
+        let mut base = State {
+            lanes: vec![MotionLanes::new(0.053); robots.div_ceil(LANES)],
+            pos: vec![Vec2::ZERO; robots],
+            dir: vec![Vec2::X; robots],
+            prev_pos: vec![Vec2::ZERO; robots],
+            steps: vec![0.0; robots],
+            visit: Vec::new(),
+        };
+        for r in 0..robots {
+            let (m, l) = (&mut base.lanes[r / LANES], r % LANES);
+            m.k_left[l] = 1.0 + 0.3 * unit();
+            m.k_right[l] = 1.0 + 0.3 * unit();
+            m.k_base[l] = 1.0 + 0.3 * unit();
+            m.base[l] = 0.053 * m.k_base[l];
         }
-        let (mut p, mut d) = ([Vec2::ZERO; LANES], [Vec2::X; LANES]);
-        let (mut sp, mut sd) = (p, d);
-        let mut sb = [BodyVelocity::default(); LANES];
+        let mut dispatched = base.clone();
+        let (mut sp, mut sd) = (vec![Vec2::ZERO; robots], vec![Vec2::X; robots]);
+        let mut sb = vec![BodyVelocity::default(); robots];
         let clamp = |v: Real| {
             if v.is_finite() {
                 v.clamp(-max, max)
@@ -735,65 +1205,66 @@ mod tests {
             }
         };
         let bits = |v: Vec2| (v.x.to_bits(), v.y.to_bits());
-        let mut commands = [(0.0, 0.0); LANES];
-        for i in 0..20_000 {
+        let mut commands = vec![(0.0, 0.0); robots];
+        let mut clear = vec![true; robots];
+        for i in 0..3_000 {
             if i % 4 == 0 {
-                for (k, c) in commands.iter_mut().enumerate() {
-                    *c = command(i, k, &mut unit);
+                for (r, c) in commands.iter_mut().enumerate() {
+                    *c = command(i, r, &mut unit);
                 }
             }
-            let l = Lanes::new(commands.map(|c| c.0));
-            let r = Lanes::new(commands.map(|c| c.1));
-            let (lo, hi) = (Lanes::splat(-max), Lanes::splat(max));
-            let (vl, vr) = (clamp_lanes(l, lo, hi), clamp_lanes(r, lo, hi));
-            let [px, py, qx, qy] = step_lanes::<ARGOS>(&mut p, &mut d, &mut m, vl, vr, dt, &drive);
-            for k in 0..LANES {
-                let (cl, cr) = (clamp(commands[k].0), clamp(commands[k].1));
-                assert_eq!(vl.as_array()[k].to_bits(), cl.to_bits(), "tick {i}");
-                assert_eq!(vr.as_array()[k].to_bits(), cr.to_bits(), "tick {i}");
-                let (vl, vr) = (cl * m.k_left[k], cr * m.k_right[k]);
-                let old = sp[k];
-                (sp[k], sd[k]) = if ARGOS {
-                    argos_step(
-                        sp[k],
-                        sd[k],
-                        &mut sb[k],
-                        vl,
-                        vr,
-                        0.053 * m.k_base[k],
-                        &drive,
-                    )
+            for c in &mut clear {
+                *c = unit() > -0.5;
+            }
+            let left: Vec<Real> = commands.iter().map(|c| c.0).collect();
+            let right: Vec<Real> = commands.iter().map(|c| c.1).collect();
+            base.step::<ARGOS>(&left, &right, &clear, &k, false);
+            dispatched.step::<ARGOS>(&left, &right, &clear, &k, true);
+            assert!(
+                base.bits() == dispatched.bits(),
+                "tick {i}: the copies differ"
+            );
+            let mut visit = Vec::new();
+            for r in 0..robots {
+                let (m, l) = (&base.lanes[r / LANES], r % LANES);
+                let (cl, cr) = (clamp(commands[r].0), clamp(commands[r].1));
+                let (vl, vr) = (cl * m.k_left[l], cr * m.k_right[l]);
+                let old = sp[r];
+                (sp[r], sd[r]) = if ARGOS {
+                    let b = 0.053 * m.k_base[l];
+                    argos_step(sp[r], sd[r], &mut sb[r], vl, vr, b, &k.drive)
                 } else {
-                    integrate_dir(sp[k], sd[k], vl, vr, 0.053 * m.k_base[k], dt)
+                    integrate_dir(sp[r], sd[r], vl, vr, 0.053 * m.k_base[l], k.dt)
                 };
-                assert_eq!(
-                    (bits(p[k]), bits(d[k])),
-                    (bits(sp[k]), bits(sd[k])),
-                    "tick {i}"
-                );
-                assert_eq!(
-                    bits(Vec2::new(px.as_array()[k], py.as_array()[k])),
-                    bits(old)
-                );
-                assert_eq!(
-                    bits(Vec2::new(qx.as_array()[k], qy.as_array()[k])),
-                    bits(sp[k])
-                );
+                let want = (bits(sp[r]), bits(sd[r]));
+                assert_eq!((bits(base.pos[r]), bits(base.dir[r])), want, "tick {i}");
+                assert_eq!((bits(m.pos(l)), bits(m.dir(l))), want, "tick {i}");
+                assert_eq!(bits(base.prev_pos[r]), bits(old), "tick {i}");
+                let step = (sp[r] - old).length();
+                assert_eq!(base.steps[r].to_bits(), step.to_bits(), "tick {i}");
+                if !clear[r] || (sp[r] - old).length_squared() >= k.free2 {
+                    visit.push(r as u32);
+                }
                 if ARGOS {
-                    let b = m.velocity(k);
+                    let b = m.velocity(l);
                     assert_eq!(
                         (bits(b.v), b.w.to_bits()),
-                        (bits(sb[k].v), sb[k].w.to_bits())
+                        (bits(sb[r].v), sb[r].w.to_bits()),
+                        "tick {i}"
                     );
-                    assert_eq!(bits(m.free_pos(k)), bits(sp[k]));
                 }
             }
+            assert_eq!(base.visit, visit, "tick {i}");
             // Robots that run away or are no longer finite start again.
-            for k in 0..LANES {
-                if !(sp[k].is_finite() && sd[k].is_finite()) || sp[k].length() > 1e3 {
-                    (p[k], d[k], sp[k], sd[k]) = (Vec2::ZERO, Vec2::Y, Vec2::ZERO, Vec2::Y);
-                    sb[k] = BodyVelocity::default();
-                    m.set_velocity(k, sb[k]);
+            for r in 0..robots {
+                if !(sp[r].is_finite() && sd[r].is_finite()) || sp[r].length() > 1e3 {
+                    (sp[r], sd[r], sb[r]) = (Vec2::ZERO, Vec2::Y, BodyVelocity::default());
+                    for s in [&mut base, &mut dispatched] {
+                        let (m, l) = (&mut s.lanes[r / LANES], r % LANES);
+                        m.set_pos(l, Vec2::ZERO);
+                        m.set_dir(l, Vec2::Y);
+                        m.set_velocity(l, sb[r]);
+                    }
                 }
             }
         }
@@ -801,15 +1272,24 @@ mod tests {
 
     #[test]
     fn the_lane_steps_are_the_scalar_steps_bit_for_bit() {
-        for substeps in [1, 2, 10] {
-            lanes_against_scalar::<true>(0.2, substeps);
+        // Both copies of `step_swarm` are compared; on x86-64 the dispatched one is the AVX2
+        // copy where the CPU has AVX2.
+        #[cfg(target_arch = "x86_64")]
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            eprintln!("no AVX2 here: the dispatched copy is the baseline");
         }
-        lanes_against_scalar::<false>(0.2, 10);
+        for substeps in [1, 2, 10] {
+            lanes_against_scalar::<true>(0.2, substeps, 19);
+        }
+        lanes_against_scalar::<false>(0.2, 10, 19);
+        // One full group, no tail; a tail alone.
+        lanes_against_scalar::<true>(0.2, 10, 8);
+        lanes_against_scalar::<false>(0.2, 10, 5);
         // A speed bound past the polynomials' range, and a bound of zero (signed zeros).
-        lanes_against_scalar::<true>(40.0, 10);
-        lanes_against_scalar::<false>(40.0, 10);
-        lanes_against_scalar::<true>(0.0, 10);
-        lanes_against_scalar::<false>(0.0, 10);
+        lanes_against_scalar::<true>(40.0, 10, 19);
+        lanes_against_scalar::<false>(40.0, 10, 19);
+        lanes_against_scalar::<true>(0.0, 10, 19);
+        lanes_against_scalar::<false>(0.0, 10, 19);
     }
 
     #[test]

@@ -123,6 +123,9 @@ pub struct Sim {
     /// ascending order.
     pairs: Vec<(u32, u32)>,
     metrics: Vec<RobotMetrics>,
+    /// Whether the robot's `learn_tick` is set (so that the robots that start knowing are
+    /// found eight at a time).
+    learnt: Vec<bool>,
     was_gateway: Vec<bool>,
     /// Contact resolution's per-robot marks, each the stamp of the tick or round it was set
     /// in (so that nothing is cleared per tick): pressed against static geometry this tick
@@ -275,6 +278,7 @@ impl Sim {
             reach: reach_lists(&world, &params),
             pairs: Vec::with_capacity(n * 4),
             metrics: vec![RobotMetrics::new(params.ticks_per_second); n],
+            learnt: vec![false; n],
             was_gateway: vec![false; n],
             pinned: vec![0; n],
             touched: vec![0; n],
@@ -420,6 +424,7 @@ impl Sim {
             + v(self.last_room.capacity(), size_of::<Option<RoomId>>())
             + v(self.last_rect.capacity(), size_of::<Rect>())
             + self.on_target.capacity()
+            + self.learnt.capacity()
     }
 
     /// Simulates one tick with controller `c`.
@@ -512,10 +517,11 @@ impl Sim {
     /// motion model `ARGOS` (ARGoS's substeps, or the exact arc), the contacts, and the
     /// distance metric.
     ///
-    /// NOTE: two passes over the robots: the bookkeeping one robot at a time (counters, trace
-    /// rows, odometry, messages), then the motion [`LANES`] robots at a time
-    /// ([`argos_step_lanes`], [`arc_step_lanes`]: the commands clamped and scaled, the step,
-    /// lane for lane the scalar step's bits).
+    /// NOTE: the motion [`LANES`] robots at a time ([`step_swarm`]: the commands clamped and
+    /// scaled, the step, lane for lane the scalar step's bits), then the contacts, then the
+    /// bookkeeping one robot at a time in one pass (counters, distance, messages); the
+    /// robots that start knowing are found eight at a time, and trace rows and odometry
+    /// have passes of their own.
     #[inline(always)]
     fn move_robots<S: FnMut(&TraceRow), const TRACE: bool, const ARGOS: bool>(
         &mut self,
@@ -528,11 +534,8 @@ impl Sim {
         // NOTE: every per-robot array cut to `n` first, so that the loops index them without
         // a bounds check each.
         let n = self.n;
-        let odometry = self.reads.odometry;
         let act = &self.act;
-        let (left, right, knows) = (&act.left[..n], &act.right[..n], &act.knows[..n]);
-        let (behaviour, estimate, broadcast) =
-            (&act.behaviour[..n], &act.estimate[..n], &act.broadcast[..n]);
+        let (left, right) = (&act.left[..n], &act.right[..n]);
         // `f32::clamp`'s check of its bounds, once (the same panic, before the loop).
         let lo = -max;
         assert!(lo <= max, "max_wheel_speed {max} is not a speed");
@@ -546,22 +549,10 @@ impl Sim {
                 0.0
             }
         };
-        let (pos, dir) = (&self.pos[..n], &self.dir[..n]);
-        let (odo, outbox, metrics) = (
-            &mut self.odo[..n],
-            &mut self.outbox[..n],
-            &mut self.metrics[..n],
-        );
-        // NOTE: the outbox holds as many messages as robots broadcast last tick (`senders`):
-        // without any, only the new broadcasts need copying (most graphs never broadcast).
-        let held = self.senders > 0;
-        let mut senders = 0;
-        for r in 0..n {
-            if knows[r] && metrics[r].learn_tick.is_none() {
-                metrics[r].learn_tick = Some(tick);
-            }
-            metrics[r].count_behaviour(behaviour[r]);
-            if TRACE {
+        if TRACE {
+            let (pos, dir) = (&self.pos[..n], &self.dir[..n]);
+            let (behaviour, estimate) = (&act.behaviour[..n], &act.estimate[..n]);
+            for r in 0..n {
                 sink(&TraceRow {
                     tick,
                     robot: RobotId(r as u32),
@@ -574,17 +565,12 @@ impl Sim {
                     estimate: estimate[r],
                 });
             }
-            let b = &broadcast[r];
-            if b.is_some() || (held && outbox[r].is_some()) {
-                outbox[r] = *b;
-            }
-            senders += b.is_some() as usize;
         }
-        self.senders = senders;
         // NOTE: dead reckoning integrates the commands with the nominal geometry (the true
         // motion below scales them). Encoders count commanded wheel turns, so contacts (wheel
         // slip) also make odometry drift.
-        if odometry {
+        if self.reads.odometry {
+            let odo = &mut self.odo[..n];
             for r in 0..n {
                 let (vl, vr) = (clamp(left[r]), clamp(right[r]));
                 let o = odo[r];
@@ -635,9 +621,46 @@ impl Sim {
             m.set_pos(l, self.pos[r]);
             self.steps[r] = (self.pos[r] - self.prev_pos[r]).length();
         }
-        for (m, s) in self.metrics.iter_mut().zip(&self.steps) {
-            m.distance += *s as f64;
+
+        let act = &self.act;
+        let (knows, behaviour, broadcast) =
+            (&act.knows[..n], &act.behaviour[..n], &act.broadcast[..n]);
+        let (outbox, metrics, steps) = (
+            &mut self.outbox[..n],
+            &mut self.metrics[..n],
+            &self.steps[..n],
+        );
+        // The robots that know for the first time: those whose `knows` is set and who have
+        // not learnt yet (`learnt`), eight a word.
+        let learnt = &mut self.learnt[..n];
+        let mut first = 0;
+        while first < n {
+            let end = (first + 8).min(n);
+            if let Some(mut new) = first_knowing(&knows[first..end], &learnt[first..end]) {
+                while new != 0 {
+                    let i = first + new.trailing_zeros() as usize;
+                    new &= new - 1;
+                    learnt[i] = true;
+                    metrics[i].learn_tick = Some(tick);
+                }
+            }
+            first = end;
         }
+        // NOTE: the outbox holds as many messages as robots broadcast last tick (`senders`):
+        // without any, only the new broadcasts need copying (most graphs never broadcast).
+        let held = self.senders > 0;
+        let mut senders = 0;
+        for r in 0..n {
+            let m = &mut metrics[r];
+            m.count_behaviour(behaviour[r]);
+            m.distance += steps[r] as f64;
+            let b = &broadcast[r];
+            if b.is_some() || (held && outbox[r].is_some()) {
+                outbox[r] = *b;
+            }
+            senders += b.is_some() as usize;
+        }
+        self.senders = senders;
     }
 
     /// Fills the sensor frame for every robot and updates the sensed metrics.
@@ -978,6 +1001,27 @@ fn free_move2(params: &SimParams) -> Real {
     free * free
 }
 
+/// Of up to eight robots, those that know (`knows`) and have not learnt before (`learnt`),
+/// bit `k` for robot `k`, if any.
+#[inline(always)]
+fn first_knowing(knows: &[bool], learnt: &[bool]) -> Option<u32> {
+    if let (Ok(k), Ok(l)) = (
+        <&[bool; 8]>::try_from(knows),
+        <&[bool; 8]>::try_from(learnt),
+    ) {
+        // Eight at once: one byte (0 or 1) a robot.
+        let new = u64::from_le_bytes(k.map(u8::from)) & !u64::from_le_bytes(l.map(u8::from));
+        // The multiply moves byte `k`'s bit to bit `56 + k`, with no two terms at the same
+        // bit (so no carries).
+        return (new != 0).then(|| (new.wrapping_mul(0x0102_0408_1020_4080) >> 56) as u32);
+    }
+    let mut new = 0;
+    for (i, (&k, &l)) in knows.iter().zip(learnt).enumerate() {
+        new |= u32::from(k && !l) << i;
+    }
+    (new != 0).then_some(new)
+}
+
 /// Moves a disc of radius `r` centred at `p` out of every wall and cylinder near it.
 fn project_out_static(world: &World, mut p: Vec2, r: Real) -> Vec2 {
     if !p.is_finite() {
@@ -1096,6 +1140,28 @@ mod tests {
         let (p1, t1) = integrate(Vec2::ZERO, 1.0, 0.05, 0.2, 0.053, 0.1);
         let (q1, d1) = integrate_dir(Vec2::ZERO, unit(1.0), 0.05, 0.2, 0.053, 0.1);
         assert!(p1.distance(q1) < 1e-7 && (angle_of(d1) - t1).abs() < 1e-6);
+    }
+
+    #[test]
+    fn the_robots_knowing_first_are_found_as_one_at_a_time() {
+        // Every pair of eight-robot `knows` and `learnt` patterns, and shorter chunks (the
+        // swarm's last robots), against the rule robot by robot.
+        for len in [8, 7, 3, 1] {
+            for k in 0u32..256 {
+                for l in 0u32..256 {
+                    let knows: Vec<bool> = (0..len).map(|i| k >> i & 1 == 1).collect();
+                    let learnt: Vec<bool> = (0..len).map(|i| l >> i & 1 == 1).collect();
+                    let mut want = 0;
+                    for i in 0..len {
+                        if knows[i] && !learnt[i] {
+                            want |= 1 << i;
+                        }
+                    }
+                    let want = (want != 0).then_some(want);
+                    assert_eq!(first_knowing(&knows, &learnt), want, "{knows:?} {learnt:?}");
+                }
+            }
+        }
     }
 
     #[test]

@@ -659,16 +659,17 @@ fn step_swarm_lanes<L: Lane, const ARGOS: bool>(
     {
         let (mut l, mut r) = ([0.0; LANES], [0.0; LANES]);
         let (mut c, mut st) = ([true; LANES], [0.0; LANES]);
-        let mut v = [[Vec2::ZERO; LANES]; 3];
-        l[..rest].copy_from_slice(&left[first..]);
-        r[..rest].copy_from_slice(&right[first..]);
-        c[..rest].copy_from_slice(&clear[first..]);
-        let [p, d, q] = &mut v;
-        let near = step_group::<L, ARGOS>(m, [&l, &r], &c, [p, d, q], &mut st, k);
-        pos[first..].copy_from_slice(&v[0][..rest]);
-        dir[first..].copy_from_slice(&v[1][..rest]);
-        prev_pos[first..].copy_from_slice(&v[2][..rest]);
-        steps[first..].copy_from_slice(&st[..rest]);
+        let [mut p, mut d, mut q] = [[Vec2::ZERO; LANES]; 3];
+        // (Loops, not `copy_from_slice`: a copy of a length not known when compiling is a
+        // call of `memcpy`.)
+        for i in 0..rest {
+            (l[i], r[i], c[i]) = (left[first + i], right[first + i], clear[first + i]);
+        }
+        let near = step_group::<L, ARGOS>(m, [&l, &r], &c, [&mut p, &mut d, &mut q], &mut st, k);
+        for i in 0..rest {
+            (pos[first + i], dir[first + i]) = (p[i], d[i]);
+            (prev_pos[first + i], steps[first + i]) = (q[i], st[i]);
+        }
         push_lanes(visit, first, near & ((1 << rest) - 1));
     }
 }

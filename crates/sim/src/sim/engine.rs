@@ -146,9 +146,11 @@ pub struct Sim {
     /// `resolve_contacts`).
     clear: Vec<bool>,
     last_room: Vec<Option<RoomId>>,
-    /// The rectangle of each robot's `last_room` ([`NO_ROOM`] without one), so that the
-    /// sense pass tests it without looking the room up.
-    last_rect: Vec<Rect>,
+    /// The corners of each robot's `last_room`'s rectangle ([`NO_ROOM`]'s without one), so
+    /// that the metrics pass tests it without looking the room up (two columns, so that it
+    /// tests 8 robots at a time).
+    last_min: Vec<Vec2>,
+    last_max: Vec<Vec2>,
     /// The robots near the one being sensed, and those of them close to it (the neighbour
     /// pass's lists, reused, a slot per robot; see [`Here`]).
     near: Vec<Near>,
@@ -165,7 +167,8 @@ pub struct Sim {
     on_target: Vec<bool>,
 }
 
-/// A rectangle that contains no point (`Sim::last_rect` of a robot not yet in a room).
+/// A rectangle that contains no point (`Sim::last_min`, `last_max` of a robot not yet in a
+/// room).
 const NO_ROOM: Rect = Rect {
     min: Vec2::splat(Real::INFINITY),
     max: Vec2::splat(Real::NEG_INFINITY),
@@ -288,7 +291,8 @@ impl Sim {
             steps: vec![0.0; n],
             clear: vec![false; n],
             last_room: vec![None; n],
-            last_rect: vec![NO_ROOM; n],
+            last_min: vec![NO_ROOM.min; n],
+            last_max: vec![NO_ROOM.max; n],
             near: vec![Near::default(); n],
             close: vec![Near::default(); n],
             scratch: Box::default(),
@@ -422,7 +426,10 @@ impl Sim {
                 4,
             )
             + v(self.last_room.capacity(), size_of::<Option<RoomId>>())
-            + v(self.last_rect.capacity(), size_of::<Rect>())
+            + v(
+                self.last_min.capacity() + self.last_max.capacity(),
+                size_of::<Vec2>(),
+            )
             + self.on_target.capacity()
             + self.learnt.capacity()
     }
@@ -700,7 +707,8 @@ impl Sim {
             metrics,
             was_gateway,
             last_room,
-            last_rect,
+            last_min,
+            last_max,
             clear,
             reads,
             shared_cells,
@@ -734,8 +742,7 @@ impl Sim {
         let mut rows = sensors.rows(n);
         let (pos, dir, odo, outbox) = (&pos[..n], &dir[..n], &odo[..n], &outbox[..n]);
         let (metrics, was_gateway) = (&mut metrics[..n], &mut was_gateway[..n]);
-        let (last_room, last_rect, clear) =
-            (&mut last_room[..n], &mut last_rect[..n], &mut clear[..n]);
+        let (last_room, clear) = (&mut last_room[..n], &mut clear[..n]);
         let on_target_of = &mut on_target_of[..n];
         // NOTE: the grid was rebuilt from these positions at the start of the step (not for
         // one robot, `SOLO`, which has no neighbours). Every pair of robots within `keep2` is
@@ -751,13 +758,14 @@ impl Sim {
         let robots = grid.view();
         let links = if SOLO { &[] } else { robots.links() };
         let mut next_link = 0;
-        // (Counted in locals, stored after the loop; the noise stream too, so that its
-        // state is not reloaded and stored through `self` at every robot.)
-        let (mut found, mut on_target_here) = (0, 0);
+        // (The noise stream in a local, stored after the loop, so that its state is not
+        // reloaded and stored through `self` at every robot.)
         let mut rng = noise.clone();
+        // (Flags read once, not at every robot.)
+        let (shared_cells, reads) = (*shared_cells && !SOLO, *reads);
         for r in 0..n {
             let p = pos[r];
-            let cell = if *shared_cells && !SOLO {
+            let cell = if shared_cells {
                 robots.cell(r)
             } else {
                 index.dims.index(p)
@@ -830,56 +838,32 @@ impl Sim {
                 odometry: odo,
                 world,
                 params,
-                reads: *reads,
+                reads,
             };
             let mut sensed = Sensed::default();
             rows.sense(&here, &mut sensed, &mut rng, scratch);
             clear[r] = sensed.clear;
-            let Sensed {
-                on_target,
-                on_gateway,
-                ..
-            } = sensed;
-
-            // Metrics seen from the sensor readings.
-            let m = &mut metrics[r];
-            if on_target && m.search_tick.is_none() {
-                m.search_tick = Some(tick);
-                found += 1;
-            }
-            on_target_here += on_target as usize;
-            on_target_of[r] = on_target;
-            // NOTE: off the gateway on this tick and the last, the run is 0 already (it
-            // starts at 0 and every tick off the gateway ends with it at 0) and nothing else
-            // changes: only a robot on the gateway now or just before does any work.
-            if on_gateway || was_gateway[r] {
-                if on_gateway && !was_gateway[r] && tick > 0 {
-                    m.gateway_crossings += 1;
-                }
-                if on_gateway {
-                    m.gateway_run += 1;
-                    m.longest_gateway_ticks = m.longest_gateway_ticks.max(m.gateway_run);
-                } else {
-                    m.gateway_run = 0;
-                }
-                was_gateway[r] = on_gateway;
-            }
-            // NOTE: while the robot is inside its last room's rectangle (`NO_ROOM` contains
-            // no point) its room is the last one: nothing changes. Else the room it is in.
-            // (`Rect::contains`, its four comparisons without a branch each.)
-            let rect = &last_rect[r];
-            if !(p.cmpge(rect.min) & p.cmple(rect.max)).all()
-                && let Some(id) = world.room_at(p)
-                && last_room[r] != Some(id)
-            {
-                m.rooms.push((tick.min(u32::MAX as u64) as u32, id));
-                last_room[r] = Some(id);
-                last_rect[r] = world.rooms[id.0 as usize].rect;
-            }
         }
-        *found_count += found;
-        *on_target_count = on_target_here;
         *noise = rng;
+        // Metrics seen from the sensor readings: a pass of its own over the ground flags
+        // (the `on_target` and `on_gateway` columns hold every robot's `Sensed` flags).
+        let (on_target, on_gateway) = (&sensors.on_target[..n], &sensors.on_gateway[..n]);
+        on_target_of.copy_from_slice(on_target);
+        *on_target_count = on_target.iter().filter(|&&t| t).count();
+        *found_count += sensed_metrics(
+            tick,
+            world,
+            pos,
+            on_target,
+            on_gateway,
+            SensedMetrics {
+                metrics,
+                was_gateway,
+                last_room,
+                last_min,
+                last_max,
+            },
+        );
     }
 
     /// Separates overlapping bodies by position projection.
@@ -992,6 +976,188 @@ impl Sim {
             visit.clear();
         }
     }
+}
+
+/// The per-robot metrics [`sensed_metrics`] updates.
+struct SensedMetrics<'a> {
+    metrics: &'a mut [RobotMetrics],
+    was_gateway: &'a mut [bool],
+    last_room: &'a mut [Option<RoomId>],
+    last_min: &'a mut [Vec2],
+    last_max: &'a mut [Vec2],
+}
+
+/// Robots [`sensed_metrics`] tests as one.
+const METRICS_GROUP: usize = 8;
+
+/// The metrics seen from tick `tick`'s ground flags (`on_target`, `on_gateway`, one per
+/// robot) and positions: the search time, the gateway runs and crossings, the room history.
+/// Returns how many robots found the target for the first time.
+///
+/// NOTE: a robot off the target and the gateway on this tick and the last, inside its last
+/// room's rectangle, changes nothing, and that is most robots on most ticks. So the pass
+/// tests [`METRICS_GROUP`] robots at a time ([`busy`]: the flags `|`-ed as bytes, the
+/// rectangles' comparisons as vectors), and only the robots of a busy group are tested one
+/// by one and updated ([`sensed_metrics_of`]), in robot order (each robot's metrics are its
+/// own, so the order changes nothing).
+#[inline(never)]
+fn sensed_metrics(
+    tick: u64,
+    world: &World,
+    pos: &[Vec2],
+    on_target: &[bool],
+    on_gateway: &[bool],
+    m: SensedMetrics,
+) -> usize {
+    const G: usize = METRICS_GROUP;
+    let SensedMetrics {
+        metrics,
+        was_gateway,
+        last_room,
+        last_min,
+        last_max,
+    } = m;
+    let n = pos.len();
+    let (on_target, on_gateway) = (&on_target[..n], &on_gateway[..n]);
+    let (metrics, was_gateway) = (&mut metrics[..n], &mut was_gateway[..n]);
+    let (last_room, last_min, last_max) =
+        (&mut last_room[..n], &mut last_min[..n], &mut last_max[..n]);
+    let mut cols = SensedMetrics {
+        metrics,
+        was_gateway,
+        last_room,
+        last_min,
+        last_max,
+    };
+    let mut found = 0;
+    let mut first = 0;
+    while first < n {
+        // (A whole group tested as one; the robots after the last whole group one by one.)
+        let end = if first + G <= n { first + G } else { n };
+        if end - first == G {
+            let group = first..end;
+            let (p, lo, hi) = (
+                &pos[group.clone()],
+                &cols.last_min[group.clone()],
+                &cols.last_max[group.clone()],
+            );
+            let (t, g, w) = (
+                &on_target[group.clone()],
+                &on_gateway[group.clone()],
+                &cols.was_gateway[group],
+            );
+            if !busy::<G>(
+                p.try_into().unwrap(),
+                lo.try_into().unwrap(),
+                hi.try_into().unwrap(),
+                [
+                    t.try_into().unwrap(),
+                    g.try_into().unwrap(),
+                    w.try_into().unwrap(),
+                ],
+            ) {
+                first = end;
+                continue;
+            }
+        }
+        for r in first..end {
+            let flags = [[on_target[r]], [on_gateway[r]], [cols.was_gateway[r]]];
+            if busy::<1>(
+                &[pos[r]],
+                &[cols.last_min[r]],
+                &[cols.last_max[r]],
+                [&flags[0], &flags[1], &flags[2]],
+            ) {
+                found += sensed_metrics_of(
+                    r,
+                    tick,
+                    world,
+                    pos[r],
+                    (on_target[r], on_gateway[r]),
+                    &mut cols,
+                );
+            }
+        }
+        first = end;
+    }
+    found
+}
+
+/// Whether any of `K` robots at `p` has metrics to update: a flag set (on the target, on the
+/// gateway, on the gateway on the last tick) or a position outside its last room's
+/// rectangle (`min`, `max`; a NaN coordinate is outside).
+///
+/// NOTE: `|` and `&` rather than `||` and `&&`, so that the `K` robots' comparisons are
+/// vector operations without a branch each.
+#[inline(always)]
+fn busy<const K: usize>(
+    p: &[Vec2; K],
+    min: &[Vec2; K],
+    max: &[Vec2; K],
+    flags: [&[bool; K]; 3],
+) -> bool {
+    let mut busy = false;
+    for k in 0..K {
+        let inside = (p[k].x >= min[k].x)
+            & (p[k].y >= min[k].y)
+            & (p[k].x <= max[k].x)
+            & (p[k].y <= max[k].y);
+        busy |= flags[0][k] | flags[1][k] | flags[2][k] | !inside;
+    }
+    busy
+}
+
+/// [`sensed_metrics`] of robot `r` at `p`; 1 when it found the target for the first time.
+#[inline(never)]
+fn sensed_metrics_of(
+    r: usize,
+    tick: u64,
+    world: &World,
+    p: Vec2,
+    (on_target, on_gateway): (bool, bool),
+    cols: &mut SensedMetrics,
+) -> usize {
+    let SensedMetrics {
+        metrics,
+        was_gateway,
+        last_room,
+        last_min,
+        last_max,
+    } = cols;
+    let mut found = 0;
+    let m = &mut metrics[r];
+    if on_target && m.search_tick.is_none() {
+        m.search_tick = Some(tick);
+        found += 1;
+    }
+    // NOTE: off the gateway on this tick and the last, the run is 0 already (it starts at 0
+    // and every tick off the gateway ends with it at 0) and nothing else changes: only a
+    // robot on the gateway now or just before does any work.
+    if on_gateway || was_gateway[r] {
+        if on_gateway && !was_gateway[r] && tick > 0 {
+            m.gateway_crossings += 1;
+        }
+        if on_gateway {
+            m.gateway_run += 1;
+            m.longest_gateway_ticks = m.longest_gateway_ticks.max(m.gateway_run);
+        } else {
+            m.gateway_run = 0;
+        }
+        was_gateway[r] = on_gateway;
+    }
+    // NOTE: while the robot is inside its last room's rectangle (`NO_ROOM` contains no
+    // point) its room is the last one: nothing changes. Else the room it is in.
+    // (`Rect::contains`, its four comparisons without a branch each.)
+    if !(p.cmpge(last_min[r]) & p.cmple(last_max[r])).all()
+        && let Some(id) = world.room_at(p)
+        && last_room[r] != Some(id)
+    {
+        m.rooms.push((tick.min(u32::MAX as u64) as u32, id));
+        last_room[r] = Some(id);
+        let rect = world.rooms[id.0 as usize].rect;
+        (last_min[r], last_max[r]) = (rect.min, rect.max);
+    }
+    found
 }
 
 /// The square of how far a robot that sensed no static geometry within IR reach can move
@@ -1162,6 +1328,113 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn the_metrics_pass_is_the_per_robot_update_bit_for_bit() {
+        // `sensed_metrics` against the update the sense loop made robot by robot (kept here
+        // as it was): random ground flags and positions (inside rooms, in the doorways,
+        // outside the arena, NaN) over many ticks, every metric and the per-robot state
+        // compared after each tick.
+        let params = SimParams::default();
+        let spec = crate::sim::testing::four_rooms_spec();
+        let n = 13;
+        let mut world_rng = crate::rng::derive(5, &[crate::rng::stream::WORLD]);
+        let world = World::build_with(&spec, n, &params, &mut world_rng).unwrap();
+        let mut rng = crate::rng::derive(5, &[21]);
+        let fresh = || {
+            (
+                vec![RobotMetrics::new(10); n],
+                vec![false; n],
+                vec![None; n],
+                vec![NO_ROOM.min; n],
+                vec![NO_ROOM.max; n],
+            )
+        };
+        let (mut m_a, mut g_a, mut room_a, mut min_a, mut max_a) = fresh();
+        let (mut m_b, mut g_b, mut room_b, _, _) = fresh();
+        let mut rect_b = vec![NO_ROOM; n];
+        let mut pos: Vec<Vec2> = world.starts.iter().map(|s| s.pos).collect();
+        let (mut found_a, mut found_b) = (0, 0);
+        for tick in 0..3000u64 {
+            let flag = |rng: &mut Rng, p: f64| rng.random_bool(p);
+            let on_target: Vec<bool> = (0..n).map(|_| flag(&mut rng, 0.05)).collect();
+            let on_gateway: Vec<bool> = (0..n).map(|_| flag(&mut rng, 0.2)).collect();
+            for p in pos.iter_mut() {
+                match rng.random_range(0..40) {
+                    0 => *p = Vec2::new(rng.random::<Real>() * 10.0, rng.random::<Real>() * 10.0),
+                    1 => *p = Vec2::new(5.0, 2.5),
+                    2 => *p = Vec2::new(-1.0, 11.0),
+                    3 => *p = Vec2::new(Real::NAN, 1.0),
+                    _ => {
+                        *p +=
+                            Vec2::new(rng.random::<Real>() - 0.5, rng.random::<Real>() - 0.5) * 0.3
+                    }
+                }
+            }
+            found_a += sensed_metrics(
+                tick,
+                &world,
+                &pos,
+                &on_target,
+                &on_gateway,
+                SensedMetrics {
+                    metrics: &mut m_a,
+                    was_gateway: &mut g_a,
+                    last_room: &mut room_a,
+                    last_min: &mut min_a,
+                    last_max: &mut max_a,
+                },
+            );
+            for r in 0..n {
+                let (p, on_target, on_gateway) = (pos[r], on_target[r], on_gateway[r]);
+                let m = &mut m_b[r];
+                if on_target && m.search_tick.is_none() {
+                    m.search_tick = Some(tick);
+                    found_b += 1;
+                }
+                if on_gateway || g_b[r] {
+                    if on_gateway && !g_b[r] && tick > 0 {
+                        m.gateway_crossings += 1;
+                    }
+                    if on_gateway {
+                        m.gateway_run += 1;
+                        m.longest_gateway_ticks = m.longest_gateway_ticks.max(m.gateway_run);
+                    } else {
+                        m.gateway_run = 0;
+                    }
+                    g_b[r] = on_gateway;
+                }
+                let rect = &rect_b[r];
+                if !(p.cmpge(rect.min) & p.cmple(rect.max)).all()
+                    && let Some(id) = world.room_at(p)
+                    && room_b[r] != Some(id)
+                {
+                    m.rooms.push((tick.min(u32::MAX as u64) as u32, id));
+                    room_b[r] = Some(id);
+                    rect_b[r] = world.rooms[id.0 as usize].rect;
+                }
+            }
+            assert_eq!(found_a, found_b, "tick {tick}");
+            assert_eq!(m_a, m_b, "tick {tick}");
+            let rect_a: Vec<Rect> = (0..n)
+                .map(|r| Rect {
+                    min: min_a[r],
+                    max: max_a[r],
+                })
+                .collect();
+            assert_eq!(
+                (&g_a, &room_a, &rect_a),
+                (&g_b, &room_b, &rect_b),
+                "tick {tick}"
+            );
+        }
+        let changes: usize = m_a.iter().map(|m| m.rooms.len()).sum();
+        let crossings: u32 = m_a.iter().map(|m| m.gateway_crossings).sum();
+        assert!(
+            found_a == n && changes > 300 && crossings > 1000,
+            "{found_a} {changes} {crossings}"
+        );
     }
 
     #[test]

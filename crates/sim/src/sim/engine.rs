@@ -23,8 +23,8 @@ use crate::sim::frame::{ActuatorFrame, Controller, Odometry, Payload, RobotId, S
 use crate::sim::grid::{GridDims, RobotGrid};
 use crate::sim::metrics::RobotMetrics;
 use crate::sim::motion::{
-    BodyVelocity, Drive, LANES, Lanes, Motion, MotionLanes, absorb_contact, arc, clamp_lanes,
-    step_lanes, wrap_angle,
+    BodyVelocity, Drive, LANES, Motion, MotionLanes, StepConstants, Swarm, absorb_contact, arc,
+    step_swarm, wrap_angle,
 };
 use crate::sim::params::SimParams;
 use crate::sim::world::{Pose, World};
@@ -123,6 +123,9 @@ pub struct Sim {
     /// ascending order.
     pairs: Vec<(u32, u32)>,
     metrics: Vec<RobotMetrics>,
+    /// Whether the robot's `learn_tick` is set (so that the robots that start knowing are
+    /// found eight at a time).
+    learnt: Vec<bool>,
     was_gateway: Vec<bool>,
     /// Contact resolution's per-robot marks, each the stamp of the tick or round it was set
     /// in (so that nothing is cleared per tick): pressed against static geometry this tick
@@ -235,6 +238,13 @@ impl Sim {
                 m.base[k] = base * m.k_base[k];
             }
         }
+        let pos: Vec<Vec2> = world.starts.iter().map(|s| s.pos).collect();
+        let dir: Vec<Vec2> = world.starts.iter().map(|s| unit(s.heading)).collect();
+        for r in 0..n {
+            let (m, k) = (&mut lanes[r / LANES], r % LANES);
+            m.set_pos(k, pos[r]);
+            m.set_dir(k, dir[r]);
+        }
         // NOTE: the robot grid serves the neighbour pass: messages (within the radio range),
         // IR candidates and contact pairs (nearer). Cells at least that range keep every
         // neighbour within the 3 x 3 block around a robot. When the static grid's cells are
@@ -258,8 +268,8 @@ impl Sim {
         Sim {
             lanes,
             drive: Drive::new(&params, params.tick_seconds()),
-            pos: world.starts.iter().map(|s| s.pos).collect(),
-            dir: world.starts.iter().map(|s| unit(s.heading)).collect(),
+            pos,
+            dir,
             prev_pos: vec![Vec2::ZERO; n],
             odo: vec![Odometry::default(); n],
             outbox: vec![None; n],
@@ -271,6 +281,7 @@ impl Sim {
             reach: reach_lists(&world, &params),
             pairs: Vec::with_capacity(n * 4),
             metrics: vec![RobotMetrics::new(params.ticks_per_second); n],
+            learnt: vec![false; n],
             was_gateway: vec![false; n],
             pinned: vec![0; n],
             touched: vec![0; n],
@@ -369,7 +380,10 @@ impl Sim {
     pub fn set_pose(&mut self, r: usize, pose: Pose) {
         self.pos[r] = pose.pos;
         self.dir[r] = unit(wrap_angle(pose.heading));
-        self.lanes[r / LANES].set_velocity(r % LANES, BodyVelocity::default());
+        let (m, l) = (&mut self.lanes[r / LANES], r % LANES);
+        m.set_velocity(l, BodyVelocity::default());
+        m.set_pos(l, self.pos[r]);
+        m.set_dir(l, self.dir[r]);
     }
 
     /// Heap bytes held by the trial's per-robot buffers (excluding the world).
@@ -417,6 +431,7 @@ impl Sim {
                 size_of::<Vec2>(),
             )
             + self.on_target.capacity()
+            + self.learnt.capacity()
     }
 
     /// Simulates one tick with controller `c`.
@@ -509,10 +524,11 @@ impl Sim {
     /// motion model `ARGOS` (ARGoS's substeps, or the exact arc), the contacts, and the
     /// distance metric.
     ///
-    /// NOTE: two passes over the robots: the bookkeeping one robot at a time (counters, trace
-    /// rows, odometry, messages), then the motion [`LANES`] robots at a time
-    /// ([`argos_step_lanes`], [`arc_step_lanes`]: the commands clamped and scaled, the step,
-    /// lane for lane the scalar step's bits).
+    /// NOTE: the motion [`LANES`] robots at a time ([`step_swarm`]: the commands clamped and
+    /// scaled, the step, lane for lane the scalar step's bits), then the contacts, then the
+    /// bookkeeping one robot at a time in one pass (counters, distance, messages); the
+    /// robots that start knowing are found eight at a time, and trace rows and odometry
+    /// have passes of their own.
     #[inline(always)]
     fn move_robots<S: FnMut(&TraceRow), const TRACE: bool, const ARGOS: bool>(
         &mut self,
@@ -525,11 +541,8 @@ impl Sim {
         // NOTE: every per-robot array cut to `n` first, so that the loops index them without
         // a bounds check each.
         let n = self.n;
-        let odometry = self.reads.odometry;
         let act = &self.act;
-        let (left, right, knows) = (&act.left[..n], &act.right[..n], &act.knows[..n]);
-        let (behaviour, estimate, broadcast) =
-            (&act.behaviour[..n], &act.estimate[..n], &act.broadcast[..n]);
+        let (left, right) = (&act.left[..n], &act.right[..n]);
         // `f32::clamp`'s check of its bounds, once (the same panic, before the loop).
         let lo = -max;
         assert!(lo <= max, "max_wheel_speed {max} is not a speed");
@@ -543,22 +556,10 @@ impl Sim {
                 0.0
             }
         };
-        let (pos, dir) = (&self.pos[..n], &self.dir[..n]);
-        let (odo, outbox, metrics) = (
-            &mut self.odo[..n],
-            &mut self.outbox[..n],
-            &mut self.metrics[..n],
-        );
-        // NOTE: the outbox holds as many messages as robots broadcast last tick (`senders`):
-        // without any, only the new broadcasts need copying (most graphs never broadcast).
-        let held = self.senders > 0;
-        let mut senders = 0;
-        for r in 0..n {
-            if knows[r] && metrics[r].learn_tick.is_none() {
-                metrics[r].learn_tick = Some(tick);
-            }
-            metrics[r].count_behaviour(behaviour[r]);
-            if TRACE {
+        if TRACE {
+            let (pos, dir) = (&self.pos[..n], &self.dir[..n]);
+            let (behaviour, estimate) = (&act.behaviour[..n], &act.estimate[..n]);
+            for r in 0..n {
                 sink(&TraceRow {
                     tick,
                     robot: RobotId(r as u32),
@@ -571,17 +572,12 @@ impl Sim {
                     estimate: estimate[r],
                 });
             }
-            let b = &broadcast[r];
-            if b.is_some() || (held && outbox[r].is_some()) {
-                outbox[r] = *b;
-            }
-            senders += b.is_some() as usize;
         }
-        self.senders = senders;
         // NOTE: dead reckoning integrates the commands with the nominal geometry (the true
         // motion below scales them). Encoders count commanded wheel turns, so contacts (wheel
         // slip) also make odometry drift.
-        if odometry {
+        if self.reads.odometry {
+            let odo = &mut self.odo[..n];
             for r in 0..n {
                 let (vl, vr) = (clamp(left[r]), clamp(right[r]));
                 let o = odo[r];
@@ -596,86 +592,82 @@ impl Sim {
 
         // NOTE: the true motion uses the robot's scaled geometry (wheel diameters and
         // wheelbase times their factors).
-        let (pos, dir, prev_pos) = (
-            &mut self.pos[..n],
-            &mut self.dir[..n],
-            &mut self.prev_pos[..n],
-        );
-        let (lo, max) = (Lanes::splat(lo), Lanes::splat(max));
-        let free2 = Lanes::splat(free_move2(&self.params));
-        let drive = &self.drive;
-        let (clear, steps) = (&self.clear[..n], &mut self.steps[..n]);
+        let k = StepConstants {
+            lo,
+            hi: max,
+            dt,
+            free2: free_move2(&self.params),
+            drive: self.drive,
+        };
+        let swarm = Swarm {
+            lanes: &mut self.lanes,
+            left,
+            right,
+            clear: &self.clear,
+            pos: &mut self.pos,
+            dir: &mut self.dir,
+            prev_pos: &mut self.prev_pos,
+            steps: &mut self.steps,
+        };
         // The first contact round's robots (see `resolve_contacts`): those that sensed static
         // geometry near them, and those that moved far.
-        let visit = &mut self.visit;
-        visit.clear();
-        let lanes = |s: &[Real]| Lanes::new(s.try_into().unwrap());
-        let first = n / LANES * LANES;
-        let (full, tail) = self.lanes.split_at_mut(first / LANES);
-        for (g, ((((m, (p, d)), q), (l, r)), (c, st))) in full
-            .iter_mut()
-            .zip(pos.chunks_exact_mut(LANES).zip(dir.chunks_exact_mut(LANES)))
-            .zip(prev_pos.chunks_exact_mut(LANES))
-            .zip(left.chunks_exact(LANES).zip(right.chunks_exact(LANES)))
-            .zip(clear.chunks_exact(LANES).zip(steps.chunks_exact_mut(LANES)))
-            .enumerate()
-        {
-            let p: &mut [Vec2; LANES] = p.try_into().unwrap();
-            q.copy_from_slice(p);
-            let (vl, vr) = (
-                clamp_lanes(lanes(l), lo, max),
-                clamp_lanes(lanes(r), lo, max),
-            );
-            let moved = step_lanes::<ARGOS>(p, d.try_into().unwrap(), m, vl, vr, dt, drive);
-            let near = step_lengths(moved, free2, st.try_into().unwrap())
-                | near_static(c.try_into().unwrap());
-            if near != 0 {
-                push_lanes(visit, g * LANES, near);
-            }
-        }
-        // The last robots (fewer than `LANES`) in lanes padded with robots at rest.
-        let rest = n - first;
-        if let Some(m) = tail.first_mut()
-            && rest > 0
-        {
-            let (mut p, mut d) = ([Vec2::ZERO; LANES], [Vec2::X; LANES]);
-            let (mut l, mut r) = ([0.0; LANES], [0.0; LANES]);
-            let (mut c, mut st) = ([true; LANES], [0.0; LANES]);
-            for i in 0..rest {
-                (p[i], d[i]) = (pos[first + i], dir[first + i]);
-                (l[i], r[i]) = (left[first + i], right[first + i]);
-                c[i] = clear[first + i];
-            }
-            let (vl, vr) = (
-                clamp_lanes(Lanes::new(l), lo, max),
-                clamp_lanes(Lanes::new(r), lo, max),
-            );
-            let moved = step_lanes::<ARGOS>(&mut p, &mut d, m, vl, vr, dt, drive);
-            let near = step_lengths(moved, free2, &mut st) | near_static(&c);
-            for i in 0..rest {
-                prev_pos[first + i] = pos[first + i];
-                (pos[first + i], dir[first + i]) = (p[i], d[i]);
-                steps[first + i] = st[i];
-            }
-            push_lanes(visit, first, near & ((1 << rest) - 1));
-        }
+        step_swarm::<ARGOS>(swarm, n, &k, &mut self.visit);
 
         self.resolve_contacts();
-        // The robots contacts moved: the velocity into the contact is lost (ARGoS), and the
-        // step is measured again.
+        // The robots contacts moved: the velocity into the contact is lost (ARGoS), the
+        // motion's lanes take the positions contacts gave them, and the step is measured
+        // again.
         for &r in &self.touched_list {
             let r = r as usize;
+            let (m, l) = (&mut self.lanes[r / LANES], r % LANES);
             if ARGOS {
-                let b = &mut self.lanes[r / LANES];
-                let mut v = b.velocity(r % LANES);
-                absorb_contact(&mut v, self.pos[r] - b.free_pos(r % LANES));
-                b.set_velocity(r % LANES, v);
+                let mut v = m.velocity(l);
+                absorb_contact(&mut v, self.pos[r] - m.pos(l));
+                m.set_velocity(l, v);
             }
+            m.set_pos(l, self.pos[r]);
             self.steps[r] = (self.pos[r] - self.prev_pos[r]).length();
         }
-        for (m, s) in self.metrics.iter_mut().zip(&self.steps) {
-            m.distance += *s as f64;
+
+        let act = &self.act;
+        let (knows, behaviour, broadcast) =
+            (&act.knows[..n], &act.behaviour[..n], &act.broadcast[..n]);
+        let (outbox, metrics, steps) = (
+            &mut self.outbox[..n],
+            &mut self.metrics[..n],
+            &self.steps[..n],
+        );
+        // The robots that know for the first time: those whose `knows` is set and who have
+        // not learnt yet (`learnt`), eight a word.
+        let learnt = &mut self.learnt[..n];
+        let mut first = 0;
+        while first < n {
+            let end = (first + 8).min(n);
+            if let Some(mut new) = first_knowing(&knows[first..end], &learnt[first..end]) {
+                while new != 0 {
+                    let i = first + new.trailing_zeros() as usize;
+                    new &= new - 1;
+                    learnt[i] = true;
+                    metrics[i].learn_tick = Some(tick);
+                }
+            }
+            first = end;
         }
+        // NOTE: the outbox holds as many messages as robots broadcast last tick (`senders`):
+        // without any, only the new broadcasts need copying (most graphs never broadcast).
+        let held = self.senders > 0;
+        let mut senders = 0;
+        for r in 0..n {
+            let m = &mut metrics[r];
+            m.count_behaviour(behaviour[r]);
+            m.distance += steps[r] as f64;
+            let b = &broadcast[r];
+            if b.is_some() || (held && outbox[r].is_some()) {
+                outbox[r] = *b;
+            }
+            senders += b.is_some() as usize;
+        }
+        self.senders = senders;
     }
 
     /// Fills the sensor frame for every robot and updates the sensed metrics.
@@ -1175,35 +1167,25 @@ fn free_move2(params: &SimParams) -> Real {
     free * free
 }
 
-/// The lengths of the steps `moved` (`[x, y]` lanes before, then after) into `lengths`
-/// (`(p - q).length()` for each); returns the lanes whose step is at least the square root
-/// of `free2` (bit `k` for lane `k`; see [`free_move2`]).
+/// Of up to eight robots, those that know (`knows`) and have not learnt before (`learnt`),
+/// bit `k` for robot `k`, if any.
 #[inline(always)]
-fn step_lengths([px, py, qx, qy]: [Lanes; 4], free2: Lanes, lengths: &mut [Real; LANES]) -> u32 {
-    let (x, y) = (qx - px, qy - py);
-    let d2 = x * x + y * y;
-    *lengths = d2.sqrt().to_array();
-    !d2.simd_lt(free2).to_bitmask() & ((1 << LANES) - 1)
-}
-
-/// The lanes (bit `k` for lane `k`) of the robots that sensed static geometry near them (not
-/// `clear`).
-#[inline(always)]
-fn near_static(clear: &[bool; LANES]) -> u32 {
-    let mut bits = 0;
-    for (k, &c) in clear.iter().enumerate() {
-        bits |= u32::from(!c) << k;
+fn first_knowing(knows: &[bool], learnt: &[bool]) -> Option<u32> {
+    if let (Ok(k), Ok(l)) = (
+        <&[bool; 8]>::try_from(knows),
+        <&[bool; 8]>::try_from(learnt),
+    ) {
+        // Eight at once: one byte (0 or 1) a robot.
+        let new = u64::from_le_bytes(k.map(u8::from)) & !u64::from_le_bytes(l.map(u8::from));
+        // The multiply moves byte `k`'s bit to bit `56 + k`, with no two terms at the same
+        // bit (so no carries).
+        return (new != 0).then(|| (new.wrapping_mul(0x0102_0408_1020_4080) >> 56) as u32);
     }
-    bits
-}
-
-/// Appends to `list` robot `first + k` for every bit `k` of `lanes`.
-#[inline]
-fn push_lanes(list: &mut Vec<u32>, first: usize, mut lanes: u32) {
-    while lanes != 0 {
-        list.push((first + lanes.trailing_zeros() as usize) as u32);
-        lanes &= lanes - 1;
+    let mut new = 0;
+    for (i, (&k, &l)) in knows.iter().zip(learnt).enumerate() {
+        new |= u32::from(k && !l) << i;
     }
+    (new != 0).then_some(new)
 }
 
 /// Moves a disc of radius `r` centred at `p` out of every wall and cylinder near it.
@@ -1324,6 +1306,28 @@ mod tests {
         let (p1, t1) = integrate(Vec2::ZERO, 1.0, 0.05, 0.2, 0.053, 0.1);
         let (q1, d1) = integrate_dir(Vec2::ZERO, unit(1.0), 0.05, 0.2, 0.053, 0.1);
         assert!(p1.distance(q1) < 1e-7 && (angle_of(d1) - t1).abs() < 1e-6);
+    }
+
+    #[test]
+    fn the_robots_knowing_first_are_found_as_one_at_a_time() {
+        // Every pair of eight-robot `knows` and `learnt` patterns, and shorter chunks (the
+        // swarm's last robots), against the rule robot by robot.
+        for len in [8, 7, 3, 1] {
+            for k in 0u32..256 {
+                for l in 0u32..256 {
+                    let knows: Vec<bool> = (0..len).map(|i| k >> i & 1 == 1).collect();
+                    let learnt: Vec<bool> = (0..len).map(|i| l >> i & 1 == 1).collect();
+                    let mut want = 0;
+                    for i in 0..len {
+                        if knows[i] && !learnt[i] {
+                            want |= 1 << i;
+                        }
+                    }
+                    let want = (want != 0).then_some(want);
+                    assert_eq!(first_knowing(&knows, &learnt), want, "{knows:?} {learnt:?}");
+                }
+            }
+        }
     }
 
     #[test]

@@ -141,11 +141,19 @@ pub struct SwarmKnowledge {
     belief: Vec<f64>,
     /// Each robot's estimated state, [`NO_ESTIMATE`] while it holds none.
     estimate: Vec<u16>,
-    blob_words: usize,
-    /// `seen[r * blob_words ..]`: bitset of blob classes in view on the robot's last step.
+    /// `seen[w * robots + r]`: word `w` of the bitset of blob classes in view on robot `r`'s
+    /// last step, word-major so that the column step clears the quiet robots' views one word
+    /// column at a time.
     seen: Vec<u64>,
     /// Scratch: blob classes in view this step.
     seen_now: Vec<u64>,
+    /// Scratch: the robot's `seen` words, marked as step 4 handles them.
+    seen_old: Vec<u64>,
+    /// Bitset of the blob classes that have an emission column (what a sighting's
+    /// `column` finds): a class outside it is never recognised.
+    known: Vec<u64>,
+    /// Scratch of the column step: `quiet[r]`, robot `r`'s tick is quiet.
+    quiet: Vec<bool>,
     scratch: Vec<f64>,
     obs_words: usize,
     /// `learned[r * obs_words ..]`: bitset of columns with `B(Target, o) = learned`.
@@ -209,6 +217,12 @@ impl SwarmKnowledge {
         }
         let blob_words = obs_of_blob.len().div_ceil(64);
         let obs_words = observations.div_ceil(64);
+        let mut known = vec![0; blob_words];
+        for (b, o) in obs_of_blob.iter().enumerate() {
+            if o.is_some_and(|o| usize::from(o) < observations) {
+                set_bit(&mut known, b);
+            }
+        }
         let prior = hmm.as_ref().is_some_and(|h| h.learning().is_none());
         let gateway = config.gateway_rule(hmm.as_ref().is_some_and(|h| h.learning().is_some()));
         SwarmKnowledge {
@@ -220,9 +234,11 @@ impl SwarmKnowledge {
             states,
             belief,
             estimate: vec![first; robots],
-            blob_words,
             seen: vec![0; robots * blob_words],
             seen_now: vec![0; blob_words],
+            seen_old: vec![0; blob_words],
+            known,
+            quiet: vec![false; robots],
             scratch: vec![0.0; states],
             obs_words,
             learned: vec![0; robots * obs_words],
@@ -364,6 +380,28 @@ impl SwarmKnowledge {
         if robot >= self.robots {
             *out = KnowledgeOutputs::NONE;
         } else if !self.step_quiet(robot, heard, on_target, on_gateway) {
+            let input = input();
+            if !self.step_unchanged(robot, &input) {
+                self.step_eventful(robot, &input, rng, out);
+            }
+        }
+    }
+
+    /// [`SwarmKnowledge::step_with`] as it was before [`SwarmKnowledge::step_unchanged`]:
+    /// every tick that is not quiet takes the long way. The unit tests compare the two.
+    #[cfg(test)]
+    fn step_with_reference<'a>(
+        &mut self,
+        robot: usize,
+        heard: bool,
+        (on_target, on_gateway): (bool, bool),
+        input: impl FnOnce() -> KnowledgeInputs<'a>,
+        rng: &mut Rng,
+        out: &mut KnowledgeOutputs,
+    ) {
+        if robot >= self.robots {
+            *out = KnowledgeOutputs::NONE;
+        } else if !self.step_quiet(robot, heard, on_target, on_gateway) {
             self.step_eventful(robot, &input(), rng, out);
         }
     }
@@ -383,12 +421,142 @@ impl SwarmKnowledge {
             && (!on_target || self.found[robot]);
         if quiet {
             self.was_on_gateway[robot] = on_gateway;
-            let w = self.blob_words;
-            if let Some(seen) = self.seen.get_mut(robot * w..(robot + 1) * w) {
-                copy_words(seen, None);
+            let robots = self.robots;
+            for word in self.seen.chunks_exact_mut(robots) {
+                word[robot] = 0;
             }
         }
         quiet
+    }
+
+    /// A tick that is not quiet but changes nothing the outputs are computed from, decided
+    /// and taken without the long way: the robot's outputs are settled, there is no gateway
+    /// edge, it is not finding the target, no class that came into view has an emission
+    /// column (no recognition), and no message of the inbox adds a learned object, makes
+    /// the robot know, or beats its confidence (step 3 of [`SwarmKnowledge::step_eventful`],
+    /// read without changing anything). Then only the view and the gateway flag move on, as
+    /// the long way's unchanged tick does; returns whether it was such a tick (if not,
+    /// nothing was changed).
+    ///
+    /// NOTE: most ticks that are not quiet are these (in the learning swarm, robots that
+    /// know relay every tick, and an object stays in view for many ticks), and the long way
+    /// pays its set-up for nothing on each.
+    #[inline(always)]
+    fn step_unchanged(&mut self, robot: usize, input: &KnowledgeInputs) -> bool {
+        let Some(hmm) = &self.hmm else {
+            return false;
+        };
+        let learning = hmm.learning().is_some();
+        if !self.settled[robot]
+            || (input.on_gateway && !self.was_on_gateway[robot])
+            || (self.config.learn && learning && input.on_target && !self.found[robot])
+        {
+            return false;
+        }
+        // The view: a class that came into view and has a column is a recognition.
+        let robots = self.robots;
+        copy_words(&mut self.seen_now, None);
+        let classes = self.obs_of_blob.len();
+        for s in input.sightings {
+            let b = s.blob.0 as usize;
+            if b < classes {
+                set_bit(&mut self.seen_now, b);
+            }
+        }
+        let view = self.seen_now.iter().zip(&self.known);
+        for (i, (&now, &known)) in view.enumerate() {
+            if now & !self.seen[i * robots + robot] & known != 0 {
+                return false;
+            }
+        }
+        // The inbox, as step 3 reads it.
+        let shares_learned = self.config.exchange == Exchange::Learned && learning;
+        let estimates = self.config.exchange == Exchange::Estimate;
+        if shares_learned || estimates {
+            let n = self.states;
+            let ow = self.obs_words;
+            let learned = &self.learned[robot * ow..(robot + 1) * ow];
+            let observations = hmm.observations();
+            let mut any = false;
+            let mut best: Option<(u16, f32)> = None;
+            for m in input.inbox {
+                match message::decode(&m.payload) {
+                    Some(Message::Learned(set)) if shares_learned => {
+                        let words = set.words();
+                        for (w, (&incoming, &own)) in words.iter().zip(learned).enumerate() {
+                            let below = observations.saturating_sub(w * 64);
+                            let mask = if below >= 64 {
+                                u64::MAX
+                            } else {
+                                (1u64 << below) - 1
+                            };
+                            let incoming = incoming & mask;
+                            any |= incoming != 0;
+                            if incoming & !own != 0 {
+                                return false;
+                            }
+                        }
+                    }
+                    Some(Message::Estimate { state, confidence })
+                        if estimates
+                            && (state as usize) < n
+                            && best.is_none_or(|(_, c)| confidence > c) =>
+                    {
+                        best = Some((state, confidence));
+                    }
+                    _ => {}
+                }
+            }
+            if any && !self.knows[robot] {
+                return false;
+            }
+            if let Some((_, confidence)) = best {
+                let belief = &self.belief[robot * n..(robot + 1) * n];
+                let own = belief.iter().copied().fold(0.0, f64::max);
+                if f64::from(confidence) > own {
+                    return false;
+                }
+            }
+        }
+        self.was_on_gateway[robot] = input.on_gateway;
+        self.remember_seen(robot);
+        true
+    }
+
+    /// Phase 1 of the column step ([`SwarmRuntime::step_column`]): decides every robot's
+    /// quiet tick as [`SwarmKnowledge::step_quiet`] does, robot by robot, into `quiet`, and
+    /// does the quiet robots' bookkeeping (the gateway flag, then their views cleared one
+    /// word column at a time). `cam` and `inbox` are the frame's stream offsets (at least
+    /// `robots + 1` each; the camera's again when the node reads no messages); `on_target`
+    /// and `on_gateway` read robot `r`'s flags.
+    #[inline(always)]
+    fn mark_quiet(
+        &mut self,
+        (cam, inbox): (&[u32], &[u32]),
+        on_target: impl Fn(usize) -> bool,
+        on_gateway: impl Fn(usize) -> bool,
+    ) {
+        let robots = self.robots;
+        let (cam0, cam1) = (&cam[..robots], &cam[1..=robots]);
+        let (in0, in1) = (&inbox[..robots], &inbox[1..=robots]);
+        let settled = &self.settled[..robots];
+        let found = &self.found[..robots];
+        let was = &mut self.was_on_gateway[..robots];
+        let quiet = &mut self.quiet[..robots];
+        for r in 0..robots {
+            let heard = (cam0[r] != cam1[r]) | (in0[r] != in1[r]);
+            let (t, g) = (on_target(r), on_gateway(r));
+            let q = !heard & settled[r] & (!g | was[r]) & (!t | found[r]);
+            was[r] = if q { g } else { was[r] };
+            quiet[r] = q;
+        }
+        for word in self.seen.chunks_exact_mut(robots) {
+            for (s, &q) in word.iter_mut().zip(quiet.iter()) {
+                if q {
+                    *s = 0;
+                }
+            }
+        }
     }
 
     /// [`SwarmKnowledge::step_into`] of a tick that [`SwarmKnowledge::step_quiet`] found
@@ -427,7 +595,11 @@ impl SwarmKnowledge {
         let shares_learned = self.config.exchange == Exchange::Learned && learning.is_some();
         let belief = &mut self.belief[robot * n..(robot + 1) * n];
         let learned = &mut self.learned[robot * ow..(robot + 1) * ow];
-        let seen = &mut self.seen[robot * self.blob_words..(robot + 1) * self.blob_words];
+        let robots = self.robots;
+        for (i, s) in self.seen_old.iter_mut().enumerate() {
+            *s = self.seen[i * robots + robot];
+        }
+        let seen = &mut self.seen_old[..];
 
         // Whether anything the outputs are computed from changed (first step, `set_belief`).
         let mut changed = !self.settled[robot];
@@ -586,12 +758,56 @@ impl SwarmKnowledge {
         };
     }
 
+    /// The column step robot by robot: every robot's [`SwarmKnowledge::step_with`] in
+    /// turn (with `REFERENCE`, the tests' `step_with_reference`), reading the node-major
+    /// `values`.
+    fn step_robots<const REFERENCE: bool>(
+        &mut self,
+        slot: &KnowledgeSlot,
+        frame: &SensorFrame,
+        values: &[Real],
+        outs: &mut [KnowledgeOutputs],
+        col: &mut [Real],
+        rng: &mut Rng,
+    ) {
+        let robots = col.len();
+        let node_col = |n: NodeId| node_column(values, n.0 as usize, robots);
+        let (on_target, on_gateway) = (slot.on_target.map(node_col), slot.on_gateway.map(node_col));
+        let flag = |col: Option<&[Real]>, raw: &[bool], r: usize| match col {
+            Some(c) => c[r] > 0.5,
+            None => raw[r],
+        };
+        let messages = slot.messages.is_some();
+        for (r, (o, kv)) in col.iter_mut().zip(outs).enumerate() {
+            let sightings = frame.sightings(r);
+            let inbox = if messages { frame.inbox(r) } else { &[] };
+            let on_target = flag(on_target, &frame.on_target, r);
+            let on_gateway = flag(on_gateway, &frame.on_gateway, r);
+            let heard = !sightings.is_empty() || !inbox.is_empty();
+            let inputs = || KnowledgeInputs {
+                sightings,
+                inbox,
+                on_target,
+                on_gateway,
+            };
+            let flags = (on_target, on_gateway);
+            #[cfg(test)]
+            if REFERENCE {
+                self.step_with_reference(r, heard, flags, inputs, rng, kv);
+                *o = kv.confidence;
+                continue;
+            }
+            self.step_with(r, heard, flags, inputs, rng, kv);
+            *o = kv.confidence;
+        }
+    }
+
+    #[inline(always)]
     fn remember_seen(&mut self, robot: usize) {
-        let w = self.blob_words;
-        copy_words(
-            &mut self.seen[robot * w..(robot + 1) * w],
-            Some(&self.seen_now),
-        );
+        let robots = self.robots;
+        for (i, &s) in self.seen_now.iter().enumerate() {
+            self.seen[i * robots + robot] = s;
+        }
     }
 }
 
@@ -646,7 +862,10 @@ impl SwarmRuntime for SwarmKnowledge {
     }
 
     /// [`SwarmRuntime::step`] for every robot, with the node's bindings resolved once: the
-    /// same inputs, calls and outputs.
+    /// same inputs, steps and outputs, in two passes. The first decides which robots' ticks
+    /// are quiet and does their bookkeeping (`mark_quiet`: no call per robot, the flags'
+    /// sources matched once); the second steps the others in robot order, so the draws are
+    /// those of stepping every robot in turn. Then the node's column.
     #[inline(always)]
     fn step_column(
         &mut self,
@@ -658,26 +877,50 @@ impl SwarmRuntime for SwarmKnowledge {
         rng: &mut Rng,
     ) {
         let robots = col.len();
+        if robots == 0 || robots != self.robots || outs.len() != robots {
+            // Not a column of this swarm: robot by robot.
+            self.step_robots::<false>(slot, frame, values, outs, col, rng);
+            return;
+        }
         let node_col = |n: NodeId| node_column(values, n.0 as usize, robots);
         let (on_target, on_gateway) = (slot.on_target.map(node_col), slot.on_gateway.map(node_col));
+        let messages = slot.messages.is_some();
+        let cam = &frame.camera.offsets[..];
+        let offsets = (cam, if messages { &frame.messages.offsets[..] } else { cam });
+        match (on_target, on_gateway) {
+            (Some(t), Some(g)) => self.mark_quiet(offsets, |r| t[r] > 0.5, |r| g[r] > 0.5),
+            (Some(t), None) => {
+                let g = &frame.on_gateway[..robots];
+                self.mark_quiet(offsets, |r| t[r] > 0.5, |r| g[r]);
+            }
+            (None, Some(g)) => {
+                let t = &frame.on_target[..robots];
+                self.mark_quiet(offsets, |r| t[r], |r| g[r] > 0.5);
+            }
+            (None, None) => {
+                let (t, g) = (&frame.on_target[..robots], &frame.on_gateway[..robots]);
+                self.mark_quiet(offsets, |r| t[r], |r| g[r]);
+            }
+        }
         let flag = |col: Option<&[Real]>, raw: &[bool], r: usize| match col {
             Some(c) => c[r] > 0.5,
             None => raw[r],
         };
-        let messages = slot.messages.is_some();
-        for (r, (o, kv)) in col.iter_mut().zip(outs).enumerate() {
-            let sightings = frame.sightings(r);
-            let inbox = if messages { frame.inbox(r) } else { &[] };
-            let on_target = flag(on_target, &frame.on_target, r);
-            let on_gateway = flag(on_gateway, &frame.on_gateway, r);
-            let heard = !sightings.is_empty() || !inbox.is_empty();
-            let inputs = || KnowledgeInputs {
-                sightings,
-                inbox,
-                on_target,
-                on_gateway,
+        for (r, kv) in outs.iter_mut().enumerate() {
+            if self.quiet[r] {
+                continue;
+            }
+            let inputs = KnowledgeInputs {
+                sightings: frame.sightings(r),
+                inbox: if messages { frame.inbox(r) } else { &[] },
+                on_target: flag(on_target, &frame.on_target, r),
+                on_gateway: flag(on_gateway, &frame.on_gateway, r),
             };
-            self.step_with(r, heard, (on_target, on_gateway), inputs, rng, kv);
+            if !self.step_unchanged(r, &inputs) {
+                self.step_eventful(r, &inputs, rng, kv);
+            }
+        }
+        for (o, kv) in col.iter_mut().zip(outs.iter()) {
             *o = kv.confidence;
         }
     }
@@ -780,4 +1023,282 @@ fn adopt(belief: &mut [f64], state: usize, confidence: f64) {
     let rest = (1.0 - confidence) / (n - 1) as f64;
     belief.fill(rest);
     belief[state] = confidence;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::compile::builder::four_rooms_prior;
+    use crate::knowledge::table::{Emission, KnowledgeSpec, Learning};
+    use crate::nodes::slot::Strided;
+    use crate::sim::frame::{Received, RobotId};
+    use crate::sim::world_spec::BlobId;
+    use nalgebra::DMatrix;
+    use rand::RngExt;
+
+    fn learning_spec(objects: usize) -> KnowledgeSpec {
+        KnowledgeSpec {
+            name: "learned".into(),
+            states: vec!["Target".into(), "NonTarget".into()],
+            observations: (1..=objects).map(|i| format!("O{i}")).collect(),
+            transition: DMatrix::from_row_slice(2, 2, &[0.7, 0.3, 0.3, 0.7]),
+            emission: Emission::Table(DMatrix::zeros(2, 0)),
+            initial: vec![0.0, 1.0],
+            target: 0,
+            learning: Some(Learning {
+                initial: 0.1,
+                learned: 0.7,
+            }),
+        }
+    }
+
+    /// One scenario: a model (or none), the node's configuration and bindings, and the
+    /// world's blob classes (`obs_of_blob`).
+    struct Case {
+        spec: Option<KnowledgeSpec>,
+        observations: usize,
+        obs_of_blob: Vec<Option<u16>>,
+        slot: KnowledgeSlot,
+    }
+
+    fn slot(learn: bool, exchange: Exchange, bound: (bool, bool), messages: bool) -> KnowledgeSlot {
+        KnowledgeSlot {
+            learn,
+            exchange,
+            gateway: None,
+            sightings: NodeId(2),
+            on_target: bound.0.then_some(NodeId(0)),
+            on_gateway: bound.1.then_some(NodeId(1)),
+            messages: messages.then_some(NodeId(3)),
+            radio: None,
+        }
+    }
+
+    fn cases() -> Vec<Case> {
+        // Blobs 0..4 are the prior's objects, 4 has no column, 5 a column beyond the model's.
+        let prior_blobs = vec![Some(0), Some(1), Some(2), Some(3), None, Some(9)];
+        // 70 classes: two words of view, every third without a column.
+        let wide: Vec<Option<u16>> = (0..70u16)
+            .map(|b| (b % 3 != 2).then_some(b % 12))
+            .collect();
+        vec![
+            Case {
+                spec: Some(four_rooms_prior()),
+                observations: 4,
+                obs_of_blob: prior_blobs.clone(),
+                slot: slot(false, Exchange::None, (false, false), false),
+            },
+            Case {
+                spec: Some(learning_spec(8)),
+                observations: 8,
+                obs_of_blob: (0..10).map(|b| (b < 9).then_some(b)).collect(),
+                slot: slot(true, Exchange::Learned, (true, true), true),
+            },
+            Case {
+                spec: Some(four_rooms_prior()),
+                observations: 4,
+                obs_of_blob: prior_blobs.clone(),
+                slot: slot(false, Exchange::Estimate, (true, false), true),
+            },
+            Case {
+                spec: Some(learning_spec(12)),
+                observations: 12,
+                obs_of_blob: wide,
+                slot: slot(true, Exchange::Estimate, (false, true), true),
+            },
+            Case {
+                spec: Some(learning_spec(8)),
+                observations: 8,
+                obs_of_blob: (0..8).map(Some).collect(),
+                slot: slot(false, Exchange::Learned, (false, false), true),
+            },
+            Case {
+                spec: None,
+                observations: 0,
+                obs_of_blob: prior_blobs,
+                slot: slot(false, Exchange::None, (true, true), true),
+            },
+        ]
+    }
+
+    fn runtime(case: &Case, robots: usize) -> SwarmKnowledge {
+        let hmm = case.spec.as_ref().map(|s| {
+            Hmm::from_spec(s, case.observations, &mut crate::rng::derive(5, &[1]))
+        });
+        let config = KnowledgeConfig {
+            learn: case.slot.learn,
+            exchange: case.slot.exchange,
+            gateway: case.slot.gateway,
+        };
+        SwarmKnowledge::new(config, hmm, case.obs_of_blob.clone(), robots)
+    }
+
+    /// Everything a step changes, with the beliefs as bits.
+    fn state(k: &SwarmKnowledge) -> String {
+        let belief: Vec<u64> = k.belief.iter().map(|b| b.to_bits()).collect();
+        format!(
+            "{belief:?} {:?} {:?} {:?} {:?} {:?} {:?} {:?} {:?} {:?}",
+            k.estimate,
+            k.seen,
+            k.learned,
+            k.knows,
+            k.labelling,
+            k.found,
+            k.was_on_gateway,
+            k.outgoing,
+            k.settled
+        )
+    }
+
+    fn outputs(outs: &[KnowledgeOutputs]) -> String {
+        let bits: Vec<_> = outs
+            .iter()
+            .map(|o| (o.in_target, o.confidence.to_bits(), o.state, o.knows, o.broadcast))
+            .collect();
+        format!("{bits:?}")
+    }
+
+    /// A random tick's frame and bound flag columns: views that mostly persist from tick to
+    /// tick (`views`), sometimes an inbox of learned sets, estimates and malformed payloads,
+    /// flags that mostly persist too.
+    fn frame(
+        case: &Case,
+        robots: usize,
+        g: &mut Rng,
+        views: &mut [Vec<u16>],
+        flags: &mut [(bool, bool)],
+        values: &mut [Real],
+    ) -> SensorFrame {
+        let mut f = SensorFrame::new(robots);
+        let classes = case.obs_of_blob.len() as u16;
+        f.camera.items.clear();
+        f.messages.items.clear();
+        f.camera.offsets = vec![0];
+        f.messages.offsets = vec![0];
+        for r in 0..robots {
+            if g.random_range(0.0..1.0) < 0.15 {
+                let n = g.random_range(0..3usize);
+                views[r] = (0..n).map(|_| g.random_range(0..classes)).collect();
+            }
+            for &b in &views[r] {
+                f.camera.items.push(Sighting {
+                    blob: BlobId(b),
+                    bearing: 0.0,
+                    distance: 0.3,
+                });
+            }
+            f.camera.offsets.push(f.camera.items.len() as u32);
+            if g.random_range(0.0..1.0) < 0.4 {
+                for _ in 0..g.random_range(1..4usize) {
+                    let payload = match g.random_range(0..6u32) {
+                        0..3 => {
+                            let k = g.random_range(0..3usize);
+                            let objects = case.observations + 2;
+                            let set: Vec<usize> =
+                                (0..k).map(|_| g.random_range(0..objects)).collect();
+                            message::encode_learned(set).0
+                        }
+                        3 | 4 => {
+                            let states = case.spec.as_ref().map_or(1, |s| s.states.len());
+                            message::encode_estimate(
+                                g.random_range(0..states as u16 + 1),
+                                g.random_range(0.0..1.2),
+                            )
+                        }
+                        _ => {
+                            let mut bytes = [0u8; 16];
+                            g.fill(&mut bytes[..]);
+                            Payload {
+                                len: g.random_range(0..17u8),
+                                bytes,
+                            }
+                        }
+                    };
+                    f.messages.items.push(Received {
+                        sender: RobotId(0),
+                        range: 0.2,
+                        bearing: 0.0,
+                        payload,
+                    });
+                }
+            }
+            f.messages.offsets.push(f.messages.items.len() as u32);
+            let (t, w) = &mut flags[r];
+            if g.random_range(0.0..1.0) < 0.03 {
+                *t = !*t;
+            }
+            if g.random_range(0.0..1.0) < 0.08 {
+                *w = !*w;
+            }
+            f.on_target[r] = *t;
+            f.on_gateway[r] = *w;
+            // The bound columns read other values than the raw flags.
+            values[r] = if *t ^ (r % 5 == 0) { 1.0 } else { 0.0 };
+            values[robots + r] = if *w ^ (r % 7 == 0) { 0.75 } else { 0.25 };
+        }
+        f
+    }
+
+    /// The column step (two passes, the quiet robots' bookkeeping before the others' steps,
+    /// ticks that change nothing taken short) and the per-robot step ([`SwarmRuntime::step`],
+    /// which takes the same short way) against the step as it was, robot by robot with every
+    /// tick that is not quiet the long way: the same outputs, column, state and draws, bit
+    /// for bit, over random ticks of every kind of configuration.
+    #[test]
+    fn the_column_step_is_the_reference_step_bit_for_bit() {
+        let robots = 13;
+        for (c, case) in cases().iter().enumerate() {
+            let mut column = runtime(case, robots);
+            let mut reference = column.clone();
+            let mut by_robot = column.clone();
+            let mut rngs = [0, 1, 2].map(|_| crate::rng::derive(9, &[c as u64]));
+            let mut outs = [0, 1, 2].map(|_| vec![KnowledgeOutputs::NONE; robots]);
+            let mut cols = [0, 1, 2].map(|_| vec![0.0; robots]);
+            let mut g = crate::rng::derive(77, &[c as u64]);
+            let mut views = vec![Vec::new(); robots];
+            let mut flags = vec![(false, false); robots];
+            let mut values = vec![0.0; 4 * robots];
+            let mut eventful = 0;
+            for tick in 0..3000 {
+                let f = frame(case, robots, &mut g, &mut views, &mut flags, &mut values);
+                if tick == 1500 {
+                    for k in [&mut column, &mut reference, &mut by_robot] {
+                        k.set_belief(3, &[0.5, 0.5, 0.0, 0.0][..k.states]);
+                    }
+                }
+                let slot = &case.slot;
+                let [o0, o1, o2] = &mut outs;
+                let [c0, c1, c2] = &mut cols;
+                let [r0, r1, r2] = &mut rngs;
+                column.step_column(slot, &f, &values, o0, c0, r0);
+                reference.step_robots::<true>(slot, &f, &values, o1, c1, r1);
+                for r in 0..robots {
+                    let vals = Strided {
+                        values: &values,
+                        robots,
+                        r,
+                    };
+                    SwarmRuntime::step(&mut by_robot, slot, &f, r, &vals, r2, &mut o2[r]);
+                    c2[r] = o2[r].confidence;
+                }
+                eventful += reference.quiet.len() - column.quiet.iter().filter(|&&q| q).count();
+                let want = (state(&reference), outputs(o1), c1.clone());
+                assert_eq!(
+                    (state(&column), outputs(o0), c0.clone()),
+                    want,
+                    "case {c}, tick {tick}: the column step"
+                );
+                assert_eq!(
+                    (state(&by_robot), outputs(o2), c2.clone()),
+                    want,
+                    "case {c}, tick {tick}: the per-robot step"
+                );
+            }
+            let draws = rngs.map(|mut r| r.random::<u64>());
+            assert_eq!(draws[0], draws[1], "case {c}: draws");
+            assert_eq!(draws[2], draws[1], "case {c}: draws");
+            // Both kinds of tick happened.
+            assert!(eventful > 1000 && eventful < 3000 * robots - 1000, "case {c}: {eventful}");
+        }
+    }
 }

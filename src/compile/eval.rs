@@ -244,6 +244,7 @@ macro_rules! runtimes {
                 open: impl Fn(usize) -> bool,
             ) {
                 let cols = s.index * robots..(s.index + 1) * robots;
+                let open = s.radio.is_some().then_some(open);
                 match s.kind {
                     $($(#[$meta])* Kind::$kind => {
                         send_column::<crate::knowledge::$file::$rt>(&self.$file[cols], out, open)
@@ -425,13 +426,23 @@ pub trait RuntimesOf<R> {
     fn of_mut(&mut self) -> &mut [R];
 }
 
-/// [`RuntimeOutputs::send_one`] for the runtime `R`: one loop over the robots.
+/// [`RuntimeOutputs::send_one`] for the runtime `R`: one loop over the robots. `open` is
+/// `None` for a node without a radio, whose messages are never read.
 #[inline(always)]
 fn send_column<R: SwarmRuntime>(
     outs: &[R::Outputs],
     out: &mut ActuatorFrame,
-    open: impl Fn(usize) -> bool,
+    open: Option<impl Fn(usize) -> bool>,
 ) {
+    let Some(open) = open else {
+        for (o, (knows, estimate)) in outs.iter().zip(out.knows.iter_mut().zip(&mut out.estimate)) {
+            let sent = R::sent(o);
+            *knows = sent.knows;
+            *estimate = sent.estimate;
+        }
+        out.broadcast.fill(None);
+        return;
+    };
     let frame = out
         .knows
         .iter_mut()
@@ -1947,5 +1958,41 @@ mod tests {
             }
             assert!(differ > 100, "wheels differed on {differ} ticks");
         }
+    }
+
+    /// A knowledge node without a radio: the actuator frame's `knows` and `estimate` are the
+    /// node's (`RuntimeOutputs::sent`, as the loop over several senders reads them) and no
+    /// robot broadcasts, whatever the frame held before (`send_column` without `open`).
+    #[test]
+    fn a_node_without_a_radio_sends_its_knowledge_and_no_message() {
+        let robots = 40;
+        let mut ctl = semantic_controller(true, robots);
+        let [s] = ctl.senders[..] else {
+            panic!("one knowledge node");
+        };
+        assert!(s.radio.is_none());
+        let mut frame = busy_frame(robots);
+        let mut out = ActuatorFrame::new(robots);
+        let mut estimates = std::collections::BTreeSet::new();
+        for tick in 0..2000usize {
+            changing_frame(&mut frame, tick);
+            out.broadcast
+                .fill(Some(crate::knowledge::message::encode_estimate(1, 0.5)));
+            out.knows.fill(tick % 2 == 0);
+            out.estimate.fill(7);
+            ctl.step(&frame, &mut out);
+            for r in 0..robots {
+                let sent = ctl.state.outputs.sent(s.kind, s.index * robots + r);
+                assert_eq!(out.knows[r], sent.knows, "knows, tick {tick}, robot {r}");
+                assert_eq!(
+                    out.estimate[r], sent.estimate,
+                    "estimate, tick {tick}, robot {r}"
+                );
+                assert_eq!(out.broadcast[r], None, "broadcast, tick {tick}, robot {r}");
+                estimates.insert(sent.estimate);
+            }
+        }
+        // The estimates moved: the test saw the node's outputs change.
+        assert!(estimates.len() > 2, "{estimates:?}");
     }
 }

@@ -58,6 +58,7 @@ use crate::nodes::slot::{NodeId, Vals, column as node_column};
 use crate::nodes::{Exchange, GatewayRule, KnowledgeOutput};
 use crate::rng::Rng;
 use crate::sim::frame::{Payload, Received, SensorFrame, Sighting};
+use multiversion::multiversion;
 
 /// How a knowledge concept behaves, from the graph's `hmm(MODE)` node.
 ///
@@ -154,6 +155,9 @@ pub struct SwarmKnowledge {
     known: Vec<u64>,
     /// Scratch of the column step: `quiet[r]`, robot `r`'s tick is quiet.
     quiet: Vec<bool>,
+    /// The model's columns among the two words of a learned-objects message (what step 3
+    /// merges of each word).
+    message_mask: [u64; 2],
     scratch: Vec<f64>,
     obs_words: usize,
     /// `learned[r * obs_words ..]`: bitset of columns with `B(Target, o) = learned`.
@@ -239,6 +243,14 @@ impl SwarmKnowledge {
             seen_old: vec![0; blob_words],
             known,
             quiet: vec![false; robots],
+            message_mask: [0, 1].map(|w: usize| {
+                let below = observations.saturating_sub(w * 64);
+                if below >= 64 {
+                    u64::MAX
+                } else {
+                    (1u64 << below) - 1
+                }
+            }),
             scratch: vec![0.0; states],
             obs_words,
             learned: vec![0; robots * obs_words],
@@ -453,18 +465,23 @@ impl SwarmKnowledge {
         {
             return false;
         }
-        // The view: a class that came into view and has a column is a recognition.
+        // The view, in registers: a world of more than 128 classes takes the long way.
         let robots = self.robots;
-        copy_words(&mut self.seen_now, None);
+        let words = self.known.len();
+        if words > 2 {
+            return false;
+        }
         let classes = self.obs_of_blob.len();
+        let mut now = [0u64; 2];
         for s in input.sightings {
             let b = s.blob.0 as usize;
             if b < classes {
-                set_bit(&mut self.seen_now, b);
+                // `b < 128`: its word is 0 or 1.
+                now[(b / 64) & 1] |= 1 << (b % 64);
             }
         }
-        let view = self.seen_now.iter().zip(&self.known);
-        for (i, (&now, &known)) in view.enumerate() {
+        // A class that came into view and has a column is a recognition.
+        for (i, (&now, &known)) in now.iter().zip(&self.known).enumerate() {
             if now & !self.seen[i * robots + robot] & known != 0 {
                 return false;
             }
@@ -476,25 +493,20 @@ impl SwarmKnowledge {
             let n = self.states;
             let ow = self.obs_words;
             let learned = &self.learned[robot * ow..(robot + 1) * ow];
-            let observations = hmm.observations();
+            // The set's two words against the robot's list; a word the list does not have
+            // has a mask of 0 (the model has no columns there).
+            let own = [0, 1].map(|w| learned.get(w).copied().unwrap_or(0));
+            let mask = self.message_mask;
             let mut any = false;
             let mut best: Option<(u16, f32)> = None;
             for m in input.inbox {
                 match message::decode(&m.payload) {
                     Some(Message::Learned(set)) if shares_learned => {
                         let words = set.words();
-                        for (w, (&incoming, &own)) in words.iter().zip(learned).enumerate() {
-                            let below = observations.saturating_sub(w * 64);
-                            let mask = if below >= 64 {
-                                u64::MAX
-                            } else {
-                                (1u64 << below) - 1
-                            };
-                            let incoming = incoming & mask;
-                            any |= incoming != 0;
-                            if incoming & !own != 0 {
-                                return false;
-                            }
+                        let incoming = [words[0] & mask[0], words[1] & mask[1]];
+                        any |= incoming != [0, 0];
+                        if (incoming[0] & !own[0]) | (incoming[1] & !own[1]) != 0 {
+                            return false;
                         }
                     }
                     Some(Message::Estimate { state, confidence })
@@ -519,7 +531,9 @@ impl SwarmKnowledge {
             }
         }
         self.was_on_gateway[robot] = input.on_gateway;
-        self.remember_seen(robot);
+        for (i, &now) in now[..words].iter().enumerate() {
+            self.seen[i * robots + robot] = now;
+        }
         true
     }
 
@@ -528,35 +542,24 @@ impl SwarmKnowledge {
     /// does the quiet robots' bookkeeping (the gateway flag, then their views cleared one
     /// word column at a time). `cam` and `inbox` are the frame's stream offsets (at least
     /// `robots + 1` each; the camera's again when the node reads no messages); `on_target`
-    /// and `on_gateway` read robot `r`'s flags.
+    /// and `on_gateway` hold robot `r`'s flags.
     #[inline(always)]
-    fn mark_quiet(
+    fn mark_quiet<T: Flag, G: Flag>(
         &mut self,
         (cam, inbox): (&[u32], &[u32]),
-        on_target: impl Fn(usize) -> bool,
-        on_gateway: impl Fn(usize) -> bool,
+        on_target: &[T],
+        on_gateway: &[G],
     ) {
         let robots = self.robots;
-        let (cam0, cam1) = (&cam[..robots], &cam[1..=robots]);
-        let (in0, in1) = (&inbox[..robots], &inbox[1..=robots]);
-        let settled = &self.settled[..robots];
-        let found = &self.found[..robots];
-        let was = &mut self.was_on_gateway[..robots];
-        let quiet = &mut self.quiet[..robots];
-        for r in 0..robots {
-            let heard = (cam0[r] != cam1[r]) | (in0[r] != in1[r]);
-            let (t, g) = (on_target(r), on_gateway(r));
-            let q = !heard & settled[r] & (!g | was[r]) & (!t | found[r]);
-            was[r] = if q { g } else { was[r] };
-            quiet[r] = q;
-        }
-        for word in self.seen.chunks_exact_mut(robots) {
-            for (s, &q) in word.iter_mut().zip(quiet.iter()) {
-                if q {
-                    *s = 0;
-                }
-            }
-        }
+        quiet_pass(
+            (&cam[..robots], &cam[1..=robots]),
+            (&inbox[..robots], &inbox[1..=robots]),
+            (&on_target[..robots], &on_gateway[..robots]),
+            (&self.settled[..robots], &self.found[..robots]),
+            &mut self.was_on_gateway[..robots],
+            &mut self.quiet[..robots],
+        );
+        clear_quiet_views(&self.quiet[..robots], &mut self.seen);
     }
 
     /// [`SwarmKnowledge::step_into`] of a tick that [`SwarmKnowledge::step_quiet`] found
@@ -887,20 +890,12 @@ impl SwarmRuntime for SwarmKnowledge {
         let messages = slot.messages.is_some();
         let cam = &frame.camera.offsets[..];
         let offsets = (cam, if messages { &frame.messages.offsets[..] } else { cam });
+        let (raw_t, raw_g) = (&frame.on_target[..], &frame.on_gateway[..]);
         match (on_target, on_gateway) {
-            (Some(t), Some(g)) => self.mark_quiet(offsets, |r| t[r] > 0.5, |r| g[r] > 0.5),
-            (Some(t), None) => {
-                let g = &frame.on_gateway[..robots];
-                self.mark_quiet(offsets, |r| t[r] > 0.5, |r| g[r]);
-            }
-            (None, Some(g)) => {
-                let t = &frame.on_target[..robots];
-                self.mark_quiet(offsets, |r| t[r], |r| g[r] > 0.5);
-            }
-            (None, None) => {
-                let (t, g) = (&frame.on_target[..robots], &frame.on_gateway[..robots]);
-                self.mark_quiet(offsets, |r| t[r], |r| g[r]);
-            }
+            (Some(t), Some(g)) => self.mark_quiet(offsets, t, g),
+            (Some(t), None) => self.mark_quiet(offsets, t, raw_g),
+            (None, Some(g)) => self.mark_quiet(offsets, raw_t, g),
+            (None, None) => self.mark_quiet(offsets, raw_t, raw_g),
         }
         let flag = |col: Option<&[Real]>, raw: &[bool], r: usize| match col {
             Some(c) => c[r] > 0.5,
@@ -960,6 +955,80 @@ impl SwarmRuntime for SwarmKnowledge {
             knows: out.knows,
             estimate: out.state,
             broadcast: out.broadcast,
+        }
+    }
+}
+
+/// A flag input of the column step: a bound concept's value (`> 0.5`) or the frame's raw
+/// sensor.
+trait Flag: Copy {
+    fn on(self) -> bool;
+}
+
+impl Flag for Real {
+    #[inline(always)]
+    fn on(self) -> bool {
+        self > 0.5
+    }
+}
+
+impl Flag for bool {
+    #[inline(always)]
+    fn on(self) -> bool {
+        self
+    }
+}
+
+/// [`SwarmKnowledge::mark_quiet`]'s loop over the robots, every slice `robots` long: robot
+/// `r` is quiet when its camera and inbox runs are empty, its outputs settled, it is not on
+/// a gateway it was not on, and not on a target it has not found; a quiet robot's gateway
+/// flag moves on. A function of its own, so that the compiler knows the slices it writes
+/// overlap none it reads (inlined, the vectorised loop checked that at run time). With an
+/// AVX2 copy, dispatched at run time (integer operations and comparisons only, so both copies
+/// give the same bits; a unit test compares them): eight robots a step instead of four.
+#[multiversion(targets("x86_64+avx2"))]
+fn quiet_pass<T: Flag, G: Flag>(
+    cams: (&[u32], &[u32]),
+    inboxes: (&[u32], &[u32]),
+    flags: (&[T], &[G]),
+    state: (&[bool], &[bool]),
+    was: &mut [bool],
+    quiet: &mut [bool],
+) {
+    quiet_pass_body(cams, inboxes, flags, state, was, quiet);
+}
+
+/// [`quiet_pass`]'s loop, inlined into each of its copies.
+#[inline(always)]
+fn quiet_pass_body<T: Flag, G: Flag>(
+    (cam0, cam1): (&[u32], &[u32]),
+    (in0, in1): (&[u32], &[u32]),
+    (on_target, on_gateway): (&[T], &[G]),
+    (settled, found): (&[bool], &[bool]),
+    was: &mut [bool],
+    quiet: &mut [bool],
+) {
+    let robots = quiet.len();
+    let (cam0, cam1, in0, in1) = (&cam0[..robots], &cam1[..robots], &in0[..robots], &in1[..robots]);
+    let (on_target, on_gateway) = (&on_target[..robots], &on_gateway[..robots]);
+    let (settled, found, was) = (&settled[..robots], &found[..robots], &mut was[..robots]);
+    for r in 0..robots {
+        let heard = (cam0[r] != cam1[r]) | (in0[r] != in1[r]);
+        let (t, g) = (on_target[r].on(), on_gateway[r].on());
+        let q = !heard & settled[r] & (!g | was[r]) & (!t | found[r]);
+        was[r] = if q { g } else { was[r] };
+        quiet[r] = q;
+    }
+}
+
+/// Clears the quiet robots' views: `seen` is word-major, `quiet.len()` robots a word.
+#[inline(never)]
+fn clear_quiet_views(quiet: &[bool], seen: &mut [u64]) {
+    for word in seen.chunks_exact_mut(quiet.len()) {
+        for (s, &q) in word.iter_mut().zip(quiet) {
+            if q {
+                *s = 0;
+            }
         }
     }
 }
@@ -1112,6 +1181,13 @@ mod tests {
                 obs_of_blob: (0..8).map(Some).collect(),
                 slot: slot(false, Exchange::Learned, (false, false), true),
             },
+            // 150 classes: three words, beyond the short way's view.
+            Case {
+                spec: Some(learning_spec(12)),
+                observations: 12,
+                obs_of_blob: (0..150u16).map(|b| Some(b % 13)).collect(),
+                slot: slot(true, Exchange::Learned, (true, false), true),
+            },
             Case {
                 spec: None,
                 observations: 0,
@@ -1237,6 +1313,44 @@ mod tests {
             values[robots + r] = if *w ^ (r % 7 == 0) { 0.75 } else { 0.25 };
         }
         f
+    }
+
+    /// The quiet pass's dispatched copy (AVX2 on a machine that has it) and its loop as the
+    /// baseline compiles it give the same bits, on every length up to 70 robots (vector
+    /// bodies and remainders) with flags of both sources.
+    #[test]
+    fn the_quiet_pass_copies_agree_bit_for_bit() {
+        let mut g = crate::rng::derive(4, &[2]);
+        for robots in 0..70usize {
+            let mut b = || (0..robots).map(|_| g.random_range(0..4u32) == 0).collect::<Vec<_>>();
+            let (settled, found, was, raw) = (b(), b(), b(), b());
+            let mut offsets = || {
+                let mut o = vec![0u32];
+                for _ in 0..robots {
+                    let last = *o.last().unwrap();
+                    o.push(last + u32::from(g.random_range(0..3u32) == 0));
+                }
+                o
+            };
+            let (cam, inbox) = (offsets(), offsets());
+            let values: Vec<Real> = (0..robots).map(|_| g.random_range(0.0..1.0)).collect();
+            let cams = (&cam[..robots], &cam[1..]);
+            let inboxes = (&inbox[..robots], &inbox[1..]);
+            let (mut was_a, mut was_b) = (was.clone(), was.clone());
+            let (mut quiet_a, mut quiet_b) = (vec![false; robots], vec![true; robots]);
+            let state = (&settled[..], &found[..]);
+            quiet_pass(cams, inboxes, (&values[..], &raw[..]), state, &mut was_a, &mut quiet_a);
+            quiet_pass_body(cams, inboxes, (&values[..], &raw[..]), state, &mut was_b, &mut quiet_b);
+            assert_eq!((&was_a, &quiet_a), (&was_b, &quiet_b), "{robots} robots");
+            // Robot by robot, as `step_quiet` decides.
+            for r in 0..robots {
+                let heard = cam[r] != cam[r + 1] || inbox[r] != inbox[r + 1];
+                let (t, w) = (values[r] > 0.5, raw[r]);
+                let q = !heard && settled[r] && (!w || was[r]) && (!t || found[r]);
+                assert_eq!(quiet_a[r], q, "{robots} robots, robot {r}");
+                assert_eq!(was_a[r], if q { w } else { was[r] }, "{robots} robots, robot {r}");
+            }
+        }
     }
 
     /// The column step (two passes, the quiet robots' bookkeeping before the others' steps,

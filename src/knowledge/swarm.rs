@@ -1097,13 +1097,38 @@ fn adopt(belief: &mut [f64], state: usize, confidence: f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::compile::builder::four_rooms_prior;
     use crate::knowledge::table::{Emission, KnowledgeSpec, Learning};
     use crate::nodes::slot::Strided;
     use crate::sim::frame::{Received, RobotId};
     use crate::sim::world_spec::BlobId;
     use nalgebra::DMatrix;
     use rand::RngExt;
+
+    /// The study's four-room prior (as `compile::builder::four_rooms_prior`, which this
+    /// layer may not import): object O`i` only in room R`i`, initial R1, target R3.
+    fn four_rooms_prior() -> KnowledgeSpec {
+        KnowledgeSpec {
+            name: "prior".into(),
+            states: ["R1", "R2", "R3", "R4"].map(String::from).to_vec(),
+            observations: ["O1", "O2", "O3", "O4"].map(String::from).to_vec(),
+            transition: DMatrix::from_row_slice(
+                4,
+                4,
+                &[
+                    0.70, 0.15, 0.01, 0.15, //
+                    0.15, 0.70, 0.15, 0.01, //
+                    0.01, 0.15, 0.70, 0.15, //
+                    0.15, 0.01, 0.15, 0.70,
+                ],
+            ),
+            emission: Emission::Table(DMatrix::from_fn(4, 4, |s, o| {
+                if s == o { 0.7 } else { 0.1 }
+            })),
+            initial: vec![1.0, 0.0, 0.0, 0.0],
+            target: 2,
+            learning: None,
+        }
+    }
 
     fn learning_spec(objects: usize) -> KnowledgeSpec {
         KnowledgeSpec {

@@ -889,7 +889,14 @@ impl SwarmRuntime for SwarmKnowledge {
         let (on_target, on_gateway) = (slot.on_target.map(node_col), slot.on_gateway.map(node_col));
         let messages = slot.messages.is_some();
         let cam = &frame.camera.offsets[..];
-        let offsets = (cam, if messages { &frame.messages.offsets[..] } else { cam });
+        let offsets = (
+            cam,
+            if messages {
+                &frame.messages.offsets[..]
+            } else {
+                cam
+            },
+        );
         let (raw_t, raw_g) = (&frame.on_target[..], &frame.on_gateway[..]);
         match (on_target, on_gateway) {
             (Some(t), Some(g)) => self.mark_quiet(offsets, t, g),
@@ -1009,7 +1016,12 @@ fn quiet_pass_body<T: Flag, G: Flag>(
     quiet: &mut [bool],
 ) {
     let robots = quiet.len();
-    let (cam0, cam1, in0, in1) = (&cam0[..robots], &cam1[..robots], &in0[..robots], &in1[..robots]);
+    let (cam0, cam1, in0, in1) = (
+        &cam0[..robots],
+        &cam1[..robots],
+        &in0[..robots],
+        &in1[..robots],
+    );
     let (on_target, on_gateway) = (&on_target[..robots], &on_gateway[..robots]);
     let (settled, found, was) = (&settled[..robots], &found[..robots], &mut was[..robots]);
     for r in 0..robots {
@@ -1121,9 +1133,13 @@ mod tests {
                     0.15, 0.01, 0.15, 0.70,
                 ],
             ),
-            emission: Emission::Table(DMatrix::from_fn(4, 4, |s, o| {
-                if s == o { 0.7 } else { 0.1 }
-            })),
+            emission: Emission::Table(DMatrix::from_fn(
+                4,
+                4,
+                |s, o| {
+                    if s == o { 0.7 } else { 0.1 }
+                },
+            )),
             initial: vec![1.0, 0.0, 0.0, 0.0],
             target: 2,
             learning: None,
@@ -1172,9 +1188,7 @@ mod tests {
         // Blobs 0..4 are the prior's objects, 4 has no column, 5 a column beyond the model's.
         let prior_blobs = vec![Some(0), Some(1), Some(2), Some(3), None, Some(9)];
         // 70 classes: two words of view, every third without a column.
-        let wide: Vec<Option<u16>> = (0..70u16)
-            .map(|b| (b % 3 != 2).then_some(b % 12))
-            .collect();
+        let wide: Vec<Option<u16>> = (0..70u16).map(|b| (b % 3 != 2).then_some(b % 12)).collect();
         vec![
             Case {
                 spec: Some(four_rooms_prior()),
@@ -1223,9 +1237,10 @@ mod tests {
     }
 
     fn runtime(case: &Case, robots: usize) -> SwarmKnowledge {
-        let hmm = case.spec.as_ref().map(|s| {
-            Hmm::from_spec(s, case.observations, &mut crate::rng::derive(5, &[1]))
-        });
+        let hmm = case
+            .spec
+            .as_ref()
+            .map(|s| Hmm::from_spec(s, case.observations, &mut crate::rng::derive(5, &[1])));
         let config = KnowledgeConfig {
             learn: case.slot.learn,
             exchange: case.slot.exchange,
@@ -1254,7 +1269,15 @@ mod tests {
     fn outputs(outs: &[KnowledgeOutputs]) -> String {
         let bits: Vec<_> = outs
             .iter()
-            .map(|o| (o.in_target, o.confidence.to_bits(), o.state, o.knows, o.broadcast))
+            .map(|o| {
+                (
+                    o.in_target,
+                    o.confidence.to_bits(),
+                    o.state,
+                    o.knows,
+                    o.broadcast,
+                )
+            })
             .collect();
         format!("{bits:?}")
     }
@@ -1347,7 +1370,11 @@ mod tests {
     fn the_quiet_pass_copies_agree_bit_for_bit() {
         let mut g = crate::rng::derive(4, &[2]);
         for robots in 0..70usize {
-            let mut b = || (0..robots).map(|_| g.random_range(0..4u32) == 0).collect::<Vec<_>>();
+            let mut b = || {
+                (0..robots)
+                    .map(|_| g.random_range(0..4u32) == 0)
+                    .collect::<Vec<_>>()
+            };
             let (settled, found, was, raw) = (b(), b(), b(), b());
             let mut offsets = || {
                 let mut o = vec![0u32];
@@ -1364,8 +1391,22 @@ mod tests {
             let (mut was_a, mut was_b) = (was.clone(), was.clone());
             let (mut quiet_a, mut quiet_b) = (vec![false; robots], vec![true; robots]);
             let state = (&settled[..], &found[..]);
-            quiet_pass(cams, inboxes, (&values[..], &raw[..]), state, &mut was_a, &mut quiet_a);
-            quiet_pass_body(cams, inboxes, (&values[..], &raw[..]), state, &mut was_b, &mut quiet_b);
+            quiet_pass(
+                cams,
+                inboxes,
+                (&values[..], &raw[..]),
+                state,
+                &mut was_a,
+                &mut quiet_a,
+            );
+            quiet_pass_body(
+                cams,
+                inboxes,
+                (&values[..], &raw[..]),
+                state,
+                &mut was_b,
+                &mut quiet_b,
+            );
             assert_eq!((&was_a, &quiet_a), (&was_b, &quiet_b), "{robots} robots");
             // Robot by robot, as `step_quiet` decides.
             for r in 0..robots {
@@ -1373,7 +1414,11 @@ mod tests {
                 let (t, w) = (values[r] > 0.5, raw[r]);
                 let q = !heard && settled[r] && (!w || was[r]) && (!t || found[r]);
                 assert_eq!(quiet_a[r], q, "{robots} robots, robot {r}");
-                assert_eq!(was_a[r], if q { w } else { was[r] }, "{robots} robots, robot {r}");
+                assert_eq!(
+                    was_a[r],
+                    if q { w } else { was[r] },
+                    "{robots} robots, robot {r}"
+                );
             }
         }
     }
@@ -1437,7 +1482,10 @@ mod tests {
             assert_eq!(draws[0], draws[1], "case {c}: draws");
             assert_eq!(draws[2], draws[1], "case {c}: draws");
             // Both kinds of tick happened.
-            assert!(eventful > 1000 && eventful < 3000 * robots - 1000, "case {c}: {eventful}");
+            assert!(
+                eventful > 1000 && eventful < 3000 * robots - 1000,
+                "case {c}: {eventful}"
+            );
         }
     }
 }

@@ -118,7 +118,11 @@ impl SmallSlot for LatchSlot {
         // `set | (old & !reset)`), so that the pass vectorises; every column cut to `robots`
         // and the loops over `0..robots`, so no index is checked in them.
         let node_col = |n: NodeId| &column(values, n.0 as usize, robots)[..robots];
-        let (states, out, set) = (&mut states[..robots], &mut out[..robots], node_col(self.set));
+        let (states, out, set) = (
+            &mut states[..robots],
+            &mut out[..robots],
+            node_col(self.set),
+        );
         match self.reset.map(node_col) {
             Some(reset) => {
                 for r in 0..robots {
@@ -176,8 +180,20 @@ mod tests {
                 let before = a.clone();
                 slot.step_column(&mut a, &values, robots, &mut out, &mut rng);
                 for (r, st) in b.iter_mut().enumerate() {
-                    slot.step(st, &Strided { values: &values, robots, r }, &mut rng);
-                    assert_eq!(out[r].to_bits(), (*st as u8 as Real).to_bits(), "tick {tick}");
+                    slot.step(
+                        st,
+                        &Strided {
+                            values: &values,
+                            robots,
+                            r,
+                        },
+                        &mut rng,
+                    );
+                    assert_eq!(
+                        out[r].to_bits(),
+                        (*st as u8 as Real).to_bits(),
+                        "tick {tick}"
+                    );
                 }
                 assert_eq!(a, b, "states, tick {tick}");
                 flips += a.iter().zip(&before).filter(|(x, y)| x != y).count();

@@ -299,7 +299,8 @@ mod tests {
                         }
                     }
                     let mut b = a.clone();
-                    let (mut ra, mut rb) = (crate::rng::derive(4, &[1]), crate::rng::derive(4, &[1]));
+                    let (mut ra, mut rb) =
+                        (crate::rng::derive(4, &[1]), crate::rng::derive(4, &[1]));
                     let mut values = vec![0.0; 2 * robots];
                     let mut out = vec![0.0; robots];
                     for tick in 0..200usize {
@@ -309,8 +310,20 @@ mod tests {
                         }
                         slot.step_column(&mut a, &values, robots, &mut out, &mut ra);
                         for (r, st) in b.iter_mut().enumerate() {
-                            slot.step(st, &Strided { values: &values, robots, r }, &mut rb);
-                            assert_eq!(out[r].to_bits(), st.value.to_bits(), "tick {tick} robot {r}");
+                            slot.step(
+                                st,
+                                &Strided {
+                                    values: &values,
+                                    robots,
+                                    r,
+                                },
+                                &mut rb,
+                            );
+                            assert_eq!(
+                                out[r].to_bits(),
+                                st.value.to_bits(),
+                                "tick {tick} robot {r}"
+                            );
                         }
                         assert_eq!(a, b, "states, tick {tick}");
                     }

@@ -235,8 +235,20 @@ mod tests {
                     let before = a.clone();
                     slot.step_column(&mut a, &values, robots, &mut out, &mut rng);
                     for (r, st) in b.iter_mut().enumerate() {
-                        slot.step(st, &Strided { values: &values, robots, r }, &mut rng);
-                        assert_eq!(out[r].to_bits(), (st.phase as Real).to_bits(), "tick {tick}");
+                        slot.step(
+                            st,
+                            &Strided {
+                                values: &values,
+                                robots,
+                                r,
+                            },
+                            &mut rng,
+                        );
+                        assert_eq!(
+                            out[r].to_bits(),
+                            (st.phase as Real).to_bits(),
+                            "tick {tick}"
+                        );
                     }
                     assert_eq!(a, b, "states, tick {tick}");
                     changes += (a != before) as usize;
